@@ -1,0 +1,637 @@
+"""Closed planar contours as uniform periodic B-splines.
+
+Conventions (``shared/MATH.md``, "Contour"): the curve is closed, simple and C², oriented
+counter-clockwise; ``u`` in [0, 1) is the spline parameter (segment ``j`` starts at
+``u = j / n`` and uses control points ``P_j .. P_{j+k}``, indices mod ``n``) and ``s`` in
+[0, L) is arc length from ``u = 0``. ``t = dr/ds`` is the unit tangent, ``n = (t_y, -t_x)``
+the outward unit normal and ``kappa`` the signed curvature, positive where convex.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from graspcore.errors import ContourError
+
+FloatArray = NDArray[np.float64]
+
+_GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(12)
+# Samples per segment used for validity checks, hulls and root bracketing.
+_DENSE = 32
+_MAX_DEGREE = 7
+
+
+def _piece_matrix(k: int) -> FloatArray:
+    """Power-basis weights of a uniform B-spline segment.
+
+    Returns ``M`` of shape ``(k + 1, k + 1)``: the weight of control point ``P_{j+m}`` on
+    segment ``j`` at local parameter ``t`` is ``sum_e M[m, e] * t**e``.
+    """
+    m_out = np.zeros((k + 1, k + 1))
+    for m in range(k + 1):
+        p = k - m  # piece of the cardinal B-spline N_k on [p, p + 1]
+        for i in range(p + 1):
+            c = (-1) ** i * math.comb(k + 1, i) / math.factorial(k)
+            shift = p - i  # (shift + t) ** k expanded in powers of t
+            for e in range(k + 1):
+                m_out[m, e] += c * math.comb(k, e) * shift ** (k - e)
+    return m_out
+
+
+def _poly_derivative(coef: FloatArray) -> FloatArray:
+    """Derivative of power-basis coefficients along axis 1 (shape kept, top term zero)."""
+    out = np.zeros_like(coef)
+    powers = np.arange(1, coef.shape[1])
+    out[:, :-1] = coef[:, 1:] * powers[None, :, None]
+    return out
+
+
+def _cross(a: FloatArray, b: FloatArray) -> FloatArray:
+    return a[..., 0] * b[..., 1] - a[..., 1] * b[..., 0]
+
+
+@dataclass(frozen=True)
+class Frame:
+    """Differential geometry of a contour at ``m`` parameters.
+
+    Attributes
+    ----------
+    u, s : (m,) spline parameter and arc length.
+    r : (m, 2) points.
+    t : (m, 2) unit tangents (direction of increasing ``s``).
+    n : (m, 2) outward unit normals ``(t_y, -t_x)``.
+    kappa : (m,) signed curvature, > 0 at convex points.
+    dkappa : (m,) derivative of curvature with respect to arc length.
+    speed : (m,) ``|dr/du|`` (so ``ds = speed * du``).
+    """
+
+    u: FloatArray
+    s: FloatArray
+    r: FloatArray
+    t: FloatArray
+    n: FloatArray
+    kappa: FloatArray
+    dkappa: FloatArray
+    speed: FloatArray
+
+
+@dataclass(frozen=True, eq=False)
+class Contour:
+    """A closed, simple, counter-clockwise uniform periodic B-spline.
+
+    Build one with :meth:`from_control_points` (or :func:`fit_points` for sampled outlines).
+    Construction validates the input and raises :class:`ContourError` with a reason.
+
+    Attributes
+    ----------
+    control_points : (n, 2) control polygon in metres, counter-clockwise, read-only.
+    degree : spline degree ``k`` (3 by default, 3 to 7 accepted).
+    input_was_clockwise : True if the given polygon was reversed to make it CCW.
+    """
+
+    control_points: FloatArray
+    degree: int = 3
+    input_was_clockwise: bool = False
+
+    # ----------------------------------------------------------------- construction
+    @classmethod
+    def from_control_points(cls, points: ArrayLike, degree: int = 3) -> Contour:
+        """Validate a control polygon, orient it CCW and build the contour.
+
+        Parameters
+        ----------
+        points : (n, 2) control points ``P_0 .. P_{n-1}`` (any orientation).
+        degree : spline degree, 3 to 7.
+        """
+        if isinstance(degree, bool) or not isinstance(degree, (int, np.integer)):
+            raise ContourError("degree must be a whole number")
+        k = int(degree)
+        if not 3 <= k <= _MAX_DEGREE:
+            raise ContourError(f"degree must be between 3 and {_MAX_DEGREE} (C² curvature is needed), got {k}")
+        try:
+            pts = np.array(points, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise ContourError("control points must be an (n, 2) array of numbers") from exc
+        if pts.ndim != 2 or pts.shape[1] != 2:
+            raise ContourError(f"control points must be an (n, 2) array, got shape {pts.shape}")
+        n = pts.shape[0]
+        if n < k + 1:
+            raise ContourError(f"a degree-{k} contour needs at least {k + 1} control points, got {n}")
+        if not np.all(np.isfinite(pts)):
+            bad = int(np.argwhere(~np.isfinite(pts))[0, 0])
+            raise ContourError(f"control point {bad} is not a finite number (NaN or infinity)")
+        size = float(np.hypot(*(pts.max(axis=0) - pts.min(axis=0))))
+        if not 1e-9 < size < 1e9:
+            raise ContourError(f"contour size {size:.3g} m is outside the supported range 1e-9 .. 1e9 m")
+        gaps = np.hypot(*(np.roll(pts, -1, axis=0) - pts).T)
+        if np.any(gaps <= 1e-12 * size):
+            i = int(np.argmax(gaps <= 1e-12 * size))
+            raise ContourError(
+                f"control points {i} and {(i + 1) % n} coincide (duplicate consecutive points)",
+                where=(float(pts[i, 0]), float(pts[i, 1])),
+            )
+        area = _control_polygon_spline_area(pts, k)
+        if abs(area) <= 1e-10 * size * size:
+            raise ContourError("contour encloses no area (collinear or coincident control points)")
+        clockwise = area < 0
+        if clockwise:
+            pts = pts[::-1].copy()
+        pts.flags.writeable = False
+        contour = cls(control_points=pts, degree=k, input_was_clockwise=bool(clockwise))
+        contour._check_regular()
+        contour._check_simple()
+        return contour
+
+    def __post_init__(self) -> None:
+        pts = np.asarray(self.control_points, dtype=np.float64)
+        if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < self.degree + 1:
+            raise ContourError("use Contour.from_control_points to build a contour")
+        if pts.flags.writeable:
+            pts = pts.copy()
+            pts.flags.writeable = False
+        object.__setattr__(self, "control_points", pts)
+
+    # ----------------------------------------------------------------- basics
+    @property
+    def n_control(self) -> int:
+        """Number of control points (and of spline segments)."""
+        return int(self.control_points.shape[0])
+
+    @cached_property
+    def _coef(self) -> tuple[FloatArray, ...]:
+        """Power coefficients of r and its u-derivatives, each ``(n, k + 1, 2)``."""
+        n, k = self.n_control, self.degree
+        mat = _piece_matrix(k)
+        idx = (np.arange(n)[:, None] + np.arange(k + 1)[None, :]) % n
+        windows = self.control_points[idx]  # (n, k+1 (m), 2)
+        c0 = np.einsum("me,jmd->jed", mat, windows)
+        coefs = [c0]
+        for _ in range(3):
+            # d/du = n d/dt
+            coefs.append(_poly_derivative(coefs[-1]) * n)
+        for c in coefs:
+            c.flags.writeable = False
+        return tuple(coefs)
+
+    def _locate(self, u: FloatArray) -> tuple[NDArray[np.intp], FloatArray]:
+        n = self.n_control
+        x = np.mod(u, 1.0) * n
+        j = np.minimum(np.floor(x).astype(np.intp), n - 1)
+        return j, x - j
+
+    def derivatives(self, u: ArrayLike, order: int = 2) -> list[FloatArray]:
+        """Point and u-derivatives up to ``order`` (at most 3).
+
+        Parameters
+        ----------
+        u : (m,) spline parameters (taken mod 1).
+
+        Returns
+        -------
+        list of ``order + 1`` arrays of shape (m, 2): ``r, dr/du, d²r/du², ...``.
+        """
+        uu = np.atleast_1d(np.asarray(u, dtype=np.float64))
+        j, t = self._locate(uu)
+        out = []
+        k = self.degree
+        for c in self._coef[: order + 1]:
+            cj = c[j]  # (m, k+1, 2)
+            acc = cj[:, k].copy()
+            for e in range(k - 1, -1, -1):
+                acc *= t[:, None]
+                acc += cj[:, e]
+            out.append(acc)
+        return out
+
+    def point(self, u: ArrayLike) -> FloatArray:
+        """Points ``r(u)``, shape (m, 2)."""
+        return self.derivatives(u, order=0)[0]
+
+    def frame(self, u: ArrayLike, with_s: bool = True) -> Frame:
+        """Full differential geometry at parameters ``u`` (shape (m,)); see :class:`Frame`."""
+        uu = np.mod(np.atleast_1d(np.asarray(u, dtype=np.float64)), 1.0)
+        r, r1, r2, r3 = self.derivatives(uu, order=3)
+        speed = np.hypot(r1[:, 0], r1[:, 1])
+        t = r1 / speed[:, None]
+        nrm = np.stack([t[:, 1], -t[:, 0]], axis=1)
+        c12 = _cross(r1, r2)
+        kappa = c12 / speed**3
+        dk_du = _cross(r1, r3) / speed**3 - 3.0 * c12 * np.einsum("ij,ij->i", r1, r2) / speed**5
+        s = self.s_of_u(uu) if with_s else np.full_like(uu, np.nan)
+        return Frame(u=uu, s=s, r=r, t=t, n=nrm, kappa=kappa, dkappa=dk_du / speed, speed=speed)
+
+    # ----------------------------------------------------------------- arc length
+    @cached_property
+    def _arc_table(self) -> tuple[int, FloatArray]:
+        """(subintervals per segment Q, cumulative arc length at the nQ + 1 breakpoints)."""
+        n = self.n_control
+        previous: FloatArray | None = None
+        q = 1
+        while True:
+            lengths = self._gl_lengths(np.arange(n * q) / (n * q), 1.0 / (n * q))
+            total = float(lengths.sum())
+            if previous is not None and abs(total - float(previous.sum())) <= 1e-14 * total:
+                break
+            if q >= 256:
+                break
+            previous = lengths
+            q *= 2
+        cum = np.concatenate([[0.0], np.cumsum(lengths)])
+        cum.flags.writeable = False
+        return q, cum
+
+    def _speed(self, u: FloatArray) -> FloatArray:
+        r1 = self.derivatives(u, order=1)[1]
+        return np.hypot(r1[:, 0], r1[:, 1])
+
+    def _gl_lengths(self, start: FloatArray, width: FloatArray | float) -> FloatArray:
+        """Arc length of ``[start, start + width]`` in u (12-point Gauss-Legendre), shape (m,)."""
+        w = np.broadcast_to(np.asarray(width, dtype=np.float64), start.shape)
+        nodes = start[:, None] + (w[:, None] * 0.5) * (_GL_NODES[None, :] + 1.0)
+        sp = self._speed(nodes.ravel()).reshape(nodes.shape)
+        return (w * 0.5) * (sp @ _GL_WEIGHTS)
+
+    @property
+    def perimeter(self) -> float:
+        """Total arc length L in metres."""
+        return float(self._arc_table[1][-1])
+
+    def s_of_u(self, u: ArrayLike) -> FloatArray:
+        """Arc length from ``u = 0`` to ``u`` (u taken mod 1), shape (m,)."""
+        uu = np.mod(np.atleast_1d(np.asarray(u, dtype=np.float64)), 1.0)
+        q, cum = self._arc_table
+        nq = self.n_control * q
+        idx = np.minimum(np.floor(uu * nq).astype(np.intp), nq - 1)
+        start = idx / nq
+        return cum[idx] + self._gl_lengths(start, uu - start)
+
+    def u_of_s(self, s: ArrayLike) -> FloatArray:
+        """Spline parameter at arc length ``s`` (s taken mod L), shape (m,); Newton to ~1e-15."""
+        total = self.perimeter
+        ss = np.mod(np.atleast_1d(np.asarray(s, dtype=np.float64)), total)
+        q, cum = self._arc_table
+        nq = self.n_control * q
+        u = np.interp(ss, cum, np.arange(nq + 1) / nq)
+        for _ in range(12):
+            step = (self.s_of_u(u) - ss) / self._speed(u)
+            # s_of_u wraps at u = 1: keep u inside [0, 1) without jumping across the seam
+            u = np.clip(u - step, 0.0, np.nextafter(1.0, 0.0))
+            if np.max(np.abs(step), initial=0.0) < 1e-15:
+                break
+        return u
+
+    # ----------------------------------------------------------------- global shape
+    @cached_property
+    def signed_area(self) -> float:
+        """Enclosed area (positive: the contour is stored counter-clockwise)."""
+        return _control_polygon_spline_area(self.control_points, self.degree)
+
+    @cached_property
+    def size(self) -> float:
+        """Characteristic size: the diagonal of the curve's bounding box (metres)."""
+        pts = self.dense_points
+        return float(np.hypot(*(pts.max(axis=0) - pts.min(axis=0))))
+
+    @cached_property
+    def dense_u(self) -> FloatArray:
+        """Parameters of ``_DENSE`` uniform samples per segment, shape (32 n,)."""
+        u = np.arange(self.n_control * _DENSE) / (self.n_control * _DENSE)
+        u.flags.writeable = False
+        return u
+
+    @cached_property
+    def dense_points(self) -> FloatArray:
+        """Curve points at :attr:`dense_u`, shape (32 n, 2)."""
+        p = self.point(self.dense_u)
+        p.flags.writeable = False
+        return p
+
+    def inflections(self) -> FloatArray:
+        """Parameters u where the curvature changes sign, sorted, shape (m,)."""
+        return self._sign_change_roots(lambda u: self.frame(u, with_s=False).kappa)
+
+    def _sign_change_roots(self, fn: object) -> FloatArray:
+        """Roots of a smooth periodic function of u bracketed on the dense grid (bisection)."""
+        f = fn  # type: ignore[assignment]
+        u0 = np.asarray(self.dense_u)
+        v0 = f(u0)  # type: ignore[operator]
+        sign_change = np.sign(v0) != np.sign(np.roll(v0, -1))
+        lo = u0[sign_change]
+        hi = lo + 1.0 / u0.size
+        flo = v0[sign_change]
+        for _ in range(60):
+            mid = 0.5 * (lo + hi)
+            fm = f(mid)  # type: ignore[operator]
+            left = np.sign(fm) == np.sign(flo)
+            lo = np.where(left, mid, lo)
+            flo = np.where(left, fm, flo)
+            hi = np.where(left, hi, mid)
+        return np.sort(np.mod(0.5 * (lo + hi), 1.0))
+
+    def support(self, directions: ArrayLike) -> tuple[FloatArray, FloatArray]:
+        """Exact support function ``h(e) = max_u e . r(u)`` and its maximiser.
+
+        Parameters
+        ----------
+        directions : (m, 2) unit vectors ``e``.
+
+        Returns
+        -------
+        h : (m,) support values; u : (m,) a parameter where the maximum is attained.
+        """
+        e = np.atleast_2d(np.asarray(directions, dtype=np.float64))
+        # 8 samples per segment bracket every maximum; Newton does the rest
+        coarse_u = self.dense_u[:: _DENSE // 8]
+        proj = e @ self.dense_points[:: _DENSE // 8].T  # (m, M)
+        m_count = proj.shape[1]
+        # every sampled local maximum within reach of the best is refined: near-ties matter
+        is_peak = (proj >= np.roll(proj, 1, axis=1)) & (proj >= np.roll(proj, -1, axis=1))
+        tol = (proj.max(axis=1, keepdims=True) - proj.min(axis=1, keepdims=True)) * 1e-2
+        cand = is_peak & (proj >= proj.max(axis=1, keepdims=True) - tol)
+        rows, cols = np.nonzero(cand)
+        u = coarse_u[cols].copy()
+        ee = e[rows]
+        lo = u - 1.0 / m_count
+        hi = u + 1.0 / m_count
+        for _ in range(30):
+            _, r1, r2 = self.derivatives(u, order=2)
+            g = np.einsum("ij,ij->i", ee, r1)
+            dg = np.einsum("ij,ij->i", ee, r2)
+            step = np.where(dg < 0, -g / np.where(dg < 0, dg, -1.0), 0.0)
+            u_new = np.clip(u + step, lo, hi)
+            if np.max(np.abs(u_new - u), initial=0.0) < 1e-15:
+                u = u_new
+                break
+            u = u_new
+        vals = np.einsum("ij,ij->i", ee, self.point(u))
+        best_val = np.full(e.shape[0], -np.inf)
+        best_u = np.zeros(e.shape[0])
+        order = np.lexsort((vals, rows))
+        # last entry per row in lexsort order is its maximum
+        last = np.r_[rows[order][1:] != rows[order][:-1], True]
+        sel = order[last]
+        best_val[rows[sel]] = vals[sel]
+        best_u[rows[sel]] = np.mod(u[sel], 1.0)
+        return best_val, best_u
+
+    def on_hull(self, u: ArrayLike, rtol: float = 1e-9) -> NDArray[np.bool_]:
+        """Whether ``r(u)`` lies on the convex hull (its tangent line supports the curve)."""
+        fr = self.frame(u, with_s=False)
+        h, _ = self.support(fr.n)
+        own = np.einsum("ij,ij->i", fr.n, fr.r)
+        return own >= h - rtol * self.size
+
+    @cached_property
+    def hull_polygon(self) -> FloatArray:
+        """Convex hull of the curve as a closed CCW polygon of dense samples, shape (m, 2)."""
+        from scipy.spatial import ConvexHull
+
+        pts = self.dense_points
+        hull = ConvexHull(pts)
+        poly = pts[hull.vertices]
+        poly.flags.writeable = False
+        return poly
+
+    # ----------------------------------------------------------------- derived contours
+    def transformed(self, rotation: float = 0.0, translation: ArrayLike = (0.0, 0.0), scale: float = 1.0) -> Contour:
+        """A rigidly moved and scaled copy: ``x -> scale * R(rotation) x + translation``."""
+        c, s = math.cos(rotation), math.sin(rotation)
+        rot = np.array([[c, -s], [s, c]])
+        pts = scale * self.control_points @ rot.T + np.asarray(translation, dtype=np.float64)
+        return Contour.from_control_points(pts, self.degree)
+
+    def to_dict(self) -> dict[str, object]:
+        """The canonical JSON form of MATH.md."""
+        return {"kind": "bspline", "degree": self.degree, "control_points": self.control_points.tolist()}
+
+    # ----------------------------------------------------------------- validation
+    def _check_regular(self) -> None:
+        sp = self._speed(np.asarray(self.dense_u))
+        if sp.min() <= 1e-6 * sp.mean():
+            i = int(np.argmin(sp))
+            x, y = self.dense_points[i]
+            raise ContourError(
+                f"contour has a cusp (zero speed) near ({x:.6g}, {y:.6g}): control points are degenerate there",
+                where=(float(x), float(y)),
+            )
+
+    def _check_simple(self) -> None:
+        import shapely
+
+        ring = shapely.LinearRing(self.dense_points)
+        if shapely.is_simple(ring):
+            return
+        where = _first_crossing(np.asarray(self.dense_points))
+        msg = "contour crosses itself"
+        if where is not None:
+            msg += f" near ({where[0]:.6g}, {where[1]:.6g})"
+        raise ContourError(msg, where=where)
+
+
+def _first_crossing(poly: FloatArray) -> tuple[float, float] | None:
+    """A point where a closed polyline (m, 2) crosses itself, via shapely's node set."""
+    import shapely
+
+    ring = shapely.LineString(np.vstack([poly, poly[:1]]))
+    reason = shapely.is_valid_reason(shapely.Polygon(poly))
+    if "[" in reason:
+        try:
+            xs = reason[reason.index("[") + 1 : reason.index("]")].split()
+            return float(xs[0]), float(xs[1])
+        except (ValueError, IndexError):
+            pass
+    noded = shapely.node(ring)
+    pts = shapely.get_coordinates(noded)
+    _, counts = np.unique(np.round(pts, 12), axis=0, return_counts=True)
+    if np.any(counts > 2):
+        uniq = np.unique(np.round(pts, 12), axis=0)
+        p = uniq[np.argmax(counts > 2)]
+        return float(p[0]), float(p[1])
+    return None
+
+
+def _control_polygon_spline_area(pts: FloatArray, k: int) -> float:
+    """Exact signed area enclosed by the spline of control polygon ``pts`` (n, 2)."""
+    n = pts.shape[0]
+    mat = _piece_matrix(k)
+    idx = (np.arange(n)[:, None] + np.arange(k + 1)[None, :]) % n
+    c = np.einsum("me,jmd->jed", mat, pts[idx])  # (n, k+1, 2) in t
+    dc = _poly_derivative(c)
+    # area = 1/2 sum_j int_0^1 cross(r, r') dt ; product of power series integrates exactly
+    e = np.arange(k + 1)
+    inv = 1.0 / (e[:, None] + e[None, :] + 1.0)
+    cr = np.einsum("jax,jby->jabxy", c, dc)
+    cross = cr[..., 0, 1] - cr[..., 1, 0]
+    return float(0.5 * np.sum(cross * inv[None]))
+
+
+@dataclass(frozen=True, eq=False)
+class FitResult:
+    """A contour fitted to sampled points.
+
+    Attributes
+    ----------
+    contour : the fitted contour.
+    rms, max_error : distances (metres) from the input points to the fitted curve.
+    u : (m,) parameters of the input points' closest curve points (input order).
+    """
+
+    contour: Contour
+    rms: float
+    max_error: float
+    u: FloatArray
+
+
+_CANDIDATE_COUNTS = (8, 12, 16, 24, 32, 48, 64, 96, 128, 192, 256, 384, 512)
+
+
+def fit_points(
+    points: ArrayLike,
+    n_control: int | None = None,
+    degree: int = 3,
+    smoothing: float = 0.0,
+    tol: float = 1e-4,
+) -> FitResult:
+    """Least-squares periodic B-spline fit of a sampled closed outline.
+
+    Parameters
+    ----------
+    points : (m, 2) samples along the outline in order, either orientation; a repeated
+        closing point is dropped.
+    n_control : number of control points; by default the smallest count in
+        8, 12, 16, ... 512 whose largest residual is below ``tol * size`` (or, for noisy data,
+        where more points stop paying off).
+    degree : spline degree.
+    smoothing : weight of a second-difference penalty on the control polygon (0 = none);
+        dimensionless, relative to the data term.
+    tol : residual target relative to the outline size (bounding-box diagonal).
+    """
+    try:
+        pts = np.array(points, dtype=np.float64)
+    except (TypeError, ValueError) as exc:
+        raise ContourError("points must be an (m, 2) array of numbers") from exc
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise ContourError(f"points must be an (m, 2) array, got shape {pts.shape}")
+    if not np.all(np.isfinite(pts)):
+        bad = int(np.argwhere(~np.isfinite(pts))[0, 0])
+        raise ContourError(f"point {bad} is not a finite number (NaN or infinity)")
+    if pts.shape[0] >= 2 and np.array_equal(pts[0], pts[-1]):
+        pts = pts[:-1]
+    m = pts.shape[0]
+    if m < degree + 2:
+        raise ContourError(f"an outline needs at least {degree + 2} points, got {m}")
+    size = float(np.hypot(*(pts.max(axis=0) - pts.min(axis=0))))
+    if not size > 0:
+        raise ContourError("all points coincide")
+    gaps = np.hypot(*(np.roll(pts, -1, axis=0) - pts).T)
+    if np.any(gaps <= 1e-12 * size):
+        i = int(np.argmax(gaps <= 1e-12 * size))
+        raise ContourError(
+            f"points {i} and {(i + 1) % m} coincide (duplicate consecutive points)",
+            where=(float(pts[i, 0]), float(pts[i, 1])),
+        )
+    poly_area = 0.5 * float(np.sum(_cross(pts, np.roll(pts, -1, axis=0))))
+    if abs(poly_area) <= 1e-10 * size * size:
+        raise ContourError("outline encloses no area (collinear points)")
+    if n_control is not None:
+        if not degree + 1 <= n_control <= m:
+            raise ContourError(f"n_control must be between {degree + 1} and the number of points ({m})")
+        return _fit_fixed(pts, int(n_control), degree, smoothing, size)
+    best: FitResult | None = None
+    last_rms = math.inf
+    for count in _CANDIDATE_COUNTS:
+        if count > max(m // 2, degree + 1):
+            break
+        try:
+            res = _fit_fixed(pts, count, degree, smoothing, size, iterations=2)
+        except ContourError:
+            continue
+        if res.max_error <= tol * size:
+            best = res
+            break
+        if best is not None and res.rms > 0.8 * last_rms:
+            break  # noise floor reached: more control points only fit the noise
+        best, last_rms = res, res.rms
+    if best is None:
+        raise ContourError("could not fit a simple closed spline to these points")
+    return _fit_fixed(pts, best.contour.n_control, degree, smoothing, size)
+
+
+def _basis_rows(u: FloatArray, n: int, k: int) -> tuple[NDArray[np.intp], FloatArray]:
+    """Column indices (m, k+1) and weights (m, k+1) of the periodic collocation matrix."""
+    x = np.mod(u, 1.0) * n
+    j = np.minimum(np.floor(x).astype(np.intp), n - 1)
+    t = x - j
+    mat = _piece_matrix(k)
+    tp = t[:, None] ** np.arange(k + 1)[None, :]
+    w = tp @ mat.T  # (m, k+1)
+    cols = (j[:, None] + np.arange(k + 1)[None, :]) % n
+    return cols, w
+
+
+def _fit_fixed(
+    pts: FloatArray, n: int, k: int, smoothing: float, size: float, iterations: int = 6
+) -> FitResult:
+    m = pts.shape[0]
+    chord = np.hypot(*(np.roll(pts, -1, axis=0) - pts).T)
+    u = np.concatenate([[0.0], np.cumsum(chord)[:-1]]) / chord.sum()
+    # orient first so that the fitted polygon and the parameters agree
+    rng = np.arange(n)
+    d2 = np.zeros((n, n))
+    d2[rng, (rng - 1) % n] += 1.0
+    d2[rng, rng] -= 2.0
+    d2[rng, (rng + 1) % n] += 1.0
+    penalty = smoothing * (m / n) * (d2.T @ d2)
+    ctrl = np.zeros((n, 2))
+    for it in range(iterations + 1):
+        cols, w = _basis_rows(u, n, k)
+        ata = np.zeros((n, n))
+        np.add.at(ata, (cols[:, :, None], cols[:, None, :]), w[:, :, None] * w[:, None, :])
+        atb = np.zeros((n, 2))
+        np.add.at(atb, cols, w[:, :, None] * pts[:, None, :])
+        try:
+            ctrl = np.linalg.solve(ata + penalty + 1e-14 * np.trace(ata) / n * np.eye(n), atb)
+        except np.linalg.LinAlgError as exc:
+            raise ContourError("the points do not determine a spline with this many control points") from exc
+        if it == iterations:
+            break
+        u = _project(ctrl, k, pts, u)
+    contour = Contour.from_control_points(ctrl, k)
+    # the contour may have been reversed: project in its own parametrisation
+    u_c = -k / n - u if contour.input_was_clockwise else u
+    u_c = _project(np.asarray(contour.control_points), k, pts, np.mod(u_c, 1.0))
+    dist = np.hypot(*(contour.point(u_c) - pts).T)
+    return FitResult(contour=contour, rms=float(np.sqrt(np.mean(dist**2))), max_error=float(dist.max()), u=u_c)
+
+
+def _project(ctrl: FloatArray, k: int, pts: FloatArray, u: FloatArray) -> FloatArray:
+    """Newton steps moving each ``u`` to the closest point of the spline to ``pts``."""
+    n = ctrl.shape[0]
+    mat = _piece_matrix(k)
+    idx = (np.arange(n)[:, None] + np.arange(k + 1)[None, :]) % n
+    c0 = np.einsum("me,jmd->jed", mat, ctrl[idx])
+    c1 = _poly_derivative(c0) * n
+    c2 = _poly_derivative(c1) * n
+    uu = u.copy()
+    for _ in range(8):
+        x = np.mod(uu, 1.0) * n
+        j = np.minimum(np.floor(x).astype(np.intp), n - 1)
+        t = x - j
+        tp = t[:, None] ** np.arange(k + 1)[None, :]
+        r = np.einsum("me,med->md", tp, c0[j])
+        r1 = np.einsum("me,med->md", tp, c1[j])
+        r2 = np.einsum("me,med->md", tp, c2[j])
+        diff = r - pts
+        g = np.einsum("ij,ij->i", diff, r1)
+        h = np.einsum("ij,ij->i", r1, r1) + np.einsum("ij,ij->i", diff, r2)
+        step = np.where(h > 0, -g / np.where(h > 0, h, 1.0), 0.0)
+        step = np.clip(step, -0.5 / n, 0.5 / n)
+        uu = uu + step
+        if np.max(np.abs(step)) < 1e-14:
+            break
+    return np.mod(uu, 1.0)

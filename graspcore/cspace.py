@@ -1,0 +1,164 @@
+"""The friction function on a grid over the C-space torus (MATH.md, "A grasp").
+
+Axis 0 of every grid is finger 1 (s1), axis 1 is finger 2 (s2); node ``i`` sits at arc length
+``s_i = i L / n``. Both axes wrap (the C-space is a torus).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cached_property
+
+import numpy as np
+from numpy.typing import NDArray
+from scipy import ndimage
+
+from graspcore.contour import Contour, Frame
+from graspcore.grasp import PairFields, pair_fields
+
+FloatArray = NDArray[np.float64]
+
+
+@dataclass(frozen=True, eq=False)
+class CSpaceMap:
+    """S, α1, α2 and feasibility on an ``n × n`` arc-length grid.
+
+    Attributes
+    ----------
+    perimeter : L.
+    s, u : (n,) arc length and spline parameter of the grid nodes (``s_i = i L / n``).
+    friction : (n, n) S(s1_i, s2_j); +inf where infeasible. Symmetric.
+    alpha1, alpha2 : (n, n) paper angles in radians.
+    feasible : (n, n) both fingers push into the body.
+    """
+
+    perimeter: float
+    s: FloatArray
+    u: FloatArray
+    friction: FloatArray
+    alpha1: FloatArray
+    alpha2: FloatArray
+    feasible: NDArray[np.bool_]
+
+    @property
+    def n(self) -> int:
+        return int(self.s.size)
+
+    def region(self, mu: float) -> NDArray[np.bool_]:
+        """Force-closure region {S < μ}, shape (n, n)."""
+        return self.friction < mu
+
+    def region_labels(self, mu: float) -> tuple[NDArray[np.int32], int]:
+        """Connected components of {S < μ} on the torus (4-connected, seams joined).
+
+        Returns
+        -------
+        labels : (n, n) int32, 0 outside the region, 1..k inside.
+        k : number of components.
+        """
+        return _torus_labels(self.region(mu))
+
+    def count_regions(self, mu: float, distinct_grasps: bool = True) -> int:
+        """Number of regions of {S < μ}.
+
+        With ``distinct_grasps`` a region and its mirror image across s1 = s2 (the same grasps
+        with the fingers swapped) count once.
+        """
+        labels, k = self.region_labels(mu)
+        if not distinct_grasps or k == 0:
+            return k
+        mirror = labels.T
+        inside = labels > 0
+        pairs = np.unique(np.stack([labels[inside], mirror[inside]], axis=1), axis=0)
+        parent = np.arange(k + 1)
+
+        def find(x: int) -> int:
+            while parent[x] != x:
+                parent[x] = parent[parent[x]]
+                x = int(parent[x])
+            return x
+
+        for a, b in pairs:
+            ra, rb = find(int(a)), find(int(b))
+            if ra != rb:
+                parent[max(ra, rb)] = min(ra, rb)
+        return len({find(i) for i in range(1, k + 1)})
+
+
+def _torus_labels(mask: NDArray[np.bool_]) -> tuple[NDArray[np.int32], int]:
+    labels, k = ndimage.label(mask)
+    labels = labels.astype(np.int32)
+    if k == 0:
+        return labels, 0
+    parent = np.arange(k + 1)
+
+    def find(x: int) -> int:
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = int(parent[x])
+        return x
+
+    for a_edge, b_edge in ((labels[:, 0], labels[:, -1]), (labels[0, :], labels[-1, :])):
+        both = (a_edge > 0) & (b_edge > 0)
+        for a, b in zip(a_edge[both], b_edge[both], strict=True):
+            ra, rb = find(int(a)), find(int(b))
+            if ra != rb:
+                parent[max(ra, rb)] = min(ra, rb)
+    roots = np.array([find(i) for i in range(k + 1)])
+    uniq, dense = np.unique(roots, return_inverse=True)
+    # root 0 is the background and stays 0
+    relabel = dense.astype(np.int32)
+    return relabel[labels], int(uniq.size - 1)
+
+
+@dataclass(frozen=True, eq=False)
+class GridFields:
+    """Everything evaluated at the grid nodes, shared by the map, the curves and the seeds.
+
+    Attributes
+    ----------
+    frame : geometry at the n nodes.
+    pairs : :class:`PairFields` of shape (n, n).
+    """
+
+    contour: Contour
+    frame: Frame
+    pairs: PairFields
+
+    @property
+    def n(self) -> int:
+        return int(self.frame.u.size)
+
+    @cached_property
+    def cspace(self) -> CSpaceMap:
+        pf = self.pairs
+        arrays = [pf.friction, pf.alpha1, pf.alpha2, pf.feasible]
+        for a in arrays:
+            a.flags.writeable = False
+        return CSpaceMap(
+            perimeter=self.contour.perimeter,
+            s=self.frame.s,
+            u=self.frame.u,
+            friction=arrays[0],
+            alpha1=arrays[1],
+            alpha2=arrays[2],
+            feasible=arrays[3],
+        )
+
+
+def grid_fields(contour: Contour, n: int) -> GridFields:
+    """Evaluate the grasp fields on the ``n × n`` arc-length grid."""
+    if n < 8:
+        raise ValueError("the C-space grid needs at least 8 nodes per side")
+    s = np.arange(n) * (contour.perimeter / n)
+    u = contour.u_of_s(s)
+    fr = contour.frame(u, with_s=False)
+    fr = Frame(u=fr.u, s=s, r=fr.r, t=fr.t, n=fr.n, kappa=fr.kappa, dkappa=fr.dkappa, speed=fr.speed)
+    idx = np.arange(n)
+    pf = pair_fields(fr, fr, idx[:, None], idx[None, :])
+    return GridFields(contour=contour, frame=fr, pairs=pf)
+
+
+def friction_map(contour: Contour, n: int = 256) -> CSpaceMap:
+    """S, α1, α2 and feasibility on an ``n × n`` arc-length grid (see :class:`CSpaceMap`)."""
+    return grid_fields(contour, n).cspace

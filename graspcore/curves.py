@@ -1,0 +1,195 @@
+"""The symmetry, anti-symmetry and critical sets as polylines on the C-space torus.
+
+Marching squares (``contourpy``) gives first guesses on the grid; every vertex lies on a grid
+edge, so it is refined along that edge onto the exact zero set of the field on the spline
+(a bracketed 1-D root, Illinois regula falsi). Infeasible stretches and the trivial
+component along the diagonal s1 = s2 are removed; pieces end at the torus seams.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import contourpy
+import numpy as np
+from numpy.typing import NDArray
+
+from graspcore.contour import Contour
+from graspcore.cspace import GridFields
+from graspcore.grasp import PairFields, fields_at
+
+FloatArray = NDArray[np.float64]
+FieldFn = Callable[[PairFields], FloatArray]
+
+CURVE_FIELDS: dict[str, FieldFn] = {
+    "symmetry": lambda pf: pf.symmetry,
+    "anti_symmetry": lambda pf: pf.anti_symmetry,
+    "critical": lambda pf: pf.critical,
+}
+# Curve points closer to the diagonal than this many grid cells are dropped: every field
+# vanishes identically on s1 = s2 (the fingers coincide).
+_DIAGONAL_BAND_CELLS = 1.5
+
+
+@dataclass(frozen=True, eq=False)
+class CurveSets:
+    """The three curve sets, each a tuple of polyline pieces.
+
+    Each piece is an ``(m, 2)`` array of exact zero-set points ``(s1, s2)`` in arc length,
+    inside ``[0, L]²``; a piece that reaches a seam ends there and the curve continues in
+    another piece from the opposite seam. Only feasible grasps are kept.
+    """
+
+    symmetry: tuple[FloatArray, ...]
+    anti_symmetry: tuple[FloatArray, ...]
+    critical: tuple[FloatArray, ...]
+    max_residual: float
+
+    def by_name(self, name: str) -> tuple[FloatArray, ...]:
+        return getattr(self, name)
+
+
+def curve_sets(grid: GridFields) -> CurveSets:
+    """Extract and refine the three curve sets from grid fields (see module docstring)."""
+    pieces: dict[str, tuple[FloatArray, ...]] = {}
+    worst = 0.0
+    for name, fn in CURVE_FIELDS.items():
+        polys, res = _zero_set(grid, fn)
+        pieces[name] = polys
+        worst = max(worst, res)
+    return CurveSets(
+        symmetry=pieces["symmetry"],
+        anti_symmetry=pieces["anti_symmetry"],
+        critical=pieces["critical"],
+        max_residual=worst,
+    )
+
+
+def _zero_set(grid: GridFields, fn: FieldFn) -> tuple[tuple[FloatArray, ...], float]:
+    contour = grid.contour
+    n = grid.n
+    z = fn(grid.pairs)
+    z_pad = np.pad(z, ((0, 1), (0, 1)), mode="wrap")
+    gen = contourpy.contour_generator(
+        np.arange(n + 1, dtype=np.float64),
+        np.arange(n + 1, dtype=np.float64),
+        z_pad,
+        name="serial",
+        line_type=contourpy.LineType.ChunkCombinedOffset,
+        corner_mask=False,
+    )
+    chunks = gen.lines(0.0)
+    pts_list, off_list = chunks
+    if not pts_list or pts_list[0] is None:
+        return (), 0.0
+    pts = np.asarray(pts_list[0], dtype=np.float64)  # (m, 2) as (x = col = s2 index, y = row = s1 index)
+    offsets = np.asarray(off_list[0], dtype=np.intp)
+    if pts.shape[0] == 0:
+        return (), 0.0
+    col, row = pts[:, 0], pts[:, 1]
+    on_col_line = np.abs(col - np.round(col)) <= np.abs(row - np.round(row))
+    u_pad = np.append(grid.frame.u, 1.0 + grid.frame.u[0])
+    s_pad = np.append(grid.frame.s, contour.perimeter)
+
+    # finger whose coordinate is fixed on the edge, and the bracket of the other
+    fixed_idx = np.where(on_col_line, np.round(col), np.round(row)).astype(np.intp)
+    moving = np.where(on_col_line, row, col)
+    lo_idx = np.minimum(np.floor(moving).astype(np.intp), n - 1)
+    hi_idx = lo_idx + 1
+    u_fixed = u_pad[fixed_idx]
+    u_lo, u_hi = u_pad[lo_idx], u_pad[hi_idx]
+    # field values at the bracket ends come straight from the grid
+    zi_lo = np.where(on_col_line, z_pad[lo_idx, fixed_idx], z_pad[fixed_idx, lo_idx])
+    zi_hi = np.where(on_col_line, z_pad[hi_idx, fixed_idx], z_pad[fixed_idx, hi_idx])
+
+    def field(u_move: FloatArray) -> FloatArray:
+        u1 = np.where(on_col_line, u_move, u_fixed)
+        u2 = np.where(on_col_line, u_fixed, u_move)
+        return fn(fields_at(contour, u1, u2))
+
+    u_root = _illinois(field, u_lo, u_hi, zi_lo, zi_hi)
+    s_move = contour.s_of_u(u_root)
+    # a root at the top of the bracket on the seam keeps its coordinate L, not 0
+    s_move = np.where(u_root >= 1.0, contour.perimeter, s_move)
+    s_move = np.where((hi_idx == n) & (s_move < s_pad[lo_idx]), s_move + contour.perimeter, s_move)
+    s_fixed = s_pad[fixed_idx]
+    s1 = np.where(on_col_line, s_move, s_fixed)
+    s2 = np.where(on_col_line, s_fixed, s_move)
+
+    u1 = np.where(on_col_line, u_root, u_fixed)
+    u2 = np.where(on_col_line, u_fixed, u_root)
+    pf = fields_at(contour, u1, u2)
+    residual = np.abs(fn(pf))
+    keep = pf.feasible
+    band = _DIAGONAL_BAND_CELLS * contour.perimeter / n
+    gap = np.abs(s1 - s2)
+    gap = np.minimum(gap, contour.perimeter - gap)
+    keep &= gap > band
+    points = np.stack([s1, s2], axis=1)
+    out: list[FloatArray] = []
+    for a, b in zip(offsets[:-1], offsets[1:], strict=True):
+        out.extend(_split_kept(points[a:b], keep[a:b]))
+    worst = float(residual[keep].max()) if np.any(keep) else 0.0
+    return tuple(out), worst
+
+
+def _split_kept(points: FloatArray, keep: NDArray[np.bool_]) -> list[FloatArray]:
+    """Runs of kept points with at least two vertices."""
+    if not np.any(keep):
+        return []
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], keep.astype(np.int8), [0]])))
+    runs = []
+    for a, b in zip(edges[::2], edges[1::2], strict=True):
+        if b - a >= 2:
+            run = points[a:b].copy()
+            run.flags.writeable = False
+            runs.append(run)
+    return runs
+
+
+def _illinois(
+    f: Callable[[FloatArray], FloatArray],
+    a: FloatArray,
+    b: FloatArray,
+    fa: FloatArray,
+    fb: FloatArray,
+    iterations: int = 40,
+    tol: float = 1e-15,
+    ftol: float = 1e-14,
+) -> FloatArray:
+    """Vectorised Illinois regula falsi on brackets ``[a, b]`` with ``fa * fb <= 0``.
+
+    ``f`` is evaluated on the whole array each iteration; converged entries stay put.
+    """
+    a, b, fa, fb = a.copy(), b.copy(), fa.copy(), fb.copy()
+    # a grid value exactly zero is already a root
+    # without a sign change (a node value on the level itself) the smaller end is the root
+    x = np.where(np.abs(fa) <= np.abs(fb), a, b)
+    active = (fa != 0) & (fb != 0) & (np.sign(fa) != np.sign(fb))
+    for _ in range(iterations):
+        if not np.any(active):
+            break
+        denom = fb - fa
+        c = np.where(denom != 0, b - fb * (b - a) / np.where(denom != 0, denom, 1.0), 0.5 * (a + b))
+        c = np.clip(c, np.minimum(a, b), np.maximum(a, b))
+        c = np.where(active, c, x)
+        fc = f(c)
+        x = c
+        keep_a = np.sign(fc) == np.sign(fb)
+        # the endpoint kept twice is down-weighted (Illinois); otherwise the old b becomes a
+        a_new = np.where(keep_a, a, b)
+        fa_new = np.where(keep_a, 0.5 * fa, fb)
+        upd = active
+        a = np.where(upd, a_new, a)
+        fa = np.where(upd, fa_new, fa)
+        b = np.where(upd, c, b)
+        fb = np.where(upd, fc, fb)
+        active &= (np.abs(fc) > ftol) & (np.abs(b - a) > tol)
+    return x
+
+
+def zero_set_residual(contour: Contour, name: str, points_s: FloatArray) -> FloatArray:
+    """|field| of curve set ``name`` at arc-length points ``(m, 2)`` (for tests and checks)."""
+    u = contour.u_of_s(points_s.ravel()).reshape(-1, 2)
+    return np.abs(CURVE_FIELDS[name](fields_at(contour, u[:, 0], u[:, 1])))
