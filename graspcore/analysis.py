@@ -55,7 +55,9 @@ class Analysis:
         }
 
 
-def analyze(contour: Contour, grid: int = DEFAULT_GRID, mu_static: float = MU_STATIC, jaw_samples: int = 360) -> Analysis:
+def analyze(
+    contour: Contour, grid: int = DEFAULT_GRID, mu_static: float = MU_STATIC, jaw_samples: int = 180
+) -> Analysis:
     """Full analysis of a contour's grasp C-space.
 
     Parameters

@@ -10,7 +10,7 @@ the outward unit normal and ``kappa`` the signed curvature, positive where conve
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cached_property
 
 import numpy as np
@@ -137,6 +137,10 @@ class Contour:
             )
         area = _control_polygon_spline_area(pts, k)
         if abs(area) <= 1e-10 * size * size:
+            probe = cls(control_points=pts, degree=k)
+            spread = np.linalg.svd(probe.dense_points - probe.dense_points.mean(axis=0), compute_uv=False)
+            if spread[1] > 1e-6 * spread[0]:
+                probe._check_simple()  # lobes of opposite sign cancel: say where it crosses
             raise ContourError("contour encloses no area (collinear or coincident control points)")
         clockwise = area < 0
         if clockwise:
@@ -184,6 +188,13 @@ class Contour:
         j = np.minimum(np.floor(x).astype(np.intp), n - 1)
         return j, x - j
 
+    @cached_property
+    def _coef_stack(self) -> FloatArray:
+        """All orders side by side, shape ``(n, k + 1, 8)``: r, dr/du, d2r/du2, d3r/du3 as (x, y)."""
+        stack = np.concatenate(self._coef, axis=2)
+        stack.flags.writeable = False
+        return stack
+
     def derivatives(self, u: ArrayLike, order: int = 2) -> list[FloatArray]:
         """Point and u-derivatives up to ``order`` (at most 3).
 
@@ -197,33 +208,40 @@ class Contour:
         """
         uu = np.atleast_1d(np.asarray(u, dtype=np.float64))
         j, t = self._locate(uu)
-        out = []
         k = self.degree
-        for c in self._coef[: order + 1]:
-            cj = c[j]  # (m, k+1, 2)
-            acc = cj[:, k].copy()
-            for e in range(k - 1, -1, -1):
-                acc *= t[:, None]
-                acc += cj[:, e]
-            out.append(acc)
-        return out
+        width = 2 * (order + 1)
+        cj = self._coef_stack[:, :, :width][j]  # one gather for every order: (m, k+1, width)
+        tt = t[:, None]
+        acc = cj[:, k].copy()
+        for e in range(k - 1, -1, -1):
+            acc *= tt
+            acc += cj[:, e]
+        return [acc[:, 2 * i : 2 * i + 2] for i in range(order + 1)]
 
     def point(self, u: ArrayLike) -> FloatArray:
         """Points ``r(u)``, shape (m, 2)."""
         return self.derivatives(u, order=0)[0]
 
-    def frame(self, u: ArrayLike, with_s: bool = True) -> Frame:
-        """Full differential geometry at parameters ``u`` (shape (m,)); see :class:`Frame`."""
+    def frame(self, u: ArrayLike, with_s: bool = True, with_dkappa: bool = True) -> Frame:
+        """Differential geometry at parameters ``u`` (shape (m,)); see :class:`Frame`.
+
+        ``with_s=False`` / ``with_dkappa=False`` skip arc length / dκ/ds (left NaN) on hot paths.
+        """
         uu = np.mod(np.atleast_1d(np.asarray(u, dtype=np.float64)), 1.0)
-        r, r1, r2, r3 = self.derivatives(uu, order=3)
+        ders = self.derivatives(uu, order=3 if with_dkappa else 2)
+        r, r1, r2 = ders[:3]
         speed = np.hypot(r1[:, 0], r1[:, 1])
         t = r1 / speed[:, None]
         nrm = np.stack([t[:, 1], -t[:, 0]], axis=1)
         c12 = _cross(r1, r2)
         kappa = c12 / speed**3
-        dk_du = _cross(r1, r3) / speed**3 - 3.0 * c12 * np.einsum("ij,ij->i", r1, r2) / speed**5
+        if with_dkappa:
+            dk_du = _cross(r1, ders[3]) / speed**3 - 3.0 * c12 * np.einsum("ij,ij->i", r1, r2) / speed**5
+            dkappa = dk_du / speed
+        else:
+            dkappa = np.full_like(uu, np.nan)
         s = self.s_of_u(uu) if with_s else np.full_like(uu, np.nan)
-        return Frame(u=uu, s=s, r=r, t=t, n=nrm, kappa=kappa, dkappa=dk_du / speed, speed=speed)
+        return Frame(u=uu, s=s, r=r, t=t, n=nrm, kappa=kappa, dkappa=dkappa, speed=speed)
 
     # ----------------------------------------------------------------- arc length
     @cached_property
@@ -538,10 +556,17 @@ def fit_points(
     poly_area = 0.5 * float(np.sum(_cross(pts, np.roll(pts, -1, axis=0))))
     if abs(poly_area) <= 1e-10 * size * size:
         raise ContourError("outline encloses no area (collinear points)")
+    # canonical order (CCW, starting at the lowest-leftmost sample) so that the fit does not
+    # depend on the direction or the starting point of the list
+    clockwise = poly_area < 0
+    order = np.arange(m)[::-1] if clockwise else np.arange(m)
+    start = int(np.lexsort((pts[order, 1], pts[order, 0]))[0])
+    order = np.roll(order, -start)
+    pts = pts[order]
     if n_control is not None:
         if not degree + 1 <= n_control <= m:
             raise ContourError(f"n_control must be between {degree + 1} and the number of points ({m})")
-        return _fit_fixed(pts, int(n_control), degree, smoothing, size)
+        return _in_input_order(_fit_fixed(pts, int(n_control), degree, smoothing, size), order, clockwise)
     best: FitResult | None = None
     last_rms = math.inf
     for count in _CANDIDATE_COUNTS:
@@ -559,7 +584,15 @@ def fit_points(
         best, last_rms = res, res.rms
     if best is None:
         raise ContourError("could not fit a simple closed spline to these points")
-    return _fit_fixed(pts, best.contour.n_control, degree, smoothing, size)
+    return _in_input_order(_fit_fixed(pts, best.contour.n_control, degree, smoothing, size), order, clockwise)
+
+
+def _in_input_order(fit: FitResult, order: NDArray[np.intp], clockwise: bool) -> FitResult:
+    """Report ``u`` per input point and whether the input ran clockwise."""
+    u = np.empty_like(fit.u)
+    u[order] = fit.u
+    contour = replace(fit.contour, input_was_clockwise=clockwise)
+    return FitResult(contour=contour, rms=fit.rms, max_error=fit.max_error, u=u)
 
 
 def _basis_rows(u: FloatArray, n: int, k: int) -> tuple[NDArray[np.intp], FloatArray]:
@@ -574,9 +607,7 @@ def _basis_rows(u: FloatArray, n: int, k: int) -> tuple[NDArray[np.intp], FloatA
     return cols, w
 
 
-def _fit_fixed(
-    pts: FloatArray, n: int, k: int, smoothing: float, size: float, iterations: int = 6
-) -> FitResult:
+def _fit_fixed(pts: FloatArray, n: int, k: int, smoothing: float, size: float, iterations: int = 6) -> FitResult:
     m = pts.shape[0]
     chord = np.hypot(*(np.roll(pts, -1, axis=0) - pts).T)
     u = np.concatenate([[0.0], np.cumsum(chord)[:-1]]) / chord.sum()

@@ -8,6 +8,7 @@ component along the diagonal s1 = s2 are removed; pieces end at the torus seams.
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -17,7 +18,8 @@ from numpy.typing import NDArray
 
 from graspcore.contour import Contour
 from graspcore.cspace import GridFields
-from graspcore.grasp import PairFields, fields_at
+from graspcore.grasp import PairFields, fields_at, frame_rows, frame_where, pair_fields
+from graspcore.roots import illinois
 
 FloatArray = NDArray[np.float64]
 FieldFn = Callable[[PairFields], FloatArray]
@@ -103,12 +105,15 @@ def _zero_set(grid: GridFields, fn: FieldFn) -> tuple[tuple[FloatArray, ...], fl
     zi_lo = np.where(on_col_line, z_pad[lo_idx, fixed_idx], z_pad[fixed_idx, lo_idx])
     zi_hi = np.where(on_col_line, z_pad[hi_idx, fixed_idx], z_pad[fixed_idx, hi_idx])
 
-    def field(u_move: FloatArray) -> FloatArray:
-        u1 = np.where(on_col_line, u_move, u_fixed)
-        u2 = np.where(on_col_line, u_fixed, u_move)
-        return fn(fields_at(contour, u1, u2))
+    fixed_frame = frame_rows(grid.frame, fixed_idx % n)
 
-    u_root = _illinois(field, u_lo, u_hi, zi_lo, zi_hi)
+    def field(u_move: FloatArray) -> FloatArray:
+        moved = contour.frame(u_move, with_s=False, with_dkappa=False)
+        f1 = frame_where(on_col_line, moved, fixed_frame)
+        f2 = frame_where(on_col_line, fixed_frame, moved)
+        return fn(pair_fields(f1, f2))
+
+    u_root = illinois(field, u_lo, u_hi, zi_lo, zi_hi)
     s_move = contour.s_of_u(u_root)
     # a root at the top of the bracket on the seam keeps its coordinate L, not 0
     s_move = np.where(u_root >= 1.0, contour.perimeter, s_move)
@@ -128,7 +133,7 @@ def _zero_set(grid: GridFields, fn: FieldFn) -> tuple[tuple[FloatArray, ...], fl
     keep &= gap > band
     points = np.stack([s1, s2], axis=1)
     out: list[FloatArray] = []
-    for a, b in zip(offsets[:-1], offsets[1:], strict=True):
+    for a, b in itertools.pairwise(offsets):
         out.extend(_split_kept(points[a:b], keep[a:b]))
     worst = float(residual[keep].max()) if np.any(keep) else 0.0
     return tuple(out), worst
@@ -146,47 +151,6 @@ def _split_kept(points: FloatArray, keep: NDArray[np.bool_]) -> list[FloatArray]
             run.flags.writeable = False
             runs.append(run)
     return runs
-
-
-def _illinois(
-    f: Callable[[FloatArray], FloatArray],
-    a: FloatArray,
-    b: FloatArray,
-    fa: FloatArray,
-    fb: FloatArray,
-    iterations: int = 40,
-    tol: float = 1e-15,
-    ftol: float = 1e-14,
-) -> FloatArray:
-    """Vectorised Illinois regula falsi on brackets ``[a, b]`` with ``fa * fb <= 0``.
-
-    ``f`` is evaluated on the whole array each iteration; converged entries stay put.
-    """
-    a, b, fa, fb = a.copy(), b.copy(), fa.copy(), fb.copy()
-    # a grid value exactly zero is already a root
-    # without a sign change (a node value on the level itself) the smaller end is the root
-    x = np.where(np.abs(fa) <= np.abs(fb), a, b)
-    active = (fa != 0) & (fb != 0) & (np.sign(fa) != np.sign(fb))
-    for _ in range(iterations):
-        if not np.any(active):
-            break
-        denom = fb - fa
-        c = np.where(denom != 0, b - fb * (b - a) / np.where(denom != 0, denom, 1.0), 0.5 * (a + b))
-        c = np.clip(c, np.minimum(a, b), np.maximum(a, b))
-        c = np.where(active, c, x)
-        fc = f(c)
-        x = c
-        keep_a = np.sign(fc) == np.sign(fb)
-        # the endpoint kept twice is down-weighted (Illinois); otherwise the old b becomes a
-        a_new = np.where(keep_a, a, b)
-        fa_new = np.where(keep_a, 0.5 * fa, fb)
-        upd = active
-        a = np.where(upd, a_new, a)
-        fa = np.where(upd, fa_new, fa)
-        b = np.where(upd, c, b)
-        fb = np.where(upd, fc, fb)
-        active &= (np.abs(fc) > ftol) & (np.abs(b - a) > tol)
-    return x
 
 
 def zero_set_residual(contour: Contour, name: str, points_s: FloatArray) -> FloatArray:

@@ -92,7 +92,9 @@ class PairFields:
         return np.stack([np.stack([j11, j12], -1), np.stack([j21, j22], -1)], -2)
 
 
-def pair_fields(f1: Frame, f2: Frame, i1: ArrayLike | slice = slice(None), i2: ArrayLike | slice = slice(None)) -> PairFields:
+def pair_fields(
+    f1: Frame, f2: Frame, i1: ArrayLike | slice = slice(None), i2: ArrayLike | slice = slice(None)
+) -> PairFields:
     """Grasp quantities for finger 1 at ``f1[i1]`` and finger 2 at ``f2[i2]``.
 
     ``i1`` and ``i2`` index the frames and broadcast against each other, so
@@ -126,7 +128,7 @@ def fields_at(contour: Contour, u1: ArrayLike, u2: ArrayLike) -> PairFields:
     """Grasp quantities at parameter pairs ``(u1, u2)`` (1-D arrays of equal length)."""
     a = np.atleast_1d(np.asarray(u1, dtype=np.float64))
     b = np.atleast_1d(np.asarray(u2, dtype=np.float64))
-    both = contour.frame(np.concatenate([a, b]), with_s=False)
+    both = contour.frame(np.concatenate([a, b]), with_s=False, with_dkappa=False)
     m = a.size
     return pair_fields(both, both, np.arange(m), np.arange(m, 2 * m))
 
@@ -173,8 +175,12 @@ class Grasp:
         return np.degrees(self.alpha)
 
     def swapped(self) -> Grasp:
-        """The same grasp with the finger labels exchanged (S is unchanged)."""
-        jac = self.jacobian[::-1, ::-1].copy()
+        """The same grasp with the finger labels exchanged.
+
+        S and det J are unchanged; the chord reverses, so ``α' = (-α2, -α1)`` and
+        ``J' = -J[::-1, ::-1]``.
+        """
+        jac = -self.jacobian[::-1, ::-1]
         return Grasp(
             u=self.u[::-1].copy(),
             s=self.s[::-1].copy(),
@@ -182,13 +188,42 @@ class Grasp:
             normals=self.normals[::-1].copy(),
             kappa=self.kappa[::-1].copy(),
             length=self.length,
-            alpha=self.alpha[::-1].copy(),
+            alpha=-self.alpha[::-1],
             friction=self.friction,
             feasible=self.feasible,
             jacobian=jac,
             det_j=float(np.linalg.det(jac)),
             centres=self.centres[::-1].copy(),
         )
+
+
+def frame_where(mask: NDArray[np.bool_], fa: Frame, fb: Frame) -> Frame:
+    """Row-wise choice between two frames of equal length: ``fa`` where ``mask``, else ``fb``."""
+    m1 = mask[:, None]
+    return Frame(
+        u=np.where(mask, fa.u, fb.u),
+        s=np.where(mask, fa.s, fb.s),
+        r=np.where(m1, fa.r, fb.r),
+        t=np.where(m1, fa.t, fb.t),
+        n=np.where(m1, fa.n, fb.n),
+        kappa=np.where(mask, fa.kappa, fb.kappa),
+        dkappa=np.where(mask, fa.dkappa, fb.dkappa),
+        speed=np.where(mask, fa.speed, fb.speed),
+    )
+
+
+def frame_rows(fr: Frame, idx: NDArray[np.intp]) -> Frame:
+    """Rows ``idx`` of a frame."""
+    return Frame(
+        u=fr.u[idx],
+        s=fr.s[idx],
+        r=fr.r[idx],
+        t=fr.t[idx],
+        n=fr.n[idx],
+        kappa=fr.kappa[idx],
+        dkappa=fr.dkappa[idx],
+        speed=fr.speed[idx],
+    )
 
 
 def evaluate_grasp(contour: Contour, u1: float, u2: float) -> Grasp:

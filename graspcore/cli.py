@@ -1,0 +1,81 @@
+"""``graspcore`` command line: analyse a contour file and print or write its seeds."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from collections.abc import Sequence
+
+from graspcore.analysis import Analysis, analyze
+from graspcore.errors import ContourError
+
+EXIT_BAD_INPUT = 2
+
+
+def _table(analysis: Analysis, mu: float) -> str:
+    c = analysis.contour
+    lines = [
+        f"contour: {c.n_control} control points, perimeter {c.perimeter:.6g} m, size {c.size:.6g} m",
+        f"regions at mu = {mu:g}: {analysis.cspace.count_regions(mu)} (distinct grasps)",
+        "",
+        f"{'rank':>4} {'type':>4} {'kind':>8} {'stability':>11} {'s1':>9} {'s2':>9} {'S':>9} "
+        f"{'alpha1':>8} {'alpha2':>8} {'det J':>10} {'hull':>4} {'safe1 mm':>9} {'safe2 mm':>9}",
+    ]
+    for sd in analysis.seeds:
+        g = sd.grasp
+        safe = sd.safe_range * 1e3
+        lines.append(
+            f"{sd.rank:>4} {sd.type:>4} {sd.kind:>8} {sd.stability or '-':>11} {g.s[0]:>9.5f} {g.s[1]:>9.5f} "
+            f"{g.friction:>9.5f} {g.alpha_deg[0]:>8.3f} {g.alpha_deg[1]:>8.3f} {g.det_j:>10.4g} "
+            f"{'yes' if sd.on_hull else 'no':>4} {safe[0]:>9.4f} {safe[1]:>9.4f}"
+        )
+    return "\n".join(lines)
+
+
+def _cmd_analyze(args: argparse.Namespace) -> int:
+    from graspcore.formats import load_contour
+
+    contour = load_contour(args.contour)
+    if not 8 <= args.grid <= 2048:
+        raise ContourError("--grid must be between 8 and 2048")
+    if not 0 < args.mu < 100:
+        raise ContourError("--mu must be a positive friction coefficient below 100")
+    analysis = analyze(contour, grid=args.grid, mu_static=args.mu)
+    print(_table(analysis, args.mu))
+    if args.json:
+        with open(args.json, "w", encoding="utf-8") as fh:
+            json.dump(analysis.to_dict(), fh, indent=2)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="graspcore", description="Grasp C-space analysis of planar contours.")
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("analyze", help="find and classify the seed grasps of a contour")
+    p.add_argument("contour", help="contour file: JSON, SVG, CSV or .npy")
+    p.add_argument("--grid", type=int, default=256, help="C-space grid per side (default 256)")
+    p.add_argument("--mu", type=float, default=0.05, help="friction for the static safe ranges (default 0.05)")
+    p.add_argument("--json", metavar="OUT", help="write the analysis as JSON")
+    p.set_defaults(func=_cmd_analyze)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; bad input gives exit status 2 and one line on stderr."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except ContourError as exc:
+        print(f"graspcore: {exc}", file=sys.stderr)
+    except OSError as exc:
+        print(f"graspcore: cannot read or write a file: {exc.strerror or exc}", file=sys.stderr)
+    except Exception as exc:  # a bug must still not show a traceback to the user
+        print(f"graspcore: internal error ({type(exc).__name__}: {exc})", file=sys.stderr)
+        return 1
+    return EXIT_BAD_INPUT
+
+
+if __name__ == "__main__":
+    sys.exit(main())
