@@ -12,6 +12,8 @@ from graspcore.jaws import JawProfile, jaw_profile
 from graspcore.seeds import Seed, find_seeds
 
 DEFAULT_GRID = 256
+# Seed candidates come from a grid at least this fine, whatever the display grid.
+SEED_GRID_MIN = 128
 MU_STATIC = 0.05
 
 
@@ -75,7 +77,8 @@ def analyze(
     t1 = time.perf_counter()
     curves = curve_sets(fields)
     t2 = time.perf_counter()
-    seeds = find_seeds(fields, mu_static=mu_static)
+    seed_fields = fields if grid >= SEED_GRID_MIN else grid_fields(contour, SEED_GRID_MIN)
+    seeds = find_seeds(seed_fields, mu_static=mu_static)
     t3 = time.perf_counter()
     jaw = jaw_profile(contour, jaw_samples)
     t4 = time.perf_counter()

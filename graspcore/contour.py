@@ -15,6 +15,8 @@ from functools import cached_property
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy import sparse
+from scipy.sparse import linalg as splinalg
 
 from graspcore.errors import ContourError
 
@@ -115,7 +117,7 @@ class Contour:
             raise ContourError(f"degree must be between 3 and {_MAX_DEGREE} (C² curvature is needed), got {k}")
         try:
             pts = np.array(points, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
+        except (TypeError, ValueError, OverflowError) as exc:
             raise ContourError("control points must be an (n, 2) array of numbers") from exc
         if pts.ndim != 2 or pts.shape[1] != 2:
             raise ContourError(f"control points must be an (n, 2) array, got shape {pts.shape}")
@@ -125,7 +127,7 @@ class Contour:
         if not np.all(np.isfinite(pts)):
             bad = int(np.argwhere(~np.isfinite(pts))[0, 0])
             raise ContourError(f"control point {bad} is not a finite number (NaN or infinity)")
-        size = float(np.hypot(*(pts.max(axis=0) - pts.min(axis=0))))
+        size = _extent(pts)
         if not 1e-9 < size < 1e9:
             raise ContourError(f"contour size {size:.3g} m is outside the supported range 1e-9 .. 1e9 m")
         gaps = np.hypot(*(np.roll(pts, -1, axis=0) - pts).T)
@@ -351,6 +353,27 @@ class Contour:
             hi = np.where(left, hi, mid)
         return np.sort(np.mod(0.5 * (lo + hi), 1.0))
 
+    @cached_property
+    def _hull_normals(self) -> tuple[FloatArray, FloatArray, float]:
+        """Hull vertices of 8-per-segment samples: (u, unwrapped normal angle, sample spacing).
+
+        Around the hull of a smooth curve the normal angle increases monotonically by 2π
+        (constant along bitangent bridges), so the support point of any direction lies next to
+        the hull vertex whose normal angle brackets it.
+        """
+        from scipy.spatial import ConvexHull
+
+        step = _DENSE // 8
+        u = np.asarray(self.dense_u[::step])
+        verts = ConvexHull(np.asarray(self.dense_points[::step])).vertices  # CCW in 2-D
+        uh = u[verts]
+        nrm = self.frame(uh, with_s=False, with_dkappa=False).n
+        ang = np.unwrap(np.arctan2(nrm[:, 1], nrm[:, 0]))
+        first = int(np.argmin(ang))
+        uh, ang = np.roll(uh, -first), np.roll(ang, -first)
+        ang = np.maximum.accumulate(np.unwrap(ang))
+        return uh, ang, 1.0 / u.size
+
     def support(self, directions: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """Exact support function ``h(e) = max_u e . r(u)`` and its maximiser.
 
@@ -363,39 +386,29 @@ class Contour:
         h : (m,) support values; u : (m,) a parameter where the maximum is attained.
         """
         e = np.atleast_2d(np.asarray(directions, dtype=np.float64))
-        # 8 samples per segment bracket every maximum; Newton does the rest
-        coarse_u = self.dense_u[:: _DENSE // 8]
-        proj = e @ self.dense_points[:: _DENSE // 8].T  # (m, M)
-        m_count = proj.shape[1]
-        # every sampled local maximum within reach of the best is refined: near-ties matter
-        is_peak = (proj >= np.roll(proj, 1, axis=1)) & (proj >= np.roll(proj, -1, axis=1))
-        tol = (proj.max(axis=1, keepdims=True) - proj.min(axis=1, keepdims=True)) * 1e-2
-        cand = is_peak & (proj >= proj.max(axis=1, keepdims=True) - tol)
-        rows, cols = np.nonzero(cand)
-        u = coarse_u[cols].copy()
-        ee = e[rows]
-        lo = u - 1.0 / m_count
-        hi = u + 1.0 / m_count
+        uh, ang, du = self._hull_normals
+        phi = np.arctan2(e[:, 1], e[:, 0])
+        phi = ang[0] + np.remainder(phi - ang[0], 2 * np.pi)
+        k = np.clip(np.searchsorted(ang, phi, side="right") - 1, 0, uh.size - 1)
+        starts = np.concatenate([uh[k], uh[(k + 1) % uh.size]])
+        ee = np.concatenate([e, e])
+        u = starts.copy()
+        # Newton on e·r'(u) = 0 (a maximum: e·r'' < 0), kept within a sample of its start
         for _ in range(30):
             _, r1, r2 = self.derivatives(u, order=2)
             g = np.einsum("ij,ij->i", ee, r1)
             dg = np.einsum("ij,ij->i", ee, r2)
-            step = np.where(dg < 0, -g / np.where(dg < 0, dg, -1.0), 0.0)
-            u_new = np.clip(u + step, lo, hi)
-            if np.max(np.abs(u_new - u), initial=0.0) < 1e-15:
-                u = u_new
-                break
+            step = np.where(dg < 0, -g / np.where(dg < 0, dg, -1.0), np.sign(g) * du)
+            u_new = np.clip(u + step, starts - du, starts + du)
+            moved = np.max(np.abs(u_new - u), initial=0.0)
             u = u_new
-        vals = np.einsum("ij,ij->i", ee, self.point(u))
-        best_val = np.full(e.shape[0], -np.inf)
-        best_u = np.zeros(e.shape[0])
-        order = np.lexsort((vals, rows))
-        # last entry per row in lexsort order is its maximum
-        last = np.r_[rows[order][1:] != rows[order][:-1], True]
-        sel = order[last]
-        best_val[rows[sel]] = vals[sel]
-        best_u[rows[sel]] = np.mod(u[sel], 1.0)
-        return best_val, best_u
+            if moved < 1e-15:
+                break
+        vals = np.einsum("ij,ij->i", ee, self.point(u)).reshape(2, -1)
+        pick = np.argmax(vals, axis=0)
+        m = e.shape[0]
+        best_u = u.reshape(2, m)[pick, np.arange(m)]
+        return vals[pick, np.arange(m)], np.mod(best_u, 1.0)
 
     def on_hull(self, u: ArrayLike, rtol: float = 1e-9) -> NDArray[np.bool_]:
         """Whether ``r(u)`` lies on the convex hull (its tangent line supports the curve)."""
@@ -531,7 +544,7 @@ def fit_points(
     """
     try:
         pts = np.array(points, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, OverflowError) as exc:
         raise ContourError("points must be an (m, 2) array of numbers") from exc
     if pts.ndim != 2 or pts.shape[1] != 2:
         raise ContourError(f"points must be an (m, 2) array, got shape {pts.shape}")
@@ -543,9 +556,11 @@ def fit_points(
     m = pts.shape[0]
     if m < degree + 2:
         raise ContourError(f"an outline needs at least {degree + 2} points, got {m}")
-    size = float(np.hypot(*(pts.max(axis=0) - pts.min(axis=0))))
+    size = _extent(pts)
     if not size > 0:
         raise ContourError("all points coincide")
+    if not size < 1e9:
+        raise ContourError(f"outline size {size:.3g} m is outside the supported range (below 1e9 m)")
     gaps = np.hypot(*(np.roll(pts, -1, axis=0) - pts).T)
     if np.any(gaps <= 1e-12 * size):
         i = int(np.argmax(gaps <= 1e-12 * size))
@@ -569,6 +584,7 @@ def fit_points(
         return _in_input_order(_fit_fixed(pts, int(n_control), degree, smoothing, size), order, clockwise)
     best: FitResult | None = None
     last_rms = math.inf
+    stalled = 0
     for count in _CANDIDATE_COUNTS:
         if count > max(m // 2, degree + 1):
             break
@@ -579,9 +595,11 @@ def fit_points(
         if res.max_error <= tol * size:
             best = res
             break
-        if best is not None and res.rms > 0.8 * last_rms:
-            break  # noise floor reached: more control points only fit the noise
-        best, last_rms = res, res.rms
+        stalled = stalled + 1 if res.rms > 0.9 * last_rms else 0
+        if stalled >= 2:
+            break  # noise floor: twice in a row more control points hardly helped
+        if res.rms < last_rms:
+            best, last_rms = res, res.rms
     if best is None:
         raise ContourError("could not fit a simple closed spline to these points")
     return _in_input_order(_fit_fixed(pts, best.contour.n_control, degree, smoothing, size), order, clockwise)
@@ -607,28 +625,41 @@ def _basis_rows(u: FloatArray, n: int, k: int) -> tuple[NDArray[np.intp], FloatA
     return cols, w
 
 
+def _extent(pts: FloatArray) -> float:
+    """Bounding-box diagonal of finite points, without overflow warnings (inf if huge)."""
+    with np.errstate(over="ignore", invalid="ignore"):
+        span = pts.max(axis=0) - pts.min(axis=0)
+        size = float(np.hypot(span[0], span[1]))
+    return size if np.isfinite(size) else math.inf
+
+
+def _periodic_second_difference(n: int) -> sparse.csr_matrix:
+    rng = np.arange(n)
+    rows = np.concatenate([rng, rng, rng])
+    cols = np.concatenate([(rng - 1) % n, rng, (rng + 1) % n])
+    vals = np.concatenate([np.ones(n), -2.0 * np.ones(n), np.ones(n)])
+    return sparse.csr_matrix((vals, (rows, cols)), shape=(n, n))
+
+
 def _fit_fixed(pts: FloatArray, n: int, k: int, smoothing: float, size: float, iterations: int = 6) -> FitResult:
+    """Least squares with ``n`` control points, alternating with parameter correction."""
     m = pts.shape[0]
     chord = np.hypot(*(np.roll(pts, -1, axis=0) - pts).T)
     u = np.concatenate([[0.0], np.cumsum(chord)[:-1]]) / chord.sum()
-    # orient first so that the fitted polygon and the parameters agree
-    rng = np.arange(n)
-    d2 = np.zeros((n, n))
-    d2[rng, (rng - 1) % n] += 1.0
-    d2[rng, rng] -= 2.0
-    d2[rng, (rng + 1) % n] += 1.0
-    penalty = smoothing * (m / n) * (d2.T @ d2)
+    d2 = _periodic_second_difference(n)
+    # the normal equations are a periodic band: sparse LU keeps them O(n)
+    regular = smoothing * (m / n) * (d2.T @ d2) + sparse.identity(n) * 1e-14 * (m * (k + 1) / n)
     ctrl = np.zeros((n, 2))
     for it in range(iterations + 1):
         cols, w = _basis_rows(u, n, k)
-        ata = np.zeros((n, n))
-        np.add.at(ata, (cols[:, :, None], cols[:, None, :]), w[:, :, None] * w[:, None, :])
-        atb = np.zeros((n, 2))
-        np.add.at(atb, cols, w[:, :, None] * pts[:, None, :])
+        a_mat = sparse.csr_matrix((w.ravel(), (np.repeat(np.arange(m), k + 1), cols.ravel())), shape=(m, n))
+        normal = (a_mat.T @ a_mat + regular).tocsc()
         try:
-            ctrl = np.linalg.solve(ata + penalty + 1e-14 * np.trace(ata) / n * np.eye(n), atb)
-        except np.linalg.LinAlgError as exc:
+            ctrl = splinalg.splu(normal).solve(np.asarray(a_mat.T @ pts))
+        except RuntimeError as exc:
             raise ContourError("the points do not determine a spline with this many control points") from exc
+        if not np.all(np.isfinite(ctrl)):
+            raise ContourError("the points do not determine a spline with this many control points")
         if it == iterations:
             break
         u = _project(ctrl, k, pts, u)

@@ -35,8 +35,9 @@ _RIDGE: dict[str, Callable[[PairFields], FloatArray]] = {
     "2s": lambda pf: pf.symmetry,
     "2a": lambda pf: pf.anti_symmetry,
 }
-# Candidates and seeds closer than this many grid cells to s1 = s2 are dropped, as in curves.
-_DIAGONAL_BAND_CELLS = 1.5
+# Points with |s1 - s2| below this fraction of the perimeter are not reported: every field
+# vanishes on the diagonal s1 = s2 (the fingers coincide) and grasps there need S -> inf.
+DIAGONAL_BAND = 0.01
 
 
 @dataclass(frozen=True, eq=False)
@@ -113,15 +114,22 @@ def find_seeds(grid: GridFields, mu_static: float = 0.05) -> tuple[Seed, ...]:
     """All type 1 seeds and classified type 2s/2a points, ranked most stable first."""
     contour = grid.contour
     found: list[tuple[str, float, float, float]] = []
+    band = DIAGONAL_BAND * contour.perimeter
     for typ, system in _SYSTEMS.items():
         u1, u2 = _candidates(grid, system)
         if u1.size == 0:
             continue
-        u1, u2, res = _newton(contour, system, u1, u2, max_step=2.0 / grid.n)
+        step = 2.0 / grid.n
+        u1, u2, res = _newton(contour, system, u1, u2, max_step=step)
+        # a root next to a fold has its partner along the Jacobian's null direction, often in
+        # the same cell: start again from there so that close min/saddle pairs both appear
+        p1, p2 = _fold_partner_starts(contour, system, u1[res < RESIDUAL_TOL], u2[res < RESIDUAL_TOL], step)
+        if p1.size:
+            q1, q2, qres = _newton(contour, system, p1, p2, max_step=step)
+            u1, u2, res = np.concatenate([u1, q1]), np.concatenate([u2, q2]), np.concatenate([res, qres])
         ok = res < RESIDUAL_TOL
         pf = fields_at(contour, u1, u2)
         ok &= pf.feasible
-        band = _DIAGONAL_BAND_CELLS / grid.n * contour.perimeter
         s = contour.s_of_u(np.concatenate([u1, u2])).reshape(2, -1)
         gap = np.abs(s[0] - s[1])
         ok &= np.minimum(gap, contour.perimeter - gap) > band
@@ -286,13 +294,67 @@ def _candidates(grid: GridFields, system: PairFn) -> tuple[FloatArray, FloatArra
     idx = np.arange(n)
     # only one triangle: S is symmetric, the mirrored cells give the same pairs swapped
     ahead = (idx[None, :] - idx[:, None]) % n
-    cells &= (ahead < n // 2 + 2) & (ahead > _DIAGONAL_BAND_CELLS + 1)
+    cells &= (ahead < n // 2 + 2) & (ahead > DIAGONAL_BAND * n)
     i, j = np.nonzero(cells)
     ds = grid.contour.perimeter / n
     s1 = (i + x[i, j]) * ds
     s2 = (j + y[i, j]) * ds
     u = grid.contour.u_of_s(np.concatenate([s1, s2]))
     return u[: i.size], u[i.size :]
+
+
+def _fold_partner_starts(
+    contour: Contour, system: PairFn, u1: FloatArray, u2: FloatArray, step: float
+) -> tuple[FloatArray, FloatArray]:
+    """Extra Newton starts near each root where a second, close root may hide.
+
+    Along the Jacobian's null direction (fold partners) and across nearby knot lines.
+    """
+    if u1.size == 0:
+        return u1, u2
+    h = 1e-7
+    uu1 = np.concatenate([u1 + h, u1 - h, u1, u1])
+    uu2 = np.concatenate([u2, u2, u2 + h, u2 - h])
+    f1, f2 = system(fields_at(contour, uu1, uu2))
+    m = u1.size
+    f1, f2 = f1.reshape(4, m), f2.reshape(4, m)
+    jac = np.empty((m, 2, 2))
+    jac[:, 0, 0] = (f1[0] - f1[1]) / (2 * h)
+    jac[:, 0, 1] = (f1[2] - f1[3]) / (2 * h)
+    jac[:, 1, 0] = (f2[0] - f2[1]) / (2 * h)
+    jac[:, 1, 1] = (f2[2] - f2[3]) / (2 * h)
+    left, sing, vt = np.linalg.svd(jac)
+    null = vt[:, 1, :]  # right singular vector of the smaller singular value
+    # fold model along v: F(x + t v) ≈ t σ w + t²/2 F_vv (w the left singular vector), so
+    # the partner root sits near t* = -2σ / (w · F_vv)
+    hv = 1e-4
+    vv1 = np.concatenate([u1 + hv * null[:, 0], u1 - hv * null[:, 0]])
+    vv2 = np.concatenate([u2 + hv * null[:, 1], u2 - hv * null[:, 1]])
+    g1, g2 = system(fields_at(contour, vv1, vv2))
+    c1, c2 = system(fields_at(contour, u1, u2))
+    fvv = np.stack([g1[:m] + g1[m:] - 2 * c1, g2[:m] + g2[m:] - 2 * c2], axis=1) / hv**2
+    curv = np.einsum("ij,ij->i", left[:, :, 1], fvv)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        t_star = np.where(np.abs(curv) > 0, -2.0 * sing[:, 1] / curv, np.inf)
+    t_star = np.where(np.abs(t_star) < 4 * step, t_star, 0.0)
+    offsets = np.concatenate([np.array([-2.0, -1.0, 1.0, 2.0]) * step, np.zeros(3)])
+    multiples = np.array([0, 0, 0, 0, 0.6, 1.0, 1.5])
+    t = offsets[:, None] + multiples[:, None] * t_star[None, :]  # (7, m)
+    keep = (t != 0).ravel()
+    p1 = (u1[None, :] + t * null[None, :, 0]).ravel()[keep]
+    p2 = (u2[None, :] + t * null[None, :, 1]).ravel()[keep]
+    # dκ/ds jumps at the knots, so the critical set has corners on the knot lines u_i = j/n
+    # and may cross a ridge on both sides of one: mirror each root across nearby knot lines
+    n_ctrl = contour.n_control
+    k1 = np.round(u1 * n_ctrl) / n_ctrl
+    k2 = np.round(u2 * n_ctrl) / n_ctrl
+    near1 = np.abs(u1 - k1) < 2 * step
+    near2 = np.abs(u2 - k2) < 2 * step
+    m1 = np.where(near1, 2 * k1 - u1, u1)
+    m2 = np.where(near2, 2 * k2 - u2, u2)
+    p1 = np.concatenate([p1, m1[near1], u1[near2], m1[near1 & near2]])
+    p2 = np.concatenate([p2, u2[near1], m2[near2], m2[near1 & near2]])
+    return p1, p2
 
 
 def _newton(

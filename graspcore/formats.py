@@ -1,0 +1,723 @@
+"""Reading and writing contour files: JSON, SVG, CSV/plain text and NPY.
+
+Reading (:func:`parse_contour`, :func:`load_contour`) decides the format from the *content*
+(see :func:`sniff_format`); a file name is only a hint. Every failure is reported as one
+:class:`~graspcore.errors.ContourError` with a one-line message; no input is ever evaluated
+(no ``eval``, no pickles) and no file is opened because of a name found inside the data.
+
+Accepted inputs
+---------------
+JSON
+    ``{"kind": "bspline", "degree": 3, "control_points": [[x, y], ...]}`` (the canonical form of
+    ``shared/MATH.md``, used as is), ``{"kind": "points", "points": [[x, y], ...]}`` or a bare
+    list ``[[x, y], ...]`` (a sampled outline, fitted with :func:`~graspcore.contour.fit_points`).
+    An optional ``"units"`` key (``"m"``, the default, ``"mm"`` or ``"cm"``) scales to metres.
+    Other keys are refused, so that a misspelt ``"units"`` cannot be ignored silently.
+SVG
+    The first ``<path>`` with a closed subpath (or, if there is none, the first closed polygon,
+    rect, circle or ellipse), transforms applied; see :func:`parse_svg_contour` for the units.
+CSV / text
+    Rows of two numbers in metres separated by commas, semicolons, tabs or spaces; one header
+    line of non-numbers, blank lines and ``#`` comment lines are skipped.
+NPY
+    A ``numpy.save`` file holding a numeric array of shape ``(m, 2)`` in metres (an outline).
+
+Writing: :func:`contour_to_json` (canonical form, exact round trip), :func:`contour_to_svg`
+(exact cubic Béziers for degree 3) and :func:`points_to_csv`.
+"""
+
+from __future__ import annotations
+
+import codecs
+import io
+import json
+import math
+import os
+import re
+import xml.etree.ElementTree as ET
+from collections.abc import Sequence
+from typing import Literal
+
+import numpy as np
+import svgelements as se
+from numpy.typing import ArrayLike, NDArray
+
+from graspcore.contour import Contour, fit_points
+from graspcore.errors import ContourError
+
+__all__ = [
+    "MAX_POINTS",
+    "MAX_UPLOAD_BYTES",
+    "SVG_SAMPLES",
+    "contour_to_json",
+    "contour_to_svg",
+    "load_contour",
+    "parse_contour",
+    "parse_svg_contour",
+    "points_to_csv",
+    "sniff_format",
+]
+
+FloatArray = NDArray[np.float64]
+Format = Literal["npy", "json", "svg", "text"]
+
+MAX_UPLOAD_BYTES = 20 * 1024 * 1024
+"""Largest accepted input, in bytes."""
+MAX_POINTS = 200_000
+"""Largest accepted number of points (rows, control points or SVG path segments)."""
+SVG_SAMPLES = 2000
+"""Approximate number of arc-length samples taken along an SVG outline before fitting."""
+
+_MAX_COORD = 1e9  # metres; the same bound as Contour's size check
+_UNITS = {"m": 1.0, "cm": 1e-2, "mm": 1e-3}
+# absolute CSS units in millimetres (px and unitless lengths are *not* physical here)
+_SVG_UNITS_MM = {"mm": 1.0, "cm": 10.0, "q": 0.25, "in": 25.4, "pt": 25.4 / 72.0, "pc": 25.4 / 6.0}
+_LABELS = {"npy": "NPY", "json": "JSON", "svg": "SVG", "text": "CSV"}
+_NUMBER = re.compile(r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?")
+_SEPARATORS = re.compile(r"[,;\s]+")
+_LENGTH = re.compile(r"\s*([+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?)\s*([a-zA-Z%]*)\s*")
+
+
+# ===================================================================== reading
+def sniff_format(data: bytes, filename: str | None = None) -> Format:
+    """Decide the format of ``data`` from its content.
+
+    Parameters
+    ----------
+    data
+        The file content.
+    filename
+        Optional original name. Its extension is only a tie-break hint: it is used to explain
+        a failure (e.g. a ``.npy`` name on something that is not NPY), never to override the
+        content.
+
+    Returns
+    -------
+    ``"npy"`` (magic ``b"\\x93NUMPY"``), ``"json"`` (first non-space character ``{`` or ``[``),
+    ``"svg"`` (``<``) or ``"text"`` (anything else: CSV or whitespace-separated numbers).
+
+    Raises
+    ------
+    ContourError
+        If the data is empty, compressed, an archive, or not text in a known encoding.
+    """
+    return _sniff(data, filename)[0]
+
+
+def parse_contour(data: bytes, filename: str | None = None, *, n_control: int | None = None) -> Contour:
+    """Build a contour from the bytes of a JSON, SVG, CSV/text or NPY file.
+
+    Parameters
+    ----------
+    data
+        File content, at most :data:`MAX_UPLOAD_BYTES` bytes. The format is sniffed from the
+        content (:func:`sniff_format`); ``filename`` is only a hint for error messages.
+    filename
+        Optional original file name (never opened).
+    n_control
+        Number of control points for fitted outlines (points, CSV, NPY, SVG); by default
+        :func:`~graspcore.contour.fit_points` chooses. Ignored for a JSON ``"bspline"``, which
+        is used exactly, and for an SVG that is already an exact uniform cubic B-spline with
+        a different number of segments it forces a refit.
+
+    Returns
+    -------
+    Contour
+        A valid counter-clockwise contour in metres; ``input_was_clockwise`` tells whether the
+        input had to be reversed.
+
+    Raises
+    ------
+    ContourError
+        For any unreadable or unusable input. Errors from contour validation (self-crossings,
+        cusps, ...) are passed on unchanged; others are prefixed with the format name.
+    """
+    if not isinstance(data, (bytes, bytearray, memoryview)):
+        raise ContourError(f"contour data must be bytes, got {type(data).__name__}")
+    raw = bytes(data)
+    if len(raw) > MAX_UPLOAD_BYTES:
+        raise ContourError(f"file is too large ({len(raw)} bytes; the limit is {MAX_UPLOAD_BYTES} bytes)")
+    if n_control is not None and (isinstance(n_control, bool) or not isinstance(n_control, (int, np.integer))):
+        raise ContourError("n_control must be a whole number")
+    ncp = None if n_control is None else int(n_control)
+    fmt, text = _sniff(raw, filename)
+    label = _LABELS[fmt]
+    try:
+        if fmt == "npy":
+            return _parse_npy(raw, ncp)
+        if fmt == "json":
+            return _parse_json(text, ncp)
+        if fmt == "svg":
+            return parse_svg_contour(raw, n_control=ncp)
+        return _parse_text(text, ncp, _extension(filename))
+    except ContourError:
+        raise
+    except RecursionError as exc:
+        raise ContourError(f"{label}: the data is nested too deeply") from exc
+    except MemoryError as exc:
+        raise ContourError(f"{label}: the data is too large to process") from exc
+    except Exception as exc:
+        raise ContourError(f"{label}: could not read the data ({_one_line(exc)})") from exc
+
+
+def load_contour(path: str | os.PathLike[str], *, n_control: int | None = None) -> Contour:
+    """Read a contour file; see :func:`parse_contour`.
+
+    Parameters
+    ----------
+    path
+        File to read. Its size is checked against :data:`MAX_UPLOAD_BYTES` before reading.
+    n_control
+        Passed to :func:`parse_contour`.
+
+    Raises
+    ------
+    ContourError
+        If the file cannot be read, is too large, or does not describe a valid contour.
+    """
+    name = os.fspath(path)
+    try:
+        size = os.stat(name).st_size
+        if size > MAX_UPLOAD_BYTES:
+            raise ContourError(f"file is too large ({size} bytes; the limit is {MAX_UPLOAD_BYTES} bytes)")
+        with open(name, "rb") as fh:
+            data = fh.read(MAX_UPLOAD_BYTES + 1)
+    except OSError as exc:
+        raise ContourError(f"cannot read {name}: {exc.strerror or _one_line(exc)}") from exc
+    return parse_contour(data, os.path.basename(name), n_control=n_control)
+
+
+def _sniff(data: bytes, filename: str | None) -> tuple[Format, str]:
+    ext = _extension(filename)
+    if data.startswith(b"\x93NUMPY"):
+        return "npy", ""
+    if data.startswith(b"\x1f\x8b"):
+        raise ContourError("compressed (gzip / .svgz) files are not supported: decompress first")
+    if data.startswith(b"PK\x03\x04"):
+        raise ContourError("zip archives (.npz) are not supported: save one (m, 2) array with numpy.save")
+    try:
+        if data.startswith((codecs.BOM_UTF16_LE, codecs.BOM_UTF16_BE)):
+            text = data.decode("utf-16")
+        else:
+            text = data.decode("utf-8-sig")
+    except UnicodeDecodeError as exc:
+        if ext == ".npy":
+            raise ContourError("NPY: the file does not start with the NPY magic bytes") from exc
+        raise ContourError(f"the file is neither NPY nor UTF-8 text (undecodable byte at offset {exc.start})") from exc
+    head = text.lstrip()
+    if not head:
+        raise ContourError("the file is empty")
+    if head[0] in "{[":
+        return "json", text
+    if head[0] == "<":
+        return "svg", text
+    return "text", text
+
+
+def _extension(filename: str | None) -> str:
+    if not filename:
+        return ""
+    return os.path.splitext(str(filename))[1].lower()
+
+
+def _one_line(exc: BaseException) -> str:
+    msg = " ".join(str(exc).split()) or type(exc).__name__
+    return msg if len(msg) <= 200 else msg[:197] + "..."
+
+
+def _check_points(pts: FloatArray, label: str) -> FloatArray:
+    """Common checks on a sampled outline or control polygon in metres, shape (m, 2)."""
+    if pts.shape[0] > MAX_POINTS:
+        raise ContourError(f"{label}: too many points ({pts.shape[0]}; the limit is {MAX_POINTS})")
+    if not np.all(np.isfinite(pts)):
+        bad = int(np.argwhere(~np.isfinite(pts))[0, 0])
+        raise ContourError(f"{label}: point {bad} is not a finite number (NaN or infinity)")
+    if pts.size and float(np.max(np.abs(pts))) > _MAX_COORD:
+        bad = int(np.argmax(np.max(np.abs(pts), axis=1)))
+        raise ContourError(f"{label}: point {bad} is too far from the origin (more than {_MAX_COORD:.0e} m)")
+    return pts
+
+
+def _fit(pts: FloatArray, n_control: int | None, label: str) -> Contour:
+    """Fit a sampled outline (metres); a self-crossing outline is refused before fitting."""
+    _check_points(pts, label)
+    where = _polygon_crossing(pts)
+    if where is not None:
+        raise ContourError(f"{label}: the outline crosses itself near ({where[0]:.6g}, {where[1]:.6g})", where=where)
+    return fit_points(pts, n_control=n_control).contour
+
+
+_EXACT_COUNTS = (8, 16, 32, 64, 128, 256, 512)
+
+
+def _fit_geometry(pts: FloatArray, n_control: int | None, label: str, tol: float = 1e-4) -> Contour:
+    """Fit noise-free samples of an exact outline (SVG geometry).
+
+    :func:`~graspcore.contour.fit_points` stops adding control points once the residual stops
+    falling quickly (its guard against fitting noise). Exact geometry has no noise, so here the
+    smallest count in 8, 16, 32, ... 512 whose largest residual is below ``tol`` times the size
+    is used, or the count with the smallest residual if none is (shapes with sharp corners).
+    """
+    if n_control is not None:
+        return _fit(pts, n_control, label)
+    _check_points(pts, label)
+    where = _polygon_crossing(pts)
+    if where is not None:
+        raise ContourError(f"{label}: the outline crosses itself near ({where[0]:.6g}, {where[1]:.6g})", where=where)
+    size = float(np.hypot(*(pts.max(axis=0) - pts.min(axis=0))))
+    best: tuple[float, Contour] | None = None
+    first_error: ContourError | None = None
+    for count in _EXACT_COUNTS:
+        if count > max(pts.shape[0] // 2, 4):
+            break
+        try:
+            res = fit_points(pts, n_control=count)
+        except ContourError as exc:
+            first_error = first_error or exc
+            continue
+        if res.max_error <= tol * size:
+            return res.contour
+        if best is None or res.max_error < best[0]:
+            best = (res.max_error, res.contour)
+    if best is not None:
+        return best[1]
+    if first_error is not None:
+        raise first_error
+    return fit_points(pts).contour
+
+
+def _polygon_crossing(pts: FloatArray) -> tuple[float, float] | None:
+    """A self-intersection of the closed polygon ``pts`` (m, 2), or None if it is simple."""
+    import shapely
+
+    if pts.shape[0] < 3:
+        return None
+    if not shapely.is_simple(shapely.LinearRing(pts)):
+        reason = shapely.is_valid_reason(shapely.Polygon(pts))
+        found = re.search(r"\[\s*(\S+)\s+(\S+)\s*\]", reason)
+        if found:
+            try:
+                return float(found.group(1)), float(found.group(2))
+            except ValueError:
+                pass
+        return float(pts[0, 0]), float(pts[0, 1])
+    return None
+
+
+# --------------------------------------------------------------------- JSON
+def _reject_constant(name: str) -> float:
+    raise ContourError(f"JSON: {name} is not allowed (coordinates must be finite numbers)")
+
+
+def _parse_json(text: str, n_control: int | None) -> Contour:
+    try:
+        obj = json.loads(text, parse_constant=_reject_constant)
+    except json.JSONDecodeError as exc:
+        raise ContourError(f"JSON: {exc.msg} at line {exc.lineno}, column {exc.colno}") from exc
+    if isinstance(obj, list):
+        return _fit(_pairs(obj, "the top-level array"), n_control, "JSON")
+    if not isinstance(obj, dict):
+        raise ContourError('JSON: expected an object with a "kind" key or a list of [x, y] pairs')
+    kind = obj.get("kind")
+    if kind is None:
+        raise ContourError('JSON: missing "kind" (expected "bspline" or "points")')
+    if kind == "bspline":
+        allowed, key = {"kind", "degree", "control_points", "units"}, "control_points"
+    elif kind == "points":
+        allowed, key = {"kind", "points", "units"}, "points"
+    else:
+        raise ContourError(f'JSON: "kind" must be "bspline" or "points", got {_short(kind)}')
+    unknown = sorted(str(k) for k in obj if k not in allowed)
+    if unknown:
+        raise ContourError(
+            f'JSON: unknown key "{unknown[0]}" for kind "{kind}" (allowed: {", ".join(sorted(allowed))})'
+        )
+    if key not in obj:
+        raise ContourError(f'JSON: missing "{key}" for kind "{kind}"')
+    units = obj.get("units", "m")
+    if not isinstance(units, str) or units not in _UNITS:
+        raise ContourError(f'JSON: "units" must be one of "m", "mm", "cm", got {_short(units)}')
+    pts = _pairs(obj[key], f'"{key}"') * _UNITS[units]
+    if kind == "points":
+        return _fit(pts, n_control, "JSON")
+    degree = obj.get("degree", 3)
+    if isinstance(degree, bool) or not isinstance(degree, int):
+        raise ContourError(f'JSON: "degree" must be a whole number, got {_short(degree)}')
+    _check_points(pts, "JSON")
+    return Contour.from_control_points(pts, degree)
+
+
+def _short(value: object) -> str:
+    text = json.dumps(value) if isinstance(value, (str, int, float, bool, type(None))) else type(value).__name__
+    return text if len(text) <= 40 else text[:37] + "..."
+
+
+def _pairs(value: object, what: str) -> FloatArray:
+    """Strictly convert a JSON value to an (m, 2) float array of [x, y] pairs."""
+    head = f"JSON: {what} must be a list of [x, y] pairs"
+    if not isinstance(value, list):
+        raise ContourError(f"{head}, got {_short(value)}")
+    if len(value) > MAX_POINTS:
+        raise ContourError(f"JSON: {what} has too many points ({len(value)}; the limit is {MAX_POINTS})")
+    out = np.empty((len(value), 2))
+    for i, item in enumerate(value):
+        if not isinstance(item, list) or len(item) != 2:
+            desc = f"a list of {len(item)} values" if isinstance(item, list) else _short(item)
+            raise ContourError(f"{head}; item {i} is {desc}, not a pair")
+        for c, v in enumerate(item):
+            if isinstance(v, bool) or not isinstance(v, (int, float)):
+                raise ContourError(f"{head}; item {i} holds {_short(v)}, not a number")
+            try:
+                f = float(v)
+            except OverflowError:
+                f = math.inf
+            if not math.isfinite(f):
+                raise ContourError(f"JSON: {what}: item {i} is not a finite number (NaN, infinity or too large)")
+            out[i, c] = f
+    return out
+
+
+# --------------------------------------------------------------------- CSV / text
+def _parse_text(text: str, n_control: int | None, ext: str) -> Contour:
+    hint = ""
+    if ext in (".json", ".svg", ".npy"):
+        hint = f" (the file is named {ext} but its content does not look like {_LABELS[ext[1:]]})"
+    rows: list[tuple[float, float]] = []
+    header_seen = False
+    for lineno, line in enumerate(text.splitlines(), start=1):
+        stripped = line.strip()
+        if not stripped or stripped.startswith("#"):
+            continue
+        fields = [f for f in _SEPARATORS.split(stripped) if f]
+        numeric = [_NUMBER.fullmatch(f) is not None for f in fields]
+        if not any(numeric) and not rows and not header_seen:
+            header_seen = True  # one header line of non-numbers
+            continue
+        if len(fields) != 2 or not all(numeric):
+            shown = stripped if len(stripped) <= 40 else stripped[:37] + "..."
+            raise ContourError(f"CSV line {lineno}: expected two numbers, got {shown!r}{hint}")
+        x, y = float(fields[0]), float(fields[1])
+        if not (math.isfinite(x) and math.isfinite(y)):
+            raise ContourError(f"CSV line {lineno}: number too large")
+        rows.append((x, y))
+        if len(rows) > MAX_POINTS:
+            raise ContourError(f"CSV: too many points (more than {MAX_POINTS})")
+    if not rows:
+        raise ContourError(f"CSV: no rows of two numbers found{hint}")
+    return _fit(np.array(rows, dtype=np.float64), n_control, "CSV")
+
+
+# --------------------------------------------------------------------- NPY
+def _parse_npy(data: bytes, n_control: int | None) -> Contour:
+    fmt = np.lib.format
+    buf = io.BytesIO(data)
+    try:
+        version = fmt.read_magic(buf)
+        if version == (1, 0):
+            shape, _, dtype = fmt.read_array_header_1_0(buf)
+        else:
+            shape, _, dtype = fmt.read_array_header_2_0(buf)
+    except (ValueError, SyntaxError, TypeError) as exc:
+        raise ContourError(f"NPY: bad header ({_one_line(exc)})") from exc
+    if dtype.hasobject or dtype.fields is not None or dtype.kind not in "fiu":
+        raise ContourError(f"NPY: the array must hold real numbers, got dtype {dtype}")
+    if len(shape) != 2 or shape[1] != 2:
+        raise ContourError(f"NPY: the array must have shape (m, 2), got {tuple(shape)}")
+    if shape[0] > MAX_POINTS:
+        raise ContourError(f"NPY: too many points ({shape[0]}; the limit is {MAX_POINTS})")
+    arr = np.load(io.BytesIO(data), allow_pickle=False)
+    if not isinstance(arr, np.ndarray):
+        raise ContourError("NPY: the file does not hold a single array")
+    pts = np.asarray(arr, dtype=np.float64).reshape(-1, 2)
+    return _fit(pts, n_control, "NPY")
+
+
+# --------------------------------------------------------------------- SVG
+def parse_svg_contour(data: bytes, *, n_control: int | None = None) -> Contour:
+    """Read the outline of an SVG document.
+
+    Which shape: the first ``<path>`` (in document order, after ``<use>`` expansion; hidden
+    elements and ``<defs>`` ignored) that has a closed subpath; if no path has one, the first
+    closed ``<polygon>``, ``<rect>``, ``<circle>`` or ``<ellipse>``. When the chosen element
+    has several closed subpaths (e.g. an outline with holes), the one enclosing the **largest
+    area** is used and the others are ignored. A subpath is closed if it ends with ``Z`` or
+    returns to its start point.
+
+    Units: **one user unit is one millimetre**, except that when the root ``<svg>`` has a
+    ``viewBox`` and a ``width`` / ``height`` in absolute units (mm, cm, in, pt, pc, Q), the
+    implied scale (e.g. ``width="50mm" viewBox="0 0 100 100"``: 0.5 mm per unit) is applied.
+    Unitless or ``px`` sizes are not taken as physical. The viewBox offset is ignored: positions
+    stay in user coordinates. SVG's y axis points down, so y is negated.
+
+    Geometry: transforms are applied; lines, quadratic and cubic Béziers and elliptical arcs are
+    sampled at about :data:`SVG_SAMPLES` points spaced by arc length (every segment start, i.e.
+    every corner, is kept) and fitted with :func:`~graspcore.contour.fit_points`, using the
+    smallest number of control points (8, 16, 32, ... 512) that meets a residual of 1e-4 times
+    the size, or the most accurate one for shapes with sharp corners (which no C² curve
+    follows exactly). A path made only of cubic Béziers that is exactly a uniform cubic
+    B-spline (as written by :func:`contour_to_svg`) is converted back exactly instead, unless
+    ``n_control`` asks for a different number of control points.
+
+    Parameters
+    ----------
+    data
+        The SVG document (XML bytes). Documents declaring entities are refused.
+    n_control
+        Number of control points of the fit (default: automatic).
+
+    Raises
+    ------
+    ContourError
+        If the XML is malformed, there is no usable shape, the shape is open or invalid.
+    """
+    if b"<!ENTITY" in data:
+        raise ContourError("SVG: documents that declare XML entities are not accepted")
+    try:
+        root = ET.fromstring(data)
+    except ET.ParseError as exc:
+        raise ContourError(f"SVG: not well-formed XML ({_one_line(exc)})") from exc
+    tag = root.tag.rsplit("}", 1)[-1] if isinstance(root.tag, str) else ""
+    if tag != "svg":
+        raise ContourError(f"SVG: the root element is <{tag}>, not <svg>")
+    scale_mm = _svg_root_scale(root)
+    for attr in ("width", "height", "viewBox", "preserveAspectRatio", "x", "y"):
+        root.attrib.pop(attr, None)
+    # ppi = 25.4 makes svgelements' output unit one millimetre for lengths such as "3mm"
+    doc = se.SVG.parse(io.BytesIO(ET.tostring(root)), reify=True, ppi=25.4)
+    elements = list(doc.elements())
+    paths = [e for e in elements if isinstance(e, se.Path)]
+    shapes = [e for e in elements if isinstance(e, (se.Polygon, se.Rect, se.Circle, se.Ellipse))]
+    if not paths and not shapes:
+        raise ContourError("SVG: no path, polygon, rect, circle or ellipse found")
+    n_segments = 0
+    for element in [*paths, *shapes]:
+        path = abs(se.Path(element))
+        best: tuple[float, list[se.PathSegment]] | None = None
+        for sub in path.as_subpaths():
+            segs = [s for s in sub if not isinstance(s, se.Move)]
+            n_segments += len(segs)
+            if n_segments > MAX_POINTS:
+                raise ContourError(f"SVG: too many path segments (more than {MAX_POINTS})")
+            if not segs or not _svg_closed(segs):
+                continue
+            area = abs(_shoelace(_svg_sample(segs, 8)[0]))
+            if best is None or area > best[0]:
+                best = (area, segs)
+        if best is not None:
+            return _svg_contour(best[1], scale_mm * 1e-3, n_control)
+    raise ContourError("SVG: the path is not closed")
+
+
+def _svg_root_scale(root: ET.Element) -> float:
+    """Millimetres per user unit implied by the root's width/height and viewBox (default 1)."""
+    vb = root.get("viewBox")
+    if vb is None:
+        return 1.0
+    try:
+        box = [float(v) for v in vb.replace(",", " ").split()]
+    except ValueError as exc:
+        raise ContourError(f"SVG: bad viewBox {vb[:40]!r}") from exc
+    if len(box) != 4 or not all(math.isfinite(v) for v in box) or box[2] <= 0 or box[3] <= 0:
+        raise ContourError(f"SVG: bad viewBox {vb[:40]!r}")
+    scales = []
+    for attr, extent in (("width", box[2]), ("height", box[3])):
+        value = root.get(attr)
+        found = _LENGTH.fullmatch(value) if value is not None else None
+        if found is None:
+            continue
+        unit = found.group(2).lower()
+        if unit in _SVG_UNITS_MM:
+            length_mm = float(found.group(1)) * _SVG_UNITS_MM[unit]
+            if math.isfinite(length_mm) and length_mm > 0:
+                scales.append(length_mm / extent)
+    return min(scales) if scales else 1.0
+
+
+def _svg_closed(segs: Sequence[se.PathSegment]) -> bool:
+    if isinstance(segs[-1], se.Close):
+        return True
+    start = np.array(_xy(segs[0].start))
+    end = np.array(_xy(segs[-1].end))
+    ends = np.array([_xy(s.end) for s in segs])
+    extent = float(np.hypot(*(ends.max(axis=0) - ends.min(axis=0)))) if len(segs) > 1 else 0.0
+    return extent > 0 and float(np.hypot(*(end - start))) <= 1e-6 * extent
+
+
+def _xy(p: se.Point | None) -> tuple[float, float]:
+    x, y = (None, None) if p is None else (p.x, p.y)
+    if x is None or y is None:
+        raise ContourError("SVG: a path segment has no end point")
+    return float(x), float(y)
+
+
+def _shoelace(pts: FloatArray) -> float:
+    if pts.shape[0] < 3:
+        return 0.0
+    nxt = np.roll(pts, -1, axis=0)
+    return 0.5 * float(np.sum(pts[:, 0] * nxt[:, 1] - pts[:, 1] * nxt[:, 0]))
+
+
+def _svg_sample(segs: Sequence[se.PathSegment], dense: int) -> tuple[FloatArray, list[FloatArray]]:
+    """Dense samples of a closed chain of segments and per-segment (t, chord length) tables."""
+    tt = np.linspace(0.0, 1.0, dense + 1)
+    chunks = []
+    tables = []
+    for seg in segs:
+        p = np.asarray(seg.npoint(tt), dtype=np.float64)
+        chunks.append(p[:-1])
+        tables.append(np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(p, axis=0).T))]))
+    return np.vstack(chunks), tables
+
+
+def _svg_contour(segs: list[se.PathSegment], scale: float, n_control: int | None) -> Contour:
+    """Contour (metres, y up) from a closed chain of svgelements segments in user units."""
+    exact = _svg_exact_bspline(segs, scale, n_control)
+    if exact is not None:
+        return exact
+    dense = int(np.clip(40_000 // max(len(segs), 1), 4, 64))
+    _, tables = _svg_sample(segs, dense)
+    lengths = np.array([t[-1] for t in tables])
+    total = float(lengths.sum())
+    if not math.isfinite(total) or total <= 0:
+        raise ContourError("SVG: the outline has zero length")
+    tt = np.linspace(0.0, 1.0, dense + 1)
+    chunks = []
+    for seg, table, length in zip(segs, tables, lengths, strict=True):
+        if length <= 1e-12 * total:
+            continue
+        count = max(1, round(SVG_SAMPLES * length / total))
+        # equal arc-length steps inside the segment, starting at its first point (a corner)
+        t = np.interp(np.arange(count) * (length / count), table, tt)
+        chunks.append(np.asarray(seg.npoint(t), dtype=np.float64).reshape(-1, 2))
+    pts = np.vstack(chunks)
+    pts = np.column_stack([pts[:, 0] * scale, -pts[:, 1] * scale])
+    return _fit_geometry(pts, n_control, "SVG")
+
+
+def _svg_exact_bspline(segs: list[se.PathSegment], scale: float, n_control: int | None) -> Contour | None:
+    """The uniform cubic B-spline whose Bézier form ``segs`` is, or None if it is not one."""
+    body = list(segs)
+    if body and isinstance(body[-1], se.Close):
+        last = body.pop()
+        if _xy(last.start) != _xy(last.end):
+            return None
+    n = len(body)
+    if n < 4 or (n_control is not None and n_control != n):
+        return None
+    cubics = [s for s in body if isinstance(s, se.CubicBezier)]
+    if len(cubics) != n:
+        return None
+    b = np.array(
+        [[_xy(s.start), _xy(s.control1), _xy(s.control2), _xy(s.end)] for s in cubics],
+        dtype=np.float64,
+    )
+    b[..., 0] *= scale
+    b[..., 1] *= -scale
+    if not np.all(np.isfinite(b)):
+        return None
+    # segment j: B1 = (2 P_{j+1} + P_{j+2}) / 3, B2 = (P_{j+1} + 2 P_{j+2}) / 3
+    p_next = 2.0 * b[:, 1] - b[:, 2]  # P_{j+1}
+    p_next2 = 2.0 * b[:, 2] - b[:, 1]  # P_{j+2}
+    ctrl = np.roll(p_next, 1, axis=0)  # ctrl[j] = P_j
+    size = float(np.hypot(*(b.reshape(-1, 2).max(axis=0) - b.reshape(-1, 2).min(axis=0))))
+    tol = 1e-9 * size
+    b0 = (ctrl + 4.0 * p_next + p_next2) / 6.0
+    if size <= 0 or np.max(np.abs(np.roll(p_next, -1, axis=0) - p_next2)) > tol or np.max(np.abs(b0 - b[:, 0])) > tol:
+        return None
+    _check_points(ctrl, "SVG")
+    return Contour.from_control_points(ctrl, 3)
+
+
+# ===================================================================== writing
+def contour_to_json(contour: Contour) -> str:
+    """The canonical JSON form of ``shared/MATH.md`` (indent 2, metres).
+
+    Floats are written with Python's shortest round-trip repr, so
+    ``contour_to_json(parse_contour(contour_to_json(c).encode()))`` equals ``contour_to_json(c)``.
+    """
+    return json.dumps(contour.to_dict(), indent=2, allow_nan=False)
+
+
+def contour_to_svg(contour: Contour, samples_per_segment: int = 16) -> str:
+    """An SVG document drawing the contour as one closed path, in millimetres.
+
+    Degree 3 is written exactly: each uniform cubic B-spline segment ``P_j .. P_{j+3}`` is the
+    cubic Bézier ``((P_j + 4 P_{j+1} + P_{j+2}) / 6, (2 P_{j+1} + P_{j+2}) / 3,
+    (P_{j+1} + 2 P_{j+2}) / 3, (P_{j+1} + 4 P_{j+2} + P_{j+3}) / 6)``, and :func:`parse_contour`
+    recovers the same control points. Other degrees are written as a polyline with
+    ``samples_per_segment`` points per spline segment (reading it back is a fit).
+
+    The y axis is flipped (SVG y points down); one user unit is one millimetre, the root has
+    ``width`` / ``height`` in mm equal to the ``viewBox``, which frames the shape with a 5 %
+    margin.
+
+    Parameters
+    ----------
+    contour
+        The contour to draw.
+    samples_per_segment
+        Polyline points per spline segment for degrees other than 3 (at least 2).
+    """
+    if isinstance(samples_per_segment, bool) or not isinstance(samples_per_segment, int) or samples_per_segment < 2:
+        raise ValueError("samples_per_segment must be a whole number >= 2")
+    flip = np.array([1e3, -1e3])
+    ctrl = np.asarray(contour.control_points) * flip
+    n = ctrl.shape[0]
+    if contour.degree == 3:
+        p0, p1, p2, p3 = (np.roll(ctrl, -i, axis=0) for i in range(4))
+        b0 = (p0 + 4.0 * p1 + p2) / 6.0
+        b1 = (2.0 * p1 + p2) / 3.0
+        b2 = (p1 + 2.0 * p2) / 3.0
+        b3 = (p1 + 4.0 * p2 + p3) / 6.0
+        parts = [f"M {_num(b0[0, 0])},{_num(b0[0, 1])}"]
+        for j in range(n):
+            parts.append(
+                f"C {_num(b1[j, 0])},{_num(b1[j, 1])} {_num(b2[j, 0])},{_num(b2[j, 1])} "
+                f"{_num(b3[j, 0])},{_num(b3[j, 1])}"
+            )
+    else:
+        pts = contour.point(np.arange(n * samples_per_segment) / (n * samples_per_segment)) * flip
+        parts = [f"M {_num(pts[0, 0])},{_num(pts[0, 1])}"]
+        parts.extend(f"L {_num(x)},{_num(y)}" for x, y in pts[1:])
+    parts.append("Z")
+    dense = np.asarray(contour.dense_points) * flip
+    lo, hi = dense.min(axis=0), dense.max(axis=0)
+    margin = 0.05 * float(max(hi - lo))
+    lo, hi = lo - margin, hi + margin
+    width, height = float(hi[0] - lo[0]), float(hi[1] - lo[1])
+    stroke = _num(0.005 * max(width, height))
+    d = "\n    ".join(parts)
+    return (
+        '<?xml version="1.0" encoding="UTF-8"?>\n'
+        f'<svg xmlns="http://www.w3.org/2000/svg" width="{_num(width)}mm" height="{_num(height)}mm" '
+        f'viewBox="{_num(lo[0])} {_num(lo[1])} {_num(width)} {_num(height)}">\n'
+        f"  <title>grasp-explorer contour (degree {contour.degree}, {n} control points, units mm)</title>\n"
+        f'  <path fill="none" stroke="black" stroke-width="{stroke}" d="{d}"/>\n'
+        "</svg>\n"
+    )
+
+
+def _num(v: float) -> str:
+    """Shortest exact decimal for a float, as SVG accepts it."""
+    f = float(v)
+    if f == 0.0:
+        return "0"
+    return repr(f)
+
+
+def points_to_csv(points: ArrayLike, header: str | None = "x,y") -> str:
+    """Rows ``x,y`` (exact float repr), one per point, readable by :func:`parse_contour`.
+
+    Parameters
+    ----------
+    points
+        Array of shape (m, 2).
+    header
+        First line, or None for none (it must not look like numbers if it is to be read back).
+    """
+    pts = np.asarray(points, dtype=np.float64)
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise ValueError(f"points must be an (m, 2) array, got shape {pts.shape}")
+    lines = [] if header is None else [header]
+    lines.extend(f"{float(x)!r},{float(y)!r}" for x, y in pts)
+    return "\n".join(lines) + "\n"
