@@ -186,16 +186,29 @@ class Contour:
 
     def _locate(self, u: FloatArray) -> tuple[NDArray[np.intp], FloatArray]:
         n = self.n_control
-        x = np.mod(u, 1.0) * n
-        j = np.minimum(np.floor(x).astype(np.intp), n - 1)
+        if u.size and (u.min() < 0.0 or u.max() >= 1.0):
+            u = np.mod(u, 1.0)
+        x = u * n
+        j = x.astype(np.intp)  # truncation is floor here: x >= 0
+        np.minimum(j, n - 1, out=j)
         return j, x - j
 
     @cached_property
-    def _coef_stack(self) -> FloatArray:
-        """All orders side by side, shape ``(n, k + 1, 8)``: r, dr/du, d2r/du2, d3r/du3 as (x, y)."""
-        stack = np.concatenate(self._coef, axis=2)
-        stack.flags.writeable = False
-        return stack
+    def _coef_by_power(self) -> dict[int, list[FloatArray]]:
+        """For each derivative order: per power e, contiguous ``(n, 2 (order + 1))`` arrays.
+
+        Columns are (r, dr/du, d²r/du², d³r/du³) x (x, y), cut to the order asked for; one
+        contiguous gather per power keeps :meth:`derivatives` memory-friendly.
+        """
+        stack = np.concatenate(self._coef, axis=2)  # (n, k+1, 8)
+        out: dict[int, list[FloatArray]] = {}
+        for order in range(4):
+            width = 2 * (order + 1)
+            arrays = [np.ascontiguousarray(stack[:, e, :width]) for e in range(self.degree + 1)]
+            for a in arrays:
+                a.flags.writeable = False
+            out[order] = arrays
+        return out
 
     def derivatives(self, u: ArrayLike, order: int = 2) -> list[FloatArray]:
         """Point and u-derivatives up to ``order`` (at most 3).
@@ -210,14 +223,12 @@ class Contour:
         """
         uu = np.atleast_1d(np.asarray(u, dtype=np.float64))
         j, t = self._locate(uu)
-        k = self.degree
-        width = 2 * (order + 1)
-        cj = self._coef_stack[:, :, :width][j]  # one gather for every order: (m, k+1, width)
+        powers = self._coef_by_power[order]
         tt = t[:, None]
-        acc = cj[:, k].copy()
-        for e in range(k - 1, -1, -1):
+        acc = np.take(powers[-1], j, axis=0)
+        for e in range(self.degree - 1, -1, -1):
             acc *= tt
-            acc += cj[:, e]
+            acc += np.take(powers[e], j, axis=0)
         return [acc[:, 2 * i : 2 * i + 2] for i in range(order + 1)]
 
     def point(self, u: ArrayLike) -> FloatArray:
@@ -585,6 +596,9 @@ def fit_points(
     best: FitResult | None = None
     last_rms = math.inf
     stalled = 0
+    # robust per-coordinate noise level from second differences (σ√6 for white noise)
+    second = np.roll(pts, 1, axis=0) - 2 * pts + np.roll(pts, -1, axis=0)
+    noise = float(1.4826 * np.median(np.abs(second)) / math.sqrt(6.0))
     for count in _CANDIDATE_COUNTS:
         if count > max(m // 2, degree + 1):
             break
@@ -595,9 +609,10 @@ def fit_points(
         if res.max_error <= tol * size:
             best = res
             break
-        stalled = stalled + 1 if res.rms > 0.9 * last_rms else 0
+        # at the noise floor more control points only fit the noise: stop after two stalls
+        stalled = stalled + 1 if res.rms > 0.9 * last_rms and res.rms < 3.0 * noise else 0
         if stalled >= 2:
-            break  # noise floor: twice in a row more control points hardly helped
+            break
         if res.rms < last_rms:
             best, last_rms = res, res.rms
     if best is None:

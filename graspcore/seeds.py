@@ -120,12 +120,14 @@ def find_seeds(grid: GridFields, mu_static: float = 0.05) -> tuple[Seed, ...]:
         if u1.size == 0:
             continue
         step = 2.0 / grid.n
-        u1, u2, res = _newton(contour, system, u1, u2, max_step=step)
+        # good starts converge in under 6 steps; what has not by 8 is heading for the diagonal
+        u1, u2, res = _newton(contour, system, u1, u2, max_step=step, iterations=8)
         # a root next to a fold has its partner along the Jacobian's null direction, often in
         # the same cell: start again from there so that close min/saddle pairs both appear
-        p1, p2 = _fold_partner_starts(contour, system, u1[res < RESIDUAL_TOL], u2[res < RESIDUAL_TOL], step)
+        r1, r2 = _unique_roots(u1[res < RESIDUAL_TOL], u2[res < RESIDUAL_TOL])
+        p1, p2 = _fold_partner_starts(contour, system, r1, r2, step)
         if p1.size:
-            q1, q2, qres = _newton(contour, system, p1, p2, max_step=step)
+            q1, q2, qres = _newton(contour, system, p1, p2, max_step=step, iterations=10)
             u1, u2, res = np.concatenate([u1, q1]), np.concatenate([u2, q2]), np.concatenate([res, qres])
         ok = res < RESIDUAL_TOL
         pf = fields_at(contour, u1, u2)
@@ -303,6 +305,15 @@ def _candidates(grid: GridFields, system: PairFn) -> tuple[FloatArray, FloatArra
     return u[: i.size], u[i.size :]
 
 
+def _unique_roots(u1: FloatArray, u2: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Roots with duplicates (to 1e-9 in u) removed; many cells converge to one root."""
+    if u1.size == 0:
+        return u1, u2
+    key = np.round(np.stack([np.mod(u1, 1.0), np.mod(u2, 1.0)], axis=1) * 1e9).astype(np.int64)
+    _, first = np.unique(key, axis=0, return_index=True)
+    return u1[first], u2[first]
+
+
 def _fold_partner_starts(
     contour: Contour, system: PairFn, u1: FloatArray, u2: FloatArray, step: float
 ) -> tuple[FloatArray, FloatArray]:
@@ -394,7 +405,7 @@ def _newton(
         x2[idx] = np.where(done, b, b + d2 * scale)
         active[idx[done]] = False
         # a step of round-off size means the residual cannot fall further
-        active[idx[(norm < 1e-15)]] = False
+        active[idx[(norm < 1e-13)]] = False
     # final residual at the returned points
     f1, f2 = system(fields_at(contour, x1, x2))
     res = np.maximum(np.abs(f1), np.abs(f2))
