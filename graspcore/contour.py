@@ -18,6 +18,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy import sparse
 from scipy.sparse import linalg as splinalg
 
+from graspcore import _kernels
 from graspcore.errors import ContourError
 
 FloatArray = NDArray[np.float64]
@@ -231,6 +232,14 @@ class Contour:
             acc += np.take(powers[e], j, axis=0)
         return [acc[:, 2 * i : 2 * i + 2] for i in range(order + 1)]
 
+    @cached_property
+    def kernel_coef(self) -> FloatArray:
+        """Coefficients for the compiled kernels: ``(k + 1, n, 6)``, power e, segment j,
+        columns (r, dr/du, d²r/du²) x (x, y)."""
+        arr = np.ascontiguousarray(np.stack(self._coef_by_power[2], axis=0))
+        arr.flags.writeable = False
+        return arr
+
     def point(self, u: ArrayLike) -> FloatArray:
         """Points ``r(u)``, shape (m, 2)."""
         return self.derivatives(u, order=0)[0]
@@ -294,12 +303,11 @@ class Contour:
 
     def s_of_u(self, u: ArrayLike) -> FloatArray:
         """Arc length from ``u = 0`` to ``u`` (u taken mod 1), shape (m,)."""
-        uu = np.mod(np.atleast_1d(np.asarray(u, dtype=np.float64)), 1.0)
+        uu = np.atleast_1d(np.asarray(u, dtype=np.float64))
         q, cum = self._arc_table
-        nq = self.n_control * q
-        idx = np.minimum(np.floor(uu * nq).astype(np.intp), nq - 1)
-        start = idx / nq
-        return cum[idx] + self._gl_lengths(start, uu - start)
+        return _kernels.arc_length(
+            self.kernel_coef, self.n_control, self.degree, self.n_control * q, cum, _GL_NODES, _GL_WEIGHTS, uu
+        )
 
     def u_of_s(self, s: ArrayLike) -> FloatArray:
         """Spline parameter at arc length ``s`` (s taken mod L), shape (m,); Newton to ~1e-15."""

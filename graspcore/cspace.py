@@ -13,8 +13,8 @@ import numpy as np
 from numpy.typing import NDArray
 from scipy import ndimage
 
+from graspcore import _kernels
 from graspcore.contour import Contour, Frame
-from graspcore.grasp import PairFields, pair_fields
 
 FloatArray = NDArray[np.float64]
 
@@ -28,21 +28,30 @@ class CSpaceMap:
     perimeter : L.
     s, u : (n,) arc length and spline parameter of the grid nodes (``s_i = i L / n``).
     friction : (n, n) S(s1_i, s2_j); +inf where infeasible. Symmetric.
-    alpha1, alpha2 : (n, n) paper angles in radians.
     feasible : (n, n) both fingers push into the body.
+    alpha1, alpha2 : (n, n) paper angles in radians (properties, computed on first use).
     """
 
     perimeter: float
     s: FloatArray
     u: FloatArray
     friction: FloatArray
-    alpha1: FloatArray
-    alpha2: FloatArray
     feasible: NDArray[np.bool_]
+    _pairs: GridPairs
 
     @property
     def n(self) -> int:
         return int(self.s.size)
+
+    @cached_property
+    def alpha1(self) -> FloatArray:
+        """(n, n) α1 in radians (computed on first use)."""
+        return self._pairs.alpha1
+
+    @cached_property
+    def alpha2(self) -> FloatArray:
+        """(n, n) α2 in radians (computed on first use)."""
+        return self._pairs.alpha2
 
     def region(self, mu: float) -> NDArray[np.bool_]:
         """Force-closure region {S < μ}, shape (n, n)."""
@@ -112,18 +121,48 @@ def _torus_labels(mask: NDArray[np.bool_]) -> tuple[NDArray[np.int32], int]:
 
 
 @dataclass(frozen=True, eq=False)
+class GridPairs:
+    """Grasp fields at all node pairs, shape (n, n) each (axis 0 = finger 1).
+
+    The same names as :class:`graspcore.grasp.PairFields`, so curve and seed code reads
+    either.
+    """
+
+    friction: FloatArray
+    symmetry: FloatArray
+    anti_symmetry: FloatArray
+    critical: FloatArray
+    cos_b1: FloatArray
+    sin_b1: FloatArray
+    cos_b2: FloatArray
+    sin_b2: FloatArray
+
+    @property
+    def feasible(self) -> NDArray[np.bool_]:
+        return np.isfinite(self.friction)
+
+    @property
+    def alpha1(self) -> FloatArray:
+        return np.arctan2(self.sin_b1, self.cos_b1)
+
+    @property
+    def alpha2(self) -> FloatArray:
+        return -np.arctan2(self.sin_b2, self.cos_b2)
+
+
+@dataclass(frozen=True, eq=False)
 class GridFields:
     """Everything evaluated at the grid nodes, shared by the map, the curves and the seeds.
 
     Attributes
     ----------
     frame : geometry at the n nodes.
-    pairs : :class:`PairFields` of shape (n, n).
+    pairs : :class:`GridPairs` of shape (n, n).
     """
 
     contour: Contour
     frame: Frame
-    pairs: PairFields
+    pairs: GridPairs
 
     @property
     def n(self) -> int:
@@ -132,17 +171,16 @@ class GridFields:
     @cached_property
     def cspace(self) -> CSpaceMap:
         pf = self.pairs
-        arrays = [pf.friction, pf.alpha1, pf.alpha2, pf.feasible]
-        for a in arrays:
+        feasible = pf.feasible
+        for a in (pf.friction, feasible):
             a.flags.writeable = False
         return CSpaceMap(
             perimeter=self.contour.perimeter,
             s=self.frame.s,
             u=self.frame.u,
-            friction=arrays[0],
-            alpha1=arrays[1],
-            alpha2=arrays[2],
-            feasible=arrays[3],
+            friction=pf.friction,
+            feasible=feasible,
+            _pairs=pf,
         )
 
 
@@ -154,9 +192,19 @@ def grid_fields(contour: Contour, n: int) -> GridFields:
     u = contour.u_of_s(s)
     fr = contour.frame(u, with_s=False)
     fr = Frame(u=fr.u, s=s, r=fr.r, t=fr.t, n=fr.n, kappa=fr.kappa, dkappa=fr.dkappa, speed=fr.speed)
-    idx = np.arange(n)
-    pf = pair_fields(fr, fr, idx[:, None], idx[None, :])
-    return GridFields(contour=contour, frame=fr, pairs=pf)
+    arrays = _kernels.grid_fields(
+        np.ascontiguousarray(fr.r[:, 0]),
+        np.ascontiguousarray(fr.r[:, 1]),
+        np.ascontiguousarray(fr.t[:, 0]),
+        np.ascontiguousarray(fr.t[:, 1]),
+        np.ascontiguousarray(fr.kappa),
+    )
+    for a in arrays:
+        a.flags.writeable = False
+    friction, sym, anti, crit, cos_b1, sin_b1 = arrays
+    # swapping the fingers exchanges β1 and β2: their grids are transposes
+    pairs = GridPairs(friction, sym, anti, crit, cos_b1, sin_b1, cos_b1.T, sin_b1.T)
+    return GridFields(contour=contour, frame=fr, pairs=pairs)
 
 
 def friction_map(contour: Contour, n: int = 256) -> CSpaceMap:

@@ -16,14 +16,16 @@ import contourpy
 import numpy as np
 from numpy.typing import NDArray
 
+from graspcore import _kernels
 from graspcore.contour import Contour
-from graspcore.cspace import GridFields
-from graspcore.grasp import PairFields, fields_at, frame_rows, frame_where, pair_fields
-from graspcore.roots import illinois
+from graspcore.cspace import GridFields, GridPairs
+from graspcore.grasp import PairFields, fields_at
 
 FloatArray = NDArray[np.float64]
-FieldFn = Callable[[PairFields], FloatArray]
+FieldFn = Callable[[PairFields | GridPairs], FloatArray]
 
+# ids of the same fields in the compiled kernels
+CURVE_FIELD_IDS = {"symmetry": 0, "anti_symmetry": 1, "critical": 2}
 CURVE_FIELDS: dict[str, FieldFn] = {
     "symmetry": lambda pf: pf.symmetry,
     "anti_symmetry": lambda pf: pf.anti_symmetry,
@@ -56,8 +58,8 @@ def curve_sets(grid: GridFields) -> CurveSets:
     """Extract and refine the three curve sets from grid fields (see module docstring)."""
     pieces: dict[str, tuple[FloatArray, ...]] = {}
     worst = 0.0
-    for name, fn in CURVE_FIELDS.items():
-        polys, res = _zero_set(grid, fn)
+    for name in CURVE_FIELDS:
+        polys, res = _zero_set(grid, name)
         pieces[name] = polys
         worst = max(worst, res)
     return CurveSets(
@@ -68,9 +70,10 @@ def curve_sets(grid: GridFields) -> CurveSets:
     )
 
 
-def _zero_set(grid: GridFields, fn: FieldFn) -> tuple[tuple[FloatArray, ...], float]:
+def _zero_set(grid: GridFields, name: str) -> tuple[tuple[FloatArray, ...], float]:
     contour = grid.contour
     n = grid.n
+    fn = CURVE_FIELDS[name]
     z = fn(grid.pairs)
     z_pad = np.pad(z, ((0, 1), (0, 1)), mode="wrap")
     gen = contourpy.contour_generator(
@@ -105,15 +108,10 @@ def _zero_set(grid: GridFields, fn: FieldFn) -> tuple[tuple[FloatArray, ...], fl
     zi_lo = np.where(on_col_line, z_pad[lo_idx, fixed_idx], z_pad[fixed_idx, lo_idx])
     zi_hi = np.where(on_col_line, z_pad[hi_idx, fixed_idx], z_pad[fixed_idx, hi_idx])
 
-    fixed_frame = frame_rows(grid.frame, fixed_idx % n)
-
-    def field(u_move: FloatArray) -> FloatArray:
-        moved = contour.frame(u_move, with_s=False, with_dkappa=False)
-        f1 = frame_where(on_col_line, moved, fixed_frame)
-        f2 = frame_where(on_col_line, fixed_frame, moved)
-        return fn(pair_fields(f1, f2))
-
-    u_root = illinois(field, u_lo, u_hi, zi_lo, zi_hi)
+    u_root, residual, keep = _kernels.refine_edges(
+        contour.kernel_coef, contour.n_control, contour.degree, CURVE_FIELD_IDS[name], on_col_line,
+        u_fixed, u_lo, u_hi, zi_lo, zi_hi,
+    )  # fmt: skip
     s_move = contour.s_of_u(u_root)
     # a root at the top of the bracket on the seam keeps its coordinate L, not 0
     s_move = np.where(u_root >= 1.0, contour.perimeter, s_move)
@@ -122,16 +120,12 @@ def _zero_set(grid: GridFields, fn: FieldFn) -> tuple[tuple[FloatArray, ...], fl
     s1 = np.where(on_col_line, s_move, s_fixed)
     s2 = np.where(on_col_line, s_fixed, s_move)
 
-    u1 = np.where(on_col_line, u_root, u_fixed)
-    u2 = np.where(on_col_line, u_fixed, u_root)
-    pf = fields_at(contour, u1, u2)
-    residual = np.abs(fn(pf))
-    keep = pf.feasible
     band = _DIAGONAL_BAND_CELLS * contour.perimeter / n
     gap = np.abs(s1 - s2)
     gap = np.minimum(gap, contour.perimeter - gap)
     keep &= gap > band
     points = np.stack([s1, s2], axis=1)
+    points.flags.writeable = False
     out: list[FloatArray] = []
     for a, b in itertools.pairwise(offsets):
         out.extend(_split_kept(points[a:b], keep[a:b]))
@@ -147,7 +141,7 @@ def _split_kept(points: FloatArray, keep: NDArray[np.bool_]) -> list[FloatArray]
     runs = []
     for a, b in zip(edges[::2], edges[1::2], strict=True):
         if b - a >= 2:
-            run = points[a:b].copy()
+            run = points[a:b]
             run.flags.writeable = False
             runs.append(run)
     return runs

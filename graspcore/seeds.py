@@ -15,6 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
+from graspcore import _kernels
 from graspcore.contour import Contour
 from graspcore.cspace import GridFields
 from graspcore.grasp import Grasp, PairFields, evaluate_grasp, fields_at
@@ -31,6 +32,7 @@ _SYSTEMS: dict[str, PairFn] = {
     "2s": lambda pf: (pf.symmetry, pf.critical),
     "2a": lambda pf: (pf.anti_symmetry, pf.critical),
 }
+_SYSTEM_IDS = {"1": 0, "2s": 1, "2a": 2}  # the same systems in the compiled kernels
 _RIDGE: dict[str, Callable[[PairFields], FloatArray]] = {
     "2s": lambda pf: pf.symmetry,
     "2a": lambda pf: pf.anti_symmetry,
@@ -121,13 +123,13 @@ def find_seeds(grid: GridFields, mu_static: float = 0.05) -> tuple[Seed, ...]:
             continue
         step = 2.0 / grid.n
         # good starts converge in under 6 steps; what has not by 8 is heading for the diagonal
-        u1, u2, res = _newton(contour, system, u1, u2, max_step=step, iterations=8)
+        u1, u2, res = _newton(contour, typ, u1, u2, max_step=step, iterations=8)
         # a root next to a fold has its partner along the Jacobian's null direction, often in
         # the same cell: start again from there so that close min/saddle pairs both appear
         r1, r2 = _unique_roots(u1[res < RESIDUAL_TOL], u2[res < RESIDUAL_TOL])
         p1, p2 = _fold_partner_starts(contour, system, r1, r2, step)
         if p1.size:
-            q1, q2, qres = _newton(contour, system, p1, p2, max_step=step, iterations=10)
+            q1, q2, qres = _newton(contour, typ, p1, p2, max_step=step, iterations=10)
             u1, u2, res = np.concatenate([u1, q1]), np.concatenate([u2, q2]), np.concatenate([res, qres])
         ok = res < RESIDUAL_TOL
         pf = fields_at(contour, u1, u2)
@@ -140,7 +142,7 @@ def find_seeds(grid: GridFields, mu_static: float = 0.05) -> tuple[Seed, ...]:
         for a, b, r in zip(u1[ok], u2[ok], res[ok], strict=True):
             found.append((typ, float(a), float(b), float(r)))
     unique = _dedupe(found)
-    seeds = [_make_seed(contour, typ, a, b, r, mu_static) for typ, a, b, r in unique]
+    seeds = _make_seeds(contour, unique, mu_static)
     type1 = [sd for sd in seeds if sd.type == "1"]
     if type1:
         ivals = safe_intervals(
@@ -174,35 +176,49 @@ def _with(seed: Seed, **changes: object) -> Seed:
     return replace(seed, **changes)  # type: ignore[arg-type]
 
 
-def _make_seed(contour: Contour, typ: str, u1: float, u2: float, residual: float, mu_static: float) -> Seed:
-    g = evaluate_grasp(contour, u1, u2)
-    on_hull = bool(np.all(contour.on_hull(g.u)))
-    if typ == "1":
-        hess = spring_hessian(contour, u1, u2)
-        return Seed(
-            type="1",
-            kind="min",
-            grasp=g,
-            residual=residual,
-            stability=dynamic_class(hess),
-            on_hull=on_hull,
-            safe_interval=np.full((2, 2), np.nan),
-            mu_static=mu_static,
-            region_area=region_area(g.det_j, mu_static),
-            spring_hessian=hess,
-        )
-    kind = classify_type2(contour, typ, u1, u2)
-    return Seed(
-        type=typ,
-        kind=kind,
-        grasp=g,
-        residual=residual,
-        stability=None,
-        on_hull=on_hull,
-        safe_interval=np.full((2, 2), np.nan),
-        mu_static=mu_static,
-        region_area=float("nan"),
-    )
+def _make_seeds(contour: Contour, found: list[tuple[str, float, float, float]], mu_static: float) -> list[Seed]:
+    """Seeds from refined roots: grasp, hull test and classification, batched."""
+    if not found:
+        return []
+    u1 = np.array([f[1] for f in found])
+    u2 = np.array([f[2] for f in found])
+    on_hull = contour.on_hull(np.concatenate([u1, u2]))
+    both_on_hull = on_hull[: u1.size] & on_hull[u1.size :]
+    kinds = classify_type2_batch(contour, [f[0] for f in found], u1, u2)
+    seeds = []
+    for i, (typ, a, b, r) in enumerate(found):
+        g = evaluate_grasp(contour, a, b)
+        if typ == "1":
+            hess = spring_hessian(contour, a, b)
+            seeds.append(
+                Seed(
+                    type="1",
+                    kind="min",
+                    grasp=g,
+                    residual=r,
+                    stability=dynamic_class(hess),
+                    on_hull=bool(both_on_hull[i]),
+                    safe_interval=np.full((2, 2), np.nan),
+                    mu_static=mu_static,
+                    region_area=region_area(g.det_j, mu_static),
+                    spring_hessian=hess,
+                )
+            )
+        else:
+            seeds.append(
+                Seed(
+                    type=typ,
+                    kind=kinds[i],
+                    grasp=g,
+                    residual=r,
+                    stability=None,
+                    on_hull=bool(both_on_hull[i]),
+                    safe_interval=np.full((2, 2), np.nan),
+                    mu_static=mu_static,
+                    region_area=float("nan"),
+                )
+            )
+    return seeds
 
 
 def classify_type2(contour: Contour, typ: str, u1: float, u2: float) -> str:
@@ -213,95 +229,44 @@ def classify_type2(contour: Contour, typ: str, u1: float, u2: float) -> str:
     parallel. Along the ridge, the second difference of |α| at projected points tells a
     minimum from a maximum.
     """
-    g = evaluate_grasp(contour, u1, u2)
-    j = g.jacobian
-    dot = float(j[0] @ j[1])
-    v_shaped = dot < 0 if typ == "2s" else dot > 0
-    if not v_shaped:
-        return "regular"
-    curvature = _ridge_second_difference(contour, _RIDGE[typ], u1, u2)
-    return "min" if curvature > 0 else "saddle"
+    return classify_type2_batch(contour, [typ], np.array([u1]), np.array([u2]))[0]
 
 
-_RIDGE_STEPS = (2e-3, 1e-3, 5e-4)
+_RIDGE_STEPS = np.array([2e-3, 1e-3, 5e-4])
+_RIDGE_FIELD_IDS = {"2s": 0, "2a": 1}
 
 
-def _ridge_second_difference(
-    contour: Contour, ridge: Callable[[PairFields], FloatArray], u1: float, u2: float
-) -> float:
-    """Second difference of |α1| along the ridge ``ridge = 0`` through (u1, u2)."""
-    x0 = np.array([u1, u2])
-    gr = _ridge_gradient(contour, ridge, x0[None, :])[0]
-    tangent = np.array([-gr[1], gr[0]]) / np.hypot(*gr)
-    steps = np.array([h * sgn for h in _RIDGE_STEPS for sgn in (1.0, -1.0)])
-    q = x0[None, :] + steps[:, None] * tangent[None, :]
-    for _ in range(30):
-        val = ridge(fields_at(contour, q[:, 0], q[:, 1]))
-        if np.max(np.abs(val)) < 1e-14:
-            break
-        gq = _ridge_gradient(contour, ridge, q)
-        q = q - (val / np.einsum("ij,ij->i", gq, gq))[:, None] * gq
-    a0 = float(np.abs(fields_at(contour, x0[:1], x0[1:]).alpha1[0]))
-    a = np.abs(fields_at(contour, q[:, 0], q[:, 1]).alpha1).reshape(-1, 2)
-    diffs = a[:, 0] + a[:, 1] - 2 * a0
-    # the finest difference decides unless it is lost in round-off
-    return float(diffs[-1] if abs(diffs[-1]) > 1e-12 else diffs[0])
-
-
-def _ridge_gradient(contour: Contour, ridge: Callable[[PairFields], FloatArray], x: FloatArray) -> FloatArray:
-    """Central-difference gradient in (u1, u2) of a ridge field at points ``x`` (m, 2)."""
-    h = 1e-7
-    m = x.shape[0]
-    u1 = np.concatenate([x[:, 0] + h, x[:, 0] - h, x[:, 0], x[:, 0]])
-    u2 = np.concatenate([x[:, 1], x[:, 1], x[:, 1] + h, x[:, 1] - h])
-    v = ridge(fields_at(contour, u1, u2)).reshape(4, m)
-    return np.stack([v[0] - v[1], v[2] - v[3]], axis=1) / (2 * h)
-
-
-def _cell_predictions(fa: FloatArray, fb: FloatArray) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
-    """Per-cell root of the linearised pair (fa, fb) = 0 (bilinear gradients at the centre).
-
-    Returns the predicted root in cell units (x along axis 0, y along axis 1, the cell
-    spanning [0, 1]²) and a mask of cells whose prediction falls within one cell of it.
-    """
-
-    def corners(z: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
-        a = z
-        b = np.roll(z, -1, axis=0)
-        c = np.roll(z, -1, axis=1)
-        d = np.roll(b, -1, axis=1)
-        return 0.25 * (a + b + c + d), 0.5 * (b + d - a - c), 0.5 * (c + d - a - b)
-
-    f0, fx, fy = corners(fa)
-    g0, gx, gy = corners(fb)
-    det = fx * gy - fy * gx
-    ok = np.abs(det) > 1e-300
-    dets = np.where(ok, det, 1.0)
-    dx = -(gy * f0 - fy * g0) / dets
-    dy = -(-gx * f0 + fx * g0) / dets
-    x = 0.5 + dx
-    y = 0.5 + dy
-    ok &= (x > -0.5) & (x < 1.5) & (y > -0.5) & (y < 1.5)
-    return x, y, ok
+def classify_type2_batch(contour: Contour, types: list[str], u1: FloatArray, u2: FloatArray) -> list[str]:
+    """:func:`classify_type2` for many points (entries of type "1" come back as "min")."""
+    pf = fields_at(contour, u1, u2)
+    jac = pf.jacobian()
+    dot = np.einsum("ij,ij->i", jac[:, 0, :], jac[:, 1, :])
+    out = ["min"] * len(types)
+    for typ, fid in _RIDGE_FIELD_IDS.items():
+        idx = np.array([i for i, t in enumerate(types) if t == typ], dtype=np.intp)
+        if idx.size == 0:
+            continue
+        v_shaped = dot[idx] < 0 if typ == "2s" else dot[idx] > 0
+        diffs = _kernels.ridge_second_difference(
+            contour.kernel_coef, contour.n_control, contour.degree, fid, u1[idx], u2[idx], _RIDGE_STEPS
+        )
+        # the finest difference decides unless it is lost in round-off
+        d = np.where(np.abs(diffs[:, -1]) > 1e-12, diffs[:, -1], diffs[:, 0])
+        for i, v, dd in zip(idx, v_shaped, d, strict=True):
+            out[i] = "regular" if not v else ("min" if dd > 0 else "saddle")
+    return out
 
 
 def _candidates(grid: GridFields, system: PairFn) -> tuple[FloatArray, FloatArray]:
+    """Newton starts: cells whose linearised system has its root within one cell."""
     pf = grid.pairs
     fa, fb = system(pf)
     n = grid.n
-    x, y, cells = _cell_predictions(fa, fb)
-    feas = pf.feasible
-    near_feasible = feas | np.roll(feas, -1, 0) | np.roll(feas, -1, 1) | np.roll(np.roll(feas, -1, 0), -1, 1)
-    cells &= near_feasible
-    idx = np.arange(n)
-    # only one triangle: S is symmetric, the mirrored cells give the same pairs swapped
-    ahead = (idx[None, :] - idx[:, None]) % n
-    cells &= (ahead < n // 2 + 2) & (ahead > DIAGONAL_BAND * n)
-    i, j = np.nonzero(cells)
+    i, j, x, y = _kernels.cell_predictions(
+        np.ascontiguousarray(fa), np.ascontiguousarray(fb), np.ascontiguousarray(pf.feasible), int(DIAGONAL_BAND * n)
+    )
     ds = grid.contour.perimeter / n
-    s1 = (i + x[i, j]) * ds
-    s2 = (j + y[i, j]) * ds
-    u = grid.contour.u_of_s(np.concatenate([s1, s2]))
+    u = grid.contour.u_of_s(np.concatenate([(i + x) * ds, (j + y) * ds]))
     return u[: i.size], u[i.size :]
 
 
@@ -369,47 +334,15 @@ def _fold_partner_starts(
 
 
 def _newton(
-    contour: Contour, system: PairFn, u1: FloatArray, u2: FloatArray, max_step: float, iterations: int = 40
+    contour: Contour, typ: str, u1: FloatArray, u2: FloatArray, max_step: float, iterations: int = 40
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Vectorised 2-D Newton on ``system = 0`` in (u1, u2); returns refined u and |F|∞."""
-    h = 1e-7
-    x1, x2 = u1.copy(), u2.copy()
-    res = np.full(x1.size, np.inf)
-    active = np.ones(x1.size, dtype=bool)
-    for _ in range(iterations):
-        idx = np.flatnonzero(active)
-        if idx.size == 0:
-            break
-        a, b = x1[idx], x2[idx]
-        uu1 = np.concatenate([a, a + h, a - h, a, a])
-        uu2 = np.concatenate([b, b, b, b + h, b - h])
-        f1, f2 = system(fields_at(contour, uu1, uu2))
-        m = idx.size
-        f1 = f1.reshape(5, m)
-        f2 = f2.reshape(5, m)
-        r = np.maximum(np.abs(f1[0]), np.abs(f2[0]))
-        res[idx] = r
-        j11 = (f1[1] - f1[2]) / (2 * h)
-        j12 = (f1[3] - f1[4]) / (2 * h)
-        j21 = (f2[1] - f2[2]) / (2 * h)
-        j22 = (f2[3] - f2[4]) / (2 * h)
-        det = j11 * j22 - j12 * j21
-        safe = np.abs(det) > 1e-300
-        dets = np.where(safe, det, 1.0)
-        d1 = np.where(safe, -(j22 * f1[0] - j12 * f2[0]) / dets, 0.0)
-        d2 = np.where(safe, -(-j21 * f1[0] + j11 * f2[0]) / dets, 0.0)
-        norm = np.hypot(d1, d2)
-        scale = np.where(norm > max_step, max_step / np.where(norm > 0, norm, 1.0), 1.0)
-        done = (r < 1e-14) | ~safe
-        x1[idx] = np.where(done, a, a + d1 * scale)
-        x2[idx] = np.where(done, b, b + d2 * scale)
-        active[idx[done]] = False
-        # a step of round-off size means the residual cannot fall further
-        active[idx[(norm < 1e-13)]] = False
-    # final residual at the returned points
-    f1, f2 = system(fields_at(contour, x1, x2))
-    res = np.maximum(np.abs(f1), np.abs(f2))
-    return np.mod(x1, 1.0), np.mod(x2, 1.0), res
+    """2-D Newton on the system of seed type ``typ`` in (u1, u2) (compiled); returns refined u
+    and |F|∞."""
+    sid = _SYSTEM_IDS[typ]
+    return _kernels.newton(
+        contour.kernel_coef, contour.n_control, contour.degree, sid, np.ascontiguousarray(u1),
+        np.ascontiguousarray(u2), max_step, iterations,
+    )  # fmt: skip
 
 
 def _dedupe(found: list[tuple[str, float, float, float]], tol: float = 1e-7) -> list[tuple[str, float, float, float]]:

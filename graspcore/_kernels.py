@@ -1,0 +1,345 @@
+"""Compiled hot loops (numba): grid fields, curve refinement, Newton, cell predictions.
+
+The formulas are those of :mod:`graspcore.grasp` (``pair_fields``), written per element so
+that the spline is evaluated inline; ``tests/graspcore/test_kernels.py`` holds the two
+implementations together. Field ids: 0 symmetry sin(α1 - α2), 1 anti-symmetry n1 × n2,
+2 critical l² det J, 3 sin β1, 4 sin β2. System ids: 0 type 1 (3, 4), 1 type 2s (0, 2),
+2 type 2a (1, 2).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+from numpy.typing import NDArray
+
+FloatArray = NDArray[np.float64]
+
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
+
+SYSTEM_FIELDS = ((3, 4), (0, 2), (1, 2))
+
+
+@njit(cache=True, inline="always")
+def _frame(coef: FloatArray, n: int, k: int, u: float) -> tuple[float, float, float, float, float]:
+    """(rx, ry, tx, ty, kappa) at parameter u; ``coef`` is (k+1, n, 6) per power."""
+    u = u - math.floor(u)
+    x = u * n
+    j = int(x)
+    if j > n - 1:
+        j = n - 1
+    t = x - j
+    a0 = coef[k, j, 0]
+    a1 = coef[k, j, 1]
+    a2 = coef[k, j, 2]
+    a3 = coef[k, j, 3]
+    a4 = coef[k, j, 4]
+    a5 = coef[k, j, 5]
+    for e in range(k - 1, -1, -1):
+        a0 = a0 * t + coef[e, j, 0]
+        a1 = a1 * t + coef[e, j, 1]
+        a2 = a2 * t + coef[e, j, 2]
+        a3 = a3 * t + coef[e, j, 3]
+        a4 = a4 * t + coef[e, j, 4]
+        a5 = a5 * t + coef[e, j, 5]
+    sp = math.sqrt(a2 * a2 + a3 * a3)
+    kap = (a2 * a5 - a3 * a4) / (sp * sp * sp)
+    return a0, a1, a2 / sp, a3 / sp, kap
+
+
+@njit(cache=True, inline="always")
+def _pair(
+    r1x: float, r1y: float, t1x: float, t1y: float, k1: float, r2x: float, r2y: float, t2x: float, t2y: float, k2: float
+) -> tuple[float, float, float, float, float, float, float, float]:
+    """(cos β1, sin β1, cos β2, sin β2, l, a1, a2, n1 × n2) as in ``grasp.pair_fields``."""
+    dx = r2x - r1x
+    dy = r2y - r1y
+    ell = math.sqrt(dx * dx + dy * dy)
+    inv = 1.0 / ell if ell > 0 else 0.0
+    dx *= inv
+    dy *= inv
+    n1x, n1y = t1y, -t1x
+    n2x, n2y = t2y, -t2x
+    cb1 = -(n1x * dx + n1y * dy)
+    sb1 = -(n1x * dy - n1y * dx)
+    cb2 = n2x * dx + n2y * dy
+    sb2 = n2x * dy - n2y * dx
+    a1 = dx * t1y - dy * t1x
+    a2 = dx * t2y - dy * t2x
+    cn = n1x * n2y - n1y * n2x
+    return cb1, sb1, cb2, sb2, ell, a1, a2, cn
+
+
+@njit(cache=True, inline="always")
+def _field(fid: int, cb1: float, sb1: float, cb2: float, sb2: float, ell: float, a1: float, a2: float, cn: float,
+           k1: float, k2: float) -> float:  # fmt: skip
+    if fid == 0:
+        return sb1 * cb2 + cb1 * sb2
+    if fid == 1:
+        return cn
+    if fid == 2:
+        return -(k1 * k2 * ell * ell + ell * (a1 * k2 - a2 * k1))
+    if fid == 3:
+        return sb1
+    return sb2
+
+
+@njit(cache=True, inline="always")
+def _field_at(coef: FloatArray, n: int, k: int, fid: int, u1: float, u2: float) -> float:
+    r1x, r1y, t1x, t1y, k1 = _frame(coef, n, k, u1)
+    r2x, r2y, t2x, t2y, k2 = _frame(coef, n, k, u2)
+    cb1, sb1, cb2, sb2, ell, a1, a2, cn = _pair(r1x, r1y, t1x, t1y, k1, r2x, r2y, t2x, t2y, k2)
+    return _field(fid, cb1, sb1, cb2, sb2, ell, a1, a2, cn, k1, k2)
+
+
+@njit(cache=True)
+def grid_fields(
+    rx: FloatArray, ry: FloatArray, tx: FloatArray, ty: FloatArray, kap: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Grid fields from node frames (n,): friction, sym, anti, crit, cos β1, sin β1.
+
+    Each is (n, n) with axis 0 = finger 1, written row by row (mirrored writes would thrash
+    the cache); cos β2 and sin β2 are the transposes of cos β1 and sin β1 (finger swap).
+    """
+    n = rx.size
+    fr = np.empty((n, n))
+    sym = np.empty((n, n))
+    anti = np.empty((n, n))
+    crit = np.empty((n, n))
+    cb1a = np.empty((n, n))
+    sb1a = np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            cb1, sb1, cb2, sb2, ell, a1, a2, cn = _pair(
+                rx[i], ry[i], tx[i], ty[i], kap[i], rx[j], ry[j], tx[j], ty[j], kap[j]
+            )
+            if cb1 > 0 and cb2 > 0 and ell > 0:
+                fr[i, j] = max(abs(sb1) / cb1, abs(sb2) / cb2)
+            else:
+                fr[i, j] = np.inf
+            sym[i, j] = sb1 * cb2 + cb1 * sb2
+            crit[i, j] = -(kap[i] * kap[j] * ell * ell + ell * (a1 * kap[j] - a2 * kap[i]))
+            anti[i, j] = cn
+            cb1a[i, j] = cb1
+            sb1a[i, j] = sb1
+    return fr, sym, anti, crit, cb1a, sb1a
+
+
+@njit(cache=True)
+def refine_edges(
+    coef: FloatArray,
+    n: int,
+    k: int,
+    fid: int,
+    moving_first: NDArray[np.bool_],
+    u_fixed: FloatArray,
+    a: FloatArray,
+    b: FloatArray,
+    fa: FloatArray,
+    fb: FloatArray,
+) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
+    """Illinois regula falsi along grid edges; returns roots u (m,), |field| there and
+    whether the grasp at the root is feasible."""
+    m = a.size
+    out = np.empty(m)
+    res = np.empty(m)
+    feas = np.empty(m, dtype=np.bool_)
+    for i in range(m):
+        lo, hi, flo, fhi = a[i], b[i], fa[i], fb[i]
+        uf = u_fixed[i]
+        first = moving_first[i]
+        x = lo if abs(flo) <= abs(fhi) else hi
+        fx = flo if abs(flo) <= abs(fhi) else fhi
+        if flo != 0 and fhi != 0 and (flo > 0) != (fhi > 0):
+            for _ in range(60):
+                c = hi - fhi * (hi - lo) / (fhi - flo)
+                if not (min(lo, hi) <= c <= max(lo, hi)):
+                    c = 0.5 * (lo + hi)
+                fc = _field_at(coef, n, k, fid, c, uf) if first else _field_at(coef, n, k, fid, uf, c)
+                x, fx = c, fc
+                if (fc > 0) == (fhi > 0):
+                    flo *= 0.5
+                else:
+                    lo, flo = hi, fhi
+                hi, fhi = c, fc
+                if abs(fc) <= 1e-15 or abs(hi - lo) <= 1e-16:
+                    break
+        out[i] = x
+        res[i] = abs(fx)
+        u1 = x if first else uf
+        u2 = uf if first else x
+        r1x, r1y, t1x, t1y, k1 = _frame(coef, n, k, u1)
+        r2x, r2y, t2x, t2y, k2 = _frame(coef, n, k, u2)
+        cb1, _, cb2, _, ell, _, _, _ = _pair(r1x, r1y, t1x, t1y, k1, r2x, r2y, t2x, t2y, k2)
+        feas[i] = cb1 > 0 and cb2 > 0 and ell > 0
+    return out, res, feas
+
+
+@njit(cache=True)
+def newton(
+    coef: FloatArray, n: int, k: int, system: int, u1: FloatArray, u2: FloatArray, max_step: float, iterations: int
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """2-D Newton on a seed system (central-difference Jacobian, capped steps)."""
+    fa = 3 if system == 0 else (0 if system == 1 else 1)
+    fb = 4 if system == 0 else 2
+    h = 1e-7
+    m = u1.size
+    x1 = u1.copy()
+    x2 = u2.copy()
+    res = np.empty(m)
+    for i in range(m):
+        p, q = x1[i], x2[i]
+        for _ in range(iterations):
+            f0 = _field_at(coef, n, k, fa, p, q)
+            g0 = _field_at(coef, n, k, fb, p, q)
+            if max(abs(f0), abs(g0)) < 1e-14:
+                break
+            j11 = (_field_at(coef, n, k, fa, p + h, q) - _field_at(coef, n, k, fa, p - h, q)) / (2 * h)
+            j12 = (_field_at(coef, n, k, fa, p, q + h) - _field_at(coef, n, k, fa, p, q - h)) / (2 * h)
+            j21 = (_field_at(coef, n, k, fb, p + h, q) - _field_at(coef, n, k, fb, p - h, q)) / (2 * h)
+            j22 = (_field_at(coef, n, k, fb, p, q + h) - _field_at(coef, n, k, fb, p, q - h)) / (2 * h)
+            det = j11 * j22 - j12 * j21
+            if det == 0 or not math.isfinite(det):
+                break
+            d1 = -(j22 * f0 - j12 * g0) / det
+            d2 = -(-j21 * f0 + j11 * g0) / det
+            norm = math.sqrt(d1 * d1 + d2 * d2)
+            if norm > max_step:
+                d1 *= max_step / norm
+                d2 *= max_step / norm
+            p += d1
+            q += d2
+            if norm < 1e-13:
+                break
+        x1[i] = p - math.floor(p)
+        x2[i] = q - math.floor(q)
+        res[i] = max(abs(_field_at(coef, n, k, fa, p, q)), abs(_field_at(coef, n, k, fb, p, q)))
+    return x1, x2, res
+
+
+@njit(cache=True)
+def cell_predictions(
+    fa: FloatArray, fb: FloatArray, feasible: NDArray[np.bool_], band: int
+) -> tuple[NDArray[np.intp], NDArray[np.intp], FloatArray, FloatArray]:
+    """Cells whose linearised (fa, fb) = 0 root lies within one cell of them.
+
+    Only cells with finger 2 ahead of finger 1 by more than ``band`` and at most n/2 + 1
+    cells (S is symmetric) and with a feasible corner. Returns cell rows, columns and the
+    predicted root in cell units (x along axis 0, y along axis 1).
+    """
+    n = fa.shape[0]
+    rows = []
+    cols = []
+    xs = []
+    ys = []
+    for i in range(n):
+        i1 = (i + 1) % n
+        for j in range(n):
+            ahead = (j - i) % n
+            if ahead <= band or ahead >= n // 2 + 2:
+                continue
+            j1 = (j + 1) % n
+            if not (feasible[i, j] or feasible[i1, j] or feasible[i, j1] or feasible[i1, j1]):
+                continue
+            a, b_, c, d = fa[i, j], fa[i1, j], fa[i, j1], fa[i1, j1]
+            f0 = 0.25 * (a + b_ + c + d)
+            fx = 0.5 * (b_ + d - a - c)
+            fy = 0.5 * (c + d - a - b_)
+            a, b_, c, d = fb[i, j], fb[i1, j], fb[i, j1], fb[i1, j1]
+            g0 = 0.25 * (a + b_ + c + d)
+            gx = 0.5 * (b_ + d - a - c)
+            gy = 0.5 * (c + d - a - b_)
+            det = fx * gy - fy * gx
+            if det == 0 or not math.isfinite(det):
+                continue
+            x = 0.5 - (gy * f0 - fy * g0) / det
+            y = 0.5 - (-gx * f0 + fx * g0) / det
+            if -0.5 < x < 1.5 and -0.5 < y < 1.5:
+                rows.append(i)
+                cols.append(j)
+                xs.append(x)
+                ys.append(y)
+    return np.array(rows, dtype=np.intp), np.array(cols, dtype=np.intp), np.array(xs), np.array(ys)
+
+
+@njit(cache=True)
+def arc_length(
+    coef: FloatArray, n: int, k: int, nq: int, cum: FloatArray, gl_x: FloatArray, gl_w: FloatArray, u: FloatArray
+) -> FloatArray:
+    """s(u) from the arc table (``nq`` equal sub-intervals in u, cumulative lengths ``cum``)."""
+    m = u.size
+    out = np.empty(m)
+    for i in range(m):
+        uu = u[i] - math.floor(u[i])
+        idx = int(uu * nq)
+        if idx > nq - 1:
+            idx = nq - 1
+        start = idx / nq
+        w = uu - start
+        acc = 0.0
+        for g in range(gl_x.size):
+            v = start + 0.5 * w * (gl_x[g] + 1.0)
+            v = v - math.floor(v)
+            x = v * n
+            j = int(x)
+            if j > n - 1:
+                j = n - 1
+            t = x - j
+            a2 = coef[k, j, 2]
+            a3 = coef[k, j, 3]
+            for e in range(k - 1, -1, -1):
+                a2 = a2 * t + coef[e, j, 2]
+                a3 = a3 * t + coef[e, j, 3]
+            acc += gl_w[g] * math.sqrt(a2 * a2 + a3 * a3)
+        out[i] = cum[idx] + 0.5 * w * acc
+    return out
+
+
+@njit(cache=True, inline="always")
+def _abs_alpha1(coef: FloatArray, n: int, k: int, u1: float, u2: float) -> float:
+    r1x, r1y, t1x, t1y, k1 = _frame(coef, n, k, u1)
+    r2x, r2y, t2x, t2y, k2 = _frame(coef, n, k, u2)
+    cb1, sb1, _, _, _, _, _, _ = _pair(r1x, r1y, t1x, t1y, k1, r2x, r2y, t2x, t2y, k2)
+    return abs(math.atan2(sb1, cb1))
+
+
+@njit(cache=True)
+def ridge_second_difference(
+    coef: FloatArray, n: int, k: int, fid: int, u1: FloatArray, u2: FloatArray, steps: FloatArray
+) -> FloatArray:
+    """Second difference of |α1| along the ridge ``field fid = 0`` through each (u1, u2).
+
+    Points ``±h`` along the ridge tangent are projected back onto the ridge (Newton along
+    the field gradient, central differences); one row per point, one column per step h.
+    """
+    m = u1.size
+    out = np.empty((m, steps.size))
+    hd = 1e-7
+    for i in range(m):
+        p, q = u1[i], u2[i]
+        gx = (_field_at(coef, n, k, fid, p + hd, q) - _field_at(coef, n, k, fid, p - hd, q)) / (2 * hd)
+        gy = (_field_at(coef, n, k, fid, p, q + hd) - _field_at(coef, n, k, fid, p, q - hd)) / (2 * hd)
+        gn = math.sqrt(gx * gx + gy * gy)
+        tx, ty = -gy / gn, gx / gn
+        a0 = _abs_alpha1(coef, n, k, p, q)
+        for si in range(steps.size):
+            total = -2.0 * a0
+            for sgn in (1.0, -1.0):
+                x = p + sgn * steps[si] * tx
+                y = q + sgn * steps[si] * ty
+                for _ in range(30):
+                    f = _field_at(coef, n, k, fid, x, y)
+                    if abs(f) < 1e-14:
+                        break
+                    fx = (_field_at(coef, n, k, fid, x + hd, y) - _field_at(coef, n, k, fid, x - hd, y)) / (2 * hd)
+                    fy = (_field_at(coef, n, k, fid, x, y + hd) - _field_at(coef, n, k, fid, x, y - hd)) / (2 * hd)
+                    g2 = fx * fx + fy * fy
+                    if g2 == 0:
+                        break
+                    x -= f * fx / g2
+                    y -= f * fy / g2
+                total += _abs_alpha1(coef, n, k, x, y)
+            out[i, si] = total
+    return out
