@@ -40,6 +40,9 @@ _RIDGE: dict[str, Callable[[PairFields], FloatArray]] = {
 # Points with |s1 - s2| below this fraction of the perimeter are not reported: every field
 # vanishes on the diagonal s1 = s2 (the fingers coincide) and grasps there need S -> inf.
 DIAGONAL_BAND = 0.01
+# Type 2 points needing more friction than this (α > 84°) are not reported: no real finger has
+# it, and such points crowd the ill-conditioned strip near the diagonal.
+S_MAX = 10.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -138,7 +141,8 @@ def find_seeds(grid: GridFields, mu_static: float = 0.05) -> tuple[Seed, ...]:
         gap = np.abs(s[0] - s[1])
         ok &= np.minimum(gap, contour.perimeter - gap) > band
         if typ != "1":
-            ok &= pf.friction > 1e-9  # S = 0 points are the type 1 seeds
+            # S = 0 points are the type 1 seeds; beyond S_MAX no finger holds anything
+            ok &= (pf.friction > 1e-9) & (pf.friction <= S_MAX)
         for a, b, r in zip(u1[ok], u2[ok], res[ok], strict=True):
             found.append((typ, float(a), float(b), float(r)))
     unique = _dedupe(found)
