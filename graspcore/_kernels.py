@@ -2,9 +2,10 @@
 
 The formulas are those of :mod:`graspcore.grasp` (``pair_fields``), written per element so
 that the spline is evaluated inline; ``tests/graspcore/test_kernels.py`` holds the two
-implementations together. Field ids: 0 symmetry sin(α1 - α2), 1 anti-symmetry n1 × n2,
-2 critical l² det J, 3 sin β1, 4 sin β2. System ids: 0 type 1 (3, 4), 1 type 2s (0, 2),
-2 type 2a (1, 2).
+implementations together. Division follows numpy (inf or nan, never ZeroDivisionError).
+
+Field ids: 0 symmetry sin(α1 - α2), 1 anti-symmetry n1 × n2, 2 critical l² det J, 3 sin β1,
+4 sin β2. System ids: 0 type 1 (3, 4), 1 type 2s (0, 2), 2 type 2a (1, 2).
 """
 
 from __future__ import annotations
@@ -22,7 +23,7 @@ _GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
 SYSTEM_FIELDS = ((3, 4), (0, 2), (1, 2))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _frame(coef: FloatArray, n: int, k: int, u: float) -> tuple[float, float, float, float, float]:
     """(rx, ry, tx, ty, kappa) at parameter u; ``coef`` is (k+1, n, 6) per power."""
     u = u - math.floor(u)
@@ -49,7 +50,7 @@ def _frame(coef: FloatArray, n: int, k: int, u: float) -> tuple[float, float, fl
     return a0, a1, a2 / sp, a3 / sp, kap
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _pair(
     r1x: float, r1y: float, t1x: float, t1y: float, k1: float, r2x: float, r2y: float, t2x: float, t2y: float, k2: float
 ) -> tuple[float, float, float, float, float, float, float, float]:
@@ -72,7 +73,7 @@ def _pair(
     return cb1, sb1, cb2, sb2, ell, a1, a2, cn
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _field(fid: int, cb1: float, sb1: float, cb2: float, sb2: float, ell: float, a1: float, a2: float, cn: float,
            k1: float, k2: float) -> float:  # fmt: skip
     if fid == 0:
@@ -86,7 +87,7 @@ def _field(fid: int, cb1: float, sb1: float, cb2: float, sb2: float, ell: float,
     return sb2
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _field_at(coef: FloatArray, n: int, k: int, fid: int, u1: float, u2: float) -> float:
     r1x, r1y, t1x, t1y, k1 = _frame(coef, n, k, u1)
     r2x, r2y, t2x, t2y, k2 = _frame(coef, n, k, u2)
@@ -94,7 +95,7 @@ def _field_at(coef: FloatArray, n: int, k: int, fid: int, u1: float, u2: float) 
     return _field(fid, cb1, sb1, cb2, sb2, ell, a1, a2, cn, k1, k2)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def grid_fields(
     rx: FloatArray, ry: FloatArray, tx: FloatArray, ty: FloatArray, kap: FloatArray
 ) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
@@ -127,7 +128,7 @@ def grid_fields(
     return fr, sym, anti, crit, cb1a, sb1a
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def refine_edges(
     coef: FloatArray,
     n: int,
@@ -177,7 +178,7 @@ def refine_edges(
     return out, res, feas
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def newton(
     coef: FloatArray, n: int, k: int, system: int, u1: FloatArray, u2: FloatArray, max_step: float, iterations: int
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
@@ -219,7 +220,7 @@ def newton(
     return x1, x2, res
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def cell_predictions(
     fa: FloatArray, fb: FloatArray, feasible: NDArray[np.bool_], band: int
 ) -> tuple[NDArray[np.intp], NDArray[np.intp], FloatArray, FloatArray]:
@@ -264,7 +265,7 @@ def cell_predictions(
     return np.array(rows, dtype=np.intp), np.array(cols, dtype=np.intp), np.array(xs), np.array(ys)
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def arc_length(
     coef: FloatArray, n: int, k: int, nq: int, cum: FloatArray, gl_x: FloatArray, gl_w: FloatArray, u: FloatArray
 ) -> FloatArray:
@@ -297,7 +298,7 @@ def arc_length(
     return out
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", error_model="numpy")
 def _abs_alpha1(coef: FloatArray, n: int, k: int, u1: float, u2: float) -> float:
     r1x, r1y, t1x, t1y, k1 = _frame(coef, n, k, u1)
     r2x, r2y, t2x, t2y, k2 = _frame(coef, n, k, u2)
@@ -305,7 +306,7 @@ def _abs_alpha1(coef: FloatArray, n: int, k: int, u1: float, u2: float) -> float
     return abs(math.atan2(sb1, cb1))
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def ridge_second_difference(
     coef: FloatArray, n: int, k: int, fid: int, u1: FloatArray, u2: FloatArray, steps: FloatArray
 ) -> FloatArray:

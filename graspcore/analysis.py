@@ -2,18 +2,47 @@
 
 from __future__ import annotations
 
+import math
 import time
 from dataclasses import dataclass, field
+
+import numpy as np
 
 from graspcore.contour import Contour
 from graspcore.cspace import CSpaceMap, grid_fields
 from graspcore.curves import CurveSets, curve_sets
+from graspcore.errors import ContourError
 from graspcore.jaws import JawProfile, jaw_profile
-from graspcore.seeds import Seed, find_seeds
+from graspcore.seeds import Seed, find_seeds_with_notes
 
 DEFAULT_GRID = 256
-# Seed candidates come from a grid at least this fine, whatever the display grid.
-SEED_GRID_MIN = 128
+# Seed candidates come from their own grid, whatever the display grid: at least this fine,
+# finer for sharply bent contours, and no finer than the maximum (beyond, refuse).
+SEED_GRID_MIN = 256
+SEED_GRID_MAX = 1024
+# cells per (perimeter x curvature): a bend of radius ρ spans ~πρ of arc and needs a few cells
+_CELLS_PER_BEND = 0.8
+
+
+def seed_grid_size(contour: Contour) -> int:
+    """Grid size for seed candidates: ``max(256, 0.8 L κ_max)`` rounded up to 64.
+
+    Raises
+    ------
+    ContourError
+        If the sharpest bend is too tight for a 1024 grid (radius below L / 1280).
+    """
+    kappa_max = float(np.max(np.abs(contour.frame(contour.dense_u, with_s=False, with_dkappa=False).kappa)))
+    need = _CELLS_PER_BEND * contour.perimeter * kappa_max
+    if need > SEED_GRID_MAX:
+        raise ContourError(
+            f"the contour bends too sharply to analyse: its tightest bend has radius {1e3 / kappa_max:.3g} mm, "
+            f"below 1/{SEED_GRID_MAX / _CELLS_PER_BEND:.0f} of its perimeter ({contour.perimeter * 1e3:.3g} mm); "
+            "smooth it or use fewer control points"
+        )
+    return int(max(SEED_GRID_MIN, 64 * math.ceil(need / 64)))
+
+
 MU_STATIC = 0.05
 
 
@@ -31,6 +60,7 @@ class Analysis:
     jaw : the parallel-jaw C-space.
     mu_static : μ of the static stability figures.
     timings : milliseconds per stage.
+    notes : sentences on what the seed search left out (degenerate shapes), for the user.
     """
 
     contour: Contour
@@ -41,6 +71,7 @@ class Analysis:
     jaw: JawProfile
     mu_static: float
     timings: dict[str, float] = field(default_factory=dict)
+    notes: tuple[str, ...] = ()
 
     def minima(self) -> tuple[Seed, ...]:
         """The seed grasps proper: type 1 seeds and type 2 minima."""
@@ -54,6 +85,7 @@ class Analysis:
             "mu_static": self.mu_static,
             "contour": self.contour.to_dict(),
             "seeds": [sd.to_dict() for sd in self.seeds],
+            "notes": list(self.notes),
         }
 
 
@@ -77,13 +109,14 @@ def analyze(
     t1 = time.perf_counter()
     curves = curve_sets(fields)
     t2 = time.perf_counter()
-    seed_fields = fields if grid >= SEED_GRID_MIN else grid_fields(contour, SEED_GRID_MIN)
-    seeds = find_seeds(seed_fields, mu_static=mu_static)
-    t3 = time.perf_counter()
     jaw = jaw_profile(contour, jaw_samples)
+    t3 = time.perf_counter()
+    n_seed = seed_grid_size(contour)
+    seed_fields = fields if grid == n_seed else grid_fields(contour, n_seed)
+    seeds, notes = find_seeds_with_notes(seed_fields, mu_static=mu_static, hull_starts=jaw.type1_starts())
     t4 = time.perf_counter()
     timings.update(
-        grid=(t1 - t0) * 1e3, curves=(t2 - t1) * 1e3, seeds=(t3 - t2) * 1e3, jaw=(t4 - t3) * 1e3, total=(t4 - t0) * 1e3
+        grid=(t1 - t0) * 1e3, curves=(t2 - t1) * 1e3, jaw=(t3 - t2) * 1e3, seeds=(t4 - t3) * 1e3, total=(t4 - t0) * 1e3
     )
     return Analysis(
         contour=contour,
@@ -94,4 +127,5 @@ def analyze(
         jaw=jaw,
         mu_static=mu_static,
         timings=timings,
+        notes=notes,
     )

@@ -12,7 +12,8 @@ JSON
     ``shared/MATH.md``, used as is), ``{"kind": "points", "points": [[x, y], ...]}`` or a bare
     list ``[[x, y], ...]`` (a sampled outline, fitted with :func:`~graspcore.contour.fit_points`).
     An optional ``"units"`` key (``"m"``, the default, ``"mm"`` or ``"cm"``) scales to metres.
-    Other keys are refused, so that a misspelt ``"units"`` cannot be ignored silently.
+    Other keys than these and the descriptive ``name``, ``description`` and ``source`` are
+    refused, so that a misspelt ``"units"`` cannot be ignored silently.
 SVG
     The first ``<path>`` with a closed subpath (or, if there is none, the first closed polygon,
     rect, circle or ellipse), transforms applied; see :func:`parse_svg_contour` for the units.
@@ -61,6 +62,8 @@ __all__ = [
 FloatArray = NDArray[np.float64]
 Format = Literal["npy", "json", "svg", "text"]
 
+# Descriptive keys that files may carry (the samples do); their values are not interpreted.
+_METADATA_KEYS = ("name", "description", "source")
 MAX_UPLOAD_BYTES = 20 * 1024 * 1024
 """Largest accepted input, in bytes."""
 MAX_POINTS = 200_000
@@ -322,9 +325,9 @@ def _parse_json(text: str, n_control: int | None) -> Contour:
     if kind is None:
         raise ContourError('JSON: missing "kind" (expected "bspline" or "points")')
     if kind == "bspline":
-        allowed, key = {"kind", "degree", "control_points", "units"}, "control_points"
+        allowed, key = {"kind", "degree", "control_points", "units", *_METADATA_KEYS}, "control_points"
     elif kind == "points":
-        allowed, key = {"kind", "points", "units"}, "points"
+        allowed, key = {"kind", "points", "units", *_METADATA_KEYS}, "points"
     else:
         raise ContourError(f'JSON: "kind" must be "bspline" or "points", got {_short(kind)}')
     unknown = sorted(str(k) for k in obj if k not in allowed)

@@ -50,6 +50,12 @@ class JawProfile:
                 out.append((float(self.theta[i]), "unstable"))
         return out
 
+    def type1_starts(self) -> FloatArray:
+        """Contact parameters (m, 2) at the local minima of S(θ): starts for hull type 1 seeds."""
+        f = self.friction
+        is_min = (f <= np.roll(f, 1)) & (f <= np.roll(f, -1)) & np.isfinite(f)
+        return self.u[is_min]
+
 
 def jaw_profile(contour: Contour, m: int = 180) -> JawProfile:
     """Sample the parallel-jaw C-space at ``m`` jaw angles (see module docstring)."""

@@ -43,6 +43,9 @@ DIAGONAL_BAND = 0.01
 # Type 2 points needing more friction than this (α > 84°) are not reported: no real finger has
 # it, and such points crowd the ill-conditioned strip near the diagonal.
 S_MAX = 10.0
+# Bounds that keep degenerate shapes (circles: every diameter a seed, det J ≡ 0) fast.
+MAX_CANDIDATES = 4096
+MAX_ROOTS_PER_TYPE = 64
 
 
 @dataclass(frozen=True, eq=False)
@@ -115,13 +118,47 @@ def _finite_or_none(x: float) -> float | None:
     return float(x) if np.isfinite(x) else None
 
 
-def find_seeds(grid: GridFields, mu_static: float = 0.05) -> tuple[Seed, ...]:
-    """All type 1 seeds and classified type 2s/2a points, ranked most stable first."""
+def find_seeds(grid: GridFields, mu_static: float = 0.05, hull_starts: FloatArray | None = None) -> tuple[Seed, ...]:
+    """All type 1 seeds and classified type 2s/2a points, ranked most stable first.
+
+    See :func:`find_seeds_with_notes` (this drops the notes).
+    """
+    return find_seeds_with_notes(grid, mu_static, hull_starts)[0]
+
+
+def find_seeds_with_notes(
+    grid: GridFields, mu_static: float = 0.05, hull_starts: FloatArray | None = None
+) -> tuple[tuple[Seed, ...], tuple[str, ...]]:
+    """Seeds, and notes on anything the search had to leave out.
+
+    Parameters
+    ----------
+    grid : grid fields of the seed grid.
+    mu_static : friction for the static safe ranges.
+    hull_starts : optional (m, 2) extra type 1 starts (u1, u2), e.g. the local minima of the
+        parallel-jaw profile: every type 1 seed on the convex hull is a zero of S(θ) there,
+        so these starts catch the seeds the theory guarantees even where a sharp tip varies
+        faster than a grid cell.
+
+    Returns
+    -------
+    seeds : ranked most stable first.
+    notes : human-readable sentences, e.g. when a continuum of grasps (a circular arc, a
+        straight wedge) made the points non-isolated and only isolated ones were kept.
+    """
     contour = grid.contour
     found: list[tuple[str, float, float, float]] = []
+    notes: list[str] = []
     band = DIAGONAL_BAND * contour.perimeter
     for typ, system in _SYSTEMS.items():
         u1, u2 = _candidates(grid, system)
+        if u1.size > MAX_CANDIDATES:
+            # a degenerate system (det J ≡ 0 on a circle) makes every cell a candidate
+            keep = np.linspace(0, u1.size - 1, MAX_CANDIDATES).astype(np.intp)
+            u1, u2 = u1[keep], u2[keep]
+        if typ == "1" and hull_starts is not None and len(hull_starts):
+            u1 = np.concatenate([u1, hull_starts[:, 0]])
+            u2 = np.concatenate([u2, hull_starts[:, 1]])
         if u1.size == 0:
             continue
         step = 2.0 / grid.n
@@ -130,10 +167,11 @@ def find_seeds(grid: GridFields, mu_static: float = 0.05) -> tuple[Seed, ...]:
         # a root next to a fold has its partner along the Jacobian's null direction, often in
         # the same cell: start again from there so that close min/saddle pairs both appear
         r1, r2 = _unique_roots(u1[res < RESIDUAL_TOL], u2[res < RESIDUAL_TOL])
-        p1, p2 = _fold_partner_starts(contour, system, r1, r2, step)
-        if p1.size:
-            q1, q2, qres = _newton(contour, typ, p1, p2, max_step=step, iterations=10)
-            u1, u2, res = np.concatenate([u1, q1]), np.concatenate([u2, q2]), np.concatenate([res, qres])
+        if r1.size <= MAX_ROOTS_PER_TYPE:
+            p1, p2 = _fold_partner_starts(contour, system, r1, r2, step)
+            if p1.size:
+                q1, q2, qres = _newton(contour, typ, p1, p2, max_step=step, iterations=10)
+                u1, u2, res = np.concatenate([u1, q1]), np.concatenate([u2, q2]), np.concatenate([res, qres])
         ok = res < RESIDUAL_TOL
         pf = fields_at(contour, u1, u2)
         ok &= pf.feasible
@@ -143,10 +181,12 @@ def find_seeds(grid: GridFields, mu_static: float = 0.05) -> tuple[Seed, ...]:
         if typ != "1":
             # S = 0 points are the type 1 seeds; beyond S_MAX no finger holds anything
             ok &= (pf.friction > 1e-9) & (pf.friction <= S_MAX)
-        for a, b, r in zip(u1[ok], u2[ok], res[ok], strict=True):
-            found.append((typ, float(a), float(b), float(r)))
-    unique = _dedupe(found)
-    seeds = _make_seeds(contour, unique, mu_static)
+        roots = _dedupe([(typ, float(a), float(b), float(r)) for a, b, r in zip(u1[ok], u2[ok], res[ok], strict=True)])
+        if len(roots) > MAX_ROOTS_PER_TYPE:
+            roots, note = _keep_isolated(contour, system, typ, roots)
+            notes.append(note)
+        found.extend(roots)
+    seeds = _make_seeds(contour, found, mu_static)
     type1 = [sd for sd in seeds if sd.type == "1"]
     if type1:
         ivals = safe_intervals(
@@ -157,7 +197,46 @@ def find_seeds(grid: GridFields, mu_static: float = 0.05) -> tuple[Seed, ...]:
         )
         by_id = {id(sd): iv for sd, iv in zip(type1, ivals, strict=True)}
         seeds = [_with(sd, safe_interval=by_id[id(sd)]) if id(sd) in by_id else sd for sd in seeds]
-    return rank_seeds(seeds)
+    return rank_seeds(seeds), tuple(notes)
+
+
+def _keep_isolated(
+    contour: Contour, system: PairFn, typ: str, roots: list[tuple[str, float, float, float]]
+) -> tuple[list[tuple[str, float, float, float]], str]:
+    """Drop roots that belong to a continuum (singular Jacobian); keep at most the cap."""
+    u1 = np.array([r[1] for r in roots])
+    u2 = np.array([r[2] for r in roots])
+    ratio = _isolation(contour, system, u1, u2)
+    isolated = [r for r, q in zip(roots, ratio, strict=True) if q > 1e-6]
+    label = {"1": "type 1", "2s": "type 2s", "2a": "type 2a"}[typ]
+    kept = isolated
+    if len(kept) > MAX_ROOTS_PER_TYPE:
+        friction = fields_at(contour, np.array([r[1] for r in kept]), np.array([r[2] for r in kept])).friction
+        order = np.argsort(friction, kind="stable")[:MAX_ROOTS_PER_TYPE]
+        kept = [kept[i] for i in sorted(order)]
+    note = (
+        f"{len(roots)} {label} points found, most of them on continuous families (a degenerate shape such as a "
+        f"circular arc or straight parallel sides): {len(kept)} isolated ones kept"
+    )
+    return kept, note
+
+
+def _isolation(contour: Contour, system: PairFn, u1: FloatArray, u2: FloatArray) -> FloatArray:
+    """σ_min / σ_max of the system's Jacobian at each root (0 on a continuum of roots)."""
+    h = 1e-7
+    m = u1.size
+    f1, f2 = system(
+        fields_at(contour, np.concatenate([u1 + h, u1 - h, u1, u1]), np.concatenate([u2, u2, u2 + h, u2 - h]))
+    )
+    f1, f2 = f1.reshape(4, m), f2.reshape(4, m)
+    jac = np.empty((m, 2, 2))
+    jac[:, 0, 0] = (f1[0] - f1[1]) / (2 * h)
+    jac[:, 0, 1] = (f1[2] - f1[3]) / (2 * h)
+    jac[:, 1, 0] = (f2[0] - f2[1]) / (2 * h)
+    jac[:, 1, 1] = (f2[2] - f2[3]) / (2 * h)
+    sing = np.linalg.svd(jac, compute_uv=False)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(sing[:, 0] > 0, sing[:, 1] / sing[:, 0], 0.0)
 
 
 def rank_seeds(seeds: list[Seed]) -> tuple[Seed, ...]:
@@ -349,25 +428,32 @@ def _newton(
     )  # fmt: skip
 
 
-def _dedupe(found: list[tuple[str, float, float, float]], tol: float = 1e-7) -> list[tuple[str, float, float, float]]:
-    """One entry per unordered pair and type, with u1 < u2."""
+def _dedupe(found: list[tuple[str, float, float, float]], tol: float = 1e-6) -> list[tuple[str, float, float, float]]:
+    """One entry per unordered pair and type, with u1 < u2, the smallest residual kept.
+
+    Roots closer than ``tol`` in u (about 1e-7 of the perimeter) are one root: distinct
+    roots that close are not resolvable in double precision near a fold.
+    """
     out: list[tuple[str, float, float, float]] = []
-    for typ, a, b, r in found:
-        a, b = (a, b) if a <= b else (b, a)
-        dup = False
-        for k, (t2, a2, b2, r2) in enumerate(out):
-            same = _torus_close(a, a2, tol) and _torus_close(b, b2, tol)
-            swapped = _torus_close(a, b2, tol) and _torus_close(b, a2, tol)
-            if t2 == typ and (same or swapped):
-                if r < r2:
-                    out[k] = (typ, a, b, r)
-                dup = True
-                break
-        if not dup:
-            out.append((typ, a, b, r))
+    if not found:
+        return out
+    typ = np.array([f[0] for f in found])
+    a = np.mod(np.array([f[1] for f in found]), 1.0)
+    b = np.mod(np.array([f[2] for f in found]), 1.0)
+    res = np.array([f[3] for f in found])
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    order = np.argsort(res, kind="stable")
+    taken = np.zeros(len(found), dtype=bool)
+    for i in order:
+        if taken[i]:
+            continue
+        d1 = np.abs(a - a[i]) % 1.0
+        d2 = np.abs(b - b[i]) % 1.0
+        e1 = np.abs(a - b[i]) % 1.0
+        e2 = np.abs(b - a[i]) % 1.0
+        same = (np.minimum(d1, 1 - d1) < tol) & (np.minimum(d2, 1 - d2) < tol)
+        swapped = (np.minimum(e1, 1 - e1) < tol) & (np.minimum(e2, 1 - e2) < tol)
+        dup = (same | swapped) & (typ == typ[i])
+        taken |= dup
+        out.append((str(typ[i]), float(lo[i]), float(hi[i]), float(res[i])))
     return out
-
-
-def _torus_close(x: float, y: float, tol: float) -> bool:
-    d = abs(x - y) % 1.0
-    return min(d, 1.0 - d) < tol
