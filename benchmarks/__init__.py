@@ -1,0 +1,1 @@
+"""Benchmarks of graspcore (not installed; run from the repository checkout)."""
