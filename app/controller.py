@@ -1,0 +1,734 @@
+"""One client's wiring: session, views, panel, worker and every callback.
+
+Callbacks are ``async`` (run in order on the event loop) and only mutate the session and kick
+the worker; the worker's two lanes compute and publish (see :mod:`app.worker`). Every callback
+is guarded: an exception becomes a notification and a log line, never a dead session.
+"""
+
+from __future__ import annotations
+
+import functools
+import logging
+import threading
+import time
+from collections import deque
+from collections.abc import Callable, Coroutine
+from typing import TYPE_CHECKING, Any, TypeVar
+
+import numpy as np
+import viser
+from numpy.typing import NDArray
+
+from app import compute, render
+from app.exports import export_file
+from app.session import EDIT_MODES, GRIPPERS, EditMode, Selection, Session, Snapshot, nearest_index
+from app.views import layout
+from app.views.cspace_view import CSpaceView, seed_marker_points
+from app.views.panel import EDIT_LABELS, GRIPPER_LABELS, SORT_LABELS, Panel, edit_hint, fmt
+from app.views.surfaces import SurfacesView
+from app.views.workspace import WorkspaceView
+from app.worker import LatestWorker
+from graspcore.errors import ContourError
+from graspcore.formats import MAX_UPLOAD_BYTES, parse_contour
+from graspcore.grasp import Grasp, evaluate_grasp
+from graspcore.stability import dynamic_class, safe_interval, spring_hessian
+
+if TYPE_CHECKING:
+    from app.server import App
+
+log = logging.getLogger(__name__)
+FloatArray = NDArray[np.float64]
+T = TypeVar("T")
+
+CLICK_RADIUS = 0.035  # world units: how close a click must be to a seed, a handle or the contour
+LATENCY_SAMPLES = 20000
+PANEL_WIDTH = 330  # pixels of the docked control panel
+
+
+class ClientApp:
+    """Everything one browser tab owns.
+
+    Parameters
+    ----------
+    app : the server-wide application (samples, grid sizes, presenter registry).
+    client : the viser client handle.
+    """
+
+    def __init__(self, app: App, client: viser.ClientHandle) -> None:
+        self.app = app
+        self.client = client
+        sample = app.samples[app.start_sample]
+        self.session = Session(sample.contour, sample.name)
+        self.grid = app.grid
+        self.coarse_grid = app.coarse_grid
+        # (input arrival, end of the atomic publish that first showed it), perf_counter seconds
+        self.input_log: deque[tuple[float, float]] = deque(maxlen=LATENCY_SAMPLES)
+        self.heat_frames = 0
+        self.result: compute.Result | None = None  # the latest published analysis
+        self.heat_grid = 0
+        self._heat_cache: tuple[Any, float, NDArray[np.uint8], int] | None = None
+        self._interval_cache: dict[tuple[int, tuple[float, float]], FloatArray] = {}
+        self._notify_lock = threading.Lock()
+        self._last_notice: dict[str, float] = {}
+        self._drag_error = False
+        self._closed = False
+        self.timings: dict[str, float] = {}
+        self.mirrored_of: tuple[int, int] | None = None  # (presenter, version) last mirrored
+        self._auto_selected_doc = -1  # the document whose top seed was selected automatically
+
+        scene, gui = client.scene, client.gui
+        with client.atomic():
+            self.workspace = WorkspaceView(scene, self._guard_async(self._on_handle_drag))
+            self.cspace = CSpaceView(scene)
+            self.surfaces = SurfacesView(scene)
+            self.panel = Panel(gui, list(app.samples), sample.name)
+            gui.main_panel.dock_right()
+            gui.main_panel.set_width(PANEL_WIDTH)
+        self.worker_heat = LatestWorker(self._heat_step, self._on_worker_error, f"heat-{client.client_id}")
+        self.worker_analysis = LatestWorker(self._analysis_step, self._on_worker_error, f"analysis-{client.client_id}")
+        self._wire()
+        self._set_camera("top", panel_pending=True)
+        self.worker_heat.start()
+        self.worker_analysis.start()
+        self.kick()
+
+    # ------------------------------------------------------------------ lifecycle
+    def kick(self) -> None:
+        """Ask the worker for a pass with the newest state."""
+        if not self._closed:
+            self.worker_heat.kick()
+
+    def close(self) -> None:
+        """Stop the worker lanes (on disconnect)."""
+        self._closed = True
+        self.worker_heat.stop()
+        self.worker_analysis.stop()
+
+    def wait_idle(self, timeout: float = 20.0) -> bool:
+        """Block until both lanes are idle (tests and benchmarks)."""
+        deadline = time.monotonic() + timeout
+        while time.monotonic() < deadline:
+            if self.worker_heat.wait_idle(0.05) and self.worker_analysis.wait_idle(0.05):
+                time.sleep(0.02)
+                if self.worker_heat.wait_idle(0.01) and self.worker_analysis.wait_idle(0.01):
+                    return True
+        return False
+
+    # ------------------------------------------------------------------ guards and notices
+    def notify(self, title: str, body: str, color: str = "red", key: str | None = None, every: float = 0.0) -> None:
+        """Show a notification (at most once per ``every`` seconds for a given ``key``)."""
+        now = time.monotonic()
+        with self._notify_lock:
+            k = key or title
+            if every > 0 and now - self._last_notice.get(k, -1e9) < every:
+                return
+            self._last_notice[k] = now
+        try:
+            self.client.add_notification(title, body, color=color, auto_close_seconds=6.0)  # type: ignore[arg-type]
+        except Exception:
+            log.exception("could not send a notification to client %s", self.client.client_id)
+
+    def _report(self, where: str, exc: BaseException) -> None:
+        if isinstance(exc, ContourError):
+            log.info("client %s: %s: %s", self.client.client_id, where, exc)
+            self.notify("Invalid contour", f"{_sentence(exc)} The last good contour is kept.", key=where, every=1.0)
+        else:
+            log.exception("client %s: %s failed", self.client.client_id, where, exc_info=exc)
+            self.notify("Something went wrong", f"{where}: {type(exc).__name__}: {exc}", key=where, every=1.0)
+
+    def _guard_async(
+        self, fn: Callable[[Any], Coroutine[Any, Any, None]]
+    ) -> Callable[[Any], Coroutine[Any, Any, None]]:
+        @functools.wraps(fn)
+        async def wrapper(event: Any) -> None:
+            try:
+                await fn(event)
+            except Exception as exc:
+                self._report(fn.__name__.strip("_").replace("_", " "), exc)
+
+        return wrapper
+
+    def _guard(self, fn: Callable[[Any], None]) -> Callable[[Any], None]:
+        @functools.wraps(fn)
+        def wrapper(event: Any) -> None:
+            try:
+                fn(event)
+            except Exception as exc:
+                self._report(fn.__name__.strip("_").replace("_", " "), exc)
+
+        return wrapper
+
+    def _on_worker_error(self, exc: Exception) -> None:
+        self._report("compute", exc)
+
+    # ------------------------------------------------------------------ wiring
+    def _wire(self) -> None:
+        p = self.panel
+        a = self._guard_async
+        s = self._guard
+
+        def on(handle: Any, fn: Callable[[Any], Coroutine[Any, Any, None]]) -> None:
+            handle.on_update(a(fn)) if not hasattr(handle, "on_click") else handle.on_click(a(fn))
+
+        p.mu.on_update(a(self._on_mu))
+        p.sample.on_update(a(self._on_sample))
+        p.edit_mode.on_update(a(self._on_edit_mode))
+        p.gripper.on_update(a(self._on_gripper))
+        p.sort.on_update(a(self._on_sort))
+        for box, key in (
+            (p.show_curves, "curves"),
+            (p.show_seeds, "seeds"),
+            (p.show_hull, "hull"),
+            (p.show_polygon, "control_polygon"),
+            (p.show_landscape, "landscape"),
+            (p.show_torus, "torus"),
+        ):
+            box.on_update(a(self._option_callback(key)))
+        on(p.undo, self._on_undo)
+        on(p.redo, self._on_redo)
+        on(p.reset, self._on_reset)
+        on(p.finish_draw, self._on_finish_draw)
+        on(p.cancel_draw, self._on_cancel_draw)
+        on(p.clear_selection, self._on_clear_selection)
+        on(p.view_top, self._on_view_top)
+        on(p.view_3d, self._on_view_3d)
+        p.present.on_update(a(self._on_present))
+        p.follow.on_update(a(self._on_follow))
+        # slow work (parsing, rendering files) runs on the pool, not the event loop
+        p.upload.on_upload(s(self._on_upload))
+        p.export_json.on_click(s(self._export_callback("json")))
+        p.export_svg.on_click(s(self._export_callback("svg")))
+        p.export_analysis.on_click(s(self._export_callback("analysis")))
+        p.export_seeds.on_click(s(self._export_callback("seeds")))
+        p.export_png.on_click(s(self._export_callback("png")))
+        self.client.scene.on_click()(a(self._on_scene_click))  # type: ignore[arg-type]
+
+    def _set_camera(self, which: str, panel_pending: bool = False) -> None:
+        """Point the camera at the main views ("top") or at the landscape and torus ("3d").
+
+        ``panel_pending``: the client has not yet reported the canvas narrowed by the docked
+        panel, so its width is taken off the reported one.
+        """
+        cam = self.client.camera
+        fov = float(np.radians(30.0))
+        if which == "top":
+            lo, hi = layout.CONTENT_BOX
+            look = np.array([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, 0.0])
+            try:
+                width = cam.image_width - (PANEL_WIDTH if panel_pending and cam.image_width > 2 * PANEL_WIDTH else 0)
+                aspect = max(width, 1) / max(cam.image_height, 1)
+            except AssertionError:
+                aspect = 1.0
+            t = np.tan(fov / 2)
+            dist = max((hi[1] - lo[1]) / (2 * t), (hi[0] - lo[0]) / (2 * t * max(aspect, 0.2)))
+            pos = look + np.array([0.0, 0.0, dist])
+            up = (0.0, 1.0, 0.0)
+        else:
+            mid = 0.5 * (layout.LANDSCAPE_CENTRE + layout.TORUS_CENTRE)
+            look = np.array([mid[0], mid[1], 0.1])
+            pos = look + np.array([0.0, -3.2, 3.0])
+            up = (0.0, 0.0, 1.0)
+        cam.fov = fov
+        cam.up_direction = up
+        cam.position = tuple(float(x) for x in pos)  # type: ignore[assignment]
+        cam.look_at = tuple(float(x) for x in look)  # type: ignore[assignment]
+
+    # ------------------------------------------------------------------ panel callbacks
+    def _input(self) -> None:
+        self.session.note_input()
+        self.kick()
+
+    async def _on_mu(self, _: Any) -> None:
+        self.session.set_mu(float(self.panel.mu.value))
+        self._input()
+
+    async def _on_sample(self, _: Any) -> None:
+        name = str(self.panel.sample.value)
+        sample = self.app.samples.get(name)
+        if sample is None or (name == self.session.name and self.session.contour is sample.contour):
+            return
+        self.session.load(sample.contour, name)
+        self._input()
+
+    async def _on_edit_mode(self, _: Any) -> None:
+        label = str(self.panel.edit_mode.value)
+        mode: EditMode = next(m for m in EDIT_MODES if EDIT_LABELS[m] == label)
+        self.session.set_edit_mode(mode)
+        self.panel.edit_hint.content = edit_hint(mode)
+        self.panel.finish_draw.visible = mode == "draw"
+        self.panel.cancel_draw.visible = mode == "draw"
+        self._input()
+
+    async def _on_gripper(self, _: Any) -> None:
+        label = str(self.panel.gripper.value)
+        self.session.set_gripper(next(g for g in GRIPPERS if GRIPPER_LABELS[g] == label))
+        self._input()
+        self.worker_analysis.kick()
+
+    async def _on_sort(self, _: Any) -> None:
+        self.worker_analysis.kick()
+
+    def _option_callback(self, key: str) -> Callable[[Any], Coroutine[Any, Any, None]]:
+        async def cb(event: Any) -> None:
+            self.session.set_options(**{key: bool(event.target.value)})
+            self._input()
+            self.worker_analysis.kick()
+
+        cb.__name__ = f"toggle_{key}"
+        return cb
+
+    async def _on_undo(self, _: Any) -> None:
+        if self.session.undo():
+            self._sync_sample_dropdown()
+            self._input()
+
+    async def _on_redo(self, _: Any) -> None:
+        if self.session.redo():
+            self._sync_sample_dropdown()
+            self._input()
+
+    async def _on_reset(self, _: Any) -> None:
+        self.session.reset()
+        self._input()
+
+    async def _on_finish_draw(self, _: Any) -> None:
+        snap = self.session.snapshot()
+        if len(snap.draw_points) < 4:
+            self.notify("Not enough points", "Place at least 4 control points before finishing.", color="yellow")
+            return
+        self.session.draw_finish()
+        self.panel.edit_mode.value = EDIT_LABELS["drag"]
+        self._input()
+
+    async def _on_cancel_draw(self, _: Any) -> None:
+        self.session.draw_cancel()
+        self._input()
+
+    async def _on_clear_selection(self, _: Any) -> None:
+        self.session.select(None)
+        self._input()
+
+    async def _on_view_top(self, _: Any) -> None:
+        self._set_camera("top")
+
+    async def _on_view_3d(self, _: Any) -> None:
+        changes = {}
+        if not self.panel.show_landscape.value:
+            self.panel.show_landscape.value = True
+            changes["landscape"] = True
+        if not self.panel.show_torus.value:
+            self.panel.show_torus.value = True
+            changes["torus"] = True
+        if changes:
+            self.session.set_options(**changes)
+            self._input()
+            self.worker_analysis.kick()
+        self._set_camera("3d")
+
+    async def _on_present(self, _: Any) -> None:
+        self.app.set_presenter(self, bool(self.panel.present.value))
+
+    async def _on_follow(self, _: Any) -> None:
+        self.app.set_follower(self, bool(self.panel.follow.value))
+
+    def _sync_sample_dropdown(self) -> None:
+        name = self.session.name
+        if name in self.app.samples and self.panel.sample.value != name:
+            self.panel.sample.value = name
+
+    # ------------------------------------------------------------------ upload and export
+    def _on_upload(self, _: Any) -> None:
+        f = self.panel.upload.value
+        name = f.name or "upload"
+        try:
+            if len(f.content) > MAX_UPLOAD_BYTES:
+                raise ContourError(f"the file is too large ({len(f.content)} bytes; the limit is {MAX_UPLOAD_BYTES})")
+            contour = parse_contour(f.content, f.name)
+            self.session.load(contour, name)
+        except ContourError as exc:
+            self.notify(f"Could not import {name}", f"{_sentence(exc)} The current contour is kept.", key="upload")
+            return
+        self.notify("Imported", f"{name}: {contour.n_control} control points.", color="green")
+        self._input()
+
+    def _export_callback(self, what: str) -> Callable[[Any], None]:
+        def cb(_: Any) -> None:
+            name, data = self.export(what)
+            self.client.send_file_download(name, data)
+
+        cb.__name__ = f"export_{what}"
+        return cb
+
+    def export(self, what: str) -> tuple[str, bytes]:
+        """File name and bytes of an export (see :func:`app.exports.export_file`)."""
+        snap = self.session.snapshot()
+        return export_file(what, snap.contour, snap.name, self.grid, snap.mu)
+
+    # ------------------------------------------------------------------ scene input
+    async def _on_handle_drag(self, event: viser.SceneNodeDragEvent[viser.BatchedMeshHandle]) -> None:
+        idx = event.instance_index
+        if idx is None:
+            return
+        snap_frame = self.session.frame
+        if event.phase == "start":
+            self._drag_error = False
+            self.session.begin_drag()
+        q = self._pointer_on_table(event.end_position)
+        if q is not None and event.phase != "end":
+            err = self.session.drag_to(int(idx), snap_frame.from_world(q[None])[0])
+            if err is not None:
+                self._drag_error = True
+                self.notify("Invalid shape", f"{_sentence(err)} The last good contour is kept.", key="drag", every=1.5)
+        if event.phase == "end":
+            ok = self.session.end_drag()
+            if not ok:
+                self.notify(
+                    "Invalid shape",
+                    "The drag ended on an invalid shape; the last good contour is kept.",
+                    key="drag-end",
+                )
+        self._input()
+
+    def _pointer_on_table(self, p: tuple[float, float, float]) -> FloatArray | None:
+        """Where the line of sight through a drag point meets the table plane (z = 0)."""
+        try:
+            cam = np.asarray(self.client.camera.position, dtype=np.float64)
+        except AssertionError:
+            return np.asarray(p[:2], dtype=np.float64)
+        d = np.asarray(p, dtype=np.float64) - cam
+        hit = layout.ray_to_plane(cam, d, layout.Z_HANDLES)
+        return hit if hit is not None else np.asarray(p[:2], dtype=np.float64)
+
+    async def _on_scene_click(self, event: viser.SceneClickEvent) -> None:
+        q = layout.ray_to_plane(event.ray_origin, event.ray_direction, 0.0)
+        if q is None:
+            return
+        self.handle_click(q)
+
+    def handle_click(self, q: FloatArray) -> None:
+        """A click at world point ``q`` (2,) on the z = 0 plane."""
+        snap = self.session.snapshot()
+        c = snap.contour
+        s = layout.cspace_to_s(q, c.perimeter)
+        if s is not None:
+            self._click_cspace(q, s, snap)
+        elif layout.on_table(q):
+            self._click_table(q, snap)
+        else:
+            return
+        self._input()
+
+    def _click_cspace(self, q: FloatArray, s: FloatArray, snap: Snapshot) -> None:
+        res = self.result
+        if res is not None and res.seeds and snap.options.seeds:
+            marks = seed_marker_points(res.seeds, res.contour.perimeter)
+            j = nearest_index(np.array([m[1] for m in marks]), q, CLICK_RADIUS)
+            if j is not None:
+                i = marks[j][0]
+                sd = res.seeds[i]
+                u = (float(sd.grasp.u[0]), float(sd.grasp.u[1]))
+                if j % 2 == 1:  # the mirror marker: fingers swapped
+                    u = (u[1], u[0])
+                self.session.select(Selection(u=u, source="seed", seed_rank=int(sd.rank)))
+                return
+        if snap.gripper == "plates" and res is not None and res.jaw is not None:
+            js = np.concatenate(
+                [res.contour.s_of_u(res.jaw.u[:, 0])[:, None], res.contour.s_of_u(res.jaw.u[:, 1])[:, None]], axis=1
+            )
+            both = np.vstack([js, js[:, ::-1]])
+            w = layout.s_to_cspace(both, res.contour.perimeter)
+            k = int(np.argmin(np.hypot(*(w - q).T)))
+            s = both[k]
+            c = res.contour
+        else:
+            c = snap.contour
+        u = c.u_of_s(np.asarray(s))
+        self.session.select(Selection(u=(float(u[0]), float(u[1])), source="cspace"))
+
+    def _click_table(self, q: FloatArray, snap: Snapshot) -> None:
+        frame, c = snap.frame, snap.contour
+        p = frame.from_world(q[None])[0]
+        mode = snap.edit_mode
+        if mode == "draw":
+            self.session.draw_add(p)
+        elif mode == "insert":
+            self.session.insert_point(p)
+        elif mode == "delete":
+            i = nearest_index(frame.to_world(snap.handles), q, CLICK_RADIUS)
+            if i is None:
+                self.notify(
+                    "Nothing to delete", "Click on an orange control point.", color="yellow", key="del", every=1
+                )
+                return
+            self.session.delete_point(i)
+        else:
+            dense = frame.to_world(c.dense_points)
+            i = nearest_index(dense, q, CLICK_RADIUS)
+            if i is None:
+                return
+            self.session.pick_contact(float(c.dense_u[i]))
+
+    # ------------------------------------------------------------------ worker: fast lane
+    def _grid_for(self, snap: Snapshot, refine: bool, coarse: int) -> tuple[int, bool]:
+        is_coarse = snap.dragging and not refine and coarse < self.grid
+        return (coarse if is_coarse else self.grid), is_coarse
+
+    def _heat_step(self, refine: bool) -> bool:
+        """Heat map, contour, handles and the selected grasp: fast, published atomically."""
+        snap = self.session.snapshot()
+        inputs = self.session.take_inputs()
+        grid, coarse = self._grid_for(snap, refine, self.coarse_grid)
+        t0 = time.perf_counter()
+        cmap = compute.heat(snap.contour, grid)
+        rgb, regions = self._heat_rgb(cmap, snap.mu)
+        grasp, interval = self._selected(snap)
+        t1 = time.perf_counter()
+        plates = snap.gripper == "plates"
+        with self.client.atomic():
+            ws = self.workspace
+            ws.show_contour(snap.contour, snap.frame, snap.options.control_polygon, snap.options.hull)
+            ws.show_handles(snap.handles, snap.frame, snap.options.control_polygon and snap.edit_mode != "draw")
+            ws.show_draft(np.array(snap.draw_points, dtype=np.float64).reshape(-1, 2), snap.frame)
+            pick = None if snap.pick_u is None else snap.contour.point([snap.pick_u])[0]
+            ws.show_pick(pick, snap.frame)
+            ws.show_grasp(grasp, snap.frame, snap.mu, interval, snap.gripper)
+            self.cspace.show_heat(rgb)
+            self.cspace.show_selection(None if grasp is None else grasp.s, snap.contour.perimeter, interval)
+            self._update_panel(snap, grasp, interval, regions, plates)
+        t2 = time.perf_counter()
+        if inputs:
+            self.input_log.extend((t, t2) for t in inputs)
+            self.heat_frames += 1
+        self.heat_grid = grid
+        self.timings.update(heat_compute=(t1 - t0) * 1e3, heat_publish=(t2 - t1) * 1e3)
+        res = self.result
+        if res is None or res.contour is not snap.contour or (not coarse and res.grid != self.grid):
+            self.worker_analysis.kick()
+        self.app.presenter_changed(self, snap)
+        return coarse
+
+    def _heat_rgb(self, cmap: Any, mu: float) -> tuple[NDArray[np.uint8], int]:
+        """The heat-map image and the number of distinct regions at μ (cached per map and μ)."""
+        hc = self._heat_cache
+        if hc is not None and hc[0] is cmap and hc[1] == mu:
+            return hc[2], hc[3]
+        rgb = render.heat_rgb(cmap.friction, mu)
+        regions = cmap.count_regions(mu)
+        self._heat_cache = (cmap, mu, rgb, regions)
+        return rgb, regions
+
+    def _selected(self, snap: Snapshot) -> tuple[Grasp | None, FloatArray | None]:
+        sel = snap.selection
+        if sel is None:
+            return None, None
+        g = evaluate_grasp(snap.contour, sel.u[0], sel.u[1])
+        key = (id(snap.contour), sel.u)
+        iv = self._interval_cache.get(key)
+        if iv is None:
+            iv = safe_interval(snap.contour, sel.u[0], sel.u[1], compute.MU_STATIC)
+            if len(self._interval_cache) > 64:
+                self._interval_cache.clear()
+            self._interval_cache[key] = iv
+        return g, iv
+
+    def _update_panel(
+        self, snap: Snapshot, grasp: Grasp | None, interval: FloatArray | None, regions: int, plates: bool
+    ) -> None:
+        p = self.panel
+        if abs(float(p.mu.value) - snap.mu) > 1e-9 and self.app.is_follower(self):
+            p.mu.value = snap.mu
+        res = self.result
+        holding = []
+        if res is not None:
+            holding = [
+                sd
+                for sd in res.seeds
+                if sd.kind != "regular" and sd.grasp.friction < snap.mu and (not plates or sd.on_hull)
+            ]
+        lines = [f"**{regions}** distinct force-closure region{'s' if regions != 1 else ''} at μ = {snap.mu:.2f}"]
+        if res is not None:
+            if holding:
+                items = ", ".join(
+                    f"#{sd.rank + 1} ({sd.type} {sd.kind}, S = {sd.grasp.friction:.3f})" for sd in holding[:8]
+                )
+                more = f" and {len(holding) - 8} more" if len(holding) > 8 else ""
+                lines.append(f"Seeds that hold ({len(holding)}): {items}{more}")
+            else:
+                lines.append("No seed holds at this μ.")
+        _set_md(p.regions, "  \n".join(lines))
+        _set_md(p.readout, self._readout(snap, grasp, interval))
+        p.clear_selection.disabled = grasp is None
+        p.undo.disabled = not self.session.can_undo
+        p.redo.disabled = not self.session.can_redo
+        grid_note = f"grid {self.heat_grid or self.grid}"
+        r = self.result
+        extra = "" if r is None else f", {len(r.seeds)} seeds/points, analysis {r.ms:.0f} ms at {r.grid}"
+        follower = " — following the presenter" if self.app.is_follower(self) else ""
+        _set_md(
+            p.status,
+            f"_{snap.name}: {snap.contour.n_control} control points, L = {snap.contour.perimeter:.4g} m, "
+            f"{grid_note}{extra}{follower}_",
+        )
+
+    def _readout(self, snap: Snapshot, g: Grasp | None, interval: FloatArray | None) -> str:
+        if g is None:
+            if snap.pick_u is not None:
+                return "_Finger 1 placed: click a second point on the contour._"
+            return "_No grasp selected. Click a seed, the heat map, or two points on the contour._"
+        sel = snap.selection
+        title = "Selected grasp"
+        res = self.result
+        seed = None
+        if sel is not None and sel.source == "seed" and res is not None:
+            seed = next((sd for sd in res.seeds if sd.rank == sel.seed_rank), None)
+        if seed is not None:
+            title = f"Seed #{seed.rank + 1}: type {seed.type}, {seed.kind}"
+        holds = g.feasible and g.friction < snap.mu
+        dyn = dynamic_class(spring_hessian(snap.contour, float(g.u[0]), float(g.u[1])))
+        to_mm = 1e3
+
+        def rng(i: int) -> str:
+            if interval is None or not np.all(np.isfinite(interval[i])):
+                return "—"
+            lo, hi = interval[i] * to_mm
+            return f"±{hi:.2f}" if abs(lo + hi) < 5e-3 else f"{lo:+.2f}/{hi:+.2f}"
+
+        rows = [
+            f"**{title}**  ",
+            f"S = **{fmt(g.friction)}** — {'holds' if holds else 'does not hold'} at μ = {snap.mu:.2f}"
+            + ("" if g.feasible else " (infeasible: a finger pulls)")
+            + "  ",
+            f"dynamic class: **{seed.stability if seed is not None and seed.stability else dyn}**"
+            + ("" if seed is not None and seed.stability else " (spring potential)")
+            + "  ",
+            f"chord l = {g.length * to_mm:.2f} mm, det J = {fmt(g.det_j, 2)}",
+            "",
+            "| | finger 1 | finger 2 |",
+            "|---|---|---|",
+            f"| s (mm) | {g.s[0] * to_mm:.2f} | {g.s[1] * to_mm:.2f} |",
+            f"| α (deg) | {g.alpha_deg[0]:+.2f} | {g.alpha_deg[1]:+.2f} |",
+            f"| κ (1/m) | {g.kappa[0]:.2f} | {g.kappa[1]:.2f} |",
+            f"| safe range, μ=0.05 (mm) | {rng(0)} | {rng(1)} |",
+        ]
+        return "\n".join(rows)
+
+    # ------------------------------------------------------------------ worker: slow lane
+    def _analysis_step(self, refine: bool) -> bool:
+        """Curves, seeds, seed table, jaw plot and the 3D views."""
+        snap = self.session.snapshot()
+        grid, coarse = self._grid_for(snap, refine, min(self.coarse_grid, self.app.coarse_analysis_grid))
+        res = compute.full(snap.contour, grid)
+        self._track_seed_selection(snap, res)
+        self._auto_select(snap, res, coarse)
+        plates = snap.gripper == "plates"
+        opts = snap.options
+        L = res.contour.perimeter
+        with self.client.atomic():
+            self.cspace.show_curves(res.curves, L, id(res), opts.curves, plates)
+            self.cspace.show_seeds(res.seeds, L, id(res), opts.seeds, plates)
+            self._update_seed_table(res, plates)
+            self.panel.gripper_note.content = (
+                "_Plates: only the anti-symmetry set (bold, long dashes) is reachable; the plot shows S(θ). "
+                "Clicking the heat map snaps to the nearest jaw grasp._"
+                if plates
+                else ""
+            )
+            jaw = res.jaw
+            self.panel.set_jaw(
+                None if jaw is None else jaw.theta, None if jaw is None else jaw.friction, id(res), plates
+            )
+            self.surfaces.show(res, snap.mu, opts.landscape, opts.torus, opts.curves)
+        self.result = res
+        self.timings["analysis"] = res.ms
+        self.kick()  # the fast lane refreshes readouts that depend on the seeds
+        return coarse
+
+    def _auto_select(self, snap: Snapshot, res: compute.Result, coarse: bool) -> None:
+        """On a new document, select its most stable seed (fig. 3/4 rectangles at once)."""
+        if coarse or snap.document == self._auto_selected_doc or res.contour is not snap.contour:
+            return
+        self._auto_selected_doc = snap.document
+        top = next((sd for sd in res.seeds if sd.rank == 0), None)
+        if top is None or snap.selection is not None:
+            return
+        sel = Selection(u=(float(top.grasp.u[0]), float(top.grasp.u[1])), source="seed", seed_rank=0)
+        with self.session.lock:
+            if self.session.selection is None and self.session.document == snap.document:
+                self.session.select(sel)
+
+    def _track_seed_selection(self, snap: Snapshot, res: compute.Result) -> None:
+        """Keep a selected seed selected while the shape changes (nearest seed of the same type)."""
+        sel = snap.selection
+        if sel is None or sel.source != "seed" or not res.seeds or res.contour is not snap.contour:
+            return
+        old = self.result
+        typ = None
+        if old is not None:
+            typ = next((sd.type for sd in old.seeds if sd.rank == sel.seed_rank), None)
+        best, best_d, swap = None, np.inf, False
+        for sd in res.seeds:
+            if typ is not None and sd.type != typ:
+                continue
+            for sw in (False, True):
+                u = sd.grasp.u[::-1] if sw else sd.grasp.u
+                d = float(np.max(np.abs(np.remainder(np.asarray(sel.u) - u + 0.5, 1.0) - 0.5)))
+                if d < best_d:
+                    best, best_d, swap = sd, d, sw
+        if best is None or best_d > 0.05:
+            return
+        u = best.grasp.u[::-1] if swap else best.grasp.u
+        new = Selection(u=(float(u[0]), float(u[1])), source="seed", seed_rank=int(best.rank))
+        with self.session.lock:
+            if self.session.selection == sel:
+                self.session.selection = new
+                self.session.version += 1
+
+    def _update_seed_table(self, res: compute.Result, plates: bool) -> None:
+        order = str(self.panel.sort.value)
+        seeds = [sd for sd in res.seeds if not plates or (sd.on_hull and sd.type in ("1", "2a"))]
+        if order == SORT_LABELS[1]:
+            seeds.sort(key=lambda sd: (sd.grasp.friction, sd.rank))
+        elif order == SORT_LABELS[2]:
+            seeds.sort(key=lambda sd: (sd.type, sd.kind != "min", sd.rank))
+        else:
+            seeds.sort(key=lambda sd: sd.rank)
+        labels = [seed_label(sd) for sd in seeds]
+        ranks = [int(sd.rank) for sd in seeds]
+
+        def on_row(i: int) -> None:
+            try:
+                self.select_seed(ranks[i])
+            except Exception as exc:
+                self._report("seed table", exc)
+
+        self.panel.set_seed_rows(labels, (tuple(labels), order), on_row)
+
+    def select_seed(self, rank: int) -> None:
+        """Select the seed of a given rank in the latest analysis."""
+        res = self.result
+        if res is None:
+            return
+        sd = next((x for x in res.seeds if x.rank == rank), None)
+        if sd is None:
+            return
+        self.session.select(Selection(u=(float(sd.grasp.u[0]), float(sd.grasp.u[1])), source="seed", seed_rank=rank))
+        self._input()
+
+
+def seed_label(sd: Any) -> str:
+    """One seed-table row: rank, type, kind, S and stability."""
+    stab = sd.stability or ("—" if sd.type != "1" else "?")
+    hull = "" if sd.on_hull else " (inside hull)"
+    return f"#{sd.rank + 1}  type {sd.type} {sd.kind}  S={sd.grasp.friction:.3f}  {stab}{hull}"
+
+
+def _sentence(exc: BaseException) -> str:
+    """An error message as a sentence (capitalised, ending with a full stop)."""
+    text = str(exc).strip() or type(exc).__name__
+    text = text[0].upper() + text[1:]
+    return text if text.endswith((".", "!", "?")) else text + "."
+
+
+def _set_md(handle: viser.GuiMarkdownHandle, text: str) -> None:
+    if handle.content != text:
+        handle.content = text

@@ -1,0 +1,134 @@
+"""Export files: contour JSON/SVG, analysis JSON, seeds CSV and the paper-style C-space PNG."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from collections.abc import Iterable
+from typing import Any
+
+import numpy as np
+
+from app import compute, render
+from graspcore.contour import Contour
+from graspcore.formats import contour_to_json, contour_to_svg
+
+EXPORTS = ("json", "svg", "analysis", "seeds", "png")
+
+
+def export_file(what: str, contour: Contour, name: str, grid: int, mu: float) -> tuple[str, bytes]:
+    """File name and bytes of one export.
+
+    Parameters
+    ----------
+    what : one of :data:`EXPORTS`.
+    contour, name : the contour and its display name (the file stem comes from it).
+    grid : C-space grid of the analysis exports.
+    mu : friction for the shaded region of the PNG.
+    """
+    stem = safe_stem(name)
+    if what == "json":  # the canonical form exactly, so that it imports again
+        return f"{stem}.json", (contour_to_json(contour) + "\n").encode()
+    if what == "svg":
+        return f"{stem}.svg", contour_to_svg(contour).encode()
+    res = compute.full(contour, grid)
+    if what == "analysis":
+        d: dict[str, Any] = {"name": name}
+        d.update(res.analysis.to_dict() if res.analysis is not None else {"contour": contour.to_dict()})
+        text = json.dumps(_finite(d), indent=2, allow_nan=False, default=_json_default)
+        return f"{stem}-analysis.json", (text + "\n").encode()
+    if what == "seeds":
+        return f"{stem}-seeds.csv", seeds_csv(res.seeds).encode()
+    if what == "png":
+        curves = (
+            {k: list(getattr(res.curves, k)) for k in ("symmetry", "anti_symmetry", "critical")} if res.curves else {}
+        )
+        seeds = [
+            render.PaperSeed((float(sd.grasp.s[0]), float(sd.grasp.s[1])), sd.type, sd.kind)
+            for sd in res.seeds
+            if sd.kind != "regular"
+        ]
+        png = render.paper_png(res.cspace.friction, contour.perimeter, curves, seeds, mu=mu, title=name)
+        return f"{stem}-cspace.png", png
+    raise ValueError(f"unknown export {what!r}")
+
+
+SEED_COLUMNS = (
+    "rank",
+    "type",
+    "kind",
+    "S",
+    "stability",
+    "on_hull",
+    "s1",
+    "s2",
+    "u1",
+    "u2",
+    "alpha1_deg",
+    "alpha2_deg",
+    "det_j",
+    "safe_lo1",
+    "safe_hi1",
+    "safe_lo2",
+    "safe_hi2",
+)
+
+
+def seeds_csv(seeds: Iterable[Any]) -> str:
+    """All seeds as CSV, one row per seed, most stable first (rank 1 first)."""
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(SEED_COLUMNS)
+    for sd in sorted(seeds, key=lambda x: x.rank):
+        g = sd.grasp
+        iv = np.asarray(sd.safe_interval, dtype=np.float64).ravel()
+        w.writerow(
+            [
+                sd.rank + 1,
+                sd.type,
+                sd.kind,
+                _num(g.friction),
+                sd.stability or "",
+                int(bool(sd.on_hull)),
+                _num(g.s[0]),
+                _num(g.s[1]),
+                _num(g.u[0]),
+                _num(g.u[1]),
+                _num(g.alpha_deg[0]),
+                _num(g.alpha_deg[1]),
+                _num(g.det_j),
+                *(_num(x) for x in iv),
+            ]
+        )
+    return buf.getvalue()
+
+
+def safe_stem(name: str) -> str:
+    """A file-name stem from a display name."""
+    base = name.rsplit(".", 1)[0] if "." in name else name
+    stem = "".join(ch if ch.isalnum() or ch in "-_" else "_" for ch in base).strip("_")
+    return stem or "contour"
+
+
+def _num(x: float) -> str:
+    return f"{float(x):.9g}" if np.isfinite(x) else ""
+
+
+def _finite(x: Any) -> Any:
+    """Replace non-finite floats by None (strict JSON)."""
+    if isinstance(x, dict):
+        return {k: _finite(v) for k, v in x.items()}
+    if isinstance(x, (list, tuple)):
+        return [_finite(v) for v in x]
+    if isinstance(x, (float, np.floating)):
+        return float(x) if np.isfinite(x) else None
+    if isinstance(x, np.ndarray):
+        return _finite(x.tolist())
+    return x
+
+
+def _json_default(x: Any) -> Any:
+    if isinstance(x, np.generic):
+        return x.item()
+    raise TypeError(f"cannot serialise {type(x).__name__}")

@@ -1,0 +1,178 @@
+"""The server-wide application: the viser server, samples, one :class:`ClientApp` per tab and
+the presenter registry (other tabs may follow one presenter's session)."""
+
+from __future__ import annotations
+
+import logging
+import threading
+from typing import TYPE_CHECKING
+
+import viser
+
+from app import compute
+from app.samples import Sample, default_name, load_samples
+
+if TYPE_CHECKING:
+    from app.controller import ClientApp
+    from app.session import Snapshot
+
+log = logging.getLogger(__name__)
+
+DEFAULT_GRID = 256
+DEFAULT_COARSE_GRID = 96
+COARSE_ANALYSIS_GRID = 64
+
+
+class App:
+    """The running explorer.
+
+    Parameters
+    ----------
+    host, port : where to listen (port 0 picks a free port).
+    grid : full C-space grid size.
+    coarse_grid : grid size while a drag is in progress.
+    sample : name of the sample to start on (default: the ellipse).
+    """
+
+    def __init__(
+        self,
+        host: str = "127.0.0.1",
+        port: int = 0,
+        grid: int = DEFAULT_GRID,
+        coarse_grid: int = DEFAULT_COARSE_GRID,
+        sample: str | None = None,
+        samples: dict[str, Sample] | None = None,
+    ) -> None:
+        self.samples = samples if samples is not None else load_samples()
+        self.start_sample = default_name(self.samples, sample)
+        self.grid = int(grid)
+        self.coarse_grid = int(min(coarse_grid, grid))
+        self.coarse_analysis_grid = min(COARSE_ANALYSIS_GRID, self.coarse_grid)
+        self.clients: dict[int, ClientApp] = {}
+        self.presenter: ClientApp | None = None
+        self.followers: set[int] = set()
+        self._lock = threading.RLock()
+        compute.start_pool()
+        self.server = viser.ViserServer(host=host, port=port, label="grasp-explorer", verbose=False)
+        self.server.scene.set_up_direction("+y")
+        self.server.gui.configure_theme(control_width="large", show_share_button=False, brand_color=(232, 89, 12))
+        self.server.on_client_connect(self._connect)
+        self.server.on_client_disconnect(self._disconnect)
+
+    @property
+    def host(self) -> str:
+        return self.server.get_host()
+
+    @property
+    def port(self) -> int:
+        return self.server.get_port()
+
+    @property
+    def url(self) -> str:
+        host = self.host
+        shown = "127.0.0.1" if host in ("0.0.0.0", "") else host
+        return f"http://{shown}:{self.port}"
+
+    def stop(self) -> None:
+        """Stop every client's worker and the server."""
+        with self._lock:
+            clients = list(self.clients.values())
+            self.clients.clear()
+        for c in clients:
+            c.close()
+        self.server.stop()
+        compute.shutdown_pool()
+
+    # ------------------------------------------------------------------ clients
+    def _connect(self, client: viser.ClientHandle) -> None:
+        from app.controller import ClientApp
+
+        try:
+            capp = ClientApp(self, client)
+        except Exception:
+            log.exception("could not set up client %s", client.client_id)
+            try:
+                client.add_notification("Could not start the session", "See the server log.", color="red")
+            except Exception:
+                log.exception("could not notify client %s", client.client_id)
+            return
+        with self._lock:
+            self.clients[client.client_id] = capp
+        self._refresh_presenter_notes()
+        log.info("client %s connected (%d open)", client.client_id, len(self.clients))
+
+    def _disconnect(self, client: viser.ClientHandle) -> None:
+        with self._lock:
+            capp = self.clients.pop(client.client_id, None)
+            self.followers.discard(client.client_id)
+            if self.presenter is capp:
+                self.presenter = None
+        if capp is not None:
+            capp.close()
+        self._refresh_presenter_notes()
+        log.info("client %s disconnected (%d open)", client.client_id, len(self.clients))
+
+    # ------------------------------------------------------------------ presenter mode
+    def set_presenter(self, capp: ClientApp, on: bool) -> None:
+        """Make ``capp`` the presenter (or stop presenting)."""
+        with self._lock:
+            if on:
+                old = self.presenter
+                self.presenter = capp
+                self.followers.discard(capp.client.client_id)
+                if old is not None and old is not capp:
+                    old.panel.present.value = False
+            elif self.presenter is capp:
+                self.presenter = None
+        self._refresh_presenter_notes()
+        if on:
+            self.presenter_changed(capp, capp.session.snapshot())
+
+    def set_follower(self, capp: ClientApp, on: bool) -> None:
+        """Let ``capp`` follow the presenter (or stop following)."""
+        with self._lock:
+            if on:
+                self.followers.add(capp.client.client_id)
+                pres = self.presenter
+            else:
+                self.followers.discard(capp.client.client_id)
+                pres = None
+        if pres is not None and pres is not capp:
+            capp.session.mirror(pres.session.snapshot())
+            capp.kick()
+        self._refresh_presenter_notes()
+        capp.kick()
+
+    def is_follower(self, capp: ClientApp) -> bool:
+        return capp.client.client_id in self.followers and self.presenter is not None and self.presenter is not capp
+
+    def presenter_changed(self, capp: ClientApp, snap: Snapshot) -> None:
+        """Called after each presenter pass: followers mirror the presenter's state."""
+        with self._lock:
+            if self.presenter is not capp:
+                return
+            followers = [self.clients[i] for i in self.followers if i in self.clients and self.clients[i] is not capp]
+        for f in followers:
+            if f.mirrored_of == (id(capp), snap.version):
+                continue
+            f.mirrored_of = (id(capp), snap.version)
+            f.session.mirror(snap)
+            f.kick()
+
+    def _refresh_presenter_notes(self) -> None:
+        with self._lock:
+            pres = self.presenter
+            clients = list(self.clients.values())
+            nf = len([i for i in self.followers if i in self.clients])
+        for c in clients:
+            if pres is None:
+                text = "_No presenter. Tick **Present this session** to let other tabs follow you._"
+            elif pres is c:
+                text = f"_You are presenting; {nf} tab{'s' if nf != 1 else ''} following._"
+            else:
+                text = f"_Tab {pres.client.client_id} is presenting. Tick **Follow** to mirror it._"
+            try:
+                if c.panel.presenter_note.content != text:
+                    c.panel.presenter_note.content = text
+            except Exception:
+                log.exception("presenter note for client %s", c.client.client_id)

@@ -1,0 +1,1 @@
+"""Scene and panel builders: they draw graspcore results and never compute geometry."""

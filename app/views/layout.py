@@ -1,0 +1,127 @@
+"""Where things sit in the 3D scene: pure view transforms, no geometry.
+
+The scene is viewed from +z with +y up. The table (the object in metres, scaled to fit)
+is on the left, the C-space square on the right: finger 1's arc length ``s1`` runs along
++x and finger 2's ``s2`` along +y, both from 0 to the perimeter ``L``.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from graspcore.contour import Contour
+
+FloatArray = NDArray[np.float64]
+
+# Table: a square of side TABLE_SIZE centred at TABLE_CENTRE; the object fills OBJECT_FILL of it.
+TABLE_CENTRE = np.array([-0.72, 0.0])
+TABLE_SIZE = 1.25
+OBJECT_FILL = 0.78
+# C-space square: lower-left corner and side.
+CSPACE_ORIGIN = np.array([0.18, -0.5])
+CSPACE_SIZE = 1.0
+# Legend bar right of the C-space square.
+LEGEND_X = 1.28
+LEGEND_WIDTH = 0.045
+# World box (lower-left, upper-right) holding the table, the C-space square and their labels.
+CONTENT_BOX = ((-1.40, -0.68), (1.46, 0.72))
+# The 3D extras sit below the main views.
+LANDSCAPE_CENTRE = np.array([0.68, -1.75])
+TORUS_CENTRE = np.array([-0.72, -1.75])
+# Heights of overlays above z = 0 (the table top / heat-map plane).
+Z_HEAT = 0.0
+Z_CURVES = 0.004
+Z_SEEDS = 0.01
+Z_SELECTION = 0.014
+Z_CONTOUR = 0.006
+Z_HANDLES = 0.02
+
+
+@dataclass(frozen=True)
+class TableFrame:
+    """Similarity map from object coordinates (metres) to table world coordinates.
+
+    ``world = (p - centre) * scale + TABLE_CENTRE``. It is chosen once per document (a sample,
+    an upload, a reset) and kept fixed while editing so the picture does not jump.
+    """
+
+    centre: tuple[float, float]
+    scale: float
+
+    @classmethod
+    def fit(cls, contour: Contour) -> TableFrame:
+        """Frame that centres ``contour`` on the table and fills ``OBJECT_FILL`` of it."""
+        pts = np.vstack([np.asarray(contour.dense_points), np.asarray(contour.control_points)])
+        lo, hi = pts.min(axis=0), pts.max(axis=0)
+        extent = float(max(hi[0] - lo[0], hi[1] - lo[1], 1e-12))
+        mid = 0.5 * (lo + hi)
+        return cls(centre=(float(mid[0]), float(mid[1])), scale=OBJECT_FILL * TABLE_SIZE / extent)
+
+    def to_world(self, p: ArrayLike) -> FloatArray:
+        """Object points (m, 2) to table world points (m, 2)."""
+        q = np.asarray(p, dtype=np.float64)
+        return (q - np.asarray(self.centre)) * self.scale + TABLE_CENTRE
+
+    def from_world(self, q: ArrayLike) -> FloatArray:
+        """Table world points (m, 2) to object points (m, 2)."""
+        w = np.asarray(q, dtype=np.float64)
+        return (w - TABLE_CENTRE) / self.scale + np.asarray(self.centre)
+
+    def length_to_world(self, d: float) -> float:
+        """A length in metres as a world length."""
+        return d * self.scale
+
+
+def on_table(q: ArrayLike) -> bool:
+    """Whether a world point (2,) lies on the table."""
+    w = np.asarray(q, dtype=np.float64) - TABLE_CENTRE
+    return bool(np.all(np.abs(w) <= TABLE_SIZE / 2))
+
+
+def s_to_cspace(s: ArrayLike, perimeter: float) -> FloatArray:
+    """Arc-length pairs (m, 2) ``(s1, s2)`` to world points (m, 2) in the C-space square."""
+    return CSPACE_ORIGIN + np.asarray(s, dtype=np.float64) * (CSPACE_SIZE / perimeter)
+
+
+def cspace_to_s(q: ArrayLike, perimeter: float) -> FloatArray | None:
+    """World point (2,) to ``(s1, s2)``, or None outside the C-space square."""
+    f = (np.asarray(q, dtype=np.float64) - CSPACE_ORIGIN) / CSPACE_SIZE
+    if np.any(f < 0) or np.any(f > 1):
+        return None
+    return np.minimum(f, np.nextafter(1.0, 0.0)) * perimeter
+
+
+def ray_to_plane(origin: ArrayLike, direction: ArrayLike, z: float = 0.0) -> FloatArray | None:
+    """Intersection (2,) of a ray with the plane ``z = const``, or None if it misses."""
+    o = np.asarray(origin, dtype=np.float64)
+    d = np.asarray(direction, dtype=np.float64)
+    if abs(d[2]) < 1e-12:
+        return None
+    t = (z - o[2]) / d[2]
+    if t < 0:
+        return None
+    return (o + t * d)[:2]
+
+
+def with_z(p: ArrayLike, z: float) -> FloatArray:
+    """Append a constant z to points (m, 2) -> (m, 3)."""
+    q = np.asarray(p, dtype=np.float64)
+    return np.concatenate([q, np.full((q.shape[0], 1), z)], axis=1)
+
+
+def polyline_segments(p: ArrayLike, closed: bool = False) -> FloatArray:
+    """Consecutive point pairs of a polyline (m, k) as segments (m - 1 or m, 2, k)."""
+    q = np.asarray(p, dtype=np.float64)
+    nxt = np.roll(q, -1, axis=0) if closed else q[1:]
+    cur = q if closed else q[:-1]
+    return np.stack([cur, nxt], axis=1)
+
+
+def circle_points(centre: ArrayLike, radius: float, m: int = 96) -> FloatArray:
+    """Points (m, 2) of a circle (for drawing only)."""
+    a = np.linspace(0.0, 2 * np.pi, m, endpoint=False)
+    c = np.asarray(centre, dtype=np.float64)
+    return c + radius * np.stack([np.cos(a), np.sin(a)], axis=1)

@@ -1,0 +1,134 @@
+"""Session state: history, drags, editing, selection, presenter mirroring."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from app.samples import builtin_ellipse
+from app.session import MU_MAX, Selection, Session
+from graspcore.contour import Contour
+from graspcore.errors import ContourError
+
+
+@pytest.fixture
+def session() -> Session:
+    return Session(builtin_ellipse(), "ellipse")
+
+
+def square(k: float = 1.0) -> Contour:
+    return Contour.from_control_points(k * np.array([[0, 0], [1, 0], [1, 1], [0.5, 1.4], [0, 1]]) * 0.05)
+
+
+def test_apply_undo_redo_reset(session: Session) -> None:
+    c0 = session.contour
+    c1 = square()
+    session.apply(c1)
+    assert session.contour is c1 and session.can_undo and not session.can_redo
+    assert session.undo() and session.contour is c0
+    assert session.redo() and session.contour is c1
+    session.reset()
+    assert session.contour is c0
+    assert session.undo() and session.contour is c1  # reset is undoable
+    assert not Session(c0).undo()
+
+
+def test_load_changes_document_and_clears_selection(session: Session) -> None:
+    session.select(Selection(u=(0.1, 0.6), source="cspace"))
+    doc = session.document
+    session.load(square(), "square.json")
+    snap = session.snapshot()
+    assert snap.name == "square.json" and snap.selection is None and snap.document == doc + 1
+    session.reset()
+    assert session.name == "square.json"  # reset returns to the loaded document
+    session.undo()
+    session.undo()
+    assert session.name == "ellipse"
+
+
+def test_valid_drag_moves_point_and_is_one_undo_step(session: Session) -> None:
+    c0 = session.contour
+    p = np.array(c0.control_points[0])
+    session.begin_drag()
+    for k in range(5):
+        assert session.drag_to(0, p * (1 + 0.02 * k)) is None
+    assert session.snapshot().dragging
+    assert session.end_drag()
+    assert np.allclose(session.contour.control_points[0], p * 1.08)
+    assert not session.snapshot().dragging
+    assert session.undo() and session.contour is c0
+    assert not session.can_undo
+
+
+def test_invalid_drag_keeps_last_good_contour(session: Session) -> None:
+    c0 = session.contour
+    pts = np.asarray(c0.control_points)
+    session.begin_drag()
+    target = pts[6] + 0.5 * (pts[6] - pts[0])  # beyond the opposite side: the curve crosses itself
+    err = session.drag_to(0, target)
+    assert isinstance(err, ContourError)
+    assert session.contour is c0
+    assert np.allclose(session.snapshot().handles[0], target)  # the handle follows the pointer
+    assert not session.end_drag()  # ended invalid: handles snap back
+    assert np.allclose(session.snapshot().handles, pts)
+    assert not session.can_undo
+
+
+def test_insert_and_delete_points(session: Session) -> None:
+    n = session.contour.n_control
+    p = np.asarray(session.contour.control_points)
+    session.insert_point(0.5 * (p[2] + p[3]) * 1.05)
+    assert session.contour.n_control == n + 1
+    assert np.allclose(session.contour.control_points[3], 0.5 * (p[2] + p[3]) * 1.05)
+    session.delete_point(3)
+    assert session.contour.n_control == n
+    small = Session(Contour.from_control_points(np.array([[0, 0], [1, 0], [1, 1], [0, 1.0]])))
+    with pytest.raises(ContourError):
+        small.delete_point(0)
+
+
+def test_draw_needs_a_valid_polygon(session: Session) -> None:
+    session.set_edit_mode("draw")
+    for q in ([0, 0], [0.1, 0]):
+        session.draw_add(q)
+    with pytest.raises(ContourError):
+        session.draw_finish()
+    assert len(session.snapshot().draw_points) == 2  # the drawing is kept
+    for q in ([0.1, 0.08], [0.05, 0.12], [0, 0.08]):
+        session.draw_add(q)
+    session.draw_finish()
+    assert session.contour.n_control == 5 and not session.snapshot().draw_points
+    session.set_edit_mode("drag")
+
+
+def test_two_clicks_pick_a_grasp(session: Session) -> None:
+    assert session.pick_contact(0.2) is None
+    assert session.snapshot().pick_u == 0.2
+    sel = session.pick_contact(0.7)
+    assert sel is not None and sel.u == (0.2, 0.7) and session.selection == sel
+    assert session.snapshot().pick_u is None
+
+
+def test_view_state(session: Session) -> None:
+    session.set_mu(9.0)
+    assert session.mu == MU_MAX
+    session.set_gripper("plates")
+    with pytest.raises(ValueError, match="gripper"):
+        session.set_gripper("claw")  # type: ignore[arg-type]
+    session.set_options(torus=True)
+    assert session.snapshot().options.torus
+    v = session.version
+    session.note_input(1.0)
+    session.note_input(2.0)
+    assert session.take_inputs() == [1.0, 2.0] and session.take_inputs() == []
+    assert session.version == v  # inputs are bookkeeping, not state
+
+
+def test_mirror_follows_presenter(session: Session) -> None:
+    other = Session(square(), "square")
+    other.set_mu(0.9)
+    other.select(Selection(u=(0.1, 0.5), source="cspace"))
+    session.mirror(other.snapshot())
+    snap = session.snapshot()
+    assert snap.contour is other.contour and snap.mu == 0.9 and snap.selection == other.selection
+    assert snap.frame == other.frame
