@@ -45,7 +45,9 @@ DIAGONAL_BAND = 0.01
 S_MAX = 10.0
 # Bounds that keep degenerate shapes (circles: every diameter a seed, det J ≡ 0) fast.
 MAX_CANDIDATES = 4096
-MAX_ROOTS_PER_TYPE = 64
+MAX_ROOTS_PER_TYPE = 1000
+# A root whose Jacobian has σ_min / σ_max below this lies on a continuum of roots.
+ISOLATED = 1e-6
 
 
 @dataclass(frozen=True, eq=False)
@@ -67,6 +69,9 @@ class Seed:
     mu_static : the μ of the static figures (0.05, the paper's figs. 3 and 4).
     region_area : first-order area 4μ²/|det J| of {S < μ} around a type 1 seed.
     rank : position in the "most stable first" order (0 first).
+    spring_hessian : (2, 2) Hessian of P = |r1 - r2|²/2 in arc length (type 1; NaN otherwise).
+    isolated : False where the point lies on a continuum of such points (the Jacobian of its
+        equations is singular): e.g. mirror pairs on the straight sides of a wedge.
     """
 
     type: str
@@ -80,6 +85,7 @@ class Seed:
     region_area: float
     rank: int = 0
     spring_hessian: FloatArray = field(default_factory=lambda: np.full((2, 2), np.nan))
+    isolated: bool = True
 
     @property
     def safe_range(self) -> FloatArray:
@@ -111,6 +117,7 @@ class Seed:
             "chord": float(g.length),
             "rank": self.rank,
             "residual": float(self.residual),
+            "isolated": bool(self.isolated),
         }
 
 
@@ -148,6 +155,7 @@ def find_seeds_with_notes(
     """
     contour = grid.contour
     found: list[tuple[str, float, float, float]] = []
+    isolation: list[float] = []
     notes: list[str] = []
     band = DIAGONAL_BAND * contour.perimeter
     for typ, system in _SYSTEMS.items():
@@ -182,11 +190,13 @@ def find_seeds_with_notes(
             # S = 0 points are the type 1 seeds; beyond S_MAX no finger holds anything
             ok &= (pf.friction > 1e-9) & (pf.friction <= S_MAX)
         roots = _dedupe([(typ, float(a), float(b), float(r)) for a, b, r in zip(u1[ok], u2[ok], res[ok], strict=True)])
+        ratio = _isolation(contour, system, np.array([r[1] for r in roots]), np.array([r[2] for r in roots]))
         if len(roots) > MAX_ROOTS_PER_TYPE:
-            roots, note = _keep_isolated(contour, system, typ, roots)
+            roots, ratio, note = _keep_isolated(contour, typ, roots, ratio)
             notes.append(note)
         found.extend(roots)
-    seeds = _make_seeds(contour, found, mu_static)
+        isolation.extend(float(q) for q in ratio)
+    seeds = _make_seeds(contour, found, mu_static, [q > ISOLATED for q in isolation])
     type1 = [sd for sd in seeds if sd.type == "1"]
     if type1:
         ivals = safe_intervals(
@@ -201,24 +211,19 @@ def find_seeds_with_notes(
 
 
 def _keep_isolated(
-    contour: Contour, system: PairFn, typ: str, roots: list[tuple[str, float, float, float]]
-) -> tuple[list[tuple[str, float, float, float]], str]:
-    """Drop roots that belong to a continuum (singular Jacobian); keep at most the cap."""
-    u1 = np.array([r[1] for r in roots])
-    u2 = np.array([r[2] for r in roots])
-    ratio = _isolation(contour, system, u1, u2)
-    isolated = [r for r, q in zip(roots, ratio, strict=True) if q > 1e-6]
+    contour: Contour, typ: str, roots: list[tuple[str, float, float, float]], ratio: FloatArray
+) -> tuple[list[tuple[str, float, float, float]], FloatArray, str]:
+    """Too many roots: drop those on continua (singular Jacobian), keep at most the cap."""
+    keep = np.flatnonzero(ratio > ISOLATED)
+    if keep.size > MAX_ROOTS_PER_TYPE:
+        friction = fields_at(contour, np.array([roots[i][1] for i in keep]), np.array([roots[i][2] for i in keep]))
+        keep = np.sort(keep[np.argsort(friction.friction, kind="stable")[:MAX_ROOTS_PER_TYPE]])
     label = {"1": "type 1", "2s": "type 2s", "2a": "type 2a"}[typ]
-    kept = isolated
-    if len(kept) > MAX_ROOTS_PER_TYPE:
-        friction = fields_at(contour, np.array([r[1] for r in kept]), np.array([r[2] for r in kept])).friction
-        order = np.argsort(friction, kind="stable")[:MAX_ROOTS_PER_TYPE]
-        kept = [kept[i] for i in sorted(order)]
     note = (
-        f"{len(roots)} {label} points found, most of them on continuous families (a degenerate shape such as a "
-        f"circular arc or straight parallel sides): {len(kept)} isolated ones kept"
+        f"{len(roots)} {label} points found, {len(roots) - int(np.sum(ratio > ISOLATED))} of them on continuous "
+        f"families (a degenerate shape such as a circular arc or straight sides): {keep.size} isolated ones kept"
     )
-    return kept, note
+    return [roots[i] for i in keep], ratio[keep], note
 
 
 def _isolation(contour: Contour, system: PairFn, u1: FloatArray, u2: FloatArray) -> FloatArray:
@@ -259,7 +264,9 @@ def _with(seed: Seed, **changes: object) -> Seed:
     return replace(seed, **changes)  # type: ignore[arg-type]
 
 
-def _make_seeds(contour: Contour, found: list[tuple[str, float, float, float]], mu_static: float) -> list[Seed]:
+def _make_seeds(
+    contour: Contour, found: list[tuple[str, float, float, float]], mu_static: float, isolated: list[bool]
+) -> list[Seed]:
     """Seeds from refined roots: grasp, hull test and classification, batched."""
     if not found:
         return []
@@ -285,6 +292,7 @@ def _make_seeds(contour: Contour, found: list[tuple[str, float, float, float]], 
                     mu_static=mu_static,
                     region_area=region_area(g.det_j, mu_static),
                     spring_hessian=hess,
+                    isolated=isolated[i],
                 )
             )
         else:
@@ -299,6 +307,7 @@ def _make_seeds(contour: Contour, found: list[tuple[str, float, float, float]], 
                     safe_interval=np.full((2, 2), np.nan),
                     mu_static=mu_static,
                     region_area=float("nan"),
+                    isolated=isolated[i],
                 )
             )
     return seeds
