@@ -128,6 +128,20 @@ def grid_fields(
     return fr, sym, anti, crit, cb1a, sb1a
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _field_moving(
+    coef: FloatArray, n: int, k: int, fid: int, first: bool, u: float,
+    fx: float, fy: float, ftx: float, fty: float, fk: float,
+) -> float:  # fmt: skip
+    """Field with one finger at parameter u and the other at a known frame."""
+    rx, ry, tx, ty, kap = _frame(coef, n, k, u)
+    if first:
+        cb1, sb1, cb2, sb2, ell, a1, a2, cn = _pair(rx, ry, tx, ty, kap, fx, fy, ftx, fty, fk)
+        return _field(fid, cb1, sb1, cb2, sb2, ell, a1, a2, cn, kap, fk)
+    cb1, sb1, cb2, sb2, ell, a1, a2, cn = _pair(fx, fy, ftx, fty, fk, rx, ry, tx, ty, kap)
+    return _field(fid, cb1, sb1, cb2, sb2, ell, a1, a2, cn, fk, kap)
+
+
 @njit(cache=True, error_model="numpy")
 def refine_edges(
     coef: FloatArray,
@@ -135,45 +149,48 @@ def refine_edges(
     k: int,
     fid: int,
     moving_first: NDArray[np.bool_],
-    u_fixed: FloatArray,
+    fixed: FloatArray,
     a: FloatArray,
     b: FloatArray,
     fa: FloatArray,
     fb: FloatArray,
 ) -> tuple[FloatArray, FloatArray, NDArray[np.bool_]]:
-    """Illinois regula falsi along grid edges; returns roots u (m,), |field| there and
-    whether the grasp at the root is feasible."""
+    """Illinois regula falsi along grid edges.
+
+    ``fixed`` is (m, 5): (rx, ry, tx, ty, κ) of the finger that stays on its grid node.
+    Returns roots u (m,), |field| there and whether the grasp at the root is feasible.
+    """
     m = a.size
     out = np.empty(m)
     res = np.empty(m)
     feas = np.empty(m, dtype=np.bool_)
     for i in range(m):
         lo, hi, flo, fhi = a[i], b[i], fa[i], fb[i]
-        uf = u_fixed[i]
         first = moving_first[i]
+        fx, fy, ftx, fty, fk = fixed[i, 0], fixed[i, 1], fixed[i, 2], fixed[i, 3], fixed[i, 4]
         x = lo if abs(flo) <= abs(fhi) else hi
-        fx = flo if abs(flo) <= abs(fhi) else fhi
+        fxv = flo if abs(flo) <= abs(fhi) else fhi
         if flo != 0 and fhi != 0 and (flo > 0) != (fhi > 0):
             for _ in range(60):
                 c = hi - fhi * (hi - lo) / (fhi - flo)
                 if not (min(lo, hi) <= c <= max(lo, hi)):
                     c = 0.5 * (lo + hi)
-                fc = _field_at(coef, n, k, fid, c, uf) if first else _field_at(coef, n, k, fid, uf, c)
-                x, fx = c, fc
+                fc = _field_moving(coef, n, k, fid, first, c, fx, fy, ftx, fty, fk)
+                x, fxv = c, fc
                 if (fc > 0) == (fhi > 0):
                     flo *= 0.5
                 else:
                     lo, flo = hi, fhi
                 hi, fhi = c, fc
-                if abs(fc) <= 1e-15 or abs(hi - lo) <= 1e-16:
+                if abs(fc) <= 1e-13 or abs(hi - lo) <= 1e-16:
                     break
         out[i] = x
-        res[i] = abs(fx)
-        u1 = x if first else uf
-        u2 = uf if first else x
-        r1x, r1y, t1x, t1y, k1 = _frame(coef, n, k, u1)
-        r2x, r2y, t2x, t2y, k2 = _frame(coef, n, k, u2)
-        cb1, _, cb2, _, ell, _, _, _ = _pair(r1x, r1y, t1x, t1y, k1, r2x, r2y, t2x, t2y, k2)
+        res[i] = abs(fxv)
+        rx, ry, tx, ty, kap = _frame(coef, n, k, x)
+        if first:
+            cb1, _, cb2, _, ell, _, _, _ = _pair(rx, ry, tx, ty, kap, fx, fy, ftx, fty, fk)
+        else:
+            cb1, _, cb2, _, ell, _, _, _ = _pair(fx, fy, ftx, fty, fk, rx, ry, tx, ty, kap)
         feas[i] = cb1 > 0 and cb2 > 0 and ell > 0
     return out, res, feas
 

@@ -102,15 +102,32 @@ def _zero_set(grid: GridFields, name: str) -> tuple[tuple[FloatArray, ...], floa
     moving = np.where(on_col_line, row, col)
     lo_idx = np.minimum(np.floor(moving).astype(np.intp), n - 1)
     hi_idx = lo_idx + 1
-    u_fixed = u_pad[fixed_idx]
     u_lo, u_hi = u_pad[lo_idx], u_pad[hi_idx]
     # field values at the bracket ends come straight from the grid
     zi_lo = np.where(on_col_line, z_pad[lo_idx, fixed_idx], z_pad[fixed_idx, lo_idx])
     zi_hi = np.where(on_col_line, z_pad[hi_idx, fixed_idx], z_pad[fixed_idx, hi_idx])
 
-    u_root, residual, keep = _kernels.refine_edges(
-        contour.kernel_coef, contour.n_control, contour.degree, CURVE_FIELD_IDS[name], on_col_line,
-        u_fixed, u_lo, u_hi, zi_lo, zi_hi,
+    # only vertices that can survive are refined: away from the diagonal band, and on edges
+    # with a feasible end (the refined point's own feasibility decides after)
+    feas_pad = np.pad(grid.pairs.feasible, ((0, 1), (0, 1)), mode="wrap")
+    ends_feasible = np.where(
+        on_col_line,
+        feas_pad[lo_idx, fixed_idx] | feas_pad[hi_idx, fixed_idx],
+        feas_pad[fixed_idx, lo_idx] | feas_pad[fixed_idx, hi_idx],
+    )
+    gap_idx = np.abs(row - col) % n
+    gap_idx = np.minimum(gap_idx, n - gap_idx)
+    todo = np.flatnonzero(ends_feasible & (gap_idx > _DIAGONAL_BAND_CELLS - 1.0))
+    fr = grid.frame
+    node = fixed_idx[todo] % n
+    fixed = np.stack([fr.r[node, 0], fr.r[node, 1], fr.t[node, 0], fr.t[node, 1], fr.kappa[node]], axis=1)
+    m = pts.shape[0]
+    u_root = np.where(np.abs(zi_lo) <= np.abs(zi_hi), u_lo, u_hi)
+    residual = np.zeros(m)
+    keep = np.zeros(m, dtype=bool)
+    u_root[todo], residual[todo], keep[todo] = _kernels.refine_edges(
+        contour.kernel_coef, contour.n_control, contour.degree, CURVE_FIELD_IDS[name], on_col_line[todo],
+        fixed, u_lo[todo], u_hi[todo], zi_lo[todo], zi_hi[todo],
     )  # fmt: skip
     s_move = contour.s_of_u(u_root)
     # a root at the top of the bracket on the seam keeps its coordinate L, not 0

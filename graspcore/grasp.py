@@ -228,25 +228,41 @@ def frame_rows(fr: Frame, idx: NDArray[np.intp]) -> Frame:
 
 def evaluate_grasp(contour: Contour, u1: float, u2: float) -> Grasp:
     """Evaluate the grasp with fingers at spline parameters ``u1`` and ``u2``."""
-    fr = contour.frame(np.array([u1, u2], dtype=np.float64))
-    pf = pair_fields(fr, fr, np.array([0]), np.array([1]))
-    jac = pf.jacobian()[0]
+    return evaluate_grasps(contour, np.array([u1]), np.array([u2]))[0]
+
+
+def evaluate_grasps(contour: Contour, u1: FloatArray, u2: FloatArray) -> list[Grasp]:
+    """:func:`evaluate_grasp` for many pairs at once (arrays of shape (m,))."""
+    m = u1.size
+    if m == 0:
+        return []
+    fr = contour.frame(np.concatenate([u1, u2]))
+    pf = pair_fields(fr, fr, np.arange(m), np.arange(m, 2 * m))
+    jac = pf.jacobian()
+    det = jac[:, 0, 0] * jac[:, 1, 1] - jac[:, 0, 1] * jac[:, 1, 0]
+    alpha1, alpha2, friction, feasible = pf.alpha1, pf.alpha2, pf.friction, pf.feasible
     with np.errstate(divide="ignore", invalid="ignore"):
         centres = np.where(fr.kappa[:, None] != 0, fr.r - fr.n / fr.kappa[:, None], np.nan)
-    return Grasp(
-        u=fr.u.copy(),
-        s=fr.s.copy(),
-        points=fr.r.copy(),
-        normals=fr.n.copy(),
-        kappa=fr.kappa.copy(),
-        length=float(pf.length[0]),
-        alpha=np.array([pf.alpha1[0], pf.alpha2[0]]),
-        friction=float(pf.friction[0]),
-        feasible=bool(pf.feasible[0]),
-        jacobian=jac,
-        det_j=float(jac[0, 0] * jac[1, 1] - jac[0, 1] * jac[1, 0]),
-        centres=centres,
-    )
+    out = []
+    for i in range(m):
+        rows = [i, m + i]
+        out.append(
+            Grasp(
+                u=fr.u[rows],
+                s=fr.s[rows],
+                points=fr.r[rows],
+                normals=fr.n[rows],
+                kappa=fr.kappa[rows],
+                length=float(pf.length[i]),
+                alpha=np.array([alpha1[i], alpha2[i]]),
+                friction=float(friction[i]),
+                feasible=bool(feasible[i]),
+                jacobian=jac[i],
+                det_j=float(det[i]),
+                centres=centres[rows],
+            )
+        )
+    return out
 
 
 def grasp_at_s(contour: Contour, s1: float, s2: float) -> Grasp:

@@ -18,8 +18,8 @@ from numpy.typing import NDArray
 from graspcore import _kernels
 from graspcore.contour import Contour
 from graspcore.cspace import GridFields
-from graspcore.grasp import Grasp, PairFields, evaluate_grasp, fields_at
-from graspcore.stability import dynamic_class, region_area, safe_intervals, spring_hessian, stability_score
+from graspcore.grasp import Grasp, PairFields, evaluate_grasps, fields_at
+from graspcore.stability import dynamic_class, region_area, safe_intervals, spring_hessians, stability_score
 
 FloatArray = NDArray[np.float64]
 PairFn = Callable[[PairFields], tuple[FloatArray, FloatArray]]
@@ -189,7 +189,8 @@ def find_seeds_with_notes(
         if typ != "1":
             # S = 0 points are the type 1 seeds; beyond S_MAX no finger holds anything
             ok &= (pf.friction > 1e-9) & (pf.friction <= S_MAX)
-        roots = _dedupe([(typ, float(a), float(b), float(r)) for a, b, r in zip(u1[ok], u2[ok], res[ok], strict=True)])
+        a, b, r = _collapse_repeats(u1[ok], u2[ok], res[ok])
+        roots = _dedupe([(typ, float(x), float(y), float(z)) for x, y, z in zip(a, b, r, strict=True)])
         ratio = _isolation(contour, system, np.array([r[1] for r in roots]), np.array([r[2] for r in roots]))
         if len(roots) > MAX_ROOTS_PER_TYPE:
             roots, ratio, note = _keep_isolated(contour, typ, roots, ratio)
@@ -275,41 +276,27 @@ def _make_seeds(
     on_hull = contour.on_hull(np.concatenate([u1, u2]))
     both_on_hull = on_hull[: u1.size] & on_hull[u1.size :]
     kinds = classify_type2_batch(contour, [f[0] for f in found], u1, u2)
+    grasps = evaluate_grasps(contour, u1, u2)
+    hessians = spring_hessians(contour, u1, u2)
     seeds = []
-    for i, (typ, a, b, r) in enumerate(found):
-        g = evaluate_grasp(contour, a, b)
-        if typ == "1":
-            hess = spring_hessian(contour, a, b)
-            seeds.append(
-                Seed(
-                    type="1",
-                    kind="min",
-                    grasp=g,
-                    residual=r,
-                    stability=dynamic_class(hess),
-                    on_hull=bool(both_on_hull[i]),
-                    safe_interval=np.full((2, 2), np.nan),
-                    mu_static=mu_static,
-                    region_area=region_area(g.det_j, mu_static),
-                    spring_hessian=hess,
-                    isolated=isolated[i],
-                )
+    for i, (typ, _, _, r) in enumerate(found):
+        g = grasps[i]
+        type1 = typ == "1"
+        seeds.append(
+            Seed(
+                type=typ,
+                kind="min" if type1 else kinds[i],
+                grasp=g,
+                residual=r,
+                stability=dynamic_class(hessians[i]) if type1 else None,
+                on_hull=bool(both_on_hull[i]),
+                safe_interval=np.full((2, 2), np.nan),
+                mu_static=mu_static,
+                region_area=region_area(g.det_j, mu_static) if type1 else float("nan"),
+                spring_hessian=hessians[i] if type1 else np.full((2, 2), np.nan),
+                isolated=isolated[i],
             )
-        else:
-            seeds.append(
-                Seed(
-                    type=typ,
-                    kind=kinds[i],
-                    grasp=g,
-                    residual=r,
-                    stability=None,
-                    on_hull=bool(both_on_hull[i]),
-                    safe_interval=np.full((2, 2), np.nan),
-                    mu_static=mu_static,
-                    region_area=float("nan"),
-                    isolated=isolated[i],
-                )
-            )
+        )
     return seeds
 
 
@@ -437,32 +424,57 @@ def _newton(
     )  # fmt: skip
 
 
+def _collapse_repeats(u1: FloatArray, u2: FloatArray, res: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Unordered pairs that agree to 1e-8 in u collapsed to one (the smallest residual kept).
+
+    Many starts converge to the same root; this numpy pass leaves :func:`_dedupe` only the
+    distinct ones to merge within its tolerance.
+    """
+    if u1.size == 0:
+        return u1, u2, res
+    a, b = np.mod(u1, 1.0), np.mod(u2, 1.0)
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    order = np.argsort(res, kind="stable")
+    keys = np.round(np.stack([lo[order], hi[order]], axis=1) * 1e8).astype(np.int64)
+    _, first = np.unique(keys, axis=0, return_index=True)
+    pick = order[np.sort(first)]
+    return lo[pick], hi[pick], res[pick]
+
+
 def _dedupe(found: list[tuple[str, float, float, float]], tol: float = 1e-6) -> list[tuple[str, float, float, float]]:
     """One entry per unordered pair and type, with u1 < u2, the smallest residual kept.
 
     Roots closer than ``tol`` in u (about 1e-7 of the perimeter) are one root: distinct
-    roots that close are not resolvable in double precision near a fold.
+    roots that close are not resolvable in double precision near a fold. Each root is
+    compared only with those in its own and the neighbouring hash cells of size ``tol``.
     """
     out: list[tuple[str, float, float, float]] = []
     if not found:
         return out
-    typ = np.array([f[0] for f in found])
     a = np.mod(np.array([f[1] for f in found]), 1.0)
     b = np.mod(np.array([f[2] for f in found]), 1.0)
-    res = np.array([f[3] for f in found])
     lo, hi = np.minimum(a, b), np.maximum(a, b)
-    order = np.argsort(res, kind="stable")
-    taken = np.zeros(len(found), dtype=bool)
-    for i in order:
-        if taken[i]:
+    res = np.array([f[3] for f in found])
+    cells: dict[tuple[str, int, int], list[int]] = {}
+    n_cells = int(1.0 / tol)
+    for i in np.argsort(res, kind="stable"):
+        typ = found[i][0]
+        ci, cj = int(lo[i] / tol) % n_cells, int(hi[i] / tol) % n_cells
+        duplicate = False
+        for di in (-1, 0, 1):
+            for dj in (-1, 0, 1):
+                # the same pair, or (across the seam u = 0) the pair with the fingers swapped
+                for k in cells.get((typ, (ci + di) % n_cells, (cj + dj) % n_cells), ()):
+                    duplicate |= _torus_close(lo[i], lo[k], tol) and _torus_close(hi[i], hi[k], tol)
+                for k in cells.get((typ, (cj + di) % n_cells, (ci + dj) % n_cells), ()):
+                    duplicate |= _torus_close(lo[i], hi[k], tol) and _torus_close(hi[i], lo[k], tol)
+        if duplicate:
             continue
-        d1 = np.abs(a - a[i]) % 1.0
-        d2 = np.abs(b - b[i]) % 1.0
-        e1 = np.abs(a - b[i]) % 1.0
-        e2 = np.abs(b - a[i]) % 1.0
-        same = (np.minimum(d1, 1 - d1) < tol) & (np.minimum(d2, 1 - d2) < tol)
-        swapped = (np.minimum(e1, 1 - e1) < tol) & (np.minimum(e2, 1 - e2) < tol)
-        dup = (same | swapped) & (typ == typ[i])
-        taken |= dup
-        out.append((str(typ[i]), float(lo[i]), float(hi[i]), float(res[i])))
+        cells.setdefault((typ, ci, cj), []).append(int(i))
+        out.append((typ, float(lo[i]), float(hi[i]), float(res[i])))
     return out
+
+
+def _torus_close(x: float, y: float, tol: float) -> bool:
+    d = abs(x - y) % 1.0
+    return min(d, 1.0 - d) < tol

@@ -26,12 +26,19 @@ def spring_hessian(contour: Contour, u1: float, u2: float) -> FloatArray:
     ``∂²P/∂s1² = 1 + κ1 D·n1``, ``∂²P/∂s2² = 1 - κ2 D·n2``, ``∂²P/∂s1∂s2 = -t1·t2`` with
     ``D = r2 - r1``.
     """
-    fr = contour.frame(np.array([u1, u2]), with_s=False)
-    d = fr.r[1] - fr.r[0]
-    h11 = 1.0 + fr.kappa[0] * float(d @ fr.n[0])
-    h22 = 1.0 - fr.kappa[1] * float(d @ fr.n[1])
-    h12 = -float(fr.t[0] @ fr.t[1])
-    return np.array([[h11, h12], [h12, h22]])
+    return spring_hessians(contour, np.array([u1]), np.array([u2]))[0]
+
+
+def spring_hessians(contour: Contour, u1: FloatArray, u2: FloatArray) -> FloatArray:
+    """:func:`spring_hessian` for many pairs, shape (m, 2, 2)."""
+    m = u1.size
+    fr = contour.frame(np.concatenate([u1, u2]), with_s=False, with_dkappa=False)
+    d = fr.r[m:] - fr.r[:m]
+    out = np.empty((m, 2, 2))
+    out[:, 0, 0] = 1.0 + fr.kappa[:m] * np.einsum("ij,ij->i", d, fr.n[:m])
+    out[:, 1, 1] = 1.0 - fr.kappa[m:] * np.einsum("ij,ij->i", d, fr.n[m:])
+    out[:, 0, 1] = out[:, 1, 0] = -np.einsum("ij,ij->i", fr.t[:m], fr.t[m:])
+    return out
 
 
 def dynamic_class(hessian: FloatArray) -> str:

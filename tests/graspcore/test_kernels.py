@@ -33,10 +33,12 @@ def test_field_at_and_arc_length_match() -> None:
     pf = fields_at(c, u1, u2)
     ref = {0: pf.symmetry, 1: pf.anti_symmetry, 2: pf.critical, 3: pf.sin_b1, 4: pf.sin_b2}
     moving = np.ones(50, dtype=bool)
+    f2 = c.frame(u2)
+    fixed = np.stack([f2.r[:, 0], f2.r[:, 1], f2.t[:, 0], f2.t[:, 1], f2.kappa], axis=1)
     for fid, values in ref.items():
         # a degenerate bracket [u1, u1] returns its end: the field value at (u1, u2)
         _, res, feas = _kernels.refine_edges(
-            c.kernel_coef, c.n_control, c.degree, fid, moving, u2, u1, u1, values, values
+            c.kernel_coef, c.n_control, c.degree, fid, moving, fixed, u1, u1, values, values
         )
         np.testing.assert_allclose(res, np.abs(values), rtol=1e-12, atol=1e-14)
         assert np.array_equal(feas, pf.feasible)
