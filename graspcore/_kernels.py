@@ -361,3 +361,76 @@ def ridge_second_difference(
                 total += _abs_alpha1(coef, n, k, x, y)
             out[i, si] = total
     return out
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _friction_moved(coef: FloatArray, n: int, k: int, finger: int, x: float, other: float) -> float:
+    """S with finger ``finger`` at parameter x and the other one at ``other``."""
+    if finger == 0:
+        return _friction_at(coef, n, k, x, other)
+    return _friction_at(coef, n, k, other, x)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _friction_at(coef: FloatArray, n: int, k: int, u1: float, u2: float) -> float:
+    r1x, r1y, t1x, t1y, k1 = _frame(coef, n, k, u1)
+    r2x, r2y, t2x, t2y, k2 = _frame(coef, n, k, u2)
+    cb1, sb1, cb2, sb2, ell, _, _, _ = _pair(r1x, r1y, t1x, t1y, k1, r2x, r2y, t2x, t2y, k2)
+    if cb1 > 0 and cb2 > 0 and ell > 0:
+        return max(abs(sb1) / cb1, abs(sb2) / cb2)
+    return np.inf
+
+
+@njit(cache=True, error_model="numpy")
+def safe_roots(
+    coef: FloatArray, n: int, k: int, u1: FloatArray, u2: FloatArray, mu: float, scan: FloatArray
+) -> FloatArray:
+    """For each grasp, finger and side: the first u where S reaches μ with the other finger fixed.
+
+    Scans offsets ``scan`` (fractions of the parameter range, increasing) for the first
+    S >= μ, then refines with Illinois on atan S - atan μ (finite where S = inf). Returns
+    (m, 2, 2) parameters [[u1-, u1+], [u2-, u2+]]; NaN where S never reaches μ within the scan.
+    """
+    m = u1.size
+    out = np.full((m, 2, 2), np.nan)
+    target = math.atan(mu)
+    for i in range(m):
+        for finger in range(2):
+            for side in range(2):
+                sign = -1.0 if side == 0 else 1.0
+                base = u1[i] if finger == 0 else u2[i]
+                other = u2[i] if finger == 0 else u1[i]
+                lo = base
+                f_lo = math.atan(_friction_moved(coef, n, k, finger, base, other)) - target
+                hi = np.nan
+                f_hi = 0.0
+                for q in range(scan.size):
+                    x = base + sign * scan[q]
+                    f = _friction_moved(coef, n, k, finger, x, other)
+                    g = math.atan(f) - target
+                    if g >= 0:
+                        hi, f_hi = x, g
+                        break
+                    lo, f_lo = x, g
+                if math.isnan(hi):
+                    continue
+                a, b, fa, fb = lo, hi, f_lo, f_hi
+                x = b
+                for _ in range(60):
+                    if fb == fa:
+                        break
+                    c = b - fb * (b - a) / (fb - fa)
+                    if not (min(a, b) <= c <= max(a, b)):
+                        c = 0.5 * (a + b)
+                    f = _friction_moved(coef, n, k, finger, c, other)
+                    fc = math.atan(f) - target
+                    x = c
+                    if (fc > 0) == (fb > 0):
+                        fa *= 0.5
+                    else:
+                        a, fa = b, fb
+                    b, fb = c, fc
+                    if abs(fc) <= 1e-15 or abs(b - a) <= 1e-16:
+                        break
+                out[i, finger, side] = x
+    return out

@@ -97,22 +97,25 @@ def analyze(
     Parameters
     ----------
     contour : the object outline.
-    grid : C-space grid nodes per side (display resolution; seeds are refined on the spline
-        whatever the grid).
+    grid : C-space grid nodes per side of the map (display resolution). Seeds come from their
+        own grid (:func:`seed_grid_size`) and are refined on the spline whatever the grid; the
+        curve sets are traced on the coarser of the two grids, their points refined exactly.
     mu_static : friction at which the static safe ranges are measured.
     jaw_samples : jaw angles sampled for the parallel-jaw profile.
     """
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
+    n_seed = seed_grid_size(contour)
     fields = grid_fields(contour, grid)
+    seed_fields = fields if grid == n_seed else grid_fields(contour, n_seed)
     cmap = fields.cspace
     t1 = time.perf_counter()
-    curves = curve_sets(fields)
+    # curve points are exact whatever the grid; a display grid finer than the seed grid would
+    # only add vertices, so the curves are traced on the coarser of the two
+    curves = curve_sets(fields if grid <= n_seed else seed_fields)
     t2 = time.perf_counter()
     jaw = jaw_profile(contour, jaw_samples)
     t3 = time.perf_counter()
-    n_seed = seed_grid_size(contour)
-    seed_fields = fields if grid == n_seed else grid_fields(contour, n_seed)
     seeds, notes = find_seeds_with_notes(seed_fields, mu_static=mu_static, hull_starts=jaw.type1_starts())
     t4 = time.perf_counter()
     timings.update(

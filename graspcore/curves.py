@@ -8,7 +8,6 @@ component along the diagonal s1 = s2 are removed; pieces end at the torus seams.
 
 from __future__ import annotations
 
-import itertools
 from collections.abc import Callable
 from dataclasses import dataclass
 
@@ -143,25 +142,21 @@ def _zero_set(grid: GridFields, name: str) -> tuple[tuple[FloatArray, ...], floa
     keep &= gap > band
     points = np.stack([s1, s2], axis=1)
     points.flags.writeable = False
-    out: list[FloatArray] = []
-    for a, b in itertools.pairwise(offsets):
-        out.extend(_split_kept(points[a:b], keep[a:b]))
     worst = float(residual[keep].max()) if np.any(keep) else 0.0
-    return tuple(out), worst
+    return _runs(points, keep, offsets), worst
 
 
-def _split_kept(points: FloatArray, keep: NDArray[np.bool_]) -> list[FloatArray]:
-    """Runs of kept points with at least two vertices."""
-    if not np.any(keep):
-        return []
-    edges = np.flatnonzero(np.diff(np.concatenate([[0], keep.astype(np.int8), [0]])))
-    runs = []
-    for a, b in zip(edges[::2], edges[1::2], strict=True):
-        if b - a >= 2:
-            run = points[a:b]
-            run.flags.writeable = False
-            runs.append(run)
-    return runs
+def _runs(points: FloatArray, keep: NDArray[np.bool_], offsets: NDArray[np.intp]) -> tuple[FloatArray, ...]:
+    """Runs of kept points within each polyline ``points[offsets[i]:offsets[i + 1]]``, of at
+    least two vertices (views into ``points``)."""
+    m = points.shape[0]
+    line_start = np.zeros(m, dtype=bool)
+    line_start[offsets[:-1]] = True
+    prev_kept = np.concatenate([[False], keep[:-1]]) & ~line_start
+    next_kept = np.concatenate([keep[1:], [False]]) & ~np.roll(line_start, -1)
+    starts = np.flatnonzero(keep & ~prev_kept)
+    ends = np.flatnonzero(keep & ~next_kept) + 1
+    return tuple(points[a:b] for a, b in zip(starts, ends, strict=True) if b - a >= 2)
 
 
 def zero_set_residual(contour: Contour, name: str, points_s: FloatArray) -> FloatArray:

@@ -11,9 +11,9 @@ from __future__ import annotations
 import numpy as np
 from numpy.typing import NDArray
 
+from graspcore import _kernels
 from graspcore.contour import Contour
 from graspcore.grasp import Grasp, fields_at
-from graspcore.roots import illinois
 
 FloatArray = NDArray[np.float64]
 
@@ -75,54 +75,34 @@ def safe_interval(contour: Contour, u1: float, u2: float, mu: float) -> FloatArr
     return safe_intervals(contour, np.array([u1]), np.array([u2]), mu)[0]
 
 
-# Offsets (fractions of L) scanned for the first S >= μ before refining: fine near 0.
-_SCAN = np.geomspace(1e-6, 0.5, 96)
+# Offsets in u scanned for the first S >= μ before refining: fine near 0, up to half the curve.
+_SCAN = np.geomspace(1e-7, 0.5, 96)
 
 
 def safe_intervals(contour: Contour, u1: FloatArray, u2: FloatArray, mu: float) -> FloatArray:
     """Vectorised :func:`safe_interval` for ``m`` grasps; returns shape (m, 2, 2).
 
-    Each (grasp, finger, side) scans geometric arc-length offsets for the first S >= μ, then
-    refines the crossing in u by Illinois on ``atan(S) - atan(μ)`` (finite where S = inf).
+    Each (grasp, finger, side) scans geometric offsets in u for the first S >= μ, then refines
+    the crossing by Illinois on ``atan(S) - atan(μ)`` (compiled); the offsets are reported in
+    arc length.
     """
     total = contour.perimeter
     m = u1.size
-    u0 = np.stack([u1, u2], axis=1)  # (m, 2)
+    if m == 0:
+        return np.zeros((0, 2, 2))
+    roots = _kernels.safe_roots(
+        contour.kernel_coef, contour.n_control, contour.degree, np.ascontiguousarray(u1), np.ascontiguousarray(u2),
+        float(mu), _SCAN,
+    )  # fmt: skip
+    u0 = np.stack([u1, u2], axis=1)
     s0 = contour.s_of_u(u0.ravel()).reshape(m, 2)
+    found = np.isfinite(roots)
+    s_root = contour.s_of_u(np.where(found, roots, 0.0).ravel()).reshape(m, 2, 2)
+    sign = np.array([-1.0, 1.0])[None, None, :]
+    offset = np.remainder(sign * (s_root - s0[:, :, None]), total)
+    offset = np.where(found, np.minimum(offset, 0.5 * total), 0.5 * total)
+    out = sign * offset
     base = fields_at(contour, u1, u2).friction
-    rows = 4 * m
-    g_idx = np.repeat(np.arange(m), 4)
-    finger = np.tile(np.array([0, 0, 1, 1]), m)
-    sign = np.tile(np.array([-1.0, 1.0, -1.0, 1.0]), m)
-    fixed_u = u0[g_idx, 1 - finger]  # the finger that stays put
-    start_u = u0[g_idx, finger]
-    target = np.arctan(mu)
-
-    def excess(u_move: FloatArray, fixed: FloatArray, moving_finger: NDArray[np.intp]) -> FloatArray:
-        a = np.where(moving_finger == 0, u_move, fixed)
-        b = np.where(moving_finger == 0, fixed, u_move)
-        return np.arctan(fields_at(contour, a, b).friction) - target
-
-    q = _SCAN.size
-    s_scan = s0[g_idx, finger][:, None] + sign[:, None] * (_SCAN[None, :] * total)
-    u_scan = contour.u_of_s(s_scan.ravel()).reshape(rows, q)
-    vals = excess(u_scan.ravel(), np.repeat(fixed_u, q), np.repeat(finger, q)).reshape(rows, q)
-    over = vals >= 0
-    found = over.any(axis=1)
-    first = over.argmax(axis=1)
-    r = np.arange(rows)
-    hi_u = u_scan[r, first]
-    lo_u = np.where(first > 0, u_scan[r, np.maximum(first - 1, 0)], start_u)
-    # unwrap so that the bracket does not straddle u = 0
-    hi_u = lo_u + np.remainder(hi_u - lo_u + 0.5, 1.0) - 0.5
-    f_lo = np.where(first > 0, vals[r, np.maximum(first - 1, 0)], np.arctan(base[g_idx]) - target)
-    f_hi = vals[r, first]
-    root = illinois(lambda x: excess(x, fixed_u, finger), lo_u, hi_u, f_lo, f_hi, ftol=1e-15)
-    s_root = contour.s_of_u(root)
-    offset = np.remainder(sign * (s_root - s0[g_idx, finger]), total)
-    offset = np.where(offset > 0.5 * total, 0.0, offset)  # a root behind the start is none
-    result = np.where(found, offset, 0.5 * total)
-    out = (sign * result).reshape(m, 2, 2)
     out[base >= mu] = np.nan
     return out
 
