@@ -135,7 +135,28 @@ def _remote_analyze(points: Any, degree: int, grid: int, mu_static: float) -> An
 
 
 def _warm() -> None:
-    import graspcore.analysis  # noqa: F401  (import once, at start-up)
+    """Compile graspcore's kernels now (numba: ~15-30 s on a fresh machine, then cached on
+    disk), so that the first real analysis is not the one that waits."""
+    import numpy as np
+
+    t = np.linspace(0.0, 2.0 * np.pi, 12, endpoint=False)
+    analyze(Contour.from_control_points(np.c_[0.05 * np.cos(t), 0.03 * np.sin(t)]), grid=32)
+
+
+def warm_in_background() -> threading.Thread:
+    """Compile the kernels this process uses (the heat map's) on a background thread."""
+    import numpy as np
+
+    def run() -> None:
+        t = np.linspace(0.0, 2.0 * np.pi, 12, endpoint=False)
+        try:
+            friction_map(Contour.from_control_points(np.c_[0.05 * np.cos(t), 0.03 * np.sin(t)]), 32)
+        except Exception:  # warming is an optimisation: a failure shows up in the first real call
+            log.exception("kernel warm-up failed")
+
+    thread = threading.Thread(target=run, name="grasp-explorer-warm", daemon=True)
+    thread.start()
+    return thread
 
 
 def _pool() -> ProcessPoolExecutor | None:

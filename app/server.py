@@ -53,6 +53,7 @@ class App:
         self.followers: set[int] = set()
         self._lock = threading.RLock()
         compute.start_pool()
+        compute.warm_in_background()
         self.server = viser.ViserServer(host=host, port=port, label="grasp-explorer", verbose=False)
         self.server.scene.set_up_direction("+y")
         self.server.gui.configure_theme(control_width="large", show_share_button=False, brand_color=(232, 89, 12))
