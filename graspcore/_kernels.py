@@ -11,12 +11,13 @@ Field ids: 0 symmetry sin(α1 - α2), 1 anti-symmetry n1 × n2, 2 critical l² d
 from __future__ import annotations
 
 import math
+from typing import Any
 
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-FloatArray = NDArray[np.float64]
+FloatArray = NDArray[np.floating[Any]]
 
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(12)
 

@@ -12,6 +12,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 from functools import cached_property
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -21,7 +22,7 @@ from scipy.sparse import linalg as splinalg
 from graspcore import _kernels
 from graspcore.errors import ContourError
 
-FloatArray = NDArray[np.float64]
+FloatArray = NDArray[np.floating[Any]]
 
 _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(12)
 # Samples per segment used for validity checks, hulls and root bracketing.

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
+from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
@@ -16,7 +17,7 @@ from scipy import ndimage
 from graspcore import _kernels
 from graspcore.contour import Contour, Frame
 
-FloatArray = NDArray[np.float64]
+FloatArray = NDArray[np.floating[Any]]
 
 
 @dataclass(frozen=True, eq=False)
@@ -95,8 +96,8 @@ class CSpaceMap:
 
 
 def _torus_labels(mask: NDArray[np.bool_]) -> tuple[NDArray[np.int32], int]:
-    labels, k = ndimage.label(mask)
-    labels = labels.astype(np.int32)
+    labelled = cast("tuple[NDArray[np.int32], int]", ndimage.label(mask))
+    labels, k = labelled[0].astype(np.int32), int(labelled[1])
     if k == 0:
         return labels, 0
     parent = np.arange(k + 1)

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any, cast
 
 import contourpy
 import numpy as np
@@ -20,7 +21,7 @@ from graspcore.contour import Contour
 from graspcore.cspace import GridFields, GridPairs
 from graspcore.grasp import PairFields, fields_at
 
-FloatArray = NDArray[np.float64]
+FloatArray = NDArray[np.floating[Any]]
 FieldFn = Callable[[PairFields | GridPairs], FloatArray]
 
 # ids of the same fields in the compiled kernels
@@ -83,8 +84,8 @@ def _zero_set(grid: GridFields, name: str) -> tuple[tuple[FloatArray, ...], floa
         line_type=contourpy.LineType.ChunkCombinedOffset,
         corner_mask=False,
     )
-    chunks = gen.lines(0.0)
-    pts_list, off_list = chunks
+    # ChunkCombinedOffset: ([points or None per chunk], [offsets or None per chunk])
+    pts_list, off_list = cast("tuple[list[Any], list[Any]]", gen.lines(0.0))
     if not pts_list or pts_list[0] is None:
         return (), 0.0
     pts = np.asarray(pts_list[0], dtype=np.float64)  # (m, 2) as (x = col = s2 index, y = row = s1 index)

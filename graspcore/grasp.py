@@ -8,13 +8,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from graspcore.contour import Contour, Frame
 
-FloatArray = NDArray[np.float64]
+FloatArray = NDArray[np.floating[Any]]
 
 
 @dataclass(frozen=True)
@@ -92,9 +93,7 @@ class PairFields:
         return np.stack([np.stack([j11, j12], -1), np.stack([j21, j22], -1)], -2)
 
 
-def pair_fields(
-    f1: Frame, f2: Frame, i1: ArrayLike | slice = slice(None), i2: ArrayLike | slice = slice(None)
-) -> PairFields:
+def pair_fields(f1: Frame, f2: Frame, i1: Any = slice(None), i2: Any = slice(None)) -> PairFields:
     """Grasp quantities for finger 1 at ``f1[i1]`` and finger 2 at ``f2[i2]``.
 
     ``i1`` and ``i2`` index the frames and broadcast against each other, so

@@ -8,6 +8,7 @@ normal -e). One jaw angle θ ∈ [0, π) is one grasp; S(θ) is the friction tha
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -15,7 +16,7 @@ from numpy.typing import NDArray
 from graspcore.contour import Contour
 from graspcore.grasp import fields_at
 
-FloatArray = NDArray[np.float64]
+FloatArray = NDArray[np.floating[Any]]
 
 
 @dataclass(frozen=True, eq=False)

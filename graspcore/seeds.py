@@ -11,18 +11,19 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from graspcore import _kernels
 from graspcore.contour import Contour
-from graspcore.cspace import GridFields
+from graspcore.cspace import GridFields, GridPairs
 from graspcore.grasp import Grasp, PairFields, evaluate_grasps, fields_at
 from graspcore.stability import dynamic_class, region_area, safe_intervals, spring_hessians, stability_score
 
-FloatArray = NDArray[np.float64]
-PairFn = Callable[[PairFields], tuple[FloatArray, FloatArray]]
+FloatArray = NDArray[np.floating[Any]]
+PairFn = Callable[[PairFields | GridPairs], tuple[FloatArray, FloatArray]]
 
 SEED_TYPES = ("1", "2s", "2a")
 KINDS = ("min", "saddle", "regular")
@@ -33,7 +34,7 @@ _SYSTEMS: dict[str, PairFn] = {
     "2a": lambda pf: (pf.anti_symmetry, pf.critical),
 }
 _SYSTEM_IDS = {"1": 0, "2s": 1, "2a": 2}  # the same systems in the compiled kernels
-_RIDGE: dict[str, Callable[[PairFields], FloatArray]] = {
+_RIDGE: dict[str, Callable[[PairFields | GridPairs], FloatArray]] = {
     "2s": lambda pf: pf.symmetry,
     "2a": lambda pf: pf.anti_symmetry,
 }
@@ -453,7 +454,8 @@ def _dedupe(found: list[tuple[str, float, float, float]], tol: float = 1e-6) -> 
         return out
     a = np.mod(np.array([f[1] for f in found]), 1.0)
     b = np.mod(np.array([f[2] for f in found]), 1.0)
-    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    lo: list[float] = np.minimum(a, b).tolist()
+    hi: list[float] = np.maximum(a, b).tolist()
     res = np.array([f[3] for f in found])
     cells: dict[tuple[str, int, int], list[int]] = {}
     n_cells = int(1.0 / tol)

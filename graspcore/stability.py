@@ -8,6 +8,8 @@ the axis (not from the linearisation, which is reported beside it).
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 from numpy.typing import NDArray
 
@@ -15,7 +17,7 @@ from graspcore import _kernels
 from graspcore.contour import Contour
 from graspcore.grasp import Grasp, fields_at
 
-FloatArray = NDArray[np.float64]
+FloatArray = NDArray[np.floating[Any]]
 
 DYNAMIC_CLASSES = ("stable", "conditional", "unstable")
 
