@@ -1,0 +1,179 @@
+"""Capture: outlines from synthetic photographs with known ground truth, sub-pixel accuracy,
+conventions, failures and the ``graspcore capture`` command."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import cv2
+import numpy as np
+import pytest
+
+from graspcore import capture as cp
+from graspcore.cli import main
+from graspcore.errors import ContourError
+from tests.graspcore.capture_helpers import renderer
+
+MEAN_PX = 0.5  # the issue's targets on the synthetic images
+MIN_IOU = 0.98
+
+
+def png_bytes(image: np.ndarray) -> bytes:
+    ok, buf = cv2.imencode(".png", cv2.cvtColor(image, cv2.COLOR_RGB2BGR))
+    assert ok
+    return buf.tobytes()
+
+
+def outline_error(c: cp.Capture, truth: np.ndarray) -> cp.OutlineError:
+    est = cp.plane_to_image(cp.dense_outline(c.contour_px), c.shape[0])
+    return cp.compare_outlines(est, truth)
+
+
+@pytest.fixture(scope="module")
+def scenes() -> dict[str, Any]:
+    return renderer().render_images()
+
+
+@pytest.fixture(scope="module")
+def photo() -> dict[str, Any]:
+    return renderer().render_photo()
+
+
+@pytest.mark.parametrize("name", ["plug_wood", "screwdriver_fabric", "plug_paper", "screwdriver_wood"])
+def test_synthetic_images_meet_the_accuracy_targets(scenes: dict[str, Any], name: str) -> None:
+    sc = scenes[name]
+    c = cp.capture(sc.image, scale=1.0)
+    err = outline_error(c, sc.truth)
+    assert err.mean <= MEAN_PX and err.iou >= MIN_IOU, err
+    # in practice much better: the figures in the report
+    assert err.mean < 0.25 and err.iou > 0.995, err
+    assert c.support > 0.95 and c.rms_px < 0.6
+
+
+@pytest.mark.parametrize("method", ["adaptive", "edges", "grabcut"])
+def test_other_segmentations_trace_the_plug(scenes: dict[str, Any], method: cp.Method) -> None:
+    sc = scenes["plug_wood"]
+    err = outline_error(cp.capture(sc.image, method=method, scale=1.0), sc.truth)
+    assert err.mean <= MEAN_PX and err.iou >= MIN_IOU, err
+
+
+def test_photo_of_two_objects_on_paper(photo: dict[str, Any]) -> None:
+    """The largest object is taken by default; a box around the other one selects it."""
+    image = photo["plug"].image
+    c = cp.capture(image, scale=1.0)
+    errs = {k: outline_error(c, v.truth) for k, v in photo.items()}
+    best = max(errs.values(), key=lambda e: e.iou)
+    assert best.mean <= MEAN_PX and best.iou >= MIN_IOU, errs
+    # a GrabCut box around the plug
+    truth = photo["plug"].truth
+    lo, hi = truth.min(axis=0) - 25, truth.max(axis=0) + 25
+    boxed = cp.capture(image, method="grabcut", box=(*lo, *hi), scale=1.0)
+    err = outline_error(boxed, truth)
+    assert err.mean <= MEAN_PX and err.iou >= MIN_IOU, err
+
+
+def test_subpixel_accuracy_on_a_clean_disc() -> None:
+    mcs = renderer()
+    t = np.linspace(0, 2 * np.pi, 2000, endpoint=False)
+    truth = np.c_[160.37 + 52.6 * np.cos(t), 119.81 + 52.6 * np.sin(t)]
+    cov = mcs.coverage([truth], (240, 320))
+    img = (200 - 150 * cov).astype(np.float64)
+    img = cv2.GaussianBlur(img, (0, 0), 0.8)
+    c = cp.capture(np.repeat(img[..., None], 3, axis=2), scale=1.0)
+    err = outline_error(c, truth)
+    assert err.mean < 0.06 and err.iou > 0.998, err
+    assert c.n_control <= 16  # a circle needs few control points
+
+
+def test_control_points_scale_and_orientation(scenes: dict[str, Any]) -> None:
+    sc = scenes["screwdriver_fabric"]
+    c = cp.capture(sc.image, n_control=20, scale=2e-4)
+    assert c.n_control == 20 and c.contour.n_control == 20
+    # metres = pixels x scale; y up: the contour's top is the outline's smallest row
+    pts = c.contour.dense_points
+    h = sc.image.shape[0]
+    assert pts[:, 1].max() == pytest.approx((h - 0.5 - sc.truth[:, 1].min()) * 2e-4, abs=2e-4)
+    assert pts[:, 0].min() == pytest.approx((sc.truth[:, 0].min() + 0.5) * 2e-4, abs=2e-4)
+    assert c.contour.signed_area > 0
+    q = cp.plane_to_image(cp.image_to_plane(sc.truth, h, 3e-3), h, 3e-3)
+    assert np.allclose(q, sc.truth)
+
+
+def test_scale_from_a_known_length() -> None:
+    assert cp.scale_from_length((10, 10), (13, 14), 0.05) == pytest.approx(0.01)
+    with pytest.raises(ContourError, match="positive"):
+        cp.scale_from_length((0, 0), (10, 0), -1.0)
+    with pytest.raises(ContourError, match="half a pixel"):
+        cp.scale_from_length((0, 0), (0.1, 0), 1.0)
+
+
+def test_failures_are_one_clear_sentence() -> None:
+    flat = np.full((120, 160, 3), 128, np.uint8)
+    with pytest.raises(ContourError, match="no object found"):
+        cp.capture(flat)
+    noisy = np.random.default_rng(0).integers(100, 110, (120, 160, 3)).astype(np.uint8)
+    with pytest.raises(ContourError, match="no object"):
+        cp.capture(noisy)
+    edge = np.full((120, 160, 3), 200, np.uint8)
+    cv2.circle(edge, (10, 60), 40, (30, 30, 30), -1)
+    with pytest.raises(ContourError, match="touches the image border"):
+        cp.capture(edge)
+    with pytest.raises(ContourError, match="too small"):
+        cp.capture(np.zeros((8, 8, 3), np.uint8))
+    with pytest.raises(ContourError, match="unknown segmentation"):
+        cp.capture(edge, method="magic")  # type: ignore[arg-type]
+    with pytest.raises(ContourError, match="scale"):
+        cp.capture(edge, scale=0.0)
+    for exc in (ContourError,):
+        assert issubclass(exc, ValueError)
+
+
+def test_decoding_is_checked_by_content(scenes: dict[str, Any]) -> None:
+    img = scenes["plug_wood"].image
+    data = png_bytes(img)
+    assert cp.sniff_media(data) == "png"
+    assert np.array_equal(cp.decode_image(data), img)
+    ok, jpg = cv2.imencode(".jpg", img)
+    assert ok and cp.sniff_media(jpg.tobytes()) == "jpeg"
+    assert cp.decode_image(jpg.tobytes()).shape == img.shape
+    with pytest.raises(ContourError, match="not a PNG or JPEG"):
+        cp.decode_image(b'{"kind": "bspline"}')
+    with pytest.raises(ContourError, match="corrupt"):
+        cp.decode_image(data[:200])
+    with pytest.raises(ContourError, match="too large"):
+        cp.decode_image(b"\x89PNG\r\n\x1a\n" + bytes(cp.MAX_IMAGE_BYTES))
+    # a header claiming a huge picture is refused before decoding
+    huge = bytearray(data[:33])
+    huge[16:24] = (100000).to_bytes(4, "big") + (100000).to_bytes(4, "big")
+    with pytest.raises(ContourError, match="too large"):
+        cp.decode_image(bytes(huge))
+
+
+def test_cli_capture(scenes: dict[str, Any], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    src = tmp_path / "plug.png"
+    src.write_bytes(png_bytes(scenes["plug_wood"].image))
+    out = tmp_path / "plug.json"
+    assert main(["capture", str(src), "--scale", "0.0002", "--control-points", "32", "--json", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    assert doc["kind"] == "bspline" and doc["degree"] == 3 and len(doc["control_points"]) == 32
+    assert "32 control points" in capsys.readouterr().out
+    # the file is a contour the rest of graspcore reads
+    from graspcore.formats import load_contour
+
+    c = load_contour(out)
+    length_px = float(np.sum(np.hypot(*np.diff(np.vstack([scenes["plug_wood"].truth] * 2), axis=0).T))) / 2
+    assert c.perimeter == pytest.approx(length_px * 2e-4, rel=0.01)
+    bad = tmp_path / "bad.png"
+    bad.write_bytes(b"not an image at all")
+    assert main(["capture", str(bad), "--json", str(out)]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert err == ["graspcore: not a PNG or JPEG image"]
+    assert main(["capture", str(src), "--scale", "-1", "--json", str(out)]) == 2
+    assert main(["capture", str(tmp_path / "missing.png"), "--json", str(out)]) == 2
+
+
+def test_bench_entry_point(scenes: dict[str, Any]) -> None:
+    c = cp.bench_frame(scenes["plug_wood"].image)
+    assert c.n_control >= 8 and c.signed_area > 0
