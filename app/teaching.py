@@ -1,0 +1,515 @@
+"""Teaching and research tools in the panel (issue 6): guided tours, the morph with its
+bifurcation diagram, the friction sweep and the publication figures.
+
+One :class:`TeachingTools` per client, built by :class:`app.controller.ClientApp`. Callbacks
+only record a request and kick this object's own :class:`app.worker.LatestWorker` lane, which
+applies tour steps, moves the morph, recomputes the sweep and re-renders the plots (newest
+request wins). The bifurcation trace (about a second) and the μ animation run on their own
+threads. Everything reaches the explorer through the session and the panel, as the panel's own
+widgets do; the heavy CPU work queues on :data:`app.slots.CPU_SLOTS` with the other clients'.
+"""
+
+from __future__ import annotations
+
+import logging
+import threading
+import time
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
+
+import numpy as np
+import viser
+
+from app import compute, figures, render
+from app.exports import safe_stem
+from app.slots import CPU_SLOTS
+from app.tours import TOURS, Tour, apply_step, tour_by_title
+from app.worker import LatestWorker
+from graspcore.contour import Contour
+from graspcore.errors import ContourError
+from graspcore.grasp import evaluate_grasp
+from graspcore.morph import Blend, MorphResult, make_blend, trace_morph
+from graspcore.stability import safe_interval
+from graspcore.sweep import FrictionSweep, friction_sweep
+
+if TYPE_CHECKING:
+    from app.controller import ClientApp
+
+log = logging.getLogger(__name__)
+
+NO_TOUR = "Choose a tour…"
+MORPH_DEFAULT = ("wedge", "wedge_perturbed")  # the paper's fig. 9
+SWEEP_STEPS = 101
+PLAY_HZ = 5.0
+PLAY_STEP = 0.02
+FIGURE_GRID = 512  # S grid of the exported C-space figures
+
+
+@dataclass
+class _TourState:
+    tour: Tour | None = None
+    step: int = 0
+    applied: tuple[str, int] | None = None  # (tour key, step) last applied
+
+
+class TeachingTools:
+    """The "Guided tours", "Morph", "Friction sweep" and "Figures" folders of one client.
+
+    Parameters
+    ----------
+    capp : the client (its session, panel, workers and grid size are used).
+    """
+
+    def __init__(self, capp: ClientApp) -> None:
+        self.capp = capp
+        gui = capp.client.gui
+        self.gui = gui
+        self._lock = threading.Lock()
+        self._closed = False
+        self._tour = _TourState()
+        samples = list(capp.app.samples)
+        status_order = getattr(capp.panel.status, "order", None)
+        tours_order = None if status_order is None else float(status_order) + 0.01
+        # ---------------------------------------------------------------- tours
+        self.tour_folder = gui.add_folder("Guided tours", order=tours_order, expand_by_default=True)
+        with self.tour_folder:
+            self.tour_choice = gui.add_dropdown("Tour", (NO_TOUR, *(t.title for t in TOURS)), initial_value=NO_TOUR)
+            self.tour_header = gui.add_markdown("_Lessons on the paper's figures: pick one, then **Next**._")
+            self.tour_text = gui.add_markdown("")
+            self.tour_back = gui.add_button("◀ Back", disabled=True)
+            self.tour_next = gui.add_button("Next ▶", disabled=True)
+        # ---------------------------------------------------------------- morph
+        a0 = MORPH_DEFAULT[0] if MORPH_DEFAULT[0] in samples else samples[0]
+        b0 = MORPH_DEFAULT[1] if MORPH_DEFAULT[1] in samples else samples[-1]
+        self.morph_folder = gui.add_folder("Morph (fig. 9)", expand_by_default=False)
+        with self.morph_folder:
+            self.morph_from = gui.add_dropdown("From", samples, initial_value=a0)
+            self.morph_to = gui.add_dropdown("To", samples, initial_value=b0)
+            self.morph_note = gui.add_markdown(
+                "_Control points P(λ) = (1 − λ) A + λ B. The fig. 9 wedges are preset: a type 2s seed is born._"
+            )
+            self.morph_lam = gui.add_slider("Blend λ", min=0.0, max=1.0, step=0.01, initial_value=0.0)
+            self.morph_compute = gui.add_button("Compute bifurcation diagram")
+            self.morph_progress = gui.add_progress_bar(0.0, visible=False, animated=True)
+            self.morph_summary = gui.add_markdown("")
+            self.morph_image: viser.GuiImageHandle | None = None
+        # ---------------------------------------------------------------- friction sweep
+        self.sweep_folder = gui.add_folder("Friction sweep", expand_by_default=False)
+        with self.sweep_folder:
+            self.sweep_play = gui.add_button("▶ Play μ from 0")
+            self.sweep_plot = gui.add_button("Plot regions against μ")
+            self.sweep_summary = gui.add_markdown(
+                "_Regions of {S < μ} are born at each minimum of S: μ = 0 for type 1 seeds, μ = S for type 2._"
+            )
+            self.sweep_image: viser.GuiImageHandle | None = None
+        # ---------------------------------------------------------------- figures
+        with gui.add_folder("Figures (PNG, 2x)", expand_by_default=False):
+            self.fig_contours = gui.add_button("C-space contours of S (fig. 7)", icon=viser.Icon.DOWNLOAD)
+            self.fig_curves = gui.add_button("Curves and seeds (fig. 11)", icon=viser.Icon.DOWNLOAD)
+            self.fig_grasp = gui.add_button("Grasp on the contour", icon=viser.Icon.DOWNLOAD)
+            self.fig_bifurcation = gui.add_button("Bifurcation diagram", icon=viser.Icon.DOWNLOAD)
+            self.fig_sweep = gui.add_button("Regions against μ", icon=viser.Icon.DOWNLOAD)
+        # state
+        self._blends: dict[tuple[str, str], Blend] = {}
+        self._morphs: dict[tuple[str, str], MorphResult] = {}
+        self._morph_doc: int | None = None  # the session document the morph drives
+        self._morph_want: float | None = None  # a blend value waiting to be shown
+        self._tracing = False
+        self._diagram_key: Any = None
+        self._sweep: tuple[Contour, FrictionSweep] | None = None
+        self._sweep_wanted = False
+        self._sweep_key: Any = None
+        self._playing = threading.Event()
+        self._play_thread: threading.Thread | None = None
+        self.lane = LatestWorker(self._step, capp._on_worker_error, f"teaching-{capp.client.client_id}")
+        self._wire()
+        self.lane.start()
+
+    # ------------------------------------------------------------------ lifecycle
+    def close(self) -> None:
+        self._closed = True
+        self._playing.clear()
+        self.lane.stop()
+
+    def _wire(self) -> None:
+        guard = self.capp._guard
+        self.tour_choice.on_update(guard(self._on_tour_choice))
+        self.tour_next.on_click(guard(self._on_tour_next))
+        self.tour_back.on_click(guard(self._on_tour_back))
+        self.morph_from.on_update(guard(self._on_morph_pair))
+        self.morph_to.on_update(guard(self._on_morph_pair))
+        self.morph_lam.on_update(guard(self._on_morph_lam))
+        self.morph_compute.on_click(guard(self._on_morph_compute))
+        self.sweep_play.on_click(guard(self._on_play))
+        self.sweep_plot.on_click(guard(self._on_sweep_plot))
+        self.capp.panel.mu.on_update(guard(self._on_mu))
+        for button, what in (
+            (self.fig_contours, "contours"),
+            (self.fig_curves, "curves"),
+            (self.fig_grasp, "grasp"),
+            (self.fig_bifurcation, "bifurcation"),
+            (self.fig_sweep, "sweep"),
+        ):
+            button.on_click(guard(self._figure_callback(what)))
+
+    # ------------------------------------------------------------------ tours
+    def _on_tour_choice(self, _: Any) -> None:
+        tour = tour_by_title(str(self.tour_choice.value))
+        with self._lock:
+            self._tour = _TourState(tour=tour, step=0)
+        self._show_tour_text()
+        if tour is not None:
+            self.lane.kick()
+
+    def _on_tour_next(self, _: Any) -> None:
+        self._move_tour(+1)
+
+    def _on_tour_back(self, _: Any) -> None:
+        self._move_tour(-1)
+
+    def _move_tour(self, delta: int) -> None:
+        with self._lock:
+            tour = self._tour.tour
+            if tour is None:
+                return
+            self._tour.step = int(np.clip(self._tour.step + delta, 0, len(tour.steps) - 1))
+        self._show_tour_text()
+        self.lane.kick()
+
+    def go_to(self, title: str, step: int = 0) -> None:
+        """Open a tour at a step (tests and scripts)."""
+        tour = tour_by_title(title)
+        if tour is None:
+            raise KeyError(f"no tour {title!r}")
+        with self._lock:
+            self._tour = _TourState(tour=tour, step=int(np.clip(step, 0, len(tour.steps) - 1)))
+        if self.tour_choice.value != title:
+            self.tour_choice.value = title  # its callback restarts the tour at step 0
+            with self._lock:
+                self._tour.step = int(np.clip(step, 0, len(tour.steps) - 1))
+        self._show_tour_text()
+        self.lane.kick()
+
+    def _show_tour_text(self) -> None:
+        st = self._tour
+        tour = st.tour
+        if tour is None:
+            self.tour_header.content = "_Lessons on the paper's figures: pick one, then **Next**._"
+            self.tour_text.content = ""
+            self.tour_back.disabled = True
+            self.tour_next.disabled = True
+            return
+        step = tour.steps[st.step]
+        self.tour_header.content = f"**{tour.title}** — step {st.step + 1} of {len(tour.steps)}: *{step.title}*"
+        self.tour_text.content = step.text
+        self.tour_back.disabled = st.step == 0
+        self.tour_next.disabled = st.step >= len(tour.steps) - 1
+
+    def _apply_tour(self) -> None:
+        with self._lock:
+            tour, idx = self._tour.tour, self._tour.step
+        if tour is None or self._tour.applied == (tour.key, idx):
+            return
+        step = tour.steps[idx]
+        self._tour.applied = (tour.key, idx)
+        if step.sample is not None:
+            self._stop_play()
+            self._morph_doc = None  # a tour's shape replaces the morph's
+        apply_step(self.capp, step)
+
+    # ------------------------------------------------------------------ morph
+    def _pair(self) -> tuple[str, str]:
+        return str(self.morph_from.value), str(self.morph_to.value)
+
+    def blend(self) -> Blend:
+        """The blend of the chosen pair (the target refitted if its control-point count differs)."""
+        key = self._pair()
+        b = self._blends.get(key)
+        if b is None:
+            samples = self.capp.app.samples
+            b = make_blend(samples[key[0]].contour, samples[key[1]].contour)
+            self._blends[key] = b
+        return b
+
+    def _on_morph_pair(self, _: Any) -> None:
+        a, b = self._pair()
+        samples = self.capp.app.samples
+        na, nb = samples[a].contour.n_control, samples[b].contour.n_control
+        if na == nb:
+            self.morph_note.content = f"_{a} → {b}: {na} control points each._"
+        else:
+            self.morph_note.content = (
+                f"_{a} has {na} control points, {b} {nb}: {b} is refitted to {na} (fit_points) and aligned._"
+            )
+        self._morph_doc = None
+        self._diagram_key = None
+        self._morph_want = float(self.morph_lam.value)
+        self._show_summary()
+        self.lane.kick()
+
+    def _on_morph_lam(self, _: Any) -> None:
+        self._morph_want = float(self.morph_lam.value)
+        self.lane.kick()
+
+    def _apply_morph(self) -> None:
+        lam = self._morph_want
+        if lam is None:
+            return
+        self._morph_want = None
+        try:
+            blend = self.blend()
+            contour = blend.contour(lam)
+        except ContourError as exc:
+            self.capp.notify("Invalid blend", f"λ = {lam:.2f}: {exc}. The last good contour is kept.", key="morph")
+            return
+        a, b = self._pair()
+        name = f"{a} → {b}"
+        sess = self.capp.session
+        try:
+            if self._morph_doc is None or sess.document != self._morph_doc:
+                sess.load(contour, name)
+                self._morph_doc = sess.document
+            else:
+                sess.replace(contour, name)
+        except ContourError as exc:
+            self.capp.notify("Invalid blend", f"λ = {lam:.2f}: {exc}. The last good contour is kept.", key="morph")
+            return
+        self.capp.kick()
+
+    def _on_morph_compute(self, _: Any) -> None:
+        with self._lock:
+            if self._tracing:
+                return
+            self._tracing = True
+        self.morph_compute.disabled = True
+        self.morph_progress.value = 0.0
+        self.morph_progress.visible = True
+        threading.Thread(target=self._trace, name=f"morph-{self.capp.client.client_id}", daemon=True).start()
+
+    def _trace(self) -> None:
+        key = self._pair()
+        try:
+            blend = self.blend()
+            last = [0.0]
+
+            def progress(frac: float, msg: str) -> None:
+                # hand the CPU to waiting clients between chunks of the trace
+                CPU_SLOTS.release()
+                CPU_SLOTS.acquire()
+                now = time.monotonic()
+                if now - last[0] > 0.2 or frac >= 1.0:
+                    last[0] = now
+                    self.morph_progress.value = float(np.clip(100 * frac, 0, 100))
+
+            with CPU_SLOTS:
+                res = trace_morph(blend, progress=progress, cancelled=lambda: self._closed)
+            self._morphs[key] = res
+            self._diagram_key = None
+            self._show_summary()
+            self.lane.kick()
+        except Exception as exc:
+            self.capp._report("bifurcation diagram", exc)
+        finally:
+            with self._lock:
+                self._tracing = False
+            self.morph_compute.disabled = False
+            self.morph_progress.visible = False
+
+    def morph_result(self) -> MorphResult | None:
+        """The traced morph of the chosen pair, if computed."""
+        return self._morphs.get(self._pair())
+
+    def _show_summary(self) -> None:
+        res = self.morph_result()
+        if res is None:
+            self.morph_summary.content = ""
+            return
+        seeds = [ev for ev in res.events if any(k != "regular" for k in ev.kinds)]
+        lines = [
+            f"{len(res.branches)} branches, {len(seeds)} events of seeds "
+            f"({len(res.events)} with regular points), {res.timings.get('total', 0):.0f} ms"
+        ]
+        for ev in seeds[:8]:
+            kinds = " and ".join(ev.above if ev.type == "birth" else ev.below) or "/".join(ev.kinds)
+            lam = round(ev.lam, 8) + 0.0  # no "-0.00000000"
+            how = "from a continuum" if ev.mechanism == "degenerate" else "at a fold"
+            lines.append(
+                f"- **{ev.type}** of a type {ev.seed_type} {kinds}, {how}: λ = {lam:.8f}, S = {ev.friction:.4f}"
+            )
+        if len(seeds) > 8:
+            lines.append(f"- … and {len(seeds) - 8} more")
+        self.morph_summary.content = "\n".join(lines)
+
+    def _draw_diagram(self) -> None:
+        res = self.morph_result()
+        if res is None:
+            return
+        lam = float(self.morph_lam.value)
+        key = (id(res), round(lam, 4))
+        if key == self._diagram_key:
+            return
+        self._diagram_key = key
+        with CPU_SLOTS:
+            img = figures.bifurcation_rgb(res, lam)
+        if self.morph_image is None:
+            with self.morph_folder:
+                self.morph_image = self.gui.add_image(img, format="png")
+        else:
+            self.morph_image.image = img
+
+    # ------------------------------------------------------------------ friction sweep
+    def _on_sweep_plot(self, _: Any) -> None:
+        self._sweep_wanted = True
+        self.lane.kick()
+
+    def _on_mu(self, _: Any) -> None:
+        if self._sweep_wanted:
+            self.lane.kick()
+
+    def _on_play(self, _: Any) -> None:
+        if self._playing.is_set():
+            self._stop_play()
+            return
+        self._sweep_wanted = True
+        self.lane.kick()
+        self._playing.set()
+        self.sweep_play.label = "■ Stop"
+        self._play_thread = threading.Thread(target=self._play, name=f"sweep-{self.capp.client.client_id}", daemon=True)
+        self._play_thread.start()
+
+    def _stop_play(self) -> None:
+        self._playing.clear()
+        self.sweep_play.label = "▶ Play μ from 0"
+
+    def _play(self) -> None:
+        """Animate the μ slider from 0 at PLAY_HZ until the end of the sweep range (or Stop)."""
+        panel = self.capp.panel
+        end = self._play_end()
+        mu = 0.0
+        try:
+            while self._playing.is_set() and not self._closed and mu <= end + 1e-9:
+                panel.mu.value = round(mu, 4)  # the panel's callback sets the session's μ
+                mu += PLAY_STEP
+                time.sleep(1.0 / PLAY_HZ)
+        finally:
+            if self._playing.is_set():
+                self._stop_play()
+
+    def _play_end(self) -> float:
+        sw = self._sweep
+        top = 1.0
+        if sw is not None and sw[1].type2_births().size:
+            top = max(top, 1.2 * float(sw[1].type2_births().max()))
+        return float(min(top, float(self.capp.panel.mu.max)))
+
+    def sweep_result(self) -> FrictionSweep | None:
+        """The sweep of the current contour, if computed."""
+        sw = self._sweep
+        return None if sw is None or sw[0] is not self.capp.session.contour else sw[1]
+
+    def _update_sweep(self) -> None:
+        if not self._sweep_wanted:
+            return
+        snap = self.capp.session.snapshot()
+        if self._sweep is None or self._sweep[0] is not snap.contour:
+            res = compute.full(snap.contour, self.capp.grid)
+            with CPU_SLOTS:
+                sw = friction_sweep(res.cspace, res.seeds, mu_max=float(self.capp.panel.mu.max), steps=SWEEP_STEPS)
+            self._sweep = (snap.contour, sw)
+            self._sweep_key = None
+            self._show_sweep_summary(sw)
+        sw = self._sweep[1]
+        key = (id(sw), round(snap.mu, 4))
+        if key == self._sweep_key:
+            return
+        self._sweep_key = key
+        with CPU_SLOTS:
+            img = figures.sweep_rgb(sw, snap.mu)
+        if self.sweep_image is None:
+            with self.sweep_folder:
+                self.sweep_image = self.gui.add_image(img, format="png")
+        else:
+            self.sweep_image.image = img
+
+    def _show_sweep_summary(self, sw: FrictionSweep) -> None:
+        n1 = sum(1 for t in sw.birth_types if t == "1")
+        parts = [f"{n1} at μ = 0 (type 1)"] if n1 else []
+        parts += [f"μ = {b:.4f} (type {t})" for b, t in zip(sw.births, sw.birth_types, strict=True) if t != "1"]
+        self.sweep_summary.content = "Regions are born at: " + (", ".join(parts) if parts else "—") + "."
+
+    # ------------------------------------------------------------------ the lane
+    def _step(self, refine: bool) -> bool:
+        """Apply the newest tour step and morph value, then refresh the plots."""
+        if self._closed:
+            return False
+        self._apply_tour()
+        self._apply_morph()
+        self._draw_diagram()
+        self._update_sweep()
+        return False
+
+    def wait_idle(self, timeout: float = 20.0) -> bool:
+        """Block until the lane is idle (tests)."""
+        return self.lane.wait_idle(timeout)
+
+    # ------------------------------------------------------------------ figures
+    def _figure_callback(self, what: str) -> Any:
+        def cb(_: Any) -> None:
+            try:
+                name, data = self.figure(what)
+            except LookupError as exc:
+                self.capp.notify("Nothing to export yet", str(exc), color="yellow", key=f"figure-{what}")
+                return
+            self.capp.client.send_file_download(name, data)
+
+        cb.__name__ = f"figure_{what}"
+        return cb
+
+    def figure(self, what: str) -> tuple[str, bytes]:
+        """File name and PNG bytes of a figure: "contours" (fig. 7), "curves" (fig. 11), "grasp",
+        "bifurcation" or "sweep"."""
+        snap = self.capp.session.snapshot()
+        stem = safe_stem(snap.name)
+        if what in ("contours", "curves"):
+            res = compute.full(snap.contour, self.capp.grid)
+            fine = compute.heat(snap.contour, max(FIGURE_GRID, self.capp.grid))
+            if what == "contours":
+                title = f"{snap.name}: contours of S"
+                png = figures.cspace_figure_png(fine.friction, snap.contour.perimeter, title=title)
+                return f"{stem}-fig7-contours.png", png
+            curves = (
+                {k: list(getattr(res.curves, k)) for k in ("symmetry", "anti_symmetry", "critical")}
+                if res.curves is not None
+                else {}
+            )
+            seeds = [
+                render.PaperSeed((float(sd.grasp.s[0]), float(sd.grasp.s[1])), sd.type, sd.kind)
+                for sd in res.seeds
+                if sd.kind != "regular"
+            ]
+            title = f"{snap.name}: curves and seeds"
+            L = snap.contour.perimeter
+            png = figures.cspace_figure_png(fine.friction, L, curves=curves, seeds=seeds, title=title)
+            return f"{stem}-fig11-curves.png", png
+        if what == "grasp":
+            res = compute.full(snap.contour, self.capp.grid)
+            sel = snap.selection
+            grasp, interval = None, None
+            if sel is not None:
+                grasp = evaluate_grasp(snap.contour, sel.u[0], sel.u[1])
+                interval = safe_interval(snap.contour, sel.u[0], sel.u[1], compute.MU_STATIC)
+            png = figures.grasp_figure_png(snap.contour, grasp, snap.mu, res.seeds, interval, title=snap.name)
+            return f"{stem}-grasp.png", png
+        if what == "bifurcation":
+            morph = self.morph_result()
+            if morph is None:
+                raise LookupError("Compute the bifurcation diagram first (Morph → Compute bifurcation diagram).")
+            a, b = self._pair()
+            img = figures.bifurcation_rgb(morph, float(self.morph_lam.value), width=520, height=340, title=f"{a} → {b}")
+            return f"{safe_stem(a)}-{safe_stem(b)}-bifurcation.png", render.encode_png(img)
+        if what == "sweep":
+            res = compute.full(snap.contour, self.capp.grid)
+            sw = self.sweep_result() or friction_sweep(res.cspace, res.seeds, steps=SWEEP_STEPS)
+            img = figures.sweep_rgb(sw, snap.mu, width=520, height=320, title=f"{snap.name}: regions of S < mu")
+            return f"{stem}-sweep.png", render.encode_png(img)
+        raise ValueError(f"unknown figure {what!r}")

@@ -1,0 +1,489 @@
+"""Guided tours: built-in lessons that walk through the paper's figures in the explorer.
+
+A :class:`Tour` is a list of :class:`TourStep` records (plain data: markdown text, the sample
+to show, μ, the grasp to select, the view toggles, the gripper and the camera).
+:func:`apply_step` drives an existing client (:class:`app.controller.ClientApp`) through its
+session and panel, the same calls the panel's own widgets make, so a tour never bypasses the
+app's state or its worker lanes. :func:`expected_nodes` names the scene nodes a step must
+produce (the end-to-end test checks them in the browser).
+
+Numbers quoted in the texts are those of the built-in samples (``samples/README.md``).
+"""
+
+from __future__ import annotations
+
+import logging
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from types import MappingProxyType
+from typing import TYPE_CHECKING, Any
+
+from app import compute
+from app.session import Selection
+from app.views.panel import GRIPPER_LABELS
+
+if TYPE_CHECKING:
+    from app.controller import ClientApp
+
+log = logging.getLogger(__name__)
+
+VIEW_KEYS = ("curves", "seeds", "hull", "control_polygon", "landscape", "torus")
+# What every step shows unless it says otherwise: a clean diagram without the control polygon.
+DEFAULT_VIEWS: Mapping[str, bool] = MappingProxyType(
+    {"curves": False, "seeds": True, "hull": False, "control_polygon": False, "landscape": False, "torus": False}
+)
+_PANEL_BOX = {
+    "curves": "show_curves",
+    "seeds": "show_seeds",
+    "hull": "show_hull",
+    "control_polygon": "show_polygon",
+    "landscape": "show_landscape",
+    "torus": "show_torus",
+}
+
+
+@dataclass(frozen=True)
+class Pick:
+    """Which grasp a step selects.
+
+    Either explicit spline parameters ``u`` (a grasp that is not a seed), or the ``index``-th
+    seed, most stable first, among those matching the filters.
+    """
+
+    type: str | None = None
+    kind: str | None = "min"
+    stability: str | None = None
+    on_hull: bool | None = None
+    index: int = 0
+    u: tuple[float, float] | None = None
+
+
+@dataclass(frozen=True)
+class TourStep:
+    """One step of a tour.
+
+    Attributes
+    ----------
+    title : shown as the step's heading.
+    text : markdown explanation.
+    sample : built-in sample to load (None keeps the current shape).
+    mu : friction coefficient to set (None keeps it).
+    pick : the grasp to select (None clears the selection).
+    views : view toggles (keys of :data:`VIEW_KEYS`) over :data:`DEFAULT_VIEWS`.
+    gripper : "fingers" or "plates".
+    camera : "top" (the table and the C-space square) or "3d" (the landscape and the torus).
+    """
+
+    title: str
+    text: str
+    sample: str | None = None
+    mu: float | None = None
+    pick: Pick | None = None
+    views: Mapping[str, bool] = field(default_factory=dict)
+    gripper: str = "fingers"
+    camera: str = "top"
+
+    def view_state(self) -> dict[str, bool]:
+        """The full view toggles of this step."""
+        out = dict(DEFAULT_VIEWS)
+        out.update(self.views)
+        return out
+
+
+@dataclass(frozen=True)
+class Tour:
+    """A named sequence of steps."""
+
+    key: str
+    title: str
+    steps: tuple[TourStep, ...]
+
+
+_CURVES = {"curves": True}
+
+TOURS: tuple[Tour, ...] = (
+    Tour(
+        "force_closure",
+        "Force closure (fig. 5)",
+        (
+            TourStep(
+                "A two-finger grasp",
+                "Two fingers touch the contour at arc lengths *s₁* and *s₂*. Each finger pushes along the "
+                "chord joining them, and **α₁, α₂** are the angles between the chord and the inward normals. "
+                "The green or orange wedges on the table are the **friction cones**, of half-angle atan μ.\n\n"
+                "This grasp has α₁ ≈ −3°, α₂ ≈ +21°: finger 2 pushes well off its normal.",
+                sample="ellipse",
+                mu=0.3,
+                pick=Pick(u=(0.02, 0.55)),
+            ),
+            TourStep(
+                "Nguyen's test fails at μ = 0.3",
+                "The grasp is in force closure iff **|tan α₁| < μ and |tan α₂| < μ** (eq. 1): the chord "
+                "must lie inside both cones. Here tan 21° ≈ 0.38 > 0.3, so finger 2's cone misses the chord "
+                "and the readout says *does not hold*. The number it needs is the **friction function** "
+                "S = max(|tan α₁|, |tan α₂|) = 0.380.",
+                mu=0.3,
+                pick=Pick(u=(0.02, 0.55)),
+            ),
+            TourStep(
+                "… and passes at μ = 0.45",
+                "With μ = 0.45 > S both cones contain the chord: the grasp holds. In the C-space square the "
+                "red cross-hair is this grasp; it now lies inside the white-tinted region {S < μ}.",
+                mu=0.45,
+                pick=Pick(u=(0.02, 0.55)),
+            ),
+            TourStep(
+                "A grasp that needs no friction",
+                "Across the minor axis the chord is normal to the contour at both ends: α₁ = α₂ = 0, so "
+                "S = 0 and the grasp holds for any μ > 0, even μ = 0.05. Such grasps are the **type 1 seeds**.",
+                mu=0.05,
+                pick=Pick(type="1", stability="conditional"),
+            ),
+        ),
+    ),
+    Tour(
+        "regions",
+        "C-space regions (fig. 6)",
+        (
+            TourStep(
+                "C-space",
+                "Every grasp is a point (*s₁*, *s₂*) of the square on the right: finger 1 along x, finger 2 "
+                "along y. The square is a **torus** (s = 0 and s = L are the same point; red seams) and "
+                "symmetric about the diagonal s₁ = s₂ (swapping the fingers gives the same grasp).\n\n"
+                "This outline (after the paper's fig. 6a) has four type 1 seeds and one type 2a seed.",
+                sample="fig6_blob",
+                mu=0.0,
+            ),
+            TourStep(
+                "Regions at small μ",
+                "At μ = 0.1 the force-closure grasps {S < μ} form small regions around the four type 1 "
+                "seeds (white tint, white outline): thin parallelograms, narrowest where the grasp map "
+                "stretches most (large det J).",
+                mu=0.1,
+            ),
+            TourStep(
+                "A region born at μ = 0.200",
+                "Between μ = 0.200 and 0.212 one more region exists, around the vertical chord (selected): "
+                "the **type 2a seed**, S = 0.2000. Its region appears only once μ exceeds 0.2 — it is not "
+                "grown from any zero-friction grasp.",
+                mu=0.205,
+                pick=Pick(type="2a"),
+            ),
+            TourStep(
+                "Regions at μ = 1/3",
+                "At the paper's μ = 1/3 the regions have grown and some have merged: regions join where μ "
+                "passes a **saddle** of S (diamonds; the 2s saddles at S = 0.108 join the type 1 regions in "
+                "pairs). Each remaining region still contains at least one seed: just a few distinct grasps.",
+                mu=1 / 3,
+            ),
+        ),
+    ),
+    Tour(
+        "friction_function",
+        "The friction function (fig. 7)",
+        (
+            TourStep(
+                "The C-space diagram",
+                "Rather than fix μ, colour every grasp by the friction it needs, S(s₁, s₂). The heat map is "
+                "that **C-space diagram**; the faint lines are its contours at S = 0.05, 0.1, 0.2, … "
+                "(export it as a black-and-white contour plot from *Figures*). Grey: infeasible grasps (a "
+                "finger would pull).",
+                sample="fig6_blob",
+                mu=0.0,
+            ),
+            TourStep(
+                "Regions are sublevel sets",
+                "The region of fig. 6 for any μ is just {S < μ}: slide μ and the tinted set floods the "
+                "diagram from its lowest points. Its minima — the **seed grasps** — organise the whole "
+                "picture.",
+                mu=0.25,
+            ),
+            TourStep(
+                "S as a landscape",
+                "The same function as a height field and wrapped on the torus (below the main views). The "
+                "seeds sit at the bottoms of its valleys; type 1 valleys reach S = 0.",
+                mu=0.25,
+                views={"landscape": True, "torus": True},
+                camera="3d",
+            ),
+        ),
+    ),
+    Tour(
+        "type1",
+        "Type 1 seeds and the convex hull (fig. 8)",
+        (
+            TourStep(
+                "A convex contour has two or more",
+                "Close a caliper on a convex object and turn it: the opening has a maximum and a minimum, and "
+                "at each the chord is normal at both ends — a **type 1 seed**. The ellipse has exactly two: "
+                "across the minor axis (selected) …",
+                sample="ellipse",
+                mu=0.05,
+                pick=Pick(type="1", stability="conditional"),
+                views={"hull": True},
+            ),
+            TourStep(
+                "… and across the major axis",
+                "… and across the major axis (the caliper maximum). Both are white discs in C-space, each "
+                "drawn twice (the mirror image across the diagonal is the same grasp with the fingers "
+                "swapped).",
+                mu=0.05,
+                pick=Pick(type="1", stability="unstable"),
+                views={"hull": True},
+            ),
+            TourStep(
+                "A non-convex contour",
+                "The kidney's upper side is concave. The blue line is its **convex hull**. The caliper "
+                "argument on the hull still gives a type 1 seed with both fingers on the contour (selected: "
+                "the longest one, both fingers on the hull).",
+                sample="kidney",
+                mu=0.05,
+                pick=Pick(type="1", on_hull=True),
+                views={"hull": True},
+            ),
+            TourStep(
+                "Reachable by a parallel jaw",
+                "A seed on the hull can be taken by a **parallel-jaw gripper**, whose plates touch only the "
+                "hull. With plates, C-space shrinks to the anti-symmetry set (the jaw angle θ): the seeds "
+                "inside the hull disappear from the diagram.",
+                mu=0.05,
+                pick=Pick(type="1", on_hull=True),
+                views={"hull": True, "curves": True},
+                gripper="plates",
+            ),
+        ),
+    ),
+    Tour(
+        "type2",
+        "Type 2 seeds (fig. 9)",
+        (
+            TourStep(
+                "A wedge: a continuum",
+                "A 60° wedge with straight sides. Every mirror-symmetric pair of fingers on the two sides "
+                "needs the same friction, tan 30° = 0.577: the minimum-friction grasps form a **line** in "
+                "C-space, not an isolated point. That is not generic.",
+                sample="wedge",
+                mu=0.6,
+                pick=Pick(type="2s"),
+                views=_CURVES,
+            ),
+            TourStep(
+                "Perturb it: a type 2 seed",
+                "Dent the sides slightly: the line breaks up and one **isolated minimum** is left (selected), "
+                "with both fingers at inflections: a **type 2s seed**, S = 0.5218. Set μ just above it and a "
+                "new region appears there.",
+                sample="wedge_perturbed",
+                mu=0.53,
+                pick=Pick(type="2s"),
+                views=_CURVES,
+            ),
+            TourStep(
+                "No region below its S",
+                "At μ = 0.5 there is no region at this grasp at all. Increasing friction created a region "
+                "out of nothing: C-space structure is **not** all present at zero friction. (*Morph* traces "
+                "this birth along a blend of the two wedges; *Friction sweep* plots the region count.)",
+                mu=0.5,
+                pick=Pick(type="2s"),
+                views=_CURVES,
+            ),
+        ),
+    ),
+    Tour(
+        "symmetry",
+        "Symmetry sets (figs. 10 and 11)",
+        (
+            TourStep(
+                "Mirror and rotational symmetry",
+                "Two curve sets organise C-space: the **symmetry set** α₁ = α₂ (short white dashes; mirror "
+                "pairs, fig. 10b) and the **anti-symmetry set** α₁ = −α₂ (long orange dashes; rotational "
+                "pairs, fig. 10a, parallel tangents). Selected: a mirror pair of the ellipse, α₁ = α₂ = 37°.",
+                sample="ellipse",
+                mu=0.3,
+                pick=Pick(u=(0.1, 0.9)),
+                views=_CURVES,
+            ),
+            TourStep(
+                "Type 1 seeds",
+                "Where the two sets cross, α₁ = α₂ and α₁ = −α₂, so α₁ = α₂ = 0: the **type 1 seeds** are "
+                "exactly the intersections of the symmetry and anti-symmetry sets (large discs).",
+                mu=0.3,
+                pick=Pick(type="1"),
+                views=_CURVES,
+            ),
+            TourStep(
+                "Type 2a points of the ellipse",
+                "The anti-symmetry set of the ellipse is the chords through its centre; along it S rises to "
+                "(a² − b²)/2ab = 0.417 at ±45°. Those are **type 2a** points (small diamonds: saddles) where "
+                "the anti-symmetry set meets the critical set (solid). The ellipse has no type 2s points.",
+                mu=0.45,
+                pick=Pick(type="2a", kind="saddle"),
+                views=_CURVES,
+            ),
+        ),
+    ),
+    Tour(
+        "critical",
+        "The critical set (fig. 12)",
+        (
+            TourStep(
+                "The osculating-circle test",
+                "The third set is the **critical set** of the grasp map (s₁, s₂) → (α₁, α₂), solid black: "
+                "det J = 0. Geometrically: the chord is orthogonal to the line joining the centres of the "
+                "**osculating circles** at the fingers (drawn in purple on the table). Selected: a type 2a "
+                "saddle of the ellipse, which lies on it.",
+                sample="ellipse",
+                mu=0.45,
+                pick=Pick(type="2a", kind="saddle"),
+                views=_CURVES,
+            ),
+            TourStep(
+                "Type 2 points are intersections",
+                "Type 2s points lie on symmetry ∩ critical, type 2a on anti-symmetry ∩ critical — necessary, "
+                "not sufficient. This outline has a type 2a **minimum** on the vertical chord (selected, "
+                "S = 0.200) and saddles next to it.",
+                sample="fig6_blob",
+                mu=0.25,
+                pick=Pick(type="2a"),
+                views=_CURVES,
+            ),
+            TourStep(
+                "Both fingers at inflections",
+                "On the dented wedge the type 2s seed has both fingers at inflections: κ₁ = κ₂ = 0, the "
+                "osculating circles become straight lines, and the critical condition (multiplied through "
+                "by κ₁κ₂, as graspcore evaluates it) holds trivially.",
+                sample="wedge_perturbed",
+                mu=0.55,
+                pick=Pick(type="2s"),
+                views=_CURVES,
+            ),
+        ),
+    ),
+    Tour(
+        "stability",
+        "Static vs dynamic stability (fig. 13)",
+        (
+            TourStep(
+                "Static stability",
+                "**Static**: how far can a finger slide before the grasp needs more than μ = 0.05? The "
+                "rectangles beside the fingers (and the yellow box in C-space) are the safe ranges, as in "
+                "figs. 3 and 4. Selected: the screwdriver's most stable seed, across the handle.",
+                sample="screwdriver",
+                mu=0.05,
+                pick=Pick(type="1", index=0),
+            ),
+            TourStep(
+                "Dynamic stability",
+                "**Dynamic**: join the fingers by a spring; the grasp is stable, conditionally stable or "
+                "unstable as the spring energy is a minimum, saddle or maximum. This seed is dynamically "
+                "*stable* (see the readout) — yet its static safe range is about half the previous one's. "
+                "The two senses disagree, as in fig. 13.",
+                mu=0.05,
+                pick=Pick(type="1", stability="stable"),
+            ),
+            TourStep(
+                "Unstable along the handle",
+                "The longitudinal grasp is feasible but dynamically *unstable*, with the shortest safe "
+                "ranges of all. Both measures depend on the chord and the osculating-circle centres; the "
+                "critical set is where the dynamic class changes.",
+                mu=0.05,
+                pick=Pick(type="1", stability="unstable"),
+            ),
+        ),
+    ),
+)
+
+
+def tour_by_title(title: str) -> Tour | None:
+    return next((t for t in TOURS if t.title == title), None)
+
+
+def resolve_pick(pick: Pick, seeds: Sequence[Any]) -> Any | None:
+    """The seed a pick names (None if no seed matches, or if the pick is explicit ``u``)."""
+    if pick.u is not None:
+        return None
+    found = [
+        sd
+        for sd in sorted(seeds, key=lambda s: s.rank)
+        if (pick.type is None or sd.type == pick.type)
+        and (pick.kind is None or sd.kind == pick.kind)
+        and (pick.stability is None or sd.stability == pick.stability)
+        and (pick.on_hull is None or bool(sd.on_hull) == pick.on_hull)
+    ]
+    return found[pick.index] if 0 <= pick.index < len(found) else None
+
+
+def selection_for(pick: Pick | None, seeds: Sequence[Any]) -> Selection | None:
+    """The session selection of a pick on a list of seeds."""
+    if pick is None:
+        return None
+    if pick.u is not None:
+        return Selection(u=(float(pick.u[0]), float(pick.u[1])), source="cspace")
+    sd = resolve_pick(pick, seeds)
+    if sd is None:
+        return None
+    return Selection(u=(float(sd.grasp.u[0]), float(sd.grasp.u[1])), source="seed", seed_rank=int(sd.rank))
+
+
+def expected_nodes(step: TourStep) -> tuple[str, ...]:
+    """Scene nodes a step must produce (existence; the end-to-end test looks for them)."""
+    v = step.view_state()
+    nodes = ["/cspace/heat", "/contour/curve"]
+    if v["curves"]:
+        nodes += ["/cspace/curves/anti_symmetry"]
+        if step.gripper != "plates":
+            nodes += ["/cspace/curves/symmetry", "/cspace/curves/critical"]
+    if v["seeds"]:
+        nodes.append("/cspace/seeds/min" if step.pick is None or step.pick.kind != "saddle" else "/cspace/seeds/saddle")
+    if v["hull"]:
+        nodes.append("/contour/hull")
+    if step.pick is not None:
+        nodes += ["/cspace/sel/cross", "/grasp/sel/chord"]
+    if v["landscape"]:
+        nodes.append("/landscape/band0")
+    if v["torus"]:
+        nodes.append("/torus/band0")
+    return tuple(nodes)
+
+
+def apply_step(capp: ClientApp, step: TourStep) -> Selection | None:
+    """Drive a client to a tour step: shape, μ, views, gripper, camera and selection.
+
+    Blocking (the selection needs the analysis of the shape): call it from a thread, not the
+    event loop. Returns the selection made.
+    """
+    session, panel = capp.session, capp.panel
+    if step.sample is not None:
+        sample = capp.app.samples.get(step.sample)
+        if sample is None:
+            raise KeyError(f"the tour needs the sample {step.sample!r}")
+        if session.name != sample.name or session.contour is not sample.contour:
+            session.load(sample.contour, sample.name)
+            if hasattr(capp, "_auto_selected_doc"):  # the step chooses the selection, not the top seed
+                capp._auto_selected_doc = session.document
+        if panel.sample.value != sample.name:
+            panel.sample.value = sample.name  # its callback sees the loaded sample: no reload
+    if step.mu is not None:
+        session.set_mu(step.mu)
+        panel.mu.value = round(float(step.mu), 4)
+    views = step.view_state()
+    session.set_options(**views)
+    for key, box in _PANEL_BOX.items():
+        handle = getattr(panel, box)
+        if bool(handle.value) != views[key]:
+            handle.value = views[key]
+    label = GRIPPER_LABELS.get(step.gripper, GRIPPER_LABELS["fingers"])
+    if panel.gripper.value != label:
+        panel.gripper.value = label  # the panel's callback sets the session's gripper
+    capp.session.set_gripper("plates" if step.gripper == "plates" else "fingers")
+    sel: Selection | None = None
+    if step.pick is not None:
+        snap = session.snapshot()
+        seeds = () if step.pick.u is not None else compute.full(snap.contour, capp.grid).seeds
+        sel = selection_for(step.pick, seeds)
+        if sel is None:
+            log.warning("tour step %r: no grasp matches %s", step.title, step.pick)
+    session.select(sel)
+    capp._set_camera("3d" if step.camera == "3d" else "top")
+    capp.kick()
+    capp.worker_analysis.kick()
+    return sel

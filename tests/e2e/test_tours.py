@@ -1,0 +1,93 @@
+"""Every guided tour, step by step, in a real headless Chromium; and the morph and sweep folders."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import cv2
+import numpy as np
+import pytest
+
+from app.tours import TOURS, expected_nodes
+from tests.e2e.conftest import Tab, choose
+
+pytestmark = pytest.mark.browser
+
+
+def scene_nodes(tab: Tab) -> set[str]:
+    return set(tab.page.evaluate("() => Object.keys(window.__viserSceneTree.getState())"))
+
+
+def settle(tab: Tab) -> None:
+    assert tab.app.teaching.wait_idle(30), "the teaching lane did not settle"
+    tab.idle()
+    assert tab.app.teaching.wait_idle(30)
+
+
+def test_every_tour_runs_end_to_end(tab: Tab) -> None:
+    t = tab.app.teaching
+    for tour in TOURS:
+        choose(tab, t.tour_choice, tour.title)
+        for i, step in enumerate(tour.steps):
+            if i > 0:
+                tab.click_button(t.tour_next)
+            tab.wait_text(f"step {i + 1} of {len(tour.steps)}", step.title)
+            settle(tab)
+            snap = tab.app.session.snapshot()
+            where = f"{tour.title}, step {i + 1}"
+            if step.sample is not None:
+                assert snap.name == step.sample, where
+            if step.mu is not None:
+                assert snap.mu == pytest.approx(step.mu, abs=1e-3), where
+            assert (snap.selection is not None) == (step.pick is not None), where
+            for key, on in step.view_state().items():
+                assert getattr(snap.options, key) == on, (where, key)
+            assert snap.gripper == step.gripper, where
+            names = scene_nodes(tab)
+            missing = [n for n in expected_nodes(step) if n not in names]
+            assert not missing, (where, missing)
+        assert t.tour_next.disabled  # the last step
+    tab.click_button(t.tour_back)
+    tab.wait_text(f"step {len(TOURS[-1].steps) - 1} of {len(TOURS[-1].steps)}", TOURS[-1].steps[-2].title)
+    assert "Something went wrong" not in tab.notifications()
+
+
+def _open(tab: Tab, folder: Any) -> None:
+    tab.page.get_by_text(folder.label, exact=True).first.click()
+
+
+def test_morph_slider_moves_the_shape_and_the_diagram_is_drawn(tab: Tab) -> None:
+    t = tab.app.teaching
+    _open(tab, t.morph_folder)
+    tab.fill_slider(t.morph_lam, 0.5)
+    settle(tab)
+    snap = tab.app.session.snapshot()
+    assert snap.name == "wedge → wedge_perturbed"
+    blend = t.blend()
+    assert (snap.contour.control_points == blend.control_points(0.5)).all()
+    tab.click_button(t.morph_compute)
+    tab.wait_text("birth of a type 2s min", timeout=60)
+    settle(tab)
+    assert t.morph_image is not None
+    res = t.morph_result()
+    assert res is not None and any(ev.type == "birth" and ev.seed_type == "2s" for ev in res.events)
+    for what in ("contours", "curves", "grasp", "bifurcation", "sweep"):  # the Figures folder's files
+        name, data = t.figure(what)
+        img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR)
+        assert name.endswith(".png") and img is not None and min(img.shape[:2]) > 400, what
+
+
+def test_friction_sweep_plot_and_play(tab: Tab) -> None:
+    t = tab.app.teaching
+    _open(tab, t.sweep_folder)
+    tab.click_button(t.sweep_plot)
+    tab.wait_text("Regions are born at", timeout=30)
+    settle(tab)
+    assert t.sweep_image is not None and t.sweep_result() is not None
+    tab.click_button(t.sweep_play)
+    tab.page.wait_for_timeout(1200)
+    playing_mu = tab.app.session.snapshot().mu
+    tab.click_button(t.sweep_play)  # stop
+    settle(tab)
+    assert 0.0 < playing_mu < 1.0
+    assert not t._playing.is_set()
