@@ -37,6 +37,13 @@ _POOL: ProcessPoolExecutor | None = None
 _POOL_LOCK = threading.Lock()
 _POOL_FAILURES = 0
 _MAX_POOL_FAILURES = 3
+# A helper stuck on one analysis would stall every client's slow lane (one helper serves all):
+# past this many seconds (queueing included) it is killed and a new one starts on the next call.
+ANALYSIS_TIMEOUT = float(os.environ.get("GRASP_EXPLORER_ANALYSIS_TIMEOUT", "120"))
+
+
+class AnalysisTimeoutError(TimeoutError):
+    """The helper process did not finish an analysis in :data:`ANALYSIS_TIMEOUT` seconds."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -212,16 +219,37 @@ def shutdown_pool() -> None:
         pool.shutdown(wait=True, cancel_futures=True)
 
 
+def _kill_pool(pool: ProcessPoolExecutor) -> None:
+    """Stop a hung helper: the next analysis starts a new one (counts as one pool failure)."""
+    global _POOL, _POOL_FAILURES
+    with _POOL_LOCK:
+        if _POOL is pool:
+            _POOL_FAILURES += 1
+            _POOL = None
+    log.warning("analysis process timed out after %g s; restarting it", ANALYSIS_TIMEOUT)
+    for proc in list(getattr(pool, "_processes", {}).values()):
+        with contextlib.suppress(Exception):
+            proc.terminate()
+    pool.shutdown(wait=False, cancel_futures=True)
+
+
 def _run_analysis(contour: Contour, grid: int) -> Any:
     global _POOL, _POOL_FAILURES
     pool = _pool()
     if pool is not None:
         try:
-            return _submit(pool, _remote_analyze, contour.control_points, contour.degree, grid, MU_STATIC).result()
+            future = _submit(pool, _remote_analyze, contour.control_points, contour.degree, grid, MU_STATIC)
+            try:
+                return future.result(timeout=ANALYSIS_TIMEOUT)
+            except TimeoutError:
+                _kill_pool(pool)
+                raise AnalysisTimeoutError(
+                    f"the analysis took longer than {ANALYSIS_TIMEOUT:g} s and was stopped (grid {grid})"
+                ) from None
         except BrokenProcessPool as exc:  # a dead helper must not break the app: compute here this time
             with _POOL_LOCK:
-                _POOL_FAILURES += 1
-                if _POOL is pool:
+                if _POOL is pool:  # one failure per helper, however many analyses were queued on it
+                    _POOL_FAILURES += 1
                     _POOL = None
             log.warning(
                 "analysis process failed (%s); analysing in this process (failure %d of %d)",

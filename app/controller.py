@@ -20,9 +20,14 @@ import viser
 from numpy.typing import NDArray
 
 from app import compute, render
+from app.capture import CaptureController
 from app.exports import export_file
 from app.session import EDIT_MODES, GRIPPERS, EditMode, Selection, Session, Snapshot, nearest_index
+from app.slots import CPU_SLOTS
+from app.teaching import TeachingTools
+from app.uploads import DEFAULT_TRANSFER_CAP, display_name, limit_uploads
 from app.views import layout
+from app.views.arm_view import ArmView
 from app.views.cspace_view import CSpaceView, seed_marker_points
 from app.views.panel import EDIT_LABELS, GRIPPER_LABELS, SORT_LABELS, Panel, edit_hint, fmt
 from app.views.surfaces import SurfacesView
@@ -43,6 +48,7 @@ T = TypeVar("T")
 CLICK_RADIUS = 0.035  # world units: how close a click must be to a seed, a handle or the contour
 LATENCY_SAMPLES = 20000
 PANEL_WIDTH = 330  # pixels of the docked control panel
+LITE_QUEUE = 2  # heat passes waiting for a slot (app.slots) from which drag frames are lightened
 
 
 class ClientApp:
@@ -71,6 +77,8 @@ class ClientApp:
         self._notify_lock = threading.Lock()
         self._last_notice: dict[str, float] = {}
         self._drag_error = False
+        self._drag_lock = threading.Lock()
+        self._pending_drag: tuple[int, FloatArray] | None = None  # newest pointer position of a drag
         self._closed = False
         self.timings: dict[str, float] = {}
         self.mirrored_of: tuple[int, int] | None = None  # (presenter, version) last mirrored
@@ -84,12 +92,20 @@ class ClientApp:
             self.panel = Panel(gui, list(app.samples), sample.name)
             gui.main_panel.dock_right()
             gui.main_panel.set_width(PANEL_WIDTH)
-        self.worker_heat = LatestWorker(self._heat_step, self._on_worker_error, f"heat-{client.client_id}")
+        self.upload_limit = limit_uploads(client, DEFAULT_TRANSFER_CAP, self._upload_refused)
+        self.upload_limit.set_limit(self.panel.upload, MAX_UPLOAD_BYTES)  # contours: 20 MiB
+        self.worker_heat = LatestWorker(
+            self._heat_step, self._on_worker_error, f"heat-{client.client_id}", slots=CPU_SLOTS.urgent
+        )
         self.worker_analysis = LatestWorker(self._analysis_step, self._on_worker_error, f"analysis-{client.client_id}")
+        self.arm = ArmView(self, client, self.panel.gripper_folder)  # the 3D arm cell (issue 5)
+        self.capture = CaptureController(self, self.panel.capture_folder)  # photos and video (issue 4)
+        self.teaching = TeachingTools(self)  # tours, morph, friction sweep, figures (issue 6)
         self._wire()
         self._set_camera("top", panel_pending=True)
         self.worker_heat.start()
         self.worker_analysis.start()
+        self.arm.start()
         self.kick()
 
     # ------------------------------------------------------------------ lifecycle
@@ -103,6 +119,9 @@ class ClientApp:
         self._closed = True
         self.worker_heat.stop()
         self.worker_analysis.stop()
+        self.arm.close()
+        self.capture.close()
+        self.teaching.close()
 
     def wait_idle(self, timeout: float = 20.0) -> bool:
         """Block until both lanes are idle (tests and benchmarks)."""
@@ -339,7 +358,7 @@ class ClientApp:
     # ------------------------------------------------------------------ upload and export
     def _on_upload(self, _: Any) -> None:
         f = self.panel.upload.value
-        name = f.name or "upload"
+        name = display_name(f.name)  # shown in markdown (raw HTML on) and to followers: never as sent
         try:
             if len(f.content) > MAX_UPLOAD_BYTES:
                 raise ContourError(f"the file is too large ({len(f.content)} bytes; the limit is {MAX_UPLOAD_BYTES})")
@@ -350,6 +369,14 @@ class ClientApp:
             return
         self.notify("Imported", f"{name}: {contour.n_control} control points.", color="green")
         self._input()
+
+    def _upload_refused(self, name: str, size: int, limit: int) -> None:
+        """An upload dropped while arriving (too large; see :mod:`app.uploads`)."""
+        self.notify(
+            f"Could not import {display_name(name)}",
+            f"The file is too large ({size} bytes; the limit is {limit}). Nothing was changed.",
+            key="upload",
+        )
 
     def _export_callback(self, what: str) -> Callable[[Any], None]:
         def cb(_: Any) -> None:
@@ -375,11 +402,10 @@ class ClientApp:
             self.session.begin_drag()
         q = self._pointer_on_table(event.end_position)
         if q is not None and event.phase != "end":
-            err = self.session.drag_to(int(idx), snap_frame.from_world(q[None])[0])
-            if err is not None:
-                self._drag_error = True
-                self.notify("Invalid shape", f"{_sentence(err)} The last good contour is kept.", key="drag", every=1.5)
+            with self._drag_lock:  # only recorded here: the heat lane applies the newest one
+                self._pending_drag = (int(idx), snap_frame.from_world(q[None])[0])
         if event.phase == "end":
+            self._apply_drag()
             ok = self.session.end_drag()
             if not ok:
                 self.notify(
@@ -388,6 +414,23 @@ class ClientApp:
                     key="drag-end",
                 )
         self._input()
+
+    def _apply_drag(self) -> None:
+        """Move the dragged control point to the newest recorded pointer position.
+
+        Building and checking the new contour costs ~2 ms: on the event loop, 20 tabs dragging at
+        20 Hz saturated it, so the drag callback only records the position (latest wins) and the
+        heat lane (or the drag's end) applies it. The lock keeps an application in flight from
+        landing after the drag's end.
+        """
+        with self._drag_lock:
+            pending, self._pending_drag = self._pending_drag, None
+            if pending is None:
+                return
+            err = self.session.drag_to(*pending)
+        if err is not None:
+            self._drag_error = True
+            self.notify("Invalid shape", f"{_sentence(err)} The last good contour is kept.", key="drag", every=1.5)
 
     def _pointer_on_table(self, p: tuple[float, float, float]) -> FloatArray | None:
         """Where the line of sight through a drag point meets the table plane (z = 0)."""
@@ -407,6 +450,8 @@ class ClientApp:
 
     def handle_click(self, q: FloatArray) -> None:
         """A click at world point ``q`` (2,) on the z = 0 plane."""
+        if self.capture.handle_click(q):  # a capture click mode (snake points, a length, a box)
+            return
         snap = self.session.snapshot()
         c = snap.contour
         s = layout.cspace_to_s(q, c.perimeter)
@@ -475,13 +520,17 @@ class ClientApp:
 
     def _heat_step(self, refine: bool) -> bool:
         """Heat map, contour, handles and the selected grasp: fast, published atomically."""
+        self._apply_drag()
         snap = self.session.snapshot()
         inputs = self.session.take_inputs()
         grid, coarse = self._grid_for(snap, refine, self.coarse_grid)
         t0 = time.perf_counter()
         cmap = compute.heat(snap.contour, grid)
-        rgb, regions = self._heat_rgb(cmap, snap.mu)
-        grasp, interval = self._selected(snap)
+        # overloaded during a drag (other tabs' passes queued): the heat map, contour and handles
+        # only; the selected grasp, its marks and the panel follow when the pointer rests
+        lite = coarse and CPU_SLOTS.waiting_urgent >= LITE_QUEUE
+        rgb, regions = (render.heat_rgb(cmap.friction, snap.mu), 0) if lite else self._heat_rgb(cmap, snap.mu)
+        grasp, interval = (None, None) if lite else self._selected(snap)
         t1 = time.perf_counter()
         plates = snap.gripper == "plates"
         with self.client.atomic():
@@ -491,10 +540,12 @@ class ClientApp:
             ws.show_draft(np.array(snap.draw_points, dtype=np.float64).reshape(-1, 2), snap.frame)
             pick = None if snap.pick_u is None else snap.contour.point([snap.pick_u])[0]
             ws.show_pick(pick, snap.frame)
-            ws.show_grasp(grasp, snap.frame, snap.mu, interval, snap.gripper)
+            if not lite:
+                ws.show_grasp(grasp, snap.frame, snap.mu, interval, snap.gripper)
             self.cspace.show_heat(rgb)
-            self.cspace.show_selection(None if grasp is None else grasp.s, snap.contour.perimeter, interval)
-            self._update_panel(snap, grasp, interval, regions, plates)
+            if not lite:
+                self.cspace.show_selection(None if grasp is None else grasp.s, snap.contour.perimeter, interval)
+                self._update_panel(snap, grasp, interval, regions, plates)
         t2 = time.perf_counter()
         if inputs:
             self.input_log.extend((t, t2) for t in inputs)
@@ -504,6 +555,8 @@ class ClientApp:
         res = self.result
         if res is None or res.contour is not snap.contour or (not coarse and res.grid != self.grid):
             self.worker_analysis.kick()
+        self.arm.note_snapshot(snap)
+        self.capture.on_publish(snap)
         self.app.presenter_changed(self, snap)
         return coarse
 
@@ -617,13 +670,15 @@ class ClientApp:
         """Curves, seeds, seed table, jaw plot and the 3D views."""
         snap = self.session.snapshot()
         grid, coarse = self._grid_for(snap, refine, min(self.coarse_grid, self.app.coarse_analysis_grid))
+        if coarse and CPU_SLOTS.waiting_urgent >= LITE_QUEUE:
+            return True  # overloaded during a drag: analyse when this tab pauses (the refinement pass)
         res = compute.full(snap.contour, grid)
         self._track_seed_selection(snap, res)
         self._auto_select(snap, res, coarse)
         plates = snap.gripper == "plates"
         opts = snap.options
         L = res.contour.perimeter
-        with self.client.atomic():
+        with CPU_SLOTS, self.client.atomic():  # queue with the heat passes (see app.slots)
             self.cspace.show_curves(res.curves, L, id(res), opts.curves, plates)
             self.cspace.show_seeds(res.seeds, L, id(res), opts.seeds, plates)
             self._update_seed_table(res, plates)
@@ -639,6 +694,7 @@ class ClientApp:
             )
             self.surfaces.show(res, snap.mu, opts.landscape, opts.torus, opts.curves)
         self.result = res
+        self.arm.note_result(res)
         self.timings["analysis"] = res.ms
         self.kick()  # the fast lane refreshes readouts that depend on the seeds
         return coarse
@@ -692,7 +748,7 @@ class ClientApp:
             seeds.sort(key=lambda sd: (sd.type, sd.kind != "min", sd.rank))
         else:
             seeds.sort(key=lambda sd: sd.rank)
-        labels = [seed_label(sd) for sd in seeds]
+        labels = [seed_label(sd) + self.arm.seed_suffix(res, sd) for sd in seeds]
         ranks = [int(sd.rank) for sd in seeds]
 
         def on_row(i: int) -> None:

@@ -16,6 +16,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="grasp-explorer",
         description="Explore the C-space of two-fingered planar grasps (Blake 1992) in the browser.",
+        epilog="Subcommand: grasp-explorer plan-reach CONTOUR --grasp S1 S2 --json OUT (see plan-reach --help).",
     )
     p.add_argument(
         "--host",
@@ -36,7 +37,12 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    args = build_parser().parse_args(argv)
+    raw = list(sys.argv[1:] if argv is None else argv)
+    if raw and raw[0] == "plan-reach":  # subcommand: plan the arm's reach for a grasp (app/arm/cli.py)
+        from app.arm.cli import main as plan_reach_main
+
+        return plan_reach_main(raw[1:])
+    args = build_parser().parse_args(raw)
     logging.basicConfig(
         level=logging.INFO if args.verbose else logging.WARNING,
         format="%(asctime)s %(levelname)s %(name)s: %(message)s",

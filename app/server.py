@@ -9,7 +9,7 @@ from typing import TYPE_CHECKING
 
 import viser
 
-from app import compute
+from app import compute, viser_tuning
 from app.samples import Sample, default_name, load_samples
 
 if TYPE_CHECKING:
@@ -53,6 +53,7 @@ class App:
         self.followers: set[int] = set()
         self._lock = threading.RLock()
         compute.start_pool()
+        viser_tuning.install()
         compute.warm_in_background()
         self.server = viser.ViserServer(host=host, port=port, label="grasp-explorer", verbose=False)
         self.server.scene.set_up_direction("+y")
@@ -98,7 +99,16 @@ class App:
                 log.exception("could not notify client %s", client.client_id)
             return
         with self._lock:
-            self.clients[client.client_id] = capp
+            # viser drops a client from get_clients() before its disconnect callback runs; a tab
+            # closed while its session was being built must not leave the session (and its
+            # worker threads) behind forever
+            gone = client.client_id not in self.server.get_clients()
+            if not gone:
+                self.clients[client.client_id] = capp
+        if gone:
+            capp.close()
+            log.info("client %s left before its session was ready", client.client_id)
+            return
         self._refresh_presenter_notes()
         log.info("client %s connected (%d open)", client.client_id, len(self.clients))
 

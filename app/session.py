@@ -204,6 +204,18 @@ class Session:
             self._handles = None
             self._changed()
 
+    def replace(self, contour: Contour, name: str | None = None) -> None:
+        """Replace the contour without an undo entry, keeping the document and its table frame
+        (a live preview, e.g. a morph blend while its slider moves). Raises ContourError (and
+        changes nothing) if graspcore cannot analyse it."""
+        check_contour(contour)
+        with self.lock:
+            self.contour = contour
+            if name is not None:
+                self.name = name
+            self._handles = None
+            self._changed()
+
     def undo(self) -> bool:
         """Step back in the history; False if there is nothing to undo."""
         with self.lock:

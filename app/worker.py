@@ -12,9 +12,15 @@ keeps going; if the thread itself dies, the next :meth:`kick` starts a new one.
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import threading
 from collections.abc import Callable
+from typing import Any
+
+from app.slots import CPU_SLOTS
+
+__all__ = ["CPU_SLOTS", "IDLE_SECONDS", "LatestWorker"]
 
 log = logging.getLogger(__name__)
 
@@ -32,6 +38,8 @@ class LatestWorker:
     name : thread name (for logs).
     idle_seconds : quiet time before the refinement pass.
     expected : exception types that are bad input, not bugs: logged in one line, no traceback.
+    slots : optional context manager held during each pass (e.g. :data:`app.slots.CPU_SLOTS`),
+        so that many clients' passes queue for the interpreter instead of starving the event loop.
     """
 
     def __init__(
@@ -41,8 +49,10 @@ class LatestWorker:
         name: str = "grasp-worker",
         idle_seconds: float = IDLE_SECONDS,
         expected: tuple[type[Exception], ...] = (),
+        slots: contextlib.AbstractContextManager[Any] | None = None,
     ) -> None:
         self._step = step
+        self._slots = slots
         self._on_error = on_error
         self._name = name
         self.idle_seconds = idle_seconds
@@ -108,7 +118,8 @@ class LatestWorker:
             self.busy.set()
             self._wake.clear()
             try:
-                want_refine = bool(self._step(not woke))
+                with self._slots or contextlib.nullcontext():
+                    want_refine = bool(self._step(not woke))
                 self.passes += 1
             except Exception as exc:  # every failure is reported, the thread goes on
                 want_refine = False

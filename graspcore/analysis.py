@@ -32,7 +32,7 @@ def seed_grid_size(contour: Contour) -> int:
     ContourError
         If the sharpest bend is too tight for a 1024 grid (radius below L / 1280).
     """
-    kappa_max = float(np.max(np.abs(contour.frame(contour.dense_u, with_s=False, with_dkappa=False).kappa)))
+    kappa_max = max_curvature(contour)
     need = _CELLS_PER_BEND * contour.perimeter * kappa_max
     if need > SEED_GRID_MAX:
         raise ContourError(
@@ -41,6 +41,36 @@ def seed_grid_size(contour: Contour) -> int:
             "smooth it or use fewer control points"
         )
     return int(max(SEED_GRID_MIN, 64 * math.ceil(need / 64)))
+
+
+def max_curvature(contour: Contour) -> float:
+    """Largest |κ| of the curve: on the dense samples, and at the bottom of every dip of the
+    speed |r'(u)| between them.
+
+    A near-cusp (the control polygon folding back on itself) can hide between two dense
+    samples: a 7-point star measured κ ≤ 4.3e3 1/m on them but reached 2.5e12 1/m between,
+    was analysed, and its hull type 1 seed was lost at the tip. There κ = |r' × r''| / |r'|³
+    peaks where the speed is least, so each dip of the sampled speed well below the median is
+    narrowed down (golden section, 48 steps, to ~1e-13 of the spacing) and κ taken there too.
+    """
+    u = np.asarray(contour.dense_u)
+    fr = contour.frame(u, with_s=False, with_dkappa=False)
+    kappa_max = float(np.max(np.abs(fr.kappa)))
+    sp = fr.speed
+    dips = np.flatnonzero((sp <= np.roll(sp, 1)) & (sp <= np.roll(sp, -1)) & (sp < 0.5 * np.median(sp)))
+    if dips.size == 0:
+        return kappa_max
+    h = 1.0 / u.size
+    a, b = u[dips] - h, u[dips] + h
+    g = 0.5 * (math.sqrt(5.0) - 1.0)
+    for _ in range(48):
+        c, d = b - g * (b - a), a + g * (b - a)
+        sc = contour.frame(np.mod(np.concatenate([c, d]), 1.0), with_s=False, with_dkappa=False).speed
+        left = sc[: c.size] < sc[c.size :]
+        b = np.where(left, d, b)
+        a = np.where(left, a, c)
+    k = contour.frame(np.mod(0.5 * (a + b), 1.0), with_s=False, with_dkappa=False).kappa
+    return max(kappa_max, float(np.max(np.abs(k))))
 
 
 MU_STATIC = 0.05

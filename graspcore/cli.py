@@ -6,6 +6,7 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
+from typing import NoReturn, cast
 
 from graspcore.analysis import Analysis, analyze
 from graspcore.errors import ContourError
@@ -49,8 +50,16 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
     return 0
 
 
+class _Parser(argparse.ArgumentParser):
+    """Usage errors in one line as well, ``graspcore: ...`` with exit status 2 (``-h`` shows the usage)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(EXIT_BAD_INPUT, f"graspcore: {message} (try '{self.prog} --help')\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="graspcore", description="Grasp C-space analysis of planar contours.")
+    description = "Grasp C-space analysis of planar contours."
+    parser = cast(argparse.ArgumentParser, _Parser(prog="graspcore", description=description))
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("analyze", help="find and classify the seed grasps of a contour")
     p.add_argument("contour", help="contour file: JSON, SVG, CSV or .npy")
@@ -58,6 +67,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--mu", type=float, default=0.05, help="friction for the static safe ranges (default 0.05)")
     p.add_argument("--json", metavar="OUT", help="write the analysis as JSON")
     p.set_defaults(func=_cmd_analyze)
+    from graspcore.capture_cli import add_commands  # capture and track (images and video)
+
+    add_commands(sub)
     return parser
 
 

@@ -132,6 +132,7 @@ class Contour:
         size = _extent(pts)
         if not 1e-9 < size < 1e9:
             raise ContourError(f"contour size {size:.3g} m is outside the supported range 1e-9 .. 1e9 m")
+        _check_offset(pts, size, "the contour")
         gaps = np.hypot(*(np.roll(pts, -1, axis=0) - pts).T)
         if np.any(gaps <= 1e-12 * size):
             i = int(np.argmax(gaps <= 1e-12 * size))
@@ -581,6 +582,7 @@ def fit_points(
         raise ContourError("all points coincide")
     if not size < 1e9:
         raise ContourError(f"outline size {size:.3g} m is outside the supported range (below 1e9 m)")
+    _check_offset(pts, size, "the outline")
     gaps = np.hypot(*(np.roll(pts, -1, axis=0) - pts).T)
     if np.any(gaps <= 1e-12 * size):
         i = int(np.argmax(gaps <= 1e-12 * size))
@@ -647,6 +649,24 @@ def _basis_rows(u: FloatArray, n: int, k: int) -> tuple[NDArray[np.intp], FloatA
     w = tp @ mat.T  # (m, k+1)
     cols = (j[:, None] + np.arange(k + 1)[None, :]) % n
     return cols, w
+
+
+_MAX_OFFSET_RATIO = 1e4
+
+
+def _check_offset(pts: FloatArray, size: float, what: str) -> None:
+    """Refuse a shape much farther from the origin than its size.
+
+    Areas and orientations are computed in absolute coordinates, so their rounding error grows
+    with the square of the distance: a 14 cm star 1e3 m away analyses identically, 1e4 m away
+    its seeds shift, 1e5 m away some are lost, and at 1e9 m a 5 cm pentagon came out clockwise.
+    """
+    far = float(np.max(np.abs(pts)))
+    if far > _MAX_OFFSET_RATIO * size:
+        raise ContourError(
+            f"{what} lies {far:.3g} m from the origin, more than {_MAX_OFFSET_RATIO:.0e} times its size "
+            f"({size:.3g} m): too far for double precision; move it closer to the origin"
+        )
 
 
 def _extent(pts: FloatArray) -> float:

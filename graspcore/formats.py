@@ -72,6 +72,8 @@ SVG_SAMPLES = 2000
 """Approximate number of arc-length samples taken along an SVG outline before fitting."""
 
 _MAX_COORD = 1e9  # metres; the same bound as Contour's size check
+_MAX_SVG_TAGS = 200_000  # "<" in an SVG document, checked before parsing (each element costs memory)
+_MAX_SVG_ELEMENTS = 20_000  # elements with <use> references expanded (svgelements: ~0.1 ms each)
 _UNITS = {"m": 1.0, "cm": 1e-2, "mm": 1e-3}
 # absolute CSS units in millimetres (px and unitless lengths are *not* physical here)
 _SVG_UNITS_MM = {"mm": 1.0, "cm": 10.0, "q": 0.25, "in": 25.4, "pt": 25.4 / 72.0, "pc": 25.4 / 6.0}
@@ -475,6 +477,8 @@ def parse_svg_contour(data: bytes, *, n_control: int | None = None) -> Contour:
     """
     if b"<!ENTITY" in data:
         raise ContourError("SVG: documents that declare XML entities are not accepted")
+    if data.count(b"<") > _MAX_SVG_TAGS:
+        raise ContourError(f"SVG: too many elements (more than {_MAX_SVG_TAGS // 2})")
     try:
         root = ET.fromstring(data)
     except ET.ParseError as exc:
@@ -482,6 +486,7 @@ def parse_svg_contour(data: bytes, *, n_control: int | None = None) -> Contour:
     tag = root.tag.rsplit("}", 1)[-1] if isinstance(root.tag, str) else ""
     if tag != "svg":
         raise ContourError(f"SVG: the root element is <{tag}>, not <svg>")
+    _check_svg_expansion(root)
     scale_mm = _svg_root_scale(root)
     for attr in ("width", "height", "viewBox", "preserveAspectRatio", "x", "y"):
         root.attrib.pop(attr, None)
@@ -509,6 +514,50 @@ def parse_svg_contour(data: bytes, *, n_control: int | None = None) -> Contour:
         if best is not None:
             return _svg_contour(best[1], scale_mm * 1e-3, n_control)
     raise ContourError("SVG: the path is not closed")
+
+
+def _check_svg_expansion(root: ET.Element) -> None:
+    """Refuse ``<use>`` references that loop or expand to more than :data:`_MAX_SVG_ELEMENTS`.
+
+    svgelements copies the referenced element for every ``<use>``, so nested references grow
+    exponentially: eight levels of four ``<use>`` each (770 bytes) took 42 s and 800 MB. The
+    expanded size is counted here first, without recursion (documents may nest deeply).
+    """
+    ids: dict[str, ET.Element] = {}
+    for el in root.iter():
+        key = el.get("id")
+        if key is not None:
+            ids.setdefault(key, el)
+
+    def target(el: ET.Element) -> ET.Element | None:
+        if not isinstance(el.tag, str) or el.tag.rsplit("}", 1)[-1] != "use":
+            return None
+        href = el.get("href") or el.get("{http://www.w3.org/1999/xlink}href") or ""
+        return ids.get(href[1:]) if href.startswith("#") else None
+
+    size: dict[int, int] = {}
+    active: set[int] = set()
+    stack: list[tuple[ET.Element, bool]] = [(root, False)]
+    while stack:
+        el, done = stack.pop()
+        key = id(el)
+        ref = target(el)
+        if done:
+            active.discard(key)
+            n = 1 + sum(size[id(c)] for c in el) + (size[id(ref)] if ref is not None else 0)
+            if n > _MAX_SVG_ELEMENTS:
+                raise ContourError(f"SVG: <use> references expand to too many elements (more than {_MAX_SVG_ELEMENTS})")
+            size[key] = n
+            continue
+        if key in size:
+            continue
+        if key in active:
+            raise ContourError("SVG: <use> references form a loop")
+        active.add(key)
+        stack.append((el, True))
+        stack.extend((c, False) for c in el)
+        if ref is not None:
+            stack.append((ref, False))
 
 
 def _svg_root_scale(root: ET.Element) -> float:

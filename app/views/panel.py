@@ -59,13 +59,16 @@ class Panel:
             self.upload = gui.add_upload_button(
                 "Import contour (JSON, SVG, CSV, NPY)", icon=viser.Icon.UPLOAD, mime_type="*/*"
             )
+        # photos and video (app/capture.py fills it)
+        self.capture_folder = gui.add_folder("Capture", expand_by_default=False)
         with gui.add_folder("Export", expand_by_default=False):
             self.export_json = gui.add_button("Contour JSON", icon=viser.Icon.DOWNLOAD)
             self.export_svg = gui.add_button("Contour SVG", icon=viser.Icon.DOWNLOAD)
             self.export_analysis = gui.add_button("Analysis JSON", icon=viser.Icon.DOWNLOAD)
             self.export_seeds = gui.add_button("Seeds CSV", icon=viser.Icon.DOWNLOAD)
             self.export_png = gui.add_button("C-space PNG (paper style)", icon=viser.Icon.DOWNLOAD)
-        self._gripper_folder = gui.add_folder("Gripper")
+        self._gripper_folder = gui.add_folder("Gripper & arm")
+        self.gripper_folder = self._gripper_folder  # the arm view (app/views/arm_view.py) adds its controls here
         with self._gripper_folder:
             self.gripper = gui.add_dropdown(
                 "Gripper", tuple(GRIPPER_LABELS.values()), initial_value=GRIPPER_LABELS["fingers"]
