@@ -182,4 +182,13 @@ def canvas_png(tab: Tab) -> np.ndarray:
 def choose(tab: Tab, handle: Any, option: str) -> None:
     """Pick an option of a dropdown in the browser."""
     tab.page.locator(f"[id='{handle._impl.uuid}']").click()
-    tab.page.get_by_role("option", name=option, exact=True).click()
+    item = tab.page.get_by_role("option", name=option, exact=True)
+    # under load the list can open before it is laid out, or below the small viewport
+    item.scroll_into_view_if_needed()
+    try:
+        item.click(timeout=10_000)
+    except Exception:  # reopen once: a list that opened off-screen does not move by itself
+        tab.page.keyboard.press("Escape")
+        tab.page.locator(f"[id='{handle._impl.uuid}']").click()
+        item.scroll_into_view_if_needed()
+        item.click()
