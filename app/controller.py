@@ -49,6 +49,7 @@ CLICK_RADIUS = 0.035  # world units: how close a click must be to a seed, a hand
 LATENCY_SAMPLES = 20000
 PANEL_WIDTH = 330  # pixels of the docked control panel
 LITE_QUEUE = 2  # heat passes waiting for a slot (app.slots) from which drag frames are lightened
+LITE_GRID = 64  # heat-map grid of those frames
 
 
 class ClientApp:
@@ -524,11 +525,13 @@ class ClientApp:
         snap = self.session.snapshot()
         inputs = self.session.take_inputs()
         grid, coarse = self._grid_for(snap, refine, self.coarse_grid)
+        # overloaded during a drag (other tabs' passes queued): a coarser heat map, the contour and
+        # the handles only; the selected grasp, its marks and the panel follow when the pointer rests
+        lite = coarse and CPU_SLOTS.waiting_urgent >= LITE_QUEUE
+        if lite:
+            grid = min(grid, LITE_GRID)
         t0 = time.perf_counter()
         cmap = compute.heat(snap.contour, grid)
-        # overloaded during a drag (other tabs' passes queued): the heat map, contour and handles
-        # only; the selected grasp, its marks and the panel follow when the pointer rests
-        lite = coarse and CPU_SLOTS.waiting_urgent >= LITE_QUEUE
         rgb, regions = (render.heat_rgb(cmap.friction, snap.mu), 0) if lite else self._heat_rgb(cmap, snap.mu)
         grasp, interval = (None, None) if lite else self._selected(snap)
         t1 = time.perf_counter()

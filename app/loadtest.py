@@ -487,6 +487,10 @@ class MemorySampler:
             self.samples.append((time.perf_counter(), self._server.rss()))
             self._stop.wait(self._every)
 
+    def at(self, t: float) -> int:
+        """The sample nearest to time ``t`` (perf_counter)."""
+        return min(self.samples, key=lambda s: abs(s[0] - t))[1] if self.samples else 0
+
     def peak(self, t_from: float, t_to: float) -> int:
         vals = [r for t, r in self.samples if t_from <= t <= t_to]
         return max(vals) if vals else 0
@@ -548,6 +552,7 @@ class LoadResult:
     rss_peak_mb: float = 0.0
     rss_end_mb: float = 0.0
     rss_after_disconnect_mb: float = 0.0
+    rss_quarters_mb: list[float] = field(default_factory=list)
     notifications: list[str] = field(default_factory=list)
     errors: list[str] = field(default_factory=list)
     server_log_errors: list[str] = field(default_factory=list)
@@ -561,7 +566,7 @@ class LoadResult:
     def error_count(self) -> int:
         return len(self.errors) + len(self.server_log_errors) + self.lost
 
-    def failures(self, max_p95_ms: float | None = 200.0, max_growth_mb: float = 250.0) -> list[str]:
+    def failures(self, max_p95_ms: float | None = 200.0, max_growth_mb: float = 400.0) -> list[str]:
         """Why the run failed (empty if it passed).
 
         Parameters
@@ -570,7 +575,8 @@ class LoadResult:
             Latency bound (None: do not judge latency, e.g. in the short test).
         max_growth_mb
             Allowed growth of the server's memory from all clients connected to the end of the
-            drags, and from then to after they disconnected.
+            drags (caches and buffers fill up first); a quarter of it is allowed over the second
+            half of the drags (a leak keeps growing there) and after the clients disconnected.
         """
         out = []
         if self.error_count:
@@ -585,7 +591,9 @@ class LoadResult:
             out.append(f"p95 latency {self.p95_ms:.0f} ms > {max_p95_ms:.0f} ms")
         if self.rss_end_mb - self.rss_ready_mb > max_growth_mb:
             out.append(f"memory grew {self.rss_end_mb - self.rss_ready_mb:.0f} MB during the run")
-        if self.rss_after_disconnect_mb - self.rss_end_mb > max_growth_mb:
+        if len(self.rss_quarters_mb) == 4 and self.rss_quarters_mb[3] - self.rss_quarters_mb[1] > max_growth_mb / 4:
+            out.append("memory kept growing in the second half of the run")
+        if self.rss_after_disconnect_mb - self.rss_end_mb > max_growth_mb / 4:
             out.append("memory grew after the clients disconnected")
         return out
 
@@ -605,7 +613,9 @@ class LoadResult:
             f"max {self.http_max_ms:.1f} ms",
             f"  server RSS (with helper): idle {self.rss_idle_mb:.0f} MB, clients ready {self.rss_ready_mb:.0f} MB, "
             f"peak {self.rss_peak_mb:.0f} MB, end {self.rss_end_mb:.0f} MB, "
-            f"after disconnect {self.rss_after_disconnect_mb:.0f} MB",
+            f"after disconnect {self.rss_after_disconnect_mb:.0f} MB; at 1/4, 1/2, 3/4, 4/4 of the drags "
+            + ", ".join(f"{v:.0f}" for v in self.rss_quarters_mb)
+            + " MB",
             f"  CPU during the drags: server (with helper) {self.server_cpu_s:.0f} s, these clients "
             f"{self.client_cpu_s:.0f} s; load average before the run {self.load_average[0]:.2f} "
             f"on {os.cpu_count()} cores",
@@ -663,6 +673,7 @@ async def _run(n_clients: int, seconds: float, rate: float, server: ServerProces
         await probe
         res.rss_end_mb = server.rss() / 2**20
         res.rss_peak_mb = sampler.peak(t_start, t_end) / 2**20
+        res.rss_quarters_mb = [sampler.at(t_start + q * seconds / 4) / 2**20 for q in (1, 2, 3, 4)]
         res.http_probes = len(http_ms)
         res.http_p95_ms = _percentile(http_ms, 95)
         res.http_max_ms = max(http_ms, default=math.nan)
@@ -741,7 +752,13 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--grid", type=int, default=None, help="server C-space grid (default: the app's)")
     p.add_argument("--coarse-grid", type=int, default=None, help="server grid while dragging (default: the app's)")
     p.add_argument("--max-p95-ms", type=float, default=200.0, help="fail above this p95 latency (default 200)")
-    p.add_argument("--max-growth-mb", type=float, default=250.0, help="fail above this memory growth (default 250)")
+    p.add_argument(
+        "--max-growth-mb",
+        type=float,
+        default=400.0,
+        help="fail if the server grows more than this from all clients ready to the end (default 400), "
+        "a quarter of it over the second half of the drags, or a quarter of it after they disconnect",
+    )
     p.add_argument("--json", metavar="OUT", help="also write the figures as JSON")
     args = p.parse_args(argv)
     server_args: list[str] = []

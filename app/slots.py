@@ -35,7 +35,7 @@ class FairSlots:
         Urgent hand-offs in a row while background holders wait (at least 1).
     """
 
-    def __init__(self, n: int = 1, urgent_run: int = 16) -> None:
+    def __init__(self, n: int = 1, urgent_run: int = 32) -> None:
         if n < 1 or urgent_run < 1:
             raise ValueError("FairSlots needs at least one slot and an urgent run of at least 1")
         self._lock = threading.Lock()
