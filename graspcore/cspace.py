@@ -77,29 +77,12 @@ class CSpaceMap:
         labels, k = self.region_labels(mu)
         if not distinct_grasps or k == 0:
             return k
-        mirror = labels.T
-        inside = labels > 0
-        pairs = np.unique(np.stack([labels[inside], mirror[inside]], axis=1), axis=0)
-        parent = np.arange(k + 1)
-
-        def find(x: int) -> int:
-            while parent[x] != x:
-                parent[x] = parent[parent[x]]
-                x = int(parent[x])
-            return x
-
-        for a, b in pairs:
-            ra, rb = find(int(a)), find(int(b))
-            if ra != rb:
-                parent[max(ra, rb)] = min(ra, rb)
-        return len({find(i) for i in range(1, k + 1)})
+        return int(np.unique(mirror_roots(labels, k)[1:]).size)
 
 
-def _torus_labels(mask: NDArray[np.bool_]) -> tuple[NDArray[np.int32], int]:
-    labelled = cast("tuple[NDArray[np.int32], int]", ndimage.label(mask))
-    labels, k = labelled[0].astype(np.int32), int(labelled[1])
-    if k == 0:
-        return labels, 0
+def union_roots(k: int, pairs: NDArray[np.integer[Any]]) -> NDArray[np.intp]:
+    """Union-find over labels 0..k joined by ``pairs`` (m, 2): the smallest label of each
+    label's class, shape (k + 1,)."""
     parent = np.arange(k + 1)
 
     def find(x: int) -> int:
@@ -108,13 +91,30 @@ def _torus_labels(mask: NDArray[np.bool_]) -> tuple[NDArray[np.int32], int]:
             x = int(parent[x])
         return x
 
+    for a, b in pairs:
+        ra, rb = find(int(a)), find(int(b))
+        if ra != rb:
+            parent[max(ra, rb)] = min(ra, rb)
+    return np.array([find(i) for i in range(k + 1)], dtype=np.intp)
+
+
+def mirror_roots(labels: NDArray[np.int32], k: int) -> NDArray[np.intp]:
+    """Per label (0..k) the representative of its grasp region: a region and its mirror image
+    across s1 = s2 are the same grasps with the fingers swapped."""
+    inside = labels > 0
+    return union_roots(k, np.unique(np.stack([labels[inside], labels.T[inside]], axis=1), axis=0))
+
+
+def _torus_labels(mask: NDArray[np.bool_]) -> tuple[NDArray[np.int32], int]:
+    labelled = cast("tuple[NDArray[np.int32], int]", ndimage.label(mask))
+    labels, k = labelled[0].astype(np.int32), int(labelled[1])
+    if k == 0:
+        return labels, 0
+    seams = []
     for a_edge, b_edge in ((labels[:, 0], labels[:, -1]), (labels[0, :], labels[-1, :])):
         both = (a_edge > 0) & (b_edge > 0)
-        for a, b in zip(a_edge[both], b_edge[both], strict=True):
-            ra, rb = find(int(a)), find(int(b))
-            if ra != rb:
-                parent[max(ra, rb)] = min(ra, rb)
-    roots = np.array([find(i) for i in range(k + 1)])
+        seams.append(np.stack([a_edge[both], b_edge[both]], axis=1))
+    roots = union_roots(k, np.concatenate(seams))
     uniq, dense = np.unique(roots, return_inverse=True)
     # root 0 is the background and stays 0
     relabel = dense.astype(np.int32)

@@ -21,7 +21,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from graspcore.cspace import CSpaceMap
+from graspcore.cspace import CSpaceMap, mirror_roots
 from graspcore.seeds import Seed
 
 FloatArray = NDArray[np.float64]
@@ -68,23 +68,7 @@ def birth_values(seeds: Sequence[Seed]) -> tuple[FloatArray, tuple[str, ...]]:
 def _grasp_roots(labels: NDArray[np.int32], k: int) -> NDArray[np.intp]:
     """Per label (0..k) the representative label of its grasp region (a region and its mirror
     image across s1 = s2 are the same grasps)."""
-    parent = np.arange(k + 1)
-    if k == 0:
-        return parent
-    inside = labels > 0
-    pairs = np.unique(np.stack([labels[inside], labels.T[inside]], axis=1), axis=0)
-
-    def find(x: int) -> int:
-        while parent[x] != x:
-            parent[x] = parent[parent[x]]
-            x = int(parent[x])
-        return x
-
-    for a, b in pairs:
-        ra, rb = find(int(a)), find(int(b))
-        if ra != rb:
-            parent[max(ra, rb)] = min(ra, rb)
-    return np.array([find(i) for i in range(k + 1)], dtype=np.intp)
+    return mirror_roots(labels, k)
 
 
 def _node_of(cmap: CSpaceMap, s: ArrayLike) -> tuple[int, int]:
