@@ -179,16 +179,25 @@ def canvas_png(tab: Tab) -> np.ndarray:
     return img[:, :, ::-1]
 
 
-def choose(tab: Tab, handle: Any, option: str) -> None:
-    """Pick an option of a dropdown in the browser."""
-    tab.page.locator(f"[id='{handle._impl.uuid}']").click()
+def choose(tab: Tab, handle: Any, option: str, attempts: int = 4) -> None:
+    """Pick an option of a dropdown in the browser.
+
+    Under load the list can fail to open (the click lands while the panel re-renders), open
+    before it is laid out, or open below the small viewport; so each attempt waits briefly for
+    the option and, if it does not show, closes the list and opens it again.
+    """
+    box = tab.page.locator(f"[id='{handle._impl.uuid}']")
     item = tab.page.get_by_role("option", name=option, exact=True)
-    # under load the list can open before it is laid out, or below the small viewport
-    item.scroll_into_view_if_needed()
-    try:
-        item.click(timeout=10_000)
-    except Exception:  # reopen once: a list that opened off-screen does not move by itself
-        tab.page.keyboard.press("Escape")
-        tab.page.locator(f"[id='{handle._impl.uuid}']").click()
-        item.scroll_into_view_if_needed()
-        item.click()
+    last: Exception | None = None
+    for _ in range(attempts):
+        try:
+            box.click(timeout=10_000)
+            item.wait_for(state="attached", timeout=5_000)
+            item.scroll_into_view_if_needed(timeout=5_000)
+            item.click(timeout=5_000)
+            return
+        except Exception as exc:  # playwright's TimeoutError, or a detached element
+            last = exc
+            tab.page.keyboard.press("Escape")
+            tab.page.wait_for_timeout(200)
+    raise AssertionError(f"could not pick {option!r} from the dropdown") from last
