@@ -143,6 +143,37 @@ def _field_moving(
     return _field(fid, cb1, sb1, cb2, sb2, ell, a1, a2, cn, fk, kap)
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _refine_on_edge(
+    coef: FloatArray, n: int, k: int, fid: int, first: bool, lo: float, hi: float, flo: float, fhi: float,
+    fx: float, fy: float, ftx: float, fty: float, fk: float,
+) -> tuple[float, float, bool]:  # fmt: skip
+    """Illinois regula falsi for the field's zero between u = lo and u = hi, the other finger
+    fixed at frame (fx, fy, ftx, fty, fk); returns (root u, |field| there, feasible there)."""
+    x = lo if abs(flo) <= abs(fhi) else hi
+    fxv = flo if abs(flo) <= abs(fhi) else fhi
+    if flo != 0 and fhi != 0 and (flo > 0) != (fhi > 0):
+        for _ in range(60):
+            c = hi - fhi * (hi - lo) / (fhi - flo)
+            if not (min(lo, hi) <= c <= max(lo, hi)):
+                c = 0.5 * (lo + hi)
+            fc = _field_moving(coef, n, k, fid, first, c, fx, fy, ftx, fty, fk)
+            x, fxv = c, fc
+            if (fc > 0) == (fhi > 0):
+                flo *= 0.5
+            else:
+                lo, flo = hi, fhi
+            hi, fhi = c, fc
+            if abs(fc) <= 1e-13 or abs(hi - lo) <= 1e-16:
+                break
+    rx, ry, tx, ty, kap = _frame(coef, n, k, x)
+    if first:
+        cb1, _, cb2, _, ell, _, _, _ = _pair(rx, ry, tx, ty, kap, fx, fy, ftx, fty, fk)
+    else:
+        cb1, _, cb2, _, ell, _, _, _ = _pair(fx, fy, ftx, fty, fk, rx, ry, tx, ty, kap)
+    return x, abs(fxv), cb1 > 0 and cb2 > 0 and ell > 0
+
+
 @njit(cache=True, error_model="numpy")
 def refine_edges(
     coef: FloatArray,
@@ -166,41 +197,186 @@ def refine_edges(
     res = np.empty(m)
     feas = np.empty(m, dtype=np.bool_)
     for i in range(m):
-        lo, hi, flo, fhi = a[i], b[i], fa[i], fb[i]
-        first = moving_first[i]
-        fx, fy, ftx, fty, fk = fixed[i, 0], fixed[i, 1], fixed[i, 2], fixed[i, 3], fixed[i, 4]
-        x = lo if abs(flo) <= abs(fhi) else hi
-        fxv = flo if abs(flo) <= abs(fhi) else fhi
-        if flo != 0 and fhi != 0 and (flo > 0) != (fhi > 0):
-            for _ in range(60):
-                c = hi - fhi * (hi - lo) / (fhi - flo)
-                if not (min(lo, hi) <= c <= max(lo, hi)):
-                    c = 0.5 * (lo + hi)
-                fc = _field_moving(coef, n, k, fid, first, c, fx, fy, ftx, fty, fk)
-                x, fxv = c, fc
-                if (fc > 0) == (fhi > 0):
-                    flo *= 0.5
-                else:
-                    lo, flo = hi, fhi
-                hi, fhi = c, fc
-                if abs(fc) <= 1e-13 or abs(hi - lo) <= 1e-16:
-                    break
-        out[i] = x
-        res[i] = abs(fxv)
-        rx, ry, tx, ty, kap = _frame(coef, n, k, x)
-        if first:
-            cb1, _, cb2, _, ell, _, _, _ = _pair(rx, ry, tx, ty, kap, fx, fy, ftx, fty, fk)
-        else:
-            cb1, _, cb2, _, ell, _, _, _ = _pair(fx, fy, ftx, fty, fk, rx, ry, tx, ty, kap)
-        feas[i] = cb1 > 0 and cb2 > 0 and ell > 0
+        out[i], res[i], feas[i] = _refine_on_edge(
+            coef, n, k, fid, moving_first[i], a[i], b[i], fa[i], fb[i],
+            fixed[i, 0], fixed[i, 1], fixed[i, 2], fixed[i, 3], fixed[i, 4],
+        )  # fmt: skip
     return out, res, feas
+
+
+@njit(cache=True, error_model="numpy")
+def zero_set_lines(
+    coef: FloatArray,
+    n_ctrl: int,
+    k: int,
+    fid: int,
+    z: FloatArray,
+    feasible: NDArray[np.bool_],
+    u_nodes: FloatArray,
+    node_frame: FloatArray,
+    band: float,
+) -> tuple[NDArray[np.intp], NDArray[np.bool_], NDArray[np.intp], NDArray[np.intp], FloatArray, FloatArray,
+           NDArray[np.bool_]]:  # fmt: skip
+    """Marching squares for ``z = 0`` on the torus grid, chained into polylines, every vertex
+    refined on its grid edge.
+
+    The grid is ``z`` (n, n) padded by wrapping to (n + 1) × (n + 1) nodes, so lines end at
+    the seams as contourpy's would. Saddle cells are split by the sign of the cell mean.
+    Only vertices outside the diagonal band (``band`` cells) with a feasible edge end are
+    refined; the others come back with ``keep`` False.
+
+    Parameters
+    ----------
+    z, feasible : (n, n) field and feasibility at the node pairs (axis 0 = finger 1).
+    u_nodes : (n,) spline parameters of the nodes.
+    node_frame : (n, 5) (rx, ry, tx, ty, κ) at the nodes.
+
+    Returns
+    -------
+    offsets : (p + 1,) start of each polyline in the vertex arrays (closed ones repeat
+        their first vertex at the end).
+    moving_first : (m,) the vertex lies on a column line (finger 1 moves along the edge).
+    fixed_idx : (m,) node index (0..n) of the fixed finger.
+    lo_idx : (m,) node index (0..n-1) at the lower end of the moving finger's bracket.
+    u : (m,) refined parameter of the moving finger (in [u_lo, u_hi], possibly ≥ 1 on the
+        seam).
+    residual : (m,) |z| at the refined point.
+    keep : (m,) refined and feasible.
+    """
+    n = z.shape[0]
+    n_h = (n + 1) * n  # horizontal edges (i, j)-(i, j+1): i in 0..n, j in 0..n-1
+    n_e = n_h + n * (n + 1)  # then vertical edges (i, j)-(i+1, j): i in 0..n-1, j in 0..n
+    nb = np.full((n_e, 2), -1, dtype=np.intp)
+    for i in range(n):
+        i1 = (i + 1) % n
+        for j in range(n):
+            j1 = (j + 1) % n
+            za, zb, zc, zd = z[i, j], z[i, j1], z[i1, j1], z[i1, j]
+            ca = 1 if za > 0 else 0
+            cb = 2 if zb > 0 else 0
+            cc = 4 if zc > 0 else 0
+            cd = 8 if zd > 0 else 0
+            case = ca + cb + cc + cd
+            if case == 0 or case == 15:
+                continue
+            e_b = i * n + j
+            e_t = (i + 1) * n + j
+            e_l = n_h + i * (n + 1) + j
+            e_r = n_h + i * (n + 1) + j + 1
+            if case == 5 or case == 10:
+                centre_above = za + zb + zc + zd > 0
+                # a and c joined through the centre: the lines cut off b and d, else a and c
+                joined = centre_above == (ca == 1)
+                pairs = ((e_b, e_r), (e_l, e_t)) if joined else ((e_l, e_b), (e_r, e_t))
+            else:
+                # exactly two edges cross: the first and last of (bottom, right, top, left)
+                first_e = -1
+                last_e = -1
+                for e, crosses in (
+                    (e_b, (ca == 0) != (cb == 0)),
+                    (e_r, (cb == 0) != (cc == 0)),
+                    (e_t, (cd == 0) != (cc == 0)),
+                    (e_l, (ca == 0) != (cd == 0)),
+                ):
+                    if crosses:
+                        if first_e < 0:
+                            first_e = e
+                        last_e = e
+                pairs = ((first_e, last_e), (-1, -1))
+            for p in pairs:
+                e1, e2 = p
+                if e1 < 0:
+                    continue
+                nb[e1, 0 if nb[e1, 0] < 0 else 1] = e2
+                nb[e2, 0 if nb[e2, 0] < 0 else 1] = e1
+    # chain: open lines from their ends first, then the closed ones
+    order = np.empty(n_e + n_e // 2 + 1, dtype=np.intp)
+    offsets = [0]
+    visited = np.zeros(n_e, dtype=np.bool_)
+    count = 0
+    for sweep in range(2):
+        for e0 in range(n_e):
+            if visited[e0] or nb[e0, 0] < 0:
+                continue
+            if sweep == 0 and nb[e0, 1] >= 0:
+                continue
+            prev = -1
+            cur = e0
+            while True:
+                order[count] = cur
+                count += 1
+                visited[cur] = True
+                nxt = nb[cur, 0] if nb[cur, 0] != prev else nb[cur, 1]
+                if nxt < 0:
+                    break
+                if visited[nxt]:
+                    if nxt == e0:
+                        order[count] = e0
+                        count += 1
+                    break
+                prev = cur
+                cur = nxt
+            offsets.append(count)
+    m = count
+    moving_first = np.empty(m, dtype=np.bool_)
+    fixed_idx = np.empty(m, dtype=np.intp)
+    lo_idx = np.empty(m, dtype=np.intp)
+    u = np.empty(m)
+    res = np.zeros(m)
+    keep = np.zeros(m, dtype=np.bool_)
+    for v in range(m):
+        e = order[v]
+        if e < n_h:
+            fi, lo = e // n, e % n  # row i fixed (finger 1), finger 2 moves
+            first = False
+            zlo, zhi = z[fi % n, lo], z[fi % n, (lo + 1) % n]
+            flo, fhi = feasible[fi % n, lo], feasible[fi % n, (lo + 1) % n]
+        else:
+            ev = e - n_h
+            lo, fi = ev // (n + 1), ev % (n + 1)  # column j fixed (finger 2), finger 1 moves
+            first = True
+            zlo, zhi = z[lo, fi % n], z[(lo + 1) % n, fi % n]
+            flo, fhi = feasible[lo, fi % n], feasible[(lo + 1) % n, fi % n]
+        moving_first[v] = first
+        fixed_idx[v] = fi
+        lo_idx[v] = lo
+        u_lo = u_nodes[lo]
+        u_hi = u_nodes[lo + 1] if lo + 1 < n else 1.0 + u_nodes[0]
+        u[v] = u_lo if abs(zlo) <= abs(zhi) else u_hi
+        t = zlo / (zlo - zhi) if zlo != zhi else 0.5
+        gap = abs(lo + t - fi) % n
+        gap = min(gap, n - gap)
+        if not (flo or fhi) or gap <= band - 1.0:
+            continue
+        f = fi % n
+        u[v], res[v], keep[v] = _refine_on_edge(
+            coef, n_ctrl, k, fid, first, u_lo, u_hi, zlo, zhi,
+            node_frame[f, 0], node_frame[f, 1], node_frame[f, 2], node_frame[f, 3], node_frame[f, 4],
+        )  # fmt: skip
+    return (np.array(offsets, dtype=np.intp), moving_first, fixed_idx, lo_idx, u, res, keep)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _two_fields(
+    fa: int, fb: int, r1x: float, r1y: float, t1x: float, t1y: float, k1: float,
+    r2x: float, r2y: float, t2x: float, t2y: float, k2: float,
+) -> tuple[float, float]:  # fmt: skip
+    cb1, sb1, cb2, sb2, ell, a1, a2, cn = _pair(r1x, r1y, t1x, t1y, k1, r2x, r2y, t2x, t2y, k2)
+    return (
+        _field(fa, cb1, sb1, cb2, sb2, ell, a1, a2, cn, k1, k2),
+        _field(fb, cb1, sb1, cb2, sb2, ell, a1, a2, cn, k1, k2),
+    )
 
 
 @njit(cache=True, error_model="numpy")
 def newton(
     coef: FloatArray, n: int, k: int, system: int, u1: FloatArray, u2: FloatArray, max_step: float, iterations: int
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """2-D Newton on a seed system (central-difference Jacobian, capped steps)."""
+    """2-D Newton on a seed system (central-difference Jacobian, capped steps).
+
+    Each finger's frame is evaluated once per offset (centre, ±h) and shared by both fields
+    and all Jacobian entries: 6 spline evaluations per step instead of 20.
+    """
     fa = 3 if system == 0 else (0 if system == 1 else 1)
     fb = 4 if system == 0 else 2
     h = 1e-7
@@ -211,14 +387,23 @@ def newton(
     for i in range(m):
         p, q = x1[i], x2[i]
         for _ in range(iterations):
-            f0 = _field_at(coef, n, k, fa, p, q)
-            g0 = _field_at(coef, n, k, fb, p, q)
+            r1x, r1y, t1x, t1y, k1 = _frame(coef, n, k, p)
+            r2x, r2y, t2x, t2y, k2 = _frame(coef, n, k, q)
+            f0, g0 = _two_fields(fa, fb, r1x, r1y, t1x, t1y, k1, r2x, r2y, t2x, t2y, k2)
             if max(abs(f0), abs(g0)) < 1e-14:
                 break
-            j11 = (_field_at(coef, n, k, fa, p + h, q) - _field_at(coef, n, k, fa, p - h, q)) / (2 * h)
-            j12 = (_field_at(coef, n, k, fa, p, q + h) - _field_at(coef, n, k, fa, p, q - h)) / (2 * h)
-            j21 = (_field_at(coef, n, k, fb, p + h, q) - _field_at(coef, n, k, fb, p - h, q)) / (2 * h)
-            j22 = (_field_at(coef, n, k, fb, p, q + h) - _field_at(coef, n, k, fb, p, q - h)) / (2 * h)
+            px, py, ptx, pty, pk = _frame(coef, n, k, p + h)
+            mx, my, mtx, mty, mk = _frame(coef, n, k, p - h)
+            fp, gp = _two_fields(fa, fb, px, py, ptx, pty, pk, r2x, r2y, t2x, t2y, k2)
+            fm, gm = _two_fields(fa, fb, mx, my, mtx, mty, mk, r2x, r2y, t2x, t2y, k2)
+            j11 = (fp - fm) / (2 * h)
+            j21 = (gp - gm) / (2 * h)
+            px, py, ptx, pty, pk = _frame(coef, n, k, q + h)
+            mx, my, mtx, mty, mk = _frame(coef, n, k, q - h)
+            fp, gp = _two_fields(fa, fb, r1x, r1y, t1x, t1y, k1, px, py, ptx, pty, pk)
+            fm, gm = _two_fields(fa, fb, r1x, r1y, t1x, t1y, k1, mx, my, mtx, mty, mk)
+            j12 = (fp - fm) / (2 * h)
+            j22 = (gp - gm) / (2 * h)
             det = j11 * j22 - j12 * j21
             if det == 0 or not math.isfinite(det):
                 break
@@ -232,10 +417,38 @@ def newton(
             q += d2
             if norm < 1e-13:
                 break
+        r1x, r1y, t1x, t1y, k1 = _frame(coef, n, k, p)
+        r2x, r2y, t2x, t2y, k2 = _frame(coef, n, k, q)
+        f0, g0 = _two_fields(fa, fb, r1x, r1y, t1x, t1y, k1, r2x, r2y, t2x, t2y, k2)
         x1[i] = p - math.floor(p)
         x2[i] = q - math.floor(q)
-        res[i] = max(abs(_field_at(coef, n, k, fa, p, q)), abs(_field_at(coef, n, k, fb, p, q)))
+        res[i] = max(abs(f0), abs(g0))
     return x1, x2, res
+
+
+@njit(cache=True, error_model="numpy")
+def pair_fields_at(coef: FloatArray, n: int, k: int, u1: FloatArray, u2: FloatArray) -> FloatArray:
+    """``grasp.pair_fields`` at parameter pairs: (11, m) rows cos β1, sin β1, cos β2, sin β2,
+    l, a1, a2, κ1, κ2, n1 × n2, n1 · n2."""
+    m = u1.size
+    out = np.empty((11, m))
+    for i in range(m):
+        r1x, r1y, t1x, t1y, k1 = _frame(coef, n, k, u1[i])
+        r2x, r2y, t2x, t2y, k2 = _frame(coef, n, k, u2[i])
+        cb1, sb1, cb2, sb2, ell, a1, a2, cn = _pair(r1x, r1y, t1x, t1y, k1, r2x, r2y, t2x, t2y, k2)
+        out[0, i] = cb1
+        out[1, i] = sb1
+        out[2, i] = cb2
+        out[3, i] = sb2
+        out[4, i] = ell
+        out[5, i] = a1
+        out[6, i] = a2
+        out[7, i] = k1
+        out[8, i] = k2
+        out[9, i] = cn
+        # n_i = (t_iy, -t_ix)
+        out[10, i] = t1y * t2y + t1x * t2x
+    return out
 
 
 @njit(cache=True, error_model="numpy")
@@ -283,6 +496,39 @@ def cell_predictions(
     return np.array(rows, dtype=np.intp), np.array(cols, dtype=np.intp), np.array(xs), np.array(ys)
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _speed(coef: FloatArray, n: int, k: int, u: float) -> float:
+    """|dr/du| at parameter u."""
+    v = u - math.floor(u)
+    x = v * n
+    j = int(x)
+    if j > n - 1:
+        j = n - 1
+    t = x - j
+    a2 = coef[k, j, 2]
+    a3 = coef[k, j, 3]
+    for e in range(k - 1, -1, -1):
+        a2 = a2 * t + coef[e, j, 2]
+        a3 = a3 * t + coef[e, j, 3]
+    return math.sqrt(a2 * a2 + a3 * a3)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _arc_length_one(
+    coef: FloatArray, n: int, k: int, nq: int, cum: FloatArray, gl_x: FloatArray, gl_w: FloatArray, u: float
+) -> float:
+    uu = u - math.floor(u)
+    idx = int(uu * nq)
+    if idx > nq - 1:
+        idx = nq - 1
+    start = idx / nq
+    w = uu - start
+    acc = 0.0
+    for g in range(gl_x.size):
+        acc += gl_w[g] * _speed(coef, n, k, start + 0.5 * w * (gl_x[g] + 1.0))
+    return cum[idx] + 0.5 * w * acc
+
+
 @njit(cache=True, error_model="numpy")
 def arc_length(
     coef: FloatArray, n: int, k: int, nq: int, cum: FloatArray, gl_x: FloatArray, gl_w: FloatArray, u: FloatArray
@@ -291,28 +537,34 @@ def arc_length(
     m = u.size
     out = np.empty(m)
     for i in range(m):
-        uu = u[i] - math.floor(u[i])
-        idx = int(uu * nq)
+        out[i] = _arc_length_one(coef, n, k, nq, cum, gl_x, gl_w, u[i])
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def param_of_arc_length(
+    coef: FloatArray, n: int, k: int, nq: int, cum: FloatArray, gl_x: FloatArray, gl_w: FloatArray, s: FloatArray
+) -> FloatArray:
+    """u(s) for s in [0, L): the arc table's linear guess, then Newton on s(u) - s per point
+    (to |step| < 1e-15, at most 12 steps), u kept in [0, 1)."""
+    m = s.size
+    out = np.empty(m)
+    top = np.nextafter(1.0, 0.0)
+    for i in range(m):
+        target = s[i]
+        idx = np.searchsorted(cum, target, side="right") - 1
+        if idx < 0:
+            idx = 0
         if idx > nq - 1:
             idx = nq - 1
-        start = idx / nq
-        w = uu - start
-        acc = 0.0
-        for g in range(gl_x.size):
-            v = start + 0.5 * w * (gl_x[g] + 1.0)
-            v = v - math.floor(v)
-            x = v * n
-            j = int(x)
-            if j > n - 1:
-                j = n - 1
-            t = x - j
-            a2 = coef[k, j, 2]
-            a3 = coef[k, j, 3]
-            for e in range(k - 1, -1, -1):
-                a2 = a2 * t + coef[e, j, 2]
-                a3 = a3 * t + coef[e, j, 3]
-            acc += gl_w[g] * math.sqrt(a2 * a2 + a3 * a3)
-        out[i] = cum[idx] + 0.5 * w * acc
+        span = cum[idx + 1] - cum[idx]
+        u = (idx + ((target - cum[idx]) / span if span > 0 else 0.0)) / nq
+        for _ in range(12):
+            step = (_arc_length_one(coef, n, k, nq, cum, gl_x, gl_w, u) - target) / _speed(coef, n, k, u)
+            u = min(max(u - step, 0.0), top)
+            if abs(step) < 1e-15:
+                break
+        out[i] = u
     return out
 
 

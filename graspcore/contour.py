@@ -313,18 +313,11 @@ class Contour:
 
     def u_of_s(self, s: ArrayLike) -> FloatArray:
         """Spline parameter at arc length ``s`` (s taken mod L), shape (m,); Newton to ~1e-15."""
-        total = self.perimeter
-        ss = np.mod(np.atleast_1d(np.asarray(s, dtype=np.float64)), total)
+        ss = np.mod(np.atleast_1d(np.asarray(s, dtype=np.float64)), self.perimeter)
         q, cum = self._arc_table
-        nq = self.n_control * q
-        u = np.interp(ss, cum, np.arange(nq + 1) / nq)
-        for _ in range(12):
-            step = (self.s_of_u(u) - ss) / self._speed(u)
-            # s_of_u wraps at u = 1: keep u inside [0, 1) without jumping across the seam
-            u = np.clip(u - step, 0.0, np.nextafter(1.0, 0.0))
-            if np.max(np.abs(step), initial=0.0) < 1e-15:
-                break
-        return u
+        return _kernels.param_of_arc_length(
+            self.kernel_coef, self.n_control, self.degree, self.n_control * q, cum, _GL_NODES, _GL_WEIGHTS, ss
+        )
 
     # ----------------------------------------------------------------- global shape
     @cached_property

@@ -1,8 +1,8 @@
 """The symmetry, anti-symmetry and critical sets as polylines on the C-space torus.
 
-Marching squares (``contourpy``) gives first guesses on the grid; every vertex lies on a grid
-edge, so it is refined along that edge onto the exact zero set of the field on the spline
-(a bracketed 1-D root, Illinois regula falsi). Infeasible stretches and the trivial
+Marching squares (compiled, on the wrapped grid) gives first guesses; every vertex lies on a
+grid edge, so it is refined along that edge onto the exact zero set of the field on the
+spline (a bracketed 1-D root, Illinois regula falsi), in the same pass. Infeasible stretches and the trivial
 component along the diagonal s1 = s2 are removed; pieces end at the torus seams.
 """
 
@@ -10,9 +10,8 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, cast
+from typing import Any
 
-import contourpy
 import numpy as np
 from numpy.typing import NDArray
 
@@ -73,69 +72,23 @@ def curve_sets(grid: GridFields) -> CurveSets:
 def _zero_set(grid: GridFields, name: str) -> tuple[tuple[FloatArray, ...], float]:
     contour = grid.contour
     n = grid.n
-    fn = CURVE_FIELDS[name]
-    z = fn(grid.pairs)
-    z_pad = np.pad(z, ((0, 1), (0, 1)), mode="wrap")
-    gen = contourpy.contour_generator(
-        np.arange(n + 1, dtype=np.float64),
-        np.arange(n + 1, dtype=np.float64),
-        z_pad,
-        name="serial",
-        line_type=contourpy.LineType.ChunkCombinedOffset,
-        corner_mask=False,
-    )
-    # ChunkCombinedOffset: ([points or None per chunk], [offsets or None per chunk])
-    pts_list, off_list = cast("tuple[list[Any], list[Any]]", gen.lines(0.0))
-    if not pts_list or pts_list[0] is None:
-        return (), 0.0
-    pts = np.asarray(pts_list[0], dtype=np.float64)  # (m, 2) as (x = col = s2 index, y = row = s1 index)
-    offsets = np.asarray(off_list[0], dtype=np.intp)
-    if pts.shape[0] == 0:
-        return (), 0.0
-    col, row = pts[:, 0], pts[:, 1]
-    on_col_line = np.abs(col - np.round(col)) <= np.abs(row - np.round(row))
-    u_pad = np.append(grid.frame.u, 1.0 + grid.frame.u[0])
-    s_pad = np.append(grid.frame.s, contour.perimeter)
-
-    # finger whose coordinate is fixed on the edge, and the bracket of the other
-    fixed_idx = np.where(on_col_line, np.round(col), np.round(row)).astype(np.intp)
-    moving = np.where(on_col_line, row, col)
-    lo_idx = np.minimum(np.floor(moving).astype(np.intp), n - 1)
-    hi_idx = lo_idx + 1
-    u_lo, u_hi = u_pad[lo_idx], u_pad[hi_idx]
-    # field values at the bracket ends come straight from the grid
-    zi_lo = np.where(on_col_line, z_pad[lo_idx, fixed_idx], z_pad[fixed_idx, lo_idx])
-    zi_hi = np.where(on_col_line, z_pad[hi_idx, fixed_idx], z_pad[fixed_idx, hi_idx])
-
-    # only vertices that can survive are refined: away from the diagonal band, and on edges
-    # with a feasible end (the refined point's own feasibility decides after)
-    feas_pad = np.pad(grid.pairs.feasible, ((0, 1), (0, 1)), mode="wrap")
-    ends_feasible = np.where(
-        on_col_line,
-        feas_pad[lo_idx, fixed_idx] | feas_pad[hi_idx, fixed_idx],
-        feas_pad[fixed_idx, lo_idx] | feas_pad[fixed_idx, hi_idx],
-    )
-    gap_idx = np.abs(row - col) % n
-    gap_idx = np.minimum(gap_idx, n - gap_idx)
-    todo = np.flatnonzero(ends_feasible & (gap_idx > _DIAGONAL_BAND_CELLS - 1.0))
     fr = grid.frame
-    node = fixed_idx[todo] % n
-    fixed = np.stack([fr.r[node, 0], fr.r[node, 1], fr.t[node, 0], fr.t[node, 1], fr.kappa[node]], axis=1)
-    m = pts.shape[0]
-    u_root = np.where(np.abs(zi_lo) <= np.abs(zi_hi), u_lo, u_hi)
-    residual = np.zeros(m)
-    keep = np.zeros(m, dtype=bool)
-    u_root[todo], residual[todo], keep[todo] = _kernels.refine_edges(
-        contour.kernel_coef, contour.n_control, contour.degree, CURVE_FIELD_IDS[name], on_col_line[todo],
-        fixed, u_lo[todo], u_hi[todo], zi_lo[todo], zi_hi[todo],
+    node_frame = np.stack([fr.r[:, 0], fr.r[:, 1], fr.t[:, 0], fr.t[:, 1], fr.kappa], axis=1)
+    offsets, moving_first, fixed_idx, lo_idx, u_root, residual, keep = _kernels.zero_set_lines(
+        contour.kernel_coef, contour.n_control, contour.degree, CURVE_FIELD_IDS[name],
+        np.ascontiguousarray(CURVE_FIELDS[name](grid.pairs)), np.ascontiguousarray(grid.pairs.feasible),
+        np.ascontiguousarray(fr.u), node_frame, _DIAGONAL_BAND_CELLS,
     )  # fmt: skip
+    if u_root.size == 0:
+        return (), 0.0
+    s_pad = np.append(fr.s, contour.perimeter)
     s_move = contour.s_of_u(u_root)
     # a root at the top of the bracket on the seam keeps its coordinate L, not 0
     s_move = np.where(u_root >= 1.0, contour.perimeter, s_move)
-    s_move = np.where((hi_idx == n) & (s_move < s_pad[lo_idx]), s_move + contour.perimeter, s_move)
+    s_move = np.where((lo_idx == n - 1) & (s_move < s_pad[lo_idx]), s_move + contour.perimeter, s_move)
     s_fixed = s_pad[fixed_idx]
-    s1 = np.where(on_col_line, s_move, s_fixed)
-    s2 = np.where(on_col_line, s_fixed, s_move)
+    s1 = np.where(moving_first, s_move, s_fixed)
+    s2 = np.where(moving_first, s_fixed, s_move)
 
     band = _DIAGONAL_BAND_CELLS * contour.perimeter / n
     gap = np.abs(s1 - s2)

@@ -13,6 +13,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from graspcore import _kernels
 from graspcore.contour import Contour, Frame
 
 FloatArray = NDArray[np.floating[Any]]
@@ -124,12 +125,15 @@ def pair_fields(f1: Frame, f2: Frame, i1: Any = slice(None), i2: Any = slice(Non
 
 
 def fields_at(contour: Contour, u1: ArrayLike, u2: ArrayLike) -> PairFields:
-    """Grasp quantities at parameter pairs ``(u1, u2)`` (1-D arrays of equal length)."""
-    a = np.atleast_1d(np.asarray(u1, dtype=np.float64))
-    b = np.atleast_1d(np.asarray(u2, dtype=np.float64))
-    both = contour.frame(np.concatenate([a, b]), with_s=False, with_dkappa=False)
-    m = a.size
-    return pair_fields(both, both, np.arange(m), np.arange(m, 2 * m))
+    """Grasp quantities at parameter pairs ``(u1, u2)`` (1-D arrays of equal length).
+
+    Compiled (``_kernels.pair_fields_at``); the formulas are :func:`pair_fields`', which the
+    kernel tests hold it to.
+    """
+    a = np.ascontiguousarray(np.atleast_1d(np.asarray(u1, dtype=np.float64)))
+    b = np.ascontiguousarray(np.atleast_1d(np.asarray(u2, dtype=np.float64)))
+    rows = _kernels.pair_fields_at(contour.kernel_coef, contour.n_control, contour.degree, a, b)
+    return PairFields(*rows)
 
 
 @dataclass(frozen=True, eq=False)

@@ -30,7 +30,7 @@ def test_field_at_and_arc_length_match() -> None:
     c = star_contour(4)
     rng = np.random.default_rng(1)
     u1, u2 = rng.random(50), rng.random(50)
-    pf = fields_at(c, u1, u2)
+    pf = pair_fields(c.frame(u1), c.frame(u2))  # the numpy reference
     ref = {0: pf.symmetry, 1: pf.anti_symmetry, 2: pf.critical, 3: pf.sin_b1, 4: pf.sin_b2}
     moving = np.ones(50, dtype=bool)
     f2 = c.frame(u2)
@@ -46,3 +46,60 @@ def test_field_at_and_arc_length_match() -> None:
     s = c.s_of_u(np.linspace(0, 1, 201, endpoint=False))
     assert s[0] == 0 and np.all(np.diff(s) > 0)
     assert c.s_of_u(np.array([1.0 - 1e-15]))[0] == pytest.approx(c.perimeter, rel=1e-12)
+
+
+def test_compiled_fields_at_matches_numpy_pair_fields() -> None:
+    c = star_contour(7, amplitude=0.3)
+    rng = np.random.default_rng(3)
+    u1, u2 = rng.random(400), rng.random(400)
+    got, ref = fields_at(c, u1, u2), pair_fields(c.frame(u1), c.frame(u2))
+    for name in ("cos_b1", "sin_b1", "cos_b2", "sin_b2", "length", "a1", "a2", "cross_n", "dot_n"):
+        np.testing.assert_allclose(getattr(got, name), getattr(ref, name), rtol=0, atol=1e-14, err_msg=name)
+    for name in ("kappa1", "kappa2"):
+        np.testing.assert_allclose(getattr(got, name), getattr(ref, name), rtol=1e-12, err_msg=name)
+
+
+def test_u_of_s_inverts_s_of_u() -> None:
+    c = star_contour(2, amplitude=0.35)
+    s = np.linspace(0.0, c.perimeter, 997, endpoint=False)
+    u = c.u_of_s(s)
+    assert np.all((u >= 0) & (u < 1)) and np.all(np.diff(u) > 0)
+    np.testing.assert_allclose(c.s_of_u(u), s, rtol=0, atol=1e-15 * c.perimeter * 8)
+
+
+@pytest.mark.parametrize("name", ["symmetry", "anti_symmetry", "critical"])
+def test_marching_squares_crosses_the_edges_contourpy_does(name: str) -> None:
+    """The compiled tracer finds a vertex on exactly the grid edges where contourpy does."""
+    import contourpy
+
+    from graspcore.curves import CURVE_FIELD_IDS, CURVE_FIELDS
+
+    c = star_contour(5, amplitude=0.3)
+    n = 64
+    g = grid_fields(c, n)
+    z = np.ascontiguousarray(CURVE_FIELDS[name](g.pairs))
+    fr = g.frame
+    frame = np.stack([fr.r[:, 0], fr.r[:, 1], fr.t[:, 0], fr.t[:, 1], fr.kappa], axis=1)
+    offsets, first, fixed, lo, _, _, _ = _kernels.zero_set_lines(
+        c.kernel_coef, c.n_control, c.degree, CURVE_FIELD_IDS[name], z, np.ones((n, n), dtype=bool),
+        np.ascontiguousarray(fr.u), frame, 0.0,
+    )  # fmt: skip
+
+    def off_diagonal(a: int, b: int) -> bool:  # on s1 = s2 every field is exactly 0 at the nodes
+        gap = abs(a - b) % n
+        return min(gap, n - gap) > 2
+
+    ours = {(bool(f), int(a), int(b)) for f, a, b in zip(first, fixed, lo, strict=True) if off_diagonal(a, b)}
+    grid = np.arange(n + 1, dtype=np.float64)
+    gen = contourpy.contour_generator(grid, grid, np.pad(z, ((0, 1), (0, 1)), mode="wrap"), corner_mask=False)
+    pts = np.vstack(gen.lines(0.0))  # (x = column = finger 2, y = row = finger 1)
+    col, row = pts[:, 0], pts[:, 1]
+    on_col = np.abs(col - np.round(col)) <= np.abs(row - np.round(row))
+    keys = [
+        (bool(oc), round(float(cc if oc else rr)), int(min(np.floor(rr if oc else cc), n - 1)))
+        for oc, cc, rr in zip(on_col, col, row, strict=True)
+    ]
+    theirs = {key for key in keys if off_diagonal(key[1], key[2])}
+    assert ours == theirs
+    # every polyline is a chain of neighbouring edges; closed ones repeat their first vertex
+    assert offsets[0] == 0 and offsets[-1] == first.size and np.all(np.diff(offsets) >= 1)
