@@ -174,6 +174,73 @@ def _refine_on_edge(
     return x, abs(fxv), cb1 > 0 and cb2 > 0 and ell > 0
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _cubic_root(
+    x0: float, x1: float, x2: float, x3: float, f0: float, f1: float, f2: float, f3: float
+) -> tuple[float, float]:
+    """Root in [x1, x2] of the cubic through four (x, f) (f1, f2 of opposite signs) and the
+    cubic's slope there; (nan, nan) if Newton on the cubic leaves the bracket."""
+    d01 = (f1 - f0) / (x1 - x0)
+    d12 = (f2 - f1) / (x2 - x1)
+    d23 = (f3 - f2) / (x3 - x2)
+    d012 = (d12 - d01) / (x2 - x0)
+    d123 = (d23 - d12) / (x3 - x1)
+    d0123 = (d123 - d012) / (x3 - x0)
+    x = x1 - f1 / d12
+    slope = d12
+    for _ in range(4):
+        a = d012 + (x - x2) * d0123
+        b = d01 + (x - x1) * a
+        p = f0 + (x - x0) * b
+        slope = b + (x - x0) * (a + (x - x1) * d0123)
+        if slope == 0 or not math.isfinite(slope):
+            return math.nan, math.nan
+        x -= p / slope
+        if not (x1 <= x <= x2):
+            return math.nan, math.nan
+    return x, slope
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _refine_from_guess(
+    coef: FloatArray, n: int, k: int, fid: int, first: bool, lo: float, hi: float, flo: float, fhi: float,
+    guess: float, slope: float, fx: float, fy: float, ftx: float, fty: float, fk: float,
+) -> tuple[float, float, bool]:  # fmt: skip
+    """:func:`_refine_on_edge` started from a close guess with an approximate slope (the grid's
+    cubic): Newton with that slope, then secant steps, typically 2-3 evaluations; any step that
+    leaves the bracket falls back to regula falsi on the bracket narrowed so far."""
+    x = guess
+    fxv = _field_moving(coef, n, k, fid, first, x, fx, fy, ftx, fty, fk)
+    px, pf = x, fxv
+    converged = abs(fxv) <= 1e-13
+    step_slope = slope
+    for _ in range(4):
+        if converged:
+            break
+        if (fxv > 0) == (fhi > 0):  # narrow the bracket for the fallback
+            hi, fhi = x, fxv
+        else:
+            lo, flo = x, fxv
+        if step_slope == 0 or not math.isfinite(step_slope):
+            break
+        nx = x - fxv / step_slope
+        if not (min(lo, hi) < nx < max(lo, hi)):
+            break
+        px, pf = x, fxv
+        x = nx
+        fxv = _field_moving(coef, n, k, fid, first, x, fx, fy, ftx, fty, fk)
+        converged = abs(fxv) <= 1e-13 or abs(x - px) <= 1e-16
+        step_slope = (fxv - pf) / (x - px) if x != px else 0.0
+    if not converged:
+        return _refine_on_edge(coef, n, k, fid, first, lo, hi, flo, fhi, fx, fy, ftx, fty, fk)
+    rx, ry, tx, ty, kap = _frame(coef, n, k, x)
+    if first:
+        cb1, _, cb2, _, ell, _, _, _ = _pair(rx, ry, tx, ty, kap, fx, fy, ftx, fty, fk)
+    else:
+        cb1, _, cb2, _, ell, _, _, _ = _pair(fx, fy, ftx, fty, fk, rx, ry, tx, ty, kap)
+    return x, abs(fxv), cb1 > 0 and cb2 > 0 and ell > 0
+
+
 @njit(cache=True, error_model="numpy")
 def refine_edges(
     coef: FloatArray,
@@ -246,7 +313,12 @@ def zero_set_lines(
     n = z.shape[0]
     n_h = (n + 1) * n  # horizontal edges (i, j)-(i, j+1): i in 0..n, j in 0..n-1
     n_e = n_h + n * (n + 1)  # then vertical edges (i, j)-(i+1, j): i in 0..n-1, j in 0..n
-    nb = np.full((n_e, 2), -1, dtype=np.intp)
+    # links between crossing edges (at most two each: one per adjacent cell); only the
+    # crossing edges are ever touched, so neither array is initialised in full
+    nb = np.empty((n_e, 2), dtype=np.int32)
+    deg = np.zeros(n_e, dtype=np.uint8)
+    crossing = np.empty(n_e, dtype=np.int32)
+    n_cross = 0
     for i in range(n):
         i1 = (i + 1) % n
         for j in range(n):
@@ -287,18 +359,21 @@ def zero_set_lines(
                 e1, e2 = p
                 if e1 < 0:
                     continue
-                nb[e1, 0 if nb[e1, 0] < 0 else 1] = e2
-                nb[e2, 0 if nb[e2, 0] < 0 else 1] = e1
+                for x, y in ((e1, e2), (e2, e1)):
+                    if deg[x] == 0:
+                        crossing[n_cross] = x
+                        n_cross += 1
+                    nb[x, deg[x]] = y
+                    deg[x] += 1
     # chain: open lines from their ends first, then the closed ones
-    order = np.empty(n_e + n_e // 2 + 1, dtype=np.intp)
+    order = np.empty(n_cross + n_cross // 2 + 1, dtype=np.intp)
     offsets = [0]
     visited = np.zeros(n_e, dtype=np.bool_)
     count = 0
     for sweep in range(2):
-        for e0 in range(n_e):
-            if visited[e0] or nb[e0, 0] < 0:
-                continue
-            if sweep == 0 and nb[e0, 1] >= 0:
+        for c_i in range(n_cross):
+            e0 = crossing[c_i]
+            if visited[e0] or (sweep == 0 and deg[e0] != 1):
                 continue
             prev = -1
             cur = e0
@@ -306,8 +381,11 @@ def zero_set_lines(
                 order[count] = cur
                 count += 1
                 visited[cur] = True
-                nxt = nb[cur, 0] if nb[cur, 0] != prev else nb[cur, 1]
-                if nxt < 0:
+                if nb[cur, 0] != prev:
+                    nxt = int(nb[cur, 0])
+                elif deg[cur] == 2:
+                    nxt = int(nb[cur, 1])
+                else:
                     break
                 if visited[nxt]:
                     if nxt == e0:
@@ -349,10 +427,29 @@ def zero_set_lines(
         if not (flo or fhi) or gap <= band - 1.0:
             continue
         f = fi % n
-        u[v], res[v], keep[v] = _refine_on_edge(
-            coef, n_ctrl, k, fid, first, u_lo, u_hi, zlo, zhi,
-            node_frame[f, 0], node_frame[f, 1], node_frame[f, 2], node_frame[f, 3], node_frame[f, 4],
-        )  # fmt: skip
+        guess = math.nan
+        slope = math.nan
+        if zlo != 0 and zhi != 0 and (zlo > 0) != (zhi > 0):
+            # the grid's cubic through the edge and its two neighbours along the same line
+            lm = (lo - 1) % n
+            lp = (lo + 2) % n
+            u_m = u_nodes[lm] - (1.0 if lo == 0 else 0.0)
+            u_p = u_nodes[lp] + (1.0 if lo + 2 >= n else 0.0)
+            if first:
+                zm, zp = z[lm, f], z[lp, f]
+            else:
+                zm, zp = z[f, lm], z[f, lp]
+            guess, slope = _cubic_root(u_m, u_lo, u_hi, u_p, zm, zlo, zhi, zp)
+        if math.isfinite(guess):
+            u[v], res[v], keep[v] = _refine_from_guess(
+                coef, n_ctrl, k, fid, first, u_lo, u_hi, zlo, zhi, guess, slope,
+                node_frame[f, 0], node_frame[f, 1], node_frame[f, 2], node_frame[f, 3], node_frame[f, 4],
+            )  # fmt: skip
+        else:
+            u[v], res[v], keep[v] = _refine_on_edge(
+                coef, n_ctrl, k, fid, first, u_lo, u_hi, zlo, zhi,
+                node_frame[f, 0], node_frame[f, 1], node_frame[f, 2], node_frame[f, 3], node_frame[f, 4],
+            )  # fmt: skip
     return (np.array(offsets, dtype=np.intp), moving_first, fixed_idx, lo_idx, u, res, keep)
 
 
@@ -370,13 +467,19 @@ def _two_fields(
 
 @njit(cache=True, error_model="numpy")
 def newton(
-    coef: FloatArray, n: int, k: int, system: int, u1: FloatArray, u2: FloatArray, max_step: float, iterations: int
-) -> tuple[FloatArray, FloatArray, FloatArray]:
+    coef: FloatArray, n: int, k: int, system: int, u1: FloatArray, u2: FloatArray, max_step: float, iterations: int,
+    parent1: FloatArray, parent2: FloatArray,
+) -> tuple[FloatArray, FloatArray, FloatArray]:  # fmt: skip
     """2-D Newton on a seed system (central-difference Jacobian, capped steps).
 
     Each finger's frame is evaluated once per offset (centre, ±h) and shared by both fields
     and all Jacobian entries: 6 spline evaluations per step instead of 20.
+
+    ``parent1``, ``parent2`` (m,) or empty: a known root per start; a start whose iterate comes
+    within 1e-7 of its parent (closer than roots are told apart) is abandoned with residual
+    inf, as it brings nothing new.
     """
+    check_parent = parent1.size == u1.size
     fa = 3 if system == 0 else (0 if system == 1 else 1)
     fb = 4 if system == 0 else 2
     h = 1e-7
@@ -417,6 +520,19 @@ def newton(
             q += d2
             if norm < 1e-13:
                 break
+            if check_parent:
+                dp = abs(p - parent1[i]) % 1.0
+                dq = abs(q - parent2[i]) % 1.0
+                if min(dp, 1.0 - dp) < 1e-7 and min(dq, 1.0 - dq) < 1e-7:
+                    break
+        if check_parent:
+            dp = abs(p - parent1[i]) % 1.0
+            dq = abs(q - parent2[i]) % 1.0
+            if min(dp, 1.0 - dp) < 1e-7 and min(dq, 1.0 - dq) < 1e-7:
+                x1[i] = p - math.floor(p)
+                x2[i] = q - math.floor(q)
+                res[i] = math.inf
+                continue
         r1x, r1y, t1x, t1y, k1 = _frame(coef, n, k, p)
         r2x, r2y, t2x, t2y, k2 = _frame(coef, n, k, q)
         f0, g0 = _two_fields(fa, fb, r1x, r1y, t1x, t1y, k1, r2x, r2y, t2x, t2y, k2)
@@ -494,6 +610,79 @@ def cell_predictions(
                 xs.append(x)
                 ys.append(y)
     return np.array(rows, dtype=np.intp), np.array(cols, dtype=np.intp), np.array(xs), np.array(ys)
+
+
+@njit(cache=True, error_model="numpy")
+def support_newton(
+    coef: FloatArray, n: int, k: int, e: FloatArray, starts: FloatArray, du: float
+) -> tuple[FloatArray, FloatArray]:
+    """Newton on e · r'(u) = 0 from each start, kept within ``du`` of it (a maximum needs
+    e · r'' < 0; elsewhere step by ``du`` uphill). ``e`` (m, 2), ``starts`` (m,); returns u and
+    e · r(u), both (m,)."""
+    m = starts.size
+    u_out = np.empty(m)
+    h_out = np.empty(m)
+    for i in range(m):
+        ex, ey = e[i, 0], e[i, 1]
+        u = starts[i]
+        for _ in range(30):
+            v = u - math.floor(u)
+            x = v * n
+            j = int(x)
+            if j > n - 1:
+                j = n - 1
+            t = x - j
+            a2, a3, a4, a5 = coef[k, j, 2], coef[k, j, 3], coef[k, j, 4], coef[k, j, 5]
+            for p in range(k - 1, -1, -1):
+                a2 = a2 * t + coef[p, j, 2]
+                a3 = a3 * t + coef[p, j, 3]
+                a4 = a4 * t + coef[p, j, 4]
+                a5 = a5 * t + coef[p, j, 5]
+            g = ex * a2 + ey * a3
+            dg = ex * a4 + ey * a5
+            step = -g / dg if dg < 0 else (du if g > 0 else (-du if g < 0 else 0.0))
+            u_new = min(max(u + step, starts[i] - du), starts[i] + du)
+            moved = abs(u_new - u)
+            u = u_new
+            if moved < 1e-15:
+                break
+        rx, ry, _, _, _ = _frame(coef, n, k, u)
+        u_out[i] = u
+        h_out[i] = ex * rx + ey * ry
+    return u_out, h_out
+
+
+@njit(cache=True, error_model="numpy")
+def distinct_pairs(type_id: NDArray[np.intp], lo: FloatArray, hi: FloatArray, order: NDArray[np.intp],
+                   tol: float) -> NDArray[np.bool_]:  # fmt: skip
+    """Which unordered pairs to keep: taken in ``order``, a pair is dropped if one already
+    kept of its type matches it within ``tol`` on the unit torus, as (lo, hi) or swapped."""
+    m = lo.size
+    keep = np.zeros(m, dtype=np.bool_)
+    kept = np.empty(m, dtype=np.intp)
+    n_kept = 0
+    for oi in range(m):
+        i = order[oi]
+        duplicate = False
+        for q in range(n_kept):
+            k = kept[q]
+            if type_id[k] != type_id[i]:
+                continue
+            a = abs(lo[i] - lo[k]) % 1.0
+            b = abs(hi[i] - hi[k]) % 1.0
+            if min(a, 1.0 - a) < tol and min(b, 1.0 - b) < tol:
+                duplicate = True
+                break
+            a = abs(lo[i] - hi[k]) % 1.0
+            b = abs(hi[i] - lo[k]) % 1.0
+            if min(a, 1.0 - a) < tol and min(b, 1.0 - b) < tol:
+                duplicate = True
+                break
+        if not duplicate:
+            keep[i] = True
+            kept[n_kept] = i
+            n_kept += 1
+    return keep
 
 
 @njit(cache=True, inline="always", error_model="numpy")

@@ -405,20 +405,9 @@ class Contour:
         phi = ang[0] + np.remainder(phi - ang[0], 2 * np.pi)
         k = np.clip(np.searchsorted(ang, phi, side="right") - 1, 0, uh.size - 1)
         starts = np.concatenate([uh[k], uh[(k + 1) % uh.size]])
-        ee = np.concatenate([e, e])
-        u = starts.copy()
-        # Newton on e·r'(u) = 0 (a maximum: e·r'' < 0), kept within a sample of its start
-        for _ in range(30):
-            _, r1, r2 = self.derivatives(u, order=2)
-            g = np.einsum("ij,ij->i", ee, r1)
-            dg = np.einsum("ij,ij->i", ee, r2)
-            step = np.where(dg < 0, -g / np.where(dg < 0, dg, -1.0), np.sign(g) * du)
-            u_new = np.clip(u + step, starts - du, starts + du)
-            moved = np.max(np.abs(u_new - u), initial=0.0)
-            u = u_new
-            if moved < 1e-15:
-                break
-        vals = np.einsum("ij,ij->i", ee, self.point(u)).reshape(2, -1)
+        ee = np.ascontiguousarray(np.concatenate([e, e]))
+        u, h = _kernels.support_newton(self.kernel_coef, self.n_control, self.degree, ee, starts, du)
+        vals = h.reshape(2, -1)
         pick = np.argmax(vals, axis=0)
         m = e.shape[0]
         best_u = u.reshape(2, m)[pick, np.arange(m)]

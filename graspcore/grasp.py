@@ -246,26 +246,31 @@ def evaluate_grasps(contour: Contour, u1: FloatArray, u2: FloatArray) -> list[Gr
     alpha1, alpha2, friction, feasible = pf.alpha1, pf.alpha2, pf.friction, pf.feasible
     with np.errstate(divide="ignore", invalid="ignore"):
         centres = np.where(fr.kappa[:, None] != 0, fr.r - fr.n / fr.kappa[:, None], np.nan)
-    out = []
-    for i in range(m):
-        rows = [i, m + i]
-        out.append(
-            Grasp(
-                u=fr.u[rows],
-                s=fr.s[rows],
-                points=fr.r[rows],
-                normals=fr.n[rows],
-                kappa=fr.kappa[rows],
-                length=float(pf.length[i]),
-                alpha=np.array([alpha1[i], alpha2[i]]),
-                friction=float(friction[i]),
-                feasible=bool(feasible[i]),
-                jacobian=jac[i],
-                det_j=float(det[i]),
-                centres=centres[rows],
-            )
+
+    # (m, 2, ...) per grasp, so that each Grasp takes views (basic indexing is cheap)
+    def per_grasp(a: FloatArray) -> FloatArray:
+        return np.stack([a[:m], a[m:]], axis=1)
+
+    u, s, pts, nrm, kap, ctr = (per_grasp(a) for a in (fr.u, fr.s, fr.r, fr.n, fr.kappa, centres))
+    alpha = np.stack([alpha1, alpha2], axis=1)
+    lengths, frictions, feas, dets = pf.length.tolist(), friction.tolist(), feasible.tolist(), det.tolist()
+    return [
+        Grasp(
+            u=u[i],
+            s=s[i],
+            points=pts[i],
+            normals=nrm[i],
+            kappa=kap[i],
+            length=lengths[i],
+            alpha=alpha[i],
+            friction=frictions[i],
+            feasible=feas[i],
+            jacobian=jac[i],
+            det_j=dets[i],
+            centres=ctr[i],
         )
-    return out
+        for i in range(m)
+    ]
 
 
 def grasp_at_s(contour: Contour, s1: float, s2: float) -> Grasp:

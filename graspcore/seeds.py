@@ -177,9 +177,9 @@ def find_seeds_with_notes(
         # the same cell: start again from there so that close min/saddle pairs both appear
         r1, r2 = _unique_roots(u1[res < RESIDUAL_TOL], u2[res < RESIDUAL_TOL])
         if r1.size <= MAX_ROOTS_PER_TYPE:
-            p1, p2 = _fold_partner_starts(contour, system, r1, r2, step)
+            p1, p2, parent = _fold_partner_starts(contour, system, r1, r2, step)
             if p1.size:
-                q1, q2, qres = _newton(contour, typ, p1, p2, max_step=step, iterations=10)
+                q1, q2, qres = _newton(contour, typ, p1, p2, max_step=step, iterations=10, parents=(r1, r2, parent))
                 u1, u2, res = np.concatenate([u1, q1]), np.concatenate([u2, q2]), np.concatenate([res, qres])
         ok = res < RESIDUAL_TOL
         pf = fields_at(contour, u1, u2)
@@ -198,18 +198,7 @@ def find_seeds_with_notes(
             notes.append(note)
         found.extend(roots)
         isolation.extend(float(q) for q in ratio)
-    seeds = _make_seeds(contour, found, mu_static, [q > ISOLATED for q in isolation])
-    type1 = [sd for sd in seeds if sd.type == "1"]
-    if type1:
-        ivals = safe_intervals(
-            contour,
-            np.array([sd.grasp.u[0] for sd in type1]),
-            np.array([sd.grasp.u[1] for sd in type1]),
-            mu_static,
-        )
-        by_id = {id(sd): iv for sd, iv in zip(type1, ivals, strict=True)}
-        seeds = [_with(sd, safe_interval=by_id[id(sd)]) if id(sd) in by_id else sd for sd in seeds]
-    return rank_seeds(seeds), tuple(notes)
+    return _make_seeds(contour, found, mu_static, [q > ISOLATED for q in isolation]), tuple(notes)
 
 
 def _keep_isolated(
@@ -249,15 +238,17 @@ def _isolation(contour: Contour, system: PairFn, u1: FloatArray, u2: FloatArray)
 def rank_seeds(seeds: list[Seed]) -> tuple[Seed, ...]:
     """Most stable first: type 1 by the smaller finger safe range (larger first), then type 2
     minima by S (smaller first), then saddles and regular points by S."""
-
-    def key(sd: Seed) -> tuple[int, float]:
-        if sd.type == "1":
-            return (0, -stability_score(sd.grasp, sd.safe_interval))
-        order = {"min": 1, "saddle": 2, "regular": 3}[sd.kind]
-        return (order, sd.grasp.friction)
-
-    ordered = sorted(seeds, key=key)
+    ordered = sorted(seeds, key=lambda sd: _rank_key(sd.type, sd.kind, sd.grasp, sd.safe_interval))
     return tuple(_with(sd, rank=i) for i, sd in enumerate(ordered))
+
+
+_KIND_ORDER = {"min": 1, "saddle": 2, "regular": 3}
+
+
+def _rank_key(typ: str, kind: str, grasp: Grasp, interval: FloatArray) -> tuple[int, float]:
+    if typ == "1":
+        return (0, -stability_score(grasp, interval))
+    return (_KIND_ORDER[kind], grasp.friction)
 
 
 def _with(seed: Seed, **changes: object) -> Seed:
@@ -268,37 +259,47 @@ def _with(seed: Seed, **changes: object) -> Seed:
 
 def _make_seeds(
     contour: Contour, found: list[tuple[str, float, float, float]], mu_static: float, isolated: list[bool]
-) -> list[Seed]:
-    """Seeds from refined roots: grasp, hull test and classification, batched."""
+) -> tuple[Seed, ...]:
+    """Seeds from refined roots, batched: grasp, hull test, classification, the type 1 safe
+    intervals, and the rank (each seed is built once, in its final order)."""
     if not found:
-        return []
+        return ()
     u1 = np.array([f[1] for f in found])
     u2 = np.array([f[2] for f in found])
     on_hull = contour.on_hull(np.concatenate([u1, u2]))
     both_on_hull = on_hull[: u1.size] & on_hull[u1.size :]
-    kinds = classify_type2_batch(contour, [f[0] for f in found], u1, u2)
+    types = [f[0] for f in found]
+    kinds = classify_type2_batch(contour, types, u1, u2)
     grasps = evaluate_grasps(contour, u1, u2)
     hessians = spring_hessians(contour, u1, u2)
+    intervals = np.full((len(found), 2, 2), np.nan)
+    type1 = np.flatnonzero(np.array(types) == "1")
+    if type1.size:
+        intervals[type1] = safe_intervals(contour, u1[type1], u2[type1], mu_static)
+    keys = [_rank_key(typ, kinds[i], grasps[i], intervals[i]) for i, typ in enumerate(types)]
+    order = sorted(range(len(found)), key=keys.__getitem__)
     seeds = []
-    for i, (typ, _, _, r) in enumerate(found):
+    for rank, i in enumerate(order):
+        typ, _, _, r = found[i]
         g = grasps[i]
-        type1 = typ == "1"
+        is_type1 = typ == "1"
         seeds.append(
             Seed(
                 type=typ,
-                kind="min" if type1 else kinds[i],
+                kind="min" if is_type1 else kinds[i],
                 grasp=g,
                 residual=r,
-                stability=dynamic_class(hessians[i]) if type1 else None,
+                stability=dynamic_class(hessians[i]) if is_type1 else None,
                 on_hull=bool(both_on_hull[i]),
-                safe_interval=np.full((2, 2), np.nan),
+                safe_interval=intervals[i],
                 mu_static=mu_static,
-                region_area=region_area(g.det_j, mu_static) if type1 else float("nan"),
-                spring_hessian=hessians[i] if type1 else np.full((2, 2), np.nan),
+                region_area=region_area(g.det_j, mu_static) if is_type1 else float("nan"),
+                rank=rank,
+                spring_hessian=hessians[i] if is_type1 else np.full((2, 2), np.nan),
                 isolated=isolated[i],
             )
         )
-    return seeds
+    return tuple(seeds)
 
 
 def classify_type2(contour: Contour, typ: str, u1: float, u2: float) -> str:
@@ -361,13 +362,14 @@ def _unique_roots(u1: FloatArray, u2: FloatArray) -> tuple[FloatArray, FloatArra
 
 def _fold_partner_starts(
     contour: Contour, system: PairFn, u1: FloatArray, u2: FloatArray, step: float
-) -> tuple[FloatArray, FloatArray]:
+) -> tuple[FloatArray, FloatArray, NDArray[np.intp]]:
     """Extra Newton starts near each root where a second, close root may hide.
 
     Along the Jacobian's null direction (fold partners) and across nearby knot lines.
+    Returns the starts (p1, p2) and the index of the root each comes from.
     """
     if u1.size == 0:
-        return u1, u2
+        return u1, u2, np.zeros(0, dtype=np.intp)
     h = 1e-7
     uu1 = np.concatenate([u1 + h, u1 - h, u1, u1])
     uu2 = np.concatenate([u2, u2, u2 + h, u2 - h])
@@ -399,6 +401,8 @@ def _fold_partner_starts(
     keep = (t != 0).ravel()
     p1 = (u1[None, :] + t * null[None, :, 0]).ravel()[keep]
     p2 = (u2[None, :] + t * null[None, :, 1]).ravel()[keep]
+    idx = np.arange(m)
+    parent = np.broadcast_to(idx[None, :], t.shape).ravel()[keep]
     # dκ/ds jumps at the knots, so the critical set has corners on the knot lines u_i = j/n
     # and may cross a ridge on both sides of one: mirror each root across nearby knot lines
     n_ctrl = contour.n_control
@@ -410,18 +414,30 @@ def _fold_partner_starts(
     m2 = np.where(near2, 2 * k2 - u2, u2)
     p1 = np.concatenate([p1, m1[near1], u1[near2], m1[near1 & near2]])
     p2 = np.concatenate([p2, u2[near1], m2[near2], m2[near1 & near2]])
-    return p1, p2
+    parent = np.concatenate([parent, idx[near1], idx[near2], idx[near1 & near2]])
+    return p1, p2, parent
 
 
 def _newton(
-    contour: Contour, typ: str, u1: FloatArray, u2: FloatArray, max_step: float, iterations: int = 40
+    contour: Contour,
+    typ: str,
+    u1: FloatArray,
+    u2: FloatArray,
+    max_step: float,
+    iterations: int = 40,
+    parents: tuple[FloatArray, FloatArray, NDArray[np.intp]] | None = None,
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """2-D Newton on the system of seed type ``typ`` in (u1, u2) (compiled); returns refined u
-    and |F|∞."""
+    and |F|∞. With ``parents`` (roots r1, r2 and each start's index into them), starts that
+    fall back onto their own root are abandoned (residual inf)."""
     sid = _SYSTEM_IDS[typ]
+    if parents is None:
+        pa = pb = np.zeros(0)
+    else:
+        pa, pb = np.ascontiguousarray(parents[0][parents[2]]), np.ascontiguousarray(parents[1][parents[2]])
     return _kernels.newton(
         contour.kernel_coef, contour.n_control, contour.degree, sid, np.ascontiguousarray(u1),
-        np.ascontiguousarray(u2), max_step, iterations,
+        np.ascontiguousarray(u2), max_step, iterations, pa, pb,
     )  # fmt: skip
 
 
@@ -446,37 +462,16 @@ def _dedupe(found: list[tuple[str, float, float, float]], tol: float = 1e-6) -> 
     """One entry per unordered pair and type, with u1 < u2, the smallest residual kept.
 
     Roots closer than ``tol`` in u (about 1e-7 of the perimeter) are one root: distinct
-    roots that close are not resolvable in double precision near a fold. Each root is
-    compared only with those in its own and the neighbouring hash cells of size ``tol``.
+    roots that close are not resolvable in double precision near a fold. Compiled pairwise
+    test (the lists are short once :func:`_collapse_repeats` has run).
     """
-    out: list[tuple[str, float, float, float]] = []
     if not found:
-        return out
+        return []
     a = np.mod(np.array([f[1] for f in found]), 1.0)
     b = np.mod(np.array([f[2] for f in found]), 1.0)
-    lo: list[float] = np.minimum(a, b).tolist()
-    hi: list[float] = np.maximum(a, b).tolist()
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
     res = np.array([f[3] for f in found])
-    cells: dict[tuple[str, int, int], list[int]] = {}
-    n_cells = int(1.0 / tol)
-    for i in np.argsort(res, kind="stable"):
-        typ = found[i][0]
-        ci, cj = int(lo[i] / tol) % n_cells, int(hi[i] / tol) % n_cells
-        duplicate = False
-        for di in (-1, 0, 1):
-            for dj in (-1, 0, 1):
-                # the same pair, or (across the seam u = 0) the pair with the fingers swapped
-                for k in cells.get((typ, (ci + di) % n_cells, (cj + dj) % n_cells), ()):
-                    duplicate |= _torus_close(lo[i], lo[k], tol) and _torus_close(hi[i], hi[k], tol)
-                for k in cells.get((typ, (cj + di) % n_cells, (ci + dj) % n_cells), ()):
-                    duplicate |= _torus_close(lo[i], hi[k], tol) and _torus_close(hi[i], lo[k], tol)
-        if duplicate:
-            continue
-        cells.setdefault((typ, ci, cj), []).append(int(i))
-        out.append((typ, float(lo[i]), float(hi[i]), float(res[i])))
-    return out
-
-
-def _torus_close(x: float, y: float, tol: float) -> bool:
-    d = abs(x - y) % 1.0
-    return min(d, 1.0 - d) < tol
+    type_id = np.array([SEED_TYPES.index(f[0]) for f in found], dtype=np.intp)
+    order = np.argsort(res, kind="stable")
+    keep = _kernels.distinct_pairs(type_id, lo, hi, order, tol)
+    return [(found[i][0], float(lo[i]), float(hi[i]), float(res[i])) for i in order if keep[i]]
