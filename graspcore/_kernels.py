@@ -407,19 +407,19 @@ def zero_set_lines(
         if e < n_h:
             fi, lo = e // n, e % n  # row i fixed (finger 1), finger 2 moves
             first = False
-            zlo, zhi = z[fi % n, lo], z[fi % n, (lo + 1) % n]
+            zlo, zhi = float(z[fi % n, lo]), float(z[fi % n, (lo + 1) % n])
             flo, fhi = feasible[fi % n, lo], feasible[fi % n, (lo + 1) % n]
         else:
             ev = e - n_h
             lo, fi = ev // (n + 1), ev % (n + 1)  # column j fixed (finger 2), finger 1 moves
             first = True
-            zlo, zhi = z[lo, fi % n], z[(lo + 1) % n, fi % n]
+            zlo, zhi = float(z[lo, fi % n]), float(z[(lo + 1) % n, fi % n])
             flo, fhi = feasible[lo, fi % n], feasible[(lo + 1) % n, fi % n]
         moving_first[v] = first
         fixed_idx[v] = fi
         lo_idx[v] = lo
-        u_lo = u_nodes[lo]
-        u_hi = u_nodes[lo + 1] if lo + 1 < n else 1.0 + u_nodes[0]
+        u_lo = float(u_nodes[lo])
+        u_hi = float(u_nodes[lo + 1] if lo + 1 < n else 1.0 + u_nodes[0])
         u[v] = u_lo if abs(zlo) <= abs(zhi) else u_hi
         t = zlo / (zlo - zhi) if zlo != zhi else 0.5
         gap = abs(lo + t - fi) % n
@@ -427,28 +427,30 @@ def zero_set_lines(
         if not (flo or fhi) or gap <= band - 1.0:
             continue
         f = fi % n
+        fx, fy = float(node_frame[f, 0]), float(node_frame[f, 1])
+        ftx, fty, fk = float(node_frame[f, 2]), float(node_frame[f, 3]), float(node_frame[f, 4])
         guess = math.nan
         slope = math.nan
         if zlo != 0 and zhi != 0 and (zlo > 0) != (zhi > 0):
             # the grid's cubic through the edge and its two neighbours along the same line
             lm = (lo - 1) % n
             lp = (lo + 2) % n
-            u_m = u_nodes[lm] - (1.0 if lo == 0 else 0.0)
-            u_p = u_nodes[lp] + (1.0 if lo + 2 >= n else 0.0)
+            u_m = float(u_nodes[lm]) - (1.0 if lo == 0 else 0.0)
+            u_p = float(u_nodes[lp]) + (1.0 if lo + 2 >= n else 0.0)
             if first:
-                zm, zp = z[lm, f], z[lp, f]
+                zm, zp = float(z[lm, f]), float(z[lp, f])
             else:
-                zm, zp = z[f, lm], z[f, lp]
+                zm, zp = float(z[f, lm]), float(z[f, lp])
             guess, slope = _cubic_root(u_m, u_lo, u_hi, u_p, zm, zlo, zhi, zp)
         if math.isfinite(guess):
             u[v], res[v], keep[v] = _refine_from_guess(
                 coef, n_ctrl, k, fid, first, u_lo, u_hi, zlo, zhi, guess, slope,
-                node_frame[f, 0], node_frame[f, 1], node_frame[f, 2], node_frame[f, 3], node_frame[f, 4],
+                fx, fy, ftx, fty, fk,
             )  # fmt: skip
         else:
             u[v], res[v], keep[v] = _refine_on_edge(
                 coef, n_ctrl, k, fid, first, u_lo, u_hi, zlo, zhi,
-                node_frame[f, 0], node_frame[f, 1], node_frame[f, 2], node_frame[f, 3], node_frame[f, 4],
+                fx, fy, ftx, fty, fk,
             )  # fmt: skip
     return (np.array(offsets, dtype=np.intp), moving_first, fixed_idx, lo_idx, u, res, keep)
 

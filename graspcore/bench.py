@@ -334,7 +334,7 @@ def update_record(contour: Contour, grid: int) -> Record:
     w0, c0 = time.perf_counter(), time.process_time()
     result = analyze(c, grid=grid)
     w1, c1 = time.perf_counter(), time.process_time()
-    jpeg = encode_heat_map(result.cspace.friction)
+    jpeg = encode_heat_map(np.asarray(result.cspace.friction, dtype=np.float64))
     w2, c2 = time.perf_counter(), time.process_time()
     return {
         "wall": (w2 - w0) * 1e3,
@@ -644,7 +644,8 @@ def load_baseline() -> tuple[ModuleType | None, str]:
         return None, f"benchmarks.baseline failed to import ({exc}): baseline skipped"
 
 
-_SYSTEMS: dict[str, Callable[[PairFields], tuple[FloatArray, FloatArray]]] = {
+_AnyFloats = NDArray[np.floating[Any]]  # the type of PairFields' arrays
+_SYSTEMS: dict[str, Callable[[PairFields], tuple[_AnyFloats, _AnyFloats]]] = {
     "1": lambda pf: (pf.sin_b1, pf.sin_b2),
     "2s": lambda pf: (pf.symmetry, pf.critical),
     "2a": lambda pf: (pf.anti_symmetry, pf.critical),
@@ -777,8 +778,10 @@ def bench_baseline(
         c = smp.contour
         ours = analyze(fresh(c), grid=grid)
         mins = ours.minima()
-        ours_pts = np.array([sd.grasp.points for sd in mins]).reshape(-1, 2, 2)
-        ours_err = _finite_max([seed_position_error(c, sd.type, sd.grasp.u) for sd in mins])
+        ours_pts = np.array([sd.grasp.points for sd in mins], dtype=np.float64).reshape(-1, 2, 2)
+        ours_err = _finite_max(
+            [seed_position_error(c, sd.type, np.asarray(sd.grasp.u, dtype=np.float64)) for sd in mins]
+        )
         ladder = [_baseline_accuracy(mod, c, ours_pts, x, grid) for x in tolerances]
         target = TARGET_ACCURACY * c.size
         good = [row for row in ladder if row["max_error_m"] <= target]
