@@ -547,7 +547,8 @@ class ClientApp:
                 ws.show_grasp(grasp, snap.frame, snap.mu, interval, snap.gripper)
             self.cspace.show_heat(rgb)
             if not lite:
-                self.cspace.show_selection(None if grasp is None else grasp.s, snap.contour.perimeter, interval)
+                sel_s = None if grasp is None else np.asarray(grasp.s, dtype=np.float64)
+                self.cspace.show_selection(sel_s, snap.contour.perimeter, interval)
                 self._update_panel(snap, grasp, interval, regions, plates)
         t2 = time.perf_counter()
         if inputs:
@@ -581,7 +582,7 @@ class ClientApp:
         key = (id(snap.contour), sel.u)
         iv = self._interval_cache.get(key)
         if iv is None:
-            iv = safe_interval(snap.contour, sel.u[0], sel.u[1], compute.MU_STATIC)
+            iv = np.asarray(safe_interval(snap.contour, sel.u[0], sel.u[1], compute.MU_STATIC), dtype=np.float64)
             if len(self._interval_cache) > 64:
                 self._interval_cache.clear()
             self._interval_cache[key] = iv

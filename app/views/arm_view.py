@@ -15,7 +15,7 @@ import logging
 import math
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Coroutine
 from dataclasses import dataclass, replace
 from typing import Any, Protocol
 
@@ -84,6 +84,12 @@ class ArmHost(Protocol):
     def select_seed(self, rank: int) -> None: ...
 
     def notify(self, title: str, body: str, color: str = "red", key: str | None = None, every: float = 0.0) -> None: ...
+
+    def _guard_async(
+        self, fn: Callable[[Any], Coroutine[Any, Any, None]]
+    ) -> Callable[[Any], Coroutine[Any, Any, None]]:
+        """The controller's callback guard: an exception becomes a notification and a log line."""
+        ...
 
 
 @dataclass(frozen=True)
@@ -466,7 +472,7 @@ class ArmView:
             "/arm/handle", scale=0.12, active_axes=(True, True, False), depth_test=False, opacity=0.8,
             position=(self._pose.x, self._pose.y, OBJECT_HEIGHT + 0.004),
         )  # fmt: skip
-        self.handle.on_update(self._on_handle)
+        self.handle.on_update(self.host._guard_async(self._on_handle))
 
     def _build_gui(self, folder: Any) -> None:
         gui = self.client.gui
@@ -496,21 +502,22 @@ class ArmView:
                 self.pose_y = gui.add_slider("y (m)", POSE_LIMITS[1][0], POSE_LIMITS[1][1], 0.005, self._pose.y)
                 self.pose_theta = gui.add_slider("Turn (deg)", -180.0, 180.0, 1.0, 0.0)
                 self.pose_reset = gui.add_button("Reset object")
+        a = self.host._guard_async  # the controller's guard: a failure notifies, the session goes on
         for h in (self.radius, self.plate_width, self.opening, self.stroke):
-            h.on_update(self._on_gripper_param)
-        self.shade.on_update(self._on_any)
-        self.camera_view.on_update(self._on_camera_view)
-        self.grasp_button.on_click(self._on_grasp)
-        self.auto_button.on_click(self._on_auto)
-        self.play_button.on_click(self._on_play)
-        self.pause_button.on_click(self._on_pause)
-        self.time_slider.on_update(self._on_scrub)
-        self.view_arm.on_click(self._on_view_arm)
+            h.on_update(a(self._on_gripper_param))
+        self.shade.on_update(a(self._on_any))
+        self.camera_view.on_update(a(self._on_camera_view))
+        self.grasp_button.on_click(a(self._on_grasp))
+        self.auto_button.on_click(a(self._on_auto))
+        self.play_button.on_click(a(self._on_play))
+        self.pause_button.on_click(a(self._on_pause))
+        self.time_slider.on_update(a(self._on_scrub))
+        self.view_arm.on_click(a(self._on_view_arm))
         for h in (self.pose_x, self.pose_y, self.pose_theta):
-            h.on_update(self._on_pose_slider)
-        self.pose_reset.on_click(self._on_pose_reset)
+            h.on_update(a(self._on_pose_slider))
+        self.pose_reset.on_click(a(self._on_pose_reset))
 
-    # ------------------------------------------------------------------ callbacks (quick, never block)
+    # ------------------------------------------------------------------ callbacks (quick, never block; guarded)
     async def _on_gripper_param(self, event: viser.GuiEvent) -> None:
         opening = float(self.opening.value) * 1e-3
         stroke = float(self.stroke.value) * 1e-3

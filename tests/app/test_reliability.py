@@ -257,6 +257,47 @@ def test_a_failing_callback_notifies_and_the_session_goes_on(
     tab.idle()
 
 
+@pytest.mark.parametrize(
+    ("control", "method", "values", "where"),
+    [("grasp_button", "request", (True, True), "on grasp"), ("pose_x", "set_pose", (0.3, 0.31), "on pose slider")],
+)
+def test_a_failing_arm_callback_notifies_and_the_session_goes_on(
+    tab: Tab,
+    monkeypatch: pytest.MonkeyPatch,
+    caplog: pytest.LogCaptureFixture,
+    control: str,
+    method: str,
+    values: tuple[Any, Any],
+    where: str,
+) -> None:
+    """A click or a slider move in the arm cell that raises: one notification to that client,
+    the connection and the session stay, and the next event reaches the callback."""
+    arm = tab.capp.arm
+    assert arm.enabled
+    calls: list[Any] = []
+
+    def flaky(*args: Any) -> None:
+        calls.append(args)
+        if len(calls) == 1:
+            raise RuntimeError("injected arm failure")
+
+    monkeypatch.setattr(arm, method, flaky)
+    s = tab.capp.session
+    before = (s.version, s.contour, s.name)
+    uuid = getattr(arm, control)._impl.uuid
+    with caplog.at_level(logging.ERROR, logger="app.controller"):
+        tab.send({"type": "GuiUpdateMessage", "uuid": uuid, "updates": {"value": values[0]}})  # from the browser
+        wait_for(lambda: tab.notices)
+    assert tab.notices == [("Something went wrong", f"{where}: RuntimeError: injected arm failure")]
+    assert any("failed" in r.getMessage() and r.exc_info for r in caplog.records)
+    tab.send({"type": "GuiUpdateMessage", "uuid": uuid, "updates": {"value": values[1]}})
+    wait_for(lambda: len(calls) == 2)
+    assert len(tab.notices) == 1
+    assert tab.probe.error is None and tab.capp.client.client_id in tab.app.clients
+    assert (s.version, s.contour, s.name) == before
+    tab.idle()
+
+
 @pytest.mark.parametrize("stage", ["full", "heat"])
 def test_a_failing_compute_pass_is_reported_and_the_lane_recovers(
     tab: Tab, monkeypatch: pytest.MonkeyPatch, stage: str
