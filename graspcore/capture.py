@@ -87,7 +87,11 @@ def sniff_media(data: bytes) -> str | None:
 
 
 def _image_size_from_header(data: bytes, kind: str) -> tuple[int, int] | None:
-    """(width, height) read from a PNG IHDR or a JPEG SOF marker, None if not found."""
+    """(width, height) read from a PNG IHDR or a JPEG SOF marker, None if not found.
+
+    A PNG's IHDR must be its first chunk, and a JPEG's frame header (SOF) must come before its
+    first scan (SOS), so the decoders cannot read an image this finds no size in either.
+    """
     if kind == "png":
         if len(data) < 24 or data[12:16] != b"IHDR":
             return None
@@ -103,7 +107,11 @@ def _image_size_from_header(data: bytes, kind: str) -> tuple[int, int] | None:
         if marker in (0xD8, 0x01) or 0xD0 <= marker <= 0xD7 or marker == 0xFF:
             i += 1 if marker == 0xFF else 2
             continue
+        if marker in (0xD9, 0xDA):  # end of image, or a scan before any frame header
+            return None
         length = struct.unpack(">H", data[i + 2 : i + 4])[0]
+        if length < 2:  # a segment's length counts its own two bytes
+            return None
         if marker in (0xC0, 0xC1, 0xC2, 0xC3, 0xC5, 0xC6, 0xC7, 0xC9, 0xCA, 0xCB, 0xCD, 0xCE, 0xCF):
             h, w = struct.unpack(">HH", data[i + 5 : i + 9])
             return int(w), int(h)
@@ -111,8 +119,19 @@ def _image_size_from_header(data: bytes, kind: str) -> tuple[int, int] | None:
     return None
 
 
+def _check_pixels(w: int, h: int) -> None:
+    if w * h > MAX_IMAGE_PIXELS:
+        raise ContourError(
+            f"the image is too large ({w} x {h} pixels; the limit is {MAX_IMAGE_PIXELS / 1e6:.0f} megapixels)"
+        )
+
+
 def decode_image(data: bytes) -> NDArray[np.uint8]:
     """Decode an uploaded PNG or JPEG (checked by content, at most 20 MiB) to RGB ``(H, W, 3)``.
+
+    The size in pixels is read from the header and checked against ``MAX_IMAGE_PIXELS`` before
+    anything is decoded (a small file can hold a huge picture); a file with no size in its
+    header is refused undecoded, and the decoded picture is checked again before it is used.
 
     Raises
     ------
@@ -125,12 +144,14 @@ def decode_image(data: bytes) -> NDArray[np.uint8]:
     if kind not in ("png", "jpeg"):
         raise ContourError("not a PNG or JPEG image")
     size = _image_size_from_header(data, kind)
-    if size is not None and size[0] * size[1] > MAX_IMAGE_PIXELS:
-        raise ContourError(f"the image is too large ({size[0]} x {size[1]} pixels; the limit is 40 megapixels)")
+    if size is None:
+        raise ContourError(f"the {kind.upper()} image is corrupt or truncated (its header gives no size)")
+    _check_pixels(*size)
     buf = np.frombuffer(data, dtype=np.uint8)
     img = cv2.imdecode(buf, cv2.IMREAD_COLOR)
     if img is None:
         raise ContourError(f"the {kind.upper()} image is corrupt or truncated")
+    _check_pixels(img.shape[1], img.shape[0])  # the header may not be what the decoder read
     rgb = cv2.cvtColor(img, cv2.COLOR_BGR2RGB)
     check_image(rgb)
     return np.asarray(rgb, dtype=np.uint8)
@@ -148,8 +169,7 @@ def check_image(image: ArrayLike) -> NDArray[np.generic]:
     h, w = arr.shape[:2]
     if min(h, w) < MIN_IMAGE_SIDE:
         raise ContourError(f"the image is too small ({w} x {h} pixels; at least {MIN_IMAGE_SIDE} x {MIN_IMAGE_SIDE})")
-    if h * w > MAX_IMAGE_PIXELS:
-        raise ContourError(f"the image is too large ({w} x {h} pixels; the limit is 40 megapixels)")
+    _check_pixels(w, h)
     return arr
 
 

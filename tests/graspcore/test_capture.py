@@ -151,6 +151,54 @@ def test_decoding_is_checked_by_content(scenes: dict[str, Any]) -> None:
         cp.decode_image(bytes(huge))
 
 
+def _jpeg_with_size(img: np.ndarray, w: int, h: int) -> bytes:
+    """A JPEG of ``img`` whose frame header (SOF0) claims ``w`` x ``h`` pixels."""
+    ok, buf = cv2.imencode(".jpg", img)
+    assert ok
+    data = bytearray(buf.tobytes())
+    i = data.index(b"\xff\xc0")
+    assert cp._image_size_from_header(bytes(data), "jpeg") == (img.shape[1], img.shape[0])
+    data[i + 5 : i + 9] = h.to_bytes(2, "big") + w.to_bytes(2, "big")
+    return bytes(data)
+
+
+def test_huge_images_are_refused_before_decoding(scenes: dict[str, Any], monkeypatch: pytest.MonkeyPatch) -> None:
+    img = scenes["plug_wood"].image
+    calls: list[int] = []
+    real_imdecode = cv2.imdecode
+
+    def imdecode(buf: Any, flags: int) -> Any:
+        calls.append(len(buf))
+        return real_imdecode(buf, flags)
+
+    monkeypatch.setattr(cv2, "imdecode", imdecode)
+    # the sizes in the PNG IHDR and in the JPEG SOF are read first: a lie is refused undecoded
+    png = bytearray(png_bytes(img))
+    png[16:24] = (60_000).to_bytes(4, "big") + (60_000).to_bytes(4, "big")
+    with pytest.raises(ContourError, match=r"too large \(60000 x 60000 pixels; the limit is 40 megapixels\)"):
+        cp.decode_image(bytes(png))
+    with pytest.raises(ContourError, match=r"too large \(65000 x 1000 pixels"):
+        cp.decode_image(_jpeg_with_size(img, 65_000, 1_000))
+    # no size before the first scan (the frame header turned into a comment): refused undecoded
+    ok, jpg = cv2.imencode(".jpg", img)
+    assert ok
+    no_sof = jpg.tobytes().replace(b"\xff\xc0", b"\xff\xfe", 1)
+    assert cp._image_size_from_header(no_sof, "jpeg") is None
+    with pytest.raises(ContourError, match="corrupt or truncated"):
+        cp.decode_image(no_sof)
+    assert calls == []
+    # within the limit: decoded, and the decoded picture is checked again
+    assert cp.decode_image(jpg.tobytes()).shape == img.shape
+    assert len(calls) == 1
+    h, w = img.shape[:2]
+    monkeypatch.setattr(cp, "_image_size_from_header", lambda data, kind: (16, 16))  # a header that lies
+    monkeypatch.setattr(cp, "MAX_IMAGE_PIXELS", h * w - 1)
+    monkeypatch.setattr(cv2, "cvtColor", lambda *a: pytest.fail("converted a picture over the limit"))
+    with pytest.raises(ContourError, match=rf"too large \({w} x {h} pixels"):
+        cp.decode_image(jpg.tobytes())
+    assert len(calls) == 2
+
+
 def test_cli_capture(scenes: dict[str, Any], tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     src = tmp_path / "plug.png"
     src.write_bytes(png_bytes(scenes["plug_wood"].image))
