@@ -283,7 +283,7 @@ def zero_set_lines(
     node_frame: FloatArray,
     band: float,
 ) -> tuple[NDArray[np.intp], NDArray[np.bool_], NDArray[np.intp], NDArray[np.intp], FloatArray, FloatArray,
-           NDArray[np.bool_]]:  # fmt: skip
+           NDArray[np.bool_], NDArray[np.intp]]:  # fmt: skip
     """Marching squares for ``z = 0`` on the torus grid, chained into polylines, every vertex
     refined on its grid edge.
 
@@ -309,6 +309,9 @@ def zero_set_lines(
         seam).
     residual : (m,) |z| at the refined point.
     keep : (m,) refined and feasible.
+    source : (m,) the vertex whose root this one shares (itself, or its mirror image across
+        the diagonal): quantities of the moving finger need computing only where
+        ``source == arange(m)``.
     """
     n = z.shape[0]
     n_h = (n + 1) * n  # horizontal edges (i, j)-(i, j+1): i in 0..n, j in 0..n-1
@@ -402,57 +405,83 @@ def zero_set_lines(
     u = np.empty(m)
     res = np.zeros(m)
     keep = np.zeros(m, dtype=np.bool_)
+    source = np.arange(m)
+    done = np.zeros(m, dtype=np.bool_)
+    vertex_of_edge = np.empty(n_e, dtype=np.int32)
     for v in range(m):
-        e = order[v]
-        if e < n_h:
-            fi, lo = e // n, e % n  # row i fixed (finger 1), finger 2 moves
-            first = False
-            zlo, zhi = float(z[fi % n, lo]), float(z[fi % n, (lo + 1) % n])
-            flo, fhi = feasible[fi % n, lo], feasible[fi % n, (lo + 1) % n]
-        else:
-            ev = e - n_h
-            lo, fi = ev // (n + 1), ev % (n + 1)  # column j fixed (finger 2), finger 1 moves
-            first = True
-            zlo, zhi = float(z[lo, fi % n]), float(z[(lo + 1) % n, fi % n])
-            flo, fhi = feasible[lo, fi % n], feasible[(lo + 1) % n, fi % n]
-        moving_first[v] = first
-        fixed_idx[v] = fi
-        lo_idx[v] = lo
-        u_lo = float(u_nodes[lo])
-        u_hi = float(u_nodes[lo + 1] if lo + 1 < n else 1.0 + u_nodes[0])
-        u[v] = u_lo if abs(zlo) <= abs(zhi) else u_hi
-        t = zlo / (zlo - zhi) if zlo != zhi else 0.5
-        gap = abs(lo + t - fi) % n
-        gap = min(gap, n - gap)
-        if not (flo or fhi) or gap <= band - 1.0:
-            continue
-        f = fi % n
-        fx, fy = float(node_frame[f, 0]), float(node_frame[f, 1])
-        ftx, fty, fk = float(node_frame[f, 2]), float(node_frame[f, 3]), float(node_frame[f, 4])
-        guess = math.nan
-        slope = math.nan
-        if zlo != 0 and zhi != 0 and (zlo > 0) != (zhi > 0):
-            # the grid's cubic through the edge and its two neighbours along the same line
-            lm = (lo - 1) % n
-            lp = (lo + 2) % n
-            u_m = float(u_nodes[lm]) - (1.0 if lo == 0 else 0.0)
-            u_p = float(u_nodes[lp]) + (1.0 if lo + 2 >= n else 0.0)
-            if first:
-                zm, zp = float(z[lm, f]), float(z[lp, f])
+        vertex_of_edge[order[v]] = v
+    # The fields are exactly symmetric or antisymmetric under the finger swap (s1, s2) ->
+    # (s2, s1), and regula falsi is invariant under f -> -f: the vertex on the mirror edge has
+    # the very same root. So vertices above the diagonal are refined, those below copy theirs.
+    for sweep in range(2):
+        for v in range(m):
+            e = order[v]
+            if e < n_h:
+                fi, lo = e // n, e % n  # row i fixed (finger 1), finger 2 moves
+                first = False
+                zlo, zhi = float(z[fi % n, lo]), float(z[fi % n, (lo + 1) % n])
+                flo, fhi = feasible[fi % n, lo], feasible[fi % n, (lo + 1) % n]
+                mirror = n_h + lo * (n + 1) + fi
             else:
-                zm, zp = float(z[f, lm]), float(z[f, lp])
-            guess, slope = _cubic_root(u_m, u_lo, u_hi, u_p, zm, zlo, zhi, zp)
-        if math.isfinite(guess):
-            u[v], res[v], keep[v] = _refine_from_guess(
-                coef, n_ctrl, k, fid, first, u_lo, u_hi, zlo, zhi, guess, slope,
-                fx, fy, ftx, fty, fk,
-            )  # fmt: skip
-        else:
-            u[v], res[v], keep[v] = _refine_on_edge(
-                coef, n_ctrl, k, fid, first, u_lo, u_hi, zlo, zhi,
-                fx, fy, ftx, fty, fk,
-            )  # fmt: skip
-    return (np.array(offsets, dtype=np.intp), moving_first, fixed_idx, lo_idx, u, res, keep)
+                ev = e - n_h
+                lo, fi = ev // (n + 1), ev % (n + 1)  # column j fixed (finger 2), finger 1 moves
+                first = True
+                zlo, zhi = float(z[lo, fi % n]), float(z[(lo + 1) % n, fi % n])
+                flo, fhi = feasible[lo, fi % n], feasible[(lo + 1) % n, fi % n]
+                mirror = fi * n + lo
+            t = zlo / (zlo - zhi) if zlo != zhi else 0.5
+            above = (lo + t > fi) != first  # s2 > s1
+            if sweep == 0:
+                if not above:
+                    continue
+            else:
+                if above:
+                    continue
+                if visited[mirror]:
+                    w = vertex_of_edge[mirror]
+                    if done[w]:
+                        u[v], res[v], keep[v], source[v] = u[w], res[w], keep[w], source[w]
+                        moving_first[v], fixed_idx[v], lo_idx[v] = first, fi, lo
+                        done[v] = True
+                        continue
+            moving_first[v] = first
+            fixed_idx[v] = fi
+            lo_idx[v] = lo
+            done[v] = True
+            u_lo = float(u_nodes[lo])
+            u_hi = float(u_nodes[lo + 1] if lo + 1 < n else 1.0 + u_nodes[0])
+            u[v] = u_lo if abs(zlo) <= abs(zhi) else u_hi
+            gap = abs(lo + t - fi) % n
+            gap = min(gap, n - gap)
+            if not (flo or fhi) or gap <= band - 1.0:
+                continue
+            f = fi % n
+            fx, fy = float(node_frame[f, 0]), float(node_frame[f, 1])
+            ftx, fty, fk = float(node_frame[f, 2]), float(node_frame[f, 3]), float(node_frame[f, 4])
+            guess = math.nan
+            slope = math.nan
+            if zlo != 0 and zhi != 0 and (zlo > 0) != (zhi > 0):
+                # the grid's cubic through the edge and its two neighbours along the same line
+                lm = (lo - 1) % n
+                lp = (lo + 2) % n
+                u_m = float(u_nodes[lm]) - (1.0 if lo == 0 else 0.0)
+                u_p = float(u_nodes[lp]) + (1.0 if lo + 2 >= n else 0.0)
+                if first:
+                    zm, zp = float(z[lm, f]), float(z[lp, f])
+                else:
+                    zm, zp = float(z[f, lm]), float(z[f, lp])
+                guess, slope = _cubic_root(u_m, u_lo, u_hi, u_p, zm, zlo, zhi, zp)
+            if math.isfinite(guess):
+                u[v], res[v], keep[v] = _refine_from_guess(
+                    coef, n_ctrl, k, fid, first, u_lo, u_hi, zlo, zhi, guess, slope,
+                    fx, fy, ftx, fty, fk,
+                )  # fmt: skip
+            else:
+                u[v], res[v], keep[v] = _refine_on_edge(
+                    coef, n_ctrl, k, fid, first, u_lo, u_hi, zlo, zhi,
+                    fx, fy, ftx, fty, fk,
+                )  # fmt: skip
+    return (np.array(offsets, dtype=np.intp), moving_first, fixed_idx, lo_idx, u, res, keep, source)
 
 
 @njit(cache=True, inline="always", error_model="numpy")

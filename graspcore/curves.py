@@ -74,7 +74,7 @@ def _zero_set(grid: GridFields, name: str) -> tuple[tuple[FloatArray, ...], floa
     n = grid.n
     fr = grid.frame
     node_frame = np.stack([fr.r[:, 0], fr.r[:, 1], fr.t[:, 0], fr.t[:, 1], fr.kappa], axis=1)
-    offsets, moving_first, fixed_idx, lo_idx, u_root, residual, keep = _kernels.zero_set_lines(
+    offsets, moving_first, fixed_idx, lo_idx, u_root, residual, keep, source = _kernels.zero_set_lines(
         contour.kernel_coef, contour.n_control, contour.degree, CURVE_FIELD_IDS[name],
         np.ascontiguousarray(CURVE_FIELDS[name](grid.pairs)), np.ascontiguousarray(grid.pairs.feasible),
         np.ascontiguousarray(fr.u), node_frame, _DIAGONAL_BAND_CELLS,
@@ -82,7 +82,11 @@ def _zero_set(grid: GridFields, name: str) -> tuple[tuple[FloatArray, ...], floa
     if u_root.size == 0:
         return (), 0.0
     s_pad = np.append(fr.s, contour.perimeter)
-    s_move = contour.s_of_u(u_root)
+    # a vertex below the diagonal shares its mirror's root: arc length once per root
+    own = np.flatnonzero(source == np.arange(source.size))
+    s_move = np.empty_like(u_root)
+    s_move[own] = contour.s_of_u(u_root[own])
+    s_move = s_move[source]
     # a root at the top of the bracket on the seam keeps its coordinate L, not 0
     s_move = np.where(u_root >= 1.0, contour.perimeter, s_move)
     s_move = np.where((lo_idx == n - 1) & (s_move < s_pad[lo_idx]), s_move + contour.perimeter, s_move)

@@ -20,7 +20,7 @@ from graspcore import _kernels
 from graspcore.contour import Contour
 from graspcore.cspace import GridFields, GridPairs
 from graspcore.grasp import Grasp, PairFields, evaluate_grasps, fields_at
-from graspcore.stability import dynamic_class, region_area, safe_intervals, spring_hessians, stability_score
+from graspcore.stability import dynamic_classes, region_area, safe_intervals, spring_hessians, stability_score
 
 FloatArray = NDArray[np.floating[Any]]
 PairFn = Callable[[PairFields | GridPairs], tuple[FloatArray, FloatArray]]
@@ -176,14 +176,21 @@ def find_seeds_with_notes(
         # a root next to a fold has its partner along the Jacobian's null direction, often in
         # the same cell: start again from there so that close min/saddle pairs both appear
         r1, r2 = _unique_roots(u1[res < RESIDUAL_TOL], u2[res < RESIDUAL_TOL])
+        # roots deep in the diagonal band (every field vanishes on s1 = s2) are dropped below,
+        # and partner starts around them only find more of them
+        sr = contour.s_of_u(np.concatenate([r1, r2])).reshape(2, -1)
+        r_gap = np.abs(sr[0] - sr[1])
+        off_diagonal = np.minimum(r_gap, contour.perimeter - r_gap) > 0.5 * band
+        r1, r2 = r1[off_diagonal], r2[off_diagonal]
         if r1.size <= MAX_ROOTS_PER_TYPE:
             p1, p2, parent = _fold_partner_starts(contour, system, r1, r2, step)
             if p1.size:
                 q1, q2, qres = _newton(contour, typ, p1, p2, max_step=step, iterations=10, parents=(r1, r2, parent))
                 u1, u2, res = np.concatenate([u1, q1]), np.concatenate([u2, q2]), np.concatenate([res, qres])
-        ok = res < RESIDUAL_TOL
+        conv = np.flatnonzero(res < RESIDUAL_TOL)
+        u1, u2, res = u1[conv], u2[conv], res[conv]
         pf = fields_at(contour, u1, u2)
-        ok &= pf.feasible
+        ok = pf.feasible
         s = contour.s_of_u(np.concatenate([u1, u2])).reshape(2, -1)
         gap = np.abs(s[0] - s[1])
         ok &= np.minimum(gap, contour.perimeter - gap) > band
@@ -272,6 +279,7 @@ def _make_seeds(
     kinds = classify_type2_batch(contour, types, u1, u2)
     grasps = evaluate_grasps(contour, u1, u2)
     hessians = spring_hessians(contour, u1, u2)
+    classes = dynamic_classes(hessians)
     intervals = np.full((len(found), 2, 2), np.nan)
     type1 = np.flatnonzero(np.array(types) == "1")
     if type1.size:
@@ -289,7 +297,7 @@ def _make_seeds(
                 kind="min" if is_type1 else kinds[i],
                 grasp=g,
                 residual=r,
-                stability=dynamic_class(hessians[i]) if is_type1 else None,
+                stability=classes[i] if is_type1 else None,
                 on_hull=bool(both_on_hull[i]),
                 safe_interval=intervals[i],
                 mu_static=mu_static,
@@ -346,8 +354,10 @@ def _candidates(grid: GridFields, system: PairFn) -> tuple[FloatArray, FloatArra
     i, j, x, y = _kernels.cell_predictions(
         np.ascontiguousarray(fa), np.ascontiguousarray(fb), np.ascontiguousarray(pf.feasible), int(DIAGONAL_BAND * n)
     )
-    ds = grid.contour.perimeter / n
-    u = grid.contour.u_of_s(np.concatenate([(i + x) * ds, (j + y) * ds]))
+    # Newton starts need no exact arc length: interpolate u between the grid nodes
+    u_nodes = np.append(grid.frame.u, 1.0 + grid.frame.u[0])
+    cells = np.concatenate([i + x, j + y]) % n
+    u = np.interp(cells, np.arange(n + 1), u_nodes) % 1.0
     return u[: i.size], u[i.size :]
 
 

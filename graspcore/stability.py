@@ -45,12 +45,15 @@ def spring_hessians(contour: Contour, u1: FloatArray, u2: FloatArray) -> FloatAr
 
 def dynamic_class(hessian: FloatArray) -> str:
     """'stable' (min of P), 'conditional' (saddle) or 'unstable' (max) from the Hessian."""
-    eig = np.linalg.eigvalsh(hessian)
-    if eig[0] > 0:
-        return "stable"
-    if eig[1] < 0:
-        return "unstable"
-    return "conditional"
+    return dynamic_classes(hessian[None])[0]
+
+
+def dynamic_classes(hessians: FloatArray) -> list[str]:
+    """:func:`dynamic_class` for a stack of Hessians, shape (m, 2, 2)."""
+    if hessians.shape[0] == 0:
+        return []
+    eig = np.linalg.eigvalsh(hessians)
+    return ["stable" if e0 > 0 else ("unstable" if e1 < 0 else "conditional") for e0, e1 in eig.tolist()]
 
 
 def linear_safe_range(jacobian: FloatArray, mu: float) -> FloatArray:

@@ -80,7 +80,7 @@ def test_marching_squares_crosses_the_edges_contourpy_does(name: str) -> None:
     z = np.ascontiguousarray(CURVE_FIELDS[name](g.pairs))
     fr = g.frame
     frame = np.stack([fr.r[:, 0], fr.r[:, 1], fr.t[:, 0], fr.t[:, 1], fr.kappa], axis=1)
-    offsets, first, fixed, lo, _, _, _ = _kernels.zero_set_lines(
+    offsets, first, fixed, lo, _, _, _, _ = _kernels.zero_set_lines(
         c.kernel_coef, c.n_control, c.degree, CURVE_FIELD_IDS[name], z, np.ones((n, n), dtype=bool),
         np.ascontiguousarray(fr.u), frame, 0.0,
     )  # fmt: skip
@@ -103,3 +103,17 @@ def test_marching_squares_crosses_the_edges_contourpy_does(name: str) -> None:
     assert ours == theirs
     # every polyline is a chain of neighbouring edges; closed ones repeat their first vertex
     assert offsets[0] == 0 and offsets[-1] == first.size and np.all(np.diff(offsets) >= 1)
+
+
+def test_curve_sets_are_mirror_symmetric() -> None:
+    """Vertices below the diagonal copy their mirror's root: the sets must equal their mirror
+    images exactly, as the fields are (anti)symmetric under the finger swap."""
+    from graspcore.curves import curve_sets
+
+    c = star_contour(9, amplitude=0.3)
+    sets = curve_sets(grid_fields(c, 96))
+    for name in ("symmetry", "anti_symmetry", "critical"):
+        pts = np.vstack(sets.by_name(name))
+        direct = {(float(a), float(b)) for a, b in np.mod(pts, c.perimeter)}
+        mirrored = {(b, a) for a, b in direct}
+        assert len(direct) > 50 and direct == mirrored, name
