@@ -574,6 +574,34 @@ def newton(
 
 
 @njit(cache=True, error_model="numpy")
+def system_jacobians(coef: FloatArray, n: int, k: int, system: int, u1: FloatArray, u2: FloatArray) -> FloatArray:
+    """Central-difference Jacobian (h = 1e-7 in u) of a seed system at each pair, (m, 2, 2):
+    rows are the system's two fields, columns ∂/∂u1 and ∂/∂u2 (as in :func:`newton`)."""
+    fa = 3 if system == 0 else (0 if system == 1 else 1)
+    fb = 4 if system == 0 else 2
+    h = 1e-7
+    m = u1.size
+    out = np.empty((m, 2, 2))
+    for i in range(m):
+        p, q = u1[i], u2[i]
+        r1x, r1y, t1x, t1y, k1 = _frame(coef, n, k, p)
+        r2x, r2y, t2x, t2y, k2 = _frame(coef, n, k, q)
+        px, py, ptx, pty, pk = _frame(coef, n, k, p + h)
+        mx, my, mtx, mty, mk = _frame(coef, n, k, p - h)
+        fp, gp = _two_fields(fa, fb, px, py, ptx, pty, pk, r2x, r2y, t2x, t2y, k2)
+        fm, gm = _two_fields(fa, fb, mx, my, mtx, mty, mk, r2x, r2y, t2x, t2y, k2)
+        out[i, 0, 0] = (fp - fm) / (2 * h)
+        out[i, 1, 0] = (gp - gm) / (2 * h)
+        px, py, ptx, pty, pk = _frame(coef, n, k, q + h)
+        mx, my, mtx, mty, mk = _frame(coef, n, k, q - h)
+        fp, gp = _two_fields(fa, fb, r1x, r1y, t1x, t1y, k1, px, py, ptx, pty, pk)
+        fm, gm = _two_fields(fa, fb, r1x, r1y, t1x, t1y, k1, mx, my, mtx, mty, mk)
+        out[i, 0, 1] = (fp - fm) / (2 * h)
+        out[i, 1, 1] = (gp - gm) / (2 * h)
+    return out
+
+
+@njit(cache=True, error_model="numpy")
 def pair_fields_at(coef: FloatArray, n: int, k: int, u1: FloatArray, u2: FloatArray) -> FloatArray:
     """``grasp.pair_fields`` at parameter pairs: (11, m) rows cos β1, sin β1, cos β2, sin β2,
     l, a1, a2, κ1, κ2, n1 × n2, n1 · n2."""
@@ -614,12 +642,13 @@ def cell_predictions(
     xs = []
     ys = []
     for i in range(n):
-        i1 = (i + 1) % n
-        for j in range(n):
-            ahead = (j - i) % n
-            if ahead <= band or ahead >= n // 2 + 2:
-                continue
-            j1 = (j + 1) % n
+        i1 = i + 1 if i + 1 < n else 0
+        # only the cells ahead: no modulo in the inner loop (it costs more than the cell)
+        for ahead in range(band + 1, min(n // 2 + 2, n)):
+            j = i + ahead
+            if j >= n:
+                j -= n
+            j1 = j + 1 if j + 1 < n else 0
             if not (feasible[i, j] or feasible[i1, j] or feasible[i, j1] or feasible[i1, j1]):
                 continue
             a, b_, c, d = fa[i, j], fa[i1, j], fa[i, j1], fa[i1, j1]

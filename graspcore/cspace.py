@@ -138,9 +138,12 @@ class GridPairs:
     cos_b2: FloatArray
     sin_b2: FloatArray
 
-    @property
+    @cached_property
     def feasible(self) -> NDArray[np.bool_]:
-        return np.isfinite(self.friction)
+        """Finite S (read by the map, the three tracers and the three seed systems)."""
+        feasible = np.isfinite(self.friction)
+        feasible.flags.writeable = False
+        return feasible
 
     @property
     def alpha1(self) -> FloatArray:

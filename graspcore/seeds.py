@@ -183,7 +183,7 @@ def find_seeds_with_notes(
         off_diagonal = np.minimum(r_gap, contour.perimeter - r_gap) > 0.5 * band
         r1, r2 = r1[off_diagonal], r2[off_diagonal]
         if r1.size <= MAX_ROOTS_PER_TYPE:
-            p1, p2, parent = _fold_partner_starts(contour, system, r1, r2, step)
+            p1, p2, parent = _fold_partner_starts(contour, typ, system, r1, r2, step)
             if p1.size:
                 q1, q2, qres = _newton(contour, typ, p1, p2, max_step=step, iterations=10, parents=(r1, r2, parent))
                 u1, u2, res = np.concatenate([u1, q1]), np.concatenate([u2, q2]), np.concatenate([res, qres])
@@ -199,7 +199,7 @@ def find_seeds_with_notes(
             ok &= (pf.friction > 1e-9) & (pf.friction <= S_MAX)
         a, b, r = _collapse_repeats(u1[ok], u2[ok], res[ok])
         roots = _dedupe([(typ, float(x), float(y), float(z)) for x, y, z in zip(a, b, r, strict=True)])
-        ratio = _isolation(contour, system, np.array([r[1] for r in roots]), np.array([r[2] for r in roots]))
+        ratio = _isolation(contour, typ, np.array([r[1] for r in roots]), np.array([r[2] for r in roots]))
         if len(roots) > MAX_ROOTS_PER_TYPE:
             roots, ratio, note = _keep_isolated(contour, typ, roots, ratio)
             notes.append(note)
@@ -224,22 +224,19 @@ def _keep_isolated(
     return [roots[i] for i in keep], ratio[keep], note
 
 
-def _isolation(contour: Contour, system: PairFn, u1: FloatArray, u2: FloatArray) -> FloatArray:
+def _isolation(contour: Contour, typ: str, u1: FloatArray, u2: FloatArray) -> FloatArray:
     """σ_min / σ_max of the system's Jacobian at each root (0 on a continuum of roots)."""
-    h = 1e-7
-    m = u1.size
-    f1, f2 = system(
-        fields_at(contour, np.concatenate([u1 + h, u1 - h, u1, u1]), np.concatenate([u2, u2, u2 + h, u2 - h]))
-    )
-    f1, f2 = f1.reshape(4, m), f2.reshape(4, m)
-    jac = np.empty((m, 2, 2))
-    jac[:, 0, 0] = (f1[0] - f1[1]) / (2 * h)
-    jac[:, 0, 1] = (f1[2] - f1[3]) / (2 * h)
-    jac[:, 1, 0] = (f2[0] - f2[1]) / (2 * h)
-    jac[:, 1, 1] = (f2[2] - f2[3]) / (2 * h)
-    sing = np.linalg.svd(jac, compute_uv=False)
+    sing = np.linalg.svd(_system_jacobians(contour, typ, u1, u2), compute_uv=False)
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(sing[:, 0] > 0, sing[:, 1] / sing[:, 0], 0.0)
+
+
+def _system_jacobians(contour: Contour, typ: str, u1: FloatArray, u2: FloatArray) -> FloatArray:
+    """Central-difference Jacobian of seed system ``typ`` in (u1, u2), shape (m, 2, 2)."""
+    return _kernels.system_jacobians(
+        contour.kernel_coef, contour.n_control, contour.degree, _SYSTEM_IDS[typ],
+        np.ascontiguousarray(u1, dtype=np.float64), np.ascontiguousarray(u2, dtype=np.float64),
+    )  # fmt: skip
 
 
 def rank_seeds(seeds: list[Seed]) -> tuple[Seed, ...]:
@@ -365,13 +362,18 @@ def _unique_roots(u1: FloatArray, u2: FloatArray) -> tuple[FloatArray, FloatArra
     """Roots with duplicates (to 1e-9 in u) removed; many cells converge to one root."""
     if u1.size == 0:
         return u1, u2
-    key = np.round(np.stack([np.mod(u1, 1.0), np.mod(u2, 1.0)], axis=1) * 1e9).astype(np.int64)
-    _, first = np.unique(key, axis=0, return_index=True)
+    _, first = np.unique(_pair_keys(np.mod(u1, 1.0), np.mod(u2, 1.0), 1e9), return_index=True)
     return u1[first], u2[first]
 
 
+def _pair_keys(a: FloatArray, b: FloatArray, scale: float) -> NDArray[np.int64]:
+    """One int64 per pair of values in [0, 1]: both rounded to 1/scale (scale <= 1e9 < 2^30),
+    so that a 1-D unique replaces the slow row-wise one."""
+    return np.round(a * scale).astype(np.int64) * (1 << 31) + np.round(b * scale).astype(np.int64)
+
+
 def _fold_partner_starts(
-    contour: Contour, system: PairFn, u1: FloatArray, u2: FloatArray, step: float
+    contour: Contour, typ: str, system: PairFn, u1: FloatArray, u2: FloatArray, step: float
 ) -> tuple[FloatArray, FloatArray, NDArray[np.intp]]:
     """Extra Newton starts near each root where a second, close root may hide.
 
@@ -380,18 +382,8 @@ def _fold_partner_starts(
     """
     if u1.size == 0:
         return u1, u2, np.zeros(0, dtype=np.intp)
-    h = 1e-7
-    uu1 = np.concatenate([u1 + h, u1 - h, u1, u1])
-    uu2 = np.concatenate([u2, u2, u2 + h, u2 - h])
-    f1, f2 = system(fields_at(contour, uu1, uu2))
     m = u1.size
-    f1, f2 = f1.reshape(4, m), f2.reshape(4, m)
-    jac = np.empty((m, 2, 2))
-    jac[:, 0, 0] = (f1[0] - f1[1]) / (2 * h)
-    jac[:, 0, 1] = (f1[2] - f1[3]) / (2 * h)
-    jac[:, 1, 0] = (f2[0] - f2[1]) / (2 * h)
-    jac[:, 1, 1] = (f2[2] - f2[3]) / (2 * h)
-    left, sing, vt = np.linalg.svd(jac)
+    left, sing, vt = np.linalg.svd(_system_jacobians(contour, typ, u1, u2))
     null = vt[:, 1, :]  # right singular vector of the smaller singular value
     # fold model along v: F(x + t v) ≈ t σ w + t²/2 F_vv (w the left singular vector), so
     # the partner root sits near t* = -2σ / (w · F_vv)
@@ -462,8 +454,7 @@ def _collapse_repeats(u1: FloatArray, u2: FloatArray, res: FloatArray) -> tuple[
     a, b = np.mod(u1, 1.0), np.mod(u2, 1.0)
     lo, hi = np.minimum(a, b), np.maximum(a, b)
     order = np.argsort(res, kind="stable")
-    keys = np.round(np.stack([lo[order], hi[order]], axis=1) * 1e8).astype(np.int64)
-    _, first = np.unique(keys, axis=0, return_index=True)
+    _, first = np.unique(_pair_keys(lo[order], hi[order], 1e8), return_index=True)
     pick = order[np.sort(first)]
     return lo[pick], hi[pick], res[pick]
 
