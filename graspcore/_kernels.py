@@ -779,6 +779,44 @@ def _arc_length_one(
 
 
 @njit(cache=True, error_model="numpy")
+def subinterval_lengths(coef: FloatArray, n: int, k: int, nq: int, gl_x: FloatArray, gl_w: FloatArray) -> FloatArray:
+    """Arc length of each of ``nq`` equal sub-intervals of u in [0, 1] (Gauss-Legendre)."""
+    out = np.empty(nq)
+    w = 1.0 / nq
+    for i in range(nq):
+        start = i * w
+        acc = 0.0
+        for g in range(gl_x.size):
+            acc += gl_w[g] * _speed(coef, n, k, start + 0.5 * w * (gl_x[g] + 1.0))
+        out[i] = 0.5 * w * acc
+    return out
+
+
+@njit(cache=True, error_model="numpy")
+def curvature_and_speed(coef: FloatArray, n: int, k: int, u: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """κ(u) and |dr/du|, each (m,)."""
+    m = u.size
+    kappa = np.empty(m)
+    speed = np.empty(m)
+    for i in range(m):
+        _, _, _, _, kappa[i] = _frame(coef, n, k, u[i])
+        speed[i] = _speed(coef, n, k, u[i])
+    return kappa, speed
+
+
+@njit(cache=True, error_model="numpy")
+def curve_points(coef: FloatArray, n: int, k: int, u: FloatArray) -> FloatArray:
+    """r(u), shape (m, 2)."""
+    m = u.size
+    out = np.empty((m, 2))
+    for i in range(m):
+        rx, ry, _, _, _ = _frame(coef, n, k, u[i])
+        out[i, 0] = rx
+        out[i, 1] = ry
+    return out
+
+
+@njit(cache=True, error_model="numpy")
 def arc_length(
     coef: FloatArray, n: int, k: int, nq: int, cum: FloatArray, gl_x: FloatArray, gl_w: FloatArray, u: FloatArray
 ) -> FloatArray:

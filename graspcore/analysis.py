@@ -8,6 +8,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from graspcore import _kernels
 from graspcore.contour import Contour
 from graspcore.cspace import CSpaceMap, grid_fields
 from graspcore.curves import CurveSets, curve_sets
@@ -54,9 +55,8 @@ def max_curvature(contour: Contour) -> float:
     narrowed down (golden section, 48 steps, to ~1e-13 of the spacing) and κ taken there too.
     """
     u = np.asarray(contour.dense_u)
-    fr = contour.frame(u, with_s=False, with_dkappa=False)
-    kappa_max = float(np.max(np.abs(fr.kappa)))
-    sp = fr.speed
+    kappa, sp = _kernels.curvature_and_speed(contour.kernel_coef, contour.n_control, contour.degree, u)
+    kappa_max = float(np.max(np.abs(kappa)))
     dips = np.flatnonzero((sp <= np.roll(sp, 1)) & (sp <= np.roll(sp, -1)) & (sp < 0.5 * np.median(sp)))
     if dips.size == 0:
         return kappa_max

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from functools import cached_property
+from functools import cached_property, lru_cache
 from typing import Any
 
 import numpy as np
@@ -30,8 +30,9 @@ _DENSE = 32
 _MAX_DEGREE = 7
 
 
+@lru_cache(maxsize=_MAX_DEGREE + 1)
 def _piece_matrix(k: int) -> FloatArray:
-    """Power-basis weights of a uniform B-spline segment.
+    """Power-basis weights of a uniform B-spline segment (cached per degree, read-only).
 
     Returns ``M`` of shape ``(k + 1, k + 1)``: the weight of control point ``P_{j+m}`` on
     segment ``j`` at local parameter ``t`` is ``sum_e M[m, e] * t**e``.
@@ -44,6 +45,7 @@ def _piece_matrix(k: int) -> FloatArray:
             shift = p - i  # (shift + t) ** k expanded in powers of t
             for e in range(k + 1):
                 m_out[m, e] += c * math.comb(k, e) * shift ** (k - e)
+    m_out.flags.writeable = False
     return m_out
 
 
@@ -275,7 +277,7 @@ class Contour:
         previous: FloatArray | None = None
         q = 1
         while True:
-            lengths = self._gl_lengths(np.arange(n * q) / (n * q), 1.0 / (n * q))
+            lengths = _kernels.subinterval_lengths(self.kernel_coef, n, self.degree, n * q, _GL_NODES, _GL_WEIGHTS)
             total = float(lengths.sum())
             if previous is not None and abs(total - float(previous.sum())) <= 1e-14 * total:
                 break
@@ -290,13 +292,6 @@ class Contour:
     def _speed(self, u: FloatArray) -> FloatArray:
         r1 = self.derivatives(u, order=1)[1]
         return np.hypot(r1[:, 0], r1[:, 1])
-
-    def _gl_lengths(self, start: FloatArray, width: FloatArray | float) -> FloatArray:
-        """Arc length of ``[start, start + width]`` in u (12-point Gauss-Legendre), shape (m,)."""
-        w = np.broadcast_to(np.asarray(width, dtype=np.float64), start.shape)
-        nodes = start[:, None] + (w[:, None] * 0.5) * (_GL_NODES[None, :] + 1.0)
-        sp = self._speed(nodes.ravel()).reshape(nodes.shape)
-        return (w * 0.5) * (sp @ _GL_WEIGHTS)
 
     @property
     def perimeter(self) -> float:
@@ -341,7 +336,7 @@ class Contour:
     @cached_property
     def dense_points(self) -> FloatArray:
         """Curve points at :attr:`dense_u`, shape (32 n, 2)."""
-        p = self.point(self.dense_u)
+        p = _kernels.curve_points(self.kernel_coef, self.n_control, self.degree, np.asarray(self.dense_u))
         p.flags.writeable = False
         return p
 
@@ -375,11 +370,11 @@ class Contour:
         (constant along bitangent bridges), so the support point of any direction lies next to
         the hull vertex whose normal angle brackets it.
         """
-        from scipy.spatial import ConvexHull
+        from graspcore._hull import convex_hull
 
         step = _DENSE // 8
         u = np.asarray(self.dense_u[::step])
-        verts = ConvexHull(np.asarray(self.dense_points[::step])).vertices  # CCW in 2-D
+        verts = convex_hull(np.asarray(self.dense_points[::step]))  # CCW
         uh = u[verts]
         nrm = self.frame(uh, with_s=False, with_dkappa=False).n
         ang = np.unwrap(np.arctan2(nrm[:, 1], nrm[:, 0]))
