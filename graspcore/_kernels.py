@@ -626,24 +626,43 @@ def pair_fields_at(coef: FloatArray, n: int, k: int, u1: FloatArray, u2: FloatAr
     return out
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _bilinear(f: FloatArray, i: int, i1: int, j: int, j1: int) -> tuple[float, float, float]:
+    """Mean and the two slopes of ``f`` over cell (i, j) (x along axis 0, y along axis 1)."""
+    a, b, c, d = f[i, j], f[i1, j], f[i, j1], f[i1, j1]
+    return 0.25 * (a + b + c + d), 0.5 * (b + d - a - c), 0.5 * (c + d - a - b)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _cell_root(f0: float, fx: float, fy: float, g0: float, gx: float, gy: float) -> tuple[float, float]:
+    """Root of the linearised pair in cell units (nan, nan if singular)."""
+    det = fx * gy - fy * gx
+    if det == 0 or not math.isfinite(det):
+        return math.nan, math.nan
+    return 0.5 - (gy * f0 - fy * g0) / det, 0.5 - (-gx * f0 + fx * g0) / det
+
+
 @njit(cache=True, error_model="numpy")
-def cell_predictions(
-    fa: FloatArray, fb: FloatArray, feasible: NDArray[np.bool_], band: int
-) -> tuple[NDArray[np.intp], NDArray[np.intp], FloatArray, FloatArray]:
-    """Cells whose linearised (fa, fb) = 0 root lies within one cell of them.
+def seed_cell_predictions(
+    sin_b1: FloatArray, sin_b2: FloatArray, sym: FloatArray, anti: FloatArray, crit: FloatArray,
+    feasible: NDArray[np.bool_], band: int,
+) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.intp], FloatArray, FloatArray]:  # fmt: skip
+    """Cells whose linearised seed system has its root within one cell of them, for the
+    three systems in one scan (type 1: sin β1, sin β2; 2s: symmetry, critical; 2a:
+    anti-symmetry, critical), the critical fit shared.
 
     Only cells with finger 2 ahead of finger 1 by more than ``band`` and at most n/2 + 1
-    cells (S is symmetric) and with a feasible corner. Returns cell rows, columns and the
-    predicted root in cell units (x along axis 0, y along axis 1).
+    cells (S is symmetric) and with a feasible corner. Returns system ids (0, 1, 2), cell
+    rows, columns and the predicted root in cell units (x along axis 0, y along axis 1).
     """
-    n = fa.shape[0]
+    n = sym.shape[0]
+    systems = []
     rows = []
     cols = []
     xs = []
     ys = []
     for i in range(n):
         i1 = i + 1 if i + 1 < n else 0
-        # only the cells ahead: no modulo in the inner loop (it costs more than the cell)
         for ahead in range(band + 1, min(n // 2 + 2, n)):
             j = i + ahead
             if j >= n:
@@ -651,25 +670,28 @@ def cell_predictions(
             j1 = j + 1 if j + 1 < n else 0
             if not (feasible[i, j] or feasible[i1, j] or feasible[i, j1] or feasible[i1, j1]):
                 continue
-            a, b_, c, d = fa[i, j], fa[i1, j], fa[i, j1], fa[i1, j1]
-            f0 = 0.25 * (a + b_ + c + d)
-            fx = 0.5 * (b_ + d - a - c)
-            fy = 0.5 * (c + d - a - b_)
-            a, b_, c, d = fb[i, j], fb[i1, j], fb[i, j1], fb[i1, j1]
-            g0 = 0.25 * (a + b_ + c + d)
-            gx = 0.5 * (b_ + d - a - c)
-            gy = 0.5 * (c + d - a - b_)
-            det = fx * gy - fy * gx
-            if det == 0 or not math.isfinite(det):
-                continue
-            x = 0.5 - (gy * f0 - fy * g0) / det
-            y = 0.5 - (-gx * f0 + fx * g0) / det
-            if -0.5 < x < 1.5 and -0.5 < y < 1.5:
-                rows.append(i)
-                cols.append(j)
-                xs.append(x)
-                ys.append(y)
-    return np.array(rows, dtype=np.intp), np.array(cols, dtype=np.intp), np.array(xs), np.array(ys)
+            c0, cx, cy = _bilinear(crit, i, i1, j, j1)
+            for system in range(3):
+                if system == 0:
+                    f0, fx, fy = _bilinear(sin_b1, i, i1, j, j1)
+                    g0, gx, gy = _bilinear(sin_b2, i, i1, j, j1)
+                elif system == 1:
+                    f0, fx, fy = _bilinear(sym, i, i1, j, j1)
+                    g0, gx, gy = c0, cx, cy
+                else:
+                    f0, fx, fy = _bilinear(anti, i, i1, j, j1)
+                    g0, gx, gy = c0, cx, cy
+                x, y = _cell_root(f0, fx, fy, g0, gx, gy)
+                if -0.5 < x < 1.5 and -0.5 < y < 1.5:
+                    systems.append(system)
+                    rows.append(i)
+                    cols.append(j)
+                    xs.append(x)
+                    ys.append(y)
+    return (
+        np.array(systems, dtype=np.intp), np.array(rows, dtype=np.intp), np.array(cols, dtype=np.intp),
+        np.array(xs), np.array(ys),
+    )  # fmt: skip
 
 
 @njit(cache=True, error_model="numpy")

@@ -159,8 +159,9 @@ def find_seeds_with_notes(
     isolation: list[float] = []
     notes: list[str] = []
     band = DIAGONAL_BAND * contour.perimeter
+    starts = _candidates(grid)
     for typ, system in _SYSTEMS.items():
-        u1, u2 = _candidates(grid, system)
+        u1, u2 = starts[typ]
         if u1.size > MAX_CANDIDATES:
             # a degenerate system (det J ≡ 0 on a circle) makes every cell a candidate
             keep = np.linspace(0, u1.size - 1, MAX_CANDIDATES).astype(np.intp)
@@ -343,19 +344,20 @@ def classify_type2_batch(contour: Contour, types: list[str], u1: FloatArray, u2:
     return out
 
 
-def _candidates(grid: GridFields, system: PairFn) -> tuple[FloatArray, FloatArray]:
-    """Newton starts: cells whose linearised system has its root within one cell."""
+def _candidates(grid: GridFields) -> dict[str, tuple[FloatArray, FloatArray]]:
+    """Newton starts per seed type: cells whose linearised system has its root within one
+    cell (one compiled scan for the three systems)."""
     pf = grid.pairs
-    fa, fb = system(pf)
     n = grid.n
-    i, j, x, y = _kernels.cell_predictions(
-        np.ascontiguousarray(fa), np.ascontiguousarray(fb), np.ascontiguousarray(pf.feasible), int(DIAGONAL_BAND * n)
-    )
+    system, i, j, x, y = _kernels.seed_cell_predictions(
+        *(np.ascontiguousarray(a) for a in (pf.sin_b1, pf.sin_b2, pf.symmetry, pf.anti_symmetry, pf.critical)),
+        np.ascontiguousarray(pf.feasible), int(DIAGONAL_BAND * n),
+    )  # fmt: skip
     # Newton starts need no exact arc length: interpolate u between the grid nodes
     u_nodes = np.append(grid.frame.u, 1.0 + grid.frame.u[0])
-    cells = np.concatenate([i + x, j + y]) % n
-    u = np.interp(cells, np.arange(n + 1), u_nodes) % 1.0
-    return u[: i.size], u[i.size :]
+    u = np.interp(np.concatenate([i + x, j + y]) % n, np.arange(n + 1), u_nodes) % 1.0
+    u1, u2 = u[: i.size], u[i.size :]
+    return {typ: (u1[system == sid], u2[system == sid]) for typ, sid in _SYSTEM_IDS.items()}
 
 
 def _unique_roots(u1: FloatArray, u2: FloatArray) -> tuple[FloatArray, FloatArray]:
