@@ -25,6 +25,7 @@ from graspcore.errors import ContourError
 FloatArray = NDArray[np.floating[Any]]
 
 _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(12)
+_GL6_NODES, _GL6_WEIGHTS = np.polynomial.legendre.leggauss(6)
 # Samples per segment used for validity checks, hulls and root bracketing.
 _DENSE = 32
 _MAX_DEGREE = 7
@@ -271,13 +272,20 @@ class Contour:
 
     # ----------------------------------------------------------------- arc length
     @cached_property
-    def _arc_table(self) -> tuple[int, FloatArray]:
-        """(subintervals per segment Q, cumulative arc length at the nQ + 1 breakpoints)."""
-        n = self.n_control
+    def _arc_table(self) -> tuple[int, FloatArray, FloatArray, FloatArray]:
+        """(sub-intervals per segment Q, cumulative arc length at the nQ + 1 breakpoints, and
+        the Gauss-Legendre nodes and weights for partial sub-intervals).
+
+        Q doubles until the 12-point totals agree to 1e-14. Points then integrate from their
+        sub-interval's start; if a finer table makes 6 points agree with 12 on every
+        sub-interval to 1e-16 of L, that table and rule are used (half the cost per point,
+        and a shorter partial interval only integrates more exactly); else the 12-point one.
+        """
+        n, k, coef = self.n_control, self.degree, self.kernel_coef
         previous: FloatArray | None = None
         q = 1
         while True:
-            lengths = _kernels.subinterval_lengths(self.kernel_coef, n, self.degree, n * q, _GL_NODES, _GL_WEIGHTS)
+            lengths = _kernels.subinterval_lengths(coef, n, k, n * q, _GL_NODES, _GL_WEIGHTS)
             total = float(lengths.sum())
             if previous is not None and abs(total - float(previous.sum())) <= 1e-14 * total:
                 break
@@ -285,9 +293,18 @@ class Contour:
                 break
             previous = lengths
             q *= 2
+        nodes, weights = _GL_NODES, _GL_WEIGHTS
+        q6 = q
+        while q6 <= 256:
+            fine = lengths if q6 == q else _kernels.subinterval_lengths(coef, n, k, n * q6, _GL_NODES, _GL_WEIGHTS)
+            coarse = _kernels.subinterval_lengths(coef, n, k, n * q6, _GL6_NODES, _GL6_WEIGHTS)
+            if float(np.max(np.abs(fine - coarse))) <= 1e-16 * total:
+                q, lengths, nodes, weights = q6, fine, _GL6_NODES, _GL6_WEIGHTS
+                break
+            q6 *= 2
         cum = np.concatenate([[0.0], np.cumsum(lengths)])
         cum.flags.writeable = False
-        return q, cum
+        return q, cum, nodes, weights
 
     def _speed(self, u: FloatArray) -> FloatArray:
         r1 = self.derivatives(u, order=1)[1]
@@ -301,17 +318,17 @@ class Contour:
     def s_of_u(self, u: ArrayLike) -> FloatArray:
         """Arc length from ``u = 0`` to ``u`` (u taken mod 1), shape (m,)."""
         uu = np.atleast_1d(np.asarray(u, dtype=np.float64))
-        q, cum = self._arc_table
+        q, cum, nodes, weights = self._arc_table
         return _kernels.arc_length(
-            self.kernel_coef, self.n_control, self.degree, self.n_control * q, cum, _GL_NODES, _GL_WEIGHTS, uu
+            self.kernel_coef, self.n_control, self.degree, self.n_control * q, cum, nodes, weights, uu
         )
 
     def u_of_s(self, s: ArrayLike) -> FloatArray:
         """Spline parameter at arc length ``s`` (s taken mod L), shape (m,); Newton to ~1e-15."""
         ss = np.mod(np.atleast_1d(np.asarray(s, dtype=np.float64)), self.perimeter)
-        q, cum = self._arc_table
+        q, cum, nodes, weights = self._arc_table
         return _kernels.param_of_arc_length(
-            self.kernel_coef, self.n_control, self.degree, self.n_control * q, cum, _GL_NODES, _GL_WEIGHTS, ss
+            self.kernel_coef, self.n_control, self.degree, self.n_control * q, cum, nodes, weights, ss
         )
 
     # ----------------------------------------------------------------- global shape
