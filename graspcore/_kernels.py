@@ -827,6 +827,22 @@ def curvature_and_speed(coef: FloatArray, n: int, k: int, u: FloatArray) -> tupl
 
 
 @njit(cache=True, error_model="numpy")
+def curve_frames(coef: FloatArray, n: int, k: int, u: FloatArray) -> FloatArray:
+    """(m, 6) rows rx, ry, tx, ty, κ, |dr/du| at parameters u."""
+    m = u.size
+    out = np.empty((m, 6))
+    for i in range(m):
+        rx, ry, tx, ty, kap = _frame(coef, n, k, u[i])
+        out[i, 0] = rx
+        out[i, 1] = ry
+        out[i, 2] = tx
+        out[i, 3] = ty
+        out[i, 4] = kap
+        out[i, 5] = _speed(coef, n, k, u[i])
+    return out
+
+
+@njit(cache=True, error_model="numpy")
 def curve_points(coef: FloatArray, n: int, k: int, u: FloatArray) -> FloatArray:
     """r(u), shape (m, 2)."""
     m = u.size

@@ -255,18 +255,29 @@ class Contour:
         ``with_s=False`` / ``with_dkappa=False`` skip arc length / dκ/ds (left NaN) on hot paths.
         """
         uu = np.mod(np.atleast_1d(np.asarray(u, dtype=np.float64)), 1.0)
-        ders = self.derivatives(uu, order=3 if with_dkappa else 2)
+        if not with_dkappa:
+            # compiled, the same Horner sums on the same coefficients as derivatives()
+            rows = _kernels.curve_frames(self.kernel_coef, self.n_control, self.degree, uu)
+            t = rows[:, 2:4]
+            return Frame(
+                u=uu,
+                s=self.s_of_u(uu) if with_s else np.full_like(uu, np.nan),
+                r=rows[:, 0:2],
+                t=t,
+                n=np.stack([t[:, 1], -t[:, 0]], axis=1),
+                kappa=rows[:, 4],
+                dkappa=np.full_like(uu, np.nan),
+                speed=rows[:, 5],
+            )
+        ders = self.derivatives(uu, order=3)
         r, r1, r2 = ders[:3]
         speed = np.hypot(r1[:, 0], r1[:, 1])
         t = r1 / speed[:, None]
         nrm = np.stack([t[:, 1], -t[:, 0]], axis=1)
         c12 = _cross(r1, r2)
         kappa = c12 / speed**3
-        if with_dkappa:
-            dk_du = _cross(r1, ders[3]) / speed**3 - 3.0 * c12 * np.einsum("ij,ij->i", r1, r2) / speed**5
-            dkappa = dk_du / speed
-        else:
-            dkappa = np.full_like(uu, np.nan)
+        dk_du = _cross(r1, ders[3]) / speed**3 - 3.0 * c12 * np.einsum("ij,ij->i", r1, r2) / speed**5
+        dkappa = dk_du / speed
         s = self.s_of_u(uu) if with_s else np.full_like(uu, np.nan)
         return Frame(u=uu, s=s, r=r, t=t, n=nrm, kappa=kappa, dkappa=dkappa, speed=speed)
 

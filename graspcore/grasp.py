@@ -239,7 +239,7 @@ def evaluate_grasps(contour: Contour, u1: FloatArray, u2: FloatArray) -> list[Gr
     m = u1.size
     if m == 0:
         return []
-    fr = contour.frame(np.concatenate([u1, u2]))
+    fr = contour.frame(np.concatenate([u1, u2]), with_dkappa=False)
     pf = pair_fields(fr, fr, np.arange(m), np.arange(m, 2 * m))
     jac = pf.jacobian()
     det = jac[:, 0, 0] * jac[:, 1, 1] - jac[:, 0, 1] * jac[:, 1, 0]
