@@ -44,6 +44,7 @@ DIAGONAL_BAND = 0.01
 # Type 2 points needing more friction than this (α > 84°) are not reported: no real finger has
 # it, and such points crowd the ill-conditioned strip near the diagonal.
 S_MAX = 10.0
+_TYPE2_CELL_S_MAX = 3.0 * S_MAX
 # Bounds that keep degenerate shapes (circles: every diameter a seed, det J ≡ 0) fast.
 MAX_CANDIDATES = 4096
 MAX_ROOTS_PER_TYPE = 1000
@@ -353,6 +354,14 @@ def _candidates(grid: GridFields) -> dict[str, tuple[FloatArray, FloatArray]]:
         *(np.ascontiguousarray(a) for a in (pf.sin_b1, pf.sin_b2, pf.symmetry, pf.anti_symmetry, pf.critical)),
         np.ascontiguousarray(pf.feasible), int(DIAGONAL_BAND * n),
     )  # fmt: skip
+    # Type 2 points beyond S_MAX are not reported; a cell whose corners all need more than
+    # three times that holds none (the reported ones lie in cells with a corner below 7 on
+    # the samples), and such cells were most of the starts that never converged.
+    fr = pf.friction
+    i1, j1 = (i + 1) % n, (j + 1) % n
+    corner_min = np.minimum(np.minimum(fr[i, j], fr[i1, j]), np.minimum(fr[i, j1], fr[i1, j1]))
+    keep = (system == _SYSTEM_IDS["1"]) | (corner_min <= _TYPE2_CELL_S_MAX)
+    system, i, j, x, y = system[keep], i[keep], j[keep], x[keep], y[keep]
     # Newton starts need no exact arc length: interpolate u between the grid nodes
     u_nodes = np.append(grid.frame.u, 1.0 + grid.frame.u[0])
     u = np.interp(np.concatenate([i + x, j + y]) % n, np.arange(n + 1), u_nodes) % 1.0
