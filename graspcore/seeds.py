@@ -20,7 +20,14 @@ from graspcore import _kernels
 from graspcore.contour import Contour
 from graspcore.cspace import GridFields, GridPairs
 from graspcore.grasp import Grasp, PairFields, evaluate_grasps, fields_at
-from graspcore.stability import dynamic_classes, region_area, safe_intervals, spring_hessians, stability_score
+from graspcore.stability import (
+    dynamic_classes,
+    region_area,
+    safe_intervals,
+    spring_hessians,
+    stability_score,
+    stability_scores,
+)
 
 FloatArray = NDArray[np.floating[Any]]
 PairFn = Callable[[PairFields | GridPairs], tuple[FloatArray, FloatArray]]
@@ -283,26 +290,33 @@ def _make_seeds(
     type1 = np.flatnonzero(np.array(types) == "1")
     if type1.size:
         intervals[type1] = safe_intervals(contour, u1[type1], u2[type1], mu_static)
-    keys = [_rank_key(typ, kinds[i], grasps[i], intervals[i]) for i, typ in enumerate(types)]
+    is_type1 = np.array(types) == "1"
+    # the keys of _rank_key, with the scores computed at once
+    score = stability_scores(intervals).tolist()
+    keys = [
+        (0, -score[i]) if typ == "1" else (_KIND_ORDER[kinds[i]], grasps[i].friction) for i, typ in enumerate(types)
+    ]
     order = sorted(range(len(found)), key=keys.__getitem__)
+    hessians[~is_type1] = np.nan  # the spring Hessian is reported for type 1 only
+    area = [region_area(g.det_j, mu_static) for g in grasps]
+    hull = both_on_hull.tolist()
     seeds = []
     for rank, i in enumerate(order):
         typ, _, _, r = found[i]
-        g = grasps[i]
-        is_type1 = typ == "1"
+        t1 = typ == "1"
         seeds.append(
             Seed(
                 type=typ,
-                kind="min" if is_type1 else kinds[i],
-                grasp=g,
+                kind="min" if t1 else kinds[i],
+                grasp=grasps[i],
                 residual=r,
-                stability=classes[i] if is_type1 else None,
-                on_hull=bool(both_on_hull[i]),
+                stability=classes[i] if t1 else None,
+                on_hull=hull[i],
                 safe_interval=intervals[i],
                 mu_static=mu_static,
-                region_area=region_area(g.det_j, mu_static) if is_type1 else float("nan"),
+                region_area=area[i] if t1 else float("nan"),
                 rank=rank,
-                spring_hessian=hessians[i] if is_type1 else np.full((2, 2), np.nan),
+                spring_hessian=hessians[i],
                 isolated=isolated[i],
             )
         )

@@ -114,5 +114,11 @@ def safe_intervals(contour: Contour, u1: FloatArray, u2: FloatArray, mu: float) 
 
 def stability_score(grasp: Grasp, interval: FloatArray) -> float:
     """Static stability used for ranking: the smaller finger safe half-range (arc length)."""
-    half = np.minimum(-interval[:, 0], interval[:, 1])
-    return float(np.min(half)) if np.all(np.isfinite(half)) else 0.0
+    return float(stability_scores(interval[None])[0])
+
+
+def stability_scores(intervals: FloatArray) -> FloatArray:
+    """:func:`stability_score` for stacked safe intervals (m, 2, 2); 0 where any is not finite."""
+    half = np.minimum(-intervals[:, :, 0], intervals[:, :, 1])
+    finite = np.all(np.isfinite(half), axis=1)
+    return np.where(finite, np.min(np.where(finite[:, None], half, 0.0), axis=1), 0.0)
