@@ -501,10 +501,11 @@ def newton(
     coef: FloatArray, n: int, k: int, system: int, u1: FloatArray, u2: FloatArray, max_step: float, iterations: int,
     parent1: FloatArray, parent2: FloatArray,
 ) -> tuple[FloatArray, FloatArray, FloatArray]:  # fmt: skip
-    """2-D Newton on a seed system (central-difference Jacobian, capped steps).
+    """2-D Newton on a seed system (forward-difference Jacobian, capped steps).
 
-    Each finger's frame is evaluated once per offset (centre, ±h) and shared by both fields
-    and all Jacobian entries: 6 spline evaluations per step instead of 20.
+    Each finger's frame is evaluated once per offset (centre, +h) and shared by both fields
+    and all Jacobian entries: 4 spline evaluations per step. With h = 1.5e-8 ≈ √ε the
+    Jacobian is good to ~1e-8, which leaves Newton quadratic down to the 1e-14 residuals.
 
     ``parent1``, ``parent2`` (m,) or empty: a known root per start; a start whose iterate comes
     within 1e-7 of its parent (closer than roots are told apart) is abandoned with residual
@@ -513,7 +514,7 @@ def newton(
     check_parent = parent1.size == u1.size
     fa = 3 if system == 0 else (0 if system == 1 else 1)
     fb = 4 if system == 0 else 2
-    h = 1e-7
+    h = 1.5e-8
     m = u1.size
     x1 = u1.copy()
     x2 = u2.copy()
@@ -527,17 +528,13 @@ def newton(
             if max(abs(f0), abs(g0)) < 1e-14:
                 break
             px, py, ptx, pty, pk = _frame(coef, n, k, p + h)
-            mx, my, mtx, mty, mk = _frame(coef, n, k, p - h)
             fp, gp = _two_fields(fa, fb, px, py, ptx, pty, pk, r2x, r2y, t2x, t2y, k2)
-            fm, gm = _two_fields(fa, fb, mx, my, mtx, mty, mk, r2x, r2y, t2x, t2y, k2)
-            j11 = (fp - fm) / (2 * h)
-            j21 = (gp - gm) / (2 * h)
+            j11 = (fp - f0) / h
+            j21 = (gp - g0) / h
             px, py, ptx, pty, pk = _frame(coef, n, k, q + h)
-            mx, my, mtx, mty, mk = _frame(coef, n, k, q - h)
             fp, gp = _two_fields(fa, fb, r1x, r1y, t1x, t1y, k1, px, py, ptx, pty, pk)
-            fm, gm = _two_fields(fa, fb, r1x, r1y, t1x, t1y, k1, mx, my, mtx, mty, mk)
-            j12 = (fp - fm) / (2 * h)
-            j22 = (gp - gm) / (2 * h)
+            j12 = (fp - f0) / h
+            j22 = (gp - g0) / h
             det = j11 * j22 - j12 * j21
             if det == 0 or not math.isfinite(det):
                 break
