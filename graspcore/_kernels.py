@@ -176,29 +176,34 @@ def _refine_on_edge(
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _cubic_root(
-    x0: float, x1: float, x2: float, x3: float, f0: float, f1: float, f2: float, f3: float
+    fm: float, f0: float, f1: float, fp: float, um: float, u0: float, u1: float, up: float
 ) -> tuple[float, float]:
-    """Root in [x1, x2] of the cubic through four (x, f) (f1, f2 of opposite signs) and the
-    cubic's slope there; (nan, nan) if Newton on the cubic leaves the bracket."""
-    d01 = (f1 - f0) / (x1 - x0)
-    d12 = (f2 - f1) / (x2 - x1)
-    d23 = (f3 - f2) / (x3 - x2)
-    d012 = (d12 - d01) / (x2 - x0)
-    d123 = (d23 - d12) / (x3 - x1)
-    d0123 = (d123 - d012) / (x3 - x0)
-    x = x1 - f1 / d12
-    slope = d12
-    for _ in range(4):
-        a = d012 + (x - x2) * d0123
-        b = d01 + (x - x1) * a
-        p = f0 + (x - x0) * b
-        slope = b + (x - x0) * (a + (x - x1) * d0123)
-        if slope == 0 or not math.isfinite(slope):
+    """Guess for the root on a grid edge from the field at four consecutive nodes (equally
+    spaced in arc length: t = -1, 0, 1, 2; f0, f1 of opposite signs): the root t* of the
+    cubic through them, mapped to u by the cubic through the nodes' u, and the slope df/du
+    there. (nan, nan) if Newton on the cubic leaves the edge."""
+    d1, d2, d3 = f0 - fm, f1 - f0, fp - f1
+    c2 = 0.5 * (d2 - d1)
+    c3 = (0.5 * (d3 - d2) - c2) * (1.0 / 3.0)
+    t = -f0 / d2
+    for _ in range(3):
+        # Newton form about the nodes -1, 0, 1: p = fm + (t+1) (d1 + t (c2 + (t-1) c3))
+        p = fm + (t + 1.0) * (d1 + t * (c2 + (t - 1.0) * c3))
+        dp = d1 + (2.0 * t + 1.0) * c2 + (3.0 * t * t - 1.0) * c3
+        if dp == 0 or not math.isfinite(dp):
             return math.nan, math.nan
-        x -= p / slope
-        if not (x1 <= x <= x2):
+        t -= p / dp
+        if not (0.0 <= t <= 1.0):
             return math.nan, math.nan
-    return x, slope
+    dp = d1 + (2.0 * t + 1.0) * c2 + (3.0 * t * t - 1.0) * c3
+    e1, e2, e3 = u0 - um, u1 - u0, up - u1
+    b2 = 0.5 * (e2 - e1)
+    b3 = (0.5 * (e3 - e2) - b2) * (1.0 / 3.0)
+    u = um + (t + 1.0) * (e1 + t * (b2 + (t - 1.0) * b3))
+    du = e1 + (2.0 * t + 1.0) * b2 + (3.0 * t * t - 1.0) * b3
+    if du <= 0 or not (u0 <= u <= u1):
+        return math.nan, math.nan
+    return u, dp / du
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -470,7 +475,7 @@ def zero_set_lines(
                     zm, zp = float(z[lm, f]), float(z[lp, f])
                 else:
                     zm, zp = float(z[f, lm]), float(z[f, lp])
-                guess, slope = _cubic_root(u_m, u_lo, u_hi, u_p, zm, zlo, zhi, zp)
+                guess, slope = _cubic_root(zm, zlo, zhi, zp, u_m, u_lo, u_hi, u_p)
             if math.isfinite(guess):
                 u[v], res[v], keep[v] = _refine_from_guess(
                     coef, n_ctrl, k, fid, first, u_lo, u_hi, zlo, zhi, guess, slope,
