@@ -604,6 +604,44 @@ def system_jacobians(coef: FloatArray, n: int, k: int, system: int, u1: FloatArr
 
 
 @njit(cache=True, error_model="numpy")
+def svd_2x2(jac: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Singular values (σ_max, σ_min) and the singular vectors of σ_min (right v, left w, with
+    J v = σ_min w) of each 2 × 2 matrix, shapes (m, 2) each.
+
+    Closed form: v_max from the angle of JᵀJ's principal axis, σ_min = |det J| / σ_max (no
+    cancellation), w ⟂ J v_max. Signs are arbitrary but consistent (J v = σ w).
+    """
+    m = jac.shape[0]
+    sig = np.empty((m, 2))
+    vmin = np.empty((m, 2))
+    wmin = np.empty((m, 2))
+    for i in range(m):
+        a, b, c, d = jac[i, 0, 0], jac[i, 0, 1], jac[i, 1, 0], jac[i, 1, 1]
+        # JᵀJ = [[p, q], [q, r]]
+        p = a * a + c * c
+        q = a * b + c * d
+        r = b * b + d * d
+        theta = 0.5 * math.atan2(2.0 * q, p - r)
+        ct, st = math.cos(theta), math.sin(theta)
+        # J v_max and its length σ_max
+        jx, jy = a * ct + b * st, c * ct + d * st
+        smax = math.sqrt(jx * jx + jy * jy)
+        smin = abs(a * d - b * c) / smax if smax > 0 else 0.0
+        vx, vy = -st, ct
+        if smax > 0:
+            wx, wy = -jy / smax, jx / smax  # ⟂ the left vector of σ_max
+        else:
+            wx, wy = 1.0, 0.0
+        # orient w so that J v = σ_min w (J v is parallel to w)
+        if (a * vx + b * vy) * wx + (c * vx + d * vy) * wy < 0:
+            wx, wy = -wx, -wy
+        sig[i, 0], sig[i, 1] = smax, smin
+        vmin[i, 0], vmin[i, 1] = vx, vy
+        wmin[i, 0], wmin[i, 1] = wx, wy
+    return sig, vmin, wmin
+
+
+@njit(cache=True, error_model="numpy")
 def pair_fields_at(coef: FloatArray, n: int, k: int, u1: FloatArray, u2: FloatArray) -> FloatArray:
     """``grasp.pair_fields`` at parameter pairs: (11, m) rows cos β1, sin β1, cos β2, sin β2,
     l, a1, a2, κ1, κ2, n1 × n2, n1 · n2."""

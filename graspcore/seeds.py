@@ -235,7 +235,7 @@ def _keep_isolated(
 
 def _isolation(contour: Contour, typ: str, u1: FloatArray, u2: FloatArray) -> FloatArray:
     """σ_min / σ_max of the system's Jacobian at each root (0 on a continuum of roots)."""
-    sing = np.linalg.svd(_system_jacobians(contour, typ, u1, u2), compute_uv=False)
+    sing, _, _ = _kernels.svd_2x2(_system_jacobians(contour, typ, u1, u2))
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(sing[:, 0] > 0, sing[:, 1] / sing[:, 0], 0.0)
 
@@ -408,8 +408,7 @@ def _fold_partner_starts(
     if u1.size == 0:
         return u1, u2, np.zeros(0, dtype=np.intp)
     m = u1.size
-    left, sing, vt = np.linalg.svd(_system_jacobians(contour, typ, u1, u2))
-    null = vt[:, 1, :]  # right singular vector of the smaller singular value
+    sing, null, left = _kernels.svd_2x2(_system_jacobians(contour, typ, u1, u2))  # σ_min's vectors
     # fold model along v: F(x + t v) ≈ t σ w + t²/2 F_vv (w the left singular vector), so
     # the partner root sits near t* = -2σ / (w · F_vv)
     hv = 1e-4
@@ -418,7 +417,7 @@ def _fold_partner_starts(
     g1, g2 = system(fields_at(contour, vv1, vv2))
     c1, c2 = system(fields_at(contour, u1, u2))
     fvv = np.stack([g1[:m] + g1[m:] - 2 * c1, g2[:m] + g2[m:] - 2 * c2], axis=1) / hv**2
-    curv = np.einsum("ij,ij->i", left[:, :, 1], fvv)
+    curv = np.einsum("ij,ij->i", left, fvv)
     with np.errstate(divide="ignore", invalid="ignore"):
         t_star = np.where(np.abs(curv) > 0, -2.0 * sing[:, 1] / curv, np.inf)
     t_star = np.where(np.abs(t_star) < 4 * step, t_star, 0.0)

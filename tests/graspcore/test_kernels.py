@@ -117,3 +117,16 @@ def test_curve_sets_are_mirror_symmetric() -> None:
         direct = {(float(a), float(b)) for a, b in np.mod(pts, c.perimeter)}
         mirrored = {(b, a) for a, b in direct}
         assert len(direct) > 50 and direct == mirrored, name
+
+
+def test_closed_form_svd_matches_lapack() -> None:
+    rng = np.random.default_rng(4)
+    jac = rng.normal(size=(2000, 2, 2))
+    jac[:50, 1] = 3.0 * jac[:50, 0]  # singular
+    sig, v, w = _kernels.svd_2x2(jac)
+    u_ref, s_ref, vt_ref = np.linalg.svd(jac)
+    np.testing.assert_allclose(sig, s_ref, rtol=0, atol=1e-14 * s_ref.max())
+    # the smaller singular pair, up to sign, and consistent: J v = σ_min w
+    np.testing.assert_allclose(np.abs(np.einsum("mi,mi->m", v, vt_ref[:, 1, :])), 1.0, atol=1e-12)
+    np.testing.assert_allclose(np.abs(np.einsum("mi,mi->m", w, u_ref[:, :, 1])), 1.0, atol=1e-12)
+    np.testing.assert_allclose(np.einsum("mij,mj->mi", jac, v), sig[:, 1:] * w, atol=1e-14)
