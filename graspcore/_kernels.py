@@ -164,7 +164,7 @@ def _refine_on_edge(
             else:
                 lo, flo = hi, fhi
             hi, fhi = c, fc
-            if abs(fc) <= 1e-13 or abs(hi - lo) <= 1e-16:
+            if abs(fc) <= 1e-13 or abs(hi - lo) <= 1e-15:
                 break
     rx, ry, tx, ty, kap = _frame(coef, n, k, x)
     if first:
@@ -212,14 +212,15 @@ def _refine_from_guess(
     guess: float, slope: float, fx: float, fy: float, ftx: float, fty: float, fk: float,
 ) -> tuple[float, float, bool]:  # fmt: skip
     """:func:`_refine_on_edge` started from a close guess with an approximate slope (the grid's
-    cubic): Newton with that slope, then secant steps, typically 2-3 evaluations; any step that
-    leaves the bracket falls back to regula falsi on the bracket narrowed so far."""
+    cubic): Newton with that slope, then secant steps, typically 2-4 evaluations (8 at most,
+    for fields that bend within a cell); a step that leaves the bracket, or no convergence,
+    falls back to regula falsi on the bracket narrowed so far."""
     x = guess
     fxv = _field_moving(coef, n, k, fid, first, x, fx, fy, ftx, fty, fk)
     px, pf = x, fxv
     converged = abs(fxv) <= 1e-13
     step_slope = slope
-    for _ in range(4):
+    for _ in range(8):
         if converged:
             break
         if (fxv > 0) == (fhi > 0):  # narrow the bracket for the fallback
@@ -234,7 +235,9 @@ def _refine_from_guess(
         px, pf = x, fxv
         x = nx
         fxv = _field_moving(coef, n, k, fid, first, x, fx, fy, ftx, fty, fk)
-        converged = abs(fxv) <= 1e-13 or abs(x - px) <= 1e-16
+        # a step of 1e-15 in u is a few ulps: the root is placed as well as doubles allow,
+        # also where rounding noise keeps |f| above 1e-13 (tight bends make large terms)
+        converged = abs(fxv) <= 1e-13 or abs(x - px) <= 1e-15
         step_slope = (fxv - pf) / (x - px) if x != px else 0.0
     if not converged:
         return _refine_on_edge(coef, n, k, fid, first, lo, hi, flo, fhi, fx, fy, ftx, fty, fk)
