@@ -24,41 +24,28 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass
 
-import msgspec
 import numpy as np
 
 from app.controller import ClientApp
 from app.server import App
+from app.wsclient import camera_message, viser_subprotocol
 
 
 class ProbeClient:
     """A websocket client that registers as a viser client and timestamps incoming frames."""
 
     def __init__(self, url: str) -> None:
-        import viser
         from websockets.sync.client import connect
 
         self.arrivals: list[float] = []
         self.error: Exception | None = None
         self._ws = connect(
             url.replace("http://", "ws://"),
-            subprotocols=[f"viser-v{viser.__version__}"],  # type: ignore[list-item]
+            subprotocols=[viser_subprotocol()],
             max_size=None,
             open_timeout=10,
         )
-        cam = {
-            "type": "ViewerCameraMessage",
-            "wxyz": (1.0, 0.0, 0.0, 0.0),
-            "position": (0.0, 0.0, 5.0),
-            "fov": 0.5,
-            "near": 0.01,
-            "far": 1000.0,
-            "image_height": 500,
-            "image_width": 800,
-            "look_at": (0.0, 0.0, 0.0),
-            "up_direction": (0.0, 1.0, 0.0),
-        }
-        self._ws.send(msgspec.msgpack.encode(cam))
+        self._ws.send(camera_message())
         self._stop = False
         self._thread = threading.Thread(target=self._recv, daemon=True)
         self._thread.start()

@@ -49,6 +49,8 @@ import numpy as np
 import zstandard
 from numpy.typing import NDArray
 
+from app.wsclient import camera_message, viser_subprotocol
+
 HOST = "127.0.0.1"
 HANDLES = "/contour/handles"
 HEAT = "/cspace/heat"
@@ -95,24 +97,6 @@ def binary_array(value: Any, buffers: Sequence[memoryview]) -> NDArray[Any] | No
     if isinstance(value, dict) and "__binary_index" in value:
         return np.frombuffer(buffers[int(value["__binary_index"])], dtype=np.dtype(value["dtype"]))
     return None
-
-
-def camera_message() -> bytes:
-    """The first message a browser sends: its camera (viser counts a client as connected then)."""
-    return msgspec.msgpack.encode(
-        {
-            "type": "ViewerCameraMessage",
-            "wxyz": (1.0, 0.0, 0.0, 0.0),
-            "position": (0.0, 0.0, 5.0),
-            "fov": 0.5,
-            "near": 0.01,
-            "far": 1000.0,
-            "image_height": 500,
-            "image_width": 800,
-            "look_at": (0.0, 0.0, 0.0),
-            "up_direction": (0.0, 1.0, 0.0),
-        }
-    )
 
 
 def drag_message(phase: str, index: int, position: FloatArray, owner: str) -> bytes:
@@ -186,13 +170,11 @@ class LoadClient:
     # ------------------------------------------------------------------ connection
     async def connect(self) -> None:
         """Open the websocket and announce the camera."""
-        import viser
         from websockets.asyncio.client import connect
-        from websockets.typing import Subprotocol
 
         self._ws = await connect(
             self.url,
-            subprotocols=[Subprotocol(f"viser-v{viser.__version__}")],
+            subprotocols=[viser_subprotocol()],
             max_size=None,
             compression=None,
             open_timeout=30,
