@@ -256,6 +256,17 @@ def median_of(fn: Callable[..., Record], repeats: int, *args: Any) -> Record:
     return medians([fn(*args) for _ in range(max(1, repeats))])
 
 
+def interleaved_medians(fn: Callable[..., Record], cells: Sequence[tuple[Any, ...]], repeats: int) -> list[Record]:
+    """Per-key medians of ``fn(*cell)`` for each cell, the repeats taken round-robin over the
+    cells: a burst of load on a shared machine then spoils one run of many cells, not the
+    median of one."""
+    runs: list[list[Record]] = [[] for _ in cells]
+    for _ in range(max(1, repeats)):
+        for k, cell in enumerate(cells):
+            runs[k].append(fn(*cell))
+    return [medians(r) for r in runs]
+
+
 def _time_frames(
     step: Callable[[NDArray[np.uint8]], object], frames: Sequence[NDArray[np.uint8]], repeats: int
 ) -> Record:
@@ -280,9 +291,18 @@ def analysis_record(contour: Contour, grid: int) -> Record:
 # --------------------------------------------------------------------------- 1. analysis
 def bench_analysis(samples: Sequence[BenchSample], grids: Sequence[int], repeats: int) -> dict[str, Any]:
     """Section 1: medians per sample and grid, and medians over the samples."""
-    per: dict[str, dict[str, Record]] = {}
-    for smp in samples:
-        per[smp.name] = {str(g): median_of(analysis_record, repeats, smp.contour, g) for g in grids}
+    return _per_sample_and_grid(analysis_record, samples, grids, repeats)
+
+
+def _per_sample_and_grid(
+    fn: Callable[[Contour, int], Record], samples: Sequence[BenchSample], grids: Sequence[int], repeats: int
+) -> dict[str, Any]:
+    """Medians of ``fn(contour, grid)`` per sample and grid (interleaved), and over samples."""
+    cells = [(smp, g) for smp in samples for g in grids]
+    results = interleaved_medians(fn, [(smp.contour, g) for smp, g in cells], repeats)
+    per: dict[str, dict[str, Record]] = {smp.name: {} for smp in samples}
+    for (smp, g), rec in zip(cells, results, strict=True):
+        per[smp.name][str(g)] = rec
     over = {str(g): medians([per[s.name][str(g)] for s in samples]) for g in grids}
     return {"per_sample": per, "median_over_samples": over}
 
@@ -348,11 +368,7 @@ def update_record(contour: Contour, grid: int) -> Record:
 
 def bench_update(samples: Sequence[BenchSample], grids: Sequence[int], repeats: int) -> dict[str, Any]:
     """Section 2: the update step per sample and grid, and medians over the samples."""
-    per: dict[str, dict[str, Record]] = {}
-    for smp in samples:
-        per[smp.name] = {str(g): median_of(update_record, repeats, smp.contour, g) for g in grids}
-    over = {str(g): medians([per[s.name][str(g)] for s in samples]) for g in grids}
-    return {"per_sample": per, "median_over_samples": over}
+    return _per_sample_and_grid(update_record, samples, grids, repeats)
 
 
 # --------------------------------------------------------------------------- 3. capture / tracking
