@@ -102,7 +102,12 @@ def mirror_roots(labels: NDArray[np.int32], k: int) -> NDArray[np.intp]:
     """Per label (0..k) the representative of its grasp region: a region and its mirror image
     across s1 = s2 are the same grasps with the fingers swapped."""
     inside = labels > 0
-    return union_roots(k, np.unique(np.stack([labels[inside], labels.T[inside]], axis=1), axis=0))
+    a, b = labels[inside].astype(np.int64), labels.T[inside].astype(np.int64)
+    # only the cells whose mirror carries another label join anything; one 1-D unique of
+    # their pairs (a row-wise unique over every inside cell took 10 ms at μ = 1, grid 256)
+    differ = a != b
+    keys = np.unique(a[differ] * (k + 1) + b[differ])
+    return union_roots(k, np.stack([keys // (k + 1), keys % (k + 1)], axis=1))
 
 
 def _torus_labels(mask: NDArray[np.bool_]) -> tuple[NDArray[np.int32], int]:
