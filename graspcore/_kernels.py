@@ -492,6 +492,65 @@ def zero_set_lines(
     return (np.array(offsets, dtype=np.intp), moving_first, fixed_idx, lo_idx, u, res, keep, source)
 
 
+@njit(cache=True, error_model="numpy")
+def assemble_curve(
+    offsets: NDArray[np.intp], moving_first: NDArray[np.bool_], fixed_idx: NDArray[np.intp], lo_idx: NDArray[np.intp],
+    u_root: FloatArray, residual: FloatArray, keep: NDArray[np.bool_], source: NDArray[np.intp],
+    s_nodes: FloatArray, perimeter: float, band: float,
+    coef: FloatArray, n_ctrl: int, k: int, nq: int, cum: FloatArray, gl_x: FloatArray, gl_w: FloatArray,
+) -> tuple[FloatArray, NDArray[np.intp], NDArray[np.intp], float]:  # fmt: skip
+    """The output of :func:`zero_set_lines` as arc-length points and kept runs.
+
+    Each root's arc length is computed once (mirror vertices share it); a root at the top of a
+    bracket on the seam keeps s = L, not 0. Vertices closer than ``band`` (arc length) to the
+    diagonal are dropped. Returns points (m, 2) = (s1, s2), the start and end (exclusive) of
+    every run of at least two kept vertices within a polyline, and the largest kept residual.
+    """
+    m = u_root.size
+    n = s_nodes.size
+    s_move = np.empty(m)
+    for v in range(m):
+        if source[v] == v:
+            s_move[v] = _arc_length_one(coef, n_ctrl, k, nq, cum, gl_x, gl_w, u_root[v])
+    points = np.empty((m, 2))
+    kept = keep.copy()
+    worst = 0.0
+    for v in range(m):
+        sm = s_move[source[v]]
+        lo = lo_idx[v]
+        if u_root[v] >= 1.0:
+            sm = perimeter
+        elif lo == n - 1 and sm < s_nodes[lo]:
+            sm += perimeter
+        fi = fixed_idx[v]
+        sf = s_nodes[fi] if fi < n else perimeter
+        s1, s2 = (sm, sf) if moving_first[v] else (sf, sm)
+        gap = abs(s1 - s2)
+        gap = min(gap, perimeter - gap)
+        if gap <= band:
+            kept[v] = False
+        if kept[v] and residual[v] > worst:
+            worst = residual[v]
+        points[v, 0] = s1
+        points[v, 1] = s2
+    starts = []
+    ends = []
+    for line in range(offsets.size - 1):
+        v = offsets[line]
+        stop = offsets[line + 1]
+        while v < stop:
+            if not kept[v]:
+                v += 1
+                continue
+            a = v
+            while v < stop and kept[v]:
+                v += 1
+            if v - a >= 2:
+                starts.append(a)
+                ends.append(v)
+    return points, np.array(starts, dtype=np.intp), np.array(ends, dtype=np.intp), worst
+
+
 @njit(cache=True, inline="always", error_model="numpy")
 def _two_fields(
     fa: int, fb: int, r1x: float, r1y: float, t1x: float, t1y: float, k1: float,

@@ -283,7 +283,7 @@ class Contour:
 
     # ----------------------------------------------------------------- arc length
     @cached_property
-    def _arc_table(self) -> tuple[int, FloatArray, FloatArray, FloatArray]:
+    def arc_table(self) -> tuple[int, FloatArray, FloatArray, FloatArray]:
         """(sub-intervals per segment Q, cumulative arc length at the nQ + 1 breakpoints, and
         the Gauss-Legendre nodes and weights for partial sub-intervals).
 
@@ -324,12 +324,12 @@ class Contour:
     @property
     def perimeter(self) -> float:
         """Total arc length L in metres."""
-        return float(self._arc_table[1][-1])
+        return float(self.arc_table[1][-1])
 
     def s_of_u(self, u: ArrayLike) -> FloatArray:
         """Arc length from ``u = 0`` to ``u`` (u taken mod 1), shape (m,)."""
         uu = np.atleast_1d(np.asarray(u, dtype=np.float64))
-        q, cum, nodes, weights = self._arc_table
+        q, cum, nodes, weights = self.arc_table
         return _kernels.arc_length(
             self.kernel_coef, self.n_control, self.degree, self.n_control * q, cum, nodes, weights, uu
         )
@@ -337,7 +337,7 @@ class Contour:
     def u_of_s(self, s: ArrayLike) -> FloatArray:
         """Spline parameter at arc length ``s`` (s taken mod L), shape (m,); Newton to ~1e-15."""
         ss = np.mod(np.atleast_1d(np.asarray(s, dtype=np.float64)), self.perimeter)
-        q, cum, nodes, weights = self._arc_table
+        q, cum, nodes, weights = self.arc_table
         return _kernels.param_of_arc_length(
             self.kernel_coef, self.n_control, self.degree, self.n_control * q, cum, nodes, weights, ss
         )

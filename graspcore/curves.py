@@ -55,10 +55,12 @@ class CurveSets:
 
 def curve_sets(grid: GridFields) -> CurveSets:
     """Extract and refine the three curve sets from grid fields (see module docstring)."""
+    fr = grid.frame
+    node_frame = np.stack([fr.r[:, 0], fr.r[:, 1], fr.t[:, 0], fr.t[:, 1], fr.kappa], axis=1)
     pieces: dict[str, tuple[FloatArray, ...]] = {}
     worst = 0.0
     for name in CURVE_FIELDS:
-        polys, res = _zero_set(grid, name)
+        polys, res = _zero_set(grid, name, node_frame)
         pieces[name] = polys
         worst = max(worst, res)
     return CurveSets(
@@ -69,52 +71,23 @@ def curve_sets(grid: GridFields) -> CurveSets:
     )
 
 
-def _zero_set(grid: GridFields, name: str) -> tuple[tuple[FloatArray, ...], float]:
+def _zero_set(grid: GridFields, name: str, node_frame: FloatArray) -> tuple[tuple[FloatArray, ...], float]:
     contour = grid.contour
-    n = grid.n
     fr = grid.frame
-    node_frame = np.stack([fr.r[:, 0], fr.r[:, 1], fr.t[:, 0], fr.t[:, 1], fr.kappa], axis=1)
-    offsets, moving_first, fixed_idx, lo_idx, u_root, residual, keep, source = _kernels.zero_set_lines(
+    traced = _kernels.zero_set_lines(
         contour.kernel_coef, contour.n_control, contour.degree, CURVE_FIELD_IDS[name],
         np.ascontiguousarray(CURVE_FIELDS[name](grid.pairs)), np.ascontiguousarray(grid.pairs.feasible),
         np.ascontiguousarray(fr.u), node_frame, _DIAGONAL_BAND_CELLS,
     )  # fmt: skip
-    if u_root.size == 0:
+    if traced[4].size == 0:
         return (), 0.0
-    s_pad = np.append(fr.s, contour.perimeter)
-    # a vertex below the diagonal shares its mirror's root: arc length once per root
-    own = np.flatnonzero(source == np.arange(source.size))
-    s_move = np.empty_like(u_root)
-    s_move[own] = contour.s_of_u(u_root[own])
-    s_move = s_move[source]
-    # a root at the top of the bracket on the seam keeps its coordinate L, not 0
-    s_move = np.where(u_root >= 1.0, contour.perimeter, s_move)
-    s_move = np.where((lo_idx == n - 1) & (s_move < s_pad[lo_idx]), s_move + contour.perimeter, s_move)
-    s_fixed = s_pad[fixed_idx]
-    s1 = np.where(moving_first, s_move, s_fixed)
-    s2 = np.where(moving_first, s_fixed, s_move)
-
-    band = _DIAGONAL_BAND_CELLS * contour.perimeter / n
-    gap = np.abs(s1 - s2)
-    gap = np.minimum(gap, contour.perimeter - gap)
-    keep &= gap > band
-    points = np.stack([s1, s2], axis=1)
+    q, cum, nodes, weights = contour.arc_table
+    points, starts, ends, worst = _kernels.assemble_curve(
+        *traced, np.ascontiguousarray(fr.s), contour.perimeter, _DIAGONAL_BAND_CELLS * contour.perimeter / grid.n,
+        contour.kernel_coef, contour.n_control, contour.degree, contour.n_control * q, cum, nodes, weights,
+    )  # fmt: skip
     points.flags.writeable = False
-    worst = float(residual[keep].max()) if np.any(keep) else 0.0
-    return _runs(points, keep, offsets), worst
-
-
-def _runs(points: FloatArray, keep: NDArray[np.bool_], offsets: NDArray[np.intp]) -> tuple[FloatArray, ...]:
-    """Runs of kept points within each polyline ``points[offsets[i]:offsets[i + 1]]``, of at
-    least two vertices (views into ``points``)."""
-    m = points.shape[0]
-    line_start = np.zeros(m, dtype=bool)
-    line_start[offsets[:-1]] = True
-    prev_kept = np.concatenate([[False], keep[:-1]]) & ~line_start
-    next_kept = np.concatenate([keep[1:], [False]]) & ~np.roll(line_start, -1)
-    starts = np.flatnonzero(keep & ~prev_kept)
-    ends = np.flatnonzero(keep & ~next_kept) + 1
-    return tuple(points[a:b] for a, b in zip(starts, ends, strict=True) if b - a >= 2)
+    return tuple(points[a:b] for a, b in zip(starts.tolist(), ends.tolist(), strict=True)), float(worst)
 
 
 def zero_set_residual(contour: Contour, name: str, points_s: FloatArray) -> FloatArray:

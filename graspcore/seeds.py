@@ -364,10 +364,9 @@ def _candidates(grid: GridFields) -> dict[str, tuple[FloatArray, FloatArray]]:
     cell (one compiled scan for the three systems)."""
     pf = grid.pairs
     n = grid.n
-    system, i, j, x, y = _kernels.seed_cell_predictions(
-        *(np.ascontiguousarray(a) for a in (pf.sin_b1, pf.sin_b2, pf.symmetry, pf.anti_symmetry, pf.critical)),
-        np.ascontiguousarray(pf.feasible), int(DIAGONAL_BAND * n),
-    )  # fmt: skip
+    c = np.ascontiguousarray
+    fields = c(pf.sin_b1), c(pf.sin_b2), c(pf.symmetry), c(pf.anti_symmetry), c(pf.critical)
+    system, i, j, x, y = _kernels.seed_cell_predictions(*fields, c(pf.feasible), int(DIAGONAL_BAND * n))
     # Type 2 points beyond S_MAX are not reported; a cell whose corners all need more than
     # three times that holds none (the reported ones lie in cells with a corner below 7 on
     # the samples), and such cells were most of the starts that never converged.
