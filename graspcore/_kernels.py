@@ -1003,6 +1003,39 @@ def _abs_alpha1(coef: FloatArray, n: int, k: int, u1: float, u2: float) -> float
     return abs(math.atan2(sb1, cb1))
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _field_and_gradient(
+    coef: FloatArray, n: int, k: int, fid: int, x: float, y: float, hd: float
+) -> tuple[float, float, float]:
+    """Field ``fid`` at (x, y) and its central-difference gradient, each finger's frame
+    evaluated once per offset (6 spline evaluations, not 10)."""
+    r1x, r1y, t1x, t1y, k1 = _frame(coef, n, k, x)
+    r2x, r2y, t2x, t2y, k2 = _frame(coef, n, k, y)
+    f = _field_from(fid, r1x, r1y, t1x, t1y, k1, r2x, r2y, t2x, t2y, k2)
+    px, py, ptx, pty, pk = _frame(coef, n, k, x + hd)
+    mx, my, mtx, mty, mk = _frame(coef, n, k, x - hd)
+    fx = (
+        _field_from(fid, px, py, ptx, pty, pk, r2x, r2y, t2x, t2y, k2)
+        - _field_from(fid, mx, my, mtx, mty, mk, r2x, r2y, t2x, t2y, k2)
+    ) / (2 * hd)
+    px, py, ptx, pty, pk = _frame(coef, n, k, y + hd)
+    mx, my, mtx, mty, mk = _frame(coef, n, k, y - hd)
+    fy = (
+        _field_from(fid, r1x, r1y, t1x, t1y, k1, px, py, ptx, pty, pk)
+        - _field_from(fid, r1x, r1y, t1x, t1y, k1, mx, my, mtx, mty, mk)
+    ) / (2 * hd)
+    return f, fx, fy
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _field_from(
+    fid: int, r1x: float, r1y: float, t1x: float, t1y: float, k1: float,
+    r2x: float, r2y: float, t2x: float, t2y: float, k2: float,
+) -> float:  # fmt: skip
+    cb1, sb1, cb2, sb2, ell, a1, a2, cn = _pair(r1x, r1y, t1x, t1y, k1, r2x, r2y, t2x, t2y, k2)
+    return _field(fid, cb1, sb1, cb2, sb2, ell, a1, a2, cn, k1, k2)
+
+
 @njit(cache=True, error_model="numpy")
 def ridge_second_difference(
     coef: FloatArray, n: int, k: int, fid: int, u1: FloatArray, u2: FloatArray, steps: FloatArray
@@ -1017,8 +1050,7 @@ def ridge_second_difference(
     hd = 1e-7
     for i in range(m):
         p, q = u1[i], u2[i]
-        gx = (_field_at(coef, n, k, fid, p + hd, q) - _field_at(coef, n, k, fid, p - hd, q)) / (2 * hd)
-        gy = (_field_at(coef, n, k, fid, p, q + hd) - _field_at(coef, n, k, fid, p, q - hd)) / (2 * hd)
+        _, gx, gy = _field_and_gradient(coef, n, k, fid, p, q, hd)
         gn = math.sqrt(gx * gx + gy * gy)
         tx, ty = -gy / gn, gx / gn
         a0 = _abs_alpha1(coef, n, k, p, q)
@@ -1028,11 +1060,9 @@ def ridge_second_difference(
                 x = p + sgn * steps[si] * tx
                 y = q + sgn * steps[si] * ty
                 for _ in range(30):
-                    f = _field_at(coef, n, k, fid, x, y)
+                    f, fx, fy = _field_and_gradient(coef, n, k, fid, x, y, hd)
                     if abs(f) < 1e-14:
                         break
-                    fx = (_field_at(coef, n, k, fid, x + hd, y) - _field_at(coef, n, k, fid, x - hd, y)) / (2 * hd)
-                    fy = (_field_at(coef, n, k, fid, x, y + hd) - _field_at(coef, n, k, fid, x, y - hd)) / (2 * hd)
                     g2 = fx * fx + fy * fy
                     if g2 == 0:
                         break

@@ -334,7 +334,7 @@ def classify_type2(contour: Contour, typ: str, u1: float, u2: float) -> str:
     return classify_type2_batch(contour, [typ], np.array([u1]), np.array([u2]))[0]
 
 
-_RIDGE_STEPS = np.array([2e-3, 1e-3, 5e-4])
+_RIDGE_STEPS = np.array([2e-3, 5e-4])  # the finer decides unless lost in round-off
 _RIDGE_FIELD_IDS = {"2s": 0, "2a": 1}
 
 
@@ -349,13 +349,18 @@ def classify_type2_batch(contour: Contour, types: list[str], u1: FloatArray, u2:
         if idx.size == 0:
             continue
         v_shaped = dot[idx] < 0 if typ == "2s" else dot[idx] > 0
+        for i in idx[~v_shaped]:
+            out[i] = "regular"
+        ridge = idx[v_shaped]  # only a V across the ridge can be a minimum or a saddle
+        if ridge.size == 0:
+            continue
         diffs = _kernels.ridge_second_difference(
-            contour.kernel_coef, contour.n_control, contour.degree, fid, u1[idx], u2[idx], _RIDGE_STEPS
+            contour.kernel_coef, contour.n_control, contour.degree, fid, u1[ridge], u2[ridge], _RIDGE_STEPS
         )
         # the finest difference decides unless it is lost in round-off
         d = np.where(np.abs(diffs[:, -1]) > 1e-12, diffs[:, -1], diffs[:, 0])
-        for i, v, dd in zip(idx, v_shaped, d, strict=True):
-            out[i] = "regular" if not v else ("min" if dd > 0 else "saddle")
+        for i, dd in zip(ridge, d, strict=True):
+            out[i] = "min" if dd > 0 else "saddle"
     return out
 
 
