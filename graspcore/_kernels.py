@@ -1074,18 +1074,16 @@ def ridge_second_difference(
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _friction_moved(coef: FloatArray, n: int, k: int, finger: int, x: float, other: float) -> float:
-    """S with finger ``finger`` at parameter x and the other one at ``other``."""
+def _friction_moved(
+    coef: FloatArray, n: int, k: int, finger: int, x: float,
+    ox: float, oy: float, otx: float, oty: float, ok: float,
+) -> float:  # fmt: skip
+    """S with finger ``finger`` at parameter x and the other one at the frame (ox, ..., ok)."""
+    rx, ry, tx, ty, kap = _frame(coef, n, k, x)
     if finger == 0:
-        return _friction_at(coef, n, k, x, other)
-    return _friction_at(coef, n, k, other, x)
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _friction_at(coef: FloatArray, n: int, k: int, u1: float, u2: float) -> float:
-    r1x, r1y, t1x, t1y, k1 = _frame(coef, n, k, u1)
-    r2x, r2y, t2x, t2y, k2 = _frame(coef, n, k, u2)
-    cb1, sb1, cb2, sb2, ell, _, _, _ = _pair(r1x, r1y, t1x, t1y, k1, r2x, r2y, t2x, t2y, k2)
+        cb1, sb1, cb2, sb2, ell, _, _, _ = _pair(rx, ry, tx, ty, kap, ox, oy, otx, oty, ok)
+    else:
+        cb1, sb1, cb2, sb2, ell, _, _, _ = _pair(ox, oy, otx, oty, ok, rx, ry, tx, ty, kap)
     if cb1 > 0 and cb2 > 0 and ell > 0:
         return max(abs(sb1) / cb1, abs(sb2) / cb2)
     return np.inf
@@ -1110,13 +1108,14 @@ def safe_roots(
                 sign = -1.0 if side == 0 else 1.0
                 base = u1[i] if finger == 0 else u2[i]
                 other = u2[i] if finger == 0 else u1[i]
+                ox, oy, otx, oty, ok = _frame(coef, n, k, other)  # the fixed finger, once
                 lo = base
-                f_lo = math.atan(_friction_moved(coef, n, k, finger, base, other)) - target
+                f_lo = math.atan(_friction_moved(coef, n, k, finger, base, ox, oy, otx, oty, ok)) - target
                 hi = np.nan
                 f_hi = 0.0
                 for q in range(scan.size):
                     x = base + sign * scan[q]
-                    f = _friction_moved(coef, n, k, finger, x, other)
+                    f = _friction_moved(coef, n, k, finger, x, ox, oy, otx, oty, ok)
                     g = math.atan(f) - target
                     if g >= 0:
                         hi, f_hi = x, g
@@ -1132,7 +1131,7 @@ def safe_roots(
                     c = b - fb * (b - a) / (fb - fa)
                     if not (min(a, b) <= c <= max(a, b)):
                         c = 0.5 * (a + b)
-                    f = _friction_moved(coef, n, k, finger, c, other)
+                    f = _friction_moved(coef, n, k, finger, c, ox, oy, otx, oty, ok)
                     fc = math.atan(f) - target
                     x = c
                     if (fc > 0) == (fb > 0):
