@@ -775,7 +775,9 @@ def bench_baseline(
 
     For each sample the baseline's Nelder–Mead tolerance is tightened along ``tolerances``
     until its minima are within ``TARGET_ACCURACY × size`` of our seeds of kind "min" (all
-    found); if it never gets there the most accurate setting is timed and flagged. The chosen
+    found); if it never gets there the setting with the smallest error is timed and flagged,
+    the loosest (cheapest) among equal errors, e.g. when it misses a seed at every tolerance,
+    so that the ratio is then a lower bound. The chosen
     and the tightest settings are then timed alternately with :func:`analyze`
     (:func:`paired_record`), and the ratios are of those medians.
 
