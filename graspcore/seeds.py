@@ -425,9 +425,11 @@ def _fold_partner_starts(
     with np.errstate(divide="ignore", invalid="ignore"):
         t_star = np.where(np.abs(curv) > 0, -2.0 * sing[:, 1] / curv, np.inf)
     t_star = np.where(np.abs(t_star) < 4 * step, t_star, 0.0)
-    offsets = np.concatenate([np.array([-2.0, -1.0, 1.0, 2.0]) * step, np.zeros(3)])
-    multiples = np.array([0, 0, 0, 0, 0.6, 1.0, 1.5])
-    t = offsets[:, None] + multiples[:, None] * t_star[None, :]  # (7, m)
+    # around t* (0.6, 1, 1.5 t*), and one step either way as a hedge for a poor fold model;
+    # starts two steps away were dropped: on 87 shapes they never added or changed a seed
+    offsets = np.concatenate([np.array([-1.0, 1.0]) * step, np.zeros(3)])
+    multiples = np.array([0, 0, 0.6, 1.0, 1.5])
+    t = offsets[:, None] + multiples[:, None] * t_star[None, :]  # (5, m)
     keep = (t != 0).ravel()
     p1 = (u1[None, :] + t * null[None, :, 0]).ravel()[keep]
     p2 = (u2[None, :] + t * null[None, :, 1]).ravel()[keep]
