@@ -287,10 +287,9 @@ def _make_seeds(
     hessians = spring_hessians(contour, u1, u2)
     classes = dynamic_classes(hessians)
     intervals = np.full((len(found), 2, 2), np.nan)
-    type1 = np.flatnonzero(np.array(types) == "1")
-    if type1.size:
-        intervals[type1] = safe_intervals(contour, u1[type1], u2[type1], mu_static)
     is_type1 = np.array(types) == "1"
+    if np.any(is_type1):
+        intervals[is_type1] = safe_intervals(contour, u1[is_type1], u2[is_type1], mu_static)
     # the keys of _rank_key, with the scores computed at once
     score = stability_scores(intervals).tolist()
     keys = [
