@@ -1,9 +1,11 @@
 """The symmetry, anti-symmetry and critical sets as polylines on the C-space torus.
 
-Marching squares (compiled, on the wrapped grid) gives first guesses; every vertex lies on a
-grid edge, so it is refined along that edge onto the exact zero set of the field on the
-spline (a bracketed 1-D root, Illinois regula falsi), in the same pass. Infeasible stretches and the trivial
-component along the diagonal s1 = s2 are removed; pieces end at the torus seams.
+A compiled marching-squares pass over the wrapped grid chains the crossed grid edges into
+polylines and refines every vertex on its edge onto the exact zero set of the field on the
+spline (from the grid's cubic along the edge: Newton and secant steps, regula falsi as the
+fallback; docs/MATH.md, "Numerics"). The fields are exactly (anti)symmetric under the finger
+swap, so vertices below the diagonal copy their mirror's root. Infeasible stretches and the
+trivial component along the diagonal s1 = s2 are removed; pieces end at the torus seams.
 """
 
 from __future__ import annotations
