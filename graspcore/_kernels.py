@@ -25,14 +25,19 @@ SYSTEM_FIELDS = ((3, 4), (0, 2), (1, 2))
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _frame(coef: FloatArray, n: int, k: int, u: float) -> tuple[float, float, float, float, float]:
-    """(rx, ry, tx, ty, kappa) at parameter u; ``coef`` is (k+1, n, 6) per power."""
-    u = u - math.floor(u)
-    x = u * n
+def _segment(n: int, u: float) -> tuple[int, float]:
+    """Segment index j and local parameter t in [0, 1] of u (taken mod 1) on n segments."""
+    x = (u - math.floor(u)) * n
     j = int(x)
     if j > n - 1:
         j = n - 1
-    t = x - j
+    return j, x - j
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _frame(coef: FloatArray, n: int, k: int, u: float) -> tuple[float, float, float, float, float]:
+    """(rx, ry, tx, ty, kappa) at parameter u; ``coef`` is (k+1, n, 6) per power."""
+    j, t = _segment(n, u)
     a0 = coef[k, j, 0]
     a1 = coef[k, j, 1]
     a2 = coef[k, j, 2]
@@ -810,12 +815,7 @@ def support_newton(
         ex, ey = e[i, 0], e[i, 1]
         u = starts[i]
         for _ in range(30):
-            v = u - math.floor(u)
-            x = v * n
-            j = int(x)
-            if j > n - 1:
-                j = n - 1
-            t = x - j
+            j, t = _segment(n, u)
             a2, a3, a4, a5 = coef[k, j, 2], coef[k, j, 3], coef[k, j, 4], coef[k, j, 5]
             for p in range(k - 1, -1, -1):
                 a2 = a2 * t + coef[p, j, 2]
@@ -872,12 +872,7 @@ def distinct_pairs(type_id: NDArray[np.intp], lo: FloatArray, hi: FloatArray, or
 @njit(cache=True, inline="always", error_model="numpy")
 def _speed(coef: FloatArray, n: int, k: int, u: float) -> float:
     """|dr/du| at parameter u."""
-    v = u - math.floor(u)
-    x = v * n
-    j = int(x)
-    if j > n - 1:
-        j = n - 1
-    t = x - j
+    j, t = _segment(n, u)
     a2 = coef[k, j, 2]
     a3 = coef[k, j, 3]
     for e in range(k - 1, -1, -1):
@@ -941,18 +936,6 @@ def curve_frames(coef: FloatArray, n: int, k: int, u: FloatArray) -> FloatArray:
         out[i, 3] = ty
         out[i, 4] = kap
         out[i, 5] = _speed(coef, n, k, u[i])
-    return out
-
-
-@njit(cache=True, error_model="numpy")
-def curve_points(coef: FloatArray, n: int, k: int, u: FloatArray) -> FloatArray:
-    """r(u), shape (m, 2)."""
-    m = u.size
-    out = np.empty((m, 2))
-    for i in range(m):
-        rx, ry, _, _, _ = _frame(coef, n, k, u[i])
-        out[i, 0] = rx
-        out[i, 1] = ry
     return out
 
 

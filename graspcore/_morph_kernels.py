@@ -15,7 +15,7 @@ import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from graspcore._kernels import _field, _pair
+from graspcore._kernels import _field, _pair, _segment
 
 FloatArray = NDArray[np.float64]
 
@@ -25,12 +25,7 @@ def _frame_blend(
     ca: FloatArray, cb: FloatArray, lam: float, n: int, k: int, u: float
 ) -> tuple[float, float, float, float, float]:
     """(rx, ry, tx, ty, kappa) at parameter u of the blend at λ."""
-    u = u - math.floor(u)
-    x = u * n
-    j = int(x)
-    if j > n - 1:
-        j = n - 1
-    t = x - j
+    j, t = _segment(n, u)
     w = 1.0 - lam
     a0 = w * ca[k, j, 0] + lam * cb[k, j, 0]
     a1 = w * ca[k, j, 1] + lam * cb[k, j, 1]

@@ -364,7 +364,8 @@ class Contour:
     @cached_property
     def dense_points(self) -> FloatArray:
         """Curve points at :attr:`dense_u`, shape (32 n, 2)."""
-        p = _kernels.curve_points(self.kernel_coef, self.n_control, self.degree, np.asarray(self.dense_u))
+        rows = _kernels.curve_frames(self.kernel_coef, self.n_control, self.degree, np.asarray(self.dense_u))
+        p = np.ascontiguousarray(rows[:, 0:2])
         p.flags.writeable = False
         return p
 
