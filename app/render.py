@@ -51,6 +51,20 @@ def _edges(index: NDArray[np.integer]) -> NDArray[np.bool_]:
     return (index != np.roll(index, -1, axis=0)) | (index != np.roll(index, -1, axis=1))
 
 
+@lru_cache(maxsize=1)
+def _variant_table() -> ImageU8:
+    """(1024, 3) colours: the colour table, then darkened on iso lines, tinted in the region,
+    and both (rows ``256 · (line + 2 · inside) + index``), read-only."""
+    base = colormap_lut().astype(np.int64)
+    line = base * 184 >> 8
+    a = round(REGION_ALPHA * 256)
+    tint = REGION_TINT.astype(np.int64) * a
+    variants = [base, line, (base * (256 - a) + tint) >> 8, (line * (256 - a) + tint) >> 8]
+    table = np.concatenate(variants).astype(np.uint8)
+    table.flags.writeable = False
+    return table
+
+
 def heat_rgb(friction: ArrayLike, mu: float | None = None, iso: bool = True) -> ImageU8:
     """Colour an S grid for ``scene.add_image``.
 
@@ -68,18 +82,19 @@ def heat_rgb(friction: ArrayLike, mu: float | None = None, iso: bool = True) -> 
     feasible = np.isfinite(s)
     s0 = np.where(feasible, s, 0.0)
     v = np.arctan(np.maximum(s0, 0.0) * (1.0 / S_HALF)) * (255.0 * 2.0 / np.pi)
-    idx = np.rint(v).astype(np.uint8)
-    rgb = cv2.LUT(cv2.merge([idx, idx, idx]), colormap_lut()[None, :, :])
+    # one gather from a table of the four variants (plain, iso line, in the region, both),
+    # instead of blending every pixel of the image for each overlay
+    cls = np.rint(v).astype(np.intp)
     if iso:
         level = np.searchsorted(np.asarray(ISO_LEVELS), s0).astype(np.int8)
         level[~feasible] = -1
-        line = _edges(level) & feasible
-        rgb = np.where(line[:, :, None], (rgb.astype(np.uint16) * 184 >> 8).astype(np.uint8), rgb)
+        cls += 256 * (_edges(level) & feasible)
+    inside = None
     if mu is not None:
         inside = feasible & (s < mu)
-        a = round(REGION_ALPHA * 256)
-        tinted = ((rgb.astype(np.uint16) * (256 - a) + REGION_TINT.astype(np.uint16) * a) >> 8).astype(np.uint8)
-        rgb = np.where(inside[:, :, None], tinted, rgb)
+        cls += 512 * inside
+    rgb = _variant_table()[cls]
+    if inside is not None:
         rgb[_edges(inside.view(np.int8)) & inside] = 255
     rgb[~feasible] = INFEASIBLE_RGB
     return np.ascontiguousarray(rgb)
