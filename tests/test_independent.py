@@ -36,7 +36,7 @@ import math
 from collections.abc import Callable
 from dataclasses import dataclass
 from functools import cache
-from typing import Any
+from typing import Any, TypeAlias
 
 import mpmath
 import numpy as np
@@ -45,6 +45,10 @@ import pytest
 import graspcore.seeds
 from graspcore.analysis import analyze
 from graspcore.contour import Contour
+
+# mpmath.matrix is a class built per context at run time (mpmath has no type information), so
+# the reference's 2 x 2 mpmath matrices are typed like its other mpmath values
+MpMatrix: TypeAlias = Any
 
 DPS = 30
 GRID_ANALYZE = 128  # grid handed to graspcore
@@ -200,7 +204,10 @@ class Reference:
         j = np.minimum(np.floor(x).astype(np.intp), self.n - 1)
         weights = _derivative_weights(x - j, self.k, order, self.n)
         windows = [self.P[(j + m) % self.n] for m in range(self.k + 1)]
-        return [sum(w[:, None] * p for w, p in zip(row, windows, strict=True)) for row in weights]
+        return [
+            np.asarray(sum(w[:, None] * p for w, p in zip(row, windows, strict=True)), dtype=np.float64)
+            for row in weights
+        ]
 
     def frame_np(self, u: np.ndarray) -> tuple[np.ndarray, ...]:
         """x, y, t_x, t_y, speed, κ at ``u``."""
@@ -317,7 +324,7 @@ class Reference:
         cb1, sb1, cb2, sb2 = self.pair_mp(u1, u2)[:4]
         return mpmath.atan2(sb1, cb1), -mpmath.atan2(sb2, cb2)
 
-    def jacobian_mp(self, u1: Any, u2: Any) -> mpmath.matrix:
+    def jacobian_mp(self, u1: Any, u2: Any) -> MpMatrix:
         """J = ∂(α1, α2)/∂(s1, s2) by mpmath.diff in u and ds = |r'(u)| du."""
         sp1, sp2 = self.frame_mp(u1)[4], self.frame_mp(u2)[4]
         jac = mpmath.matrix(2, 2)
@@ -342,7 +349,7 @@ class Reference:
         feasible = cb1 > 0 and cb2 > 0
         return max(abs(sb1 / cb1), abs(sb2 / cb2)), feasible
 
-    def spring_hessian_mp(self, u1: Any, u2: Any) -> mpmath.matrix:
+    def spring_hessian_mp(self, u1: Any, u2: Any) -> MpMatrix:
         """Hessian of P = |r1 - r2|²/2 with respect to (s1, s2), by mpmath.diff and the chain rule."""
 
         def pot(a: Any, b: Any) -> Any:

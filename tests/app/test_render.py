@@ -42,6 +42,7 @@ def test_jpeg_round_trip() -> None:
     m = friction_map(builtin_ellipse(), 64)
     rgb = render.heat_rgb(m.friction, 0.3)
     img = cv2.imdecode(np.frombuffer(render.encode_jpeg(rgb), np.uint8), cv2.IMREAD_COLOR)
+    assert img is not None
     assert img.shape == (64, 64, 3)
     assert np.abs(img[:, :, ::-1].astype(int) - rgb).mean() < 12
 
@@ -63,5 +64,6 @@ def test_paper_png() -> None:
     seeds = [render.PaperSeed((0.0, L / 2), "1", "min"), render.PaperSeed((L / 8, 5 * L / 8), "2a", "saddle")]
     png = render.paper_png(m.friction, L, curves, seeds, mu=0.3, size=300)
     img = cv2.imdecode(np.frombuffer(png, np.uint8), cv2.IMREAD_COLOR)
+    assert img is not None
     assert img.shape[0] > 300 and img.shape[1] > 300
     assert (img < 30).all(axis=2).sum() > 500  # black lines, blobs and labels were drawn

@@ -12,13 +12,16 @@ import tempfile
 import time
 from collections.abc import Iterator
 from dataclasses import dataclass
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import pytest
 
 from app.controller import ClientApp
 from app.server import App
+
+if TYPE_CHECKING:
+    from playwright.sync_api import ViewportSize
 
 CHROMIUM_ARGS = [
     "--headless",
@@ -30,7 +33,7 @@ CHROMIUM_ARGS = [
     "--disable-component-update",
     "--disable-sync",
 ]
-VIEWPORT = {"width": 800, "height": 500}
+VIEWPORT: ViewportSize = {"width": 800, "height": 500}
 
 _PROJECT_JS = """
 ([x, y, z]) => {
@@ -176,6 +179,7 @@ def canvas_png(tab: Tab) -> np.ndarray:
 
     buf = tab.page.locator("canvas").last.screenshot()
     img = cv2.imdecode(np.frombuffer(buf, np.uint8), cv2.IMREAD_COLOR)
+    assert img is not None
     return img[:, :, ::-1]
 
 

@@ -15,9 +15,10 @@ from graspcore.contour import Contour
 from graspcore.grasp import fields_at
 from tests.conftest import ellipse_contour, star_contour
 
-baseline, _why = bench.load_baseline()
-if baseline is None:  # pragma: no cover - only without the repository checkout
+_baseline, _why = bench.load_baseline()
+if _baseline is None:  # pragma: no cover - only without the repository checkout
     pytest.skip(_why, allow_module_level=True)
+baseline = _baseline  # narrowed to the module: the test functions see ModuleType, not ModuleType | None
 
 
 @pytest.fixture(scope="module")
@@ -69,12 +70,13 @@ def test_baseline_finds_our_minima(star: Contour) -> None:
     assert set(res.timings) == {"grid", "grid_minima", "refine", "curves", "total"}
     assert set(res.curves) == {"symmetry", "anti_symmetry", "critical"}
     assert all(len(v) > 0 for v in res.curves.values())
-    ours_pts = np.array([sd.grasp.points for sd in ours])
+    ours_pts = np.asarray([sd.grasp.points for sd in ours], dtype=np.float64)
     match = bench.match_minima(ours_pts, res.points, bench.MATCH_RADIUS * star.size)
     assert match["missed"] == 0
     assert max(match["errors"]) < 1e-6 * star.size
     for sd in ours:
-        assert bench.seed_position_error(star, sd.type, sd.grasp.u) < 1e-9 * star.size
+        u = np.asarray(sd.grasp.u, dtype=np.float64)
+        assert bench.seed_position_error(star, sd.type, u) < 1e-9 * star.size
 
 
 def test_match_minima_is_unordered() -> None:
@@ -102,6 +104,7 @@ def test_heat_map_encoding() -> None:
     np.testing.assert_array_equal(img[1, 0], bench._INFEASIBLE_BGR)  # transposed: row = finger 2
     np.testing.assert_array_equal(img[-1, -1], bench._LUT[255])  # clipped at S_CLIP
     decoded = cv2.imdecode(np.frombuffer(bench.encode_heat_map(s), dtype=np.uint8), cv2.IMREAD_COLOR)
+    assert decoded is not None
     assert decoded.shape == (32, 32, 3)
 
 

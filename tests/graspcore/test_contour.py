@@ -108,7 +108,8 @@ def test_self_intersection_reports_where() -> None:
     with pytest.raises(ContourError) as info:
         Contour.from_control_points(eight)
     assert info.value.where is not None
-    assert np.hypot(*info.value.where) < 0.05
+    x, y = info.value.where
+    assert np.hypot(x, y) < 0.05
 
 
 def test_fit_of_dense_clockwise_samples() -> None:

@@ -92,7 +92,9 @@ def test_marching_squares_crosses_the_edges_contourpy_does(name: str) -> None:
     ours = {(bool(f), int(a), int(b)) for f, a, b in zip(first, fixed, lo, strict=True) if off_diagonal(a, b)}
     grid = np.arange(n + 1, dtype=np.float64)
     gen = contourpy.contour_generator(grid, grid, np.pad(z, ((0, 1), (0, 1)), mode="wrap"), corner_mask=False)
-    pts = np.vstack(gen.lines(0.0))  # (x = column = finger 2, y = row = finger 1)
+    lines = gen.lines(0.0)
+    assert isinstance(lines, list)  # the default LineType.Separate: one (m, 2) array per line
+    pts = np.vstack(lines)  # (x = column = finger 2, y = row = finger 1)
     col, row = pts[:, 0], pts[:, 1]
     on_col = np.abs(col - np.round(col)) <= np.abs(row - np.round(row))
     keys = [
