@@ -149,6 +149,28 @@ def _field_moving(
 
 
 @njit(cache=True, inline="always", error_model="numpy")
+def _falsi_point(a: float, b: float, fa: float, fb: float) -> float:
+    """The secant point of the bracket (a, fa), (b, fb); its middle if that leaves it."""
+    c = b - fb * (b - a) / (fb - fa)
+    if not (min(a, b) <= c <= max(a, b)):
+        c = 0.5 * (a + b)
+    return c
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _illinois_update(
+    a: float, b: float, fa: float, fb: float, c: float, fc: float
+) -> tuple[float, float, float, float]:
+    """The bracket after evaluating f(c) = fc (b the newest end): the Illinois rule halves the
+    stale end's value when the sign repeats."""
+    if (fc > 0) == (fb > 0):
+        fa *= 0.5
+    else:
+        a, fa = b, fb
+    return a, c, fa, fc
+
+
+@njit(cache=True, inline="always", error_model="numpy")
 def _refine_on_edge(
     coef: FloatArray, n: int, k: int, fid: int, first: bool, lo: float, hi: float, flo: float, fhi: float,
     fx: float, fy: float, ftx: float, fty: float, fk: float,
@@ -159,16 +181,10 @@ def _refine_on_edge(
     fxv = flo if abs(flo) <= abs(fhi) else fhi
     if flo != 0 and fhi != 0 and (flo > 0) != (fhi > 0):
         for _ in range(60):
-            c = hi - fhi * (hi - lo) / (fhi - flo)
-            if not (min(lo, hi) <= c <= max(lo, hi)):
-                c = 0.5 * (lo + hi)
+            c = _falsi_point(lo, hi, flo, fhi)
             fc = _field_moving(coef, n, k, fid, first, c, fx, fy, ftx, fty, fk)
             x, fxv = c, fc
-            if (fc > 0) == (fhi > 0):
-                flo *= 0.5
-            else:
-                lo, flo = hi, fhi
-            hi, fhi = c, fc
+            lo, hi, flo, fhi = _illinois_update(lo, hi, flo, fhi, c, fc)
             if abs(fc) <= 1e-13 or abs(hi - lo) <= 1e-15:
                 break
     rx, ry, tx, ty, kap = _frame(coef, n, k, x)
@@ -1111,17 +1127,11 @@ def safe_roots(
                 for _ in range(60):
                     if fb == fa:
                         break
-                    c = b - fb * (b - a) / (fb - fa)
-                    if not (min(a, b) <= c <= max(a, b)):
-                        c = 0.5 * (a + b)
+                    c = _falsi_point(a, b, fa, fb)
                     f = _friction_moved(coef, n, k, finger, c, ox, oy, otx, oty, ok)
                     fc = math.atan(f) - target
                     x = c
-                    if (fc > 0) == (fb > 0):
-                        fa *= 0.5
-                    else:
-                        a, fa = b, fb
-                    b, fb = c, fc
+                    a, b, fa, fb = _illinois_update(a, b, fa, fb, c, fc)
                     if abs(fc) <= 1e-15 or abs(b - a) <= 1e-16:
                         break
                 out[i, finger, side] = x
