@@ -138,14 +138,17 @@ def grid_fields(
 def _field_moving(
     coef: FloatArray, n: int, k: int, fid: int, first: bool, u: float,
     fx: float, fy: float, ftx: float, fty: float, fk: float,
-) -> float:  # fmt: skip
-    """Field with one finger at parameter u and the other at a known frame."""
+) -> tuple[float, bool]:  # fmt: skip
+    """Field with one finger at parameter u and the other at a known frame, and whether the
+    grasp there is feasible (both fingers push into the body, l > 0)."""
     rx, ry, tx, ty, kap = _frame(coef, n, k, u)
     if first:
         cb1, sb1, cb2, sb2, ell, a1, a2, cn = _pair(rx, ry, tx, ty, kap, fx, fy, ftx, fty, fk)
-        return _field(fid, cb1, sb1, cb2, sb2, ell, a1, a2, cn, kap, fk)
-    cb1, sb1, cb2, sb2, ell, a1, a2, cn = _pair(fx, fy, ftx, fty, fk, rx, ry, tx, ty, kap)
-    return _field(fid, cb1, sb1, cb2, sb2, ell, a1, a2, cn, fk, kap)
+        value = _field(fid, cb1, sb1, cb2, sb2, ell, a1, a2, cn, kap, fk)
+    else:
+        cb1, sb1, cb2, sb2, ell, a1, a2, cn = _pair(fx, fy, ftx, fty, fk, rx, ry, tx, ty, kap)
+        value = _field(fid, cb1, sb1, cb2, sb2, ell, a1, a2, cn, fk, kap)
+    return value, cb1 > 0 and cb2 > 0 and ell > 0
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -182,17 +185,14 @@ def _refine_on_edge(
     if flo != 0 and fhi != 0 and (flo > 0) != (fhi > 0):
         for _ in range(60):
             c = _falsi_point(lo, hi, flo, fhi)
-            fc = _field_moving(coef, n, k, fid, first, c, fx, fy, ftx, fty, fk)
+            fc, feas = _field_moving(coef, n, k, fid, first, c, fx, fy, ftx, fty, fk)
             x, fxv = c, fc
             lo, hi, flo, fhi = _illinois_update(lo, hi, flo, fhi, c, fc)
             if abs(fc) <= 1e-13 or abs(hi - lo) <= 1e-15:
                 break
-    rx, ry, tx, ty, kap = _frame(coef, n, k, x)
-    if first:
-        cb1, _, cb2, _, ell, _, _, _ = _pair(rx, ry, tx, ty, kap, fx, fy, ftx, fty, fk)
-    else:
-        cb1, _, cb2, _, ell, _, _, _ = _pair(fx, fy, ftx, fty, fk, rx, ry, tx, ty, kap)
-    return x, abs(fxv), cb1 > 0 and cb2 > 0 and ell > 0
+        return x, abs(fxv), feas
+    _, feas = _field_moving(coef, n, k, fid, first, x, fx, fy, ftx, fty, fk)
+    return x, abs(fxv), feas
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -237,7 +237,7 @@ def _refine_from_guess(
     for fields that bend within a cell); a step that leaves the bracket, or no convergence,
     falls back to regula falsi on the bracket narrowed so far."""
     x = guess
-    fxv = _field_moving(coef, n, k, fid, first, x, fx, fy, ftx, fty, fk)
+    fxv, feas = _field_moving(coef, n, k, fid, first, x, fx, fy, ftx, fty, fk)
     px, pf = x, fxv
     converged = abs(fxv) <= 1e-13
     step_slope = slope
@@ -255,19 +255,14 @@ def _refine_from_guess(
             break
         px, pf = x, fxv
         x = nx
-        fxv = _field_moving(coef, n, k, fid, first, x, fx, fy, ftx, fty, fk)
+        fxv, feas = _field_moving(coef, n, k, fid, first, x, fx, fy, ftx, fty, fk)
         # a step of 1e-15 in u is a few ulps: the root is placed as well as doubles allow,
         # also where rounding noise keeps |f| above 1e-13 (tight bends make large terms)
         converged = abs(fxv) <= 1e-13 or abs(x - px) <= 1e-15
         step_slope = (fxv - pf) / (x - px) if x != px else 0.0
     if not converged:
         return _refine_on_edge(coef, n, k, fid, first, lo, hi, flo, fhi, fx, fy, ftx, fty, fk)
-    rx, ry, tx, ty, kap = _frame(coef, n, k, x)
-    if first:
-        cb1, _, cb2, _, ell, _, _, _ = _pair(rx, ry, tx, ty, kap, fx, fy, ftx, fty, fk)
-    else:
-        cb1, _, cb2, _, ell, _, _, _ = _pair(fx, fy, ftx, fty, fk, rx, ry, tx, ty, kap)
-    return x, abs(fxv), cb1 > 0 and cb2 > 0 and ell > 0
+    return x, abs(fxv), feas
 
 
 @njit(cache=True, error_model="numpy")
@@ -300,6 +295,105 @@ def refine_edges(
     return out, res, feas
 
 
+def _march_tables() -> tuple[NDArray[np.int8], NDArray[np.int8], NDArray[np.int8]]:
+    """Marching-squares tables indexed by ``key = case | joined << 4`` and a cell side
+    (0 bottom, 1 right, 2 top, 3 left).
+
+    ``case`` has bit 0 for the node (i, j) above zero, bit 1 for (i, j+1), bit 2 for
+    (i+1, j+1), bit 3 for (i+1, j); ``joined`` (saddles 5 and 10 only) says the segments
+    cut off nodes (i, j+1) and (i+1, j). Returns the side a segment joins each side to, the
+    segment (0 or 1) that holds each side, and the sides in the order the cell meets them
+    (-1 where none).
+    """
+    partner = np.full((32, 4), -1, dtype=np.int8)
+    segment = np.full((32, 4), -1, dtype=np.int8)
+    order = np.full((32, 4), -1, dtype=np.int8)
+    for key in range(32):
+        case, joined = key & 15, key >> 4
+        if case in (0, 15) or (joined and case not in (5, 10)):
+            continue
+        a, b, c, d = case & 1, (case >> 1) & 1, (case >> 2) & 1, (case >> 3) & 1
+        if case in (5, 10):
+            pairs = ((0, 1), (3, 2)) if joined else ((3, 0), (1, 2))
+        else:
+            sides = [s for s, crosses in enumerate((a != b, b != c, d != c, a != d)) if crosses]
+            pairs = ((sides[0], sides[-1]),)
+        for sg, (x, y) in enumerate(pairs):
+            partner[key, x], partner[key, y] = y, x
+            segment[key, x] = segment[key, y] = sg
+        met = [s for pair in pairs for s in pair]
+        order[key, : len(met)] = met
+    return partner, segment, order
+
+
+_MARCH_PARTNER, _MARCH_SEGMENT, _MARCH_ORDER = _march_tables()
+_MARCH_USED = 32  # bits 5 and 6 of a cell's key: its segment 0 / 1 has been traced
+
+
+@njit(cache=True, error_model="numpy")
+def _cell_keys(z: FloatArray) -> tuple[NDArray[np.uint8], NDArray[np.int32]]:
+    """Marching-squares key of every cell of the wrapped grid (see :func:`_march_tables`),
+    and the flat indices ``i n + j`` of the cells a line crosses, in row-major order."""
+    n = z.shape[0]
+    above = np.empty((n + 1, n + 1), dtype=np.uint8)
+    for i in range(n):
+        for j in range(n):
+            above[i, j] = 1 if z[i, j] > 0 else 0
+        above[i, n] = above[i, 0]
+    for j in range(n + 1):
+        above[n, j] = above[0, j]
+    keys = np.empty((n, n), dtype=np.uint8)
+    count = 0
+    for i in range(n):
+        for j in range(n):
+            case = above[i, j] | (above[i, j + 1] << 1) | (above[i + 1, j + 1] << 2) | (above[i + 1, j] << 3)
+            keys[i, j] = case
+            if case != 0 and case != 15:
+                count += 1
+    cells = np.empty(count, dtype=np.int32)
+    count = 0
+    for i in range(n):
+        i1 = i + 1 if i + 1 < n else 0
+        for j in range(n):
+            case = keys[i, j]
+            if case == 0 or case == 15:
+                continue
+            cells[count] = i * n + j
+            count += 1
+            if case == 5 or case == 10:
+                j1 = j + 1 if j + 1 < n else 0
+                # a saddle is split by the sign of the cell mean
+                centre_above = z[i, j] + z[i, j1] + z[i1, j1] + z[i1, j] > 0
+                if centre_above == (case == 5):
+                    keys[i, j] = case | 16
+    return keys, cells
+
+
+# per side (bottom, right, top, left): the neighbouring cell's offset and the side it is
+# entered by, whether the side is a vertical edge, and the fixed node's offset from (i, j)
+_SIDE_DI = np.array([-1, 0, 1, 0])
+_SIDE_DJ = np.array([0, 1, 0, -1])
+_SIDE_OPPOSITE = np.array([2, 3, 0, 1])
+_SIDE_VERTICAL = np.array([0, 1, 0, 1])
+_SIDE_FIXED_OFFSET = np.array([0, 1, 1, 0])
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _side_edge(n: int, i: int, j: int, side: int) -> tuple[bool, int, int, int]:
+    """Grid edge on ``side`` of cell (i, j): (vertical, fixed node, lower moving node, edge id).
+
+    Horizontal edges (i, j)-(i, j+1) (finger 1 fixed at row i, finger 2 moves) are numbered
+    ``i n + j`` (i in 0..n); vertical ones (i, j)-(i+1, j) (finger 2 fixed at column j)
+    ``(n + 1) n + i (n + 1) + j`` (j in 0..n). Table-driven: the walk's direction is
+    unpredictable, and branches on it would be mispredicted.
+    """
+    vert = _SIDE_VERTICAL[side]
+    fi = i + (j - i) * vert + _SIDE_FIXED_OFFSET[side]
+    lo = j + (i - j) * vert
+    e = (1 - vert) * (fi * n + lo) + vert * ((n + 1) * n + lo * (n + 1) + fi)
+    return vert == 1, fi, lo, e
+
+
 @njit(cache=True, error_model="numpy")
 def zero_set_lines(
     coef: FloatArray,
@@ -318,6 +412,8 @@ def zero_set_lines(
 
     The grid is ``z`` (n, n) padded by wrapping to (n + 1) × (n + 1) nodes, so lines end at
     the seams as contourpy's would. Saddle cells are split by the sign of the cell mean.
+    Lines are followed from cell to cell: open ones from their seam ends first, then the
+    closed ones, each from the first of its edges met in a row-major scan of the cells.
     Only vertices outside the diagonal band (``band`` cells) with a feasible edge end are
     refined; the others come back with ``keep`` False.
 
@@ -343,121 +439,86 @@ def zero_set_lines(
         ``source == arange(m)``.
     """
     n = z.shape[0]
-    n_h = (n + 1) * n  # horizontal edges (i, j)-(i, j+1): i in 0..n, j in 0..n-1
-    n_e = n_h + n * (n + 1)  # then vertical edges (i, j)-(i+1, j): i in 0..n-1, j in 0..n
-    # links between crossing edges (at most two each: one per adjacent cell); only the
-    # crossing edges are ever touched, so neither array is initialised in full
-    nb = np.empty((n_e, 2), dtype=np.int32)
-    deg = np.zeros(n_e, dtype=np.uint8)
-    crossing = np.empty(n_e, dtype=np.int32)
-    n_cross = 0
-    for i in range(n):
-        i1 = (i + 1) % n
-        for j in range(n):
-            j1 = (j + 1) % n
-            za, zb, zc, zd = z[i, j], z[i, j1], z[i1, j1], z[i1, j]
-            ca = 1 if za > 0 else 0
-            cb = 2 if zb > 0 else 0
-            cc = 4 if zc > 0 else 0
-            cd = 8 if zd > 0 else 0
-            case = ca + cb + cc + cd
-            if case == 0 or case == 15:
-                continue
-            e_b = i * n + j
-            e_t = (i + 1) * n + j
-            e_l = n_h + i * (n + 1) + j
-            e_r = n_h + i * (n + 1) + j + 1
-            if case == 5 or case == 10:
-                centre_above = za + zb + zc + zd > 0
-                # a and c joined through the centre: the lines cut off b and d, else a and c
-                joined = centre_above == (ca == 1)
-                pairs = ((e_b, e_r), (e_l, e_t)) if joined else ((e_l, e_b), (e_r, e_t))
-            else:
-                # exactly two edges cross: the first and last of (bottom, right, top, left)
-                first_e = -1
-                last_e = -1
-                for e, crosses in (
-                    (e_b, (ca == 0) != (cb == 0)),
-                    (e_r, (cb == 0) != (cc == 0)),
-                    (e_t, (cd == 0) != (cc == 0)),
-                    (e_l, (ca == 0) != (cd == 0)),
-                ):
-                    if crosses:
-                        if first_e < 0:
-                            first_e = e
-                        last_e = e
-                pairs = ((first_e, last_e), (-1, -1))
-            for p in pairs:
-                e1, e2 = p
-                if e1 < 0:
-                    continue
-                for x, y in ((e1, e2), (e2, e1)):
-                    if deg[x] == 0:
-                        crossing[n_cross] = x
-                        n_cross += 1
-                    nb[x, deg[x]] = y
-                    deg[x] += 1
-    # chain: open lines from their ends first, then the closed ones
-    order = np.empty(n_cross + n_cross // 2 + 1, dtype=np.intp)
+    n_h = (n + 1) * n  # horizontal edges come first in the edge numbering
+    keys, cells = _cell_keys(z)
+    # a cell holds at most two segments (four ends); a closed line repeats its first vertex
+    cap = 4 * cells.size + 1
+    moving_first = np.empty(cap, dtype=np.bool_)
+    fixed_idx = np.empty(cap, dtype=np.intp)
+    lo_idx = np.empty(cap, dtype=np.intp)
+    edge = np.empty(cap, dtype=np.int32)
     offsets = [0]
-    visited = np.zeros(n_e, dtype=np.bool_)
     count = 0
     for sweep in range(2):
-        for c_i in range(n_cross):
-            e0 = crossing[c_i]
-            if visited[e0] or (sweep == 0 and deg[e0] != 1):
-                continue
-            prev = -1
-            cur = e0
-            while True:
-                order[count] = cur
+        for cell in cells:
+            ci, cj = cell // n, cell % n
+            key = keys[ci, cj] & 31
+            for q in range(4):
+                side = int(_MARCH_ORDER[key, q])
+                if side < 0:
+                    break
+                if sweep == 0:
+                    # open lines start at the seams: the grid's outer edges
+                    if not ((side == 0 and ci == 0) or (side == 2 and ci == n - 1) or (side == 3 and cj == 0)
+                            or (side == 1 and cj == n - 1)):  # fmt: skip
+                        continue
+                elif (side == 0 and ci > 0) or (side == 3 and cj > 0):
+                    continue  # met first in the cell below / to the left
+                if keys[ci, cj] & (_MARCH_USED << _MARCH_SEGMENT[key, side]):
+                    continue
+                first, fi, lo, e0 = _side_edge(n, ci, cj, side)
+                moving_first[count], fixed_idx[count], lo_idx[count], edge[count] = first, fi, lo, e0
                 count += 1
-                visited[cur] = True
-                if nb[cur, 0] != prev:
-                    nxt = int(nb[cur, 0])
-                elif deg[cur] == 2:
-                    nxt = int(nb[cur, 1])
-                else:
-                    break
-                if visited[nxt]:
-                    if nxt == e0:
-                        order[count] = e0
-                        count += 1
-                    break
-                prev = cur
-                cur = nxt
-            offsets.append(count)
+                i, j, s = ci, cj, side
+                while True:
+                    kk = keys[i, j] & 31
+                    keys[i, j] |= _MARCH_USED << _MARCH_SEGMENT[kk, s]
+                    out = int(_MARCH_PARTNER[kk, s])
+                    ni, nj, s_in = i + _SIDE_DI[out], j + _SIDE_DJ[out], _SIDE_OPPOSITE[out]
+                    inside = 0 <= ni < n and 0 <= nj < n
+                    first, fi, lo, e = _side_edge(n, i, j, out)
+                    if inside and keys[ni, nj] & (_MARCH_USED << _MARCH_SEGMENT[keys[ni, nj] & 31, s_in]):
+                        if e == e0:  # a closed line repeats its first vertex
+                            moving_first[count], fixed_idx[count], lo_idx[count], edge[count] = first, fi, lo, e
+                            count += 1
+                        break
+                    moving_first[count], fixed_idx[count], lo_idx[count], edge[count] = first, fi, lo, e
+                    count += 1
+                    if not inside:
+                        break
+                    i, j, s = ni, nj, s_in
+                offsets.append(count)
     m = count
-    moving_first = np.empty(m, dtype=np.bool_)
-    fixed_idx = np.empty(m, dtype=np.intp)
-    lo_idx = np.empty(m, dtype=np.intp)
+    moving_first = moving_first[:m].copy()
+    fixed_idx = fixed_idx[:m].copy()
+    lo_idx = lo_idx[:m].copy()
     u = np.empty(m)
     res = np.zeros(m)
     keep = np.zeros(m, dtype=np.bool_)
     source = np.arange(m)
     done = np.zeros(m, dtype=np.bool_)
-    vertex_of_edge = np.empty(n_e, dtype=np.int32)
+    # edge -> its (last) vertex; entries for other edges are garbage, told apart by `edge`
+    vertex_of_edge = np.empty(2 * n_h, dtype=np.int32)
     for v in range(m):
-        vertex_of_edge[order[v]] = v
+        vertex_of_edge[edge[v]] = v
     # The fields are exactly symmetric or antisymmetric under the finger swap (s1, s2) ->
     # (s2, s1), and regula falsi is invariant under f -> -f: the vertex on the mirror edge has
     # the very same root. So vertices above the diagonal are refined, those below copy theirs.
     for sweep in range(2):
         for v in range(m):
-            e = order[v]
-            if e < n_h:
-                fi, lo = e // n, e % n  # row i fixed (finger 1), finger 2 moves
-                first = False
-                zlo, zhi = float(z[fi % n, lo]), float(z[fi % n, (lo + 1) % n])
-                flo, fhi = feasible[fi % n, lo], feasible[fi % n, (lo + 1) % n]
-                mirror = n_h + lo * (n + 1) + fi
-            else:
-                ev = e - n_h
-                lo, fi = ev // (n + 1), ev % (n + 1)  # column j fixed (finger 2), finger 1 moves
-                first = True
-                zlo, zhi = float(z[lo, fi % n]), float(z[(lo + 1) % n, fi % n])
-                flo, fhi = feasible[lo, fi % n], feasible[(lo + 1) % n, fi % n]
+            first = moving_first[v]
+            fi = fixed_idx[v]
+            lo = lo_idx[v]
+            f = fi if fi < n else 0
+            lo1 = lo + 1 if lo + 1 < n else 0
+            if first:  # column fi fixed (finger 2), finger 1 moves
+                zlo, zhi = float(z[lo, f]), float(z[lo1, f])
+                flo, fhi = feasible[lo, f], feasible[lo1, f]
                 mirror = fi * n + lo
+            else:  # row fi fixed (finger 1), finger 2 moves
+                zlo, zhi = float(z[f, lo]), float(z[f, lo1])
+                flo, fhi = feasible[f, lo], feasible[f, lo1]
+                mirror = n_h + lo * (n + 1) + fi
             t = zlo / (zlo - zhi) if zlo != zhi else 0.5
             above = (lo + t > fi) != first  # s2 > s1
             if sweep == 0:
@@ -466,16 +527,11 @@ def zero_set_lines(
             else:
                 if above:
                     continue
-                if visited[mirror]:
-                    w = vertex_of_edge[mirror]
-                    if done[w]:
-                        u[v], res[v], keep[v], source[v] = u[w], res[w], keep[w], source[w]
-                        moving_first[v], fixed_idx[v], lo_idx[v] = first, fi, lo
-                        done[v] = True
-                        continue
-            moving_first[v] = first
-            fixed_idx[v] = fi
-            lo_idx[v] = lo
+                w = vertex_of_edge[mirror]
+                if 0 <= w < m and edge[w] == mirror and done[w]:
+                    u[v], res[v], keep[v], source[v] = u[w], res[w], keep[w], source[w]
+                    done[v] = True
+                    continue
             done[v] = True
             u_lo = float(u_nodes[lo])
             u_hi = float(u_nodes[lo + 1] if lo + 1 < n else 1.0 + u_nodes[0])
@@ -484,15 +540,14 @@ def zero_set_lines(
             gap = min(gap, n - gap)
             if not (flo or fhi) or gap <= band - 1.0:
                 continue
-            f = fi % n
             fx, fy = float(node_frame[f, 0]), float(node_frame[f, 1])
             ftx, fty, fk = float(node_frame[f, 2]), float(node_frame[f, 3]), float(node_frame[f, 4])
             guess = math.nan
             slope = math.nan
             if zlo != 0 and zhi != 0 and (zlo > 0) != (zhi > 0):
                 # the grid's cubic through the edge and its two neighbours along the same line
-                lm = (lo - 1) % n
-                lp = (lo + 2) % n
+                lm = lo - 1 if lo > 0 else n - 1
+                lp = lo + 2 if lo + 2 < n else lo + 2 - n
                 u_m = float(u_nodes[lm]) - (1.0 if lo == 0 else 0.0)
                 u_p = float(u_nodes[lp]) + (1.0 if lo + 2 >= n else 0.0)
                 if first:
@@ -687,6 +742,73 @@ def system_jacobians(coef: FloatArray, n: int, k: int, system: int, u1: FloatArr
 
 
 @njit(cache=True, error_model="numpy")
+def fold_partner_starts(
+    coef: FloatArray, n: int, k: int, system: int, u1: FloatArray, u2: FloatArray, step: float
+) -> tuple[FloatArray, FloatArray, NDArray[np.intp]]:
+    """Extra Newton starts near roots ``(u1, u2)`` (m,) of a seed system where a second, close
+    root may hide; see ``seeds._fold_partner_starts`` for the model. Returns the starts
+    (p1, p2) and the index of the root each comes from: the fold starts for the offsets in
+    turn (each over all roots), then the knot mirrors in u1, in u2, and in both.
+    """
+    m = u1.size
+    fa = 3 if system == 0 else (0 if system == 1 else 1)
+    fb = 4 if system == 0 else 2
+    sing, null, left = svd_2x2(system_jacobians(coef, n, k, system, u1, u2))  # σ_min's vectors
+    hv = 1e-4
+    t_star = np.empty(m)
+    for i in range(m):
+        f = np.empty(3)
+        g = np.empty(3)
+        for q, t in enumerate((0.0, hv, -hv)):
+            a = u1[i] + t * null[i, 0] if q > 0 else u1[i]
+            b = u2[i] + t * null[i, 1] if q > 0 else u2[i]
+            r1x, r1y, t1x, t1y, k1 = _frame(coef, n, k, a)
+            r2x, r2y, t2x, t2y, k2 = _frame(coef, n, k, b)
+            f[q], g[q] = _two_fields(fa, fb, r1x, r1y, t1x, t1y, k1, r2x, r2y, t2x, t2y, k2)
+        # F(x + t v) ≈ t σ w + t²/2 F_vv along the null direction v
+        curv = left[i, 0] * ((f[1] + f[2] - 2 * f[0]) / hv**2) + left[i, 1] * ((g[1] + g[2] - 2 * g[0]) / hv**2)
+        ts = -2.0 * sing[i, 1] / curv if abs(curv) > 0 else np.inf
+        t_star[i] = ts if abs(ts) < 4 * step else 0.0
+    offsets = (-step, step, 0.0, 0.0, 0.0)
+    multiples = (0.0, 0.0, 0.6, 1.0, 1.5)
+    near1 = np.empty(m, dtype=np.bool_)
+    near2 = np.empty(m, dtype=np.bool_)
+    mirror1 = np.empty(m)
+    mirror2 = np.empty(m)
+    for i in range(m):
+        k1 = round(u1[i] * n) / n
+        k2 = round(u2[i] * n) / n
+        near1[i] = abs(u1[i] - k1) < 2 * step
+        near2[i] = abs(u2[i] - k2) < 2 * step
+        mirror1[i] = 2 * k1 - u1[i] if near1[i] else u1[i]
+        mirror2[i] = 2 * k2 - u2[i] if near2[i] else u2[i]
+    cap = 5 * m + 3 * m
+    p1 = np.empty(cap)
+    p2 = np.empty(cap)
+    parent = np.empty(cap, dtype=np.intp)
+    count = 0
+    for q in range(5):
+        for i in range(m):
+            t = offsets[q] + multiples[q] * t_star[i]
+            if t != 0:
+                p1[count], p2[count], parent[count] = u1[i] + t * null[i, 0], u2[i] + t * null[i, 1], i
+                count += 1
+    for which in range(3):
+        for i in range(m):
+            if which == 0 and near1[i]:
+                p1[count], p2[count] = mirror1[i], u2[i]
+            elif which == 1 and near2[i]:
+                p1[count], p2[count] = u1[i], mirror2[i]
+            elif which == 2 and near1[i] and near2[i]:
+                p1[count], p2[count] = mirror1[i], mirror2[i]
+            else:
+                continue
+            parent[count] = i
+            count += 1
+    return p1[:count].copy(), p2[:count].copy(), parent[:count].copy()
+
+
+@njit(cache=True, error_model="numpy")
 def svd_2x2(jac: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Singular values (σ_max, σ_min) and the singular vectors of σ_min (right v, left w, with
     J v = σ_min w) of each 2 × 2 matrix, shapes (m, 2) each.
@@ -758,25 +880,37 @@ def _bilinear(f: FloatArray, i: int, i1: int, j: int, j1: int) -> tuple[float, f
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _cell_root(f0: float, fx: float, fy: float, g0: float, gx: float, gy: float) -> tuple[float, float]:
-    """Root of the linearised pair in cell units (nan, nan if singular)."""
+    """Root of the linearised pair in cell units if it lies within one cell of the cell's
+    middle, else (nan, nan) (also where the pair is singular).
+
+    Most cells are far from a root: their offsets ``|num / det| >= 1`` are told by products
+    alone (with a margin for rounding), and only the rest pay the two divisions.
+    """
     det = fx * gy - fy * gx
-    if det == 0 or not math.isfinite(det):
+    num_x = gy * f0 - fy * g0
+    num_y = -gx * f0 + fx * g0
+    bound = 1.000001 * abs(det)
+    if not (abs(num_x) < bound and abs(num_y) < bound) or det == 0 or not math.isfinite(det):
         return math.nan, math.nan
-    return 0.5 - (gy * f0 - fy * g0) / det, 0.5 - (-gx * f0 + fx * g0) / det
+    x, y = 0.5 - num_x / det, 0.5 - num_y / det
+    if -0.5 < x < 1.5 and -0.5 < y < 1.5:
+        return x, y
+    return math.nan, math.nan
 
 
 @njit(cache=True, error_model="numpy")
 def seed_cell_predictions(
     sin_b1: FloatArray, sin_b2: FloatArray, sym: FloatArray, anti: FloatArray, crit: FloatArray,
-    feasible: NDArray[np.bool_], band: int,
+    friction: FloatArray, band: int, type2_s_max: float,
 ) -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.intp], FloatArray, FloatArray]:  # fmt: skip
     """Cells whose linearised seed system has its root within one cell of them, for the
     three systems in one scan (type 1: sin β1, sin β2; 2s: symmetry, critical; 2a:
     anti-symmetry, critical), the critical fit shared.
 
     Only cells with finger 2 ahead of finger 1 by more than ``band`` and at most n/2 + 1
-    cells (S is symmetric) and with a feasible corner. Returns system ids (0, 1, 2), cell
-    rows, columns and the predicted root in cell units (x along axis 0, y along axis 1).
+    cells (S is symmetric) and with a feasible corner (finite S); for the type 2 systems a
+    corner must also have ``S <= type2_s_max``. Returns system ids (0, 1, 2), cell rows,
+    columns and the predicted root in cell units (x along axis 0, y along axis 1).
     """
     n = sym.shape[0]
     systems = []
@@ -791,21 +925,28 @@ def seed_cell_predictions(
             if j >= n:
                 j -= n
             j1 = j + 1 if j + 1 < n else 0
-            if not (feasible[i, j] or feasible[i1, j] or feasible[i, j1] or feasible[i1, j1]):
+            corner_s = min(min(friction[i, j], friction[i1, j]), min(friction[i, j1], friction[i1, j1]))
+            if not corner_s < np.inf:
+                continue
+            f0, fx, fy = _bilinear(sin_b1, i, i1, j, j1)
+            g0, gx, gy = _bilinear(sin_b2, i, i1, j, j1)
+            x, y = _cell_root(f0, fx, fy, g0, gx, gy)
+            if x == x:
+                systems.append(0)
+                rows.append(i)
+                cols.append(j)
+                xs.append(x)
+                ys.append(y)
+            if not corner_s <= type2_s_max:
                 continue
             c0, cx, cy = _bilinear(crit, i, i1, j, j1)
-            for system in range(3):
-                if system == 0:
-                    f0, fx, fy = _bilinear(sin_b1, i, i1, j, j1)
-                    g0, gx, gy = _bilinear(sin_b2, i, i1, j, j1)
-                elif system == 1:
+            for system in range(1, 3):
+                if system == 1:
                     f0, fx, fy = _bilinear(sym, i, i1, j, j1)
-                    g0, gx, gy = c0, cx, cy
                 else:
                     f0, fx, fy = _bilinear(anti, i, i1, j, j1)
-                    g0, gx, gy = c0, cx, cy
-                x, y = _cell_root(f0, fx, fy, g0, gx, gy)
-                if -0.5 < x < 1.5 and -0.5 < y < 1.5:
+                x, y = _cell_root(f0, fx, fy, c0, cx, cy)
+                if x == x:
                     systems.append(system)
                     rows.append(i)
                     cols.append(j)
@@ -925,18 +1066,6 @@ def subinterval_lengths(coef: FloatArray, n: int, k: int, nq: int, gl_x: FloatAr
             acc += gl_w[g] * _speed(coef, n, k, start + 0.5 * w * (gl_x[g] + 1.0))
         out[i] = 0.5 * w * acc
     return out
-
-
-@njit(cache=True, error_model="numpy")
-def curvature_and_speed(coef: FloatArray, n: int, k: int, u: FloatArray) -> tuple[FloatArray, FloatArray]:
-    """κ(u) and |dr/du|, each (m,)."""
-    m = u.size
-    kappa = np.empty(m)
-    speed = np.empty(m)
-    for i in range(m):
-        _, _, _, _, kappa[i] = _frame(coef, n, k, u[i])
-        speed[i] = _speed(coef, n, k, u[i])
-    return kappa, speed
 
 
 @njit(cache=True, error_model="numpy")

@@ -8,7 +8,6 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from graspcore import _kernels
 from graspcore.contour import Contour
 from graspcore.cspace import CSpaceMap, grid_fields
 from graspcore.curves import CurveSets, curve_sets
@@ -55,7 +54,7 @@ def max_curvature(contour: Contour) -> float:
     narrowed down (golden section, 48 steps, to ~1e-13 of the spacing) and κ taken there too.
     """
     u = np.asarray(contour.dense_u)
-    kappa, sp = _kernels.curvature_and_speed(contour.kernel_coef, contour.n_control, contour.degree, u)
+    kappa, sp = contour.dense_frames[:, 4], contour.dense_frames[:, 5]
     kappa_max = float(np.max(np.abs(kappa)))
     dips = np.flatnonzero((sp <= np.roll(sp, 1)) & (sp <= np.roll(sp, -1)) & (sp < 0.5 * np.median(sp)))
     if dips.size == 0:

@@ -317,10 +317,6 @@ class Contour:
         cum.flags.writeable = False
         return q, cum, nodes, weights
 
-    def _speed(self, u: FloatArray) -> FloatArray:
-        r1 = self.derivatives(u, order=1)[1]
-        return np.hypot(r1[:, 0], r1[:, 1])
-
     @property
     def perimeter(self) -> float:
         """Total arc length L in metres."""
@@ -362,10 +358,17 @@ class Contour:
         return u
 
     @cached_property
+    def dense_frames(self) -> FloatArray:
+        """Rows (rx, ry, tx, ty, κ, |dr/du|) at :attr:`dense_u`, shape (32 n, 6): one compiled
+        pass shared by the points, the regularity check and the curvature bound."""
+        rows = _kernels.curve_frames(self.kernel_coef, self.n_control, self.degree, np.asarray(self.dense_u))
+        rows.flags.writeable = False
+        return rows
+
+    @cached_property
     def dense_points(self) -> FloatArray:
         """Curve points at :attr:`dense_u`, shape (32 n, 2)."""
-        rows = _kernels.curve_frames(self.kernel_coef, self.n_control, self.degree, np.asarray(self.dense_u))
-        p = np.ascontiguousarray(rows[:, 0:2])
+        p = np.ascontiguousarray(self.dense_frames[:, 0:2])
         p.flags.writeable = False
         return p
 
@@ -468,7 +471,7 @@ class Contour:
 
     # ----------------------------------------------------------------- validation
     def _check_regular(self) -> None:
-        sp = self._speed(np.asarray(self.dense_u))
+        sp = self.dense_frames[:, 5]
         if sp.min() <= 1e-6 * sp.mean():
             i = int(np.argmin(sp))
             x, y = self.dense_points[i]

@@ -19,7 +19,7 @@ from numpy.typing import NDArray
 from graspcore import _kernels
 from graspcore.contour import Contour
 from graspcore.cspace import GridFields, GridPairs
-from graspcore.grasp import Grasp, PairFields, evaluate_grasps, fields_at
+from graspcore.grasp import Grasp, PairFields, evaluate_grasps, fields_at, frozen_instance
 from graspcore.stability import (
     dynamic_classes,
     region_area,
@@ -168,7 +168,7 @@ def find_seeds_with_notes(
     notes: list[str] = []
     band = DIAGONAL_BAND * contour.perimeter
     starts = _candidates(grid)
-    for typ, system in _SYSTEMS.items():
+    for typ in _SYSTEMS:
         u1, u2 = starts[typ]
         if u1.size > MAX_CANDIDATES:
             # a degenerate system (det J ≡ 0 on a circle) makes every cell a candidate
@@ -192,7 +192,7 @@ def find_seeds_with_notes(
         off_diagonal = np.minimum(r_gap, contour.perimeter - r_gap) > 0.5 * band
         r1, r2 = r1[off_diagonal], r2[off_diagonal]
         if r1.size <= MAX_ROOTS_PER_TYPE:
-            p1, p2, parent = _fold_partner_starts(contour, typ, system, r1, r2, step)
+            p1, p2, parent = _fold_partner_starts(contour, typ, r1, r2, step)
             if p1.size:
                 q1, q2, qres = _newton(contour, typ, p1, p2, max_step=step, iterations=10, parents=(r1, r2, parent))
                 u1, u2, res = np.concatenate([u1, q1]), np.concatenate([u2, q2]), np.concatenate([res, qres])
@@ -304,7 +304,8 @@ def _make_seeds(
         typ, _, _, r = found[i]
         t1 = typ == "1"
         seeds.append(
-            Seed(
+            frozen_instance(
+                Seed,
                 type=typ,
                 kind="min" if t1 else kinds[i],
                 grasp=grasps[i],
@@ -369,16 +370,11 @@ def _candidates(grid: GridFields) -> dict[str, tuple[FloatArray, FloatArray]]:
     pf = grid.pairs
     n = grid.n
     c = np.ascontiguousarray
-    fields = c(pf.sin_b1), c(pf.sin_b2), c(pf.symmetry), c(pf.anti_symmetry), c(pf.critical)
-    system, i, j, x, y = _kernels.seed_cell_predictions(*fields, c(pf.feasible), int(DIAGONAL_BAND * n))
+    fields = c(pf.sin_b1), c(pf.sin_b2), c(pf.symmetry), c(pf.anti_symmetry), c(pf.critical), c(pf.friction)
     # Type 2 points beyond S_MAX are not reported; a cell whose corners all need more than
     # three times that holds none (the reported ones lie in cells with a corner below 7 on
     # the samples), and such cells were most of the starts that never converged.
-    fr = pf.friction
-    i1, j1 = (i + 1) % n, (j + 1) % n
-    corner_min = np.minimum(np.minimum(fr[i, j], fr[i1, j]), np.minimum(fr[i, j1], fr[i1, j1]))
-    keep = (system == _SYSTEM_IDS["1"]) | (corner_min <= _TYPE2_CELL_S_MAX)
-    system, i, j, x, y = system[keep], i[keep], j[keep], x[keep], y[keep]
+    system, i, j, x, y = _kernels.seed_cell_predictions(*fields, int(DIAGONAL_BAND * n), _TYPE2_CELL_S_MAX)
     # Newton starts need no exact arc length: interpolate u between the grid nodes
     u_nodes = np.append(grid.frame.u, 1.0 + grid.frame.u[0])
     u = np.interp(np.concatenate([i + x, j + y]) % n, np.arange(n + 1), u_nodes) % 1.0
@@ -401,52 +397,26 @@ def _pair_keys(a: FloatArray, b: FloatArray, scale: float) -> NDArray[np.int64]:
 
 
 def _fold_partner_starts(
-    contour: Contour, typ: str, system: PairFn, u1: FloatArray, u2: FloatArray, step: float
+    contour: Contour, typ: str, u1: FloatArray, u2: FloatArray, step: float
 ) -> tuple[FloatArray, FloatArray, NDArray[np.intp]]:
-    """Extra Newton starts near each root where a second, close root may hide.
+    """Extra Newton starts near each root where a second, close root may hide (compiled).
 
-    Along the Jacobian's null direction (fold partners) and across nearby knot lines.
+    Along the Jacobian's null direction v (fold partners): with F(x + t v) ≈ t σ w + t²/2
+    F_vv (σ_min, w its left singular vector, F_vv by a second difference with h = 1e-4),
+    the partner root sits near t* = -2σ / (w · F_vv); the starts are 0.6, 1 and 1.5 t*
+    (where |t*| < 4 steps), and one step either way as a hedge for a poor fold model (starts
+    two steps away were dropped: on 87 shapes they never added or changed a seed). And
+    across nearby knot lines: dκ/ds jumps at the knots, so the critical set has corners on
+    the knot lines u_i = j/n and may cross a ridge on both sides of one, so each root within
+    two steps of a knot line is mirrored across it.
     Returns the starts (p1, p2) and the index of the root each comes from.
     """
     if u1.size == 0:
         return u1, u2, np.zeros(0, dtype=np.intp)
-    m = u1.size
-    sing, null, left = _kernels.svd_2x2(_system_jacobians(contour, typ, u1, u2))  # σ_min's vectors
-    # fold model along v: F(x + t v) ≈ t σ w + t²/2 F_vv (w the left singular vector), so
-    # the partner root sits near t* = -2σ / (w · F_vv)
-    hv = 1e-4
-    vv1 = np.concatenate([u1 + hv * null[:, 0], u1 - hv * null[:, 0]])
-    vv2 = np.concatenate([u2 + hv * null[:, 1], u2 - hv * null[:, 1]])
-    g1, g2 = system(fields_at(contour, vv1, vv2))
-    c1, c2 = system(fields_at(contour, u1, u2))
-    fvv = np.stack([g1[:m] + g1[m:] - 2 * c1, g2[:m] + g2[m:] - 2 * c2], axis=1) / hv**2
-    curv = np.einsum("ij,ij->i", left, fvv)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        t_star = np.where(np.abs(curv) > 0, -2.0 * sing[:, 1] / curv, np.inf)
-    t_star = np.where(np.abs(t_star) < 4 * step, t_star, 0.0)
-    # around t* (0.6, 1, 1.5 t*), and one step either way as a hedge for a poor fold model;
-    # starts two steps away were dropped: on 87 shapes they never added or changed a seed
-    offsets = np.concatenate([np.array([-1.0, 1.0]) * step, np.zeros(3)])
-    multiples = np.array([0, 0, 0.6, 1.0, 1.5])
-    t = offsets[:, None] + multiples[:, None] * t_star[None, :]  # (5, m)
-    keep = (t != 0).ravel()
-    p1 = (u1[None, :] + t * null[None, :, 0]).ravel()[keep]
-    p2 = (u2[None, :] + t * null[None, :, 1]).ravel()[keep]
-    idx = np.arange(m)
-    parent = np.broadcast_to(idx[None, :], t.shape).ravel()[keep]
-    # dκ/ds jumps at the knots, so the critical set has corners on the knot lines u_i = j/n
-    # and may cross a ridge on both sides of one: mirror each root across nearby knot lines
-    n_ctrl = contour.n_control
-    k1 = np.round(u1 * n_ctrl) / n_ctrl
-    k2 = np.round(u2 * n_ctrl) / n_ctrl
-    near1 = np.abs(u1 - k1) < 2 * step
-    near2 = np.abs(u2 - k2) < 2 * step
-    m1 = np.where(near1, 2 * k1 - u1, u1)
-    m2 = np.where(near2, 2 * k2 - u2, u2)
-    p1 = np.concatenate([p1, m1[near1], u1[near2], m1[near1 & near2]])
-    p2 = np.concatenate([p2, u2[near1], m2[near2], m2[near1 & near2]])
-    parent = np.concatenate([parent, idx[near1], idx[near2], idx[near1 & near2]])
-    return p1, p2, parent
+    return _kernels.fold_partner_starts(
+        contour.kernel_coef, contour.n_control, contour.degree, _SYSTEM_IDS[typ],
+        np.ascontiguousarray(u1, dtype=np.float64), np.ascontiguousarray(u2, dtype=np.float64), step,
+    )  # fmt: skip
 
 
 def _newton(

@@ -80,3 +80,23 @@ def test_infeasible_grasp_has_infinite_friction(ellipse: Contour) -> None:
     # both fingers on the same side, chord almost tangent: finger 2 pushes outward
     g = evaluate_grasp(ellipse, 0.0, 0.3)
     assert np.isfinite(g.friction) == g.feasible
+
+
+def test_result_objects_carry_every_field() -> None:
+    """Grasps and seeds are built by ``frozen_instance`` (not the dataclass ``__init__``): each
+    must hold exactly its class's fields, and stay frozen."""
+    import dataclasses
+
+    from graspcore.analysis import analyze
+    from graspcore.grasp import Grasp
+    from graspcore.seeds import Seed
+
+    seeds = analyze(star_contour(5, amplitude=0.3), grid=128).seeds
+    assert seeds
+    for sd in seeds:
+        for obj, cls in ((sd, Seed), (sd.grasp, Grasp)):
+            assert type(obj) is cls
+            assert set(vars(obj)) == {f.name for f in dataclasses.fields(cls)}
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        seeds[0].grasp.length = 0.0  # type: ignore[misc]
+    assert dataclasses.replace(seeds[0], rank=7).rank == 7
