@@ -331,9 +331,9 @@ _MARCH_USED = 32  # bits 5 and 6 of a cell's key: its segment 0 / 1 has been tra
 
 
 @njit(cache=True, error_model="numpy")
-def _cell_keys(z: FloatArray) -> tuple[NDArray[np.uint8], NDArray[np.int32]]:
+def _cell_keys(z: FloatArray) -> tuple[NDArray[np.uint8], NDArray[np.int32], NDArray[np.int32]]:
     """Marching-squares key of every cell of the wrapped grid (see :func:`_march_tables`),
-    and the flat indices ``i n + j`` of the cells a line crosses, in row-major order."""
+    and the rows and columns of the cells a line crosses, in row-major order."""
     n = z.shape[0]
     above = np.empty((n + 1, n + 1), dtype=np.uint8)
     for i in range(n):
@@ -350,7 +350,8 @@ def _cell_keys(z: FloatArray) -> tuple[NDArray[np.uint8], NDArray[np.int32]]:
             keys[i, j] = case
             if case != 0 and case != 15:
                 count += 1
-    cells = np.empty(count, dtype=np.int32)
+    rows = np.empty(count, dtype=np.int32)
+    cols = np.empty(count, dtype=np.int32)
     count = 0
     for i in range(n):
         i1 = i + 1 if i + 1 < n else 0
@@ -358,7 +359,8 @@ def _cell_keys(z: FloatArray) -> tuple[NDArray[np.uint8], NDArray[np.int32]]:
             case = keys[i, j]
             if case == 0 or case == 15:
                 continue
-            cells[count] = i * n + j
+            rows[count] = i
+            cols[count] = j
             count += 1
             if case == 5 or case == 10:
                 j1 = j + 1 if j + 1 < n else 0
@@ -366,7 +368,7 @@ def _cell_keys(z: FloatArray) -> tuple[NDArray[np.uint8], NDArray[np.int32]]:
                 centre_above = z[i, j] + z[i, j1] + z[i1, j1] + z[i1, j] > 0
                 if centre_above == (case == 5):
                     keys[i, j] = case | 16
-    return keys, cells
+    return keys, rows, cols
 
 
 # per side (bottom, right, top, left): the neighbouring cell's offset and the side it is
@@ -440,9 +442,9 @@ def zero_set_lines(
     """
     n = z.shape[0]
     n_h = (n + 1) * n  # horizontal edges come first in the edge numbering
-    keys, cells = _cell_keys(z)
+    keys, cell_rows, cell_cols = _cell_keys(z)
     # a cell holds at most two segments (four ends); a closed line repeats its first vertex
-    cap = 4 * cells.size + 1
+    cap = 4 * cell_rows.size + 1
     moving_first = np.empty(cap, dtype=np.bool_)
     fixed_idx = np.empty(cap, dtype=np.intp)
     lo_idx = np.empty(cap, dtype=np.intp)
@@ -450,8 +452,8 @@ def zero_set_lines(
     offsets = [0]
     count = 0
     for sweep in range(2):
-        for cell in cells:
-            ci, cj = cell // n, cell % n
+        for c_i in range(cell_rows.size):
+            ci, cj = int(cell_rows[c_i]), int(cell_cols[c_i])
             key = keys[ci, cj] & 31
             for q in range(4):
                 side = int(_MARCH_ORDER[key, q])
@@ -536,7 +538,9 @@ def zero_set_lines(
             u_lo = float(u_nodes[lo])
             u_hi = float(u_nodes[lo + 1] if lo + 1 < n else 1.0 + u_nodes[0])
             u[v] = u_lo if abs(zlo) <= abs(zhi) else u_hi
-            gap = abs(lo + t - fi) % n
+            gap = abs(lo + t - fi)
+            if gap >= n:  # gap % n (exact: n <= gap < 2n), without the slow float modulo
+                gap -= n
             gap = min(gap, n - gap)
             if not (flo or fhi) or gap <= band - 1.0:
                 continue
@@ -639,6 +643,17 @@ def _two_fields(
     )
 
 
+@njit(cache=True, inline="always", error_model="numpy")
+def _near_on_torus(p: float, q: float, a: float, b: float, tol: float) -> bool:
+    """(p, q) within ``tol`` of (a, b) in each coordinate, mod 1 (``x - floor(x)`` is the
+    exact ``x % 1`` of a non-negative x, without the slow float modulo)."""
+    dp = abs(p - a)
+    dp -= math.floor(dp)
+    dq = abs(q - b)
+    dq -= math.floor(dq)
+    return min(dp, 1.0 - dp) < tol and min(dq, 1.0 - dq) < tol
+
+
 @njit(cache=True, error_model="numpy")
 def newton(
     coef: FloatArray, n: int, k: int, system: int, u1: FloatArray, u2: FloatArray, max_step: float, iterations: int,
@@ -664,10 +679,14 @@ def newton(
     res = np.empty(m)
     for i in range(m):
         p, q = x1[i], x2[i]
+        # the fields at (p, q) are known when the loop stops on a small residual
+        f0 = g0 = math.nan
+        evaluated = False
         for _ in range(iterations):
             r1x, r1y, t1x, t1y, k1 = _frame(coef, n, k, p)
             r2x, r2y, t2x, t2y, k2 = _frame(coef, n, k, q)
             f0, g0 = _two_fields(fa, fb, r1x, r1y, t1x, t1y, k1, r2x, r2y, t2x, t2y, k2)
+            evaluated = True
             if max(abs(f0), abs(g0)) < 1e-14:
                 break
             px, py, ptx, pty, pk = _frame(coef, n, k, p + h)
@@ -689,24 +708,20 @@ def newton(
                 d2 *= max_step / norm
             p += d1
             q += d2
+            evaluated = False
             if norm < 1e-13:
                 break
-            if check_parent:
-                dp = abs(p - parent1[i]) % 1.0
-                dq = abs(q - parent2[i]) % 1.0
-                if min(dp, 1.0 - dp) < 1e-7 and min(dq, 1.0 - dq) < 1e-7:
-                    break
-        if check_parent:
-            dp = abs(p - parent1[i]) % 1.0
-            dq = abs(q - parent2[i]) % 1.0
-            if min(dp, 1.0 - dp) < 1e-7 and min(dq, 1.0 - dq) < 1e-7:
-                x1[i] = p - math.floor(p)
-                x2[i] = q - math.floor(q)
-                res[i] = math.inf
-                continue
-        r1x, r1y, t1x, t1y, k1 = _frame(coef, n, k, p)
-        r2x, r2y, t2x, t2y, k2 = _frame(coef, n, k, q)
-        f0, g0 = _two_fields(fa, fb, r1x, r1y, t1x, t1y, k1, r2x, r2y, t2x, t2y, k2)
+            if check_parent and _near_on_torus(p, q, parent1[i], parent2[i], 1e-7):
+                break
+        if check_parent and _near_on_torus(p, q, parent1[i], parent2[i], 1e-7):
+            x1[i] = p - math.floor(p)
+            x2[i] = q - math.floor(q)
+            res[i] = math.inf
+            continue
+        if not evaluated:
+            r1x, r1y, t1x, t1y, k1 = _frame(coef, n, k, p)
+            r2x, r2y, t2x, t2y, k2 = _frame(coef, n, k, q)
+            f0, g0 = _two_fields(fa, fb, r1x, r1y, t1x, t1y, k1, r2x, r2y, t2x, t2y, k2)
         x1[i] = p - math.floor(p)
         x2[i] = q - math.floor(q)
         res[i] = max(abs(f0), abs(g0))
@@ -844,6 +859,46 @@ def svd_2x2(jac: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
         vmin[i, 0], vmin[i, 1] = vx, vy
         wmin[i, 0], wmin[i, 1] = wx, wy
     return sig, vmin, wmin
+
+
+@njit(cache=True, error_model="numpy")
+def grasp_readouts(coef: FloatArray, n: int, k: int, u1: FloatArray, u2: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """What ``grasp.evaluate_grasps`` reports, in one pass: per finger (m, 2, 7) rows
+    (rx, ry, nx, ny, κ, cx, cy), c the osculating centre r - n / κ (NaN where κ = 0), and
+    per grasp (m, 10) rows (l, α1, α2, S, feasible, J11, J12, J21, J22, det J), with the
+    formulas of ``grasp.pair_fields`` and ``PairFields``."""
+    m = u1.size
+    fingers = np.empty((m, 2, 7))
+    pairs = np.empty((m, 10))
+    for i in range(m):
+        r1x, r1y, t1x, t1y, k1 = _frame(coef, n, k, u1[i])
+        r2x, r2y, t2x, t2y, k2 = _frame(coef, n, k, u2[i])
+        cb1, sb1, cb2, sb2, ell, a1, a2, _ = _pair(r1x, r1y, t1x, t1y, k1, r2x, r2y, t2x, t2y, k2)
+        for f, (rx, ry, tx, ty, kap) in enumerate(((r1x, r1y, t1x, t1y, k1), (r2x, r2y, t2x, t2y, k2))):
+            nx, ny = ty, -tx
+            fingers[i, f, 0] = rx
+            fingers[i, f, 1] = ry
+            fingers[i, f, 2] = nx
+            fingers[i, f, 3] = ny
+            fingers[i, f, 4] = kap
+            fingers[i, f, 5] = rx - nx / kap if kap != 0 else math.nan
+            fingers[i, f, 6] = ry - ny / kap if kap != 0 else math.nan
+        feasible = cb1 > 0 and cb2 > 0 and ell > 0
+        j11 = -a1 / ell - k1
+        j12 = a2 / ell
+        j21 = a1 / ell
+        j22 = -a2 / ell + k2
+        pairs[i, 0] = ell
+        pairs[i, 1] = math.atan2(sb1, cb1)
+        pairs[i, 2] = -math.atan2(sb2, cb2)
+        pairs[i, 3] = max(abs(sb1) / cb1, abs(sb2) / cb2) if feasible else math.inf
+        pairs[i, 4] = 1.0 if feasible else 0.0
+        pairs[i, 5] = j11
+        pairs[i, 6] = j12
+        pairs[i, 7] = j21
+        pairs[i, 8] = j22
+        pairs[i, 9] = j11 * j22 - j12 * j21
+    return fingers, pairs
 
 
 @njit(cache=True, error_model="numpy")

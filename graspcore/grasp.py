@@ -248,29 +248,27 @@ def evaluate_grasp(contour: Contour, u1: float, u2: float) -> Grasp:
 
 
 def evaluate_grasps(contour: Contour, u1: FloatArray, u2: FloatArray) -> list[Grasp]:
-    """:func:`evaluate_grasp` for many pairs at once (arrays of shape (m,))."""
+    """:func:`evaluate_grasp` for many pairs at once (arrays of shape (m,)); compiled
+    (``_kernels.grasp_readouts``, held to :func:`pair_fields` by the kernel tests)."""
     m = u1.size
     if m == 0:
         return []
-    fr = contour.frame(np.concatenate([u1, u2]), with_dkappa=False)
-    pf = pair_fields(fr, fr, np.arange(m), np.arange(m, 2 * m))
-    jac = pf.jacobian()
-    det = jac[:, 0, 0] * jac[:, 1, 1] - jac[:, 0, 1] * jac[:, 1, 0]
-    alpha1, alpha2, friction, feasible = pf.alpha1, pf.alpha2, pf.friction, pf.feasible
-    with np.errstate(divide="ignore", invalid="ignore"):
-        centres = np.where(fr.kappa[:, None] != 0, fr.r - fr.n / fr.kappa[:, None], np.nan)
-
+    uu = np.mod(np.stack([u1, u2], axis=1).astype(np.float64), 1.0)  # (m, 2)
+    fingers, pairs = _kernels.grasp_readouts(
+        contour.kernel_coef, contour.n_control, contour.degree, np.ascontiguousarray(uu[:, 0]),
+        np.ascontiguousarray(uu[:, 1]),
+    )  # fmt: skip
+    s = contour.s_of_u(uu.ravel()).reshape(m, 2)
     # (m, 2, ...) per grasp, so that each Grasp takes views (basic indexing is cheap)
-    def per_grasp(a: FloatArray) -> FloatArray:
-        return np.stack([a[:m], a[m:]], axis=1)
-
-    u, s, pts, nrm, kap, ctr = (per_grasp(a) for a in (fr.u, fr.s, fr.r, fr.n, fr.kappa, centres))
-    alpha = np.stack([alpha1, alpha2], axis=1)
-    lengths, frictions, feas, dets = pf.length.tolist(), friction.tolist(), feasible.tolist(), det.tolist()
+    pts, nrm, kap, ctr = fingers[:, :, 0:2], fingers[:, :, 2:4], fingers[:, :, 4], fingers[:, :, 5:7]
+    alpha = pairs[:, 1:3]
+    jac = pairs[:, 5:9].reshape(m, 2, 2)
+    lengths, frictions, dets = pairs[:, 0].tolist(), pairs[:, 3].tolist(), pairs[:, 9].tolist()
+    feas = (pairs[:, 4] > 0).tolist()
     return [
         frozen_instance(
             Grasp,
-            u=u[i],
+            u=uu[i],
             s=s[i],
             points=pts[i],
             normals=nrm[i],
