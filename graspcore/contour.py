@@ -442,9 +442,13 @@ class Contour:
 
     def on_hull(self, u: ArrayLike, rtol: float = 1e-9) -> NDArray[np.bool_]:
         """Whether ``r(u)`` lies on the convex hull (its tangent line supports the curve)."""
-        fr = self.frame(u, with_s=False)
-        h, _ = self.support(fr.n)
-        own = np.einsum("ij,ij->i", fr.n, fr.r)
+        fr = self.frame(u, with_s=False, with_dkappa=False)
+        return self.supports_at(fr.r, fr.n, rtol)
+
+    def supports_at(self, points: FloatArray, normals: FloatArray, rtol: float = 1e-9) -> NDArray[np.bool_]:
+        """:meth:`on_hull` for curve points (m, 2) with their outward normals (m, 2)."""
+        h, _ = self.support(normals)
+        own = np.einsum("ij,ij->i", normals, points)
         return own >= h - rtol * self.size
 
     @cached_property

@@ -247,42 +247,92 @@ def evaluate_grasp(contour: Contour, u1: float, u2: float) -> Grasp:
     return evaluate_grasps(contour, np.array([u1]), np.array([u2]))[0]
 
 
-def evaluate_grasps(contour: Contour, u1: FloatArray, u2: FloatArray) -> list[Grasp]:
-    """:func:`evaluate_grasp` for many pairs at once (arrays of shape (m,)); compiled
+@dataclass(frozen=True, eq=False)
+class GraspArrays:
+    """The fields of ``m`` grasps as stacked arrays (see :class:`Grasp` for their meaning).
+
+    Attributes
+    ----------
+    u, s : (m, 2) parameters (in [0, 1)) and arc lengths.
+    points, normals, centres : (m, 2, 2) per finger.
+    kappa, alpha : (m, 2).
+    length, friction, det_j : (m,).
+    feasible : (m,) bool.
+    jacobian : (m, 2, 2).
+    """
+
+    u: FloatArray
+    s: FloatArray
+    points: FloatArray
+    normals: FloatArray
+    kappa: FloatArray
+    length: FloatArray
+    alpha: FloatArray
+    friction: FloatArray
+    feasible: NDArray[np.bool_]
+    jacobian: FloatArray
+    det_j: FloatArray
+    centres: FloatArray
+
+    def grasps(self) -> list[Grasp]:
+        """One :class:`Grasp` per row; its arrays are views of these."""
+        lengths, frictions, dets = self.length.tolist(), self.friction.tolist(), self.det_j.tolist()
+        feas = self.feasible.tolist()
+        # list(a) makes the row views in C: half the cost of indexing a[i] in the loop
+        rows = zip(
+            list(self.u), list(self.s), list(self.points), list(self.normals), list(self.kappa), list(self.alpha),
+            list(self.jacobian), list(self.centres), strict=True,
+        )  # fmt: skip
+        return [
+            frozen_instance(
+                Grasp,
+                u=u,
+                s=s,
+                points=pts,
+                normals=nrm,
+                kappa=kap,
+                length=lengths[i],
+                alpha=alpha,
+                friction=frictions[i],
+                feasible=feas[i],
+                jacobian=jac,
+                det_j=dets[i],
+                centres=ctr,
+            )
+            for i, (u, s, pts, nrm, kap, alpha, jac, ctr) in enumerate(rows)
+        ]
+
+
+def grasp_arrays(contour: Contour, u1: FloatArray, u2: FloatArray) -> GraspArrays:
+    """The fields of the grasps at ``(u1, u2)`` (arrays of shape (m,)), compiled
     (``_kernels.grasp_readouts``, held to :func:`pair_fields` by the kernel tests)."""
     m = u1.size
-    if m == 0:
-        return []
     uu = np.mod(np.stack([u1, u2], axis=1).astype(np.float64), 1.0)  # (m, 2)
     fingers, pairs = _kernels.grasp_readouts(
         contour.kernel_coef, contour.n_control, contour.degree, np.ascontiguousarray(uu[:, 0]),
         np.ascontiguousarray(uu[:, 1]),
     )  # fmt: skip
-    s = contour.s_of_u(uu.ravel()).reshape(m, 2)
-    # (m, 2, ...) per grasp, so that each Grasp takes views (basic indexing is cheap)
-    pts, nrm, kap, ctr = fingers[:, :, 0:2], fingers[:, :, 2:4], fingers[:, :, 4], fingers[:, :, 5:7]
-    alpha = pairs[:, 1:3]
-    jac = pairs[:, 5:9].reshape(m, 2, 2)
-    lengths, frictions, dets = pairs[:, 0].tolist(), pairs[:, 3].tolist(), pairs[:, 9].tolist()
-    feas = (pairs[:, 4] > 0).tolist()
-    return [
-        frozen_instance(
-            Grasp,
-            u=uu[i],
-            s=s[i],
-            points=pts[i],
-            normals=nrm[i],
-            kappa=kap[i],
-            length=lengths[i],
-            alpha=alpha[i],
-            friction=frictions[i],
-            feasible=feas[i],
-            jacobian=jac[i],
-            det_j=dets[i],
-            centres=ctr[i],
-        )
-        for i in range(m)
-    ]
+    return GraspArrays(
+        u=uu,
+        s=contour.s_of_u(uu.ravel()).reshape(m, 2),
+        points=fingers[:, :, 0:2],
+        normals=fingers[:, :, 2:4],
+        kappa=fingers[:, :, 4],
+        length=pairs[:, 0],
+        alpha=pairs[:, 1:3],
+        friction=pairs[:, 3],
+        feasible=pairs[:, 4] > 0,
+        jacobian=pairs[:, 5:9].reshape(m, 2, 2),
+        det_j=pairs[:, 9],
+        centres=fingers[:, :, 5:7],
+    )
+
+
+def evaluate_grasps(contour: Contour, u1: FloatArray, u2: FloatArray) -> list[Grasp]:
+    """:func:`evaluate_grasp` for many pairs at once (arrays of shape (m,))."""
+    if u1.size == 0:
+        return []
+    return grasp_arrays(contour, u1, u2).grasps()
 
 
 def grasp_at_s(contour: Contour, s1: float, s2: float) -> Grasp:

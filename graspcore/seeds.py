@@ -19,12 +19,12 @@ from numpy.typing import NDArray
 from graspcore import _kernels
 from graspcore.contour import Contour
 from graspcore.cspace import GridFields, GridPairs
-from graspcore.grasp import Grasp, PairFields, evaluate_grasps, fields_at, frozen_instance
+from graspcore.grasp import Grasp, PairFields, fields_at, frozen_instance, grasp_arrays
 from graspcore.stability import (
     dynamic_classes,
     region_area,
     safe_intervals,
-    spring_hessians,
+    spring_hessians_at,
     stability_score,
     stability_scores,
 )
@@ -279,12 +279,13 @@ def _make_seeds(
         return ()
     u1 = np.array([f[1] for f in found])
     u2 = np.array([f[2] for f in found])
-    on_hull = contour.on_hull(np.concatenate([u1, u2]))
-    both_on_hull = on_hull[: u1.size] & on_hull[u1.size :]
+    arrays = grasp_arrays(contour, u1, u2)
+    grasps = arrays.grasps()
+    on_hull = contour.supports_at(arrays.points.reshape(-1, 2), arrays.normals.reshape(-1, 2)).reshape(-1, 2)
+    both_on_hull = on_hull[:, 0] & on_hull[:, 1]
     types = [f[0] for f in found]
-    kinds = classify_type2_batch(contour, types, u1, u2)
-    grasps = evaluate_grasps(contour, u1, u2)
-    hessians = spring_hessians(contour, u1, u2)
+    kinds = classify_type2_batch(contour, types, u1, u2, arrays.jacobian)
+    hessians = spring_hessians_at(arrays.points, arrays.normals, arrays.kappa)
     classes = dynamic_classes(hessians)
     intervals = np.full((len(found), 2, 2), np.nan)
     is_type1 = np.array(types) == "1"
@@ -338,10 +339,12 @@ _RIDGE_STEPS = np.array([2e-3, 5e-4])  # the finer decides unless lost in round-
 _RIDGE_FIELD_IDS = {"2s": 0, "2a": 1}
 
 
-def classify_type2_batch(contour: Contour, types: list[str], u1: FloatArray, u2: FloatArray) -> list[str]:
-    """:func:`classify_type2` for many points (entries of type "1" come back as "min")."""
-    pf = fields_at(contour, u1, u2)
-    jac = pf.jacobian()
+def classify_type2_batch(
+    contour: Contour, types: list[str], u1: FloatArray, u2: FloatArray, jacobian: FloatArray | None = None
+) -> list[str]:
+    """:func:`classify_type2` for many points (entries of type "1" come back as "min");
+    ``jacobian`` (m, 2, 2), J at the points if known."""
+    jac = fields_at(contour, u1, u2).jacobian() if jacobian is None else jacobian
     dot = np.einsum("ij,ij->i", jac[:, 0, :], jac[:, 1, :])
     out = ["min"] * len(types)
     for typ, fid in _RIDGE_FIELD_IDS.items():
@@ -370,7 +373,9 @@ def _candidates(grid: GridFields) -> dict[str, tuple[FloatArray, FloatArray]]:
     pf = grid.pairs
     n = grid.n
     c = np.ascontiguousarray
-    fields = c(pf.sin_b1), c(pf.sin_b2), c(pf.symmetry), c(pf.anti_symmetry), c(pf.critical), c(pf.friction)
+    # sin β2 is the transpose of sin β1 (finger swap): read in place, not copied (a 512 kB
+    # copy at grid 256, cache-cold after other work)
+    fields = c(pf.sin_b1), pf.sin_b2, c(pf.symmetry), c(pf.anti_symmetry), c(pf.critical), c(pf.friction)
     # Type 2 points beyond S_MAX are not reported; a cell whose corners all need more than
     # three times that holds none (the reported ones lie in cells with a corner below 7 on
     # the samples), and such cells were most of the starts that never converged.

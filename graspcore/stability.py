@@ -35,11 +35,22 @@ def spring_hessians(contour: Contour, u1: FloatArray, u2: FloatArray) -> FloatAr
     """:func:`spring_hessian` for many pairs, shape (m, 2, 2)."""
     m = u1.size
     fr = contour.frame(np.concatenate([u1, u2]), with_s=False, with_dkappa=False)
-    d = fr.r[m:] - fr.r[:m]
-    out = np.empty((m, 2, 2))
-    out[:, 0, 0] = 1.0 + fr.kappa[:m] * np.einsum("ij,ij->i", d, fr.n[:m])
-    out[:, 1, 1] = 1.0 - fr.kappa[m:] * np.einsum("ij,ij->i", d, fr.n[m:])
-    out[:, 0, 1] = out[:, 1, 0] = -np.einsum("ij,ij->i", fr.t[:m], fr.t[m:])
+    return spring_hessians_at(
+        np.stack([fr.r[:m], fr.r[m:]], axis=1), np.stack([fr.n[:m], fr.n[m:]], axis=1),
+        np.stack([fr.kappa[:m], fr.kappa[m:]], axis=1),
+    )  # fmt: skip
+
+
+def spring_hessians_at(points: FloatArray, normals: FloatArray, kappa: FloatArray) -> FloatArray:
+    """:func:`spring_hessian` from the fingers' points and outward normals (m, 2, 2) and
+    curvatures (m, 2) (axis 1 = finger); shape (m, 2, 2)."""
+    d = points[:, 1] - points[:, 0]
+    n1, n2 = normals[:, 0], normals[:, 1]
+    out = np.empty((points.shape[0], 2, 2))
+    out[:, 0, 0] = 1.0 + kappa[:, 0] * np.einsum("ij,ij->i", d, n1)
+    out[:, 1, 1] = 1.0 - kappa[:, 1] * np.einsum("ij,ij->i", d, n2)
+    # t = n rotated +90°: t1 · t2 = n1 · n2
+    out[:, 0, 1] = out[:, 1, 0] = -np.einsum("ij,ij->i", n1, n2)
     return out
 
 
