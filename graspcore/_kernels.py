@@ -1064,14 +1064,7 @@ def distinct_pairs(type_id: NDArray[np.intp], lo: FloatArray, hi: FloatArray, or
             k = kept[q]
             if type_id[k] != type_id[i]:
                 continue
-            a = abs(lo[i] - lo[k]) % 1.0
-            b = abs(hi[i] - hi[k]) % 1.0
-            if min(a, 1.0 - a) < tol and min(b, 1.0 - b) < tol:
-                duplicate = True
-                break
-            a = abs(lo[i] - hi[k]) % 1.0
-            b = abs(hi[i] - lo[k]) % 1.0
-            if min(a, 1.0 - a) < tol and min(b, 1.0 - b) < tol:
+            if _near_on_torus(lo[i], hi[i], lo[k], hi[k], tol) or _near_on_torus(lo[i], hi[i], hi[k], lo[k], tol):
                 duplicate = True
                 break
         if not duplicate:

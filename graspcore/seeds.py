@@ -206,9 +206,9 @@ def find_seeds_with_notes(
         if typ != "1":
             # S = 0 points are the type 1 seeds; beyond S_MAX no finger holds anything
             ok &= (pf.friction > 1e-9) & (pf.friction <= S_MAX)
-        a, b, r = _collapse_repeats(u1[ok], u2[ok], res[ok])
-        roots = _dedupe([(typ, float(x), float(y), float(z)) for x, y, z in zip(a, b, r, strict=True)])
-        ratio = _isolation(contour, typ, np.array([r[1] for r in roots]), np.array([r[2] for r in roots]))
+        lo, hi, r = _dedupe(*_collapse_repeats(u1[ok], u2[ok], res[ok]))
+        roots = [(typ, x, y, z) for x, y, z in zip(lo.tolist(), hi.tolist(), r.tolist(), strict=True)]
+        ratio = _isolation(contour, typ, lo, hi)
         if len(roots) > MAX_ROOTS_PER_TYPE:
             roots, ratio, note = _keep_isolated(contour, typ, roots, ratio)
             notes.append(note)
@@ -463,20 +463,19 @@ def _collapse_repeats(u1: FloatArray, u2: FloatArray, res: FloatArray) -> tuple[
     return lo[pick], hi[pick], res[pick]
 
 
-def _dedupe(found: list[tuple[str, float, float, float]], tol: float = 1e-6) -> list[tuple[str, float, float, float]]:
-    """One entry per unordered pair and type, with u1 < u2, the smallest residual kept.
+def _dedupe(
+    u1: FloatArray, u2: FloatArray, res: FloatArray, tol: float = 1e-6
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """One entry per unordered pair of one seed type, with u1 < u2, the smallest residual
+    kept; returns (lo, hi, residual), smallest residual first.
 
     Roots closer than ``tol`` in u (about 1e-7 of the perimeter) are one root: distinct
     roots that close are not resolvable in double precision near a fold. Compiled pairwise
     test (the lists are short once :func:`_collapse_repeats` has run).
     """
-    if not found:
-        return []
-    a = np.mod(np.array([f[1] for f in found]), 1.0)
-    b = np.mod(np.array([f[2] for f in found]), 1.0)
+    a, b = np.mod(u1, 1.0), np.mod(u2, 1.0)
     lo, hi = np.minimum(a, b), np.maximum(a, b)
-    res = np.array([f[3] for f in found])
-    type_id = np.array([SEED_TYPES.index(f[0]) for f in found], dtype=np.intp)
     order = np.argsort(res, kind="stable")
-    keep = _kernels.distinct_pairs(type_id, lo, hi, order, tol)
-    return [(found[i][0], float(lo[i]), float(hi[i]), float(res[i])) for i in order if keep[i]]
+    keep = _kernels.distinct_pairs(np.zeros(lo.size, dtype=np.intp), lo, hi, order, tol)
+    idx = order[keep[order]]
+    return lo[idx], hi[idx], res[idx]
