@@ -132,3 +132,52 @@ def test_closed_form_svd_matches_lapack() -> None:
     np.testing.assert_allclose(np.abs(np.einsum("mi,mi->m", v, vt_ref[:, 1, :])), 1.0, atol=1e-12)
     np.testing.assert_allclose(np.abs(np.einsum("mi,mi->m", w, u_ref[:, :, 1])), 1.0, atol=1e-12)
     np.testing.assert_allclose(np.einsum("mij,mj->mi", jac, v), sig[:, 1:] * w, atol=1e-14)
+
+
+def test_grasp_readouts_match_numpy_pair_fields() -> None:
+    """evaluate_grasps' compiled readout against the numpy reference (numpy's chord length is
+    np.hypot, the kernels' sqrt(dx² + dy²): agreement to rounding, not bitwise)."""
+    from graspcore.grasp import evaluate_grasps
+
+    c = star_contour(6, amplitude=0.3)
+    rng = np.random.default_rng(5)
+    u1, u2 = rng.random(300), rng.random(300)
+    f1, f2 = c.frame(u1), c.frame(u2)
+    pf = pair_fields(f1, f2)
+    grasps = evaluate_grasps(c, u1, u2)
+    feas = pf.feasible
+    assert [g.feasible for g in grasps] == feas.tolist() and 0 < feas.sum() < 300
+    tol = {"rtol": 1e-12, "atol": 1e-12}
+    np.testing.assert_allclose([g.length for g in grasps], pf.length, **tol)
+    np.testing.assert_allclose(np.array([g.alpha for g in grasps]), np.stack([pf.alpha1, pf.alpha2], 1), **tol)
+    np.testing.assert_allclose(np.array([g.jacobian for g in grasps]), pf.jacobian(), rtol=1e-10, atol=1e-9)
+    np.testing.assert_allclose(np.array([g.points for g in grasps]), np.stack([f1.r, f2.r], 1), **tol)
+    np.testing.assert_allclose(np.array([g.normals for g in grasps]), np.stack([f1.n, f2.n], 1), **tol)
+    np.testing.assert_allclose(np.array([g.kappa for g in grasps]), np.stack([f1.kappa, f2.kappa], 1), rtol=1e-12)
+    np.testing.assert_allclose(np.array([g.s for g in grasps]), np.stack([f1.s, f2.s], 1), rtol=0, atol=1e-15)
+    fr = np.array([g.friction for g in grasps])
+    assert np.array_equal(np.isinf(fr), ~feas)
+    np.testing.assert_allclose(fr[feas], pf.friction[feas], rtol=1e-10)
+    ctr = np.array([g.centres for g in grasps])
+    np.testing.assert_allclose(ctr[:, 0], f1.r - f1.n / f1.kappa[:, None], rtol=1e-10, atol=1e-12)
+
+
+def test_fold_partner_starts_surround_each_root() -> None:
+    """The compiled restarts around a root: at least the two hedges one step either way along
+    the Jacobian's null direction, each tagged with its root; Newton from them either converges
+    or is abandoned on falling back onto that root (residual inf)."""
+    from graspcore.analysis import analyze
+    from graspcore.seeds import _fold_partner_starts, _newton
+
+    c = star_contour(5, amplitude=0.3)
+    seeds = [sd for sd in analyze(c, grid=128).seeds if sd.type == "2s"]
+    assert seeds
+    sd = seeds[0]
+    u1, u2 = np.array([sd.grasp.u[0]]), np.array([sd.grasp.u[1]])
+    step = 2.0 / 256
+    p1, p2, parent = _fold_partner_starts(c, "2s", u1, u2, step)
+    assert p1.size >= 2 and np.all(parent == 0)
+    # the ±1 step hedge along the null direction is always there
+    assert np.count_nonzero(np.isclose(np.hypot(p1 - u1[0], p2 - u2[0]), step, rtol=1e-9)) >= 2
+    _, _, res = _newton(c, "2s", p1, p2, max_step=step, iterations=10, parents=(u1, u2, parent))
+    assert np.all((res < 1e-10) | np.isinf(res))
