@@ -183,6 +183,7 @@ def _refine_on_edge(
     x = lo if abs(flo) <= abs(fhi) else hi
     fxv = flo if abs(flo) <= abs(fhi) else fhi
     if flo != 0 and fhi != 0 and (flo > 0) != (fhi > 0):
+        feas = False
         for _ in range(60):
             c = _falsi_point(lo, hi, flo, fhi)
             fc, feas = _field_moving(coef, n, k, fid, first, c, fx, fy, ftx, fty, fk)
@@ -1064,7 +1065,8 @@ def distinct_pairs(type_id: NDArray[np.intp], lo: FloatArray, hi: FloatArray, or
             k = kept[q]
             if type_id[k] != type_id[i]:
                 continue
-            if _near_on_torus(lo[i], hi[i], lo[k], hi[k], tol) or _near_on_torus(lo[i], hi[i], hi[k], lo[k], tol):
+            a, b, c, d = float(lo[i]), float(hi[i]), float(lo[k]), float(hi[k])
+            if _near_on_torus(a, b, c, d, tol) or _near_on_torus(a, b, d, c, tol):
                 duplicate = True
                 break
         if not duplicate:

@@ -147,12 +147,13 @@ def test_grasp_readouts_match_numpy_pair_fields() -> None:
     grasps = evaluate_grasps(c, u1, u2)
     feas = pf.feasible
     assert [g.feasible for g in grasps] == feas.tolist() and 0 < feas.sum() < 300
-    tol = {"rtol": 1e-12, "atol": 1e-12}
-    np.testing.assert_allclose([g.length for g in grasps], pf.length, **tol)
-    np.testing.assert_allclose(np.array([g.alpha for g in grasps]), np.stack([pf.alpha1, pf.alpha2], 1), **tol)
+    np.testing.assert_allclose([g.length for g in grasps], pf.length, rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(
+        np.array([g.alpha for g in grasps]), np.stack([pf.alpha1, pf.alpha2], 1), rtol=1e-12, atol=1e-12
+    )
     np.testing.assert_allclose(np.array([g.jacobian for g in grasps]), pf.jacobian(), rtol=1e-10, atol=1e-9)
-    np.testing.assert_allclose(np.array([g.points for g in grasps]), np.stack([f1.r, f2.r], 1), **tol)
-    np.testing.assert_allclose(np.array([g.normals for g in grasps]), np.stack([f1.n, f2.n], 1), **tol)
+    np.testing.assert_allclose(np.array([g.points for g in grasps]), np.stack([f1.r, f2.r], 1), rtol=1e-12, atol=1e-12)
+    np.testing.assert_allclose(np.array([g.normals for g in grasps]), np.stack([f1.n, f2.n], 1), rtol=1e-12, atol=1e-12)
     np.testing.assert_allclose(np.array([g.kappa for g in grasps]), np.stack([f1.kappa, f2.kappa], 1), rtol=1e-12)
     np.testing.assert_allclose(np.array([g.s for g in grasps]), np.stack([f1.s, f2.s], 1), rtol=0, atol=1e-15)
     fr = np.array([g.friction for g in grasps])
