@@ -336,20 +336,24 @@ def _cell_keys(z: FloatArray) -> tuple[NDArray[np.uint8], NDArray[np.int32], NDA
     """Marching-squares key of every cell of the wrapped grid (see :func:`_march_tables`),
     and the rows and columns of the cells a line crosses, in row-major order."""
     n = z.shape[0]
-    above = np.empty((n + 1, n + 1), dtype=np.uint8)
-    for i in range(n):
-        for j in range(n):
-            above[i, j] = 1 if z[i, j] > 0 else 0
-        above[i, n] = above[i, 0]
-    for j in range(n + 1):
-        above[n, j] = above[0, j]
     keys = np.empty((n, n), dtype=np.uint8)
+    for i in range(n):
+        i1 = i + 1 if i + 1 < n else 0
+        # branch-free selects over the row (the last column wraps to column 0)
+        for j in range(n - 1):
+            keys[i, j] = (
+                (1 if z[i, j] > 0 else 0) | (2 if z[i, j + 1] > 0 else 0)
+                | (4 if z[i1, j + 1] > 0 else 0) | (8 if z[i1, j] > 0 else 0)
+            )  # fmt: skip
+        j = n - 1
+        keys[i, j] = (
+            (1 if z[i, j] > 0 else 0) | (2 if z[i, 0] > 0 else 0)
+            | (4 if z[i1, 0] > 0 else 0) | (8 if z[i1, j] > 0 else 0)
+        )  # fmt: skip
     count = 0
     for i in range(n):
         for j in range(n):
-            case = above[i, j] | (above[i, j + 1] << 1) | (above[i + 1, j + 1] << 2) | (above[i + 1, j] << 3)
-            keys[i, j] = case
-            if case != 0 and case != 15:
+            if keys[i, j] != 0 and keys[i, j] != 15:
                 count += 1
     rows = np.empty(count, dtype=np.int32)
     cols = np.empty(count, dtype=np.int32)
@@ -455,7 +459,12 @@ def zero_set_lines(
     for sweep in range(2):
         for c_i in range(cell_rows.size):
             ci, cj = int(cell_rows[c_i]), int(cell_cols[c_i])
+            if sweep == 0 and 0 < ci < n - 1 and 0 < cj < n - 1:
+                continue  # open lines start in the cells along the seams
             key = keys[ci, cj] & 31
+            all_used = 3 * _MARCH_USED if (key & 15) == 5 or (key & 15) == 10 else _MARCH_USED
+            if keys[ci, cj] & all_used == all_used:
+                continue  # every segment of the cell traced already (most cells in sweep 1)
             for q in range(4):
                 side = int(_MARCH_ORDER[key, q])
                 if side < 0:
@@ -507,8 +516,11 @@ def zero_set_lines(
     # The fields are exactly symmetric or antisymmetric under the finger swap (s1, s2) ->
     # (s2, s1), and regula falsi is invariant under f -> -f: the vertex on the mirror edge has
     # the very same root. So vertices above the diagonal are refined, those below copy theirs.
+    below = np.empty(m, dtype=np.intp)  # the second sweep visits only these
+    n_below = 0
     for sweep in range(2):
-        for v in range(m):
+        for q in range(m if sweep == 0 else n_below):
+            v = q if sweep == 0 else below[q]
             first = moving_first[v]
             fi = fixed_idx[v]
             lo = lo_idx[v]
@@ -526,10 +538,10 @@ def zero_set_lines(
             above = (lo + t > fi) != first  # s2 > s1
             if sweep == 0:
                 if not above:
+                    below[n_below] = v
+                    n_below += 1
                     continue
             else:
-                if above:
-                    continue
                 w = vertex_of_edge[mirror]
                 if 0 <= w < m and edge[w] == mirror and done[w]:
                     u[v], res[v], keep[v], source[v] = u[w], res[w], keep[w], source[w]
