@@ -1279,6 +1279,19 @@ def _friction_moved(
     return np.inf
 
 
+_SCAN_STRIDE = 4
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _reaches(f: float, mu: float, target: float) -> bool:
+    """atan(S) - atan(μ) >= 0, without the atan away from μ (atan is monotone)."""
+    if f >= mu:
+        return True
+    if f < mu * (1.0 - 1e-9):
+        return False
+    return math.atan(f) - target >= 0
+
+
 @njit(cache=True, error_model="numpy")
 def safe_roots(
     coef: FloatArray, n: int, k: int, u1: FloatArray, u2: FloatArray, mu: float, scan: FloatArray
@@ -1300,20 +1313,32 @@ def safe_roots(
                 other = u2[i] if finger == 0 else u1[i]
                 ox, oy, otx, oty, ok = _frame(coef, n, k, other)  # the fixed finger, once
                 lo = base
-                f_lo = math.atan(_friction_moved(coef, n, k, finger, base, ox, oy, otx, oty, ok)) - target
+                s_lo = _friction_moved(coef, n, k, finger, base, ox, oy, otx, oty, ok)
                 hi = np.nan
                 f_hi = 0.0
-                for q in range(scan.size):
+                # every 4th offset first; at the first that reaches μ, the three skipped
+                # before it in order, so that the bracket is the first crossing on the scan
+                # (unless S rises above μ and falls back between two coarse offsets)
+                q_prev = -1
+                q = min(_SCAN_STRIDE - 1, scan.size - 1)
+                while q_prev < scan.size - 1:
                     x = base + sign * scan[q]
                     f = _friction_moved(coef, n, k, finger, x, ox, oy, otx, oty, ok)
-                    g = math.atan(f) - target
-                    if g >= 0:
-                        hi, f_hi = x, g
+                    if _reaches(f, mu, target):
+                        for qq in range(q_prev + 1, q + 1):
+                            xx = base + sign * scan[qq]
+                            ff = f if qq == q else _friction_moved(coef, n, k, finger, xx, ox, oy, otx, oty, ok)
+                            if _reaches(ff, mu, target):
+                                hi, f_hi = xx, math.atan(ff) - target
+                                break
+                            lo, s_lo = xx, ff
                         break
-                    lo, f_lo = x, g
+                    lo, s_lo = x, f
+                    q_prev = q
+                    q = min(q + _SCAN_STRIDE, scan.size - 1)
                 if math.isnan(hi):
                     continue
-                a, b, fa, fb = lo, hi, f_lo, f_hi
+                a, b, fa, fb = lo, hi, math.atan(s_lo) - target, f_hi
                 x = b
                 for _ in range(60):
                     if fb == fa:
