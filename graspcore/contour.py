@@ -395,8 +395,9 @@ class Contour:
         return np.sort(np.mod(0.5 * (lo + hi), 1.0))
 
     @cached_property
-    def _hull_normals(self) -> tuple[FloatArray, FloatArray, float]:
-        """Hull vertices of 8-per-segment samples: (u, unwrapped normal angle, sample spacing).
+    def _hull_normals(self) -> tuple[FloatArray, FloatArray, float, FloatArray]:
+        """Hull vertices of 8-per-segment samples: (u, unwrapped normal angle, sample spacing,
+        the vertices' points (m, 2)).
 
         Around the hull of a smooth curve the normal angle increases monotonically by 2π
         (constant along bitangent bridges), so the support point of any direction lies next to
@@ -406,14 +407,24 @@ class Contour:
 
         step = _DENSE // 8
         u = np.asarray(self.dense_u[::step])
-        verts = convex_hull(np.asarray(self.dense_points[::step]))  # CCW
-        uh = u[verts]
+        pts = np.asarray(self.dense_points[::step])
+        verts = convex_hull(pts)  # CCW
+        uh, ph = u[verts], pts[verts]
         nrm = self.frame(uh, with_s=False, with_dkappa=False).n
         ang = np.unwrap(np.arctan2(nrm[:, 1], nrm[:, 0]))
         first = int(np.argmin(ang))
-        uh, ang = np.roll(uh, -first), np.roll(ang, -first)
+        uh, ang, ph = np.roll(uh, -first), np.roll(ang, -first), np.roll(ph, -first, axis=0)
         ang = np.maximum.accumulate(np.unwrap(ang))
-        return uh, ang, 1.0 / u.size
+        return uh, ang, 1.0 / u.size, ph
+
+    def _bracketing_hull_vertices(self, e: FloatArray) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
+        """For unit directions ``e`` (m, 2): the two sampled hull vertices whose normal angles
+        bracket each direction's angle (indices into :attr:`_hull_normals`)."""
+        uh, ang, _, _ = self._hull_normals
+        phi = np.arctan2(e[:, 1], e[:, 0])
+        phi = ang[0] + np.remainder(phi - ang[0], 2 * np.pi)
+        k = np.clip(np.searchsorted(ang, phi, side="right") - 1, 0, uh.size - 1)
+        return k, (k + 1) % uh.size
 
     def support(self, directions: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """Exact support function ``h(e) = max_u e . r(u)`` and its maximiser.
@@ -427,11 +438,9 @@ class Contour:
         h : (m,) support values; u : (m,) a parameter where the maximum is attained.
         """
         e = np.atleast_2d(np.asarray(directions, dtype=np.float64))
-        uh, ang, du = self._hull_normals
-        phi = np.arctan2(e[:, 1], e[:, 0])
-        phi = ang[0] + np.remainder(phi - ang[0], 2 * np.pi)
-        k = np.clip(np.searchsorted(ang, phi, side="right") - 1, 0, uh.size - 1)
-        starts = np.concatenate([uh[k], uh[(k + 1) % uh.size]])
+        uh, _, du, _ = self._hull_normals
+        k, k1 = self._bracketing_hull_vertices(e)
+        starts = np.concatenate([uh[k], uh[k1]])
         ee = np.ascontiguousarray(np.concatenate([e, e]))
         u, h = _kernels.support_newton(self.kernel_coef, self.n_control, self.degree, ee, starts, du)
         vals = h.reshape(2, -1)
@@ -447,9 +456,19 @@ class Contour:
 
     def supports_at(self, points: FloatArray, normals: FloatArray, rtol: float = 1e-9) -> NDArray[np.bool_]:
         """:meth:`on_hull` for curve points (m, 2) with their outward normals (m, 2)."""
-        h, _ = self.support(normals)
         own = np.einsum("ij,ij->i", normals, points)
-        return own >= h - rtol * self.size
+        tol = rtol * self.size
+        # the sampled hull vertices bound the support from below: a point under that bound is
+        # not on the hull and needs no Newton (exact: h(e) >= e . r at any curve point)
+        _, _, _, ph = self._hull_normals
+        k, k1 = self._bracketing_hull_vertices(normals)
+        lower = np.maximum(np.einsum("ij,ij->i", normals, ph[k]), np.einsum("ij,ij->i", normals, ph[k1]))
+        out = np.zeros(own.shape, dtype=np.bool_)
+        maybe = np.flatnonzero(own >= lower - tol)
+        if maybe.size:
+            h, _ = self.support(normals[maybe])
+            out[maybe] = own[maybe] >= h - tol
+        return out
 
     @cached_property
     def hull_polygon(self) -> FloatArray:
