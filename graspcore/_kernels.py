@@ -37,6 +37,13 @@ def _segment(n: int, u: float) -> tuple[int, float]:
 @njit(cache=True, inline="always", error_model="numpy")
 def _frame(coef: FloatArray, n: int, k: int, u: float) -> tuple[float, float, float, float, float]:
     """(rx, ry, tx, ty, kappa) at parameter u; ``coef`` is (k+1, n, 6) per power."""
+    rx, ry, tx, ty, kap, _ = _frame_and_speed(coef, n, k, u)
+    return rx, ry, tx, ty, kap
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _frame_and_speed(coef: FloatArray, n: int, k: int, u: float) -> tuple[float, float, float, float, float, float]:
+    """:func:`_frame` and |dr/du| from the same Horner sums."""
     j, t = _segment(n, u)
     a0 = coef[k, j, 0]
     a1 = coef[k, j, 1]
@@ -53,7 +60,7 @@ def _frame(coef: FloatArray, n: int, k: int, u: float) -> tuple[float, float, fl
         a5 = a5 * t + coef[e, j, 5]
     sp = math.sqrt(a2 * a2 + a3 * a3)
     kap = (a2 * a5 - a3 * a4) / (sp * sp * sp)
-    return a0, a1, a2 / sp, a3 / sp, kap
+    return a0, a1, a2 / sp, a3 / sp, kap, sp
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -1029,13 +1036,14 @@ def seed_cell_predictions(
 @njit(cache=True, error_model="numpy")
 def support_newton(
     coef: FloatArray, n: int, k: int, e: FloatArray, starts: FloatArray, du: float
-) -> tuple[FloatArray, FloatArray]:
+) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Newton on e · r'(u) = 0 from each start, kept within ``du`` of it (a maximum needs
     e · r'' < 0; elsewhere step by ``du`` uphill). ``e`` (m, 2), ``starts`` (m,); returns u and
-    e · r(u), both (m,)."""
+    e · r(u), both (m,), and r(u) (m, 2)."""
     m = starts.size
     u_out = np.empty(m)
     h_out = np.empty(m)
+    p_out = np.empty((m, 2))
     for i in range(m):
         ex, ey = e[i, 0], e[i, 1]
         u = starts[i]
@@ -1058,7 +1066,9 @@ def support_newton(
         rx, ry, _, _, _ = _frame(coef, n, k, u)
         u_out[i] = u
         h_out[i] = ex * rx + ey * ry
-    return u_out, h_out
+        p_out[i, 0] = rx
+        p_out[i, 1] = ry
+    return u_out, h_out, p_out
 
 
 @njit(cache=True, error_model="numpy")
@@ -1136,13 +1146,13 @@ def curve_frames(coef: FloatArray, n: int, k: int, u: FloatArray) -> FloatArray:
     m = u.size
     out = np.empty((m, 6))
     for i in range(m):
-        rx, ry, tx, ty, kap = _frame(coef, n, k, u[i])
+        rx, ry, tx, ty, kap, sp = _frame_and_speed(coef, n, k, u[i])
         out[i, 0] = rx
         out[i, 1] = ry
         out[i, 2] = tx
         out[i, 3] = ty
         out[i, 4] = kap
-        out[i, 5] = _speed(coef, n, k, u[i])
+        out[i, 5] = sp
     return out
 
 

@@ -347,8 +347,9 @@ class Contour:
     @cached_property
     def size(self) -> float:
         """Characteristic size: the diagonal of the curve's bounding box (metres)."""
-        pts = self.dense_points
-        return float(np.hypot(*(pts.max(axis=0) - pts.min(axis=0))))
+        x, y = self.dense_frames[:, 0], self.dense_frames[:, 1]
+        # per column: numpy's axis-0 reduction of an (m, 2) array is 10x slower
+        return float(np.hypot(x.max() - x.min(), y.max() - y.min()))
 
     @cached_property
     def dense_u(self) -> FloatArray:
@@ -437,17 +438,21 @@ class Contour:
         -------
         h : (m,) support values; u : (m,) a parameter where the maximum is attained.
         """
+        h, u, _ = self.support_points(directions)
+        return h, u
+
+    def support_points(self, directions: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """:meth:`support` and the support points ``r(u)`` (m, 2)."""
         e = np.atleast_2d(np.asarray(directions, dtype=np.float64))
         uh, _, du, _ = self._hull_normals
         k, k1 = self._bracketing_hull_vertices(e)
         starts = np.concatenate([uh[k], uh[k1]])
         ee = np.ascontiguousarray(np.concatenate([e, e]))
-        u, h = _kernels.support_newton(self.kernel_coef, self.n_control, self.degree, ee, starts, du)
-        vals = h.reshape(2, -1)
-        pick = np.argmax(vals, axis=0)
+        u, h, p = _kernels.support_newton(self.kernel_coef, self.n_control, self.degree, ee, starts, du)
         m = e.shape[0]
-        best_u = u.reshape(2, m)[pick, np.arange(m)]
-        return vals[pick, np.arange(m)], np.mod(best_u, 1.0)
+        pick = np.argmax(h.reshape(2, m), axis=0)
+        best = pick * m + np.arange(m)
+        return h[best], np.mod(u[best], 1.0), p[best]
 
     def on_hull(self, u: ArrayLike, rtol: float = 1e-9) -> NDArray[np.bool_]:
         """Whether ``r(u)`` lies on the convex hull (its tangent line supports the curve)."""

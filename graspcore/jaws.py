@@ -62,11 +62,11 @@ def jaw_profile(contour: Contour, m: int = 180) -> JawProfile:
     """Sample the parallel-jaw C-space at ``m`` jaw angles (see module docstring)."""
     theta = np.arange(m) * (np.pi / m)
     e = np.stack([np.cos(theta), np.sin(theta)], axis=1)
-    h, u_both = contour.support(np.concatenate([e, -e]))
+    h, u_both, p_both = contour.support_points(np.concatenate([e, -e]))
     h_plus, h_minus = h[:m], h[m:]
     u_plus, u_minus = u_both[:m], u_both[m:]
     pf = fields_at(contour, u_plus, u_minus)
-    pts = np.stack([contour.point(u_plus), contour.point(u_minus)], axis=1)
+    pts = np.stack([p_both[:m], p_both[m:]], axis=1)
     return JawProfile(
         theta=theta,
         width=h_plus + h_minus,
