@@ -601,16 +601,17 @@ def assemble_curve(
 ) -> tuple[FloatArray, NDArray[np.intp], NDArray[np.intp], float]:  # fmt: skip
     """The output of :func:`zero_set_lines` as arc-length points and kept runs.
 
-    Each root's arc length is computed once (mirror vertices share it); a root at the top of a
+    Each kept root's arc length is computed once (mirror vertices share it; about half the
+    roots are infeasible or unrefined, and their points are NaN); a root at the top of a
     bracket on the seam keeps s = L, not 0. Vertices closer than ``band`` (arc length) to the
     diagonal are dropped. Returns points (m, 2) = (s1, s2), the start and end (exclusive) of
     every run of at least two kept vertices within a polyline, and the largest kept residual.
     """
     m = u_root.size
     n = s_nodes.size
-    s_move = np.empty(m)
+    s_move = np.full(m, np.nan)
     for v in range(m):
-        if source[v] == v:
+        if source[v] == v and keep[v]:
             s_move[v] = _arc_length_one(coef, n_ctrl, k, nq, cum, gl_x, gl_w, u_root[v])
     points = np.empty((m, 2))
     kept = keep.copy()
