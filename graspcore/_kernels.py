@@ -141,6 +141,23 @@ def grid_fields(
     return fr, sym, anti, crit, cb1a, sb1a
 
 
+@njit(cache=True, error_model="numpy")
+def grid_friction(rx: FloatArray, ry: FloatArray, tx: FloatArray, ty: FloatArray, kap: FloatArray) -> FloatArray:
+    """The friction grid of :func:`grid_fields` alone, (n, n), the same values bitwise."""
+    n = rx.size
+    fr = np.empty((n, n))
+    for i in range(n):
+        for j in range(n):
+            cb1, sb1, cb2, sb2, ell, _, _, _ = _pair(
+                rx[i], ry[i], tx[i], ty[i], kap[i], rx[j], ry[j], tx[j], ty[j], kap[j]
+            )
+            if cb1 > 0 and cb2 > 0 and ell > 0:
+                fr[i, j] = max(abs(sb1) / cb1, abs(sb2) / cb2)
+            else:
+                fr[i, j] = np.inf
+    return fr
+
+
 @njit(cache=True, inline="always", error_model="numpy")
 def _field_moving(
     coef: FloatArray, n: int, k: int, fid: int, first: bool, u: float,
@@ -602,7 +619,7 @@ def assemble_curve(
     """The output of :func:`zero_set_lines` as arc-length points and kept runs.
 
     Each kept root's arc length is computed once (mirror vertices share it; about half the
-    roots are infeasible or unrefined, and their points are NaN); a root at the top of a
+    roots are infeasible or unrefined, and their points are left undefined); a root at the top of a
     bracket on the seam keeps s = L, not 0. Vertices closer than ``band`` (arc length) to the
     diagonal are dropped. Returns points (m, 2) = (s1, s2), the start and end (exclusive) of
     every run of at least two kept vertices within a polyline, and the largest kept residual.

@@ -9,7 +9,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from graspcore.contour import Contour
-from graspcore.cspace import CSpaceMap, grid_fields
+from graspcore.cspace import CSpaceMap, friction_map, grid_fields
 from graspcore.curves import CurveSets, curve_sets
 from graspcore.errors import ContourError
 from graspcore.jaws import JawProfile, jaw_profile
@@ -135,13 +135,22 @@ def analyze(
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
     n_seed = seed_grid_size(contour)
-    fields = grid_fields(contour, grid)
-    seed_fields = fields if grid == n_seed else grid_fields(contour, n_seed)
-    cmap = fields.cspace
+    seed_fields = grid_fields(contour, n_seed)
+    if grid == n_seed:
+        fields = seed_fields
+        cmap = fields.cspace
+    elif grid < n_seed:
+        fields = grid_fields(contour, grid)
+        cmap = fields.cspace
+    else:
+        # a display grid finer than the seed grid only shows S: the curves and seeds use the
+        # seed grid, so S alone is computed here (a sixth of the memory of all six grids)
+        fields = seed_fields
+        cmap = friction_map(contour, grid)
     t1 = time.perf_counter()
     # curve points are exact whatever the grid; a display grid finer than the seed grid would
     # only add vertices, so the curves are traced on the coarser of the two
-    curves = curve_sets(fields if grid <= n_seed else seed_fields)
+    curves = curve_sets(fields)
     t2 = time.perf_counter()
     jaw = jaw_profile(contour, jaw_samples)
     t3 = time.perf_counter()

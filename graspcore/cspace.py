@@ -38,21 +38,27 @@ class CSpaceMap:
     u: FloatArray
     friction: FloatArray
     feasible: NDArray[np.bool_]
-    _pairs: GridPairs
+    _frame: Frame
+    _pairs: GridPairs | None = None
 
     @property
     def n(self) -> int:
         return int(self.s.size)
 
     @cached_property
+    def _angle_pairs(self) -> GridPairs:
+        # a map made by friction_map holds S only: the angles' grids on first use
+        return self._pairs if self._pairs is not None else _grid_pairs(self._frame)
+
+    @cached_property
     def alpha1(self) -> FloatArray:
         """(n, n) α1 in radians (computed on first use)."""
-        return self._pairs.alpha1
+        return self._angle_pairs.alpha1
 
     @cached_property
     def alpha2(self) -> FloatArray:
         """(n, n) α2 in radians (computed on first use)."""
-        return self._pairs.alpha2
+        return self._angle_pairs.alpha2
 
     def region(self, mu: float) -> NDArray[np.bool_]:
         """Force-closure region {S < μ}, shape (n, n)."""
@@ -189,33 +195,51 @@ class GridFields:
             u=self.frame.u,
             friction=pf.friction,
             feasible=feasible,
+            _frame=self.frame,
             _pairs=pf,
         )
 
 
-def grid_fields(contour: Contour, n: int) -> GridFields:
-    """Evaluate the grasp fields on the ``n × n`` arc-length grid."""
+def _node_frame(contour: Contour, n: int) -> Frame:
+    """Geometry at the ``n`` grid nodes ``s_i = i L / n``."""
     if n < 8:
         raise ValueError("the C-space grid needs at least 8 nodes per side")
     s = np.arange(n) * (contour.perimeter / n)
     u = contour.u_of_s(s)
     fr = contour.frame(u, with_s=False)
-    fr = Frame(u=fr.u, s=s, r=fr.r, t=fr.t, n=fr.n, kappa=fr.kappa, dkappa=fr.dkappa, speed=fr.speed)
-    arrays = _kernels.grid_fields(
-        np.ascontiguousarray(fr.r[:, 0]),
-        np.ascontiguousarray(fr.r[:, 1]),
-        np.ascontiguousarray(fr.t[:, 0]),
-        np.ascontiguousarray(fr.t[:, 1]),
-        np.ascontiguousarray(fr.kappa),
-    )
+    return Frame(u=fr.u, s=s, r=fr.r, t=fr.t, n=fr.n, kappa=fr.kappa, dkappa=fr.dkappa, speed=fr.speed)
+
+
+def _node_rows(fr: Frame) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    c = np.ascontiguousarray
+    return c(fr.r[:, 0]), c(fr.r[:, 1]), c(fr.t[:, 0]), c(fr.t[:, 1]), c(fr.kappa)
+
+
+def _grid_pairs(fr: Frame) -> GridPairs:
+    arrays = _kernels.grid_fields(*_node_rows(fr))
     for a in arrays:
         a.flags.writeable = False
     friction, sym, anti, crit, cos_b1, sin_b1 = arrays
     # swapping the fingers exchanges β1 and β2: their grids are transposes
-    pairs = GridPairs(friction, sym, anti, crit, cos_b1, sin_b1, cos_b1.T, sin_b1.T)
-    return GridFields(contour=contour, frame=fr, pairs=pairs)
+    return GridPairs(friction, sym, anti, crit, cos_b1, sin_b1, cos_b1.T, sin_b1.T)
+
+
+def grid_fields(contour: Contour, n: int) -> GridFields:
+    """Evaluate the grasp fields on the ``n × n`` arc-length grid."""
+    fr = _node_frame(contour, n)
+    return GridFields(contour=contour, frame=fr, pairs=_grid_pairs(fr))
 
 
 def friction_map(contour: Contour, n: int = 256) -> CSpaceMap:
-    """S, α1, α2 and feasibility on an ``n × n`` arc-length grid (see :class:`CSpaceMap`)."""
-    return grid_fields(contour, n).cspace
+    """S, α1, α2 and feasibility on an ``n × n`` arc-length grid (see :class:`CSpaceMap`).
+
+    Only S is computed here (one n × n array, not the six the curves and seeds need: a sixth
+    of the memory written); α1 and α2 follow on first use. The values are those of
+    ``grid_fields(contour, n).cspace``, bitwise.
+    """
+    fr = _node_frame(contour, n)
+    friction = _kernels.grid_friction(*_node_rows(fr))
+    feasible = np.isfinite(friction)
+    for a in (friction, feasible):
+        a.flags.writeable = False
+    return CSpaceMap(perimeter=contour.perimeter, s=fr.s, u=fr.u, friction=friction, feasible=feasible, _frame=fr)

@@ -182,3 +182,22 @@ def test_fold_partner_starts_surround_each_root() -> None:
     assert np.count_nonzero(np.isclose(np.hypot(p1 - u1[0], p2 - u2[0]), step, rtol=1e-9)) >= 2
     _, _, res = _newton(c, "2s", p1, p2, max_step=step, iterations=10, parents=(u1, u2, parent))
     assert np.all((res < 1e-10) | np.isinf(res))
+
+
+def test_friction_map_equals_the_full_grid() -> None:
+    """friction_map computes S alone (the angles on first use): bitwise the values of the
+    full grid fields, and analyze at a display grid finer than the seed grid shows it."""
+    from graspcore.analysis import analyze, seed_grid_size
+    from graspcore.cspace import friction_map
+
+    c = star_contour(3, amplitude=0.3)
+    full = grid_fields(c, 80).cspace
+    lite = friction_map(c, 80)
+    assert np.array_equal(lite.friction, full.friction) and np.array_equal(lite.feasible, full.feasible)
+    assert np.array_equal(lite.alpha1, full.alpha1) and np.array_equal(lite.alpha2, full.alpha2)
+    n_seed = seed_grid_size(c)
+    fine = analyze(c, grid=2 * n_seed)
+    assert fine.cspace.n == 2 * n_seed
+    assert np.array_equal(fine.cspace.friction, grid_fields(c, 2 * n_seed).cspace.friction)
+    same = analyze(c, grid=n_seed)
+    assert [sd.grasp.u.tolist() for sd in fine.seeds] == [sd.grasp.u.tolist() for sd in same.seeds]
