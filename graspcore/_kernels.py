@@ -415,8 +415,7 @@ def _side_edge(n: int, i: int, j: int, side: int) -> tuple[bool, int, int, int]:
 
     Horizontal edges (i, j)-(i, j+1) (finger 1 fixed at row i, finger 2 moves) are numbered
     ``i n + j`` (i in 0..n); vertical ones (i, j)-(i+1, j) (finger 2 fixed at column j)
-    ``(n + 1) n + i (n + 1) + j`` (j in 0..n). Table-driven: the walk's direction is
-    unpredictable, and branches on it would be mispredicted.
+    ``(n + 1) n + i (n + 1) + j`` (j in 0..n). Table-driven (no branch on the side).
     """
     vert = _SIDE_VERTICAL[side]
     fi = i + (j - i) * vert + _SIDE_FIXED_OFFSET[side]
@@ -619,8 +618,8 @@ def assemble_curve(
     """The output of :func:`zero_set_lines` as arc-length points and kept runs.
 
     Each kept root's arc length is computed once (mirror vertices share it; about half the
-    roots are infeasible or unrefined, and their points are left undefined); a root at the top of a
-    bracket on the seam keeps s = L, not 0. Vertices closer than ``band`` (arc length) to the
+    roots are infeasible or unrefined, and their points are left undefined); a root at the
+    top of a bracket on the seam keeps s = L, not 0. Vertices closer than ``band`` (arc length) to the
     diagonal are dropped. Returns points (m, 2) = (s1, s2), the start and end (exclusive) of
     every run of at least two kept vertices within a polyline, and the largest kept residual.
     """
@@ -809,9 +808,9 @@ def fold_partner_starts(
     sing, null, left = svd_2x2(system_jacobians(coef, n, k, system, u1, u2))  # σ_min's vectors
     hv = 1e-4
     t_star = np.empty(m)
+    f = np.empty(3)  # the two fields at the root and at ±hv along v
+    g = np.empty(3)
     for i in range(m):
-        f = np.empty(3)
-        g = np.empty(3)
         for q, t in enumerate((0.0, hv, -hv)):
             a = u1[i] + t * null[i, 0] if q > 0 else u1[i]
             b = u2[i] + t * null[i, 1] if q > 0 else u2[i]
