@@ -142,12 +142,14 @@ def _remote_analyze(points: Any, degree: int, grid: int, mu_static: float) -> An
 
 
 def _warm() -> None:
-    """Compile graspcore's kernels now (numba: ~15-30 s on a fresh machine, then cached on
-    disk), so that the first real analysis is not the one that waits."""
+    """Compile graspcore's kernels now (numba: about 40 s on a fresh 2-core machine, then
+    cached on disk), so that the first real analysis is not the one that waits."""
     import numpy as np
 
     t = np.linspace(0.0, 2.0 * np.pi, 12, endpoint=False)
-    analyze(Contour.from_control_points(np.c_[0.05 * np.cos(t), 0.03 * np.sin(t)]), grid=32)
+    contour = Contour.from_control_points(np.c_[0.05 * np.cos(t), 0.03 * np.sin(t)])
+    analyze(contour, grid=32)
+    friction_map(contour, 32)  # S alone: what a display grid finer than the seed grid uses
 
 
 def warm_in_background() -> threading.Thread:
