@@ -101,11 +101,17 @@ def _field(fid: int, cb1: float, sb1: float, cb2: float, sb2: float, ell: float,
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _field_at(coef: FloatArray, n: int, k: int, fid: int, u1: float, u2: float) -> float:
-    r1x, r1y, t1x, t1y, k1 = _frame(coef, n, k, u1)
-    r2x, r2y, t2x, t2y, k2 = _frame(coef, n, k, u2)
-    cb1, sb1, cb2, sb2, ell, a1, a2, cn = _pair(r1x, r1y, t1x, t1y, k1, r2x, r2y, t2x, t2y, k2)
-    return _field(fid, cb1, sb1, cb2, sb2, ell, a1, a2, cn, k1, k2)
+def _feasible(cb1: float, cb2: float, ell: float) -> bool:
+    """Both fingers push into the body and they are apart (``PairFields.feasible``)."""
+    return cb1 > 0 and cb2 > 0 and ell > 0
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _friction(cb1: float, sb1: float, cb2: float, sb2: float, ell: float) -> float:
+    """S = max(|tan α1|, |tan α2|) of a pair, +inf where infeasible (``PairFields.friction``)."""
+    if _feasible(cb1, cb2, ell):
+        return max(abs(sb1) / cb1, abs(sb2) / cb2)
+    return np.inf
 
 
 @njit(cache=True, error_model="numpy")
@@ -129,10 +135,7 @@ def grid_fields(
             cb1, sb1, cb2, sb2, ell, a1, a2, cn = _pair(
                 rx[i], ry[i], tx[i], ty[i], kap[i], rx[j], ry[j], tx[j], ty[j], kap[j]
             )
-            if cb1 > 0 and cb2 > 0 and ell > 0:
-                fr[i, j] = max(abs(sb1) / cb1, abs(sb2) / cb2)
-            else:
-                fr[i, j] = np.inf
+            fr[i, j] = _friction(cb1, sb1, cb2, sb2, ell)
             sym[i, j] = sb1 * cb2 + cb1 * sb2
             crit[i, j] = -(kap[i] * kap[j] * ell * ell + ell * (a1 * kap[j] - a2 * kap[i]))
             anti[i, j] = cn
@@ -151,10 +154,7 @@ def grid_friction(rx: FloatArray, ry: FloatArray, tx: FloatArray, ty: FloatArray
             cb1, sb1, cb2, sb2, ell, _, _, _ = _pair(
                 rx[i], ry[i], tx[i], ty[i], kap[i], rx[j], ry[j], tx[j], ty[j], kap[j]
             )
-            if cb1 > 0 and cb2 > 0 and ell > 0:
-                fr[i, j] = max(abs(sb1) / cb1, abs(sb2) / cb2)
-            else:
-                fr[i, j] = np.inf
+            fr[i, j] = _friction(cb1, sb1, cb2, sb2, ell)
     return fr
 
 
@@ -172,7 +172,7 @@ def _field_moving(
     else:
         cb1, sb1, cb2, sb2, ell, a1, a2, cn = _pair(fx, fy, ftx, fty, fk, rx, ry, tx, ty, kap)
         value = _field(fid, cb1, sb1, cb2, sb2, ell, a1, a2, cn, fk, kap)
-    return value, cb1 > 0 and cb2 > 0 and ell > 0
+    return value, _feasible(cb1, cb2, ell)
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -920,7 +920,7 @@ def grasp_readouts(coef: FloatArray, n: int, k: int, u1: FloatArray, u2: FloatAr
             fingers[i, f, 4] = kap
             fingers[i, f, 5] = rx - nx / kap if kap != 0 else math.nan
             fingers[i, f, 6] = ry - ny / kap if kap != 0 else math.nan
-        feasible = cb1 > 0 and cb2 > 0 and ell > 0
+        feasible = _feasible(cb1, cb2, ell)
         j11 = -a1 / ell - k1
         j12 = a2 / ell
         j21 = a1 / ell
@@ -928,7 +928,7 @@ def grasp_readouts(coef: FloatArray, n: int, k: int, u1: FloatArray, u2: FloatAr
         pairs[i, 0] = ell
         pairs[i, 1] = math.atan2(sb1, cb1)
         pairs[i, 2] = -math.atan2(sb2, cb2)
-        pairs[i, 3] = max(abs(sb1) / cb1, abs(sb2) / cb2) if feasible else math.inf
+        pairs[i, 3] = _friction(cb1, sb1, cb2, sb2, ell)
         pairs[i, 4] = 1.0 if feasible else 0.0
         pairs[i, 5] = j11
         pairs[i, 6] = j12
@@ -1301,9 +1301,7 @@ def _friction_moved(
         cb1, sb1, cb2, sb2, ell, _, _, _ = _pair(rx, ry, tx, ty, kap, ox, oy, otx, oty, ok)
     else:
         cb1, sb1, cb2, sb2, ell, _, _, _ = _pair(ox, oy, otx, oty, ok, rx, ry, tx, ty, kap)
-    if cb1 > 0 and cb2 > 0 and ell > 0:
-        return max(abs(sb1) / cb1, abs(sb2) / cb2)
-    return np.inf
+    return _friction(cb1, sb1, cb2, sb2, ell)
 
 
 _SCAN_STRIDE = 4
