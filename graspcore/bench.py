@@ -62,7 +62,8 @@ from numpy.typing import NDArray
 from graspcore.analysis import analyze
 from graspcore.contour import Contour, fit_points
 from graspcore.errors import ContourError
-from graspcore.grasp import PairFields, fields_at
+from graspcore.grasp import fields_at
+from graspcore.seeds import SEED_SYSTEMS
 
 FloatArray = NDArray[np.float64]
 Record = dict[str, float]
@@ -660,14 +661,6 @@ def load_baseline() -> tuple[ModuleType | None, str]:
         return None, f"benchmarks.baseline failed to import ({exc}): baseline skipped"
 
 
-_AnyFloats = NDArray[np.floating[Any]]  # the type of PairFields' arrays
-_SYSTEMS: dict[str, Callable[[PairFields], tuple[_AnyFloats, _AnyFloats]]] = {
-    "1": lambda pf: (pf.sin_b1, pf.sin_b2),
-    "2s": lambda pf: (pf.symmetry, pf.critical),
-    "2a": lambda pf: (pf.anti_symmetry, pf.critical),
-}
-
-
 def seed_position_error(contour: Contour, typ: str, u: FloatArray, h: float = 1e-7) -> float:
     """A posteriori error (metres) of a refined seed: the size of one more Newton step.
 
@@ -675,7 +668,7 @@ def seed_position_error(contour: Contour, typ: str, u: FloatArray, h: float = 1e
     ridge and the critical field); ``δ = J⁻¹ F`` with a central-difference ``J`` estimates
     how far the exact root is, mapped to finger displacements ``|r(u_i + δ_i) - r(u_i)|``.
     """
-    system = _SYSTEMS[typ]
+    system = SEED_SYSTEMS[typ]
     u1, u2 = float(u[0]), float(u[1])
     a = np.array([u1, u1 + h, u1 - h, u1, u1])
     b = np.array([u2, u2, u2, u2 + h, u2 - h])

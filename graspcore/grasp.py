@@ -213,35 +213,6 @@ class Grasp:
         )
 
 
-def frame_where(mask: NDArray[np.bool_], fa: Frame, fb: Frame) -> Frame:
-    """Row-wise choice between two frames of equal length: ``fa`` where ``mask``, else ``fb``."""
-    m1 = mask[:, None]
-    return Frame(
-        u=np.where(mask, fa.u, fb.u),
-        s=np.where(mask, fa.s, fb.s),
-        r=np.where(m1, fa.r, fb.r),
-        t=np.where(m1, fa.t, fb.t),
-        n=np.where(m1, fa.n, fb.n),
-        kappa=np.where(mask, fa.kappa, fb.kappa),
-        dkappa=np.where(mask, fa.dkappa, fb.dkappa),
-        speed=np.where(mask, fa.speed, fb.speed),
-    )
-
-
-def frame_rows(fr: Frame, idx: NDArray[np.intp]) -> Frame:
-    """Rows ``idx`` of a frame."""
-    return Frame(
-        u=fr.u[idx],
-        s=fr.s[idx],
-        r=fr.r[idx],
-        t=fr.t[idx],
-        n=fr.n[idx],
-        kappa=fr.kappa[idx],
-        dkappa=fr.dkappa[idx],
-        speed=fr.speed[idx],
-    )
-
-
 def evaluate_grasp(contour: Contour, u1: float, u2: float) -> Grasp:
     """Evaluate the grasp with fingers at spline parameters ``u1`` and ``u2``."""
     return evaluate_grasps(contour, np.array([u1]), np.array([u2]))[0]

@@ -44,7 +44,6 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -57,17 +56,12 @@ from graspcore.cspace import grid_fields
 from graspcore.errors import ContourError
 from graspcore.grasp import PairFields, pair_fields
 from graspcore.jaws import jaw_profile
-from graspcore.seeds import DIAGONAL_BAND, S_MAX, Seed, classify_type2_batch, find_seeds_with_notes
+from graspcore.seeds import DIAGONAL_BAND, S_MAX, SEED_SYSTEMS, Seed, classify_type2_batch, find_seeds_with_notes
 
 FloatArray = NDArray[np.float64]
-PairFn = Callable[[PairFields], tuple[NDArray[Any], NDArray[Any]]]
 ProgressFn = Callable[[float, str], None]
 
-SYSTEMS: dict[str, PairFn] = {
-    "1": lambda pf: (pf.sin_b1, pf.sin_b2),
-    "2s": lambda pf: (pf.symmetry, pf.critical),
-    "2a": lambda pf: (pf.anti_symmetry, pf.critical),
-}
+SYSTEMS = SEED_SYSTEMS
 EVENT_TYPES = ("birth", "death", "transition")
 MECHANISMS = ("fold", "degenerate")
 

@@ -35,16 +35,13 @@ PairFn = Callable[[PairFields | GridPairs], tuple[FloatArray, FloatArray]]
 SEED_TYPES = ("1", "2s", "2a")
 KINDS = ("min", "saddle", "regular")
 RESIDUAL_TOL = 1e-10
-_SYSTEMS: dict[str, PairFn] = {
+# the two fields each seed type zeroes (the morph tracker and the bench read them too)
+SEED_SYSTEMS: dict[str, PairFn] = {
     "1": lambda pf: (pf.sin_b1, pf.sin_b2),
     "2s": lambda pf: (pf.symmetry, pf.critical),
     "2a": lambda pf: (pf.anti_symmetry, pf.critical),
 }
 _SYSTEM_IDS = {"1": 0, "2s": 1, "2a": 2}  # the same systems in the compiled kernels
-_RIDGE: dict[str, Callable[[PairFields | GridPairs], FloatArray]] = {
-    "2s": lambda pf: pf.symmetry,
-    "2a": lambda pf: pf.anti_symmetry,
-}
 # Points with |s1 - s2| below this fraction of the perimeter are not reported: every field
 # vanishes on the diagonal s1 = s2 (the fingers coincide) and grasps there need S -> inf.
 DIAGONAL_BAND = 0.01
@@ -168,7 +165,7 @@ def find_seeds_with_notes(
     notes: list[str] = []
     band = DIAGONAL_BAND * contour.perimeter
     starts = _candidates(grid)
-    for typ in _SYSTEMS:
+    for typ in SEED_TYPES:
         u1, u2 = starts[typ]
         if u1.size > MAX_CANDIDATES:
             # a degenerate system (det J ≡ 0 on a circle) makes every cell a candidate
