@@ -4,27 +4,22 @@
 jaw profile). Results are cached by contour identity, so tabs following a presenter reuse
 the presenter's results instead of recomputing them.
 
-The full analysis runs in a helper process (one, shared by all clients) so that it does not
-compete for the interpreter lock with the fast lane that publishes heat maps; if the process
-cannot be used it runs in the calling thread instead.
+The full analysis runs in a helper process (one, shared by all clients; see app.helper) so
+that it does not compete for the interpreter lock with the fast lane that publishes heat maps;
+if the process cannot be used it runs in the calling thread instead.
 """
 
 from __future__ import annotations
 
-import contextlib
 import logging
-import multiprocessing
 import os
-import sys
 import threading
 import time
 from collections import OrderedDict
-from collections.abc import Iterator
-from concurrent.futures import ProcessPoolExecutor
-from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass, field
 from typing import Any
 
+from app.helper import Helper, HelperDiedError, HelperTimeoutError
 from graspcore.analysis import analyze, seed_grid_size
 from graspcore.contour import Contour
 from graspcore.cspace import CSpaceMap, friction_map
@@ -33,10 +28,10 @@ MU_STATIC = 0.05  # the paper's μ for the finger rectangles (figs. 3 and 4)
 # Set GRASP_EXPLORER_INPROCESS=1 to run the analysis in the calling thread.
 USE_PROCESS = os.environ.get("GRASP_EXPLORER_INPROCESS", "") not in ("1", "true", "yes")
 log = logging.getLogger(__name__)
-_POOL: ProcessPoolExecutor | None = None
-_POOL_LOCK = threading.Lock()
-_POOL_FAILURES = 0
-_MAX_POOL_FAILURES = 3
+_HELPER: Helper | None = None
+_HELPER_LOCK = threading.Lock()
+_HELPER_FAILURES = 0
+_MAX_HELPER_FAILURES = 3
 # A helper stuck on one analysis would stall every client's slow lane (one helper serves all):
 # past this many seconds (queueing included) it is killed and a new one starts on the next call.
 ANALYSIS_TIMEOUT = float(os.environ.get("GRASP_EXPLORER_ANALYSIS_TIMEOUT", "120"))
@@ -168,97 +163,61 @@ def warm_in_background() -> threading.Thread:
     return thread
 
 
-def _pool() -> ProcessPoolExecutor | None:
-    global _POOL
-    if not USE_PROCESS or _POOL_FAILURES >= _MAX_POOL_FAILURES:
+def _helper() -> Helper | None:
+    global _HELPER, _HELPER_FAILURES
+    if not USE_PROCESS or _HELPER_FAILURES >= _MAX_HELPER_FAILURES:
         return None
-    with _POOL_LOCK:
-        if _POOL is None:
-            _POOL = ProcessPoolExecutor(
-                max_workers=1, mp_context=multiprocessing.get_context("spawn"), initializer=_warm
-            )
-        return _POOL
+    with _HELPER_LOCK:
+        if _HELPER is None:
+            try:
+                _HELPER = Helper(initializer=_warm, name="grasp-explorer-analysis")
+            except HelperDiedError as exc:
+                _HELPER_FAILURES += 1
+                log.warning("%s; analysing in this process", exc)
+                return None
+        return _HELPER
 
 
-@contextlib.contextmanager
-def _main_not_reimported() -> Iterator[None]:
-    """Hide the main script from ``spawn`` while the helper starts.
-
-    The helper needs only this module; without this, a script that creates the app outside an
-    ``if __name__ == "__main__":`` guard would be re-run by the child and kill it.
-    """
-    main = sys.modules.get("__main__")
-    saved = {k: main.__dict__[k] for k in ("__file__", "__spec__") if main is not None and k in main.__dict__}
-    try:
-        if main is not None:
-            main.__dict__.pop("__file__", None)
-            main.__dict__["__spec__"] = None
-        yield
-    finally:
-        if main is not None:
-            main.__dict__.pop("__spec__", None)
-            main.__dict__.update(saved)
+def start_helper() -> None:
+    """Start the helper process ahead of the first analysis (optional); it compiles the kernels."""
+    _helper()
 
 
-def _submit(pool: ProcessPoolExecutor, fn: Any, *args: Any) -> Any:
-    with _POOL_LOCK, _main_not_reimported():
-        return pool.submit(fn, *args)
-
-
-def start_pool() -> None:
-    """Start the helper process ahead of the first analysis (optional)."""
-    p = _pool()
-    if p is not None:
-        _submit(p, _warm)
-
-
-def shutdown_pool() -> None:
+def stop_helper() -> None:
     """Stop the helper process."""
-    global _POOL
-    with _POOL_LOCK:
-        pool, _POOL = _POOL, None
-    if pool is not None:
-        pool.shutdown(wait=True, cancel_futures=True)
+    global _HELPER
+    with _HELPER_LOCK:
+        helper, _HELPER = _HELPER, None
+    if helper is not None:
+        helper.stop()
 
 
-def _kill_pool(pool: ProcessPoolExecutor) -> None:
-    """Stop a hung helper: the next analysis starts a new one (counts as one pool failure)."""
-    global _POOL, _POOL_FAILURES
-    with _POOL_LOCK:
-        if _POOL is pool:
-            _POOL_FAILURES += 1
-            _POOL = None
-    log.warning("analysis process timed out after %g s; restarting it", ANALYSIS_TIMEOUT)
-    for proc in list(getattr(pool, "_processes", {}).values()):
-        with contextlib.suppress(Exception):
-            proc.terminate()
-    pool.shutdown(wait=False, cancel_futures=True)
+def _drop_helper(helper: Helper, why: str) -> None:
+    """Count one failure for ``helper`` (however many calls saw it) and forget it: the next
+    analysis starts a new one."""
+    global _HELPER, _HELPER_FAILURES
+    with _HELPER_LOCK:
+        if _HELPER is not helper:
+            return
+        _HELPER = None
+        _HELPER_FAILURES += 1
+        failures = _HELPER_FAILURES
+    log.warning("analysis process %s (failure %d of %d)", why, failures, _MAX_HELPER_FAILURES)
 
 
 def _run_analysis(contour: Contour, grid: int) -> Any:
-    global _POOL, _POOL_FAILURES
-    pool = _pool()
-    if pool is not None:
+    helper = _helper()
+    if helper is not None:
         try:
-            future = _submit(pool, _remote_analyze, contour.control_points, contour.degree, grid, MU_STATIC)
-            try:
-                return future.result(timeout=ANALYSIS_TIMEOUT)
-            except TimeoutError:
-                _kill_pool(pool)
-                raise AnalysisTimeoutError(
-                    f"the analysis took longer than {ANALYSIS_TIMEOUT:g} s and was stopped (grid {grid})"
-                ) from None
-        except BrokenProcessPool as exc:  # a dead helper must not break the app: compute here this time
-            with _POOL_LOCK:
-                if _POOL is pool:  # one failure per helper, however many analyses were queued on it
-                    _POOL_FAILURES += 1
-                    _POOL = None
-            log.warning(
-                "analysis process failed (%s); analysing in this process (failure %d of %d)",
-                exc,
-                _POOL_FAILURES,
-                _MAX_POOL_FAILURES,
+            return helper.call(
+                _remote_analyze, contour.control_points, contour.degree, grid, MU_STATIC, timeout=ANALYSIS_TIMEOUT
             )
-        except RuntimeError as exc:  # the pool was shut down meanwhile (server stopping)
-            log.info("analysis pool unavailable (%s); analysing in this process", exc)
+        except HelperTimeoutError:
+            _drop_helper(helper, f"timed out after {ANALYSIS_TIMEOUT:g} s; restarting it")
+            helper.stop(wait=0.0)  # it may be busy with someone else's call that hangs
+            raise AnalysisTimeoutError(
+                f"the analysis took longer than {ANALYSIS_TIMEOUT:g} s and was stopped (grid {grid})"
+            ) from None
+        except HelperDiedError as exc:  # a dead helper must not break the app: compute here this time
+            _drop_helper(helper, f"failed ({exc}); analysing in this process")
     return analyze(contour, grid=grid, mu_static=MU_STATIC)

@@ -52,7 +52,7 @@ class App:
         self.presenter: ClientApp | None = None
         self.followers: set[int] = set()
         self._lock = threading.RLock()
-        compute.start_pool()
+        compute.start_helper()
         viser_tuning.install()
         compute.warm_in_background()
         self.server = viser.ViserServer(host=host, port=port, label="grasp-explorer", verbose=False)
@@ -83,7 +83,7 @@ class App:
         for c in clients:
             c.close()
         self.server.stop()
-        compute.shutdown_pool()
+        compute.stop_helper()
 
     # ------------------------------------------------------------------ clients
     def _connect(self, client: viser.ClientHandle) -> None:

@@ -13,9 +13,12 @@ import json
 import logging
 import os
 import signal
+import subprocess
+import sys
 import threading
 import time
 from collections.abc import Callable, Iterator
+from pathlib import Path
 from typing import Any
 
 import msgspec
@@ -30,6 +33,8 @@ from app.main import build_parser
 from app.server import App
 from app.uploads import MAX_NAME_CHARS, display_name
 from graspcore.formats import MAX_UPLOAD_BYTES, contour_to_json
+
+ROOT = Path(__file__).resolve().parents[2]
 
 TIMEOUT = 30.0
 
@@ -357,35 +362,65 @@ def test_a_dead_worker_thread_is_restarted(tab: Tab, monkeypatch: pytest.MonkeyP
 def test_a_killed_helper_process_is_replaced(server: App, monkeypatch: pytest.MonkeyPatch) -> None:
     if not compute.USE_PROCESS:
         pytest.skip("the analysis runs in this process")
-    monkeypatch.setattr(compute, "_POOL_FAILURES", 0)
-    pool = compute._pool()
-    assert pool is not None
+    monkeypatch.setattr(compute, "_HELPER_FAILURES", 0)
+    helper = compute._helper()
+    assert helper is not None
     compute.full(server.samples["ellipse"].contour.transformed(scale=1.02), 32)  # the helper is up
-    for proc in list(pool._processes.values()):  # type: ignore[attr-defined]
-        assert proc.pid is not None
-        os.kill(proc.pid, signal.SIGKILL)
+    assert helper.pid is not None
+    os.kill(helper.pid, signal.SIGKILL)
     c1 = server.samples["ellipse"].contour.transformed(scale=1.03)
     assert compute.full(c1, 32).contour is c1  # served anyway (in this process, this once)
     c2 = server.samples["ellipse"].contour.transformed(scale=1.04)
     assert compute.full(c2, 32).contour is c2
-    assert compute._POOL is not None and compute._POOL is not pool  # a new helper
-    assert compute._POOL_FAILURES == 1
+    assert compute._HELPER is not None and compute._HELPER is not helper  # a new helper
+    assert compute._HELPER_FAILURES == 1
 
 
 def test_a_hung_helper_process_is_stopped_and_replaced(server: App, monkeypatch: pytest.MonkeyPatch) -> None:
     if not compute.USE_PROCESS:
         pytest.skip("the analysis runs in this process")
-    monkeypatch.setattr(compute, "_POOL_FAILURES", 0)
+    monkeypatch.setattr(compute, "_HELPER_FAILURES", 0)
     monkeypatch.setattr(compute, "ANALYSIS_TIMEOUT", 0.01)  # any analysis "hangs" this long
-    pool = compute._pool()
+    helper = compute._helper()
+    assert helper is not None
     c1 = server.samples["kidney"].contour.transformed(scale=1.05)
     with pytest.raises(compute.AnalysisTimeoutError, match="was stopped"):
         compute.full(c1, 512)
-    assert compute._POOL is not pool
+    assert compute._HELPER is not helper and not helper.alive
     monkeypatch.setattr(compute, "ANALYSIS_TIMEOUT", 120.0)
     c2 = server.samples["kidney"].contour.transformed(scale=1.06)
     assert compute.full(c2, 32).contour is c2
-    assert compute._POOL is not None and compute._POOL is not pool
+    assert compute._HELPER is not None and compute._HELPER is not helper
+
+
+_TIMEOUT_THEN_EXIT = """
+from app import compute
+from app.samples import load_samples
+
+kidney = load_samples()["kidney"].contour
+for i, timeout in enumerate((0.008, 0.01, 0.012, 0.015, 0.02)):
+    compute.ANALYSIS_TIMEOUT = 120.0
+    compute.full(kidney.transformed(scale=0.9 - 0.01 * i), 32)  # a helper up and warm
+    compute.ANALYSIS_TIMEOUT = timeout  # about the analysis's own time: stopped mid-reply at times
+    try:
+        compute.full(kidney.transformed(scale=1.0 + 0.01 * i), 512)
+    except compute.AnalysisTimeoutError:
+        pass
+compute.ANALYSIS_TIMEOUT = 120.0
+compute.full(kidney.transformed(scale=0.8), 32)  # a helper left running at exit
+print("done", flush=True)
+"""
+
+
+def test_the_app_exits_after_helpers_stopped_on_timeouts() -> None:
+    if not compute.USE_PROCESS:
+        pytest.skip("the analysis runs in this process")
+    # with concurrent.futures' pool, 3 of 15 such runs never exited (a thread blocked in recv)
+    proc = subprocess.run(
+        [sys.executable, "-c", _TIMEOUT_THEN_EXIT], cwd=ROOT, capture_output=True, text=True, timeout=300, check=False
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stdout.strip() == "done"
 
 
 # ====================================================================== per-client state
