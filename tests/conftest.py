@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import faulthandler
+
 import numpy as np
 import pytest
 
@@ -28,3 +30,10 @@ def star_contour(seed: int, n: int = 14, amplitude: float = 0.2) -> Contour:
 @pytest.fixture(scope="session")
 def ellipse() -> Contour:
     return ellipse_contour()
+
+
+def pytest_unconfigure(config: pytest.Config) -> None:
+    """Nothing may keep the interpreter from exiting once the run is over: a CI run once sat
+    90 minutes after every test had passed (a thread of concurrent.futures blocked in recv).
+    Past 120 s, every thread's stack is printed and the run exits with status 1."""
+    faulthandler.dump_traceback_later(120, exit=True)
