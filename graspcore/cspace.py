@@ -45,6 +45,15 @@ class CSpaceMap:
     def n(self) -> int:
         return int(self.s.size)
 
+    def __getstate__(self) -> dict[str, Any]:
+        # A map crossing a process boundary (the app's analysis helper) leaves the angle grids
+        # behind: six n × n arrays, 7/8 of its pickle. They follow on first use, bitwise equal.
+        state = dict(self.__dict__)
+        state["_pairs"] = None
+        for derived in ("_angle_pairs", "alpha1", "alpha2"):
+            state.pop(derived, None)
+        return state
+
     @cached_property
     def _angle_pairs(self) -> GridPairs:
         # a map made by friction_map holds S only: the angles' grids on first use

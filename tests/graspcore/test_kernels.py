@@ -201,3 +201,20 @@ def test_friction_map_equals_the_full_grid() -> None:
     assert np.array_equal(fine.cspace.friction, grid_fields(c, 2 * n_seed).cspace.friction)
     same = analyze(c, grid=n_seed)
     assert [sd.grasp.u.tolist() for sd in fine.seeds] == [sd.grasp.u.tolist() for sd in same.seeds]
+
+
+def test_a_pickled_map_leaves_its_angle_grids_behind() -> None:
+    """What the app's helper process sends back: S and feasibility as they are, the angle grids
+    recomputed on first use (bitwise), a pickle an eighth of the size or less."""
+    import pickle
+
+    c = star_contour(4, amplitude=0.3)
+    full = grid_fields(c, 96).cspace
+    _ = full.alpha1  # cached on the original: not sent either
+    blob = pickle.dumps(full, protocol=pickle.HIGHEST_PROTOCOL)
+    back = pickle.loads(blob)
+    assert len(blob) < 1.5 * (full.friction.nbytes + full.feasible.nbytes + 16 * full.n * 8)
+    assert back._pairs is None
+    assert np.array_equal(back.friction, full.friction) and np.array_equal(back.feasible, full.feasible)
+    assert np.array_equal(back.alpha1, full.alpha1) and np.array_equal(back.alpha2, full.alpha2)
+    assert back.n == full.n and back.perimeter == full.perimeter
