@@ -9,7 +9,11 @@ then feeds drag or slider input at a fixed rate for N seconds, exactly as the ca
   input counts, including those superseded by a newer one: they wait for the next frame);
 - ``received``: callback entry → first websocket frame received by the client after that
   publish (includes viser's send tick);
-- drift: median of the first and of the last 10 s, to show the latency does not grow.
+- drift: median of the first and of the last 10 s, to show the latency does not grow;
+- ``seeds``: the latest input before an analysis pass took its snapshot → that pass's curves
+  and seeds published (the slow lane, in the helper process);
+- ``settle`` (drag): the last input → the worker idle, every view of the full-grid analysis
+  (curves, seeds, jaw profile) published.
 
 Usage: ``python -m app.bench_latency [--grid 128 256] [--seconds 60] [--rate 20] [--mode drag slider]``
 """
@@ -78,6 +82,8 @@ class Run:
     last_ms: float
     inputs: int
     frames: int
+    settle_ms: float = math.nan
+    seeds_ms: np.ndarray | None = None
 
     def line(self) -> str:
         def q(a: np.ndarray, p: float) -> float:
@@ -88,6 +94,12 @@ class Run:
             f"{self.frames:5d} | publish median {q(self.publish_ms, 50):6.1f} ms p95 {q(self.publish_ms, 95):6.1f} ms"
             f" | received median {q(self.received_ms, 50):6.1f} ms p95 {q(self.received_ms, 95):6.1f} ms"
             f" | drift: first 10 s {self.first_ms:5.1f} ms, last 10 s {self.last_ms:5.1f} ms"
+            + (
+                f" | seeds median {q(self.seeds_ms, 50):6.1f} ms p95 {q(self.seeds_ms, 95):6.1f} ms"
+                if self.seeds_ms is not None and self.seeds_ms.size
+                else ""
+            )
+            + (f" | settle {self.settle_ms:6.1f} ms" if math.isfinite(self.settle_ms) else "")
         )
 
 
@@ -119,6 +131,7 @@ def run_once(mode: str, grid: int, coarse_grid: int, seconds: float, rate: float
         # circle radius: one control-polygon edge, a firm but valid change of shape
         radius = float(np.median(np.hypot(*(np.roll(base, -1, axis=0) - base).T)))
         capp.input_log.clear()
+        capp.analysis_log.clear()
         frames0 = capp.heat_frames
         period = 1.0 / rate
         t_start = time.perf_counter()
@@ -140,10 +153,14 @@ def run_once(mode: str, grid: int, coarse_grid: int, seconds: float, rate: float
             k += 1
             next_t = t_start + k * period
             time.sleep(max(0.0, next_t - time.perf_counter()))
+        settle = math.nan
         if mode == "drag":
+            t_end = time.perf_counter()
             s.end_drag()
             s.note_input()
             capp.kick()
+            if capp.wait_idle(30) and capp.fine_published_at > t_end:
+                settle = (capp.fine_published_at - t_end) * 1e3
         capp.wait_idle(30)
         time.sleep(0.3)
         arrivals = sorted(probe.arrivals)
@@ -155,10 +172,28 @@ def run_once(mode: str, grid: int, coarse_grid: int, seconds: float, rate: float
                 rec.append((arrivals[a] - t) * 1e3)
             t_in.append(t - t_start)
         pub_a, rec_a, t_a = np.array(pub), np.array(rec), np.array(t_in)
+        entries = sorted(t for t, _ in capp.input_log)
+        seeds = []
+        for t_snap, t_done in capp.analysis_log:
+            i = bisect.bisect_right(entries, t_snap) - 1
+            if i >= 0 and t_snap - entries[i] < 1.0:  # passes long after the last input are refinements
+                seeds.append((t_done - entries[i]) * 1e3)
         window = min(10.0, seconds / 3)
         first = float(np.median(pub_a[t_a < window])) if np.any(t_a < window) else math.nan
         last = float(np.median(pub_a[t_a > seconds - window])) if np.any(t_a > seconds - window) else math.nan
-        return Run(mode, grid, min(coarse_grid, grid), pub_a, rec_a, first, last, len(pub), capp.heat_frames - frames0)
+        return Run(
+            mode,
+            grid,
+            min(coarse_grid, grid),
+            pub_a,
+            rec_a,
+            first,
+            last,
+            len(pub),
+            capp.heat_frames - frames0,
+            settle,
+            np.array(seeds),
+        )
     finally:
         probe.close()
         app.stop()

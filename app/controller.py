@@ -71,6 +71,9 @@ class ClientApp:
         # (input arrival, end of the atomic publish that first showed it), perf_counter seconds
         self.input_log: deque[tuple[float, float]] = deque(maxlen=LATENCY_SAMPLES)
         self.heat_frames = 0
+        self.fine_published_at = 0.0  # perf_counter() when a full-grid analysis was last published
+        # (snapshot taken, curves and seeds published) per analysis pass, perf_counter() seconds
+        self.analysis_log: deque[tuple[float, float]] = deque(maxlen=LATENCY_SAMPLES)
         self.result: compute.Result | None = None  # the latest published analysis
         self.heat_grid = 0
         self._heat_cache: tuple[Any, float, NDArray[np.uint8], int] | None = None
@@ -672,6 +675,7 @@ class ClientApp:
     # ------------------------------------------------------------------ worker: slow lane
     def _analysis_step(self, refine: bool) -> bool:
         """Curves, seeds, seed table, jaw plot and the 3D views."""
+        t_snap = time.perf_counter()
         snap = self.session.snapshot()
         grid, coarse = self._grid_for(snap, refine, min(self.coarse_grid, self.app.coarse_analysis_grid))
         if coarse and CPU_SLOTS.waiting_urgent >= LITE_QUEUE:
@@ -697,6 +701,10 @@ class ClientApp:
                 None if jaw is None else jaw.theta, None if jaw is None else jaw.friction, id(res), plates
             )
             self.surfaces.show(res, snap.mu, opts.landscape, opts.torus, opts.curves)
+        t_pub = time.perf_counter()
+        self.analysis_log.append((t_snap, t_pub))
+        if not coarse:
+            self.fine_published_at = t_pub
         self.result = res
         self.arm.note_result(res)
         self.timings["analysis"] = res.ms
