@@ -10,8 +10,8 @@ then feeds drag or slider input at a fixed rate for N seconds, exactly as the ca
 - ``received``: callback entry → first websocket frame received by the client after that
   publish (includes viser's send tick);
 - drift: median of the first and of the last 10 s, to show the latency does not grow;
-- ``seeds``: the latest input before an analysis pass took its snapshot → that pass's curves
-  and seeds published (the slow lane, in the helper process);
+- ``seeds``: input → curves and seeds published by the first analysis pass whose snapshot
+  holds it (the slow lane, analysing in the helper process);
 - ``settle`` (drag): the last input → the worker idle, every view of the full-grid analysis
   (curves, seeds, jaw profile) published.
 
@@ -173,11 +173,12 @@ def run_once(mode: str, grid: int, coarse_grid: int, seconds: float, rate: float
             t_in.append(t - t_start)
         pub_a, rec_a, t_a = np.array(pub), np.array(rec), np.array(t_in)
         entries = sorted(t for t, _ in capp.input_log)
-        seeds = []
+        seeds: dict[int, float] = {}
         for t_snap, t_done in capp.analysis_log:
             i = bisect.bisect_right(entries, t_snap) - 1
-            if i >= 0 and t_snap - entries[i] < 1.0:  # passes long after the last input are refinements
-                seeds.append((t_done - entries[i]) * 1e3)
+            # the first pass that saw input i; later ones republish it (or refine it, once idle)
+            if i >= 0 and i not in seeds and t_snap - entries[i] < 1.0:
+                seeds[i] = (t_done - entries[i]) * 1e3
         window = min(10.0, seconds / 3)
         first = float(np.median(pub_a[t_a < window])) if np.any(t_a < window) else math.nan
         last = float(np.median(pub_a[t_a > seconds - window])) if np.any(t_a > seconds - window) else math.nan
@@ -192,7 +193,7 @@ def run_once(mode: str, grid: int, coarse_grid: int, seconds: float, rate: float
             len(pub),
             capp.heat_frames - frames0,
             settle,
-            np.array(seeds),
+            np.array(list(seeds.values())),
         )
     finally:
         probe.close()
