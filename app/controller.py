@@ -522,6 +522,10 @@ class ClientApp:
         is_coarse = snap.dragging and not refine and coarse < self.grid
         return (coarse if is_coarse else self.grid), is_coarse
 
+    def _analysis_grid_for(self, snap: Snapshot, refine: bool) -> tuple[int, bool]:
+        """The slow lane's grid: coarser than the heat map's while dragging."""
+        return self._grid_for(snap, refine, min(self.coarse_grid, self.app.coarse_analysis_grid))
+
     def _heat_step(self, refine: bool) -> bool:
         """Heat map, contour, handles and the selected grasp: fast, published atomically."""
         self._apply_drag()
@@ -560,7 +564,10 @@ class ClientApp:
         self.heat_grid = grid
         self.timings.update(heat_compute=(t1 - t0) * 1e3, heat_publish=(t2 - t1) * 1e3)
         res = self.result
-        if res is None or res.contour is not snap.contour or (not coarse and res.grid != self.grid):
+        # the grid the slow lane would pick, not this lane's: with a heat map at full grid while
+        # dragging (--coarse-grid = --grid), comparing with the heat grid had the two lanes kick
+        # each other in a loop for as long as the drag lasted (9 passes each per input)
+        if res is None or res.contour is not snap.contour or res.grid != self._analysis_grid_for(snap, refine)[0]:
             self.worker_analysis.kick()
         self.arm.note_snapshot(snap)
         self.capture.on_publish(snap)
@@ -677,7 +684,7 @@ class ClientApp:
         """Curves, seeds, seed table, jaw plot and the 3D views."""
         t_snap = time.perf_counter()
         snap = self.session.snapshot()
-        grid, coarse = self._grid_for(snap, refine, min(self.coarse_grid, self.app.coarse_analysis_grid))
+        grid, coarse = self._analysis_grid_for(snap, refine)
         if coarse and CPU_SLOTS.waiting_urgent >= LITE_QUEUE:
             return True  # overloaded during a drag: analyse when this tab pauses (the refinement pass)
         res = compute.full(snap.contour, grid)

@@ -15,3 +15,41 @@ def test_short_slider_and_drag_runs() -> None:
         assert np.all(run.publish_ms > 0) and np.median(run.publish_ms) < 500
         assert run.received_ms.size > 0
         assert "publish median" in run.line()
+
+
+def test_the_lanes_do_not_kick_each_other_in_a_loop_while_dragging() -> None:
+    """A heat map at full grid during a drag (--coarse-grid = --grid) and the slow lane at its
+    coarser drag grid: each input takes a few passes per lane, not a loop of them (the heat
+    lane once compared the analysis with its own grid: 9 passes per lane per input)."""
+    import time
+
+    from app.bench_latency import ProbeClient, _wait_client
+    from app.server import App
+
+    app = App(port=0, grid=128, coarse_grid=128)
+    probe = ProbeClient(app.url)
+    try:
+        capp = _wait_client(app, probe)
+        assert app.coarse_analysis_grid < app.grid  # the configuration the loop needed
+        s = capp.session
+        base = np.array(s.contour.control_points)
+        heat0, analysis0 = capp.worker_heat.passes, capp.worker_analysis.passes
+        s.begin_drag()
+        inputs = 20
+        for k in range(inputs):
+            s.drag_to(0, base[0] * (1.0 + 0.01 * np.sin(k / 3.0)))
+            s.note_input()
+            capp.kick()
+            time.sleep(0.05)
+        assert capp.wait_idle(30)
+        heat, analysis = capp.worker_heat.passes - heat0, capp.worker_analysis.passes - analysis0
+        s.end_drag()
+        s.note_input()
+        capp.kick()  # as the drag's end callback does
+        assert capp.wait_idle(30)
+        assert capp.result is not None and capp.result.grid == app.grid  # refined after the drag
+    finally:
+        probe.close()
+        app.stop()
+    assert heat <= 3 * inputs + 5, heat
+    assert analysis <= 2 * inputs + 5, analysis
