@@ -9,7 +9,7 @@ server (or a test run) from exiting.
 ``concurrent.futures.ProcessPoolExecutor`` was used before, and it did not do this. When its
 worker was killed on a timeout while it was sending a result, the pool's manager thread stayed
 blocked in ``recv`` for good, and the interpreter waited for that thread at exit (3 hangs in 15
-runs of a 10-20 ms timeout on a 512 grid).
+runs of a 10-20 ms timeout on a 512 grid; see tests/app/test_helper.py).
 """
 
 from __future__ import annotations
@@ -30,7 +30,8 @@ class HelperDiedError(RuntimeError):
 
 
 class HelperTimeoutError(TimeoutError):
-    """A call did not finish in time; the helper is left running and busy (stop it)."""
+    """A call did not finish in time. If it was running in the helper, the helper has been
+    stopped; if it was still waiting behind other callers, the helper is left as it is."""
 
 
 def _serve(conn: Connection, initializer: Callable[[], None] | None) -> None:
