@@ -415,7 +415,7 @@ print("done", flush=True)
 def test_the_app_exits_after_helpers_stopped_on_timeouts() -> None:
     if not compute.USE_PROCESS:
         pytest.skip("the analysis runs in this process")
-    # with concurrent.futures' pool, 3 of 15 such runs never exited (a thread blocked in recv)
+    # with concurrent.futures' pool, 3 of 6 runs of this script never exited (a thread blocked in recv)
     proc = subprocess.run(
         [sys.executable, "-c", _TIMEOUT_THEN_EXIT], cwd=ROOT, capture_output=True, text=True, timeout=300, check=False
     )
