@@ -1,0 +1,477 @@
+"""Exact type 1 grasps of lines, arcs and corners: families and corner seeds.
+
+A type 1 grasp (S = 0) is a double normal: finger A's outward normal is ``-d`` and finger B's
+is ``d``, where ``d`` is the unit chord from A to B. On a piecewise contour
+(:mod:`graspcore.path`) these are found in closed form wherever both contacts lie on lines,
+circular arcs or convex corners:
+
+- two antiparallel lines that overlap across the chord carry a *family*: a segment of
+  double normals (S = 0 on a straight segment of C-space, det J = 0 along it);
+- two concentric arcs carry a family along an arc of angles;
+- any other pair (line-arc, non-concentric arcs, a corner with anything) gives isolated
+  double normals: on the line through the arc centres, the perpendicular from a corner, or
+  the chord between two corners;
+- at a convex corner a point finger's contact normal may be any direction of the corner's
+  normal cone (Nguyen 1988): a corner contact is a double normal when the chord direction
+  lies strictly inside the cone (on its edge it is the end of the neighbouring piece's
+  double normal, found there).
+
+Corners facing polynomial (Bézier) pieces are solved as polynomial roots. Pairs of which one
+contact is on a polynomial piece and none on a corner are left to the isolated-seed search,
+which handles generic curves.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from graspcore._types import FloatArray
+from graspcore.path import Arc, Bezier, Corner, Line, Path, Segment
+
+__all__ = ["Family", "Type1Point", "exact_type1", "is_exact_piece"]
+
+_ANG_TOL = 1e-9  # radians: parallel normals, strict cone interiors
+_POS_TOL = 1e-9  # fraction of the size: coincident points, concentric centres
+
+
+@dataclass(frozen=True)
+class Type1Point:
+    """One isolated double normal.
+
+    Attributes
+    ----------
+    u : (2,) global parameters of fingers A and B (u[0] < u[1] after ordering).
+    points : (2, 2) the contacts.
+    normals : (2, 2) the contact normals used (outward; a corner's lies in its cone).
+    at_corner : (2,) whether each finger sits on a convex corner.
+    pieces : (2,) the piece index of each finger (a corner's is the piece starting there).
+    """
+
+    u: FloatArray
+    points: FloatArray
+    normals: FloatArray
+    at_corner: tuple[bool, bool]
+    pieces: tuple[int, int]
+
+
+@dataclass(frozen=True)
+class Family:
+    """A continuum of double normals between two pieces.
+
+    Attributes
+    ----------
+    kind : ``"edges"`` (antiparallel lines: a segment) or ``"arcs"`` (concentric arcs).
+    pieces : (2,) the two pieces (finger A's first).
+    u_ends : (2, 2) the parameters ``[[uA, uB] at one end, [uA, uB] at the other]``.
+    point_ends : (2, 2, 2) the contacts at the two ends.
+    u_rep : (2,) the representative grasp: the chord nearest the centroid.
+    """
+
+    kind: str
+    pieces: tuple[int, int]
+    u_ends: FloatArray
+    point_ends: FloatArray
+    u_rep: FloatArray
+
+    def contains(self, pa: FloatArray, pb: FloatArray, tol: float) -> bool:
+        """Whether the grasp with contacts ``pa``, ``pb`` (either order) is one of the family's."""
+        for p, q in ((pa, pb), (pb, pa)):
+            if self.kind == "edges":
+                # a chord of the family: p at some λ along A's end points and q at the same λ on B's
+                a0, a1 = self.point_ends[0, 0], self.point_ends[1, 0]
+                ab = a1 - a0
+                lam = float((p - a0) @ ab) / float(ab @ ab)
+                if -1e-9 <= lam <= 1 + 1e-9:
+                    pa = a0 + lam * ab
+                    qb = self.point_ends[0, 1] + lam * (self.point_ends[1, 1] - self.point_ends[0, 1])
+                    if float(np.hypot(*(pa - p))) <= tol and float(np.hypot(*(qb - q))) <= tol:
+                        return True
+            else:
+                a0, a1 = self.point_ends[0, 0], self.point_ends[1, 0]
+                b0, b1 = self.point_ends[0, 1], self.point_ends[1, 1]
+                if _near_arc_chord(p, q, a0, a1, b0, b1, tol):
+                    return True
+        return False
+
+
+def is_exact_piece(seg: Segment) -> bool:
+    """Lines and arcs: pieces whose double normals this module finds in closed form."""
+    return isinstance(seg, (Line, Arc))
+
+
+def _near_arc_chord(
+    p: FloatArray, q: FloatArray, a0: FloatArray, a1: FloatArray, b0: FloatArray, b1: FloatArray, tol: float
+) -> bool:
+    # a concentric family's chords all pass through the common centre: test the angular range
+    # by the cross products with the end chords (the range is below π for a simple contour)
+    da0, da1, dp = b0 - a0, b1 - a1, q - p
+    c = _line_intersection(a0, da0, a1, da1)
+    if c is None:
+        return False
+    r_a = float(np.hypot(*(a0 - c)))
+    r_b = float(np.hypot(*(b0 - c)))
+    if abs(float(np.hypot(*(p - c))) - r_a) > tol or abs(float(np.hypot(*(q - c))) - r_b) > tol:
+        return False
+    # p must lie between a0 and a1 along the arc (the shorter way), and q be p's partner
+    v0, v1, vp = a0 - c, a1 - c, p - c
+    span = math.atan2(_cross(v0, v1), float(v0 @ v1))
+    rel = math.atan2(_cross(v0, vp), float(v0 @ vp))
+    if span < 0:
+        span, rel = -span, -rel
+    if not (-1e-9 <= rel <= span + 1e-9):
+        return False
+    return abs(_cross(dp / max(float(np.hypot(*dp)), 1e-300), vp / max(float(np.hypot(*vp)), 1e-300))) <= 1e-7
+
+
+def _line_intersection(p: FloatArray, d: FloatArray, q: FloatArray, e: FloatArray) -> FloatArray | None:
+    den = _cross(d, e)
+    if abs(den) <= 1e-15 * max(float(np.hypot(*d)) * float(np.hypot(*e)), 1e-300):
+        return None
+    t = _cross(q - p, e) / den
+    return p + t * d
+
+
+def _cross(a: FloatArray, b: FloatArray) -> float:
+    return float(a[0] * b[1] - a[1] * b[0])
+
+
+def _unit(v: FloatArray) -> FloatArray:
+    return v / math.hypot(v[0], v[1])
+
+
+def _line_normal(s: Line) -> FloatArray:
+    t = _unit(s.end - s.start)
+    return np.array([t[1], -t[0]])
+
+
+def _arc_t(s: Arc, p: FloatArray, size: float) -> float | None:
+    """Local parameter of point ``p`` (on the arc's circle) within the arc, or None."""
+    phi = math.atan2(p[1] - s.center[1], p[0] - s.center[0])
+    rel = (phi - s.theta0) if s.dtheta > 0 else (s.theta0 - phi)
+    rel = rel % (2 * math.pi)
+    span = abs(s.dtheta)
+    tol = _POS_TOL * size / s.radius
+    if rel > span + tol and rel > 2 * math.pi - tol:
+        rel -= 2 * math.pi
+    if -tol <= rel <= span + tol:
+        return min(max(rel / span, 0.0), 1.0)
+    return None
+
+
+def _arc_normal(s: Arc, p: FloatArray) -> FloatArray:
+    radial = _unit(p - np.array(s.center))
+    return radial if s.dtheta > 0 else -radial
+
+
+def _line_t(s: Line, p: FloatArray, size: float) -> float | None:
+    d = s.end - s.start
+    t = float((p - s.start) @ d) / float(d @ d)
+    tol = _POS_TOL * size / s.length
+    if -tol <= t <= 1 + tol:
+        return min(max(t, 0.0), 1.0)
+    return None
+
+
+def _in_cone(c: Corner, direction: FloatArray) -> bool:
+    """Strictly inside the convex corner's normal cone (away from both edges)."""
+    a_in = math.atan2(c.normal_in[1], c.normal_in[0])
+    rel = (math.atan2(direction[1], direction[0]) - a_in) % (2 * math.pi)
+    return _ANG_TOL < rel < c.turn - _ANG_TOL
+
+
+def _double_normal(pa: FloatArray, na: FloatArray, pb: FloatArray, nb: FloatArray, size: float) -> bool:
+    """Chord A -> B runs along -na and along nb (both normals are unit)."""
+    v = pb - pa
+    ell = math.hypot(v[0], v[1])
+    if ell <= 1e3 * _POS_TOL * size:
+        return False
+    d = v / ell
+    return float(d @ -na) > 1 - 1e-12 and float(d @ nb) > 1 - 1e-12
+
+
+def exact_type1(path: Path) -> tuple[list[Family], list[Type1Point]]:
+    """Every family and every isolated double normal that involves only lines, arcs and
+    convex corners, or a convex corner and a polynomial piece.
+
+    Parameters
+    ----------
+    path : the contour's exact path (``Path.from_pieces(contour.pieces)``); piece ``i`` of the
+        table is segment ``i`` and covers ``u`` in ``[i/m, (i+1)/m)``.
+
+    Returns
+    -------
+    families : each continuum once (finger A on the lower-indexed piece).
+    points : isolated double normals, ``u[0] < u[1]``, none of them on a family.
+    """
+    segs = list(path.segments)
+    m = len(segs)
+    size = path.size
+    tol = _POS_TOL * size
+    corners = [c for c in path.corners if c.convex]
+    families: list[Family] = []
+    points: list[Type1Point] = []
+    centroid = _centroid(path)
+
+    def add_point(ua: float, ub: float, pa, na, pb, nb, ca: bool, cb: bool, ia: int, ib: int) -> None:
+        if ua > ub:
+            ua, ub, pa, na, pb, nb, ca, cb, ia, ib = ub, ua, pb, nb, pa, na, cb, ca, ib, ia
+        points.append(
+            Type1Point(
+                u=np.array([ua, ub]),
+                points=np.array([pa, pb], dtype=np.float64),
+                normals=np.array([na, nb], dtype=np.float64),
+                at_corner=(ca, cb),
+                pieces=(ia, ib),
+            )
+        )
+
+    # ---- smooth piece pairs (i <= j)
+    for i in range(m):
+        for j in range(i, m):
+            a, b = segs[i], segs[j]
+            if isinstance(a, Line) and isinstance(b, Line):
+                if i == j:
+                    continue
+                fam = _line_family(a, b, i, j, m, size, centroid)
+                if fam is not None:
+                    families.append(fam)
+            elif isinstance(a, Arc) and isinstance(b, Arc):
+                if math.hypot(a.center[0] - b.center[0], a.center[1] - b.center[1]) <= tol:
+                    families.extend(_arc_families(a, b, i, j, m, size, centroid))
+                elif i != j:
+                    for pa, na, ta, pb, nb, tb in _arc_arc_points(a, b, size):
+                        add_point((i + ta) / m, (j + tb) / m, pa, na, pb, nb, False, False, i, j)
+            elif isinstance(a, (Line, Arc)) and isinstance(b, (Line, Arc)):
+                line, arc = (a, b) if isinstance(a, Line) else (b, a)
+                il, ia = (i, j) if isinstance(a, Line) else (j, i)
+                for pl, nl, tl, pc, nc, tc in _line_arc_points(line, arc, size):  # type: ignore[arg-type]
+                    add_point((il + tl) / m, (ia + tc) / m, pl, nl, pc, nc, False, False, il, ia)
+    # ---- corners against smooth pieces and against corners
+    for c in corners:
+        ic = c.index
+        uc = ic / m
+        for j, s in enumerate(segs):
+            for ps, ns, ts in _corner_partners(c, s, size):
+                if math.hypot(*(c.point - ps)) <= 1e3 * tol:
+                    continue
+                d = _unit(c.point - ps)  # chord from the smooth finger to the corner
+                if _in_cone(c, d) and _double_normal(ps, ns, c.point, d, size):
+                    add_point((j + ts) / m, uc, ps, ns, c.point, d, False, True, j, ic)
+        for c2 in corners:
+            if c2.index <= ic:
+                continue
+            v = c2.point - c.point
+            if math.hypot(*v) <= tol:
+                continue
+            d = _unit(v)
+            if _in_cone(c, -d) and _in_cone(c2, d):
+                add_point(uc, c2.index / m, c.point, -d, c2.point, d, True, True, ic, c2.index)
+    kept = _dedupe(points, tol)
+    kept = [p for p in kept if not any(f.contains(p.points[0], p.points[1], 1e3 * tol) for f in families)]
+    return families, kept
+
+
+def _centroid(path: Path) -> FloatArray:
+    import shapely
+
+    poly = shapely.Polygon(path.polyline())
+    c = poly.centroid
+    return np.array([c.x, c.y])
+
+
+def _dedupe(points: list[Type1Point], tol: float) -> list[Type1Point]:
+    out: list[Type1Point] = []
+    for p in points:
+        if any(
+            float(np.max(np.abs(p.points - q.points))) <= 1e3 * tol
+            or float(np.max(np.abs(p.points[::-1] - q.points))) <= 1e3 * tol
+            for q in out
+        ):
+            continue
+        out.append(p)
+    return out
+
+
+def _line_family(a: Line, b: Line, i: int, j: int, m: int, size: float, centroid: FloatArray) -> Family | None:
+    na, nb = _line_normal(a), _line_normal(b)
+    if float(na @ nb) > 0 or abs(_cross(na, nb)) > _ANG_TOL:
+        return None
+    t = _unit(a.end - a.start)  # b runs along -t
+    h = float((b.start - a.start) @ -na)  # b lies behind a's inward side
+    if h <= 1e3 * _POS_TOL * size:
+        return None
+    xa0, xa1 = float(a.start @ t), float(a.end @ t)
+    xb0, xb1 = float(b.end @ t), float(b.start @ t)
+    lo, hi = max(xa0, xb0), min(xa1, xb1)
+    if hi - lo <= 1e3 * _POS_TOL * size:
+        return None
+
+    # the chord of a family is at abscissa x along t: on a at t_a, on b at t_b
+    def ends(x: float) -> tuple[float, float, FloatArray, FloatArray]:
+        ta = (x - xa0) / (xa1 - xa0)
+        tb = (xb1 - x) / (xb1 - xb0)
+        return ta, tb, a.point(ta)[0], b.point(tb)[0]
+
+    ta0, tb0, pa0, pb0 = ends(lo)
+    ta1, tb1, pa1, pb1 = ends(hi)
+    x_rep = min(max(float(centroid @ t), lo), hi)
+    tar, tbr, _, _ = ends(x_rep)
+    eps = 1e-12
+    tar, tbr = min(max(tar, eps), 1 - eps), min(max(tbr, eps), 1 - eps)
+    return Family(
+        kind="edges",
+        pieces=(i, j),
+        u_ends=np.array([[(i + ta0) / m, (j + tb0) / m], [(i + ta1) / m, (j + tb1) / m]]),
+        point_ends=np.array([[pa0, pb0], [pa1, pb1]]),
+        u_rep=np.array([(i + tar) / m, (j + tbr) / m]),
+    )
+
+
+def _arc_families(a: Arc, b: Arc, i: int, j: int, m: int, size: float, centroid: FloatArray) -> list[Family]:
+    """Concentric arcs: chords through the common centre, on opposite or on the same side."""
+    c = np.array(a.center)
+    out = []
+    for k in (1, 0):  # θb = θa + kπ
+        if i == j and k == 0:
+            continue
+        # finger A at angle θ on a; B at θ + kπ on b; test the double normal at the range's middle
+        lo_a, hi_a = sorted((a.theta0, a.theta0 + a.dtheta))
+        lo_b, hi_b = sorted((b.theta0 + 0.0, b.theta0 + b.dtheta))
+        lo_b, hi_b = lo_b - k * math.pi, hi_b - k * math.pi
+        best: tuple[float, float] | None = None
+        if i == j:
+            # one arc facing itself: finger A in its first part, B half a turn further on
+            if hi_a - lo_a - math.pi > 1e3 * _POS_TOL * size / a.radius:
+                best = (lo_a, hi_a - math.pi)
+        else:
+            # b's interval shifted by multiples of 2π to overlap a's
+            for shift in (-4, -2, 0, 2, 4):
+                lo = max(lo_a, lo_b + shift * math.pi)
+                hi = min(hi_a, hi_b + shift * math.pi)
+                if hi - lo > 1e3 * _POS_TOL * size / max(a.radius, b.radius) and (
+                    best is None or hi - lo > best[1] - best[0]
+                ):
+                    best = (lo, hi)
+        if best is None:
+            continue
+        lo, hi = best
+        mid = 0.5 * (lo + hi)
+        e = np.array([math.cos(mid), math.sin(mid)])
+        pa = c + a.radius * e
+        pb = c + b.radius * (e if k == 0 else -e)
+        if not _double_normal(pa, _arc_normal(a, pa), pb, _arc_normal(b, pb), size):
+            continue
+
+        def uu(theta: float, k: int = k) -> tuple[float, float, FloatArray, FloatArray]:
+            ea = np.array([math.cos(theta), math.sin(theta)])
+            p = c + a.radius * ea
+            q = c + b.radius * (ea if k == 0 else -ea)
+            ta = _arc_t(a, p, size)
+            tb = _arc_t(b, q, size)
+            return (0.0 if ta is None else ta), (0.0 if tb is None else tb), p, q
+
+        ta0, tb0, p0, q0 = uu(lo)
+        ta1, tb1, p1, q1 = uu(hi)
+        g = centroid - c
+        rep = math.atan2(g[1], g[0]) if math.hypot(*g) > 1e-12 * size else mid
+        # the chord nearest the centroid: the angle in [lo, hi] closest to its direction
+        cands = [x for x in (rep + 2 * n * math.pi for n in range(-3, 4)) if lo <= x <= hi]
+        if k == 1:
+            cands += [x for x in (rep + math.pi + 2 * n * math.pi for n in range(-3, 4)) if lo <= x <= hi]
+        theta_r = cands[0] if cands else (lo if abs(_wrap(rep - lo)) < abs(_wrap(rep - hi)) else hi)
+        tar, tbr, _, _ = uu(theta_r)
+        eps = 1e-12
+        tar, tbr = min(max(tar, eps), 1 - eps), min(max(tbr, eps), 1 - eps)
+        out.append(
+            Family(
+                kind="arcs",
+                pieces=(i, j),
+                u_ends=np.array([[(i + ta0) / m, (j + tb0) / m], [(i + ta1) / m, (j + tb1) / m]]),
+                point_ends=np.array([[p0, q0], [p1, q1]]),
+                u_rep=np.array([(i + tar) / m, (j + tbr) / m]),
+            )
+        )
+    return out
+
+
+def _wrap(x: float) -> float:
+    return math.remainder(x, 2 * math.pi)
+
+
+def _arc_arc_points(a: Arc, b: Arc, size: float) -> list[tuple]:
+    ca, cb = np.array(a.center), np.array(b.center)
+    e = _unit(cb - ca)
+    out = []
+    for sa in (1.0, -1.0):
+        for sb in (1.0, -1.0):
+            pa, pb = ca + sa * a.radius * e, cb + sb * b.radius * e
+            ta, tb = _arc_t(a, pa, size), _arc_t(b, pb, size)
+            if ta is None or tb is None:
+                continue
+            na, nb = _arc_normal(a, pa), _arc_normal(b, pb)
+            if _double_normal(pa, na, pb, nb, size):
+                out.append((pa, na, ta, pb, nb, tb))
+    return out
+
+
+def _line_arc_points(line: Line, arc: Arc, size: float) -> list[tuple]:
+    n = _line_normal(line)
+    c = np.array(arc.center)
+    out = []
+    for sgn in (1.0, -1.0):
+        pc = c + sgn * arc.radius * n
+        tc = _arc_t(arc, pc, size)
+        if tc is None:
+            continue
+        pl = pc - float((pc - line.start) @ n) * n
+        tl = _line_t(line, pl, size)
+        if tl is None:
+            continue
+        nc = _arc_normal(arc, pc)
+        if _double_normal(pl, n, pc, nc, size):
+            out.append((pl, n, tl, pc, nc, tc))
+    return out
+
+
+def _corner_partners(c: Corner, s: Segment, size: float) -> list[tuple[FloatArray, FloatArray, float]]:
+    """Points of ``s`` whose normal passes through the corner: (point, outward normal, t)."""
+    p = c.point
+    out = []
+    if isinstance(s, Line):
+        n = _line_normal(s)
+        foot = p - float((p - s.start) @ n) * n
+        t = _line_t(s, foot, size)
+        if t is not None:
+            out.append((foot, n, t))
+    elif isinstance(s, Arc):
+        centre = np.array(s.center)
+        v = p - centre
+        if math.hypot(*v) > _POS_TOL * size:
+            e = _unit(v)
+            for sgn in (1.0, -1.0):
+                q = centre + sgn * s.radius * e
+                t = _arc_t(s, q, size)
+                if t is not None:
+                    out.append((q, _arc_normal(s, q), t))
+    elif isinstance(s, Bezier):
+        # (p - r(t)) . r'(t) = 0: a polynomial in t, solved for its real roots in [0, 1]
+        coef = s.power
+        k = coef.shape[0] - 1
+        d = coef[1:] * np.arange(1, k + 1)[:, None]
+        rel = -coef.copy()
+        rel[0] += p
+        poly = np.zeros(2 * k)
+        for ax in range(2):
+            poly += np.convolve(rel[:, ax], d[:, ax])[: 2 * k]
+        roots = np.roots(poly[::-1]) if np.any(poly != 0) else np.array([])
+        for r in roots:
+            if abs(r.imag) > 1e-9 or not -1e-12 <= r.real <= 1 + 1e-12:
+                continue
+            t = float(min(max(r.real, 0.0), 1.0))
+            q = s.point(t)[0]
+            tan = s.tangent(t)[0]
+            out.append((q, np.array([tan[1], -tan[0]]), t))
+    return out

@@ -1,0 +1,1132 @@
+"""Exact piecewise outlines: line segments, circular arcs and polynomial (Bézier) pieces.
+
+A :class:`Path` is a closed, simple, counter-clockwise chain of segments joined end to end
+(C0). Where the tangent jumps the path has a *corner*: convex if it turns left (the normal
+cone of outward normals between the two edge normals), concave if it turns right. A path
+converts exactly to the piece table the kernels evaluate (:meth:`Path.pieces`):
+
+``pieces`` is float64 ``(m, 14)``; row ``i`` covers the global parameter ``u`` in
+``[i/m, (i+1)/m)`` with local ``t = u m - i``.
+
+- POLY (column 0 = 0): columns 1..6 are the power-basis coefficients a0..a5 of x(t),
+  columns 7..12 those of y(t), column 13 = 0 (a line is degree 1, a cubic Bézier exact).
+- ARC (column 0 = 1): columns 1..5 are cx, cy, r > 0, θ0 and the signed sweep Δθ; the point
+  is ``c + r (cos(θ0 + t Δθ), sin(θ0 + t Δθ))``; Δθ > 0 is convex on a CCW path, < 0 concave.
+
+Disc fingers of radius ρ are point fingers on the ρ-offset (:meth:`Path.offset`): lines move
+out by ρ, arcs change radius by ±ρ, convex corners become arcs of radius ρ centred on the
+corner, concave corners are trimmed where the neighbouring offsets cross. This is exact for
+lines and arcs; polynomial pieces are offset by cubic Hermite pieces within 1e-7 of the size.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass, field
+from functools import cached_property
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from graspcore._types import FloatArray
+from graspcore.errors import ContourError
+
+if TYPE_CHECKING:
+    from graspcore.contour import Contour
+
+__all__ = [
+    "ARC",
+    "POLY",
+    "Arc",
+    "Bezier",
+    "Corner",
+    "Line",
+    "Path",
+    "Segment",
+]
+
+POLY = 0.0
+ARC = 1.0
+PIECE_COLUMNS = 14
+_MAX_POLY_DEGREE = 5
+# Relative tolerances (fractions of the path size).
+_JOIN_TOL = 1e-9  # consecutive segments must meet this closely
+_ZERO_LENGTH = 1e-12  # segments shorter than this are dropped
+_SMOOTH_TURN = 1e-9  # radians: a smaller tangent turn is a smooth join, not a corner
+_CUSP_TURN = math.pi - 1e-9  # a turn this close to π reverses the direction
+_MAX_OFFSET_RATIO = 1e4
+
+
+def _pt(p: ArrayLike) -> tuple[float, float]:
+    a = np.asarray(p, dtype=np.float64).reshape(-1)
+    if a.size != 2:
+        raise ContourError(f"a point must have two coordinates, got {a.size}")
+    return float(a[0]), float(a[1])
+
+
+# ===================================================================== segments
+@dataclass(frozen=True)
+class Line:
+    """The straight segment from ``p0`` to ``p1`` (metres)."""
+
+    p0: tuple[float, float]
+    p1: tuple[float, float]
+
+    @property
+    def start(self) -> FloatArray:
+        return np.array(self.p0)
+
+    @property
+    def end(self) -> FloatArray:
+        return np.array(self.p1)
+
+    @property
+    def length(self) -> float:
+        return math.hypot(self.p1[0] - self.p0[0], self.p1[1] - self.p0[1])
+
+    def point(self, t: ArrayLike) -> FloatArray:
+        """Points at local parameters ``t`` in [0, 1], shape (m, 2)."""
+        tt = np.atleast_1d(np.asarray(t, dtype=np.float64))[:, None]
+        return self.start[None, :] * (1.0 - tt) + self.end[None, :] * tt
+
+    def tangent(self, t: ArrayLike) -> FloatArray:
+        """Unit tangents (direction of travel) at ``t``, shape (m, 2)."""
+        d = (self.end - self.start) / self.length
+        return np.tile(d, (np.atleast_1d(np.asarray(t)).size, 1))
+
+    def reversed(self) -> Line:
+        return Line(self.p1, self.p0)
+
+    def transformed(self, a: FloatArray, b: FloatArray) -> Line:
+        """Image under ``x -> a x + b`` (a: (2, 2), b: (2,))."""
+        return Line(_pt(a @ self.start + b), _pt(a @ self.end + b))
+
+    def piece(self) -> FloatArray:
+        row = np.zeros(PIECE_COLUMNS)
+        row[0] = POLY
+        row[1], row[2] = self.p0[0], self.p1[0] - self.p0[0]
+        row[7], row[8] = self.p0[1], self.p1[1] - self.p0[1]
+        return row
+
+    def sample(self, per_turn: int = 0) -> FloatArray:
+        """Points for polygonal checks and drawing, end point excluded, shape (k, 2)."""
+        return self.start[None, :]
+
+    def to_dict(self) -> dict[str, object]:
+        return {"line": [list(self.p0), list(self.p1)]}
+
+
+@dataclass(frozen=True)
+class Arc:
+    """The circular arc ``c + r (cos θ, sin θ)``, θ from ``theta0`` to ``theta0 + dtheta``.
+
+    ``dtheta`` is signed: > 0 runs counter-clockwise around the centre (convex on a CCW path),
+    < 0 clockwise (concave). Angles in radians.
+    """
+
+    center: tuple[float, float]
+    radius: float
+    theta0: float
+    dtheta: float
+
+    @property
+    def start(self) -> FloatArray:
+        return self.point(0.0)[0]
+
+    @property
+    def end(self) -> FloatArray:
+        return self.point(1.0)[0]
+
+    @property
+    def length(self) -> float:
+        return abs(self.radius * self.dtheta)
+
+    def point(self, t: ArrayLike) -> FloatArray:
+        th = self.theta0 + np.atleast_1d(np.asarray(t, dtype=np.float64)) * self.dtheta
+        return np.column_stack([self.center[0] + self.radius * np.cos(th), self.center[1] + self.radius * np.sin(th)])
+
+    def tangent(self, t: ArrayLike) -> FloatArray:
+        th = self.theta0 + np.atleast_1d(np.asarray(t, dtype=np.float64)) * self.dtheta
+        sgn = 1.0 if self.dtheta > 0 else -1.0
+        return sgn * np.column_stack([-np.sin(th), np.cos(th)])
+
+    def reversed(self) -> Arc:
+        return Arc(self.center, self.radius, self.theta0 + self.dtheta, -self.dtheta)
+
+    def transformed(self, a: FloatArray, b: FloatArray) -> Arc | Bezier | Path:
+        """Image under ``x -> a x + b``: an arc for a similarity, else cubic Béziers (ellipse)."""
+        det = float(np.linalg.det(a))
+        scale = math.sqrt(abs(det))
+        if np.allclose(a.T @ a, scale * scale * np.eye(2), rtol=1e-12, atol=1e-12 * scale * scale):
+            c = a @ np.array(self.center) + b
+            p0 = a @ self.start + b
+            th0 = math.atan2(p0[1] - c[1], p0[0] - c[0])
+            return Arc(_pt(c), self.radius * scale, th0, self.dtheta if det > 0 else -self.dtheta)
+        raise ContourError("internal: an arc under a non-similarity must be converted with arc_to_beziers")
+
+    def piece(self) -> FloatArray:
+        row = np.zeros(PIECE_COLUMNS)
+        row[0] = ARC
+        row[1], row[2], row[3], row[4], row[5] = self.center[0], self.center[1], self.radius, self.theta0, self.dtheta
+        return row
+
+    def sample(self, per_turn: int = 256) -> FloatArray:
+        k = max(2, math.ceil(abs(self.dtheta) / (2 * math.pi) * per_turn))
+        return self.point(np.arange(k) / k)
+
+    def to_dict(self) -> dict[str, object]:
+        a0 = math.degrees(self.theta0)
+        return {
+            "arc": {
+                "center": list(self.center),
+                "radius": self.radius,
+                "start_deg": a0,
+                "end_deg": a0 + math.degrees(self.dtheta),
+            }
+        }
+
+
+@dataclass(frozen=True)
+class Bezier:
+    """A polynomial piece as Bézier control points, degree 1 to 5 (cubic is the usual)."""
+
+    control: tuple[tuple[float, float], ...]
+
+    @property
+    def degree(self) -> int:
+        return len(self.control) - 1
+
+    @property
+    def start(self) -> FloatArray:
+        return np.array(self.control[0])
+
+    @property
+    def end(self) -> FloatArray:
+        return np.array(self.control[-1])
+
+    @cached_property
+    def power(self) -> FloatArray:
+        """Power-basis coefficients, shape (degree + 1, 2): ``r(t) = sum_k power[k] t^k``."""
+        p = np.array(self.control, dtype=np.float64)
+        n = p.shape[0] - 1
+        out = np.zeros((n + 1, 2))
+        for k in range(n + 1):
+            acc = np.zeros(2)
+            for i in range(k + 1):
+                acc += (-1) ** (k - i) * math.comb(k, i) * p[i]
+            out[k] = math.comb(n, k) * acc
+        return out
+
+    def point(self, t: ArrayLike) -> FloatArray:
+        tt = np.atleast_1d(np.asarray(t, dtype=np.float64))
+        c = self.power
+        acc = np.tile(c[-1], (tt.size, 1))
+        for k in range(c.shape[0] - 2, -1, -1):
+            acc = acc * tt[:, None] + c[k]
+        return acc
+
+    def derivative(self, t: ArrayLike) -> FloatArray:
+        tt = np.atleast_1d(np.asarray(t, dtype=np.float64))
+        c = self.power
+        d = c[1:] * np.arange(1, c.shape[0])[:, None]
+        if d.shape[0] == 0:
+            return np.zeros((tt.size, 2))
+        acc = np.tile(d[-1], (tt.size, 1))
+        for k in range(d.shape[0] - 2, -1, -1):
+            acc = acc * tt[:, None] + d[k]
+        return acc
+
+    def tangent(self, t: ArrayLike) -> FloatArray:
+        """Unit tangents; at an end where the derivative vanishes, the first non-zero one."""
+        tt = np.atleast_1d(np.asarray(t, dtype=np.float64))
+        d = self.derivative(tt)
+        sp = np.hypot(d[:, 0], d[:, 1])
+        scale = max(float(np.max(np.abs(np.array(self.control)))), 1e-300)
+        bad = sp <= 1e-14 * scale
+        if np.any(bad):
+            # a degenerate end handle: the direction is that of the next distinct control point
+            p = np.array(self.control)
+            for i in np.flatnonzero(bad):
+                order = range(1, len(p)) if tt[i] < 0.5 else range(len(p) - 2, -1, -1)
+                ref = p[0] if tt[i] < 0.5 else p[-1]
+                for j in order:
+                    v = p[j] - ref if tt[i] < 0.5 else ref - p[j]
+                    if math.hypot(*v) > 1e-14 * scale:
+                        d[i] = v
+                        break
+            sp = np.hypot(d[:, 0], d[:, 1])
+        return d / np.where(sp > 0, sp, 1.0)[:, None]
+
+    @cached_property
+    def length(self) -> float:
+        nodes, weights = np.polynomial.legendre.leggauss(24)
+        k = 8
+        total = 0.0
+        for j in range(k):
+            t = (j + 0.5 * (nodes + 1.0)) / k
+            d = self.derivative(t)
+            total += float(np.sum(weights * np.hypot(d[:, 0], d[:, 1]))) * 0.5 / k
+        return total
+
+    def reversed(self) -> Bezier:
+        return Bezier(tuple(self.control[::-1]))
+
+    def transformed(self, a: FloatArray, b: FloatArray) -> Bezier:
+        p = np.array(self.control) @ a.T + b
+        return Bezier(tuple(_pt(q) for q in p))
+
+    def piece(self) -> FloatArray:
+        row = np.zeros(PIECE_COLUMNS)
+        row[0] = POLY
+        c = self.power
+        row[1 : 1 + c.shape[0]] = c[:, 0]
+        row[7 : 7 + c.shape[0]] = c[:, 1]
+        return row
+
+    def sample(self, per_turn: int = 0) -> FloatArray:
+        return self.point(np.arange(32) / 32)
+
+    def to_dict(self) -> dict[str, object]:
+        return {"bezier": [list(p) for p in self.control]}
+
+
+Segment = Line | Arc | Bezier
+
+
+def bezier(control: ArrayLike) -> Bezier:
+    """A Bézier segment from control points (k + 1, 2), degree 1 to 5 (2 and more: curved)."""
+    p = np.asarray(control, dtype=np.float64)
+    if p.ndim != 2 or p.shape[1] != 2 or not 2 <= p.shape[0] <= _MAX_POLY_DEGREE + 1:
+        raise ContourError(f"a Bézier needs 2 to {_MAX_POLY_DEGREE + 1} control points [x, y], got shape {p.shape}")
+    if not np.all(np.isfinite(p)):
+        raise ContourError("a Bézier control point is not a finite number")
+    return Bezier(tuple(_pt(q) for q in p))
+
+
+def arc_from_degrees(center: ArrayLike, radius: float, start_deg: float, end_deg: float) -> Arc:
+    """An arc from its centre, radius and start/end angles in degrees (end < start: clockwise)."""
+    c = _pt(center)
+    r = float(radius)
+    if not (math.isfinite(r) and r > 0):
+        raise ContourError(f"an arc radius must be a positive number, got {radius!r}")
+    a0, a1 = float(start_deg), float(end_deg)
+    if not (math.isfinite(a0) and math.isfinite(a1)) or a0 == a1:
+        raise ContourError("an arc needs finite start and end angles that differ")
+    if abs(a1 - a0) > 360.0 + 1e-9:
+        raise ContourError("an arc may sweep at most 360 degrees")
+    return Arc(c, r, math.radians(a0), math.radians(a1 - a0))
+
+
+def arc_through(p0: ArrayLike, p1: ArrayLike, bulge: float) -> Line | Arc:
+    """The DXF bulge arc from ``p0`` to ``p1``: ``bulge = tan(Δθ / 4)``, > 0 counter-clockwise."""
+    a, b = np.array(_pt(p0)), np.array(_pt(p1))
+    if bulge == 0 or not math.isfinite(bulge):
+        return Line(_pt(a), _pt(b))
+    chord = b - a
+    d = math.hypot(*chord)
+    if d == 0:
+        return Line(_pt(a), _pt(b))
+    dtheta = 4.0 * math.atan(bulge)
+    r = d / (2.0 * abs(math.sin(dtheta / 2.0)))
+    mid = 0.5 * (a + b)
+    # the centre is on the chord's perpendicular, left of the chord for a CCW (bulge > 0) arc
+    h = r * math.cos(dtheta / 2.0) * (1.0 if dtheta > 0 else -1.0)
+    left = np.array([-chord[1], chord[0]]) / d
+    c = mid + left * h
+    th0 = math.atan2(a[1] - c[1], a[0] - c[0])
+    return Arc(_pt(c), r, th0, dtheta)
+
+
+def elliptic_arc_beziers(
+    center: ArrayLike, axes: FloatArray, theta0: float, dtheta: float, max_sweep: float = math.pi / 16
+) -> list[Bezier]:
+    """Cubic Béziers for the elliptical arc ``c + axes @ (cos θ, sin θ)`` (axes: (2, 2) columns).
+
+    Each sub-arc of at most ``max_sweep`` is the affine image of the standard circular cubic
+    (handles 4/3 tan(Δ/4)); its radial error is below 1e-8 of the larger semi-axis at π/16.
+    """
+    c = np.array(_pt(center))
+    k = max(1, math.ceil(abs(dtheta) / max_sweep))
+    step = dtheta / k
+    h = 4.0 / 3.0 * math.tan(step / 4.0)
+    out = []
+    for j in range(k):
+        a0 = theta0 + j * step
+        a1 = a0 + step
+        u0 = np.array([math.cos(a0), math.sin(a0)])
+        u1 = np.array([math.cos(a1), math.sin(a1)])
+        d0 = np.array([-u0[1], u0[0]])
+        d1 = np.array([-u1[1], u1[0]])
+        pts = [u0, u0 + h * d0, u1 - h * d1, u1]
+        out.append(Bezier(tuple(_pt(c + axes @ p) for p in pts)))
+    return out
+
+
+# ===================================================================== corners
+@dataclass(frozen=True)
+class Corner:
+    """A tangent discontinuity between segment ``index - 1`` and segment ``index``.
+
+    Attributes
+    ----------
+    index : the segment that starts at the corner (the corner is at its start).
+    point : (2,) the corner.
+    turn : signed tangent turn in radians, in (-π, π); > 0 convex, < 0 concave.
+    normal_in, normal_out : (2,) outward unit normals of the incoming and outgoing segments.
+        At a convex corner the normal cone is every direction from ``normal_in``
+        counter-clockwise to ``normal_out`` (an angle ``turn``).
+    """
+
+    index: int
+    point: FloatArray
+    turn: float
+    normal_in: FloatArray
+    normal_out: FloatArray
+
+    @property
+    def convex(self) -> bool:
+        return self.turn > 0
+
+    def cone_angle(self, direction: ArrayLike) -> FloatArray:
+        """Angle (radians, >= 0) from unit ``direction`` (m, 2) to the normal cone: 0 inside.
+
+        For a concave corner the cone is empty of interior; the angle is to the nearer normal.
+        """
+        d = np.atleast_2d(np.asarray(direction, dtype=np.float64))
+        a_in = math.atan2(self.normal_in[1], self.normal_in[0])
+        phi = np.arctan2(d[:, 1], d[:, 0])
+        rel = np.mod(phi - a_in, 2 * math.pi)  # in [0, 2π)
+        width = max(self.turn, 0.0)
+        inside = rel <= width
+        to_in = np.minimum(rel, 2 * math.pi - rel)
+        to_out = np.abs(np.mod(rel - width + math.pi, 2 * math.pi) - math.pi)
+        return np.where(inside, 0.0, np.minimum(to_in, to_out))
+
+
+def _normal(t: FloatArray) -> FloatArray:
+    return np.array([t[1], -t[0]])
+
+
+def _cross2(a: FloatArray, b: FloatArray) -> float:
+    return float(a[0] * b[1] - a[1] * b[0])
+
+
+# ===================================================================== path
+@dataclass(frozen=True, eq=False)
+class Path:
+    """A closed, simple, counter-clockwise chain of segments (metres).
+
+    Build one with :meth:`from_segments`, :meth:`polygon`, :meth:`rounded_polygon`,
+    :meth:`slot` or :meth:`from_dict`; each validates and raises :class:`ContourError` with a
+    one-line reason.
+
+    Attributes
+    ----------
+    segments : the segments in order, each starting where the previous one ends.
+    input_was_clockwise : True if the input ran clockwise and was reversed.
+    """
+
+    segments: tuple[Segment, ...]
+    input_was_clockwise: bool = False
+    _validated: bool = field(default=False, repr=False)
+
+    # ----------------------------------------------------------------- construction
+    @classmethod
+    def from_segments(cls, segments: Iterable[Segment], join_tol: float = _JOIN_TOL) -> Path:
+        """Validate a closed chain of segments and orient it counter-clockwise.
+
+        Parameters
+        ----------
+        segments : in order; segment ``i`` must end where ``i + 1`` starts (the last where the
+            first starts) within ``join_tol`` times the size.
+        join_tol : relative closing tolerance.
+        """
+        segs = [s for s in segments]
+        if not segs:
+            raise ContourError("a path needs at least one segment")
+        for s in segs:
+            if not isinstance(s, (Line, Arc, Bezier)):
+                raise ContourError(f"not a path segment: {type(s).__name__}")
+            _check_finite(s)
+        pts = np.vstack([np.vstack([s.start, s.end]) for s in segs])
+        size = _extent(pts)
+        if not 1e-9 < size < 1e9:
+            raise ContourError(f"the outline's size {size:.3g} m is outside the supported range 1e-9 .. 1e9 m")
+        far = float(np.max(np.abs(pts)))
+        if far > _MAX_OFFSET_RATIO * size:
+            raise ContourError(
+                f"the outline lies {far:.3g} m from the origin, more than {_MAX_OFFSET_RATIO:.0e} times its size "
+                f"({size:.3g} m): move it closer to the origin"
+            )
+        segs = [s for s in segs if s.length > _ZERO_LENGTH * size]
+        if not segs:
+            raise ContourError("the outline has zero length")
+        for i, s in enumerate(segs):
+            nxt = segs[(i + 1) % len(segs)]
+            gap = float(np.hypot(*(s.end - nxt.start)))
+            if gap > join_tol * size:
+                x, y = s.end
+                raise ContourError(
+                    f"the path is not closed: segment {i} ends at ({x:.6g}, {y:.6g}) but the next starts "
+                    f"{gap:.3g} m away",
+                    where=(float(x), float(y)),
+                )
+        area = _signed_area(segs)
+        if abs(area) <= 1e-10 * size * size:
+            probe = cls(segments=tuple(segs))
+            spread = np.linalg.svd(probe.polyline() - probe.polyline().mean(axis=0), compute_uv=False)
+            if spread[1] > 1e-6 * spread[0]:
+                probe._check_simple()  # lobes of opposite sign cancel: say where it crosses
+            raise ContourError("the outline encloses no area")
+        clockwise = area < 0
+        if clockwise:
+            segs = [s.reversed() for s in segs[::-1]]
+        path = cls(segments=tuple(segs), input_was_clockwise=bool(clockwise), _validated=True)
+        path._check_cusps()
+        path._check_simple()
+        return path
+
+    @classmethod
+    def polygon(cls, vertices: ArrayLike) -> Path:
+        """The polygon through ``vertices`` (k >= 3, shape (k, 2)), either orientation.
+
+        A repeated closing vertex and repeated consecutive vertices are dropped; collinear
+        vertices are kept (they are smooth joins, not corners).
+        """
+        v = _vertices(vertices)
+        return cls.from_segments([Line(_pt(v[i]), _pt(v[(i + 1) % len(v)])) for i in range(len(v))])
+
+    @classmethod
+    def rounded_polygon(cls, vertices: ArrayLike, radii: float | ArrayLike) -> Path:
+        """The polygon with each vertex ``i`` filleted by a tangent arc of radius ``radii[i]``.
+
+        Radius 0 keeps a sharp corner. Convex vertices get convex arcs, concave (reflex) ones
+        concave arcs. A fillet that does not fit (its tangent points pass each other on an
+        edge) is refused.
+        """
+        v = _vertices(vertices)
+        k = len(v)
+        if 0.5 * float(np.sum(v[:, 0] * np.roll(v[:, 1], -1) - np.roll(v[:, 0], -1) * v[:, 1])) < 0:
+            v = v[::-1].copy()
+            rr = np.broadcast_to(np.asarray(radii, dtype=np.float64), (k,))[::-1].copy()
+            clockwise = True
+        else:
+            rr = np.broadcast_to(np.asarray(radii, dtype=np.float64), (k,)).copy()
+            clockwise = False
+        if not np.all(np.isfinite(rr)) or np.any(rr < 0):
+            raise ContourError("fillet radii must be finite and >= 0")
+        # tangent distance from each vertex along its two edges, and the arc there
+        cut = np.zeros(k)
+        arcs: list[Arc | None] = [None] * k
+        for i in range(k):
+            a, b, c = v[i - 1], v[i], v[(i + 1) % k]
+            t_in = (b - a) / math.hypot(*(b - a))
+            t_out = (c - b) / math.hypot(*(c - b))
+            turn = math.atan2(_cross2(t_in, t_out), float(t_in @ t_out))
+            if rr[i] == 0 or abs(turn) < _SMOOTH_TURN:
+                continue
+            if abs(turn) > _CUSP_TURN:
+                raise ContourError(f"vertex {i} turns the outline back on itself: it cannot be filleted")
+            d = rr[i] * math.tan(abs(turn) / 2.0)
+            cut[i] = d
+            p_in = b - t_in * d
+            side = 1.0 if turn > 0 else -1.0
+            centre = p_in + side * np.array([-t_in[1], t_in[0]]) * rr[i]
+            th0 = math.atan2(p_in[1] - centre[1], p_in[0] - centre[0])
+            arcs[i] = Arc(_pt(centre), float(rr[i]), th0, turn)
+        segs: list[Segment] = []
+        for i in range(k):
+            a, b = v[i], v[(i + 1) % k]
+            edge = math.hypot(*(b - a))
+            if cut[i] + cut[(i + 1) % k] > edge * (1 + 1e-12):
+                raise ContourError(
+                    f"the fillets at vertices {i} and {(i + 1) % k} do not fit on the edge between them "
+                    f"({edge:.6g} m long, {cut[i] + cut[(i + 1) % k]:.6g} m needed)"
+                )
+            arc = arcs[i]
+            if arc is not None:
+                segs.append(arc)
+            t = (b - a) / edge
+            p0, p1 = a + t * cut[i], b - t * cut[(i + 1) % k]
+            if math.hypot(*(p1 - p0)) > _ZERO_LENGTH * edge:
+                segs.append(Line(_pt(p0), _pt(p1)))
+        if clockwise:
+            segs = [s.reversed() for s in segs[::-1]]
+        return cls.from_segments(segs)
+
+    @classmethod
+    def slot(cls, length: float, radius: float, center: ArrayLike = (0.0, 0.0), angle: float = 0.0) -> Path:
+        """A stadium: two parallel sides of ``length`` capped by half circles of ``radius``."""
+        if not (length >= 0 and radius > 0):
+            raise ContourError("a slot needs length >= 0 and radius > 0")
+        h = 0.5 * length
+        segs: list[Segment] = []
+        if h > 0:
+            segs.append(Line((-h, -radius), (h, -radius)))
+        segs.append(Arc((h, 0.0), radius, -math.pi / 2, math.pi))
+        if h > 0:
+            segs.append(Line((h, radius), (-h, radius)))
+        segs.append(Arc((-h, 0.0), radius, math.pi / 2, math.pi))
+        c, s = math.cos(angle), math.sin(angle)
+        rot = np.array([[c, -s], [s, c]])
+        off = np.array(_pt(center))
+        return cls.from_segments([seg.transformed(rot, off) for seg in segs])  # type: ignore[misc]
+
+    @classmethod
+    def circle(cls, radius: float, center: ArrayLike = (0.0, 0.0)) -> Path:
+        """A circle as two half arcs (so that diametral pairs lie on different pieces)."""
+        c = _pt(center)
+        return cls.from_segments([Arc(c, float(radius), 0.0, math.pi), Arc(c, float(radius), math.pi, math.pi)])
+
+    # ----------------------------------------------------------------- validation
+    def _check_cusps(self) -> None:
+        for c in self.corners:
+            if abs(c.turn) > _CUSP_TURN:
+                x, y = c.point
+                raise ContourError(
+                    f"the outline turns back on itself (a cusp) at ({x:.6g}, {y:.6g})", where=(float(x), float(y))
+                )
+
+    def _check_simple(self) -> None:
+        import shapely
+
+        ring = self.polyline()
+        if shapely.is_simple(shapely.LinearRing(ring)):
+            return
+        from graspcore.contour import _first_crossing
+
+        where = _first_crossing(ring)
+        msg = "the outline crosses itself"
+        if where is not None:
+            msg += f" near ({where[0]:.6g}, {where[1]:.6g})"
+        raise ContourError(msg, where=where)
+
+    # ----------------------------------------------------------------- geometry
+    def __len__(self) -> int:
+        return len(self.segments)
+
+    @cached_property
+    def size(self) -> float:
+        """Bounding-box diagonal of :meth:`polyline` (metres)."""
+        return _extent(self.polyline())
+
+    @cached_property
+    def area(self) -> float:
+        """Exact enclosed area (> 0: counter-clockwise)."""
+        return _signed_area(list(self.segments))
+
+    @cached_property
+    def length(self) -> float:
+        """Perimeter: the sum of the segment lengths."""
+        return float(sum(s.length for s in self.segments))
+
+    def polyline(self, per_turn: int = 256) -> FloatArray:
+        """Closed polyline (first point not repeated) through every segment start, (k, 2)."""
+        arr = np.vstack([s.sample(per_turn) for s in self.segments])
+        arr.flags.writeable = False
+        return arr
+
+    @cached_property
+    def corners(self) -> tuple[Corner, ...]:
+        """The tangent discontinuities, in order (smooth joins are not corners)."""
+        out = []
+        k = len(self.segments)
+        for i in range(k):
+            prev, seg = self.segments[i - 1], self.segments[i]
+            t_in = prev.tangent(1.0)[0]
+            t_out = seg.tangent(0.0)[0]
+            turn = math.atan2(_cross2(t_in, t_out), float(t_in @ t_out))
+            if abs(turn) > _SMOOTH_TURN:
+                out.append(Corner(i, seg.start.copy(), turn, _normal(t_in), _normal(t_out)))
+        return tuple(out)
+
+    def pieces(self) -> FloatArray:
+        """The piece table (m, 14) of the module docstring, one row per segment, read-only."""
+        rows = np.vstack([s.piece() for s in self.segments])
+        rows.flags.writeable = False
+        return rows
+
+    @cached_property
+    def piece_lengths(self) -> FloatArray:
+        """Arc length of each segment, shape (m,)."""
+        return np.array([s.length for s in self.segments])
+
+    @cached_property
+    def piece_starts(self) -> FloatArray:
+        """Arc length at the start of each segment, shape (m,) (the first is 0)."""
+        return np.concatenate([[0.0], np.cumsum(self.piece_lengths)[:-1]])
+
+    @classmethod
+    def from_pieces(cls, pieces: ArrayLike) -> Path:
+        """The path of a piece table (m, 14) (module docstring): POLY rows of degree 1 become
+        lines, higher ones Béziers, ARC rows arcs; validated like :meth:`from_segments`."""
+        tab = np.asarray(pieces, dtype=np.float64)
+        if tab.ndim != 2 or tab.shape[1] < PIECE_COLUMNS or tab.shape[0] == 0:
+            raise ContourError(f"a piece table must have shape (m, {PIECE_COLUMNS}), got {tab.shape}")
+        terms = (tab.shape[1] - 2) // 2
+        segs: list[Segment] = []
+        for row in tab:
+            if row[0] == ARC:
+                segs.append(Arc((float(row[1]), float(row[2])), float(row[3]), float(row[4]), float(row[5])))
+                continue
+            coef = np.column_stack([row[1 : 1 + terms], row[1 + terms : 1 + 2 * terms]])
+            nz = np.flatnonzero(np.any(coef != 0, axis=1))
+            deg = max(1, int(nz[-1]) if nz.size else 1)
+            if deg == 1:
+                segs.append(Line(_pt(coef[0]), _pt(coef[0] + coef[1])))
+            else:
+                segs.append(Bezier(tuple(_pt(p) for p in _power_to_bezier(coef[: deg + 1]))))
+        return cls.from_segments(segs)
+
+    def to_contour(self) -> Contour:
+        """The :class:`~graspcore.contour.Contour` the analysis runs on (exact pieces)."""
+        from graspcore.contour import Contour
+
+        contour = Contour.from_pieces(self.pieces())
+        return contour
+
+    def transformed(self, rotation: float = 0.0, translation: ArrayLike = (0.0, 0.0), scale: float = 1.0) -> Path:
+        """``x -> scale R(rotation) x + translation`` (scale > 0)."""
+        c, s = math.cos(rotation), math.sin(rotation)
+        a = scale * np.array([[c, -s], [s, c]])
+        b = np.array(_pt(translation))
+        return Path.from_segments([seg.transformed(a, b) for seg in self.segments])  # type: ignore[misc]
+
+    def to_dict(self) -> dict[str, object]:
+        """The canonical JSON form ``{"kind": "path", "segments": [...]}`` (metres)."""
+        return {"kind": "path", "segments": [s.to_dict() for s in self.segments]}
+
+    @classmethod
+    def from_dict(cls, obj: dict[str, object], scale: float = 1.0) -> Path:
+        """Inverse of :meth:`to_dict`; ``scale`` converts the file's units to metres."""
+        raw = obj.get("segments")
+        if not isinstance(raw, list) or not raw:
+            raise ContourError('"segments" must be a non-empty list')
+        segs: list[Segment] = []
+        for i, item in enumerate(raw):
+            try:
+                segs.extend(_segment_from_json(item, scale))
+            except ContourError as exc:
+                raise ContourError(f"segment {i}: {exc}") from exc
+        return cls.from_segments(segs)
+
+    # ----------------------------------------------------------------- offset
+    def offset(self, rho: float) -> Path:
+        """The outward ρ-offset: the path a disc finger's centre follows (see module docs).
+
+        Raises
+        ------
+        ContourError
+            If ρ is negative, or so large that the offset is no longer a simple closed curve
+            (a concave feature narrower than the disc).
+        """
+        rho = float(rho)
+        if not (math.isfinite(rho) and rho >= 0):
+            raise ContourError(f"the finger radius must be a finite number >= 0, got {rho!r}")
+        if rho == 0:
+            return self
+        return _offset_path(self, rho)
+
+
+# ===================================================================== helpers
+def _vertices(vertices: ArrayLike) -> FloatArray:
+    try:
+        v = np.array(vertices, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise ContourError("polygon vertices must be a (k, 2) array of numbers") from exc
+    if v.ndim != 2 or v.shape[1] != 2:
+        raise ContourError(f"polygon vertices must be a (k, 2) array, got shape {v.shape}")
+    if not np.all(np.isfinite(v)):
+        raise ContourError("a polygon vertex is not a finite number (NaN or infinity)")
+    if v.shape[0] >= 2 and np.array_equal(v[0], v[-1]):
+        v = v[:-1]
+    if v.shape[0]:
+        size = _extent(v)
+        keep = np.hypot(*(v - np.roll(v, 1, axis=0)).T) > _ZERO_LENGTH * max(size, 1e-300)
+        v = v[keep] if keep.any() else v[:1]
+    if v.shape[0] < 3:
+        raise ContourError(f"a polygon needs at least 3 distinct vertices, got {v.shape[0]}")
+    return v
+
+
+def _check_finite(s: Segment) -> None:
+    vals = s.piece()
+    if not np.all(np.isfinite(vals)):
+        raise ContourError(f"a {type(s).__name__.lower()} segment has a coordinate that is not a finite number")
+
+
+def _extent(pts: FloatArray) -> float:
+    with np.errstate(over="ignore", invalid="ignore"):
+        span = pts.max(axis=0) - pts.min(axis=0)
+        size = float(np.hypot(span[0], span[1]))
+    return size if math.isfinite(size) else math.inf
+
+
+def _signed_area(segs: Sequence[Segment]) -> float:
+    """Exact ``1/2 ∮ (x dy - y dx)`` over the segments."""
+    total = 0.0
+    for s in segs:
+        if isinstance(s, Line):
+            total += 0.5 * (s.p0[0] * s.p1[1] - s.p0[1] * s.p1[0])
+        elif isinstance(s, Arc):
+            cx, cy = s.center
+            r, a0 = s.radius, s.theta0
+            a1 = a0 + s.dtheta
+            total += 0.5 * (
+                r * r * s.dtheta + r * (cx * (math.sin(a1) - math.sin(a0)) - cy * (math.cos(a1) - math.cos(a0)))
+            )
+        else:
+            c = s.power
+            d = c[1:] * np.arange(1, c.shape[0])[:, None]
+            # ∫0^1 t^(i+j) dt = 1 / (i + j + 1)
+            i = np.arange(c.shape[0])[:, None]
+            j = np.arange(d.shape[0])[None, :]
+            w = 1.0 / (i + j + 1.0)
+            total += 0.5 * float(np.sum(w * (np.outer(c[:, 0], d[:, 1]) - np.outer(c[:, 1], d[:, 0]))))
+    return total
+
+
+def _num(value: object, what: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ContourError(f"{what} must be a number")
+    v = float(value)
+    if not math.isfinite(v):
+        raise ContourError(f"{what} must be finite")
+    return v
+
+
+def _xy(value: object, what: str, scale: float) -> tuple[float, float]:
+    if not isinstance(value, (list, tuple)) or len(value) != 2:
+        raise ContourError(f"{what} must be a pair [x, y]")
+    return _num(value[0], what) * scale, _num(value[1], what) * scale
+
+
+def _segment_from_json(item: object, scale: float) -> list[Segment]:
+    """One JSON segment object (see :meth:`Path.to_dict`) as segments in metres."""
+    if not isinstance(item, dict) or len(item) != 1:
+        raise ContourError('each segment must be an object with one key: "line", "arc", "bezier" or "bspline"')
+    (key, value), *_ = item.items()
+    if key == "line":
+        if not isinstance(value, list) or len(value) != 2:
+            raise ContourError('"line" must be [[x, y], [x, y]]')
+        return [Line(_xy(value[0], "a line end", scale), _xy(value[1], "a line end", scale))]
+    if key == "arc":
+        if not isinstance(value, dict):
+            raise ContourError('"arc" must be an object with center, radius, start_deg, end_deg')
+        unknown = sorted(set(value) - {"center", "radius", "start_deg", "end_deg"})
+        missing = sorted({"center", "radius", "start_deg", "end_deg"} - set(value))
+        if unknown or missing:
+            raise ContourError(f'"arc": {"unknown" if unknown else "missing"} key "{(unknown or missing)[0]}"')
+        return [
+            arc_from_degrees(
+                _xy(value["center"], "the arc centre", scale),
+                _num(value["radius"], "the arc radius") * scale,
+                _num(value["start_deg"], "start_deg"),
+                _num(value["end_deg"], "end_deg"),
+            )
+        ]
+    if key == "bezier":
+        if not isinstance(value, list):
+            raise ContourError('"bezier" must be a list of 2 to 6 control points')
+        return [bezier([_xy(p, "a Bézier control point", scale) for p in value])]
+    if key == "bspline":
+        if not isinstance(value, dict):
+            raise ContourError('"bspline" must be an object with degree, control_points and knots')
+        unknown = sorted(set(value) - {"degree", "control_points", "knots"})
+        if unknown:
+            raise ContourError(f'"bspline": unknown key "{unknown[0]}"')
+        deg = value.get("degree", 3)
+        if isinstance(deg, bool) or not isinstance(deg, int):
+            raise ContourError('"bspline": "degree" must be a whole number')
+        pts = value.get("control_points")
+        if not isinstance(pts, list):
+            raise ContourError('"bspline": "control_points" must be a list of [x, y]')
+        ctrl = np.array([_xy(p, "a control point", scale) for p in pts])
+        knots = value.get("knots")
+        kn = None if knots is None else [_num(k, "a knot") for k in knots] if isinstance(knots, list) else None
+        if knots is not None and kn is None:
+            raise ContourError('"bspline": "knots" must be a list of numbers')
+        return list(bspline_beziers(ctrl, deg, kn))
+    raise ContourError(f'unknown segment kind "{str(key)[:20]}" (expected line, arc, bezier or bspline)')
+
+
+def bspline_beziers(control: ArrayLike, degree: int, knots: Sequence[float] | None = None) -> list[Bezier]:
+    """Exact Bézier pieces of an open (non-periodic) B-spline, one per non-empty knot span.
+
+    Parameters
+    ----------
+    control : (n, 2) control points.
+    degree : 1 to 5.
+    knots : n + degree + 1 non-decreasing knots; default clamped uniform.
+    """
+    ctrl = np.asarray(control, dtype=np.float64)
+    k = int(degree)
+    if not 1 <= k <= _MAX_POLY_DEGREE:
+        raise ContourError(f"a B-spline degree must be between 1 and {_MAX_POLY_DEGREE}, got {k}")
+    n = ctrl.shape[0] if ctrl.ndim == 2 else 0
+    if ctrl.ndim != 2 or ctrl.shape[1] != 2 or n < k + 1:
+        raise ContourError(f"a degree-{k} B-spline needs at least {k + 1} control points [x, y]")
+    if not np.all(np.isfinite(ctrl)):
+        raise ContourError("a B-spline control point is not a finite number")
+    if knots is None:
+        inner = np.linspace(0.0, 1.0, n - k + 1)
+        kv = np.concatenate([np.zeros(k), inner, np.ones(k)])
+    else:
+        kv = np.asarray(knots, dtype=np.float64)
+        if kv.size != n + k + 1:
+            raise ContourError(
+                f"a B-spline with {n} control points of degree {k} needs {n + k + 1} knots, got {kv.size}"
+            )
+        if not np.all(np.isfinite(kv)) or np.any(np.diff(kv) < 0):
+            raise ContourError("B-spline knots must be finite and non-decreasing")
+    from scipy.interpolate import BSpline
+
+    spline = BSpline(kv, ctrl, k)
+    out = []
+    lo_all, hi_all = kv[k], kv[n]
+    if not hi_all > lo_all:
+        raise ContourError("the B-spline's knots span no parameter range")
+    for j in range(k, n):
+        a, b = kv[j], kv[j + 1]
+        if b <= a:
+            continue
+        # Taylor coefficients of the span in t = (x - a) / (b - a): exact for a polynomial
+        mid = a
+        coeffs = np.array([spline(mid, nu=d) * (b - a) ** d / math.factorial(d) for d in range(k + 1)])
+        # power basis -> Bézier control points: P_i = sum_{j<=i} C(i,j)/C(k,j) c_j
+        bez = np.zeros((k + 1, 2))
+        for i in range(k + 1):
+            for jj in range(i + 1):
+                bez[i] += math.comb(i, jj) / math.comb(k, jj) * coeffs[jj]
+        out.append(Bezier(tuple(_pt(p) for p in bez)))
+    return out
+
+
+# ===================================================================== offset
+def _power_to_bezier(coef: FloatArray) -> FloatArray:
+    """Bézier control points (k + 1, 2) of the power-basis coefficients (k + 1, 2)."""
+    k = coef.shape[0] - 1
+    bez = np.zeros_like(coef)
+    for i in range(k + 1):
+        for j in range(i + 1):
+            bez[i] += math.comb(i, j) / math.comb(k, j) * coef[j]
+    return bez
+
+
+def _offset_segment(s: Segment, rho: float, size: float) -> list[Segment]:
+    """The outward offset of one segment of a CCW path (may be empty for a collapsed arc)."""
+    if isinstance(s, Line):
+        n = _normal(s.tangent(0.0)[0]) * rho
+        return [Line(_pt(s.start + n), _pt(s.end + n))]
+    if isinstance(s, Arc):
+        r = s.radius + rho if s.dtheta > 0 else s.radius - rho
+        if r <= 1e-12 * size:
+            return []
+        return [Arc(s.center, r, s.theta0, s.dtheta)]
+    return _offset_bezier(s, rho, size)
+
+
+def _offset_bezier(
+    s: Bezier, rho: float, size: float, depth: int = 0, t0: float = 0.0, t1: float = 1.0
+) -> list[Segment]:
+    """Cubic Hermite pieces of the offset of a polynomial piece, subdivided to 1e-7 of the size."""
+
+    def off(t: FloatArray) -> tuple[FloatArray, FloatArray]:
+        tt = t0 + (t1 - t0) * np.atleast_1d(t)
+        p = s.point(tt)
+        d = s.derivative(tt) * (t1 - t0)
+        sp = np.hypot(d[:, 0], d[:, 1])
+        tan = d / np.where(sp > 0, sp, 1.0)[:, None]
+        nrm = np.column_stack([tan[:, 1], -tan[:, 0]])
+        # derivative of the offset: r' + ρ n' = r' (1 + ρ κ) with κ = r' × r'' / |r'|³
+        dd = _second(s, tt) * (t1 - t0) ** 2
+        kappa = (d[:, 0] * dd[:, 1] - d[:, 1] * dd[:, 0]) / np.where(sp > 0, sp**3, 1.0)
+        return p + rho * nrm, d * (1.0 + rho * kappa)[:, None]
+
+    ends, ders = off(np.array([0.0, 1.0]))
+    cand = Bezier(tuple(_pt(q) for q in (ends[0], ends[0] + ders[0] / 3.0, ends[1] - ders[1] / 3.0, ends[1])))
+    tt = np.linspace(0.0, 1.0, 17)[1:-1]
+    want, _ = off(tt)
+    err = float(np.max(np.hypot(*(cand.point(tt) - want).T)))
+    if err <= 1e-7 * size or depth >= 10:
+        return [cand]
+    mid = 0.5 * (t0 + t1)
+    return _offset_bezier(s, rho, size, depth + 1, t0, mid) + _offset_bezier(s, rho, size, depth + 1, mid, t1)
+
+
+def _second(s: Bezier, t: FloatArray) -> FloatArray:
+    c = s.power
+    if c.shape[0] < 3:
+        return np.zeros((t.size, 2))
+    e = np.arange(2, c.shape[0])
+    d2 = c[2:] * (e * (e - 1))[:, None]
+    acc = np.tile(d2[-1], (t.size, 1))
+    for k in range(d2.shape[0] - 2, -1, -1):
+        acc = acc * t[:, None] + d2[k]
+    return acc
+
+
+def _offset_path(path: Path, rho: float) -> Path:
+    size = path.size
+    segs = list(path.segments)
+    k = len(segs)
+    corners = {c.index: c for c in path.corners}
+    offs = [_offset_segment(s, rho, size) for s in segs]
+    # chains of offset segments between joins; a collapsed concave arc leaves a gap that the
+    # neighbours' intersection closes, like a concave corner
+    chain: list[list[Segment]] = []
+    joins: list[str] = []  # what joins chain[i - 1] to chain[i]: "smooth", "convex", "concave"
+    for i in range(k):
+        if not offs[i]:
+            if joins:
+                joins[-1] = "concave"
+            continue
+        c = corners.get(i)
+        kind = "smooth" if c is None else ("convex" if c.convex else "concave")
+        if chain and not offs[i - 1]:
+            kind = "concave"
+        chain.append(list(offs[i]))
+        joins.append(kind)
+    if not chain:
+        raise ContourError(f"the finger radius {rho:.6g} m is larger than the part's features: no offset outline")
+    if not offs[k - 1] and joins:
+        joins[0] = "concave"
+    out: list[list[Segment]] = [list(c) for c in chain]
+    m = len(out)
+    convex_arcs: dict[int, Arc] = {}
+    for i in range(m):
+        prev = out[i - 1]
+        cur = out[i]
+        if joins[i] == "convex":
+            a_end = prev[-1].end
+            b_start = cur[0].start
+            centre = _corner_between(path, i, chain, offs)
+            th0 = math.atan2(a_end[1] - centre[1], a_end[0] - centre[0])
+            th1 = math.atan2(b_start[1] - centre[1], b_start[0] - centre[0])
+            sweep = math.remainder(th1 - th0, 2 * math.pi)
+            if sweep < 0:
+                sweep += 2 * math.pi
+            convex_arcs[i] = Arc(_pt(centre), rho, th0, sweep)
+        elif joins[i] == "concave":
+            new_prev, new_cur = _trim(prev[-1], cur[0], rho, size)
+            prev[-1] = new_prev
+            cur[0] = new_cur
+    segs_out: list[Segment] = []
+    for i in range(m):
+        if i in convex_arcs:
+            segs_out.append(convex_arcs[i])
+        segs_out.extend(out[i])
+    try:
+        return Path.from_segments(segs_out, join_tol=1e-7)
+    except ContourError as exc:
+        raise ContourError(
+            f"with finger radius {rho:.6g} m the offset outline is not simple ({exc}): "
+            "a concave feature is narrower than the finger"
+        ) from exc
+
+
+def _corner_between(path: Path, chain_index: int, chain: list[list[Segment]], offs: list[list[Segment]]) -> FloatArray:
+    """The original corner point that the offset chain ``chain_index`` starts at."""
+    first = chain[chain_index][0]
+    for i, o in enumerate(offs):
+        if o and o[0] is first:
+            return path.segments[i].start
+    raise ContourError("internal: offset corner not found")
+
+
+def _trim(a: Segment, b: Segment, rho: float, size: float) -> tuple[Segment, Segment]:
+    """Cut the offsets ``a`` (before) and ``b`` (after) at their crossing near their join."""
+    ta, tb = _intersect(a, b, size)
+    if ta is None or tb is None:
+        x, y = a.end
+        raise ContourError(
+            f"the finger radius {rho:.6g} m does not fit into the concave corner near ({x:.6g}, {y:.6g}): "
+            "its offset edges do not cross"
+        )
+    return _sub(a, 0.0, ta), _sub(b, tb, 1.0)
+
+
+def _sub(s: Segment, t0: float, t1: float) -> Segment:
+    """The part of ``s`` between local parameters ``t0 < t1``."""
+    if isinstance(s, Line):
+        p = s.point(np.array([t0, t1]))
+        return Line(_pt(p[0]), _pt(p[1]))
+    if isinstance(s, Arc):
+        return Arc(s.center, s.radius, s.theta0 + t0 * s.dtheta, (t1 - t0) * s.dtheta)
+    # de Casteljau-free: re-expand the power basis on [t0, t1]
+    c = s.power
+    n = c.shape[0] - 1
+    h = t1 - t0
+    new = np.zeros_like(c)
+    for j in range(n + 1):
+        for k in range(j, n + 1):
+            new[j] += c[k] * math.comb(k, j) * t0 ** (k - j)
+        new[j] *= h**j
+    bez = np.zeros_like(c)
+    for i in range(n + 1):
+        for jj in range(i + 1):
+            bez[i] += math.comb(i, jj) / math.comb(n, jj) * new[jj]
+    return Bezier(tuple(_pt(p) for p in bez))
+
+
+def _intersect(a: Segment, b: Segment, size: float) -> tuple[float | None, float | None]:
+    """Parameters (ta on a, tb on b) of the crossing of two offset pieces, the one nearest the
+    end of ``a`` / start of ``b``; closed form for lines and arcs, else polyline + Newton."""
+    if isinstance(a, Line) and isinstance(b, Line):
+        d1, d2 = a.end - a.start, b.end - b.start
+        den = _cross2(d1, d2)
+        if abs(den) <= 1e-15 * math.hypot(*d1) * math.hypot(*d2):
+            return None, None
+        w = b.start - a.start
+        ta, tb = _cross2(w, d2) / den, _cross2(w, d1) / den
+        return (ta, tb) if _inside(ta) and _inside(tb) else (None, None)
+    pa = a.point(np.linspace(0, 1, 257))
+    pb = b.point(np.linspace(0, 1, 257))
+    best: tuple[float, float, float] | None = None
+    for i in range(256):
+        p, q = pa[i], pa[i + 1]
+        d1 = q - p
+        d2 = pb[1:] - pb[:-1]
+        den = d1[0] * d2[:, 1] - d1[1] * d2[:, 0]
+        w = pb[:-1] - p
+        with np.errstate(divide="ignore", invalid="ignore"):
+            s1 = (w[:, 0] * d2[:, 1] - w[:, 1] * d2[:, 0]) / den
+            s2 = (w[:, 0] * d1[1] - w[:, 1] * d1[0]) / den
+        hit = np.flatnonzero((den != 0) & (s1 >= -1e-9) & (s1 <= 1 + 1e-9) & (s2 >= -1e-9) & (s2 <= 1 + 1e-9))
+        for j in hit:
+            ta, tb = (i + s1[j]) / 256, (j + s2[j]) / 256
+            score = (1 - ta) + tb
+            if best is None or score < best[0]:
+                best = (score, ta, tb)
+    if best is None:
+        return None, None
+    ta, tb = best[1], best[2]
+    for _ in range(30):  # Newton on a(ta) - b(tb) = 0
+        f = a.point(ta)[0] - b.point(tb)[0]
+        ja = _deriv(a, ta)
+        jb = _deriv(b, tb)
+        mat = np.column_stack([ja, -jb])
+        try:
+            step = np.linalg.solve(mat, -f)
+        except np.linalg.LinAlgError:
+            break
+        ta, tb = ta + float(step[0]), tb + float(step[1])
+        if float(np.max(np.abs(step))) < 1e-15:
+            break
+    ok = float(np.hypot(*(a.point(ta)[0] - b.point(tb)[0]))) <= 1e-9 * size
+    return (ta, tb) if ok and _inside(ta) and _inside(tb) else (None, None)
+
+
+def _deriv(s: Segment, t: float) -> FloatArray:
+    if isinstance(s, Line):
+        return s.end - s.start
+    if isinstance(s, Arc):
+        th = s.theta0 + t * s.dtheta
+        return s.radius * s.dtheta * np.array([-math.sin(th), math.cos(th)])
+    return s.derivative(t)[0]
+
+
+def _inside(t: float) -> bool:
+    return -1e-9 <= t <= 1 + 1e-9

@@ -1,0 +1,132 @@
+"""Exact families and corner double normals of lines, arcs and corners."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+
+from graspcore.families import exact_type1
+from graspcore.path import Path
+
+RECT = [[0.0, 0.0], [0.08, 0.0], [0.08, 0.04], [0.0, 0.04]]
+
+
+def _ngon(n: int, r: float = 0.03) -> Path:
+    return Path.polygon([[r * math.cos(2 * math.pi * k / n), r * math.sin(2 * math.pi * k / n)] for k in range(n)])
+
+
+def test_rectangle_two_families_and_two_diagonals() -> None:
+    fams, pts = exact_type1(Path.polygon(RECT))
+    assert len(fams) == 2
+    bottom_top, right_left = sorted(fams, key=lambda f: f.pieces)
+    assert bottom_top.pieces == (0, 2) and right_left.pieces == (1, 3)
+    # every vertical chord: from (0, 0)-(0, 0.04) to (0.08, 0)-(0.08, 0.04)
+    assert bottom_top.u_ends.tolist() == [[0.0, 0.75], [0.25, 0.5]]
+    assert bottom_top.point_ends.tolist() == [[[0.0, 0.0], [0.0, 0.04]], [[0.08, 0.0], [0.08, 0.04]]]
+    assert right_left.point_ends.tolist() == [[[0.08, 0.0], [0.0, 0.0]], [[0.08, 0.04], [0.0, 0.04]]]
+    # the representative chords pass through the centroid (0.04, 0.02)
+    assert bottom_top.u_rep.tolist() == pytest.approx([0.125, 0.625])
+    assert right_left.u_rep.tolist() == pytest.approx([0.375, 0.875])
+    # corners: only the two diagonals lie inside both cones (the edge chords lie on the cones' edges)
+    assert len(pts) == 2
+    assert all(p.at_corner == (True, True) for p in pts)
+    assert sorted(p.points.tolist() for p in pts) == [[[0.0, 0.0], [0.08, 0.04]], [[0.08, 0.0], [0.0, 0.04]]]
+
+
+def test_regular_hexagon_three_families() -> None:
+    fams, pts = exact_type1(_ngon(6))
+    assert len(fams) == 3
+    assert sorted(f.pieces for f in fams) == [(0, 3), (1, 4), (2, 5)]
+    for f in fams:
+        i, j = f.pieces
+        assert np.allclose(f.u_ends, [[i / 6, (j + 1) / 6], [(i + 1) / 6, j / 6]], rtol=0, atol=1e-15)
+        assert f.u_rep.tolist() == pytest.approx([(i + 0.5) / 6, (j + 0.5) / 6])
+    # and the three long diagonals, corner to corner
+    assert len(pts) == 3 and all(p.at_corner == (True, True) for p in pts)
+    assert np.allclose(sorted(p.u.tolist() for p in pts), [[0, 0.5], [1 / 6, 4 / 6], [2 / 6, 5 / 6]], atol=1e-15)
+
+
+@pytest.mark.parametrize("n", [3, 5, 7, 9])
+def test_odd_ngons_have_no_families(n: int) -> None:
+    fams, pts = exact_type1(_ngon(n))
+    assert fams == []
+    vertex_edge = [p for p in pts if sum(p.at_corner) == 1]
+    vertex_vertex = [p for p in pts if all(p.at_corner)]
+    # each vertex faces the middle of the opposite edge, and the (n - 1)/2-th vertices either way
+    assert len(vertex_edge) == n and len(vertex_vertex) == n
+    for p in vertex_edge:
+        edge = p.points[0] if not p.at_corner[0] else p.points[1]
+        assert np.hypot(*edge) == pytest.approx(0.03 * math.cos(math.pi / n), rel=1e-12)
+
+
+@pytest.mark.parametrize("n", [4, 8, 10, 12])
+def test_even_ngons(n: int) -> None:
+    fams, pts = exact_type1(_ngon(n))
+    assert len(fams) == n // 2 and len(pts) == n // 2
+
+
+def test_slot_one_family_and_the_axis() -> None:
+    fams, pts = exact_type1(Path.slot(0.05, 0.01))
+    assert len(fams) == 1
+    (f,) = fams
+    assert np.allclose(f.point_ends[:, 0], [[-0.025, -0.01], [0.025, -0.01]], rtol=0, atol=1e-17)
+    assert np.allclose(f.point_ends[:, 1], [[-0.025, 0.01], [0.025, 0.01]], rtol=0, atol=1e-17)
+    assert len(pts) == 1
+    assert sorted(pts[0].points[:, 0].tolist()) == pytest.approx([-0.035, 0.035])
+    assert pts[0].points[:, 1].tolist() == pytest.approx([0.0, 0.0], abs=1e-15)
+
+
+def test_circle_is_one_arc_family() -> None:
+    fams, pts = exact_type1(Path.circle(0.02))
+    assert len(fams) == 1 and fams[0].kind == "arcs" and pts == []
+
+
+def test_rounded_rectangle_families_and_fillet_diagonals() -> None:
+    r = 0.003
+    fams, pts = exact_type1(Path.rounded_polygon(RECT, r))
+    assert len(fams) == 2
+    ends = sorted(f.point_ends[:, 0].tolist() for f in fams)
+    assert np.allclose(ends[0], [[0.003, 0.0], [0.077, 0.0]], rtol=0, atol=1e-17)
+    assert np.allclose(ends[1], [[0.08, 0.003], [0.08, 0.037]], rtol=0, atol=1e-17)
+    # opposite fillets face each other along the line through their centres
+    assert len(pts) == 2
+    for p in pts:
+        d = p.points[1] - p.points[0]
+        c = np.array([0.04, 0.02])
+        e = c - p.points[0]
+        assert abs(d[0] * e[1] - d[1] * e[0]) < 1e-15
+
+
+def test_l_shape_concave_corner() -> None:
+    path = Path.polygon([[0, 0], [0.06, 0], [0.06, 0.02], [0.02, 0.02], [0.02, 0.05], [0, 0.05]])
+    fams, pts = exact_type1(path)
+    got = sorted((f.pieces, np.round(f.point_ends, 12).tolist()) for f in fams)
+    assert got == [
+        ((0, 2), [[[0.02, 0.0], [0.02, 0.02]], [[0.06, 0.0], [0.06, 0.02]]]),
+        ((0, 4), [[[0.0, 0.0], [0.0, 0.05]], [[0.02, 0.0], [0.02, 0.05]]]),
+        ((1, 5), [[[0.06, 0.0], [0.0, 0.0]], [[0.06, 0.02], [0.0, 0.02]]]),
+        ((3, 5), [[[0.02, 0.02], [0.0, 0.02]], [[0.02, 0.05], [0.0, 0.05]]]),
+    ]
+    # corner pairs whose chord lies inside both cones; the concave corner takes part in none
+    assert all(all(p.at_corner) for p in pts)
+    assert not any(np.allclose(q, [0.02, 0.02]) for p in pts for q in p.points)
+    assert len(pts) == 3
+
+
+def test_disc_fingers_on_the_offset_rectangle() -> None:
+    fams, pts = exact_type1(Path.polygon(RECT).offset(0.005))
+    # the families survive (moved out by ρ) and the diagonals become arc-arc double normals
+    assert len(fams) == 2 and len(pts) == 2
+    assert all(p.at_corner == (False, False) for p in pts)
+    lengths = sorted(float(np.hypot(*(p.points[1] - p.points[0]))) for p in pts)
+    assert lengths == pytest.approx([math.hypot(0.08, 0.04) + 0.01] * 2)
+
+
+def test_results_do_not_depend_on_position_or_start() -> None:
+    base = Path.polygon(RECT)
+    moved = base.transformed(rotation=0.7, translation=(0.3, -0.2))
+    for p in (base, moved, Path.polygon(np.roll(RECT, 2, axis=0))):
+        fams, pts = exact_type1(p)
+        assert len(fams) == 2 and len(pts) == 2
