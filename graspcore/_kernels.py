@@ -1,8 +1,11 @@
 """Compiled hot loops (numba): grid fields, curve refinement, Newton, cell predictions.
 
-The formulas are those of :mod:`graspcore.grasp` (``pair_fields``), written per element so
-that the spline is evaluated inline; ``tests/graspcore/test_kernels.py`` holds the two
-implementations together. Division follows numpy (inf or nan, never ZeroDivisionError).
+The formulas are those of :mod:`graspcore.grasp` (``pair_fields``), written per element.
+Every kernel takes the contour as a piece table (:mod:`graspcore.pieces`, ``Contour.pieces``)
+and evaluates it only through :func:`_piece_frame` / :func:`_piece_derivs` / :func:`_speed`:
+the field, tracer and Newton kernels never see the kind of a piece.
+``tests/graspcore/test_kernels.py`` holds the compiled and numpy implementations together.
+Division follows numpy (inf or nan, never ZeroDivisionError).
 
 Field ids: 0 symmetry sin(α1 - α2), 1 anti-symmetry n1 × n2, 2 critical l² det J, 3 sin β1,
 4 sin β2. System ids: 0 type 1 (3, 4), 1 type 2s (0, 2), 2 type 2a (1, 2).
@@ -25,42 +28,109 @@ SYSTEM_FIELDS = ((3, 4), (0, 2), (1, 2))
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _segment(n: int, u: float) -> tuple[int, float]:
-    """Segment index j and local parameter t in [0, 1] of u (taken mod 1) on n segments."""
-    x = (u - math.floor(u)) * n
+def _locate(m: int, u: float) -> tuple[int, float]:
+    """Piece index j and local parameter t in [0, 1] of u (taken mod 1) on m pieces."""
+    x = (u - math.floor(u)) * m
     j = int(x)
-    if j > n - 1:
-        j = n - 1
+    if j > m - 1:
+        j = m - 1
     return j, x - j
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _frame(coef: FloatArray, n: int, k: int, u: float) -> tuple[float, float, float, float, float]:
-    """(rx, ry, tx, ty, kappa) at parameter u; ``coef`` is (k+1, n, 6) per power."""
-    rx, ry, tx, ty, kap, _ = _frame_and_speed(coef, n, k, u)
+def _poly_derivs(tab: FloatArray, j: int, t: float, m: int) -> tuple[float, float, float, float, float, float]:
+    """(x, y, x', y', x'', y'') in u of POLY row j at local t (Horner with derivatives)."""
+    nc = (tab.shape[1] - 2) // 2
+    x = tab[j, nc]
+    y = tab[j, 2 * nc]
+    x1 = y1 = x2 = y2 = 0.0
+    for e in range(nc - 2, -1, -1):
+        x2 = x2 * t + x1
+        x1 = x1 * t + x
+        x = x * t + tab[j, 1 + e]
+        y2 = y2 * t + y1
+        y1 = y1 * t + y
+        y = y * t + tab[j, 1 + nc + e]
+    mm = 2.0 * m * m
+    return x, y, x1 * m, y1 * m, x2 * mm, y2 * mm
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _piece_derivs(tab: FloatArray, j: int, t: float, m: int) -> tuple[float, float, float, float, float, float]:
+    """(x, y, x', y', x'', y'') in u of row j of a piece table (any kind) at local t."""
+    if tab[j, 0] == 1.0:  # ARC
+        rad = tab[j, 3]
+        w = tab[j, 5] * m  # dθ/du
+        th = tab[j, 4] + t * tab[j, 5]
+        c = math.cos(th)
+        s = math.sin(th)
+        return tab[j, 1] + rad * c, tab[j, 2] + rad * s, -rad * w * s, rad * w * c, -rad * w * w * c, -rad * w * w * s
+    return _poly_derivs(tab, j, t, m)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _piece_frame(tab: FloatArray, j: int, t: float, m: int) -> tuple[float, float, float, float, float, float]:
+    """(rx, ry, tx, ty, κ, |dr/du|) of row j at local t: the one frame evaluation of every
+    kernel. Arcs in closed form (κ = ±1/r exactly), polynomials from their derivatives."""
+    if tab[j, 0] == 1.0:  # ARC
+        rad = tab[j, 3]
+        dth = tab[j, 5]
+        th = tab[j, 4] + t * dth
+        c = math.cos(th)
+        s = math.sin(th)
+        sg = 1.0 if dth > 0 else -1.0
+        return tab[j, 1] + rad * c, tab[j, 2] + rad * s, -sg * s, sg * c, sg / rad, m * rad * abs(dth)
+    rx, ry, dx, dy, ddx, ddy = _poly_derivs(tab, j, t, m)
+    sp = math.sqrt(dx * dx + dy * dy)
+    kap = (dx * ddy - dy * ddx) / (sp * sp * sp)
+    return rx, ry, dx / sp, dy / sp, kap, sp
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _frame_and_speed(pieces: FloatArray, u: float) -> tuple[float, float, float, float, float, float]:
+    """(rx, ry, tx, ty, κ, |dr/du|) at global parameter u."""
+    m = pieces.shape[0]
+    j, t = _locate(m, u)
+    return _piece_frame(pieces, j, t, m)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _frame(pieces: FloatArray, u: float) -> tuple[float, float, float, float, float]:
+    """(rx, ry, tx, ty, κ) at global parameter u."""
+    rx, ry, tx, ty, kap, _ = _frame_and_speed(pieces, u)
     return rx, ry, tx, ty, kap
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _frame_and_speed(coef: FloatArray, n: int, k: int, u: float) -> tuple[float, float, float, float, float, float]:
-    """:func:`_frame` and |dr/du| from the same Horner sums."""
-    j, t = _segment(n, u)
-    a0 = coef[k, j, 0]
-    a1 = coef[k, j, 1]
-    a2 = coef[k, j, 2]
-    a3 = coef[k, j, 3]
-    a4 = coef[k, j, 4]
-    a5 = coef[k, j, 5]
-    for e in range(k - 1, -1, -1):
-        a0 = a0 * t + coef[e, j, 0]
-        a1 = a1 * t + coef[e, j, 1]
-        a2 = a2 * t + coef[e, j, 2]
-        a3 = a3 * t + coef[e, j, 3]
-        a4 = a4 * t + coef[e, j, 4]
-        a5 = a5 * t + coef[e, j, 5]
-    sp = math.sqrt(a2 * a2 + a3 * a3)
-    kap = (a2 * a5 - a3 * a4) / (sp * sp * sp)
-    return a0, a1, a2 / sp, a3 / sp, kap, sp
+def _speed(pieces: FloatArray, u: float) -> float:
+    """|dr/du| at global parameter u (first derivatives only)."""
+    m = pieces.shape[0]
+    j, t = _locate(m, u)
+    if pieces[j, 0] == 1.0:
+        return m * pieces[j, 3] * abs(pieces[j, 5])
+    nc = (pieces.shape[1] - 2) // 2
+    x = pieces[j, nc]
+    y = pieces[j, 2 * nc]
+    x1 = y1 = 0.0
+    for e in range(nc - 2, -1, -1):
+        x1 = x1 * t + x
+        x = x * t + pieces[j, 1 + e]
+        y1 = y1 * t + y
+        y = y * t + pieces[j, 1 + nc + e]
+    return m * math.sqrt(x1 * x1 + y1 * y1)
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _constant_speed(pieces: FloatArray, j: int) -> float:
+    """|dr/du| of row j if it is constant along the piece (an arc or a line), else -1."""
+    m = pieces.shape[0]
+    if pieces[j, 0] == 1.0:
+        return m * pieces[j, 3] * abs(pieces[j, 5])
+    nc = (pieces.shape[1] - 2) // 2
+    for e in range(2, nc):
+        if pieces[j, 1 + e] != 0.0 or pieces[j, 1 + nc + e] != 0.0:
+            return -1.0
+    return m * math.sqrt(pieces[j, 2] * pieces[j, 2] + pieces[j, 2 + nc] * pieces[j, 2 + nc])
 
 
 @njit(cache=True, inline="always", error_model="numpy")
@@ -160,12 +230,12 @@ def grid_friction(rx: FloatArray, ry: FloatArray, tx: FloatArray, ty: FloatArray
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _field_moving(
-    coef: FloatArray, n: int, k: int, fid: int, first: bool, u: float,
+    pieces: FloatArray, fid: int, first: bool, u: float,
     fx: float, fy: float, ftx: float, fty: float, fk: float,
 ) -> tuple[float, bool]:  # fmt: skip
     """Field with one finger at parameter u and the other at a known frame, and whether the
     grasp there is feasible (both fingers push into the body, l > 0)."""
-    rx, ry, tx, ty, kap = _frame(coef, n, k, u)
+    rx, ry, tx, ty, kap = _frame(pieces, u)
     if first:
         cb1, sb1, cb2, sb2, ell, a1, a2, cn = _pair(rx, ry, tx, ty, kap, fx, fy, ftx, fty, fk)
         value = _field(fid, cb1, sb1, cb2, sb2, ell, a1, a2, cn, kap, fk)
@@ -199,7 +269,7 @@ def _illinois_update(
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _refine_on_edge(
-    coef: FloatArray, n: int, k: int, fid: int, first: bool, lo: float, hi: float, flo: float, fhi: float,
+    pieces: FloatArray, fid: int, first: bool, lo: float, hi: float, flo: float, fhi: float,
     fx: float, fy: float, ftx: float, fty: float, fk: float,
 ) -> tuple[float, float, bool]:  # fmt: skip
     """Illinois regula falsi for the field's zero between u = lo and u = hi, the other finger
@@ -210,13 +280,13 @@ def _refine_on_edge(
         feas = False
         for _ in range(60):
             c = _falsi_point(lo, hi, flo, fhi)
-            fc, feas = _field_moving(coef, n, k, fid, first, c, fx, fy, ftx, fty, fk)
+            fc, feas = _field_moving(pieces, fid, first, c, fx, fy, ftx, fty, fk)
             x, fxv = c, fc
             lo, hi, flo, fhi = _illinois_update(lo, hi, flo, fhi, c, fc)
             if abs(fc) <= 1e-13 or abs(hi - lo) <= 1e-15:
                 break
         return x, abs(fxv), feas
-    _, feas = _field_moving(coef, n, k, fid, first, x, fx, fy, ftx, fty, fk)
+    _, feas = _field_moving(pieces, fid, first, x, fx, fy, ftx, fty, fk)
     return x, abs(fxv), feas
 
 
@@ -254,7 +324,7 @@ def _cubic_root(
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _refine_from_guess(
-    coef: FloatArray, n: int, k: int, fid: int, first: bool, lo: float, hi: float, flo: float, fhi: float,
+    pieces: FloatArray, fid: int, first: bool, lo: float, hi: float, flo: float, fhi: float,
     guess: float, slope: float, fx: float, fy: float, ftx: float, fty: float, fk: float,
 ) -> tuple[float, float, bool]:  # fmt: skip
     """:func:`_refine_on_edge` started from a close guess with an approximate slope (the grid's
@@ -262,7 +332,7 @@ def _refine_from_guess(
     for fields that bend within a cell); a step that leaves the bracket, or no convergence,
     falls back to regula falsi on the bracket narrowed so far."""
     x = guess
-    fxv, feas = _field_moving(coef, n, k, fid, first, x, fx, fy, ftx, fty, fk)
+    fxv, feas = _field_moving(pieces, fid, first, x, fx, fy, ftx, fty, fk)
     px, pf = x, fxv
     converged = abs(fxv) <= 1e-13
     step_slope = slope
@@ -280,21 +350,19 @@ def _refine_from_guess(
             break
         px, pf = x, fxv
         x = nx
-        fxv, feas = _field_moving(coef, n, k, fid, first, x, fx, fy, ftx, fty, fk)
+        fxv, feas = _field_moving(pieces, fid, first, x, fx, fy, ftx, fty, fk)
         # a step of 1e-15 in u is a few ulps: the root is placed as well as doubles allow,
         # also where rounding noise keeps |f| above 1e-13 (tight bends make large terms)
         converged = abs(fxv) <= 1e-13 or abs(x - px) <= 1e-15
         step_slope = (fxv - pf) / (x - px) if x != px else 0.0
     if not converged:
-        return _refine_on_edge(coef, n, k, fid, first, lo, hi, flo, fhi, fx, fy, ftx, fty, fk)
+        return _refine_on_edge(pieces, fid, first, lo, hi, flo, fhi, fx, fy, ftx, fty, fk)
     return x, abs(fxv), feas
 
 
 @njit(cache=True, error_model="numpy")
 def refine_edges(
-    coef: FloatArray,
-    n: int,
-    k: int,
+    pieces: FloatArray,
     fid: int,
     moving_first: NDArray[np.bool_],
     fixed: FloatArray,
@@ -314,7 +382,7 @@ def refine_edges(
     feas = np.empty(m, dtype=np.bool_)
     for i in range(m):
         out[i], res[i], feas[i] = _refine_on_edge(
-            coef, n, k, fid, moving_first[i], a[i], b[i], fa[i], fb[i],
+            pieces, fid, moving_first[i], a[i], b[i], fa[i], fb[i],
             fixed[i, 0], fixed[i, 1], fixed[i, 2], fixed[i, 3], fixed[i, 4],
         )  # fmt: skip
     return out, res, feas
@@ -426,9 +494,7 @@ def _side_edge(n: int, i: int, j: int, side: int) -> tuple[bool, int, int, int]:
 
 @njit(cache=True, error_model="numpy")
 def zero_set_lines(
-    coef: FloatArray,
-    n_ctrl: int,
-    k: int,
+    pieces: FloatArray,
     fid: int,
     z: FloatArray,
     feasible: NDArray[np.bool_],
@@ -597,12 +663,12 @@ def zero_set_lines(
                 guess, slope = _cubic_root(zm, zlo, zhi, zp, u_m, u_lo, u_hi, u_p)
             if math.isfinite(guess):
                 u[v], res[v], keep[v] = _refine_from_guess(
-                    coef, n_ctrl, k, fid, first, u_lo, u_hi, zlo, zhi, guess, slope,
+                    pieces, fid, first, u_lo, u_hi, zlo, zhi, guess, slope,
                     fx, fy, ftx, fty, fk,
                 )  # fmt: skip
             else:
                 u[v], res[v], keep[v] = _refine_on_edge(
-                    coef, n_ctrl, k, fid, first, u_lo, u_hi, zlo, zhi,
+                    pieces, fid, first, u_lo, u_hi, zlo, zhi,
                     fx, fy, ftx, fty, fk,
                 )  # fmt: skip
     return (np.array(offsets, dtype=np.intp), moving_first, fixed_idx, lo_idx, u, res, keep, source)
@@ -613,7 +679,7 @@ def assemble_curve(
     offsets: NDArray[np.intp], moving_first: NDArray[np.bool_], fixed_idx: NDArray[np.intp], lo_idx: NDArray[np.intp],
     u_root: FloatArray, residual: FloatArray, keep: NDArray[np.bool_], source: NDArray[np.intp],
     s_nodes: FloatArray, perimeter: float, band: float,
-    coef: FloatArray, n_ctrl: int, k: int, nq: int, cum: FloatArray, gl_x: FloatArray, gl_w: FloatArray,
+    pieces: FloatArray, nq: int, cum: FloatArray, gl_x: FloatArray, gl_w: FloatArray,
 ) -> tuple[FloatArray, NDArray[np.intp], NDArray[np.intp], float]:  # fmt: skip
     """The output of :func:`zero_set_lines` as arc-length points and kept runs.
 
@@ -628,7 +694,7 @@ def assemble_curve(
     s_move = np.full(m, np.nan)
     for v in range(m):
         if source[v] == v and keep[v]:
-            s_move[v] = _arc_length_one(coef, n_ctrl, k, nq, cum, gl_x, gl_w, u_root[v])
+            s_move[v] = _arc_length_one(pieces, nq, cum, gl_x, gl_w, u_root[v])
     points = np.empty((m, 2))
     kept = keep.copy()
     worst = 0.0
@@ -693,7 +759,7 @@ def _near_on_torus(p: float, q: float, a: float, b: float, tol: float) -> bool:
 
 @njit(cache=True, error_model="numpy")
 def newton(
-    coef: FloatArray, n: int, k: int, system: int, u1: FloatArray, u2: FloatArray, max_step: float, iterations: int,
+    pieces: FloatArray, system: int, u1: FloatArray, u2: FloatArray, max_step: float, iterations: int,
     parent1: FloatArray, parent2: FloatArray,
 ) -> tuple[FloatArray, FloatArray, FloatArray]:  # fmt: skip
     """2-D Newton on a seed system (forward-difference Jacobian, capped steps).
@@ -720,17 +786,17 @@ def newton(
         f0 = g0 = math.nan
         evaluated = False
         for _ in range(iterations):
-            r1x, r1y, t1x, t1y, k1 = _frame(coef, n, k, p)
-            r2x, r2y, t2x, t2y, k2 = _frame(coef, n, k, q)
+            r1x, r1y, t1x, t1y, k1 = _frame(pieces, p)
+            r2x, r2y, t2x, t2y, k2 = _frame(pieces, q)
             f0, g0 = _two_fields(fa, fb, r1x, r1y, t1x, t1y, k1, r2x, r2y, t2x, t2y, k2)
             evaluated = True
             if max(abs(f0), abs(g0)) < 1e-14:
                 break
-            px, py, ptx, pty, pk = _frame(coef, n, k, p + h)
+            px, py, ptx, pty, pk = _frame(pieces, p + h)
             fp, gp = _two_fields(fa, fb, px, py, ptx, pty, pk, r2x, r2y, t2x, t2y, k2)
             j11 = (fp - f0) / h
             j21 = (gp - g0) / h
-            px, py, ptx, pty, pk = _frame(coef, n, k, q + h)
+            px, py, ptx, pty, pk = _frame(pieces, q + h)
             fp, gp = _two_fields(fa, fb, r1x, r1y, t1x, t1y, k1, px, py, ptx, pty, pk)
             j12 = (fp - f0) / h
             j22 = (gp - g0) / h
@@ -756,8 +822,8 @@ def newton(
             res[i] = math.inf
             continue
         if not evaluated:
-            r1x, r1y, t1x, t1y, k1 = _frame(coef, n, k, p)
-            r2x, r2y, t2x, t2y, k2 = _frame(coef, n, k, q)
+            r1x, r1y, t1x, t1y, k1 = _frame(pieces, p)
+            r2x, r2y, t2x, t2y, k2 = _frame(pieces, q)
             f0, g0 = _two_fields(fa, fb, r1x, r1y, t1x, t1y, k1, r2x, r2y, t2x, t2y, k2)
         x1[i] = p - math.floor(p)
         x2[i] = q - math.floor(q)
@@ -766,7 +832,7 @@ def newton(
 
 
 @njit(cache=True, error_model="numpy")
-def system_jacobians(coef: FloatArray, n: int, k: int, system: int, u1: FloatArray, u2: FloatArray) -> FloatArray:
+def system_jacobians(pieces: FloatArray, system: int, u1: FloatArray, u2: FloatArray) -> FloatArray:
     """Central-difference Jacobian (h = 1e-7 in u) of a seed system at each pair, (m, 2, 2):
     rows are the system's two fields, columns ∂/∂u1 and ∂/∂u2 (as in :func:`newton`)."""
     fa = 3 if system == 0 else (0 if system == 1 else 1)
@@ -776,16 +842,16 @@ def system_jacobians(coef: FloatArray, n: int, k: int, system: int, u1: FloatArr
     out = np.empty((m, 2, 2))
     for i in range(m):
         p, q = u1[i], u2[i]
-        r1x, r1y, t1x, t1y, k1 = _frame(coef, n, k, p)
-        r2x, r2y, t2x, t2y, k2 = _frame(coef, n, k, q)
-        px, py, ptx, pty, pk = _frame(coef, n, k, p + h)
-        mx, my, mtx, mty, mk = _frame(coef, n, k, p - h)
+        r1x, r1y, t1x, t1y, k1 = _frame(pieces, p)
+        r2x, r2y, t2x, t2y, k2 = _frame(pieces, q)
+        px, py, ptx, pty, pk = _frame(pieces, p + h)
+        mx, my, mtx, mty, mk = _frame(pieces, p - h)
         fp, gp = _two_fields(fa, fb, px, py, ptx, pty, pk, r2x, r2y, t2x, t2y, k2)
         fm, gm = _two_fields(fa, fb, mx, my, mtx, mty, mk, r2x, r2y, t2x, t2y, k2)
         out[i, 0, 0] = (fp - fm) / (2 * h)
         out[i, 1, 0] = (gp - gm) / (2 * h)
-        px, py, ptx, pty, pk = _frame(coef, n, k, q + h)
-        mx, my, mtx, mty, mk = _frame(coef, n, k, q - h)
+        px, py, ptx, pty, pk = _frame(pieces, q + h)
+        mx, my, mtx, mty, mk = _frame(pieces, q - h)
         fp, gp = _two_fields(fa, fb, r1x, r1y, t1x, t1y, k1, px, py, ptx, pty, pk)
         fm, gm = _two_fields(fa, fb, r1x, r1y, t1x, t1y, k1, mx, my, mtx, mty, mk)
         out[i, 0, 1] = (fp - fm) / (2 * h)
@@ -795,17 +861,18 @@ def system_jacobians(coef: FloatArray, n: int, k: int, system: int, u1: FloatArr
 
 @njit(cache=True, error_model="numpy")
 def fold_partner_starts(
-    coef: FloatArray, n: int, k: int, system: int, u1: FloatArray, u2: FloatArray, step: float
+    pieces: FloatArray, system: int, u1: FloatArray, u2: FloatArray, step: float
 ) -> tuple[FloatArray, FloatArray, NDArray[np.intp]]:
     """Extra Newton starts near roots ``(u1, u2)`` (m,) of a seed system where a second, close
     root may hide; see ``seeds._fold_partner_starts`` for the model. Returns the starts
     (p1, p2) and the index of the root each comes from: the fold starts for the offsets in
     turn (each over all roots), then the knot mirrors in u1, in u2, and in both.
     """
+    n = pieces.shape[0]
     m = u1.size
     fa = 3 if system == 0 else (0 if system == 1 else 1)
     fb = 4 if system == 0 else 2
-    sing, null, left = svd_2x2(system_jacobians(coef, n, k, system, u1, u2))  # σ_min's vectors
+    sing, null, left = svd_2x2(system_jacobians(pieces, system, u1, u2))  # σ_min's vectors
     hv = 1e-4
     t_star = np.empty(m)
     f = np.empty(3)  # the two fields at the root and at ±hv along v
@@ -814,8 +881,8 @@ def fold_partner_starts(
         for q, t in enumerate((0.0, hv, -hv)):
             a = u1[i] + t * null[i, 0] if q > 0 else u1[i]
             b = u2[i] + t * null[i, 1] if q > 0 else u2[i]
-            r1x, r1y, t1x, t1y, k1 = _frame(coef, n, k, a)
-            r2x, r2y, t2x, t2y, k2 = _frame(coef, n, k, b)
+            r1x, r1y, t1x, t1y, k1 = _frame(pieces, a)
+            r2x, r2y, t2x, t2y, k2 = _frame(pieces, b)
             f[q], g[q] = _two_fields(fa, fb, r1x, r1y, t1x, t1y, k1, r2x, r2y, t2x, t2y, k2)
         # F(x + t v) ≈ t σ w + t²/2 F_vv along the null direction v
         curv = left[i, 0] * ((f[1] + f[2] - 2 * f[0]) / hv**2) + left[i, 1] * ((g[1] + g[2] - 2 * g[0]) / hv**2)
@@ -828,7 +895,7 @@ def fold_partner_starts(
     mirror1 = np.empty(m)
     mirror2 = np.empty(m)
     for i in range(m):
-        k1 = round(u1[i] * n) / n
+        k1 = round(u1[i] * n) / n  # the nearest joint between pieces
         k2 = round(u2[i] * n) / n
         near1[i] = abs(u1[i] - k1) < 2 * step
         near2[i] = abs(u2[i] - k2) < 2 * step
@@ -899,7 +966,7 @@ def svd_2x2(jac: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
 
 
 @njit(cache=True, error_model="numpy")
-def grasp_readouts(coef: FloatArray, n: int, k: int, u1: FloatArray, u2: FloatArray) -> tuple[FloatArray, FloatArray]:
+def grasp_readouts(pieces: FloatArray, u1: FloatArray, u2: FloatArray) -> tuple[FloatArray, FloatArray]:
     """What ``grasp.evaluate_grasps`` reports, in one pass: per finger (m, 2, 7) rows
     (rx, ry, nx, ny, κ, cx, cy), c the osculating centre r - n / κ (NaN where κ = 0), and
     per grasp (m, 10) rows (l, α1, α2, S, feasible, J11, J12, J21, J22, det J), with the
@@ -908,8 +975,8 @@ def grasp_readouts(coef: FloatArray, n: int, k: int, u1: FloatArray, u2: FloatAr
     fingers = np.empty((m, 2, 7))
     pairs = np.empty((m, 10))
     for i in range(m):
-        r1x, r1y, t1x, t1y, k1 = _frame(coef, n, k, u1[i])
-        r2x, r2y, t2x, t2y, k2 = _frame(coef, n, k, u2[i])
+        r1x, r1y, t1x, t1y, k1 = _frame(pieces, u1[i])
+        r2x, r2y, t2x, t2y, k2 = _frame(pieces, u2[i])
         cb1, sb1, cb2, sb2, ell, a1, a2, _ = _pair(r1x, r1y, t1x, t1y, k1, r2x, r2y, t2x, t2y, k2)
         for f, (rx, ry, tx, ty, kap) in enumerate(((r1x, r1y, t1x, t1y, k1), (r2x, r2y, t2x, t2y, k2))):
             nx, ny = ty, -tx
@@ -939,14 +1006,14 @@ def grasp_readouts(coef: FloatArray, n: int, k: int, u1: FloatArray, u2: FloatAr
 
 
 @njit(cache=True, error_model="numpy")
-def pair_fields_at(coef: FloatArray, n: int, k: int, u1: FloatArray, u2: FloatArray) -> FloatArray:
+def pair_fields_at(pieces: FloatArray, u1: FloatArray, u2: FloatArray) -> FloatArray:
     """``grasp.pair_fields`` at parameter pairs: (11, m) rows cos β1, sin β1, cos β2, sin β2,
     l, a1, a2, κ1, κ2, n1 × n2, n1 · n2."""
     m = u1.size
     out = np.empty((11, m))
     for i in range(m):
-        r1x, r1y, t1x, t1y, k1 = _frame(coef, n, k, u1[i])
-        r2x, r2y, t2x, t2y, k2 = _frame(coef, n, k, u2[i])
+        r1x, r1y, t1x, t1y, k1 = _frame(pieces, u1[i])
+        r2x, r2y, t2x, t2y, k2 = _frame(pieces, u2[i])
         cb1, sb1, cb2, sb2, ell, a1, a2, cn = _pair(r1x, r1y, t1x, t1y, k1, r2x, r2y, t2x, t2y, k2)
         out[0, i] = cb1
         out[1, i] = sb1
@@ -1052,11 +1119,12 @@ def seed_cell_predictions(
 
 @njit(cache=True, error_model="numpy")
 def support_newton(
-    coef: FloatArray, n: int, k: int, e: FloatArray, starts: FloatArray, du: float
+    pieces: FloatArray, e: FloatArray, starts: FloatArray, du: float
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
     """Newton on e · r'(u) = 0 from each start, kept within ``du`` of it (a maximum needs
     e · r'' < 0; elsewhere step by ``du`` uphill). ``e`` (m, 2), ``starts`` (m,); returns u and
     e · r(u), both (m,), and r(u) (m, 2)."""
+    n_pieces = pieces.shape[0]
     m = starts.size
     u_out = np.empty(m)
     h_out = np.empty(m)
@@ -1065,13 +1133,8 @@ def support_newton(
         ex, ey = e[i, 0], e[i, 1]
         u = starts[i]
         for _ in range(30):
-            j, t = _segment(n, u)
-            a2, a3, a4, a5 = coef[k, j, 2], coef[k, j, 3], coef[k, j, 4], coef[k, j, 5]
-            for p in range(k - 1, -1, -1):
-                a2 = a2 * t + coef[p, j, 2]
-                a3 = a3 * t + coef[p, j, 3]
-                a4 = a4 * t + coef[p, j, 4]
-                a5 = a5 * t + coef[p, j, 5]
+            j, t = _locate(n_pieces, u)
+            _, _, a2, a3, a4, a5 = _piece_derivs(pieces, j, t, n_pieces)
             g = ex * a2 + ey * a3
             dg = ex * a4 + ey * a5
             step = -g / dg if dg < 0 else (du if g > 0 else (-du if g < 0 else 0.0))
@@ -1080,7 +1143,7 @@ def support_newton(
             u = u_new
             if moved < 1e-15:
                 break
-        rx, ry, _, _, _ = _frame(coef, n, k, u)
+        rx, ry, _, _, _ = _frame(pieces, u)
         u_out[i] = u
         h_out[i] = ex * rx + ey * ry
         p_out[i, 0] = rx
@@ -1116,20 +1179,8 @@ def distinct_pairs(type_id: NDArray[np.intp], lo: FloatArray, hi: FloatArray, or
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _speed(coef: FloatArray, n: int, k: int, u: float) -> float:
-    """|dr/du| at parameter u."""
-    j, t = _segment(n, u)
-    a2 = coef[k, j, 2]
-    a3 = coef[k, j, 3]
-    for e in range(k - 1, -1, -1):
-        a2 = a2 * t + coef[e, j, 2]
-        a3 = a3 * t + coef[e, j, 3]
-    return math.sqrt(a2 * a2 + a3 * a3)
-
-
-@njit(cache=True, inline="always", error_model="numpy")
 def _arc_length_one(
-    coef: FloatArray, n: int, k: int, nq: int, cum: FloatArray, gl_x: FloatArray, gl_w: FloatArray, u: float
+    pieces: FloatArray, nq: int, cum: FloatArray, gl_x: FloatArray, gl_w: FloatArray, u: float
 ) -> float:
     uu = u - math.floor(u)
     idx = int(uu * nq)
@@ -1137,33 +1188,42 @@ def _arc_length_one(
         idx = nq - 1
     start = idx / nq
     w = uu - start
+    sp = _constant_speed(pieces, (idx * pieces.shape[0]) // nq)
+    if sp >= 0:  # arcs and lines: exact
+        return cum[idx] + sp * w
     acc = 0.0
     for g in range(gl_x.size):
-        acc += gl_w[g] * _speed(coef, n, k, start + 0.5 * w * (gl_x[g] + 1.0))
+        acc += gl_w[g] * _speed(pieces, start + 0.5 * w * (gl_x[g] + 1.0))
     return cum[idx] + 0.5 * w * acc
 
 
 @njit(cache=True, error_model="numpy")
-def subinterval_lengths(coef: FloatArray, n: int, k: int, nq: int, gl_x: FloatArray, gl_w: FloatArray) -> FloatArray:
-    """Arc length of each of ``nq`` equal sub-intervals of u in [0, 1] (Gauss-Legendre)."""
+def subinterval_lengths(pieces: FloatArray, nq: int, gl_x: FloatArray, gl_w: FloatArray) -> FloatArray:
+    """Arc length of each of ``nq`` equal sub-intervals of u in [0, 1] (``nq`` a multiple of
+    the piece count): exact on arcs and lines, Gauss-Legendre elsewhere."""
     out = np.empty(nq)
     w = 1.0 / nq
+    m = pieces.shape[0]
     for i in range(nq):
         start = i * w
+        sp = _constant_speed(pieces, (i * m) // nq)
+        if sp >= 0:
+            out[i] = sp * w
+            continue
         acc = 0.0
         for g in range(gl_x.size):
-            acc += gl_w[g] * _speed(coef, n, k, start + 0.5 * w * (gl_x[g] + 1.0))
+            acc += gl_w[g] * _speed(pieces, start + 0.5 * w * (gl_x[g] + 1.0))
         out[i] = 0.5 * w * acc
     return out
 
 
 @njit(cache=True, error_model="numpy")
-def curve_frames(coef: FloatArray, n: int, k: int, u: FloatArray) -> FloatArray:
+def curve_frames(pieces: FloatArray, u: FloatArray) -> FloatArray:
     """(m, 6) rows rx, ry, tx, ty, κ, |dr/du| at parameters u."""
     m = u.size
     out = np.empty((m, 6))
     for i in range(m):
-        rx, ry, tx, ty, kap, sp = _frame_and_speed(coef, n, k, u[i])
+        rx, ry, tx, ty, kap, sp = _frame_and_speed(pieces, u[i])
         out[i, 0] = rx
         out[i, 1] = ry
         out[i, 2] = tx
@@ -1175,19 +1235,19 @@ def curve_frames(coef: FloatArray, n: int, k: int, u: FloatArray) -> FloatArray:
 
 @njit(cache=True, error_model="numpy")
 def arc_length(
-    coef: FloatArray, n: int, k: int, nq: int, cum: FloatArray, gl_x: FloatArray, gl_w: FloatArray, u: FloatArray
+    pieces: FloatArray, nq: int, cum: FloatArray, gl_x: FloatArray, gl_w: FloatArray, u: FloatArray
 ) -> FloatArray:
     """s(u) from the arc table (``nq`` equal sub-intervals in u, cumulative lengths ``cum``)."""
     m = u.size
     out = np.empty(m)
     for i in range(m):
-        out[i] = _arc_length_one(coef, n, k, nq, cum, gl_x, gl_w, u[i])
+        out[i] = _arc_length_one(pieces, nq, cum, gl_x, gl_w, u[i])
     return out
 
 
 @njit(cache=True, error_model="numpy")
 def param_of_arc_length(
-    coef: FloatArray, n: int, k: int, nq: int, cum: FloatArray, gl_x: FloatArray, gl_w: FloatArray, s: FloatArray
+    pieces: FloatArray, nq: int, cum: FloatArray, gl_x: FloatArray, gl_w: FloatArray, s: FloatArray
 ) -> FloatArray:
     """u(s) for s in [0, L): the arc table's linear guess, then Newton on s(u) - s per point
     (to |step| < 1e-15, at most 12 steps), u kept in [0, 1)."""
@@ -1204,7 +1264,7 @@ def param_of_arc_length(
         span = cum[idx + 1] - cum[idx]
         u = (idx + ((target - cum[idx]) / span if span > 0 else 0.0)) / nq
         for _ in range(12):
-            step = (_arc_length_one(coef, n, k, nq, cum, gl_x, gl_w, u) - target) / _speed(coef, n, k, u)
+            step = (_arc_length_one(pieces, nq, cum, gl_x, gl_w, u) - target) / _speed(pieces, u)
             u = min(max(u - step, 0.0), top)
             if abs(step) < 1e-15:
                 break
@@ -1213,30 +1273,28 @@ def param_of_arc_length(
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _abs_alpha1(coef: FloatArray, n: int, k: int, u1: float, u2: float) -> float:
-    r1x, r1y, t1x, t1y, k1 = _frame(coef, n, k, u1)
-    r2x, r2y, t2x, t2y, k2 = _frame(coef, n, k, u2)
+def _abs_alpha1(pieces: FloatArray, u1: float, u2: float) -> float:
+    r1x, r1y, t1x, t1y, k1 = _frame(pieces, u1)
+    r2x, r2y, t2x, t2y, k2 = _frame(pieces, u2)
     cb1, sb1, _, _, _, _, _, _ = _pair(r1x, r1y, t1x, t1y, k1, r2x, r2y, t2x, t2y, k2)
     return abs(math.atan2(sb1, cb1))
 
 
 @njit(cache=True, inline="always", error_model="numpy")
-def _field_and_gradient(
-    coef: FloatArray, n: int, k: int, fid: int, x: float, y: float, hd: float
-) -> tuple[float, float, float]:
+def _field_and_gradient(pieces: FloatArray, fid: int, x: float, y: float, hd: float) -> tuple[float, float, float]:
     """Field ``fid`` at (x, y) and its central-difference gradient, each finger's frame
     evaluated once per offset (6 spline evaluations, not 10)."""
-    r1x, r1y, t1x, t1y, k1 = _frame(coef, n, k, x)
-    r2x, r2y, t2x, t2y, k2 = _frame(coef, n, k, y)
+    r1x, r1y, t1x, t1y, k1 = _frame(pieces, x)
+    r2x, r2y, t2x, t2y, k2 = _frame(pieces, y)
     f = _field_from(fid, r1x, r1y, t1x, t1y, k1, r2x, r2y, t2x, t2y, k2)
-    px, py, ptx, pty, pk = _frame(coef, n, k, x + hd)
-    mx, my, mtx, mty, mk = _frame(coef, n, k, x - hd)
+    px, py, ptx, pty, pk = _frame(pieces, x + hd)
+    mx, my, mtx, mty, mk = _frame(pieces, x - hd)
     fx = (
         _field_from(fid, px, py, ptx, pty, pk, r2x, r2y, t2x, t2y, k2)
         - _field_from(fid, mx, my, mtx, mty, mk, r2x, r2y, t2x, t2y, k2)
     ) / (2 * hd)
-    px, py, ptx, pty, pk = _frame(coef, n, k, y + hd)
-    mx, my, mtx, mty, mk = _frame(coef, n, k, y - hd)
+    px, py, ptx, pty, pk = _frame(pieces, y + hd)
+    mx, my, mtx, mty, mk = _frame(pieces, y - hd)
     fy = (
         _field_from(fid, r1x, r1y, t1x, t1y, k1, px, py, ptx, pty, pk)
         - _field_from(fid, r1x, r1y, t1x, t1y, k1, mx, my, mtx, mty, mk)
@@ -1255,7 +1313,7 @@ def _field_from(
 
 @njit(cache=True, error_model="numpy")
 def ridge_second_difference(
-    coef: FloatArray, n: int, k: int, fid: int, u1: FloatArray, u2: FloatArray, steps: FloatArray
+    pieces: FloatArray, fid: int, u1: FloatArray, u2: FloatArray, steps: FloatArray
 ) -> FloatArray:
     """Second difference of |α1| along the ridge ``field fid = 0`` through each (u1, u2).
 
@@ -1267,17 +1325,17 @@ def ridge_second_difference(
     hd = 1e-7
     for i in range(m):
         p, q = u1[i], u2[i]
-        _, gx, gy = _field_and_gradient(coef, n, k, fid, p, q, hd)
+        _, gx, gy = _field_and_gradient(pieces, fid, p, q, hd)
         gn = math.sqrt(gx * gx + gy * gy)
         tx, ty = -gy / gn, gx / gn
-        a0 = _abs_alpha1(coef, n, k, p, q)
+        a0 = _abs_alpha1(pieces, p, q)
         for si in range(steps.size):
             total = -2.0 * a0
             for sgn in (1.0, -1.0):
                 x = p + sgn * steps[si] * tx
                 y = q + sgn * steps[si] * ty
                 for _ in range(30):
-                    f, fx, fy = _field_and_gradient(coef, n, k, fid, x, y, hd)
+                    f, fx, fy = _field_and_gradient(pieces, fid, x, y, hd)
                     if abs(f) < 1e-14:
                         break
                     g2 = fx * fx + fy * fy
@@ -1285,18 +1343,18 @@ def ridge_second_difference(
                         break
                     x -= f * fx / g2
                     y -= f * fy / g2
-                total += _abs_alpha1(coef, n, k, x, y)
+                total += _abs_alpha1(pieces, x, y)
             out[i, si] = total
     return out
 
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _friction_moved(
-    coef: FloatArray, n: int, k: int, finger: int, x: float,
+    pieces: FloatArray, finger: int, x: float,
     ox: float, oy: float, otx: float, oty: float, ok: float,
 ) -> float:  # fmt: skip
     """S with finger ``finger`` at parameter x and the other one at the frame (ox, ..., ok)."""
-    rx, ry, tx, ty, kap = _frame(coef, n, k, x)
+    rx, ry, tx, ty, kap = _frame(pieces, x)
     if finger == 0:
         cb1, sb1, cb2, sb2, ell, _, _, _ = _pair(rx, ry, tx, ty, kap, ox, oy, otx, oty, ok)
     else:
@@ -1318,9 +1376,7 @@ def _reaches(f: float, mu: float, target: float) -> bool:
 
 
 @njit(cache=True, error_model="numpy")
-def safe_roots(
-    coef: FloatArray, n: int, k: int, u1: FloatArray, u2: FloatArray, mu: float, scan: FloatArray
-) -> FloatArray:
+def safe_roots(pieces: FloatArray, u1: FloatArray, u2: FloatArray, mu: float, scan: FloatArray) -> FloatArray:
     """For each grasp, finger and side: the first u where S reaches μ with the other finger fixed.
 
     Scans offsets ``scan`` (fractions of the parameter range, increasing) for the first
@@ -1336,9 +1392,9 @@ def safe_roots(
                 sign = -1.0 if side == 0 else 1.0
                 base = u1[i] if finger == 0 else u2[i]
                 other = u2[i] if finger == 0 else u1[i]
-                ox, oy, otx, oty, ok = _frame(coef, n, k, other)  # the fixed finger, once
+                ox, oy, otx, oty, ok = _frame(pieces, other)  # the fixed finger, once
                 lo = base
-                s_lo = _friction_moved(coef, n, k, finger, base, ox, oy, otx, oty, ok)
+                s_lo = _friction_moved(pieces, finger, base, ox, oy, otx, oty, ok)
                 hi = np.nan
                 f_hi = 0.0
                 # every 4th offset first; at the first that reaches μ, the three skipped
@@ -1348,11 +1404,11 @@ def safe_roots(
                 q = min(_SCAN_STRIDE - 1, scan.size - 1)
                 while q_prev < scan.size - 1:
                     x = base + sign * scan[q]
-                    f = _friction_moved(coef, n, k, finger, x, ox, oy, otx, oty, ok)
+                    f = _friction_moved(pieces, finger, x, ox, oy, otx, oty, ok)
                     if _reaches(f, mu, target):
                         for qq in range(q_prev + 1, q + 1):
                             xx = base + sign * scan[qq]
-                            ff = f if qq == q else _friction_moved(coef, n, k, finger, xx, ox, oy, otx, oty, ok)
+                            ff = f if qq == q else _friction_moved(pieces, finger, xx, ox, oy, otx, oty, ok)
                             if _reaches(ff, mu, target):
                                 hi, f_hi = xx, math.atan(ff) - target
                                 break
@@ -1369,7 +1425,7 @@ def safe_roots(
                     if fb == fa:
                         break
                     c = _falsi_point(a, b, fa, fb)
-                    f = _friction_moved(coef, n, k, finger, c, ox, oy, otx, oty, ok)
+                    f = _friction_moved(pieces, finger, c, ox, oy, otx, oty, ok)
                     fc = math.atan(f) - target
                     x = c
                     a, b, fa, fb = _illinois_update(a, b, fa, fb, c, fc)

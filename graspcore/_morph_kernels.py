@@ -1,56 +1,47 @@
 """Compiled evaluation of the seed systems on a blend of two contours (numba).
 
-The blend's spline coefficients are ``(1 - λ) coef_A + λ coef_B`` (the curve is linear in its
-control points), blended per evaluation inside :func:`_frame_blend`; the grasp formulas are
+The blend's piece table is ``(1 - λ) pieces_A + λ pieces_B`` (the curve is linear in its
+control points, so in its POLY coefficients), blended per evaluation inside
+:func:`_frame_blend` and evaluated by the kernels' own frame evaluation; the grasp formulas are
 those of :mod:`graspcore._kernels` (``_pair``, ``_field``), so the signs are the library's.
-``coef`` arrays are :attr:`graspcore.contour.Contour.kernel_coef` (power, segment, (r, r', r'')
-x (x, y)). Points are rows ``(u1, u2, λ)``; field ids as in :mod:`graspcore._kernels`.
+``ca``, ``cb`` are :attr:`graspcore.contour.Contour.pieces` of two B-spline contours with the
+same count and degree. Points are rows ``(u1, u2, λ)``; field
+ids as in :mod:`graspcore._kernels`.
 """
 
 from __future__ import annotations
-
-import math
 
 import numpy as np
 from numba import njit
 from numpy.typing import NDArray
 
-from graspcore._kernels import _field, _pair, _segment
+from graspcore._kernels import _field, _locate, _pair, _piece_frame
 
 FloatArray = NDArray[np.float64]
 
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _frame_blend(
-    ca: FloatArray, cb: FloatArray, lam: float, n: int, k: int, u: float
+    ca: FloatArray, cb: FloatArray, lam: float, row: FloatArray, u: float
 ) -> tuple[float, float, float, float, float]:
-    """(rx, ry, tx, ty, kappa) at parameter u of the blend at λ."""
-    j, t = _segment(n, u)
+    """(rx, ry, tx, ty, kappa) at parameter u of the blend at λ; ``row`` (1, W) is scratch
+    for the blended piece, evaluated by the kernels' one frame evaluation."""
+    m = ca.shape[0]
+    j, t = _locate(m, u)
     w = 1.0 - lam
-    a0 = w * ca[k, j, 0] + lam * cb[k, j, 0]
-    a1 = w * ca[k, j, 1] + lam * cb[k, j, 1]
-    a2 = w * ca[k, j, 2] + lam * cb[k, j, 2]
-    a3 = w * ca[k, j, 3] + lam * cb[k, j, 3]
-    a4 = w * ca[k, j, 4] + lam * cb[k, j, 4]
-    a5 = w * ca[k, j, 5] + lam * cb[k, j, 5]
-    for e in range(k - 1, -1, -1):
-        a0 = a0 * t + (w * ca[e, j, 0] + lam * cb[e, j, 0])
-        a1 = a1 * t + (w * ca[e, j, 1] + lam * cb[e, j, 1])
-        a2 = a2 * t + (w * ca[e, j, 2] + lam * cb[e, j, 2])
-        a3 = a3 * t + (w * ca[e, j, 3] + lam * cb[e, j, 3])
-        a4 = a4 * t + (w * ca[e, j, 4] + lam * cb[e, j, 4])
-        a5 = a5 * t + (w * ca[e, j, 5] + lam * cb[e, j, 5])
-    sp = math.sqrt(a2 * a2 + a3 * a3)
-    kap = (a2 * a5 - a3 * a4) / (sp * sp * sp)
-    return a0, a1, a2 / sp, a3 / sp, kap
+    row[0, 0] = 0.0  # POLY: only B-spline tables blend
+    for c in range(1, ca.shape[1]):
+        row[0, c] = w * ca[j, c] + lam * cb[j, c]
+    rx, ry, tx, ty, kap, _ = _piece_frame(row, 0, t, m)
+    return rx, ry, tx, ty, kap
 
 
 @njit(cache=True, inline="always", error_model="numpy")
 def _system_at(
-    ca: FloatArray, cb: FloatArray, n: int, k: int, fa: int, fb: int, u1: float, u2: float, lam: float
+    ca: FloatArray, cb: FloatArray, row: FloatArray, fa: int, fb: int, u1: float, u2: float, lam: float
 ) -> tuple[float, float]:
-    r1x, r1y, t1x, t1y, k1 = _frame_blend(ca, cb, lam, n, k, u1)
-    r2x, r2y, t2x, t2y, k2 = _frame_blend(ca, cb, lam, n, k, u2)
+    r1x, r1y, t1x, t1y, k1 = _frame_blend(ca, cb, lam, row, u1)
+    r2x, r2y, t2x, t2y, k2 = _frame_blend(ca, cb, lam, row, u2)
     cb1, sb1, cb2, sb2, ell, a1, a2, cn = _pair(r1x, r1y, t1x, t1y, k1, r2x, r2y, t2x, t2y, k2)
     return (
         _field(fa, cb1, sb1, cb2, sb2, ell, a1, a2, cn, k1, k2),
@@ -59,12 +50,13 @@ def _system_at(
 
 
 @njit(cache=True, error_model="numpy")
-def system_values(ca: FloatArray, cb: FloatArray, n: int, k: int, fa: int, fb: int, pts: FloatArray) -> FloatArray:
+def system_values(ca: FloatArray, cb: FloatArray, fa: int, fb: int, pts: FloatArray) -> FloatArray:
     """The two fields of a seed system at points (m, 3), shape (m, 2)."""
     m = pts.shape[0]
+    row = np.empty((1, ca.shape[1]))
     out = np.empty((m, 2))
     for i in range(m):
-        f, g = _system_at(ca, cb, n, k, fa, fb, pts[i, 0], pts[i, 1], pts[i, 2])
+        f, g = _system_at(ca, cb, row, fa, fb, pts[i, 0], pts[i, 1], pts[i, 2])
         out[i, 0] = f
         out[i, 1] = g
     return out
@@ -72,40 +64,42 @@ def system_values(ca: FloatArray, cb: FloatArray, n: int, k: int, fa: int, fb: i
 
 @njit(cache=True, error_model="numpy")
 def system_jacobian(
-    ca: FloatArray, cb: FloatArray, n: int, k: int, fa: int, fb: int, pts: FloatArray, hu: float, hl: float
+    ca: FloatArray, cb: FloatArray, fa: int, fb: int, pts: FloatArray, hu: float, hl: float
 ) -> tuple[FloatArray, FloatArray]:
     """Fields (m, 2) and the central-difference Jacobian (m, 2, 3) in (u1, u2, λ) at points."""
     m = pts.shape[0]
+    row = np.empty((1, ca.shape[1]))
     val = np.empty((m, 2))
     jac = np.empty((m, 2, 3))
     for i in range(m):
         p, q, lam = pts[i, 0], pts[i, 1], pts[i, 2]
-        f, g = _system_at(ca, cb, n, k, fa, fb, p, q, lam)
+        f, g = _system_at(ca, cb, row, fa, fb, p, q, lam)
         val[i, 0] = f
         val[i, 1] = g
-        fp, gp = _system_at(ca, cb, n, k, fa, fb, p + hu, q, lam)
-        fm, gm = _system_at(ca, cb, n, k, fa, fb, p - hu, q, lam)
+        fp, gp = _system_at(ca, cb, row, fa, fb, p + hu, q, lam)
+        fm, gm = _system_at(ca, cb, row, fa, fb, p - hu, q, lam)
         jac[i, 0, 0] = (fp - fm) / (2 * hu)
         jac[i, 1, 0] = (gp - gm) / (2 * hu)
-        fp, gp = _system_at(ca, cb, n, k, fa, fb, p, q + hu, lam)
-        fm, gm = _system_at(ca, cb, n, k, fa, fb, p, q - hu, lam)
+        fp, gp = _system_at(ca, cb, row, fa, fb, p, q + hu, lam)
+        fm, gm = _system_at(ca, cb, row, fa, fb, p, q - hu, lam)
         jac[i, 0, 1] = (fp - fm) / (2 * hu)
         jac[i, 1, 1] = (gp - gm) / (2 * hu)
-        fp, gp = _system_at(ca, cb, n, k, fa, fb, p, q, lam + hl)
-        fm, gm = _system_at(ca, cb, n, k, fa, fb, p, q, lam - hl)
+        fp, gp = _system_at(ca, cb, row, fa, fb, p, q, lam + hl)
+        fm, gm = _system_at(ca, cb, row, fa, fb, p, q, lam - hl)
         jac[i, 0, 2] = (fp - fm) / (2 * hl)
         jac[i, 1, 2] = (gp - gm) / (2 * hl)
     return val, jac
 
 
 @njit(cache=True, error_model="numpy")
-def friction_values(ca: FloatArray, cb: FloatArray, n: int, k: int, pts: FloatArray) -> FloatArray:
+def friction_values(ca: FloatArray, cb: FloatArray, pts: FloatArray) -> FloatArray:
     """S at points (m, 3) (+inf where infeasible), shape (m,)."""
     m = pts.shape[0]
+    row = np.empty((1, ca.shape[1]))
     out = np.empty(m)
     for i in range(m):
-        r1x, r1y, t1x, t1y, k1 = _frame_blend(ca, cb, pts[i, 2], n, k, pts[i, 0])
-        r2x, r2y, t2x, t2y, k2 = _frame_blend(ca, cb, pts[i, 2], n, k, pts[i, 1])
+        r1x, r1y, t1x, t1y, k1 = _frame_blend(ca, cb, pts[i, 2], row, pts[i, 0])
+        r2x, r2y, t2x, t2y, k2 = _frame_blend(ca, cb, pts[i, 2], row, pts[i, 1])
         cb1, sb1, cb2, sb2, ell, _, _, _ = _pair(r1x, r1y, t1x, t1y, k1, r2x, r2y, t2x, t2y, k2)
         if cb1 > 0 and cb2 > 0 and ell > 0:
             out[i] = max(abs(sb1) / cb1, abs(sb2) / cb2)

@@ -1,17 +1,20 @@
-"""Closed planar contours as uniform periodic B-splines.
+"""Closed planar contours: uniform periodic B-splines and piecewise chains of lines and arcs.
 
-Conventions (``shared/MATH.md``, "Contour"): the curve is closed, simple and C², oriented
-counter-clockwise; ``u`` in [0, 1) is the spline parameter (segment ``j`` starts at
-``u = j / n`` and uses control points ``P_j .. P_{j+k}``, indices mod ``n``) and ``s`` in
-[0, L) is arc length from ``u = 0``. ``t = dr/ds`` is the unit tangent, ``n = (t_y, -t_x)``
-the outward unit normal and ``kappa`` the signed curvature, positive where convex.
+Conventions (docs/MATH.md, "Contour"): the curve is closed and simple, oriented
+counter-clockwise; ``u`` in [0, 1) is the global parameter and ``s`` in [0, L) arc length from
+``u = 0``. ``t = dr/ds`` is the unit tangent, ``n = (t_y, -t_x)`` the outward unit normal and
+``kappa`` the signed curvature, positive where convex. Every contour is evaluated through its
+piece table (:mod:`graspcore.pieces`): piece ``j`` covers ``u`` in ``[j/m, (j+1)/m)``. A
+B-spline contour (C², from control points; segment ``j`` uses ``P_j .. P_{j+k}``, indices mod
+``n``) has one POLY piece per segment; a piecewise contour (:meth:`Contour.from_pieces`) is
+given by its table and may have corners at the joints.
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from functools import cached_property, lru_cache
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -20,7 +23,9 @@ from scipy import sparse
 from scipy.sparse import linalg as splinalg
 
 from graspcore import _kernels
+from graspcore import pieces as _pieces
 from graspcore.errors import ContourError
+from graspcore.pieces import Corners, _piece_matrix
 
 FloatArray = NDArray[np.floating[Any]]
 
@@ -29,25 +34,6 @@ _GL6_NODES, _GL6_WEIGHTS = np.polynomial.legendre.leggauss(6)
 # Samples per segment used for validity checks, hulls and root bracketing.
 _DENSE = 32
 _MAX_DEGREE = 7
-
-
-@lru_cache(maxsize=_MAX_DEGREE + 1)
-def _piece_matrix(k: int) -> FloatArray:
-    """Power-basis weights of a uniform B-spline segment (cached per degree, read-only).
-
-    Returns ``M`` of shape ``(k + 1, k + 1)``: the weight of control point ``P_{j+m}`` on
-    segment ``j`` at local parameter ``t`` is ``sum_e M[m, e] * t**e``.
-    """
-    m_out = np.zeros((k + 1, k + 1))
-    for m in range(k + 1):
-        p = k - m  # piece of the cardinal B-spline N_k on [p, p + 1]
-        for i in range(p + 1):
-            c = (-1) ** i * math.comb(k + 1, i) / math.factorial(k)
-            shift = p - i  # (shift + t) ** k expanded in powers of t
-            for e in range(k + 1):
-                m_out[m, e] += c * math.comb(k, e) * shift ** (k - e)
-    m_out.flags.writeable = False
-    return m_out
 
 
 def _poly_derivative(coef: FloatArray) -> FloatArray:
@@ -89,21 +75,27 @@ class Frame:
 
 @dataclass(frozen=True, eq=False)
 class Contour:
-    """A closed, simple, counter-clockwise uniform periodic B-spline.
+    """A closed, simple, counter-clockwise contour: a uniform periodic B-spline or a piecewise
+    chain of lines, arcs and polynomial pieces.
 
-    Build one with :meth:`from_control_points` (or :func:`fit_points` for sampled outlines).
-    Construction validates the input and raises :class:`ContourError` with a reason.
+    Build one with :meth:`from_control_points` (or :func:`fit_points` for sampled outlines) or
+    :meth:`from_pieces`. Construction validates the input and raises :class:`ContourError`
+    with a reason.
 
     Attributes
     ----------
-    control_points : (n, 2) control polygon in metres, counter-clockwise, read-only.
-    degree : spline degree ``k`` (3 by default, 3 to 7 accepted).
-    input_was_clockwise : True if the given polygon was reversed to make it CCW.
+    control_points : (n, 2) control polygon in metres, counter-clockwise, read-only; None for
+        a piecewise contour.
+    degree : spline degree ``k`` (3 by default, 3 to 7 accepted); 0 for a piecewise contour.
+    input_was_clockwise : True if the given polygon (or table) was reversed to make it CCW.
+    piece_table : the (m, 14) table of a piecewise contour (None for a B-spline, whose table
+        :attr:`pieces` is derived from its control points).
     """
 
-    control_points: FloatArray
+    control_points: FloatArray | None
     degree: int = 3
     input_was_clockwise: bool = False
+    piece_table: FloatArray | None = None
 
     # ----------------------------------------------------------------- construction
     @classmethod
@@ -159,7 +151,39 @@ class Contour:
         contour._check_simple()
         return contour
 
+    @classmethod
+    def from_pieces(cls, pieces: ArrayLike) -> Contour:
+        """Validate a piece table (:mod:`graspcore.pieces`), orient it CCW and build the contour.
+
+        Parameters
+        ----------
+        pieces : (m, 14) table of POLY and ARC rows, consecutive pieces joined, closed.
+        """
+        tab = _pieces.check_pieces(pieces)
+        span = np.ptp(np.vstack(_pieces.end_points(tab)), axis=0)
+        size = max(float(np.hypot(span[0], span[1])), float(np.max(tab[:, _pieces.ARC_R], initial=0.0)))
+        area = _pieces.signed_area(tab)
+        if abs(area) <= 1e-10 * size * size:
+            raise ContourError("contour encloses no area (collinear or coincident pieces)")
+        clockwise = area < 0
+        if clockwise:
+            tab = _pieces.reversed_pieces(tab)
+        contour = cls(control_points=None, degree=0, input_was_clockwise=bool(clockwise), piece_table=tab)
+        _check_offset(np.asarray(contour.dense_points), contour.size, "the contour")
+        contour._check_regular()
+        contour._check_simple()
+        return contour
+
     def __post_init__(self) -> None:
+        if self.piece_table is not None:
+            tab = np.asarray(self.piece_table, dtype=np.float64)
+            if self.control_points is not None or tab.ndim != 2 or tab.shape[1] < _pieces.WIDTH:
+                raise ContourError("use Contour.from_pieces to build a piecewise contour")
+            if tab.flags.writeable:
+                tab = tab.copy()
+                tab.flags.writeable = False
+            object.__setattr__(self, "piece_table", tab)
+            return
         pts = np.asarray(self.control_points, dtype=np.float64)
         if pts.ndim != 2 or pts.shape[1] != 2 or pts.shape[0] < self.degree + 1:
             raise ContourError("use Contour.from_control_points to build a contour")
@@ -170,80 +194,46 @@ class Contour:
 
     # ----------------------------------------------------------------- basics
     @property
+    def is_piecewise(self) -> bool:
+        """True for a contour built from a piece table (no control points)."""
+        return self.piece_table is not None
+
+    @property
     def n_control(self) -> int:
-        """Number of control points (and of spline segments)."""
-        return int(self.control_points.shape[0])
+        """Number of control points (and of spline segments); 0 for a piecewise contour."""
+        return 0 if self.control_points is None else int(self.control_points.shape[0])
 
     @cached_property
-    def _coef(self) -> tuple[FloatArray, ...]:
-        """Power coefficients of r and its u-derivatives, each ``(n, k + 1, 2)``."""
-        n, k = self.n_control, self.degree
-        mat = _piece_matrix(k)
-        idx = (np.arange(n)[:, None] + np.arange(k + 1)[None, :]) % n
-        windows = self.control_points[idx]  # (n, k+1 (m), 2)
-        c0 = np.einsum("me,jmd->jed", mat, windows)
-        coefs = [c0]
-        for _ in range(3):
-            # d/du = n d/dt
-            coefs.append(_poly_derivative(coefs[-1]) * n)
-        for c in coefs:
-            c.flags.writeable = False
-        return tuple(coefs)
+    def pieces(self) -> FloatArray:
+        """The piece table every kernel evaluates, (m, W) read-only (:mod:`graspcore.pieces`):
+        the given table, or the B-spline's segments converted exactly to POLY rows."""
+        if self.piece_table is not None:
+            return self.piece_table
+        return _pieces.bspline_to_pieces(self.control_points, self.degree)
 
-    def _locate(self, u: FloatArray) -> tuple[NDArray[np.intp], FloatArray]:
-        n = self.n_control
-        if u.size and (u.min() < 0.0 or u.max() >= 1.0):
-            u = np.mod(u, 1.0)
-        x = u * n
-        j = x.astype(np.intp)  # truncation is floor here: x >= 0
-        np.minimum(j, n - 1, out=j)
-        return j, x - j
+    @property
+    def n_pieces(self) -> int:
+        """Number of pieces m (the B-spline's segment count)."""
+        return int(self.pieces.shape[0])
 
     @cached_property
-    def _coef_by_power(self) -> dict[int, list[FloatArray]]:
-        """For each derivative order: per power e, contiguous ``(n, 2 (order + 1))`` arrays.
-
-        Columns are (r, dr/du, d²r/du², d³r/du³) x (x, y), cut to the order asked for; one
-        contiguous gather per power keeps :meth:`derivatives` memory-friendly.
-        """
-        stack = np.concatenate(self._coef, axis=2)  # (n, k+1, 8)
-        out: dict[int, list[FloatArray]] = {}
-        for order in range(4):
-            width = 2 * (order + 1)
-            arrays = [np.ascontiguousarray(stack[:, e, :width]) for e in range(self.degree + 1)]
-            for a in arrays:
-                a.flags.writeable = False
-            out[order] = arrays
-        return out
+    def corners(self) -> Corners:
+        """Joints where the tangent direction jumps, with turning angles and normal cones
+        (none on a B-spline)."""
+        return _pieces.corners(self.pieces)
 
     def derivatives(self, u: ArrayLike, order: int = 2) -> list[FloatArray]:
         """Point and u-derivatives up to ``order`` (at most 3).
 
         Parameters
         ----------
-        u : (m,) spline parameters (taken mod 1).
+        u : (m,) global parameters (taken mod 1).
 
         Returns
         -------
         list of ``order + 1`` arrays of shape (m, 2): ``r, dr/du, d²r/du², ...``.
         """
-        uu = np.atleast_1d(np.asarray(u, dtype=np.float64))
-        j, t = self._locate(uu)
-        powers = self._coef_by_power[order]
-        tt = t[:, None]
-        acc = np.take(powers[-1], j, axis=0)
-        for e in range(self.degree - 1, -1, -1):
-            acc *= tt
-            acc += np.take(powers[e], j, axis=0)
-        return [acc[:, 2 * i : 2 * i + 2] for i in range(order + 1)]
-
-    @cached_property
-    def kernel_coef(self) -> FloatArray:
-        """Coefficients for the compiled kernels: ``(k + 1, n, 6)``, power e, segment j,
-        columns (r, dr/du, d²r/du²) x (x, y)."""
-        arr = np.ascontiguousarray(np.stack(self._coef_by_power[2], axis=0))
-        arr.flags.writeable = False
-        return arr
+        return _pieces.evaluate(self.pieces, u, order)
 
     def point(self, u: ArrayLike) -> FloatArray:
         """Points ``r(u)``, shape (m, 2)."""
@@ -255,31 +245,29 @@ class Contour:
         ``with_s=False`` / ``with_dkappa=False`` skip arc length / dκ/ds (left NaN) on hot paths.
         """
         uu = np.mod(np.atleast_1d(np.asarray(u, dtype=np.float64)), 1.0)
-        if not with_dkappa:
-            # compiled, the same Horner sums on the same coefficients as derivatives()
-            rows = _kernels.curve_frames(self.kernel_coef, self.n_control, self.degree, uu)
-            t = rows[:, 2:4]
-            return Frame(
-                u=uu,
-                s=self.s_of_u(uu) if with_s else np.full_like(uu, np.nan),
-                r=rows[:, 0:2],
-                t=t,
-                n=np.stack([t[:, 1], -t[:, 0]], axis=1),
-                kappa=rows[:, 4],
-                dkappa=np.full_like(uu, np.nan),
-                speed=rows[:, 5],
-            )
-        ders = self.derivatives(uu, order=3)
-        r, r1, r2 = ders[:3]
-        speed = np.hypot(r1[:, 0], r1[:, 1])
-        t = r1 / speed[:, None]
-        nrm = np.stack([t[:, 1], -t[:, 0]], axis=1)
-        c12 = _cross(r1, r2)
-        kappa = c12 / speed**3
-        dk_du = _cross(r1, ders[3]) / speed**3 - 3.0 * c12 * np.einsum("ij,ij->i", r1, r2) / speed**5
-        dkappa = dk_du / speed
-        s = self.s_of_u(uu) if with_s else np.full_like(uu, np.nan)
-        return Frame(u=uu, s=s, r=r, t=t, n=nrm, kappa=kappa, dkappa=dkappa, speed=speed)
+        # compiled: the kernels' own frame evaluation (arcs in closed form)
+        rows = _kernels.curve_frames(self.pieces, uu)
+        t = rows[:, 2:4]
+        speed = rows[:, 5]
+        if with_dkappa:
+            _, r1, r2, r3 = self.derivatives(uu, order=3)
+            c12 = _cross(r1, r2)
+            dk_du = _cross(r1, r3) / speed**3 - 3.0 * c12 * np.einsum("ij,ij->i", r1, r2) / speed**5
+            dkappa = dk_du / speed
+            arc = self.pieces[_pieces.locate(self.n_pieces, uu)[0], _pieces.KIND] == _pieces.PieceKind.ARC
+            dkappa[arc] = 0.0  # constant curvature, without the rounding of the formula
+        else:
+            dkappa = np.full_like(uu, np.nan)
+        return Frame(
+            u=uu,
+            s=self.s_of_u(uu) if with_s else np.full_like(uu, np.nan),
+            r=rows[:, 0:2],
+            t=t,
+            n=np.stack([t[:, 1], -t[:, 0]], axis=1),
+            kappa=rows[:, 4],
+            dkappa=dkappa,
+            speed=speed,
+        )
 
     # ----------------------------------------------------------------- arc length
     @cached_property
@@ -292,11 +280,11 @@ class Contour:
         sub-interval to 1e-16 of L, that table and rule are used (half the cost per point,
         and a shorter partial interval only integrates more exactly); else the 12-point one.
         """
-        n, k, coef = self.n_control, self.degree, self.kernel_coef
+        n, tab = self.n_pieces, self.pieces
         previous: FloatArray | None = None
         q = 1
         while True:
-            lengths = _kernels.subinterval_lengths(coef, n, k, n * q, _GL_NODES, _GL_WEIGHTS)
+            lengths = _kernels.subinterval_lengths(tab, n * q, _GL_NODES, _GL_WEIGHTS)
             total = float(lengths.sum())
             if previous is not None and abs(total - float(previous.sum())) <= 1e-14 * total:
                 break
@@ -307,8 +295,8 @@ class Contour:
         nodes, weights = _GL_NODES, _GL_WEIGHTS
         q6 = q
         while q6 <= 256:
-            fine = lengths if q6 == q else _kernels.subinterval_lengths(coef, n, k, n * q6, _GL_NODES, _GL_WEIGHTS)
-            coarse = _kernels.subinterval_lengths(coef, n, k, n * q6, _GL6_NODES, _GL6_WEIGHTS)
+            fine = lengths if q6 == q else _kernels.subinterval_lengths(tab, n * q6, _GL_NODES, _GL_WEIGHTS)
+            coarse = _kernels.subinterval_lengths(tab, n * q6, _GL6_NODES, _GL6_WEIGHTS)
             if float(np.max(np.abs(fine - coarse))) <= 1e-16 * total:
                 q, lengths, nodes, weights = q6, fine, _GL6_NODES, _GL6_WEIGHTS
                 break
@@ -326,22 +314,20 @@ class Contour:
         """Arc length from ``u = 0`` to ``u`` (u taken mod 1), shape (m,)."""
         uu = np.atleast_1d(np.asarray(u, dtype=np.float64))
         q, cum, nodes, weights = self.arc_table
-        return _kernels.arc_length(
-            self.kernel_coef, self.n_control, self.degree, self.n_control * q, cum, nodes, weights, uu
-        )
+        return _kernels.arc_length(self.pieces, self.n_pieces * q, cum, nodes, weights, uu)
 
     def u_of_s(self, s: ArrayLike) -> FloatArray:
         """Spline parameter at arc length ``s`` (s taken mod L), shape (m,); Newton to ~1e-15."""
         ss = np.mod(np.atleast_1d(np.asarray(s, dtype=np.float64)), self.perimeter)
         q, cum, nodes, weights = self.arc_table
-        return _kernels.param_of_arc_length(
-            self.kernel_coef, self.n_control, self.degree, self.n_control * q, cum, nodes, weights, ss
-        )
+        return _kernels.param_of_arc_length(self.pieces, self.n_pieces * q, cum, nodes, weights, ss)
 
     # ----------------------------------------------------------------- global shape
     @cached_property
     def signed_area(self) -> float:
         """Enclosed area (positive: the contour is stored counter-clockwise)."""
+        if self.control_points is None:
+            return _pieces.signed_area(self.pieces)
         return _control_polygon_spline_area(self.control_points, self.degree)
 
     @cached_property
@@ -353,8 +339,8 @@ class Contour:
 
     @cached_property
     def dense_u(self) -> FloatArray:
-        """Parameters of ``_DENSE`` uniform samples per segment, shape (32 n,)."""
-        u = np.arange(self.n_control * _DENSE) / (self.n_control * _DENSE)
+        """Parameters of ``_DENSE`` uniform samples per piece, shape (32 m,)."""
+        u = np.arange(self.n_pieces * _DENSE) / (self.n_pieces * _DENSE)
         u.flags.writeable = False
         return u
 
@@ -362,7 +348,7 @@ class Contour:
     def dense_frames(self) -> FloatArray:
         """Rows (rx, ry, tx, ty, κ, |dr/du|) at :attr:`dense_u`, shape (32 n, 6): one compiled
         pass shared by the points, the regularity check and the curvature bound."""
-        rows = _kernels.curve_frames(self.kernel_coef, self.n_control, self.degree, np.asarray(self.dense_u))
+        rows = _kernels.curve_frames(self.pieces, np.asarray(self.dense_u))
         rows.flags.writeable = False
         return rows
 
@@ -448,7 +434,7 @@ class Contour:
         k, k1 = self._bracketing_hull_vertices(e)
         starts = np.concatenate([uh[k], uh[k1]])
         ee = np.ascontiguousarray(np.concatenate([e, e]))
-        u, h, p = _kernels.support_newton(self.kernel_coef, self.n_control, self.degree, ee, starts, du)
+        u, h, p = _kernels.support_newton(self.pieces, ee, starts, du)
         m = e.shape[0]
         pick = np.argmax(h.reshape(2, m), axis=0)
         best = pick * m + np.arange(m)
@@ -488,20 +474,29 @@ class Contour:
     # ----------------------------------------------------------------- derived contours
     def transformed(self, rotation: float = 0.0, translation: ArrayLike = (0.0, 0.0), scale: float = 1.0) -> Contour:
         """A rigidly moved and scaled copy: ``x -> scale * R(rotation) x + translation``."""
+        if self.control_points is None:
+            return Contour.from_pieces(_pieces.transformed_pieces(self.pieces, rotation, translation, scale))
         c, s = math.cos(rotation), math.sin(rotation)
         rot = np.array([[c, -s], [s, c]])
         pts = scale * self.control_points @ rot.T + np.asarray(translation, dtype=np.float64)
         return Contour.from_control_points(pts, self.degree)
 
     def to_dict(self) -> dict[str, object]:
-        """The canonical JSON form of MATH.md."""
+        """The canonical JSON form of MATH.md (a piecewise contour: its raw table)."""
+        if self.control_points is None:
+            return {"kind": "pieces", "pieces": self.pieces.tolist()}
         return {"kind": "bspline", "degree": self.degree, "control_points": self.control_points.tolist()}
 
     # ----------------------------------------------------------------- validation
     def _check_regular(self) -> None:
         sp = self.dense_frames[:, 5]
-        if sp.min() <= 1e-6 * sp.mean():
-            i = int(np.argmin(sp))
+        if self.is_piecewise:  # pieces may differ in speed: compare within each
+            per = sp.reshape(self.n_pieces, _DENSE)
+            bad = per.min(axis=1) <= 1e-6 * per.mean(axis=1)
+            i = int(np.argmax(bad)) * _DENSE + int(np.argmin(per[int(np.argmax(bad))])) if bad.any() else -1
+        else:
+            i = int(np.argmin(sp)) if sp.min() <= 1e-6 * sp.mean() else -1
+        if i >= 0:
             x, y = self.dense_points[i]
             raise ContourError(
                 f"contour has a cusp (zero speed) near ({x:.6g}, {y:.6g}): control points are degenerate there",

@@ -77,7 +77,7 @@ def _zero_set(grid: GridFields, name: str, node_frame: FloatArray) -> tuple[tupl
     contour = grid.contour
     fr = grid.frame
     traced = _kernels.zero_set_lines(
-        contour.kernel_coef, contour.n_control, contour.degree, CURVE_FIELD_IDS[name],
+        contour.pieces, CURVE_FIELD_IDS[name],
         np.ascontiguousarray(CURVE_FIELDS[name](grid.pairs)), np.ascontiguousarray(grid.pairs.feasible),
         np.ascontiguousarray(fr.u), node_frame, _DIAGONAL_BAND_CELLS,
     )  # fmt: skip
@@ -86,7 +86,7 @@ def _zero_set(grid: GridFields, name: str, node_frame: FloatArray) -> tuple[tupl
     q, cum, nodes, weights = contour.arc_table
     points, starts, ends, worst = _kernels.assemble_curve(
         *traced, np.ascontiguousarray(fr.s), contour.perimeter, _DIAGONAL_BAND_CELLS * contour.perimeter / grid.n,
-        contour.kernel_coef, contour.n_control, contour.degree, contour.n_control * q, cum, nodes, weights,
+        contour.pieces, contour.n_pieces * q, cum, nodes, weights,
     )  # fmt: skip
     points.flags.writeable = False
     return tuple(points[a:b] for a, b in zip(starts.tolist(), ends.tolist(), strict=True)), float(worst)

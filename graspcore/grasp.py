@@ -145,7 +145,7 @@ def fields_at(contour: Contour, u1: ArrayLike, u2: ArrayLike) -> PairFields:
     """
     a = np.ascontiguousarray(np.atleast_1d(np.asarray(u1, dtype=np.float64)))
     b = np.ascontiguousarray(np.atleast_1d(np.asarray(u2, dtype=np.float64)))
-    rows = _kernels.pair_fields_at(contour.kernel_coef, contour.n_control, contour.degree, a, b)
+    rows = _kernels.pair_fields_at(contour.pieces, a, b)
     return PairFields(*rows)
 
 
@@ -280,7 +280,7 @@ def grasp_arrays(contour: Contour, u1: FloatArray, u2: FloatArray) -> GraspArray
     m = u1.size
     uu = np.mod(np.stack([u1, u2], axis=1).astype(np.float64), 1.0)  # (m, 2)
     fingers, pairs = _kernels.grasp_readouts(
-        contour.kernel_coef, contour.n_control, contour.degree, np.ascontiguousarray(uu[:, 0]),
+        contour.pieces, np.ascontiguousarray(uu[:, 0]),
         np.ascontiguousarray(uu[:, 1]),
     )  # fmt: skip
     return GraspArrays(

@@ -357,9 +357,7 @@ class _System:
         self.fn = SYSTEMS[typ]
         self._fa, self._fb = SYSTEM_FIELDS[("1", "2s", "2a").index(typ)]
         a, b = blend.a, blend.b
-        ca = np.ascontiguousarray(a.kernel_coef, dtype=np.float64)
-        cb = np.ascontiguousarray(b.kernel_coef, dtype=np.float64)
-        self._args = (ca, cb, a.n_control, a.degree)
+        self._args = (a.pieces, b.pieces)
 
     def fields(self, x: FloatArray) -> PairFields:
         """All grasp fields at points x (m, 3) (numpy; for readouts)."""

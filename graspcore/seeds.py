@@ -240,7 +240,7 @@ def _isolation(contour: Contour, typ: str, u1: FloatArray, u2: FloatArray) -> Fl
 def _system_jacobians(contour: Contour, typ: str, u1: FloatArray, u2: FloatArray) -> FloatArray:
     """Central-difference Jacobian of seed system ``typ`` in (u1, u2), shape (m, 2, 2)."""
     return _kernels.system_jacobians(
-        contour.kernel_coef, contour.n_control, contour.degree, _SYSTEM_IDS[typ],
+        contour.pieces, _SYSTEM_IDS[typ],
         np.ascontiguousarray(u1, dtype=np.float64), np.ascontiguousarray(u2, dtype=np.float64),
     )  # fmt: skip
 
@@ -354,9 +354,7 @@ def classify_type2_batch(
         ridge = idx[v_shaped]  # only a V across the ridge can be a minimum or a saddle
         if ridge.size == 0:
             continue
-        diffs = _kernels.ridge_second_difference(
-            contour.kernel_coef, contour.n_control, contour.degree, fid, u1[ridge], u2[ridge], _RIDGE_STEPS
-        )
+        diffs = _kernels.ridge_second_difference(contour.pieces, fid, u1[ridge], u2[ridge], _RIDGE_STEPS)
         # the finest difference decides unless it is lost in round-off
         d = np.where(np.abs(diffs[:, -1]) > 1e-12, diffs[:, -1], diffs[:, 0])
         for i, dd in zip(ridge, d, strict=True):
@@ -416,7 +414,7 @@ def _fold_partner_starts(
     if u1.size == 0:
         return u1, u2, np.zeros(0, dtype=np.intp)
     return _kernels.fold_partner_starts(
-        contour.kernel_coef, contour.n_control, contour.degree, _SYSTEM_IDS[typ],
+        contour.pieces, _SYSTEM_IDS[typ],
         np.ascontiguousarray(u1, dtype=np.float64), np.ascontiguousarray(u2, dtype=np.float64), step,
     )  # fmt: skip
 
@@ -439,7 +437,7 @@ def _newton(
     else:
         pa, pb = np.ascontiguousarray(parents[0][parents[2]]), np.ascontiguousarray(parents[1][parents[2]])
     return _kernels.newton(
-        contour.kernel_coef, contour.n_control, contour.degree, sid, np.ascontiguousarray(u1),
+        contour.pieces, sid, np.ascontiguousarray(u1),
         np.ascontiguousarray(u2), max_step, iterations, pa, pb,
     )  # fmt: skip
 

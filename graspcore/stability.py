@@ -107,7 +107,7 @@ def safe_intervals(contour: Contour, u1: FloatArray, u2: FloatArray, mu: float) 
     if m == 0:
         return np.zeros((0, 2, 2))
     roots = _kernels.safe_roots(
-        contour.kernel_coef, contour.n_control, contour.degree, np.ascontiguousarray(u1), np.ascontiguousarray(u2),
+        contour.pieces, np.ascontiguousarray(u1), np.ascontiguousarray(u2),
         float(mu), _SCAN,
     )  # fmt: skip
     u0 = np.stack([u1, u2], axis=1)

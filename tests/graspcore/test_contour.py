@@ -144,3 +144,129 @@ def test_support_is_exact() -> None:
     e = np.c_[np.cos(theta), np.sin(theta)]
     h, _ = c.support(e)
     np.testing.assert_allclose(h, np.hypot(ELLIPSE_A * e[:, 0], ELLIPSE_B * e[:, 1]), rtol=1e-6)
+
+
+# ---------------------------------------------------------------------------- piecewise contours
+def _stadium(length: float = 0.08, r: float = 0.02) -> Contour:
+    import math
+
+    from graspcore.pieces import arc_piece, line_piece
+
+    rows = [line_piece((0, -r), (length, -r)), arc_piece((length, 0), r, -math.pi / 2, math.pi)]
+    rows += [line_piece((length, r), (0, r)), arc_piece((0, 0), r, math.pi / 2, math.pi)]
+    return Contour.from_pieces(np.array(rows))
+
+
+def _polygon(vertices: list[tuple[float, float]]) -> Contour:
+    from graspcore.pieces import line_piece
+
+    v = np.asarray(vertices, dtype=np.float64)
+    return Contour.from_pieces(np.array([line_piece(v[i], v[(i + 1) % len(v)]) for i in range(len(v))]))
+
+
+def test_stadium_arc_length_and_area_are_exact() -> None:
+    length, r = 0.08, 0.02
+    c = _stadium(length, r)
+    assert c.is_piecewise and c.n_pieces == 4 and c.n_control == 0 and len(c.corners) == 0
+    assert c.perimeter == pytest.approx(2 * length + 2 * np.pi * r, rel=1e-15)
+    assert c.signed_area == pytest.approx(2 * r * length + np.pi * r * r, rel=1e-15)
+    # the joints sit at u = i / 4, at the exact arc lengths
+    joints = np.cumsum([0.0, length, np.pi * r, length])
+    np.testing.assert_allclose(c.s_of_u(np.arange(4) / 4), joints, rtol=0, atol=1e-17)
+    # halfway along each piece
+    np.testing.assert_allclose(c.s_of_u((np.arange(4) + 0.5) / 4), joints + 0.5 * np.diff(np.r_[joints, c.perimeter]),
+                               rtol=1e-15)  # fmt: skip
+    s = np.linspace(0, c.perimeter, 101, endpoint=False)
+    np.testing.assert_allclose(c.s_of_u(c.u_of_s(s)), s, rtol=0, atol=1e-16)
+
+
+def test_stadium_frames_lines_and_arcs() -> None:
+    r = 0.02
+    c = _stadium(0.08, r)
+    fr = c.frame(np.array([0.1, 0.3, 0.6, 0.9]))
+    np.testing.assert_array_equal(fr.kappa, [0.0, 1 / r, 0.0, 1 / r])
+    np.testing.assert_array_equal(fr.dkappa, [0.0, 0.0, 0.0, 0.0])
+    np.testing.assert_allclose(fr.n[[0, 2]], [[0, -1], [0, 1]], atol=1e-16)
+    # an opposite pair across the straight sides: a parallel grasp, S = 0, l = 2r
+    from graspcore.grasp import evaluate_grasps
+
+    g = evaluate_grasps(c, np.array([0.1]), np.array([0.65]))[0]
+    assert g.feasible and g.length == pytest.approx(2 * r, rel=1e-14) and g.friction == pytest.approx(0.0, abs=1e-14)
+
+
+def test_piecewise_contour_analyses() -> None:
+    """The whole pipeline runs on lines and arcs (seed semantics on straight runs aside)."""
+    from graspcore.analysis import analyze
+
+    res = analyze(_stadium(), grid=64)
+    assert res.seeds and all(np.isfinite(sd.grasp.friction) for sd in res.seeds)
+    assert all(sd.on_hull for sd in res.seeds if sd.type == "1")
+
+
+def test_polygon_corners_and_normal_cones() -> None:
+    """An L-shape: five convex corners of +90° and one concave corner of -90°."""
+    c = _polygon([(0, 0), (2, 0), (2, 1), (1, 1), (1, 2), (0, 2)])
+    cor = c.corners
+    assert len(cor) == 6
+    np.testing.assert_array_equal(cor.index, np.arange(6))
+    np.testing.assert_allclose(cor.u, np.arange(6) / 6)
+    np.testing.assert_allclose(cor.angle, np.pi / 2 * np.array([1, 1, 1, -1, 1, 1]), rtol=1e-15)
+    np.testing.assert_allclose(cor.point, [(0, 0), (2, 0), (2, 1), (1, 1), (1, 2), (0, 2)], atol=1e-16)
+    # the normal cone at (2, 0): the bottom edge's normal, then the right edge's
+    np.testing.assert_allclose(cor.normals[1], [[0, -1], [1, 0]], atol=1e-16)
+    # the concave corner (1, 1): from the top of the lower arm (normal +y) to the inner side (+x)
+    np.testing.assert_allclose(cor.normals[3], [[0, 1], [1, 0]], atol=1e-16)
+    assert c.perimeter == pytest.approx(8.0, rel=1e-15) and c.signed_area == pytest.approx(3.0, rel=1e-15)
+    fr = c.frame(np.array([1 / 12]))
+    assert fr.kappa[0] == 0.0 and fr.speed[0] == pytest.approx(12.0)
+
+
+def test_clockwise_table_is_reversed() -> None:
+    cw = _polygon([(0, 0), (0, 1), (1, 1), (1, 0)])
+    assert cw.input_was_clockwise and cw.signed_area == pytest.approx(1.0, rel=1e-15)
+    assert np.all(cw.corners.angle > 0)
+    arc = _stadium().pieces[1:2].copy()
+    from graspcore.pieces import reversed_pieces
+
+    back = reversed_pieces(reversed_pieces(_stadium().pieces))
+    np.testing.assert_allclose(back, _stadium().pieces, atol=1e-17)
+    assert arc[0, 5] > 0 and reversed_pieces(arc)[0, 5] < 0
+
+
+def test_transformed_piecewise_contour() -> None:
+    c = _stadium()
+    moved = c.transformed(rotation=0.7, translation=(0.1, -0.2), scale=2.0)
+    assert moved.is_piecewise and moved.perimeter == pytest.approx(2 * c.perimeter, rel=1e-14)
+    rot = np.array([[np.cos(0.7), -np.sin(0.7)], [np.sin(0.7), np.cos(0.7)]])
+    u = np.linspace(0, 1, 40, endpoint=False)
+    np.testing.assert_allclose(moved.point(u), 2 * c.point(u) @ rot.T + [0.1, -0.2], atol=1e-15)
+
+
+@pytest.mark.parametrize(
+    ("mutate", "message"),
+    [
+        (lambda t: t.__setitem__((0, 2), np.nan), r"^piece 0 holds a value that is not a finite number"),
+        (lambda t: t.__setitem__((1, 3), -0.01), r"^arc piece 1 has radius -0.01: it must be > 0"),
+        (lambda t: t.__setitem__((2, 1), 0.001), r"^pieces 1 and 2 do not join: a gap of"),
+        (lambda t: t.__setitem__((0, 0), 2.0), r"^piece 0 has an unknown kind 2"),
+    ],
+)
+def test_bad_piece_tables_are_refused_in_one_line(mutate: object, message: str) -> None:
+    tab = np.array(_stadium().pieces)
+    mutate(tab)  # type: ignore[operator]
+    with pytest.raises(ContourError, match=message) as info:
+        Contour.from_pieces(tab)
+    assert "\n" not in str(info.value)
+
+
+def test_zero_length_piece_and_shape_are_refused() -> None:
+    from graspcore.pieces import line_piece
+
+    tab = np.array([line_piece((0, 0), (1, 0)), line_piece((1, 0), (1, 0)), line_piece((1, 0), (0, 1)),
+                    line_piece((0, 1), (0, 0))])  # fmt: skip
+    with pytest.raises(ContourError, match=r"^piece 1 has zero length$"):
+        Contour.from_pieces(tab)
+    with pytest.raises(ContourError, match=r"^a piece table must be an \(m, 14\) array"):
+        Contour.from_pieces(np.zeros((3, 5)))
+    with pytest.raises(ContourError, match=r"encloses no area"):
+        Contour.from_pieces(np.array([line_piece((0, 0), (1, 0)), line_piece((1, 0), (0, 0))]))

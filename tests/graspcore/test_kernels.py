@@ -6,6 +6,7 @@ import numpy as np
 import pytest
 
 from graspcore import _kernels
+from graspcore.contour import Contour
 from graspcore.cspace import grid_fields
 from graspcore.grasp import fields_at, pair_fields
 from tests.conftest import star_contour
@@ -37,9 +38,7 @@ def test_field_at_and_arc_length_match() -> None:
     fixed = np.stack([f2.r[:, 0], f2.r[:, 1], f2.t[:, 0], f2.t[:, 1], f2.kappa], axis=1)
     for fid, values in ref.items():
         # a degenerate bracket [u1, u1] returns its end: the field value at (u1, u2)
-        _, res, feas = _kernels.refine_edges(
-            c.kernel_coef, c.n_control, c.degree, fid, moving, fixed, u1, u1, values, values
-        )
+        _, res, feas = _kernels.refine_edges(c.pieces, fid, moving, fixed, u1, u1, values, values)
         np.testing.assert_allclose(res, np.abs(values), rtol=1e-12, atol=1e-14)
         assert np.array_equal(feas, pf.feasible)
     # compiled arc length against the adaptive table: s(1) = L, s(0) = 0, monotone
@@ -81,7 +80,7 @@ def test_marching_squares_crosses_the_edges_contourpy_does(name: str) -> None:
     fr = g.frame
     frame = np.stack([fr.r[:, 0], fr.r[:, 1], fr.t[:, 0], fr.t[:, 1], fr.kappa], axis=1)
     offsets, first, fixed, lo, _, _, _, _ = _kernels.zero_set_lines(
-        c.kernel_coef, c.n_control, c.degree, CURVE_FIELD_IDS[name], z, np.ones((n, n), dtype=bool),
+        c.pieces, CURVE_FIELD_IDS[name], z, np.ones((n, n), dtype=bool),
         np.ascontiguousarray(fr.u), frame, 0.0,
     )  # fmt: skip
 
@@ -218,3 +217,122 @@ def test_a_pickled_map_leaves_its_angle_grids_behind() -> None:
     assert np.array_equal(back.friction, full.friction) and np.array_equal(back.feasible, full.feasible)
     assert np.array_equal(back.alpha1, full.alpha1) and np.array_equal(back.alpha2, full.alpha2)
     assert back.n == full.n and back.perimeter == full.perimeter
+
+
+# ---------------------------------------------------------------------------- piece tables
+def _table(*rows: np.ndarray) -> np.ndarray:
+    return np.ascontiguousarray(np.array(rows, dtype=np.float64))
+
+
+def test_line_piece_frame_is_exact() -> None:
+    from graspcore.pieces import line_piece
+
+    a, b = np.array([0.01, -0.02]), np.array([0.05, 0.01])
+    tab = _table(line_piece(a, b), line_piece(b, a))  # a degenerate two-piece table: frames only
+    u = np.linspace(0.0, 0.5, 9, endpoint=False)
+    rows = _kernels.curve_frames(tab, u)
+    d = b - a
+    length = float(np.hypot(*d))
+    np.testing.assert_allclose(rows[:, 0:2], a + (2 * u)[:, None] * d, rtol=0, atol=1e-17)
+    np.testing.assert_allclose(rows[:, 2:4], np.broadcast_to(d / length, (u.size, 2)), rtol=0, atol=1e-16)
+    assert np.all(rows[:, 4] == 0.0)  # κ = 0 exactly on a line
+    np.testing.assert_allclose(rows[:, 5], 2 * length, rtol=1e-15)  # |dr/du| = m |b - a|
+
+
+@pytest.mark.parametrize("dtheta", [1.3, -0.7])
+def test_arc_piece_frame_is_exact(dtheta: float) -> None:
+    from graspcore.pieces import arc_piece
+
+    c, r, th0 = np.array([0.02, 0.03]), 0.015, 0.4
+    tab = _table(arc_piece(c, r, th0, dtheta))
+    t = np.linspace(0.0, 1.0, 11, endpoint=False)
+    rows = _kernels.curve_frames(tab, t)
+    th = th0 + t * dtheta
+    np.testing.assert_allclose(rows[:, 0], c[0] + r * np.cos(th), rtol=0, atol=1e-17)
+    np.testing.assert_allclose(rows[:, 1], c[1] + r * np.sin(th), rtol=0, atol=1e-17)
+    sg = np.sign(dtheta)
+    np.testing.assert_allclose(rows[:, 2:4], sg * np.c_[-np.sin(th), np.cos(th)], rtol=0, atol=1e-16)
+    assert np.all(rows[:, 4] == sg / r)  # κ = ±1/r exactly (negative on a concave arc)
+    np.testing.assert_allclose(rows[:, 5], r * abs(dtheta), rtol=1e-15)
+
+
+def test_poly_piece_frame_matches_closed_form() -> None:
+    """A parabola x = a t, y = b t² (+ a cubic term): the tangent and κ of the closed form."""
+    from graspcore.pieces import WIDTH
+
+    row = np.zeros(WIDTH)
+    row[1:3] = [0.0, 0.04]  # x = 0.04 t
+    row[7:11] = [0.0, 0.0, 0.03, -0.01]  # y = 0.03 t² - 0.01 t³
+    tab = _table(row)
+    t = np.linspace(0.0, 1.0, 13, endpoint=False)
+    rows = _kernels.curve_frames(tab, t)
+    dx, dy = np.full_like(t, 0.04), 0.06 * t - 0.03 * t**2
+    ddx, ddy = np.zeros_like(t), 0.06 - 0.06 * t
+    sp = np.hypot(dx, dy)
+    np.testing.assert_allclose(rows[:, 1], 0.03 * t**2 - 0.01 * t**3, rtol=0, atol=1e-17)
+    np.testing.assert_allclose(rows[:, 2:4], np.c_[dx, dy] / sp[:, None], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(rows[:, 4], (dx * ddy - dy * ddx) / sp**3, rtol=1e-13)
+    np.testing.assert_allclose(rows[:, 5], sp, rtol=1e-15)
+
+
+@pytest.mark.parametrize("degree", [3, 5, 7])
+def test_bspline_through_the_table_matches_scipy(degree: int) -> None:
+    """The converted B-spline, evaluated by the kernels and by numpy, against scipy's de Boor."""
+    from scipy.interpolate import BSpline
+
+    c = Contour.from_control_points(star_contour(8, n=17, amplitude=0.3).control_points, degree)
+    n, k = c.n_control, c.degree
+    ref = BSpline(np.arange(-k, n + k + 1) / n, np.asarray(c.control_points)[np.arange(n + k) % n], k)
+    u = np.random.default_rng(2).random(500)
+    want = [ref(u), ref.derivative(1)(u), ref.derivative(2)(u), ref.derivative(3)(u)]
+    got = c.derivatives(u, order=3)
+    for d in range(4):
+        scale = np.max(np.abs(want[d]))
+        np.testing.assert_allclose(got[d], want[d], rtol=0, atol=1e-12 * scale, err_msg=f"derivative {d}")
+    rows = _kernels.curve_frames(c.pieces, u)
+    sp = np.hypot(*want[1].T)
+    kappa = (want[1][:, 0] * want[2][:, 1] - want[1][:, 1] * want[2][:, 0]) / sp**3
+    np.testing.assert_allclose(rows[:, 0:2], want[0], rtol=0, atol=1e-12 * np.max(np.abs(want[0])))
+    np.testing.assert_allclose(rows[:, 2:4], want[1] / sp[:, None], rtol=0, atol=1e-12)
+    np.testing.assert_allclose(rows[:, 4], kappa, rtol=1e-11, atol=1e-12 * np.max(np.abs(kappa)))
+    np.testing.assert_allclose(rows[:, 5], sp, rtol=1e-12)
+
+
+def test_compiled_frames_match_numpy_on_a_mixed_table() -> None:
+    """Lines, arcs and a cubic Bézier in one table: compiled frames and support against the numpy
+    evaluation of :func:`graspcore.pieces.evaluate`."""
+    from graspcore.pieces import evaluate
+
+    c = _rounded_slot_with_bezier()
+    u = np.random.default_rng(3).random(400)
+    rows = _kernels.curve_frames(c.pieces, u)
+    r, r1, r2 = evaluate(c.pieces, u, order=2)
+    sp = np.hypot(*r1.T)
+    np.testing.assert_allclose(rows[:, 0:2], r, rtol=0, atol=1e-16)
+    np.testing.assert_allclose(rows[:, 2:4], r1 / sp[:, None], rtol=0, atol=1e-15)
+    np.testing.assert_allclose(rows[:, 4], (r1[:, 0] * r2[:, 1] - r1[:, 1] * r2[:, 0]) / sp**3, rtol=1e-12, atol=1e-9)
+    np.testing.assert_allclose(rows[:, 5], sp, rtol=1e-14)
+    # support: the maximiser's e · r against a dense sampling (convex shape: every direction)
+    ang = np.linspace(0, 2 * np.pi, 37)
+    e = np.c_[np.cos(ang), np.sin(ang)]
+    h, _ = c.support(e)
+    dense = evaluate(c.pieces, np.arange(20000) / 20000, order=0)[0]
+    sampled = np.max(e @ dense.T, axis=1)  # below h by at most r (1 - cos(dθ/2)) ≈ 1e-9 m
+    assert np.all(h >= sampled - 1e-16) and np.all(h - sampled <= 2e-9)
+
+
+def _rounded_slot_with_bezier() -> Contour:
+    """A slot whose left end is a cubic Bézier instead of a half circle (tangent-continuous)."""
+    import math
+
+    from graspcore.pieces import WIDTH, arc_piece, line_piece
+
+    length, r = 0.06, 0.015
+    p0, p1, p2, p3 = np.array([0.0, r]), np.array([-0.02, r]), np.array([-0.02, -r]), np.array([0.0, -r])
+    bez = np.zeros(WIDTH)
+    # power basis of the Bézier: B(t) = p0 + 3(p1 - p0) t + 3(p0 - 2p1 + p2) t² + (p3 - 3p2 + 3p1 - p0) t³
+    coef = np.stack([p0, 3 * (p1 - p0), 3 * (p0 - 2 * p1 + p2), p3 - 3 * p2 + 3 * p1 - p0])
+    bez[1:5], bez[7:11] = coef[:, 0], coef[:, 1]
+    rows = [line_piece((0, -r), (length, -r)), arc_piece((length, 0), r, -math.pi / 2, math.pi)]
+    rows += [line_piece((length, r), (0, r)), bez]
+    return Contour.from_pieces(np.array(rows))
