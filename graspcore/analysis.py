@@ -155,6 +155,9 @@ def analyze(
     jaw = jaw_profile(contour, jaw_samples)
     t3 = time.perf_counter()
     seeds, notes = find_seeds_with_notes(seed_fields, mu_static=mu_static, hull_starts=jaw.type1_starts())
+    from graspcore.families import exact_seeds  # lines, arcs, corners and families in closed form
+
+    seeds, notes = exact_seeds(contour, seeds, notes, mu_static)
     t4 = time.perf_counter()
     timings.update(
         grid=(t1 - t0) * 1e3, curves=(t2 - t1) * 1e3, jaw=(t3 - t2) * 1e3, seeds=(t4 - t3) * 1e3, total=(t4 - t0) * 1e3

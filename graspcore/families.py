@@ -24,14 +24,27 @@ which handles generic curves.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field, replace
 
 import numpy as np
 
 from graspcore._types import FloatArray
+from graspcore.contour import Contour
+from graspcore.grasp import frozen_instance
 from graspcore.path import Arc, Bezier, Corner, Line, Path, Segment
+from graspcore.seeds import Seed
 
-__all__ = ["Family", "Type1Point", "exact_type1", "is_exact_piece"]
+__all__ = [
+    "CornerSeed",
+    "Family",
+    "FamilySeed",
+    "Type1Point",
+    "exact_type1",
+    "is_convex",
+    "is_exact_piece",
+    "path_of",
+    "piecewise_seeds",
+]
 
 _ANG_TOL = 1e-9  # radians: parallel normals, strict cone interiors
 _POS_TOL = 1e-9  # fraction of the size: coincident points, concentric centres
@@ -474,4 +487,313 @@ def _corner_partners(c: Corner, s: Segment, size: float) -> list[tuple[FloatArra
             q = s.point(t)[0]
             tan = s.tangent(t)[0]
             out.append((q, np.array([tan[1], -tan[0]]), t))
+    return out
+
+
+# ===================================================================== seeds on piecewise contours
+@dataclass(frozen=True, eq=False)
+class FamilySeed(Seed):
+    """A family of type 1 grasps, reported once, with its representative grasp's fields.
+
+    Attributes (beyond :class:`~graspcore.seeds.Seed`, which describes the representative)
+    ----------
+    extent : (2, 2) ``[[s1a, s2a], [s1b, s2b]]``: the arc lengths of the fingers at the
+        family's two ends (finger 1 on the first piece).
+    family_kind : ``"edges"`` (a segment of C-space) or ``"arcs"`` (concentric arcs).
+    """
+
+    extent: FloatArray = field(default_factory=lambda: np.full((2, 2), np.nan))
+    family_kind: str = "edges"
+
+    def to_dict(self) -> dict[str, object]:
+        rep = Seed.to_dict(self)
+        rep.pop("type")
+        rep.pop("kind")
+        return {
+            "type": "1",
+            "kind": "family",
+            "family": self.family_kind,
+            "extent": [[float(x) for x in row] for row in self.extent],
+            **rep,
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class CornerSeed(Seed):
+    """A type 1 grasp with a finger on a convex corner (its normal chosen in the cone).
+
+    Attributes (beyond :class:`~graspcore.seeds.Seed`)
+    ----------
+    at_corner : (2,) which fingers sit on a corner. Their curvature is infinite, so J, det J
+        and the first-order region are not defined there (NaN, written as null).
+    """
+
+    at_corner: tuple[bool, bool] = (False, False)
+
+    def to_dict(self) -> dict[str, object]:
+        out = Seed.to_dict(self)
+        for key in ("det_j", "S"):
+            v = out[key]
+            out[key] = float(v) if isinstance(v, float) and math.isfinite(v) else None  # type: ignore[arg-type]
+        out["at_corner"] = list(self.at_corner)
+        return out
+
+
+def exact_seeds(
+    contour: Contour, seeds: tuple[Seed, ...], notes: tuple[str, ...], mu_static: float
+) -> tuple[tuple[Seed, ...], tuple[str, ...]]:
+    """The analysis hook: :func:`piecewise_seeds` on a piecewise contour; on a convex B-spline
+    every grasp is put on the hull (its boundary is its hull)."""
+    if contour.is_piecewise:
+        out, extra = piecewise_seeds(contour, seeds, mu_static)
+        return out, notes + extra
+    if seeds and is_convex(contour) and not all(sd.on_hull for sd in seeds):
+        return tuple(replace(sd, on_hull=True) for sd in seeds), notes
+    return seeds, notes
+
+
+def path_of(contour: Contour) -> Path:
+    """The segments of a contour's piece table (no validation: the contour is valid)."""
+    tab = np.asarray(contour.pieces)
+    segs: list[Segment] = []
+    terms = (tab.shape[1] - 2) // 2
+    for row in tab:
+        if row[0] == 1.0:
+            segs.append(Arc((float(row[1]), float(row[2])), float(row[3]), float(row[4]), float(row[5])))
+            continue
+        coef = np.column_stack([row[1 : 1 + terms], row[1 + terms : 1 + 2 * terms]])
+        nz = np.flatnonzero(np.any(coef != 0, axis=1))
+        deg = max(1, int(nz[-1]) if nz.size else 1)
+        if deg == 1:
+            segs.append(
+                Line((float(coef[0, 0]), float(coef[0, 1])), (float(coef[:2, 0].sum()), float(coef[:2, 1].sum())))
+            )
+        else:
+            from graspcore.path import _power_to_bezier
+
+            segs.append(Bezier(tuple((float(p[0]), float(p[1])) for p in _power_to_bezier(coef[: deg + 1]))))
+    return Path(segments=tuple(segs))
+
+
+def is_convex(contour: Contour) -> bool:
+    """Whether the contour bounds a convex region: no concave corner and κ >= 0 everywhere
+    (on the dense samples, to round-off)."""
+    corners = contour.corners
+    if len(corners) and float(np.min(corners.angle)) < 0:
+        return False
+    kappa = contour.dense_frames[:, 4]
+    return bool(float(np.min(kappa)) >= -1e-9 * float(np.max(np.abs(kappa)) or 1.0))
+
+
+def piecewise_seeds(
+    contour: Contour, seeds: tuple[Seed, ...], mu_static: float
+) -> tuple[tuple[Seed, ...], tuple[str, ...]]:
+    """The isolated-seed search's output made exact on lines, arcs and corners.
+
+    Type 1 points with both fingers on lines or arcs are replaced by the closed-form ones
+    (:func:`exact_type1`): families once each, isolated double normals, and corner grasps;
+    type 2 points with both fingers on lines, or on one circle, are dropped (there det J ≡ 0:
+    α depends on the chord's direction only, or the circle is symmetric about every
+    diameter, so every such point lies on a continuum of them); anything on a
+    family is dropped. On a convex contour every grasp is on the hull. Re-ranked.
+    """
+    from graspcore.seeds import rank_seeds
+
+    path = path_of(contour)
+    m = len(path.segments)
+    exact = [is_exact_piece(s) for s in path.segments]
+    lines = [isinstance(s, Line) for s in path.segments]
+    families, points = exact_type1(path)
+    tol = 1e-6 * path.size
+
+    def piece(u: float) -> int:
+        return min(math.floor((u % 1.0) * m), m - 1)
+
+    kept: list[Seed] = []
+    dropped = 0
+    for sd in seeds:
+        i, j = piece(float(sd.grasp.u[0])), piece(float(sd.grasp.u[1]))
+        if sd.type == "1" and exact[i] and exact[j]:
+            dropped += 1
+            continue
+        if sd.type != "1" and (lines[i] and lines[j] or _same_circle(path.segments[i], path.segments[j], tol)):
+            dropped += 1
+            continue
+        if any(f.contains(sd.grasp.points[0], sd.grasp.points[1], tol) for f in families):
+            dropped += 1
+            continue
+        kept.append(sd)
+    new: list[Seed] = []
+    new.extend(_family_seeds(contour, families, mu_static))
+    new.extend(_point_seeds(contour, points, mu_static))
+    out = kept + new
+    if is_convex(contour):
+        out = [replace(sd, on_hull=True) for sd in out]
+    notes = []
+    if families:
+        notes.append(
+            f"{len(families)} families of type 1 grasps (parallel edges or concentric arcs), each reported once"
+        )
+    return rank_seeds(out), tuple(notes)
+
+
+def _same_circle(a: Segment, b: Segment, tol: float) -> bool:
+    """Both arcs of one circle: there det J ≡ 0, every type 2 point lies on a continuum."""
+    return (
+        isinstance(a, Arc)
+        and isinstance(b, Arc)
+        and abs(a.radius - b.radius) <= tol
+        and math.hypot(a.center[0] - b.center[0], a.center[1] - b.center[1]) <= tol
+    )
+
+
+def _family_seeds(contour: Contour, families: list[Family], mu: float) -> list[Seed]:
+    if not families:
+        return []
+    from graspcore.seeds import _make_seeds
+
+    found = [("1", float(f.u_rep[0]), float(f.u_rep[1]), 0.0) for f in families]
+    reps = _make_seeds(contour, found, mu, [False] * len(found))
+    # _make_seeds orders by rank: match each back to its family by u
+    out = []
+    for f in families:
+        rep = min(reps, key=lambda sd: float(np.max(np.abs(sd.grasp.u - f.u_rep))))
+        ends = contour.s_of_u(f.u_ends.ravel()).reshape(2, 2)
+        out.append(
+            frozen_instance(
+                FamilySeed,
+                **{k: getattr(rep, k) for k in Seed.__dataclass_fields__},
+                extent=ends,
+                family_kind=f.kind,
+            )
+        )
+    return out
+
+
+def _point_seeds(contour: Contour, points: list[Type1Point], mu: float) -> list[Seed]:
+    from graspcore.grasp import Grasp
+    from graspcore.seeds import _make_seeds
+
+    smooth = [p for p in points if not any(p.at_corner)]
+    corner = [p for p in points if any(p.at_corner)]
+    out: list[Seed] = []
+    if smooth:
+        found = [("1", float(p.u[0]), float(p.u[1]), 0.0) for p in smooth]
+        out.extend(_make_seeds(contour, found, mu, [True] * len(found)))
+    for p in corner:
+        u = np.mod(p.u, 1.0)
+        s = contour.s_of_u(u)
+        d = p.points[1] - p.points[0]
+        ell = float(np.hypot(*d))
+        kappa = np.array([math.inf if c else 0.0 for c in p.at_corner])
+        fr = contour.frame(u, with_s=False, with_dkappa=False)
+        for k in range(2):
+            if not p.at_corner[k]:
+                kappa[k] = float(fr.kappa[k])
+        grasp = frozen_instance(
+            Grasp,
+            u=u,
+            s=s,
+            points=p.points.copy(),
+            normals=p.normals.copy(),
+            kappa=kappa,
+            length=ell,
+            alpha=np.zeros(2),
+            friction=0.0,
+            feasible=True,
+            jacobian=np.full((2, 2), np.nan),
+            det_j=math.nan,
+            centres=np.full((2, 2), np.nan),
+        )
+        on_hull = contour.supports_at(p.points, p.normals)
+        out.append(
+            frozen_instance(
+                CornerSeed,
+                type="1",
+                kind="min",
+                grasp=grasp,
+                residual=0.0,
+                stability=_corner_class(p, kappa),
+                on_hull=bool(on_hull[0] and on_hull[1]),
+                safe_interval=_corner_safe_interval(contour, p, mu),
+                mu_static=mu,
+                region_area=math.nan,
+                rank=0,
+                spring_hessian=np.full((2, 2), np.nan),
+                isolated=True,
+                at_corner=p.at_corner,
+            )
+        )
+    return out
+
+
+def _corner_class(p: Type1Point, kappa: FloatArray) -> str:
+    """Spring P = l²/2: moving a corner finger onto either edge shortens the chord at first
+    order (a kink maximum); a smooth finger's direction is 1 ± κ D·n as in the smooth case."""
+    d = p.points[1] - p.points[0]
+    signs = []
+    for k in range(2):
+        if p.at_corner[k]:
+            signs.append(-1.0)
+        else:
+            dn = float(d @ p.normals[k])
+            h = 1.0 + kappa[k] * dn if k == 0 else 1.0 - kappa[k] * dn
+            signs.append(h)
+    if all(x < 0 for x in signs):
+        return "unstable"
+    if all(x > 0 for x in signs):
+        return "stable"
+    return "conditional"
+
+
+def _corner_safe_interval(contour: Contour, p: Type1Point, mu: float) -> FloatArray:
+    """Exact safe interval of each finger with the other fixed (a corner finger keeps α = 0 while
+    the chord stays in its cone; off the corner it has the edge's normal)."""
+    total = contour.perimeter
+    s0 = contour.s_of_u(np.mod(p.u, 1.0))
+    corners = {c.index: c for c in path_of(contour).corners if c.convex}
+    m = contour.n_pieces
+    offsets = np.geomspace(1e-9 * total, 0.5 * total, 96)
+    out = np.zeros((2, 2))
+    for k in range(2):
+        other = 1 - k
+        for side, sign in enumerate((-1.0, 1.0)):
+
+            def friction(delta: FloatArray, k: int = k, other: int = other, sign: float = sign) -> FloatArray:
+                u = contour.u_of_s(s0[k] + sign * delta)
+                fr = contour.frame(u, with_s=False, with_dkappa=False)
+                q = p.points[other]
+                dvec = (q - fr.r) if k == 0 else (fr.r - q)  # chord from finger 1 to finger 2
+                ell = np.hypot(dvec[:, 0], dvec[:, 1])
+                dd = dvec / np.where(ell > 0, ell, 1.0)[:, None]
+                n_move = fr.n
+                want_move = -dd if k == 0 else dd
+                a_move = np.arccos(np.clip(np.einsum("ij,ij->i", n_move, want_move), -1.0, 1.0))
+                want_fix = dd if k == 0 else -dd
+                if p.at_corner[other]:
+                    c = corners[round(p.u[other] * m) % m]
+                    a_fix = c.cone_angle(want_fix)
+                else:
+                    a_fix = np.arccos(np.clip(want_fix @ p.normals[other], -1.0, 1.0))
+                a = np.maximum(a_move, a_fix)
+                with np.errstate(invalid="ignore", divide="ignore"):
+                    return np.where(a < math.pi / 2, np.tan(a), np.inf)
+
+            f = friction(offsets)
+            bad = np.flatnonzero(f >= mu)
+            if bad.size == 0:
+                out[k, side] = sign * 0.5 * total
+                continue
+            hi = offsets[bad[0]]
+            lo = offsets[bad[0] - 1] if bad[0] > 0 else 0.0
+            if bad[0] == 0 and friction(np.array([offsets[0] * 1e-3]))[0] >= mu:
+                out[k, side] = 0.0
+                continue
+            for _ in range(60):
+                mid = 0.5 * (lo + hi)
+                if friction(np.array([mid]))[0] >= mu:
+                    hi = mid
+                else:
+                    lo = mid
+            out[k, side] = sign * lo
     return out

@@ -11,9 +11,17 @@ JSON
     ``{"kind": "bspline", "degree": 3, "control_points": [[x, y], ...]}`` (the canonical form of
     ``shared/MATH.md``, used as is), ``{"kind": "points", "points": [[x, y], ...]}`` or a bare
     list ``[[x, y], ...]`` (a sampled outline, fitted with :func:`~graspcore.contour.fit_points`).
+    Exact piecewise outlines: ``{"kind": "polygon", "vertices": [[x, y], ...], "radii": r}``
+    (3 or more vertices; optional fillet radius per vertex or one for all) and
+    ``{"kind": "path", "segments": [{"line": [[x, y], [x, y]]}, {"arc": {"center": [x, y],
+    "radius": r, "start_deg": a, "end_deg": b}}, {"bezier": [[x, y], ...]}, {"bspline":
+    {"degree": k, "control_points": [...], "knots": [...]}}]}`` (see :mod:`graspcore.path`).
     An optional ``"units"`` key (``"m"``, the default, ``"mm"`` or ``"cm"``) scales to metres.
     Other keys than these and the descriptive ``name``, ``description`` and ``source`` are
     refused, so that a misspelt ``"units"`` cannot be ignored silently.
+DXF
+    LINE, ARC, CIRCLE, LWPOLYLINE/POLYLINE (bulges), SPLINE and ELLIPSE entities assembled
+    into closed loops, the largest used, units from ``$INSUNITS`` (:mod:`graspcore.dxf`).
 SVG
     The first ``<path>`` with a closed subpath (or, if there is none, the first closed polygon,
     rect, circle or ellipse), transforms applied; see :func:`parse_svg_contour` for the units.
@@ -45,6 +53,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from graspcore.contour import Contour, fit_points
 from graspcore.errors import ContourError
+from graspcore.path import Path
 
 __all__ = [
     "MAX_POINTS",
@@ -55,12 +64,13 @@ __all__ = [
     "load_contour",
     "parse_contour",
     "parse_svg_contour",
+    "path_to_svg",
     "points_to_csv",
     "sniff_format",
 ]
 
 FloatArray = NDArray[np.float64]
-Format = Literal["npy", "json", "svg", "text"]
+Format = Literal["npy", "json", "svg", "dxf", "text"]
 
 # Descriptive keys that files may carry (the samples do); their values are not interpreted.
 _METADATA_KEYS = ("name", "description", "source")
@@ -77,7 +87,7 @@ _MAX_SVG_ELEMENTS = 20_000  # elements with <use> references expanded (svgelemen
 _UNITS = {"m": 1.0, "cm": 1e-2, "mm": 1e-3}
 # absolute CSS units in millimetres (px and unitless lengths are *not* physical here)
 _SVG_UNITS_MM = {"mm": 1.0, "cm": 10.0, "q": 0.25, "in": 25.4, "pt": 25.4 / 72.0, "pc": 25.4 / 6.0}
-_LABELS = {"npy": "NPY", "json": "JSON", "svg": "SVG", "text": "CSV"}
+_LABELS = {"npy": "NPY", "json": "JSON", "svg": "SVG", "dxf": "DXF", "text": "CSV"}
 _NUMBER = re.compile(r"[+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?")
 _SEPARATORS = re.compile(r"[,;\s]+")
 _LENGTH = re.compile(r"\s*([+-]?(?:\d+(?:\.\d*)?|\.\d+)(?:[eE][+-]?\d+)?)\s*([a-zA-Z%]*)\s*")
@@ -154,6 +164,10 @@ def parse_contour(data: bytes, filename: str | None = None, *, n_control: int | 
             return _parse_json(text, ncp)
         if fmt == "svg":
             return parse_svg_contour(raw, n_control=ncp)
+        if fmt == "dxf":
+            from graspcore.dxf import parse_dxf_path
+
+            return _path_contour(parse_dxf_path(text))
         return _parse_text(text, ncp, _extension(filename))
     except ContourError:
         raise
@@ -216,6 +230,10 @@ def _sniff(data: bytes, filename: str | None) -> tuple[Format, str]:
         return "json", text
     if head[0] == "<":
         return "svg", text
+    from graspcore.dxf import looks_like_dxf
+
+    if looks_like_dxf(head):
+        return "dxf", text
     return "text", text
 
 
@@ -325,13 +343,25 @@ def _parse_json(text: str, n_control: int | None) -> Contour:
         raise ContourError('JSON: expected an object with a "kind" key or a list of [x, y] pairs')
     kind = obj.get("kind")
     if kind is None:
-        raise ContourError('JSON: missing "kind" (expected "bspline" or "points")')
+        raise ContourError('JSON: missing "kind" (expected "bspline", "points", "polygon", "path" or "pieces")')
+    if kind in ("polygon", "path"):
+        return _path_contour(_json_path(obj))
+    if kind == "pieces":
+        unknown = sorted(str(k) for k in obj if k not in {"kind", "pieces", *_METADATA_KEYS})
+        if unknown:
+            raise ContourError(f'JSON: unknown key "{unknown[0]}" for kind "pieces"')
+        rows = obj.get("pieces")
+        if not isinstance(rows, list) or len(rows) > MAX_POINTS:
+            raise ContourError('JSON: "pieces" must be a list of rows of 14 numbers')
+        return Contour.from_pieces(rows)
     if kind == "bspline":
         allowed, key = {"kind", "degree", "control_points", "units", *_METADATA_KEYS}, "control_points"
     elif kind == "points":
         allowed, key = {"kind", "points", "units", *_METADATA_KEYS}, "points"
     else:
-        raise ContourError(f'JSON: "kind" must be "bspline" or "points", got {_short(kind)}')
+        raise ContourError(
+            f'JSON: "kind" must be "bspline", "points", "polygon", "path" or "pieces", got {_short(kind)}'
+        )
     unknown = sorted(str(k) for k in obj if k not in allowed)
     if unknown:
         raise ContourError(
@@ -350,6 +380,53 @@ def _parse_json(text: str, n_control: int | None) -> Contour:
         raise ContourError(f'JSON: "degree" must be a whole number, got {_short(degree)}')
     _check_points(pts, "JSON")
     return Contour.from_control_points(pts, degree)
+
+
+def _json_path(obj: dict[str, object]) -> Path:
+    """The exact path of a JSON ``"polygon"`` or ``"path"`` object (units applied)."""
+    kind = obj["kind"]
+    allowed = {"kind", "units", *_METADATA_KEYS} | ({"vertices", "radii"} if kind == "polygon" else {"segments"})
+    unknown = sorted(str(k) for k in obj if k not in allowed)
+    if unknown:
+        raise ContourError(
+            f'JSON: unknown key "{unknown[0]}" for kind "{kind}" (allowed: {", ".join(sorted(allowed))})'
+        )
+    units = obj.get("units", "m")
+    if not isinstance(units, str) or units not in _UNITS:
+        raise ContourError(f'JSON: "units" must be one of "m", "mm", "cm", got {_short(units)}')
+    scale = _UNITS[units]
+    try:
+        if kind == "path":
+            segs = obj.get("segments")
+            if isinstance(segs, list) and len(segs) > MAX_POINTS:
+                raise ContourError(f"too many segments ({len(segs)}; the limit is {MAX_POINTS})")
+            return Path.from_dict(obj, scale)
+        if "vertices" not in obj:
+            raise ContourError('missing "vertices" for kind "polygon"')
+        verts = _pairs(obj["vertices"], '"vertices"') * scale
+        _check_points(verts, "JSON")
+        radii = obj.get("radii", 0.0)
+        if isinstance(radii, list):
+            if len(radii) != len(verts) or not all(
+                isinstance(r, (int, float)) and not isinstance(r, bool) for r in radii
+            ):
+                raise ContourError('"radii" must be one number or one number per vertex')
+            rr = np.array(radii, dtype=np.float64) * scale
+        elif isinstance(radii, (int, float)) and not isinstance(radii, bool):
+            rr = np.full(len(verts), float(radii) * scale)
+        else:
+            raise ContourError('"radii" must be one number or one number per vertex')
+        if np.any(rr != 0):
+            return Path.rounded_polygon(verts, rr)
+        return Path.polygon(verts)
+    except ContourError as exc:
+        msg = str(exc)
+        raise ContourError(msg if msg.startswith("JSON") else f"JSON: {msg}", where=exc.where) from exc
+
+
+def _path_contour(path: Path) -> Contour:
+    """The exact piecewise contour of a validated path."""
+    return path.to_contour()
 
 
 def _short(value: object) -> str:
@@ -626,6 +703,8 @@ def _svg_contour(segs: list[se.PathSegment], scale: float, n_control: int | None
     exact = _svg_exact_bspline(segs, scale, n_control)
     if exact is not None:
         return exact
+    if n_control is None:
+        return _path_contour(svg_segments_path(segs, scale))
     dense = int(np.clip(40_000 // max(len(segs), 1), 4, 64))
     _, tables = _svg_sample(segs, dense)
     lengths = np.array([t[-1] for t in tables])
@@ -644,6 +723,53 @@ def _svg_contour(segs: list[se.PathSegment], scale: float, n_control: int | None
     pts = np.vstack(chunks)
     pts = np.column_stack([pts[:, 0] * scale, -pts[:, 1] * scale])
     return _fit_geometry(pts, n_control, "SVG")
+
+
+def svg_segments_path(segs: Sequence[se.PathSegment], scale: float) -> Path:
+    """The exact path (metres, y up) of a closed chain of svgelements segments in user units.
+
+    Lines stay lines, quadratic and cubic Béziers stay Béziers, circular arcs stay arcs (an
+    elliptical arc, which no piece represents exactly, becomes cubic Béziers within 1e-8 of
+    its size), and a closing ``Z`` adds the closing line where it has length.
+    """
+    from graspcore.path import Arc, Bezier, Line, Segment, elliptic_arc_beziers
+
+    flip = np.array([[scale, 0.0], [0.0, -scale]])
+    zero = np.zeros(2)
+    out: list[Segment] = []
+    for seg in segs:
+        a = np.array(_xy(seg.start))
+        b = np.array(_xy(seg.end))
+        if isinstance(seg, (se.Line, se.Close)):
+            if np.any(a != b):
+                out.append(Line((float(a[0]), float(a[1])), (float(b[0]), float(b[1]))).transformed(flip, zero))
+        elif isinstance(seg, se.QuadraticBezier):
+            ctrl = (a, np.array(_xy(seg.control)), b)
+            out.append(Bezier(tuple((float(p[0]), float(p[1])) for p in ctrl)).transformed(flip, zero))
+        elif isinstance(seg, se.CubicBezier):
+            ctrl = (a, np.array(_xy(seg.control1)), np.array(_xy(seg.control2)), b)
+            out.append(Bezier(tuple((float(p[0]), float(p[1])) for p in ctrl)).transformed(flip, zero))
+        elif isinstance(seg, se.Arc):
+            c = np.array(_xy(seg.center))
+            ax = np.array(_xy(seg.prx)) - c
+            ay = np.array(_xy(seg.pry)) - c
+            axes = np.column_stack([ax, ay])
+            t0, sweep = float(seg.get_start_t()), float(seg.sweep)
+            rx, ry = math.hypot(*ax), math.hypot(*ay)
+            if rx <= 0 or ry <= 0 or not math.isfinite(sweep) or sweep == 0:
+                if np.any(a != b):
+                    out.append(Line((float(a[0]), float(a[1])), (float(b[0]), float(b[1]))).transformed(flip, zero))
+                continue
+            if abs(rx - ry) <= 1e-12 * max(rx, ry) and abs(float(ax @ ay)) <= 1e-12 * rx * ry:
+                orient = 1.0 if ax[0] * ay[1] - ax[1] * ay[0] > 0 else -1.0
+                th0 = math.atan2(a[1] - c[1], a[0] - c[0])
+                arc = Arc((float(c[0]), float(c[1])), rx, th0, orient * sweep)
+                out.append(arc.transformed(flip, zero))
+            else:
+                out.extend(bz.transformed(flip, zero) for bz in elliptic_arc_beziers(c, axes, t0, sweep))
+        elif np.any(a != b):
+            raise ContourError(f"SVG: unsupported path segment {type(seg).__name__}")
+    return Path.from_segments(out, join_tol=1e-6)
 
 
 def _svg_exact_bspline(segs: list[se.PathSegment], scale: float, n_control: int | None) -> Contour | None:
@@ -712,6 +838,10 @@ def contour_to_svg(contour: Contour, samples_per_segment: int = 16) -> str:
     """
     if isinstance(samples_per_segment, bool) or not isinstance(samples_per_segment, int) or samples_per_segment < 2:
         raise ValueError("samples_per_segment must be a whole number >= 2")
+    if contour.is_piecewise:
+        from graspcore.families import path_of
+
+        return path_to_svg(path_of(contour))
     flip = np.array([1e3, -1e3])
     ctrl = np.asarray(contour.control_points) * flip
     n = ctrl.shape[0]
@@ -744,6 +874,60 @@ def contour_to_svg(contour: Contour, samples_per_segment: int = 16) -> str:
         f'<svg xmlns="http://www.w3.org/2000/svg" width="{_num(width)}mm" height="{_num(height)}mm" '
         f'viewBox="{_num(lo[0])} {_num(lo[1])} {_num(width)} {_num(height)}">\n'
         f"  <title>grasp-explorer contour (degree {contour.degree}, {n} control points, units mm)</title>\n"
+        f'  <path fill="none" stroke="black" stroke-width="{stroke}" d="{d}"/>\n'
+        "</svg>\n"
+    )
+
+
+def path_to_svg(path: Path) -> str:
+    """An SVG document of a piecewise path as it is (millimetres, y flipped): lines as ``L``,
+    arcs as ``A``, quadratic and cubic Béziers as ``Q`` and ``C`` (degrees 4 and 5 as cubics
+    within 1e-9 of the size); :func:`parse_contour` reads back the same segments."""
+    from graspcore.path import Arc, Bezier, Line
+
+    def xy(p: FloatArray) -> str:
+        return f"{_num(p[0] * 1e3)},{_num(-p[1] * 1e3)}"
+
+    segs = path.segments
+    parts = [f"M {xy(segs[0].start)}"]
+    for seg in segs:
+        if isinstance(seg, Line):
+            parts.append(f"L {xy(seg.end)}")
+        elif isinstance(seg, Arc):
+            r = _num(seg.radius * 1e3)
+            # y is flipped: a CCW arc is drawn clockwise on screen, sweep flag 0
+            large = 1 if abs(seg.dtheta) > math.pi else 0
+            sweep = 0 if seg.dtheta > 0 else 1
+            if abs(abs(seg.dtheta) - 2 * math.pi) < 1e-12:
+                mid = seg.point(0.5)[0]
+                parts.append(f"A {r} {r} 0 0 {sweep} {xy(mid)}")
+                large = 0
+            parts.append(f"A {r} {r} 0 {large} {sweep} {xy(seg.end)}")
+        elif isinstance(seg, Bezier) and seg.degree == 2:
+            parts.append(f"Q {xy(np.array(seg.control[1]))} {xy(seg.end)}")
+        elif isinstance(seg, Bezier) and seg.degree == 3:
+            parts.append(f"C {xy(np.array(seg.control[1]))} {xy(np.array(seg.control[2]))} {xy(seg.end)}")
+        else:
+            # degree 4-5 (or a line stored as a Bézier): cubic Hermite pieces
+            for k in range(16):
+                t0, t1 = k / 16, (k + 1) / 16
+                p0, p1 = seg.point(t0)[0], seg.point(t1)[0]
+                d0 = seg.derivative(t0)[0] * (t1 - t0) / 3  # type: ignore[union-attr]
+                d1 = seg.derivative(t1)[0] * (t1 - t0) / 3  # type: ignore[union-attr]
+                parts.append(f"C {xy(p0 + d0)} {xy(p1 - d1)} {xy(p1)}")
+    parts.append("Z")
+    pts = path.polyline() * np.array([1e3, -1e3])
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    margin = 0.05 * float(max(hi - lo))
+    lo, hi = lo - margin, hi + margin
+    width, height = float(hi[0] - lo[0]), float(hi[1] - lo[1])
+    stroke = _num(0.005 * max(width, height))
+    d = "\n    ".join(parts)
+    return (
+        '<?xml version="1.0" encoding="UTF-8"?>\n'
+        f'<svg xmlns="http://www.w3.org/2000/svg" width="{_num(width)}mm" height="{_num(height)}mm" '
+        f'viewBox="{_num(lo[0])} {_num(lo[1])} {_num(width)} {_num(height)}">\n'
+        f"  <title>grasp-explorer contour ({len(segs)} segments, units mm)</title>\n"
         f'  <path fill="none" stroke="black" stroke-width="{stroke}" d="{d}"/>\n'
         "</svg>\n"
     )

@@ -682,10 +682,12 @@ class Path:
 
     def to_contour(self) -> Contour:
         """The :class:`~graspcore.contour.Contour` the analysis runs on (exact pieces)."""
+        from dataclasses import replace
+
         from graspcore.contour import Contour
 
         contour = Contour.from_pieces(self.pieces())
-        return contour
+        return replace(contour, input_was_clockwise=self.input_was_clockwise) if self.input_was_clockwise else contour
 
     def transformed(self, rotation: float = 0.0, translation: ArrayLike = (0.0, 0.0), scale: float = 1.0) -> Path:
         """``x -> scale R(rotation) x + translation`` (scale > 0)."""

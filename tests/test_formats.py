@@ -428,7 +428,7 @@ PAIRS = r'JSON: "control_points" must be a list of \[x, y\] pairs'
         ({"kind": "points", "points": {}}, '"points" must be a list'),
         ({"kind": "points", "points": [[0, 0]] * 5, "units": "inch"}, '"units" must be one of'),
         ({"kind": "points", "point": []}, 'unknown key "point"'),
-        ({"kind": "circle"}, '"kind" must be "bspline" or "points"'),
+        ({"kind": "circle"}, '"kind" must be "bspline", "points", "polygon", "path" or "pieces"'),
         ({"points": []}, 'missing "kind"'),
         (42, "expected an object"),
         ("points", "expected an object"),

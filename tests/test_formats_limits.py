@@ -27,7 +27,7 @@ def test_use_fan_out_is_refused(levels: int) -> None:
 
 @pytest.mark.timeout(20)
 def test_small_use_trees_still_work() -> None:
-    assert parse_contour(_fan_out(3, 3)).n_control >= 8
+    assert parse_contour(_fan_out(3, 3)).n_pieces >= 4
 
 
 @pytest.mark.timeout(20)
