@@ -14,10 +14,16 @@ from graspcore.errors import ContourError
 EXIT_BAD_INPUT = 2
 
 
+def _kind(seed: object) -> str:
+    """A family of type 1 grasps shows as "family", other seeds by their kind."""
+    return str(getattr(seed, "display_kind", getattr(seed, "kind", "")))
+
+
 def _table(analysis: Analysis, mu: float) -> str:
     c = analysis.contour
     lines = [
-        f"contour: {c.n_control} control points, perimeter {c.perimeter:.6g} m, size {c.size:.6g} m",
+        f"contour: {f'{c.n_pieces} pieces' if c.is_piecewise else f'{c.n_control} control points'}, "
+        f"perimeter {c.perimeter:.6g} m, size {c.size:.6g} m",
         f"regions at mu = {mu:g}: {analysis.cspace.count_regions(mu)} (distinct grasps)",
         "",
         f"{'rank':>4} {'type':>4} {'kind':>8} {'stability':>11} {'s1':>9} {'s2':>9} {'S':>9} "
@@ -27,7 +33,7 @@ def _table(analysis: Analysis, mu: float) -> str:
         g = sd.grasp
         safe = sd.safe_range * 1e3
         lines.append(
-            f"{sd.rank:>4} {sd.type:>4} {sd.kind:>8} {sd.stability or '-':>11} {g.s[0]:>9.5f} {g.s[1]:>9.5f} "
+            f"{sd.rank:>4} {sd.type:>4} {_kind(sd):>8} {sd.stability or '-':>11} {g.s[0]:>9.5f} {g.s[1]:>9.5f} "
             f"{g.friction:>9.5f} {g.alpha_deg[0]:>8.3f} {g.alpha_deg[1]:>8.3f} {g.det_j:>10.4g} "
             f"{'yes' if sd.on_hull else 'no':>4} {safe[0]:>9.4f} {safe[1]:>9.4f}"
         )
@@ -42,6 +48,10 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
         raise ContourError("--grid must be between 8 and 2048")
     if not 0 < args.mu < 100:
         raise ContourError("--mu must be a positive friction coefficient below 100")
+    if args.finger_radius:
+        from graspcore.families import finger_offset  # disc fingers: point fingers on the ρ-offset
+
+        contour = finger_offset(contour, args.finger_radius)
     analysis = analyze(contour, grid=args.grid, mu_static=args.mu)
     print(_table(analysis, args.mu))
     if args.json:
@@ -62,10 +72,13 @@ def build_parser() -> argparse.ArgumentParser:
     parser = cast(argparse.ArgumentParser, _Parser(prog="graspcore", description=description))
     sub = parser.add_subparsers(dest="command", required=True)
     p = sub.add_parser("analyze", help="find and classify the seed grasps of a contour")
-    p.add_argument("contour", help="contour file: JSON, SVG, CSV or .npy")
+    p.add_argument("contour", help="contour file: JSON, SVG, DXF, CSV or .npy")
     p.add_argument("--grid", type=int, default=256, help="C-space grid per side (default 256)")
     p.add_argument("--mu", type=float, default=0.05, help="friction for the static safe ranges (default 0.05)")
     p.add_argument("--json", metavar="OUT", help="write the analysis as JSON")
+    p.add_argument(
+        "--finger-radius", type=float, default=0.0, metavar="R", help="disc finger radius in metres (default 0: points)"
+    )
     p.set_defaults(func=_cmd_analyze)
     from graspcore.capture_cli import add_commands  # capture and track (images and video)
 

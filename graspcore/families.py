@@ -30,6 +30,7 @@ import numpy as np
 
 from graspcore._types import FloatArray
 from graspcore.contour import Contour
+from graspcore.errors import ContourError
 from graspcore.grasp import frozen_instance
 from graspcore.path import Arc, Bezier, Corner, Line, Path, Segment
 from graspcore.seeds import Seed
@@ -505,6 +506,10 @@ class FamilySeed(Seed):
     extent: FloatArray = field(default_factory=lambda: np.full((2, 2), np.nan))
     family_kind: str = "edges"
 
+    @property
+    def display_kind(self) -> str:
+        return "family"
+
     def to_dict(self) -> dict[str, object]:
         rep = Seed.to_dict(self)
         rep.pop("type")
@@ -550,6 +555,19 @@ def exact_seeds(
     if seeds and is_convex(contour) and not all(sd.on_hull for sd in seeds):
         return tuple(replace(sd, on_hull=True) for sd in seeds), notes
     return seeds, notes
+
+
+def finger_offset(contour: Contour, rho: float) -> Contour:
+    """The contour a disc finger of radius ``rho`` (metres) sees: the point-finger analysis of
+    the ρ-offset (:meth:`graspcore.path.Path.offset`) is exact for disc fingers."""
+    rho = float(rho)
+    if not (math.isfinite(rho) and rho >= 0):
+        raise ContourError(f"the finger radius must be a finite number >= 0, got {rho!r}")
+    if rho == 0:
+        return contour
+    if rho > contour.size:
+        raise ContourError(f"the finger radius {rho:.6g} m is larger than the part ({contour.size:.6g} m)")
+    return path_of(contour).offset(rho).to_contour()
 
 
 def path_of(contour: Contour) -> Path:
@@ -616,7 +634,7 @@ def piecewise_seeds(
         if sd.type == "1" and exact[i] and exact[j]:
             dropped += 1
             continue
-        if sd.type != "1" and (lines[i] and lines[j] or _same_circle(path.segments[i], path.segments[j], tol)):
+        if sd.type != "1" and ((lines[i] and lines[j]) or _same_circle(path.segments[i], path.segments[j], tol)):
             dropped += 1
             continue
         if any(f.contains(sd.grasp.points[0], sd.grasp.points[1], tol) for f in families):
@@ -659,10 +677,14 @@ def _family_seeds(contour: Contour, families: list[Family], mu: float) -> list[S
     for f in families:
         rep = min(reps, key=lambda sd: float(np.max(np.abs(sd.grasp.u - f.u_rep))))
         ends = contour.s_of_u(f.u_ends.ravel()).reshape(2, 2)
+        fields = {k: getattr(rep, k) for k in Seed.__dataclass_fields__}
+        # along the family P is constant (a zero eigenvalue of its Hessian): the class is
+        # that of the other, transverse direction, whose eigenvalue is the trace
+        fields["stability"] = "stable" if float(np.trace(rep.spring_hessian)) > 0 else "unstable"
         out.append(
             frozen_instance(
                 FamilySeed,
-                **{k: getattr(rep, k) for k in Seed.__dataclass_fields__},
+                **fields,
                 extent=ends,
                 family_kind=f.kind,
             )

@@ -267,6 +267,11 @@ def _fit(pts: FloatArray, n_control: int | None, label: str) -> Contour:
     where = _polygon_crossing(pts)
     if where is not None:
         raise ContourError(f"{label}: the outline crosses itself near ({where[0]:.6g}, {where[1]:.6g})", where=where)
+    if n_control is None:
+        # lines and arcs where the samples say so, Béziers elsewhere (graspcore.outline_fit)
+        from graspcore.outline_fit import fit_outline
+
+        return _path_contour(fit_outline(pts).path)
     return fit_points(pts, n_control=n_control).contour
 
 

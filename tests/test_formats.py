@@ -698,7 +698,8 @@ def _non_finite(draw: st.DrawFn) -> tuple[bytes, str | None]:
 
 
 def _too_few(draw: st.DrawFn) -> tuple[bytes, str | None]:
-    m = draw(st.integers(0, 4))
+    # a sampled outline of 3 or more distinct points is a polygon (read exactly): fewer are too few
+    m = draw(st.integers(0, 2))
     pts = np.array(ellipse_points(max(m, 1))[:m]) if m else np.zeros((0, 2))
     kind = draw(st.sampled_from(["json", "bspline", "csv", "npy", "same"]))
     if kind == "same":  # many copies of one point

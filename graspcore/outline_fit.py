@@ -1,0 +1,656 @@
+"""Sampled outlines as exact paths: corners, straight runs and arcs where the data say so.
+
+:func:`fit_outline` turns an ordered closed list of samples (a scanned part, an image
+contour, a CSV export) into a :class:`~graspcore.path.Path`:
+
+1. the noise level σ is estimated from second differences (of densely spaced samples), and
+   the tolerance is ``max(4 σ, 1e-4 × size)``, at most ``2e-3 × size``, unless given;
+2. a closed Douglas-Peucker simplification to that tolerance gives the polygon the data
+   support; a vertex where it turns by more than :data:`CORNER_DEG` is a corner;
+3. between corners, dynamic programming covers the run with the fewest lines and circular
+   arcs (each a total-least-squares fit with its ends on the run's ends) whose largest
+   residual is within the tolerance;
+4. a run that needs more than :data:`MAX_PRIMITIVES` of them is free-form: it becomes cubic
+   Béziers (least squares with the end tangents of the data, split at the worst point until
+   within the tolerance, G1 at the splits).
+
+The residual (rms and largest distance of the samples to the path) is reported. If the fitted
+path is not simple (a feature narrower than the tolerance), the tolerance is reduced, and in
+the end the samples' own polygon is used: a simple outline is never refused.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import ArrayLike
+
+from graspcore._types import FloatArray
+from graspcore.errors import ContourError
+from graspcore.path import Arc, Bezier, Line, Path, Segment
+
+__all__ = ["CORNER_DEG", "MAX_PRIMITIVES", "OutlineFit", "fit_outline"]
+
+CORNER_DEG = 25.0
+"""A simplified vertex turning by more than this (degrees) is a corner."""
+MAX_PRIMITIVES = 8
+"""Runs needing more lines and arcs than this between two corners are fitted with Béziers."""
+_MAX_SAMPLES = 20_000
+_MAX_TOL = 2e-3  # the default tolerance never exceeds this fraction of the size
+
+
+@dataclass(frozen=True, eq=False)
+class OutlineFit:
+    """A path fitted to samples.
+
+    Attributes
+    ----------
+    path : the fitted path (CCW).
+    rms, max_error : distances (metres) of the samples to the path.
+    tol : the tolerance used (metres).
+    counts : number of lines, arcs and Béziers, ``{"line": a, "arc": b, "bezier": c}``.
+    """
+
+    path: Path
+    rms: float
+    max_error: float
+    tol: float
+    counts: dict[str, int]
+
+
+def fit_outline(points: ArrayLike, tol: float | None = None) -> OutlineFit:
+    """Fit lines, arcs and Béziers to an ordered closed outline (see the module docstring).
+
+    Parameters
+    ----------
+    points : (m, 2) samples in order, either orientation, m >= 3; a repeated closing point
+        is dropped.
+    tol : largest allowed distance of a sample to the path (metres); default from the noise.
+
+    Raises
+    ------
+    ContourError
+        If the samples do not describe a simple closed outline with area.
+    """
+    try:
+        pts = np.array(points, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise ContourError("points must be an (m, 2) array of numbers") from exc
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise ContourError(f"points must be an (m, 2) array, got shape {pts.shape}")
+    if not np.all(np.isfinite(pts)):
+        raise ContourError("a point is not a finite number (NaN or infinity)")
+    if pts.shape[0] >= 2 and np.array_equal(pts[0], pts[-1]):
+        pts = pts[:-1]
+    keep = np.hypot(*(pts - np.roll(pts, 1, axis=0)).T) > 0
+    pts = pts[keep] if keep.any() else pts[:1]
+    if pts.shape[0] < 3:
+        raise ContourError(f"an outline needs at least 3 distinct points, got {pts.shape[0]}")
+    clockwise = _check_polygon(pts)
+    if clockwise:
+        pts = pts[::-1].copy()
+    if pts.shape[0] > _MAX_SAMPLES:
+        pts = pts[np.linspace(0, pts.shape[0] - 1, _MAX_SAMPLES).astype(np.intp)]
+    span = pts.max(axis=0) - pts.min(axis=0)
+    size = float(np.hypot(span[0], span[1]))
+    if tol is None:
+        # noise from second differences, where the samples are dense enough to show it (sparse
+        # samples are vertices: their second differences are the shape, not noise)
+        spacing = float(np.median(np.hypot(*(np.roll(pts, -1, axis=0) - pts).T)))
+        noise = 0.0
+        if spacing < 0.02 * size:
+            second = np.roll(pts, 1, axis=0) - 2 * pts + np.roll(pts, -1, axis=0)
+            noise = float(1.4826 * np.median(np.abs(second)) / math.sqrt(6.0))
+        tol = min(max(4.0 * noise, 1e-4 * size), _MAX_TOL * size)
+    tol = float(tol)
+    if not (math.isfinite(tol) and tol > 0):
+        raise ContourError("the fit tolerance must be a positive number")
+    for attempt in range(4):
+        t = tol / (4.0**attempt)
+        try:
+            segs = _fit(pts, t, size)
+            path = Path.from_segments(segs, join_tol=1e-6)
+        except ContourError:
+            continue
+        return _report(path, pts, t, clockwise)
+    return _report(Path.polygon(pts), pts, 0.0, clockwise)
+
+
+def _check_polygon(pts: FloatArray) -> bool:
+    """Refuse samples whose polygon crosses itself or has no area; True if it runs clockwise."""
+    import shapely
+
+    span = pts.max(axis=0) - pts.min(axis=0)
+    size = float(np.hypot(span[0], span[1]))
+    if not 1e-9 < size < 1e9:
+        raise ContourError(f"the outline's size {size:.3g} m is outside the supported range 1e-9 .. 1e9 m")
+    area = 0.5 * float(np.sum(pts[:, 0] * np.roll(pts[:, 1], -1) - np.roll(pts[:, 0], -1) * pts[:, 1]))
+    ring = shapely.LinearRing(pts)
+    spread = np.linalg.svd(pts - pts.mean(axis=0), compute_uv=False)
+    if abs(area) <= 1e-10 * size * size and spread[1] <= 1e-6 * spread[0]:
+        raise ContourError("the outline encloses no area (collinear points)")
+    if not shapely.is_simple(ring):
+        from graspcore.contour import _first_crossing
+
+        where = _first_crossing(pts)
+        msg = "the outline crosses itself"
+        if where is not None:
+            msg += f" near ({where[0]:.6g}, {where[1]:.6g})"
+        raise ContourError(msg, where=where)
+    if abs(area) <= 1e-10 * size * size:
+        raise ContourError("the outline encloses no area")
+    return area < 0
+
+
+def _report(path: Path, pts: FloatArray, tol: float, clockwise: bool) -> OutlineFit:
+    from dataclasses import replace
+
+    dist = _distances(path, pts)
+    counts = {"line": 0, "arc": 0, "bezier": 0}
+    for s in path.segments:
+        counts["line" if isinstance(s, Line) else "arc" if isinstance(s, Arc) else "bezier"] += 1
+    path = replace(path, input_was_clockwise=clockwise)
+    return OutlineFit(
+        path=path, rms=float(np.sqrt(np.mean(dist**2))), max_error=float(dist.max()), tol=tol, counts=counts
+    )
+
+
+def _distances(path: Path, pts: FloatArray) -> FloatArray:
+    """Distance of each sample to the path (to the polyline of 256 points per turn / 64 per Bézier)."""
+    poly = np.vstack([_dense(s) for s in path.segments])
+    a = poly
+    b = np.roll(poly, -1, axis=0)
+    best = np.full(pts.shape[0], np.inf)
+    ab = b - a
+    den = np.einsum("ij,ij->i", ab, ab)
+    den = np.where(den > 0, den, 1.0)
+    chunk = max(1, 4_000_000 // max(a.shape[0], 1))
+    for k in range(0, pts.shape[0], chunk):
+        p = pts[k : k + chunk]
+        t = np.clip(((p[:, None, :] - a[None]) * ab[None]).sum(-1) / den[None], 0.0, 1.0)
+        q = a[None] + t[..., None] * ab[None]
+        best[k : k + chunk] = np.min(np.hypot(*(q - p[:, None, :]).transpose(2, 0, 1)), axis=1)
+    return best
+
+
+def _dense(s: Segment) -> FloatArray:
+    if isinstance(s, Line):
+        return s.start[None, :]
+    if isinstance(s, Arc):
+        k = max(8, math.ceil(abs(s.dtheta) / (2 * math.pi) * 1024))
+        return s.point(np.arange(k) / k)
+    return s.point(np.arange(64) / 64)
+
+
+# ===================================================================== the fit
+def _fit(pts: FloatArray, tol: float, size: float) -> list[Segment]:
+    m = pts.shape[0]
+    verts = _closed_dp(pts, tol)
+    if verts.size < 3:
+        raise ContourError("the outline is degenerate at this tolerance")
+    turn = _turns(pts[verts])
+    corner = np.abs(turn) > math.radians(CORNER_DEG)
+    if not corner.any():
+        circ = _circle_fit(pts)
+        if circ is not None and circ[2] <= tol:
+            cx, cy, r = circ[0], circ[1], circ[3]
+            return [Arc((cx, cy), r, 0.0, math.pi), Arc((cx, cy), r, math.pi, math.pi)]
+        # cut the loop at the start of its longest simplified edge (a straight run if any)
+        seg_len = np.hypot(*(pts[np.roll(verts, -1)] - pts[verts]).T)
+        cuts = verts[[int(np.argmax(seg_len))]]
+    else:
+        cuts = verts[corner]
+    prims: list[tuple[str, Segment | list[Segment], int, int]] = []
+    for k in range(cuts.size):
+        a, b = int(cuts[k]), int(cuts[(k + 1) % cuts.size])
+        idx = np.arange(a, a + ((b - a) % m or m) + 1) % m
+        run = pts[idx]
+        inner = [(int(v) - a) % m for v in verts if _between(int(v), a, b, m)]
+        nodes = [0, *sorted(inner), run.shape[0] - 1]
+        fitted = _fit_run(run, nodes, tol)
+        if fitted is None:
+            prims.append(("free", _bezier_run(run, tol, None, None, closed=False), int(idx[0]), int(idx[-1])))
+        else:
+            prims.extend((kind, seg, int(idx[i]), int(idx[j])) for kind, seg, i, j in fitted)
+    return _assemble(prims, pts, tol)
+
+
+def _between(v: int, a: int, b: int, m: int) -> bool:
+    return 0 < (v - a) % m < (b - a) % m or (a == b and v != a)
+
+
+def _fit_run(run: FloatArray, nodes: list[int], tol: float) -> list[tuple[str, Segment, int, int]] | None:
+    """Fewest lines and arcs over the simplified vertices ``nodes`` of ``run``; None if the run
+    is free-form (more arcs than lines, beyond a few)."""
+    # greedy: from each node, the farthest node that one line or arc still reaches (galloping
+    # then bisection: a span that fails is not rescued by a longer one)
+    k = len(nodes)
+    out: list[tuple[str, Segment, int, int]] = []
+    i = 0
+    while i < k - 1:
+
+        def fits(j: int, i: int = i) -> Segment | None:
+            return _primitive(run[nodes[i] : nodes[j] + 1], tol, single=j == i + 1)
+
+        good_j, good = i + 1, fits(i + 1)
+        if good is None:
+            return None
+        step = 1
+        bad_j = None
+        while good_j + step <= k - 1:
+            seg = fits(good_j + step)
+            if seg is None:
+                bad_j = good_j + step
+                break
+            good_j, good = good_j + step, seg
+            step *= 2
+        if bad_j is None and good_j < k - 1:
+            seg = fits(k - 1)
+            if seg is None:
+                bad_j = k - 1
+            else:
+                good_j, good = k - 1, seg
+        if bad_j is not None:
+            lo, hi = good_j, bad_j
+            while hi - lo > 1:
+                mid = (lo + hi) // 2
+                seg = fits(mid)
+                if seg is None:
+                    hi = mid
+                else:
+                    lo, good = mid, seg
+            good_j = lo
+        out.append(("line" if isinstance(good, Line) else "arc", good, nodes[i], nodes[good_j]))
+        i = good_j
+    n_arc = sum(1 for o in out if o[0] == "arc")
+    if len(out) > MAX_PRIMITIVES and n_arc > len(out) - n_arc + 2:
+        return None
+    return out
+
+
+def _assemble(prims: list[tuple[str, object, int, int]], pts: FloatArray, tol: float) -> list[Segment]:
+    """Exact joins: lines snapped to shared directions (parallel sides stay parallel), line-line
+    corners at the lines' intersection, arcs between two lines made tangent fillets."""
+    m = pts.shape[0]
+    prims = _merge_collinear(prims, pts, tol)
+    prims = _drop_chamfers(prims, pts)
+    n = len(prims)
+    # total-least-squares lines through their samples
+    lines: dict[int, tuple[FloatArray, FloatArray, float]] = {}
+    for k, (kind, _seg, a, b) in enumerate(prims):
+        if kind != "line":
+            continue
+        idx = np.arange(a, a + ((b - a) % m or m) + 1) % m
+        q = pts[idx]
+        c = q.mean(axis=0)
+        _, _, vt = np.linalg.svd(q - c, full_matrices=False)
+        d = vt[0]
+        if float(d @ (q[-1] - q[0])) < 0:
+            d = -d
+        lines[k] = (c, d, float(np.hypot(*(q[-1] - q[0]))))
+    _snap_directions(lines, tol)
+    # the points where consecutive primitives meet
+    out: list[Segment | None] = [None] * n
+    start: list[FloatArray | None] = [None] * n
+    end: list[FloatArray | None] = [None] * n
+    for k in range(n):
+        kind = prims[k][0]
+        if kind == "arc" and (k - 1) % n in lines and (k + 1) % n in lines and n >= 3:
+            fil = _fillet(lines[(k - 1) % n], lines[(k + 1) % n], prims[k][1])  # type: ignore[arg-type]
+            if fil is not None:
+                out[k] = fil
+                end[(k - 1) % n] = fil.start
+                start[(k + 1) % n] = fil.end
+    for k in range(n):
+        nxt = (k + 1) % n
+        if end[k] is not None or out[k] is not None:
+            continue
+        if start[nxt] is not None:  # the next primitive is a fillet: it fixed this point
+            end[k] = start[nxt]
+            continue
+        if k in lines and nxt in lines and n >= 2:
+            p = _intersect_lines(lines[k], lines[nxt])
+            if p is None:
+                p = pts[prims[k][3]]
+        elif k in lines:
+            p = _seg_start(prims[nxt][1])
+        elif nxt in lines:
+            p = _seg_end(prims[k][1])
+        else:
+            p = pts[prims[k][3]]
+        end[k] = p
+        start[nxt] = p
+    segs: list[Segment] = []
+    for k, (kind, seg, _a, _b) in enumerate(prims):
+        if out[k] is not None:
+            segs.append(out[k])  # type: ignore[arg-type]
+        elif kind == "line":
+            p, q = start[k], end[k]
+            assert p is not None and q is not None
+            if float(np.hypot(*(q - p))) > 0:
+                segs.append(Line((float(p[0]), float(p[1])), (float(q[0]), float(q[1]))))
+        elif kind == "arc":
+            segs.append(seg)  # type: ignore[arg-type]
+        else:
+            segs.extend(seg)  # type: ignore[arg-type]
+    return segs
+
+
+def _merge_collinear(prims: list[tuple[str, object, int, int]], pts: FloatArray, tol: float) -> list:
+    """Consecutive lines whose samples together fit one line within ``tol`` become one."""
+    m = pts.shape[0]
+    out = list(prims)
+    changed = True
+    while changed and len(out) > 3:
+        changed = False
+        for k in range(len(out)):
+            nxt = (k + 1) % len(out)
+            if out[k][0] != "line" or out[nxt][0] != "line":
+                continue
+            a, b = out[k][2], out[nxt][3]
+            idx = np.arange(a, a + ((b - a) % m or m) + 1) % m
+            q = pts[idx]
+            c = q.mean(axis=0)
+            _, _sv, vt = np.linalg.svd(q - c, full_matrices=False)
+            if float(np.max(np.abs((q - c) @ vt[1]))) <= tol:
+                merged = ("line", Line(_pt2(q[0]), _pt2(q[-1])), a, b)
+                out = [merged, *out[1:k]] if nxt == 0 else [*out[:k], merged, *out[nxt + 1 :]]
+                changed = True
+                break
+    return out
+
+
+def _drop_chamfers(prims: list, pts: FloatArray) -> list:
+    """A line of a few samples between two longer lines is a sampled corner, not an edge: drop
+    it so that the neighbours meet at their intersection."""
+    spacing = float(np.median(np.hypot(*np.diff(pts, axis=0).T)))
+    out = list(prims)
+    k = 0
+    while k < len(out) and len(out) > 3:
+        kind, seg, _a, _b = out[k]
+        prv, nxt = out[k - 1], out[(k + 1) % len(out)]
+        short = kind == "line" and seg.length < 4.0 * spacing
+        if short and prv[0] == "line" and nxt[0] == "line" and min(prv[1].length, nxt[1].length) > 2.0 * seg.length:
+            del out[k]
+            continue
+        k += 1
+    return out
+
+
+def _pt2(p: FloatArray) -> tuple[float, float]:
+    return float(p[0]), float(p[1])
+
+
+def _seg_start(seg: object) -> FloatArray:
+    return (seg[0] if isinstance(seg, list) else seg).start  # type: ignore[union-attr]
+
+
+def _seg_end(seg: object) -> FloatArray:
+    return (seg[-1] if isinstance(seg, list) else seg).end  # type: ignore[union-attr]
+
+
+def _snap_directions(lines: dict[int, tuple[FloatArray, FloatArray, float]], tol: float) -> None:
+    """Directions that agree mod π within what the noise allows share one (length-weighted)."""
+    keys = sorted(lines, key=lambda k: -lines[k][2])
+    groups: list[list[int]] = []
+    for k in keys:
+        _, d, length = lines[k]
+        for g in groups:
+            _, d0, l0 = lines[g[0]]
+            ang = abs(math.remainder(math.atan2(d[1], d[0]) - math.atan2(d0[1], d0[0]), math.pi))
+            if ang <= 2.0 * tol / length + 2.0 * tol / l0:
+                g.append(k)
+                break
+        else:
+            groups.append([k])
+    for g in groups:
+        _, d0, _ = lines[g[0]]
+        acc = np.zeros(2)
+        for k in g:
+            _, d, length = lines[k]
+            acc += length * (d if float(d @ d0) >= 0 else -d)
+        u = acc / math.hypot(*acc)
+        for k in g:
+            c, d, length = lines[k]
+            lines[k] = (c, u if float(d @ u) >= 0 else -u, length)
+
+
+def _intersect_lines(
+    a: tuple[FloatArray, FloatArray, float], b: tuple[FloatArray, FloatArray, float]
+) -> FloatArray | None:
+    (p, d, _), (q, e, _) = a, b
+    den = d[0] * e[1] - d[1] * e[0]
+    if abs(den) < 1e-9:
+        return None
+    w = q - p
+    t = (w[0] * e[1] - w[1] * e[0]) / den
+    return p + t * d
+
+
+def _fillet(a: tuple[FloatArray, FloatArray, float], b: tuple[FloatArray, FloatArray, float], arc: Arc) -> Arc | None:
+    """The arc tangent to lines ``a`` (arriving) and ``b`` (leaving) near the fitted ``arc``."""
+    (p, d, _), (q, e, _) = a, b
+    sgn = 1.0 if arc.dtheta > 0 else -1.0  # convex fillets' centres lie left of both lines
+    na, nb = sgn * np.array([-d[1], d[0]]), sgn * np.array([-e[1], e[0]])
+    cross = d[0] * e[1] - d[1] * e[0]
+    if abs(cross) < 1e-9:
+        # antiparallel sides (a slot's end): the radius is half their distance
+        if float(d @ e) > 0:
+            return None
+        r = abs(float((q - p) @ na)) / 2.0
+        mid_line = p + na * r
+        c0 = np.array(arc.center)
+        centre = mid_line + d * float((c0 - mid_line) @ d)
+    else:
+        r = arc.radius
+        centre = _intersect_lines((p + na * r, d, 0.0), (q + nb * r, e, 0.0))
+        if centre is None:
+            return None
+    t0 = centre - na * r
+    t1 = centre - nb * r
+    # tangent points must lie on the run (not behind the lines' other ends)
+    th0 = math.atan2(t0[1] - centre[1], t0[0] - centre[0])
+    th1 = math.atan2(t1[1] - centre[1], t1[0] - centre[0])
+    sweep = (th1 - th0) % (2 * math.pi) if sgn > 0 else -((th0 - th1) % (2 * math.pi))
+    if abs(sweep) < 1e-12 or abs(abs(sweep) - abs(arc.dtheta)) > 0.5 + 0.5 * abs(arc.dtheta):
+        return None
+    if abs(r - arc.radius) > 0.5 * arc.radius:
+        return None
+    return Arc((float(centre[0]), float(centre[1])), float(r), th0, sweep)
+
+
+def _primitive(part: FloatArray, tol: float, single: bool) -> Segment | None:
+    """A line or an arc from ``part[0]`` to ``part[-1]`` within ``tol`` of every point, or None."""
+    a, b = part[0], part[-1]
+    ab = b - a
+    length = math.hypot(*ab)
+    if length == 0:
+        return None
+    nrm = np.array([-ab[1], ab[0]]) / length
+    dev = (part - a) @ nrm
+    if float(np.max(np.abs(dev))) <= tol or (single and part.shape[0] <= 2):
+        return Line((float(a[0]), float(a[1])), (float(b[0]), float(b[1])))
+    if part.shape[0] < 4:
+        return None
+    # circles through a and b: centre on the chord's bisector, c = mid + h nrm; least squares in h
+    mid = 0.5 * (a + b)
+    q = part - mid
+    half = 0.5 * length
+    x = q @ (ab / length)
+    y = q @ nrm
+    # |p - c|² = r² with r² = half² + h²: x² + (y - h)² = half² + h²  =>  2 y h = x² + y² - half²
+    w = 2.0 * y
+    den = float(w @ w)
+    if den == 0:
+        return None
+    h = float(w @ (x * x + y * y - half * half)) / den
+    r = math.hypot(half, h)
+    if r > 1e3 * length:
+        return None
+    centre = mid + h * nrm
+    err = np.abs(np.hypot(*(part - centre).T) - r)
+    if float(np.max(err)) > tol:
+        return None
+    th0 = math.atan2(a[1] - centre[1], a[0] - centre[0])
+    th1 = math.atan2(b[1] - centre[1], b[0] - centre[0])
+    # the sweep's sense: the samples bulge to the side opposite the centre
+    # a CCW path's convex arc bulges to the right of its chord and runs CCW about its centre
+    ccw = float(np.mean(y)) < 0
+    sweep = (th1 - th0) % (2 * math.pi)
+    if not ccw:
+        sweep -= 2 * math.pi
+    # the arc must pass through the samples: check its middle against the run's middle sample
+    arc = Arc((float(centre[0]), float(centre[1])), r, th0, sweep)
+    probe = arc.point(np.linspace(0, 1, 9))
+    far = np.min(np.hypot(*(probe[:, None, :] - part[None]).transpose(2, 0, 1)), axis=1)
+    spacing = float(np.max(np.hypot(*np.diff(part, axis=0).T)))
+    if float(np.max(far)) > tol + spacing:
+        return None
+    return arc
+
+
+def _circle_fit(pts: FloatArray) -> tuple[float, float, float, float] | None:
+    """Algebraic (Kåsa) circle fit: (cx, cy, max |distance - r|, r), or None if degenerate."""
+    mean = pts.mean(axis=0)
+    q = pts - mean
+    a = np.column_stack([2 * q, np.ones(q.shape[0])])
+    rhs = (q * q).sum(axis=1)
+    try:
+        sol, *_ = np.linalg.lstsq(a, rhs, rcond=None)
+    except np.linalg.LinAlgError:
+        return None
+    c = sol[:2]
+    r2 = float(sol[2] + c @ c)
+    if r2 <= 0:
+        return None
+    r = math.sqrt(r2)
+    err = float(np.max(np.abs(np.hypot(*(q - c).T) - r)))
+    return float(c[0] + mean[0]), float(c[1] + mean[1]), err, r
+
+
+def _turns(v: FloatArray) -> FloatArray:
+    d_in = v - np.roll(v, 1, axis=0)
+    d_out = np.roll(v, -1, axis=0) - v
+    cross = d_in[:, 0] * d_out[:, 1] - d_in[:, 1] * d_out[:, 0]
+    dot = np.einsum("ij,ij->i", d_in, d_out)
+    return np.arctan2(cross, dot)
+
+
+def _closed_dp(pts: FloatArray, tol: float) -> np.ndarray:
+    """Douglas-Peucker of a closed polyline: indices of the kept samples, in order."""
+    m = pts.shape[0]
+    # start at the sample farthest from the centroid and its farthest partner: both are kept
+    i0 = int(np.argmax(np.hypot(*(pts - pts.mean(axis=0)).T)))
+    i1 = int(np.argmax(np.hypot(*(pts - pts[i0]).T)))
+    a, b = min(i0, i1), max(i0, i1)
+    first = _dp(pts, list(range(a, b + 1)), tol)
+    second = _dp(pts, [*range(b, m), *range(0, a + 1)], tol)
+    idx = first + second[1:-1]
+    return np.array(sorted(set(idx)), dtype=np.intp)
+
+
+def _dp(pts: FloatArray, order: list[int], tol: float) -> list[int]:
+    keep = [False] * len(order)
+    keep[0] = keep[-1] = True
+    stack = [(0, len(order) - 1)]
+    sub = pts[order]
+    while stack:
+        i, j = stack.pop()
+        if j <= i + 1:
+            continue
+        a, b = sub[i], sub[j]
+        ab = b - a
+        length = math.hypot(*ab)
+        seg = sub[i + 1 : j]
+        d = np.hypot(*(seg - a).T) if length == 0 else np.abs((seg - a) @ np.array([-ab[1], ab[0]]) / length)
+        k = int(np.argmax(d))
+        if d[k] > tol:
+            keep[i + 1 + k] = True
+            stack.append((i, i + 1 + k))
+            stack.append((i + 1 + k, j))
+    return [order[i] for i in range(len(order)) if keep[i]]
+
+
+# ===================================================================== Béziers
+def _bezier_run(
+    run: FloatArray, tol: float, t_start: FloatArray | None, t_end: FloatArray | None, closed: bool
+) -> list[Segment]:
+    """Schneider's fit: cubic Béziers through the run's ends, split at the worst sample."""
+    if t_start is None:
+        t_start = _end_tangent(run, 0, closed)
+    if t_end is None:
+        t_end = -_end_tangent(run[::-1], 0, closed)
+    return _schneider(run, t_start, t_end, tol, 0)
+
+
+def _end_tangent(run: FloatArray, i: int, closed: bool) -> FloatArray:
+    k = min(run.shape[0] - 1, 3)
+    v = run[1 : k + 1].mean(axis=0) - run[-k - 1 : -1].mean(axis=0) if closed and run.shape[0] > 3 else run[k] - run[0]
+    n = math.hypot(*v)
+    return v / n if n > 0 else np.array([1.0, 0.0])
+
+
+def _schneider(run: FloatArray, t0: FloatArray, t1: FloatArray, tol: float, depth: int) -> list[Segment]:
+    a, b = run[0], run[-1]
+    if run.shape[0] <= 2 or depth > 12:
+        return [_line_bez(a, b)]
+    chord = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(run, axis=0).T))])
+    u = chord / chord[-1]
+    ctrl = _lsq_cubic(run, u, t0, t1)
+    for _ in range(3):  # reparametrise by Newton (closest points)
+        u = _newton_params(ctrl, run, u)
+        ctrl = _lsq_cubic(run, u, t0, t1)
+    bez = Bezier(tuple((float(p[0]), float(p[1])) for p in ctrl))
+    err = np.hypot(*(bez.point(u) - run).T)
+    worst = int(np.argmax(err[1:-1])) + 1 if run.shape[0] > 2 else 0
+    if float(err.max()) <= tol:
+        return [bez]
+    # split at the worst sample with a shared tangent (G1)
+    tm = run[min(worst + 1, run.shape[0] - 1)] - run[max(worst - 1, 0)]
+    tm = tm / max(math.hypot(*tm), 1e-300)
+    return _schneider(run[: worst + 1], t0, tm, tol, depth + 1) + _schneider(run[worst:], tm, t1, tol, depth + 1)
+
+
+def _line_bez(a: FloatArray, b: FloatArray) -> Segment:
+    return Line((float(a[0]), float(a[1])), (float(b[0]), float(b[1])))
+
+
+def _lsq_cubic(run: FloatArray, u: FloatArray, t0: FloatArray, t1: FloatArray) -> FloatArray:
+    """Handle lengths α0, α1 of the cubic with ends run[0], run[-1] and end tangents t0, t1."""
+    a, b = run[0], run[-1]
+    b0 = (1 - u) ** 3
+    b1 = 3 * u * (1 - u) ** 2
+    b2 = 3 * u * u * (1 - u)
+    b3 = u**3
+    a0 = b1[:, None] * t0[None]
+    a1 = -b2[:, None] * t1[None]
+    rhs = run - (b0 + b1)[:, None] * a[None] - (b2 + b3)[:, None] * b[None]
+    c00, c01, c11 = float(np.sum(a0 * a0)), float(np.sum(a0 * a1)), float(np.sum(a1 * a1))
+    x0, x1 = float(np.sum(a0 * rhs)), float(np.sum(a1 * rhs))
+    det = c00 * c11 - c01 * c01
+    length = math.hypot(*(b - a))
+    if abs(det) > 1e-12 * max(c00 * c11, 1e-300):
+        al0, al1 = (x0 * c11 - x1 * c01) / det, (c00 * x1 - c01 * x0) / det
+    else:
+        al0 = al1 = length / 3
+    if not (al0 > 1e-6 * length and al1 > 1e-6 * length):
+        al0 = al1 = length / 3
+    return np.array([a, a + al0 * t0, b - al1 * t1, b])
+
+
+def _newton_params(ctrl: FloatArray, run: FloatArray, u: FloatArray) -> FloatArray:
+    bez = Bezier(tuple((float(p[0]), float(p[1])) for p in ctrl))
+    p = bez.point(u)
+    d1 = bez.derivative(u)
+    c = bez.power
+    d2c = c[2:] * np.array([2.0, 6.0])[:, None]
+    d2 = d2c[0][None] + u[:, None] * d2c[1][None]
+    diff = p - run
+    num = np.einsum("ij,ij->i", diff, d1)
+    den = np.einsum("ij,ij->i", d1, d1) + np.einsum("ij,ij->i", diff, d2)
+    step = np.where(np.abs(den) > 0, num / np.where(den != 0, den, 1.0), 0.0)
+    out = np.clip(u - step, 0.0, 1.0)
+    out[0], out[-1] = 0.0, 1.0
+    return np.maximum.accumulate(out)
