@@ -154,8 +154,11 @@ def analyze(
     t2 = time.perf_counter()
     jaw = jaw_profile(contour, jaw_samples)
     t3 = time.perf_counter()
-    seeds, notes = find_seeds_with_notes(seed_fields, mu_static=mu_static, hull_starts=jaw.type1_starts())
-    from graspcore.families import exact_seeds  # lines, arcs, corners and families in closed form
+    from graspcore.families import degenerate_roots, exact_seeds  # lines, arcs, corners in closed form
+
+    seeds, notes = find_seeds_with_notes(
+        seed_fields, mu_static=mu_static, hull_starts=jaw.type1_starts(), exclude=degenerate_roots(contour)
+    )
 
     seeds, notes = exact_seeds(contour, seeds, notes, mu_static)
     t4 = time.perf_counter()

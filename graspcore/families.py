@@ -24,6 +24,8 @@ which handles generic curves.
 from __future__ import annotations
 
 import math
+import weakref
+from collections.abc import Callable
 from dataclasses import dataclass, field, replace
 
 import numpy as np
@@ -570,8 +572,45 @@ def finger_offset(contour: Contour, rho: float) -> Contour:
     return path_of(contour).offset(rho).to_contour()
 
 
+def degenerate_roots(contour: Contour) -> Callable[[str, FloatArray, FloatArray], np.ndarray] | None:
+    """For a piecewise contour, the predicate marking the isolated-seed search's roots that the
+    exact treatment replaces (type 1 on two lines/arcs) or that lie on continua (type 2 on two
+    lines or one circle); None for a B-spline."""
+    if not contour.is_piecewise:
+        return None
+    path = path_of(contour)
+    segs = path.segments
+    m = len(segs)
+    exact = np.array([is_exact_piece(s) for s in segs])
+    line = np.array([isinstance(s, Line) for s in segs])
+    tol = 1e-6 * path.size
+    circle = np.array([[_same_circle(a, b, tol) for b in segs] for a in segs]) if m <= 400 else None
+
+    def exclude(typ: str, u1: FloatArray, u2: FloatArray) -> np.ndarray:
+        i = np.minimum((np.mod(u1, 1.0) * m).astype(np.intp), m - 1)
+        j = np.minimum((np.mod(u2, 1.0) * m).astype(np.intp), m - 1)
+        if typ == "1":
+            return exact[i] & exact[j]
+        both_lines = line[i] & line[j]
+        if circle is None:
+            return both_lines
+        return both_lines | circle[i, j]
+
+    return exclude
+
+
+_PATHS: weakref.WeakKeyDictionary[Contour, Path] = weakref.WeakKeyDictionary()
+
+
 def path_of(contour: Contour) -> Path:
-    """The segments of a contour's piece table (no validation: the contour is valid)."""
+    """The segments of a contour's piece table (no validation: the contour is valid; cached)."""
+    found = _PATHS.get(contour)
+    if found is None:
+        found = _PATHS[contour] = _path_of(contour)
+    return found
+
+
+def _path_of(contour: Contour) -> Path:
     tab = np.asarray(contour.pieces)
     segs: list[Segment] = []
     terms = (tab.shape[1] - 2) // 2
@@ -702,7 +741,8 @@ def _point_seeds(contour: Contour, points: list[Type1Point], mu: float) -> list[
     if smooth:
         found = [("1", float(p.u[0]), float(p.u[1]), 0.0) for p in smooth]
         out.extend(_make_seeds(contour, found, mu, [True] * len(found)))
-    for p in corner:
+    intervals = _corner_safe_intervals(contour, corner, mu)
+    for ci, p in enumerate(corner):
         u = np.mod(p.u, 1.0)
         s = contour.s_of_u(u)
         d = p.points[1] - p.points[0]
@@ -737,7 +777,7 @@ def _point_seeds(contour: Contour, points: list[Type1Point], mu: float) -> list[
                 residual=0.0,
                 stability=_corner_class(p, kappa),
                 on_hull=bool(on_hull[0] and on_hull[1]),
-                safe_interval=_corner_safe_interval(contour, p, mu),
+                safe_interval=intervals[ci],
                 mu_static=mu,
                 region_area=math.nan,
                 rank=0,
@@ -768,54 +808,79 @@ def _corner_class(p: Type1Point, kappa: FloatArray) -> str:
     return "conditional"
 
 
-def _corner_safe_interval(contour: Contour, p: Type1Point, mu: float) -> FloatArray:
-    """Exact safe interval of each finger with the other fixed (a corner finger keeps α = 0 while
-    the chord stays in its cone; off the corner it has the edge's normal)."""
+def _corner_safe_intervals(contour: Contour, points: list[Type1Point], mu: float) -> FloatArray:
+    """Exact safe intervals (n, 2, 2) of grasps with a corner finger, each finger moved with the
+    other fixed: a fixed corner finger keeps α = 0 while the chord stays in its cone (else the
+    angle to the cone), a moved finger has the normal of the piece it moves onto. Scanned at
+    geometric offsets, the first crossing of S = μ bisected; all problems at once."""
+    n = len(points)
+    if n == 0:
+        return np.zeros((0, 2, 2))
     total = contour.perimeter
-    s0 = contour.s_of_u(np.mod(p.u, 1.0))
-    corners = {c.index: c for c in path_of(contour).corners if c.convex}
     m = contour.n_pieces
-    offsets = np.geomspace(1e-9 * total, 0.5 * total, 96)
-    out = np.zeros((2, 2))
-    for k in range(2):
-        other = 1 - k
-        for side, sign in enumerate((-1.0, 1.0)):
+    cones = {c.index: c for c in path_of(contour).corners if c.convex}
+    # one problem per (grasp, moving finger, side)
+    s0 = contour.s_of_u(np.mod(np.array([p.u for p in points]).ravel(), 1.0)).reshape(n, 2)
+    rows = [(g, k, side) for g in range(n) for k in range(2) for side in range(2)]
+    g_idx = np.array([r[0] for r in rows])
+    k_idx = np.array([r[1] for r in rows])
+    sign = np.array([(-1.0, 1.0)[r[2]] for r in rows])
+    start = s0[g_idx, k_idx]
+    fixed = np.array([points[g].points[1 - k] for g, k, _ in rows])
+    fixed_n = np.array([points[g].normals[1 - k] for g, k, _ in rows])
+    cone_in = np.full(len(rows), np.nan)
+    cone_w = np.full(len(rows), np.nan)
+    for i, (g, k, _) in enumerate(rows):
+        if points[g].at_corner[1 - k]:
+            c = cones[round(points[g].u[1 - k] * m) % m]
+            cone_in[i] = math.atan2(c.normal_in[1], c.normal_in[0])
+            cone_w[i] = c.turn
+    at_corner = np.isfinite(cone_w)
+    first = k_idx == 0
 
-            def friction(delta: FloatArray, k: int = k, other: int = other, sign: float = sign) -> FloatArray:
-                u = contour.u_of_s(s0[k] + sign * delta)
-                fr = contour.frame(u, with_s=False, with_dkappa=False)
-                q = p.points[other]
-                dvec = (q - fr.r) if k == 0 else (fr.r - q)  # chord from finger 1 to finger 2
-                ell = np.hypot(dvec[:, 0], dvec[:, 1])
-                dd = dvec / np.where(ell > 0, ell, 1.0)[:, None]
-                n_move = fr.n
-                want_move = -dd if k == 0 else dd
-                a_move = np.arccos(np.clip(np.einsum("ij,ij->i", n_move, want_move), -1.0, 1.0))
-                want_fix = dd if k == 0 else -dd
-                if p.at_corner[other]:
-                    c = corners[round(p.u[other] * m) % m]
-                    a_fix = c.cone_angle(want_fix)
-                else:
-                    a_fix = np.arccos(np.clip(want_fix @ p.normals[other], -1.0, 1.0))
-                a = np.maximum(a_move, a_fix)
-                with np.errstate(invalid="ignore", divide="ignore"):
-                    return np.where(a < math.pi / 2, np.tan(a), np.inf)
+    def friction(delta: FloatArray, sel: np.ndarray) -> FloatArray:
+        u = contour.u_of_s(start[sel] + sign[sel] * delta)
+        fr = contour.frame(u, with_s=False, with_dkappa=False)
+        q = fixed[sel]
+        fst = first[sel][:, None]
+        dvec = np.where(fst, q - fr.r, fr.r - q)  # the chord from finger 1 to finger 2
+        ell = np.hypot(dvec[:, 0], dvec[:, 1])
+        dd = dvec / np.where(ell > 0, ell, 1.0)[:, None]
+        want_move = np.where(fst, -dd, dd)
+        a_move = np.arccos(np.clip(np.einsum("ij,ij->i", fr.n, want_move), -1.0, 1.0))
+        want_fix = -want_move
+        a_fix = np.arccos(np.clip(np.einsum("ij,ij->i", fixed_n[sel], want_fix), -1.0, 1.0))
+        corner = at_corner[sel]
+        if np.any(corner):
+            phi = np.arctan2(want_fix[:, 1], want_fix[:, 0])
+            rel = np.mod(phi - cone_in[sel], 2 * math.pi)
+            w = cone_w[sel]
+            to_in = np.minimum(rel, 2 * math.pi - rel)
+            to_out = np.abs(np.mod(rel - w + math.pi, 2 * math.pi) - math.pi)
+            a_cone = np.where(rel <= w, 0.0, np.minimum(to_in, to_out))
+            a_fix = np.where(corner, a_cone, a_fix)
+        a = np.maximum(a_move, a_fix)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            return np.where(a < math.pi / 2, np.tan(a), np.inf)
 
-            f = friction(offsets)
-            bad = np.flatnonzero(f >= mu)
-            if bad.size == 0:
-                out[k, side] = sign * 0.5 * total
-                continue
-            hi = offsets[bad[0]]
-            lo = offsets[bad[0] - 1] if bad[0] > 0 else 0.0
-            if bad[0] == 0 and friction(np.array([offsets[0] * 1e-3]))[0] >= mu:
-                out[k, side] = 0.0
-                continue
-            for _ in range(60):
-                mid = 0.5 * (lo + hi)
-                if friction(np.array([mid]))[0] >= mu:
-                    hi = mid
-                else:
-                    lo = mid
-            out[k, side] = sign * lo
+    P = len(rows)
+    offsets = np.geomspace(1e-12 * total, 0.5 * total, 64)
+    allsel = np.repeat(np.arange(P), offsets.size)
+    f = friction(np.tile(offsets, P), allsel).reshape(P, offsets.size)
+    bad = f >= mu
+    has = bad.any(axis=1)
+    j = np.where(has, np.argmax(bad, axis=1), offsets.size - 1)
+    hi = offsets[j]
+    lo = np.where(j > 0, offsets[np.maximum(j - 1, 0)], 0.0)
+    sel = np.arange(P)
+    for _ in range(32):  # within one scan step (x1.35): 32 halvings leave 1e-10 of it
+        mid = 0.5 * (lo + hi)
+        fm = friction(mid, sel)
+        over = fm >= mu
+        hi = np.where(over, mid, hi)
+        lo = np.where(over, lo, mid)
+    reach = np.where(has, lo, 0.5 * total)
+    reach = np.where(has & (j == 0) & (lo < 2e-12 * total), 0.0, reach)
+    out = np.zeros((n, 2, 2))
+    out[g_idx, k_idx, (sign > 0).astype(int)] = sign * reach
     return out

@@ -140,7 +140,10 @@ def find_seeds(grid: GridFields, mu_static: float = 0.05, hull_starts: FloatArra
 
 
 def find_seeds_with_notes(
-    grid: GridFields, mu_static: float = 0.05, hull_starts: FloatArray | None = None
+    grid: GridFields,
+    mu_static: float = 0.05,
+    hull_starts: FloatArray | None = None,
+    exclude: Callable[[str, FloatArray, FloatArray], NDArray[np.bool_]] | None = None,
 ) -> tuple[tuple[Seed, ...], tuple[str, ...]]:
     """Seeds, and notes on anything the search had to leave out.
 
@@ -152,6 +155,9 @@ def find_seeds_with_notes(
         parallel-jaw profile: every type 1 seed on the convex hull is a zero of S(θ) there,
         so these starts catch the seeds the theory guarantees even where a sharp tip varies
         faster than a grid cell.
+
+    exclude : optional ``exclude(type, u1, u2) -> (m,) bool``: roots it marks are dropped
+        before seeds are built (the exact treatment of lines, arcs and corners replaces them).
 
     Returns
     -------
@@ -204,6 +210,9 @@ def find_seeds_with_notes(
             # S = 0 points are the type 1 seeds; beyond S_MAX no finger holds anything
             ok &= (pf.friction > 1e-9) & (pf.friction <= S_MAX)
         lo, hi, r = _dedupe(*_collapse_repeats(u1[ok], u2[ok], res[ok]))
+        if exclude is not None and lo.size:
+            keep = ~exclude(typ, lo, hi)
+            lo, hi, r = lo[keep], hi[keep], r[keep]
         roots = [(typ, x, y, z) for x, y, z in zip(lo.tolist(), hi.tolist(), r.tolist(), strict=True)]
         ratio = _isolation(contour, typ, lo, hi)
         if len(roots) > MAX_ROOTS_PER_TYPE:
