@@ -32,6 +32,12 @@ def seed_grid_size(contour: Contour) -> int:
     ContourError
         If the sharpest bend is too tight for a 1024 grid (radius below L / 1280).
     """
+    if contour.is_piecewise:
+        # lines, arcs and corners are solved in closed form: only polynomial pieces need cells
+        from graspcore.families import polynomial_curvature
+
+        need = _CELLS_PER_BEND * contour.perimeter * polynomial_curvature(contour)
+        return int(max(SEED_GRID_MIN, 64 * math.ceil(min(need, SEED_GRID_MAX) / 64)))
     kappa_max = max_curvature(contour)
     need = _CELLS_PER_BEND * contour.perimeter * kappa_max
     if need > SEED_GRID_MAX:

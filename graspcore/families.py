@@ -559,6 +559,22 @@ def exact_seeds(
     return seeds, notes
 
 
+def polynomial_curvature(contour: Contour) -> float:
+    """Largest |κ| on the contour's curved polynomial pieces (33 samples each; 0 if none)."""
+    tab = np.asarray(contour.pieces)
+    m = tab.shape[0]
+    terms = (tab.shape[1] - 2) // 2
+    curved = np.flatnonzero(
+        (tab[:, 0] == 0)
+        & (np.any(tab[:, 3 : 1 + terms] != 0, axis=1) | np.any(tab[:, 3 + terms : 1 + 2 * terms] != 0, axis=1))
+    )
+    if curved.size == 0:
+        return 0.0
+    t = np.linspace(0.0, 1.0, 33)[:-1] + 1.0 / 64
+    u = ((curved[:, None] + t[None, :]) / m).ravel()
+    return float(np.max(np.abs(contour.frame(u, with_s=False, with_dkappa=False).kappa)))
+
+
 def finger_offset(contour: Contour, rho: float) -> Contour:
     """The contour a disc finger of radius ``rho`` (metres) sees: the point-finger analysis of
     the ρ-offset (:meth:`graspcore.path.Path.offset`) is exact for disc fingers."""

@@ -4,9 +4,10 @@
 contour, a CSV export) into a :class:`~graspcore.path.Path`:
 
 1. the noise level σ is estimated from second differences (of densely spaced samples), and
-   the tolerance is ``max(4 σ, 1e-4 × size)``, at most ``2e-3 × size``, unless given;
+   the tolerance is ``max(6 σ, 1e-4 × size)``, at most ``2e-3 × size``, unless given;
 2. a closed Douglas-Peucker simplification to that tolerance gives the polygon the data
-   support; a vertex where it turns by more than :data:`CORNER_DEG` is a corner;
+   support; a vertex where it turns by more than :data:`CORNER_DEG` between two edges longer
+   than 8 tolerances is a corner;
 3. between corners, dynamic programming covers the run with the fewest lines and circular
    arcs (each a total-least-squares fit with its ends on the run's ends) whose largest
    residual is within the tolerance;
@@ -103,18 +104,30 @@ def fit_outline(points: ArrayLike, tol: float | None = None) -> OutlineFit:
         if spacing < 0.02 * size:
             second = np.roll(pts, 1, axis=0) - 2 * pts + np.roll(pts, -1, axis=0)
             noise = float(1.4826 * np.median(np.abs(second)) / math.sqrt(6.0))
-        tol = min(max(4.0 * noise, 1e-4 * size), _MAX_TOL * size)
+        tol = min(max(6.0 * noise, 1e-4 * size), _MAX_TOL * size)
     tol = float(tol)
     if not (math.isfinite(tol) and tol > 0):
         raise ContourError("the fit tolerance must be a positive number")
     for attempt in range(4):
         t = tol / (4.0**attempt)
         try:
-            segs = _fit(pts, t, size)
-            path = Path.from_segments(segs, join_tol=1e-6)
+            prims = _fit(pts, t, size)
         except ContourError:
             continue
-        return _report(path, pts, t, clockwise)
+        # exact joins first; if they fold a short piece back, the primitives as fitted (C0)
+        for build in (_assemble, _chain):
+            try:
+                path = Path.from_segments(build(prims, pts, t), join_tol=1e-6)
+            except ContourError:
+                continue
+            return _report(path, pts, t, clockwise)
+    # the simplified polygon at a fine tolerance, and only then every sample as a vertex
+    for t in (tol / 64.0, 0.0):
+        try:
+            verts = _closed_dp(pts, t) if t > 0 else np.arange(pts.shape[0])
+            return _report(Path.polygon(pts[verts]), pts, t, clockwise)
+        except ContourError:
+            continue
     return _report(Path.polygon(pts), pts, 0.0, clockwise)
 
 
@@ -185,18 +198,23 @@ def _dense(s: Segment) -> FloatArray:
 
 
 # ===================================================================== the fit
-def _fit(pts: FloatArray, tol: float, size: float) -> list[Segment]:
+def _fit(pts: FloatArray, tol: float, size: float) -> list[tuple[str, object, int, int]]:
     m = pts.shape[0]
     verts = _closed_dp(pts, tol)
     if verts.size < 3:
         raise ContourError("the outline is degenerate at this tolerance")
     turn = _turns(pts[verts])
-    corner = np.abs(turn) > math.radians(CORNER_DEG)
+    v = pts[verts]
+    seg_len = np.hypot(*(np.roll(v, -1, axis=0) - v).T)
+    # a turn between two short simplified edges is the noise's or a bend's, not a corner
+    long_sides = np.minimum(seg_len, np.roll(seg_len, 1)) > 8.0 * tol
+    corner = (np.abs(turn) > math.radians(CORNER_DEG)) & long_sides
     if not corner.any():
         circ = _circle_fit(pts)
         if circ is not None and circ[2] <= tol:
             cx, cy, r = circ[0], circ[1], circ[3]
-            return [Arc((cx, cy), r, 0.0, math.pi), Arc((cx, cy), r, math.pi, math.pi)]
+            halves = [Arc((cx, cy), r, 0.0, math.pi), Arc((cx, cy), r, math.pi, math.pi)]
+            return [("free", halves, 0, 0)]
         # cut the loop at the start of its longest simplified edge (a straight run if any)
         seg_len = np.hypot(*(pts[np.roll(verts, -1)] - pts[verts]).T)
         cuts = verts[[int(np.argmax(seg_len))]]
@@ -214,7 +232,18 @@ def _fit(pts: FloatArray, tol: float, size: float) -> list[Segment]:
             prims.append(("free", _bezier_run(run, tol, None, None, closed=False), int(idx[0]), int(idx[-1])))
         else:
             prims.extend((kind, seg, int(idx[i]), int(idx[j])) for kind, seg, i, j in fitted)
-    return _assemble(prims, pts, tol)
+    return prims
+
+
+def _chain(prims: list[tuple[str, object, int, int]], pts: FloatArray, tol: float) -> list[Segment]:
+    """The primitives as fitted, end to end through the simplified vertices."""
+    out: list[Segment] = []
+    for kind, seg, _a, _b in prims:
+        if kind == "free":
+            out.extend(seg)  # type: ignore[arg-type]
+        else:
+            out.append(seg)  # type: ignore[arg-type]
+    return out
 
 
 def _between(v: int, a: int, b: int, m: int) -> bool:
