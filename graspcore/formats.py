@@ -268,11 +268,30 @@ def _fit(pts: FloatArray, n_control: int | None, label: str) -> Contour:
     if where is not None:
         raise ContourError(f"{label}: the outline crosses itself near ({where[0]:.6g}, {where[1]:.6g})", where=where)
     if n_control is None:
-        # lines and arcs where the samples say so, Béziers elsewhere (graspcore.outline_fit)
-        from graspcore.outline_fit import fit_outline
-
-        return _path_contour(fit_outline(pts).path)
+        return _fit_sampled(pts)
     return fit_points(pts, n_control=n_control).contour
+
+
+_LONG_RUN = 0.05  # a straight run this long (fraction of the perimeter) is a face, not a flank
+
+
+def _fit_sampled(pts: FloatArray) -> Contour:
+    """Lines and arcs where the samples say so (graspcore.outline_fit); a smooth outline with no
+    straight face stays the C² B-spline when that follows the samples as closely."""
+    from graspcore.outline_fit import fit_outline
+    from graspcore.path import Line
+
+    fit = fit_outline(pts)
+    total = fit.path.length
+    if any(isinstance(s, Line) and s.length >= _LONG_RUN * total for s in fit.path.segments):
+        return _path_contour(fit.path)
+    try:
+        smooth = fit_points(pts)
+    except ContourError:
+        return _path_contour(fit.path)
+    if smooth.max_error <= max(fit.tol, fit.max_error):
+        return smooth.contour
+    return _path_contour(fit.path)
 
 
 _EXACT_COUNTS = (8, 16, 32, 64, 128, 256, 512)

@@ -8,8 +8,9 @@ Each :class:`Target` is a hypothesis strategy and a check of one drawn case:
     refused with a one-line :class:`~graspcore.errors.ContourError`.
 ``outlines``
     Sampled outlines (shuffled, duplicated, noisy, too few) are fitted or refused.
-``files-json`` / ``files-svg`` / ``files-csv`` / ``files-npy`` / ``files-bytes``
-    Valid files of every accepted type, mutated (truncated, bit-flipped, spliced, numbers
+``files-json`` / ``files-svg`` / ``files-csv`` / ``files-npy`` / ``files-dxf`` / ``files-bytes``
+    Valid files of every accepted type (B-splines, and exact polygons, paths and DXF drawings of
+    lines, arcs and Béziers), mutated (truncated, bit-flipped, spliced, numbers
     replaced by ``nan``/``1e999``/..., SVG ``<use>`` loops and fan-outs, NPY headers rewritten),
     and random bytes behind every magic number: :func:`~graspcore.formats.parse_contour`
     returns a valid contour or raises one one-line ``ContourError``, and while it runs no file
@@ -53,8 +54,11 @@ from hypothesis.extra.numpy import arrays
 
 from graspcore.analysis import analyze
 from graspcore.contour import Contour, fit_points
+from graspcore.dxf import path_to_dxf
 from graspcore.errors import ContourError
-from graspcore.formats import contour_to_json, contour_to_svg, parse_contour, points_to_csv
+from graspcore.formats import contour_to_json, contour_to_svg, parse_contour, path_to_svg, points_to_csv
+from graspcore.path import Bezier, Line
+from graspcore.path import Path as GPath
 
 ROOT = Path(__file__).resolve().parents[1]
 CASE_SECONDS = float(os.environ.get("FUZZ_CASE_SECONDS", "60"))
@@ -325,7 +329,7 @@ def _npy_bytes(arr: np.ndarray) -> bytes:
 @cache
 def valid_documents() -> dict[str, tuple[bytes, ...]]:
     """Well-formed files of each accepted type (the seeds of the mutations)."""
-    docs: dict[str, list[bytes]] = {"json": [], "svg": [], "csv": [], "npy": []}
+    docs: dict[str, list[bytes]] = {"json": [], "svg": [], "csv": [], "npy": [], "dxf": []}
     for c in _base_contours():
         dense = np.asarray(c.dense_points)[::4]
         docs["json"].append(contour_to_json(c).encode())
@@ -344,7 +348,26 @@ def valid_documents() -> dict[str, tuple[bytes, ...]]:
         b'<path d="M 0 0 C 20 -10 40 10 40 30 A 20 20 0 0 1 0 30 Q -10 15 0 0 Z"/></g></svg>',
         b'<svg xmlns="http://www.w3.org/2000/svg"><polygon points="0,0 40,0 50,30 20,45 -5,25"/></svg>',
     ]
+    docs["json"] += [json.dumps(p.to_dict()).encode() for p in _base_paths()]
+    docs["json"].append(json.dumps({"kind": "polygon", "vertices": [[0, 0], [80, 0], [80, 40], [0, 40]],
+                                    "radii": 3, "units": "mm"}).encode())  # fmt: skip
+    docs["svg"] += [path_to_svg(p).encode() for p in _base_paths()]
+    docs["dxf"] = [path_to_dxf(p).encode() for p in _base_paths()]
     return {k: tuple(v) for k, v in docs.items()}
+
+
+@cache
+def _base_paths() -> tuple[GPath, ...]:
+    """Exact piecewise outlines: a rounded L bracket, a slot, a hexagon, a Bézier-edged plate."""
+    hexagon = GPath.polygon([[0.03 * math.cos(k * math.pi / 3), 0.03 * math.sin(k * math.pi / 3)] for k in range(6)])
+    bracket = GPath.rounded_polygon(
+        [[0, 0], [0.06, 0], [0.06, 0.02], [0.02, 0.02], [0.02, 0.05], [0, 0.05]], [0.004, 0.003, 0, 0.003, 0.002, 0]
+    )
+    plate = GPath.from_segments(
+        [Line((0.0, 0.0), (0.05, 0.0)), Bezier(((0.05, 0.0), (0.07, 0.03), (0.02, 0.05), (0.0, 0.03))),
+         Line((0.0, 0.03), (0.0, 0.0))]
+    )  # fmt: skip
+    return (bracket, GPath.slot(0.04, 0.01), hexagon, plate)
 
 
 NASTY_NUMBERS = [
@@ -537,7 +560,7 @@ def check_file(case: Case) -> None:
         _one_line_error(error)
         return
     assert isinstance(c, Contour) and c.signed_area > 0
-    assert np.all(np.isfinite(c.control_points))
+    assert np.all(np.isfinite(c.pieces))
 
 
 def warm_up_parsers() -> None:
@@ -695,6 +718,7 @@ TARGETS: dict[str, Target] = {
         Target("files-svg", mutated("svg"), check_file),
         Target("files-csv", mutated("csv"), check_file),
         Target("files-npy", mutated("npy"), check_file),
+        Target("files-dxf", mutated("dxf"), check_file),
         Target("files-bytes", RANDOM_BYTES, check_file),
         Target("cli", CLI_CASES, check_cli),
         Target("cli-subprocess", CLI_CASES, check_cli_subprocess, share=0.05),
