@@ -7,6 +7,7 @@ normal -e). One jaw angle θ ∈ [0, π) is one grasp; S(θ) is the friction tha
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -62,6 +63,8 @@ def jaw_profile(contour: Contour, m: int = 180) -> JawProfile:
     """Sample the parallel-jaw C-space at ``m`` jaw angles (see module docstring)."""
     theta = np.arange(m) * (np.pi / m)
     e = np.stack([np.cos(theta), np.sin(theta)], axis=1)
+    if contour.is_piecewise:
+        return _piecewise_profile(contour, theta, e)
     h, u_both, p_both = contour.support_points(np.concatenate([e, -e]))
     h_plus, h_minus = h[:m], h[m:]
     u_plus, u_minus = u_both[:m], u_both[m:]
@@ -74,3 +77,164 @@ def jaw_profile(contour: Contour, m: int = 180) -> JawProfile:
         u=np.stack([u_plus, u_minus], axis=1),
         points=pts,
     )
+
+
+def exact_support(contour: Contour, directions: FloatArray) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Support function of a piecewise contour in closed form where it can be.
+
+    The support point of a direction ``e`` is a piece end (a vertex), the point ``c + r e`` of
+    a convex arc whose range holds ``e``, or a point of a polynomial piece where ``e · r'(t) = 0``
+    (the real roots of that polynomial). Ties (an edge flush with ``e``) resolve to a vertex.
+
+    Parameters
+    ----------
+    directions : (m, 2) unit vectors.
+
+    Returns
+    -------
+    h : (m,) support values; u : (m,) a parameter of a support point; points : (m, 2).
+    """
+    from graspcore.families import path_of
+    from graspcore.path import Arc, Bezier
+
+    e = np.atleast_2d(np.asarray(directions, dtype=np.float64))
+    segs = path_of(contour).segments
+    k = len(segs)
+    cand_p = [np.array([seg.start for seg in segs])]
+    cand_u = [np.arange(k) / k]
+    cols_p: list[FloatArray] = []
+    cols_u: list[FloatArray] = []
+    phi = np.arctan2(e[:, 1], e[:, 0])
+    for i, seg in enumerate(segs):
+        if isinstance(seg, Arc) and seg.dtheta > 0:
+            rel = np.mod(phi - seg.theta0, 2 * np.pi)
+            ok = rel <= seg.dtheta
+            p = np.array(seg.center)[None, :] + seg.radius * e
+            t = np.where(ok, rel / seg.dtheta, np.nan)
+            cols_p.append(np.where(ok[:, None], p, np.nan))
+            cols_u.append((i + t) / k)
+        elif isinstance(seg, Bezier) and seg.degree >= 2:
+            # e . r'(t) = 0 has at most degree - 1 roots: the piece's extreme points along e
+            c = seg.power
+            d = c[1:] * np.arange(1, c.shape[0])[:, None]
+            ts = np.linspace(0.0, 1.0, 65)
+            vals = e @ np.stack([np.polyval(d[::-1, 0], ts), np.polyval(d[::-1, 1], ts)])
+            for j in range(ts.size - 1):
+                lo, hi = ts[j], ts[j + 1]
+                flo, fhi = vals[:, j], vals[:, j + 1]
+                bracket = np.sign(flo) != np.sign(fhi)
+                if not np.any(bracket):
+                    continue
+                a, b = np.full(e.shape[0], lo), np.full(e.shape[0], hi)
+                fa = flo.copy()
+                for _ in range(50):
+                    mid = 0.5 * (a + b)
+                    fm = e[:, 0] * np.polyval(d[::-1, 0], mid) + e[:, 1] * np.polyval(d[::-1, 1], mid)
+                    left = np.sign(fm) == np.sign(fa)
+                    a, fa = np.where(left, mid, a), np.where(left, fm, fa)
+                    b = np.where(left, b, mid)
+                t = np.where(bracket, 0.5 * (a + b), np.nan)
+                cols_p.append(np.where(bracket[:, None], seg.point(np.nan_to_num(t)), np.nan))
+                cols_u.append((i + t) / k)
+    verts = cand_p[0]
+    h_v = e @ verts.T  # (m, k)
+    best = np.argmax(h_v, axis=1)
+    h = h_v[np.arange(e.shape[0]), best]
+    pts = verts[best].copy()
+    u = cand_u[0][best].copy()
+    for p, uu in zip(cols_p, cols_u, strict=True):
+        hv = np.einsum("ij,ij->i", e, p)
+        better = np.isfinite(hv) & (hv > h)
+        h = np.where(better, hv, h)
+        pts[better] = p[better]
+        u = np.where(better, uu, u)
+    return h, np.mod(u, 1.0), pts
+
+
+def _piecewise_profile(contour: Contour, theta: FloatArray, e: FloatArray) -> JawProfile:
+    m = theta.size
+    h, u_both, p_both = exact_support(contour, np.concatenate([e, -e]))
+    r1, r2 = p_both[:m], p_both[m:]
+    d = r2 - r1
+    ell = np.hypot(d[:, 0], d[:, 1])
+    # the plates push along ±e wherever they touch (a corner too): S = |tan ∠(e, chord)|
+    with np.errstate(divide="ignore", invalid="ignore"):
+        cross = np.abs(e[:, 0] * d[:, 1] - e[:, 1] * d[:, 0])
+        dot = -(e[:, 0] * d[:, 0] + e[:, 1] * d[:, 1])
+        friction = np.where((ell > 0) & (dot > 0), cross / dot, np.inf)
+    return JawProfile(
+        theta=theta,
+        width=h[:m] + h[m:],
+        friction=friction,
+        u=np.stack([u_both[:m], u_both[m:]], axis=1),
+        points=np.stack([r1, r2], axis=1),
+    )
+
+
+def squeeze_orientations(contour: Contour) -> list[tuple[float, float, str]]:
+    """Goldberg's squeeze function of a piecewise contour: the jaw angles θ in [0, π) where the
+    opening w(θ) = h(e) + h(-e) has a local minimum ("stable": closing jaws turn the part
+    there) or maximum ("unstable"), with the opening, as ``(theta, width, class)``.
+
+    On a polygon w is piecewise sinusoidal: its minima lie where an edge is flush with a jaw
+    (θ normal to an edge), its maxima where e is along a vertex-vertex chord; both candidate
+    sets are evaluated exactly. Arcs and polynomial pieces add sampled candidates refined by
+    golden section.
+    """
+    from graspcore.families import path_of
+    from graspcore.path import Line
+
+    segs = path_of(contour).segments
+    cands: list[float] = []
+    for s in segs:
+        if isinstance(s, Line):
+            t = (s.end - s.start) / s.length
+            cands.append(math.atan2(-t[0], t[1]) % math.pi)  # the edge's normal direction
+    verts = np.array([s.start for s in segs])
+    for i in range(len(verts)):
+        for j in range(i + 1, len(verts)):
+            v = verts[j] - verts[i]
+            cands.append(math.atan2(v[1], v[0]) % math.pi)
+
+    def width(th: FloatArray) -> FloatArray:
+        e = np.stack([np.cos(th), np.sin(th)], axis=1)
+        h, _, _ = exact_support(contour, np.concatenate([e, -e]))
+        return h[: th.size] + h[th.size :]
+
+    if not all(isinstance(s, Line) for s in segs):
+        grid = np.arange(720) * (math.pi / 720)
+        w = width(grid)
+        idx = np.flatnonzero(
+            ((w < np.roll(w, 1)) & (w <= np.roll(w, -1))) | ((w > np.roll(w, 1)) & (w >= np.roll(w, -1)))
+        )
+        g = 0.5 * (math.sqrt(5.0) - 1.0)
+        for i in idx:
+            a, b = grid[i] - math.pi / 720, grid[i] + math.pi / 720
+            sgn = 1.0 if w[i] < w[(i + 1) % w.size] else -1.0
+            for _ in range(40):
+                c, dd = b - g * (b - a), a + g * (b - a)
+                wc, wd = sgn * width(np.array([c, dd]))
+                if wc < wd:
+                    b = dd
+                else:
+                    a = c
+            cands.append((0.5 * (a + b)) % math.pi)
+    # the exact candidates come first in the list: keep them over refined ones within 1e-7
+    kept: list[float] = []
+    for t in cands:
+        t %= math.pi
+        if all(abs(math.remainder(t - k, math.pi)) > 1e-7 for k in kept):
+            kept.append(t)
+    th = np.sort(np.array(kept))
+    # a minimum is a kink (first order in ε), a maximum smooth (second order): ε = 1e-4 shows both
+    eps = 1e-4
+    w0 = width(th)
+    wl, wr = width(th - eps), width(th + eps)
+    out = []
+    for t, w, a, b in zip(th.tolist(), w0.tolist(), wl.tolist(), wr.tolist(), strict=True):
+        tol = 1e-13 * max(w, 1e-300)
+        if a > w + tol and b > w + tol:
+            out.append((t, w, "stable"))
+        elif a < w - tol and b < w - tol:
+            out.append((t, w, "unstable"))
+    return out
