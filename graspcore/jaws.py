@@ -154,7 +154,8 @@ def exact_support(contour: Contour, directions: FloatArray) -> tuple[FloatArray,
 def _piecewise_profile(contour: Contour, theta: FloatArray, e: FloatArray) -> JawProfile:
     m = theta.size
     h, u_both, p_both = exact_support(contour, np.concatenate([e, -e]))
-    r1, r2 = p_both[:m], p_both[m:]
+    r1, r2 = p_both[:m].copy(), p_both[m:].copy()
+    _flush_contacts(contour, e, h[:m], h[m:], r1, r2)
     d = r2 - r1
     ell = np.hypot(d[:, 0], d[:, 1])
     # the plates push along ±e wherever they touch (a corner too): S = |tan ∠(e, chord)|
@@ -169,6 +170,40 @@ def _piecewise_profile(contour: Contour, theta: FloatArray, e: FloatArray) -> Ja
         u=np.stack([u_both[:m], u_both[m:]], axis=1),
         points=np.stack([r1, r2], axis=1),
     )
+
+
+def _flush_contacts(
+    contour: Contour, e: FloatArray, h1: FloatArray, h2: FloatArray, r1: FloatArray, r2: FloatArray
+) -> None:
+    """Where a plate lies flush on an edge the contact is any point of it: pick, in place, the
+    two contacts whose chord is closest to the plates' normal (S = 0 where the flush edges
+    overlap across the chord)."""
+    from graspcore.families import path_of
+
+    verts = np.array([s.start for s in path_of(contour).segments])
+    tol = 1e-12 * contour.size
+    perp = np.stack([-e[:, 1], e[:, 0]], axis=1)
+    along = verts @ e.T  # (k, m)
+    across = verts @ perp.T
+    on1 = along >= h1[None, :] - tol
+    on2 = -along >= h2[None, :] - tol
+    for i in np.flatnonzero((on1.sum(axis=0) > 1) | (on2.sum(axis=0) > 1)):
+        a1, b1 = across[on1[:, i], i].min(), across[on1[:, i], i].max()
+        a2, b2 = across[on2[:, i], i].min(), across[on2[:, i], i].max()
+        # the plates' own support set may be wider than the vertices there (an arc end): keep
+        # the exact point unless a flush edge offers a better-aligned one
+        x1_now, x2_now = float(r1[i] @ perp[i]), float(r2[i] @ perp[i])
+        a1, b1 = min(a1, x1_now), max(b1, x1_now)
+        a2, b2 = min(a2, x2_now), max(b2, x2_now)
+        lo, hi = max(a1, a2), min(b1, b2)
+        if lo <= hi:
+            x1 = x2 = 0.5 * (lo + hi)
+        elif b1 < a2:
+            x1, x2 = b1, a2
+        else:
+            x1, x2 = a1, b2
+        r1[i] = h1[i] * e[i] + x1 * perp[i]
+        r2[i] = -h2[i] * e[i] + x2 * perp[i]
 
 
 def squeeze_orientations(contour: Contour) -> list[tuple[float, float, str]]:

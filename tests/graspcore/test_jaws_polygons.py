@@ -52,4 +52,4 @@ def test_exact_support_and_profile_on_a_polygon() -> None:
     assert np.allclose(np.einsum("ij,ij->i", e, p), h, rtol=0, atol=1e-16)
     prof = jaw_profile(c, 180)
     assert prof.width.min() == pytest.approx(0.04) and prof.width.max() <= math.hypot(0.08, 0.04) + 1e-15
-    assert prof.friction[0] == 0.0 and prof.friction[90] == 0.0  # flush edges: plates along the chord
+    assert prof.friction[0] == 0.0 and prof.friction[90] < 1e-15  # flush edges: the chord along e
