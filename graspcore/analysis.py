@@ -157,6 +157,10 @@ def analyze(
     # curve points are exact whatever the grid; a display grid finer than the seed grid would
     # only add vertices, so the curves are traced on the coarser of the two
     curves = curve_sets(fields)
+    if contour.is_piecewise:
+        from graspcore.families import mask_degenerate_curves  # bands, not grid noise
+
+        curves = mask_degenerate_curves(contour, curves)
     t2 = time.perf_counter()
     jaw = jaw_profile(contour, jaw_samples)
     t3 = time.perf_counter()

@@ -50,6 +50,9 @@ class CurveSets:
     anti_symmetry: tuple[FloatArray, ...]
     critical: tuple[FloatArray, ...]
     max_residual: float
+    # (name, s1_lo, s1_hi, s2_lo, s2_hi) blocks where a set is not a curve (its field vanishes
+    # identically there, graspcore.families.mask_degenerate_curves): drawn as bands
+    degenerate: tuple[tuple[str, float, float, float, float], ...] = ()
 
     def by_name(self, name: str) -> tuple[FloatArray, ...]:
         return getattr(self, name)

@@ -32,6 +32,7 @@ import numpy as np
 
 from graspcore._types import FloatArray
 from graspcore.contour import Contour
+from graspcore.curves import CurveSets
 from graspcore.errors import ContourError
 from graspcore.grasp import frozen_instance
 from graspcore.path import Arc, Bezier, Corner, Line, Path, Segment
@@ -616,6 +617,73 @@ def degenerate_roots(contour: Contour) -> Callable[[str, FloatArray, FloatArray]
 
 
 _PATHS: weakref.WeakKeyDictionary[Contour, Path] = weakref.WeakKeyDictionary()
+
+
+def degenerate_blocks(contour: Contour) -> tuple[tuple[str, float, float, float, float], ...]:
+    """Blocks of C-space (piece i × piece j, in arc length) where a curve set is not a curve.
+
+    On two lines κ1 = κ2 = 0, so the critical field -(κ1κ2l² + l(a1κ2 - a2κ1)) ≡ 0; on two arcs
+    of one circle the chord makes equal angles with both radii (an isosceles triangle with the
+    centre), so α1 ≡ α2: the symmetry field and det J vanish identically.
+    """
+    path = path_of(contour)
+    segs = path.segments
+    m = len(segs)
+    edges = contour.s_of_u(np.arange(m + 1) / m)
+    edges[-1] = contour.perimeter
+    tol = 1e-6 * path.size
+    out: list[tuple[str, float, float, float, float]] = []
+    for i in range(m):
+        for j in range(m):
+            names = []
+            if isinstance(segs[i], Line) and isinstance(segs[j], Line):
+                names.append("critical")
+            if _same_circle(segs[i], segs[j], tol):
+                names += ["critical", "symmetry"]
+            for n in names:
+                out.append((n, float(edges[i]), float(edges[i + 1]), float(edges[j]), float(edges[j + 1])))
+    return tuple(out)
+
+
+def mask_degenerate_curves(contour: Contour, curves: CurveSets) -> CurveSets:
+    """The curve sets with their points inside :func:`degenerate_blocks` removed (the
+    polylines are split there) and the blocks listed in ``curves.degenerate``."""
+    blocks = degenerate_blocks(contour)
+    if not blocks:
+        return curves
+    out: dict[str, tuple[FloatArray, ...]] = {}
+    for name in ("symmetry", "anti_symmetry", "critical"):
+        mine = np.array([b[1:] for b in blocks if b[0] == name])
+        polys = curves.by_name(name)
+        if mine.size == 0:
+            out[name] = polys
+            continue
+        kept: list[FloatArray] = []
+        for poly in polys:
+            s1, s2 = poly[:, 0:1], poly[:, 1:2]
+            inside = np.any(
+                (s1 >= mine[None, :, 0])
+                & (s1 <= mine[None, :, 1])
+                & (s2 >= mine[None, :, 2])
+                & (s2 <= mine[None, :, 3]),
+                axis=1,
+            )
+            if not inside.any():
+                kept.append(poly)
+                continue
+            # split into the runs outside the blocks
+            edges = np.flatnonzero(np.diff(np.concatenate([[1], inside.astype(np.int8), [1]])))
+            for a, b in zip(edges[::2], edges[1::2], strict=True):
+                if b - a >= 2:
+                    kept.append(poly[a:b])
+        out[name] = tuple(kept)
+    return CurveSets(
+        symmetry=out["symmetry"],
+        anti_symmetry=out["anti_symmetry"],
+        critical=out["critical"],
+        max_residual=curves.max_residual,
+        degenerate=blocks,
+    )
 
 
 def path_of(contour: Contour) -> Path:

@@ -110,3 +110,19 @@ def test_cli_hexagon_and_finger_radius(tmp_path: FsPath, capsys: pytest.CaptureF
     assert capsys.readouterr().out.count(" family ") == 3
     assert main(["analyze", str(src), "--finger-radius", "-1"]) == 2
     assert "finger radius" in capsys.readouterr().err
+
+
+def test_degenerate_curve_sets_are_bands_not_grid_noise() -> None:
+    an = analyze(Path.slot(0.05, 0.01).to_contour())
+    # each cap against itself and against the other cap lies on one circle: α1 ≡ α2 and det J ≡ 0
+    blocks = {b[0] for b in an.curves.degenerate}
+    assert blocks == {"symmetry", "critical"}
+    for name in ("symmetry", "critical"):
+        for poly in an.curves.by_name(name):
+            for b in (b for b in an.curves.degenerate if b[0] == name):
+                inside = (poly[:, 0] > b[1]) & (poly[:, 0] < b[2]) & (poly[:, 1] > b[3]) & (poly[:, 1] < b[4])
+                assert not inside.any()
+    circle = analyze(Path.circle(0.02).to_contour())
+    assert circle.curves.symmetry == () and circle.curves.critical == ()
+    rect = analyze(Path.polygon(RECT).to_contour())
+    assert rect.curves.critical == ()
