@@ -766,6 +766,16 @@ class Capture:
     def n_control(self) -> int:
         return self.contour.n_control
 
+    def exact_contour(self, tol_px: float = 1.0) -> Contour:
+        """The outline as lines and arcs where the boundary says so (a box: its straight sides
+        and corners), Béziers elsewhere: :func:`graspcore.outline_fit.fit_outline` on the
+        refined boundary points, in metres, to ``tol_px`` pixels (the refinement's pixel-locked
+        error is not white noise, so the tolerance is set in pixels)."""
+        from graspcore.outline_fit import fit_outline
+
+        plane = image_to_plane(self.points, self.shape[0], self.scale)
+        return fit_outline(plane, tol=tol_px * self.scale).path.to_contour()
+
 
 def _fit_count(plane: FloatArray, n_control: int) -> FitResult:
     return fit_points(plane, n_control=n_control)

@@ -159,6 +159,15 @@ def resample(contour: Contour, n_control: int, like: Contour | None = None) -> C
 def make_blend(a: Contour, b: Contour) -> Blend:
     """A blend of ``a`` and ``b``; if their control-point counts (or degrees) differ, ``b`` is
     refitted to ``a``'s count and aligned with it (:func:`resample`)."""
+    if a.is_piecewise or b.is_piecewise:
+        # a blend interpolates the tables row by row: two outlines of one kind, piece for piece
+        same = a.is_piecewise and b.is_piecewise and a.pieces.shape == b.pieces.shape
+        if not (same and np.all(a.pieces[:, 0] == 0) and np.all(b.pieces[:, 0] == 0)):
+            raise ContourError(
+                "the morph needs two shapes of one kind: two B-splines, or two piecewise outlines "
+                "with the same number of polynomial pieces (no arcs)"
+            )
+        return Blend(a, b)
     if a.n_control == b.n_control and a.degree == b.degree:
         return Blend(a, b)
     if a.degree != b.degree:

@@ -422,7 +422,8 @@ def _seg_end(seg: object) -> FloatArray:
 
 def _snap_directions(lines: dict[int, tuple[FloatArray, FloatArray, float]], tol: float) -> None:
     """Directions that agree mod π within what the noise allows share one (length-weighted)."""
-    keys = sorted(lines, key=lambda k: -lines[k][2])
+    # short lines (a sampled corner's chamfer) keep their own direction: theirs is poorly known
+    keys = sorted((k for k in lines if lines[k][2] > 20.0 * tol), key=lambda k: -lines[k][2])
     groups: list[list[int]] = []
     for k in keys:
         _, d, length = lines[k]

@@ -126,3 +126,30 @@ def test_degenerate_curve_sets_are_bands_not_grid_noise() -> None:
     assert circle.curves.symmetry == () and circle.curves.critical == ()
     rect = analyze(Path.polygon(RECT).to_contour())
     assert rect.curves.critical == ()
+
+
+def test_photographed_box_becomes_lines() -> None:
+    from graspcore.capture import capture
+    from graspcore.families import path_of
+    from graspcore.path import Line
+
+    img = np.full((300, 400, 3), 230, np.uint8)
+    img[80:221, 60:341] = 40
+    contour = capture(img, scale=2e-4).exact_contour()
+    segs = path_of(contour).segments
+    assert all(isinstance(s, Line) for s in segs) and len(segs) <= 8
+    an = analyze(contour)
+    assert sum(isinstance(sd, FamilySeed) for sd in an.seeds) == 2
+    assert len(an.seeds) < 30
+
+
+def test_morph_refuses_mixed_kinds() -> None:
+    from graspcore.errors import ContourError
+    from graspcore.morph import make_blend
+
+    rect = Path.polygon(RECT).to_contour()
+    with pytest.raises(ContourError, match="one kind") as info:
+        make_blend(rect, Path.slot(0.05, 0.01).to_contour())
+    assert "\n" not in str(info.value)
+    other = Path.polygon([[0, 0], [0.07, 0], [0.08, 0.05], [0, 0.04]]).to_contour()
+    assert make_blend(rect, other).a is rect
