@@ -2,7 +2,10 @@
 
 The public API, re-exported here: contours (:class:`Contour`, :func:`fit_points`), grasps
 (:func:`evaluate_grasp`), the C-space map (:func:`friction_map`), and the one-call analysis
-(:func:`analyze`, returning an immutable :class:`Analysis`).
+(:func:`analyze`, returning an immutable :class:`Analysis`); exact piecewise outlines of lines,
+arcs and Béziers (:class:`Path`, :func:`fit_outline` for samples, :func:`finger_offset` for
+disc fingers) with their families of grasps (:class:`FamilySeed`, :class:`CornerSeed`) and the
+parallel-jaw squeeze function (:func:`squeeze_orientations`).
 """
 
 from graspcore.analysis import Analysis, analyze
@@ -10,27 +13,40 @@ from graspcore.contour import Contour, FitResult, Frame, fit_points
 from graspcore.cspace import CSpaceMap, friction_map
 from graspcore.curves import CurveSets
 from graspcore.errors import ContourError
+from graspcore.families import CornerSeed, FamilySeed, finger_offset
 from graspcore.grasp import Grasp, evaluate_grasp, grasp_at_s
-from graspcore.jaws import JawProfile, jaw_profile
+from graspcore.jaws import JawProfile, jaw_profile, squeeze_orientations
+from graspcore.outline_fit import OutlineFit, fit_outline
+from graspcore.path import Arc, Bezier, Line, Path
 from graspcore.seeds import Seed
 from graspcore.stability import safe_interval
 
 __all__ = [
     "Analysis",
+    "Arc",
+    "Bezier",
     "CSpaceMap",
     "Contour",
     "ContourError",
+    "CornerSeed",
     "CurveSets",
+    "FamilySeed",
     "FitResult",
     "Frame",
     "Grasp",
     "JawProfile",
+    "Line",
+    "OutlineFit",
+    "Path",
     "Seed",
     "analyze",
     "evaluate_grasp",
+    "finger_offset",
+    "fit_outline",
     "fit_points",
     "friction_map",
     "grasp_at_s",
     "jaw_profile",
     "safe_interval",
+    "squeeze_orientations",
 ]
