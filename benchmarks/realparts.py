@@ -28,8 +28,10 @@ from graspcore.path import Path
 
 def _star_polygon(rng: np.random.Generator) -> np.ndarray:
     n = int(rng.integers(3, 13))
+    # angles at least 10° apart (a star-shaped, simple outline)
     ang = np.sort(rng.uniform(0, 2 * np.pi, n))
-    ang += np.linspace(0, 0, n)
+    while n > 3 and np.min(np.diff(np.append(ang, ang[0] + 2 * np.pi))) < np.radians(10):
+        ang = np.sort(rng.uniform(0, 2 * np.pi, n))
     if rng.random() < 0.5:
         ang = np.linspace(0, 2 * np.pi, n, endpoint=False) + rng.uniform(0, 1)
         r = np.ones(n)
@@ -112,7 +114,12 @@ def run(count: int = 200, grid: int = 256, seed: int = 0, verbose: bool = False)
     analyze(analyse_once, grid=grid)  # compile outside the timing
     for i in range(count):
         kind = names[i % len(names)]
-        path = _place(KINDS[kind](rng), rng)
+        path = None
+        while path is None:  # the generator's own rare invalid drafts are drawn again
+            try:
+                path = _place(KINDS[kind](rng), rng)
+            except ContourError:
+                path = None
         forms = {
             "svg": path_to_svg(path).encode(),
             "points": points_to_csv(_samples(path, int(rng.integers(400, 2001)), 1e-4 * path.size, rng)).encode(),

@@ -58,7 +58,7 @@ def parse_dxf_path(text: str) -> Path:
 
     try:
         doc, auditor = recover.read(io.BytesIO(text.encode("utf-8", errors="replace")))
-    except (ezdxf.DXFStructureError, ezdxf.DXFError) as exc:
+    except (ezdxf.DXFStructureError, ezdxf.DXFError) as exc:  # pyright: ignore[reportPrivateImportUsage]
         raise ContourError(f"DXF: the file is not a readable DXF ({' '.join(str(exc).split())[:160]})") from exc
     if auditor.has_errors:
         raise ContourError(f"DXF: the file has {len(auditor.errors)} unrecoverable errors")
@@ -156,7 +156,7 @@ def _entity_segments(e: object, kind: str) -> tuple[list[Segment], bool]:
         sweep = (t1 - t0) % (2 * math.pi) or 2 * math.pi
         full = abs(sweep - 2 * math.pi) < 1e-12
         axes = np.column_stack([major, minor])
-        segs = list(elliptic_arc_beziers(c, axes, t0, sweep))
+        segs: list[Segment] = list(elliptic_arc_beziers(c, axes, t0, sweep))
         if _ocs_flip(e):
             segs = _mirror(segs)
         return segs, full
@@ -263,7 +263,7 @@ def path_to_dxf(path: Path, units: str = "mm") -> str:
     import ezdxf
 
     code, scale = {"mm": (4, 1e3), "m": (6, 1.0)}[units]
-    doc = ezdxf.new("R2010")
+    doc = ezdxf.new("R2010")  # pyright: ignore[reportPrivateImportUsage]
     doc.header["$INSUNITS"] = code
     msp = doc.modelspace()
     for s in path.segments:

@@ -27,6 +27,7 @@ import math
 import weakref
 from collections.abc import Callable
 from dataclasses import dataclass, field, replace
+from typing import Any
 
 import numpy as np
 
@@ -651,14 +652,14 @@ def mask_degenerate_curves(contour: Contour, curves: CurveSets) -> CurveSets:
     blocks = degenerate_blocks(contour)
     if not blocks:
         return curves
-    out: dict[str, tuple[FloatArray, ...]] = {}
+    out: dict[str, tuple[Any, ...]] = {}
     for name in ("symmetry", "anti_symmetry", "critical"):
         mine = np.array([b[1:] for b in blocks if b[0] == name])
         polys = curves.by_name(name)
         if mine.size == 0:
             out[name] = polys
             continue
-        kept: list[FloatArray] = []
+        kept: list[Any] = []
         for poly in polys:
             s1, s2 = poly[:, 0:1], poly[:, 1:2]
             inside = np.any(

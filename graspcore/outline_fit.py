@@ -220,7 +220,7 @@ def _fit(pts: FloatArray, tol: float, size: float) -> list[tuple[str, object, in
         cuts = verts[[int(np.argmax(seg_len))]]
     else:
         cuts = verts[corner]
-    prims: list[tuple[str, Segment | list[Segment], int, int]] = []
+    prims: list[tuple[str, object, int, int]] = []
     for k in range(cuts.size):
         a, b = int(cuts[k]), int(cuts[(k + 1) % cuts.size])
         idx = np.arange(a, a + ((b - a) % m or m) + 1) % m
