@@ -59,6 +59,7 @@ __all__ = [
     "MAX_POINTS",
     "MAX_UPLOAD_BYTES",
     "SVG_SAMPLES",
+    "bspline_of",
     "contour_to_json",
     "contour_to_svg",
     "load_contour",
@@ -119,7 +120,9 @@ def sniff_format(data: bytes, filename: str | None = None) -> Format:
     return _sniff(data, filename)[0]
 
 
-def parse_contour(data: bytes, filename: str | None = None, *, n_control: int | None = None) -> Contour:
+def parse_contour(
+    data: bytes, filename: str | None = None, *, n_control: int | None = None, exact: bool = True
+) -> Contour:
     """Build a contour from the bytes of a JSON, SVG, CSV/text or NPY file.
 
     Parameters
@@ -134,6 +137,12 @@ def parse_contour(data: bytes, filename: str | None = None, *, n_control: int | 
         :func:`~graspcore.contour.fit_points` chooses. Ignored for a JSON ``"bspline"``, which
         is used exactly, and for an SVG that is already an exact uniform cubic B-spline with
         a different number of segments it forces a refit.
+
+    exact
+        True (the default): polygons, paths, SVG, DXF and sampled outlines with straight runs
+        come back as exact piecewise contours. False: every input comes back as a uniform
+        B-spline (a piecewise one is sampled, corners kept, and fitted as SVG geometry was
+        before piecewise contours existed), for callers that edit control points.
 
     Returns
     -------
@@ -156,6 +165,9 @@ def parse_contour(data: bytes, filename: str | None = None, *, n_control: int | 
         raise ContourError("n_control must be a whole number")
     ncp = None if n_control is None else int(n_control)
     fmt, text = _sniff(raw, filename)
+    if not exact:
+        contour = parse_contour(raw, filename, n_control=ncp)
+        return bspline_of(contour, ncp) if contour.is_piecewise else contour
     label = _LABELS[fmt]
     try:
         if fmt == "npy":
@@ -446,6 +458,27 @@ def _json_path(obj: dict[str, object]) -> Path:
     except ContourError as exc:
         msg = str(exc)
         raise ContourError(msg if msg.startswith("JSON") else f"JSON: {msg}", where=exc.where) from exc
+
+
+def bspline_of(contour: Contour, n_control: int | None = None) -> Contour:
+    """A uniform cubic B-spline fitted to a piecewise contour: about :data:`SVG_SAMPLES` samples
+    equally spaced along each piece, every piece start (corner) kept, fitted like SVG geometry."""
+    from graspcore.families import path_of
+
+    segs = path_of(contour).segments
+    lengths = np.array([s.length for s in segs])
+    total = float(lengths.sum())
+    chunks = []
+    for seg, length in zip(segs, lengths, strict=True):
+        count = max(1, round(SVG_SAMPLES * length / total))
+        chunks.append(seg.point(np.arange(count) / count))
+    flip = contour.input_was_clockwise
+    out = _fit_geometry(np.vstack(chunks), n_control, "outline")
+    if flip and not out.input_was_clockwise:
+        from dataclasses import replace
+
+        out = replace(out, input_was_clockwise=True)
+    return out
 
 
 def _path_contour(path: Path) -> Contour:
