@@ -473,6 +473,7 @@ class Path:
                     f"{gap:.3g} m away",
                     where=(float(x), float(y)),
                 )
+        segs = _close_gaps(segs)
         area = _signed_area(segs)
         if abs(area) <= 1e-10 * size * size:
             probe = cls(segments=tuple(segs))
@@ -751,6 +752,33 @@ def _vertices(vertices: ArrayLike) -> FloatArray:
     if v.shape[0] < 3:
         raise ContourError(f"a polygon needs at least 3 distinct vertices, got {v.shape[0]}")
     return v
+
+
+def _close_gaps(segs: list[Segment]) -> list[Segment]:
+    """Make accepted small gaps exact: a line's end moves onto its neighbour's (lines absorb
+    the round-off of arcs and curves written in decimal, e.g. SVG ``A`` commands)."""
+    out = list(segs)
+    k = len(out)
+    for i in range(k):
+        j = (i + 1) % k
+        a, b = out[i], out[j]
+        end, start = a.end, b.start
+        if np.array_equal(end, start):
+            continue
+        if isinstance(b, Line) and j != i:
+            out[j] = Line(_pt(end), b.p1)
+        elif isinstance(a, Line):
+            out[i] = Line(a.p0, _pt(start))
+        elif isinstance(a, Bezier):
+            out[i] = Bezier((*a.control[:-1], _pt(start)))
+        elif isinstance(b, Bezier):
+            out[j] = Bezier((_pt(end), *b.control[1:]))
+        elif isinstance(a, Arc):
+            # arc to arc: end the sweep at the angle of the next start (radii agree to round-off)
+            ang = math.atan2(start[1] - a.center[1], start[0] - a.center[0])
+            sweep = a.dtheta + math.remainder(ang - (a.theta0 + a.dtheta), 2 * math.pi)
+            out[i] = Arc(a.center, a.radius, a.theta0, sweep)
+    return out
 
 
 def _check_finite(s: Segment) -> None:
