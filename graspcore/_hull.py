@@ -1,4 +1,4 @@
-"""Convex hull of a planar point set (Andrew's monotone chain, compiled).
+"""Convex hull of a planar point set (Andrew's monotone chain, compiled in ``_kernels_c``).
 
 The contour's hull is drawn on every frame of a drag; ``scipy.spatial.ConvexHull`` took
 2.6 ms on the 2048 dense samples of a 64-point contour, this takes ~0.1 ms (the sort).
@@ -7,33 +7,9 @@ The contour's hull is drawn on every frame of a drag; ``scipy.spatial.ConvexHull
 from __future__ import annotations
 
 import numpy as np
-from numba import njit
 from numpy.typing import ArrayLike, NDArray
 
-
-@njit(cache=True)
-def _chain(p: NDArray[np.float64]) -> NDArray[np.int64]:  # pragma: no cover - compiled
-    n = p.shape[0]
-    out = np.empty(2 * n, np.int64)
-    k = 0
-    for i in range(n):
-        while k >= 2:
-            a, b = out[k - 2], out[k - 1]
-            if (p[b, 0] - p[a, 0]) * (p[i, 1] - p[a, 1]) - (p[b, 1] - p[a, 1]) * (p[i, 0] - p[a, 0]) > 0.0:
-                break
-            k -= 1
-        out[k] = i
-        k += 1
-    lower = k + 1
-    for i in range(n - 2, -1, -1):
-        while k >= lower:
-            a, b = out[k - 2], out[k - 1]
-            if (p[b, 0] - p[a, 0]) * (p[i, 1] - p[a, 1]) - (p[b, 1] - p[a, 1]) * (p[i, 0] - p[a, 0]) > 0.0:
-                break
-            k -= 1
-        out[k] = i
-        k += 1
-    return out[: max(k - 1, 1)]
+from graspcore import _kernels_c
 
 
 def convex_hull(points: ArrayLike) -> NDArray[np.intp]:
@@ -47,4 +23,4 @@ def convex_hull(points: ArrayLike) -> NDArray[np.intp]:
     """
     p = np.ascontiguousarray(points, dtype=np.float64)
     order = np.lexsort((p[:, 1], p[:, 0]))
-    return order[_chain(p[order])]
+    return order[_kernels_c.hull_chain(np.ascontiguousarray(p[order]))]

@@ -92,7 +92,9 @@ def cmd_track(args: argparse.Namespace) -> int:
 
 def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add ``capture`` and ``track`` to the subcommand parsers ``sub``."""
-    from graspcore.capture import DEFAULT_SCALE, METHODS
+    # the values of graspcore.capture.DEFAULT_SCALE and METHODS (held together by a test),
+    # written out so that building the parser does not import OpenCV and scipy
+    DEFAULT_SCALE, METHODS = 1e-3, ("otsu", "adaptive", "edges", "grabcut")
 
     for name, target, helptext, func in (
         ("capture", "image", "outline of the object in a PNG/JPEG photo, as B-spline JSON", cmd_capture),

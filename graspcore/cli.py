@@ -6,10 +6,12 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
-from typing import NoReturn, cast
+from typing import TYPE_CHECKING, NoReturn, cast
 
-from graspcore.analysis import Analysis, analyze
 from graspcore.errors import ContourError
+
+if TYPE_CHECKING:
+    from graspcore.analysis import Analysis
 
 EXIT_BAD_INPUT = 2
 
@@ -17,7 +19,8 @@ EXIT_BAD_INPUT = 2
 def _table(analysis: Analysis, mu: float) -> str:
     c = analysis.contour
     lines = [
-        f"contour: {c.n_control} control points, perimeter {c.perimeter:.6g} m, size {c.size:.6g} m",
+        f"contour: {f'{c.n_pieces} pieces' if c.is_piecewise else f'{c.n_control} control points'}, "
+        f"perimeter {c.perimeter:.6g} m, size {c.size:.6g} m",
         f"regions at mu = {mu:g}: {analysis.cspace.count_regions(mu)} (distinct grasps)",
         "",
         f"{'rank':>4} {'type':>4} {'kind':>8} {'stability':>11} {'s1':>9} {'s2':>9} {'S':>9} "
@@ -35,6 +38,7 @@ def _table(analysis: Analysis, mu: float) -> str:
 
 
 def _cmd_analyze(args: argparse.Namespace) -> int:
+    from graspcore.analysis import analyze  # here, not at the top: --help needs none of it
     from graspcore.formats import load_contour
 
     contour = load_contour(args.contour)

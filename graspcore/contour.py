@@ -19,8 +19,6 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import sparse
-from scipy.sparse import linalg as splinalg
 
 from graspcore import _kernels
 from graspcore import pieces as _pieces
@@ -305,6 +303,12 @@ class Contour:
         cum.flags.writeable = False
         return q, cum, nodes, weights
 
+    @cached_property
+    def arc_kernel_args(self) -> _kernels.ArcTable:
+        """:attr:`arc_table` as the arc-length kernels take it."""
+        q, cum, nodes, weights = self.arc_table
+        return _kernels.ArcTable(self.pieces, self.n_pieces * q, cum, nodes, weights)
+
     @property
     def perimeter(self) -> float:
         """Total arc length L in metres."""
@@ -312,15 +316,13 @@ class Contour:
 
     def s_of_u(self, u: ArrayLike) -> FloatArray:
         """Arc length from ``u = 0`` to ``u`` (u taken mod 1), shape (m,)."""
-        uu = np.atleast_1d(np.asarray(u, dtype=np.float64))
-        q, cum, nodes, weights = self.arc_table
-        return _kernels.arc_length(self.pieces, self.n_pieces * q, cum, nodes, weights, uu)
+        uu = np.ascontiguousarray(np.atleast_1d(np.asarray(u, dtype=np.float64)))
+        return _kernels.arc_length(self.arc_kernel_args, uu)
 
     def u_of_s(self, s: ArrayLike) -> FloatArray:
         """Spline parameter at arc length ``s`` (s taken mod L), shape (m,); Newton to ~1e-15."""
         ss = np.mod(np.atleast_1d(np.asarray(s, dtype=np.float64)), self.perimeter)
-        q, cum, nodes, weights = self.arc_table
-        return _kernels.param_of_arc_length(self.pieces, self.n_pieces * q, cum, nodes, weights, ss)
+        return _kernels.param_of_arc_length(self.arc_kernel_args, ss)
 
     # ----------------------------------------------------------------- global shape
     @cached_property
@@ -708,7 +710,9 @@ def _extent(pts: FloatArray) -> float:
     return size if np.isfinite(size) else math.inf
 
 
-def _periodic_second_difference(n: int) -> sparse.csr_matrix:
+def _periodic_second_difference(n: int) -> Any:
+    from scipy import sparse  # only fits need it: loading a contour does not
+
     rng = np.arange(n)
     rows = np.concatenate([rng, rng, rng])
     cols = np.concatenate([(rng - 1) % n, rng, (rng + 1) % n])
@@ -718,6 +722,9 @@ def _periodic_second_difference(n: int) -> sparse.csr_matrix:
 
 def _fit_fixed(pts: FloatArray, n: int, k: int, smoothing: float, size: float, iterations: int = 6) -> FitResult:
     """Least squares with ``n`` control points, alternating with parameter correction."""
+    from scipy import sparse
+    from scipy.sparse import linalg as splinalg
+
     m = pts.shape[0]
     chord = np.hypot(*(np.roll(pts, -1, axis=0) - pts).T)
     u = np.concatenate([[0.0], np.cumsum(chord)[:-1]]) / chord.sum()

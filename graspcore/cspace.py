@@ -8,11 +8,10 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from functools import cached_property
-from typing import Any, cast
+from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import ndimage
 
 from graspcore import _kernels
 from graspcore.contour import Contour, Frame
@@ -126,8 +125,7 @@ def mirror_roots(labels: NDArray[np.int32], k: int) -> NDArray[np.intp]:
 
 
 def _torus_labels(mask: NDArray[np.bool_]) -> tuple[NDArray[np.int32], int]:
-    labelled = cast("tuple[NDArray[np.int32], int]", ndimage.label(mask))
-    labels, k = labelled[0].astype(np.int32), int(labelled[1])
+    labels, k = _kernels.label_components(mask)  # scipy.ndimage.label's numbering
     if k == 0:
         return labels, 0
     seams = []

@@ -18,6 +18,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from graspcore import _kernels
+from graspcore._kernels import FieldId
 from graspcore.contour import Contour
 from graspcore.cspace import GridFields, GridPairs
 from graspcore.grasp import PairFields, fields_at
@@ -26,7 +27,7 @@ FloatArray = NDArray[np.floating[Any]]
 FieldFn = Callable[[PairFields | GridPairs], FloatArray]
 
 # ids of the same fields in the compiled kernels
-CURVE_FIELD_IDS = {"symmetry": 0, "anti_symmetry": 1, "critical": 2}
+CURVE_FIELD_IDS = {"symmetry": FieldId.SYMMETRY, "anti_symmetry": FieldId.ANTI_SYMMETRY, "critical": FieldId.CRITICAL}
 CURVE_FIELDS: dict[str, FieldFn] = {
     "symmetry": lambda pf: pf.symmetry,
     "anti_symmetry": lambda pf: pf.anti_symmetry,
@@ -81,13 +82,12 @@ def _zero_set(grid: GridFields, name: str, node_frame: FloatArray) -> tuple[tupl
         np.ascontiguousarray(CURVE_FIELDS[name](grid.pairs)), np.ascontiguousarray(grid.pairs.feasible),
         np.ascontiguousarray(fr.u), node_frame, _DIAGONAL_BAND_CELLS,
     )  # fmt: skip
-    if traced[4].size == 0:
+    if traced.u.size == 0:
         return (), 0.0
-    q, cum, nodes, weights = contour.arc_table
+    band = _DIAGONAL_BAND_CELLS * contour.perimeter / grid.n
     points, starts, ends, worst = _kernels.assemble_curve(
-        *traced, np.ascontiguousarray(fr.s), contour.perimeter, _DIAGONAL_BAND_CELLS * contour.perimeter / grid.n,
-        contour.pieces, contour.n_pieces * q, cum, nodes, weights,
-    )  # fmt: skip
+        traced, np.ascontiguousarray(fr.s), contour.perimeter, band, contour.arc_kernel_args
+    )
     points.flags.writeable = False
     return tuple(points[a:b] for a, b in zip(starts.tolist(), ends.tolist(), strict=True)), float(worst)
 

@@ -17,6 +17,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from graspcore import _kernels
+from graspcore._kernels import FieldId, SystemId
 from graspcore.contour import Contour
 from graspcore.cspace import GridFields, GridPairs
 from graspcore.grasp import Grasp, PairFields, fields_at, frozen_instance, grasp_arrays
@@ -41,7 +42,7 @@ SEED_SYSTEMS: dict[str, PairFn] = {
     "2s": lambda pf: (pf.symmetry, pf.critical),
     "2a": lambda pf: (pf.anti_symmetry, pf.critical),
 }
-_SYSTEM_IDS = {"1": 0, "2s": 1, "2a": 2}  # the same systems in the compiled kernels
+_SYSTEM_IDS = {"1": SystemId.TYPE1, "2s": SystemId.TYPE2S, "2a": SystemId.TYPE2A}  # the compiled kernels' ids
 # Points with |s1 - s2| below this fraction of the perimeter are not reported: every field
 # vanishes on the diagonal s1 = s2 (the fingers coincide) and grasps there need S -> inf.
 DIAGONAL_BAND = 0.01
@@ -333,7 +334,7 @@ def classify_type2(contour: Contour, typ: str, u1: float, u2: float) -> str:
 
 
 _RIDGE_STEPS = np.array([2e-3, 5e-4])  # the finer decides unless lost in round-off
-_RIDGE_FIELD_IDS = {"2s": 0, "2a": 1}
+_RIDGE_FIELD_IDS = {"2s": FieldId.SYMMETRY, "2a": FieldId.ANTI_SYMMETRY}
 
 
 def classify_type2_batch(

@@ -336,3 +336,15 @@ def _rounded_slot_with_bezier() -> Contour:
     rows = [line_piece((0, -r), (length, -r)), arc_piece((length, 0), r, -math.pi / 2, math.pi)]
     rows += [line_piece((length, r), (0, r)), bez]
     return Contour.from_pieces(np.array(rows))
+
+
+def test_label_components_matches_ndimage() -> None:
+    from scipy import ndimage
+
+    rng = np.random.default_rng(8)
+    for p in (0.2, 0.5, 0.6, 0.9):
+        for shape in ((1, 1), (40, 40), (7, 93), (128, 128)):
+            mask = rng.random(shape) < p
+            labels, k = _kernels.label_components(mask)
+            want, kk = ndimage.label(mask)
+            assert k == kk and np.array_equal(labels, want), (p, shape)

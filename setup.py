@@ -1,0 +1,24 @@
+"""Build of the compiled kernels (Cython); the rest of the configuration is in pyproject.toml.
+
+``pip install -e .`` (or ``pip install .``) cythonizes and compiles them at install; the build
+requirements (Cython, numpy) come from ``[build-system]``.
+"""
+
+import numpy as np
+from Cython.Build import cythonize
+from setuptools import Extension, setup
+
+_COMMON = {
+    "include_dirs": [np.get_include()],
+    "define_macros": [("NPY_NO_DEPRECATED_API", "NPY_1_7_API_VERSION")],
+    # -O3: the frame evaluation is inlined into every loop (as numba's LLVM -O3 did); no
+    # -ffast-math: the kernels rely on IEEE inf and nan
+    "extra_compile_args": ["-O3"],
+}
+
+extensions = [
+    Extension("graspcore._kernels_c", ["graspcore/_kernels_c.pyx"], language="c++", **_COMMON),
+    Extension("graspcore._morph_c", ["graspcore/_morph_c.pyx"], **_COMMON),
+]
+
+setup(ext_modules=cythonize(extensions, compiler_directives={"language_level": "3"}))
