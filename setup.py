@@ -11,9 +11,12 @@ from setuptools import Extension, setup
 _COMMON = {
     "include_dirs": [np.get_include()],
     "define_macros": [("NPY_NO_DEPRECATED_API", "NPY_1_7_API_VERSION")],
-    # -O3: the frame evaluation is inlined into every loop (as numba's LLVM -O3 did); no
-    # -ffast-math: the kernels rely on IEEE inf and nan
-    "extra_compile_args": ["-O3"],
+    # -O3: the frame evaluation is inlined into every loop (as numba's LLVM -O3 did);
+    # -fno-math-errno, -fno-trapping-math: sqrt without the errno side effect and divisions
+    # that may be evaluated ahead of their branch (nothing reads errno or enables FP traps),
+    # so that the grid rows vectorize as numba's did; no -ffast-math: results stay IEEE
+    # (inf and nan included)
+    "extra_compile_args": ["-O3", "-fno-math-errno", "-fno-trapping-math"],
 }
 
 extensions = [

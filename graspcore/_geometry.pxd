@@ -228,17 +228,16 @@ cdef inline double field_of(int fid, Frame f1, Frame f2) noexcept nogil:
 
 cdef inline bint feasible(Pair p) noexcept nogil:
     """Both fingers push into the body and they are apart (``PairFields.feasible``)."""
-    return p.cb1 > 0 and p.cb2 > 0 and p.ell > 0
+    # & rather than `and`: no branches, so that grid rows vectorize
+    return (p.cb1 > 0) & (p.cb2 > 0) & (p.ell > 0)
 
 
 cdef inline double friction(Pair p) noexcept nogil:
     """S = max(|tan α1|, |tan α2|), +inf where infeasible (``PairFields.friction``)."""
-    cdef double a, b
-    if feasible(p):
-        a = fabs(p.sb1) / p.cb1
-        b = fabs(p.sb2) / p.cb2
-        return b if b > a else a  # Python max(a, b)
-    return INFINITY
+    cdef double a = fabs(p.sb1) / p.cb1
+    cdef double b = fabs(p.sb2) / p.cb2
+    cdef double s = b if b > a else a  # Python max(a, b)
+    return s if feasible(p) else INFINITY
 
 
 cdef inline void system_fields(int system, int* fa, int* fb) noexcept nogil:

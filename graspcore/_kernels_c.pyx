@@ -45,8 +45,40 @@ cdef inline Frame frame_from(double rx, double ry, double tx, double ty, double 
 
 
 # ---------------------------------------------------------------------------- grid fields
+cdef extern from *:
+    # no aliasing between the grids and the node rows: lets the compiler vectorize the rows
+    ctypedef double* dptr "double * __restrict__"
+    ctypedef const double* cdptr "const double * __restrict__"
+
+
+cdef inline void grid_row(Py_ssize_t n, Py_ssize_t i, cdptr rx, cdptr ry, cdptr tx, cdptr ty, cdptr kap, dptr fr,
+                          dptr sym, dptr anti, dptr crit, dptr cb1, dptr sb1) noexcept nogil:
+    """Row i of the grids (finger 1 at node i, finger 2 at every node)."""
+    cdef Frame fi = frame_from(rx[i], ry[i], tx[i], ty[i], kap[i]), fj
+    cdef Pair p
+    cdef Py_ssize_t j
+    for j in range(n):
+        fj = frame_from(rx[j], ry[j], tx[j], ty[j], kap[j])
+        p = pair_of(fi, fj)
+        fr[j] = friction(p)
+        sym[j] = symmetry(p)
+        crit[j] = critical(p, fi.kappa, fj.kappa)
+        anti[j] = p.cn
+        cb1[j] = p.cb1
+        sb1[j] = p.sb1
+
+
+cdef inline void friction_row(Py_ssize_t n, Py_ssize_t i, cdptr rx, cdptr ry, cdptr tx, cdptr ty, cdptr kap,
+                              dptr fr) noexcept nogil:
+    cdef Frame fi = frame_from(rx[i], ry[i], tx[i], ty[i], kap[i]), fj
+    cdef Py_ssize_t j
+    for j in range(n):
+        fj = frame_from(rx[j], ry[j], tx[j], ty[j], kap[j])
+        fr[j] = friction(pair_of(fi, fj))
+
+
 def grid_fields(dvec_t rx, dvec_t ry, dvec_t tx, dvec_t ty, dvec_t kap):
-    cdef Py_ssize_t n = rx.shape[0], i, j
+    cdef Py_ssize_t n = rx.shape[0], i
     fr_a = np.empty((n, n))
     sym_a = np.empty((n, n))
     anti_a = np.empty((n, n))
@@ -54,34 +86,24 @@ def grid_fields(dvec_t rx, dvec_t ry, dvec_t tx, dvec_t ty, dvec_t kap):
     cb1_a = np.empty((n, n))
     sb1_a = np.empty((n, n))
     cdef double[:, ::1] fr = fr_a, sym = sym_a, anti = anti_a, crit = crit_a, cb1 = cb1_a, sb1 = sb1_a
-    cdef Frame fi, fj
-    cdef Pair p
+    if n == 0:
+        return fr_a, sym_a, anti_a, crit_a, cb1_a, sb1_a
     with nogil:
         for i in range(n):
-            fi = frame_from(rx[i], ry[i], tx[i], ty[i], kap[i])
-            for j in range(n):
-                fj = frame_from(rx[j], ry[j], tx[j], ty[j], kap[j])
-                p = pair_of(fi, fj)
-                fr[i, j] = friction(p)
-                sym[i, j] = symmetry(p)
-                crit[i, j] = critical(p, kap[i], kap[j])
-                anti[i, j] = p.cn
-                cb1[i, j] = p.cb1
-                sb1[i, j] = p.sb1
+            grid_row(n, i, &rx[0], &ry[0], &tx[0], &ty[0], &kap[0], &fr[i, 0], &sym[i, 0], &anti[i, 0],
+                     &crit[i, 0], &cb1[i, 0], &sb1[i, 0])
     return fr_a, sym_a, anti_a, crit_a, cb1_a, sb1_a
 
 
 def grid_friction(dvec_t rx, dvec_t ry, dvec_t tx, dvec_t ty, dvec_t kap):
-    cdef Py_ssize_t n = rx.shape[0], i, j
+    cdef Py_ssize_t n = rx.shape[0], i
     fr_a = np.empty((n, n))
     cdef double[:, ::1] fr = fr_a
-    cdef Frame fi, fj
+    if n == 0:
+        return fr_a
     with nogil:
         for i in range(n):
-            fi = frame_from(rx[i], ry[i], tx[i], ty[i], kap[i])
-            for j in range(n):
-                fj = frame_from(rx[j], ry[j], tx[j], ty[j], kap[j])
-                fr[i, j] = friction(pair_of(fi, fj))
+            friction_row(n, i, &rx[0], &ry[0], &tx[0], &ty[0], &kap[0], &fr[i, 0])
     return fr_a
 
 
