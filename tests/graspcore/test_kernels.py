@@ -348,3 +348,120 @@ def test_label_components_matches_ndimage() -> None:
             labels, k = _kernels.label_components(mask)
             want, kk = ndimage.label(mask)
             assert k == kk and np.array_equal(labels, want), (p, shape)
+
+
+# ---------------------------------------------------------------------------- numpy references
+def test_system_jacobians_and_newton_match_the_numpy_reference() -> None:
+    from graspcore import _reference as ref
+    from graspcore.analysis import analyze
+
+    c = star_contour(5, amplitude=0.3)
+    seeds = analyze(c, grid=128).seeds
+    rng = np.random.default_rng(9)
+    for sid, typ in (
+        (_kernels.SystemId.TYPE1, "1"),
+        (_kernels.SystemId.TYPE2S, "2s"),
+        (_kernels.SystemId.TYPE2A, "2a"),
+    ):
+        roots = np.array([sd.grasp.u for sd in seeds if sd.type == typ])
+        if roots.size == 0:
+            continue
+        u1, u2 = roots[:, 0] + rng.normal(0, 2e-3, len(roots)), roots[:, 1] + rng.normal(0, 2e-3, len(roots))
+        jac = _kernels.system_jacobians(c.pieces, sid, u1, u2)
+        np.testing.assert_allclose(
+            jac, ref.system_jacobians(c.pieces, sid, u1, u2), rtol=1e-6, atol=1e-6 * np.abs(jac).max()
+        )
+        got = _kernels.newton(c.pieces, sid, u1, u2, 0.01, 40, np.zeros(0), np.zeros(0))
+        w1, w2, wres = ref.newton(c.pieces, sid, u1, u2, 0.01, 40)
+        ok = wres < 1e-12
+        assert ok.any() and np.all(got.residual[ok] < 1e-12)
+        np.testing.assert_allclose(got.u1[ok], w1[ok], atol=1e-10)
+        np.testing.assert_allclose(got.u2[ok], w2[ok], atol=1e-10)
+
+
+def test_arc_length_matches_the_numpy_reference() -> None:
+    from graspcore import _reference as ref
+
+    for c in (star_contour(3, amplitude=0.35), _rounded_slot_with_bezier()):
+        u = np.random.default_rng(4).random(300)
+        np.testing.assert_allclose(c.s_of_u(u), ref.arc_length(c.pieces, u), rtol=0, atol=1e-14 * c.perimeter)
+
+
+def test_seed_cell_predictions_match_the_numpy_reference() -> None:
+    from graspcore import _reference as ref
+
+    c = star_contour(6, amplitude=0.3)
+    pf = grid_fields(c, 64).pairs
+    cc = np.ascontiguousarray
+    args = (cc(pf.sin_b1), pf.sin_b2, cc(pf.symmetry), cc(pf.anti_symmetry), cc(pf.critical), cc(pf.friction))
+    got = _kernels.seed_cell_predictions(*args, 2, 21.0)
+    cells = {(int(s), int(i), int(j)) for s, i, j in zip(got.system, got.rows, got.cols, strict=True)}
+    assert len(cells) == got.system.size > 10
+    assert cells == ref.seed_cell_predictions(*args, 2, 21.0)
+
+
+def test_distinct_pairs_and_refine_edges_match_the_numpy_reference() -> None:
+    from graspcore import _reference as ref
+
+    rng = np.random.default_rng(10)
+    lo = np.round(rng.random(300), 2)  # many near-duplicates
+    hi = np.round(rng.random(300), 2)
+    types = rng.integers(0, 2, 300).astype(np.intp)
+    order = rng.permutation(300).astype(np.intp)
+    assert np.array_equal(
+        _kernels.distinct_pairs(types, lo, hi, order, 0.006), ref.distinct_pairs(types, lo, hi, order, 0.006)
+    )
+    # one edge root per field, the other finger at a fixed frame, against bisection
+    c = star_contour(2, amplitude=0.3)
+    f2 = ref.frames(c.pieces, np.array([0.55]))[0, :5]
+    tested = 0
+    for fid in _kernels.FieldId:
+        grid = np.linspace(0.6, 1.5, 900)  # finger 1 once around, away from finger 2
+        vals = ref.field(fid, ref.pair(ref.frames(c.pieces, grid), np.repeat(f2[None, :], grid.size, axis=0)))
+        crossings = np.flatnonzero(np.sign(vals[:-1]) != np.sign(vals[1:]))
+        if crossings.size == 0:
+            continue
+        tested += 1
+        k = int(crossings[0])
+        u, res, _ = _kernels.refine_edges(c.pieces, fid, np.array([True]), f2[None, :].copy(), grid[k : k + 1],
+                                          grid[k + 1 : k + 2], vals[k : k + 1], vals[k + 1 : k + 2])  # fmt: skip
+        assert res[0] < 1e-12
+        assert u[0] == pytest.approx(ref.refine_edge(c.pieces, fid, True, f2, grid[k], grid[k + 1]), abs=1e-13)
+    assert tested >= 4
+
+
+def test_convex_hull_matches_scipy() -> None:
+    from scipy.spatial import ConvexHull
+
+    from graspcore._hull import convex_hull
+
+    pts = np.random.default_rng(11).normal(size=(500, 2))
+    ours = convex_hull(pts)
+    theirs = ConvexHull(pts).vertices
+    assert set(ours.tolist()) == set(theirs.tolist())
+    # counter-clockwise
+    p = pts[ours]
+    assert 0.5 * np.sum(p[:, 0] * np.roll(p[:, 1], -1) - np.roll(p[:, 0], -1) * p[:, 1]) > 0
+
+
+def test_morph_kernels_match_numpy_blend() -> None:
+    from graspcore import _morph_kernels as mk
+    from graspcore import _reference as ref
+
+    a, b = star_contour(1, amplitude=0.3), star_contour(2, amplitude=0.3)
+    rng = np.random.default_rng(12)
+    pts = np.ascontiguousarray(np.c_[rng.random(200), rng.random(200), rng.random(200)])
+    got = mk.friction_values(a.pieces, b.pieces, pts)
+    for lam in (0.0, 0.3, 1.0):
+        blend = (1 - lam) * np.asarray(a.pieces) + lam * np.asarray(b.pieces)
+        p = np.ascontiguousarray(np.c_[pts[:, :2], np.full(200, lam)])
+        want = ref.friction(ref.pair(ref.frames(blend, p[:, 0]), ref.frames(blend, p[:, 1])))
+        have = mk.friction_values(a.pieces, b.pieces, p)
+        assert np.array_equal(np.isinf(have), np.isinf(want))
+        fin = np.isfinite(want)
+        np.testing.assert_allclose(have[fin], want[fin], rtol=1e-10, atol=1e-12)
+        vals = mk.system_values(a.pieces, b.pieces, _kernels.FieldId.SYMMETRY, _kernels.FieldId.CRITICAL, p)
+        pw = ref.pair(ref.frames(blend, p[:, 0]), ref.frames(blend, p[:, 1]))
+        np.testing.assert_allclose(vals[:, 0], ref.field(0, pw), rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(vals[:, 1], ref.field(2, pw), rtol=1e-9, atol=1e-12)
+    assert got.shape == (200,)
