@@ -233,7 +233,7 @@ def _keep_isolated(
 
 def _isolation(contour: Contour, typ: str, u1: FloatArray, u2: FloatArray) -> FloatArray:
     """σ_min / σ_max of the system's Jacobian at each root (0 on a continuum of roots)."""
-    sing, _, _ = _kernels.svd_2x2(_system_jacobians(contour, typ, u1, u2))
+    sing = _kernels.svd_2x2(_system_jacobians(contour, typ, u1, u2)).sigma
     with np.errstate(divide="ignore", invalid="ignore"):
         return np.where(sing[:, 0] > 0, sing[:, 1] / sing[:, 0], 0.0)
 

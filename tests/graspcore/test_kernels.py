@@ -79,10 +79,10 @@ def test_marching_squares_crosses_the_edges_contourpy_does(name: str) -> None:
     z = np.ascontiguousarray(CURVE_FIELDS[name](g.pairs))
     fr = g.frame
     frame = np.stack([fr.r[:, 0], fr.r[:, 1], fr.t[:, 0], fr.t[:, 1], fr.kappa], axis=1)
-    offsets, first, fixed, lo, _, _, _, _ = _kernels.zero_set_lines(
-        c.pieces, CURVE_FIELD_IDS[name], z, np.ones((n, n), dtype=bool),
-        np.ascontiguousarray(fr.u), frame, 0.0,
-    )  # fmt: skip
+    traced = _kernels.zero_set_lines(
+        c.pieces, CURVE_FIELD_IDS[name], z, np.ones((n, n), dtype=bool), np.ascontiguousarray(fr.u), frame, 0.0
+    )
+    offsets, first, fixed, lo = traced.offsets, traced.moving_first, traced.fixed_idx, traced.lo_idx
 
     def off_diagonal(a: int, b: int) -> bool:  # on s1 = s2 every field is exactly 0 at the nodes
         gap = abs(a - b) % n
