@@ -9,6 +9,7 @@ hold every kernel to its reference.
 from __future__ import annotations
 
 import numpy as np
+from numpy.typing import NDArray
 
 from graspcore._kernels import SYSTEM_FIELDS, FieldId, SystemId
 from graspcore._types import FloatArray, IntArray
@@ -142,7 +143,7 @@ def seed_cell_predictions(sin_b1: FloatArray, sin_b2: FloatArray, sym: FloatArra
     corner = np.minimum(np.minimum(fric[i, j], fric[i1, j]), np.minimum(fric[i, j1], fric[i1, j1]))
     out: set[tuple[int, int, int]] = set()
 
-    def roots(sid: int, f: FloatArray, g: FloatArray, ok: FloatArray) -> None:
+    def roots(sid: int, f: FloatArray, g: FloatArray, ok: NDArray[np.bool_]) -> None:
         (f0, fx, fy), (g0, gx, gy) = fit(f), fit(g)
         det = fx * gy - fy * gx
         nx, ny = gy * f0 - fy * g0, -gx * f0 + fx * g0
@@ -160,19 +161,20 @@ def seed_cell_predictions(sin_b1: FloatArray, sin_b2: FloatArray, sym: FloatArra
     return out
 
 
-def distinct_pairs(type_id: IntArray, lo: FloatArray, hi: FloatArray, order: IntArray, tol: float) -> FloatArray:
+def distinct_pairs(type_id: IntArray, lo: FloatArray, hi: FloatArray, order: IntArray, tol: float) -> NDArray[np.bool_]:
     """The kernel's greedy dedupe, one pair at a time."""
     keep = np.zeros(lo.size, dtype=bool)
     kept: list[int] = []
+    a, b = lo.tolist(), hi.tolist()
 
     def near(a: float, b: float) -> bool:
         d = abs(a - b) % 1.0
         return min(d, 1.0 - d) < tol
 
-    for i in order:
+    for i in order.tolist():
         dup = any(
             type_id[k] == type_id[i]
-            and ((near(lo[i], lo[k]) and near(hi[i], hi[k])) or (near(lo[i], hi[k]) and near(hi[i], lo[k])))
+            and ((near(a[i], a[k]) and near(b[i], b[k])) or (near(a[i], b[k]) and near(b[i], a[k])))
             for k in kept
         )
         if not dup:

@@ -22,10 +22,9 @@ from numpy.typing import ArrayLike, NDArray
 
 from graspcore import _kernels
 from graspcore import pieces as _pieces
+from graspcore._types import FloatArray
 from graspcore.errors import ContourError
 from graspcore.pieces import Corners, _piece_matrix
-
-FloatArray = NDArray[np.floating[Any]]
 
 _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(12)
 _GL6_NODES, _GL6_WEIGHTS = np.polynomial.legendre.leggauss(6)
@@ -207,6 +206,7 @@ class Contour:
         the given table, or the B-spline's segments converted exactly to POLY rows."""
         if self.piece_table is not None:
             return self.piece_table
+        assert self.control_points is not None  # a B-spline
         return _pieces.bspline_to_pieces(self.control_points, self.degree)
 
     @property
