@@ -4,6 +4,8 @@
 requirements (Cython, numpy) come from ``[build-system]``.
 """
 
+import os
+
 import numpy as np
 from Cython.Build import cythonize
 from setuptools import Extension, setup
@@ -14,9 +16,13 @@ _COMMON = {
     # -O3: the frame evaluation is inlined into every loop (as numba's LLVM -O3 did);
     # -fno-math-errno, -fno-trapping-math: sqrt without the errno side effect and divisions
     # that may be evaluated ahead of their branch (nothing reads errno or enables FP traps),
-    # so that the grid rows vectorize as numba's did; no -ffast-math: results stay IEEE
-    # (inf and nan included)
-    "extra_compile_args": ["-O3", "-fno-math-errno", "-fno-trapping-math"],
+    # so that the grid rows vectorize; no -ffast-math: results stay IEEE (inf, nan included);
+    # -march=native: the install builds for the machine it runs on, as numba compiled for it
+    # (analysis 9.4 ms CPU at grid 256 against 11.4 ms for baseline x86-64); -ffp-contract=off
+    # keeps FMA out, so results do not depend on the CPU. GRASPCORE_PORTABLE_BUILD=1 drops
+    # -march=native (for wheels meant for other machines).
+    "extra_compile_args": ["-O3", "-fno-math-errno", "-fno-trapping-math", "-ffp-contract=off"]
+    + ([] if os.environ.get("GRASPCORE_PORTABLE_BUILD") else ["-march=native"]),
 }
 
 extensions = [
