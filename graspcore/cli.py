@@ -6,10 +6,12 @@ import argparse
 import json
 import sys
 from collections.abc import Sequence
-from typing import NoReturn, cast
+from typing import TYPE_CHECKING, NoReturn, cast
 
-from graspcore.analysis import Analysis, analyze
 from graspcore.errors import ContourError
+
+if TYPE_CHECKING:
+    from graspcore.analysis import Analysis
 
 EXIT_BAD_INPUT = 2
 
@@ -41,6 +43,7 @@ def _table(analysis: Analysis, mu: float) -> str:
 
 
 def _cmd_analyze(args: argparse.Namespace) -> int:
+    from graspcore.analysis import analyze  # here, not at the top: --help needs none of it
     from graspcore.formats import load_contour
 
     contour = load_contour(args.contour)
