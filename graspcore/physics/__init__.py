@@ -1,0 +1,32 @@
+"""Physics check of two-finger grasps with MuJoCo (imported lazily: ``import graspcore`` stays light).
+
+- :mod:`~graspcore.physics.mass`: exact mass properties of the extruded outline.
+- :mod:`~graspcore.physics.decompose`: convex decomposition of the outline for collisions.
+- :mod:`~graspcore.physics.model`: the MuJoCo model, built once, grasps set in place.
+- :mod:`~graspcore.physics.trial`: settle, squeeze, lift, hold; held, slipped or dropped.
+"""
+
+from graspcore.physics.decompose import Decomposition, decompose, outline_polyline
+from graspcore.physics.mass import AreaMoments, MassProperties, contour_moments, mass_properties, polygon_moments
+from graspcore.physics.model import ContactSettings, GraspModel, GraspSetup, PhysicsParams, build_model
+from graspcore.physics.trial import TrialPlan, TrialResult, least_holding_force, run_trial
+
+__all__ = [
+    "AreaMoments",
+    "ContactSettings",
+    "Decomposition",
+    "GraspModel",
+    "GraspSetup",
+    "MassProperties",
+    "PhysicsParams",
+    "TrialPlan",
+    "TrialResult",
+    "build_model",
+    "contour_moments",
+    "decompose",
+    "least_holding_force",
+    "mass_properties",
+    "outline_polyline",
+    "polygon_moments",
+    "run_trial",
+]

@@ -1,0 +1,333 @@
+"""A MuJoCo model of a two-finger grasp: the extruded object, the fingers, the hand, the table.
+
+Built once per contour and gripper (:func:`build_model`); a grasp and a friction coefficient
+are then set by editing the compiled model in place (:meth:`GraspModel.set_grasp`): the hand's
+position and yaw, the fingers' positions on it and the fingers' friction. That gives the same
+trials as rebuilding (tested) at a fraction of the cost.
+
+Layout (``docs/MATH.md``, "Physics"): world z is up from the table, world x, y are the
+contour's frame. The object is a free body whose frame is the contour frame on the table
+(its underside at z = 0), so its body pose *is* the object's pose in the contour frame. Its
+mass and inertia come exactly from the outline (:mod:`graspcore.physics.mass`); it collides
+with the fingers through convex pieces (:mod:`graspcore.physics.decompose`) and with the table
+through one invisible hull. The hand sits on a vertical slide joint held by a stiff position
+servo (gravity compensated); each finger sits on a slide joint along the squeeze direction,
+driven by a force actuator.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+from graspcore._types import FloatArray
+from graspcore.contour import Contour
+from graspcore.grasp import Grasp
+from graspcore.gripper import GripperModel, placement
+from graspcore.physics.decompose import DEFAULT_TOL, Decomposition, decompose
+from graspcore.physics.mass import MassProperties, mass_properties
+
+
+@dataclass(frozen=True)
+class ContactSettings:
+    """Solver and contact settings that make Coulomb friction crisp (measured in docs/MATH.md).
+
+    Attributes
+    ----------
+    timestep : s.
+    cone : "elliptic" or "pyramidal" friction cone.
+    impratio : ratio of frictional to normal constraint impedance (> 1: stiffer friction).
+    solref : (time constant s, damping ratio) of contacts.
+    solimp : MuJoCo's solimp (dmin, dmax, width, midpoint, power).
+    noslip : noslip iterations (0: off).
+    integrator : "implicitfast", "Euler", "implicit" or "RK4".
+    torsion : torsional friction of the finger contacts (m).
+    multiccd : multi-point contacts for convex pairs (a cylinder on a flat face touches along a line).
+    """
+
+    timestep: float = 0.001
+    cone: str = "elliptic"
+    impratio: float = 10.0
+    solref: tuple[float, float] = (0.004, 1.0)
+    solimp: tuple[float, float, float, float, float] = (0.95, 0.99, 0.0005, 0.5, 2.0)
+    noslip: int = 3
+    integrator: str = "implicitfast"
+    torsion: float = 0.001
+    multiccd: bool = True
+
+
+MUJOCO_DEFAULTS = ContactSettings(
+    timestep=0.002, cone="pyramidal", impratio=1.0, solref=(0.02, 1.0), solimp=(0.9, 0.95, 0.001, 0.5, 2.0),
+    noslip=0, integrator="Euler",
+)  # fmt: skip
+
+
+@dataclass(frozen=True)
+class PhysicsParams:
+    """Physical parameters of the object, the fingers and the table.
+
+    Attributes
+    ----------
+    thickness : the object's height (m).
+    density : the object's density (kg/m³).
+    finger_mass : each finger's mass (kg; 20–50 g: light fingers chatter).
+    finger_damping : viscous damping of the finger slides (N s/m).
+    hand_mass : kg (gravity compensated).
+    hand_kp, hand_kv : the hand's vertical position servo (N/m, N s/m).
+    table_mu : friction between the object and the table.
+    gap : how far each finger starts back from its contact along its slide (m).
+    polyline_tol : chord-to-curve tolerance of the collision outline (m).
+    settings : solver and contact settings.
+    """
+
+    thickness: float = 0.02
+    density: float = 1000.0
+    finger_mass: float = 0.03
+    finger_damping: float = 20.0
+    hand_mass: float = 0.5
+    hand_kp: float = 20000.0
+    hand_kv: float = 330.0
+    table_mu: float = 0.5
+    gap: float = 0.001
+    polyline_tol: float = DEFAULT_TOL
+    settings: ContactSettings = field(default_factory=ContactSettings)
+
+    def __post_init__(self) -> None:
+        for name in ("thickness", "density", "finger_mass", "hand_mass", "hand_kp", "polyline_tol"):
+            v = float(getattr(self, name))
+            if not (math.isfinite(v) and v > 0):
+                raise ValueError(f"{name} must be a positive number, got {v!r}")
+        for name in ("finger_damping", "hand_kv", "table_mu", "gap"):
+            v = float(getattr(self, name))
+            if not (math.isfinite(v) and v >= 0):
+                raise ValueError(f"{name} must be a non-negative number, got {v!r}")
+
+
+@dataclass(frozen=True, eq=False)
+class GraspSetup:
+    """Where the hand and the fingers are put for one grasp (contour frame, metres).
+
+    Attributes
+    ----------
+    axis : (2,) unit squeeze direction of finger 1 (finger 2 squeezes along -axis).
+    hand : (2,) the hand's position (midway between the fingers' touching positions).
+    touch : (2, 2) the finger bodies' positions when touching.
+    contacts : (2, 2) the grasp points.
+    """
+
+    axis: FloatArray
+    hand: FloatArray
+    touch: FloatArray
+    contacts: FloatArray
+
+
+def _f(v: Any) -> str:
+    return " ".join(f"{float(x):.9g}" for x in np.ravel(v))
+
+
+def _f17(v: Any) -> str:
+    return " ".join(f"{float(x):.17g}" for x in np.ravel(v))
+
+
+def _prism(points: FloatArray, thickness: float) -> str:
+    verts = np.concatenate([np.c_[points, np.zeros(len(points))], np.c_[points, np.full(len(points), thickness)]])
+    return _f(verts)
+
+
+def mjcf(
+    contour: Contour,
+    gripper: GripperModel,
+    params: PhysicsParams,
+    dec: Decomposition,
+    mass: MassProperties,
+    placed: tuple[FloatArray, FloatArray, FloatArray, float] | None = None,
+) -> str:
+    """The MJCF text of the model.
+
+    ``placed`` = (hand position (3,), hand quaternion (4,), finger positions (2, 3), μ) writes a
+    grasp into the text; None leaves placeholders for :meth:`GraspModel.set_grasp`.
+    """
+    s = params.settings
+    if placed is None:
+        placed = (np.array([0.0, 0.0, 0.5 * params.thickness]), np.array([1.0, 0, 0, 0]), np.zeros((2, 3)), 0.5)
+    hand_pos, hand_quat, finger_pos, mu = placed
+    h = params.thickness
+    assets = [f'<mesh name="piece{k}" vertex="{_prism(p, h)}"/>' for k, p in enumerate(dec.piece_points())]
+    assets.append(f'<mesh name="hull" vertex="{_prism(dec.vertices[list(dec.hull)], h)}"/>')
+    pieces = "\n".join(
+        f'<geom name="piece{k}" type="mesh" mesh="piece{k}" contype="1" conaffinity="1" condim="4" '
+        f'rgba="0.77 0.59 0.38 1" group="1"/>'
+        for k in range(len(dec.pieces))
+    )
+    half_len = 0.5 * h + 0.014  # the fingers reach above and below the object (never touch the table)
+    if gripper.thin:
+        finger_geom = f'type="cylinder" size="{gripper.radius:.9g} {half_len:.9g}"'
+    else:
+        finger_geom = (
+            f'type="box" size="{0.5 * gripper.plate_thickness:.9g} {0.5 * gripper.plate_width:.9g} {half_len:.9g}"'
+        )
+    fingers = []
+    behind = 0.0 if gripper.thin else 0.5 * gripper.plate_thickness  # a plate's face is its contact side
+    for i, sign in ((1, 1), (2, -1)):
+        fingers.append(
+            f'<body name="finger{i}" pos="{_f17(finger_pos[i - 1])}">'
+            f'<inertial pos="0 0 0" mass="{params.finger_mass:.9g}" diaginertia="1e-5 1e-5 1e-5"/>'
+            f'<joint name="slide{i}" type="slide" axis="{sign} 0 0" damping="{params.finger_damping:.9g}" '
+            f'limited="true" range="-0.05 0.05"/>'
+            f'<geom name="finger{i}" {finger_geom} pos="{-sign * behind:.9g} 0 0" '
+            f'contype="1" conaffinity="1" condim="4" priority="1" friction="{mu:.17g} {s.torsion:.9g} 0" '
+            f'rgba="0.3 0.3 0.35 1"/></body>'
+        )
+    flags = "" if s.multiccd else ' <flag multiccd="disable"/>'
+    full = _f17(mass.full_inertia())
+    return f"""<mujoco model="grasp">
+<compiler angle="radian" boundmass="1e-6" boundinertia="1e-12"/>
+<option timestep="{s.timestep:.9g}" cone="{s.cone}" impratio="{s.impratio:.9g}" integrator="{s.integrator}"
+  noslip_iterations="{int(s.noslip)}">{flags}</option>
+<default><geom solref="{_f(s.solref)}" solimp="{_f(s.solimp)}"/></default>
+<asset>{"".join(assets)}</asset>
+<worldbody>
+<geom name="table" type="plane" size="1 1 0.01" contype="2" conaffinity="2" condim="3" priority="2"
+  friction="{params.table_mu:.9g} 0.001 0" rgba="0.84 0.81 0.75 1"/>
+<body name="object" pos="0 0 0">
+<freejoint name="object"/>
+<inertial pos="{_f17(mass.com)}" mass="{mass.mass:.17g}" fullinertia="{full}"/>
+{pieces}
+<geom name="hull" type="mesh" mesh="hull" contype="2" conaffinity="2" condim="3" rgba="0 0 0 0" group="3"/>
+</body>
+<body name="hand" pos="{_f17(hand_pos)}" quat="{_f17(hand_quat)}" gravcomp="1">
+<inertial pos="0 0 0" mass="{params.hand_mass:.9g}" diaginertia="1e-3 1e-3 1e-3"/>
+<joint name="lift" type="slide" axis="0 0 1"/>
+{"".join(fingers)}
+</body>
+</worldbody>
+<contact><exclude body1="finger1" body2="finger2"/><exclude body1="hand" body2="object"/></contact>
+<actuator>
+<motor name="squeeze1" joint="slide1" gear="1"/>
+<motor name="squeeze2" joint="slide2" gear="1"/>
+<position name="lift" joint="lift" kp="{params.hand_kp:.9g}" kv="{params.hand_kv:.9g}"/>
+</actuator>
+</mujoco>"""
+
+
+class GraspModel:
+    """A compiled MuJoCo model of one contour and gripper; grasps are set in place.
+
+    Attributes
+    ----------
+    contour, gripper, params : the inputs.
+    decomposition : the convex pieces of the collision outline.
+    mass : the object's exact mass properties.
+    model, data : MuJoCo's ``MjModel`` and ``MjData``.
+    setup : the current grasp's placement (None before :meth:`set_grasp`).
+    """
+
+    def __init__(
+        self,
+        contour: Contour,
+        gripper: GripperModel | None = None,
+        params: PhysicsParams | None = None,
+        decomposition: Decomposition | None = None,
+        xml: str | None = None,
+    ) -> None:
+        """Build (``xml``: compile this text of :func:`mjcf` instead, e.g. :meth:`placed_xml`)."""
+        import mujoco
+
+        self.contour = contour
+        self.gripper = gripper if gripper is not None else GripperModel()
+        self.params = params if params is not None else PhysicsParams()
+        self.decomposition = (
+            decomposition if decomposition is not None else decompose(contour, self.params.polyline_tol)
+        )
+        self.mass = mass_properties(contour, self.params.thickness, self.params.density)
+        self.xml = xml if xml is not None else mjcf(contour, self.gripper, self.params, self.decomposition, self.mass)
+        self.model = mujoco.MjModel.from_xml_string(self.xml)
+        self.data = mujoco.MjData(self.model)
+        m = self.model
+        name = mujoco.mjtObj
+        self.body_object = mujoco.mj_name2id(m, name.mjOBJ_BODY, "object")
+        self.body_hand = mujoco.mj_name2id(m, name.mjOBJ_BODY, "hand")
+        self.body_fingers = [mujoco.mj_name2id(m, name.mjOBJ_BODY, f"finger{i}") for i in (1, 2)]
+        self.geom_fingers = [mujoco.mj_name2id(m, name.mjOBJ_GEOM, f"finger{i}") for i in (1, 2)]
+        self.joint_slides = [mujoco.mj_name2id(m, name.mjOBJ_JOINT, f"slide{i}") for i in (1, 2)]
+        self.joint_lift = mujoco.mj_name2id(m, name.mjOBJ_JOINT, "lift")
+        self.geom_pieces = np.array(
+            [mujoco.mj_name2id(m, name.mjOBJ_GEOM, f"piece{k}") for k in range(len(self.decomposition.pieces))]
+        )
+        self.setup: GraspSetup | None = None
+        self.mu = math.nan
+
+    @property
+    def n_pieces(self) -> int:
+        return len(self.decomposition.pieces)
+
+    def grasp_setup(self, grasp: Grasp) -> GraspSetup:
+        """Where the fingers touch for ``grasp`` (thin: axes at r + ρ n, squeezing along the
+        chord; plates: faces on the jaw line, squeezing along the jaw axis)."""
+        r = np.asarray(grasp.points, dtype=np.float64)
+        if self.gripper.thin:
+            d = r[1] - r[0]
+            axis = d / float(np.hypot(d[0], d[1]))
+            touch = r + self.gripper.radius * np.asarray(grasp.normals, dtype=np.float64)
+        else:
+            pl = placement(self.contour, grasp, self.gripper)
+            axis = np.asarray(pl.axis, dtype=np.float64)
+            touch = np.asarray(pl.faces, dtype=np.float64)
+        return GraspSetup(axis=axis, hand=0.5 * (touch[0] + touch[1]), touch=touch, contacts=r)
+
+    def _placement(self, st: GraspSetup) -> tuple[FloatArray, FloatArray, FloatArray]:
+        """Hand position (3,), hand quaternion (4,) (yaw: its x axis along the squeeze) and the
+        finger bodies' positions in the hand (2, 3), each ``gap`` back from touching."""
+        yaw = math.atan2(float(st.axis[1]), float(st.axis[0]))
+        hand_pos = np.array([st.hand[0], st.hand[1], 0.5 * self.params.thickness])
+        hand_quat = np.array([math.cos(0.5 * yaw), 0.0, 0.0, math.sin(0.5 * yaw)])
+        c, s = math.cos(yaw), math.sin(yaw)
+        rot_t = np.array([[c, s], [-s, c]])
+        finger_pos = np.zeros((2, 3))
+        for i, sign in ((0, 1.0), (1, -1.0)):
+            local = rot_t @ (st.touch[i] - st.hand)
+            local[0] -= sign * self.params.gap
+            finger_pos[i, :2] = local
+        return hand_pos, hand_quat, finger_pos
+
+    def placed_xml(self, grasp: Grasp, mu: float) -> str:
+        """The MJCF text with ``grasp`` and ``mu`` written in (compiling it is a rebuild)."""
+        st = self.grasp_setup(grasp)
+        return mjcf(self.contour, self.gripper, self.params, self.decomposition, self.mass, (*self._placement(st), mu))
+
+    def set_grasp(self, grasp: Grasp, mu: float) -> GraspSetup:
+        """Put the hand and the fingers on ``grasp`` with finger friction ``mu``; reset the state.
+
+        Edits ``body_pos`` and ``body_quat`` of the hand (position and yaw), ``body_pos`` of the
+        fingers (each ``gap`` back from touching along its slide) and ``geom_friction`` of the
+        fingers, then resets the data.
+        """
+        import mujoco
+
+        if not (math.isfinite(mu) and mu >= 0):
+            raise ValueError(f"the friction coefficient must be a non-negative number, got {mu!r}")
+        st = self.grasp_setup(grasp)
+        if not np.all(np.isfinite(st.touch)) or not np.all(np.isfinite(st.axis)):
+            raise ValueError("the grasp has no finger placement (the fingers coincide)")
+        hand_pos, hand_quat, finger_pos = self._placement(st)
+        m = self.model
+        m.body_pos[self.body_hand] = hand_pos
+        m.body_quat[self.body_hand] = hand_quat
+        for i in range(2):
+            m.body_pos[self.body_fingers[i]] = finger_pos[i]
+            m.geom_friction[self.geom_fingers[i], 0] = mu
+        self.setup = st
+        self.mu = float(mu)
+        mujoco.mj_resetData(m, self.data)
+        mujoco.mj_forward(m, self.data)
+        return st
+
+
+def build_model(
+    contour: Contour, gripper: GripperModel | None = None, params: PhysicsParams | None = None
+) -> GraspModel:
+    """Build the model of ``contour`` held by ``gripper`` (see :class:`GraspModel`)."""
+    return GraspModel(contour, gripper, params)

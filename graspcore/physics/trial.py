@@ -1,0 +1,319 @@
+"""A grasp trial in MuJoCo: settle, squeeze, hold, lift, hold; and its outcome.
+
+Outcome (``docs/MATH.md``, "Physics"): **held** if at the end the object has risen by at least
+90 % of the lift, turned by less than 5° and neither contact has slipped by 0.5 mm or more;
+**dropped** if it rose by less than half the lift; **slipped** otherwise. The rotation is
+measured from the start (the pose the grasp was planned on), the slip once the squeeze has
+settled: the finger point that touches the grasp point when the finger reaches it, expressed
+in the object's frame, and its distance from the grasp point along the surface (the normal
+part, the contacts' penetration, left out). Sliding is permanent; the soft contacts' elastic
+give while the hand accelerates recovers, so the slip is read at the end.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+
+from graspcore._types import FloatArray
+from graspcore.grasp import Grasp
+from graspcore.physics.model import GraspModel
+
+Outcome = Literal["held", "slipped", "dropped"]
+HELD_RISE = 0.9  # of the lift
+HELD_ROTATION_DEG = 5.0
+HELD_SLIP = 0.0005  # m
+DROPPED_RISE = 0.5  # of the lift
+DEFAULT_FORCE = 10.0  # N
+
+
+@dataclass(frozen=True)
+class TrialPlan:
+    """Timing of a trial (s) and what it does.
+
+    Attributes
+    ----------
+    settle : the object rests on the table, the fingers back.
+    ramp : the squeeze force ramps up linearly.
+    squeeze_hold : the squeeze holds before the lift (the reference pose is taken at its end).
+    lift_time : the hand rises by ``lift`` (minimum jerk).
+    hold : the hand holds at the top.
+    lift : lift height (m).
+    record_every : steps between recorded samples.
+    """
+
+    settle: float = 0.1
+    ramp: float = 0.1
+    squeeze_hold: float = 0.15
+    lift_time: float = 0.4
+    hold: float = 0.35
+    lift: float = 0.05
+    record_every: int = 5
+
+    @property
+    def lift_start(self) -> float:
+        return self.settle + self.ramp + self.squeeze_hold
+
+    @property
+    def duration(self) -> float:
+        return self.lift_start + self.lift_time + self.hold
+
+
+@dataclass(frozen=True, eq=False)
+class TrialResult:
+    """What a trial did.
+
+    Attributes
+    ----------
+    outcome : "held", "slipped" or "dropped".
+    held : outcome == "held".
+    S : the grasp's friction function S (inf if infeasible).
+    mu, force : finger friction and squeeze force (N).
+    predicted_hold : Blake's first-order test, S < μ.
+    rise, rotation, slip : at the end: rise (m), rotation from the start (rad) and contact slip
+        per finger (2,) (m): how far each finger's contact point lies from the grasp point over
+        the object's surface (its tangential part; the soft contacts' give while the hand
+        accelerates, ~0.3 mm, recovers and is not counted).
+    t : (k,) sample times (s).
+    pose : (k, 7) object pose x, y, z, qw, qx, qy, qz in the contour frame (z up from the table).
+    rise_t, rotation_t : (k,) rise and rotation over time.
+    slip_t : (k, 2) contact slip per finger over time (zero before the squeeze has settled).
+    penetration : deepest finger penetration at the end of the squeeze (m).
+    touching : (2,) whether each finger still touches the object at the end.
+    """
+
+    outcome: Outcome
+    S: float
+    mu: float
+    force: float
+    predicted_hold: bool
+    rise: float
+    rotation: float
+    slip: FloatArray
+    t: FloatArray
+    pose: FloatArray
+    rise_t: FloatArray
+    rotation_t: FloatArray
+    slip_t: FloatArray
+    penetration: float
+    touching: tuple[bool, bool]
+
+    @property
+    def held(self) -> bool:
+        return self.outcome == "held"
+
+    def to_dict(self) -> dict[str, object]:
+        """The ``graspcore simulate`` JSON (lengths in mm where the key says so)."""
+        return {
+            "held": self.held,
+            "outcome": self.outcome,
+            "S": float(self.S) if math.isfinite(self.S) else None,
+            "mu": self.mu,
+            "force": self.force,
+            "predicted_hold": self.predicted_hold,
+            "rise_mm": float(self.rise * 1e3),
+            "rotation_deg": float(math.degrees(self.rotation)),
+            "slip_mm": [float(x * 1e3) for x in self.slip],
+            "penetration_mm": float(self.penetration * 1e3),
+            "touching": list(self.touching),
+            "t": [round(float(x), 6) for x in self.t],
+            "object_pose": [[round(float(v), 9) for v in row] for row in self.pose],
+        }
+
+
+def finger_contacts(gm: GraspModel) -> tuple[bool, bool]:
+    """Whether each finger touches an object piece now."""
+    d = gm.data
+    n = d.ncon
+    if n == 0:
+        return False, False
+    g = np.asarray(d.contact.geom[:n])
+    pieces = np.isin(g, gm.geom_pieces)
+    out = []
+    for f in gm.geom_fingers:
+        hit = ((g[:, 0] == f) & pieces[:, 1]) | ((g[:, 1] == f) & pieces[:, 0])
+        out.append(bool(hit.any()))
+    return out[0], out[1]
+
+
+def _penetration(gm: GraspModel) -> float:
+    d = gm.data
+    n = d.ncon
+    if n == 0:
+        return 0.0
+    g = np.asarray(d.contact.geom[:n])
+    fing = np.isin(g, gm.geom_fingers).any(axis=1)
+    dist = np.asarray(d.contact.dist[:n])[fing]
+    return float(max(0.0, -dist.min())) if dist.size else 0.0
+
+
+def trial_controls(plan: TrialPlan, force: float, dt: float) -> FloatArray:
+    """Controls of every step, shape (k, 3): the two squeeze forces (N) and the hand's height
+    target (m). The force ramps linearly; the lift follows a minimum-jerk profile."""
+    n = round(plan.duration / dt)
+    t = np.arange(1, n + 1) * dt  # the control applied during the step that ends at t
+    t0 = t - dt
+    ramp = np.clip((t0 - plan.settle) / plan.ramp, 0.0, 1.0) if plan.ramp > 0 else (t0 >= plan.settle) * 1.0
+    tau = np.clip((t0 - plan.lift_start) / plan.lift_time, 0.0, 1.0)
+    out = np.empty((n, 3))
+    out[:, 0] = out[:, 1] = force * ramp
+    out[:, 2] = plan.lift * tau**3 * (10.0 - 15.0 * tau + 6.0 * tau * tau)
+    return out
+
+
+def _quat_matrices(q: FloatArray) -> FloatArray:
+    """Rotation matrices (k, 3, 3) of unit quaternions (k, 4) (w, x, y, z)."""
+    w, x, y, z = q[:, 0], q[:, 1], q[:, 2], q[:, 3]
+    return np.stack(
+        [
+            np.stack([1 - 2 * (y * y + z * z), 2 * (x * y - w * z), 2 * (x * z + w * y)], -1),
+            np.stack([2 * (x * y + w * z), 1 - 2 * (x * x + z * z), 2 * (y * z - w * x)], -1),
+            np.stack([2 * (x * z - w * y), 2 * (y * z + w * x), 1 - 2 * (x * x + y * y)], -1),
+        ],
+        -2,
+    )
+
+
+def run_trial(
+    gm: GraspModel,
+    grasp: Grasp,
+    mu: float,
+    force: float = DEFAULT_FORCE,
+    plan: TrialPlan | None = None,
+) -> TrialResult:
+    """Simulate one grasp on the built model ``gm`` (see the module docstring).
+
+    The whole trial is one open-loop ``mujoco.rollout`` (every step in C); the figures are
+    read from the states afterwards.
+
+    Parameters
+    ----------
+    gm : a model of the grasp's contour (reused: the grasp is set in place).
+    grasp : the grasp (finger 1 at ``grasp.u[0]``).
+    mu : Coulomb friction at the finger contacts.
+    force : squeeze force of each finger (N).
+    plan : the trial's timing and lift.
+    """
+    import mujoco
+    from mujoco import rollout
+
+    if not (math.isfinite(force) and force > 0):
+        raise ValueError(f"the squeeze force must be a positive number of newtons, got {force!r}")
+    plan = plan if plan is not None else TrialPlan()
+    st = gm.set_grasp(grasp, mu)
+    m, d = gm.model, gm.data
+    dt = float(m.opt.timestep)
+    ctrl = trial_controls(plan, force, dt)
+    spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
+    state0 = np.empty(mujoco.mj_stateSize(m, spec))
+    mujoco.mj_getState(m, d, state0, spec)
+    states, _ = rollout.rollout(m, d, state0, ctrl[None], skip_checks=False)
+    states = states[0]
+    qpos = np.concatenate([state0[None, 1 : 1 + m.nq], states[:, 1 : 1 + m.nq]])  # (k + 1, nq)
+    n = ctrl.shape[0]
+    k_ref = round(plan.lift_start / dt)
+    every = max(1, int(plan.record_every))
+    idx = np.unique(np.r_[np.arange(0, n + 1, every), k_ref, n])
+    q = qpos[idx]
+    tt = idx * dt
+    a_obj = int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "object")])
+    pose = q[:, a_obj : a_obj + 7]
+    # fingers in the world: hand position + lift + slide along each finger's axis (no rotation)
+    h = 0.5 * gm.params.thickness
+    lift = q[:, int(m.jnt_qposadr[gm.joint_lift])]
+    axis3 = np.array([st.axis[0], st.axis[1], 0.0])
+    rot = _quat_matrices(pose[:, 3:])
+    contacts3 = np.c_[st.contacts, np.full(2, h)]
+    nrm3 = np.c_[np.asarray(grasp.normals, dtype=np.float64), np.zeros(2)]
+    slip_t = np.zeros((tt.size, 2))
+    for i, sign in ((0, 1.0), (1, -1.0)):
+        slide = q[:, int(m.jnt_qposadr[gm.joint_slides[i]])]
+        # the finger point that touches the grasp point when the finger is at its touching position
+        touching = np.array([st.touch[i, 0], st.touch[i, 1], h])
+        point = (
+            touching[None, :]
+            + (slide - gm.params.gap)[:, None] * (sign * axis3)[None, :]
+            + lift[:, None] * np.array([0.0, 0.0, 1.0])
+            + (contacts3[i] - touching)[None, :]
+        )
+        local = np.einsum("kji,kj->ki", rot, point - pose[:, :3])  # R^T (p - x)
+        diff = local - contacts3[i]
+        tangential = diff - (diff @ nrm3[i])[:, None] * nrm3[i][None, :]
+        slip_t[:, i] = np.sqrt(np.einsum("ki,ki->k", tangential, tangential))
+    slip_t[tt < plan.lift_start - 1e-12] = 0.0
+    rise_t = pose[:, 2] - pose[0, 2]
+    rot_t = 2.0 * np.arccos(np.clip(np.abs(pose[:, 3]), 0.0, 1.0))
+    # contacts and penetration at the end of the squeeze and at the end
+    penetration = _state_penetration(gm, states[k_ref - 1], spec)
+    _set_state(gm, states[-1], spec)
+    touching_end = finger_contacts(gm)
+    rise = float(rise_t[-1])
+    rotation = float(rot_t[-1])
+    slip = slip_t[-1].copy()
+    if rise >= HELD_RISE * plan.lift and rotation < math.radians(HELD_ROTATION_DEG) and np.all(slip < HELD_SLIP):
+        outcome: Outcome = "held"
+    elif rise < DROPPED_RISE * plan.lift:
+        outcome = "dropped"
+    else:
+        outcome = "slipped"
+    s = float(grasp.friction)
+    return TrialResult(
+        outcome=outcome,
+        S=s,
+        mu=float(mu),
+        force=float(force),
+        predicted_hold=bool(grasp.feasible and s < mu),
+        rise=rise,
+        rotation=rotation,
+        slip=slip,
+        t=tt,
+        pose=pose.copy(),
+        rise_t=rise_t,
+        rotation_t=rot_t,
+        slip_t=slip_t,
+        penetration=penetration,
+        touching=touching_end,
+    )
+
+
+def _set_state(gm: GraspModel, state: FloatArray, spec: int) -> None:
+    import mujoco
+
+    mujoco.mj_setState(gm.model, gm.data, state, spec)
+    mujoco.mj_forward(gm.model, gm.data)
+
+
+def _state_penetration(gm: GraspModel, state: FloatArray, spec: int) -> float:
+    _set_state(gm, state, spec)
+    return _penetration(gm)
+
+
+def least_holding_force(
+    gm: GraspModel,
+    grasp: Grasp,
+    mu: float,
+    lo: float = 0.25,
+    hi: float = 40.0,
+    rel_tol: float = 0.05,
+    plan: TrialPlan | None = None,
+) -> float:
+    """The least squeeze force (N) that holds ``grasp`` at ``mu``, by bisection on ``[lo, hi]``.
+
+    Returns inf if even ``hi`` does not hold, ``lo`` if ``lo`` already holds. Assumes holding
+    is monotone in the force (a firmer squeeze never drops a grasp that a lighter one held).
+    """
+    if not run_trial(gm, grasp, mu, hi, plan).held:
+        return math.inf
+    if run_trial(gm, grasp, mu, lo, plan).held:
+        return lo
+    a, b = lo, hi
+    while b - a > rel_tol * b:
+        mid = math.sqrt(a * b)
+        if run_trial(gm, grasp, mu, mid, plan).held:
+            b = mid
+        else:
+            a = mid
+    return b
