@@ -70,6 +70,9 @@ def build_parser() -> argparse.ArgumentParser:
     from graspcore.capture_cli import add_commands  # capture and track (images and video)
 
     add_commands(sub)
+    from graspcore.simulate_cli import add_parser as add_simulate  # MuJoCo grasp trials
+
+    add_simulate(sub)
     return parser
 
 
