@@ -7,6 +7,7 @@
 """
 
 from graspcore.physics.decompose import Decomposition, decompose, outline_polyline
+from graspcore.physics.explain import LoadLimits, explain, load_limits
 from graspcore.physics.mass import AreaMoments, MassProperties, contour_moments, mass_properties, polygon_moments
 from graspcore.physics.model import ContactSettings, GraspModel, GraspSetup, PhysicsParams, build_model
 from graspcore.physics.trial import TrialPlan, TrialResult, least_holding_force, run_trial
@@ -17,6 +18,7 @@ __all__ = [
     "Decomposition",
     "GraspModel",
     "GraspSetup",
+    "LoadLimits",
     "MassProperties",
     "PhysicsParams",
     "TrialPlan",
@@ -24,7 +26,9 @@ __all__ = [
     "build_model",
     "contour_moments",
     "decompose",
+    "explain",
     "least_holding_force",
+    "load_limits",
     "mass_properties",
     "outline_polyline",
     "polygon_moments",
