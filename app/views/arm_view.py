@@ -37,6 +37,7 @@ from app.arm.planner import (
 )
 from app.arm.scara import DEFAULT_GEOMETRY, camera_pose, finger_points
 from app.arm.urdf import load_urdf, scara_urdf
+from app.physics_lift import ArmPhysics
 from app.views import _nodes as nd
 from app.views.reach_view import ReachOverlay, reach_rgba
 from app.worker import CPU_SLOTS, LatestWorker
@@ -344,6 +345,7 @@ class ArmView:
             self._step, self._on_error, f"arm-{client.client_id}", idle_seconds=1e9, slots=CPU_SLOTS
         )
         self.player = ArmPlayer(self._show_time, f"arm-player-{client.client_id}")
+        self.physics = ArmPhysics(self)  # the lift simulated in MuJoCo, the seeds' physics check
         try:
             with client.atomic():
                 self._build_scene()
@@ -357,12 +359,14 @@ class ArmView:
     def start(self) -> None:
         if self.enabled:
             self.worker.start()
+            self.physics.start()
             self.kick()
 
     def close(self) -> None:
         self.enabled = False
         self.player.stop()
         self.worker.stop()
+        self.physics.close()
 
     def kick(self) -> None:
         if self.enabled:
@@ -402,9 +406,10 @@ class ArmView:
         if not self.enabled or self._dragging:  # notes come back when the drag ends
             return ""
         got = self._seed_reach(res).get(int(sd.rank))
+        physics = self.physics.suffix(res, sd)
         if got is None or got.reachable:
-            return ""
-        return f"  ✗ {got.label}"
+            return physics
+        return f"  ✗ {got.label}" + physics
 
     # ------------------------------------------------------------------ settings
     @property
@@ -492,6 +497,7 @@ class ArmView:
                 self.time_slider = gui.add_slider("Time (s)", 0.0, 1.0, 0.01, 0.0, disabled=True)
                 self.play_status = gui.add_markdown("_No motion planned._")
                 self.readout = gui.add_markdown("")
+                self.physics.build_gui(gui)
                 self.view_arm = gui.add_button("Camera: arm")
                 self.camera_view = gui.add_checkbox("Wrist camera view", False)
                 self.camera_image = gui.add_image(
@@ -614,6 +620,7 @@ class ArmView:
             self._sync_mask(res, gripper, pose)
             seeds = self._seed_reach(res)
             self._sync_reach_note(res, seeds, gripper)
+            self.physics.note(res, gripper, snap.mu)
         self._sync_selected(snap, gripper, pose)
         for what in requests:
             if what == "grasp":
@@ -812,7 +819,8 @@ class ArmView:
             self.readout.content = text
 
     def _set_readout_plan(self, plan: ArmPlan) -> None:
-        self._plan_text = plan_summary(plan)
+        physics = self.physics.simulate(plan)  # MuJoCo decides the lift (this worker's thread)
+        self._plan_text = plan_summary(plan) + (f"\n\n{physics}" if physics else "")
         self._render_readout()
 
     # ------------------------------------------------------------------ planning and playing
@@ -901,8 +909,9 @@ class ArmView:
             if self.handle.visible == hide:
                 self.handle.visible = not hide
             urdf.update_cfg(q)
-            self.object_node.position = (float(obj[0]), float(obj[1]), float(obj[2]))
-            self.object_node.wxyz = _yaw_wxyz(float(obj[3]))
+            sim = self.physics.object_pose(plan, t)  # the simulated body's pose, when there is one
+            self.object_node.position = (float(obj[0]), float(obj[1]), float(obj[2])) if sim is None else sim[0]
+            self.object_node.wxyz = _yaw_wxyz(float(obj[3])) if sim is None else sim[1]
             if now - self._slider_at >= 1.0 / SLIDER_HZ or not self.player.playing:
                 self._slider_at = now
                 self.time_slider.value = round(t, 2)
