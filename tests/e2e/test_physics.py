@@ -1,0 +1,137 @@
+"""The arm's lift simulated in MuJoCo, in a real browser: the object node the browser draws
+follows the simulation frame by frame; at μ < S it ends below the lifted fingers, at μ > S it
+rises with them; the readout sets the prediction beside the outcome; the physics check of every
+seed fills its column of the seed table in the background."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Iterator
+from typing import Any
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+from app.arm.planner import CONTACT_HEIGHT
+from app.session import Selection
+from graspcore.grasp import evaluate_grasp
+from tests.e2e.conftest import Tab, open_tab
+
+pytestmark = pytest.mark.browser
+OBJECT = "/arm/object"
+
+
+@pytest.fixture
+def tab(browser: Any, server: Any) -> Iterator[Tab]:
+    """A fresh tab; the first analysis of a loaded machine can take a minute."""
+    t = open_tab(browser, server, timeout=150)
+    yield t
+    t.app.arm.player.pause()
+    t.page.close()
+
+
+def _browser_pose(tab: Tab) -> np.ndarray:
+    """The object node's pose as the browser holds it: x, y, z, w, x, y, z."""
+    p = tab.page.evaluate(
+        "(n) => { const p = window.__viserMutable.nodePoseData[n]; return p ? [...p.position, ...p.wxyz] : null; }",
+        OBJECT,
+    )
+    assert p is not None, "the browser has no pose for the object"
+    return np.array(p, dtype=np.float64)
+
+
+def _half_grasp(contour: Any) -> tuple[float, float]:
+    """Finger 1 at the top of the ellipse, finger 2 moved round from the bottom until S = 0.5."""
+    _, u = contour.support(np.array([[0.0, 1.0], [0.0, -1.0]]))
+    u1, u0 = float(u[0]), float(u[1])
+    d = brentq(lambda x: evaluate_grasp(contour, u1, u0 + x).friction - 0.5, 0.0, 0.2, xtol=1e-14)
+    return u1, float(np.mod(u0 + d, 1.0))
+
+
+def _grasp_and_play(tab: Tab, timeout: float = 60.0) -> Any:
+    arm = tab.app.arm
+    old = arm.plan
+    tab.click_button(arm.grasp_button)
+    deadline = time.monotonic() + timeout
+    while (arm.plan is None or arm.plan is old or not arm.player.playing) and time.monotonic() < deadline:
+        time.sleep(0.02)
+    assert arm.plan is not None and arm.plan.reachable and arm.physics.lift is not None
+    while arm.player.playing and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert not arm.player.playing
+    return arm.physics.lift
+
+
+def _wait_pose(tab: Tab, want: np.ndarray, timeout: float = 10.0) -> np.ndarray:
+    deadline = time.monotonic() + timeout
+    got = _browser_pose(tab)
+    while time.monotonic() < deadline:
+        got = _browser_pose(tab)
+        if np.allclose(got[:3], want[:3], atol=2e-4) and abs(abs(float(got[3:] @ want[3:])) - 1) < 1e-5:
+            break
+        tab.page.wait_for_timeout(100)
+    return got
+
+
+def test_lift_follows_the_simulation(tab: Tab) -> None:
+    app = tab.app
+    arm = app.arm
+    contour = app.session.snapshot().contour
+    u1, u2 = _half_grasp(contour)
+    tab.fill_slider(app.panel.mu, 0.2)
+    deadline = time.monotonic() + 10
+    while abs(app.session.snapshot().mu - 0.2) > 1e-9 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    app.session.select(Selection(u=(u1, u2), source="contour"))
+    arm.kick()
+    assert arm.wait_idle(20)
+    arm.player.speed = 2.0
+    tab.page.set_viewport_size({"width": 640, "height": 420})  # software WebGL: keep the browser light
+    # μ = 0.2 < S = 0.5: the simulation lets it fall out, and the browser shows it below the fingers
+    low = _grasp_and_play(tab)
+    assert not low.trial.held and not low.trial.predicted_hold
+    plan = low.plan
+    want = np.r_[low.cell_pose(plan.duration)[0], low.cell_pose(plan.duration)[1]]
+    got = _wait_pose(tab, want)
+    np.testing.assert_allclose(got[:3], want[:3], atol=2e-4)  # the browser holds the simulated pose
+    tip = float(plan.fingertips_at([plan.duration])[0, 0, 2])  # both fingertips end at the lift height
+    assert got[2] + CONTACT_HEIGHT < tip - 0.01, (got, tip)
+    tab.wait_text("MuJoCo")
+    assert "Blake's test" in arm.readout.content and low.trial.outcome in arm.readout.content
+    # mid-lift, frame by frame: seek into the lift and the browser shows the simulation's pose there
+    lift = plan.trajectory.segment("lift")
+    for f in (0.3, 0.6):
+        t = lift.t0 + f * lift.duration
+        arm.player.seek(t)
+        want_t = np.r_[low.cell_pose(t)[0], low.cell_pose(t)[1]]
+        np.testing.assert_allclose(_wait_pose(tab, want_t)[:3], want_t[:3], atol=2e-4)
+    # μ = 0.8 > S: the same grasp is lifted with the fingers
+    tab.fill_slider(app.panel.mu, 0.8)
+    deadline = time.monotonic() + 10
+    while abs(app.session.snapshot().mu - 0.8) > 1e-9 and time.monotonic() < deadline:
+        time.sleep(0.05)
+    assert arm.wait_idle(20)
+    high = _grasp_and_play(tab)
+    assert high.trial.held
+    want = np.r_[high.cell_pose(high.plan.duration)[0], high.cell_pose(high.plan.duration)[1]]
+    got = _wait_pose(tab, want)
+    np.testing.assert_allclose(got[:3], want[:3], atol=2e-4)
+    assert got[2] + CONTACT_HEIGHT == pytest.approx(tip, abs=1e-3)
+    arm.player.speed = 1.0
+
+
+def test_physics_check_fills_the_seed_table(tab: Tab) -> None:
+    arm = tab.app.arm
+    tab.click_button(arm.physics.check_box)
+    tab.wait_text("Physics check at μ", timeout=30)
+    tab.wait_text("seeds held", timeout=60)
+    tab.wait_text("| MuJoCo held", timeout=30)  # the seed table's column, from the background check
+    verdicts = arm.physics.verdicts()
+    res = tab.app.result
+    assert res is not None and len(verdicts) == len(res.seeds)
+    # the type 1 seeds (S = 0) hold when the finger fits
+    for sd in res.seeds:
+        v = verdicts[int(sd.rank)]
+        if sd.type == "1" and v.outcome != "—":
+            assert v.outcome == "held"
