@@ -50,7 +50,7 @@ def _quat_mul(a: FloatArray, b: FloatArray) -> FloatArray:
 def _rotate(q: FloatArray, v: FloatArray) -> FloatArray:
     """Rotate the 3-vector ``v`` by the unit quaternion ``q`` (w, x, y, z)."""
     u = q[1:]
-    return v + 2.0 * np.cross(u, np.cross(u, v) + q[0] * v)
+    return np.asarray(v + 2.0 * np.cross(u, np.cross(u, v) + q[0] * v), dtype=np.float64)
 
 
 class _Models:

@@ -23,7 +23,7 @@ import os
 import statistics
 import sys
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
@@ -33,7 +33,8 @@ from graspcore.contour import Contour
 from graspcore.formats import load_contour
 from graspcore.grasp import Grasp, evaluate_grasps
 from graspcore.gripper import GripperModel, contact_fit
-from graspcore.physics import build_model, load_limits, run_trial
+from graspcore.physics import PhysicsParams, build_model, load_limits, run_trial
+from graspcore.physics.model import MUJOCO_DEFAULTS, ContactSettings
 
 MUS = (0.1, 0.2, 0.3, 0.5, 0.8)
 BAND = 0.03
@@ -113,9 +114,11 @@ class Confusion:
         return f"{self.tp} | {self.fn} | {self.fp} | {self.tn} | {self.tp + self.tn}/{self.total} ({a})"
 
 
-def study_sample(name: str, contour: Contour, gripper: GripperModel) -> dict[str, Any]:
+def study_sample(
+    name: str, contour: Contour, gripper: GripperModel, params: PhysicsParams | None = None
+) -> dict[str, Any]:
     """The agreement study on one sample (see the module docstring)."""
-    gm = build_model(contour, gripper)
+    gm = build_model(contour, gripper, params)
     seeds = [sd.grasp for sd in analyze(contour).seeds]
     grasps = seeds + chord_grasps(contour, gm.mass.com[:2])
     kept: list[tuple[str, Grasp]] = []
@@ -128,6 +131,7 @@ def study_sample(name: str, contour: Contour, gripper: GripperModel) -> dict[str
     conv, conc = Confusion(), Confusion()
     band = 0
     trials = 0
+    penetration = 0.0
     t0 = time.process_time()
     for kind, g in kept:
         lim = load_limits(gm, g, FORCE)
@@ -137,6 +141,7 @@ def study_sample(name: str, contour: Contour, gripper: GripperModel) -> dict[str
                 continue
             r = run_trial(gm, g, mu, FORCE)
             trials += 1
+            penetration = max(penetration, r.penetration)
             pred = g.friction < mu
             box = conv if all(g.convex) else conc
             box.add(pred, r.held)
@@ -170,6 +175,7 @@ def study_sample(name: str, contour: Contour, gripper: GripperModel) -> dict[str
         "trials": trials,
         "in_band": band,
         "cpu_s": cpu,
+        "max_penetration_mm": penetration * 1e3,
         "convex": conv,
         "concave": conc,
     }
@@ -179,6 +185,7 @@ def speed(contour: Contour, repeats: int) -> dict[str, float]:
     """CPU medians: model build (on a fresh copy of the contour, so its own set-up counts), one
     trial, and 100 trials back to back on one reused model (also their wall time)."""
     builds = []
+    gm = build_model(contour)
     for _ in range(repeats):
         fresh = Contour.from_control_points(np.array(contour.control_points), contour.degree)
         t = time.process_time()
@@ -209,7 +216,7 @@ def speed(contour: Contour, repeats: int) -> dict[str, float]:
 
 
 def main(argv: list[str] | None = None) -> int:
-    ap = argparse.ArgumentParser(prog="python -m benchmarks.physics", description=__doc__.splitlines()[0])
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.physics", description=(__doc__ or "").splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="speed on the ellipse, the study on two samples")
     ap.add_argument("--samples", nargs="*", help="sample names (default: every samples/*.json)")
     ap.add_argument("--json", metavar="OUT", help="also write the figures as JSON")
@@ -283,6 +290,26 @@ def main(argv: list[str] | None = None) -> int:
         for k in cases[:12]:
             print(f"  - {json.dumps(k, ensure_ascii=False)}")
     out["total"] = {k: v.__dict__ for k, v in tot.items()}
+    if not args.quick and "ellipse" in contours:
+        print("\n## Contact settings (ellipse, the same grasps and μ)\n")
+        print("| settings | agreement | deepest finger penetration |")
+        print("|---|---|---|")
+        tuned = ContactSettings()
+        variants = {
+            "MuJoCo defaults (pyramidal, impratio 1, solref 0.02, dt 2 ms, Euler)": MUJOCO_DEFAULTS,
+            "elliptic cone, otherwise defaults": replace(MUJOCO_DEFAULTS, cone="elliptic"),
+            "these settings without noslip": replace(tuned, noslip=0),
+            "these settings without multi-point CCD": replace(tuned, multiccd=False),
+            "these settings at dt 2 ms": replace(tuned, timestep=0.002),
+            "these settings (elliptic, impratio 10, solref 0.004, solimp 0.95 0.99, dt 1 ms, noslip 3)": tuned,
+        }
+        out["settings"] = {}
+        for label, st in variants.items():
+            res = study_sample("ellipse", contours["ellipse"], gripper, PhysicsParams(settings=st))
+            box = res["convex"]
+            out["settings"][label] = {"agree": box.tp + box.tn, "total": box.total, "pen_mm": res["max_penetration_mm"]}
+            print(f"| {label} | {box.tp + box.tn}/{box.total} | {res['max_penetration_mm']:.2f} mm |")
+            sys.stdout.flush()
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
             json.dump(out, fh, indent=1, default=float)

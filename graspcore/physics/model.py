@@ -17,6 +17,7 @@ driven by a force actuator.
 
 from __future__ import annotations
 
+import importlib
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -29,6 +30,12 @@ from graspcore.grasp import Grasp
 from graspcore.gripper import GripperModel, placement
 from graspcore.physics.decompose import DEFAULT_TOL, Decomposition, decompose
 from graspcore.physics.mass import MassProperties, mass_properties
+
+
+def mujoco_module(name: str = "mujoco") -> Any:
+    """MuJoCo (or one of its submodules), imported on first use so ``import graspcore`` stays
+    light; typed Any because its compiled bindings carry no stubs the type checker reads."""
+    return importlib.import_module(name)
 
 
 @dataclass(frozen=True)
@@ -234,7 +241,7 @@ class GraspModel:
         xml: str | None = None,
     ) -> None:
         """Build (``xml``: compile this text of :func:`mjcf` instead, e.g. :meth:`placed_xml`)."""
-        import mujoco
+        mujoco = mujoco_module()
 
         self.contour = contour
         self.gripper = gripper if gripper is not None else GripperModel()
@@ -305,7 +312,7 @@ class GraspModel:
         fingers (each ``gap`` back from touching along its slide) and ``geom_friction`` of the
         fingers, then resets the data.
         """
-        import mujoco
+        mujoco = mujoco_module()
 
         if not (math.isfinite(mu) and mu >= 0):
             raise ValueError(f"the friction coefficient must be a non-negative number, got {mu!r}")

@@ -20,7 +20,7 @@ import numpy as np
 
 from graspcore._types import FloatArray
 from graspcore.grasp import Grasp
-from graspcore.physics.model import GraspModel
+from graspcore.physics.model import GraspModel, mujoco_module
 
 Outcome = Literal["held", "slipped", "dropped"]
 HELD_RISE = 0.9  # of the lift
@@ -197,8 +197,8 @@ def run_trial(
     force : squeeze force of each finger (N).
     plan : the trial's timing and lift.
     """
-    import mujoco
-    from mujoco import rollout
+    mujoco = mujoco_module()
+    rollout = mujoco_module("mujoco.rollout")
 
     if not (math.isfinite(force) and force > 0):
         raise ValueError(f"the squeeze force must be a positive number of newtons, got {force!r}")
@@ -211,7 +211,7 @@ def run_trial(
     state0 = np.empty(mujoco.mj_stateSize(m, spec))
     mujoco.mj_getState(m, d, state0, spec)
     states, _ = rollout.rollout(m, d, state0, ctrl[None], skip_checks=False)
-    states = states[0]
+    states = np.asarray(states)[0]
     qpos = np.concatenate([state0[None, 1 : 1 + m.nq], states[:, 1 : 1 + m.nq]])  # (k + 1, nq)
     n = ctrl.shape[0]
     k_ref = round(plan.lift_start / dt)
@@ -280,7 +280,7 @@ def run_trial(
 
 
 def _set_state(gm: GraspModel, state: FloatArray, spec: int) -> None:
-    import mujoco
+    mujoco = mujoco_module()
 
     mujoco.mj_setState(gm.model, gm.data, state, spec)
     mujoco.mj_forward(gm.model, gm.data)

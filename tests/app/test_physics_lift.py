@@ -32,7 +32,7 @@ def _u(c: Contour, e: tuple[float, float]) -> float:
 @pytest.fixture(scope="module")
 def half_grasp(ellipse: Contour) -> Grasp:
     u1, u0 = _u(ellipse, (0.0, 1.0)), _u(ellipse, (0.0, -1.0))
-    d = brentq(lambda x: evaluate_grasp(ellipse, u1, u0 + x).friction - 0.5, 0.0, 0.2, xtol=1e-14)
+    d = float(brentq(lambda x: evaluate_grasp(ellipse, u1, u0 + x).friction - 0.5, 0.0, 0.2, xtol=1e-14))  # type: ignore[arg-type]
     return evaluate_grasp(ellipse, u1, u0 + d)
 
 
@@ -44,7 +44,7 @@ def test_lift_follows_the_simulation(ellipse: Contour, half_grasp: Grasp) -> Non
     assert held.trial.held and not slipped.trial.held
     plan = held.plan
     # the simulation starts as the fingers close and ends with the plan
-    assert held.start == pytest.approx(plan.trajectory.segment("close").t0)
+    assert plan.trajectory is not None and held.start == pytest.approx(plan.trajectory.segment("close").t0)
     assert held.start + held.trial.t[-1] == pytest.approx(plan.duration, abs=2e-3)
     # at rest the node pose is the plan's placement: mesh points land on the outline in the cell
     verts, _ = prism_mesh(ellipse, plan.origin, 0.02)

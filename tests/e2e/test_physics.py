@@ -45,7 +45,7 @@ def _half_grasp(contour: Any) -> tuple[float, float]:
     """Finger 1 at the top of the ellipse, finger 2 moved round from the bottom until S = 0.5."""
     _, u = contour.support(np.array([[0.0, 1.0], [0.0, -1.0]]))
     u1, u0 = float(u[0]), float(u[1])
-    d = brentq(lambda x: evaluate_grasp(contour, u1, u0 + x).friction - 0.5, 0.0, 0.2, xtol=1e-14)
+    d = float(brentq(lambda x: evaluate_grasp(contour, u1, u0 + x).friction - 0.5, 0.0, 0.2, xtol=1e-14))  # type: ignore[arg-type]
     return u1, float(np.mod(u0 + d, 1.0))
 
 

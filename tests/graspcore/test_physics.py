@@ -62,7 +62,7 @@ def minor_axis(ellipse: Contour) -> Grasp:
 def half_grasp(ellipse: Contour) -> Grasp:
     """Finger 1 at the top of the ellipse, finger 2 moved round from the bottom until S = 0.5."""
     u1, u0 = _u_support(ellipse, (0.0, 1.0)), _u_support(ellipse, (0.0, -1.0))
-    d = brentq(lambda x: evaluate_grasp(ellipse, u1, u0 + x).friction - 0.5, 0.0, 0.2, xtol=1e-14)
+    d = float(brentq(lambda x: evaluate_grasp(ellipse, u1, u0 + x).friction - 0.5, 0.0, 0.2, xtol=1e-14))  # type: ignore[arg-type]
     g = evaluate_grasp(ellipse, u1, u0 + d)
     assert g.friction == pytest.approx(0.5, abs=1e-9)
     return g
@@ -254,3 +254,19 @@ def test_ear_clipping_fallback_gives_convex_pieces(kidney: Contour) -> None:
     assert sum(polygon_moments(verts[list(p)]).area for p in pieces) == pytest.approx(
         polygon_moments(verts).area, rel=1e-12
     )
+
+
+def test_explain_names_the_weight_when_the_squeeze_is_too_weak(model: GraspModel, minor_axis: Grasp) -> None:
+    from graspcore.physics import explain, load_limits
+
+    lim = load_limits(model, minor_axis, 1.0)
+    # 151 g lifted by two contacts at 1 N each: μ must exceed m (g + a) / 2F ≈ 0.88
+    assert lim.mu_to_lift == pytest.approx(model.mass.mass * (9.81 + 5.7735 * 0.05 / 0.16) / 2.0, rel=1e-3)
+    assert lim.offset < 1e-9 and lim.concave == (False, False)
+    r = run_trial(model, minor_axis, 0.3, force=1.0)
+    assert r.predicted_hold and not r.held
+    text = explain(minor_axis, r, lim)
+    assert "differ" in text and "too weak for the weight" in text
+    assert not lim.predicts_hold(minor_axis, 0.3)
+    ok = run_trial(model, minor_axis, 0.3)
+    assert "agree" in explain(minor_axis, ok, load_limits(model, minor_axis, 10.0))
