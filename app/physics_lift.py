@@ -58,17 +58,17 @@ class _Models:
 
     def __init__(self) -> None:
         self._lock = threading.Lock()
-        self._key: Any = None
+        self._contour: Contour | None = None  # held, so its identity cannot be reused
+        self._gripper: GripperModel | None = None
         self._model: Any = None
 
     def get(self, contour: Contour, gripper: GripperModel) -> Any:
         from graspcore.physics import PhysicsParams, build_model
 
-        key = (id(contour), gripper)
         with self._lock:
-            if key != self._key:
+            if contour is not self._contour or gripper != self._gripper:
                 self._model = build_model(contour, gripper, PhysicsParams(thickness=OBJECT_HEIGHT))
-                self._key = key
+                self._contour, self._gripper = contour, gripper
             return self._model
 
 
