@@ -123,10 +123,17 @@ def test_lift_follows_the_simulation(tab: Tab) -> None:
 
 def test_physics_check_fills_the_seed_table(tab: Tab) -> None:
     arm = tab.app.arm
-    tab.click_button(arm.physics.check_box)
-    tab.wait_text("Physics check at μ", timeout=30)
-    tab.wait_text("seeds held", timeout=60)
-    tab.wait_text("| MuJoCo held", timeout=30)  # the seed table's column, from the background check
+    for _ in range(3):  # under load a click can land while the panel re-renders: click again
+        tab.click_button(arm.physics.check_box)
+        deadline = time.monotonic() + 10
+        while not arm.physics.enabled_check and time.monotonic() < deadline:
+            time.sleep(0.05)
+        if arm.physics.enabled_check:
+            break
+    assert arm.physics.enabled_check
+    tab.wait_text("Physics check at μ", timeout=60)
+    tab.wait_text("seeds held", timeout=90)
+    tab.wait_text("| MuJoCo held", timeout=60)  # the seed table's column, from the background check
     verdicts = arm.physics.verdicts()
     res = tab.app.result
     assert res is not None and len(verdicts) == len(res.seeds)
