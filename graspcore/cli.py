@@ -70,6 +70,9 @@ def build_parser() -> argparse.ArgumentParser:
     from graspcore.capture_cli import add_commands  # capture and track (images and video)
 
     add_commands(sub)
+    from graspcore.batch.cli import add_parser as add_batch  # a part catalogue against gripper designs
+
+    add_batch(sub)
     return parser
 
 

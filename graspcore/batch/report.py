@@ -1,0 +1,210 @@
+"""The summary report of a catalogue run: ``RESULTS/_report/index.html`` and its figures.
+
+For each design, the share of parts graspable against μ (a part is graspable at μ when a
+seed grasp the design reaches needs at most μ: ``min_mu_to_hold <= μ``); the designs side by
+side; and each design's worst parts with thumbnails. Drawn with matplotlib (Agg).
+"""
+
+from __future__ import annotations
+
+import html
+import math
+import os
+from typing import Any
+
+import numpy as np
+
+from graspcore.batch.rows import Row
+
+WORST_SHOWN = 8
+
+
+def worst_key(row: Row) -> tuple[float, ...]:
+    """Sort key, worst first: unreachable parts, then by the friction needed (most first),
+    then by the safe range at the best reachable grasp (least first); error rows last."""
+    if row.get("error") is not None:
+        return (3.0, 0.0, 0.0)
+    if not row.get("n_reachable"):
+        return (0.0, 0.0, 0.0)
+    mu_hold = row.get("min_mu_to_hold")
+    safe = row.get("best_reachable_safe_range")
+    return (1.0, -(mu_hold if mu_hold is not None else math.inf), safe if safe is not None else -1.0)
+
+
+def worst_first(rows: list[Row], design: str) -> list[Row]:
+    """``design``'s rows, worst first (see :func:`worst_key`); ties by part name."""
+    mine = [r for r in rows if r["design"] == design]
+    return sorted(mine, key=lambda r: (*worst_key(r), r["part"]))
+
+
+def graspable_curve(rows: list[Row], mus: Any) -> Any:
+    """Share of the design's readable parts graspable at each μ in ``mus`` (m,)."""
+    ok = [r for r in rows if r.get("error") is None]
+    if not ok:
+        return np.full(len(mus), np.nan)
+    need = np.array([r["min_mu_to_hold"] if r["min_mu_to_hold"] is not None else np.inf for r in ok])
+    return np.mean(need[None, :] <= np.asarray(mus)[:, None], axis=1)
+
+
+def write_report(out: str, designs: list[str] | None = None, settings: str | None = None) -> str:
+    """Draw the report of the rows in ``out`` (those of ``settings`` if given); returns the
+    path of index.html."""
+    import matplotlib
+
+    matplotlib.use("Agg", force=False)
+    import matplotlib.pyplot as plt
+
+    from graspcore.batch.store import read_results
+
+    rows: list[Row] = read_results(out).to_pylist()
+    if settings is not None:
+        rows = [r for r in rows if r["settings"] == settings]
+    names = designs or sorted({r["design"] for r in rows})
+    folder = os.path.join(out, "_report")
+    os.makedirs(folder, exist_ok=True)
+    per = {d: [r for r in rows if r["design"] == d] for d in names}
+
+    mus = np.linspace(0.0, 1.0, 201)
+    fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=100)
+    for d in names:
+        ax.plot(mus, graspable_curve(per[d], mus), label=d)
+        mu_d = next((r["mu"] for r in per[d] if r["mu"] is not None), None)
+        if mu_d is not None:
+            ax.axvline(mu_d, ls=":", lw=0.8, color=ax.lines[-1].get_color())
+    ax.set_xlabel("friction coefficient μ")
+    ax.set_ylabel("share of parts graspable")
+    ax.set_ylim(0, 1.02)
+    ax.grid(alpha=0.3)
+    ax.legend()
+    ax.set_title("graspable parts against μ (dotted: each design's μ)")
+    fig.tight_layout()
+    fig.savefig(os.path.join(folder, "graspable.png"))
+    plt.close(fig)
+
+    stats = {d: _stats(per[d]) for d in names}
+    fig, ax = plt.subplots(figsize=(6.4, 3.6), dpi=100)
+    labels = ["reachable seed", "graspable at its μ", "mean fc fraction", "errors"]
+    width = 0.8 / max(1, len(names))
+    x = np.arange(len(labels))
+    for k, d in enumerate(names):
+        s = stats[d]
+        ax.bar(x + k * width, [s["reachable"], s["graspable"], s["fc"], s["errors"]], width, label=d)
+    ax.set_xticks(x + 0.4 - width / 2, labels)
+    ax.set_ylabel("share of parts")
+    ax.set_ylim(0, 1.02)
+    ax.legend()
+    ax.set_title("designs compared")
+    fig.tight_layout()
+    fig.savefig(os.path.join(folder, "designs.png"))
+    plt.close(fig)
+
+    sections = []
+    for i, d in enumerate(names):
+        worst = [r for r in worst_first(per[d], d) if r["error"] is None][:WORST_SHOWN]
+        img = f"worst_{i}.png"
+        _thumbnails(worst, os.path.join(folder, img), d)
+        sections.append(_section(d, stats[d], worst, img, [r for r in per[d] if r["error"] is not None]))
+    page = _PAGE.format(
+        n=len({r["part"] for r in rows}),
+        designs=", ".join(html.escape(d) for d in names),
+        table=_table(names, stats),
+        sections="\n".join(sections),
+    )
+    index = os.path.join(folder, "index.html")
+    with open(index, "w", encoding="utf-8") as fh:
+        fh.write(page)
+    return index
+
+
+def _stats(rows: list[Row]) -> dict[str, float]:
+    n = len(rows)
+    ok = [r for r in rows if r["error"] is None]
+    if n == 0:
+        return {"n": 0, "reachable": math.nan, "graspable": math.nan, "fc": math.nan, "errors": math.nan}
+    reach = [r for r in ok if r["n_reachable"]]
+    grasp = [r for r in reach if r["min_mu_to_hold"] is not None and r["min_mu_to_hold"] <= r["mu"]]
+    fc = [r["fc_fraction"] for r in ok if r["fc_fraction"] is not None]
+    return {
+        "n": n,
+        "reachable": len(reach) / max(1, len(ok)),
+        "graspable": len(grasp) / max(1, len(ok)),
+        "fc": float(np.mean(fc)) if fc else math.nan,
+        "errors": (n - len(ok)) / n,
+    }
+
+
+def _thumbnails(rows: list[Row], path: str, design: str) -> None:
+    import matplotlib.pyplot as plt
+
+    from graspcore.batch.rows import read_part
+
+    cols = 4
+    nrows = max(1, math.ceil(len(rows) / cols))
+    fig, axes = plt.subplots(nrows, cols, figsize=(2.2 * cols, 2.3 * nrows), dpi=90, squeeze=False)
+    for ax in axes.ravel():
+        ax.set_axis_off()
+    for ax, r in zip(axes.ravel(), rows, strict=False):
+        try:
+            c, _ = read_part(r["part"])
+        except Exception:
+            ax.set_title(f"{os.path.basename(r['part'])}\n(unreadable now)", fontsize=7)
+            continue
+        p = np.asarray(c.dense_points)
+        ax.fill(p[:, 0], p[:, 1], color="#d8d8d8", ec="#333333", lw=0.8)
+        if r["best_reachable_s1"] is not None:
+            g = c.u_of_s(np.array([r["best_reachable_s1"], r["best_reachable_s2"]]))
+            q = c.frame(g, with_s=False, with_dkappa=False).r
+            ax.plot(q[:, 0], q[:, 1], "o-", color="#c0392b", ms=3, lw=0.8)
+        ax.set_aspect("equal")
+        need = r["min_mu_to_hold"]
+        tail = "no reachable seed" if need is None else f"needs μ ≥ {need:.3g}"
+        ax.set_title(f"{os.path.basename(r['part'])}\n{tail}", fontsize=7)
+    fig.suptitle(f"{design}: worst parts", fontsize=9)
+    fig.tight_layout()
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def _pct(x: float) -> str:
+    return "–" if not math.isfinite(x) else f"{100 * x:.1f} %"
+
+
+def _table(names: list[str], stats: dict[str, dict[str, float]]) -> str:
+    cols = ("design", "rows", "reachable seed", "graspable at its μ", "mean fc fraction", "errors")
+    head = "<tr>" + "".join(f"<th>{c}</th>" for c in cols) + "</tr>"
+    body = "".join(
+        f"<tr><td>{html.escape(d)}</td><td>{int(stats[d]['n'])}</td><td>{_pct(stats[d]['reachable'])}</td>"
+        f"<td>{_pct(stats[d]['graspable'])}</td><td>{_pct(stats[d]['fc'])}</td><td>{_pct(stats[d]['errors'])}</td></tr>"
+        for d in names
+    )
+    return f"<table>{head}{body}</table>"
+
+
+def _section(design: str, stats: dict[str, float], worst: list[Row], img: str, errors: list[Row]) -> str:
+    items = "".join(
+        f"<tr><td>{html.escape(r['part'])}</td><td>{r['n_reachable']}</td>"
+        f"<td>{'–' if r['min_mu_to_hold'] is None else format(r['min_mu_to_hold'], '.4g')}</td>"
+        f"<td>{html.escape(r['best_reachable_reason'] or '')}</td></tr>"
+        for r in worst
+    )
+    errs = "".join(f"<li>{html.escape(r['part'])}: {html.escape(r['error'])}</li>" for r in errors[:50])
+    more = f"<p>… and {len(errors) - 50} more.</p>" if len(errors) > 50 else ""
+    return (
+        f"<h2>{html.escape(design)}</h2><img src='{img}' alt='worst parts of {html.escape(design)}'>"
+        f"<table><tr><th>part</th><th>reachable seeds</th><th>μ needed</th><th>why not</th></tr>{items}</table>"
+        + (f"<h3>errors ({len(errors)})</h3><ul>{errs}</ul>{more}" if errors else "")
+    )
+
+
+_PAGE = """<!doctype html>
+<html><head><meta charset="utf-8"><title>graspcore batch report</title>
+<style>body{{font-family:sans-serif;max-width:60em;margin:2em auto}}table{{border-collapse:collapse;margin:1em 0}}
+td,th{{border:1px solid #ccc;padding:2px 8px;font-size:90%}}img{{max-width:100%}}</style></head>
+<body><h1>Catalogue run: {n} parts, designs {designs}</h1>
+<p>A part is graspable at μ when the design reaches one of its seed grasps and that grasp needs
+friction at most μ (column <code>min_mu_to_hold</code>).</p>
+{table}
+<img src="graspable.png" alt="graspable against mu"><img src="designs.png" alt="designs compared">
+{sections}
+</body></html>
+"""

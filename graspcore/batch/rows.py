@@ -1,0 +1,296 @@
+"""One part against every design of the run: the result rows (plain dicts, one per design).
+
+Everything here runs on a Dask worker: the part is read from its path, analysed once per
+distinct μ of the designs (the static safe ranges and the seed ranking depend on μ; nothing
+else of :func:`~graspcore.analysis.analyze` does), and each design's gripper is checked on
+the seed grasps. A part that cannot be read or analysed gives one error row per design,
+never an exception.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import math
+import os
+import time
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+
+from graspcore.analysis import Analysis, analyze
+from graspcore.batch.spec import DesignSpec
+from graspcore.contour import Contour
+from graspcore.cspace import CSpaceMap
+from graspcore.errors import ContourError
+from graspcore.grasp import fields_at
+from graspcore.seeds import Seed
+from graspcore.stability import safe_intervals
+
+# Sub-samples per cell side where {S < μ} has its boundary (see :func:`fc_fraction`).
+FC_SUBSAMPLES = 4
+_IMAGE_MAGIC = (b"\x89PNG\r\n\x1a\n", b"\xff\xd8\xff")
+
+Row = dict[str, Any]
+
+# (name, pyarrow type name) of every column, in order: the Parquet schema (run.py) and the
+# error rows follow it.
+COLUMNS: tuple[tuple[str, str], ...] = (
+    ("part", "string"),
+    ("design", "string"),
+    ("content_sha256", "string"),
+    ("design_sha256", "string"),
+    ("settings", "string"),
+    ("error", "string"),
+    ("grid", "int32"),
+    ("mu", "float64"),
+    ("finger", "string"),
+    ("radius", "float64"),
+    ("perimeter", "float64"),
+    ("n_control", "int32"),
+    ("n_seeds", "int32"),
+    ("n_type1", "int32"),
+    ("n_type2_min", "int32"),
+    ("best_S", "float64"),
+    ("n_reachable", "int32"),
+    ("best_reachable_type", "string"),
+    ("best_reachable_S", "float64"),
+    ("best_reachable_s1", "float64"),
+    ("best_reachable_s2", "float64"),
+    ("best_reachable_safe_lo1", "float64"),
+    ("best_reachable_safe_hi1", "float64"),
+    ("best_reachable_safe_lo2", "float64"),
+    ("best_reachable_safe_hi2", "float64"),
+    ("best_reachable_safe_range", "float64"),
+    ("best_reachable_stability", "string"),
+    ("best_reachable_reason", "string"),
+    ("min_mu_to_hold", "float64"),
+    ("fc_fraction", "float64"),
+    ("sim_held", "bool_"),
+    ("analysis_ms", "float64"),
+)
+COLUMN_NAMES = tuple(c for c, _ in COLUMNS)
+
+
+def one_line(exc: BaseException) -> str:
+    """An exception as one line for the ``error`` column (at most 300 characters)."""
+    msg = " ".join(str(exc).split())
+    if not isinstance(exc, ContourError):
+        msg = f"internal error ({type(exc).__name__}: {msg})" if msg else f"internal error ({type(exc).__name__})"
+    msg = msg or type(exc).__name__
+    return msg if len(msg) <= 300 else msg[:297] + "..."
+
+
+def read_part(path: str) -> tuple[Contour, str]:
+    """The contour in a part file and the SHA-256 of the bytes read.
+
+    Images (PNG, JPEG) go through :func:`graspcore.capture.capture` at its default scale;
+    everything else through :func:`graspcore.formats.load_contour`, so any format that
+    loader learns (e.g. DXF) is read here too.
+
+    Raises
+    ------
+    ContourError
+        One line: unreadable, unknown format, invalid contour, ...
+    """
+    from graspcore.formats import MAX_UPLOAD_BYTES, load_contour
+
+    try:
+        with open(path, "rb") as fh:
+            data = fh.read(MAX_UPLOAD_BYTES + 1)
+    except OSError as exc:
+        raise ContourError(f"cannot read {path}: {exc.strerror or exc}") from exc
+    digest = hashlib.sha256(data).hexdigest()
+    if data.startswith(_IMAGE_MAGIC):
+        from graspcore.capture import capture, decode_image
+
+        return capture(decode_image(data)).contour, digest
+    return load_contour(path), digest
+
+
+def fc_fraction(contour: Contour, cmap: CSpaceMap, mu: float, seeds: tuple[Seed, ...] = ()) -> float:
+    """Share of the C-space torus (arc length × arc length, area L²) where S < μ.
+
+    The grid nodes sit at equal arc-length steps, so each cell has area (L/n)². A cell whose
+    four corner nodes agree counts whole (in or out); a cell where they disagree (the region's
+    boundary crosses it), or that holds a seed with S < μ (a region smaller than a cell that
+    no node sees), is measured by evaluating S exactly on the spline at
+    :data:`FC_SUBSAMPLES`² points inside it. The error is then a fraction of the boundary
+    cells' area rather than the node-sampling error of every cell, so the figure converges
+    with the grid instead of depending on it (tests compare grids 128 to 512).
+
+    Parameters
+    ----------
+    contour : the part.
+    cmap : its friction map (n × n, node i at s_i = i L / n, both axes wrapping).
+    mu : friction coefficient.
+    seeds : seeds whose cells are always sub-sampled (those with S < μ are used).
+
+    Returns
+    -------
+    The fraction in [0, 1].
+    """
+    n = cmap.n
+    inside = np.asarray(cmap.friction) < mu
+    c = inside.astype(np.int8)
+    right = np.roll(c, -1, axis=0)
+    corners = c + right + np.roll(c, -1, axis=1) + np.roll(right, -1, axis=1)
+    full = float(np.count_nonzero(corners == 4))
+    mixed = (corners > 0) & (corners < 4)
+    L = contour.perimeter
+    for sd in seeds:
+        if sd.grasp.friction < mu:
+            i, j = (math.floor(s / L * n) % n for s in sd.grasp.s)
+            if corners[i, j] == 0:  # a cell with every corner inside already counts whole
+                mixed[i, j] = mixed[j, i] = True
+    ci, cj = np.nonzero(mixed)
+    if ci.size == 0:
+        return full / (n * n)
+    k = FC_SUBSAMPLES
+    off = (np.arange(k) + 0.5) / k
+    u_sub = contour.u_of_s((np.arange(n)[:, None] + off[None, :]).ravel() * (L / n)).reshape(n, k)
+    u1 = np.repeat(u_sub[ci], k, axis=1).ravel()  # (cells, k*k): a varies slowest
+    u2 = np.tile(u_sub[cj], (1, k)).ravel()
+    s_sub = fields_at(contour, u1, u2).friction
+    part = float(np.count_nonzero(s_sub < mu)) / (k * k)
+    return (full + part) / (n * n)
+
+
+def _base(part: str, spec: DesignSpec, sha: str | None, settings: str, grid: int) -> Row:
+    row: Row = dict.fromkeys(COLUMN_NAMES)
+    g = spec.gripper
+    row.update(
+        part=part,
+        design=spec.name,
+        content_sha256=sha,
+        design_sha256=spec.sha256,
+        settings=settings,
+        grid=grid,
+        mu=spec.mu,
+        finger=g.finger,
+        radius=g.radius if g.thin else None,
+    )
+    return row
+
+
+def design_row(
+    row: Row, analysis: Analysis, spec: DesignSpec, simulate: Callable[[Contour, Seed, DesignSpec], bool] | None
+) -> Row:
+    """Fill ``row`` with the analysis figures and ``spec``'s reachability on the seed grasps."""
+    from graspcore.gripper import reachability
+
+    contour = analysis.contour
+    minima = analysis.minima()  # ranked most stable first
+    type1 = [sd for sd in analysis.seeds if sd.type == "1"]
+    # continuous families of type 1 grasps, where the analysis reports them, count as seeds too
+    families = getattr(analysis, "families", ()) or ()
+    reach = reachability(contour, list(minima), spec.gripper) if minima else []
+    ok = [sd for sd, r in zip(minima, reach, strict=True) if r.reachable]
+    row.update(
+        perimeter=contour.perimeter,
+        n_control=contour.n_control,
+        n_seeds=len(analysis.seeds),
+        n_type1=len(type1) + len(families),
+        n_type2_min=sum(1 for sd in minima if sd.type != "1"),
+        best_S=min((sd.friction for sd in minima), default=None),
+        n_reachable=len(ok),
+        fc_fraction=fc_fraction(contour, analysis.cspace, spec.mu, analysis.seeds),
+    )
+    if not ok:
+        # the best seed's reason says what the design lacks
+        row["best_reachable_reason"] = reach[0].reason if reach else "no seed grasps"
+        row["sim_held"] = False if simulate is not None else None
+        return row
+    best = ok[0]
+    g = best.grasp
+    iv = safe_intervals(contour, g.u[:1].copy(), g.u[1:].copy(), spec.mu)[0]
+    half = np.minimum(-iv[:, 0], iv[:, 1])
+    row.update(
+        best_reachable_type=best.type,
+        best_reachable_S=float(g.friction),
+        best_reachable_s1=float(g.s[0]),
+        best_reachable_s2=float(g.s[1]),
+        best_reachable_safe_lo1=_finite(iv[0, 0]),
+        best_reachable_safe_hi1=_finite(iv[0, 1]),
+        best_reachable_safe_lo2=_finite(iv[1, 0]),
+        best_reachable_safe_hi2=_finite(iv[1, 1]),
+        best_reachable_safe_range=_finite(float(np.min(half))),
+        best_reachable_stability=best.stability,
+        min_mu_to_hold=float(min(sd.friction for sd in ok)),
+    )
+    if simulate is not None:
+        row["sim_held"] = bool(simulate(contour, best, spec))
+    return row
+
+
+def _finite(x: float) -> float | None:
+    return float(x) if math.isfinite(x) else None
+
+
+def part_rows(
+    part: str,
+    path: str,
+    designs: tuple[DesignSpec, ...],
+    settings: str,
+    grid: int,
+    simulate: Callable[[Contour, Seed, DesignSpec], bool] | None = None,
+) -> list[Row]:
+    """One row per design for the part at ``path`` (``part`` is the name as given)."""
+    t0 = time.perf_counter()
+    sha: str | None = None
+    try:
+        contour, sha = read_part(path)
+    except Exception as exc:
+        msg = one_line(exc)
+        if sha is None and os.path.exists(path):
+            from graspcore.batch.discover import file_sha256
+
+            sha = file_sha256(path)
+        return [_base(part, d, sha, settings, grid) | {"error": msg} for d in designs]
+    analyses: dict[float, Analysis | str] = {}
+    rows = []
+    for d in designs:
+        row = _base(part, d, sha, settings, grid)
+        row["perimeter"] = contour.perimeter
+        row["n_control"] = contour.n_control
+        if d.mu not in analyses:
+            try:
+                analyses[d.mu] = analyze(contour, grid=grid, mu_static=d.mu)
+            except Exception as exc:
+                analyses[d.mu] = one_line(exc)
+        a = analyses[d.mu]
+        if isinstance(a, str):
+            row["error"] = a
+        else:
+            try:
+                design_row(row, a, d, simulate)
+            except Exception as exc:
+                row["error"] = one_line(exc)
+        rows.append(row)
+    ms = (time.perf_counter() - t0) * 1e3
+    for row in rows:
+        row["analysis_ms"] = ms
+    return rows
+
+
+def load_simulator() -> Callable[[Contour, Seed, DesignSpec], bool]:
+    """The physics check for ``--simulate``: does the design hold the part at its best grasp?
+
+    Raises
+    ------
+    ContourError
+        One line if :mod:`graspcore.physics` (or its grasp simulation) is not available.
+    """
+    try:
+        from graspcore.physics import simulate_grasp  # type: ignore[attr-defined]
+    except ImportError as exc:
+        raise ContourError(
+            f"--simulate needs graspcore.physics.simulate_grasp, which this installation lacks ({one_line(exc)})"
+        ) from exc
+
+    def held(contour: Contour, seed: Seed, spec: DesignSpec) -> bool:
+        # the one line to adapt if the physics call changes
+        result = simulate_grasp(contour, seed.grasp, spec.gripper, mu=spec.mu, force=spec.force)
+        return bool(getattr(result, "held", result))
+
+    return held

@@ -1,0 +1,121 @@
+"""Gripper design specs for the catalogue run: one JSON file per design, named by its stem.
+
+A spec is ``{"finger": "thin" | "plates", "radius": m, "plate_width": m, "max_opening": m,
+"stroke": m, "clearance": m, "mu": MU, "force": N}``. ``finger`` and ``mu`` are required; a
+missing length takes the :class:`~graspcore.gripper.GripperModel` default, a missing force
+10 N. Unknown keys are refused (a typo must not silently fall back to a default).
+"""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+import os
+from dataclasses import dataclass
+from typing import Any
+
+from graspcore.errors import ContourError
+from graspcore.gripper import FINGER_KINDS, GripperModel
+
+DEFAULT_FORCE = 10.0
+_LENGTHS = ("radius", "plate_width", "plate_thickness", "max_opening", "stroke", "clearance")
+_KEYS = ("finger", "mu", "force", *_LENGTHS)
+_MAX_SPEC_BYTES = 64 * 1024
+
+
+class SpecError(ContourError):
+    """A gripper spec file cannot be used (one line, naming the file)."""
+
+
+@dataclass(frozen=True)
+class DesignSpec:
+    """One gripper design of the run.
+
+    Attributes
+    ----------
+    name : the design's name (the spec file's stem).
+    gripper : finger model and opening range.
+    mu : friction coefficient between the fingers and the parts.
+    force : grip force (N), for the simulation.
+    sha256 : hash of the normalised spec (name excluded): a changed design is a new design.
+    """
+
+    name: str
+    gripper: GripperModel
+    mu: float
+    force: float
+    sha256: str
+
+    def to_dict(self) -> dict[str, Any]:
+        g = self.gripper
+        out: dict[str, Any] = {"finger": g.finger, "mu": self.mu, "force": self.force}
+        out.update({k: float(getattr(g, k)) for k in _LENGTHS})
+        return out
+
+
+def spec_from_dict(name: str, doc: object, where: str = "gripper spec") -> DesignSpec:
+    """Validate a parsed spec; raises :class:`SpecError` with one line naming ``where``."""
+    if not isinstance(doc, dict):
+        raise SpecError(f"{where}: a gripper spec must be a JSON object")
+    unknown = sorted(set(doc) - set(_KEYS))
+    if unknown:
+        raise SpecError(f"{where}: unknown key {unknown[0]!r} (expected some of {', '.join(_KEYS)})")
+    for key in ("finger", "mu"):
+        if key not in doc:
+            raise SpecError(f"{where}: {key!r} is required")
+    finger = doc["finger"]
+    if finger not in FINGER_KINDS:
+        raise SpecError(f"{where}: 'finger' must be one of {', '.join(repr(f) for f in FINGER_KINDS)}, got {finger!r}")
+    nums: dict[str, float] = {}
+    for key in ("mu", "force", *_LENGTHS):
+        if key not in doc:
+            continue
+        v = doc[key]
+        if isinstance(v, bool) or not isinstance(v, (int, float)) or not math.isfinite(v):
+            raise SpecError(f"{where}: {key!r} must be a finite number, got {v!r}")
+        nums[key] = float(v)
+    mu = nums.pop("mu")
+    if not 0 < mu < 100:
+        raise SpecError(f"{where}: 'mu' must be a positive friction coefficient below 100, got {mu!r}")
+    force = nums.pop("force", DEFAULT_FORCE)
+    if not force > 0:
+        raise SpecError(f"{where}: 'force' must be a positive force in newtons, got {force!r}")
+    try:
+        gripper = GripperModel(finger=finger, **nums)
+    except (TypeError, ValueError) as exc:
+        raise SpecError(f"{where}: {exc}") from exc
+    spec = DesignSpec(name=name, gripper=gripper, mu=mu, force=force, sha256="")
+    digest = hashlib.sha256(json.dumps(spec.to_dict(), sort_keys=True).encode()).hexdigest()
+    return DesignSpec(name=name, gripper=gripper, mu=mu, force=force, sha256=digest)
+
+
+def load_spec(path: str | os.PathLike[str]) -> DesignSpec:
+    """Read and validate a gripper spec file; the design is named after the file's stem."""
+    name = os.fspath(path)
+    stem = os.path.splitext(os.path.basename(name))[0]
+    try:
+        with open(name, "rb") as fh:
+            data = fh.read(_MAX_SPEC_BYTES + 1)
+    except OSError as exc:
+        raise SpecError(f"cannot read gripper spec {name}: {exc.strerror or exc}") from exc
+    if len(data) > _MAX_SPEC_BYTES:
+        raise SpecError(f"{name}: too large for a gripper spec")
+    try:
+        doc = json.loads(data.decode("utf-8-sig"))
+    except (UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise SpecError(f"{name}: not valid JSON ({' '.join(str(exc).split())})") from exc
+    return spec_from_dict(stem, doc, where=name)
+
+
+def load_specs(paths: list[str]) -> tuple[DesignSpec, ...]:
+    """Every spec; two designs may not share a name (it keys the rows)."""
+    specs = tuple(load_spec(p) for p in paths)
+    seen: dict[str, str] = {}
+    for p, s in zip(paths, specs, strict=True):
+        if s.name in seen:
+            raise SpecError(f"two gripper specs are both named {s.name!r} ({seen[s.name]} and {p}): rename one")
+        seen[s.name] = p
+    if not specs:
+        raise SpecError("give at least one --gripper spec")
+    return specs
