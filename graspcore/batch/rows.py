@@ -14,6 +14,7 @@ import math
 import os
 import time
 from collections.abc import Callable
+from dataclasses import replace
 from typing import Any
 
 import numpy as np
@@ -24,8 +25,8 @@ from graspcore.contour import Contour
 from graspcore.cspace import CSpaceMap
 from graspcore.errors import ContourError
 from graspcore.grasp import fields_at
-from graspcore.seeds import Seed
-from graspcore.stability import safe_intervals
+from graspcore.seeds import Seed, rank_seeds
+from graspcore.stability import region_area, safe_intervals
 
 # Sub-samples per cell side where {S < μ} has its boundary (see :func:`fc_fraction`).
 FC_SUBSAMPLES = 4
@@ -156,6 +157,29 @@ def fc_fraction(contour: Contour, cmap: CSpaceMap, mu: float, seeds: tuple[Seed,
     return (full + part) / (n * n)
 
 
+def at_mu(analysis: Analysis, mu: float) -> Analysis:
+    """The analysis as :func:`~graspcore.analysis.analyze` gives it with ``mu_static=mu``.
+
+    Only the static figures of the type 1 seeds (safe intervals, region areas) and the
+    ranking depend on μ; the seeds themselves, the maps and the curves do not, so a second
+    design with another μ costs this instead of a second analysis.
+    """
+    if mu == analysis.mu_static:
+        return analysis
+    seeds = list(analysis.seeds)
+    idx = [i for i, sd in enumerate(seeds) if sd.type == "1"]
+    if idx:
+        u = np.array([seeds[i].grasp.u for i in idx])
+        iv = safe_intervals(analysis.contour, u[:, 0].copy(), u[:, 1].copy(), mu)
+        for k, i in enumerate(idx):
+            sd = seeds[i]
+            seeds[i] = replace(sd, safe_interval=iv[k], mu_static=mu, region_area=region_area(sd.grasp.det_j, mu))
+    for i, sd in enumerate(seeds):
+        if sd.type != "1":
+            seeds[i] = replace(sd, mu_static=mu)
+    return replace(analysis, seeds=rank_seeds(seeds), mu_static=mu)
+
+
 def _base(part: str, spec: DesignSpec, sha: str | None, settings: str, grid: int) -> Row:
     row: Row = dict.fromkeys(COLUMN_NAMES)
     g = spec.gripper
@@ -255,7 +279,8 @@ def part_rows(
         row["n_control"] = contour.n_control
         if d.mu not in analyses:
             try:
-                analyses[d.mu] = analyze(contour, grid=grid, mu_static=d.mu)
+                first = next((a for a in analyses.values() if not isinstance(a, str)), None)
+                analyses[d.mu] = analyze(contour, grid=grid, mu_static=d.mu) if first is None else at_mu(first, d.mu)
             except Exception as exc:
                 analyses[d.mu] = one_line(exc)
         a = analyses[d.mu]

@@ -1,0 +1,166 @@
+"""Catalogue run pieces without a cluster: gripper specs, part discovery, rows, fc_fraction."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from graspcore.analysis import analyze
+from graspcore.batch.discover import discover, expand
+from graspcore.batch.rows import COLUMN_NAMES, fc_fraction, part_rows
+from graspcore.batch.spec import SpecError, load_spec, load_specs, spec_from_dict
+from graspcore.batch.synthetic import random_contour
+from graspcore.cspace import friction_map
+from graspcore.formats import contour_to_json
+from graspcore.grasp import fields_at
+
+SAMPLES = Path(__file__).resolve().parents[2] / "samples"
+THIN = {"finger": "thin", "radius": 0.004, "max_opening": 0.1, "stroke": 0.045, "clearance": 0.01, "mu": 0.3}
+
+
+def test_spec_reads_the_shipped_designs() -> None:
+    a = load_spec(SAMPLES / "grippers" / "thin_4mm.json")
+    b = load_spec(SAMPLES / "grippers" / "plates_30mm.json")
+    assert (a.name, a.gripper.finger, a.gripper.radius, a.mu, a.force) == ("thin_4mm", "thin", 0.004, 0.3, 10.0)
+    assert (b.name, b.gripper.finger, b.gripper.plate_width, b.mu) == ("plates_30mm", "plates", 0.03, 0.5)
+    assert a.sha256 != b.sha256 and len(a.sha256) == 64
+
+
+def test_spec_hash_follows_the_content_not_the_name() -> None:
+    assert spec_from_dict("a", THIN).sha256 == spec_from_dict("b", dict(THIN)).sha256
+    assert spec_from_dict("a", THIN).sha256 != spec_from_dict("a", THIN | {"radius": 0.005}).sha256
+
+
+@pytest.mark.parametrize(
+    ("doc", "needle"),
+    [
+        ([], "JSON object"),
+        ({"mu": 0.3}, "'finger' is required"),
+        ({"finger": "thin"}, "'mu' is required"),
+        ({"finger": "claw", "mu": 0.3}, "'finger' must be one of"),
+        (THIN | {"raduis": 0.004}, "unknown key 'raduis'"),
+        (THIN | {"mu": -1}, "'mu' must be a positive"),
+        (THIN | {"mu": True}, "'mu' must be a finite number"),
+        (THIN | {"radius": "4mm"}, "'radius' must be a finite number"),
+        (THIN | {"radius": 0.0}, "radius must be a positive length"),
+        (THIN | {"force": 0}, "'force' must be a positive"),
+        (THIN | {"stroke": 0.2}, "closes beyond zero"),
+    ],
+)
+def test_bad_specs_give_one_line(doc: object, needle: str) -> None:
+    with pytest.raises(SpecError) as err:
+        spec_from_dict("x", doc, where="x.json")
+    msg = str(err.value)
+    assert needle in msg and "\n" not in msg and msg.startswith("x.json: ")
+
+
+def test_spec_files(tmp_path: Path) -> None:
+    (tmp_path / "bad.json").write_text("{nope")
+    with pytest.raises(SpecError, match=r"bad.json: not valid JSON"):
+        load_spec(tmp_path / "bad.json")
+    with pytest.raises(SpecError, match="cannot read gripper spec"):
+        load_spec(tmp_path / "missing.json")
+    (tmp_path / "d1").mkdir()
+    (tmp_path / "d2").mkdir()
+    for d in ("d1", "d2"):
+        (tmp_path / d / "same.json").write_text(json.dumps(THIN))
+    with pytest.raises(SpecError, match="both named 'same'"):
+        load_specs([str(tmp_path / "d1" / "same.json"), str(tmp_path / "d2" / "same.json")])
+
+
+def test_discovery_of_files_folders_and_globs(tmp_path: Path) -> None:
+    (tmp_path / "sub").mkdir()
+    (tmp_path / ".hidden").mkdir()
+    (tmp_path / "_report").mkdir()
+    for name in ("a.json", "b.svg", "sub/c.csv", "sub/d.npy", "e.dxf", "notes.md", ".hidden/x.json", "_report/y.json"):
+        (tmp_path / name).write_text("x")
+    found = expand([str(tmp_path)])
+    rel = [str(Path(p).relative_to(tmp_path)) for p in found]
+    assert rel == ["a.json", "b.svg", "e.dxf", "sub/c.csv", "sub/d.npy"]
+    # a glob, an explicit file of any extension, a missing name, and duplicates once
+    got = expand([str(tmp_path / "*.json"), str(tmp_path / "notes.md"), str(tmp_path / "a.json"), "nope.json"])
+    assert got == [str(tmp_path / "a.json"), str(tmp_path / "notes.md"), "nope.json"]
+    refs = discover([str(tmp_path / "a.json"), "nope.json"])
+    assert refs[0].sha256 is not None and len(refs[0].sha256) == 64 and refs[1].sha256 is None
+
+
+def test_rows_of_a_sample_and_of_bad_parts(tmp_path: Path) -> None:
+    d = (load_spec(SAMPLES / "grippers" / "thin_4mm.json"), load_spec(SAMPLES / "grippers" / "plates_30mm.json"))
+    rows = part_rows("kidney", str(SAMPLES / "kidney.json"), d, "s", 128)
+    assert [r["design"] for r in rows] == ["thin_4mm", "plates_30mm"]
+    for r in rows:
+        assert set(r) == set(COLUMN_NAMES)
+        assert r["error"] is None and r["n_type1"] >= 2 and r["n_reachable"] >= 1
+        assert r["min_mu_to_hold"] <= r["best_reachable_S"] + 1e-12
+        lo1, hi1 = r["best_reachable_safe_lo1"], r["best_reachable_safe_hi1"]
+        assert lo1 < 0 < hi1 and r["best_reachable_safe_range"] <= min(-lo1, hi1) + 1e-15
+        assert 0 < r["fc_fraction"] < 1
+    bad = tmp_path / "bad.json"
+    bad.write_text('{"kind": "bspline"')
+    for p in (bad, tmp_path / "missing.json"):
+        rows = part_rows(str(p), str(p), d, "s", 128)
+        assert len(rows) == 2 and all(r["error"] and "\n" not in r["error"] for r in rows)
+        assert all(r["n_type1"] is None for r in rows)
+    assert rows[0]["content_sha256"] is None
+
+
+def _reference_fraction(contour, mu: float, n: int = 1024) -> float:  # type: ignore[no-untyped-def]
+    """S evaluated exactly on the spline at n × n cell centres (half a cell off the nodes)."""
+    L = contour.perimeter
+    u = contour.u_of_s((np.arange(n) + 0.5) * (L / n))
+    s = fields_at(contour, np.repeat(u, n), np.tile(u, n)).friction
+    return float(np.mean(s < mu))
+
+
+@pytest.mark.parametrize("seed", [3, 11])
+def test_fc_fraction_does_not_depend_on_the_grid(seed: int) -> None:
+    c = random_contour(np.random.default_rng(seed))
+    mu = 0.3
+    ref = _reference_fraction(c, mu)
+    a = analyze(c, grid=256, mu_static=mu)
+    got = {n: fc_fraction(c, friction_map(c, n), mu, a.seeds) for n in (64, 128, 256, 512)}
+    for n, f in got.items():
+        assert abs(f - ref) < 1e-3, (n, f, ref)
+    # plain node counting on the coarse grid is off by far more
+    naive = float(np.mean(np.asarray(friction_map(c, 64).friction) < mu))
+    assert abs(got[64] - ref) < abs(naive - ref) or abs(naive - ref) < 1e-3
+
+
+def test_fc_fraction_of_a_tiny_region_around_a_seed() -> None:
+    """At small μ the regions around the seeds are smaller than a cell: the seed cells are
+    sub-sampled, so the fraction is not zero on a coarse grid."""
+    c = random_contour(np.random.default_rng(5))
+    mu = 0.01
+    a = analyze(c, grid=256, mu_static=mu)
+    ref = _reference_fraction(c, mu, 2048)
+    f = fc_fraction(c, friction_map(c, 32), mu, a.seeds)
+    assert ref > 0 and f > 0 and abs(f - ref) < 0.5 * ref + 2e-5
+
+
+def test_part_rows_match_a_json_round_trip(tmp_path: Path) -> None:
+    c = random_contour(np.random.default_rng(2))
+    p = tmp_path / "p.json"
+    p.write_text(contour_to_json(c))
+    d = (spec_from_dict("t", THIN),)
+    (row,) = part_rows("p", str(p), d, "s", 256)
+    a = analyze(c, grid=256, mu_static=0.3)
+    assert row["perimeter"] == pytest.approx(c.perimeter, rel=1e-12)
+    assert row["n_type1"] == sum(sd.type == "1" for sd in a.seeds)
+
+
+@pytest.mark.parametrize("seed", [1, 4, 9])
+def test_an_analysis_moved_to_another_mu_equals_a_fresh_one(seed: int) -> None:
+    from graspcore.batch.rows import at_mu
+
+    c = random_contour(np.random.default_rng(seed))
+    moved = at_mu(analyze(c, grid=256, mu_static=0.3), 0.5)
+    fresh = analyze(c, grid=256, mu_static=0.5)
+    assert moved.mu_static == 0.5 and len(moved.seeds) == len(fresh.seeds)
+    for a, b in zip(moved.seeds, fresh.seeds, strict=True):
+        assert (a.type, a.kind, a.rank, a.stability, a.mu_static) == (b.type, b.kind, b.rank, b.stability, b.mu_static)
+        np.testing.assert_array_equal(a.grasp.u, b.grasp.u)
+        np.testing.assert_array_equal(a.safe_interval, b.safe_interval)
+        assert a.region_area == b.region_area or (np.isnan(a.region_area) and np.isnan(b.region_area))
