@@ -61,7 +61,11 @@ class Task:
 
 @dataclass(frozen=True)
 class TaskDone:
-    """What a task sends back: counts, timing and the worker's memory, never the rows."""
+    """What a task sends back: counts, timing and the worker's memory, never the rows.
+
+    ``seconds`` is the task's wall time on the worker, ``cpu_seconds`` its process CPU time
+    (the two differ on a shared machine), ``write_seconds`` the Parquet write.
+    """
 
     key: str
     n_parts: int
@@ -71,6 +75,8 @@ class TaskDone:
     rss: int
     pid: int
     skipped: bool = False
+    cpu_seconds: float = 0.0
+    write_seconds: float = 0.0
 
 
 @dataclass
@@ -118,7 +124,7 @@ def _rss() -> int:
 
 def run_task(task: Task) -> TaskDone:
     """Worker side: analyse the task's parts and write their rows (idempotent)."""
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     final = store.task_file(task.out, task.key)
     if os.path.exists(final):  # a retry of a task whose file is in: nothing to redo
         n = len(task.parts) * len(task.designs)
@@ -127,9 +133,14 @@ def run_task(task: Task) -> TaskDone:
     rows: list[Row] = []
     for p in task.parts:
         rows.extend(part_rows(p.part, p.path, task.designs, task.settings.sha256, task.settings.grid, sim))
+    t1 = time.perf_counter()
     store.write_rows(task.out, task.key, rows)
+    t2 = time.perf_counter()
     errors = sum(1 for r in rows if r["error"] is not None)
-    return TaskDone(task.key, len(task.parts), len(rows), errors, time.perf_counter() - t0, _rss(), os.getpid())
+    return TaskDone(
+        task.key, len(task.parts), len(rows), errors, t2 - t0, _rss(), os.getpid(),
+        cpu_seconds=time.process_time() - c0, write_seconds=t2 - t1,
+    )  # fmt: skip
 
 
 def _error_rows(task: Task, message: str) -> list[Row]:

@@ -1,0 +1,173 @@
+"""Throughput, scaling and memory of the catalogue run: ``python -m benchmarks.batch``.
+
+On a generated catalogue (random smooth parts, exact B-splines in JSON and SVG) against the
+shipped ``thin_4mm`` design at grid 256:
+
+1. parts/s of ``run_batch`` on a 2-worker LocalCluster it starts itself (cluster start, worker
+   warm-up and the final compaction included; the report is timed apart);
+2. the speed-up from 1 to 2 workers on warm clusters (the same parts, fresh result folders);
+3. a 4-worker LocalCluster run, with the overhead per task: ``(workers × wall − Σ task
+   compute) / tasks`` and the round trip of an empty task;
+4. with ``--memory N``: worker RSS over a run of N parts (each task reports its worker's
+   RSS), first tenth against last tenth.
+
+The load average is printed with each figure: the machine may be shared.
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import shutil
+import statistics
+import tempfile
+import time
+from pathlib import Path
+from typing import Any
+
+from graspcore.batch.run import BatchSummary, run_batch
+from graspcore.batch.spec import load_spec
+from graspcore.batch.synthetic import write_catalogue
+
+DESIGN = Path(__file__).resolve().parents[1] / "samples" / "grippers" / "thin_4mm.json"
+
+
+def _load() -> str:
+    a, b, c = os.getloadavg()
+    return f"load {a:.1f}/{b:.1f}/{c:.1f} on {os.cpu_count()} cores"
+
+
+def _cluster(n: int) -> tuple[Any, Any]:
+    from distributed import Client, LocalCluster
+
+    cl = LocalCluster(
+        n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None,
+        silence_logs=logging.CRITICAL,
+    )  # fmt: skip
+    return Client(cl), cl
+
+
+def _warm(client: Any, tmp: str, designs: tuple[Any, ...], catalogue: str) -> None:
+    """One small run so every worker has its kernels loaded."""
+    parts = sorted(os.listdir(catalogue))[:40]
+    run_batch([os.path.join(catalogue, p) for p in parts], designs, os.path.join(tmp, "warm"), client=client,
+              progress=False, report=False)  # fmt: skip
+    shutil.rmtree(os.path.join(tmp, "warm"))
+
+
+def _compute(s: BatchSummary) -> float:
+    return sum(t.seconds for t in s.tasks)
+
+
+def _cpu_ms(s: BatchSummary) -> float:
+    """Worker CPU time per part (ms): what the run costs whatever else the machine runs."""
+    return sum(t.cpu_seconds for t in s.tasks) / max(1, s.n_parts - s.n_skipped) * 1e3
+
+
+def throughput(tmp: str, catalogue: str, designs: tuple[Any, ...], workers: int) -> BatchSummary:
+    out = os.path.join(tmp, f"cold{workers}")
+    s = run_batch([catalogue], designs, out, workers=workers, progress=False, report=False)
+    t = time.perf_counter()
+    from graspcore.batch.report import write_report
+
+    write_report(out, [d.name for d in designs])
+    print(
+        f"cold {workers}-worker run, cluster start included: {s.n_parts} parts in {s.seconds:.1f} s = "
+        f"{s.parts_per_second:.1f} parts/s (cluster start {s.cluster_seconds:.1f} s; report "
+        f"{time.perf_counter() - t:.1f} s apart); worker CPU {_cpu_ms(s):.1f} ms/part [{_load()}]",
+        flush=True,
+    )
+    return s
+
+
+def warm_run(tmp: str, catalogue: str, designs: tuple[Any, ...], workers: int, tag: str) -> BatchSummary:
+    client, cl = _cluster(workers)
+    try:
+        _warm(client, tmp, designs, catalogue)
+        s = run_batch([catalogue], designs, os.path.join(tmp, f"{tag}{workers}"), client=client, progress=False,
+                      report=False)  # fmt: skip
+        if workers >= 4:
+            from distributed import wait
+
+            t = time.perf_counter()
+            futs = client.map(_noop, range(400), pure=False)
+            wait(futs)
+            rt = (time.perf_counter() - t) / 400
+            n_tasks = max(1, len(s.tasks))
+            over = (workers * s.seconds - _compute(s)) / n_tasks
+            write = sum(t.write_seconds for t in s.tasks) / n_tasks
+            print(
+                f"{workers}-worker warm run: {s.n_parts} parts in {s.seconds:.1f} s = "
+                f"{s.parts_per_second:.1f} parts/s, {len(s.tasks)} tasks of {s.n_parts / n_tasks:.0f} parts, "
+                f"worker CPU {_cpu_ms(s):.1f} ms/part; per task: empty-task round trip {rt * 1e3:.1f} ms, "
+                f"Parquet write {write * 1e3:.1f} ms, idle worker time (workers x wall - task time) "
+                f"{over * 1e3:.0f} ms [{_load()}]",
+                flush=True,
+            )
+        return s
+    finally:
+        client.close()
+        cl.close()
+
+
+def _noop(i: int) -> int:
+    return i
+
+
+def memory(tmp: str, n: int, designs: tuple[Any, ...]) -> None:
+    folder = os.path.join(tmp, f"mem{n}")
+    write_catalogue(folder, n, seed=11, formats=("json", "svg"))
+    s = run_batch([folder], designs, os.path.join(tmp, f"memout{n}"), workers=2, progress=True, report=False)
+    by_pid: dict[int, list[int]] = {}
+    for t in s.tasks:
+        by_pid.setdefault(t.pid, []).append(t.rss)
+    print(f"memory over {n} parts ({s.seconds:.0f} s, {s.parts_per_second:.1f} parts/s) [{_load()}]:")
+    for pid, rss in by_pid.items():
+        k = max(1, len(rss) // 10)
+        first, last = statistics.median(rss[:k]), statistics.median(rss[-k:])
+        print(
+            f"  worker {pid}: {len(rss)} tasks, RSS first tenth {first / 2**20:.0f} MiB, last tenth "
+            f"{last / 2**20:.0f} MiB, max {max(rss) / 2**20:.0f} MiB ({(last - first) / 2**20:+.0f} MiB)",
+            flush=True,
+        )
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap.add_argument("--parts", type=int, default=2000, help="catalogue size for throughput (default 2000)")
+    ap.add_argument("--scaling-parts", type=int, default=600, help="catalogue size for 1 vs 2 workers")
+    ap.add_argument("--memory", type=int, default=0, metavar="N", help="also run N parts for the memory figure")
+    ap.add_argument("--skip", nargs="*", default=[], choices=["cold", "scaling", "four"])
+    args = ap.parse_args()
+    designs = (load_spec(DESIGN),)
+    with tempfile.TemporaryDirectory(prefix="bench-batch-") as tmp:
+        cat = os.path.join(tmp, "catalogue")
+        write_catalogue(cat, args.parts, seed=3, formats=("json", "svg"))
+        small = os.path.join(tmp, "small")
+        os.makedirs(small)
+        for p in sorted(os.listdir(cat))[: args.scaling_parts]:
+            shutil.copy(os.path.join(cat, p), small)
+        print(f"catalogue: {args.parts} parts (JSON and SVG), design {designs[0].name}, grid 256 [{_load()}]")
+        if "cold" not in args.skip:
+            throughput(tmp, cat, designs, 2)
+        if "scaling" not in args.skip:
+            one = warm_run(tmp, small, designs, 1, "scale")
+            print(
+                f"1 warm worker: {one.parts_per_second:.1f} parts/s, CPU {_cpu_ms(one):.1f} ms/part [{_load()}]",
+                flush=True,
+            )
+            two = warm_run(tmp, small, designs, 2, "scale")
+            print(
+                f"2 warm workers: {two.parts_per_second:.1f} parts/s, CPU {_cpu_ms(two):.1f} ms/part: speed-up "
+                f"{two.parts_per_second / one.parts_per_second:.2f}x [{_load()}]",
+                flush=True,
+            )
+        if "four" not in args.skip:
+            warm_run(tmp, cat, designs, 4, "four")
+        if args.memory:
+            memory(tmp, args.memory, designs)
+
+
+if __name__ == "__main__":
+    main()
