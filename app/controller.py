@@ -30,6 +30,7 @@ from app.views import layout
 from app.views.arm_view import ArmView
 from app.views.cspace_view import CSpaceView, seed_marker_points
 from app.views.panel import EDIT_LABELS, GRIPPER_LABELS, SORT_LABELS, Panel, edit_hint, fmt
+from app.views.results_panel import ResultsPanel
 from app.views.surfaces import SurfacesView
 from app.views.workspace import WorkspaceView
 from app.worker import LatestWorker
@@ -105,6 +106,7 @@ class ClientApp:
         self.arm = ArmView(self, client, self.panel.gripper_folder)  # the 3D arm cell (issue 5)
         self.capture = CaptureController(self, self.panel.capture_folder)  # photos and video (issue 4)
         self.teaching = TeachingTools(self)  # tours, morph, friction sweep, figures (issue 6)
+        self.results = ResultsPanel(self, client)  # graspcore batch results, worst parts first
         self._wire()
         self._set_camera("top", panel_pending=True)
         self.worker_heat.start()

@@ -208,3 +208,36 @@ friction at most μ (column <code>min_mu_to_hold</code>).</p>
 {sections}
 </body></html>
 """
+
+
+def open_results(out: str) -> tuple[dict[str, list[Row]], dict[str, Any]]:
+    """A results folder for browsing: per design its rows worst first, and the design specs
+    recorded with them (``RESULTS/_designs``; a design without one maps to None).
+
+    Raises
+    ------
+    ContourError
+        One line if ``out`` holds no results.
+    """
+    from graspcore.batch.store import read_designs, read_results, result_files
+    from graspcore.errors import ContourError
+
+    if not os.path.isdir(out):
+        raise ContourError(f"{out} is not a folder")
+    if not result_files(out):
+        raise ContourError(f"{out} holds no batch results (part-*.parquet files)")
+    rows: list[Row] = read_results(out).to_pylist()
+    specs = read_designs(out)
+    names = sorted({r["design"] for r in rows})
+    return {d: worst_first(rows, d) for d in names}, {d: specs.get(d) for d in names}
+
+
+def row_label(row: Row) -> str:
+    """One short line for a list of parts: name and what the design lacks."""
+    name = os.path.basename(row["part"])
+    if row.get("error") is not None:
+        return f"{name}: error"
+    if not row.get("n_reachable"):
+        return f"{name}: no reachable seed"
+    need = row.get("min_mu_to_hold")
+    return f"{name}: μ ≥ {need:.3g}" if need is not None else name

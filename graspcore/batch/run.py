@@ -306,6 +306,7 @@ def run_batch(
     os.makedirs(out, exist_ok=True)
     store.remove_stale_temps(out)
     settings = Settings(grid=grid, simulate=simulate)
+    store.write_designs(out, designs)
     refs = discover(parts)
     cluster = None
     own = client is None

@@ -11,11 +11,14 @@ from __future__ import annotations
 
 import contextlib
 import glob
+import json
 import os
 import uuid
+from collections.abc import Iterable
 from typing import Any
 
 from graspcore.batch.rows import COLUMNS, Row
+from graspcore.batch.spec import DesignSpec
 
 ROW_ID = ("part", "design")
 # what makes a row current: the same part content, the same design spec and the same settings
@@ -55,6 +58,32 @@ def write_rows(out: str, key: str, rows: list[Row]) -> str:
         if os.path.exists(tmp):
             os.unlink(tmp)
     return final
+
+
+def write_designs(out: str, designs: Iterable[DesignSpec]) -> None:
+    """Each design's spec as ``out/_designs/<name>.json``, so the rows can be reopened with
+    the gripper that produced them (the explorer's "Open results")."""
+    folder = os.path.join(out, "_designs")
+    os.makedirs(folder, exist_ok=True)
+    for d in designs:
+        tmp = os.path.join(folder, f".{d.name}.{os.getpid()}.tmp")
+        with open(tmp, "w", encoding="utf-8") as fh:
+            json.dump(d.to_dict(), fh, indent=2)
+        os.replace(tmp, os.path.join(folder, f"{d.name}.json"))
+
+
+def read_designs(out: str) -> dict[str, DesignSpec]:
+    """The designs recorded by :func:`write_designs` (unreadable ones are left out)."""
+    from graspcore.batch.spec import SpecError, load_spec
+
+    found = {}
+    for p in sorted(glob.glob(os.path.join(glob.escape(out), "_designs", "*.json"))):
+        try:
+            spec = load_spec(p)
+        except SpecError:
+            continue
+        found[spec.name] = spec
+    return found
 
 
 def remove_stale_temps(out: str) -> None:
