@@ -20,15 +20,24 @@ WORST_SHOWN = 8
 
 
 def worst_key(row: Row) -> tuple[float, ...]:
-    """Sort key, worst first: unreachable parts, then by the friction needed (most first),
-    then by the safe range at the best reachable grasp (least first); error rows last."""
+    """Sort key, worst first.
+
+    1. no seed grasp the design reaches;
+    2. reachable, but every reachable seed needs more friction than the design's μ (most
+       needed first);
+    3. held: by the safe range at the best reachable grasp (the smaller finger half-range at
+       μ, least first: the part that tolerates the least placement error);
+    4. error rows last.
+    """
     if row.get("error") is not None:
-        return (3.0, 0.0, 0.0)
+        return (4.0, 0.0)
     if not row.get("n_reachable"):
-        return (0.0, 0.0, 0.0)
-    mu_hold = row.get("min_mu_to_hold")
+        return (1.0, 0.0)
+    need = row.get("min_mu_to_hold")
+    if need is None or need >= row["mu"]:
+        return (2.0, -(need if need is not None else math.inf))
     safe = row.get("best_reachable_safe_range")
-    return (1.0, -(mu_hold if mu_hold is not None else math.inf), safe if safe is not None else -1.0)
+    return (3.0, safe if safe is not None else 0.0)
 
 
 def worst_first(rows: list[Row], design: str) -> list[Row]:
@@ -156,13 +165,24 @@ def _thumbnails(rows: list[Row], path: str, design: str) -> None:
             q = c.frame(g, with_s=False, with_dkappa=False).r
             ax.plot(q[:, 0], q[:, 1], "o-", color="#c0392b", ms=3, lw=0.8)
         ax.set_aspect("equal")
-        need = r["min_mu_to_hold"]
-        tail = "no reachable seed" if need is None else f"needs μ ≥ {need:.3g}"
-        ax.set_title(f"{os.path.basename(r['part'])}\n{tail}", fontsize=7)
+        ax.set_title(f"{os.path.basename(r['part'])}\n{_verdict(r)}", fontsize=7)
     fig.suptitle(f"{design}: worst parts", fontsize=9)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
+
+
+def _verdict(row: Row) -> str:
+    """What the design makes of the part, in a few words."""
+    if row.get("error") is not None:
+        return "error"
+    if not row.get("n_reachable"):
+        return "no reachable seed"
+    need = row.get("min_mu_to_hold")
+    if need is None or need >= row["mu"]:
+        return f"needs μ ≥ {need:.3g}" if need is not None else "not held"
+    safe = row.get("best_reachable_safe_range")
+    return f"held, safe ±{safe * 1e3:.2f} mm" if safe is not None else "held"
 
 
 def _pct(x: float) -> str:
@@ -183,7 +203,7 @@ def _table(names: list[str], stats: dict[str, dict[str, float]]) -> str:
 def _section(design: str, stats: dict[str, float], worst: list[Row], img: str, errors: list[Row]) -> str:
     items = "".join(
         f"<tr><td>{html.escape(r['part'])}</td><td>{r['n_reachable']}</td>"
-        f"<td>{'–' if r['min_mu_to_hold'] is None else format(r['min_mu_to_hold'], '.4g')}</td>"
+        f"<td>{'–' if r['min_mu_to_hold'] is None else format(r['min_mu_to_hold'], '.4g')}</td><td>{_verdict(r)}</td>"
         f"<td>{html.escape(r['best_reachable_reason'] or '')}</td></tr>"
         for r in worst
     )
@@ -191,8 +211,8 @@ def _section(design: str, stats: dict[str, float], worst: list[Row], img: str, e
     more = f"<p>… and {len(errors) - 50} more.</p>" if len(errors) > 50 else ""
     return (
         f"<h2>{html.escape(design)}</h2><img src='{img}' alt='worst parts of {html.escape(design)}'>"
-        f"<table><tr><th>part</th><th>reachable seeds</th><th>μ needed</th><th>why not</th></tr>{items}</table>"
-        + (f"<h3>errors ({len(errors)})</h3><ul>{errs}</ul>{more}" if errors else "")
+        "<table><tr><th>part</th><th>reachable seeds</th><th>μ needed</th><th>verdict</th><th>why not</th></tr>"
+        f"{items}</table>" + (f"<h3>errors ({len(errors)})</h3><ul>{errs}</ul>{more}" if errors else "")
     )
 
 
@@ -234,10 +254,4 @@ def open_results(out: str) -> tuple[dict[str, list[Row]], dict[str, Any]]:
 
 def row_label(row: Row) -> str:
     """One short line for a list of parts: name and what the design lacks."""
-    name = os.path.basename(row["part"])
-    if row.get("error") is not None:
-        return f"{name}: error"
-    if not row.get("n_reachable"):
-        return f"{name}: no reachable seed"
-    need = row.get("min_mu_to_hold")
-    return f"{name}: μ ≥ {need:.3g}" if need is not None else name
+    return f"{os.path.basename(row['part'])}: {_verdict(row)}"

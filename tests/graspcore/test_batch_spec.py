@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -164,3 +165,23 @@ def test_an_analysis_moved_to_another_mu_equals_a_fresh_one(seed: int) -> None:
         np.testing.assert_array_equal(a.grasp.u, b.grasp.u)
         np.testing.assert_array_equal(a.safe_interval, b.safe_interval)
         assert a.region_area == b.region_area or (np.isnan(a.region_area) and np.isnan(b.region_area))
+
+
+def test_worst_first_order() -> None:
+    from graspcore.batch.report import worst_first
+
+    def row(part: str, **kw: Any) -> dict[str, Any]:
+        base = {"part": part, "design": "d", "mu": 0.3, "error": None, "n_reachable": 1, "min_mu_to_hold": 0.0}
+        return base | {"best_reachable_safe_range": 1e-3} | kw
+
+    rows = [
+        row("held_wide", best_reachable_safe_range=3e-3),
+        row("broken", error="bad"),
+        row("held_narrow", best_reachable_safe_range=1e-4),
+        row("slippery", min_mu_to_hold=0.4),
+        row("unreachable", n_reachable=0, min_mu_to_hold=None),
+        row("very_slippery", min_mu_to_hold=0.9),
+        row("other", design="e"),
+    ]
+    order = [r["part"] for r in worst_first(rows, "d")]
+    assert order == ["unreachable", "very_slippery", "slippery", "held_narrow", "held_wide", "broken"]
