@@ -111,6 +111,23 @@ def warm_run(tmp: str, catalogue: str, designs: tuple[Any, ...], workers: int, t
         cl.close()
 
 
+def scaling(tmp: str, small: str, designs: tuple[Any, ...], repeats: int) -> None:
+    """1 against 2 warm workers, interleaved (1, 2, 1, 2, ...) so that a change in the
+    machine's load hits both; the median of the paired speed-ups."""
+    ups = []
+    for k in range(repeats):
+        one = warm_run(tmp, small, designs, 1, f"scale{k}-")
+        two = warm_run(tmp, small, designs, 2, f"scale{k}-")
+        ups.append(two.parts_per_second / one.parts_per_second)
+        print(
+            f"1 warm worker: {one.parts_per_second:.1f} parts/s (CPU {_cpu_ms(one):.1f} ms/part); 2 warm workers: "
+            f"{two.parts_per_second:.1f} parts/s (CPU {_cpu_ms(two):.1f} ms/part): speed-up {ups[-1]:.2f}x "
+            f"[{_load()}]",
+            flush=True,
+        )
+    print(f"speed-up 1 -> 2 workers, median of {repeats}: {statistics.median(ups):.2f}x", flush=True)
+
+
 def _noop(i: int) -> int:
     return i
 
@@ -137,6 +154,7 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--parts", type=int, default=2000, help="catalogue size for throughput (default 2000)")
     ap.add_argument("--scaling-parts", type=int, default=600, help="catalogue size for 1 vs 2 workers")
+    ap.add_argument("--repeats", type=int, default=3, help="interleaved 1/2-worker pairs (default 3)")
     ap.add_argument("--memory", type=int, default=0, metavar="N", help="also run N parts for the memory figure")
     ap.add_argument("--skip", nargs="*", default=[], choices=["cold", "scaling", "four"])
     args = ap.parse_args()
@@ -152,17 +170,7 @@ def main() -> None:
         if "cold" not in args.skip:
             throughput(tmp, cat, designs, 2)
         if "scaling" not in args.skip:
-            one = warm_run(tmp, small, designs, 1, "scale")
-            print(
-                f"1 warm worker: {one.parts_per_second:.1f} parts/s, CPU {_cpu_ms(one):.1f} ms/part [{_load()}]",
-                flush=True,
-            )
-            two = warm_run(tmp, small, designs, 2, "scale")
-            print(
-                f"2 warm workers: {two.parts_per_second:.1f} parts/s, CPU {_cpu_ms(two):.1f} ms/part: speed-up "
-                f"{two.parts_per_second / one.parts_per_second:.2f}x [{_load()}]",
-                flush=True,
-            )
+            scaling(tmp, small, designs, args.repeats)
         if "four" not in args.skip:
             warm_run(tmp, cat, designs, 4, "four")
         if args.memory:

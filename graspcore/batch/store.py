@@ -42,7 +42,7 @@ def result_files(out: str) -> list[str]:
 
 
 def write_rows(out: str, key: str, rows: list[Row]) -> str:
-    """Write ``rows`` as the task file of ``key``: temp file, fsync, rename."""
+    """Write ``rows`` as the task file of ``key``: temp file, then rename."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
@@ -51,8 +51,8 @@ def write_rows(out: str, key: str, rows: list[Row]) -> str:
     tmp = os.path.join(out, f".tmp-{key}-{os.getpid()}-{uuid.uuid4().hex[:8]}.parquet")
     try:
         pq.write_table(table, tmp)
-        with open(tmp, "rb") as fh:
-            os.fsync(fh.fileno())
+        # the rename is atomic; no fsync (it doubled the write): a file lost to a power cut
+        # reads as corrupt, and read_keys removes it so that its rows are redone
         os.replace(tmp, final)
     finally:
         if os.path.exists(tmp):
@@ -102,8 +102,9 @@ def read_keys(out: str) -> list[tuple[str, dict[str, list[Any]]]]:
     for f in result_files(out):
         try:
             found.append((f, pq.read_table(f, columns=cols).to_pydict()))
-        except Exception:  # an unreadable file (not one of ours): its rows are redone
-            found.append((f, {c: [] for c in cols}))
+        except Exception:  # a truncated file (a power cut after the rename): its rows are redone
+            with contextlib.suppress(OSError):
+                os.unlink(f)
     return found
 
 

@@ -185,3 +185,14 @@ def test_worst_first_order() -> None:
     ]
     order = [r["part"] for r in worst_first(rows, "d")]
     assert order == ["unreachable", "very_slippery", "slippery", "held_narrow", "held_wide", "broken"]
+
+
+def test_a_truncated_result_file_is_removed_and_its_rows_redone(tmp_path: Path) -> None:
+    from graspcore.batch.store import done_rows, result_files, write_rows
+
+    d = (spec_from_dict("t", THIN),)
+    rows = part_rows("kidney", str(SAMPLES / "kidney.json"), d, "s", 128)
+    path = write_rows(str(tmp_path), "k1", rows)
+    assert done_rows(str(tmp_path)) == {("kidney", "t", rows[0]["content_sha256"], d[0].sha256, "s")}
+    Path(path).write_bytes(Path(path).read_bytes()[:100])
+    assert done_rows(str(tmp_path)) == set() and result_files(str(tmp_path)) == []
