@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import asyncio
 import os
-from typing import Any
+from typing import Any, cast
 
 import viser
 
@@ -44,7 +44,8 @@ class ResultsPanel:
             gui.add_markdown(HELP)
             self.path = gui.add_text("Results folder", initial_value="results")
             self.open = gui.add_button("Open results", icon=viser.Icon.FOLDER_OPEN)
-            self.design = gui.add_dropdown("Design", ("(none)",), disabled=True)
+            # typed str, not the literal "(none)": the options become the design names
+            self.design = cast("viser.GuiDropdownHandle[str]", gui.add_dropdown("Design", ("(none)",), disabled=True))
             self.status = gui.add_markdown("")
             self.list_folder = gui.add_folder("Parts, worst first")
         a = host._guard_async
