@@ -197,6 +197,13 @@ def _dashboard(client: Any) -> str | None:
         return None
 
 
+def _bokeh_note() -> str:
+    """Dask serves its dashboard's plots only with bokeh; without it the page says so."""
+    import importlib.util
+
+    return "" if importlib.util.find_spec("bokeh") else " (its plots need bokeh, which is not installed)"
+
+
 def start_client(scheduler: str | None, workers: int | None) -> tuple[Any, Any, int]:
     """A Dask client: on ``scheduler`` if given, else on a new loopback LocalCluster with
     ``workers`` single-threaded worker processes (default: one per core).
@@ -318,7 +325,7 @@ def run_batch(
         t_cluster = time.perf_counter() - t_start
         dashboard = _dashboard(client)
         if progress:
-            where = f"dashboard {dashboard}" if dashboard else "no dashboard"
+            where = f"dashboard {dashboard}{_bokeh_note()}" if dashboard else "no dashboard"
             print(f"graspcore batch: {n_workers} workers, {where}", file=sys.stderr, flush=True)
         tasks, skipped = plan(refs, designs, settings, out, n_workers)
         summary = BatchSummary(
