@@ -326,7 +326,7 @@ def run_batch(
         dashboard = _dashboard(client)
         if progress:
             where = f"dashboard {dashboard}{_bokeh_note()}" if dashboard else "no dashboard"
-            print(f"graspcore batch: {n_workers} workers, {where}", file=sys.stderr, flush=True)
+            print(f"graspcore batch: {n_workers} worker{'s' * (n_workers != 1)}, {where}", file=sys.stderr, flush=True)
         tasks, skipped = plan(refs, designs, settings, out, n_workers)
         summary = BatchSummary(
             out=out, n_parts=len(refs), n_designs=len(designs), n_skipped=skipped, n_rows=0, n_errors=0,

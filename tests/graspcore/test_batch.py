@@ -228,12 +228,12 @@ def test_cli_runs_the_readme_example_on_the_samples(tmp_path: Path, capsys: pyte
         "batch", str(SAMPLES / "*.json"), str(SAMPLES / "gear_points.csv"),
         "--gripper", str(SAMPLES / "grippers" / "thin_4mm.json"),
         "--gripper", str(SAMPLES / "grippers" / "plates_30mm.json"),
-        "--out", str(out), "--workers", "2",
+        "--out", str(out), "--workers", "1",  # one process to start: the machine is small
     ]  # fmt: skip
     assert cli_main(argv) == 0
     text = capsys.readouterr()
     assert "9 parts x 2 designs: 9 analysed" in text.out and "0 error rows" in text.out
-    assert "2 workers" in text.err
+    assert "graspcore batch: 1 worker, " in text.err
     table = pads.dataset(str(out)).to_table()
     assert table.num_rows == 18
     assert os.path.exists(out / "_report" / "index.html") and os.path.exists(out / "_report" / "graspable.png")
