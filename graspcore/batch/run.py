@@ -214,7 +214,7 @@ def start_client(scheduler: str | None, workers: int | None) -> tuple[Any, Any, 
 
     if scheduler:
         try:
-            client = Client(scheduler, timeout="20s")
+            client = Client(scheduler, timeout="10s")
         except Exception as exc:
             raise ContourError(f"cannot connect to the Dask scheduler at {scheduler}: {one_line(exc)}") from exc
         n = len(client.scheduler_info().get("workers", {}))

@@ -257,3 +257,17 @@ def test_cli_bad_spec_and_simulate_fail_in_one_line(tmp_path: Path, capsys: pyte
         assert cli_main(argv) == 2
         err = capsys.readouterr().err.strip()
         assert err.startswith("graspcore: --simulate needs graspcore.physics") and "\n" not in err
+
+
+def test_cli_on_an_existing_scheduler(client: Any, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    """--scheduler: the same run on a cluster the command did not start (and leaves running)."""
+    base = [
+        "batch", str(SAMPLES / "kidney.json"), str(SAMPLES / "plug.json"),
+        "--gripper", str(SAMPLES / "grippers" / "thin_4mm.json"), "--out", str(tmp_path / "r"), "--no-report",
+    ]  # fmt: skip
+    assert cli_main([*base, "--scheduler", client.scheduler.address]) == 0
+    assert "2 parts x 1 designs: 2 analysed" in capsys.readouterr().out
+    assert pads.dataset(str(tmp_path / "r")).to_table().num_rows == 2
+    assert client.submit(int, 7).result() == 7  # the cluster is still up
+    assert cli_main([*base, "--scheduler", "tcp://127.0.0.1:1"]) == 2
+    assert "cannot connect to the Dask scheduler at tcp://127.0.0.1:1" in capsys.readouterr().err
