@@ -89,6 +89,9 @@ def build_parser() -> argparse.ArgumentParser:
     from graspcore.simulate_cli import add_parser as add_simulate  # MuJoCo grasp trials
 
     add_simulate(sub)
+    from graspcore.batch.cli import add_parser as add_batch  # a part catalogue against gripper designs
+
+    add_batch(sub)
     return parser
 
 
