@@ -16,7 +16,8 @@ def build_parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
         prog="grasp-explorer",
         description="Explore the C-space of two-fingered planar grasps (Blake 1992) in the browser.",
-        epilog="Subcommand: grasp-explorer plan-reach CONTOUR --grasp S1 S2 --json OUT (see plan-reach --help).",
+        epilog="Subcommands: grasp-explorer plan-reach CONTOUR --grasp S1 S2 --json OUT (see plan-reach --help); "
+        "grasp-explorer export-static OUT (see export-static --help).",
     )
     p.add_argument(
         "--host",
@@ -42,6 +43,10 @@ def main(argv: Sequence[str] | None = None) -> int:
         from app.arm.cli import main as plan_reach_main
 
         return plan_reach_main(raw[1:])
+    if raw and raw[0] == "export-static":  # subcommand: lessons as static web pages (app/export_static/cli.py)
+        from app.export_static.cli import main as export_static_main
+
+        return export_static_main(raw[1:])
     args = build_parser().parse_args(raw)
     logging.basicConfig(
         level=logging.INFO if args.verbose else logging.WARNING,
