@@ -17,6 +17,7 @@ arm animation. Each script returns a :class:`Poster`, the picture its thumbnail 
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -50,7 +51,7 @@ SWEEP_MU = (0.0, 0.5, 0.0125)  # first, last, step
 SWEEP_FPS = 4.0
 ARM_SAMPLE = "ellipse"
 ARM_MU = 0.3
-ARM_SLIP_U = (0.02, 0.55)  # the force-closure tour's grasp: S = 0.380, slips at μ = 0.3
+SLIP_MARGIN = 1.15  # the slipping grasp needs at least this many times the friction there is
 PLOT_WIDTH = 1.25  # world width of the plots beside the C-space square
 PLOT_X = 1.62  # their left edge
 
@@ -186,8 +187,9 @@ def record_tour(ctx: Context, tour: Tour) -> Poster:
         ex.show(f)
         ctx.studio.set_camera(surfaces_camera() if step.camera == "3d" else explorer_camera())
         ctx.studio.read(f"{tour.title} — step {i + 1} of {n}: {step.title}", step.text, extra=1.0)
-        if poster is None:
-            poster = _poster(ex, f, "tour")
+        if i == n // 2:  # the middle step: tours that open on the same picture get different thumbnails
+            fig = re.search(r"\((figs?\. [^)]*)\)", tour.title)
+            poster = _poster(ex, f, fig.group(1) if fig else "tour")
     assert poster is not None
     return poster
 
@@ -394,11 +396,33 @@ def record_arm(ctx: Context) -> Poster:
         what = f"seed #{sd.rank + 1} (type {sd.type}), the most stable one the arm can take"
         _play_grasp(ctx, ex, f, cell, plan, _grasp_intro(sample.name, sd.grasp, ARM_MU, what))
         poster = _poster(ex, f, "arm")
-    g = evaluate_grasp(contour, *ARM_SLIP_U)
-    slip = plan_reach(contour, g, gripper, mu=ARM_MU)
-    f = Frame(contour, sample.name, table, ARM_MU, ARM_SLIP_U)
-    _play_grasp(ctx, ex, f, cell, slip, _grasp_intro(sample.name, g, ARM_MU, "a grasp that needs more friction"))
-    return poster if poster is not None else _poster(ex, f, "arm")
+    found = slipping_grasp(contour, gripper, ARM_MU)
+    if found is not None:
+        g, slip = found
+        u = (float(g.u[0]), float(g.u[1]))
+        f = Frame(contour, sample.name, table, ARM_MU, u)
+        _play_grasp(ctx, ex, f, cell, slip, _grasp_intro(sample.name, g, ARM_MU, "a grasp that needs more friction"))
+        poster = poster or _poster(ex, f, "arm")
+    if poster is None:
+        raise ValueError(f"the arm can take no grasp of {sample.name}")
+    return poster
+
+
+def slipping_grasp(contour: Contour, gripper: GripperModel, mu: float, n: int = 24) -> tuple[Grasp, ArmPlan] | None:
+    """A grasp the arm can reach that is not in force closure at μ: the one needing the least
+    friction above :data:`SLIP_MARGIN` μ among an n × n grid of finger pairs (None if none)."""
+    best: tuple[float, Grasp] | None = None
+    u = np.arange(n) / n
+    for i in range(n):
+        for j in range(i + 1, n):
+            g = evaluate_grasp(contour, float(u[i]), float(u[j]))
+            if not g.feasible or g.friction < SLIP_MARGIN * mu or (best is not None and g.friction >= best[0]):
+                continue
+            if plan_reach(contour, g, gripper, mu=mu).reachable:
+                best = (float(g.friction), g)
+    if best is None:
+        return None
+    return best[1], plan_reach(contour, best[1], gripper, mu=mu)
 
 
 # ---------------------------------------------------------------------- one chosen analysis

@@ -53,8 +53,8 @@ DEFAULT_MOTION: ArmMotion = kinematic_motion
 
 def arm_camera() -> Camera:
     """The arm cell seen from the front, obliquely, z up (as the live app's "Camera: arm")."""
-    look = (ARM_ORIGIN[0] + 0.36, ARM_ORIGIN[1] + 0.04, 0.1)
-    back = 1.0  # the live app's distance for a 16:10 canvas, a little further for the caption band
+    look = (ARM_ORIGIN[0] + 0.36, ARM_ORIGIN[1] + 0.04, 0.16)
+    back = 1.35  # further than the live app's 0.85: the whole arm stays in view above the caption band
     offset = tuple(back * v for v in (0.5, -1.55, 0.95))
     return Camera.oblique(look, offset, (0.0, 0.0, 1.0))  # type: ignore[arg-type]
 
@@ -108,6 +108,8 @@ class ArmCell:
                 thickness=0.0025,
             )  # fmt: skip
         self._place(np.array([plan.pose.x, plan.pose.y, 0.0, plan.pose.theta]))
+        self.phase.position = (plan.pose.x, plan.pose.y + 0.1, 0.28)
+        self.phase.text = " "
         if plan.trajectory is not None:
             t, _, _, _ = plan.sample(30.0)
             tips = plan.fingertips_at(t)
