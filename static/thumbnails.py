@@ -62,7 +62,8 @@ def thumbnail(
     cv2.polylines(img, [ring], True, OUTLINE_RGB, 2, lineType=cv2.LINE_AA, shift=SHIFT)
     if fingers is not None:
         f = to_px(np.asarray(fingers, dtype=np.float64))
-        cv2.line(img, *(tuple(int(v) for v in p) for p in _fixed(f)[:, 0]), (30, 30, 30), 2, cv2.LINE_AA, SHIFT)
+        (ax, ay), (bx, by) = (tuple(int(v) for v in p) for p in _fixed(f)[:, 0])
+        cv2.line(img, (ax, ay), (bx, by), (30, 30, 30), 2, cv2.LINE_AA, SHIFT)
         for i in range(2):
             c = tuple(int(v) for v in _fixed(f[i : i + 1])[0, 0])
             cv2.circle(img, c, 7 << SHIFT, FINGER_RGB[i], -1, cv2.LINE_AA, SHIFT)

@@ -12,11 +12,14 @@ The lessons themselves are in :mod:`app.lessons`.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from app.export_static.arm import DEFAULT_MOTION, ArmCell, ArmFrames, ArmMotion, kinematic_motion
 from app.export_static.explorer import Analyses, ExplorerScene, Frame
 from app.export_static.studio import Camera, Studio, reading_time
+
+if TYPE_CHECKING:
+    from app.export_static.site import Entry, ExportError, export_static, static_dir, viewer_build, write_index
 
 _SITE = ("Entry", "ExportError", "export_static", "static_dir", "viewer_build", "write_index")
 
@@ -27,12 +30,17 @@ __all__ = [
     "ArmFrames",
     "ArmMotion",
     "Camera",
+    "Entry",
     "ExplorerScene",
+    "ExportError",
     "Frame",
     "Studio",
+    "export_static",
     "kinematic_motion",
     "reading_time",
-    *_SITE,
+    "static_dir",
+    "viewer_build",
+    "write_index",
 ]
 
 

@@ -140,6 +140,8 @@ class ArmCell:
                 self.studio.sleep(float(frames.t[k] - frames.t[k - 1]))
             self.urdf.update_cfg(frames.joints[k])
             self._place(frames.object[k])
+            if k % round(fps / 4) == 0 or k == n - 1:  # the caption's bar follows the motion
+                self.studio.progress(k / (n - 1))
             now = next((s.name for s in plan.trajectory.segments if frames.t[k] <= s.t1), "hold")
             if now != phase:
                 phase = now

@@ -15,6 +15,7 @@ from typing import Any
 
 import numpy as np
 import viser
+from numpy.typing import NDArray
 
 from app import compute, render
 from app.views.cspace_view import CSpaceView
@@ -25,6 +26,8 @@ from graspcore.analysis import analyze
 from graspcore.contour import Contour
 from graspcore.grasp import Grasp, evaluate_grasp
 from graspcore.stability import safe_interval
+
+FloatArray = NDArray[np.float64]
 
 DEFAULT_GRID = 256
 NO_VIEWS: Mapping[str, bool] = {
@@ -169,7 +172,7 @@ def readout(regions: int, mu: float, grasp: Grasp | None) -> str:
     return text
 
 
-def seed_at(u: Sequence[float], contour: Contour, seed_type: str, kind: str, rank: int = 0) -> Any:
+def seed_at(u: Sequence[float] | FloatArray, contour: Contour, seed_type: str, kind: str, rank: int = 0) -> Any:
     """A seed-like record (what :meth:`app.views.cspace_view.CSpaceView.show_seeds` reads) at
     spline parameters ``u``: used for seeds traced along a morph."""
     s = contour.s_of_u(np.asarray(u, dtype=np.float64))

@@ -33,6 +33,7 @@ from types import ModuleType
 
 import viser
 
+from app.export_static.arm import ArmMotion
 from app.export_static.explorer import DEFAULT_GRID, Analyses
 from app.export_static.studio import Studio
 from app.lessons import Context, Lesson, Poster
@@ -110,10 +111,13 @@ class Entry:
         return f"{THUMBS}/{self.key}.jpg"
 
 
-def record(lesson: Lesson, samples: dict[str, Sample], analyses: Analyses, grid: int) -> tuple[bytes, Poster, float]:
-    """Record one lesson: the ``.viser`` bytes, its poster and its duration (s)."""
+def record(
+    lesson: Lesson, samples: dict[str, Sample], analyses: Analyses, grid: int, motion: ArmMotion | None = None
+) -> tuple[bytes, Poster, float]:
+    """Record one lesson: the ``.viser`` bytes, its poster and its duration (s). ``motion``
+    replaces the arm's default motion (:data:`app.export_static.arm.DEFAULT_MOTION`)."""
     with Studio() as studio:
-        poster = lesson.record(Context(studio, analyses, samples, grid))
+        poster = lesson.record(Context(studio, analyses, samples, grid, motion))
         duration = studio.time
         data = studio.finish()
     return data, poster, duration
@@ -125,8 +129,10 @@ def export_static(
     grid: int = DEFAULT_GRID,
     samples: dict[str, Sample] | None = None,
     progress: Callable[[Entry], None] | None = None,
+    motion: ArmMotion | None = None,
 ) -> list[Entry]:
-    """Write the export of ``lessons`` into ``out`` (see the module docstring)."""
+    """Write the export of ``lessons`` into ``out`` (see the module docstring); ``progress`` is
+    called after each lesson, ``motion`` replaces the arm's default motion."""
     src = static_dir()
     thumbs = load_thumbnails(src)
     build = viewer_build()
@@ -143,7 +149,7 @@ def export_static(
     entries: list[Entry] = []
     for lesson in lessons:
         t0 = time.perf_counter()
-        data, poster, duration = record(lesson, samples, analyses, grid)
+        data, poster, duration = record(lesson, samples, analyses, grid, motion)
         (out / LESSONS / f"{lesson.key}.viser").write_bytes(data)
         img = thumbs.thumbnail(poster.heat, poster.outline, poster.fingers, poster.seeds, poster.badge)
         (out / THUMBS / f"{lesson.key}.jpg").write_bytes(thumbs.encode(img))

@@ -199,6 +199,10 @@ class Studio:
             if k < steps:
                 self.sleep(seconds / steps)
 
+    def progress(self, fraction: float) -> None:
+        """Set the caption's bar (0 empty, 1 full), e.g. while an animation plays."""
+        self._set_bar(fraction)
+
     def read(self, header: str, body: str = "", extra: float = 0.0) -> float:
         """Show a caption and hold it for its reading time (plus ``extra`` seconds); returns
         the time held."""
@@ -230,8 +234,8 @@ class Studio:
         view_h = 2 * half_h
         band_top = np.asarray(cam.look_at, float) + up_c * (-half_h + BAND * view_h)
         rot = np.stack([right, up_c, -fwd], axis=1)
-        self._caption_root.position = tuple(float(v) for v in band_top - fwd * 0.02 * view_h)
-        self._caption_root.wxyz = tuple(float(v) for v in vtf.SO3.from_matrix(rot).wxyz)
+        self._caption_root.position = np.asarray(band_top - fwd * 0.02 * view_h, dtype=np.float64)
+        self._caption_root.wxyz = np.asarray(vtf.SO3.from_matrix(rot).wxyz, dtype=np.float64)
         self._view_h = view_h
         self._layout()
 
