@@ -109,6 +109,7 @@ class Lesson:
     title: str
     description: str
     record: Callable[[Context], Poster] = field(repr=False, compare=False)
+    needs: tuple[str, ...] = ()  # the built-in samples it shows
 
 
 # ---------------------------------------------------------------------- cameras
@@ -196,7 +197,10 @@ def record_tour(ctx: Context, tour: Tour) -> Poster:
 
 def tour_lesson(tour: Tour) -> Lesson:
     first = plain_text(tour.steps[0].text).split(". ")[0].rstrip(".") + "."
-    return Lesson(tour.key, tour.title, TOUR_DESCRIPTIONS.get(tour.key, first), lambda ctx, t=tour: record_tour(ctx, t))
+    needs = tuple(dict.fromkeys(st.sample for st in tour.steps if st.sample is not None))
+    return Lesson(
+        tour.key, tour.title, TOUR_DESCRIPTIONS.get(tour.key, first), lambda ctx, t=tour: record_tour(ctx, t), needs
+    )
 
 
 # ---------------------------------------------------------------------- morph
@@ -470,18 +474,21 @@ def default_lessons() -> tuple[Lesson, ...]:
             "The fig. 9 morph",
             "A straight wedge blends into a dented one: λ from 0 to 1, seeds moving, a type 2s seed left alone.",
             record_morph,
+            MORPH_PAIR,
         ),
         Lesson(
             "sweep",
             "The friction sweep",
             "μ rises from 0: force-closure regions grow from the minima of S and a new one is born at a type 2 seed.",
             record_sweep,
+            (SWEEP_SAMPLE,),
         ),
         Lesson(
             "arm",
             "The arm reaches and lifts",
             "The SCARA arm takes a seed grasp that holds and lifts it in real time; a grasp short of friction slips.",
             record_arm,
+            (ARM_SAMPLE,),
         ),
     )
 

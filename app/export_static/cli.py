@@ -95,7 +95,16 @@ def _choose(args: argparse.Namespace) -> list[Any]:
     if args.sample is None:
         if args.grasp is not None or args.mu is not None:
             raise BadInputError("--grasp and --mu need --sample NAME")
-        return chosen or list(lessons.values())
+        chosen = chosen or list(lessons.values())
+        installed = load_samples()
+        for les in chosen:
+            missing = [n for n in les.needs if n not in installed]
+            if missing:
+                raise BadInputError(
+                    f"lesson {les.key!r} needs the sample {missing[0]!r}, which is not installed "
+                    f"(samples: {', '.join(installed)})"
+                )
+        return chosen
     if args.grasp is None:
         raise BadInputError("--sample needs --grasp S1 S2 (the grasp's arc lengths in metres)")
     mu = 0.3 if args.mu is None else float(args.mu)

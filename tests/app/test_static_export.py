@@ -292,6 +292,19 @@ def test_bad_input_is_one_line_and_status_2(
     assert not (tmp_path / "out").exists()  # nothing written
 
 
+def test_a_lesson_whose_sample_is_missing_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import app.samples
+
+    only_ellipse = {k: v for k, v in load_samples().items() if k == "ellipse"}
+    monkeypatch.setattr(app.samples, "load_samples", lambda *a: only_ellipse)  # as in a wheel: no samples/
+    rc, _, err = run_cli(capsys, str(tmp_path / "out"), "--lesson", "type1")
+    assert rc == 2 and "needs the sample 'kidney'" in err and len(err.splitlines()) == 1
+    assert not (tmp_path / "out").exists()
+    assert all(set(les.needs) <= set(load_samples()) for les in default_lessons())
+
+
 def test_an_existing_file_is_not_a_folder(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     f = tmp_path / "file"
     f.write_text("x")
