@@ -255,22 +255,28 @@ def record_morph(ctx: Context) -> Poster:
         f"at λ = {round(ev.lam, 4) + 0.0:.4f}, S = {ev.friction:.4f}"
         for ev in seeds_ev[:3]
     )
-    st.caption(
-        "λ from 0 to 1: watch the seeds move",
+    head = "λ from 0 to 1: watch the seeds move"
+    body = (
         "On the straight wedge every mirror pair on the sides needs tan 30° = 0.577: a line of minima, not a "
-        "point. As soon as λ > 0 the line breaks up and isolated seeds are left. " + (events + "." if events else ""),
+        "point. As soon as λ > 0 the line breaks up and isolated seeds are left. " + (events + "." if events else "")
     )
-    lams = np.linspace(0.0, 1.0, MORPH_FRAMES)
+    st.caption(head, body)
+    need = reading_time(head, body)  # the blend plays while this text is up; it stays until read
+    played = 0.0
     shown_lam = 0.0
-    for lam in lams:
+    for lam in np.linspace(0.0, 1.0, MORPH_FRAMES):
         f = frame(float(lam))
         if f is None:
             continue
         st.sleep(1.0 / MORPH_FPS)
+        played += 1.0 / MORPH_FPS
         ex.show(f)
         diagram.image = _upright(figures.bifurcation_rgb(trace, float(lam), scale=1.5))
+        st.progress(played / need)
         shown_lam = float(lam)
-    st.hold(max(2.0, reading_time("x " * 45) - len(lams) / MORPH_FPS))  # the text above was up while it played
+    if played < need:
+        st.hold(need - played, start=played / need)
+    st.hold(1.5, start=1.0)
     st.read(
         f"λ = {shown_lam:.2f}: the dented wedge",
         "One isolated minimum is left, with both fingers at inflections: a type 2s seed. Its region of {S < μ} "
@@ -325,6 +331,7 @@ def record_sweep(ctx: Context) -> Poster:
         plot.image = _upright(figures.sweep_rgb(sw, float(mu), scale=1.5))
         regions = sw.seeded[int(np.searchsorted(sw.mu, mu, side="right")) - 1] if sw.mu.size else 0
         st.caption(f"μ = {mu:.3f}: {regions} region{'s' if regions != 1 else ''} holding a seed")
+        st.progress(float(mu) / hi)  # the bar shows how far the sweep has gone
         while pending and pending[0][0] < mu:
             b, t = pending.pop(0)
             st.read(

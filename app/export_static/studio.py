@@ -191,11 +191,11 @@ class Studio:
             self._serializer.insert_sleep(float(seconds))
             self.time += float(seconds)
 
-    def hold(self, seconds: float) -> None:
-        """Keep the scene for ``seconds`` while the caption's bar fills from empty to full."""
+    def hold(self, seconds: float, start: float = 0.0) -> None:
+        """Keep the scene for ``seconds`` while the caption's bar fills from ``start`` to full."""
         steps = max(1, round(seconds * BAR_HZ))
         for k in range(steps + 1):
-            self._set_bar(k / steps)
+            self._set_bar(start + (1.0 - start) * k / steps)
             if k < steps:
                 self.sleep(seconds / steps)
 

@@ -158,6 +158,32 @@ def test_tour_steps_play_in_order_and_stay_long_enough_to_read(export: tuple[Pat
         assert [tuple(float(x) for x in u) for u in got] == wanted
 
 
+def test_every_text_stays_long_enough_to_read(export: tuple[Path, list[Entry]]) -> None:
+    out, entries = export
+    for e in entries:
+        rec = read_recording(out / e.recording)
+        events = sorted(
+            [(t, 0, v) for t, v in updates(rec, "/caption/header", "text")]
+            + [(t, 1, v) for t, v in updates(rec, "/caption/body", "text")],
+            key=lambda x: x[0],
+        )
+        # the caption's states (heading, text) and when each began, replaying the updates in order
+        states: list[tuple[float, str, str]] = []
+        head = body = ""
+        for t, which, v in events:
+            head, body = (v, body) if which == 0 else (head, v)
+            if states and states[-1][1:] == (head, body):
+                continue  # set again to the same text: not a change
+            if states and states[-1][0] == t:
+                states.pop()  # heading and text set at one instant: one change
+            states.append((t, head, body))
+        ends = [t for t, _, _ in states[1:]] + [rec["durationSeconds"]]
+        texts = [(t, end, h, b) for (t, h, b), end in zip(states, ends, strict=True) if b.strip()]
+        assert len(texts) >= 2, e.key
+        for t, end, h, b in texts:
+            assert end - t >= reading_time(h, b) - 1e-6, (e.key, h)
+
+
 def test_tour_scenes_show_the_step(export: tuple[Path, list[Entry]]) -> None:
     out, _ = export
     rec = read_recording(out / "lessons" / "type2.viser")
