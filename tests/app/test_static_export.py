@@ -223,10 +223,11 @@ def test_thumbnails_show_the_lesson(export: tuple[Path, list[Entry]]) -> None:
     import cv2
 
     out, _ = export
-    thumbs = [
-        cv2.imdecode(np.frombuffer(p.read_bytes(), np.uint8), cv2.IMREAD_COLOR) for p in (out / "thumbs").iterdir()
-    ]
-    assert all(t is not None and t.shape[:2] == (240, 480) for t in thumbs)
+    thumbs = []
+    for p in sorted((out / "thumbs").iterdir()):
+        img = cv2.imdecode(np.frombuffer(p.read_bytes(), np.uint8), cv2.IMREAD_COLOR)
+        assert img is not None and img.shape[:2] == (240, 480), p.name
+        thumbs.append(img)
     # not blank, and not all the same picture
     assert all(float(t.std()) > 20 for t in thumbs)
     assert len({t.tobytes() for t in thumbs}) == len(thumbs)

@@ -18,7 +18,7 @@ import tempfile
 import time
 from collections.abc import Iterator
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 from urllib.parse import unquote, urlsplit
 
 import numpy as np
@@ -28,10 +28,13 @@ from app.export_static.site import Entry, export_static
 from app.lessons import lesson_by_key
 from tests.e2e.conftest import CHROMIUM_ARGS
 
+if TYPE_CHECKING:
+    from playwright.sync_api import ViewportSize
+
 pytestmark = [pytest.mark.browser, pytest.mark.timeout(1200)]
 
 LESSONS = ("friction_function", "morph", "sweep", "arm")
-VIEWPORT = {"width": 640, "height": 400}
+VIEWPORT: ViewportSize = {"width": 640, "height": 400}
 APART_MS = 4000  # between the two screenshots of a lesson
 SHOT_TIMEOUT_MS = 120_000  # software rendering on a loaded 2-core machine is slow
 
