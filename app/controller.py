@@ -102,9 +102,9 @@ class ClientApp:
             self._heat_step, self._on_worker_error, f"heat-{client.client_id}", slots=CPU_SLOTS.urgent
         )
         self.worker_analysis = LatestWorker(self._analysis_step, self._on_worker_error, f"analysis-{client.client_id}")
-        self.arm = ArmView(self, client, self.panel.gripper_folder)  # the 3D arm cell (issue 5)
-        self.capture = CaptureController(self, self.panel.capture_folder)  # photos and video (issue 4)
-        self.teaching = TeachingTools(self)  # tours, morph, friction sweep, figures (issue 6)
+        self.arm = ArmView(self, client, self.panel.gripper_folder)  # the 3D arm cell
+        self.capture = CaptureController(self, self.panel.capture_folder)  # photos and video
+        self.teaching = TeachingTools(self)  # tours, morph, friction sweep, figures
         self._wire()
         self._set_camera("top", panel_pending=True)
         self.worker_heat.start()
@@ -564,9 +564,8 @@ class ClientApp:
         self.heat_grid = grid
         self.timings.update(heat_compute=(t1 - t0) * 1e3, heat_publish=(t2 - t1) * 1e3)
         res = self.result
-        # the grid the slow lane would pick, not this lane's: with a heat map at full grid while
-        # dragging (--coarse-grid = --grid), comparing with the heat grid had the two lanes kick
-        # each other in a loop for as long as the drag lasted (9 passes each per input)
+        # compare with the grid the slow lane would pick, not this lane's: the two differ while
+        # dragging, and the heat grid would have each lane wake the other on every pass
         if res is None or res.contour is not snap.contour or res.grid != self._analysis_grid_for(snap, refine)[0]:
             self.worker_analysis.kick()
         self.arm.note_snapshot(snap)

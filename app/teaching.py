@@ -1,4 +1,4 @@
-"""Teaching and research tools in the panel (issue 6): guided tours, the morph with its
+"""Teaching and research tools in the panel: guided tours, the morph with its
 bifurcation diagram, the friction sweep and the publication figures.
 
 One :class:`TeachingTools` per client, built by :class:`app.controller.ClientApp`. Callbacks

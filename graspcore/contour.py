@@ -1,6 +1,6 @@
 """Closed planar contours as uniform periodic B-splines.
 
-Conventions (``shared/MATH.md``, "Contour"): the curve is closed, simple and C², oriented
+Conventions (``docs/MATH.md``, "Contour"): the curve is closed, simple and C², oriented
 counter-clockwise; ``u`` in [0, 1) is the spline parameter (segment ``j`` starts at
 ``u = j / n`` and uses control points ``P_j .. P_{j+k}``, indices mod ``n``) and ``s`` in
 [0, L) is arc length from ``u = 0``. ``t = dr/ds`` is the unit tangent, ``n = (t_y, -t_x)``

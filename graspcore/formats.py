@@ -9,7 +9,7 @@ Accepted inputs
 ---------------
 JSON
     ``{"kind": "bspline", "degree": 3, "control_points": [[x, y], ...]}`` (the canonical form of
-    ``shared/MATH.md``, used as is), ``{"kind": "points", "points": [[x, y], ...]}`` or a bare
+    ``docs/MATH.md``, used as is), ``{"kind": "points", "points": [[x, y], ...]}`` or a bare
     list ``[[x, y], ...]`` (a sampled outline, fitted with :func:`~graspcore.contour.fit_points`).
     An optional ``"units"`` key (``"m"``, the default, ``"mm"`` or ``"cm"``) scales to metres.
     Other keys than these and the descriptive ``name``, ``description`` and ``source`` are
@@ -682,7 +682,7 @@ def _svg_exact_bspline(segs: list[se.PathSegment], scale: float, n_control: int 
 
 # ===================================================================== writing
 def contour_to_json(contour: Contour) -> str:
-    """The canonical JSON form of ``shared/MATH.md`` (indent 2, metres).
+    """The canonical JSON form of ``docs/MATH.md`` (indent 2, metres).
 
     Floats are written with Python's shortest round-trip repr, so
     ``contour_to_json(parse_contour(contour_to_json(c).encode()))`` equals ``contour_to_json(c)``.

@@ -103,7 +103,7 @@ class Seed:
         return self.grasp.friction
 
     def to_dict(self) -> dict[str, object]:
-        """JSON form used by the CLI (see issue 'graspcore' for the field list)."""
+        """JSON form used by the CLI: the seed's class, its grasp and its stability figures."""
         g = self.grasp
         return {
             "type": self.type,

@@ -593,7 +593,7 @@ def write_png(path: Path, image: U8) -> None:
 
 
 def bench(count: int = 200, size: tuple[int, int] = (480, 640)) -> dict[str, object]:
-    """The issue's acceptance figures: capture accuracy on every still picture, and the tracker
+    """The acceptance figures: capture accuracy on every still picture, and the tracker
     on a ``count``-frame video (``graspcore.tracking.benchmark_video``: fps, mean error, loss).
 
     Rendering is not timed. Returns a JSON-able dict.

@@ -9,7 +9,7 @@ Usage::
 
 Every outline is authored for this project (numbers below); nothing is traced from the
 paper's figures. Units are metres. Each ``*.json`` file is the canonical exchange form of
-``shared/MATH.md`` (a uniform periodic cubic B-spline given by its control polygon, counter-
+``docs/MATH.md`` (a uniform periodic cubic B-spline given by its control polygon, counter-
 clockwise) plus a ``name`` and a ``description``. Coordinates are rounded to 1e-12 m so that
 the files do not depend on the last bits of the linear algebra.
 

@@ -3,7 +3,7 @@
 Nothing of graspcore's evaluation or solver code is used for the reference: graspcore only
 builds the :class:`Contour` (so that both sides share the CCW control polygon and hence the
 parametrisation) and produces the seeds under test. Everything else is re-derived here from
-``shared/MATH.md``:
+``docs/MATH.md``:
 
 * the uniform periodic B-spline (segment ``j`` uses ``P_j .. P_{j+k}``, ``u = j/n`` at its
   start), evaluated from the control polygon by the Cox–de Boor recursion on integer knots,

@@ -2,7 +2,7 @@
 with viser's URDF support, the object as a prism on its table (movable with a gizmo or the
 sliders), the wrist camera's frustum and, optionally, its view.
 
-Threads (``shared/VISER_NOTES.md``): callbacks only record settings and kick this view's own
+Threads (``docs/VISER_NOTES.md``): callbacks only record settings and kick this view's own
 latest-wins worker, or tell the player to play, pause or seek. The worker rebuilds the URDF
 when the gripper changes, recomputes the reachable part of the C-space, the seed-table notes
 and the readouts, and plans reaches on request. The player is one thread per client that, at

@@ -157,7 +157,7 @@ def _polygon(contour: Contour) -> shapely.Polygon:
 
 
 def _check_plan(plan: ArmPlan) -> dict[str, float]:
-    """The issue's checks, computed here from the plan's JSON, not from the planner's own."""
+    """The acceptance checks, computed here from the plan's JSON, not from the planner's own."""
     data = plan.to_json(rate=CHECK_RATE)
     k = data["close_index"]
     tips = np.asarray(data["fingertips"])

@@ -74,7 +74,7 @@ _EXIT_SCRIPT = textwrap.dedent(
     from app.helper import Helper, HelperDiedError, HelperTimeoutError
 
     # Helpers stopped while they send a large reply, on a timeout or from another thread:
-    # concurrent.futures' pool left a thread blocked in recv for good here, and exit hung.
+    # no thread may stay blocked in recv, or the interpreter's exit hangs.
     for i in range(12):
         h = Helper()
         h.call(bytes, 1, timeout=60)

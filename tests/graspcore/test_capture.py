@@ -16,7 +16,7 @@ from graspcore.cli import main
 from graspcore.errors import ContourError
 from tests.graspcore.capture_helpers import renderer
 
-MEAN_PX = 0.5  # the targets on the synthetic images
+MEAN_PX = 0.5  # the targets on the synthetic images
 MIN_IOU = 0.98
 
 

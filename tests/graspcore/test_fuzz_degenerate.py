@@ -110,8 +110,8 @@ def test_analysed_correctly(name: str) -> None:
 
 
 # found by scripts/fuzz: the control polygon folds back at P1 -> P2 -> P3, and the curve has a
-# near-cusp (kappa ~ 2.5e12 1/m) between two dense samples, where kappa looked like 4e3 1/m;
-# it used to be analysed, losing its hull type 1 seed at the tip
+# near-cusp (kappa ~ 2.5e12 1/m) between two dense samples, where kappa looks like 4e3 1/m;
+# it must be refused, not analysed with its hull type 1 seed at the tip lost
 NEAR_CUSP = [
     [0.01, 0.0], [0.005, 1.9905238219512585e-47], [0.0012493896981064206, 3.90561424816576e-05],
     [0.003290934607088898, 0.0017978457697657613], [0.002026133647005524, 0.0031555161930296115],

@@ -48,7 +48,7 @@ def test_tracker_keeps_lock_with_subpixel_error(video: Any) -> None:
     assert res.lost_at is None and len(res.frames) == 60
     assert [fr.index for fr in res.frames] == list(range(60))
     err = errors(res, video.truths)
-    assert err.mean() <= 1.0 and err.max() <= 1.0, err  # the target: mean <= 1 px
+    assert err.mean() <= 1.0 and err.max() <= 1.0, err  # the target: mean <= 1 px
     assert err.mean() < 0.3  # measured ~0.1 px
     assert min(fr.support for fr in res.frames) > 0.8
 
