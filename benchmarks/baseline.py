@@ -1,4 +1,4 @@
-"""The baseline of ``python -m graspcore.bench``: what a user would otherwise write.
+"""The baseline of ``python -m benchmarks.bench``: what a user would otherwise write.
 
 A straightforward numpy/scipy pipeline for the same questions that
 :func:`graspcore.analysis.analyze` answers, written from ``docs/MATH.md`` only (it imports

@@ -927,11 +927,6 @@ def contour_from_image(image: ArrayLike) -> Contour:
     return capture(image).contour
 
 
-def bench_frame(image: ArrayLike) -> Contour:
-    """Benchmark entry point: one 640 x 480 (or any) frame to a contour, all defaults."""
-    return capture(image).contour
-
-
 # =========================================================================== evaluation
 def polyline_distance(points: ArrayLike, polyline: ArrayLike) -> FloatArray:
     """Distance (m,) from each point to a closed polyline (k, 2) (exact, segment by segment)."""

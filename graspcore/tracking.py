@@ -738,24 +738,6 @@ class AutoTracker:
         return self.tracker.step(frame)
 
 
-_BENCH: AutoTracker | None = None
-
-
-def bench_step(frame: ArrayLike) -> FrameResult:
-    """Benchmark entry point: one frame through a module-level :class:`AutoTracker` (the first
-    call captures the object; later calls are Kalman steps). :func:`bench_reset` starts over."""
-    global _BENCH
-    if _BENCH is None:
-        _BENCH = AutoTracker()
-    return _BENCH.step(frame)
-
-
-def bench_reset() -> None:
-    """Forget the benchmark tracker of :func:`bench_step`."""
-    global _BENCH
-    _BENCH = None
-
-
 def benchmark_video(
     frames: Sequence[ArrayLike], truths: Sequence[FloatArray | None] | None = None
 ) -> dict[str, float | int | None]:

@@ -1,6 +1,6 @@
 """Short load test: a few websocket clients dragging at 20 Hz against a server subprocess.
 
-The full run is ``python scripts/loadtest.py --clients 20 --seconds 60 --rate 20``. This one
+The full run is ``python -m benchmarks.loadtest --clients 20 --seconds 60 --rate 20``. This one
 checks what does not depend on the machine's speed: no errors, every update answered, every
 client sees only its own edits, memory does not run away. Latency is reported, not asserted.
 """
@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import pytest
 
-from app.loadtest import run_load
+from benchmarks.loadtest import run_load
 
 
 @pytest.mark.slow

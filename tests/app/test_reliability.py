@@ -27,11 +27,11 @@ import pytest
 import viser
 
 from app import compute, controller
-from app.bench_latency import ProbeClient
 from app.controller import ClientApp
 from app.main import build_parser
 from app.server import App
 from app.uploads import MAX_NAME_CHARS, display_name
+from benchmarks.latency import ProbeClient
 from graspcore.formats import MAX_UPLOAD_BYTES, contour_to_json
 
 ROOT = Path(__file__).resolve().parents[2]

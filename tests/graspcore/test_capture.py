@@ -222,6 +222,6 @@ def test_cli_capture(scenes: dict[str, Any], tmp_path: Path, capsys: pytest.Capt
     assert main(["capture", str(tmp_path / "missing.png"), "--json", str(out)]) == 2
 
 
-def test_bench_entry_point(scenes: dict[str, Any]) -> None:
-    c = cp.bench_frame(scenes["plug_wood"].image)
+def test_contour_from_image_with_defaults(scenes: dict[str, Any]) -> None:
+    c = cp.contour_from_image(scenes["plug_wood"].image)
     assert c.n_control >= 8 and c.signed_area > 0

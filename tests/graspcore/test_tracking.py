@@ -174,11 +174,10 @@ def test_cli_track(video: Any, tmp_path: Path, capsys: pytest.CaptureFixture[str
     ]
 
 
-def test_bench_entry_points(video: Any) -> None:
-    tr.bench_reset()
-    results = [tr.bench_step(f) for f in video.frames[:10]]
+def test_auto_tracker_steps_and_video_report(video: Any) -> None:
+    tracker = tr.AutoTracker()
+    results = [tracker.step(f) for f in video.frames[:10]]
     assert all(r.ok for r in results) and [r.index for r in results] == list(range(10))
-    tr.bench_reset()
     rep = tr.benchmark_video(video.frames[:15], video.truths[:15])
     assert rep["frames"] == 15 and rep["lost_at"] is None
     assert isinstance(rep["mean_error_px"], float) and rep["mean_error_px"] < 0.5

@@ -1,24 +1,18 @@
-"""The benchmark and its baseline keep working (no timing assertions: the machine is shared)."""
+"""The benchmark and its baseline keep working (no timing assertions: timings are what the bench reports)."""
 
 from __future__ import annotations
 
 import json
 from pathlib import Path
 
-import cv2
 import numpy as np
 import pytest
 
-from graspcore import bench
+from benchmarks import baseline, bench
 from graspcore.analysis import analyze
 from graspcore.contour import Contour
 from graspcore.grasp import fields_at
 from tests.conftest import ellipse_contour, star_contour
-
-_baseline, _why = bench.load_baseline()
-if _baseline is None:  # pragma: no cover - only without the repository checkout
-    pytest.skip(_why, allow_module_level=True)
-baseline = _baseline  # narrowed to the module: the test functions see ModuleType, not ModuleType | None
 
 
 @pytest.fixture(scope="module")
@@ -95,17 +89,9 @@ def test_loglog_exponent() -> None:
     assert np.isnan(bench.loglog_exponent([1], [1]))
 
 
-def test_heat_map_encoding() -> None:
-    s = np.linspace(0.0, 3.0, 32 * 32).reshape(32, 32)
-    s[0, 1:5] = np.inf
-    img = bench.heat_image(s)
-    assert img.shape == (32, 32, 3) and img.dtype == np.uint8
-    np.testing.assert_array_equal(img[0, 0], bench._LUT[0])
-    np.testing.assert_array_equal(img[1, 0], bench._INFEASIBLE_BGR)  # transposed: row = finger 2
-    np.testing.assert_array_equal(img[-1, -1], bench._LUT[255])  # clipped at S_CLIP
-    decoded = cv2.imdecode(np.frombuffer(bench.encode_heat_map(s), dtype=np.uint8), cv2.IMREAD_COLOR)
-    assert decoded is not None
-    assert decoded.shape == (32, 32, 3)
+def test_update_step_encodes_the_apps_heat_map() -> None:
+    rec = bench.update_record(star_contour(3), 32)
+    assert rec["jpeg_kb"] > 0 and rec["wall"] >= rec["analysis_wall"] > 0
 
 
 def test_samples_fall_back_and_read_extra_keys(tmp_path: Path) -> None:

@@ -1,7 +1,7 @@
 """The client side of viser's websocket protocol, as far as the measuring tools speak it.
 
-Shared by the latency benchmark (:mod:`app.bench_latency`) and the load test
-(:mod:`app.loadtest`): each opens plain websockets to the explorer and must be counted by viser
+Shared by the latency benchmark (:mod:`benchmarks.latency`) and the load test
+(:mod:`benchmarks.loadtest`): each opens plain websockets to the explorer and must be counted by viser
 as a connected browser tab.
 """
 

@@ -2,9 +2,9 @@
 
 Usage::
 
-    python samples/make_capture_samples.py OUTDIR            # images, videos and truth JSON
-    python samples/make_capture_samples.py OUTDIR --small    # test sizes only (fast)
-    python samples/make_capture_samples.py - --bench         # the acceptance figures (JSON)
+    python -m tests.make_capture_samples OUTDIR            # images, videos and truth JSON
+    python -m tests.make_capture_samples OUTDIR --small    # test sizes only (fast)
+    python -m tests.make_capture_samples - --bench         # the acceptance figures (JSON)
 
 Nothing here is committed as a binary: the tests call these functions and write into a temp
 directory. Every picture is deterministic (fixed seeds).
@@ -47,11 +47,9 @@ import numpy as np
 from numpy.typing import NDArray
 from shapely.geometry import Polygon
 
-HERE = Path(__file__).resolve().parent
-if str(HERE.parent) not in sys.path:
-    sys.path.insert(0, str(HERE.parent))
+from graspcore.contour import Contour
 
-from graspcore.contour import Contour  # noqa: E402
+SAMPLES = Path(__file__).resolve().parents[1] / "samples"
 
 FloatArray = NDArray[np.float64]
 U8 = NDArray[np.uint8]
@@ -62,7 +60,7 @@ PER_SEGMENT = 48  # polyline points per spline segment for rendering and truth
 # --------------------------------------------------------------------------- shapes
 def load_shape(name: str) -> Contour:
     """A sample contour (metres) from ``samples/NAME.json``."""
-    obj = json.loads((HERE / f"{name}.json").read_text(encoding="utf-8"))
+    obj = json.loads((SAMPLES / f"{name}.json").read_text(encoding="utf-8"))
     return Contour.from_control_points(obj["control_points"], obj.get("degree", 3))
 
 

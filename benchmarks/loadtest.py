@@ -18,7 +18,7 @@ errors (server log errors, failed notifications, unanswered updates, dropped con
 responsiveness (an HTTP request to the server every second), and the server's resident
 memory (with its analysis helper process) before, during and after the run.
 
-Usage: ``python scripts/loadtest.py [--clients 20] [--seconds 60] [--rate 20]``; the exit
+Usage: ``python -m benchmarks.loadtest [--clients 20] [--seconds 60] [--rate 20]``; the exit
 status is 0 if the run passed (see :meth:`LoadResult.failures`).
 
 Only ``127.0.0.1`` is contacted; the run is bounded by ``--seconds`` plus fixed start-up and
@@ -49,7 +49,7 @@ import numpy as np
 import zstandard
 from numpy.typing import NDArray
 
-from app.wsclient import camera_message, viser_subprotocol
+from benchmarks.wsclient import camera_message, viser_subprotocol
 
 HOST = "127.0.0.1"
 HANDLES = "/contour/handles"
@@ -727,7 +727,7 @@ def run_load(
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="scripts/loadtest.py", description=(__doc__ or "").split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python -m benchmarks.loadtest", description=(__doc__ or "").split("\n\n")[0])
     p.add_argument("--clients", type=int, default=20)
     p.add_argument("--seconds", type=float, default=60.0)
     p.add_argument("--rate", type=float, default=20.0, help="drag updates per second per client")

@@ -1,13 +1,13 @@
-"""Benchmarks of graspcore: ``python -m graspcore.bench [--quick] [--json OUT] [--repeats N]``.
+"""Benchmarks of graspcore: ``python -m benchmarks.bench [--quick] [--json OUT] [--repeats N]``.
 
 Sections (each a median over ``--repeats`` runs, 7 by default and 3 with ``--quick``):
 
 1. **analysis** -- :func:`graspcore.analysis.analyze` at grids 128, 256 and 512 on each
    sample, per stage (``Analysis.timings``: grid, curves, seeds, jaw, total);
-2. **update** -- the app's update step: analysis plus the heat-map JPEG (S clipped to
-   [0, 1.5] through a 256-colour table, ``cv2.imencode`` at quality 80), at 128 and 256;
-3. **capture / tracking** -- per 640 × 480 frame, if ``graspcore.capture`` /
-   ``graspcore.tracking`` exist (else "n/a");
+2. **update** -- the app's update step: analysis plus the heat-map image and its JPEG, with the
+   app's own :func:`app.render.heat_rgb` and :func:`app.render.encode_jpeg`, at 128 and 256;
+3. **capture / tracking** -- per 640 × 480 frame: :func:`graspcore.capture.contour_from_image`
+   and :meth:`graspcore.tracking.AutoTracker.step`;
 4. **scaling** -- total time against the grid size and against the number of control points,
    with the fitted log-log exponent;
 5. **memory** -- tracemalloc peak (numpy's buffers are traced) of ``analyze(grid=1024)`` and
@@ -25,10 +25,8 @@ apart as the warm-up and kept out of every median. Every timing is taken with bo
 shared with other work the wall time is the noisier of the two.
 Each run analyses a fresh copy of the contour (cold per-contour caches, as after a drag).
 
-The baseline lives in the top-level ``benchmarks/`` folder of the repository, which is not
-installed: it is imported from the checkout next to this package (``sys.path`` is extended
-with the repository root) and skipped, with a note, when that folder is absent. Samples are
-read from the checkout's ``samples/*.json`` when present, else built in.
+Run from the repository root (``benchmarks`` is not installed). Samples are read from the
+checkout's ``samples/*.json`` when present, else built in.
 """
 
 from __future__ import annotations
@@ -36,8 +34,6 @@ from __future__ import annotations
 import argparse
 import cProfile
 import dataclasses
-import importlib
-import inspect
 import json
 import math
 import os
@@ -59,6 +55,8 @@ import cv2
 import numpy as np
 from numpy.typing import NDArray
 
+from app import render
+from benchmarks import baseline as baseline_mod
 from graspcore.analysis import analyze
 from graspcore.contour import Contour, fit_points
 from graspcore.errors import ContourError
@@ -71,7 +69,6 @@ T = TypeVar("T")
 
 REPO_ROOT = Path(__file__).resolve().parents[1]
 SAMPLES_DIR = REPO_ROOT / "samples"
-BASELINE_FILE = REPO_ROOT / "benchmarks" / "baseline.py"
 SAMPLE_NAMES = ("ellipse", "plug", "star")
 
 ANALYSIS_GRIDS = (128, 256, 512)
@@ -86,8 +83,7 @@ BASELINE_XATOL = (1e-4, 1e-6, 1e-8, 1e-10, 1e-12)
 TARGET_ACCURACY = 1e-6
 # A baseline minimum farther than this (× size) from every seed of ours counts as not found.
 MATCH_RADIUS = 1e-3
-S_CLIP = 1.5
-JPEG_QUALITY = 80
+UPDATE_MU = 0.3  # the explorer's starting μ: the heat map shades {S < μ}
 FRAME_SHAPE = (480, 640, 3)
 PROFILE_TOP = 10
 
@@ -309,53 +305,13 @@ def _per_sample_and_grid(
 
 
 # --------------------------------------------------------------------------- 2. update step
-def _colour_table() -> NDArray[np.uint8]:
-    """256 BGR colours, a viridis-like ramp interpolated between five anchors."""
-    anchors = np.array([[68, 1, 84], [59, 82, 139], [33, 145, 140], [94, 201, 98], [253, 231, 37]], dtype=np.float64)
-    x = np.linspace(0.0, 1.0, anchors.shape[0])
-    v = np.linspace(0.0, 1.0, 256)
-    rgb = np.stack([np.interp(v, x, anchors[:, c]) for c in range(3)], axis=1)
-    return np.ascontiguousarray(np.rint(rgb[:, ::-1])).astype(np.uint8)
-
-
-_LUT = _colour_table()
-_INFEASIBLE_BGR = np.array([64, 58, 58], dtype=np.uint8)
-
-
-def heat_image(friction: FloatArray) -> NDArray[np.uint8]:
-    """BGR heat map of S: clipped to [0, S_CLIP] through the colour table; infeasible grey.
-
-    Parameters
-    ----------
-    friction : (n, n) S, +inf where infeasible.
-
-    Returns
-    -------
-    (n, n, 3) uint8 image, row ``j`` = finger 2 at node ``j`` (as the app draws it).
-    """
-    s = np.asarray(friction, dtype=np.float64).T
-    feasible = np.isfinite(s)
-    idx = np.rint(np.clip(np.where(feasible, s, S_CLIP), 0.0, S_CLIP) * (255.0 / S_CLIP)).astype(np.intp)
-    img = _LUT[idx]
-    img[~feasible] = _INFEASIBLE_BGR
-    return img
-
-
-def encode_heat_map(friction: FloatArray, quality: int = JPEG_QUALITY) -> bytes:
-    """JPEG bytes of :func:`heat_image` (``cv2.imencode``)."""
-    ok, buf = cv2.imencode(".jpg", heat_image(friction), [int(cv2.IMWRITE_JPEG_QUALITY), quality])
-    if not ok:
-        raise RuntimeError("JPEG encoding failed")
-    return buf.tobytes()
-
-
 def update_record(contour: Contour, grid: int) -> Record:
     """One app update step on a fresh copy: analysis, then heat-map encoding (ms, bytes)."""
     c = fresh(contour)
     w0, c0 = time.perf_counter(), time.process_time()
     result = analyze(c, grid=grid)
     w1, c1 = time.perf_counter(), time.process_time()
-    jpeg = encode_heat_map(np.asarray(result.cspace.friction, dtype=np.float64))
+    jpeg = render.encode_jpeg(render.heat_rgb(result.cspace.friction, UPDATE_MU))
     w2, c2 = time.perf_counter(), time.process_time()
     return {
         "wall": (w2 - w0) * 1e3,
@@ -385,78 +341,32 @@ def synthetic_frames(count: int = 8, shape: tuple[int, int, int] = FRAME_SHAPE) 
     return frames
 
 
-_CAPTURE_NAMES = (
-    "contour_from_image",
-    "image_to_contour",
-    "contour_from_frame",
-    "capture_contour",
-    "extract_contour",
-    "outline_from_image",
-    "process_frame",
-    "capture",
-)
-_TRACKER_METHODS = ("update", "step", "track", "process")
-
-
-def _import_optional(name: str) -> tuple[ModuleType | None, str]:
-    try:
-        return importlib.import_module(name), ""
-    except ModuleNotFoundError as exc:
-        return None, f"{name} does not exist yet" if exc.name == name else f"{name}: missing {exc.name}"
-    except ImportError as exc:  # pragma: no cover - depends on the module's state
-        return None, f"{name} failed to import ({exc})"
-
-
 def bench_capture(repeats: int) -> dict[str, Any]:
-    """Section 3a: per-frame capture (image to contour) if ``graspcore.capture`` exists.
+    """Section 3a: per-frame capture, :func:`graspcore.capture.contour_from_image` on 640 × 480 frames."""
+    from graspcore.capture import contour_from_image
 
-    The entry point is looked up among the usual names (see ``_CAPTURE_NAMES``) and called
-    with one 640 × 480 BGR frame; anything else is reported as "n/a" with the reason.
-    """
-    mod, why = _import_optional("graspcore.capture")
-    if mod is None:
-        return {"status": "n/a", "reason": why}
-    fn = next((getattr(mod, n) for n in _CAPTURE_NAMES if callable(getattr(mod, n, None))), None)
-    if fn is None:
-        return {"status": "n/a", "reason": f"no entry point among {', '.join(_CAPTURE_NAMES)}"}
     frames = synthetic_frames()
     try:
-        fn(frames[0])
-        timing = _time_frames(fn, frames[1:], repeats)
+        contour_from_image(frames[0])
+        timing = _time_frames(contour_from_image, frames[1:], repeats)
     except Exception as exc:
-        return {"status": "n/a", "reason": f"{fn.__name__}(frame) failed: {type(exc).__name__}: {exc}"}
-    return {"status": "ok", "entry": f"{mod.__name__}.{fn.__name__}", **timing}
+        return {"status": "n/a", "reason": f"contour_from_image(frame) failed: {type(exc).__name__}: {exc}"}
+    return {"status": "ok", "entry": "graspcore.capture.contour_from_image", **timing}
 
 
-def bench_tracking(contour: Contour, repeats: int) -> dict[str, Any]:
-    """Section 3b: per-frame tracking if ``graspcore.tracking`` exists.
+def bench_tracking(repeats: int) -> dict[str, Any]:
+    """Section 3b: per-frame tracking, :meth:`graspcore.tracking.AutoTracker.step` on 640 × 480
+    frames (the first frame captures the object, later ones are tracking steps)."""
+    from graspcore.tracking import AutoTracker
 
-    Uses the first class with an ``update``/``step``/``track``/``process`` method, built from
-    the contour (or without arguments), fed 640 × 480 frames; else "n/a" with the reason.
-    """
-    mod, why = _import_optional("graspcore.tracking")
-    if mod is None:
-        return {"status": "n/a", "reason": why}
-    for cls_name, cls in inspect.getmembers(mod, inspect.isclass):
-        if cls.__module__ != mod.__name__:
-            continue
-        method = next((m for m in _TRACKER_METHODS if callable(getattr(cls, m, None))), None)
-        if method is None:
-            continue
-        frames = synthetic_frames()
-        try:
-            factory: Any = cls
-            try:
-                tracker = factory(contour)
-            except TypeError:
-                tracker = factory()
-            step = getattr(tracker, method)
-            step(frames[0])
-            timing = _time_frames(step, frames[1:], repeats)
-        except Exception as exc:
-            return {"status": "n/a", "reason": f"{cls_name}.{method}(frame) failed: {type(exc).__name__}: {exc}"}
-        return {"status": "ok", "entry": f"{mod.__name__}.{cls_name}.{method}", **timing}
-    return {"status": "n/a", "reason": "no tracker class with an update/step/track/process method"}
+    frames = synthetic_frames()
+    try:
+        tracker = AutoTracker()
+        tracker.step(frames[0])
+        timing = _time_frames(tracker.step, frames[1:], repeats)
+    except Exception as exc:
+        return {"status": "n/a", "reason": f"AutoTracker.step(frame) failed: {type(exc).__name__}: {exc}"}
+    return {"status": "ok", "entry": "graspcore.tracking.AutoTracker.step", **timing}
 
 
 # --------------------------------------------------------------------------- 4. scaling
@@ -620,7 +530,7 @@ def measure_memory(contour: Contour, grid: int = MEMORY_GRID, isolate: bool = Tr
         env["PYTHONPATH"] = os.pathsep.join([str(REPO_ROOT), *filter(None, [env.get("PYTHONPATH")])])
         try:
             proc = subprocess.run(
-                [sys.executable, "-c", "from graspcore.bench import _memory_worker; _memory_worker()"],
+                [sys.executable, "-c", "from benchmarks.bench import _memory_worker; _memory_worker()"],
                 input=json.dumps(job),
                 capture_output=True,
                 text=True,
@@ -648,19 +558,6 @@ def bench_memory(samples: Sequence[BenchSample], grid: int = MEMORY_GRID, isolat
 
 
 # --------------------------------------------------------------------------- 6. baseline
-def load_baseline() -> tuple[ModuleType | None, str]:
-    """Import ``benchmarks.baseline`` from the repository checkout, or say why not."""
-    if not BASELINE_FILE.is_file():
-        return None, f"{BASELINE_FILE} not found (graspcore installed without its checkout): baseline skipped"
-    root = str(REPO_ROOT)
-    if root not in sys.path:
-        sys.path.insert(0, root)
-    try:
-        return importlib.import_module("benchmarks.baseline"), ""
-    except ImportError as exc:
-        return None, f"benchmarks.baseline failed to import ({exc}): baseline skipped"
-
-
 def seed_position_error(contour: Contour, typ: str, u: FloatArray, h: float = 1e-7) -> float:
     """A posteriori error (metres) of a refined seed: the size of one more Newton step.
 
@@ -781,9 +678,7 @@ def bench_baseline(
     repeats : timed runs of each side.
     grid : grid of both sides (256 in the report).
     """
-    mod, why = load_baseline()
-    if mod is None:
-        return {"status": "skipped", "reason": why}
+    mod = baseline_mod
     per: dict[str, Any] = {}
     for smp in samples:
         c = smp.contour
@@ -934,7 +829,7 @@ def render_report(result: dict[str, Any]) -> str:
     out.append(format_table(["sample", "grid", "wall", "cpu", "grid", "curves", "seeds", "jaw"], rows))
 
     upd = result["update"]
-    out.append("\n2. update step = analyze + heat-map JPEG (q=80), ms")
+    out.append(f"\n2. update step = analyze + heat-map JPEG (q={render.JPEG_QUALITY}), ms")
     rows = []
     for name, by_grid in upd["per_sample"].items():
         for g, r in by_grid.items():
@@ -1119,7 +1014,7 @@ def run(
     update = bench_update(samples, config.update_grids, config.repeats)
     say("capture / tracking")
     capture = bench_capture(config.repeats)
-    tracking = bench_tracking(rep.contour, config.repeats)
+    tracking = bench_tracking(config.repeats)
     say("scaling")
     grid_scaling = bench_grid_scaling(
         samples if config.scaling_all_samples else [rep], config.scaling_grids, config.repeats
@@ -1186,7 +1081,7 @@ def run(
 def main(argv: Sequence[str] | None = None) -> int:
     """Command line entry: run, print the table, optionally write the JSON."""
     parser = argparse.ArgumentParser(
-        prog="python -m graspcore.bench", description="Benchmarks of graspcore (see the module docstring)."
+        prog="python -m benchmarks.bench", description="Benchmarks of graspcore (see the module docstring)."
     )
     parser.add_argument("--quick", action="store_true", help="reduced set (3 repeats, fewer grids), under 40 s")
     parser.add_argument("--json", metavar="OUT", help="write the results as JSON to OUT")

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from app.bench_latency import run_once
+from benchmarks.latency import run_once
 
 
 def test_short_slider_and_drag_runs() -> None:
@@ -19,12 +19,11 @@ def test_short_slider_and_drag_runs() -> None:
 
 def test_the_lanes_do_not_kick_each_other_in_a_loop_while_dragging() -> None:
     """A heat map at full grid during a drag (--coarse-grid = --grid) and the slow lane at its
-    coarser drag grid: each input takes a few passes per lane, not a loop of them (the heat
-    lane once compared the analysis with its own grid: 9 passes per lane per input)."""
+    coarser drag grid: each input takes a few passes per lane, not a loop of them."""
     import time
 
-    from app.bench_latency import ProbeClient, _wait_client
     from app.server import App
+    from benchmarks.latency import ProbeClient, _wait_client
 
     app = App(port=0, grid=128, coarse_grid=128)
     probe = ProbeClient(app.url)

@@ -15,7 +15,7 @@ then feeds drag or slider input at a fixed rate for N seconds, exactly as the ca
 - ``settle`` (drag): the last input → the worker idle, every view of the full-grid analysis
   (curves, seeds, jaw profile) published.
 
-Usage: ``python -m app.bench_latency [--grid 128 256] [--seconds 60] [--rate 20] [--mode drag slider]``
+Usage: ``python -m benchmarks.latency [--grid 128 256] [--seconds 60] [--rate 20] [--mode drag slider]``
 """
 
 from __future__ import annotations
@@ -32,7 +32,7 @@ import numpy as np
 
 from app.controller import ClientApp
 from app.server import App
-from app.wsclient import camera_message, viser_subprotocol
+from benchmarks.wsclient import camera_message, viser_subprotocol
 
 
 class ProbeClient:
@@ -201,7 +201,7 @@ def run_once(mode: str, grid: int, coarse_grid: int, seconds: float, rate: float
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    p = argparse.ArgumentParser(prog="python -m app.bench_latency", description=(__doc__ or "").split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="python -m benchmarks.latency", description=(__doc__ or "").split("\n\n")[0])
     p.add_argument("--grid", type=int, nargs="+", default=[128, 256])
     p.add_argument(
         "--coarse-grid",
