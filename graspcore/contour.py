@@ -12,15 +12,16 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, replace
 from functools import cached_property, lru_cache
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy import sparse
-from scipy.sparse import linalg as splinalg
 
 from graspcore import _kernels
 from graspcore.errors import ContourError
+
+if TYPE_CHECKING:
+    from scipy import sparse
 
 FloatArray = NDArray[np.floating[Any]]
 
@@ -714,6 +715,8 @@ def _extent(pts: FloatArray) -> float:
 
 
 def _periodic_second_difference(n: int) -> sparse.csr_matrix:
+    from scipy import sparse
+
     rng = np.arange(n)
     rows = np.concatenate([rng, rng, rng])
     cols = np.concatenate([(rng - 1) % n, rng, (rng + 1) % n])
@@ -723,6 +726,10 @@ def _periodic_second_difference(n: int) -> sparse.csr_matrix:
 
 def _fit_fixed(pts: FloatArray, n: int, k: int, smoothing: float, size: float, iterations: int = 6) -> FitResult:
     """Least squares with ``n`` control points, alternating with parameter correction."""
+    # scipy.sparse only where points are fitted: `import graspcore` stays light
+    from scipy import sparse
+    from scipy.sparse import linalg as splinalg
+
     m = pts.shape[0]
     chord = np.hypot(*(np.roll(pts, -1, axis=0) - pts).T)
     u = np.concatenate([[0.0], np.cumsum(chord)[:-1]]) / chord.sum()

@@ -12,7 +12,6 @@ from typing import Any, cast
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy import ndimage
 
 from graspcore import _kernels
 from graspcore.contour import Contour, Frame
@@ -126,6 +125,8 @@ def mirror_roots(labels: NDArray[np.int32], k: int) -> NDArray[np.intp]:
 
 
 def _torus_labels(mask: NDArray[np.bool_]) -> tuple[NDArray[np.int32], int]:
+    from scipy import ndimage  # only where regions are counted: `import graspcore` stays light
+
     labelled = cast("tuple[NDArray[np.int32], int]", ndimage.label(mask))
     labels, k = labelled[0].astype(np.int32), int(labelled[1])
     if k == 0:

@@ -37,14 +37,16 @@ import os
 import re
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
-import svgelements as se
 from numpy.typing import ArrayLike, NDArray
 
 from graspcore.contour import Contour, fit_points
 from graspcore.errors import ContourError
+
+if TYPE_CHECKING:
+    import svgelements as se  # imported where SVG is parsed: `import graspcore` stays light
 
 __all__ = [
     "MAX_POINTS",
@@ -475,6 +477,8 @@ def parse_svg_contour(data: bytes, *, n_control: int | None = None) -> Contour:
     ContourError
         If the XML is malformed, there is no usable shape, the shape is open or invalid.
     """
+    import svgelements as se
+
     if b"<!ENTITY" in data:
         raise ContourError("SVG: documents that declare XML entities are not accepted")
     if data.count(b"<") > _MAX_SVG_TAGS:
@@ -586,6 +590,8 @@ def _svg_root_scale(root: ET.Element) -> float:
 
 
 def _svg_closed(segs: Sequence[se.PathSegment]) -> bool:
+    import svgelements as se
+
     if isinstance(segs[-1], se.Close):
         return True
     start = np.array(_xy(segs[0].start))
@@ -648,6 +654,8 @@ def _svg_contour(segs: list[se.PathSegment], scale: float, n_control: int | None
 
 def _svg_exact_bspline(segs: list[se.PathSegment], scale: float, n_control: int | None) -> Contour | None:
     """The uniform cubic B-spline whose Bézier form ``segs`` is, or None if it is not one."""
+    import svgelements as se
+
     body = list(segs)
     if body and isinstance(body[-1], se.Close):
         last = body.pop()
