@@ -1,7 +1,7 @@
 """Capture in the explorer: a photo or a video becomes the analysed contour.
 
-One :class:`CaptureController` per client (built by :class:`app.controller.ClientApp`). Its
-callbacks only record a request and kick its :class:`app.worker.LatestWorker` lane, which does
+One :class:`CaptureController` per client, given the client's :class:`app.context.ClientContext`.
+Its callbacks only record a request and kick its :class:`app.worker.LatestWorker` lane, which does
 the work (decoding, segmentation, the snake, tracking) and publishes: the picture on the table
 under the contour (``scene.add_image``, flipped: viser puts row 0 at local -y), the live snake,
 clicked points and boxes, the frame slider and the progress bar.
@@ -36,6 +36,7 @@ from app.views import _nodes as nd
 from app.views.capture_panel import METHOD_LABELS, CapturePanel
 from app.views.layout import OBJECT_FILL, TABLE_CENTRE, TABLE_SIZE, Z_CONTOUR, Z_HANDLES, TableFrame
 from app.worker import LatestWorker
+from graspcore._types import FloatArray
 from graspcore.capture import (
     MAX_IMAGE_BYTES,
     Method,
@@ -52,11 +53,10 @@ from graspcore.errors import ContourError
 from graspcore.tracking import MAX_VIDEO_BYTES, Snake, Video, basis_matrices, read_video, track
 
 if TYPE_CHECKING:
-    from app.controller import ClientApp
+    from app.context import ClientContext
     from app.session import Snapshot
 
 log = logging.getLogger(__name__)
-FloatArray = NDArray[np.float64]
 U8 = NDArray[np.uint8]
 ClickMode = Literal["points", "length", "box"]
 
@@ -98,14 +98,14 @@ class CaptureController:
 
     Parameters
     ----------
-    ctl : the client's :class:`app.controller.ClientApp` (session, notifications, kick).
+    ctx : the client's context (session, notifications, refresh).
     folder : the panel folder to build the widgets in.
     """
 
-    def __init__(self, ctl: ClientApp, folder: viser.GuiFolderHandle | None = None) -> None:
-        self.ctl = ctl
-        self.client = ctl.client
-        self.session = ctl.session
+    def __init__(self, ctx: ClientContext, folder: viser.GuiFolderHandle | None = None) -> None:
+        self.ctx = ctx
+        self.client = ctx.client
+        self.session = ctx.session
         self.lock = threading.RLock()
         self.diff = nd.Diff()
         # the picture
@@ -172,10 +172,10 @@ class CaptureController:
             self.tracking = False
         self.panel.progress.visible = False
         if isinstance(exc, ContourError):
-            self.ctl.notify("Capture", _sentence(exc), color="red", key="capture")
+            self.ctx.notify("Capture", _sentence(exc), color="red", key="capture")
             self._status(f"_{_sentence(exc)}_")
         else:
-            self.ctl.notify("Capture failed", f"{type(exc).__name__}: {exc}", key="capture")
+            self.ctx.notify("Capture failed", f"{type(exc).__name__}: {exc}", key="capture")
 
     def _status(self, text: str) -> None:
         if self.panel.status.content != text:
@@ -190,10 +190,10 @@ class CaptureController:
                 try:
                     fn()
                 except ContourError as exc:
-                    self.ctl.notify("Capture", _sentence(exc), color="red", key="capture")
+                    self.ctx.notify("Capture", _sentence(exc), color="red", key="capture")
                 except Exception as exc:
                     log.exception("capture callback failed")
-                    self.ctl.notify("Capture failed", f"{type(exc).__name__}: {exc}", key="capture")
+                    self.ctx.notify("Capture failed", f"{type(exc).__name__}: {exc}", key="capture")
 
             return cb
 
@@ -315,7 +315,7 @@ class CaptureController:
             px = disp.to_px(np.asarray(q, dtype=np.float64)[None])[0]
             h, w = self.image.shape[:2]
             if not (-0.5 <= px[0] <= w - 0.5 and -0.5 <= px[1] <= h - 0.5):
-                self.ctl.notify(
+                self.ctx.notify(
                     "Outside the picture", "Click on the picture.", color="yellow", key="cap-click", every=1
                 )
                 return True
@@ -381,13 +381,11 @@ class CaptureController:
         name = f"{label} · capture {self.count}"
         s = self.session
         with s.lock:
-            s.load(contour, name)
-            if frame is not None:
-                s.frame = frame  # a video: one frame for all its outlines, so the object moves
-                s.version += 1
+            # a video: one table frame for all its outlines, so the object moves
+            s.load(contour, name, frame=frame)
             self.doc_name, self.doc_scale = name, scale
         s.note_input()
-        self.ctl.kick()
+        self.ctx.refresh()
 
     def _show_video_contour(self, k: int) -> None:
         """Make frame ``k``'s tracked outline the analysed contour (same document if possible)."""
@@ -399,7 +397,7 @@ class CaptureController:
         if self.doc_name is not None and s.snapshot().name == self.doc_name:
             s.apply(contour)
             s.note_input()
-            self.ctl.kick()
+            self.ctx.refresh()
         else:
             self._load_video_doc(k)
 
@@ -456,7 +454,7 @@ class CaptureController:
                 f"_No outline found automatically ({_sentence(exc)[:-1].lower()}). Try another segmentation, "
                 "draw a box, or place points and start the snake._"
             )
-            self.ctl.notify("No outline found", _sentence(exc), color="yellow", key="capture")
+            self.ctx.notify("No outline found", _sentence(exc), color="yellow", key="capture")
 
     def _job_outline(self) -> None:
         image = self.image
@@ -589,7 +587,7 @@ class CaptureController:
             f"{res.fps:.0f} frames/s._{lost}"
         )
         if res.lost_at is not None:
-            self.ctl.notify("Track lost", f"Lost at frame {res.lost_at}.", color="yellow", key="track-lost")
+            self.ctx.notify("Track lost", f"Lost at frame {res.lost_at}.", color="yellow", key="track-lost")
 
     def _job_rescale(self, scale: float) -> None:
         """A new scale: the captured document is reloaded at it (the picture is re-fitted)."""

@@ -1,8 +1,11 @@
 """One client's wiring: session, views, panel, worker and every callback.
 
-Callbacks are ``async`` (run in order on the event loop) and only mutate the session and kick
+Callbacks are ``async`` (run in order on the event loop) and only change the session and kick
 the worker; the worker's two lanes compute and publish (see :mod:`app.worker`). Every callback
 is guarded: an exception becomes a notification and a log line, never a dead session.
+
+:class:`ClientApp` is the :class:`app.context.ClientContext` of its features (tours and
+teaching tools, capture, the arm view): they get it as ``ctx`` and use nothing else of it.
 """
 
 from __future__ import annotations
@@ -13,7 +16,7 @@ import threading
 import time
 from collections import deque
 from collections.abc import Callable, Coroutine
-from typing import TYPE_CHECKING, Any, TypeVar
+from typing import Any, TypeVar
 
 import numpy as np
 import viser
@@ -21,7 +24,9 @@ from numpy.typing import NDArray
 
 from app import compute, render
 from app.capture import CaptureController
+from app.context import AsyncCallback, Callback, ServerContext
 from app.exports import export_file
+from app.samples import Sample
 from app.session import EDIT_MODES, GRIPPERS, EditMode, Selection, Session, Snapshot, nearest_index
 from app.slots import CPU_SLOTS
 from app.teaching import TeachingTools
@@ -29,20 +34,17 @@ from app.uploads import DEFAULT_TRANSFER_CAP, display_name, limit_uploads
 from app.views import layout
 from app.views.arm_view import ArmView
 from app.views.cspace_view import CSpaceView, seed_marker_points
-from app.views.panel import EDIT_LABELS, GRIPPER_LABELS, SORT_LABELS, Panel, edit_hint, fmt
+from app.views.panel import EDIT_LABELS, GRIPPER_LABELS, SORT_LABELS, VIEW_BOXES, Panel, fmt
 from app.views.surfaces import SurfacesView
 from app.views.workspace import WorkspaceView
 from app.worker import LatestWorker
+from graspcore._types import FloatArray
 from graspcore.errors import ContourError
 from graspcore.formats import MAX_UPLOAD_BYTES, parse_contour
 from graspcore.grasp import Grasp, evaluate_grasp
 from graspcore.stability import dynamic_class, safe_interval, spring_hessian
 
-if TYPE_CHECKING:
-    from app.server import App
-
 log = logging.getLogger(__name__)
-FloatArray = NDArray[np.float64]
 T = TypeVar("T")
 
 CLICK_RADIUS = 0.035  # world units: how close a click must be to a seed, a handle or the contour
@@ -61,7 +63,7 @@ class ClientApp:
     client : the viser client handle.
     """
 
-    def __init__(self, app: App, client: viser.ClientHandle) -> None:
+    def __init__(self, app: ServerContext, client: viser.ClientHandle) -> None:
         self.app = app
         self.client = client
         sample = app.samples[app.start_sample]
@@ -86,11 +88,10 @@ class ClientApp:
         self._closed = False
         self.timings: dict[str, float] = {}
         self.mirrored_of: tuple[int, int] | None = None  # (presenter, version) last mirrored
-        self._auto_selected_doc = -1  # the document whose top seed was selected automatically
 
         scene, gui = client.scene, client.gui
         with client.atomic():
-            self.workspace = WorkspaceView(scene, self._guard_async(self._on_handle_drag))
+            self.workspace = WorkspaceView(scene, self.guard_async(self._on_handle_drag))
             self.cspace = CSpaceView(scene)
             self.surfaces = SurfacesView(scene)
             self.panel = Panel(gui, list(app.samples), sample.name)
@@ -102,21 +103,42 @@ class ClientApp:
             self._heat_step, self._on_worker_error, f"heat-{client.client_id}", slots=CPU_SLOTS.urgent
         )
         self.worker_analysis = LatestWorker(self._analysis_step, self._on_worker_error, f"analysis-{client.client_id}")
-        self.arm = ArmView(self, client, self.panel.gripper_folder)  # the 3D arm cell
+        self.arm = ArmView(self, self.panel.gripper_folder)  # the 3D arm cell
         self.capture = CaptureController(self, self.panel.capture_folder)  # photos and video
-        self.teaching = TeachingTools(self)  # tours, morph, friction sweep, figures
+        status_order = getattr(self.panel.status, "order", None)  # the tours folder goes just below it
+        self.teaching = TeachingTools(self, None if status_order is None else float(status_order) + 0.01)
         self._wire()
-        self._set_camera("top", panel_pending=True)
+        self.session.subscribe(self._session_changed)
+        self.set_camera("top", panel_pending=True)
         self.worker_heat.start()
         self.worker_analysis.start()
         self.arm.start()
-        self.kick()
+        self.refresh()
 
-    # ------------------------------------------------------------------ lifecycle
-    def kick(self) -> None:
-        """Ask the worker for a pass with the newest state."""
+    # ------------------------------------------------------------------ the context of the features
+    @property
+    def samples(self) -> dict[str, Sample]:
+        """The built-in samples by name."""
+        return self.app.samples  # type: ignore[return-value]
+
+    def refresh(self) -> None:
+        """Ask the fast lane for a pass with the newest state (it asks the slow lane when needed)."""
         if not self._closed:
             self.worker_heat.kick()
+
+    def request_analysis(self) -> None:
+        """Ask the slow lane for a pass (curves, seeds, seed table, 3D views)."""
+        if not self._closed:
+            self.worker_analysis.kick()
+
+    def _session_changed(self, snap: Snapshot) -> None:
+        """The panel follows every change of the session, whoever made it."""
+        try:
+            self.panel.show_state(snap, self.app.samples)
+        except Exception:
+            log.exception("client %s: the panel could not follow the session", self.client.client_id)
+
+    # ------------------------------------------------------------------ lifecycle
 
     def close(self) -> None:
         """Stop the worker lanes (on disconnect)."""
@@ -151,7 +173,8 @@ class ClientApp:
         except Exception:
             log.exception("could not send a notification to client %s", self.client.client_id)
 
-    def _report(self, where: str, exc: BaseException) -> None:
+    def report(self, where: str, exc: BaseException) -> None:
+        """A failure as a notification and a log line (an invalid contour as a short notice)."""
         if isinstance(exc, ContourError):
             log.info("client %s: %s: %s", self.client.client_id, where, exc)
             self.notify("Invalid contour", f"{_sentence(exc)} The last good contour is kept.", key=where, every=1.0)
@@ -159,36 +182,38 @@ class ClientApp:
             log.exception("client %s: %s failed", self.client.client_id, where, exc_info=exc)
             self.notify("Something went wrong", f"{where}: {type(exc).__name__}: {exc}", key=where, every=1.0)
 
-    def _guard_async(
-        self, fn: Callable[[Any], Coroutine[Any, Any, None]]
-    ) -> Callable[[Any], Coroutine[Any, Any, None]]:
+    def guard_async(self, fn: AsyncCallback) -> AsyncCallback:
+        """``fn`` wrapped so that an exception is reported, never raised into viser."""
+
         @functools.wraps(fn)
         async def wrapper(event: Any) -> None:
             try:
                 await fn(event)
             except Exception as exc:
-                self._report(fn.__name__.strip("_").replace("_", " "), exc)
+                self.report(fn.__name__.strip("_").replace("_", " "), exc)
 
         return wrapper
 
-    def _guard(self, fn: Callable[[Any], None]) -> Callable[[Any], None]:
+    def guard(self, fn: Callback) -> Callback:
+        """``fn`` wrapped so that an exception is reported, never raised into viser."""
+
         @functools.wraps(fn)
         def wrapper(event: Any) -> None:
             try:
                 fn(event)
             except Exception as exc:
-                self._report(fn.__name__.strip("_").replace("_", " "), exc)
+                self.report(fn.__name__.strip("_").replace("_", " "), exc)
 
         return wrapper
 
     def _on_worker_error(self, exc: Exception) -> None:
-        self._report("compute", exc)
+        self.report("compute", exc)
 
     # ------------------------------------------------------------------ wiring
     def _wire(self) -> None:
         p = self.panel
-        a = self._guard_async
-        s = self._guard
+        a = self.guard_async
+        s = self.guard
 
         def on(handle: Any, fn: Callable[[Any], Coroutine[Any, Any, None]]) -> None:
             handle.on_update(a(fn)) if not hasattr(handle, "on_click") else handle.on_click(a(fn))
@@ -198,15 +223,8 @@ class ClientApp:
         p.edit_mode.on_update(a(self._on_edit_mode))
         p.gripper.on_update(a(self._on_gripper))
         p.sort.on_update(a(self._on_sort))
-        for box, key in (
-            (p.show_curves, "curves"),
-            (p.show_seeds, "seeds"),
-            (p.show_hull, "hull"),
-            (p.show_polygon, "control_polygon"),
-            (p.show_landscape, "landscape"),
-            (p.show_torus, "torus"),
-        ):
-            box.on_update(a(self._option_callback(key)))
+        for key, box in VIEW_BOXES.items():
+            getattr(p, box).on_update(a(self._option_callback(key, box)))
         on(p.undo, self._on_undo)
         on(p.redo, self._on_redo)
         on(p.reset, self._on_reset)
@@ -226,7 +244,7 @@ class ClientApp:
         p.export_png.on_click(s(self._export_callback("png")))
         self.client.scene.on_click()(a(self._on_scene_click))  # type: ignore[arg-type]
 
-    def _set_camera(self, which: str, panel_pending: bool = False) -> None:
+    def set_camera(self, which: str, panel_pending: bool = False) -> None:
         """Point the camera at the main views ("top") or at the landscape and torus ("3d").
 
         ``panel_pending``: the client has not yet reported the canvas narrowed by the docked
@@ -259,14 +277,14 @@ class ClientApp:
     # ------------------------------------------------------------------ panel callbacks
     def _input(self) -> None:
         self.session.note_input()
-        self.kick()
+        self.refresh()
 
     async def _on_mu(self, _: Any) -> None:
-        self.session.set_mu(float(self.panel.mu.value))
+        self.session.set_mu(float(self.panel.read("mu")))
         self._input()
 
     async def _on_sample(self, _: Any) -> None:
-        name = str(self.panel.sample.value)
+        name = str(self.panel.read("sample"))
         sample = self.app.samples.get(name)
         if sample is None or (name == self.session.name and self.session.contour is sample.contour):
             return
@@ -274,16 +292,13 @@ class ClientApp:
         self._input()
 
     async def _on_edit_mode(self, _: Any) -> None:
-        label = str(self.panel.edit_mode.value)
+        label = str(self.panel.read("edit_mode"))
         mode: EditMode = next(m for m in EDIT_MODES if EDIT_LABELS[m] == label)
         self.session.set_edit_mode(mode)
-        self.panel.edit_hint.content = edit_hint(mode)
-        self.panel.finish_draw.visible = mode == "draw"
-        self.panel.cancel_draw.visible = mode == "draw"
         self._input()
 
     async def _on_gripper(self, _: Any) -> None:
-        label = str(self.panel.gripper.value)
+        label = str(self.panel.read("gripper"))
         self.session.set_gripper(next(g for g in GRIPPERS if GRIPPER_LABELS[g] == label))
         self._input()
         self.worker_analysis.kick()
@@ -291,9 +306,9 @@ class ClientApp:
     async def _on_sort(self, _: Any) -> None:
         self.worker_analysis.kick()
 
-    def _option_callback(self, key: str) -> Callable[[Any], Coroutine[Any, Any, None]]:
-        async def cb(event: Any) -> None:
-            self.session.set_options(**{key: bool(event.target.value)})
+    def _option_callback(self, key: str, box: str) -> Callable[[Any], Coroutine[Any, Any, None]]:
+        async def cb(_: Any) -> None:
+            self.session.set_options(**{key: bool(self.panel.read(box))})
             self._input()
             self.worker_analysis.kick()
 
@@ -302,12 +317,10 @@ class ClientApp:
 
     async def _on_undo(self, _: Any) -> None:
         if self.session.undo():
-            self._sync_sample_dropdown()
             self._input()
 
     async def _on_redo(self, _: Any) -> None:
         if self.session.redo():
-            self._sync_sample_dropdown()
             self._input()
 
     async def _on_reset(self, _: Any) -> None:
@@ -320,7 +333,7 @@ class ClientApp:
             self.notify("Not enough points", "Place at least 4 control points before finishing.", color="yellow")
             return
         self.session.draw_finish()
-        self.panel.edit_mode.value = EDIT_LABELS["drag"]
+        self.session.set_edit_mode("drag")
         self._input()
 
     async def _on_cancel_draw(self, _: Any) -> None:
@@ -332,32 +345,21 @@ class ClientApp:
         self._input()
 
     async def _on_view_top(self, _: Any) -> None:
-        self._set_camera("top")
+        self.set_camera("top")
 
     async def _on_view_3d(self, _: Any) -> None:
-        changes = {}
-        if not self.panel.show_landscape.value:
-            self.panel.show_landscape.value = True
-            changes["landscape"] = True
-        if not self.panel.show_torus.value:
-            self.panel.show_torus.value = True
-            changes["torus"] = True
-        if changes:
-            self.session.set_options(**changes)
+        opts = self.session.options
+        if not (opts.landscape and opts.torus):
+            self.session.set_options(landscape=True, torus=True)
             self._input()
             self.worker_analysis.kick()
-        self._set_camera("3d")
+        self.set_camera("3d")
 
     async def _on_present(self, _: Any) -> None:
         self.app.set_presenter(self, bool(self.panel.present.value))
 
     async def _on_follow(self, _: Any) -> None:
         self.app.set_follower(self, bool(self.panel.follow.value))
-
-    def _sync_sample_dropdown(self) -> None:
-        name = self.session.name
-        if name in self.app.samples and self.panel.sample.value != name:
-            self.panel.sample.value = name
 
     # ------------------------------------------------------------------ upload and export
     def _on_upload(self, _: Any) -> None:
@@ -601,8 +603,6 @@ class ClientApp:
         self, snap: Snapshot, grasp: Grasp | None, interval: FloatArray | None, regions: int, plates: bool
     ) -> None:
         p = self.panel
-        if abs(float(p.mu.value) - snap.mu) > 1e-9 and self.app.is_follower(self):
-            p.mu.value = snap.mu
         res = self.result
         holding = []
         if res is not None:
@@ -624,8 +624,6 @@ class ClientApp:
         _set_md(p.regions, "  \n".join(lines))
         _set_md(p.readout, self._readout(snap, grasp, interval))
         p.clear_selection.disabled = grasp is None
-        p.undo.disabled = not self.session.can_undo
-        p.redo.disabled = not self.session.can_redo
         grid_note = f"grid {self.heat_grid or self.grid}"
         r = self.result
         extra = "" if r is None else f", {len(r.seeds)} seeds/points, analysis {r.ms:.0f} ms at {r.grid}"
@@ -714,21 +712,20 @@ class ClientApp:
         self.result = res
         self.arm.note_result(res)
         self.timings["analysis"] = res.ms
-        self.kick()  # the fast lane refreshes readouts that depend on the seeds
+        self.refresh()  # the fast lane refreshes readouts that depend on the seeds
         return coarse
 
     def _auto_select(self, snap: Snapshot, res: compute.Result, coarse: bool) -> None:
         """On a new document, select its most stable seed (fig. 3/4 rectangles at once)."""
-        if coarse or snap.document == self._auto_selected_doc or res.contour is not snap.contour:
+        if coarse or res.contour is not snap.contour:
             return
-        self._auto_selected_doc = snap.document
         top = next((sd for sd in res.seeds if sd.rank == 0), None)
-        if top is None or snap.selection is not None:
-            return
-        sel = Selection(u=(float(top.grasp.u[0]), float(top.grasp.u[1])), source="seed", seed_rank=0)
-        with self.session.lock:
-            if self.session.selection is None and self.session.document == snap.document:
-                self.session.select(sel)
+        sel = (
+            None
+            if top is None
+            else Selection(u=(float(top.grasp.u[0]), float(top.grasp.u[1])), source="seed", seed_rank=0)
+        )
+        self.session.auto_select(snap.document, sel)
 
     def _track_seed_selection(self, snap: Snapshot, res: compute.Result) -> None:
         """Keep a selected seed selected while the shape changes (nearest seed of the same type)."""
@@ -752,10 +749,7 @@ class ClientApp:
             return
         u = best.grasp.u[::-1] if swap else best.grasp.u
         new = Selection(u=(float(u[0]), float(u[1])), source="seed", seed_rank=int(best.rank))
-        with self.session.lock:
-            if self.session.selection == sel:
-                self.session.selection = new
-                self.session.version += 1
+        self.session.follow_selection(sel, new)
 
     def _update_seed_table(self, res: compute.Result, plates: bool) -> None:
         order = str(self.panel.sort.value)
@@ -773,7 +767,7 @@ class ClientApp:
             try:
                 self.select_seed(ranks[i])
             except Exception as exc:
-                self._report("seed table", exc)
+                self.report("seed table", exc)
 
         self.panel.set_seed_rows(labels, (tuple(labels), order), on_row)
 

@@ -26,12 +26,12 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from app.render import ANTI_SYMMETRY_DASH, SYMMETRY_DASH, PaperSeed, dashed_segments, encode_png
+from graspcore._types import FloatArray
 from graspcore.contour import Contour
 from graspcore.grasp import Grasp
 from graspcore.morph import MorphResult
 from graspcore.sweep import FrictionSweep
 
-FloatArray = NDArray[np.float64]
 ImageU8 = NDArray[np.uint8]
 Colour = tuple[int, int, int]
 

@@ -1,22 +1,46 @@
-"""Command line: ``grasp-explorer [--host H] [--port P] [--sample NAME] [--grid N]``."""
+"""Command line: ``grasp-explorer [serve] [--host H] [--port P] [--sample NAME] [--grid N]``,
+``grasp-explorer plan-reach ...`` and the commands registered in :data:`_COMMANDS`.
+
+``serve`` (the explorer) is the default: ``grasp-explorer`` alone, or with serve's options
+only, starts it. Bad input exits with status 2 and one line on stderr.
+"""
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import logging
 import signal
 import sys
 import threading
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
+from typing import NoReturn
 
-from app.server import DEFAULT_COARSE_GRID, DEFAULT_GRID, App
+from app.server import DEFAULT_COARSE_GRID, DEFAULT_GRID
+
+PROG = "grasp-explorer"
+EXIT_BAD_INPUT = 2
+DEFAULT_COMMAND = "serve"
+
+# The subcommands besides ``serve``, one module per line: each module defines
+# ``add_parser(subparsers) -> None`` (adding its subcommand parsers) and ``run(args) -> int``.
+_COMMANDS: tuple[str, ...] = (
+    "app.arm.cli",  # plan-reach: the arm's reach for a grasp, as JSON
+)
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
-        prog="grasp-explorer",
+class _Parser(argparse.ArgumentParser):
+    """Usage errors in one line, ``grasp-explorer: ...`` with exit status 2 (``-h`` shows the usage)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(EXIT_BAD_INPUT, f"{PROG}: {message} (try '{self.prog} --help')\n")
+
+
+def _add_serve(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    p = sub.add_parser(
+        "serve",
+        help="start the explorer in the browser (the default command)",
         description="Explore the C-space of two-fingered planar grasps (Blake 1992) in the browser.",
-        epilog="Subcommand: grasp-explorer plan-reach CONTOUR --grasp S1 S2 --json OUT (see plan-reach --help).",
     )
     p.add_argument(
         "--host",
@@ -33,29 +57,61 @@ def build_parser() -> argparse.ArgumentParser:
         help=f"grid size while dragging (default {DEFAULT_COARSE_GRID})",
     )
     p.add_argument("--verbose", action="store_true", help="log more")
-    return p
+    p.set_defaults(run=serve)
 
 
-def main(argv: Sequence[str] | None = None) -> int:
+def build_parser() -> argparse.ArgumentParser:
+    """The parser with every subcommand (``serve`` and the modules of :data:`_COMMANDS`)."""
+    parser = _Parser(
+        prog=PROG,
+        description="Explore the C-space of two-fingered planar grasps (Blake 1992) in the browser.",
+        epilog=f"Without a command, {PROG} runs '{DEFAULT_COMMAND}' (see '{PROG} {DEFAULT_COMMAND} --help').",
+    )
+    sub: argparse._SubParsersAction[argparse.ArgumentParser] = parser.add_subparsers(  # type: ignore[assignment]
+        dest="command", metavar="COMMAND"
+    )
+    _add_serve(sub)
+    for name in _COMMANDS:
+        _register(sub, name)
+    return parser
+
+
+def _register(sub: argparse._SubParsersAction[argparse.ArgumentParser], module_name: str) -> None:
+    """Add a command module's parsers; each runs the module's ``run``."""
+    module = importlib.import_module(module_name)
+    before = set(sub.choices)
+    module.add_parser(sub)
+    run: Callable[[argparse.Namespace], int] = module.run
+    for name in set(sub.choices) - before:
+        sub.choices[name].set_defaults(run=run)
+
+
+def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:
+    """Parse a command line, ``serve`` when no command is named."""
     raw = list(sys.argv[1:] if argv is None else argv)
-    if raw and raw[0] == "plan-reach":  # subcommand: plan the arm's reach for a grasp (app/arm/cli.py)
-        from app.arm.cli import main as plan_reach_main
+    parser = build_parser()
+    if not raw or (raw[0].startswith("-") and raw[0] not in ("-h", "--help")):
+        raw.insert(0, DEFAULT_COMMAND)
+    return parser.parse_args(raw)
 
-        return plan_reach_main(raw[1:])
-    args = build_parser().parse_args(raw)
+
+def serve(args: argparse.Namespace) -> int:
+    """Run the explorer until Ctrl-C or SIGTERM."""
+    from app.server import App
+
     logging.basicConfig(
         level=logging.INFO if args.verbose else logging.WARNING,
         format="%(asctime)s %(levelname)s %(name)s: %(message)s",
     )
     if not 16 <= args.grid <= 1024:
-        print("grasp-explorer: --grid must be between 16 and 1024", file=sys.stderr)
-        return 2
+        print(f"{PROG}: --grid must be between 16 and 1024", file=sys.stderr)
+        return EXIT_BAD_INPUT
     try:
         app = App(host=args.host, port=args.port, grid=args.grid, coarse_grid=args.coarse_grid, sample=args.sample)
     except KeyError as exc:
-        print(f"grasp-explorer: {exc.args[0]}", file=sys.stderr)
-        return 2
-    print(f"grasp-explorer is running at {app.url}  (Ctrl-C to stop)", flush=True)
+        print(f"{PROG}: {exc.args[0]}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    print(f"{PROG} is running at {app.url}  (Ctrl-C to stop)", flush=True)
     done = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: done.set())
     try:
@@ -65,6 +121,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     finally:
         app.stop()
     return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point of ``grasp-explorer``."""
+    args = parse_args(argv)
+    return int(args.run(args))
 
 
 if __name__ == "__main__":

@@ -15,7 +15,8 @@ import cv2
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-FloatArray = NDArray[np.float64]
+from graspcore._types import FloatArray
+
 ImageU8 = NDArray[np.uint8]
 
 # S is shown on an arctangent scale: S_HALF maps to the middle of the colour table, S = inf

@@ -5,16 +5,13 @@ from __future__ import annotations
 
 import logging
 import threading
-from typing import TYPE_CHECKING
 
 import viser
 
-from app import compute, viser_tuning
+from app import _viser_compat, compute
+from app.controller import ClientApp
 from app.samples import Sample, default_name, load_samples
-
-if TYPE_CHECKING:
-    from app.controller import ClientApp
-    from app.session import Snapshot
+from app.session import Snapshot
 
 log = logging.getLogger(__name__)
 
@@ -53,7 +50,7 @@ class App:
         self.followers: set[int] = set()
         self._lock = threading.RLock()
         compute.start_helper()
-        viser_tuning.install()
+        _viser_compat.install_hint_memo()
         compute.warm_in_background()
         self.server = viser.ViserServer(host=host, port=port, label="grasp-explorer", verbose=False)
         self.server.scene.set_up_direction("+y")
@@ -87,8 +84,6 @@ class App:
 
     # ------------------------------------------------------------------ clients
     def _connect(self, client: viser.ClientHandle) -> None:
-        from app.controller import ClientApp
-
         try:
             capp = ClientApp(self, client)
         except Exception:
@@ -150,9 +145,9 @@ class App:
                 pres = None
         if pres is not None and pres is not capp:
             capp.session.mirror(pres.session.snapshot())
-            capp.kick()
+            capp.refresh()
         self._refresh_presenter_notes()
-        capp.kick()
+        capp.refresh()
 
     def is_follower(self, capp: ClientApp) -> bool:
         return capp.client.client_id in self.followers and self.presenter is not None and self.presenter is not capp
@@ -168,7 +163,7 @@ class App:
                 continue
             f.mirrored_of = (id(capp), snap.version)
             f.session.mirror(snap)
-            f.kick()
+            f.refresh()
 
     def _refresh_presenter_notes(self) -> None:
         with self._lock:

@@ -1,7 +1,8 @@
 """Per-client state: the contour and its history, μ, the selection, the gripper, edit modes.
 
-A :class:`Session` is plain Python (no viser): callbacks mutate it under its lock, the
-compute worker reads an immutable :class:`Snapshot` of it. Contours are immutable
+A :class:`Session` is plain Python (no viser) and the single owner of a tab's state: it
+changes only through its methods, which emit the new :class:`Snapshot` to its subscribers
+(the panel follows it); the compute workers read snapshots. Contours are immutable
 ``graspcore`` objects, so history entries and snapshots share them without copying.
 """
 
@@ -9,8 +10,9 @@ from __future__ import annotations
 
 import threading
 import time
-from collections.abc import Sequence
-from dataclasses import dataclass, field, replace
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import dataclass, replace
 from typing import Literal
 
 import numpy as np
@@ -20,6 +22,7 @@ from app.compute import check_contour
 from app.views.layout import TableFrame
 from graspcore.contour import Contour
 from graspcore.errors import ContourError
+from graspcore.gripper import GripperModel
 
 EditMode = Literal["drag", "insert", "delete", "draw"]
 Gripper = Literal["fingers", "plates"]
@@ -76,6 +79,8 @@ class Snapshot:
     handles: NDArray[np.float64]
     options: ViewOptions
     document: int
+    can_undo: bool = False
+    can_redo: bool = False
 
 
 @dataclass
@@ -85,9 +90,12 @@ class _Entry:
     name: str
 
 
-@dataclass
 class Session:
-    """Mutable per-client state; all methods are thread-safe.
+    """Mutable per-client state, the single source of truth of one tab; thread-safe.
+
+    The state changes only through the methods below. Each change bumps :attr:`version` and,
+    once the outermost call returns (outside the lock), every callback registered with
+    :meth:`subscribe` receives the new :class:`Snapshot`; attributes are read-only.
 
     Parameters
     ----------
@@ -95,21 +103,21 @@ class Session:
     name : its display name (a sample name or a file name).
     """
 
-    contour: Contour
-    name: str = "contour"
-    mu: float = MU_DEFAULT
-    gripper: Gripper = "fingers"
-    edit_mode: EditMode = "drag"
-    selection: Selection | None = None
-    options: ViewOptions = field(default_factory=ViewOptions)
-    frame: TableFrame = field(init=False)
-    version: int = field(init=False, default=0)
-    document: int = field(init=False, default=0)
-
-    def __post_init__(self) -> None:
+    def __init__(self, contour: Contour, name: str = "contour") -> None:
         self.lock = threading.RLock()
-        self.frame = TableFrame.fit(self.contour)
-        self._reset_to = _Entry(self.contour, self.frame, self.name)
+        self._contour = contour
+        self._name = name
+        self._mu = MU_DEFAULT
+        self._gripper: Gripper = "fingers"
+        self._sizes = GripperModel()  # finger sizes; the finger type is ``gripper``
+        self._edit_mode: EditMode = "drag"
+        self._selection: Selection | None = None
+        self._options = ViewOptions()
+        self._frame = TableFrame.fit(contour)
+        self._version = 0
+        self._document = 0
+        self._auto_selected = -1  # the last document offered its automatic selection
+        self._reset_to = _Entry(contour, self._frame, name)
         self._undo: list[_Entry] = []
         self._redo: list[_Entry] = []
         self._pick_u: float | None = None
@@ -117,10 +125,93 @@ class Session:
         self._drag_start: _Entry | None = None
         self._handles: NDArray[np.float64] | None = None
         self._inputs: list[float] = []
+        self._depth = 0
+        self._dirty = False
+        self._observers: list[Callable[[Snapshot], None]] = []
 
-    # ------------------------------------------------------------------ bookkeeping
+    # ------------------------------------------------------------------ read-only state
+    @property
+    def contour(self) -> Contour:
+        return self._contour
+
+    @property
+    def name(self) -> str:
+        return self._name
+
+    @property
+    def mu(self) -> float:
+        return self._mu
+
+    @property
+    def gripper(self) -> Gripper:
+        return self._gripper
+
+    @property
+    def edit_mode(self) -> EditMode:
+        return self._edit_mode
+
+    @property
+    def selection(self) -> Selection | None:
+        return self._selection
+
+    @property
+    def options(self) -> ViewOptions:
+        return self._options
+
+    @property
+    def frame(self) -> TableFrame:
+        return self._frame
+
+    @property
+    def version(self) -> int:
+        """Bumped by every change."""
+        return self._version
+
+    @property
+    def document(self) -> int:
+        """Bumped when a new document (a sample, an upload, a new table frame) replaces the old."""
+        return self._document
+
+    @property
+    def can_undo(self) -> bool:
+        return bool(self._undo)
+
+    @property
+    def can_redo(self) -> bool:
+        return bool(self._redo)
+
+    def gripper_model(self) -> GripperModel:
+        """The gripper: the finger type of :attr:`gripper` with the sizes of :meth:`set_gripper_sizes`."""
+        with self.lock:
+            return replace(self._sizes, finger="plates" if self._gripper == "plates" else "thin")
+
+    # ------------------------------------------------------------------ changes and their callbacks
+    def subscribe(self, callback: Callable[[Snapshot], None]) -> None:
+        """Call ``callback(snapshot)`` after every change (on the thread that made it, outside the lock)."""
+        with self.lock:
+            self._observers.append(callback)
+
+    @contextmanager
+    def _mutate(self) -> Iterator[None]:
+        """Hold the lock for a change; the outermost one emits the new snapshot after releasing it."""
+        emit: tuple[Snapshot, list[Callable[[Snapshot], None]]] | None = None
+        with self.lock:
+            self._depth += 1
+            try:
+                yield
+            finally:
+                self._depth -= 1
+                if self._depth == 0 and self._dirty:
+                    self._dirty = False
+                    emit = (self.snapshot(), list(self._observers))
+        if emit is not None:
+            snap, observers = emit
+            for callback in observers:
+                callback(snap)
+
     def _changed(self) -> None:
-        self.version += 1
+        self._version += 1
+        self._dirty = True
 
     def note_input(self, t: float | None = None) -> None:
         """Record the arrival time of an input message (for latency accounting)."""
@@ -136,40 +227,34 @@ class Session:
     def snapshot(self) -> Snapshot:
         """Immutable copy of the current state."""
         with self.lock:
-            handles = self._handles if self._handles is not None else np.asarray(self.contour.control_points)
+            handles = self._handles if self._handles is not None else np.asarray(self._contour.control_points)
             return Snapshot(
-                version=self.version,
-                contour=self.contour,
-                name=self.name,
-                frame=self.frame,
-                mu=self.mu,
-                selection=self.selection,
+                version=self._version,
+                contour=self._contour,
+                name=self._name,
+                frame=self._frame,
+                mu=self._mu,
+                selection=self._selection,
                 pick_u=self._pick_u,
-                gripper=self.gripper,
-                edit_mode=self.edit_mode,
+                gripper=self._gripper,
+                edit_mode=self._edit_mode,
                 draw_points=tuple(self._draw),
                 dragging=self._drag_start is not None,
                 handles=np.array(handles, dtype=np.float64),
-                options=self.options,
-                document=self.document,
+                options=self._options,
+                document=self._document,
+                can_undo=bool(self._undo),
+                can_redo=bool(self._redo),
             )
-
-    @property
-    def can_undo(self) -> bool:
-        return bool(self._undo)
-
-    @property
-    def can_redo(self) -> bool:
-        return bool(self._redo)
 
     # ------------------------------------------------------------------ documents and history
     def _entry(self) -> _Entry:
-        return _Entry(self.contour, self.frame, self.name)
+        return _Entry(self._contour, self._frame, self._name)
 
     def _restore(self, e: _Entry) -> None:
-        if e.frame != self.frame:
-            self.document += 1
-        self.contour, self.frame, self.name = e.contour, e.frame, e.name
+        if e.frame != self._frame:
+            self._document += 1
+        self._contour, self._frame, self._name = e.contour, e.frame, e.name
         self._handles = None
         self._pick_u = None
 
@@ -178,29 +263,36 @@ class Session:
         del self._undo[:-HISTORY_LIMIT]
         self._redo.clear()
 
-    def load(self, contour: Contour, name: str) -> None:
+    def load(self, contour: Contour, name: str, *, frame: TableFrame | None = None, auto_select: bool = True) -> None:
         """Replace the contour with a new document (a sample or an upload); undoable. Raises
-        ContourError (and changes nothing) if graspcore cannot analyse it."""
+        ContourError (and changes nothing) if graspcore cannot analyse it.
+
+        ``frame``: where the document sits on the table (default: fitted to the contour).
+        ``auto_select=False``: the caller chooses the selection, the new document's most stable
+        seed is not selected for it (see :meth:`auto_select`).
+        """
         check_contour(contour)
-        with self.lock:
+        with self._mutate():
             self._push_undo(self._entry())
-            self.contour, self.name = contour, name
-            self.frame = TableFrame.fit(contour)
-            self._reset_to = _Entry(contour, self.frame, name)
-            self.selection = None
+            self._contour, self._name = contour, name
+            self._frame = TableFrame.fit(contour) if frame is None else frame
+            self._reset_to = _Entry(contour, self._frame, name)
+            self._selection = None
             self._pick_u = None
             self._draw.clear()
             self._handles = None
-            self.document += 1
+            self._document += 1
+            if not auto_select:
+                self._auto_selected = self._document
             self._changed()
 
     def apply(self, contour: Contour) -> None:
         """Replace the contour by an edit of it (same document); undoable. Raises ContourError
         (and changes nothing) if graspcore cannot analyse it."""
         check_contour(contour)
-        with self.lock:
+        with self._mutate():
             self._push_undo(self._entry())
-            self.contour = contour
+            self._contour = contour
             self._handles = None
             self._changed()
 
@@ -209,16 +301,16 @@ class Session:
         (a live preview, e.g. a morph blend while its slider moves). Raises ContourError (and
         changes nothing) if graspcore cannot analyse it."""
         check_contour(contour)
-        with self.lock:
-            self.contour = contour
+        with self._mutate():
+            self._contour = contour
             if name is not None:
-                self.name = name
+                self._name = name
             self._handles = None
             self._changed()
 
     def undo(self) -> bool:
         """Step back in the history; False if there is nothing to undo."""
-        with self.lock:
+        with self._mutate():
             if not self._undo:
                 return False
             self._redo.append(self._entry())
@@ -228,7 +320,7 @@ class Session:
 
     def redo(self) -> bool:
         """Step forward in the history; False if there is nothing to redo."""
-        with self.lock:
+        with self._mutate():
             if not self._redo:
                 return False
             self._undo.append(self._entry())
@@ -238,17 +330,17 @@ class Session:
 
     def reset(self) -> None:
         """Back to the document as loaded (undoable)."""
-        with self.lock:
+        with self._mutate():
             self._push_undo(self._entry())
             self._restore(self._reset_to)
-            self.selection = None
+            self._selection = None
             self._draw.clear()
             self._changed()
 
     # ------------------------------------------------------------------ dragging control points
     def begin_drag(self) -> None:
         """A control-point drag starts: remember the shape to return to on undo."""
-        with self.lock:
+        with self._mutate():
             if self._drag_start is None:
                 self._drag_start = self._entry()
             self._changed()
@@ -261,10 +353,10 @@ class Session:
         None if the new shape is valid (it becomes the contour), else the error; the last
         good contour stays and only the handle follows the pointer.
         """
-        with self.lock:
+        with self._mutate():
             if self._drag_start is None:
                 self._drag_start = self._entry()
-            base = self._handles if self._handles is not None else np.asarray(self.contour.control_points)
+            base = self._handles if self._handles is not None else np.asarray(self._contour.control_points)
             pts = np.array(base, dtype=np.float64)
             if not 0 <= index < pts.shape[0]:
                 return ContourError(f"there is no control point {index}")
@@ -272,20 +364,20 @@ class Session:
             self._handles = pts
             self._changed()
             try:
-                contour = check_contour(Contour.from_control_points(pts, self.contour.degree))
+                contour = check_contour(Contour.from_control_points(pts, self._contour.degree))
             except ContourError as exc:
                 return exc
-            self.contour = contour
+            self._contour = contour
             return None
 
     def end_drag(self) -> bool:
         """The drag ends; returns False if the final pointer position was invalid (the handles
         snap back to the last good contour)."""
-        with self.lock:
+        with self._mutate():
             start, self._drag_start = self._drag_start, None
             handles, self._handles = self._handles, None
-            ok = handles is None or np.array_equal(handles, np.asarray(self.contour.control_points))
-            if start is not None and start.contour is not self.contour:
+            ok = handles is None or np.array_equal(handles, np.asarray(self._contour.control_points))
+            if start is not None and start.contour is not self._contour:
                 self._push_undo(start)
             self._changed()
             return ok
@@ -294,84 +386,126 @@ class Session:
     def insert_point(self, point: ArrayLike) -> None:
         """Insert a control point at ``point`` on the nearest control-polygon edge (raises ContourError)."""
         p = np.asarray(point, dtype=np.float64)
-        with self.lock:
-            pts = np.asarray(self.contour.control_points)
+        with self._mutate():
+            pts = np.asarray(self._contour.control_points)
             a, b = pts, np.roll(pts, -1, axis=0)
             ab = b - a
             t = np.clip(np.einsum("ij,ij->i", p - a, ab) / np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300), 0, 1)
             dist = np.hypot(*(a + t[:, None] * ab - p).T)
             i = int(np.argmin(dist))
             new = np.insert(pts, i + 1, p, axis=0)
-            self.apply(Contour.from_control_points(new, self.contour.degree))
+            self.apply(Contour.from_control_points(new, self._contour.degree))
 
     def delete_point(self, index: int) -> None:
         """Delete control point ``index`` (raises ContourError if the result is invalid)."""
-        with self.lock:
-            pts = np.asarray(self.contour.control_points)
-            if pts.shape[0] <= self.contour.degree + 1:
-                raise ContourError(
-                    f"a degree-{self.contour.degree} contour needs at least {self.contour.degree + 1} control points"
-                )
-            self.apply(Contour.from_control_points(np.delete(pts, index, axis=0), self.contour.degree))
+        with self._mutate():
+            pts = np.asarray(self._contour.control_points)
+            k = self._contour.degree
+            if pts.shape[0] <= k + 1:
+                raise ContourError(f"a degree-{k} contour needs at least {k + 1} control points")
+            self.apply(Contour.from_control_points(np.delete(pts, index, axis=0), k))
 
     def draw_add(self, point: ArrayLike) -> None:
         """Add a control point to the contour being drawn (object coordinates)."""
         p = np.asarray(point, dtype=np.float64)
-        with self.lock:
+        with self._mutate():
             self._draw.append((float(p[0]), float(p[1])))
             self._changed()
 
     def draw_finish(self) -> None:
         """Turn the drawn points into the contour (raises ContourError; the drawing is kept then)."""
-        with self.lock:
+        with self._mutate():
             pts = np.array(self._draw, dtype=np.float64).reshape(-1, 2)
-            contour = Contour.from_control_points(pts, self.contour.degree)
+            contour = Contour.from_control_points(pts, self._contour.degree)
             self._draw.clear()
-            self.selection = None
+            self._selection = None
             self.apply(contour)
 
     def draw_cancel(self) -> None:
-        with self.lock:
+        with self._mutate():
             self._draw.clear()
             self._changed()
 
     # ------------------------------------------------------------------ view state
     def set_mu(self, mu: float) -> None:
-        with self.lock:
-            self.mu = float(np.clip(mu, 0.0, MU_MAX))
-            self._changed()
+        """Set μ (clipped to [0, MU_MAX]); setting the current value changes nothing."""
+        value = float(np.clip(mu, 0.0, MU_MAX))
+        with self._mutate():
+            if value != self._mu:
+                self._mu = value
+                self._changed()
 
     def set_gripper(self, gripper: Gripper) -> None:
         if gripper not in GRIPPERS:
             raise ValueError(f"unknown gripper {gripper!r}")
-        with self.lock:
-            self.gripper = gripper
-            self._changed()
+        with self._mutate():
+            if gripper != self._gripper:
+                self._gripper = gripper
+                self._changed()
+
+    def set_gripper_sizes(self, **sizes: float) -> None:
+        """Set finger sizes of the gripper (fields of :class:`graspcore.gripper.GripperModel`, metres)."""
+        with self._mutate():
+            new = replace(self._sizes, **sizes)
+            if new != self._sizes:
+                self._sizes = new
+                self._changed()
 
     def set_edit_mode(self, mode: EditMode) -> None:
         if mode not in EDIT_MODES:
             raise ValueError(f"unknown edit mode {mode!r}")
-        with self.lock:
-            self.edit_mode = mode
+        with self._mutate():
+            self._edit_mode = mode
             if mode != "draw":
                 self._draw.clear()
             self._pick_u = None
             self._changed()
 
     def set_options(self, **changes: bool) -> None:
-        with self.lock:
-            self.options = replace(self.options, **changes)
-            self._changed()
+        """Change view toggles (fields of :class:`ViewOptions`); the current values change nothing."""
+        with self._mutate():
+            new = replace(self._options, **changes)
+            if new != self._options:
+                self._options = new
+                self._changed()
 
     def select(self, selection: Selection | None) -> None:
-        with self.lock:
-            self.selection = selection
+        with self._mutate():
+            self._selection = selection
             self._pick_u = None
             self._changed()
 
+    def follow_selection(self, old: Selection, new: Selection) -> bool:
+        """Replace the selection ``old`` by ``new`` (the same seed on a changed shape); False, and
+        nothing changes, if the selection is no longer ``old``."""
+        with self._mutate():
+            if self._selection != old:
+                return False
+            self._selection = new
+            self._changed()
+            return True
+
+    def auto_select(self, document: int, selection: Selection | None) -> bool:
+        """Once per document: select ``selection`` (its most stable seed) if nothing is selected.
+
+        Returns True if it was selected. Later calls for the same document, calls for a
+        document that is no longer current and documents loaded with ``auto_select=False``
+        change nothing.
+        """
+        with self._mutate():
+            if document == self._auto_selected:
+                return False
+            self._auto_selected = document
+            if selection is None or self._selection is not None or self._document != document:
+                return False
+            self._selection = selection
+            self._pick_u = None
+            self._changed()
+            return True
+
     def pick_contact(self, u: float) -> Selection | None:
         """One click on the contour: the first picks finger 1, the second completes the grasp."""
-        with self.lock:
+        with self._mutate():
             if self._pick_u is None:
                 self._pick_u = float(u)
                 self._changed()
@@ -382,11 +516,11 @@ class Session:
 
     def mirror(self, other: Snapshot) -> None:
         """Follow a presenter: take its contour, μ, selection and gripper."""
-        with self.lock:
-            if other.frame != self.frame:
-                self.document += 1
-            self.contour, self.frame, self.name = other.contour, other.frame, other.name
-            self.mu, self.selection, self.gripper = other.mu, other.selection, other.gripper
+        with self._mutate():
+            if other.frame != self._frame:
+                self._document += 1
+            self._contour, self._frame, self._name = other.contour, other.frame, other.name
+            self._mu, self._selection, self._gripper = other.mu, other.selection, other.gripper
             self._handles = None if not other.dragging else np.array(other.handles)
             self._changed()
 

@@ -1,12 +1,12 @@
 """Teaching and research tools in the panel: guided tours, the morph with its
 bifurcation diagram, the friction sweep and the publication figures.
 
-One :class:`TeachingTools` per client, built by :class:`app.controller.ClientApp`. Callbacks
-only record a request and kick this object's own :class:`app.worker.LatestWorker` lane, which
-applies tour steps, moves the morph, recomputes the sweep and re-renders the plots (newest
-request wins). The bifurcation trace (about a second) and the μ animation run on their own
-threads. Everything reaches the explorer through the session and the panel, as the panel's own
-widgets do; the heavy CPU work queues on :data:`app.slots.CPU_SLOTS` with the other clients'.
+One :class:`TeachingTools` per client, given the client's :class:`app.context.ClientContext`.
+Callbacks only record a request and kick this object's own :class:`app.worker.LatestWorker`
+lane, which applies tour steps, moves the morph, recomputes the sweep and re-renders the plots
+(newest request wins). The bifurcation trace (about a second) and the μ animation run on their
+own threads. Everything reaches the explorer through the session's methods (the panel follows
+the session); the heavy CPU work queues on :data:`app.slots.CPU_SLOTS` with the other clients'.
 """
 
 from __future__ import annotations
@@ -22,6 +22,7 @@ import viser
 
 from app import compute, figures, render
 from app.exports import safe_stem
+from app.session import MU_MAX, Snapshot
 from app.slots import CPU_SLOTS
 from app.tours import TOURS, Tour, apply_step, tour_by_title
 from app.worker import LatestWorker
@@ -33,7 +34,7 @@ from graspcore.stability import safe_interval
 from graspcore.sweep import FrictionSweep, friction_sweep
 
 if TYPE_CHECKING:
-    from app.controller import ClientApp
+    from app.context import ClientContext
 
 log = logging.getLogger(__name__)
 
@@ -57,19 +58,19 @@ class TeachingTools:
 
     Parameters
     ----------
-    capp : the client (its session, panel, workers and grid size are used).
+    ctx : the client's context (session, GUI, guards, lanes, grid size).
+    order : where the "Guided tours" folder goes in the panel (viser's order; None: at the end).
     """
 
-    def __init__(self, capp: ClientApp) -> None:
-        self.capp = capp
-        gui = capp.client.gui
+    def __init__(self, ctx: ClientContext, order: float | None = None) -> None:
+        self.ctx = ctx
+        gui = ctx.client.gui
         self.gui = gui
         self._lock = threading.Lock()
         self._closed = False
         self._tour = _TourState()
-        samples = list(capp.app.samples)
-        status_order = getattr(capp.panel.status, "order", None)
-        tours_order = None if status_order is None else float(status_order) + 0.01
+        samples = list(ctx.samples)
+        tours_order = order
         # ---------------------------------------------------------------- tours
         self.tour_folder = gui.add_folder("Guided tours", order=tours_order, expand_by_default=True)
         with self.tour_folder:
@@ -121,8 +122,12 @@ class TeachingTools:
         self._sweep_key: Any = None
         self._playing = threading.Event()
         self._play_thread: threading.Thread | None = None
-        self.lane = LatestWorker(self._step, capp._on_worker_error, f"teaching-{capp.client.client_id}")
+        self.lane = LatestWorker(
+            self._step, lambda exc: ctx.report("teaching tools", exc), f"teaching-{ctx.client.client_id}"
+        )
         self._wire()
+        self._shown_mu = ctx.session.mu
+        ctx.session.subscribe(self._on_session)
         self.lane.start()
 
     # ------------------------------------------------------------------ lifecycle
@@ -132,7 +137,7 @@ class TeachingTools:
         self.lane.stop()
 
     def _wire(self) -> None:
-        guard = self.capp._guard
+        guard = self.ctx.guard
         self.tour_choice.on_update(guard(self._on_tour_choice))
         self.tour_next.on_click(guard(self._on_tour_next))
         self.tour_back.on_click(guard(self._on_tour_back))
@@ -142,7 +147,6 @@ class TeachingTools:
         self.morph_compute.on_click(guard(self._on_morph_compute))
         self.sweep_play.on_click(guard(self._on_play))
         self.sweep_plot.on_click(guard(self._on_sweep_plot))
-        self.capp.panel.mu.on_update(guard(self._on_mu))
         for button, what in (
             (self.fig_contours, "contours"),
             (self.fig_curves, "curves"),
@@ -215,7 +219,7 @@ class TeachingTools:
         if step.sample is not None:
             self._stop_play()
             self._morph_doc = None  # a tour's shape replaces the morph's
-        apply_step(self.capp, step)
+        apply_step(self.ctx, step)
 
     # ------------------------------------------------------------------ morph
     def _pair(self) -> tuple[str, str]:
@@ -226,14 +230,14 @@ class TeachingTools:
         key = self._pair()
         b = self._blends.get(key)
         if b is None:
-            samples = self.capp.app.samples
+            samples = self.ctx.samples
             b = make_blend(samples[key[0]].contour, samples[key[1]].contour)
             self._blends[key] = b
         return b
 
     def _on_morph_pair(self, _: Any) -> None:
         a, b = self._pair()
-        samples = self.capp.app.samples
+        samples = self.ctx.samples
         na, nb = samples[a].contour.n_control, samples[b].contour.n_control
         if na == nb:
             self.morph_note.content = f"_{a} → {b}: {na} control points each._"
@@ -260,11 +264,11 @@ class TeachingTools:
             blend = self.blend()
             contour = blend.contour(lam)
         except ContourError as exc:
-            self.capp.notify("Invalid blend", f"λ = {lam:.2f}: {exc}. The last good contour is kept.", key="morph")
+            self.ctx.notify("Invalid blend", f"λ = {lam:.2f}: {exc}. The last good contour is kept.", key="morph")
             return
         a, b = self._pair()
         name = f"{a} → {b}"
-        sess = self.capp.session
+        sess = self.ctx.session
         try:
             if self._morph_doc is None or sess.document != self._morph_doc:
                 sess.load(contour, name)
@@ -272,9 +276,9 @@ class TeachingTools:
             else:
                 sess.replace(contour, name)
         except ContourError as exc:
-            self.capp.notify("Invalid blend", f"λ = {lam:.2f}: {exc}. The last good contour is kept.", key="morph")
+            self.ctx.notify("Invalid blend", f"λ = {lam:.2f}: {exc}. The last good contour is kept.", key="morph")
             return
-        self.capp.kick()
+        self.ctx.refresh()
 
     def _on_morph_compute(self, _: Any) -> None:
         with self._lock:
@@ -284,7 +288,7 @@ class TeachingTools:
         self.morph_compute.disabled = True
         self.morph_progress.value = 0.0
         self.morph_progress.visible = True
-        threading.Thread(target=self._trace, name=f"morph-{self.capp.client.client_id}", daemon=True).start()
+        threading.Thread(target=self._trace, name=f"morph-{self.ctx.client.client_id}", daemon=True).start()
 
     def _trace(self) -> None:
         key = self._pair()
@@ -308,7 +312,7 @@ class TeachingTools:
             self._show_summary()
             self.lane.kick()
         except Exception as exc:
-            self.capp._report("bifurcation diagram", exc)
+            self.ctx.report("bifurcation diagram", exc)
         finally:
             with self._lock:
                 self._tracing = False
@@ -362,9 +366,12 @@ class TeachingTools:
         self._sweep_wanted = True
         self.lane.kick()
 
-    def _on_mu(self, _: Any) -> None:
-        if self._sweep_wanted:
-            self.lane.kick()
+    def _on_session(self, snap: Snapshot) -> None:
+        """A new μ re-marks the sweep plot."""
+        if snap.mu != self._shown_mu:
+            self._shown_mu = snap.mu
+            if self._sweep_wanted:
+                self.lane.kick()
 
     def _on_play(self, _: Any) -> None:
         if self._playing.is_set():
@@ -374,7 +381,7 @@ class TeachingTools:
         self.lane.kick()
         self._playing.set()
         self.sweep_play.label = "■ Stop"
-        self._play_thread = threading.Thread(target=self._play, name=f"sweep-{self.capp.client.client_id}", daemon=True)
+        self._play_thread = threading.Thread(target=self._play, name=f"sweep-{self.ctx.client.client_id}", daemon=True)
         self._play_thread.start()
 
     def _stop_play(self) -> None:
@@ -382,13 +389,13 @@ class TeachingTools:
         self.sweep_play.label = "▶ Play μ from 0"
 
     def _play(self) -> None:
-        """Animate the μ slider from 0 at PLAY_HZ until the end of the sweep range (or Stop)."""
-        panel = self.capp.panel
+        """Animate μ from 0 at PLAY_HZ until the end of the sweep range (or Stop); the slider follows."""
         end = self._play_end()
         mu = 0.0
         try:
             while self._playing.is_set() and not self._closed and mu <= end + 1e-9:
-                panel.mu.value = round(mu, 4)  # the panel's callback sets the session's μ
+                self.ctx.session.set_mu(round(mu, 4))
+                self.ctx.refresh()
                 mu += PLAY_STEP
                 time.sleep(1.0 / PLAY_HZ)
         finally:
@@ -400,21 +407,21 @@ class TeachingTools:
         top = 1.0
         if sw is not None and sw[1].type2_births().size:
             top = max(top, 1.2 * float(sw[1].type2_births().max()))
-        return float(min(top, float(self.capp.panel.mu.max)))
+        return float(min(top, MU_MAX))
 
     def sweep_result(self) -> FrictionSweep | None:
         """The sweep of the current contour, if computed."""
         sw = self._sweep
-        return None if sw is None or sw[0] is not self.capp.session.contour else sw[1]
+        return None if sw is None or sw[0] is not self.ctx.session.contour else sw[1]
 
     def _update_sweep(self) -> None:
         if not self._sweep_wanted:
             return
-        snap = self.capp.session.snapshot()
+        snap = self.ctx.session.snapshot()
         if self._sweep is None or self._sweep[0] is not snap.contour:
-            res = compute.full(snap.contour, self.capp.grid)
+            res = compute.full(snap.contour, self.ctx.grid)
             with CPU_SLOTS:
-                sw = friction_sweep(res.cspace, res.seeds, mu_max=float(self.capp.panel.mu.max), steps=SWEEP_STEPS)
+                sw = friction_sweep(res.cspace, res.seeds, mu_max=MU_MAX, steps=SWEEP_STEPS)
             self._sweep = (snap.contour, sw)
             self._sweep_key = None
             self._show_sweep_summary(sw)
@@ -458,9 +465,9 @@ class TeachingTools:
             try:
                 name, data = self.figure(what)
             except LookupError as exc:
-                self.capp.notify("Nothing to export yet", str(exc), color="yellow", key=f"figure-{what}")
+                self.ctx.notify("Nothing to export yet", str(exc), color="yellow", key=f"figure-{what}")
                 return
-            self.capp.client.send_file_download(name, data)
+            self.ctx.client.send_file_download(name, data)
 
         cb.__name__ = f"figure_{what}"
         return cb
@@ -468,11 +475,11 @@ class TeachingTools:
     def figure(self, what: str) -> tuple[str, bytes]:
         """File name and PNG bytes of a figure: "contours" (fig. 7), "curves" (fig. 11), "grasp",
         "bifurcation" or "sweep"."""
-        snap = self.capp.session.snapshot()
+        snap = self.ctx.session.snapshot()
         stem = safe_stem(snap.name)
         if what in ("contours", "curves"):
-            res = compute.full(snap.contour, self.capp.grid)
-            fine = compute.heat(snap.contour, max(FIGURE_GRID, self.capp.grid))
+            res = compute.full(snap.contour, self.ctx.grid)
+            fine = compute.heat(snap.contour, max(FIGURE_GRID, self.ctx.grid))
             if what == "contours":
                 title = f"{snap.name}: contours of S"
                 png = figures.cspace_figure_png(fine.friction, snap.contour.perimeter, title=title)
@@ -492,7 +499,7 @@ class TeachingTools:
             png = figures.cspace_figure_png(fine.friction, L, curves=curves, seeds=seeds, title=title)
             return f"{stem}-fig11-curves.png", png
         if what == "grasp":
-            res = compute.full(snap.contour, self.capp.grid)
+            res = compute.full(snap.contour, self.ctx.grid)
             sel = snap.selection
             grasp, interval = None, None
             if sel is not None:
@@ -508,7 +515,7 @@ class TeachingTools:
             img = figures.bifurcation_rgb(morph, float(self.morph_lam.value), width=520, height=340, title=f"{a} → {b}")
             return f"{safe_stem(a)}-{safe_stem(b)}-bifurcation.png", render.encode_png(img)
         if what == "sweep":
-            res = compute.full(snap.contour, self.capp.grid)
+            res = compute.full(snap.contour, self.ctx.grid)
             sw = self.sweep_result() or friction_sweep(res.cspace, res.seeds, steps=SWEEP_STEPS)
             img = figures.sweep_rgb(sw, snap.mu, width=520, height=320, title=f"{snap.name}: regions of S < mu")
             return f"{stem}-sweep.png", render.encode_png(img)

@@ -2,10 +2,11 @@
 
 A :class:`Tour` is a list of :class:`TourStep` records (plain data: markdown text, the sample
 to show, μ, the grasp to select, the view toggles, the gripper and the camera).
-:func:`apply_step` drives an existing client (:class:`app.controller.ClientApp`) through its
-session and panel, the same calls the panel's own widgets make, so a tour never bypasses the
-app's state or its worker lanes. :func:`expected_nodes` names the scene nodes a step must
-produce (the end-to-end test checks them in the browser).
+:func:`apply_step` drives a client through its context (:class:`app.context.ClientContext`):
+it changes the session only through the session's methods, and the panel follows the change
+like any other, so a tour never bypasses the app's state or its worker lanes.
+:func:`expected_nodes` names the scene nodes a step must produce (the end-to-end test checks
+them in the browser).
 
 Numbers quoted in the texts are those of the built-in samples (``samples/README.md``).
 """
@@ -20,10 +21,9 @@ from typing import TYPE_CHECKING, Any
 
 from app import compute
 from app.session import Selection
-from app.views.panel import GRIPPER_LABELS
 
 if TYPE_CHECKING:
-    from app.controller import ClientApp
+    from app.context import ClientContext
 
 log = logging.getLogger(__name__)
 
@@ -32,14 +32,6 @@ VIEW_KEYS = ("curves", "seeds", "hull", "control_polygon", "landscape", "torus")
 DEFAULT_VIEWS: Mapping[str, bool] = MappingProxyType(
     {"curves": False, "seeds": True, "hull": False, "control_polygon": False, "landscape": False, "torus": False}
 )
-_PANEL_BOX = {
-    "curves": "show_curves",
-    "seeds": "show_seeds",
-    "hull": "show_hull",
-    "control_polygon": "show_polygon",
-    "landscape": "show_landscape",
-    "torus": "show_torus",
-}
 
 
 @dataclass(frozen=True)
@@ -445,45 +437,32 @@ def expected_nodes(step: TourStep) -> tuple[str, ...]:
     return tuple(nodes)
 
 
-def apply_step(capp: ClientApp, step: TourStep) -> Selection | None:
+def apply_step(ctx: ClientContext, step: TourStep) -> Selection | None:
     """Drive a client to a tour step: shape, μ, views, gripper, camera and selection.
 
     Blocking (the selection needs the analysis of the shape): call it from a thread, not the
     event loop. Returns the selection made.
     """
-    session, panel = capp.session, capp.panel
+    session = ctx.session
     if step.sample is not None:
-        sample = capp.app.samples.get(step.sample)
+        sample = ctx.samples.get(step.sample)
         if sample is None:
             raise KeyError(f"the tour needs the sample {step.sample!r}")
         if session.name != sample.name or session.contour is not sample.contour:
-            session.load(sample.contour, sample.name)
-            if hasattr(capp, "_auto_selected_doc"):  # the step chooses the selection, not the top seed
-                capp._auto_selected_doc = session.document
-        if panel.sample.value != sample.name:
-            panel.sample.value = sample.name  # its callback sees the loaded sample: no reload
+            session.load(sample.contour, sample.name, auto_select=False)  # the step chooses the selection
     if step.mu is not None:
         session.set_mu(step.mu)
-        panel.mu.value = round(float(step.mu), 4)
-    views = step.view_state()
-    session.set_options(**views)
-    for key, box in _PANEL_BOX.items():
-        handle = getattr(panel, box)
-        if bool(handle.value) != views[key]:
-            handle.value = views[key]
-    label = GRIPPER_LABELS.get(step.gripper, GRIPPER_LABELS["fingers"])
-    if panel.gripper.value != label:
-        panel.gripper.value = label  # the panel's callback sets the session's gripper
-    capp.session.set_gripper("plates" if step.gripper == "plates" else "fingers")
+    session.set_options(**step.view_state())
+    session.set_gripper("plates" if step.gripper == "plates" else "fingers")
     sel: Selection | None = None
     if step.pick is not None:
         snap = session.snapshot()
-        seeds = () if step.pick.u is not None else compute.full(snap.contour, capp.grid).seeds
+        seeds = () if step.pick.u is not None else compute.full(snap.contour, ctx.grid).seeds
         sel = selection_for(step.pick, seeds)
         if sel is None:
             log.warning("tour step %r: no grasp matches %s", step.title, step.pick)
     session.select(sel)
-    capp._set_camera("3d" if step.camera == "3d" else "top")
-    capp.kick()
-    capp.worker_analysis.kick()
+    ctx.set_camera("3d" if step.camera == "3d" else "top")
+    ctx.refresh()
+    ctx.request_analysis()
     return sel

@@ -23,6 +23,8 @@ from typing import Any
 
 import viser
 
+from app import _viser_compat
+
 log = logging.getLogger(__name__)
 
 MAX_NAME_CHARS = 60
@@ -83,20 +85,14 @@ class UploadLimit:
         self.refused = 0
         self._client = client
         self._on_refused = on_refused
-        self._states: dict[str, Any] | None = getattr(client.gui, "_current_file_upload_states", None)
-        conn = getattr(client, "_websock_connection", None)
-        if self._states is None or conn is None:
+        self._states: dict[str, Any] | None = _viser_compat.upload_states(client)
+        if self._states is None or not _viser_compat.watch_uploads(client, self._on_start, self._on_part):
+            self._states = None
             log.warning("this viser keeps no upload state where expected; uploads are capped after arrival only")
-            return
-        from viser import _messages
-
-        self._messages = _messages
-        conn.register_handler(_messages.FileTransferStartUpload, self._on_start)
-        conn.register_handler(_messages.FileTransferPart, self._on_part)
 
     def set_limit(self, button: Any, limit: int) -> None:
         """Cap the uploads of one upload button (a viser ``GuiUploadButtonHandle``) at ``limit`` bytes."""
-        self._limits[str(button._impl.uuid)] = int(limit)
+        self._limits[_viser_compat.handle_uuid(button)] = int(limit)
 
     def limit_for(self, component: str | None) -> int:
         """The cap of the button with uuid ``component``."""
@@ -132,14 +128,7 @@ class UploadLimit:
         log.info("client %s: upload %r refused (%d bytes; the limit is %d)", cid, name, size, limit)
         total = int(state.get("total_bytes", 0))
         try:  # end the browser's progress bar (it would spin forever without acks)
-            self._client._websock_connection.queue_message(  # type: ignore[attr-defined]
-                self._messages.FileTransferPartAck(
-                    source_component_uuid=component,
-                    transfer_uuid=transfer_uuid,
-                    transferred_bytes=total,
-                    total_bytes=total,
-                )
-            )
+            _viser_compat.end_upload(self._client, component, transfer_uuid, total)
         except Exception:
             log.exception("could not end the upload progress of client %s", self._client.client_id)
         try:

@@ -29,7 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import BSpline
 from scipy.optimize import minimize
 
-FloatArray = NDArray[np.float64]
+from graspcore._types import FloatArray
 
 # Grid minima closer to the diagonal u1 = u2 than this many cells are ignored: the fingers
 # coincide there and every angle is undefined.

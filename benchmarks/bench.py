@@ -57,13 +57,13 @@ from numpy.typing import NDArray
 
 from app import render
 from benchmarks import baseline as baseline_mod
+from graspcore._types import FloatArray
 from graspcore.analysis import analyze
 from graspcore.contour import Contour, fit_points
 from graspcore.errors import ContourError
 from graspcore.grasp import fields_at
 from graspcore.seeds import SEED_SYSTEMS
 
-FloatArray = NDArray[np.float64]
 Record = dict[str, float]
 T = TypeVar("T")
 

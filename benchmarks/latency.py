@@ -149,7 +149,7 @@ def run_once(mode: str, grid: int, coarse_grid: int, seconds: float, rate: float
             else:
                 s.set_mu(0.1 + 1.1 * (0.5 + 0.5 * math.sin(k / 7.0)))
             s.note_input(t_entry)
-            capp.kick()
+            capp.refresh()
             k += 1
             next_t = t_start + k * period
             time.sleep(max(0.0, next_t - time.perf_counter()))
@@ -158,7 +158,7 @@ def run_once(mode: str, grid: int, coarse_grid: int, seconds: float, rate: float
             t_end = time.perf_counter()
             s.end_drag()
             s.note_input()
-            capp.kick()
+            capp.refresh()
             if capp.wait_idle(30) and capp.fine_published_at > t_end:
                 settle = (capp.fine_published_at - t_end) * 1e3
         capp.wait_idle(30)

@@ -50,6 +50,7 @@ import zstandard
 from numpy.typing import NDArray
 
 from benchmarks.wsclient import camera_message, viser_subprotocol
+from graspcore._types import FloatArray
 
 HOST = "127.0.0.1"
 HANDLES = "/contour/handles"
@@ -58,7 +59,6 @@ POSITION_TOL = 1e-6  # world units; positions travel as float32 (about 1e-8 here
 START_TIMEOUT = 120.0  # seconds for the server to start
 READY_TIMEOUT = 90.0  # seconds for every client to receive its scene
 SETTLE_TIMEOUT = 20.0  # seconds after the last drag for the last frames
-FloatArray = NDArray[np.float64]
 
 
 # ====================================================================== wire format

@@ -32,10 +32,10 @@ import cv2
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from graspcore._types import FloatArray
 from graspcore.contour import Contour, FitResult, fit_points
 from graspcore.errors import ContourError
 
-FloatArray = NDArray[np.float64]
 F32Array = NDArray[np.float32]
 Method = Literal["otsu", "adaptive", "edges", "grabcut"]
 

@@ -90,13 +90,18 @@ def cmd_track(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+def run(args: argparse.Namespace) -> int:
+    """Run ``capture`` or ``track`` (``args.command``)."""
+    return cmd_track(args) if args.command == "track" else cmd_capture(args)
+
+
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     """Add ``capture`` and ``track`` to the subcommand parsers ``sub``."""
     from graspcore.capture import DEFAULT_SCALE, METHODS
 
-    for name, target, helptext, func in (
-        ("capture", "image", "outline of the object in a PNG/JPEG photo, as B-spline JSON", cmd_capture),
-        ("track", "video", "follow the object through a video (MP4, AVI or a zip of frames)", cmd_track),
+    for name, target, helptext in (
+        ("capture", "image", "outline of the object in a PNG/JPEG photo, as B-spline JSON"),
+        ("track", "video", "follow the object through a video (MP4, AVI or a zip of frames)"),
     ):
         p = sub.add_parser(name, help=helptext)
         p.add_argument(target, help=f"{target} file")
@@ -106,4 +111,3 @@ def add_commands(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
         )
         p.add_argument("--method", choices=METHODS, default="otsu", help="segmentation (default otsu)")
         p.add_argument("--json", metavar="OUT", required=True, help="write the result as JSON")
-        p.set_defaults(func=func)

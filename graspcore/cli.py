@@ -1,17 +1,26 @@
-"""``graspcore`` command line: analyse a contour file and print or write its seeds."""
+"""``graspcore`` command line: ``graspcore analyze``, ``capture``, ``track`` and the commands
+registered in :data:`_COMMANDS`. Bad input exits with status 2 and one line on stderr."""
 
 from __future__ import annotations
 
 import argparse
+import importlib
 import json
 import sys
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import NoReturn, cast
 
 from graspcore.analysis import Analysis, analyze
 from graspcore.errors import ContourError
 
 EXIT_BAD_INPUT = 2
+
+# The subcommands besides ``analyze``, one module per line: each module defines
+# ``add_parser(subparsers) -> None`` (adding its subcommand parsers) and ``run(args) -> int``
+# (raising ContourError on bad input).
+_COMMANDS: tuple[str, ...] = (
+    "graspcore.capture_cli",  # capture and track: images and video to contours
+)
 
 
 def _table(analysis: Analysis, mu: float) -> str:
@@ -60,17 +69,26 @@ class _Parser(argparse.ArgumentParser):
 def build_parser() -> argparse.ArgumentParser:
     description = "Grasp C-space analysis of planar contours."
     parser = cast(argparse.ArgumentParser, _Parser(prog="graspcore", description=description))
-    sub = parser.add_subparsers(dest="command", required=True)
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND", required=True)
     p = sub.add_parser("analyze", help="find and classify the seed grasps of a contour")
     p.add_argument("contour", help="contour file: JSON, SVG, CSV or .npy")
     p.add_argument("--grid", type=int, default=256, help="C-space grid per side (default 256)")
     p.add_argument("--mu", type=float, default=0.05, help="friction for the static safe ranges (default 0.05)")
     p.add_argument("--json", metavar="OUT", help="write the analysis as JSON")
-    p.set_defaults(func=_cmd_analyze)
-    from graspcore.capture_cli import add_commands  # capture and track (images and video)
-
-    add_commands(sub)
+    p.set_defaults(run=_cmd_analyze)
+    for name in _COMMANDS:
+        _register(sub, name)
     return parser
+
+
+def _register(sub: argparse._SubParsersAction[argparse.ArgumentParser], module_name: str) -> None:
+    """Add a command module's parsers; each runs the module's ``run``."""
+    module = importlib.import_module(module_name)
+    before = set(sub.choices)
+    module.add_parser(sub)
+    run: Callable[[argparse.Namespace], int] = module.run
+    for name in set(sub.choices) - before:
+        sub.choices[name].set_defaults(run=run)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -78,7 +96,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
     try:
-        return int(args.func(args))
+        return int(args.run(args))
     except ContourError as exc:
         print(f"graspcore: {exc}", file=sys.stderr)
     except OSError as exc:

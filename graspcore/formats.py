@@ -40,8 +40,9 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING, Literal
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from graspcore._types import FloatArray
 from graspcore.contour import Contour, fit_points
 from graspcore.errors import ContourError
 
@@ -61,7 +62,6 @@ __all__ = [
     "sniff_format",
 ]
 
-FloatArray = NDArray[np.float64]
 Format = Literal["npy", "json", "svg", "text"]
 
 # Descriptive keys that files may carry (the samples do); their values are not interpreted.

@@ -46,10 +46,11 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from graspcore import _morph_kernels as _mk
 from graspcore._kernels import SYSTEM_FIELDS
+from graspcore._types import FloatArray
 from graspcore.analysis import seed_grid_size
 from graspcore.contour import Contour, Frame, fit_points
 from graspcore.cspace import grid_fields
@@ -58,7 +59,6 @@ from graspcore.grasp import PairFields, pair_fields
 from graspcore.jaws import jaw_profile
 from graspcore.seeds import DIAGONAL_BAND, S_MAX, SEED_SYSTEMS, Seed, classify_type2_batch, find_seeds_with_notes
 
-FloatArray = NDArray[np.float64]
 ProgressFn = Callable[[float, str], None]
 
 SYSTEMS = SEED_SYSTEMS

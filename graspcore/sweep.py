@@ -21,10 +21,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from graspcore._types import FloatArray
 from graspcore.cspace import CSpaceMap, mirror_roots
 from graspcore.seeds import Seed
 
-FloatArray = NDArray[np.float64]
 IntArray = NDArray[np.int64]
 
 

@@ -53,6 +53,7 @@ import cv2
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from graspcore._types import FloatArray
 from graspcore.capture import (
     DEFAULT_SCALE,
     Feature,
@@ -74,7 +75,6 @@ from graspcore.capture import (
 from graspcore.contour import Contour
 from graspcore.errors import ContourError
 
-FloatArray = NDArray[np.float64]
 U8Array = NDArray[np.uint8]
 F32 = NDArray[np.float32]
 ShapeSpace = Literal["affine", "similarity"]

@@ -47,11 +47,11 @@ import numpy as np
 from numpy.typing import NDArray
 from shapely.geometry import Polygon
 
+from graspcore._types import FloatArray
 from graspcore.contour import Contour
 
 SAMPLES = Path(__file__).resolve().parents[1] / "samples"
 
-FloatArray = NDArray[np.float64]
 U8 = NDArray[np.uint8]
 SS = 4  # supersampling factor per axis
 PER_SEGMENT = 48  # polyline points per spline segment for rendering and truth

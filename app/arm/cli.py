@@ -28,11 +28,22 @@ EXIT_BAD_INPUT = 2
 PROG = "grasp-explorer plan-reach"
 
 
-def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
-        prog=PROG,
-        description="Plan the simulated SCARA arm's reach for a grasp and write the trajectory as JSON.",
+DESCRIPTION = "Plan the simulated SCARA arm's reach for a grasp and write the trajectory as JSON."
+
+
+def add_parser(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """Add ``plan-reach`` to the ``grasp-explorer`` subcommands (see :mod:`app.main`)."""
+    _add_arguments(
+        sub.add_parser("plan-reach", help="plan the arm's reach for a grasp, as JSON", description=DESCRIPTION)
     )
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The parser of this command on its own (``python -m app.arm.cli``)."""
+    return _add_arguments(argparse.ArgumentParser(prog=PROG, description=DESCRIPTION))
+
+
+def _add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument("contour", help="contour file (JSON, SVG, CSV, .npy) or the name of a built-in sample")
     p.add_argument("--grasp", nargs=2, type=float, metavar=("S1", "S2"), required=True, help="arc lengths (m)")
     p.add_argument("--json", metavar="OUT", required=True, help="where to write the plan")
@@ -73,7 +84,7 @@ def _load(name: str) -> Contour:
     raise ContourError(f"no file or sample named {name!r} (samples: {', '.join(samples)})")
 
 
-def run(args: argparse.Namespace) -> int:
+def _plan(args: argparse.Namespace) -> int:
     contour = _load(args.contour)
     if not all(math.isfinite(v) for v in args.grasp):
         raise ContourError("--grasp needs two finite arc lengths")
@@ -109,10 +120,14 @@ def run(args: argparse.Namespace) -> int:
 
 
 def main(argv: Sequence[str] | None = None) -> int:
-    """Entry point of the subcommand; bad input gives exit status 2 and one line on stderr."""
-    args = build_parser().parse_args(argv)
+    """Entry point of the command on its own."""
+    return run(build_parser().parse_args(argv))
+
+
+def run(args: argparse.Namespace) -> int:
+    """Plan and write; bad input gives exit status 2 and one line on stderr."""
     try:
-        return run(args)
+        return _plan(args)
     except ContourError as exc:
         print(f"{PROG}: {exc}", file=sys.stderr)
     except OSError as exc:

@@ -27,6 +27,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from app.arm.scara import DEFAULT_GEOMETRY, JOINTS, ScaraGeometry, finger_points, inverse_kinematics, reachable_xy
 from app.arm.trajectory import Trajectory, min_jerk
+from graspcore._types import FloatArray
 from graspcore.contour import Contour
 from graspcore.grasp import Grasp
 from graspcore.gripper import (
@@ -38,8 +39,6 @@ from graspcore.gripper import (
     inside_body,
     reachability,
 )
-
-FloatArray = NDArray[np.float64]
 
 OBJECT_HEIGHT = 0.02  # the prism's height (m)
 CONTACT_HEIGHT = 0.5 * OBJECT_HEIGHT  # fingertips touch at mid-height

@@ -23,9 +23,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from graspcore._types import FloatArray
 from graspcore.gripper import GripperModel
-
-FloatArray = NDArray[np.float64]
 
 JOINTS = ("shoulder", "elbow", "quill", "wrist", "finger_1", "finger_2")
 ARM_JOINTS = JOINTS[:4]

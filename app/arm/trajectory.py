@@ -14,9 +14,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
-FloatArray = NDArray[np.float64]
+from graspcore._types import FloatArray
 
 
 def min_jerk(tau: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:

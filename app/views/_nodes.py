@@ -9,8 +9,7 @@ from numpy.typing import ArrayLike, NDArray
 
 from app.render import dashed_segments
 from app.views.layout import polyline_segments, with_z
-
-FloatArray = NDArray[np.float64]
+from graspcore._types import FloatArray
 
 # Colours (RGB).
 CONTOUR_RGB = (20, 20, 24)

@@ -15,9 +15,9 @@ import logging
 import math
 import threading
 import time
-from collections.abc import Callable, Coroutine
-from dataclasses import dataclass, replace
-from typing import Any, Protocol
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 import cv2
 import numpy as np
@@ -40,12 +40,15 @@ from app.arm.urdf import load_urdf, scara_urdf
 from app.views import _nodes as nd
 from app.views.reach_view import ReachOverlay, reach_rgba
 from app.worker import CPU_SLOTS, LatestWorker
+from graspcore._types import FloatArray
 from graspcore.contour import Contour
 from graspcore.grasp import evaluate_grasp
 from graspcore.gripper import GripperModel, Reach, reach_mask, reachability
 
+if TYPE_CHECKING:
+    from app.context import ClientContext
+
 log = logging.getLogger(__name__)
-FloatArray = NDArray[np.float64]
 
 # The cell sits right of the C-space square, on the same z = 0 plane, at true scale (metres).
 ARM_ORIGIN = (2.35, -0.05)
@@ -72,24 +75,6 @@ TABLE_WORDS = {
     "offset": "off the plates",
     "push": "jaw would not push",
 }
-
-
-class ArmHost(Protocol):
-    """What the arm view needs from the client's controller."""
-
-    session: Any
-    result: Any
-    worker_analysis: LatestWorker
-
-    def select_seed(self, rank: int) -> None: ...
-
-    def notify(self, title: str, body: str, color: str = "red", key: str | None = None, every: float = 0.0) -> None: ...
-
-    def _guard_async(
-        self, fn: Callable[[Any], Coroutine[Any, Any, None]]
-    ) -> Callable[[Any], Coroutine[Any, Any, None]]:
-        """The controller's callback guard: an exception becomes a notification and a log line."""
-        ...
 
 
 @dataclass(frozen=True)
@@ -302,19 +287,16 @@ class ArmView:
 
     Parameters
     ----------
-    host : the client's controller (session, latest analysis, seed selection, notices).
-    client : the viser client.
+    ctx : the client's context (session, latest analysis, seed selection, notices, guards).
     folder : the panel folder ("Gripper & arm") the controls go in.
     """
 
-    def __init__(self, host: ArmHost, client: viser.ClientHandle, folder: Any) -> None:
-        self.host = host
-        self.client = client
+    def __init__(self, ctx: ClientContext, folder: Any) -> None:
+        self.ctx = ctx
+        self.client = client = ctx.client
         self.enabled = True
         self._lock = threading.RLock()
-        self._params = GripperModel()
         self._pose = ObjectPose()
-        self._finger = "thin"
         self._requests: list[str] = []
         self._plan: ArmPlan | None = None
         self._plan_key: Any = None
@@ -373,7 +355,7 @@ class ArmView:
 
     def _on_error(self, exc: Exception) -> None:
         log.error("client %s: arm view pass failed: %s", self.client.client_id, exc)
-        self.host.notify("Arm", f"{type(exc).__name__}: {exc}", key="arm-error", every=2.0)
+        self.ctx.notify("Arm", f"{type(exc).__name__}: {exc}", key="arm-error", every=2.0)
 
     # ------------------------------------------------------------------ hooks from the controller
     def note_snapshot(self, snap: Any) -> None:
@@ -409,9 +391,8 @@ class ArmView:
     # ------------------------------------------------------------------ settings
     @property
     def gripper(self) -> GripperModel:
-        """The current gripper (finger type from the session, sizes from the sliders)."""
-        with self._lock:
-            return replace(self._params, finger=self._finger)  # type: ignore[arg-type]
+        """The current gripper, as the session holds it (the sliders set its sizes there)."""
+        return self.ctx.session.gripper_model()
 
     @property
     def pose(self) -> ObjectPose:
@@ -472,11 +453,11 @@ class ArmView:
             "/arm/handle", scale=0.12, active_axes=(True, True, False), depth_test=False, opacity=0.8,
             position=(self._pose.x, self._pose.y, OBJECT_HEIGHT + 0.004),
         )  # fmt: skip
-        self.handle.on_update(self.host._guard_async(self._on_handle))
+        self.handle.on_update(self.ctx.guard_async(self._on_handle))
 
     def _build_gui(self, folder: Any) -> None:
         gui = self.client.gui
-        g = self._params
+        g = self.ctx.session.gripper_model()
         with folder:
             self.radius = gui.add_slider("Finger radius (mm)", 0.5, 15.0, 0.5, g.radius * 1e3)
             self.plate_width = gui.add_slider("Plate width (mm)", 5.0, 80.0, 1.0, g.plate_width * 1e3, visible=False)
@@ -502,7 +483,7 @@ class ArmView:
                 self.pose_y = gui.add_slider("y (m)", POSE_LIMITS[1][0], POSE_LIMITS[1][1], 0.005, self._pose.y)
                 self.pose_theta = gui.add_slider("Turn (deg)", -180.0, 180.0, 1.0, 0.0)
                 self.pose_reset = gui.add_button("Reset object")
-        a = self.host._guard_async  # the controller's guard: a failure notifies, the session goes on
+        a = self.ctx.guard_async  # a failure notifies, the session goes on
         for h in (self.radius, self.plate_width, self.opening, self.stroke):
             h.on_update(a(self._on_gripper_param))
         self.shade.on_update(a(self._on_any))
@@ -524,14 +505,12 @@ class ArmView:
         if 2 * stroke > opening - 1e-3:  # the fingers cannot close past each other
             stroke = max(math.floor(0.5 * (opening * 1e3 - 1.0)), 1) * 1e-3
             self.stroke.value = round(stroke * 1e3)
-        with self._lock:
-            self._params = replace(
-                self._params,
-                radius=float(self.radius.value) * 1e-3,
-                plate_width=float(self.plate_width.value) * 1e-3,
-                max_opening=opening,
-                stroke=stroke,
-            )
+        self.ctx.session.set_gripper_sizes(
+            radius=float(self.radius.value) * 1e-3,
+            plate_width=float(self.plate_width.value) * 1e-3,
+            max_opening=opening,
+            stroke=stroke,
+        )
         self.kick()
 
     async def _on_any(self, event: viser.GuiEvent) -> None:
@@ -597,12 +576,11 @@ class ArmView:
 
     # ------------------------------------------------------------------ worker
     def _step(self, refine: bool) -> bool:
-        snap = self.host.session.snapshot()
+        snap = self.ctx.session.snapshot()
         if snap.dragging and not self._requests:
             return False
-        res = self.host.result
+        res = self.ctx.result
         with self._lock:
-            self._finger = "plates" if snap.gripper == "plates" else "thin"
             requests, self._requests = self._requests, []
         gripper = self.gripper
         pose = self.pose
@@ -758,7 +736,7 @@ class ArmView:
                 changed = True
                 self._seed_key, self._seed_cache = key, out
         if changed:
-            self.host.worker_analysis.kick()  # the seed table shows these notes
+            self.ctx.request_analysis()  # the seed table shows these notes
         return out
 
     def _sync_reach_note(self, res: Any, seeds: dict[int, SeedReach], gripper: GripperModel) -> None:
@@ -821,7 +799,7 @@ class ArmView:
         with self._lock:
             self._log = []
         if sel is None:
-            self.host.notify(
+            self.ctx.notify(
                 "No grasp selected",
                 "Select a grasp first (a seed, the heat map or two contour points).",
                 color="yellow",
@@ -831,11 +809,11 @@ class ArmView:
         plan = plan_reach(snap.contour, g, gripper, pose=pose, mu=snap.mu)
         self._start(plan)
         if not plan.reachable:
-            self.host.notify("Unreachable grasp", plan.reason, color="yellow", key="arm-unreachable")
+            self.ctx.notify("Unreachable grasp", plan.reason, color="yellow", key="arm-unreachable")
 
     def _do_auto(self, snap: Any, res: Any, gripper: GripperModel, pose: ObjectPose) -> None:
         if res is None or res.contour is not snap.contour:
-            self.host.notify("Still analysing", "The seeds are not ready yet; try again in a moment.", color="yellow")
+            self.ctx.notify("Still analysing", "The seeds are not ready yet; try again in a moment.", color="yellow")
             return
         log_lines: list[str] = []
         chosen: ArmPlan | None = None
@@ -850,7 +828,7 @@ class ArmView:
                 continue
             log_lines.append(f"{tag}: **reachable and holds — grasping**")
             chosen = plan
-            self.host.select_seed(int(sd.rank))
+            self.ctx.select_seed(int(sd.rank))
             break
         if chosen is None:
             log_lines.append("_No seed is reachable and holds at this μ with this gripper._")

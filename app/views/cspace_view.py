@@ -24,8 +24,7 @@ from app.views.layout import (
     Z_SELECTION,
     s_to_cspace,
 )
-
-FloatArray = NDArray[np.float64]
+from graspcore._types import FloatArray
 
 # Dash patterns in world units (the square is 1 unit wide).
 SYMMETRY_DASH = (0.012, 0.012)

@@ -10,11 +10,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from graspcore._types import FloatArray
 from graspcore.contour import Contour
-
-FloatArray = NDArray[np.float64]
 
 # Table: a square of side TABLE_SIZE centred at TABLE_CENTRE; the object fills OBJECT_FILL of it.
 TABLE_CENTRE = np.array([-0.72, 0.0])

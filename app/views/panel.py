@@ -1,23 +1,36 @@
 """The control panel: sample and editing controls, import/export, the μ slider, the grasp
 readout, the seed table, the gripper and jaw plot, view toggles and presenter mode.
 
-The panel only builds widgets and formats text; the controller attaches the callbacks.
+The panel only builds widgets and formats text; the controller attaches the callbacks. Its
+inputs follow the session: :meth:`Panel.show_state` sets them from each snapshot the session
+emits, and the callbacks read them with :meth:`Panel.read`, so a value the session already
+holds is never sent back to it (and a change made elsewhere, e.g. by a tour, reaches the panel).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+import threading
+from collections.abc import Callable, Container, Sequence
 from typing import Any
 
 import numpy as np
 import viser
 import viser.uplot as uplot
 
-from app.session import MU_DEFAULT, MU_MAX
+from app.session import MU_DEFAULT, MU_MAX, Snapshot
 
 EDIT_LABELS = {"drag": "Drag points", "insert": "Insert point", "delete": "Delete point", "draw": "Draw new"}
 GRIPPER_LABELS = {"fingers": "Thin fingers", "plates": "Parallel plates"}
 SORT_LABELS = ("Most stable first", "Lowest S first", "By type")
+# view option (app.session.ViewOptions) -> its checkbox
+VIEW_BOXES = {
+    "curves": "show_curves",
+    "seeds": "show_seeds",
+    "hull": "show_hull",
+    "control_polygon": "show_polygon",
+    "landscape": "show_landscape",
+    "torus": "show_torus",
+}
 MAX_SEED_ROWS = 24
 HELP = (
     "**grasp-explorer** — two-finger grasps after Blake (1992).  \n"
@@ -90,6 +103,46 @@ class Panel:
             self.presenter_note = gui.add_markdown("_No presenter._")
         self._seed_key: Any = None
         self._jaw_key: Any = None
+        self._state_lock = threading.Lock()
+        # the value each session-backed input last showed or reported, by attribute name
+        self._shown: dict[str, Any] = {
+            name: getattr(self, name).value for name in ("mu", "sample", "gripper", "edit_mode", *VIEW_BOXES.values())
+        }
+
+    # ------------------------------------------------------------------ inputs that follow the session
+    def read(self, name: str) -> Any:
+        """The value of input ``name`` (an attribute), remembered as the one the session gets."""
+        with self._state_lock:
+            value = getattr(self, name).value
+            self._shown[name] = value
+            return value
+
+    def show_state(self, snap: Snapshot, samples: Container[str]) -> None:
+        """Set the inputs from a session snapshot: μ, the sample (if a built-in one is shown),
+        the gripper, the edit mode and its hint, and the view toggles."""
+        want: dict[str, Any] = {
+            "mu": snap.mu,
+            "gripper": GRIPPER_LABELS[snap.gripper],
+            "edit_mode": EDIT_LABELS[snap.edit_mode],
+            **{box: bool(getattr(snap.options, key)) for key, box in VIEW_BOXES.items()},
+        }
+        if snap.name in samples:
+            want["sample"] = snap.name
+        changed = []
+        with self._state_lock:
+            for name, value in want.items():
+                if self._shown.get(name) != value:
+                    self._shown[name] = value
+                    changed.append((name, value))
+        # outside the lock: an assignment runs the input's synchronous callbacks
+        for name, value in changed:
+            getattr(self, name).value = value
+        drawing = snap.edit_mode == "draw"
+        _set(self.edit_hint, "content", edit_hint(snap.edit_mode))
+        _set(self.finish_draw, "visible", drawing)
+        _set(self.cancel_draw, "visible", drawing)
+        _set(self.undo, "disabled", not snap.can_undo)
+        _set(self.redo, "disabled", not snap.can_redo)
 
     # ------------------------------------------------------------------ seed table
     def set_seed_rows(self, labels: Sequence[str], key: Any, on_click: Callable[[int], None]) -> bool:
@@ -147,6 +200,12 @@ class Panel:
                 }
         if self.jaw_plot is not None:
             self.jaw_plot.visible = visible
+
+
+def _set(handle: Any, attr: str, value: Any) -> None:
+    """Assign a handle property only when it changes (each assignment is a message)."""
+    if getattr(handle, attr) != value:
+        setattr(handle, attr, value)
 
 
 def _row_callback(on_click: Callable[[int], None], i: int) -> Callable[[viser.GuiEvent], None]:

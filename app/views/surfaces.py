@@ -15,8 +15,7 @@ from numpy.typing import NDArray
 from app import render
 from app.views import _nodes as nd
 from app.views.layout import LANDSCAPE_CENTRE, TORUS_CENTRE
-
-FloatArray = NDArray[np.float64]
+from graspcore._types import FloatArray
 
 MESH_NODES = 72  # the surfaces are drawn on a coarser grid than the heat map
 BANDS = 14

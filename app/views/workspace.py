@@ -9,7 +9,6 @@ from typing import Any
 
 import numpy as np
 import viser
-from numpy.typing import NDArray
 
 from app.views import _nodes as nd
 from app.views.layout import (
@@ -21,10 +20,10 @@ from app.views.layout import (
     TableFrame,
     circle_points,
 )
+from graspcore._types import FloatArray
 from graspcore.contour import Contour
 from graspcore.grasp import Grasp
 
-FloatArray = NDArray[np.float64]
 DragCallback = Callable[[viser.SceneNodeDragEvent[viser.BatchedMeshHandle]], Coroutine[Any, Any, None]]
 
 HANDLE_RADIUS = 0.016

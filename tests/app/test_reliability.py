@@ -28,7 +28,7 @@ import viser
 
 from app import compute, controller
 from app.controller import ClientApp
-from app.main import build_parser
+from app.main import parse_args
 from app.server import App
 from app.uploads import MAX_NAME_CHARS, display_name
 from benchmarks.latency import ProbeClient
@@ -103,8 +103,8 @@ def threads_of(client_id: int) -> list[str]:
 
 # ====================================================================== binding
 def test_binds_to_loopback_unless_told_otherwise(server: App) -> None:
-    assert build_parser().parse_args([]).host == "127.0.0.1"
-    assert build_parser().parse_args(["--host", "0.0.0.0"]).host == "0.0.0.0"
+    assert parse_args([]).host == "127.0.0.1"
+    assert parse_args(["--host", "0.0.0.0"]).host == "0.0.0.0"
     assert App.__init__.__defaults__ is not None and App.__init__.__defaults__[0] == "127.0.0.1"
     assert server.host == "127.0.0.1"
     # the listening socket itself, from the kernel's table: 0100007F is 127.0.0.1
@@ -151,7 +151,7 @@ BAD_UPLOADS: dict[str, tuple[str, bytes]] = {
 def _upload(tab: Tab, name: str, content: bytes) -> None:
     """What viser does when an upload completes: set the value, run the (guarded) callback."""
     tab.capp.panel.upload._impl.value = viser.UploadedFile(name=name, content=content)
-    tab.capp._guard(tab.capp._on_upload)(None)
+    tab.capp.guard(tab.capp._on_upload)(None)
 
 
 @pytest.mark.parametrize("case", sorted(BAD_UPLOADS))
@@ -251,7 +251,7 @@ def test_a_failing_callback_notifies_and_the_session_goes_on(
 
     monkeypatch.setattr(s, "set_mu", flaky)
     tab.capp.panel.mu._impl.value = 0.7  # what viser sets before running the callback
-    cb = tab.capp._guard_async(tab.capp._on_mu)
+    cb = tab.capp.guard_async(tab.capp._on_mu)
     with caplog.at_level(logging.ERROR, logger="app.controller"):
         asyncio.run(cb(None))  # must not raise
     assert [t for t, _ in tab.notices] == ["Something went wrong"]
@@ -320,13 +320,13 @@ def test_a_failing_compute_pass_is_reported_and_the_lane_recovers(
     s = tab.capp.session
     s.set_mu(0.42)
     s.apply(s.contour.transformed(scale=1.01))  # a new contour: both lanes have work
-    tab.capp.kick()
+    tab.capp.refresh()
     wait_for(lambda: tab.notices)
     tab.idle()
     assert tab.notices == [("Something went wrong", f"compute: RuntimeError: injected {stage} failure")]
     # the next input is served: the lanes are alive and the published state is current
     s.set_mu(0.43)
-    tab.capp.kick()
+    tab.capp.refresh()
     tab.idle()
     assert tab.capp.worker_heat.alive and tab.capp.worker_analysis.alive
     assert tab.capp.result is not None and tab.capp.result.contour is s.contour
@@ -350,10 +350,10 @@ def test_a_dead_worker_thread_is_restarted(tab: Tab, monkeypatch: pytest.MonkeyP
     first = w._thread
     assert first is not None and first.is_alive()
     passes = w.passes
-    tab.capp.kick()
+    tab.capp.refresh()
     wait_for(lambda: calls["n"] >= 1 and not first.is_alive())
     tab.capp.session.set_mu(0.5)
-    tab.capp.kick()  # the next input starts a new thread
+    tab.capp.refresh()  # the next input starts a new thread
     wait_for(lambda: w.alive and w._thread is not first and w.passes > passes)
     tab.idle()
     assert calls["n"] >= 2

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import pytest
 
@@ -132,3 +134,41 @@ def test_mirror_follows_presenter(session: Session) -> None:
     snap = session.snapshot()
     assert snap.contour is other.contour and snap.mu == 0.9 and snap.selection == other.selection
     assert snap.frame == other.frame
+
+
+def test_every_change_is_emitted_once_after_the_lock_is_released(session: Session) -> None:
+    seen: list[tuple[int, bool]] = []
+
+    def observer(snap: Any) -> None:
+        # called outside the lock: another thread could take it now
+        seen.append((snap.version, session.lock.acquire(blocking=False)))
+        session.lock.release()
+
+    session.subscribe(observer)
+    session.insert_point((0.2, 0.0))  # one change made of nested calls (insert -> apply)
+    assert [v for v, _ in seen] == [session.version]
+    session.set_mu(0.5)
+    session.set_mu(0.5)  # the current value: no change, no emission
+    session.set_options(curves=True)  # already on
+    assert len(seen) == 2 and seen[-1][0] == session.version and session.mu == 0.5
+
+
+def test_selection_follows_a_seed_and_the_automatic_selection_is_once_per_document(session: Session) -> None:
+    a = Selection(u=(0.1, 0.6), source="seed", seed_rank=0)
+    b = Selection(u=(0.11, 0.61), source="seed", seed_rank=0)
+    assert session.auto_select(session.document, a) and session.selection == a
+    assert not session.auto_select(session.document, b)  # once per document
+    assert session.follow_selection(a, b) and session.selection == b
+    assert not session.follow_selection(a, a) and session.selection == b  # no longer a
+    session.load(builtin_ellipse(0.08, 0.05), "other", auto_select=False)
+    assert not session.auto_select(session.document, a) and session.selection is None
+
+
+def test_the_gripper_lives_in_the_session(session: Session) -> None:
+    assert session.gripper_model().finger == "thin"
+    session.set_gripper("plates")
+    session.set_gripper_sizes(plate_width=0.03, max_opening=0.12)
+    g = session.gripper_model()
+    assert g.finger == "plates" and g.plate_width == 0.03 and g.max_opening == 0.12
+    with pytest.raises(AttributeError):
+        session.mu = 0.2  # type: ignore[misc]

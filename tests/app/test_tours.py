@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from app.samples import load_samples
-from app.session import Session
+from app.session import Selection, Session, Snapshot
 from app.tours import DEFAULT_VIEWS, TOURS, VIEW_KEYS, Pick, apply_step, expected_nodes, resolve_pick, selection_for
 from app.views.panel import GRIPPER_LABELS
 from graspcore.analysis import Analysis, analyze
@@ -119,78 +119,52 @@ def test_quoted_numbers(analyses: dict[str, Analysis]) -> None:
 
 # ---------------------------------------------------------------------------- apply_step
 @dataclass
-class _Handle:
-    value: Any
-    max: float = 1.5
-
-
-@dataclass
-class _Worker:
-    kicks: int = 0
-
-    def kick(self) -> None:
-        self.kicks += 1
-
-
-@dataclass
-class _App:
-    samples: dict[str, Any]
-
-
-@dataclass
-class _Client:
-    """The parts of :class:`app.controller.ClientApp` that a tour step uses."""
+class _Context:
+    """A :class:`app.context.ClientContext` with just what a tour step uses, recording the calls."""
 
     session: Session
-    app: _App
+    samples: dict[str, Any]
     grid: int = 128
-    panel: Any = None
-    worker_analysis: _Worker = field(default_factory=_Worker)
     cameras: list[str] = field(default_factory=list)
-    kicks: int = 0
-    _auto_selected_doc: int = -1
+    refreshes: int = 0
+    analyses: int = 0
 
-    def kick(self) -> None:
-        self.kicks += 1
+    def refresh(self) -> None:
+        self.refreshes += 1
 
-    def _set_camera(self, which: str) -> None:
+    def request_analysis(self) -> None:
+        self.analyses += 1
+
+    def set_camera(self, which: str) -> None:
         self.cameras.append(which)
-
-
-class _Panel:
-    def __init__(self) -> None:
-        self.sample = _Handle("ellipse")
-        self.mu = _Handle(0.3)
-        self.gripper = _Handle(GRIPPER_LABELS["fingers"])
-        for box in ("show_curves", "show_seeds", "show_hull", "show_polygon", "show_landscape", "show_torus"):
-            setattr(self, box, _Handle(True))
 
 
 def test_apply_step_drives_the_session_through_every_tour() -> None:
     session = Session(SAMPLES["ellipse"].contour, "ellipse")
-    client = _Client(session=session, app=_App(SAMPLES), panel=_Panel())
+    emitted: list[Snapshot] = []
+    session.subscribe(emitted.append)  # what the panel follows
+    ctx = _Context(session=session, samples=SAMPLES)
     for tour in TOURS:
         for i, step in enumerate(tour.steps):
             doc = session.document
-            sel = apply_step(client, step)  # type: ignore[arg-type]
+            sel = apply_step(ctx, step)  # type: ignore[arg-type]
             snap = session.snapshot()
             assert snap.name == sample_of(TOURS.index(tour), i)
-            assert client.panel.sample.value == snap.name
             if step.mu is not None:
-                assert snap.mu == pytest.approx(step.mu) and client.panel.mu.value == pytest.approx(step.mu, abs=1e-4)
+                assert snap.mu == pytest.approx(step.mu)
             assert snap.options.__dict__ == step.view_state()
-            assert client.panel.show_curves.value == step.view_state()["curves"]
-            assert snap.gripper == step.gripper and client.panel.gripper.value == GRIPPER_LABELS[step.gripper]
+            assert snap.gripper == step.gripper
             assert snap.selection == sel and (sel is not None) == (step.pick is not None)
-            assert client.cameras[-1] == step.camera
+            assert ctx.cameras[-1] == step.camera
+            assert emitted[-1].version == snap.version and emitted[-1].mu == snap.mu
             if snap.document != doc:  # a new shape: the tour's selection, not the top seed
-                assert client._auto_selected_doc == snap.document
-    assert client.kicks > 0 and client.worker_analysis.kicks > 0
+                assert not session.auto_select(snap.document, Selection(u=(0.1, 0.2), source="seed"))
+    assert ctx.refreshes > 0 and ctx.analyses > 0
 
 
 def test_apply_step_keeps_an_unchanged_sample() -> None:
     session = Session(SAMPLES["ellipse"].contour, "ellipse")
-    client = _Client(session=session, app=_App(SAMPLES), panel=_Panel())
+    ctx = _Context(session=session, samples=SAMPLES)
     doc = session.document
-    apply_step(client, TOURS[0].steps[0])  # type: ignore[arg-type]
+    apply_step(ctx, TOURS[0].steps[0])  # type: ignore[arg-type]
     assert session.document == doc and not session.can_undo

@@ -79,3 +79,11 @@ def test_points_csv_input(tmp_path: Path) -> None:
     path = tmp_path / "pts.csv"
     path.write_text("x,y\n" + "\n".join(f"{0.05 * np.cos(a)},{0.03 * np.sin(a)}" for a in t))
     assert main(["analyze", str(path), "--grid", "64"]) == 0
+
+
+def test_help_lists_every_command(capsys: pytest.CaptureFixture[str]) -> None:
+    with pytest.raises(SystemExit) as info:
+        main(["--help"])
+    assert info.value.code == 0
+    out = capsys.readouterr().out
+    assert all(name in out for name in ("analyze", "capture", "track"))
