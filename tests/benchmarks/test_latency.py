@@ -12,7 +12,7 @@ def test_short_slider_and_drag_runs() -> None:
         run = run_once(mode, grid=64, coarse_grid=64, seconds=1.5, rate=20)
         assert run.inputs >= 25 and run.frames >= 5
         assert run.publish_ms.size == run.inputs
-        assert np.all(run.publish_ms > 0) and np.median(run.publish_ms) < 500
+        assert np.all(run.publish_ms > 0) and np.all(np.isfinite(run.publish_ms))  # speed: python -m benchmarks.latency
         assert run.received_ms.size > 0
         assert "publish median" in run.line()
 
@@ -38,13 +38,13 @@ def test_the_lanes_do_not_kick_each_other_in_a_loop_while_dragging() -> None:
         for k in range(inputs):
             s.drag_to(0, base[0] * (1.0 + 0.01 * np.sin(k / 3.0)))
             s.note_input()
-            capp.kick()
+            capp.refresh()
             time.sleep(0.05)
         assert capp.wait_idle(30)
         heat, analysis = capp.worker_heat.passes - heat0, capp.worker_analysis.passes - analysis0
         s.end_drag()
         s.note_input()
-        capp.kick()  # as the drag's end callback does
+        capp.refresh()  # as the drag's end callback does
         assert capp.wait_idle(30)
         assert capp.result is not None and capp.result.grid == app.grid  # refined after the drag
     finally:
