@@ -1,4 +1,4 @@
-"""The baseline of ``python -m graspcore.bench``: what a user would otherwise write.
+"""The baseline of ``python -m benchmarks.bench``: what a user would otherwise write.
 
 A straightforward numpy/scipy pipeline for the same questions that
 :func:`graspcore.analysis.analyze` answers, written from ``docs/MATH.md`` only (it imports
@@ -29,7 +29,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.interpolate import BSpline
 from scipy.optimize import minimize
 
-FloatArray = NDArray[np.float64]
+from graspcore._types import FloatArray
 
 # Grid minima closer to the diagonal u1 = u2 than this many cells are ignored: the fingers
 # coincide there and every angle is undefined.

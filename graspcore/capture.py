@@ -32,10 +32,10 @@ import cv2
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from graspcore._types import FloatArray
 from graspcore.contour import Contour, FitResult, fit_points
 from graspcore.errors import ContourError
 
-FloatArray = NDArray[np.float64]
 F32Array = NDArray[np.float32]
 Method = Literal["otsu", "adaptive", "edges", "grabcut"]
 
@@ -934,11 +934,6 @@ def _distances_to_contour(contour: Contour, points: FloatArray) -> FloatArray:
 
 def contour_from_image(image: ArrayLike) -> Contour:
     """Image to contour with every default (Otsu, automatic count, 1 mm per pixel)."""
-    return capture(image).contour
-
-
-def bench_frame(image: ArrayLike) -> Contour:
-    """Benchmark entry point: one 640 x 480 (or any) frame to a contour, all defaults."""
     return capture(image).contour
 
 

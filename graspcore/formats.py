@@ -9,7 +9,7 @@ Accepted inputs
 ---------------
 JSON
     ``{"kind": "bspline", "degree": 3, "control_points": [[x, y], ...]}`` (the canonical form of
-    ``shared/MATH.md``, used as is), ``{"kind": "points", "points": [[x, y], ...]}`` or a bare
+    ``docs/MATH.md``, used as is), ``{"kind": "points", "points": [[x, y], ...]}`` or a bare
     list ``[[x, y], ...]`` (a sampled outline, fitted with :func:`~graspcore.contour.fit_points`).
     Exact piecewise outlines: ``{"kind": "polygon", "vertices": [[x, y], ...], "radii": r}``
     (3 or more vertices; optional fillet radius per vertex or one for all) and
@@ -45,15 +45,18 @@ import os
 import re
 import xml.etree.ElementTree as ET
 from collections.abc import Sequence
-from typing import Literal
+from typing import TYPE_CHECKING, Literal
 
 import numpy as np
-import svgelements as se
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
+from graspcore._types import FloatArray
 from graspcore.contour import Contour, fit_points
 from graspcore.errors import ContourError
 from graspcore.path import Path
+
+if TYPE_CHECKING:
+    import svgelements as se  # imported where SVG is parsed: `import graspcore` stays light
 
 __all__ = [
     "MAX_POINTS",
@@ -70,7 +73,6 @@ __all__ = [
     "sniff_format",
 ]
 
-FloatArray = NDArray[np.float64]
 Format = Literal["npy", "json", "svg", "dxf", "text"]
 
 # Descriptive keys that files may carry (the samples do); their values are not interpreted.
@@ -609,6 +611,8 @@ def parse_svg_contour(data: bytes, *, n_control: int | None = None) -> Contour:
     ContourError
         If the XML is malformed, there is no usable shape, the shape is open or invalid.
     """
+    import svgelements as se
+
     if b"<!ENTITY" in data:
         raise ContourError("SVG: documents that declare XML entities are not accepted")
     if data.count(b"<") > _MAX_SVG_TAGS:
@@ -720,6 +724,8 @@ def _svg_root_scale(root: ET.Element) -> float:
 
 
 def _svg_closed(segs: Sequence[se.PathSegment]) -> bool:
+    import svgelements as se
+
     if isinstance(segs[-1], se.Close):
         return True
     start = np.array(_xy(segs[0].start))
@@ -831,6 +837,8 @@ def svg_segments_path(segs: Sequence[se.PathSegment], scale: float) -> Path:
 
 def _svg_exact_bspline(segs: list[se.PathSegment], scale: float, n_control: int | None) -> Contour | None:
     """The uniform cubic B-spline whose Bézier form ``segs`` is, or None if it is not one."""
+    import svgelements as se
+
     body = list(segs)
     if body and isinstance(body[-1], se.Close):
         last = body.pop()
@@ -865,7 +873,7 @@ def _svg_exact_bspline(segs: list[se.PathSegment], scale: float, n_control: int 
 
 # ===================================================================== writing
 def contour_to_json(contour: Contour) -> str:
-    """The canonical JSON form of ``shared/MATH.md`` (indent 2, metres).
+    """The canonical JSON form of ``docs/MATH.md`` (indent 2, metres).
 
     Floats are written with Python's shortest round-trip repr, so
     ``contour_to_json(parse_contour(contour_to_json(c).encode()))`` equals ``contour_to_json(c)``.

@@ -48,7 +48,6 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--density", type=float, default=pp.density, help=f"kg/m³ (default {pp.density:g})")
     p.add_argument("--table-mu", type=float, default=pp.table_mu, help=f"table friction (default {pp.table_mu:g})")
     p.add_argument("--json", metavar="OUT", help="write the trial as JSON")
-    p.set_defaults(func=run)
 
 
 def _check(args: argparse.Namespace) -> None:

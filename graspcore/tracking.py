@@ -53,6 +53,7 @@ import cv2
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from graspcore._types import FloatArray
 from graspcore.capture import (
     DEFAULT_SCALE,
     Feature,
@@ -74,7 +75,6 @@ from graspcore.capture import (
 from graspcore.contour import Contour
 from graspcore.errors import ContourError
 
-FloatArray = NDArray[np.float64]
 U8Array = NDArray[np.uint8]
 F32 = NDArray[np.float32]
 ShapeSpace = Literal["affine", "similarity"]
@@ -736,24 +736,6 @@ class AutoTracker:
             self.tracker = tracker_from_capture(frame, q, self.params, self.index)
             return FrameResult(self.index, q, cap.support, cap.rms_px, True, (time.perf_counter() - t0) * 1e3)
         return self.tracker.step(frame)
-
-
-_BENCH: AutoTracker | None = None
-
-
-def bench_step(frame: ArrayLike) -> FrameResult:
-    """Benchmark entry point: one frame through a module-level :class:`AutoTracker` (the first
-    call captures the object; later calls are Kalman steps). :func:`bench_reset` starts over."""
-    global _BENCH
-    if _BENCH is None:
-        _BENCH = AutoTracker()
-    return _BENCH.step(frame)
-
-
-def bench_reset() -> None:
-    """Forget the benchmark tracker of :func:`bench_step`."""
-    global _BENCH
-    _BENCH = None
 
 
 def benchmark_video(

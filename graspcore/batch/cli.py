@@ -37,7 +37,6 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--grid", type=int, default=256, help="C-space grid per side (default 256)")
     p.add_argument("--simulate", action="store_true", help="also simulate the best reachable grasp (graspcore.physics)")
     p.add_argument("--no-report", action="store_true", help="skip the report under RESULTS/_report")
-    p.set_defaults(func=run)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -16,7 +16,7 @@ from graspcore.cli import main
 from graspcore.errors import ContourError
 from tests.graspcore.capture_helpers import renderer
 
-MEAN_PX = 0.5  # the targets on the synthetic images
+MEAN_PX = 0.5  # the targets on the synthetic images
 MIN_IOU = 0.98
 
 
@@ -222,6 +222,6 @@ def test_cli_capture(scenes: dict[str, Any], tmp_path: Path, capsys: pytest.Capt
     assert main(["capture", str(tmp_path / "missing.png"), "--json", str(out)]) == 2
 
 
-def test_bench_entry_point(scenes: dict[str, Any]) -> None:
-    c = cp.bench_frame(scenes["plug_wood"].image)
+def test_contour_from_image_with_defaults(scenes: dict[str, Any]) -> None:
+    c = cp.contour_from_image(scenes["plug_wood"].image)
     assert c.n_control >= 8 and c.signed_area > 0

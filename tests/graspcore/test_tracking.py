@@ -48,7 +48,7 @@ def test_tracker_keeps_lock_with_subpixel_error(video: Any) -> None:
     assert res.lost_at is None and len(res.frames) == 60
     assert [fr.index for fr in res.frames] == list(range(60))
     err = errors(res, video.truths)
-    assert err.mean() <= 1.0 and err.max() <= 1.0, err  # the target: mean <= 1 px
+    assert err.mean() <= 1.0 and err.max() <= 1.0, err  # the target: mean <= 1 px
     assert err.mean() < 0.3  # measured ~0.1 px
     assert min(fr.support for fr in res.frames) > 0.8
 
@@ -174,11 +174,10 @@ def test_cli_track(video: Any, tmp_path: Path, capsys: pytest.CaptureFixture[str
     ]
 
 
-def test_bench_entry_points(video: Any) -> None:
-    tr.bench_reset()
-    results = [tr.bench_step(f) for f in video.frames[:10]]
+def test_auto_tracker_steps_and_video_report(video: Any) -> None:
+    tracker = tr.AutoTracker()
+    results = [tracker.step(f) for f in video.frames[:10]]
     assert all(r.ok for r in results) and [r.index for r in results] == list(range(10))
-    tr.bench_reset()
     rep = tr.benchmark_video(video.frames[:15], video.truths[:15])
     assert rep["frames"] == 15 and rep["lost_at"] is None
     assert isinstance(rep["mean_error_px"], float) and rep["mean_error_px"] < 0.5
