@@ -12,6 +12,7 @@ from graspcore.curves import CurveSets
 from graspcore.errors import ContourError
 from graspcore.grasp import Grasp, evaluate_grasp, grasp_at_s
 from graspcore.jaws import JawProfile, jaw_profile
+from graspcore.regions import MergeTree, merge_tree
 from graspcore.seeds import Seed
 from graspcore.stability import safe_interval
 
@@ -25,6 +26,7 @@ __all__ = [
     "Frame",
     "Grasp",
     "JawProfile",
+    "MergeTree",
     "Seed",
     "analyze",
     "evaluate_grasp",
@@ -32,5 +34,6 @@ __all__ = [
     "friction_map",
     "grasp_at_s",
     "jaw_profile",
+    "merge_tree",
     "safe_interval",
 ]

@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -13,6 +14,7 @@ from graspcore.cspace import CSpaceMap, friction_map, grid_fields
 from graspcore.curves import CurveSets, curve_sets
 from graspcore.errors import ContourError
 from graspcore.jaws import JawProfile, jaw_profile
+from graspcore.regions import MergeTree, merge_tree
 from graspcore.seeds import Seed, find_seeds_with_notes
 
 DEFAULT_GRID = 256
@@ -106,12 +108,28 @@ class Analysis:
         """The seed grasps proper: type 1 seeds and type 2 minima."""
         return tuple(sd for sd in self.seeds if sd.kind == "min")
 
-    def to_dict(self) -> dict[str, object]:
+    @cached_property
+    def merge_tree(self) -> MergeTree:
+        """Births and merges of the force-closure regions {S < μ} at exact S values
+        (:func:`graspcore.regions.merge_tree`; computed on first use, about 0.1 s)."""
+        return merge_tree(self.contour, self.seeds)
+
+    def regions(self, mu: float) -> int:
+        """Number of distinct force-closure regions at μ: components of {S < μ} with a grasp and
+        its finger swap counted once. Exact, from the merge tree; the same at every grid."""
+        return self.merge_tree.count(mu)
+
+    def to_dict(self, mu: float | None = None) -> dict[str, object]:
+        """JSON form; ``mu`` (default ``mu_static``) is the friction of the ``"regions"`` count."""
+        m = self.mu_static if mu is None else float(mu)
         return {
             "perimeter": self.contour.perimeter,
             "size": self.contour.size,
             "grid": self.grid,
             "mu_static": self.mu_static,
+            "mu": m,
+            "regions": self.regions(m),
+            "merge_tree": self.merge_tree.to_dict(),
             "contour": self.contour.to_dict(),
             "seeds": [sd.to_dict() for sd in self.seeds],
             "notes": list(self.notes),

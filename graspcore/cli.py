@@ -18,7 +18,7 @@ def _table(analysis: Analysis, mu: float) -> str:
     c = analysis.contour
     lines = [
         f"contour: {c.n_control} control points, perimeter {c.perimeter:.6g} m, size {c.size:.6g} m",
-        f"regions at mu = {mu:g}: {analysis.cspace.count_regions(mu)} (distinct grasps)",
+        f"regions at mu = {mu:g}: {analysis.regions(mu)} (distinct force-closure regions, exact)",
         "",
         f"{'rank':>4} {'type':>4} {'kind':>8} {'stability':>11} {'s1':>9} {'s2':>9} {'S':>9} "
         f"{'alpha1':>8} {'alpha2':>8} {'det J':>10} {'hull':>4} {'safe1 mm':>9} {'safe2 mm':>9}",

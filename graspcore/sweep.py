@@ -4,6 +4,11 @@ A region of {S < μ} is born where μ passes a local minimum of S: at μ = 0 for
 seeds (S = 0) and at μ = S for each type 2 minimum. Those birth values are exact (they are
 the refined seeds' S); :func:`friction_sweep` puts them beside the region count of the grid.
 
+The exact count comes from the merge tree (:mod:`graspcore.regions`): regions are born at the
+minima's S and join at the saddles' S, both exact, so the count is a step function of μ whose
+steps sit at those values and it is the same at every grid; :func:`friction_sweep` samples it
+(``regions``) and :meth:`FrictionSweep.steps` gives its exact steps.
+
 The grid count (:meth:`graspcore.cspace.CSpaceMap.count_regions`) is the literal number of
 connected components of the sampled set. Right above a type 2 minimum's S the new region is
 a thin lens around the ridge (S is V-shaped across it), thinner than a grid cell along most of
@@ -22,6 +27,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from graspcore.cspace import CSpaceMap, mirror_roots
+from graspcore.regions import MergeTree
 from graspcore.seeds import Seed
 
 FloatArray = NDArray[np.float64]
@@ -41,6 +47,9 @@ class FrictionSweep:
         type 2 minimum.
     birth_types : (k,) seed type of each birth ("1", "2s", "2a").
     saddles : S of the type 2 saddles (where regions may merge), sorted.
+    regions : (m,) exact number of distinct regions (from the merge tree; ``seeded`` if no tree
+        was given).
+    merges : S of the saddles where two regions join (exact), sorted; empty without a tree.
     """
 
     mu: FloatArray
@@ -49,6 +58,24 @@ class FrictionSweep:
     births: FloatArray
     birth_types: tuple[str, ...]
     saddles: FloatArray
+    regions: IntArray
+    merges: FloatArray
+    tree: MergeTree | None = None
+
+    def steps(self, mu_max: float | None = None) -> tuple[FloatArray, IntArray]:
+        """The exact count as a step function: (μ of each step, count just above it), starting
+        at (0, 0); from the merge tree (the sampled ``regions`` without one)."""
+        top = float(self.mu[-1]) if mu_max is None else float(mu_max)
+        if self.tree is None:
+            return self.mu.copy(), self.regions.copy()
+        xs, ys = [0.0], [0]
+        for s, _, n in self.tree.events(top):
+            if xs[-1] == s:
+                ys[-1] = n
+            else:
+                xs.append(s)
+                ys.append(n)
+        return np.array(xs), np.array(ys, dtype=np.int64)
 
     def type2_births(self) -> FloatArray:
         """Birth values of the type 2 minima (μ > 0)."""
@@ -117,7 +144,12 @@ def _seeded(
 
 
 def friction_sweep(
-    cmap: CSpaceMap, seeds: Sequence[Seed], mu_max: float = 1.5, steps: int = 151, mu: FloatArray | None = None
+    cmap: CSpaceMap,
+    seeds: Sequence[Seed],
+    mu_max: float = 1.5,
+    steps: int = 151,
+    mu: FloatArray | None = None,
+    tree: MergeTree | None = None,
 ) -> FrictionSweep:
     """Region counts of {S < μ} for μ from 0 to ``mu_max`` and the exact birth values.
 
@@ -127,6 +159,7 @@ def friction_sweep(
     seeds : the analysis' seeds (minima give the births, type 2 saddles the merge levels).
     mu_max, steps : the sampled μ (``linspace(0, mu_max, steps)``) unless ``mu`` is given.
     mu : explicit increasing μ values.
+    tree : the analysis' merge tree (``Analysis.merge_tree``), for the exact count.
     """
     mus = np.linspace(0.0, float(mu_max), int(steps)) if mu is None else np.asarray(mu, dtype=np.float64)
     counts = np.zeros(mus.size, dtype=np.int64)
@@ -138,4 +171,16 @@ def friction_sweep(
         seeded[idx] = _seeded(cmap, seeds, float(m), labels, roots)
     births, types = birth_values(seeds)
     saddles = np.sort(np.array([float(sd.grasp.friction) for sd in seeds if sd.type != "1" and sd.kind == "saddle"]))
-    return FrictionSweep(mu=mus, counts=counts, seeded=seeded, births=births, birth_types=types, saddles=saddles)
+    regions = tree.counts(mus).astype(np.int64) if tree is not None else seeded.copy()
+    merges = tree.merges.copy() if tree is not None else np.zeros(0)
+    return FrictionSweep(
+        mu=mus,
+        counts=counts,
+        seeded=seeded,
+        births=births,
+        birth_types=types,
+        saddles=saddles,
+        regions=regions,
+        merges=merges,
+        tree=tree,
+    )
