@@ -131,6 +131,25 @@ def full(contour: Contour, grid: int) -> Result:
     return res
 
 
+def merge_tree(res: Result) -> Any:
+    """The exact merge tree of the result's regions {S < μ} (graspcore.regions; computed on the
+    first call, about 0.1 s, then kept per contour: it does not depend on the grid)."""
+    if res.analysis is None:
+        return None
+    got = _CACHE.get(res.contour, 0, "tree")
+    if got is None:
+        got = res.analysis.merge_tree
+        _CACHE.put(res.contour, 0, "tree", got)
+    return got
+
+
+def region_count(contour: Contour, mu: float) -> int | None:
+    """Exact number of distinct force-closure regions at μ, or None until :func:`merge_tree`
+    has run for this contour (never blocks)."""
+    tree = _CACHE.get(contour, 0, "tree")
+    return None if tree is None else int(tree.count(mu))
+
+
 def _remote_analyze(points: Any, degree: int, grid: int, mu_static: float) -> Any:
     """Runs in the helper process: rebuild the contour (bit-identical) and analyse it."""
     return analyze(Contour.from_control_points(points, degree), grid=grid, mu_static=mu_static)

@@ -76,7 +76,7 @@ class ClientApp:
         self.analysis_log: deque[tuple[float, float]] = deque(maxlen=LATENCY_SAMPLES)
         self.result: compute.Result | None = None  # the latest published analysis
         self.heat_grid = 0
-        self._heat_cache: tuple[Any, float, NDArray[np.uint8], int] | None = None
+        self._heat_cache: tuple[Any, float, NDArray[np.uint8]] | None = None
         self._interval_cache: dict[tuple[int, tuple[float, float]], FloatArray] = {}
         self._notify_lock = threading.Lock()
         self._last_notice: dict[str, float] = {}
@@ -539,7 +539,8 @@ class ClientApp:
             grid = min(grid, LITE_GRID)
         t0 = time.perf_counter()
         cmap = compute.heat(snap.contour, grid)
-        rgb, regions = (render.heat_rgb(cmap.friction, snap.mu), 0) if lite else self._heat_rgb(cmap, snap.mu)
+        rgb = render.heat_rgb(cmap.friction, snap.mu) if lite else self._heat_rgb(cmap, snap.mu)
+        regions = compute.region_count(snap.contour, snap.mu)  # exact (merge tree), None until counted
         grasp, interval = (None, None) if lite else self._selected(snap)
         t1 = time.perf_counter()
         plates = snap.gripper == "plates"
@@ -574,15 +575,14 @@ class ClientApp:
         self.app.presenter_changed(self, snap)
         return coarse
 
-    def _heat_rgb(self, cmap: Any, mu: float) -> tuple[NDArray[np.uint8], int]:
-        """The heat-map image and the number of distinct regions at μ (cached per map and μ)."""
+    def _heat_rgb(self, cmap: Any, mu: float) -> NDArray[np.uint8]:
+        """The heat-map image (cached per map and μ)."""
         hc = self._heat_cache
         if hc is not None and hc[0] is cmap and hc[1] == mu:
-            return hc[2], hc[3]
+            return hc[2]
         rgb = render.heat_rgb(cmap.friction, mu)
-        regions = cmap.count_regions(mu)
-        self._heat_cache = (cmap, mu, rgb, regions)
-        return rgb, regions
+        self._heat_cache = (cmap, mu, rgb)
+        return rgb
 
     def _selected(self, snap: Snapshot) -> tuple[Grasp | None, FloatArray | None]:
         sel = snap.selection
@@ -599,7 +599,7 @@ class ClientApp:
         return g, iv
 
     def _update_panel(
-        self, snap: Snapshot, grasp: Grasp | None, interval: FloatArray | None, regions: int, plates: bool
+        self, snap: Snapshot, grasp: Grasp | None, interval: FloatArray | None, regions: int | None, plates: bool
     ) -> None:
         p = self.panel
         if abs(float(p.mu.value) - snap.mu) > 1e-9 and self.app.is_follower(self):
@@ -612,7 +612,11 @@ class ClientApp:
                 for sd in res.seeds
                 if sd.kind != "regular" and sd.grasp.friction < snap.mu and (not plates or sd.on_hull)
             ]
-        lines = [f"**{regions}** distinct force-closure region{'s' if regions != 1 else ''} at μ = {snap.mu:.2f}"]
+        lines = [
+            f"Counting the force-closure regions at μ = {snap.mu:.2f}…"
+            if regions is None
+            else f"**{regions}** distinct force-closure region{'s' if regions != 1 else ''} at μ = {snap.mu:.2f}"
+        ]
         if res is not None:
             if holding:
                 items = ", ".join(
@@ -712,6 +716,8 @@ class ClientApp:
         self.analysis_log.append((t_snap, t_pub))
         if not coarse:
             self.fine_published_at = t_pub
+        if not coarse:
+            compute.merge_tree(res)  # the exact region count of the panel (the fast lane reads it)
         self.result = res
         self.arm.note_result(res)
         self.timings["analysis"] = res.ms

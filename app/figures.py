@@ -327,10 +327,12 @@ def sweep_rgb(
     scale: float = 2.0,
     title: str = "Regions of {S < mu} against mu",
 ) -> ImageU8:
-    """The friction sweep: regions holding a seed (thick), the raw grid count (thin grey),
-    births at the exact S of the type 2 minima (dashed, coloured), saddles (short ticks)."""
+    """The friction sweep: the exact number of distinct regions (a step function with its steps
+    at the exact S of the births and merges), births of type 2 minima (dashed, coloured) and the
+    merges (short grey ticks)."""
     x1 = float(sweep.mu[-1]) if sweep.mu.size else 1.0
-    ymax = int(max(4, int(sweep.seeded.max(initial=0)) + 1))
+    xs, ys = sweep.steps(x1)
+    ymax = int(max(4, int(ys.max(initial=0)) + 1))
     plot = _Plot(width, height, (0.0, x1), (0.0, ymax * 1.15), scale)
     plot.axes(
         "mu",
@@ -340,26 +342,20 @@ def sweep_rgb(
         title,
     )
     for b, t in zip(sweep.births, sweep.birth_types, strict=True):
-        if t == "1":
+        if t == "1" or b > x1:
             continue
         plot.polyline(plot.to_area([b, b], [0.0, ymax * 1.15]), TYPE_RGB.get(t, (0, 0, 0)), 1.2, dash=(4.0, 3.0))
-    for s in sweep.saddles:
+    for s in sweep.merges if sweep.tree is not None else sweep.saddles:
         if s <= x1:
             plot.polyline(plot.to_area([s, s], [0.0, 0.25]), (150, 150, 150), 1.0)
-
-    def steps(y: NDArray[np.int64]) -> FloatArray:
-        xs = np.repeat(sweep.mu, 2)[1:]
-        ys = np.repeat(y.astype(np.float64), 2)[:-1]
-        return plot.to_area(xs, np.minimum(ys, ymax * 1.15))
-
-    plot.polyline(steps(sweep.counts), (185, 185, 185), 0.8)
-    plot.polyline(steps(sweep.seeded), (0, 0, 0), 2.0)
+    sx = np.append(np.repeat(xs, 2)[1:], x1)
+    sy = np.repeat(ys.astype(np.float64), 2)
+    plot.polyline(plot.to_area(sx, np.minimum(sy, ymax * 1.15)), (0, 0, 0), 2.0)
     for b, t in zip(sweep.births, sweep.birth_types, strict=True):
-        if t == "1":
+        if t == "1" or b > x1:
             continue
-        after = np.flatnonzero(sweep.mu > b)
-        y = float(sweep.seeded[after[0]]) if after.size else float(sweep.seeded[-1])
-        p = plot.to_area([b], [y])[0]
+        k = int(np.searchsorted(xs, b, side="right")) - 1
+        p = plot.to_area([b], [float(ys[max(k, 0)])])[0]
         plot.disc(p, 4.0, (0, 0, 0))
         plot.disc(p, 2.6, TYPE_RGB.get(t, (0, 0, 0)))
         plot.text("area", (p[0] + 5 * scale, p[1] - 8 * scale), f"{b:.3f}", 0.34, TYPE_RGB.get(t, (0, 0, 0)))
@@ -368,8 +364,8 @@ def sweep_rgb(
         plot.text("area", (plot.aw - 6 * scale, 10 * scale), f"mu = {mu:.2f}", 0.4, MARKER_RGB, anchor="right")
     plot.key(
         [
-            ("holding a seed", (0, 0, 0), "line"),
-            ("grid count", (170, 170, 170), "line"),
+            ("regions (exact)", (0, 0, 0), "line"),
+            ("merge", (150, 150, 150), "line"),
             ("2s", TYPE_RGB["2s"], "dash"),
             ("2a", TYPE_RGB["2a"], "dash"),
         ]

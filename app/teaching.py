@@ -414,7 +414,13 @@ class TeachingTools:
         if self._sweep is None or self._sweep[0] is not snap.contour:
             res = compute.full(snap.contour, self.capp.grid)
             with CPU_SLOTS:
-                sw = friction_sweep(res.cspace, res.seeds, mu_max=float(self.capp.panel.mu.max), steps=SWEEP_STEPS)
+                sw = friction_sweep(
+                    res.cspace,
+                    res.seeds,
+                    mu_max=float(self.capp.panel.mu.max),
+                    steps=SWEEP_STEPS,
+                    tree=compute.merge_tree(res),
+                )
             self._sweep = (snap.contour, sw)
             self._sweep_key = None
             self._show_sweep_summary(sw)
@@ -435,7 +441,13 @@ class TeachingTools:
         n1 = sum(1 for t in sw.birth_types if t == "1")
         parts = [f"{n1} at μ = 0 (type 1)"] if n1 else []
         parts += [f"μ = {b:.4f} (type {t})" for b, t in zip(sw.births, sw.birth_types, strict=True) if t != "1"]
-        self.sweep_summary.content = "Regions are born at: " + (", ".join(parts) if parts else "—") + "."
+        merges = ", ".join(f"{s:.4f}" for s in sw.merges[:8]) + (" …" if sw.merges.size > 8 else "")
+        self.sweep_summary.content = (
+            "Regions are born at: "
+            + (", ".join(parts) if parts else "—")
+            + "."
+            + (f" Two regions join at μ = {merges}." if sw.merges.size else "")
+        )
 
     # ------------------------------------------------------------------ the lane
     def _step(self, refine: bool) -> bool:
@@ -509,7 +521,9 @@ class TeachingTools:
             return f"{safe_stem(a)}-{safe_stem(b)}-bifurcation.png", render.encode_png(img)
         if what == "sweep":
             res = compute.full(snap.contour, self.capp.grid)
-            sw = self.sweep_result() or friction_sweep(res.cspace, res.seeds, steps=SWEEP_STEPS)
+            sw = self.sweep_result() or friction_sweep(
+                res.cspace, res.seeds, steps=SWEEP_STEPS, tree=compute.merge_tree(res)
+            )
             img = figures.sweep_rgb(sw, snap.mu, width=520, height=320, title=f"{snap.name}: regions of S < mu")
             return f"{stem}-sweep.png", render.encode_png(img)
         raise ValueError(f"unknown figure {what!r}")

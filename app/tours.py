@@ -156,24 +156,26 @@ TOURS: tuple[Tour, ...] = (
             ),
             TourStep(
                 "Regions at small μ",
-                "At μ = 0.1 the force-closure grasps {S < μ} form small regions around the four type 1 "
-                "seeds (white tint, white outline): thin parallelograms, narrowest where the grasp map "
+                "At μ = 0.1 the force-closure grasps {S < μ} form **4 regions**, one around each type 1 "
+                "seed (white tint, white outline): thin parallelograms, narrowest where the grasp map "
                 "stretches most (large det J).",
                 mu=0.1,
             ),
             TourStep(
                 "A region born at μ = 0.200",
-                "Between μ = 0.200 and 0.212 one more region exists, around the vertical chord (selected): "
-                "the **type 2a seed**, S = 0.2000. Its region appears only once μ exceeds 0.2 — it is not "
-                "grown from any zero-friction grasp.",
+                "The type 1 regions joined in pairs at μ = 0.108, so two were left; between μ = 0.200 and "
+                "0.212 there are **3 regions**: one more, around the vertical chord (selected), the **type 2a "
+                "seed**, S = 0.2000. Its region appears only once μ exceeds 0.2 — it is not grown from any "
+                "zero-friction grasp — and it joins another at the saddle S = 0.212.",
                 mu=0.205,
                 pick=Pick(type="2a"),
             ),
             TourStep(
                 "Regions at μ = 1/3",
-                "At the paper's μ = 1/3 the regions have grown and some have merged: regions join where μ "
-                "passes a **saddle** of S (diamonds; the 2s saddles at S = 0.108 join the type 1 regions in "
-                "pairs). Each remaining region still contains at least one seed: just a few distinct grasps.",
+                "At the paper's μ = 1/3 the regions have grown and merged into **2 regions**: regions join "
+                "where μ passes a **saddle** of S (diamonds; the 2s saddles at S = 0.108 join the type 1 "
+                "regions in pairs, the 2a saddle at 0.212 takes in the type 2a seed's). Each region holds at "
+                "least one seed. The panel's count is exact: births and merges at the S of the seeds.",
                 mu=1 / 3,
             ),
         ),

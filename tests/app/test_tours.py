@@ -194,3 +194,31 @@ def test_apply_step_keeps_an_unchanged_sample() -> None:
     doc = session.document
     apply_step(client, TOURS[0].steps[0])  # type: ignore[arg-type]
     assert session.document == doc and not session.can_undo
+
+
+def _mu_of(tour_index: int, step_index: int) -> float | None:
+    for st in reversed(TOURS[tour_index].steps[: step_index + 1]):
+        if st.mu is not None:
+            return st.mu
+    return None
+
+
+@pytest.mark.parametrize("k", range(len(STEPS)), ids=[f"{t.key}-{i}" for t, i, _ in STEPS])
+def test_region_counts_quoted_are_the_exact_count(analyses: dict[str, Analysis], k: int) -> None:
+    """A step that says "**N regions**" shows exactly N distinct regions at its μ (merge tree)."""
+    import re
+
+    tour, i, step = STEPS[k]
+    ti = TOURS.index(tour)
+    quoted = re.findall(r"\*\*(\d+) regions?\*\*", step.text)
+    if not quoted:
+        return
+    mu = _mu_of(ti, i)
+    assert mu is not None
+    a = analyses.get(sample_of(ti, i)) or analyze(SAMPLES[sample_of(ti, i)].contour, grid=128)
+    assert [int(q) for q in quoted] == [a.regions(mu)] * len(quoted)
+
+
+def test_fig6_tour_quotes_counts() -> None:
+    tour = next(t for t in TOURS if t.key == "regions")
+    assert sum(bool(__import__("re").search(r"\*\*\d+ regions\*\*", st.text)) for st in tour.steps) == 3
