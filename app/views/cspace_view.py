@@ -24,6 +24,7 @@ from app.views.layout import (
     Z_SELECTION,
     s_to_cspace,
 )
+from app.views.legend import add_marks_legend
 
 FloatArray = NDArray[np.float64]
 
@@ -137,6 +138,7 @@ class CSpaceView:
             font_size_mode="scene",
             font_scene_height=0.026,
         )
+        add_marks_legend(sc)  # what each line, marker and tint means, below the square
 
     # ------------------------------------------------------------------ heat map
     def show_heat(self, rgb: NDArray[np.uint8]) -> bool:

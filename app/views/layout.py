@@ -27,7 +27,7 @@ CSPACE_SIZE = 1.0
 LEGEND_X = 1.28
 LEGEND_WIDTH = 0.045
 # World box (lower-left, upper-right) holding the table, the C-space square and their labels.
-CONTENT_BOX = ((-1.40, -0.68), (1.46, 0.72))
+CONTENT_BOX = ((-1.40, -0.84), (1.46, 0.72))  # the marks' legend below the C-space reaches y = -0.82
 # The 3D extras sit below the main views.
 LANDSCAPE_CENTRE = np.array([0.68, -1.75])
 TORUS_CENTRE = np.array([-0.72, -1.75])

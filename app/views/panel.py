@@ -14,6 +14,7 @@ import viser
 import viser.uplot as uplot
 
 from app.session import MU_DEFAULT, MU_MAX
+from app.views.legend import SEED_KINDS_NOTE, legend_markdown
 
 EDIT_LABELS = {"drag": "Drag points", "insert": "Insert point", "delete": "Delete point", "draw": "Draw new"}
 GRIPPER_LABELS = {"fingers": "Thin fingers", "plates": "Parallel plates"}
@@ -42,6 +43,9 @@ class Panel:
         with self.seed_folder:
             self.sort = gui.add_dropdown("Sort seeds", SORT_LABELS, initial_value=SORT_LABELS[0])
             self.seed_note = gui.add_markdown("")
+            self.seed_kinds = gui.add_markdown(SEED_KINDS_NOTE)
+        with gui.add_folder("Legend", expand_by_default=False):
+            self.legend = gui.add_markdown(legend_markdown())
         self.seed_rows: list[viser.GuiButtonHandle] = []
         with gui.add_folder("Shape"):
             names = list(samples) or [sample]

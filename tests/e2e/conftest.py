@@ -122,7 +122,7 @@ class Tab:
         return " | ".join(self.page.locator(".mantine-Notification-root").all_inner_texts())
 
 
-def open_tab(browser: Any, server: App, timeout: float = 30.0) -> Tab:
+def open_tab(browser: Any, server: App, timeout: float = 90.0) -> Tab:
     """Open a new tab, wait until its session exists, its scene is built and its worker idle."""
     before = set(server.clients)
     page = browser.new_page()
@@ -140,6 +140,7 @@ def open_tab(browser: Any, server: App, timeout: float = 30.0) -> Tab:
         "() => { const s = window.__viserSceneTree && window.__viserSceneTree.getState();"
         " return s && s['/cspace/heat'] !== undefined && s['/contour/handles'] !== undefined; }",
         timeout=timeout * 1000,
+        polling=200,  # not per animation frame: a software-rendered frame can take seconds under load
     )
     tab = Tab(page, capp)
     tab.idle()
