@@ -9,6 +9,7 @@ import sys
 import threading
 from collections.abc import Sequence
 
+from app.ports import DEFAULT_PORT, port_note
 from app.server import DEFAULT_COARSE_GRID, DEFAULT_GRID, App
 
 
@@ -23,7 +24,9 @@ def build_parser() -> argparse.ArgumentParser:
         default="127.0.0.1",
         help="interface to listen on (default 127.0.0.1; use 0.0.0.0 to expose it on the network)",
     )
-    p.add_argument("--port", type=int, default=0, help="port (default 0: a free port)")
+    p.add_argument(
+        "--port", type=int, default=DEFAULT_PORT, help=f"port (default {DEFAULT_PORT}; if taken, the next free one)"
+    )
     p.add_argument("--sample", default=None, help="sample to start on (default: ellipse)")
     p.add_argument("--grid", type=int, default=DEFAULT_GRID, help=f"C-space grid size (default {DEFAULT_GRID})")
     p.add_argument(
@@ -55,6 +58,9 @@ def main(argv: Sequence[str] | None = None) -> int:
     except KeyError as exc:
         print(f"grasp-explorer: {exc.args[0]}", file=sys.stderr)
         return 2
+    note = port_note(args.port, app.port)
+    if note:
+        print(note, flush=True)
     print(f"grasp-explorer is running at {app.url}  (Ctrl-C to stop)", flush=True)
     done = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: done.set())
