@@ -20,7 +20,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 import viser
 
-from app import compute, figures, render
+from app import compute, figures
 from app.exports import safe_stem
 from app.slots import CPU_SLOTS
 from app.tours import TOURS, Tour, apply_step, tour_by_title
@@ -103,7 +103,8 @@ class TeachingTools:
             )
             self.sweep_image: viser.GuiImageHandle | None = None
         # ---------------------------------------------------------------- figures
-        with gui.add_folder("Figures (PNG, 2x)", expand_by_default=False):
+        with gui.add_folder("Figures (SVG, PDF, PNG)", expand_by_default=False):
+            self.fig_format = gui.add_dropdown("File format", ("SVG", "PDF", "PNG"), initial_value="SVG")
             self.fig_contours = gui.add_button("C-space contours of S (fig. 7)", icon=viser.Icon.DOWNLOAD)
             self.fig_curves = gui.add_button("Curves and seeds (fig. 11)", icon=viser.Icon.DOWNLOAD)
             self.fig_grasp = gui.add_button("Grasp on the contour", icon=viser.Icon.DOWNLOAD)
@@ -468,7 +469,7 @@ class TeachingTools:
     def _figure_callback(self, what: str) -> Any:
         def cb(_: Any) -> None:
             try:
-                name, data = self.figure(what)
+                name, data = self.figure(what, str(self.fig_format.value).lower())
             except LookupError as exc:
                 self.capp.notify("Nothing to export yet", str(exc), color="yellow", key=f"figure-{what}")
                 return
@@ -477,53 +478,58 @@ class TeachingTools:
         cb.__name__ = f"figure_{what}"
         return cb
 
-    def figure(self, what: str) -> tuple[str, bytes]:
-        """File name and PNG bytes of a figure: "contours" (fig. 7), "curves" (fig. 11), "grasp",
-        "bifurcation" or "sweep"."""
+    def figure(self, what: str, fmt: str = "png") -> tuple[str, bytes]:
+        """File name and bytes of a figure drawn by matplotlib (app.publication): "contours"
+        (fig. 7), "curves" (fig. 11, in colour with the colour bar and the legend), "grasp",
+        "bifurcation" or "sweep"; ``fmt`` "svg", "pdf" or "png"."""
+        from app import publication as pub
+
         snap = self.capp.session.snapshot()
         stem = safe_stem(snap.name)
+        fig: Any = None
+        name = ""
         if what in ("contours", "curves"):
             res = compute.full(snap.contour, self.capp.grid)
             fine = compute.heat(snap.contour, max(FIGURE_GRID, self.capp.grid))
-            if what == "contours":
-                title = f"{snap.name}: contours of S"
-                png = figures.cspace_figure_png(fine.friction, snap.contour.perimeter, title=title)
-                return f"{stem}-fig7-contours.png", png
-            curves = (
-                {k: list(getattr(res.curves, k)) for k in ("symmetry", "anti_symmetry", "critical")}
-                if res.curves is not None
-                else {}
-            )
-            seeds = [
-                render.PaperSeed((float(sd.grasp.s[0]), float(sd.grasp.s[1])), sd.type, sd.kind)
-                for sd in res.seeds
-                if sd.kind != "regular"
-            ]
-            title = f"{snap.name}: curves and seeds"
             L = snap.contour.perimeter
-            png = figures.cspace_figure_png(fine.friction, L, curves=curves, seeds=seeds, title=title)
-            return f"{stem}-fig11-curves.png", png
-        if what == "grasp":
+            if what == "contours":
+                fig = pub.cspace_figure(fine.friction, L, title=f"{snap.name}: contours of S")
+                name = f"{stem}-fig7-contours"
+            else:
+                curves = (
+                    {k: list(getattr(res.curves, k)) for k in ("symmetry", "anti_symmetry", "critical")}
+                    if res.curves is not None
+                    else {}
+                )
+                fig = pub.cspace_figure(
+                    fine.friction, L, curves=curves, seeds=res.seeds, mu=snap.mu, colour=True,
+                    title=f"{snap.name}: curves and seeds",
+                )  # fmt: skip
+                name = f"{stem}-fig11-curves"
+        elif what == "grasp":
             res = compute.full(snap.contour, self.capp.grid)
             sel = snap.selection
             grasp, interval = None, None
             if sel is not None:
                 grasp = evaluate_grasp(snap.contour, sel.u[0], sel.u[1])
                 interval = safe_interval(snap.contour, sel.u[0], sel.u[1], compute.MU_STATIC)
-            png = figures.grasp_figure_png(snap.contour, grasp, snap.mu, res.seeds, interval, title=snap.name)
-            return f"{stem}-grasp.png", png
-        if what == "bifurcation":
+            fig = pub.grasp_figure(snap.contour, grasp, snap.mu, res.seeds, interval, title=snap.name)
+            name = f"{stem}-grasp"
+        elif what == "bifurcation":
             morph = self.morph_result()
             if morph is None:
                 raise LookupError("Compute the bifurcation diagram first (Morph → Compute bifurcation diagram).")
             a, b = self._pair()
-            img = figures.bifurcation_rgb(morph, float(self.morph_lam.value), width=520, height=340, title=f"{a} → {b}")
-            return f"{safe_stem(a)}-{safe_stem(b)}-bifurcation.png", render.encode_png(img)
-        if what == "sweep":
+            fig = pub.bifurcation_figure(morph, float(self.morph_lam.value), title=f"{a} → {b}")
+            name = f"{safe_stem(a)}-{safe_stem(b)}-bifurcation"
+        elif what == "sweep":
             res = compute.full(snap.contour, self.capp.grid)
             sw = self.sweep_result() or friction_sweep(
                 res.cspace, res.seeds, steps=SWEEP_STEPS, tree=compute.merge_tree(res)
             )
-            img = figures.sweep_rgb(sw, snap.mu, width=520, height=320, title=f"{snap.name}: regions of S < mu")
-            return f"{stem}-sweep.png", render.encode_png(img)
+            fig = pub.sweep_figure(sw, snap.mu, title=f"{snap.name}: regions of S < μ")
+            name = f"{stem}-sweep"
+        if fig is not None:
+            with CPU_SLOTS:
+                return f"{name}.{fmt}", pub.to_bytes(fig, fmt)
         raise ValueError(f"unknown figure {what!r}")
