@@ -393,7 +393,9 @@ class ClientApp:
     def export(self, what: str) -> tuple[str, bytes]:
         """File name and bytes of an export (see :func:`app.exports.export_file`)."""
         snap = self.session.snapshot()
-        return export_file(what, snap.contour, snap.name, self.grid, snap.mu)
+        g = self.arm.gripper
+        settings = {"gripper": snap.gripper, "gripper_model": {k: getattr(g, k) for k in g.__dataclass_fields__}}
+        return export_file(what, snap.contour, snap.name, self.grid, snap.mu, settings)
 
     # ------------------------------------------------------------------ scene input
     async def _on_handle_drag(self, event: viser.SceneNodeDragEvent[viser.BatchedMeshHandle]) -> None:

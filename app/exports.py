@@ -17,7 +17,9 @@ from graspcore.formats import contour_to_json, contour_to_svg
 EXPORTS = ("json", "svg", "analysis", "seeds", "png")
 
 
-def export_file(what: str, contour: Contour, name: str, grid: int, mu: float) -> tuple[str, bytes]:
+def export_file(
+    what: str, contour: Contour, name: str, grid: int, mu: float, settings: dict[str, Any] | None = None
+) -> tuple[str, bytes]:
     """File name and bytes of one export.
 
     Parameters
@@ -25,7 +27,9 @@ def export_file(what: str, contour: Contour, name: str, grid: int, mu: float) ->
     what : one of :data:`EXPORTS`.
     contour, name : the contour and its display name (the file stem comes from it).
     grid : C-space grid of the analysis exports.
-    mu : friction for the shaded region of the PNG.
+    mu : friction for the shaded region of the PNG, and the μ of the analysis JSON (with the
+        exact number of regions there).
+    settings : what the analysis JSON records besides (the gripper and its sizes).
     """
     stem = safe_stem(name)
     if what == "json":  # the canonical form exactly, so that it imports again
@@ -35,7 +39,10 @@ def export_file(what: str, contour: Contour, name: str, grid: int, mu: float) ->
     res = compute.full(contour, grid)
     if what == "analysis":
         d: dict[str, Any] = {"name": name}
-        d.update(res.analysis.to_dict() if res.analysis is not None else {"contour": contour.to_dict()})
+        d.update(res.analysis.to_dict(mu=mu) if res.analysis is not None else {"contour": contour.to_dict()})
+        d["mu"] = float(mu)
+        if settings:
+            d["settings"] = settings
         text = json.dumps(_finite(d), indent=2, allow_nan=False, default=_json_default)
         return f"{stem}-analysis.json", (text + "\n").encode()
     if what == "seeds":

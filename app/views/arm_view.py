@@ -297,6 +297,14 @@ def _frame_name(urdf: Any, link: str, root: str) -> str:
 
 
 # ---------------------------------------------------------------------- the view
+def constrained_stroke(wanted_mm: float, opening_mm: float) -> float:
+    """The stroke per finger (mm) the gripper can have: the user's value, unless the fingers
+    would close past each other (2 × stroke must stay below the opening less 1 mm); the user's
+    value comes back when the opening allows it again."""
+    cap = max(math.floor(0.5 * (opening_mm - 1.0)), 1)
+    return float(min(wanted_mm, cap))
+
+
 class ArmView:
     """The arm cell of one client (see the module docstring).
 
@@ -482,6 +490,7 @@ class ArmView:
             self.plate_width = gui.add_slider("Plate width (mm)", 5.0, 80.0, 1.0, g.plate_width * 1e3, visible=False)
             self.opening = gui.add_slider("Max opening (mm)", 10.0, 250.0, 1.0, g.max_opening * 1e3)
             self.stroke = gui.add_slider("Stroke per finger (mm)", 2.0, 120.0, 1.0, g.stroke * 1e3)
+            self._stroke_wanted = g.stroke * 1e3  # the user's stroke; the opening may cap what is used
             self.shade = gui.add_checkbox("Hatch unreachable grasps in C-space", True)
             self.reach_note = gui.add_markdown("")
             with gui.add_folder("Arm", expand_by_default=True):
@@ -520,9 +529,10 @@ class ArmView:
     # ------------------------------------------------------------------ callbacks (quick, never block; guarded)
     async def _on_gripper_param(self, event: viser.GuiEvent) -> None:
         opening = float(self.opening.value) * 1e-3
-        stroke = float(self.stroke.value) * 1e-3
-        if 2 * stroke > opening - 1e-3:  # the fingers cannot close past each other
-            stroke = max(math.floor(0.5 * (opening * 1e3 - 1.0)), 1) * 1e-3
+        if event.target is self.stroke and event.client is not None:
+            self._stroke_wanted = float(self.stroke.value)  # what the user set, kept through constraints
+        stroke = constrained_stroke(self._stroke_wanted, opening * 1e3) * 1e-3
+        if round(stroke * 1e3) != round(float(self.stroke.value)):
             self.stroke.value = round(stroke * 1e3)
         with self._lock:
             self._params = replace(

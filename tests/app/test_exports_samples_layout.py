@@ -80,3 +80,20 @@ def test_cspace_mapping() -> None:
     hit = layout.ray_to_plane((0.0, 0.0, 2.0), (0.1, 0.2, -1.0))
     assert hit is not None and np.allclose(hit, [0.2, 0.4])
     assert layout.ray_to_plane((0.0, 0.0, 2.0), (0.0, 0.0, 1.0)) is None
+
+
+def test_analysis_json_records_mu_regions_and_the_gripper(ellipse) -> None:
+    from graspcore.gripper import GripperModel
+
+    g = GripperModel(max_opening=0.04, stroke=0.019)
+    settings = {"gripper": "fingers", "gripper_model": {k: getattr(g, k) for k in g.__dataclass_fields__}}
+    _, data = export_file("analysis", ellipse, "ellipse", 64, 0.5, settings)
+    doc = json.loads(data)
+    tree = doc["merge_tree"]
+    exact = sum(b < 0.5 for b in tree["births"]) - sum(s < 0.5 for s in tree["merges"])
+    assert doc["mu"] == 0.5 and doc["regions"] == exact >= 1
+    assert json.loads(export_file("analysis", ellipse, "ellipse", 64, 0.01)[1])["regions"] == 2  # the two axes
+    assert doc["settings"]["gripper"] == "fingers"
+    assert (
+        doc["settings"]["gripper_model"]["max_opening"] == 0.04 and doc["settings"]["gripper_model"]["stroke"] == 0.019
+    )
