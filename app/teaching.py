@@ -383,25 +383,28 @@ class TeachingTools:
         self.sweep_play.label = "▶ Play μ from 0"
 
     def _play(self) -> None:
-        """Animate the μ slider from 0 at PLAY_HZ until the end of the sweep range (or Stop)."""
+        """Animate the μ slider from 0 at PLAY_HZ up to the slider's maximum; at the end μ goes
+        back to where the user had it (Stop leaves it where the play was)."""
         panel = self.capp.panel
         end = self._play_end()
+        before = float(panel.mu.value)
         mu = 0.0
+        finished = False
         try:
             while self._playing.is_set() and not self._closed and mu <= end + 1e-9:
                 panel.mu.value = round(mu, 4)  # the panel's callback sets the session's μ
                 mu += PLAY_STEP
                 time.sleep(1.0 / PLAY_HZ)
+            finished = self._playing.is_set() and not self._closed
         finally:
             if self._playing.is_set():
                 self._stop_play()
+        if finished:
+            panel.mu.value = before
 
     def _play_end(self) -> float:
-        sw = self._sweep
-        top = 1.0
-        if sw is not None and sw[1].type2_births().size:
-            top = max(top, 1.2 * float(sw[1].type2_births().max()))
-        return float(min(top, float(self.capp.panel.mu.max)))
+        """The play runs over the whole slider, like the sweep's plot."""
+        return float(self.capp.panel.mu.max)
 
     def sweep_result(self) -> FrictionSweep | None:
         """The sweep of the current contour, if computed."""
