@@ -80,7 +80,7 @@ def cspace_figure(
     friction: ArrayLike,
     perimeter: float,
     levels: Sequence[float] = FIG7_LEVELS,
-    curves: Mapping[str, Sequence[ArrayLike]] | None = None,
+    curves: Mapping[str, Any] | None = None,
     seeds: Sequence[Any] = (),
     mu: float | None = None,
     colour: bool = False,
@@ -92,7 +92,8 @@ def cspace_figure(
 
     friction : (n, n) S on the arc-length grid (axis 0 = s1), +inf where infeasible.
     curves : {"symmetry": pieces, "anti_symmetry": pieces, "critical": pieces}, each piece (m, 2)
-        in (s1, s2).
+        in (s1, s2), and optionally "band": the half-width of the diagonal band where the critical
+        set is not resolved (shaded).
     seeds : objects with ``.s`` (s1, s2) or ``.grasp.s``, ``.type`` and ``.kind``.
     """
     from matplotlib.colors import ListedColormap
@@ -144,6 +145,15 @@ def cspace_figure(
                 if q.shape[0] >= 2:
                     ax.plot(q[:, 0], q[:, 1], color=c, lw=1.2, linestyle=style)
             handles.append(Line2D([], [], color="black", lw=1.2, linestyle=style, label=label))
+    band = float(curves.get("band", 0.0)) if curves is not None else 0.0
+    if curves is not None and band > 0:
+        x = np.array([0.0, perimeter])
+        ax.fill_between(x, x - band, x + band, color="white", alpha=0.35, lw=0)
+        for shift in (perimeter, -perimeter):  # the band continues across the seams
+            ax.fill_between(x, x - band + shift, x + band + shift, color="white", alpha=0.35, lw=0)
+        handles.append(
+            Patch(facecolor="white", edgecolor="#999999", alpha=0.6, label="diagonal band: critical set unresolved")
+        )
     kinds_seen: set[tuple[str, str]] = set()
     for sd in seeds:
         pair = np.asarray(getattr(sd, "s", None) if hasattr(sd, "s") else sd.grasp.s, dtype=np.float64)

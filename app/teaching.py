@@ -499,11 +499,12 @@ class TeachingTools:
                 fig = pub.cspace_figure(fine.friction, L, title=f"{snap.name}: contours of S")
                 name = f"{stem}-fig7-contours"
             else:
-                curves = (
+                curves: dict[str, Any] = (
                     {k: list(getattr(res.curves, k)) for k in ("symmetry", "anti_symmetry", "critical")}
                     if res.curves is not None
                     else {}
                 )
+                curves["band"] = float(getattr(res.curves, "diagonal_band", 0.0))
                 fig = pub.cspace_figure(
                     fine.friction, L, curves=curves, seeds=res.seeds, mu=snap.mu, colour=True,
                     title=f"{snap.name}: curves and seeds",

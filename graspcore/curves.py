@@ -35,6 +35,10 @@ CURVE_FIELDS: dict[str, FieldFn] = {
 # Curve points closer to the diagonal than this many grid cells are dropped: every field
 # vanishes identically on s1 = s2 (the fingers coincide).
 _DIAGONAL_BAND_CELLS = 1.5
+# The critical set is not drawn within this many knot spans of the diagonal (docs/MATH.md,
+# "Diagonal band"): there det J = -κ1κ2 + (κ2 c1 + κ1 c2)/l cancels to O(l), the O(l) term
+# is set by dκ/ds, and a cubic B-spline's dκ/ds jumps at every knot, so the set traces the knots.
+CRITICAL_BAND_SPANS = 2.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -44,12 +48,17 @@ class CurveSets:
     Each piece is an ``(m, 2)`` array of exact zero-set points ``(s1, s2)`` in arc length,
     inside ``[0, L]²``; a piece that reaches a seam ends there and the curve continues in
     another piece from the opposite seam. Only feasible grasps are kept.
+
+    ``diagonal_band`` (metres of arc length): the critical set is left out where the fingers are
+    closer than this along the contour (|s1 - s2| on the torus), where it is not resolved; views
+    mark the band.
     """
 
     symmetry: tuple[FloatArray, ...]
     anti_symmetry: tuple[FloatArray, ...]
     critical: tuple[FloatArray, ...]
     max_residual: float
+    diagonal_band: float = 0.0
 
     def by_name(self, name: str) -> tuple[FloatArray, ...]:
         return getattr(self, name)
@@ -65,12 +74,36 @@ def curve_sets(grid: GridFields) -> CurveSets:
         polys, res = _zero_set(grid, name, node_frame)
         pieces[name] = polys
         worst = max(worst, res)
+    band = critical_band(grid.contour)
     return CurveSets(
         symmetry=pieces["symmetry"],
         anti_symmetry=pieces["anti_symmetry"],
-        critical=pieces["critical"],
+        critical=_outside_band(pieces["critical"], grid.contour.perimeter, band),
         max_residual=worst,
+        diagonal_band=band,
     )
+
+
+def critical_band(contour: Contour) -> float:
+    """Half-width (arc length, m) of the diagonal band where the critical set is unresolved:
+    :data:`CRITICAL_BAND_SPANS` knot spans of the spline (L / n_control each)."""
+    return CRITICAL_BAND_SPANS * contour.perimeter / contour.n_control
+
+
+def _outside_band(pieces: tuple[FloatArray, ...], perimeter: float, band: float) -> tuple[FloatArray, ...]:
+    """The pieces with their points within ``band`` of the diagonal removed (pieces split there)."""
+    out: list[FloatArray] = []
+    for p in pieces:
+        d = np.abs(p[:, 0] - p[:, 1])
+        keep = np.minimum(d, perimeter - d) >= band
+        if keep.all():
+            out.append(p)
+            continue
+        edges = np.flatnonzero(np.diff(np.r_[0, keep.astype(np.int8), 0]))
+        for a, b in zip(edges[::2], edges[1::2], strict=True):
+            if b - a >= 2:
+                out.append(p[a:b])
+    return tuple(out)
 
 
 def _zero_set(grid: GridFields, name: str, node_frame: FloatArray) -> tuple[tuple[FloatArray, ...], float]:

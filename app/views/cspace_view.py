@@ -35,6 +35,20 @@ CURVE_THICKNESS = 0.0045
 SEED_RADIUS = {"1": 0.024, "2a": 0.014, "2s": 0.014}
 
 
+BAND_RGB = (225, 225, 225)
+
+
+def band_segments(band: float, perimeter: float) -> FloatArray:
+    """Segments (k, 2, 3) of the edges of the diagonal band |s1 - s2| < band on the torus (where
+    the critical set is not drawn): s2 = s1 ± band, and the same across the seams."""
+    if not band > 0:
+        return nd.empty_segments()
+    L, w = perimeter, band
+    lines = [((0.0, w), (L - w, L)), ((w, 0.0), (L, L - w)), ((L - w, 0.0), (L, w)), ((0.0, L - w), (w, L))]
+    segs = [nd.segments3(s_to_cspace(np.array(line, dtype=np.float64), L), Z_CURVES) for line in lines]
+    return np.concatenate(segs)
+
+
 def seed_marker_points(seeds: Sequence[Any], perimeter: float) -> list[tuple[int, FloatArray]]:
     """(seed index, world point) for each seed and its mirror image (s2, s1)."""
     out = []
@@ -191,6 +205,11 @@ class CSpaceView:
             self.scene.add_line_segments(
                 f"/cspace/curves/{name}", arr, rgb, thickness=thick, visible=visible and show and bool(segs)
             )
+        band = float(getattr(curves, "diagonal_band", 0.0) or 0.0)
+        self.scene.add_line_segments(
+            "/cspace/curves/band", band_segments(band, perimeter), BAND_RGB, thickness=0.002,
+            visible=visible and not plates and band > 0,
+        )  # fmt: skip
 
     def show_seeds(self, seeds: Sequence[Any], perimeter: float, key: Any, visible: bool, plates: bool) -> None:
         """Seed markers: discs for minima, diamonds for saddles, small grey dots for regular

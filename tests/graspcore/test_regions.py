@@ -173,3 +173,18 @@ def test_merge_tree_without_saddles() -> None:
     a = analyze(load_sample("ellipse"), grid=64)
     tree = merge_tree(a.contour, [sd for sd in a.seeds if sd.kind == "min"])
     assert tree.count(0.5) == 2 and tree.merges.size == 0
+
+
+def test_critical_set_is_left_out_of_the_diagonal_band() -> None:
+    """Within two knot spans of the diagonal the critical set is not resolved: not reported."""
+    from graspcore.curves import CRITICAL_BAND_SPANS
+
+    for name in ("ellipse", "fig6_blob", "kidney"):
+        a = analyze(load_sample(name), grid=128)
+        L = a.contour.perimeter
+        band = a.curves.diagonal_band
+        assert band == pytest.approx(CRITICAL_BAND_SPANS * L / a.contour.n_control)
+        pts = np.concatenate(a.curves.critical)
+        d = np.abs(pts[:, 0] - pts[:, 1])
+        assert np.min(np.minimum(d, L - d)) >= band
+        assert all(p.shape[0] >= 2 for p in a.curves.critical)
