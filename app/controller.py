@@ -52,6 +52,9 @@ LITE_QUEUE = 2  # heat passes waiting for a slot (app.slots) from which drag fra
 LITE_GRID = 64  # heat-map grid of those frames
 
 
+CUSTOM_SAMPLE = "(own shape)"  # the Sample dropdown when the shape is no built-in sample
+
+
 class ClientApp:
     """Everything one browser tab owns.
 
@@ -355,9 +358,15 @@ class ClientApp:
         self.app.set_follower(self, bool(self.panel.follow.value))
 
     def _sync_sample_dropdown(self) -> None:
+        """The Sample dropdown names the shape shown: its sample, or "(own shape)" after an
+        import, a capture, a drawing or a blend (choosing that entry loads nothing)."""
         name = self.session.name
-        if name in self.app.samples and self.panel.sample.value != name:
-            self.panel.sample.value = name
+        box = self.panel.sample
+        want = name if name in self.app.samples else CUSTOM_SAMPLE
+        if want == CUSTOM_SAMPLE and CUSTOM_SAMPLE not in box.options:
+            box.options = (*box.options, CUSTOM_SAMPLE)  # added last: the current value stays valid
+        if box.value != want:
+            box.value = want
 
     # ------------------------------------------------------------------ upload and export
     def _on_upload(self, _: Any) -> None:
@@ -629,6 +638,7 @@ class ClientApp:
             else:
                 lines.append("No seed holds at this μ.")
         _set_md(p.regions, "  \n".join(lines))
+        self._sync_sample_dropdown()
         _set_md(p.readout, self._readout(snap, grasp, interval))
         p.clear_selection.disabled = grasp is None
         p.undo.disabled = not self.session.can_undo

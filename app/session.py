@@ -329,6 +329,8 @@ class Session:
             self._draw.clear()
             self.selection = None
             self.apply(contour)
+            self.name = "drawing"  # no longer the sample it was drawn over (undo restores that name)
+            self._changed()
 
     def draw_cancel(self) -> None:
         with self.lock:
