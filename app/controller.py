@@ -22,6 +22,7 @@ from numpy.typing import NDArray
 from app import compute, render
 from app.capture import CaptureController
 from app.exports import export_file
+from app.presenter_key import keys_match
 from app.session import EDIT_MODES, GRIPPERS, EditMode, Selection, Session, Snapshot, nearest_index
 from app.slots import CPU_SLOTS
 from app.teaching import TeachingTools
@@ -352,7 +353,12 @@ class ClientApp:
         self._set_camera("3d")
 
     async def _on_present(self, _: Any) -> None:
-        self.app.set_presenter(self, bool(self.panel.present.value))
+        on = bool(self.panel.present.value)
+        if on and not keys_match(str(self.panel.presenter_key.value), self.app.presenter_key):
+            self.panel.present.value = False
+            self.notify("Presenter key needed", "Type the key printed on the server's console.", color="yellow")
+            return
+        self.app.set_presenter(self, on)
 
     async def _on_follow(self, _: Any) -> None:
         self.app.set_follower(self, bool(self.panel.follow.value))

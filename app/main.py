@@ -62,6 +62,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     if note:
         print(note, flush=True)
     print(f"grasp-explorer is running at {app.url}  (Ctrl-C to stop)", flush=True)
+    print(f"presenter key: {app.presenter_key}  (asked for by 'Present this session')", flush=True)
     done = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: done.set())
     try:

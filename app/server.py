@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING
 import viser
 
 from app import compute, viser_tuning
+from app.presenter_key import new_key
 from app.samples import Sample, default_name, load_samples
 
 if TYPE_CHECKING:
@@ -51,6 +52,7 @@ class App:
         self.clients: dict[int, ClientApp] = {}
         self.presenter: ClientApp | None = None
         self.followers: set[int] = set()
+        self.presenter_key = new_key()  # printed on the console; asked for before a tab presents
         self._lock = threading.RLock()
         compute.start_helper()
         viser_tuning.install()

@@ -89,6 +89,7 @@ class Panel:
             self.view_top = gui.add_button("Camera: top view")
             self.view_3d = gui.add_button("Camera: landscape and torus")
         with gui.add_folder("Presenter", expand_by_default=False):
+            self.presenter_key = gui.add_text("Presenter key", "", hint="printed on the server's console")
             self.present = gui.add_checkbox("Present this session", False)
             self.follow = gui.add_checkbox("Follow the presenter", False)
             self.presenter_note = gui.add_markdown("_No presenter._")

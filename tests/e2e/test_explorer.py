@@ -165,7 +165,13 @@ def test_presenter_mode(tab_pair: tuple[Tab, Tab], server: Any) -> None:
     a, b = tab_pair
     for t in (a, b):
         t.page.get_by_text("Presenter", exact=True).click()  # open the folder
-    a.page.locator(f"[id='{a.app.panel.present._impl.uuid}']").check()
+    box = a.page.locator(f"[id='{a.app.panel.present._impl.uuid}']")
+    box.click()  # without the presenter key: refused, the box unticks itself
+    a.wait_text("Presenter key needed")
+    assert server.presenter is None and not a.app.panel.present.value
+    a.page.locator(f"[id='{a.app.panel.presenter_key._impl.uuid}']").fill(server.presenter_key)
+    _wait(a, lambda: a.app.panel.presenter_key.value == server.presenter_key)
+    box.check()
     _wait(a, lambda: server.presenter is a.app)
     b.page.locator(f"[id='{b.app.panel.follow._impl.uuid}']").check()
     _wait(b, lambda: server.is_follower(b.app))
