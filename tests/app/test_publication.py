@@ -62,7 +62,7 @@ def test_curves_figure_has_the_legend_and_colour_bar(blob: Analysis) -> None:
     for entry in ("symmetry set", "anti-symmetry set", "critical set", "infeasible", "type 1 seed", "saddle"):
         assert entry in text, entry
     assert "force closure at" in text and "μ" in text  # math text renders μ, not "mu"
-    assert len(fig.axes) == 2  # the C-space and its colour bar
+    assert len(fig.axes[0].child_axes) == 1  # the colour bar, as tall as the square
 
 
 def test_bifurcation_and_sweep_use_real_symbols(blob: Analysis) -> None:
