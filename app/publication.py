@@ -324,7 +324,9 @@ def sweep_figure(sweep: FrictionSweep, mu: float | None = None, title: str = "")
     ax.set_ylim(0, max(4, int(ys.max(initial=0)) + 1))
     ax.set_xlabel(r"friction coefficient $\mu$")
     ax.set_ylabel(r"regions of $\{S < \mu\}$")
-    ax.yaxis.get_major_locator().set_params(integer=True)
+    from matplotlib.ticker import MaxNLocator
+
+    ax.yaxis.set_major_locator(MaxNLocator(integer=True))
     ax.set_title(title or "Force-closure regions against friction", fontsize=10)
     handles = [
         Line2D([], [], color="black", lw=2, label="distinct regions (exact)"),

@@ -81,7 +81,7 @@ class MergeTree:
 
     def count(self, mu: float) -> int:
         """Number of distinct force-closure regions (components of {S < μ} modulo the swap)."""
-        return int(np.sum(self.births < mu) - np.sum(self.merges < mu))
+        return int(np.count_nonzero(self.births < mu)) - int(np.count_nonzero(self.merges < mu))
 
     def counts(self, mu: ArrayLike) -> IntArray:
         """:meth:`count` at each of ``mu`` (any shape)."""
@@ -349,7 +349,7 @@ def _pieces(contour: Contour, u: FloatArray) -> tuple[FloatArray, FloatArray, Fl
     g1 = jac[:, 0, :] * sec1[:, None]
     g2 = jac[:, 1, :] * sec2[:, None]
     grads = np.stack([g1, -g1, g2, -g2], axis=1)
-    alpha = np.stack([pf.alpha1, pf.alpha2], axis=1)
+    alpha = np.stack([pf.alpha1, pf.alpha2], axis=1).astype(np.float64)
     return values, grads, np.max(values, axis=1), alpha
 
 
