@@ -10,7 +10,7 @@ from typing import Any
 
 import numpy as np
 
-from app import compute, render
+from app import compute
 from graspcore.contour import Contour
 from graspcore.formats import contour_to_json, contour_to_svg
 
@@ -47,17 +47,17 @@ def export_file(
         return f"{stem}-analysis.json", (text + "\n").encode()
     if what == "seeds":
         return f"{stem}-seeds.csv", seeds_csv(res.seeds).encode()
-    if what == "png":
-        curves = (
+    if what == "png":  # S in colour with its colour bar, the curve sets, the seeds and the legend
+        from app import publication
+
+        curves: dict[str, Any] = (
             {k: list(getattr(res.curves, k)) for k in ("symmetry", "anti_symmetry", "critical")} if res.curves else {}
         )
-        seeds = [
-            render.PaperSeed((float(sd.grasp.s[0]), float(sd.grasp.s[1])), sd.type, sd.kind)
-            for sd in res.seeds
-            if sd.kind != "regular"
-        ]
-        png = render.paper_png(res.cspace.friction, contour.perimeter, curves, seeds, mu=mu, title=name)
-        return f"{stem}-cspace.png", png
+        curves["band"] = float(getattr(res.curves, "diagonal_band", 0.0) or 0.0)
+        fig = publication.cspace_figure(
+            res.cspace.friction, contour.perimeter, curves=curves, seeds=res.seeds, mu=mu, colour=True, title=name
+        )
+        return f"{stem}-cspace.png", publication.to_bytes(fig, "png")
     raise ValueError(f"unknown export {what!r}")
 
 
