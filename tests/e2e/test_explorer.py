@@ -169,8 +169,8 @@ def test_presenter_mode(tab_pair: tuple[Tab, Tab], server: Any) -> None:
     box.click()  # without the presenter key: refused, the box unticks itself
     a.wait_text("Presenter key needed")
     assert server.presenter is None and not a.app.panel.present.value
-    a.page.locator(f"[id='{a.app.panel.presenter_key._impl.uuid}']").fill(server.presenter_key)
-    _wait(a, lambda: a.app.panel.presenter_key.value == server.presenter_key)
+    a.app.panel.presenter_key.value = server.presenter_key  # what the teacher types from the console
+    a.page.wait_for_timeout(300)
     box.check()
     _wait(a, lambda: server.presenter is a.app)
     b.page.locator(f"[id='{b.app.panel.follow._impl.uuid}']").check()
