@@ -26,6 +26,7 @@ from app import compute, render
 from app.capture import CaptureController
 from app.context import AsyncCallback, Callback, ServerContext
 from app.exports import export_file
+from app.presenter_key import keys_match
 from app.samples import Sample
 from app.session import EDIT_MODES, GRIPPERS, EditMode, Selection, Session, Snapshot, nearest_index
 from app.slots import CPU_SLOTS
@@ -55,6 +56,9 @@ LITE_QUEUE = 2  # heat passes waiting for a slot (app.slots) from which drag fra
 LITE_GRID = 64  # heat-map grid of those frames
 
 
+CUSTOM_SAMPLE = "(own shape)"  # the Sample dropdown when the shape is no built-in sample
+
+
 class ClientApp:
     """Everything one browser tab owns.
 
@@ -79,7 +83,7 @@ class ClientApp:
         self.analysis_log: deque[tuple[float, float]] = deque(maxlen=LATENCY_SAMPLES)
         self.result: compute.Result | None = None  # the latest published analysis
         self.heat_grid = 0
-        self._heat_cache: tuple[Any, float, NDArray[np.uint8], int] | None = None
+        self._heat_cache: tuple[Any, float, NDArray[np.uint8]] | None = None
         self._interval_cache: dict[tuple[int, tuple[float, float]], FloatArray] = {}
         self._notify_lock = threading.Lock()
         self._last_notice: dict[str, float] = {}
@@ -358,10 +362,26 @@ class ClientApp:
         self.set_camera("3d")
 
     async def _on_present(self, _: Any) -> None:
-        self.app.set_presenter(self, bool(self.panel.present.value))
+        on = bool(self.panel.present.value)
+        if on and not keys_match(str(self.panel.presenter_key.value), self.app.presenter_key):
+            self.panel.present.value = False
+            self.notify("Presenter key needed", "Type the key printed on the server's console.", color="yellow")
+            return
+        self.app.set_presenter(self, on)
 
     async def _on_follow(self, _: Any) -> None:
         self.app.set_follower(self, bool(self.panel.follow.value))
+
+    def _sync_sample_dropdown(self) -> None:
+        """The Sample dropdown names the shape shown: its sample, or "(own shape)" after an
+        import, a capture, a drawing or a blend (choosing that entry loads nothing)."""
+        name = self.session.name
+        box = self.panel.sample
+        want = name if name in self.app.samples else CUSTOM_SAMPLE
+        if want == CUSTOM_SAMPLE and CUSTOM_SAMPLE not in box.options:
+            box.options = (*box.options, CUSTOM_SAMPLE)  # added last: the current value stays valid
+        if box.value != want:
+            box.value = want
 
     # ------------------------------------------------------------------ upload and export
     def _on_upload(self, _: Any) -> None:
@@ -397,7 +417,9 @@ class ClientApp:
     def export(self, what: str) -> tuple[str, bytes]:
         """File name and bytes of an export (see :func:`app.exports.export_file`)."""
         snap = self.session.snapshot()
-        return export_file(what, snap.contour, snap.name, self.grid, snap.mu)
+        g = self.arm.gripper
+        settings = {"gripper": snap.gripper, "gripper_model": {k: getattr(g, k) for k in g.__dataclass_fields__}}
+        return export_file(what, snap.contour, snap.name, self.grid, snap.mu, settings)
 
     # ------------------------------------------------------------------ scene input
     async def _on_handle_drag(self, event: viser.SceneNodeDragEvent[viser.BatchedMeshHandle]) -> None:
@@ -543,7 +565,8 @@ class ClientApp:
             grid = min(grid, LITE_GRID)
         t0 = time.perf_counter()
         cmap = compute.heat(snap.contour, grid)
-        rgb, regions = (render.heat_rgb(cmap.friction, snap.mu), 0) if lite else self._heat_rgb(cmap, snap.mu)
+        rgb = render.heat_rgb(cmap.friction, snap.mu) if lite else self._heat_rgb(cmap, snap.mu)
+        regions = compute.region_count(snap.contour, snap.mu)  # exact (merge tree), None until counted
         grasp, interval = (None, None) if lite else self._selected(snap)
         t1 = time.perf_counter()
         plates = snap.gripper == "plates"
@@ -577,15 +600,14 @@ class ClientApp:
         self.app.presenter_changed(self, snap)
         return coarse
 
-    def _heat_rgb(self, cmap: Any, mu: float) -> tuple[NDArray[np.uint8], int]:
-        """The heat-map image and the number of distinct regions at μ (cached per map and μ)."""
+    def _heat_rgb(self, cmap: Any, mu: float) -> NDArray[np.uint8]:
+        """The heat-map image (cached per map and μ)."""
         hc = self._heat_cache
         if hc is not None and hc[0] is cmap and hc[1] == mu:
-            return hc[2], hc[3]
+            return hc[2]
         rgb = render.heat_rgb(cmap.friction, mu)
-        regions = cmap.count_regions(mu)
-        self._heat_cache = (cmap, mu, rgb, regions)
-        return rgb, regions
+        self._heat_cache = (cmap, mu, rgb)
+        return rgb
 
     def _selected(self, snap: Snapshot) -> tuple[Grasp | None, FloatArray | None]:
         sel = snap.selection
@@ -602,7 +624,7 @@ class ClientApp:
         return g, iv
 
     def _update_panel(
-        self, snap: Snapshot, grasp: Grasp | None, interval: FloatArray | None, regions: int, plates: bool
+        self, snap: Snapshot, grasp: Grasp | None, interval: FloatArray | None, regions: int | None, plates: bool
     ) -> None:
         p = self.panel
         res = self.result
@@ -613,7 +635,11 @@ class ClientApp:
                 for sd in res.seeds
                 if sd.kind != "regular" and sd.grasp.friction < snap.mu and (not plates or sd.on_hull)
             ]
-        lines = [f"**{regions}** distinct force-closure region{'s' if regions != 1 else ''} at μ = {snap.mu:.2f}"]
+        lines = [
+            f"Counting the force-closure regions at μ = {snap.mu:.2f}…"
+            if regions is None
+            else f"**{regions}** distinct force-closure region{'s' if regions != 1 else ''} at μ = {snap.mu:.2f}"
+        ]
         if res is not None:
             if holding:
                 items = ", ".join(
@@ -624,6 +650,7 @@ class ClientApp:
             else:
                 lines.append("No seed holds at this μ.")
         _set_md(p.regions, "  \n".join(lines))
+        self._sync_sample_dropdown()
         _set_md(p.readout, self._readout(snap, grasp, interval))
         p.clear_selection.disabled = grasp is None
         grid_note = f"grid {self.heat_grid or self.grid}"
@@ -711,6 +738,8 @@ class ClientApp:
         self.analysis_log.append((t_snap, t_pub))
         if not coarse:
             self.fine_published_at = t_pub
+        if not coarse:
+            compute.merge_tree(res)  # the exact region count of the panel (the fast lane reads it)
         self.result = res
         self.arm.note_result(res)
         self.timings["analysis"] = res.ms

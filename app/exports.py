@@ -10,14 +10,16 @@ from typing import Any
 
 import numpy as np
 
-from app import compute, render
+from app import compute
 from graspcore.contour import Contour
 from graspcore.formats import contour_to_json, contour_to_svg
 
 EXPORTS = ("json", "svg", "analysis", "seeds", "png")
 
 
-def export_file(what: str, contour: Contour, name: str, grid: int, mu: float) -> tuple[str, bytes]:
+def export_file(
+    what: str, contour: Contour, name: str, grid: int, mu: float, settings: dict[str, Any] | None = None
+) -> tuple[str, bytes]:
     """File name and bytes of one export.
 
     Parameters
@@ -25,7 +27,9 @@ def export_file(what: str, contour: Contour, name: str, grid: int, mu: float) ->
     what : one of :data:`EXPORTS`.
     contour, name : the contour and its display name (the file stem comes from it).
     grid : C-space grid of the analysis exports.
-    mu : friction for the shaded region of the PNG.
+    mu : friction for the shaded region of the PNG, and the μ of the analysis JSON (with the
+        exact number of regions there).
+    settings : what the analysis JSON records besides (the gripper and its sizes).
     """
     stem = safe_stem(name)
     if what == "json":  # the canonical form exactly, so that it imports again
@@ -35,22 +39,25 @@ def export_file(what: str, contour: Contour, name: str, grid: int, mu: float) ->
     res = compute.full(contour, grid)
     if what == "analysis":
         d: dict[str, Any] = {"name": name}
-        d.update(res.analysis.to_dict() if res.analysis is not None else {"contour": contour.to_dict()})
+        d.update(res.analysis.to_dict(mu=mu) if res.analysis is not None else {"contour": contour.to_dict()})
+        d["mu"] = float(mu)
+        if settings:
+            d["settings"] = settings
         text = json.dumps(_finite(d), indent=2, allow_nan=False, default=_json_default)
         return f"{stem}-analysis.json", (text + "\n").encode()
     if what == "seeds":
         return f"{stem}-seeds.csv", seeds_csv(res.seeds).encode()
-    if what == "png":
-        curves = (
+    if what == "png":  # S in colour with its colour bar, the curve sets, the seeds and the legend
+        from app import publication
+
+        curves: dict[str, Any] = (
             {k: list(getattr(res.curves, k)) for k in ("symmetry", "anti_symmetry", "critical")} if res.curves else {}
         )
-        seeds = [
-            render.PaperSeed((float(sd.grasp.s[0]), float(sd.grasp.s[1])), sd.type, sd.kind)
-            for sd in res.seeds
-            if sd.kind != "regular"
-        ]
-        png = render.paper_png(res.cspace.friction, contour.perimeter, curves, seeds, mu=mu, title=name)
-        return f"{stem}-cspace.png", png
+        curves["band"] = float(getattr(res.curves, "diagonal_band", 0.0) or 0.0)
+        fig = publication.cspace_figure(
+            res.cspace.friction, contour.perimeter, curves=curves, seeds=res.seeds, mu=mu, colour=True, title=name
+        )
+        return f"{stem}-cspace.png", publication.to_bytes(fig, "png")
     raise ValueError(f"unknown export {what!r}")
 
 

@@ -16,6 +16,7 @@ import threading
 from collections.abc import Callable, Sequence
 from typing import NoReturn
 
+from app.ports import DEFAULT_PORT, port_note
 from app.server import DEFAULT_COARSE_GRID, DEFAULT_GRID
 
 PROG = "grasp-explorer"
@@ -48,7 +49,9 @@ def _add_serve(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         default="127.0.0.1",
         help="interface to listen on (default 127.0.0.1; use 0.0.0.0 to expose it on the network)",
     )
-    p.add_argument("--port", type=int, default=0, help="port (default 0: a free port)")
+    p.add_argument(
+        "--port", type=int, default=DEFAULT_PORT, help=f"port (default {DEFAULT_PORT}; if taken, the next free one)"
+    )
     p.add_argument("--sample", default=None, help="sample to start on (default: ellipse)")
     p.add_argument("--grid", type=int, default=DEFAULT_GRID, help=f"C-space grid size (default {DEFAULT_GRID})")
     p.add_argument(
@@ -112,7 +115,11 @@ def serve(args: argparse.Namespace) -> int:
     except KeyError as exc:
         print(f"{PROG}: {exc.args[0]}", file=sys.stderr)
         return EXIT_BAD_INPUT
+    note = port_note(args.port, app.port)
+    if note:
+        print(note, flush=True)
     print(f"{PROG} is running at {app.url}  (Ctrl-C to stop)", flush=True)
+    print(f"presenter key: {app.presenter_key}  (asked for by 'Present this session')", flush=True)
     done = threading.Event()
     signal.signal(signal.SIGTERM, lambda *_: done.set())
     try:

@@ -10,6 +10,7 @@ import viser
 
 from app import _viser_compat, compute
 from app.controller import ClientApp
+from app.presenter_key import new_key
 from app.samples import Sample, default_name, load_samples
 from app.session import Snapshot
 
@@ -48,6 +49,7 @@ class App:
         self.clients: dict[int, ClientApp] = {}
         self.presenter: ClientApp | None = None
         self.followers: set[int] = set()
+        self.presenter_key = new_key()  # printed on the console; asked for before a tab presents
         self._lock = threading.RLock()
         compute.start_helper()
         _viser_compat.install_hint_memo()

@@ -24,12 +24,15 @@ if TYPE_CHECKING:
     from graspcore.jaws import JawProfile, jaw_profile, squeeze_orientations
     from graspcore.outline_fit import OutlineFit, fit_outline
     from graspcore.path import Arc, Bezier, Line, Path
+    from graspcore.regions import MergeTree, merge_tree
     from graspcore.seeds import Seed
     from graspcore.stability import safe_interval
 
 # Re-exports load on first use (PEP 562), so that ``graspcore --help`` and the subpackages do
 # not pay for scipy and the compiled kernels they do not use.
 _WHERE = {
+    "MergeTree": "regions",
+    "merge_tree": "regions",
     "Analysis": "analysis",
     "analyze": "analysis",
     "Contour": "contour",
@@ -87,6 +90,7 @@ __all__ = [
     "Grasp",
     "JawProfile",
     "Line",
+    "MergeTree",
     "OutlineFit",
     "Path",
     "Seed",
@@ -98,6 +102,7 @@ __all__ = [
     "friction_map",
     "grasp_at_s",
     "jaw_profile",
+    "merge_tree",
     "safe_interval",
     "squeeze_orientations",
 ]

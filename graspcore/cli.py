@@ -37,7 +37,7 @@ def _table(analysis: Analysis, mu: float) -> str:
     lines = [
         f"contour: {f'{c.n_pieces} pieces' if c.is_piecewise else f'{c.n_control} control points'}, "
         f"perimeter {c.perimeter:.6g} m, size {c.size:.6g} m",
-        f"regions at mu = {mu:g}: {analysis.cspace.count_regions(mu)} (distinct grasps)",
+        f"regions at mu = {mu:g}: {analysis.regions(mu)} (distinct force-closure regions, exact)",
         "",
         f"{'rank':>4} {'type':>4} {'kind':>8} {'stability':>11} {'s1':>9} {'s2':>9} {'S':>9} "
         f"{'alpha1':>8} {'alpha2':>8} {'det J':>10} {'hull':>4} {'safe1 mm':>9} {'safe2 mm':>9}",

@@ -24,6 +24,7 @@ from app.views.layout import (
     Z_SELECTION,
     s_to_cspace,
 )
+from app.views.legend import add_marks_legend
 from graspcore._types import FloatArray
 
 # Dash patterns in world units (the square is 1 unit wide).
@@ -31,6 +32,20 @@ SYMMETRY_DASH = (0.012, 0.012)
 ANTI_SYMMETRY_DASH = (0.045, 0.018)
 CURVE_THICKNESS = 0.0045
 SEED_RADIUS = {"1": 0.024, "2a": 0.014, "2s": 0.014}
+
+
+BAND_RGB = (225, 225, 225)
+
+
+def band_segments(band: float, perimeter: float) -> FloatArray:
+    """Segments (k, 2, 3) of the edges of the diagonal band |s1 - s2| < band on the torus (where
+    the critical set is not drawn): s2 = s1 ± band, and the same across the seams."""
+    if not band > 0:
+        return nd.empty_segments()
+    L, w = perimeter, band
+    lines = [((0.0, w), (L - w, L)), ((w, 0.0), (L, L - w)), ((L - w, 0.0), (L, w)), ((0.0, L - w), (w, L))]
+    segs = [nd.segments3(s_to_cspace(np.array(line, dtype=np.float64), L), Z_CURVES) for line in lines]
+    return np.concatenate(segs)
 
 
 def seed_marker_points(seeds: Sequence[Any], perimeter: float) -> list[tuple[int, FloatArray]]:
@@ -136,6 +151,7 @@ class CSpaceView:
             font_size_mode="scene",
             font_scene_height=0.026,
         )
+        add_marks_legend(sc)  # what each line, marker and tint means, below the square
 
     # ------------------------------------------------------------------ heat map
     def show_heat(self, rgb: NDArray[np.uint8]) -> bool:
@@ -188,6 +204,11 @@ class CSpaceView:
             self.scene.add_line_segments(
                 f"/cspace/curves/{name}", arr, rgb, thickness=thick, visible=visible and show and bool(segs)
             )
+        band = float(getattr(curves, "diagonal_band", 0.0) or 0.0)
+        self.scene.add_line_segments(
+            "/cspace/curves/band", band_segments(band, perimeter), BAND_RGB, thickness=0.002,
+            visible=visible and not plates and band > 0,
+        )  # fmt: skip
 
     def show_seeds(self, seeds: Sequence[Any], perimeter: float, key: Any, visible: bool, plates: bool) -> None:
         """Seed markers: discs for minima, diamonds for saddles, small grey dots for regular
