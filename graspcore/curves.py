@@ -90,7 +90,13 @@ def curve_sets(grid: GridFields) -> CurveSets:
 
 def critical_band(contour: Contour) -> float:
     """Half-width (arc length, m) of the diagonal band where the critical set is unresolved:
-    :data:`CRITICAL_BAND_SPANS` knot spans of the spline (L / n_control each)."""
+    :data:`CRITICAL_BAND_SPANS` knot spans of the spline (L / n_control each); on a piecewise
+    contour, that many of its shortest piece (a line or an arc is resolved within itself, and the
+    cancellation near the diagonal spans at most one piece)."""
+    if contour.is_piecewise:
+        from graspcore.pieces import piece_lengths
+
+        return CRITICAL_BAND_SPANS * float(np.min(piece_lengths(contour.pieces)))
     return CRITICAL_BAND_SPANS * contour.perimeter / contour.n_control
 
 

@@ -795,6 +795,8 @@ def svg_segments_path(segs: Sequence[se.PathSegment], scale: float) -> Path:
     elliptical arc, which no piece represents exactly, becomes cubic Béziers within 1e-8 of
     its size), and a closing ``Z`` adds the closing line where it has length.
     """
+    import svgelements as se
+
     from graspcore.path import Arc, Bezier, Line, Segment, elliptic_arc_beziers
 
     flip = np.array([[scale, 0.0], [0.0, -scale]])

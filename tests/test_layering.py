@@ -54,13 +54,23 @@ def _imported_names(tree: ast.AST, module: str, is_package: bool, known: Contain
     return names
 
 
+def compiled_modules(root: Path = ROOT, packages: Iterable[str] = PACKAGES) -> set[str]:
+    """Dotted names of the compiled extensions (one per ``.pyx`` source); they import no module
+    of the packages, so they are leaves of the graph."""
+    return {
+        ".".join(p.relative_to(root).with_suffix("").parts) for pkg in packages for p in (root / pkg).rglob("*.pyx")
+    }
+
+
 def import_graph(files: Mapping[str, Path]) -> dict[str, set[str]]:
     """Module -> the modules of ``files`` it imports (explicitly; parent packages that Python
-    initialises on the way are not edges)."""
+    initialises on the way are not edges; ``from pkg import ext`` of a compiled extension is
+    an edge to that extension, not to ``pkg``)."""
     graph: dict[str, set[str]] = {}
+    known = set(files) | compiled_modules()
     for module, path in files.items():
         tree = ast.parse(path.read_text(encoding="utf-8"), filename=str(path))
-        names = _imported_names(tree, module, path.name == "__init__.py", files)
+        names = _imported_names(tree, module, path.name == "__init__.py", known)
         graph[module] = {name for name in names if name in files and name != module}
     return graph
 

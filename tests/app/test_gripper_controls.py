@@ -7,7 +7,9 @@ import threading
 from types import SimpleNamespace
 from typing import Any
 
+from app.session import Session
 from app.views.arm_view import ArmView, constrained_stroke
+from graspcore.contour import Contour
 from graspcore.gripper import GripperModel
 
 
@@ -26,10 +28,11 @@ class _Slider:
 
 
 def test_max_opening_100_40_100_restores_the_stroke() -> None:
-    view: Any = SimpleNamespace(kick=lambda: None, _lock=threading.Lock())
-    view._params = GripperModel()
-    view.radius = SimpleNamespace(value=view._params.radius * 1e3)
-    view.plate_width = SimpleNamespace(value=view._params.plate_width * 1e3)
+    session = Session(Contour.from_control_points([[1.0, 0.0], [0.0, 1.0], [-1.0, 0.0], [0.0, -1.0], [0.5, -0.5]]))
+    view: Any = SimpleNamespace(kick=lambda: None, _lock=threading.Lock(), ctx=SimpleNamespace(session=session))
+    params = GripperModel()
+    view.radius = SimpleNamespace(value=params.radius * 1e3)
+    view.plate_width = SimpleNamespace(value=params.plate_width * 1e3)
     view.opening = _Slider(100.0, view)
     view.stroke = _Slider(45.0, view)
     view._stroke_wanted = 45.0
@@ -41,6 +44,6 @@ def test_max_opening_100_40_100_restores_the_stroke() -> None:
 
     user_sets(view.stroke, 45.0)
     user_sets(view.opening, 40.0)
-    assert view.stroke.value == 19 and abs(view._params.stroke - 0.019) < 1e-12
+    assert view.stroke.value == 19 and abs(session.gripper_model().stroke - 0.019) < 1e-12
     user_sets(view.opening, 100.0)
-    assert view.stroke.value == 45 and abs(view._params.stroke - 0.045) < 1e-12
+    assert view.stroke.value == 45 and abs(session.gripper_model().stroke - 0.045) < 1e-12
