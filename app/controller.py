@@ -112,7 +112,7 @@ class ClientApp:
         self.capture = CaptureController(self, self.panel.capture_folder)  # photos and video
         status_order = getattr(self.panel.status, "order", None)  # the tours folder goes just below it
         self.teaching = TeachingTools(self, None if status_order is None else float(status_order) + 0.01)
-        self.results = ResultsPanel(self, client)  # graspcore batch results, worst parts first
+        self.results = ResultsPanel(self)  # graspcore batch results, worst parts first
         self._wire()
         self.session.subscribe(self._session_changed)
         self.set_camera("top", panel_pending=True)

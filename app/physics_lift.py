@@ -149,7 +149,7 @@ class ArmPhysics:
 
     Parameters
     ----------
-    view : the arm view (its gripper, its host's analysis worker, its client).
+    view : the arm view (its gripper, its context's analysis lane, its client).
     """
 
     def __init__(self, view: Any) -> None:
@@ -174,7 +174,7 @@ class ArmPhysics:
         """The seed-check checkbox and its progress line (inside the arm's folder)."""
         self.check_box = gui.add_checkbox("Physics check of every seed (MuJoCo)", False)
         self.status = gui.add_markdown("")
-        self.check_box.on_update(self.view.host._guard_async(self._on_check))
+        self.check_box.on_update(self.view.ctx.guard_async(self._on_check))
 
     async def _on_check(self, _: Any) -> None:
         self.enabled_check = bool(self.check_box.value)
@@ -182,7 +182,7 @@ class ArmPhysics:
             self._set_status("")
         self.view.kick()  # the arm's worker passes the newest result to note()
         self.worker.kick()
-        self.view.host.worker_analysis.kick()
+        self.view.ctx.request_analysis()
 
     def start(self) -> None:
         self.worker.start()
@@ -277,14 +277,14 @@ class ArmPhysics:
                 self._verdicts = dict(out)
             self._set_status(f"_Physics check at μ = {mu:.2f}: {i + 1} of {len(seeds)} seeds…_")
             if (i + 1) % 3 == 0:
-                self.view.host.worker_analysis.kick()
+                self.view.ctx.request_analysis()
         held = sum(1 for v in out.values() if v.outcome == "held")
         differ = sum(1 for v in out.values() if not v.agrees)
         self._set_status(
             f"_Physics check at μ = {mu:.2f} ({FORCE:.0f} N): {held} of {len(seeds)} seeds held"
             + (f"; {differ} differ from S < μ_" if differ else "; all agree with S < μ_")
         )
-        self.view.host.worker_analysis.kick()
+        self.view.ctx.request_analysis()
         return False
 
 

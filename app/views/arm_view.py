@@ -601,6 +601,7 @@ class ArmView:
         gripper = self.gripper
         pose = self.pose
         contour = snap.contour
+        self._sync_sliders(gripper)
         self._sync_urdf(gripper)
         self._sync_object(contour, pose, bool(snap.dragging))
         self._sync_plan(contour, gripper, pose, snap.mu)
@@ -616,6 +617,20 @@ class ArmView:
             elif what == "auto":
                 self._do_auto(snap, res, gripper, pose)
         return False
+
+    def _sync_sliders(self, gripper: GripperModel) -> None:
+        """The size sliders follow the session's gripper (set elsewhere too: a batch design)."""
+        mm = (
+            (self.radius, gripper.radius * 1e3),
+            (self.plate_width, gripper.plate_width * 1e3),
+            (self.opening, gripper.max_opening * 1e3),
+            (self.stroke, gripper.stroke * 1e3),
+        )
+        if abs(float(self.stroke.value) - mm[3][1]) > 1e-6:
+            self._stroke_wanted = mm[3][1]  # first: the slider's callback constrains this value
+        for handle, value in mm:
+            if abs(float(handle.value) - value) > 1e-6:
+                handle.value = value
 
     def _sync_urdf(self, gripper: GripperModel) -> None:
         key = (

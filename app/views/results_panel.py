@@ -14,8 +14,8 @@ from typing import Any, cast
 
 import viser
 
+from app.context import ClientContext
 from app.session import GRIPPERS
-from app.views.panel import GRIPPER_LABELS
 from graspcore.batch.report import open_results, row_label
 from graspcore.batch.rows import read_part
 
@@ -28,13 +28,12 @@ class ResultsPanel:
 
     Parameters
     ----------
-    host : the client's controller (session, panel, arm view, notices, guards).
-    client : the viser client.
+    ctx : the client's context (session, client, guards, lanes).
     """
 
-    def __init__(self, host: Any, client: viser.ClientHandle) -> None:
-        self.host = host
-        gui = client.gui
+    def __init__(self, ctx: ClientContext) -> None:
+        self.ctx = ctx
+        gui = ctx.client.gui
         self._gui = gui
         self.rows: dict[str, list[dict[str, Any]]] = {}
         self.specs: dict[str, Any] = {}
@@ -48,7 +47,7 @@ class ResultsPanel:
             self.design = cast("viser.GuiDropdownHandle[str]", gui.add_dropdown("Design", ("(none)",), disabled=True))
             self.status = gui.add_markdown("")
             self.list_folder = gui.add_folder("Parts, worst first")
-        a = host._guard_async
+        a = ctx.guard_async
         self.open.on_click(a(self._on_open))
         self.design.on_update(a(self._on_design))
 
@@ -81,7 +80,7 @@ class ResultsPanel:
         with self.list_folder:
             for row in rows:
                 b = self._gui.add_button(row_label(row), disabled=row.get("error") is not None)
-                b.on_click(self.host._guard_async(self._loader(design, row)))
+                b.on_click(self.ctx.guard_async(self._loader(design, row)))
                 self._buttons.append(b)
 
     def _loader(self, design: str, row: dict[str, Any]) -> Any:
@@ -94,13 +93,14 @@ class ResultsPanel:
         """Load ``row``'s part with ``design``'s gripper set."""
         try:
             contour, _ = await asyncio.to_thread(read_part, row["part"])
-            self.host.session.load(contour, os.path.basename(row["part"]))
+            self.ctx.session.load(contour, os.path.basename(row["part"]))
         except Exception as exc:
             self.status.content = f"**Could not load** {row['part']}: {' '.join(str(exc).split())}"
             return
         self.apply_design(design)
         self.status.content = f"{row_label(row)} — design **{design}**"
-        self.host._input()
+        self.ctx.session.note_input()
+        self.ctx.refresh()
 
     def apply_design(self, design: str) -> None:
         """Set the explorer's gripper to ``design``: finger type and μ in the panel, sizes and
@@ -109,17 +109,12 @@ class ResultsPanel:
         rows = self.rows.get(design, [])
         finger = spec.gripper.finger if spec is not None else (rows[0]["finger"] if rows else "thin")
         mu = spec.mu if spec is not None else (rows[0]["mu"] if rows else None)
-        panel = self.host.panel
-        label = GRIPPER_LABELS[GRIPPERS[0] if finger == "thin" else GRIPPERS[1]]
-        self.host.session.set_gripper(GRIPPERS[0] if finger == "thin" else GRIPPERS[1])
-        panel.gripper.value = label
+        # the panel and the arm cell follow the session's change
+        self.ctx.session.set_gripper(GRIPPERS[0] if finger == "thin" else GRIPPERS[1])
         if mu is not None:
-            self.host.session.set_mu(float(mu))
-            panel.mu.value = float(mu)
-        arm = getattr(self.host, "arm", None)
-        if spec is not None and arm is not None:
+            self.ctx.session.set_mu(float(mu))
+        if spec is not None:
             g = spec.gripper
-            arm.radius.value = g.radius * 1e3
-            arm.plate_width.value = g.plate_width * 1e3
-            arm.opening.value = g.max_opening * 1e3
-            arm.stroke.value = g.stroke * 1e3
+            self.ctx.session.set_gripper_sizes(
+                radius=g.radius, plate_width=g.plate_width, max_opening=g.max_opening, stroke=g.stroke
+            )

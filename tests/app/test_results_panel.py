@@ -11,7 +11,6 @@ from typing import Any
 import pytest
 
 from app.session import Session
-from app.views.panel import GRIPPER_LABELS
 from app.views.results_panel import ResultsPanel
 from graspcore.batch.rows import part_rows
 from graspcore.batch.run import Settings
@@ -66,21 +65,18 @@ class _Client:
         self.gui = _Gui()
 
 
-class _Host:
-    def __init__(self) -> None:
+class _Ctx:
+    """The narrow client context the panel gets: a real session, the client, guards, lanes."""
+
+    def __init__(self, client: Any) -> None:
         self.session = Session(load_contour(SAMPLES / "ellipse.json"), "ellipse")
-        self.panel = type("P", (), {})()
-        self.panel.gripper = _Handle(GRIPPER_LABELS["fingers"])
-        self.panel.mu = _Handle(0.3)
-        self.arm = type("A", (), {})()
-        for k in ("radius", "plate_width", "opening", "stroke"):
-            setattr(self.arm, k, _Handle(0.0))
+        self.client = client
         self.inputs = 0
 
-    def _guard_async(self, fn: Any) -> Any:
+    def guard_async(self, fn: Any) -> Any:
         return fn
 
-    def _input(self) -> None:
+    def refresh(self) -> None:
         self.inputs += 1
 
 
@@ -98,8 +94,8 @@ def results(tmp_path_factory: pytest.TempPathFactory) -> str:
 
 
 def test_open_lists_worst_first_and_a_click_loads_with_the_design(results: str) -> None:
-    host, client = _Host(), _Client()
-    panel = ResultsPanel(host, client)  # type: ignore[arg-type]
+    host = _Ctx(_Client())
+    panel = ResultsPanel(host)  # type: ignore[arg-type]
     panel.path.value = results
     asyncio.run(panel._on_open(None))
     assert panel.design.options == ("plates_30mm", "thin_4mm") and not panel.design.disabled
@@ -113,8 +109,8 @@ def test_open_lists_worst_first_and_a_click_loads_with_the_design(results: str) 
     asyncio.run(shown[0].clicks[0](None))
     snap = host.session.snapshot()
     assert snap.name == "wedge_perturbed.json" and snap.gripper == "plates" and snap.mu == pytest.approx(0.5)
-    assert host.panel.gripper.value == GRIPPER_LABELS["plates"] and host.panel.mu.value == 0.5
-    assert host.arm.plate_width.value == pytest.approx(30.0) and host.arm.opening.value == pytest.approx(100.0)
+    g = host.session.gripper_model()
+    assert g.plate_width == pytest.approx(0.030) and g.max_opening == pytest.approx(0.100)
     assert host.inputs == 1
     # the other design: thin fingers, its own μ
     panel.design.value = "thin_4mm"
@@ -122,12 +118,13 @@ def test_open_lists_worst_first_and_a_click_loads_with_the_design(results: str) 
     shown = [b for b in panel._buttons if not b.removed]
     asyncio.run(shown[0].clicks[0](None))
     snap = host.session.snapshot()
-    assert snap.gripper == "fingers" and snap.mu == pytest.approx(0.3) and host.arm.radius.value == pytest.approx(4.0)
+    assert snap.gripper == "fingers" and snap.mu == pytest.approx(0.3)
+    assert host.session.gripper_model().radius == pytest.approx(0.004)
 
 
 def test_open_a_folder_without_results(tmp_path: Path) -> None:
-    host, client = _Host(), _Client()
-    panel = ResultsPanel(host, client)  # type: ignore[arg-type]
+    host = _Ctx(_Client())
+    panel = ResultsPanel(host)  # type: ignore[arg-type]
     panel.path.value = str(tmp_path)
     asyncio.run(panel._on_open(None))
     assert "Could not open" in panel.status.content and "holds no batch results" in panel.status.content
