@@ -307,15 +307,15 @@ def load_simulator() -> Callable[[Contour, Seed, DesignSpec], bool]:
         One line if :mod:`graspcore.physics` (or its grasp simulation) is not available.
     """
     try:
-        from graspcore.physics import simulate_grasp  # type: ignore[attr-defined]
+        from graspcore.physics.model import build_model
+        from graspcore.physics.trial import run_trial
     except ImportError as exc:
         raise ContourError(
-            f"--simulate needs graspcore.physics.simulate_grasp, which this installation lacks ({one_line(exc)})"
+            f"--simulate needs graspcore.physics (MuJoCo), which fails to load ({one_line(exc)})"
         ) from exc
 
     def held(contour: Contour, seed: Seed, spec: DesignSpec) -> bool:
-        # the one line to adapt if the physics call changes
-        result = simulate_grasp(contour, seed.grasp, spec.gripper, mu=spec.mu, force=spec.force)
-        return bool(getattr(result, "held", result))
+        # one model per part and design (the trial sets the grasp in place on it)
+        return bool(run_trial(build_model(contour, spec.gripper), seed.grasp, spec.mu, spec.force).held)
 
     return held

@@ -245,18 +245,19 @@ def test_cli_bad_spec_and_simulate_fail_in_one_line(tmp_path: Path, capsys: pyte
     assert cli_main(["batch", str(SAMPLES / "kidney.json"), "--gripper", str(spec), "--out", str(tmp_path / "r")]) == 2
     err = capsys.readouterr().err.strip()
     assert err == f"graspcore: {spec}: 'mu' is required"
-    try:
-        import graspcore.physics as physics
 
-        has_sim = hasattr(physics, "simulate_grasp")
-    except ImportError:
-        has_sim = False
-    if not has_sim:
-        good = str(SAMPLES / "grippers" / "thin_4mm.json")
-        argv = ["batch", str(SAMPLES / "kidney.json"), "--gripper", good, "--out", str(tmp_path / "r"), "--simulate"]
-        assert cli_main(argv) == 2
-        err = capsys.readouterr().err.strip()
-        assert err.startswith("graspcore: --simulate needs graspcore.physics") and "\n" not in err
+
+def test_simulate_adds_whether_physics_holds_the_best_grasp(client: Any, tmp_path: Path) -> None:
+    """--simulate: MuJoCo squeezes and lifts each part at its best reachable grasp."""
+    argv = [
+        "batch", str(SAMPLES / "ellipse.json"), "--gripper", str(SAMPLES / "grippers" / "thin_4mm.json"),
+        "--out", str(tmp_path / "r"), "--no-report", "--simulate", "--scheduler", client.scheduler.address,
+    ]  # fmt: skip
+    assert cli_main(argv) == 0
+    rows = pads.dataset(str(tmp_path / "r")).to_table().to_pylist()
+    assert len(rows) == 1 and rows[0]["error"] is None
+    # the ellipse's best reachable seed is a type 1 grasp (S = 0): it holds at the design's mu
+    assert rows[0]["best_reachable_S"] < 1e-9 and rows[0]["sim_held"] is True
 
 
 def test_cli_on_an_existing_scheduler(client: Any, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
