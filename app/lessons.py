@@ -34,14 +34,13 @@ from app.samples import Sample
 from app.tours import TOURS, Tour, TourStep, selection_for
 from app.views import layout
 from app.views.layout import TableFrame
+from graspcore._types import FloatArray
 from graspcore.contour import Contour
 from graspcore.errors import ContourError
 from graspcore.grasp import Grasp, evaluate_grasp
 from graspcore.gripper import GripperModel
 from graspcore.morph import make_blend, trace_morph
 from graspcore.sweep import friction_sweep
-
-FloatArray = NDArray[np.float64]
 
 MORPH_PAIR = ("wedge", "wedge_perturbed")  # the paper's fig. 9
 MORPH_FRAMES = 51  # λ = 0, 0.02, ..., 1

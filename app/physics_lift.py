@@ -21,16 +21,15 @@ from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from app.arm.planner import OBJECT_HEIGHT, ArmPlan
 from app.views import _nodes as nd
 from app.worker import CPU_SLOTS, LatestWorker
+from graspcore._types import FloatArray
 from graspcore.contour import Contour
 from graspcore.gripper import GripperModel, contact_fit
 
 log = logging.getLogger(__name__)
-FloatArray = NDArray[np.float64]
 FORCE = 10.0  # N, the squeeze of every simulated grasp
 
 

@@ -17,7 +17,7 @@ from collections.abc import Mapping, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
-from numpy.typing import ArrayLike, NDArray
+from numpy.typing import ArrayLike
 
 from app import render
 
@@ -29,7 +29,6 @@ if TYPE_CHECKING:
     from graspcore.morph import MorphResult
     from graspcore.sweep import FrictionSweep
 
-FloatArray = NDArray[np.float64]
 FORMATS = ("svg", "pdf", "png")
 FIG7_LEVELS = (0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.7, 1.0, 1.5, 2.0)
 TYPE_COLOURS = {"1": "#333333", "2s": "#d63fbf", "2a": "#f08c00"}

@@ -14,9 +14,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from graspcore import _kernels
+from graspcore._types import FloatArray
 from graspcore.contour import Contour, Frame
-
-FloatArray = NDArray[np.floating[Any]]
 
 
 @dataclass(frozen=True, eq=False)

@@ -12,18 +12,16 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
-from numpy.typing import NDArray
 
 from graspcore import _kernels
 from graspcore._kernels import FieldId
+from graspcore._types import FloatArray
 from graspcore.contour import Contour
 from graspcore.cspace import GridFields, GridPairs
 from graspcore.grasp import PairFields, fields_at
 
-FloatArray = NDArray[np.floating[Any]]
 FieldFn = Callable[[PairFields | GridPairs], FloatArray]
 
 # ids of the same fields in the compiled kernels

@@ -14,9 +14,9 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from graspcore import _kernels
+from graspcore._types import FloatArray
 from graspcore.contour import Contour, Frame
 
-FloatArray = NDArray[np.floating[Any]]
 T = TypeVar("T")
 
 

@@ -33,13 +33,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import KDTree
 
+from graspcore._types import FloatArray
 from graspcore.contour import Contour
 from graspcore.cspace import CSpaceMap
 from graspcore.grasp import Grasp, evaluate_grasp
 from graspcore.jaws import jaw_profile
 from graspcore.seeds import Seed
 
-FloatArray = NDArray[np.floating[Any]]
 BoolArray = NDArray[np.bool_]
 FingerKind = Literal["thin", "plates"]
 FINGER_KINDS: tuple[FingerKind, ...] = ("thin", "plates")

@@ -27,12 +27,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from graspcore._types import FloatArray, IntArray
 from graspcore.contour import Contour
 from graspcore.grasp import fields_at
 from graspcore.seeds import Seed
-
-FloatArray = NDArray[np.float64]
-IntArray = NDArray[np.intp]
 
 # Descent controls, in the spline parameter u (u in [0, 1) along each finger).
 _START_STEP = 2e-4  # first step off the saddle along the ridge

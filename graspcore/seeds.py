@@ -11,13 +11,13 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from graspcore import _kernels
 from graspcore._kernels import FieldId, SystemId
+from graspcore._types import FloatArray
 from graspcore.contour import Contour
 from graspcore.cspace import GridFields, GridPairs
 from graspcore.grasp import Grasp, PairFields, fields_at, frozen_instance, grasp_arrays
@@ -30,7 +30,6 @@ from graspcore.stability import (
     stability_scores,
 )
 
-FloatArray = NDArray[np.floating[Any]]
 PairFn = Callable[[PairFields | GridPairs], tuple[FloatArray, FloatArray]]
 
 SEED_TYPES = ("1", "2s", "2a")

@@ -8,16 +8,12 @@ the axis (not from the linearisation, which is reported beside it).
 
 from __future__ import annotations
 
-from typing import Any
-
 import numpy as np
-from numpy.typing import NDArray
 
 from graspcore import _kernels
+from graspcore._types import FloatArray
 from graspcore.contour import Contour
 from graspcore.grasp import Grasp, fields_at
-
-FloatArray = NDArray[np.floating[Any]]
 
 DYNAMIC_CLASSES = ("stable", "conditional", "unstable")
 

@@ -15,7 +15,6 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import NDArray
 
 from app.arm.planner import OBJECT_HEIGHT, ArmPlan
 from app.arm.scara import DEFAULT_GEOMETRY
@@ -23,9 +22,8 @@ from app.arm.urdf import load_urdf, scara_urdf
 from app.export_static.studio import FPS, Camera, Studio
 from app.views import _nodes as nd
 from app.views.arm_view import ARM_ORIGIN, OBJECT_RGB, OUTLINE_RGB, TABLE_HI, TABLE_LO, TABLE_RGB, prism_mesh
+from graspcore._types import FloatArray
 from graspcore.gripper import GripperModel
-
-FloatArray = NDArray[np.float64]
 
 
 @dataclass(frozen=True)

@@ -15,19 +15,17 @@ from typing import Any
 
 import numpy as np
 import viser
-from numpy.typing import NDArray
 
 from app import compute, render
 from app.views.cspace_view import CSpaceView
 from app.views.layout import CSPACE_ORIGIN, CSPACE_SIZE, TABLE_CENTRE, TABLE_SIZE, TableFrame
 from app.views.surfaces import SurfacesView
 from app.views.workspace import WorkspaceView
+from graspcore._types import FloatArray
 from graspcore.analysis import analyze
 from graspcore.contour import Contour
 from graspcore.grasp import Grasp, evaluate_grasp
 from graspcore.stability import safe_interval
-
-FloatArray = NDArray[np.float64]
 
 DEFAULT_GRID = 256
 NO_VIEWS: Mapping[str, bool] = {

@@ -24,10 +24,9 @@ from dataclasses import dataclass
 import numpy as np
 import viser
 import viser.transforms as vtf
-from numpy.typing import NDArray
 from viser import _messages
 
-FloatArray = NDArray[np.float64]
+from graspcore._types import FloatArray
 
 READ_SECONDS_PER_WORD = 0.25  # a slow reading pace: a class reads the step, then looks at the picture
 MIN_READ_SECONDS = 4.0
