@@ -416,11 +416,11 @@ class Session:
         """Turn the drawn points into the contour (raises ContourError; the drawing is kept then)."""
         with self._mutate():
             pts = np.array(self._draw, dtype=np.float64).reshape(-1, 2)
-            contour = Contour.from_control_points(pts, self._contour.degree)
+            contour = Contour.from_control_points(pts, self._contour.degree or 3)  # a piecewise one has none
             self._draw.clear()
             self._selection = None
             self.apply(contour)
-            self.name = "drawing"  # no longer the sample it was drawn over (undo restores that name)
+            self._name = "drawing"  # no longer the sample it was drawn over (undo restores that name)
             self._changed()
 
     def draw_cancel(self) -> None:

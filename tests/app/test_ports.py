@@ -4,13 +4,13 @@ from __future__ import annotations
 
 import socket
 
-from app.main import build_parser
+from app.main import parse_args
 from app.ports import DEFAULT_PORT, port_note
 from app.server import App
 
 
 def test_defaults_are_localhost_8080() -> None:
-    args = build_parser().parse_args([])
+    args = parse_args([])
     assert (args.host, args.port) == ("127.0.0.1", 8080) and DEFAULT_PORT == 8080
 
 

@@ -3,34 +3,26 @@
 from __future__ import annotations
 
 import threading
+from pathlib import Path
 from types import SimpleNamespace
 from typing import Any
 
 import pytest
 
 from app import teaching
+from app.session import MU_MAX, Session
 from app.teaching import TeachingTools
+from graspcore.formats import load_contour
+
+SAMPLES = Path(__file__).resolve().parents[2] / "samples"
 
 
-def _fake(mu: float, top: float) -> Any:
+def _fake(mu: float) -> Any:
+    session = Session(load_contour(SAMPLES / "ellipse.json"), "ellipse")
+    session.set_mu(mu)
     seen: list[float] = []
-
-    class Slider:
-        max = top
-
-        def __init__(self) -> None:
-            self._v = mu
-
-        @property
-        def value(self) -> float:
-            return self._v
-
-        @value.setter
-        def value(self, v: float) -> None:
-            self._v = v
-            seen.append(v)
-
-    fake: Any = SimpleNamespace(capp=SimpleNamespace(panel=SimpleNamespace(mu=Slider())), _closed=False)
+    session.subscribe(lambda snap: seen.append(snap.mu))
+    fake: Any = SimpleNamespace(ctx=SimpleNamespace(session=session, refresh=lambda: None), _closed=False)
     fake._playing = threading.Event()
     fake._playing.set()
     fake._stop_play = fake._playing.clear
@@ -40,8 +32,9 @@ def _fake(mu: float, top: float) -> Any:
 
 def test_play_reaches_the_slider_max_and_restores_mu(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(teaching, "PLAY_HZ", 1e6)
-    fake, seen = _fake(0.37, 1.5)
+    fake, seen = _fake(0.37)
     TeachingTools._play(fake)
-    assert seen[0] == 0.0 and max(seen) == pytest.approx(1.5)  # the whole slider, not 1.0
-    assert fake.capp.panel.mu.value == 0.37  # where the user had it
+    assert seen[0] == 0.0 and max(seen) == pytest.approx(MU_MAX)  # the whole slider, not 1.0
+    assert MU_MAX == 1.5
+    assert fake.ctx.session.snapshot().mu == 0.37  # where the user had it
     assert not fake._playing.is_set()
