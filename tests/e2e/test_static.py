@@ -26,7 +26,6 @@ import pytest
 
 from app.export_static.site import Entry, export_static
 from app.lessons import lesson_by_key
-from tests.e2e.conftest import CHROMIUM_ARGS
 
 if TYPE_CHECKING:
     from playwright.sync_api import ViewportSize
@@ -79,18 +78,14 @@ def site(exported: tuple[Path, list[Entry]]) -> Iterator[str]:
 
 
 @pytest.fixture(scope="module")
-def page(chromium_path: str) -> Iterator[Any]:
-    from playwright.sync_api import sync_playwright
-
-    with sync_playwright() as p, tempfile.TemporaryDirectory(prefix="grasp-static-e2e-") as profile:
-        ctx = p.chromium.launch_persistent_context(
-            profile, executable_path=chromium_path, headless=True, args=CHROMIUM_ARGS, viewport=VIEWPORT
-        )
-        pg = ctx.new_page()
-        pg.requests = []  # type: ignore[attr-defined]
-        pg.on("request", lambda r: pg.requests.append(r.url))  # type: ignore[attr-defined]
-        yield pg
-        ctx.close()
+def page(browser: Any) -> Iterator[Any]:
+    # the suite's one browser (a second sync Playwright cannot start inside the first one's loop)
+    pg = browser.new_page()
+    pg.set_viewport_size(VIEWPORT)
+    pg.requests = []  # type: ignore[attr-defined]
+    pg.on("request", lambda r: pg.requests.append(r.url))  # type: ignore[attr-defined]
+    yield pg
+    pg.close()
 
 
 def _canvas(page: Any) -> np.ndarray:
