@@ -27,11 +27,10 @@ import threading
 import weakref
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from typing import Any, Literal, overload
+from typing import TYPE_CHECKING, Any, Literal, overload
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.spatial import KDTree
 
 from graspcore._types import FloatArray
 from graspcore.contour import Contour
@@ -39,6 +38,9 @@ from graspcore.cspace import CSpaceMap
 from graspcore.grasp import Grasp, evaluate_grasp
 from graspcore.jaws import jaw_profile
 from graspcore.seeds import Seed
+
+if TYPE_CHECKING:
+    from scipy.spatial import KDTree
 
 BoolArray = NDArray[np.bool_]
 FingerKind = Literal["thin", "plates"]
@@ -254,7 +256,7 @@ def _body(contour: Contour) -> _Body:
     shapely.prepare(poly)
     body = _Body(
         points=pts,
-        tree=KDTree(pts),
+        tree=_kdtree(pts),
         h_max=float(edges.max()),
         sagitta=float(np.max(edges**2 * np.maximum(kappa, np.roll(kappa, -1))) / 8.0),
         polygon=poly,
@@ -752,3 +754,10 @@ def _plates_mask(contour: Contour, gripper: GripperModel, n: int) -> ReachMask:
     contact_ok = np.zeros(n, dtype=bool)
     contact_ok[np.concatenate([i, j])] = True
     return ReachMask(reachable=code == 0, code=code, contact_ok=contact_ok, width=wid, centre=cen, axis_angle=ang)
+
+
+def _kdtree(pts: FloatArray) -> KDTree:
+    """A KD-tree of ``pts`` (scipy.spatial loads here, not with the module: it costs 0.35 s)."""
+    from scipy.spatial import KDTree
+
+    return KDTree(pts)
