@@ -156,8 +156,8 @@ def _remote_analyze(points: Any, degree: int, grid: int, mu_static: float) -> An
 
 
 def _warm() -> None:
-    """Compile graspcore's kernels now (numba: about 40 s on a fresh 2-core machine, then
-    cached on disk), so that the first real analysis is not the one that waits."""
+    """Run a tiny analysis now, so that the first real one does not wait for the imports and for
+    loading the compiled kernels."""
     import numpy as np
 
     t = np.linspace(0.0, 2.0 * np.pi, 12, endpoint=False)
@@ -167,7 +167,7 @@ def _warm() -> None:
 
 
 def warm_in_background() -> threading.Thread:
-    """Compile the kernels this process uses (the heat map's) on a background thread."""
+    """Load the kernels this process uses (the heat map's) on a background thread."""
     import numpy as np
 
     def run() -> None:

@@ -1,7 +1,8 @@
 """The server's compute slots: how many clients' passes may run Python at the same time.
 
-The heat and analysis passes are pure Python and numba kernels without ``nogil``, so two of
-them never run in parallel anyway; what the slots decide is *who waits where*. Without them,
+The heat and analysis passes are mostly Python around the compiled kernels (which release the
+interpreter lock only inside their loops), so two of them rarely run in parallel anyway; what
+the slots decide is *who waits where*. Without them,
 20 tabs dragging meant 20+ runnable threads, and viser's event loop (which reads every input
 message and writes every frame) waited ~100 ms for each turn of the interpreter lock: it fell
 behind the incoming drags, latencies grew to tens of seconds and the server stopped answering
