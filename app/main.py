@@ -8,16 +8,16 @@ only, starts it. Bad input exits with status 2 and one line on stderr.
 from __future__ import annotations
 
 import argparse
-import importlib
 import logging
 import signal
 import sys
 import threading
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from typing import NoReturn
 
 from app.ports import DEFAULT_PORT, port_note
 from app.server import DEFAULT_COARSE_GRID, DEFAULT_GRID
+from graspcore.cli import register_command
 
 PROG = "grasp-explorer"
 EXIT_BAD_INPUT = 2
@@ -76,18 +76,8 @@ def build_parser() -> argparse.ArgumentParser:
     )
     _add_serve(sub)
     for name in _COMMANDS:
-        _register(sub, name)
+        register_command(sub, name)
     return parser
-
-
-def _register(sub: argparse._SubParsersAction[argparse.ArgumentParser], module_name: str) -> None:
-    """Add a command module's parsers; each runs the module's ``run``."""
-    module = importlib.import_module(module_name)
-    before = set(sub.choices)
-    module.add_parser(sub)
-    run: Callable[[argparse.Namespace], int] = module.run
-    for name in set(sub.choices) - before:
-        sub.choices[name].set_defaults(run=run)
 
 
 def parse_args(argv: Sequence[str] | None = None) -> argparse.Namespace:

@@ -95,12 +95,15 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.set_defaults(run=_cmd_analyze)
     for name in _COMMANDS:
-        _register(sub, name)
+        register_command(sub, name)
     return parser
 
 
-def _register(sub: argparse._SubParsersAction[argparse.ArgumentParser], module_name: str) -> None:
-    """Add a command module's parsers; each runs the module's ``run``."""
+def register_command(sub: argparse._SubParsersAction[argparse.ArgumentParser], module_name: str) -> None:
+    """Add a command module's parsers; each runs the module's ``run`` (``args.run(args)``).
+
+    The module defines ``add_parser(subparsers) -> None`` and ``run(args) -> int``; the
+    explorer's command line (``app.main``) registers its commands the same way."""
     module = importlib.import_module(module_name)
     before = set(sub.choices)
     module.add_parser(sub)
