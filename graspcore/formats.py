@@ -930,20 +930,7 @@ def contour_to_svg(contour: Contour, samples_per_segment: int = 16) -> str:
         parts.extend(f"L {_num(x)},{_num(y)}" for x, y in pts[1:])
     parts.append("Z")
     dense = np.asarray(contour.dense_points) * flip
-    lo, hi = dense.min(axis=0), dense.max(axis=0)
-    margin = 0.05 * float(max(hi - lo))
-    lo, hi = lo - margin, hi + margin
-    width, height = float(hi[0] - lo[0]), float(hi[1] - lo[1])
-    stroke = _num(0.005 * max(width, height))
-    d = "\n    ".join(parts)
-    return (
-        '<?xml version="1.0" encoding="UTF-8"?>\n'
-        f'<svg xmlns="http://www.w3.org/2000/svg" width="{_num(width)}mm" height="{_num(height)}mm" '
-        f'viewBox="{_num(lo[0])} {_num(lo[1])} {_num(width)} {_num(height)}">\n'
-        f"  <title>grasp-explorer contour (degree {contour.degree}, {n} control points, units mm)</title>\n"
-        f'  <path fill="none" stroke="black" stroke-width="{stroke}" d="{d}"/>\n'
-        "</svg>\n"
-    )
+    return _svg_document(parts, dense, f"degree {contour.degree}, {n} control points")
 
 
 def path_to_svg(path: Path) -> str:
@@ -983,21 +970,7 @@ def path_to_svg(path: Path) -> str:
                 d1 = seg.derivative(t1)[0] * (t1 - t0) / 3  # type: ignore[union-attr]
                 parts.append(f"C {xy(p0 + d0)} {xy(p1 - d1)} {xy(p1)}")
     parts.append("Z")
-    pts = path.polyline() * np.array([1e3, -1e3])
-    lo, hi = pts.min(axis=0), pts.max(axis=0)
-    margin = 0.05 * float(max(hi - lo))
-    lo, hi = lo - margin, hi + margin
-    width, height = float(hi[0] - lo[0]), float(hi[1] - lo[1])
-    stroke = _num(0.005 * max(width, height))
-    d = "\n    ".join(parts)
-    return (
-        '<?xml version="1.0" encoding="UTF-8"?>\n'
-        f'<svg xmlns="http://www.w3.org/2000/svg" width="{_num(width)}mm" height="{_num(height)}mm" '
-        f'viewBox="{_num(lo[0])} {_num(lo[1])} {_num(width)} {_num(height)}">\n'
-        f"  <title>grasp-explorer contour ({len(segs)} segments, units mm)</title>\n"
-        f'  <path fill="none" stroke="black" stroke-width="{stroke}" d="{d}"/>\n'
-        "</svg>\n"
-    )
+    return _svg_document(parts, path.polyline() * np.array([1e3, -1e3]), f"{len(segs)} segments")
 
 
 def _num(v: float) -> str:
@@ -1024,3 +997,22 @@ def points_to_csv(points: ArrayLike, header: str | None = "x,y") -> str:
     lines = [] if header is None else [header]
     lines.extend(f"{float(x)!r},{float(y)!r}" for x, y in pts)
     return "\n".join(lines) + "\n"
+
+
+def _svg_document(parts: Sequence[str], pts: FloatArray, what: str) -> str:
+    """An SVG document (mm, y down) of one closed path ``parts``; ``pts`` (n, 2) sample the path
+    in the same units, for the view box (5 % margin) and the stroke width."""
+    lo, hi = pts.min(axis=0), pts.max(axis=0)
+    margin = 0.05 * float(max(hi - lo))
+    lo, hi = lo - margin, hi + margin
+    width, height = float(hi[0] - lo[0]), float(hi[1] - lo[1])
+    stroke = _num(0.005 * max(width, height))
+    d = "\n    ".join(parts)
+    return (
+        '<?xml version="1.0" encoding="UTF-8"?>\n'
+        f'<svg xmlns="http://www.w3.org/2000/svg" width="{_num(width)}mm" height="{_num(height)}mm" '
+        f'viewBox="{_num(lo[0])} {_num(lo[1])} {_num(width)} {_num(height)}">\n'
+        f"  <title>grasp-explorer contour ({what}, units mm)</title>\n"
+        f'  <path fill="none" stroke="black" stroke-width="{stroke}" d="{d}"/>\n'
+        "</svg>\n"
+    )
