@@ -596,15 +596,7 @@ def fit_points(
         dimensionless, relative to the data term.
     tol : residual target relative to the outline size (bounding-box diagonal).
     """
-    try:
-        pts = np.array(points, dtype=np.float64)
-    except (TypeError, ValueError, OverflowError) as exc:
-        raise ContourError("points must be an (m, 2) array of numbers") from exc
-    if pts.ndim != 2 or pts.shape[1] != 2:
-        raise ContourError(f"points must be an (m, 2) array, got shape {pts.shape}")
-    if not np.all(np.isfinite(pts)):
-        bad = int(np.argwhere(~np.isfinite(pts))[0, 0])
-        raise ContourError(f"point {bad} is not a finite number (NaN or infinity)")
+    pts = as_points(points)
     if pts.shape[0] >= 2 and np.array_equal(pts[0], pts[-1]):
         pts = pts[:-1]
     m = pts.shape[0]
@@ -779,3 +771,18 @@ def _project(ctrl: FloatArray, k: int, pts: FloatArray, u: FloatArray) -> FloatA
         if np.max(np.abs(step)) < 1e-14:
             break
     return np.mod(uu, 1.0)
+
+
+def as_points(points: ArrayLike) -> FloatArray:
+    """Sampled outline points as an (m, 2) float array, or one ContourError line saying why not
+    (not numbers, wrong shape, or the index of the first point that is NaN or infinite)."""
+    try:
+        pts = np.array(points, dtype=np.float64)
+    except (TypeError, ValueError, OverflowError) as exc:
+        raise ContourError("points must be an (m, 2) array of numbers") from exc
+    if pts.ndim != 2 or pts.shape[1] != 2:
+        raise ContourError(f"points must be an (m, 2) array, got shape {pts.shape}")
+    if not np.all(np.isfinite(pts)):
+        bad = int(np.argwhere(~np.isfinite(pts))[0, 0])
+        raise ContourError(f"point {bad} is not a finite number (NaN or infinity)")
+    return pts

@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import ArrayLike
 
 from graspcore._types import FloatArray
+from graspcore.contour import as_points
 from graspcore.errors import ContourError
 from graspcore.path import Arc, Bezier, Line, Path, Segment
 
@@ -75,14 +76,7 @@ def fit_outline(points: ArrayLike, tol: float | None = None) -> OutlineFit:
     ContourError
         If the samples do not describe a simple closed outline with area.
     """
-    try:
-        pts = np.array(points, dtype=np.float64)
-    except (TypeError, ValueError, OverflowError) as exc:
-        raise ContourError("points must be an (m, 2) array of numbers") from exc
-    if pts.ndim != 2 or pts.shape[1] != 2:
-        raise ContourError(f"points must be an (m, 2) array, got shape {pts.shape}")
-    if not np.all(np.isfinite(pts)):
-        raise ContourError("a point is not a finite number (NaN or infinity)")
+    pts = as_points(points)
     if pts.shape[0] >= 2 and np.array_equal(pts[0], pts[-1]):
         pts = pts[:-1]
     keep = np.hypot(*(pts - np.roll(pts, 1, axis=0)).T) > 0
