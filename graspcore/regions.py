@@ -21,6 +21,7 @@ and it does not depend on any grid.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -219,9 +220,10 @@ def _family_spills(contour: Contour, u: FloatArray, level: FloatArray) -> tuple[
                     yv, yg, _, _ = _pieces(contour, np.mod(y, 1.0))
                     dg = yg[0, pa] - yg[0, pb]
                     dd = float(dg @ dg)
-                    if not dd > 0:
-                        break
-                    y = y - (yv[0, pa] - yv[0, pb]) / dd * dg
+                    va, vb = float(yv[0, pa]), float(yv[0, pb])
+                    if not (dd > 0 and math.isfinite(va) and math.isfinite(vb)):
+                        break  # a branch is infinite here (a finger would pull): no ridge to follow
+                    y = y - (va - vb) / dd * dg
                 y = np.mod(y, 1.0)
                 sy = float(_pieces(contour, y)[2][0])
                 if sy > level[f] + tol or not np.isfinite(sy):

@@ -24,7 +24,7 @@ The parts (millimetres in the files, ``$INSUNITS`` 4 for DXF):
 * ``circle_360_lines.dxf`` and ``circle.dxf``: a 20 mm diameter circle drawn as 360 LINEs and as
   one CIRCLE (a tessellated export and its exact original).
 
-Only numpy and ezdxf are used, and the output is deterministic.
+Only numpy and ezdxf are used; the geometry written is deterministic.
 """
 
 from __future__ import annotations
@@ -241,6 +241,13 @@ PARTS: dict[str, Callable[[], str]] = {
 }
 
 
+def _geometry(text: str) -> str:
+    """What ``--check`` compares: a DXF's ENTITIES section (ezdxf orders its CLASSES section by
+    hash, so other sections differ between runs), any other file whole."""
+    start = text.find("\nENTITIES\n")
+    return text if start < 0 else text[start : text.find("\nENDSEC\n", start)]
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--check", action="store_true", help="compare with the files on disk instead of writing")
@@ -250,7 +257,7 @@ def main(argv: list[str] | None = None) -> int:
         text = make()
         path = HERE / name
         if args.check:
-            if not path.exists() or path.read_text() != text:
+            if not path.exists() or _geometry(path.read_text()) != _geometry(text):
                 bad.append(name)
         else:
             path.write_text(text)
