@@ -22,12 +22,13 @@ from app.views.layout import CSPACE_ORIGIN, CSPACE_SIZE, TABLE_CENTRE, TABLE_SIZ
 from app.views.surfaces import SurfacesView
 from app.views.workspace import WorkspaceView
 from graspcore._types import FloatArray
-from graspcore.analysis import analyze
+from graspcore.analysis import Analysis, analyze
 from graspcore.contour import Contour
 from graspcore.grasp import Grasp, evaluate_grasp
 from graspcore.stability import safe_interval
 
 DEFAULT_GRID = 256
+_COUNT_GRID = 64  # the grid of the analyses made only for a region count (the count is exact at any grid)
 NO_VIEWS: Mapping[str, bool] = {
     "curves": False,
     "seeds": True,
@@ -48,6 +49,7 @@ class Analyses:
     def __init__(self, grid: int = DEFAULT_GRID) -> None:
         self.grid = int(grid)
         self._items: dict[int, tuple[Contour, compute.Result]] = {}
+        self._coarse: dict[int, tuple[Contour, Analysis]] = {}
 
     def __call__(self, contour: Contour) -> compute.Result:
         hit = self._items.get(id(contour))
@@ -65,6 +67,19 @@ class Analyses:
         )
         self._items[id(contour)] = (contour, res)
         return res
+
+    def region_count(self, contour: Contour, mu: float) -> int:
+        """The exact number of distinct force-closure regions at μ (the merge tree's, as the live
+        panel shows). A frame drawn without its analysis (a morph step) is analysed on a coarse
+        grid for it: the merge tree's count does not depend on the grid."""
+        hit = self._items.get(id(contour))
+        if hit is not None and hit[0] is contour and hit[1].analysis is not None:
+            return int(hit[1].analysis.regions(mu))
+        coarse = self._coarse.get(id(contour))
+        if coarse is None or coarse[0] is not contour:
+            a = analyze(contour, grid=_COUNT_GRID, mu_static=compute.MU_STATIC)
+            coarse = self._coarse[id(contour)] = (contour, a)
+        return int(coarse[1].regions(mu))
 
 
 @dataclass(frozen=True)
@@ -153,7 +168,7 @@ class ExplorerScene:
             self.surfaces.show(res, f.mu, bool(views["landscape"]), bool(views["torus"]), bool(views["curves"]))
         else:
             self.surfaces.show(None, f.mu, False, False, False)
-        text = readout(cmap.count_regions(f.mu), f.mu, grasp)
+        text = readout(self.analyses.region_count(contour, f.mu), f.mu, grasp)
         if self._readout.text != text:
             self._readout.text = text
         self.grasp = grasp

@@ -17,6 +17,7 @@ import zstandard
 
 from app.export_static import cli
 from app.export_static.arm import kinematic_motion
+from app.export_static.explorer import Analyses
 from app.export_static.site import MAX_LESSON_BYTES, Entry, export_static, static_dir, viewer_build
 from app.export_static.studio import (
     BAND,
@@ -28,9 +29,12 @@ from app.export_static.studio import (
     reading_time,
     wrap,
 )
-from app.lessons import ARM_MU, ARM_SAMPLE, default_lessons
+from app.lessons import ARM_MU, ARM_SAMPLE, MORPH_FRAMES, MORPH_PAIR, default_lessons
 from app.samples import load_samples
 from app.tours import TOURS
+from graspcore.analysis import analyze
+from graspcore.errors import ContourError
+from graspcore.morph import make_blend
 
 ROOT = Path(__file__).resolve().parents[2]
 
@@ -115,6 +119,39 @@ def test_recordings_are_small_and_parse(export: tuple[Path, list[Entry]]) -> Non
         assert "LabelMessage" in kinds and "SetCameraPositionMessage" in kinds
         # the GUI panel is not recorded: the text is in the scene
         assert not any(k.startswith("Gui") for k in kinds)
+
+
+_READOUT = re.compile(r"μ = ([0-9.]+):\s+(\d+) force-closure region")
+
+
+def test_offline_readouts_count_regions_exactly(export: tuple[Path, list[Entry]]) -> None:
+    """Every region count a lesson prints is the merge tree's (the live panel's), not a count of
+    grid components: the morph's readouts are among the exact counts of its blend's steps."""
+    out, entries = export
+    counts: dict[str, set[int]] = {}
+    for e in entries:
+        texts = [v for _, v in updates(read_recording(out / e.recording), "/labels/readout", "text")]
+        counts[e.key] = {int(m.group(2)) for t in texts if (m := _READOUT.search(str(t)))}
+    assert counts["morph"], "the morph lesson shows its readout"
+    samples = load_samples()
+    blend = make_blend(samples[MORPH_PAIR[0]].contour, samples[MORPH_PAIR[1]].contour)
+    exact = set()
+    for lam in np.linspace(0.0, 1.0, MORPH_FRAMES):
+        try:
+            exact.add(analyze(blend.contour(float(lam)), grid=128).regions(0.6))
+        except ContourError:
+            continue
+    assert counts["morph"] <= exact
+    assert max(max(c) for c in counts.values() if c) <= 4  # grid components gave 46 and 13
+
+
+def test_region_count_of_a_frame_is_the_merge_trees() -> None:
+    wedge = load_samples()["wedge_perturbed"].contour
+    full = analyze(wedge, grid=256)
+    counts = Analyses(grid=256)
+    for mu in (0.5, 0.523, 0.53, 0.6):
+        assert counts.region_count(wedge, mu) == full.regions(mu)
+    assert counts.region_count(wedge, 0.523) == 3  # the fig. 9 birth: 3 regions for 0.5218 <= mu < 0.525
 
 
 def test_the_index_lists_every_lesson(export: tuple[Path, list[Entry]]) -> None:
