@@ -56,6 +56,13 @@ DIAGRAM_KEY = (
 )
 
 
+def lambda_text(lam: float) -> str:
+    """A blend parameter as a reader expects it: within [0, 1] (an event bracketed a hair outside
+    an end of the blend happens at that end), six decimals at most, no trailing zeros, no "-0"."""
+    text = f"{min(max(float(lam), 0.0), 1.0) + 0.0:.6f}".rstrip("0").rstrip(".")
+    return text or "0"
+
+
 @dataclass
 class _TourState:
     tour: Tour | None = None
@@ -363,10 +370,10 @@ class TeachingTools:
         ]
         for ev in seeds[:8]:
             kinds = " and ".join(ev.above if ev.type == "birth" else ev.below) or "/".join(ev.kinds)
-            lam = round(ev.lam, 8) + 0.0  # no "-0.00000000"
             how = "from a continuum" if ev.mechanism == "degenerate" else "at a fold"
             lines.append(
-                f"- **{ev.type}** of a type {ev.seed_type} {kinds}, {how}: λ = {lam:.8f}, S = {ev.friction:.4f}"
+                f"- **{ev.type}** of a type {ev.seed_type} {kinds}, {how}: λ = {lambda_text(ev.lam)}, "
+                f"S = {ev.friction:.4f}"
             )
         if len(seeds) > 8:
             lines.append(f"- … and {len(seeds) - 8} more")
