@@ -822,10 +822,11 @@ class ClientApp:
                 for sd in res.seeds
                 if sd.kind != "regular" and sd.grasp.friction < snap.mu and (not plates or sd.on_hull)
             ]
+        mu = render.mu_text(snap.mu)
         lines = [
-            f"Counting the force-closure regions at μ = {snap.mu:.2f}…"
+            f"Counting the force-closure regions at μ = {mu}…"
             if regions is None
-            else f"**{regions}** distinct force-closure region{'s' if regions != 1 else ''} at μ = {snap.mu:.2f}"
+            else f"**{regions}** distinct force-closure region{'s' if regions != 1 else ''} at μ = {mu}"
         ]
         if res is not None:
             if holding:
@@ -874,7 +875,7 @@ class ClientApp:
 
         rows = [
             f"**{title}**  ",
-            f"S = **{fmt(g.friction)}** — {'holds' if holds else 'does not hold'} at μ = {snap.mu:.2f}"
+            f"S = **{fmt(g.friction)}** — {'holds' if holds else 'does not hold'} at μ = {render.mu_text(snap.mu)}"
             + ("" if g.feasible else " (infeasible: a finger pulls)")
             + "  ",
             f"dynamic class: **{seed.stability if seed is not None and seed.stability else dyn}**"

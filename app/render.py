@@ -31,6 +31,14 @@ LEGEND_TICKS = (0.0, 0.1, 0.3, 0.6, 1.0, 1.5, 3.0)
 JPEG_QUALITY = 80
 
 
+def mu_text(mu: float) -> str:
+    """μ as a readout prints it: two decimals, more where the value has them (up to four), so
+    that a tour's μ = 0.523 is not shown as 0.52, outside the window it was chosen in."""
+    text = f"{float(mu):.4f}".rstrip("0")
+    head, _, tail = text.partition(".")
+    return f"{head}.{tail.ljust(2, '0')}"
+
+
 @lru_cache(maxsize=1)
 def colormap_lut() -> ImageU8:
     """The 256-entry RGB colour table (viridis, from OpenCV), shape (256, 3)."""

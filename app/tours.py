@@ -264,16 +264,18 @@ TOURS: tuple[Tour, ...] = (
             TourStep(
                 "Perturb it: a type 2 seed",
                 "Dent the sides slightly: the line breaks up and one **isolated minimum** is left (selected), "
-                "with both fingers at inflections: a **type 2s seed**, S = 0.5218. Set μ just above it and a "
-                "new region appears there.",
+                "with both fingers at inflections: a **type 2s seed**, S = 0.5218. At μ = 0.523, just above it, "
+                "a new region has appeared there: **3 regions**. It is small, and short-lived as a count: at "
+                "μ = 0.5250 two of the other regions merge.",
                 sample="wedge_perturbed",
-                mu=0.53,
+                mu=0.523,
                 pick=Pick(type="2s"),
                 views=_CURVES,
             ),
             TourStep(
                 "No region below its S",
-                "At μ = 0.5 there is no region at this grasp at all. Increasing friction created a region "
+                "At μ = 0.5, below its S, there is no region at this grasp at all: **2 regions**. Increasing "
+                "friction created a region "
                 "out of nothing: C-space structure is **not** all present at zero friction. (*Morph* traces "
                 "this birth along a blend of the two wedges; *Friction sweep* plots the region count.)",
                 mu=0.5,

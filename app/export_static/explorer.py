@@ -177,7 +177,7 @@ class ExplorerScene:
 
 def readout(regions: int, mu: float, grasp: Grasp | None) -> str:
     """One line under the C-space square: μ, the region count, the selected grasp's verdict."""
-    text = f"μ = {mu:.2f}:  {regions} force-closure region{'s' if regions != 1 else ''}"
+    text = f"μ = {render.mu_text(mu)}:  {regions} force-closure region{'s' if regions != 1 else ''}"
     if grasp is not None:
         holds = grasp.feasible and grasp.friction < mu
         verdict = "holds" if holds else ("infeasible" if not grasp.feasible else "does not hold")

@@ -67,3 +67,9 @@ def test_paper_png() -> None:
     assert img is not None
     assert img.shape[0] > 300 and img.shape[1] > 300
     assert (img < 30).all(axis=2).sum() > 500  # black lines, blobs and labels were drawn
+
+
+def test_mu_text_shows_the_digits_a_tour_chose() -> None:
+    from app.render import mu_text
+
+    assert [mu_text(x) for x in (0.6, 0.523, 0.05, 0.0, 1.5, 0.5218)] == ["0.60", "0.523", "0.05", "0.00", "1.50", "0.5218"]
