@@ -72,4 +72,5 @@ def test_paper_png() -> None:
 def test_mu_text_shows_the_digits_a_tour_chose() -> None:
     from app.render import mu_text
 
-    assert [mu_text(x) for x in (0.6, 0.523, 0.05, 0.0, 1.5, 0.5218)] == ["0.60", "0.523", "0.05", "0.00", "1.50", "0.5218"]
+    got = [mu_text(x) for x in (0.6, 0.523, 0.05, 0.0, 1.5, 0.5218)]
+    assert got == ["0.60", "0.523", "0.05", "0.00", "1.50", "0.5218"]
