@@ -13,9 +13,10 @@ from __future__ import annotations
 
 import functools
 import logging
+import math
 import threading
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -47,6 +48,7 @@ MORPH_DEFAULT = ("wedge", "wedge_perturbed")  # the paper's fig. 9
 SWEEP_STEPS = 101
 PLAY_HZ = 5.0
 PLAY_STEP = 0.02
+PLAY_EVENT_HOLD = 8.0  # frames the play holds at a birth or merge of a region
 FIGURE_GRID = 512  # S grid of the exported C-space figures
 FIGURE_LABELS = {"contours": "fig. 7 contours", "curves": "fig. 11 curves", "grasp": "grasp figure",
                  "bifurcation": "bifurcation diagram", "sweep": "regions-against-μ figure"}  # fmt: skip
@@ -61,6 +63,20 @@ def lambda_text(lam: float) -> str:
     an end of the blend happens at that end), six decimals at most, no trailing zeros, no "-0"."""
     text = f"{min(max(float(lam), 0.0), 1.0) + 0.0:.6f}".rstrip("0").rstrip(".")
     return text or "0"
+
+
+def play_values(end: float, events: Sequence[float]) -> list[tuple[float, bool]]:
+    """The μ values "Play μ" shows: 0, PLAY_STEP, ... up to ``end``, and for each region event
+    (a birth or a merge at S = ``events[i]``) the first 4-decimal value above it, flagged True,
+    so the play stops where the count has just changed and prints a μ inside the window."""
+    steps = {round(k * PLAY_STEP, 4): False for k in range(int(end / PLAY_STEP + 1e-9) + 1)}
+    for ev in events:
+        above = math.ceil(ev * 1e4) / 1e4
+        if above <= ev:
+            above += 1e-4
+        if above <= end:
+            steps[round(above, 4)] = True
+    return sorted(steps.items())
 
 
 @dataclass
@@ -427,18 +443,19 @@ class TeachingTools:
         self.sweep_play.label = "▶ Play μ from 0"
 
     def _play(self) -> None:
-        """Animate the μ slider from 0 at PLAY_HZ up to the slider's maximum; at the end μ goes
-        back to where the user had it (Stop leaves it where the play was)."""
+        """Animate the μ slider from 0 at PLAY_HZ up to the slider's maximum, stopping just above
+        every birth and merge of the regions (held PLAY_EVENT_HOLD); at the end μ goes back to
+        where the user had it (Stop leaves it where the play was)."""
         end = self._play_end()
         before = self.ctx.session.snapshot().mu
-        mu = 0.0
         finished = False
         try:
-            while self._playing.is_set() and not self._closed and mu <= end + 1e-9:
-                self.ctx.session.set_mu(round(mu, 4))
+            for mu, event in play_values(end, self._play_events()):
+                if not self._playing.is_set() or self._closed:
+                    break
+                self.ctx.session.set_mu(mu)
                 self.ctx.refresh()
-                mu += PLAY_STEP
-                time.sleep(1.0 / PLAY_HZ)
+                time.sleep((PLAY_EVENT_HOLD if event else 1.0) / PLAY_HZ)
             finished = self._playing.is_set() and not self._closed
         finally:
             if self._playing.is_set():
@@ -446,6 +463,15 @@ class TeachingTools:
         if finished:
             self.ctx.session.set_mu(before)
             self.ctx.refresh()
+
+    def _play_events(self) -> list[float]:
+        """The exact S of every birth and merge of the current contour's regions (runs on the
+        play's thread: the analysis and its merge tree are cached per contour)."""
+        res = compute.full(self.ctx.session.snapshot().contour, self.ctx.grid)
+        tree = compute.merge_tree(res)
+        if tree is None:
+            return []
+        return [float(x) for x in (*tree.births, *tree.merges) if np.isfinite(x) and x > 0]
 
     def _play_end(self) -> float:
         """The play runs over the whole slider, like the sweep's plot."""
