@@ -143,17 +143,11 @@ def export_file(
     if what == "seeds":
         return f"{stem}-seeds.csv", seeds_csv(res.seeds).encode()
     if what == "png":  # S in colour with its colour bar, the curve sets, the seeds and the legend
-        from app import publication
+        from graspcore import figures
 
-        curves: dict[str, Any] = (
-            {k: list(getattr(res.curves, k)) for k in ("symmetry", "anti_symmetry", "critical")} if res.curves else {}
-        )
-        curves["band"] = float(getattr(res.curves, "diagonal_band", 0.0) or 0.0)
-        fig = publication.cspace_figure(
-            res.cspace.friction, contour.perimeter, curves=curves, seeds=res.seeds, mu=mu, colour=True, title=name
-        )
+        fig = figures.curves_figure(res, mu, title=name)
         with CPU_SLOTS:  # queue with the other clients' passes
-            return f"{stem}-cspace.png", publication.to_bytes(fig, "png")
+            return f"{stem}-cspace.png", figures.to_bytes(fig, "png")
     raise ValueError(f"unknown export {what!r}")
 
 

@@ -16,12 +16,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from graspcore._types import FloatArray
+from graspcore.figures import S_HALF  # the arctangent scale of S, as the figures draw it
 
 ImageU8 = NDArray[np.uint8]
 
-# S is shown on an arctangent scale: S_HALF maps to the middle of the colour table, S = inf
-# to its top, so the whole torus has structure while small S (the part that matters) is spread.
-S_HALF = 0.6
 # Iso-lines of S drawn faintly on the heat map (the paper's fig. 7 is a contour plot).
 ISO_LEVELS = (0.05, 0.1, 0.2, 0.3, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 5.0)
 INFEASIBLE_RGB = (58, 58, 64)

@@ -574,10 +574,10 @@ class TeachingTools:
         return cb
 
     def figure(self, what: str, fmt: str = "png") -> tuple[str, bytes]:
-        """File name and bytes of a figure drawn by matplotlib (app.publication): "contours"
+        """File name and bytes of a figure drawn by matplotlib (graspcore.figures): "contours"
         (fig. 7), "curves" (fig. 11, in colour with the colour bar and the legend), "grasp",
         "bifurcation" or "sweep"; ``fmt`` "svg", "pdf" or "png"."""
-        from app import publication as pub
+        from graspcore import figures as pub
 
         snap = self.ctx.session.snapshot()
         stem = safe_stem(snap.name)
@@ -586,21 +586,11 @@ class TeachingTools:
         if what in ("contours", "curves"):
             res = compute.full(snap.contour, self.ctx.grid)
             fine = compute.heat(snap.contour, max(FIGURE_GRID, self.ctx.grid))
-            L = snap.contour.perimeter
             if what == "contours":
-                fig = pub.cspace_figure(fine.friction, L, title=f"{snap.name}: contours of S")
+                fig = pub.contours_figure(res, fine.friction, title=f"{snap.name}: contours of S")
                 name = f"{stem}-fig7-contours"
             else:
-                curves: dict[str, Any] = (
-                    {k: list(getattr(res.curves, k)) for k in ("symmetry", "anti_symmetry", "critical")}
-                    if res.curves is not None
-                    else {}
-                )
-                curves["band"] = float(getattr(res.curves, "diagonal_band", 0.0))
-                fig = pub.cspace_figure(
-                    fine.friction, L, curves=curves, seeds=res.seeds, mu=snap.mu, colour=True,
-                    title=f"{snap.name}: curves and seeds",
-                )  # fmt: skip
+                fig = pub.curves_figure(res, snap.mu, fine.friction, title=f"{snap.name}: curves and seeds")
                 name = f"{stem}-fig11-curves"
         elif what == "grasp":
             res = compute.full(snap.contour, self.ctx.grid)

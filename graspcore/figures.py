@@ -1,36 +1,43 @@
 """Publication figures drawn by matplotlib: SVG and PDF (vector, real fonts, math text) and PNG.
 
-The live panel plots and the heat map stay with numpy and OpenCV (app.figures, app.render);
-these are the files a user puts in a paper or a slide. matplotlib is imported inside the
-functions (as shapely.plotting does), so the app starts without it; only the object-oriented
-API is used (``matplotlib.figure.Figure``, no pyplot state), so figures can be drawn from any
-thread.
+The figures a user puts in a paper or a slide, as functions returning a
+``matplotlib.figure.Figure``: the C-space of an :class:`~graspcore.analysis.Analysis` as contours
+of S (the paper's fig. 7, :func:`contours_figure`) or with its curve sets and seeds (fig. 11,
+:func:`curves_figure`), the object with a grasp (:func:`grasp_figure`), S of the seeds along a
+morph (:func:`bifurcation_figure`) and the region count against μ (:func:`sweep_figure`). The
+explorer draws its figure downloads with these, and a notebook uses them the same way
+(``docs/figures.ipynb``).
 
-Every C-space figure carries the legend of the marks (the names of app.views.legend) and,
-where S is shown in colour, the colour bar.
+matplotlib is imported inside the functions (as shapely.plotting does), so importing graspcore
+does not load it; only the object-oriented API is used (no pyplot state), so figures can be
+drawn from any thread. Every C-space figure carries the legend of its marks and, where S is
+shown in colour, the colour bar.
 """
 
 from __future__ import annotations
 
 import io
 from collections.abc import Mapping, Sequence
-from typing import TYPE_CHECKING, Any, Literal
+from typing import TYPE_CHECKING, Any, Literal, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike
-
-from app import render
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
     from matplotlib.typing import LineStyleType
 
     from graspcore.contour import Contour
+    from graspcore.cspace import CSpaceMap
+    from graspcore.curves import CurveSets
     from graspcore.grasp import Grasp
     from graspcore.morph import MorphResult
     from graspcore.sweep import FrictionSweep
 
 FORMATS = ("svg", "pdf", "png")
+# S is shown on an arctangent scale: S_HALF maps to the middle of the colour table and S = inf to
+# its top, so the whole torus has structure while small S (the part that matters) is spread out
+S_HALF = 0.6
 FIG7_LEVELS = (0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.7, 1.0, 1.5, 2.0)
 TYPE_COLOURS = {"1": "#333333", "2s": "#d63fbf", "2a": "#f08c00"}
 _SHORT_DASH: LineStyleType = (0.0, (2.0, 2.0))
@@ -111,13 +118,14 @@ def cspace_figure(
     handles: list[Any] = []
     extent = (0.0, perimeter, 0.0, perimeter)
     if colour:
-        lut = render.colormap_lut() / 255.0
-        cmap = ListedColormap(lut)
-        shown = np.arctan(np.where(infeasible, np.nan, s) / render.S_HALF) * 2 / np.pi
+        from matplotlib import colormaps
+
+        cmap = colormaps["viridis"]  # the explorer's heat map uses the same table (OpenCV's viridis)
+        shown = np.arctan(np.where(infeasible, np.nan, s) / S_HALF) * 2 / np.pi
         im = ax.imshow(shown.T, origin="lower", extent=extent, cmap=cmap, vmin=0, vmax=1, interpolation="nearest")
         bar = fig.colorbar(im, cax=ax.inset_axes((1.03, 0.0, 0.04, 1.0)))  # exactly as tall as the square
         vals = [0.0, 0.1, 0.25, 0.5, 1.0, 2.0, 5.0]
-        bar.set_ticks([np.arctan(v / render.S_HALF) * 2 / np.pi for v in vals], labels=[f"{v:g}" for v in vals])
+        bar.set_ticks([np.arctan(v / S_HALF) * 2 / np.pi for v in vals], labels=[f"{v:g}" for v in vals])
         bar.set_label(r"$S = \max(|\tan\alpha_1|, |\tan\alpha_2|)$")
     grey = np.where(infeasible.T, 1.0, np.nan)
     ax.imshow(
@@ -191,6 +199,57 @@ def cspace_figure(
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.32 if colour else 1.03, 1.0), fontsize=8,
               frameon=False, borderaxespad=0.0)  # fmt: skip
     return fig
+
+
+def curve_pieces(curves: CurveSets | None) -> dict[str, Any]:
+    """The curve sets as :func:`cspace_figure` takes them: {"symmetry", "anti_symmetry",
+    "critical"}: lists of (m, 2) pieces in (s1, s2), and "band": the diagonal band's half-width."""
+    if curves is None:
+        return {}
+    out: dict[str, Any] = {k: list(getattr(curves, k)) for k in ("symmetry", "anti_symmetry", "critical")}
+    out["band"] = float(getattr(curves, "diagonal_band", 0.0) or 0.0)
+    return out
+
+
+class Analysed(Protocol):
+    """What the C-space figures read of an analysis: an :class:`~graspcore.analysis.Analysis`,
+    or any result with the same four attributes (the explorer's cached results)."""
+
+    @property
+    def contour(self) -> Contour: ...
+    @property
+    def cspace(self) -> CSpaceMap: ...
+    @property
+    def curves(self) -> CurveSets | None: ...
+    @property
+    def seeds(self) -> Sequence[Any]: ...
+
+
+def contours_figure(analysis: Analysed, friction: ArrayLike | None = None, title: str = "") -> Figure:
+    """The paper's fig. 7 for an analysis: contours of S over the torus.
+
+    friction : (n, n) S on a finer arc-length grid to draw instead of the analysis' own
+        (:func:`graspcore.cspace.friction_map`), for smoother lines.
+    """
+    s = analysis.cspace.friction if friction is None else friction
+    return cspace_figure(s, analysis.contour.perimeter, title=title or "C-space diagram: contours of S")
+
+
+def curves_figure(
+    analysis: Analysed, mu: float | None = None, friction: ArrayLike | None = None, title: str = ""
+) -> Figure:
+    """The paper's fig. 11 for an analysis: S in colour, the symmetry, anti-symmetry and critical
+    sets, the seeds, and with ``mu`` the force-closure region {S < μ} tinted."""
+    s = analysis.cspace.friction if friction is None else friction
+    return cspace_figure(
+        s,
+        analysis.contour.perimeter,
+        curves=curve_pieces(analysis.curves),
+        seeds=analysis.seeds,
+        mu=mu,
+        colour=True,
+        title=title or "curve sets and seeds",
+    )
 
 
 def grasp_figure(

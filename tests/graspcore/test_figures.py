@@ -1,25 +1,26 @@
-"""Publication figures by matplotlib (app.publication): SVG, PDF and PNG with real text."""
+"""Publication figures by matplotlib (graspcore.figures): SVG, PDF and PNG with real text."""
 
 from __future__ import annotations
 
 import re
 import sys
+from pathlib import Path
 
 import numpy as np
 import pytest
 
-from app import publication as pub
-from app.samples import load_samples
+from graspcore import figures as pub
 from graspcore.analysis import Analysis, analyze
+from graspcore.formats import load_contour
 from graspcore.morph import make_blend, trace_morph
 from graspcore.sweep import friction_sweep
 
-SAMPLES = load_samples()
+SAMPLES = Path(__file__).resolve().parents[2] / "samples"
 
 
 @pytest.fixture(scope="module")
 def blob() -> Analysis:
-    return analyze(SAMPLES["fig6_blob"].contour, grid=96)
+    return analyze(load_contour(SAMPLES / "fig6_blob.json"), grid=96)
 
 
 def _svg_text(fig: object) -> str:
@@ -33,7 +34,7 @@ def _svg_text(fig: object) -> str:
 def test_matplotlib_is_imported_lazily() -> None:
     import subprocess
 
-    code = "import app.publication, sys; print('matplotlib' in sys.modules)"
+    code = "import graspcore.figures, sys; print('matplotlib' in sys.modules)"
     out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True).stdout
     assert out.strip() == "False"
 
@@ -66,7 +67,7 @@ def test_curves_figure_has_the_legend_and_colour_bar(blob: Analysis) -> None:
 
 
 def test_bifurcation_and_sweep_use_real_symbols(blob: Analysis) -> None:
-    a, b = SAMPLES["wedge"].contour, SAMPLES["wedge_perturbed"].contour
+    a, b = load_contour(SAMPLES / "wedge.json"), load_contour(SAMPLES / "wedge_perturbed.json")
     morph = trace_morph(make_blend(a, b), samples=3)
     text = _svg_text(pub.bifurcation_figure(morph, lam=-1e-8, title="wedge → wedge_perturbed"))
     assert "→" in text and "λ" in text and "lambda" not in text
@@ -85,3 +86,26 @@ def test_grasp_figure(blob: Analysis) -> None:
     img = cv2.imdecode(np.frombuffer(png, np.uint8), cv2.IMREAD_COLOR)
     assert img is not None and min(img.shape[:2]) > 400
     assert "finger 1" in _svg_text(fig)
+
+
+def test_figures_of_an_analysis(blob: Analysis) -> None:
+    text = _svg_text(pub.curves_figure(blob, mu=0.3, title="blob"))
+    assert "force closure at μ = 0.30" in text and "critical set" in text and "type 1 seed" in text
+    text = _svg_text(pub.contours_figure(blob))
+    assert "contours of S" in text and "critical set" not in text
+    assert set(pub.curve_pieces(blob.curves)) == {"symmetry", "anti_symmetry", "critical", "band"}
+    assert pub.curve_pieces(None) == {}
+
+
+def test_the_docs_notebook_runs() -> None:
+    import nbformat
+    from nbclient import NotebookClient
+
+    docs = Path(__file__).resolve().parents[2] / "docs"
+    nb = nbformat.read(docs / "figures.ipynb", as_version=4)
+    NotebookClient(nb, timeout=240, kernel_name="python3", resources={"metadata": {"path": str(docs)}}).execute()
+    outputs = [o for cell in nb.cells if cell.cell_type == "code" for o in cell.outputs]
+    assert not [o for o in outputs if o.output_type == "error"]
+    assert any("force-closure regions at mu = 0.3" in o.get("text", "") for o in outputs)
+    images = [o for o in outputs if "image/png" in o.get("data", {})]
+    assert len(images) >= 2  # fig. 11 and the sweep are shown inline
