@@ -53,6 +53,7 @@ from numpy.typing import ArrayLike
 from graspcore._types import FloatArray
 from graspcore.contour import Contour, fit_points
 from graspcore.errors import ContourError
+from graspcore.heal import DEFAULT_HEAL, HealReport, check_heal_tol, heal_path
 from graspcore.path import Path
 
 if TYPE_CHECKING:
@@ -66,7 +67,9 @@ __all__ = [
     "contour_to_json",
     "contour_to_svg",
     "load_contour",
+    "load_contour_report",
     "parse_contour",
+    "parse_contour_report",
     "parse_svg_contour",
     "path_to_svg",
     "points_to_csv",
@@ -123,7 +126,12 @@ def sniff_format(data: bytes, filename: str | None = None) -> Format:
 
 
 def parse_contour(
-    data: bytes, filename: str | None = None, *, n_control: int | None = None, exact: bool | Literal["auto"] = True
+    data: bytes,
+    filename: str | None = None,
+    *,
+    n_control: int | None = None,
+    exact: bool | Literal["auto"] = True,
+    heal: float = DEFAULT_HEAL,
 ) -> Contour:
     """Build a contour from the bytes of a JSON, SVG, CSV/text or NPY file.
 
@@ -148,6 +156,13 @@ def parse_contour(
         exact for the inputs that are exact geometry (JSON ``polygon``, ``path`` and ``pieces``,
         SVG, DXF), a B-spline as with False for the smooth and sampled ones (JSON ``bspline``
         and ``points``, CSV/text, NPY), so an editor of control points gets those.
+    heal
+        Tessellation healing tolerance in metres (default :data:`~graspcore.heal.DEFAULT_HEAL`,
+        1 µm): in exact geometry (DXF, SVG paths, JSON ``polygon`` and ``path``) runs of short
+        lines within ``heal`` of a circle or a line become one arc or line
+        (:func:`~graspcore.heal.heal_path`); 0 keeps the file as drawn. Sampled outlines
+        (points, CSV, NPY) are fitted, not healed. :func:`parse_contour_report` also returns
+        what was merged.
 
     Returns
     -------
@@ -161,6 +176,18 @@ def parse_contour(
         For any unreadable or unusable input. Errors from contour validation (self-crossings,
         cusps, ...) are passed on unchanged; others are prefixed with the format name.
     """
+    return parse_contour_report(data, filename, n_control=n_control, exact=exact, heal=heal)[0]
+
+
+def parse_contour_report(
+    data: bytes,
+    filename: str | None = None,
+    *,
+    n_control: int | None = None,
+    exact: bool | Literal["auto"] = True,
+    heal: float = DEFAULT_HEAL,
+) -> tuple[Contour, HealReport | None]:
+    """:func:`parse_contour` and what healing merged (None for a sampled outline, which is fitted)."""
     if not isinstance(data, (bytes, bytearray, memoryview)):
         raise ContourError(f"contour data must be bytes, got {type(data).__name__}")
     raw = bytes(data)
@@ -169,25 +196,26 @@ def parse_contour(
     if n_control is not None and (isinstance(n_control, bool) or not isinstance(n_control, (int, np.integer))):
         raise ContourError("n_control must be a whole number")
     ncp = None if n_control is None else int(n_control)
+    tol = check_heal_tol(heal)
     fmt, text = _sniff(raw, filename)
     if exact == "auto":
         exact = _exact_geometry(fmt, text)
     if not exact:
-        contour = parse_contour(raw, filename, n_control=ncp)
-        return bspline_of(contour, ncp) if contour.is_piecewise else contour
+        contour, report = parse_contour_report(raw, filename, n_control=ncp, heal=tol)
+        return (bspline_of(contour, ncp) if contour.is_piecewise else contour), report
     label = _LABELS[fmt]
     try:
         if fmt == "npy":
-            return _parse_npy(raw, ncp)
+            return _parse_npy(raw, ncp), None
         if fmt == "json":
-            return _parse_json(text, ncp)
+            return _parse_json(text, ncp, tol)
         if fmt == "svg":
-            return parse_svg_contour(raw, n_control=ncp)
+            return _parse_svg(raw, ncp, tol)
         if fmt == "dxf":
             from graspcore.dxf import parse_dxf_path
 
-            return _path_contour(parse_dxf_path(text))
-        return _parse_text(text, ncp, _extension(filename))
+            return _healed(parse_dxf_path(text), tol)
+        return _parse_text(text, ncp, _extension(filename)), None
     except ContourError:
         raise
     except RecursionError as exc:
@@ -198,21 +226,29 @@ def parse_contour(
         raise ContourError(f"{label}: could not read the data ({_one_line(exc)})") from exc
 
 
-def load_contour(path: str | os.PathLike[str], *, n_control: int | None = None) -> Contour:
+def load_contour(path: str | os.PathLike[str], *, n_control: int | None = None, heal: float = DEFAULT_HEAL) -> Contour:
     """Read a contour file; see :func:`parse_contour`.
 
     Parameters
     ----------
     path
         File to read. Its size is checked against :data:`MAX_UPLOAD_BYTES` before reading.
-    n_control
-        Passed to :func:`parse_contour`.
+    n_control, heal
+        Passed to :func:`parse_contour` (``heal``: tessellation healing tolerance, metres; 0
+        keeps the file as drawn).
 
     Raises
     ------
     ContourError
         If the file cannot be read, is too large, or does not describe a valid contour.
     """
+    return load_contour_report(path, n_control=n_control, heal=heal)[0]
+
+
+def load_contour_report(
+    path: str | os.PathLike[str], *, n_control: int | None = None, heal: float = DEFAULT_HEAL
+) -> tuple[Contour, HealReport | None]:
+    """:func:`load_contour` and what healing merged (see :func:`parse_contour_report`)."""
     name = os.fspath(path)
     try:
         size = os.stat(name).st_size
@@ -222,7 +258,13 @@ def load_contour(path: str | os.PathLike[str], *, n_control: int | None = None) 
             data = fh.read(MAX_UPLOAD_BYTES + 1)
     except OSError as exc:
         raise ContourError(f"cannot read {name}: {exc.strerror or _one_line(exc)}") from exc
-    return parse_contour(data, os.path.basename(name), n_control=n_control)
+    return parse_contour_report(data, os.path.basename(name), n_control=n_control, heal=heal)
+
+
+def _healed(path: Path, tol: float) -> tuple[Contour, HealReport]:
+    """The exact contour of ``path`` after tessellation healing within ``tol`` metres."""
+    healed, report = heal_path(path, tol)
+    return _path_contour(healed), report
 
 
 _EXACT_KINDS = frozenset({"polygon", "path", "pieces"})
@@ -395,20 +437,20 @@ def _reject_constant(name: str) -> float:
     raise ContourError(f"JSON: {name} is not allowed (coordinates must be finite numbers)")
 
 
-def _parse_json(text: str, n_control: int | None) -> Contour:
+def _parse_json(text: str, n_control: int | None, heal: float) -> tuple[Contour, HealReport | None]:
     try:
         obj = json.loads(text, parse_constant=_reject_constant)
     except json.JSONDecodeError as exc:
         raise ContourError(f"JSON: {exc.msg} at line {exc.lineno}, column {exc.colno}") from exc
     if isinstance(obj, list):
-        return _fit(_pairs(obj, "the top-level array"), n_control, "JSON")
+        return _fit(_pairs(obj, "the top-level array"), n_control, "JSON"), None
     if not isinstance(obj, dict):
         raise ContourError('JSON: expected an object with a "kind" key or a list of [x, y] pairs')
     kind = obj.get("kind")
     if kind is None:
         raise ContourError('JSON: missing "kind" (expected "bspline", "points", "polygon", "path" or "pieces")')
     if kind in ("polygon", "path"):
-        return _path_contour(_json_path(obj))
+        return _healed(_json_path(obj), heal)
     if kind == "pieces":
         unknown = sorted(str(k) for k in obj if k not in {"kind", "pieces", *_METADATA_KEYS})
         if unknown:
@@ -416,7 +458,7 @@ def _parse_json(text: str, n_control: int | None) -> Contour:
         rows = obj.get("pieces")
         if not isinstance(rows, list) or len(rows) > MAX_POINTS:
             raise ContourError('JSON: "pieces" must be a list of rows of 14 numbers')
-        return Contour.from_pieces(rows)
+        return Contour.from_pieces(rows), None
     if kind == "bspline":
         allowed, key = {"kind", "degree", "control_points", "units", *_METADATA_KEYS}, "control_points"
     elif kind == "points":
@@ -437,12 +479,12 @@ def _parse_json(text: str, n_control: int | None) -> Contour:
         raise ContourError(f'JSON: "units" must be one of "m", "mm", "cm", got {_short(units)}')
     pts = _pairs(obj[key], f'"{key}"') * _UNITS[units]
     if kind == "points":
-        return _fit(pts, n_control, "JSON")
+        return _fit(pts, n_control, "JSON"), None
     degree = obj.get("degree", 3)
     if isinstance(degree, bool) or not isinstance(degree, int):
         raise ContourError(f'JSON: "degree" must be a whole number, got {_short(degree)}')
     _check_points(pts, "JSON")
-    return Contour.from_control_points(pts, degree)
+    return Contour.from_control_points(pts, degree), None
 
 
 def _json_path(obj: dict[str, object]) -> Path:
@@ -599,7 +641,7 @@ def _parse_npy(data: bytes, n_control: int | None) -> Contour:
 
 
 # --------------------------------------------------------------------- SVG
-def parse_svg_contour(data: bytes, *, n_control: int | None = None) -> Contour:
+def parse_svg_contour(data: bytes, *, n_control: int | None = None, heal: float = DEFAULT_HEAL) -> Contour:
     """Read the outline of an SVG document.
 
     Which shape: the first ``<path>`` (in document order, after ``<use>`` expansion; hidden
@@ -630,12 +672,19 @@ def parse_svg_contour(data: bytes, *, n_control: int | None = None) -> Contour:
         The SVG document (XML bytes). Documents declaring entities are refused.
     n_control
         Number of control points of the fit (default: automatic).
+    heal
+        Tessellation healing tolerance of the exact path, metres (see :func:`parse_contour`).
 
     Raises
     ------
     ContourError
         If the XML is malformed, there is no usable shape, the shape is open or invalid.
     """
+    return _parse_svg(data, n_control, check_heal_tol(heal))[0]
+
+
+def _parse_svg(data: bytes, n_control: int | None, heal: float) -> tuple[Contour, HealReport | None]:
+    """:func:`parse_svg_contour` and what healing merged (None for a fitted B-spline)."""
     import svgelements as se
 
     if b"<!ENTITY" in data:
@@ -675,7 +724,7 @@ def parse_svg_contour(data: bytes, *, n_control: int | None = None) -> Contour:
             if best is None or area > best[0]:
                 best = (area, segs)
         if best is not None:
-            return _svg_contour(best[1], scale_mm * 1e-3, n_control)
+            return _svg_contour(best[1], scale_mm * 1e-3, n_control, heal)
     raise ContourError("SVG: the path is not closed")
 
 
@@ -786,13 +835,16 @@ def _svg_sample(segs: Sequence[se.PathSegment], dense: int) -> tuple[FloatArray,
     return np.vstack(chunks), tables
 
 
-def _svg_contour(segs: list[se.PathSegment], scale: float, n_control: int | None) -> Contour:
-    """Contour (metres, y up) from a closed chain of svgelements segments in user units."""
+def _svg_contour(
+    segs: list[se.PathSegment], scale: float, n_control: int | None, heal: float
+) -> tuple[Contour, HealReport | None]:
+    """Contour (metres, y up) from a closed chain of svgelements segments in user units, and
+    what healing merged in an exact path (None for a B-spline)."""
     exact = _svg_exact_bspline(segs, scale, n_control)
     if exact is not None:
-        return exact
+        return exact, None
     if n_control is None:
-        return _path_contour(svg_segments_path(segs, scale))
+        return _healed(svg_segments_path(segs, scale), heal)
     dense = int(np.clip(40_000 // max(len(segs), 1), 4, 64))
     _, tables = _svg_sample(segs, dense)
     lengths = np.array([t[-1] for t in tables])
@@ -810,7 +862,7 @@ def _svg_contour(segs: list[se.PathSegment], scale: float, n_control: int | None
         chunks.append(np.asarray(seg.npoint(t), dtype=np.float64).reshape(-1, 2))
     pts = np.vstack(chunks)
     pts = np.column_stack([pts[:, 0] * scale, -pts[:, 1] * scale])
-    return _fit_geometry(pts, n_control, "SVG")
+    return _fit_geometry(pts, n_control, "SVG"), None
 
 
 def svg_segments_path(segs: Sequence[se.PathSegment], scale: float) -> Path:

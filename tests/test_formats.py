@@ -603,7 +603,7 @@ def test_svg_round_trip_other_degree(wobbly_contour: Contour) -> None:
     c5 = Contour.from_control_points(wobbly_contour.control_points, 5)
     svg = contour_to_svg(c5, samples_per_segment=24)
     assert " C " not in svg and "L " in svg
-    back = parse_contour(svg.encode())
+    back = parse_contour(svg.encode(), heal=0)  # the polyline as drawn (healed, its pieces differ in length)
     assert curve_distance(back, c5) <= 2e-3 * c5.size
     assert back.signed_area == pytest.approx(c5.signed_area, rel=1e-3)
 
