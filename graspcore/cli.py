@@ -55,9 +55,11 @@ def _table(analysis: Analysis, mu: float) -> str:
 
 def _cmd_analyze(args: argparse.Namespace) -> int:
     from graspcore.analysis import analyze  # here, not at the top: --help needs none of it
-    from graspcore.formats import load_contour
+    from graspcore.formats import load_contour_report
 
-    contour = load_contour(args.contour)
+    contour, healed = load_contour_report(args.contour, heal=args.heal)
+    if healed is not None and healed.changed:
+        print(healed.describe())
     if not 8 <= args.grid <= 2048:
         raise ContourError("--grid must be between 8 and 2048")
     if not 0 < args.mu < 100:
@@ -93,10 +95,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--finger-radius", type=float, default=0.0, metavar="R", help="disc finger radius in metres (default 0: points)"
     )
+    add_heal_argument(p)
     p.set_defaults(run=_cmd_analyze)
     for name in _COMMANDS:
         register_command(sub, name)
     return parser
+
+
+def add_heal_argument(p: argparse.ArgumentParser) -> None:
+    """``--heal TOL``: tessellation healing tolerance in metres when the file is read (0: as drawn)."""
+    from graspcore.heal import DEFAULT_HEAL
+
+    p.add_argument(
+        "--heal", type=float, default=DEFAULT_HEAL, metavar="TOL",
+        help=f"merge runs of short lines within TOL metres of a circle or a line into arcs and lines "
+        f"(default {DEFAULT_HEAL:g}; 0 keeps the file as drawn)",
+    )  # fmt: skip
 
 
 def register_command(sub: argparse._SubParsersAction[argparse.ArgumentParser], module_name: str) -> None:

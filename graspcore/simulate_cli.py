@@ -63,6 +63,9 @@ def add_parser(subparsers: Any) -> None:
         help=f"also find the least squeeze that holds ({MIN_FORCE_RANGE[0]:g}-{MIN_FORCE_RANGE[1]:g} N, bisection)",
     )  # fmt: skip
     p.add_argument("--json", metavar="OUT", help="write the trial as JSON")
+    from graspcore.cli import add_heal_argument
+
+    add_heal_argument(p)
 
 
 def _check(args: argparse.Namespace) -> None:
@@ -95,7 +98,7 @@ def run(args: argparse.Namespace) -> int:
     from graspcore.physics.trial import TrialPlan, least_holding_force, run_trial
 
     _check(args)
-    contour = load_contour(args.contour)
+    contour = load_contour(args.contour, heal=args.heal)
     size = contour.size
     if not (math.isfinite(args.radius) and 0 < args.radius < size):
         raise ContourError(f"--radius must be a positive length below the contour's size ({size:.3g} m)")

@@ -37,6 +37,9 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--grid", type=int, default=256, help="C-space grid per side (default 256)")
     p.add_argument("--simulate", action="store_true", help="also simulate the best reachable grasp (graspcore.physics)")
     p.add_argument("--no-report", action="store_true", help="skip the report under RESULTS/_report")
+    from graspcore.cli import add_heal_argument
+
+    add_heal_argument(p)
 
 
 def run(args: argparse.Namespace) -> int:
@@ -50,7 +53,7 @@ def run(args: argparse.Namespace) -> int:
     designs = load_specs(args.gripper)
     s = run_batch(
         args.parts, designs, args.out, scheduler=args.scheduler, workers=args.workers, grid=args.grid,
-        simulate=args.simulate, progress=True, report=not args.no_report,
+        simulate=args.simulate, heal=args.heal, progress=True, report=not args.no_report,
     )  # fmt: skip
     done = s.n_parts - s.n_skipped
     print(

@@ -25,6 +25,7 @@ from graspcore.contour import Contour
 from graspcore.cspace import CSpaceMap
 from graspcore.errors import ContourError
 from graspcore.grasp import fields_at
+from graspcore.heal import DEFAULT_HEAL
 from graspcore.seeds import Seed, rank_seeds
 from graspcore.stability import region_area, safe_intervals
 
@@ -82,8 +83,11 @@ def one_line(exc: BaseException) -> str:
     return msg if len(msg) <= 300 else msg[:297] + "..."
 
 
-def read_part(path: str) -> tuple[Contour, str]:
+def read_part(path: str, heal: float = DEFAULT_HEAL) -> tuple[Contour, str]:
     """The contour in a part file and the SHA-256 of the bytes read.
+
+    ``heal`` is the tessellation healing tolerance in metres (:func:`graspcore.heal.heal_path`;
+    0 reads the file as drawn).
 
     Images (PNG, JPEG) go through :func:`graspcore.capture.capture` at the scale of the ArUco
     marker in the photo (40 mm, DICT_4X4_50; a photo without one is refused);
@@ -114,7 +118,7 @@ def read_part(path: str) -> tuple[Contour, str]:
                 "(trace it with 'graspcore capture --scale M_PER_PX' and list the JSON instead)"
             )
         return capture(image, scale=scale.m_per_px).contour, digest
-    return load_contour(path), digest
+    return load_contour(path, heal=heal), digest
 
 
 def fc_fraction(contour: Contour, cmap: CSpaceMap, mu: float, seeds: tuple[Seed, ...] = ()) -> float:
@@ -266,12 +270,14 @@ def part_rows(
     settings: str,
     grid: int,
     simulate: Callable[[Contour, Seed, DesignSpec], bool] | None = None,
+    heal: float = DEFAULT_HEAL,
 ) -> list[Row]:
-    """One row per design for the part at ``path`` (``part`` is the name as given)."""
+    """One row per design for the part at ``path`` (``part`` is the name as given; ``heal``:
+    see :func:`read_part`)."""
     t0 = time.perf_counter()
     sha: str | None = None
     try:
-        contour, sha = read_part(path)
+        contour, sha = read_part(path, heal)
     except Exception as exc:
         msg = one_line(exc)
         if sha is None and os.path.exists(path):

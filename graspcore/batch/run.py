@@ -28,6 +28,7 @@ from graspcore.batch.discover import PartRef, discover
 from graspcore.batch.rows import COLUMN_NAMES, Row, load_simulator, one_line, part_rows
 from graspcore.batch.spec import DesignSpec
 from graspcore.errors import ContourError
+from graspcore.heal import DEFAULT_HEAL, check_heal_tol
 
 # Rows' meaning changes with this: a new value redoes every part.
 SCHEMA_VERSION = 1
@@ -41,10 +42,13 @@ class Settings:
 
     grid: int = 256
     simulate: bool = False
+    heal: float = DEFAULT_HEAL  # tessellation healing when a part is read, metres
 
     @property
     def sha256(self) -> str:
-        doc = {"grid": self.grid, "simulate": self.simulate, "schema": SCHEMA_VERSION}
+        doc: dict[str, object] = {"grid": self.grid, "simulate": self.simulate, "schema": SCHEMA_VERSION}
+        if self.heal != DEFAULT_HEAL:  # the default keeps the key of results stored before healing existed
+            doc["heal"] = self.heal
         return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()[:16]
 
 
@@ -132,7 +136,9 @@ def run_task(task: Task) -> TaskDone:
     sim = load_simulator() if task.settings.simulate else None
     rows: list[Row] = []
     for p in task.parts:
-        rows.extend(part_rows(p.part, p.path, task.designs, task.settings.sha256, task.settings.grid, sim))
+        rows.extend(
+            part_rows(p.part, p.path, task.designs, task.settings.sha256, task.settings.grid, sim, task.settings.heal)
+        )
     t1 = time.perf_counter()
     store.write_rows(task.out, task.key, rows)
     t2 = time.perf_counter()
@@ -280,6 +286,7 @@ def run_batch(
     workers: int | None = None,
     grid: int = 256,
     simulate: bool = False,
+    heal: float = DEFAULT_HEAL,
     progress: bool = True,
     report: bool = True,
     client: Any = None,
@@ -296,6 +303,7 @@ def run_batch(
     workers : worker processes of the LocalCluster (default one per core), or workers to wait for.
     grid : C-space grid of the analysis.
     simulate : also run the physics check at each design's best reachable grasp.
+    heal : tessellation healing tolerance when a part is read, metres (0: as drawn).
     progress : print progress to stderr.
     report : draw the report under ``out/_report``.
     client : an existing ``distributed.Client`` to use instead (not closed here).
@@ -312,7 +320,7 @@ def run_batch(
     t_start = time.perf_counter()
     os.makedirs(out, exist_ok=True)
     store.remove_stale_temps(out)
-    settings = Settings(grid=grid, simulate=simulate)
+    settings = Settings(grid=grid, simulate=simulate, heal=check_heal_tol(heal))
     store.write_designs(out, designs)
     refs = discover(parts)
     cluster = None
