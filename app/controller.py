@@ -34,7 +34,7 @@ from app.samples import Sample
 from app.session import EDIT_MODES, GRIPPERS, EditMode, Selection, Session, Snapshot, nearest_index
 from app.slots import CPU_SLOTS
 from app.teaching import TeachingTools
-from app.uploads import DEFAULT_TRANSFER_CAP, display_name, limit_uploads
+from app.uploads import DEFAULT_TRANSFER_CAP, display_name, heal_metres, heal_note, limit_uploads
 from app.views import layout
 from app.views.arm_view import ArmView
 from app.views.cspace_view import CSpaceView, seed_marker_points
@@ -47,8 +47,9 @@ from graspcore._types import FloatArray
 from graspcore.contour import Contour
 from graspcore.errors import ContourError
 from graspcore.families import finger_offset, is_exact_piece, path_of
-from graspcore.formats import MAX_UPLOAD_BYTES, parse_contour
+from graspcore.formats import MAX_UPLOAD_BYTES, parse_contour_report
 from graspcore.grasp import Grasp, evaluate_grasp
+from graspcore.heal import HealReport
 from graspcore.jaws import squeeze_orientations
 from graspcore.stability import dynamic_class, safe_interval, spring_hessian
 
@@ -520,10 +521,14 @@ class ClientApp:
         try:
             if len(f.content) > MAX_UPLOAD_BYTES:
                 raise ContourError(f"the file is too large ({len(f.content)} bytes; the limit is {MAX_UPLOAD_BYTES})")
-            shape = _exact_polygon(f.content, f.name)  # lines and fillets: an editable polygon
+            heal = heal_metres(self.panel.heal_um.value)  # tessellated arcs merged as the file is read
+            shape, healed = _exact_polygon(f.content, f.name, heal)  # lines and fillets: an editable polygon
             # other paths and DXF stay exact (nothing to drag); sampled outlines are fitted with a
             # B-spline, whose control points the editor drags
-            contour = shape.contour if shape is not None else parse_contour(f.content, f.name, exact="auto")
+            if shape is not None:
+                contour = shape.contour
+            else:
+                contour, healed = parse_contour_report(f.content, f.name, exact="auto", heal=heal)
             self.session.load(contour, name, shape=shape)
         except ContourError as exc:
             self.notify(f"Could not import {name}", f"{_sentence(exc)} The current contour is kept.", key="upload")
@@ -535,7 +540,7 @@ class ClientApp:
             if contour.n_control
             else f"an exact outline of {contour.pieces.shape[0]} pieces"
         )
-        self.notify("Imported", f"{name}: {what}.", color="green")
+        self.notify("Imported", f"{name}: {what}.{heal_note(healed)}", color="green")
         self._input()
 
     def _upload_refused(self, name: str, size: int, limit: int) -> None:
@@ -1036,12 +1041,14 @@ def seed_label(sd: Any) -> str:
     return f"#{sd.rank + 1}  type {sd.type} {kind}  S={sd.grasp.friction:.3f}  {stab}{hull}"
 
 
-def _exact_polygon(data: bytes, name: str) -> PolygonShape | None:
-    """The editable polygon (lines and fillets) of an imported file read exactly, else None."""
+def _exact_polygon(data: bytes, name: str, heal: float) -> tuple[PolygonShape | None, HealReport | None]:
+    """The editable polygon (lines and fillets) of an imported file read exactly (tessellation
+    healed within ``heal`` metres), else None, and what healing merged."""
     try:
-        return polygon_of(parse_contour(data, name))
+        contour, healed = parse_contour_report(data, name, heal=heal)
     except ContourError:  # the B-spline reading of the file decides what to tell
-        return None
+        return None, None
+    return polygon_of(contour), healed
 
 
 def _sentence(exc: BaseException) -> str:

@@ -11,6 +11,10 @@ server hold more than about ``limit`` (plus one websocket message) per client.
 panel renders markdown with raw HTML enabled, and a presenter's file name is shown to the tabs
 that follow it, so a name such as ``<img src=x onerror=...>.json`` must never reach it as is.
 The name is only displayed; no file is ever opened or written by it.
+
+:func:`heal_metres` reads the panel's "Heal tessellation (µm)" input as the tolerance that
+:func:`graspcore.heal.heal_path` applies when an uploaded file is read, and :func:`heal_note`
+words its report for the import notification.
 """
 
 from __future__ import annotations
@@ -24,6 +28,8 @@ from typing import Any
 import viser
 
 from app import _viser_compat
+from graspcore.errors import ContourError
+from graspcore.heal import HealReport, check_heal_tol
 
 log = logging.getLogger(__name__)
 
@@ -61,6 +67,27 @@ def display_name(raw: object, fallback: str = "upload") -> str:
         else:
             name = name[: MAX_NAME_CHARS - 1] + "…"
     return name.strip(" .") or fallback
+
+
+def heal_metres(value_um: object) -> float:
+    """The healing tolerance in metres from the panel's value in micrometres (0: as drawn).
+
+    Raises
+    ------
+    ContourError
+        If the value is not a number from 0 to 1 m (the check of :func:`graspcore.heal.check_heal_tol`).
+    """
+    if isinstance(value_um, bool) or not isinstance(value_um, (int, float)):
+        raise ContourError(f"the healing tolerance must be a number of micrometres, got {type(value_um).__name__}")
+    return check_heal_tol(float(value_um) * 1e-6)
+
+
+def heal_note(report: HealReport | None) -> str:
+    """What healing merged, as a sentence for the import notification ("" if nothing was)."""
+    if report is None or not report.changed:
+        return ""
+    text = report.describe()
+    return f" {text[0].upper()}{text[1:]}."
 
 
 class UploadLimit:

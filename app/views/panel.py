@@ -19,6 +19,7 @@ import viser.uplot as uplot
 
 from app.session import MU_DEFAULT, MU_MAX, Snapshot
 from app.views.legend import SEED_KINDS_NOTE, legend_markdown
+from graspcore.heal import DEFAULT_HEAL
 
 EDIT_LABELS = {
     "drag": "Drag points",
@@ -93,6 +94,11 @@ class Panel:
             self.upload = gui.add_upload_button(
                 "Import contour (JSON, SVG, CSV, NPY)", icon=viser.Icon.UPLOAD, mime_type="*/*"
             )
+            self.heal_um = gui.add_number(
+                "Heal tessellation (µm)", DEFAULT_HEAL * 1e6, min=0.0, max=1000.0, step=0.1,
+                hint="When a file is imported, runs of short lines within this distance of a circle or a line "
+                "become one arc or line (0 = as drawn)",
+            )  # fmt: skip
         # photos and video (app/capture.py fills it)
         self.capture_folder = gui.add_folder("Capture", expand_by_default=False)
         with gui.add_folder("Export", expand_by_default=False):

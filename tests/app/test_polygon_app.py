@@ -4,8 +4,10 @@ the scene delivers them, panel callbacks as the browser triggers them)."""
 from __future__ import annotations
 
 import asyncio
+import json
 import math
 from collections.abc import Iterator
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -258,3 +260,33 @@ def test_jaw_plot_of_a_spline_marks_the_sampled_extrema(capp: tuple[ClientApp, l
     assert np.allclose(x[np.isfinite(unstable)] % 180.0, [0.0], atol=1.0) and np.nanmax(unstable) == pytest.approx(
         w.max()
     )
+
+
+def test_an_import_heals_tessellated_arcs_as_the_panel_says(capp: tuple[ClientApp, list[Any]]) -> None:
+    """The "Heal tessellation (µm)" input applies when a file is read; its report is in the notice."""
+    import viser
+
+    from app.uploads import heal_metres, heal_note
+    from graspcore.errors import ContourError
+
+    ca, notices = capp
+    dxf = (Path(__file__).resolve().parents[2] / "samples" / "cad" / "circle_360_lines.dxf").read_bytes()
+    assert ca.panel.heal_um.value == pytest.approx(1.0)  # the library's default, 1 µm
+    ca.panel.upload._impl.value = viser.UploadedFile(name="circle.dxf", content=dxf)
+    ca._on_upload(None)
+    assert ca.session.contour.n_pieces == 2 and ca.session.shape is None
+    assert notices[-1][0] == "Imported" and notices[-1][1].startswith(
+        "circle.dxf: an exact outline of 2 pieces. Healed: 360 lines -> 2 arcs (max deviation 0.38 µm"
+    )
+    # a dodecagon of r = 10 mm: its sides are 0.34 mm from the circle; 1 mm heals it, 0 keeps it
+    ring = [[10 * math.cos(a), 10 * math.sin(a)] for a in np.arange(12) * math.pi / 6]
+    doc = json.dumps({"kind": "polygon", "units": "mm", "vertices": ring}).encode()
+    for um, pieces in ((1000.0, 2), (0.0, 12)):
+        ca.panel.heal_um.value = um
+        ca.panel.upload._impl.value = viser.UploadedFile(name="ring.json", content=doc)
+        ca._on_upload(None)
+        assert ca.session.contour.n_pieces == pieces
+    assert notices[-1] == ("Imported", "ring.json: a polygon of 12 vertices.")
+    assert heal_metres(2.5) == pytest.approx(2.5e-6) and heal_note(None) == ""
+    with pytest.raises(ContourError, match="healing tolerance"):
+        heal_metres(-1.0)
