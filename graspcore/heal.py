@@ -16,6 +16,7 @@ join. Bézier pieces are never merged; a run of drawn arcs only is left as drawn
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
@@ -33,6 +34,7 @@ DEFAULT_HEAL = 1e-6
 _MIN_ARC_RUN = 3  # a circle through any three points exists: three chords (four vertices) are evidence
 _MIN_LINE_RUN = 2
 _ANGLE_EPS = 1e-12  # radians: a step smaller than this is no progress around the centre
+_GN_STEPS = 8  # Gauss-Newton steps of the circle fit (2-4 reach round-off on a tessellated arc)
 _FitResult = tuple[list[Segment], float]  # the replacement and its largest deviation (m)
 _Fit = Callable[[Sequence[Segment], float], "_FitResult | None"]
 
@@ -110,7 +112,8 @@ def heal_path(path: Path, tol: float = DEFAULT_HEAL) -> tuple[Path, HealReport]:
 
     Notes
     -----
-    The runs are found greedily: from a joint that no run can cross (a real corner) each run is
+    The runs are found greedily, walking once round from joint 0 (again from where the first
+    run stopped if a run reached round to joint 0, so that none is cut there): each run is
     extended as far as it still fits (doubling, then bisection on its length), the longer of the
     line and the circle reading taken. A loop with no real corner that is one circle becomes two
     half arcs (as a DXF CIRCLE reads), split at vertex 0 and the vertex halfway round.
@@ -127,7 +130,12 @@ def heal_path(path: Path, tol: float = DEFAULT_HEAL) -> tuple[Path, HealReport]:
         out, dev = whole
         runs = [(0, n, out, dev)]
     else:
-        runs = _greedy(segs, t, _start_joint(segs, t))
+        runs = _greedy(segs, t, 0)
+        covered = {(i0 + k) % n for i0, cnt, _, _ in runs for k in range(cnt)}
+        if runs and runs[0][0] == 0 and 0 in covered and n - 1 in covered:
+            # a run may have been cut at joint 0: walk again from where the first run stopped
+            # (a joint that run could not cross)
+            runs = _greedy(segs, t, runs[0][1] % n)
     if not runs:
         return path, report
     merged = {(i0 + k) % n for i0, cnt, _, _ in runs for k in range(cnt)}
@@ -223,31 +231,12 @@ def _take(segs: Sequence[Segment], i: int, k: int) -> list[Segment]:
     return [segs[(i + j) % n] for j in range(k)]
 
 
-def _start_joint(segs: list[Segment], tol: float) -> int:
-    """A joint no run can cross (so the greedy walk never cuts one at its start), else 0."""
-    n = len(segs)
-    for j in range(n):
-        pair = [segs[(j - 1) % n], segs[j]]
-        if _line_run(pair, tol) is not None:
-            continue
-        triples = ([segs[(j - 2) % n], *pair], [*pair, segs[(j + 1) % n]]) if n >= 3 else ()
-        if not any(_arc_run(tr, tol) is not None for tr in triples):
-            return j
-    return 0
-
-
 # ===================================================================== fits
 
 
 def _vertices(run: Sequence[Segment]) -> FloatArray:
     """The run's joints: every segment start and the last end, shape (k + 1, 2)."""
     return np.vstack([*(s.start for s in run), run[-1].end])
-
-
-def _turn(a: Segment, b: Segment) -> float:
-    """Signed tangent turn from the end of ``a`` to the start of ``b`` (radians, > 0 left)."""
-    ta, tb = a.tangent(1.0)[0], b.tangent(0.0)[0]
-    return math.atan2(ta[0] * tb[1] - ta[1] * tb[0], ta[0] * tb[0] + ta[1] * tb[1])
 
 
 def _line_run(run: Sequence[Segment], tol: float) -> _FitResult | None:
@@ -276,6 +265,8 @@ def _arc_run(run: Sequence[Segment], tol: float) -> _FitResult | None:
     if not any(isinstance(s, Line) for s in run):
         return None  # drawn arcs stay as drawn
     v = _vertices(run)
+    if not _turns_one_way(run, v, tol):
+        return None
     p, q = v[0], v[-1]
     fit = _circle_through(v, p, q, run)
     if fit is None:
@@ -289,6 +280,17 @@ def _arc_run(run: Sequence[Segment], tol: float) -> _FitResult | None:
         return None  # a whole turn: only the closed-loop case (_whole_circle) makes one
     th0 = math.atan2(p[1] - c[1], p[0] - c[0])
     return [Arc((float(c[0]), float(c[1])), r, th0, sweep)], dev
+
+
+def _turns_one_way(run: Sequence[Segment], v: FloatArray, tol: float) -> bool:
+    """A cheap necessary condition of :func:`_check_run`, before any fit: the joints between
+    lines that turn by more than its slack 4 tol / (shorter edge) all turn the same way."""
+    d = np.diff(v, axis=0)
+    length = np.hypot(d[:, 0], d[:, 1])
+    turn = np.arctan2(d[:-1, 0] * d[1:, 1] - d[:-1, 1] * d[1:, 0], np.einsum("ij,ij->i", d[:-1], d[1:]))
+    lines = np.array([isinstance(a, Line) and isinstance(b, Line) for a, b in itertools.pairwise(run)])
+    big = lines & (np.abs(turn) > 4.0 * tol / np.maximum(np.minimum(length[:-1], length[1:]), 1e-300))
+    return not (np.any(turn[big] > 0) and np.any(turn[big] < 0))
 
 
 def _whole_circle(segs: list[Segment], tol: float) -> tuple[list[Segment], float] | None:
@@ -362,7 +364,7 @@ def _circle_through(
         return None
     t = float((np.array(guess[:2]) - mid) @ u)
     size = float(np.ptp(pts, axis=0).max()) or h
-    for _ in range(20):
+    for _ in range(_GN_STEPS):
         c = mid + t * u
         r = math.hypot(h, t)
         d = np.hypot(*(pts - c).T)
@@ -376,7 +378,7 @@ def _circle_through(
             break
         step = -float(jac @ f) / den
         t += step
-        if abs(step) <= 1e-15 * max(abs(t), size):
+        if abs(step) <= 1e-13 * max(abs(t), size):  # far below any tolerance that matters
             break
     if not math.isfinite(t) or abs(t) > 1e6 * size:
         return None  # straight within rounding: a line, not an arc
@@ -389,45 +391,40 @@ def _check_run(
 ) -> tuple[float, float] | None:
     """Signed sweep and largest deviation of the run from the circle (c, r), or None if the run
     strays beyond ``tol``, turns back, or has a joint turning more than its tessellation implies."""
-    d = np.hypot(*(v - c).T)
-    dev = float(np.max(np.abs(d - r)))
+    dev = float(np.max(np.abs(np.hypot(*(v - c).T) - r)))
     if dev > tol:
         return None
-    steps = np.empty(len(run))
-    for k, s in enumerate(run):
-        a0 = math.atan2(v[k, 1] - c[1], v[k, 0] - c[0])
-        a1 = math.atan2(v[k + 1, 1] - c[1], v[k + 1, 0] - c[0])
-        if isinstance(s, Arc):
-            # a drawn arc must lie on the circle and run the same way; its sweep may pass π
-            if math.hypot(s.center[0] - c[0], s.center[1] - c[1]) + abs(s.radius - r) > tol:
-                return None
-            steps[k] = s.dtheta
-        else:
-            steps[k] = math.remainder(a1 - a0, 2 * math.pi)
-            dev = max(dev, _chord_deviation(v[k], v[k + 1], c, r))
+    is_line = np.array([isinstance(s, Line) for s in run])
+    ang = np.arctan2(v[:, 1] - c[1], v[:, 0] - c[0])
+    steps = np.remainder(np.diff(ang) + math.pi, 2 * math.pi) - math.pi  # chords: less than half a turn
+    a, b = v[:-1], v[1:]
+    ab = b - a
+    lengths = np.hypot(ab[:, 0], ab[:, 1])
+    t_start = ab / np.where(lengths > 0, lengths, 1.0)[:, None]
+    t_end = t_start.copy()
+    for k in np.flatnonzero(~is_line):
+        s = run[int(k)]
+        assert isinstance(s, Arc)
+        # a drawn arc must lie on the circle and run the same way; its sweep may pass π
+        if math.hypot(s.center[0] - c[0], s.center[1] - c[1]) + abs(s.radius - r) > tol:
+            return None
+        steps[k] = s.dtheta
+        lengths[k] = s.length
+        t_start[k], t_end[k] = s.tangent(0.0)[0], s.tangent(1.0)[0]
+    # chords: |distance to c - r| peaks at an end or at the foot point nearest c (the sagitta)
+    ll = np.where(lengths > 0, np.einsum("ij,ij->i", ab, ab), 1.0)
+    foot = np.einsum("ij,ij->i", c - a, ab) / ll
+    inside = is_line & (foot > 0) & (foot < 1)
+    near = np.hypot(*(a + foot[:, None] * ab - c).T)
+    if np.any(inside):
+        dev = max(dev, float(np.max(np.abs(near[inside] - r))))
     sense = np.sign(steps.sum())
     if sense == 0 or np.any(steps * sense <= _ANGLE_EPS) or dev > tol:
         return None
-    lengths = np.array([s.length for s in run])
-    for k in range(len(run) - 1):
-        a, b = run[k], run[k + 1]
-        want = 0.5 * ((steps[k] if isinstance(a, Line) else 0.0) + (steps[k + 1] if isinstance(b, Line) else 0.0))
-        slack = max(0.5 * abs(want), 4.0 * tol / float(min(lengths[k], lengths[k + 1])))
-        if abs(_turn(a, b) - want) > slack:
-            return None  # a real corner inside the run
+    te, ts = t_end[:-1], t_start[1:]
+    turn = np.arctan2(te[:, 0] * ts[:, 1] - te[:, 1] * ts[:, 0], np.einsum("ij,ij->i", te, ts))
+    want = 0.5 * (np.where(is_line[:-1], steps[:-1], 0.0) + np.where(is_line[1:], steps[1:], 0.0))
+    slack = np.maximum(0.5 * np.abs(want), 4.0 * tol / np.minimum(lengths[:-1], lengths[1:]))
+    if np.any(np.abs(turn - want) > slack):
+        return None  # a real corner inside the run
     return float(steps.sum()), dev
-
-
-def _chord_deviation(a: FloatArray, b: FloatArray, c: FloatArray, r: float) -> float:
-    """Largest distance from the points of the chord a-b to the circle (c, r).
-
-    The distance to the centre is convex along the chord, so |distance - r| peaks at an end or
-    where the chord comes nearest the centre (the sagitta, for a chord of the circle)."""
-    ab = b - a
-    ll = float(ab @ ab)
-    out = max(abs(math.hypot(*(a - c)) - r), abs(math.hypot(*(b - c)) - r))
-    if ll > 0:
-        t = float((c - a) @ ab) / ll
-        if 0 < t < 1:
-            out = max(out, abs(math.hypot(*(a + t * ab - c)) - r))
-    return out
