@@ -173,6 +173,12 @@ def test_stadium_of_tessellated_ends_heals_smooth() -> None:
     assert not healed.corners  # the arcs meet the sides tangentially
     assert healed.length == pytest.approx(2 * math.pi * r + 4 * h, rel=1e-12)
     _assert_within(stadium, healed, DEFAULT_HEAL)
+    # the same with the path starting in the middle of an end: the run across joint 0 is not cut
+    segs = stadium.segments
+    turned = Path.from_segments(segs[90:] + segs[:90])
+    healed, report = heal_path(turned)
+    assert sorted(type(s).__name__ for s in healed.segments) == ["Arc", "Arc", "Line", "Line"]
+    assert not healed.corners and report.segments_out == 4
 
 
 # ===================================================================== other formats
