@@ -6,7 +6,9 @@ that meet end to end (to 1e-6 of the drawing's size), and returns the loop enclo
 largest area (the outer boundary; holes are ignored). Lines and circular arcs are exact;
 polynomial splines become their exact Bézier pieces; ellipses and rational splines become
 cubic Béziers within 1e-8 of their size. Units come from ``$INSUNITS`` (unitless drawings are
-taken as millimetres). ezdxf is imported only when a DXF is read or written.
+taken as millimetres). ezdxf is imported only when a DXF is read or written. The loaders of
+:mod:`graspcore.formats` then heal tessellated arcs (runs of LINEs along a circle) with
+:func:`graspcore.heal.heal_path`.
 """
 
 from __future__ import annotations

@@ -31,6 +31,11 @@ CSV / text
 NPY
     A ``numpy.save`` file holding a numeric array of shape ``(m, 2)`` in metres (an outline).
 
+Exact geometry (DXF, SVG paths, JSON ``polygon`` and ``path``) is healed as it is read: runs of
+short lines within ``heal`` metres (default 1 µm) of a circle or a line become one arc or line
+(:func:`graspcore.heal.heal_path`; ``heal=0`` keeps the file as drawn), and
+:func:`parse_contour_report` / :func:`load_contour_report` return what was merged.
+
 Writing: :func:`contour_to_json` (canonical form, exact round trip), :func:`contour_to_svg`
 (exact cubic Béziers for degree 3) and :func:`points_to_csv`.
 """
