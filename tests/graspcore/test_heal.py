@@ -287,3 +287,14 @@ def test_cli_heal_tolerance(tmp_path: FsPath, capsys: pytest.CaptureFixture[str]
     assert out[1].startswith("contour: 2 pieces")
     assert main(["analyze", str(f), "--heal", "-1"]) == 2
     assert "healing tolerance" in capsys.readouterr().err
+
+
+def test_batch_settings_carry_the_tolerance() -> None:
+    """The batch's settings key: unchanged at the default (stored results stay current), new otherwise."""
+    import hashlib
+
+    from graspcore.batch.run import SCHEMA_VERSION, Settings
+
+    before = {"grid": 256, "simulate": False, "schema": SCHEMA_VERSION}
+    assert Settings().sha256 == hashlib.sha256(json.dumps(before, sort_keys=True).encode()).hexdigest()[:16]
+    assert len({Settings().sha256, Settings(heal=0.0).sha256, Settings(heal=1e-5).sha256}) == 3
