@@ -298,3 +298,20 @@ def test_batch_settings_carry_the_tolerance() -> None:
     before = {"grid": 256, "simulate": False, "schema": SCHEMA_VERSION}
     assert Settings().sha256 == hashlib.sha256(json.dumps(before, sort_keys=True).encode()).hexdigest()[:16]
     assert len({Settings().sha256, Settings(heal=0.0).sha256, Settings(heal=1e-5).sha256}) == 3
+
+
+def test_a_concave_tessellated_notch_heals_to_a_concave_arc() -> None:
+    """A 20 mm square with a quarter-circle notch (r = 8 mm) at one corner drawn as 90 chords:
+    one clockwise (concave) arc between the two straight edges, its corners kept."""
+    s, r = 0.02, 0.008
+    notch = _arc_points((s, s), r, -math.pi / 2, -math.pi, 90)  # clockwise round (s, s)
+    notch[0], notch[-1] = (s, s - r), (s - r, s)
+    pts = np.vstack([[[0.0, 0.0], [s, 0.0]], notch, [[0.0, s]]])
+    plate = Path.polygon(pts)
+    healed, report = heal_path(plate)
+    arcs = [a for a in healed.segments if isinstance(a, Arc)]
+    assert len(healed.segments) == 5 and len(arcs) == 1 and report.lines_merged == 90
+    assert arcs[0].dtheta == pytest.approx(-math.pi / 2, rel=1e-12) and arcs[0].radius == pytest.approx(r, rel=1e-12)
+    turns = sorted(round(c.turn / (math.pi / 2), 9) for c in healed.corners)
+    assert turns == [1.0, 1.0, 1.0, 1.0, 1.0]  # the notch's ends meet the edges at convex right angles
+    _assert_within(plate, healed, DEFAULT_HEAL)
