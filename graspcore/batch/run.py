@@ -46,9 +46,9 @@ class Settings:
 
     @property
     def sha256(self) -> str:
-        doc: dict[str, object] = {"grid": self.grid, "simulate": self.simulate, "schema": SCHEMA_VERSION}
-        if self.heal != DEFAULT_HEAL:  # the default keeps the key of results stored before healing existed
-            doc["heal"] = self.heal
+        # healing changes what a tessellated part is, so rows stored before it (or at another
+        # tolerance) are redone
+        doc = {"grid": self.grid, "simulate": self.simulate, "schema": SCHEMA_VERSION, "heal": self.heal}
         return hashlib.sha256(json.dumps(doc, sort_keys=True).encode()).hexdigest()[:16]
 
 

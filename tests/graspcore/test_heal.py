@@ -290,13 +290,14 @@ def test_cli_heal_tolerance(tmp_path: FsPath, capsys: pytest.CaptureFixture[str]
 
 
 def test_batch_settings_carry_the_tolerance() -> None:
-    """The batch's settings key: unchanged at the default (stored results stay current), new otherwise."""
+    """The batch's settings key names the tolerance, the default included: rows stored before
+    healing existed (or at another tolerance) are redone, since healing changes the part."""
     import hashlib
 
     from graspcore.batch.run import SCHEMA_VERSION, Settings
 
     before = {"grid": 256, "simulate": False, "schema": SCHEMA_VERSION}
-    assert Settings().sha256 == hashlib.sha256(json.dumps(before, sort_keys=True).encode()).hexdigest()[:16]
+    assert Settings().sha256 != hashlib.sha256(json.dumps(before, sort_keys=True).encode()).hexdigest()[:16]
     assert len({Settings().sha256, Settings(heal=0.0).sha256, Settings(heal=1e-5).sha256}) == 3
 
 
