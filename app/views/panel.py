@@ -29,7 +29,7 @@ EDIT_LABELS = {
     "polygon": "Draw polygon",
 }
 GRIPPER_LABELS = {"fingers": "Thin fingers", "plates": "Parallel plates"}
-SORT_LABELS = ("Most stable first", "Lowest S first", "By type")
+SORT_LABELS = ("Widest safe range first", "Lowest S first", "By type")  # what each sorts by
 # view option (app.session.ViewOptions) -> its checkbox
 VIEW_BOXES = {
     "curves": "show_curves",
