@@ -17,7 +17,7 @@ import math
 import threading
 import time
 from collections.abc import Callable, Sequence
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -25,7 +25,7 @@ import viser
 
 from app import compute
 from app.exports import DownloadLane, safe_stem
-from app.session import MU_MAX, Snapshot
+from app.session import MU_MAX, Snapshot, ViewOptions
 from app.slots import CPU_SLOTS
 from app.tours import TOURS, Tour, apply_step, tour_by_title
 from app.views import plots
@@ -102,6 +102,7 @@ class TeachingTools:
         self._lock = threading.Lock()
         self._closed = False
         self._tour = _TourState()
+        self._views_before: ViewOptions | None = None  # the view toggles before the open tour
         samples = list(ctx.samples)
         tours_order = order
         # ---------------------------------------------------------------- tours
@@ -235,8 +236,15 @@ class TeachingTools:
         """Show ``tour`` at ``step`` (clipped) and have the lane apply the step."""
         idx = 0 if tour is None else int(np.clip(step, 0, len(tour.steps) - 1))
         with self._lock:
+            opening = tour is not None and self._tour.tour is None
             self._tour = _TourState(tour=tour, step=idx)
-        self.ctx.session.set_tour(None if tour is None else tour.title, idx)  # _on_session shows it
+        session = self.ctx.session
+        if opening:
+            self._views_before = session.options  # the view toggles the tour's steps will change
+        elif tour is None and self._views_before is not None:
+            session.set_options(**asdict(self._views_before))  # leaving: the user's view comes back
+            self._views_before = None
+        session.set_tour(None if tour is None else tour.title, idx)  # _on_session shows it
         if tour is not None:
             self.lane.kick()
         self.ctx.refresh()
