@@ -132,7 +132,7 @@ def cspace_figure(
         grey, origin="lower", extent=extent, cmap=ListedColormap(["#3a3a40" if colour else "#eeeeee"]), vmin=0, vmax=1
     )
     handles.append(Patch(facecolor="#3a3a40" if colour else "#eeeeee", edgecolor="#999999", label="infeasible"))
-    if mu is not None:
+    if mu is not None and mu > 0:  # {S < 0} is empty: no region to tint or name
         region = np.where((s < mu).T, 1.0, np.nan)
         ax.imshow(region, origin="lower", extent=extent, cmap=ListedColormap(["white"]), alpha=0.45, vmin=0, vmax=1)
         handles.append(Patch(facecolor="white", edgecolor="#777777", label=f"force closure at μ = {number(mu)}"))
@@ -196,8 +196,12 @@ def cspace_figure(
         )
     _torus_ticks(ax, perimeter)
     ax.set_title(f"{title}   ($L$ = {perimeter * 1e3:.1f} mm)", fontsize=10)
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.32 if colour else 1.03, 1.0), fontsize=8,
-              frameon=False, borderaxespad=0.0)  # fmt: skip
+    if colour or curves is not None:  # a long key: beside the square (past the colour bar)
+        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.32 if colour else 1.03, 1.0), fontsize=8,
+                  frameon=False, borderaxespad=0.0)  # fmt: skip
+    else:  # fig. 7's two entries: under the square, so the figure is not half blank
+        ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.16), fontsize=8, frameon=False,
+                  borderaxespad=0.0)  # fmt: skip
     return fig
 
 
@@ -272,6 +276,7 @@ def grasp_figure(
             continue
         p = np.asarray(sd.grasp.points) * 1e3
         ax.plot(p[:, 0], p[:, 1], marker="o", ms=4, ls="none", color=TYPE_COLOURS.get(sd.type, "black"))
+    caption = ""
     if grasp is not None:
         p = np.asarray(grasp.points) * 1e3
         nrm = np.asarray(grasp.normals)
@@ -287,9 +292,8 @@ def grasp_figure(
             ax.fill(tri[:, 0], tri[:, 1], color=colour, alpha=0.25, lw=0)
             ax.plot([p[i, 0]], [p[i, 1]], marker="o", ms=8, color=colour, mec="black")
             ax.annotate(f"finger {i + 1}", p[i], textcoords="offset points", xytext=(6, 6), fontsize=8, color=colour)
-        label = rf"$S = {grasp.friction:.3f}$, $\mu = {number(mu)}$, $\alpha_1 = {grasp.alpha_deg[0]:.1f}^\circ$, "
-        label += rf"$\alpha_2 = {grasp.alpha_deg[1]:.1f}^\circ$"
-        ax.text(0.0, -0.08, label, transform=ax.transAxes, fontsize=8, va="top")
+        a1, a2 = (number(float(a), 1) for a in grasp.alpha_deg)
+        caption = rf"$S = {grasp.friction:.3f}$, $\mu = {number(mu)}$, $\alpha_1 = {a1}^\circ$, $\alpha_2 = {a2}^\circ$"
         if interval is not None:
             iv = np.asarray(interval, dtype=np.float64)
             if np.all(np.isfinite(iv)):
@@ -301,7 +305,8 @@ def grasp_figure(
     ax.set_aspect("equal")
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
-    ax.set_title(title or "grasp", fontsize=10)
+    # the grasp's numbers as the title's second line: below the axes they met the x label
+    ax.set_title((title or "grasp") + (f"\n{caption}" if caption else ""), fontsize=10)
     return fig
 
 
@@ -343,8 +348,9 @@ def bifurcation_figure(result: MorphResult, lam: float | None = None, title: str
             ax.plot([ev.lam], [ev.friction], "o", mfc="none", mec="black", ms=6)
     if lam is not None and lo - 1e-6 <= lam <= hi + 1e-6:  # a slider's λ can miss the range by rounding
         ax.axvline(lam, color="#e03030", lw=1.0)
-        ax.text(lam, 1.0, f" λ = {number(lam)}", transform=ax.get_xaxis_transform(), color="#e03030",
-                va="bottom", fontsize=8)  # fmt: skip
+        # inside the axes, clear of the title
+        ax.text(lam, 0.98, f" λ = {number(lam)}", transform=ax.get_xaxis_transform(), color="#e03030",
+                va="top", fontsize=8)  # fmt: skip
     ax.set_xlim(lo, hi)
     ax.set_ylim(0.0, min(1.5, 1.1 * top))
     ax.set_xlabel(r"blend $\lambda$")
@@ -380,8 +386,9 @@ def sweep_figure(sweep: FrictionSweep, mu: float | None = None, title: str = "")
             ax.plot([s, s], [0, 0.25], color="#888888", lw=1)
     if mu is not None:
         ax.axvline(mu, color="#e03030", lw=1)
-        ax.text(mu, 1.0, f" μ = {number(mu)}", transform=ax.get_xaxis_transform(), color="#e03030", fontsize=8,
-                va="bottom")  # fmt: skip
+        # inside the axes: above them it met the title
+        ax.text(mu, 0.98, f" μ = {number(mu)}", transform=ax.get_xaxis_transform(), color="#e03030", fontsize=8,
+                va="top")  # fmt: skip
     ax.set_xlim(0, x1)
     ax.set_ylim(0, max(4, int(ys.max(initial=0)) + 1))
     ax.set_xlabel(r"friction coefficient $\mu$")

@@ -95,6 +95,7 @@ def test_figures_of_an_analysis(blob: Analysis) -> None:
     assert "contours of S" in text and "critical set" not in text
     assert set(pub.curve_pieces(blob.curves)) == {"symmetry", "anti_symmetry", "critical", "band"}
     assert pub.curve_pieces(None) == {}
+    assert "force closure" not in _svg_text(pub.curves_figure(blob, mu=0.0))  # {S < 0} is empty: no key for it
 
 
 def test_the_docs_notebook_runs() -> None:
