@@ -110,3 +110,46 @@ def test_the_docs_notebook_runs() -> None:
     assert any("force-closure regions at mu = 0.3" in o.get("text", "") for o in outputs)
     images = [o for o in outputs if "image/png" in o.get("data", {})]
     assert len(images) >= 2  # fig. 11 and the sweep are shown inline
+
+
+def _overlaps(fig: object) -> list[tuple[str, str]]:
+    """Pairs of visible, non-empty texts of a drawn figure whose boxes overlap (titles, labels,
+    tick labels, annotations and legend entries alike)."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.text import Text
+
+    canvas = FigureCanvasAgg(fig)  # type: ignore[arg-type]
+    canvas.draw()
+    renderer = canvas.get_renderer()
+    texts = [
+        t
+        for t in fig.findobj(Text)  # type: ignore[attr-defined]
+        if t.get_visible() and t.get_text().strip() and t.get_window_extent(renderer).width > 0
+    ]
+    boxes = [t.get_window_extent(renderer).shrunk(0.97, 0.9) for t in texts]  # a hair of slack for antialiasing
+    return [
+        (texts[i].get_text(), texts[j].get_text())
+        for i in range(len(texts))
+        for j in range(i + 1, len(texts))
+        if boxes[i].overlaps(boxes[j])
+    ]
+
+
+def test_no_text_of_any_figure_overlaps_another(blob: Analysis) -> None:
+    from graspcore.sweep import friction_sweep
+
+    a, b = load_contour(SAMPLES / "wedge.json"), load_contour(SAMPLES / "wedge_perturbed.json")
+    morph = trace_morph(make_blend(a, b))
+    sd = blob.seeds[0]
+    sweep = friction_sweep(blob.cspace, blob.seeds, tree=blob.merge_tree)
+    figs = {
+        "fig7": pub.contours_figure(blob, title="fig6_blob: contours of S"),
+        "fig11": pub.curves_figure(blob, mu=0.3, title="fig6_blob: curves and seeds"),
+        "fig11 at mu 0": pub.curves_figure(blob, mu=0.0),
+        "grasp": pub.grasp_figure(blob.contour, sd.grasp, 0.3, blob.seeds, sd.safe_interval, title="fig6_blob"),
+        "bifurcation": pub.bifurcation_figure(morph, lam=0.0, title="wedge → wedge_perturbed"),
+        "sweep at 0": pub.sweep_figure(sweep, mu=0.0, title="fig6_blob: regions of S < μ"),
+        "sweep": pub.sweep_figure(sweep, mu=0.3),
+    }
+    found = {name: _overlaps(f) for name, f in figs.items()}
+    assert not any(found.values()), {k: v for k, v in found.items() if v}
