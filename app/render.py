@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from graspcore._types import FloatArray
-from graspcore.figures import S_HALF  # the arctangent scale of S, as the figures draw it
+from graspcore.figures import S_DEGENERATE, S_HALF  # S drawn as the figures draw it
 
 ImageU8 = NDArray[np.uint8]
 
@@ -86,7 +86,7 @@ def heat_rgb(friction: ArrayLike, mu: float | None = None, iso: bool = True) -> 
     (n, n, 3) uint8 with ``rgb[j, i]`` the colour of ``(s1_i, s2_j)`` (row 0 = bottom).
     """
     s = np.ascontiguousarray(np.asarray(friction, dtype=np.float64).T)
-    feasible = np.isfinite(s)
+    feasible = s < S_DEGENERATE  # not NaN, not +inf, not on the boundary to round-off
     s0 = np.where(feasible, s, 0.0)
     v = np.arctan(np.maximum(s0, 0.0) * (1.0 / S_HALF)) * (255.0 * 2.0 / np.pi)
     # one gather from a table of the four variants (plain, iso line, in the region, both),
@@ -202,7 +202,7 @@ def paper_png(
     w_page, h_page = size + margin_l + margin_r, size + margin_t + margin_b
     page = np.full((h_page, w_page, 3), 255, np.uint8)
     s = np.asarray(friction, dtype=np.float64)
-    feasible = np.isfinite(s)
+    feasible = s < S_DEGENERATE
     v = np.nan_to_num(s_to_unit(s))
     grey = np.where(feasible, 255 - 95 * v, 200.0)
     # top-down image: row 0 = s2 = L

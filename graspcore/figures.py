@@ -38,6 +38,10 @@ FORMATS = ("svg", "pdf", "png")
 # S is shown on an arctangent scale: S_HALF maps to the middle of the colour table and S = inf to
 # its top, so the whole torus has structure while small S (the part that matters) is spread out
 S_HALF = 0.6
+# |tan α| beyond this is a chord along the outline's own tangent (two fingers on one straight side):
+# the feasibility boundary itself, where round-off alone decides between +inf and 1e14. It is
+# drawn as infeasible, so such a block is one solid colour instead of a lattice of both.
+S_DEGENERATE = 1e8
 FIG7_LEVELS = (0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.7, 1.0, 1.5, 2.0)
 TYPE_COLOURS = {"1": "#333333", "2s": "#d63fbf", "2a": "#f08c00"}
 _SHORT_DASH: LineStyleType = (0.0, (2.0, 2.0))
@@ -114,7 +118,7 @@ def cspace_figure(
     grid = np.arange(n) * perimeter / n
     fig = _figure(5.0, 4.2, layout=None)
     ax = fig.add_subplot()
-    infeasible = ~np.isfinite(s)
+    infeasible = ~(s < S_DEGENERATE)  # NaN and +inf included
     handles: list[Any] = []
     extent = (0.0, perimeter, 0.0, perimeter)
     if colour:

@@ -74,3 +74,27 @@ def test_mu_text_shows_the_digits_a_tour_chose() -> None:
 
     got = [mu_text(x) for x in (0.6, 0.523, 0.05, 0.0, 1.5, 0.5218)]
     assert got == ["0.60", "0.523", "0.05", "0.00", "1.50", "0.5218"]
+
+
+def test_the_wedges_same_side_blocks_are_solid() -> None:
+    """Two fingers on one straight side: the chord is the tangent, S is +inf or 1e14 by round-off;
+    the block is drawn as one solid infeasible square, not a lattice with yellow holes."""
+    from pathlib import Path
+
+    from scipy import ndimage
+
+    from app.render import INFEASIBLE_RGB, heat_rgb
+    from graspcore.cspace import friction_map
+    from graspcore.figures import S_DEGENERATE
+    from graspcore.formats import load_contour
+
+    wedge = load_contour(Path(__file__).resolve().parents[2] / "samples" / "wedge.json")
+    s = friction_map(wedge, 256).friction
+    assert np.sum(np.isfinite(s) & (s >= S_DEGENERATE)) > 1000  # the round-off cells are there
+    dark = np.all(heat_rgb(s, 0.6) == np.array(INFEASIBLE_RGB, np.uint8), axis=2)
+    labels, n = ndimage.label(dark)
+    sizes = ndimage.sum(dark, labels, range(1, n + 1))
+    for k in np.argsort(sizes)[-2:] + 1:  # the two blocks (one per side, mirrored)
+        rows, cols = np.nonzero(labels == k)
+        inner = dark[rows.min() + 2 : rows.max() - 1, cols.min() + 2 : cols.max() - 1]
+        assert inner.size > 1000 and inner.all()
