@@ -9,8 +9,9 @@ from functools import cached_property
 
 import numpy as np
 
+from graspcore._types import FloatArray
 from graspcore.contour import Contour
-from graspcore.cspace import CSpaceMap, friction_map, grid_fields
+from graspcore.cspace import CSpaceMap, GridFields, friction_map, grid_fields, grid_fields_at
 from graspcore.curves import CurveSets, curve_sets
 from graspcore.errors import ContourError
 from graspcore.jaws import JawProfile, jaw_profile
@@ -19,54 +20,148 @@ from graspcore.seeds import Seed, find_seeds_with_notes
 
 DEFAULT_GRID = 256
 # Seed candidates come from their own grid, whatever the display grid: at least this fine,
-# finer for sharply bent contours, and no finer than the maximum (beyond, refuse).
+# finer (uniformly) for sharply bent contours up to the maximum, and beyond it refined only
+# where the tangent turns fast (:func:`seed_nodes`).
 SEED_GRID_MIN = 256
 SEED_GRID_MAX = 1024
 # cells per (perimeter x curvature): a bend of radius ρ spans ~πρ of arc and needs a few cells
 _CELLS_PER_BEND = 0.8
+# the uniform grid's guarantee: no cell turns the tangent by more than this (radians)
+_MAX_TURN = 1.0 / _CELLS_PER_BEND
+# ... and no cell changes log(|κ| + 4 / size) by more than this: the critical field is linear
+# in each κ, so a cell must also resolve the steep rise of κ on the flanks of a tight bend
+# (the eight samples' uniform grids change it by at most 0.92 per cell)
+_MAX_LOG_KAPPA = 1.0
+_KAPPA_REF = 4.0
+# the refinement splits parameter intervals to this fraction of either limit before merging
+_SPLIT = 0.25
+_MAX_SPLIT_LEVELS = 64
+# a bend the seed Newton (difference step 1.5e-8 in u) can still refine on
+_MIN_U_PER_RADIAN = 1e-6
 
 
 def seed_grid_size(contour: Contour) -> int:
-    """Grid size for seed candidates: ``max(256, 0.8 L κ_max)`` rounded up to 64.
+    """Uniform part of the seed grid: ``max(256, 0.8 L κ_max)`` rounded up to 64, at most 1024.
+
+    A bend tighter than the 1024 grid resolves (radius below L / 1280) is not refused: the
+    nodes of :func:`seed_nodes` add cells there by the tangent's turn.
 
     Raises
     ------
     ContourError
-        If the sharpest bend is too tight for a 1024 grid (radius below L / 1280).
+        Only if a bend is beyond double precision, whatever its radius: the tangent turns a
+        radian within less than 1e-6 of the parameter u (where the seed Newton's difference
+        step, 1.5e-8, no longer resolves it).
     """
     if contour.is_piecewise:
         # lines, arcs and corners are solved in closed form: only polynomial pieces need cells
         from graspcore.families import polynomial_curvature
 
         need = _CELLS_PER_BEND * contour.perimeter * polynomial_curvature(contour)
-        return int(max(SEED_GRID_MIN, 64 * math.ceil(min(need, SEED_GRID_MAX) / 64)))
-    kappa_max = max_curvature(contour)
-    need = _CELLS_PER_BEND * contour.perimeter * kappa_max
-    if need > SEED_GRID_MAX:
+    else:
+        need = _CELLS_PER_BEND * contour.perimeter * max_curvature(contour)
+        _check_resolvable(contour)
+    return int(max(SEED_GRID_MIN, 64 * math.ceil(min(need, SEED_GRID_MAX) / 64)))
+
+
+def _check_resolvable(contour: Contour) -> None:
+    u = np.concatenate([np.asarray(contour.dense_u), _speed_dip_minima(contour)])
+    fr = contour.frame(u, with_s=False, with_dkappa=False)
+    rate = np.abs(fr.kappa) * fr.speed  # |dθ/du|
+    i = int(np.argmax(rate))
+    if rate[i] * _MIN_U_PER_RADIAN > 1.0:
+        x, y = fr.r[i]
         raise ContourError(
-            f"the contour bends too sharply to analyse: its tightest bend has radius {1e3 / kappa_max:.3g} mm, "
-            f"below 1/{SEED_GRID_MAX / _CELLS_PER_BEND:.0f} of its perimeter ({contour.perimeter * 1e3:.3g} mm); "
-            "smooth it or use fewer control points"
+            f"the contour bends too sharply for double precision near ({x:.6g}, {y:.6g}): its tangent turns a "
+            f"radian within {1.0 / rate[i]:.2g} of the spline parameter (at least {_MIN_U_PER_RADIAN:g} is needed); "
+            "smooth it or use fewer control points",
+            where=(float(x), float(y)),
         )
-    return int(max(SEED_GRID_MIN, 64 * math.ceil(need / 64)))
 
 
-def max_curvature(contour: Contour) -> float:
-    """Largest |κ| of the curve: on the dense samples, and at the bottom of every dip of the
-    speed |r'(u)| between them.
+def seed_nodes(contour: Contour, n: int | None = None) -> FloatArray:
+    """Parameters u of the seed grid's nodes, sorted in [0, 1), shape (m,) with m ≥ n.
 
-    A near-cusp (the control polygon folding back on itself) can hide between two dense
-    samples: a 7-point star measured κ ≤ 4.3e3 1/m on them but reached 2.5e12 1/m between,
-    was analysed, and its hull type 1 seed was lost at the tip. There κ = |r' × r''| / |r'|³
-    peaks where the speed is least, so each dip of the sampled speed well below the median is
-    narrowed down (golden section, 48 steps, to ~1e-13 of the spacing) and κ taken there too.
+    The ``n`` nodes ``s_i = i L / n`` (``n`` defaults to :func:`seed_grid_size`), and between
+    two of them as many more as keep every cell's tangent turn ``∫ |κ| ds`` at most
+    1 / 0.8 rad (the guarantee the uniform grid gives up to its maximum) and its change of
+    ``log(|κ| + 4 / size)`` at most 1 (MATH.md, "Tight bends"). Both are measured on
+    parameter intervals split in two until each is below a quarter of its limit (from the
+    values at its ends and middle), starting from the dense samples, the uniform nodes and
+    the bottom of every dip of the speed |r'(u)| (where a near-cusp hides between samples),
+    so a bend of any radius gets cells of its own: its total turn and the rise of its
+    curvature, not its radius, set their number. Piecewise contours keep the uniform nodes
+    (lines, arcs and corners are solved in closed form).
     """
+    n = seed_grid_size(contour) if n is None else int(n)
+    if n < 8:
+        raise ValueError("the seed grid needs at least 8 nodes per side")
+    base = contour.u_of_s(np.arange(n, dtype=np.float64) * (contour.perimeter / n))
+    if contour.is_piecewise:
+        return base
+    pts = np.unique(np.mod(np.concatenate([base, np.asarray(contour.dense_u), _speed_dip_minima(contour)]), 1.0))
+    ends = np.append(pts, 1.0 + pts[0])
+    a, b = ends[:-1], ends[1:]
+    k_ref = _KAPPA_REF / contour.size
+    done: list[tuple[FloatArray, FloatArray, FloatArray]] = []
+    for _ in range(_MAX_SPLIT_LEVELS):
+        m = 0.5 * (a + b)
+        (ta, ka), (tm, km), (tb, kb) = (_tangents_curvature(contour, x, k_ref) for x in (a, m, b))
+        turn = _angle(ta, tm) + _angle(tm, tb)
+        vary = np.abs(km - ka) + np.abs(kb - km)
+        split = ((turn > _SPLIT * _MAX_TURN) | (vary > _SPLIT * _MAX_LOG_KAPPA)) & (b - a > 1e-15)
+        done.append((a[~split], turn[~split], vary[~split]))
+        if not np.any(split):
+            break
+        a, m, b = a[split], m[split], b[split]
+        a, b = np.concatenate([a, m]), np.concatenate([m, b])
+    left, turn, vary = (np.concatenate(x) for x in zip(*done, strict=True))
+    order = np.argsort(left, kind="stable")
+    left, turn, vary = left[order], turn[order], vary[order]
+    # greedy merge: a uniform node always starts a cell; a fine interval that would take the
+    # current cell past either limit starts a new one
+    is_base = np.isin(left, np.mod(base, 1.0))
+    keep = np.zeros(left.size, dtype=bool)
+    acc_turn = acc_vary = 0.0
+    for i, (t_i, v_i) in enumerate(zip(turn.tolist(), vary.tolist(), strict=True)):
+        if is_base[i] or acc_turn + t_i > _MAX_TURN or acc_vary + v_i > _MAX_LOG_KAPPA:
+            keep[i] = True
+            acc_turn = acc_vary = 0.0
+        acc_turn += t_i
+        acc_vary += v_i
+    return left[keep]
+
+
+def seed_fields(contour: Contour, n: int | None = None) -> GridFields:
+    """The grasp fields on the seed grid of :func:`seed_nodes` (uniform unless a bend is too
+    tight for the uniform grid)."""
+    u = seed_nodes(contour, n)
+    if u.size == (seed_grid_size(contour) if n is None else int(n)):
+        return grid_fields(contour, int(u.size))  # the uniform grid, bitwise
+    return grid_fields_at(contour, contour.frame(u))
+
+
+def _tangents_curvature(contour: Contour, u: FloatArray, k_ref: float) -> tuple[FloatArray, FloatArray]:
+    """Unit tangents (m, 2) and ``log(|κ| + k_ref)`` (m,) at ``u``."""
+    fr = contour.frame(np.mod(u, 1.0), with_s=False, with_dkappa=False)
+    return fr.t, np.log(np.abs(fr.kappa) + k_ref)
+
+
+def _angle(ta: FloatArray, tb: FloatArray) -> FloatArray:
+    """Unsigned angle between unit tangents, rows of (m, 2), in [0, π]."""
+    cross = ta[:, 0] * tb[:, 1] - ta[:, 1] * tb[:, 0]
+    dot = np.einsum("ij,ij->i", ta, tb)
+    return np.abs(np.arctan2(cross, dot))
+
+
+def _speed_dip_minima(contour: Contour) -> FloatArray:
+    """Parameters of the bottom of every dip of the sampled speed |r'(u)| well below its
+    median (golden section, 48 steps, to ~1e-13 of the sample spacing), shape (m,)."""
     u = np.asarray(contour.dense_u)
-    kappa, sp = contour.dense_frames[:, 4], contour.dense_frames[:, 5]
-    kappa_max = float(np.max(np.abs(kappa)))
+    sp = contour.dense_frames[:, 5]
     dips = np.flatnonzero((sp <= np.roll(sp, 1)) & (sp <= np.roll(sp, -1)) & (sp < 0.5 * np.median(sp)))
     if dips.size == 0:
-        return kappa_max
+        return np.zeros(0)
     h = 1.0 / u.size
     a, b = u[dips] - h, u[dips] + h
     g = 0.5 * (math.sqrt(5.0) - 1.0)
@@ -76,7 +171,23 @@ def max_curvature(contour: Contour) -> float:
         left = sc[: c.size] < sc[c.size :]
         b = np.where(left, d, b)
         a = np.where(left, a, c)
-    k = contour.frame(np.mod(0.5 * (a + b), 1.0), with_s=False, with_dkappa=False).kappa
+    return np.mod(0.5 * (a + b), 1.0)
+
+
+def max_curvature(contour: Contour) -> float:
+    """Largest |κ| of the curve: on the dense samples, and at the bottom of every dip of the
+    speed |r'(u)| between them.
+
+    A near-cusp (the control polygon folding back on itself) can hide between two dense
+    samples: a 7-point star measured κ ≤ 4.3e3 1/m on them but reached 2.5e12 1/m between.
+    There κ = |r' × r''| / |r'|³ peaks where the speed is least, so each dip of the sampled
+    speed well below the median is narrowed down and κ taken there too.
+    """
+    kappa_max = float(np.max(np.abs(contour.dense_frames[:, 4])))
+    dip = _speed_dip_minima(contour)
+    if dip.size == 0:
+        return kappa_max
+    k = contour.frame(dip, with_s=False, with_dkappa=False).kappa
     return max(kappa_max, float(np.max(np.abs(k))))
 
 
@@ -151,7 +262,7 @@ def analyze(
     ----------
     contour : the object outline.
     grid : C-space grid nodes per side of the map (display resolution). Seeds come from their
-        own grid (:func:`seed_grid_size`) and are refined on the spline whatever the grid; the
+        own grid (:func:`seed_nodes`) and are refined on the spline whatever the grid; the
         curve sets are traced on the coarser of the two grids, their points refined exactly.
     mu_static : friction at which the static safe ranges are measured.
     jaw_samples : jaw angles sampled for the parallel-jaw profile.
@@ -159,17 +270,20 @@ def analyze(
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
     n_seed = seed_grid_size(contour)
-    seed_fields = grid_fields(contour, n_seed)
-    if grid == n_seed:
-        fields = seed_fields
+    on_seeds = seed_fields(contour, n_seed)
+    # the curve tracer reads a uniform arc-length grid: a refined seed grid keeps it from them
+    uniform = on_seeds if on_seeds.n == n_seed else grid_fields(contour, n_seed) if grid > n_seed else None
+    if grid == n_seed and uniform is not None:
+        fields = uniform
         cmap = fields.cspace
-    elif grid < n_seed:
+    elif grid <= n_seed:
         fields = grid_fields(contour, grid)
         cmap = fields.cspace
     else:
         # a display grid finer than the seed grid only shows S: the curves and seeds use the
         # seed grid, so S alone is computed here (a sixth of the memory of all six grids)
-        fields = seed_fields
+        assert uniform is not None
+        fields = uniform
         cmap = friction_map(contour, grid)
     t1 = time.perf_counter()
     # curve points are exact whatever the grid; a display grid finer than the seed grid would
@@ -185,7 +299,7 @@ def analyze(
     from graspcore.families import degenerate_roots, exact_seeds  # lines, arcs, corners in closed form
 
     seeds, notes = find_seeds_with_notes(
-        seed_fields, mu_static=mu_static, hull_starts=jaw.type1_starts(), exclude=degenerate_roots(contour)
+        on_seeds, mu_static=mu_static, hull_starts=jaw.type1_starts(), exclude=degenerate_roots(contour)
     )
 
     seeds, notes = exact_seeds(contour, seeds, notes, mu_static)

@@ -189,7 +189,7 @@ def find_seeds_with_notes(
             continue
         step = 2.0 / grid.n
         # good starts converge in under 6 steps; what has not by 8 is heading for the diagonal
-        u1, u2, res = _newton(contour, typ, u1, u2, max_step=step, iterations=8)
+        u1, u2, res = _newton_local(grid, typ, u1, u2, step)
         # a root next to a fold has its partner along the Jacobian's null direction, often in
         # the same cell: start again from there so that close min/saddle pairs both appear
         r1, r2 = _unique_roots(u1[res < RESIDUAL_TOL], u2[res < RESIDUAL_TOL])
@@ -387,12 +387,54 @@ def _candidates(grid: GridFields) -> dict[str, tuple[FloatArray, FloatArray]]:
     # Type 2 points beyond S_MAX are not reported; a cell whose corners all need more than
     # three times that holds none (the reported ones lie in cells with a corner below 7 on
     # the samples), and such cells were most of the starts that never converged.
-    system, i, j, x, y = _kernels.seed_cell_predictions(*fields, int(DIAGONAL_BAND * n), _TYPE2_CELL_S_MAX)
+    system, i, j, x, y = _kernels.seed_cell_predictions(*fields, _band_cells(grid), _TYPE2_CELL_S_MAX)
     # Newton starts need no exact arc length: interpolate u between the grid nodes
     u_nodes = np.append(grid.frame.u, 1.0 + grid.frame.u[0])
     u = np.interp(np.concatenate([i + x, j + y]) % n, np.arange(n + 1), u_nodes) % 1.0
     u1, u2 = u[: i.size], u[i.size :]
     return {typ: (u1[system == sid], u2[system == sid]) for typ, sid in _SYSTEM_IDS.items()}
+
+
+def _band_cells(grid: GridFields) -> int:
+    """Cells of the diagonal band the scan skips: ``int(0.01 n)`` on the uniform grid; on a
+    grid refined at tight bends, as many as the longest cell fits in 1% of L (so that no cell
+    farther than the band from the diagonal is skipped)."""
+    n = grid.n
+    s = np.asarray(grid.frame.s)
+    longest = float(np.max(np.diff(np.append(s, s[0] + grid.contour.perimeter))))
+    uniform = grid.contour.perimeter / n
+    if longest >= uniform * (1.0 - 1e-9):
+        return int(DIAGONAL_BAND * n)
+    return int(DIAGONAL_BAND * grid.contour.perimeter / longest)
+
+
+def _newton_local(
+    grid: GridFields, typ: str, u1: FloatArray, u2: FloatArray, step: float
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """:func:`_newton` (8 iterations) with steps capped at ``step``; where a grid refined at a
+    tight bend has cells shorter than half the longest, the starts in them are run a second
+    time with steps capped at twice their cell's width in u (a step of 2/n can leave the
+    bend), grouped by powers of two, and both results returned (the roots are de-duplicated
+    later)."""
+    out = _newton(grid.contour, typ, u1, u2, max_step=step, iterations=8)
+    s = np.asarray(grid.frame.s)
+    length = np.diff(np.append(s, s[0] + grid.contour.perimeter))
+    short = length < 0.5 * float(np.max(length))
+    if not np.any(short) or u1.size == 0:
+        return out
+    u_nodes = np.asarray(grid.frame.u)
+    width = np.diff(np.append(u_nodes, 1.0 + u_nodes[0]))
+    cell_step = np.where(short, 2.0 * width, step)
+    local = np.full(u1.size, step)
+    for u in (u1, u2):
+        cell = (np.searchsorted(u_nodes, np.mod(u, 1.0), side="right") - 1) % u_nodes.size
+        local = np.minimum(local, cell_step[cell])
+    group = np.floor(np.log2(np.maximum(local, 1e-300)))
+    parts = [out]
+    for g in np.unique(group[local < step]):
+        at = np.flatnonzero((local < step) & (group == g))
+        parts.append(_newton(grid.contour, typ, u1[at], u2[at], max_step=float(2.0**g), iterations=8))
+    return tuple(np.concatenate([p[k] for p in parts]) for k in range(3))  # type: ignore[return-value]
 
 
 def _unique_roots(u1: FloatArray, u2: FloatArray) -> tuple[FloatArray, FloatArray]:

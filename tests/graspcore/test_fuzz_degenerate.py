@@ -79,17 +79,18 @@ REFUSED = {
     "all-coincident": "",
     "tiny": "outside the supported range",
     "huge": "outside the supported range",
-    "spike": "bends too sharply",
     "crossing": "crosses itself",
     "near-crossing": "crosses itself",
-    "needle": "bends too sharply",
-    "zigzag": "bends too sharply",
     "far-from-origin": "too far for double precision",
+    "needle": "bends too sharply for double precision",
 }
 ANALYSED = [
     "nearly-collinear", "nearly-coincident", "small", "large", "bump", "pinched", "four", "four-hundred",
-    "circle", "clockwise",
+    "circle", "clockwise", "spike", "zigzag",
 ]  # fmt: skip
+# spike and zigzag were refused ("bends too sharply") until the seed grid refined itself at
+# tight bends (analysis.seed_nodes); the needle (b/a = 1e-6) still is, for double precision:
+# its tips turn a radian within 1.6e-7 of the spline parameter
 
 
 @pytest.mark.timeout(60)
@@ -111,7 +112,8 @@ def test_analysed_correctly(name: str) -> None:
 
 # found by scripts/fuzz: the control polygon folds back at P1 -> P2 -> P3, and the curve has a
 # near-cusp (kappa ~ 2.5e12 1/m) between two dense samples, where kappa looks like 4e3 1/m;
-# it must be refused, not analysed with its hull type 1 seed at the tip lost
+# it must be refused, not analysed with its hull type 1 seed at the tip lost: its tip turns a
+# radian within 8.7e-7 of the spline parameter, beyond what the seed Newton resolves
 NEAR_CUSP = [
     [0.01, 0.0], [0.005, 1.9905238219512585e-47], [0.0012493896981064206, 3.90561424816576e-05],
     [0.003290934607088898, 0.0017978457697657613], [0.002026133647005524, 0.0031555161930296115],
@@ -122,7 +124,7 @@ NEAR_CUSP = [
 @pytest.mark.timeout(60)
 def test_a_near_cusp_between_samples_is_refused() -> None:
     c = Contour.from_control_points(NEAR_CUSP)
-    with pytest.raises(ContourError, match="bends too sharply"):
+    with pytest.raises(ContourError, match="bends too sharply for double precision"):
         analyze(c, grid=32)
 
 
