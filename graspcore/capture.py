@@ -1054,11 +1054,11 @@ def refine_points(
 
 
 # =========================================================================== fitting
-LINES_AND_ARCS_FLOOR_PX = 0.5
-"""A lines-and-arcs outline is the part's outline when no refined boundary point is further from
-it than the B-spline fit's largest distance (the refinement's own error), or than this floor
-(px) when that is smaller: the box sample fits within 0.77 px (B-spline 0.88 px), while the
-smooth screwdriver strays 1.30 px (B-spline 0.85 px) and the plug 2.6 px."""
+RESOLUTION_PX = 0.01
+"""Resolution (px) of the refined boundary points in the description length that chooses
+between a path and the B-spline (:meth:`Capture.outline_scores`): a fit closer than this only
+follows the points' own error (a polygon through every point, 0.02 px on the horse sample,
+would otherwise win on its residual)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -1112,16 +1112,36 @@ class Capture:
         plane = image_to_plane(self.points, self.shape[0], self.scale)
         return fit_outline(plane, tol=tol_px * self.scale)
 
+    def outline_scores(self) -> dict[str, float]:
+        """Description lengths (BIC, :func:`graspcore.outline_fit.description_length`) of the
+        two models of the refined boundary points: ``"path"``, the :meth:`outline_fit` (lines
+        and arcs, with cubic Béziers between corners where no few of them fit), and
+        ``"bspline"``, the one B-spline :attr:`contour`; each ``k log m + m log(rms²)`` in
+        pixels, with ``k`` its free parameters (2 per point of a segment or control point, +1
+        per arc, +4 per Bézier), ``m`` the points, rms floored at :data:`RESOLUTION_PX`.
+        Smaller is better."""
+        return self._scores(self.outline_fit())
+
+    def _scores(self, fit: OutlineFit) -> dict[str, float]:
+        from graspcore.outline_fit import description_length, path_parameters, spline_parameters
+
+        m = int(self.points.shape[0])
+        return {
+            "path": description_length(m, fit.rms / self.scale, path_parameters(fit.path), RESOLUTION_PX),
+            "bspline": description_length(m, self.rms_px, spline_parameters(self.n_control), RESOLUTION_PX),
+        }
+
     def lines_and_arcs(self) -> OutlineFit | None:
-        """The outline as lines and circular arcs only (metres), when they explain the refined
-        boundary points as well as the B-spline does (:data:`LINES_AND_ARCS_FLOOR_PX`): a box,
-        a machined part. None when the boundary needs free curves (a Bézier in the fit) or
-        strays further from lines and circles; the B-spline :attr:`contour` models that part."""
+        """The outline as a path (metres) when it describes the refined boundary points in
+        fewer nats than the B-spline (:meth:`outline_scores`): lines and arcs for a box or a
+        machined part, with Béziers between corners where a run needs them. None when the
+        B-spline :attr:`contour` is the shorter description: a smooth part (its few control
+        points beat the many lines and arcs that would follow it as closely), or an outline
+        that only a polygon through every point follows (the staircase of a pixelated
+        silhouette)."""
         fit = self.outline_fit()
-        limit = max(self.max_error_px, LINES_AND_ARCS_FLOOR_PX) * self.scale
-        if fit.counts.get("bezier", 0) or not fit.max_error <= limit:
-            return None
-        return fit
+        scores = self._scores(fit)
+        return fit if scores["path"] < scores["bspline"] else None
 
 
 def _fit_count(plane: FloatArray, n_control: int) -> FitResult:

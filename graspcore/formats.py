@@ -311,26 +311,28 @@ def _fit(pts: FloatArray, n_control: int | None, label: str) -> Contour:
     return fit_points(pts, n_control=n_control).contour
 
 
-_LONG_RUN = 0.05  # a straight run this long (fraction of the perimeter) is a face, not a flank
+# resolution of sampled coordinates in the description length, as a fraction of the size:
+# exported coordinates carry 6-9 significant digits; a fit closer than this follows rounding
+_RESOLUTION = 1e-7
 
 
 def _fit_sampled(pts: FloatArray) -> Contour:
-    """Lines and arcs where the samples say so (graspcore.outline_fit); a smooth outline with no
-    straight face stays the C² B-spline when that follows the samples as closely."""
-    from graspcore.outline_fit import fit_outline
-    from graspcore.path import Line
+    """The path of graspcore.outline_fit (lines and arcs, Béziers between corners where a run
+    needs them) or the one C² B-spline of :func:`fit_points`, whichever describes the samples
+    in fewer nats (:func:`graspcore.outline_fit.description_length`: its free parameters and
+    its residual together, the residual floored at 1e-7 of the size)."""
+    from graspcore.outline_fit import description_length, fit_outline, path_parameters, spline_parameters
 
     fit = fit_outline(pts)
-    total = fit.path.length
-    if any(isinstance(s, Line) and s.length >= _LONG_RUN * total for s in fit.path.segments):
-        return _path_contour(fit.path)
     try:
         smooth = fit_points(pts)
     except ContourError:
         return _path_contour(fit.path)
-    if smooth.max_error <= max(fit.tol, fit.max_error):
-        return smooth.contour
-    return _path_contour(fit.path)
+    m = int(pts.shape[0])
+    floor = _RESOLUTION * float(np.hypot(*(pts.max(axis=0) - pts.min(axis=0))))
+    path_dl = description_length(m, fit.rms, path_parameters(fit.path), floor)
+    spline_dl = description_length(m, smooth.rms, spline_parameters(smooth.contour.n_control), floor)
+    return _path_contour(fit.path) if path_dl <= spline_dl else smooth.contour
 
 
 _EXACT_COUNTS = (8, 16, 32, 64, 128, 256, 512)

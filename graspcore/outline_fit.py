@@ -33,7 +33,15 @@ from graspcore.contour import as_points
 from graspcore.errors import ContourError
 from graspcore.path import Arc, Bezier, Line, Path, Segment
 
-__all__ = ["CORNER_DEG", "MAX_PRIMITIVES", "OutlineFit", "fit_outline"]
+__all__ = [
+    "CORNER_DEG",
+    "MAX_PRIMITIVES",
+    "OutlineFit",
+    "description_length",
+    "fit_outline",
+    "path_parameters",
+    "spline_parameters",
+]
 
 CORNER_DEG = 25.0
 """A simplified vertex turning by more than this (degrees) is a corner."""
@@ -67,6 +75,35 @@ class OutlineFit:
         parts = [f"{n} {plural if n != 1 else one}" for one, plural in words if (n := self.counts.get(one, 0))]
         parts = [p.replace("1 bezier", "1 Bézier") for p in parts]
         return parts[0] if len(parts) == 1 else ", ".join(parts[:-1]) + " and " + parts[-1]
+
+
+def path_parameters(path: Path) -> int:
+    """Free parameters of a closed path: per segment its start point (2), plus 1 for an arc
+    (its bulge) and 4 for a cubic Bézier (its two inner control points); a line adds none."""
+    return sum(2 + (1 if isinstance(g, Arc) else 4 if isinstance(g, Bezier) else 0) for g in path.segments)
+
+
+def spline_parameters(n_control: int) -> int:
+    """Free parameters of a closed B-spline with ``n_control`` control points (2 each)."""
+    return 2 * int(n_control)
+
+
+def description_length(n_points: int, rms: float, n_params: int, floor: float) -> float:
+    """Description length (BIC) of a model of ``n_points`` samples with residual ``rms``:
+    ``k log m + m log(max(rms, floor)²)`` (nats, up to a constant shared by every model of the
+    same samples). ``floor`` (same unit as ``rms``) is the resolution of the samples: a
+    residual below it is not information, only the model following their error (a polygon
+    through every sample would otherwise always win).
+
+    Raises
+    ------
+    ContourError
+        If ``floor`` is not positive or there are no samples.
+    """
+    if not (n_points > 0 and math.isfinite(floor) and floor > 0):
+        raise ContourError("the description length needs samples and a positive resolution")
+    r = max(float(rms), float(floor))
+    return float(n_params) * math.log(n_points) + n_points * math.log(r * r)
 
 
 def fit_outline(points: ArrayLike, tol: float | None = None) -> OutlineFit:

@@ -354,7 +354,9 @@ def test_the_shipped_capture_samples(tmp_path: Path) -> None:
     """samples/capture/ holds the marked pictures as make_capture_samples renders them."""
     mcs = renderer()
     shipped = mcs.SAMPLES / "capture"
-    assert sorted(p.name for p in shipped.glob("*.png")) == sorted(f"{n}.png" for n in mcs.marked_specs())
+    # horse.png is not rendered: it is scikit-image's horse silhouette (the staircase test)
+    rendered = sorted(p.name for p in shipped.glob("*.png") if p.name != HORSE.name)
+    assert rendered == sorted(f"{n}.png" for n in mcs.marked_specs())
     for name in mcs.marked_specs():
         image = cp.decode_image((shipped / f"{name}.png").read_bytes())
         # the same picture (a tolerance for other OpenCV builds' rounding)
@@ -442,3 +444,43 @@ def test_the_cli_writes_a_box_as_a_path_with_two_edge_pair_families(
     # --outline bspline keeps the B-spline
     assert main(["capture", str(src), "--outline", "bspline", "--json", str(out)]) == 0
     assert json.loads(out.read_text())["kind"] == "bspline"
+
+
+HORSE = Path(__file__).resolve().parents[2] / "samples" / "capture" / "horse.png"
+
+
+@pytest.fixture(scope="module")
+def horse() -> cp.Capture:
+    return cp.capture(cv2.imread(str(HORSE)), scale=2e-4)
+
+
+def test_the_pixelated_horse_is_a_b_spline_not_a_staircase(horse: cp.Capture) -> None:
+    """The scikit-image horse (a hard-edged 400 × 328 px silhouette): its lines-and-arcs fit is
+    the polygon of the refined points (1 258 lines and 20 arcs, 0.02 px), which the residual
+    alone took; by description length the 128-control-point B-spline (0.45 px) wins, by ~5 000
+    nats: 128 pieces, not 1 278."""
+    fit = horse.outline_fit()
+    assert sum(fit.counts.values()) > 1000 and fit.rms < 0.05 * horse.scale  # the staircase
+    scores = horse.outline_scores()
+    assert scores["bspline"] < scores["path"] - 3000
+    assert horse.lines_and_arcs() is None
+    assert horse.contour.n_pieces <= 200 and horse.rms_px < 0.6
+
+
+@pytest.mark.timeout(120)
+def test_the_captured_horse_is_analysed_with_at_most_1000_seeds(horse: cp.Capture) -> None:
+    """Its B-spline bends tighter than the uniform 1024 grid resolves (it was refused); the
+    refined seed grid analyses it, and a finer base finds the same seeds."""
+    from graspcore.analysis import analyze, max_curvature, seed_fields
+    from graspcore.jaws import jaw_profile
+    from graspcore.seeds import find_seeds_with_notes
+
+    c = horse.contour
+    assert 0.8 * c.perimeter * max_curvature(c) > 1024
+    an = analyze(c)
+    assert 100 <= len(an.seeds) <= 1000
+    assert any(sd.type == "1" and sd.on_hull for sd in an.seeds)
+    key = [(sd.type, sd.kind, round(float(sd.grasp.u[0]), 6), round(float(sd.grasp.u[1]), 6)) for sd in an.seeds]
+    other, _ = find_seeds_with_notes(seed_fields(c, 512), hull_starts=jaw_profile(c, 180).type1_starts())
+    key512 = [(sd.type, sd.kind, round(float(sd.grasp.u[0]), 6), round(float(sd.grasp.u[1]), 6)) for sd in other]
+    assert sorted(key) == sorted(key512)
