@@ -51,9 +51,8 @@ from numpy.typing import ArrayLike
 from graspcore import _morph_kernels as _mk
 from graspcore._kernels import SYSTEM_FIELDS, SystemId
 from graspcore._types import FloatArray
-from graspcore.analysis import seed_grid_size
+from graspcore.analysis import seed_fields
 from graspcore.contour import Contour, Frame, fit_points
-from graspcore.cspace import grid_fields
 from graspcore.errors import ContourError
 from graspcore.grasp import PairFields, pair_fields
 from graspcore.jaws import jaw_profile
@@ -952,7 +951,7 @@ def seeds_on_blend(blend: Blend, lam: float, mu_static: float = 0.05) -> tuple[t
     """The ordinary seed search (with the parallel-jaw starts, as in :func:`analyze`) on the
     blend at λ."""
     c = blend.contour(lam, validate=False)
-    fields = grid_fields(c, seed_grid_size(c))
+    fields = seed_fields(c)  # refined at tight bends, as in analyze
     return find_seeds_with_notes(fields, mu_static=mu_static, hull_starts=jaw_profile(c, 180).type1_starts())
 
 
