@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 import time
+import weakref
 from dataclasses import dataclass, field
 from functools import cached_property
 
@@ -100,13 +101,16 @@ def seed_nodes(contour: Contour, n: int | None = None) -> FloatArray:
     if contour.is_piecewise:
         return base
     pts = np.unique(np.mod(np.concatenate([base, np.asarray(contour.dense_u), _speed_dip_minima(contour)]), 1.0))
-    ends = np.append(pts, 1.0 + pts[0])
-    a, b = ends[:-1], ends[1:]
     k_ref = _KAPPA_REF / contour.size
+    t_pts, k_pts = _tangents_curvature(contour, pts, k_ref)
+    # intervals [a, b] with the tangent and log-curvature at both ends (children reuse them)
+    a, b = pts, np.append(pts[1:], 1.0 + pts[0])
+    ta, ka = t_pts, k_pts
+    tb, kb = np.roll(t_pts, -1, axis=0), np.roll(k_pts, -1)
     done: list[tuple[FloatArray, FloatArray, FloatArray]] = []
     for _ in range(_MAX_SPLIT_LEVELS):
         m = 0.5 * (a + b)
-        (ta, ka), (tm, km), (tb, kb) = (_tangents_curvature(contour, x, k_ref) for x in (a, m, b))
+        tm, km = _tangents_curvature(contour, m, k_ref)
         turn = _angle(ta, tm) + _angle(tm, tb)
         vary = np.abs(km - ka) + np.abs(kb - km)
         split = ((turn > _SPLIT * _MAX_TURN) | (vary > _SPLIT * _MAX_LOG_KAPPA)) & (b - a > 1e-15)
@@ -114,21 +118,29 @@ def seed_nodes(contour: Contour, n: int | None = None) -> FloatArray:
         if not np.any(split):
             break
         a, m, b = a[split], m[split], b[split]
+        ta, tm, tb, ka, km, kb = ta[split], tm[split], tb[split], ka[split], km[split], kb[split]
         a, b = np.concatenate([a, m]), np.concatenate([m, b])
+        ta, tb = np.concatenate([ta, tm]), np.concatenate([tm, tb])
+        ka, kb = np.concatenate([ka, km]), np.concatenate([km, kb])
     left, turn, vary = (np.concatenate(x) for x in zip(*done, strict=True))
     order = np.argsort(left, kind="stable")
     left, turn, vary = left[order], turn[order], vary[order]
     # greedy merge: a uniform node always starts a cell; a fine interval that would take the
-    # current cell past either limit starts a new one
+    # current cell past either limit starts a new one (only cells over a limit need the walk)
     is_base = np.isin(left, np.mod(base, 1.0))
-    keep = np.zeros(left.size, dtype=bool)
-    acc_turn = acc_vary = 0.0
-    for i, (t_i, v_i) in enumerate(zip(turn.tolist(), vary.tolist(), strict=True)):
-        if is_base[i] or acc_turn + t_i > _MAX_TURN or acc_vary + v_i > _MAX_LOG_KAPPA:
-            keep[i] = True
-            acc_turn = acc_vary = 0.0
-        acc_turn += t_i
-        acc_vary += v_i
+    keep = is_base.copy()
+    starts = np.flatnonzero(is_base)
+    over = (np.add.reduceat(turn, starts) > _MAX_TURN) | (np.add.reduceat(vary, starts) > _MAX_LOG_KAPPA)
+    ends = np.append(starts[1:], left.size)
+    for lo, hi in zip(starts[over].tolist(), ends[over].tolist(), strict=True):
+        acc_turn = acc_vary = 0.0
+        for i in range(lo, hi):
+            t_i, v_i = float(turn[i]), float(vary[i])
+            if i > lo and (acc_turn + t_i > _MAX_TURN or acc_vary + v_i > _MAX_LOG_KAPPA):
+                keep[i] = True
+                acc_turn = acc_vary = 0.0
+            acc_turn += t_i
+            acc_vary += v_i
     return left[keep]
 
 
@@ -154,9 +166,22 @@ def _angle(ta: FloatArray, tb: FloatArray) -> FloatArray:
     return np.abs(np.arctan2(cross, dot))
 
 
+# per contour: the grid size, the precision check and the nodes all read the dips
+_DIPS: weakref.WeakKeyDictionary[Contour, FloatArray] = weakref.WeakKeyDictionary()
+
+
 def _speed_dip_minima(contour: Contour) -> FloatArray:
     """Parameters of the bottom of every dip of the sampled speed |r'(u)| well below its
     median (golden section, 48 steps, to ~1e-13 of the sample spacing), shape (m,)."""
+    got = _DIPS.get(contour)
+    if got is None:
+        got = _find_speed_dips(contour)
+        got.flags.writeable = False
+        _DIPS[contour] = got
+    return got
+
+
+def _find_speed_dips(contour: Contour) -> FloatArray:
     u = np.asarray(contour.dense_u)
     sp = contour.dense_frames[:, 5]
     dips = np.flatnonzero((sp <= np.roll(sp, 1)) & (sp <= np.roll(sp, -1)) & (sp < 0.5 * np.median(sp)))
