@@ -6,8 +6,10 @@ area moments are line integrals around the outline (``docs/MATH.md``, "Physics")
     A   = ½ ∮ (x dy − y dx)        ∫x dA  = ½ ∮ x² dy      ∫y dA  = −½ ∮ y² dx
     ∫x² dA = ⅓ ∮ x³ dy             ∫y² dA = −⅓ ∮ y³ dx     ∫xy dA = ½ ∮ x² y dy
 
-On a B-spline segment of degree k each integrand is a polynomial of degree at most 4k − 1 in
-the local parameter, so a 16-point Gauss–Legendre rule per segment integrates it exactly (k ≤ 7).
+The integrals run over the contour's piece table, one path for B-splines and piecewise
+outlines: on a POLY piece of degree k each integrand is a polynomial of degree at most 4k − 1 in
+the local parameter, so a 16-point Gauss–Legendre rule per piece integrates it exactly (k ≤ 7);
+on an ARC piece it is a trigonometric polynomial of degree at most 4, integrated in closed form.
 On a polygon the same integrals have the classical closed forms (:func:`polygon_moments`).
 """
 
@@ -18,8 +20,10 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from graspcore import pieces as _pieces
 from graspcore._types import FloatArray
 from graspcore.contour import Contour
+from graspcore.errors import ContourError
 
 _GL16_NODES, _GL16_WEIGHTS = np.polynomial.legendre.leggauss(16)
 
@@ -71,20 +75,106 @@ class MassProperties:
         return (float(i[0, 0]), float(i[1, 1]), float(i[2, 2]), float(i[0, 1]), float(i[0, 2]), float(i[1, 2]))
 
 
-def contour_moments(contour: Contour) -> AreaMoments:
-    """Exact area moments of the region a contour encloses (Gauss–Legendre, exact for k ≤ 7)."""
-    n = contour.n_control
+def _poly_moments(rows: FloatArray) -> FloatArray:
+    """The six line integrals (A, ∫x, ∫y, ∫x², ∫y², ∫xy dA) of POLY rows (p, W), summed.
+
+    16-point Gauss–Legendre per piece: the integrands are polynomials of degree at most
+    4k − 1 in t (k ≤ 7 the piece's degree), which the rule integrates exactly.
+    """
+    nc = _pieces.poly_terms(rows)
+    cx, cy = rows[:, 1 : 1 + nc], rows[:, 1 + nc : 1 + 2 * nc]
     t = 0.5 * (_GL16_NODES + 1.0)
     w = 0.5 * _GL16_WEIGHTS
-    u = (np.arange(n)[:, None] + t[None, :]).ravel() / n
-    r, r1 = contour.derivatives(u, order=1)
-    ww = np.tile(w, n) / n  # du = dt / n; r1 is dr/du
-    x, y = r[:, 0], r[:, 1]
-    dx, dy = r1[:, 0] * ww, r1[:, 1] * ww
-    area = 0.5 * float(np.sum(x * dy - y * dx))
-    first = np.array([0.5 * np.sum(x * x * dy), -0.5 * np.sum(y * y * dx)])
-    second = np.array([np.sum(x**3 * dy) / 3.0, -np.sum(y**3 * dx) / 3.0, 0.5 * np.sum(x * x * y * dy)])
-    return AreaMoments(area=area, first=first, second=second)
+    e = np.arange(nc)
+    tp = t[:, None] ** e[None, :]  # (16, nc)
+    dtp = np.zeros_like(tp)
+    dtp[:, 1:] = e[1:] * t[:, None] ** (e[1:] - 1)
+    x, y = cx @ tp.T, cy @ tp.T  # (p, 16)
+    dx, dy = (cx @ dtp.T) * w, (cy @ dtp.T) * w
+    return _integrands(x, y, dx, dy)
+
+
+def _integrands(x: FloatArray, y: FloatArray, dx: FloatArray, dy: FloatArray) -> FloatArray:
+    """The six Green integrals of weighted samples (dx, dy already times the rule's weights)."""
+    return np.array(
+        [
+            0.5 * np.sum(x * dy - y * dx),
+            0.5 * np.sum(x * x * dy),
+            -0.5 * np.sum(y * y * dx),
+            np.sum(x**3 * dy) / 3.0,
+            -np.sum(y**3 * dx) / 3.0,
+            0.5 * np.sum(x * x * y * dy),
+        ]
+    )
+
+
+_ARC_SAMPLES = 16  # DFT size: exact for trigonometric polynomials of degree < 8
+
+
+def _arc_moments(rows: FloatArray) -> FloatArray:
+    """The six line integrals of ARC rows (a, W), summed, in closed form.
+
+    On ``c + R (cos θ, sin θ)`` each integrand ``f(θ)`` (e.g. ``x² dy/dθ``) is a trigonometric
+    polynomial of degree at most 4; its Fourier coefficients are read exactly off 16 equally
+    spaced samples (a DFT), and ``∫ cos kθ``, ``∫ sin kθ`` over the sweep are closed forms.
+    """
+    c_x, c_y, rad = rows[:, _pieces.ARC_CX], rows[:, _pieces.ARC_CY], rows[:, _pieces.ARC_R]
+    th0, dth = rows[:, _pieces.ARC_THETA0], rows[:, _pieces.ARC_DTHETA]
+    q = _ARC_SAMPLES
+    phi = 2.0 * np.pi * np.arange(q) / q
+    cos, sin = np.cos(phi)[None, :], np.sin(phi)[None, :]
+    x, y = c_x[:, None] + rad[:, None] * cos, c_y[:, None] + rad[:, None] * sin
+    dx, dy = -rad[:, None] * sin, rad[:, None] * cos  # d/dθ
+    f = np.stack(
+        [
+            0.5 * (x * dy - y * dx),
+            0.5 * x * x * dy,
+            -0.5 * y * y * dx,
+            x**3 * dy / 3.0,
+            -(y**3) * dx / 3.0,
+            0.5 * x * x * y * dy,
+        ]
+    )  # (6, a, q)
+    coef = np.fft.rfft(f, axis=2) / q  # f = Re Σ_k c_k e^{ikθ} (k > 0 doubled)
+    k = np.arange(coef.shape[2])
+    a_k = np.where(k == 0, 1.0, 2.0) * coef.real  # f = Σ a_k cos kθ + b_k sin kθ
+    b_k = -2.0 * coef.imag
+    th1 = th0 + dth
+    kk = np.maximum(k, 1)[None, :]
+    int_cos = np.where(k[None, :] == 0, dth[:, None], (np.sin(kk * th1[:, None]) - np.sin(kk * th0[:, None])) / kk)
+    int_sin = np.where(k[None, :] == 0, 0.0, (np.cos(kk * th0[:, None]) - np.cos(kk * th1[:, None])) / kk)
+    return np.sum(a_k * int_cos[None] + b_k * int_sin[None], axis=(1, 2))
+
+
+def pieces_moments(pieces: FloatArray) -> AreaMoments:
+    """Exact area moments of the region a piece table (:mod:`graspcore.pieces`) encloses.
+
+    POLY rows by Gauss–Legendre per piece (exact), ARC rows in closed form; one path for
+    B-splines and piecewise contours alike.
+
+    Raises
+    ------
+    ContourError
+        If the moments are not finite or the area is not positive (not a CCW outline).
+    """
+    tab = np.asarray(pieces, dtype=np.float64)
+    arc = tab[:, _pieces.KIND] == _pieces.PieceKind.ARC
+    total = np.zeros(6)
+    if np.any(~arc):
+        total += _poly_moments(tab[~arc])
+    if np.any(arc):
+        total += _arc_moments(tab[arc])
+    if not np.all(np.isfinite(total)) or not total[0] > 0:
+        raise ContourError(
+            f"the outline's mass properties cannot be computed (area {total[0]:.3g} m²): "
+            "it must enclose a positive area counter-clockwise"
+        )
+    return AreaMoments(area=float(total[0]), first=total[1:3].copy(), second=total[3:6].copy())
+
+
+def contour_moments(contour: Contour) -> AreaMoments:
+    """Exact area moments of the region a contour encloses (:func:`pieces_moments` of its table)."""
+    return pieces_moments(contour.pieces)
 
 
 def polygon_moments(points: ArrayLike) -> AreaMoments:
