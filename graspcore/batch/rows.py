@@ -251,7 +251,14 @@ def design_row(
         min_mu_to_hold=float(min(sd.friction for sd in ok)),
     )
     if simulate is not None:
-        row["sim_held"] = bool(simulate(contour, best, spec))
+        from graspcore.physics.model import SimulationError  # loaded with the simulator
+
+        try:
+            row["sim_held"] = bool(simulate(contour, best, spec))
+        except Exception as exc:  # the analysis stands; the row says why physics has no answer
+            row["sim_held"] = None
+            why = " ".join(str(exc).split()) if isinstance(exc, SimulationError) else one_line(exc)
+            row["error"] = f"simulation failed: {why}"[:300]
     return row
 
 
@@ -323,6 +330,8 @@ def load_simulator() -> Callable[[Contour, Seed, DesignSpec], bool]:
         ) from exc
 
     def held(contour: Contour, seed: Seed, spec: DesignSpec) -> bool:
+        """Whether the trial holds; a model or trial that cannot be simulated raises
+        (SimulationError, ContourError) rather than reading as not held."""
         # one model per part and design (the trial sets the grasp in place on it)
         return bool(run_trial(build_model(contour, spec.gripper), seed.grasp, spec.mu, spec.force).held)
 

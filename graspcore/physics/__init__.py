@@ -9,7 +9,7 @@
 from graspcore.physics.decompose import Decomposition, decompose, outline_polyline
 from graspcore.physics.explain import LoadLimits, explain, load_limits
 from graspcore.physics.mass import AreaMoments, MassProperties, contour_moments, mass_properties, polygon_moments
-from graspcore.physics.model import ContactSettings, GraspModel, GraspSetup, PhysicsParams, build_model
+from graspcore.physics.model import ContactSettings, GraspModel, GraspSetup, PhysicsParams, SimulationError, build_model
 from graspcore.physics.trial import TrialPlan, TrialResult, least_holding_force, run_trial
 
 __all__ = [
@@ -21,6 +21,7 @@ __all__ = [
     "LoadLimits",
     "MassProperties",
     "PhysicsParams",
+    "SimulationError",
     "TrialPlan",
     "TrialResult",
     "build_model",

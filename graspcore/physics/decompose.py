@@ -69,8 +69,20 @@ def outline_polyline(contour: Contour, tol: float = DEFAULT_TOL, turn: float = D
     density = np.maximum(np.maximum(np.sqrt(kappa / (8.0 * tol)), np.maximum(signed, 0.0) / turn), 1.0 / h_max)
     g = density * ds
     cum = np.concatenate([[0.0], np.cumsum(0.5 * (g + np.roll(g, -1)))])
-    count = max(12, math.ceil(cum[-1]))
-    targets = np.arange(count) * (cum[-1] / count)
+    corner = np.asarray(contour.corners.index)
+    if corner.size == 0:
+        count = max(12, math.ceil(cum[-1]))
+        targets = np.arange(count) * (cum[-1] / count)
+    else:
+        # every corner is a vertex (spread between corners, not across them: a chord across
+        # a corner would cut it off, 0.9 mm deep on the L-bracket at 4 % spacing)
+        step = u.size // contour.n_pieces  # dense samples per piece: the corner of piece i is 32 i
+        at = cum[corner * step]
+        span: FloatArray = np.diff(np.concatenate([at, [at[0] + cum[-1]]]))
+        per = np.maximum(1, np.ceil(span * max(1.0, 12.0 / cum[-1])).astype(np.intp))
+        first = np.repeat(np.cumsum(per) - per, per)
+        k = np.arange(int(per.sum())) - first
+        targets = np.mod(np.repeat(at, per) + k * np.repeat(span / per, per), cum[-1])
     uu = np.interp(targets, cum, np.concatenate([u, [1.0]]))
     return np.asarray(contour.point(np.mod(uu, 1.0)), dtype=np.float64)
 

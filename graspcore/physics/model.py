@@ -35,6 +35,11 @@ LINE_PAD_HALF_HEIGHT = 0.001  # m: half the height of a finger's contact pad
 FINGER_CONTACTS = ("soft", "line", "mesh")
 
 
+class SimulationError(RuntimeError):
+    """A trial could not be simulated (the model does not compile, or the simulation diverged):
+    one sentence saying why, never a silent "dropped"."""
+
+
 def mujoco_module(name: str = "mujoco") -> Any:
     """MuJoCo (or one of its submodules), imported on first use so ``import graspcore`` stays
     light; typed Any because its compiled bindings carry no stubs the type checker reads."""
@@ -299,7 +304,10 @@ class GraspModel:
         )
         self.mass = mass_properties(contour, self.params.thickness, self.params.density)
         self.xml = xml if xml is not None else mjcf(contour, self.gripper, self.params, self.decomposition, self.mass)
-        self.model = mujoco.MjModel.from_xml_string(self.xml)
+        try:
+            self.model = mujoco.MjModel.from_xml_string(self.xml)
+        except ValueError as exc:  # e.g. "XML contains a 'NaN'": say so, never simulate a guess
+            raise SimulationError(f"the MuJoCo model does not compile: {str(exc).splitlines()[0]}") from exc
         self.data = mujoco.MjData(self.model)
         m = self.model
         name = mujoco.mjtObj

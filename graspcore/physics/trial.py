@@ -20,7 +20,7 @@ import numpy as np
 
 from graspcore._types import FloatArray
 from graspcore.grasp import Grasp
-from graspcore.physics.model import GraspModel, mujoco_module
+from graspcore.physics.model import GraspModel, SimulationError, mujoco_module
 
 Outcome = Literal["held", "slipped", "dropped"]
 HELD_RISE = 0.9  # of the lift
@@ -272,6 +272,12 @@ def run_trial(
     mu : Coulomb friction at the finger contacts.
     force : squeeze force of each finger (N).
     plan : the trial's timing and lift.
+
+    Raises
+    ------
+    SimulationError
+        If the simulation diverged (MuJoCo warned of NaN, infinite or huge values): it would
+        otherwise restart from the initial state and read as "dropped".
     """
     mujoco = mujoco_module()
     rollout = mujoco_module("mujoco.rollout")
@@ -288,6 +294,11 @@ def run_trial(
     mujoco.mj_getState(m, d, state0, spec)
     states, _ = rollout.rollout(m, d, state0, ctrl[None], skip_checks=False)
     states = np.asarray(states)[0]
+    bad = [w for w in _UNSTABLE if int(d.warning[int(getattr(mujoco.mjtWarning, f"mjWARN_BAD{w}"))].number)]
+    if bad or not np.all(np.isfinite(states)):
+        # MuJoCo resets a diverged state to the start: that would read as "dropped"
+        what = ", ".join(bad) if bad else "the state"
+        raise SimulationError(f"the simulation diverged (NaN, infinite or huge values in {what})")
     qpos = np.concatenate([state0[None, 1 : 1 + m.nq], states[:, 1 : 1 + m.nq]])  # (k + 1, nq)
     n = ctrl.shape[0]
     k_ref = round(plan.lift_start / dt)
@@ -355,6 +366,9 @@ def run_trial(
         plan=plan,
         lift_outcome=lift_outcome,
     )
+
+
+_UNSTABLE = ("QACC", "QVEL", "QPOS", "CTRL")  # MuJoCo's warnings of an unstable simulation
 
 
 def _set_state(gm: GraspModel, state: FloatArray, spec: int) -> None:

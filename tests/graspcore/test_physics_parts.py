@@ -3,7 +3,9 @@ on the CAD catalogue (samples/cad)."""
 
 from __future__ import annotations
 
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -16,6 +18,7 @@ from graspcore.physics import contour_moments, polygon_moments
 from graspcore.physics.mass import AreaMoments, pieces_moments
 from graspcore.pieces import arc_piece, line_piece
 
+pytest.importorskip("mujoco")
 CAD = "samples/cad"
 
 
@@ -128,3 +131,104 @@ def test_a_clockwise_table_is_refused() -> None:
     tab = np.array([line_piece((0, 0), (0, 1)), line_piece((0, 1), (1, 0)), line_piece((1, 0), (0, 0))])
     with pytest.raises(ContourError, match="positive area"):
         pieces_moments(tab)
+
+
+# ---------------------------------------------------------------------- decomposition and trials
+@pytest.mark.parametrize(
+    "name", ["hex_nut.dxf", "gear20.dxf", "l_bracket.dxf", "keyhole.dxf", "notched_plate.dxf", "circle.dxf"]
+)
+def test_lines_and_arcs_decompose_into_convex_pieces_with_every_corner(name: str) -> None:
+    from graspcore.physics import decompose
+    from graspcore.physics.decompose import DEFAULT_TOL
+
+    c = load_contour(f"{CAD}/{name}")
+    d = decompose(c)
+    polys = [shapely.Polygon(p) for p in d.piece_points()]
+    outline = shapely.Polygon(d.vertices)
+    assert outline.is_valid
+    for p in polys:
+        assert p.area > 0 and p.area == pytest.approx(p.convex_hull.area, rel=1e-12)
+    assert sum(p.area for p in polys) == pytest.approx(outline.area, rel=1e-12)
+    assert shapely.union_all(polys).symmetric_difference(outline).area <= 1e-12 * outline.area
+    # every corner of the part is a polyline vertex (a chord across it would cut it off)
+    if len(c.corners):
+        gap = np.hypot(*(c.corners.point[:, None, :] - d.vertices[None, :, :]).transpose(2, 0, 1)).min(axis=1)
+        assert gap.max() <= 1e-12 * c.size
+    # and the polyline stays within its tolerance of the curve (a dense sampling of it)
+    dense = shapely.LinearRing(c.point(np.arange(200_000) / 200_000))
+    assert shapely.hausdorff_distance(dense, outline.exterior) <= 1.05 * DEFAULT_TOL
+
+
+def test_convex_parts_are_one_piece_and_non_convex_ones_few() -> None:
+    from graspcore.physics import decompose
+
+    count = {n: len(decompose(load_contour(f"{CAD}/{n}")).pieces) for n in ("hex_nut.dxf", "notched_plate.dxf")}
+    assert count["hex_nut.dxf"] == 1
+    assert 3 <= count["notched_plate.dxf"] <= 4  # a U: three convex pieces at best
+
+
+def _hex_face_centres() -> tuple[float, float]:
+    c = load_contour(f"{CAD}/hex_nut.dxf")
+    side = c.perimeter / 6
+    return 0.5 * side, 3.5 * side  # opposite faces' midpoints
+
+
+def test_cli_simulate_holds_the_hex_nut_across_its_flats(tmp_path: Path) -> None:
+    from graspcore.cli import main
+
+    s1, s2 = _hex_face_centres()
+    out = tmp_path / "hex.json"
+    assert main(["simulate", f"{CAD}/hex_nut.dxf", "--grasp", str(s1), str(s2), "--mu", "0.3", "--json", str(out)]) == 0
+    doc = json.loads(out.read_text())
+    assert doc["held"] is True and doc["outcome"] == "held" and doc["S"] == pytest.approx(0.0, abs=1e-9)
+    # ρ h A: 1000 kg/m³ × 20 mm × (√3/2) 19² mm²
+    assert doc["mass_kg"] == pytest.approx(1000 * 0.02 * math.sqrt(3) / 2 * 0.019**2, rel=1e-12)
+    assert doc["rise_mm"] > 45.0 and max(doc["slip_mm"]) < 0.5
+
+
+def test_gear_tip_to_tip_holds_and_an_s_far_above_mu_does_not() -> None:
+    from graspcore.grasp import evaluate_grasp
+    from graspcore.gripper import GripperModel
+    from graspcore.physics import build_model, run_trial
+
+    c = load_contour(f"{CAD}/gear20.dxf")
+    tab = c.pieces
+    m = c.n_pieces
+    tips = np.flatnonzero((tab[:, 0] == 1) & np.isclose(tab[:, 3], 0.030))
+    mid = tab[tips, 4] + 0.5 * tab[tips, 5]
+    a = int(tips[0])
+    b = int(tips[np.argmin(np.abs(np.angle(np.exp(1j * (mid - mid[0] - np.pi)))))])
+    g = evaluate_grasp(c, (a + 0.5) / m, (b + 0.5) / m)
+    assert g.friction == pytest.approx(0.0, abs=1e-9)
+    gm = build_model(c, GripperModel(finger="thin", radius=0.002))
+    assert gm.mass.mass == pytest.approx(1000 * 0.02 * contour_moments(c).area, rel=1e-12)
+    assert run_trial(gm, g, 0.3).held
+    # a grasp on the flanks, far off antipodal: S well above μ = 0.1 slips or drops
+    g2 = evaluate_grasp(c, (a + 1.5) / m, (b + 0.5) / m)
+    assert g2.friction > 0.3
+    assert not run_trial(gm, g2, 0.1).held
+
+
+def test_a_diverged_simulation_raises_instead_of_dropping() -> None:
+    from graspcore.grasp import evaluate_grasp
+    from graspcore.physics import SimulationError, build_model, run_trial
+
+    c = load_contour(f"{CAD}/hex_nut.dxf")
+    gm = build_model(c)
+    with pytest.raises(SimulationError, match="diverged"):
+        run_trial(gm, evaluate_grasp(c, 1 / 12, 7 / 12), 0.3, force=1e30)
+
+
+def test_a_failed_simulation_fills_the_rows_error_not_sim_held() -> None:
+    from graspcore.batch.rows import part_rows
+    from graspcore.batch.spec import load_spec
+    from graspcore.physics import SimulationError
+
+    def broken(*_: object) -> bool:
+        raise SimulationError("the simulation diverged (NaN, infinite or huge values in QACC)")
+
+    d = (load_spec("samples/grippers/thin_4mm.json"),)
+    (row,) = part_rows("ellipse", "samples/ellipse.json", d, "s", 128, simulate=broken)
+    assert row["sim_held"] is None
+    assert row["error"] == "simulation failed: the simulation diverged (NaN, infinite or huge values in QACC)"
+    assert row["n_reachable"] >= 1  # the analysis itself stands
