@@ -209,12 +209,13 @@ def test_gear_tip_to_tip_holds_and_an_s_far_above_mu_does_not() -> None:
     assert not run_trial(gm, g2, 0.1).held
 
 
-def test_a_diverged_simulation_raises_instead_of_dropping() -> None:
+def test_a_diverged_simulation_raises_instead_of_dropping(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     from graspcore.grasp import evaluate_grasp
     from graspcore.physics import SimulationError, build_model, run_trial
 
     c = load_contour(f"{CAD}/hex_nut.dxf")
     gm = build_model(c)
+    monkeypatch.chdir(tmp_path)  # MuJoCo writes its warnings to MUJOCO_LOG.TXT in the cwd
     with pytest.raises(SimulationError, match="diverged"):
         run_trial(gm, evaluate_grasp(c, 1 / 12, 7 / 12), 0.3, force=1e30)
 
