@@ -428,8 +428,20 @@ class Contour:
         k = np.clip(np.searchsorted(ang, phi, side="right") - 1, 0, uh.size - 1)
         return k, (k + 1) % uh.size
 
+    @cached_property
+    def _support_table(self) -> Any:
+        """The pieces that can carry a support point (:func:`graspcore._hull.support_table`),
+        pruned against the hull of :attr:`dense_points`."""
+        from graspcore._hull import support_table
+
+        return support_table(self.pieces, np.asarray(self.dense_points))
+
     def support(self, directions: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """Exact support function ``h(e) = max_u e . r(u)`` and its maximiser.
+
+        The maximum over every candidate (docs/MATH.md, "Exact support and hull"): the piece
+        ends, the roots of ``e . r'(t)`` on POLY pieces and the point ``c + R e`` of convex
+        arcs whose range holds ``e``, on the pieces that can reach the hull.
 
         Parameters
         ----------
@@ -437,23 +449,18 @@ class Contour:
 
         Returns
         -------
-        h : (m,) support values; u : (m,) a parameter where the maximum is attained.
+        h : (m,) support values; u : (m,) a parameter where the maximum is attained (on a flat
+        edge along ``e⊥``, one of its points).
         """
         h, u, _ = self.support_points(directions)
         return h, u
 
     def support_points(self, directions: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
         """:meth:`support` and the support points ``r(u)`` (m, 2)."""
+        from graspcore._hull import support
+
         e = np.atleast_2d(np.asarray(directions, dtype=np.float64))
-        uh, _, du, _ = self._hull_normals
-        k, k1 = self._bracketing_hull_vertices(e)
-        starts = np.concatenate([uh[k], uh[k1]])
-        ee = np.ascontiguousarray(np.concatenate([e, e]))
-        u, h, p = _kernels.support_newton(self.pieces, ee, starts, du)
-        m = e.shape[0]
-        pick = np.argmax(h.reshape(2, m), axis=0)
-        best = pick * m + np.arange(m)
-        return h[best], np.mod(u[best], 1.0), p[best]
+        return support(self._support_table, e)
 
     def on_hull(self, u: ArrayLike, rtol: float = 1e-9) -> NDArray[np.bool_]:
         """Whether ``r(u)`` lies on the convex hull (its tangent line supports the curve)."""
@@ -478,10 +485,12 @@ class Contour:
 
     @cached_property
     def hull_polygon(self) -> FloatArray:
-        """Convex hull of the curve as a closed CCW polygon of dense samples, shape (m, 2)."""
+        """Convex hull of the curve as a CCW polygon of dense samples, shape (m, 2); every
+        piece end is a sample, so every corner on the hull is one of its vertices, exactly."""
         from graspcore._hull import convex_hull  # the same vertices as qhull, 30x faster
 
-        pts = self.dense_points
+        ends, _ = _pieces.end_points(self.pieces)
+        pts = np.vstack([self.dense_points, ends])  # the ends exactly (u = i / m may round)
         poly = pts[convex_hull(pts)]
         poly.flags.writeable = False
         return poly
