@@ -191,3 +191,15 @@ def test_unit_roots_against_numpy() -> None:
             for r in ref:
                 assert np.min(np.abs(found - r)) <= 1e-9
             assert np.all(np.abs(np.polyval(row[::-1], found)) <= 1e-6 * np.abs(row).sum())
+
+
+def test_plates_reach_the_gears_tips_but_not_its_roots() -> None:
+    from graspcore.grasp import evaluate_grasp
+    from graspcore.gripper import GripperModel, reachability
+
+    gear = load_contour("samples/cad/gear20.dxf")
+    tips, roots = _arc_mid_u(gear, 0.030), _arc_mid_u(gear, 0.024)
+    plates = GripperModel(finger="plates", plate_width=0.03)
+    assert reachability(gear, evaluate_grasp(gear, tips[0], tips[10]), plates).reachable
+    root = reachability(gear, evaluate_grasp(gear, roots[0], roots[10]), plates)
+    assert not root.reachable and "inside the convex hull" in root.reason
