@@ -175,6 +175,8 @@ def support_table(pieces: FloatArray, samples: FloatArray) -> SupportTable:
     can_prune = hull.shape[0] >= 3
     keep_v = ~_strictly_inside(hull, start, margin) if can_prune else np.ones(m, dtype=np.bool_)
     vert_idx = np.flatnonzero(keep_v)
+    if vert_idx.size == 0:  # every end inside (a flower of convex arcs): keep them all, it is harmless
+        vert_idx = np.arange(m)
     vh = vert_idx[convex_hull(start[vert_idx])] if vert_idx.size >= 3 else vert_idx
     vp = start[vh]
     edge = np.roll(vp, -1, axis=0) - vp

@@ -402,8 +402,9 @@ class Contour:
         the vertices' points (m, 2)).
 
         Around the hull of a smooth curve the normal angle increases monotonically by 2π
-        (constant along bitangent bridges), so the support point of any direction lies next to
-        the hull vertex whose normal angle brackets it.
+        (constant along bitangent bridges), so the two sampled vertices bracketing a direction
+        give a quick lower bound of its support (:meth:`supports_at`'s prefilter; the support
+        itself is exact, :meth:`support`).
         """
         from graspcore._hull import convex_hull
 
@@ -468,7 +469,10 @@ class Contour:
         return self.supports_at(fr.r, fr.n, rtol)
 
     def supports_at(self, points: FloatArray, normals: FloatArray, rtol: float = 1e-9) -> NDArray[np.bool_]:
-        """:meth:`on_hull` for curve points (m, 2) with their outward normals (m, 2)."""
+        """:meth:`on_hull` for curve points (m, 2) with their outward normals (m, 2): whether
+        each point is a support point of the curve along that normal, ``n·r >= h(n) - rtol size``
+        with the exact support ``h``. At a corner pass the normal the grasp uses there (one of
+        its cone): a corner is on the hull for some normals of its cone and not for others."""
         own = np.einsum("ij,ij->i", normals, points)
         tol = rtol * self.size
         # the sampled hull vertices bound the support from below: a point under that bound is

@@ -203,3 +203,24 @@ def test_plates_reach_the_gears_tips_but_not_its_roots() -> None:
     assert reachability(gear, evaluate_grasp(gear, tips[0], tips[10]), plates).reachable
     root = reachability(gear, evaluate_grasp(gear, roots[0], roots[10]), plates)
     assert not root.reachable and "inside the convex hull" in root.reason
+
+
+def test_a_flower_of_arcs_whose_joints_all_lie_inside_the_hull() -> None:
+    """Four half-circles joined at concave corners: no piece end is on the hull."""
+    import math
+
+    from graspcore.pieces import arc_piece
+
+    s = 0.01
+    tab = np.array(
+        [
+            arc_piece(c, s, a, math.pi)
+            for c, a in [((s, 0), -math.pi / 2), ((0, s), 0.0), ((-s, 0), math.pi / 2), ((0, -s), math.pi)]
+        ]
+    )
+    flower = Contour.from_pieces(tab)
+    h, _ = flower.support(DIRECTIONS)
+    centres = tab[:, 1:3]
+    np.testing.assert_allclose(h, (DIRECTIONS @ centres.T).max(axis=1) + s, rtol=0, atol=1e-17)
+    assert not flower.on_hull(np.arange(4) / 4).any()  # the joints
+    assert flower.on_hull((np.arange(4) + 0.5) / 4).all()  # the petals' tips
