@@ -872,76 +872,30 @@ def _corner_class(p: Type1Point, kappa: FloatArray) -> str:
 def _corner_safe_intervals(contour: Contour, points: list[Type1Point], mu: float) -> FloatArray:
     """Exact safe intervals (n, 2, 2) of grasps with a corner finger, each finger moved with the
     other fixed: a fixed corner finger keeps α = 0 while the chord stays in its cone (else the
-    angle to the cone), a moved finger has the normal of the piece it moves onto. Scanned at
-    geometric offsets, the first crossing of S = μ bisected; all problems at once."""
+    angle to the cone), a moved finger has the normal of the piece it moves onto. Marched piece
+    by piece to the first crossing of S = μ (:func:`graspcore.stability.safe_offsets`)."""
+    from graspcore.stability import safe_offsets
+
     n = len(points)
     if n == 0:
         return np.zeros((0, 2, 2))
-    total = contour.perimeter
     m = contour.n_pieces
     cones = {c.index: c for c in path_of(contour).corners if c.convex}
     # one problem per (grasp, moving finger, side)
-    s0 = contour.s_of_u(np.mod(np.array([p.u for p in points]).ravel(), 1.0)).reshape(n, 2)
     rows = [(g, k, side) for g in range(n) for k in range(2) for side in range(2)]
     g_idx = np.array([r[0] for r in rows])
     k_idx = np.array([r[1] for r in rows])
     sign = np.array([(-1.0, 1.0)[r[2]] for r in rows])
-    start = s0[g_idx, k_idx]
+    start = np.mod(np.array([points[g].u[k] for g, k, _ in rows]), 1.0)
     fixed = np.array([points[g].points[1 - k] for g, k, _ in rows])
     fixed_n = np.array([points[g].normals[1 - k] for g, k, _ in rows])
-    cone_in = np.full(len(rows), np.nan)
-    cone_w = np.full(len(rows), np.nan)
+    cone = np.zeros(len(rows))
     for i, (g, k, _) in enumerate(rows):
         if points[g].at_corner[1 - k]:
             c = cones[round(points[g].u[1 - k] * m) % m]
-            cone_in[i] = math.atan2(c.normal_in[1], c.normal_in[0])
-            cone_w[i] = c.turn
-    at_corner = np.isfinite(cone_w)
-    first = k_idx == 0
-
-    def friction(delta: FloatArray, sel: np.ndarray) -> FloatArray:
-        u = contour.u_of_s(start[sel] + sign[sel] * delta)
-        fr = contour.frame(u, with_s=False, with_dkappa=False)
-        q = fixed[sel]
-        fst = first[sel][:, None]
-        dvec = np.where(fst, q - fr.r, fr.r - q)  # the chord from finger 1 to finger 2
-        ell = np.hypot(dvec[:, 0], dvec[:, 1])
-        dd = dvec / np.where(ell > 0, ell, 1.0)[:, None]
-        want_move = np.where(fst, -dd, dd)
-        a_move = np.arccos(np.clip(np.einsum("ij,ij->i", fr.n, want_move), -1.0, 1.0))
-        want_fix = -want_move
-        a_fix = np.arccos(np.clip(np.einsum("ij,ij->i", fixed_n[sel], want_fix), -1.0, 1.0))
-        corner = at_corner[sel]
-        if np.any(corner):
-            phi = np.arctan2(want_fix[:, 1], want_fix[:, 0])
-            rel = np.mod(phi - cone_in[sel], 2 * math.pi)
-            w = cone_w[sel]
-            to_in = np.minimum(rel, 2 * math.pi - rel)
-            to_out = np.abs(np.mod(rel - w + math.pi, 2 * math.pi) - math.pi)
-            a_cone = np.where(rel <= w, 0.0, np.minimum(to_in, to_out))
-            a_fix = np.where(corner, a_cone, a_fix)
-        a = np.maximum(a_move, a_fix)
-        with np.errstate(invalid="ignore", divide="ignore"):
-            return np.where(a < math.pi / 2, np.tan(a), np.inf)
-
-    P = len(rows)
-    offsets = np.geomspace(1e-12 * total, 0.5 * total, 64)
-    allsel = np.repeat(np.arange(P), offsets.size)
-    f = friction(np.tile(offsets, P), allsel).reshape(P, offsets.size)
-    bad = f >= mu
-    has = bad.any(axis=1)
-    j = np.where(has, np.argmax(bad, axis=1), offsets.size - 1)
-    hi = offsets[j]
-    lo = np.where(j > 0, offsets[np.maximum(j - 1, 0)], 0.0)
-    sel = np.arange(P)
-    for _ in range(32):  # within one scan step (x1.35): 32 halvings leave 1e-10 of it
-        mid = 0.5 * (lo + hi)
-        fm = friction(mid, sel)
-        over = fm >= mu
-        hi = np.where(over, mid, hi)
-        lo = np.where(over, lo, mid)
-    reach = np.where(has, lo, 0.5 * total)
-    reach = np.where(has & (j == 0) & (lo < 2e-12 * total), 0.0, reach)
+            fixed_n[i] = c.normal_in
+            cone[i] = c.turn
+    reach = safe_offsets(contour, start, sign, fixed, fixed_n, mu, fixed_cone=cone)
     out = np.zeros((n, 2, 2))
     out[g_idx, k_idx, (sign > 0).astype(int)] = sign * reach
     return out

@@ -8,9 +8,11 @@ the axis (not from the linearisation, which is reported beside it).
 
 from __future__ import annotations
 
-import numpy as np
+import math
 
-from graspcore import _kernels
+import numpy as np
+from numpy.typing import NDArray
+
 from graspcore._types import FloatArray
 from graspcore.contour import Contour
 from graspcore.grasp import Grasp, fields_at
@@ -87,33 +89,25 @@ def safe_interval(contour: Contour, u1: float, u2: float, mu: float) -> FloatArr
     return safe_intervals(contour, np.array([u1]), np.array([u2]), mu)[0]
 
 
-# Offsets in u scanned for the first S >= μ before refining: fine near 0, up to half the curve.
-_SCAN = np.geomspace(1e-7, 0.5, 96)
-
-
 def safe_intervals(contour: Contour, u1: FloatArray, u2: FloatArray, mu: float) -> FloatArray:
     """Vectorised :func:`safe_interval` for ``m`` grasps; returns shape (m, 2, 2).
 
-    Each (grasp, finger, side) scans geometric offsets in u for the first S >= μ, then refines
-    the crossing by Illinois on ``atan(S) - atan(μ)`` (compiled); the offsets are reported in
-    arc length.
+    Each (grasp, finger, side) is marched along the outline piece by piece from the grasp to
+    the first crossing of S = μ (:func:`safe_offsets`): exact across joints and corners.
     """
-    total = contour.perimeter
     m = u1.size
     if m == 0:
         return np.zeros((0, 2, 2))
-    roots = _kernels.safe_roots(
-        contour.pieces, np.ascontiguousarray(u1), np.ascontiguousarray(u2),
-        float(mu), _SCAN,
-    )  # fmt: skip
-    u0 = np.stack([u1, u2], axis=1)
-    s0 = contour.s_of_u(u0.ravel()).reshape(m, 2)
-    found = np.isfinite(roots)
-    s_root = contour.s_of_u(np.where(found, roots, 0.0).ravel()).reshape(m, 2, 2)
-    sign = np.array([-1.0, 1.0])[None, None, :]
-    offset = np.remainder(sign * (s_root - s0[:, :, None]), total)
-    offset = np.where(found, np.minimum(offset, 0.5 * total), 0.5 * total)
-    out = sign * offset
+    fr = contour.frame(np.concatenate([u1, u2]), with_s=False, with_dkappa=False)
+    r = np.stack([fr.r[:m], fr.r[m:]], axis=1)
+    nrm = np.stack([fr.n[:m], fr.n[m:]], axis=1)
+    u = np.stack([u1, u2], axis=1)
+    # problems in (grasp, finger, side) order: side 0 moves against the orientation
+    g = np.repeat(np.arange(m), 4)
+    finger = np.tile(np.repeat([0, 1], 2), m)
+    sign = np.tile([-1.0, 1.0, -1.0, 1.0], m)
+    off = safe_offsets(contour, u[g, finger], sign, r[g, 1 - finger], nrm[g, 1 - finger], mu)
+    out = (sign * off).reshape(m, 2, 2)
     base = fields_at(contour, u1, u2).friction
     out[base >= mu] = np.nan
     return out
@@ -129,3 +123,304 @@ def stability_scores(intervals: FloatArray) -> FloatArray:
     half = np.minimum(-intervals[:, :, 0], intervals[:, :, 1])
     finite = np.all(np.isfinite(half), axis=1)
     return np.where(finite, np.min(np.where(finite[:, None], half, 0.0), axis=1), 0.0)
+
+
+# ------------------------------------------------------------------ exact marching safe offsets
+_LINE, _ARC, _CURVE = 0, 1, 2
+_AHEAD = 16  # pieces examined per round of the march
+_CURVE_SAMPLES = 33  # per polynomial piece: the bracket of the first crossing, then bisection
+_SHIFTS = np.arange(-2, 3) * 2.0 * np.pi  # arc angles are unwrapped over |Δθ| <= 2π
+
+
+def _piece_kinds(tab: FloatArray) -> NDArray[np.int8]:
+    """Per piece: line (a degree-1 POLY), arc, or curve (any other POLY)."""
+    terms = (tab.shape[1] - 2) // 2
+    arc = tab[:, 0] == 1.0
+    high = np.any(tab[:, 3 : 1 + terms] != 0, axis=1) | np.any(tab[:, 3 + terms : 1 + 2 * terms] != 0, axis=1)
+    return np.where(arc, _ARC, np.where(high, _CURVE, _LINE)).astype(np.int8)
+
+
+def _piece_frames(tab: FloatArray, k: NDArray[np.intp], t: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Points and outward unit normals of pieces ``k`` at local ``t`` (n,), one-sided: t = 1 is
+    the end of piece k itself, not the start of the next (at a corner the two differ)."""
+    terms = (tab.shape[1] - 2) // 2
+    arc = tab[k, 0] == 1.0
+    p = np.empty((k.size, 2))
+    d = np.empty((k.size, 2))
+    if not np.all(arc):
+        kp, tp = k[~arc], t[~arc]
+        for axis, col in enumerate((1, 1 + terms)):
+            # Horner for the value and the derivative
+            val = tab[kp, col + terms - 1].copy()
+            der = np.zeros_like(val)
+            for j in range(terms - 2, -1, -1):
+                der = der * tp + val
+                val = val * tp + tab[kp, col + j]
+            p[~arc, axis] = val
+            d[~arc, axis] = der
+    if np.any(arc):
+        ra = tab[k[arc]]
+        phi = ra[:, 4] + t[arc] * ra[:, 5]
+        e = np.stack([np.cos(phi), np.sin(phi)], axis=1)
+        p[arc] = ra[:, 1:3] + ra[:, 3, None] * e
+        d[arc] = np.sign(ra[:, 5])[:, None] * np.stack([-e[:, 1], e[:, 0]], axis=1)
+    nrm = np.stack([d[:, 1], -d[:, 0]], axis=1)
+    return p, nrm / np.hypot(nrm[:, 0], nrm[:, 1])[:, None]
+
+
+def _rot(v: FloatArray, a: float | FloatArray) -> FloatArray:
+    c, s = np.cos(a), np.sin(a)
+    return np.stack([c * v[:, 0] - s * v[:, 1], s * v[:, 0] + c * v[:, 1]], axis=1)
+
+
+def _cross2(a: FloatArray, b: FloatArray) -> FloatArray:
+    return a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]
+
+
+def _margin(
+    tab: FloatArray, k: NDArray[np.intp], t: FloatArray, q: FloatArray, n_lo: FloatArray, cone: FloatArray,
+    gamma: float,
+) -> FloatArray:  # fmt: skip
+    """atan μ − max(|α_moving|, α_fixed) for the moving finger on piece k at t (> 0: S < μ).
+
+    The moving finger pushes along q − p, so its α is the angle from its normal to p − q; the
+    fixed finger's is the angle from −(p − q) to its normal cone [n_lo, n_lo turned by cone]
+    (0 inside; a smooth finger has cone = 0)."""
+    p, nm = _piece_frames(tab, k, t)
+    w = p - q
+    a_m = np.abs(np.arctan2(_cross2(nm, w), np.einsum("ij,ij->i", nm, w)))
+    rel = np.mod(np.arctan2(-w[:, 1], -w[:, 0]) - np.arctan2(n_lo[:, 1], n_lo[:, 0]), 2 * np.pi)
+    a_f = np.where(rel <= cone, 0.0, np.minimum(rel - cone, 2 * np.pi - rel))
+    return gamma - np.maximum(a_m, a_f)
+
+
+def _boundary_roots(
+    tab: FloatArray, kind: int, k: NDArray[np.intp], q: FloatArray, n_lo: FloatArray, cone: FloatArray,
+    gamma: float,
+) -> FloatArray:  # fmt: skip
+    """Local parameters (n, K) on line or arc pieces k where an α reaches ±atan μ in closed form
+    (NaN where none): the chord p − q is parallel to a normal turned by ±γ. Every change of the
+    predicate S < μ on the piece is at one of them (the angles are continuous while l > 0)."""
+    rows = tab[k]
+    n_hi = _rot(n_lo, cone)
+    fixed_dirs = [_rot(n_lo, -gamma), _rot(n_hi, gamma)]
+    out = []
+    if kind == _LINE:
+        terms = (tab.shape[1] - 2) // 2
+        a0 = np.stack([rows[:, 1], rows[:, 1 + terms]], axis=1)
+        a1 = np.stack([rows[:, 2], rows[:, 2 + terms]], axis=1)
+        nm = np.stack([a1[:, 1], -a1[:, 0]], axis=1)
+        nm /= np.hypot(nm[:, 0], nm[:, 1])[:, None]
+        # (a0 + t a1 − q) × e = 0 is linear in t
+        for e in [_rot(nm, gamma), _rot(nm, -gamma), *fixed_dirs]:
+            den = _cross2(e, a1)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                out.append(np.where(den != 0, -_cross2(e, a0 - q) / den, np.nan))
+        return np.stack(out, axis=1)
+    c, r, th0, dth = rows[:, 1:3], rows[:, 3], rows[:, 4], rows[:, 5]
+    dvec = c - q
+    phis = []
+    big = np.hypot(dvec[:, 0], dvec[:, 1])
+    delta = np.arctan2(dvec[:, 0], dvec[:, 1])
+    for g in (gamma, -gamma):
+        # moving normal ±E(φ): D_y cos ψ − D_x sin ψ = r sin g with ψ = φ + g
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x = r * math.sin(g) / big
+        ok = np.abs(x) <= 1.0
+        ac = np.arccos(np.clip(x, -1.0, 1.0))
+        for sgn in (1.0, -1.0):
+            phis.append(np.where(ok, -delta + sgn * ac - g, np.nan))
+    for e in fixed_dirs:
+        # fixed direction e: e × (D + r E(φ)) = 0, i.e. sin(φ − β) = −(e × D) / r
+        beta = np.arctan2(e[:, 1], e[:, 0])
+        x = -_cross2(e, dvec) / r
+        ok = np.abs(x) <= 1.0
+        asn = np.arcsin(np.clip(x, -1.0, 1.0))
+        phis.append(np.where(ok, beta + asn, np.nan))
+        phis.append(np.where(ok, beta + np.pi - asn, np.nan))
+    phi = np.stack(phis, axis=1)[:, :, None] + _SHIFTS[None, None, :]
+    return ((phi - th0[:, None, None]) / dth[:, None, None]).reshape(k.size, -1)
+
+
+def safe_offsets(
+    contour: Contour, u_start: FloatArray, sign: FloatArray, fixed_point: FloatArray, fixed_normal: FloatArray,
+    mu: float, fixed_cone: FloatArray | None = None,
+) -> FloatArray:  # fmt: skip
+    """How far (arc length) each moving finger may slide along the outline, the other fixed,
+    keeping S < μ: the first crossing of S = μ, marched piece by piece across joints and corners.
+
+    Parameters
+    ----------
+    contour : the outline.
+    u_start : (P,) the moving finger's start parameter (its S there is taken to be < μ).
+    sign : (P,) +1 to move along the orientation (CCW, increasing s), −1 against it.
+    fixed_point, fixed_normal : (P, 2) the fixed finger's contact and outward normal; at a
+        convex corner ``fixed_normal`` is the cone's first edge (the incoming edge's normal).
+    mu : friction coefficient.
+    fixed_cone : (P,) the fixed finger's normal cone width (the corner's turn, radians), 0 for
+        a smooth contact; None: all smooth.
+
+    Returns
+    -------
+    (P,) offsets in [0, L/2] (L/2 when S stays below μ for half the outline).
+
+    Notes
+    -----
+    On each piece the crossing is the first root in the direction of motion: in closed form on
+    lines and arcs (the chord is parallel to a normal turned by ±atan μ, :func:`_boundary_roots`;
+    the predicate is tested between consecutive roots), by a bracket on 33 samples and bisection
+    on polynomial pieces. Entering a piece the finger takes that piece's normal: if S ≥ μ there
+    the crossing is the joint itself (at a convex corner the point finger's cone contains the
+    incoming normal, so the corner is never worse than the end of the piece before it).
+    """
+    tab = np.asarray(contour.pieces, dtype=np.float64)
+    m = tab.shape[0]
+    total = contour.perimeter
+    n = u_start.size
+    gamma = math.atan(mu)
+    cone = np.zeros(n) if fixed_cone is None else np.asarray(fixed_cone, dtype=np.float64)
+    kinds = _piece_kinds(tab)
+    s_knot = np.append(contour.s_of_u(np.arange(m) / m), total)
+    s_knot[0] = 0.0
+    x = np.mod(u_start, 1.0) * m
+    k = np.minimum(np.floor(x).astype(np.intp), m - 1)
+    t0 = x - k
+    fwd = sign > 0
+    back_at_joint = ~fwd & (t0 <= 0.0)
+    k = np.where(back_at_joint, (k - 1) % m, k)
+    ta = np.where(fwd, t0, 0.0)
+    tb = np.where(fwd, 1.0, np.where(back_at_joint, 1.0, t0))
+    first = ~back_at_joint
+    s0 = contour.s_of_u(np.mod(u_start, 1.0))
+    hit_k = np.full(n, -1, dtype=np.intp)
+    hit_t = np.zeros(n)
+    active = np.ones(n, dtype=bool)
+    # each round looks `ahead` pieces on at once (one numpy pass instead of one per piece)
+    ahead = min(_AHEAD, m)
+    step = np.arange(ahead)
+    for _ in range(m // ahead + 3):
+        idx = np.flatnonzero(active)
+        if idx.size == 0:
+            break
+        dirn = np.where(fwd[idx], 1, -1)
+        kk = (k[idx, None] + dirn[:, None] * step[None, :]) % m  # (a, ahead)
+        lead = step[None, :] == 0
+        ta_e = np.where(lead, ta[idx, None], 0.0)
+        tb_e = np.where(lead, tb[idx, None], 1.0)
+        first_e = lead & first[idx, None]
+        fwd_e = np.broadcast_to(fwd[idx, None], kk.shape)
+        # half the outline: a piece whose entry is beyond it ends the march there
+        s_entry = np.where(fwd_e, s_knot[kk], s_knot[kk + 1])
+        beyond = (np.mod(sign[idx, None] * (s_entry - s0[idx, None]), total) >= 0.5 * total) & ~first_e
+        tau = np.full(kk.shape, np.nan)  # progress from the entry, in local t, of the crossing
+        tau_hi = np.full(kk.shape, np.nan)
+        prob = np.broadcast_to(idx[:, None], kk.shape)
+        for kind in (_LINE, _ARC, _CURVE):
+            sel = (kinds[kk] == kind) & ~beyond
+            if not np.any(sel):
+                continue
+            g = prob[sel]
+            tau[sel], tau_hi[sel] = _first_crossing(tab, kind, kk[sel], ta_e[sel], tb_e[sel], fwd_e[sel],
+                                                    first_e[sel], fixed_point[g], fixed_normal[g], cone[g],
+                                                    gamma)  # fmt: skip
+        stop = beyond | np.isfinite(tau)
+        done = np.any(stop, axis=1)
+        j = np.argmax(stop, axis=1)
+        rows = np.flatnonzero(done)
+        hit = rows[~beyond[rows, j[rows]]]
+        gh = idx[hit]
+        hit_k[gh] = kk[hit, j[hit]]
+        t_lo, t_hi = tau[hit, j[hit]], tau_hi[hit, j[hit]]
+        entry = np.where(fwd[gh], ta_e[hit, j[hit]], tb_e[hit, j[hit]])
+        t_hit = _refine(tab, hit_k[gh], entry, np.where(fwd[gh], 1.0, -1.0), t_lo, t_hi, fixed_point[gh],
+                        fixed_normal[gh], cone[gh], gamma)  # fmt: skip
+        hit_t[gh] = entry + np.where(fwd[gh], t_hit, -t_hit)
+        active[idx[rows]] = False
+        go = idx[~done]
+        k[go] = (k[go] + np.where(fwd[go], ahead, -ahead)) % m
+        ta[go] = 0.0
+        tb[go] = 1.0
+        first[go] = False
+    found = hit_k >= 0
+    u_hit = np.mod((np.maximum(hit_k, 0) + hit_t) / m, 1.0)
+    off = np.mod(sign * (contour.s_of_u(u_hit) - s0), total)
+    off = np.where(off > total * (1 - 1e-12), 0.0, off)  # a crossing at the start, rounded back
+    return np.where(found, np.minimum(off, 0.5 * total), 0.5 * total)
+
+
+def _refine(
+    tab: FloatArray, k: NDArray[np.intp], entry: FloatArray, dirn: FloatArray, lo: FloatArray, hi: FloatArray,
+    q: FloatArray, n_lo: FloatArray, cone: FloatArray, gamma: float,
+) -> FloatArray:  # fmt: skip
+    """The crossing in brackets [lo, hi] of progress (margin > 0 at lo, <= 0 at hi): Illinois
+    on the margin to 1e-14 of the piece, then the bad end (so that S >= μ there)."""
+    lo, hi = lo.copy(), hi.copy()
+    open_ = np.flatnonzero(hi - lo > 1e-14)
+    if open_.size == 0:
+        return hi
+
+    def margin(x: FloatArray, sel: NDArray[np.intp]) -> FloatArray:
+        return _margin(tab, k[sel], entry[sel] + dirn[sel] * x, q[sel], n_lo[sel], cone[sel], gamma)
+
+    a, b = lo[open_], hi[open_]
+    fa, fb = margin(a, open_), margin(b, open_)
+    for _ in range(100):
+        c = b - fb * (b - a) / (fb - fa)
+        c = np.where((c > np.minimum(a, b)) & (c < np.maximum(a, b)), c, 0.5 * (a + b))
+        fc = margin(c, open_)
+        same = (fc > 0) == (fb > 0)
+        fa = np.where(same, 0.5 * fa, fb)
+        a = np.where(same, a, b)
+        b, fb = c, fc
+        if np.all(np.abs(b - a) <= 1e-14):
+            break
+    # the end where S >= μ
+    hi[open_] = np.where(fb <= 0, b, a)
+    return hi
+
+
+def _first_crossing(
+    tab: FloatArray, kind: int, k: NDArray[np.intp], ta: FloatArray, tb: FloatArray, fwd: NDArray[np.bool_],
+    first: NDArray[np.bool_], q: FloatArray, n_lo: FloatArray, cone: FloatArray, gamma: float,
+) -> tuple[FloatArray, FloatArray]:  # fmt: skip
+    """Progress (local t from the entry) of the first point of pieces k in [ta, tb], walked
+    forwards or backwards, where S reaches μ, as a bracket (lo, hi): exact (lo = hi) on lines
+    and arcs, between two samples on polynomial pieces; NaN if S < μ all along. The entry
+    itself counts unless it is the start of the march (``first``)."""
+    n = k.size
+    span = tb - ta
+    entry = np.where(fwd, ta, tb)
+    out = np.full(n, np.nan)
+    at_entry = ~first & (_margin(tab, k, entry, q, n_lo, cone, gamma) <= 0)
+    out[at_entry] = 0.0
+    out_hi = out.copy()
+    dirn = np.where(fwd, 1.0, -1.0)
+    if kind == _CURVE:
+        # a bracket [tau, tau_hi] of the first crossing on samples, refined once chosen
+        frac = np.linspace(0.0, 1.0, _CURVE_SAMPLES)
+        taus = span[:, None] * frac[None, :]
+        rep = np.repeat(np.arange(n), frac.size)
+        h = _margin(tab, k[rep], (entry[:, None] + dirn[:, None] * taus).ravel(), q[rep], n_lo[rep], cone[rep],
+                    gamma).reshape(n, frac.size)  # fmt: skip
+        bad = h[:, 1:] <= 0
+        has = bad.any(axis=1) & ~at_entry
+        j = np.argmax(bad, axis=1)
+        out[has] = taus[np.arange(n), j][has]
+        out_hi[has] = taus[np.arange(n), j + 1][has]
+        return out, out_hi
+    roots = _boundary_roots(tab, kind, k, q, n_lo, cone, gamma)
+    taus = dirn[:, None] * (roots - entry[:, None])
+    inside = (taus > 0) & (taus < span[:, None])
+    taus = np.sort(np.where(inside, taus, span[:, None]), axis=1)
+    cuts = np.concatenate([np.zeros((n, 1)), taus, span[:, None]], axis=1)
+    mids = 0.5 * (cuts[:, :-1] + cuts[:, 1:])
+    real = cuts[:, 1:] > cuts[:, :-1]
+    kk = cuts.shape[1] - 1
+    rep = np.repeat(np.arange(n), kk)
+    h = _margin(tab, k[rep], (entry[:, None] + dirn[:, None] * mids).ravel(), q[rep], n_lo[rep], cone[rep],
+                gamma).reshape(n, kk)  # fmt: skip
+    bad = real & (h <= 0)
+    has = bad.any(axis=1) & ~at_entry
+    j = np.argmax(bad, axis=1)
+    out[has] = cuts[np.arange(n), j][has]
+    return out, out.copy()
