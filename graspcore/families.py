@@ -505,10 +505,18 @@ class FamilySeed(Seed):
     extent : (2, 2) ``[[s1a, s2a], [s1b, s2b]]``: the arc lengths of the fingers at the
         family's two ends (finger 1 on the first piece).
     family_kind : ``"edges"`` (a segment of C-space) or ``"arcs"`` (concentric arcs).
+    u_ends : (2, 2) ``[[u1a, u2a], [u1b, u2b]]``: the parameters at the two ends, rows as in
+        ``extent``. Each finger's u (and s) is linear along the family (lines and arcs have
+        constant speed on a piece): member λ in [0, 1] is ``(1 - λ) u_ends[0] + λ u_ends[1]``.
+    reachable_extent : None (not judged for a gripper), or (k, 2, 2) the sub-extents of
+        members a gripper can take, rows as in ``extent`` (k = 0: none); set by
+        :func:`graspcore.gripper.best_reachable_member`, which also moves the representative to the best of them.
     """
 
     extent: FloatArray = field(default_factory=lambda: np.full((2, 2), np.nan))
     family_kind: str = "edges"
+    u_ends: FloatArray = field(default_factory=lambda: np.full((2, 2), np.nan))
+    reachable_extent: FloatArray | None = None
 
     @property
     def display_kind(self) -> str:
@@ -518,13 +526,16 @@ class FamilySeed(Seed):
         rep = Seed.to_dict(self)
         rep.pop("type")
         rep.pop("kind")
-        return {
+        out: dict[str, object] = {
             "type": "1",
             "kind": "family",
             "family": self.family_kind,
             "extent": [[float(x) for x in row] for row in self.extent],
             **rep,
         }
+        if self.reachable_extent is not None:
+            out["reachable_extent"] = [[[float(x) for x in row] for row in e] for e in self.reachable_extent]
+        return out
 
 
 @dataclass(frozen=True, eq=False)
@@ -777,19 +788,21 @@ def _family_seeds(contour: Contour, families: list[Family], mu: float) -> list[S
     for f in families:
         rep = min(reps, key=lambda sd: float(np.max(np.abs(sd.grasp.u - f.u_rep))))
         ends = contour.s_of_u(f.u_ends.ravel()).reshape(2, 2)
-        fields = {k: getattr(rep, k) for k in Seed.__dataclass_fields__}
-        # along the family P is constant (a zero eigenvalue of its Hessian): the class is
-        # that of the other, transverse direction, whose eigenvalue is the trace
-        fields["stability"] = "stable" if float(np.trace(rep.spring_hessian)) > 0 else "unstable"
-        out.append(
-            frozen_instance(
-                FamilySeed,
-                **fields,
-                extent=ends,
-                family_kind=f.kind,
-            )
-        )
+        out.append(_as_family_seed(rep, ends, f.kind, f.u_ends.copy(), None))
     return out
+
+
+def _as_family_seed(
+    rep: Seed, extent: FloatArray, kind: str, u_ends: FloatArray, reachable: FloatArray | None
+) -> FamilySeed:
+    """The family seed whose representative is ``rep`` (a type 1 seed of the family)."""
+    fields = {k: getattr(rep, k) for k in Seed.__dataclass_fields__}
+    # along the family P is constant (a zero eigenvalue of its Hessian): the class is that of
+    # the other, transverse direction, whose eigenvalue is the trace
+    fields["stability"] = "stable" if float(np.trace(rep.spring_hessian)) > 0 else "unstable"
+    return frozen_instance(
+        FamilySeed, **fields, extent=extent, family_kind=kind, u_ends=u_ends, reachable_extent=reachable
+    )
 
 
 def _point_seeds(contour: Contour, points: list[Type1Point], mu: float) -> list[Seed]:

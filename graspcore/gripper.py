@@ -26,7 +26,7 @@ import math
 import threading
 import weakref
 from collections.abc import Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any, Literal, overload
 
 import numpy as np
@@ -41,6 +41,8 @@ from graspcore.seeds import Seed
 
 if TYPE_CHECKING:
     from scipy.spatial import KDTree
+
+    from graspcore.families import FamilySeed
 
 BoolArray = NDArray[np.bool_]
 FingerKind = Literal["thin", "plates"]
@@ -546,6 +548,114 @@ def _reach_many(contour: Contour, gs: list[Grasp], gripper: GripperModel) -> lis
                             )
                         )
     return [_result(fails, opening, pl) for fails, pl, opening in staged]
+
+
+# ---------------------------------------------------------------------- families
+_MEMBER_SAMPLES = 64  # members of a family on which the gripper is tried before refining
+_EXTENT_TOL = 1e-9  # the reachable sub-extent's ends, relative to the contour's size
+
+
+def best_reachable_member(
+    contour: Contour, seed: FamilySeed, gripper: GripperModel, mu: float | None = None,
+    samples: int = _MEMBER_SAMPLES,
+) -> tuple[FamilySeed, FloatArray]:  # fmt: skip
+    """A family judged over its whole extent for ``gripper``: reachable if any member is.
+
+    The family is a 1-parameter set, member λ in [0, 1] (``FamilySeed.u_ends``): a segment of
+    double normals between parallel lines, or an arc of diameters of concentric arcs. The
+    gripper is tried on ``samples`` equally spaced members; the ends of every run of reachable
+    samples are refined by bisection on the reach predicate to 1e-9 of the contour's size (the
+    larger finger displacement), not read off the samples.
+
+    Parameters
+    ----------
+    contour : the piecewise contour the family lies on.
+    seed : the family (from the analysis).
+    gripper : the finger model.
+    mu : friction for the members' safe intervals (default: the seed's ``mu_static``).
+    samples : members tried before refining (>= 2).
+
+    Returns
+    -------
+    member : the family seed whose representative is its best reachable member, the one with
+        the largest safe range (``Seed.safe_range``'s smaller finger half-range at ``mu``;
+        of equal ones, the one farthest inside its reachable run), with
+        ``reachable_extent`` set. If no member is reachable: ``seed`` itself with an empty
+        ``reachable_extent``.
+    reachable_extent : (k, 2, 2) the reachable sub-extents ``[[s1a, s2a], [s1b, s2b]]``
+        (arc lengths, rows as in ``FamilySeed.extent``; k = 0 if none), in order along λ.
+
+    Raises
+    ------
+    ValueError : the seed carries no ``u_ends`` or ``samples`` < 2.
+    """
+    from graspcore.families import _as_family_seed
+    from graspcore.grasp import evaluate_grasps
+    from graspcore.seeds import _make_seeds
+    from graspcore.stability import safe_intervals, stability_scores
+
+    ue = np.asarray(seed.u_ends, dtype=np.float64)
+    if ue.shape != (2, 2) or not np.all(np.isfinite(ue)):
+        raise ValueError("best_reachable_member: the family seed has no u_ends (build it with the analysis)")
+    if samples < 2:
+        raise ValueError(f"best_reachable_member: samples must be >= 2, got {samples}")
+    mu = float(seed.mu_static if mu is None else mu)
+    m = contour.n_pieces
+    # each finger stays on its piece; the ends are kept off the joints (one-sided frames)
+    piece = np.minimum(np.floor(0.5 * (ue[0] + ue[1]) * m), m - 1)
+    u_lo, u_hi = (piece + 1e-12) / m, (piece + 1 - 1e-12) / m
+
+    def members(lam: FloatArray) -> FloatArray:
+        u = (1.0 - lam)[:, None] * ue[0] + lam[:, None] * ue[1]
+        return np.clip(u, u_lo, u_hi)
+
+    def reach(lam: FloatArray) -> NDArray[np.bool_]:
+        u = members(lam)
+        grasps = evaluate_grasps(contour, u[:, 0].copy(), u[:, 1].copy())
+        return np.array([r.reachable for r in reachability(contour, grasps, gripper)], dtype=bool)
+
+    ext = np.asarray(seed.extent, dtype=np.float64)
+    lam = np.linspace(0.0, 1.0, samples)
+    ok = reach(lam)
+    if not np.any(ok):
+        empty = np.zeros((0, 2, 2))
+        return replace(seed, reachable_extent=empty), empty
+    # each change between neighbouring samples: bisect (a reachable, b not) to the tolerance
+    span = float(np.max(np.abs(ext[1] - ext[0])))
+    step = 1.0 / (samples - 1)
+    tol = _EXTENT_TOL * contour.size
+    iterations = max(1, math.ceil(math.log2(max(span * step / tol, 1.0))))
+    change = np.flatnonzero(ok[1:] != ok[:-1])
+    a = np.where(ok[change], lam[change], lam[change + 1])
+    b = np.where(ok[change], lam[change + 1], lam[change])
+    for _ in range(iterations):
+        mid = 0.5 * (a + b)
+        r = reach(mid)
+        a = np.where(r, mid, a)
+        b = np.where(r, b, mid)
+    starts = [0.0] if ok[0] else []
+    stops = []
+    for c, edge in zip(change, a, strict=True):
+        (stops if ok[c] else starts).append(float(edge))
+    if ok[-1]:
+        stops.append(1.0)
+    runs = np.array(list(zip(starts, stops, strict=True)))
+    reachable = (1.0 - runs)[:, :, None] * ext[0][None, None, :] + runs[:, :, None] * ext[1][None, None, :]
+    # the best member: the largest safe range among the reachable samples, the runs' ends and
+    # their middles; of equal ones (a family's ranges are often equal along it), the one
+    # farthest inside its run, which leaves the most room to place the fingers
+    middles = runs.mean(axis=1)
+    middles = middles[reach(middles)]
+    cand = np.unique(np.concatenate([lam[ok], runs.ravel(), middles]))
+    u = members(cand)
+    score = stability_scores(safe_intervals(contour, u[:, 0].copy(), u[:, 1].copy(), mu))
+    run_of = np.clip(np.searchsorted(runs[:, 0], cand, side="right") - 1, 0, len(runs) - 1)
+    room = np.minimum(cand - runs[run_of, 0], runs[run_of, 1] - cand)
+    near_best = np.flatnonzero(score >= float(np.max(score)) - tol)
+    pick = int(near_best[np.argmax(room[near_best])])
+    rep = _make_seeds(contour, [("1", float(u[pick, 0]), float(u[pick, 1]), 0.0)], mu, [False])[0]
+    member = _as_family_seed(rep, ext, seed.family_kind, ue.copy(), reachable)
+    return replace(member, rank=seed.rank, on_hull=member.on_hull or seed.on_hull), reachable
 
 
 def _contact_failed(fails: list[tuple[str, str]]) -> bool:

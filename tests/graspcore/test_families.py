@@ -7,7 +7,9 @@ import math
 import numpy as np
 import pytest
 
-from graspcore.families import exact_type1
+from graspcore.contour import Contour
+from graspcore.families import FamilySeed, exact_type1
+from graspcore.gripper import GripperModel
 from graspcore.path import Path
 
 RECT = [[0.0, 0.0], [0.08, 0.0], [0.08, 0.04], [0.0, 0.04]]
@@ -130,3 +132,101 @@ def test_results_do_not_depend_on_position_or_start() -> None:
     for p in (base, moved, Path.polygon(np.roll(RECT, 2, axis=0))):
         fams, pts = exact_type1(p)
         assert len(fams) == 2 and len(pts) == 2
+
+
+# ------------------------------------------------------------- families judged over their extent
+_CAD = __import__("pathlib").Path(__file__).resolve().parents[2] / "samples" / "cad"
+
+
+def _family_seeds_of(name: str) -> tuple[Contour, list[FamilySeed]]:
+    from graspcore.analysis import analyze
+    from graspcore.formats import load_contour
+
+    contour = load_contour(_CAD / name)
+    return contour, [sd for sd in analyze(contour).seeds if isinstance(sd, FamilySeed)]
+
+
+def _thin_2mm_40mm() -> GripperModel:
+    from graspcore.gripper import thin
+
+    return thin(radius=0.002, max_opening=0.04, stroke=0.015)
+
+
+def test_keyhole_circle_family_is_reachable_on_its_horizontal_diameter() -> None:
+    """The keyhole's circle family (r = 10 mm) is represented at the junction corner, where a
+    2 mm finger hits the stem; judged over its extent it is reachable, its best member is the
+    horizontal diameter, and its reachable sub-extent ends where a finger's disc reaches the
+    stem wall x = ±3 mm (less the touching tolerance): cos θ* = (w + ρ − tol) / (r + ρ)."""
+    from graspcore.gripper import best_reachable_member, reachability, touch_tolerance
+
+    contour, fams = _family_seeds_of("keyhole.dxf")
+    gripper = _thin_2mm_40mm()
+    circle = next(sd for sd in fams if sd.family_kind == "arcs")
+    assert not reachability(contour, circle, gripper).reachable  # the analysis's representative
+    member, extent = best_reachable_member(contour, circle, gripper)
+    assert reachability(contour, member, gripper).reachable
+    assert member.reachable_extent is extent and extent.shape == (1, 2, 2)
+    # the horizontal diameter (the middle of the reachable run; every member has the same range)
+    pts = np.sort(member.grasp.points[:, 0])
+    assert pts == pytest.approx([-0.01, 0.01], abs=1e-9) and np.abs(member.grasp.points[:, 1]).max() < 1e-9
+    # safe range on a circle: the moved finger's chord turns by atan μ at a central angle 2 atan μ
+    assert member.safe_range == pytest.approx([0.01 * 2 * math.atan(0.05)] * 2, rel=1e-9)
+    r, w, rho = 0.01, 0.003, 0.002
+    tol = touch_tolerance(contour, gripper)
+    theta0 = -math.pi / 2 + math.asin(w / r)  # the arc starts at the junction corner
+    theta_star = -math.acos((w + rho - tol) / (r + rho))
+    start = r * (theta_star - theta0)
+    length = circle.extent[1, 0] - circle.extent[0, 0]
+    got = extent[0] - circle.extent[0]  # finger offsets from the family's first end
+    assert got[0] == pytest.approx([start, start], abs=2e-9 * contour.size)
+    assert got[1] == pytest.approx([length - start, length - start], abs=2e-9 * contour.size)
+    # 1e-7 of the extent (2.5 nm) inside the refined ends the gripper succeeds, outside it fails
+    from graspcore.grasp import evaluate_grasp
+
+    ue = circle.u_ends
+    lam0 = float((extent[0, 0, 0] - circle.extent[0, 0]) / length)
+    lam1 = float((extent[0, 1, 0] - circle.extent[0, 0]) / length)
+    for lam, ok in ((lam0 + 1e-7, True), (lam0 - 1e-7, False), (lam1 - 1e-7, True), (lam1 + 1e-7, False)):
+        u = (1 - lam) * ue[0] + lam * ue[1]
+        assert reachability(contour, evaluate_grasp(contour, u[0], u[1]), gripper).reachable is ok, lam
+    out = member.to_dict()
+    assert out["reachable_extent"] == extent.tolist()
+
+
+def test_keyhole_stem_family_is_not_reachable() -> None:
+    """The stem's two walls are 6 mm apart, below the 10 mm smallest opening: no member."""
+    from graspcore.gripper import best_reachable_member
+
+    contour, fams = _family_seeds_of("keyhole.dxf")
+    stem = next(sd for sd in fams if sd.family_kind == "edges")
+    member, extent = best_reachable_member(contour, stem, _thin_2mm_40mm())
+    assert extent.shape == (0, 2, 2)
+    assert member.grasp is stem.grasp and member.reachable_extent is not None
+    assert stem.to_dict().get("reachable_extent") is None  # not judged: not written
+
+
+def test_notched_plate_family_under_the_notch() -> None:
+    """The notch (6 mm wide, x in [27, 33] mm) faces the bottom edge: a 2 mm finger fits in it
+    for centres x in [29, 31] mm (± the touching tolerance); the sub-extent is exactly that."""
+    from graspcore.gripper import best_reachable_member, reachability, touch_tolerance
+
+    contour, fams = _family_seeds_of("notched_plate.dxf")
+    gripper = _thin_2mm_40mm()
+    tol = touch_tolerance(contour, gripper)
+    notch = next(sd for sd in fams if abs(sd.extent[1, 0] - sd.extent[0, 0] - 0.006) < 1e-9)
+    member, extent = best_reachable_member(contour, notch, gripper)
+    assert extent.shape == (1, 2, 2)
+    x = np.sort(extent[:, :, 0].ravel())  # finger 1 on the bottom edge: s = x
+    assert x == pytest.approx([0.029 - tol, 0.031 + tol], abs=2e-9 * contour.size)
+    assert reachability(contour, member, gripper).reachable
+    assert member.grasp.points[0, 0] == pytest.approx(0.030, abs=1e-9)  # the middle, all equal
+
+
+def test_best_reachable_member_rejects_a_seed_without_its_ends() -> None:
+    from dataclasses import replace
+
+    from graspcore.gripper import best_reachable_member
+
+    contour, fams = _family_seeds_of("slot.dxf")
+    with pytest.raises(ValueError, match="u_ends"):
+        best_reachable_member(contour, replace(fams[0], u_ends=np.full((2, 2), np.nan)), _thin_2mm_40mm())
