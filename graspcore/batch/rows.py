@@ -10,6 +10,7 @@ never an exception.
 from __future__ import annotations
 
 import hashlib
+import json
 import math
 import os
 import time
@@ -65,6 +66,7 @@ COLUMNS: tuple[tuple[str, str], ...] = (
     ("best_reachable_safe_range", "float64"),
     ("best_reachable_stability", "string"),
     ("best_reachable_reason", "string"),
+    ("best_reachable_extent", "string"),
     ("min_mu_to_hold", "float64"),
     ("fc_fraction", "float64"),
     ("sim_held", "bool_"),
@@ -212,7 +214,7 @@ def design_row(
     from graspcore.gripper import reachability
 
     contour = analysis.contour
-    minima = analysis.minima()  # ranked most stable first
+    minima = _families_over_extent(contour, analysis.minima(), spec)  # ranked most stable first
     type1 = [sd for sd in analysis.seeds if sd.type == "1"]
     # continuous families of type 1 grasps, where the analysis reports them, count as seeds too
     families = getattr(analysis, "families", ()) or ()
@@ -248,11 +250,36 @@ def design_row(
         best_reachable_safe_hi2=_finite(iv[1, 1]),
         best_reachable_safe_range=_finite(float(np.min(half))),
         best_reachable_stability=best.stability,
+        best_reachable_extent=_extent_json(best),
         min_mu_to_hold=float(min(sd.friction for sd in ok)),
     )
     if simulate is not None:
         row["sim_held"] = bool(simulate(contour, best, spec))
     return row
+
+
+def _families_over_extent(contour: Contour, minima: tuple[Seed, ...], spec: DesignSpec) -> tuple[Seed, ...]:
+    """Each family judged over its extent (:func:`~graspcore.gripper.best_reachable_member`):
+    one with a reachable member is represented by its best one; the seeds re-ranked."""
+    from graspcore.families import FamilySeed
+    from graspcore.gripper import best_reachable_member
+
+    out = list(minima)
+    changed = False
+    for i, sd in enumerate(out):
+        if isinstance(sd, FamilySeed):
+            member, extent = best_reachable_member(contour, sd, spec.gripper, spec.mu)
+            if len(extent):
+                out[i], changed = member, True
+    return rank_seeds(out) if changed else minima
+
+
+def _extent_json(seed: Seed) -> str | None:
+    """A family's reachable sub-extents as JSON ``[[[s1a, s2a], [s1b, s2b]], ...]`` (m)."""
+    extent = getattr(seed, "reachable_extent", None)
+    if extent is None:
+        return None
+    return json.dumps([[[float(x) for x in row] for row in e] for e in extent])
 
 
 def _finite(x: float) -> float | None:

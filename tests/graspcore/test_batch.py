@@ -272,3 +272,35 @@ def test_cli_on_an_existing_scheduler(client: Any, tmp_path: Path, capsys: pytes
     assert client.submit(int, 7).result() == 7  # the cluster is still up
     assert cli_main([*base, "--scheduler", "tcp://127.0.0.1:1"]) == 2
     assert "cannot connect to the Dask scheduler at tcp://127.0.0.1:1" in capsys.readouterr().err
+
+
+def test_design_row_judges_a_family_over_its_extent() -> None:
+    """Keyhole against thin 2 mm fingers opening 10-40 mm: the circle family's representative
+    (at the junction corner) collides, but its horizontal diameter is reachable, and with a
+    safe range of 2 r atan μ = 1.0 mm it beats the vertical axis (0.75 mm): the row's best
+    reachable grasp is that member, with the family's reachable sub-extent."""
+    from graspcore.analysis import analyze
+    from graspcore.batch.rows import _base, design_row
+    from graspcore.batch.spec import spec_from_dict
+    from graspcore.families import FamilySeed
+
+    path = Path(__file__).resolve().parents[2] / "samples" / "cad" / "keyhole.dxf"
+    contour = load_contour(path)
+    spec = spec_from_dict(
+        "thin2", {"finger": "thin", "radius": 0.002, "max_opening": 0.04, "stroke": 0.015, "mu": 0.05}
+    )
+    analysis = analyze(contour, grid=128, mu_static=spec.mu)
+    reach = {type(sd).__name__ + sd.family_kind if isinstance(sd, FamilySeed) else type(sd).__name__: reachability(
+        contour, sd, spec.gripper).reachable for sd in analysis.minima()}  # fmt: skip
+    assert reach == {"Seed": True, "FamilySeedarcs": False, "FamilySeededges": False, "CornerSeed": False}
+    row = design_row(_base("keyhole", spec, None, "s", 128), analysis, spec, None)
+    assert row["n_reachable"] == 2 and row["best_reachable_type"] == "1"
+    u = contour.u_of_s(np.array([row["best_reachable_s1"], row["best_reachable_s2"]]))
+    pts = contour.point(u)
+    assert np.sort(pts[:, 0]) == pytest.approx([-0.01, 0.01], abs=1e-9)
+    assert np.abs(pts[:, 1]).max() < 1e-9
+    extent = np.array(json.loads(row["best_reachable_extent"]))
+    assert extent.shape == (1, 2, 2)
+    lo, hi = np.sort(extent[0, :, 0])
+    assert lo < row["best_reachable_s1"] < hi or lo < row["best_reachable_s2"] < hi
+    assert row["best_reachable_safe_range"] == pytest.approx(0.01 * 2 * np.arctan(0.05), rel=1e-9)
