@@ -268,8 +268,9 @@ def safe_offsets(
     -----
     On each piece the crossing is the first root in the direction of motion: in closed form on
     lines and arcs (the chord is parallel to a normal turned by ±atan μ, :func:`_boundary_roots`;
-    the predicate is tested between consecutive roots), by a bracket on 33 samples and bisection
-    on polynomial pieces. Entering a piece the finger takes that piece's normal: if S ≥ μ there
+    the predicate is tested between consecutive roots), by a bracket on 33 samples refined by
+    Illinois on polynomial pieces (a window of S >= μ narrower than 1/32 of such a piece can be
+    missed). Entering a piece the finger takes that piece's normal: if S ≥ μ there
     the crossing is the joint itself (at a convex corner the point finger's cone contains the
     incoming normal, so the corner is never worse than the end of the piece before it).
     """
