@@ -31,7 +31,7 @@ from graspcore.errors import ContourError
 from graspcore.heal import DEFAULT_HEAL, check_heal_tol
 
 # Rows' meaning changes with this: a new value redoes every part.
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 MAX_PARTS_PER_TASK = 25
 TASKS_PER_WORKER = 4
 
