@@ -435,3 +435,31 @@ def label_components(mask: BoolArray) -> tuple[NDArray[np.int32], int]:
     result of ``scipy.ndimage.label(mask)``, without importing scipy."""
     labels, k = _c.label_components(np.ascontiguousarray(mask, dtype=np.bool_))
     return labels, int(k)
+
+
+# ---------------------------------------------------------------------------- type 1 pair search
+def antiparallel_pairs(elements: FloatArray, slack: float) -> tuple[IntArray, IntArray]:
+    """Candidate pairs of the exact type 1 search (:func:`graspcore.families.exact_type1`).
+
+    Parameters
+    ----------
+    elements : (k, 8) one row per element: kind (0 line, 1 arc, 2 polynomial piece, 3 convex
+        corner), the range of its outward normal's angle ``[lo - pad, lo + width + pad]``
+        (radians, counter-clockwise; width 0 for a line, the cone's turn for a corner, 2π or
+        more for the whole circle), then its geometry: a line's start and end ``x0, y0, x1,
+        y1``; an arc's centre and radius ``cx, cy, r, 0``; a corner's point ``px, py, 0, 0``.
+    slack : absolute tolerance (metres) of the geometric conditions.
+
+    Returns
+    -------
+    (a, b) : element indices, ``a <= b``, each pair once, in lexicographic order: the pairs
+        whose normal ranges hold two antiparallel directions (a sweep of the ranges round the
+        circle against the ranges turned by π: O(k log k) plus the candidates) and that pass
+        the exact conditions of a double normal, relaxed by ``slack``: a line's partner (a
+        corner, an arc's circle, the other line's end) on its inward side and projecting
+        within it; a corner pair's chord inside both cones (within ``pad``). Polynomial
+        pieces pair with corners only; a line or a corner never with itself; an arc with itself
+        when its range exceeds a half turn.
+    """
+    a, b = _c.antiparallel_pairs(np.ascontiguousarray(elements, dtype=np.float64), float(slack))
+    return a, b

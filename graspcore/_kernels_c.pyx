@@ -1379,3 +1379,159 @@ def label_components(const cnp.npy_bool[:, ::1] mask):
                 if labels[i, j]:
                     labels[i, j] = <cnp.int32_t>final[labels[i, j]]
     return labels_a, k
+
+
+# ---------------------------------------------------------------------------- type 1 pair search
+cdef enum:
+    EL_LINE = 0
+    EL_ARC = 1
+    EL_POLY = 2
+    EL_CORNER = 3
+
+cdef double TWO_PI = 6.283185307179586
+cdef double PI = 3.141592653589793
+
+
+cdef inline bint angle_in(double phi, double lo, double width, double pad) noexcept nogil:
+    """Direction angle ``phi`` within the arc [lo - pad, lo + width + pad] of the circle."""
+    cdef double rel = phi - lo
+    rel -= TWO_PI * floor(rel / TWO_PI)  # in [0, 2π)
+    return rel <= width + pad or rel >= TWO_PI - pad
+
+
+cdef inline double line_inward(const double[:, ::1] el, Py_ssize_t a, double px, double py, double* along) noexcept nogil:
+    """Height of point p on the inward side of line a (outward normal (t_y, -t_x)), and its
+    abscissa along the line from the start (``along``)."""
+    cdef double sx = el[a, 4], sy = el[a, 5], dx = el[a, 6] - sx, dy = el[a, 7] - sy
+    cdef double ln = sqrt(dx * dx + dy * dy)
+    cdef double tx = dx / ln, ty = dy / ln
+    along[0] = (px - sx) * tx + (py - sy) * ty
+    return -((px - sx) * ty - (py - sy) * tx)
+
+
+cdef inline double line_length(const double[:, ::1] el, Py_ssize_t a) noexcept nogil:
+    cdef double dx = el[a, 6] - el[a, 4], dy = el[a, 7] - el[a, 5]
+    return sqrt(dx * dx + dy * dy)
+
+
+cdef bint pair_may_hold(const double[:, ::1] el, Py_ssize_t a, Py_ssize_t b, double slack) noexcept nogil:
+    """Whether elements a and b (normal ranges already antiparallel) can carry a type 1 grasp
+    that :func:`graspcore.families.exact_type1` solves: the kinds it pairs, and the exact
+    geometric conditions, relaxed by ``slack`` (a double normal's partner lies on the inward
+    side of a line, its foot within the line; a corner pair's chord lies in both cones)."""
+    cdef int ka = <int>el[a, 0], kb = <int>el[b, 0]
+    cdef Py_ssize_t t
+    cdef double s0, s1, h0, h1, ln, dx, dy, phi
+    if ka > kb:
+        t = a
+        a = b
+        b = t
+        ka, kb = kb, ka
+    if a == b:
+        return ka == EL_ARC  # an arc of more than a half turn faces itself
+    if ka == EL_POLY or (kb == EL_POLY and ka != EL_CORNER and kb != EL_CORNER):
+        return kb == EL_CORNER  # a polynomial piece is paired with corners only
+    if ka == EL_LINE:
+        ln = line_length(el, a)
+        if kb == EL_LINE:
+            h0 = line_inward(el, a, el[b, 4], el[b, 5], &s0)
+            h1 = line_inward(el, a, el[b, 6], el[b, 7], &s1)
+            if dmax(h0, h1) <= 0.0 or dmax(s0, s1) < -slack or dmin(s0, s1) > ln + slack:
+                return False
+            h0 = line_inward(el, b, el[a, 4], el[a, 5], &s0)
+            h1 = line_inward(el, b, el[a, 6], el[a, 7], &s1)
+            return dmax(h0, h1) > 0.0
+        if kb == EL_ARC:
+            h0 = line_inward(el, a, el[b, 4], el[b, 5], &s0)
+            return h0 + el[b, 6] > 0.0 and -slack <= s0 <= ln + slack
+        if kb == EL_CORNER:
+            h0 = line_inward(el, a, el[b, 4], el[b, 5], &s0)
+            return h0 > 0.0 and -slack <= s0 <= ln + slack
+        return False
+    if ka == EL_CORNER:  # and kb: two corners, the chord inside both cones
+        dx = el[b, 4] - el[a, 4]
+        dy = el[b, 5] - el[a, 5]
+        if dx == 0.0 and dy == 0.0:
+            return False
+        phi = atan2(dy, dx)
+        return angle_in(phi + PI, el[a, 1], el[a, 2], el[a, 3]) and angle_in(phi, el[b, 1], el[b, 2], el[b, 3])
+    return True  # arc-arc, arc-corner, polynomial-corner: the normal ranges only
+
+
+def antiparallel_pairs(const double[:, ::1] el, double slack):
+    """Pairs of elements whose normal ranges hold antiparallel directions (see the front)."""
+    cdef Py_ssize_t k = el.shape[0], i, j, e, c, q, n_ev, nr = 0, nb = 0, last, p, n
+    lo = np.asarray(el[:, 1]) - np.asarray(el[:, 3])
+    length = np.asarray(el[:, 2]) + 2.0 * np.asarray(el[:, 3])
+    full_a = np.flatnonzero(length >= TWO_PI).astype(np.intp)
+    part = np.flatnonzero(length < TWO_PI).astype(np.intp)
+    s_red = np.mod(lo[part], TWO_PI)
+    s_blue = np.mod(lo[part] + PI, TWO_PI)
+    ln = length[part]
+    # events: red [s, s + L] per element, blue [s' + 2πq, s' + L + 2πq] for q = -1, 0, 1
+    p = part.shape[0]
+    coord = np.concatenate([s_red, s_red + ln] + [s_blue + TWO_PI * q + x for q in (-1, 0, 1) for x in (0.0, ln)])
+    is_end = np.concatenate([np.zeros(p), np.ones(p)] + [np.zeros(p) if x == 0 else np.ones(p) for q in (-1, 0, 1) for x in (0, 1)])
+    # event id: red i -> i (0..p-1), blue copy -> p + 3 * i + q (q in 0..2)
+    ids = np.concatenate([np.arange(p), np.arange(p)] + [p + 3 * np.arange(p) + q for q in range(3) for _ in range(2)])
+    order = np.lexsort((is_end, coord)).astype(np.intp)
+    ids_a = ids.astype(np.intp)
+    end_a = is_end.astype(np.intp)
+    cdef const Py_ssize_t[::1] ev = order, eid = ids_a, eend = end_a, partv = part, fullv = full_a
+    red_a = np.empty(max(p, 1), dtype=np.intp)
+    blue_a = np.empty(max(3 * p, 1), dtype=np.intp)
+    pos_a = np.empty(max(4 * p, 1), dtype=np.intp)
+    cdef Py_ssize_t[::1] red = red_a, blue = blue_a, pos = pos_a
+    cdef vector[Py_ssize_t] out_a, out_b
+    n_ev = order.shape[0]
+    with nogil:
+        for e in range(n_ev):
+            q = eid[ev[e]]
+            if eend[ev[e]]:
+                if q < p:  # remove red q
+                    last = red[nr - 1]
+                    red[pos[q]] = last
+                    pos[last] = pos[q]
+                    nr -= 1
+                else:
+                    last = blue[nb - 1]
+                    blue[pos[q]] = last
+                    pos[last] = pos[q]
+                    nb -= 1
+                continue
+            if q < p:
+                i = partv[q]
+                for c in range(nb):
+                    j = partv[(blue[c] - p) // 3]
+                    if i <= j and pair_may_hold(el, i, j, slack):
+                        out_a.push_back(i)
+                        out_b.push_back(j)
+                red[nr] = q
+                pos[q] = nr
+                nr += 1
+            else:
+                j = partv[(q - p) // 3]
+                for c in range(nr):
+                    i = partv[red[c]]
+                    if i <= j and pair_may_hold(el, i, j, slack):
+                        out_a.push_back(i)
+                        out_b.push_back(j)
+                blue[nb] = q
+                pos[q] = nb
+                nb += 1
+        for c in range(fullv.shape[0]):  # a full circle of normals faces everything
+            i = fullv[c]
+            for j in range(k):
+                if pair_may_hold(el, i, j, slack):
+                    out_a.push_back(i if i <= j else j)
+                    out_b.push_back(j if i <= j else i)
+    n = out_a.size()
+    pa = np.empty(n, dtype=np.intp)
+    pb = np.empty(n, dtype=np.intp)
+    cdef Py_ssize_t[::1] va = pa, vb = pb
+    for q in range(n):
+        va[q] = out_a[q]
+        vb[q] = out_b[q]
+    # a long range meets two copies of another: once each, in lexicographic order
+    key = np.unique(pa.astype(np.int64) * k + pb)
+    return (key // k).astype(np.intp), (key % k).astype(np.intp)

@@ -30,7 +30,9 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
+from graspcore import _kernels
 from graspcore._types import FloatArray
 from graspcore.contour import Contour
 from graspcore.curves import CurveSets, degenerate_blocks
@@ -223,12 +225,108 @@ def exact_type1(path: Path) -> tuple[list[Family], list[Type1Point]]:
     -------
     families : each continuum once (finger A on the lower-indexed piece).
     points : isolated double normals, ``u[0] < u[1]``, none of them on a family.
+
+    Notes
+    -----
+    A double normal's two normals are antiparallel, so only pieces and corners whose normal
+    ranges hold antiparallel directions can pair: the compiled search
+    (:func:`graspcore._kernels.antiparallel_pairs`) sweeps their ranges round the circle of
+    angles and keeps the pairs that also pass the exact geometric conditions (the partner on
+    a line's inward side, with its foot on the line; a corner pair's chord in both cones), in
+    O(n log n + candidates); each candidate is then solved in closed form here.
     """
-    segs = list(path.segments)
+    segs = path.segments
+    m = len(segs)
+    corners = [c for c in path.corners if c.convex]
+    el = _type1_elements(path, corners)
+    ia, ib = _kernels.antiparallel_pairs(el, _SEARCH_SLACK * path.size)
+    smooth = ib < m
+    on_corner = (ia < m) & (ib >= m)
+    both = ia >= m
+    # the order of the all-pairs loops (which of two coincident points is kept depends on it)
+    cp = np.lexsort((ia[on_corner], ib[on_corner]))
+    families, points = _type1_of_pairs(
+        path,
+        corners,
+        list(zip(ia[smooth].tolist(), ib[smooth].tolist(), strict=True)),
+        list(zip((ib[on_corner][cp] - m).tolist(), ia[on_corner][cp].tolist(), strict=True)),
+        list(zip((ia[both] - m).tolist(), (ib[both] - m).tolist(), strict=True)),
+    )
+    tol = 1e3 * _POS_TOL * path.size
+    kept = _dedupe(points, _POS_TOL * path.size)
+    on_family = _on_families(path, families, np.array([p.points for p in kept]).reshape(-1, 2, 2), tol)
+    return families, [p for p, dropped in zip(kept, on_family, strict=True) if not dropped]
+
+
+# the candidate search's geometric slack (fraction of the size): far above the closed forms'
+# tolerances (_POS_TOL), so that it never drops a pair they accept
+_SEARCH_SLACK = 1e-6
+_NORMAL_PAD = 1e-5  # radians added to each normal range: the closed forms accept 1.5e-6
+
+
+def _type1_elements(path: Path, corners: list[Corner]) -> FloatArray:
+    """The table of :func:`graspcore._kernels.antiparallel_pairs`: one row per piece, then one
+    per convex corner: kind, the outward normal's angle range (start, width, pad), geometry."""
+    segs = path.segments
+    el = np.zeros((len(segs) + len(corners), 8))
+    size = path.size
+    for i, s in enumerate(segs):
+        row = el[i]
+        row[3] = _NORMAL_PAD
+        if isinstance(s, Line):
+            n = _line_normal(s)
+            row[0], row[1] = 0, math.atan2(n[1], n[0])
+            row[4:6], row[6:8] = s.start, s.end
+        elif isinstance(s, Arc):
+            # the normal at angle θ is radial on a convex arc (dθ > 0), the reverse on a concave one
+            row[0] = 1
+            row[1] = s.theta0 if s.dtheta > 0 else s.theta0 + s.dtheta + math.pi
+            row[2] = abs(s.dtheta)
+            row[3] += 1e3 * _POS_TOL * size / s.radius  # _arc_t's tolerance, as an angle
+            row[4], row[5], row[6] = s.center[0], s.center[1], s.radius
+        else:
+            row[0] = 2
+            row[1], row[2] = _tangent_range(np.asarray(s.control, dtype=np.float64))
+            row[1] -= math.pi / 2  # the outward normal is the tangent turned clockwise
+    for k, c in enumerate(corners):
+        row = el[len(segs) + k]
+        row[0], row[1], row[2], row[3] = 3, math.atan2(c.normal_in[1], c.normal_in[0]), c.turn, _NORMAL_PAD
+        row[4:6] = c.point
+    return el
+
+
+def _tangent_range(control: FloatArray) -> tuple[float, float]:
+    """(start, width) of an angle range holding every tangent direction of a Bézier piece: the
+    hodograph's control vectors' span when they lie in an open half-plane (the hodograph is
+    in their convex hull), else the whole circle."""
+    d = np.diff(control, axis=0)
+    d = d[np.hypot(d[:, 0], d[:, 1]) > 1e-14 * max(float(np.max(np.abs(control))), 1e-300)]
+    if d.shape[0] == 0:
+        return 0.0, 2 * math.pi
+    ref = math.atan2(d[0, 1], d[0, 0])
+    rel = np.array([math.remainder(math.atan2(v[1], v[0]) - ref, 2 * math.pi) for v in d])
+    lo, hi = float(np.min(rel)), float(np.max(rel))
+    if hi - lo >= math.pi - 1e-6:
+        return 0.0, 2 * math.pi
+    return ref + lo, hi - lo
+
+
+def _type1_of_pairs(
+    path: Path,
+    corners: list[Corner],
+    smooth: list[tuple[int, int]],
+    corner_piece: list[tuple[int, int]],
+    corner_corner: list[tuple[int, int]],
+) -> tuple[list[Family], list[Type1Point]]:
+    """The families and the double normals (before de-duplication) of the given candidates:
+    piece pairs ``(i, j)``, ``i <= j``; (corner, piece) pairs, corners as indices into
+    ``corners``; corner pairs ``(k, l)``, k < l. Points come in the order of the lists (piece
+    pairs, then corner by corner its pieces and the later corners): :func:`_dedupe` keeps the
+    first of two coincident ones."""
+    segs = path.segments
     m = len(segs)
     size = path.size
     tol = _POS_TOL * size
-    corners = [c for c in path.corners if c.convex]
     families: list[Family] = []
     points: list[Type1Point] = []
     centroid = _centroid(path)
@@ -247,49 +345,111 @@ def exact_type1(path: Path) -> tuple[list[Family], list[Type1Point]]:
         )
 
     # ---- smooth piece pairs (i <= j)
-    for i in range(m):
-        for j in range(i, m):
-            a, b = segs[i], segs[j]
-            if isinstance(a, Line) and isinstance(b, Line):
-                if i == j:
-                    continue
-                fam = _line_family(a, b, i, j, m, size, centroid)
-                if fam is not None:
-                    families.append(fam)
-            elif isinstance(a, Arc) and isinstance(b, Arc):
-                if math.hypot(a.center[0] - b.center[0], a.center[1] - b.center[1]) <= tol:
-                    families.extend(_arc_families(a, b, i, j, m, size, centroid))
-                elif i != j:
-                    for pa, na, ta, pb, nb, tb in _arc_arc_points(a, b, size):
-                        add_point((i + ta) / m, (j + tb) / m, pa, na, pb, nb, False, False, i, j)
-            elif isinstance(a, (Line, Arc)) and isinstance(b, (Line, Arc)):
-                line, arc = (a, b) if isinstance(a, Line) else (b, a)
-                il, ia = (i, j) if isinstance(a, Line) else (j, i)
-                for pl, nl, tl, pc, nc, tc in _line_arc_points(line, arc, size):  # type: ignore[arg-type]
-                    add_point((il + tl) / m, (ia + tc) / m, pl, nl, pc, nc, False, False, il, ia)
-    # ---- corners against smooth pieces and against corners
-    for c in corners:
+    for i, j in smooth:
+        a, b = segs[i], segs[j]
+        if isinstance(a, Line) and isinstance(b, Line):
+            if i == j:
+                continue
+            fam = _line_family(a, b, i, j, m, size, centroid)
+            if fam is not None:
+                families.append(fam)
+        elif isinstance(a, Arc) and isinstance(b, Arc):
+            if math.hypot(a.center[0] - b.center[0], a.center[1] - b.center[1]) <= tol:
+                families.extend(_arc_families(a, b, i, j, m, size, centroid))
+            elif i != j:
+                for pa, na, ta, pb, nb, tb in _arc_arc_points(a, b, size):
+                    add_point((i + ta) / m, (j + tb) / m, pa, na, pb, nb, False, False, i, j)
+        elif isinstance(a, (Line, Arc)) and isinstance(b, (Line, Arc)):
+            line, arc = (a, b) if isinstance(a, Line) else (b, a)
+            il, ia = (i, j) if isinstance(a, Line) else (j, i)
+            for pl, nl, tl, pc, nc, tc in _line_arc_points(line, arc, size):  # type: ignore[arg-type]
+                add_point((il + tl) / m, (ia + tc) / m, pl, nl, pc, nc, False, False, il, ia)
+    # ---- corners against smooth pieces and against corners, corner by corner
+    by_corner: dict[int, list[tuple[int, int]]] = {}
+    for k, j in corner_piece:
+        by_corner.setdefault(k, []).append((0, j))
+    for k, l2 in corner_corner:
+        by_corner.setdefault(k, []).append((1, l2))
+    for k in sorted(by_corner):
+        c = corners[k]
         ic = c.index
         uc = ic / m
-        for j, s in enumerate(segs):
-            for ps, ns, ts in _corner_partners(c, s, size):
-                if math.hypot(*(c.point - ps)) <= 1e3 * tol:
-                    continue
-                d = _unit(c.point - ps)  # chord from the smooth finger to the corner
-                if _in_cone(c, d) and _double_normal(ps, ns, c.point, d, size):
-                    add_point((j + ts) / m, uc, ps, ns, c.point, d, False, True, j, ic)
-        for c2 in corners:
-            if c2.index <= ic:
+        for what, j in by_corner[k]:
+            if what == 0:
+                for ps, ns, ts in _corner_partners(c, segs[j], size):
+                    if math.hypot(*(c.point - ps)) <= 1e3 * tol:
+                        continue
+                    d = _unit(c.point - ps)  # chord from the smooth finger to the corner
+                    if _in_cone(c, d) and _double_normal(ps, ns, c.point, d, size):
+                        add_point((j + ts) / m, uc, ps, ns, c.point, d, False, True, j, ic)
                 continue
+            c2 = corners[j]
             v = c2.point - c.point
             if math.hypot(*v) <= tol:
                 continue
             d = _unit(v)
             if _in_cone(c, -d) and _in_cone(c2, d):
                 add_point(uc, c2.index / m, c.point, -d, c2.point, d, True, True, ic, c2.index)
-    kept = _dedupe(points, tol)
-    kept = [p for p in kept if not any(f.contains(p.points[0], p.points[1], 1e3 * tol) for f in families)]
-    return families, kept
+    return families, points
+
+
+def _on_families(path: Path, families: list[Family], pairs: FloatArray, tol: float) -> NDArray[np.bool_]:
+    """Whether each grasp of contacts ``pairs`` (k, 2, 2) is one of a family's
+    (:meth:`Family.contains` with ``tol``), tested only against the families whose boxes
+    hold its first contact (either side): a sort and a binary search, not every pair."""
+    k = pairs.shape[0]
+    out = np.zeros(k, dtype=bool)
+    if k == 0 or not families:
+        return out
+    boxes = np.array([_family_boxes(path, f) for f in families])  # (F, 2 sides, [x0, y0, x1, y1])
+    px = pairs[:, 0, 0]
+    order = np.argsort(px, kind="stable")
+    xs = px[order]
+    for side in range(2):
+        lo = np.searchsorted(xs, boxes[:, side, 0] - tol, side="left")
+        hi = np.searchsorted(xs, boxes[:, side, 2] + tol, side="right")
+        for f, (a, b) in enumerate(zip(lo.tolist(), hi.tolist(), strict=True)):
+            if a == b:
+                continue
+            cand = order[a:b]
+            box = boxes[f]
+            p, q = pairs[cand, 0], pairs[cand, 1]
+            inside = (
+                (p[:, 1] >= box[side, 1] - tol)
+                & (p[:, 1] <= box[side, 3] + tol)
+                & (q[:, 0] >= box[1 - side, 0] - tol)
+                & (q[:, 0] <= box[1 - side, 2] + tol)
+                & (q[:, 1] >= box[1 - side, 1] - tol)
+                & (q[:, 1] <= box[1 - side, 3] + tol)
+            )
+            for g in cand[inside & ~out[cand]].tolist():
+                out[g] = families[f].contains(pairs[g, 0], pairs[g, 1], tol)
+    return out
+
+
+def _family_boxes(path: Path, f: Family) -> FloatArray:
+    """(2, 4) boxes [x0, y0, x1, y1] holding every contact of finger A's and B's side of a
+    family: the end contacts' box for parallel edges (the contacts run along segments); for
+    concentric arcs that of the arc between the end contacts (the shorter way, as in
+    :meth:`Family.contains`), with the circle's extreme points inside that arc."""
+    out = np.empty((2, 4))
+    for side in range(2):
+        e = f.point_ends[:, side]
+        xs, ys = [e[0, 0], e[1, 0]], [e[0, 1], e[1, 1]]
+        if f.kind == "arcs":
+            s = path.segments[f.pieces[side]]
+            assert isinstance(s, Arc)
+            c = np.array(s.center)
+            v0, v1 = e[0] - c, e[1] - c
+            a0 = math.atan2(v0[1], v0[0])
+            span = math.atan2(_cross(v0, v1), float(v0 @ v1))
+            lo, hi = (a0, a0 + span) if span >= 0 else (a0 + span, a0)
+            for q in range(-4, 5):  # an axis direction inside the arc (with a margin): its extreme
+                if lo - 1e-6 <= q * math.pi / 2 <= hi + 1e-6:
+                    xs.append(c[0] + s.radius * math.cos(q * math.pi / 2))
+                    ys.append(c[1] + s.radius * math.sin(q * math.pi / 2))
+        out[side] = [min(xs), min(ys), max(xs), max(ys)]
+    return out
 
 
 def _centroid(path: Path) -> FloatArray:
@@ -301,15 +461,26 @@ def _centroid(path: Path) -> FloatArray:
 
 
 def _dedupe(points: list[Type1Point], tol: float) -> list[Type1Point]:
+    """The points in order, each dropped if one already kept has the same contacts (either
+    order) to ``1e3 tol`` in every coordinate; kept points are bucketed by their first
+    contact's x (bucket width ``1e3 tol``), so each is compared with its neighbours only."""
     out: list[Type1Point] = []
+    h = 1e3 * tol
+    buckets: dict[int, list[Type1Point]] = {}
     for p in points:
+        near = [
+            q
+            for x in (p.points[0, 0], p.points[1, 0])
+            for b in range(math.floor(x / h) - 1, math.floor(x / h) + 2)
+            for q in buckets.get(b, ())
+        ]
         if any(
-            float(np.max(np.abs(p.points - q.points))) <= 1e3 * tol
-            or float(np.max(np.abs(p.points[::-1] - q.points))) <= 1e3 * tol
-            for q in out
+            float(np.max(np.abs(p.points - q.points))) <= h or float(np.max(np.abs(p.points[::-1] - q.points))) <= h
+            for q in near
         ):
             continue
         out.append(p)
+        buckets.setdefault(math.floor(float(p.points[0, 0]) / h), []).append(p)
     return out
 
 
@@ -602,17 +773,21 @@ def degenerate_roots(contour: Contour) -> Callable[[str, FloatArray, FloatArray]
     exact = np.array([is_exact_piece(s) for s in segs])
     line = np.array([isinstance(s, Line) for s in segs])
     tol = 1e-6 * path.size
-    circle = np.array([[_same_circle(a, b, tol) for b in segs] for a in segs]) if m <= 400 else None
+    # per piece, the circle of an arc (NaN elsewhere): two pieces are on one circle when both
+    # are arcs whose centres and radii agree to tol (_same_circle), tested per root
+    circ = np.full((m, 3), np.nan)
+    for k, s in enumerate(segs):
+        if isinstance(s, Arc):
+            circ[k] = (s.center[0], s.center[1], s.radius)
 
     def exclude(typ: str, u1: FloatArray, u2: FloatArray) -> np.ndarray:
         i = np.minimum((np.mod(u1, 1.0) * m).astype(np.intp), m - 1)
         j = np.minimum((np.mod(u2, 1.0) * m).astype(np.intp), m - 1)
         if typ == "1":
             return exact[i] & exact[j]
-        both_lines = line[i] & line[j]
-        if circle is None:
-            return both_lines
-        return both_lines | circle[i, j]
+        a, b = circ[i], circ[j]
+        same_circle = (np.abs(a[:, 2] - b[:, 2]) <= tol) & (np.hypot(a[:, 0] - b[:, 0], a[:, 1] - b[:, 1]) <= tol)
+        return (line[i] & line[j]) | same_circle
 
     return exclude
 
@@ -728,19 +903,16 @@ def piecewise_seeds(
         return min(math.floor((u % 1.0) * m), m - 1)
 
     kept: list[Seed] = []
-    dropped = 0
     for sd in seeds:
         i, j = piece(float(sd.grasp.u[0])), piece(float(sd.grasp.u[1]))
         if sd.type == "1" and exact[i] and exact[j]:
-            dropped += 1
             continue
         if sd.type != "1" and ((lines[i] and lines[j]) or _same_circle(path.segments[i], path.segments[j], tol)):
-            dropped += 1
-            continue
-        if any(f.contains(sd.grasp.points[0], sd.grasp.points[1], tol) for f in families):
-            dropped += 1
             continue
         kept.append(sd)
+    # anything on a family is dropped (each seed tested against the families near it only)
+    contacts = np.array([sd.grasp.points for sd in kept]).reshape(-1, 2, 2)
+    kept = [sd for sd, on in zip(kept, _on_families(path, families, contacts, tol), strict=True) if not on]
     new: list[Seed] = []
     new.extend(_family_seeds(contour, families, mu_static))
     new.extend(_point_seeds(contour, points, mu_static))
