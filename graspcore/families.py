@@ -268,30 +268,35 @@ def _type1_elements(path: Path, corners: list[Corner]) -> FloatArray:
     """The table of :func:`graspcore._kernels.antiparallel_pairs`: one row per piece, then one
     per convex corner: kind, the outward normal's angle range (start, width, pad), geometry."""
     segs = path.segments
-    el = np.zeros((len(segs) + len(corners), 8))
+    m = len(segs)
+    el = np.zeros((m + len(corners), 8))
+    el[:, 3] = _NORMAL_PAD
     size = path.size
+    lines = [i for i, s in enumerate(segs) if isinstance(s, Line)]
+    if lines:
+        ends = np.array([(*segs[i].p0, *segs[i].p1) for i in lines])  # type: ignore[union-attr]
+        # the outward normal (t_y, -t_x) of a counter-clockwise path, as an angle
+        el[lines, 1] = np.arctan2(-(ends[:, 2] - ends[:, 0]), ends[:, 3] - ends[:, 1])
+        el[lines, 4:8] = ends
     for i, s in enumerate(segs):
         row = el[i]
-        row[3] = _NORMAL_PAD
-        if isinstance(s, Line):
-            n = _line_normal(s)
-            row[0], row[1] = 0, math.atan2(n[1], n[0])
-            row[4:6], row[6:8] = s.start, s.end
-        elif isinstance(s, Arc):
+        if isinstance(s, Arc):
             # the normal at angle θ is radial on a convex arc (dθ > 0), the reverse on a concave one
             row[0] = 1
             row[1] = s.theta0 if s.dtheta > 0 else s.theta0 + s.dtheta + math.pi
             row[2] = abs(s.dtheta)
             row[3] += 1e3 * _POS_TOL * size / s.radius  # _arc_t's tolerance, as an angle
             row[4], row[5], row[6] = s.center[0], s.center[1], s.radius
-        else:
+        elif isinstance(s, Bezier):
             row[0] = 2
             row[1], row[2] = _tangent_range(np.asarray(s.control, dtype=np.float64))
             row[1] -= math.pi / 2  # the outward normal is the tangent turned clockwise
-    for k, c in enumerate(corners):
-        row = el[len(segs) + k]
-        row[0], row[1], row[2], row[3] = 3, math.atan2(c.normal_in[1], c.normal_in[0]), c.turn, _NORMAL_PAD
-        row[4:6] = c.point
+    if corners:
+        ni = np.array([c.normal_in for c in corners])
+        el[m:, 0] = 3
+        el[m:, 1] = np.arctan2(ni[:, 1], ni[:, 0])
+        el[m:, 2] = [c.turn for c in corners]
+        el[m:, 4:6] = np.array([c.point for c in corners])
     return el
 
 
@@ -402,27 +407,28 @@ def _on_families(path: Path, families: list[Family], pairs: FloatArray, tol: flo
     if k == 0 or not families:
         return out
     boxes = np.array([_family_boxes(path, f) for f in families])  # (F, 2 sides, [x0, y0, x1, y1])
-    px = pairs[:, 0, 0]
-    order = np.argsort(px, kind="stable")
-    xs = px[order]
+    order = np.argsort(pairs[:, 0, 0], kind="stable")
+    xs = pairs[order, 0, 0]
     for side in range(2):
+        # the points whose first contact's x is within family f's box on this side, all at once
         lo = np.searchsorted(xs, boxes[:, side, 0] - tol, side="left")
         hi = np.searchsorted(xs, boxes[:, side, 2] + tol, side="right")
-        for f, (a, b) in enumerate(zip(lo.tolist(), hi.tolist(), strict=True)):
-            if a == b:
-                continue
-            cand = order[a:b]
-            box = boxes[f]
-            p, q = pairs[cand, 0], pairs[cand, 1]
-            inside = (
-                (p[:, 1] >= box[side, 1] - tol)
-                & (p[:, 1] <= box[side, 3] + tol)
-                & (q[:, 0] >= box[1 - side, 0] - tol)
-                & (q[:, 0] <= box[1 - side, 2] + tol)
-                & (q[:, 1] >= box[1 - side, 1] - tol)
-                & (q[:, 1] <= box[1 - side, 3] + tol)
-            )
-            for g in cand[inside & ~out[cand]].tolist():
+        count = hi - lo
+        fam = np.repeat(np.arange(len(families)), count)
+        first = np.repeat(lo - np.concatenate([[0], np.cumsum(count)[:-1]]), count)
+        pt = order[first + np.arange(fam.size)]
+        a, b = boxes[fam, side], boxes[fam, 1 - side]
+        p, q = pairs[pt, 0], pairs[pt, 1]
+        inside = (
+            (p[:, 1] >= a[:, 1] - tol)
+            & (p[:, 1] <= a[:, 3] + tol)
+            & (q[:, 0] >= b[:, 0] - tol)
+            & (q[:, 0] <= b[:, 2] + tol)
+            & (q[:, 1] >= b[:, 1] - tol)
+            & (q[:, 1] <= b[:, 3] + tol)
+        )
+        for f, g in zip(fam[inside].tolist(), pt[inside].tolist(), strict=True):
+            if not out[g]:
                 out[g] = families[f].contains(pairs[g, 0], pairs[g, 1], tol)
     return out
 

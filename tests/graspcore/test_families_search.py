@@ -86,6 +86,7 @@ def test_random_rounded_polygons_match_the_all_pairs_search(seed: int) -> None:
     radii = rng.uniform(0.05, 0.4, len(v)) * short * (rng.random(len(v)) < 0.8)
     if seed % 3 == 0:
         radii = np.full(len(v), 0.3 * float(np.min(short)))  # equal fillets of a regular polygon: concentric pairs
+    path = Path.polygon(v)
     for _ in range(6):
         try:
             path = Path.rounded_polygon(v, radii)
