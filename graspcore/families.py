@@ -305,7 +305,7 @@ def _tangent_range(control: FloatArray) -> tuple[float, float]:
     hodograph's control vectors' span when they lie in an open half-plane (the hodograph is
     in their convex hull), else the whole circle."""
     d = np.diff(control, axis=0)
-    d = d[np.hypot(d[:, 0], d[:, 1]) > 1e-14 * max(float(np.max(np.abs(control))), 1e-300)]
+    d = d[np.any(d != 0, axis=1)]  # every non-zero one, however short: its hull holds r'(t)
     if d.shape[0] == 0:
         return 0.0, 2 * math.pi
     ref = math.atan2(d[0, 1], d[0, 0])
