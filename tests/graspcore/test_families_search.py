@@ -159,3 +159,27 @@ def test_antiparallel_pairs_on_hand_made_elements() -> None:
     ]
     a, b = _kernels.antiparallel_pairs(np.array(rows, dtype=np.float64), 1e-9)
     assert list(zip(a.tolist(), b.tolist(), strict=True)) == [(0, 1), (0, 3), (3, 4)]
+
+
+def test_degenerate_roots_marks_lines_and_one_circle_per_root() -> None:
+    """The per-root test of degenerate_roots against _same_circle on every piece pair: type 2
+    roots on two lines or on two arcs of one circle (a slot's two ends are two circles, a rounded
+    square's four fillets four), type 1 roots on two exact pieces."""
+    from graspcore.families import _same_circle, degenerate_roots, path_of
+
+    for path in (Path.slot(0.08, 0.02), Path.rounded_polygon([[0, 0], [0.04, 0], [0.04, 0.04], [0, 0.04]], 0.01)):
+        contour = path.to_contour()
+        segs = path_of(contour).segments
+        m = len(segs)
+        exclude = degenerate_roots(contour)
+        assert exclude is not None
+        i, j = np.meshgrid(np.arange(m), np.arange(m), indexing="ij")
+        u1, u2 = (i.ravel() + 0.5) / m, (j.ravel() + 0.5) / m
+        want = [
+            (isinstance(segs[a], Line) and isinstance(segs[b], Line))
+            or _same_circle(segs[a], segs[b], 1e-6 * path.size)
+            for a, b in zip(i.ravel(), j.ravel(), strict=True)
+        ]
+        assert exclude("2s", u1, u2).tolist() == want
+        assert exclude("1", u1, u2).all()  # lines and arcs only
+        assert sum(want) > m  # beyond the diagonal: line pairs and the arcs of one circle
