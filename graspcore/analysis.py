@@ -4,15 +4,17 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from functools import cached_property
 
 import numpy as np
 
+from graspcore._types import FloatArray
 from graspcore.contour import Contour
 from graspcore.cspace import CSpaceMap, friction_map, grid_fields
 from graspcore.curves import CurveSets, curve_sets
 from graspcore.errors import ContourError
+from graspcore.grasp import Grasp
 from graspcore.jaws import JawProfile, jaw_profile
 from graspcore.regions import MergeTree, merge_tree
 from graspcore.seeds import Seed, find_seeds_with_notes
@@ -98,6 +100,10 @@ class Analysis:
     mu_static : μ of the static stability figures.
     timings : milliseconds per stage.
     notes : sentences on what the seed search left out (degenerate shapes), for the user.
+    finger_radius : R of the disc fingers analysed (m); 0 for point fingers. For R > 0 the
+        analysed ``contour`` is the R-offset of ``part`` (:func:`analyze_fingers`): the grasps'
+        points are the disc centres, their contacts on the part are :meth:`contacts`.
+    part : the part itself when ``contour`` is its offset, else None (``contour`` is the part).
     """
 
     contour: Contour
@@ -109,6 +115,34 @@ class Analysis:
     mu_static: float
     timings: dict[str, float] = field(default_factory=dict)
     notes: tuple[str, ...] = ()
+    finger_radius: float = 0.0
+    part: Contour | None = None
+
+    @property
+    def analysed_on(self) -> str:
+        """What the analysis ran on, for tables and rows: ``"part"`` or ``"offset R=0.004 m"``."""
+        return "part" if self.finger_radius == 0 else f"offset R={self.finger_radius:g} m"
+
+    def contacts(self, grasp: Grasp) -> FloatArray:
+        """(2, 2) contact points on the part, p_i = c_i - R n_i (the grasp's own points when R = 0)."""
+        return np.asarray(grasp.points) - self.finger_radius * np.asarray(grasp.normals)
+
+    def on_part(self, grasp: Grasp) -> Grasp:
+        """``grasp`` as it touches the part: the same grasp for point fingers; for disc fingers
+        its contacts p_i (:meth:`contacts`) with the offset's normals (the part's at p_i, or the
+        disc's contact direction at a convex corner), ``u`` and ``s`` the part's parameters
+        there (its nearest point, refined on the curve). The friction figures stay those of
+        the analysed grasp. Used to check a gripper's reach on the real part."""
+        if self.part is None:
+            return grasp
+        p = self.contacts(grasp)
+        u = nearest_u(self.part, p)
+        k_off = np.asarray(grasp.kappa, dtype=np.float64)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            # the part's curvature at p (a parallel curve shares the centres of curvature);
+            # +inf on the offset's corner arcs (κ_off = 1/R), where p is the corner itself
+            kappa = np.where(k_off * self.finger_radius < 1.0, k_off / (1.0 - self.finger_radius * k_off), np.inf)
+        return replace(grasp, u=u, s=self.part.s_of_u(u), points=p, kappa=kappa)
 
     def minima(self) -> tuple[Seed, ...]:
         """The seed grasps proper: type 1 seeds and type 2 minima."""
@@ -128,7 +162,7 @@ class Analysis:
     def to_dict(self, mu: float | None = None) -> dict[str, object]:
         """JSON form; ``mu`` (default ``mu_static``) is the friction of the ``"regions"`` count."""
         m = self.mu_static if mu is None else float(mu)
-        return {
+        out: dict[str, object] = {
             "perimeter": self.contour.perimeter,
             "size": self.contour.size,
             "grid": self.grid,
@@ -140,6 +174,11 @@ class Analysis:
             "seeds": [sd.to_dict() for sd in self.seeds],
             "notes": list(self.notes),
         }
+        if self.finger_radius > 0:  # disc fingers: the seeds' points are the disc centres
+            out["finger_radius"] = self.finger_radius
+            out["analysed_on"] = self.analysed_on
+            out["contacts"] = [self.contacts(sd.grasp).tolist() for sd in self.seeds]
+        return out
 
 
 def analyze(
@@ -204,3 +243,67 @@ def analyze(
         timings=timings,
         notes=notes,
     )
+
+
+def analyze_fingers(
+    part: Contour,
+    finger_radius: float = 0.0,
+    grid: int = DEFAULT_GRID,
+    mu_static: float = MU_STATIC,
+    jaw_samples: int = 180,
+) -> Analysis:
+    """The analysis of ``part`` grasped by disc fingers of radius ``finger_radius`` (m).
+
+    R = 0 is :func:`analyze` of the part (point fingers). R > 0 analyses the R-offset
+    (:func:`graspcore.families.finger_offset`), where a disc centre touching the part is a
+    point: the result carries R and the part (:attr:`Analysis.contacts`,
+    :meth:`Analysis.on_part`). The command line (``analyze --finger-radius``) and the
+    catalogue run both call this.
+
+    Raises
+    ------
+    ContourError
+        If R is negative or not finite, or the offset cannot be built (one line saying why).
+    """
+    rho = float(finger_radius)
+    if not (math.isfinite(rho) and rho >= 0):
+        raise ContourError(f"the finger radius must be a finite number >= 0, got {finger_radius!r}")
+    if rho == 0:
+        return analyze(part, grid=grid, mu_static=mu_static, jaw_samples=jaw_samples)
+    from graspcore.families import finger_offset  # disc fingers: point fingers on the R-offset
+
+    t0 = time.perf_counter()
+    offset = finger_offset(part, rho)
+    t1 = time.perf_counter()
+    a = analyze(offset, grid=grid, mu_static=mu_static, jaw_samples=jaw_samples)
+    timings = dict(a.timings, offset=(t1 - t0) * 1e3)
+    timings["total"] += timings["offset"]
+    return replace(a, finger_radius=rho, part=part, timings=timings)
+
+
+def nearest_u(contour: Contour, points: FloatArray) -> FloatArray:
+    """Parameters (k,) of the points of ``contour`` nearest to ``points`` (k, 2).
+
+    The nearest dense sample starts Newton's method on |r(u) - p|² (steps kept within a
+    sample spacing of the start, so a convex corner, where the distance has a kink, is not
+    overshot); the better of the start and the refined parameter is returned.
+    """
+    p = np.atleast_2d(np.asarray(points, dtype=np.float64))
+    dense = np.asarray(contour.dense_points)
+    du = np.asarray(contour.dense_u)
+    i = np.argmin(np.hypot(dense[None, :, 0] - p[:, None, 0], dense[None, :, 1] - p[:, None, 1]), axis=1)
+    u0 = du[i]
+    h = 1.0 / du.size
+    u = u0.copy()
+    for _ in range(12):
+        r, r1, r2 = contour.derivatives(np.mod(u, 1.0), order=2)
+        diff = r - p
+        g = np.einsum("ij,ij->i", diff, r1)
+        hess = np.einsum("ij,ij->i", r1, r1) + np.einsum("ij,ij->i", diff, r2)
+        step = np.where(hess > 0, -g / np.where(hess > 0, hess, 1.0), 0.0)
+        u = np.clip(u + np.clip(step, -h, h), u0 - 2 * h, u0 + 2 * h)
+        if np.max(np.abs(step)) < 1e-15:
+            break
+    d_new = np.hypot(*(contour.point(np.mod(u, 1.0)) - p).T)
+    d_old = np.hypot(*(dense[i] - p).T)
+    return np.mod(np.where(d_new <= d_old, u, u0), 1.0)

@@ -38,6 +38,12 @@ def _table(analysis: Analysis, mu: float) -> str:
         f"contour: {f'{c.n_pieces} pieces' if c.is_piecewise else f'{c.n_control} control points'}, "
         f"perimeter {c.perimeter:.6g} m, size {c.size:.6g} m",
         f"regions at mu = {mu:g}: {analysis.regions(mu)} (distinct force-closure regions, exact)",
+    ]
+    if analysis.finger_radius > 0:
+        lines.append(
+            f"analysed on: {analysis.analysed_on} (disc fingers; s1, s2 along the offset, contacts at c - R n)"
+        )
+    lines += [
         "",
         f"{'rank':>4} {'type':>4} {'kind':>8} {'stability':>11} {'s1':>9} {'s2':>9} {'S':>9} "
         f"{'alpha1':>8} {'alpha2':>8} {'det J':>10} {'hull':>4} {'safe1 mm':>9} {'safe2 mm':>9}",
@@ -54,7 +60,7 @@ def _table(analysis: Analysis, mu: float) -> str:
 
 
 def _cmd_analyze(args: argparse.Namespace) -> int:
-    from graspcore.analysis import analyze  # here, not at the top: --help needs none of it
+    from graspcore.analysis import analyze_fingers  # here, not at the top: --help needs none of it
     from graspcore.formats import load_contour
 
     contour = load_contour(args.contour)
@@ -62,11 +68,8 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
         raise ContourError("--grid must be between 8 and 2048")
     if not 0 < args.mu < 100:
         raise ContourError("--mu must be a positive friction coefficient below 100")
-    if args.finger_radius:
-        from graspcore.families import finger_offset  # disc fingers: point fingers on the ρ-offset
-
-        contour = finger_offset(contour, args.finger_radius)
-    analysis = analyze(contour, grid=args.grid, mu_static=args.mu)
+    # disc fingers: point fingers on the R-offset (the same function as the catalogue run's)
+    analysis = analyze_fingers(contour, args.finger_radius, grid=args.grid, mu_static=args.mu)
     print(_table(analysis, args.mu))
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:

@@ -160,9 +160,11 @@ def _thumbnails(rows: list[Row], path: str, design: str) -> None:
             continue
         p = np.asarray(c.dense_points)
         ax.fill(p[:, 0], p[:, 1], color="#d8d8d8", ec="#333333", lw=0.8)
-        if r["best_reachable_s1"] is not None:
-            g = c.u_of_s(np.array([r["best_reachable_s1"], r["best_reachable_s2"]]))
-            q = c.frame(g, with_s=False, with_dkappa=False).r
+        if r.get("best_reachable_x1") is not None:
+            # the contacts on the part (s1, s2 are along the offset for disc fingers)
+            q = np.array(
+                [[r["best_reachable_x1"], r["best_reachable_y1"]], [r["best_reachable_x2"], r["best_reachable_y2"]]]
+            )
             ax.plot(q[:, 0], q[:, 1], "o-", color="#c0392b", ms=3, lw=0.8)
         ax.set_aspect("equal")
         ax.set_title(f"{os.path.basename(r['part'])}\n{_verdict(r)}", fontsize=7)
@@ -204,14 +206,16 @@ def _section(design: str, stats: dict[str, float], worst: list[Row], img: str, e
     items = "".join(
         f"<tr><td>{html.escape(r['part'])}</td><td>{r['n_reachable']}</td>"
         f"<td>{'–' if r['min_mu_to_hold'] is None else format(r['min_mu_to_hold'], '.4g')}</td><td>{_verdict(r)}</td>"
-        f"<td>{html.escape(r['best_reachable_reason'] or '')}</td></tr>"
+        f"<td>{html.escape(r['best_reachable_reason'] or '')}</td>"
+        f"<td>{html.escape(r.get('analysed_on') or '–')}</td></tr>"
         for r in worst
     )
     errs = "".join(f"<li>{html.escape(r['part'])}: {html.escape(r['error'])}</li>" for r in errors[:50])
     more = f"<p>… and {len(errors) - 50} more.</p>" if len(errors) > 50 else ""
     return (
         f"<h2>{html.escape(design)}</h2><img src='{img}' alt='worst parts of {html.escape(design)}'>"
-        "<table><tr><th>part</th><th>reachable seeds</th><th>μ needed</th><th>verdict</th><th>why not</th></tr>"
+        "<table><tr><th>part</th><th>reachable seeds</th><th>μ needed</th><th>verdict</th><th>why not</th>"
+        "<th>analysed on</th></tr>"
         f"{items}</table>" + (f"<h3>errors ({len(errors)})</h3><ul>{errs}</ul>{more}" if errors else "")
     )
 
@@ -222,7 +226,9 @@ _PAGE = """<!doctype html>
 td,th{{border:1px solid #ccc;padding:2px 8px;font-size:90%}}img{{max-width:100%}}</style></head>
 <body><h1>Catalogue run: {n} parts, designs {designs}</h1>
 <p>A part is graspable at μ when the design reaches one of its seed grasps and that grasp needs
-friction at most μ (column <code>min_mu_to_hold</code>).</p>
+friction at most μ (column <code>min_mu_to_hold</code>). A thin-finger design of radius R is
+analysed on the part's R-offset, as <code>graspcore analyze --finger-radius R</code> does (column
+<code>analysed_on</code>); a part whose offset cannot be built is an error row.</p>
 {table}
 <img src="graspable.png" alt="graspable against mu"><img src="designs.png" alt="designs compared">
 {sections}

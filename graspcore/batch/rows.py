@@ -1,10 +1,13 @@
 """One part against every design of the run: the result rows (plain dicts, one per design).
 
-Everything here runs on a Dask worker: the part is read from its path, analysed once per
-distinct μ of the designs (the static safe ranges and the seed ranking depend on μ; nothing
-else of :func:`~graspcore.analysis.analyze` does), and each design's gripper is checked on
-the seed grasps. A part that cannot be read or analysed gives one error row per design,
-never an exception.
+Everything here runs on a Dask worker: the part is read from its path and analysed as
+``graspcore analyze`` does (:func:`~graspcore.analysis.analyze_fingers`): a thin-finger design
+of radius R on the part's R-offset (disc fingers), a plates design on the part itself. One
+analysis per distinct radius, reused across the μ of the designs with that radius (the static
+safe ranges and the seed ranking depend on μ; nothing else of the analysis does), and each
+design's gripper is checked on the seed grasps as they touch the part. A part that cannot be
+read or analysed, or whose offset cannot be built, gives one error row per design (saying
+why), never an exception.
 """
 
 from __future__ import annotations
@@ -19,7 +22,7 @@ from typing import Any
 
 import numpy as np
 
-from graspcore.analysis import Analysis, analyze
+from graspcore.analysis import Analysis, analyze_fingers
 from graspcore.batch.spec import DesignSpec
 from graspcore.contour import Contour
 from graspcore.cspace import CSpaceMap
@@ -35,7 +38,10 @@ _IMAGE_MAGIC = (b"\x89PNG\r\n\x1a\n", b"\xff\xd8\xff")
 Row = dict[str, Any]
 
 # (name, pyarrow type name) of every column, in order: the Parquet schema (run.py) and the
-# error rows follow it.
+# error rows follow it. ``analysed_on`` says what the figures are of ("part", or "offset R=… m"
+# for thin fingers, whose s1, s2, perimeter and n_control are then the offset's);
+# ``best_reachable_x1 … _y2`` are the best reachable grasp's contact points on the part (m,
+# the part file's frame) whatever was analysed.
 COLUMNS: tuple[tuple[str, str], ...] = (
     ("part", "string"),
     ("design", "string"),
@@ -47,6 +53,7 @@ COLUMNS: tuple[tuple[str, str], ...] = (
     ("mu", "float64"),
     ("finger", "string"),
     ("radius", "float64"),
+    ("analysed_on", "string"),
     ("perimeter", "float64"),
     ("n_control", "int32"),
     ("n_seeds", "int32"),
@@ -58,6 +65,10 @@ COLUMNS: tuple[tuple[str, str], ...] = (
     ("best_reachable_S", "float64"),
     ("best_reachable_s1", "float64"),
     ("best_reachable_s2", "float64"),
+    ("best_reachable_x1", "float64"),
+    ("best_reachable_y1", "float64"),
+    ("best_reachable_x2", "float64"),
+    ("best_reachable_y2", "float64"),
     ("best_reachable_safe_lo1", "float64"),
     ("best_reachable_safe_hi1", "float64"),
     ("best_reachable_safe_lo2", "float64"),
@@ -208,17 +219,23 @@ def _base(part: str, spec: DesignSpec, sha: str | None, settings: str, grid: int
 def design_row(
     row: Row, analysis: Analysis, spec: DesignSpec, simulate: Callable[[Contour, Seed, DesignSpec], bool] | None
 ) -> Row:
-    """Fill ``row`` with the analysis figures and ``spec``'s reachability on the seed grasps."""
+    """Fill ``row`` with the analysis figures and ``spec``'s reachability on the seed grasps.
+
+    ``analysis`` is :func:`~graspcore.analysis.analyze_fingers` of the part for the design's
+    finger (its radius for thin fingers, 0 for plates). The reach is checked on the part itself,
+    at each seed's contacts there (:meth:`~graspcore.analysis.Analysis.on_part`)."""
     from graspcore.gripper import reachability
 
     contour = analysis.contour
+    part = contour if analysis.part is None else analysis.part
     minima = analysis.minima()  # ranked most stable first
     type1 = [sd for sd in analysis.seeds if sd.type == "1"]
     # continuous families of type 1 grasps, where the analysis reports them, count as seeds too
     families = getattr(analysis, "families", ()) or ()
-    reach = reachability(contour, list(minima), spec.gripper) if minima else []
+    reach = reachability(part, [analysis.on_part(sd.grasp) for sd in minima], spec.gripper) if minima else []
     ok = [sd for sd, r in zip(minima, reach, strict=True) if r.reachable]
     row.update(
+        analysed_on=analysis.analysed_on,
         perimeter=contour.perimeter,
         n_control=contour.n_control,
         n_seeds=len(analysis.seeds),
@@ -237,11 +254,16 @@ def design_row(
     g = best.grasp
     iv = safe_intervals(contour, g.u[:1].copy(), g.u[1:].copy(), spec.mu)[0]
     half = np.minimum(-iv[:, 0], iv[:, 1])
+    p = analysis.contacts(g)
     row.update(
         best_reachable_type=best.type,
         best_reachable_S=float(g.friction),
         best_reachable_s1=float(g.s[0]),
         best_reachable_s2=float(g.s[1]),
+        best_reachable_x1=float(p[0, 0]),
+        best_reachable_y1=float(p[0, 1]),
+        best_reachable_x2=float(p[1, 0]),
+        best_reachable_y2=float(p[1, 1]),
         best_reachable_safe_lo1=_finite(iv[0, 0]),
         best_reachable_safe_hi1=_finite(iv[0, 1]),
         best_reachable_safe_lo2=_finite(iv[1, 0]),
@@ -251,7 +273,7 @@ def design_row(
         min_mu_to_hold=float(min(sd.friction for sd in ok)),
     )
     if simulate is not None:
-        row["sim_held"] = bool(simulate(contour, best, spec))
+        row["sim_held"] = bool(simulate(part, replace(best, grasp=analysis.on_part(g)), spec))
     return row
 
 
@@ -279,19 +301,29 @@ def part_rows(
 
             sha = file_sha256(path)
         return [_base(part, d, sha, settings, grid) | {"error": msg} for d in designs]
-    analyses: dict[float, Analysis | str] = {}
+    # per (finger radius, μ): thin fingers of radius R are analysed on the R-offset, plates on
+    # the part (R = 0); a second μ of the same radius reuses its analysis (at_mu)
+    analyses: dict[tuple[float, float], Analysis | str] = {}
     rows = []
     for d in designs:
         row = _base(part, d, sha, settings, grid)
-        row["perimeter"] = contour.perimeter
-        row["n_control"] = contour.n_control
-        if d.mu not in analyses:
+        radius = float(d.gripper.radius) if d.gripper.thin else 0.0
+        if (radius, d.mu) not in analyses:
             try:
-                first = next((a for a in analyses.values() if not isinstance(a, str)), None)
-                analyses[d.mu] = analyze(contour, grid=grid, mu_static=d.mu) if first is None else at_mu(first, d.mu)
+                same = (a for (r, _), a in analyses.items() if r == radius)
+                first = next(same, None)
+                if isinstance(first, str):  # this radius failed (e.g. its offset cannot be built)
+                    raise ContourError(first)
+                if first is None:
+                    analyses[radius, d.mu] = analyze_fingers(contour, radius, grid=grid, mu_static=d.mu)
+                else:
+                    analyses[radius, d.mu] = at_mu(first, d.mu)
             except Exception as exc:
-                analyses[d.mu] = one_line(exc)
-        a = analyses[d.mu]
+                msg = one_line(exc)
+                if radius > 0 and isinstance(exc, ContourError) and not msg.startswith("disc fingers"):
+                    msg = one_line(ContourError(f"disc fingers of radius {radius * 1e3:.3g} mm: {msg}"))
+                analyses[radius, d.mu] = msg
+        a = analyses[radius, d.mu]
         if isinstance(a, str):
             row["error"] = a
         else:

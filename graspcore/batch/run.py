@@ -30,7 +30,7 @@ from graspcore.batch.spec import DesignSpec
 from graspcore.errors import ContourError
 
 # Rows' meaning changes with this: a new value redoes every part.
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2  # 2: thin fingers analysed on the offset, contact columns
 MAX_PARTS_PER_TASK = 25
 TASKS_PER_WORKER = 4
 

@@ -21,6 +21,7 @@ import numpy as np
 import pyarrow.dataset as pads
 import pytest
 
+from graspcore.analysis import analyze_fingers
 from graspcore.batch.run import run_batch
 from graspcore.batch.spec import load_spec
 from graspcore.batch.synthetic import random_contour, write_catalogue, write_part
@@ -30,7 +31,7 @@ from graspcore.grasp import evaluate_grasp
 from graspcore.gripper import reachability
 
 SAMPLES = Path(__file__).resolve().parents[2] / "samples"
-N_GOOD = 200
+N_GOOD = 100  # thin designs analyse the 4 mm offset (~10x a point analysis): half the parts
 CORRUPT = {
     "empty.json": b"",
     "truncated.json": b'{"kind": "bspline", "control_points": [[0, 0], [0.01, 0',
@@ -169,18 +170,27 @@ def test_rows_match_single_part_analyze(
     for p in sample:
         for d in designs:
             out = tmp_path / "a.json"
-            assert cli_main(["analyze", p, "--grid", "256", "--mu", str(d.mu), "--json", str(out)]) == 0
+            # a thin-finger design is analysed as `analyze --finger-radius R`, plates on the part
+            radius = d.gripper.radius if d.gripper.thin else 0.0
+            argv = ["analyze", p, "--grid", "256", "--mu", str(d.mu), "--json", str(out)]
+            assert cli_main([*argv, "--finger-radius", str(radius)] if radius else argv) == 0
             capsys.readouterr()
             doc = json.loads(out.read_text())
             row = rows[(p, d.name)]
+            assert row["analysed_on"] == ("part" if radius == 0 else f"offset R={radius:g} m")
             minima = [sd for sd in doc["seeds"] if sd["kind"] == "min"]
             assert row["perimeter"] == pytest.approx(doc["perimeter"], rel=1e-12)
             assert row["n_type1"] == sum(sd["type"] == "1" for sd in doc["seeds"])
             assert row["n_type2_min"] == sum(sd["type"] != "1" for sd in minima)
             assert row["best_S"] == pytest.approx(min(sd["S"] for sd in minima), abs=1e-12)
-            # the design's reach, checked here seed by seed in the analysis' rank order
+            # the design's reach, checked here seed by seed in the analysis' rank order, on the
+            # part at each seed's contacts there
             contour = load_contour(p)
-            ok = [sd for sd in minima if reachability(contour, evaluate_grasp(contour, *sd["u"]), d.gripper).reachable]
+            a = analyze_fingers(contour, radius, grid=256, mu_static=d.mu)
+            analysed = a.contour
+
+            on_part = [a.on_part(evaluate_grasp(analysed, *sd["u"])) for sd in minima]
+            ok = [sd for sd, g in zip(minima, on_part, strict=True) if reachability(contour, g, d.gripper).reachable]
             assert row["n_reachable"] == len(ok)
             if not ok:
                 assert row["best_reachable_s1"] is None and row["min_mu_to_hold"] is None
@@ -189,6 +199,9 @@ def test_rows_match_single_part_analyze(
             assert row["best_reachable_type"] == best["type"]
             assert (row["best_reachable_s1"], row["best_reachable_s2"]) == pytest.approx(best["s"], abs=1e-12)
             assert row["best_reachable_S"] == pytest.approx(best["S"], abs=1e-12)
+            contacts = a.contacts(evaluate_grasp(analysed, *best["u"]))
+            xy = [row[f"best_reachable_{c}{i}"] for i in (1, 2) for c in "xy"]
+            assert xy == pytest.approx(contacts.ravel(), abs=1e-12)
             assert row["best_reachable_stability"] == best["stability"]
             assert row["min_mu_to_hold"] == pytest.approx(min(sd["S"] for sd in ok), abs=1e-12)
             if best["type"] == "1":
@@ -232,10 +245,17 @@ def test_cli_runs_the_readme_example_on_the_samples(tmp_path: Path, capsys: pyte
     ]  # fmt: skip
     assert cli_main(argv) == 0
     text = capsys.readouterr()
-    assert "9 parts x 2 designs: 9 analysed" in text.out and "0 error rows" in text.out
+    # the plug and the gear have concave features narrower than a 4 mm disc: their thin rows
+    # are error rows saying so (the analysis is of the 4 mm offset, which does not exist there)
+    assert "9 parts x 2 designs: 9 analysed" in text.out and "2 error rows" in text.out
     assert "graspcore batch: 1 worker, " in text.err
     table = pads.dataset(str(out)).to_table()
     assert table.num_rows == 18
+    errors = sorted((Path(r["part"]).name, r["design"]) for r in table.to_pylist() if r["error"] is not None)
+    assert errors == [("gear_points.csv", "thin_4mm"), ("plug.json", "thin_4mm")]
+    for r in table.to_pylist():
+        if r["error"] is not None:
+            assert r["error"].startswith("disc fingers of radius 4 mm: ") and r["n_type1"] is None
     assert os.path.exists(out / "_report" / "index.html") and os.path.exists(out / "_report" / "graspable.png")
 
 

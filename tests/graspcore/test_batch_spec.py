@@ -9,13 +9,13 @@ from typing import Any
 import numpy as np
 import pytest
 
-from graspcore.analysis import analyze
+from graspcore.analysis import analyze, analyze_fingers
 from graspcore.batch.discover import discover, expand
-from graspcore.batch.rows import COLUMN_NAMES, fc_fraction, part_rows
+from graspcore.batch.rows import COLUMN_NAMES, design_row, fc_fraction, part_rows
 from graspcore.batch.spec import SpecError, load_spec, load_specs, spec_from_dict
 from graspcore.batch.synthetic import random_contour
 from graspcore.cspace import friction_map
-from graspcore.formats import contour_to_json
+from graspcore.formats import contour_to_json, load_contour
 from graspcore.grasp import fields_at
 
 SAMPLES = Path(__file__).resolve().parents[2] / "samples"
@@ -147,8 +147,8 @@ def test_part_rows_match_a_json_round_trip(tmp_path: Path) -> None:
     p.write_text(contour_to_json(c))
     d = (spec_from_dict("t", THIN),)
     (row,) = part_rows("p", str(p), d, "s", 256)
-    a = analyze(c, grid=256, mu_static=0.3)
-    assert row["perimeter"] == pytest.approx(c.perimeter, rel=1e-12)
+    a = analyze_fingers(c, 0.004, grid=256, mu_static=0.3)  # the thin design's 4 mm discs
+    assert row["perimeter"] == pytest.approx(a.contour.perimeter, rel=1e-12)
     assert row["n_type1"] == sum(sd.type == "1" for sd in a.seeds)
 
 
@@ -196,3 +196,80 @@ def test_a_truncated_result_file_is_removed_and_its_rows_redone(tmp_path: Path) 
     assert done_rows(str(tmp_path)) == {("kidney", "t", rows[0]["content_sha256"], d[0].sha256, "s")}
     Path(path).write_bytes(Path(path).read_bytes()[:100])
     assert done_rows(str(tmp_path)) == set() and result_files(str(tmp_path)) == []
+
+
+def _design(name: str, **kw: object) -> Any:
+    return spec_from_dict(name, THIN | kw)
+
+
+def test_thin_designs_are_analysed_on_their_own_offset_as_analyze_does() -> None:
+    """A thin design of radius R gets exactly ``analyze_fingers(part, R)`` (the CLI's
+    ``analyze --finger-radius R``): one analysis per radius, a second μ reusing it."""
+    part = load_contour(SAMPLES / "cad" / "hex_nut.dxf")
+    d4, d4b, d6 = _design("r4"), _design("r4b", mu=0.2), _design("r6", radius=0.006)
+    plates = load_spec(SAMPLES / "grippers" / "plates_30mm.json")
+    rows = part_rows("hex", str(SAMPLES / "cad" / "hex_nut.dxf"), (d4, d4b, d6, plates), "s", 128)
+    for r, d in zip(rows, (d4, d4b, d6, plates), strict=True):
+        radius = d.gripper.radius if d.gripper.thin else 0.0
+        a = analyze_fingers(part, radius, grid=128, mu_static=d.mu)
+        assert r["error"] is None
+        assert r["analysed_on"] == a.analysed_on == ("part" if radius == 0 else f"offset R={radius:g} m")
+        assert r["perimeter"] == pytest.approx(a.contour.perimeter, rel=1e-12)
+        minima = a.minima()
+        assert r["n_type1"] == sum(sd.type == "1" for sd in a.seeds)
+        assert r["best_S"] == pytest.approx(min(sd.friction for sd in minima), abs=1e-12)
+        assert r["n_reachable"] >= 1
+        best = next(
+            sd for sd in minima if (sd.grasp.s == pytest.approx([r["best_reachable_s1"], r["best_reachable_s2"]]))
+        )
+        iv = best.safe_interval
+        assert (r["best_reachable_safe_lo1"], r["best_reachable_safe_hi1"]) == pytest.approx(tuple(iv[0]), rel=1e-9)
+        # the contacts on the part: on the hex's faces (apothem 9.5 mm), whatever the finger
+        p = np.array(
+            [[r["best_reachable_x1"], r["best_reachable_y1"]], [r["best_reachable_x2"], r["best_reachable_y2"]]]
+        )
+        assert p == pytest.approx(a.contacts(best.grasp), abs=1e-12)
+        assert np.hypot(*p.T) == pytest.approx([0.0095, 0.0095], abs=1e-9)
+    # the disc analyses are of the offsets: 4 mm and 6 mm give different perimeters, 0 the part's
+    per = [r["perimeter"] for r in rows]
+    assert per[0] == per[1] and per[0] != per[2] and per[3] == pytest.approx(part.perimeter, rel=1e-12)
+    assert per[0] == pytest.approx(part.perimeter + 2 * np.pi * 0.004, rel=1e-9)
+
+
+def test_a_part_whose_offset_cannot_be_built_gets_an_error_row() -> None:
+    """The L-bracket's concave corner takes no 4 mm disc: the thin row says so (and nothing
+    else), the plates row is a full row of the part."""
+    path = str(SAMPLES / "cad" / "l_bracket.dxf")
+    rows = part_rows(
+        "l",
+        path,
+        (_design("r4"), _design("r4b", mu=0.2), load_spec(SAMPLES / "grippers" / "plates_30mm.json")),
+        "s",
+        128,
+    )
+    for r in rows[:2]:
+        assert r["error"].startswith("disc fingers of radius 4 mm: ") and "concave corner" in r["error"]
+        assert "\n" not in r["error"]
+        assert all(r[c] is None for c in ("n_type1", "perimeter", "analysed_on", "best_reachable_x1", "fc_fraction"))
+    assert rows[2]["error"] is None and rows[2]["analysed_on"] == "part" and rows[2]["n_type1"] >= 2
+
+
+def test_design_row_of_a_disc_analysis() -> None:
+    """The row function itself: contacts p = c - R n on the part, reach checked there."""
+    part = load_contour(SAMPLES / "cad" / "slot.dxf")
+    d = _design("r4")
+    a = analyze_fingers(part, 0.004, grid=128, mu_static=d.mu)
+    row = design_row(dict.fromkeys(COLUMN_NAMES), a, d, None)
+    assert row["analysed_on"] == "offset R=0.004 m" and row["n_reachable"] >= 1
+    best = a.minima()[0]
+    assert (row["best_reachable_s1"], row["best_reachable_s2"]) == pytest.approx(tuple(best.grasp.s), abs=1e-12)
+    p = a.contacts(best.grasp)
+    assert [row["best_reachable_x1"], row["best_reachable_y1"], row["best_reachable_x2"], row["best_reachable_y2"]] == (
+        pytest.approx(p.ravel(), abs=1e-12)
+    )
+    # the contacts lie on the part: its boundary is within round-off of them, the normals too
+    on = a.on_part(best.grasp)
+    fr = part.frame(on.u, with_s=False, with_dkappa=False)
+    assert fr.r == pytest.approx(p, abs=1e-12) and fr.n == pytest.approx(best.grasp.normals, abs=1e-9)
+    # the safe range is the offset analysis' own (7.2 mm on the slot's 8 mm flats), not the part's
+    assert row["best_reachable_safe_range"] == pytest.approx(min(best.safe_range), rel=1e-9)
