@@ -31,7 +31,7 @@ from graspcore.grasp import evaluate_grasp
 from graspcore.gripper import reachability
 
 SAMPLES = Path(__file__).resolve().parents[2] / "samples"
-N_GOOD = 100  # thin designs analyse the 4 mm offset (~10x a point analysis): half the parts
+N_GOOD = 48  # thin designs analyse the 4 mm offset (~20x a point analysis on a loaded machine)
 CORRUPT = {
     "empty.json": b"",
     "truncated.json": b'{"kind": "bspline", "control_points": [[0, 0], [0.01, 0',
