@@ -12,15 +12,20 @@ from libc.math cimport cos, fabs, floor, sin, sqrt, INFINITY
 
 
 cdef struct Table:
-    # a piece table (m, width), C-contiguous; nc POLY coefficients per coordinate
+    # a piece table (m, width), C-contiguous; nc POLY coefficients per coordinate; rad the
+    # contact radius R of disc fingers (the last column, 0 for point fingers: MATH.md, "Disc
+    # fingers: S at the contact points")
     const double* data
     Py_ssize_t m
     Py_ssize_t width
     Py_ssize_t nc
+    double rad
 
 
 cdef struct Frame:
-    double rx, ry, tx, ty, kappa, speed
+    # the curve's point, tangent, curvature and speed; (px, py) the contact point p = r - R n
+    # and lam = dp/ds . t = 1 - R kappa (p = r and lam = 1 for point fingers, R = 0)
+    double rx, ry, tx, ty, kappa, speed, px, py, lam
 
 
 cdef struct Derivs:
@@ -48,6 +53,7 @@ cdef inline Table make_table(const double[:, ::1] pieces) noexcept:
     tb.m = pieces.shape[0]
     tb.width = pieces.shape[1]
     tb.nc = (pieces.shape[1] - 2) // 2
+    tb.rad = pieces[0, pieces.shape[1] - 1] if pieces.shape[0] > 0 else 0.0
     return tb
 
 
@@ -123,6 +129,9 @@ cdef inline Frame row_frame(const double* row, Py_ssize_t nc, double t, double m
         f.ty = sg * c
         f.kappa = sg / rad
         f.speed = m * rad * fabs(dth)
+        f.px = f.rx
+        f.py = f.ry
+        f.lam = 1.0
         return f
     d = poly_derivs(row, nc, t, m)
     sp = sqrt(d.x1 * d.x1 + d.y1 * d.y1)
@@ -132,15 +141,29 @@ cdef inline Frame row_frame(const double* row, Py_ssize_t nc, double t, double m
     f.ty = d.y1 / sp
     f.kappa = (d.x1 * d.y2 - d.y1 * d.x2) / (sp * sp * sp)
     f.speed = sp
+    f.px = f.rx
+    f.py = f.ry
+    f.lam = 1.0
     return f
 
 
+cdef inline void set_contact(Frame* f, double rad) noexcept nogil:
+    """Disc fingers of radius rad: the contact p = r - rad n (n = (t_y, -t_x)) and
+    lam = 1 - rad kappa; nothing changes for rad = 0 (point fingers, bit for bit)."""
+    if rad != 0.0:
+        f.px = f.rx - rad * f.ty
+        f.py = f.ry + rad * f.tx
+        f.lam = 1.0 - rad * f.kappa
+
+
 cdef inline Frame frame_at(Table tb, double u) noexcept nogil:
-    """Frame at global parameter u."""
+    """Frame at global parameter u (with the table's contact point)."""
     cdef Py_ssize_t j
     cdef double t
     locate(tb.m, u, &j, &t)
-    return row_frame(tb.data + j * tb.width, tb.nc, t, <double>tb.m)
+    cdef Frame f = row_frame(tb.data + j * tb.width, tb.nc, t, <double>tb.m)
+    set_contact(&f, tb.rad)
+    return f
 
 
 cdef inline Derivs derivs_at(Table tb, double u) noexcept nogil:
@@ -181,9 +204,10 @@ cdef inline double constant_speed(Table tb, Py_ssize_t j) noexcept nogil:
 
 
 cdef inline Pair pair_of(Frame f1, Frame f2) noexcept nogil:
-    """The grasp quantities of fingers at frames f1, f2 (``grasp.pair_fields``)."""
+    """The grasp quantities of fingers at frames f1, f2 (``grasp.pair_fields``): the chord
+    between the contact points, a_i scaled by lam_i (the contact's speed along the curve)."""
     cdef Pair p
-    cdef double dx = f2.rx - f1.rx, dy = f2.ry - f1.ry
+    cdef double dx = f2.px - f1.px, dy = f2.py - f1.py
     cdef double ell = sqrt(dx * dx + dy * dy)
     cdef double inv = 1.0 / ell if ell > 0 else 0.0
     dx *= inv
@@ -194,8 +218,8 @@ cdef inline Pair pair_of(Frame f1, Frame f2) noexcept nogil:
     p.cb2 = n2x * dx + n2y * dy
     p.sb2 = n2x * dy - n2y * dx
     p.ell = ell
-    p.a1 = dx * f1.ty - dy * f1.tx
-    p.a2 = dx * f2.ty - dy * f2.tx
+    p.a1 = f1.lam * (dx * f1.ty - dy * f1.tx)
+    p.a2 = f2.lam * (dx * f2.ty - dy * f2.tx)
     p.cn = n1x * n2y - n1y * n2x
     return p
 

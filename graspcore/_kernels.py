@@ -154,16 +154,21 @@ class Support(NamedTuple):
 
 
 # ---------------------------------------------------------------------------- grid fields
-def grid_fields(rx: FloatArray, ry: FloatArray, tx: FloatArray, ty: FloatArray, kap: FloatArray) -> GridArrays:
+def grid_fields(
+    rx: FloatArray, ry: FloatArray, tx: FloatArray, ty: FloatArray, kap: FloatArray, rad: float = 0.0
+) -> GridArrays:
     """Grid fields from node frames (n,) each: friction, symmetry, anti-symmetry, critical,
     cos β1, sin β1, each (n, n) with axis 0 = finger 1 (written row by row); cos β2 and sin β2
-    are the transposes of cos β1 and sin β1 (finger swap)."""
-    return GridArrays(*_c.grid_fields(rx, ry, tx, ty, kap))
+    are the transposes of cos β1 and sin β1 (finger swap). ``rad`` the contact radius of disc
+    fingers (the frames are their centres'), 0 for point fingers."""
+    return GridArrays(*_c.grid_fields(rx, ry, tx, ty, kap, rad))
 
 
-def grid_friction(rx: FloatArray, ry: FloatArray, tx: FloatArray, ty: FloatArray, kap: FloatArray) -> FloatArray:
+def grid_friction(
+    rx: FloatArray, ry: FloatArray, tx: FloatArray, ty: FloatArray, kap: FloatArray, rad: float = 0.0
+) -> FloatArray:
     """The friction grid of :func:`grid_fields` alone, (n, n), the same values bitwise."""
-    return _c.grid_friction(rx, ry, tx, ty, kap)
+    return _c.grid_friction(rx, ry, tx, ty, kap, rad)
 
 
 # ---------------------------------------------------------------------------- curve sets

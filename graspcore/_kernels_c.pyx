@@ -16,7 +16,7 @@ from libcpp.vector cimport vector
 
 from graspcore._geometry cimport (
     Derivs, Frame, Pair, Table, constant_speed, critical, derivs_at, feasible, field, field_of, frame_at,
-    friction, locate, make_table, pair_of, speed_at, symmetry, system_fields,
+    friction, locate, make_table, pair_of, set_contact, speed_at, symmetry, system_fields,
 )
 
 cnp.import_array()
@@ -33,7 +33,8 @@ cdef inline double dmax(double a, double b) noexcept nogil:
     return b if b > a else a  # Python max(a, b)
 
 
-cdef inline Frame frame_from(double rx, double ry, double tx, double ty, double k) noexcept nogil:
+cdef inline Frame frame_from(double rx, double ry, double tx, double ty, double k, double rad) noexcept nogil:
+    """A frame from its values; ``rad`` the contact radius (0: point fingers)."""
     cdef Frame f
     f.rx = rx
     f.ry = ry
@@ -41,6 +42,10 @@ cdef inline Frame frame_from(double rx, double ry, double tx, double ty, double 
     f.ty = ty
     f.kappa = k
     f.speed = NAN
+    f.px = rx
+    f.py = ry
+    f.lam = 1.0
+    set_contact(&f, rad)
     return f
 
 
@@ -52,13 +57,13 @@ cdef extern from *:
 
 
 cdef inline void grid_row(Py_ssize_t n, Py_ssize_t i, cdptr rx, cdptr ry, cdptr tx, cdptr ty, cdptr kap, dptr fr,
-                          dptr sym, dptr anti, dptr crit, dptr cb1, dptr sb1) noexcept nogil:
+                          dptr sym, dptr anti, dptr crit, dptr cb1, dptr sb1, double rad) noexcept nogil:
     """Row i of the grids (finger 1 at node i, finger 2 at every node)."""
-    cdef Frame fi = frame_from(rx[i], ry[i], tx[i], ty[i], kap[i]), fj
+    cdef Frame fi = frame_from(rx[i], ry[i], tx[i], ty[i], kap[i], rad), fj
     cdef Pair p
     cdef Py_ssize_t j
     for j in range(n):
-        fj = frame_from(rx[j], ry[j], tx[j], ty[j], kap[j])
+        fj = frame_from(rx[j], ry[j], tx[j], ty[j], kap[j], rad)
         p = pair_of(fi, fj)
         fr[j] = friction(p)
         sym[j] = symmetry(p)
@@ -69,15 +74,15 @@ cdef inline void grid_row(Py_ssize_t n, Py_ssize_t i, cdptr rx, cdptr ry, cdptr 
 
 
 cdef inline void friction_row(Py_ssize_t n, Py_ssize_t i, cdptr rx, cdptr ry, cdptr tx, cdptr ty, cdptr kap,
-                              dptr fr) noexcept nogil:
-    cdef Frame fi = frame_from(rx[i], ry[i], tx[i], ty[i], kap[i]), fj
+                              dptr fr, double rad) noexcept nogil:
+    cdef Frame fi = frame_from(rx[i], ry[i], tx[i], ty[i], kap[i], rad), fj
     cdef Py_ssize_t j
     for j in range(n):
-        fj = frame_from(rx[j], ry[j], tx[j], ty[j], kap[j])
+        fj = frame_from(rx[j], ry[j], tx[j], ty[j], kap[j], rad)
         fr[j] = friction(pair_of(fi, fj))
 
 
-def grid_fields(dvec_t rx, dvec_t ry, dvec_t tx, dvec_t ty, dvec_t kap):
+def grid_fields(dvec_t rx, dvec_t ry, dvec_t tx, dvec_t ty, dvec_t kap, double rad=0.0):
     cdef Py_ssize_t n = rx.shape[0], i
     fr_a = np.empty((n, n))
     sym_a = np.empty((n, n))
@@ -91,11 +96,11 @@ def grid_fields(dvec_t rx, dvec_t ry, dvec_t tx, dvec_t ty, dvec_t kap):
     with nogil:
         for i in range(n):
             grid_row(n, i, &rx[0], &ry[0], &tx[0], &ty[0], &kap[0], &fr[i, 0], &sym[i, 0], &anti[i, 0],
-                     &crit[i, 0], &cb1[i, 0], &sb1[i, 0])
+                     &crit[i, 0], &cb1[i, 0], &sb1[i, 0], rad)
     return fr_a, sym_a, anti_a, crit_a, cb1_a, sb1_a
 
 
-def grid_friction(dvec_t rx, dvec_t ry, dvec_t tx, dvec_t ty, dvec_t kap):
+def grid_friction(dvec_t rx, dvec_t ry, dvec_t tx, dvec_t ty, dvec_t kap, double rad=0.0):
     cdef Py_ssize_t n = rx.shape[0], i
     fr_a = np.empty((n, n))
     cdef double[:, ::1] fr = fr_a
@@ -103,7 +108,7 @@ def grid_friction(dvec_t rx, dvec_t ry, dvec_t tx, dvec_t ty, dvec_t kap):
         return fr_a
     with nogil:
         for i in range(n):
-            friction_row(n, i, &rx[0], &ry[0], &tx[0], &ty[0], &kap[0], &fr[i, 0])
+            friction_row(n, i, &rx[0], &ry[0], &tx[0], &ty[0], &kap[0], &fr[i, 0], rad)
     return fr_a
 
 
@@ -266,7 +271,7 @@ def refine_edges(table_t pieces, int fid, const cnp.npy_bool[::1] moving_first, 
     with nogil:
         for i in range(m):
             r = refine_on_edge(tb, fid, moving_first[i], a[i], b[i], fa[i], fb[i],
-                               frame_from(fixed[i, 0], fixed[i, 1], fixed[i, 2], fixed[i, 3], fixed[i, 4]))
+                               frame_from(fixed[i, 0], fixed[i, 1], fixed[i, 2], fixed[i, 3], fixed[i, 4], tb.rad))
             out[i] = r.u
             res[i] = r.residual
             feas[i] = r.feasible
@@ -525,7 +530,7 @@ def refine_lines(table_t pieces, int fid, const double[:, ::1] z, const cnp.npy_
                 if not (flo or fhi) or gap <= band - 1.0:
                     continue
                 fixed = frame_from(node_frame[f, 0], node_frame[f, 1], node_frame[f, 2], node_frame[f, 3],
-                                   node_frame[f, 4])
+                                   node_frame[f, 4], tb.rad)
                 guess = NAN
                 slope = NAN
                 if zlo != 0 and zhi != 0 and (zlo > 0) != (zhi > 0):

@@ -101,8 +101,9 @@ class Analysis:
     timings : milliseconds per stage.
     notes : sentences on what the seed search left out (degenerate shapes), for the user.
     finger_radius : R of the disc fingers analysed (m); 0 for point fingers. For R > 0 the
-        analysed ``contour`` is the R-offset of ``part`` (:func:`analyze_fingers`): the grasps'
-        points are the disc centres, their contacts on the part are :meth:`contacts`.
+        analysed ``contour`` is the R-offset of ``part`` (:func:`analyze_fingers`) with
+        ``contact_radius`` R: the grasps' points are the disc centres, their S, α and J those
+        of the contacts on the part (:meth:`contacts`).
     part : the part itself when ``contour`` is its offset, else None (``contour`` is the part).
     """
 

@@ -87,12 +87,18 @@ class Contour:
     input_was_clockwise : True if the given polygon (or table) was reversed to make it CCW.
     piece_table : the (m, 14) table of a piecewise contour (None for a B-spline, whose table
         :attr:`pieces` is derived from its control points).
+    contact_radius : R of the disc fingers whose centres this contour carries (m, >= 0; 0
+        for point fingers). For R > 0 (the R-offset of a part, :func:`graspcore.families.finger_offset`)
+        the grasp quantities (S, α, J, the curve sets) are taken at the contact points
+        p = r - R n on the part (MATH.md, "Disc fingers: S at the contact points"); the frames
+        (:meth:`frame`) stay those of this curve, the disc centres.
     """
 
     control_points: FloatArray | None
     degree: int = 3
     input_was_clockwise: bool = False
     piece_table: FloatArray | None = None
+    contact_radius: float = 0.0
 
     # ----------------------------------------------------------------- construction
     @classmethod
@@ -172,6 +178,10 @@ class Contour:
         return contour
 
     def __post_init__(self) -> None:
+        rad = self.contact_radius
+        if isinstance(rad, bool) or not isinstance(rad, (int, float)) or not (math.isfinite(rad) and rad >= 0):
+            raise ContourError(f"the contact radius must be a finite number >= 0, got {rad!r}")
+        object.__setattr__(self, "contact_radius", float(rad))
         if self.piece_table is not None:
             tab = np.asarray(self.piece_table, dtype=np.float64)
             if self.control_points is not None or tab.ndim != 2 or tab.shape[1] < _pieces.WIDTH:
@@ -216,11 +226,25 @@ class Contour:
     @cached_property
     def pieces(self) -> FloatArray:
         """The piece table every kernel evaluates, (m, W) read-only (:mod:`graspcore.pieces`):
-        the given table, or the B-spline's segments converted exactly to POLY rows."""
+        the given table, or the B-spline's segments converted exactly to POLY rows. With a
+        :attr:`contact_radius` R > 0 its last column (unused by the rows) holds R, which is how
+        every kernel learns where the contacts are."""
         if self.piece_table is not None:
-            return self.piece_table
-        assert self.control_points is not None  # a B-spline
-        return _pieces.bspline_to_pieces(self.control_points, self.degree)
+            tab = self.piece_table
+        else:
+            assert self.control_points is not None  # a B-spline
+            tab = _pieces.bspline_to_pieces(self.control_points, self.degree)
+        if self.contact_radius == 0:
+            return tab
+        tab = tab.copy()
+        tab[:, -1] = self.contact_radius
+        tab.flags.writeable = False
+        return tab
+
+    def with_contact_radius(self, radius: float) -> Contour:
+        """This curve as the centre path of disc fingers of radius ``radius`` (see
+        :attr:`contact_radius`; 0 gives point fingers). The curve itself is unchanged."""
+        return replace(self, contact_radius=float(radius))
 
     @property
     def n_pieces(self) -> int:
@@ -490,16 +514,20 @@ class Contour:
     def transformed(self, rotation: float = 0.0, translation: ArrayLike = (0.0, 0.0), scale: float = 1.0) -> Contour:
         """A rigidly moved and scaled copy: ``x -> scale * R(rotation) x + translation``."""
         if self.control_points is None:
-            return Contour.from_pieces(_pieces.transformed_pieces(self.pieces, rotation, translation, scale))
+            assert self.piece_table is not None
+            moved = Contour.from_pieces(_pieces.transformed_pieces(self.piece_table, rotation, translation, scale))
+            return moved.with_contact_radius(abs(scale) * self.contact_radius) if self.contact_radius else moved
         c, s = math.cos(rotation), math.sin(rotation)
         rot = np.array([[c, -s], [s, c]])
         pts = scale * self.control_points @ rot.T + np.asarray(translation, dtype=np.float64)
-        return Contour.from_control_points(pts, self.degree)
+        out = Contour.from_control_points(pts, self.degree)
+        return out.with_contact_radius(abs(scale) * self.contact_radius) if self.contact_radius else out
 
     def to_dict(self) -> dict[str, object]:
         """The canonical JSON form of MATH.md (a piecewise contour: its raw table)."""
         if self.control_points is None:
-            return {"kind": "pieces", "pieces": self.pieces.tolist()}
+            assert self.piece_table is not None
+            return {"kind": "pieces", "pieces": self.piece_table.tolist()}
         return {"kind": "bspline", "degree": self.degree, "control_points": self.control_points.tolist()}
 
     # ----------------------------------------------------------------- validation

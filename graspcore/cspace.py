@@ -38,6 +38,7 @@ class CSpaceMap:
     feasible: NDArray[np.bool_]
     _frame: Frame
     _pairs: GridPairs | None = None
+    _contact_radius: float = 0.0
 
     @property
     def n(self) -> int:
@@ -55,7 +56,7 @@ class CSpaceMap:
     @cached_property
     def _angle_pairs(self) -> GridPairs:
         # a map made by friction_map holds S only: the angles' grids on first use
-        return self._pairs if self._pairs is not None else _grid_pairs(self._frame)
+        return self._pairs if self._pairs is not None else _grid_pairs(self._frame, self._contact_radius)
 
     @cached_property
     def alpha1(self) -> FloatArray:
@@ -203,6 +204,7 @@ class GridFields:
             feasible=feasible,
             _frame=self.frame,
             _pairs=pf,
+            _contact_radius=self.contour.contact_radius,
         )
 
 
@@ -221,8 +223,8 @@ def _node_rows(fr: Frame) -> tuple[FloatArray, FloatArray, FloatArray, FloatArra
     return c(fr.r[:, 0]), c(fr.r[:, 1]), c(fr.t[:, 0]), c(fr.t[:, 1]), c(fr.kappa)
 
 
-def _grid_pairs(fr: Frame) -> GridPairs:
-    arrays = _kernels.grid_fields(*_node_rows(fr))
+def _grid_pairs(fr: Frame, contact_radius: float = 0.0) -> GridPairs:
+    arrays = _kernels.grid_fields(*_node_rows(fr), contact_radius)
     for a in arrays:
         a.flags.writeable = False
     friction, sym, anti, crit, cos_b1, sin_b1 = arrays
@@ -237,7 +239,7 @@ def grid_fields(contour: Contour, n: int) -> GridFields:
 
 def grid_fields_at(contour: Contour, frame: Frame) -> GridFields:
     """The grasp fields on the grid of the nodes of ``frame`` (any spacing; u, s, r, t and κ are read)."""
-    return GridFields(contour=contour, frame=frame, pairs=_grid_pairs(frame))
+    return GridFields(contour=contour, frame=frame, pairs=_grid_pairs(frame, contour.contact_radius))
 
 
 def friction_map(contour: Contour, n: int = 256) -> CSpaceMap:
@@ -248,8 +250,11 @@ def friction_map(contour: Contour, n: int = 256) -> CSpaceMap:
     ``grid_fields(contour, n).cspace``, bitwise.
     """
     fr = _node_frame(contour, n)
-    friction = _kernels.grid_friction(*_node_rows(fr))
+    friction = _kernels.grid_friction(*_node_rows(fr), contour.contact_radius)
     feasible = np.isfinite(friction)
     for a in (friction, feasible):
         a.flags.writeable = False
-    return CSpaceMap(perimeter=contour.perimeter, s=fr.s, u=fr.u, friction=friction, feasible=feasible, _frame=fr)
+    return CSpaceMap(
+        perimeter=contour.perimeter, s=fr.s, u=fr.u, friction=friction, feasible=feasible, _frame=fr,
+        _contact_radius=contour.contact_radius,
+    )  # fmt: skip

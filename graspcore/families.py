@@ -578,8 +578,10 @@ def polynomial_curvature(contour: Contour) -> float:
 
 
 def finger_offset(contour: Contour, rho: float) -> Contour:
-    """The contour a disc finger of radius ``rho`` (metres) sees: the point-finger analysis of
-    the ρ-offset (:meth:`graspcore.path.Path.offset`) is exact for disc fingers."""
+    """The contour a disc finger of radius ``rho`` (metres) sees: the ρ-offset
+    (:meth:`graspcore.path.Path.offset`), the path of the disc's centre, carrying ρ as its
+    :attr:`~graspcore.contour.Contour.contact_radius`, so that its analysis judges each grasp at
+    the contacts p = c - ρ n on the part (MATH.md, "Disc fingers: S at the contact points")."""
     rho = float(rho)
     if not (math.isfinite(rho) and rho >= 0):
         raise ContourError(f"the finger radius must be a finite number >= 0, got {rho!r}")
@@ -587,7 +589,8 @@ def finger_offset(contour: Contour, rho: float) -> Contour:
         return contour
     if rho > contour.size:
         raise ContourError(f"the finger radius {rho:.6g} m is larger than the part ({contour.size:.6g} m)")
-    return path_of(contour).offset(rho).to_contour()
+    # the offset carries R: its grasps are judged at the contacts p = c - R n on the part
+    return path_of(contour).offset(rho).to_contour().with_contact_radius(rho)
 
 
 def degenerate_roots(contour: Contour) -> Callable[[str, FloatArray, FloatArray], np.ndarray] | None:

@@ -107,14 +107,21 @@ class PairFields:
         return np.stack([np.stack([j11, j12], -1), np.stack([j21, j22], -1)], -2)
 
 
-def pair_fields(f1: Frame, f2: Frame, i1: Any = slice(None), i2: Any = slice(None)) -> PairFields:
+def pair_fields(
+    f1: Frame, f2: Frame, i1: Any = slice(None), i2: Any = slice(None), contact_radius: float = 0.0
+) -> PairFields:
     """Grasp quantities for finger 1 at ``f1[i1]`` and finger 2 at ``f2[i2]``.
 
     ``i1`` and ``i2`` index the frames and broadcast against each other, so
-    ``pair_fields(f, f, idx[:, None], idx[None, :])`` is the full grid.
+    ``pair_fields(f, f, idx[:, None], idx[None, :])`` is the full grid. ``contact_radius`` R > 0:
+    the frames are of disc centres and the chord runs between the contacts p = r - R n, with
+    a_i scaled by λ_i = 1 - R κ_i (MATH.md, "Disc fingers: S at the contact points"); the
+    compiled kernels take R from the contour (:attr:`Contour.contact_radius`).
     """
     r1, t1, n1, k1 = f1.r[i1], f1.t[i1], f1.n[i1], f1.kappa[i1]
     r2, t2, n2, k2 = f2.r[i2], f2.t[i2], f2.n[i2], f2.kappa[i2]
+    if contact_radius:
+        r1, r2 = r1 - contact_radius * n1, r2 - contact_radius * n2
     dx = r2[..., 0] - r1[..., 0]
     dy = r2[..., 1] - r1[..., 1]
     ell = np.hypot(dx, dy)
@@ -131,6 +138,9 @@ def pair_fields(f1: Frame, f2: Frame, i1: Any = slice(None), i2: Any = slice(Non
     # a_i = t_i · d⊥ = d × t_i
     a1 = dx * t1[..., 1] - dy * t1[..., 0]
     a2 = dx * t2[..., 1] - dy * t2[..., 0]
+    if contact_radius:  # the contact moves at λ = 1 - R κ per unit length of the centre's path
+        a1 = (1.0 - contact_radius * k1) * a1
+        a2 = (1.0 - contact_radius * k2) * a2
     cross_n = n1x * n2y - n1y * n2x
     dot_n = n1x * n2x + n1y * n2y
     k1b, k2b = np.broadcast_arrays(k1, k2)

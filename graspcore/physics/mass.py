@@ -72,8 +72,9 @@ class MassProperties:
 
 
 def contour_moments(contour: Contour) -> AreaMoments:
-    """Exact area moments of the region a contour encloses (Gauss–Legendre, exact for k ≤ 7)."""
-    n = contour.n_control
+    """Exact area moments of the region a contour encloses (Gauss–Legendre on each piece: exact
+    for polynomial pieces of degree k ≤ 7, to round-off for arcs)."""
+    n = contour.n_pieces  # piece i spans u in [i/n, (i+1)/n); a B-spline's pieces are its segments
     t = 0.5 * (_GL16_NODES + 1.0)
     w = 0.5 * _GL16_WEIGHTS
     u = (np.arange(n)[:, None] + t[None, :]).ravel() / n

@@ -84,7 +84,10 @@ def test_disc_fingers_see_the_offset() -> None:
     an = analyze(finger_offset(contour, 0.005))
     assert _kinds(an) == Counter({"FamilySeed": 2, "Seed": 2})
     fams = [sd for sd in an.seeds if isinstance(sd, FamilySeed)]
-    assert sorted(round(sd.grasp.length, 12) for sd in fams) == [0.05, 0.09]
+    # the chord runs between the contacts on the part (the disc centres are 2R further apart)
+    assert sorted(round(sd.grasp.length, 12) for sd in fams) == [0.04, 0.08]
+    centres = sorted(round(float(np.hypot(*(sd.grasp.points[1] - sd.grasp.points[0]))), 12) for sd in fams)
+    assert centres == [0.05, 0.09]
 
 
 def test_cli_rectangle_from_four_points(tmp_path: FsPath, capsys: pytest.CaptureFixture[str]) -> None:
