@@ -2,7 +2,8 @@
 
 The public API, re-exported here: contours (:class:`Contour`, :func:`fit_points`), grasps
 (:func:`evaluate_grasp`), the C-space map (:func:`friction_map`), and the one-call analysis
-(:func:`analyze`, returning an immutable :class:`Analysis`); exact piecewise outlines of lines,
+(:func:`analyze`, returning an immutable :class:`Analysis`; :func:`analyze_fingers` for disc
+fingers of radius R, judged at their contacts); exact piecewise outlines of lines,
 arcs and Béziers (:class:`Path`, :func:`fit_outline` for samples, :func:`finger_offset` for
 disc fingers) with their families of grasps (:class:`FamilySeed`, :class:`CornerSeed`) and the
 parallel-jaw squeeze function (:func:`squeeze_orientations`).
@@ -14,7 +15,7 @@ import importlib
 from typing import TYPE_CHECKING, Any
 
 if TYPE_CHECKING:
-    from graspcore.analysis import Analysis, analyze
+    from graspcore.analysis import Analysis, analyze, analyze_fingers
     from graspcore.contour import Contour, FitResult, Frame, fit_points
     from graspcore.cspace import CSpaceMap, friction_map
     from graspcore.curves import CurveSets
@@ -35,6 +36,7 @@ _WHERE = {
     "merge_tree": "regions",
     "Analysis": "analysis",
     "analyze": "analysis",
+    "analyze_fingers": "analysis",
     "Contour": "contour",
     "FitResult": "contour",
     "Frame": "contour",
@@ -95,6 +97,7 @@ __all__ = [
     "Path",
     "Seed",
     "analyze",
+    "analyze_fingers",
     "evaluate_grasp",
     "finger_offset",
     "fit_outline",

@@ -186,6 +186,19 @@ class Contour:
             tab = np.asarray(self.piece_table, dtype=np.float64)
             if self.control_points is not None or tab.ndim != 2 or tab.shape[1] < _pieces.WIDTH:
                 raise ContourError("use Contour.from_pieces to build a piecewise contour")
+            last = tab[:, -1]
+            if np.any(last != 0):
+                # a table read back from :attr:`pieces` (e.g. sent to another process) carries R
+                # in its last column: the contact radius, kept as such and stripped from the table
+                r0 = float(last[0])
+                if not (np.all(last == r0) and r0 > 0) or self.contact_radius not in (0.0, r0):
+                    raise ContourError(
+                        "the last column of a piece table holds the contact radius of disc fingers: "
+                        "one value >= 0 on every row"
+                    )
+                object.__setattr__(self, "contact_radius", r0)
+                tab = tab.copy()
+                tab[:, -1] = 0.0
             if tab.flags.writeable:
                 tab = tab.copy()
                 tab.flags.writeable = False

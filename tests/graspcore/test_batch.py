@@ -85,8 +85,9 @@ def designs() -> tuple[Any, ...]:
 def client() -> Any:
     from distributed import Client, LocalCluster
 
+    # the dashboard on any free port: other clusters may run on the machine (8787 taken)
     cluster = LocalCluster(
-        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None,
+        n_workers=2, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address="127.0.0.1:0",
         silence_logs=logging.CRITICAL,
     )  # fmt: skip
     c = Client(cluster)

@@ -16,6 +16,7 @@ import pytest
 from graspcore.analysis import analyze_fingers, nearest_u
 from graspcore.contour import Contour
 from graspcore.cspace import grid_fields
+from graspcore.errors import ContourError
 from graspcore.families import finger_offset
 from graspcore.formats import load_contour
 from graspcore.grasp import evaluate_grasp, evaluate_grasps, fields_at, pair_fields
@@ -266,3 +267,18 @@ def test_mujoco_holds_the_off_centre_hex_grasp_from_its_contact_s() -> None:
         assert held.held and held.predicted_hold, (radius, held.outcome)
         slipped = run_trial(gm, g, 0.1)
         assert not slipped.held and not slipped.predicted_hold, (radius, slipped.outcome)
+
+
+def test_the_contact_radius_survives_a_round_trip_through_the_piece_table() -> None:
+    """``Contour.from_pieces(c.pieces)`` (how the app sends a contour to its analysis process)
+    keeps R, stripped from the stored table; a ragged last column is refused in one line."""
+    off = finger_offset(load_contour(HEX), 0.004)
+    back = Contour.from_pieces(off.pieces)
+    assert back.contact_radius == 0.004 and np.array_equal(back.pieces, off.pieces)
+    assert np.all(back.piece_table[:, -1] == 0)
+    moved = off.transformed(rotation=0.3, translation=(0.01, 0.0), scale=2.0)
+    assert moved.contact_radius == 0.008
+    bad = np.array(off.pieces)
+    bad[0, -1] = 0.001
+    with pytest.raises(ContourError, match="contact radius"):
+        Contour.from_pieces(bad)
