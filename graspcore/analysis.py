@@ -132,8 +132,9 @@ class Analysis:
         """``grasp`` as it touches the part: the same grasp for point fingers; for disc fingers
         its contacts p_i (:meth:`contacts`) with the offset's normals (the part's at p_i, or the
         disc's contact direction at a convex corner), ``u`` and ``s`` the part's parameters
-        there (its nearest point, refined on the curve). The friction figures stay those of
-        the analysed grasp. Used to check a gripper's reach on the real part."""
+        there (its nearest point, refined on the curve), κ the part's there. S, α and J stay
+        those of the analysed grasp (already the contacts'; J in the offset's arc length).
+        Used to check a gripper's reach, and to simulate, on the real part."""
         if self.part is None:
             return grasp
         p = self.contacts(grasp)
@@ -271,7 +272,7 @@ def analyze_fingers(
         raise ContourError(f"the finger radius must be a finite number >= 0, got {finger_radius!r}")
     if rho == 0:
         return analyze(part, grid=grid, mu_static=mu_static, jaw_samples=jaw_samples)
-    from graspcore.families import finger_offset  # disc fingers: point fingers on the R-offset
+    from graspcore.families import finger_offset  # disc fingers: centres on the R-offset
 
     t0 = time.perf_counter()
     offset = finger_offset(part, rho)

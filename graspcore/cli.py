@@ -68,7 +68,7 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
         raise ContourError("--grid must be between 8 and 2048")
     if not 0 < args.mu < 100:
         raise ContourError("--mu must be a positive friction coefficient below 100")
-    # disc fingers: point fingers on the R-offset (the same function as the catalogue run's)
+    # disc fingers: centres on the R-offset, judged at their contacts (the catalogue run's function)
     analysis = analyze_fingers(contour, args.finger_radius, grid=args.grid, mu_static=args.mu)
     print(_table(analysis, args.mu))
     if args.json:
