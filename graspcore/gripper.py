@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 import threading
 import weakref
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import TYPE_CHECKING, Any, Literal, overload
 
@@ -557,7 +557,7 @@ _EXTENT_TOL = 1e-9  # the reachable sub-extent's ends, relative to the contour's
 
 def best_reachable_member(
     contour: Contour, seed: FamilySeed, gripper: GripperModel, mu: float | None = None,
-    samples: int = _MEMBER_SAMPLES,
+    samples: int = _MEMBER_SAMPLES, part: Contour | None = None, on_part: Callable[[Grasp], Grasp] | None = None,
 ) -> tuple[FamilySeed, FloatArray]:  # fmt: skip
     """A family judged over its whole extent for ``gripper``: reachable if any member is.
 
@@ -574,6 +574,9 @@ def best_reachable_member(
     gripper : the finger model.
     mu : friction for the members' safe intervals (default: the seed's ``mu_static``).
     samples : members tried before refining (>= 2).
+    part, on_part : for disc fingers (``contour`` the offset their centres follow): the part, and
+        the map of an analysed grasp to its contacts on it
+        (:meth:`graspcore.analysis.Analysis.on_part`); the reach is checked there.
 
     Returns
     -------
@@ -612,7 +615,10 @@ def best_reachable_member(
     def reach(lam: FloatArray) -> NDArray[np.bool_]:
         u = members(lam)
         grasps = evaluate_grasps(contour, u[:, 0].copy(), u[:, 1].copy())
-        return np.array([r.reachable for r in reachability(contour, grasps, gripper)], dtype=bool)
+        if on_part is not None:
+            grasps = [on_part(g) for g in grasps]
+        body = contour if part is None else part
+        return np.array([r.reachable for r in reachability(body, grasps, gripper)], dtype=bool)
 
     ext = np.asarray(seed.extent, dtype=np.float64)
     lam = np.linspace(0.0, 1.0, samples)
