@@ -99,7 +99,8 @@ def safe_intervals(contour: Contour, u1: FloatArray, u2: FloatArray, mu: float) 
     if m == 0:
         return np.zeros((0, 2, 2))
     fr = contour.frame(np.concatenate([u1, u2]), with_s=False, with_dkappa=False)
-    r = np.stack([fr.r[:m], fr.r[m:]], axis=1)
+    contact = fr.r - contour.contact_radius * fr.n  # the fixed finger's contact (its centre for R = 0)
+    r = np.stack([contact[:m], contact[m:]], axis=1)
     nrm = np.stack([fr.n[:m], fr.n[m:]], axis=1)
     u = np.stack([u1, u2], axis=1)
     # problems in (grasp, finger, side) order: side 0 moves against the orientation
@@ -165,7 +166,10 @@ def _piece_frames(tab: FloatArray, k: NDArray[np.intp], t: FloatArray) -> tuple[
         p[arc] = ra[:, 1:3] + ra[:, 3, None] * e
         d[arc] = np.sign(ra[:, 5])[:, None] * np.stack([-e[:, 1], e[:, 0]], axis=1)
     nrm = np.stack([d[:, 1], -d[:, 0]], axis=1)
-    return p, nrm / np.hypot(nrm[:, 0], nrm[:, 1])[:, None]
+    nrm /= np.hypot(nrm[:, 0], nrm[:, 1])[:, None]
+    # disc fingers (the table's last column holds their radius R, 0 for point fingers): the
+    # point that matters is the contact on the part, c − R n, not the disc centre c
+    return p - tab[k, -1, None] * nrm, nrm
 
 
 def _rot(v: FloatArray, a: float | FloatArray) -> FloatArray:
@@ -211,6 +215,7 @@ def _boundary_roots(
         a1 = np.stack([rows[:, 2], rows[:, 2 + terms]], axis=1)
         nm = np.stack([a1[:, 1], -a1[:, 0]], axis=1)
         nm /= np.hypot(nm[:, 0], nm[:, 1])[:, None]
+        a0 = a0 - rows[:, -1, None] * nm  # disc fingers: the contacts' line, R inside the centres'
         # (a0 + t a1 − q) × e = 0 is linear in t
         for e in [_rot(nm, gamma), _rot(nm, -gamma), *fixed_dirs]:
             den = _cross2(e, a1)
@@ -218,6 +223,9 @@ def _boundary_roots(
                 out.append(np.where(den != 0, -_cross2(e, a0 - q) / den, np.nan))
         return np.stack(out, axis=1)
     c, r, th0, dth = rows[:, 1:3], rows[:, 3], rows[:, 4], rows[:, 5]
+    # disc fingers: the contacts' arc, R nearer the centre on a convex arc (radius 0 on the arcs
+    # around the part's corners: the contact stays on the corner while the normal turns)
+    r = r - rows[:, -1] * np.sign(dth)
     dvec = c - q
     phis = []
     big = np.hypot(dvec[:, 0], dvec[:, 1])
@@ -233,7 +241,8 @@ def _boundary_roots(
     for e in fixed_dirs:
         # fixed direction e: e × (D + r E(φ)) = 0, i.e. sin(φ − β) = −(e × D) / r
         beta = np.arctan2(e[:, 1], e[:, 0])
-        x = -_cross2(e, dvec) / r
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x = -_cross2(e, dvec) / r  # r = 0: the chord's direction does not change (no root)
         ok = np.abs(x) <= 1.0
         asn = np.arcsin(np.clip(x, -1.0, 1.0))
         phis.append(np.where(ok, beta + asn, np.nan))
@@ -254,7 +263,8 @@ def safe_offsets(
     contour : the outline.
     u_start : (P,) the moving finger's start parameter (its S there is taken to be < μ).
     sign : (P,) +1 to move along the orientation (CCW, increasing s), −1 against it.
-    fixed_point, fixed_normal : (P, 2) the fixed finger's contact and outward normal; at a
+    fixed_point, fixed_normal : (P, 2) the fixed finger's contact (on the part: for disc fingers
+        not their centre) and outward normal; at a
         convex corner ``fixed_normal`` is the cone's first edge (the incoming edge's normal).
     mu : friction coefficient.
     fixed_cone : (P,) the fixed finger's normal cone width (the corner's turn, radians), 0 for
