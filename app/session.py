@@ -533,7 +533,7 @@ class Session:
             return True
 
     def set_disc_fingers(self, on: bool) -> None:
-        """Analyse disc fingers of the gripper's radius (point fingers on the offset contour)."""
+        """Analyse disc fingers of the gripper's radius (centres on the offset, judged at their contacts)."""
         with self._mutate():
             if bool(on) != self._disc:
                 self._disc = bool(on)

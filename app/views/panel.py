@@ -118,7 +118,7 @@ class Panel:
             self.disc_fingers = gui.add_checkbox(
                 "Disc fingers of the finger radius",
                 False,
-                hint="Analyse round fingers of the radius below: point fingers on the offset contour",
+                hint="Analyse round fingers of the radius below: centres on the offset, judged at their contacts",
             )
             self.jaw_plot: viser.GuiUplotHandle | None = None
         with gui.add_folder("Views", expand_by_default=False):
