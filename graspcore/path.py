@@ -13,14 +13,18 @@ converts exactly to the piece table the kernels evaluate (:meth:`Path.pieces`):
 - ARC (column 0 = 1): columns 1..5 are cx, cy, r > 0, θ0 and the signed sweep Δθ; the point
   is ``c + r (cos(θ0 + t Δθ), sin(θ0 + t Δθ))``; Δθ > 0 is convex on a CCW path, < 0 concave.
 
-Disc fingers of radius ρ are point fingers on the ρ-offset (:meth:`Path.offset`): lines move
+Disc fingers of radius ρ are point fingers on the ρ-offset (:meth:`Path.offset`,
+:func:`dilate`), the outer boundary of the part dilated by the disc (part ⊕ disc): lines move
 out by ρ, arcs change radius by ±ρ, convex corners become arcs of radius ρ centred on the
-corner, concave corners are trimmed where the neighbouring offsets cross. This is exact for
-lines and arcs; polynomial pieces are offset by cubic Hermite pieces within 1e-7 of the size.
+corner, and the offset is cut where its pieces cross: at concave corners, and where the disc
+bridges a notch, a slot or a mouth (the part's inside beyond is unreachable and dropped). This
+is exact for lines and arcs; polynomial pieces are offset by cubic Hermite pieces within 1e-7
+of the size. :class:`OffsetPath` records where the disc touches the part along each piece.
 """
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
@@ -43,8 +47,10 @@ __all__ = [
     "Bezier",
     "Corner",
     "Line",
+    "OffsetPath",
     "Path",
     "Segment",
+    "dilate",
 ]
 
 POLY = 0.0
@@ -723,20 +729,20 @@ class Path:
 
     # ----------------------------------------------------------------- offset
     def offset(self, rho: float) -> Path:
-        """The outward ρ-offset: the path a disc finger's centre follows (see module docs).
+        """The outward ρ-offset: the outer boundary of the part dilated by a disc of radius ρ,
+        the path a disc finger's centre follows (see module docs and :func:`dilate`).
 
         Raises
         ------
         ContourError
-            If ρ is negative, or so large that the offset is no longer a simple closed curve
-            (a concave feature narrower than the disc).
+            If ρ is negative or not a number, or more than 100 times the part's size.
         """
         rho = float(rho)
         if not (math.isfinite(rho) and rho >= 0):
             raise ContourError(f"the finger radius must be a finite number >= 0, got {rho!r}")
         if rho == 0:
             return self
-        return _offset_path(self, rho)
+        return dilate(self, rho).path
 
 
 # ===================================================================== helpers
@@ -1004,84 +1010,470 @@ def _second(s: Bezier, t: FloatArray) -> FloatArray:
     return acc
 
 
-def _offset_path(path: Path, rho: float) -> Path:
+# ===================================================================== dilation
+# The ρ-offset is the outer boundary of part ⊕ disc. Its points are at distance exactly ρ from
+# the part, with the nearest part point either inside a segment (the point is on that
+# segment's offset) or a convex corner (on the arc of radius ρ about it). So the boundary lies
+# on the union of these *candidate* curves; it is the union of the candidate pieces between
+# their mutual crossings that are at distance >= ρ from the part, and of those the loop of
+# largest area (the loops of bridged notches and cavities are holes of the dilation).
+_DIST_TOL = 1e-9  # relative: an exact candidate piece this close to ρ from the part is kept
+_APPROX_TOL = 3e-7  # the same for cubic Hermite offsets (within 1e-7 of the size of the offset)
+_NODE_TOL = 1e-8  # relative: piece ends this close are one vertex of the loop
+
+
+@dataclass(frozen=True, eq=False)
+class OffsetPath:
+    """The ρ-offset of a part and, per offset piece, where the disc touches the part.
+
+    Attributes
+    ----------
+    path : the offset, the outer boundary of part ⊕ disc (closed, simple, CCW), ``m`` segments.
+    part : the part's path.
+    rho : the disc radius ρ (metres, > 0).
+    source : (m,) int, the part's segment the disc touches along offset segment ``k``; for a
+        corner arc, the segment that starts at the corner (``Corner.index``).
+    at_corner : (m,) bool, offset segment ``k`` is an arc of radius ρ about a convex corner of
+        the part (its centre, ``part.segments[source[k]].start``, is the contact point).
+    wedged : (m,) bool, offset segment ``k`` starts at a concave corner of the offset where two
+        of its candidate pieces cross: the disc is wedged there, touching the part at two
+        points (the contacts of the end of segment ``k - 1`` and of the start of segment ``k``).
+        Where the disc bridges a notch, a slot or a mouth, the two contacts are far apart.
+
+    Notes
+    -----
+    A centre ``c`` on offset segment ``k`` touches the part at ``c - ρ n(c)``, ``n`` the
+    offset's outward unit normal: exact on lines and arcs (on a corner arc it is the corner),
+    within the Hermite tolerance (1e-7 of the size) on the offsets of polynomial pieces.
+    """
+
+    path: Path
+    part: Path
+    rho: float
+    source: np.ndarray
+    at_corner: np.ndarray
+    wedged: np.ndarray
+
+    def contact_points(self, k: ArrayLike, t: ArrayLike) -> FloatArray:
+        """Contact points on the part (n, 2) of the disc centred at local parameter ``t`` (n,)
+        of offset segment ``k`` (n,) (the same ``t`` as the piece table's row ``k``)."""
+        kk = np.atleast_1d(np.asarray(k, dtype=np.intp))
+        tt = np.broadcast_to(np.atleast_1d(np.asarray(t, dtype=np.float64)), kk.shape)
+        out = np.empty((kk.size, 2))
+        for i, (ki, ti) in enumerate(zip(kk.tolist(), tt.tolist(), strict=True)):
+            seg = self.path.segments[ki]
+            if self.at_corner[ki]:
+                out[i] = self.part.segments[int(self.source[ki])].start
+                continue
+            tan = seg.tangent(ti)[0]
+            out[i] = seg.point(ti)[0] - self.rho * _normal(tan)
+        return out
+
+
+def dilate(path: Path, rho: float) -> OffsetPath:
+    """The ρ-offset of ``path`` with the disc's contacts (see :class:`OffsetPath`).
+
+    Raises
+    ------
+    ContourError
+        If ρ is not a finite number > 0 or is more than 100 times the part's size.
+    """
+    rho = float(rho)
+    if not (math.isfinite(rho) and rho > 0):
+        raise ContourError(f"the finger radius must be a finite number > 0, got {rho!r}")
     size = path.size
-    segs = list(path.segments)
-    k = len(segs)
-    corners = {c.index: c for c in path.corners}
-    offs = [_offset_segment(s, rho, size) for s in segs]
-    # chains of offset segments between joins; a collapsed concave arc leaves a gap that the
-    # neighbours' intersection closes, like a concave corner
-    chain: list[list[Segment]] = []
-    joins: list[str] = []  # what joins chain[i - 1] to chain[i]: "smooth", "convex", "concave"
-    for i in range(k):
-        if not offs[i]:
-            if joins:
-                joins[-1] = "concave"
-            continue
-        c = corners.get(i)
-        kind = "smooth" if c is None else ("convex" if c.convex else "concave")
-        if chain and not offs[i - 1]:
-            kind = "concave"
-        chain.append(list(offs[i]))
-        joins.append(kind)
-    if not chain:
-        raise ContourError(f"the finger radius {rho:.6g} m is larger than the part's features: no offset outline")
-    if not offs[k - 1] and joins:
-        joins[0] = "concave"
-    out: list[list[Segment]] = [list(c) for c in chain]
-    m = len(out)
-    convex_arcs: dict[int, Arc] = {}
-    for i in range(m):
-        prev = out[i - 1]
-        cur = out[i]
-        if joins[i] == "convex":
-            a_end = prev[-1].end
-            b_start = cur[0].start
-            centre = _corner_between(path, i, chain, offs)
-            th0 = math.atan2(a_end[1] - centre[1], a_end[0] - centre[0])
-            th1 = math.atan2(b_start[1] - centre[1], b_start[0] - centre[0])
-            sweep = math.remainder(th1 - th0, 2 * math.pi)
-            if sweep < 0:
-                sweep += 2 * math.pi
-            convex_arcs[i] = Arc(_pt(centre), rho, th0, sweep)
-        elif joins[i] == "concave":
-            new_prev, new_cur = _trim(prev[-1], cur[0], rho, size)
-            prev[-1] = new_prev
-            cur[0] = new_cur
-    segs_out: list[Segment] = []
-    for i in range(m):
-        if i in convex_arcs:
-            segs_out.append(convex_arcs[i])
-        segs_out.extend(out[i])
+    if rho > 100.0 * size:
+        raise ContourError(f"the finger radius {rho:.6g} m is more than 100 times the part's size ({size:.6g} m)")
+    cands = _candidates(path, rho, size)
+    params: list[list[float]] = [[0.0, 1.0] for _ in cands]
+    for i, j, ti, tj in _crossings([c.seg for c in cands], size):
+        params[i].append(ti)
+        params[j].append(tj)
+    # split every candidate at its crossings; keep the pieces ρ from the part
+    pieces: list[_Piece] = []
+    for ci, (c, ts) in enumerate(zip(cands, params, strict=True)):
+        cuts = _unique_params(ts)
+        for a, b in itertools.pairwise(cuts):
+            seg = c.seg if (a == 0.0 and b == 1.0) else _sub(c.seg, a, b)
+            pieces.append(_Piece(ci, a, b, seg))
+    if not pieces:
+        raise ContourError("internal: the offset has no pieces")
+    mids = np.vstack([p.seg.point(0.5) for p in pieces])
+    dist = _distance_to(path, mids)
+    tol = np.array([(_APPROX_TOL if cands[p.cand].approx else _DIST_TOL) * size for p in pieces])
+    kept = [p for p, d, e in zip(pieces, dist, tol, strict=True) if d >= rho - e and p.seg.length > 0]
+    loop = _outer_loop(kept, size)
+    loop = _merge_runs(loop, cands)
+    # start where the candidates start (the corner arc or the offset of segment 0)
+    first = min(range(len(loop)), key=lambda i: (loop[i].cand, loop[i].t0))
+    loop = loop[first:] + loop[:first]
+    loop = [p for p in loop if p.seg.length > 1e-11 * size]
+    segs = [p.seg for p in loop]
     try:
-        return Path.from_segments(segs_out, join_tol=1e-7)
+        out = Path.from_segments(segs, join_tol=1e-7)
     except ContourError as exc:
-        raise ContourError(
-            f"with finger radius {rho:.6g} m the offset outline is not simple ({exc}): "
-            "a concave feature is narrower than the finger"
-        ) from exc
+        raise ContourError(f"internal: the offset outline with finger radius {rho:.6g} m is not valid ({exc})") from exc
+    if len(out.segments) != len(loop) or out.input_was_clockwise:
+        raise ContourError(f"internal: the offset outline with finger radius {rho:.6g} m lost a segment")
+    n = len(loop)
+    wedged = np.zeros(n, dtype=bool)
+    for k in range(n):
+        prev, cur = loop[k - 1], loop[k]
+        if prev.cand != cur.cand and (prev.t1 < 1.0 or cur.t0 > 0.0):
+            wedged[k] = True
+    return OffsetPath(
+        path=out,
+        part=path,
+        rho=rho,
+        source=np.array([cands[p.cand].source for p in loop], dtype=np.intp),
+        at_corner=np.array([cands[p.cand].corner for p in loop], dtype=bool),
+        wedged=wedged,
+    )
 
 
-def _corner_between(path: Path, chain_index: int, chain: list[list[Segment]], offs: list[list[Segment]]) -> FloatArray:
-    """The original corner point that the offset chain ``chain_index`` starts at."""
-    first = chain[chain_index][0]
-    for i, o in enumerate(offs):
-        if o and o[0] is first:
-            return path.segments[i].start
-    raise ContourError("internal: offset corner not found")
+@dataclass(frozen=True)
+class _Candidate:
+    seg: Segment
+    source: int  # the part's segment (for a corner arc: the segment starting at the corner)
+    corner: bool  # an arc of radius ρ about a convex corner
+    approx: bool  # a cubic Hermite offset of a polynomial piece
 
 
-def _trim(a: Segment, b: Segment, rho: float, size: float) -> tuple[Segment, Segment]:
-    """Cut the offsets ``a`` (before) and ``b`` (after) at their crossing near their join."""
-    ta, tb = _intersect(a, b, size)
-    if ta is None or tb is None:
-        x, y = a.end
-        raise ContourError(
-            f"the finger radius {rho:.6g} m does not fit into the concave corner near ({x:.6g}, {y:.6g}): "
-            "its offset edges do not cross"
-        )
-    return _sub(a, 0.0, ta), _sub(b, tb, 1.0)
+@dataclass(frozen=True)
+class _Piece:
+    cand: int
+    t0: float
+    t1: float
+    seg: Segment
+
+
+def _candidates(path: Path, rho: float, size: float) -> list[_Candidate]:
+    """Every piece's offset (a concave arc of radius <= ρ has none: its offset points are
+    nearer other points of the arc) and an arc of radius ρ about every convex corner."""
+    corners = {c.index: c for c in path.corners}
+    out: list[_Candidate] = []
+    for i, s in enumerate(path.segments):
+        c = corners.get(i)
+        if c is not None and c.convex:
+            th0 = math.atan2(c.normal_in[1], c.normal_in[0])
+            out.append(_Candidate(Arc(_pt(c.point), rho, th0, c.turn), i, True, False))
+        for o in _offset_segment(s, rho, size):
+            out.append(_Candidate(o, i, False, isinstance(s, Bezier)))
+    return out
+
+
+def _unique_params(ts: list[float]) -> list[float]:
+    arr = np.sort(np.clip(np.array(ts), 0.0, 1.0))
+    keep = [0.0]
+    for t in arr[1:]:
+        if t - keep[-1] > 1e-12:
+            keep.append(float(t))
+    if keep[-1] < 1.0:
+        if 1.0 - keep[-1] <= 1e-12 and len(keep) > 1:
+            keep[-1] = 1.0
+        else:
+            keep.append(1.0)
+    return keep
+
+
+# ----------------------------------------------------------------- crossings
+def _bbox(s: Segment) -> FloatArray:
+    if isinstance(s, Line):
+        p = np.array([s.p0, s.p1])
+    elif isinstance(s, Arc):
+        p = np.array(s.center)[None, :] + s.radius * np.array([[-1.0, -1.0], [1.0, 1.0]])
+    else:
+        p = np.array(s.control)
+    return np.concatenate([p.min(axis=0), p.max(axis=0)])
+
+
+def _crossings(segs: Sequence[Segment], size: float) -> list[tuple[int, int, float, float]]:
+    """Every crossing (i, j, t_i, t_j), i < j, of the segments, at interior parameters of at
+    least one of them (shared end points are not crossings)."""
+    boxes = np.array([_bbox(s) for s in segs])
+    pad = 1e-9 * size
+    lo, hi = boxes[:, :2] - pad, boxes[:, 2:] + pad
+    overlap = np.all(lo[:, None, :] <= hi[None, :, :], axis=2) & np.all(lo[None, :, :] <= hi[:, None, :], axis=2)
+    ii, jj = np.nonzero(np.triu(overlap, 1))
+    out = []
+    for i, j in zip(ii.tolist(), jj.tolist(), strict=True):
+        for ta, tb in _pair_crossings(segs[i], segs[j], size):
+            end_a = ta <= 1e-12 or ta >= 1 - 1e-12
+            end_b = tb <= 1e-12 or tb >= 1 - 1e-12
+            if not (end_a and end_b):
+                out.append((i, j, ta, tb))
+    return out
+
+
+def _pair_crossings(a: Segment, b: Segment, size: float) -> list[tuple[float, float]]:
+    """Parameters of the points shared by two segments (closed form for lines and arcs)."""
+    if isinstance(a, Line) and isinstance(b, Line):
+        return _line_line(a, b)
+    if isinstance(a, Line) and isinstance(b, Arc):
+        return _line_arc(a, b)
+    if isinstance(a, Arc) and isinstance(b, Line):
+        return [(ta, tb) for tb, ta in _line_arc(b, a)]
+    if isinstance(a, Arc) and isinstance(b, Arc):
+        return _arc_arc(a, b, size)
+    return _curve_crossings(a, b, size)
+
+
+def _in01(t: float) -> bool:
+    return -1e-10 <= t <= 1 + 1e-10
+
+
+def _line_line(a: Line, b: Line) -> list[tuple[float, float]]:
+    d1, d2 = a.end - a.start, b.end - b.start
+    den = _cross2(d1, d2)
+    if abs(den) <= 1e-14 * math.hypot(*d1) * math.hypot(*d2):
+        return []  # parallel (collinear overlaps join at shared ends or are dropped as inside)
+    w = b.start - a.start
+    ta, tb = _cross2(w, d2) / den, _cross2(w, d1) / den
+    return [(min(max(ta, 0.0), 1.0), min(max(tb, 0.0), 1.0))] if _in01(ta) and _in01(tb) else []
+
+
+def _arc_param(arc: Arc, p: FloatArray) -> float | None:
+    """The local parameter of point ``p`` (on the arc's circle) if it lies on the arc."""
+    ang = math.atan2(p[1] - arc.center[1], p[0] - arc.center[0])
+    rel = (ang - arc.theta0) * (1.0 if arc.dtheta > 0 else -1.0)
+    rel = math.fmod(rel, 2 * math.pi)
+    if rel < 0:
+        rel += 2 * math.pi
+    sweep = abs(arc.dtheta)
+    eps = 1e-10 * max(sweep, 1e-300)
+    if rel <= sweep + eps:
+        return min(rel / sweep, 1.0)
+    if rel >= 2 * math.pi - eps:
+        return 0.0
+    return None
+
+
+def _line_arc(a: Line, b: Arc) -> list[tuple[float, float]]:
+    d = a.end - a.start
+    f = a.start - np.array(b.center)
+    qa, qb, qc = float(d @ d), 2.0 * float(f @ d), float(f @ f) - b.radius * b.radius
+    disc = qb * qb - 4 * qa * qc
+    if disc < 0:
+        # a tangent within round-off still touches
+        if disc < -1e-12 * qb * qb:
+            return []
+        disc = 0.0
+    sq = math.sqrt(disc)
+    # the numerically stable roots
+    q = -0.5 * (qb + math.copysign(sq, qb)) if qb != 0 else -0.5 * sq
+    roots = [q / qa, qc / q] if q != 0 else [0.0]
+    out = []
+    for t in roots:
+        if not _in01(t):
+            continue
+        t = min(max(t, 0.0), 1.0)
+        s = _arc_param(b, a.start + t * d)
+        if s is not None:
+            out.append((t, s))
+    return out
+
+
+def _arc_arc(a: Arc, b: Arc, size: float) -> list[tuple[float, float]]:
+    ca, cb = np.array(a.center), np.array(b.center)
+    d = cb - ca
+    dist = math.hypot(*d)
+    ra, rb = a.radius, b.radius
+    if dist <= 1e-14 * size:
+        return []  # concentric: no crossing (coincident arcs meet at shared ends)
+    if dist > ra + rb + 1e-13 * size or dist < abs(ra - rb) - 1e-13 * size:
+        return []
+    x = (dist * dist + ra * ra - rb * rb) / (2 * dist)
+    h2 = ra * ra - x * x
+    h = math.sqrt(max(h2, 0.0))
+    e = d / dist
+    perp = np.array([-e[1], e[0]])
+    base = ca + x * e
+    pts = [base + h * perp, base - h * perp] if h > 0 else [base]
+    out = []
+    for p in pts:
+        sa, sb = _arc_param(a, p), _arc_param(b, p)
+        if sa is not None and sb is not None:
+            out.append((sa, sb))
+    return out
+
+
+def _curve_crossings(a: Segment, b: Segment, size: float) -> list[tuple[float, float]]:
+    """Crossings involving a polynomial piece: polylines of 64 chords, then Newton."""
+    k = 64
+    grid = np.linspace(0.0, 1.0, k + 1)
+    pa, pb = a.point(grid), b.point(grid)
+    d1 = (pa[1:] - pa[:-1])[:, None, :]
+    d2 = (pb[1:] - pb[:-1])[None, :, :]
+    w = pb[:-1][None, :, :] - pa[:-1][:, None, :]
+    den = d1[..., 0] * d2[..., 1] - d1[..., 1] * d2[..., 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        s1 = (w[..., 0] * d2[..., 1] - w[..., 1] * d2[..., 0]) / den
+        s2 = (w[..., 0] * d1[..., 1] - w[..., 1] * d1[..., 0]) / den
+    m = 1e-6
+    hit = (den != 0) & (s1 >= -m) & (s1 <= 1 + m) & (s2 >= -m) & (s2 <= 1 + m)
+    out: list[tuple[float, float]] = []
+    for i, j in zip(*np.nonzero(hit), strict=True):
+        ta, tb = (i + float(s1[i, j])) / k, (j + float(s2[i, j])) / k
+        for _ in range(40):  # Newton on a(ta) - b(tb) = 0
+            f = a.point(ta)[0] - b.point(tb)[0]
+            mat = np.column_stack([_deriv(a, ta), -_deriv(b, tb)])
+            try:
+                step = np.linalg.solve(mat, -f)
+            except np.linalg.LinAlgError:
+                break
+            ta, tb = ta + float(step[0]), tb + float(step[1])
+            if float(np.max(np.abs(step))) < 1e-15:
+                break
+        if not (_in01(ta) and _in01(tb)):
+            continue
+        ta, tb = min(max(ta, 0.0), 1.0), min(max(tb, 0.0), 1.0)
+        if float(np.hypot(*(a.point(ta)[0] - b.point(tb)[0]))) > 1e-10 * size:
+            continue
+        if any(abs(ta - u) < 1e-9 and abs(tb - v) < 1e-9 for u, v in out):
+            continue
+        out.append((ta, tb))
+    return out
+
+
+# ----------------------------------------------------------------- distance to the part
+def _distance_to(path: Path, q: FloatArray) -> FloatArray:
+    """Distance (n,) from points ``q`` (n, 2) to the path (exact for lines and arcs; Newton
+    from the nearest of 64 samples on polynomial pieces)."""
+    best = np.full(q.shape[0], np.inf)
+    lines = [s for s in path.segments if isinstance(s, Line)]
+    arcs = [s for s in path.segments if isinstance(s, Arc)]
+    curves = [s for s in path.segments if isinstance(s, Bezier)]
+    chunk = max(1, 2_000_000 // max(len(lines) + len(arcs), 1))
+    for lo in range(0, q.shape[0], chunk):
+        qq = q[lo : lo + chunk]
+        d = np.full(qq.shape[0], np.inf)
+        if lines:
+            p0 = np.array([s.p0 for s in lines])
+            dv = np.array([s.p1 for s in lines]) - p0
+            w = qq[:, None, :] - p0[None, :, :]
+            t = np.clip(np.einsum("nlk,lk->nl", w, dv) / np.einsum("lk,lk->l", dv, dv), 0.0, 1.0)
+            r = w - t[..., None] * dv[None, :, :]
+            d = np.minimum(d, np.min(np.hypot(r[..., 0], r[..., 1]), axis=1))
+        if arcs:
+            c = np.array([s.center for s in arcs])
+            rad = np.array([s.radius for s in arcs])
+            th0 = np.array([s.theta0 for s in arcs])
+            dth = np.array([s.dtheta for s in arcs])
+            w = qq[:, None, :] - c[None, :, :]
+            rr = np.hypot(w[..., 0], w[..., 1])
+            ang = np.arctan2(w[..., 1], w[..., 0])
+            rel = np.mod((ang - th0) * np.sign(dth), 2 * math.pi)
+            inside = rel <= np.abs(dth)
+            ends = [c + rad[:, None] * np.column_stack([np.cos(a), np.sin(a)]) for a in (th0, th0 + dth)]
+            de = np.minimum(*(np.hypot(*(qq[:, None, :] - e[None, :, :]).transpose(2, 0, 1)) for e in ends))
+            d = np.minimum(d, np.min(np.where(inside, np.abs(rr - rad), de), axis=1))
+        best[lo : lo + chunk] = d
+    grid = np.linspace(0.0, 1.0, 65)
+    for s in curves:
+        pts = s.point(grid)
+        dd = np.hypot(*(q[:, None, :] - pts[None, :, :]).transpose(2, 0, 1))
+        t = grid[np.argmin(dd, axis=1)]
+        for _ in range(12):  # Newton on (r(t) - q) . r'(t) = 0
+            r = s.point(t) - q
+            d1 = s.derivative(t)
+            d2 = _second(s, t)
+            g = np.einsum("ij,ij->i", r, d1)
+            h = np.einsum("ij,ij->i", d1, d1) + np.einsum("ij,ij->i", r, d2)
+            step = np.where(h > 0, -g / np.where(h > 0, h, 1.0), 0.0)
+            t = np.clip(t + step, 0.0, 1.0)
+        dn = np.hypot(*(s.point(t) - q).T)
+        best = np.minimum(best, np.minimum(dn, np.min(dd, axis=1)))
+    return best
+
+
+# ----------------------------------------------------------------- loops
+def _outer_loop(pieces: list[_Piece], size: float) -> list[_Piece]:
+    """The closed chain of largest (positive) area among the pieces; at a vertex with several
+    ways on, the rightmost turn (the boundary of the union, with the region on its left)."""
+    if not pieces:
+        raise ContourError("internal: no offset piece is at the finger radius from the part")
+    ends = np.vstack([np.vstack([p.seg.start, p.seg.end]) for p in pieces])
+    from scipy.spatial import KDTree
+
+    # vertices: union of the piece ends within the node tolerance
+    parent = list(range(len(ends)))
+
+    def find(x: int) -> int:
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    for x, y in KDTree(ends).query_pairs(_NODE_TOL * size):
+        parent[find(x)] = find(y)
+    node = [find(x) for x in range(len(ends))]
+    start_node = node[0::2]
+    end_node = node[1::2]
+    outgoing: dict[int, list[int]] = {}
+    for k, v in enumerate(start_node):
+        outgoing.setdefault(v, []).append(k)
+    used = [False] * len(pieces)
+    loops: list[list[int]] = []
+    for k0 in range(len(pieces)):
+        if used[k0]:
+            continue
+        chain = [k0]
+        used[k0] = True
+        k = k0
+        closed = False
+        while True:
+            v = end_node[k]
+            if v == start_node[k0]:
+                closed = True
+                break
+            options = [j for j in outgoing.get(v, []) if not used[j]]
+            if not options:
+                break
+            if len(options) > 1:
+                t_in = pieces[k].seg.tangent(1.0)[0]
+
+                def turn(j: int, t_in: FloatArray = t_in) -> float:
+                    t_out = pieces[j].seg.tangent(0.0)[0]
+                    return math.atan2(_cross2(t_in, t_out), float(t_in @ t_out))
+
+                options.sort(key=turn)
+            k = options[0]
+            used[k] = True
+            chain.append(k)
+        if closed:
+            loops.append(chain)
+    if not loops:
+        raise ContourError("internal: the offset pieces do not close into a loop")
+    areas = [_signed_area([pieces[k].seg for k in chain]) for chain in loops]
+    best = int(np.argmax(areas))
+    if areas[best] <= 0:
+        raise ContourError("internal: the offset outline has no positive loop")
+    return [pieces[k] for k in loops[best]]
+
+
+def _merge_runs(loop: list[_Piece], cands: Sequence[_Candidate]) -> list[_Piece]:
+    """Join consecutive pieces of one candidate split at a point where nothing else is kept."""
+
+    def joined(q: _Piece, p: _Piece) -> _Piece:
+        a, b = q.seg, p.seg
+        if isinstance(a, Line) and isinstance(b, Line):
+            seg: Segment = Line(a.p0, b.p1)
+        elif isinstance(a, Arc) and isinstance(b, Arc):
+            seg = Arc(a.center, a.radius, a.theta0, a.dtheta + b.dtheta)
+        else:
+            whole = cands[q.cand].seg
+            seg = whole if (q.t0 == 0.0 and p.t1 == 1.0) else _sub(whole, q.t0, p.t1)
+        return _Piece(q.cand, q.t0, p.t1, seg)
+
+    out: list[_Piece] = []
+    for p in loop:
+        if out and out[-1].cand == p.cand and out[-1].t1 == p.t0:
+            out[-1] = joined(out[-1], p)
+        else:
+            out.append(p)
+    if len(out) > 1 and out[-1].cand == out[0].cand and out[-1].t1 == out[0].t0:
+        out[0] = joined(out.pop(), out[0])
+    return out
 
 
 def _sub(s: Segment, t0: float, t1: float) -> Segment:
@@ -1107,54 +1499,6 @@ def _sub(s: Segment, t0: float, t1: float) -> Segment:
     return Bezier(tuple(_pt(p) for p in bez))
 
 
-def _intersect(a: Segment, b: Segment, size: float) -> tuple[float | None, float | None]:
-    """Parameters (ta on a, tb on b) of the crossing of two offset pieces, the one nearest the
-    end of ``a`` / start of ``b``; closed form for lines and arcs, else polyline + Newton."""
-    if isinstance(a, Line) and isinstance(b, Line):
-        d1, d2 = a.end - a.start, b.end - b.start
-        den = _cross2(d1, d2)
-        if abs(den) <= 1e-15 * math.hypot(*d1) * math.hypot(*d2):
-            return None, None
-        w = b.start - a.start
-        ta, tb = _cross2(w, d2) / den, _cross2(w, d1) / den
-        return (ta, tb) if _inside(ta) and _inside(tb) else (None, None)
-    pa = a.point(np.linspace(0, 1, 257))
-    pb = b.point(np.linspace(0, 1, 257))
-    best: tuple[float, float, float] | None = None
-    for i in range(256):
-        p, q = pa[i], pa[i + 1]
-        d1 = q - p
-        d2 = pb[1:] - pb[:-1]
-        den = d1[0] * d2[:, 1] - d1[1] * d2[:, 0]
-        w = pb[:-1] - p
-        with np.errstate(divide="ignore", invalid="ignore"):
-            s1 = (w[:, 0] * d2[:, 1] - w[:, 1] * d2[:, 0]) / den
-            s2 = (w[:, 0] * d1[1] - w[:, 1] * d1[0]) / den
-        hit = np.flatnonzero((den != 0) & (s1 >= -1e-9) & (s1 <= 1 + 1e-9) & (s2 >= -1e-9) & (s2 <= 1 + 1e-9))
-        for j in hit:
-            ta, tb = (i + s1[j]) / 256, (j + s2[j]) / 256
-            score = (1 - ta) + tb
-            if best is None or score < best[0]:
-                best = (score, ta, tb)
-    if best is None:
-        return None, None
-    ta, tb = best[1], best[2]
-    for _ in range(30):  # Newton on a(ta) - b(tb) = 0
-        f = a.point(ta)[0] - b.point(tb)[0]
-        ja = _deriv(a, ta)
-        jb = _deriv(b, tb)
-        mat = np.column_stack([ja, -jb])
-        try:
-            step = np.linalg.solve(mat, -f)
-        except np.linalg.LinAlgError:
-            break
-        ta, tb = ta + float(step[0]), tb + float(step[1])
-        if float(np.max(np.abs(step))) < 1e-15:
-            break
-    ok = float(np.hypot(*(a.point(ta)[0] - b.point(tb)[0]))) <= 1e-9 * size
-    return (ta, tb) if ok and _inside(ta) and _inside(tb) else (None, None)
-
-
 def _deriv(s: Segment, t: float) -> FloatArray:
     if isinstance(s, Line):
         return s.end - s.start
@@ -1162,7 +1506,3 @@ def _deriv(s: Segment, t: float) -> FloatArray:
         th = s.theta0 + t * s.dtheta
         return s.radius * s.dtheta * np.array([-math.sin(th), math.cos(th)])
     return s.derivative(t)[0]
-
-
-def _inside(t: float) -> bool:
-    return -1e-9 <= t <= 1 + 1e-9

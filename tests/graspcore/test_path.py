@@ -137,10 +137,18 @@ def test_offset_of_bezier_is_within_tolerance() -> None:
     assert np.max(np.abs(dist - 0.003)) < 1e-7 * base.size
 
 
-def test_concave_feature_narrower_than_finger_is_refused() -> None:
+def test_concave_feature_narrower_than_finger_is_bridged() -> None:
+    # a 2 mm notch, 20 mm deep, and a 4 mm disc: the disc bridges it (two arcs of radius ρ about
+    # the mouth's corners crossing over the mouth); the notch is a hole of the dilation, dropped
     notch = [[0, 0], [0.05, 0], [0.05, 0.03], [0.026, 0.03], [0.026, 0.01], [0.024, 0.01], [0.024, 0.03], [0, 0.03]]
-    with pytest.raises(ContourError, match="finger radius"):
-        Path.polygon(notch).offset(0.004)
+    rho, h = 0.004, 0.001
+    p = Path.polygon(notch).offset(rho)
+    beta = math.asin(h / rho)
+    assert p.length == pytest.approx(2 * (0.05 + 0.03) + 2 * math.pi * rho - 2 * h + 2 * rho * beta, rel=1e-13)
+    area = 0.05 * 0.03 + 0.16 * rho + math.pi * rho**2 - 2 * h * rho + h * math.sqrt(rho**2 - h**2) + rho**2 * beta
+    assert p.area == pytest.approx(area, rel=1e-13)
+    assert [c.convex for c in p.corners] == [False]
+    assert p.corners[0].point.tolist() == pytest.approx([0.025, 0.03 + math.sqrt(rho**2 - h**2)], abs=1e-15)
 
 
 def test_json_round_trip_and_pieces_round_trip() -> None:
