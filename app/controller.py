@@ -441,8 +441,9 @@ class ClientApp:
         """The contour the grasp analysis runs on: the shape for point fingers, its ρ-offset for
         disc fingers of radius ρ (exact: a disc touching the shape is a point on the offset).
 
-        An offset that does not exist (ρ too large for a concave feature) is reported once and
-        the point-finger analysis of the shape is used. ``build=False`` (on the event loop):
+        The offset (the outer boundary of part ⊕ disc) exists for every valid part; should it
+        still fail, that is reported, the point-finger analysis of the shape is used and the
+        status line says so (:meth:`offset_failed`). ``build=False`` (on the event loop):
         never build an offset (0.1-0.8 s on a B-spline), take the one the lanes built, if any.
         """
         rho = snap.finger_radius
@@ -467,6 +468,11 @@ class ClientApp:
             with self._offset_lock:
                 self._offsets = [*self._offsets[-(_OFFSETS_KEPT - 1) :], (snap.contour, rho, off)]
         return off
+
+    def offset_failed(self, snap: Snapshot) -> bool:
+        """Whether the disc fingers' offset of this shape could not be built (the analysis then
+        runs on point fingers, and the status line must not claim disc fingers)."""
+        return snap.finger_radius > 0 and self._cached_offset(snap.contour, snap.finger_radius) is snap.contour
 
     def _cached_offset(self, contour: Contour, rho: float) -> Contour | None:
         with self._offset_lock:
@@ -846,7 +852,8 @@ class ClientApp:
         follower = " — following the presenter" if self.app.is_follower(self) else ""
         _set_md(
             p.status,
-            f"_{snap.name}: {shape_summary(snap)}, L = {snap.contour.perimeter:.4g} m, {grid_note}{extra}{follower}_",
+            f"_{snap.name}: {shape_summary(snap, self.offset_failed(snap))}, L = {snap.contour.perimeter:.4g} m, "
+            f"{grid_note}{extra}{follower}_",
         )
 
     def _readout(self, snap: Snapshot, g: Grasp | None, interval: FloatArray | None) -> str:

@@ -62,6 +62,7 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
         raise ContourError("--grid must be between 8 and 2048")
     if not 0 < args.mu < 100:
         raise ContourError("--mu must be a positive friction coefficient below 100")
+    part = contour
     if args.finger_radius:
         from graspcore.families import finger_offset  # disc fingers: point fingers on the ρ-offset
 
@@ -69,8 +70,12 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
     analysis = analyze(contour, grid=args.grid, mu_static=args.mu)
     print(_table(analysis, args.mu))
     if args.json:
+        data = analysis.to_dict()  # of the offset for disc fingers: its perimeter, s and points
+        if args.finger_radius:
+            data["finger_radius"] = float(args.finger_radius)
+            data["part_perimeter"] = part.perimeter
         with open(args.json, "w", encoding="utf-8") as fh:
-            json.dump(analysis.to_dict(), fh, indent=2)
+            json.dump(data, fh, indent=2)
     return 0
 
 

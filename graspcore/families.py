@@ -36,17 +36,20 @@ from graspcore.contour import Contour
 from graspcore.curves import CurveSets, degenerate_blocks
 from graspcore.errors import ContourError
 from graspcore.grasp import frozen_instance
-from graspcore.path import Arc, Bezier, Corner, Line, Path, Segment
+from graspcore.path import Arc, Bezier, Corner, Line, Path, Segment, dilate
 from graspcore.seeds import Seed
 
 __all__ = [
     "CornerSeed",
     "Family",
     "FamilySeed",
+    "FingerOffset",
     "Type1Point",
+    "disc_offset",
     "exact_type1",
     "is_convex",
     "is_exact_piece",
+    "offset_of",
     "path_of",
     "piecewise_seeds",
 ]
@@ -577,17 +580,116 @@ def polynomial_curvature(contour: Contour) -> float:
     return float(np.max(np.abs(contour.frame(u, with_s=False, with_dkappa=False).kappa)))
 
 
+@dataclass(frozen=True, eq=False)
+class FingerOffset:
+    """A part's ρ-offset for disc fingers, and where the disc touches the part.
+
+    The offset is the outer boundary of part ⊕ disc (:func:`graspcore.path.dilate`): a point
+    finger on it is a disc of radius ρ touching the part. Offset piece ``k`` (row ``k`` of
+    ``contour.pieces``) keeps the disc on the part's piece ``source_piece[k]``.
+
+    Attributes
+    ----------
+    contour : the offset (m pieces), what the point-finger analysis runs on.
+    part : the part's contour.
+    rho : the disc radius ρ (metres, > 0).
+    source_piece : (m,) int, the part's piece (row of ``part.pieces``) the disc touches along
+        offset piece ``k``; for a corner arc the piece that starts at the corner.
+    at_corner : (m,) bool, offset piece ``k`` is an arc of radius ρ about a convex corner of the
+        part: the disc touches the corner (its centre) alone.
+    wedged : (m,) bool, offset piece ``k`` starts at a concave corner of the offset where the
+        disc touches the part at two points, :meth:`wedge_contacts` (a concave corner of the
+        part, or a notch, slot or mouth the disc bridges).
+    """
+
+    contour: Contour
+    part: Contour
+    rho: float
+    source_piece: np.ndarray
+    at_corner: np.ndarray
+    wedged: np.ndarray
+
+    def contact_points(self, u: FloatArray) -> FloatArray:
+        """The contact points on the part (n, 2) of the discs centred at the offset's global
+        parameters ``u`` (n,): ``c - ρ n(c)`` with ``n`` the offset's outward unit normal
+        (exact on lines and arcs, within 1e-7 of the size on offsets of polynomial pieces);
+        a centre on a corner arc touches the corner itself. At a wedged corner (``u = k/m``)
+        this is the contact of piece ``k``; :meth:`wedge_contacts` gives both."""
+        uu = np.mod(np.atleast_1d(np.asarray(u, dtype=np.float64)), 1.0)
+        m = self.contour.n_pieces
+        fr = self.contour.frame(uu, with_s=False, with_dkappa=False)
+        out = fr.r - self.rho * fr.n
+        k = np.minimum((uu * m).astype(np.intp), m - 1)
+        corner = self.at_corner[k]
+        if np.any(corner):
+            tab = np.asarray(self.contour.pieces)
+            out[corner] = tab[k[corner], 1:3]  # the arc's centre is the part's corner
+        return out
+
+    def wedge_contacts(self) -> tuple[np.ndarray, FloatArray]:
+        """The wedged corners: their offset piece indices ``k`` (w,) and the two contacts
+        (w, 2, 2), ``[k, 0]`` at the end of piece ``k - 1``, ``[k, 1]`` at the start of ``k``."""
+        k = np.flatnonzero(self.wedged)
+        m = self.contour.n_pieces
+        u_in = (k - 1) % m + (1.0 - 1e-12)
+        before = self.contact_points(np.mod(u_in, m) / m)
+        after = self.contact_points(k / m)
+        return k, np.stack([before, after], axis=1) if k.size else np.zeros((0, 2, 2))
+
+
+_OFFSETS: weakref.WeakKeyDictionary[Contour, FingerOffset] = weakref.WeakKeyDictionary()
+
+
+def disc_offset(contour: Contour, rho: float) -> FingerOffset:
+    """The ρ-offset of ``contour`` for disc fingers of radius ``rho`` (metres) with its contact
+    map (:class:`FingerOffset`); it exists for every valid part (piecewise or B-spline).
+
+    Raises
+    ------
+    ContourError
+        If ``rho`` is not a finite number > 0 or more than 100 times the part's size.
+    """
+    rho = float(rho)
+    if not (math.isfinite(rho) and rho > 0):
+        raise ContourError(f"the finger radius must be a finite number > 0, got {rho!r}")
+    found = _PART_OFFSETS.get(contour, {}).get(rho)
+    if found is not None:
+        return found
+    off = dilate(path_of(contour), rho)
+    result = FingerOffset(
+        contour=off.path.to_contour(),
+        part=contour,
+        rho=rho,
+        source_piece=off.source,
+        at_corner=off.at_corner,
+        wedged=off.wedged,
+    )
+    if result.contour.n_pieces != off.source.size:
+        raise ContourError("internal: the offset contour has a different number of pieces than its path")
+    _OFFSETS[result.contour] = result
+    _PART_OFFSETS.setdefault(contour, {})[rho] = result
+    return result
+
+
+_PART_OFFSETS: weakref.WeakKeyDictionary[Contour, dict[float, FingerOffset]] = weakref.WeakKeyDictionary()
+
+
+def offset_of(contour: Contour) -> FingerOffset | None:
+    """The :class:`FingerOffset` whose ``contour`` is ``contour`` (built by :func:`disc_offset`
+    or :func:`finger_offset` and still alive), else None (the contour is a part itself)."""
+    return _OFFSETS.get(contour)
+
+
 def finger_offset(contour: Contour, rho: float) -> Contour:
     """The contour a disc finger of radius ``rho`` (metres) sees: the point-finger analysis of
-    the ρ-offset (:meth:`graspcore.path.Path.offset`) is exact for disc fingers."""
+    the ρ-offset (the outer boundary of part ⊕ disc, :func:`disc_offset`) is exact for disc
+    fingers. ``rho = 0`` is the part itself; :func:`offset_of` maps the result back."""
     rho = float(rho)
     if not (math.isfinite(rho) and rho >= 0):
         raise ContourError(f"the finger radius must be a finite number >= 0, got {rho!r}")
     if rho == 0:
         return contour
-    if rho > contour.size:
-        raise ContourError(f"the finger radius {rho:.6g} m is larger than the part ({contour.size:.6g} m)")
-    return path_of(contour).offset(rho).to_contour()
+    return disc_offset(contour, rho).contour
 
 
 def degenerate_roots(contour: Contour) -> Callable[[str, FloatArray, FloatArray], np.ndarray] | None:

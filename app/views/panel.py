@@ -362,10 +362,18 @@ def corner_note(radii: np.ndarray, corner: int | None) -> str:
     return f"_Corner **{corner + 1}** of {len(radii)} (fillet {r:.1f} mm). Click it again for all corners._"
 
 
-def shape_summary(snap: Snapshot) -> str:
-    """What the contour is made of, for the status line."""
+def shape_summary(snap: Snapshot, offset_failed: bool = False) -> str:
+    """What the contour is made of, for the status line. ``offset_failed``: the disc fingers'
+    offset could not be built, so point fingers are analysed (the line says so)."""
     c = snap.contour
-    disc = f", disc fingers R = {snap.finger_radius * 1e3:.1f} mm" if snap.finger_radius > 0 else ""
+    disc = ""
+    if snap.finger_radius > 0:
+        r_mm = snap.finger_radius * 1e3
+        disc = (
+            f", no offset for disc fingers R = {r_mm:.1f} mm: point fingers analysed"
+            if offset_failed
+            else f", disc fingers R = {r_mm:.1f} mm"
+        )
     if snap.shape is not None:
         arcs = int(np.count_nonzero(snap.shape.radii))
         return f"polygon of {snap.shape.n_vertices} vertices" + (f", {arcs} filleted" if arcs else "") + disc
