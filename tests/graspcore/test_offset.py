@@ -1,0 +1,214 @@
+"""The disc-finger offset: the outer boundary of part ⊕ disc (graspcore.path.dilate,
+graspcore.families.disc_offset), exact perimeters and areas of the CAD catalogue's plates,
+shapely's buffer as an independent reference, and the contact map back onto the part."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path as FsPath
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from graspcore.cli import main
+from graspcore.contour import Contour
+from graspcore.errors import ContourError
+from graspcore.families import disc_offset, finger_offset, offset_of, path_of
+from graspcore.formats import load_contour
+from graspcore.path import Arc, Line, Path, dilate
+
+CAD = FsPath(__file__).resolve().parents[2] / "samples" / "cad"
+MM = 1e-3
+
+
+def _part(name: str) -> Path:
+    return path_of(load_contour(str(CAD / name)))
+
+
+def _buffer(part: Path, rho: float) -> shapely.Polygon:
+    """shapely's dilation of the part's polygon, its holes filled (the outer boundary).
+
+    Arcs at 1024 chords per turn and quarter circles of 64 chords: both polygonisations are
+    within 1e-5 of the size (GEOS 3.14 mis-buffers the keyhole at 4096 chords per turn)."""
+    return shapely.Polygon(shapely.Polygon(part.polyline(1024)).buffer(rho, quad_segs=64).exterior)
+
+
+def _matches_buffer(part: Path, off: Path, rho: float, rel: float = 2e-5) -> None:
+    ref = _buffer(part, rho)
+    assert off.area == pytest.approx(ref.area, rel=rel)
+    assert off.length == pytest.approx(ref.length, rel=rel)
+    # the same region, not just the same numbers: the symmetric difference is a sliver
+    mine = shapely.Polygon(off.polyline(1024))
+    assert mine.symmetric_difference(ref).area < rel * ref.area
+
+
+def _plate(width: float, rho: float) -> tuple[float, float]:
+    """Perimeter and area of the 60 x 40 mm plate ⊕ disc whose top gap of ``width`` < 2ρ is
+    bridged: the rectangle's offset, the gap's straight edge replaced by two arcs of radius ρ
+    about the mouth's corners that cross over the gap's middle at half-angle β = asin(w / 2ρ)."""
+    h, beta = 0.5 * width, math.asin(0.5 * width / rho)
+    length = 0.2 + 2 * math.pi * rho - width + 2 * rho * beta
+    area = 0.06 * 0.04 + 0.2 * rho + math.pi * rho**2 - width * rho + h * math.sqrt(rho**2 - h**2) + rho**2 * beta
+    return length, area
+
+
+def test_slotted_plate_is_bridged_at_4mm() -> None:
+    part = _part("slotted_plate.dxf")
+    off = dilate(part, 4 * MM)
+    length, area = _plate(3 * MM, 4 * MM)
+    assert off.path.length == pytest.approx(length, rel=1e-13)
+    assert off.path.area == pytest.approx(area, rel=1e-13)
+    _matches_buffer(part, off.path, 4 * MM)
+    # one wedged corner, over the slot's middle, the disc touching both mouth corners
+    (k,) = np.flatnonzero(off.wedged)
+    assert off.path.segments[k].start == pytest.approx([0.03, 0.04 + math.sqrt(16 - 1.5**2) * MM], abs=1e-15)
+    assert all(isinstance(s, (Line, Arc)) for s in off.path.segments)
+
+
+def test_notched_plate_disc_enters_at_2mm_and_bridges_at_4mm() -> None:
+    part = _part("notched_plate.dxf")
+    rho = 2 * MM
+    off = dilate(part, rho)
+    # the polygon offset: A + ρL + ρ²(Σ convex φ/2 − Σ concave tan(|φ|/2)), six convex right
+    # angles (four outer, two at the mouth) and two concave ones at the notch's bottom
+    turns = 6 * math.pi / 4 - 2 * math.tan(math.pi / 4)
+    assert off.path.area == pytest.approx(0.06 * 0.04 - 0.006 * 0.01 + 0.22 * rho + rho**2 * turns, rel=1e-13)
+    assert off.path.length == pytest.approx(0.22 + 2 * rho * turns, rel=1e-13)
+    assert int(np.count_nonzero(off.wedged)) == 2  # the notch's two concave corners
+    _matches_buffer(part, off.path, rho)
+    off4 = dilate(part, 4 * MM)
+    length, area = _plate(6 * MM, 4 * MM)
+    assert off4.path.length == pytest.approx(length, rel=1e-13)
+    assert off4.path.area == pytest.approx(area, rel=1e-13)
+    _matches_buffer(part, off4.path, 4 * MM)
+
+
+def test_c_shape_mouth_closed_at_4mm_the_inside_dropped() -> None:
+    part = _part("c_shape.dxf")
+    rho, h = 4 * MM, 2.5 * MM
+    off = dilate(part, rho)
+    beta = math.asin(h / rho)
+    # the 40 x 40 square's offset with the 5 mm mouth bridged; nothing of the inside is left
+    assert off.path.length == pytest.approx(0.16 + 2 * math.pi * rho - 2 * h + 2 * rho * beta, rel=1e-13)
+    area = 0.04**2 + 0.16 * rho + math.pi * rho**2 - 2 * h * rho + h * math.sqrt(rho**2 - h**2) + rho**2 * beta
+    assert off.path.area == pytest.approx(area, rel=1e-13)
+    assert len(off.path) == 11 and int(np.count_nonzero(off.wedged)) == 1
+    _matches_buffer(part, off.path, rho)
+    # a 2 mm disc enters the mouth and runs around the inside: the polygon formula, with eight
+    # convex and four concave right angles
+    off2 = dilate(part, 2 * MM)
+    assert off2.path.length == pytest.approx(0.25 + 4 * MM * (2 * math.pi - 4), rel=1e-13)
+    _matches_buffer(part, off2.path, 2 * MM)
+
+
+@pytest.mark.parametrize("name", ["rounded_triangle.dxf", "slot.dxf", "circle.dxf", "hex_nut.dxf"])
+def test_convex_part_offset_is_perimeter_plus_two_pi_rho(name: str) -> None:
+    part = _part(name)
+    rho = 4 * MM
+    off = part.offset(rho)
+    assert off.length == pytest.approx(part.length + 2 * math.pi * rho, rel=1e-12)
+    assert off.area == pytest.approx(part.area + part.length * rho + math.pi * rho**2, rel=1e-12)
+    _matches_buffer(part, off, rho)
+
+
+@pytest.mark.parametrize("name", ["gear20.dxf", "keyhole.dxf", "l_bracket.dxf"])
+@pytest.mark.parametrize("rho", [2 * MM, 4 * MM])
+def test_catalogue_parts_match_the_buffer(name: str, rho: float) -> None:
+    part = _part(name)
+    _matches_buffer(part, part.offset(rho), rho)
+
+
+def test_gear_tooth_gaps_are_bridged_at_4mm() -> None:
+    off = dilate(_part("gear20.dxf"), 4 * MM)
+    # each tooth: its tip arc (r = 34 mm) and the arcs about its two tip corners; the arcs of
+    # neighbouring teeth cross over every gap
+    radii = sorted({round(s.radius, 12) for s in off.path.segments if isinstance(s, Arc)})
+    assert radii == [0.004, 0.034] and len(off.path) == 60
+    assert int(np.count_nonzero(off.wedged)) == 20 and int(np.count_nonzero(off.at_corner)) == 40
+
+
+@pytest.mark.parametrize("name", ["gear20.dxf", "keyhole.dxf"])
+def test_cli_analyses_with_a_4mm_disc(name: str, tmp_path: FsPath, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "a.json"
+    assert main(["analyze", str(CAD / name), "--finger-radius", "0.004", "--grid", "64", "--json", str(out)]) == 0
+    capsys.readouterr()
+    data = json.loads(out.read_text())
+    part = _part(name)
+    assert data["perimeter"] == pytest.approx(part.offset(0.004).length, rel=1e-12)
+    assert data["part_perimeter"] == pytest.approx(part.length, rel=1e-12)
+    assert data["finger_radius"] == 0.004
+
+
+def test_contact_points_lie_on_the_part_rho_from_the_centre() -> None:
+    part_contour = load_contour(str(CAD / "slotted_plate.dxf"))
+    rho = 4 * MM
+    fo = disc_offset(part_contour, rho)
+    assert offset_of(finger_offset(part_contour, rho)) is fo
+    u = np.linspace(0.0, 1.0, 997, endpoint=False)
+    centres = fo.contour.point(u)
+    contacts = fo.contact_points(u)
+    assert np.allclose(np.hypot(*(centres - contacts).T), rho, rtol=0, atol=1e-15)
+    ring = shapely.LinearRing(part_contour.dense_points)
+    assert max(ring.distance(shapely.Point(p)) for p in contacts) < 1e-15
+    # the disc touches the part's piece it is said to touch
+    k = np.minimum((u * fo.contour.n_pieces).astype(int), fo.contour.n_pieces - 1)
+    part = path_of(part_contour)
+    for i in np.unique(k)[:: max(1, np.unique(k).size // 10)]:
+        seg = part.segments[int(fo.source_piece[i])]
+        on = shapely.LineString(np.vstack([seg.sample(1024), seg.end[None, :]]))
+        assert max(on.distance(shapely.Point(p)) for p in contacts[k == i]) < 1e-15
+    # the wedge over the slot touches both mouth corners
+    idx, pairs = fo.wedge_contacts()
+    assert idx.size == 1
+    assert pairs[0] == pytest.approx(np.array([[0.0315, 0.04], [0.0285, 0.04]]), abs=1e-15)
+
+
+def test_bspline_with_a_tight_waist_offsets() -> None:
+    # a peanut whose waist bends tighter than the disc (1 + ρκ < 0 there): the offset's
+    # swallowtail is cut away
+    t = np.linspace(0.0, 2 * math.pi, 24, endpoint=False)
+    r = 0.02 * (1.0 - 0.7 * np.cos(2 * t) ** 2 * (np.abs(np.sin(t)) > 0.5))
+    pts = np.column_stack([0.04 * np.cos(t), r * np.sin(t)])
+    contour = Contour.from_control_points(pts)
+    rho = 0.006
+    off = finger_offset(contour, rho)
+    ref = shapely.Polygon(contour.dense_points).buffer(rho, quad_segs=64)
+    assert off.signed_area == pytest.approx(shapely.Polygon(ref.exterior).area, rel=1e-4)
+
+
+def test_bad_radius_is_refused() -> None:
+    part = Path.polygon([[0, 0], [0.01, 0], [0, 0.01]])
+    for rho in (-1e-3, math.nan, math.inf):
+        with pytest.raises(ContourError, match="finger radius"):
+            part.offset(rho)
+    with pytest.raises(ContourError, match="100 times"):
+        part.offset(10.0)
+    assert part.offset(0.0) is part
+
+
+@settings(max_examples=12, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    st.lists(st.floats(0.2, 1.0), min_size=5, max_size=14),
+    st.floats(0.01, 0.4),
+    st.integers(0, 2**31 - 1),
+)
+def test_random_polygon_offset_never_refuses_and_matches_the_buffer(
+    radii: list[float], rho_rel: float, seed: int
+) -> None:
+    # a star-shaped polygon (always simple) with deep notches where a radius is small
+    rng = np.random.default_rng(seed)
+    k = len(radii)
+    ang = np.sort(rng.uniform(0.0, 2 * math.pi, k))
+    if np.min(np.diff(np.concatenate([ang, [ang[0] + 2 * math.pi]]))) < 0.05:
+        ang = np.linspace(0.0, 2 * math.pi, k, endpoint=False)
+    v = 0.05 * np.column_stack([np.array(radii) * np.cos(ang), np.array(radii) * np.sin(ang)])
+    part = Path.polygon(v)
+    rho = rho_rel * 0.05
+    off = part.offset(rho)
+    ref = _buffer(part, rho)
+    assert off.area == pytest.approx(ref.area, rel=1e-4)
+    assert off.length == pytest.approx(ref.length, rel=1e-4)
