@@ -370,7 +370,7 @@ def shape_summary(snap: Snapshot, offset_failed: bool = False) -> str:
     if snap.finger_radius > 0:
         r_mm = snap.finger_radius * 1e3
         disc = (
-            f", no offset for disc fingers R = {r_mm:.1f} mm: point fingers analysed"
+            f", point fingers analysed: the offset for R = {r_mm:.1f} mm discs failed"
             if offset_failed
             else f", disc fingers R = {r_mm:.1f} mm"
         )

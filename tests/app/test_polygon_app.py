@@ -179,6 +179,57 @@ def test_disc_fingers_analyse_the_offset_of_the_panel_radius(capp: tuple[ClientA
     assert ca.result is not None and ca.result.contour is s.contour
 
 
+def test_disc_fingers_on_a_notch_narrower_than_the_disc(capp: tuple[ClientApp, list[Any]]) -> None:
+    # a 3 mm notch and 5 mm discs: the offset bridges the notch, no fallback to point fingers
+    ca, notices = capp
+    x, h = 0.04, 0.0015
+    notch = np.array([[-x, -0.02], [x, -0.02], [x, 0.02], [h, 0.02], [h, 0.0], [-h, 0.0], [-h, 0.02], [-x, 0.02]])
+    _draw(ca, notch)
+    assert ca.wait_idle(TIMEOUT)
+    s = ca.session
+    s.set_gripper_sizes(radius=0.005)
+    ca.panel.disc_fingers._impl.value = True
+    asyncio.run(ca._on_disc_fingers(None))
+    assert ca.wait_idle(TIMEOUT)
+    res = ca.result
+    assert res is not None and res.contour is not s.contour
+    beta = math.asin(0.0015 / 0.005)
+    assert res.contour.perimeter == pytest.approx(0.24 + 2 * math.pi * 0.005 - 0.003 + 0.01 * beta, rel=1e-12)
+    assert not ca.offset_failed(s.snapshot()) and not any(t == "Disc fingers" for t, _ in notices)
+    assert "disc fingers R = 5.0 mm" in ca.panel.status.content
+    ca.panel.disc_fingers._impl.value = False
+    asyncio.run(ca._on_disc_fingers(None))
+    assert ca.wait_idle(TIMEOUT)
+
+
+def test_status_line_says_when_the_offset_failed(
+    capp: tuple[ClientApp, list[Any]], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import app.controller as controller
+    from graspcore.errors import ContourError
+
+    def refuse(contour: Any, rho: float) -> Any:
+        raise ContourError("no offset here")
+
+    monkeypatch.setattr(controller, "finger_offset", refuse)
+    ca, notices = capp
+    _draw(ca, RECT * 1.01)  # a shape no earlier test has offset (the offsets are cached per shape)
+    assert ca.wait_idle(TIMEOUT)
+    s = ca.session
+    s.set_gripper_sizes(radius=0.004)
+    ca.panel.disc_fingers._impl.value = True
+    asyncio.run(ca._on_disc_fingers(None))
+    assert ca.wait_idle(TIMEOUT)
+    assert ca.result is not None and ca.result.contour is s.contour
+    assert ca.offset_failed(s.snapshot())
+    status = ca.panel.status.content
+    assert "disc fingers R =" not in status and "point fingers analysed" in status
+    assert any(t == "Disc fingers" for t, _ in notices)
+    ca.panel.disc_fingers._impl.value = False
+    asyncio.run(ca._on_disc_fingers(None))
+    assert ca.wait_idle(TIMEOUT)
+
+
 def test_jaw_plot_marks_the_squeeze_orientations(capp: tuple[ClientApp, list[Any]]) -> None:
     ca, _ = capp
     _draw(ca, RECT)
