@@ -1181,7 +1181,13 @@ def _bbox(s: Segment) -> FloatArray:
     if isinstance(s, Line):
         p = np.array([s.p0, s.p1])
     elif isinstance(s, Arc):
-        p = np.array(s.center)[None, :] + s.radius * np.array([[-1.0, -1.0], [1.0, 1.0]])
+        # the ends and the circle's extreme points that the sweep passes
+        lo, hi = min(s.theta0, s.theta0 + s.dtheta), max(s.theta0, s.theta0 + s.dtheta)
+        angs = [lo, hi] + [
+            k * math.pi / 2 for k in range(math.ceil(lo / (math.pi / 2)), math.floor(hi / (math.pi / 2)) + 1)
+        ]
+        cx, cy = s.center
+        p = np.array([[cx + s.radius * math.cos(a), cy + s.radius * math.sin(a)] for a in angs])
     else:
         p = np.array(s.control)
     return np.concatenate([p.min(axis=0), p.max(axis=0)])

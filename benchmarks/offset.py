@@ -1,0 +1,109 @@
+"""Disc-finger offsets (part ⊕ disc) of real parts: every one must exist and match shapely.
+
+``python -m benchmarks.offset [--count 60] [--seed 0]`` offsets the CAD catalogue
+(``samples/cad``) at ρ = 2 and 4 mm and the random outlines of :mod:`benchmarks.realparts`
+(SVG lines and arcs, and B-spline fits of their noisy samples) at ρ = 2, 5, 10 and 20 % of
+their size, with :func:`graspcore.families.finger_offset`. Reported: the share offset, every
+refusal with its reason, the largest relative area and perimeter differences against
+shapely's buffer of the part's polygon (its holes filled; the polygonisation's own error is
+about 1e-5), and the median, 95th percentile and largest offset time.
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import time
+from pathlib import Path as FsPath
+
+import numpy as np
+import shapely
+
+from benchmarks.realparts import outlines
+from graspcore.contour import Contour
+from graspcore.errors import ContourError
+from graspcore.families import finger_offset, path_of
+from graspcore.formats import load_contour, parse_contour
+
+CAD = FsPath(__file__).resolve().parents[1] / "samples" / "cad"
+
+
+def _reference(contour: Contour, rho: float) -> tuple[float, float]:
+    """Area and perimeter of shapely's dilation of the part's polygon, holes filled (arcs at
+    1024 chords per turn; a B-spline's dense points)."""
+    poly = path_of(contour).polyline(1024) if contour.is_piecewise else contour.dense_points
+    buf = shapely.Polygon(poly).buffer(rho, quad_segs=256)
+    outer = shapely.Polygon(max(getattr(buf, "geoms", [buf]), key=lambda g: g.area).exterior)
+    return float(outer.area), float(outer.length)
+
+
+def _parts(count: int, seed: int) -> list[tuple[str, Contour, list[float]]]:
+    out = []
+    for f in sorted(CAD.iterdir()):
+        if f.suffix in (".dxf", ".svg", ".csv"):
+            out.append((f"cad/{f.name}", load_contour(str(f)), [0.002, 0.004]))
+    for ident, data, name in outlines(count, seed):
+        try:
+            contour = parse_contour(data, name)
+        except ContourError:
+            continue  # the reader's refusals are benchmarks.realparts' business
+        out.append((ident, contour, [f * contour.size for f in (0.02, 0.05, 0.1, 0.2)]))
+    return out
+
+
+def run(count: int = 60, seed: int = 0, verbose: bool = False) -> dict[str, float]:
+    parts = _parts(count, seed)
+    times: list[float] = []
+    refused: list[str] = []
+    rows: list[tuple[float, float, float, str]] = []  # (dA, dL, ms, id)
+    for ident, contour, radii in parts:
+        for rho in radii:
+            t0 = time.perf_counter()
+            try:
+                off = finger_offset(contour, rho)
+            except ContourError as exc:
+                refused.append(f"{ident} ρ={rho:.3g}: {exc}")
+                continue
+            times.append(time.perf_counter() - t0)
+            area, length = _reference(contour, rho)
+            da = abs(off.signed_area - area) / area
+            dl = abs(off.perimeter - length) / length
+            rows.append((da, dl, times[-1] * 1e3, f"{ident} ρ={rho:.3g} ({off.n_pieces} pieces)"))
+            if verbose:
+                print(
+                    f"{ident:28s} ρ={rho:.4g} pieces={off.n_pieces:4d} dA={da:.1e} dL={dl:.1e} {times[-1] * 1e3:.0f} ms"
+                )
+    total = sum(len(r) for _, _, r in parts)
+    ms = np.array(times) * 1e3
+    print(f"offsets: {len(times)}/{total} built ({len(parts)} parts)")
+    for line in refused:
+        print(f"  refused: {line}")
+    worst_area = max((r[0] for r in rows), default=0.0)
+    worst_len = max((r[1] for r in rows), default=0.0)
+    print(f"largest relative difference to shapely's buffer: area {worst_area:.2e}, perimeter {worst_len:.2e}")
+    for da, dl, _t, ident in sorted(rows, key=lambda r: -max(r[0], r[1]))[:3]:
+        print(f"  {ident}: dA {da:.1e}, dL {dl:.1e}")
+    if ms.size:
+        print(f"time: median {np.median(ms):.1f} ms, p95 {np.percentile(ms, 95):.1f} ms, max {ms.max():.1f} ms")
+        for _, _, t, ident in sorted(rows, key=lambda r: -r[2])[:3]:
+            print(f"  {ident}: {t:.0f} ms")
+    return {
+        "built": float(len(times)),
+        "total": float(total),
+        "worst_area": worst_area,
+        "worst_length": worst_len,
+        "median_ms": float(np.median(ms)) if ms.size else math.nan,
+    }
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(prog="python -m benchmarks.offset", description=__doc__.splitlines()[0])
+    ap.add_argument("--count", type=int, default=60, help="random outlines (each as SVG and as samples)")
+    ap.add_argument("--seed", type=int, default=0)
+    ap.add_argument("--verbose", action="store_true", help="one line per offset")
+    args = ap.parse_args()
+    run(args.count, args.seed, args.verbose)
+
+
+if __name__ == "__main__":
+    main()
