@@ -26,7 +26,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
 from typing import TYPE_CHECKING
@@ -1101,7 +1101,7 @@ def dilate(path: Path, rho: float) -> OffsetPath:
     mids = np.vstack([p.seg.point(0.5) for p in pieces])
     dist = _distance_to(path, mids)
     tol = np.array([(_APPROX_TOL if cands[p.cand].approx else _DIST_TOL) * size for p in pieces])
-    kept = [p for p, d, e in zip(pieces, dist, tol, strict=True) if d >= rho - e and p.seg.length > 0]
+    kept = [p for p, d, e in zip(pieces, dist, tol, strict=True) if d >= rho - e]
     loop = _outer_loop(kept, size)
     loop = _merge_runs(loop, cands)
     # start where the candidates start (the corner arc or the offset of segment 0)
@@ -1304,8 +1304,9 @@ def _arc_arc(a: Arc, b: Arc, size: float) -> list[tuple[float, float]]:
 
 
 def _curve_crossings(a: Segment, b: Segment, size: float) -> list[tuple[float, float]]:
-    """Crossings involving a polynomial piece: polylines of 64 chords, then Newton."""
-    k = 64
+    """Crossings involving a polynomial piece: polylines of 32 chords, then Newton (the chord
+    pairs at an end the two share are skipped: a smooth join, not a crossing)."""
+    k = 32
     grid = np.linspace(0.0, 1.0, k + 1)
     pa, pb = a.point(grid), b.point(grid)
     d1 = (pa[1:] - pa[:-1])[:, None, :]
@@ -1317,28 +1318,66 @@ def _curve_crossings(a: Segment, b: Segment, size: float) -> list[tuple[float, f
         s2 = (w[..., 0] * d1[..., 1] - w[..., 1] * d1[..., 0]) / den
     m = 1e-6
     hit = (den != 0) & (s1 >= -m) & (s1 <= 1 + m) & (s2 >= -m) & (s2 <= 1 + m)
+    near = 1e-9 * size
+    for ia, ib in ((0, 0), (0, k), (k, 0), (k, k)):
+        if float(np.hypot(*(pa[ia] - pb[ib]))) <= near:
+            hit[min(ia, k - 1), min(ib, k - 1)] = False
+    ea, eb = _evaluator(a), _evaluator(b)
     out: list[tuple[float, float]] = []
     for i, j in zip(*np.nonzero(hit), strict=True):
         ta, tb = (i + float(s1[i, j])) / k, (j + float(s2[i, j])) / k
-        for _ in range(40):  # Newton on a(ta) - b(tb) = 0
-            f = a.point(ta)[0] - b.point(tb)[0]
-            mat = np.column_stack([_deriv(a, ta), -_deriv(b, tb)])
-            try:
-                step = np.linalg.solve(mat, -f)
-            except np.linalg.LinAlgError:
+        if any(abs(ta - u) < 1.5 / k and abs(tb - v) < 1.5 / k for u, v in out):
+            continue  # the neighbouring chord pair of a crossing found already
+        for _ in range(30):  # Newton on a(ta) - b(tb) = 0
+            xa, ya, dxa, dya = ea(ta)
+            xb, yb, dxb, dyb = eb(tb)
+            fx, fy = xa - xb, ya - yb
+            det = -dxa * dyb + dxb * dya
+            if det == 0:
                 break
-            ta, tb = ta + float(step[0]), tb + float(step[1])
-            if float(np.max(np.abs(step))) < 1e-15:
+            sa = (-fx * -dyb - -dxb * -fy) / det
+            sb = (dxa * -fy - dya * -fx) / det
+            ta, tb = ta + sa, tb + sb
+            if max(abs(sa), abs(sb)) < 1e-15 or not (-0.5 < ta < 1.5 and -0.5 < tb < 1.5):
                 break
         if not (_in01(ta) and _in01(tb)):
             continue
         ta, tb = min(max(ta, 0.0), 1.0), min(max(tb, 0.0), 1.0)
-        if float(np.hypot(*(a.point(ta)[0] - b.point(tb)[0]))) > 1e-10 * size:
+        xa, ya, _, _ = ea(ta)
+        xb, yb, _, _ = eb(tb)
+        if math.hypot(xa - xb, ya - yb) > 1e-10 * size:
             continue
         if any(abs(ta - u) < 1e-9 and abs(tb - v) < 1e-9 for u, v in out):
             continue
         out.append((ta, tb))
     return out
+
+
+def _evaluator(s: Segment) -> Callable[[float], tuple[float, float, float, float]]:
+    """``t -> (x, y, dx/dt, dy/dt)`` of a segment in plain floats (Newton's inner loop)."""
+    if isinstance(s, Line):
+        (x0, y0), (x1, y1) = s.p0, s.p1
+        return lambda t: (x0 + t * (x1 - x0), y0 + t * (y1 - y0), x1 - x0, y1 - y0)
+    if isinstance(s, Arc):
+        (cx, cy), r, th0, dth = s.center, s.radius, s.theta0, s.dtheta
+
+        def arc(t: float) -> tuple[float, float, float, float]:
+            c, sn = math.cos(th0 + t * dth), math.sin(th0 + t * dth)
+            return cx + r * c, cy + r * sn, -r * dth * sn, r * dth * c
+
+        return arc
+    cx_ = [float(v) for v in s.power[:, 0]]
+    cy_ = [float(v) for v in s.power[:, 1]]
+    n = len(cx_)
+
+    def poly(t: float) -> tuple[float, float, float, float]:
+        x, y, dx, dy = cx_[-1], cy_[-1], 0.0, 0.0
+        for q in range(n - 2, -1, -1):
+            dx, dy = dx * t + x, dy * t + y
+            x, y = x * t + cx_[q], y * t + cy_[q]
+        return x, y, dx, dy
+
+    return poly
 
 
 # ----------------------------------------------------------------- distance to the part

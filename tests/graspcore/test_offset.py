@@ -199,11 +199,13 @@ def test_bad_radius_is_refused() -> None:
 def test_random_polygon_offset_never_refuses_and_matches_the_buffer(
     radii: list[float], rho_rel: float, seed: int
 ) -> None:
-    # a star-shaped polygon (always simple) with deep notches where a radius is small
+    # a polygon star-shaped about the origin (simple: every angular gap below π) with deep
+    # notches where a radius is small
     rng = np.random.default_rng(seed)
     k = len(radii)
     ang = np.sort(rng.uniform(0.0, 2 * math.pi, k))
-    if np.min(np.diff(np.concatenate([ang, [ang[0] + 2 * math.pi]]))) < 0.05:
+    gaps = np.diff(np.concatenate([ang, [ang[0] + 2 * math.pi]]))
+    if np.min(gaps) < 0.05 or np.max(gaps) > math.pi - 0.1:
         ang = np.linspace(0.0, 2 * math.pi, k, endpoint=False)
     v = 0.05 * np.column_stack([np.array(radii) * np.cos(ang), np.array(radii) * np.sin(ang)])
     part = Path.polygon(v)
