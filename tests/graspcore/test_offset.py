@@ -19,7 +19,7 @@ from graspcore.contour import Contour
 from graspcore.errors import ContourError
 from graspcore.families import disc_offset, finger_offset, offset_of, path_of
 from graspcore.formats import load_contour
-from graspcore.path import Arc, Line, Path, dilate
+from graspcore.path import Arc, Bezier, Line, Path, dilate
 
 CAD = FsPath(__file__).resolve().parents[2] / "samples" / "cad"
 MM = 1e-3
@@ -32,9 +32,12 @@ def _part(name: str) -> Path:
 def _buffer(part: Path, rho: float) -> shapely.Polygon:
     """shapely's dilation of the part's polygon, its holes filled (the outer boundary).
 
-    Arcs at 1024 chords per turn and quarter circles of 64 chords: both polygonisations are
+    Arcs at 1024 chords per turn and quarter circles of 64 chords: the polygonisations are
     within 1e-5 of the size (GEOS 3.14 mis-buffers the keyhole at 4096 chords per turn)."""
-    return shapely.Polygon(shapely.Polygon(part.polyline(1024)).buffer(rho, quad_segs=64).exterior)
+    ring = np.vstack(
+        [s.point(np.arange(512) / 512) if isinstance(s, Bezier) else s.sample(1024) for s in part.segments]
+    )  # Béziers at 512 chords (Path.polyline draws 32)
+    return shapely.Polygon(shapely.Polygon(ring).buffer(rho, quad_segs=64).exterior)
 
 
 def _matches_buffer(part: Path, off: Path, rho: float, rel: float = 2e-5) -> None:
@@ -214,3 +217,26 @@ def test_random_polygon_offset_never_refuses_and_matches_the_buffer(
     ref = _buffer(part, rho)
     assert off.area == pytest.approx(ref.area, rel=1e-4)
     assert off.length == pytest.approx(ref.length, rel=1e-4)
+
+
+GLYPH_U = (
+    '<svg xmlns="http://www.w3.org/2000/svg" width="10mm" height="30mm" viewBox="0 0 10 30">'
+    '<path d="M 0 0 L 4 0 L 4 22 C 4 24.5 6 24.5 6 22 L 6 0 L 10 0 L 10 30 L 0 30 Z"/></svg>'
+)
+
+
+def test_glyph_with_a_cubic_channel_narrower_than_the_disc() -> None:
+    # a "U" glyph of lines and a cubic: its 2 mm channel is bridged by a 4 mm disc (the cubic's
+    # offset is dropped whole: the exact bridge formula holds), entered by a 0.8 mm one
+    from graspcore.formats import parse_contour
+
+    contour = parse_contour(GLYPH_U.encode(), "u.svg")
+    rho, w = 4 * MM, 2 * MM
+    off = disc_offset(contour, rho)
+    beta = math.asin(w / (2 * rho))
+    assert off.contour.perimeter == pytest.approx(0.08 + 2 * math.pi * rho - w + 2 * rho * beta, rel=1e-12)
+    assert int(np.count_nonzero(off.wedged)) == 1
+    part = path_of(contour)
+    _matches_buffer(part, path_of(off.contour), rho)
+    small = finger_offset(contour, 0.8 * MM)
+    _matches_buffer(part, path_of(small), 0.8 * MM)
