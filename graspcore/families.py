@@ -592,7 +592,8 @@ class FingerOffset:
     ----------
     contour : the offset (m pieces), what the point-finger analysis runs on.
     part : the part's contour.
-    rho : the disc radius ρ (metres, > 0).
+    rho : the disc radius ρ (metres, > 0); that asked for, but 1e-9 larger for a gap exactly 2ρ wide
+        (:func:`graspcore.path.dilate`).
     source_piece : (m,) int, the part's piece (row of ``part.pieces``) the disc touches along
         offset piece ``k``; for a corner arc the piece that starts at the corner.
     at_corner : (m,) bool, offset piece ``k`` is an arc of radius ρ about a convex corner of the
@@ -659,7 +660,7 @@ def disc_offset(contour: Contour, rho: float) -> FingerOffset:
     result = FingerOffset(
         contour=off.path.to_contour(),
         part=contour,
-        rho=rho,
+        rho=off.rho,
         source_piece=off.source,
         at_corner=off.at_corner,
         wedged=off.wedged,

@@ -1030,7 +1030,7 @@ class OffsetPath:
     ----------
     path : the offset, the outer boundary of part ⊕ disc (closed, simple, CCW), ``m`` segments.
     part : the part's path.
-    rho : the disc radius ρ (metres, > 0).
+    rho : the disc radius ρ (metres, > 0) the offset is of.
     source : (m,) int, the part's segment the disc touches along offset segment ``k``; for a
         corner arc, the segment that starts at the corner (``Corner.index``).
     at_corner : (m,) bool, offset segment ``k`` is an arc of radius ρ about a convex corner of
@@ -1073,6 +1073,9 @@ class OffsetPath:
 def dilate(path: Path, rho: float) -> OffsetPath:
     """The ρ-offset of ``path`` with the disc's contacts (see :class:`OffsetPath`).
 
+    In the degenerate case of a gap exactly 2ρ wide (the arcs over it touch: a cusp) the
+    offset is that of ρ(1 + 1e-9), which ``OffsetPath.rho`` records.
+
     Raises
     ------
     ContourError
@@ -1084,6 +1087,20 @@ def dilate(path: Path, rho: float) -> OffsetPath:
     size = path.size
     if rho > 100.0 * size:
         raise ContourError(f"the finger radius {rho:.6g} m is more than 100 times the part's size ({size:.6g} m)")
+    try:
+        return _dilate(path, rho, size)
+    except ContourError as first:
+        # a gap exactly 2ρ wide: the arcs over it touch, a cusp no path can have; a disc
+        # larger by 1e-9 (then 1e-7) of ρ bridges it (recorded in ``rho``)
+        for grow in (1e-9, 1e-7):
+            try:
+                return _dilate(path, rho * (1.0 + grow), size)
+            except ContourError:
+                continue
+        raise first
+
+
+def _dilate(path: Path, rho: float, size: float) -> OffsetPath:
     cands = _candidates(path, rho, size)
     params: list[list[float]] = [[0.0, 1.0] for _ in cands]
     for i, j, ti, tj in _crossings([c.seg for c in cands], size):

@@ -240,3 +240,15 @@ def test_glyph_with_a_cubic_channel_narrower_than_the_disc() -> None:
     _matches_buffer(part, path_of(off.contour), rho)
     small = finger_offset(contour, 0.8 * MM)
     _matches_buffer(part, path_of(small), 0.8 * MM)
+
+
+@pytest.mark.parametrize("scale", [1.0 - 1e-12, 1.0, 1.0 + 1e-12])
+def test_gap_exactly_two_rho_wide_is_bridged(scale: float) -> None:
+    # the 6 mm notch and ρ = 3 mm: the mouth's arcs touch (a cusp); the offset is that of a
+    # disc 1e-9 larger, recorded in rho
+    part = _part("notched_plate.dxf")
+    off = dilate(part, 3 * MM * scale)
+    assert 3 * MM < off.rho < 3 * MM * (1 + 2e-9)
+    length, area = _plate(6 * MM, off.rho)
+    assert off.path.length == pytest.approx(length, rel=1e-9)
+    assert off.path.area == pytest.approx(area, rel=1e-9)
