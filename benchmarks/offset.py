@@ -24,22 +24,41 @@ from graspcore.contour import Contour
 from graspcore.errors import ContourError
 from graspcore.families import finger_offset, path_of
 from graspcore.formats import load_contour, parse_contour
+from graspcore.path import Arc, Line
 
 CAD = FsPath(__file__).resolve().parents[1] / "samples" / "cad"
 
 
-def _reference(contour: Contour, rho: float) -> list[tuple[float, float]]:
-    """Area and perimeter of shapely's dilation of the part's polygon, holes filled, at two
-    polygonisations (arcs at 256 and 1024 chords per turn; a B-spline's dense points): GEOS's
-    buffer of a dense polygon now and then cuts a chord across a region or adds one, so the
-    comparison takes the polygonisation that agrees better."""
-    polys = [path_of(contour).polyline(k) for k in (256, 1024)] if contour.is_piecewise else [contour.dense_points]
+def _reference(contour: Contour, rho: float) -> tuple[float, float]:
+    """Area and perimeter of shapely's dilation of the part's polygon (:func:`_ring`), holes
+    filled: the union of the polygon and the buffers of its edges (GEOS's buffer of a whole
+    dense polygon now and then cuts a chord across a region, or adds one, by up to 5e-4 of the
+    area)."""
+    ring = _ring(contour)
+    closed = np.vstack([ring, ring[:1]])
+    edges = shapely.linestrings(np.stack([closed[:-1], closed[1:]], axis=1))
+    union = shapely.union_all([shapely.Polygon(ring), *shapely.buffer(edges, rho, quad_segs=64)])
+    outer = shapely.Polygon(max(getattr(union, "geoms", [union]), key=lambda g: g.area).exterior)
+    return float(outer.area), float(outer.length)
+
+
+def _ring(contour: Contour) -> np.ndarray:
+    """The part's polygon: arcs at 512 chords per turn and chords at most 1e-3 of the size
+    (a flat arc of radius 2 m spans a few chords per turn only), Béziers at 512 chords, a
+    B-spline's dense points."""
+    if not contour.is_piecewise:
+        return np.asarray(contour.dense_points)
+    path = path_of(contour)
     out = []
-    for poly in polys:
-        buf = shapely.Polygon(poly).buffer(rho, quad_segs=64)
-        outer = shapely.Polygon(max(getattr(buf, "geoms", [buf]), key=lambda g: g.area).exterior)
-        out.append((float(outer.area), float(outer.length)))
-    return out
+    for seg in path.segments:
+        if isinstance(seg, Line):
+            out.append(seg.start[None, :])
+            continue
+        k = 512
+        if isinstance(seg, Arc):
+            k = max(2, math.ceil(abs(seg.dtheta) / (2 * math.pi) * 512), math.ceil(seg.length / (1e-3 * path.size)))
+        out.append(seg.point(np.arange(k) / k))
+    return np.vstack(out)
 
 
 def _parts(count: int, seed: int) -> list[tuple[str, Contour, list[float]]]:
@@ -71,10 +90,8 @@ def run(count: int = 60, seed: int = 0, verbose: bool = False) -> dict[str, floa
                 refused.append(f"{ident} ρ={rho:.3g}: {exc}")
                 continue
             times.append(time.perf_counter() - t0)
-            da, dl = min(
-                (abs(off.signed_area - area) / area, abs(off.perimeter - length) / length)
-                for area, length in _reference(contour, rho)
-            )
+            area, length = _reference(contour, rho)
+            da, dl = abs(off.signed_area - area) / area, abs(off.perimeter - length) / length
             rows.append((da, dl, times[-1] * 1e3, f"{ident} ρ={rho:.3g} ({off.n_pieces} pieces)"))
             if verbose:
                 print(
