@@ -16,12 +16,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from graspcore._types import FloatArray
+from graspcore.figures import S_DEGENERATE, S_HALF  # S drawn as the figures draw it
 
 ImageU8 = NDArray[np.uint8]
 
-# S is shown on an arctangent scale: S_HALF maps to the middle of the colour table, S = inf
-# to its top, so the whole torus has structure while small S (the part that matters) is spread.
-S_HALF = 0.6
 # Iso-lines of S drawn faintly on the heat map (the paper's fig. 7 is a contour plot).
 ISO_LEVELS = (0.05, 0.1, 0.2, 0.3, 0.5, 0.75, 1.0, 1.5, 2.0, 3.0, 5.0)
 INFEASIBLE_RGB = (58, 58, 64)
@@ -29,6 +27,14 @@ REGION_TINT = np.array([255, 255, 255])
 REGION_ALPHA = 0.42
 LEGEND_TICKS = (0.0, 0.1, 0.3, 0.6, 1.0, 1.5, 3.0)
 JPEG_QUALITY = 80
+
+
+def mu_text(mu: float) -> str:
+    """μ as a readout prints it: two decimals, more where the value has them (up to four), so
+    that a tour's μ = 0.523 is not shown as 0.52, outside the window it was chosen in."""
+    text = f"{float(mu):.4f}".rstrip("0")
+    head, _, tail = text.partition(".")
+    return f"{head}.{tail.ljust(2, '0')}"
 
 
 @lru_cache(maxsize=1)
@@ -80,7 +86,7 @@ def heat_rgb(friction: ArrayLike, mu: float | None = None, iso: bool = True) -> 
     (n, n, 3) uint8 with ``rgb[j, i]`` the colour of ``(s1_i, s2_j)`` (row 0 = bottom).
     """
     s = np.ascontiguousarray(np.asarray(friction, dtype=np.float64).T)
-    feasible = np.isfinite(s)
+    feasible = s < S_DEGENERATE  # not NaN, not +inf, not on the boundary to round-off
     s0 = np.where(feasible, s, 0.0)
     v = np.arctan(np.maximum(s0, 0.0) * (1.0 / S_HALF)) * (255.0 * 2.0 / np.pi)
     # one gather from a table of the four variants (plain, iso line, in the region, both),
@@ -196,7 +202,7 @@ def paper_png(
     w_page, h_page = size + margin_l + margin_r, size + margin_t + margin_b
     page = np.full((h_page, w_page, 3), 255, np.uint8)
     s = np.asarray(friction, dtype=np.float64)
-    feasible = np.isfinite(s)
+    feasible = s < S_DEGENERATE
     v = np.nan_to_num(s_to_unit(s))
     grey = np.where(feasible, 255 - 95 * v, 200.0)
     # top-down image: row 0 = s2 = L

@@ -13,10 +13,11 @@ from __future__ import annotations
 
 import functools
 import logging
+import math
 import threading
 import time
-from collections.abc import Callable
-from dataclasses import dataclass
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -24,7 +25,7 @@ import viser
 
 from app import compute
 from app.exports import DownloadLane, safe_stem
-from app.session import MU_MAX, Snapshot
+from app.session import MU_MAX, Snapshot, ViewOptions
 from app.slots import CPU_SLOTS
 from app.tours import TOURS, Tour, apply_step, tour_by_title
 from app.views import plots
@@ -47,6 +48,7 @@ MORPH_DEFAULT = ("wedge", "wedge_perturbed")  # the paper's fig. 9
 SWEEP_STEPS = 101
 PLAY_HZ = 5.0
 PLAY_STEP = 0.02
+PLAY_EVENT_HOLD = 8.0  # frames the play holds at a birth or merge of a region
 FIGURE_GRID = 512  # S grid of the exported C-space figures
 FIGURE_LABELS = {"contours": "fig. 7 contours", "curves": "fig. 11 curves", "grasp": "grasp figure",
                  "bifurcation": "bifurcation diagram", "sweep": "regions-against-μ figure"}  # fmt: skip
@@ -54,6 +56,27 @@ DIAGRAM_KEY = (
     "_S of each seed against λ: **type 1** dark grey, **2s** magenta, **2a** orange; minima solid, saddles "
     "dashed; white points births, black points deaths; the red line is the blend shown, its points the seeds there._"
 )
+
+
+def lambda_text(lam: float) -> str:
+    """A blend parameter as a reader expects it: within [0, 1] (an event bracketed a hair outside
+    an end of the blend happens at that end), six decimals at most, no trailing zeros, no "-0"."""
+    text = f"{min(max(float(lam), 0.0), 1.0) + 0.0:.6f}".rstrip("0").rstrip(".")
+    return text or "0"
+
+
+def play_values(end: float, events: Sequence[float]) -> list[tuple[float, bool]]:
+    """The μ values "Play μ" shows: 0, PLAY_STEP, ... up to ``end``, and for each region event
+    (a birth or a merge at S = ``events[i]``) the first 4-decimal value above it, flagged True,
+    so the play stops where the count has just changed and prints a μ inside the window."""
+    steps = {round(k * PLAY_STEP, 4): False for k in range(int(end / PLAY_STEP + 1e-9) + 1)}
+    for ev in events:
+        above = math.ceil(ev * 1e4) / 1e4
+        if above <= ev:
+            above += 1e-4
+        if above <= end:
+            steps[round(above, 4)] = True
+    return sorted(steps.items())
 
 
 @dataclass
@@ -79,6 +102,7 @@ class TeachingTools:
         self._lock = threading.Lock()
         self._closed = False
         self._tour = _TourState()
+        self._views_before: ViewOptions | None = None  # the view toggles before the open tour
         samples = list(ctx.samples)
         tours_order = order
         # ---------------------------------------------------------------- tours
@@ -212,8 +236,15 @@ class TeachingTools:
         """Show ``tour`` at ``step`` (clipped) and have the lane apply the step."""
         idx = 0 if tour is None else int(np.clip(step, 0, len(tour.steps) - 1))
         with self._lock:
+            opening = tour is not None and self._tour.tour is None
             self._tour = _TourState(tour=tour, step=idx)
-        self.ctx.session.set_tour(None if tour is None else tour.title, idx)  # _on_session shows it
+        session = self.ctx.session
+        if opening:
+            self._views_before = session.options  # the view toggles the tour's steps will change
+        elif tour is None and self._views_before is not None:
+            session.set_options(**asdict(self._views_before))  # leaving: the user's view comes back
+            self._views_before = None
+        session.set_tour(None if tour is None else tour.title, idx)  # _on_session shows it
         if tour is not None:
             self.lane.kick()
         self.ctx.refresh()
@@ -363,10 +394,10 @@ class TeachingTools:
         ]
         for ev in seeds[:8]:
             kinds = " and ".join(ev.above if ev.type == "birth" else ev.below) or "/".join(ev.kinds)
-            lam = round(ev.lam, 8) + 0.0  # no "-0.00000000"
             how = "from a continuum" if ev.mechanism == "degenerate" else "at a fold"
             lines.append(
-                f"- **{ev.type}** of a type {ev.seed_type} {kinds}, {how}: λ = {lam:.8f}, S = {ev.friction:.4f}"
+                f"- **{ev.type}** of a type {ev.seed_type} {kinds}, {how}: λ = {lambda_text(ev.lam)}, "
+                f"S = {ev.friction:.4f}"
             )
         if len(seeds) > 8:
             lines.append(f"- … and {len(seeds) - 8} more")
@@ -420,18 +451,19 @@ class TeachingTools:
         self.sweep_play.label = "▶ Play μ from 0"
 
     def _play(self) -> None:
-        """Animate the μ slider from 0 at PLAY_HZ up to the slider's maximum; at the end μ goes
-        back to where the user had it (Stop leaves it where the play was)."""
+        """Animate the μ slider from 0 at PLAY_HZ up to the slider's maximum, stopping just above
+        every birth and merge of the regions (held PLAY_EVENT_HOLD); at the end μ goes back to
+        where the user had it (Stop leaves it where the play was)."""
         end = self._play_end()
         before = self.ctx.session.snapshot().mu
-        mu = 0.0
         finished = False
         try:
-            while self._playing.is_set() and not self._closed and mu <= end + 1e-9:
-                self.ctx.session.set_mu(round(mu, 4))
+            for mu, event in play_values(end, self._play_events()):
+                if not self._playing.is_set() or self._closed:
+                    break
+                self.ctx.session.set_mu(mu)
                 self.ctx.refresh()
-                mu += PLAY_STEP
-                time.sleep(1.0 / PLAY_HZ)
+                time.sleep((PLAY_EVENT_HOLD if event else 1.0) / PLAY_HZ)
             finished = self._playing.is_set() and not self._closed
         finally:
             if self._playing.is_set():
@@ -439,6 +471,15 @@ class TeachingTools:
         if finished:
             self.ctx.session.set_mu(before)
             self.ctx.refresh()
+
+    def _play_events(self) -> list[float]:
+        """The exact S of every birth and merge of the current contour's regions (runs on the
+        play's thread: the analysis and its merge tree are cached per contour)."""
+        res = compute.full(self.ctx.session.snapshot().contour, self.ctx.grid)
+        tree = compute.merge_tree(res)
+        if tree is None:
+            return []
+        return [float(x) for x in (*tree.births, *tree.merges) if np.isfinite(x) and x > 0]
 
     def _play_end(self) -> float:
         """The play runs over the whole slider, like the sweep's plot."""
@@ -541,10 +582,10 @@ class TeachingTools:
         return cb
 
     def figure(self, what: str, fmt: str = "png") -> tuple[str, bytes]:
-        """File name and bytes of a figure drawn by matplotlib (app.publication): "contours"
+        """File name and bytes of a figure drawn by matplotlib (graspcore.figures): "contours"
         (fig. 7), "curves" (fig. 11, in colour with the colour bar and the legend), "grasp",
         "bifurcation" or "sweep"; ``fmt`` "svg", "pdf" or "png"."""
-        from app import publication as pub
+        from graspcore import figures as pub
 
         snap = self.ctx.session.snapshot()
         stem = safe_stem(snap.name)
@@ -553,21 +594,11 @@ class TeachingTools:
         if what in ("contours", "curves"):
             res = compute.full(snap.contour, self.ctx.grid)
             fine = compute.heat(snap.contour, max(FIGURE_GRID, self.ctx.grid))
-            L = snap.contour.perimeter
             if what == "contours":
-                fig = pub.cspace_figure(fine.friction, L, title=f"{snap.name}: contours of S")
+                fig = pub.contours_figure(res, fine.friction, title=f"{snap.name}: contours of S")
                 name = f"{stem}-fig7-contours"
             else:
-                curves: dict[str, Any] = (
-                    {k: list(getattr(res.curves, k)) for k in ("symmetry", "anti_symmetry", "critical")}
-                    if res.curves is not None
-                    else {}
-                )
-                curves["band"] = float(getattr(res.curves, "diagonal_band", 0.0))
-                fig = pub.cspace_figure(
-                    fine.friction, L, curves=curves, seeds=res.seeds, mu=snap.mu, colour=True,
-                    title=f"{snap.name}: curves and seeds",
-                )  # fmt: skip
+                fig = pub.curves_figure(res, snap.mu, fine.friction, title=f"{snap.name}: curves and seeds")
                 name = f"{stem}-fig11-curves"
         elif what == "grasp":
             res = compute.full(snap.contour, self.ctx.grid)

@@ -38,6 +38,12 @@ def _table(analysis: Analysis, mu: float) -> str:
         f"contour: {f'{c.n_pieces} pieces' if c.is_piecewise else f'{c.n_control} control points'}, "
         f"perimeter {c.perimeter:.6g} m, size {c.size:.6g} m",
         f"regions at mu = {mu:g}: {analysis.regions(mu)} (distinct force-closure regions, exact)",
+    ]
+    if analysis.finger_radius > 0:
+        lines.append(
+            f"analysed on: {analysis.analysed_on} (disc fingers; s1, s2 along the offset, contacts at c - R n)"
+        )
+    lines += [
         "",
         f"{'rank':>4} {'type':>4} {'kind':>8} {'stability':>11} {'s1':>9} {'s2':>9} {'S':>9} "
         f"{'alpha1':>8} {'alpha2':>8} {'det J':>10} {'hull':>4} {'safe1 mm':>9} {'safe2 mm':>9}",
@@ -54,26 +60,23 @@ def _table(analysis: Analysis, mu: float) -> str:
 
 
 def _cmd_analyze(args: argparse.Namespace) -> int:
-    from graspcore.analysis import analyze  # here, not at the top: --help needs none of it
-    from graspcore.formats import load_contour
+    from graspcore.analysis import analyze_fingers  # here, not at the top: --help needs none of it
+    from graspcore.formats import load_contour_report
 
-    contour = load_contour(args.contour)
+    contour, healed = load_contour_report(args.contour, heal=args.heal)
+    if healed is not None and healed.changed:
+        print(healed.describe())
     if not 8 <= args.grid <= 2048:
         raise ContourError("--grid must be between 8 and 2048")
     if not 0 < args.mu < 100:
         raise ContourError("--mu must be a positive friction coefficient below 100")
-    part = contour
-    if args.finger_radius:
-        from graspcore.families import finger_offset  # disc fingers: point fingers on the ρ-offset
-
-        contour = finger_offset(contour, args.finger_radius)
-    analysis = analyze(contour, grid=args.grid, mu_static=args.mu)
+    # disc fingers: centres on the R-offset, judged at their contacts (the catalogue run's function)
+    analysis = analyze_fingers(contour, args.finger_radius, grid=args.grid, mu_static=args.mu)
     print(_table(analysis, args.mu))
     if args.json:
         data = analysis.to_dict()  # of the offset for disc fingers: its perimeter, s and points
         if args.finger_radius:
-            data["finger_radius"] = float(args.finger_radius)
-            data["part_perimeter"] = part.perimeter
+            data["part_perimeter"] = contour.perimeter
         with open(args.json, "w", encoding="utf-8") as fh:
             json.dump(data, fh, indent=2)
     return 0
@@ -98,10 +101,22 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--finger-radius", type=float, default=0.0, metavar="R", help="disc finger radius in metres (default 0: points)"
     )
+    add_heal_argument(p)
     p.set_defaults(run=_cmd_analyze)
     for name in _COMMANDS:
         register_command(sub, name)
     return parser
+
+
+def add_heal_argument(p: argparse.ArgumentParser) -> None:
+    """``--heal TOL``: tessellation healing tolerance in metres when the file is read (0: as drawn)."""
+    from graspcore.heal import DEFAULT_HEAL
+
+    p.add_argument(
+        "--heal", type=float, default=DEFAULT_HEAL, metavar="TOL",
+        help=f"merge runs of short lines within TOL metres of a circle or a line into arcs and lines "
+        f"(default {DEFAULT_HEAL:g}; 0 keeps the file as drawn)",
+    )  # fmt: skip
 
 
 def register_command(sub: argparse._SubParsersAction[argparse.ArgumentParser], module_name: str) -> None:

@@ -87,12 +87,18 @@ class Contour:
     input_was_clockwise : True if the given polygon (or table) was reversed to make it CCW.
     piece_table : the (m, 14) table of a piecewise contour (None for a B-spline, whose table
         :attr:`pieces` is derived from its control points).
+    contact_radius : R of the disc fingers whose centres this contour carries (m, >= 0; 0
+        for point fingers). For R > 0 (the R-offset of a part, :func:`graspcore.families.finger_offset`)
+        the grasp quantities (S, α, J, the curve sets) are taken at the contact points
+        p = r - R n on the part (MATH.md, "Disc fingers: S at the contact points"); the frames
+        (:meth:`frame`) stay those of this curve, the disc centres.
     """
 
     control_points: FloatArray | None
     degree: int = 3
     input_was_clockwise: bool = False
     piece_table: FloatArray | None = None
+    contact_radius: float = 0.0
 
     # ----------------------------------------------------------------- construction
     @classmethod
@@ -172,10 +178,27 @@ class Contour:
         return contour
 
     def __post_init__(self) -> None:
+        rad = self.contact_radius
+        if isinstance(rad, bool) or not isinstance(rad, (int, float)) or not (math.isfinite(rad) and rad >= 0):
+            raise ContourError(f"the contact radius must be a finite number >= 0, got {rad!r}")
+        object.__setattr__(self, "contact_radius", float(rad))
         if self.piece_table is not None:
             tab = np.asarray(self.piece_table, dtype=np.float64)
             if self.control_points is not None or tab.ndim != 2 or tab.shape[1] < _pieces.WIDTH:
                 raise ContourError("use Contour.from_pieces to build a piecewise contour")
+            last = tab[:, -1]
+            if np.any(last != 0):
+                # a table read back from :attr:`pieces` (e.g. sent to another process) carries R
+                # in its last column: the contact radius, kept as such and stripped from the table
+                r0 = float(last[0])
+                if not (np.all(last == r0) and r0 > 0) or self.contact_radius not in (0.0, r0):
+                    raise ContourError(
+                        "the last column of a piece table holds the contact radius of disc fingers: "
+                        "one value >= 0 on every row"
+                    )
+                object.__setattr__(self, "contact_radius", r0)
+                tab = tab.copy()
+                tab[:, -1] = 0.0
             if tab.flags.writeable:
                 tab = tab.copy()
                 tab.flags.writeable = False
@@ -216,11 +239,25 @@ class Contour:
     @cached_property
     def pieces(self) -> FloatArray:
         """The piece table every kernel evaluates, (m, W) read-only (:mod:`graspcore.pieces`):
-        the given table, or the B-spline's segments converted exactly to POLY rows."""
+        the given table, or the B-spline's segments converted exactly to POLY rows. With a
+        :attr:`contact_radius` R > 0 its last column (unused by the rows) holds R, which is how
+        every kernel learns where the contacts are."""
         if self.piece_table is not None:
-            return self.piece_table
-        assert self.control_points is not None  # a B-spline
-        return _pieces.bspline_to_pieces(self.control_points, self.degree)
+            tab = self.piece_table
+        else:
+            assert self.control_points is not None  # a B-spline
+            tab = _pieces.bspline_to_pieces(self.control_points, self.degree)
+        if self.contact_radius == 0:
+            return tab
+        tab = tab.copy()
+        tab[:, -1] = self.contact_radius
+        tab.flags.writeable = False
+        return tab
+
+    def with_contact_radius(self, radius: float) -> Contour:
+        """This curve as the centre path of disc fingers of radius ``radius`` (see
+        :attr:`contact_radius`; 0 gives point fingers). The curve itself is unchanged."""
+        return replace(self, contact_radius=float(radius))
 
     @property
     def n_pieces(self) -> int:
@@ -402,8 +439,9 @@ class Contour:
         the vertices' points (m, 2)).
 
         Around the hull of a smooth curve the normal angle increases monotonically by 2π
-        (constant along bitangent bridges), so the support point of any direction lies next to
-        the hull vertex whose normal angle brackets it.
+        (constant along bitangent bridges), so the two sampled vertices bracketing a direction
+        give a quick lower bound of its support (:meth:`supports_at`'s prefilter; the support
+        itself is exact, :meth:`support`).
         """
         from graspcore._hull import convex_hull
 
@@ -428,8 +466,20 @@ class Contour:
         k = np.clip(np.searchsorted(ang, phi, side="right") - 1, 0, uh.size - 1)
         return k, (k + 1) % uh.size
 
+    @cached_property
+    def _support_table(self) -> Any:
+        """The pieces that can carry a support point (:func:`graspcore._hull.support_table`),
+        pruned against the hull of :attr:`dense_points`."""
+        from graspcore._hull import support_table
+
+        return support_table(self.pieces, np.asarray(self.dense_points))
+
     def support(self, directions: ArrayLike) -> tuple[FloatArray, FloatArray]:
         """Exact support function ``h(e) = max_u e . r(u)`` and its maximiser.
+
+        The maximum over every candidate (docs/MATH.md, "Exact support and hull"): the piece
+        ends, the roots of ``e . r'(t)`` on POLY pieces and the point ``c + R e`` of convex
+        arcs whose range holds ``e``, on the pieces that can reach the hull.
 
         Parameters
         ----------
@@ -437,23 +487,18 @@ class Contour:
 
         Returns
         -------
-        h : (m,) support values; u : (m,) a parameter where the maximum is attained.
+        h : (m,) support values; u : (m,) a parameter where the maximum is attained (on a flat
+        edge along ``e⊥``, one of its points).
         """
         h, u, _ = self.support_points(directions)
         return h, u
 
     def support_points(self, directions: ArrayLike) -> tuple[FloatArray, FloatArray, FloatArray]:
         """:meth:`support` and the support points ``r(u)`` (m, 2)."""
+        from graspcore._hull import support
+
         e = np.atleast_2d(np.asarray(directions, dtype=np.float64))
-        uh, _, du, _ = self._hull_normals
-        k, k1 = self._bracketing_hull_vertices(e)
-        starts = np.concatenate([uh[k], uh[k1]])
-        ee = np.ascontiguousarray(np.concatenate([e, e]))
-        u, h, p = _kernels.support_newton(self.pieces, ee, starts, du)
-        m = e.shape[0]
-        pick = np.argmax(h.reshape(2, m), axis=0)
-        best = pick * m + np.arange(m)
-        return h[best], np.mod(u[best], 1.0), p[best]
+        return support(self._support_table, e)
 
     def on_hull(self, u: ArrayLike, rtol: float = 1e-9) -> NDArray[np.bool_]:
         """Whether ``r(u)`` lies on the convex hull (its tangent line supports the curve)."""
@@ -461,7 +506,10 @@ class Contour:
         return self.supports_at(fr.r, fr.n, rtol)
 
     def supports_at(self, points: FloatArray, normals: FloatArray, rtol: float = 1e-9) -> NDArray[np.bool_]:
-        """:meth:`on_hull` for curve points (m, 2) with their outward normals (m, 2)."""
+        """:meth:`on_hull` for curve points (m, 2) with their outward normals (m, 2): whether
+        each point is a support point of the curve along that normal, ``n·r >= h(n) - rtol size``
+        with the exact support ``h``. At a corner pass the normal the grasp uses there (one of
+        its cone): a corner is on the hull for some normals of its cone and not for others."""
         own = np.einsum("ij,ij->i", normals, points)
         tol = rtol * self.size
         # the sampled hull vertices bound the support from below: a point under that bound is
@@ -478,10 +526,12 @@ class Contour:
 
     @cached_property
     def hull_polygon(self) -> FloatArray:
-        """Convex hull of the curve as a closed CCW polygon of dense samples, shape (m, 2)."""
+        """Convex hull of the curve as a CCW polygon of dense samples, shape (m, 2); every
+        piece end is a sample, so every corner on the hull is one of its vertices, exactly."""
         from graspcore._hull import convex_hull  # the same vertices as qhull, 30x faster
 
-        pts = self.dense_points
+        ends, _ = _pieces.end_points(self.pieces)
+        pts = np.vstack([self.dense_points, ends])  # the ends exactly (u = i / m may round)
         poly = pts[convex_hull(pts)]
         poly.flags.writeable = False
         return poly
@@ -490,16 +540,20 @@ class Contour:
     def transformed(self, rotation: float = 0.0, translation: ArrayLike = (0.0, 0.0), scale: float = 1.0) -> Contour:
         """A rigidly moved and scaled copy: ``x -> scale * R(rotation) x + translation``."""
         if self.control_points is None:
-            return Contour.from_pieces(_pieces.transformed_pieces(self.pieces, rotation, translation, scale))
+            assert self.piece_table is not None
+            moved = Contour.from_pieces(_pieces.transformed_pieces(self.piece_table, rotation, translation, scale))
+            return moved.with_contact_radius(abs(scale) * self.contact_radius) if self.contact_radius else moved
         c, s = math.cos(rotation), math.sin(rotation)
         rot = np.array([[c, -s], [s, c]])
         pts = scale * self.control_points @ rot.T + np.asarray(translation, dtype=np.float64)
-        return Contour.from_control_points(pts, self.degree)
+        out = Contour.from_control_points(pts, self.degree)
+        return out.with_contact_radius(abs(scale) * self.contact_radius) if self.contact_radius else out
 
     def to_dict(self) -> dict[str, object]:
         """The canonical JSON form of MATH.md (a piecewise contour: its raw table)."""
         if self.control_points is None:
-            return {"kind": "pieces", "pieces": self.pieces.tolist()}
+            assert self.piece_table is not None
+            return {"kind": "pieces", "pieces": self.piece_table.tolist()}
         return {"kind": "bspline", "degree": self.degree, "control_points": self.control_points.tolist()}
 
     # ----------------------------------------------------------------- validation

@@ -1,36 +1,47 @@
 """Publication figures drawn by matplotlib: SVG and PDF (vector, real fonts, math text) and PNG.
 
-The live panel plots and the heat map stay with numpy and OpenCV (app.figures, app.render);
-these are the files a user puts in a paper or a slide. matplotlib is imported inside the
-functions (as shapely.plotting does), so the app starts without it; only the object-oriented
-API is used (``matplotlib.figure.Figure``, no pyplot state), so figures can be drawn from any
-thread.
+The figures a user puts in a paper or a slide, as functions returning a
+``matplotlib.figure.Figure``: the C-space of an :class:`~graspcore.analysis.Analysis` as contours
+of S (the paper's fig. 7, :func:`contours_figure`) or with its curve sets and seeds (fig. 11,
+:func:`curves_figure`), the object with a grasp (:func:`grasp_figure`), S of the seeds along a
+morph (:func:`bifurcation_figure`) and the region count against μ (:func:`sweep_figure`). The
+explorer draws its figure downloads with these, and a notebook uses them the same way
+(``docs/figures.ipynb``).
 
-Every C-space figure carries the legend of the marks (the names of app.views.legend) and,
-where S is shown in colour, the colour bar.
+matplotlib is imported inside the functions (as shapely.plotting does), so importing graspcore
+does not load it; only the object-oriented API is used (no pyplot state), so figures can be
+drawn from any thread. Every C-space figure carries the legend of its marks and, where S is
+shown in colour, the colour bar.
 """
 
 from __future__ import annotations
 
 import io
 from collections.abc import Mapping, Sequence
-from typing import TYPE_CHECKING, Any, Literal
+from typing import TYPE_CHECKING, Any, Literal, Protocol
 
 import numpy as np
 from numpy.typing import ArrayLike
-
-from app import render
 
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
     from matplotlib.typing import LineStyleType
 
     from graspcore.contour import Contour
+    from graspcore.cspace import CSpaceMap
+    from graspcore.curves import CurveSets
     from graspcore.grasp import Grasp
     from graspcore.morph import MorphResult
     from graspcore.sweep import FrictionSweep
 
 FORMATS = ("svg", "pdf", "png")
+# S is shown on an arctangent scale: S_HALF maps to the middle of the colour table and S = inf to
+# its top, so the whole torus has structure while small S (the part that matters) is spread out
+S_HALF = 0.6
+# |tan α| beyond this is a chord along the outline's own tangent (two fingers on one straight side):
+# the feasibility boundary itself, where round-off alone decides between +inf and 1e14. It is
+# drawn as infeasible, so such a block is one solid colour instead of a lattice of both.
+S_DEGENERATE = 1e8
 FIG7_LEVELS = (0.05, 0.1, 0.2, 0.3, 0.4, 0.5, 0.7, 1.0, 1.5, 2.0)
 TYPE_COLOURS = {"1": "#333333", "2s": "#d63fbf", "2a": "#f08c00"}
 _SHORT_DASH: LineStyleType = (0.0, (2.0, 2.0))
@@ -107,24 +118,25 @@ def cspace_figure(
     grid = np.arange(n) * perimeter / n
     fig = _figure(5.0, 4.2, layout=None)
     ax = fig.add_subplot()
-    infeasible = ~np.isfinite(s)
+    infeasible = ~(s < S_DEGENERATE)  # NaN and +inf included
     handles: list[Any] = []
     extent = (0.0, perimeter, 0.0, perimeter)
     if colour:
-        lut = render.colormap_lut() / 255.0
-        cmap = ListedColormap(lut)
-        shown = np.arctan(np.where(infeasible, np.nan, s) / render.S_HALF) * 2 / np.pi
+        from matplotlib import colormaps
+
+        cmap = colormaps["viridis"]  # the explorer's heat map uses the same table (OpenCV's viridis)
+        shown = np.arctan(np.where(infeasible, np.nan, s) / S_HALF) * 2 / np.pi
         im = ax.imshow(shown.T, origin="lower", extent=extent, cmap=cmap, vmin=0, vmax=1, interpolation="nearest")
         bar = fig.colorbar(im, cax=ax.inset_axes((1.03, 0.0, 0.04, 1.0)))  # exactly as tall as the square
         vals = [0.0, 0.1, 0.25, 0.5, 1.0, 2.0, 5.0]
-        bar.set_ticks([np.arctan(v / render.S_HALF) * 2 / np.pi for v in vals], labels=[f"{v:g}" for v in vals])
+        bar.set_ticks([np.arctan(v / S_HALF) * 2 / np.pi for v in vals], labels=[f"{v:g}" for v in vals])
         bar.set_label(r"$S = \max(|\tan\alpha_1|, |\tan\alpha_2|)$")
     grey = np.where(infeasible.T, 1.0, np.nan)
     ax.imshow(
         grey, origin="lower", extent=extent, cmap=ListedColormap(["#3a3a40" if colour else "#eeeeee"]), vmin=0, vmax=1
     )
     handles.append(Patch(facecolor="#3a3a40" if colour else "#eeeeee", edgecolor="#999999", label="infeasible"))
-    if mu is not None:
+    if mu is not None and mu > 0:  # {S < 0} is empty: no region to tint or name
         region = np.where((s < mu).T, 1.0, np.nan)
         ax.imshow(region, origin="lower", extent=extent, cmap=ListedColormap(["white"]), alpha=0.45, vmin=0, vmax=1)
         handles.append(Patch(facecolor="white", edgecolor="#777777", label=f"force closure at μ = {number(mu)}"))
@@ -188,9 +200,64 @@ def cspace_figure(
         )
     _torus_ticks(ax, perimeter)
     ax.set_title(f"{title}   ($L$ = {perimeter * 1e3:.1f} mm)", fontsize=10)
-    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.32 if colour else 1.03, 1.0), fontsize=8,
-              frameon=False, borderaxespad=0.0)  # fmt: skip
+    if colour or curves is not None:  # a long key: beside the square (past the colour bar)
+        ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.32 if colour else 1.03, 1.0), fontsize=8,
+                  frameon=False, borderaxespad=0.0)  # fmt: skip
+    else:  # fig. 7's two entries: under the square, so the figure is not half blank
+        ax.legend(handles=handles, loc="upper center", bbox_to_anchor=(0.5, -0.16), fontsize=8, frameon=False,
+                  borderaxespad=0.0)  # fmt: skip
     return fig
+
+
+def curve_pieces(curves: CurveSets | None) -> dict[str, Any]:
+    """The curve sets as :func:`cspace_figure` takes them: {"symmetry", "anti_symmetry",
+    "critical"}: lists of (m, 2) pieces in (s1, s2), and "band": the diagonal band's half-width."""
+    if curves is None:
+        return {}
+    out: dict[str, Any] = {k: list(getattr(curves, k)) for k in ("symmetry", "anti_symmetry", "critical")}
+    out["band"] = float(getattr(curves, "diagonal_band", 0.0) or 0.0)
+    return out
+
+
+class Analysed(Protocol):
+    """What the C-space figures read of an analysis: an :class:`~graspcore.analysis.Analysis`,
+    or any result with the same four attributes (the explorer's cached results)."""
+
+    @property
+    def contour(self) -> Contour: ...
+    @property
+    def cspace(self) -> CSpaceMap: ...
+    @property
+    def curves(self) -> CurveSets | None: ...
+    @property
+    def seeds(self) -> Sequence[Any]: ...
+
+
+def contours_figure(analysis: Analysed, friction: ArrayLike | None = None, title: str = "") -> Figure:
+    """The paper's fig. 7 for an analysis: contours of S over the torus.
+
+    friction : (n, n) S on a finer arc-length grid to draw instead of the analysis' own
+        (:func:`graspcore.cspace.friction_map`), for smoother lines.
+    """
+    s = analysis.cspace.friction if friction is None else friction
+    return cspace_figure(s, analysis.contour.perimeter, title=title or "C-space diagram: contours of S")
+
+
+def curves_figure(
+    analysis: Analysed, mu: float | None = None, friction: ArrayLike | None = None, title: str = ""
+) -> Figure:
+    """The paper's fig. 11 for an analysis: S in colour, the symmetry, anti-symmetry and critical
+    sets, the seeds, and with ``mu`` the force-closure region {S < μ} tinted."""
+    s = analysis.cspace.friction if friction is None else friction
+    return cspace_figure(
+        s,
+        analysis.contour.perimeter,
+        curves=curve_pieces(analysis.curves),
+        seeds=analysis.seeds,
+        mu=mu,
+        colour=True,
+        title=title or "curve sets and seeds",
+    )
 
 
 def grasp_figure(
@@ -213,6 +280,7 @@ def grasp_figure(
             continue
         p = np.asarray(sd.grasp.points) * 1e3
         ax.plot(p[:, 0], p[:, 1], marker="o", ms=4, ls="none", color=TYPE_COLOURS.get(sd.type, "black"))
+    caption = ""
     if grasp is not None:
         p = np.asarray(grasp.points) * 1e3
         nrm = np.asarray(grasp.normals)
@@ -228,9 +296,8 @@ def grasp_figure(
             ax.fill(tri[:, 0], tri[:, 1], color=colour, alpha=0.25, lw=0)
             ax.plot([p[i, 0]], [p[i, 1]], marker="o", ms=8, color=colour, mec="black")
             ax.annotate(f"finger {i + 1}", p[i], textcoords="offset points", xytext=(6, 6), fontsize=8, color=colour)
-        label = rf"$S = {grasp.friction:.3f}$, $\mu = {number(mu)}$, $\alpha_1 = {grasp.alpha_deg[0]:.1f}^\circ$, "
-        label += rf"$\alpha_2 = {grasp.alpha_deg[1]:.1f}^\circ$"
-        ax.text(0.0, -0.08, label, transform=ax.transAxes, fontsize=8, va="top")
+        a1, a2 = (number(float(a), 1) for a in grasp.alpha_deg)
+        caption = rf"$S = {grasp.friction:.3f}$, $\mu = {number(mu)}$, $\alpha_1 = {a1}^\circ$, $\alpha_2 = {a2}^\circ$"
         if interval is not None:
             iv = np.asarray(interval, dtype=np.float64)
             if np.all(np.isfinite(iv)):
@@ -242,7 +309,8 @@ def grasp_figure(
     ax.set_aspect("equal")
     ax.set_xlabel("x (mm)")
     ax.set_ylabel("y (mm)")
-    ax.set_title(title or "grasp", fontsize=10)
+    # the grasp's numbers as the title's second line: below the axes they met the x label
+    ax.set_title((title or "grasp") + (f"\n{caption}" if caption else ""), fontsize=10)
     return fig
 
 
@@ -284,8 +352,9 @@ def bifurcation_figure(result: MorphResult, lam: float | None = None, title: str
             ax.plot([ev.lam], [ev.friction], "o", mfc="none", mec="black", ms=6)
     if lam is not None and lo - 1e-6 <= lam <= hi + 1e-6:  # a slider's λ can miss the range by rounding
         ax.axvline(lam, color="#e03030", lw=1.0)
-        ax.text(lam, 1.0, f" λ = {number(lam)}", transform=ax.get_xaxis_transform(), color="#e03030",
-                va="bottom", fontsize=8)  # fmt: skip
+        # inside the axes, clear of the title
+        ax.text(lam, 0.98, f" λ = {number(lam)}", transform=ax.get_xaxis_transform(), color="#e03030",
+                va="top", fontsize=8)  # fmt: skip
     ax.set_xlim(lo, hi)
     ax.set_ylim(0.0, min(1.5, 1.1 * top))
     ax.set_xlabel(r"blend $\lambda$")
@@ -321,8 +390,9 @@ def sweep_figure(sweep: FrictionSweep, mu: float | None = None, title: str = "")
             ax.plot([s, s], [0, 0.25], color="#888888", lw=1)
     if mu is not None:
         ax.axvline(mu, color="#e03030", lw=1)
-        ax.text(mu, 1.0, f" μ = {number(mu)}", transform=ax.get_xaxis_transform(), color="#e03030", fontsize=8,
-                va="bottom")  # fmt: skip
+        # inside the axes: above them it met the title
+        ax.text(mu, 0.98, f" μ = {number(mu)}", transform=ax.get_xaxis_transform(), color="#e03030", fontsize=8,
+                va="top")  # fmt: skip
     ax.set_xlim(0, x1)
     ax.set_ylim(0, max(4, int(ys.max(initial=0)) + 1))
     ax.set_xlabel(r"friction coefficient $\mu$")
