@@ -246,17 +246,15 @@ def test_cli_runs_the_readme_example_on_the_samples(tmp_path: Path, capsys: pyte
     ]  # fmt: skip
     assert cli_main(argv) == 0
     text = capsys.readouterr()
-    # the plug and the gear have concave features narrower than a 4 mm disc: their thin rows
-    # are error rows saying so (the analysis is of the 4 mm offset, which does not exist there)
-    assert "9 parts x 2 designs: 9 analysed" in text.out and "2 error rows" in text.out
+    # the plug and the gear have concave features narrower than a 4 mm disc: the disc bridges
+    # them (its offset is the outer boundary of part ⊕ disc), so every row is analysed
+    assert "9 parts x 2 designs: 9 analysed" in text.out and "0 error rows" in text.out
     assert "graspcore batch: 1 worker, " in text.err
     table = pads.dataset(str(out)).to_table()
     assert table.num_rows == 18
-    errors = sorted((Path(r["part"]).name, r["design"]) for r in table.to_pylist() if r["error"] is not None)
-    assert errors == [("gear_points.csv", "thin_4mm"), ("plug.json", "thin_4mm")]
-    for r in table.to_pylist():
-        if r["error"] is not None:
-            assert r["error"].startswith("disc fingers of radius 4 mm: ") and r["n_type1"] is None
+    assert all(r["error"] is None for r in table.to_pylist())
+    thin = {Path(r["part"]).name: r for r in table.to_pylist() if r["design"] == "thin_4mm"}
+    assert thin["plug.json"]["analysed_on"] == thin["gear_points.csv"]["analysed_on"] == "offset R=0.004 m"
     assert os.path.exists(out / "_report" / "index.html") and os.path.exists(out / "_report" / "graspable.png")
 
 

@@ -15,6 +15,7 @@ from graspcore.batch.rows import COLUMN_NAMES, design_row, fc_fraction, part_row
 from graspcore.batch.spec import SpecError, load_spec, load_specs, spec_from_dict
 from graspcore.batch.synthetic import random_contour
 from graspcore.cspace import friction_map
+from graspcore.errors import ContourError
 from graspcore.formats import contour_to_json, load_contour
 from graspcore.grasp import fields_at
 
@@ -236,20 +237,25 @@ def test_thin_designs_are_analysed_on_their_own_offset_as_analyze_does() -> None
     assert per[0] == pytest.approx(part.perimeter + 2 * np.pi * 0.004, rel=1e-9)
 
 
-def test_a_part_whose_offset_cannot_be_built_gets_an_error_row() -> None:
-    """The L-bracket's concave corner takes no 4 mm disc: the thin row says so (and nothing
-    else), the plates row is a full row of the part."""
+def test_a_part_whose_offset_cannot_be_built_gets_an_error_row(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The L-bracket's concave fillet (r = 3 mm) takes a 4 mm disc (the offset bridges what the
+    disc cannot enter); were its offset refused, the thin row says so (and nothing else), the
+    plates row is a full row of the part."""
+    import graspcore.families as families
+
     path = str(SAMPLES / "cad" / "l_bracket.dxf")
-    rows = part_rows(
-        "l",
-        path,
-        (_design("r4"), _design("r4b", mu=0.2), load_spec(SAMPLES / "grippers" / "plates_30mm.json")),
-        "s",
-        128,
-    )
+    designs = (_design("r4"), _design("r4b", mu=0.2), load_spec(SAMPLES / "grippers" / "plates_30mm.json"))
+    rows = part_rows("l", path, designs, "s", 128)
+    assert all(r["error"] is None for r in rows)
+    assert rows[0]["analysed_on"] == "offset R=0.004 m" and rows[0]["n_type1"] >= 2
+
+    def refuse(contour: object, rho: float) -> object:
+        raise ContourError("the offset is refused here")
+
+    monkeypatch.setattr(families, "finger_offset", refuse)
+    rows = part_rows("l", path, designs, "s", 128)
     for r in rows[:2]:
-        assert r["error"].startswith("disc fingers of radius 4 mm: ") and "concave corner" in r["error"]
-        assert "\n" not in r["error"]
+        assert r["error"] == "disc fingers of radius 4 mm: the offset is refused here"
         assert all(r[c] is None for c in ("n_type1", "perimeter", "analysed_on", "best_reachable_x1", "fc_fraction"))
     assert rows[2]["error"] is None and rows[2]["analysed_on"] == "part" and rows[2]["n_type1"] >= 2
 
