@@ -74,8 +74,11 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
     analysis = analyze_fingers(contour, args.finger_radius, grid=args.grid, mu_static=args.mu)
     print(_table(analysis, args.mu))
     if args.json:
+        data = analysis.to_dict()  # of the offset for disc fingers: its perimeter, s and points
+        if args.finger_radius:
+            data["part_perimeter"] = contour.perimeter
         with open(args.json, "w", encoding="utf-8") as fh:
-            json.dump(analysis.to_dict(), fh, indent=2)
+            json.dump(data, fh, indent=2)
     return 0
 
 
