@@ -254,7 +254,7 @@ def design_row(
     if not ok:
         # the best seed's reason says what the design lacks
         row["best_reachable_reason"] = reach[0].reason if reach else "no seed grasps"
-        row["sim_held"] = False if simulate is not None else None
+        row["sim_held"] = None  # nothing was simulated: best_reachable_reason says why
         return row
     best = ok[0]
     g = best.grasp

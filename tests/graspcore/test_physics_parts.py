@@ -233,3 +233,25 @@ def test_a_failed_simulation_fills_the_rows_error_not_sim_held() -> None:
     assert row["sim_held"] is None
     assert row["error"] == "simulation failed: the simulation diverged (NaN, infinite or huge values in QACC)"
     assert row["n_reachable"] >= 1  # the analysis itself stands
+
+
+def test_a_design_that_reaches_nothing_simulates_nothing() -> None:
+    """No reachable seed: nothing is simulated, so sim_held is empty (not False) and the reason
+    says what the design lacks."""
+    from dataclasses import replace
+
+    from graspcore.batch.rows import part_rows
+    from graspcore.batch.spec import load_spec
+
+    calls: list[object] = []
+
+    def simulate(*args: object) -> bool:
+        calls.append(args)
+        return True
+
+    spec = load_spec("samples/grippers/thin_4mm.json")
+    # opens 5 mm, closing 2 mm per finger: the ellipse needs more
+    narrow = replace(spec, gripper=replace(spec.gripper, max_opening=0.005, stroke=0.002))
+    (row,) = part_rows("ellipse", "samples/ellipse.json", (narrow,), "s", 128, simulate=simulate)
+    assert row["n_reachable"] == 0 and row["best_reachable_reason"]
+    assert row["sim_held"] is None and not calls
