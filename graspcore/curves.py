@@ -194,21 +194,44 @@ def degenerate_pairs(contour: Contour) -> tuple[NDArray[np.intp], dict[str, NDAr
 def degenerate_blocks(
     contour: Contour, found: tuple[NDArray[np.intp], dict[str, NDArray[np.bool_]]] | None = None
 ) -> tuple[tuple[str, float, float, float, float], ...]:
-    """Blocks of C-space (run i × run j of :func:`degenerate_pairs`, in arc length) where a
-    curve set is not a curve: ``(name, s1_lo, s1_hi, s2_lo, s2_hi)``. ``found``: what
-    :func:`degenerate_pairs` returned for ``contour``, if the caller has it."""
+    """Blocks of C-space (in arc length) where a curve set is not a curve:
+    ``(name, s1_lo, s1_hi, s2_lo, s2_hi)``, for each name the degenerate pairs of runs of
+    :func:`degenerate_pairs` merged into rectangles of consecutive runs (:func:`_rectangles`),
+    so a polygon's critical set (every pair of lines) is one block, not k². The union of a
+    name's blocks is that of its pairs' blocks. ``found``: what :func:`degenerate_pairs`
+    returned for ``contour``, if the caller has it."""
     starts, pairs = found if found is not None else degenerate_pairs(contour)
     if not pairs:
         return ()
-    edges = _run_edges(contour, starts)
-    k = starts.size
+    edges = _run_edges(contour, starts).tolist()
     out: list[tuple[str, float, float, float, float]] = []
-    for i in range(k):
-        for j in range(k):
-            for name in ("critical", "symmetry", "anti_symmetry"):
-                if name in pairs and pairs[name][i, j]:
-                    out.append((name, float(edges[i]), float(edges[i + 1]), float(edges[j]), float(edges[j + 1])))
+    for name in ("critical", "symmetry", "anti_symmetry"):
+        if name in pairs:
+            for r0, r1, c0, c1 in _rectangles(pairs[name]).tolist():
+                out.append((name, edges[r0], edges[r1], edges[c0], edges[c1]))
     return tuple(out)
+
+
+def _rectangles(mask: NDArray[np.bool_]) -> NDArray[np.intp]:
+    """A (k, k) bool matrix as disjoint rectangles ``(r0, r1, c0, c1)`` (half-open index
+    ranges, shape (b, 4)) whose union is its True entries: each row's runs of True, and the
+    runs equal in consecutive rows stacked into one rectangle. Vectorised, O(k² + b log b)."""
+    k = mask.shape[0]
+    pad = np.zeros((k, mask.shape[1] + 2), dtype=np.int8)
+    pad[:, 1:-1] = mask
+    step = np.diff(pad, axis=1)
+    row, c0 = np.nonzero(step == 1)  # row-major: the i-th run start pairs with the i-th end
+    c1 = np.nonzero(step == -1)[1]
+    if row.size == 0:
+        return np.zeros((0, 4), dtype=np.intp)
+    order = np.lexsort((row, c1, c0))
+    row, c0, c1 = row[order], c0[order], c1[order]
+    new = np.ones(row.size, dtype=bool)
+    new[1:] = (c0[1:] != c0[:-1]) | (c1[1:] != c1[:-1]) | (row[1:] != row[:-1] + 1)
+    first = np.flatnonzero(new)
+    last = np.append(first[1:], row.size) - 1
+    rect = np.stack([row[first], row[last] + 1, c0[first], c1[first]], axis=1).astype(np.intp)
+    return rect[np.lexsort((rect[:, 2], rect[:, 0]))]
 
 
 def run_grid(

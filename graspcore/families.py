@@ -964,12 +964,20 @@ def _family_seeds(contour: Contour, families: list[Family], mu: float) -> list[S
 
     found = [("1", float(f.u_rep[0]), float(f.u_rep[1]), 0.0) for f in families]
     reps = _make_seeds(contour, found, mu, [False] * len(found))
-    # _make_seeds orders by rank: match each back to its family by u
+    # _make_seeds orders by rank: match each back to its family by u, through a dict (a seed's
+    # u is its family's u_rep mod 1, bit for bit; the first in rank order wins a tie, as min did)
+    rep_u = np.array([sd.grasp.u for sd in reps])
+    by_u: dict[tuple[float, float], Seed] = {}
+    for sd, u in zip(reps, rep_u.tolist(), strict=True):
+        by_u.setdefault((u[0], u[1]), sd)
+    want = np.mod(np.array([f.u_rep for f in families], dtype=np.float64), 1.0)
+    ends = contour.s_of_u(np.array([f.u_ends for f in families]).ravel()).reshape(-1, 2, 2)
     out = []
-    for f in families:
-        rep = min(reps, key=lambda sd: float(np.max(np.abs(sd.grasp.u - f.u_rep))))
-        ends = contour.s_of_u(f.u_ends.ravel()).reshape(2, 2)
-        out.append(_as_family_seed(rep, ends, f.kind, f.u_ends.copy(), None))
+    for k, (f, u) in enumerate(zip(families, want.tolist(), strict=True)):
+        rep = by_u.get((u[0], u[1]))
+        if rep is None:  # not bit-identical: the nearest seed in u (never taken so far)
+            rep = reps[int(np.argmin(np.max(np.abs(rep_u - np.asarray(f.u_rep)), axis=1)))]
+        out.append(_as_family_seed(rep, ends[k], f.kind, f.u_ends.copy(), None))
     return out
 
 

@@ -9,7 +9,7 @@ import pytest
 from graspcore.analysis import analyze
 from graspcore.contour import Contour
 from graspcore.cspace import grid_fields
-from graspcore.curves import curve_sets, degenerate_pairs, zero_set_residual
+from graspcore.curves import curve_sets, degenerate_blocks, degenerate_pairs, zero_set_residual
 from graspcore.formats import load_contour
 from graspcore.path import Path
 from tests.graspcore.test_golden import SAMPLES
@@ -114,3 +114,35 @@ def test_the_slot_sets_do_not_depend_on_the_grid(n: int) -> None:
     cs = analyze(slot, grid=n).curves
     for name in ("symmetry", "anti_symmetry", "critical"):
         assert len(cs.by_name(name)) == len(ref.by_name(name)), name
+
+
+def test_degenerate_pairs_merge_into_disjoint_rectangles_covering_them() -> None:
+    """Random masks (and the all-True and all-False ones): the rectangles are disjoint and their
+    union is the mask, entry for entry; all-True is one rectangle."""
+    from graspcore.curves import _rectangles
+
+    rng = np.random.default_rng(3)
+    masks = [rng.random((k, k)) < p for k, p in ((1, 0.5), (7, 0.3), (40, 0.6), (40, 0.97))]
+    masks += [np.ones((9, 9), dtype=bool), np.zeros((9, 9), dtype=bool)]
+    for mask in masks:
+        cover = np.zeros(mask.shape, dtype=np.int64)
+        for r0, r1, c0, c1 in _rectangles(mask):
+            cover[r0:r1, c0:c1] += 1
+        assert np.array_equal(cover, mask.astype(np.int64))
+    assert _rectangles(np.ones((9, 9), dtype=bool)).tolist() == [[0, 9, 0, 9]]
+
+
+def test_a_polygons_critical_band_is_one_block() -> None:
+    """Every pair of a polygon's lines has det J ≡ 0: one block [0, L]², not k² of them; the
+    antiparallel pairs of a regular hexagon are its 3 opposite sides, both ways round."""
+    hexagon = [[0.03 * np.cos(k * np.pi / 3), 0.03 * np.sin(k * np.pi / 3)] for k in range(6)]
+    c = Path.polygon(np.array(hexagon)).to_contour()
+    blocks = degenerate_blocks(c)
+    crit = [b for b in blocks if b[0] == "critical"]
+    assert crit == [("critical", 0.0, c.perimeter, 0.0, c.perimeter)]
+    anti = [b for b in blocks if b[0] == "anti_symmetry"]
+    side = c.perimeter / 6
+    assert len(anti) == 6
+    for _, a0, a1, b0, b1 in anti:
+        assert a1 - a0 == pytest.approx(side) and b1 - b0 == pytest.approx(side)
+        assert (b0 - a0) % c.perimeter == pytest.approx(3 * side)
