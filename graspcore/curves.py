@@ -12,7 +12,9 @@ the sets are traced block by block: the grid has nodes at both ends of every pie
 frames of its own two ends, one-sided at the joints) and zero-width cells between pieces that
 are not traced, so each piece of a set ends exactly on the joint line it meets. Blocks where a
 set's field vanishes identically (:func:`degenerate_pairs`: two lines, two
-arcs of one circle) are not traced either; they are listed in ``CurveSets.degenerate``.
+arcs of one circle) are not traced either; they are listed in ``CurveSets.degenerate``, merged
+into rectangles of consecutive runs. A contour of lines only needs no grid: its sets are
+straight segments, one per pair of sides at most, in closed form (:func:`_polygon_sets`).
 """
 
 from __future__ import annotations
@@ -93,6 +95,8 @@ def curve_sets(grid: GridFields) -> CurveSets:
     """
     contour = grid.contour
     starts, pairs = degenerate_pairs(contour)
+    if contour.is_piecewise and _all_lines(contour):
+        return _polygon_sets(contour, grid.n, (starts, pairs))
     wall: NDArray[np.bool_] | None = None
     run: NDArray[np.intp] | None = None
     if contour.is_piecewise or pairs:
@@ -129,6 +133,169 @@ def curve_sets(grid: GridFields) -> CurveSets:
         degenerate=degenerate_blocks(contour, (starts, pairs)) if pairs else (),
         diagonal_band=band,
     )
+
+
+def _all_lines(contour: Contour) -> bool:
+    """Every piece a line (a POLY row of degree 1)."""
+    from graspcore import pieces as _pieces
+
+    tab = np.asarray(contour.pieces)
+    nc = _pieces.poly_terms(tab)
+    if np.any(tab[:, _pieces.KIND] != _pieces.PieceKind.POLY):
+        return False
+    return not np.any(tab[:, 3 : 1 + nc]) and not np.any(tab[:, 3 + nc : 1 + 2 * nc])
+
+
+def _polygon_sets(contour: Contour, n: int, found: tuple[NDArray[np.intp], dict[str, NDArray[np.bool_]]]) -> CurveSets:
+    """The curve sets of a contour of lines in closed form (docs/MATH.md, "Curve sets of a
+    polygon"): no grid.
+
+    On two lines the normals n1, n2 are constant, so every field depends on the chord's
+    direction d alone. The critical field vanishes identically (κ = 0) and n1 × n2 is a
+    constant, zero only on antiparallel lines: both are degenerate blocks or empty. The symmetry
+    field sin(α1 - α2) vanishes on feasible pairs iff -n1 and n2 make equal angles with d, i.e.
+    d = (n2 - n1) / |n2 - n1| (d = -that has cos β < 0): the chords p2 - p1 = ℓ d, ℓ > 0,
+    a straight segment in the block (σ1, σ2) of the two lines, cross(p2 - p1, d) = 0. Each is
+    clipped to the block and outside the diagonal band of the tracer (1.5 cells of the
+    tracing grid :func:`run_grid` would build, so the band is the one the tracer had) and
+    returned as a 2-point polyline, exact at both ends. The pairs are tested in row chunks,
+    vectorised: O(k²) arithmetic, output-sensitive memory.
+    """
+    from graspcore import pieces as _pieces
+
+    tab = np.asarray(contour.pieces)
+    m = tab.shape[0]
+    L = contour.perimeter
+    first, last = _pieces.end_points(tab)
+    edges = _run_edges(contour, np.arange(m))
+    span = np.diff(edges)
+    t = last - first
+    t /= np.hypot(t[:, 0], t[:, 1])[:, None]
+    nrm = np.stack([t[:, 1], -t[:, 0]], axis=1)
+    # the tracer's diagonal band: 1.5 cells of the grid run_grid builds (a node at both ends of a piece)
+    cells = np.maximum(1.0, np.rint(span * (n / L)))
+    band = _DIAGONAL_BAND_CELLS * L / float(np.sum(cells + 1.0))
+    tol = 1e-12 * L
+    out: list[FloatArray] = []
+    worst = 0.0
+    chunk = max(1, 1_000_000 // m)
+    j = np.arange(m)[None, :]
+    for i0 in range(0, m, chunk):
+        i = np.arange(i0, min(m, i0 + chunk))[:, None]
+        dx, dy = nrm[j, 0] - nrm[i, 0], nrm[j, 1] - nrm[i, 1]
+        # f(σ1, σ2) = c0 + b σ2 - a σ1 = |n2 - n1| cross(p2 - p1, d): the pair's line meets the
+        # block iff f changes sign over its corners (the unnormalised f: one division less)
+        a = t[i, 0] * dy - t[i, 1] * dx
+        b = t[j, 0] * dy - t[j, 1] * dx
+        c0 = (first[j, 0] - first[i, 0]) * dy - (first[j, 1] - first[i, 1]) * dx
+        f10 = c0 - a * span[i]
+        f01 = c0 + b * span[j]
+        f11 = f10 + b * span[j]
+        lo = np.minimum(np.minimum(c0, f10), np.minimum(f01, f11))
+        hi = np.maximum(np.maximum(c0, f10), np.maximum(f01, f11))
+        # n1 = n2 (d undefined): cos β1 = -cos β2, nowhere feasible
+        hit = (lo <= 0.0) & (hi >= 0.0) & (dx * dx + dy * dy > 1e-18)
+        ii, gj = np.nonzero(hit)
+        if ii.size == 0:
+            continue
+        gi = ii + i0
+        ha, hb, hc = a[ii, gj], b[ii, gj], c0[ii, gj]
+        hd = np.stack([dx[ii, gj], dy[ii, gj]], axis=1)
+        li, lj = span[gi], span[gj]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            # the line's crossings with the block's four sides (σ1 = 0, ℓi; σ2 = 0, ℓj)
+            s1 = np.stack([0.0 * ha, li, hc / ha, (hc + hb * lj) / ha])
+            s2 = np.stack([-hc / hb, (ha * li - hc) / hb, 0.0 * ha, lj])
+        on = np.isfinite(s1) & np.isfinite(s2)
+        on &= (s1 >= -tol) & (s1 <= li + tol) & (s2 >= -tol) & (s2 <= lj + tol)
+        s1 = np.clip(np.where(on, s1, 0.0), 0.0, li)
+        s2 = np.clip(np.where(on, s2, 0.0), 0.0, lj)
+        proj = np.where(on, hb * s1 + ha * s2, np.nan)  # along the line's direction (b, a)
+        two = np.sum(on, axis=0) >= 2
+        gi, gj, hd, s1, s2, proj = gi[two], gj[two], hd[two], s1[:, two], s2[:, two], proj[:, two]
+        col = np.arange(gi.size)
+        e0, e1 = np.nanargmin(proj, axis=0), np.nanargmax(proj, axis=0)
+        p = np.stack(
+            [np.stack([s1[e0, col], s2[e0, col]], axis=1), np.stack([s1[e1, col], s2[e1, col]], axis=1)], axis=1
+        )  # (h, 2 ends, σ1 σ2)
+        # feasible: the chord at the midpoint points along d (its sign is constant along the
+        # segment: two lines of a simple polygon meet at a shared vertex at most, ℓ = 0 there)
+        mid = 0.5 * (p[:, 0] + p[:, 1])
+        ch = first[gj] + mid[:, 1, None] * t[gj] - first[gi] - mid[:, 0, None] * t[gi]
+        keep = (np.einsum("ij,ij->i", ch, hd) > 0) & (np.abs(p[:, 1] - p[:, 0]).max(axis=1) > tol)
+        p, gi, gj = p[keep], gi[keep], gj[keep]
+        p[:, :, 0] += edges[gi][:, None]
+        p[:, :, 1] += edges[gj][:, None]
+        good, p = _clip_band(p, L, band)
+        gi, gj = gi[good], gj[good]
+        if p.shape[0]:
+            worst = max(worst, _line_pair_symmetry(p, gi, gj, first, t, edges))
+            out.append(p)
+    pts = np.concatenate(out) if out else np.zeros((0, 2, 2))
+    pts.flags.writeable = False  # its rows, the polylines, are read-only views
+    polys = tuple(pts)
+    return CurveSets(
+        symmetry=tuple(polys),
+        anti_symmetry=(),
+        critical=(),
+        max_residual=worst,
+        degenerate=degenerate_blocks(contour, found) if found[1] else (),
+        diagonal_band=critical_band(contour),
+    )
+
+
+def _clip_band(p: FloatArray, perimeter: float, band: float) -> tuple[NDArray[np.bool_], FloatArray]:
+    """Segments ``p`` (h, 2, 2) in one block each (s1 - s2 of one sign along each) clipped to
+    the torus gap min(|s1 - s2|, L - |s1 - s2|) > ``band``: which are kept (h,) and the kept
+    ones clipped; those left shorter than round-off are dropped."""
+    d0 = p[:, 0, 0] - p[:, 0, 1]
+    d1 = p[:, 1, 0] - p[:, 1, 1]
+    sign = np.where(d0 + d1 >= 0, 1.0, -1.0)
+    g0, g1 = sign * d0, sign * d1  # |s1 - s2| at both ends, linear along the segment
+    lo_t = np.zeros(p.shape[0])
+    hi_t = np.ones(p.shape[0])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        slope = g1 - g0
+        for bound, above in ((band, True), (perimeter - band, False)):
+            tb = (bound - g0) / slope
+            rising = slope > 0
+            # keep g > band and g < L - band
+            if above:
+                lo_t = np.where(rising, np.maximum(lo_t, tb), lo_t)
+                hi_t = np.where(slope < 0, np.minimum(hi_t, tb), hi_t)
+                flat_out = (slope == 0) & (g0 <= bound)
+            else:
+                hi_t = np.where(rising, np.minimum(hi_t, tb), hi_t)
+                lo_t = np.where(slope < 0, np.maximum(lo_t, tb), lo_t)
+                flat_out = (slope == 0) & (g0 >= bound)
+            hi_t = np.where(flat_out, -1.0, hi_t)
+    good = hi_t - lo_t > 1e-12
+    p, lo_t, hi_t = p[good], lo_t[good], hi_t[good]
+    a = p[:, 0] + lo_t[:, None] * (p[:, 1] - p[:, 0])
+    b = p[:, 0] + hi_t[:, None] * (p[:, 1] - p[:, 0])
+    # the unclipped ends exactly as they were (no round-off from the interpolation)
+    a = np.where((lo_t == 0.0)[:, None], p[:, 0], a)
+    b = np.where((hi_t == 1.0)[:, None], p[:, 1], b)
+    return good, np.stack([a, b], axis=1)
+
+
+def _line_pair_symmetry(
+    p: FloatArray, gi: NDArray[np.intp], gj: NDArray[np.intp], first: FloatArray, t: FloatArray, edges: FloatArray
+) -> float:
+    """max |sin(α1 - α2)| at the ends of segments ``p`` (h, 2, 2) in arc length, finger 1 on
+    line ``gi`` and finger 2 on line ``gj``, with those lines' own normals (a point on a joint
+    evaluated by s alone would take the next line's)."""
+    p1 = first[gi, None, :] + (p[:, :, 0] - edges[gi][:, None])[..., None] * t[gi, None, :]
+    p2 = first[gj, None, :] + (p[:, :, 1] - edges[gj][:, None])[..., None] * t[gj, None, :]
+    ch = p2 - p1
+    ch /= np.hypot(ch[..., 0], ch[..., 1])[..., None]
+    n1 = np.stack([t[gi, 1], -t[gi, 0]], axis=1)[:, None, :]
+    n2 = np.stack([t[gj, 1], -t[gj, 0]], axis=1)[:, None, :]
+    cb1 = -(n1[..., 0] * ch[..., 0] + n1[..., 1] * ch[..., 1])
+    sb1 = -(n1[..., 0] * ch[..., 1] - n1[..., 1] * ch[..., 0])
+    cb2 = n2[..., 0] * ch[..., 0] + n2[..., 1] * ch[..., 1]
+    sb2 = n2[..., 0] * ch[..., 1] - n2[..., 1] * ch[..., 0]
+    return float(np.max(np.abs(sb1 * cb2 + cb1 * sb2)))
 
 
 def degenerate_pairs(contour: Contour) -> tuple[NDArray[np.intp], dict[str, NDArray[np.bool_]]]:

@@ -146,3 +146,93 @@ def test_a_polygons_critical_band_is_one_block() -> None:
     for _, a0, a1, b0, b1 in anti:
         assert a1 - a0 == pytest.approx(side) and b1 - b0 == pytest.approx(side)
         assert (b0 - a0) % c.perimeter == pytest.approx(3 * side)
+
+
+def _hexagon() -> Contour:
+    return Path.polygon(
+        np.array([[0.03 * np.cos(k * np.pi / 3), 0.03 * np.sin(k * np.pi / 3)] for k in range(6)])
+    ).to_contour()
+
+
+def test_a_polygons_symmetry_set_is_one_exact_segment_per_ordered_pair_of_sides() -> None:
+    """On a regular hexagon every ordered pair of distinct sides has one chord direction with
+    α1 = α2 (d = (n2 - n1) / |n2 - n1|): 6 · 5 = 30 straight pieces, at every grid, on the
+    exact zero set; n1 × n2 and κ1κ2 vanish only on degenerate blocks (no anti or critical
+    piece). The grid tracer finds the same 30."""
+    import graspcore.curves as curves_mod
+
+    c = _hexagon()
+    for n in (64, 256, 1024):
+        cs = curve_sets(grid_fields(c, n))
+        assert len(cs.symmetry) == 30 and cs.anti_symmetry == () and cs.critical == ()
+        assert cs.max_residual < 1e-12
+        for p in cs.symmetry:
+            assert p.shape == (2, 2)
+            inner = p[0] + np.array([[0.25], [0.5], [0.75]]) * (p[1] - p[0])  # off the joints
+            assert float(zero_set_residual(c, "symmetry", inner).max()) < 1e-12
+    traced = curves_mod._all_lines
+    try:
+        curves_mod._all_lines = lambda contour: False  # the grid tracer's answer
+        assert len(curve_sets(grid_fields(c, 256)).symmetry) == 30
+    finally:
+        curves_mod._all_lines = traced
+
+
+def test_a_random_polygons_symmetry_pieces_are_where_dense_sampling_sees_the_field_change_sign() -> None:
+    """A 40-edge star: a block (side i × side j) holds a piece iff the symmetry field,
+    sampled densely with the sides' own normals, changes sign between feasible neighbours
+    away from the diagonal band (an independent check of the closed form)."""
+    from benchmarks.scaling import star
+    from graspcore.curves import _run_edges
+
+    c = star(40)
+    cs = curve_sets(grid_fields(c, 256))
+    edges = _run_edges(c, np.arange(c.n_pieces))
+    found = set()
+    for p in cs.symmetry:
+        mid = 0.5 * (p[0] + p[1])
+        found.add((int(np.searchsorted(edges, mid[0]) - 1), int(np.searchsorted(edges, mid[1]) - 1)))
+    from graspcore.pieces import end_points
+
+    first, last = end_points(np.asarray(c.pieces))
+    vec = last - first
+    m = c.n_pieces
+    q = (np.arange(48) + 0.5) / 48  # sample parameters inside each side
+    L = c.perimeter
+    sampled = set()
+    for i in range(m):
+        for j in range(m):
+            if i == j:
+                continue
+            p1 = first[i] + q[:, None, None] * vec[i]  # (48, 1, 2)
+            p2 = first[j] + q[None, :, None] * vec[j]  # (1, 48, 2)
+            ch = p2 - p1
+            ch /= np.linalg.norm(ch, axis=-1, keepdims=True)
+            t1, t2 = vec[i] / np.linalg.norm(vec[i]), vec[j] / np.linalg.norm(vec[j])
+            n1, n2 = np.array([t1[1], -t1[0]]), np.array([t2[1], -t2[0]])
+            cb1, cb2 = -(ch @ n1), ch @ n2
+            sb1, sb2 = -(ch[..., 1] * n1[0] - ch[..., 0] * n1[1]), ch[..., 1] * n2[0] - ch[..., 0] * n2[1]
+            f = sb1 * cb2 + cb1 * sb2
+            gap = np.abs(
+                (edges[i] + q[:, None] * (edges[i + 1] - edges[i]))
+                - (edges[j] + q[None, :] * (edges[j + 1] - edges[j]))
+            )
+            ok = (cb1 > 0) & (cb2 > 0) & (np.minimum(gap, L - gap) > cs.diagonal_band + 0.05 * L)
+            change = (ok[1:] & ok[:-1] & (f[1:] * f[:-1] < 0)).any() or (
+                ok[:, 1:] & ok[:, :-1] & (f[:, 1:] * f[:, :-1] < 0)
+            ).any()
+            if change:
+                sampled.add((i, j))
+    assert sampled and sampled <= found
+    # what sampling cannot confirm is near the diagonal or cuts a corner of its block, less
+    # than two samples long
+    seg = {}
+    for p in cs.symmetry:
+        mid = 0.5 * (p[0] + p[1])
+        seg[(int(np.searchsorted(edges, mid[0]) - 1), int(np.searchsorted(edges, mid[1]) - 1))] = p
+    for i, j in found - sampled:
+        p = seg[(i, j)]
+        gap = np.abs(p[:, 0] - p[:, 1])
+        near = float(np.min(np.minimum(gap, L - gap))) <= cs.diagonal_band + 0.05 * L
+        short = np.all(np.abs(p[1] - p[0]) <= 2.0 / 48 * np.array([edges[i + 1] - edges[i], edges[j + 1] - edges[j]]))
+        assert near or short, (i, j)
