@@ -240,7 +240,8 @@ def _polygon_sets(contour: Contour, n: int, found: tuple[NDArray[np.intp], dict[
         critical=(),
         max_residual=worst,
         degenerate=degenerate_blocks(contour, found) if found[1] else (),
-        diagonal_band=critical_band(contour),
+        # critical_band's value, from the sides' lengths (piece_lengths integrates lines too)
+        diagonal_band=CRITICAL_BAND_SPANS * float(np.min(np.hypot(*(last - first).T))),
     )
 
 
@@ -284,18 +285,23 @@ def _line_pair_symmetry(
 ) -> float:
     """max |sin(α1 - α2)| at the ends of segments ``p`` (h, 2, 2) in arc length, finger 1 on
     line ``gi`` and finger 2 on line ``gj``, with those lines' own normals (a point on a joint
-    evaluated by s alone would take the next line's)."""
-    p1 = first[gi, None, :] + (p[:, :, 0] - edges[gi][:, None])[..., None] * t[gi, None, :]
-    p2 = first[gj, None, :] + (p[:, :, 1] - edges[gj][:, None])[..., None] * t[gj, None, :]
-    ch = p2 - p1
-    ch /= np.hypot(ch[..., 0], ch[..., 1])[..., None]
-    n1 = np.stack([t[gi, 1], -t[gi, 0]], axis=1)[:, None, :]
-    n2 = np.stack([t[gj, 1], -t[gj, 0]], axis=1)[:, None, :]
-    cb1 = -(n1[..., 0] * ch[..., 0] + n1[..., 1] * ch[..., 1])
-    sb1 = -(n1[..., 0] * ch[..., 1] - n1[..., 1] * ch[..., 0])
-    cb2 = n2[..., 0] * ch[..., 0] + n2[..., 1] * ch[..., 1]
-    sb2 = n2[..., 0] * ch[..., 1] - n2[..., 1] * ch[..., 0]
-    return float(np.max(np.abs(sb1 * cb2 + cb1 * sb2)))
+    evaluated by s alone would take the next line's). 1-D arrays throughout (the gathers once)."""
+    t1x, t1y, t2x, t2y = t[gi, 0], t[gi, 1], t[gj, 0], t[gj, 1]
+    ox, oy = first[gj, 0] - first[gi, 0], first[gj, 1] - first[gi, 1]
+    worst = 0.0
+    for e in (0, 1):
+        a, b = p[:, e, 0] - edges[gi], p[:, e, 1] - edges[gj]
+        cx, cy = ox + b * t2x - a * t1x, oy + b * t2y - a * t1y
+        ell = np.hypot(cx, cy)
+        # with n = (ty, -tx): cos β1 = -n1·c, sin β1 = -n1×c, cos β2 = n2·c, sin β2 = n2×c
+        cb1 = -(t1y * cx - t1x * cy)
+        sb1 = -(t1y * cy + t1x * cx)
+        cb2 = t2y * cx - t2x * cy
+        sb2 = t2y * cy + t2x * cx
+        ok = ell > 0  # ℓ = 0 only at a shared vertex, inside the diagonal band
+        f = np.abs(sb1 * cb2 + cb1 * sb2) / np.where(ok, ell * ell, 1.0)
+        worst = max(worst, float(np.max(f, initial=0.0, where=ok)))
+    return worst
 
 
 def degenerate_pairs(contour: Contour) -> tuple[NDArray[np.intp], dict[str, NDArray[np.bool_]]]:
