@@ -159,7 +159,8 @@ def _polygon_sets(contour: Contour, n: int, found: tuple[NDArray[np.intp], dict[
     clipped to the block and outside the diagonal band of the tracer (1.5 cells of the
     tracing grid :func:`run_grid` would build, so the band is the one the tracer had) and
     returned as a 2-point polyline, exact at both ends. The pairs are tested in row chunks,
-    vectorised: O(k²) arithmetic, output-sensitive memory.
+    vectorised, over the pairs j > i (the others are their mirrors): O(k²) arithmetic,
+    output-sensitive memory.
     """
     from graspcore import pieces as _pieces
 
@@ -179,9 +180,11 @@ def _polygon_sets(contour: Contour, n: int, found: tuple[NDArray[np.intp], dict[
     out: list[FloatArray] = []
     worst = 0.0
     chunk = max(1, 1_000_000 // m)
-    j = np.arange(m)[None, :]
     for i0 in range(0, m, chunk):
+        # the pairs j > i only: the block (j, i) holds the mirror s1 <-> s2 of the block (i, j)'s
+        # segment (the field is exactly symmetric under the finger swap, d -> -d)
         i = np.arange(i0, min(m, i0 + chunk))[:, None]
+        j = np.arange(i0, m)[None, :]
         dx, dy = nrm[j, 0] - nrm[i, 0], nrm[j, 1] - nrm[i, 1]
         # f(σ1, σ2) = c0 + b σ2 - a σ1 = |n2 - n1| cross(p2 - p1, d): the pair's line meets the
         # block iff f changes sign over its corners (the unnormalised f: one division less)
@@ -194,13 +197,13 @@ def _polygon_sets(contour: Contour, n: int, found: tuple[NDArray[np.intp], dict[
         lo = np.minimum(np.minimum(c0, f10), np.minimum(f01, f11))
         hi = np.maximum(np.maximum(c0, f10), np.maximum(f01, f11))
         # n1 = n2 (d undefined): cos β1 = -cos β2, nowhere feasible
-        hit = (lo <= 0.0) & (hi >= 0.0) & (dx * dx + dy * dy > 1e-18)
-        ii, gj = np.nonzero(hit)
+        hit = (lo <= 0.0) & (hi >= 0.0) & (dx * dx + dy * dy > 1e-18) & (j > i)
+        ii, jj = np.nonzero(hit)
         if ii.size == 0:
             continue
-        gi = ii + i0
-        ha, hb, hc = a[ii, gj], b[ii, gj], c0[ii, gj]
-        hd = np.stack([dx[ii, gj], dy[ii, gj]], axis=1)
+        gi, gj = ii + i0, jj + i0
+        ha, hb, hc = a[ii, jj], b[ii, jj], c0[ii, jj]
+        hd = np.stack([dx[ii, jj], dy[ii, jj]], axis=1)
         li, lj = span[gi], span[gj]
         with np.errstate(divide="ignore", invalid="ignore"):
             # the line's crossings with the block's four sides (σ1 = 0, ℓi; σ2 = 0, ℓj)
@@ -230,7 +233,7 @@ def _polygon_sets(contour: Contour, n: int, found: tuple[NDArray[np.intp], dict[
         gi, gj = gi[good], gj[good]
         if p.shape[0]:
             worst = max(worst, _line_pair_symmetry(p, gi, gj, first, t, edges))
-            out.append(p)
+            out.extend((p, p[:, :, ::-1]))
     pts = np.concatenate(out) if out else np.zeros((0, 2, 2))
     pts.flags.writeable = False  # its rows, the polylines, are read-only views
     polys = tuple(pts)
