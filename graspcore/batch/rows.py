@@ -1,9 +1,10 @@
 """One part against every design of the run: the result rows (plain dicts, one per design).
 
-Everything here runs on a Dask worker: the part is read from its path, analysed once per
-distinct μ of the designs (the static safe ranges and the seed ranking depend on μ; nothing
-else of :func:`~graspcore.analysis.analyze` does), and each design's gripper is checked on
-the seed grasps. A part that cannot be read or analysed gives one error row per design,
+Everything here runs on a Dask worker: the part is parsed from the bytes the client shipped
+(or read from its path, locally), analysed once per distinct μ of the designs (the static
+safe ranges and the seed ranking depend on μ; nothing else of
+:func:`~graspcore.analysis.analyze` does), and each design's gripper is checked on the seed
+grasps. A part that cannot be read or analysed gives one error row per design,
 never an exception.
 """
 
@@ -87,26 +88,41 @@ def read_part(path: str, heal: float = DEFAULT_HEAL) -> tuple[Contour, str]:
     """The contour in a part file and the SHA-256 of the bytes read.
 
     ``heal`` is the tessellation healing tolerance in metres (:func:`graspcore.heal.heal_path`;
-    0 reads the file as drawn).
-
-    Images (PNG, JPEG) go through :func:`graspcore.capture.capture` at the scale of the ArUco
-    marker in the photo (40 mm, DICT_4X4_50; a photo without one is refused);
-    everything else through :func:`graspcore.formats.load_contour`, so any format that
-    loader learns (e.g. DXF) is read here too.
+    0 reads the file as drawn). The bytes go through :func:`parse_part`.
 
     Raises
     ------
     ContourError
         One line: unreadable, unknown format, invalid contour, ...
     """
-    from graspcore.formats import MAX_UPLOAD_BYTES, load_contour
+    from graspcore.formats import MAX_UPLOAD_BYTES
 
     try:
         with open(path, "rb") as fh:
             data = fh.read(MAX_UPLOAD_BYTES + 1)
     except OSError as exc:
         raise ContourError(f"cannot read {path}: {exc.strerror or exc}") from exc
-    digest = hashlib.sha256(data).hexdigest()
+    return parse_part(data, path, heal), hashlib.sha256(data).hexdigest()
+
+
+def parse_part(data: bytes, name: str, heal: float = DEFAULT_HEAL) -> Contour:
+    """The contour in the bytes of a part file (the twin of :func:`read_part` for bytes that
+    travelled, e.g. to a Dask worker that cannot see the client's files).
+
+    ``name`` is the file's name or path, used for the format's tie-break hint and in error
+    messages only (never opened). Images (PNG, JPEG) go through
+    :func:`graspcore.capture.capture` at the scale of the ArUco marker in the photo (40 mm,
+    DICT_4X4_50; a photo without one is refused); everything else through
+    :func:`graspcore.formats.parse_contour`, so any format that parser learns (e.g. DXF) is
+    read here too.
+
+    Raises
+    ------
+    ContourError
+        One line: too large, unknown format, invalid contour, ...
+    """
+    from graspcore.formats import parse_contour
+
     if data.startswith(_IMAGE_MAGIC):
         from graspcore.capture import capture, decode_image, marker_scale
 
@@ -114,11 +130,11 @@ def read_part(path: str, heal: float = DEFAULT_HEAL) -> tuple[Contour, str]:
         scale = marker_scale(image)  # a photo's scale is measured, never assumed
         if scale is None:
             raise ContourError(
-                f"{os.path.basename(path)}: no 40 mm ArUco marker (DICT_4X4_50) in the photo to measure its scale "
+                f"{os.path.basename(name)}: no 40 mm ArUco marker (DICT_4X4_50) in the photo to measure its scale "
                 "(trace it with 'graspcore capture --scale M_PER_PX' and list the JSON instead)"
             )
-        return capture(image, scale=scale.m_per_px).contour, digest
-    return load_contour(path, heal=heal), digest
+        return capture(image, scale=scale.m_per_px).contour
+    return parse_contour(data, os.path.basename(name), heal=heal)
 
 
 def fc_fraction(contour: Contour, cmap: CSpaceMap, mu: float, seeds: tuple[Seed, ...] = ()) -> float:
@@ -271,16 +287,27 @@ def part_rows(
     grid: int,
     simulate: Callable[[Contour, Seed, DesignSpec], bool] | None = None,
     heal: float = DEFAULT_HEAL,
+    *,
+    data: bytes | None = None,
 ) -> list[Row]:
     """One row per design for the part at ``path`` (``part`` is the name as given; ``heal``:
-    see :func:`read_part`)."""
+    see :func:`read_part`).
+
+    With ``data`` (the file's bytes, read elsewhere: a worker that cannot see ``path``), the
+    part is parsed from them (:func:`parse_part`) and ``path`` is never opened; the rows'
+    ``content_sha256`` is the hash of ``data``.
+    """
     t0 = time.perf_counter()
     sha: str | None = None
     try:
-        contour, sha = read_part(path, heal)
+        if data is not None:
+            sha = hashlib.sha256(data).hexdigest()
+            contour = parse_part(data, path, heal)
+        else:
+            contour, sha = read_part(path, heal)
     except Exception as exc:
         msg = one_line(exc)
-        if sha is None and os.path.exists(path):
+        if sha is None and data is None and os.path.exists(path):
             from graspcore.batch.discover import file_sha256
 
             sha = file_sha256(path)

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 from pathlib import Path
 from typing import Any
@@ -11,7 +12,7 @@ import pytest
 
 from graspcore.analysis import analyze
 from graspcore.batch.discover import discover, expand
-from graspcore.batch.rows import COLUMN_NAMES, fc_fraction, part_rows
+from graspcore.batch.rows import COLUMN_NAMES, fc_fraction, parse_part, part_rows
 from graspcore.batch.spec import SpecError, load_spec, load_specs, spec_from_dict
 from graspcore.batch.synthetic import random_contour
 from graspcore.cspace import friction_map
@@ -196,3 +197,27 @@ def test_a_truncated_result_file_is_removed_and_its_rows_redone(tmp_path: Path) 
     assert done_rows(str(tmp_path)) == {("kidney", "t", rows[0]["content_sha256"], d[0].sha256, "s")}
     Path(path).write_bytes(Path(path).read_bytes()[:100])
     assert done_rows(str(tmp_path)) == set() and result_files(str(tmp_path)) == []
+
+
+def test_part_rows_from_bytes_equal_rows_from_the_file(tmp_path: Path) -> None:
+    """The bytes a worker receives give the rows the file gives; the path is never opened."""
+    d = (spec_from_dict("t", THIN), spec_from_dict("t2", {**THIN, "mu": 0.5}))
+    for name in ("kidney.json", "gear_points.csv"):
+        src = SAMPLES / name
+        ref = part_rows(name, str(src), d, "s", 96)
+        got = part_rows(name, str(tmp_path / "nowhere" / name), d, "s", 96, data=src.read_bytes())
+        for a, b in zip(ref, got, strict=True):
+            a.pop("analysis_ms"), b.pop("analysis_ms")
+            assert a == b
+    bad = part_rows("bad.json", str(tmp_path / "bad.json"), d, "s", 96, data=b'{"kind": "bspline"')
+    assert [r["content_sha256"] for r in bad] == [hashlib.sha256(b'{"kind": "bspline"').hexdigest()] * 2
+    assert all(r["error"] and "cannot read" not in r["error"] for r in bad)
+    assert parse_part((SAMPLES / "kidney.json").read_bytes(), "x/kidney.json").perimeter == pytest.approx(
+        ref_perimeter(SAMPLES / "kidney.json"), rel=1e-15
+    )
+
+
+def ref_perimeter(path: Path) -> float:
+    from graspcore.formats import load_contour
+
+    return load_contour(path).perimeter
