@@ -27,7 +27,12 @@ def add_parser(subparsers: Any) -> None:
         metavar="SPEC.json",
         help="a gripper design spec (repeat for several)",
     )
-    p.add_argument("--out", required=True, metavar="RESULTS", help="results folder (a Parquet dataset)")
+    p.add_argument(
+        "--out",
+        required=True,
+        metavar="RESULTS",
+        help="results folder or fsspec URL, e.g. s3://bucket/results (a Parquet dataset, written by this process)",
+    )
     p.add_argument(
         "--scheduler",
         metavar="ADDRESS",
@@ -64,4 +69,8 @@ def run(args: argparse.Namespace) -> int:
     if s.report:
         print(f"report: {s.report}")
     sys.stdout.flush()
+    if done and s.n_errors == s.n_rows:
+        # nothing could be analysed: the run did not do what was asked
+        print(f"graspcore: every one of the {done} parts analysed failed (see the error column)", file=sys.stderr)
+        return 1
     return 0

@@ -1,13 +1,17 @@
 """The catalogue run on Dask: parts × designs, batched into tasks, resumable, exactly once.
 
-The client expands and hashes the parts, skips every (part, content, design, settings)
-already in the results folder, and submits tasks of a few parts each. A task carries only
-paths and specs: the worker reads its parts from disk, analyses them and writes its rows as
-one Parquet file (:mod:`graspcore.batch.store`); back to the client comes a small summary.
-Dask reschedules the tasks of a worker that dies; a task that keeps killing workers is split
-into single parts, and a single part that still does becomes an error row, so the batch
-always finishes with every row. At the end the folder is compacted to one row per (part,
-design) and the report is drawn.
+No filesystem is shared with the workers. The client reads each part once (its SHA-256 is
+the content's address: a part whose (content, design, settings) rows are already in the
+results is skipped), ships the bytes with a task of a few parts, and writes the rows the
+task sends back as one Parquet file (:mod:`graspcore.batch.store`; the results may be any
+fsspec URL). Tasks are submitted as the cluster drains them, a bounded window at a time, so
+the client's memory does not grow with the catalogue. Before the first task every worker is
+probed (graspcore's version, schema and source hash, its compiled kernels, the physics for
+``--simulate``): a cluster that cannot do the run stops it in one line. Dask reschedules the
+tasks of a worker that dies; a task that keeps killing workers is split into single parts,
+and a single part that still does becomes an error row, so the batch always finishes with
+every row. At the end the folder is compacted to one row per (part, design) and the report
+is drawn.
 """
 
 from __future__ import annotations
@@ -19,13 +23,13 @@ import math
 import os
 import sys
 import time
-from collections.abc import Callable
-from dataclasses import dataclass, field
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field, replace
 from typing import Any
 
 from graspcore.batch import store
-from graspcore.batch.discover import PartRef, discover
-from graspcore.batch.rows import COLUMN_NAMES, Row, load_simulator, one_line, part_rows
+from graspcore.batch.discover import PartRef, expand
+from graspcore.batch.rows import COLUMN_NAMES, COLUMNS, Row, load_simulator, one_line, part_rows
 from graspcore.batch.spec import DesignSpec
 from graspcore.errors import ContourError
 from graspcore.heal import DEFAULT_HEAL, check_heal_tol
@@ -34,6 +38,10 @@ from graspcore.heal import DEFAULT_HEAL, check_heal_tol
 SCHEMA_VERSION = 1
 MAX_PARTS_PER_TASK = 25
 TASKS_PER_WORKER = 4
+# tasks in flight per worker: one running, the next ones queued so that no worker waits
+WINDOW_PER_WORKER = 3
+# stop when this many parts in a row failed inside the workers and none has succeeded yet
+FAIL_FAST_PARTS = 20
 
 
 @dataclass(frozen=True)
@@ -54,13 +62,17 @@ class Settings:
 
 @dataclass(frozen=True)
 class Task:
-    """A batch of parts against some designs (small: paths, hashes and specs)."""
+    """A batch of parts against some designs: the parts' bytes travel with it.
+
+    ``data[i]`` is the content of ``parts[i]`` as the client read it (``parts[i].sha256`` its
+    hash); the worker never opens a path.
+    """
 
     key: str
-    out: str
     parts: tuple[PartRef, ...]
     designs: tuple[DesignSpec, ...]
     settings: Settings
+    data: tuple[bytes, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -126,27 +138,111 @@ def _rss() -> int:
         return 0
 
 
-def run_task(task: Task) -> TaskDone:
-    """Worker side: analyse the task's parts and write their rows (idempotent)."""
+def run_task(task: Task) -> tuple[TaskDone, list[Row]]:
+    """Worker side: analyse the task's parts from their bytes; the rows go back to the client."""
     t0, c0 = time.perf_counter(), time.process_time()
-    final = store.task_file(task.out, task.key)
-    if os.path.exists(final):  # a retry of a task whose file is in: nothing to redo
-        n = len(task.parts) * len(task.designs)
-        return TaskDone(task.key, len(task.parts), n, 0, 0.0, _rss(), os.getpid(), skipped=True)
     sim = load_simulator() if task.settings.simulate else None
     rows: list[Row] = []
-    for p in task.parts:
-        rows.extend(
-            part_rows(p.part, p.path, task.designs, task.settings.sha256, task.settings.grid, sim, task.settings.heal)
-        )
-    t1 = time.perf_counter()
-    store.write_rows(task.out, task.key, rows)
-    t2 = time.perf_counter()
+    st = task.settings
+    for p, data in zip(task.parts, task.data, strict=True):
+        rows.extend(part_rows(p.part, p.path, task.designs, st.sha256, st.grid, sim, st.heal, data=data))
     errors = sum(1 for r in rows if r["error"] is not None)
-    return TaskDone(
-        task.key, len(task.parts), len(rows), errors, t2 - t0, _rss(), os.getpid(),
-        cpu_seconds=time.process_time() - c0, write_seconds=t2 - t1,
+    done = TaskDone(
+        task.key, len(task.parts), len(rows), errors, time.perf_counter() - t0, _rss(), os.getpid(),
+        cpu_seconds=time.process_time() - c0,
     )  # fmt: skip
+    return done, rows
+
+
+def schema_sha256() -> str:
+    """What a row is: the columns and :data:`SCHEMA_VERSION` (client and workers must agree)."""
+    doc = {"columns": COLUMNS, "schema": SCHEMA_VERSION}
+    return hashlib.sha256(json.dumps(doc).encode()).hexdigest()[:16]
+
+
+def source_sha256() -> str:
+    """Hash of graspcore's sources (``*.py``, ``*.pyx``): the same code on client and workers."""
+    import pathlib
+
+    import graspcore
+
+    root = pathlib.Path(graspcore.__file__).parent
+    h = hashlib.sha256()
+    for f in sorted([*root.rglob("*.py"), *root.rglob("*.pyx")]):
+        h.update(f.relative_to(root).as_posix().encode())
+        h.update(f.read_bytes())
+    return h.hexdigest()[:16]
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("grasp-explorer")
+    except PackageNotFoundError:
+        return "not installed"
+
+
+def worker_probe(simulate: bool = False) -> dict[str, str]:
+    """What a worker can do (run there by :func:`check_workers`, and on the client to compare).
+
+    Returns
+    -------
+    ``version``, ``schema`` and ``source`` (see :func:`schema_sha256`, :func:`source_sha256`),
+    ``python``, and ``missing``: "" or the one-line reason the analysis (or, with
+    ``simulate``, the physics) cannot run there.
+    """
+    import platform
+
+    missing = ""
+    try:
+        import importlib
+
+        importlib.import_module("graspcore._kernels_c")  # the compiled kernels every analysis needs
+        importlib.import_module("graspcore.analysis")
+
+        if simulate:
+            load_simulator()
+    except Exception as exc:
+        missing = one_line(exc)
+    return {
+        "version": _version(),
+        "schema": schema_sha256(),
+        "source": source_sha256(),
+        "python": platform.python_version(),
+        "missing": missing,
+    }
+
+
+def check_workers(client: Any, simulate: bool = False) -> int:
+    """Probe every worker before the run; returns the number of workers.
+
+    Raises
+    ------
+    ContourError
+        One line: no workers, a worker that cannot import graspcore or lacks what the run
+        needs, or graspcore (version, row schema or sources) differing from the client's.
+    """
+    try:
+        infos: dict[str, Any] = client.run(worker_probe, simulate)
+    except Exception as exc:
+        raise ContourError(
+            f"the Dask workers cannot run graspcore ({one_line(exc)}): install the client's graspcore "
+            "(and its dependencies) on every worker"
+        ) from exc
+    if not infos:
+        raise ContourError("the Dask scheduler has no workers: start some (dask worker ADDRESS) and run again")
+    mine = worker_probe(False)
+    for addr, info in sorted(infos.items()):
+        if info["missing"]:
+            raise ContourError(f"the Dask worker {addr} cannot do this run: {info['missing']}")
+        for k, what in (("version", "version"), ("schema", "row schema"), ("source", "sources")):
+            if info[k] != mine[k]:
+                raise ContourError(
+                    f"the Dask worker {addr} runs another graspcore than the client ({what} {info[k]} there, "
+                    f"{mine[k]} here): install the same graspcore on the client and every worker"
+                )
+    return len(infos)
 
 
 def _error_rows(task: Task, message: str) -> list[Row]:
@@ -169,29 +265,69 @@ def _error_rows(task: Task, message: str) -> list[Row]:
     return rows
 
 
-def plan(
-    refs: list[PartRef], designs: tuple[DesignSpec, ...], settings: Settings, out: str, n_workers: int
-) -> tuple[list[Task], int]:
-    """Tasks for everything not yet done; returns (tasks, parts fully skipped)."""
-    done = store.done_rows(out)
-    todo: dict[tuple[str, ...], list[PartRef]] = {}
-    skipped = 0
-    for r in refs:
-        need = tuple(d.name for d in designs if (r.part, d.name, r.sha256, d.sha256, settings.sha256) not in done)
-        if not need:
-            skipped += 1
-            continue
-        todo.setdefault(need, []).append(r)
+def _read(ref: PartRef) -> bytes | None:
+    """The part's bytes as the client reads them, None if it cannot (the error row says why)."""
+    from graspcore.formats import MAX_UPLOAD_BYTES
+
+    try:
+        with open(ref.path, "rb") as fh:
+            return fh.read(MAX_UPLOAD_BYTES + 1)
+    except OSError:
+        return None
+
+
+def task_size(n_parts: int, n_workers: int) -> int:
+    """Parts per task: about :data:`TASKS_PER_WORKER` tasks per worker, at most
+    :data:`MAX_PARTS_PER_TASK`."""
+    return max(1, min(MAX_PARTS_PER_TASK, math.ceil(n_parts / max(1, n_workers * TASKS_PER_WORKER))))
+
+
+@dataclass
+class _Plan:
+    """The client's running account of the parts (filled as they are read)."""
+
+    skipped: int = 0
+    unreadable: list[Row] = field(default_factory=list)  # rows of parts the client cannot read
+    current: dict[tuple[str, str], tuple[Any, ...]] = field(default_factory=dict)
+
+
+def stream_tasks(
+    refs: list[PartRef], designs: tuple[DesignSpec, ...], settings: Settings, done: set[tuple[Any, ...]],
+    size: int, account: _Plan,
+) -> Iterator[Task]:  # fmt: skip
+    """Tasks for everything not yet done, each part read once, as the caller asks for them.
+
+    A part is read (its bytes and their SHA-256), checked against ``done`` and buffered with
+    the parts that need the same designs; a full buffer becomes a task. ``account`` collects
+    the skipped parts, the error rows of unreadable parts and each row's current version.
+    """
+    by_need: dict[tuple[str, ...], list[tuple[PartRef, bytes]]] = {}
     by_name = {d.name: d for d in designs}
-    tasks = []
-    n_pending = sum(len(v) for v in todo.values())
-    size = max(1, min(MAX_PARTS_PER_TASK, math.ceil(n_pending / max(1, n_workers * TASKS_PER_WORKER))))
-    for names, parts in todo.items():
-        ds = tuple(by_name[n] for n in names)
-        for i in range(0, len(parts), size):
-            chunk = tuple(parts[i : i + size])
-            tasks.append(Task(task_key(chunk, ds, settings), out, chunk, ds, settings))
-    return tasks, skipped
+
+    def flush(need: tuple[str, ...]) -> Task:
+        chunk = by_need.pop(need)
+        parts = tuple(p for p, _ in chunk)
+        ds = tuple(by_name[n] for n in need)
+        return Task(task_key(parts, ds, settings), parts, ds, settings, tuple(b for _, b in chunk))
+
+    for r in refs:
+        data = _read(r)
+        sha = hashlib.sha256(data).hexdigest() if data is not None else None
+        ref = PartRef(r.part, r.path, sha)
+        for d in designs:
+            account.current[(r.part, d.name)] = (sha, d.sha256, settings.sha256)
+        if data is None:
+            account.unreadable.extend(part_rows(r.part, r.path, designs, settings.sha256, settings.grid))
+            continue
+        need = tuple(d.name for d in designs if (r.part, d.name, sha, d.sha256, settings.sha256) not in done)
+        if not need:
+            account.skipped += 1
+            continue
+        by_need.setdefault(need, []).append((ref, data))
+        if len(by_need[need]) >= size:
+            yield flush(need)
+    for need in list(by_need):
+        yield flush(need)
 
 
 def _dashboard(client: Any) -> str | None:
@@ -242,10 +378,13 @@ def start_client(scheduler: str | None, workers: int | None) -> tuple[Any, Any, 
 
 
 class _Progress:
-    """Parts done / total, rate and ETA: a live bar on a terminal, a line every few seconds elsewhere."""
+    """Parts done / total, rate and ETA: a live bar on a terminal, a line every few seconds elsewhere.
+
+    Parts found already done count towards the total but not the rate (they cost a read).
+    """
 
     def __init__(self, total: int, enabled: bool) -> None:
-        self.total, self.done, self.t0 = total, 0, time.perf_counter()
+        self.total, self.done, self.skipped, self.t0 = total, 0, 0, time.perf_counter()
         self.enabled = enabled
         self._last = 0.0
         self._bar: Any = None
@@ -259,18 +398,23 @@ class _Progress:
             self._bar.start()
             self._id = self._bar.add_task("parts", total=total, rate="")
 
-    def advance(self, n: int) -> None:
+    def advance(self, n: int, skipped: int = 0) -> None:
         self.done += n
+        self.skipped = skipped
         if not self.enabled:
             return
         dt = time.perf_counter() - self.t0
         rate = self.done / dt if dt > 0 else 0.0
+        finished = self.done + self.skipped
         if self._bar is not None:
-            self._bar.update(self._id, completed=self.done, rate=f"{rate:.1f} parts/s")
-        elif dt - self._last >= 5.0 or self.done >= self.total:
+            self._bar.update(self._id, completed=finished, rate=f"{rate:.1f} parts/s")
+        elif dt - self._last >= 5.0 or finished >= self.total:
             self._last = dt
-            eta = (self.total - self.done) / rate if rate > 0 else math.inf
-            print(f"parts {self.done}/{self.total}, {rate:.1f} parts/s, ETA {eta:.0f} s", file=sys.stderr, flush=True)
+            eta = (self.total - finished) / rate if rate > 0 else math.inf
+            skip = f" ({self.skipped} already done)" if self.skipped else ""
+            print(
+                f"parts {finished}/{self.total}{skip}, {rate:.1f} parts/s, ETA {eta:.0f} s", file=sys.stderr, flush=True
+            )
 
     def close(self) -> None:
         if self._bar is not None:
@@ -296,9 +440,10 @@ def run_batch(
 
     Parameters
     ----------
-    parts : files, folders or globs (:func:`graspcore.batch.discover.expand`).
+    parts : files, folders or globs (:func:`graspcore.batch.discover.expand`), read by the
+        client only.
     designs : the gripper designs.
-    out : results folder (created).
+    out : results folder or fsspec URL (created), written by the client only.
     scheduler : address of an existing Dask scheduler; None starts a LocalCluster.
     workers : worker processes of the LocalCluster (default one per core), or workers to wait for.
     grid : C-space grid of the analysis.
@@ -307,46 +452,60 @@ def run_batch(
     progress : print progress to stderr.
     report : draw the report under ``out/_report``.
     client : an existing ``distributed.Client`` to use instead (not closed here).
-    on_start : called with the client once the tasks are submitted (tests use it to kill a worker).
+    on_start : called with the client once the first tasks are submitted (tests use it to kill
+        a worker).
 
     Returns
     -------
     A :class:`BatchSummary`.
+
+    Raises
+    ------
+    ContourError
+        One line, before any task runs: bad settings, ``out`` not writable, no scheduler, or
+        workers that cannot do the run (:func:`check_workers`); or during the run, when the
+        first :data:`FAIL_FAST_PARTS` parts all fail inside the workers.
     """
     if not 8 <= grid <= 2048:
         raise ContourError("--grid must be between 8 and 2048")
     if simulate:
         load_simulator()  # fail now, in one line, not once per part
     t_start = time.perf_counter()
-    os.makedirs(out, exist_ok=True)
-    store.remove_stale_temps(out)
     settings = Settings(grid=grid, simulate=simulate, heal=check_heal_tol(heal))
+    store.check_writable(out)
+    store.remove_stale_temps(out)
     store.write_designs(out, designs)
-    refs = discover(parts)
+    refs = [PartRef(p, os.path.abspath(p), None) for p in expand(parts)]
     cluster = None
     own = client is None
     if own:
         client, cluster, n_workers = start_client(scheduler, workers)
-    else:
-        n_workers = max(1, len(client.scheduler_info().get("workers", {})))
     try:
+        n_workers = check_workers(client, simulate)
         t_cluster = time.perf_counter() - t_start
         dashboard = _dashboard(client)
         if progress:
             where = f"dashboard {dashboard}{_bokeh_note()}" if dashboard else "no dashboard"
             print(f"graspcore batch: {n_workers} worker{'s' * (n_workers != 1)}, {where}", file=sys.stderr, flush=True)
-        tasks, skipped = plan(refs, designs, settings, out, n_workers)
+        account = _Plan()
+        done = store.done_rows(out)
+        tasks = stream_tasks(refs, designs, settings, done, task_size(len(refs), n_workers), account)
+        del done  # the stream holds it; dropped with the stream
         summary = BatchSummary(
-            out=out, n_parts=len(refs), n_designs=len(designs), n_skipped=skipped, n_rows=0, n_errors=0,
+            out=out, n_parts=len(refs), n_designs=len(designs), n_skipped=0, n_rows=0, n_errors=0,
             seconds=0.0, cluster_seconds=t_cluster, dashboard=dashboard, n_workers=n_workers,
         )  # fmt: skip
-        bar = _Progress(len(refs) - skipped, progress)
+        bar = _Progress(len(refs), progress)
         try:
-            _execute(client, tasks, summary, bar, on_start)
+            _execute(client, out, tasks, account, summary, bar, WINDOW_PER_WORKER * n_workers, on_start)
         finally:
             bar.close()
-        current = {(r.part, d.name): (r.sha256, d.sha256, settings.sha256) for r in refs for d in designs}
-        summary.dropped, _ = store.compact(out, current)
+        summary.n_skipped = account.skipped
+        if account.unreadable:
+            store.write_rows(out, f"unreadable-{task_key((), designs, settings)}", account.unreadable)
+            summary.n_rows += len(account.unreadable)
+            summary.n_errors += len(account.unreadable)
+        summary.dropped, _ = store.compact(out, account.current)
         summary.seconds = time.perf_counter() - t_start
     finally:
         if own:
@@ -360,34 +519,70 @@ def run_batch(
     return summary
 
 
-def _execute(client: Any, tasks: list[Task], summary: BatchSummary, bar: _Progress, on_start: Any) -> None:
+def _execute(
+    client: Any, out: str, tasks: Iterator[Task], account: _Plan, summary: BatchSummary, bar: _Progress,
+    window: int, on_start: Any,
+) -> None:  # fmt: skip
+    """Keep ``window`` tasks in flight, write each one's rows as it comes back."""
     from distributed import as_completed
 
-    by_key = {f"graspcore-batch-{t.key}": t for t in tasks}
-    futures = [client.submit(run_task, t, key=k, pure=False) for k, t in by_key.items()]
+    pending = as_completed()
+    by_key: dict[str, Task] = {}
+
+    def submit(task: Task) -> None:
+        k = f"graspcore-batch-{task.key}"
+        by_key[k] = task
+        pending.add(client.submit(run_task, task, key=k, pure=False))
+
+    def refill() -> None:
+        while pending.count() < window:
+            task = next(tasks, None)
+            if task is None:
+                return
+            submit(task)
+
+    refill()
     if on_start is not None:
         on_start(client)
-    pending = as_completed(futures)
+    ok_rows = failed_parts = 0
+    first_failure = ""
     for fut in pending:
-        task = by_key[fut.key]
+        task = by_key.pop(fut.key)
         try:
-            done: TaskDone = fut.result()
+            done, rows = fut.result()
         except Exception as exc:
             fut.release()
             if len(task.parts) > 1:
                 # isolate the part that kills workers: the others then finish normally
-                for p in task.parts:
-                    one = Task(task_key((p,), task.designs, task.settings), task.out, (p,), task.designs, task.settings)
-                    k = f"graspcore-batch-{one.key}"
-                    by_key[k] = one
-                    pending.add(client.submit(run_task, one, key=k, pure=False))
+                for p, data in zip(task.parts, task.data, strict=True):
+                    submit(
+                        Task(task_key((p,), task.designs, task.settings), (p,), task.designs, task.settings, (data,))
+                    )
                 continue
             msg = f"the worker analysing this part failed ({one_line(exc)})"
             rows = _error_rows(task, msg)
-            store.write_rows(task.out, task.key, rows)
             done = TaskDone(task.key, 1, len(rows), len(rows), 0.0, 0, os.getpid())
+        t0 = time.perf_counter()
+        store.write_rows(out, task.key, rows)
+        done = replace(done, write_seconds=time.perf_counter() - t0)
         summary.tasks.append(done)
         summary.n_rows += done.n_rows
         summary.n_errors += done.n_errors
-        bar.advance(done.n_parts)
         fut.release()
+        # a cluster that fails every part (not the parts' own errors): stop, in one line
+        ok_rows += done.n_rows - done.n_errors
+        internal = [r["error"] for r in rows if _internal(r["error"])]
+        first_failure = first_failure or (internal[0] if internal else "")
+        failed_parts += math.ceil(len(internal) / len(task.designs))
+        if not ok_rows and failed_parts >= FAIL_FAST_PARTS:
+            for f in pending.futures:
+                f.cancel()
+            raise ContourError(f"stopped: the first {failed_parts} parts all failed on the workers: {first_failure}")
+        bar.advance(done.n_parts, account.skipped)
+        refill()
+    bar.advance(0, account.skipped)
+
+
+def _internal(error: str | None) -> bool:
+    """An error of the worker or of graspcore itself, not of the part (a ContourError)."""
+    return error is not None and (error.startswith("internal error") or error.startswith("the worker analysing"))

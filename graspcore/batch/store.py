@@ -2,7 +2,10 @@
 
 ``RESULTS/part-<task key>.parquet`` holds the rows of one task; it is written to a hidden
 temporary name in the same folder and renamed, so a reader (``pyarrow.dataset.dataset``) or
-a killed writer never sees half a file. The task key is a hash of the task's parts, their
+a killed writer never sees half a file. RESULTS is a local folder or any fsspec URL
+(``file://``, ``s3://``, ``gs://``, ...): every access goes through its fsspec filesystem, and
+only the client writes here (the workers send their rows back). On an object store the
+"rename" is a copy of a hidden object, each of which appears whole. The task key is a hash of the task's parts, their
 content, the designs and the settings, so a retried task rewrites the same file with the same
 rows. Everything else in the folder has a ``_`` or ``.`` name, which dataset discovery skips.
 """
@@ -10,7 +13,6 @@ rows. Everything else in the folder has a ``_`` or ``.`` name, which dataset dis
 from __future__ import annotations
 
 import contextlib
-import glob
 import json
 import os
 import uuid
@@ -32,13 +34,50 @@ def schema() -> Any:
     return pa.schema([pa.field(name, getattr(pa, typ)()) for name, typ in COLUMNS])
 
 
+def fs_of(out: str) -> tuple[Any, str]:
+    """The fsspec filesystem of ``out`` (a path or URL) and the folder's path on it."""
+    from fsspec.core import url_to_fs
+
+    fs, root = url_to_fs(out)
+    return fs, str(root).rstrip("/") or "/"
+
+
+def check_writable(out: str) -> None:
+    """Create ``out`` and prove the client can write and remove a file in it.
+
+    Raises
+    ------
+    ContourError
+        One line naming ``out`` and the reason.
+    """
+    from graspcore.batch.rows import one_line
+    from graspcore.errors import ContourError
+
+    try:
+        fs, root = fs_of(out)
+        fs.makedirs(root, exist_ok=True)
+        probe = f"{root}/.probe-{os.getpid()}-{uuid.uuid4().hex[:8]}"
+        with fs.open(probe, "wb") as fh:
+            fh.write(b"graspcore")
+        fs.rm(probe)
+    except Exception as exc:
+        raise ContourError(f"cannot write the results to {out}: {one_line(exc)}") from exc
+
+
 def task_file(out: str, key: str) -> str:
-    return os.path.join(out, f"part-{key}.parquet")
+    """The path (on ``out``'s filesystem) of the rows of task ``key``."""
+    return f"{fs_of(out)[1]}/part-{key}.parquet"
 
 
 def result_files(out: str) -> list[str]:
     """The finished task files, sorted (the dedupe keeps the first)."""
-    return sorted(glob.glob(os.path.join(glob.escape(out), "part-*.parquet")))
+    fs, root = fs_of(out)
+    try:
+        names = fs.ls(root, detail=False)
+    except FileNotFoundError:
+        return []
+    files = [str(n) for n in names if os.path.basename(str(n).rstrip("/")).startswith("part-")]
+    return sorted(f for f in files if f.endswith(".parquet"))
 
 
 def write_rows(out: str, key: str, rows: list[Row]) -> str:
@@ -47,40 +86,46 @@ def write_rows(out: str, key: str, rows: list[Row]) -> str:
     import pyarrow.parquet as pq
 
     table = pa.Table.from_pylist(rows, schema=schema())
-    final = task_file(out, key)
-    tmp = os.path.join(out, f".tmp-{key}-{os.getpid()}-{uuid.uuid4().hex[:8]}.parquet")
+    fs, root = fs_of(out)
+    final = f"{root}/part-{key}.parquet"
+    tmp = f"{root}/.tmp-{key}-{os.getpid()}-{uuid.uuid4().hex[:8]}.parquet"
     try:
-        pq.write_table(table, tmp)
-        # the rename is atomic; no fsync (it doubled the write): a file lost to a power cut
-        # reads as corrupt, and read_keys removes it so that its rows are redone
-        os.replace(tmp, final)
+        with fs.open(tmp, "wb") as fh:
+            pq.write_table(table, fh)
+        # the rename is atomic on a local disk; no fsync (it doubled the write): a file lost to
+        # a power cut reads as corrupt, and read_keys removes it so that its rows are redone
+        fs.mv(tmp, final)
     finally:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
+        if fs.exists(tmp):
+            fs.rm(tmp)
     return final
 
 
 def write_designs(out: str, designs: Iterable[DesignSpec]) -> None:
     """Each design's spec as ``out/_designs/<name>.json``, so the rows can be reopened with
     the gripper that produced them (the explorer's "Open results")."""
-    folder = os.path.join(out, "_designs")
-    os.makedirs(folder, exist_ok=True)
+    fs, root = fs_of(out)
+    folder = f"{root}/_designs"
+    fs.makedirs(folder, exist_ok=True)
     for d in designs:
-        tmp = os.path.join(folder, f".{d.name}.{os.getpid()}.tmp")
-        with open(tmp, "w", encoding="utf-8") as fh:
+        tmp = f"{folder}/.{d.name}.{os.getpid()}.tmp"
+        with fs.open(tmp, "w", encoding="utf-8") as fh:
             json.dump(d.to_dict(), fh, indent=2)
-        os.replace(tmp, os.path.join(folder, f"{d.name}.json"))
+        fs.mv(tmp, f"{folder}/{d.name}.json")
 
 
 def read_designs(out: str) -> dict[str, DesignSpec]:
     """The designs recorded by :func:`write_designs` (unreadable ones are left out)."""
-    from graspcore.batch.spec import SpecError, load_spec
+    from graspcore.batch.spec import SpecError, spec_from_dict
 
+    fs, root = fs_of(out)
     found = {}
-    for p in sorted(glob.glob(os.path.join(glob.escape(out), "_designs", "*.json"))):
+    for p in sorted(fs.glob(f"{root}/_designs/*.json")):
         try:
-            spec = load_spec(p)
-        except SpecError:
+            with fs.open(p, "r", encoding="utf-8") as fh:
+                doc = json.load(fh)
+            spec = spec_from_dict(os.path.splitext(os.path.basename(p))[0], doc, where=str(p))
+        except (SpecError, ValueError, OSError):
             continue
         found[spec.name] = spec
     return found
@@ -88,9 +133,10 @@ def read_designs(out: str) -> dict[str, DesignSpec]:
 
 def remove_stale_temps(out: str) -> None:
     """Temp files of writers that died before their rename."""
-    for p in glob.glob(os.path.join(glob.escape(out), ".tmp-*.parquet")):
+    fs, root = fs_of(out)
+    for p in fs.glob(f"{root}/.tmp-*.parquet"):
         with contextlib.suppress(OSError):
-            os.unlink(p)
+            fs.rm(p)
 
 
 def read_keys(out: str) -> list[tuple[str, dict[str, list[Any]]]]:
@@ -99,12 +145,14 @@ def read_keys(out: str) -> list[tuple[str, dict[str, list[Any]]]]:
 
     cols = [*ROW_ID, *VERSION, "error"]
     found = []
+    fs, _ = fs_of(out)
     for f in result_files(out):
         try:
-            found.append((f, pq.read_table(f, columns=cols).to_pydict()))
+            with fs.open(f, "rb") as fh:
+                found.append((f, pq.read_table(fh, columns=cols).to_pydict()))
         except Exception:  # a truncated file (a power cut after the rename): its rows are redone
             with contextlib.suppress(OSError):
-                os.unlink(f)
+                fs.rm(f)
     return found
 
 
@@ -138,6 +186,7 @@ def compact(out: str, current: dict[tuple[str, str], tuple[Any, ...]]) -> tuple[
     import pyarrow as pa
     import pyarrow.parquet as pq
 
+    fs, _ = fs_of(out)
     seen: set[tuple[str, str]] = set()
     dropped = changed = 0
     for f, cols in read_keys(out):
@@ -154,9 +203,10 @@ def compact(out: str, current: dict[tuple[str, str], tuple[Any, ...]]) -> tuple[
         dropped += keep.count(False)
         changed += 1
         if not any(keep):
-            os.unlink(f)
+            fs.rm(f)
             continue
-        table = pq.read_table(f, schema=schema())
+        with fs.open(f, "rb") as fh:
+            table = pq.read_table(fh, schema=schema())
         table = table.filter(pa.array(keep))
         key = os.path.basename(f)[len("part-") : -len(".parquet")]
         write_rows(out, key, table.to_pylist())
@@ -165,9 +215,16 @@ def compact(out: str, current: dict[tuple[str, str], tuple[Any, ...]]) -> tuple[
 
 def read_results(out: str) -> Any:
     """All rows of ``out`` as a pyarrow Table (the dataset's own reader)."""
+    return dataset(out).to_table()
+
+
+def dataset(out: str) -> Any:
+    """The result files of ``out`` as a ``pyarrow.dataset.Dataset``: scan the columns (and
+    filter the rows) you need instead of loading it whole."""
     import pyarrow.dataset as ds
 
     files = result_files(out)
     if not files:
-        return schema().empty_table()
-    return ds.dataset(out, format="parquet", schema=schema()).to_table()
+        return ds.dataset(schema().empty_table())
+    fs, _ = fs_of(out)
+    return ds.dataset(files, format="parquet", schema=schema(), filesystem=fs)
