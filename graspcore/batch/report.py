@@ -55,31 +55,116 @@ def graspable_curve(rows: list[Row], mus: Any) -> Any:
     return np.mean(need[None, :] <= np.asarray(mus)[:, None], axis=1)
 
 
+# the columns the report reads (the rest of the dataset is never loaded)
+REPORT_COLUMNS = (
+    "part", "design", "error", "mu", "n_reachable", "min_mu_to_hold", "fc_fraction", "best_reachable_safe_range",
+    "best_reachable_reason", "best_reachable_s1", "best_reachable_s2",
+)  # fmt: skip
+
+
+def design_rows(out: str, design: str, settings: str | None = None) -> Any:
+    """``design``'s rows of ``out`` (those of ``settings`` if given), only the
+    :data:`REPORT_COLUMNS`, as a pyarrow Table (a dataset scan with a filter)."""
+    import pyarrow.dataset as pads
+
+    from graspcore.batch.store import dataset
+
+    where = pads.field("design") == design
+    if settings is not None:
+        where = where & (pads.field("settings") == settings)
+    return dataset(out).to_table(columns=list(REPORT_COLUMNS), filter=where)
+
+
+def worst_of(table: Any, k: int) -> list[Row]:
+    """The ``k`` worst rows without an error of a design's table, worst first, in the order of
+    :func:`worst_first` (computed on the columns, so only those ``k`` rows become dicts)."""
+    import pyarrow as pa
+
+    ok = np.asarray(table.column("error").is_null())
+    need = table.column("min_mu_to_hold").to_numpy(zero_copy_only=False)
+    need = np.where(np.isnan(need.astype(float)), np.inf, need.astype(float))
+    reach = table.column("n_reachable").fill_null(0).to_numpy(zero_copy_only=False)
+    mu = table.column("mu").to_numpy(zero_copy_only=False).astype(float)
+    safe = table.column("best_reachable_safe_range").fill_null(0.0).to_numpy(zero_copy_only=False).astype(float)
+    short = need >= mu  # no finite need, or more than the design's mu
+    cat = np.where(~ok, 4.0, np.where(reach == 0, 1.0, np.where(short, 2.0, 3.0)))
+    val = np.where(cat == 2.0, -need, np.where(cat == 3.0, safe, 0.0))
+    keys = pa.table({"cat": cat, "val": val, "part": table.column("part"), "i": np.arange(table.num_rows)})
+    keys = keys.filter(pa.array(ok)).sort_by([("cat", "ascending"), ("val", "ascending"), ("part", "ascending")])
+    idx = keys.column("i").to_numpy()[:k]
+    return table.take(pa.array(idx, type=pa.int64())).to_pylist()
+
+
+def _curve(table: Any, mus: Any) -> Any:
+    """:func:`graspable_curve` on a design's table."""
+    ok = np.asarray(table.column("error").is_null())
+    if not ok.any():
+        return np.full(len(mus), np.nan)
+    need = table.column("min_mu_to_hold").to_numpy(zero_copy_only=False).astype(float)[ok]
+    need = np.where(np.isnan(need), np.inf, need)
+    return np.mean(need[None, :] <= np.asarray(mus)[:, None], axis=1)
+
+
+def _table_stats(table: Any) -> dict[str, float]:
+    """Shares of a design's rows: with a reachable seed, graspable at the design's μ (both of
+    the rows without an error), the mean fc fraction, and the share of error rows."""
+    n = table.num_rows
+    if n == 0:
+        return {"n": 0, "reachable": math.nan, "graspable": math.nan, "fc": math.nan, "errors": math.nan}
+    ok = np.asarray(table.column("error").is_null())
+    reach = ok & (table.column("n_reachable").fill_null(0).to_numpy(zero_copy_only=False) > 0)
+    need = table.column("min_mu_to_hold").to_numpy(zero_copy_only=False).astype(float)
+    mu = table.column("mu").to_numpy(zero_copy_only=False).astype(float)
+    grasp = reach & ~np.isnan(need) & (need <= mu)
+    fc = table.column("fc_fraction").to_numpy(zero_copy_only=False).astype(float)[ok]
+    fc = fc[~np.isnan(fc)]
+    n_ok = int(ok.sum())
+    return {
+        "n": n,
+        "reachable": int(reach.sum()) / max(1, n_ok),
+        "graspable": int(grasp.sum()) / max(1, n_ok),
+        "fc": float(np.mean(fc)) if fc.size else math.nan,
+        "errors": (n - n_ok) / n,
+    }
+
+
 def write_report(out: str, designs: list[str] | None = None, settings: str | None = None) -> str:
     """Draw the report of the rows in ``out`` (those of ``settings`` if given); returns the
-    path of index.html."""
+    path of index.html (on ``out``'s filesystem: a local path, or the URL's path).
+
+    The rows are never loaded whole: per design, a dataset scan of :data:`REPORT_COLUMNS`
+    gives the curves and shares, and only the worst parts and the first errors become dicts.
+    """
     import matplotlib
 
     matplotlib.use("Agg", force=False)
     import matplotlib.pyplot as plt
+    import pyarrow.dataset as pads
 
-    from graspcore.batch.store import read_results
+    from graspcore.batch.store import dataset, fs_of
 
-    rows: list[Row] = read_results(out).to_pylist()
-    if settings is not None:
-        rows = [r for r in rows if r["settings"] == settings]
-    names = designs or sorted({r["design"] for r in rows})
-    folder = os.path.join(out, "_report")
-    os.makedirs(folder, exist_ok=True)
-    per = {d: [r for r in rows if r["design"] == d] for d in names}
+    data = dataset(out)
+    if designs is None:
+        names = sorted(set(data.to_table(columns=["design"]).column("design").unique().to_pylist()))
+    else:
+        names = list(designs)
+    fs, root = fs_of(out)
+    folder = f"{root}/_report"
+    fs.makedirs(folder, exist_ok=True)
+    tables = {d: design_rows(out, d, settings) for d in names}
+
+    def save(fig: Any, name: str) -> None:
+        with fs.open(f"{folder}/{name}", "wb") as fh:
+            fig.savefig(fh, format="png")
+        plt.close(fig)
 
     mus = np.linspace(0.0, 1.0, 201)
     fig, ax = plt.subplots(figsize=(6.4, 4.0), dpi=100)
     for d in names:
-        ax.plot(mus, graspable_curve(per[d], mus), label=d)
-        mu_d = next((r["mu"] for r in per[d] if r["mu"] is not None), None)
-        if mu_d is not None:
-            ax.axvline(mu_d, ls=":", lw=0.8, color=ax.lines[-1].get_color())
+        ax.plot(mus, _curve(tables[d], mus), label=d)
+        mu_col = tables[d].column("mu").drop_null()
+        if len(mu_col):
+            ax.axvline(mu_col[0].as_py(), ls=":", lw=0.8, color=ax.lines[-1].get_color())
     ax.set_xlabel("friction coefficient μ")
     ax.set_ylabel("share of parts graspable")
     ax.set_ylim(0, 1.02)
@@ -87,10 +172,9 @@ def write_report(out: str, designs: list[str] | None = None, settings: str | Non
     ax.legend()
     ax.set_title("graspable parts against μ (dotted: each design's μ)")
     fig.tight_layout()
-    fig.savefig(os.path.join(folder, "graspable.png"))
-    plt.close(fig)
+    save(fig, "graspable.png")
 
-    stats = {d: _stats(per[d]) for d in names}
+    stats = {d: _table_stats(tables[d]) for d in names}
     fig, ax = plt.subplots(figsize=(6.4, 3.6), dpi=100)
     labels = ["reachable seed", "graspable at its μ", "mean fc fraction", "errors"]
     width = 0.8 / max(1, len(names))
@@ -104,45 +188,32 @@ def write_report(out: str, designs: list[str] | None = None, settings: str | Non
     ax.legend()
     ax.set_title("designs compared")
     fig.tight_layout()
-    fig.savefig(os.path.join(folder, "designs.png"))
-    plt.close(fig)
+    save(fig, "designs.png")
 
     sections = []
     for i, d in enumerate(names):
-        worst = [r for r in worst_first(per[d], d) if r["error"] is None][:WORST_SHOWN]
+        t = tables[d]
+        worst = worst_of(t, WORST_SHOWN)
         img = f"worst_{i}.png"
-        _thumbnails(worst, os.path.join(folder, img), d)
-        sections.append(_section(d, stats[d], worst, img, [r for r in per[d] if r["error"] is not None]))
+        save(_thumbnails(worst, d), img)
+        bad = t.filter(t.column("error").is_valid())
+        errors = bad.slice(0, 50).select(["part", "error"]).to_pylist()
+        sections.append(_section(d, stats[d], worst, img, errors, bad.num_rows))
+    where = pads.field("settings") == settings if settings is not None else None
+    n_parts = len(data.to_table(columns=["part"], filter=where).column("part").unique())
     page = _PAGE.format(
-        n=len({r["part"] for r in rows}),
+        n=n_parts,
         designs=", ".join(html.escape(d) for d in names),
         table=_table(names, stats),
         sections="\n".join(sections),
     )
-    index = os.path.join(folder, "index.html")
-    with open(index, "w", encoding="utf-8") as fh:
+    index = f"{folder}/index.html"
+    with fs.open(index, "w", encoding="utf-8") as fh:
         fh.write(page)
     return index
 
 
-def _stats(rows: list[Row]) -> dict[str, float]:
-    n = len(rows)
-    ok = [r for r in rows if r["error"] is None]
-    if n == 0:
-        return {"n": 0, "reachable": math.nan, "graspable": math.nan, "fc": math.nan, "errors": math.nan}
-    reach = [r for r in ok if r["n_reachable"]]
-    grasp = [r for r in reach if r["min_mu_to_hold"] is not None and r["min_mu_to_hold"] <= r["mu"]]
-    fc = [r["fc_fraction"] for r in ok if r["fc_fraction"] is not None]
-    return {
-        "n": n,
-        "reachable": len(reach) / max(1, len(ok)),
-        "graspable": len(grasp) / max(1, len(ok)),
-        "fc": float(np.mean(fc)) if fc else math.nan,
-        "errors": (n - len(ok)) / n,
-    }
-
-
-def _thumbnails(rows: list[Row], path: str, design: str) -> None:
+def _thumbnails(rows: list[Row], design: str) -> Any:
     import matplotlib.pyplot as plt
 
     from graspcore.batch.rows import read_part
@@ -168,8 +239,7 @@ def _thumbnails(rows: list[Row], path: str, design: str) -> None:
         ax.set_title(f"{os.path.basename(r['part'])}\n{_verdict(r)}", fontsize=7)
     fig.suptitle(f"{design}: worst parts", fontsize=9)
     fig.tight_layout()
-    fig.savefig(path)
-    plt.close(fig)
+    return fig
 
 
 def _verdict(row: Row) -> str:
@@ -200,7 +270,7 @@ def _table(names: list[str], stats: dict[str, dict[str, float]]) -> str:
     return f"<table>{head}{body}</table>"
 
 
-def _section(design: str, stats: dict[str, float], worst: list[Row], img: str, errors: list[Row]) -> str:
+def _section(design: str, stats: dict[str, float], worst: list[Row], img: str, errors: list[Row], n_errors: int) -> str:
     items = "".join(
         f"<tr><td>{html.escape(r['part'])}</td><td>{r['n_reachable']}</td>"
         f"<td>{'–' if r['min_mu_to_hold'] is None else format(r['min_mu_to_hold'], '.4g')}</td><td>{_verdict(r)}</td>"
@@ -208,11 +278,11 @@ def _section(design: str, stats: dict[str, float], worst: list[Row], img: str, e
         for r in worst
     )
     errs = "".join(f"<li>{html.escape(r['part'])}: {html.escape(r['error'])}</li>" for r in errors[:50])
-    more = f"<p>… and {len(errors) - 50} more.</p>" if len(errors) > 50 else ""
+    more = f"<p>… and {n_errors - 50} more.</p>" if n_errors > 50 else ""
     return (
         f"<h2>{html.escape(design)}</h2><img src='{img}' alt='worst parts of {html.escape(design)}'>"
         "<table><tr><th>part</th><th>reachable seeds</th><th>μ needed</th><th>verdict</th><th>why not</th></tr>"
-        f"{items}</table>" + (f"<h3>errors ({len(errors)})</h3><ul>{errs}</ul>{more}" if errors else "")
+        f"{items}</table>" + (f"<h3>errors ({n_errors})</h3><ul>{errs}</ul>{more}" if n_errors else "")
     )
 
 

@@ -408,8 +408,8 @@ class _Progress:
         finished = self.done + self.skipped
         if self._bar is not None:
             self._bar.update(self._id, completed=finished, rate=f"{rate:.1f} parts/s")
-        elif dt - self._last >= 5.0 or finished >= self.total:
-            self._last = dt
+        elif dt - self._last >= 5.0 or (finished >= self.total and self._last != math.inf):
+            self._last = math.inf if finished >= self.total else dt  # the last line once
             eta = (self.total - finished) / rate if rate > 0 else math.inf
             skip = f" ({self.skipped} already done)" if self.skipped else ""
             print(

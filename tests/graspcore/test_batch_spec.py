@@ -188,6 +188,60 @@ def test_worst_first_order() -> None:
     assert order == ["unreachable", "very_slippery", "slippery", "held_narrow", "held_wide", "broken"]
 
 
+def test_the_report_scans_columns_in_the_same_order(tmp_path: Path) -> None:
+    """worst_of on the dataset's columns gives worst_first's order (ties by name, errors out)."""
+    from graspcore.batch.report import design_rows, worst_first, worst_of
+    from graspcore.batch.store import write_rows
+
+    def row(part: str, **kw: Any) -> dict[str, Any]:
+        base = dict.fromkeys(COLUMN_NAMES) | {"part": part, "design": "d", "mu": 0.3, "n_reachable": 1}
+        return base | {"min_mu_to_hold": 0.0, "best_reachable_safe_range": 1e-3, "settings": "s"} | kw
+
+    rows = [
+        row("held_wide", best_reachable_safe_range=3e-3),
+        row("broken", error="bad"),
+        row("held_narrow", best_reachable_safe_range=1e-4),
+        row("b_tie", best_reachable_safe_range=1e-4),
+        row("slippery", min_mu_to_hold=0.4),
+        row("no_safe", best_reachable_safe_range=None),
+        row("unreachable", n_reachable=0, min_mu_to_hold=None),
+        row("very_slippery", min_mu_to_hold=0.9),
+        row("unheld", min_mu_to_hold=None),
+        row("other", design="e"),
+        row("other_settings", settings="t", n_reachable=0),
+    ]
+    write_rows(str(tmp_path), "a", rows[:5])
+    write_rows(str(tmp_path), "b", rows[5:])
+    want = [r["part"] for r in worst_first([r for r in rows if r["settings"] == "s"], "d") if r["error"] is None]
+    assert want[:3] == ["unreachable", "unheld", "very_slippery"]
+    table = design_rows(str(tmp_path), "d", "s")
+    assert table.num_rows == 9
+    assert [r["part"] for r in worst_of(table, 20)] == want
+    assert [r["part"] for r in worst_of(table, 3)] == want[:3]
+
+
+def test_results_and_report_on_an_fsspec_url() -> None:
+    """memory:// (fsspec's in-process store): rows, designs, dedupe and the report never touch a disk."""
+    import fsspec
+
+    from graspcore.batch.report import write_report
+    from graspcore.batch.store import compact, done_rows, read_designs, read_results, write_designs, write_rows
+
+    out = "memory://graspcore-test/results"
+    d = (spec_from_dict("t", THIN),)
+    rows = part_rows("kidney", str(SAMPLES / "kidney.json"), d, "s", 96)
+    write_rows(out, "k1", rows)
+    write_rows(out, "k2", rows)  # a duplicate: compaction keeps one
+    write_designs(out, d)
+    assert done_rows(out) == {("kidney", "t", rows[0]["content_sha256"], d[0].sha256, "s")}
+    assert compact(out, {("kidney", "t"): (rows[0]["content_sha256"], d[0].sha256, "s")}) == (1, 1)
+    assert read_results(out).to_pylist() == rows and read_designs(out) == {"t": d[0]}
+    index = write_report(out, ["t"], "s")
+    fs = fsspec.filesystem("memory")
+    assert "kidney" in fs.cat(index).decode() and fs.exists("/graspcore-test/results/_report/graspable.png")
+    fs.rm("/graspcore-test", recursive=True)
+
+
 def test_a_truncated_result_file_is_removed_and_its_rows_redone(tmp_path: Path) -> None:
     from graspcore.batch.store import done_rows, result_files, write_rows
 

@@ -1,0 +1,270 @@
+"""The catalogue run on a cluster that shares no folder with the client.
+
+A ``dask scheduler`` and two ``dask worker`` processes are started by hand on loopback, each
+in a temporary folder of its own and, where the machine allows it, in a private mount
+namespace with an empty ``/tmp`` (so the client's catalogue and results, under ``/tmp``, do
+not exist for them). An audit hook on every worker records any attempt to open a path of the
+client's. The rows must equal those of ``part_rows`` run here, file by file.
+"""
+
+from __future__ import annotations
+
+import os
+import shutil
+import socket
+import subprocess
+import sys
+import tempfile
+import time
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pyarrow.dataset as pads
+import pytest
+
+from graspcore.batch.rows import part_rows
+from graspcore.batch.run import Settings, check_workers, worker_probe
+from graspcore.batch.spec import load_spec
+from graspcore.batch.synthetic import random_contour, write_catalogue, write_part
+from graspcore.cli import main as cli_main
+from graspcore.errors import ContourError
+
+ROOT = Path(__file__).resolve().parents[2]
+SAMPLES = ROOT / "samples"
+GRID = 64
+CORRUPT = {
+    "empty.json": b"",
+    "truncated.json": b'{"kind": "bspline", "control_points": [[0, 0], [0.01, 0',
+    "junk.npy": b"\x93NUMPY\x01\x00garbage",
+    "figure8.csv": b"x,y\n0,0\n0.02,0.02\n0.02,0\n0,0.02\n",
+    "fake.png": b"\x89PNG\r\n\x1a\n" + b"\x00" * 40,
+}
+
+
+def _private_tmp() -> bool:
+    """Whether this machine lets a process mount an empty /tmp of its own."""
+    if not shutil.which("unshare"):
+        return False
+    r = subprocess.run(["unshare", "-m", "sh", "-c", "mount -t tmpfs none /tmp"], capture_output=True, timeout=10)
+    return r.returncode == 0
+
+
+def _free_port() -> int:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        return int(s.getsockname()[1])
+
+
+def _spawn(args: list[str], home: str, private: bool) -> subprocess.Popen[bytes]:
+    """Start ``python -m ARGS`` with cwd ``home``; in a private mount namespace, ``home`` is
+    a fresh folder under the process' own empty /tmp."""
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    cmd = [sys.executable, "-m", *args]
+    if private:
+        inner = f"mount -t tmpfs none /tmp && mkdir -p {home} && cd {home} && exec " + " ".join(cmd)
+        cmd = ["unshare", "-m", "sh", "-c", inner]
+    else:
+        os.makedirs(home, exist_ok=True)
+    return subprocess.Popen(cmd, cwd="/" if private else home, env=env, stdout=subprocess.DEVNULL,
+                            stderr=subprocess.DEVNULL)  # fmt: skip
+
+
+def _watch_opens(prefix: str) -> None:
+    """On a worker: record every open() of a path under ``prefix`` (the client's folders)."""
+    import sys as _sys
+
+    seen: list[str] = []
+
+    def hook(event: str, args: tuple[Any, ...]) -> None:
+        if event == "open" and isinstance(args[0], str) and args[0].startswith(prefix):
+            seen.append(args[0])
+
+    _sys.addaudithook(hook)
+    _sys.modules["__main__"].__dict__["_graspcore_test_opens"] = seen
+
+
+def _opens() -> list[str]:
+    import sys as _sys
+
+    return list(_sys.modules["__main__"].__dict__.get("_graspcore_test_opens", []))
+
+
+@pytest.fixture(scope="module")
+def cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Any]]:
+    from distributed import Client
+
+    client_dir = tmp_path_factory.mktemp("client")  # the client's side: catalogue and results
+    private = _private_tmp() and str(client_dir).startswith("/tmp/")
+    # the cluster's own folders: inside its private /tmp, or temp folders the client never uses
+    base = "/tmp/graspcore-cluster" if private else tempfile.mkdtemp(prefix="graspcore-cluster-")
+    port = _free_port()
+    addr = f"tcp://127.0.0.1:{port}"
+    procs = [
+        _spawn(["distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
+               f"{base}/scheduler", private),
+    ]  # fmt: skip
+    for i in range(2):
+        procs.append(
+            _spawn(["distributed.cli.dask_worker", addr, "--nthreads", "1", "--nworkers", "1", "--no-dashboard",
+                    "--host", "127.0.0.1", "--local-directory", f"{base}/worker{i}"], f"{base}/worker{i}", private)
+        )  # fmt: skip
+    client = None
+    try:
+        deadline = time.monotonic() + 40
+        while client is None:
+            try:
+                client = Client(addr, timeout="2s")
+            except OSError:
+                if time.monotonic() > deadline:
+                    raise
+                time.sleep(0.3)
+        client.wait_for_workers(2, timeout=40)
+        client.run(_watch_opens, str(client_dir))
+        yield {"client": client, "address": addr, "dir": client_dir, "private": private}
+        assert client.run(_opens) == {w: [] for w in client.scheduler_info()["workers"]}
+    finally:
+        if client is not None:
+            client.close()
+        for p in procs:
+            p.terminate()
+        for p in procs:
+            try:
+                p.wait(timeout=10)
+            except subprocess.TimeoutExpired:
+                p.kill()
+                p.wait()
+        if not private:
+            shutil.rmtree(base, ignore_errors=True)
+
+
+@pytest.fixture(scope="module")
+def catalogue(cluster: dict[str, Any]) -> dict[str, Any]:
+    folder = cluster["dir"] / "parts"
+    good = write_catalogue(str(folder), 24, seed=3, formats=("json", "svg"))
+    good.append(write_part(random_contour(np.random.default_rng(4)), str(folder / "pts"), "csv"))
+    bad = []
+    for name, data in CORRUPT.items():
+        (folder / name).write_bytes(data)
+        bad.append(str(folder / name))
+    return {"folder": str(folder), "good": good, "bad": bad, "all": sorted(good + bad)}
+
+
+@pytest.fixture(scope="module")
+def designs() -> tuple[Any, ...]:
+    return (load_spec(SAMPLES / "grippers" / "thin_4mm.json"), load_spec(SAMPLES / "grippers" / "plates_30mm.json"))
+
+
+def _argv(parts: list[str], out: str, address: str) -> list[str]:
+    return [
+        "batch", *parts, "--gripper", str(SAMPLES / "grippers" / "thin_4mm.json"),
+        "--gripper", str(SAMPLES / "grippers" / "plates_30mm.json"),
+        "--out", out, "--scheduler", address, "--grid", str(GRID), "--no-report",
+    ]  # fmt: skip
+
+
+def _local_rows(catalogue: dict[str, Any], designs: tuple[Any, ...]) -> dict[tuple[str, str], dict[str, Any]]:
+    """The reference: every part analysed here, in this process, from its file."""
+    st = Settings(grid=GRID)
+    ref = {}
+    for p in catalogue["all"]:
+        for r in part_rows(p, os.path.abspath(p), designs, st.sha256, GRID):
+            r.pop("analysis_ms")
+            ref[(r["part"], r["design"])] = r
+    return ref
+
+
+def _rows(folder: str) -> dict[tuple[str, str], dict[str, Any]]:
+    rows = pads.dataset(folder, format="parquet").to_table().to_pylist()
+    out = {}
+    for r in rows:
+        r.pop("analysis_ms")
+        assert (r["part"], r["design"]) not in out
+        out[(r["part"], r["design"])] = r
+    return out
+
+
+def test_a_cluster_that_sees_no_client_folder_gives_the_local_rows(
+    cluster: dict[str, Any], catalogue: dict[str, Any], designs: tuple[Any, ...], capsys: pytest.CaptureFixture[str]
+) -> None:
+    client = cluster["client"]
+    if cluster["private"]:  # the workers' /tmp is their own: the client's folders are not there
+        assert set(client.run(os.path.exists, catalogue["folder"]).values()) == {False}
+    out = str(cluster["dir"] / "results")
+    assert cli_main(_argv([catalogue["folder"]], out, cluster["address"])) == 0
+    text = capsys.readouterr()
+    n = len(catalogue["all"])
+    assert f"{n} parts x 2 designs: {n} analysed, 0 already done, {2 * len(CORRUPT)} error rows" in text.out
+    assert "graspcore batch: 2 workers, " in text.err
+    got = _rows(out)
+    assert got == _local_rows(catalogue, designs)
+    for p in catalogue["bad"]:
+        for d in designs:
+            e = got[(p, d.name)]["error"]
+            assert e and "internal error" not in e and "cannot read" not in e, e
+    # a rerun reads every part again (to hash it) and ships nothing
+    assert cli_main(_argv([catalogue["folder"]], out, cluster["address"])) == 0
+    assert f"{n} parts x 2 designs: 0 analysed, {n} already done" in capsys.readouterr().out
+    if cluster["private"]:
+        assert set(client.run(os.path.exists, out).values()) == {False}
+
+
+def test_out_as_an_fsspec_url_the_rows_travel_back(
+    cluster: dict[str, Any], catalogue: dict[str, Any], designs: tuple[Any, ...], capsys: pytest.CaptureFixture[str]
+) -> None:
+    folder = cluster["dir"] / "url-results"
+    some = catalogue["good"][:6] + catalogue["bad"][:2]
+    argv = _argv(some, f"file://{folder}", cluster["address"])
+    argv.remove("--no-report")
+    assert cli_main(argv) == 0
+    capsys.readouterr()
+    ref = _local_rows(catalogue, designs)
+    assert _rows(str(folder)) == {k: v for k, v in ref.items() if k[0] in some}
+    assert (folder / "_report" / "index.html").exists() and (folder / "_designs" / "thin_4mm.json").exists()
+    if cluster["private"]:
+        assert set(cluster["client"].run(os.path.exists, str(folder)).values()) == {False}
+
+
+def test_a_run_whose_every_part_failed_exits_non_zero(
+    cluster: dict[str, Any], catalogue: dict[str, Any], capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = str(cluster["dir"] / "all-bad")
+    assert cli_main(_argv(catalogue["bad"], out, cluster["address"])) == 1
+    text = capsys.readouterr()
+    assert f"{len(CORRUPT)} analysed" in text.out
+    assert text.err.strip().endswith(
+        f"graspcore: every one of the {len(CORRUPT)} parts analysed failed (see the error column)"
+    )
+
+
+class _FakeClient:
+    """What :func:`check_workers` sees of a cluster: the probe's answer per worker."""
+
+    def __init__(self, answer: dict[str, Any] | Exception) -> None:
+        self.answer = answer
+
+    def run(self, fn: Any, *args: Any) -> dict[str, Any]:
+        if isinstance(self.answer, Exception):
+            raise self.answer
+        return self.answer
+
+
+def test_workers_that_cannot_do_the_run_stop_it_in_one_line() -> None:
+    mine = worker_probe()
+    assert check_workers(_FakeClient({"tcp://a:1": mine, "tcp://b:1": mine})) == 2
+    cases = [
+        ({"tcp://a:1": mine, "tcp://b:1": {**mine, "version": "0.0.9"}},
+         "the Dask worker tcp://b:1 runs another graspcore than the client (version 0.0.9 there, "),
+        ({"tcp://a:1": {**mine, "schema": "0" * 16}}, "runs another graspcore than the client (row schema 0000"),
+        ({"tcp://a:1": {**mine, "source": "f" * 16}}, "(sources ffff"),
+        ({"tcp://a:1": {**mine, "missing": "--simulate needs graspcore.physics (MuJoCo), which fails to load (x)"}},
+         "the Dask worker tcp://a:1 cannot do this run: --simulate needs graspcore.physics"),
+        ({}, "the Dask scheduler has no workers"),
+        (ModuleNotFoundError("No module named 'graspcore'"),
+         "the Dask workers cannot run graspcore (internal error (ModuleNotFoundError: No module named 'graspcore'))"),
+    ]  # fmt: skip
+    for answer, needle in cases:
+        with pytest.raises(ContourError) as err:
+            check_workers(_FakeClient(answer))
+        assert needle in str(err.value) and "\n" not in str(err.value), str(err.value)
