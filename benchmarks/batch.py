@@ -9,7 +9,12 @@ shipped ``thin_4mm`` design at grid 256:
 3. a 4-worker LocalCluster run, with the overhead per task: ``(workers × wall − Σ task
    compute) / tasks`` and the round trip of an empty task;
 4. with ``--memory N``: worker RSS over a run of N parts (each task reports its worker's
-   RSS), first tenth against last tenth.
+   RSS), first tenth against last tenth;
+5. with ``--scale N`` (e.g. 100000): N cheap parts (small JSON B-splines, grid ``--scale-grid``,
+   default 16) on a 2-worker LocalCluster: parts/s, the client's RSS at the start, its
+   maximum and at the end, the workers' RSS at the start and the end, the scheduler's CPU
+   time per task, and the report's time and the client's RSS after it (the report scans the
+   dataset's columns). ``--skip cold scaling four`` runs it alone.
 
 The load average is printed with each figure: the machine may be shared.
 """
@@ -28,7 +33,7 @@ from typing import Any
 
 from graspcore.batch.run import BatchSummary, run_batch
 from graspcore.batch.spec import load_spec
-from graspcore.batch.synthetic import write_catalogue
+from graspcore.batch.synthetic import write_catalogue, write_cheap_catalogue
 
 DESIGN = Path(__file__).resolve().parents[1] / "samples" / "grippers" / "thin_4mm.json"
 
@@ -150,12 +155,95 @@ def memory(tmp: str, n: int, designs: tuple[Any, ...]) -> None:
         )
 
 
+def _proc_cpu() -> float:
+    """CPU seconds of the calling process (run on the scheduler)."""
+    import psutil
+
+    t = psutil.Process().cpu_times()
+    return float(t.user + t.system)
+
+
+def _proc_rss() -> int:
+    import psutil
+
+    return int(psutil.Process().memory_info().rss)
+
+
+def scale(tmp: str, n: int, grid: int, designs: tuple[Any, ...]) -> None:
+    """The 10⁵-part run: throughput, client and worker memory, the scheduler's cost per task."""
+    import threading
+
+    folder = os.path.join(tmp, f"scale{n}")
+    t = time.perf_counter()
+    size = write_cheap_catalogue(folder, n, seed=5)
+    print(f"scale catalogue: {n} parts ({size / n:.0f} B each), written in {time.perf_counter() - t:.0f} s", flush=True)
+    client, cl = _cluster(2)
+    try:
+        _warm(client, tmp, designs, os.path.join(folder, "0000"))
+        mib = 2**20
+        c0, w0 = _proc_rss(), client.run(_proc_rss)
+        s0 = client.run_on_scheduler(_proc_cpu)
+        peak = [c0]
+        stop = threading.Event()
+
+        def sample() -> None:
+            k = 0
+            while not stop.wait(0.5):
+                peak.append(_proc_rss())
+                k += 1
+                if k % 120 == 0:  # a line a minute, so a run cut short still tells its memory
+                    print(f"  client RSS {peak[-1] / mib:.0f} MiB (max so far {max(peak) / mib:.0f})", flush=True)
+
+        th = threading.Thread(target=sample, daemon=True)
+        th.start()
+        out = os.path.join(tmp, f"scaleout{n}")
+        s = run_batch([folder], designs, out, client=client, grid=grid, progress=True, report=False)
+        stop.set()
+        th.join()
+        c1, w1 = _proc_rss(), client.run(_proc_rss)
+        s1 = client.run_on_scheduler(_proc_cpu)
+        n_tasks = max(1, len(s.tasks))
+        write = sum(x.write_seconds for x in s.tasks)
+        print(
+            f"scale run: {s.n_parts} parts x {s.n_designs} design at grid {grid}: {s.seconds:.0f} s = "
+            f"{s.parts_per_second:.1f} parts/s, {n_tasks} tasks of {s.n_parts / n_tasks:.0f}, {s.n_errors} error rows; "
+            f"worker CPU {_cpu_ms(s):.1f} ms/part [{_load()}]",
+            flush=True,
+        )
+        print(
+            f"  client RSS start {c0 / mib:.0f} MiB, max {max(peak) / mib:.0f} MiB, end {c1 / mib:.0f} MiB; "
+            f"workers' RSS start {', '.join(f'{v / mib:.0f}' for v in w0.values())} MiB, end "
+            f"{', '.join(f'{w1.get(k, 0) / mib:.0f}' for k in w0)} MiB",
+            flush=True,
+        )
+        print(
+            f"  scheduler CPU {s1 - s0:.1f} s = {(s1 - s0) / n_tasks * 1e3:.2f} ms per task; client Parquet writes "
+            f"{write / n_tasks * 1e3:.1f} ms per task; idle worker time per task "
+            f"{(2 * s.seconds - _compute(s)) / n_tasks * 1e3:.0f} ms",
+            flush=True,
+        )
+        from graspcore.batch.report import write_report
+
+        t = time.perf_counter()
+        write_report(out, [d.name for d in designs])
+        print(
+            f"  report from the dataset: {time.perf_counter() - t:.1f} s, client RSS after it "
+            f"{_proc_rss() / mib:.0f} MiB",
+            flush=True,
+        )
+    finally:
+        client.close()
+        cl.close()
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--parts", type=int, default=2000, help="catalogue size for throughput (default 2000)")
     ap.add_argument("--scaling-parts", type=int, default=600, help="catalogue size for 1 vs 2 workers")
     ap.add_argument("--repeats", type=int, default=3, help="interleaved 1/2-worker pairs (default 3)")
     ap.add_argument("--memory", type=int, default=0, metavar="N", help="also run N parts for the memory figure")
+    ap.add_argument("--scale", type=int, default=0, metavar="N", help="also run N cheap parts (e.g. 100000)")
+    ap.add_argument("--scale-grid", type=int, default=16, help="grid of the --scale run (default 16)")
     ap.add_argument("--skip", nargs="*", default=[], choices=["cold", "scaling", "four"])
     args = ap.parse_args()
     designs = (load_spec(DESIGN),)
@@ -175,6 +263,8 @@ def main() -> None:
             warm_run(tmp, cat, designs, 4, "four")
         if args.memory:
             memory(tmp, args.memory, designs)
+        if args.scale:
+            scale(tmp, args.scale, args.scale_grid, designs)
 
 
 if __name__ == "__main__":

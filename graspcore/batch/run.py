@@ -526,7 +526,7 @@ def _execute(
     """Keep ``window`` tasks in flight, write each one's rows as it comes back."""
     from distributed import as_completed
 
-    pending = as_completed()
+    pending = as_completed(loop=client.loop)
     by_key: dict[str, Task] = {}
 
     def submit(task: Task) -> None:
@@ -575,7 +575,7 @@ def _execute(
         first_failure = first_failure or (internal[0] if internal else "")
         failed_parts += math.ceil(len(internal) / len(task.designs))
         if not ok_rows and failed_parts >= FAIL_FAST_PARTS:
-            for f in pending.futures:
+            for f in list(pending.futures):
                 f.cancel()
             raise ContourError(f"stopped: the first {failed_parts} parts all failed on the workers: {first_failure}")
         bar.advance(done.n_parts, account.skipped)

@@ -72,3 +72,24 @@ def write_catalogue(folder: str, n: int, seed: int = 0, formats: tuple[str, ...]
         write_part(random_contour(rng), os.path.join(folder, f"part{i:05d}"), formats[i % len(formats)])
         for i in range(n)
     ]
+
+
+def write_cheap_catalogue(folder: str, n: int, seed: int = 0) -> int:
+    """Write ``n`` random parts as JSON B-spline files fast (for benchmarks of 10⁵ parts).
+
+    The control polygons are those of :func:`random_control_polygon`, written without building
+    the contour (a few that the reader refuses become error rows, as in any catalogue); files
+    go in sub-folders of 1000. Returns the total bytes written.
+    """
+    rng = np.random.default_rng(seed)
+    total = 0
+    for i in range(n):
+        sub = os.path.join(folder, f"{i // 1000:04d}")
+        if i % 1000 == 0:
+            os.makedirs(sub, exist_ok=True)
+        pts = random_control_polygon(rng)
+        cps = ", ".join(f"[{x:.7f}, {y:.7f}]" for x, y in pts)
+        text = f'{{"kind": "bspline", "degree": 3, "control_points": [{cps}]}}'
+        with open(os.path.join(sub, f"p{i:06d}.json"), "w", encoding="utf-8") as fh:
+            total += fh.write(text)
+    return total

@@ -268,3 +268,29 @@ def test_workers_that_cannot_do_the_run_stop_it_in_one_line() -> None:
         with pytest.raises(ContourError) as err:
             check_workers(_FakeClient(answer))
         assert needle in str(err.value) and "\n" not in str(err.value), str(err.value)
+
+
+def test_parts_failing_inside_the_workers_stop_the_run(
+    monkeypatch: pytest.MonkeyPatch, tmp_path: Path, designs: tuple[Any, ...]
+) -> None:
+    """A cluster on which graspcore itself fails (here: every part an internal error) stops
+    after the first parts, in one line, instead of writing a table of internal errors."""
+    import logging
+
+    from distributed import Client, LocalCluster
+
+    import graspcore.batch.run as run
+
+    def broken(part: str, path: str, ds: tuple[Any, ...], settings: str, *a: Any, **k: Any) -> list[dict[str, Any]]:
+        return [{"part": part, "design": d.name, "error": "internal error (RuntimeError: broken build)"} for d in ds]
+
+    monkeypatch.setattr(run, "part_rows", broken)
+    parts = write_catalogue(str(tmp_path / "parts"), 60, seed=1, formats=("json",))
+    # in-process workers (threads), so that they see the patched function
+    cl = LocalCluster(n_workers=1, threads_per_worker=1, processes=False, dashboard_address="127.0.0.1:0",
+                      silence_logs=logging.CRITICAL)  # fmt: skip
+    with cl, Client(cl) as client, pytest.raises(ContourError) as err:
+        run.run_batch(parts, designs, str(tmp_path / "out"), client=client, grid=GRID, progress=False)
+    msg = str(err.value)
+    assert msg.startswith("stopped: the first ") and msg.endswith("internal error (RuntimeError: broken build)")
+    assert int(msg.split()[3]) >= run.FAIL_FAST_PARTS and "\n" not in msg
