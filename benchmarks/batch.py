@@ -181,6 +181,10 @@ def scale(tmp: str, n: int, grid: int, designs: tuple[Any, ...]) -> None:
     try:
         _warm(client, tmp, designs, os.path.join(folder, "0000"))
         mib = 2**20
+        # the scheduler's own CPU while idle (heartbeats, ...), to take out of its cost per task
+        i0, ti = client.run_on_scheduler(_proc_cpu), time.perf_counter()
+        time.sleep(10)
+        idle = (client.run_on_scheduler(_proc_cpu) - i0) / (time.perf_counter() - ti)
         c0, w0 = _proc_rss(), client.run(_proc_rss)
         s0 = client.run_on_scheduler(_proc_cpu)
         peak = [c0]
@@ -217,7 +221,9 @@ def scale(tmp: str, n: int, grid: int, designs: tuple[Any, ...]) -> None:
             flush=True,
         )
         print(
-            f"  scheduler CPU {s1 - s0:.1f} s = {(s1 - s0) / n_tasks * 1e3:.2f} ms per task; client Parquet writes "
+            f"  scheduler CPU {s1 - s0:.1f} s = {(s1 - s0) / n_tasks * 1e3:.2f} ms per task, "
+            f"{(s1 - s0 - idle * s.seconds) / n_tasks * 1e3:.2f} ms above its idle {idle * 1e3:.0f} ms/s; "
+            "client Parquet writes "
             f"{write / n_tasks * 1e3:.1f} ms per task; idle worker time per task "
             f"{(2 * s.seconds - _compute(s)) / n_tasks * 1e3:.0f} ms",
             flush=True,
