@@ -19,9 +19,9 @@ class PartRef:
     Attributes
     ----------
     part : the path as given (or as expanded from a folder or glob): the row's ``part``.
-    path : the absolute path the workers read.
-    sha256 : hash of the file's bytes as read by the client (None if unreadable; the worker
-        then reports the error).
+    path : the absolute path the client reads (workers never open it: the bytes travel).
+    sha256 : hash of the file's bytes as read by the client (None if unreadable or not read
+        yet; the run then gives the part error rows).
     """
 
     part: str
