@@ -47,7 +47,7 @@ def _cluster(n: int) -> tuple[Any, Any]:
     from distributed import Client, LocalCluster
 
     cl = LocalCluster(
-        n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address=None,
+        n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address="127.0.0.1:0",
         silence_logs=logging.CRITICAL,
     )  # fmt: skip
     return Client(cl), cl
