@@ -67,12 +67,12 @@ def design_rows(out: str, design: str, settings: str | None = None) -> Any:
     :data:`REPORT_COLUMNS`, as a pyarrow Table (a dataset scan with a filter)."""
     import pyarrow.dataset as pads
 
-    from graspcore.batch.store import dataset
+    from graspcore.batch.store import scan
 
     where = pads.field("design") == design
     if settings is not None:
         where = where & (pads.field("settings") == settings)
-    return dataset(out).to_table(columns=list(REPORT_COLUMNS), filter=where)
+    return scan(out, list(REPORT_COLUMNS), where)
 
 
 def worst_of(table: Any, k: int) -> list[Row]:
@@ -141,11 +141,10 @@ def write_report(out: str, designs: list[str] | None = None, settings: str | Non
     import matplotlib.pyplot as plt
     import pyarrow.dataset as pads
 
-    from graspcore.batch.store import dataset, fs_of
+    from graspcore.batch.store import fs_of, scan
 
-    data = dataset(out)
     if designs is None:
-        names = sorted(set(data.to_table(columns=["design"]).column("design").unique().to_pylist()))
+        names = sorted(set(scan(out, ["design"]).column("design").unique().to_pylist()))
     else:
         names = list(designs)
     fs, root = fs_of(out)
@@ -200,7 +199,7 @@ def write_report(out: str, designs: list[str] | None = None, settings: str | Non
         errors = bad.slice(0, 50).select(["part", "error"]).to_pylist()
         sections.append(_section(d, stats[d], worst, img, errors, bad.num_rows))
     where = pads.field("settings") == settings if settings is not None else None
-    n_parts = len(data.to_table(columns=["part"], filter=where).column("part").unique())
+    n_parts = len(scan(out, ["part"], where).column("part").unique())
     page = _PAGE.format(
         n=n_parts,
         designs=", ".join(html.escape(d) for d in names),

@@ -228,3 +228,25 @@ def dataset(out: str) -> Any:
         return ds.dataset(schema().empty_table())
     fs, _ = fs_of(out)
     return ds.dataset(files, format="parquet", schema=schema(), filesystem=fs)
+
+
+# result files per dataset in :func:`scan`: a dataset of thousands of small files holds every
+# fragment's metadata at once (about 100 kB each: +390 MiB for 4000 files), a few hundred do not
+SCAN_FILES = 256
+
+
+def scan(out: str, columns: list[str], filter: Any = None) -> Any:
+    """``columns`` of the rows of ``out`` matching ``filter`` (a ``pyarrow.dataset`` expression)
+    as one pyarrow Table, read :data:`SCAN_FILES` result files at a time."""
+    import pyarrow as pa
+    import pyarrow.dataset as ds
+
+    files = result_files(out)
+    if not files:
+        return schema().empty_table().select(columns)
+    fs, _ = fs_of(out)
+    tables = []
+    for i in range(0, len(files), SCAN_FILES):
+        part = ds.dataset(files[i : i + SCAN_FILES], format="parquet", schema=schema(), filesystem=fs)
+        tables.append(part.to_table(columns=columns, filter=filter))
+    return pa.concat_tables(tables)
