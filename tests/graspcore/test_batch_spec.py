@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import hashlib
 import json
 from pathlib import Path
 from typing import Any
@@ -11,7 +12,7 @@ import pytest
 
 from graspcore.analysis import analyze, analyze_fingers
 from graspcore.batch.discover import discover, expand
-from graspcore.batch.rows import COLUMN_NAMES, design_row, fc_fraction, part_rows
+from graspcore.batch.rows import COLUMN_NAMES, design_row, fc_fraction, parse_part, part_rows
 from graspcore.batch.spec import SpecError, load_spec, load_specs, spec_from_dict
 from graspcore.batch.synthetic import random_contour
 from graspcore.cspace import friction_map
@@ -188,6 +189,60 @@ def test_worst_first_order() -> None:
     assert order == ["unreachable", "very_slippery", "slippery", "held_narrow", "held_wide", "broken"]
 
 
+def test_the_report_scans_columns_in_the_same_order(tmp_path: Path) -> None:
+    """worst_of on the dataset's columns gives worst_first's order (ties by name, errors out)."""
+    from graspcore.batch.report import design_rows, worst_first, worst_of
+    from graspcore.batch.store import write_rows
+
+    def row(part: str, **kw: Any) -> dict[str, Any]:
+        base = dict.fromkeys(COLUMN_NAMES) | {"part": part, "design": "d", "mu": 0.3, "n_reachable": 1}
+        return base | {"min_mu_to_hold": 0.0, "best_reachable_safe_range": 1e-3, "settings": "s"} | kw
+
+    rows = [
+        row("held_wide", best_reachable_safe_range=3e-3),
+        row("broken", error="bad"),
+        row("held_narrow", best_reachable_safe_range=1e-4),
+        row("b_tie", best_reachable_safe_range=1e-4),
+        row("slippery", min_mu_to_hold=0.4),
+        row("no_safe", best_reachable_safe_range=None),
+        row("unreachable", n_reachable=0, min_mu_to_hold=None),
+        row("very_slippery", min_mu_to_hold=0.9),
+        row("unheld", min_mu_to_hold=None),
+        row("other", design="e"),
+        row("other_settings", settings="t", n_reachable=0),
+    ]
+    write_rows(str(tmp_path), "a", rows[:5])
+    write_rows(str(tmp_path), "b", rows[5:])
+    want = [r["part"] for r in worst_first([r for r in rows if r["settings"] == "s"], "d") if r["error"] is None]
+    assert want[:3] == ["unreachable", "unheld", "very_slippery"]
+    table = design_rows(str(tmp_path), "d", "s")
+    assert table.num_rows == 9
+    assert [r["part"] for r in worst_of(table, 20)] == want
+    assert [r["part"] for r in worst_of(table, 3)] == want[:3]
+
+
+def test_results_and_report_on_an_fsspec_url() -> None:
+    """memory:// (fsspec's in-process store): rows, designs, dedupe and the report never touch a disk."""
+    import fsspec
+
+    from graspcore.batch.report import write_report
+    from graspcore.batch.store import compact, done_rows, read_designs, read_results, write_designs, write_rows
+
+    out = "memory://graspcore-test/results"
+    d = (spec_from_dict("t", THIN),)
+    rows = part_rows("kidney", str(SAMPLES / "kidney.json"), d, "s", 96)
+    write_rows(out, "k1", rows)
+    write_rows(out, "k2", rows)  # a duplicate: compaction keeps one
+    write_designs(out, d)
+    assert done_rows(out) == {("kidney", "t", rows[0]["content_sha256"], d[0].sha256, "s")}
+    assert compact(out, {("kidney", "t"): (rows[0]["content_sha256"], d[0].sha256, "s")}) == (1, 1)
+    assert read_results(out).to_pylist() == rows and read_designs(out) == {"t": d[0]}
+    index = write_report(out, ["t"], "s")
+    fs = fsspec.filesystem("memory")
+    assert "kidney" in fs.cat(index).decode() and fs.exists("/graspcore-test/results/_report/graspable.png")
+    fs.rm("/graspcore-test", recursive=True)
+
+
 def test_a_truncated_result_file_is_removed_and_its_rows_redone(tmp_path: Path) -> None:
     from graspcore.batch.store import done_rows, result_files, write_rows
 
@@ -279,3 +334,27 @@ def test_design_row_of_a_disc_analysis() -> None:
     assert fr.r == pytest.approx(p, abs=1e-12) and fr.n == pytest.approx(best.grasp.normals, abs=1e-9)
     # the safe range is the offset analysis' own (7.2 mm on the slot's 8 mm flats), not the part's
     assert row["best_reachable_safe_range"] == pytest.approx(min(best.safe_range), rel=1e-9)
+
+
+def test_part_rows_from_bytes_equal_rows_from_the_file(tmp_path: Path) -> None:
+    """The bytes a worker receives give the rows the file gives; the path is never opened."""
+    d = (spec_from_dict("t", THIN), spec_from_dict("t2", {**THIN, "mu": 0.5}))
+    for name in ("kidney.json", "gear_points.csv"):
+        src = SAMPLES / name
+        ref = part_rows(name, str(src), d, "s", 96)
+        got = part_rows(name, str(tmp_path / "nowhere" / name), d, "s", 96, data=src.read_bytes())
+        for a, b in zip(ref, got, strict=True):
+            a.pop("analysis_ms"), b.pop("analysis_ms")
+            assert a == b
+    bad = part_rows("bad.json", str(tmp_path / "bad.json"), d, "s", 96, data=b'{"kind": "bspline"')
+    assert [r["content_sha256"] for r in bad] == [hashlib.sha256(b'{"kind": "bspline"').hexdigest()] * 2
+    assert all(r["error"] and "cannot read" not in r["error"] for r in bad)
+    assert parse_part((SAMPLES / "kidney.json").read_bytes(), "x/kidney.json").perimeter == pytest.approx(
+        ref_perimeter(SAMPLES / "kidney.json"), rel=1e-15
+    )
+
+
+def ref_perimeter(path: Path) -> float:
+    from graspcore.formats import load_contour
+
+    return load_contour(path).perimeter
