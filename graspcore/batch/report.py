@@ -252,9 +252,15 @@ def _verdict(row: Row) -> str:
         return "no reachable seed"
     need = row.get("min_mu_to_hold")
     if need is None or need >= row["mu"]:
-        return f"needs μ ≥ {need:.3g}" if need is not None else "not held"
+        return f"needs μ ≥ {_mu(need)}" if need is not None else "not held"
     safe = row.get("best_reachable_safe_range")
     return f"held, safe ±{safe * 1e3:.2f} mm" if safe is not None else "held"
+
+
+def _mu(x: float) -> str:
+    """A friction value as a reader expects it: 0 where the seed needs none (S of a double
+    normal is 0 to round-off, e.g. 7e-17), else four significant digits."""
+    return "0" if abs(x) < 1e-9 else format(x, ".4g")
 
 
 def _pct(x: float) -> str:
@@ -275,7 +281,7 @@ def _table(names: list[str], stats: dict[str, dict[str, float]]) -> str:
 def _section(design: str, stats: dict[str, float], worst: list[Row], img: str, errors: list[Row], n_errors: int) -> str:
     items = "".join(
         f"<tr><td>{html.escape(r['part'])}</td><td>{r['n_reachable']}</td>"
-        f"<td>{'–' if r['min_mu_to_hold'] is None else format(r['min_mu_to_hold'], '.4g')}</td><td>{_verdict(r)}</td>"
+        f"<td>{'–' if r['min_mu_to_hold'] is None else _mu(r['min_mu_to_hold'])}</td><td>{_verdict(r)}</td>"
         f"<td>{html.escape(r['best_reachable_reason'] or '')}</td>"
         f"<td>{html.escape(r.get('analysed_on') or '–')}</td></tr>"
         for r in worst

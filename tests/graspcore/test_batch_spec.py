@@ -358,3 +358,11 @@ def ref_perimeter(path: Path) -> float:
     from graspcore.formats import load_contour
 
     return load_contour(path).perimeter
+
+
+def test_the_report_prints_a_friction_of_round_off_as_0() -> None:
+    from graspcore.batch.report import _mu, _verdict
+
+    assert _mu(7.166e-17) == "0" and _mu(0.3) == "0.3" and _mu(0.123456) == "0.1235"
+    row = {"error": None, "n_reachable": 1, "min_mu_to_hold": 0.5, "mu": 0.3}
+    assert _verdict(row) == "needs μ ≥ 0.5"
