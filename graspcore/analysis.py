@@ -11,7 +11,7 @@ from functools import cached_property
 import numpy as np
 
 from graspcore._types import FloatArray
-from graspcore.contour import Contour
+from graspcore.contour import Contour, refine_nearest
 from graspcore.cspace import CSpaceMap, GridFields, friction_map, grid_fields, grid_fields_at
 from graspcore.curves import CurveSets, curve_sets
 from graspcore.errors import ContourError
@@ -433,17 +433,7 @@ def nearest_u(contour: Contour, points: FloatArray) -> FloatArray:
     du = np.asarray(contour.dense_u)
     i = np.argmin(np.hypot(dense[None, :, 0] - p[:, None, 0], dense[None, :, 1] - p[:, None, 1]), axis=1)
     u0 = du[i]
-    h = 1.0 / du.size
-    u = u0.copy()
-    for _ in range(12):
-        r, r1, r2 = contour.derivatives(np.mod(u, 1.0), order=2)
-        diff = r - p
-        g = np.einsum("ij,ij->i", diff, r1)
-        hess = np.einsum("ij,ij->i", r1, r1) + np.einsum("ij,ij->i", diff, r2)
-        step = np.where(hess > 0, -g / np.where(hess > 0, hess, 1.0), 0.0)
-        u = np.clip(u + np.clip(step, -h, h), u0 - 2 * h, u0 + 2 * h)
-        if np.max(np.abs(step)) < 1e-15:
-            break
+    u = refine_nearest(contour, p, u0, 1.0 / du.size, 12)
     d_new = np.hypot(*(contour.point(np.mod(u, 1.0)) - p).T)
     d_old = np.hypot(*(dense[i] - p).T)
     return np.mod(np.where(d_new <= d_old, u, u0), 1.0)

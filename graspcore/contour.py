@@ -840,6 +840,35 @@ def _project(ctrl: FloatArray, k: int, pts: FloatArray, u: FloatArray) -> FloatA
     return np.mod(uu, 1.0)
 
 
+def refine_nearest(contour: Contour, points: FloatArray, u0: FloatArray, step: float, iterations: int) -> FloatArray:
+    """Newton's method on |r(u) − p|² from parameters near the nearest points.
+
+    Parameters
+    ----------
+    contour : the curve.
+    points : (k, 2) the points p.
+    u0 : (k,) start parameters (a nearby sample's).
+    step : the largest step in u; the result stays within 2 ``step`` of ``u0`` (so that a
+        convex corner, where the distance has a kink, is not overshot).
+    iterations : at most this many steps (fewer once a step is below 1e-15).
+
+    Returns
+    -------
+    (k,) the refined parameters (not reduced mod 1).
+    """
+    u = u0.copy()
+    for _ in range(iterations):
+        r, r1, r2 = contour.derivatives(np.mod(u, 1.0), order=2)
+        diff = r - points
+        g = np.einsum("ij,ij->i", diff, r1)
+        hess = np.einsum("ij,ij->i", r1, r1) + np.einsum("ij,ij->i", diff, r2)
+        du = np.where(hess > 0, -g / np.where(hess > 0, hess, 1.0), 0.0)
+        u = np.clip(u + np.clip(du, -step, step), u0 - 2 * step, u0 + 2 * step)
+        if np.max(np.abs(du)) < 1e-15:
+            break
+    return u
+
+
 def as_points(points: ArrayLike) -> FloatArray:
     """Sampled outline points as an (m, 2) float array, or one ContourError line saying why not
     (not numbers, wrong shape, or the index of the first point that is NaN or infinite)."""

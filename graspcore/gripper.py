@@ -33,7 +33,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from graspcore._types import FloatArray
-from graspcore.contour import Contour
+from graspcore.contour import Contour, refine_nearest
 from graspcore.cspace import CSpaceMap
 from graspcore.grasp import Grasp, evaluate_grasp
 from graspcore.jaws import jaw_profile
@@ -380,18 +380,7 @@ def curve_distance(contour: Contour, points: ArrayLike, search: float | None = N
         better = d < best_d
         best_d = np.where(better, d, best_d)
         best_u = np.where(better, ((j0 % m) + t) / m, best_u)
-    u = best_u
-    du_max = 1.0 / m
-    u0 = u.copy()
-    for _ in range(8):
-        r, r1, r2 = contour.derivatives(u, order=2)
-        diff = r - pf
-        g = np.einsum("ij,ij->i", diff, r1)
-        h = np.einsum("ij,ij->i", r1, r1) + np.einsum("ij,ij->i", diff, r2)
-        step = np.where(h > 0, -g / np.where(h > 0, h, 1.0), 0.0)
-        u = np.clip(u + np.clip(step, -du_max, du_max), u0 - 2 * du_max, u0 + 2 * du_max)
-        if np.max(np.abs(step)) < 1e-15:
-            break
+    u = refine_nearest(contour, pf, best_u, 1.0 / m, 8)
     exact = np.hypot(*(contour.point(u) - pf).T)
     res = np.minimum(exact, best_d + body.sagitta)
     res = np.where(res <= reach, res, np.inf)
