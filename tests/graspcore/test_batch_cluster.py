@@ -2,9 +2,10 @@
 
 A ``dask scheduler`` and two ``dask worker`` processes are started by hand on loopback, each
 in a temporary folder of its own and, where the machine allows it, in a private mount
-namespace with an empty ``/tmp`` (so the client's catalogue and results, under ``/tmp``, do
-not exist for them). An audit hook on every worker records any attempt to open a path of the
-client's. The rows must equal those of ``part_rows`` run here, file by file.
+namespace where an empty tmpfs covers the client's temporary root (so the client's catalogue
+and results do not exist for them, while the code they run does, wherever the checkout is).
+An audit hook on every worker records any attempt to open a path of the client's. The rows
+must equal those of ``part_rows`` run here, file by file.
 """
 
 from __future__ import annotations
@@ -43,11 +44,12 @@ CORRUPT = {
 }
 
 
-def _private_tmp() -> bool:
-    """Whether this machine lets a process mount an empty /tmp of its own."""
+def _private_mounts() -> bool:
+    """Whether this machine lets a process cover a folder with an empty tmpfs of its own."""
     if not shutil.which("unshare"):
         return False
-    r = subprocess.run(["unshare", "-m", "sh", "-c", "mount -t tmpfs none /tmp"], capture_output=True, timeout=10)
+    with tempfile.TemporaryDirectory() as d:
+        r = subprocess.run(["unshare", "-m", "sh", "-c", f"mount -t tmpfs none {d}"], capture_output=True, timeout=10)
     return r.returncode == 0
 
 
@@ -57,18 +59,16 @@ def _free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def _spawn(args: list[str], home: str, private: bool) -> subprocess.Popen[bytes]:
-    """Start ``python -m ARGS`` with cwd ``home``; in a private mount namespace, ``home`` is
-    a fresh folder under the process' own empty /tmp."""
+def _spawn(args: list[str], home: str, hide: str | None) -> subprocess.Popen[bytes]:
+    """Start ``python -m ARGS`` with cwd ``home``; with ``hide``, in a private mount namespace
+    where an empty tmpfs covers that folder."""
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     cmd = [sys.executable, "-m", *args]
-    if private:
-        inner = f"mount -t tmpfs none /tmp && mkdir -p {home} && cd {home} && exec " + " ".join(cmd)
+    os.makedirs(home, exist_ok=True)
+    if hide is not None:
+        inner = f"mount -t tmpfs none {hide} && cd {home} && exec " + " ".join(cmd)
         cmd = ["unshare", "-m", "sh", "-c", inner]
-    else:
-        os.makedirs(home, exist_ok=True)
-    return subprocess.Popen(cmd, cwd="/" if private else home, env=env, stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)  # fmt: skip
+    return subprocess.Popen(cmd, cwd=home, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
 def _watch_opens(prefix: str) -> None:
@@ -96,19 +96,20 @@ def cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Any]
     from distributed import Client
 
     client_dir = tmp_path_factory.mktemp("client")  # the client's side: catalogue and results
-    private = _private_tmp() and str(client_dir).startswith("/tmp/")
-    # the cluster's own folders: inside its private /tmp, or temp folders the client never uses
-    base = "/tmp/graspcore-cluster" if private else tempfile.mkdtemp(prefix="graspcore-cluster-")
+    private = _private_mounts()
+    hide = str(tmp_path_factory.getbasetemp()) if private else None  # every folder of the client's
+    # the cluster's own folders: temporary folders the client never uses
+    base = tempfile.mkdtemp(prefix="graspcore-cluster-")
     port = _free_port()
     addr = f"tcp://127.0.0.1:{port}"
     procs = [
         _spawn(["distributed.cli.dask_scheduler", "--host", "127.0.0.1", "--port", str(port), "--no-dashboard"],
-               f"{base}/scheduler", private),
+               f"{base}/scheduler", hide),
     ]  # fmt: skip
     for i in range(2):
         procs.append(
             _spawn(["distributed.cli.dask_worker", addr, "--nthreads", "1", "--nworkers", "1", "--no-dashboard",
-                    "--host", "127.0.0.1", "--local-directory", f"{base}/worker{i}"], f"{base}/worker{i}", private)
+                    "--host", "127.0.0.1", "--local-directory", f"{base}/worker{i}"], f"{base}/worker{i}", hide)
         )  # fmt: skip
     client = None
     try:
@@ -135,8 +136,7 @@ def cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Any]
             except subprocess.TimeoutExpired:
                 p.kill()
                 p.wait()
-        if not private:
-            shutil.rmtree(base, ignore_errors=True)
+        shutil.rmtree(base, ignore_errors=True)
 
 
 @pytest.fixture(scope="module")
@@ -189,7 +189,7 @@ def test_a_cluster_that_sees_no_client_folder_gives_the_local_rows(
     cluster: dict[str, Any], catalogue: dict[str, Any], designs: tuple[Any, ...], capsys: pytest.CaptureFixture[str]
 ) -> None:
     client = cluster["client"]
-    if cluster["private"]:  # the workers' /tmp is their own: the client's folders are not there
+    if cluster["private"]:  # a tmpfs covers the client's folders for the workers: they are not there
         assert set(client.run(os.path.exists, catalogue["folder"]).values()) == {False}
     out = str(cluster["dir"] / "results")
     assert cli_main(_argv([catalogue["folder"]], out, cluster["address"])) == 0
