@@ -132,15 +132,21 @@ def test_vertex_drag_and_fillet_slider(capp: tuple[ClientApp, list[Any]]) -> Non
     assert s.undo() and s.undo() and not any(isinstance(seg, Arc) for seg in path_of(s.contour).segments)
 
 
-def test_disc_fingers_analyse_the_offset_of_the_panel_radius(capp: tuple[ClientApp, list[Any]]) -> None:
-    ca, _ = capp
-    _draw(ca, RECT)
+def _with_disc_fingers(ca: ClientApp, shape: np.ndarray, radius: float) -> Any:
+    """Draw ``shape``, set the finger radius and switch disc fingers on; the settled session."""
+    _draw(ca, shape)
     assert ca.wait_idle(TIMEOUT)
     s = ca.session
-    s.set_gripper_sizes(radius=0.005)
+    s.set_gripper_sizes(radius=radius)
     ca.panel.disc_fingers._impl.value = True
     asyncio.run(ca._on_disc_fingers(None))
     assert ca.wait_idle(TIMEOUT)
+    return s
+
+
+def test_disc_fingers_analyse_the_offset_of_the_panel_radius(capp: tuple[ClientApp, list[Any]]) -> None:
+    ca, _ = capp
+    s = _with_disc_fingers(ca, RECT, 0.005)
     snap = s.snapshot()
     assert snap.finger_radius == 0.005
     res = ca.result
@@ -186,13 +192,7 @@ def test_disc_fingers_on_a_notch_narrower_than_the_disc(capp: tuple[ClientApp, l
     ca, notices = capp
     x, h = 0.04, 0.0015
     notch = np.array([[-x, -0.02], [x, -0.02], [x, 0.02], [h, 0.02], [h, 0.0], [-h, 0.0], [-h, 0.02], [-x, 0.02]])
-    _draw(ca, notch)
-    assert ca.wait_idle(TIMEOUT)
-    s = ca.session
-    s.set_gripper_sizes(radius=0.005)
-    ca.panel.disc_fingers._impl.value = True
-    asyncio.run(ca._on_disc_fingers(None))
-    assert ca.wait_idle(TIMEOUT)
+    s = _with_disc_fingers(ca, notch, 0.005)
     res = ca.result
     assert res is not None and res.contour is not s.contour
     beta = math.asin(0.0015 / 0.005)
@@ -215,13 +215,8 @@ def test_status_line_says_when_the_offset_failed(
 
     monkeypatch.setattr(controller, "finger_offset", refuse)
     ca, notices = capp
-    _draw(ca, RECT * 1.01)  # a shape no earlier test has offset (the offsets are cached per shape)
-    assert ca.wait_idle(TIMEOUT)
-    s = ca.session
-    s.set_gripper_sizes(radius=0.004)
-    ca.panel.disc_fingers._impl.value = True
-    asyncio.run(ca._on_disc_fingers(None))
-    assert ca.wait_idle(TIMEOUT)
+    # a shape no earlier test has offset (the offsets are cached per shape)
+    s = _with_disc_fingers(ca, RECT * 1.01, 0.004)
     assert ca.result is not None and ca.result.contour is s.contour
     assert ca.offset_failed(s.snapshot())
     status = ca.panel.status.content

@@ -31,17 +31,12 @@ from graspcore.batch.spec import load_spec
 from graspcore.batch.synthetic import random_contour, write_catalogue, write_part
 from graspcore.cli import main as cli_main
 from graspcore.errors import ContourError
+from tests.graspcore.test_batch import CORRUPT as BATCH_CORRUPT
 
 ROOT = Path(__file__).resolve().parents[2]
 SAMPLES = ROOT / "samples"
 GRID = 64
-CORRUPT = {
-    "empty.json": b"",
-    "truncated.json": b'{"kind": "bspline", "control_points": [[0, 0], [0.01, 0',
-    "junk.npy": b"\x93NUMPY\x01\x00garbage",
-    "figure8.csv": b"x,y\n0,0\n0.02,0.02\n0.02,0\n0,0.02\n",
-    "fake.png": b"\x89PNG\r\n\x1a\n" + b"\x00" * 40,
-}
+CORRUPT = BATCH_CORRUPT  # the same unreadable files as the local-cluster tests
 
 
 def _private_mounts() -> bool:
