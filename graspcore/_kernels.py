@@ -145,14 +145,6 @@ class CellPredictions(NamedTuple):
     y: FloatArray
 
 
-class Support(NamedTuple):
-    """Maximisers u (m,), support values e · r(u) (m,) and points r(u) (m, 2)."""
-
-    u: FloatArray
-    h: FloatArray
-    points: FloatArray
-
-
 # ---------------------------------------------------------------------------- grid fields
 def grid_fields(
     rx: FloatArray, ry: FloatArray, tx: FloatArray, ty: FloatArray, kap: FloatArray, rad: float = 0.0
@@ -392,26 +384,7 @@ def pair_fields_at(pieces: FloatArray, u1: FloatArray, u2: FloatArray) -> FloatA
     return _c.pair_fields_at(pieces, u1, u2)
 
 
-def safe_roots(
-    pieces: FloatArray, u1: FloatArray, u2: FloatArray, mu: float, scan: FloatArray
-) -> FloatArray:  # fmt: skip
-    """For each grasp, finger and side: the first u where S reaches μ with the other finger fixed.
-
-    Scans offsets ``scan`` (fractions of the parameter range, increasing; every 4th first,
-    then the skipped ones before the first hit) for the first S >= μ, then refines with
-    Illinois on atan S - atan μ (finite where S = inf). Returns (m, 2, 2) parameters
-    [[u1-, u1+], [u2-, u2+]]; NaN where S never reaches μ within the scan.
-    """
-    return _c.safe_roots(pieces, u1, u2, mu, scan)
-
-
 # ---------------------------------------------------------------------------- the curve
-def support_newton(pieces: FloatArray, e: FloatArray, starts: FloatArray, du: float) -> Support:
-    """Newton on e · r'(u) = 0 from each start, kept within ``du`` of it (a maximum needs
-    e · r'' < 0; elsewhere step by ``du`` uphill). ``e`` (m, 2), ``starts`` (m,)."""
-    return Support(*_c.support_newton(pieces, e, starts, du))
-
-
 def subinterval_lengths(pieces: FloatArray, nq: int, gl_x: FloatArray, gl_w: FloatArray) -> FloatArray:
     """Arc length of each of ``nq`` equal sub-intervals of u in [0, 1] (``nq`` a multiple of the
     piece count): exact on arcs and lines, Gauss-Legendre elsewhere."""
