@@ -13,7 +13,10 @@ contour, a CSV export) into a :class:`~graspcore.path.Path`:
    residual is within the tolerance;
 4. a run that needs more than :data:`MAX_PRIMITIVES` of them is free-form: it becomes cubic
    Béziers (least squares with the end tangents of the data, split at the worst point until
-   within the tolerance, G1 at the splits).
+   within the tolerance, G1 at the splits);
+5. extra pieces of the greedy cover at tangent joins are merged away, and a path of lines and
+   tangent fillets is refined jointly (:mod:`graspcore._outline_refine`: least squares over
+   the lines' carriers and the fillets' radii, tangency and parallel groups kept exact).
 
 The residual (rms and largest distance of the samples to the path) is reported. If the fitted
 path is not simple (a feature narrower than the tolerance), the tolerance is reduced, and in
@@ -28,6 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike
 
+from graspcore._outline_refine import refine_lines_arcs
 from graspcore._types import FloatArray
 from graspcore.contour import as_points
 from graspcore.errors import ContourError
@@ -160,7 +164,9 @@ def fit_outline(points: ArrayLike, tol: float | None = None) -> OutlineFit:
                 path = Path.from_segments(build(prims, pts, t), join_tol=1e-6)
             except ContourError:
                 continue
-            return _report(path, pts, t, clockwise)
+            # each piece was fitted on its own run, its ends pinned: refine all of them at once
+            refined = refine_lines_arcs(path, pts) if build is _assemble else None
+            return _report(refined if refined is not None else path, pts, t, clockwise)
     # the simplified polygon at a fine tolerance, and only then every sample as a vertex
     for t in (tol / 64.0, 0.0):
         try:
@@ -211,30 +217,48 @@ def _report(path: Path, pts: FloatArray, tol: float, clockwise: bool) -> Outline
 
 
 def _distances(path: Path, pts: FloatArray) -> FloatArray:
-    """Distance of each sample to the path (to the polyline of 256 points per turn / 64 per Bézier)."""
-    poly = np.vstack([_dense(s) for s in path.segments])
-    a = poly
-    b = np.roll(poly, -1, axis=0)
-    best = np.full(pts.shape[0], np.inf)
-    ab = b - a
+    """Distance of each sample to the path: exact to lines and arcs, to a polyline of 64
+    points per Bézier."""
+    a_list: list[FloatArray] = []
+    b_list: list[FloatArray] = []
+    arcs = [s for s in path.segments if isinstance(s, Arc)]
+    for s in path.segments:
+        if isinstance(s, Line):
+            a_list.append(s.start[None, :])
+            b_list.append(s.end[None, :])
+        elif not isinstance(s, Arc):
+            poly = s.point(np.linspace(0.0, 1.0, 65))
+            a_list.append(poly[:-1])
+            b_list.append(poly[1:])
+    a = np.vstack(a_list) if a_list else np.zeros((0, 2))
+    ab = (np.vstack(b_list) if b_list else np.zeros((0, 2))) - a
     den = np.einsum("ij,ij->i", ab, ab)
     den = np.where(den > 0, den, 1.0)
-    chunk = max(1, 4_000_000 // max(a.shape[0], 1))
+    centre = np.array([s.center for s in arcs]).reshape(-1, 2)
+    radius = np.array([s.radius for s in arcs])
+    th0 = np.array([s.theta0 for s in arcs])
+    sweep = np.array([s.dtheta for s in arcs])
+    ends = np.concatenate([np.array([s.start for s in arcs]), np.array([s.end for s in arcs])]).reshape(-1, 2)
+    best = np.full(pts.shape[0], np.inf)
+    chunk = max(1, 2_000_000 // max(a.shape[0] + 3 * len(arcs), 1))
     for k in range(0, pts.shape[0], chunk):
         p = pts[k : k + chunk]
-        t = np.clip(((p[:, None, :] - a[None]) * ab[None]).sum(-1) / den[None], 0.0, 1.0)
-        q = a[None] + t[..., None] * ab[None]
-        best[k : k + chunk] = np.min(np.hypot(*(q - p[:, None, :]).transpose(2, 0, 1)), axis=1)
+        d = np.full(p.shape[0], np.inf)
+        if a.shape[0]:
+            rel = p[:, None, :] - a[None]
+            t = np.clip(np.einsum("ijk,jk->ij", rel, ab) / den[None], 0.0, 1.0)
+            q = rel - t[..., None] * ab[None]
+            d = np.min(np.hypot(q[..., 0], q[..., 1]), axis=1)
+        if arcs:
+            rx, ry = p[:, None, 0] - centre[None, :, 0], p[:, None, 1] - centre[None, :, 1]
+            # on the arc's angular range the distance is | |p - c| - r |, else to its nearer end
+            frac = np.remainder((np.arctan2(ry, rx) - th0[None]) * np.sign(sweep)[None], 2 * math.pi)
+            on = frac <= np.abs(sweep)[None]
+            radial = np.where(on, np.abs(np.hypot(rx, ry) - radius[None]), np.inf)
+            to_ends = np.hypot(p[:, None, 0] - ends[None, :, 0], p[:, None, 1] - ends[None, :, 1])
+            d = np.minimum(d, np.minimum(np.min(radial, axis=1), np.min(to_ends, axis=1)))
+        best[k : k + chunk] = d
     return best
-
-
-def _dense(s: Segment) -> FloatArray:
-    if isinstance(s, Line):
-        return s.start[None, :]
-    if isinstance(s, Arc):
-        k = max(8, math.ceil(abs(s.dtheta) / (2 * math.pi) * 1024))
-        return s.point(np.arange(k) / k)
-    return s.point(np.arange(64) / 64)
 
 
 # ===================================================================== the fit
@@ -367,6 +391,7 @@ def _assemble(prims: list[tuple[str, object, int, int]], pts: FloatArray, tol: f
     """Exact joins: lines snapped to shared directions (parallel sides stay parallel), line-line
     corners at the lines' intersection, arcs between two lines made tangent fillets."""
     m = pts.shape[0]
+    prims = _merge_pieces(prims, pts, tol)
     prims = _merge_collinear(prims, pts, tol)
     prims = _drop_chamfers(prims, pts)
     n = len(prims)
@@ -462,6 +487,69 @@ def _arc_between(arc: Arc, p: FloatArray, q: FloatArray) -> Segment:
     centre = mid + sgn * left * (r * math.cos(half))
     th0 = math.atan2(p[1] - centre[1], p[0] - centre[0])
     return Arc(_pt2(centre), r, th0, arc.dtheta)
+
+
+def _merge_pieces(prims: list[tuple[str, object, int, int]], pts: FloatArray, tol: float) -> list:
+    """Undo the greedy cover's extra pieces where lines meet arcs smoothly.
+
+    The cover runs each piece as far as it fits, so at a tangent join a line may reach into
+    the arc by a few samples, leaving an arc split in two or a stub of line (a sampled slot
+    read as 2 lines and 3 arcs). Two neighbours whose samples together fit one line or arc
+    within ``tol`` become one; a piece shorter than one of its neighbours is dropped when the
+    three's samples split, at some sample, into two pieces within ``tol``.
+    """
+    m = pts.shape[0]
+    out = list(prims)
+
+    def span(a: int, b: int) -> np.ndarray:
+        return np.arange(a, a + ((b - a) % m or m) + 1) % m
+
+    def one(a: int, b: int) -> tuple[str, Segment, int, int] | None:
+        seg = _primitive(pts[span(a, b)], tol, single=False)
+        return None if seg is None else ("line" if isinstance(seg, Line) else "arc", seg, a, b)
+
+    changed = True
+    while changed and len(out) > 3:
+        changed = False
+        for k in range(len(out)):
+            nxt = (k + 1) % len(out)
+            if out[k][0] == "free" or out[nxt][0] == "free":
+                continue
+            merged = one(out[k][2], out[nxt][3])
+            if merged is not None:
+                out = [merged, *out[1:k]] if nxt == 0 else [*out[:k], merged, *out[nxt + 1 :]]
+                changed = True
+                break
+        if changed or len(out) > 64:
+            continue
+        for k in range(len(out)):
+            prv, nxt = (k - 1) % len(out), (k + 1) % len(out)
+            trio = (out[prv], out[k], out[nxt])
+            if any(p[0] == "free" for p in trio) or len({prv, k, nxt}) < 3:
+                continue
+            length = [float(getattr(p[1], "length", 0.0)) for p in trio]
+            if not length[1] < max(length[0], length[2]):
+                continue
+            a, b = trio[0][2], trio[2][3]
+            lo, hi = trio[0][3], trio[1][3]  # the split sample runs over the middle piece
+            cand = span(lo, hi)
+            # the second piece shortens as the split moves on and the first grows: bisect for
+            # the first split where the second fits, then the first must fit up to there
+            i, j = 0, cand.size - 1
+            if one(int(cand[j]), b) is None:
+                continue
+            while j - i > 1:
+                mid = (i + j) // 2
+                i, j = (i, mid) if one(int(cand[mid]), b) is not None else (mid, j)
+            first, second = one(a, int(cand[j])), one(int(cand[j]), b)
+            if first is None or second is None:
+                continue
+            best = (first, second)
+            rest = [out[(nxt + 1 + i) % len(out)] for i in range(len(out) - 3)]
+            out = [best[0], best[1], *rest]
+            changed = True
+            break
+    return out
 
 
 def _merge_collinear(prims: list[tuple[str, object, int, int]], pts: FloatArray, tol: float) -> list:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 import pathlib
 
@@ -147,3 +148,51 @@ def test_noisy_chamfered_rectangle_through_the_cli(tmp_path: pathlib.Path, capsy
     assert main(["analyze", str(src)]) == 0
     out = capsys.readouterr().out
     assert out.count(" family ") == 2
+
+
+# the benchmark's slots (realparts slot#2, #14, #30): length, radius, samples
+_SLOTS = [(0.03025, 0.0372, 1985), (0.0455, 0.00963, 1104), (0.2055, 0.0365, 1327)]
+
+
+@pytest.mark.parametrize(("shape", "noisy"), [(0, False), (0, True), (1, True), (2, True)])
+def test_a_sampled_slot_is_two_lines_and_two_arcs(shape: int, noisy: bool) -> None:
+    """A slot sampled (with σ = 1e-4 of its size, as a scanner: realparts' noise) reads as its
+    2 lines and 2 tangent arcs, refined jointly: residual at the noise (the pieces fitted one by
+    one with pinned ends gave 1.7 σ), radius and side lengths within a fraction of σ of the
+    truth; and the description length then takes the path, not a 64-96-point B-spline."""
+    from graspcore.formats import parse_contour, points_to_csv
+    from graspcore.path import Arc, Line
+
+    length, radius, n = _SLOTS[shape]
+    truth = Path.slot(length, radius, center=(0.1, -0.2), angle=0.7 + shape)
+    sigma = 1e-4 * truth.size if noisy else 0.0
+    pts = _samples(truth, n) + np.random.default_rng(shape).normal(0.0, sigma, (n, 2))
+    fit = fit_outline(pts)
+    assert fit.counts == {"line": 2, "arc": 2, "bezier": 0}
+    arcs = [s for s in fit.path.segments if isinstance(s, Arc)]
+    lines = [s for s in fit.path.segments if isinstance(s, Line)]
+    assert len(fit.path.corners) == 0  # tangent joins
+    exact = 1e-6 * truth.size  # the samples are on a 4096-point polyline of the slot
+    assert all(abs(a.radius - radius) < 0.5 * sigma + exact for a in arcs)
+    assert all(abs(s.length - length) < 1.0 * sigma + exact for s in lines)
+    assert all(abs(abs(a.dtheta) - math.pi) < 1e-9 for a in arcs)
+    if noisy:
+        assert 0.9 * sigma < fit.rms < 1.1 * sigma
+        contour = parse_contour(points_to_csv(pts).encode(), "slot.csv")
+        assert contour.is_piecewise and contour.n_pieces == 4
+
+
+@pytest.mark.parametrize("seed", range(2))
+def test_a_noisy_box_stays_four_lines(seed: int) -> None:
+    """The joint refinement keeps a box's 4 corners (and its sides perpendicular)."""
+    from graspcore.formats import parse_contour, points_to_csv
+
+    box = Path.polygon(RECT).transformed(rotation=0.3 + seed, translation=(0.02, 0.01))
+    sigma = 1e-4 * box.size
+    pts = _samples(box, 900) + np.random.default_rng(seed).normal(0.0, sigma, (900, 2))
+    fit = fit_outline(pts)
+    assert fit.counts == {"line": 4, "arc": 0, "bezier": 0}
+    assert fit.rms < 1.1 * sigma
+    ang = [_direction_deg(s) for s in fit.path.segments]
+    assert all(abs(abs(math.remainder(a - b, 180.0)) - 90.0) < 1e-9 for a, b in itertools.pairwise(ang))
+    assert parse_contour(points_to_csv(pts).encode(), "box.csv").n_pieces == 4
