@@ -189,7 +189,13 @@ def find_seeds_with_notes(
             continue
         step = 2.0 / grid.n
         # good starts converge in under 6 steps; what has not by 8 is heading for the diagonal
-        u1, u2, res = _newton_local(grid, typ, u1, u2, step)
+        s1, s2 = u1, u2
+        u1, u2, res = _newton_local(grid, typ, s1, s2, step)
+        if not contour.is_piecewise:
+            k1, k2 = _knot_side_starts(grid, s1, s2, u1[: s1.size], u2[: s1.size], res[: s1.size], step)
+            if k1.size:
+                q1, q2, qres = _newton_local(grid, typ, k1, k2, step)
+                u1, u2, res = np.concatenate([u1, q1]), np.concatenate([u2, q2]), np.concatenate([res, qres])
         # a root next to a fold has its partner along the Jacobian's null direction, often in
         # the same cell: start again from there so that close min/saddle pairs both appear
         r1, r2 = _unique_roots(u1[res < RESIDUAL_TOL], u2[res < RESIDUAL_TOL])
@@ -393,6 +399,56 @@ def _candidates(grid: GridFields) -> dict[str, tuple[FloatArray, FloatArray]]:
     u = np.interp(np.concatenate([i + x, j + y]) % n, np.arange(n + 1), u_nodes) % 1.0
     u1, u2 = u[: i.size], u[i.size :]
     return {typ: (u1[system == sid], u2[system == sid]) for typ, sid in _SYSTEM_IDS.items()}
+
+
+# a knot-side start sits this far (in u) from its knot: beyond Newton's difference step
+# (1.5e-8), so its first Jacobian is the side's own, and far inside any cell
+_KNOT_SIDE = 1e-6
+
+
+def _knot_side_starts(
+    grid: GridFields, u1: FloatArray, u2: FloatArray, r1: FloatArray, r2: FloatArray, res: FloatArray, step: float
+) -> tuple[FloatArray, FloatArray]:
+    """Extra Newton starts across the knot lines that cross the cells of starts that escaped.
+
+    On a B-spline dκ/ds jumps at the knots u = j/m, so the critical field (it holds κ) has a
+    kink on the knot lines: its slope on the two sides can differ a hundredfold. A cell the
+    line crosses mixes both sides in its linear prediction, and a start on one side can miss
+    a root just across the knot: Newton then runs to a root of the other side's smooth
+    extension, or cycles between the two. So a start (u1, u2) whose Newton run (r1, r2, res)
+    did not converge, or ended more than ``step`` away in u, and whose cell holds a knot in
+    u1 (or u2) gets a twin on the knot's other side, :data:`_KNOT_SIDE` from it, the other
+    coordinate kept (and one with both moved where both cells hold one). Starts that
+    converged nearby get none (a twin would only find their root again).
+    Returns the twins (p1, p2), shape (k,) each.
+    """
+    m = grid.contour.n_pieces
+    nodes = np.asarray(grid.frame.u)
+    ends = np.append(nodes, 1.0 + nodes[0])
+
+    def torus(a: FloatArray, b: FloatArray) -> FloatArray:
+        d = np.mod(a - b, 1.0)
+        return np.minimum(d, 1.0 - d)
+
+    escaped = (res >= RESIDUAL_TOL) | (torus(u1, r1) > step) | (torus(u2, r2) > step)
+    u1, u2 = u1[escaped], u2[escaped]
+
+    def across(u: FloatArray) -> tuple[NDArray[np.bool_], FloatArray]:
+        uu = np.mod(u, 1.0)
+        cell = (np.searchsorted(nodes, uu, side="right") - 1) % nodes.size
+        lo, hi = ends[cell], ends[cell + 1]
+        uu = np.where(uu < lo, uu + 1.0, uu)  # the last cell wraps past 1
+        knot = np.round(uu * m) / m
+        inside = (knot > lo) & (knot < hi)
+        side = np.where(uu >= knot, -1.0, 1.0)  # the other side of the knot
+        return inside, np.mod(knot + side * _KNOT_SIDE, 1.0)
+
+    in1, t1 = across(u1)
+    in2, t2 = across(u2)
+    both = in1 & in2
+    p1 = np.concatenate([t1[in1], u1[in2], t1[both]])
+    p2 = np.concatenate([u2[in1], t2[in2], t2[both]])
+    return p1, p2
 
 
 def _band_cells(grid: GridFields) -> int:

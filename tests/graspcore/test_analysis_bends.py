@@ -20,6 +20,7 @@ ROOT = Path(__file__).resolve().parents[2]
 KIDNEY = np.array(json.loads((ROOT / "samples" / "kidney.json").read_text())["control_points"])
 # 40 perturbations of the kidney (5 of its 40 control points moved by up to 6 mm per
 # coordinate, seed 6); these 5 bend tighter than the 1024 grid resolves and were refused
+# (the "random 6 mm perturbations of the kidney sample")
 REFUSED_BEFORE = (0, 7, 9, 27, 30)
 
 
@@ -65,11 +66,13 @@ def test_a_tight_bend_is_analysed_with_the_seeds_of_a_denser_search(index: int) 
 
 
 @pytest.mark.timeout(120)
-@pytest.mark.parametrize("index", [i for i in REFUSED_BEFORE if i != 7])
+@pytest.mark.parametrize("index", REFUSED_BEFORE)
 def test_the_seeds_do_not_depend_on_the_grid(index: int) -> None:
-    """Bases 256 and 512 (each refined at the bend) find the dense search's seeds. Case 7 is
-    left out: at 256 and 512 it misses a 2s minimum and a 2a regular point far from its bend
-    (κ ≈ 20-340 1/m there), a limit of the grid search on a wiggly outline, not of the bend."""
+    """Bases 256 and 512 (each refined at the bend) find the dense search's seeds. Case 7 has
+    a 2s minimum (u2 5e-5 before the knot 35/40) and a 2a regular point (u1 2e-5 after the
+    knot 4/40) where the critical field's slope jumps a hundredfold across the knot: the
+    starts of the cells the knot crosses lay on the wrong side until each got a twin across
+    the knot (:func:`graspcore.seeds._knot_side_starts`)."""
     c = _perturbed()[index]
     ref = _signature(_reference(c))
     assert _signature(seed_fields(c, 256)) == ref
@@ -103,3 +106,13 @@ def test_samples_keep_their_uniform_seed_grid(name: str) -> None:
     n = seed_grid_size(c)
     u = seed_nodes(c)
     np.testing.assert_array_equal(u, c.u_of_s(np.arange(n) * (c.perimeter / n)))
+
+
+def test_perturbation_7_keeps_its_knot_side_roots_at_every_base() -> None:
+    """The two roots next to knots, by value: found at bases 256, 512 and 1024 alike."""
+    c = _perturbed()[7]
+    for base in (256, 512, 1024):
+        sig = _signature(seed_fields(c, base))
+        assert ("2s", "min", 0.6222248, 0.8749502) in sig
+        assert ("2a", "regular", 0.1000221, 0.4912565) in sig
+        assert len(sig) == 102
