@@ -16,7 +16,7 @@ import math
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import TYPE_CHECKING, Any
 
 import cv2
@@ -43,8 +43,9 @@ from app.views.reach_view import ReachOverlay, reach_rgba
 from app.worker import CPU_SLOTS, LatestWorker
 from graspcore._types import FloatArray
 from graspcore.contour import Contour
-from graspcore.grasp import evaluate_grasp
-from graspcore.gripper import GripperModel, Reach, reach_mask, reachability
+from graspcore.families import FamilySeed
+from graspcore.grasp import Grasp, evaluate_grasp
+from graspcore.gripper import GripperModel, Reach, best_reachable_member, reach_mask, reachability
 
 if TYPE_CHECKING:
     from app.context import ClientContext
@@ -104,6 +105,48 @@ class SeedReach:
     label: str  # a few words for the seed table
     reason: str  # full sentences
     reach: Reach | None
+    grasp: Grasp | None = None  # the grasp judged, on the part (a family's best reachable member)
+
+
+def part_map(analysis: Any, part: Contour, radius: float) -> Callable[[Grasp], Grasp] | None:
+    """The map of a grasp on the analysed contour to its contacts on ``part``
+    (:meth:`graspcore.analysis.Analysis.on_part`) for disc fingers of ``radius`` (the analysis
+    ran on the offset); None for point fingers (the analysed contour is the part)."""
+    if not radius > 0 or analysis is None:
+        return None
+    return replace(analysis, finger_radius=float(radius), part=part).on_part
+
+
+def judge_seeds(
+    seeds: list[Any],
+    contour: Contour,
+    gripper: GripperModel,
+    part: Contour | None = None,
+    on_part: Callable[[Grasp], Grasp] | None = None,
+) -> list[tuple[Grasp, Reach]]:
+    """The gripper's verdict on each seed, as the batch gives it (``graspcore.batch.rows``).
+
+    A family (a :class:`~graspcore.families.FamilySeed` with ``u_ends``) is judged over its
+    extent by :func:`graspcore.gripper.best_reachable_member`: reachable if any member is,
+    represented by its best reachable member. Reach is checked on the part at the contacts
+    (``part`` and ``on_part`` for disc fingers, whose centres follow the analysed offset
+    ``contour``; both None for point fingers).
+
+    Returns
+    -------
+    Per seed, in order: the grasp judged (on the part) and its :class:`Reach`.
+    """
+    body = contour if part is None else part
+    onto = (lambda g: g) if on_part is None else on_part
+    judged: list[Grasp] = []
+    for sd in seeds:
+        g = sd.grasp
+        if isinstance(sd, FamilySeed) and sd.u_ends is not None:
+            member, extent = best_reachable_member(contour, sd, gripper, part=part, on_part=on_part)
+            if len(extent):
+                g = member.grasp
+        judged.append(onto(g))
+    return list(zip(judged, reachability(body, judged, gripper), strict=True))
 
 
 def reach_label(reach: Reach, gripper: GripperModel) -> str:
@@ -114,6 +157,13 @@ def reach_label(reach: Reach, gripper: GripperModel) -> str:
     if reach.code == "narrow" and pl is not None:
         return f"too narrow ({pl.width * 1e3:.0f} < {gripper.min_opening * 1e3:.0f} mm)"
     return TABLE_WORDS.get(reach.code, reach.short)
+
+
+def _offset_of(res: Any, snap: Any) -> bool:
+    """Whether ``res`` is the analysis of the disc fingers' offset of ``snap``'s shape (its
+    contour carries the snapshot's finger radius as its contact radius)."""
+    rho = float(getattr(snap, "finger_radius", 0.0) or 0.0)
+    return rho > 0 and res.contour is not snap.contour and res.contour.contact_radius == rho
 
 
 # ---------------------------------------------------------------------- player
@@ -332,6 +382,7 @@ class ArmView:
         self._mask_key: Any = None
         self._seed_key: Any = None
         self._seed_cache: dict[int, SeedReach] = {}
+        self._judged: tuple[Any, list[tuple[Grasp, Reach]]] | None = None  # judge_seeds, per result
         self._sel_key: Any = None
         self._last_snapshot_key: Any = None
         self._dragging = False
@@ -631,8 +682,10 @@ class ArmView:
             self._sync_plan(contour, gripper, pose, snap.mu)
         if res is not None and res.contour is contour:
             self._sync_mask(res, gripper, pose)
-            seeds = self._seed_reach(res)
+        if res is not None and (res.contour is contour or _offset_of(res, snap)):
+            seeds = self._seed_reach(res)  # judged on the part, with disc fingers too
             self._sync_reach_note(res, seeds, gripper)
+        if res is not None and res.contour is contour:
             self.physics.note(res, gripper, snap.mu)
         self._sync_selected(snap, gripper, pose)
         if leader is not None:
@@ -780,17 +833,25 @@ class ArmView:
         with self._lock:
             if key == self._seed_key:
                 return self._seed_cache
-        contour = res.contour
-        origin = object_origin(contour)
+        # judged on the part (the shape the arm holds); the analysis may be of its offset
+        part = self.ctx.session.snapshot().contour
+        on_part = None if res.contour is part else part_map(res.analysis, part, res.contour.contact_radius)
+        origin = object_origin(part)
         out: dict[int, SeedReach] = {}
         seeds = list(res.seeds)
-        reaches = reachability(contour, seeds, gripper) if seeds else []
-        for sd, r in zip(seeds, reaches, strict=True):
+        # the families' judgement (0.1-0.4 s on a CAD part) does not depend on the pose: kept
+        jkey = (id(res), gripper, id(part))
+        if self._judged is not None and self._judged[0] == jkey:
+            judged = self._judged[1]
+        else:
+            judged = judge_seeds(seeds, res.contour, gripper, part if on_part is not None else None, on_part)
+            self._judged = (jkey, judged)
+        for sd, (g, r) in zip(seeds, judged, strict=True):
             if not r.reachable:
-                out[int(sd.rank)] = SeedReach(False, reach_label(r, gripper), r.reason, r)
+                out[int(sd.rank)] = SeedReach(False, reach_label(r, gripper), r.reason, r, g)
                 continue
             ok, why = arm_reach(r.placement, pose, origin)
-            out[int(sd.rank)] = SeedReach(ok, "" if ok else "out of reach", why, r)
+            out[int(sd.rank)] = SeedReach(ok, "" if ok else "out of reach", why, r, g)
         changed = False
         with self._lock:
             if key != self._seed_key:
@@ -880,8 +941,12 @@ class ArmView:
             return
         log_lines: list[str] = []
         chosen: ArmPlan | None = None
+        judged = self._seed_reach(res)
         for sd in sorted((s for s in res.seeds if s.kind == "min"), key=lambda s: s.rank):
-            plan = plan_reach(snap.contour, sd.grasp, gripper, pose=pose, mu=snap.mu)
+            got = judged.get(int(sd.rank))
+            # a family by its best reachable member, on the part
+            g = sd.grasp if got is None or got.grasp is None else got.grasp
+            plan = plan_reach(snap.contour, g, gripper, pose=pose, mu=snap.mu)
             tag = f"#{sd.rank + 1} (type {sd.type}, S = {sd.grasp.friction:.3f})"
             if not plan.reachable:
                 log_lines.append(f"{tag}: skipped — {plan.reason}")
