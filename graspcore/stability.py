@@ -13,6 +13,7 @@ import math
 import numpy as np
 from numpy.typing import NDArray
 
+from graspcore import _stability_c
 from graspcore._types import FloatArray
 from graspcore.contour import Contour
 from graspcore.grasp import Grasp, fields_at
@@ -131,6 +132,9 @@ _LINE, _ARC, _CURVE = 0, 1, 2
 _AHEAD = 16  # pieces examined per round of the march
 _CURVE_SAMPLES = 33  # per polynomial piece: the bracket of the first crossing, then bisection
 _SHIFTS = np.arange(-2, 3) * 2.0 * np.pi  # arc angles are unwrapped over |Δθ| <= 2π
+# march contours of polynomial pieces only with the compiled kernel (graspcore/_stability_c.pyx,
+# the same march one problem at a time); False: the numpy rounds below (its reference, in tests)
+_COMPILED_MARCH = True
 
 
 def _piece_kinds(tab: FloatArray) -> NDArray[np.int8]:
@@ -303,11 +307,21 @@ def safe_offsets(
     tb = np.where(fwd, 1.0, np.where(back_at_joint, 1.0, t0))
     first = ~back_at_joint
     s0 = contour.s_of_u(np.mod(u_start, 1.0))
+    ahead = min(_AHEAD, m)
+    if _COMPILED_MARCH and np.all(kinds == _CURVE):
+        # polynomial pieces only (a B-spline): each march compiled, stopping at its own crossing
+        hit_k, hit_t = _stability_c.march_curves(
+            tab, np.ascontiguousarray(k, dtype=np.intp), np.ascontiguousarray(ta), np.ascontiguousarray(tb),
+            np.ascontiguousarray(fwd), np.ascontiguousarray(first), np.ascontiguousarray(sign, dtype=np.float64),
+            np.ascontiguousarray(s0), np.ascontiguousarray(s_knot), float(total),
+            np.ascontiguousarray(fixed_point, dtype=np.float64), np.ascontiguousarray(fixed_normal, dtype=np.float64),
+            np.ascontiguousarray(cone), gamma, (m // ahead + 3) * ahead,
+        )  # fmt: skip
+        return _offsets_of_hits(contour, hit_k, hit_t, sign, s0, m, total)
     hit_k = np.full(n, -1, dtype=np.intp)
     hit_t = np.zeros(n)
     active = np.ones(n, dtype=bool)
     # each round looks `ahead` pieces on at once (one numpy pass instead of one per piece)
-    ahead = min(_AHEAD, m)
     step = np.arange(ahead)
     for _ in range(m // ahead + 3):
         idx = np.flatnonzero(active)
@@ -352,6 +366,14 @@ def safe_offsets(
         ta[go] = 0.0
         tb[go] = 1.0
         first[go] = False
+    return _offsets_of_hits(contour, hit_k, hit_t, sign, s0, m, total)
+
+
+def _offsets_of_hits(
+    contour: Contour, hit_k: NDArray[np.intp], hit_t: FloatArray, sign: FloatArray, s0: FloatArray, m: int,
+    total: float,
+) -> FloatArray:  # fmt: skip
+    """The offsets (P,) of the crossings at local ``hit_t`` of pieces ``hit_k`` (-1: none)."""
     found = hit_k >= 0
     u_hit = np.mod((np.maximum(hit_k, 0) + hit_t) / m, 1.0)
     off = np.mod(sign * (contour.s_of_u(u_hit) - s0), total)

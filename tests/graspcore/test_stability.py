@@ -230,3 +230,33 @@ def test_corner_safe_interval_against_dense_sampling(name: str) -> None:
                 else:
                     lo, hi = _dense_first_crossing(contour, s[k], sign, s[1 - k], mu, k == 0, fixed_corner)
                 _assert_within_samples(abs(float(iv[g, k, side])), lo, hi, total)
+
+
+@pytest.mark.parametrize("name", ["star", "kidney"])
+def test_compiled_march_matches_the_numpy_rounds(name: str, monkeypatch: pytest.MonkeyPatch) -> None:
+    """On a B-spline (polynomial pieces only) the compiled march of graspcore/_stability_c.pyx
+    returns the numpy rounds' offsets: 300 starts near the seeds, both directions, fixed fingers with
+    and without a normal cone, three frictions. Equal to the Illinois tolerance (1e-14 of a
+    piece): the numpy rounds stop refining when the whole batch has converged, the compiled
+    march when its own bracket has (on the seeds of the samples the two agree bit for bit)."""
+    from graspcore import stability
+    from graspcore.formats import load_contour
+
+    contour = load_contour(_SAMPLES_DIR / f"{name}.json")
+    rng = np.random.default_rng(7)
+    seeds = np.array([sd.grasp.u for sd in find_seeds(grid_fields(contour, 64))])
+    pick = rng.integers(0, len(seeds), 300)
+    u = np.mod(seeds[pick, 0] + 1e-3 * rng.standard_normal(300), 1.0)  # near the seeds: S < μ at the start
+    sign = np.where(rng.random(300) < 0.5, -1.0, 1.0)
+    other = contour.frame(seeds[pick, 1], with_s=False, with_dkappa=False)
+    cone = np.where(rng.random(300) < 0.3, rng.random(300), 0.0)
+    got = {}
+    for compiled in (True, False):
+        monkeypatch.setattr(stability, "_COMPILED_MARCH", compiled)
+        got[compiled] = [
+            stability.safe_offsets(contour, u, sign, other.r, other.n, mu, fixed_cone=cone) for mu in (0.3, 1.0, 3.0)
+        ]
+    for a, b in zip(got[True], got[False], strict=True):
+        np.testing.assert_allclose(a, b, rtol=0.0, atol=1e-13 * contour.perimeter)
+        # marched crossings, not only the start or the cap
+        assert np.any((a > 1e-6 * contour.perimeter) & (a < 0.5 * contour.perimeter))

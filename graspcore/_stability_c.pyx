@@ -1,0 +1,165 @@
+# cython: language_level=3, boundscheck=False, wraparound=False, cdivision=True, initializedcheck=False
+"""Compiled march of the exact safe offsets on a contour of polynomial pieces (Cython).
+
+The same march as :func:`graspcore.stability.safe_offsets` (its numpy path stays the reference
+and serves lines and arcs): piece by piece from the start, 33 samples of the margin per piece,
+the first bad sample's bracket refined by Illinois. One problem at a time, so a march stops at
+its own first crossing instead of evaluating the pieces ahead that numpy's rounds look at; the
+formulas (Horner, the margin's angles) are the numpy path's, operation for operation.
+"""
+
+import numpy as np
+
+cimport numpy as cnp
+from libc.math cimport atan2, fabs, fmod, hypot, isnan, M_PI, NAN
+
+cnp.import_array()
+
+ctypedef const double[:, ::1] table_t
+ctypedef const double[::1] dvec_t
+
+cdef int _CURVE_SAMPLES = 33  # stability._CURVE_SAMPLES
+cdef double _TWO_PI = 2.0 * M_PI
+
+
+cdef inline double nan_max(double a, double b) noexcept nogil:
+    # np.maximum: NaN if either is
+    if isnan(a) or isnan(b):
+        return NAN
+    return a if a >= b else b
+
+
+cdef inline double nan_min(double a, double b) noexcept nogil:
+    if isnan(a) or isnan(b):
+        return NAN
+    return a if a <= b else b
+
+
+cdef inline double py_mod(double a, double b) noexcept nogil:
+    # np.mod of floats (npy_divmod): the sign of the divisor
+    cdef double r = fmod(a, b)
+    if r != 0.0:
+        if (b < 0) != (r < 0):
+            r += b
+    else:
+        r = 0.0 if b > 0 else -0.0
+    return r
+
+
+cdef inline double margin(table_t tab, Py_ssize_t k, double t, double qx, double qy, double nlo_angle,
+                          double cone, double gamma) noexcept nogil:
+    """stability._margin on the polynomial piece k at local t."""
+    cdef Py_ssize_t terms = (tab.shape[1] - 2) // 2
+    cdef Py_ssize_t j
+    cdef double vx = tab[k, terms], dx = 0.0
+    cdef double vy = tab[k, 2 * terms], dy = 0.0
+    for j in range(terms - 2, -1, -1):
+        dx = dx * t + vx
+        vx = vx * t + tab[k, 1 + j]
+    for j in range(terms - 2, -1, -1):
+        dy = dy * t + vy
+        vy = vy * t + tab[k, 1 + terms + j]
+    cdef double h = hypot(dy, -dx)
+    cdef double nx = dy / h, ny = -dx / h
+    cdef double rad = tab[k, tab.shape[1] - 1]
+    cdef double wx = (vx - rad * nx) - qx, wy = (vy - rad * ny) - qy
+    cdef double a_m = fabs(atan2(nx * wy - ny * wx, nx * wx + ny * wy))
+    cdef double rel = py_mod(atan2(-wy, -wx) - nlo_angle, _TWO_PI)
+    cdef double a_f
+    if rel <= cone:
+        a_f = 0.0
+    else:
+        a_f = nan_min(rel - cone, _TWO_PI - rel)
+    return gamma - nan_max(a_m, a_f)
+
+
+def march_curves(table_t tab, const cnp.intp_t[::1] k0, dvec_t ta0, dvec_t tb0, const cnp.npy_bool[::1] fwd,
+                 const cnp.npy_bool[::1] first0, dvec_t sign, dvec_t s0, dvec_t s_knot, double total,
+                 const double[:, ::1] q, const double[:, ::1] n_lo, dvec_t cone, double gamma, Py_ssize_t max_pieces):
+    """The first crossing of S = μ of each march on polynomial pieces only.
+
+    Returns ``(hit_k, hit_t)``: the piece (-1 if none before half the outline) and the local
+    parameter of the crossing (the end of the Illinois bracket where S >= μ)."""
+    cdef Py_ssize_t n = k0.shape[0]
+    cdef Py_ssize_t m = tab.shape[0]
+    hit_k_arr = np.full(n, -1, dtype=np.intp)
+    hit_t_arr = np.zeros(n)
+    cdef cnp.intp_t[::1] hit_k = hit_k_arr
+    cdef double[::1] hit_t = hit_t_arr
+    cdef Py_ssize_t p, step, kk, j, it
+    cdef double ta, tb, span, entry, dirn, s_entry, nlo_angle, qx, qy, cn, tau, tau_hi, h
+    cdef double a, b, fa, fb, c, fc, lo_ab, hi_ab
+    cdef bint first, found, is_fwd
+    with nogil:
+        for p in range(n):
+            is_fwd = fwd[p]
+            dirn = 1.0 if is_fwd else -1.0
+            qx = q[p, 0]
+            qy = q[p, 1]
+            cn = cone[p]
+            nlo_angle = atan2(n_lo[p, 1], n_lo[p, 0])
+            found = False
+            tau = 0.0
+            tau_hi = 0.0
+            kk = k0[p]
+            entry = 0.0
+            for step in range(max_pieces):
+                if step == 0:
+                    ta = ta0[p]
+                    tb = tb0[p]
+                    first = first0[p]
+                else:
+                    kk = (k0[p] + (step if is_fwd else -step)) % m
+                    if kk < 0:
+                        kk += m
+                    ta = 0.0
+                    tb = 1.0
+                    first = False
+                # half the outline: a piece whose entry is beyond it ends the march there
+                s_entry = s_knot[kk] if is_fwd else s_knot[kk + 1]
+                if not first and py_mod(sign[p] * (s_entry - s0[p]), total) >= 0.5 * total:
+                    break
+                span = tb - ta
+                entry = ta if is_fwd else tb
+                if not first and margin(tab, kk, entry, qx, qy, nlo_angle, cn, gamma) <= 0:
+                    tau = 0.0
+                    tau_hi = 0.0
+                    found = True
+                    break
+                for j in range(1, _CURVE_SAMPLES):
+                    tau_hi = span * (j / (_CURVE_SAMPLES - 1.0))
+                    h = margin(tab, kk, entry + dirn * tau_hi, qx, qy, nlo_angle, cn, gamma)
+                    if h <= 0:
+                        tau = span * ((j - 1) / (_CURVE_SAMPLES - 1.0))
+                        found = True
+                        break
+                if found:
+                    break
+            if not found:
+                continue
+            # Illinois on the margin to 1e-14 of the piece, then the end where S >= μ
+            if tau_hi - tau > 1e-14:
+                a = tau
+                b = tau_hi
+                fa = margin(tab, kk, entry + dirn * a, qx, qy, nlo_angle, cn, gamma)
+                fb = margin(tab, kk, entry + dirn * b, qx, qy, nlo_angle, cn, gamma)
+                for it in range(100):
+                    c = b - fb * (b - a) / (fb - fa)
+                    lo_ab = a if a <= b else b
+                    hi_ab = b if a <= b else a
+                    if not (c > lo_ab and c < hi_ab):
+                        c = 0.5 * (a + b)
+                    fc = margin(tab, kk, entry + dirn * c, qx, qy, nlo_angle, cn, gamma)
+                    if (fc > 0) == (fb > 0):
+                        fa = 0.5 * fa
+                    else:
+                        fa = fb
+                        a = b
+                    b = c
+                    fb = fc
+                    if fabs(b - a) <= 1e-14:
+                        break
+                tau_hi = b if fb <= 0 else a
+            hit_k[p] = kk
+            hit_t[p] = entry + dirn * tau_hi
+    return hit_k_arr, hit_t_arr
