@@ -554,19 +554,27 @@ def critical_band(contour: Contour) -> float:
 
 
 def _outside_band(pieces: tuple[FloatArray, ...], perimeter: float, band: float) -> tuple[FloatArray, ...]:
-    """The pieces with their points within ``band`` of the diagonal removed (pieces split there)."""
-    out: list[FloatArray] = []
-    for p in pieces:
-        d = np.abs(p[:, 0] - p[:, 1])
-        keep = np.minimum(d, perimeter - d) >= band
-        if keep.all():
-            out.append(p)
-            continue
-        edges = np.flatnonzero(np.diff(np.r_[0, keep.astype(np.int8), 0]))
-        for a, b in zip(edges[::2], edges[1::2], strict=True):
-            if b - a >= 2:
-                out.append(p[a:b])
-    return tuple(out)
+    """The pieces with their points within ``band`` of the diagonal removed (pieces split there).
+
+    One pass over all the pieces' points at once: the kept runs of at least two points, each
+    within one piece (a piece with all its points kept comes back whole)."""
+    if not pieces:
+        return ()
+    pts = np.concatenate(pieces)
+    pts.flags.writeable = False
+    d = np.abs(pts[:, 0] - pts[:, 1])
+    keep = np.minimum(d, perimeter - d) >= band
+    lens = np.fromiter((p.shape[0] for p in pieces), dtype=np.intp, count=len(pieces))
+    new = np.zeros(pts.shape[0] + 1, dtype=bool)
+    new[np.cumsum(lens) - lens] = True
+    new[-1] = True
+    gap = np.ones(pts.shape[0] + 1, dtype=bool)
+    gap[1:-1] = ~keep[:-1] | ~keep[1:]
+    brk = new | gap  # a run can end before each point: at a piece's start or a dropped point
+    at = np.flatnonzero(brk)
+    starts, ends = at[:-1], at[1:]
+    ok = keep[starts] & (ends - starts >= 2)
+    return tuple(pts[a:b] for a, b in zip(starts[ok].tolist(), ends[ok].tolist(), strict=True))
 
 
 def _zero_set(
