@@ -238,7 +238,7 @@ def test_compiled_march_matches_the_numpy_rounds(name: str, monkeypatch: pytest.
     returns the numpy rounds' offsets: 300 starts near the seeds, both directions, fixed fingers with
     and without a normal cone, three frictions. Equal to the Illinois tolerance (1e-14 of a
     piece): the numpy rounds stop refining when the whole batch has converged, the compiled
-    march when its own bracket has (on the seeds of the samples the two agree bit for bit)."""
+    march when its own bracket has."""
     from graspcore import stability
     from graspcore.formats import load_contour
 
