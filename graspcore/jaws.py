@@ -8,6 +8,7 @@ normal -e). One jaw angle θ ∈ [0, π) is one grasp; S(θ) is the friction tha
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
@@ -172,6 +173,82 @@ def _distinct_angles(theta: FloatArray, tol: float) -> FloatArray:
     return np.sort(theta[sorted(keep.values())])
 
 
+_SQUEEZE_GRID = 720
+_SQUEEZE_TOL = 1e-14  # rad: the refined extrema stop moving by more than this
+_SQUEEZE_STEPS = 60
+
+
+def _curved_extrema(support_pair: Callable[[FloatArray], tuple[FloatArray, FloatArray]]) -> FloatArray:
+    """Angles in [0, π) of the local extrema of the opening w(θ) off the exact candidates.
+
+    Every local extremum of w on 720 samples is bracketed by its two neighbouring samples and
+    refined with the exact slope w'(θ) = (r₊ − r₋)·e⊥ (``support_pair``). Each step tries two
+    points at once (one support evaluation): the secant zero of w' (fast at a smooth extremum)
+    and the meeting point of the tangents of w at the bracket's ends (fast at a kink, where the
+    support point jumps from one piece to another and w' from one sign to the other; support
+    functions only have kinks at minima); the bracket keeps a sign change of w'. The angle of
+    the best w evaluated (least for a minimum, largest for a maximum) is returned once it moves
+    by less than 1e-14 rad. A bracket whose slope does not change sign (an extremum too shallow
+    for the samples) is refined by golden section on w."""
+    grid = np.arange(_SQUEEZE_GRID, dtype=np.float64) * (math.pi / _SQUEEZE_GRID)
+    w, dw = support_pair(grid)
+    prev, nxt = np.roll(w, 1), np.roll(w, -1)
+    idx = np.flatnonzero(((w < prev) & (w <= nxt)) | ((w > prev) & (w >= nxt)))
+    step = math.pi / _SQUEEZE_GRID
+    a, b = grid[idx] - step, grid[idx] + step
+    wa, wb = prev[idx], nxt[idx]
+    da, db = np.roll(dw, 1)[idx], np.roll(dw, -1)[idx]  # w and w' are π-periodic
+    sgn = np.where(w[idx] < prev[idx], 1.0, -1.0)  # +1 at a minimum, -1 at a maximum
+    out = np.empty(idx.size)
+    ok = (da * sgn < 0) & (db * sgn > 0)  # w' changes sign across the bracket, as it should
+    sel = np.flatnonzero(ok)
+    a, b, wa, wb, da, db, s = a[sel], b[sel], wa[sel], wb[sel], da[sel], db[sel], sgn[sel]
+    best, w_best = grid[idx[sel]], w[idx[sel]]
+    for _ in range(_SQUEEZE_STEPS):
+        if sel.size == 0:
+            break
+        with np.errstate(divide="ignore", invalid="ignore", over="ignore"):
+            c1 = b - db * (b - a) / (db - da)
+            c2 = (wb - wa + da * a - db * b) / (da - db)
+        mid = 0.5 * (a + b)
+        c1 = np.where((c1 > a) & (c1 < b), c1, mid)
+        c2 = np.where((c2 > a) & (c2 < b), c2, mid)
+        wc, dc = support_pair(np.concatenate([c1, c2]))
+        k = sel.size
+        # the four points in order, and the first adjacent pair across which w' changes sign
+        xs = np.stack([a, c1, c2, b], axis=1)
+        ws = np.stack([wa, wc[:k], wc[k:], wb], axis=1)
+        ds = np.stack([da, dc[:k], dc[k:], db], axis=1)
+        order = np.argsort(xs, axis=1, kind="stable")
+        xs, ws, ds = (np.take_along_axis(v, order, axis=1) for v in (xs, ws, ds))
+        neg = ds * s[:, None] < 0
+        j = np.minimum(np.sum(np.cumprod(neg, axis=1), axis=1), 3)  # first point with s·w' >= 0
+        i = np.maximum(j - 1, 0)
+        r = np.arange(k)
+        a, b, wa, wb, da, db = xs[r, i], xs[r, j], ws[r, i], ws[r, j], ds[r, i], ds[r, j]
+        pick = np.argmin(ws * s[:, None], axis=1)
+        new_best, new_w = xs[r, pick], ws[r, pick]
+        better = new_w * s < w_best * s
+        moved = np.where(better, np.abs(new_best - best), 0.0)
+        best, w_best = np.where(better, new_best, best), np.where(better, new_w, w_best)
+        if np.all((moved <= _SQUEEZE_TOL) | (b - a <= _SQUEEZE_TOL)):
+            break
+    out[sel] = best
+    # golden section on w where the slope gave no bracket
+    rest = np.flatnonzero(~ok)
+    if rest.size:
+        g = 0.5 * (math.sqrt(5.0) - 1.0)
+        ga, gb = grid[idx[rest]] - step, grid[idx[rest]] + step
+        gs = sgn[rest]
+        for _ in range(40):
+            c, dd = gb - g * (gb - ga), ga + g * (gb - ga)
+            wcd = support_pair(np.concatenate([c, dd]))[0]
+            left = gs * wcd[: rest.size] < gs * wcd[rest.size :]
+            gb, ga = np.where(left, dd, gb), np.where(left, ga, c)
+        out[rest] = 0.5 * (ga + gb)
+    return np.mod(out, math.pi)
+
+
 def squeeze_orientations(contour: Contour) -> list[tuple[float, float, str]]:
     """Goldberg's squeeze function of a piecewise contour: the jaw angles θ in [0, π) where the
     opening w(θ) = h(e) + h(-e) has a local minimum ("stable": closing jaws turn the part
@@ -179,8 +256,8 @@ def squeeze_orientations(contour: Contour) -> list[tuple[float, float, str]]:
 
     On a polygon w is piecewise sinusoidal: its minima lie where an edge is flush with a jaw
     (θ normal to an edge), its maxima where e is along a vertex-vertex chord; both candidate
-    sets are evaluated exactly. Arcs and polynomial pieces add sampled candidates refined by
-    golden section.
+    sets are evaluated exactly. Arcs and polynomial pieces add the zeros of the exact slope
+    w'(θ) = (r₊ − r₋)·e⊥ bracketed on 720 samples (:func:`_curved_extrema`).
     """
     from graspcore.families import path_of
     from graspcore.path import Line
@@ -192,32 +269,32 @@ def squeeze_orientations(contour: Contour) -> list[tuple[float, float, str]]:
             t = (s.end - s.start) / s.length
             cands.append(math.atan2(-t[0], t[1]) % math.pi)  # the edge's normal direction
     verts = np.array([s.start for s in segs])
-    for i in range(len(verts)):
-        for j in range(i + 1, len(verts)):
-            v = verts[j] - verts[i]
-            cands.append(math.atan2(v[1], v[0]) % math.pi)
+    # a vertex strictly inside the hull is no plate's contact for any θ: its chords are no
+    # extrema (a hull of curve points lies inside the curve's own, so the test errs on keeping)
+    hull = np.asarray(contour.hull_polygon)
+    if hull.shape[0] >= 3:
+        from graspcore._hull import _strictly_inside
+
+        margin = 1e-12 * (contour.size + float(np.abs(hull).max()))
+        verts = verts[~_strictly_inside(hull, verts, margin)]
+    # every vertex-vertex chord's direction, pairs i < j in row-major order (as a double loop)
+    i, j = np.triu_indices(len(verts), k=1)
+    v = verts[j] - verts[i]
+    cands.extend(np.mod(np.arctan2(v[:, 1], v[:, 0]), math.pi).tolist())
+
+    def support_pair(th: FloatArray) -> tuple[FloatArray, FloatArray]:
+        """The opening w(θ) and its slope w'(θ) = (r₊ − r₋)·e⊥ (the support points' chord
+        across the jaws: h'(e(θ)) = r₊·e'(θ) wherever the support point is unique)."""
+        e = np.stack([np.cos(th), np.sin(th)], axis=1)
+        h, _, pts = exact_support(contour, np.concatenate([e, -e]))
+        d = pts[: th.size] - pts[th.size :]
+        return h[: th.size] + h[th.size :], e[:, 0] * d[:, 1] - e[:, 1] * d[:, 0]
 
     def width(th: FloatArray) -> FloatArray:
-        e = np.stack([np.cos(th), np.sin(th)], axis=1)
-        h, _, _ = exact_support(contour, np.concatenate([e, -e]))
-        return h[: th.size] + h[th.size :]
+        return support_pair(th)[0]
 
     if not all(isinstance(s, Line) for s in segs):
-        grid = np.arange(720, dtype=np.float64) * (math.pi / 720)
-        w = width(grid)
-        idx = np.flatnonzero(
-            ((w < np.roll(w, 1)) & (w <= np.roll(w, -1))) | ((w > np.roll(w, 1)) & (w >= np.roll(w, -1)))
-        )
-        # golden section on every bracket at once: one support evaluation per step
-        g = 0.5 * (math.sqrt(5.0) - 1.0)
-        a, b = grid[idx] - math.pi / 720, grid[idx] + math.pi / 720
-        sgn = np.where(w[idx] < w[(idx + 1) % w.size], 1.0, -1.0)
-        for _ in range(40):
-            c, dd = b - g * (b - a), a + g * (b - a)
-            wcd = width(np.concatenate([c, dd]))
-            left = sgn * wcd[: idx.size] < sgn * wcd[idx.size :]
-            b, a = np.where(left, dd, b), np.where(left, a, c)
-        cands.extend(((0.5 * (a + b)) % math.pi).tolist())
+        cands.extend(_curved_extrema(support_pair).tolist())
     th = _distinct_angles(np.array(cands) % math.pi, 1e-7)
     # a minimum is a kink (first order in ε), a maximum smooth (second order): ε = 1e-4 shows both
     eps = 1e-4

@@ -85,3 +85,30 @@ def test_squeeze_orientations_of_an_ellipse_are_its_axes() -> None:
     span = dense.max(axis=0) - dense.min(axis=0)
     assert w_s == pytest.approx(span.min(), rel=1e-6) and w_u == pytest.approx(span.max(), rel=1e-6)
     assert abs(math.remainder(t_s - t_u, math.pi)) == pytest.approx(math.pi / 2, abs=1e-6)
+
+
+@pytest.mark.parametrize("name", ["plug", "star"])
+def test_squeeze_orientations_of_a_bspline_are_the_extrema_of_the_exact_opening(name: str) -> None:
+    """On B-splines (kinked minima where a plate rocks between two tips, smooth maxima) every
+    orientation found is the extremum of the exact opening w(θ) = h(e) + h(-e) on 2,001 angles
+    within ±1e-3 rad of it, to 1e-15 of the size; and every extremum of w on 7,200 angles
+    (a 10x finer scan than the search's own) is within 1e-3 rad of one found."""
+    c = load_contour(SAMPLES / f"{name}.json")
+    got = squeeze_orientations(c)
+
+    def width(th: np.ndarray) -> np.ndarray:
+        e = np.stack([np.cos(th), np.sin(th)], axis=1)
+        h, _, _ = exact_support(c, np.concatenate([e, -e]))
+        return h[: th.size] + h[th.size :]
+
+    tol = 1e-15 * c.size
+    for t, w, cls in got:
+        near = width(t + np.linspace(-1e-3, 1e-3, 2001))
+        assert w == pytest.approx(float(width(np.array([t]))[0]), rel=0, abs=tol)
+        assert (w <= near.min() + tol) if cls == "stable" else (w >= near.max() - tol), (t, cls)
+    th = np.arange(7200) * (math.pi / 7200)
+    ws = width(th)
+    ext = th[((ws < np.roll(ws, 1)) & (ws < np.roll(ws, -1))) | ((ws > np.roll(ws, 1)) & (ws > np.roll(ws, -1)))]
+    found = np.array([t for t, _, _ in got])
+    for t in ext:
+        assert np.min(np.abs(np.remainder(found - t + math.pi / 2, math.pi) - math.pi / 2)) < 1e-3, t
