@@ -225,24 +225,22 @@ class Bezier:
             out[k] = math.comb(n, k) * acc
         return out
 
+    @cached_property
+    def _dpower(self) -> FloatArray:
+        """Power-basis coefficients of the derivative, shape (degree, 2)."""
+        c = self.power
+        return c[1:] * np.arange(1, c.shape[0])[:, None]
+
     def point(self, t: ArrayLike) -> FloatArray:
         tt = np.atleast_1d(np.asarray(t, dtype=np.float64))
-        c = self.power
-        acc = np.tile(c[-1], (tt.size, 1))
-        for k in range(c.shape[0] - 2, -1, -1):
-            acc = acc * tt[:, None] + c[k]
-        return acc
+        return _horner2(self.power, tt)
 
     def derivative(self, t: ArrayLike) -> FloatArray:
         tt = np.atleast_1d(np.asarray(t, dtype=np.float64))
-        c = self.power
-        d = c[1:] * np.arange(1, c.shape[0])[:, None]
+        d = self._dpower
         if d.shape[0] == 0:
             return np.zeros((tt.size, 2))
-        acc = np.tile(d[-1], (tt.size, 1))
-        for k in range(d.shape[0] - 2, -1, -1):
-            acc = acc * tt[:, None] + d[k]
-        return acc
+        return _horner2(d, tt)
 
     def tangent(self, t: ArrayLike) -> FloatArray:
         """Unit tangents; at an end where the derivative vanishes, the first non-zero one."""
@@ -271,11 +269,13 @@ class Bezier:
 
         nodes, weights = gauss_legendre(24)
         k = 8
+        # the k sub-intervals' nodes in one evaluation; the sums as one per sub-interval
+        t = ((np.arange(k)[:, None] + 0.5 * (nodes[None, :] + 1.0)) / k).ravel()
+        d = self.derivative(t)
+        speed = np.hypot(d[:, 0], d[:, 1]).reshape(k, nodes.size)
         total = 0.0
         for j in range(k):
-            t = (j + 0.5 * (nodes + 1.0)) / k
-            d = self.derivative(t)
-            total += float(np.sum(weights * np.hypot(d[:, 0], d[:, 1]))) * 0.5 / k
+            total += float(np.sum(weights * speed[j])) * 0.5 / k
         return total
 
     def reversed(self) -> Bezier:
@@ -1004,9 +1004,16 @@ def _second(s: Bezier, t: FloatArray) -> FloatArray:
         return np.zeros((t.size, 2))
     e = np.arange(2, c.shape[0])
     d2 = c[2:] * (e * (e - 1))[:, None]
-    acc = np.tile(d2[-1], (t.size, 1))
-    for k in range(d2.shape[0] - 2, -1, -1):
-        acc = acc * t[:, None] + d2[k]
+    return _horner2(d2, t)
+
+
+def _horner2(c: FloatArray, t: FloatArray) -> FloatArray:
+    """Points (n, 2) of the polynomial with power coefficients ``c`` (q, 2) at ``t`` (n,)."""
+    acc = np.empty((t.size, 2))
+    acc[:] = c[-1]
+    tc = t[:, None]
+    for k in range(c.shape[0] - 2, -1, -1):
+        acc = acc * tc + c[k]
     return acc
 
 
