@@ -26,6 +26,8 @@ from __future__ import annotations
 
 import itertools
 import math
+import threading
+from collections import OrderedDict
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -967,7 +969,26 @@ def _offset_segment(s: Segment, rho: float, size: float) -> list[Segment]:
         if r <= 1e-12 * size:
             return []
         return [Arc(s.center, r, s.theta0, s.dtheta)]
-    return _offset_bezier(s, rho, size)
+    # a drag moves one control point of a B-spline: its other spans, the same Béziers, keep
+    # their offsets (a pure function of the segment, ρ and the size; segments are immutable)
+    key = (s.control, rho, size)
+    with _BEZIER_OFFSETS_LOCK:  # the app's lanes build offsets on several threads
+        got = _BEZIER_OFFSETS.get(key)
+        if got is not None:
+            _BEZIER_OFFSETS.move_to_end(key)
+            return list(got)
+    got = tuple(_offset_bezier(s, rho, size))
+    with _BEZIER_OFFSETS_LOCK:
+        _BEZIER_OFFSETS[key] = got
+        while len(_BEZIER_OFFSETS) > _BEZIER_OFFSETS_KEPT:
+            _BEZIER_OFFSETS.popitem(last=False)
+    return list(got)
+
+
+# the offsets of the last few thousand Bézier segments (about two drags of a 1,000-span spline)
+_BEZIER_OFFSETS: OrderedDict[tuple[tuple[tuple[float, float], ...], float, float], tuple[Segment, ...]] = OrderedDict()
+_BEZIER_OFFSETS_KEPT = 2048
+_BEZIER_OFFSETS_LOCK = threading.Lock()
 
 
 def _offset_bezier(

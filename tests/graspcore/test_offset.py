@@ -252,3 +252,22 @@ def test_gap_exactly_two_rho_wide_is_bridged(scale: float) -> None:
     length, area = _plate(6 * MM, off.rho)
     assert off.path.length == pytest.approx(length, rel=1e-9)
     assert off.path.area == pytest.approx(area, rel=1e-9)
+
+
+def test_a_drag_reuses_the_offsets_of_the_unmoved_spans_bit_for_bit(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Moving one control point of a B-spline changes four spans: the offset built with the other
+    spans' cached Hermite pieces (graspcore.path._BEZIER_OFFSETS) is the one built from scratch,
+    bit for bit."""
+    from collections import OrderedDict
+
+    from graspcore import path as path_mod
+
+    part = load_contour(CAD.parent / "ellipse.json")
+    cp = np.array(part.control_points)
+    finger_offset(part, 0.004)  # fills the cache with the unmoved spans' offsets
+    cp[5] += [2e-4, -1e-4]
+    moved = Contour.from_control_points(cp, part.degree)
+    warm = np.array(finger_offset(moved, 0.004).pieces)
+    monkeypatch.setattr(path_mod, "_BEZIER_OFFSETS", OrderedDict())
+    cold = np.array(finger_offset(Contour.from_control_points(cp, part.degree), 0.004).pieces)
+    np.testing.assert_array_equal(warm, cold)
