@@ -15,7 +15,8 @@ then feeds drag or slider input at a fixed rate for N seconds, exactly as the ca
 - ``settle`` (drag): the last input → the worker idle, every view of the full-grid analysis
   (curves, seeds, jaw profile) published.
 
-Usage: ``python -m benchmarks.latency [--grid 128 256] [--seconds 60] [--rate 20] [--mode drag slider]``
+Usage: ``python -m benchmarks.latency [--grid 128 256] [--seconds 60] [--rate 20] [--mode drag slider]
+[--disc-fingers]``
 """
 
 from __future__ import annotations
@@ -118,13 +119,18 @@ def _wait_client(app: App, probe: ProbeClient, timeout: float = 60.0) -> ClientA
     raise RuntimeError(f"the probe client did not get a session (connection: {probe.error!r})")
 
 
-def run_once(mode: str, grid: int, coarse_grid: int, seconds: float, rate: float) -> Run:
-    """One measurement (see the module docstring)."""
+def run_once(mode: str, grid: int, coarse_grid: int, seconds: float, rate: float, disc: bool = False) -> Run:
+    """One measurement (see the module docstring); ``disc``: with the app's disc fingers on (every
+    pass of a drag analyses the new shape's offset)."""
     app = App(port=0, grid=grid, coarse_grid=coarse_grid)
     probe = ProbeClient(app.url)
     try:
         capp = _wait_client(app, probe)
         s = capp.session
+        if disc:
+            s.set_disc_fingers(True)
+            capp.refresh()
+            capp.wait_idle(60)
         base = np.array(s.contour.control_points)
         centre = base.mean(axis=0)
         k = 0
@@ -212,11 +218,12 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--seconds", type=float, default=60.0)
     p.add_argument("--rate", type=float, default=20.0)
     p.add_argument("--mode", nargs="+", default=["drag", "slider"], choices=["drag", "slider"])
+    p.add_argument("--disc-fingers", action="store_true", help="with the app's disc fingers on")
     args = p.parse_args(argv)
     for grid in args.grid:
         for mode in args.mode:
-            run = run_once(mode, grid, args.coarse_grid or grid, args.seconds, args.rate)
-            print(run.line(), flush=True)
+            run = run_once(mode, grid, args.coarse_grid or grid, args.seconds, args.rate, args.disc_fingers)
+            print(("disc fingers | " if args.disc_fingers else "") + run.line(), flush=True)
     return 0
 
 
