@@ -1458,22 +1458,52 @@ def _distance_to(path: Path, q: FloatArray) -> FloatArray:
             de = np.minimum(*(np.hypot(*(qq[:, None, :] - e[None, :, :]).transpose(2, 0, 1)) for e in ends))
             d = np.minimum(d, np.min(np.where(inside, np.abs(rr - rad), de), axis=1))
         best[lo : lo + chunk] = d
-    grid = np.linspace(0.0, 1.0, 65)
+    # the polynomial pieces of one degree together (chunks of about 4M samples): the same
+    # nearest sample and Newton steps, per piece and point, as one piece at a time
+    by_degree: dict[int, list[Bezier]] = {}
     for s in curves:
-        pts = s.point(grid)
-        dd = np.hypot(*(q[:, None, :] - pts[None, :, :]).transpose(2, 0, 1))
-        t = grid[np.argmin(dd, axis=1)]
-        for _ in range(12):  # Newton on (r(t) - q) . r'(t) = 0
-            r = s.point(t) - q
-            d1 = s.derivative(t)
-            d2 = _second(s, t)
-            g = np.einsum("ij,ij->i", r, d1)
-            h = np.einsum("ij,ij->i", d1, d1) + np.einsum("ij,ij->i", r, d2)
-            step = np.where(h > 0, -g / np.where(h > 0, h, 1.0), 0.0)
-            t = np.clip(t + step, 0.0, 1.0)
-        dn = np.hypot(*(s.point(t) - q).T)
-        best = np.minimum(best, np.minimum(dn, np.min(dd, axis=1)))
+        by_degree.setdefault(s.power.shape[0], []).append(s)
+    for group in by_degree.values():
+        per = max(1, 4_000_000 // max(65 * q.shape[0], 1))
+        for lo in range(0, len(group), per):
+            best = np.minimum(best, _distance_to_curves(group[lo : lo + per], q))
     return best
+
+
+def _distance_to_curves(curves: list[Bezier], q: FloatArray) -> FloatArray:
+    """Least distance (n,) from points ``q`` (n, 2) to polynomial pieces of one degree: from the
+    nearest of 65 samples of each piece, 12 Newton steps on (r(t) - q) . r'(t) = 0."""
+    c = np.stack([s.power for s in curves])  # (C, k, 2)
+    k = c.shape[1]
+    d1c = c[:, 1:] * np.arange(1, k)[None, :, None]
+    e = np.arange(2, k)
+    d2c = c[:, 2:] * (e * (e - 1))[None, :, None]
+
+    def horner(cc: FloatArray, t: FloatArray) -> FloatArray:
+        # t (C, m) -> (C, m, 2), the operations of Bezier.point for each piece
+        acc = np.empty((*t.shape, 2))
+        acc[:] = cc[:, None, -1]
+        tt = t[:, :, None]
+        for j in range(cc.shape[1] - 2, -1, -1):
+            acc = acc * tt + cc[:, None, j]
+        return acc
+
+    grid = np.linspace(0.0, 1.0, 65)
+    pts = horner(c, np.broadcast_to(grid, (c.shape[0], grid.size)))  # (C, 65, 2)
+    dd = np.hypot(q[None, :, None, 0] - pts[:, None, :, 0], q[None, :, None, 1] - pts[:, None, :, 1])  # (C, n, 65)
+    t = grid[np.argmin(dd, axis=2)]  # (C, n)
+    qq = q[None, :, :]
+    for _ in range(12):  # Newton on (r(t) - q) . r'(t) = 0
+        r = horner(c, t) - qq
+        d1 = horner(d1c, t) if d1c.shape[1] else np.zeros_like(r)
+        d2 = horner(d2c, t) if d2c.shape[1] else np.zeros_like(r)
+        g = r[..., 0] * d1[..., 0] + r[..., 1] * d1[..., 1]
+        h = (d1[..., 0] * d1[..., 0] + d1[..., 1] * d1[..., 1]) + (r[..., 0] * d2[..., 0] + r[..., 1] * d2[..., 1])
+        step = np.where(h > 0, -g / np.where(h > 0, h, 1.0), 0.0)
+        t = np.clip(t + step, 0.0, 1.0)
+    rn = horner(c, t) - qq
+    dn = np.hypot(rn[..., 0], rn[..., 1])
+    return np.min(np.minimum(dn, np.min(dd, axis=2)), axis=0)
 
 
 # ----------------------------------------------------------------- loops
