@@ -26,6 +26,8 @@ from __future__ import annotations
 
 import itertools
 import math
+import threading
+from collections import OrderedDict
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass, field
 from functools import cached_property
@@ -225,24 +227,22 @@ class Bezier:
             out[k] = math.comb(n, k) * acc
         return out
 
+    @cached_property
+    def _dpower(self) -> FloatArray:
+        """Power-basis coefficients of the derivative, shape (degree, 2)."""
+        c = self.power
+        return c[1:] * np.arange(1, c.shape[0])[:, None]
+
     def point(self, t: ArrayLike) -> FloatArray:
         tt = np.atleast_1d(np.asarray(t, dtype=np.float64))
-        c = self.power
-        acc = np.tile(c[-1], (tt.size, 1))
-        for k in range(c.shape[0] - 2, -1, -1):
-            acc = acc * tt[:, None] + c[k]
-        return acc
+        return _horner2(self.power, tt)
 
     def derivative(self, t: ArrayLike) -> FloatArray:
         tt = np.atleast_1d(np.asarray(t, dtype=np.float64))
-        c = self.power
-        d = c[1:] * np.arange(1, c.shape[0])[:, None]
+        d = self._dpower
         if d.shape[0] == 0:
             return np.zeros((tt.size, 2))
-        acc = np.tile(d[-1], (tt.size, 1))
-        for k in range(d.shape[0] - 2, -1, -1):
-            acc = acc * tt[:, None] + d[k]
-        return acc
+        return _horner2(d, tt)
 
     def tangent(self, t: ArrayLike) -> FloatArray:
         """Unit tangents; at an end where the derivative vanishes, the first non-zero one."""
@@ -271,11 +271,13 @@ class Bezier:
 
         nodes, weights = gauss_legendre(24)
         k = 8
+        # the k sub-intervals' nodes in one evaluation; the sums as one per sub-interval
+        t = ((np.arange(k)[:, None] + 0.5 * (nodes[None, :] + 1.0)) / k).ravel()
+        d = self.derivative(t)
+        speed = np.hypot(d[:, 0], d[:, 1]).reshape(k, nodes.size)
         total = 0.0
         for j in range(k):
-            t = (j + 0.5 * (nodes + 1.0)) / k
-            d = self.derivative(t)
-            total += float(np.sum(weights * np.hypot(d[:, 0], d[:, 1]))) * 0.5 / k
+            total += float(np.sum(weights * speed[j])) * 0.5 / k
         return total
 
     def reversed(self) -> Bezier:
@@ -967,7 +969,26 @@ def _offset_segment(s: Segment, rho: float, size: float) -> list[Segment]:
         if r <= 1e-12 * size:
             return []
         return [Arc(s.center, r, s.theta0, s.dtheta)]
-    return _offset_bezier(s, rho, size)
+    # a drag moves one control point of a B-spline: its other spans, the same Béziers, keep
+    # their offsets (a pure function of the segment, ρ and the size; segments are immutable)
+    key = (s.control, rho, size)
+    with _BEZIER_OFFSETS_LOCK:  # the app's lanes build offsets on several threads
+        got = _BEZIER_OFFSETS.get(key)
+        if got is not None:
+            _BEZIER_OFFSETS.move_to_end(key)
+            return list(got)
+    got = tuple(_offset_bezier(s, rho, size))
+    with _BEZIER_OFFSETS_LOCK:
+        _BEZIER_OFFSETS[key] = got
+        while len(_BEZIER_OFFSETS) > _BEZIER_OFFSETS_KEPT:
+            _BEZIER_OFFSETS.popitem(last=False)
+    return list(got)
+
+
+# the offsets of the last few thousand Bézier segments (about two drags of a 1,000-span spline)
+_BEZIER_OFFSETS: OrderedDict[tuple[tuple[tuple[float, float], ...], float, float], tuple[Segment, ...]] = OrderedDict()
+_BEZIER_OFFSETS_KEPT = 2048
+_BEZIER_OFFSETS_LOCK = threading.Lock()
 
 
 def _offset_bezier(
@@ -1004,9 +1025,16 @@ def _second(s: Bezier, t: FloatArray) -> FloatArray:
         return np.zeros((t.size, 2))
     e = np.arange(2, c.shape[0])
     d2 = c[2:] * (e * (e - 1))[:, None]
-    acc = np.tile(d2[-1], (t.size, 1))
-    for k in range(d2.shape[0] - 2, -1, -1):
-        acc = acc * t[:, None] + d2[k]
+    return _horner2(d2, t)
+
+
+def _horner2(c: FloatArray, t: FloatArray) -> FloatArray:
+    """Points (n, 2) of the polynomial with power coefficients ``c`` (q, 2) at ``t`` (n,)."""
+    acc = np.empty((t.size, 2))
+    acc[:] = c[-1]
+    tc = t[:, None]
+    for k in range(c.shape[0] - 2, -1, -1):
+        acc = acc * tc + c[k]
     return acc
 
 
@@ -1430,22 +1458,52 @@ def _distance_to(path: Path, q: FloatArray) -> FloatArray:
             de = np.minimum(*(np.hypot(*(qq[:, None, :] - e[None, :, :]).transpose(2, 0, 1)) for e in ends))
             d = np.minimum(d, np.min(np.where(inside, np.abs(rr - rad), de), axis=1))
         best[lo : lo + chunk] = d
-    grid = np.linspace(0.0, 1.0, 65)
+    # the polynomial pieces of one degree together (chunks of about 4M samples): the same
+    # nearest sample and Newton steps, per piece and point, as one piece at a time
+    by_degree: dict[int, list[Bezier]] = {}
     for s in curves:
-        pts = s.point(grid)
-        dd = np.hypot(*(q[:, None, :] - pts[None, :, :]).transpose(2, 0, 1))
-        t = grid[np.argmin(dd, axis=1)]
-        for _ in range(12):  # Newton on (r(t) - q) . r'(t) = 0
-            r = s.point(t) - q
-            d1 = s.derivative(t)
-            d2 = _second(s, t)
-            g = np.einsum("ij,ij->i", r, d1)
-            h = np.einsum("ij,ij->i", d1, d1) + np.einsum("ij,ij->i", r, d2)
-            step = np.where(h > 0, -g / np.where(h > 0, h, 1.0), 0.0)
-            t = np.clip(t + step, 0.0, 1.0)
-        dn = np.hypot(*(s.point(t) - q).T)
-        best = np.minimum(best, np.minimum(dn, np.min(dd, axis=1)))
+        by_degree.setdefault(s.power.shape[0], []).append(s)
+    for group in by_degree.values():
+        per = max(1, 4_000_000 // max(65 * q.shape[0], 1))
+        for lo in range(0, len(group), per):
+            best = np.minimum(best, _distance_to_curves(group[lo : lo + per], q))
     return best
+
+
+def _distance_to_curves(curves: list[Bezier], q: FloatArray) -> FloatArray:
+    """Least distance (n,) from points ``q`` (n, 2) to polynomial pieces of one degree: from the
+    nearest of 65 samples of each piece, 12 Newton steps on (r(t) - q) . r'(t) = 0."""
+    c = np.stack([s.power for s in curves])  # (C, k, 2)
+    k = c.shape[1]
+    d1c = c[:, 1:] * np.arange(1, k)[None, :, None]
+    e = np.arange(2, k)
+    d2c = c[:, 2:] * (e * (e - 1))[None, :, None]
+
+    def horner(cc: FloatArray, t: FloatArray) -> FloatArray:
+        # t (C, m) -> (C, m, 2), the operations of Bezier.point for each piece
+        acc = np.empty((*t.shape, 2))
+        acc[:] = cc[:, None, -1]
+        tt = t[:, :, None]
+        for j in range(cc.shape[1] - 2, -1, -1):
+            acc = acc * tt + cc[:, None, j]
+        return acc
+
+    grid = np.linspace(0.0, 1.0, 65)
+    pts = horner(c, np.broadcast_to(grid, (c.shape[0], grid.size)))  # (C, 65, 2)
+    dd = np.hypot(q[None, :, None, 0] - pts[:, None, :, 0], q[None, :, None, 1] - pts[:, None, :, 1])  # (C, n, 65)
+    t = grid[np.argmin(dd, axis=2)]  # (C, n)
+    qq = q[None, :, :]
+    for _ in range(12):  # Newton on (r(t) - q) . r'(t) = 0
+        r = horner(c, t) - qq
+        d1 = horner(d1c, t) if d1c.shape[1] else np.zeros_like(r)
+        d2 = horner(d2c, t) if d2c.shape[1] else np.zeros_like(r)
+        g = r[..., 0] * d1[..., 0] + r[..., 1] * d1[..., 1]
+        h = (d1[..., 0] * d1[..., 0] + d1[..., 1] * d1[..., 1]) + (r[..., 0] * d2[..., 0] + r[..., 1] * d2[..., 1])
+        step = np.where(h > 0, -g / np.where(h > 0, h, 1.0), 0.0)
+        t = np.clip(t + step, 0.0, 1.0)
+    rn = horner(c, t) - qq
+    dn = np.hypot(rn[..., 0], rn[..., 1])
+    return np.min(np.minimum(dn, np.min(dd, axis=2)), axis=0)
 
 
 # ----------------------------------------------------------------- loops
