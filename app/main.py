@@ -28,6 +28,7 @@ DEFAULT_COMMAND = "serve"
 _COMMANDS: tuple[str, ...] = (
     "app.arm.cli",  # plan-reach: the arm's reach for a grasp, as JSON
     "app.export_static.cli",  # export-static: lessons as web pages that play without a server
+    "app.arm.pick_place_cli",  # plan-pick-place: carry an object of a scene around the others
 )
 
 

@@ -47,16 +47,7 @@ def _add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument("contour", help="contour file (JSON, SVG, CSV, .npy) or the name of a built-in sample")
     p.add_argument("--grasp", nargs=2, type=float, metavar=("S1", "S2"), required=True, help="arc lengths (m)")
     p.add_argument("--json", metavar="OUT", required=True, help="where to write the plan")
-    p.add_argument("--finger", choices=("thin", "plates"), default="thin", help="finger type (default thin)")
-    d = GripperModel()
-    p.add_argument("--radius", type=float, default=d.radius, help=f"thin finger radius, m (default {d.radius})")
-    p.add_argument("--plate-width", type=float, default=d.plate_width, help=f"plate width, m (default {d.plate_width})")
-    p.add_argument("--opening", type=float, default=d.max_opening, help=f"maximum opening, m (default {d.max_opening})")
-    p.add_argument("--stroke", type=float, default=d.stroke, help=f"travel of each finger, m (default {d.stroke})")
-    p.add_argument(
-        "--clearance", type=float, default=d.clearance, help=f"extra opening on approach, m (default {d.clearance})"
-    )
-    p.add_argument("--mu", type=float, default=0.3, help="friction coefficient (default 0.3)")
+    add_gripper_arguments(p)
     p.add_argument(
         "--pose",
         nargs=3,
@@ -67,6 +58,35 @@ def _add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     )
     p.add_argument("--rate", type=float, default=SAMPLE_RATE, help=f"samples per second (default {SAMPLE_RATE:g})")
     return p
+
+
+def add_gripper_arguments(p: argparse.ArgumentParser) -> None:
+    """The gripper's and the friction's options, shared by the arm's commands."""
+    p.add_argument("--finger", choices=("thin", "plates"), default="thin", help="finger type (default thin)")
+    d = GripperModel()
+    p.add_argument("--radius", type=float, default=d.radius, help=f"thin finger radius, m (default {d.radius})")
+    p.add_argument("--plate-width", type=float, default=d.plate_width, help=f"plate width, m (default {d.plate_width})")
+    p.add_argument("--opening", type=float, default=d.max_opening, help=f"maximum opening, m (default {d.max_opening})")
+    p.add_argument("--stroke", type=float, default=d.stroke, help=f"travel of each finger, m (default {d.stroke})")
+    p.add_argument(
+        "--clearance", type=float, default=d.clearance, help=f"extra opening on approach, m (default {d.clearance})"
+    )
+    p.add_argument("--mu", type=float, default=0.3, help="friction coefficient (default 0.3)")
+
+
+def gripper_from_args(args: argparse.Namespace) -> GripperModel:
+    """The gripper of :func:`add_gripper_arguments`' options; ContourError on bad values."""
+    try:
+        return GripperModel(
+            finger=args.finger,
+            radius=args.radius,
+            plate_width=args.plate_width,
+            max_opening=args.opening,
+            stroke=args.stroke,
+            clearance=args.clearance,
+        )
+    except ValueError as exc:
+        raise ContourError(str(exc)) from exc
 
 
 def _load(name: str) -> Contour:
@@ -90,17 +110,7 @@ def _plan(args: argparse.Namespace) -> int:
         raise ContourError("--grasp needs two finite arc lengths")
     if not 0 <= args.mu < 100 or not 1 <= args.rate <= 2000:
         raise ContourError("--mu must be in [0, 100) and --rate in [1, 2000]")
-    try:
-        gripper = GripperModel(
-            finger=args.finger,
-            radius=args.radius,
-            plate_width=args.plate_width,
-            max_opening=args.opening,
-            stroke=args.stroke,
-            clearance=args.clearance,
-        )
-    except ValueError as exc:
-        raise ContourError(str(exc)) from exc
+    gripper = gripper_from_args(args)
     grasp = grasp_at_s(contour, *args.grasp)
     pose = ObjectPose(args.pose[0], args.pose[1], math.radians(args.pose[2]))
     plan = plan_reach(contour, grasp, gripper, pose=pose, mu=args.mu)

@@ -363,7 +363,11 @@ class ArmPlan:
         }
 
 
-def _local_points(pl: JawPlacement, gripper: GripperModel, geo: ScaraGeometry) -> tuple[FloatArray, FloatArray]:
+def finger_local_points(
+    pl: JawPlacement, gripper: GripperModel, geo: ScaraGeometry = DEFAULT_GEOMETRY
+) -> tuple[FloatArray, FloatArray]:
+    """Each finger's contact point and its centre (thin: axis; plates: face centre), (2, 3) each,
+    in the finger frames (see :func:`app.arm.scara.finger_points`)."""
     z = -(geo.finger_length - geo.tip_up)
     tips = np.array([[pl.offsets[i, 0], pl.offsets[i, 1], z] for i in range(2)])
     if gripper.thin:
@@ -486,7 +490,7 @@ def plan_reach(
             ("hold", q_lift, DURATIONS["hold"]),
         ],
     )
-    tips, axes = _local_points(pl, gripper, geo)
+    tips, axes = finger_local_points(pl, gripper, geo)
     shift, turn = _slip_motion(grasp, mu, pose) if not holds else (np.zeros(2), 0.0)
     plan = ArmPlan(
         reachable=True,
