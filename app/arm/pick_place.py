@@ -76,7 +76,7 @@ class _Body:
         import shapely
 
         c = self.coords[rows]
-        return shapely.points(c) if c.ndim == 2 else shapely.polygons(c)
+        return np.asarray(shapely.points(c) if c.ndim == 2 else shapely.polygons(c), dtype=object)
 
 
 @dataclass(frozen=True, eq=False)
@@ -272,7 +272,8 @@ def _ompl_path(world: _World, q0: FloatArray, q1: FloatArray, carry: _Carry | No
 
     motion = _Motion(si)
     si.setMotionValidator(motion)
-    start, goal = space.allocState(), space.allocState()
+    start: Any = space.allocState()  # a real-vector state, indexed by coordinate
+    goal: Any = space.allocState()
     for i, j in enumerate(free):
         start[i] = float(q0[j])
         goal[i] = float(q1[j])
