@@ -49,7 +49,7 @@ def cluttered_scene(n: int, seed: int = 0) -> Scene:
             contour: dict[str, object] = _box(float(rng.uniform(0.02, 0.05)), float(rng.uniform(0.02, 0.05)))
         else:
             r = float(rng.uniform(0.01, 0.025))
-            contour = {"kind": "polygon", "vertices": [[-r, -r], [r, -r], [r, r], [-r, r]], "radii": r * 0.6}
+            contour = {"kind": "polygon", "vertices": [[-r, -r], [r, -r], [r, r], [-r, r]], "radii": r * 0.999}
         height = float(rng.choice([0.01, 0.04, 0.12]))
         objs.append({"contour": contour, "pose": [*p.tolist(), float(rng.uniform(0, 90))], "height": height,
                      "name": f"clutter {len(objs)}"})  # fmt: skip

@@ -408,7 +408,9 @@ def _check_run(
         # a drawn arc must lie on the circle and run the same way; its sweep may pass π
         if math.hypot(s.center[0] - c[0], s.center[1] - c[1]) + abs(s.radius - r) > tol:
             return None
-        steps[k] = s.dtheta
+        # the angle its ends subtend about c (not its own sweep about its own centre, which may
+        # lie up to tol away): the merged arc then ends exactly on the run's last vertex
+        steps[k] = s.dtheta + math.remainder(float(ang[k + 1] - ang[k]) - s.dtheta, 2 * math.pi)
         lengths[k] = s.length
         t_start[k], t_end[k] = s.tangent(0.0)[0], s.tangent(1.0)[0]
     # chords: |distance to c - r| peaks at an end or at the foot point nearest c (the sagitta)

@@ -316,3 +316,19 @@ def test_a_concave_tessellated_notch_heals_to_a_concave_arc() -> None:
     turns = sorted(round(c.turn / (math.pi / 2), 9) for c in healed.corners)
     assert turns == [1.0, 1.0, 1.0, 1.0, 1.0]  # the notch's ends meet the edges at convex right angles
     _assert_within(plate, healed, DEFAULT_HEAL)
+
+
+@pytest.mark.parametrize("fraction", [0.999, 0.9999])
+def test_short_lines_between_drawn_arcs_merge_into_arcs_that_close(fraction: float) -> None:
+    """A square whose fillets almost meet (radius 0.999 of the half-side: 47 µm lines between
+    quarter arcs) once read as "internal: ... the path is not closed": a merged arc took its
+    drawn arcs' own sweeps, not the angles they subtend about the merged centre."""
+    h = 0.0236913
+    square = Path.rounded_polygon(np.array([[-h, -h], [h, -h], [h, h], [-h, h]]), fraction * h)
+    healed, report = heal_path(square)
+    assert report.segments_out < report.segments_in
+    length = [sum(s.length for s in p.segments) for p in (healed, square)]
+    assert length[0] == pytest.approx(length[1], abs=4 * DEFAULT_HEAL)
+    # each path within the tolerance of the other (exact distances to the paths' pieces)
+    for a, b in ((healed, square), (square, healed)):
+        assert float(np.max(_distances_to_path(a.polyline(per_turn=20_000), b))) <= DEFAULT_HEAL
