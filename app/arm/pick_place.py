@@ -20,8 +20,11 @@ The vertical phases are those of :func:`graspcore.scene.clutter_reach`: a grasp 
 would hit a neighbour on the way down or while closing is refused with the reason, and so is a
 place pose where the object would overlap another or the fingers could not open.
 
-Whether the grasp holds while the object is carried is force closure at μ (S < μ): the object
-follows the hand if it does, and stays on the table (it slips out on the lift) if not.
+Whether the grasp holds while the object is carried is simulated in MuJoCo
+(:func:`simulate_carry`): the squeeze, the lift and the planned carry, so that the carry's
+accelerations either keep the grasp or make it slip. Held, the object follows the hand from the
+lift to the release; slipped, it moves as MuJoCo moved it. Unsimulated, force closure at μ
+(S < μ) decides, and an object that does not hold stays on the table.
 """
 
 from __future__ import annotations
@@ -29,7 +32,7 @@ from __future__ import annotations
 import itertools
 import math
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -42,6 +45,9 @@ from graspcore._types import FloatArray
 from graspcore.errors import ContourError
 from graspcore.grasp import Grasp
 from graspcore.gripper import GripperModel, reachability
+from graspcore.physics import PhysicsParams, build_model, run_trial
+from graspcore.physics.model import ContactSettings
+from graspcore.physics.trial import DEFAULT_FORCE, TrialPlan, TrialResult
 from graspcore.scene import Scene, clutter_reach
 
 APPROACH_CLEAR = 0.025  # fingertips this far above the grasped object's top before descending (m)
@@ -54,6 +60,12 @@ PLAN_TIME = 2.0  # seconds the planner may spend on one phase
 SIMPLIFY_TIME = 0.1  # seconds the path simplifier may spend
 SEED = 1  # OMPL's random seed: the same scene gives the same plan
 SAMPLE_RATE = 60.0
+# Contacts of the simulated carry: twice as stiff as the trials' at half their step. A soft
+# contact that sticks still creeps by about (momentum change) / (its damping); a carry changes
+# the object's momentum many times, and at the trials' settings that creep alone passed the
+# 0.5 mm slip of "held" at twice the default speed, whatever S and μ were (measured: 0.42 and
+# 0.51 mm at S = 0.2, μ = 0.3). Here it stays below 0.1 mm until friction gives.
+CARRY_CONTACTS = ContactSettings(solref=(0.002, 1.0), timestep=0.0005)
 
 
 class PlanningError(Exception):
@@ -298,12 +310,14 @@ class PickPlacePlan:
     scene, index : the scene and the object moved (index from 0).
     grasp : the grasp on the object, in its outline's frame.
     place : (x, y, deg) the object's place pose (the scene's pose convention).
-    held : the grasp holds the object while it is carried (S < μ).
+    held : the grasp holds the object while it is carried: the MuJoCo carry's outcome where it
+        was simulated, else force closure (S < μ).
     path : the timed joint path.
     carry_from, carry_to : the times (s) between which the object is lifted (from the lift's
         start to the release's start).
     planning_seconds : the time the planner took (both planned phases).
     states_checked : configurations the planner tested.
+    simulation : the MuJoCo trial of the grasp, its lift and its carry (None if not simulated).
     """
 
     scene: Scene
@@ -319,9 +333,10 @@ class PickPlacePlan:
     planning_seconds: float
     states_checked: int
     geometry: ScaraGeometry = DEFAULT_GEOMETRY
+    lift: float = LIFT
+    simulation: TrialResult | None = None
     _world: _World | None = None
     _carry: _Carry | None = None
-    extra: dict[str, Any] = field(default_factory=dict)
 
     def object_poses(self, t: FloatArray, q: FloatArray) -> FloatArray:
         """The object's pose (k, 7) at times ``t`` (k,) with joints ``q`` (k, 6): x, y, z of its
@@ -337,8 +352,37 @@ class PickPlacePlan:
             xy[moving], th[moving], z[moving] = o, a, np.maximum(h, 0.0)
             after = t > self.carry_to
             xy[after], th[after] = self.place[:2], math.radians(self.place[2])
+        elif self.simulation is not None:
+            self._simulated_poses(t, q, xy, th, z)
         zero = np.zeros(t.size)
         return np.column_stack([xy, z, np.cos(th / 2), zero, zero, np.sin(th / 2)])
+
+    def _simulated_poses(self, t: FloatArray, q: FloatArray, xy: FloatArray, th: FloatArray, z: FloatArray) -> None:
+        """A grasp that did not hold: the object as MuJoCo moved it, from the lift on (the trial's
+        lift and carry laid on the plan's: the carry's starts aligned), then where it ended up,
+        lowered with the hand."""
+        assert self.simulation is not None and self._world is not None and self._carry is not None
+        sim = self.simulation
+        obj = self.scene.objects[self.index]
+        spans = {n: (a, b) for n, a, b in self.path.phases()}
+        shift = spans["carry"][0] - sim.plan.shake_start  # plan time = trial time + shift
+        ts = sim.t + shift
+        c, s = math.cos(math.radians(obj.pose[2])), math.sin(math.radians(obj.pose[2]))
+        px = c * sim.pose[:, 0] - s * sim.pose[:, 1] + obj.pose[0]
+        py = s * sim.pose[:, 0] + c * sim.pose[:, 1] + obj.pose[1]
+        yaw = math.radians(obj.pose[2]) + 2.0 * np.arctan2(sim.pose[:, 6], sim.pose[:, 3])
+        rise = sim.pose[:, 2] - sim.pose[0, 2]
+        on = t >= spans["lift"][0]
+        tt = np.clip(t[on], ts[0], ts[-1])
+        xy[on, 0], xy[on, 1] = np.interp(tt, ts, px), np.interp(tt, ts, py)
+        th[on] = np.interp(tt, ts, np.unwrap(yaw))
+        z[on] = np.maximum(np.interp(tt, ts, rise), 0.0)
+        # after the carry the hand lowers: a slipped object still in the hand comes down with it
+        late = t > ts[-1]
+        if late.any():
+            _, _, h = self._world.object_pose(q[late], self._carry)
+            _, _, h_end = self._world.object_pose(self.path.at([spans["carry"][1]])[0], self._carry)
+            z[late] = np.maximum(rise[-1] - (h_end[0] - h), 0.0)
 
     def clearances(self, t: FloatArray, q: FloatArray) -> FloatArray:
         """The clearance (m) to the nearest other object at each sample (k,) (see
@@ -366,6 +410,7 @@ class PickPlacePlan:
             "object_pose": self.object_poses(t, q).tolist(),
             "clearance": self.clearances(t, q).tolist(),
             "held": self.held,
+            "simulation": None if self.simulation is None else _simulation_json(self.simulation),
             "object": self.index + 1,
             "grasp": {"s": [float(x) for x in g.s], "S": float(g.friction) if math.isfinite(g.friction) else None},
             "mu": self.mu,
@@ -380,6 +425,48 @@ class PickPlacePlan:
             "frame": "table: origin on the arm's base axis, z up, metres",
             "rate_hz": rate,
         }
+
+
+def _simulation_json(sim: TrialResult) -> dict[str, Any]:
+    return {
+        "engine": "MuJoCo: squeeze, lift, the planned carry, hold",
+        "outcome": sim.outcome,
+        "rise_mm": float(sim.rise * 1e3),
+        "rotation_deg": float(math.degrees(sim.rotation)),
+        "slip_mm": [float(x * 1e3) for x in sim.slip],
+        "force_n": sim.force,
+        "predicted_hold": sim.predicted_hold,
+    }
+
+
+def simulate_carry(
+    plan: PickPlacePlan, force: float = DEFAULT_FORCE, params: PhysicsParams | None = None
+) -> TrialResult:
+    """Simulate the plan's grasp in MuJoCo: the squeeze, the lift and then the planned carry.
+
+    The hand follows the carry phase of ``plan.path`` (its horizontal motion and turn about the
+    quill axis, sampled at the physics time step, relative to where the carry starts), so the
+    carry's accelerations either keep the grasp or make it slip. ``params`` defaults to
+    :data:`CARRY_CONTACTS` (see there).
+    """
+    obj = plan.scene.objects[plan.index]
+    params = params if params is not None else PhysicsParams(settings=CARRY_CONTACTS)
+    gm = build_model(obj.contour, plan.gripper, params, carry=True)
+    st = gm.grasp_setup(plan.grasp)
+    spans = {n: (a, b) for n, a, b in plan.path.phases()}
+    t0, t1 = spans["carry"]
+    dt = float(gm.model.opt.timestep)
+    n = max(1, math.ceil((t1 - t0) / dt))
+    q, _, _ = plan.path.at(t0 + (t1 - t0) * np.arange(1, n + 1) / n)
+    pos, yaw = flange_batch(q, plan.geometry)
+    q0, _, _ = plan.path.at([t0])
+    pos0, yaw0 = flange_batch(q0, plan.geometry)
+    d = pos[:, :2] - pos0[0, :2]
+    # the model's hand x axis (the squeeze direction) in the table frame
+    a = math.radians(obj.pose[2]) + math.atan2(float(st.axis[1]), float(st.axis[0]))
+    c, s = math.cos(a), math.sin(a)
+    carry = np.column_stack([c * d[:, 0] + s * d[:, 1], -s * d[:, 0] + c * d[:, 1], yaw - yaw0[0]])
+    return run_trial(gm, plan.grasp, plan.mu, force, TrialPlan(lift=plan.lift), carry=carry)
 
 
 def _ik(geo: ScaraGeometry, xy: FloatArray, z: float, yaw: float, ref: FloatArray, what: str) -> FloatArray:
@@ -400,8 +487,12 @@ def plan_pick_place(
     speed: float = 1.0,
     lift: float = LIFT,
     start: ArrayLike | None = None,
+    simulate: bool = True,
+    force: float = DEFAULT_FORCE,
 ) -> PickPlacePlan:
-    """Plan the pick of object ``index`` (from 0) with ``grasp`` and its place at ``place``.
+    """Plan the pick of object ``index`` (from 0) with ``grasp`` and its place at ``place``;
+    with ``simulate``, carry it in MuJoCo too (:func:`simulate_carry`, squeezing with ``force``
+    newtons per finger) and take ``held`` from that.
 
     Raises
     ------
@@ -516,24 +607,28 @@ def plan_pick_place(
     moves += [("lower", q_low), ("release", q_release), ("retreat", q_retreat)]
     path = TimedPath.chain(q_home, moves, speed)
     spans = {n: (a, b) for n, a, b in path.phases()}
-    held = bool(grasp.feasible and grasp.friction < mu)
-    return PickPlacePlan(
+    plan = PickPlacePlan(
         scene=scene,
         index=index,
         grasp=grasp,
         place=(float(place[0]), float(place[1]), float(place[2])),
         gripper=gripper,
         mu=float(mu),
-        held=held,
+        held=bool(grasp.feasible and grasp.friction < mu),
         path=path,
         carry_from=spans["lift"][0],
         carry_to=spans["release"][0],
         planning_seconds=seconds,
         states_checked=world.checks,
         geometry=geo,
+        lift=lift,
         _world=world,
         _carry=carry,
     )
+    if not simulate:
+        return plan
+    sim = simulate_carry(plan, force)
+    return replace(plan, held=sim.held, simulation=sim)
 
 
 def _phase_path(world: _World, q0: FloatArray, q1: FloatArray, carry: _Carry | None, obstacles: list[int],

@@ -5,8 +5,9 @@ The JSON holds ``{"t": [...], "joints": {NAME: [...]}, "fingertips": [[[x, y, z]
 ...], "object_pose": [[x, y, z, qw, qx, qy, qz], ...], "clearance": [...], "held": bool, ...}``:
 every position in the table frame (origin on the arm's base axis, z up, metres), the object's
 pose with z its underside's height, and per sample the clearance (m) to the nearest other
-object (see :mod:`app.arm.pick_place`). Exit status: 0 planned, 1 blocked or no collision-free
-plan (the reason on stderr), 2 bad input.
+object (see :mod:`app.arm.pick_place`); ``"held"`` is the outcome of the carry simulated in
+MuJoCo, with its figures under ``"simulation"`` (``--no-simulate``: force closure). Exit
+status: 0 planned, 1 blocked or no collision-free plan (the reason on stderr), 2 bad input.
 """
 
 from __future__ import annotations
@@ -48,6 +49,11 @@ def _add_arguments(p: argparse.ArgumentParser) -> argparse.ArgumentParser:
     p.add_argument("--speed", type=float, default=1.0, help="scale of the joint speed limits (default 1)")
     p.add_argument("--lift", type=float, default=LIFT, help=f"how far the object is lifted, m (default {LIFT:g})")
     p.add_argument("--rate", type=float, default=SAMPLE_RATE, help=f"samples per second (default {SAMPLE_RATE:g})")
+    p.add_argument(
+        "--no-simulate",
+        action="store_true",
+        help="skip the MuJoCo carry ('held' is then force closure, S < mu)",
+    )
     return p
 
 
@@ -81,15 +87,16 @@ def _plan(args: argparse.Namespace) -> int:
     grasp = grasp_at_s(scene.objects[k].contour, *args.grasp)
     plan = plan_pick_place(
         scene, k, grasp, (args.place[0], args.place[1], args.place[2]), gripper, mu=args.mu, speed=args.speed,
-        lift=args.lift,
+        lift=args.lift, simulate=not args.no_simulate,
     )  # fmt: skip
     data = plan.to_json(rate=args.rate)
     with open(args.json, "w", encoding="utf-8") as fh:
         json.dump(data, fh)
+    how = "in MuJoCo" if plan.simulation is not None else "by force closure (not simulated)"
+    outcome = plan.simulation.outcome if plan.simulation is not None else ("held" if plan.held else "slips")
     print(
         f"planned {len(data['t'])} samples over {data['t'][-1]:.2f} s in {plan.planning_seconds:.2f} s of planning; "
-        f"smallest clearance {min(data['clearance']) * 1e3:.1f} mm; "
-        f"{'holds' if plan.held else 'slips out'} at μ = {args.mu:g}"
+        f"smallest clearance {min(data['clearance']) * 1e3:.1f} mm; the carry: {outcome} at μ = {args.mu:g} {how}"
     )
     return 0
 

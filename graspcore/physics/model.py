@@ -35,6 +35,12 @@ LINE_PAD_HALF_HEIGHT = 0.001  # m: half the height of a finger's contact pad
 FINGER_CONTACTS = ("soft", "line", "mesh")
 
 
+# the carry's yaw servo (N m/rad, N m s/rad): stiff for the hand's ~1e-3 kg m² without
+# ringing at the 1 ms step (natural frequency ~70 rad/s)
+CARRY_YAW_KP = 5.0
+CARRY_YAW_KV = 0.15
+
+
 class SimulationError(RuntimeError):
     """A trial could not be simulated (the model does not compile, or the simulation diverged):
     one sentence saying why, never a silent "dropped"."""
@@ -188,11 +194,15 @@ def mjcf(
     dec: Decomposition,
     mass: MassProperties,
     placed: tuple[FloatArray, FloatArray, FloatArray, float] | None = None,
+    carry: bool = False,
 ) -> str:
     """The MJCF text of the model.
 
     ``placed`` = (hand position (3,), hand quaternion (4,), finger positions (2, 3), μ) writes a
-    grasp into the text; None leaves placeholders for :meth:`GraspModel.set_grasp`.
+    grasp into the text; None leaves placeholders for :meth:`GraspModel.set_grasp`. ``carry``
+    gives the hand three more servoed joints, a slide along its own x and y axes and a turn about
+    the vertical through its centre (``carry_x``, ``carry_y``, ``carry_yaw``), so that a trial can
+    carry the object horizontally (:func:`graspcore.physics.trial.run_trial`).
     """
     s = params.settings
     if placed is None:
@@ -243,6 +253,18 @@ def mjcf(
         )
     flags = "" if s.multiccd else ' <flag multiccd="disable"/>'
     full = _f17(mass.full_inertia())
+    carry_joints = carry_servos = ""
+    if carry:
+        carry_joints = (
+            '<joint name="carry_x" type="slide" axis="1 0 0"/><joint name="carry_y" type="slide" axis="0 1 0"/>'
+            '<joint name="carry_yaw" type="hinge" axis="0 0 1"/>'
+        )
+        kp, kv = params.hand_kp, params.hand_kv
+        carry_servos = (
+            f'<position name="carry_x" joint="carry_x" kp="{kp:.9g}" kv="{kv:.9g}"/>'
+            f'<position name="carry_y" joint="carry_y" kp="{kp:.9g}" kv="{kv:.9g}"/>'
+            f'<position name="carry_yaw" joint="carry_yaw" kp="{CARRY_YAW_KP:.9g}" kv="{CARRY_YAW_KV:.9g}"/>'
+        )
     return f"""<mujoco model="grasp">
 <compiler angle="radian" boundmass="1e-6" boundinertia="1e-12"/>
 <option timestep="{s.timestep:.9g}" cone="{s.cone}" impratio="{s.impratio:.9g}" integrator="{s.integrator}"
@@ -260,7 +282,7 @@ def mjcf(
 </body>
 <body name="hand" pos="{_f17(hand_pos)}" quat="{_f17(hand_quat)}" gravcomp="1">
 <inertial pos="0 0 0" mass="{params.hand_mass:.9g}" diaginertia="1e-3 1e-3 1e-3"/>
-<joint name="lift" type="slide" axis="0 0 1"/>
+{carry_joints}<joint name="lift" type="slide" axis="0 0 1"/>
 {"".join(fingers)}
 </body>
 </worldbody>
@@ -269,7 +291,7 @@ def mjcf(
 <motor name="squeeze1" joint="slide1" gear="1"/>
 <motor name="squeeze2" joint="slide2" gear="1"/>
 <position name="lift" joint="lift" kp="{params.hand_kp:.9g}" kv="{params.hand_kv:.9g}"/>
-</actuator>
+{carry_servos}</actuator>
 </mujoco>"""
 
 
@@ -292,8 +314,10 @@ class GraspModel:
         params: PhysicsParams | None = None,
         decomposition: Decomposition | None = None,
         xml: str | None = None,
+        carry: bool = False,
     ) -> None:
-        """Build (``xml``: compile this text of :func:`mjcf` instead, e.g. :meth:`placed_xml`)."""
+        """Build (``xml``: compile this text of :func:`mjcf` instead, e.g. :meth:`placed_xml`;
+        ``carry``: with the hand's horizontal joints, see :func:`mjcf`)."""
         mujoco = mujoco_module()
 
         self.contour = contour
@@ -303,7 +327,10 @@ class GraspModel:
             decomposition if decomposition is not None else decompose(contour, self.params.polyline_tol)
         )
         self.mass = mass_properties(contour, self.params.thickness, self.params.density)
-        self.xml = xml if xml is not None else mjcf(contour, self.gripper, self.params, self.decomposition, self.mass)
+        self.carry = carry
+        if xml is None:
+            xml = mjcf(contour, self.gripper, self.params, self.decomposition, self.mass, None, carry)
+        self.xml = xml
         try:
             self.model = mujoco.MjModel.from_xml_string(self.xml)
         except ValueError as exc:  # e.g. "XML contains a 'NaN'": say so, never simulate a guess
@@ -321,6 +348,8 @@ class GraspModel:
         ]
         self.joint_slides = [mujoco.mj_name2id(m, name.mjOBJ_JOINT, f"slide{i}") for i in (1, 2)]
         self.joint_lift = mujoco.mj_name2id(m, name.mjOBJ_JOINT, "lift")
+        # the carry joints (x, y, yaw; -1 without them)
+        self.joint_carry = [mujoco.mj_name2id(m, name.mjOBJ_JOINT, f"carry_{a}") for a in ("x", "y", "yaw")]
         self.geom_pieces = np.array(
             [mujoco.mj_name2id(m, name.mjOBJ_GEOM, f"piece{k}") for k in range(len(self.decomposition.pieces))]
         )
@@ -363,7 +392,8 @@ class GraspModel:
     def placed_xml(self, grasp: Grasp, mu: float) -> str:
         """The MJCF text with ``grasp`` and ``mu`` written in (compiling it is a rebuild)."""
         st = self.grasp_setup(grasp)
-        return mjcf(self.contour, self.gripper, self.params, self.decomposition, self.mass, (*self._placement(st), mu))
+        placed = (*self._placement(st), mu)
+        return mjcf(self.contour, self.gripper, self.params, self.decomposition, self.mass, placed, self.carry)
 
     def set_grasp(self, grasp: Grasp, mu: float) -> GraspSetup:
         """Put the hand and the fingers on ``grasp`` with finger friction ``mu``; reset the state.
@@ -396,7 +426,8 @@ class GraspModel:
 
 
 def build_model(
-    contour: Contour, gripper: GripperModel | None = None, params: PhysicsParams | None = None
+    contour: Contour, gripper: GripperModel | None = None, params: PhysicsParams | None = None, carry: bool = False
 ) -> GraspModel:
-    """Build the model of ``contour`` held by ``gripper`` (see :class:`GraspModel`)."""
-    return GraspModel(contour, gripper, params)
+    """Build the model of ``contour`` held by ``gripper`` (see :class:`GraspModel`; ``carry``:
+    with the hand's horizontal joints)."""
+    return GraspModel(contour, gripper, params, carry=carry)

@@ -259,11 +259,19 @@ def run_trial(
     mu: float,
     force: float = DEFAULT_FORCE,
     plan: TrialPlan | None = None,
+    carry: FloatArray | None = None,
 ) -> TrialResult:
     """Simulate one grasp on the built model ``gm`` (see the module docstring).
 
     The whole trial is one open-loop ``mujoco.rollout`` (every step in C); the figures are
     read from the states afterwards.
+
+    With ``carry`` (k, 3), after the hold the hand moves horizontally, one row per time step:
+    its offset along its own initial x and y axes (m) and its turn about the vertical through
+    its centre (rad), from (0, 0, 0); then it holds still at the last row for ``plan.hold``. The
+    outcome is read at the end; the rotation is the object's relative to the hand and the slip
+    is measured on the moving fingers. ``gm`` must have the carry joints (``build_model(...,
+    carry=True)``) and the plan no shake.
 
     Parameters
     ----------
@@ -285,10 +293,19 @@ def run_trial(
     if not (math.isfinite(force) and force > 0):
         raise ValueError(f"the squeeze force must be a positive number of newtons, got {force!r}")
     plan = plan if plan is not None else TrialPlan()
+    if carry is not None and (not gm.carry or plan.shaking):
+        raise ValueError("a carry needs a model with the carry joints (build_model(..., carry=True)) and no shake")
     st = gm.set_grasp(grasp, mu)
     m, d = gm.model, gm.data
     dt = float(m.opt.timestep)
     ctrl = trial_controls(plan, force, dt)
+    if gm.carry:
+        ctrl = np.column_stack([ctrl, np.zeros((ctrl.shape[0], 3))])
+    if carry is not None:
+        path = np.asarray(carry, dtype=np.float64).reshape(-1, 3)
+        tail = np.vstack([path, np.tile(path[-1], (round(plan.hold / dt), 1))])
+        more = np.column_stack([np.full((tail.shape[0], 2), force), np.full(tail.shape[0], plan.lift), tail])
+        ctrl = np.vstack([ctrl, more])
     spec = mujoco.mjtState.mjSTATE_FULLPHYSICS
     state0 = np.empty(mujoco.mj_stateSize(m, spec))
     mujoco.mj_getState(m, d, state0, spec)
@@ -316,6 +333,10 @@ def run_trial(
     rot = _quat_matrices(pose[:, 3:])
     contacts3 = np.c_[st.contacts, np.full(2, h)]
     nrm3 = np.c_[np.asarray(grasp.normals, dtype=np.float64), np.zeros(2)]
+    # carried: the hand's horizontal offset (its own initial axes, turned into the contour frame)
+    # and its turn about its centre; none without the carry joints
+    cq = np.stack([q[:, int(m.jnt_qposadr[j])] for j in gm.joint_carry], axis=1) if gm.carry else None
+    hand0 = np.array([st.hand[0], st.hand[1], 0.0])
     slip_t = np.zeros((tt.size, 2))
     for i, sign in ((0, 1.0), (1, -1.0)):
         slide = q[:, int(m.jnt_qposadr[gm.joint_slides[i]])]
@@ -327,13 +348,18 @@ def run_trial(
             + lift[:, None] * np.array([0.0, 0.0, 1.0])
             + (contacts3[i] - touching)[None, :]
         )
+        if cq is not None:
+            point = _carried(point, hand0, st.axis, cq)
         local = np.einsum("kji,kj->ki", rot, point - pose[:, :3])  # R^T (p - x)
         diff = local - contacts3[i]
         tangential = diff - (diff @ nrm3[i])[:, None] * nrm3[i][None, :]
         slip_t[:, i] = np.sqrt(np.einsum("ki,ki->k", tangential, tangential))
     slip_t[tt < plan.lift_start - 1e-12] = 0.0
     rise_t = pose[:, 2] - pose[0, 2]
-    rot_t = 2.0 * np.arccos(np.clip(np.abs(pose[:, 3]), 0.0, 1.0))
+    w = pose[:, 3]
+    if cq is not None:  # the object's turn relative to the hand's: the w of conj(q_hand) ⊗ q_object
+        w = np.cos(0.5 * cq[:, 2]) * pose[:, 3] + np.sin(0.5 * cq[:, 2]) * pose[:, 6]
+    rot_t = 2.0 * np.arccos(np.clip(np.abs(w), 0.0, 1.0))
     # contacts and penetration at the end of the squeeze and at the end
     penetration = _state_penetration(gm, states[k_ref - 1], spec)
     _set_state(gm, states[-1], spec)
@@ -366,6 +392,19 @@ def run_trial(
         plan=plan,
         lift_outcome=lift_outcome,
     )
+
+
+def _carried(point: FloatArray, hand: FloatArray, axis: FloatArray, cq: FloatArray) -> FloatArray:
+    """Points (k, 3) fixed to the hand, moved by the carry joints ``cq`` (k, 3): the offset along
+    the hand's initial axes (its x along ``axis``) and the turn about its centre ``hand``."""
+    c0, s0 = float(axis[0]), float(axis[1])
+    n = math.hypot(c0, s0)
+    c0, s0 = c0 / n, s0 / n
+    shift = np.stack([c0 * cq[:, 0] - s0 * cq[:, 1], s0 * cq[:, 0] + c0 * cq[:, 1], np.zeros(cq.shape[0])], axis=1)
+    rel = point - hand
+    ct, sn = np.cos(cq[:, 2]), np.sin(cq[:, 2])
+    turned = np.stack([ct * rel[:, 0] - sn * rel[:, 1], sn * rel[:, 0] + ct * rel[:, 1], rel[:, 2]], axis=1)
+    return hand + shift + turned
 
 
 _UNSTABLE = ("QACC", "QVEL", "QPOS", "CTRL")  # MuJoCo's warnings of an unstable simulation

@@ -114,3 +114,26 @@ def test_the_command_line_writes_the_plan_or_says_why_not(tmp_path: Path, capsys
     scene.write_text("{")
     assert main([*base, "--place", "0.55", "0.2", "0"]) == 2
     assert "not valid JSON" in capsys.readouterr().err
+
+
+def test_a_fast_carry_slips_a_grasp_near_its_friction_limit_and_a_slow_one_keeps_it() -> None:
+    """MuJoCo carries the box along the planned path: S = 0.29 at μ = 0.3 (the fingers 8.7 mm
+    off the centre line) holds at the default speed and slips at 8×; a centred grasp (S = 0)
+    holds at 8× too."""
+    scene = parse_scene(wall_scene())
+    contour = scene.objects[0].contour
+    off = 0.0087
+    near = grasp_at_s(contour, W / 2 - off / 2, W + H + W / 2 - off / 2)
+    assert near.friction == pytest.approx(0.29, abs=1e-9)
+    slow = plan_pick_place(scene, 0, near, PLACE, thin(0.004), mu=0.3, speed=1.0)
+    fast = plan_pick_place(scene, 0, near, PLACE, thin(0.004), mu=0.3, speed=8.0)
+    assert slow.simulation is not None and fast.simulation is not None
+    assert slow.held and slow.simulation.outcome == "held" and max(slow.simulation.slip) < 0.2e-3
+    assert not fast.held and fast.simulation.outcome == "slipped" and max(fast.simulation.slip) > 0.5e-3
+    js = fast.to_json(rate=30.0)
+    assert js["held"] is False and js["simulation"]["outcome"] == "slipped"
+    # the slipped object is drawn where MuJoCo left it, not at the place pose
+    end = np.array(js["object_pose"][-1][:2])
+    assert float(np.hypot(*(end - PLACE[:2]))) > 1e-4
+    centred = grasp_at_s(contour, W / 2, W + H + W / 2)
+    assert plan_pick_place(scene, 0, centred, PLACE, thin(0.004), mu=0.3, speed=8.0).held

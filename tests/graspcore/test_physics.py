@@ -352,3 +352,23 @@ def test_explain_names_the_weight_when_the_squeeze_is_too_weak(model: GraspModel
     assert not lim.predicts_hold(minor_axis, 0.3)
     ok = run_trial(model, minor_axis, 0.3)
     assert "agree" in explain(minor_axis, ok, load_limits(model, minor_axis, 10.0))
+
+
+def test_the_carry_joints_change_nothing_until_the_hand_moves(
+    ellipse: Contour, model: GraspModel, half_grasp: Grasp
+) -> None:
+    carrier = build_model(ellipse, carry=True)
+    assert run_trial(carrier, half_grasp, 0.2).outcome == run_trial(model, half_grasp, 0.2).outcome
+    a, b = run_trial(model, half_grasp, 0.8), run_trial(carrier, half_grasp, 0.8)
+    assert a.outcome == b.outcome == "held"
+    assert b.slip == pytest.approx(a.slip, abs=2e-5) and b.rise == pytest.approx(a.rise, abs=1e-5)
+    with pytest.raises(ValueError, match="carry joints"):
+        run_trial(model, half_grasp, 0.8, carry=np.zeros((10, 3)))
+    # a carry that turns the hand by 90° about its centre turns the object with it: held
+    dt = float(carrier.model.opt.timestep)
+    tau = np.arange(1, round(1.0 / dt) + 1) * dt
+    s = tau**3 * (10 - 15 * tau + 6 * tau * tau)
+    r = run_trial(carrier, half_grasp, 0.8, carry=np.column_stack([0.1 * s, 0.05 * s, 0.5 * math.pi * s]))
+    assert r.held and math.degrees(r.rotation) < 1.0 and np.all(r.slip < 0.5e-3)
+    yaw = 2.0 * math.atan2(r.pose[-1, 6], r.pose[-1, 3])
+    assert yaw == pytest.approx(0.5 * math.pi, abs=math.radians(1.0))
