@@ -28,6 +28,7 @@ _COMMON = {
 extensions = [
     Extension("graspcore._kernels_c", ["graspcore/_kernels_c.pyx"], language="c++", **_COMMON),
     Extension("graspcore._morph_c", ["graspcore/_morph_c.pyx"], **_COMMON),
+    Extension("graspcore._three_c", ["graspcore/_three_c.pyx"], **_COMMON),  # three fingers: μ*
 ]
 
 setup(ext_modules=cythonize(extensions, compiler_directives={"language_level": "3"}))

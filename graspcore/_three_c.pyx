@@ -1,0 +1,295 @@
+# cython: language_level=3, boundscheck=False, wraparound=False, cdivision=True, initializedcheck=False
+"""Compiled μ* of three contacts (use through :mod:`graspcore.three.grid`; MATH.md, "Three
+fingers"). The 20 triple determinants of the six cone-edge wrenches are polynomials of degree
+≤ 3 in μ; force closure is read off their signs. μ* is bracketed by bisection on θ = atan μ
+(closed above, open below) until one determinant alone changes sign across the bracket, then
+that polynomial's root is solved to rounding and checked on both sides."""
+
+import itertools
+
+import numpy as np
+
+from libc.math cimport atan, fabs, sqrt, tan, INFINITY, M_PI
+
+cdef double COEF_ZERO = 1e-13
+cdef double SAME_CONTACT = 1e-12
+
+# tables built once from the same enumeration as graspcore/three/mu.py
+cdef int N_CONTRIB
+cdef int C_TRI[160]
+cdef int C_POW[160]
+cdef int C_BASIS[160]
+cdef double C_MULT[160]
+cdef int B_ROWS[20][3]
+cdef int P_TRI[15][4]
+cdef double P_SGN[15][4]
+cdef int P_SKIP_FINGERS[15][2]  # the two fingers of a same-side pair of edges, or -1
+
+
+def _perm_sign(seq):
+    s = 1
+    a = list(seq)
+    for i in range(len(a)):
+        for j in range(i + 1, len(a)):
+            if a[i] > a[j]:
+                s = -s
+    return s
+
+
+def _build_tables():
+    global N_CONTRIB
+    triples = list(itertools.combinations(range(6), 3))
+    index = {t: i for i, t in enumerate(triples)}
+    for i, tri in enumerate(triples):  # basis rows: 2f = N of finger f, 2f + 1 = T of finger f
+        for j in range(3):
+            B_ROWS[i][j] = tri[j]
+    k = 0
+    for ti, tri in enumerate(triples):
+        for choice in itertools.product((0, 1), repeat=3):
+            rows = tuple(2 * (e // 2) + x for e, x in zip(tri, choice))
+            if len(set(rows)) < 3:
+                continue
+            mult = _perm_sign(rows)
+            for e, x in zip(tri, choice):
+                if x and e % 2:
+                    mult = -mult
+            C_TRI[k] = ti
+            C_POW[k] = sum(choice)
+            C_BASIS[k] = index[tuple(sorted(rows))]
+            C_MULT[k] = mult
+            k += 1
+    N_CONTRIB = k
+    for p, (a, b) in enumerate(itertools.combinations(range(6), 2)):
+        others = [e for e in range(6) if e not in (a, b)]
+        for j, e in enumerate(others):
+            P_TRI[p][j] = index[tuple(sorted((a, b, e)))]
+            P_SGN[p][j] = _perm_sign((a, b, e))
+        if a // 2 != b // 2 and a % 2 == b % 2:
+            P_SKIP_FINGERS[p][0] = a // 2
+            P_SKIP_FINGERS[p][1] = b // 2
+        else:
+            P_SKIP_FINGERS[p][0] = -1
+            P_SKIP_FINGERS[p][1] = -1
+
+
+_build_tables()
+
+
+cdef inline double det3(double* a, double* b, double* c) noexcept nogil:
+    return a[0] * (b[1] * c[2] - b[2] * c[1]) - a[1] * (b[0] * c[2] - b[2] * c[0]) + a[2] * (b[0] * c[1] - b[1] * c[0])
+
+
+cdef inline double sgn(double x) noexcept nogil:
+    return (x > 0) - (x < 0)
+
+
+cdef inline bint closed(double* s, bint* skip) noexcept nogil:
+    """Force closure from the 20 determinant signs (or values)."""
+    cdef int p, j
+    cdef bint pos, neg, any_pair = False
+    cdef double v
+    for p in range(15):
+        if skip[p]:
+            continue
+        any_pair = True
+        pos = False
+        neg = False
+        for j in range(4):
+            v = P_SGN[p][j] * s[P_TRI[p][j]]
+            if v > 0:
+                pos = True
+            elif v < 0:
+                neg = True
+        if not (pos and neg):
+            return False
+    return any_pair
+
+
+cdef inline void values_at(double (*coef)[4], double mu, double* out) noexcept nogil:
+    cdef int i
+    for i in range(20):
+        out[i] = ((coef[i][3] * mu + coef[i][2]) * mu + coef[i][1]) * mu + coef[i][0]
+
+
+cdef inline double poly(double* c, double mu) noexcept nogil:
+    return ((c[3] * mu + c[2]) * mu + c[1]) * mu + c[0]
+
+
+cdef inline double dpoly(double* c, double mu) noexcept nogil:
+    return (3.0 * c[3] * mu + 2.0 * c[2]) * mu + c[1]
+
+
+cdef double root_in(double* c, double lo, double hi, double flo) noexcept nogil:
+    """The root of the polynomial c in [lo, hi] (a sign change; flo = its value at lo), by
+    Newton steps kept inside the bracket, bisection otherwise."""
+    cdef double x = 0.5 * (lo + hi), f, df, xn
+    cdef int it
+    for it in range(200):
+        f = poly(c, x)
+        if f == 0:
+            return x
+        if (f > 0) == (flo > 0):
+            lo = x
+        else:
+            hi = x
+        if hi - lo <= 4e-16 * hi:
+            break
+        df = dpoly(c, x)
+        xn = x - f / df if df != 0 else 0.5 * (lo + hi)
+        if not (lo < xn < hi):
+            xn = 0.5 * (lo + hi)
+        x = xn
+    return 0.5 * (lo + hi)
+
+
+cdef double mu_one(double* pt, double* tg) noexcept nogil:
+    """μ* of three contacts: points pt[6] and tangents tg[6] (x, y per contact)."""
+    cdef double base[6][3]
+    cdef double bdet[20]
+    cdef double coef[20][4]
+    cdef double slo[20]
+    cdef double shi[20]
+    cdef double smid[20]
+    cdef bint skip[15]
+    cdef double tx[3]
+    cdef double ty[3]
+    cdef double qx[3]
+    cdef double qy[3]
+    cdef double mx = (pt[0] + pt[2] + pt[4]) / 3.0, my = (pt[1] + pt[3] + pt[5]) / 3.0
+    cdef double spread = 0.0, r, nx, ny, lo, hi, mid, mu, mu_lo, mu_hi, x
+    cdef int i, j, k, flip, nflip, it, f1, f2
+    cdef bint c_mid
+    for i in range(3):
+        r = sqrt(tg[2 * i] * tg[2 * i] + tg[2 * i + 1] * tg[2 * i + 1])
+        tx[i] = tg[2 * i] / r
+        ty[i] = tg[2 * i + 1] / r
+        qx[i] = pt[2 * i] - mx
+        qy[i] = pt[2 * i + 1] - my
+        r = sqrt(qx[i] * qx[i] + qy[i] * qy[i])
+        if r > spread:
+            spread = r
+    for i in range(3):
+        if spread > 0:
+            qx[i] /= spread
+            qy[i] /= spread
+        nx = -ty[i]
+        ny = tx[i]
+        base[2 * i][0] = nx
+        base[2 * i][1] = ny
+        base[2 * i][2] = qx[i] * ny - qy[i] * nx
+        base[2 * i + 1][0] = tx[i]
+        base[2 * i + 1][1] = ty[i]
+        base[2 * i + 1][2] = qx[i] * ty[i] - qy[i] * tx[i]
+    for i in range(20):
+        bdet[i] = det3(base[B_ROWS[i][0]], base[B_ROWS[i][1]], base[B_ROWS[i][2]])
+        for j in range(4):
+            coef[i][j] = 0.0
+    for k in range(N_CONTRIB):
+        coef[C_TRI[k]][C_POW[k]] += C_MULT[k] * bdet[C_BASIS[k]]
+    for i in range(20):
+        for j in range(4):
+            if fabs(coef[i][j]) < COEF_ZERO:
+                coef[i][j] = 0.0
+        # signs as μ -> 0+ and μ -> ∞: the lowest and the highest non-zero coefficient
+        slo[i] = 0.0
+        for j in range(4):
+            if coef[i][j] != 0:
+                slo[i] = sgn(coef[i][j])
+                break
+        shi[i] = 0.0
+        for j in range(3, -1, -1):
+            if coef[i][j] != 0:
+                shi[i] = sgn(coef[i][j])
+                break
+    for i in range(15):
+        skip[i] = False
+        f1 = P_SKIP_FINGERS[i][0]
+        f2 = P_SKIP_FINGERS[i][1]
+        if f1 >= 0:
+            skip[i] = (fabs(pt[2 * f1] - pt[2 * f2]) + fabs(pt[2 * f1 + 1] - pt[2 * f2 + 1]) <= SAME_CONTACT * spread
+                       and fabs(tx[f1] - tx[f2]) + fabs(ty[f1] - ty[f2]) <= SAME_CONTACT)
+    if not closed(shi, skip):
+        return INFINITY
+    if closed(slo, skip):
+        return 0.0
+    lo = 0.0
+    hi = 0.5 * M_PI
+    for it in range(80):
+        # one determinant alone changing sign across the bracket: closure starts at its root
+        nflip = 0
+        flip = -1
+        for i in range(20):
+            if slo[i] * shi[i] < 0:
+                nflip += 1
+                flip = i
+        if nflip == 1 and hi < 0.5 * M_PI:
+            mu_lo = tan(lo)
+            mu_hi = tan(hi)
+            x = root_in(coef[flip], mu_lo, mu_hi, slo[flip])
+            values_at(coef, x * (1.0 + 1e-12), smid)
+            if closed(smid, skip):
+                values_at(coef, x * (1.0 - 1e-12), smid)
+                if not closed(smid, skip):
+                    return x
+        mid = 0.5 * (lo + hi)
+        if mid <= lo or mid >= hi:
+            break
+        mu = tan(mid)
+        values_at(coef, mu, smid)
+        c_mid = closed(smid, skip)
+        for i in range(20):
+            if c_mid:
+                shi[i] = sgn(smid[i])
+            else:
+                slo[i] = sgn(smid[i])
+        if c_mid:
+            hi = mid
+        else:
+            lo = mid
+    return tan(hi)
+
+
+def mu_triples(const double[:, :, ::1] points, const double[:, :, ::1] tangents):
+    """μ* of k contact triples: points and tangents (k, 3, 2); +inf where no μ closes."""
+    cdef Py_ssize_t m = points.shape[0], i, j
+    out_a = np.empty(m)
+    cdef double[::1] out = out_a
+    cdef double pt[6]
+    cdef double tg[6]
+    with nogil:
+        for i in range(m):
+            for j in range(3):
+                pt[2 * j] = points[i, j, 0]
+                pt[2 * j + 1] = points[i, j, 1]
+                tg[2 * j] = tangents[i, j, 0]
+                tg[2 * j + 1] = tangents[i, j, 1]
+            out[i] = mu_one(pt, tg)
+    return out_a
+
+
+def mu_grid(const double[:, ::1] r1, const double[:, ::1] t1, const double[:, ::1] ra, const double[:, ::1] ta,
+            const double[:, ::1] rb, const double[:, ::1] tb):
+    """μ* (n, m): thumb at the n nodes (r1, t1) against the pair at the m centres, its fingers
+    at (ra, ta) and (rb, tb)."""
+    cdef Py_ssize_t n = r1.shape[0], m = ra.shape[0], i, j
+    out_a = np.empty((n, m))
+    cdef double[:, ::1] out = out_a
+    cdef double pt[6]
+    cdef double tg[6]
+    with nogil:
+        for i in range(n):
+            pt[0] = r1[i, 0]
+            pt[1] = r1[i, 1]
+            tg[0] = t1[i, 0]
+            tg[1] = t1[i, 1]
+            for j in range(m):
+                pt[2] = ra[j, 0]
+                pt[3] = ra[j, 1]
+                pt[4] = rb[j, 0]
+                pt[5] = rb[j, 1]
+                tg[2] = ta[j, 0]
+                tg[3] = ta[j, 1]
+                tg[4] = tb[j, 0]
+                tg[5] = tb[j, 1]
+                out[i, j] = mu_one(pt, tg)
+    return out_a
