@@ -1,0 +1,145 @@
+"""Three fingers (graspcore.three): μ* against a linear program, the d → 0 limit against the
+two-finger S, and the hand-worked rectangle and equilateral triangle of MATH.md."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import linprog
+
+from graspcore import _three_c
+from graspcore.cspace import friction_map
+from graspcore.errors import ContourError
+from graspcore.path import Path
+from graspcore.three import mu_star, mu_star_at, three_map
+from tests.conftest import ellipse_contour
+
+SQRT3 = math.sqrt(3.0)
+
+
+def lp_closed(points: np.ndarray, tangents: np.ndarray, mu: float) -> bool:
+    """Force closure by a linear program: the origin inside the hull of the six edge wrenches
+    with a margin (max t: Σ λ_k w_k = 0, Σ λ_k = 1, λ_k ≥ t), independent of graspcore."""
+    nu = np.c_[-tangents[:, 1], tangents[:, 0]]
+    rows = []
+    for sign in (1.0, -1.0):
+        f = nu + sign * mu * tangents
+        rows.append(np.c_[f, points[:, 0] * f[:, 1] - points[:, 1] * f[:, 0]])
+    w = np.concatenate(rows) / np.sqrt(1.0 + mu * mu)
+    m = w.shape[0]
+    # variables λ_1..λ_m, t; minimise -t
+    a_eq = np.zeros((4, m + 1))
+    a_eq[:3, :m] = w.T
+    a_eq[3, :m] = 1.0
+    b_eq = np.array([0.0, 0.0, 0.0, 1.0])
+    a_ub = np.c_[-np.eye(m), np.ones(m)]  # t - λ_k ≤ 0
+    res = linprog(np.r_[np.zeros(m), -1.0], A_ub=a_ub, b_ub=np.zeros(m), A_eq=a_eq, b_eq=b_eq,
+                  bounds=[(0, None)] * m + [(None, 1.0)], method="highs")  # fmt: skip
+    return bool(res.status == 0 and -res.fun > 1e-10)
+
+
+def lp_mu_star(points: np.ndarray, tangents: np.ndarray) -> float:
+    """μ* by bisection on μ with the linear program (to 1e-9); +inf if μ = 1e4 does not close."""
+    if not lp_closed(points, tangents, 1e4):
+        return math.inf
+    lo, hi = 0.0, 1e4
+    while hi - lo > 1e-9 * max(1.0, hi):
+        mid = 0.5 * (lo + hi) if hi < 2.0 else math.sqrt(max(lo, 1e-3) * hi)
+        if lp_closed(points, tangents, mid):
+            hi = mid
+        else:
+            lo = mid
+    return hi
+
+
+def test_mu_star_matches_a_linear_program_on_random_contacts() -> None:
+    rng = np.random.default_rng(7)
+    finite = infinite = 0
+    cases = []
+    for _ in range(10):
+        ang = rng.uniform(0.0, 2.0 * np.pi, 3)
+        cases.append((rng.uniform(-1.0, 1.0, (3, 2)), np.c_[np.cos(ang), np.sin(ang)]))
+    # three contacts on one straight face: no friction closes them
+    cases.append((np.array([[0.0, 0.0], [0.4, 0.0], [1.0, 0.0]]), np.array([[1.0, 0.0]] * 3)))
+    for p, t in cases:
+        ref = mu_star(p, t)
+        compiled = float(_three_c.mu_triples(p[None].copy(), t[None].copy())[0])
+        lp = lp_mu_star(p, t)
+        assert math.isinf(lp) == math.isinf(ref) == math.isinf(compiled)
+        if math.isinf(ref):
+            infinite += 1
+            continue
+        finite += 1
+        assert compiled == pytest.approx(ref, rel=1e-12, abs=1e-14)
+        assert ref == pytest.approx(lp, rel=1e-7, abs=1e-8)
+        # just above μ* the linear program closes it, just below it does not
+        assert lp_closed(p, t, ref * (1 + 1e-6) + 1e-9)
+        assert ref == 0 or not lp_closed(p, t, ref * (1 - 1e-6))
+    assert finite >= 5 and infinite >= 1
+
+
+def test_small_spacing_tends_to_the_two_finger_friction_cell_by_cell() -> None:
+    c = ellipse_contour(n_control=32)
+    n = 32
+    s = friction_map(c, n).friction
+    off = ~np.eye(n, dtype=bool)
+    assert np.isfinite(s[off]).all()
+    exact = three_map(c, 0.0, n).mu_star  # a pair of spacing 0 is one finger: μ* = S
+    assert np.max(np.abs(exact[off] - s[off])) < 1e-12
+    errs = []
+    for d in (1e-7, 5e-8):
+        mu = three_map(c, d * c.perimeter, n).mu_star
+        err = np.abs(mu - s)[off]
+        errs.append(err.max())
+    assert errs[0] < 1e-4
+    assert errs[1] == pytest.approx(errs[0] / 2, rel=0.05)  # first order in d
+
+
+def _rectangle(w: float = 2.0, h: float = 1.0):
+    return Path.polygon([[0, 0], [w, 0], [w, h], [0, h]]).to_contour()
+
+
+def test_rectangle_band_and_closed_form() -> None:
+    """Thumb at x = a on the bottom face, pair at x = b ± d/2 on the top: μ* = max(0, |a − b| − d/2)/H."""
+    w, h, d = 2.0, 1.0, 0.3
+    c = _rectangle(w, h)
+    rng = np.random.default_rng(3)
+    a = rng.uniform(0.05, 1.95, 200)
+    b = rng.uniform(0.2, 1.8, 200)
+    s1 = a  # the bottom face runs from (0, 0) to (2, 0): s = x
+    s2 = w + h + (w - b)  # the top face runs from (2, 1) back to (0, 1)
+    mu = mu_star_at(c, s1, s2, d)
+    expect = np.maximum(0.0, np.abs(a - b) - d / 2) / h
+    assert np.max(np.abs(mu - expect)) < 1e-12
+    inside = np.abs(a - b) < d / 2
+    assert inside.sum() > 5 and np.all(mu[inside] == 0.0)  # the band: frictionless equilibrium
+    # three fingers on one face never close
+    assert np.isinf(mu_star_at(c, [0.5], [1.0], 0.4)).all()
+
+
+def test_equilateral_triangle_hand_values() -> None:
+    c = Path.polygon([[0, 0], [1, 0], [0.5, SQRT3 / 2]]).to_contour()
+    # thumb at the base's midpoint, pair centred on the apex: normal lines concurrent, μ* = 0
+    assert np.all(mu_star_at(c, [0.5] * 3, [2.0] * 3, [0.1, 0.4, 1.0][0]) == 0.0)
+    for d in (0.1, 0.4, 1.0):
+        assert mu_star_at(c, [0.5], [2.0], d)[0] == 0.0
+    # thumb on the base at distance x from the vertex (1, 0), pair on the next side at y ± d/2:
+    # forces need θ > 30° to span the plane, and suffice while the thumb's mirror point x lies
+    # between the pair's fingers: μ* = tan 30° on |x − y| < d/2, more outside
+    y, d = 0.5, 0.1
+    x = np.array([0.46, 0.5, 0.54, 0.4, 0.6])
+    mu = mu_star_at(c, 1.0 - x, 1.0 + y + 0 * x, d)
+    assert np.max(np.abs(mu[:3] - 1 / SQRT3)) < 1e-12
+    assert np.all(mu[3:] > 1 / SQRT3 + 0.05)
+
+
+def test_bad_input_is_refused() -> None:
+    c = _rectangle()
+    with pytest.raises(ContourError):
+        three_map(c, -0.1, 16)
+    with pytest.raises(ContourError):
+        three_map(c, c.perimeter, 16)
+    with pytest.raises(ContourError):
+        mu_star(np.zeros((3, 2)), np.zeros((3, 2)))
