@@ -9,5 +9,17 @@ from __future__ import annotations
 
 from graspcore.three.grid import ThreeMap, mu_star_at, three_map, thumb_pair_contacts
 from graspcore.three.mu import ThreeContacts, mu_star
+from graspcore.three.seeds import SpacingTrace, ThreeSeed, three_seeds, trace_spacing
 
-__all__ = ["ThreeContacts", "ThreeMap", "mu_star", "mu_star_at", "three_map", "thumb_pair_contacts"]
+__all__ = [
+    "SpacingTrace",
+    "ThreeContacts",
+    "ThreeMap",
+    "ThreeSeed",
+    "mu_star",
+    "mu_star_at",
+    "three_map",
+    "three_seeds",
+    "thumb_pair_contacts",
+    "trace_spacing",
+]

@@ -1,0 +1,325 @@
+"""Seeds of the thumb-and-pair μ* map, and their trace as the pair's spacing grows
+(MATH.md, "Three fingers").
+
+- **Families** (μ* = 0): the grasps in frictionless equilibrium. Off the bands they are the
+  zero set of F(s1, s2) = det(N_0, N_A, N_B) (the three normal lines concurrent) where the
+  weights of the equilibrium are positive; its crossings of the grid's edges are refined on the
+  outline (Brent's method in the moving finger's s) and grouped into connected families on the
+  torus; bands (all normals parallel, F ≡ 0) are the nodes with μ* = 0 there. Each family's
+  representative is its most stable point: the largest smallest share min λ_i / Σ λ_i of the
+  equilibrium (farthest from a finger letting go), among its refined points.
+- **Minima** with μ* > 0: grid minima of μ* (not next to a family), refined by Nelder–Mead on
+  the exact per-grasp μ*; a plateau of equal values (μ* set by the cones' span, MATH.md) is one
+  seed. ``kind`` says which condition sets μ* there: "span" (the force directions only just
+  span the plane) or "moment".
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from scipy.optimize import brentq, minimize
+
+from graspcore._types import FloatArray
+from graspcore.contour import Contour
+from graspcore.cspace import _torus_labels
+from graspcore.errors import ContourError
+from graspcore.three.grid import ThreeMap, check_spacing, mu_star_at, three_map, thumb_pair_contacts
+
+# |F| of a node below this (wrenches of order 1) is a band: all normals parallel.
+BAND_F = 1e-12
+# μ* at a refined point of F = 0 in frictionless equilibrium (rounding of the root in s).
+MU_CURVE = 1e-8
+# A smaller share of the equilibrium is a finger at rest (a weight 0 to rounding): no family.
+MARGIN_MIN = 1e-9
+
+
+@dataclass(frozen=True)
+class ThreeSeed:
+    """A seed of the three-finger map.
+
+    Attributes
+    ----------
+    kind : "curve" or "band" (a μ* = 0 family, this its most stable point), "span" or
+        "moment" (an isolated minimum or plateau with μ* > 0, by the condition that sets it).
+    s : (s1, s2) the thumb's arc length and the pair's centre.
+    mu_star : μ* there.
+    margin : the smallest share min λ_i / Σ λ_i of the frictionless equilibrium (families;
+        0 for minima).
+    size : refined points of the family (1 for minima).
+    """
+
+    kind: str
+    s: tuple[float, float]
+    mu_star: float
+    margin: float
+    size: int
+
+    def to_dict(self) -> dict[str, object]:
+        return {"kind": self.kind, "s": list(self.s), "mu_star": self.mu_star, "margin": self.margin,
+                "size": self.size}  # fmt: skip
+
+
+def _frames(contour: Contour, s: FloatArray) -> tuple[FloatArray, FloatArray]:
+    fr = contour.frame(contour.u_of_s(s), with_s=False, with_dkappa=False)
+    return fr.r, fr.t
+
+
+def _normal_wrenches(contour: Contour, r: FloatArray, t: FloatArray) -> FloatArray:
+    """(m, 3) (ν, q × ν), q about the contour's centre over its size (one frame for all grasps)."""
+    c = contour.dense_points.mean(axis=0)
+    q = (r - c) / contour.size
+    nu = np.c_[-t[:, 1], t[:, 0]]
+    return np.c_[nu, q[:, 0] * nu[:, 1] - q[:, 1] * nu[:, 0]]
+
+
+def concurrency(contour: Contour, s1: FloatArray, s2: FloatArray, spacing: float) -> FloatArray:
+    """F = det(N_0, N_A, N_B) at grasps (m,): zero where the three normal lines meet."""
+    p, t = thumb_pair_contacts(contour, s1, s2, spacing)
+    w = _normal_wrenches(contour, p.reshape(-1, 2), t.reshape(-1, 2)).reshape(-1, 3, 3)
+    return np.linalg.det(w)
+
+
+def equilibrium_margin(contour: Contour, s1: float, s2: float, spacing: float) -> float:
+    """min λ_i / Σ λ_i of the frictionless equilibrium Σ λ_i N_i = 0 (negative: none with
+    positive weights). At a point of F = 0 the null vector is the last right singular vector."""
+    p, t = thumb_pair_contacts(contour, np.array([s1]), np.array([s2]), spacing)
+    w = _normal_wrenches(contour, p[0], t[0])
+    lam = np.linalg.svd(w.T)[2][-1]
+    lam = lam if lam.sum() >= 0 else -lam
+    total = float(lam.sum())
+    return float(lam.min() / total) if total > 0 else -1.0
+
+
+def _span_bound(contour: Contour, s1: float, s2: float, spacing: float) -> float:
+    """tan((g − π)/2), g the largest gap between the inward normals' angles (0 if g ≤ π)."""
+    _, t = thumb_pair_contacts(contour, np.array([s1]), np.array([s2]), spacing)
+    ang = np.sort(np.arctan2(t[0, :, 0], -t[0, :, 1]))
+    gaps = np.diff(np.r_[ang, ang[0] + 2 * np.pi])
+    g = float(gaps.max())
+    return math.tan(0.5 * (g - math.pi)) if g > math.pi else 0.0
+
+
+def _refine_band(contour: Contour, x0: tuple[float, float], d: float, h: float) -> tuple[float, float, float]:
+    """The largest equilibrium share inside a band (Nelder–Mead on −margin, μ* = 0 kept)."""
+    L = contour.perimeter
+
+    def objective(x: FloatArray) -> float:
+        a, b = float(x[0] % L), float(x[1] % L)
+        if mu_star_at(contour, [a], [b], d)[0] != 0:
+            return 1.0
+        return -equilibrium_margin(contour, a, b, d)
+
+    start = np.array(x0)
+    simplex = np.array([start, start + np.array([h, 0.0]), start + np.array([0.0, h])])
+    res = minimize(objective, start, method="Nelder-Mead",
+                   options={"xatol": 1e-9 * L, "fatol": 1e-15, "initial_simplex": simplex, "maxiter": 300})  # fmt: skip
+    if float(res.fun) < -equilibrium_margin(contour, x0[0], x0[1], d):
+        return float(res.x[0] % L), float(res.x[1] % L), -float(res.fun)
+    return x0[0], x0[1], equilibrium_margin(contour, x0[0], x0[1], d)
+
+
+def _families(contour: Contour, tm: ThreeMap) -> tuple[list[ThreeSeed], np.ndarray]:
+    n, s, d, L = tm.n, tm.s, tm.spacing, tm.perimeter
+    r0, t0 = _frames(contour, s)
+    ra, ta = _frames(contour, s - 0.5 * d)
+    rb, tb = _frames(contour, s + 0.5 * d)
+    n0 = _normal_wrenches(contour, r0, t0)
+    cab = np.cross(_normal_wrenches(contour, ra, ta), _normal_wrenches(contour, rb, tb))
+    f = n0 @ cab.T  # (n, n) det(N_0(s1_i), N_A(s2_j), N_B(s2_j))
+    mask = np.zeros((n, n), dtype=bool)
+    nu0, nua, nub = (np.c_[-t[:, 1], t[:, 0]] for t in (t0, ta, tb))
+    parallel_pair = np.abs(nua[:, 0] * nub[:, 1] - nua[:, 1] * nub[:, 0]) < BAND_F
+    parallel_thumb = np.abs(nu0[:, None, 0] * nua[None, :, 1] - nu0[:, None, 1] * nua[None, :, 0]) < BAND_F
+    band = (tm.mu_star == 0) & parallel_thumb & parallel_pair[None, :]  # all normals parallel
+    mask |= tm.mu_star == 0
+    points: list[tuple[int, int, float, float]] = []  # cell, s1, s2 of refined crossings
+    for axis in (0, 1):
+        g = np.roll(f, -1, axis=axis)
+        cross = (f * g < 0) & (np.abs(f) >= BAND_F) & (np.abs(g) >= BAND_F)
+        for i, j in zip(*np.nonzero(cross), strict=True):
+            a0, b0 = (s[i], s[j])
+            step = L / n
+            if axis == 0:
+                fn = lambda x, b0=b0: float(concurrency(contour, np.array([x]), np.array([b0]), d)[0])  # noqa: E731
+                x = float(brentq(fn, a0, a0 + step, xtol=1e-14 * L))  # type: ignore[arg-type]
+                pt = (x % L, float(b0))
+            else:
+                fn = lambda x, a0=a0: float(concurrency(contour, np.array([a0]), np.array([x]), d)[0])  # noqa: E731
+                x = float(brentq(fn, b0, b0 + step, xtol=1e-14 * L))  # type: ignore[arg-type]
+                pt = (float(a0), x % L)
+            # a sign change across a corner (the normal jumps) is no zero; nor is one with a
+            # negative weight: keep the points in frictionless equilibrium
+            if abs(fn(x)) > 1e-9 * max(abs(f[i, j]), abs(g[i, j])):
+                continue
+            if mu_star_at(contour, [pt[0]], [pt[1]], d)[0] > MU_CURVE:
+                continue
+            if equilibrium_margin(contour, pt[0], pt[1], d) > MARGIN_MIN:
+                points.append((int(i), int(j), pt[0], pt[1]))
+                mask[i, j] = True
+                mask[(i + 1) % n if axis == 0 else i, (j + 1) % n if axis == 1 else j] = True
+    labels, k = _torus_labels(mask)
+    seeds: list[ThreeSeed] = []
+    for lab in range(1, k + 1):
+        cand = [(a, b) for (i, j, a, b) in points if labels[i, j] == lab]
+        in_band = band & (labels == lab)
+        cand += [(float(s[i]), float(s[j])) for i, j in zip(*np.nonzero(in_band), strict=True)]
+        if not cand:
+            continue
+        margins = [equilibrium_margin(contour, a, b, d) for a, b in cand]
+        best = int(np.argmax(margins))
+        a, b = cand[best]
+        margin = margins[best]
+        kind = "band" if in_band.any() else "curve"
+        if kind == "band":  # the band is open in both directions: refine its most stable point
+            a, b, margin = _refine_band(contour, (a, b), d, L / n)
+        mu = float(mu_star_at(contour, [a], [b], d)[0])
+        seeds.append(ThreeSeed(kind=kind, s=(a, b), mu_star=mu, margin=margin, size=len(cand)))
+    return seeds, mask
+
+
+def _torus_gap(p: tuple[float, float], q: tuple[float, float], L: float) -> float:
+    dx = (p[0] - q[0] + 0.5 * L) % L - 0.5 * L
+    dy = (p[1] - q[1] + 0.5 * L) % L - 0.5 * L
+    return math.hypot(dx, dy)
+
+
+def span_bound_map(contour: Contour, tm: ThreeMap) -> FloatArray:
+    """(n, n) the span bound tan((g − π)/2) of every cell (MATH.md): μ* is never below it."""
+    s, d = tm.s, tm.spacing
+    ang = [np.arctan2(t[:, 0], -t[:, 1]) for t in (_frames(contour, x)[1] for x in (s, s - 0.5 * d, s + 0.5 * d))]
+    a = np.stack(np.broadcast_arrays(ang[0][:, None], ang[1][None, :], ang[2][None, :]), axis=-1)
+    a = np.sort(a, axis=-1)
+    gaps = np.concatenate([np.diff(a, axis=-1), (a[..., :1] + 2 * np.pi) - a[..., -1:]], axis=-1)
+    g = gaps.max(axis=-1)
+    return np.where(g > np.pi, np.tan(0.5 * (g - np.pi)), 0.0)
+
+
+def _grow(mask: np.ndarray) -> np.ndarray:
+    out = mask.copy()
+    for di in (-1, 0, 1):
+        for dj in (-1, 0, 1):
+            out |= np.roll(np.roll(mask, di, axis=0), dj, axis=1)
+    return out
+
+
+def _minima(contour: Contour, tm: ThreeMap, near_family: np.ndarray) -> list[ThreeSeed]:
+    mu = tm.mu_star
+    n, L, d = tm.n, tm.perimeter, tm.spacing
+    finite = np.isfinite(mu) & (mu > 0)
+    grown = _grow(near_family)
+    seeds: list[ThreeSeed] = []
+    # plateaus where the cones only just span the plane: one seed each, if no neighbour is lower
+    plateau = finite & (np.abs(mu - span_bound_map(contour, tm)) <= 1e-12 * mu) & ~grown
+    labels, k = _torus_labels(plateau)
+    for lab in range(1, k + 1):
+        comp = labels == lab
+        v = float(mu[comp].min())
+        rim = _grow(comp) & ~comp
+        if np.any(mu[rim] < v * (1 - 1e-9)):
+            continue  # a terrace, not a minimum
+        cells = np.argwhere(comp)
+        i, j = cells[len(cells) // 2]
+        seeds.append(ThreeSeed(kind="span", s=(float(tm.s[i]), float(tm.s[j])), mu_star=float(mu[i, j]),
+                               margin=0.0, size=int(comp.sum())))  # fmt: skip
+    lowest = np.ones_like(finite)
+    for di in (-1, 0, 1):
+        for dj in (-1, 0, 1):
+            if di or dj:
+                lowest &= mu <= np.roll(np.roll(mu, di, axis=0), dj, axis=1)
+    labels, k = _torus_labels(lowest & finite & ~grown & ~_grow(plateau))
+
+    def objective(x: FloatArray) -> float:
+        v = float(mu_star_at(contour, [x[0] % L], [x[1] % L], d)[0])
+        return v if math.isfinite(v) else 1e300
+
+    for lab in range(1, k + 1):
+        cells = np.argwhere(labels == lab)
+        i, j = cells[len(cells) // 2]
+        x0 = np.array([tm.s[i], tm.s[j]])
+        h = 0.5 * L / n
+        simplex = np.array([x0, x0 + np.array([h, 0.0]), x0 + np.array([0.0, h])])
+        options = {"xatol": 1e-10 * L, "fatol": 1e-14, "initial_simplex": simplex, "maxiter": 400}
+        res = minimize(objective, x0, method="Nelder-Mead", options=options)
+        a, b = float(res.x[0] % L), float(res.x[1] % L)
+        value = float(res.fun)
+        if value <= 0 or value >= 1e300:
+            continue
+        if any(_torus_gap((a, b), sd.s, L) < 1e-6 * L for sd in seeds):
+            continue
+        kind = "span" if abs(value - _span_bound(contour, a, b, d)) <= 1e-9 * max(1.0, value) else "moment"
+        seeds.append(ThreeSeed(kind=kind, s=(a, b), mu_star=value, margin=0.0, size=1))
+    return seeds
+
+
+def three_seeds(contour: Contour, spacing: float, n: int = 128, tm: ThreeMap | None = None) -> list[ThreeSeed]:
+    """The seeds of the μ* map at spacing d: the μ* = 0 families (each by its most stable
+    point), then the minima with μ* > 0 by increasing μ*."""
+    d = check_spacing(contour, spacing)
+    tm = tm if tm is not None else three_map(contour, d, n)
+    families, mask = _families(contour, tm)
+    minima = sorted(_minima(contour, tm, mask), key=lambda sd: sd.mu_star)
+    return sorted(families, key=lambda sd: -sd.margin) + minima
+
+
+@dataclass(frozen=True)
+class SpacingTrace:
+    """Seeds traced as the pair's spacing grows (a bifurcation diagram against d).
+
+    Attributes
+    ----------
+    spacings : (k,) the spacings, increasing (the first may be 0: the two-finger map).
+    seeds : per spacing, its seeds.
+    branches : chains of (step, seed index) linking each seed to the nearest seed of the next
+        spacing within ``link`` (torus distance in (s1, s2)); a branch that ends is a seed that
+        vanished, one that starts a seed that appeared.
+    """
+
+    spacings: tuple[float, ...]
+    seeds: tuple[tuple[ThreeSeed, ...], ...]
+    branches: tuple[tuple[tuple[int, int], ...], ...]
+
+    def to_dict(self) -> dict[str, object]:
+        return {
+            "spacings": list(self.spacings),
+            "seeds": [[sd.to_dict() for sd in step] for step in self.seeds],
+            "branches": [[list(x) for x in br] for br in self.branches],
+        }
+
+
+def trace_spacing(contour: Contour, spacings: Sequence[float], n: int = 128) -> SpacingTrace:
+    """Seeds at each spacing, linked into branches (see :class:`SpacingTrace`)."""
+    ds = [check_spacing(contour, d) for d in spacings]
+    if any(b <= a for a, b in itertools.pairwise(ds)):
+        raise ContourError("the spacings must increase")
+    L = contour.perimeter
+    link = 3.0 * L / n
+    per = tuple(tuple(three_seeds(contour, d, n)) for d in ds)
+    open_branches: list[list[tuple[int, int]]] = []
+    done: list[tuple[tuple[int, int], ...]] = []
+    for k, step in enumerate(per):
+        taken: set[int] = set()
+        still: list[list[tuple[int, int]]] = []
+        for br in open_branches:
+            last = per[br[-1][0]][br[-1][1]]
+            best, best_gap = -1, link
+            for idx, sd in enumerate(step):
+                if idx in taken or (sd.mu_star == 0) != (last.mu_star == 0):
+                    continue
+                gap = _torus_gap(sd.s, last.s, L)
+                if gap < best_gap:
+                    best, best_gap = idx, gap
+            if best >= 0:
+                taken.add(best)
+                br.append((k, best))
+                still.append(br)
+            else:
+                done.append(tuple(br))
+        still += [[(k, idx)] for idx in range(len(step)) if idx not in taken]
+        open_branches = still
+    done += [tuple(br) for br in open_branches]
+    return SpacingTrace(spacings=tuple(ds), seeds=per, branches=tuple(sorted(done)))
