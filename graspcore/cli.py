@@ -24,6 +24,7 @@ _COMMANDS: tuple[str, ...] = (
     "graspcore.capture_cli",  # capture and track: images and video to contours
     "graspcore.simulate_cli",  # simulate: a grasp squeezed and lifted in MuJoCo
     "graspcore.batch.cli",  # batch: a part catalogue against gripper designs on Dask
+    "graspcore.three_cli",  # three: a thumb against a pair of fingers (μ*)
 )
 
 

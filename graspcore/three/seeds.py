@@ -22,7 +22,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.optimize import brentq, minimize
+from scipy.optimize import brentq, minimize, minimize_scalar
 
 from graspcore._types import FloatArray
 from graspcore.contour import Contour
@@ -123,6 +123,45 @@ def _refine_band(contour: Contour, x0: tuple[float, float], d: float, h: float) 
     return x0[0], x0[1], equilibrium_margin(contour, x0[0], x0[1], d)
 
 
+def _refine_curve(
+    contour: Contour, x0: tuple[float, float], d: float, h: float, margin0: float
+) -> tuple[float, float, float]:
+    """The largest equilibrium share along a curve of F = 0 near x0: one finger's s as the
+    parameter (the pair's centre, else the thumb), the other solved by Brent's method."""
+    L = contour.perimeter
+    best = (x0[0], x0[1], margin0)
+    for moving in (0, 1):  # 0: solve the thumb's s1 for a given s2; 1: the pair's s2 for s1
+
+        def point(x: float, moving: int = moving) -> tuple[float, float] | None:
+            fixed = x0[moving]
+
+            def fn(y: float) -> float:
+                a, b = (y, x) if moving == 0 else (x, y)
+                return float(concurrency(contour, np.array([a]), np.array([b]), d)[0])
+
+            lo, hi = fixed - h, fixed + h
+            if fn(lo) * fn(hi) >= 0:
+                return None
+            y = float(brentq(fn, lo, hi, xtol=1e-14 * L))  # type: ignore[arg-type]
+            return (y % L, x % L) if moving == 0 else (x % L, y % L)
+
+        def objective(x: float) -> float:
+            pt = point(x)
+            if pt is None or mu_star_at(contour, [pt[0]], [pt[1]], d)[0] > MU_CURVE:
+                return 1.0
+            return -equilibrium_margin(contour, pt[0], pt[1], d)
+
+        centre = x0[1 - moving]
+        if objective(centre) >= 1.0:
+            continue
+        res = minimize_scalar(objective, bounds=(centre - 2 * h, centre + 2 * h), method="bounded",
+                              options={"xatol": 1e-12 * L})  # fmt: skip
+        pt = point(float(res.x))
+        if pt is not None and -float(res.fun) > best[2]:
+            best = (pt[0], pt[1], -float(res.fun))
+    return best
+
+
 def _families(contour: Contour, tm: ThreeMap) -> tuple[list[ThreeSeed], np.ndarray]:
     n, s, d, L = tm.n, tm.s, tm.spacing, tm.perimeter
     r0, t0 = _frames(contour, s)
@@ -177,6 +216,8 @@ def _families(contour: Contour, tm: ThreeMap) -> tuple[list[ThreeSeed], np.ndarr
         kind = "band" if in_band.any() else "curve"
         if kind == "band":  # the band is open in both directions: refine its most stable point
             a, b, margin = _refine_band(contour, (a, b), d, L / n)
+        else:  # along the curve F = 0
+            a, b, margin = _refine_curve(contour, (a, b), d, L / n, margin)
         mu = float(mu_star_at(contour, [a], [b], d)[0])
         seeds.append(ThreeSeed(kind=kind, s=(a, b), mu_star=mu, margin=margin, size=len(cand)))
     return seeds, mask

@@ -143,3 +143,58 @@ def test_bad_input_is_refused() -> None:
         three_map(c, c.perimeter, 16)
     with pytest.raises(ContourError):
         mu_star(np.zeros((3, 2)), np.zeros((3, 2)))
+
+
+def test_rectangle_seeds_are_its_four_bands_at_their_centres() -> None:
+    from graspcore.three import three_seeds
+
+    c = _rectangle(0.06, 0.03)
+    seeds = three_seeds(c, 0.01, 32)
+    bands = [sd for sd in seeds if sd.kind == "band"]
+    assert len(bands) == 4 and all(sd.mu_star == 0.0 for sd in bands)
+    # the most stable point of a band: the thumb opposite the pair's centre, shares 1/2, 1/4, 1/4
+    assert all(sd.margin == pytest.approx(0.25, abs=1e-9) for sd in bands)
+    for sd in bands:
+        assert mu_star_at(c, [sd.s[0]], [sd.s[1]], 0.01)[0] == 0.0
+    assert all(sd.mu_star > 0 for sd in seeds if sd.kind not in ("band", "curve"))
+
+
+def test_ellipse_curves_are_in_frictionless_equilibrium() -> None:
+    from graspcore.three.seeds import concurrency, three_seeds
+
+    c = ellipse_contour(n_control=32)
+    d = 0.02
+    curves = [sd for sd in three_seeds(c, d, 32) if sd.kind == "curve"]
+    # the thumb facing the pair across each axis (both ways round): four curves, each most
+    # stable where the thumb and the pair's centre are the axis' ends (by the mirror symmetry)
+    assert len(curves) == 4
+    ends = np.array([[0.0, 0.5], [0.5, 0.0], [0.25, 0.75], [0.75, 0.25]]) * c.perimeter
+    for sd in curves:
+        assert sd.mu_star == 0.0 and sd.margin > 0.25
+        gap = np.abs((np.array(sd.s) - ends + c.perimeter / 2) % c.perimeter - c.perimeter / 2).max(axis=1)
+        assert gap.min() < 1e-7 * c.perimeter
+        assert abs(concurrency(c, np.array([sd.s[0]]), np.array([sd.s[1]]), d)[0]) < 1e-12
+
+
+def test_cli_three(tmp_path) -> None:
+    import json
+
+    from graspcore.cli import main
+
+    f = tmp_path / "rect.json"
+    f.write_text(json.dumps({"kind": "polygon", "vertices": [[0, 0], [0.06, 0], [0.06, 0.03], [0, 0.03]]}))
+    out = tmp_path / "g.json"
+    assert (
+        main(["three", str(f), "--spacing", "0.01", "--grasp", "0.02", "0.12", "--mu", "0.2", "--json", str(out)]) == 0
+    )
+    g = json.loads(out.read_text())
+    # thumb at x = 0.02 below, pair centred at x = 0.03 above: |a - b| - d/2 = 0.005 over H = 0.03
+    assert g["mu_star"] == pytest.approx(0.005 / 0.03, rel=1e-12)
+    assert g["contacts"][0] == pytest.approx([0.02, 0.0]) and g["normals"][0] == pytest.approx([0.0, -1.0])
+    assert g["closed"] is True and len(g["contacts"]) == len(g["normals"]) == 3
+    assert main(["three", str(f), "--spacing", "0.01", "--grasp", "0.01", "0.02", "--json", str(out)]) == 0
+    assert json.loads(out.read_text())["mu_star"] is None  # all three on the bottom face
+    assert main(["three", str(f), "--spacing", "0.01", "--grid", "32", "--json", str(out)]) == 0
+    assert sum(s["kind"] == "band" for s in json.loads(out.read_text())["seeds"]) == 4
+    assert main(["three", str(f), "--spacing", "-1"]) == 2
+    assert main(["three", str(f), "--spacing", "0.01", "--mu", "nan"]) == 2
