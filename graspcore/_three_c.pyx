@@ -2,8 +2,9 @@
 """Compiled μ* of three contacts (use through :mod:`graspcore.three.grid`; MATH.md, "Three
 fingers"). The 20 triple determinants of the six cone-edge wrenches are polynomials of degree
 ≤ 3 in μ; force closure is read off their signs. μ* is bracketed by bisection on θ = atan μ
-(closed above, open below) until one determinant alone changes sign across the bracket, then
-that polynomial's root is solved to rounding and checked on both sides."""
+(closed above, open below) until at most four determinants change sign across the bracket;
+their roots, solved to rounding, are tried smallest first, and the first that closes at
+μ(1 + 1e-12) and not at μ(1 − 1e-12) is μ* (closure is monotone in μ)."""
 
 import itertools
 
@@ -138,12 +139,32 @@ cdef double root_in(double* c, double lo, double hi, double flo) noexcept nogil:
         xn = x - f / df if df != 0 else 0.5 * (lo + hi)
         if not (lo < xn < hi):
             xn = 0.5 * (lo + hi)
+        elif fabs(xn - x) <= 2e-16 * fabs(x):
+            return xn  # Newton has converged (the bracket may keep one far end)
         x = xn
     return 0.5 * (lo + hi)
 
 
-cdef double mu_one(double* pt, double* tg) noexcept nogil:
-    """μ* of three contacts: points pt[6] and tangents tg[6] (x, y per contact)."""
+cdef inline void narrow(double (*coef)[4], bint* skip, double theta, double* lo, double* hi, double* slo,
+                        double* shi, double* smid) noexcept nogil:
+    """Test closure at θ and move the bracket's end (and its sign vector) there."""
+    cdef int i
+    if not (lo[0] < theta < hi[0]):
+        return
+    values_at(coef, tan(theta), smid)
+    if closed(smid, skip):
+        hi[0] = theta
+        for i in range(20):
+            shi[i] = sgn(smid[i])
+    else:
+        lo[0] = theta
+        for i in range(20):
+            slo[i] = sgn(smid[i])
+
+
+cdef double mu_one(double* pt, double* tg, double hint) noexcept nogil:
+    """μ* of three contacts: points pt[6] and tangents tg[6] (x, y per contact); ``hint``, a
+    neighbour's μ* (or 0), narrows the first bracket to ±1 % of it."""
     cdef double base[6][3]
     cdef double bdet[20]
     cdef double coef[20][4]
@@ -151,13 +172,15 @@ cdef double mu_one(double* pt, double* tg) noexcept nogil:
     cdef double shi[20]
     cdef double smid[20]
     cdef bint skip[15]
+    cdef double roots[4]
+    cdef int nroot
     cdef double tx[3]
     cdef double ty[3]
     cdef double qx[3]
     cdef double qy[3]
     cdef double mx = (pt[0] + pt[2] + pt[4]) / 3.0, my = (pt[1] + pt[3] + pt[5]) / 3.0
     cdef double spread = 0.0, r, nx, ny, lo, hi, mid, mu, mu_lo, mu_hi, x
-    cdef int i, j, k, flip, nflip, it, f1, f2
+    cdef int i, j, k, nflip, it, f1, f2
     cdef bint c_mid
     for i in range(3):
         r = sqrt(tg[2 * i] * tg[2 * i] + tg[2 * i + 1] * tg[2 * i + 1])
@@ -214,23 +237,41 @@ cdef double mu_one(double* pt, double* tg) noexcept nogil:
         return 0.0
     lo = 0.0
     hi = 0.5 * M_PI
+    if hint > 0 and hint < INFINITY:
+        narrow(coef, skip, atan(hint * 1.01), &lo, &hi, slo, shi, smid)
+        narrow(coef, skip, atan(hint * 0.99), &lo, &hi, slo, shi, smid)
     for it in range(80):
         # one determinant alone changing sign across the bracket: closure starts at its root
         nflip = 0
-        flip = -1
         for i in range(20):
             if slo[i] * shi[i] < 0:
                 nflip += 1
-                flip = i
-        if nflip == 1 and hi < 0.5 * M_PI:
+        if 1 <= nflip <= 4 and hi < 0.5 * M_PI:
+            # the roots of the determinants changing sign, smallest first; one that closes just
+            # above and not just below is μ* to 1e-12 (closure is monotone). Several flip
+            # together where the cones' span sets μ* (a plateau: one root shared)
             mu_lo = tan(lo)
             mu_hi = tan(hi)
-            x = root_in(coef[flip], mu_lo, mu_hi, slo[flip])
-            values_at(coef, x * (1.0 + 1e-12), smid)
-            if closed(smid, skip):
-                values_at(coef, x * (1.0 - 1e-12), smid)
-                if not closed(smid, skip):
-                    return x
+            nroot = 0
+            for i in range(20):
+                if slo[i] * shi[i] < 0:
+                    roots[nroot] = root_in(coef[i], mu_lo, mu_hi, slo[i])
+                    nroot += 1
+            for i in range(nroot):  # insertion sort of at most 4
+                x = roots[i]
+                j = i - 1
+                while j >= 0 and roots[j] > x:
+                    roots[j + 1] = roots[j]
+                    j -= 1
+                roots[j + 1] = x
+            for i in range(nroot):
+                x = roots[i]
+                values_at(coef, x * (1.0 + 1e-12), smid)
+                if closed(smid, skip):
+                    values_at(coef, x * (1.0 - 1e-12), smid)
+                    if not closed(smid, skip):
+                        return x
+                    break
         mid = 0.5 * (lo + hi)
         if mid <= lo or mid >= hi:
             break
@@ -263,7 +304,7 @@ def mu_triples(const double[:, :, ::1] points, const double[:, :, ::1] tangents)
                 pt[2 * j + 1] = points[i, j, 1]
                 tg[2 * j] = tangents[i, j, 0]
                 tg[2 * j + 1] = tangents[i, j, 1]
-            out[i] = mu_one(pt, tg)
+            out[i] = mu_one(pt, tg, 0.0)
     return out_a
 
 
@@ -291,5 +332,6 @@ def mu_grid(const double[:, ::1] r1, const double[:, ::1] t1, const double[:, ::
                 tg[3] = ta[j, 1]
                 tg[4] = tb[j, 0]
                 tg[5] = tb[j, 1]
-                out[i, j] = mu_one(pt, tg)
+                # the neighbour along the row is a close guess: μ* is continuous off the corners
+                out[i, j] = mu_one(pt, tg, out[i, j - 1] if j > 0 else 0.0)
     return out_a

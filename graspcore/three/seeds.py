@@ -20,6 +20,7 @@ import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 from scipy.optimize import brentq, minimize, minimize_scalar
@@ -154,8 +155,8 @@ def _refine_curve(
         centre = x0[1 - moving]
         if objective(centre) >= 1.0:
             continue
-        res = minimize_scalar(objective, bounds=(centre - 2 * h, centre + 2 * h), method="bounded",
-                              options={"xatol": 1e-12 * L})  # fmt: skip
+        res: Any = minimize_scalar(objective, bounds=(centre - 2 * h, centre + 2 * h), method="bounded",
+                                   options={"xatol": 1e-12 * L})  # fmt: skip
         pt = point(float(res.x))
         if pt is not None and -float(res.fun) > best[2]:
             best = (pt[0], pt[1], -float(res.fun))
