@@ -207,7 +207,8 @@ def _families(contour: Contour, tm: ThreeMap) -> tuple[list[ThreeSeed], np.ndarr
     for lab in range(1, k + 1):
         cand = [(a, b) for (i, j, a, b) in points if labels[i, j] == lab]
         in_band = band & (labels == lab)
-        cand += [(float(s[i]), float(s[j])) for i, j in zip(*np.nonzero(in_band), strict=True)]
+        zero = (tm.mu_star == 0) & (labels == lab)  # nodes on the set itself (a symmetric grasp)
+        cand += [(float(s[i]), float(s[j])) for i, j in zip(*np.nonzero(zero), strict=True)]
         if not cand:
             continue
         margins = [equilibrium_margin(contour, a, b, d) for a, b in cand]
@@ -221,7 +222,29 @@ def _families(contour: Contour, tm: ThreeMap) -> tuple[list[ThreeSeed], np.ndarr
             a, b, margin = _refine_curve(contour, (a, b), d, L / n, margin)
         mu = float(mu_star_at(contour, [a], [b], d)[0])
         seeds.append(ThreeSeed(kind=kind, s=(a, b), mu_star=mu, margin=margin, size=len(cand)))
-    return seeds, mask
+    return _merge_bands(contour, seeds, d), mask
+
+
+def _merge_bands(contour: Contour, seeds: list[ThreeSeed], d: float) -> list[ThreeSeed]:
+    """One band per triple of straight pieces: a band narrower than a cell shows on the grid
+    as separate runs of nodes, which are one family."""
+    out: list[ThreeSeed] = []
+    by_pieces: dict[tuple[int, ...], int] = {}
+    m = contour.n_pieces
+    for sd in seeds:
+        if sd.kind != "band":
+            out.append(sd)
+            continue
+        u = contour.u_of_s(np.array([sd.s[0], sd.s[1] - 0.5 * d, sd.s[1] + 0.5 * d]))
+        key = tuple(int(x) for x in np.minimum(np.floor(u * m), m - 1))
+        if key not in by_pieces:
+            by_pieces[key] = len(out)
+            out.append(sd)
+            continue
+        k = by_pieces[key]
+        keep = out[k] if out[k].margin >= sd.margin else sd
+        out[k] = ThreeSeed(kind="band", s=keep.s, mu_star=keep.mu_star, margin=keep.margin, size=out[k].size + sd.size)
+    return out
 
 
 def _torus_gap(p: tuple[float, float], q: tuple[float, float], L: float) -> float:
@@ -249,7 +272,9 @@ def _grow(mask: np.ndarray) -> np.ndarray:
     return out
 
 
-def _minima(contour: Contour, tm: ThreeMap, near_family: np.ndarray) -> list[ThreeSeed]:
+def _minima(
+    contour: Contour, tm: ThreeMap, near_family: np.ndarray, families: Sequence[ThreeSeed] = ()
+) -> list[ThreeSeed]:
     mu = tm.mu_star
     n, L, d = tm.n, tm.perimeter, tm.spacing
     finite = np.isfinite(mu) & (mu > 0)
@@ -289,7 +314,16 @@ def _minima(contour: Contour, tm: ThreeMap, near_family: np.ndarray) -> list[Thr
         res = minimize(objective, x0, method="Nelder-Mead", options=options)
         a, b = float(res.x[0] % L), float(res.x[1] % L)
         value = float(res.fun)
-        if value <= 0 or value >= 1e300:
+        if value >= 1e300 or value < 0:
+            continue
+        if value == 0:  # the descent reached a μ* = 0 curve shorter than a cell: a family
+            margin = equilibrium_margin(contour, a, b, d)
+            if margin <= MARGIN_MIN:
+                continue
+            a, b, margin = _refine_curve(contour, (a, b), d, h, margin)
+            if any(_torus_gap((a, b), sd.s, L) < 4 * h for sd in (*families, *seeds)):
+                continue
+            seeds.append(ThreeSeed(kind="curve", s=(a, b), mu_star=0.0, margin=margin, size=1))
             continue
         if any(_torus_gap((a, b), sd.s, L) < 1e-6 * L for sd in seeds):
             continue
@@ -304,7 +338,9 @@ def three_seeds(contour: Contour, spacing: float, n: int = 128, tm: ThreeMap | N
     d = check_spacing(contour, spacing)
     tm = tm if tm is not None else three_map(contour, d, n)
     families, mask = _families(contour, tm)
-    minima = sorted(_minima(contour, tm, mask), key=lambda sd: sd.mu_star)
+    found = _minima(contour, tm, mask, families)
+    families += [sd for sd in found if sd.mu_star == 0]
+    minima = sorted((sd for sd in found if sd.mu_star > 0), key=lambda sd: sd.mu_star)
     return sorted(families, key=lambda sd: -sd.margin) + minima
 
 

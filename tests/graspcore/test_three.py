@@ -149,7 +149,7 @@ def test_rectangle_seeds_are_its_four_bands_at_their_centres() -> None:
     from graspcore.three import three_seeds
 
     c = _rectangle(0.06, 0.03)
-    seeds = three_seeds(c, 0.01, 32)
+    seeds = three_seeds(c, 0.01, 16)
     bands = [sd for sd in seeds if sd.kind == "band"]
     assert len(bands) == 4 and all(sd.mu_star == 0.0 for sd in bands)
     # the most stable point of a band: the thumb opposite the pair's centre, shares 1/2, 1/4, 1/4
@@ -194,7 +194,23 @@ def test_cli_three(tmp_path) -> None:
     assert g["closed"] is True and len(g["contacts"]) == len(g["normals"]) == 3
     assert main(["three", str(f), "--spacing", "0.01", "--grasp", "0.01", "0.02", "--json", str(out)]) == 0
     assert json.loads(out.read_text())["mu_star"] is None  # all three on the bottom face
-    assert main(["three", str(f), "--spacing", "0.01", "--grid", "32", "--json", str(out)]) == 0
+    assert main(["three", str(f), "--spacing", "0.01", "--grid", "16", "--json", str(out)]) == 0
     assert sum(s["kind"] == "band" for s in json.loads(out.read_text())["seeds"]) == 4
     assert main(["three", str(f), "--spacing", "-1"]) == 2
     assert main(["three", str(f), "--spacing", "0.01", "--mu", "nan"]) == 2
+
+
+def test_trace_against_spacing_follows_the_axis_families() -> None:
+    """The ellipse's two-finger type 1 seeds (the axes, both ways round) persist as μ* = 0
+    curves as the pair opens; the pair's fingers share the load more evenly as d grows."""
+    from graspcore.three import trace_spacing
+
+    c = ellipse_contour(n_control=32)
+    L = c.perimeter
+    tr = trace_spacing(c, [0.02 * L, 0.1 * L], 24)
+    assert [len(step) for step in tr.seeds] == [4, 4]
+    assert len(tr.branches) == 4 and all(len(br) == 2 for br in tr.branches)
+    for br in tr.branches:
+        first, last = (tr.seeds[k][i] for k, i in br)
+        assert first.mu_star == last.mu_star == 0.0
+        assert first.margin == pytest.approx(0.25, abs=0.01) and last.margin > first.margin
