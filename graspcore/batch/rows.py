@@ -231,8 +231,8 @@ def _base(part: str, spec: DesignSpec, sha: str | None, settings: str, grid: int
         settings=settings,
         grid=grid,
         mu=spec.mu,
-        finger=g.finger,
-        radius=g.radius if g.thin else None,
+        finger=spec.finger,
+        radius=g.radius if g.thin and spec.spacing is None else None,
     )
     return row
 
@@ -377,6 +377,15 @@ def part_rows(
     rows = []
     for d in designs:
         row = _base(part, d, sha, settings, grid)
+        if d.spacing is not None:  # a thumb against a pair: its own figures (batch/three_rows.py)
+            from graspcore.batch.three_rows import thumb_pair_row
+
+            try:
+                thumb_pair_row(row, contour, d, grid)
+            except Exception as exc:
+                row["error"] = one_line(exc)
+            rows.append(row)
+            continue
         radius = float(d.gripper.radius) if d.gripper.thin else 0.0
         if (radius, d.mu) not in analyses:
             try:

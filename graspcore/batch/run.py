@@ -258,7 +258,7 @@ def _error_rows(task: Task, message: str) -> list[Row]:
                 settings=task.settings.sha256,
                 grid=task.settings.grid,
                 mu=d.mu,
-                finger=d.gripper.finger,
+                finger=d.finger,
                 error=message,
             )
             rows.append(row)

@@ -4,6 +4,8 @@ A spec is ``{"finger": "thin" | "plates", "radius": m, "plate_width": m, "max_op
 "stroke": m, "clearance": m, "mu": MU, "force": N}``. ``finger`` and ``mu`` are required; a
 missing length takes the :class:`~graspcore.gripper.GripperModel` default, a missing force
 10 N. Unknown keys are refused (a typo must not silently fall back to a default).
+``{"finger": "thumb_pair", "spacing": m, "mu": MU}`` is a thumb against a pair of fingers
+``spacing`` apart (arc length; :mod:`graspcore.three`), judged by μ*.
 """
 
 from __future__ import annotations
@@ -20,7 +22,8 @@ from graspcore.gripper import FINGER_KINDS, GripperModel
 
 DEFAULT_FORCE = 10.0
 _LENGTHS = ("radius", "plate_width", "plate_thickness", "max_opening", "stroke", "clearance")
-_KEYS = ("finger", "mu", "force", *_LENGTHS)
+_KEYS = ("finger", "mu", "force", "spacing", *_LENGTHS)
+THUMB_PAIR = "thumb_pair"  # three fingers: a thumb against a pair (graspcore.three)
 _MAX_SPEC_BYTES = 64 * 1024
 
 
@@ -39,6 +42,7 @@ class DesignSpec:
     mu : friction coefficient between the fingers and the parts.
     force : grip force (N), for the simulation.
     sha256 : hash of the normalised spec (name excluded): a changed design is a new design.
+    spacing : the pair's spacing (m of arc length) of a thumb-and-pair design, else None.
     """
 
     name: str
@@ -46,11 +50,19 @@ class DesignSpec:
     mu: float
     force: float
     sha256: str
+    spacing: float | None = None
+
+    @property
+    def finger(self) -> str:
+        """The design's finger kind: the gripper's, or "thumb_pair"."""
+        return THUMB_PAIR if self.spacing is not None else self.gripper.finger
 
     def to_dict(self) -> dict[str, Any]:
         g = self.gripper
-        out: dict[str, Any] = {"finger": g.finger, "mu": self.mu, "force": self.force}
+        out: dict[str, Any] = {"finger": self.finger, "mu": self.mu, "force": self.force}
         out.update({k: float(getattr(g, k)) for k in _LENGTHS})
+        if self.spacing is not None:
+            out["spacing"] = self.spacing
         return out
 
 
@@ -65,10 +77,13 @@ def spec_from_dict(name: str, doc: object, where: str = "gripper spec") -> Desig
         if key not in doc:
             raise SpecError(f"{where}: {key!r} is required")
     finger = doc["finger"]
-    if finger not in FINGER_KINDS:
-        raise SpecError(f"{where}: 'finger' must be one of {', '.join(repr(f) for f in FINGER_KINDS)}, got {finger!r}")
+    kinds = (*FINGER_KINDS, THUMB_PAIR)
+    if finger not in kinds:
+        raise SpecError(f"{where}: 'finger' must be one of {', '.join(repr(f) for f in kinds)}, got {finger!r}")
+    if (finger == THUMB_PAIR) != ("spacing" in doc):
+        raise SpecError(f"{where}: 'spacing' is required for the thumb_pair finger, and only for it")
     nums: dict[str, float] = {}
-    for key in ("mu", "force", *_LENGTHS):
+    for key in ("mu", "force", "spacing", *_LENGTHS):
         if key not in doc:
             continue
         v = doc[key]
@@ -81,13 +96,16 @@ def spec_from_dict(name: str, doc: object, where: str = "gripper spec") -> Desig
     force = nums.pop("force", DEFAULT_FORCE)
     if not force > 0:
         raise SpecError(f"{where}: 'force' must be a positive force in newtons, got {force!r}")
-    try:
-        gripper = GripperModel(finger=finger, **nums)
+    spacing = nums.pop("spacing", None)
+    if spacing is not None and not spacing > 0:
+        raise SpecError(f"{where}: 'spacing' must be a positive arc length in metres, got {spacing!r}")
+    try:  # a thumb and pair has thin finger tips
+        gripper = GripperModel(finger="thin" if finger == THUMB_PAIR else finger, **nums)
     except (TypeError, ValueError) as exc:
         raise SpecError(f"{where}: {exc}") from exc
-    spec = DesignSpec(name=name, gripper=gripper, mu=mu, force=force, sha256="")
+    spec = DesignSpec(name=name, gripper=gripper, mu=mu, force=force, sha256="", spacing=spacing)
     digest = hashlib.sha256(json.dumps(spec.to_dict(), sort_keys=True).encode()).hexdigest()
-    return DesignSpec(name=name, gripper=gripper, mu=mu, force=force, sha256=digest)
+    return DesignSpec(name=name, gripper=gripper, mu=mu, force=force, sha256=digest, spacing=spacing)
 
 
 def load_spec(path: str | os.PathLike[str]) -> DesignSpec:

@@ -214,3 +214,27 @@ def test_trace_against_spacing_follows_the_axis_families() -> None:
         first, last = (tr.seeds[k][i] for k, i in br)
         assert first.mu_star == last.mu_star == 0.0
         assert first.margin == pytest.approx(0.25, abs=0.01) and last.margin > first.margin
+
+
+def test_batch_thumb_pair_design(tmp_path) -> None:
+    import json
+
+    from graspcore.batch.rows import COLUMN_NAMES, part_rows
+    from graspcore.batch.spec import SpecError, spec_from_dict
+
+    spec = spec_from_dict("tp", {"finger": "thumb_pair", "spacing": 0.01, "mu": 0.3})
+    assert spec.finger == "thumb_pair" and spec.to_dict()["spacing"] == 0.01
+    other = spec_from_dict("tp", {"finger": "thumb_pair", "spacing": 0.02, "mu": 0.3})
+    assert other.sha256 != spec.sha256
+    for bad in ({"finger": "thumb_pair", "mu": 0.3}, {"finger": "thin", "spacing": 0.01, "mu": 0.3},
+                {"finger": "thumb_pair", "spacing": -1, "mu": 0.3}):  # fmt: skip
+        with pytest.raises(SpecError):
+            spec_from_dict("x", bad)
+    f = tmp_path / "rect.json"
+    f.write_text(json.dumps({"kind": "polygon", "vertices": [[0, 0], [0.06, 0], [0.06, 0.03], [0, 0.03]]}))
+    too_wide = spec_from_dict("wide", {"finger": "thumb_pair", "spacing": 0.5, "mu": 0.3})
+    row, wide = part_rows("rect", str(f), (spec, too_wide), "s", 16)
+    assert set(row) == set(COLUMN_NAMES) and row["error"] is None
+    assert row["finger"] == "thumb_pair" and row["n_type1"] == 4 and row["best_S"] == 0.0
+    assert 0 < row["fc_fraction"] < 1 and row["sim_held"] is None
+    assert "spacing" in wide["error"]
