@@ -216,13 +216,17 @@ def _families(contour: Contour, tm: ThreeMap) -> tuple[list[ThreeSeed], np.ndarr
         a, b = cand[best]
         margin = margins[best]
         kind = "band" if in_band.any() else "curve"
-        if kind == "band":  # the band is open in both directions: refine its most stable point
-            a, b, margin = _refine_band(contour, (a, b), d, L / n)
-        else:  # along the curve F = 0
+        if kind == "curve":  # along the curve F = 0 (bands: once merged, below)
             a, b, margin = _refine_curve(contour, (a, b), d, L / n, margin)
         mu = float(mu_star_at(contour, [a], [b], d)[0])
         seeds.append(ThreeSeed(kind=kind, s=(a, b), mu_star=mu, margin=margin, size=len(cand)))
-    return _merge_bands(contour, seeds, d), mask
+    out = []
+    for sd in _merge_bands(contour, seeds, d):
+        if sd.kind == "band":  # the band is open in both directions: refine its most stable point
+            a, b, margin = _refine_band(contour, sd.s, d, L / n)
+            sd = ThreeSeed(kind="band", s=(a, b), mu_star=sd.mu_star, margin=margin, size=sd.size)
+        out.append(sd)
+    return out, mask
 
 
 def _merge_bands(contour: Contour, seeds: list[ThreeSeed], d: float) -> list[ThreeSeed]:
