@@ -238,3 +238,13 @@ def test_batch_thumb_pair_design(tmp_path) -> None:
     assert row["finger"] == "thumb_pair" and row["n_type1"] == 4 and row["best_S"] == 0.0
     assert 0 < row["fc_fraction"] < 1 and row["sim_held"] is None
     assert "spacing" in wide["error"]
+
+
+def test_thumb_on_a_pair_finger_is_the_two_finger_grasp_of_the_pair() -> None:
+    from graspcore.grasp import grasp_at_s
+
+    c = ellipse_contour(n_control=32)
+    L, d = c.perimeter, 0.1 * c.perimeter
+    for s2 in (0.3 * L, 0.7 * L):
+        mu = mu_star_at(c, [s2 - d / 2], [s2], d)[0]  # the thumb on finger A: a duplicated contact
+        assert mu == pytest.approx(grasp_at_s(c, s2 - d / 2, s2 + d / 2).friction, rel=1e-12)
