@@ -4,7 +4,7 @@ fingers"). The 20 triple determinants of the six cone-edge wrenches are polynomi
 ≤ 3 in μ; force closure is read off their signs. μ* is bracketed by bisection on θ = atan μ
 (closed above, open below) until at most four determinants change sign across the bracket;
 their roots, solved to rounding, are tried smallest first, and the first that closes at
-μ(1 + 1e-12) and not at μ(1 − 1e-12) is μ* (closure is monotone in μ)."""
+μ(1 + 1e-14) and not at μ(1 − 1e-14) is μ* (closure is monotone in μ)."""
 
 import itertools
 
@@ -248,7 +248,7 @@ cdef double mu_one(double* pt, double* tg, double hint) noexcept nogil:
                 nflip += 1
         if 1 <= nflip <= 4 and hi < 0.5 * M_PI:
             # the roots of the determinants changing sign, smallest first; one that closes just
-            # above and not just below is μ* to 1e-12 (closure is monotone). Several flip
+            # above and not just below is μ* to 1e-14 (closure is monotone). Several flip
             # together where the cones' span sets μ* (a plateau: one root shared)
             mu_lo = tan(lo)
             mu_hi = tan(hi)
@@ -266,9 +266,10 @@ cdef double mu_one(double* pt, double* tg, double hint) noexcept nogil:
                 roots[j + 1] = x
             for i in range(nroot):
                 x = roots[i]
-                values_at(coef, x * (1.0 + 1e-12), smid)
+                # 1e-14: two roots closer than that are one to the caller (rounding is ~1e-16)
+                values_at(coef, x * (1.0 + 1e-14), smid)
                 if closed(smid, skip):
-                    values_at(coef, x * (1.0 - 1e-12), smid)
+                    values_at(coef, x * (1.0 - 1e-14), smid)
                     if not closed(smid, skip):
                         return x
                     break
