@@ -338,8 +338,10 @@ def _minima(
 
 def three_seeds(contour: Contour, spacing: float, n: int = 128, tm: ThreeMap | None = None) -> list[ThreeSeed]:
     """The seeds of the μ* map at spacing d: the μ* = 0 families (each by its most stable
-    point), then the minima with μ* > 0 by increasing μ*."""
+    point), then the minima with μ* > 0 by increasing μ*; at d = 0 the two-finger seeds."""
     d = check_spacing(contour, spacing)
+    if d == 0:
+        return two_finger_seeds(contour, n)
     tm = tm if tm is not None else three_map(contour, d, n)
     families, mask = _families(contour, tm)
     found = _minima(contour, tm, mask, families)
@@ -348,13 +350,30 @@ def three_seeds(contour: Contour, spacing: float, n: int = 128, tm: ThreeMap | N
     return sorted(families, key=lambda sd: -sd.margin) + minima
 
 
+def two_finger_seeds(contour: Contour, n: int = 128) -> list[ThreeSeed]:
+    """The seeds at spacing 0: the pair is one finger, μ* = S, and the seeds are the two-finger
+    minima (:func:`graspcore.analysis.analyze`), each both ways round (the thumb at s1 or at s2:
+    different grasps for a thumb and pair). Kinds "type1", "type2s", "type2a"; margin 0 (the
+    pair's share is not defined at d = 0)."""
+    from graspcore.analysis import analyze
+
+    out: list[ThreeSeed] = []
+    for sd in analyze(contour, grid=max(int(n), 64)).minima():
+        s1, s2 = (float(x) for x in sd.grasp.s)
+        mu = 0.0 if sd.type == "1" else float(sd.grasp.friction)
+        for a, b in ((s1, s2), (s2, s1)):
+            out.append(ThreeSeed(kind=f"type{sd.type}", s=(a, b), mu_star=mu, margin=0.0, size=1))
+    return out
+
+
 @dataclass(frozen=True)
 class SpacingTrace:
     """Seeds traced as the pair's spacing grows (a bifurcation diagram against d).
 
     Attributes
     ----------
-    spacings : (k,) the spacings, increasing (the first may be 0: the two-finger map).
+    spacings : (k,) the spacings, increasing (the first may be 0: the two-finger seeds,
+        :func:`two_finger_seeds`).
     seeds : per spacing, its seeds.
     branches : chains of (step, seed index) linking each seed to the nearest seed of the next
         spacing within ``link`` (torus distance in (s1, s2)); a branch that ends is a seed that

@@ -207,12 +207,13 @@ def test_trace_against_spacing_follows_the_axis_families() -> None:
 
     c = ellipse_contour(n_control=32)
     L = c.perimeter
-    tr = trace_spacing(c, [0.02 * L, 0.1 * L], 24)
-    assert [len(step) for step in tr.seeds] == [4, 4]
-    assert len(tr.branches) == 4 and all(len(br) == 2 for br in tr.branches)
+    tr = trace_spacing(c, [0.0, 0.02 * L, 0.1 * L], 24)
+    assert [len(step) for step in tr.seeds] == [4, 4, 4]
+    assert {sd.kind for sd in tr.seeds[0]} == {"type1"}  # d = 0: the two-finger seeds, both ways round
+    assert len(tr.branches) == 4 and all(len(br) == 3 for br in tr.branches)
     for br in tr.branches:
-        first, last = (tr.seeds[k][i] for k, i in br)
-        assert first.mu_star == last.mu_star == 0.0
+        zero, first, last = (tr.seeds[k][i] for k, i in br)
+        assert zero.mu_star == first.mu_star == last.mu_star == 0.0
         assert first.margin == pytest.approx(0.25, abs=0.01) and last.margin > first.margin
 
 
