@@ -122,7 +122,6 @@ def test_rectangle_band_and_closed_form() -> None:
 def test_equilateral_triangle_hand_values() -> None:
     c = Path.polygon([[0, 0], [1, 0], [0.5, SQRT3 / 2]]).to_contour()
     # thumb at the base's midpoint, pair centred on the apex: normal lines concurrent, μ* = 0
-    assert np.all(mu_star_at(c, [0.5] * 3, [2.0] * 3, [0.1, 0.4, 1.0][0]) == 0.0)
     for d in (0.1, 0.4, 1.0):
         assert mu_star_at(c, [0.5], [2.0], d)[0] == 0.0
     # thumb on the base at distance x from the vertex (1, 0), pair on the next side at y ± d/2:
