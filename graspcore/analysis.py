@@ -7,6 +7,7 @@ import time
 import weakref
 from dataclasses import dataclass, field, replace
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -19,6 +20,9 @@ from graspcore.grasp import Grasp
 from graspcore.jaws import JawProfile, jaw_profile
 from graspcore.regions import MergeTree, merge_tree
 from graspcore.seeds import Seed, find_seeds_with_notes
+
+if TYPE_CHECKING:
+    from graspcore.certify import Certificate
 
 DEFAULT_GRID = 256
 # Seed candidates come from their own grid, whatever the display grid: at least this fine,
@@ -280,6 +284,14 @@ class Analysis:
             # +inf on the offset's corner arcs (κ_off = 1/R), where p is the corner itself
             kappa = np.where(k_off * self.finger_radius < 1.0, k_off / (1.0 - self.finger_radius * k_off), np.inf)
         return replace(grasp, u=u, s=self.part.s_of_u(u), points=p, kappa=kappa)
+
+    def certify(self, systems: tuple[str, ...] = ("1", "2s", "2a")) -> Certificate:
+        """A proof of where every root of the seed systems lies, and which seeds sit in unique
+        boxes (:func:`graspcore.certify.certify`; MATH.md, "Certified seeds"). Computed per
+        call (seconds). Disc fingers: the certificate is of the analysed offset."""
+        from graspcore.certify import certify  # python-flint only when asked for
+
+        return certify(self.contour, self.seeds, systems)
 
     def minima(self) -> tuple[Seed, ...]:
         """The seed grasps proper: type 1 seeds and type 2 minima."""

@@ -24,6 +24,7 @@ _COMMANDS: tuple[str, ...] = (
     "graspcore.capture_cli",  # capture and track: images and video to contours
     "graspcore.simulate_cli",  # simulate: a grasp squeezed and lifted in MuJoCo
     "graspcore.batch.cli",  # batch: a part catalogue against gripper designs on Dask
+    "graspcore.certify.cli",  # verify-certificate: re-check an analyze --certify certificate
 )
 
 
@@ -32,7 +33,7 @@ def _kind(seed: object) -> str:
     return str(getattr(seed, "display_kind", getattr(seed, "kind", "")))
 
 
-def _table(analysis: Analysis, mu: float) -> str:
+def _table(analysis: Analysis, mu: float, certified: frozenset[int] | None = None) -> str:
     c = analysis.contour
     lines = [
         f"contour: {f'{c.n_pieces} pieces' if c.is_piecewise else f'{c.n_control} control points'}, "
@@ -48,11 +49,12 @@ def _table(analysis: Analysis, mu: float) -> str:
         f"{'rank':>4} {'type':>4} {'kind':>8} {'stability':>11} {'s1':>9} {'s2':>9} {'S':>9} "
         f"{'alpha1':>8} {'alpha2':>8} {'det J':>10} {'hull':>4} {'safe1 mm':>9} {'safe2 mm':>9}",
     ]
-    for sd in analysis.seeds:
+    for i, sd in enumerate(analysis.seeds):
         g = sd.grasp
         safe = sd.safe_range * 1e3
+        mark = "" if certified is None else "*" if i in certified else " "
         lines.append(
-            f"{sd.rank:>4} {sd.type:>4} {_kind(sd):>8} {sd.stability or '-':>11} {g.s[0]:>9.5f} {g.s[1]:>9.5f} "
+            f"{sd.rank:>4}{mark} {sd.type:>4} {_kind(sd):>8} {sd.stability or '-':>11} {g.s[0]:>9.5f} {g.s[1]:>9.5f} "
             f"{g.friction:>9.5f} {g.alpha_deg[0]:>8.3f} {g.alpha_deg[1]:>8.3f} {g.det_j:>10.4g} "
             f"{'yes' if sd.on_hull else 'no':>4} {safe[0]:>9.4f} {safe[1]:>9.4f}"
         )
@@ -72,11 +74,16 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
         raise ContourError("--mu must be a positive friction coefficient below 100")
     # disc fingers: centres on the R-offset, judged at their contacts (the catalogue run's function)
     analysis = analyze_fingers(contour, args.finger_radius, grid=args.grid, mu_static=args.mu)
-    print(_table(analysis, args.mu))
+    cert = analysis.certify() if args.certify else None
+    print(_table(analysis, args.mu, None if cert is None else cert.certified_seeds))
+    if cert is not None:
+        print(cert.describe())
     if args.json:
         data = analysis.to_dict()  # of the offset for disc fingers: its perimeter, s and points
         if args.finger_radius:
             data["part_perimeter"] = contour.perimeter
+        if cert is not None:
+            data["certificate"] = cert.to_dict()
         with open(args.json, "w", encoding="utf-8") as fh:
             json.dump(data, fh, indent=2)
     return 0
@@ -101,6 +108,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument(
         "--finger-radius", type=float, default=0.0, metavar="R", help="disc finger radius in metres (default 0: points)"
     )
+    p.add_argument(
+        "--certify", action="store_true",
+        help="prove where every seed system root lies (ball arithmetic); mark certified seeds with *",
+    )  # fmt: skip
     add_heal_argument(p)
     p.set_defaults(run=_cmd_analyze)
     for name in _COMMANDS:

@@ -1,0 +1,225 @@
+"""Certified seeds: a proof, in ball arithmetic, of where every root of the seed systems lies
+(MATH.md, "Certified seeds").
+
+``certify(contour, seeds)`` runs branch and prune (:mod:`graspcore.certify.solver`) over the
+torus for each seed system and returns a :class:`Certificate`: the unique boxes (each holding
+exactly one root, narrowed to at most 1e-9 of the perimeter, with the seed it holds), the
+unknown boxes with their reasons, and the counts. ``complete`` is true only when every leaf
+was excluded or unique.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from graspcore._types import FloatArray
+from graspcore.contour import Contour
+from graspcore.errors import ContourError
+
+SYSTEMS = ("1", "2s", "2a")
+NARROW = 1e-9  # unique boxes are at most this fraction of the perimeter wide
+# the arc-length map s(u) is the contour's table, accurate to ~3e-15 L (MATH.md, "Arc length"):
+# box ends in s are moved outward by this fraction of L
+S_MARGIN = 1e-13
+
+
+@dataclass(frozen=True)
+class CertBox:
+    """One unique or unknown leaf.
+
+    Attributes
+    ----------
+    system : "1", "2s" or "2a".
+    s : (2, 2) arc-length box ``[[s1_lo, s1_hi], [s2_lo, s2_hi]]`` in metres; ``s_lo`` is in
+        [0, L) and ``s_hi`` may pass L (read mod L).
+    status : "unique" (exactly one root) or "unknown".
+    seed : index into the analysis' seeds of the seed in the box (either finger order), or
+        None (a unique root that is no seed: a finger would pull, S > 10, or it lies in the
+        1 % diagonal band).
+    reason : why an unknown box is unknown ("" for unique boxes).
+    g : (2, 2) the box in the knot coordinate g = n u where it was proven.
+    """
+
+    system: str
+    s: FloatArray
+    status: str
+    seed: int | None
+    reason: str
+    g: FloatArray
+
+    def to_dict(self) -> dict[str, object]:
+        out: dict[str, object] = {"system": self.system, "s": self.s.tolist(), "status": self.status, "seed": self.seed}
+        if self.status == "unknown":
+            out["reason"] = self.reason
+        return out
+
+
+@dataclass(frozen=True)
+class Certificate:
+    """Where every root of the seed systems lies (:func:`certify`).
+
+    Attributes
+    ----------
+    complete : every leaf of every system was excluded or unique (so the seed list holds every
+        type 1 seed, and every type 2 point with S <= 10 outside the type 2 band).
+    boxes : the unique and unknown leaves.
+    leaves, excluded, unknown : leaf counts over all systems (``band`` leaves are counted in
+        ``leaves`` and ``band``, neither excluded nor unknown).
+    band : type 2 leaves inside the band of ``band_spans`` knot spans about the diagonal,
+        where type 2 is not certified (the critical set traces the knots there, MATH.md).
+    seconds : wall time of the search.
+    systems : the systems certified.
+    """
+
+    complete: bool
+    boxes: tuple[CertBox, ...]
+    leaves: int
+    excluded: int
+    unknown: int
+    band: int
+    band_spans: float
+    seconds: float
+    systems: tuple[str, ...]
+
+    @property
+    def certified_seeds(self) -> frozenset[int]:
+        """Indices of the seeds that sit in a unique box."""
+        return frozenset(b.seed for b in self.boxes if b.status == "unique" and b.seed is not None)
+
+    def to_dict(self) -> dict[str, object]:
+        """The ``"certificate"`` JSON object of issue 27 (plus ``band``, ``band_spans`` and
+        ``systems``, and ``reason`` on unknown boxes)."""
+        return {
+            "complete": self.complete,
+            "boxes": [b.to_dict() for b in self.boxes],
+            "leaves": self.leaves,
+            "excluded": self.excluded,
+            "unknown": self.unknown,
+            "seconds": self.seconds,
+            "band": self.band,
+            "band_spans": self.band_spans,
+            "systems": list(self.systems),
+        }
+
+    def describe(self) -> str:
+        """One or a few lines for the command line."""
+        n_unique = sum(b.status == "unique" for b in self.boxes)
+        head = (
+            f"certificate ({', '.join(self.systems)}): {self.leaves} leaves, {self.excluded} excluded, "
+            f"{n_unique} unique, {self.unknown} unknown, {self.seconds:.2f} s"
+        )
+        if self.complete:
+            return head + "\nthe seed list is proven complete (seeds marked * sit in a unique box)"
+        lines = [head, "the seed list is NOT proven complete: roots may lie in the unknown boxes"]
+        for b in self.boxes:
+            if b.status == "unknown":
+                lines.append(
+                    f"  type {b.system}: s1 in [{b.s[0, 0]:.6g}, {b.s[0, 1]:.6g}], "
+                    f"s2 in [{b.s[1, 0]:.6g}, {b.s[1, 1]:.6g}] m: {b.reason}"
+                )
+                if len(lines) > 12:
+                    lines.append("  ...")
+                    break
+        return "\n".join(lines)
+
+
+def certify(contour: Contour, seeds: Sequence[object] = (), systems: Sequence[str] = SYSTEMS) -> Certificate:
+    """Prove where every root of the seed systems lies on ``contour``.
+
+    Parameters
+    ----------
+    contour : a uniform periodic B-spline of degree >= 3 (piecewise contours of lines, arcs
+        and corners are not certified yet).
+    seeds : the analysis' seeds (objects with ``type`` and ``grasp.u``); each unique box names
+        the seed it holds.
+    systems : the seed systems to certify ("1", "2s", "2a").
+
+    Raises
+    ------
+    ContourError
+        For piecewise contours, splines of degree below 3, or an unknown system name.
+    """
+    from graspcore.certify.balls import SplineBalls
+    from graspcore.certify.solver import TYPE2_BAND, Solver, Tally
+
+    if contour.control_points is None:
+        raise ContourError(
+            "certificates cover smooth B-spline contours; piecewise ones (lines, arcs, corners) are not certified yet"
+        )
+    if contour.degree < 3:
+        raise ContourError(
+            f"certificates need a B-spline of degree >= 3 (C2: its fields continuous); got {contour.degree}"
+        )
+    bad = [s for s in systems if s not in SYSTEMS]
+    if bad or not systems:
+        raise ContourError(f"unknown seed systems {bad!r}; choose from {SYSTEMS}")
+    t0 = time.perf_counter()
+    solver = Solver(SplineBalls(contour.control_points.tolist(), contour.degree))
+    tally = Tally()
+    leaves = []
+    for name in systems:
+        leaves.extend(solver.solve(name, tally))
+    n = contour.n_control
+    boxes: list[CertBox] = []
+    for lf in leaves:
+        g = np.array([[lf.narrow[0], lf.narrow[1]], [lf.narrow[2], lf.narrow[3]]])
+        seed = None
+        if lf.status == "unique":
+            big = np.array([[lf.box[0], lf.box[1]], [lf.box[2], lf.box[3]]])
+            seed, g = _match_seed(seeds, lf.system, big, g, n)
+        boxes.append(CertBox(lf.system, _to_s(contour, g), lf.status, seed, lf.reason, g))
+    boxes.sort(key=lambda b: (SYSTEMS.index(b.system), b.status != "unique", b.s[0, 0], b.s[1, 0]))
+    unknown = sum(b.status == "unknown" for b in boxes)
+    return Certificate(
+        complete=unknown == 0,
+        boxes=tuple(boxes),
+        leaves=tally.leaves,
+        excluded=tally.excluded,
+        unknown=unknown,
+        band=tally.band,
+        band_spans=TYPE2_BAND,
+        seconds=time.perf_counter() - t0,
+        systems=tuple(systems),
+    )
+
+
+def _match_seed(
+    seeds: Sequence[object], system: str, big: FloatArray, narrow: FloatArray, n: int
+) -> tuple[int | None, FloatArray]:
+    """The seed of ``system`` inside the proven box ``big`` (either finger order, g mod n), and
+    the reported box: the hull of ``narrow`` and the seed (still inside ``big``, so it holds the
+    one root and the seed)."""
+    for i, sd in enumerate(seeds):
+        if getattr(sd, "type", None) != system:
+            continue
+        u = np.asarray(sd.grasp.u, dtype=np.float64)  # type: ignore[attr-defined]
+        for pair in (u, u[::-1]):
+            g = pair * n
+            g = g + n * np.floor((big[:, 0] - g) / n + 1.0)  # the copy at or above the box's start
+            g = np.where(g - n >= big[:, 0], g - n, g)
+            if np.all((big[:, 0] <= g) & (g <= big[:, 1])):
+                hull = np.stack([np.minimum(narrow[:, 0], g), np.maximum(narrow[:, 1], g)], axis=1)
+                return i, hull
+    return None, narrow
+
+
+def _to_s(contour: Contour, g: FloatArray) -> FloatArray:
+    """Arc-length box of a knot-coordinate box (2, 2), ends moved out by S_MARGIN L."""
+    n, big_l = contour.n_control, contour.perimeter
+    out = np.empty((2, 2))
+    for i in range(2):
+        lo, hi = float(g[i, 0]), float(g[i, 1])
+        turns = math.floor(lo / n)
+        lo_u, hi_u = lo / n - turns, hi / n - turns
+        s = contour.s_of_u(np.mod(np.array([lo_u, hi_u]), 1.0))
+        s_lo = float(s[0]) - S_MARGIN * big_l
+        s_hi = float(s[1]) + (big_l if hi_u >= 1.0 else 0.0) + S_MARGIN * big_l
+        if s_lo < 0:
+            s_lo, s_hi = s_lo + big_l, s_hi + big_l
+        out[i] = (s_lo, s_hi)
+    return out

@@ -1,0 +1,300 @@
+"""Branch and prune over the torus of finger pairs, in the knot coordinate g (MATH.md,
+"Certified seeds").
+
+A box is a pair of float intervals of g in [g0, g0 + n] (the torus cut at g0, an offset no
+root of a symmetric shape sits on). Each box of each system is, in this order: excluded by
+range (0 outside a ball enclosure of a field), excluded for type 2 because S > S_MAX or the
+grasp is infeasible throughout, excluded by the diagonal lemma, proven to hold exactly one
+root by the Krawczyk test (or none, when K(X) misses X), or bisected; a box still open at the
+subdivision limit is unknown, with its reason.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from flint import arb
+
+from graspcore.certify.balls import SplineBalls, Vec, dual_jets, interval
+from graspcore.certify.systems import ORDER, angles, system
+
+S_MAX = 10.0  # type 2 points are seeds up to S = 10 (MATH.md); the type 2 search covers S <= S_MAX
+SEAM = 0.31830988618379067  # the torus is cut at g0 = 1/π of a span
+KRAWCZYK_WIDTH = 0.25  # Krawczyk is tried on boxes at most this wide (spans)
+SINGULAR_WIDTH = 2.0**-17  # a box this small whose det J holds 0 is unknown (a fold, a continuum)
+MIN_WIDTH = 2.0**-40  # the subdivision limit (spans)
+MAX_LEAVES = 200_000
+TYPE2_BAND = 2.0  # spans: type 2 is certified outside this band about the diagonal (MATH.md)
+NARROW_WIDTH = 1e-13  # unique boxes are narrowed below this (spans) or until K stops shrinking
+
+Box = tuple[float, float, float, float]  # p_lo, p_hi, q_lo, q_hi (g)
+
+
+@dataclass(frozen=True)
+class Leaf:
+    """A unique or unknown leaf: ``box`` where it was decided, ``narrow`` the Krawczyk-narrowed
+    box holding the root (unique; else ``box``), ``reason`` for unknown leaves."""
+
+    system: str
+    status: str
+    box: Box
+    narrow: Box
+    reason: str = ""
+
+
+@dataclass
+class Tally:
+    leaves: int = 0
+    excluded: int = 0
+    band: int = 0
+
+
+class Solver:
+    """Branch and prune for one contour (its spans as balls)."""
+
+    def __init__(self, balls: SplineBalls) -> None:
+        self.balls = balls
+        self.n = balls.n
+        self._jets: dict[tuple[float, float], list[Vec]] = {}
+
+    def jets(self, lo: float, hi: float) -> list[Vec]:
+        key = (lo, hi)
+        got = self._jets.get(key)
+        if got is None:
+            got = self.balls.jets(lo, hi, 3)
+            if len(self._jets) > 400_000:
+                self._jets.clear()
+            self._jets[key] = got
+        return got
+
+    def solve(self, name: str, tally: Tally) -> list[Leaf]:
+        n, g0 = float(self.n), SEAM
+        stack: list[Box] = [(g0, g0 + n, g0, g0 + n)]
+        out: list[Leaf] = []
+        while stack:
+            box = stack.pop()
+            verdict = self._decide(name, box)
+            if verdict is None:
+                stack.extend(_bisect(box))
+                continue
+            tally.leaves += 1
+            if verdict == "excluded":
+                tally.excluded += 1
+            elif verdict == "band":
+                tally.band += 1
+            elif isinstance(verdict, Leaf):
+                out.append(verdict)
+            if tally.leaves > MAX_LEAVES:
+                out.extend(Leaf(name, "unknown", b, b, "subdivision budget exhausted") for b in stack)
+                tally.leaves += len(stack)
+                return out
+        return out
+
+    def _decide(self, name: str, box: Box) -> Leaf | str | None:
+        p0, p1, q0, q1 = box
+        j1, j2 = self.jets(p0, p1), self.jets(q0, q1)
+        f1, f2 = system(name, j1, j2)
+        if not (f1.contains(0) and f2.contains(0)):
+            return "excluded"
+        if name != "1" and _steep(j1, j2):
+            return "excluded"
+        if self._diagonal_lemma(name, box):
+            return "excluded"
+        if name != "1" and self._in_band(box):
+            return "band"
+        width = max(p1 - p0, q1 - q0)
+        lin = Linear(self, name, box)
+        if lin.excludes() or (name != "1" and lin.steep(self)):
+            return "excluded"
+        if width <= KRAWCZYK_WIDTH:
+            k = lin.krawczyk()
+            if k == "none":
+                return "excluded"
+            if isinstance(k, tuple):
+                return Leaf(name, "unique", box, self._narrow(name, k))
+            if width <= SINGULAR_WIDTH and k == "singular":
+                return Leaf(name, "unknown", box, box, self._singular_reason(name, box))
+        if width <= MIN_WIDTH:
+            return Leaf(name, "unknown", box, box, "not resolved at the subdivision limit")
+        return None
+
+    def _narrow(self, name: str, box: Box) -> Box:
+        for _ in range(60):
+            if max(box[1] - box[0], box[3] - box[2]) <= NARROW_WIDTH:
+                break
+            k = Linear(self, name, box).krawczyk(narrow=True)
+            if not isinstance(k, tuple) or k == box:
+                break
+            box = k
+        return box
+
+    def _diagonal_lemma(self, name: str, box: Box) -> bool:
+        """MATH.md's diagonal lemmas, on boxes whose fingers are within a few spans.
+
+        Type 1: w = (q - p) W with W in the hull of r' between the fingers, so F1 = (q - p) W · r_1'
+        vanishes only on q = p when 0 is outside the enclosure of W · r_1'. Type 2: with
+        w = (q - p) r_1' + (q - p)² V / 2 (V in the hull of r''), Y1 = (q - p)² (-N1) · V / 2 and
+        |X1| >= |q - p| (v1² - |q - p| |N1 x V| / 2), so S > S_MAX on q != p wherever
+        v1² > D (|N1 x V| + S_MAX |N1 · V|) / 2, D the largest |q - p| in the box (and the same
+        with the fingers exchanged)."""
+        p0, p1, q0, q1 = box
+        n = float(self.n)
+        best = None
+        for shift in (0.0, n, -n):
+            lo, hi = min(p0, q0 + shift), max(p1, q1 + shift)
+            if best is None or hi - lo < best[1] - best[0]:
+                best = (lo, hi, shift)
+        assert best is not None
+        lo, hi, shift = best
+        if hi - lo > (2.0 if name == "1" else 8.0):  # the fingers are spans apart: no lemma
+            return False
+        j1, j2 = self.jets(p0, p1), self.jets(q0, q1)
+        if name == "1":
+            big_w = self.balls.jets(lo, hi, 1)[1]  # r' over the hull
+            return not (big_w[0] * j1[1][0] + big_w[1] * j1[1][1]).contains(0)
+        v = self.balls.jets(lo, hi, 2)[2]  # r'' over the hull
+        dist = arb(max(abs(q1 + shift - p0), abs(p1 - q0 - shift)))
+        for jj in (j1, j2):
+            d = jj[1]
+            nn = (d[1], -d[0])
+            cr = abs(nn[0] * v[1] - nn[1] * v[0])
+            dt = abs(nn[0] * v[0] + nn[1] * v[1])
+            if bool(d[0] * d[0] + d[1] * d[1] - dist * (cr + S_MAX * dt) / 2 > 0):
+                return True
+        return False
+
+    def _in_band(self, box: Box) -> bool:
+        """The box lies within TYPE2_BAND spans of the diagonal (on the torus)."""
+        p0, p1, q0, q1 = box
+        lo, hi = q0 - p1, q1 - p0  # q - p over the box
+        return any(lo + k * self.n > -TYPE2_BAND and hi + k * self.n < TYPE2_BAND for k in (-1, 0, 1))
+
+    def _singular_reason(self, name: str, box: Box) -> str:
+        p0, p1, q0, q1 = box
+        corners = [(p0, q0), (p0, q1), (p1, q0), (p1, q1), (0.5 * (p0 + p1), 0.5 * (q0 + q1))]
+        zero = 0
+        for p, q in corners:
+            f1, f2 = system(name, self.balls.jets(p, p, 3), self.balls.jets(q, q, 3))
+            zero += int(f1.contains(0) and f2.contains(0))
+        if zero >= 3:
+            return "non-isolated: the fields vanish throughout the box (a continuum of roots)"
+        return "singular Jacobian: det J holds 0 (a fold, where two roots meet)"
+
+
+def _steep(j1: list[Vec], j2: list[Vec]) -> bool:
+    """S > S_MAX (or a finger pulls) everywhere in the box: |X_i| - S_MAX Y_i > 0 for some i."""
+    x1, y1, x2, y2 = angles(j1, j2)
+    return bool(abs(x1) - S_MAX * y1 > 0) or bool(abs(x2) - S_MAX * y2 > 0)
+
+
+def _bisect(box: Box) -> list[Box]:
+    p0, p1, q0, q1 = box
+    if p1 - p0 >= q1 - q0:
+        m = 0.5 * (p0 + p1)
+        return [(p0, m, q0, q1), (m, p1, q0, q1)]
+    m = 0.5 * (q0 + q1)
+    return [(p0, p1, q0, m), (p0, p1, m, q1)]
+
+
+class Linear:
+    """The mean-value form of a system on a box: F(m) at the middle m and the enclosure J(X) of
+    its Jacobian over the box X (forward-mode duals of the span jets), so that
+    F(x) ∈ F(m) + J(X) (x - m) for every x in X (Clarke's mean-value theorem where J jumps at
+    a knot: J(X) is the hull of both spans' Jacobians, F stays continuous)."""
+
+    def __init__(self, solver: Solver, name: str, box: Box) -> None:
+        p0, p1, q0, q1 = box
+        self.box = box
+        ja = dual_jets(solver.jets(p0, p1), True)
+        jb = dual_jets(solver.jets(q0, q1), False)
+        d1, d2 = system(name, ja, jb)
+        self.jac = ((d1.a, d1.b), (d2.a, d2.b))
+        self.mp, self.mq = 0.5 * (p0 + p1), 0.5 * (q0 + q1)
+        o = ORDER[name]
+        self.fm = system(name, solver.balls.jets(self.mp, self.mp, o), solver.balls.jets(self.mq, self.mq, o))
+        self.xp, self.xq = interval(p0, p1), interval(q0, q1)
+        self.dp, self.dq = self.xp - arb(self.mp), self.xq - arb(self.mq)
+
+    def excludes(self) -> bool:
+        """0 lies outside the mean-value enclosure of a field."""
+        return any(not (self.fm[i] + self.jac[i][0] * self.dp + self.jac[i][1] * self.dq).contains(0) for i in range(2))
+
+    def steep(self, solver: Solver) -> bool:
+        """S > S_MAX (or a finger pulls) throughout the box, by the mean-value form of
+        ±X_i - S_MAX Y_i (tighter than :func:`_steep` on small boxes)."""
+        p0, p1, q0, q1 = self.box
+        ja = dual_jets(solver.jets(p0, p1), True)
+        jb = dual_jets(solver.jets(q0, q1), False)
+        xs = angles(ja, jb)
+        o = ORDER["2s"]
+        ms = angles(solver.balls.jets(self.mp, self.mp, o), solver.balls.jets(self.mq, self.mq, o))
+        for i in (0, 2):
+            x, y, mx, my = xs[i], xs[i + 1], ms[i], ms[i + 1]
+            for sg in (1, -1):
+                val = sg * mx - S_MAX * my
+                da, db = sg * x.a - S_MAX * y.a, sg * x.b - S_MAX * y.b
+                if bool(val + da * self.dp + db * self.dq > 0):
+                    return True
+        return False
+
+    def krawczyk(self, narrow: bool = False) -> Box | str:
+        """The Krawczyk test: a box (K(X) ∩ X) when K(X) lies in the interior of X (exactly
+        one root in X), "none" when K(X) misses X (no root), "singular" when the Jacobian's
+        enclosure holds a singular matrix, else "open". ``narrow``: return K(X) ∩ X whenever
+        it is not empty (X already proven to hold its one root)."""
+        jac, fm = self.jac, self.fm
+        p0, p1, q0, q1 = self.box
+        det = jac[0][0] * jac[1][1] - jac[0][1] * jac[1][0]
+        a, b = float(jac[0][0].mid()), float(jac[0][1].mid())
+        c, d = float(jac[1][0].mid()), float(jac[1][1].mid())
+        dm = a * d - b * c
+        if dm == 0.0 or not all(map(_finite, (a, b, c, d, dm))):
+            return "singular" if det.contains(0) else "open"
+        y = ((arb(d / dm), arb(-b / dm)), (arb(-c / dm), arb(a / dm)))
+        # K = m - Y F(m) + (I - Y J(X)) (X - m)
+        k = []
+        for i in range(2):
+            yf = y[i][0] * fm[0] + y[i][1] * fm[1]
+            m00 = (1 if i == 0 else 0) - (y[i][0] * jac[0][0] + y[i][1] * jac[1][0])
+            m01 = (1 if i == 1 else 0) - (y[i][0] * jac[0][1] + y[i][1] * jac[1][1])
+            k.append(-yf + m00 * self.dp + m01 * self.dq)
+        kp, kq = k[0] + arb(self.mp), k[1] + arb(self.mq)
+        if not (kp.overlaps(self.xp) and kq.overlaps(self.xq)):
+            return "none"
+        inside = self.xp.contains_interior(kp) and self.xq.contains_interior(kq)
+        if inside or narrow:
+            lo_p, hi_p = max(p0, _lower(kp)), min(p1, _upper(kp))
+            lo_q, hi_q = max(q0, _lower(kq)), min(q1, _upper(kq))
+            if lo_p > hi_p or lo_q > hi_q:
+                return "none"
+            return (lo_p, hi_p, lo_q, hi_q)
+        return "singular" if det.contains(0) else "open"
+
+
+def _finite(x: float) -> bool:
+    return x == x and abs(x) != float("inf")
+
+
+def _lower(x: arb) -> float:
+    """A float at or below every point of the ball."""
+    lo = x.lower()
+    f = float(lo)
+    return f if arb(f) <= lo else _next_down(f)
+
+
+def _upper(x: arb) -> float:
+    hi = x.upper()
+    f = float(hi)
+    return f if arb(f) >= hi else _next_up(f)
+
+
+def _next_down(f: float) -> float:
+    import math
+
+    return math.nextafter(f, -math.inf)
+
+
+def _next_up(f: float) -> float:
+    import math
+
+    return math.nextafter(f, math.inf)
