@@ -74,7 +74,7 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
         raise ContourError("--mu must be a positive friction coefficient below 100")
     # disc fingers: centres on the R-offset, judged at their contacts (the catalogue run's function)
     analysis = analyze_fingers(contour, args.finger_radius, grid=args.grid, mu_static=args.mu)
-    cert = analysis.certify() if args.certify else None
+    cert = analysis.certify(tuple(x.strip() for x in args.certify.split(","))) if args.certify else None
     print(_table(analysis, args.mu, None if cert is None else cert.certified_seeds))
     if cert is not None:
         print(cert.describe())
@@ -109,8 +109,9 @@ def build_parser() -> argparse.ArgumentParser:
         "--finger-radius", type=float, default=0.0, metavar="R", help="disc finger radius in metres (default 0: points)"
     )
     p.add_argument(
-        "--certify", action="store_true",
-        help="prove where every seed system root lies (ball arithmetic); mark certified seeds with *",
+        "--certify", nargs="?", const="1,2s,2a", default=None, metavar="SYSTEMS",
+        help="prove where every root of the seed systems (default 1,2s,2a) lies, in ball arithmetic; "
+        "certified seeds are marked *",
     )  # fmt: skip
     add_heal_argument(p)
     p.set_defaults(run=_cmd_analyze)

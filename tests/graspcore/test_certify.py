@@ -1,0 +1,171 @@
+"""Certified seeds (graspcore.certify): proofs in ball arithmetic, and the independent verifier."""
+
+from __future__ import annotations
+
+import copy
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from graspcore.analysis import Analysis, analyze
+from graspcore.certify import Certificate, certify
+from graspcore.certify.verify import verify
+from graspcore.cli import main
+from graspcore.contour import Contour, fit_points
+from graspcore.errors import ContourError
+from graspcore.formats import load_contour
+from graspcore.morph import Blend
+
+SAMPLES = Path(__file__).resolve().parents[2] / "samples"
+
+
+def _in(s: np.ndarray, x: float, big_l: float) -> bool:
+    """x (mod L) lies in the arc-length interval s = [lo, hi] (hi may pass L)."""
+    return any(s[0] <= x + k * big_l <= s[1] for k in (-1, 0, 1))
+
+
+def _seed_in_box(box: Any, seed_s: np.ndarray, big_l: float) -> bool:
+    return any(_in(box.s[0], a, big_l) and _in(box.s[1], b, big_l) for a, b in (seed_s, seed_s[::-1]))
+
+
+@pytest.fixture(scope="module")
+def ellipse() -> tuple[Analysis, Certificate]:
+    a = analyze(load_contour(SAMPLES / "ellipse.json"))
+    return a, a.certify(("1",))
+
+
+def test_ellipse_type1_four_roots_at_the_axes_in_closed_form(ellipse: tuple[Analysis, Certificate]) -> None:
+    """The ellipse sample's control polygon is symmetric about both axes, so its double normals
+    are the axes exactly: s = 0, L/4 (minor), L/2, 3L/4; two roots each, one per finger order."""
+    a, cert = ellipse
+    big_l = a.contour.perimeter
+    assert cert.complete and cert.unknown == 0
+    unique = [b for b in cert.boxes if b.status == "unique"]
+    assert len(unique) == 4 and cert.excluded == cert.leaves - 4
+    axes = [(0.0, 0.5), (0.25, 0.75), (0.5, 0.0), (0.75, 0.25)]
+    for f1, f2 in axes:
+        hits = [b for b in unique if _in(b.s[0], f1 * big_l, big_l) and _in(b.s[1], f2 * big_l, big_l)]
+        assert len(hits) == 1, (f1, f2)
+    for b in unique:
+        assert float(np.max(b.s[:, 1] - b.s[:, 0])) <= 1e-9 * big_l
+    # every type 1 seed sits in a unique box, and the box names it
+    for i, sd in enumerate(a.seeds):
+        if sd.type == "1":
+            boxes = [b for b in unique if b.seed == i]
+            assert len(boxes) == 2 and all(_seed_in_box(b, np.asarray(sd.grasp.s), big_l) for b in boxes)
+    assert cert.certified_seeds == {i for i, sd in enumerate(a.seeds) if sd.type == "1"}
+
+
+def test_verifier_accepts_and_rejects_tampered_certificates(ellipse: tuple[Analysis, Certificate]) -> None:
+    a, cert = ellipse
+    data = a.to_dict()
+    data["certificate"] = cert.to_dict()
+    rep = verify(data)
+    assert rep.ok, rep.problems
+    assert rep.unique_checked == 4
+    # a root's box dropped: the verifier's own cover finds the root outside every listed box
+    dropped = copy.deepcopy(data)
+    dropped["certificate"]["boxes"].pop(0)
+    rep = verify(dropped)
+    assert not rep.ok and any("outside every listed box" in p for p in rep.problems)
+    # a box moved off its root by 1e-6 of the perimeter
+    moved = copy.deepcopy(data)
+    box = moved["certificate"]["boxes"][1]["s"]
+    box[0] = [x + 1e-6 * a.contour.perimeter for x in box[0]]
+    assert not verify(moved).ok
+    # a box naming the wrong seed
+    wrong = copy.deepcopy(data)
+    bx = wrong["certificate"]["boxes"][0]
+    bx["seed"] = next(i for i, sd in enumerate(a.seeds) if sd.type == "1" and i != bx["seed"])
+    assert not verify(wrong).ok
+    # complete claimed over an unknown box
+    claimed = copy.deepcopy(data)
+    claimed["certificate"]["boxes"].append({"system": "1", "s": [[0.0, 0.001], [0.1, 0.101]], "status": "unknown"})
+    claimed["certificate"]["unknown"] = 1
+    rep = verify(claimed)
+    assert not rep.ok and any("complete is claimed" in p for p in rep.problems)
+
+
+def test_kidney_type1_complete_and_every_seed_in_its_box() -> None:
+    """A non-convex contour (concave side): all type 1 roots, feasible or not, in unique boxes."""
+    a = analyze(load_contour(SAMPLES / "kidney.json"))
+    cert = a.certify(("1",))
+    big_l = a.contour.perimeter
+    assert cert.complete
+    seeds = [i for i, sd in enumerate(a.seeds) if sd.type == "1"]
+    assert cert.certified_seeds == set(seeds)
+    for b in cert.boxes:
+        if b.seed is not None:
+            assert _seed_in_box(b, np.asarray(a.seeds[b.seed].grasp.s), big_l)
+    n_unique = sum(b.status == "unique" for b in cert.boxes)
+    assert n_unique % 2 == 0 and n_unique >= 2 * len(seeds)  # both finger orders; some roots pull
+
+
+def _lobed_blend() -> Blend:
+    """The morph tests' ellipse blended into three lobes (generic folds)."""
+    t = np.linspace(0, 2 * np.pi, 2000, endpoint=False)
+    a = fit_points(np.c_[0.06 * np.cos(t), 0.04 * np.sin(t)], n_control=32).contour
+    p = np.asarray(a.control_points)
+    ang = np.arctan2(p[:, 1], p[:, 0])
+    return Blend(a, Contour.from_control_points(p * (1 + 0.12 * np.cos(3 * ang + 0.7))[:, None]))
+
+
+# the 2a birth of trace_morph(_lobed_blend()) (a corner fold, on the knot line u2 = 24/32)
+FOLD_LAM = 0.8219272923428556
+FOLD_U = np.array([0.17001167, 0.75])
+
+
+def _near_fold(box: Any, n: int) -> bool:
+    g = np.mod(box.g.mean(axis=1) / n, 1.0)
+    return any(float(np.max(np.abs(((g - u) + 0.5) % 1.0 - 0.5))) < 2e-3 for u in (FOLD_U, FOLD_U[::-1]))
+
+
+def test_fold_of_a_morph_is_unknown_at_the_fold_and_unique_either_side() -> None:
+    blend = _lobed_blend()
+    got = {}
+    for lam in (FOLD_LAM - 2e-3, FOLD_LAM, FOLD_LAM + 2e-3):
+        c = blend.contour(lam)
+        seeds = analyze(c).seeds
+        got[lam] = (c, certify(c, seeds, ("2a",)))
+    c, at = got[FOLD_LAM]
+    assert not at.complete
+    near = [b for b in at.boxes if _near_fold(b, c.n_control)]
+    assert near and all(b.status == "unknown" and "singular Jacobian" in b.reason for b in near)
+    c, below = got[FOLD_LAM - 2e-3]
+    assert below.complete and not any(_near_fold(b, c.n_control) for b in below.boxes)
+    c, above = got[FOLD_LAM + 2e-3]
+    assert above.complete
+    born = [b for b in above.boxes if _near_fold(b, c.n_control)]
+    assert len(born) == 4 and all(b.status == "unique" and b.seed is not None for b in born)  # 2 roots x 2 orders
+    assert {seeds[b.seed].kind for b in born if b.seed is not None} == {"min", "saddle"}
+
+
+def test_cli_certify_then_verify(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    out = tmp_path / "cert.json"
+    assert main(["analyze", str(SAMPLES / "ellipse.json"), "--certify", "1", "--json", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "proven complete" in text and "   0*" in text
+    cert = json.loads(out.read_text())["certificate"]
+    assert set(cert) >= {"complete", "boxes", "leaves", "excluded", "unknown", "seconds"}
+    assert cert["complete"] is True and {b["status"] for b in cert["boxes"]} == {"unique"}
+    assert main(["verify-certificate", str(out)]) == 0
+    assert "certificate verified" in capsys.readouterr().out
+    data = json.loads(out.read_text())
+    data["certificate"]["boxes"] = data["certificate"]["boxes"][1:]
+    out.write_text(json.dumps(data))
+    assert main(["verify-certificate", str(out)]) == 1
+    assert "REJECTED" in capsys.readouterr().out
+
+
+def test_piecewise_contours_and_bad_systems_are_refused() -> None:
+    square = Contour.from_pieces(
+        [[0, x0, x1 - x0, 0, 0, 0, 0, y0, y1 - y0, 0, 0, 0, 0, 0] for (x0, y0), (x1, y1) in
+         zip([(0, 0), (1, 0), (1, 1), (0, 1)], [(1, 0), (1, 1), (0, 1), (0, 0)], strict=True)]
+    )  # fmt: skip
+    with pytest.raises(ContourError, match="piecewise"):
+        certify(square)
+    with pytest.raises(ContourError, match="unknown seed systems"):
+        certify(load_contour(SAMPLES / "ellipse.json"), (), ("3",))
