@@ -14,12 +14,16 @@ import math
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 
 from graspcore._types import FloatArray
 from graspcore.contour import Contour
 from graspcore.errors import ContourError
+
+if TYPE_CHECKING:
+    from graspcore.certify.solver import Leaf
 
 SYSTEMS = ("1", "2s", "2a")
 NARROW = 1e-9  # unique boxes are at most this fraction of the perimeter wide
@@ -68,7 +72,8 @@ class Certificate:
     complete : every leaf of every system was excluded or unique (so the seed list holds every
         type 1 seed, and every type 2 point with S <= 10 outside the type 2 band).
     boxes : the unique and unknown leaves.
-    leaves, excluded, unknown : leaf counts over all systems (``band`` leaves are counted in
+    leaves, excluded, unknown : leaf counts over all systems (unknown leaves that touch are
+        listed as one box, their hull) (``band`` leaves are counted in
         ``leaves`` and ``band``, neither excluded nor unknown).
     band : type 2 leaves inside the band of ``band_spans`` knot spans about the diagonal,
         where type 2 is not certified (the critical set traces the knots there, MATH.md).
@@ -113,6 +118,11 @@ class Certificate:
             f"certificate ({', '.join(self.systems)}): {self.leaves} leaves, {self.excluded} excluded, "
             f"{n_unique} unique, {self.unknown} unknown, {self.seconds:.2f} s"
         )
+        if any(s != "1" for s in self.systems):
+            head += (
+                f"\ntype 2 is certified outside {self.band_spans:g} knot spans of the diagonal "
+                f"({self.band} leaves there are not examined; no seed is reported there)"
+            )
         if self.complete:
             return head + "\nthe seed list is proven complete (seeds marked * sit in a unique box)"
         lines = [head, "the seed list is NOT proven complete: roots may lie in the unknown boxes"]
@@ -165,6 +175,10 @@ def certify(contour: Contour, seeds: Sequence[object] = (), systems: Sequence[st
     for name in systems:
         leaves.extend(solver.solve(name, tally))
     n = contour.n_control
+    n_unknown = sum(lf.status == "unknown" for lf in leaves)
+    leaves = [lf for lf in leaves if lf.status == "unique"] + _merge_unknown(
+        [lf for lf in leaves if lf.status != "unique"]
+    )
     boxes: list[CertBox] = []
     for lf in leaves:
         g = np.array([[lf.narrow[0], lf.narrow[1]], [lf.narrow[2], lf.narrow[3]]])
@@ -174,7 +188,7 @@ def certify(contour: Contour, seeds: Sequence[object] = (), systems: Sequence[st
             seed, g = _match_seed(seeds, lf.system, big, g, n)
         boxes.append(CertBox(lf.system, _to_s(contour, g), lf.status, seed, lf.reason, g))
     boxes.sort(key=lambda b: (SYSTEMS.index(b.system), b.status != "unique", b.s[0, 0], b.s[1, 0]))
-    unknown = sum(b.status == "unknown" for b in boxes)
+    unknown = n_unknown
     return Certificate(
         complete=unknown == 0,
         boxes=tuple(boxes),
@@ -186,6 +200,47 @@ def certify(contour: Contour, seeds: Sequence[object] = (), systems: Sequence[st
         seconds=time.perf_counter() - t0,
         systems=tuple(systems),
     )
+
+
+def _merge_unknown(leaves: list[Leaf]) -> list[Leaf]:
+    """Unknown leaves of one system that touch (share a point) merged into their hulls, the
+    reason of the first kept (a fold's or a continuum's cluster of leaves is one box)."""
+    from graspcore.certify.solver import Leaf
+
+    out: list[Leaf] = []
+    for name in SYSTEMS:
+        group = sorted((lf for lf in leaves if lf.system == name), key=lambda lf: lf.box)
+        parent = list(range(len(group)))
+        for i, a in enumerate(group):
+            for j in range(i + 1, len(group)):
+                b = group[j]
+                if b.box[0] > a.box[1]:
+                    break  # sorted by p_lo: no later box reaches back to a
+                if b.box[2] <= a.box[3] and a.box[2] <= b.box[3]:
+                    parent[_find(parent, j)] = _find(parent, i)
+        hulls: dict[int, Leaf] = {}
+        for i, lf in enumerate(group):
+            r = _find(parent, i)
+            h = hulls.get(r)
+            if h is None:
+                hulls[r] = lf
+            else:
+                box = (
+                    min(h.box[0], lf.box[0]),
+                    max(h.box[1], lf.box[1]),
+                    min(h.box[2], lf.box[2]),
+                    max(h.box[3], lf.box[3]),
+                )
+                hulls[r] = Leaf(name, "unknown", box, box, h.reason)
+        out.extend(hulls.values())
+    return out
+
+
+def _find(parent: list[int], i: int) -> int:
+    while parent[i] != i:
+        parent[i] = parent[parent[i]]
+        i = parent[i]
+    return i
 
 
 def _match_seed(

@@ -372,8 +372,9 @@ def verify(data: dict[str, Any]) -> Report:
                 zones[bx["system"]].append(v.g_box(bx["s"], 1e-13))
             else:
                 rep.fail(f"a box with status {bx['status']!r}")
-        if cert.get("unknown") != unknown:
-            rep.fail(f"the certificate says {cert.get('unknown')} unknown boxes but lists {unknown}")
+        said = int(cert.get("unknown", -1))
+        if said < unknown or (said > 0) != (unknown > 0):  # touching unknown leaves are listed as one box
+            rep.fail(f"the certificate counts {said} unknown leaves but lists {unknown} unknown boxes")
         if cert["complete"] and unknown:
             rep.fail("complete is claimed, yet unknown boxes are listed")
         if cert["complete"]:
