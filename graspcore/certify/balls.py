@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import math
 from fractions import Fraction
+from functools import lru_cache
 
 from flint import arb, fmpq
 
@@ -107,17 +108,28 @@ class SplineBalls:
         mid = 0.5 * (ta + tb)
         m = arb(mid)
         d = interval(ta, tb) - m  # a ball about 0 holding t - mid
+        point = ta == tb
+        falling = _falling(self.k)
         res: list[list[arb]] = [[arb(0), arb(0)] for _ in range(order + 1)]
         for c in range(2):
             tc = self._taylor(self.coef[j][c], m)
             k = len(tc) - 1
             for o in range(order + 1):
+                if point:  # p^(o)(mid) = o! T_o
+                    res[o][c] = tc[o] * falling[o][o] if o <= k else arb(0)
+                    continue
                 # p^(o)(t) = sum_{i >= o} i! / (i - o)! T_i d^(i - o), Horner in d
                 acc = arb(0)
                 for i in range(k, o - 1, -1):
-                    acc = acc * d + tc[i] * (math.factorial(i) // math.factorial(i - o))
+                    acc = acc * d + tc[i] * falling[o][i]
                 res[o][c] = acc
         return res
+
+
+@lru_cache(maxsize=16)
+def _falling(k: int) -> list[list[int]]:
+    """``[o][i] = i! / (i - o)!`` for o, i <= k (0 where i < o)."""
+    return [[math.factorial(i) // math.factorial(i - o) if i >= o else 0 for i in range(k + 1)] for o in range(k + 1)]
 
 
 class Dual:

@@ -16,7 +16,7 @@ from dataclasses import dataclass
 from flint import arb
 
 from graspcore.certify.balls import SplineBalls, Vec, dual_jets, interval
-from graspcore.certify.systems import ORDER, angles, system
+from graspcore.certify.systems import angles, system
 
 S_MAX = 10.0  # type 2 points are seeds up to S = 10 (MATH.md); the type 2 search covers S <= S_MAX
 SEAM = 0.31830988618379067  # the torus is cut at g0 = 1/π of a span
@@ -150,9 +150,9 @@ class Solver:
             return False
         j1, j2 = self.jets(p0, p1), self.jets(q0, q1)
         if name == "1":
-            big_w = self.balls.jets(lo, hi, 1)[1]  # r' over the hull
+            big_w = self.jets(lo, hi)[1]  # r' over the hull
             return not (big_w[0] * j1[1][0] + big_w[1] * j1[1][1]).contains(0)
-        v = self.balls.jets(lo, hi, 2)[2]  # r'' over the hull
+        v = self.jets(lo, hi)[2]  # r'' over the hull
         dist = arb(max(abs(q1 + shift - p0), abs(p1 - q0 - shift)))
         for jj in (j1, j2):
             d = jj[1]
@@ -210,8 +210,7 @@ class Linear:
         d1, d2 = system(name, ja, jb)
         self.jac = ((d1.a, d1.b), (d2.a, d2.b))
         self.mp, self.mq = 0.5 * (p0 + p1), 0.5 * (q0 + q1)
-        o = ORDER[name]
-        self.fm = system(name, solver.balls.jets(self.mp, self.mp, o), solver.balls.jets(self.mq, self.mq, o))
+        self.fm = system(name, solver.jets(self.mp, self.mp), solver.jets(self.mq, self.mq))
         self.xp, self.xq = interval(p0, p1), interval(q0, q1)
         self.dp, self.dq = self.xp - arb(self.mp), self.xq - arb(self.mq)
 
@@ -226,8 +225,7 @@ class Linear:
         ja = dual_jets(solver.jets(p0, p1), True)
         jb = dual_jets(solver.jets(q0, q1), False)
         xs = angles(ja, jb)
-        o = ORDER["2s"]
-        ms = angles(solver.balls.jets(self.mp, self.mp, o), solver.balls.jets(self.mq, self.mq, o))
+        ms = angles(solver.jets(self.mp, self.mp), solver.jets(self.mq, self.mq))
         for i in (0, 2):
             x, y, mx, my = xs[i], xs[i + 1], ms[i], ms[i + 1]
             for sg in (1, -1):
