@@ -69,8 +69,9 @@ class Certificate:
 
     Attributes
     ----------
-    complete : every leaf of every system was excluded or unique (so the seed list holds every
-        type 1 seed, and every type 2 point with S <= 10 outside the type 2 band).
+    complete : every leaf of every system was excluded or unique, and every seed of those
+        systems sits in a unique box (so the seed list holds every type 1 seed, and every type 2
+        point with S <= 10 outside the type 2 band).
     boxes : the unique and unknown leaves.
     leaves, excluded, unknown : leaf counts over all systems (unknown leaves that touch are
         listed as one box, their hull) (``band`` leaves are counted in
@@ -126,6 +127,8 @@ class Certificate:
         if self.complete:
             return head + "\nthe seed list is proven complete (seeds marked * sit in a unique box)"
         lines = [head, "the seed list is NOT proven complete: roots may lie in the unknown boxes"]
+        if self.unknown == 0:
+            lines[-1] = "the seed list is NOT proven complete: a seed lies in no unique box (in the type 2 band)"
         for b in self.boxes:
             if b.status == "unknown":
                 lines.append(
@@ -189,8 +192,11 @@ def certify(contour: Contour, seeds: Sequence[object] = (), systems: Sequence[st
         boxes.append(CertBox(lf.system, _to_s(contour, g), lf.status, seed, lf.reason, g))
     boxes.sort(key=lambda b: (SYSTEMS.index(b.system), b.status != "unique", b.s[0, 0], b.s[1, 0]))
     unknown = n_unknown
+    held = {b.seed for b in boxes if b.seed is not None}
+    # a seed outside every unique box (a type 2 point inside the band) leaves the list unproven
+    loose = [i for i, sd in enumerate(seeds) if getattr(sd, "type", None) in systems and i not in held]
     return Certificate(
-        complete=unknown == 0,
+        complete=unknown == 0 and not loose,
         boxes=tuple(boxes),
         leaves=tally.leaves,
         excluded=tally.excluded,

@@ -31,6 +31,7 @@ S_MAX = 10.0
 MIN_WIDTH = 2.0**-30
 MAX_BOXES = 400_000
 NARROW = 1e-9
+BAND_SPANS = 2.0  # the type 2 band MATH.md leaves out; a certificate may not declare a wider one
 
 
 @dataclass
@@ -357,6 +358,9 @@ def verify(data: dict[str, Any]) -> Report:
         cert = v.cert
         systems = cert.get("systems", ["1", "2s", "2a"])
         band = float(cert.get("band_spans", 0.0))
+        if not 0.0 <= band <= BAND_SPANS:
+            rep.fail(f"a type 2 band of {band} knot spans; at most {BAND_SPANS} are left out (MATH.md)")
+            band = BAND_SPANS
         zones: dict[str, list[Any]] = {s: [] for s in systems}
         unknown = 0
         for bx in cert["boxes"]:
