@@ -178,7 +178,7 @@ class Solver:
             zero += int(f1.contains(0) and f2.contains(0))
         if zero >= 3:
             return "non-isolated: the fields vanish throughout the box (a continuum of roots)"
-        return "singular Jacobian: det J holds 0 (a fold, where two roots meet)"
+        return "singular Jacobian: det J holds 0 (a fold, where two roots meet, or a near-continuum)"
 
 
 def _steep(j1: list[Vec], j2: list[Vec]) -> bool:
