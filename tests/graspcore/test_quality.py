@@ -1,0 +1,105 @@
+"""Grasp quality (graspcore.quality): ε against closed forms and scipy's hull, ρ exactly."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.spatial import ConvexHull
+
+from graspcore.errors import ContourError
+from graspcore.path import Path
+from graspcore.quality import edge_wrenches, epsilon, torque_scale
+from tests.conftest import ellipse_contour, star_contour
+
+A, B = 0.03, 0.01  # rectangle half-width and half-height (m)
+
+
+def _opposed_closed_form(mu: float, k: float) -> tuple[float, float]:
+    """ε of two opposed contacts at (∓a, 0) with inward normals ±x, k = a μ / ρ (MATH.md)."""
+    return 1.0 / np.sqrt(1 + mu**-2 + k**-2), 2.0 / np.sqrt(4 + mu**-2 + k**-2)
+
+
+@pytest.mark.parametrize("mu", [0.1, 0.5, 1.0])
+def test_rectangle_opposed_contacts_closed_form(mu: float) -> None:
+    rect = Path.polygon([[-A, -B], [A, -B], [A, B], [-A, B]]).to_contour()
+    ts = torque_scale(rect)
+    assert ts.rho == pytest.approx(np.hypot(A, B), rel=1e-14)
+    assert np.allclose(ts.centroid, 0.0, atol=1e-15)
+    got = epsilon([[-A, 0.0], [A, 0.0]], [[1.0, 0.0], [-1.0, 0.0]], mu, ts.centroid, ts.rho)
+    assert got == pytest.approx(_opposed_closed_form(mu, A * mu / ts.rho), rel=1e-12)
+
+
+def test_disc_antipodal_closed_form() -> None:
+    r, mu = 0.02, 0.3
+    disc = Path.circle(r, (0.01, -0.005)).to_contour()
+    ts = torque_scale(disc)
+    assert ts.rho == pytest.approx(r, rel=1e-13)
+    c = ts.centroid
+    ang = 0.7  # any antipodal pair: k = R μ / ρ = μ
+    d = np.array([np.cos(ang), np.sin(ang)])
+    got = epsilon([c - r * d, c + r * d], [d, -d], mu, c, ts.rho)
+    assert got == pytest.approx(_opposed_closed_form(mu, mu), rel=1e-12)
+
+
+def test_outside_force_closure_is_zero() -> None:
+    # the chord makes 20° with both normals: force closure iff μ > tan 20°
+    t = np.radians(20.0)
+    n1, n2 = np.array([np.cos(t), np.sin(t)]), np.array([-np.cos(t), np.sin(t)])
+    p = np.array([[-A, 0.0], [A, 0.0]])
+    assert epsilon(p, [n1, n2], 0.9 * np.tan(t), (0, 0), 0.03) == (0.0, 0.0)
+    e1, ei = epsilon(p, [n1, n2], 1.1 * np.tan(t), (0, 0), 0.03)
+    assert 0 < e1 < ei
+
+
+def _reference(points: np.ndarray) -> float:
+    """scipy's Qhull: the least distance from the origin to a facet, 0 if outside."""
+    eq = ConvexHull(points).equations  # a·x + b ≤ 0 inside, |a| = 1
+    return max(0.0, float(np.min(-eq[:, 3])))
+
+
+@pytest.mark.parametrize("n", [2, 3])
+def test_epsilon_against_qhull_on_random_grasps(n: int) -> None:
+    rng = np.random.default_rng(26 + n)
+    star = star_contour(5)
+    ts = torque_scale(star)
+    u = np.linspace(0, 1, 400, endpoint=False)
+    pts, nrm = star.point(u), -star.frame(u).n  # inward
+    hits = 0
+    for _ in range(60):
+        idx = rng.choice(u.size, n, replace=False)
+        mu = float(rng.uniform(0.05, 1.0))
+        e1, ei = epsilon(pts[idx], nrm[idx], mu, ts.centroid, ts.rho)
+        w = edge_wrenches(pts[idx], nrm[idx], mu, ts.centroid, ts.rho)
+        tri = np.concatenate([np.zeros((n, 1, 3)), w], axis=1)
+        sums = tri[0]
+        for i in range(1, n):
+            sums = (sums[:, None] + tri[i][None]).reshape(-1, 3)
+        assert e1 == pytest.approx(_reference(w.reshape(-1, 3)), abs=1e-12)
+        assert ei == pytest.approx(_reference(sums), abs=1e-12)
+        hits += e1 > 0
+    assert hits >= 10  # the comparison covers force-closure grasps, not only zeros
+
+
+@pytest.mark.parametrize("which", ["ellipse", "star", "rounded"])
+def test_torque_scale_against_dense_sampling(which: str) -> None:
+    shapes = {
+        "ellipse": lambda: ellipse_contour(n_control=32),
+        "star": lambda: star_contour(3),
+        "rounded": lambda: Path.rounded_polygon([[-A, -B], [A, -B], [A, B], [-A, B]], 0.005).to_contour(),
+    }
+    c = shapes[which]()
+    ts = torque_scale(c)
+    p = c.point(np.linspace(0, 1, 100001))
+    dense = float(np.max(np.hypot(*(p - ts.centroid).T)))
+    assert dense <= ts.rho * (1 + 1e-12)
+    assert ts.rho - dense < 1e-8 * ts.rho  # samples 1e-5 apart miss a smooth maximum by O(1e-10)
+    assert np.hypot(*(ts.farthest - ts.centroid)) == pytest.approx(ts.rho, rel=1e-14)
+
+
+def test_bad_input_is_refused() -> None:
+    with pytest.raises(ContourError, match="unit"):
+        epsilon([[0, 0], [1, 0]], [[2, 0], [-1, 0]], 0.5, (0, 0), 1.0)
+    with pytest.raises(ContourError, match="rho"):
+        epsilon([[0, 0], [1, 0]], [[1, 0], [-1, 0]], 0.5, (0, 0), 0.0)
+    with pytest.raises(ContourError, match="friction"):
+        epsilon([[0, 0], [1, 0]], [[1, 0], [-1, 0]], -1.0, (0, 0), 1.0)
