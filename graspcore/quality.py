@@ -169,9 +169,7 @@ def hull_inradius(points: ArrayLike, rtol: float = 1e-12) -> float:
     return eps if eps > tol else 0.0
 
 
-def epsilon(
-    contacts: ArrayLike, normals: ArrayLike, mu: float, centroid: ArrayLike, rho: float
-) -> tuple[float, float]:
+def epsilon(contacts: ArrayLike, normals: ArrayLike, mu: float, centroid: ArrayLike, rho: float) -> tuple[float, float]:
     """The Ferrari–Canny ε of a planar grasp of n contacts, in its L1 and L∞ forms.
 
     Parameters
@@ -197,3 +195,212 @@ def epsilon(
         sums = (sums[:, None, :] + tri[i][None, :, :]).reshape(-1, 3)
     eps_linf = hull_inradius(sums)
     return eps_l1, eps_linf
+
+
+# ----------------------------------------------------------------- robustness: p_hold and ICR
+
+
+def friction_at_s(contour: Contour, s1: ArrayLike, s2: ArrayLike) -> FloatArray:
+    """S at arc lengths (s1, s2) (broadcast, any shape), evaluated on the curve; +inf where
+    infeasible. On a disc-finger offset S is the contacts' (``Contour.contact_radius``)."""
+    from graspcore.grasp import fields_at  # grasp imports contour only; here to keep the import light
+
+    a, b = np.broadcast_arrays(np.asarray(s1, dtype=np.float64), np.asarray(s2, dtype=np.float64))
+    u1, u2 = contour.u_of_s(a.ravel()), contour.u_of_s(b.ravel())
+    return np.asarray(fields_at(contour, u1, u2).friction).reshape(a.shape)
+
+
+_GL_N = 6
+_GL_X, _GL_W = np.polynomial.legendre.leggauss(_GL_N)
+_TRUNC = 6.0  # the Gaussian beyond 6σ holds 2e-9 of the mass
+
+
+def _corner_offsets(contour: Contour, s: float, half: float) -> FloatArray:
+    """Offsets δ in (−half, half) at which s + δ is a corner of the outline (S jumps there)."""
+    cs = contour.s_of_u(np.asarray(contour.corners.u)) if len(contour.corners) else np.zeros(0)
+    p = contour.perimeter
+    d = np.mod(cs - s + 0.5 * p, p) - 0.5 * p
+    return np.sort(d[np.abs(d) < half])
+
+
+def p_hold(
+    contour: Contour,
+    s: ArrayLike,
+    mu: float,
+    sigma_s: float,
+    sigma_mu: float,
+    atol: float = 1e-7,
+    max_level: int = 10,
+) -> float:
+    """P(the grasp holds) under placement error and uncertain friction.
+
+    Each finger lands at s_i + δ_i with δ_i ~ N(0, σ_s²) independently (along the outline),
+    and the friction is μ' ~ N(μ, σ_μ²); the grasp holds iff S(s + δ) < μ'. So
+
+        p_hold = ∬ Φ((μ − S(s1 + δ1, s2 + δ2)) / σ_μ) φ_σs(δ1) φ_σs(δ2) dδ1 dδ2
+
+    (the indicator of S < μ for σ_μ = 0; Φ = 0 where infeasible). Quadrature over ±6σ_s on
+    the exact S: cells cut at the corners (where S jumps, so every jump lies on a cell edge),
+    6×6 Gauss–Legendre per cell, a cell split in four while its children's sum differs from it
+    by more than ``atol`` (the steep level set S = μ for small σ_μ; at most ``max_level``
+    splits).
+
+    Parameters
+    ----------
+    contour : the analysed contour (the offset for disc fingers).
+    s : (2,) the grasp's arc lengths (m).
+    mu : the nominal friction μ > 0.
+    sigma_s : placement error σ_s ≥ 0 (m), below a twelfth of the perimeter.
+    sigma_mu : friction uncertainty σ_μ ≥ 0.
+
+    Returns
+    -------
+    p_hold in [0, 1].
+    """
+    from scipy.special import ndtr
+
+    s0 = np.asarray(s, dtype=np.float64).reshape(2)
+    _check_sigmas(contour, mu, sigma_s, sigma_mu)
+
+    def hold(sv: FloatArray) -> FloatArray:
+        with np.errstate(invalid="ignore"):
+            if sigma_mu == 0:
+                return (sv < mu).astype(np.float64)
+            return np.where(np.isfinite(sv), ndtr((mu - sv) / sigma_mu), 0.0)
+
+    if sigma_s == 0:
+        return float(hold(friction_at_s(contour, s0[:1], s0[1:]))[0])
+    half = _TRUNC * sigma_s
+    edges = []
+    for i in range(2):
+        cut = _corner_offsets(contour, float(s0[i]), half)
+        edges.append(np.unique(np.concatenate([[-half], cut, np.linspace(-half, half, 9)[1:-1], [half]])))
+    lo1, lo2 = np.meshgrid(edges[0][:-1], edges[1][:-1], indexing="ij")
+    hi1, hi2 = np.meshgrid(edges[0][1:], edges[1][1:], indexing="ij")
+    cells = np.stack([lo1.ravel(), hi1.ravel(), lo2.ravel(), hi2.ravel()], axis=1)
+
+    def integrate(c: FloatArray) -> FloatArray:
+        """6×6 Gauss–Legendre of hold·φφ on each cell (k, 4)."""
+        m1, h1 = 0.5 * (c[:, 0] + c[:, 1]), 0.5 * (c[:, 1] - c[:, 0])
+        m2, h2 = 0.5 * (c[:, 2] + c[:, 3]), 0.5 * (c[:, 3] - c[:, 2])
+        d1 = m1[:, None] + h1[:, None] * _GL_X[None, :]  # (k, 6)
+        d2 = m2[:, None] + h2[:, None] * _GL_X[None, :]
+        w1 = h1[:, None] * _GL_W * np.exp(-0.5 * (d1 / sigma_s) ** 2) / (sigma_s * math.sqrt(2 * math.pi))
+        w2 = h2[:, None] * _GL_W * np.exp(-0.5 * (d2 / sigma_s) ** 2) / (sigma_s * math.sqrt(2 * math.pi))
+        sv = friction_at_s(contour, s0[0] + d1[:, :, None], s0[1] + d2[:, None, :])
+        return np.einsum("ki,kj,kij->k", w1, w2, hold(sv))
+
+    def children(c: FloatArray) -> FloatArray:
+        m1, m2 = 0.5 * (c[:, 0] + c[:, 1]), 0.5 * (c[:, 2] + c[:, 3])
+        return np.concatenate(
+            [
+                np.stack([c[:, 0], m1, c[:, 2], m2], 1),
+                np.stack([m1, c[:, 1], c[:, 2], m2], 1),
+                np.stack([c[:, 0], m1, m2, c[:, 3]], 1),
+                np.stack([m1, c[:, 1], m2, c[:, 3]], 1),
+            ]
+        )
+
+    total = 0.0
+    coarse = integrate(cells)
+    for level in range(max_level + 1):
+        kids = children(cells)
+        fine = integrate(kids).reshape(4, -1).sum(axis=0)
+        done = (np.abs(fine - coarse) <= atol) | (level == max_level)
+        total += float(np.sum(fine[done]))
+        keep = ~done
+        if not np.any(keep):
+            break
+        sel = np.flatnonzero(keep)
+        cells = kids.reshape(4, -1, 4)[:, sel].reshape(-1, 4)
+        coarse = integrate(cells)  # (the children's own estimates, again: a cache is not worth it)
+    return float(min(max(total, 0.0), 1.0))
+
+
+def _check_sigmas(contour: Contour, mu: float, sigma_s: float, sigma_mu: float) -> None:
+    if not (math.isfinite(mu) and mu > 0):
+        raise ContourError(f"the friction coefficient must be positive, got {mu!r}")
+    if not (math.isfinite(sigma_s) and 0 <= sigma_s < contour.perimeter / (2 * _TRUNC)):
+        raise ContourError(
+            f"the placement error sigma_s must be >= 0 and below {contour.perimeter / (2 * _TRUNC):.4g} m "
+            f"(a twelfth of the perimeter), got {sigma_s!r}"
+        )
+    if not (math.isfinite(sigma_mu) and sigma_mu >= 0):
+        raise ContourError(f"the friction uncertainty sigma_mu must be >= 0, got {sigma_mu!r}")
+
+
+_SIDE_SAMPLES = 96
+_GOLDEN = 0.5 * (math.sqrt(5.0) - 1.0)
+
+
+def _square_max(contour: Contour, s0: FloatArray, h: float) -> float:
+    """max S over the boundary of the square [s1 ± h] × [s2 ± h], refined on the curve, and
+    over an interior lattice (which only an infeasible island could raise, MATH.md).
+
+    Each side is sampled, cut at the corners of the outline (one-sided values on both sides of
+    a jump), and the best samples are refined by golden-section search between their
+    neighbours (S along a side is smooth between corners)."""
+    t = np.linspace(-h, h, _SIDE_SAMPLES)
+    best = -np.inf
+    eps = 1e-12 * contour.perimeter
+    for i in range(2):  # side where finger i is fixed at s_i ± h, finger 1 - i runs along
+        cut = _corner_offsets(contour, float(s0[1 - i]), h)
+        run = np.unique(np.concatenate([t, cut - eps, cut + eps]))
+        run = run[np.abs(run) <= h]
+        for sign in (-1.0, 1.0):
+            fixed = s0[i] + sign * h
+            a = np.full(run.shape, fixed)
+            b = s0[1 - i] + run
+            sv = friction_at_s(contour, a, b) if i == 0 else friction_at_s(contour, b, a)
+            if not np.all(np.isfinite(sv)):
+                return math.inf
+            best = max(best, float(np.max(sv)))
+            top = np.argsort(sv)[-3:]
+            lo, hi = run[np.maximum(top - 1, 0)], run[np.minimum(top + 1, run.size - 1)]
+            # no corner inside a bracket: keep them within the samples' own corner-free stretch
+            for _ in range(40):
+                x1, x2 = hi - _GOLDEN * (hi - lo), lo + _GOLDEN * (hi - lo)
+                pts = np.concatenate([x1, x2])
+                aa, bb = np.full(pts.shape, fixed), s0[1 - i] + pts
+                f = friction_at_s(contour, aa, bb) if i == 0 else friction_at_s(contour, bb, aa)
+                f1, f2 = f[: x1.size], f[x1.size :]
+                best = max(best, float(np.max(f)))
+                up = f2 >= f1
+                lo, hi = np.where(up, x1, lo), np.where(up, hi, x2)
+    g = np.linspace(-h, h, 17)[1:-1]
+    inner = friction_at_s(contour, s0[0] + g[:, None], s0[1] + g[None, :])
+    return max(best, float(np.max(inner)))
+
+
+def icr_halfwidth(contour: Contour, s: ArrayLike, mu: float, rtol: float = 1e-9) -> float:
+    """Nguyen's independent contact regions as a square: the largest h with S < μ on all of
+    [s1 ± h] × [s2 ± h] (each finger anywhere within h of its place, independently).
+
+    Inside the feasible set and between corners S has no interior local maximum (MATH.md), so
+    the square is inside iff S < μ on its boundary (with the one-sided values at the corner
+    lines that cross it); h is found by bisection on that test, which is monotone in h.
+
+    Parameters
+    ----------
+    contour : the analysed contour (the offset for disc fingers).
+    s : (2,) the grasp's arc lengths (m).
+    mu : the friction μ > 0.
+
+    Returns
+    -------
+    h (m), 0 if S(s) ≥ μ; at most a quarter of the perimeter.
+    """
+    s0 = np.asarray(s, dtype=np.float64).reshape(2)
+    _check_sigmas(contour, mu, 0.0, 0.0)
+    if not float(friction_at_s(contour, s0[:1], s0[1:])[0]) < mu:
+        return 0.0
+    lo, hi = 0.0, 0.25 * contour.perimeter
+    if _square_max(contour, s0, hi) < mu:
+        return hi
+    while hi - lo > rtol * contour.perimeter:
+        mid = 0.5 * (lo + hi)
+        if _square_max(contour, s0, mid) < mu:
+            lo = mid
+        else:
+            hi = mid
+    return lo

@@ -6,9 +6,10 @@ import numpy as np
 import pytest
 from scipy.spatial import ConvexHull
 
+from graspcore.analysis import analyze
 from graspcore.errors import ContourError
 from graspcore.path import Path
-from graspcore.quality import edge_wrenches, epsilon, torque_scale
+from graspcore.quality import edge_wrenches, epsilon, friction_at_s, icr_halfwidth, p_hold, torque_scale
 from tests.conftest import ellipse_contour, star_contour
 
 A, B = 0.03, 0.01  # rectangle half-width and half-height (m)
@@ -103,3 +104,59 @@ def test_bad_input_is_refused() -> None:
         epsilon([[0, 0], [1, 0]], [[1, 0], [-1, 0]], 0.5, (0, 0), 0.0)
     with pytest.raises(ContourError, match="friction"):
         epsilon([[0, 0], [1, 0]], [[1, 0], [-1, 0]], -1.0, (0, 0), 1.0)
+
+
+W = 2 * A  # the rectangle's width: fingers on its short sides, the chord W long
+
+
+def _rect_and_seed() -> tuple[object, np.ndarray]:
+    rect = Path.polygon([[-A, -B], [A, -B], [A, B], [-A, B]]).to_contour()
+    # perimeter 0.16: the right side's middle at s = 0.07, the left side's at 0.15
+    return rect, np.array([2 * A + B, 4 * A + 3 * B])
+
+
+def test_rectangle_icr_closed_form() -> None:
+    # fingers moved by δ1 (up the right side) and δ2 (down the left): tan α = |δ1 + δ2| / W on
+    # both, so the square is inside {S < μ} iff 2h / W < μ: h = μ W / 2 (while h < B)
+    rect, s = _rect_and_seed()
+    for mu in (0.1, 0.25):
+        assert icr_halfwidth(rect, s, mu) == pytest.approx(mu * W / 2, abs=2e-10)  # bisection to 1e-9 P
+    off = s + np.array([0.0, 0.004])  # S = 0.004 / W = 0.067 there
+    assert icr_halfwidth(rect, off, 0.05) == 0.0
+    assert icr_halfwidth(rect, off, 0.1) == pytest.approx((0.1 * W - 0.004) / 2, abs=2e-10)
+
+
+def test_rectangle_p_hold_closed_form() -> None:
+    # σ_μ = 0: holds iff |δ1 + δ2| < μ W with δ1 + δ2 ~ N(0, 2σ²): p = erf(μ W / (2σ))
+    from scipy.special import erf
+
+    rect, s = _rect_and_seed()
+    mu, sig = 0.02, 0.001
+    assert p_hold(rect, s, mu, sig, 0.0) == pytest.approx(float(erf(mu * W / (2 * sig))), abs=2e-5)
+
+
+@pytest.mark.parametrize(("which", "sigma_s", "sigma_mu"), [("ellipse", 0.002, 0.02), ("rect", 0.004, 0.01)])
+def test_p_hold_against_monte_carlo(which: str, sigma_s: float, sigma_mu: float) -> None:
+    mu = 0.1
+    if which == "ellipse":
+        c = ellipse_contour(n_control=32)
+        s = analyze(c, grid=64, mu_static=mu).minima()[0].grasp.s
+    else:  # near the corners: a finger crosses one in ~1 of 6 samples
+        c, s = _rect_and_seed()
+        s = s + np.array([0.006, 0.0])
+    got = p_hold(c, s, mu, sigma_s, sigma_mu)
+    rng = np.random.default_rng(7)
+    n = 100_000
+    d = rng.normal(0.0, sigma_s, (n, 2))
+    held = friction_at_s(c, s[0] + d[:, 0], s[1] + d[:, 1]) < rng.normal(mu, sigma_mu, n)
+    mc = float(np.mean(held))
+    assert abs(got - mc) < 4 * np.sqrt(mc * (1 - mc) / n)
+    assert 0.05 < got < 0.999  # a case where the noise matters
+
+
+def test_robustness_refuses_bad_sigmas() -> None:
+    rect, s = _rect_and_seed()
+    with pytest.raises(ContourError, match="sigma_s"):
+        p_hold(rect, s, 0.1, 0.1, 0.0)
+    with pytest.raises(ContourError, match="sigma_mu"):
+        p_hold(rect, s, 0.1, 0.001, -1.0)
