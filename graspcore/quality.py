@@ -14,7 +14,7 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 
 from graspcore import pieces as _pieces
 from graspcore._hull import unit_roots
@@ -338,35 +338,47 @@ def _square_max(contour: Contour, s0: FloatArray, h: float) -> float:
     over an interior lattice (which only an infeasible island could raise, MATH.md).
 
     Each side is sampled, cut at the corners of the outline (one-sided values on both sides of
-    a jump), and the best samples are refined by golden-section search between their
-    neighbours (S along a side is smooth between corners)."""
+    a jump), and the three best samples of each side are refined by a golden-section search
+    between their neighbours (S along a side is smooth between corners); all four sides at once.
+    """
     t = np.linspace(-h, h, _SIDE_SAMPLES)
-    best = -np.inf
     eps = 1e-12 * contour.perimeter
-    for i in range(2):  # side where finger i is fixed at s_i ± h, finger 1 - i runs along
+    fixed_l: list[FloatArray] = []
+    run_l: list[FloatArray] = []
+    side_l: list[NDArray[np.intp]] = []
+    finger_l: list[NDArray[np.intp]] = []
+    for i in range(2):  # the sides where finger i is fixed at s_i ± h and finger 1 - i runs
         cut = _corner_offsets(contour, float(s0[1 - i]), h)
         run = np.unique(np.concatenate([t, cut - eps, cut + eps]))
         run = run[np.abs(run) <= h]
         for sign in (-1.0, 1.0):
-            fixed = s0[i] + sign * h
-            a = np.full(run.shape, fixed)
-            b = s0[1 - i] + run
-            sv = friction_at_s(contour, a, b) if i == 0 else friction_at_s(contour, b, a)
-            if not np.all(np.isfinite(sv)):
-                return math.inf
-            best = max(best, float(np.max(sv)))
-            top = np.argsort(sv)[-3:]
-            lo, hi = run[np.maximum(top - 1, 0)], run[np.minimum(top + 1, run.size - 1)]
-            # no corner inside a bracket: keep them within the samples' own corner-free stretch
-            for _ in range(40):
-                x1, x2 = hi - _GOLDEN * (hi - lo), lo + _GOLDEN * (hi - lo)
-                pts = np.concatenate([x1, x2])
-                aa, bb = np.full(pts.shape, fixed), s0[1 - i] + pts
-                f = friction_at_s(contour, aa, bb) if i == 0 else friction_at_s(contour, bb, aa)
-                f1, f2 = f[: x1.size], f[x1.size :]
-                best = max(best, float(np.max(f)))
-                up = f2 >= f1
-                lo, hi = np.where(up, x1, lo), np.where(up, hi, x2)
+            fixed_l.append(np.full(run.shape, s0[i] + sign * h))
+            run_l.append(run)
+            side_l.append(np.full(run.shape, len(side_l), dtype=np.intp))
+            finger_l.append(np.full(run.shape, i, dtype=np.intp))
+    fixed, run = np.concatenate(fixed_l), np.concatenate(run_l)
+    side, finger = np.concatenate(side_l), np.concatenate(finger_l)
+
+    def s_pair(fx: FloatArray, rn: FloatArray, fg: NDArray[np.intp]) -> FloatArray:
+        moving = s0[1 - fg] + rn
+        return friction_at_s(contour, np.where(fg == 0, fx, moving), np.where(fg == 0, moving, fx))
+
+    sv = s_pair(fixed, run, finger)
+    if not np.all(np.isfinite(sv)):
+        return math.inf
+    best = float(np.max(sv))
+    starts = np.cumsum([0] + [r.size for r in run_l])
+    top = np.concatenate([starts[k] + np.argsort(sv[starts[k] : starts[k + 1]])[-3:] for k in range(4)])
+    first, last = starts[side[top]], starts[side[top] + 1] - 1
+    lo, hi = run[np.maximum(top - 1, first)], run[np.minimum(top + 1, last)]
+    fx, fg = fixed[top], finger[top]
+    for _ in range(30):  # brackets 2h/95 wide shrink to 1e-6 of that: S's max to ~1e-12 relative
+        x1, x2 = hi - _GOLDEN * (hi - lo), lo + _GOLDEN * (hi - lo)
+        f = s_pair(np.concatenate([fx, fx]), np.concatenate([x1, x2]), np.concatenate([fg, fg]))
+        f1, f2 = f[: x1.size], f[x1.size :]
+        best = max(best, float(np.max(f)))
+        up = f2 >= f1
+        lo, hi = np.where(up, x1, lo), np.where(up, hi, x2)
     g = np.linspace(-h, h, 17)[1:-1]
     inner = friction_at_s(contour, s0[0] + g[:, None], s0[1] + g[None, :])
     return max(best, float(np.max(inner)))
@@ -378,7 +390,7 @@ def icr_halfwidth(contour: Contour, s: ArrayLike, mu: float, rtol: float = 1e-9)
 
     Inside the feasible set and between corners S has no interior local maximum (MATH.md), so
     the square is inside iff S < μ on its boundary (with the one-sided values at the corner
-    lines that cross it); h is found by bisection on that test, which is monotone in h.
+    lines that cross it); that test is monotone in h, and h is its root by Brent's method.
 
     Parameters
     ----------
@@ -394,13 +406,19 @@ def icr_halfwidth(contour: Contour, s: ArrayLike, mu: float, rtol: float = 1e-9)
     _check_sigmas(contour, mu, 0.0, 0.0)
     if not float(friction_at_s(contour, s0[:1], s0[1:])[0]) < mu:
         return 0.0
-    lo, hi = 0.0, 0.25 * contour.perimeter
+    from scipy.optimize import brentq
+
+    hi = 0.25 * contour.perimeter
     if _square_max(contour, s0, hi) < mu:
         return hi
-    while hi - lo > rtol * contour.perimeter:
-        mid = 0.5 * (lo + hi)
-        if _square_max(contour, s0, mid) < mu:
-            lo = mid
-        else:
-            hi = mid
-    return lo
+
+    def excess(h: float) -> float:  # max S - μ over the square's boundary: increasing in h
+        return min(_square_max(contour, s0, h), 1e6) - mu
+
+    # Brent's bracketing method: bisection's guarantee where the excess jumps (a corner line
+    # entering the square, S = ∞), the secant's speed where it is smooth; then the inside end
+    root = brentq(excess, 0.0, hi, xtol=rtol * contour.perimeter, rtol=4 * np.finfo(float).eps, full_output=True)
+    h = float(root[0])
+    while h > 0 and excess(h) >= 0:
+        h -= rtol * contour.perimeter
+    return max(h, 0.0)
