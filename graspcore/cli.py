@@ -14,8 +14,11 @@ from graspcore.errors import ContourError
 
 if TYPE_CHECKING:
     from graspcore.analysis import Analysis
+    from graspcore.quality import GraspQuality
 
 EXIT_BAD_INPUT = 2
+# graspcore.quality's SIGMA_S and SIGMA_MU (tested equal), here so that --help imports no numpy
+SIGMA_S, SIGMA_MU = 1e-3, 0.01
 
 # The subcommands besides ``analyze``, one module per line: each module defines
 # ``add_parser(subparsers) -> None`` (adding its subcommand parsers) and ``run(args) -> int``
@@ -32,7 +35,9 @@ def _kind(seed: object) -> str:
     return str(getattr(seed, "display_kind", getattr(seed, "kind", "")))
 
 
-def _table(analysis: Analysis, mu: float) -> str:
+def _table(analysis: Analysis, mu: float, quality: Sequence[GraspQuality] = ()) -> str:
+    """The seed table; ``quality`` (one per seed, :func:`graspcore.quality.seed_qualities`)
+    adds the ε (L1) and p_hold columns."""
     c = analysis.contour
     lines = [
         f"contour: {f'{c.n_pieces} pieces' if c.is_piecewise else f'{c.n_control} control points'}, "
@@ -46,15 +51,23 @@ def _table(analysis: Analysis, mu: float) -> str:
     lines += [
         "",
         f"{'rank':>4} {'type':>4} {'kind':>8} {'stability':>11} {'s1':>9} {'s2':>9} {'S':>9} "
-        f"{'alpha1':>8} {'alpha2':>8} {'det J':>10} {'hull':>4} {'safe1 mm':>9} {'safe2 mm':>9}",
+        f"{'alpha1':>8} {'alpha2':>8} {'det J':>10} {'hull':>4} {'safe1 mm':>9} {'safe2 mm':>9}"
+        + (f" {'eps L1':>8} {'p_hold':>7}" if quality else ""),
     ]
-    for sd in analysis.seeds:
+    for i, sd in enumerate(analysis.seeds):
         g = sd.grasp
         safe = sd.safe_range * 1e3
         lines.append(
             f"{sd.rank:>4} {sd.type:>4} {_kind(sd):>8} {sd.stability or '-':>11} {g.s[0]:>9.5f} {g.s[1]:>9.5f} "
             f"{g.friction:>9.5f} {g.alpha_deg[0]:>8.3f} {g.alpha_deg[1]:>8.3f} {g.det_j:>10.4g} "
             f"{'yes' if sd.on_hull else 'no':>4} {safe[0]:>9.4f} {safe[1]:>9.4f}"
+            + (f" {quality[i].epsilon_l1:>8.4f} {quality[i].p_hold:>7.4f}" if quality else "")
+        )
+    if quality:
+        q = quality[0]
+        lines.append(
+            f"eps: Ferrari-Canny L1 at mu = {mu:g}, torque scale {q.torque_scale:.6g} m; "
+            f"p_hold: sigma_s = {q.sigma_s:g} m per finger, sigma_mu = {q.sigma_mu:g}"
         )
     return "\n".join(lines)
 
@@ -72,11 +85,25 @@ def _cmd_analyze(args: argparse.Namespace) -> int:
         raise ContourError("--mu must be a positive friction coefficient below 100")
     # disc fingers: centres on the R-offset, judged at their contacts (the catalogue run's function)
     analysis = analyze_fingers(contour, args.finger_radius, grid=args.grid, mu_static=args.mu)
-    print(_table(analysis, args.mu))
+    from graspcore.quality import seed_qualities, torque_scale
+
+    quality = seed_qualities(analysis, args.mu, args.sigma_s, args.sigma_mu)
+    print(_table(analysis, args.mu, quality))
     if args.json:
         data = analysis.to_dict()  # of the offset for disc fingers: its perimeter, s and points
         if args.finger_radius:
             data["part_perimeter"] = contour.perimeter
+        ts = torque_scale(contour)
+        data["quality"] = {
+            "mu": args.mu,
+            "sigma_s": args.sigma_s,
+            "sigma_mu": args.sigma_mu,
+            "torque_scale": ts.rho,
+            "centroid": ts.centroid.tolist(),
+        }
+        seeds = cast(list[dict[str, object]], data["seeds"])
+        for row, q in zip(seeds, quality, strict=True):
+            row.update(q.to_dict())
         with open(args.json, "w", encoding="utf-8") as fh:
             json.dump(data, fh, indent=2)
     return 0
@@ -98,6 +125,14 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--grid", type=int, default=256, help="C-space grid per side (default 256)")
     p.add_argument("--mu", type=float, default=0.05, help="friction for the static safe ranges (default 0.05)")
     p.add_argument("--json", metavar="OUT", help="write the analysis as JSON")
+    p.add_argument(
+        "--sigma-s", type=float, default=SIGMA_S, metavar="M",
+        help=f"finger placement error (std, metres along the outline) of p_hold (default {SIGMA_S:g})",
+    )  # fmt: skip
+    p.add_argument(
+        "--sigma-mu", type=float, default=SIGMA_MU, metavar="S",
+        help=f"friction uncertainty (std of mu) of p_hold (default {SIGMA_MU:g})",
+    )  # fmt: skip
     p.add_argument(
         "--finger-radius", type=float, default=0.0, metavar="R", help="disc finger radius in metres (default 0: points)"
     )

@@ -12,6 +12,7 @@ from __future__ import annotations
 import itertools
 import math
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -22,6 +23,10 @@ from graspcore._types import FloatArray
 from graspcore.contour import Contour
 from graspcore.errors import ContourError
 from graspcore.physics.mass import contour_moments
+
+if TYPE_CHECKING:
+    from graspcore.analysis import Analysis
+    from graspcore.grasp import Grasp
 
 
 @dataclass(frozen=True)
@@ -422,3 +427,92 @@ def icr_halfwidth(contour: Contour, s: ArrayLike, mu: float, rtol: float = 1e-9)
     while h > 0 and excess(h) >= 0:
         h -= rtol * contour.perimeter
     return max(h, 0.0)
+
+
+# ----------------------------------------------------------------- a grasp of an analysis
+
+SIGMA_S = 1e-3
+"""Default placement error σ_s per finger along the outline (m): 1 mm."""
+SIGMA_MU = 0.01
+"""Default friction uncertainty σ_μ."""
+
+
+@dataclass(frozen=True)
+class GraspQuality:
+    """The quality figures of one grasp (docs/MATH.md, "Grasp quality").
+
+    Attributes
+    ----------
+    epsilon_l1, epsilon_linf : Ferrari–Canny ε (:func:`epsilon`) at ``mu``; 0 without force closure.
+    torque_scale : ρ (m) of the wrenches (f_x, f_y, τ/ρ), the part's (:func:`torque_scale`).
+    normals : (2, 2) the contacts' inward unit normals, as used.
+    p_hold : P(holds) under σ_s and σ_μ (:func:`p_hold`).
+    icr_halfwidth : the independent contact regions' half-width (m) (:func:`icr_halfwidth`).
+    mu, sigma_s, sigma_mu : the friction and the noise they were taken at.
+    """
+
+    epsilon_l1: float
+    epsilon_linf: float
+    torque_scale: float
+    normals: FloatArray
+    p_hold: float
+    icr_halfwidth: float
+    mu: float
+    sigma_s: float
+    sigma_mu: float
+
+    def to_dict(self) -> dict[str, object]:
+        """The JSON keys of a seed's quality (the noise is stated once per analysis)."""
+        return {
+            "epsilon_l1": self.epsilon_l1,
+            "epsilon_linf": self.epsilon_linf,
+            "torque_scale": self.torque_scale,
+            "normals": self.normals.tolist(),
+            "p_hold": self.p_hold,
+            "icr_halfwidth": self.icr_halfwidth,
+        }
+
+
+def grasp_quality(
+    analysis: Analysis,
+    grasp: Grasp,
+    mu: float,
+    sigma_s: float = SIGMA_S,
+    sigma_mu: float = SIGMA_MU,
+    scale: TorqueScale | None = None,
+) -> GraspQuality:
+    """The quality of ``grasp`` (one of ``analysis``' grasps, on its analysed contour) at ``mu``.
+
+    Disc fingers: ε is taken at the contacts on the part (:meth:`Analysis.contacts`, the
+    offset's normals are the part's there), ρ about the part's centroid; p_hold and the ICR
+    move the disc centres along the offset, where S is the contacts' S. ``scale``: the part's
+    torque scale when it is already known (one per part).
+    """
+    part = analysis.part if analysis.part is not None else analysis.contour
+    ts = torque_scale(part) if scale is None else scale
+    inward = -np.asarray(grasp.normals, dtype=np.float64)
+    if grasp.feasible and grasp.friction < mu:
+        e1, ei = epsilon(analysis.contacts(grasp), inward, mu, ts.centroid, ts.rho)
+    else:
+        e1, ei = 0.0, 0.0  # no force closure (S ≥ μ): the hull test agrees up to rounding
+    s = np.asarray(grasp.s, dtype=np.float64)
+    return GraspQuality(
+        epsilon_l1=e1,
+        epsilon_linf=ei,
+        torque_scale=ts.rho,
+        normals=inward,
+        p_hold=p_hold(analysis.contour, s, mu, sigma_s, sigma_mu),
+        icr_halfwidth=icr_halfwidth(analysis.contour, s, mu),
+        mu=float(mu),
+        sigma_s=float(sigma_s),
+        sigma_mu=float(sigma_mu),
+    )
+
+
+def seed_qualities(
+    analysis: Analysis, mu: float, sigma_s: float = SIGMA_S, sigma_mu: float = SIGMA_MU
+) -> tuple[GraspQuality, ...]:
+    """:func:`grasp_quality` of every seed of ``analysis`` (its order), one torque scale."""
+    part = analysis.part if analysis.part is not None else analysis.contour
+    ts = torque_scale(part)
+    return tuple(grasp_quality(analysis, sd.grasp, mu, sigma_s, sigma_mu, ts) for sd in analysis.seeds)

@@ -2,6 +2,9 @@
 
 from __future__ import annotations
 
+import json
+import pathlib
+
 import numpy as np
 import pytest
 from scipy.spatial import ConvexHull
@@ -160,3 +163,35 @@ def test_robustness_refuses_bad_sigmas() -> None:
         p_hold(rect, s, 0.1, 0.1, 0.0)
     with pytest.raises(ContourError, match="sigma_mu"):
         p_hold(rect, s, 0.1, 0.001, -1.0)
+
+
+def test_cli_defaults_are_the_library_defaults() -> None:
+    from graspcore import cli, quality
+
+    assert (cli.SIGMA_S, cli.SIGMA_MU) == (quality.SIGMA_S, quality.SIGMA_MU)
+
+
+def test_analyze_json_and_table_carry_the_quality(tmp_path: pathlib.Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from graspcore.cli import main
+    from graspcore.formats import contour_to_json
+
+    src, out = tmp_path / "e.json", tmp_path / "out.json"
+    src.write_text(contour_to_json(ellipse_contour(n_control=32)))
+    argv = ["analyze", str(src), "--grid", "64", "--mu", "0.1", "--sigma-s", "0.002", "--json", str(out)]
+    assert main(argv) == 0
+    table = capsys.readouterr().out
+    assert "eps L1" in table and "p_hold" in table and "sigma_s = 0.002 m" in table
+    data = json.loads(out.read_text())
+    assert data["quality"]["sigma_s"] == 0.002 and data["quality"]["sigma_mu"] == 0.01
+    assert data["quality"]["torque_scale"] == pytest.approx(0.06, rel=1e-4)  # the major semi-axis (a fit)
+    for sd in data["seeds"]:
+        closure = sd["S"] < 0.1
+        assert (sd["epsilon_l1"] > 0) == closure and (sd["icr_halfwidth"] > 0) == closure
+        assert 0 <= sd["epsilon_l1"] <= sd["epsilon_linf"]
+        assert 0 <= sd["p_hold"] <= 1 and sd["torque_scale"] == data["quality"]["torque_scale"]
+        n = np.asarray(sd["normals"])
+        assert np.allclose(np.hypot(n[:, 0], n[:, 1]), 1.0)
+    # the minor-axis pair (contacts (0, ∓b), normals ±y): the closed form with a = b, ρ = a_major
+    top, rho = data["seeds"][0], data["quality"]["torque_scale"]
+    half = 0.5 * top["chord"]
+    assert top["epsilon_l1"] == pytest.approx(_opposed_closed_form(0.1, half * 0.1 / rho)[0], rel=1e-6)
