@@ -35,6 +35,7 @@ from numpy.typing import ArrayLike, NDArray
 from graspcore._types import FloatArray
 from graspcore.contour import Contour, refine_nearest
 from graspcore.cspace import CSpaceMap
+from graspcore.errors import ContourError
 from graspcore.grasp import Grasp, evaluate_grasp
 from graspcore.jaws import jaw_profile
 from graspcore.seeds import Seed
@@ -791,6 +792,14 @@ def reach_mask(contour: Contour, gripper: GripperModel, grid: int | CSpaceMap) -
     if gripper.thin:
         return _thin_mask(contour, gripper, u)
     return _plates_mask(contour, gripper, n)
+
+
+def thin_pair_mask(contour: Contour, gripper: GripperModel, u: FloatArray) -> ReachMask:
+    """:func:`reach_mask` of thin fingers over every pair of the parameters ``u`` (k,) (any,
+    not only a uniform grid): entry (i, j) has finger 1 at ``u[i]`` and finger 2 at ``u[j]``."""
+    if not gripper.thin:
+        raise ContourError("thin_pair_mask is for thin fingers; plates reach only the parallel-jaw curve")
+    return _thin_mask(contour, gripper, np.asarray(u, dtype=np.float64))
 
 
 def _thin_mask(contour: Contour, gripper: GripperModel, u: FloatArray) -> ReachMask:

@@ -377,7 +377,7 @@ def _square_max(contour: Contour, s0: FloatArray, h: float) -> float:
     first, last = starts[side[top]], starts[side[top] + 1] - 1
     lo, hi = run[np.maximum(top - 1, first)], run[np.minimum(top + 1, last)]
     fx, fg = fixed[top], finger[top]
-    for _ in range(30):  # brackets 2h/95 wide shrink to 1e-6 of that: S's max to ~1e-12 relative
+    for _ in range(20):  # brackets 2h/95 wide shrink to 7e-5 of that: S's max to ~1e-10 relative
         x1, x2 = hi - _GOLDEN * (hi - lo), lo + _GOLDEN * (hi - lo)
         f = s_pair(np.concatenate([fx, fx]), np.concatenate([x1, x2]), np.concatenate([fg, fg]))
         f1, f2 = f[: x1.size], f[x1.size :]
@@ -447,7 +447,8 @@ class GraspQuality:
     torque_scale : ρ (m) of the wrenches (f_x, f_y, τ/ρ), the part's (:func:`torque_scale`).
     normals : (2, 2) the contacts' inward unit normals, as used.
     p_hold : P(holds) under σ_s and σ_μ (:func:`p_hold`).
-    icr_halfwidth : the independent contact regions' half-width (m) (:func:`icr_halfwidth`).
+    icr_halfwidth : the independent contact regions' half-width (m) (:func:`icr_halfwidth`);
+        None where it was not asked for (``grasp_quality(..., with_icr=False)``).
     mu, sigma_s, sigma_mu : the friction and the noise they were taken at.
     """
 
@@ -456,7 +457,7 @@ class GraspQuality:
     torque_scale: float
     normals: FloatArray
     p_hold: float
-    icr_halfwidth: float
+    icr_halfwidth: float | None
     mu: float
     sigma_s: float
     sigma_mu: float
@@ -480,13 +481,15 @@ def grasp_quality(
     sigma_s: float = SIGMA_S,
     sigma_mu: float = SIGMA_MU,
     scale: TorqueScale | None = None,
+    with_icr: bool = True,
 ) -> GraspQuality:
     """The quality of ``grasp`` (one of ``analysis``' grasps, on its analysed contour) at ``mu``.
 
     Disc fingers: ε is taken at the contacts on the part (:meth:`Analysis.contacts`, the
     offset's normals are the part's there), ρ about the part's centroid; p_hold and the ICR
     move the disc centres along the offset, where S is the contacts' S. ``scale``: the part's
-    torque scale when it is already known (one per part).
+    torque scale when it is already known (one per part). ``with_icr=False`` skips the ICR
+    half-width (the costliest figure, ~50 ms).
     """
     part = analysis.part if analysis.part is not None else analysis.contour
     ts = torque_scale(part) if scale is None else scale
@@ -502,7 +505,7 @@ def grasp_quality(
         torque_scale=ts.rho,
         normals=inward,
         p_hold=p_hold(analysis.contour, s, mu, sigma_s, sigma_mu),
-        icr_halfwidth=icr_halfwidth(analysis.contour, s, mu),
+        icr_halfwidth=icr_halfwidth(analysis.contour, s, mu) if with_icr else None,
         mu=float(mu),
         sigma_s=float(sigma_s),
         sigma_mu=float(sigma_mu),

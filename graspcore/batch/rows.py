@@ -22,13 +22,16 @@ from dataclasses import replace
 from typing import Any
 
 import numpy as np
+from numpy.typing import NDArray
 
+from graspcore._types import FloatArray
 from graspcore.analysis import Analysis, analyze_fingers
 from graspcore.batch.spec import DesignSpec
 from graspcore.contour import Contour
 from graspcore.cspace import CSpaceMap
 from graspcore.errors import ContourError
 from graspcore.grasp import fields_at
+from graspcore.gripper import GripperModel
 from graspcore.heal import DEFAULT_HEAL
 from graspcore.seeds import Seed, rank_seeds
 from graspcore.stability import region_area, safe_intervals
@@ -43,7 +46,11 @@ Row = dict[str, Any]
 # error rows follow it. ``analysed_on`` says what the figures are of ("part", or "offset R=… m"
 # for thin fingers, whose s1, s2, perimeter and n_control are then the offset's);
 # ``best_reachable_x1 … _y2`` are the best reachable grasp's contact points on the part (m,
-# the part file's frame) whatever was analysed.
+# the part file's frame) whatever was analysed. ``fc_fraction_reachable``: the share of the
+# C-space where S < μ and the design reaches (None for plates, which reach only the parallel-
+# jaw curve, a set of measure zero); ε, p_hold and ICR (graspcore.quality) are the best
+# reachable grasp's, ``max_reachable_*`` the largest over all reachable seeds, at the design's
+# μ, σ_s and σ_μ.
 COLUMNS: tuple[tuple[str, str], ...] = (
     ("part", "string"),
     ("design", "string"),
@@ -81,6 +88,16 @@ COLUMNS: tuple[tuple[str, str], ...] = (
     ("best_reachable_extent", "string"),
     ("min_mu_to_hold", "float64"),
     ("fc_fraction", "float64"),
+    ("fc_fraction_reachable", "float64"),
+    ("torque_scale", "float64"),
+    ("sigma_s", "float64"),
+    ("sigma_mu", "float64"),
+    ("best_reachable_epsilon_l1", "float64"),
+    ("best_reachable_epsilon_linf", "float64"),
+    ("best_reachable_p_hold", "float64"),
+    ("best_reachable_icr_halfwidth", "float64"),
+    ("max_reachable_epsilon_l1", "float64"),
+    ("max_reachable_p_hold", "float64"),
     ("sim_held", "bool_"),
     ("analysis_ms", "float64"),
 )
@@ -171,8 +188,52 @@ def fc_fraction(contour: Contour, cmap: CSpaceMap, mu: float, seeds: tuple[Seed,
     -------
     The fraction in [0, 1].
     """
+    return _fraction(contour, cmap, mu, seeds, None)
+
+
+def fc_fraction_reachable(analysis: Analysis, gripper: GripperModel, mu: float) -> float | None:
+    """:func:`fc_fraction` of what ``gripper`` reaches: the share of the torus where S < μ and
+    the thin fingers reach the grasp (:func:`graspcore.gripper.thin_pair_mask`: the contacts fit,
+    the jaw pushes in, the width is within the opening range), the same cell rule with
+    "inside" meaning both, the boundary cells sub-sampled for both. None for plates (they
+    reach only the parallel-jaw curve, which has no area).
+
+    For disc fingers the analysis runs on the R-offset; the reach is judged at the contacts on
+    the part of each node (and sub-sample) of the offset's grid.
+    """
+    if not gripper.thin:
+        return None
+    from graspcore.analysis import nearest_u
+    from graspcore.gripper import thin_pair_mask
+
+    contour = analysis.contour
+    part = contour if analysis.part is None else analysis.part
+
+    def on_part(u: FloatArray) -> FloatArray:
+        if analysis.part is None:
+            return u
+        fr = contour.frame(u, with_s=False, with_dkappa=False)
+        return nearest_u(part, fr.r - analysis.finger_radius * fr.n)
+
+    def reach(u: FloatArray) -> NDArray[np.bool_]:
+        return thin_pair_mask(part, gripper, on_part(u)).reachable
+
+    return _fraction(contour, analysis.cspace, mu, analysis.seeds, reach)
+
+
+def _fraction(
+    contour: Contour,
+    cmap: CSpaceMap,
+    mu: float,
+    seeds: tuple[Seed, ...],
+    reach: Callable[[FloatArray], NDArray[np.bool_]] | None,
+) -> float:
+    """The cell rule of :func:`fc_fraction` with "inside" = S < μ and, if given, ``reach``
+    (all pairs of node parameters (k,) -> (k, k) bool) true."""
     n = cmap.n
     inside = np.asarray(cmap.friction) < mu
+    if reach is not None:
+        inside &= reach(np.asarray(cmap.u, dtype=np.float64))
     c = inside.astype(np.int8)
     right = np.roll(c, -1, axis=0)
     corners = c + right + np.roll(c, -1, axis=1) + np.roll(right, -1, axis=1)
@@ -192,8 +253,17 @@ def fc_fraction(contour: Contour, cmap: CSpaceMap, mu: float, seeds: tuple[Seed,
     u_sub = contour.u_of_s((np.arange(n)[:, None] + off[None, :]).ravel() * (L / n)).reshape(n, k)
     u1 = np.repeat(u_sub[ci], k, axis=1).ravel()  # (cells, k*k): a varies slowest
     u2 = np.tile(u_sub[cj], (1, k)).ravel()
-    s_sub = fields_at(contour, u1, u2).friction
-    part = float(np.count_nonzero(s_sub < mu)) / (k * k)
+    ok = fields_at(contour, u1, u2).friction < mu
+    if reach is not None:
+        # every sub-sample pair of the mixed cells' rows and columns, in one mask
+        rows = np.unique(np.concatenate([ci, cj]))
+        pos = np.full(n, -1)
+        pos[rows] = np.arange(rows.size)
+        sub = reach(u_sub[rows].ravel())  # (rows k, rows k)
+        a = (pos[ci][:, None] * k + np.arange(k)[None, :]).repeat(k, axis=1).ravel()
+        b = np.tile(pos[cj][:, None] * k + np.arange(k)[None, :], (1, k)).ravel()
+        ok &= sub[a, b]
+    part = float(np.count_nonzero(ok)) / (k * k)
     return (full + part) / (n * n)
 
 
@@ -265,6 +335,9 @@ def design_row(
         best_S=min((sd.friction for sd in minima), default=None),
         n_reachable=len(ok),
         fc_fraction=fc_fraction(contour, analysis.cspace, spec.mu, analysis.seeds),
+        fc_fraction_reachable=fc_fraction_reachable(analysis, spec.gripper, spec.mu),
+        sigma_s=spec.sigma_s,
+        sigma_mu=spec.sigma_mu,
     )
     if not ok:
         # the best seed's reason says what the design lacks
@@ -293,6 +366,23 @@ def design_row(
         best_reachable_stability=best.stability,
         best_reachable_extent=_extent_json(best),
         min_mu_to_hold=float(min(sd.friction for sd in ok)),
+    )
+    from graspcore.quality import grasp_quality, torque_scale
+
+    ts = torque_scale(part)
+    # the ICR half-width (the costliest figure) of the best grasp only
+    qs = [
+        grasp_quality(analysis, sd.grasp, spec.mu, spec.sigma_s, spec.sigma_mu, ts, with_icr=k == 0)
+        for k, sd in enumerate(ok)
+    ]
+    row.update(
+        torque_scale=ts.rho,
+        best_reachable_epsilon_l1=qs[0].epsilon_l1,
+        best_reachable_epsilon_linf=qs[0].epsilon_linf,
+        best_reachable_p_hold=qs[0].p_hold,
+        best_reachable_icr_halfwidth=qs[0].icr_halfwidth,
+        max_reachable_epsilon_l1=max(q.epsilon_l1 for q in qs),
+        max_reachable_p_hold=max(q.p_hold for q in qs),
     )
     if simulate is not None:
         from graspcore.physics.model import SimulationError  # loaded with the simulator

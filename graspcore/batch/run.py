@@ -35,7 +35,9 @@ from graspcore.errors import ContourError
 from graspcore.heal import DEFAULT_HEAL, check_heal_tol
 
 # Rows' meaning changes with this: a new value redoes every part.
-SCHEMA_VERSION = 2  # 2: thin fingers analysed on the offset, contact columns, families over their extent
+# 2: thin fingers analysed on the offset, contact columns, families over their extent;
+# 3: ε, p_hold, ICR half-width, the reachable fc fraction, σ_s and σ_μ per design
+SCHEMA_VERSION = 3
 MAX_PARTS_PER_TASK = 25
 TASKS_PER_WORKER = 4
 # tasks in flight per worker: one running, the next ones queued so that no worker waits

@@ -1,9 +1,12 @@
 """Gripper design specs for the catalogue run: one JSON file per design, named by its stem.
 
 A spec is ``{"finger": "thin" | "plates", "radius": m, "plate_width": m, "max_opening": m,
-"stroke": m, "clearance": m, "mu": MU, "force": N}``. ``finger`` and ``mu`` are required; a
-missing length takes the :class:`~graspcore.gripper.GripperModel` default, a missing force
-10 N. Unknown keys are refused (a typo must not silently fall back to a default).
+"stroke": m, "clearance": m, "mu": MU, "force": N, "sigma_s": m, "sigma_mu": S}``. ``finger``
+and ``mu`` are required; a missing length takes the :class:`~graspcore.gripper.GripperModel`
+default, a missing force 10 N, a missing placement error ``sigma_s`` (per finger, along the
+outline) and friction uncertainty ``sigma_mu`` (of p_hold, :func:`graspcore.quality.p_hold`)
+the library's defaults (1 mm, 0.01). Unknown keys are refused (a typo must not silently fall
+back to a default).
 """
 
 from __future__ import annotations
@@ -17,10 +20,12 @@ from typing import Any
 
 from graspcore.errors import ContourError
 from graspcore.gripper import FINGER_KINDS, GripperModel
+from graspcore.quality import SIGMA_MU, SIGMA_S
 
 DEFAULT_FORCE = 10.0
 _LENGTHS = ("radius", "plate_width", "plate_thickness", "max_opening", "stroke", "clearance")
-_KEYS = ("finger", "mu", "force", *_LENGTHS)
+_NOISE = ("sigma_s", "sigma_mu")
+_KEYS = ("finger", "mu", "force", *_LENGTHS, *_NOISE)
 _MAX_SPEC_BYTES = 64 * 1024
 
 
@@ -39,6 +44,7 @@ class DesignSpec:
     mu : friction coefficient between the fingers and the parts.
     force : grip force (N), for the simulation.
     sha256 : hash of the normalised spec (name excluded): a changed design is a new design.
+    sigma_s, sigma_mu : the placement error (m) and friction uncertainty of the design's p_hold.
     """
 
     name: str
@@ -46,11 +52,22 @@ class DesignSpec:
     mu: float
     force: float
     sha256: str
+    sigma_s: float = SIGMA_S
+    sigma_mu: float = SIGMA_MU
 
     def to_dict(self) -> dict[str, Any]:
         g = self.gripper
         out: dict[str, Any] = {"finger": g.finger, "mu": self.mu, "force": self.force}
         out.update({k: float(getattr(g, k)) for k in _LENGTHS})
+        out.update(sigma_s=self.sigma_s, sigma_mu=self.sigma_mu)
+        return out
+
+    def _hashed(self) -> dict[str, Any]:
+        """:meth:`to_dict` without noise at its defaults: specs written before σ existed keep
+        their hash (their stored rows stay theirs), and spelling a default out changes nothing."""
+        out = self.to_dict()
+        if (self.sigma_s, self.sigma_mu) == (SIGMA_S, SIGMA_MU):
+            del out["sigma_s"], out["sigma_mu"]
         return out
 
 
@@ -68,7 +85,7 @@ def spec_from_dict(name: str, doc: object, where: str = "gripper spec") -> Desig
     if finger not in FINGER_KINDS:
         raise SpecError(f"{where}: 'finger' must be one of {', '.join(repr(f) for f in FINGER_KINDS)}, got {finger!r}")
     nums: dict[str, float] = {}
-    for key in ("mu", "force", *_LENGTHS):
+    for key in ("mu", "force", *_LENGTHS, *_NOISE):
         if key not in doc:
             continue
         v = doc[key]
@@ -81,13 +98,16 @@ def spec_from_dict(name: str, doc: object, where: str = "gripper spec") -> Desig
     force = nums.pop("force", DEFAULT_FORCE)
     if not force > 0:
         raise SpecError(f"{where}: 'force' must be a positive force in newtons, got {force!r}")
+    sigma_s, sigma_mu = nums.pop("sigma_s", SIGMA_S), nums.pop("sigma_mu", SIGMA_MU)
+    if not (sigma_s >= 0 and sigma_mu >= 0):
+        raise SpecError(f"{where}: 'sigma_s' and 'sigma_mu' must be >= 0, got {sigma_s!r} and {sigma_mu!r}")
     try:
         gripper = GripperModel(finger=finger, **nums)
     except (TypeError, ValueError) as exc:
         raise SpecError(f"{where}: {exc}") from exc
-    spec = DesignSpec(name=name, gripper=gripper, mu=mu, force=force, sha256="")
-    digest = hashlib.sha256(json.dumps(spec.to_dict(), sort_keys=True).encode()).hexdigest()
-    return DesignSpec(name=name, gripper=gripper, mu=mu, force=force, sha256=digest)
+    spec = DesignSpec(name=name, gripper=gripper, mu=mu, force=force, sha256="", sigma_s=sigma_s, sigma_mu=sigma_mu)
+    digest = hashlib.sha256(json.dumps(spec._hashed(), sort_keys=True).encode()).hexdigest()
+    return DesignSpec(name=name, gripper=gripper, mu=mu, force=force, sha256=digest, sigma_s=sigma_s, sigma_mu=sigma_mu)
 
 
 def load_spec(path: str | os.PathLike[str]) -> DesignSpec:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import pathlib
+import tempfile
 
 import numpy as np
 import pytest
@@ -195,3 +196,58 @@ def test_analyze_json_and_table_carry_the_quality(tmp_path: pathlib.Path, capsys
     top, rho = data["seeds"][0], data["quality"]["torque_scale"]
     half = 0.5 * top["chord"]
     assert top["epsilon_l1"] == pytest.approx(_opposed_closed_form(0.1, half * 0.1 / rho)[0], rel=1e-6)
+
+
+def _disc_design(**extra: float) -> object:
+    from graspcore.batch.spec import spec_from_dict
+
+    doc = {"finger": "thin", "radius": 0.004, "max_opening": 0.045, "stroke": 0.02, "clearance": 0.01, "mu": 1.0}
+    return spec_from_dict("d", doc | extra)
+
+
+def test_reachable_fc_fraction_of_a_disc_by_hand() -> None:
+    # disc r, thin fingers ρ at angular separation Δφ, ψ = |π − Δφ| uniform on [0, π):
+    # force closure iff ψ < 2 atan μ (|tan α| = tan(ψ/2)); the jaw width 2(r+ρ)cos(ψ/2) − 2ρ
+    # plus the clearance fits the opening iff cos(ψ/2) ≤ q = (W − c + 2ρ)/(2(r+ρ)), i.e.
+    # ψ ≥ 2 acos q. Reachable share: (2 atan μ − 2 acos q)/π = 0.2068 of the torus (of 0.5)
+    from graspcore.analysis import analyze_fingers
+    from graspcore.batch.rows import fc_fraction, fc_fraction_reachable
+
+    r = 0.02
+    spec = _disc_design()
+    g = spec.gripper
+    q = (g.max_opening - g.clearance + 2 * g.radius) / (2 * (r + g.radius))
+    want = (2 * np.arctan(spec.mu) - 2 * np.arccos(q)) / np.pi
+    a = analyze_fingers(Path.circle(r).to_contour(), g.radius, grid=128, mu_static=spec.mu)
+    # the cell rule's error: a quarter sub-cell along each of the four boundary lines
+    tol = 4 * 128 / (2 * 4 * 128**2)
+    assert fc_fraction(a.contour, a.cspace, spec.mu, a.seeds) == pytest.approx(0.5, abs=tol)
+    assert fc_fraction_reachable(a, g, spec.mu) == pytest.approx(want, abs=tol)
+
+
+def test_design_sigmas_and_rows() -> None:
+    from graspcore.batch.rows import COLUMN_NAMES, part_rows
+    from graspcore.formats import contour_to_json
+
+    # opening 60 mm: the antipodal grasps (jaw width 40 mm + 10 mm clearance) are reachable
+    wide = {"max_opening": 0.06, "mu": 0.1}
+    plain, noisy = _disc_design(**wide), _disc_design(**wide, sigma_s=0.002, sigma_mu=0.05)
+    assert (plain.sigma_s, plain.sigma_mu) == (1e-3, 0.01)
+    assert _disc_design(**wide, sigma_s=1e-3, sigma_mu=0.01).sha256 == plain.sha256  # defaults spelt out
+    assert noisy.sha256 != plain.sha256
+    from graspcore.batch.spec import SpecError
+
+    with pytest.raises(SpecError, match="sigma"):
+        _disc_design(sigma_s=-1.0)
+    with tempfile.TemporaryDirectory() as tmp:
+        path = pathlib.Path(tmp) / "disc.json"
+        path.write_text(contour_to_json(Path.circle(0.02).to_contour()))
+        rows = part_rows("disc", str(path), (plain, noisy), "s", 64)
+    for row in rows:
+        assert set(row) == set(COLUMN_NAMES) and row["error"] is None
+        # antipodal on a disc (k = μ): the closed form, whichever antipodal pair is best
+        assert row["best_reachable_epsilon_l1"] == pytest.approx(_opposed_closed_form(0.1, 0.1)[0], rel=1e-6)
+        assert row["max_reachable_epsilon_l1"] >= row["best_reachable_epsilon_l1"]
+        assert row["torque_scale"] == pytest.approx(0.02, rel=1e-12)
+        assert row["best_reachable_icr_halfwidth"] > 0
+    assert rows[1]["sigma_s"] == 0.002 and rows[1]["best_reachable_p_hold"] < rows[0]["best_reachable_p_hold"]
