@@ -251,3 +251,17 @@ def test_design_sigmas_and_rows() -> None:
         assert row["torque_scale"] == pytest.approx(0.02, rel=1e-12)
         assert row["best_reachable_icr_halfwidth"] > 0
     assert rows[1]["sigma_s"] == 0.002 and rows[1]["best_reachable_p_hold"] < rows[0]["best_reachable_p_hold"]
+
+
+def test_paired_comparison_of_designs() -> None:
+    from graspcore.batch.report import _verdict, paired
+
+    a = {"p1": (0.10, 0.90), "p2": (0.20, 0.50), "p3": (0.0, 0.0), "only_a": (1.0, 1.0)}
+    b = {"p1": (0.15, 0.80), "p2": (0.20, 0.70), "p3": (0.05, 0.10)}
+    c = paired(a, b)
+    assert c["n"] == 3  # the parts both designs analysed
+    assert (c["eps_wins"], c["eps_losses"], c["eps_median"]) == (2, 0, pytest.approx(0.05))
+    assert (c["p_hold_wins"], c["p_hold_losses"], c["p_hold_median"]) == (2, 1, pytest.approx(0.1))
+    row = {"error": None, "n_reachable": 1, "min_mu_to_hold": 7e-17, "mu": 0.3, "best_reachable_safe_range": 1e-3}
+    assert _verdict(row) == "holds at μ, safe ±1.00 mm"  # nothing simulated: no "held"
+    assert _verdict(row | {"sim_held": False}).endswith("simulated: dropped")
