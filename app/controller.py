@@ -88,6 +88,8 @@ class ClientApp:
         # (input arrival, end of the atomic publish that first showed it), perf_counter seconds
         self.input_log: deque[tuple[float, float]] = deque(maxlen=LATENCY_SAMPLES)
         self.heat_frames = 0
+        # ((id of the result, μ), seed rank -> GraspQuality) of the seed table (_seed_quality)
+        self._quality_cache: tuple[tuple[int, float], dict[int, Any]] | None = None
         self.fine_published_at = 0.0  # perf_counter() when a full-grid analysis was last published
         # (snapshot taken, curves and seeds published) per analysis pass, perf_counter() seconds
         self.analysis_log: deque[tuple[float, float]] = deque(maxlen=LATENCY_SAMPLES)
@@ -894,6 +896,7 @@ class ClientApp:
             + ("" if seed is not None and seed.stability else " (spring potential)")
             + "  ",
             f"chord l = {g.length * to_mm:.2f} mm, det J = {fmt(g.det_j, 2)}",
+            *self._quality_readout(res, seed, snap.mu),
             "",
             "| | finger 1 | finger 2 |",
             "|---|---|---|",
@@ -921,7 +924,7 @@ class ClientApp:
         with CPU_SLOTS, self.client.atomic():  # queue with the heat passes (see app.slots)
             self.cspace.show_curves(res.curves, L, id(res), opts.curves, plates)
             self.cspace.show_seeds(res.seeds, L, id(res), opts.seeds, plates)
-            self._update_seed_table(res, plates)
+            self._update_seed_table(res, plates, None if coarse else snap.mu)
             self.panel.gripper_note.content = (
                 "_Plates: only the anti-symmetry set (bold, long dashes) is reachable; the plot shows S(θ). "
                 "Clicking the heat map snaps to the nearest jaw grasp._"
@@ -1008,16 +1011,22 @@ class ClientApp:
         new = Selection(u=(float(u[0]), float(u[1])), source="seed", seed_rank=int(best.rank))
         self.session.follow_selection(sel, new)
 
-    def _update_seed_table(self, res: compute.Result, plates: bool) -> None:
+    def _update_seed_table(self, res: compute.Result, plates: bool, mu: float | None = None) -> None:
+        """The seed rows; with ``mu`` (a fine result) each shows ε and p_hold at μ, which the
+        table can be sorted by (a drag's coarse results skip them)."""
         order = str(self.panel.sort.value)
         seeds = [sd for sd in res.seeds if not plates or (sd.on_hull and sd.type in ("1", "2a"))]
+        quality = self._seed_quality(res, mu)
         if order == SORT_LABELS[1]:
             seeds.sort(key=lambda sd: (sd.grasp.friction, sd.rank))
         elif order == SORT_LABELS[2]:
             seeds.sort(key=lambda sd: (sd.type, sd.kind != "min", sd.rank))
+        elif order in SORT_LABELS[3:5] and quality:
+            pick = (lambda q: q.epsilon_l1) if order == SORT_LABELS[3] else (lambda q: q.p_hold)
+            seeds.sort(key=lambda sd: (-pick(quality[sd.rank]) if sd.rank in quality else 1.0, sd.rank))
         else:
             seeds.sort(key=lambda sd: sd.rank)
-        labels = [seed_label(sd) for sd in seeds]
+        labels = [seed_label(sd, quality.get(sd.rank)) for sd in seeds]
         notes = [self.arm.seed_suffix(res, sd) for sd in seeds]  # shown under the row, never cut off
         ranks = [int(sd.rank) for sd in seeds]
 
@@ -1028,6 +1037,42 @@ class ClientApp:
             return self.guard(seed_table)  # a follower's click is dropped, as on every input
 
         self.panel.set_seed_rows(labels, (tuple(labels), tuple(notes), order), on_row, notes)
+
+    def _quality_readout(self, res: compute.Result | None, seed: Any, mu: float) -> list[str]:
+        """A seed's ε and p_hold at μ, from the seed table's figures (none for other grasps,
+        whose p_hold would cost a quadrature on every drag step)."""
+        cached = self._quality_cache
+        if seed is None or res is None or cached is None or cached[0] != (id(res), float(mu)):
+            return []
+        q = cached[1].get(int(seed.rank))
+        if q is None:
+            return []
+        return [
+            f"  \nε (Ferrari–Canny L1) = **{fmt(q.epsilon_l1)}**, L∞ = {fmt(q.epsilon_linf)} (ρ = "
+            f"{q.torque_scale * 1e3:.2f} mm); p_hold = **{q.p_hold:.3f}** (σ_s = {q.sigma_s * 1e3:g} mm, "
+            f"σ_μ = {q.sigma_mu:g})"
+        ]
+
+    def _seed_quality(self, res: compute.Result, mu: float | None) -> dict[int, Any]:
+        """Seed rank -> its :class:`graspcore.quality.GraspQuality` at ``mu`` (ε and p_hold;
+        no ICR), cached for the latest result; empty without ``mu`` or an analysis."""
+        if mu is None or res.analysis is None:
+            return {}
+        key = (id(res), float(mu))
+        cached = self._quality_cache
+        if cached is not None and cached[0] == key:
+            return cached[1]
+        from graspcore.errors import ContourError
+        from graspcore.quality import grasp_quality, torque_scale
+
+        a = res.analysis
+        try:
+            ts = torque_scale(a.part if a.part is not None else a.contour)
+            out = {int(sd.rank): grasp_quality(a, sd.grasp, mu, scale=ts, with_icr=False) for sd in res.seeds}
+        except ContourError:  # e.g. a part too small for the default placement error: no column
+            out = {}
+        self._quality_cache = (key, out)
+        return out
 
     def select_seed(self, rank: int) -> None:
         """Select the seed of a given rank in the latest analysis."""
@@ -1041,12 +1086,14 @@ class ClientApp:
         self._input()
 
 
-def seed_label(sd: Any) -> str:
-    """One seed-table row: rank, type, kind, S and stability."""
+def seed_label(sd: Any, quality: Any = None) -> str:
+    """One seed-table row: rank, type, kind, S and stability; ε and p_hold with a ``quality``
+    (:class:`graspcore.quality.GraspQuality`)."""
     stab = sd.stability or ("—" if sd.type != "1" else "?")
     hull = "" if sd.on_hull else " (inside hull)"
     kind = getattr(sd, "display_kind", sd.kind)  # a family of type 1 grasps shows as "family"
-    return f"#{sd.rank + 1}  type {sd.type} {kind}  S={sd.grasp.friction:.3f}  {stab}{hull}"
+    q = "" if quality is None else f"  ε={quality.epsilon_l1:.3f} p={quality.p_hold:.2f}"
+    return f"#{sd.rank + 1}  type {sd.type} {kind}  S={sd.grasp.friction:.3f}{q}  {stab}{hull}"
 
 
 def _exact_polygon(data: bytes, name: str, heal: float) -> tuple[PolygonShape | None, HealReport | None]:

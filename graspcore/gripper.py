@@ -794,47 +794,62 @@ def reach_mask(contour: Contour, gripper: GripperModel, grid: int | CSpaceMap) -
     return _plates_mask(contour, gripper, n)
 
 
-def thin_pair_mask(contour: Contour, gripper: GripperModel, u: FloatArray) -> ReachMask:
-    """:func:`reach_mask` of thin fingers over every pair of the parameters ``u`` (k,) (any,
-    not only a uniform grid): entry (i, j) has finger 1 at ``u[i]`` and finger 2 at ``u[j]``."""
+def thin_pairs_reachable(contour: Contour, gripper: GripperModel, u1: ArrayLike, u2: ArrayLike) -> BoolArray:
+    """Whether thin fingers reach each pair (u1[i], u2[i]) (k,), by :func:`reach_mask`'s checks
+    (the same kernel): both contacts fit, feasible, the jaw pushes in, the width fits."""
     if not gripper.thin:
-        raise ContourError("thin_pair_mask is for thin fingers; plates reach only the parallel-jaw curve")
-    return _thin_mask(contour, gripper, np.asarray(u, dtype=np.float64))
+        raise ContourError("thin_pairs_reachable is for thin fingers; plates reach only the parallel-jaw curve")
+    a = np.atleast_1d(np.asarray(u1, dtype=np.float64))
+    b = np.atleast_1d(np.asarray(u2, dtype=np.float64))
+    uu, inv = np.unique(np.concatenate([a, b]), return_inverse=True)
+    fr = contour.frame(uu, with_s=False, with_dkappa=False)
+    ok = contact_fit(contour, uu, gripper).ok
+    i, j = inv[: a.size], inv[a.size :]
+    code, _, _, _ = _thin_codes(gripper, fr.r[i], fr.n[i], ok[i], fr.r[j], fr.n[j], ok[j])
+    return code == 0
 
 
-def _thin_mask(contour: Contour, gripper: GripperModel, u: FloatArray) -> ReachMask:
-    n = u.size
-    fr = contour.frame(u, with_s=False, with_dkappa=False)
-    fit = contact_fit(contour, u, gripper)
+def _thin_codes(
+    gripper: GripperModel,
+    r1: FloatArray,
+    n1: FloatArray,
+    ok1: BoolArray,
+    r2: FloatArray,
+    n2: FloatArray,
+    ok2: BoolArray,
+) -> tuple[NDArray[np.int8], FloatArray, FloatArray, FloatArray]:
+    """First failed check (index into :data:`CODES`, 0 = reachable), width, centre and jaw axis
+    of thin fingers at r1 (outward normals n1) and r2, broadcast arrays (..., 2)."""
     rho = gripper.radius
-    r, nr = fr.r, fr.n
-    c = r + rho * nr
-    D = r[None, :, :] - r[:, None, :]
+    c1, c2 = r1 + rho * n1, r2 + rho * n2
+    D = r2 - r1
     ell = np.hypot(D[..., 0], D[..., 1])
-    C = c[None, :, :] - c[:, None, :]
+    C = c2 - c1
     clen = np.hypot(C[..., 0], C[..., 1])
     with np.errstate(divide="ignore", invalid="ignore"):
         d = D / ell[..., None]
         e = C / clen[..., None]
-    feasible = (-(nr[:, None, :] * d).sum(-1) > 0) & ((nr[None, :, :] * d).sum(-1) > 0) & (ell > 0)
-    push = (-(nr[:, None, :] * e).sum(-1) > 0) & ((nr[None, :, :] * e).sum(-1) > 0)
+    feasible = (-(n1 * d).sum(-1) > 0) & ((n2 * d).sum(-1) > 0) & (ell > 0)
+    push = (-(n1 * e).sum(-1) > 0) & ((n2 * e).sum(-1) > 0)
     width = clen - 2 * rho
     wide = width + gripper.clearance > gripper.max_opening * (1.0 + 1e-9)
     narrow = width < gripper.min_opening
-    contact = fit.ok[:, None] & fit.ok[None, :]
-    code = np.zeros((n, n), dtype=np.int8)
+    contact = ok1 & ok2
+    code = np.zeros(np.shape(ell), dtype=np.int8)
     for name, bad in (("push", ~push), ("narrow", narrow), ("wide", wide), ("concave", ~contact)):
         code[bad] = CODE_INDEX[name]
     code[~feasible] = CODE_INDEX["infeasible"]
-    centre = 0.5 * (c[:, None, :] + c[None, :, :])
-    return ReachMask(
-        reachable=code == 0,
-        code=code,
-        contact_ok=fit.ok,
-        width=width,
-        centre=centre,
-        axis_angle=np.arctan2(e[..., 1], e[..., 0]),
+    return code, width, 0.5 * (c1 + c2), np.arctan2(e[..., 1], e[..., 0])
+
+
+def _thin_mask(contour: Contour, gripper: GripperModel, u: FloatArray) -> ReachMask:
+    fr = contour.frame(u, with_s=False, with_dkappa=False)
+    fit = contact_fit(contour, u, gripper)
+    r, nr = fr.r, fr.n
+    code, width, centre, axis = _thin_codes(
+        gripper, r[:, None, :], nr[:, None, :], fit.ok[:, None], r[None, :, :], nr[None, :, :], fit.ok[None, :]
     )
+    return ReachMask(reachable=code == 0, code=code, contact_ok=fit.ok, width=width, centre=centre, axis_angle=axis)
 
 
 def _plates_mask(contour: Contour, gripper: GripperModel, n: int) -> ReachMask:

@@ -29,7 +29,9 @@ EDIT_LABELS = {
     "polygon": "Draw polygon",
 }
 GRIPPER_LABELS = {"fingers": "Thin fingers", "plates": "Parallel plates"}
-SORT_LABELS = ("Widest safe range first", "Lowest S first", "By type")  # what each sorts by
+SORT_LABELS = (
+    "Widest safe range first", "Lowest S first", "By type", "Largest ε first", "Highest p_hold first",
+)  # what each sorts by; ε and p_hold at the session's μ (graspcore.quality)  # fmt: skip
 # view option (app.session.ViewOptions) -> its checkbox
 VIEW_BOXES = {
     "curves": "show_curves",

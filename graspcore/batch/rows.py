@@ -204,7 +204,7 @@ def fc_fraction_reachable(analysis: Analysis, gripper: GripperModel, mu: float) 
     if not gripper.thin:
         return None
     from graspcore.analysis import nearest_u
-    from graspcore.gripper import thin_pair_mask
+    from graspcore.gripper import reach_mask, thin_pairs_reachable
 
     contour = analysis.contour
     part = contour if analysis.part is None else analysis.part
@@ -215,10 +215,15 @@ def fc_fraction_reachable(analysis: Analysis, gripper: GripperModel, mu: float) 
         fr = contour.frame(u, with_s=False, with_dkappa=False)
         return nearest_u(part, fr.r - analysis.finger_radius * fr.n)
 
-    def reach(u: FloatArray) -> NDArray[np.bool_]:
-        return thin_pair_mask(part, gripper, on_part(u)).reachable
+    def nodes(u: FloatArray) -> NDArray[np.bool_]:
+        return reach_mask(part, gripper, replace(analysis.cspace, u=on_part(u))).reachable
 
-    return _fraction(contour, analysis.cspace, mu, analysis.seeds, reach)
+    def pairs(u1: FloatArray, u2: FloatArray) -> NDArray[np.bool_]:
+        uu, inv = np.unique(np.concatenate([u1, u2]), return_inverse=True)
+        up = on_part(uu)
+        return thin_pairs_reachable(part, gripper, up[inv[: u1.size]], up[inv[u1.size :]])
+
+    return _fraction(contour, analysis.cspace, mu, analysis.seeds, (nodes, pairs))
 
 
 def _fraction(
@@ -226,14 +231,16 @@ def _fraction(
     cmap: CSpaceMap,
     mu: float,
     seeds: tuple[Seed, ...],
-    reach: Callable[[FloatArray], NDArray[np.bool_]] | None,
+    reach: tuple[Callable[[FloatArray], NDArray[np.bool_]], Callable[[FloatArray, FloatArray], NDArray[np.bool_]]]
+    | None,
 ) -> float:
-    """The cell rule of :func:`fc_fraction` with "inside" = S < μ and, if given, ``reach``
-    (all pairs of node parameters (k,) -> (k, k) bool) true."""
+    """The cell rule of :func:`fc_fraction` with "inside" = S < μ and, if given, reached:
+    ``reach`` is (every pair of the node parameters (n,) -> (n, n) bool, the pairs
+    (u1[i], u2[i]) -> (k,) bool)."""
     n = cmap.n
     inside = np.asarray(cmap.friction) < mu
     if reach is not None:
-        inside &= reach(np.asarray(cmap.u, dtype=np.float64))
+        inside &= reach[0](np.asarray(cmap.u, dtype=np.float64))
     c = inside.astype(np.int8)
     right = np.roll(c, -1, axis=0)
     corners = c + right + np.roll(c, -1, axis=1) + np.roll(right, -1, axis=1)
@@ -254,15 +261,8 @@ def _fraction(
     u1 = np.repeat(u_sub[ci], k, axis=1).ravel()  # (cells, k*k): a varies slowest
     u2 = np.tile(u_sub[cj], (1, k)).ravel()
     ok = fields_at(contour, u1, u2).friction < mu
-    if reach is not None:
-        # every sub-sample pair of the mixed cells' rows and columns, in one mask
-        rows = np.unique(np.concatenate([ci, cj]))
-        pos = np.full(n, -1)
-        pos[rows] = np.arange(rows.size)
-        sub = reach(u_sub[rows].ravel())  # (rows k, rows k)
-        a = (pos[ci][:, None] * k + np.arange(k)[None, :]).repeat(k, axis=1).ravel()
-        b = np.tile(pos[cj][:, None] * k + np.arange(k)[None, :], (1, k)).ravel()
-        ok &= sub[a, b]
+    if reach is not None and np.any(ok):
+        ok[ok] = reach[1](u1[ok], u2[ok])  # the reach of the sub-samples in force closure only
     part = float(np.count_nonzero(ok)) / (k * k)
     return (full + part) / (n * n)
 

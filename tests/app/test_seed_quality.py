@@ -1,0 +1,32 @@
+"""The seed table's ε and p_hold (app.controller): labels, the sort, the readout line."""
+
+from __future__ import annotations
+
+from types import SimpleNamespace
+
+import pytest
+
+from app import compute
+from app.controller import ClientApp, seed_label
+from tests.conftest import ellipse_contour
+
+
+@pytest.fixture(scope="module")
+def result() -> compute.Result:
+    return compute.full(ellipse_contour(n_control=32), 64)
+
+
+def test_seed_quality_labels_and_readout(result: compute.Result) -> None:
+    host = SimpleNamespace(_quality_cache=None)
+    quality = ClientApp._seed_quality(host, result, 0.1)  # type: ignore[arg-type]
+    assert set(quality) == {int(sd.rank) for sd in result.seeds}
+    assert ClientApp._seed_quality(host, result, None) == {}  # type: ignore[arg-type]  # coarse: none
+    top = result.seeds[0]
+    q = quality[int(top.rank)]
+    assert q.icr_halfwidth is None and 0 < q.epsilon_l1 <= q.epsilon_linf and 0 < q.p_hold <= 1
+    label = seed_label(top, q)
+    assert f"ε={q.epsilon_l1:.3f}" in label and f"p={q.p_hold:.2f}" in label
+    assert "ε=" not in seed_label(top)
+    lines = ClientApp._quality_readout(host, result, top, 0.1)  # type: ignore[arg-type]
+    assert len(lines) == 1 and "p_hold" in lines[0] and "Ferrari" in lines[0]
+    assert ClientApp._quality_readout(host, result, top, 0.2) == []  # another μ: not these figures
