@@ -519,3 +519,46 @@ def seed_qualities(
     part = analysis.part if analysis.part is not None else analysis.contour
     ts = torque_scale(part)
     return tuple(grasp_quality(analysis, sd.grasp, mu, sigma_s, sigma_mu, ts) for sd in analysis.seeds)
+
+
+def epsilon_l1_pairs(contacts: ArrayLike, normals: ArrayLike, mu: float, centroid: ArrayLike, rho: float) -> FloatArray:
+    """ε (L1) of many two-finger grasps at once, e.g. to shade a C-space map.
+
+    For two contacts W₁ is the tetrahedron of the four edge wrenches: the origin is strictly
+    inside iff it lies on the inner side of each face (the side of the opposite vertex), and
+    ε is then the least distance to the four face planes; :func:`epsilon`'s value, vectorised.
+
+    Parameters
+    ----------
+    contacts, normals : (m, 2, 2) contact points and inward unit normals per grasp.
+    mu, centroid, rho : as for :func:`epsilon`.
+
+    Returns
+    -------
+    (m,) ε L1, 0 where there is no force closure (or the tetrahedron is flat).
+    """
+    p = np.asarray(contacts, dtype=np.float64).reshape(-1, 2, 2)
+    nrm = np.asarray(normals, dtype=np.float64).reshape(-1, 2, 2)
+    c = np.asarray(centroid, dtype=np.float64).reshape(2)
+    _check(p.reshape(-1, 2), nrm.reshape(-1, 2), mu, rho)
+    tan = np.stack([-nrm[..., 1], nrm[..., 0]], axis=-1)
+    f = np.stack([nrm + mu * tan, nrm - mu * tan], axis=2)  # (m, 2, 2 edges, 2)
+    r = (p - c)[:, :, None, :]
+    tau = r[..., 0] * f[..., 1] - r[..., 1] * f[..., 0]
+    w = np.concatenate([f, (tau / rho)[..., None]], axis=-1).reshape(-1, 4, 3)  # (m, 4, 3)
+    scale = np.max(np.abs(w), axis=(1, 2))
+    eps = np.full(w.shape[0], np.inf)
+    for k in range(4):  # the face opposite vertex k
+        a, b, d = (w[:, i] for i in range(4) if i != k)
+        n = np.cross(b - a, d - a)
+        size = np.linalg.norm(n, axis=1)
+        flat = size <= 1e-12 * scale * scale
+        with np.errstate(divide="ignore", invalid="ignore"):
+            n = n / size[:, None]
+        off = np.einsum("ij,ij->i", n, a)  # face plane n·x = off
+        opp = np.einsum("ij,ij->i", n, w[:, k]) - off  # the opposite vertex' side
+        # the origin's signed distance towards the inside: -off·sign(opp)
+        dist = np.where(flat, 0.0, -off * np.sign(opp))
+        eps = np.minimum(eps, dist)
+    tol = 1e-12 * scale
+    return np.where(eps > tol, eps, 0.0)

@@ -265,3 +265,17 @@ def test_paired_comparison_of_designs() -> None:
     row = {"error": None, "n_reachable": 1, "min_mu_to_hold": 7e-17, "mu": 0.3, "best_reachable_safe_range": 1e-3}
     assert _verdict(row) == "holds at μ, safe ±1.00 mm"  # nothing simulated: no "held"
     assert _verdict(row | {"sim_held": False}).endswith("simulated: dropped")
+
+
+def test_vectorised_epsilon_of_pairs_matches_the_exact_one() -> None:
+    from graspcore.quality import epsilon_l1_pairs
+
+    rng = np.random.default_rng(9)
+    star = star_contour(2)
+    ts = torque_scale(star)
+    u = rng.uniform(0, 1, (300, 2))
+    p, nrm = star.point(u.ravel()).reshape(-1, 2, 2), -star.frame(u.ravel()).n.reshape(-1, 2, 2)
+    got = epsilon_l1_pairs(p, nrm, 0.6, ts.centroid, ts.rho)
+    want = np.array([epsilon(p[i], nrm[i], 0.6, ts.centroid, ts.rho)[0] for i in range(len(u))])
+    assert np.count_nonzero(want) > 20
+    assert np.allclose(got, want, rtol=1e-10, atol=1e-13)
