@@ -212,7 +212,8 @@ def friction_at_s(contour: Contour, s1: ArrayLike, s2: ArrayLike) -> FloatArray:
 
     a, b = np.broadcast_arrays(np.asarray(s1, dtype=np.float64), np.asarray(s2, dtype=np.float64))
     u1, u2 = contour.u_of_s(a.ravel()), contour.u_of_s(b.ravel())
-    return np.asarray(fields_at(contour, u1, u2).friction).reshape(a.shape)
+    s = np.asarray(fields_at(contour, u1, u2).friction, dtype=np.float64).reshape(a.shape)
+    return np.asarray(np.where(np.isnan(s), np.inf, s), dtype=np.float64)  # no S (a degenerate pair): no hold
 
 
 _GL_N = 6
@@ -221,11 +222,14 @@ _TRUNC = 6.0  # the Gaussian beyond 6σ holds 2e-9 of the mass
 
 
 def _corner_offsets(contour: Contour, s: float, half: float) -> FloatArray:
-    """Offsets δ in (−half, half) at which s + δ is a corner of the outline (S jumps there)."""
+    """Offsets δ in (−half, half) at which s + δ is a corner of the outline (S jumps there),
+    every turn of the outline included (a finger's error may exceed the perimeter)."""
     cs = contour.s_of_u(np.asarray(contour.corners.u)) if len(contour.corners) else np.zeros(0)
     p = contour.perimeter
-    d = np.mod(cs - s + 0.5 * p, p) - 0.5 * p
-    return np.sort(d[np.abs(d) < half])
+    d = np.mod(cs - s, p)
+    turns = np.arange(-math.ceil(half / p) - 1, math.ceil(half / p) + 2)
+    d = (d[:, None] + turns[None, :] * p).ravel()
+    return np.sort(np.asarray(d[np.abs(d) < half], dtype=np.float64))
 
 
 def p_hold(
@@ -244,7 +248,8 @@ def p_hold(
 
         p_hold = ∬ Φ((μ − S(s1 + δ1, s2 + δ2)) / σ_μ) φ_σs(δ1) φ_σs(δ2) dδ1 dδ2
 
-    (the indicator of S < μ for σ_μ = 0; Φ = 0 where infeasible). Quadrature over ±6σ_s on
+    (the indicator of S < μ for σ_μ = 0; Φ = 0 where infeasible). Quadrature over ±6σ_s (or
+    one turn of the outline with the wrapped normal density, when 6σ_s exceeds half of it) on
     the exact S: cells cut at the corners (where S jumps, so every jump lies on a cell edge),
     6×6 Gauss–Legendre per cell, a cell split in four while its children's sum differs from it
     by more than ``atol`` (the steep level set S = μ for small σ_μ; at most ``max_level``
@@ -255,7 +260,7 @@ def p_hold(
     contour : the analysed contour (the offset for disc fingers).
     s : (2,) the grasp's arc lengths (m).
     mu : the nominal friction μ > 0.
-    sigma_s : placement error σ_s ≥ 0 (m), below a twelfth of the perimeter.
+    sigma_s : placement error σ_s ≥ 0 (m); S is periodic along the outline, so any σ_s works.
     sigma_mu : friction uncertainty σ_μ ≥ 0.
 
     Returns
@@ -275,7 +280,17 @@ def p_hold(
 
     if sigma_s == 0:
         return float(hold(friction_at_s(contour, s0[:1], s0[1:]))[0])
-    half = _TRUNC * sigma_s
+    per = contour.perimeter
+    # beyond half a perimeter the error wraps: one turn with the wrapped normal density
+    half = min(_TRUNC * sigma_s, 0.5 * per)
+    turns = np.arange(-math.ceil(_TRUNC * sigma_s / per) - 1, math.ceil(_TRUNC * sigma_s / per) + 2) * per
+
+    def pdf(d: FloatArray) -> FloatArray:
+        if half < 0.5 * per:
+            return np.exp(-0.5 * (d / sigma_s) ** 2) / (sigma_s * math.sqrt(2 * math.pi))
+        z = (d[..., None] + turns) / sigma_s
+        return np.sum(np.exp(-0.5 * z * z), axis=-1) / (sigma_s * math.sqrt(2 * math.pi))
+
     edges = []
     for i in range(2):
         cut = _corner_offsets(contour, float(s0[i]), half)
@@ -290,8 +305,8 @@ def p_hold(
         m2, h2 = 0.5 * (c[:, 2] + c[:, 3]), 0.5 * (c[:, 3] - c[:, 2])
         d1 = m1[:, None] + h1[:, None] * _GL_X[None, :]  # (k, 6)
         d2 = m2[:, None] + h2[:, None] * _GL_X[None, :]
-        w1 = h1[:, None] * _GL_W * np.exp(-0.5 * (d1 / sigma_s) ** 2) / (sigma_s * math.sqrt(2 * math.pi))
-        w2 = h2[:, None] * _GL_W * np.exp(-0.5 * (d2 / sigma_s) ** 2) / (sigma_s * math.sqrt(2 * math.pi))
+        w1 = h1[:, None] * _GL_W * pdf(d1)
+        w2 = h2[:, None] * _GL_W * pdf(d2)
         sv = friction_at_s(contour, s0[0] + d1[:, :, None], s0[1] + d2[:, None, :])
         return np.einsum("ki,kj,kij->k", w1, w2, hold(sv))
 
@@ -325,11 +340,8 @@ def p_hold(
 def _check_sigmas(contour: Contour, mu: float, sigma_s: float, sigma_mu: float) -> None:
     if not (math.isfinite(mu) and mu > 0):
         raise ContourError(f"the friction coefficient must be positive, got {mu!r}")
-    if not (math.isfinite(sigma_s) and 0 <= sigma_s < contour.perimeter / (2 * _TRUNC)):
-        raise ContourError(
-            f"the placement error sigma_s must be >= 0 and below {contour.perimeter / (2 * _TRUNC):.4g} m "
-            f"(a twelfth of the perimeter), got {sigma_s!r}"
-        )
+    if not (math.isfinite(sigma_s) and sigma_s >= 0):
+        raise ContourError(f"the placement error sigma_s must be a length >= 0 (m), got {sigma_s!r}")
     if not (math.isfinite(sigma_mu) and sigma_mu >= 0):
         raise ContourError(f"the friction uncertainty sigma_mu must be >= 0, got {sigma_mu!r}")
 

@@ -161,7 +161,10 @@ def test_p_hold_against_monte_carlo(which: str, sigma_s: float, sigma_mu: float)
 def test_robustness_refuses_bad_sigmas() -> None:
     rect, s = _rect_and_seed()
     with pytest.raises(ContourError, match="sigma_s"):
-        p_hold(rect, s, 0.1, 0.1, 0.0)
+        p_hold(rect, s, 0.1, -0.001, 0.0)
+    # an error far beyond the perimeter (0.16 m): the fingers land anywhere, uniformly
+    wide = p_hold(rect, s, 0.1, 1.0, 0.0)
+    assert 0 < wide < 0.5
     with pytest.raises(ContourError, match="sigma_mu"):
         p_hold(rect, s, 0.1, 0.001, -1.0)
 
