@@ -1,11 +1,13 @@
 """Gripper design specs for the catalogue run: one JSON file per design, named by its stem.
 
 A spec is ``{"finger": "thin" | "plates", "radius": m, "plate_width": m, "max_opening": m,
-"stroke": m, "clearance": m, "mu": MU, "force": N}``. ``finger`` and ``mu`` are required; a
-missing length takes the :class:`~graspcore.gripper.GripperModel` default, a missing force
-10 N. Unknown keys are refused (a typo must not silently fall back to a default).
-``{"finger": "thumb_pair", "spacing": m, "mu": MU}`` is a thumb against a pair of fingers
-``spacing`` apart (arc length; :mod:`graspcore.three`), judged by μ*.
+"stroke": m, "clearance": m, "mu": MU, "force": N, "sigma_s": m, "sigma_mu": S}``. ``finger``
+and ``mu`` are required; a missing length takes the :class:`~graspcore.gripper.GripperModel`
+default, a missing force 10 N, a missing placement error ``sigma_s`` (per finger, along the
+outline) and friction uncertainty ``sigma_mu`` (of p_hold, :func:`graspcore.quality.p_hold`)
+the library's defaults (1 mm, 0.01). Unknown keys are refused (a typo must not silently fall
+back to a default). ``{"finger": "thumb_pair", "spacing": m, "mu": MU}`` is a thumb against a
+pair of fingers ``spacing`` apart (arc length; :mod:`graspcore.three`), judged by μ*.
 """
 
 from __future__ import annotations
@@ -19,10 +21,12 @@ from typing import Any
 
 from graspcore.errors import ContourError
 from graspcore.gripper import FINGER_KINDS, GripperModel
+from graspcore.quality import SIGMA_MU, SIGMA_S
 
 DEFAULT_FORCE = 10.0
 _LENGTHS = ("radius", "plate_width", "plate_thickness", "max_opening", "stroke", "clearance")
-_KEYS = ("finger", "mu", "force", "spacing", *_LENGTHS)
+_NOISE = ("sigma_s", "sigma_mu")
+_KEYS = ("finger", "mu", "force", "spacing", *_LENGTHS, *_NOISE)
 THUMB_PAIR = "thumb_pair"  # three fingers: a thumb against a pair (graspcore.three)
 _MAX_SPEC_BYTES = 64 * 1024
 
@@ -43,6 +47,7 @@ class DesignSpec:
     force : grip force (N), for the simulation.
     sha256 : hash of the normalised spec (name excluded): a changed design is a new design.
     spacing : the pair's spacing (m of arc length) of a thumb-and-pair design, else None.
+    sigma_s, sigma_mu : the placement error (m) and friction uncertainty of the design's p_hold.
     """
 
     name: str
@@ -51,6 +56,8 @@ class DesignSpec:
     force: float
     sha256: str
     spacing: float | None = None
+    sigma_s: float = SIGMA_S
+    sigma_mu: float = SIGMA_MU
 
     @property
     def finger(self) -> str:
@@ -63,6 +70,15 @@ class DesignSpec:
         out.update({k: float(getattr(g, k)) for k in _LENGTHS})
         if self.spacing is not None:
             out["spacing"] = self.spacing
+        out.update(sigma_s=self.sigma_s, sigma_mu=self.sigma_mu)
+        return out
+
+    def _hashed(self) -> dict[str, Any]:
+        """:meth:`to_dict` without noise at its defaults: specs written before σ existed keep
+        their hash (their stored rows stay theirs), and spelling a default out changes nothing."""
+        out = self.to_dict()
+        if (self.sigma_s, self.sigma_mu) == (SIGMA_S, SIGMA_MU):
+            del out["sigma_s"], out["sigma_mu"]
         return out
 
 
@@ -83,7 +99,7 @@ def spec_from_dict(name: str, doc: object, where: str = "gripper spec") -> Desig
     if (finger == THUMB_PAIR) != ("spacing" in doc):
         raise SpecError(f"{where}: 'spacing' is required for the thumb_pair finger, and only for it")
     nums: dict[str, float] = {}
-    for key in ("mu", "force", "spacing", *_LENGTHS):
+    for key in ("mu", "force", "spacing", *_LENGTHS, *_NOISE):
         if key not in doc:
             continue
         v = doc[key]
@@ -99,13 +115,17 @@ def spec_from_dict(name: str, doc: object, where: str = "gripper spec") -> Desig
     spacing = nums.pop("spacing", None)
     if spacing is not None and not spacing > 0:
         raise SpecError(f"{where}: 'spacing' must be a positive arc length in metres, got {spacing!r}")
+    sigma_s, sigma_mu = nums.pop("sigma_s", SIGMA_S), nums.pop("sigma_mu", SIGMA_MU)
+    if not (sigma_s >= 0 and sigma_mu >= 0):
+        raise SpecError(f"{where}: 'sigma_s' and 'sigma_mu' must be >= 0, got {sigma_s!r} and {sigma_mu!r}")
     try:  # a thumb and pair has thin finger tips
         gripper = GripperModel(finger="thin" if finger == THUMB_PAIR else finger, **nums)
     except (TypeError, ValueError) as exc:
         raise SpecError(f"{where}: {exc}") from exc
-    spec = DesignSpec(name=name, gripper=gripper, mu=mu, force=force, sha256="", spacing=spacing)
-    digest = hashlib.sha256(json.dumps(spec.to_dict(), sort_keys=True).encode()).hexdigest()
-    return DesignSpec(name=name, gripper=gripper, mu=mu, force=force, sha256=digest, spacing=spacing)
+    extra = {"spacing": spacing, "sigma_s": sigma_s, "sigma_mu": sigma_mu}
+    spec = DesignSpec(name=name, gripper=gripper, mu=mu, force=force, sha256="", **extra)
+    digest = hashlib.sha256(json.dumps(spec._hashed(), sort_keys=True).encode()).hexdigest()
+    return DesignSpec(name=name, gripper=gripper, mu=mu, force=force, sha256=digest, **extra)
 
 
 def load_spec(path: str | os.PathLike[str]) -> DesignSpec:
