@@ -1,7 +1,7 @@
 """``graspcore batch``: a part catalogue against gripper designs, on Dask.
 
 ``graspcore batch PARTS... --gripper A.json [--gripper B.json ...] --out RESULTS
-[--scheduler ADDRESS] [--workers N] [--grid 256] [--simulate]``
+[--scheduler ADDRESS] [--workers N] [--grid 256] [--simulate] [--worker-writes]``
 """
 
 from __future__ import annotations
@@ -18,7 +18,11 @@ def add_parser(subparsers: Any) -> None:
         help="analyse a catalogue of parts against gripper designs on Dask (Parquet results and a report)",
     )
     p.add_argument(
-        "parts", nargs="+", metavar="PARTS", help="contour files, folders or globs (JSON, SVG, CSV, NPY, DXF, images)"
+        "parts",
+        nargs="+",
+        metavar="PARTS",
+        help="contour files, folders or globs (JSON, SVG, CSV, NPY, DXF, images), fsspec URLs of files or "
+        "folders (the workers read them), or @FILE: a catalogue of such, one a line",
     )
     p.add_argument(
         "--gripper",
@@ -31,7 +35,13 @@ def add_parser(subparsers: Any) -> None:
         "--out",
         required=True,
         metavar="RESULTS",
-        help="results folder or fsspec URL, e.g. s3://bucket/results (a Parquet dataset, written by this process)",
+        help="results folder or fsspec URL, e.g. s3://bucket/results (a Parquet dataset, committed by this process)",
+    )
+    p.add_argument(
+        "--worker-writes",
+        action="store_true",
+        help="the workers write their rows to --out themselves (staged, committed by this process): "
+        "every worker must reach --out",
     )
     p.add_argument(
         "--scheduler",
@@ -59,6 +69,7 @@ def run(args: argparse.Namespace) -> int:
     s = run_batch(
         args.parts, designs, args.out, scheduler=args.scheduler, workers=args.workers, grid=args.grid,
         simulate=args.simulate, heal=args.heal, progress=True, report=not args.no_report,
+        worker_writes=args.worker_writes,
     )  # fmt: skip
     done = s.n_parts - s.n_skipped
     print(

@@ -28,7 +28,7 @@ from dataclasses import dataclass, field, replace
 from typing import Any
 
 from graspcore.batch import store
-from graspcore.batch.discover import PartRef, expand
+from graspcore.batch.discover import PartRef, iter_parts
 from graspcore.batch.rows import COLUMN_NAMES, COLUMNS, Row, load_simulator, one_line, part_rows
 from graspcore.batch.spec import DesignSpec
 from graspcore.errors import ContourError
@@ -62,17 +62,30 @@ class Settings:
 
 @dataclass(frozen=True)
 class Task:
-    """A batch of parts against some designs: the parts' bytes travel with it.
+    """A batch of parts against some designs: the parts' bytes travel with it, or their URLs.
 
     ``data[i]`` is the content of ``parts[i]`` as the client read it (``parts[i].sha256`` its
-    hash); the worker never opens a path.
+    hash), or None for a part given as an fsspec URL: the worker reads ``parts[i].path``
+    itself and checks the bytes against ``parts[i].sha256``. The worker never opens a path
+    of the client's. With ``out`` (``--worker-writes``) the worker writes the rows itself, to a
+    hidden staging file under that URL, which the client then commits.
     """
 
     key: str
     parts: tuple[PartRef, ...]
     designs: tuple[DesignSpec, ...]
     settings: Settings
-    data: tuple[bytes, ...] = ()
+    data: tuple[bytes | None, ...] = ()
+    out: str | None = None
+
+
+@dataclass(frozen=True)
+class Staged:
+    """What a task that wrote its own rows (``--worker-writes``) sends back instead of them:
+    the staging file to commit and the internal errors among its rows (for fail-fast)."""
+
+    path: str
+    internal: tuple[str, ...]
 
 
 @dataclass(frozen=True)
@@ -138,20 +151,50 @@ def _rss() -> int:
         return 0
 
 
-def run_task(task: Task) -> tuple[TaskDone, list[Row]]:
-    """Worker side: analyse the task's parts from their bytes; the rows go back to the client."""
+def run_task(task: Task) -> tuple[TaskDone, list[Row] | Staged]:
+    """Worker side: analyse the task's parts; the rows go back to the client, or with
+    ``task.out`` to a staging file there (the client commits it)."""
     t0, c0 = time.perf_counter(), time.process_time()
     sim = load_simulator() if task.settings.simulate else None
     rows: list[Row] = []
     st = task.settings
     for p, data in zip(task.parts, task.data, strict=True):
+        if data is None:
+            data, why = _worker_read(p)
+            if data is None:
+                rows.extend(_part_error_rows(p, task, why))
+                continue
         rows.extend(part_rows(p.part, p.path, task.designs, st.sha256, st.grid, sim, st.heal, data=data))
     errors = sum(1 for r in rows if r["error"] is not None)
+    t1 = time.perf_counter()
+    result: list[Row] | Staged = rows
+    if task.out is not None:
+        internal = tuple(str(r["error"]) for r in rows if _internal(r["error"]))
+        result = Staged(store.stage_rows(task.out, task.key, rows), internal)
     done = TaskDone(
         task.key, len(task.parts), len(rows), errors, time.perf_counter() - t0, _rss(), os.getpid(),
-        cpu_seconds=time.process_time() - c0,
+        cpu_seconds=time.process_time() - c0, write_seconds=time.perf_counter() - t1 if task.out else 0.0,
     )  # fmt: skip
-    return done, rows
+    return done, result
+
+
+def _worker_read(p: PartRef) -> tuple[bytes | None, str]:
+    """A URL part's bytes as the worker reads them, checked against the client's hash."""
+    from graspcore.batch.discover import open_part
+    from graspcore.formats import MAX_UPLOAD_BYTES
+
+    try:
+        with open_part(p.path) as fh:
+            data = fh.read(MAX_UPLOAD_BYTES + 1)
+    except Exception as exc:
+        return None, f"{store.WORKER_READ} {p.path} ({one_line(exc)})"
+    sha = hashlib.sha256(data).hexdigest()
+    if sha != p.sha256:
+        return None, (
+            f"{store.WORKER_READ} {p.path} as the client did: it changed in between (SHA-256 {sha[:12]}... on "
+            f"the worker, {str(p.sha256)[:12]}... on the client)"
+        )
+    return data, ""
 
 
 def schema_sha256() -> str:
@@ -245,34 +288,55 @@ def check_workers(client: Any, simulate: bool = False) -> int:
     return len(infos)
 
 
+def check_workers_write(client: Any, out: str) -> None:
+    """For ``--worker-writes``: every worker must be able to write ``out``.
+
+    Raises
+    ------
+    ContourError
+        One line naming the first worker that cannot, and why.
+    """
+    for addr, why in sorted(client.run(store.probe_writable, out).items()):
+        if why:
+            raise ContourError(f"the Dask worker {addr} cannot write the results to {out} (--worker-writes): {why}")
+
+
 def _error_rows(task: Task, message: str) -> list[Row]:
     rows = []
     for p in task.parts:
-        for d in task.designs:
-            row: Row = dict.fromkeys(COLUMN_NAMES)
-            row.update(
-                part=p.part,
-                design=d.name,
-                content_sha256=p.sha256,
-                design_sha256=d.sha256,
-                settings=task.settings.sha256,
-                grid=task.settings.grid,
-                mu=d.mu,
-                finger=d.gripper.finger,
-                error=message,
-            )
-            rows.append(row)
+        rows.extend(_part_error_rows(p, task, message))
     return rows
 
 
-def _read(ref: PartRef) -> bytes | None:
-    """The part's bytes as the client reads them, None if it cannot (the error row says why)."""
+def _part_error_rows(p: PartRef, task: Task, message: str) -> list[Row]:
+    rows = []
+    for d in task.designs:
+        row: Row = dict.fromkeys(COLUMN_NAMES)
+        row.update(
+            part=p.part,
+            design=d.name,
+            content_sha256=p.sha256,
+            design_sha256=d.sha256,
+            settings=task.settings.sha256,
+            grid=task.settings.grid,
+            mu=d.mu,
+            finger=d.gripper.finger,
+            error=message,
+        )
+        rows.append(row)
+    return rows
+
+
+def _read(path: str) -> bytes | None:
+    """The part's bytes as the client reads them (a path or a URL), None if it cannot (the
+    error row says why)."""
+    from graspcore.batch.discover import open_part
     from graspcore.formats import MAX_UPLOAD_BYTES
 
     try:
-        with open(ref.path, "rb") as fh:
-            return fh.read(MAX_UPLOAD_BYTES + 1)
-    except OSError:
+        with open_part(path) as fh:
+            return bytes(fh.read(MAX_UPLOAD_BYTES + 1))
+    except Exception:
         return None
 
 
@@ -282,48 +346,75 @@ def task_size(n_parts: int, n_workers: int) -> int:
     return max(1, min(MAX_PARTS_PER_TASK, math.ceil(n_parts / max(1, n_workers * TASKS_PER_WORKER))))
 
 
+# rows of parts the client cannot read, written a fragment of this many at a time
+UNREADABLE_ROWS = 1000
+
+
 @dataclass
 class _Plan:
-    """The client's running account of the parts (filled as they are read)."""
+    """The client's running account of the parts (filled as they are read): counts, each
+    row's current version as digests (:class:`~graspcore.batch.store.Current`, 16 bytes a
+    row) and the error rows of unreadable parts not yet written (fewer than
+    :data:`UNREADABLE_ROWS`)."""
 
+    out: str = ""
     skipped: int = 0
-    unreadable: list[Row] = field(default_factory=list)  # rows of parts the client cannot read
-    current: dict[tuple[str, str], tuple[Any, ...]] = field(default_factory=dict)
+    n_unreadable: int = 0
+    unreadable: list[Row] = field(default_factory=list)
+    current: store.Current = field(default_factory=store.Current)
+
+    def flush_unreadable(self, designs: tuple[DesignSpec, ...], settings: Settings) -> None:
+        if not self.unreadable:
+            return
+        parts = tuple(PartRef(r["part"], "", None) for r in self.unreadable[:: len(designs)])
+        store.write_rows(self.out, f"unreadable-{task_key(parts, designs, settings)}", self.unreadable)
+        self.n_unreadable += len(self.unreadable)
+        self.unreadable = []
 
 
 def stream_tasks(
-    refs: list[PartRef], designs: tuple[DesignSpec, ...], settings: Settings, done: set[tuple[Any, ...]],
-    size: int, account: _Plan,
+    parts: Iterator[str], designs: tuple[DesignSpec, ...], settings: Settings, done: Any, size: int,
+    account: _Plan,
 ) -> Iterator[Task]:  # fmt: skip
     """Tasks for everything not yet done, each part read once, as the caller asks for them.
 
-    A part is read (its bytes and their SHA-256), checked against ``done`` and buffered with
-    the parts that need the same designs; a full buffer becomes a task. ``account`` collects
-    the skipped parts, the error rows of unreadable parts and each row's current version.
+    A part (a path, or an fsspec URL that the workers will read) is read, hashed, checked
+    against ``done`` (a sorted uint64 array of :func:`~graspcore.batch.store.row_digest`) and
+    buffered with the parts that need the same designs; a full buffer becomes a task. Only a
+    local part's bytes are kept to travel. ``account`` collects the skipped parts, the error
+    rows of unreadable parts (written in fragments) and each row's current version.
     """
-    by_need: dict[tuple[str, ...], list[tuple[PartRef, bytes]]] = {}
+    from graspcore.batch.discover import is_url, ref_path
+
+    by_need: dict[tuple[str, ...], list[tuple[PartRef, bytes | None]]] = {}
     by_name = {d.name: d for d in designs}
 
     def flush(need: tuple[str, ...]) -> Task:
         chunk = by_need.pop(need)
-        parts = tuple(p for p, _ in chunk)
+        refs = tuple(p for p, _ in chunk)
         ds = tuple(by_name[n] for n in need)
-        return Task(task_key(parts, ds, settings), parts, ds, settings, tuple(b for _, b in chunk))
+        return Task(task_key(refs, ds, settings), refs, ds, settings, tuple(b for _, b in chunk))
 
-    for r in refs:
-        data = _read(r)
+    for part in parts:
+        path = ref_path(part)
+        data = _read(path)
         sha = hashlib.sha256(data).hexdigest() if data is not None else None
-        ref = PartRef(r.part, r.path, sha)
+        ref = PartRef(part, path, sha)
         for d in designs:
-            account.current[(r.part, d.name)] = (sha, d.sha256, settings.sha256)
+            account.current.add(part, d.name, sha, d.sha256, settings.sha256)
         if data is None:
-            account.unreadable.extend(part_rows(r.part, r.path, designs, settings.sha256, settings.grid))
+            account.unreadable.extend(part_rows(part, path, designs, settings.sha256, settings.grid))
+            if len(account.unreadable) >= UNREADABLE_ROWS:
+                account.flush_unreadable(designs, settings)
             continue
-        need = tuple(d.name for d in designs if (r.part, d.name, sha, d.sha256, settings.sha256) not in done)
+        need = tuple(
+            d.name for d in designs
+            if not store.contains(done, store.row_digest(part, d.name, sha, d.sha256, settings.sha256))
+        )  # fmt: skip
         if not need:
             account.skipped += 1
             continue
-        by_need.setdefault(need, []).append((ref, data))
+        by_need.setdefault(need, []).append((ref, None if is_url(part) else data))
         if len(by_need[need]) >= size:
             yield flush(need)
     for need in list(by_need):
@@ -435,13 +526,16 @@ def run_batch(
     report: bool = True,
     client: Any = None,
     on_start: Callable[[Any], None] | None = None,
+    worker_writes: bool = False,
 ) -> BatchSummary:
     """Run every part against every design into the Parquet dataset ``out``.
 
     Parameters
     ----------
-    parts : files, folders or globs (:func:`graspcore.batch.discover.expand`), read by the
-        client only.
+    parts : files, folders, globs, fsspec URLs (of files, folders or globs) and ``@FILE``
+        catalogues (:func:`graspcore.batch.discover.iter_parts`), found lazily. The client
+        reads every part once to hash it; a local part's bytes travel with its task, a URL
+        part is read again by the worker (which checks the hash).
     designs : the gripper designs.
     out : results folder or fsspec URL (created), written by the client only.
     scheduler : address of an existing Dask scheduler; None starts a LocalCluster.
@@ -454,6 +548,9 @@ def run_batch(
     client : an existing ``distributed.Client`` to use instead (not closed here).
     on_start : called with the client once the first tasks are submitted (tests use it to kill
         a worker).
+    worker_writes : the workers write their rows to ``out`` themselves (staged under hidden
+        names; the client commits each task's file when the task is done), so the rows do not
+        travel through the client. Every worker must be able to write ``out`` (checked first).
 
     Returns
     -------
@@ -475,36 +572,41 @@ def run_batch(
     store.check_writable(out)
     store.remove_stale_temps(out)
     store.write_designs(out, designs)
-    refs = [PartRef(p, os.path.abspath(p), None) for p in expand(parts)]
+    n_parts = sum(1 for _ in iter_parts(parts))  # a counting pass: nothing is kept
     cluster = None
     own = client is None
     if own:
         client, cluster, n_workers = start_client(scheduler, workers)
     try:
         n_workers = check_workers(client, simulate)
+        if worker_writes:
+            check_workers_write(client, out)
         t_cluster = time.perf_counter() - t_start
         dashboard = _dashboard(client)
         if progress:
             where = f"dashboard {dashboard}{_bokeh_note()}" if dashboard else "no dashboard"
             print(f"graspcore batch: {n_workers} worker{'s' * (n_workers != 1)}, {where}", file=sys.stderr, flush=True)
-        account = _Plan()
-        done = store.done_rows(out)
-        tasks = stream_tasks(refs, designs, settings, done, task_size(len(refs), n_workers), account)
+        account = _Plan(out=out)
+        done = store.done_digests(out)
+        tasks = stream_tasks(iter_parts(parts), designs, settings, done, task_size(n_parts, n_workers), account)
         del done  # the stream holds it; dropped with the stream
+        if worker_writes:
+            tasks = (replace(t, out=out) for t in tasks)
         summary = BatchSummary(
-            out=out, n_parts=len(refs), n_designs=len(designs), n_skipped=0, n_rows=0, n_errors=0,
+            out=out, n_parts=n_parts, n_designs=len(designs), n_skipped=0, n_rows=0, n_errors=0,
             seconds=0.0, cluster_seconds=t_cluster, dashboard=dashboard, n_workers=n_workers,
         )  # fmt: skip
-        bar = _Progress(len(refs), progress)
+        bar = _Progress(n_parts, progress)
         try:
             _execute(client, out, tasks, account, summary, bar, WINDOW_PER_WORKER * n_workers, on_start)
         finally:
             bar.close()
+            if worker_writes:
+                store.remove_stale_temps(out)  # staged by a task that ran twice: never committed
         summary.n_skipped = account.skipped
-        if account.unreadable:
-            store.write_rows(out, f"unreadable-{task_key((), designs, settings)}", account.unreadable)
-            summary.n_rows += len(account.unreadable)
-            summary.n_errors += len(account.unreadable)
+        account.flush_unreadable(designs, settings)
+        summary.n_rows += account.n_unreadable
+        summary.n_errors += account.n_unreadable
         summary.dropped, _ = store.compact(out, account.current)
         summary.seconds = time.perf_counter() - t_start
     finally:
@@ -549,29 +651,32 @@ def _execute(
     for fut in pending:
         task = by_key.pop(fut.key)
         try:
-            done, rows = fut.result()
+            done, result = fut.result()
         except Exception as exc:
             fut.release()
             if len(task.parts) > 1:
                 # isolate the part that kills workers: the others then finish normally
                 for p, data in zip(task.parts, task.data, strict=True):
-                    submit(
-                        Task(task_key((p,), task.designs, task.settings), (p,), task.designs, task.settings, (data,))
-                    )
+                    submit(replace(task, key=task_key((p,), task.designs, task.settings), parts=(p,), data=(data,)))
                 continue
             msg = f"the worker analysing this part failed ({one_line(exc)})"
-            rows = _error_rows(task, msg)
-            done = TaskDone(task.key, 1, len(rows), len(rows), 0.0, 0, os.getpid())
+            result = _error_rows(task, msg)
+            done = TaskDone(task.key, 1, len(result), len(result), 0.0, 0, os.getpid())
         t0 = time.perf_counter()
-        store.write_rows(out, task.key, rows)
-        done = replace(done, write_seconds=time.perf_counter() - t0)
+        if isinstance(result, Staged):
+            # the worker wrote the rows: they count from this rename on
+            store.commit(out, result.path, task.key)
+            internal = list(result.internal)
+        else:
+            store.write_rows(out, task.key, result)
+            internal = [str(r["error"]) for r in result if _internal(r["error"])]
+            done = replace(done, write_seconds=time.perf_counter() - t0)
         summary.tasks.append(done)
         summary.n_rows += done.n_rows
         summary.n_errors += done.n_errors
         fut.release()
         # a cluster that fails every part (not the parts' own errors): stop, in one line
         ok_rows += done.n_rows - done.n_errors
-        internal = [r["error"] for r in rows if _internal(r["error"])]
         first_failure = first_failure or (internal[0] if internal else "")
         failed_parts += math.ceil(len(internal) / len(task.designs))
         if not ok_rows and failed_parts >= FAIL_FAST_PARTS:
@@ -585,4 +690,4 @@ def _execute(
 
 def _internal(error: str | None) -> bool:
     """An error of the worker or of graspcore itself, not of the part (a ContourError)."""
-    return error is not None and (error.startswith("internal error") or error.startswith("the worker analysing"))
+    return error is not None and error.startswith(("internal error", "the worker analysing", store.WORKER_READ))

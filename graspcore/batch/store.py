@@ -4,7 +4,9 @@
 temporary name in the same folder and renamed, so a reader (``pyarrow.dataset.dataset``) or
 a killed writer never sees half a file. RESULTS is a local folder or any fsspec URL
 (``file://``, ``s3://``, ``gs://``, ...): every access goes through its fsspec filesystem, and
-only the client writes here (the workers send their rows back). On an object store the
+the client commits every file here: the workers send their rows back, or with
+``--worker-writes`` stage them under a hidden name here themselves (:func:`stage_rows`), and a
+fragment counts only once the client has renamed it (:func:`commit`). On an object store the
 "rename" is a copy of a hidden object, each of which appears whole. The task key is a hash of the task's parts, their
 content, the designs and the settings, so a retried task rewrites the same file with the same
 rows. Everything else in the folder has a ``_`` or ``.`` name, which dataset discovery skips.
@@ -13,16 +15,20 @@ rows. Everything else in the folder has a ``_`` or ``.`` name, which dataset dis
 from __future__ import annotations
 
 import contextlib
+import hashlib
 import json
 import os
 import uuid
-from collections.abc import Iterable
+from collections.abc import Iterable, Iterator
 from typing import Any
 
 from graspcore.batch.rows import COLUMNS, Row
 from graspcore.batch.spec import DesignSpec
 
 ROW_ID = ("part", "design")
+# an error row saying a worker could not read a URL part (or read other bytes than the
+# client): a fault of the cluster or of the moment, not of the part, so it is not done
+WORKER_READ = "the worker cannot read"
 # what makes a row current: the same part content, the same design spec and the same settings
 VERSION = ("content_sha256", "design_sha256", "settings")
 
@@ -42,16 +48,10 @@ def fs_of(out: str) -> tuple[Any, str]:
     return fs, str(root).rstrip("/") or "/"
 
 
-def check_writable(out: str) -> None:
-    """Create ``out`` and prove the client can write and remove a file in it.
-
-    Raises
-    ------
-    ContourError
-        One line naming ``out`` and the reason.
-    """
+def probe_writable(out: str) -> str:
+    """ "" if this process can write and remove a file in ``out``, else the one-line reason
+    (run on each worker for ``--worker-writes``)."""
     from graspcore.batch.rows import one_line
-    from graspcore.errors import ContourError
 
     try:
         fs, root = fs_of(out)
@@ -61,7 +61,23 @@ def check_writable(out: str) -> None:
             fh.write(b"graspcore")
         fs.rm(probe)
     except Exception as exc:
-        raise ContourError(f"cannot write the results to {out}: {one_line(exc)}") from exc
+        return one_line(exc)
+    return ""
+
+
+def check_writable(out: str) -> None:
+    """Create ``out`` and prove the client can write and remove a file in it.
+
+    Raises
+    ------
+    ContourError
+        One line naming ``out`` and the reason.
+    """
+    from graspcore.errors import ContourError
+
+    why = probe_writable(out)
+    if why:
+        raise ContourError(f"cannot write the results to {out}: {why}")
 
 
 def task_file(out: str, key: str) -> str:
@@ -82,22 +98,46 @@ def result_files(out: str) -> list[str]:
 
 def write_rows(out: str, key: str, rows: list[Row]) -> str:
     """Write ``rows`` as the task file of ``key``: temp file, then rename."""
+    return commit(out, stage_rows(out, key, rows), key)
+
+
+def stage_rows(out: str, key: str, rows: list[Row]) -> str:
+    """Write ``rows`` to a hidden staging file under ``out`` and return its path there.
+
+    Dataset discovery skips it (a ``.`` name) and so does the bookkeeping: the rows count
+    only once :func:`commit` has renamed it. A worker that writes its rows itself
+    (``--worker-writes``) stages them with this; the client commits. A staging file never
+    committed (its writer or the client died) is removed by :func:`remove_stale_temps`.
+    """
     import pyarrow as pa
     import pyarrow.parquet as pq
 
     table = pa.Table.from_pylist(rows, schema=schema())
     fs, root = fs_of(out)
-    final = f"{root}/part-{key}.parquet"
     tmp = f"{root}/.tmp-{key}-{os.getpid()}-{uuid.uuid4().hex[:8]}.parquet"
     try:
         with fs.open(tmp, "wb") as fh:
             pq.write_table(table, fh)
-        # the rename is atomic on a local disk; no fsync (it doubled the write): a file lost to
-        # a power cut reads as corrupt, and read_keys removes it so that its rows are redone
-        fs.mv(tmp, final)
-    finally:
-        if fs.exists(tmp):
+    except BaseException:
+        with contextlib.suppress(Exception):
             fs.rm(tmp)
+        raise
+    return tmp
+
+
+def commit(out: str, staged: str, key: str) -> str:
+    """Rename the staging file ``staged`` to the task file of ``key``: from then on its rows count.
+
+    The rename is atomic on a local disk; no fsync (it doubled the write): a file lost to a
+    power cut reads as corrupt, and :func:`iter_keys` removes it so that its rows are redone.
+    """
+    fs, root = fs_of(out)
+    final = f"{root}/part-{key}.parquet"
+    try:
+        fs.mv(staged, final)
+    finally:
+        if fs.exists(staged):
+            fs.rm(staged)
     return final
 
 
@@ -139,78 +179,194 @@ def remove_stale_temps(out: str) -> None:
             fs.rm(p)
 
 
-def read_keys(out: str) -> list[tuple[str, dict[str, list[Any]]]]:
-    """Per result file, the identifying columns (part, design, versions, error)."""
+def iter_keys(out: str) -> Iterator[tuple[str, dict[str, list[Any]]]]:
+    """Per result file, one at a time, the identifying columns (part, design, versions, error).
+
+    A file that cannot be read (truncated by a power cut after its rename) is removed, so
+    that its rows are redone.
+    """
     import pyarrow.parquet as pq
 
     cols = [*ROW_ID, *VERSION, "error"]
-    found = []
     fs, _ = fs_of(out)
     for f in result_files(out):
         try:
             with fs.open(f, "rb") as fh:
-                found.append((f, pq.read_table(fh, columns=cols).to_pydict()))
-        except Exception:  # a truncated file (a power cut after the rename): its rows are redone
+                keys = pq.read_table(fh, columns=cols).to_pydict()
+        except Exception:
             with contextlib.suppress(OSError):
                 fs.rm(f)
-    return found
+            continue
+        yield f, keys
+
+
+def read_keys(out: str) -> list[tuple[str, dict[str, list[Any]]]]:
+    """:func:`iter_keys` as a list (small folders, tests)."""
+    return list(iter_keys(out))
+
+
+def _digest(fields: Iterable[str | None]) -> int:
+    doc = "\x1e".join("\x00" if f is None else f for f in fields)
+    return int.from_bytes(hashlib.blake2b(doc.encode("utf-8", "surrogateescape"), digest_size=8).digest())
+
+
+def row_digest(part: str, design: str, content: str | None, design_sha: str, settings: str) -> int:
+    """A row's identity and version as 8 bytes (the bookkeeping's unit, see :func:`done_digests`).
+
+    Two different rows share a digest with probability about 2⁻⁶⁴ per pair: over 10⁵ rows
+    done and 10⁵ asked about, a part wrongly taken as done about once in 10⁹ runs.
+    """
+    return _digest((part, design, content, design_sha, settings))
+
+
+def id_digest(part: str, design: str) -> int:
+    """The (part, design) pair as 8 bytes."""
+    return _digest((part, design))
+
+
+def _sorted(values: Iterable[int]) -> Any:
+    import numpy as np
+
+    return np.unique(np.fromiter(values, dtype=np.uint64))
+
+
+def contains(table: Any, value: int) -> bool:
+    """Whether the sorted uint64 array ``table`` holds ``value``."""
+    import numpy as np
+
+    i = int(np.searchsorted(table, np.uint64(value)))
+    return i < len(table) and int(table[i]) == value
+
+
+def done_digests(out: str) -> Any:
+    """:func:`row_digest` of every finished row, a sorted ``numpy.uint64`` array (8 bytes a row:
+    the client never holds the rows themselves).
+
+    An error row for a file that could not be read at all (no content hash), or that a worker
+    could not read, is not done: the next run tries the file again.
+    """
+
+    def digests() -> Iterator[int]:
+        for _, cols in iter_keys(out):
+            for vals in zip(*(cols[c] for c in (*ROW_ID, *VERSION, "error")), strict=True):
+                if _redo(vals[2], vals[-1]):
+                    continue
+                yield row_digest(*vals[:-1])
+
+    return _sorted(digests())
+
+
+def _redo(content: str | None, error: str | None) -> bool:
+    """An error row to try again: the file could not be read at all (no content hash), or a
+    worker could not read the URL part."""
+    return error is not None and (content is None or error.startswith(WORKER_READ))
 
 
 def done_rows(out: str) -> set[tuple[Any, ...]]:
-    """(part, design, content, design spec, settings) of every finished row.
-
-    An error row for a file that could not be read at all (no content hash) is not done: the
-    next run tries the file again.
-    """
+    """(part, design, content, design spec, settings) of every finished row, as tuples (small
+    folders, tests; the run uses :func:`done_digests`)."""
     done = set()
-    for _, cols in read_keys(out):
+    for _, cols in iter_keys(out):
         for vals in zip(*(cols[c] for c in (*ROW_ID, *VERSION, "error")), strict=True):
-            if vals[2] is None and vals[-1] is not None:
+            if _redo(vals[2], vals[-1]):
                 continue
             done.add(vals[:-1])
     return done
 
 
-def compact(out: str, current: dict[tuple[str, str], tuple[Any, ...]]) -> tuple[int, int]:
+class Current:
+    """The version each (part, design) of this run must have, as two growing arrays of
+    8-byte digests (:func:`id_digest`, :func:`row_digest`): 16 bytes a row."""
+
+    def __init__(self) -> None:
+        from array import array
+
+        self.ids = array("Q")
+        self.rows = array("Q")
+
+    def add(self, part: str, design: str, content: str | None, design_sha: str, settings: str) -> None:
+        self.ids.append(id_digest(part, design))
+        self.rows.append(row_digest(part, design, content, design_sha, settings))
+
+
+# rows per record batch when a result file is rewritten by :func:`compact`
+COMPACT_BATCH = 4096
+
+
+def compact(out: str, current: Current) -> tuple[int, int]:
     """Leave exactly one row per (part, design) in ``out``.
 
-    ``current`` maps each (part, design) of this run to the version it must have; other rows
-    of those pairs (an older content or spec, other settings) are dropped. Pairs not in this
-    run keep their first row (files in sorted order). A file left with no rows is removed, a
-    file that loses some is rewritten atomically; the others are untouched.
+    ``current`` holds each (part, design) of this run with the version it must have; other
+    rows of those pairs (an older content or spec, other settings) are dropped. Pairs not in
+    this run keep their first row (files in sorted order). A file left with no rows is
+    removed, a file that loses some is rewritten atomically, streamed batch by batch through
+    a filter; the others are untouched. Memory: 16 bytes a row of the dataset (its digests)
+    and one record batch, never the rows.
 
     Returns
     -------
     (rows dropped, files changed).
     """
+    import numpy as np
+
+    run_ids, run_rows = _sorted(current.ids), _sorted(current.rows)
+    files: list[str] = []
+    sizes: list[int] = []
+    ids: list[Any] = []
+    rows: list[Any] = []
+    for f, cols in iter_keys(out):
+        keys = list(zip(*(cols[c] for c in (*ROW_ID, *VERSION)), strict=True))
+        files.append(f)
+        sizes.append(len(keys))
+        ids.append(np.fromiter((id_digest(k[0], k[1]) for k in keys), dtype=np.uint64, count=len(keys)))
+        rows.append(np.fromiter((row_digest(*k) for k in keys), dtype=np.uint64, count=len(keys)))
+    if not files:
+        return 0, 0
+    all_ids, all_rows = np.concatenate(ids), np.concatenate(rows)
+    del ids, rows
+    # a pair of this run keeps only its current version; then the first row of each pair
+    ok = ~np.isin(all_ids, run_ids) | np.isin(all_rows, run_rows)
+    cand = np.flatnonzero(ok)
+    _, first = np.unique(all_ids[cand], return_index=True)
+    keep = np.zeros(len(all_ids), dtype=bool)
+    keep[cand[first]] = True
+    fs, _ = fs_of(out)
+    dropped = changed = 0
+    bounds = np.concatenate([[0], np.cumsum(sizes)])
+    for f, lo, hi in zip(files, bounds[:-1], bounds[1:], strict=True):
+        mask = keep[lo:hi]
+        if mask.all():
+            continue
+        dropped += int((~mask).sum())
+        changed += 1
+        if not mask.any():
+            fs.rm(f)
+            continue
+        _rewrite(out, f, mask)
+    return dropped, changed
+
+
+def _rewrite(out: str, f: str, mask: Any) -> None:
+    """Rewrite result file ``f`` with the rows where ``mask``, batch by batch, atomically."""
     import pyarrow as pa
     import pyarrow.parquet as pq
 
-    fs, _ = fs_of(out)
-    seen: set[tuple[str, str]] = set()
-    dropped = changed = 0
-    for f, cols in read_keys(out):
-        keep = []
-        for vals in zip(*(cols[c] for c in (*ROW_ID, *VERSION)), strict=True):
-            rid, ver = (vals[0], vals[1]), vals[2:]
-            want = current.get(rid)
-            ok = rid not in seen and (want is None or ver == want)
-            if ok:
-                seen.add(rid)
-            keep.append(ok)
-        if all(keep):
-            continue
-        dropped += keep.count(False)
-        changed += 1
-        if not any(keep):
-            fs.rm(f)
-            continue
-        with fs.open(f, "rb") as fh:
-            table = pq.read_table(fh, schema=schema())
-        table = table.filter(pa.array(keep))
-        key = os.path.basename(f)[len("part-") : -len(".parquet")]
-        write_rows(out, key, table.to_pylist())
-    return dropped, changed
+    fs, root = fs_of(out)
+    tmp = f"{root}/.tmp-compact-{os.getpid()}-{uuid.uuid4().hex[:8]}.parquet"
+    try:
+        with fs.open(f, "rb") as src, fs.open(tmp, "wb") as dst:
+            writer = pq.ParquetWriter(dst, schema())
+            at = 0
+            for batch in pq.ParquetFile(src).iter_batches(batch_size=COMPACT_BATCH):
+                part = batch.filter(pa.array(mask[at : at + batch.num_rows]))
+                at += batch.num_rows
+                if part.num_rows:
+                    writer.write_batch(part)
+            writer.close()
+        fs.mv(tmp, f)
+    finally:
+        if fs.exists(tmp):
+            fs.rm(tmp)
 
 
 def read_results(out: str) -> Any:
