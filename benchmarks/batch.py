@@ -14,7 +14,13 @@ shipped ``thin_4mm`` design at grid 256:
    default 16) on a 2-worker LocalCluster: parts/s, the client's RSS at the start, its
    maximum and at the end, the workers' RSS at the start and the end, the scheduler's CPU
    time per task, and the report's time and the client's RSS after it (the report scans the
-   dataset's columns). ``--skip cold scaling four`` runs it alone.
+   dataset's columns). ``--skip cold scaling four`` runs it alone;
+6. with ``--client-side N``: the client's bookkeeping alone over N cheap parts, no cluster
+   (parts found, read and hashed, tasks made, each task's rows written as a fragment, the
+   compaction, then a rerun that finds everything done): the client's RSS at the start, its
+   maximum and at the end of each phase. The workers' analysis is replaced by error rows
+   (the keys are what the bookkeeping holds), so it runs in minutes where ``--scale``
+   takes half an hour.
 
 The load average is printed with each figure: the machine may be shared.
 """
@@ -242,6 +248,63 @@ def scale(tmp: str, n: int, grid: int, designs: tuple[Any, ...]) -> None:
         cl.close()
 
 
+def client_side(tmp: str, n: int, designs: tuple[Any, ...]) -> None:
+    """The client's memory over N parts with no cluster: see the module's docstring, item 6."""
+    import threading
+
+    from graspcore.batch import store
+    from graspcore.batch.discover import iter_parts
+    from graspcore.batch.run import Settings, _error_rows, _Plan, stream_tasks
+
+    folder = os.path.join(tmp, f"client{n}")
+    t = time.perf_counter()
+    write_cheap_catalogue(folder, n, seed=5)
+    print(f"client-side catalogue: {n} parts, written in {time.perf_counter() - t:.0f} s", flush=True)
+    mib = 2**20
+    out = os.path.join(tmp, f"clientout{n}")
+    store.check_writable(out)
+    settings = Settings(grid=16)
+    # pyarrow's and numpy's import and first use, so that the start is the bookkeeping's
+    warm = os.path.join(tmp, "client-warm")
+    store.check_writable(warm)
+    first = next(stream_tasks(iter_parts([os.path.join(folder, "0000")]), designs, settings, store.done_digests(out),
+                              25, _Plan(out=warm)))  # fmt: skip
+    store.write_rows(warm, first.key, _error_rows(first, "warm-up"))
+    store.compact(warm, _Plan().current)
+    peak = [_proc_rss()]
+    stop = threading.Event()
+
+    def sample() -> None:
+        while not stop.wait(0.2):
+            peak.append(_proc_rss())
+
+    th = threading.Thread(target=sample, daemon=True)
+    th.start()
+    try:
+        for label in ("first run", "rerun"):
+            c0, k0, t0 = _proc_rss(), len(peak), time.perf_counter()
+            n_parts = sum(1 for _ in iter_parts([folder]))
+            account = _Plan(out=out)
+            done = store.done_digests(out)
+            tasks = 0
+            for task in stream_tasks(iter_parts([folder]), designs, settings, done, 25, account):
+                store.write_rows(out, task.key, _error_rows(task, "not analysed (client-side benchmark)"))
+                tasks += 1
+            t1, c1 = time.perf_counter(), _proc_rss()
+            dropped, _ = store.compact(out, account.current)
+            print(
+                f"client-side {label}: {n_parts} parts, {account.skipped} already done, {tasks} fragments written in "
+                f"{t1 - t0:.0f} s, compaction {time.perf_counter() - t1:.1f} s ({dropped} rows dropped); client RSS "
+                f"start {c0 / mib:.0f} MiB, before the compaction {c1 / mib:.0f} MiB, max {max(peak[k0:]) / mib:.0f} "
+                f"MiB, end {_proc_rss() / mib:.0f} MiB [{_load()}]",
+                flush=True,
+            )
+            del account, done
+    finally:
+        stop.set()
+        th.join()
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--parts", type=int, default=2000, help="catalogue size for throughput (default 2000)")
@@ -250,6 +313,7 @@ def main() -> None:
     ap.add_argument("--memory", type=int, default=0, metavar="N", help="also run N parts for the memory figure")
     ap.add_argument("--scale", type=int, default=0, metavar="N", help="also run N cheap parts (e.g. 100000)")
     ap.add_argument("--scale-grid", type=int, default=16, help="grid of the --scale run (default 16)")
+    ap.add_argument("--client-side", type=int, default=0, metavar="N", help="the client's bookkeeping alone, N parts")
     ap.add_argument("--skip", nargs="*", default=[], choices=["cold", "scaling", "four"])
     args = ap.parse_args()
     designs = (load_spec(DESIGN),)
@@ -271,6 +335,8 @@ def main() -> None:
             memory(tmp, args.memory, designs)
         if args.scale:
             scale(tmp, args.scale, args.scale_grid, designs)
+        if args.client_side:
+            client_side(tmp, args.client_side, designs)
 
 
 if __name__ == "__main__":

@@ -289,16 +289,44 @@ def check_workers(client: Any, simulate: bool = False) -> int:
 
 
 def check_workers_write(client: Any, out: str) -> None:
-    """For ``--worker-writes``: every worker must be able to write ``out``.
+    """For ``--worker-writes``: every worker must reach the client's ``out`` and write there.
+
+    The client leaves a token file in ``out``; each worker must read the same token there
+    (the same storage, not a folder of the same name on its own disk) and write a file of
+    its own.
 
     Raises
     ------
     ContourError
         One line naming the first worker that cannot, and why.
     """
-    for addr, why in sorted(client.run(store.probe_writable, out).items()):
+    import uuid
+
+    fs, root = store.fs_of(out)
+    token = uuid.uuid4().hex
+    marker = f"{root}/.probe-client-{token[:12]}"
+    with fs.open(marker, "w") as fh:
+        fh.write(token)
+    try:
+        answers = client.run(_worker_write_probe, out, marker, token)
+    finally:
+        fs.rm(marker)
+    for addr, why in sorted(answers.items()):
         if why:
             raise ContourError(f"the Dask worker {addr} cannot write the results to {out} (--worker-writes): {why}")
+
+
+def _worker_write_probe(out: str, marker: str, token: str) -> str:
+    """On a worker: "" if it sees the client's token in ``out`` and can write there."""
+    try:
+        fs, _ = store.fs_of(out)
+        with fs.open(marker, "r") as fh:
+            seen = fh.read()
+    except Exception as exc:
+        return f"the client's files there are not there for the worker ({one_line(exc)})"
+    if seen != token:
+        return "the worker sees another folder under that name"
+    return store.probe_writable(out)
 
 
 def _error_rows(task: Task, message: str) -> list[Row]:

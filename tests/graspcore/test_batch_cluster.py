@@ -66,8 +66,9 @@ def _spawn(args: list[str], home: str, hide: str | None) -> subprocess.Popen[byt
     return subprocess.Popen(cmd, cwd=home, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
 
 
-def _watch_opens(prefix: str) -> None:
-    """On a worker: record every open() of a path under ``prefix`` (the client's folders)."""
+def _watch_opens(prefix: str, name: str = "client") -> None:
+    """On a worker: record every open() of a path under ``prefix`` (the client's folders, or
+    the shared one)."""
     import sys as _sys
 
     seen: list[str] = []
@@ -77,13 +78,13 @@ def _watch_opens(prefix: str) -> None:
             seen.append(args[0])
 
     _sys.addaudithook(hook)
-    _sys.modules["__main__"].__dict__["_graspcore_test_opens"] = seen
+    _sys.modules["__main__"].__dict__[f"_graspcore_test_opens_{name}"] = seen
 
 
-def _opens() -> list[str]:
+def _opens(name: str = "client") -> list[str]:
     import sys as _sys
 
-    return list(_sys.modules["__main__"].__dict__.get("_graspcore_test_opens", []))
+    return list(_sys.modules["__main__"].__dict__.get(f"_graspcore_test_opens_{name}", []))
 
 
 @pytest.fixture(scope="module")
@@ -118,7 +119,11 @@ def cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Any]
                 time.sleep(0.3)
         client.wait_for_workers(2, timeout=40)
         client.run(_watch_opens, str(client_dir))
-        yield {"client": client, "address": addr, "dir": client_dir, "private": private}
+        # a folder both sides reach (as a bucket would be): URL parts and worker-written results
+        shared = Path(base) / "shared"
+        shared.mkdir()
+        client.run(_watch_opens, str(shared), "shared")
+        yield {"client": client, "address": addr, "dir": client_dir, "private": private, "shared": shared}
         assert client.run(_opens) == {w: [] for w in client.scheduler_info()["workers"]}
     finally:
         if client is not None:
@@ -289,3 +294,66 @@ def test_parts_failing_inside_the_workers_stop_the_run(
     msg = str(err.value)
     assert msg.startswith("stopped: the first ") and msg.endswith("internal error (RuntimeError: broken build)")
     assert int(msg.split()[3]) >= run.FAIL_FAST_PARTS and "\n" not in msg
+
+
+def _shared_catalogue(cluster: dict[str, Any], catalogue: dict[str, Any], name: str) -> tuple[Path, list[str]]:
+    """A few good and bad parts of the catalogue copied to the shared folder ``name``."""
+    folder = cluster["shared"] / name
+    folder.mkdir()
+    picked = catalogue["good"][:5] + catalogue["bad"][:2]
+    for p in picked:
+        shutil.copy(p, folder)
+    return folder, picked
+
+
+def _as(ref: dict[tuple[str, str], dict[str, Any]], picked: list[str], names: dict[str, str]) -> dict[Any, Any]:
+    """The local reference rows of ``picked``, each renamed to how the run names it."""
+    return {(names[p], d): {**r, "part": names[p]} for (p, d), r in ref.items() if p in picked}
+
+
+def test_parts_as_urls_are_read_by_the_workers(
+    cluster: dict[str, Any], catalogue: dict[str, Any], designs: tuple[Any, ...], capsys: pytest.CaptureFixture[str]
+) -> None:
+    """A folder URL and a catalogue file of URLs: the client ships only the URL and the hash,
+    the workers read the bytes themselves (the audit hook sees them open the files)."""
+    folder, picked = _shared_catalogue(cluster, catalogue, "url-parts")
+    names = {p: f"file://{folder}/{os.path.basename(p)}" for p in picked}
+    out = str(cluster["dir"] / "from-urls")
+    assert cli_main(_argv([f"file://{folder}"], out, cluster["address"])) == 0
+    assert f"{len(picked)} parts x 2 designs: {len(picked)} analysed" in capsys.readouterr().out
+    ref = _local_rows(catalogue, designs)
+    assert _rows(out) == _as(ref, picked, names)
+    opened = {os.path.basename(p) for ps in cluster["client"].run(_opens, "shared").values() for p in ps}
+    assert {os.path.basename(p) for p in picked} <= opened
+    # the same parts listed in a catalogue file (one URL a line) are already done
+    listing = cluster["dir"] / "catalogue.txt"
+    listing.write_text("# parts\n" + "\n".join(names[p] for p in picked) + "\n")
+    assert cli_main(_argv([f"@{listing}"], out, cluster["address"])) == 0
+    assert f"{len(picked)} parts x 2 designs: 0 analysed, {len(picked)} already done" in capsys.readouterr().out
+
+
+def test_workers_write_their_rows_and_the_client_commits_them(
+    cluster: dict[str, Any], catalogue: dict[str, Any], designs: tuple[Any, ...], capsys: pytest.CaptureFixture[str]
+) -> None:
+    """``--worker-writes`` to a ``file://`` URL both sides reach: the rows are the local ones,
+    no staging file is left, and a rerun finds every row done (each counted once)."""
+    folder, picked = _shared_catalogue(cluster, catalogue, "ww-parts")
+    names = {p: f"file://{folder}/{os.path.basename(p)}" for p in picked}
+    results = cluster["shared"] / "ww-results"
+    argv = [*_argv([f"file://{folder}"], f"file://{results}", cluster["address"]), "--worker-writes"]
+    assert cli_main(argv) == 0
+    assert f"{len(picked)} parts x 2 designs: {len(picked)} analysed" in capsys.readouterr().out
+    assert _rows(str(results)) == _as(_local_rows(catalogue, designs), picked, names)
+    assert not [p for p in os.listdir(results) if p.startswith(".tmp-")]
+    opened = [p for ps in cluster["client"].run(_opens, "shared").values() for p in ps]
+    assert any(p.startswith(f"{results}/.tmp-") for p in opened)  # the workers wrote the fragments
+    assert cli_main(argv) == 0
+    assert f"{len(picked)} parts x 2 designs: 0 analysed, {len(picked)} already done" in capsys.readouterr().out
+    if cluster["private"]:
+        # results the workers cannot reach (under the client's hidden root, outside the folder
+        # the audit hook watches): the run stops before any task, in one line
+        hidden = f"file://{cluster['dir'].parent / 'ww-hidden'}"
+        assert cli_main([*_argv([f"file://{folder}"], hidden, cluster["address"]), "--worker-writes"]) != 0
+        err = capsys.readouterr().err.strip().splitlines()[-1]
+        assert err.startswith("graspcore: the Dask worker tcp://") and "cannot write the results to " in err, err
+        assert "the client's files there are not there for the worker" in err, err
