@@ -357,3 +357,31 @@ def test_workers_write_their_rows_and_the_client_commits_them(
         err = capsys.readouterr().err.strip().splitlines()[-1]
         assert err.startswith("graspcore: the Dask worker tcp://") and "cannot write the results to " in err, err
         assert "the client's files there are not there for the worker" in err, err
+
+
+def _readme_block(after: str) -> str:
+    """The first ```python block of the README after the line ``after``."""
+    text = (ROOT / "README.md").read_text(encoding="utf-8")
+    rest = text[text.index(after) :]
+    start = rest.index("```python\n") + len("```python\n")
+    return rest[start : rest.index("```", start)]
+
+
+def test_the_readme_slurm_snippet_starts_single_threaded_graspcore_workers() -> None:
+    """The README's dask-jobqueue snippet, run up to ``cluster.scale`` (which would submit
+    jobs): its job script starts one single-threaded ``dask worker`` per job, in the venv,
+    connected to the scheduler the snippet started, as the README says."""
+    code = _readme_block("**On SLURM with dask-jobqueue.**")
+    head, tail = code.split("cluster.scale(", 1)
+    assert "run_batch(" in tail and "client=client" in tail
+    env: dict[str, Any] = {"print": lambda *a, **k: None}
+    exec(compile(head, "README.md", "exec"), env)
+    cluster = env["cluster"]
+    try:
+        script = cluster.job_script()
+        worker = next(line for line in script.splitlines() if "distributed.cli.dask_worker" in line)
+        assert f" -m distributed.cli.dask_worker {cluster.scheduler_address} " in worker
+        assert "--nthreads 1" in worker and "#SBATCH --cpus-per-task=1" in script
+        assert "source ~/venv/bin/activate" in script.split(worker)[0]  # the venv holding grasp-explorer
+    finally:
+        cluster.close()
