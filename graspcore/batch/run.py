@@ -1,17 +1,21 @@
 """The catalogue run on Dask: parts × designs, batched into tasks, resumable, exactly once.
 
-No filesystem is shared with the workers. The client reads each part once (its SHA-256 is
-the content's address: a part whose (content, design, settings) rows are already in the
-results is skipped), ships the bytes with a task of a few parts, and writes the rows the
-task sends back as one Parquet file (:mod:`graspcore.batch.store`; the results may be any
-fsspec URL). Tasks are submitted as the cluster drains them, a bounded window at a time, so
-the client's memory does not grow with the catalogue. Before the first task every worker is
-probed (graspcore's version, schema and source hash, its compiled kernels, the physics for
-``--simulate``): a cluster that cannot do the run stops it in one line. Dask reschedules the
-tasks of a worker that dies; a task that keeps killing workers is split into single parts,
-and a single part that still does becomes an error row, so the batch always finishes with
-every row. At the end the folder is compacted to one row per (part, design) and the report
-is drawn.
+No filesystem is shared with the workers. The client finds the parts lazily and reads each
+once (its SHA-256 is the content's address: a part whose (content, design, settings) rows
+are already in the results is skipped, looked up among 8-byte digests of the done rows),
+ships the bytes with a task of a few parts, or only the URL and hash of a part given as an
+fsspec URL (the worker reads it and checks the hash), and writes the rows the task sends
+back as one Parquet file (:mod:`graspcore.batch.store`; the results may be any fsspec URL).
+With ``worker_writes`` the workers write those files themselves, staged, and the client
+commits each. Tasks are submitted as the cluster drains them, a bounded window at a time,
+and the client keeps no list of parts and no rows, so its memory does not grow with the
+catalogue (16 bytes a row of digests). Before the first task every worker is probed
+(graspcore's version, schema and source hash, its compiled kernels, the physics for
+``--simulate``, the results folder for ``worker_writes``): a cluster that cannot do the run
+stops it in one line. Dask reschedules the tasks of a worker that dies; a task that keeps
+killing workers is split into single parts, and a single part that still does becomes an
+error row, so the batch always finishes with every row. At the end the folder is compacted
+to one row per (part, design) and the report is drawn.
 """
 
 from __future__ import annotations

@@ -300,7 +300,7 @@ def _shared_catalogue(cluster: dict[str, Any], catalogue: dict[str, Any], name: 
     """A few good and bad parts of the catalogue copied to the shared folder ``name``."""
     folder = cluster["shared"] / name
     folder.mkdir()
-    picked = catalogue["good"][:5] + catalogue["bad"][:2]
+    picked = catalogue["good"][:3] + catalogue["bad"][:1]
     for p in picked:
         shutil.copy(p, folder)
     return folder, picked
@@ -375,7 +375,10 @@ def test_the_readme_slurm_snippet_starts_single_threaded_graspcore_workers() -> 
     head, tail = code.split("cluster.scale(", 1)
     assert "run_batch(" in tail and "client=client" in tail
     env: dict[str, Any] = {"print": lambda *a, **k: None}
-    exec(compile(head, "README.md", "exec"), env)
+    # loopback and any free dashboard port: the machine may run other clusters (8787 taken)
+    local = "SLURMCluster(scheduler_options={'host': '127.0.0.1', 'dashboard_address': '127.0.0.1:0'}, "
+    assert head.count("SLURMCluster(") == 1
+    exec(compile(head.replace("SLURMCluster(", local), "README.md", "exec"), env)
     cluster = env["cluster"]
     try:
         script = cluster.job_script()

@@ -226,7 +226,7 @@ def test_results_and_report_on_an_fsspec_url() -> None:
     import fsspec
 
     from graspcore.batch.report import write_report
-    from graspcore.batch.store import compact, done_rows, read_designs, read_results, write_designs, write_rows
+    from graspcore.batch.store import Current, compact, done_rows, read_designs, read_results, write_designs, write_rows
 
     out = "memory://graspcore-test/results"
     d = (spec_from_dict("t", THIN),)
@@ -235,7 +235,9 @@ def test_results_and_report_on_an_fsspec_url() -> None:
     write_rows(out, "k2", rows)  # a duplicate: compaction keeps one
     write_designs(out, d)
     assert done_rows(out) == {("kidney", "t", rows[0]["content_sha256"], d[0].sha256, "s")}
-    assert compact(out, {("kidney", "t"): (rows[0]["content_sha256"], d[0].sha256, "s")}) == (1, 1)
+    current = Current()
+    current.add("kidney", "t", rows[0]["content_sha256"], d[0].sha256, "s")
+    assert compact(out, current) == (1, 1)
     assert read_results(out).to_pylist() == rows and read_designs(out) == {"t": d[0]}
     index = write_report(out, ["t"], "s")
     fs = fsspec.filesystem("memory")
