@@ -306,7 +306,7 @@ def client_side(tmp: str, n: int, designs: tuple[Any, ...]) -> None:
 
 
 def main() -> None:
-    ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(description=(__doc__ or "").split("\n")[0])
     ap.add_argument("--parts", type=int, default=2000, help="catalogue size for throughput (default 2000)")
     ap.add_argument("--scaling-parts", type=int, default=600, help="catalogue size for 1 vs 2 workers")
     ap.add_argument("--repeats", type=int, default=3, help="interleaved 1/2-worker pairs (default 3)")

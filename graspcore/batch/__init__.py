@@ -6,7 +6,7 @@ read by :func:`load_spec`) on a Dask cluster and writes one Parquet row per part
 used.
 """
 
-from graspcore.batch.discover import PartRef, discover, expand
+from graspcore.batch.discover import PartRef, discover, expand, iter_parts
 from graspcore.batch.rows import COLUMN_NAMES, fc_fraction, part_rows, read_part
 from graspcore.batch.run import BatchSummary, Settings, run_batch
 from graspcore.batch.spec import DesignSpec, SpecError, load_spec, load_specs, spec_from_dict
@@ -22,6 +22,7 @@ __all__ = [
     "discover",
     "expand",
     "fc_fraction",
+    "iter_parts",
     "load_spec",
     "load_specs",
     "part_rows",
