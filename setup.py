@@ -28,6 +28,7 @@ _COMMON = {
 extensions = [
     Extension("graspcore._kernels_c", ["graspcore/_kernels_c.pyx"], language="c++", **_COMMON),
     Extension("graspcore._morph_c", ["graspcore/_morph_c.pyx"], **_COMMON),
+    Extension("graspcore._polygon_c", ["graspcore/_polygon_c.pyx"], language="c++", **_COMMON),
 ]
 
 setup(ext_modules=cythonize(extensions, compiler_directives={"language_level": "3"}))

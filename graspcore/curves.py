@@ -19,9 +19,11 @@ straight segments, one per pair of sides at most, in closed form (:func:`_polygo
 
 from __future__ import annotations
 
+import itertools
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
+from typing import overload
 
 import numpy as np
 from numpy.typing import NDArray
@@ -60,9 +62,67 @@ _STRAIGHT_TOL = 1e-9
 _FLAT_KAPPA = 1e-6
 
 
+class Polylines(Sequence[FloatArray]):
+    """Polylines stored flat: a sequence of ``(m_k, 2)`` read-only views of one array.
+
+    ``points`` (N, 2) holds every polyline's points one after the other and ``offsets``
+    (n + 1,) where each starts (``offsets[0] == 0``, ``offsets[-1] == N``): polyline k is
+    ``points[offsets[k]:offsets[k + 1]]``. A polygon's symmetry set has up to k² 2-point
+    pieces; one array of them costs a fraction of a tuple of arrays. Compares equal to any
+    sequence of the same polylines (an empty tuple included).
+    """
+
+    __slots__ = ("offsets", "points")
+
+    def __init__(self, points: FloatArray, offsets: NDArray[np.intp]) -> None:
+        points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        offsets = np.asarray(offsets, dtype=np.intp)
+        if offsets.size == 0 or offsets[0] != 0 or offsets[-1] != points.shape[0] or np.any(np.diff(offsets) < 0):
+            raise ValueError("Polylines: offsets must rise from 0 to the number of points")
+        points.flags.writeable = False
+        offsets.flags.writeable = False
+        self.points = points
+        self.offsets = offsets
+
+    def __len__(self) -> int:
+        return self.offsets.size - 1
+
+    @overload
+    def __getitem__(self, k: int) -> FloatArray: ...
+    @overload
+    def __getitem__(self, k: slice) -> tuple[FloatArray, ...]: ...
+    def __getitem__(self, k: int | slice) -> FloatArray | tuple[FloatArray, ...]:
+        if isinstance(k, slice):
+            return tuple(self[i] for i in range(*k.indices(len(self))))
+        n = len(self)
+        if not -n <= k < n:
+            raise IndexError(f"polyline {k} of {n}")
+        k %= n
+        return self.points[self.offsets[k] : self.offsets[k + 1]]
+
+    def __iter__(self) -> Iterator[FloatArray]:
+        o = self.offsets.tolist()
+        pts = self.points
+        return (pts[a:b] for a, b in itertools.pairwise(o))
+
+    def __eq__(self, other: object) -> bool:
+        if not isinstance(other, Sequence) or isinstance(other, str):
+            return NotImplemented
+        return len(self) == len(other) and all(np.array_equal(a, b) for a, b in zip(self, other, strict=True))
+
+    __hash__ = None  # type: ignore[assignment]  # mutable-looking, like a list
+
+    def __repr__(self) -> str:
+        return f"Polylines({len(self)} polylines, {self.points.shape[0]} points)"
+
+    def __reduce__(self) -> tuple[type[Polylines], tuple[FloatArray, NDArray[np.intp]]]:
+        return Polylines, (np.array(self.points), np.array(self.offsets))
+
+
 @dataclass(frozen=True, eq=False)
 class CurveSets:
-    """The three curve sets, each a tuple of polyline pieces.
+    """The three curve sets, each a sequence of polyline pieces (a tuple, or one flat
+    :class:`Polylines`).
 
     Each piece is an ``(m, 2)`` array of exact zero-set points ``(s1, s2)`` in arc length,
     inside ``[0, L]²``; a piece that reaches a seam ends there and the curve continues in
@@ -73,16 +133,16 @@ class CurveSets:
     mark the band.
     """
 
-    symmetry: tuple[FloatArray, ...]
-    anti_symmetry: tuple[FloatArray, ...]
-    critical: tuple[FloatArray, ...]
+    symmetry: Sequence[FloatArray]
+    anti_symmetry: Sequence[FloatArray]
+    critical: Sequence[FloatArray]
     max_residual: float
     # (name, s1_lo, s1_hi, s2_lo, s2_hi) blocks where a set is not a curve (its field vanishes
     # identically there, graspcore.families.mask_degenerate_curves): drawn as bands
     degenerate: tuple[tuple[str, float, float, float, float], ...] = ()
     diagonal_band: float = 0.0
 
-    def by_name(self, name: str) -> tuple[FloatArray, ...]:
+    def by_name(self, name: str) -> Sequence[FloatArray]:
         return getattr(self, name)
 
 
@@ -94,9 +154,9 @@ def curve_sets(grid: GridFields) -> CurveSets:
     pieces (:func:`run_grid`), not on ``grid``.
     """
     contour = grid.contour
-    starts, pairs = degenerate_pairs(contour)
     if contour.is_piecewise and _all_lines(contour):
-        return _polygon_sets(contour, grid.n, (starts, pairs))
+        return _polygon_sets(contour, grid.n)
+    starts, pairs = degenerate_pairs(contour)
     wall: NDArray[np.bool_] | None = None
     run: NDArray[np.intp] | None = None
     if contour.is_piecewise or pairs:
@@ -146,7 +206,7 @@ def _all_lines(contour: Contour) -> bool:
     return not np.any(tab[:, 3 : 1 + nc]) and not np.any(tab[:, 3 + nc : 1 + 2 * nc])
 
 
-def _polygon_sets(contour: Contour, n: int, found: tuple[NDArray[np.intp], dict[str, NDArray[np.bool_]]]) -> CurveSets:
+def _polygon_sets(contour: Contour, n: int) -> CurveSets:
     """The curve sets of a contour of lines in closed form (docs/MATH.md, "Curve sets of a
     polygon"): no grid.
 
@@ -158,10 +218,12 @@ def _polygon_sets(contour: Contour, n: int, found: tuple[NDArray[np.intp], dict[
     a straight segment in the block (σ1, σ2) of the two lines, cross(p2 - p1, d) = 0. Each is
     clipped to the block and outside the diagonal band of the tracer (1.5 cells of the
     tracing grid :func:`run_grid` would build, so the band is the one the tracer had) and
-    returned as a 2-point polyline, exact at both ends. The pairs are tested in row chunks,
-    vectorised, over the pairs j > i (the others are their mirrors): O(k²) arithmetic,
-    output-sensitive memory.
+    returned as a 2-point polyline, exact at both ends. The pairs j > i are tested in the
+    compiled kernel (``_polygon_c.polygon_symmetry``; the others are their mirrors): O(k²)
+    arithmetic at a few ns a pair, output-sensitive memory, and the segments are stored flat
+    in one :class:`Polylines` (a gear of 1,600 sides has 1.2 M of them).
     """
+    from graspcore import _polygon_c
     from graspcore import pieces as _pieces
 
     tab = np.asarray(contour.pieces)
@@ -176,135 +238,66 @@ def _polygon_sets(contour: Contour, n: int, found: tuple[NDArray[np.intp], dict[
     # the tracer's diagonal band: 1.5 cells of the grid run_grid builds (a node at both ends of a piece)
     cells = np.maximum(1.0, np.rint(span * (n / L)))
     band = _DIAGONAL_BAND_CELLS * L / float(np.sum(cells + 1.0))
-    tol = 1e-12 * L
-    out: list[FloatArray] = []
-    worst = 0.0
+    # the pairs j > i only, compiled: the block (j, i) holds the mirror s1 <-> s2 of the block
+    # (i, j)'s segment (the field is exactly symmetric under the finger swap, d -> -d)
+    gi, _, p, worst = _polygon_c.polygon_symmetry(
+        np.ascontiguousarray(first), np.ascontiguousarray(t), nrm, np.ascontiguousarray(span), edges, L, band,
+        1e-12 * L,
+    )  # fmt: skip
+    # each row chunk of the numpy search this replaced, its segments then their mirrors (the
+    # same order as before)
     chunk = max(1, 1_000_000 // m)
-    for i0 in range(0, m, chunk):
-        # the pairs j > i only: the block (j, i) holds the mirror s1 <-> s2 of the block (i, j)'s
-        # segment (the field is exactly symmetric under the finger swap, d -> -d)
-        i = np.arange(i0, min(m, i0 + chunk))[:, None]
-        j = np.arange(i0, m)[None, :]
-        dx, dy = nrm[j, 0] - nrm[i, 0], nrm[j, 1] - nrm[i, 1]
-        # f(σ1, σ2) = c0 + b σ2 - a σ1 = |n2 - n1| cross(p2 - p1, d): the pair's line meets the
-        # block iff f changes sign over its corners (the unnormalised f: one division less)
-        a = t[i, 0] * dy - t[i, 1] * dx
-        b = t[j, 0] * dy - t[j, 1] * dx
-        c0 = (first[j, 0] - first[i, 0]) * dy - (first[j, 1] - first[i, 1]) * dx
-        f10 = c0 - a * span[i]
-        f01 = c0 + b * span[j]
-        f11 = f10 + b * span[j]
-        lo = np.minimum(np.minimum(c0, f10), np.minimum(f01, f11))
-        hi = np.maximum(np.maximum(c0, f10), np.maximum(f01, f11))
-        # n1 = n2 (d undefined): cos β1 = -cos β2, nowhere feasible
-        hit = (lo <= 0.0) & (hi >= 0.0) & (dx * dx + dy * dy > 1e-18) & (j > i)
-        ii, jj = np.nonzero(hit)
-        if ii.size == 0:
-            continue
-        gi, gj = ii + i0, jj + i0
-        ha, hb, hc = a[ii, jj], b[ii, jj], c0[ii, jj]
-        hd = np.stack([dx[ii, jj], dy[ii, jj]], axis=1)
-        li, lj = span[gi], span[gj]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            # the line's crossings with the block's four sides (σ1 = 0, ℓi; σ2 = 0, ℓj)
-            s1 = np.stack([0.0 * ha, li, hc / ha, (hc + hb * lj) / ha])
-            s2 = np.stack([-hc / hb, (ha * li - hc) / hb, 0.0 * ha, lj])
-        on = np.isfinite(s1) & np.isfinite(s2)
-        on &= (s1 >= -tol) & (s1 <= li + tol) & (s2 >= -tol) & (s2 <= lj + tol)
-        s1 = np.clip(np.where(on, s1, 0.0), 0.0, li)
-        s2 = np.clip(np.where(on, s2, 0.0), 0.0, lj)
-        proj = np.where(on, hb * s1 + ha * s2, np.nan)  # along the line's direction (b, a)
-        two = np.sum(on, axis=0) >= 2
-        gi, gj, hd, s1, s2, proj = gi[two], gj[two], hd[two], s1[:, two], s2[:, two], proj[:, two]
-        col = np.arange(gi.size)
-        e0, e1 = np.nanargmin(proj, axis=0), np.nanargmax(proj, axis=0)
-        p = np.stack(
-            [np.stack([s1[e0, col], s2[e0, col]], axis=1), np.stack([s1[e1, col], s2[e1, col]], axis=1)], axis=1
-        )  # (h, 2 ends, σ1 σ2)
-        # feasible: the chord at the midpoint points along d (its sign is constant along the
-        # segment: two lines of a simple polygon meet at a shared vertex at most, ℓ = 0 there)
-        mid = 0.5 * (p[:, 0] + p[:, 1])
-        ch = first[gj] + mid[:, 1, None] * t[gj] - first[gi] - mid[:, 0, None] * t[gi]
-        keep = (np.einsum("ij,ij->i", ch, hd) > 0) & (np.abs(p[:, 1] - p[:, 0]).max(axis=1) > tol)
-        p, gi, gj = p[keep], gi[keep], gj[keep]
-        p[:, :, 0] += edges[gi][:, None]
-        p[:, :, 1] += edges[gj][:, None]
-        good, p = _clip_band(p, L, band)
-        gi, gj = gi[good], gj[good]
-        if p.shape[0]:
-            worst = max(worst, _line_pair_symmetry(p, gi, gj, first, t, edges))
-            out.extend((p, p[:, :, ::-1]))
-    pts = np.concatenate(out) if out else np.zeros((0, 2, 2))
-    pts.flags.writeable = False  # its rows, the polylines, are read-only views
-    polys = tuple(pts)
+    cut = np.searchsorted(gi, np.arange(0, m + chunk, chunk)).tolist()
+    parts: list[FloatArray] = []
+    for c0, c1 in itertools.pairwise(cut):
+        if c1 > c0:
+            parts.extend((p[c0:c1], p[c0:c1, :, ::-1]))
+    pts = np.concatenate(parts).reshape(-1, 2) if parts else np.zeros((0, 2))
     return CurveSets(
-        symmetry=tuple(polys),
+        symmetry=Polylines(pts, np.arange(0, pts.shape[0] + 1, 2)),
         anti_symmetry=(),
         critical=(),
-        max_residual=worst,
-        degenerate=degenerate_blocks(contour, found) if found[1] else (),
+        max_residual=float(worst),
+        degenerate=_polygon_blocks(contour, first, last),
         # critical_band's value, from the sides' lengths (piece_lengths integrates lines too)
         diagonal_band=CRITICAL_BAND_SPANS * float(np.min(np.hypot(*(last - first).T))),
     )
 
 
-def _clip_band(p: FloatArray, perimeter: float, band: float) -> tuple[NDArray[np.bool_], FloatArray]:
-    """Segments ``p`` (h, 2, 2) in one block each (s1 - s2 of one sign along each) clipped to
-    the torus gap min(|s1 - s2|, L - |s1 - s2|) > ``band``: which are kept (h,) and the kept
-    ones clipped; those left shorter than round-off are dropped."""
-    d0 = p[:, 0, 0] - p[:, 0, 1]
-    d1 = p[:, 1, 0] - p[:, 1, 1]
-    sign = np.where(d0 + d1 >= 0, 1.0, -1.0)
-    g0, g1 = sign * d0, sign * d1  # |s1 - s2| at both ends, linear along the segment
-    lo_t = np.zeros(p.shape[0])
-    hi_t = np.ones(p.shape[0])
-    with np.errstate(divide="ignore", invalid="ignore"):
-        slope = g1 - g0
-        for bound, above in ((band, True), (perimeter - band, False)):
-            tb = (bound - g0) / slope
-            rising = slope > 0
-            # keep g > band and g < L - band
-            if above:
-                lo_t = np.where(rising, np.maximum(lo_t, tb), lo_t)
-                hi_t = np.where(slope < 0, np.minimum(hi_t, tb), hi_t)
-                flat_out = (slope == 0) & (g0 <= bound)
-            else:
-                hi_t = np.where(rising, np.minimum(hi_t, tb), hi_t)
-                lo_t = np.where(slope < 0, np.maximum(lo_t, tb), lo_t)
-                flat_out = (slope == 0) & (g0 >= bound)
-            hi_t = np.where(flat_out, -1.0, hi_t)
-    good = hi_t - lo_t > 1e-12
-    p, lo_t, hi_t = p[good], lo_t[good], hi_t[good]
-    a = p[:, 0] + lo_t[:, None] * (p[:, 1] - p[:, 0])
-    b = p[:, 0] + hi_t[:, None] * (p[:, 1] - p[:, 0])
-    # the unclipped ends exactly as they were (no round-off from the interpolation)
-    a = np.where((lo_t == 0.0)[:, None], p[:, 0], a)
-    b = np.where((hi_t == 1.0)[:, None], p[:, 1], b)
-    return good, np.stack([a, b], axis=1)
-
-
-def _line_pair_symmetry(
-    p: FloatArray, gi: NDArray[np.intp], gj: NDArray[np.intp], first: FloatArray, t: FloatArray, edges: FloatArray
-) -> float:
-    """max |sin(α1 - α2)| at the ends of segments ``p`` (h, 2, 2) in arc length, finger 1 on
-    line ``gi`` and finger 2 on line ``gj``, with those lines' own normals (a point on a joint
-    evaluated by s alone would take the next line's). 1-D arrays throughout (the gathers once)."""
-    t1x, t1y, t2x, t2y = t[gi, 0], t[gi, 1], t[gj, 0], t[gj, 1]
-    ox, oy = first[gj, 0] - first[gi, 0], first[gj, 1] - first[gi, 1]
-    worst = 0.0
-    for e in (0, 1):
-        a, b = p[:, e, 0] - edges[gi], p[:, e, 1] - edges[gj]
-        cx, cy = ox + b * t2x - a * t1x, oy + b * t2y - a * t1y
-        ell = np.hypot(cx, cy)
-        # with n = (ty, -tx): cos β1 = -n1·c, sin β1 = -n1×c, cos β2 = n2·c, sin β2 = n2×c
-        cb1 = -(t1y * cx - t1x * cy)
-        sb1 = -(t1y * cy + t1x * cx)
-        cb2 = t2y * cx - t2x * cy
-        sb2 = t2y * cy + t2x * cx
-        ok = ell > 0  # ℓ = 0 only at a shared vertex, inside the diagonal band
-        f = np.abs(sb1 * cb2 + cb1 * sb2) / np.where(ok, ell * ell, 1.0)
-        worst = max(worst, float(np.max(f, initial=0.0, where=ok)))
-    return worst
+def _polygon_blocks(
+    contour: Contour, first: FloatArray, last: FloatArray
+) -> tuple[tuple[str, float, float, float, float], ...]:
+    """:func:`degenerate_blocks` of a contour of lines (its sides from ``first`` to ``last``),
+    without the k² matrices of :func:`degenerate_pairs`: the critical field vanishes on every
+    pair of sides (one block, [0, L]²), and the antiparallel pairs, the anti-symmetry blocks,
+    are found by sorting the sides' directions (O(k log k) plus the pairs). The same test and
+    the same rectangles as :func:`degenerate_pairs` and :func:`degenerate_blocks`."""
+    m = first.shape[0]
+    L = contour.perimeter
+    out: list[tuple[str, float, float, float, float]] = [("critical", 0.0, L, 0.0, L)]
+    d = last - first
+    d /= np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-300)[:, None]
+    # |cross| <= 1e-9 with d·d' < 0: directions within asin(1e-9) of opposite; the window of
+    # 1e-8 rad round the opposite angle holds them all (the exact test below decides)
+    ang = np.arctan2(d[:, 1], d[:, 0])
+    order = np.argsort(ang, kind="stable")
+    ext = np.concatenate([ang[order] - 2 * np.pi, ang[order], ang[order] + 2 * np.pi])
+    ext_idx = np.tile(order, 3)
+    opp = ang + np.pi
+    opp = np.where(opp > np.pi, opp - 2 * np.pi, opp)
+    lo = np.searchsorted(ext, opp - 1e-8, side="left")
+    hi = np.searchsorted(ext, opp + 1e-8, side="right")
+    cnt = hi - lo
+    i = np.repeat(np.arange(m), cnt)
+    j = ext_idx[np.repeat(lo - np.cumsum(cnt) + cnt, cnt) + np.arange(int(cnt.sum()))]
+    cross = d[i, 0] * d[j, 1] - d[i, 1] * d[j, 0]
+    dot = d[i, 0] * d[j, 0] + d[i, 1] * d[j, 1]
+    ok = (np.abs(cross) <= 1e-9) & (dot < 0)
+    key = np.unique(i[ok].astype(np.int64) * m + j[ok])
+    edges = _run_edges(contour, np.arange(m)).tolist()
+    for r0, r1, c0, c1 in _rectangles_of((key // m).astype(np.intp), (key % m).astype(np.intp)).tolist():
+        out.append(("anti_symmetry", edges[r0], edges[r1], edges[c0], edges[c1]))
+    return tuple(out)
 
 
 def degenerate_pairs(contour: Contour) -> tuple[NDArray[np.intp], dict[str, NDArray[np.bool_]]]:
@@ -392,14 +385,21 @@ def _rectangles(mask: NDArray[np.bool_]) -> NDArray[np.intp]:
     """A (k, k) bool matrix as disjoint rectangles ``(r0, r1, c0, c1)`` (half-open index
     ranges, shape (b, 4)) whose union is its True entries: each row's runs of True, and the
     runs equal in consecutive rows stacked into one rectangle. Vectorised, O(k² + b log b)."""
-    k = mask.shape[0]
-    pad = np.zeros((k, mask.shape[1] + 2), dtype=np.int8)
-    pad[:, 1:-1] = mask
-    step = np.diff(pad, axis=1)
-    row, c0 = np.nonzero(step == 1)  # row-major: the i-th run start pairs with the i-th end
-    c1 = np.nonzero(step == -1)[1]
+    row, col = np.nonzero(mask)
+    return _rectangles_of(row, col)
+
+
+def _rectangles_of(row: NDArray[np.intp], col: NDArray[np.intp]) -> NDArray[np.intp]:
+    """:func:`_rectangles` of the matrix whose True entries are ``(row, col)`` (each once, in
+    row-major order): O(b log b) in the entries, no k² matrix."""
     if row.size == 0:
         return np.zeros((0, 4), dtype=np.intp)
+    # each row's runs of consecutive columns
+    start = np.ones(row.size, dtype=bool)
+    start[1:] = (row[1:] != row[:-1]) | (col[1:] != col[:-1] + 1)
+    first = np.flatnonzero(start)
+    last = np.append(first[1:], row.size) - 1
+    row, c0, c1 = row[first], col[first], col[last] + 1
     order = np.lexsort((row, c1, c0))
     row, c0, c1 = row[order], c0[order], c1[order]
     new = np.ones(row.size, dtype=bool)

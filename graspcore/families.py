@@ -25,7 +25,7 @@ from __future__ import annotations
 
 import math
 import weakref
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
 
@@ -925,7 +925,7 @@ def mask_degenerate_curves(contour: Contour, curves: CurveSets) -> CurveSets:
     blocks = degenerate_blocks(contour)
     if not blocks:
         return curves
-    out: dict[str, tuple[Any, ...]] = {}
+    out: dict[str, Sequence[Any]] = {}
     for name in ("symmetry", "anti_symmetry", "critical"):
         mine = np.array([b[1:] for b in blocks if b[0] == name])
         polys = curves.by_name(name)

@@ -236,3 +236,35 @@ def test_a_random_polygons_symmetry_pieces_are_where_dense_sampling_sees_the_fie
         near = float(np.min(np.minimum(gap, L - gap))) <= cs.diagonal_band + 0.05 * L
         short = np.all(np.abs(p[1] - p[0]) <= 2.0 / 48 * np.array([edges[i + 1] - edges[i], edges[j + 1] - edges[j]]))
         assert near or short, (i, j)
+
+
+def test_a_polygons_degenerate_blocks_are_those_of_the_k2_pair_matrices() -> None:
+    """The closed-form sets of a polygon list their degenerate blocks from sorted side
+    directions (no k x k matrix): the same rectangles as degenerate_blocks over
+    degenerate_pairs' matrices (the reference), on a hexagon (3 antiparallel pairs each way),
+    a 48-edge gear (opposite teeth) and a star with no antiparallel sides."""
+    from benchmarks.scaling import gear, star
+
+    for c in (_hexagon(), gear(48), star(40)):
+        cs = curve_sets(grid_fields(c, 64))
+        assert cs.degenerate == degenerate_blocks(c)
+    assert [b[0] for b in curve_sets(grid_fields(_hexagon(), 64)).degenerate].count("anti_symmetry") == 6
+
+
+def test_polylines_is_a_sequence_of_read_only_views() -> None:
+    from graspcore.curves import Polylines
+
+    pts = np.arange(14.0).reshape(7, 2)
+    pl = Polylines(pts, np.array([0, 2, 5, 7]))
+    assert len(pl) == 3 and [p.shape[0] for p in pl] == [2, 3, 2]
+    assert np.array_equal(pl[1], pts[2:5]) and np.array_equal(pl[-1], pts[5:7])
+    assert not pl[0].flags.writeable
+    assert pl == (pts[0:2], pts[2:5], pts[5:7]) and pl != (pts[0:2],)
+    assert Polylines(np.zeros((0, 2)), np.array([0])) == ()
+    import pickle
+
+    assert pickle.loads(pickle.dumps(pl)) == pl
+    with pytest.raises(IndexError):
+        pl[3]
+    with pytest.raises(ValueError, match="offsets"):
+        Polylines(pts, np.array([0, 8]))
