@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 import time
 import weakref
+from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from functools import cached_property
 
@@ -281,6 +282,23 @@ class Analysis:
             kappa = np.where(k_off * self.finger_radius < 1.0, k_off / (1.0 - self.finger_radius * k_off), np.inf)
         return replace(grasp, u=u, s=self.part.s_of_u(u), points=p, kappa=kappa)
 
+    def on_parts(self, grasps: Sequence[Grasp]) -> list[Grasp]:
+        """:meth:`on_part` of every grasp, the nearest points of all contacts found at once
+        (the same values: each grasp's pair refined as if alone). A family's reach over its
+        extent (:func:`graspcore.gripper.best_reachable_member`) maps hundreds of grasps."""
+        if self.part is None:
+            return list(grasps)
+        if not grasps:
+            return []
+        p = np.concatenate([self.contacts(g) for g in grasps])
+        u = nearest_u(self.part, p, group=2).reshape(-1, 2)
+        s = self.part.s_of_u(u.ravel()).reshape(-1, 2)
+        k_off = np.array([g.kappa for g in grasps], dtype=np.float64)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            kappa = np.where(k_off * self.finger_radius < 1.0, k_off / (1.0 - self.finger_radius * k_off), np.inf)
+        pts = p.reshape(-1, 2, 2)
+        return [replace(g, u=u[i], s=s[i], points=pts[i], kappa=kappa[i]) for i, g in enumerate(grasps)]
+
     def minima(self) -> tuple[Seed, ...]:
         """The seed grasps proper: type 1 seeds and type 2 minima."""
         return tuple(sd for sd in self.seeds if sd.kind == "min")
@@ -421,19 +439,20 @@ def analyze_fingers(
     return replace(a, finger_radius=rho, part=part, timings=timings)
 
 
-def nearest_u(contour: Contour, points: FloatArray) -> FloatArray:
+def nearest_u(contour: Contour, points: FloatArray, group: int = 0) -> FloatArray:
     """Parameters (k,) of the points of ``contour`` nearest to ``points`` (k, 2).
 
     The nearest dense sample starts Newton's method on |r(u) - p|² (steps kept within a
     sample spacing of the start, so a convex corner, where the distance has a kink, is not
-    overshot); the better of the start and the refined parameter is returned.
+    overshot); the better of the start and the refined parameter is returned. ``group``: see
+    :func:`graspcore.contour.refine_nearest` (blocks of rows refined as if alone).
     """
     p = np.atleast_2d(np.asarray(points, dtype=np.float64))
     dense = np.asarray(contour.dense_points)
     du = np.asarray(contour.dense_u)
     i = np.argmin(np.hypot(dense[None, :, 0] - p[:, None, 0], dense[None, :, 1] - p[:, None, 1]), axis=1)
     u0 = du[i]
-    u = refine_nearest(contour, p, u0, 1.0 / du.size, 12)
+    u = refine_nearest(contour, p, u0, 1.0 / du.size, 12, group)
     d_new = np.hypot(*(contour.point(np.mod(u, 1.0)) - p).T)
     d_old = np.hypot(*(dense[i] - p).T)
     return np.mod(np.where(d_new <= d_old, u, u0), 1.0)

@@ -840,7 +840,9 @@ def _project(ctrl: FloatArray, k: int, pts: FloatArray, u: FloatArray) -> FloatA
     return np.mod(uu, 1.0)
 
 
-def refine_nearest(contour: Contour, points: FloatArray, u0: FloatArray, step: float, iterations: int) -> FloatArray:
+def refine_nearest(
+    contour: Contour, points: FloatArray, u0: FloatArray, step: float, iterations: int, group: int = 0
+) -> FloatArray:
     """Newton's method on |r(u) − p|² from parameters near the nearest points.
 
     Parameters
@@ -851,21 +853,31 @@ def refine_nearest(contour: Contour, points: FloatArray, u0: FloatArray, step: f
     step : the largest step in u; the result stays within 2 ``step`` of ``u0`` (so that a
         convex corner, where the distance has a kink, is not overshot).
     iterations : at most this many steps (fewer once a step is below 1e-15).
+    group : with ``group > 0`` (k a multiple of it), the rows in consecutive blocks of
+        ``group`` stop together, each block exactly as if it were refined alone (the grasps'
+        contact pairs of :meth:`graspcore.analysis.Analysis.on_parts` in one call); 0: all
+        rows stop together.
 
     Returns
     -------
     (k,) the refined parameters (not reduced mod 1).
     """
     u = u0.copy()
+    g_size = group if group > 0 else max(1, u.size)
+    active = np.arange(u.size)  # the rows of the blocks still stepping
     for _ in range(iterations):
-        r, r1, r2 = contour.derivatives(np.mod(u, 1.0), order=2)
-        diff = r - points
+        ua, pa = u[active], points[active]
+        r, r1, r2 = contour.derivatives(np.mod(ua, 1.0), order=2)
+        diff = r - pa
         g = np.einsum("ij,ij->i", diff, r1)
         hess = np.einsum("ij,ij->i", r1, r1) + np.einsum("ij,ij->i", diff, r2)
         du = np.where(hess > 0, -g / np.where(hess > 0, hess, 1.0), 0.0)
-        u = np.clip(u + np.clip(du, -step, step), u0 - 2 * step, u0 + 2 * step)
-        if np.max(np.abs(du)) < 1e-15:
+        u0a = u0[active]
+        u[active] = np.clip(ua + np.clip(du, -step, step), u0a - 2 * step, u0a + 2 * step)
+        going = np.max(np.abs(du).reshape(-1, g_size), axis=1) >= 1e-15
+        if not going.any():
             break
+        active = active.reshape(-1, g_size)[going].ravel()
     return u
 
 

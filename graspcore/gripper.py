@@ -547,6 +547,7 @@ _EXTENT_TOL = 1e-9  # the reachable sub-extent's ends, relative to the contour's
 def best_reachable_member(
     contour: Contour, seed: FamilySeed, gripper: GripperModel, mu: float | None = None,
     samples: int = _MEMBER_SAMPLES, part: Contour | None = None, on_part: Callable[[Grasp], Grasp] | None = None,
+    on_parts: Callable[[list[Grasp]], list[Grasp]] | None = None,
 ) -> tuple[FamilySeed, FloatArray]:  # fmt: skip
     """A family judged over its whole extent for ``gripper``: reachable if any member is.
 
@@ -566,6 +567,8 @@ def best_reachable_member(
     part, on_part : for disc fingers (``contour`` the offset their centres follow): the part, and
         the map of an analysed grasp to its contacts on it
         (:meth:`graspcore.analysis.Analysis.on_part`); the reach is checked there.
+    on_parts : ``on_part`` of a list of grasps at once, used instead of it when given
+        (:meth:`graspcore.analysis.Analysis.on_parts`: the same grasps, a fraction of the time).
 
     Returns
     -------
@@ -604,7 +607,9 @@ def best_reachable_member(
     def reach(lam: FloatArray) -> NDArray[np.bool_]:
         u = members(lam)
         grasps = evaluate_grasps(contour, u[:, 0].copy(), u[:, 1].copy())
-        if on_part is not None:
+        if on_parts is not None:
+            grasps = on_parts(list(grasps))
+        elif on_part is not None:
             grasps = [on_part(g) for g in grasps]
         body = contour if part is None else part
         return np.array([r.reachable for r in reachability(body, grasps, gripper)], dtype=bool)

@@ -253,7 +253,7 @@ def design_row(
     type1 = [sd for sd in analysis.seeds if sd.type == "1"]
     # continuous families of type 1 grasps, where the analysis reports them, count as seeds too
     families = getattr(analysis, "families", ()) or ()
-    reach = reachability(part, [analysis.on_part(sd.grasp) for sd in minima], spec.gripper) if minima else []
+    reach = reachability(part, analysis.on_parts([sd.grasp for sd in minima]), spec.gripper) if minima else []
     ok = [sd for sd, r in zip(minima, reach, strict=True) if r.reachable]
     row.update(
         analysed_on=analysis.analysed_on,
@@ -319,7 +319,7 @@ def _families_over_extent(analysis: Analysis, spec: DesignSpec) -> tuple[Seed, .
     for i, sd in enumerate(out):
         if isinstance(sd, FamilySeed):
             member, extent = best_reachable_member(
-                analysis.contour, sd, spec.gripper, spec.mu, part=analysis.part, on_part=analysis.on_part
+                analysis.contour, sd, spec.gripper, spec.mu, part=analysis.part, on_parts=analysis.on_parts
             )
             if len(extent):
                 out[i], changed = member, True

@@ -282,3 +282,19 @@ def test_the_contact_radius_survives_a_round_trip_through_the_piece_table() -> N
     bad[0, -1] = 0.001
     with pytest.raises(ContourError, match="contact radius"):
         Contour.from_pieces(bad)
+
+
+def test_on_parts_is_on_part_of_each_grasp_bit_for_bit() -> None:
+    """The batched map to the part (one nearest-point search for all contacts, each pair
+    refined as if alone) gives exactly :meth:`Analysis.on_part` of each grasp: on the hex nut's
+    4 mm offset, its seeds and 40 grasps along the offset (its lines and corner arcs)."""
+    a = analyze_fingers(load_contour(HEX), 0.004, grid=32)
+    u = np.random.default_rng(4).uniform(0.0, 1.0, (40, 2))
+    grasps = [sd.grasp for sd in a.seeds] + list(evaluate_grasps(a.contour, u[:, 0].copy(), u[:, 1].copy()))
+    one = [a.on_part(g) for g in grasps]
+    many = a.on_parts(grasps)
+    assert len(many) == len(one) > 40
+    for x, y in zip(one, many, strict=True):
+        for name in ("u", "s", "points", "kappa", "normals", "alpha"):
+            assert np.array_equal(getattr(x, name), getattr(y, name)), name
+    assert a.on_parts([]) == []
