@@ -1116,16 +1116,25 @@ def _point_seeds(contour: Contour, points: list[Type1Point], mu: float) -> list[
         found = [("1", float(p.u[0]), float(p.u[1]), 0.0) for p in smooth]
         out.extend(_make_seeds(contour, found, mu, [True] * len(found)))
     intervals = _corner_safe_intervals(contour, corner, mu)
+    if not corner:
+        return out
+    # the parameters, arc lengths, curvatures and hull flags of all corner grasps at once
+    # (each row is evaluated on its own: the values of one call per grasp)
+    u_all = np.mod(np.array([p.u for p in corner], dtype=np.float64), 1.0)
+    s_all = contour.s_of_u(u_all.ravel()).reshape(-1, 2)
+    k_all = contour.frame(u_all.ravel(), with_s=False, with_dkappa=False).kappa.reshape(-1, 2)
+    hull_all = contour.supports_at(
+        np.concatenate([p.points for p in corner]), np.concatenate([p.normals for p in corner])
+    ).reshape(-1, 2)
     for ci, p in enumerate(corner):
-        u = np.mod(p.u, 1.0)
-        s = contour.s_of_u(u)
+        u = u_all[ci].copy()
+        s = s_all[ci].copy()
         d = p.points[1] - p.points[0]
         ell = float(np.hypot(*d))
         kappa = np.array([math.inf if c else 0.0 for c in p.at_corner])
-        fr = contour.frame(u, with_s=False, with_dkappa=False)
         for k in range(2):
             if not p.at_corner[k]:
-                kappa[k] = float(fr.kappa[k])
+                kappa[k] = float(k_all[ci, k])
         grasp = frozen_instance(
             Grasp,
             u=u,
@@ -1141,7 +1150,7 @@ def _point_seeds(contour: Contour, points: list[Type1Point], mu: float) -> list[
             det_j=math.nan,
             centres=np.full((2, 2), np.nan),
         )
-        on_hull = contour.supports_at(p.points, p.normals)
+        on_hull = hull_all[ci]
         out.append(
             frozen_instance(
                 CornerSeed,
