@@ -17,7 +17,9 @@ grid (:func:`benchmarks.baseline.friction_grid` of a 12-point B-spline: the all-
 broadcast, measured in the same run), and each size's time over the previous size's. The
 targets of issue 22: 1,600 edges within 15x the naive grid, 3,200 edges at most 2.6x the 1,600.
 ``--search-only`` times the pair search alone (the large sizes' curve grids need gigabytes).
-Run it on one core (``taskset -c 0 python -m benchmarks.scaling``) for stable figures.
+Run it on one core (``taskset -c 0 python -m benchmarks.scaling``) for stable figures; on a
+shared, loaded machine ``--cpu`` times everything (the naive grid too) in process CPU time,
+which other processes do not inflate (the stages, from ``analyze``'s timings, stay wall time).
 """
 
 from __future__ import annotations
@@ -35,6 +37,7 @@ from graspcore.families import exact_type1, path_of
 from graspcore.path import Path
 
 TEETH = 12
+_clock = time.perf_counter  # time.process_time with --cpu
 
 
 def gear(edges: int) -> Contour:
@@ -72,9 +75,9 @@ SHAPES = {"gear": gear, "star": star}
 def _median_time(fn, repeat: int) -> float:  # type: ignore[no-untyped-def]
     times = []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = _clock()
         fn()
-        times.append(time.perf_counter() - t0)
+        times.append(_clock() - t0)
     return statistics.median(times)
 
 
@@ -122,9 +125,9 @@ def run(
                 times, an = [], None
                 for _ in range(repeat):
                     fresh = SHAPES[name](n)  # no cache carried over between repeats
-                    t0 = time.perf_counter()
+                    t0 = _clock()
                     an = analyze(fresh, grid=grid)
-                    times.append(time.perf_counter() - t0)
+                    times.append(_clock() - t0)
                 assert an is not None
                 row["analysis_ms"] = 1e3 * statistics.median(times)
                 row["seeds"] = len(an.seeds)
@@ -141,9 +144,13 @@ def main() -> None:
     parser.add_argument("--repeat", type=int, default=3)
     parser.add_argument("--shape", action="append", choices=list(SHAPES), help="only this shape (repeatable)")
     parser.add_argument("--search-only", action="store_true", help="time the exact pair search alone")
+    parser.add_argument("--cpu", action="store_true", help="process CPU time, not wall time (a loaded machine)")
     args = parser.parse_args()
+    if args.cpu:
+        global _clock
+        _clock = time.process_time
     rows = run(tuple(args.edges), args.grid, args.repeat, args.search_only, tuple(args.shape or SHAPES))
-    print(f"naive numpy S grid at {args.grid}: {rows[0]['naive_ms']:.1f} ms")
+    print(f"naive numpy S grid at {args.grid}: {rows[0]['naive_ms']:.1f} ms" + (" CPU" if args.cpu else ""))
     prev: dict[str, dict[str, object]] = {}
     for r in rows:
         p = prev.get(str(r["shape"]))
