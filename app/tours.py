@@ -218,7 +218,7 @@ TOURS: tuple[Tour, ...] = (
             ),
             TourStep(
                 "… and across the major axis",
-                "… and across the major axis (the caliper maximum). Both are white discs in C-space, each "
+                "… and across the major axis (the caliper maximum). Both are large pale grey discs in C-space, each "
                 "drawn twice (the mirror image across the diagonal is the same grasp with the fingers "
                 "swapped).",
                 mu=0.05,

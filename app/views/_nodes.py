@@ -14,7 +14,7 @@ from graspcore._types import FloatArray
 # Colours (RGB).
 CONTOUR_RGB = (20, 20, 24)
 CONTROL_RGB = (150, 150, 160)
-HANDLE_RGB = (255, 140, 0)
+HANDLE_RGB = (202, 110, 10)  # orange, as shown; the handle meshes get mesh_input_rgb(HANDLE_RGB)
 HULL_RGB = (70, 150, 230)
 TABLE_RGB = (236, 230, 218)
 FINGER_RGB = ((220, 50, 50), (40, 90, 220))
@@ -28,6 +28,30 @@ CRITICAL_RGB = (15, 15, 15)
 SEED_RGB = {"1": (255, 255, 255), "2a": (255, 150, 40), "2s": (230, 70, 200)}
 SELECT_RGB = (255, 40, 40)
 SEAM_RGB = (255, 60, 60)
+
+
+# How a flat toon3 mesh facing the top-view camera shows each colour channel (input -> screen),
+# measured in Chromium: viser's lights brighten mid-tones and cap a channel at about 202, so an
+# input of (255, 140, 0) shows as mustard (203, 165, 26). Lines, points and images show exactly.
+_MESH_IN = (0.0, 10.0, 30.0, 64.0, 128.0, 140.0, 255.0)
+_MESH_OUT = (0.0, 33.0, 66.0, 107.0, 158.0, 165.0, 202.0)
+
+
+def mesh_shown_rgb(rgb: tuple[int, int, int]) -> tuple[int, int, int]:
+    """The colour a flat toon3 mesh given ``rgb`` shows on screen (per channel, measured)."""
+    out = np.interp(np.asarray(rgb, dtype=np.float64), _MESH_IN, _MESH_OUT)
+    return (round(float(out[0])), round(float(out[1])), round(float(out[2])))
+
+
+def mesh_input_rgb(shown: tuple[int, int, int]) -> tuple[int, int, int]:
+    """The colour to give a flat toon3 mesh so that it shows ``shown`` on screen; a colour brighter
+    than a mesh can show is first scaled down (same hue) into the range it can."""
+    want = np.asarray(shown, dtype=np.float64)
+    top = float(want.max())
+    if top > _MESH_OUT[-1]:
+        want = want * (_MESH_OUT[-1] / top)
+    out = np.interp(want, _MESH_OUT, _MESH_IN)
+    return (round(float(out[0])), round(float(out[1])), round(float(out[2])))
 
 
 class Diff:

@@ -229,6 +229,7 @@ class CSpaceView:
             if plates and not (sd.on_hull and sd.type in ("1", "2a")):
                 continue
             rgb = nd.SEED_RGB.get(sd.type, (200, 200, 200)) if sd.kind != "regular" else (170, 170, 170)
+            rgb = nd.mesh_input_rgb(rgb)  # lit meshes: shown as the legend's colour, not a lighter one
             r = SEED_RADIUS.get(sd.type, 0.014) * (0.6 if sd.kind == "regular" else 1.0)
             groups.setdefault(sd.kind, []).append((w, r, rgb))
         meshes = {"min": nd.disc_mesh(1.0), "saddle": nd.diamond_mesh(1.3), "regular": nd.disc_mesh(1.0)}

@@ -71,7 +71,7 @@ def _marker(shape: str, rgb: tuple[int, int, int], radius: float) -> ImageU8:
     cx, cy = _W / 2 - 0.5, _H / 2 - 0.5
     d = np.abs(xx - cx) + np.abs(yy - cy) if shape == "diamond" else np.hypot(xx - cx, yy - cy)
     img[d <= radius * 1.3] = 0  # the black rim of the scene's markers
-    img[d <= radius] = rgb
+    img[d <= radius] = nd.mesh_shown_rgb(nd.mesh_input_rgb(rgb))  # as the lit marker shows it
     return img
 
 

@@ -136,7 +136,7 @@ class WorkspaceView:
                 faces=f,
                 batched_wxyzs=np.tile([1.0, 0.0, 0.0, 0.0], (n, 1)),
                 batched_positions=pos,
-                batched_colors=np.tile(np.array(nd.HANDLE_RGB, np.uint8), (n, 1)),
+                batched_colors=np.tile(np.array(nd.mesh_input_rgb(nd.HANDLE_RGB), np.uint8), (n, 1)),
                 material="toon3",
                 lod="off",
                 cast_shadow=False,
