@@ -361,8 +361,10 @@ TOURS: tuple[Tour, ...] = (
             TourStep(
                 "Static stability",
                 "**Static**: how far can a finger slide before the grasp needs more than μ = 0.05? The "
-                "rectangles beside the fingers (and the yellow box in C-space) are the safe ranges, as in "
-                "figs. 3 and 4. Selected: the screwdriver's most stable seed, across the handle.",
+                "rectangles beside the fingers (and the yellow box around the cross-hair in C-space) are the "
+                "safe ranges, as in figs. 3 and 4, **drawn enlarged**: the true ranges, a millimetre or two "
+                "(the readout), would be thinner than a pixel. Selected: the screwdriver's most stable seed, "
+                "across the handle.",
                 sample="screwdriver",
                 mu=0.05,
                 pick=Pick(type="1", index=0),

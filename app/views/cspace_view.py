@@ -23,11 +23,13 @@ from app.views.layout import (
     LABEL_BOX,
     LEGEND_WIDTH,
     LEGEND_X,
+    MIN_SAFE_BOX,
     TICK_GAP,
     Z_CURVES,
     Z_HEAT,
     Z_SEEDS,
     Z_SELECTION,
+    enlarged_span,
     s_to_cspace,
 )
 from app.views.legend import add_marks_legend
@@ -299,9 +301,12 @@ class CSpaceView:
         if ok and interval is not None:
             lo = s_to_cspace((s + interval[:, 0])[None], perimeter)[0]
             hi = s_to_cspace((s + interval[:, 1])[None], perimeter)[0]
-            box = np.array([[lo[0], lo[1]], [hi[0], lo[1]], [hi[0], hi[1]], [lo[0], hi[1]]])
+            # at least MIN_SAFE_BOX wide, and above the cross-hair and its ring, so it shows
+            x0, x1, _ = enlarged_span(float(lo[0]), float(hi[0]), MIN_SAFE_BOX)
+            y0, y1, _ = enlarged_span(float(lo[1]), float(hi[1]), MIN_SAFE_BOX)
+            box = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
             self.scene.add_line_segments(
-                "/cspace/sel/safe", nd.segments3(box, z, closed=True), (255, 255, 0), thickness=0.003
+                "/cspace/sel/safe", nd.segments3(box, z + 0.003, closed=True), (255, 255, 0), thickness=0.004
             )
         else:
             self.scene.add_line_segments("/cspace/sel/safe", nd.empty_segments(), (255, 255, 0), visible=False)

@@ -172,3 +172,22 @@ def clip_segments(segs: ArrayLike, lo: ArrayLike, hi: ArrayLike) -> FloatArray:
     keep &= t0 < t1
     out = np.stack([a + t0[:, None] * d, a + t1[:, None] * d], axis=1)
     return out[keep]
+
+
+# The safe-range marks (figs. 3 and 4) are drawn at least this long (world units, about 14 px on
+# the smallest window): the screwdriver's ±1.4 mm ranges are 6 px long and 3 px wide at true scale.
+MIN_SAFE_MARK = 0.06
+# The safe box in C-space is drawn at least this wide, so it shows around the selection's ring
+# (outer radius 0.024) and cross-hair (arms 0.03).
+MIN_SAFE_BOX = 0.085
+
+
+def enlarged_span(lo: float, hi: float, minimum: float) -> tuple[float, float, bool]:
+    """The span ``[lo, hi]`` widened about its midpoint to at least ``minimum``; and whether it was.
+
+    Used for drawing only: the readout prints the true range.
+    """
+    if hi - lo >= minimum:
+        return lo, hi, False
+    mid = 0.5 * (lo + hi)
+    return mid - minimum / 2, mid + minimum / 2, True

@@ -15,6 +15,7 @@ from app.views import _nodes as nd
 from app.views.layout import (
     FONT_TICK,
     FONT_TITLE,
+    MIN_SAFE_MARK,
     TABLE_CENTRE,
     TABLE_SIZE,
     Z_CONTOUR,
@@ -23,6 +24,7 @@ from app.views.layout import (
     TableFrame,
     circle_points,
     clip_segments,
+    enlarged_span,
     on_table,
     table_box,
 )
@@ -352,6 +354,7 @@ class WorkspaceView:
                 )
                 continue
             lo, hi = (frame.length_to_world(float(x)) for x in interval[i])
+            lo, hi, _ = enlarged_span(lo, hi, MIN_SAFE_MARK)  # visible even where the range is sub-pixel
             off = nrm[i] * (RECT_WIDTH * 0.5 + 0.004)
             a = p[i] + off + tan[i] * lo
             b = p[i] + off + tan[i] * hi
