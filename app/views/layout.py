@@ -26,8 +26,9 @@ CSPACE_SIZE = 1.0
 LEGEND_X = 1.28
 LEGEND_WIDTH = 0.045
 # World box (lower-left, upper-right) holding the table, the C-space square, their labels and the
-# marks' legend below both (it reaches y = -0.92). The top view fits its width to the canvas.
-CONTENT_BOX = ((-1.40, -0.94), (1.46, 0.76))
+# legend of the C-space's and the table's marks below both (it reaches y = -1.04). The top view
+# fits its width to the canvas (the box is wider than the canvas is, relative to its height).
+CONTENT_BOX = ((-1.40, -1.06), (1.46, 0.76))
 # Label font heights (world units). The top view shows CONTENT_BOX's 2.86 units across the
 # canvas, so the smallest supported window (1024 x 700: a canvas about 690 px wide beside the
 # panel, ~240 px per unit) draws these at 10 px or more; larger windows draw them larger.

@@ -126,6 +126,76 @@ ENTRIES: tuple[tuple[str, str, Callable[[], ImageU8]], ...] = (
 )
 
 
+def _on_table() -> ImageU8:
+    img = np.empty((_H, _W, 3), dtype=np.uint8)
+    img[:] = nd.TABLE_RGB
+    return img
+
+
+def _table_line(rgb: tuple[int, int, int], dash: int, gap: int, thick: int = 2) -> ImageU8:
+    img = _on_table()
+    x = np.arange(_W)
+    on = np.ones(_W, dtype=bool) if gap <= 0 else (x % (dash + gap)) < dash
+    y0 = _H // 2 - thick // 2
+    img[y0 : y0 + thick, on] = rgb
+    return img
+
+
+def _part() -> ImageU8:
+    img = _table_line(nd.CONTOUR_RGB, 1, 0, 3)
+    img[_H // 2 - 6 : _H // 2 - 2, 6:20] = nd.SEAM_RGB  # the s = 0 arrow
+    return img
+
+
+def _fingers() -> ImageU8:
+    img = _on_table()
+    yy, xx = np.mgrid[0:_H, 0:_W]
+    for cx, rgb in ((_W * 0.3, nd.FINGER_RGB[0]), (_W * 0.7, nd.FINGER_RGB[1])):
+        img[np.hypot(xx - cx, yy - _H / 2) <= 7] = nd.mesh_shown_rgb(rgb)  # lit spheres, as shown
+    img[_H // 2, int(_W * 0.3) : int(_W * 0.7)] = nd.CHORD_RGB
+    return img
+
+
+def _cones() -> ImageU8:
+    img = _on_table().astype(np.float64)
+    yy, xx = np.mgrid[0:_H, 0:_W]
+    for x0, rgb in ((2, nd.CONE_OK_RGB), (_W // 2 + 2, nd.CONE_BAD_RGB)):
+        dx = xx - x0
+        inside = (dx >= 0) & (dx < _W // 2 - 4) & (np.abs(yy - _H / 2) <= 0.45 * dx)
+        img[inside] = img[inside] * 0.75 + np.array(rgb) * 0.25
+        edge = (dx >= 0) & (dx < _W // 2 - 4) & (np.abs(np.abs(yy - _H / 2) - 0.45 * dx) < 0.8)
+        img[edge] = rgb
+    return img.astype(np.uint8)
+
+
+def _safe() -> ImageU8:
+    img = _on_table()
+    img[_H // 2 - 3 : _H // 2 + 3, 4 : _W // 2 - 4] = nd.FINGER_RGB[0]
+    x0, x1, y0, y1 = _W // 2 + 6, _W - 6, 4, _H - 5
+    dark = render.colormap_lut()[150]
+    img[y0:y1, x0:x1] = dark  # the box is drawn on the heat map
+    img[[y0, y1 - 1], x0:x1] = (255, 255, 0)
+    img[y0:y1, [x0, x1 - 1]] = (255, 255, 0)
+    return img
+
+
+# The table's marks (the selected grasp on the object), in the same rows after the C-space's.
+TABLE_ENTRIES: tuple[tuple[str, str, Callable[[], ImageU8]], ...] = (
+    ("part", "the part (red arrow: s = 0)", _part),
+    ("fingers", "fingers 1 (red) and 2 (blue), chord", _fingers),
+    ("cones", "friction cones: green hold, orange not", _cones),
+    ("osculating", "osculating circles (purple dashes)", lambda: _table_line(nd.OSC_RGB, 6, 5)),
+    ("hull", "convex hull (blue dashes)", lambda: _table_line(nd.HULL_RGB, 10, 6)),
+    ("safe", "safe ranges: rectangles, yellow box", _safe),
+)
+ALL_ENTRIES = ENTRIES + TABLE_ENTRIES
+
+
+def table_entry_texts() -> list[str]:
+    """The table legend's entries in order."""
+    return [text for _, text, _ in TABLE_ENTRIES]
+
+
 def entry_texts() -> list[str]:
     """The legend's entries in order (for the panel, the figures and the tests)."""
     return [text for _, text, _ in ENTRIES]
@@ -136,6 +206,8 @@ def legend_markdown() -> str:
     lines = ["**Legend of the C-space**"]
     lines += [f"- {text}" for text in entry_texts()]
     lines.append("- red square edges: torus seams (s = 0 ≡ L); red cross: the selected grasp")
+    lines.append("\n**Legend of the table**")
+    lines += [f"- {text}" for text in table_entry_texts()]
     return "\n".join(lines)
 
 
@@ -149,7 +221,7 @@ SEED_KINDS_NOTE = (
 
 def add_marks_legend(scene: viser.SceneApi) -> None:
     """Swatches and names below the table and the C-space square (static nodes)."""
-    for k, (key, text, swatch) in enumerate(ENTRIES):
+    for k, (key, text, swatch) in enumerate(ALL_ENTRIES):
         row, col = divmod(k, COLUMNS)
         cx = LEFT + col * COLUMN_W + SWATCH_W / 2
         cy = TOP - row * ROW_STEP
@@ -175,5 +247,5 @@ def add_marks_legend(scene: viser.SceneApi) -> None:
 
 def legend_bottom() -> float:
     """World y just below the last legend row (for the camera's content box)."""
-    rows = -(-len(ENTRIES) // COLUMNS)
+    rows = -(-len(ALL_ENTRIES) // COLUMNS)
     return TOP - (rows - 1) * ROW_STEP - SWATCH_H

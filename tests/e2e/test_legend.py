@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from app.views.legend import ENTRIES, entry_texts
+from app.views.legend import ALL_ENTRIES, entry_texts, table_entry_texts
 from tests.e2e.conftest import Tab
 
 pytestmark = pytest.mark.browser
@@ -26,7 +26,7 @@ def test_legend_entries_are_on_the_page(shared_tab: Tab) -> None:
         " for (const k of Object.keys(s)) { if (k.startsWith('/labels/marks_legend_') ||"
         " k.startsWith('/cspace/marks_legend/')) out[k] = JSON.stringify(s[k].message || s[k]); } return out; }"
     )
-    for key, text, _ in ENTRIES:
+    for key, text, _ in ALL_ENTRIES:
         assert f"/cspace/marks_legend/{key}" in state  # the swatch
         label = state[f"/labels/marks_legend_{key}"]
         assert text in label  # the label's text, as the browser holds it
@@ -34,7 +34,7 @@ def test_legend_entries_are_on_the_page(shared_tab: Tab) -> None:
         assert any(t.startswith(name) for t in entry_texts()), name
     # the panel's copy of the legend and the seed kinds (folder text is in the document)
     html = tab.page.content()
-    for name in NAMES:
+    for name in (*NAMES, *table_entry_texts()):
         assert name in html
     assert "regular" in html and "no extremum" in html
 
