@@ -109,6 +109,25 @@ def heat(contour: Contour, grid: int) -> CSpaceMap:
     return got
 
 
+ZOOM_PATCH = 192  # samples per side of the zoomed window's own S patch
+
+
+def friction_patch(contour: Contour, centre: Any, half: float, n: int = ZOOM_PATCH) -> Any:
+    """S on an n x n lattice of the window ``|s_i - centre_i| <= half`` (arc lengths, wrapped on
+    the torus), evaluated exactly at each node (``graspcore.grasp.fields_at``), not read off the
+    C-space grid: a zoomed view shows detail finer than the grid's. Axis 0 = s1, axis 1 = s2."""
+    import numpy as np
+
+    from graspcore.grasp import fields_at
+
+    L = contour.perimeter
+    c = np.asarray(centre, dtype=np.float64)
+    t = (np.arange(n) + 0.5) / n * (2.0 * half) - half  # pixel centres
+    a, b = np.meshgrid(np.mod(c[0] + t, L), np.mod(c[1] + t, L), indexing="ij")
+    f = fields_at(contour, contour.u_of_s(a.ravel()), contour.u_of_s(b.ravel()))
+    return f.friction.reshape(n, n)
+
+
 def full(contour: Contour, grid: int) -> Result:
     """The whole analysis (slow stage)."""
     got = _CACHE.get(contour, grid, "full")

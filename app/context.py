@@ -82,8 +82,10 @@ class ClientContext(Protocol):
         """Select the seed of a given rank in the latest analysis."""
         ...
 
-    def set_camera(self, which: str) -> None:
-        """Point the camera at the main views ("top") or at the landscape and torus ("3d")."""
+    def set_camera(self, which: str, *, zoom: float | None = None) -> None:
+        """Point the camera at the main views ("top") or at the landscape and torus ("3d");
+        ``zoom`` (top only): at a C-space window of that half side (a fraction of L) around the
+        selected grasp."""
         ...
 
 

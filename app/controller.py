@@ -95,6 +95,8 @@ class ClientApp:
         self.heat_grid = 0
         self._heat_cache: tuple[Any, float, NDArray[np.uint8]] | None = None
         self._interval_cache: dict[tuple[int, tuple[float, float]], FloatArray] = {}
+        self._zoom: float | None = None  # the C-space zoom's half side (a fraction of L), or None
+        self._patch: tuple[Any, Any] | None = None  # (key, S patch) of the zoomed window
         self._notify_lock = threading.Lock()
         self._last_notice: dict[str, float] = {}
         self._drag_error = False
@@ -294,15 +296,31 @@ class ClientApp:
         p.export_png.on_click(s(self._export_callback("png")))
         self.client.scene.on_click()(a(self._on_scene_click))  # type: ignore[arg-type]
 
-    def set_camera(self, which: str, panel_pending: bool = False) -> None:
+    def set_camera(self, which: str, panel_pending: bool = False, *, zoom: float | None = None) -> None:
         """Point the camera at the main views ("top") or at the landscape and torus ("3d").
 
         ``panel_pending``: the client has not yet reported the canvas narrowed by the docked
-        panel, so its width is taken off the reported one.
+        panel, so its width is taken off the reported one. ``zoom`` (top only, with a selection):
+        look at the C-space window of that half side (a fraction of L) around the selected grasp,
+        drawn from its own S patch; any other call leaves the zoom.
         """
         cam = self.client.camera
         fov = float(np.radians(30.0))
-        if which == "top":
+        snap = self.session.snapshot()
+        self._zoom = zoom if which == "top" and zoom is not None and snap.selection is not None else None
+        scale = 1.0 if self._zoom is None else layout.zoom_mark_scale(self._zoom * layout.CSPACE_SIZE)
+        if scale != self.cspace.mark_scale:  # the marks and the patch are redrawn at the new scale
+            self.cspace.mark_scale = scale
+            self.refresh()
+            self.request_analysis()
+        if self._zoom is not None and snap.selection is not None:
+            seen = self.analysed(snap)
+            s = seen.s_of_u(np.asarray(snap.selection.u, dtype=np.float64))
+            centre, half = layout.zoom_window(s, seen.perimeter, self._zoom)
+            look = np.array([float(centre[0]), float(centre[1]), 0.0])
+            pos = look + np.array([0.0, 0.0, 1.1 * half / np.tan(fov / 2)])  # the window's height fills the view
+            up = (0.0, 1.0, 0.0)
+        elif which == "top":
             lo, hi = layout.CONTENT_BOX
             look = np.array([(lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2, 0.0])
             try:
@@ -763,6 +781,7 @@ class ClientApp:
             if not lite:
                 ws.show_grasp(grasp, snap.frame, snap.mu, interval, snap.gripper, snap.finger_radius)
             self.cspace.show_heat(rgb)
+            self.cspace.show_zoom(*self._zoom_patch(snap, seen))
             if not lite:
                 sel_s = None if grasp is None else np.asarray(grasp.s, dtype=np.float64)
                 self.cspace.show_selection(sel_s, seen.perimeter, interval)
@@ -796,6 +815,17 @@ class ClientApp:
         idx = [int(np.argmin(np.hypot(*(dense - p).T))) for p in contacts]
         u = (float(snap.contour.dense_u[idx[0]]), float(snap.contour.dense_u[idx[1]]))
         return replace(snap, selection=Selection(u=u, source=sel.source))
+
+    def _zoom_patch(self, snap: Snapshot, seen: Contour) -> tuple[NDArray[np.uint8] | None, Any, float]:
+        """The zoomed window's heat patch, its world centre and side (None while not zoomed)."""
+        if self._zoom is None or snap.selection is None:
+            return None, None, 0.0
+        s = seen.s_of_u(np.asarray(snap.selection.u, dtype=np.float64))
+        centre, half = layout.zoom_window(s, seen.perimeter, self._zoom)
+        key = (id(seen), s.tobytes(), self._zoom)
+        if self._patch is None or self._patch[0] != key:
+            self._patch = (key, compute.friction_patch(seen, s, self._zoom * seen.perimeter))
+        return render.heat_rgb(self._patch[1], snap.mu), centre, 2.0 * half
 
     def _heat_rgb(self, cmap: Any, mu: float) -> NDArray[np.uint8]:
         """The heat-map image (cached per map and μ)."""

@@ -124,6 +124,14 @@ def explorer_plot_camera() -> Camera:
     return Camera.top(lo, (PLOT_X + PLOT_WIDTH, hi[1]))
 
 
+def zoom_camera(s: FloatArray, perimeter: float, zoom: float) -> Camera:
+    """The C-space window of half side ``zoom`` (a fraction of L) around the grasp ``s``, as the
+    live app's zoomed tour steps show it."""
+    centre, half = layout.zoom_window(s, perimeter, zoom)
+    c = (float(centre[0]), float(centre[1]))
+    return Camera.top((c[0] - half, c[1] - half), (c[0] + half, c[1] + half), margin=0.1 * half)
+
+
 def surfaces_camera() -> Camera:
     """The S landscape and the torus (the live app's "3D" view)."""
     mid = 0.5 * (layout.LANDSCAPE_CENTRE + layout.TORUS_CENTRE)
@@ -189,7 +197,9 @@ def _step_frame(ctx: Context, st: _TourState, step: TourStep) -> Frame:
         raise ValueError("a tour must start with a sample")
     res = ctx.analyses(st.contour)
     sel = selection_for(step.pick, res.seeds)
-    return Frame(st.contour, st.name, st.table, st.mu, None if sel is None else sel.u, step.view_state(), step.gripper)
+    zoom = step.zoom if sel is not None and step.camera != "3d" else None
+    u = None if sel is None else sel.u
+    return Frame(st.contour, st.name, st.table, st.mu, u, step.view_state(), step.gripper, zoom=zoom)
 
 
 def record_tour(ctx: Context, tour: Tour) -> Poster:
@@ -201,8 +211,11 @@ def record_tour(ctx: Context, tour: Tour) -> Poster:
     for i, step in enumerate(tour.steps):
         f = _step_frame(ctx, st, step)
         ex.show(f)
-        ctx.studio.set_camera(surfaces_camera() if step.camera == "3d" else explorer_camera())
-        ctx.studio.read(f"{tour.title} — step {i + 1} of {n}: {step.title}", step.text, extra=1.0)
+        cam = surfaces_camera() if step.camera == "3d" else explorer_camera()
+        if f.zoom is not None and ex.grasp is not None:
+            cam = zoom_camera(np.asarray(ex.grasp.s, dtype=np.float64), f.contour.perimeter, f.zoom)
+        ctx.studio.set_camera(cam)
+        ctx.studio.read(f"{tour.title} — step {i + 1} of {n}: {step.title}", step.shown_text(live=False), extra=1.0)
         if i == n // 2:  # the middle step: tours that open on the same picture get different thumbnails
             fig = re.search(r"\((figs?\. [^)]*)\)", tour.title)
             poster = _poster(ex, f, fig.group(1) if fig else "tour")

@@ -244,6 +244,7 @@ class TeachingTools:
         elif tour is None and self._views_before is not None:
             session.set_options(**asdict(self._views_before))  # leaving: the user's view comes back
             self._views_before = None
+            self.ctx.set_camera("top")  # and the whole picture, if a step zoomed in
         session.set_tour(None if tour is None else tour.title, idx)  # _on_session shows it
         if tour is not None:
             self.lane.kick()
@@ -264,7 +265,7 @@ class TeachingTools:
         idx = int(np.clip(pos[1], 0, len(tour.steps) - 1))
         step = tour.steps[idx]
         self.tour_header.content = f"**{tour.title}** — step {idx + 1} of {len(tour.steps)}: *{step.title}*"
-        self.tour_text.content = step.text
+        self.tour_text.content = step.shown_text()
         self.tour_back.disabled = idx == 0
         self.tour_next.disabled = idx >= len(tour.steps) - 1
 

@@ -64,6 +64,9 @@ class TourStep:
     views : view toggles (keys of :data:`VIEW_KEYS`) over :data:`DEFAULT_VIEWS`.
     gripper : "fingers" or "plates".
     camera : "top" (the table and the C-space square) or "3d" (the landscape and the torus).
+    zoom : with a selection and the top camera, the C-space view zooms to a window of half side
+        ``zoom`` (a fraction of L) around the selected grasp, drawn from its own exact S patch
+        (so an event smaller than a grid pixel shows); None shows the whole picture.
     """
 
     title: str
@@ -74,6 +77,15 @@ class TourStep:
     views: Mapping[str, bool] = field(default_factory=dict)
     gripper: str = "fingers"
     camera: str = "top"
+    zoom: float | None = None
+
+    def shown_text(self, live: bool = True) -> str:
+        """The text as a reader sees it: with a note on the zoom when the step zooms (``live``:
+        in the app, where the Top view button shows the whole square again)."""
+        if self.zoom is None:
+            return self.text
+        note = f"_C-space zoomed to the selected seed (±{self.zoom:g} L)"
+        return self.text + "\n\n" + note + ("; **Top view** shows the whole square._" if live else "._")
 
     def view_state(self) -> dict[str, bool]:
         """The full view toggles of this step."""
@@ -92,6 +104,9 @@ class Tour:
 
 
 _CURVES = {"curves": True}
+# fig. 9: the region born at the 2s seed at μ = 0.523 is a thin needle about ±0.0056 L long
+# (sub-pixel wide on the whole view's grid); a window of ±0.01 L shows it across half the view
+FIG9_ZOOM = 0.01
 
 TOURS: tuple[Tour, ...] = (
     Tour(
@@ -161,6 +176,7 @@ TOURS: tuple[Tour, ...] = (
                 "zero-friction grasp — and it joins another at the saddle S = 0.212.",
                 mu=0.205,
                 pick=Pick(type="2a"),
+                zoom=0.08,
             ),
             TourStep(
                 "Regions at μ = 1/3",
@@ -271,6 +287,7 @@ TOURS: tuple[Tour, ...] = (
                 mu=0.523,
                 pick=Pick(type="2s"),
                 views=_CURVES,
+                zoom=FIG9_ZOOM,
             ),
             TourStep(
                 "No region below its S",
@@ -281,6 +298,7 @@ TOURS: tuple[Tour, ...] = (
                 mu=0.5,
                 pick=Pick(type="2s"),
                 views=_CURVES,
+                zoom=FIG9_ZOOM,
             ),
         ),
     ),
@@ -468,7 +486,8 @@ def apply_step(ctx: ClientContext, step: TourStep) -> Selection | None:
         if sel is None:
             log.warning("tour step %r: no grasp matches %s", step.title, step.pick)
     session.select(sel)
-    ctx.set_camera("3d" if step.camera == "3d" else "top")
+    zoom = step.zoom if sel is not None and step.camera != "3d" else None
+    ctx.set_camera("3d" if step.camera == "3d" else "top", zoom=zoom)
     ctx.refresh()
     ctx.request_analysis()
     return sel

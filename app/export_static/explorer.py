@@ -17,6 +17,7 @@ import numpy as np
 import viser
 
 from app import compute, render
+from app.views import layout
 from app.views.cspace_view import CSpaceView
 from app.views.layout import CSPACE_ORIGIN, CSPACE_SIZE, TABLE_CENTRE, TABLE_SIZE, TableFrame
 from app.views.surfaces import SurfacesView
@@ -98,6 +99,8 @@ class Frame:
     seeds_key : what identifies ``seeds`` (the views redraw when it changes).
     analysed : whether to run the full analysis (curves, seeds, surfaces); without it only the
         heat map, the contour, the grasp and ``seeds`` are drawn.
+    zoom : with a grasp, the C-space window's half side (a fraction of L) that a zoomed camera
+        shows around it (its own S patch, the marks at their screen size); None: no zoom.
     """
 
     contour: Contour
@@ -110,6 +113,7 @@ class Frame:
     seeds: Sequence[Any] | None = None
     seeds_key: Any = None
     analysed: bool = True
+    zoom: float | None = None
 
 
 class ExplorerScene:
@@ -159,6 +163,15 @@ class ExplorerScene:
         ws.show_contour(contour, f.table, False, bool(views["hull"]))
         ws.show_grasp(grasp, f.table, f.mu, interval, f.gripper)
         self.cspace.show_heat(render.heat_rgb(cmap.friction, f.mu))
+        zoom = f.zoom if grasp is not None else None
+        self.cspace.mark_scale = 1.0 if zoom is None else layout.zoom_mark_scale(zoom * layout.CSPACE_SIZE)
+        if zoom is not None and grasp is not None:
+            s_sel = np.asarray(grasp.s, dtype=np.float64)
+            centre, half = layout.zoom_window(s_sel, L, zoom)
+            patch = compute.friction_patch(contour, s_sel, zoom * L)
+            self.cspace.show_zoom(render.heat_rgb(patch, f.mu), centre, 2.0 * half)
+        else:
+            self.cspace.show_zoom(None)
         self.cspace.show_selection(None if grasp is None else np.asarray(grasp.s, float), L, interval)
         seeds = f.seeds if f.seeds is not None else (() if res is None else res.seeds)
         key = f.seeds_key if f.seeds is not None else (None if res is None else id(res))

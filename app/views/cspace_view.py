@@ -74,6 +74,10 @@ class CSpaceView:
         self.scene = scene
         self.diff = nd.Diff()
         self._heat: viser.ImageHandle | None = None
+        self._zoom: viser.ImageHandle | None = None
+        # world size of the seed and selection marks relative to the whole view's; a zoomed view
+        # draws them smaller by its zoom so they keep their screen size and do not hide the event
+        self.mark_scale = 1.0
         c = CSPACE_ORIGIN + CSPACE_SIZE / 2
         self._centre = (float(c[0]), float(c[1]))
         self._sel = scene.add_frame("/cspace/sel", show_axes=False, visible=False)
@@ -185,11 +189,28 @@ class CSpaceView:
             self._heat.position = pos
         return True
 
+    def show_zoom(self, rgb: NDArray[np.uint8] | None, centre: FloatArray | None = None, side: float = 0.0) -> None:
+        """The zoomed window's own heat patch (from :func:`app.compute.friction_patch`, coloured by
+        :func:`app.render.heat_rgb`) over the grid's heat map, ``side`` wide around ``centre``
+        (world); None hides it."""
+        key = None if rgb is None or centre is None else (rgb, centre.tobytes(), side)
+        if not self.diff.changed("zoom", key):
+            return
+        if rgb is None or centre is None:
+            if self._zoom is not None:
+                self._zoom.visible = False
+            return
+        pos = (float(centre[0]), float(centre[1]), Z_HEAT + 0.001)
+        self._zoom = self.scene.add_image(
+            "/cspace/zoom_heat", rgb, side, side, format="png", position=pos, cast_shadow=False, receive_shadow=False
+        )  # the same name: it replaces the last patch
+
     # ------------------------------------------------------------------ curves and seeds
     def show_curves(self, curves: Any, perimeter: float, key: Any, visible: bool, plates: bool) -> None:
         """The three curve sets; with plates only the anti-symmetry set (the jaw's C-space)."""
-        if not self.diff.changed("curves", (key, visible, plates)):
+        if not self.diff.changed("curves", (key, visible, plates, self.mark_scale)):
             return
+        k = self.mark_scale  # line widths and dashes are world lengths: a zoomed view scales them
         styles = (
             ("symmetry", nd.SYMMETRY_RGB, SYMMETRY_DASH, not plates),
             ("anti_symmetry", nd.ANTI_SYMMETRY_RGB, ANTI_SYMMETRY_DASH, True),
@@ -204,22 +225,22 @@ class CSpaceView:
             segs = []
             for piece in pieces:
                 w = s_to_cspace(np.asarray(piece, dtype=np.float64), perimeter)
-                segs.append(nd.dashes3(w, Z_CURVES, dash, gap) if gap > 0 else nd.segments3(w, Z_CURVES))
+                segs.append(nd.dashes3(w, Z_CURVES, dash * k, gap * k) if gap > 0 else nd.segments3(w, Z_CURVES))
             arr = np.concatenate(segs) if segs and sum(s.shape[0] for s in segs) else nd.empty_segments()
-            thick = CURVE_THICKNESS * (1.8 if plates and name == "anti_symmetry" else 1.0)
+            thick = CURVE_THICKNESS * k * (1.8 if plates and name == "anti_symmetry" else 1.0)
             self.scene.add_line_segments(
                 f"/cspace/curves/{name}", arr, rgb, thickness=thick, visible=visible and show and bool(segs)
             )
         band = float(getattr(curves, "diagonal_band", 0.0) or 0.0)
         self.scene.add_line_segments(
-            "/cspace/curves/band", band_segments(band, perimeter), BAND_RGB, thickness=0.002,
+            "/cspace/curves/band", band_segments(band, perimeter), BAND_RGB, thickness=0.002 * k,
             visible=visible and not plates and band > 0,
         )  # fmt: skip
 
     def show_seeds(self, seeds: Sequence[Any], perimeter: float, key: Any, visible: bool, plates: bool) -> None:
         """Seed markers: discs for minima, diamonds for saddles, small grey dots for regular
         points; type 1 large, type 2 small; each seed also at its mirror image."""
-        if not self.diff.changed("seeds", (key, visible, plates)):
+        if not self.diff.changed("seeds", (key, visible, plates, self.mark_scale)):
             return
         groups: dict[str, list[tuple[FloatArray, float, tuple[int, int, int]]]] = {
             "min": [],
@@ -232,7 +253,7 @@ class CSpaceView:
                 continue
             rgb = nd.SEED_RGB.get(sd.type, (200, 200, 200)) if sd.kind != "regular" else (170, 170, 170)
             rgb = nd.mesh_input_rgb(rgb)  # lit meshes: shown as the legend's colour, not a lighter one
-            r = SEED_RADIUS.get(sd.type, 0.014) * (0.6 if sd.kind == "regular" else 1.0)
+            r = SEED_RADIUS.get(sd.type, 0.014) * (0.6 if sd.kind == "regular" else 1.0) * self.mark_scale
             groups.setdefault(sd.kind, []).append((w, r, rgb))
         meshes = {"min": nd.disc_mesh(1.0), "saddle": nd.diamond_mesh(1.3), "regular": nd.disc_mesh(1.0)}
         for h in self._seed_nodes:
@@ -272,23 +293,31 @@ class CSpaceView:
     def show_selection(self, s: FloatArray | None, perimeter: float, interval: FloatArray | None) -> None:
         """Cross-hair at the selected (s1, s2) (and a faint one at the mirror (s2, s1)), and the
         static safe rectangle [s1 + lo1, s1 + hi1] x [s2 + lo2, s2 + hi2] at μ = 0.05."""
-        key = (None if s is None else s.tobytes(), perimeter, None if interval is None else interval.tobytes())
+        key = (
+            None if s is None else s.tobytes(),
+            perimeter,
+            None if interval is None else interval.tobytes(),
+            self.mark_scale,
+        )
         if not self.diff.changed("selection", key):
             return
         self._sel.visible = s is not None
         if s is None:
             return
         z = Z_SELECTION
-        arm = 0.03
+        k = self.mark_scale
+        arm = 0.03 * k
         segs = []
         for pair, full in ((s, True), (s[::-1], False)):
             c = s_to_cspace(pair[None], perimeter)[0]
             a = arm if full else arm * 0.6
             segs.append([[c[0] - a, c[1]], [c[0] + a, c[1]]])
             segs.append([[c[0], c[1] - a], [c[0], c[1] + a]])
-        v, f = nd.ring_mesh(0.016, 0.024)
+        v, f = nd.ring_mesh(0.016 * k, 0.024 * k)
         c0 = s_to_cspace(s[None], perimeter)[0]
-        self.scene.add_line_segments("/cspace/sel/cross", nd.with_z3(np.array(segs), z), nd.SELECT_RGB, thickness=0.005)
+        self.scene.add_line_segments(
+            "/cspace/sel/cross", nd.with_z3(np.array(segs), z), nd.SELECT_RGB, thickness=0.005 * k
+        )
         self.scene.add_mesh_simple(
             "/cspace/sel/ring",
             v.astype(np.float32),
@@ -302,11 +331,11 @@ class CSpaceView:
             lo = s_to_cspace((s + interval[:, 0])[None], perimeter)[0]
             hi = s_to_cspace((s + interval[:, 1])[None], perimeter)[0]
             # at least MIN_SAFE_BOX wide, and above the cross-hair and its ring, so it shows
-            x0, x1, _ = enlarged_span(float(lo[0]), float(hi[0]), MIN_SAFE_BOX)
-            y0, y1, _ = enlarged_span(float(lo[1]), float(hi[1]), MIN_SAFE_BOX)
+            x0, x1, _ = enlarged_span(float(lo[0]), float(hi[0]), MIN_SAFE_BOX * k)
+            y0, y1, _ = enlarged_span(float(lo[1]), float(hi[1]), MIN_SAFE_BOX * k)
             box = np.array([[x0, y0], [x1, y0], [x1, y1], [x0, y1]])
             self.scene.add_line_segments(
-                "/cspace/sel/safe", nd.segments3(box, z + 0.003, closed=True), (255, 255, 0), thickness=0.004
+                "/cspace/sel/safe", nd.segments3(box, z + 0.003, closed=True), (255, 255, 0), thickness=0.004 * k
             )
         else:
             self.scene.add_line_segments("/cspace/sel/safe", nd.empty_segments(), (255, 255, 0), visible=False)

@@ -192,3 +192,21 @@ def enlarged_span(lo: float, hi: float, minimum: float) -> tuple[float, float, b
         return lo, hi, False
     mid = 0.5 * (lo + hi)
     return mid - minimum / 2, mid + minimum / 2, True
+
+
+def zoom_window(s: ArrayLike, perimeter: float, half: float) -> tuple[FloatArray, float]:
+    """The C-space window a zoomed view shows around the grasp ``s`` (s1, s2): its world centre
+    (2,) and half side (world units), for a half side ``half`` given as a fraction of L."""
+    centre = s_to_cspace(np.asarray(s, dtype=np.float64)[None], perimeter)[0]
+    return centre, float(half) * CSPACE_SIZE
+
+
+def zoom_mark_scale(half_world: float) -> float:
+    """The marks' scale in a view zoomed to a window of half side ``half_world``: their world
+    size shrinks with the view's height (so they keep about their screen size), never grows."""
+    whole = CONTENT_BOX[1][1] - CONTENT_BOX[0][1]
+    return float(min(1.0, 2.0 * half_world / whole * ZOOM_MARKS))
+
+
+# a zoomed view draws the marks this many times their usual screen size (legible, still small)
+ZOOM_MARKS = 2.0

@@ -182,17 +182,23 @@ def test_tour_steps_play_in_order_and_stay_long_enough_to_read(export: tuple[Pat
             assert f"step {i + 1} of {len(tour.steps)}" in v.replace("\n", " ")
         ends = [t for t, _ in heads[1:]] + [rec["durationSeconds"]]
         for (t, _), end, step in zip(heads, ends, tour.steps, strict=True):
-            need = reading_time(step.title, step.text)
+            need = reading_time(step.title, step.shown_text(live=False))
             assert end - t >= need - 1e-6 and end - t >= MIN_READ_SECONDS, (tour.key, step.title)
         # the step's text is in the scene (wrapped), word for word
         bodies = [v for _, v in updates(rec, "/caption/body", "text") if v.strip()]
         for step in tour.steps:
-            assert any(" ".join(b.split()) == " ".join(plain_text(step.text).split()) for b in bodies), step.title
+            want = " ".join(plain_text(step.shown_text(live=False)).split())
+            assert any(" ".join(b.split()) == want for b in bodies), step.title
         # each step's camera: the 3D steps look from below the square, the others from above
         ups = [m["position"] for _, m in rec["messages"] if m["type"] == "SetCameraUpDirectionMessage"]
         wanted = [(0.0, 0.0, 1.0) if st.camera == "3d" else (0.0, 1.0, 0.0) for st in tour.steps]
         got = [tuple(u) for u in ups[1:]]  # the first is the initial camera (for "reset view")
         assert [tuple(float(x) for x in u) for u in got] == wanted
+        # a zoomed step looks down from close by (its window), the others from the whole view's height
+        pos = [m["position"] for _, m in rec["messages"] if m["type"] == "SetCameraPositionMessage"][1:]
+        for p, st in zip(pos, tour.steps, strict=True):
+            if st.camera != "3d":
+                assert (p[2] < 0.5) == (st.zoom is not None), (tour.key, st.title, p)
 
 
 def test_every_text_stays_long_enough_to_read(export: tuple[Path, list[Entry]]) -> None:

@@ -126,6 +126,7 @@ class _Context:
     samples: dict[str, Any]
     grid: int = 128
     cameras: list[str] = field(default_factory=list)
+    zooms: list[float | None] = field(default_factory=list)
     refreshes: int = 0
     analyses: int = 0
 
@@ -135,8 +136,9 @@ class _Context:
     def request_analysis(self) -> None:
         self.analyses += 1
 
-    def set_camera(self, which: str) -> None:
+    def set_camera(self, which: str, *, zoom: float | None = None) -> None:
         self.cameras.append(which)
+        self.zooms.append(zoom)
 
 
 def test_apply_step_drives_the_session_through_every_tour() -> None:
@@ -156,6 +158,7 @@ def test_apply_step_drives_the_session_through_every_tour() -> None:
             assert snap.gripper == step.gripper
             assert snap.selection == sel and (sel is not None) == (step.pick is not None)
             assert ctx.cameras[-1] == step.camera
+            assert ctx.zooms[-1] == (step.zoom if sel is not None else None)
             assert emitted[-1].version == snap.version and emitted[-1].mu == snap.mu
             if snap.document != doc:  # a new shape: the tour's selection, not the top seed
                 assert not session.auto_select(snap.document, Selection(u=(0.1, 0.2), source="seed"))
