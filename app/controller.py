@@ -337,6 +337,7 @@ class ClientApp:
             look = np.array([mid[0], mid[1], 0.1])
             pos = look + np.array([0.0, -3.2, 3.0])
             up = (0.0, 0.0, 1.0)
+        self.workspace.labels.visible = which != "3d"  # the top view's labels, edge-on in 3D
         cam.fov = fov
         cam.up_direction = up
         cam.position = tuple(float(x) for x in pos)  # type: ignore[assignment]

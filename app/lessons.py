@@ -28,7 +28,7 @@ from numpy.typing import NDArray
 from app import figures, render
 from app.arm.planner import ArmPlan, plan_reach, plan_summary
 from app.export_static.arm import ArmCell, ArmMotion, arm_camera
-from app.export_static.explorer import Analyses, ExplorerScene, Frame, seed_at
+from app.export_static.explorer import READOUT_BOTTOM, Analyses, ExplorerScene, Frame, seed_at
 from app.export_static.studio import Camera, Studio, plain_text, reading_time
 from app.samples import Sample
 from app.tours import TOURS, Tour, TourStep, selection_for
@@ -113,15 +113,15 @@ class Lesson:
 
 # ---------------------------------------------------------------------- cameras
 def explorer_camera() -> Camera:
-    """The table and the C-space square from above, the caption below them."""
+    """The table and the C-space square from above, the readout and the caption below them."""
     lo, hi = layout.CONTENT_BOX
-    return Camera.top(lo, hi)
+    return Camera.top((lo[0], min(lo[1], READOUT_BOTTOM)), hi)
 
 
 def explorer_plot_camera() -> Camera:
     """The table, the C-space square and a plot right of it."""
     lo, hi = layout.CONTENT_BOX
-    return Camera.top(lo, (PLOT_X + PLOT_WIDTH, hi[1]))
+    return Camera.top((lo[0], min(lo[1], READOUT_BOTTOM)), (PLOT_X + PLOT_WIDTH, hi[1]))
 
 
 def zoom_camera(s: FloatArray, perimeter: float, zoom: float) -> Camera:
@@ -202,8 +202,9 @@ def _step_frame(ctx: Context, st: _TourState, step: TourStep) -> Frame:
     return Frame(st.contour, st.name, st.table, st.mu, u, step.view_state(), step.gripper, zoom=zoom)
 
 
-def record_tour(ctx: Context, tour: Tour) -> Poster:
-    """Every step of a tour in sequence, each held for its reading time."""
+def record_tour(ctx: Context, tour: Tour, on_step: Callable[[int], None] | None = None) -> Poster:
+    """Every step of a tour in sequence, each held for its reading time (``on_step(i)`` is called
+    once step ``i`` is drawn: the tests look at each step in a browser)."""
     ex = ctx.explorer()
     st = _TourState()
     poster: Poster | None = None
@@ -214,8 +215,11 @@ def record_tour(ctx: Context, tour: Tour) -> Poster:
         cam = surfaces_camera() if step.camera == "3d" else explorer_camera()
         if f.zoom is not None and ex.grasp is not None:
             cam = zoom_camera(np.asarray(ex.grasp.s, dtype=np.float64), f.contour.perimeter, f.zoom)
+        ex.workspace.labels.visible = step.camera != "3d"  # as the live app: edge-on in 3D
         ctx.studio.set_camera(cam)
         ctx.studio.read(f"{tour.title} — step {i + 1} of {n}: {step.title}", step.shown_text(live=False), extra=1.0)
+        if on_step is not None:
+            on_step(i)
         if i == n // 2:  # the middle step: tours that open on the same picture get different thumbnails
             fig = re.search(r"\((figs?\. [^)]*)\)", tour.title)
             poster = _poster(ex, f, fig.group(1) if fig else "tour")

@@ -19,7 +19,8 @@ import viser
 from app import compute, render
 from app.views import layout
 from app.views.cspace_view import CSpaceView
-from app.views.layout import CSPACE_ORIGIN, CSPACE_SIZE, TABLE_CENTRE, TABLE_SIZE, TableFrame
+from app.views.layout import CSPACE_ORIGIN, CSPACE_SIZE, LABEL_BOX, TABLE_CENTRE, TABLE_SIZE, TableFrame
+from app.views.legend import legend_bottom
 from app.views.surfaces import SurfacesView
 from app.views.workspace import WorkspaceView
 from graspcore._types import FloatArray
@@ -116,6 +117,12 @@ class Frame:
     zoom: float | None = None
 
 
+# The readout's two lines sit below the marks' legend; the offline camera's box reaches READOUT_BOTTOM.
+READOUT_FONT = 0.034
+READOUT_TOP = legend_bottom() - 0.015
+READOUT_BOTTOM = READOUT_TOP - 2 * LABEL_BOX * READOUT_FONT
+
+
 class ExplorerScene:
     """The app's views on a (server-wide) scene; :meth:`show` draws a :class:`Frame`."""
 
@@ -138,10 +145,10 @@ class ExplorerScene:
         self._readout = scene.add_label(
             "/labels/readout",
             " ",
-            position=(float(CSPACE_ORIGIN[0]), float(CSPACE_ORIGIN[1]) - 0.1, 0.0),
+            position=(float(CSPACE_ORIGIN[0]), READOUT_TOP, 0.0),  # below the legend, clear of the s₁ axis label
             anchor="top-left",
             font_size_mode="scene",
-            font_scene_height=0.034,
+            font_scene_height=READOUT_FONT,
         )
         self.grasp: Grasp | None = None
         self.result: compute.Result | None = None

@@ -59,6 +59,9 @@ class WorkspaceView:
         self._handles: viser.BatchedMeshHandle | None = None
         self._handle_count = -1
         self._sel = scene.add_frame("/grasp/sel", show_axes=False, visible=False)
+        # the parent of the top view's labels (table, C-space, legend): hidden in the 3D view, where
+        # they are seen edge-on and pile up
+        self.labels = scene.add_frame("/labels", show_axes=False)
         scene.add_box(
             "/table",
             color=nd.TABLE_RGB,
@@ -87,15 +90,23 @@ class WorkspaceView:
             p0 = frame.to_world(contour.point([0.0]))[0]
             p1 = frame.to_world(contour.point([0.004]))[0]
             t = (p1 - p0) / max(float(np.hypot(*(p1 - p0))), 1e-12)
+            inward = np.array([-t[1], t[0]])  # the contour is counter-clockwise: +90° from t is inside
             arrow = np.array([[p0, p0 + 0.07 * t]])
             self.scene.add_line_segments(
                 "/contour/seam", nd.with_z3(arrow, Z_CONTOUR + 0.001), nd.SEAM_RGB, thickness=0.01
             )
+            # inside the contour, extending inwards: the finger labels sit outside it
+            q = p0 + inward * 0.03
+            anchor = (
+                ("center-left" if inward[0] > 0 else "center-right")
+                if abs(inward[0]) >= abs(inward[1])
+                else ("bottom-center" if inward[1] > 0 else "top-center")
+            )
             self.scene.add_label(
                 "/contour/seam_label",
                 "s = 0",
-                position=(float(p0[0]), float(p0[1]), Z_CONTOUR),
-                anchor="top-left",
+                position=(float(q[0]), float(q[1]), Z_CONTOUR),
+                anchor=anchor,  # type: ignore[arg-type]
                 font_size_mode="scene",
                 font_scene_height=FONT_TICK,
             )
