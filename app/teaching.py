@@ -265,7 +265,7 @@ class TeachingTools:
         idx = int(np.clip(pos[1], 0, len(tour.steps) - 1))
         step = tour.steps[idx]
         self.tour_header.content = f"**{tour.title}** — step {idx + 1} of {len(tour.steps)}: *{step.title}*"
-        self.tour_text.content = step.shown_text()
+        self.tour_text.content = step.text
         self.tour_back.disabled = idx == 0
         self.tour_next.disabled = idx >= len(tour.steps) - 1
 
