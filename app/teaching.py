@@ -244,6 +244,7 @@ class TeachingTools:
         elif tour is None and self._views_before is not None:
             session.set_options(**asdict(self._views_before))  # leaving: the user's view comes back
             self._views_before = None
+            self.ctx.set_camera("top")  # and the whole picture, if a step zoomed in
         session.set_tour(None if tour is None else tour.title, idx)  # _on_session shows it
         if tour is not None:
             self.lane.kick()

@@ -17,8 +17,10 @@ import numpy as np
 import viser
 
 from app import compute, render
+from app.views import layout
 from app.views.cspace_view import CSpaceView
-from app.views.layout import CSPACE_ORIGIN, CSPACE_SIZE, TABLE_CENTRE, TABLE_SIZE, TableFrame
+from app.views.layout import CSPACE_ORIGIN, CSPACE_SIZE, LABEL_BOX, TABLE_CENTRE, TABLE_SIZE, TableFrame
+from app.views.legend import legend_bottom
 from app.views.surfaces import SurfacesView
 from app.views.workspace import WorkspaceView
 from graspcore._types import FloatArray
@@ -98,6 +100,8 @@ class Frame:
     seeds_key : what identifies ``seeds`` (the views redraw when it changes).
     analysed : whether to run the full analysis (curves, seeds, surfaces); without it only the
         heat map, the contour, the grasp and ``seeds`` are drawn.
+    zoom : with a grasp, the C-space window's half side (a fraction of L) that a zoomed camera
+        shows around it (its own S patch, the marks at their screen size); None: no zoom.
     """
 
     contour: Contour
@@ -110,6 +114,13 @@ class Frame:
     seeds: Sequence[Any] | None = None
     seeds_key: Any = None
     analysed: bool = True
+    zoom: float | None = None
+
+
+# The readout's two lines sit below the marks' legend; the offline camera's box reaches READOUT_BOTTOM.
+READOUT_FONT = 0.034
+READOUT_TOP = legend_bottom() - 0.015
+READOUT_BOTTOM = READOUT_TOP - 2 * LABEL_BOX * READOUT_FONT
 
 
 class ExplorerScene:
@@ -134,10 +145,10 @@ class ExplorerScene:
         self._readout = scene.add_label(
             "/labels/readout",
             " ",
-            position=(float(CSPACE_ORIGIN[0]), float(CSPACE_ORIGIN[1]) - 0.1, 0.0),
+            position=(float(CSPACE_ORIGIN[0]), READOUT_TOP, 0.0),  # below the legend, clear of the s₁ axis label
             anchor="top-left",
             font_size_mode="scene",
-            font_scene_height=0.034,
+            font_scene_height=READOUT_FONT,
         )
         self.grasp: Grasp | None = None
         self.result: compute.Result | None = None
@@ -159,6 +170,15 @@ class ExplorerScene:
         ws.show_contour(contour, f.table, False, bool(views["hull"]))
         ws.show_grasp(grasp, f.table, f.mu, interval, f.gripper)
         self.cspace.show_heat(render.heat_rgb(cmap.friction, f.mu))
+        zoom = f.zoom if grasp is not None else None
+        self.cspace.mark_scale = 1.0 if zoom is None else layout.zoom_mark_scale(zoom * layout.CSPACE_SIZE)
+        if zoom is not None and grasp is not None:
+            s_sel = np.asarray(grasp.s, dtype=np.float64)
+            centre, half = layout.zoom_window(s_sel, L, zoom)
+            patch = compute.friction_patch(contour, s_sel, zoom * L)
+            self.cspace.show_zoom(render.heat_rgb(patch, f.mu), centre, 2.0 * half)
+        else:
+            self.cspace.show_zoom(None)
         self.cspace.show_selection(None if grasp is None else np.asarray(grasp.s, float), L, interval)
         seeds = f.seeds if f.seeds is not None else (() if res is None else res.seeds)
         key = f.seeds_key if f.seeds is not None else (None if res is None else id(res))

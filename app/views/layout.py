@@ -26,8 +26,9 @@ CSPACE_SIZE = 1.0
 LEGEND_X = 1.28
 LEGEND_WIDTH = 0.045
 # World box (lower-left, upper-right) holding the table, the C-space square, their labels and the
-# marks' legend below both (it reaches y = -0.92). The top view fits its width to the canvas.
-CONTENT_BOX = ((-1.40, -0.94), (1.46, 0.76))
+# legend of the C-space's and the table's marks below both (it reaches y = -1.04). The top view
+# fits its width to the canvas (the box is wider than the canvas is, relative to its height).
+CONTENT_BOX = ((-1.40, -1.06), (1.46, 0.76))
 # Label font heights (world units). The top view shows CONTENT_BOX's 2.86 units across the
 # canvas, so the smallest supported window (1024 x 700: a canvas about 690 px wide beside the
 # panel, ~240 px per unit) draws these at 10 px or more; larger windows draw them larger.
@@ -172,3 +173,40 @@ def clip_segments(segs: ArrayLike, lo: ArrayLike, hi: ArrayLike) -> FloatArray:
     keep &= t0 < t1
     out = np.stack([a + t0[:, None] * d, a + t1[:, None] * d], axis=1)
     return out[keep]
+
+
+# The safe-range marks (figs. 3 and 4) are drawn at least this long (world units, about 14 px on
+# the smallest window): the screwdriver's ±1.4 mm ranges are 6 px long and 3 px wide at true scale.
+MIN_SAFE_MARK = 0.06
+# The safe box in C-space is drawn at least this wide, so it shows around the selection's ring
+# (outer radius 0.024) and cross-hair (arms 0.03).
+MIN_SAFE_BOX = 0.085
+
+
+def enlarged_span(lo: float, hi: float, minimum: float) -> tuple[float, float, bool]:
+    """The span ``[lo, hi]`` widened about its midpoint to at least ``minimum``; and whether it was.
+
+    Used for drawing only: the readout prints the true range.
+    """
+    if hi - lo >= minimum:
+        return lo, hi, False
+    mid = 0.5 * (lo + hi)
+    return mid - minimum / 2, mid + minimum / 2, True
+
+
+def zoom_window(s: ArrayLike, perimeter: float, half: float) -> tuple[FloatArray, float]:
+    """The C-space window a zoomed view shows around the grasp ``s`` (s1, s2): its world centre
+    (2,) and half side (world units), for a half side ``half`` given as a fraction of L."""
+    centre = s_to_cspace(np.asarray(s, dtype=np.float64)[None], perimeter)[0]
+    return centre, float(half) * CSPACE_SIZE
+
+
+def zoom_mark_scale(half_world: float) -> float:
+    """The marks' scale in a view zoomed to a window of half side ``half_world``: their world
+    size shrinks with the view's height (so they keep about their screen size), never grows."""
+    whole = CONTENT_BOX[1][1] - CONTENT_BOX[0][1]
+    return float(min(1.0, 2.0 * half_world / whole * ZOOM_MARKS))
+
+
+# a zoomed view draws the marks this many times their usual screen size (legible, still small)
+ZOOM_MARKS = 2.0

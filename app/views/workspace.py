@@ -15,6 +15,7 @@ from app.views import _nodes as nd
 from app.views.layout import (
     FONT_TICK,
     FONT_TITLE,
+    MIN_SAFE_MARK,
     TABLE_CENTRE,
     TABLE_SIZE,
     Z_CONTOUR,
@@ -23,6 +24,7 @@ from app.views.layout import (
     TableFrame,
     circle_points,
     clip_segments,
+    enlarged_span,
     on_table,
     table_box,
 )
@@ -57,6 +59,9 @@ class WorkspaceView:
         self._handles: viser.BatchedMeshHandle | None = None
         self._handle_count = -1
         self._sel = scene.add_frame("/grasp/sel", show_axes=False, visible=False)
+        # the parent of the top view's labels (table, C-space, legend): hidden in the 3D view, where
+        # they are seen edge-on and pile up
+        self.labels = scene.add_frame("/labels", show_axes=False)
         scene.add_box(
             "/table",
             color=nd.TABLE_RGB,
@@ -85,15 +90,23 @@ class WorkspaceView:
             p0 = frame.to_world(contour.point([0.0]))[0]
             p1 = frame.to_world(contour.point([0.004]))[0]
             t = (p1 - p0) / max(float(np.hypot(*(p1 - p0))), 1e-12)
+            inward = np.array([-t[1], t[0]])  # the contour is counter-clockwise: +90° from t is inside
             arrow = np.array([[p0, p0 + 0.07 * t]])
             self.scene.add_line_segments(
                 "/contour/seam", nd.with_z3(arrow, Z_CONTOUR + 0.001), nd.SEAM_RGB, thickness=0.01
             )
+            # inside the contour, extending inwards: the finger labels sit outside it
+            q = p0 + inward * 0.03
+            anchor = (
+                ("center-left" if inward[0] > 0 else "center-right")
+                if abs(inward[0]) >= abs(inward[1])
+                else ("bottom-center" if inward[1] > 0 else "top-center")
+            )
             self.scene.add_label(
                 "/contour/seam_label",
                 "s = 0",
-                position=(float(p0[0]), float(p0[1]), Z_CONTOUR),
-                anchor="top-left",
+                position=(float(q[0]), float(q[1]), Z_CONTOUR),
+                anchor=anchor,  # type: ignore[arg-type]
                 font_size_mode="scene",
                 font_scene_height=FONT_TICK,
             )
@@ -136,7 +149,7 @@ class WorkspaceView:
                 faces=f,
                 batched_wxyzs=np.tile([1.0, 0.0, 0.0, 0.0], (n, 1)),
                 batched_positions=pos,
-                batched_colors=np.tile(np.array(nd.HANDLE_RGB, np.uint8), (n, 1)),
+                batched_colors=np.tile(np.array(nd.mesh_input_rgb(nd.HANDLE_RGB), np.uint8), (n, 1)),
                 material="toon3",
                 lod="off",
                 cast_shadow=False,
@@ -352,6 +365,7 @@ class WorkspaceView:
                 )
                 continue
             lo, hi = (frame.length_to_world(float(x)) for x in interval[i])
+            lo, hi, _ = enlarged_span(lo, hi, MIN_SAFE_MARK)  # visible even where the range is sub-pixel
             off = nrm[i] * (RECT_WIDTH * 0.5 + 0.004)
             a = p[i] + off + tan[i] * lo
             b = p[i] + off + tan[i] * hi
