@@ -1051,8 +1051,9 @@ class ClientApp:
             seeds.sort(key=lambda sd: (-pick(quality[sd.rank]) if sd.rank in quality else 1.0, sd.rank))
         else:
             seeds.sort(key=lambda sd: sd.rank)
-        labels = [seed_label(sd, quality.get(sd.rank)) for sd in seeds]
-        notes = [self.arm.seed_suffix(res, sd) for sd in seeds]  # shown under the row, never cut off
+        labels = [seed_label(sd) for sd in seeds]
+        # shown under the row, never cut off
+        notes = [seed_note(quality.get(sd.rank), self.arm.seed_suffix(res, sd)) for sd in seeds]
         ranks = [int(sd.rank) for sd in seeds]
 
         def on_row(i: int) -> Callback:
@@ -1111,14 +1112,20 @@ class ClientApp:
         self._input()
 
 
-def seed_label(sd: Any, quality: Any = None) -> str:
-    """One seed-table row: rank, type, kind, S and stability; ε and p_hold with a ``quality``
-    (:class:`graspcore.quality.GraspQuality`)."""
+def seed_label(sd: Any) -> str:
+    """One seed-table row's button: rank, type, kind, S and stability (short: a button shows
+    one line, never wrapped)."""
     stab = sd.stability or ("—" if sd.type != "1" else "?")
     hull = "" if sd.on_hull else " (inside hull)"
     kind = getattr(sd, "display_kind", sd.kind)  # a family of type 1 grasps shows as "family"
-    q = "" if quality is None else f"  ε={quality.epsilon_l1:.3f} p={quality.p_hold:.2f}"
-    return f"#{sd.rank + 1}  type {sd.type} {kind}  S={sd.grasp.friction:.3f}{q}  {stab}{hull}"
+    return f"#{sd.rank + 1}  type {sd.type} {kind}  S={sd.grasp.friction:.3f}  {stab}{hull}"
+
+
+def seed_note(quality: Any = None, reach: str = "") -> str:
+    """The text under a seed's button: its ε and p_hold (a :class:`graspcore.quality.GraspQuality`,
+    if computed) and why the gripper, the arm or the physics check refuses it."""
+    q = "" if quality is None else f"ε={quality.epsilon_l1:.3f} p={quality.p_hold:.2f}"
+    return "  ".join(t for t in (q, reach.strip()) if t)
 
 
 def _exact_polygon(data: bytes, name: str, heal: float) -> tuple[PolygonShape | None, HealReport | None]:

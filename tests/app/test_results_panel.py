@@ -104,7 +104,7 @@ def test_open_lists_worst_first_and_a_click_loads_with_the_design(results: str) 
     labels = [b.label for b in shown]
     # plates: wedge_perturbed has no reachable seed, so it leads; the missing file's error row is last
     assert labels[0] == "wedge_perturbed.json: no reachable seed" and labels[-1] == "missing.json: error"
-    assert all("held, safe" in lab for lab in labels[1:-1])
+    assert all("holds at μ, safe" in lab for lab in labels[1:-1])
     assert shown[-1].disabled
     asyncio.run(shown[0].clicks[0](None))
     snap = host.session.snapshot()

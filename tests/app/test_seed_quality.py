@@ -7,7 +7,7 @@ from types import SimpleNamespace
 import pytest
 
 from app import compute
-from app.controller import ClientApp, seed_label
+from app.controller import ClientApp, seed_label, seed_note
 from tests.conftest import ellipse_contour
 
 
@@ -24,9 +24,9 @@ def test_seed_quality_labels_and_readout(result: compute.Result) -> None:
     top = result.seeds[0]
     q = quality[int(top.rank)]
     assert q.icr_halfwidth is None and 0 < q.epsilon_l1 <= q.epsilon_linf and 0 < q.p_hold <= 1
-    label = seed_label(top, q)
-    assert f"ε={q.epsilon_l1:.3f}" in label and f"p={q.p_hold:.2f}" in label
-    assert "ε=" not in seed_label(top)
+    note = seed_note(q, "  ✗ opening too small")
+    assert note == f"ε={q.epsilon_l1:.3f} p={q.p_hold:.2f}  ✗ opening too small"
+    assert "ε=" not in seed_label(top) and seed_note(None, "") == ""  # the button stays short
     lines = ClientApp._quality_readout(host, result, top, 0.1)  # type: ignore[arg-type]
     assert len(lines) == 1 and "p_hold" in lines[0] and "Ferrari" in lines[0]
     assert ClientApp._quality_readout(host, result, top, 0.2) == []  # another μ: not these figures
