@@ -128,6 +128,29 @@ def friction_patch(contour: Contour, centre: Any, half: float, n: int = ZOOM_PAT
     return f.friction.reshape(n, n)
 
 
+def epsilon_map(seen: Contour, part: Contour, radius: float, cmap: Any, mu: float) -> Any:
+    """The Ferrari–Canny ε (L1) of every grasp of the C-space grid ``cmap`` at ``mu`` (0 where
+    there is no force closure), shape (n, n), axis 0 = s1: the map the C-space shows when shaded
+    by quality (:func:`graspcore.quality.epsilon_l1_pairs`, exact per node). Disc fingers of
+    radius ``radius`` touch ``part`` at the grid's points of the analysed offset ``seen`` less
+    ρ times the normal; the torque scale is the part's."""
+    import numpy as np
+
+    from graspcore.quality import epsilon_l1_pairs, torque_scale
+
+    fr = seen.frame(np.asarray(cmap.u, dtype=np.float64), with_s=False, with_dkappa=False)
+    pts = fr.r - radius * fr.n
+    inward = -fr.n
+    n = pts.shape[0]
+    i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
+    contacts = np.stack([pts[i.ravel()], pts[j.ravel()]], axis=1)
+    normals = np.stack([inward[i.ravel()], inward[j.ravel()]], axis=1)
+    ts = torque_scale(part)
+    eps = epsilon_l1_pairs(contacts, normals, mu, ts.centroid, ts.rho).reshape(n, n)
+    np.fill_diagonal(eps, 0.0)  # both fingers at one point: no grasp
+    return eps
+
+
 def full(contour: Contour, grid: int) -> Result:
     """The whole analysis (slow stage)."""
     got = _CACHE.get(contour, grid, "full")

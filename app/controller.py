@@ -38,7 +38,16 @@ from app.uploads import DEFAULT_TRANSFER_CAP, display_name, heal_metres, heal_no
 from app.views import layout
 from app.views.arm_view import ArmView
 from app.views.cspace_view import CSpaceView, seed_marker_points
-from app.views.panel import EDIT_LABELS, GRIPPER_LABELS, SORT_LABELS, VIEW_BOXES, Panel, fmt, shape_summary
+from app.views.panel import (
+    EDIT_LABELS,
+    GRIPPER_LABELS,
+    SHADE_LABELS,
+    SORT_LABELS,
+    VIEW_BOXES,
+    Panel,
+    fmt,
+    shape_summary,
+)
 from app.views.results_panel import ResultsPanel
 from app.views.surfaces import SurfacesView
 from app.views.workspace import WorkspaceView
@@ -96,6 +105,7 @@ class ClientApp:
         self.result: compute.Result | None = None  # the latest published analysis
         self.heat_grid = 0
         self._heat_cache: tuple[Any, float, NDArray[np.uint8]] | None = None
+        self._eps_cache: tuple[Any, NDArray[np.uint8]] | None = None
         self._interval_cache: dict[tuple[int, tuple[float, float]], FloatArray] = {}
         self._zoom: float | None = None  # the C-space zoom's half side (a fraction of L), or None
         self._patch: tuple[Any, Any] | None = None  # (key, S patch) of the zoomed window
@@ -273,6 +283,7 @@ class ClientApp:
         p.edit_mode.on_update(a(self._on_edit_mode))
         p.gripper.on_update(a(self._on_gripper))
         p.sort.on_update(a(self._on_sort))
+        p.shade.on_update(a(self._on_shade))
         for key, box in VIEW_BOXES.items():
             getattr(p, box).on_update(a(self._option_callback(key, box)))
         on(p.undo, self._on_undo)
@@ -379,6 +390,9 @@ class ClientApp:
 
     async def _on_sort(self, _: Any) -> None:
         self.worker_analysis.kick()
+
+    async def _on_shade(self, _: Any) -> None:
+        self.worker_heat.kick()
 
     def _option_callback(self, key: str, box: str) -> Callable[[Any], Coroutine[Any, Any, None]]:
         async def cb(_: Any) -> None:
@@ -765,7 +779,12 @@ class ClientApp:
         t0 = time.perf_counter()
         seen = self.analysed(snap)  # the shape, or the offset disc fingers see
         cmap = compute.heat(seen, grid)
-        rgb = render.heat_rgb(cmap.friction, snap.mu) if lite else self._heat_rgb(cmap, snap.mu)
+        if lite:
+            rgb = render.heat_rgb(cmap.friction, snap.mu)
+        elif self.panel.shade.value == SHADE_LABELS[1]:
+            rgb = self._epsilon_rgb(snap, seen, cmap)
+        else:
+            rgb = self._heat_rgb(cmap, snap.mu)
         regions = compute.region_count(seen, snap.mu)  # exact (merge tree), None until counted
         grasp, interval = (None, None) if lite else self._selected(snap)
         t1 = time.perf_counter()
@@ -829,6 +848,17 @@ class ClientApp:
         if self._patch is None or self._patch[0] != key:
             self._patch = (key, compute.friction_patch(seen, s, self._zoom * seen.perimeter))
         return render.heat_rgb(self._patch[1], snap.mu), centre, 2.0 * half
+
+    def _epsilon_rgb(self, snap: Snapshot, seen: Contour, cmap: Any) -> NDArray[np.uint8]:
+        """The C-space shaded by ε (L1) at μ (cached per map, μ and finger radius)."""
+        key = (cmap, snap.mu, snap.finger_radius, id(snap.contour))
+        ec = self._eps_cache
+        if ec is not None and ec[0] == key:
+            return ec[1]
+        radius = snap.finger_radius if seen is not snap.contour else 0.0
+        rgb = render.epsilon_rgb(compute.epsilon_map(seen, snap.contour, radius, cmap, snap.mu))
+        self._eps_cache = (key, rgb)
+        return rgb
 
     def _heat_rgb(self, cmap: Any, mu: float) -> NDArray[np.uint8]:
         """The heat-map image (cached per map and μ)."""

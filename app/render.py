@@ -107,6 +107,29 @@ def heat_rgb(friction: ArrayLike, mu: float | None = None, iso: bool = True) -> 
     return np.ascontiguousarray(rgb)
 
 
+def epsilon_rgb(eps: ArrayLike, scale: float | None = None) -> ImageU8:
+    """Colour an ε grid (the C-space shaded by grasp quality) for ``scene.add_image``.
+
+    Parameters
+    ----------
+    eps : (n, n) Ferrari–Canny ε (L1), axis 0 = s1, 0 where there is no force closure.
+    scale : the ε drawn in the colour table's top colour (default: the map's largest ε).
+
+    Returns
+    -------
+    (n, n, 3) uint8, ``rgb[j, i]`` the colour of ``(s1_i, s2_j)`` (row 0 = bottom): the S map's
+    colour table run backwards (the best grasps in its low-S colour), and no force closure in
+    the infeasible colour.
+    """
+    e = np.ascontiguousarray(np.asarray(eps, dtype=np.float64).T)
+    top = float(np.max(e)) if scale is None else float(scale)
+    closed = np.isfinite(e) & (e > 0)
+    v = np.where(closed, np.clip(e / top if top > 0 else 0.0, 0.0, 1.0), 0.0)
+    rgb = colormap_lut()[np.rint(255.0 * (1.0 - v)).astype(np.intp)].copy()
+    rgb[~closed] = INFEASIBLE_RGB
+    return np.ascontiguousarray(rgb)
+
+
 def encode_jpeg(rgb: ImageU8, quality: int = JPEG_QUALITY) -> bytes:
     """JPEG bytes of an RGB image (row 0 first)."""
     ok, buf = cv2.imencode(".jpg", np.ascontiguousarray(rgb[:, :, ::-1]), [int(cv2.IMWRITE_JPEG_QUALITY), quality])

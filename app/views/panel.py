@@ -32,6 +32,7 @@ GRIPPER_LABELS = {"fingers": "Thin fingers", "plates": "Parallel plates"}
 SORT_LABELS = (
     "Widest safe range first", "Lowest S first", "By type", "Largest ε first", "Highest p_hold first",
 )  # what each sorts by; ε and p_hold at the session's μ (graspcore.quality)  # fmt: skip
+SHADE_LABELS = ("friction S", "quality ε (L1) at μ")  # what the C-space heat map shows
 # view option (app.session.ViewOptions) -> its checkbox
 VIEW_BOXES = {
     "curves": "show_curves",
@@ -59,6 +60,7 @@ class Panel:
         self.status = gui.add_markdown("_computing…_")
         with gui.add_folder("Friction and grasp"):
             self.mu = gui.add_slider("Friction μ", min=0.0, max=MU_MAX, step=0.01, initial_value=MU_DEFAULT)
+            self.shade = gui.add_dropdown("C-space shows", SHADE_LABELS, initial_value=SHADE_LABELS[0])
             self.regions = gui.add_markdown("")
             self.readout = gui.add_markdown("_No grasp selected._")
             self.clear_selection = gui.add_button("Clear selection", disabled=True)
