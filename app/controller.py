@@ -106,6 +106,7 @@ class ClientApp:
         self.heat_grid = 0
         self._heat_cache: tuple[Any, float, NDArray[np.uint8]] | None = None
         self._eps_cache: tuple[Any, NDArray[np.uint8]] | None = None
+        self._torque_cache: dict[int, Any] | None = None  # the part's torque scale (ρ, centroid)
         self._interval_cache: dict[tuple[int, tuple[float, float]], FloatArray] = {}
         self._zoom: float | None = None  # the C-space zoom's half side (a fraction of L), or None
         self._patch: tuple[Any, Any] | None = None  # (key, S patch) of the zoomed window
@@ -957,7 +958,7 @@ class ClientApp:
             + ("" if seed is not None and seed.stability else " (spring potential)")
             + "  ",
             f"chord l = {g.length * to_mm:.2f} mm, det J = {fmt(g.det_j, 2)}",
-            *self._quality_readout(res, seed, snap.mu),
+            *(self._quality_readout(res, seed, snap.mu) or self._epsilon_readout(snap, g)),
             "",
             "| | finger 1 | finger 2 |",
             "|---|---|---|",
@@ -1107,6 +1108,28 @@ class ClientApp:
             f"  \nε (Ferrari–Canny L1) = **{fmt(q.epsilon_l1)}**, L∞ = {fmt(q.epsilon_linf)} (ρ = "
             f"{q.torque_scale * 1e3:.2f} mm); p_hold = **{q.p_hold:.3f}** (σ_s = {q.sigma_s * 1e3:g} mm, "
             f"σ_μ = {q.sigma_mu:g})"
+        ]
+
+    def _epsilon_readout(self, snap: Snapshot, g: Grasp) -> list[str]:
+        """Any selected grasp's ε (L1, L∞) at μ, exact and cheap (its p_hold, a quadrature, is
+        the seed table's): at the contacts on the part, with the part's torque scale."""
+        from graspcore.errors import ContourError
+        from graspcore.quality import epsilon, torque_scale
+
+        part = snap.contour
+        ts = self._torque_cache.get(id(part)) if self._torque_cache is not None else None
+        try:
+            if ts is None:
+                ts = torque_scale(part)
+                self._torque_cache = {id(part): ts}
+            radius = snap.finger_radius if self.analysed(snap) is not part else 0.0
+            pts = np.asarray(g.points) - radius * np.asarray(g.normals)
+            e1, einf = epsilon(pts, -np.asarray(g.normals), snap.mu, ts.centroid, ts.rho)
+        except (ContourError, ValueError):
+            return []
+        return [
+            f"  \nε (Ferrari–Canny L1) = **{fmt(e1)}**, L∞ = {fmt(einf)} (ρ = {ts.rho * 1e3:.2f} mm); "
+            "p_hold: see the seed rows"
         ]
 
     def _seed_quality(self, res: compute.Result, mu: float | None) -> dict[int, Any]:

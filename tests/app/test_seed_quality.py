@@ -8,6 +8,7 @@ import pytest
 
 from app import compute
 from app.controller import ClientApp, seed_label, seed_note
+from app.views.panel import fmt
 from tests.conftest import ellipse_contour
 
 
@@ -30,3 +31,18 @@ def test_seed_quality_labels_and_readout(result: compute.Result) -> None:
     lines = ClientApp._quality_readout(host, result, top, 0.1)  # type: ignore[arg-type]
     assert len(lines) == 1 and "p_hold" in lines[0] and "Ferrari" in lines[0]
     assert ClientApp._quality_readout(host, result, top, 0.2) == []  # another μ: not these figures
+
+
+def test_any_selected_grasp_reads_out_its_epsilon(result: compute.Result) -> None:
+    from graspcore.grasp import evaluate_grasp
+    from graspcore.quality import epsilon, torque_scale
+
+    c = result.contour
+    snap = SimpleNamespace(contour=c, mu=0.3, finger_radius=0.0)
+    host = SimpleNamespace(_torque_cache=None, analysed=lambda s: s.contour)
+    g = evaluate_grasp(c, 0.0, 0.5)  # across the ellipse
+    ts = torque_scale(c)
+    e1, einf = epsilon(g.points, -g.normals, 0.3, ts.centroid, ts.rho)
+    (line,) = ClientApp._epsilon_readout(host, snap, g)  # type: ignore[arg-type]
+    assert e1 > 0 and f"**{fmt(e1)}**" in line and fmt(einf) in line and "p_hold" in line
+    assert set(host._torque_cache) == {id(c)}  # computed once per part
