@@ -128,12 +128,13 @@ def friction_patch(contour: Contour, centre: Any, half: float, n: int = ZOOM_PAT
     return f.friction.reshape(n, n)
 
 
-def epsilon_map(seen: Contour, part: Contour, radius: float, cmap: Any, mu: float) -> Any:
+def epsilon_map(seen: Contour, part: Contour, radius: float, cmap: Any, mu: float, scale: Any = None) -> Any:
     """The Ferrari–Canny ε (L1) of every grasp of the C-space grid ``cmap`` at ``mu`` (0 where
     there is no force closure), shape (n, n), axis 0 = s1: the map the C-space shows when shaded
     by quality (:func:`graspcore.quality.epsilon_l1_pairs`, exact per node). Disc fingers of
     radius ``radius`` touch ``part`` at the grid's points of the analysed offset ``seen`` less
-    ρ times the normal; the torque scale is the part's."""
+    ρ times the normal; the torque scale is the part's (``scale``, its
+    :func:`graspcore.quality.torque_scale` if already known)."""
     import numpy as np
 
     from graspcore.quality import epsilon_l1_pairs, torque_scale
@@ -145,7 +146,7 @@ def epsilon_map(seen: Contour, part: Contour, radius: float, cmap: Any, mu: floa
     i, j = np.meshgrid(np.arange(n), np.arange(n), indexing="ij")
     contacts = np.stack([pts[i.ravel()], pts[j.ravel()]], axis=1)
     normals = np.stack([inward[i.ravel()], inward[j.ravel()]], axis=1)
-    ts = torque_scale(part)
+    ts = torque_scale(part) if scale is None else scale
     eps = epsilon_l1_pairs(contacts, normals, mu, ts.centroid, ts.rho).reshape(n, n)
     np.fill_diagonal(eps, 0.0)  # both fingers at one point: no grasp
     return eps

@@ -106,7 +106,7 @@ class ClientApp:
         self.heat_grid = 0
         self._heat_cache: tuple[Any, float, NDArray[np.uint8]] | None = None
         self._eps_cache: tuple[Any, NDArray[np.uint8]] | None = None
-        self._torque_cache: dict[int, Any] | None = None  # the part's torque scale (ρ, centroid)
+        self._torque_cache: tuple[Contour, Any] | None = None  # the part's torque scale (ρ, centroid)
         self._interval_cache: dict[tuple[int, tuple[float, float]], FloatArray] = {}
         self._zoom: float | None = None  # the C-space zoom's half side (a fraction of L), or None
         self._patch: tuple[Any, Any] | None = None  # (key, S patch) of the zoomed window
@@ -857,7 +857,8 @@ class ClientApp:
         if ec is not None and ec[0] == key:
             return ec[1]
         radius = snap.finger_radius if seen is not snap.contour else 0.0
-        rgb = render.epsilon_rgb(compute.epsilon_map(seen, snap.contour, radius, cmap, snap.mu))
+        scale = self._part_torque(snap.contour)
+        rgb = render.epsilon_rgb(compute.epsilon_map(seen, snap.contour, radius, cmap, snap.mu, scale))
         self._eps_cache = (key, rgb)
         return rgb
 
@@ -1114,14 +1115,11 @@ class ClientApp:
         """Any selected grasp's ε (L1, L∞) at μ, exact and cheap (its p_hold, a quadrature, is
         the seed table's): at the contacts on the part, with the part's torque scale."""
         from graspcore.errors import ContourError
-        from graspcore.quality import epsilon, torque_scale
+        from graspcore.quality import epsilon
 
         part = snap.contour
-        ts = self._torque_cache.get(id(part)) if self._torque_cache is not None else None
         try:
-            if ts is None:
-                ts = torque_scale(part)
-                self._torque_cache = {id(part): ts}
+            ts = self._part_torque(part)
             radius = snap.finger_radius if self.analysed(snap) is not part else 0.0
             pts = np.asarray(g.points) - radius * np.asarray(g.normals)
             e1, einf = epsilon(pts, -np.asarray(g.normals), snap.mu, ts.centroid, ts.rho)
@@ -1131,6 +1129,18 @@ class ClientApp:
             f"  \nε (Ferrari–Canny L1) = **{fmt(e1)}**, L∞ = {fmt(einf)} (ρ = {ts.rho * 1e3:.2f} mm); "
             "p_hold: see the seed rows"
         ]
+
+    def _part_torque(self, part: Contour) -> Any:
+        """The part's :func:`graspcore.quality.torque_scale` (ρ and centroid), kept for the
+        latest part: the readout and the ε map share it. ContourError if it has no area."""
+        from graspcore.quality import torque_scale
+
+        cached = self._torque_cache
+        if cached is not None and cached[0] is part:
+            return cached[1]
+        ts = torque_scale(part)
+        self._torque_cache = (part, ts)
+        return ts
 
     def _seed_quality(self, res: compute.Result, mu: float | None) -> dict[int, Any]:
         """Seed rank -> its :class:`graspcore.quality.GraspQuality` at ``mu`` (ε and p_hold;

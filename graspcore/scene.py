@@ -49,6 +49,7 @@ __all__ = [
     "Scene",
     "SceneObject",
     "clutter_reach",
+    "footprint_clearance",
     "load_scene",
     "parse_scene",
     "save_scene",
@@ -304,11 +305,7 @@ def clutter_reach(scene: Scene, index: int, grasp: Grasp, gripper: GripperModel)
         fp = other.footprint()
         for i, (approach, sweep) in enumerate(regions):
             for phase, geom in (("approach", approach), ("close", sweep)):
-                placed = affine_transform(geom, mat)
-                d = float(fp.distance(placed)) - pad
-                if pad == 0.0 and d == 0.0:
-                    # a plate overlapping a footprint: as deep as the overlap's area says
-                    d = -math.sqrt(float(fp.intersection(placed).area))
+                d = float(footprint_clearance(fp, affine_transform(geom, mat), pad)[0])
                 clear[i] = min(clear[i], d)
                 if d < -TOUCH_TOL and d < best:
                     best, hit = d, (i + 1, j, phase)
@@ -318,6 +315,31 @@ def clutter_reach(scene: Scene, index: int, grasp: Grasp, gripper: GripperModel)
     how = "on its way down" if phase == "approach" else "while closing"
     reason = f"finger {finger} would hit the {scene.objects[j].name} {how}"
     return ClutterReach(True, reason, finger, j, phase, (clear[0], clear[1]))
+
+
+def footprint_clearance(footprint: BaseGeometry, geoms: Any, pad: float) -> FloatArray:
+    """Signed horizontal clearance (m) from a footprint of shapes grown by ``pad``.
+
+    Parameters
+    ----------
+    footprint : a shapely polygon.
+    geoms : a shapely geometry or an array (k,) of them (points, segments, polygons).
+    pad : how far each shape is grown (a disc finger's radius about its axis; 0 for polygons).
+
+    Returns
+    -------
+    (k,) the distance less ``pad`` (negative: they overlap); where a polygon (``pad`` 0) overlaps
+    the footprint, minus the square root of the overlap's area, so that deeper is more negative.
+    """
+    import shapely
+
+    g = geoms if isinstance(geoms, np.ndarray) else np.array([geoms], dtype=object)
+    d = np.asarray(shapely.distance(footprint, g), dtype=np.float64) - pad
+    if pad == 0.0:
+        inside = d <= 0.0
+        if inside.any():
+            d[inside] = -np.sqrt(shapely.area(shapely.intersection(footprint, g[inside])))
+    return d
 
 
 def footprints(scene: Scene, indices: Sequence[int] | None = None) -> list[BaseGeometry]:

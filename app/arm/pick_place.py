@@ -48,7 +48,7 @@ from graspcore.gripper import GripperModel, reachability
 from graspcore.physics import PhysicsParams, build_model, run_trial
 from graspcore.physics.model import ContactSettings
 from graspcore.physics.trial import DEFAULT_FORCE, TrialPlan, TrialResult
-from graspcore.scene import Scene, clutter_reach
+from graspcore.scene import Scene, clutter_reach, footprint_clearance
 
 APPROACH_CLEAR = 0.025  # fingertips this far above the grasped object's top before descending (m)
 LIFT = 0.06  # the object's underside rises this far (m)
@@ -203,20 +203,13 @@ class _World:
         """Per configuration (k,), the smallest distance (m) between a body and an obstacle's
         prism: horizontal where the obstacle reaches above the body's lowest point, else the
         3D distance over it; negative where they overlap."""
-        import shapely
-
         qq = np.atleast_2d(q)
         best = np.full(qq.shape[0], np.inf)
         every = np.arange(qq.shape[0])
         for body in self.bodies(qq, carry):
             geoms = body.geoms(every)
             for j in obstacles:
-                fp = self.footprints[j]
-                d = shapely.distance(fp, geoms) - body.pad
-                if body.pad == 0.0:
-                    inside = d <= 0.0
-                    if inside.any():
-                        d[inside] = -np.sqrt(shapely.area(shapely.intersection(fp, geoms[inside])))
+                d = footprint_clearance(self.footprints[j], geoms, body.pad)
                 gap = body.bottom - self.heights[j]
                 c = np.where(gap >= 0, np.hypot(np.maximum(d, 0.0), np.maximum(gap, 0.0)), d)
                 best = np.minimum(best, c)

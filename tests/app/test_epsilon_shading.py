@@ -49,6 +49,7 @@ def test_the_map_is_drawn_with_no_force_closure_in_the_infeasible_colour(ellipse
     assert tuple(rgb[best[1], best[0]]) == tuple(render.colormap_lut()[0])  # the top ε: the low-S colour
     # the controller's cache: one map per (map, μ, finger radius, contour)
     snap = SimpleNamespace(mu=MU, finger_radius=0.0, contour=c)
-    host = SimpleNamespace(_eps_cache=None)
+    host = SimpleNamespace(_eps_cache=None, _torque_cache=None)
+    host._part_torque = lambda part: ClientApp._part_torque(host, part)  # type: ignore[arg-type]
     first = ClientApp._epsilon_rgb(host, snap, c, cmap)  # type: ignore[arg-type]
     assert np.array_equal(first, rgb) and ClientApp._epsilon_rgb(host, snap, c, cmap) is first  # type: ignore[arg-type]

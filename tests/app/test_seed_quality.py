@@ -40,9 +40,10 @@ def test_any_selected_grasp_reads_out_its_epsilon(result: compute.Result) -> Non
     c = result.contour
     snap = SimpleNamespace(contour=c, mu=0.3, finger_radius=0.0)
     host = SimpleNamespace(_torque_cache=None, analysed=lambda s: s.contour)
+    host._part_torque = lambda part: ClientApp._part_torque(host, part)  # type: ignore[arg-type]
     g = evaluate_grasp(c, 0.0, 0.5)  # across the ellipse
     ts = torque_scale(c)
     e1, einf = epsilon(g.points, -g.normals, 0.3, ts.centroid, ts.rho)
     (line,) = ClientApp._epsilon_readout(host, snap, g)  # type: ignore[arg-type]
     assert e1 > 0 and f"**{fmt(e1)}**" in line and fmt(einf) in line and "p_hold" in line
-    assert set(host._torque_cache) == {id(c)}  # computed once per part
+    assert host._torque_cache[0] is c and host._torque_cache[1].rho == ts.rho  # kept for the part
