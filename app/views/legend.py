@@ -56,8 +56,12 @@ def _background() -> ImageU8:
     return img
 
 
-def _line(dash: float, gap: float, rgb: tuple[int, int, int], thick: int = 3) -> ImageU8:
-    img = _background()
+def _line(
+    dash: float, gap: float, rgb: tuple[int, int, int], thick: int = 3, background: Callable[[], ImageU8] | None = None
+) -> ImageU8:
+    """A swatch of a line, dashed ``dash`` on / ``gap`` off (pixels), on the heat-map colour or
+    on ``background()``."""
+    img = (background or _background)()
     x = np.arange(_W)
     on = np.ones(_W, dtype=bool) if gap <= 0 else (x % (dash + gap)) < dash
     y0 = _H // 2 - thick // 2
@@ -133,12 +137,7 @@ def _on_table() -> ImageU8:
 
 
 def _table_line(rgb: tuple[int, int, int], dash: int, gap: int, thick: int = 2) -> ImageU8:
-    img = _on_table()
-    x = np.arange(_W)
-    on = np.ones(_W, dtype=bool) if gap <= 0 else (x % (dash + gap)) < dash
-    y0 = _H // 2 - thick // 2
-    img[y0 : y0 + thick, on] = rgb
-    return img
+    return _line(dash, gap, rgb, thick, _on_table)
 
 
 def _part() -> ImageU8:
