@@ -14,13 +14,14 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import Literal
+from typing import Any, Literal, Protocol
 
 import numpy as np
+from numpy.typing import NDArray
 
 from graspcore._types import FloatArray
 from graspcore.grasp import Grasp
-from graspcore.physics.model import GraspModel, SimulationError, mujoco_module
+from graspcore.physics.model import GraspModel, PhysicsParams, SimulationError, mujoco_module
 
 Outcome = Literal["held", "slipped", "dropped"]
 HELD_RISE = 0.9  # of the lift
@@ -190,22 +191,22 @@ class TrialResult:
         }
 
 
-def finger_contacts(gm: GraspModel) -> tuple[bool, bool]:
+def finger_contacts(gm: SimulatedModel) -> tuple[bool, ...]:
     """Whether each finger touches an object piece now."""
     d = gm.data
     n = d.ncon
     if n == 0:
-        return False, False
+        return (False,) * len(gm.geom_contacts)
     g = np.asarray(d.contact.geom[:n])
     pieces = np.isin(g, gm.geom_pieces)
     out = []
     for f in gm.geom_contacts:
         hit = (np.isin(g[:, 0], f) & pieces[:, 1]) | (np.isin(g[:, 1], f) & pieces[:, 0])
         out.append(bool(hit.any()))
-    return out[0], out[1]
+    return tuple(out)
 
 
-def _penetration(gm: GraspModel) -> float:
+def _penetration(gm: SimulatedModel) -> float:
     d = gm.data
     n = d.ncon
     if n == 0:
@@ -287,15 +288,97 @@ def run_trial(
         If the simulation diverged (MuJoCo warned of NaN, infinite or huge values): it would
         otherwise restart from the initial state and read as "dropped".
     """
-    mujoco = mujoco_module()
-    rollout = mujoco_module("mujoco.rollout")
-
     if not (math.isfinite(force) and force > 0):
         raise ValueError(f"the squeeze force must be a positive number of newtons, got {force!r}")
     plan = plan if plan is not None else TrialPlan()
     if carry is not None and (not gm.carry or plan.shaking):
         raise ValueError("a carry needs a model with the carry joints (build_model(..., carry=True)) and no shake")
     st = gm.set_grasp(grasp, mu)
+    normals = np.asarray(grasp.normals, dtype=np.float64)
+    meas = simulate_setup(gm, st.axis, st.hand, st.touch, st.contacts, normals, gm.joint_slides, (1.0, -1.0),
+                          force, plan, carry)  # fmt: skip
+    s = float(grasp.friction)
+    return TrialResult(
+        outcome=meas.outcome,
+        S=s,
+        mu=float(mu),
+        force=float(force),
+        predicted_hold=bool(grasp.feasible and s < mu),
+        rise=meas.rise,
+        rotation=meas.rotation,
+        slip=meas.slip,
+        t=meas.t,
+        pose=meas.pose,
+        rise_t=meas.rise_t,
+        rotation_t=meas.rotation_t,
+        slip_t=meas.slip_t,
+        penetration=meas.penetration,
+        touching=(meas.touching[0], meas.touching[1]),
+        plan=plan,
+        lift_outcome=meas.lift_outcome,
+    )
+
+
+class SimulatedModel(Protocol):
+    """What :func:`simulate_setup` reads of a built model (two fingers or a thumb and a pair)."""
+
+    model: Any
+    data: Any
+    params: PhysicsParams
+    carry: bool
+    joint_lift: int
+    joint_carry: list[int]
+    geom_contacts: list[NDArray[np.intp]]
+    geom_pieces: NDArray[np.intp]
+
+
+@dataclass(frozen=True, eq=False)
+class Measured:
+    """The figures of one simulated trial, for k fingers (see :class:`TrialResult`)."""
+
+    outcome: Outcome
+    rise: float
+    rotation: float
+    slip: FloatArray
+    t: FloatArray
+    pose: FloatArray
+    rise_t: FloatArray
+    rotation_t: FloatArray
+    slip_t: FloatArray
+    penetration: float
+    touching: tuple[bool, ...]
+    lift_outcome: Outcome | None
+
+
+def simulate_setup(
+    gm: SimulatedModel,
+    axis: FloatArray,
+    hand: FloatArray,
+    touch: FloatArray,
+    contacts: FloatArray,
+    normals: FloatArray,
+    slides: list[int],
+    signs: tuple[float, ...],
+    force: float,
+    plan: TrialPlan,
+    carry: FloatArray | None = None,
+) -> Measured:
+    """Run the trial on a model whose grasp is already set (see :func:`run_trial`).
+
+    Parameters
+    ----------
+    axis : (2,) the unit squeeze direction (of the fingers whose sign is +1).
+    hand : (2,) the hand's position.
+    touch, contacts, normals : (k, 2) each finger's body position when touching, its grasp point
+        and the outward normal there.
+    slides : (k,) the slide joint that carries each finger (one joint may carry several).
+    signs : (k,) +1 for a finger squeezing along ``axis``, -1 against it.
+    force : the squeeze force of each actuator (N); the model's first two actuators squeeze.
+    """
+    mujoco = mujoco_module()
+    rollout = mujoco_module("mujoco.rollout")
+
+    k_f = len(slides)
     m, d = gm.model, gm.data
     dt = float(m.opt.timestep)
     ctrl = trial_controls(plan, force, dt)
@@ -329,19 +412,19 @@ def run_trial(
     # fingers in the world: hand position + lift + slide along each finger's axis (no rotation)
     h = 0.5 * gm.params.thickness
     lift = q[:, int(m.jnt_qposadr[gm.joint_lift])]
-    axis3 = np.array([st.axis[0], st.axis[1], 0.0])
+    axis3 = np.array([axis[0], axis[1], 0.0])
     rot = _quat_matrices(pose[:, 3:])
-    contacts3 = np.c_[st.contacts, np.full(2, h)]
-    nrm3 = np.c_[np.asarray(grasp.normals, dtype=np.float64), np.zeros(2)]
+    contacts3 = np.c_[contacts, np.full(k_f, h)]
+    nrm3 = np.c_[normals, np.zeros(k_f)]
     # carried: the hand's horizontal offset (its own initial axes, turned into the contour frame)
     # and its turn about its centre; none without the carry joints
     cq = np.stack([q[:, int(m.jnt_qposadr[j])] for j in gm.joint_carry], axis=1) if gm.carry else None
-    hand0 = np.array([st.hand[0], st.hand[1], 0.0])
-    slip_t = np.zeros((tt.size, 2))
-    for i, sign in ((0, 1.0), (1, -1.0)):
-        slide = q[:, int(m.jnt_qposadr[gm.joint_slides[i]])]
+    hand0 = np.array([hand[0], hand[1], 0.0])
+    slip_t = np.zeros((tt.size, k_f))
+    for i, sign in enumerate(signs):
+        slide = q[:, int(m.jnt_qposadr[slides[i]])]
         # the finger point that touches the grasp point when the finger is at its touching position
-        touching = np.array([st.touch[i, 0], st.touch[i, 1], h])
+        touching = np.array([touch[i, 0], touch[i, 1], h])
         point = (
             touching[None, :]
             + (slide - gm.params.gap)[:, None] * (sign * axis3)[None, :]
@@ -349,7 +432,7 @@ def run_trial(
             + (contacts3[i] - touching)[None, :]
         )
         if cq is not None:
-            point = _carried(point, hand0, st.axis, cq)
+            point = _carried(point, hand0, axis, cq)
         local = np.einsum("kji,kj->ki", rot, point - pose[:, :3])  # R^T (p - x)
         diff = local - contacts3[i]
         tangential = diff - (diff @ nrm3[i])[:, None] * nrm3[i][None, :]
@@ -372,13 +455,8 @@ def run_trial(
     if plan.shaking:
         j = int(np.searchsorted(idx, k_shake))
         lift_outcome = _outcome(float(rise_t[j]), float(rot_t[j]), slip_t[j], plan.lift)
-    s = float(grasp.friction)
-    return TrialResult(
+    return Measured(
         outcome=outcome,
-        S=s,
-        mu=float(mu),
-        force=float(force),
-        predicted_hold=bool(grasp.feasible and s < mu),
         rise=rise,
         rotation=rotation,
         slip=slip,
@@ -389,7 +467,6 @@ def run_trial(
         slip_t=slip_t,
         penetration=penetration,
         touching=touching_end,
-        plan=plan,
         lift_outcome=lift_outcome,
     )
 
@@ -410,14 +487,14 @@ def _carried(point: FloatArray, hand: FloatArray, axis: FloatArray, cq: FloatArr
 _UNSTABLE = ("QACC", "QVEL", "QPOS", "CTRL")  # MuJoCo's warnings of an unstable simulation
 
 
-def _set_state(gm: GraspModel, state: FloatArray, spec: int) -> None:
+def _set_state(gm: SimulatedModel, state: FloatArray, spec: int) -> None:
     mujoco = mujoco_module()
 
     mujoco.mj_setState(gm.model, gm.data, state, spec)
     mujoco.mj_forward(gm.model, gm.data)
 
 
-def _state_penetration(gm: GraspModel, state: FloatArray, spec: int) -> float:
+def _state_penetration(gm: SimulatedModel, state: FloatArray, spec: int) -> float:
     _set_state(gm, state, spec)
     return _penetration(gm)
 
