@@ -5,7 +5,10 @@ seeds of the μ* map of the thumb-and-pair gripper (MATH.md, "Three fingers"): t
 families by their most stable points, then the minima with μ* > 0. ``--grasp S1 S2`` judges
 one grasp instead (thumb at S1, the pair centred at S2): ``{"mu_star", "contacts": [[x, y] ×
 3], "normals": [[nx, ny] × 3], "s": [...], ...}``, thumb first, outward normals, ``"mu_star":
-null`` where no finite μ closes it. Exit status 0, or 2 with one line on bad input.
+null`` where no finite μ closes it. ``--grasp S1 S2 --simulate [--mu MU] [--force N]`` also
+squeezes and lifts that grasp in MuJoCo (:mod:`graspcore.physics.three`) and adds ``"simulation":
+{"held", "outcome", "predicted_hold", "rise_mm", "slip_mm": [thumb, A, B], ...}``; its exit
+status is then 0 if held, 1 if not. Exit status 0, or 2 with one line on bad input.
 """
 
 from __future__ import annotations
@@ -25,6 +28,10 @@ def add_parser(subparsers: Any) -> None:
     p.add_argument("--spacing", type=float, required=True, metavar="D", help="the pair's spacing, arc length (m)")
     p.add_argument("--mu", type=float, default=None, help="also say which grasps close with this friction")
     p.add_argument("--grasp", nargs=2, type=float, metavar=("S1", "S2"), help="one grasp: thumb at S1, pair at S2 (m)")
+    p.add_argument(
+        "--simulate", action="store_true", help="with --grasp: squeeze and lift it in MuJoCo (exit 0 held, 1 not)"
+    )
+    p.add_argument("--force", type=float, default=None, help="with --simulate: squeeze of the thumb and the jaw, N")
     p.add_argument("--grid", type=int, default=128, help="C-space grid per side for the seeds (default 128)")
     p.add_argument("--json", metavar="OUT", help="write the result as JSON")
     from graspcore.cli import add_heal_argument
@@ -73,16 +80,23 @@ def run(args: argparse.Namespace) -> int:
         raise ContourError("--mu must be a friction coefficient in [0, 100)")
     if args.grasp is not None and not all(math.isfinite(v) for v in args.grasp):
         raise ContourError("--grasp needs two finite arc lengths (m)")
+    if args.simulate and args.grasp is None:
+        raise ContourError("--simulate needs --grasp S1 S2")
+    if args.force is not None and not (math.isfinite(args.force) and 0 < args.force <= 1000):
+        raise ContourError("--force must be a squeeze force in (0, 1000] N")
     if not 8 <= args.grid <= 1024:
         raise ContourError("--grid must be between 8 and 1024")
     contour, _ = load_contour_report(args.contour, heal=args.heal)
     d = check_spacing(contour, args.spacing)
+    status = 0
     if args.grasp is not None:
         data = grasp_dict(contour, float(args.grasp[0]), float(args.grasp[1]), d, args.mu)
         ms = data["mu_star"]
         print(f"mu* = {'none (no finite friction closes it)' if ms is None else f'{ms:.12g}'}")
         for name, (x, y), s in zip(("thumb", "pair A", "pair B"), data["contacts"], data["s"], strict=True):
             print(f"  {name:<7} s = {s:.6f} m  at ({x:.6f}, {y:.6f})")
+        if args.simulate:
+            status = _simulate(contour, args, d, data)
     else:
         tm = three_map(contour, d, args.grid)
         seeds = three_seeds(contour, d, args.grid, tm=tm)
@@ -102,4 +116,28 @@ def run(args: argparse.Namespace) -> int:
     if args.json:
         with open(args.json, "w", encoding="utf-8") as fh:
             json.dump(data, fh, indent=2)
-    return 0
+    return status
+
+
+def _simulate(contour: Any, args: argparse.Namespace, spacing: float, data: dict[str, Any]) -> int:
+    """Squeeze and lift the ``--grasp`` in MuJoCo; its figures go into ``data["simulation"]``."""
+    from graspcore.physics.three import build_three_model, fit_problem, run_three_trial, three_grasp
+    from graspcore.physics.trial import DEFAULT_FORCE
+
+    mu = 0.3 if args.mu is None else float(args.mu)
+    force = DEFAULT_FORCE if args.force is None else float(args.force)
+    g = three_grasp(contour, float(args.grasp[0]), float(args.grasp[1]), spacing)
+    tm = build_three_model(contour)
+    why = fit_problem(contour, g, tm.gripper)
+    if why is not None:
+        raise ContourError(f"the thumb and pair cannot sit on this grasp: {why}")
+    r = run_three_trial(tm, g, mu, force)
+    sim = r.to_dict()
+    sim["mass_kg"] = tm.mass.mass
+    data["simulation"] = sim
+    slip = " / ".join(f"{x * 1e3:.2f}" for x in r.slip)
+    print(
+        f"{r.outcome}: rise {r.rise * 1e3:.1f} mm, rotation {math.degrees(r.rotation):.2f}°, slip {slip} mm; "
+        f"μ = {mu:g}: μ* < μ predicts it {'holds' if r.predicted_hold else 'slips'}"
+    )
+    return 0 if r.held else 1

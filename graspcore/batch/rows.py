@@ -471,7 +471,7 @@ def part_rows(
             from graspcore.batch.three_rows import thumb_pair_row
 
             try:
-                thumb_pair_row(row, contour, d, grid)
+                thumb_pair_row(row, contour, d, grid, simulate=simulate is not None)
             except Exception as exc:
                 row["error"] = one_line(exc)
             rows.append(row)

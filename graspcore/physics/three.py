@@ -40,6 +40,11 @@ FINGERS = ("thumb", "fingerA", "fingerB")
 SIGNS = (1.0, -1.0, -1.0)  # the thumb squeezes along the axis, the pair against it
 # the fingers' sections may not overlap: centres at least this many radii apart
 MIN_CENTRE_GAP = 2.2
+JAW_MASS_SHARE = 0.1  # the jaw's own mass, of a finger's
+# held needs the object to turn by less than this while the squeeze comes on (deg): the soft
+# contacts' give turns it by at most 0.52° on held grasps (853 trials, benchmarks.three_physics);
+# the grasps that turned by more (0.88–5°) had slid into another grasp
+HELD_SETTLE_DEG = 1.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -125,7 +130,14 @@ def three_mjcf(
     condim = 3 if params.finger_contact == "line" else 4
     mu = 0.5
     torsion = contact_torsion(params, mu)
-    inertial = f'<inertial pos="0 0 0" mass="{params.finger_mass:.9g}" diaginertia="1e-5 1e-5 1e-5"/>'
+
+    def inertial(mass: float) -> str:
+        return f'<inertial pos="0 0 0" mass="{mass:.9g}" diaginertia="1e-5 1e-5 1e-5"/>'
+
+    # the thumb weighs what the jaw and its two fingers weigh together, so that, pushed alike,
+    # both close their gaps together (else the lighter side shoves the object along the table)
+    jaw_mass = JAW_MASS_SHARE * params.finger_mass
+    thumb_mass = 2.0 * params.finger_mass + jaw_mass
 
     def geoms(name: str) -> str:
         solid = 'contype="0" conaffinity="0" group="2"' if heights.size else 'contype="1" conaffinity="1" condim="4"'
@@ -142,12 +154,13 @@ def three_mjcf(
 
     slide = f'damping="{params.finger_damping:.9g}" limited="true" range="-0.05 0.05"'
     thumb = (
-        f'<body name="thumb" pos="0 0 0">{inertial}<joint name="slide_thumb" type="slide" axis="1 0 0" {slide}/>'
+        f'<body name="thumb" pos="0 0 0">{inertial(thumb_mass)}'
+        f'<joint name="slide_thumb" type="slide" axis="1 0 0" {slide}/>'
         f"{geoms('thumb')}</body>"
     )
-    pair = "".join(f'<body name="{n}" pos="0 0 0">{inertial}{geoms(n)}</body>' for n in FINGERS[1:])
+    pair = "".join(f'<body name="{n}" pos="0 0 0">{inertial(params.finger_mass)}{geoms(n)}</body>' for n in FINGERS[1:])
     jaw = (
-        f'<body name="jaw" pos="0 0 0">{inertial}<joint name="slide_jaw" type="slide" axis="-1 0 0" {slide}/>'
+        f'<body name="jaw" pos="0 0 0">{inertial(jaw_mass)}<joint name="slide_jaw" type="slide" axis="-1 0 0" {slide}/>'
         f"{pair}</body>"
     )
     flags = "" if s.multiccd else ' <flag multiccd="disable"/>'
@@ -278,10 +291,14 @@ class ThreeTrialResult:
     mu_star, mu, force : the grasp's μ*, the finger friction and each actuator's squeeze (N).
     predicted_hold : μ* < μ.
     rise, rotation : at the end (m, rad).
+    settle_rotation : the object's turn from the start at the end of the squeeze (rad; held
+        needs < 1°).
     slip : (3,) contact slip per finger at the end (m).
     penetration : the deepest finger penetration at the end of the squeeze (m).
     touching : (3,) whether each finger still touches at the end.
     t, pose : (k,) sample times and (k, 7) object poses x, y, z, qw, qx, qy, qz.
+    slip_t : (k, 3) contact slip per finger over time, from where it sat at the end of the
+        squeeze (zero before).
     """
 
     outcome: Outcome
@@ -296,6 +313,8 @@ class ThreeTrialResult:
     touching: tuple[bool, ...]
     t: FloatArray
     pose: FloatArray
+    slip_t: FloatArray
+    settle_rotation: float
 
     @property
     def held(self) -> bool:
@@ -331,7 +350,12 @@ def run_three_trial(
     tm: ThreeFingerModel, grasp: ThreeGrasp, mu: float, force: float = DEFAULT_FORCE, plan: TrialPlan | None = None
 ) -> ThreeTrialResult:
     """Squeeze ``grasp`` with the thumb and the jaw (``force`` N each), lift and hold; the
-    outcome as for two fingers (:func:`graspcore.physics.run_trial`).
+    outcome as for two fingers (:func:`graspcore.physics.run_trial`), except that each contact's
+    slip is measured from where it sits at the end of the squeeze: three contacts are statically
+    indeterminate, and the object turns a little on the table (< 1° measured) while the jaw's
+    force splits between its two fingers, moving the far thumb's contact up to ~1 mm before the
+    lift. That settling must turn the object by less than 1° (``HELD_SETTLE_DEG``: the contacts'
+    give; more means it slid into another grasp than the one planned), else the trial "slipped".
 
     Raises
     ------
@@ -347,9 +371,16 @@ def run_three_trial(
         raise ContourError(f"the thumb and pair cannot sit on this grasp: {why}")
     plan = plan if plan is not None else TrialPlan()
     hand, touch = tm.set_grasp(grasp, mu)
-    meas = simulate_setup(tm, grasp.axis, hand, touch, grasp.points, grasp.normals, tm.joint_slides, SIGNS, force, plan)
+    meas = simulate_setup(
+        tm, grasp.axis, hand, touch, grasp.points, grasp.normals, tm.joint_slides, SIGNS, force, plan,
+        slip_from_squeeze=True,
+    )  # fmt: skip
+    settle = float(np.interp(plan.lift_start, meas.t, meas.rotation_t))
+    outcome: Outcome = meas.outcome
+    if outcome == "held" and settle >= math.radians(HELD_SETTLE_DEG):
+        outcome = "slipped"
     return ThreeTrialResult(
-        outcome=meas.outcome,
+        outcome=outcome,
         mu_star=grasp.mu_star,
         mu=float(mu),
         force=float(force),
@@ -361,4 +392,6 @@ def run_three_trial(
         touching=meas.touching,
         t=meas.t,
         pose=meas.pose,
+        slip_t=meas.slip_t,
+        settle_rotation=settle,
     )

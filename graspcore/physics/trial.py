@@ -362,6 +362,7 @@ def simulate_setup(
     force: float,
     plan: TrialPlan,
     carry: FloatArray | None = None,
+    slip_from_squeeze: bool = False,
 ) -> Measured:
     """Run the trial on a model whose grasp is already set (see :func:`run_trial`).
 
@@ -374,6 +375,8 @@ def simulate_setup(
     slides : (k,) the slide joint that carries each finger (one joint may carry several).
     signs : (k,) +1 for a finger squeezing along ``axis``, -1 against it.
     force : the squeeze force of each actuator (N); the model's first two actuators squeeze.
+    slip_from_squeeze : measure each contact's slip from where it sits at the end of the squeeze
+        (the lift's start) instead of from its grasp point.
     """
     mujoco = mujoco_module()
     rollout = mujoco_module("mujoco.rollout")
@@ -436,6 +439,8 @@ def simulate_setup(
         local = np.einsum("kji,kj->ki", rot, point - pose[:, :3])  # R^T (p - x)
         diff = local - contacts3[i]
         tangential = diff - (diff @ nrm3[i])[:, None] * nrm3[i][None, :]
+        if slip_from_squeeze:
+            tangential = tangential - tangential[int(np.searchsorted(idx, k_ref))]
         slip_t[:, i] = np.sqrt(np.einsum("ki,ki->k", tangential, tangential))
     slip_t[tt < plan.lift_start - 1e-12] = 0.0
     rise_t = pose[:, 2] - pose[0, 2]

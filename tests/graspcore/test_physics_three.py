@@ -47,7 +47,7 @@ def test_held_when_mu_star_is_clearly_below_mu(
         assert r.rise > 0.049 and math.degrees(r.rotation) < 1.0 and np.all(r.slip < 5e-4)
         assert all(r.touching) and r.penetration < 5e-4
     else:
-        assert np.max(r.slip) > 1e-3  # the object turned out of the fingers
+        assert math.degrees(r.rotation) > 5.0  # the object turned in the fingers as the squeeze came on
 
 
 def test_fingers_that_cannot_sit_are_refused(rect: ThreeFingerModel) -> None:
@@ -59,3 +59,34 @@ def test_fingers_that_cannot_sit_are_refused(rect: ThreeFingerModel) -> None:
     # a spacing below the fingers' diameter: their sections overlap
     g = three_grasp(rect.contour, 0.03, W + H + 0.03, 0.005)
     assert "overlap" in str(fit_problem(rect.contour, g, rect.gripper))
+
+
+def test_cli_simulates_one_grasp(tmp_path) -> None:
+    import json
+
+    from graspcore.cli import main
+
+    f = tmp_path / "rect.json"
+    f.write_text(json.dumps({"kind": "polygon", "vertices": [[0, 0], [W, 0], [W, H], [0, H]]}))
+    out = tmp_path / "g.json"
+    # the thumb at x = 0.03 below, the pair centred at x = 0.035 above: inside the band
+    argv = ["three", str(f), "--spacing", str(D), "--grasp", "0.03", "0.115", "--simulate", "--mu", "0.2"]
+    assert main([*argv, "--json", str(out)]) == 0
+    sim = json.loads(out.read_text())["simulation"]
+    assert sim["held"] is True and sim["predicted_hold"] is True and len(sim["slip_mm"]) == 3
+    assert main(["three", str(f), "--spacing", str(D), "--simulate"]) == 2  # --simulate needs --grasp
+
+
+def test_batch_simulates_the_best_thumb_pair_seed(tmp_path) -> None:
+    import json
+
+    from graspcore.batch.rows import load_simulator, part_rows
+    from graspcore.batch.spec import spec_from_dict
+
+    f = tmp_path / "rect.json"
+    f.write_text(json.dumps({"kind": "polygon", "vertices": [[0, 0], [W, 0], [W, H], [0, H]]}))
+    spec = spec_from_dict("tp", {"finger": "thumb_pair", "spacing": D, "mu": 0.3, "force": 15.0})
+    (row,) = part_rows("rect", str(f), (spec,), "s", 16, simulate=load_simulator())
+    # the best seed is a band's centre (μ* = 0, shares 1/2, 1/4, 1/4): held
+    assert row["error"] is None and row["best_S"] == 0.0 and row["sim_held"] is True
+    assert "simulated the best seed" in row["best_reachable_reason"]
