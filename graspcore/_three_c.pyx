@@ -27,7 +27,11 @@ cdef double P_SGN[15][4]
 cdef int P_SKIP_FINGERS[15][2]  # the two fingers of a same-side pair of edges, or -1
 
 
-def _perm_sign(seq):
+def perm_sign(seq):
+    """The sign (±1) of the permutation that sorts ``seq`` (distinct items).
+
+    Shared with the numpy reference (:mod:`graspcore.three.mu`), which imports it from here.
+    """
     s = 1
     a = list(seq)
     for i in range(len(a)):
@@ -50,7 +54,7 @@ def _build_tables():
             rows = tuple(2 * (e // 2) + x for e, x in zip(tri, choice))
             if len(set(rows)) < 3:
                 continue
-            mult = _perm_sign(rows)
+            mult = perm_sign(rows)
             for e, x in zip(tri, choice):
                 if x and e % 2:
                     mult = -mult
@@ -64,7 +68,7 @@ def _build_tables():
         others = [e for e in range(6) if e not in (a, b)]
         for j, e in enumerate(others):
             P_TRI[p][j] = index[tuple(sorted((a, b, e)))]
-            P_SGN[p][j] = _perm_sign((a, b, e))
+            P_SGN[p][j] = perm_sign((a, b, e))
         if a // 2 != b // 2 and a % 2 == b % 2:
             P_SKIP_FINGERS[p][0] = a // 2
             P_SKIP_FINGERS[p][1] = b // 2
@@ -145,26 +149,53 @@ cdef double root_in(double* c, double lo, double hi, double flo) noexcept nogil:
     return 0.5 * (lo + hi)
 
 
-cdef inline void narrow(double (*coef)[4], bint* skip, double theta, double* lo, double* hi, double* slo,
-                        double* shi, double* smid) noexcept nogil:
-    """Test closure at θ and move the bracket's end (and its sign vector) there."""
+cdef inline int narrow(double (*coef)[4], bint* skip, double theta, double* lo, double* hi, double* slo,
+                       double* shi, double* smid) noexcept nogil:
+    """Test closure at θ and move the bracket's end (and its sign vector) there: 1 if closed
+    there, 0 if not, -1 if θ is outside the bracket (nothing tested)."""
     cdef int i
     if not (lo[0] < theta < hi[0]):
-        return
+        return -1
     values_at(coef, tan(theta), smid)
     if closed(smid, skip):
         hi[0] = theta
         for i in range(20):
             shi[i] = sgn(smid[i])
-    else:
-        lo[0] = theta
-        for i in range(20):
-            slo[i] = sgn(smid[i])
+        return 1
+    lo[0] = theta
+    for i in range(20):
+        slo[i] = sgn(smid[i])
+    return 0
 
 
-cdef double mu_one(double* pt, double* tg, double hint) noexcept nogil:
+cdef inline void bracket_hint(double (*coef)[4], bint* skip, double hint, double* lo, double* hi, double* slo,
+                              double* shi, double* smid) noexcept nogil:
+    """Narrow the bracket to μ* within ±1 % of ``hint``; where μ* lies outside, widen the
+    step fourfold on that side (±4 %, ±16 %, ±64 %) before bisection takes over, so a guess
+    that is close but not that close still saves most of the bisection."""
+    cdef double w = 0.01
+    cdef int k, c
+    c = narrow(coef, skip, atan(hint * (1.0 + w)), lo, hi, slo, shi, smid)
+    if c == 1:  # μ* below (1 + w) hint: find an open point below
+        for k in range(4):
+            if narrow(coef, skip, atan(hint * (1.0 - w)), lo, hi, slo, shi, smid) != 1:
+                return
+            w *= 4.0
+            if w >= 1.0:
+                return
+    elif c == 0:  # μ* above: find a closed point above
+        for k in range(4):
+            w *= 4.0
+            if narrow(coef, skip, atan(hint * (1.0 + w)), lo, hi, slo, shi, smid) != 0:
+                return
+
+
+cdef double mu_one(double* pt, double* tg, double hint, int* which) noexcept nogil:
     """μ* of three contacts: points pt[6] and tangents tg[6] (x, y per contact); ``hint``, a
-    neighbour's μ* (or 0), narrows the first bracket to ±1 % of it."""
+    neighbour's μ* (or 0), narrows the first bracket to ±1 % of it. ``which`` (in and out):
+    the determinant whose root the neighbour's μ* was (-1: none); its root next to ``hint``,
+    if closure starts there (the same test as below), is μ* at once. On return, the
+    determinant whose root μ* is (-1 if μ* is 0, +inf or the bisection's end)."""
     cdef double base[6][3]
     cdef double bdet[20]
     cdef double coef[20][4]
@@ -173,7 +204,8 @@ cdef double mu_one(double* pt, double* tg, double hint) noexcept nogil:
     cdef double smid[20]
     cdef bint skip[15]
     cdef double roots[4]
-    cdef int nroot
+    cdef int rootdet[4]
+    cdef int nroot, w, jw
     cdef double tx[3]
     cdef double ty[3]
     cdef double qx[3]
@@ -231,15 +263,35 @@ cdef double mu_one(double* pt, double* tg, double hint) noexcept nogil:
         if f1 >= 0:
             skip[i] = (fabs(pt[2 * f1] - pt[2 * f2]) + fabs(pt[2 * f1 + 1] - pt[2 * f2 + 1]) <= SAME_CONTACT * spread
                        and fabs(tx[f1] - tx[f2]) + fabs(ty[f1] - ty[f2]) <= SAME_CONTACT)
+    w = which[0]
+    which[0] = -1
     if not closed(shi, skip):
         return INFINITY
     if closed(slo, skip):
         return 0.0
+    if 0 <= w < 20 and hint > 0 and hint < INFINITY:
+        # along a row μ* is mostly the root of one determinant: Newton from the guess on it,
+        # then the closure test that makes any candidate μ* (1e-14, as below)
+        x = hint
+        for it in range(12):
+            mu = dpoly(coef[w], x)
+            if mu == 0:
+                break
+            mid = poly(coef[w], x) / mu
+            x -= mid
+            if fabs(mid) <= 2e-16 * fabs(x):
+                if x > 0:
+                    values_at(coef, x * (1.0 + 1e-14), smid)
+                    if closed(smid, skip):
+                        values_at(coef, x * (1.0 - 1e-14), smid)
+                        if not closed(smid, skip):
+                            which[0] = w
+                            return x
+                break
     lo = 0.0
     hi = 0.5 * M_PI
     if hint > 0 and hint < INFINITY:
-        narrow(coef, skip, atan(hint * 1.01), &lo, &hi, slo, shi, smid)
-        narrow(coef, skip, atan(hint * 0.99), &lo, &hi, slo, shi, smid)
+        bracket_hint(coef, skip, hint, &lo, &hi, slo, shi, smid)
     for it in range(80):
         # one determinant alone changing sign across the bracket: closure starts at its root
         nflip = 0
@@ -256,14 +308,18 @@ cdef double mu_one(double* pt, double* tg, double hint) noexcept nogil:
             for i in range(20):
                 if slo[i] * shi[i] < 0:
                     roots[nroot] = root_in(coef[i], mu_lo, mu_hi, slo[i])
+                    rootdet[nroot] = i
                     nroot += 1
             for i in range(nroot):  # insertion sort of at most 4
                 x = roots[i]
+                jw = rootdet[i]
                 j = i - 1
                 while j >= 0 and roots[j] > x:
                     roots[j + 1] = roots[j]
+                    rootdet[j + 1] = rootdet[j]
                     j -= 1
                 roots[j + 1] = x
+                rootdet[j + 1] = jw
             for i in range(nroot):
                 x = roots[i]
                 # 1e-14: two roots closer than that are one to the caller (rounding is ~1e-16)
@@ -271,6 +327,7 @@ cdef double mu_one(double* pt, double* tg, double hint) noexcept nogil:
                 if closed(smid, skip):
                     values_at(coef, x * (1.0 - 1e-14), smid)
                     if not closed(smid, skip):
+                        which[0] = rootdet[i]
                         return x
                     break
         mid = 0.5 * (lo + hi)
@@ -298,6 +355,7 @@ def mu_triples(const double[:, :, ::1] points, const double[:, :, ::1] tangents)
     cdef double[::1] out = out_a
     cdef double pt[6]
     cdef double tg[6]
+    cdef int which
     with nogil:
         for i in range(m):
             for j in range(3):
@@ -305,7 +363,8 @@ def mu_triples(const double[:, :, ::1] points, const double[:, :, ::1] tangents)
                 pt[2 * j + 1] = points[i, j, 1]
                 tg[2 * j] = tangents[i, j, 0]
                 tg[2 * j + 1] = tangents[i, j, 1]
-            out[i] = mu_one(pt, tg, 0.0)
+            which = -1
+            out[i] = mu_one(pt, tg, 0.0, &which)
     return out_a
 
 
@@ -318,8 +377,11 @@ def mu_grid(const double[:, ::1] r1, const double[:, ::1] t1, const double[:, ::
     cdef double[:, ::1] out = out_a
     cdef double pt[6]
     cdef double tg[6]
+    cdef double hint, m1, m2
+    cdef int which
     with nogil:
         for i in range(n):
+            which = -1
             pt[0] = r1[i, 0]
             pt[1] = r1[i, 1]
             tg[0] = t1[i, 0]
@@ -333,6 +395,15 @@ def mu_grid(const double[:, ::1] r1, const double[:, ::1] t1, const double[:, ::
                 tg[3] = ta[j, 1]
                 tg[4] = tb[j, 0]
                 tg[5] = tb[j, 1]
-                # the neighbour along the row is a close guess: μ* is continuous off the corners
-                out[i, j] = mu_one(pt, tg, out[i, j - 1] if j > 0 else 0.0)
+                # the row's last two cells, extrapolated, are a close guess (μ* is continuous,
+                # piecewise smooth, off the corners; linear on a rectangle's faces)
+                hint = 0.0
+                if j > 0:
+                    m1 = out[i, j - 1]
+                    hint = m1
+                    if j > 1:
+                        m2 = out[i, j - 2]
+                        if 0 < m2 < INFINITY and 0 < m1 < INFINITY and 2.0 * m1 - m2 > 0:
+                            hint = 2.0 * m1 - m2
+                out[i, j] = mu_one(pt, tg, hint, &which)
     return out_a

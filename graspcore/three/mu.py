@@ -19,6 +19,8 @@ from dataclasses import dataclass
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+# one permutation sign for both (no cycle: the compiled module imports nothing of graspcore)
+from graspcore._three_c import perm_sign
 from graspcore._types import FloatArray
 from graspcore.errors import ContourError
 
@@ -37,16 +39,6 @@ def _triple_index() -> dict[tuple[int, int, int], int]:
     return {t: i for i, t in enumerate(TRIPLES)}
 
 
-def _perm_sign(seq: tuple[int, ...]) -> int:
-    s = 1
-    a = list(seq)
-    for i in range(len(a)):
-        for j in range(i + 1, len(a)):
-            if a[i] > a[j]:
-                s = -s
-    return s
-
-
 def pair_table() -> tuple[NDArray[np.intp], NDArray[np.int8]]:
     """For each of the 15 edge pairs (a, b) and the 4 other edges k: the triple index of
     sorted(a, b, k) and the sign of the permutation, so that det(w_a, w_b, w_k) =
@@ -58,7 +50,7 @@ def pair_table() -> tuple[NDArray[np.intp], NDArray[np.int8]]:
         others = [k for k in range(N_EDGES) if k not in (a, b)]
         for j, k in enumerate(others):
             tri[p, j] = index[tuple(sorted((a, b, k)))]  # type: ignore[index]
-            sgn[p, j] = _perm_sign((a, b, k))
+            sgn[p, j] = perm_sign((a, b, k))
     return tri, sgn
 
 
