@@ -26,7 +26,12 @@ def add_parser(subparsers: Any) -> None:
     p = subparsers.add_parser("three", help="a thumb against a pair of fingers: μ*, the least friction that closes")
     p.add_argument("contour", help="contour file: JSON, SVG, DXF, CSV or .npy")
     p.add_argument("--spacing", type=float, required=True, metavar="D", help="the pair's spacing, arc length (m)")
-    p.add_argument("--mu", type=float, default=None, help="also say which grasps close with this friction")
+    p.add_argument(
+        "--mu",
+        type=float,
+        default=None,
+        help="also say which grasps close with this friction (with --simulate: the fingers' friction, default 0.3)",
+    )
     p.add_argument("--grasp", nargs=2, type=float, metavar=("S1", "S2"), help="one grasp: thumb at S1, pair at S2 (m)")
     p.add_argument(
         "--simulate", action="store_true", help="with --grasp: squeeze and lift it in MuJoCo (exit 0 held, 1 not)"

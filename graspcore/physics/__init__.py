@@ -1,4 +1,4 @@
-"""Physics check of two-finger grasps with MuJoCo (imported lazily: ``import graspcore`` stays light).
+"""Physics check of two-finger and thumb-and-pair grasps with MuJoCo (imported lazily).
 
 - :mod:`~graspcore.physics.mass`: exact mass properties of the extruded outline.
 - :mod:`~graspcore.physics.decompose`: convex decomposition of the outline for collisions.
