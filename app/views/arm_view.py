@@ -39,7 +39,9 @@ from app.arm.scara import DEFAULT_GEOMETRY, camera_pose, finger_points
 from app.arm.urdf import load_urdf, scara_urdf
 from app.physics_lift import ArmPhysics
 from app.views import _nodes as nd
+from app.views.prism import prism_mesh
 from app.views.reach_view import ReachOverlay, reach_rgba
+from app.views.scene_view import SceneView, clutter_blocked, seed_clutter
 from app.worker import CPU_SLOTS, LatestWorker
 from graspcore._types import FloatArray
 from graspcore.contour import Contour
@@ -295,44 +297,7 @@ class ArmPlayer:
 
 
 # ---------------------------------------------------------------------- meshes
-def prism_mesh(contour: Contour, origin: FloatArray, height: float, max_points: int = 360) -> tuple[FloatArray, Any]:
-    """The object as a prism: vertices (m, 3) and faces (k, 3) in its own frame (origin at
-    ``origin``, underside at z = 0)."""
-    import shapely
-
-    pts = np.asarray(contour.dense_points) - origin
-    step = max(1, pts.shape[0] // max_points)
-    ring = pts[::step]
-    poly = shapely.Polygon(ring)
-    if hasattr(shapely, "constrained_delaunay_triangles"):  # shapely >= 2.1
-        tris = shapely.get_parts(shapely.constrained_delaunay_triangles(poly))
-    else:  # Delaunay of the outline's points, keeping the triangles inside it
-        every = shapely.get_parts(shapely.delaunay_triangles(shapely.MultiPoint(ring)))
-        tris = every[shapely.contains(poly, shapely.centroid(every))]
-    top = np.array([np.asarray(t.exterior.coords)[:3] for t in tris]).reshape(-1, 3, 2)
-    e1, e2 = top[:, 1] - top[:, 0], top[:, 2] - top[:, 0]
-    area = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
-    top[area < 0] = top[area < 0][:, ::-1]
-    k = top.shape[0]
-    v_top = np.concatenate([top.reshape(-1, 2), np.full((3 * k, 1), height)], axis=1)
-    v_bot = np.concatenate([top[:, ::-1].reshape(-1, 2), np.zeros((3 * k, 1))], axis=1)
-    a = ring
-    b = np.roll(ring, -1, axis=0)
-    m = a.shape[0]
-    quad = np.stack(
-        [
-            np.c_[a, np.zeros(m)],
-            np.c_[b, np.zeros(m)],
-            np.c_[b, np.full(m, height)],
-            np.c_[a, np.zeros(m)],
-            np.c_[b, np.full(m, height)],
-            np.c_[a, np.full(m, height)],
-        ],
-        axis=1,
-    ).reshape(-1, 3)
-    verts = np.concatenate([v_top, v_bot, quad])
-    faces = np.arange(verts.shape[0], dtype=np.int32).reshape(-1, 3)
-    return verts, faces
+# prism_mesh: app.views.prism (the scene view draws the neighbours with it too)
 
 
 def _yaw_wxyz(yaw: float) -> tuple[float, float, float, float]:
@@ -411,6 +376,7 @@ class ArmView:
         )
         self.player = ArmPlayer(self._show_time, f"arm-player-{client.client_id}")
         self.physics = ArmPhysics(self)  # the lift simulated in MuJoCo, the seeds' physics check
+        self.scene_view = SceneView(self)  # the other objects on the table, pick and place among them
         try:
             with client.atomic():
                 self._build_scene()
@@ -425,6 +391,7 @@ class ArmView:
         if self.enabled:
             self.worker.start()
             self.physics.start()
+            self.scene_view.start()
             self.kick()
 
     def close(self) -> None:
@@ -432,6 +399,7 @@ class ArmView:
         self.player.stop()
         self.worker.stop()
         self.physics.close()
+        self.scene_view.close()
 
     def kick(self) -> None:
         if self.enabled:
@@ -563,6 +531,7 @@ class ArmView:
                 self.pose_y = gui.add_slider("y (m)", POSE_LIMITS[1][0], POSE_LIMITS[1][1], 0.005, self._pose.y)
                 self.pose_theta = gui.add_slider("Turn (deg)", -180.0, 180.0, 1.0, 0.0)
                 self.pose_reset = gui.add_button("Reset object")
+            self.scene_view.build_gui(gui)
         a = self.ctx.guard_async  # a failure notifies, the session goes on
         for h in (self.radius, self.plate_width, self.opening, self.stroke):
             h.on_update(a(self._on_gripper_param))
@@ -765,7 +734,7 @@ class ArmView:
                     "/arm/object/outline", nd.segments3(outline, OBJECT_HEIGHT + 0.0006, closed=True), OUTLINE_RGB,
                     thickness=0.0025,
                 )  # fmt: skip
-        if self.plan is None or self.plan.pose != pose:
+        if (self.plan is None or self.plan.pose != pose) and not self.scene_view.playing:
             self._place_object(pose)
 
     def _place_object(self, pose: ObjectPose) -> None:
@@ -814,7 +783,7 @@ class ArmView:
 
     def _sync_mask(self, res: Any, gripper: GripperModel, pose: ObjectPose) -> None:
         shade = bool(self.shade.value)
-        key = (id(res), gripper, pose, shade)
+        key = (id(res), gripper, pose, shade, self.scene_view.version)
         if key == self._mask_key:
             return
         self._mask_key = key
@@ -823,13 +792,17 @@ class ArmView:
             return
         m = reach_mask(res.contour, gripper, res.cspace)
         arm = arm_mask(m, pose, object_origin(res.contour))
+        if self.scene_view.neighbours:  # grasps a neighbour blocks are hatched as the arm's
+            arm &= ~clutter_blocked(self.scene_view.scene(), m, gripper, m.reachable & arm)
         self.reach_overlay.show(reach_rgba(m.reachable, arm, m.code), True)
         self._mask_fraction = float(np.mean(m.reachable & arm))
 
     def _seed_reach(self, res: Any) -> dict[int, SeedReach]:
         gripper = self.gripper
         pose = self.pose
-        key = (id(res), gripper, pose)
+        table = getattr(self, "scene_view", None)  # the other objects on the table (None: only the part)
+        scene = None if table is None or not table.neighbours else table.scene()
+        key = (id(res), gripper, pose, 0 if table is None else table.version)
         with self._lock:
             if key == self._seed_key:
                 return self._seed_cache
@@ -851,6 +824,10 @@ class ArmView:
                 out[int(sd.rank)] = SeedReach(False, reach_label(r, gripper), r.reason, r, g)
                 continue
             ok, why = arm_reach(r.placement, pose, origin)
+            blocked = seed_clutter(scene, g, gripper) if ok and scene is not None else None  # a neighbour in the way
+            if blocked is not None:
+                out[int(sd.rank)] = SeedReach(False, blocked.label, blocked.reason, r, g)
+                continue
             out[int(sd.rank)] = SeedReach(ok, "" if ok else "out of reach", why, r, g)
         changed = False
         with self._lock:
@@ -997,6 +974,23 @@ class ArmView:
         if play and not self._camera_on_arm:  # a follower's camera follows the presenter's
             self.set_camera()
         self.player.load(plan.duration, play=play)
+
+    def hand_over(self) -> None:
+        """The scene view plays a pick and place: this view's own clip stops and its gizmo hides."""
+        self._drop_plan("a pick and place is playing")
+        with self.client.atomic():
+            self.handle.visible = False
+
+    def show_scene_frame(self, q: FloatArray, obj: tuple[float, float, float, float]) -> None:
+        """One frame of the scene view's pick and place (its player thread): the joints ``q``
+        (6,) and the part at ``obj`` = (x, y of its bounding-box centre, z, turn in rad)."""
+        urdf = self._urdf
+        if urdf is None:
+            return
+        with self.client.atomic():
+            urdf.update_cfg(q)
+            self.object_node.position = (obj[0], obj[1], obj[2])
+            self.object_node.wxyz = _yaw_wxyz(obj[3])
 
     # ------------------------------------------------------------------ presenter mode
     def _kick_followers(self) -> None:

@@ -1,0 +1,149 @@
+"""The arm's table as a scene (issue 29, app side): the scene file round trip, a neighbour that
+blocks seeds in the seed table and on the C-space hatch (and frees them 40 mm away), and the
+pick-and-place plan of the "Plan pick and place" button."""
+
+from __future__ import annotations
+
+import json
+import math
+import re
+import threading
+from types import SimpleNamespace
+from typing import Any
+
+import numpy as np
+import pytest
+
+from app.arm.planner import ObjectPose, object_origin
+from app.views.arm_view import ArmView
+from app.views.scene_view import (
+    PART_NAME,
+    arm_scene,
+    clutter_blocked,
+    neighbour,
+    object_pose,
+    plan_in_scene,
+    read_scene,
+    scene_bytes,
+    scene_pose,
+    seed_clutter,
+)
+from graspcore.analysis import analyze
+from graspcore.errors import ContourError
+from graspcore.formats import parse_contour
+from graspcore.grasp import grasp_at_s
+from graspcore.gripper import reach_mask, thin
+from graspcore.scene import Scene
+
+W, H = 0.04, 0.03  # the part: a 40 x 30 mm box
+GRIPPER = thin(0.004)
+PART_POSE = ObjectPose(0.55, -0.2, 0.0)
+
+
+def box(w: float, h: float, x0: float = 0.0, y0: float = 0.0) -> Any:
+    v = [[x0 - w / 2, y0 - h / 2], [x0 + w / 2, y0 - h / 2], [x0 + w / 2, y0 + h / 2], [x0 - w / 2, y0 + h / 2]]
+    return parse_contour(json.dumps({"kind": "polygon", "vertices": v}).encode(), "box.json")
+
+
+def mug_at(gap: float) -> Any:
+    """A 60 x 20 mm, 50 mm tall 'mug' along the part's top face (+y), ``gap`` from it."""
+    return neighbour(box(0.06, 0.02), "mug", (PART_POSE.x, PART_POSE.y + H / 2 + gap + 0.01), height=0.05)
+
+
+def test_poses_and_the_scene_file_round_trip() -> None:
+    # a part whose outline origin is off its bounding box: the two conventions differ
+    part = box(W, H, 0.01, -0.02)
+    p = ObjectPose(0.5, 0.1, math.radians(30.0))
+    sp = scene_pose(p, object_origin(part))
+    q = object_pose(sp, object_origin(part))
+    assert (q.x, q.y, q.theta) == pytest.approx((p.x, p.y, p.theta), abs=1e-12)
+    scene = arm_scene(part, p, (mug_at(0.02),))
+    # the pose places the bounding-box centre at (x, y): the footprint is centred there
+    c = scene.objects[0].footprint().envelope.centroid
+    assert (c.x, c.y) == pytest.approx((p.x, p.y), abs=1e-9)
+
+    back = read_scene(scene_bytes(scene))
+    assert [o.name for o in back.objects] == [PART_NAME, "mug"]
+    for a, b in zip(scene.objects, back.objects, strict=True):
+        assert b.pose == pytest.approx(a.pose, abs=1e-12) and b.height == a.height
+        np.testing.assert_allclose(b.outline(), a.outline(), atol=1e-12)
+    assert scene_bytes(back) == scene_bytes(scene)
+    # an uploaded scene reads no file of the server, only samples by their file name
+    bad = {"objects": [{"contour": "/etc/hostname", "pose": [0, 0, 0], "height": 0.02}]}
+    with pytest.raises(ContourError, match="inline or a sample's file name"):
+        read_scene(json.dumps(bad).encode())
+    with pytest.raises(ContourError, match="not valid JSON"):
+        read_scene(b"{")
+
+
+def _arm(part: Any, scene: Scene) -> Any:
+    """What ArmView._seed_reach reads of itself, with the scene view's table."""
+    snap = SimpleNamespace(contour=part)
+    ctx = SimpleNamespace(session=SimpleNamespace(snapshot=lambda: snap), request_analysis=lambda: None)
+    table = SimpleNamespace(neighbours=scene.objects[1:], version=id(scene), scene=lambda: scene)
+    return SimpleNamespace(gripper=GRIPPER, pose=PART_POSE, _lock=threading.RLock(), _seed_key=None, _seed_cache={},
+                           _judged=None, ctx=ctx, scene_view=table)  # fmt: skip
+
+
+def test_a_neighbour_blocks_seeds_in_the_table_and_the_hatch_and_frees_them_40_mm_away() -> None:
+    part = box(W, H)
+    an = analyze(part, grid=64)
+    res = SimpleNamespace(contour=part, seeds=an.seeds, analysis=an)
+    near = arm_scene(part, PART_POSE, (mug_at(0.002),))
+    far = arm_scene(part, PART_POSE, (mug_at(0.042),))
+
+    # the seed table: the seeds across the top and bottom faces are blocked, with the reason
+    got_near = ArmView._seed_reach(_arm(part, near), res)  # type: ignore[arg-type]
+    got_far = ArmView._seed_reach(_arm(part, far), res)  # type: ignore[arg-type]
+    across = [r for r, v in got_far.items() if v.grasp is not None and np.allclose(np.abs(v.grasp.points[:, 1]), H / 2)]
+    assert across, "the box has a seed across its 30 mm faces"
+    for rank in across:
+        assert got_far[rank].reachable and got_far[rank].label == ""
+        v = got_near[rank]
+        assert not v.reachable and re.fullmatch(r"finger [12] would hit the mug", v.label)
+        assert v.reason.startswith("Finger") and "mug on its way down" in v.reason
+    # the seeds across the 40 mm faces stay free: the mug is beside neither of their fingers
+    for rank, v in got_far.items():
+        if rank not in across and v.reachable:
+            assert got_near[rank].reachable
+
+    # the same grasp, by hand: blocked 2 mm away, free 40 mm away
+    g = grasp_at_s(part, W / 2, W + H + W / 2)
+    blocked = seed_clutter(near, g, GRIPPER)
+    assert blocked is not None and blocked.label == "finger 2 would hit the mug"
+    assert seed_clutter(far, g, GRIPPER) is None
+
+    # the C-space hatch: cell for cell what clutter_reach says, on the reachable cells
+    m = reach_mask(part, GRIPPER, 48)
+    hatch_near = clutter_blocked(near, m, GRIPPER, m.reachable)
+    assert hatch_near.any() and not clutter_blocked(far, m, GRIPPER, m.reachable).any()
+    s = np.arange(48) * (part.perimeter / 48)
+    cells = np.argwhere(m.reachable)
+    rng = np.random.default_rng(0)
+    for i, j in cells[rng.choice(len(cells), size=min(120, len(cells)), replace=False)]:
+        verdict = seed_clutter(near, grasp_at_s(part, s[i], s[j]), GRIPPER)
+        assert hatch_near[i, j] == (verdict is not None), (i, j)
+
+
+def test_plan_pick_and_place_on_a_small_scene_plays_or_says_why_not() -> None:
+    part = box(W, H)
+    wall = neighbour(box(0.2, 0.02), "wall", (0.55, 0.0), height=0.15)
+    scene = arm_scene(part, PART_POSE, (wall,))
+    g = grasp_at_s(part, W / 2, W + H + W / 2)
+    place = scene_pose(ObjectPose(0.55, 0.2, 0.0), object_origin(part))
+    out = plan_in_scene(scene, g, place, GRIPPER, mu=0.3, simulate=False)
+    assert out.plan is not None and out.message.startswith("**Planned:**")
+    assert "holds (S < μ; not simulated)" in out.message
+    js = out.plan.to_json(rate=30.0)
+    assert min(js["clearance"]) >= 0.0
+    assert js["object_pose"][-1][:2] == pytest.approx(place[:2], abs=1e-9)
+    # the frames the player shows: the arm view's object node takes the bounding-box centre
+    from app.views.scene_view import _bbox_pose
+
+    x, y, z, th = _bbox_pose(np.asarray(js["object_pose"][-1]), object_origin(part))
+    assert (x, y, z, th) == pytest.approx((0.55, 0.2, 0.0, 0.0), abs=1e-9)
+
+    blocked = arm_scene(part, PART_POSE, (wall, mug_at(0.002)))
+    no = plan_in_scene(blocked, g, place, GRIPPER, mu=0.3, simulate=False)
+    assert no.plan is None
+    assert no.message == "**No plan:** the grasp is blocked: finger 2 would hit the mug on its way down."
