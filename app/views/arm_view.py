@@ -41,7 +41,7 @@ from app.physics_lift import ArmPhysics
 from app.views import _nodes as nd
 from app.views.prism import prism_mesh
 from app.views.reach_view import ReachOverlay, reach_rgba
-from app.views.scene_view import SceneView, clutter_blocked, seed_clutter
+from app.views.scene_view import SceneView, SeedClutter, clutter_blocked, seed_clutter
 from app.worker import CPU_SLOTS, LatestWorker
 from graspcore._types import FloatArray
 from graspcore.contour import Contour
@@ -472,6 +472,7 @@ class ArmView:
                 return  # the browser echoes poses in single precision: that is not a move
             self._pose = p
         self.kick()
+        self.scene_view.kick()  # the part moved on the scene's table: its default place too
         self._kick_followers()
 
     def request(self, what: str) -> None:
@@ -721,6 +722,7 @@ class ArmView:
         key = id(contour)
         if key != self._object_key and not dragging:  # while a control point is dragged, the old prism stays
             self._object_key = key
+            self.scene_view.kick()  # the place target shows the new outline
             self._contour = contour
             self._origin = object_origin(contour)
             v, f = prism_mesh(contour, self._origin, OBJECT_HEIGHT)
@@ -857,7 +859,7 @@ class ArmView:
 
     def _sync_selected(self, snap: Any, gripper: GripperModel, pose: ObjectPose) -> None:
         sel = snap.selection
-        key = (id(snap.contour), None if sel is None else sel.u, gripper, pose, snap.mu)
+        key = (id(snap.contour), None if sel is None else sel.u, gripper, pose, snap.mu, self.scene_view.version)
         if key == self._sel_key:
             return
         self._sel_key = key
@@ -868,6 +870,9 @@ class ArmView:
             r = reachability(snap.contour, g, gripper)
             if r.reachable:
                 ok, why = arm_reach(r.placement, pose, object_origin(snap.contour))
+                blocked = self._clutter(g, gripper) if ok else None
+                if blocked is not None:
+                    ok, why = False, blocked.reason
             else:
                 ok, why = False, r.reason
             fc = g.feasible and g.friction < snap.mu
@@ -907,6 +912,10 @@ class ArmView:
             )
             return
         g = evaluate_grasp(snap.contour, sel.u[0], sel.u[1])
+        blocked = self._clutter(g, gripper)
+        if blocked is not None:  # the reach is planned on an empty table: refuse what a neighbour blocks
+            self.ctx.notify("Unreachable grasp", blocked.reason, color="yellow", key="arm-unreachable")
+            return
         plan = plan_reach(snap.contour, g, gripper, pose=pose, mu=snap.mu)
         self._start(plan)
         if not plan.reachable:
@@ -925,6 +934,10 @@ class ArmView:
             g = sd.grasp if got is None or got.grasp is None else got.grasp
             plan = plan_reach(snap.contour, g, gripper, pose=pose, mu=snap.mu)
             tag = f"#{sd.rank + 1} (type {sd.type}, S = {sd.grasp.friction:.3f})"
+            blocked = self._clutter(g, gripper)
+            if blocked is not None:
+                log_lines.append(f"{tag}: skipped — {blocked.label}")
+                continue
             if not plan.reachable:
                 log_lines.append(f"{tag}: skipped — {plan.reason}")
                 continue
@@ -944,7 +957,14 @@ class ArmView:
         else:
             self._render_readout()
 
+    def _clutter(self, g: Grasp, gripper: GripperModel) -> SeedClutter | None:
+        """Whether a neighbour on the scene's table blocks the grasp ``g`` on the part."""
+        if not self.scene_view.neighbours:
+            return None
+        return seed_clutter(self.scene_view.scene(), g, gripper)
+
     def _start(self, plan: ArmPlan) -> None:
+        self.scene_view.stop()  # the scene's pick and place stops playing
         with self._lock:
             self._plan = plan
         self._set_readout_plan(plan)

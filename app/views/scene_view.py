@@ -276,8 +276,9 @@ def plan_message(plan: PickPlacePlan) -> str:
     else:
         verdict = "the grasp " + ("holds (S < μ; not simulated)" if plan.held else "slips (S ≥ μ; not simulated)")
     carried = sum(1 for s in plan.path.segments if s.name == "carry")
+    moves = "1 straight move" if carried == 1 else f"{carried} straight moves"
     return (
-        f"**Planned:** {plan.path.duration:.1f} s of motion, carry in {carried} straight moves, "
+        f"**Planned:** {plan.path.duration:.1f} s of motion, the carry in {moves}, "
         f"{plan.planning_seconds:.2f} s of planning; {verdict}."
     )
 
@@ -405,6 +406,11 @@ class SceneView:
 
     def kick(self) -> None:
         self.worker.kick()
+
+    def stop(self) -> None:
+        """Stop playing the pick and place (the arm view plays its own clip)."""
+        self._play_stop.set()
+        self.playing = False
 
     def wait_idle(self, timeout: float = 60.0) -> bool:
         return self.worker.wait_idle(timeout)
@@ -586,6 +592,7 @@ class SceneView:
         self._play_stop = threading.Event()
         self.arm.hand_over()  # the arm view's own clip stops, its gizmo hides
         self.playing = True
+        self.replay.disabled = True
         stop = self._play_stop
         self._player = threading.Thread(target=self._play, args=(plan, stop), daemon=True,
                                         name=f"scene-player-{self.client.client_id}")  # fmt: skip
