@@ -147,3 +147,54 @@ def test_plan_pick_and_place_on_a_small_scene_plays_or_says_why_not() -> None:
     no = plan_in_scene(blocked, g, place, GRIPPER, mu=0.3, simulate=False)
     assert no.plan is None
     assert no.message == "**No plan:** the grasp is blocked: finger 2 would hit the mug on its way down."
+
+
+def test_the_scene_view_loads_a_scene_file_saves_it_back_and_recomputes_on_a_move() -> None:
+    """Upload a scene: object 1 becomes the session's part at its pose, the others neighbours;
+    the download is the same scene; moving a neighbour bumps the version the arm view's seed
+    notes and hatch are keyed on and kicks the arm view's worker."""
+    from app.session import Session
+    from app.views.scene_view import SceneView
+
+    session = Session(box(0.05, 0.05), "square")
+    kicks: list[int] = []
+    state: dict[str, Any] = {"pose": ObjectPose()}
+    ctx = SimpleNamespace(session=session, refresh=lambda: None, samples={})
+
+    class Arm:  # what the scene view reads of the arm view
+        client = SimpleNamespace(client_id=0)
+        gripper = GRIPPER
+
+        def __init__(self) -> None:
+            self.ctx = ctx
+
+        @property
+        def pose(self) -> ObjectPose:
+            return state["pose"]
+
+        def set_pose(self, p: ObjectPose) -> None:
+            state["pose"] = p
+
+        def kick(self) -> None:
+            kicks.append(1)
+
+    arm = Arm()
+    sv = SceneView(arm)  # type: ignore[arg-type]
+    sv.kick = lambda: None  # type: ignore[method-assign]  # no worker thread here
+
+    part = box(W, H, 0.01, 0.0)
+    data = scene_bytes(arm_scene(part, ObjectPose(0.5, -0.1, math.radians(20.0)), (mug_at(0.02),)))
+    sv.load(read_scene(data))
+    assert session.contour.to_dict() == part.to_dict() and session.snapshot().name == PART_NAME
+    p = state["pose"]
+    assert (p.x, p.y, math.degrees(p.theta)) == pytest.approx((0.5, -0.1, 20.0), abs=1e-12)
+    assert [o.name for o in sv.neighbours] == ["mug"]
+    assert scene_bytes(sv.scene()) == data
+
+    v0, k0 = sv.version, len(kicks)
+    mug = sv.neighbours[0]
+    sv.move(0, (mug.pose[0], mug.pose[1] + 0.04, mug.pose[2]))
+    assert sv.version == v0 + 1 and len(kicks) == k0 + 1
+    assert sv.scene().objects[1].pose[1] == pytest.approx(mug.pose[1] + 0.04)
+    sv.move(0, sv.neighbours[0].pose)  # the browser's echo of the same pose: no recomputation
+    assert sv.version == v0 + 1
