@@ -458,6 +458,16 @@ class SceneView:
                     handle.position = (c.x, c.y, o.height + 0.004)
                     handle.wxyz = _rot_z(c.theta)
             self._sync_place(sc)
+        note = (
+            "_Only the part is on the table._"
+            if not objs
+            else f"_The part and {len(objs)} neighbour{'s' if len(objs) > 1 else ''}: "
+            + ", ".join(f"{o.name} ({o.height * 1e3:.0f} mm)" for o in objs[:8])
+            + (" …" if len(objs) > 8 else "")
+            + "; move them with their gizmos._"
+        )
+        if self.note.content != note:
+            self.note.content = note
 
     def _draw(self, slot: int, k: int, o: SceneObject) -> tuple[Any, Any, Any]:
         from app.views import _nodes as nd
