@@ -198,3 +198,44 @@ def test_the_scene_view_loads_a_scene_file_saves_it_back_and_recomputes_on_a_mov
     assert sv.scene().objects[1].pose[1] == pytest.approx(mug.pose[1] + 0.04)
     sv.move(0, sv.neighbours[0].pose)  # the browser's echo of the same pose: no recomputation
     assert sv.version == v0 + 1
+
+
+def test_the_photos_other_objects_join_the_table_where_the_photo_shows_them() -> None:
+    """'Add the photo's other objects': object 2 of a photo of two, in the part's frame, so the
+    part's pose places it as the photo shows it beside the part (same offset, no overlap)."""
+    from pathlib import Path
+
+    import cv2
+
+    from app.session import Session
+    from app.views.scene_view import SceneView
+    from graspcore.capture import DEFAULT_MARKER_DICT, capture, find_objects
+
+    path = Path(__file__).resolve().parents[2] / "samples" / "capture" / "two_objects.png"
+    image = cv2.cvtColor(cv2.imread(str(path)), cv2.COLOR_BGR2RGB)
+    scale = 2e-4
+    one = capture(image, scale=1.0, number=1).contour_px.transformed(scale=scale)
+    session = Session(one, "two_objects.png · capture 1")
+    cap = SimpleNamespace(image=image, doc_name=session.snapshot().name, doc_scale=scale, number=1,
+                          objects=tuple(find_objects(image)), _method=lambda: "otsu",
+                          panel=SimpleNamespace(marker_dict=SimpleNamespace(value=DEFAULT_MARKER_DICT)))  # fmt: skip
+    notes: list[str] = []
+    ctx = SimpleNamespace(session=session, capture=cap, notify=lambda *a, **k: notes.append(a[1]))
+    pose = ObjectPose(0.5, 0.1, math.radians(35.0))
+    arm = SimpleNamespace(ctx=ctx, client=SimpleNamespace(client_id=0), pose=pose, kick=lambda: None)
+    sv = SceneView(arm)  # type: ignore[arg-type]
+    sv.kick = lambda: None  # type: ignore[method-assign]
+    sv.height = SimpleNamespace(value=30.0)  # type: ignore[assignment]
+    sv.status = SimpleNamespace(content="")  # type: ignore[assignment]
+    sv._do_photo()
+    assert not notes and [o.name for o in sv.neighbours] == ["object 2"]
+    two = sv.neighbours[0].contour  # object 2's outline in the photo's frame (metres)
+    scene = sv.scene()
+    part_fp, other_fp = scene.objects[0].footprint(), scene.objects[1].footprint()
+    assert part_fp.intersection(other_fp).area == 0.0 and scene.objects[1].height == pytest.approx(0.03)
+    # the offset between the two centroids, turned by the part's turn, is the photo's
+    import shapely
+
+    d_table = np.subtract(*(np.array(f.centroid.coords[0]) for f in (other_fp, part_fp)))
+    d_photo = np.subtract(*(np.array(shapely.Polygon(c.dense_points).centroid.coords[0]) for c in (two, one)))
+    np.testing.assert_allclose(d_table, pose.rotation() @ d_photo, atol=1e-9)
