@@ -233,12 +233,21 @@ def clutter_blocked(
             regions.append(np.asarray(shapely.polygons(open_slab), dtype=object))
             regions.append(np.asarray(shapely.convex_hull(shapely.multipoints(both)), dtype=object))
     pad = gripper.radius if gripper.thin else 0.0
+    # broad phase: every region lies within `reach` of the jaw centre
+    finger = gripper.radius if gripper.thin else math.hypot(0.5 * gripper.plate_width, gripper.plate_thickness)
+    reach = half_w[:, 0] + back + 2.0 * finger + pad
     hit = np.zeros(idx.size, dtype=bool)
     for other in others:
+        pts = other.outline()
+        mid = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
+        radius = float(np.max(np.hypot(pts[:, 0] - mid[0], pts[:, 1] - mid[1])))
+        near = np.flatnonzero(~hit & (np.hypot(centre[:, 0] - mid[0], centre[:, 1] - mid[1]) <= reach + radius))
+        if near.size == 0:
+            continue
         fp = other.footprint()
         shapely.prepare(fp)
         for geoms in regions:
-            hit |= footprint_clearance(fp, geoms, pad) < -TOUCH_TOL
+            hit[near] |= footprint_clearance(fp, geoms[near], pad) < -TOUCH_TOL
     out.ravel()[idx[hit]] = True
     return out
 

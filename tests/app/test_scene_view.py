@@ -32,7 +32,7 @@ from graspcore.analysis import analyze
 from graspcore.errors import ContourError
 from graspcore.formats import parse_contour
 from graspcore.grasp import grasp_at_s
-from graspcore.gripper import reach_mask, thin
+from graspcore.gripper import plates, reach_mask, thin
 from graspcore.scene import Scene
 
 W, H = 0.04, 0.03  # the part: a 40 x 30 mm box
@@ -113,16 +113,18 @@ def test_a_neighbour_blocks_seeds_in_the_table_and_the_hatch_and_frees_them_40_m
     assert blocked is not None and blocked.label == "finger 2 would hit the mug"
     assert seed_clutter(far, g, GRIPPER) is None
 
-    # the C-space hatch: cell for cell what clutter_reach says, on the reachable cells
-    m = reach_mask(part, GRIPPER, 48)
-    hatch_near = clutter_blocked(near, m, GRIPPER, m.reachable)
-    assert hatch_near.any() and not clutter_blocked(far, m, GRIPPER, m.reachable).any()
+    # the C-space hatch: cell for cell what clutter_reach says, on the reachable cells (thin
+    # fingers and plates, whose reachable cells are those of the parallel-jaw curve)
     s = np.arange(48) * (part.perimeter / 48)
-    cells = np.argwhere(m.reachable)
     rng = np.random.default_rng(0)
-    for i, j in cells[rng.choice(len(cells), size=min(120, len(cells)), replace=False)]:
-        verdict = seed_clutter(near, grasp_at_s(part, s[i], s[j]), GRIPPER)
-        assert hatch_near[i, j] == (verdict is not None), (i, j)
+    for gripper in (GRIPPER, plates(0.02)):
+        m = reach_mask(part, gripper, 48)
+        hatch_near = clutter_blocked(near, m, gripper, m.reachable)
+        assert hatch_near.any() and not clutter_blocked(far, m, gripper, m.reachable).any()
+        cells = np.argwhere(m.reachable)
+        for i, j in cells[rng.choice(len(cells), size=min(120, len(cells)), replace=False)]:
+            verdict = seed_clutter(near, grasp_at_s(part, s[i], s[j]), gripper)
+            assert hatch_near[i, j] == (verdict is not None), (gripper.finger, i, j)
 
 
 def test_plan_pick_and_place_on_a_small_scene_plays_or_says_why_not() -> None:
