@@ -47,7 +47,7 @@ from graspcore._types import FloatArray
 from graspcore.contour import Contour
 from graspcore.families import FamilySeed
 from graspcore.grasp import Grasp, evaluate_grasp
-from graspcore.gripper import GripperModel, Reach, best_reachable_member, reach_mask, reachability
+from graspcore.gripper import GripperModel, Reach, ReachMask, best_reachable_member, reach_mask, reachability
 
 if TYPE_CHECKING:
     from app.context import ClientContext
@@ -345,6 +345,7 @@ class ArmView:
         self._urdf_key: Any = None
         self._object_key: Any = None
         self._mask_key: Any = None
+        self._reach_mask: tuple[Any, GripperModel, ReachMask] | None = None  # (result, gripper, its mask)
         self._seed_key: Any = None
         self._seed_cache: dict[int, SeedReach] = {}
         self._judged: tuple[Any, list[tuple[Grasp, Reach]]] | None = None  # judge_seeds, per result
@@ -792,7 +793,13 @@ class ArmView:
         if not shade:
             self.reach_overlay.show(None, False)
             return
-        m = reach_mask(res.contour, gripper, res.cspace)
+        # the gripper's mask does not move with the part or its neighbours: kept (0.4 s at grid 128)
+        cached = self._reach_mask
+        if cached is not None and cached[0] is res and cached[1] == gripper:
+            m = cached[2]
+        else:
+            m = reach_mask(res.contour, gripper, res.cspace)
+            self._reach_mask = (res, gripper, m)
         arm = arm_mask(m, pose, object_origin(res.contour))
         if self.scene_view.neighbours:  # grasps a neighbour blocks are hatched as the arm's
             arm &= ~clutter_blocked(self.scene_view.scene(), m, gripper, m.reachable & arm)

@@ -241,3 +241,30 @@ def test_the_photos_other_objects_join_the_table_where_the_photo_shows_them() ->
     d_table = np.subtract(*(np.array(f.centroid.coords[0]) for f in (other_fp, part_fp)))
     d_photo = np.subtract(*(np.array(shapely.Polygon(c.dense_points).centroid.coords[0]) for c in (two, one)))
     np.testing.assert_allclose(d_table, pose.rotation() @ d_photo, atol=1e-9)
+
+
+def test_the_arm_views_hatch_marks_what_a_neighbour_blocks() -> None:
+    """ArmView._sync_mask: the C-space overlay hatches, in the arm's colour, the reachable pairs
+    a neighbour blocks, and no more once the neighbour is 40 mm away."""
+    from app.views.reach_view import ARM_RGB
+    from graspcore.cspace import friction_map
+
+    part = box(W, H)
+    res = SimpleNamespace(contour=part, cspace=friction_map(part, 48))
+    shown: list[Any] = []
+
+    def arm_cells(scene: Scene) -> int:
+        view = _arm(part, scene)
+        view.shade = SimpleNamespace(value=True)
+        view._mask_key, view._reach_mask, view._mask_fraction = None, None, None
+        view.reach_overlay = SimpleNamespace(show=lambda rgba, visible: shown.append(rgba))
+        ArmView._sync_mask(view, res, GRIPPER, PART_POSE)  # type: ignore[arg-type]
+        rgba = shown[-1]
+        return int(np.all(rgba[:, :, :3] == ARM_RGB, axis=2).sum())
+
+    alone = arm_cells(arm_scene(part, PART_POSE, ()))
+    near = arm_cells(arm_scene(part, PART_POSE, (mug_at(0.002),)))
+    far = arm_cells(arm_scene(part, PART_POSE, (mug_at(0.042),)))
+    m = reach_mask(part, GRIPPER, res.cspace)
+    blocked = clutter_blocked(arm_scene(part, PART_POSE, (mug_at(0.002),)), m, GRIPPER, m.reachable)
+    assert far == alone and near == alone + int(blocked.sum()) and blocked.sum() > 0
