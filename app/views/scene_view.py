@@ -420,6 +420,7 @@ class SceneView:
         """Stop playing the pick and place (the arm view plays its own clip)."""
         self._play_stop.set()
         self.playing = False
+        self.replay.disabled = self.outcome is None or self.outcome.plan is None
 
     def wait_idle(self, timeout: float = 60.0) -> bool:
         return self.worker.wait_idle(timeout)
@@ -630,8 +631,8 @@ class SceneView:
                 if stop.is_set():
                     return
                 delay = t[k] - (time.perf_counter() - start)
-                if delay > 0:
-                    stop.wait(delay)
+                if delay > 0 and stop.wait(delay):
+                    return
                 self.arm.show_scene_frame(q[k], _bbox_pose(poses[k], origin))
                 if k % 8 == 0 or k == t.size - 1:
                     phase = next((n for n, a, b in plan.path.phases() if a <= t[k] <= b), "")
