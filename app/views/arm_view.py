@@ -39,13 +39,15 @@ from app.arm.scara import DEFAULT_GEOMETRY, camera_pose, finger_points
 from app.arm.urdf import load_urdf, scara_urdf
 from app.physics_lift import ArmPhysics
 from app.views import _nodes as nd
+from app.views.prism import prism_mesh
 from app.views.reach_view import ReachOverlay, reach_rgba
+from app.views.scene_view import SceneView, SeedClutter, clutter_blocked, seed_clutter
 from app.worker import CPU_SLOTS, LatestWorker
 from graspcore._types import FloatArray
 from graspcore.contour import Contour
 from graspcore.families import FamilySeed
 from graspcore.grasp import Grasp, evaluate_grasp
-from graspcore.gripper import GripperModel, Reach, best_reachable_member, reach_mask, reachability
+from graspcore.gripper import GripperModel, Reach, ReachMask, best_reachable_member, reach_mask, reachability
 
 if TYPE_CHECKING:
     from app.context import ClientContext
@@ -295,44 +297,7 @@ class ArmPlayer:
 
 
 # ---------------------------------------------------------------------- meshes
-def prism_mesh(contour: Contour, origin: FloatArray, height: float, max_points: int = 360) -> tuple[FloatArray, Any]:
-    """The object as a prism: vertices (m, 3) and faces (k, 3) in its own frame (origin at
-    ``origin``, underside at z = 0)."""
-    import shapely
-
-    pts = np.asarray(contour.dense_points) - origin
-    step = max(1, pts.shape[0] // max_points)
-    ring = pts[::step]
-    poly = shapely.Polygon(ring)
-    if hasattr(shapely, "constrained_delaunay_triangles"):  # shapely >= 2.1
-        tris = shapely.get_parts(shapely.constrained_delaunay_triangles(poly))
-    else:  # Delaunay of the outline's points, keeping the triangles inside it
-        every = shapely.get_parts(shapely.delaunay_triangles(shapely.MultiPoint(ring)))
-        tris = every[shapely.contains(poly, shapely.centroid(every))]
-    top = np.array([np.asarray(t.exterior.coords)[:3] for t in tris]).reshape(-1, 3, 2)
-    e1, e2 = top[:, 1] - top[:, 0], top[:, 2] - top[:, 0]
-    area = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
-    top[area < 0] = top[area < 0][:, ::-1]
-    k = top.shape[0]
-    v_top = np.concatenate([top.reshape(-1, 2), np.full((3 * k, 1), height)], axis=1)
-    v_bot = np.concatenate([top[:, ::-1].reshape(-1, 2), np.zeros((3 * k, 1))], axis=1)
-    a = ring
-    b = np.roll(ring, -1, axis=0)
-    m = a.shape[0]
-    quad = np.stack(
-        [
-            np.c_[a, np.zeros(m)],
-            np.c_[b, np.zeros(m)],
-            np.c_[b, np.full(m, height)],
-            np.c_[a, np.zeros(m)],
-            np.c_[b, np.full(m, height)],
-            np.c_[a, np.full(m, height)],
-        ],
-        axis=1,
-    ).reshape(-1, 3)
-    verts = np.concatenate([v_top, v_bot, quad])
-    faces = np.arange(verts.shape[0], dtype=np.int32).reshape(-1, 3)
-    return verts, faces
+# prism_mesh: app.views.prism (the scene view draws the neighbours with it too)
 
 
 def _yaw_wxyz(yaw: float) -> tuple[float, float, float, float]:
@@ -380,6 +345,7 @@ class ArmView:
         self._urdf_key: Any = None
         self._object_key: Any = None
         self._mask_key: Any = None
+        self._reach_mask: tuple[Any, GripperModel, ReachMask] | None = None  # (result, gripper, its mask)
         self._seed_key: Any = None
         self._seed_cache: dict[int, SeedReach] = {}
         self._judged: tuple[Any, list[tuple[Grasp, Reach]]] | None = None  # judge_seeds, per result
@@ -411,6 +377,7 @@ class ArmView:
         )
         self.player = ArmPlayer(self._show_time, f"arm-player-{client.client_id}")
         self.physics = ArmPhysics(self)  # the lift simulated in MuJoCo, the seeds' physics check
+        self.scene_view = SceneView(self)  # the other objects on the table, pick and place among them
         try:
             with client.atomic():
                 self._build_scene()
@@ -425,6 +392,7 @@ class ArmView:
         if self.enabled:
             self.worker.start()
             self.physics.start()
+            self.scene_view.start()
             self.kick()
 
     def close(self) -> None:
@@ -432,6 +400,7 @@ class ArmView:
         self.player.stop()
         self.worker.stop()
         self.physics.close()
+        self.scene_view.close()
 
     def kick(self) -> None:
         if self.enabled:
@@ -504,6 +473,7 @@ class ArmView:
                 return  # the browser echoes poses in single precision: that is not a move
             self._pose = p
         self.kick()
+        self.scene_view.kick()  # the part moved on the scene's table: its default place too
         self._kick_followers()
 
     def request(self, what: str) -> None:
@@ -563,6 +533,7 @@ class ArmView:
                 self.pose_y = gui.add_slider("y (m)", POSE_LIMITS[1][0], POSE_LIMITS[1][1], 0.005, self._pose.y)
                 self.pose_theta = gui.add_slider("Turn (deg)", -180.0, 180.0, 1.0, 0.0)
                 self.pose_reset = gui.add_button("Reset object")
+            self.scene_view.build_gui(gui)
         a = self.ctx.guard_async  # a failure notifies, the session goes on
         for h in (self.radius, self.plate_width, self.opening, self.stroke):
             h.on_update(a(self._on_gripper_param))
@@ -752,6 +723,7 @@ class ArmView:
         key = id(contour)
         if key != self._object_key and not dragging:  # while a control point is dragged, the old prism stays
             self._object_key = key
+            self.scene_view.kick()  # the place target shows the new outline
             self._contour = contour
             self._origin = object_origin(contour)
             v, f = prism_mesh(contour, self._origin, OBJECT_HEIGHT)
@@ -765,7 +737,7 @@ class ArmView:
                     "/arm/object/outline", nd.segments3(outline, OBJECT_HEIGHT + 0.0006, closed=True), OUTLINE_RGB,
                     thickness=0.0025,
                 )  # fmt: skip
-        if self.plan is None or self.plan.pose != pose:
+        if (self.plan is None or self.plan.pose != pose) and not self.scene_view.playing:
             self._place_object(pose)
 
     def _place_object(self, pose: ObjectPose) -> None:
@@ -814,22 +786,32 @@ class ArmView:
 
     def _sync_mask(self, res: Any, gripper: GripperModel, pose: ObjectPose) -> None:
         shade = bool(self.shade.value)
-        key = (id(res), gripper, pose, shade)
+        key = (id(res), gripper, pose, shade, self.scene_view.version)
         if key == self._mask_key:
             return
         self._mask_key = key
         if not shade:
             self.reach_overlay.show(None, False)
             return
-        m = reach_mask(res.contour, gripper, res.cspace)
+        # the gripper's mask does not move with the part or its neighbours: kept (0.4 s at grid 128)
+        cached = self._reach_mask
+        if cached is not None and cached[0] is res and cached[1] == gripper:
+            m = cached[2]
+        else:
+            m = reach_mask(res.contour, gripper, res.cspace)
+            self._reach_mask = (res, gripper, m)
         arm = arm_mask(m, pose, object_origin(res.contour))
+        if self.scene_view.neighbours:  # grasps a neighbour blocks are hatched as the arm's
+            arm &= ~clutter_blocked(self.scene_view.scene(), m, gripper, m.reachable & arm)
         self.reach_overlay.show(reach_rgba(m.reachable, arm, m.code), True)
         self._mask_fraction = float(np.mean(m.reachable & arm))
 
     def _seed_reach(self, res: Any) -> dict[int, SeedReach]:
         gripper = self.gripper
         pose = self.pose
-        key = (id(res), gripper, pose)
+        table = getattr(self, "scene_view", None)  # the other objects on the table (None: only the part)
+        scene = None if table is None or not table.neighbours else table.scene()
+        key = (id(res), gripper, pose, 0 if table is None else table.version)
         with self._lock:
             if key == self._seed_key:
                 return self._seed_cache
@@ -851,6 +833,10 @@ class ArmView:
                 out[int(sd.rank)] = SeedReach(False, reach_label(r, gripper), r.reason, r, g)
                 continue
             ok, why = arm_reach(r.placement, pose, origin)
+            blocked = seed_clutter(scene, g, gripper) if ok and scene is not None else None  # a neighbour in the way
+            if blocked is not None:
+                out[int(sd.rank)] = SeedReach(False, blocked.label, blocked.reason, r, g)
+                continue
             out[int(sd.rank)] = SeedReach(ok, "" if ok else "out of reach", why, r, g)
         changed = False
         with self._lock:
@@ -880,7 +866,7 @@ class ArmView:
 
     def _sync_selected(self, snap: Any, gripper: GripperModel, pose: ObjectPose) -> None:
         sel = snap.selection
-        key = (id(snap.contour), None if sel is None else sel.u, gripper, pose, snap.mu)
+        key = (id(snap.contour), None if sel is None else sel.u, gripper, pose, snap.mu, self.scene_view.version)
         if key == self._sel_key:
             return
         self._sel_key = key
@@ -891,6 +877,9 @@ class ArmView:
             r = reachability(snap.contour, g, gripper)
             if r.reachable:
                 ok, why = arm_reach(r.placement, pose, object_origin(snap.contour))
+                blocked = self._clutter(g, gripper) if ok else None
+                if blocked is not None:
+                    ok, why = False, blocked.reason
             else:
                 ok, why = False, r.reason
             fc = g.feasible and g.friction < snap.mu
@@ -930,6 +919,10 @@ class ArmView:
             )
             return
         g = evaluate_grasp(snap.contour, sel.u[0], sel.u[1])
+        blocked = self._clutter(g, gripper)
+        if blocked is not None:  # the reach is planned on an empty table: refuse what a neighbour blocks
+            self.ctx.notify("Unreachable grasp", blocked.reason, color="yellow", key="arm-unreachable")
+            return
         plan = plan_reach(snap.contour, g, gripper, pose=pose, mu=snap.mu)
         self._start(plan)
         if not plan.reachable:
@@ -948,6 +941,10 @@ class ArmView:
             g = sd.grasp if got is None or got.grasp is None else got.grasp
             plan = plan_reach(snap.contour, g, gripper, pose=pose, mu=snap.mu)
             tag = f"#{sd.rank + 1} (type {sd.type}, S = {sd.grasp.friction:.3f})"
+            blocked = self._clutter(g, gripper)
+            if blocked is not None:
+                log_lines.append(f"{tag}: skipped — {blocked.label}")
+                continue
             if not plan.reachable:
                 log_lines.append(f"{tag}: skipped — {plan.reason}")
                 continue
@@ -967,7 +964,14 @@ class ArmView:
         else:
             self._render_readout()
 
+    def _clutter(self, g: Grasp, gripper: GripperModel) -> SeedClutter | None:
+        """Whether a neighbour on the scene's table blocks the grasp ``g`` on the part."""
+        if not self.scene_view.neighbours:
+            return None
+        return seed_clutter(self.scene_view.scene(), g, gripper)
+
     def _start(self, plan: ArmPlan) -> None:
+        self.scene_view.stop()  # the scene's pick and place stops playing
         with self._lock:
             self._plan = plan
         self._set_readout_plan(plan)
@@ -997,6 +1001,23 @@ class ArmView:
         if play and not self._camera_on_arm:  # a follower's camera follows the presenter's
             self.set_camera()
         self.player.load(plan.duration, play=play)
+
+    def hand_over(self) -> None:
+        """The scene view plays a pick and place: this view's own clip stops and its gizmo hides."""
+        self._drop_plan("a pick and place is playing")
+        with self.client.atomic():
+            self.handle.visible = False
+
+    def show_scene_frame(self, q: FloatArray, obj: tuple[float, float, float, float]) -> None:
+        """One frame of the scene view's pick and place (its player thread): the joints ``q``
+        (6,) and the part at ``obj`` = (x, y of its bounding-box centre, z, turn in rad)."""
+        urdf = self._urdf
+        if urdf is None:
+            return
+        with self.client.atomic():
+            urdf.update_cfg(q)
+            self.object_node.position = (obj[0], obj[1], obj[2])
+            self.object_node.wxyz = _yaw_wxyz(obj[3])
 
     # ------------------------------------------------------------------ presenter mode
     def _kick_followers(self) -> None:
