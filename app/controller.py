@@ -25,6 +25,7 @@ from numpy.typing import NDArray
 
 from app import compute, render
 from app.capture import CaptureController
+from app.certification import CertifyLane
 from app.context import AsyncCallback, Callback, ServerContext
 from app.editing import PolygonShape, closes_polygon, polygon_json, polygon_of
 from app.exports import DownloadLane, export_file, safe_stem
@@ -145,6 +146,7 @@ class ClientApp:
         status_order = getattr(self.panel.status, "order", None)  # the tours folder goes just below it
         self.teaching = TeachingTools(self, None if status_order is None else float(status_order) + 0.01)
         self.results = ResultsPanel(self)  # graspcore batch results, worst parts first
+        self.certify = CertifyLane(self, self.panel.seed_folder)  # the Certify button (issue 27)
         p, t = self.panel, self.teaching  # read-only while following the presenter (banner and Leave below the status)
         # exports and figures only read the (mirrored) state: a follower keeps them
         readers = (p.export_json, p.export_svg, p.export_analysis, p.export_seeds, p.export_png, t.fig_format,
@@ -200,6 +202,7 @@ class ClientApp:
         self.capture.close()
         self.teaching.close()
         self.downloads.close()
+        self.certify.close()
 
     def wait_idle(self, timeout: float = 20.0) -> bool:
         """Block until both lanes are idle (tests and benchmarks)."""
@@ -979,6 +982,7 @@ class ClientApp:
         if coarse and CPU_SLOTS.waiting_urgent >= LITE_QUEUE:
             return True  # overloaded during a drag: analyse when this tab pauses (the refinement pass)
         res = compute.full(self.analysed(snap), grid)
+        self.certify.note_result(res)  # a new contour supersedes the certificate
         self._track_seed_selection(snap, res)
         self._auto_select(snap, res, coarse)
         plates = snap.gripper == "plates"
@@ -1083,7 +1087,8 @@ class ClientApp:
             seeds.sort(key=lambda sd: (-pick(quality[sd.rank]) if sd.rank in quality else 1.0, sd.rank))
         else:
             seeds.sort(key=lambda sd: sd.rank)
-        labels = [seed_label(sd) for sd in seeds]
+        certified = self.certify.certified_ranks(res)  # ✓: the seed sits in a proven unique box
+        labels = [self.certify.mark(seed_label(sd), sd, certified) for sd in seeds]
         # shown under the row, never cut off
         notes = [seed_note(quality.get(sd.rank), self.arm.seed_suffix(res, sd)) for sd in seeds]
         ranks = [int(sd.rank) for sd in seeds]

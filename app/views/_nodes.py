@@ -28,6 +28,7 @@ CRITICAL_RGB = (15, 15, 15)
 SEED_RGB = {"1": (255, 255, 255), "2a": (255, 150, 40), "2s": (230, 70, 200)}
 SELECT_RGB = (255, 40, 40)
 SEAM_RGB = (255, 60, 60)
+CERT_UNKNOWN_RGB = (0, 220, 255)  # cyan: a certificate's unknown boxes (app.certification)
 
 
 # How a flat toon3 mesh facing the top-view camera shows each colour channel (input -> screen),

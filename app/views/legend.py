@@ -205,6 +205,8 @@ def legend_markdown() -> str:
     lines = ["**Legend of the C-space**"]
     lines += [f"- {text}" for text in entry_texts()]
     lines.append("- red square edges: torus seams (s = 0 ≡ L); red cross: the selected grasp")
+    # not in the scene's legend rows (full); drawn only after Seeds → Certify
+    lines.append("- cyan outlined boxes: unknown boxes of the certificate (Seeds → Certify seed list)")
     lines.append("\n**Legend of the table**")
     lines += [f"- {text}" for text in table_entry_texts()]
     return "\n".join(lines)
