@@ -230,6 +230,7 @@ class CertifyLane:
             job, cert_res = self._job, self.cert_res
         held = job.res if job is not None else cert_res
         if held is None or held.contour is res.contour:
+            self._draw()  # at the C-space's mark scale (a zoom asks for an analysis pass)
             return
         running = job is not None
         self.cancel()
@@ -261,18 +262,16 @@ class CertifyLane:
         degree = 0 if c.is_piecewise else c.degree
         seeds = [(str(sd.type), (float(sd.grasp.u[0]), float(sd.grasp.u[1]))) for sd in res.seeds]
         parts: list[Certificate] = []
+        ended = threading.Event()
+        threading.Thread(target=self._tick, args=(job, parts, ended), name="certify-tick", daemon=True).start()
         try:
             for k, system in enumerate(job.systems):
                 if job.cancelled.is_set():
                     return
                 parts.append(self._call(job, points, degree, seeds, system))
-                done = ", ".join(f"type {p.systems[0]}: {p.leaves} leaves" for p in parts)
-                left = job.systems[k + 1 :]
-                if left and not job.cancelled.is_set():
+                if k + 1 < len(job.systems) and not job.cancelled.is_set():
                     self._set_progress(100.0 * (k + 1) / len(job.systems), True)
-                    self._set_status(
-                        f"_Certifying… {done}; type {', '.join(left)} left ({time.perf_counter() - job.started:.0f} s)_"
-                    )
+                    self._set_status(_running_text(job, parts))
         except ContourError as exc:
             if job.cancelled.is_set():
                 return
@@ -293,11 +292,22 @@ class CertifyLane:
             self._set_status(f"_Certification failed: {type(exc).__name__}: {exc}_")
             self.ctx.report("certify", exc)
             return
+        finally:
+            ended.set()
         cert = combine(parts)
         if self._finish(job, cert):
             self._set_status(status_text(cert, time.perf_counter() - job.started))
             self._draw()
             self.ctx.request_analysis()  # the seed table's marks
+
+    def _tick(self, job: _Job, parts: list[Certificate], ended: threading.Event) -> None:
+        """Every second of a run: the progress line with the time so far (a system gives no
+        progress of its own until it ends)."""
+        while not ended.wait(1.0):
+            with self._lock:  # held while writing: the final status cannot come before this one
+                if self._job is not job or job.cancelled.is_set():
+                    return
+                self._set_status(_running_text(job, list(parts)))
 
     def _call(self, job: _Job, points: Any, degree: int, seeds: Any, system: str) -> Certificate:
         if not self.use_process:
@@ -357,15 +367,20 @@ class CertifyLane:
         """Outline the unknown boxes on the C-space (or hide them)."""
         with self._lock:
             cert, res = self.cert, self.cert_res
-        key = (id(cert), None if res is None else res.contour.perimeter)
+        scale = float(getattr(getattr(self.ctx, "cspace", None), "mark_scale", 1.0))  # a zoomed view's
+        key = (id(cert), None if res is None else res.contour.perimeter, scale)
         if key == self._drawn:
             return
         self._drawn = key
-        segs = unknown_box_segments(cert, res.contour.perimeter) if cert is not None and res is not None else None
-        show = segs is not None and cert is not None and any(b.status == "unknown" for b in cert.boxes)
+        show = cert is not None and res is not None and any(b.status == "unknown" for b in cert.boxes)
+        segs = unknown_box_segments(cert, res.contour.perimeter, scale) if show and res is not None else None
         try:
             self.ctx.client.scene.add_line_segments(
-                NODE, segs if segs is not None else nd.empty_segments(), UNKNOWN_RGB, thickness=0.004, visible=show
+                NODE,
+                nd.empty_segments() if segs is None else segs,
+                UNKNOWN_RGB,
+                thickness=0.004 * scale,
+                visible=show,
             )
         except Exception:  # a closed client: nothing to draw on
             log.debug("could not draw the unknown boxes", exc_info=True)
@@ -377,6 +392,14 @@ class CertifyLane:
     def _set_progress(self, value: float, visible: bool) -> None:
         self.progress.value = float(value)
         self.progress.visible = visible
+
+
+def _running_text(job: _Job, parts: Sequence[Certificate]) -> str:
+    """The progress line: the systems done (their leaves), the one running, the time so far."""
+    done = "".join(f"type {p.systems[0]}: {p.leaves} leaves, {p.unknown} unknown; " for p in parts)
+    left = job.systems[len(parts) :]
+    now = f"type {left[0]} running" if left else "finishing"
+    return f"_Certifying… {done}{now} ({time.perf_counter() - job.started:.0f} s)_"
 
 
 def _same_u(a: FloatArray, b: FloatArray) -> bool:

@@ -13,7 +13,7 @@ import pytest
 import viser
 
 from app import compute
-from app.certification import CERT_MARK, SYSTEM_CHOICES, CertifyLane, unknown_box_segments
+from app.certification import CERT_MARK, SYSTEM_CHOICES, UNKNOWN_MIN_BOX, CertifyLane, unknown_box_segments
 from app.controller import seed_label
 from app.views.layout import s_to_cspace
 from graspcore.contour import Contour, fit_points
@@ -113,6 +113,10 @@ def test_fold_has_unknown_boxes_drawn_then_cleared_by_a_new_contour(server: vise
             c = s_to_cspace(b.s.mean(axis=1)[None], L)[0]
             xy = segs[4 * k : 4 * k + 4, :, :2].reshape(-1, 2)
             assert np.all(xy.min(axis=0) < c) and np.all(c < xy.max(axis=0))
+        # the boxes are ~1e-5 L: drawn UNKNOWN_MIN_BOX wide, and smaller by a zoomed view's mark scale
+        for scale in (1.0, 0.25):
+            xy = unknown_box_segments(cert, L, scale)[:4, :, :2].reshape(-1, 2)
+            assert np.allclose(np.ptp(xy, axis=0), UNKNOWN_MIN_BOX * scale)
         # the morph moves on: the certificate, its marks and its boxes go
         other = compute.full(blend.contour(FOLD_LAM + 2e-3), 64)
         lane.note_result(other)
@@ -121,6 +125,7 @@ def test_fold_has_unknown_boxes_drawn_then_cleared_by_a_new_contour(server: vise
         # a run superseded at once: its process is stopped, nothing is published
         lane.start(other, SYSTEM_CHOICES["all seed systems (1, 2s, 2a)"])
         helper_started = lane.running
+        assert "Certifying type 1, 2s, 2a" in str(lane.status.content) and lane.progress.visible
         lane.note_result(res)
         assert helper_started and not lane.running and lane.wait(10.0) and lane.cert is None
     finally:
