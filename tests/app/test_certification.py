@@ -48,6 +48,15 @@ class _Ctx:
         self.analysis_requests += 1
 
 
+@pytest.fixture(scope="module", autouse=True)
+def _analysis_in_process() -> Iterator[None]:
+    """The analyses these tests certify run in this process (no analysis helper to start);
+    the certificate's own process is what test_fold... exercises."""
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(compute, "USE_PROCESS", False)
+        yield
+
+
 @pytest.fixture(scope="module")
 def server() -> Iterator[viser.ViserServer]:
     s = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
@@ -64,7 +73,7 @@ def _click(ctx: _Ctx, lane: CertifyLane, res: Any, choice: str) -> None:
     ctx.result = res
     lane.systems.value = choice
     lane._on_click(None)  # the button's callback: it only starts the run
-    assert lane.running or lane.cert is not None
+    assert lane._thread is not None  # it started a run (which may already have ended)
     assert lane.wait(60.0)
 
 
@@ -122,6 +131,17 @@ def test_fold_has_unknown_boxes_drawn_then_cleared_by_a_new_contour(server: vise
         lane.note_result(other)
         assert lane.cert is None and lane.certified_ranks(res) == frozenset()
         assert "cleared" in str(lane.status.content)
+        # either side of the fold the 2a list is proven complete: past it, the born pair (a min
+        # and a saddle) is certified, each in two unique boxes (both finger orders), all marked
+        counts = {}
+        for side, later in (("below", compute.full(blend.contour(FOLD_LAM - 2e-3), 64)), ("above", other)):
+            _click(ctx, lane, later, "type 2a only")
+            cert = lane.cert
+            assert cert is not None and cert.complete and "proven complete" in str(lane.status.content)
+            n2a = {int(sd.rank) for sd in later.seeds if sd.type == "2a"}
+            assert lane.certified_ranks(later) == n2a
+            counts[side] = (len(n2a), sum(b.status == "unique" and b.seed is not None for b in cert.boxes))
+        assert counts["above"][0] == counts["below"][0] + 2 and counts["above"][1] == counts["below"][1] + 4
         # a run superseded at once: its process is stopped, nothing is published
         lane.start(other, SYSTEM_CHOICES["all seed systems (1, 2s, 2a)"])
         helper_started = lane.running
