@@ -355,6 +355,21 @@ class CertifyLane:
                     out.add(int(sd.rank))
         return frozenset(out)
 
+    def with_certificate(self, data: bytes, res: Any) -> bytes:
+        """The analysis JSON export ``data`` of ``res`` with the finished certificate added as its
+        ``"certificate"`` (issue 27's object, as ``graspcore analyze --certify --json`` writes it,
+        so ``graspcore verify-certificate`` re-checks the file), when the certificate is of the
+        same contour and seeds (its seed indices are theirs); else ``data`` unchanged."""
+        with self._lock:
+            cert, cres = self.cert, self.cert_res
+        if cert is None or cres is None or not _same_seeds(cres, res):
+            return data
+        import json
+
+        d = json.loads(data)
+        d["certificate"] = cert.to_dict()
+        return (json.dumps(d, indent=2, allow_nan=False) + "\n").encode()
+
     def mark(self, label: str, sd: Any, ranks: frozenset[int]) -> str:
         """A seed-table label with ``✓`` after its rank (``#3 ✓  type 1 …``) when the seed is in
         ``ranks`` (:meth:`certified_ranks`); the rank stays the label's first word."""
@@ -400,6 +415,18 @@ def _running_text(job: _Job, parts: Sequence[Certificate]) -> str:
     left = job.systems[len(parts) :]
     now = f"type {left[0]} running" if left else "finishing"
     return f"_Certifying… {done}{now} ({time.perf_counter() - job.started:.0f} s)_"
+
+
+def _same_seeds(a: Any, b: Any) -> bool:
+    """Results ``a`` and ``b`` are of one contour with the same seeds in the same order."""
+    if a is b:
+        return True
+    if a.contour is not b.contour or len(a.seeds) != len(b.seeds):
+        return False
+    return all(
+        x.type == y.type and np.array_equal(np.asarray(x.grasp.u), np.asarray(y.grasp.u))
+        for x, y in zip(a.seeds, b.seeds, strict=True)
+    )
 
 
 def _same_u(a: FloatArray, b: FloatArray) -> bool:

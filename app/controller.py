@@ -616,7 +616,11 @@ class ClientApp:
             return export_file(what, snap.contour, snap.name, self.grid, snap.mu, settings)
         # the analyses are of what the fingers see: the part, or its offset for disc fingers
         settings["finger_radius"] = snap.finger_radius
-        return export_file(what, self.analysed(snap), snap.name, self.grid, snap.mu, settings)
+        name, data = export_file(what, self.analysed(snap), snap.name, self.grid, snap.mu, settings)
+        lane = getattr(self, "certify", None)  # (hosts built without the Certify lane export without it)
+        if what == "analysis" and lane is not None:  # with the Certify button's certificate, if of these seeds
+            data = lane.with_certificate(data, compute.full(self.analysed(snap), self.grid))
+        return name, data
 
     # ------------------------------------------------------------------ scene input
     async def _on_handle_drag(self, event: viser.SceneNodeDragEvent[viser.BatchedMeshHandle]) -> None:

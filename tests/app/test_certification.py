@@ -3,6 +3,7 @@ marks, the unknown boxes on the C-space, supersession and refusal."""
 
 from __future__ import annotations
 
+import json
 from collections.abc import Iterator
 from pathlib import Path
 from types import SimpleNamespace
@@ -15,7 +16,9 @@ import viser
 from app import compute
 from app.certification import CERT_MARK, SYSTEM_CHOICES, UNKNOWN_MIN_BOX, CertifyLane, unknown_box_segments
 from app.controller import seed_label
+from app.exports import export_file
 from app.views.layout import s_to_cspace
+from graspcore.certify.verify import verify
 from graspcore.contour import Contour, fit_points
 from graspcore.errors import ContourError
 from graspcore.formats import load_contour
@@ -95,6 +98,12 @@ def test_ellipse_type1_complete_and_its_seeds_marked(server: viser.ViserServer) 
         assert label.split()[0] == f"#{rank + 1}"  # the rank stays the row's first word
     assert unknown_box_segments(cert, res.contour.perimeter).shape == (1, 2, 3)  # no box: the empty node
     assert not lane.progress.visible and ctx.analysis_requests >= 2  # the seed table is redrawn with its marks
+    # the analysis JSON export carries it, and the independent verifier accepts the file
+    _, data = export_file("analysis", res.contour, "ellipse", 64, 0.2)
+    exported = json.loads(lane.with_certificate(data, res))
+    assert exported["certificate"] == json.loads(json.dumps(cert.to_dict())) and verify(exported).ok
+    other = SimpleNamespace(contour=res.contour, seeds=res.seeds[1:])
+    assert lane.with_certificate(data, other) == data  # other seeds: the indices would not be theirs
 
 
 def test_fold_has_unknown_boxes_drawn_then_cleared_by_a_new_contour(server: viser.ViserServer) -> None:
