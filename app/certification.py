@@ -173,6 +173,7 @@ class CertifyLane:
         self.cert: Certificate | None = None  # the finished certificate of ``cert_res``
         self.cert_res: Any = None
         self._drawn: Any = None
+        self._about: Contour | None = None  # the contour of the last run, its status line's subject
         gui = ctx.client.gui
         with folder:
             self.systems = gui.add_dropdown("Certify", tuple(SYSTEM_CHOICES), initial_value=next(iter(SYSTEM_CHOICES)))
@@ -199,7 +200,7 @@ class CertifyLane:
         self.cancel()
         job = _Job(res, tuple(systems), time.perf_counter())
         with self._lock:
-            self._job = job
+            self._job, self._about = job, res.contour
             self.cert, self.cert_res = None, None
         self._draw()
         self._set_progress(0.0, True)
@@ -227,17 +228,16 @@ class CertifyLane:
         """The analysis lane published ``res``: a new contour supersedes the run and clears the
         certificate, its marks and its boxes (another grid of the same contour keeps them)."""
         with self._lock:
-            job, cert_res = self._job, self.cert_res
-        held = job.res if job is not None else cert_res
-        if held is None or held.contour is res.contour:
+            about, running, had = self._about, self._job is not None, self.cert is not None
+        if about is None or about is res.contour:
             self._draw()  # at the C-space's mark scale (a zoom asks for an analysis pass)
             return
-        running = job is not None
         self.cancel()
         with self._lock:
-            self.cert, self.cert_res = None, None
+            self.cert, self.cert_res, self._about = None, None, None
         self._draw()
-        self._set_status("_Certificate cleared: the contour changed._" if running or cert_res is not None else "")
+        # a refusal's or a failure's line is about the old contour too: it goes
+        self._set_status("_Certificate cleared: the contour changed._" if running or had else "")
 
     def wait(self, timeout: float = 60.0) -> bool:
         """Block until the current run ends (tests)."""

@@ -175,3 +175,5 @@ def test_a_refused_contour_gets_one_notice(server: viser.ViserServer, monkeypatc
     _click(ctx, lane, res, "all seed systems (1, 2s, 2a)")
     assert lane.cert is None and len(ctx.notices) == 1 and "not certified yet" in ctx.notices[0][1]
     assert "Not certified" in str(lane.status.content) and not lane.progress.visible
+    lane.note_result(SimpleNamespace(contour=load_contour(SAMPLES / "kidney.json")))
+    assert lane.status.content == ""  # the refusal was about the last contour
