@@ -15,7 +15,9 @@ def test_certify_shows_the_status_line(shared_tab: Tab) -> None:
     tab = shared_tab
     lane = tab.app.certify
     lane.systems.value = "type 1 only (fast)"  # a fraction of a second; the button path is the same
-    tab.click_button(lane.button)
+    # the button's DOM click event, as a click sends it: a software-rendered page under load can
+    # keep Playwright's pointer click waiting on its frames for tens of seconds
+    tab.page.locator(f"[id='{lane.button._impl.uuid}']").dispatch_event("click")
     tab.wait_text("Type 1 seeds proven complete", timeout=60)
     assert lane.wait(30.0) and lane.cert is not None and lane.cert.complete
     tab.idle()
