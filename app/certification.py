@@ -44,7 +44,7 @@ SYSTEM_CHOICES = {
     "type 2a only": ("2a",),
 }
 UNKNOWN_RGB = nd.CERT_UNKNOWN_RGB  # cyan: no other C-space mark uses it
-UNKNOWN_MIN_BOX = 0.03  # world units: an unknown box (~1e-5 L) is drawn at least this wide
+UNKNOWN_MIN_BOX = 0.05  # world units (the square is 1 wide): an unknown box (~1e-5 L) is drawn at least this wide
 CERT_MARK = "✓"
 NODE = "/cspace/certify/unknown"
 
@@ -394,7 +394,7 @@ class CertifyLane:
                 NODE,
                 nd.empty_segments() if segs is None else segs,
                 UNKNOWN_RGB,
-                thickness=0.004 * scale,
+                thickness=0.006 * scale,
                 visible=show,
             )
         except Exception:  # a closed client: nothing to draw on
