@@ -109,6 +109,40 @@ def heat(contour: Contour, grid: int) -> CSpaceMap:
     return got
 
 
+def three_heat(contour: Contour, spacing: float, grid: int) -> Any:
+    """The thumb-and-pair μ* grid (:func:`graspcore.three.three_map`, compiled, exact per node)
+    at the pair spacing ``spacing`` (fast stage, cached as the S grid is)."""
+    from graspcore.three import three_map
+
+    kind = f"three:{float(spacing)!r}"
+    got = _CACHE.get(contour, grid, kind)
+    if got is None:
+        got = three_map(contour, spacing, grid)
+        _CACHE.put(contour, grid, kind, got)
+    return got
+
+
+THREE_SEED_GRID = 128  # the grid the three-finger seeds are searched on (MATH.md: counts stable 16-64)
+
+
+def three_found(contour: Contour, spacing: float, grid: int = THREE_SEED_GRID) -> Any:
+    """The three-finger map's seeds and μ* = 0 curve points (:class:`app.three.ThreeFound`;
+    slow stage, 1-3 s on the samples; cached per contour and spacing)."""
+    from app.three import ThreeFound, zero_curve_points
+    from graspcore.three import three_seeds
+
+    kind = f"three-seeds:{float(spacing)!r}"
+    got = _CACHE.get(contour, grid, kind)
+    if got is None:
+        t0 = time.perf_counter()
+        tm = three_heat(contour, spacing, grid) if spacing > 0 else None
+        seeds = tuple(three_seeds(contour, spacing, grid, tm=tm))
+        zero = zero_curve_points(contour, spacing, grid)
+        got = ThreeFound(float(spacing), seeds, zero, int(grid), (time.perf_counter() - t0) * 1e3)
+        _CACHE.put(contour, grid, kind, got)
+    return got
+
+
 ZOOM_PATCH = 192  # samples per side of the zoomed window's own S patch
 
 

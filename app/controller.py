@@ -23,7 +23,7 @@ import numpy as np
 import viser
 from numpy.typing import NDArray
 
-from app import compute, render
+from app import compute, render, three
 from app.capture import CaptureController
 from app.context import AsyncCallback, Callback, ServerContext
 from app.editing import PolygonShape, closes_polygon, polygon_json, polygon_of
@@ -50,6 +50,7 @@ from app.views.panel import (
 )
 from app.views.results_panel import ResultsPanel
 from app.views.surfaces import SurfacesView
+from app.views.three_view import ThreeView, seed_points
 from app.views.workspace import WorkspaceView
 from app.worker import LatestWorker
 from graspcore._types import FloatArray
@@ -125,12 +126,16 @@ class ClientApp:
         self._offsets: list[tuple[Contour, float, Contour]] = []
         self._squeeze: tuple[Contour, list[tuple[float, float, str]]] | None = None  # jaw plot markers
         self._seen_radius = 0.0  # the disc-finger radius of the last session change
+        # thumb and pair (app.three): (contour, spacing, ThreeFound) of the seed table, and the μ* image
+        self._three: tuple[Contour, float, three.ThreeFound] | None = None
+        self._three_rgb: tuple[Any, float, NDArray[np.uint8]] | None = None
 
         scene, gui = client.scene, client.gui
         with client.atomic():
             self.workspace = WorkspaceView(scene, self.guard_async(self._on_handle_drag))
             self.cspace = CSpaceView(scene)
             self.surfaces = SurfacesView(scene)
+            self.three_view = ThreeView(scene, self.cspace)
             self.panel = Panel(gui, list(app.samples), sample.name)
             gui.main_panel.dock_right()
             gui.main_panel.set_width(PANEL_WIDTH)
@@ -295,6 +300,7 @@ class ClientApp:
         on(p.all_corners, self._on_all_corners)
         p.corner_radius.on_update(a(self._on_corner_radius))
         p.disc_fingers.on_update(a(self._on_disc_fingers))
+        p.spacing.on_update(a(self._on_spacing))
         on(p.cancel_draw, self._on_cancel_draw)
         on(p.clear_selection, self._on_clear_selection)
         on(p.view_top, self._on_view_top)
@@ -473,6 +479,31 @@ class ClientApp:
         self.session.set_disc_fingers(bool(self.panel.read("disc_fingers")))
         self._input()
         self.worker_analysis.kick()
+
+    async def _on_spacing(self, _: Any) -> None:
+        value, changed = self.panel.read_changed("spacing")
+        if not changed:  # the echo of the spacing the session set (a tour step)
+            return
+        self.session.set_spacing(float(value) * 1e-3)
+        self._input()
+        self.worker_analysis.kick()
+
+    def three_found(self, snap: Snapshot) -> three.ThreeFound | None:
+        """The thumb-and-pair seeds of the latest slow pass if they are of this shape and spacing."""
+        got = self._three
+        if got is None or got[0] is not snap.contour or got[1] != three.spacing_used(snap.contour, snap.spacing):
+            return None
+        return got[2]
+
+    def select_three_seed(self, index: int) -> None:
+        """Select the thumb-and-pair seed ``index`` (in the table's order) of the latest pass."""
+        snap = self.session.snapshot()
+        found = self.three_found(snap)
+        if found is None or not 0 <= index < len(found.seeds):
+            return
+        u = snap.contour.u_of_s(np.asarray(found.seeds[index].s, dtype=np.float64))
+        self.session.select(Selection(u=(float(u[0]), float(u[1])), source="three", seed_rank=int(index)))
+        self._input()
 
     def analysed(self, snap: Snapshot, build: bool = True) -> Contour:
         """The contour the grasp analysis runs on: the shape for point fingers, its ρ-offset for
@@ -690,6 +721,17 @@ class ClientApp:
         self._input()
 
     def _click_cspace(self, q: FloatArray, s: FloatArray, snap: Snapshot) -> None:
+        if snap.gripper == "thumb_pair":  # a three-finger seed marker, or the grasp clicked
+            found = self.three_found(snap)
+            if found is not None and snap.options.seeds:
+                j = nearest_index(seed_points(found, snap.contour.perimeter), q, CLICK_RADIUS)
+                if j is not None:
+                    u3 = snap.contour.u_of_s(np.asarray(found.seeds[j].s, dtype=np.float64))
+                    self.session.select(Selection(u=(float(u3[0]), float(u3[1])), source="three", seed_rank=j))
+                    return
+            u3 = snap.contour.u_of_s(np.asarray(s))
+            self.session.select(Selection(u=(float(u3[0]), float(u3[1])), source="cspace"))
+            return
         res = self.result
         if res is not None and res.seeds and snap.options.seeds:
             marks = seed_marker_points(res.seeds, res.contour.perimeter)
@@ -780,14 +822,19 @@ class ClientApp:
         t0 = time.perf_counter()
         seen = self.analysed(snap)  # the shape, or the offset disc fingers see
         cmap = compute.heat(seen, grid)
-        if lite:
+        tri = snap.gripper == "thumb_pair"  # the μ* map of the thumb and pair (app.three)
+        tmap = compute.three_heat(seen, three.spacing_used(seen, snap.spacing), grid) if tri else None
+        if tmap is not None:
+            rgb = self._mu_star_rgb(tmap, snap.mu)
+        elif lite:
             rgb = render.heat_rgb(cmap.friction, snap.mu)
         elif self.panel.shade.value == SHADE_LABELS[1]:
             rgb = self._epsilon_rgb(snap, seen, cmap)
         else:
             rgb = self._heat_rgb(cmap, snap.mu)
         regions = compute.region_count(seen, snap.mu)  # exact (merge tree), None until counted
-        grasp, interval = (None, None) if lite else self._selected(snap)
+        grasp, interval = (None, None) if lite or tri else self._selected(snap)
+        tgrasp = self._three_selected(snap) if tri and not lite else None
         t1 = time.perf_counter()
         plates = snap.gripper == "plates"
         with self.client.atomic():
@@ -803,12 +850,18 @@ class ClientApp:
             ws.show_pick(pick, snap.frame)
             if not lite:
                 ws.show_grasp(grasp, snap.frame, snap.mu, interval, snap.gripper, snap.finger_radius)
+                self.three_view.set_mode(tri)
+                self.three_view.show_grasp(tgrasp, snap.frame, snap.mu)
             self.cspace.show_heat(rgb)
             self.cspace.show_zoom(*self._zoom_patch(snap, seen))
             if not lite:
                 sel_s = None if grasp is None else np.asarray(grasp.s, dtype=np.float64)
+                if tgrasp is not None:
+                    sel_s = np.asarray(tgrasp.s, dtype=np.float64)
                 self.cspace.show_selection(sel_s, seen.perimeter, interval)
                 self._update_panel(snap, grasp, interval, regions, plates)
+                if tmap is not None:
+                    self._update_three_panel(snap, tmap, tgrasp)
         t2 = time.perf_counter()
         if inputs:
             self.input_log.extend((t, t2) for t in inputs)
@@ -862,6 +915,38 @@ class ClientApp:
         self._eps_cache = (key, rgb)
         return rgb
 
+    def _mu_star_rgb(self, tmap: Any, mu: float) -> NDArray[np.uint8]:
+        """The μ* image of the thumb and pair (cached per map and μ)."""
+        hc = self._three_rgb
+        if hc is not None and hc[0] is tmap and hc[1] == mu:
+            return hc[2]
+        rgb = three.mu_star_rgb(tmap.mu_star, mu)
+        self._three_rgb = (tmap, mu, rgb)
+        return rgb
+
+    def _three_selected(self, snap: Snapshot) -> three.ThreeGrasp | None:
+        """The selected grasp as the thumb (at s1) and the pair (centred at s2)."""
+        sel = snap.selection
+        if sel is None:
+            return None
+        c = snap.contour
+        s = c.s_of_u(np.asarray(sel.u, dtype=np.float64))
+        return three.three_grasp(c, float(s[0]), float(s[1]), three.spacing_used(c, snap.spacing))
+
+    def _update_three_panel(self, snap: Snapshot, tmap: Any, g: three.ThreeGrasp | None) -> None:
+        """The thumb-and-pair lines of the panel: μ* over the map, the seeds, the readout."""
+        p = self.panel
+        found = self.three_found(snap)
+        _set_md(p.regions, "  \n".join(three.regions_lines(tmap.mu_star, found, snap.mu, tmap.spacing)))
+        title = "Selected grasp"
+        sel = snap.selection
+        rank = None if sel is None or sel.source != "three" else sel.seed_rank
+        if found is not None and rank is not None and 0 <= rank < len(found.seeds):
+            sd = found.seeds[rank]
+            title = f"Seed #{rank + 1}: {three.KIND_WORDS.get(sd.kind, sd.kind)}"
+        _set_md(p.readout, three.readout(g, snap.mu, title, pick_pending=snap.pick_u is not None))
+        p.clear_selection.disabled = g is None
+
     def _heat_rgb(self, cmap: Any, mu: float) -> NDArray[np.uint8]:
         """The heat-map image (cached per map and μ)."""
         hc = self._heat_cache
@@ -913,10 +998,11 @@ class ClientApp:
                 lines.append(f"Seeds that hold ({len(holding)}): {items}{more}")
             else:
                 lines.append("No seed holds at this μ.")
-        _set_md(p.regions, "  \n".join(lines))
         self._sync_sample_dropdown()
-        _set_md(p.readout, self._readout(snap, grasp, interval))
-        p.clear_selection.disabled = grasp is None
+        if snap.gripper != "thumb_pair":  # the thumb and pair's lines are _update_three_panel's
+            _set_md(p.regions, "  \n".join(lines))
+            _set_md(p.readout, self._readout(snap, grasp, interval))
+            p.clear_selection.disabled = grasp is None
         grid_note = f"grid {self.heat_grid or self.grid}"
         r = self.result
         extra = "" if r is None else f", {len(r.seeds)} seeds/points, analysis {r.ms:.0f} ms at {r.grid}"
@@ -982,16 +1068,31 @@ class ClientApp:
         self._track_seed_selection(snap, res)
         self._auto_select(snap, res, coarse)
         plates = snap.gripper == "plates"
+        tri = snap.gripper == "thumb_pair"
         opts = snap.options
         L = res.contour.perimeter
+        found = None
+        if tri:  # the three-finger seeds (1-3 s): on a still shape only, a drag keeps the last ones
+            found = self.three_found(snap)
+            if found is None and not coarse:
+                d = three.spacing_used(snap.contour, snap.spacing)
+                found = compute.three_found(snap.contour, d, min(compute.THREE_SEED_GRID, self.grid))
+                self._three = (snap.contour, found.spacing, found)
         with CPU_SLOTS, self.client.atomic():  # queue with the heat passes (see app.slots)
-            self.cspace.show_curves(res.curves, L, id(res), opts.curves, plates)
-            self.cspace.show_seeds(res.seeds, L, id(res), opts.seeds, plates)
-            self._update_seed_table(res, plates, None if coarse else snap.mu)
+            self.cspace.show_curves(res.curves, L, id(res), opts.curves and not tri, plates)
+            self.cspace.show_seeds(res.seeds, L, id(res), opts.seeds and not tri, plates)
+            self.three_view.set_mode(tri)
+            if tri:
+                self.three_view.show_cspace(found, L, opts.seeds)
+                self._update_three_table(snap, found)
+            else:
+                self._update_seed_table(res, plates, None if coarse else snap.mu)
             self.panel.gripper_note.content = (
                 "_Plates: only the anti-symmetry set (bold, long dashes) is reachable; the plot shows S(θ). "
                 "Clicking the heat map snaps to the nearest jaw grasp._"
                 if plates
+                else three.NOTE
+                if tri
                 else ""
             )
             jaw = res.jaw
@@ -1095,6 +1196,25 @@ class ClientApp:
             return self.guard(seed_table)  # a follower's click is dropped, as on every input
 
         self.panel.set_seed_rows(labels, (tuple(labels), tuple(notes), order), on_row, notes)
+
+    def _update_three_table(self, snap: Snapshot, found: three.ThreeFound | None) -> None:
+        """The seed rows of the thumb and pair: the μ* = 0 families (most stable first), then the
+        minima by μ*; a row selects its seed."""
+        if found is None:
+            self.panel.set_seed_rows([], ("three", None), lambda i: self.guard(lambda _: None))
+            self.panel.seed_note.content = "_Finding the three-finger seeds…_"
+            return
+        L = snap.contour.perimeter
+        labels = [three.seed_label(i, sd) for i, sd in enumerate(found.seeds)]
+        notes = [three.seed_note(sd, L) for sd in found.seeds]
+
+        def on_row(i: int) -> Callback:
+            def three_seed_table(_: Any) -> None:
+                self.select_three_seed(i)
+
+            return self.guard(three_seed_table)
+
+        self.panel.set_seed_rows(labels, ("three", id(found), tuple(labels)), on_row, notes)
 
     def _quality_readout(self, res: compute.Result | None, seed: Any, mu: float) -> list[str]:
         """A seed's ε and p_hold at μ, from the seed table's figures (none for other grasps,

@@ -26,12 +26,13 @@ from graspcore.errors import ContourError
 from graspcore.gripper import GripperModel
 
 EditMode = Literal["drag", "insert", "delete", "draw", "polygon"]
-Gripper = Literal["fingers", "plates"]
+Gripper = Literal["fingers", "plates", "thumb_pair"]
 EDIT_MODES: tuple[EditMode, ...] = ("drag", "insert", "delete", "draw", "polygon")
-GRIPPERS: tuple[Gripper, ...] = ("fingers", "plates")
+GRIPPERS: tuple[Gripper, ...] = ("fingers", "plates", "thumb_pair")
 MU_DEFAULT = 0.3
 MU_MAX = 1.5
 HISTORY_LIMIT = 200
+SPACING_DEFAULT = 0.01  # the thumb-and-pair gripper's pair spacing d (metres of arc length)
 
 
 @dataclass(frozen=True)
@@ -88,6 +89,7 @@ class Snapshot:
     finger_radius: float = 0.0  # that radius (metres) when disc_fingers, else 0: point fingers
     sizes: GripperModel = field(default_factory=GripperModel)
     tour: tuple[str, int] | None = None
+    spacing: float = SPACING_DEFAULT  # the pair's spacing d (arc length, metres) of the thumb-and-pair gripper
 
 
 @dataclass
@@ -137,6 +139,7 @@ class Session:
         self._handles: NDArray[np.float64] | None = None
         self._inputs: list[float] = []
         self._tour: tuple[str, int] | None = None  # (tour title, step index) shown in the tours folder
+        self._spacing = SPACING_DEFAULT
         self._depth = 0
         self._dirty = False
         self._observers: list[Callable[[Snapshot], None]] = []
@@ -274,6 +277,7 @@ class Session:
                 finger_radius=float(radius),
                 sizes=self._sizes,
                 tour=self._tour,
+                spacing=self._spacing,
             )
 
     def _base_handles(self) -> NDArray[np.float64]:
@@ -561,6 +565,17 @@ class Session:
                 self._gripper = gripper
                 self._changed()
 
+    def set_spacing(self, spacing: float) -> None:
+        """Set the thumb-and-pair gripper's pair spacing d (arc length, metres; ContourError
+        unless finite and >= 0: the map refuses d >= L/2 with its own message)."""
+        d = float(spacing)
+        if not np.isfinite(d) or d < 0:
+            raise ContourError("the pair's spacing must be a finite length >= 0")
+        with self._mutate():
+            if d != self._spacing:
+                self._spacing = d
+                self._changed()
+
     def set_gripper_sizes(self, **sizes: float) -> None:
         """Set finger sizes of the gripper (fields of :class:`graspcore.gripper.GripperModel`, metres)."""
         with self._mutate():
@@ -654,6 +669,7 @@ class Session:
             self._mu, self._selection, self._gripper = other.mu, other.selection, other.gripper
             self._disc = other.disc_fingers
             self._sizes, self._options, self._tour = other.sizes, other.options, other.tour
+            self._spacing = other.spacing
             self._edit_mode, self._pick_u = other.edit_mode, other.pick_u
             self._draw = list(other.draw_points)
             self._handles = None if not other.dragging else np.array(other.handles)

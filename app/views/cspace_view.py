@@ -41,6 +41,8 @@ ANTI_SYMMETRY_DASH = (0.045, 0.018)
 CURVE_THICKNESS = 0.0045
 SEED_RADIUS = {"1": 0.024, "2a": 0.014, "2s": 0.014}
 TITLE = "C-space: S = max(|tan α₁|, |tan α₂|)\nred square edges: torus seams (s = 0 ≡ L)"
+AXIS_S1 = "s₁ (finger 1) →"
+AXIS_S2 = "↑ s₂ (finger 2)"
 
 
 BAND_RGB = (225, 225, 225)
@@ -82,6 +84,7 @@ class CSpaceView:
         self._centre = (float(c[0]), float(c[1]))
         self._sel = scene.add_frame("/cspace/sel", show_axes=False, visible=False)
         self._seed_nodes: list[viser.BatchedMeshHandle] = []
+        self.labels: dict[str, viser.LabelHandle] = {}  # the axis labels and titles (a gripper mode renames them)
         self._static()
 
     def _static(self) -> None:
@@ -94,11 +97,11 @@ class CSpaceView:
         tick_box = LABEL_BOX * FONT_TICK
         s2_y = y0 + size + 0.045  # above the y axis, clear of its top tick ("L")
         for name, text, pos, anchor, font in (
-            ("s1", "s₁ (finger 1) →", (x0 + size / 2, y0 - TICK_GAP - tick_box - 0.005), "top-center", FONT_AXIS),
-            ("s2", "↑ s₂ (finger 2)", (x0 - 0.14, s2_y), "bottom-left", FONT_AXIS),
+            ("s1", AXIS_S1, (x0 + size / 2, y0 - TICK_GAP - tick_box - 0.005), "top-center", FONT_AXIS),
+            ("s2", AXIS_S2, (x0 - 0.14, s2_y), "bottom-left", FONT_AXIS),
             ("title", TITLE, (x0 - 0.14, s2_y + LABEL_BOX * FONT_AXIS + 0.01), "bottom-left", FONT_TITLE),
         ):
-            sc.add_label(
+            self.labels[name] = sc.add_label(
                 f"/labels/cspace_{name}",
                 text,
                 position=(pos[0], pos[1], 0.0),
@@ -145,7 +148,7 @@ class CSpaceView:
                 font_size_mode="scene",
                 font_scene_height=FONT_BAR,
             )
-        sc.add_label(
+        self.labels["legend_title"] = sc.add_label(
             "/labels/legend_title",
             "S",
             position=(LEGEND_X + LEGEND_WIDTH / 2, y0 + size + 0.012, 0.0),

@@ -17,7 +17,8 @@ import numpy as np
 import viser
 import viser.uplot as uplot
 
-from app.session import MU_DEFAULT, MU_MAX, Snapshot
+from app.session import MU_DEFAULT, MU_MAX, SPACING_DEFAULT, Snapshot
+from app.three import SPACING_MAX_MM, spacing_max_mm
 from app.views.legend import SEED_KINDS_NOTE, legend_markdown
 from graspcore.heal import DEFAULT_HEAL
 
@@ -28,7 +29,7 @@ EDIT_LABELS = {
     "draw": "Draw new",
     "polygon": "Draw polygon",
 }
-GRIPPER_LABELS = {"fingers": "Thin fingers", "plates": "Parallel plates"}
+GRIPPER_LABELS = {"fingers": "Thin fingers", "plates": "Parallel plates", "thumb_pair": "Thumb and pair"}
 SORT_LABELS = (
     "Widest safe range first", "Lowest S first", "By type", "Largest ε first", "Highest p_hold first",
 )  # what each sorts by; ε and p_hold at the session's μ (graspcore.quality)  # fmt: skip
@@ -119,6 +120,11 @@ class Panel:
                 "Gripper", tuple(GRIPPER_LABELS.values()), initial_value=GRIPPER_LABELS["fingers"]
             )
             self.gripper_note = gui.add_markdown("")
+            self.spacing = gui.add_slider(
+                "Pair spacing d (mm)", min=0.0, max=SPACING_MAX_MM, step=0.5, initial_value=SPACING_DEFAULT * 1e3,
+                hint="Thumb and pair: the arc length between the pair's two fingers (0: one finger, μ* = S)",
+                visible=False,
+            )  # fmt: skip
             self.disc_fingers = gui.add_checkbox(
                 "Disc fingers of the finger radius",
                 False,
@@ -143,10 +149,8 @@ class Panel:
         self._jaw_key: Any = None
         self._state_lock = threading.Lock()
         # the value each session-backed input last showed or reported, by attribute name
-        self._shown: dict[str, Any] = {
-            name: getattr(self, name).value
-            for name in ("mu", "sample", "gripper", "edit_mode", "corner_radius", "disc_fingers", *VIEW_BOXES.values())
-        }
+        inputs = ("mu", "sample", "gripper", "edit_mode", "corner_radius", "disc_fingers", "spacing")
+        self._shown: dict[str, Any] = {name: getattr(self, name).value for name in (*inputs, *VIEW_BOXES.values())}
 
     # ------------------------------------------------------------------ inputs that follow the session
     def read(self, name: str) -> Any:
@@ -173,6 +177,7 @@ class Panel:
             "gripper": GRIPPER_LABELS[snap.gripper],
             "edit_mode": EDIT_LABELS[snap.edit_mode],
             "disc_fingers": snap.disc_fingers,
+            "spacing": round(snap.spacing * 1e3, 6),
             **{box: bool(getattr(snap.options, key)) for key, box in VIEW_BOXES.items()},
         }
         shape = snap.shape
@@ -182,6 +187,8 @@ class Panel:
             # room for the largest fillet that fits (at least the current value)
             top = max(float(np.floor(shape.max_radius(snap.corner) * 1e4) / 10.0), want["corner_radius"], 0.1)
             _set(self.corner_radius, "max", top)
+        # room for the largest spacing this part takes (at least the current value)
+        _set(self.spacing, "max", max(spacing_max_mm(snap.contour), want["spacing"], 0.5))
         if snap.name in samples:
             want["sample"] = snap.name
         changed = []
@@ -199,6 +206,7 @@ class Panel:
         _set(self.cancel_draw, "visible", snap.edit_mode in ("draw", "polygon"))
         _set(self.corner_folder, "visible", shape is not None)
         _set(self.disc_fingers, "visible", snap.gripper == "fingers")  # plates have no radius
+        _set(self.spacing, "visible", snap.gripper == "thumb_pair")
         if shape is not None:
             _set(self.corner_note, "content", corner_note(shape.radii, snap.corner))
             _set(self.all_corners, "disabled", snap.corner is None)

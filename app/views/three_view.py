@@ -1,0 +1,133 @@
+"""Scene nodes of the thumb-and-pair gripper: the μ* = 0 curve points and the three-finger
+seeds over the C-space square (under ``/cspace/three``), and the selected grasp's three
+contacts with their friction cones on the table (under ``/grasp/three``). The heat map itself
+is the C-space view's (coloured by :func:`app.three.mu_star_rgb`)."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+import viser
+
+from app import three
+from app.views import _nodes as nd
+from app.views.layout import FONT_TICK, Z_CURVES, Z_SEEDS, Z_SELECTION, TableFrame, s_to_cspace
+from app.views.workspace import CONE_LENGTH, FINGER_RADIUS
+from graspcore._types import FloatArray
+
+ZERO_POINT = 0.007  # world size of a μ* = 0 curve point (the square is 1 unit wide)
+SEED_POINT = 0.034
+PAIR_LABELS = ("T", "A", "B")  # thumb, pair finger at s2 − d/2, at s2 + d/2
+
+
+class ThreeView:
+    """The thumb-and-pair marks of one client (see the module docstring)."""
+
+    def __init__(self, scene: viser.SceneApi, cspace: Any = None) -> None:
+        self.scene = scene
+        self.cspace = cspace  # the C-space view whose title and axis labels the mode renames
+        self.diff = nd.Diff()
+        self._cs = scene.add_frame("/cspace/three", show_axes=False, visible=False)
+        self._grasp = scene.add_frame("/grasp/three", show_axes=False, visible=False)
+
+    def set_mode(self, on: bool) -> None:
+        """Show the marks (thumb and pair) or hide them (the two-finger grippers); the C-space
+        labels name what the heat map shows."""
+        if not self.diff.changed("mode", on):
+            return
+        self._cs.visible = on
+        if not on:
+            self._grasp.visible = False
+        labels = getattr(self.cspace, "labels", None)
+        if labels:
+            from app.views.cspace_view import AXIS_S1, AXIS_S2, TITLE
+
+            for name, two, mine in (("title", TITLE, three.TITLE), ("s1", AXIS_S1, three.AXIS_S1),
+                                    ("s2", AXIS_S2, three.AXIS_S2), ("legend_title", "S", "μ*")):  # fmt: skip
+                if name in labels:
+                    labels[name].text = mine if on else two
+
+    def show_cspace(self, found: three.ThreeFound | None, perimeter: float, seeds_visible: bool) -> None:
+        """The μ* = 0 curve points (always, they are the map's content) and the seed markers
+        (pink: μ* = 0 families at their most stable point; white: isolated minima)."""
+        key = (None if found is None else id(found), perimeter, seeds_visible)
+        if not self.diff.changed("cspace", key):
+            return
+        zero = np.zeros((0, 2)) if found is None else found.zero
+        pts = s_to_cspace(zero, perimeter) if zero.size else np.zeros((1, 2))
+        self.scene.add_point_cloud(
+            "/cspace/three/zero",
+            nd.with_z(pts, Z_CURVES + 0.001).astype(np.float32),
+            colors=three.ZERO_RGB,
+            point_size=ZERO_POINT,
+            point_shape="circle",
+            visible=bool(zero.size),
+        )
+        seeds: Sequence[Any] = () if found is None else found.seeds
+        for name, rgb, want in (("families", three.FAMILY_RGB, True), ("minima", three.MINIMUM_RGB, False)):
+            sel = [sd.s for sd in seeds if (sd.kind in ("band", "curve")) == want]
+            at = s_to_cspace(np.array(sel, dtype=np.float64), perimeter) if sel else np.zeros((1, 2))
+            show = bool(sel) and seeds_visible
+            for suffix, size, colour in (("_rim", SEED_POINT * 1.35, (0, 0, 0)), ("", SEED_POINT, rgb)):
+                self.scene.add_point_cloud(
+                    f"/cspace/three/{name}{suffix}",
+                    nd.with_z(at, Z_SEEDS + (0.0 if suffix else -0.001)).astype(np.float32),
+                    colors=colour,
+                    point_size=size,
+                    point_shape="circle",
+                    visible=show,
+                )
+
+    def show_grasp(self, g: three.ThreeGrasp | None, frame: TableFrame, mu: float) -> None:
+        """The thumb (red) and the pair (blue) at their contacts, labelled T, A, B, with their
+        friction cones (green where the grasp closes at μ, μ* < μ; orange where it does not)."""
+        key = None if g is None else (g.s, g.spacing, frame, mu, g.points.tobytes())
+        if not self.diff.changed("grasp", key):
+            return
+        self._grasp.visible = g is not None
+        if g is None:
+            return
+        p = frame.to_world(g.points)
+        inward = g.normals
+        z = Z_SELECTION
+        half = float(np.arctan(mu))
+        segs, verts = [], []
+        for i in range(3):
+            rgb = three.THUMB_RGB if i == 0 else three.PAIR_RGB
+            c = p[i] - inward[i] * FINGER_RADIUS  # the finger sits outside, touching the contour
+            self.scene.add_icosphere(
+                f"/grasp/three/finger{i}", FINGER_RADIUS * (1.0 if i == 0 else 0.8), rgb,
+                position=(float(c[0]), float(c[1]), z + 0.01),
+            )  # fmt: skip
+            lab = c - inward[i] * 0.03
+            self.scene.add_label(
+                f"/grasp/three/label{i}",
+                PAIR_LABELS[i],
+                position=(float(lab[0]), float(lab[1]), z),
+                anchor="center-center",
+                font_size_mode="scene",
+                font_scene_height=FONT_TICK,
+            )
+            base = float(np.arctan2(inward[i, 1], inward[i, 0]))
+            ends = [p[i] + CONE_LENGTH * np.array([np.cos(base + k * half), np.sin(base + k * half)]) for k in (-1, 1)]
+            segs += [[p[i], ends[0]], [p[i], ends[1]]]
+            verts += [p[i], ends[0], ends[1]]
+        rgb = nd.CONE_OK_RGB if g.holds(mu) else nd.CONE_BAD_RGB
+        self.scene.add_line_segments("/grasp/three/cones", nd.with_z3(np.array(segs), z), rgb, thickness=0.003)
+        self.scene.add_mesh_simple(
+            "/grasp/three/cone_fill",
+            vertices=nd.with_z(np.array(verts), z - 0.001).astype(np.float32),
+            faces=np.array([[0, 1, 2], [3, 4, 5], [6, 7, 8]], np.int32),
+            color=rgb,
+            opacity=0.25,
+            side="double",
+        )
+
+
+def seed_points(found: three.ThreeFound, perimeter: float) -> FloatArray:
+    """World points (k, 2) of the seed markers, in the order of ``found.seeds``."""
+    if not found.seeds:
+        return np.zeros((0, 2))
+    return s_to_cspace(np.array([sd.s for sd in found.seeds], dtype=np.float64), perimeter)
