@@ -64,6 +64,7 @@ TOUR_DESCRIPTIONS: Mapping[str, str] = {
     "symmetry": "The symmetry and anti-symmetry sets, and the seeds where they cross.",
     "critical": "The critical set and the osculating-circle test; type 2 points lie on it.",
     "stability": "Static and dynamic stability of the same seeds disagree (fig. 13).",
+    "three_fingers": "Brady's question: a thumb against a pair, and the grasps that need no friction at all.",
 }
 
 
@@ -94,7 +95,11 @@ class Context:
         return ExplorerScene(self.studio.scene, self.analyses, self.grid)
 
     def sample(self, name: str) -> Sample:
+        from app.three import tour_shapes
+
         found = self.samples.get(name)
+        if found is None and name in tour_shapes():  # a shape built for a tour (no sample file)
+            return Sample(name, tour_shapes()[name])
         if found is None:
             raise KeyError(f"the lesson needs the sample {name!r}")
         return found
@@ -184,6 +189,7 @@ class _TourState:
     name: str = ""
     table: TableFrame | None = None
     mu: float = 0.3
+    spacing: float = 0.0  # the thumb and pair's spacing (a step sets it, the next ones keep it)
 
 
 def _step_frame(ctx: Context, st: _TourState, step: TourStep) -> Frame:
@@ -193,13 +199,16 @@ def _step_frame(ctx: Context, st: _TourState, step: TourStep) -> Frame:
             st.contour, st.name, st.table = sample.contour, sample.name, TableFrame.fit(sample.contour)
     if step.mu is not None:
         st.mu = float(step.mu)
+    if step.spacing is not None:
+        st.spacing = float(step.spacing)
     if st.contour is None or st.table is None:
         raise ValueError("a tour must start with a sample")
     res = ctx.analyses(st.contour)
     sel = selection_for(step.pick, res.seeds)
     zoom = step.zoom if sel is not None and step.camera != "3d" else None
     u = None if sel is None else sel.u
-    return Frame(st.contour, st.name, st.table, st.mu, u, step.view_state(), step.gripper, zoom=zoom)
+    views = step.view_state()
+    return Frame(st.contour, st.name, st.table, st.mu, u, views, step.gripper, zoom=zoom, spacing=st.spacing)
 
 
 def record_tour(ctx: Context, tour: Tour, on_step: Callable[[int], None] | None = None) -> Poster:
@@ -229,7 +238,10 @@ def record_tour(ctx: Context, tour: Tour, on_step: Callable[[int], None] | None 
 
 def tour_lesson(tour: Tour) -> Lesson:
     first = plain_text(tour.steps[0].text).split(". ")[0].rstrip(".") + "."
-    needs = tuple(dict.fromkeys(st.sample for st in tour.steps if st.sample is not None))
+    from app.three import tour_shapes
+
+    built = tour_shapes()  # shapes the tours build need no sample file
+    needs = tuple(dict.fromkeys(st.sample for st in tour.steps if st.sample is not None and st.sample not in built))
     return Lesson(
         tour.key, tour.title, TOUR_DESCRIPTIONS.get(tour.key, first), lambda ctx, t=tour: record_tour(ctx, t), needs
     )

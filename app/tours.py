@@ -20,7 +20,8 @@ from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
 from app import compute
-from app.session import Selection
+from app.session import GRIPPERS, Selection
+from app.three import RECTANGLE, tour_shapes
 
 if TYPE_CHECKING:
     from app.context import ClientContext
@@ -62,7 +63,8 @@ class TourStep:
     mu : friction coefficient to set (None keeps it).
     pick : the grasp to select (None clears the selection).
     views : view toggles (keys of :data:`VIEW_KEYS`) over :data:`DEFAULT_VIEWS`.
-    gripper : "fingers" or "plates".
+    gripper : "fingers", "plates" or "thumb_pair" (the C-space shows μ*, :mod:`app.three`).
+    spacing : the thumb and pair's spacing d to set (arc length, metres; None keeps it).
     camera : "top" (the table and the C-space square) or "3d" (the landscape and the torus).
     zoom : with a selection and the top camera, the C-space view zooms to a window of half side
         ``zoom`` (a fraction of L) around the selected grasp, drawn from its own exact S patch
@@ -78,6 +80,7 @@ class TourStep:
     gripper: str = "fingers"
     camera: str = "top"
     zoom: float | None = None
+    spacing: float | None = None
 
     def shown_text(self, live: bool = True) -> str:
         """The text as a reader sees it: with a note on the zoom when the step zooms (``live``:
@@ -104,6 +107,18 @@ class Tour:
 
 
 _CURVES = {"curves": True}
+
+
+def _rect_u(x_thumb: float, x_pair: float) -> tuple[float, float]:
+    """Spline parameters of a grasp on the tour's rectangle (app.three.rectangle: 80 × 40 mm,
+    four straight pieces, u uniform on each): finger 1 / the thumb at x on the bottom face, finger 2
+    / the pair's centre at x on the top face (metres)."""
+    return (0.25 * x_thumb / 0.08, 0.5 + 0.25 * (0.08 - x_pair) / 0.08)
+
+
+# Brady's question (issue 28): the thumb at 42 mm and 50 mm, the pair centred at 40 mm, H = 40 mm
+THREE_BAND = _rect_u(0.042, 0.040)
+THREE_OFF = _rect_u(0.050, 0.040)
 # fig. 9: the region born at the 2s seed at μ = 0.523 is a thin needle about ±0.0056 L long
 # (sub-pixel wide on the whole view's grid); a window of ±0.01 L shows it across half the view
 FIG9_ZOOM = 0.01
@@ -406,6 +421,79 @@ TOURS: tuple[Tour, ...] = (
             ),
         ),
     ),
+    Tour(
+        "three_fingers",
+        "Three fingers: Brady's question",
+        (
+            TourStep(
+                "Two fingers on a rectangle",
+                "In the discussion printed with the paper Brady asks how the theory extends to three fingers, "
+                '"two fingers symmetrically opposing a thumb". Start with two: on this 80 × 40 mm rectangle a '
+                "finger at x = a on the bottom face and one at x = b on the top face push along the chord, "
+                "tilted by |a − b| over the height H = 40 mm, so **S = |a − b| / H**. Selected: a = b = 40 mm, "
+                "S = 0, a type 1 family of grasps across the height.",
+                sample=RECTANGLE,
+                mu=0.15,
+                pick=Pick(u=_rect_u(0.040, 0.040)),
+            ),
+            TourStep(
+                "A thumb and a pair",
+                "Gripper → **Thumb and pair**: a thumb at s₁ and a pair of fingers centred at s₂, at s₂ ± d/2. "
+                "The C-space is the same square, but it now shows **μ∗**, the least friction that closes the "
+                "grasp (the three friction cones in force closure). At spacing d = 0 the pair is one finger "
+                "and μ∗ = S: the picture of two fingers.",
+                mu=0.15,
+                pick=Pick(u=_rect_u(0.040, 0.040)),
+                gripper="thumb_pair",
+                spacing=0.0,
+            ),
+            TourStep(
+                "A band that needs no friction",
+                "Spread the pair to d = 10 mm. A thumb at a against fingers at b ± d/2 balances like a lever "
+                "whenever a lies between them, **|a − b| < d/2**: the three forces are in equilibrium without "
+                "friction and μ∗ = 0. In C-space that is a **band** (pink), not a line: Blake's answer, "
+                '"two fingers and an opposing thumb can be arranged to resist certain combinations of forces '
+                'even in the absence of friction". Selected: a = 42 mm, b = 40 mm.',
+                mu=0.05,
+                pick=Pick(u=THREE_BAND),
+                gripper="thumb_pair",
+                spacing=0.01,
+            ),
+            TourStep(
+                "Off the band",
+                "Move the thumb to a = 50 mm. Outside the band the grasp needs friction again, but less than "
+                "with one finger: **μ∗ = (|a − b| − d/2) / H = 0.125**, where two fingers need S = 0.25. At "
+                "μ = 0.15 this grasp holds with the pair (green cones) and would slip with two fingers.",
+                mu=0.15,
+                pick=Pick(u=THREE_OFF),
+                gripper="thumb_pair",
+                spacing=0.01,
+            ),
+            TourStep(
+                "Widening the pair",
+                "At d = 30 mm the band |a − b| < 15 mm is three times as wide, and the same grasp (a = 50 mm, "
+                "b = 40 mm) is now in frictionless equilibrium: μ∗ = 0. Move the **Pair spacing** slider to "
+                "watch the pink bands widen.",
+                mu=0.05,
+                pick=Pick(u=THREE_OFF),
+                gripper="thumb_pair",
+                spacing=0.03,
+            ),
+            TourStep(
+                "Which two-finger seeds the pair improves",
+                "On the ellipse the two-finger type 1 seeds are isolated points (the axes). With a pair "
+                "(d = 20 mm) each axis grasp, taken both ways round, becomes a **curve** of frictionless "
+                "equilibrium: the three normal lines meet in one point all along it. The seed table lists "
+                "**4 curves**, each most stable at its axis grasp (selected: the thumb at one end of the "
+                "major axis, the pair at the other), where the smallest finger share min λᵢ/Σλ is 0.258.",
+                sample="ellipse",
+                mu=0.05,
+                pick=Pick(u=(0.5, 0.0)),
+                gripper="thumb_pair",
+                spacing=0.02,
+            ),
+        ),
+    ),
 )
 
 
@@ -444,6 +532,11 @@ def expected_nodes(step: TourStep) -> tuple[str, ...]:
     """Scene nodes a step must produce (existence; the end-to-end test looks for them)."""
     v = step.view_state()
     nodes = ["/cspace/heat", "/contour/curve"]
+    if step.gripper == "thumb_pair":  # the μ* map's own marks (app.views.three_view)
+        nodes += ["/cspace/three/zero"] + (["/cspace/three/families"] if v["seeds"] else [])
+        if step.pick is not None:
+            nodes += ["/cspace/sel/cross", "/grasp/three/cones"]
+        return tuple(nodes)
     if v["curves"]:
         nodes += ["/cspace/curves/anti_symmetry"]
         if step.gripper != "plates":
@@ -470,14 +563,17 @@ def apply_step(ctx: ClientContext, step: TourStep) -> Selection | None:
     session = ctx.session
     if step.sample is not None:
         sample = ctx.samples.get(step.sample)
-        if sample is None:
+        contour = sample.contour if sample is not None else tour_shapes().get(step.sample)
+        if contour is None:
             raise KeyError(f"the tour needs the sample {step.sample!r}")
-        if session.name != sample.name or session.contour is not sample.contour:
-            session.load(sample.contour, sample.name, auto_select=False)  # the step chooses the selection
+        if session.name != step.sample or session.contour is not contour:
+            session.load(contour, step.sample, auto_select=False)  # the step chooses the selection
     if step.mu is not None:
         session.set_mu(step.mu)
     session.set_options(**step.view_state())
-    session.set_gripper("plates" if step.gripper == "plates" else "fingers")
+    if step.spacing is not None:
+        session.set_spacing(step.spacing)
+    session.set_gripper(GRIPPERS[GRIPPERS.index(step.gripper)] if step.gripper in GRIPPERS else "fingers")  # type: ignore[arg-type]
     sel: Selection | None = None
     if step.pick is not None:
         snap = session.snapshot()

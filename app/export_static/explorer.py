@@ -16,12 +16,13 @@ from typing import Any
 import numpy as np
 import viser
 
-from app import compute, render
+from app import compute, render, three
 from app.views import layout
 from app.views.cspace_view import CSpaceView
 from app.views.layout import CSPACE_ORIGIN, CSPACE_SIZE, LABEL_BOX, TABLE_CENTRE, TABLE_SIZE, TableFrame
 from app.views.legend import legend_bottom
 from app.views.surfaces import SurfacesView
+from app.views.three_view import ThreeView
 from app.views.workspace import WorkspaceView
 from graspcore._types import FloatArray
 from graspcore.analysis import Analysis, analyze
@@ -102,6 +103,8 @@ class Frame:
         heat map, the contour, the grasp and ``seeds`` are drawn.
     zoom : with a grasp, the C-space window's half side (a fraction of L) that a zoomed camera
         shows around it (its own S patch, the marks at their screen size); None: no zoom.
+    spacing : the pair's spacing d of the "thumb_pair" gripper, whose C-space shows μ*
+        (:mod:`app.three`): the μ* map, its μ* = 0 curves and seeds, the thumb and the pair.
     """
 
     contour: Contour
@@ -115,6 +118,7 @@ class Frame:
     seeds_key: Any = None
     analysed: bool = True
     zoom: float | None = None
+    spacing: float = 0.0
 
 
 # The readout's two lines sit below the marks' legend; the offline camera's box reaches READOUT_BOTTOM.
@@ -132,6 +136,7 @@ class ExplorerScene:
         self.heat_grid = int(heat_grid)
         self.workspace = WorkspaceView(scene, _no_drag)
         self.cspace = CSpaceView(scene)
+        self.three = ThreeView(scene, self.cspace)
         self.surfaces = SurfacesView(scene)
         # the live app's table label asks for drags; a recording cannot be dragged
         scene.add_label(
@@ -152,6 +157,7 @@ class ExplorerScene:
         )
         self.grasp: Grasp | None = None
         self.result: compute.Result | None = None
+        self._three_text = ""
 
     def show(self, f: Frame) -> None:
         """Draw a frame (only what changed since the last one is sent)."""
@@ -165,11 +171,19 @@ class ExplorerScene:
             grasp = evaluate_grasp(contour, f.u[0], f.u[1])
             interval = np.asarray(safe_interval(contour, f.u[0], f.u[1], compute.MU_STATIC), dtype=np.float64)
         res = self.analyses(contour) if f.analysed else None
+        tri = f.gripper == "thumb_pair"
+        if tri:  # the thumb and pair: μ*, its own marks, no two-finger grasp, curves or seeds
+            self._show_three(f)
+            grasp, interval = None, None
+        elif self._three_text:  # back from a thumb-and-pair frame
+            self.three.set_mode(False)
+            self._three_text = ""
         # messages recorded at one instant play together: no atomic() grouping is needed
         ws = self.workspace
         ws.show_contour(contour, f.table, False, bool(views["hull"]))
         ws.show_grasp(grasp, f.table, f.mu, interval, f.gripper)
-        self.cspace.show_heat(render.heat_rgb(cmap.friction, f.mu))
+        if not tri:
+            self.cspace.show_heat(render.heat_rgb(cmap.friction, f.mu))
         zoom = f.zoom if grasp is not None else None
         self.cspace.mark_scale = 1.0 if zoom is None else layout.zoom_mark_scale(zoom * layout.CSPACE_SIZE)
         if zoom is not None and grasp is not None:
@@ -179,20 +193,42 @@ class ExplorerScene:
             self.cspace.show_zoom(render.heat_rgb(patch, f.mu), centre, 2.0 * half)
         else:
             self.cspace.show_zoom(None)
-        self.cspace.show_selection(None if grasp is None else np.asarray(grasp.s, float), L, interval)
+        if not tri:
+            self.cspace.show_selection(None if grasp is None else np.asarray(grasp.s, float), L, interval)
         seeds = f.seeds if f.seeds is not None else (() if res is None else res.seeds)
         key = f.seeds_key if f.seeds is not None else (None if res is None else id(res))
-        self.cspace.show_curves(None if res is None else res.curves, L, key, bool(views["curves"]), plates)
-        self.cspace.show_seeds(seeds, L, key, bool(views["seeds"]), plates)
+        self.cspace.show_curves(None if res is None else res.curves, L, key, bool(views["curves"]) and not tri, plates)
+        self.cspace.show_seeds(seeds, L, key, bool(views["seeds"]) and not tri, plates)
         if res is not None:
             self.surfaces.show(res, f.mu, bool(views["landscape"]), bool(views["torus"]), bool(views["curves"]))
         else:
             self.surfaces.show(None, f.mu, False, False, False)
-        text = readout(self.analyses.region_count(contour, f.mu), f.mu, grasp)
+        text = self._three_text if tri else readout(self.analyses.region_count(contour, f.mu), f.mu, grasp)
         if self._readout.text != text:
             self._readout.text = text
         self.grasp = grasp
         self.result = res
+
+    def _show_three(self, f: Frame) -> None:
+        """The thumb-and-pair picture of a frame (app.three, as the live app draws it)."""
+        c, L = f.contour, f.contour.perimeter
+        d = three.spacing_used(c, f.spacing)
+        tmap = compute.three_heat(c, d, self.heat_grid)
+        self.three.set_mode(True)
+        self.cspace.show_heat(three.mu_star_rgb(tmap.mu_star, f.mu))
+        found = compute.three_found(c, d, min(compute.THREE_SEED_GRID, self.heat_grid))
+        self.three.show_cspace(found, L, bool({**NO_VIEWS, **f.views}["seeds"]))
+        g = None
+        if f.u is not None:
+            s = c.s_of_u(np.asarray(f.u, dtype=np.float64))
+            g = three.three_grasp(c, float(s[0]), float(s[1]), d)
+        self.three.show_grasp(g, f.table, f.mu)
+        self.cspace.show_selection(None if g is None else np.asarray(g.s, dtype=np.float64), L, None)
+        self.workspace.show_grasp(None, f.table, f.mu, None, "fingers")
+        head = f"μ = {render.mu_text(f.mu)}:  thumb and pair, d = {d * 1e3:.1f} mm"
+        self._three_text = head if g is None else head + (
+            f"\nselected grasp: μ* = {three.mu_star_text(g.mu_star)}, {'holds' if g.holds(f.mu) else 'does not hold'}"
+        )  # fmt: skip
 
 
 def readout(regions: int, mu: float, grasp: Grasp | None) -> str:

@@ -9,14 +9,15 @@ from typing import Any
 import numpy as np
 import pytest
 
-from app.samples import load_samples
+from app.samples import Sample, load_samples
 from app.session import Selection, Session, Snapshot
+from app.three import tour_shapes
 from app.tours import DEFAULT_VIEWS, TOURS, VIEW_KEYS, Pick, apply_step, expected_nodes, resolve_pick, selection_for
 from app.views.panel import GRIPPER_LABELS
 from graspcore.analysis import Analysis, analyze
 from graspcore.grasp import evaluate_grasp
 
-SAMPLES = load_samples()
+SAMPLES = {**load_samples(), **{n: Sample(n, c) for n, c in tour_shapes().items()}}  # and the tours' own shapes
 STEPS = [(tour, i, step) for tour in TOURS for i, step in enumerate(tour.steps)]
 TOPICS = ("fig. 5", "fig. 6", "fig. 7", "fig. 8", "fig. 9", "figs. 10 and 11", "fig. 12", "fig. 13")
 
