@@ -136,9 +136,14 @@ def three_found(contour: Contour, spacing: float, grid: int = THREE_SEED_GRID) -
     if got is None:
         t0 = time.perf_counter()
         tm = three_heat(contour, spacing, grid) if spacing > 0 else None
-        seeds = tuple(three_seeds(contour, spacing, grid, tm=tm))
+        error = ""
+        try:
+            seeds = tuple(three_seeds(contour, spacing, grid, tm=tm))
+        except ValueError as exc:  # graspcore's search failed (a root not bracketed): say so, show no seeds
+            log.warning("three-finger seeds at d = %g, grid %d: %s", spacing, grid, exc)
+            seeds, error = (), f"the seed search failed at this spacing and grid ({exc})"
         zero = zero_curve_points(contour, spacing, grid)
-        got = ThreeFound(float(spacing), seeds, zero, int(grid), (time.perf_counter() - t0) * 1e3)
+        got = ThreeFound(float(spacing), seeds, zero, int(grid), (time.perf_counter() - t0) * 1e3, error)
         _CACHE.put(contour, grid, kind, got)
     return got
 

@@ -129,6 +129,7 @@ class ClientApp:
         # thumb and pair (app.three): (contour, spacing, ThreeFound) of the seed table, and the μ* image
         self._three: tuple[Contour, float, three.ThreeFound] | None = None
         self._three_rgb: tuple[Any, float, NDArray[np.uint8]] | None = None
+        self._three_grasp: tuple[Any, Contour, three.ThreeGrasp] | None = None  # the selected grasp's
 
         scene, gui = client.scene, client.gui
         with client.atomic():
@@ -930,8 +931,15 @@ class ClientApp:
         if sel is None:
             return None
         c = snap.contour
+        d = three.spacing_used(c, snap.spacing)
+        key = (id(c), sel.u, d)  # the exact μ* (numpy reference) costs ~10 ms: once per grasp
+        hit = self._three_grasp
+        if hit is not None and hit[0] == key and hit[1] is c:
+            return hit[2]
         s = c.s_of_u(np.asarray(sel.u, dtype=np.float64))
-        return three.three_grasp(c, float(s[0]), float(s[1]), three.spacing_used(c, snap.spacing))
+        g = three.three_grasp(c, float(s[0]), float(s[1]), d)
+        self._three_grasp = (key, c, g)
+        return g
 
     def _update_three_panel(self, snap: Snapshot, tmap: Any, g: three.ThreeGrasp | None) -> None:
         """The thumb-and-pair lines of the panel: μ* over the map, the seeds, the readout."""
@@ -1215,6 +1223,8 @@ class ClientApp:
             return self.guard(three_seed_table)
 
         self.panel.set_seed_rows(labels, ("three", id(found), tuple(labels)), on_row, notes)
+        if found.error:
+            self.panel.seed_note.content = f"_No three-finger seeds: {found.error}._"
 
     def _quality_readout(self, res: compute.Result | None, seed: Any, mu: float) -> list[str]:
         """A seed's ε and p_hold at μ, from the seed table's figures (none for other grasps,

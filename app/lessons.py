@@ -172,7 +172,13 @@ def _side_plot(st: Studio, name: str, rgb: NDArray[np.uint8], aspect: float) -> 
 def _poster(ex: ExplorerScene, f: Frame, badge: str = "") -> Poster:
     from app import compute
 
-    heat = render.heat_rgb(compute.heat(f.contour, ex.heat_grid).friction, f.mu)
+    if f.gripper == "thumb_pair":  # the μ* map of the thumb and pair (app.three)
+        from app import three
+
+        tmap = compute.three_heat(f.contour, three.spacing_used(f.contour, f.spacing), ex.heat_grid)
+        heat = three.mu_star_rgb(tmap.mu_star, f.mu)
+    else:
+        heat = render.heat_rgb(compute.heat(f.contour, ex.heat_grid).friction, f.mu)
     L = f.contour.perimeter
     seeds: Sequence[Any] = f.seeds if f.seeds is not None else (() if ex.result is None else ex.result.seeds)
     marks = tuple(

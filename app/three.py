@@ -92,6 +92,8 @@ def zero_curve_points(contour: Contour, spacing: float, n: int) -> FloatArray:
                 return float(concurrency(contour, np.array([pa]), np.array([pb]), d)[0])
 
             x0 = a0 if axis == 0 else b0
+            if fn(x0) * fn(x0 + step) >= 0:  # the grid's end node is the other side of a vertex (or of s = L)
+                continue
             x = float(brentq(fn, x0, x0 + step, xtol=1e-14 * L))  # type: ignore[arg-type]
             if abs(fn(x)) > 1e-9 * max(abs(float(f[i, j])), abs(float(g[i, j]))):
                 continue  # a sign change across a corner (the normal jumps) is no zero
@@ -117,6 +119,7 @@ class ThreeFound:
     zero : (m, 2) points (s1, s2) on the μ* = 0 curves (:func:`zero_curve_points`).
     grid : the grid both were found on.
     ms : compute time (ms).
+    error : why no seeds were found ("" if the search ran; the table says it).
     """
 
     spacing: float
@@ -124,6 +127,7 @@ class ThreeFound:
     zero: FloatArray
     grid: int
     ms: float = 0.0
+    error: str = ""
 
 
 @dataclass(frozen=True)
@@ -194,6 +198,8 @@ def regions_lines(mu_star: FloatArray, found: ThreeFound | None, mu: float, spac
     ]
     if found is None:
         lines.append("Finding the three-finger seeds…")
+    elif found.error:
+        lines.append(f"No three-finger seeds: {found.error}.")
     else:
         fam = sum(1 for sd in found.seeds if sd.kind in ("band", "curve"))
         holding = [i for i, sd in enumerate(found.seeds) if sd.mu_star < mu]
