@@ -854,7 +854,10 @@ class ClientApp:
                 self.three_view.set_mode(tri)
                 self.three_view.show_grasp(tgrasp, snap.frame, snap.mu)
             self.cspace.show_heat(rgb)
-            self.cspace.show_zoom(*self._zoom_patch(snap, seen))
+            if tri:  # the zoom patch is of S
+                self.cspace.show_zoom(None)
+            else:
+                self.cspace.show_zoom(*self._zoom_patch(snap, seen))
             if not lite:
                 sel_s = None if grasp is None else np.asarray(grasp.s, dtype=np.float64)
                 if tgrasp is not None:

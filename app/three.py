@@ -32,7 +32,7 @@ FAMILY_RGB = (255, 60, 200)  # the seed markers of the μ* = 0 families
 MINIMUM_RGB = (255, 255, 255)  # the seed markers of isolated minima with μ* > 0
 THUMB_RGB = (220, 50, 50)  # red: the thumb (finger 1's colour)
 PAIR_RGB = (40, 90, 220)  # blue: the pair (finger 2's colour)
-TITLE = "C-space: μ*, the least friction to close the grasp\nred square edges: torus seams (s = 0 ≡ L)"
+TITLE = "C-space: μ* (least friction to close)\nred square edges: torus seams (s = 0 ≡ L)"
 AXIS_S1 = "s₁ (thumb) →"
 AXIS_S2 = "↑ s₂ (pair centre)"
 NOTE = (
