@@ -41,12 +41,19 @@ class CertBox:
     system : "1", "2s" or "2a".
     s : (2, 2) arc-length box ``[[s1_lo, s1_hi], [s2_lo, s2_hi]]`` in metres; ``s_lo`` is in
         [0, L) and ``s_hi`` may pass L (read mod L).
-    status : "unique" (exactly one root) or "unknown".
+    status : "unique" (exactly one root), "family" (a continuum of type 1 roots on two
+        lines or two concentric arcs, in closed form: every root in the box lies on the segment
+        ``extent``) or "unknown".
     seed : index into the analysis' seeds of the seed in the box (either finger order), or
         None (a unique root that is no seed: a finger would pull, S > 10, or it lies in the
         1 % diagonal band).
     reason : why an unknown box is unknown ("" for unique boxes).
-    g : (2, 2) the box in the knot coordinate g = n u where it was proven.
+    g : (2, 2) the box in the knot coordinate g = n u (piece coordinate g = m u on a
+        piecewise contour) where it was proven.
+    extent : family boxes: (2, 2) ``[[s1a, s2a], [s1b, s2b]]``, the arc lengths at the
+        family's two ends (each finger's s is linear along it); else None.
+    family : family boxes: ``"edges"`` (parallel lines) or ``"arcs"`` (concentric arcs).
+    corner : which fingers sit on a convex corner (piecewise contours).
     """
 
     system: str
@@ -55,11 +62,20 @@ class CertBox:
     seed: int | None
     reason: str
     g: FloatArray
+    extent: FloatArray | None = None
+    family: str = ""
+    corner: tuple[bool, bool] = (False, False)
 
     def to_dict(self) -> dict[str, object]:
         out: dict[str, object] = {"system": self.system, "s": self.s.tolist(), "status": self.status, "seed": self.seed}
         if self.status == "unknown":
             out["reason"] = self.reason
+        if self.status == "family":
+            assert self.extent is not None
+            out["family"] = self.family
+            out["extent"] = self.extent.tolist()
+        if any(self.corner):
+            out["corner"] = list(self.corner)
         return out
 
 
@@ -91,11 +107,12 @@ class Certificate:
     band_spans: float
     seconds: float
     systems: tuple[str, ...]
+    families: int = 0
 
     @property
     def certified_seeds(self) -> frozenset[int]:
-        """Indices of the seeds that sit in a unique box."""
-        return frozenset(b.seed for b in self.boxes if b.status == "unique" and b.seed is not None)
+        """Indices of the seeds that sit in a unique box (or, a family seed, in its family's box)."""
+        return frozenset(b.seed for b in self.boxes if b.status in ("unique", "family") and b.seed is not None)
 
     def to_dict(self) -> dict[str, object]:
         """The ``"certificate"`` JSON object of issue 27 (plus ``band``, ``band_spans`` and
@@ -110,14 +127,16 @@ class Certificate:
             "band": self.band,
             "band_spans": self.band_spans,
             "systems": list(self.systems),
+            "families": self.families,
         }
 
     def describe(self) -> str:
         """One or a few lines for the command line."""
         n_unique = sum(b.status == "unique" for b in self.boxes)
+        fam = f"{self.families} families, " if self.families else ""
         head = (
             f"certificate ({', '.join(self.systems)}): {self.leaves} leaves, {self.excluded} excluded, "
-            f"{n_unique} unique, {self.unknown} unknown, {self.seconds:.2f} s"
+            f"{n_unique} unique, {fam}{self.unknown} unknown, {self.seconds:.2f} s"
         )
         if any(s != "1" for s in self.systems):
             head += (
@@ -146,8 +165,10 @@ def certify(contour: Contour, seeds: Sequence[object] = (), systems: Sequence[st
 
     Parameters
     ----------
-    contour : a uniform periodic B-spline of degree >= 3 (piecewise contours of lines, arcs
-        and corners are not certified yet).
+    contour : a uniform periodic B-spline of degree >= 3, or a piecewise contour: type 1 on
+        lines, arcs and convex corners in closed form (:mod:`graspcore.certify.piecewise`);
+        cells with a curved polynomial piece, and type 2 on piecewise contours, are reported
+        unknown.
     seeds : the analysis' seeds (objects with ``type`` and ``grasp.u``); each unique box names
         the seed it holds.
     systems : the seed systems to certify ("1", "2s", "2a").
@@ -155,22 +176,20 @@ def certify(contour: Contour, seeds: Sequence[object] = (), systems: Sequence[st
     Raises
     ------
     ContourError
-        For piecewise contours, splines of degree below 3, or an unknown system name.
+        For splines of degree below 3, or an unknown system name.
     """
     from graspcore.certify.balls import SplineBalls
     from graspcore.certify.solver import TYPE2_BAND, Solver, Tally
 
+    bad = [s for s in systems if s not in SYSTEMS]
+    if bad or not systems:
+        raise ContourError(f"unknown seed systems {bad!r}; choose from {SYSTEMS}")
     if contour.control_points is None:
-        raise ContourError(
-            "certificates cover smooth B-spline contours; piecewise ones (lines, arcs, corners) are not certified yet"
-        )
+        return _certify_pieces(contour, seeds, tuple(systems))
     if contour.degree < 3:
         raise ContourError(
             f"certificates need a B-spline of degree >= 3 (C2: its fields continuous); got {contour.degree}"
         )
-    bad = [s for s in systems if s not in SYSTEMS]
-    if bad or not systems:
-        raise ContourError(f"unknown seed systems {bad!r}; choose from {SYSTEMS}")
     t0 = time.perf_counter()
     solver = Solver(SplineBalls(contour.control_points.tolist(), contour.degree))
     tally = Tally()
@@ -206,6 +225,132 @@ def certify(contour: Contour, seeds: Sequence[object] = (), systems: Sequence[st
         seconds=time.perf_counter() - t0,
         systems=tuple(systems),
     )
+
+
+def _certify_pieces(contour: Contour, seeds: Sequence[object], systems: tuple[str, ...]) -> Certificate:
+    """The certificate of a piecewise contour: type 1 in closed form (MATH.md, "Certified
+    seeds", "Piecewise contours"); type 2 is not certified there yet (one unknown box each)."""
+    from graspcore.certify.piecewise import Pieces
+
+    t0 = time.perf_counter()
+    m, big_l = contour.n_pieces, contour.perimeter
+    boxes: list[CertBox] = []
+    leaves = excluded = unknown = n_fam = 0
+    if "1" in systems:
+        res = Pieces(contour).solve()
+        leaves, excluded, unknown = res.leaves, res.excluded, len(res.unknown)
+        for r in res.roots:
+            g = np.array([[_lower(r.g1), _upper(r.g1)], [_lower(r.g2), _upper(r.g2)]])
+            s = _to_s(contour, g, m)
+            seed, s = _match_seed_s(seeds, "1", s, big_l)
+            boxes.append(CertBox("1", s, "unique", seed, "", g, corner=r.corner))
+        for f in res.families:
+            ends = np.array([[f.a[0].mid(), f.a[1].mid()], [f.b[0].mid(), f.b[1].mid()]], dtype=np.float64)
+            g = np.array(
+                [
+                    [min(_lower(f.a[0]), _lower(f.b[0])), max(_upper(f.a[0]), _upper(f.b[0]))],
+                    [min(_lower(f.a[1]), _lower(f.b[1])), max(_upper(f.a[1]), _upper(f.b[1]))],
+                ]
+            )
+            s = _to_s(contour, g, m)
+            ext = _s_of_g(contour, ends, m, s)
+            boxes.append(CertBox("1", s, "family", _match_family(seeds, f, m), "", g, extent=ext, family=f.kind))
+            n_fam += 1
+        for o in res.unknown:
+            g = np.array([[o.box[0], o.box[1]], [o.box[2], o.box[3]]])
+            boxes.append(CertBox("1", _to_s(contour, g, m), "unknown", None, o.reason, g))
+    for name in systems:
+        if name == "1":
+            continue
+        leaves += 1
+        unknown += 1
+        g = np.array([[0.0, float(m)], [0.0, float(m)]])
+        boxes.append(
+            CertBox(name, _to_s(contour, g, m), "unknown", None, "type 2 on piecewise contours is not certified yet", g)
+        )
+    boxes.sort(
+        key=lambda b: (SYSTEMS.index(b.system), ("unique", "family", "unknown").index(b.status), b.s[0, 0], b.s[1, 0])
+    )
+    held = {b.seed for b in boxes if b.seed is not None}
+    loose = [i for i, sd in enumerate(seeds) if getattr(sd, "type", None) in systems and i not in held]
+    return Certificate(
+        complete=unknown == 0 and not loose,
+        boxes=tuple(boxes),
+        leaves=leaves,
+        excluded=excluded,
+        unknown=unknown,
+        band=0,
+        band_spans=0.0,
+        seconds=time.perf_counter() - t0,
+        systems=systems,
+        families=n_fam,
+    )
+
+
+def _lower(x: object) -> float:
+    from graspcore.certify.solver import _lower as lo
+
+    return lo(x)  # type: ignore[arg-type]
+
+
+def _upper(x: object) -> float:
+    from graspcore.certify.solver import _upper as hi
+
+    return hi(x)  # type: ignore[arg-type]
+
+
+MATCH = 0.4e-9  # of the perimeter: a seed this close to a closed-form root is that root's
+
+
+def _circ_in(x: float, lo: float, hi: float, big_l: float) -> bool:
+    return any(lo <= x + k * big_l <= hi for k in (-1, 0, 1))
+
+
+def _match_seed_s(seeds: Sequence[object], system: str, s: FloatArray, big_l: float) -> tuple[int | None, FloatArray]:
+    """The seed of ``system`` within MATCH L of the closed-form root's box ``s`` (either finger
+    order), and the box widened to hold it (a closed-form root is the only one so near)."""
+    tol = MATCH * big_l
+    for i, sd in enumerate(seeds):
+        if getattr(sd, "type", None) != system or hasattr(sd, "extent"):
+            continue
+        ss = np.asarray(sd.grasp.s, dtype=np.float64)  # type: ignore[attr-defined]
+        for a, b in ((ss[0], ss[1]), (ss[1], ss[0])):
+            if _circ_in(a, s[0, 0] - tol, s[0, 1] + tol, big_l) and _circ_in(b, s[1, 0] - tol, s[1, 1] + tol, big_l):
+                out = s.copy()
+                for row, x in ((0, a), (1, b)):
+                    x = next(x + k * big_l for k in (-1, 0, 1) if s[row, 0] - tol <= x + k * big_l <= s[row, 1] + tol)
+                    out[row] = (min(out[row, 0], x), max(out[row, 1], x))
+                return i, out
+    return None, s
+
+
+def _match_family(seeds: Sequence[object], f: object, m: int) -> int | None:
+    """The family seed whose representative lies on the family ``f`` (either finger order)."""
+    from flint import arb
+
+    from graspcore.certify.piecewise import Root, _on_family
+
+    for i, sd in enumerate(seeds):
+        if not hasattr(sd, "extent"):
+            continue
+        g = np.asarray(sd.grasp.u, dtype=np.float64) * m  # type: ignore[attr-defined]
+        for a, b in ((g[0], g[1]), (g[1], g[0])):
+            if _on_family(Root(arb(float(a)), arb(float(b))), f, m, tol=1e-7):  # type: ignore[arg-type]
+                return i
+    return None
+
+
+def _s_of_g(contour: Contour, ends: FloatArray, m: int, box: FloatArray) -> FloatArray:
+    """Arc lengths (2, 2) of a family's two ends (rows), each read in the box's turn."""
+    big_l = contour.perimeter
+    s = contour.s_of_u(np.mod(ends / m, 1.0).ravel()).reshape(2, 2)
+    for col in range(2):
+        for row in range(2):
+            x = s[row, col]
+            s[row, col] = min(
+                (x + k * big_l for k in (-1, 0, 1, 2)), key=lambda y: abs(y - 0.5 * (box[col, 0] + box[col, 1]))
+            )
+    return s
 
 
 def _merge_unknown(leaves: list[Leaf]) -> list[Leaf]:
@@ -269,9 +414,11 @@ def _match_seed(
     return None, narrow
 
 
-def _to_s(contour: Contour, g: FloatArray) -> FloatArray:
-    """Arc-length box of a knot-coordinate box (2, 2), ends moved out by S_MARGIN L."""
-    n, big_l = contour.n_control, contour.perimeter
+def _to_s(contour: Contour, g: FloatArray, n: int | None = None) -> FloatArray:
+    """Arc-length box of a knot-coordinate box (2, 2) (``n`` spans: the control points, or
+    the pieces of a piecewise contour), ends moved out by S_MARGIN L."""
+    big_l = contour.perimeter
+    n = contour.n_control if n is None else n
     out = np.empty((2, 2))
     for i in range(2):
         lo, hi = float(g[i, 0]), float(g[i, 1])

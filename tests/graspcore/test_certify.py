@@ -160,12 +160,79 @@ def test_cli_certify_then_verify(tmp_path: Path, capsys: pytest.CaptureFixture[s
     assert "REJECTED" in capsys.readouterr().out
 
 
-def test_piecewise_contours_and_bad_systems_are_refused() -> None:
-    square = Contour.from_pieces(
-        [[0, x0, x1 - x0, 0, 0, 0, 0, y0, y1 - y0, 0, 0, 0, 0, 0] for (x0, y0), (x1, y1) in
-         zip([(0, 0), (1, 0), (1, 1), (0, 1)], [(1, 0), (1, 1), (0, 1), (0, 0)], strict=True)]
-    )  # fmt: skip
-    with pytest.raises(ContourError, match="piecewise"):
-        certify(square)
+def _rectangle(w: float = 0.08, h: float = 0.04) -> Contour:
+    pts = [(0.0, 0.0), (w, 0.0), (w, h), (0.0, h)]
+    rows = []
+    for (x0, y0), (x1, y1) in zip(pts, pts[1:] + pts[:1], strict=True):
+        rows.append([0, x0, x1 - x0, 0, 0, 0, 0, y0, y1 - y0, 0, 0, 0, 0, 0])
+    return Contour.from_pieces(rows)
+
+
+def test_rectangle_type1_in_closed_form_two_families_and_two_diagonals() -> None:
+    """4 lines, 4 convex corners: the two families of parallel faces (each in both finger
+    orders, spanning the whole faces) and the two diagonals (corner to corner, both orders)."""
+    c = _rectangle()
+    a = analyze(c)
+    cert = a.certify(("1",))
+    assert cert.complete and cert.unknown == 0 and cert.families == 4
+    big_l = c.perimeter  # 0.24: bottom s in [0, .08], right [.08, .12], top [.12, .2], left [.2, .24]
+    fam = sorted((b for b in cert.boxes if b.status == "family"), key=lambda b: (b.s[0, 0], b.s[1, 0]))
+    assert len(fam) == 4 and {b.family for b in fam} == {"edges"}
+    got = sorted(
+        tuple(sorted(tuple((np.round(np.asarray(e) % big_l, 12) % big_l).tolist()) for e in np.asarray(b.extent)))
+        for b in fam
+    )
+    # bottom x = s1 faces top x = 0.2 - s2; right y = s1 - 0.08 faces left y = 0.24 - s2
+    want = sorted(
+        [
+            ((0.0, 0.2), (0.08, 0.12)),
+            ((0.08, 0.24), (0.12, 0.2)),
+            ((0.12, 0.08), (0.2, 0.0)),
+            ((0.2, 0.12), (0.24, 0.08)),
+        ]
+    )
+    want = sorted(
+        tuple(sorted((round(x % big_l, 12) % big_l, round(y % big_l, 12) % big_l) for x, y in f)) for f in want
+    )
+    np.testing.assert_allclose(np.array(got), np.array(want), atol=1e-12)
+    uniq = [b for b in cert.boxes if b.status == "unique"]
+    assert len(uniq) == 4 and all(b.corner == (True, True) for b in uniq)
+    corners = {0.0, 0.08, 0.12, 0.2}
+    for b in uniq:
+        s1, s2 = (float(np.mean(b.s[i])) % big_l for i in range(2))
+        assert min(abs(s1 - x) for x in corners) < 1e-12 and abs(abs(s1 - s2) - 0.12) < 1e-12  # opposite corners
+        assert float(np.max(b.s[:, 1] - b.s[:, 0])) <= 1e-9 * big_l
+    assert cert.certified_seeds == set(range(len(a.seeds)))
+
+
+@pytest.mark.parametrize(
+    ("name", "unique", "families"),
+    [("hex_nut.dxf", 6, 6), ("slot.dxf", 2, 2), ("gear20.dxf", 640, 40)],
+)
+def test_cad_parts_of_lines_and_arcs_complete(name: str, unique: int, families: int) -> None:
+    """Type 1 on DXF parts: the hex nut's 3 face families and 3 long diagonals, the slot's
+    family and axis, the 20-tooth gear's 20 concentric-arc families and 280 corner grasps (and
+    the roots a finger would pull at), each in both finger orders; every seed certified."""
+    a = analyze(load_contour(SAMPLES / "cad" / name))
+    cert = a.certify(("1",))
+    assert cert.complete and cert.unknown == 0
+    assert sum(b.status == "unique" for b in cert.boxes) == unique
+    assert sum(b.status == "family" for b in cert.boxes) == families
+    held = {b.seed for b in cert.boxes if b.seed is not None}
+    assert held == set(range(len(a.seeds)))
+    big_l = a.contour.perimeter
+    for b in cert.boxes:
+        if b.status == "unique":
+            assert float(np.max(b.s[:, 1] - b.s[:, 0])) <= 1e-9 * big_l
+            if b.seed is not None:
+                assert _seed_in_box(b, np.asarray(a.seeds[b.seed].grasp.s), big_l)
+
+
+def test_piecewise_type2_is_unknown_and_bad_systems_are_refused() -> None:
+    cert = certify(_rectangle(), (), ("1", "2a"))
+    assert not cert.complete
+    assert [b.reason for b in cert.boxes if b.status == "unknown"] == [
+        "type 2 on piecewise contours is not certified yet"
+    ]
     with pytest.raises(ContourError, match="unknown seed systems"):
         certify(load_contour(SAMPLES / "ellipse.json"), (), ("3",))
