@@ -354,6 +354,11 @@ def verify(data: dict[str, Any]) -> Report:
     old = ctx.prec
     ctx.prec = PREC
     try:
+        if (data.get("contour") or {}).get("kind") == "pieces":
+            from graspcore.certify.verify_pieces import verify_pieces
+
+            verify_pieces(data, rep)
+            return rep
         v = Verifier(data)
         cert = v.cert
         systems = cert.get("systems", ["1", "2s", "2a"])

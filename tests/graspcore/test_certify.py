@@ -236,3 +236,32 @@ def test_piecewise_type2_is_unknown_and_bad_systems_are_refused() -> None:
     ]
     with pytest.raises(ContourError, match="unknown seed systems"):
         certify(load_contour(SAMPLES / "ellipse.json"), (), ("3",))
+
+
+@pytest.mark.parametrize("which", ["rectangle", "hex_nut.dxf"])
+def test_verifier_on_piecewise_certificates(which: str) -> None:
+    """The piecewise verifier re-proves every box with its own ball tests, and rejects a
+    moved corner box, a family cut short and a box naming the wrong seed."""
+    c = _rectangle() if which == "rectangle" else load_contour(SAMPLES / "cad" / which)
+    a = analyze(c)
+    data = a.to_dict()
+    data["certificate"] = a.certify(("1",)).to_dict()
+    rep = verify(data)
+    assert rep.ok, rep.problems
+    assert rep.unique_checked == sum(b["status"] == "unique" for b in data["certificate"]["boxes"])
+    big_l = c.perimeter
+    boxes = data["certificate"]["boxes"]
+    moved = copy.deepcopy(data)
+    bx = next(b for b in moved["certificate"]["boxes"] if b["status"] == "unique")
+    bx["s"][1] = [x + 1e-3 * big_l for x in bx["s"][1]]
+    assert not verify(moved).ok
+    short = copy.deepcopy(data)
+    fam = next(b for b in short["certificate"]["boxes"] if b["status"] == "family")
+    e = np.asarray(fam["extent"])
+    fam["extent"] = [e[0].tolist(), (0.5 * (e[0] + e[1])).tolist()]
+    assert not verify(short).ok
+    wrong = copy.deepcopy(data)
+    i = next(k for k, b in enumerate(boxes) if b["seed"] is not None)
+    others = [b["seed"] for b in boxes if b["seed"] is not None and b["seed"] != boxes[i]["seed"]]
+    wrong["certificate"]["boxes"][i]["seed"] = others[0]
+    assert not verify(wrong).ok
