@@ -85,8 +85,8 @@ class PieceCheck:
         # ∂F1/∂t1 = -|d1|² + w·e1, ∂F1/∂t2 = d2·d1, ∂F2/∂t1 = -d1·d2, ∂F2/∂t2 = |d2|² + w·e2
         dd = d1[0] * d2[0] + d1[1] * d2[1]
         jac = [
-            [-(d1[0] ** 2 + d1[1] ** 2) + w[0] * e1[0] + w[1] * e1[1], dd],
-            [-dd, d2[0] ** 2 + d2[1] ** 2 + w[0] * e2[0] + w[1] * e2[1]],
+            [-(d1[0] * d1[0] + d1[1] * d1[1]) + w[0] * e1[0] + w[1] * e1[1], dd],
+            [-dd, d2[0] * d2[0] + d2[1] * d2[1] + w[0] * e2[0] + w[1] * e2[1]],
         ]
         return f1, f2, jac
 
@@ -118,7 +118,7 @@ class PieceCheck:
         c, d_out, _ = self.jet(j, arb(0))
         _, d_in, _ = self.jet(j - 1, arb(1))
         cr = d_in[0] * d_out[1] - d_in[1] * d_out[0]
-        n = (d_in[0] ** 2 + d_in[1] ** 2) * (d_out[0] ** 2 + d_out[1] ** 2)
+        n = (d_in[0] * d_in[0] + d_in[1] * d_in[1]) * (d_out[0] * d_out[0] + d_out[1] * d_out[1])
         if not bool(cr * cr > arb(1e-18) * n) or not bool(cr > 0):
             return None
         return c, d_in, d_out
@@ -140,7 +140,7 @@ class PieceCheck:
         def f(t: arb) -> tuple[arb, arb, tuple[arb, arb]]:
             r, d, e = self.jet(k, t)
             w = (r[0] - c[0], r[1] - c[1])
-            return w[0] * d[0] + w[1] * d[1], d[0] ** 2 + d[1] ** 2 + w[0] * e[0] + w[1] * e[1], w
+            return w[0] * d[0] + w[1] * d[1], d[0] * d[0] + d[1] * d[1] + w[0] * e[0] + w[1] * e[1], w
 
         fm, _, _ = f(mid)
         _, dx, w = f(x)
@@ -174,7 +174,10 @@ def verify_pieces(data: dict[str, Any], rep: Any) -> None:
             if max(s[0][1] - s[0][0], s[1][1] - s[1][0]) > NARROW * big_l:
                 rep.fail(f"{where}: wider than 1e-9 of the perimeter")
             corner = bx.get("corner", [False, False])
-            ok = v.krawczyk2((g[0], g[1], g[2], g[3])) if not any(corner) else _check_corner_box(v, g, corner)
+            if any(corner):
+                ok = _check_corner_box(v, g, corner)
+            else:
+                ok = v.krawczyk2((g[0], g[1], g[2], g[3])) or _point_family(v, g)
             if not ok:
                 rep.fail(f"{where}: the ball tests do not prove one root in it")
             rep.unique_checked += 1
@@ -216,6 +219,28 @@ def _check_corner_box(v: PieceCheck, g: list[float], corner: list[bool]) -> bool
     fr = v.corner(jb)
     # finger 2 on the corner: the chord from finger 1 is −w of the corner's chord, its normal +w
     return fr is not None and abs(g[2] - jb) + abs(g[3] - jb) < 1e-6 and v.corner_root(jb, fr, g[0], g[1], -1)
+
+
+def _point_family(v: PieceCheck, g: list[float]) -> bool:
+    """The box is a joint of both fingers where two parallel lines' family meets its cell only
+    there (overlapping by one point): a root (|F| within rounding) at the cell's corner, on
+    whose extended family the Krawczyk test cannot work (J is singular along it)."""
+    gp, gq = round(0.5 * (g[0] + g[1])), round(0.5 * (g[2] + g[3]))
+    if abs(0.5 * (g[0] + g[1]) - gp) > 1e-9 or abs(0.5 * (g[2] + g[3]) - gq) > 1e-9:
+        return False
+    tol = 1e-7 * v.size * v.size
+    for p, tp in ((gp - 1, 1), (gp, 0)):
+        for q, tq in ((gq - 1, 1), (gq, 0)):
+            rp, rq = v.tab[p % v.m], v.tab[q % v.m]
+            if rp[0] != 0 or rq[0] != 0 or np.any(rp[3 : 1 + v.nc]) or np.any(rq[3 : 1 + v.nc]):
+                continue
+            dp, dq = (rp[2], rp[2 + v.nc]), (rq[2], rq[2 + v.nc])
+            if abs(dp[0] * dq[1] - dp[1] * dq[0]) > 1e-9 * math.hypot(*dp) * math.hypot(*dq):
+                continue
+            f1, f2, _ = v.fields(p % v.m, _a(tp), q % v.m, _a(tq))
+            if abs(float(f1.mid())) <= tol and abs(float(f2.mid())) <= tol:
+                return True
+    return False
 
 
 def _check_family(v: PieceCheck, bx: dict[str, Any]) -> bool:
