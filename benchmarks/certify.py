@@ -28,6 +28,9 @@ def main() -> None:
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--gear", action="store_true", help="also the 192-control-point gear")
     ap.add_argument("--only", default="", help="comma-separated sample names")
+    ap.add_argument(
+        "--cpu", action="store_true", help="CPU time of this process (a loaded machine) instead of wall time"
+    )
     args = ap.parse_args()
     systems = [s.strip() for s in args.systems.split(",")]
     files = sorted(SAMPLES.glob("*.json"))
@@ -35,7 +38,8 @@ def main() -> None:
         files = [f for f in files if f.stem in args.only.split(",")]
     if args.gear:
         files.append(SAMPLES / "gear_points.csv")
-    print(f"load average {os.getloadavg()[0]:.2f}; median of {args.repeat} run(s)")
+    clock = "CPU" if args.cpu else "wall"
+    print(f"load average {os.getloadavg()[0]:.2f}; median of {args.repeat} run(s), {clock} time")
     print(
         f"{'sample':>16} {'n':>4} {'analysis s':>10} "
         + " ".join(f"{'type ' + s + ' s':>10} {'leaves':>7} {'uniq':>5} {'unkn':>5}" for s in systems)
@@ -51,8 +55,9 @@ def main() -> None:
             times = []
             cert = None
             for _ in range(args.repeat):
+                c0 = time.process_time()
                 cert = certify(c, a.seeds, (s,))
-                times.append(cert.seconds)
+                times.append(time.process_time() - c0 if args.cpu else cert.seconds)
             assert cert is not None
             med = statistics.median(times)
             total += med

@@ -12,11 +12,12 @@ subdivision limit is unknown, with its reason.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from flint import arb
 
 from graspcore.certify.balls import SplineBalls, Vec, dual_jets, interval
-from graspcore.certify.systems import angles, system
+from graspcore.certify.systems import angles, critical, cross, system
 
 S_MAX = 10.0  # type 2 points are seeds up to S = 10 (MATH.md); the type 2 search covers S <= S_MAX
 SEAM = 0.31830988618379067  # the torus is cut at g0 = 1/π of a span
@@ -93,18 +94,26 @@ class Solver:
     def _decide(self, name: str, box: Box) -> Leaf | str | None:
         p0, p1, q0, q1 = box
         j1, j2 = self.jets(p0, p1), self.jets(q0, q1)
-        f1, f2 = system(name, j1, j2)
-        if not (f1.contains(0) and f2.contains(0)):
-            return "excluded"
-        if name != "1" and _steep(j1, j2):
-            return "excluded"
+        if name == "1":
+            f1, f2 = system(name, j1, j2)
+            if not (f1.contains(0) and f2.contains(0)):
+                return "excluded"
+        else:
+            # cheapest first: the angles give S > 10 and (2s) the symmetry field; the critical
+            # polynomial G, the dearest, only when they leave the box open
+            ang = angles(j1, j2)
+            if _steep_of(ang):
+                return "excluded"
+            f1 = ang[0] * ang[3] + ang[1] * ang[2] if name == "2s" else cross(j1[1], j2[1])
+            if not f1.contains(0) or not critical(j1, j2).contains(0):
+                return "excluded"
         if self._diagonal_lemma(name, box):
             return "excluded"
         if name != "1" and self._in_band(box):
             return "band"
         width = max(p1 - p0, q1 - q0)
         lin = Linear(self, name, box)
-        if lin.excludes() or (name != "1" and lin.steep(self)):
+        if (name != "1" and lin.steep(self)) or lin.excludes():
             return "excluded"
         if width <= KRAWCZYK_WIDTH:
             k = lin.krawczyk()
@@ -183,7 +192,11 @@ class Solver:
 
 def _steep(j1: list[Vec], j2: list[Vec]) -> bool:
     """S > S_MAX (or a finger pulls) everywhere in the box: |X_i| - S_MAX Y_i > 0 for some i."""
-    x1, y1, x2, y2 = angles(j1, j2)
+    return _steep_of(angles(j1, j2))
+
+
+def _steep_of(ang: tuple[arb, arb, arb, arb]) -> bool:
+    x1, y1, x2, y2 = ang
     return bool(abs(x1) - S_MAX * y1 > 0) or bool(abs(x2) - S_MAX * y2 > 0)
 
 
@@ -204,28 +217,62 @@ class Linear:
 
     def __init__(self, solver: Solver, name: str, box: Box) -> None:
         p0, p1, q0, q1 = box
-        self.box = box
-        ja = dual_jets(solver.jets(p0, p1), True)
-        jb = dual_jets(solver.jets(q0, q1), False)
-        d1, d2 = system(name, ja, jb)
-        self.jac = ((d1.a, d1.b), (d2.a, d2.b))
+        self.box, self.name = box, name
+        self.ja = dual_jets(solver.jets(p0, p1), True)
+        self.jb = dual_jets(solver.jets(q0, q1), False)
         self.mp, self.mq = 0.5 * (p0 + p1), 0.5 * (q0 + q1)
-        self.fm = system(name, solver.jets(self.mp, self.mp), solver.jets(self.mq, self.mq))
+        self.ma, self.mb = solver.jets(self.mp, self.mp), solver.jets(self.mq, self.mq)
         self.xp, self.xq = interval(p0, p1), interval(q0, q1)
         self.dp, self.dq = self.xp - arb(self.mp), self.xq - arb(self.mq)
+        # the components are formed when first asked for (G's duals are the dearest)
+        self._comp: list[tuple[arb, arb, arb] | None] = [None, None]
+        self._ang: tuple[Any, ...] | None = None
+        self._mang: tuple[Any, ...] | None = None
+        if name == "1":
+            d1, d2 = system(name, self.ja, self.jb)
+            m1, m2 = system(name, self.ma, self.mb)
+            self._comp = [(m1, d1.a, d1.b), (m2, d2.a, d2.b)]
+
+    def _angles(self) -> tuple[tuple[Any, ...], tuple[Any, ...]]:
+        if self._ang is None or self._mang is None:
+            self._ang, self._mang = angles(self.ja, self.jb), angles(self.ma, self.mb)
+        return self._ang, self._mang
+
+    def comp(self, i: int) -> tuple[arb, arb, arb]:
+        """(F_i(m), ∂F_i/∂p over X, ∂F_i/∂q over X)."""
+        got = self._comp[i]
+        if got is None:
+            if i == 1:
+                d, m = critical(self.ja, self.jb), critical(self.ma, self.mb)
+            elif self.name == "2s":
+                (x1, y1, x2, y2), (mx1, my1, mx2, my2) = self._angles()
+                d, m = x1 * y2 + y1 * x2, mx1 * my2 + my1 * mx2
+            else:
+                d, m = cross(self.ja[1], self.jb[1]), cross(self.ma[1], self.mb[1])
+            got = self._comp[i] = (m, d.a, d.b)
+        return got
+
+    @property
+    def jac(self) -> tuple[tuple[arb, arb], tuple[arb, arb]]:
+        c0, c1 = self.comp(0), self.comp(1)
+        return ((c0[1], c0[2]), (c1[1], c1[2]))
+
+    @property
+    def fm(self) -> tuple[arb, arb]:
+        return (self.comp(0)[0], self.comp(1)[0])
 
     def excludes(self) -> bool:
         """0 lies outside the mean-value enclosure of a field."""
-        return any(not (self.fm[i] + self.jac[i][0] * self.dp + self.jac[i][1] * self.dq).contains(0) for i in range(2))
+        for i in range(2):
+            m, a, b = self.comp(i)
+            if not (m + a * self.dp + b * self.dq).contains(0):
+                return True
+        return False
 
     def steep(self, solver: Solver) -> bool:
         """S > S_MAX (or a finger pulls) throughout the box, by the mean-value form of
         ±X_i - S_MAX Y_i (tighter than :func:`_steep` on small boxes)."""
-        p0, p1, q0, q1 = self.box
-        ja = dual_jets(solver.jets(p0, p1), True)
-        jb = dual_jets(solver.jets(q0, q1), False)
-        xs = angles(ja, jb)
-        ms = angles(solver.jets(self.mp, self.mp), solver.jets(self.mq, self.mq))
+        xs, ms = self._angles()
         for i in (0, 2):
             x, y, mx, my = xs[i], xs[i + 1], ms[i], ms[i + 1]
             for sg in (1, -1):
