@@ -198,8 +198,8 @@ def certify(contour: Contour, seeds: Sequence[object] = (), systems: Sequence[st
         leaves.extend(solver.solve(name, tally))
     n = contour.n_control
     n_unknown = sum(lf.status == "unknown" for lf in leaves)
-    leaves = [lf for lf in leaves if lf.status == "unique"] + _merge_unknown(
-        [lf for lf in leaves if lf.status != "unique"]
+    leaves = [lf for lf in leaves if lf.status == "unique"] + _mirror_reasons(
+        contour, _merge_unknown([lf for lf in leaves if lf.status != "unique"])
     )
     boxes: list[CertBox] = []
     for lf in leaves:
@@ -225,6 +225,32 @@ def certify(contour: Contour, seeds: Sequence[object] = (), systems: Sequence[st
         seconds=time.perf_counter() - t0,
         systems=tuple(systems),
     )
+
+
+MIRROR_REASON = (
+    "on the mirror pairs g1 + g2 = {c:g} (mod n) of the contour's mirror symmetry, where the symmetric "
+    "field vanishes identically: det J holds 0 (a root of G along the line, or a near-continuum)"
+)
+
+
+def _mirror_reasons(contour: Contour, leaves: list[Leaf]) -> list[Leaf]:
+    """Unknown 2s boxes (hulls of touching leaves) that meet a mirror-pair line
+    (:mod:`graspcore.certify.symmetry`) say so."""
+    from dataclasses import replace
+
+    from graspcore.certify.symmetry import meets_line, mirror_lines
+
+    if not any(lf.status == "unknown" and lf.system == "2s" for lf in leaves):
+        return leaves
+    lines = mirror_lines(contour)
+    out = []
+    for lf in leaves:
+        if lf.status == "unknown" and lf.system == "2s":
+            hit = next((c for c in lines if meets_line(lf.box, c, contour.n_control)), None)
+            if hit is not None:
+                lf = replace(lf, reason=MIRROR_REASON.format(c=hit))
+        out.append(lf)
+    return out
 
 
 def _certify_pieces(contour: Contour, seeds: Sequence[object], systems: tuple[str, ...]) -> Certificate:

@@ -265,3 +265,32 @@ def test_verifier_on_piecewise_certificates(which: str) -> None:
     others = [b["seed"] for b in boxes if b["seed"] is not None and b["seed"] != boxes[i]["seed"]]
     wrong["certificate"]["boxes"][i]["seed"] = others[0]
     assert not verify(wrong).ok
+
+
+def test_mirror_pairs_carry_the_symmetric_field_and_unknown_boxes_on_them_say_so() -> None:
+    """A mirror-symmetric control polygon (P_{k-i} = σ P_i) has σ r(g) = r(c - g), c = k - 2:
+    on the line g1 + g2 = c the symmetric field vanishes (to rounding) at every point; an
+    unknown 2s box meeting it gives that reason."""
+    from graspcore.certify import _mirror_reasons
+    from graspcore.certify.balls import SplineBalls
+    from graspcore.certify.solver import Leaf
+    from graspcore.certify.symmetry import mirror_lines
+    from graspcore.certify.systems import system
+
+    screw = load_contour(SAMPLES / "screwdriver.json")
+    assert mirror_lines(screw) == [0.0]
+    assert mirror_lines(load_contour(SAMPLES / "ellipse.json")) == [0.0, 32.0]  # both axes
+    assert mirror_lines(load_contour(SAMPLES / "kidney.json")) == []
+    n = screw.n_control
+    balls = SplineBalls(np.asarray(screw.control_points).tolist(), screw.degree)
+    on_line, off_line = [], []
+    for g in np.linspace(0.37, n - 0.2, 7):
+        for q, out in ((n - g, on_line), (n - g + 0.5, off_line)):
+            f = system("2s", balls.jets(g, g, 3), balls.jets(q, q, 3))
+            out.append([abs(float(x.mid())) for x in f])
+    # the symmetric field at rounding on the line, against its size half a span off it
+    assert max(x[0] for x in on_line) < 1e-9 * max(x[0] for x in off_line)
+    on = Leaf("2s", "unknown", (23.0, 23.01, 24.99, 25.0), (23.0, 23.01, 24.99, 25.0), "singular")
+    off = Leaf("2s", "unknown", (10.0, 10.01, 20.0, 20.01), (10.0, 10.01, 20.0, 20.01), "singular")
+    got = _mirror_reasons(screw, [on, off])
+    assert got[0].reason.startswith("on the mirror pairs g1 + g2 = 0") and got[1].reason == "singular"
