@@ -3,8 +3,9 @@
 For each built-in sample (``samples/*.json``) the analysis, then ``certify`` of each seed
 system on its own: the median wall time of ``--repeat`` runs (one process, one core), the
 leaves, unique and unknown boxes, and the ratio to the analysis. ``--gear`` adds the fitted
-12-tooth gear (``samples/gear_points.csv``, 192 control points). Targets (issue 27): <= 2 s
-per sample and <= 100x the analysis. The load average is printed: the machine may be shared.
+12-tooth gear (``samples/gear_points.csv``, 192 control points), ``--cad`` the piecewise DXF
+parts (type 1, in closed form; n is then the piece count), ``--cpu`` reports CPU time.
+Targets (issue 27): <= 2 s per sample and <= 100x the analysis. The load average is printed: the machine may be shared.
 """
 
 from __future__ import annotations
@@ -27,6 +28,7 @@ def main() -> None:
     ap.add_argument("--systems", default=",".join(SYSTEMS), help="seed systems to certify (default 1,2s,2a)")
     ap.add_argument("--repeat", type=int, default=1)
     ap.add_argument("--gear", action="store_true", help="also the 192-control-point gear")
+    ap.add_argument("--cad", action="store_true", help="also the piecewise CAD parts (samples/cad/*.dxf; type 1 only)")
     ap.add_argument("--only", default="", help="comma-separated sample names")
     ap.add_argument(
         "--cpu", action="store_true", help="CPU time of this process (a loaded machine) instead of wall time"
@@ -38,6 +40,8 @@ def main() -> None:
         files = [f for f in files if f.stem in args.only.split(",")]
     if args.gear:
         files.append(SAMPLES / "gear_points.csv")
+    if args.cad:
+        files.extend(sorted((SAMPLES / "cad").glob("*.dxf")))
     clock = "CPU" if args.cpu else "wall"
     print(f"load average {os.getloadavg()[0]:.2f}; median of {args.repeat} run(s), {clock} time")
     print(
@@ -47,11 +51,15 @@ def main() -> None:
     )
     for f in files:
         c = load_contour(f)
-        t0 = time.perf_counter()
+        clock_fn = time.process_time if args.cpu else time.perf_counter
+        t0 = clock_fn()
         a = analyze(c)
-        t_an = time.perf_counter() - t0
+        t_an = clock_fn() - t0
         cols, total, complete = [], 0.0, True
         for s in systems:
+            if c.is_piecewise and s != "1":
+                cols.append(f"{'-':>10} {'-':>7} {'-':>5} {'-':>5}")  # type 2 on pieces: not certified
+                continue
             times = []
             cert = None
             for _ in range(args.repeat):
@@ -65,7 +73,7 @@ def main() -> None:
             uniq = sum(b.status == "unique" for b in cert.boxes)
             cols.append(f"{med:>10.2f} {cert.leaves:>7} {uniq:>5} {cert.unknown:>5}")
         print(
-            f"{f.stem:>16} {c.n_control:>4} {t_an:>10.3f} "
+            f"{f.stem:>16} {c.n_control or c.n_pieces:>4} {t_an:>10.3f} "
             + " ".join(cols)
             + f" {total:>8.2f} {total / t_an:>6.0f} {complete}"
         )
