@@ -43,7 +43,7 @@ class CertBox:
         [0, L) and ``s_hi`` may pass L (read mod L).
     status : "unique" (exactly one root), "family" (a continuum of type 1 roots on two
         lines or two concentric arcs, in closed form: every root in the box lies on the segment
-        ``extent``) or "unknown".
+        ``extent``, or within 1e-9 spans of its ends; or a degenerate type 2 cell) or "unknown".
     seed : index into the analysis' seeds of the seed in the box (either finger order), or
         None (a unique root that is no seed: a finger would pull, S > 10, or it lies in the
         1 % diagonal band).
@@ -52,7 +52,9 @@ class CertBox:
         piecewise contour) where it was proven.
     extent : family boxes: (2, 2) ``[[s1a, s2a], [s1b, s2b]]``, the arc lengths at the
         family's two ends (each finger's s is linear along it); else None.
-    family : family boxes: ``"edges"`` (parallel lines) or ``"arcs"`` (concentric arcs).
+    family : family boxes: ``"edges"`` (parallel lines) or ``"arcs"`` (concentric arcs), type
+        1; ``"degenerate"``, type 2: a cell of two lines or of one circle, where G (or det J)
+        vanishes identically, so its type 2 points are continua (no ``extent``; ``reason``).
     corner : which fingers sit on a convex corner (piecewise contours).
     """
 
@@ -71,9 +73,11 @@ class CertBox:
         if self.status == "unknown":
             out["reason"] = self.reason
         if self.status == "family":
-            assert self.extent is not None
             out["family"] = self.family
-            out["extent"] = self.extent.tolist()
+            if self.extent is not None:
+                out["extent"] = self.extent.tolist()
+            if self.reason:
+                out["reason"] = self.reason
         if any(self.corner):
             out["corner"] = list(self.corner)
         return out
@@ -257,6 +261,7 @@ def _certify_pieces(contour: Contour, seeds: Sequence[object], systems: tuple[st
     """The certificate of a piecewise contour: type 1 in closed form (MATH.md, "Certified
     seeds", "Piecewise contours"); type 2 is not certified there yet (one unknown box each)."""
     from graspcore.certify.piecewise import Pieces
+    from graspcore.certify.solver import TYPE2_BAND
 
     t0 = time.perf_counter()
     m, big_l = contour.n_pieces, contour.perimeter
@@ -285,14 +290,16 @@ def _certify_pieces(contour: Contour, seeds: Sequence[object], systems: tuple[st
         for o in res.unknown:
             g = np.array([[o.box[0], o.box[1]], [o.box[2], o.box[3]]])
             boxes.append(CertBox("1", _to_s(contour, g, m), "unknown", None, o.reason, g))
-    for name in systems:
-        if name == "1":
-            continue
-        leaves += 1
-        unknown += 1
-        g = np.array([[0.0, float(m)], [0.0, float(m)]])
-        boxes.append(
-            CertBox(name, _to_s(contour, g, m), "unknown", None, "type 2 on piecewise contours is not certified yet", g)
+    band = 0
+    if any(name != "1" for name in systems):
+        got = _type2_pieces(contour, seeds, [x for x in systems if x != "1"])
+        boxes += got[0]
+        leaves, excluded, unknown, band, n_fam = (
+            leaves + got[1],
+            excluded + got[2],
+            unknown + got[3],
+            got[4],
+            n_fam + got[5],
         )
     boxes.sort(
         key=lambda b: (SYSTEMS.index(b.system), ("unique", "family", "unknown").index(b.status), b.s[0, 0], b.s[1, 0])
@@ -305,12 +312,74 @@ def _certify_pieces(contour: Contour, seeds: Sequence[object], systems: tuple[st
         leaves=leaves,
         excluded=excluded,
         unknown=unknown,
-        band=0,
-        band_spans=0.0,
+        band=band,
+        band_spans=TYPE2_BAND if any(x != "1" for x in systems) else 0.0,
         seconds=time.perf_counter() - t0,
         systems=systems,
         families=n_fam,
     )
+
+
+DEGENERATE = {
+    "lines": "the critical polynomial G vanishes identically on two lines: type 2 points here form continua, not seeds",
+    "circle": "det J vanishes identically on one circle: type 2 points here form continua, not seeds",
+}
+
+
+def _type2_pieces(
+    contour: Contour, seeds: Sequence[object], systems: list[str]
+) -> tuple[list[CertBox], int, int, int, int, int]:
+    """Type 2 on a piecewise contour, cell by cell (MATH.md, "Certified seeds", "Piecewise
+    contours"): two lines or one circle are degenerate (G or det J ≡ 0: a ``family`` box of kind
+    ``"degenerate"`` over the cell, or excluded for 2a on non-parallel lines, where r1' x r2' is a
+    non-zero constant); every other cell by branch and prune on the pieces' own formulas.
+    Returns (boxes, leaves, excluded, unknown, band, families)."""
+    from graspcore.certify.piecewise import PARALLEL, PieceBalls, read_pieces
+    from graspcore.certify.solver import Solver, Tally
+
+    m = contour.n_pieces
+    pcs = read_pieces(contour)
+    size = float(contour.size)
+    solver = Solver(PieceBalls(contour))
+    tally = Tally()
+    boxes: list[CertBox] = []
+    n_fam = 0
+    raw: list[Leaf] = []
+    for name in systems:
+        for i in range(m):
+            for j in range(m):
+                a, b = pcs[i], pcs[j]
+                kind = ""
+                if a.kind == b.kind == "line":
+                    cr = float(a.d[0] * b.d[1] - a.d[1] * b.d[0])
+                    norm = math.hypot(float(a.d[0]), float(a.d[1])) * math.hypot(float(b.d[0]), float(b.d[1]))
+                    if name == "2a" and abs(cr) > PARALLEL * norm:
+                        tally.leaves += 1
+                        tally.excluded += 1  # r1' x r2' = d1 x d2, a non-zero constant
+                        continue
+                    kind = "lines"
+                elif a.kind == b.kind == "arc":
+                    same = math.hypot(float(a.c[0] - b.c[0]), float(a.c[1] - b.c[1])) <= 1e-9 * size
+                    if same and abs(float(a.r - b.r)) <= 1e-9 * size:
+                        kind = "circle"
+                if kind:
+                    tally.leaves += 1
+                    g = np.array([[float(i), float(i + 1)], [float(j), float(j + 1)]])
+                    boxes.append(
+                        CertBox(name, _to_s(contour, g, m), "family", None, DEGENERATE[kind], g, family="degenerate")
+                    )
+                    n_fam += 1
+                    continue
+                raw.extend(solver.solve(name, tally, start=(float(i), float(i + 1), float(j), float(j + 1))))
+    n_unknown = sum(lf.status == "unknown" for lf in raw)
+    for lf in [lf for lf in raw if lf.status == "unique"] + _merge_unknown([lf for lf in raw if lf.status != "unique"]):
+        g = np.array([[lf.narrow[0], lf.narrow[1]], [lf.narrow[2], lf.narrow[3]]])
+        seed = None
+        if lf.status == "unique":
+            big = np.array([[lf.box[0], lf.box[1]], [lf.box[2], lf.box[3]]])
+            seed, g = _match_seed(seeds, lf.system, big, g, m)
+        boxes.append(CertBox(lf.system, _to_s(contour, g, m), lf.status, seed, lf.reason, g))
+    return boxes, tally.leaves, tally.excluded, n_unknown, tally.band, n_fam
 
 
 def _lower(x: object) -> float:

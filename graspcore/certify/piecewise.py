@@ -521,3 +521,65 @@ def _merge(roots: list[Root], families: list[Fam], m: int) -> list[Root]:
         elif sum(r.corner) > sum(out[hit].corner):
             out[hit] = r
     return list(out.values())
+
+
+class PieceBalls:
+    """Jets r, r′, r″, r‴ of a piece table over g intervals (the solver's ``balls``):
+    lines and polynomials by Horner in the t ball, arcs by c + R e(θ0 + t Δ). Over a range
+    that crosses a corner, r″ and r‴ are unbounded (the tangent jumps there: no Taylor
+    remainder holds), so the type 2 diagonal lemma never reaches across a corner."""
+
+    def __init__(self, contour: Contour) -> None:
+        self.tab = np.asarray(contour.pieces)
+        self.n = self.tab.shape[0]
+        self.nc = _pieces.poly_terms(self.tab)
+        self.corner = {int(i) for i in contour.corners.index}
+
+    def jets(self, lo: float, hi: float, order: int) -> list[tuple[arb, arb]]:
+        out: list[list[arb]] | None = None
+        j = math.floor(lo)
+        crossed = False
+        while True:
+            a, b = max(lo, float(j)), min(hi, float(j + 1))
+            if a > b:
+                break
+            part = self._on(j % self.n, a - j, b - j, order)
+            out = part if out is None else [[out[o][c].union(part[o][c]) for c in range(2)] for o in range(order + 1)]
+            if b >= hi:
+                break
+            j += 1
+            crossed |= (j % self.n) in self.corner
+        assert out is not None
+        if crossed:
+            big = arb(0, math.inf)
+            out = [o if k < 2 else [big, big] for k, o in enumerate(out)]
+        return [(v[0], v[1]) for v in out]
+
+    def _on(self, i: int, ta: float, tb: float, order: int) -> list[list[arb]]:
+        row = self.tab[i]
+        t = arb(ta) if ta == tb else arb(ta).union(arb(tb))
+        if row[_pieces.KIND] == _pieces.PieceKind.ARC:
+            c = (arb(float(row[_pieces.ARC_CX])), arb(float(row[_pieces.ARC_CY])))
+            rad, dth = arb(float(row[_pieces.ARC_R])), arb(float(row[_pieces.ARC_DTHETA]))
+            th = arb(float(row[_pieces.ARC_THETA0])) + t * dth
+            co, si = th.cos(), th.sin()
+            res = [[c[0] + rad * co, c[1] + rad * si]]
+            k = rad
+            cur = (co, si)
+            for _ in range(order):  # d/dt (cos, sin) = Δ (-sin, cos): each order turns by 90°
+                k = k * dth
+                cur = (-cur[1], cur[0])
+                res.append([k * cur[0], k * cur[1]])
+            return res
+        res = []
+        for col in (1, 1 + self.nc):
+            cur = [arb(float(x)) for x in row[col : col + self.nc]]
+            vals = []
+            for _ in range(order + 1):
+                acc = arb(0)
+                for x in reversed(cur):
+                    acc = acc * t + x
+                vals.append(acc)
+                cur = [cur[e] * e for e in range(1, len(cur))] or [arb(0)]
+            res.append(vals)
+        return [[res[0][o], res[1][o]] for o in range(order + 1)]

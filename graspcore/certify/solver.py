@@ -53,7 +53,7 @@ class Tally:
 class Solver:
     """Branch and prune for one contour (its spans as balls)."""
 
-    def __init__(self, balls: SplineBalls) -> None:
+    def __init__(self, balls: SplineBalls | Any) -> None:
         self.balls = balls
         self.n = balls.n
         self._jets: dict[tuple[float, float], list[Vec]] = {}
@@ -68,9 +68,10 @@ class Solver:
             self._jets[key] = got
         return got
 
-    def solve(self, name: str, tally: Tally) -> list[Leaf]:
+    def solve(self, name: str, tally: Tally, start: Box | None = None) -> list[Leaf]:
+        """Branch and prune over the torus (or over ``start``, e.g. one cell of two pieces)."""
         n, g0 = float(self.n), SEAM
-        stack: list[Box] = [(g0, g0 + n, g0, g0 + n)]
+        stack: list[Box] = [(g0, g0 + n, g0, g0 + n) if start is None else start]
         out: list[Leaf] = []
         while stack:
             box = stack.pop()

@@ -166,7 +166,9 @@ def verify_pieces(data: dict[str, Any], rep: Any) -> None:
             unknown += 1
             continue
         if name != "1":
-            rep.fail(f"{where}: type 2 boxes of a piecewise contour must be unknown")
+            if status == "family" and bx.get("family") == "degenerate" and _degenerate_cell(v, s):
+                continue
+            rep.fail(f"{where}: a type 2 box of a piecewise contour that is not a degenerate cell (not re-checked)")
             continue
         mg = MARGIN * big_l
         g = [v.g_of_s(s[0][0] - mg), v.g_of_s(s[0][1] + mg), v.g_of_s(s[1][0] - mg), v.g_of_s(s[1][1] + mg)]
@@ -219,6 +221,24 @@ def _check_corner_box(v: PieceCheck, g: list[float], corner: list[bool]) -> bool
     fr = v.corner(jb)
     # finger 2 on the corner: the chord from finger 1 is −w of the corner's chord, its normal +w
     return fr is not None and abs(g[2] - jb) + abs(g[3] - jb) < 1e-6 and v.corner_root(jb, fr, g[0], g[1], -1)
+
+
+def _degenerate_cell(v: PieceCheck, s: list[list[float]]) -> bool:
+    """The box is one cell of two lines or of one circle (two arcs of one centre and radius),
+    where G (or det J) vanishes identically."""
+    mg = 1e-9 * v.big_l
+    g = [v.g_of_s(s[0][0] + mg), v.g_of_s(s[0][1] - mg), v.g_of_s(s[1][0] + mg), v.g_of_s(s[1][1] - mg)]
+    p, q = math.floor(g[0]), math.floor(g[2])
+    if math.floor(g[1]) != p or math.floor(g[3]) != q:
+        return False
+    rp, rq = v.tab[p % v.m], v.tab[q % v.m]
+    if rp[0] == rq[0] == 0:
+        return not (
+            np.any(rp[3 : 1 + v.nc]) or np.any(rq[3 : 1 + v.nc]) or np.any(rp[3 + v.nc :]) or np.any(rq[3 + v.nc :])
+        )
+    if rp[0] == rq[0] == 1:
+        return math.hypot(rp[1] - rq[1], rp[2] - rq[2]) <= 1e-9 * v.size and abs(rp[3] - rq[3]) <= 1e-9 * v.size
+    return False
 
 
 def _point_family(v: PieceCheck, g: list[float]) -> bool:

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import copy
 import json
+from collections import Counter
 from pathlib import Path
 from typing import Any
 
@@ -228,12 +229,21 @@ def test_cad_parts_of_lines_and_arcs_complete(name: str, unique: int, families: 
                 assert _seed_in_box(b, np.asarray(a.seeds[b.seed].grasp.s), big_l)
 
 
-def test_piecewise_type2_is_unknown_and_bad_systems_are_refused() -> None:
-    cert = certify(_rectangle(), (), ("1", "2a"))
-    assert not cert.complete
-    assert [b.reason for b in cert.boxes if b.status == "unknown"] == [
-        "type 2 on piecewise contours is not certified yet"
-    ]
+def test_piecewise_type2_degenerate_cells_and_bad_systems_are_refused() -> None:
+    """Type 2 on the rectangle: G ≡ 0 on two lines, so every 2s cell is a degenerate family
+    (16), and 2a keeps the 8 parallel cells (r1' x r2' = d1 x d2 ≠ 0 excludes the others);
+    the slot's line-arc and arc-arc cells go through branch and prune, no root outside the band."""
+    cert = certify(_rectangle(), (), ("2s", "2a"))
+    assert cert.complete and cert.unknown == 0
+    kinds = Counter((b.system, b.status, b.family) for b in cert.boxes)
+    assert kinds == {("2s", "family", "degenerate"): 16, ("2a", "family", "degenerate"): 8}
+    assert cert.excluded == 8 and cert.leaves == 32
+    slot = analyze(load_contour(SAMPLES / "cad" / "slot.dxf"))
+    c2 = slot.certify(("2s", "2a"))
+    assert c2.complete and c2.unknown == 0 and not any(b.status == "unique" for b in c2.boxes)
+    data = slot.to_dict()
+    data["certificate"] = c2.to_dict()
+    assert verify(data).ok
     with pytest.raises(ContourError, match="unknown seed systems"):
         certify(load_contour(SAMPLES / "ellipse.json"), (), ("3",))
 
