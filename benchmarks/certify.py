@@ -4,7 +4,7 @@ For each built-in sample (``samples/*.json``) the analysis, then ``certify`` of 
 system on its own: the median wall time of ``--repeat`` runs (one process, one core), the
 leaves, unique and unknown boxes, and the ratio to the analysis. ``--gear`` adds the fitted
 12-tooth gear (``samples/gear_points.csv``, 192 control points), ``--cad`` the piecewise DXF
-parts (type 1, in closed form; n is then the piece count), ``--cpu`` reports CPU time.
+parts (type 1 in closed form, type 2 cell by cell; n is then the piece count), ``--cpu`` reports CPU time.
 Targets (issue 27): <= 2 s per sample and <= 100x the analysis. The load average is printed: the machine may be shared.
 """
 
@@ -57,9 +57,6 @@ def main() -> None:
         t_an = clock_fn() - t0
         cols, total, complete = [], 0.0, True
         for s in systems:
-            if c.is_piecewise and s != "1":
-                cols.append(f"{'-':>10} {'-':>7} {'-':>5} {'-':>5}")  # type 2 on pieces: not certified
-                continue
             times = []
             cert = None
             for _ in range(args.repeat):

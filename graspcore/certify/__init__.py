@@ -334,7 +334,7 @@ def _type2_pieces(
     ``"degenerate"`` over the cell, or excluded for 2a on non-parallel lines, where r1' x r2' is a
     non-zero constant); every other cell by branch and prune on the pieces' own formulas.
     Returns (boxes, leaves, excluded, unknown, band, families)."""
-    from graspcore.certify.piecewise import PARALLEL, PieceBalls, read_pieces
+    from graspcore.certify.piecewise import PARALLEL, PieceBalls, cell_boxes, read_pieces
     from graspcore.certify.solver import Solver, Tally
 
     m = contour.n_pieces
@@ -370,7 +370,8 @@ def _type2_pieces(
                     )
                     n_fam += 1
                     continue
-                raw.extend(solver.solve(name, tally, start=(float(i), float(i + 1), float(j), float(j + 1))))
+                for box in cell_boxes(i, j):
+                    raw.extend(solver.solve(name, tally, start=box))
     n_unknown = sum(lf.status == "unknown" for lf in raw)
     for lf in [lf for lf in raw if lf.status == "unique"] + _merge_unknown([lf for lf in raw if lf.status != "unique"]):
         g = np.array([[lf.narrow[0], lf.narrow[1]], [lf.narrow[2], lf.narrow[3]]])

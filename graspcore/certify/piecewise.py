@@ -187,6 +187,7 @@ class Pieces:
         self.m = contour.n_pieces
         self.size = float(contour.size)
         self.p = read_pieces(contour)
+        self.balls = PieceBalls(contour)
         cs = contour.corners
         self.corners = [int(i) for i, a in zip(cs.index, cs.angle, strict=True) if a > 0]  # convex only
 
@@ -195,10 +196,12 @@ class Pieces:
         """(C, d_in, d_out) at the start of piece j, or None if a neighbour is polynomial;
         exact rationals (fmpq) between two lines, else balls."""
         a, b = self.p[(j - 1) % self.m], self.p[j]
-        if a.kind == "poly" or b.kind == "poly":
-            return None
         if a.kind == "line" and b.kind == "line":
             return b.p, a.d, b.d
+        if a.kind == "poly" or b.kind == "poly":  # the pieces' own power form at t = 0 and 1
+            pb = PieceBalls.on(self.balls, j % self.m, 0.0, 0.0, 1)
+            pa = PieceBalls.on(self.balls, (j - 1) % self.m, 1.0, 1.0, 1)
+            return (pb[0][0], pb[0][1]), (pa[1][0], pa[1][1]), (pb[1][0], pb[1][1])
         return b.point(arb(0)), a.tangent(arb(1)), b.tangent(arb(0))
 
     # --- cells -------------------------------------------------------------------------
@@ -210,12 +213,8 @@ class Pieces:
                 res.leaves += 1
                 a, b = self.p[i], self.p[j]
                 if a.kind == "poly" or b.kind == "poly":
-                    res.unknown.append(
-                        Open(
-                            (float(i), float(i + 1), float(j), float(j + 1)),
-                            "a polynomial (Bézier or B-spline) piece of a path: not certified yet",
-                        )
-                    )
+                    res.leaves -= 1
+                    self._poly_cell(i, j, res)
                     continue
                 got = self._cell(i, j, a, b, res)
                 if not got:
@@ -225,10 +224,9 @@ class Pieces:
             fr = frames[j]
             for k in range(m):
                 res.leaves += 1
-                if fr is None or self.p[k].kind == "poly":
-                    res.unknown.append(
-                        Open((float(j), float(j), float(k), float(k + 1)), "a corner next to a polynomial piece")
-                    )
+                if self.p[k].kind == "poly":
+                    if not self._precise(lambda r, j=j, k=k: self._corner_poly(j, self.corner_frame(j), k, r), res):
+                        res.excluded += 1
                     continue
                 if not self._precise(lambda r, j=j, k=k: self._corner_piece(j, self.corner_frame(j), k, r), res):
                     res.excluded += 1
@@ -253,6 +251,88 @@ class Pieces:
         res.roots += [Root(f.a[0].union(f.b[0]), f.a[1].union(f.b[1])) for f in point]
         res.roots = _merge(res.roots, res.families, m)
         return res
+
+    def _poly_cell(self, i: int, j: int, res: Result) -> None:
+        """A cell with a curved polynomial piece: branch and prune (graspcore.certify.solver)
+        on the pieces' own jets, started on the cell."""
+        from graspcore.certify.solver import Solver, Tally
+
+        tally = Tally()
+        solver = Solver(self.balls)
+        leaves = [lf for box in cell_boxes(i, j) for lf in solver.solve("1", tally, start=box)]
+        for lf in leaves:
+            if lf.status == "unique":
+                nb = lf.narrow
+                res.roots.append(Root(arb(nb[0]).union(arb(nb[1])), arb(nb[2]).union(arb(nb[3]))))
+            else:
+                res.unknown.append(Open(lf.box, lf.reason))
+        res.leaves += tally.leaves
+        res.excluded += tally.excluded
+
+    def _corner_poly(self, j: int, fr: Any, k: int, res: Result) -> bool:
+        """Corner j (finger 1) and the polynomial piece k: the roots of f(t) = (r(t) − C) · r'(t)
+        by 1-D branch and prune (natural enclosure; Krawczyk with f' = |r'|² + (r − C) · r''),
+        each kept when the chord is strictly inside the cone."""
+        c = tuple(arb(x) for x in fr[0])
+        d_in, d_out = tuple(arb(x) for x in fr[1]), tuple(arb(x) for x in fr[2])
+
+        def ev(a: float, b: float) -> tuple[arb, arb, V]:
+            r, d, e = PieceBalls.on(self.balls, k, a, b, 2)
+            w = (r[0] - c[0], r[1] - c[1])
+            return w[0] * d[0] + w[1] * d[1], d[0] * d[0] + d[1] * d[1] + w[0] * e[0] + w[1] * e[1], w
+
+        stack, found = [(0.0, 1.0)], False
+        while stack:
+            a, b = stack.pop()
+            f, df, w = ev(a, b)
+            if not f.contains(0) or self._cone(w, d_in, d_out, True) is False:
+                continue
+            if k in (j % self.m, (j - 1) % self.m):
+                # the corner's own piece: r(t) − C = ±|t − t_C| W, W in the hull of r' between,
+                # so f = 0 only at t_C (the fingers coincide) where W · r' > 0
+                lo, hi = (0.0, b) if k == j % self.m else (a, 1.0)
+                big_w = PieceBalls.on(self.balls, k, lo, hi, 1)[1]
+                d = PieceBalls.on(self.balls, k, a, b, 1)[1]
+                if bool(big_w[0] * d[0] + big_w[1] * d[1] > 0):
+                    continue
+            mid = 0.5 * (a + b)
+            fm, _, _ = ev(mid, mid)
+            y = 1.0 / float(df.mid()) if float(df.mid()) != 0.0 else 0.0
+            x = arb(a).union(arb(b))
+            kk = arb(mid) - y * fm + (1 - y * df) * (x - arb(mid))
+            if y != 0.0 and not kk.overlaps(x):
+                continue
+            if y != 0.0 and x.contains_interior(kk):
+                t = kk
+                lo, hi = max(a, float(t.lower())), min(b, float(t.upper()))
+                for _ in range(60):  # narrow: each K(T) ∩ T holds the root
+                    if hi - lo < 1e-15:
+                        break
+                    t0 = 0.5 * (lo + hi)
+                    f0, _, _ = ev(t0, t0)
+                    _, d1, _ = ev(lo, hi)
+                    nt = arb(t0) - y * f0 + (1 - y * d1) * (arb(lo).union(arb(hi)) - arb(t0))
+                    nlo, nhi = max(lo, float(nt.lower())), min(hi, float(nt.upper()))
+                    if nhi - nlo >= 0.5 * (hi - lo):
+                        break  # no longer shrinking
+                    lo, hi = nlo, nhi
+                t = arb(lo).union(arb(hi))
+                _, _, wt = ev(float(t.lower()), float(t.upper()))
+                inside = self._cone(wt, d_in, d_out, True)
+                if inside is None:
+                    res.unknown.append(Open((float(j), float(j), k + a, k + b), "on a corner's cone edge"))
+                    found = True
+                elif inside and _apart(wt):
+                    found = True
+                    self._add(res, j, arb(0), k, t, (True, False))
+                    self._add(res, k, t, j, arb(0), (False, True))
+                continue
+            if b - a < 2.0**-40:
+                res.unknown.append(Open((float(j), float(j), k + a, k + b), "not resolved at the subdivision limit"))
+                found = True
+                continue
+            stack += [(a, mid), (mid, b)]
+        return found
 
     def _add(self, res: Result, i: int, t1: arb, j: int, t2: arb, corner: tuple[bool, bool] = (False, False)) -> None:
         res.roots.append(Root(i + t1, j + t2, corner))
@@ -523,6 +603,15 @@ def _merge(roots: list[Root], families: list[Fam], m: int) -> list[Root]:
     return list(out.values())
 
 
+def cell_boxes(i: int, j: int) -> list[tuple[float, float, float, float]]:
+    """Cell (i, j) cut at 1/π of each piece, so that no dyadic bisection point falls on the
+    middle of a piece, where the roots of symmetric pieces lie (as the torus' seam)."""
+    from graspcore.certify.solver import SEAM
+
+    xs, ys = (float(i), i + SEAM, float(i + 1)), (float(j), j + SEAM, float(j + 1))
+    return [(xs[a], xs[a + 1], ys[b], ys[b + 1]) for a in (0, 1) for b in (0, 1)]
+
+
 class PieceBalls:
     """Jets r, r′, r″, r‴ of a piece table over g intervals (the solver's ``balls``):
     lines and polynomials by Horner in the t ball, arcs by c + R e(θ0 + t Δ). Over a range
@@ -554,6 +643,10 @@ class PieceBalls:
             big = arb(0, math.inf)
             out = [o if k < 2 else [big, big] for k, o in enumerate(out)]
         return [(v[0], v[1]) for v in out]
+
+    def on(self, i: int, ta: float, tb: float, order: int) -> list[list[arb]]:
+        """Jets of piece i on local t in [ta, tb] (the piece's own formula)."""
+        return self._on(i, ta, tb, order)
 
     def _on(self, i: int, ta: float, tb: float, order: int) -> list[list[arb]]:
         row = self.tab[i]

@@ -248,6 +248,38 @@ def test_piecewise_type2_degenerate_cells_and_bad_systems_are_refused() -> None:
         certify(load_contour(SAMPLES / "ellipse.json"), (), ("3",))
 
 
+def _cubic_row(
+    p0: tuple[float, float], p1: tuple[float, float], p2: tuple[float, float], p3: tuple[float, float]
+) -> list[float]:
+    b = np.array([p0, p1, p2, p3], dtype=np.float64)
+    a = [b[0], 3 * (b[1] - b[0]), 3 * (b[2] - 2 * b[1] + b[0]), b[3] - 3 * b[2] + 3 * b[1] - b[0]]
+    return [0, *(float(x[0]) for x in a), 0, 0, *(float(x[1]) for x in a), 0, 0, 0]
+
+
+def test_a_bezier_piece_by_branch_and_prune_and_its_corners_by_1d_krawczyk() -> None:
+    """A 40 mm square whose top is a cubic bulge (symmetric about x = 20 mm): the double normal
+    x = 20 mm from the bottom line to the cubic's middle (t = 1/2 on both: the cells are cut at
+    1/π so no bisection lands on it), the family of the two sides, and the bottom corners'
+    normals to the cubic; complete for 1, 2s and 2a, and verified."""
+    rows = [
+        [0, 0.0, 0.04, 0, 0, 0, 0, 0.0, 0.0, 0, 0, 0, 0, 0],
+        [0, 0.04, 0.0, 0, 0, 0, 0, 0.0, 0.04, 0, 0, 0, 0, 0],
+        _cubic_row((0.04, 0.04), (0.03, 0.055), (0.01, 0.055), (0.0, 0.04)),
+        [0, 0.0, 0.0, 0, 0, 0, 0, 0.04, -0.04, 0, 0, 0, 0, 0],
+    ]
+    a = analyze(Contour.from_pieces(rows))
+    cert = a.certify()
+    assert cert.complete and cert.certified_seeds == set(range(len(a.seeds)))
+    uniq = [b for b in cert.boxes if b.system == "1" and b.status == "unique"]
+    assert len(uniq) == 6 and sum(b.family == "edges" for b in cert.boxes) == 2
+    mid = [b for b in uniq if not any(b.corner)]
+    assert len(mid) == 2 and all(np.allclose(b.g.mean(axis=1) % 1.0, 0.5, atol=1e-12) for b in mid)
+    data = a.to_dict()
+    data["certificate"] = cert.to_dict()
+    rep = verify(data)
+    assert rep.ok, rep.problems
+
+
 @pytest.mark.parametrize("which", ["rectangle", "hex_nut.dxf"])
 def test_verifier_on_piecewise_certificates(which: str) -> None:
     """The piecewise verifier re-proves every box with its own ball tests, and rejects a
