@@ -13,8 +13,8 @@ c + R e(θ) for arcs), at 128 bits, sharing no code with :mod:`graspcore.certify
   and each end is on the cell's edge (the family spans its cell: none is cut short);
 - every box: at most 1e-9 L wide (unique), and it holds the seed it names.
 
-It does not re-cover the torus (a dropped box is not detected): the closed forms are the
-cover, and the verifier re-proves what they list.
+Then it re-covers the type 1 cells by its own branch and prune (:func:`_cover`), except the
+cells of parallel lines or concentric arcs (left to their closed form) and the corner systems.
 """
 
 from __future__ import annotations
@@ -93,11 +93,13 @@ class PieceCheck:
     def krawczyk2(self, box: tuple[float, float, float, float]) -> bool:
         """One root of type 1 in box (g, one piece each way), K(X) inside X's interior."""
         p0, p1, q0, q1 = box
-        p, _tp0 = self.piece_t(0.5 * (p0 + p1))
-        q, _tq0 = self.piece_t(0.5 * (q0 + q1))
         bp, bq = math.floor(0.5 * (p0 + p1)), math.floor(0.5 * (q0 + q1))
-        xp, xq = _a(p0 - bp).union(_a(p1 - bp)), _a(q0 - bq).union(_a(q1 - bq))
-        mp, mq = _a(0.5 * (p0 + p1) - bp), _a(0.5 * (q0 + q1) - bq)
+        return self.krawczyk_local(bp % self.m, bq % self.m, (p0 - bp, p1 - bp, q0 - bq, q1 - bq))
+
+    def krawczyk_local(self, p: int, q: int, box: tuple[float, float, float, float]) -> bool:
+        """The Krawczyk test on pieces p, q over local t box (their formulas, past [0, 1] too)."""
+        xp, xq = _a(box[0]).union(_a(box[1])), _a(box[2]).union(_a(box[3]))
+        mp, mq = _a(0.5 * (box[0] + box[1])), _a(0.5 * (box[2] + box[3]))
         _, _, jac = self.fields(p, xp, q, xq)
         f1, f2, jm = self.fields(p, mp, q, mq)  # Y: the float inverse of J at the middle
         a, b, c, d = (float(x.mid()) for x in (jm[0][0], jm[0][1], jm[1][0], jm[1][1]))
@@ -112,6 +114,56 @@ class PieceCheck:
             e1 = (1 if i == 1 else 0) - (y[i][0] * jac[0][1] + y[i][1] * jac[1][1])
             ks.append((mp if i == 0 else mq) - (y[i][0] * f1 + y[i][1] * f2) + e0 * dp + e1 * dq)
         return bool(xp.contains_interior(ks[0]) and xq.contains_interior(ks[1]))
+
+    # --- the cover of the type 1 cells ---------------------------------------------------
+    def zone(self, p: int, q: int, t1: float, t2: float) -> tuple[float, float, float, float] | None:
+        """The largest square about (t1, t2) (local, cell p, q) that Krawczyk proves holds one root."""
+        for h in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8):
+            z = (t1 - h, t1 + h, t2 - h, t2 + h)
+            if self.krawczyk_local(p, q, z):
+                return z
+        return None
+
+    def settled(self, p: int, q: int, box: tuple[float, float, float, float], zones: list[Any]) -> bool:
+        a0, a1, b0, b1 = box
+        for z in zones:
+            if z[0] <= a0 and a1 <= z[1] and z[2] <= b0 and b1 <= z[3]:
+                return True
+        xp, xq = _a(a0).union(_a(a1)), _a(b0).union(_a(b1))
+        f1, f2, jac = self.fields(p, xp, q, xq)
+        if not (f1.contains(0) and f2.contains(0)):
+            return True
+        mp, mq = _a(0.5 * (a0 + a1)), _a(0.5 * (b0 + b1))
+        g1, g2, _ = self.fields(p, mp, q, mq)
+        dp, dq = xp - mp, xq - mq
+        if not (g1 + jac[0][0] * dp + jac[0][1] * dq).contains(0) or not (
+            g2 + jac[1][0] * dp + jac[1][1] * dq
+        ).contains(0):
+            return True
+        d1, d2 = self.jet(p, xp)[1], self.jet(q, xq)[1]
+        if p == q:  # w = (t2 - t1) W, W in the hull of r' between: F1 = 0 only at t1 = t2
+            big_w = self.jet(p, _a(min(a0, b0)).union(_a(max(a1, b1))))[1]
+            if bool(big_w[0] * d1[0] + big_w[1] * d1[1] > 0):
+                return True
+        for first in (True, False):
+            # the cell of a piece and the next: w = (1 - t_a) W_a + t_b W_b about the joint
+            pa, pb = (p, q) if first else (q, p)
+            if (pa + 1) % self.m != pb or pa == pb:
+                continue
+            ta = (a0, a1) if first else (b0, b1)
+            tb = (b0, b1) if first else (a0, a1)
+            wa = self.jet(pa, _a(ta[0]).union(_a(1.0)))[1]
+            wb = self.jet(pb, _a(0.0).union(_a(tb[1])))[1]
+            hull = (wa[0].union(wb[0]), wa[1].union(wb[1]))
+            # one W for both stretches (a C1 joint): F1 = (Δg) W · d1 with Δg >= 0
+            if bool(hull[0] * d1[0] + hull[1] * d1[1] > 0) or bool(hull[0] * d2[0] + hull[1] * d2[1] > 0):
+                return True
+            # a corner: F = A (1 - t_a, t_b), A = [[W_a · d, W_b · d] for d = d1, d2] non-singular
+            m00, m01 = wa[0] * d1[0] + wa[1] * d1[1], wb[0] * d1[0] + wb[1] * d1[1]
+            m10, m11 = wa[0] * d2[0] + wa[1] * d2[1], wb[0] * d2[0] + wb[1] * d2[1]
+            if not (m00 * m11 - m01 * m10).contains(0):
+                return True
+        return False
 
     def corner(self, j: int) -> tuple[tuple[arb, arb], tuple[arb, arb], tuple[arb, arb]] | None:
         """(C, d_in, d_out) if the joint at the start of piece j is a convex corner."""
@@ -197,6 +249,8 @@ def verify_pieces(data: dict[str, Any], rep: Any) -> None:
                 rep.fail(f"{where}: seed {seed} is not in the box")
             elif status == "family" and not _holds(s, v.seeds[seed]["s"], big_l):
                 rep.fail(f"{where}: seed {seed} is not in the family's box")
+    if "1" in cert.get("systems", ["1"]):
+        _cover(v, cert, rep)
     if cert["complete"] and unknown:
         rep.fail("complete is claimed, yet unknown boxes are listed")
     if cert["complete"]:
@@ -205,6 +259,89 @@ def verify_pieces(data: dict[str, Any], rep: Any) -> None:
             if sd["type"] in cert.get("systems", ["1"]) and i not in held:
                 rep.fail(f"complete is claimed, yet seed {i} (type {sd['type']}) sits in no box")
     _ = m
+
+
+CUT = 0.36787944117144233  # cells are first cut at 1/e of each piece (the solver cuts at 1/π)
+MIN_WIDTH = 2.0**-26
+
+
+def _cover(v: PieceCheck, cert: dict[str, Any], rep: Any) -> None:
+    """Every type 1 cell settled: a listed family's cell (its pieces checked), two non-parallel
+    lines (F = 0 forces w = 0), or by its own branch and prune: a field's enclosure (natural or
+    mean-value) missing 0, a diagonal lemma, or a listed root's (or family end's) Krawczyk zone.
+    An unknown box's cells are left to it. The corner systems are not re-covered."""
+    m = v.m
+    fam_cells: set[tuple[int, int]] = set()
+    zones: dict[tuple[int, int], list[Any]] = {}
+    skip: set[tuple[int, int]] = set()
+    points: list[tuple[float, float]] = []
+    for bx in cert["boxes"]:
+        if bx["system"] != "1":
+            continue
+        s = bx["s"]
+        if bx["status"] == "unknown":
+            g = [v.g_of_s(s[0][0]), v.g_of_s(s[0][1]), v.g_of_s(s[1][0]), v.g_of_s(s[1][1])]
+            for i in range(math.floor(g[0]), math.ceil(g[1]) + 1):
+                for j in range(math.floor(g[2]), math.ceil(g[3]) + 1):
+                    skip.add((i % m, j % m))
+        elif bx["status"] == "family" and _check_family(v, bx):
+            ends = [(v.g_of_s(x), v.g_of_s(y)) for x, y in bx["extent"]]
+            mid = (0.5 * (ends[0][0] + ends[1][0]), 0.5 * (ends[0][1] + ends[1][1]))
+            fam_cells.add((math.floor(mid[0]) % m, math.floor(mid[1]) % m))
+            points.extend(ends)
+        elif bx["status"] == "unique" and not any(bx.get("corner", [False, False])):
+            points.append((v.g_of_s(0.5 * (s[0][0] + s[0][1])), v.g_of_s(0.5 * (s[1][0] + s[1][1]))))
+    for g1, g2 in points:
+        for i in {math.floor(g1 + 1e-9), math.floor(g1 - 1e-9)}:
+            for j in {math.floor(g2 + 1e-9), math.floor(g2 - 1e-9)}:
+                z = v.zone(i % m, j % m, g1 - i, g2 - j)
+                if z is not None:
+                    zones.setdefault((i % m, j % m), []).append(z)
+    for i in range(m):
+        for j in range(m):
+            if (i, j) in fam_cells or (i, j) in skip or _skew_lines(v, i, j) or _family_pair(v, i, j):
+                continue
+            xs = (0.0, CUT, 1.0)
+            stack = [(xs[a], xs[a + 1], xs[b], xs[b + 1]) for a in (0, 1) for b in (0, 1)]
+            while stack:
+                box = stack.pop()
+                rep.cover_boxes += 1
+                if v.settled(i, j, box, zones.get((i, j), [])):
+                    continue
+                a0, a1, b0, b1 = box
+                if max(a1 - a0, b1 - b0) < MIN_WIDTH or rep.cover_boxes > 400_000:
+                    rep.fail(f"type 1: a root may lie near g = ({i + a0:.9f}, {j + b0:.9f}), outside every listed box")
+                    return
+                if a1 - a0 >= b1 - b0:
+                    h = 0.5 * (a0 + a1)
+                    stack += [(a0, h, b0, b1), (h, a1, b0, b1)]
+                else:
+                    h = 0.5 * (b0 + b1)
+                    stack += [(a0, a1, b0, h), (a0, a1, h, b1)]
+
+
+def _family_pair(v: PieceCheck, i: int, j: int) -> bool:
+    """Parallel lines or concentric arcs: their roots lie on lines of the cell (the closed
+    forms), which the family boxes and one-point roots list; not re-covered here."""
+    rp, rq = v.tab[i], v.tab[j]
+    if rp[0] == rq[0] == 1:
+        return math.hypot(rp[1] - rq[1], rp[2] - rq[2]) <= 1e-9 * v.size
+    if rp[0] == rq[0] == 0 and not _skew_lines(v, i, j):
+        return not (
+            np.any(rp[3 : 1 + v.nc]) or np.any(rq[3 : 1 + v.nc]) or np.any(rp[3 + v.nc :]) or np.any(rq[3 + v.nc :])
+        )
+    return False
+
+
+def _skew_lines(v: PieceCheck, i: int, j: int) -> bool:
+    """Two lines that are not parallel: F = 0 makes w ⊥ both, so w = 0 (no grasp)."""
+    rp, rq = v.tab[i], v.tab[j]
+    if rp[0] != 0 or rq[0] != 0 or np.any(rp[3 : 1 + v.nc]) or np.any(rq[3 : 1 + v.nc]):
+        return False
+    if np.any(rp[3 + v.nc :]) or np.any(rq[3 + v.nc :]):
+        return False
+    dp, dq = (rp[2], rp[2 + v.nc]), (rq[2], rq[2 + v.nc])
+    return abs(dp[0] * dq[1] - dp[1] * dq[0]) > 1e-9 * math.hypot(*dp) * math.hypot(*dq)
 
 
 def _check_corner_box(v: PieceCheck, g: list[float], corner: list[bool]) -> bool:

@@ -244,6 +244,13 @@ def test_piecewise_type2_degenerate_cells_and_bad_systems_are_refused() -> None:
     data = slot.to_dict()
     data["certificate"] = c2.to_dict()
     assert verify(data).ok
+    # type 1: the verifier's own cover of the cells finds the axis root when its box is dropped
+    data["certificate"] = slot.certify(("1",)).to_dict()
+    assert verify(data).ok
+    dropped = copy.deepcopy(data)
+    dropped["certificate"]["boxes"] = [b for b in dropped["certificate"]["boxes"] if b["status"] != "unique"][:]
+    rep = verify(dropped)
+    assert not rep.ok and any("outside every listed box" in p for p in rep.problems)
     with pytest.raises(ContourError, match="unknown seed systems"):
         certify(load_contour(SAMPLES / "ellipse.json"), (), ("3",))
 
