@@ -144,11 +144,13 @@ class Certificate:
         )
         if any(s != "1" for s in self.systems):
             head += (
-                f"\ntype 2 is certified outside {self.band_spans:g} knot spans of the diagonal "
+                f"\ntype 2 is certified outside {self.band_spans:g} knot spans (pieces) of the diagonal "
                 f"({self.band} leaves there are not examined; no seed is reported there)"
             )
         if self.complete:
-            return head + "\nthe seed list is proven complete (seeds marked * sit in a unique box)"
+            return (
+                head + "\nthe seed list is proven complete (seeds marked * sit in a unique box or their family's box)"
+            )
         lines = [head, "the seed list is NOT proven complete: roots may lie in the unknown boxes"]
         if self.unknown == 0:
             lines[-1] = "the seed list is NOT proven complete: a seed lies in no unique box (in the type 2 band)"
