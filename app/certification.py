@@ -75,6 +75,7 @@ def combine(parts: Sequence[Certificate]) -> Certificate:
         excluded=sum(c.excluded for c in parts),
         unknown=sum(c.unknown for c in parts),
         band=sum(c.band for c in parts),
+        families=sum(c.families for c in parts),
         seconds=sum(c.seconds for c in parts),
         systems=tuple(s for c in parts for s in c.systems),
     )
