@@ -1,10 +1,13 @@
-"""No two texts drawn on the canvas overlap: the scene labels, the finger and seam labels, the
-offline readout and caption, at 1024x700 and 1400x900, at the start, in every tour step (the 3D
-step included) and in the offline pages' tour steps.
+"""Every guided tour, step by step, in a real headless Chromium, and no two texts drawn on the
+canvas overlap: the scene labels, the finger and seam labels, the offline readout and caption, at
+1024x700 and 1400x900, at the start, in every tour step (the 3D step included) and in the offline
+pages' tour steps.
 
-One browser, one tab for the live app (resized between the sizes, the tours driven from the
-server side so no clicks wait on the panel) and one for an offline recording's scene, served live
-by its studio while the tours are recorded into it. The boxes are those of tests/e2e/test_layout.py
+One browser, one tab for the live app and one for an offline recording's scene, served live by
+its studio while the tours are recorded into it. At the first size each tour is chosen in the
+panel and walked with its Next button, and each step is checked against what it promises (its
+sample, μ, selection, views, gripper and scene nodes); at the second size the steps are opened from
+the server side, so no clicks wait on the panel. The boxes are those of tests/e2e/test_layout.py
 (the client's own label layout at the projected anchor, with the browser's camera); only labels on
 the canvas count (a zoomed step leaves most of them out of view).
 """
@@ -19,8 +22,8 @@ from app.export_static.explorer import Analyses
 from app.export_static.studio import Studio
 from app.lessons import Context, record_tour
 from app.samples import load_samples
-from app.tours import TOURS
-from tests.e2e.conftest import Tab, open_tab
+from app.tours import TOURS, Tour, expected_nodes
+from tests.e2e.conftest import Tab, choose, open_tab
 from tests.e2e.test_layout import _BOXES_JS, _overlap
 
 pytestmark = [pytest.mark.browser, pytest.mark.timeout(900)]  # a software-rendered page is slow under load
@@ -76,7 +79,25 @@ def _settle(tab: Tab) -> None:
     _camera_still(tab.page)
 
 
-def test_no_label_overlaps_another_in_the_app_and_offline(browser: Any, server: Any) -> None:
+def _check_step(tab: Tab, tour: Tour, i: int) -> None:
+    """The session and the browser's scene show what step ``i`` of ``tour`` promises."""
+    step = tour.steps[i]
+    snap = tab.app.session.snapshot()
+    where = f"{tour.title}, step {i + 1}"
+    if step.sample is not None:
+        assert snap.name == step.sample, where
+    if step.mu is not None:
+        assert snap.mu == pytest.approx(step.mu, abs=1e-3), where
+    assert (snap.selection is not None) == (step.pick is not None), where
+    for key, on in step.view_state().items():
+        assert getattr(snap.options, key) == on, (where, key)
+    assert snap.gripper == step.gripper, where
+    names = set(tab.page.evaluate("() => Object.keys(window.__viserSceneTree.getState())"))
+    missing = [n for n in expected_nodes(step) if n not in names]
+    assert not missing, (where, missing)
+
+
+def test_every_tour_runs_and_no_label_overlaps_another_in_the_app_and_offline(browser: Any, server: Any) -> None:
     found: list[tuple[str, str, str]] = []
     offline_seen: list[int] = []
     tab = open_tab(browser, server, size=SIZES[0], nodes=("/cspace/heat", "/labels/cspace_title"))
@@ -89,17 +110,34 @@ def test_no_label_overlaps_another_in_the_app_and_offline(browser: Any, server: 
             tab.idle()
             _camera_still(tab.page)
             found += _clashes(tab.page, f"{w}x{h} start")
+            clicked = (w, h) == SIZES[0]  # the panel's own controls walk the tours at the first size
             for tour in TOURS:
                 for k, step in enumerate(tour.steps):
                     if (w, h) != SIZES[0] and k > 0 and step.camera != "3d":
                         continue  # scene-sized labels scale with the view: the larger window repeats
                         # the smaller's layout, so there it sees each tour's first step and the 3D step
-                    t.go_to(tour.title, k)
+                    if not clicked:
+                        t.go_to(tour.title, k)
+                    else:
+                        if k == 0:
+                            choose(tab, t.tour_choice, tour.title)
+                        else:
+                            tab.click_button(t.tour_next)
+                        tab.wait_text(f"step {k + 1} of {len(tour.steps)}", step.title)
                     _settle(tab)
+                    if clicked:
+                        _check_step(tab, tour, k)
                     n: list[int] = []
                     found += _clashes(tab.page, f"{w}x{h} {tour.key} {k + 1} ({step.camera})", n)
                     if step.zoom is None and step.camera != "3d":
                         assert n[0] >= 30, (tour.key, k, n)  # the whole view's labels were all found
+                if clicked:
+                    assert t.tour_next.disabled  # the last step
+            if clicked:
+                tab.click_button(t.tour_back)
+                last = TOURS[-1]
+                tab.wait_text(f"step {len(last.steps) - 1} of {len(last.steps)}", last.steps[-2].title)
+                assert "Something went wrong" not in tab.notifications()
         t._open_tour(None, 0)
     finally:
         tab.page.close()

@@ -1,4 +1,5 @@
-"""Every guided tour, step by step, in a real headless Chromium; and the morph and sweep folders."""
+"""The morph and sweep folders in a real headless Chromium (the tours, step by step, are walked
+in tests/e2e/test_label_overlap.py)."""
 
 from __future__ import annotations
 
@@ -8,48 +9,15 @@ import cv2
 import numpy as np
 import pytest
 
-from app.tours import TOURS, expected_nodes
-from tests.e2e.conftest import Tab, choose
+from tests.e2e.conftest import Tab
 
 pytestmark = pytest.mark.browser
-
-
-def scene_nodes(tab: Tab) -> set[str]:
-    return set(tab.page.evaluate("() => Object.keys(window.__viserSceneTree.getState())"))
 
 
 def settle(tab: Tab) -> None:
     assert tab.app.teaching.wait_idle(30), "the teaching lane did not settle"
     tab.idle()
     assert tab.app.teaching.wait_idle(30)
-
-
-def test_every_tour_runs_end_to_end(tab: Tab) -> None:
-    t = tab.app.teaching
-    for tour in TOURS:
-        choose(tab, t.tour_choice, tour.title)
-        for i, step in enumerate(tour.steps):
-            if i > 0:
-                tab.click_button(t.tour_next)
-            tab.wait_text(f"step {i + 1} of {len(tour.steps)}", step.title)
-            settle(tab)
-            snap = tab.app.session.snapshot()
-            where = f"{tour.title}, step {i + 1}"
-            if step.sample is not None:
-                assert snap.name == step.sample, where
-            if step.mu is not None:
-                assert snap.mu == pytest.approx(step.mu, abs=1e-3), where
-            assert (snap.selection is not None) == (step.pick is not None), where
-            for key, on in step.view_state().items():
-                assert getattr(snap.options, key) == on, (where, key)
-            assert snap.gripper == step.gripper, where
-            names = scene_nodes(tab)
-            missing = [n for n in expected_nodes(step) if n not in names]
-            assert not missing, (where, missing)
-        assert t.tour_next.disabled  # the last step
-    tab.click_button(t.tour_back)
-    tab.wait_text(f"step {len(TOURS[-1].steps) - 1} of {len(TOURS[-1].steps)}", TOURS[-1].steps[-2].title)
-    assert "Something went wrong" not in tab.notifications()
 
 
 def _same_chart_in_browser(tab: Tab, plot: Any) -> None:
