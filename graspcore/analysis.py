@@ -72,12 +72,16 @@ def seed_grid_size(contour: Contour) -> int:
 
 
 def _check_resolvable(contour: Contour) -> None:
-    u = np.concatenate([np.asarray(contour.dense_u), _speed_dip_minima(contour)])
-    fr = contour.frame(u, with_s=False, with_dkappa=False)
-    rate = np.abs(fr.kappa) * fr.speed  # |dθ/du|
+    # the dense samples' frames are the contour's cached rows (rx, ry, tx, ty, κ, speed): only
+    # the speed dips need evaluating (the same compiled kernel, so the same values bitwise)
+    dense = contour.dense_frames
+    dips = _speed_dip_minima(contour)
+    fr = contour.frame(dips, with_s=False, with_dkappa=False)
+    rate = np.concatenate([np.abs(dense[:, 4]) * dense[:, 5], np.abs(fr.kappa) * fr.speed])  # |dθ/du|
+    r = np.concatenate([dense[:, 0:2], fr.r])
     i = int(np.argmax(rate))
     if rate[i] * _MIN_U_PER_RADIAN > 1.0:
-        x, y = fr.r[i]
+        x, y = r[i]
         raise ContourError(
             f"the contour bends too sharply for double precision near ({x:.6g}, {y:.6g}): its tangent turns a "
             f"radian within {1.0 / rate[i]:.2g} of the spline parameter (at least {_MIN_U_PER_RADIAN:g} is needed); "

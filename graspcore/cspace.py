@@ -214,7 +214,8 @@ def _node_frame(contour: Contour, n: int) -> Frame:
         raise ValueError("the C-space grid needs at least 8 nodes per side")
     s = np.arange(n, dtype=np.float64) * (contour.perimeter / n)
     u = contour.u_of_s(s)
-    fr = contour.frame(u, with_s=False)
+    # the grid kernels read r, t and κ: dκ/ds (a Python pass over third derivatives) is left NaN
+    fr = contour.frame(u, with_s=False, with_dkappa=False)
     return Frame(u=fr.u, s=s, r=fr.r, t=fr.t, n=fr.n, kappa=fr.kappa, dkappa=fr.dkappa, speed=fr.speed)
 
 

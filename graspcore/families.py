@@ -1002,11 +1002,12 @@ def _path_of(contour: Contour) -> Path:
 def is_convex(contour: Contour) -> bool:
     """Whether the contour bounds a convex region: no concave corner and κ >= 0 everywhere
     (on the dense samples, to round-off)."""
-    corners = contour.corners
-    if len(corners) and float(np.min(corners.angle)) < 0:
-        return False
+    # the curvature test first: it reads the cached dense frames, the corners need a pass
     kappa = contour.dense_frames[:, 4]
-    return bool(float(np.min(kappa)) >= -1e-9 * float(np.max(np.abs(kappa)) or 1.0))
+    if not float(np.min(kappa)) >= -1e-9 * float(np.max(np.abs(kappa)) or 1.0):
+        return False
+    corners = contour.corners
+    return not (len(corners) and float(np.min(corners.angle)) < 0)
 
 
 def piecewise_seeds(
