@@ -102,6 +102,9 @@ class ClientApp:
         self.fine_published_at = 0.0  # perf_counter() when a full-grid analysis was last published
         # (snapshot taken, curves and seeds published) per analysis pass, perf_counter() seconds
         self.analysis_log: deque[tuple[float, float]] = deque(maxlen=LATENCY_SAMPLES)
+        # (lane "heat" or "analysis", grid, coarse, compute ms: the disc fingers' offset included)
+        # per pass, for benchmarks.latency
+        self.pass_log: deque[tuple[str, int, bool, float]] = deque(maxlen=LATENCY_SAMPLES)
         self.result: compute.Result | None = None  # the latest published analysis
         self.heat_grid = 0
         self._heat_cache: tuple[Any, float, NDArray[np.uint8]] | None = None
@@ -815,6 +818,7 @@ class ClientApp:
             self.heat_frames += 1
         self.heat_grid = grid
         self.timings.update(heat_compute=(t1 - t0) * 1e3, heat_publish=(t2 - t1) * 1e3)
+        self.pass_log.append(("heat", grid, coarse, (t1 - t0) * 1e3))
         res = self.result
         # compare with the grid the slow lane would pick, not this lane's: the two differ while
         # dragging, and the heat grid would have each lane wake the other on every pass
@@ -978,7 +982,9 @@ class ClientApp:
         grid, coarse = self._analysis_grid_for(snap, refine)
         if coarse and CPU_SLOTS.waiting_urgent >= LITE_QUEUE:
             return True  # overloaded during a drag: analyse when this tab pauses (the refinement pass)
+        t_run = time.perf_counter()
         res = compute.full(self.analysed(snap), grid)
+        self.pass_log.append(("analysis", grid, coarse, (time.perf_counter() - t_run) * 1e3))
         self._track_seed_selection(snap, res)
         self._auto_select(snap, res, coarse)
         plates = snap.gripper == "plates"

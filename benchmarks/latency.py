@@ -13,10 +13,18 @@ then feeds drag or slider input at a fixed rate for N seconds, exactly as the ca
 - ``seeds``: input → curves and seeds published by the first analysis pass whose snapshot
   holds it (the slow lane, analysing in the helper process);
 - ``settle`` (drag): the last input → the worker idle, every view of the full-grid analysis
-  (curves, seeds, jaw profile) published.
+  (curves, seeds, jaw profile) published;
+- the passes' own compute time (the app's ``pass_log``, wall ms, the disc fingers' offset
+  included): ``heat pass`` (each heat map while dragging, at the coarse grid) and ``settled
+  analysis`` (the full-grid analysis once the pointer rests), each over ``--settles`` extra short
+  drags (``--burst`` seconds each, then released and left to settle), p95 against the issue's
+  budgets (heat pass ≤ 3 ms at grid 128, settled analysis ≤ 15 ms at 256, +5 ms with disc fingers).
 
-Usage: ``python -m benchmarks.latency [--grid 128 256] [--seconds 60] [--rate 20] [--mode drag slider]
-[--disc-fingers]``
+``--fingers point disc`` (the default) runs every measurement with point fingers and again with
+the app's disc fingers on, and ends with a table of both side by side.
+
+Usage: ``python -m benchmarks.latency [--grid 128 256] [--coarse-grid 128] [--seconds 60] [--rate 20]
+[--mode drag slider] [--fingers point disc] [--settles 8] [--burst 1.0]``
 """
 
 from __future__ import annotations
@@ -26,7 +34,7 @@ import bisect
 import math
 import threading
 import time
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
 import numpy as np
@@ -85,6 +93,20 @@ class Run:
     frames: int
     settle_ms: float = math.nan
     seeds_ms: np.ndarray | None = None
+    disc: bool = False
+    heat_pass_ms: np.ndarray | None = None  # compute ms of the heat passes while dragging
+    settled_ms: np.ndarray | None = None  # compute ms of the settled full-grid analyses
+    settles_ms: np.ndarray | None = None  # release -> full-grid analysis published, per extra drag
+
+    def passes_line(self) -> str:
+        """Heat pass and settled analysis p95 (compute ms), and the settle latency."""
+        return (
+            f"{'disc ' if self.disc else 'point'} {self.mode:6s} heat pass (grid {self.coarse_grid}) p95 "
+            f"{_q(self.heat_pass_ms, 95):6.1f} ms (median {_q(self.heat_pass_ms, 50):5.1f}, n {_n(self.heat_pass_ms)})"
+            f" | settled analysis (grid {self.grid}) p95 {_q(self.settled_ms, 95):6.1f} ms"
+            f" (median {_q(self.settled_ms, 50):5.1f}, n {_n(self.settled_ms)})"
+            f" | settle latency p95 {_q(self.settles_ms, 95):6.1f} ms"
+        )
 
     def line(self) -> str:
         def q(a: np.ndarray, p: float) -> float:
@@ -104,6 +126,50 @@ class Run:
         )
 
 
+def _q(a: np.ndarray | None, p: float) -> float:
+    return float(np.percentile(a, p)) if a is not None and a.size else math.nan
+
+
+def _n(a: np.ndarray | None) -> int:
+    return 0 if a is None else int(a.size)
+
+
+def _settles(
+    capp: ClientApp, drag_once: Callable[[int], None], count: int, burst: float, rate: float
+) -> tuple[list[float], list[float]]:
+    """``count`` short drags (``burst`` s of input at ``rate``), each released and left to settle:
+    (release -> full-grid analysis published, ms) and the settled analyses' compute ms."""
+    s = capp.session
+    latency: list[float] = []
+    compute: list[float] = []
+    k = 0
+    for _ in range(count):
+        capp.pass_log.clear()
+        s.begin_drag()
+        t0 = time.perf_counter()
+        j = 0
+        while time.perf_counter() - t0 < burst:
+            t_in = time.perf_counter()
+            drag_once(k)
+            s.note_input(t_in)
+            capp.refresh()
+            k += 1
+            j += 1
+            time.sleep(max(0.0, t0 + j / rate - time.perf_counter()))
+        t_end = time.perf_counter()
+        n_before = len(capp.pass_log)
+        s.end_drag()
+        s.note_input()
+        capp.refresh()
+        if capp.wait_idle(60) and capp.fine_published_at > t_end:
+            latency.append((capp.fine_published_at - t_end) * 1e3)
+        after = [ms for lane, _, coarse, ms in list(capp.pass_log)[n_before:] if lane == "analysis" and not coarse]
+        if after:  # the full-grid analysis of the final shape (later passes of it are cache hits)
+            compute.append(max(after))
+        time.sleep(0.2)
+    return latency, compute
+
+
 def _wait_client(app: App, probe: ProbeClient, timeout: float = 60.0) -> ClientApp:
     deadline = time.monotonic() + timeout
     while time.monotonic() < deadline:
@@ -119,9 +185,19 @@ def _wait_client(app: App, probe: ProbeClient, timeout: float = 60.0) -> ClientA
     raise RuntimeError(f"the probe client did not get a session (connection: {probe.error!r})")
 
 
-def run_once(mode: str, grid: int, coarse_grid: int, seconds: float, rate: float, disc: bool = False) -> Run:
+def run_once(
+    mode: str,
+    grid: int,
+    coarse_grid: int,
+    seconds: float,
+    rate: float,
+    disc: bool = False,
+    settles: int = 0,
+    burst: float = 1.0,
+) -> Run:
     """One measurement (see the module docstring); ``disc``: with the app's disc fingers on (every
-    pass of a drag analyses the new shape's offset)."""
+    pass of a drag analyses the new shape's offset); ``settles`` extra short drags of ``burst``
+    seconds (drag mode) measure the settled analysis."""
     app = App(port=0, grid=grid, coarse_grid=coarse_grid)
     probe = ProbeClient(app.url)
     try:
@@ -138,8 +214,15 @@ def run_once(mode: str, grid: int, coarse_grid: int, seconds: float, rate: float
         radius = float(np.median(np.hypot(*(np.roll(base, -1, axis=0) - base).T)))
         capp.input_log.clear()
         capp.analysis_log.clear()
+        capp.pass_log.clear()
         frames0 = capp.heat_frames
         period = 1.0 / rate
+
+        def drag_once(k: int) -> None:
+            ang = 2 * np.pi * k / (2.0 * rate)  # one circle every 2 s
+            out = base[0] + (base[0] - centre) * 0.05
+            s.drag_to(0, out + radius * np.array([np.cos(ang), np.sin(ang)]))
+
         t_start = time.perf_counter()
         if mode == "drag":
             s.begin_drag()
@@ -149,9 +232,7 @@ def run_once(mode: str, grid: int, coarse_grid: int, seconds: float, rate: float
                 break
             t_entry = time.perf_counter()
             if mode == "drag":
-                ang = 2 * np.pi * k / (2.0 * rate)  # one circle every 2 s
-                out = base[0] + (base[0] - centre) * 0.05
-                s.drag_to(0, out + radius * np.array([np.cos(ang), np.sin(ang)]))
+                drag_once(k)
             else:
                 s.set_mu(0.1 + 1.1 * (0.5 + 0.5 * math.sin(k / 7.0)))
             s.note_input(t_entry)
@@ -159,6 +240,7 @@ def run_once(mode: str, grid: int, coarse_grid: int, seconds: float, rate: float
             k += 1
             next_t = t_start + k * period
             time.sleep(max(0.0, next_t - time.perf_counter()))
+        n_input = len(capp.pass_log)  # the passes while the input stream ran
         settle = math.nan
         if mode == "drag":
             t_end = time.perf_counter()
@@ -169,6 +251,11 @@ def run_once(mode: str, grid: int, coarse_grid: int, seconds: float, rate: float
                 settle = (capp.fine_published_at - t_end) * 1e3
         capp.wait_idle(30)
         time.sleep(0.3)
+        heat = np.array([ms for lane, _, _, ms in list(capp.pass_log)[:n_input] if lane == "heat"])
+        settle_lat: list[float] = []
+        settled: list[float] = []
+        if mode == "drag" and settles > 0:
+            settle_lat, settled = _settles(capp, drag_once, settles, burst, rate)
         arrivals = sorted(probe.arrivals)
         pub, rec, t_in = [], [], []
         for t, t_pub in capp.input_log:
@@ -200,10 +287,82 @@ def run_once(mode: str, grid: int, coarse_grid: int, seconds: float, rate: float
             capp.heat_frames - frames0,
             settle,
             np.array(list(seeds.values())),
+            disc,
+            heat,
+            np.array(settled),
+            np.array(settle_lat),
         )
     finally:
         probe.close()
         app.stop()
+
+
+@dataclass
+class PassCosts:
+    """CPU milliseconds (``time.process_time``, robust to other load) of a drag's passes, in
+    this process, on ``shapes`` drag shapes of the app's start sample (control point 0 on the
+    benchmark's circle): ``shape`` (the new contour, validated, as the drag builds it),
+    ``offset`` (disc fingers: the ρ-offset, 0 otherwise), ``heat`` (S at the heat grid and its
+    image; a heat pass is ``offset + heat``: the first pass of a shape builds its offset) and
+    ``settled`` (the full analysis at the settled grid on a fresh copy, as the helper process
+    receives it; the app keeps the offset its heat pass built)."""
+
+    disc: bool
+    heat_grid: int
+    settled_grid: int
+    shape: np.ndarray
+    offset: np.ndarray
+    heat: np.ndarray
+    settled: np.ndarray
+
+    def line(self) -> str:
+        heat_pass = self.offset + self.heat
+        settled = self.settled  # the final shape's offset is built by its heat pass, and kept
+        return (
+            f"{'disc ' if self.disc else 'point'} CPU per drag shape (n {self.heat.size}): shape p95 "
+            f"{_q(self.shape, 95):5.2f} ms | offset p95 {_q(self.offset, 95):6.2f} ms | heat pass (grid "
+            f"{self.heat_grid}, offset included) p95 {_q(heat_pass, 95):6.2f} ms median {_q(heat_pass, 50):6.2f}"
+            f" | settled analysis (grid {self.settled_grid}, the offset built) p95 {_q(settled, 95):6.2f} ms "
+            f"median {_q(settled, 50):6.2f}"
+        )
+
+
+def pass_costs(disc: bool, heat_grid: int = 128, settled_grid: int = 256, shapes: int = 20) -> PassCosts:
+    """:class:`PassCosts` of ``shapes`` drag shapes (one warm-up shape first, not counted)."""
+    from dataclasses import replace
+
+    from app import render
+    from app.samples import default_name, load_samples
+    from graspcore.analysis import analyze
+    from graspcore.contour import Contour
+    from graspcore.cspace import friction_map
+    from graspcore.families import finger_offset
+    from graspcore.gripper import GripperModel
+
+    samples = load_samples()
+    part = samples[default_name(samples, None)].contour
+    rho = GripperModel().radius if disc else 0.0
+    base = np.array(part.control_points)
+    centre = base.mean(axis=0)
+    radius = float(np.median(np.hypot(*(np.roll(base, -1, axis=0) - base).T)))
+    rows: list[tuple[float, float, float, float]] = []
+    for k in range(shapes + 1):
+        ang = 2 * np.pi * k / 40.0
+        pts = base.copy()
+        pts[0] = base[0] + (base[0] - centre) * 0.05 + radius * np.array([np.cos(ang), np.sin(ang)])
+        t0 = time.process_time()
+        c = Contour.from_control_points(pts, part.degree)
+        t1 = time.process_time()
+        seen = finger_offset(c, rho) if disc else c
+        t2 = time.process_time() if disc else t1
+        render.heat_rgb(friction_map(seen, heat_grid).friction, 0.3)
+        t3 = time.process_time()
+        analyze(replace(seen), grid=settled_grid)
+        t4 = time.process_time()
+        if k:
+            rows.append(((t1 - t0) * 1e3, (t2 - t1) * 1e3, (t3 - t2) * 1e3, (t4 - t3) * 1e3))
+    a = np.array(rows)
+    return PassCosts(disc, heat_grid, settled_grid, a[:, 0], a[:, 1], a[:, 2], a[:, 3])
 
 
 def main(argv: Sequence[str] | None = None) -> int:
@@ -218,12 +377,31 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--seconds", type=float, default=60.0)
     p.add_argument("--rate", type=float, default=20.0)
     p.add_argument("--mode", nargs="+", default=["drag", "slider"], choices=["drag", "slider"])
-    p.add_argument("--disc-fingers", action="store_true", help="with the app's disc fingers on")
+    p.add_argument("--disc-fingers", action="store_true", help="disc fingers only (the same as --fingers disc)")
+    p.add_argument(
+        "--fingers", nargs="+", default=["point", "disc"], choices=["point", "disc"], help="point and/or disc fingers"
+    )
+    p.add_argument("--settles", type=int, default=8, help="extra short drags, each released, for the settled analysis")
+    p.add_argument("--burst", type=float, default=1.0, help="seconds of input in each of those drags")
+    p.add_argument("--shapes", type=int, default=20, help="drag shapes of the CPU pass costs (0: skip them)")
     args = p.parse_args(argv)
+    fingers = ["disc"] if args.disc_fingers else args.fingers
+    if args.shapes > 0:
+        print("CPU per pass, in this process (budgets: heat pass <= 3 ms at 128, settled <= 15 ms at 256, disc +5 ms)")
+        for kind in fingers:
+            print(pass_costs(kind == "disc", shapes=args.shapes).line(), flush=True)
+    runs: list[Run] = []
     for grid in args.grid:
         for mode in args.mode:
-            run = run_once(mode, grid, args.coarse_grid or grid, args.seconds, args.rate, args.disc_fingers)
-            print(("disc fingers | " if args.disc_fingers else "") + run.line(), flush=True)
+            for kind in fingers:
+                disc = kind == "disc"
+                coarse = args.coarse_grid or grid
+                run = run_once(mode, grid, coarse, args.seconds, args.rate, disc, args.settles, args.burst)
+                runs.append(run)
+                print(("disc fingers | " if disc else "") + run.line(), flush=True)
+    print("\nper pass (compute, wall ms; budgets: heat pass <= 3 ms at 128, settled <= 15 ms at 256, disc +5 ms)")
+    for run in runs:
+        print(run.passes_line(), flush=True)
     return 0
 
 

@@ -9,12 +9,22 @@ from benchmarks.latency import run_once
 
 def test_short_slider_and_drag_runs() -> None:
     for mode in ("slider", "drag"):
-        run = run_once(mode, grid=64, coarse_grid=64, seconds=1.5, rate=20)
+        run = run_once(mode, grid=64, coarse_grid=64, seconds=1.5, rate=20, settles=2, burst=0.3)
         assert run.inputs >= 25 and run.frames >= 5
         assert run.publish_ms.size == run.inputs
         assert np.all(run.publish_ms > 0) and np.all(np.isfinite(run.publish_ms))  # speed: python -m benchmarks.latency
         assert run.received_ms.size > 0
         assert "publish median" in run.line()
+        # every heat pass is logged with its compute time; the settled analyses only for drags
+        assert run.heat_pass_ms is not None and run.heat_pass_ms.size >= 1
+        assert np.all(run.heat_pass_ms > 0) and np.all(np.isfinite(run.heat_pass_ms))
+        assert run.settled_ms is not None and run.settles_ms is not None
+        if mode == "drag":
+            assert run.settled_ms.size == 2 and np.all(run.settled_ms > 0), run.settled_ms
+            assert run.settles_ms.size == 2 and np.all(run.settles_ms > 0)
+        else:
+            assert run.settled_ms.size == 0
+        assert "heat pass (grid 64)" in run.passes_line()
 
 
 def test_the_lanes_do_not_kick_each_other_in_a_loop_while_dragging() -> None:
@@ -52,3 +62,12 @@ def test_the_lanes_do_not_kick_each_other_in_a_loop_while_dragging() -> None:
         app.stop()
     assert heat <= 3 * inputs + 5, heat
     assert analysis <= 2 * inputs + 5, analysis
+
+
+def test_pass_costs_are_cpu_times_of_each_drag_shape() -> None:
+    from benchmarks.latency import pass_costs
+
+    costs = pass_costs(disc=False, heat_grid=64, settled_grid=64, shapes=2)
+    assert costs.heat.size == costs.settled.size == costs.shape.size == 2
+    assert np.all(costs.offset == 0.0) and np.all(costs.settled > 0) and np.all(costs.heat >= 0)
+    assert "heat pass (grid 64" in costs.line()
