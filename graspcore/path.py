@@ -980,32 +980,36 @@ def _offset_segment(s: Segment, rho: float, size: float) -> list[Segment]:
         if r <= 1e-12 * size:
             return []
         return [Arc(s.center, r, s.theta0, s.dtheta)]
-    # a drag moves one control point of a B-spline: its other spans, the same Béziers, keep
-    # their offsets (a pure function of the segment, ρ and the size; segments are immutable)
-    key = (s.control, rho, size)
-    with _BEZIER_OFFSETS_LOCK:  # the app's lanes build offsets on several threads
-        got = _BEZIER_OFFSETS.get(key)
-        if got is not None:
-            _BEZIER_OFFSETS.move_to_end(key)
-            return list(got)
-    got = tuple(_offset_bezier(s, rho, size))
-    with _BEZIER_OFFSETS_LOCK:
-        _BEZIER_OFFSETS[key] = got
-        while len(_BEZIER_OFFSETS) > _BEZIER_OFFSETS_KEPT:
-            _BEZIER_OFFSETS.popitem(last=False)
-    return list(got)
-
-
-# the offsets of the last few thousand Bézier segments (about two drags of a 1,000-span spline)
-_BEZIER_OFFSETS: OrderedDict[tuple[tuple[tuple[float, float], ...], float, float], tuple[Segment, ...]] = OrderedDict()
-_BEZIER_OFFSETS_KEPT = 2048
-_BEZIER_OFFSETS_LOCK = threading.Lock()
+    return _offset_bezier(s, rho, size)
 
 
 def _offset_bezier(
     s: Bezier, rho: float, size: float, depth: int = 0, t0: float = 0.0, t1: float = 1.0
 ) -> list[Segment]:
-    """Cubic Hermite pieces of the offset of a polynomial piece, subdivided to 1e-7 of the size."""
+    """Cubic Hermite pieces of the offset of a polynomial piece, subdivided to 1e-7 of the size.
+
+    Each node of the subdivision (its Hermite piece and that piece's error) is a pure function
+    of the segment, ρ and the node's interval, kept in :data:`_BEZIER_OFFSETS`; only the test
+    ``error <= 1e-7 size`` reads the size. So a drag, which moves one control point of a
+    B-spline (four spans) and with it the bounding box's size, rebuilds only the moved spans'
+    nodes (and those a changed size newly splits): the result is the one built from scratch,
+    bit for bit."""
+    cand, err = _offset_node(s, rho, depth, t0, t1)
+    if err <= 1e-7 * size or depth >= 10:
+        return [cand]
+    mid = 0.5 * (t0 + t1)
+    return _offset_bezier(s, rho, size, depth + 1, t0, mid) + _offset_bezier(s, rho, size, depth + 1, mid, t1)
+
+
+def _offset_node(s: Bezier, rho: float, depth: int, t0: float, t1: float) -> tuple[Bezier, float]:
+    """The Hermite piece of the offset of ``s`` on ``[t0, t1]`` and its largest distance from the
+    offset at 15 interior points (cached: the app's lanes build offsets on several threads)."""
+    key = (s.control, rho, depth, t0, t1)
+    with _BEZIER_OFFSETS_LOCK:
+        got = _BEZIER_OFFSETS.get(key)
+        if got is not None:
+            _BEZIER_OFFSETS.move_to_end(key)
+            return got
 
     def off(t: FloatArray) -> tuple[FloatArray, FloatArray]:
         tt = t0 + (t1 - t0) * np.atleast_1d(t)
@@ -1023,11 +1027,122 @@ def _offset_bezier(
     cand = Bezier(tuple(_pt(q) for q in (ends[0], ends[0] + ders[0] / 3.0, ends[1] - ders[1] / 3.0, ends[1])))
     tt = np.linspace(0.0, 1.0, 17)[1:-1]
     want, _ = off(tt)
-    err = float(np.max(np.hypot(*(cand.point(tt) - want).T)))
-    if err <= 1e-7 * size or depth >= 10:
-        return [cand]
-    mid = 0.5 * (t0 + t1)
-    return _offset_bezier(s, rho, size, depth + 1, t0, mid) + _offset_bezier(s, rho, size, depth + 1, mid, t1)
+    got = (cand, float(np.max(np.hypot(*(cand.point(tt) - want).T))))
+    with _BEZIER_OFFSETS_LOCK:
+        _BEZIER_OFFSETS[key] = got
+        while len(_BEZIER_OFFSETS) > _BEZIER_OFFSETS_KEPT:
+            _BEZIER_OFFSETS.popitem(last=False)
+    return got
+
+
+# the subdivision nodes of the offsets of the last few thousand Bézier segments (about two
+# drags of a 1,000-span spline)
+_BEZIER_OFFSETS: OrderedDict[tuple[tuple[tuple[float, float], ...], float, int, float, float], tuple[Bezier, float]] = (
+    OrderedDict()
+)
+_BEZIER_OFFSETS_KEPT = 4096
+_BEZIER_OFFSETS_LOCK = threading.Lock()
+
+
+def _offset_beziers(segs: Sequence[Bezier], rho: float, size: float) -> list[list[Segment]]:
+    """:func:`_offset_bezier` of every segment at once: the subdivision walked level by level,
+    each level's uncached nodes of one degree evaluated in one pass of array arithmetic (the
+    same operations, in the same order, as :func:`_offset_node`'s, so the same pieces bit for
+    bit); a few array passes per level instead of two per node."""
+    leaves: list[list[tuple[float, Bezier]]] = [[] for _ in segs]
+    frontier = [(k, 0, 0.0, 1.0) for k in range(len(segs))]
+    while frontier:
+        nodes = _offset_nodes(segs, frontier, rho)
+        deeper: list[tuple[int, int, float, float]] = []
+        for (k, depth, t0, t1), (cand, err) in zip(frontier, nodes, strict=True):
+            if err <= 1e-7 * size or depth >= 10:
+                leaves[k].append((t0, cand))
+            else:
+                mid = 0.5 * (t0 + t1)
+                deeper += [(k, depth + 1, t0, mid), (k, depth + 1, mid, t1)]
+        frontier = deeper
+    # in the order of t: the recursion's (left half first)
+    return [[cand for _, cand in sorted(lv, key=lambda x: x[0])] for lv in leaves]
+
+
+def _offset_nodes(
+    segs: Sequence[Bezier], nodes: Sequence[tuple[int, int, float, float]], rho: float
+) -> list[tuple[Bezier, float]]:
+    """:func:`_offset_node` of the nodes ``(segment index, depth, t0, t1)``, the uncached ones
+    computed together per degree and cached."""
+    out: list[tuple[Bezier, float] | None] = [None] * len(nodes)
+    keys = [(segs[k].control, rho, depth, t0, t1) for k, depth, t0, t1 in nodes]
+    with _BEZIER_OFFSETS_LOCK:
+        for i, key in enumerate(keys):
+            got = _BEZIER_OFFSETS.get(key)
+            if got is not None:
+                _BEZIER_OFFSETS.move_to_end(key)
+                out[i] = got
+    missing = [i for i, o in enumerate(out) if o is None]
+    by_degree: dict[int, list[int]] = {}
+    for i in missing:
+        by_degree.setdefault(segs[nodes[i][0]].degree, []).append(i)
+    for idx in by_degree.values():
+        power = np.stack([segs[nodes[i][0]].power for i in idx])
+        t0 = np.array([nodes[i][2] for i in idx])
+        t1 = np.array([nodes[i][3] for i in idx])
+        for i, got in zip(idx, _hermite_offsets(power, t0, t1, rho), strict=True):
+            out[i] = got
+    with _BEZIER_OFFSETS_LOCK:
+        for i in missing:
+            _BEZIER_OFFSETS[keys[i]] = out[i]  # type: ignore[assignment]
+        while len(_BEZIER_OFFSETS) > _BEZIER_OFFSETS_KEPT:
+            _BEZIER_OFFSETS.popitem(last=False)
+    return out  # type: ignore[return-value]
+
+
+def _horner_rows(c: FloatArray, t: FloatArray) -> FloatArray:
+    """:func:`_horner2` per row: points (k, r, 2) of polynomials ``c`` (k, q, 2) at ``t`` (k, r)."""
+    acc = np.empty((t.shape[0], t.shape[1], 2))
+    acc[:] = c[:, -1][:, None, :]
+    tc = t[:, :, None]
+    for j in range(c.shape[1] - 2, -1, -1):
+        acc = acc * tc + c[:, j][:, None, :]
+    return acc
+
+
+def _hermite_offsets(power: FloatArray, t0: FloatArray, t1: FloatArray, rho: float) -> list[tuple[Bezier, float]]:
+    """The Hermite pieces and errors of :func:`_offset_node` for k nodes of one degree:
+    power-basis coefficients ``power`` (k, n + 1, 2) and intervals ``[t0, t1]`` (k,)."""
+    n1 = power.shape[1]
+    dpower = power[:, 1:] * np.arange(1, n1)[None, :, None]
+    w = t1 - t0
+
+    def off(t: FloatArray) -> tuple[FloatArray, FloatArray]:
+        tt = t0[:, None] + w[:, None] * t[None, :]
+        p = _horner_rows(power, tt)
+        d = _horner_rows(dpower, tt) * w[:, None, None]
+        sp = np.hypot(d[..., 0], d[..., 1])
+        tan = d / np.where(sp > 0, sp, 1.0)[..., None]
+        nrm = np.stack([tan[..., 1], -tan[..., 0]], axis=-1)
+        if n1 < 3:
+            dd = np.zeros(d.shape)
+        else:
+            e = np.arange(2, n1)
+            dd = _horner_rows(power[:, 2:] * (e * (e - 1))[None, :, None], tt) * (w**2)[:, None, None]
+        kappa = (d[..., 0] * dd[..., 1] - d[..., 1] * dd[..., 0]) / np.where(sp > 0, sp**3, 1.0)
+        return p + rho * nrm, d * (1.0 + rho * kappa)[..., None]
+
+    ends, ders = off(np.array([0.0, 1.0]))
+    ctrl = np.stack([ends[:, 0], ends[:, 0] + ders[:, 0] / 3.0, ends[:, 1] - ders[:, 1] / 3.0, ends[:, 1]], axis=1)
+    # the cubic's power basis as Bezier.power builds it (the same sums in the same order)
+    cpow = np.zeros((ctrl.shape[0], 4, 2))
+    for k in range(4):
+        acc = np.zeros((ctrl.shape[0], 2))
+        for i in range(k + 1):
+            acc += (-1) ** (k - i) * math.comb(k, i) * ctrl[:, i]
+        cpow[:, k] = math.comb(3, k) * acc
+    tt = np.linspace(0.0, 1.0, 17)[1:-1]
+    want, _ = off(tt)
+    diff = _horner_rows(cpow, np.broadcast_to(tt, (ctrl.shape[0], tt.size))) - want
+    err = np.max(np.hypot(diff[..., 0], diff[..., 1]), axis=1)
+    rows, errs = ctrl.tolist(), err.tolist()
+    return [(Bezier(tuple((float(x), float(y)) for x, y in row)), e) for row, e in zip(rows, errs, strict=True)]
 
 
 def _second(s: Bezier, t: FloatArray) -> FloatArray:
@@ -1208,12 +1323,14 @@ def _candidates(path: Path, rho: float, size: float) -> list[_Candidate]:
     nearer other points of the arc) and an arc of radius ρ about every convex corner."""
     corners = {c.index: c for c in path.corners}
     out: list[_Candidate] = []
+    # the polynomial pieces' offsets all at once (one subdivision walk, array passes)
+    beziers = iter(_offset_beziers([s for s in path.segments if isinstance(s, Bezier)], rho, size))
     for i, s in enumerate(path.segments):
         c = corners.get(i)
         if c is not None and c.convex:
             th0 = math.atan2(c.normal_in[1], c.normal_in[0])
             out.append(_Candidate(Arc(_pt(c.point), rho, th0, c.turn), i, True, False))
-        for o in _offset_segment(s, rho, size):
+        for o in next(beziers) if isinstance(s, Bezier) else _offset_segment(s, rho, size):
             out.append(_Candidate(o, i, False, isinstance(s, Bezier)))
     return out
 

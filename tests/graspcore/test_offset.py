@@ -271,3 +271,30 @@ def test_a_drag_reuses_the_offsets_of_the_unmoved_spans_bit_for_bit(monkeypatch:
     monkeypatch.setattr(path_mod, "_BEZIER_OFFSETS", OrderedDict())
     cold = np.array(finger_offset(Contour.from_control_points(cp, part.degree), 0.004).pieces)
     np.testing.assert_array_equal(warm, cold)
+
+
+def test_a_drag_that_changes_the_size_rebuilds_only_the_moved_spans(monkeypatch: pytest.MonkeyPatch) -> None:
+    """The subdivision nodes are cached without the size (only the accuracy test reads it): a
+    drag outwards, which grows the bounding box, builds the nodes of the four moved spans only,
+    and the offset is still the one built from scratch, bit for bit."""
+    from collections import OrderedDict
+
+    from graspcore import path as path_mod
+    from graspcore.families import path_of
+
+    monkeypatch.setattr(path_mod, "_BEZIER_OFFSETS", OrderedDict())
+    part = load_contour(CAD.parent / "ellipse.json")
+    finger_offset(part, 0.004)
+    before = set(path_mod._BEZIER_OFFSETS)
+    cp = np.array(part.control_points)
+    cp[0] *= 1.05  # outwards: a larger bounding box
+    moved = Contour.from_control_points(cp, part.degree)
+    assert moved.size != part.size
+    warm = np.array(finger_offset(moved, 0.004).pieces)
+    added = {key[0] for key in path_mod._BEZIER_OFFSETS if key not in before}
+    old = {seg.control for seg in path_of(part).segments}
+    changed = {seg.control for seg in path_of(moved).segments} - old
+    assert len(changed) == 4 and added == changed  # the nodes of the four moved spans only
+    monkeypatch.setattr(path_mod, "_BEZIER_OFFSETS", OrderedDict())
+    cold = np.array(finger_offset(Contour.from_control_points(cp, part.degree), 0.004).pieces)
+    np.testing.assert_array_equal(warm, cold)
