@@ -24,7 +24,9 @@ which handles generic curves.
 from __future__ import annotations
 
 import math
+import threading
 import weakref
+from collections import OrderedDict
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from typing import Any
@@ -993,10 +995,34 @@ def _path_of(contour: Contour) -> Path:
                 Line((float(coef[0, 0]), float(coef[0, 1])), (float(coef[:2, 0].sum()), float(coef[:2, 1].sum())))
             )
         else:
-            from graspcore.path import _power_to_bezier
-
-            segs.append(Bezier(tuple((float(p[0]), float(p[1])) for p in _power_to_bezier(coef[: deg + 1]))))
+            segs.append(_bezier_of_row(row, coef[: deg + 1]))
     return Path(segments=tuple(segs))
+
+
+def _bezier_of_row(row: FloatArray, coef: FloatArray) -> Bezier:
+    """The Bézier of a POLY row with power coefficients ``coef`` (deg + 1, 2), interned by the
+    row's bytes: a drag moves one control point of a B-spline, and the other spans' Béziers come
+    back as the same objects with their memoised tangents, lengths and offsets (a pure function
+    of the row)."""
+    from graspcore.path import _power_to_bezier
+
+    key = row.tobytes()
+    with _BEZIERS_LOCK:
+        got = _BEZIERS.get(key)
+        if got is not None:
+            _BEZIERS.move_to_end(key)
+            return got
+    got = Bezier(tuple((float(p[0]), float(p[1])) for p in _power_to_bezier(coef)))
+    with _BEZIERS_LOCK:
+        _BEZIERS[key] = got
+        while len(_BEZIERS) > _BEZIERS_KEPT:
+            _BEZIERS.popitem(last=False)
+    return got
+
+
+_BEZIERS: OrderedDict[bytes, Bezier] = OrderedDict()
+_BEZIERS_KEPT = 4096  # about two drags of a 2,000-span spline
+_BEZIERS_LOCK = threading.Lock()
 
 
 def is_convex(contour: Contour) -> bool:

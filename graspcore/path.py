@@ -244,6 +244,23 @@ class Bezier:
             return np.zeros((tt.size, 2))
         return _horner2(d, tt)
 
+    @cached_property
+    def _end_tangents(self) -> tuple[tuple[float, float], tuple[float, float]]:
+        """The unit tangents at t = 0 and t = 1 (:meth:`tangent`'s), for the corner scan."""
+        a, b = self.tangent(0.0)[0], self.tangent(1.0)[0]
+        return (float(a[0]), float(a[1])), (float(b[0]), float(b[1]))
+
+    @cached_property
+    def _area_term(self) -> float:
+        """This piece's term ``1/2 ∫ (x dy - y dx)`` of the enclosed area (:func:`_signed_area`)."""
+        c = self.power
+        d = c[1:] * np.arange(1, c.shape[0])[:, None]
+        # ∫0^1 t^(i+j) dt = 1 / (i + j + 1)
+        i = np.arange(c.shape[0])[:, None]
+        j = np.arange(d.shape[0])[None, :]
+        w = 1.0 / (i + j + 1.0)
+        return 0.5 * float(np.sum(w * (np.outer(c[:, 0], d[:, 1]) - np.outer(c[:, 1], d[:, 0]))))
+
     def tangent(self, t: ArrayLike) -> FloatArray:
         """Unit tangents; at an end where the derivative vanishes, the first non-zero one."""
         tt = np.atleast_1d(np.asarray(t, dtype=np.float64))
@@ -421,6 +438,8 @@ def _end_tangent(seg: Segment, t: float) -> tuple[float, float]:
     if isinstance(seg, Line):
         ln = seg.length
         return ((seg.p1[0] - seg.p0[0]) / ln, (seg.p1[1] - seg.p0[1]) / ln)
+    if isinstance(seg, Bezier) and t in (0.0, 1.0):
+        return seg._end_tangents[int(t)]  # memoised: a drag's offset reuses most of its Béziers
     d = seg.tangent(t)[0]
     return (float(d[0]), float(d[1]))
 
@@ -833,13 +852,7 @@ def _signed_area(segs: Sequence[Segment]) -> float:
                 r * r * s.dtheta + r * (cx * (math.sin(a1) - math.sin(a0)) - cy * (math.cos(a1) - math.cos(a0)))
             )
         else:
-            c = s.power
-            d = c[1:] * np.arange(1, c.shape[0])[:, None]
-            # ∫0^1 t^(i+j) dt = 1 / (i + j + 1)
-            i = np.arange(c.shape[0])[:, None]
-            j = np.arange(d.shape[0])[None, :]
-            w = 1.0 / (i + j + 1.0)
-            total += 0.5 * float(np.sum(w * (np.outer(c[:, 0], d[:, 1]) - np.outer(c[:, 1], d[:, 0]))))
+            total += s._area_term
     return total
 
 
