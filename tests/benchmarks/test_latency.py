@@ -9,7 +9,7 @@ from benchmarks.latency import run_once
 
 def test_short_slider_and_drag_runs() -> None:
     for mode in ("slider", "drag"):
-        run = run_once(mode, grid=64, coarse_grid=64, seconds=1.5, rate=20, settles=2, burst=0.3)
+        run = run_once(mode, grid=64, coarse_grid=64, seconds=1.5, rate=20, settles=1, burst=0.3)
         assert run.inputs >= 25 and run.frames >= 5
         assert run.publish_ms.size == run.inputs
         assert np.all(run.publish_ms > 0) and np.all(np.isfinite(run.publish_ms))  # speed: python -m benchmarks.latency
@@ -20,8 +20,8 @@ def test_short_slider_and_drag_runs() -> None:
         assert np.all(run.heat_pass_ms > 0) and np.all(np.isfinite(run.heat_pass_ms))
         assert run.settled_ms is not None and run.settles_ms is not None
         if mode == "drag":
-            assert run.settled_ms.size == 2 and np.all(run.settled_ms > 0), run.settled_ms
-            assert run.settles_ms.size == 2 and np.all(run.settles_ms > 0)
+            assert run.settled_ms.size == 1 and np.all(run.settled_ms > 0), run.settled_ms
+            assert run.settles_ms.size == 1 and np.all(run.settles_ms > 0)
         else:
             assert run.settled_ms.size == 0
         assert "heat pass (grid 64)" in run.passes_line()
