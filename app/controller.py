@@ -102,8 +102,8 @@ class ClientApp:
         self.fine_published_at = 0.0  # perf_counter() when a full-grid analysis was last published
         # (snapshot taken, curves and seeds published) per analysis pass, perf_counter() seconds
         self.analysis_log: deque[tuple[float, float]] = deque(maxlen=LATENCY_SAMPLES)
-        # (lane "heat" or "analysis", grid, coarse, compute ms: the disc fingers' offset included)
-        # per pass, for benchmarks.latency
+        # (lane "heat" or "analysis", grid, coarse, compute ms) per pass, for benchmarks.latency: the
+        # heat pass's with the disc fingers' offset it may build, the analysis's own (Result.ms)
         self.pass_log: deque[tuple[str, int, bool, float]] = deque(maxlen=LATENCY_SAMPLES)
         self.result: compute.Result | None = None  # the latest published analysis
         self.heat_grid = 0
@@ -982,9 +982,7 @@ class ClientApp:
         grid, coarse = self._analysis_grid_for(snap, refine)
         if coarse and CPU_SLOTS.waiting_urgent >= LITE_QUEUE:
             return True  # overloaded during a drag: analyse when this tab pauses (the refinement pass)
-        t_run = time.perf_counter()
         res = compute.full(self.analysed(snap), grid)
-        self.pass_log.append(("analysis", grid, coarse, (time.perf_counter() - t_run) * 1e3))
         self._track_seed_selection(snap, res)
         self._auto_select(snap, res, coarse)
         plates = snap.gripper == "plates"
@@ -1012,6 +1010,7 @@ class ClientApp:
             self.surfaces.show(res, snap.mu, opts.landscape, opts.torus, opts.curves)
         t_pub = time.perf_counter()
         self.analysis_log.append((t_snap, t_pub))
+        self.pass_log.append(("analysis", grid, coarse, res.ms))  # its own time (a cache hit: when computed)
         if not coarse:
             self.fine_published_at = t_pub
         if not coarse:
