@@ -14,11 +14,12 @@ then feeds drag or slider input at a fixed rate for N seconds, exactly as the ca
   holds it (the slow lane, analysing in the helper process);
 - ``settle`` (drag): the last input → the worker idle, every view of the full-grid analysis
   (curves, seeds, jaw profile) published;
-- the passes' own compute time (the app's ``pass_log``, wall ms, the disc fingers' offset
-  included): ``heat pass`` (each heat map while dragging, at the coarse grid) and ``settled
-  analysis`` (the full-grid analysis once the pointer rests), each over ``--settles`` extra short
-  drags (``--burst`` seconds each, then released and left to settle), p95 against the issue's
-  budgets (heat pass ≤ 3 ms at grid 128, settled analysis ≤ 15 ms at 256, +5 ms with disc fingers).
+- the passes' own compute time (the app's ``pass_log``, wall ms): ``heat pass`` (each heat map
+  while dragging, at the coarse grid, with the disc fingers' offset when it builds it) during the
+  input stream, and ``settled analysis`` (the full-grid analysis once the pointer rests, its
+  ``Result.ms``) over ``--settles`` extra short drags (``--burst`` seconds each, then released
+  and left to settle), p95 against the issue's budgets (heat pass ≤ 3 ms at grid 128, settled
+  analysis ≤ 15 ms at 256, +5 ms with disc fingers).
 
 ``--fingers point disc`` (the default) runs every measurement with point fingers and again with
 the app's disc fingers on, and ends with a table of both side by side.
