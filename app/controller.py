@@ -104,6 +104,9 @@ class ClientApp:
         self.fine_published_at = 0.0  # perf_counter() when a full-grid analysis was last published
         # (snapshot taken, curves and seeds published) per analysis pass, perf_counter() seconds
         self.analysis_log: deque[tuple[float, float]] = deque(maxlen=LATENCY_SAMPLES)
+        # (lane "heat" or "analysis", grid, coarse, compute ms) per pass, for benchmarks.latency: the
+        # heat pass's with the disc fingers' offset it may build, the analysis's own (Result.ms)
+        self.pass_log: deque[tuple[str, int, bool, float]] = deque(maxlen=LATENCY_SAMPLES)
         self.result: compute.Result | None = None  # the latest published analysis
         self.heat_grid = 0
         self._heat_cache: tuple[Any, float, NDArray[np.uint8]] | None = None
@@ -879,6 +882,7 @@ class ClientApp:
             self.heat_frames += 1
         self.heat_grid = grid
         self.timings.update(heat_compute=(t1 - t0) * 1e3, heat_publish=(t2 - t1) * 1e3)
+        self.pass_log.append(("heat", grid, coarse, (t1 - t0) * 1e3))
         res = self.result
         # compare with the grid the slow lane would pick, not this lane's: the two differ while
         # dragging, and the heat grid would have each lane wake the other on every pass
@@ -1126,6 +1130,7 @@ class ClientApp:
             self.surfaces.show(res, snap.mu, opts.landscape, opts.torus, opts.curves)
         t_pub = time.perf_counter()
         self.analysis_log.append((t_snap, t_pub))
+        self.pass_log.append(("analysis", grid, coarse, res.ms))  # its own time (a cache hit: when computed)
         if not coarse:
             self.fine_published_at = t_pub
         if not coarse:
