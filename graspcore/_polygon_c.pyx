@@ -198,3 +198,294 @@ def polygon_symmetry(const double[:, ::1] first, const double[:, ::1] t, const d
         vp[c, 1, 0] = out_p[4 * c + 2]
         vp[c, 1, 1] = out_p[4 * c + 3]
     return gi, gj, p, worst
+
+
+# ===================================================================== exact type 1 pairs
+# The closed forms of graspcore.families (_line_family, _corner_partners on a line, the corner
+# pair test) over arrays of candidate pairs, operation for operation as the Python they
+# replace (a 2-vector dot product is x0 y0 + x1 y1; no FMA: setup.py's flags).
+
+from libc.math cimport atan2, fmod, copysign, M_PI, fma, frexp, ldexp, sqrt, isinf, isnan
+
+cdef double _POS_TOL = 1e-9
+cdef double _ANG_TOL = 1e-9
+
+
+cdef inline double pyhypot(double a, double b) noexcept nogil:
+    """Python's math.hypot(a, b) bit for bit (CPython's vector_norm: scaled squares as exact
+    double-length products, a compensated sum and one differential correction; libm's hypot
+    differs from it in the last bit on about 0.5 % of random inputs)."""
+    cdef double fa = fabs(a), fb = fabs(b), mx = 0.0, scale, csum = 1.0, frac1 = 0.0, frac2 = 0.0
+    cdef double x, h, z, zz, y
+    cdef int max_e, i
+    if fa > mx:
+        mx = fa
+    if fb > mx:
+        mx = fb
+    if isinf(mx):
+        return mx
+    if isnan(fa) or isnan(fb):
+        return NAN
+    if mx == 0.0:
+        return mx
+    frexp(mx, &max_e)
+    if max_e < -1023:  # subnormal: CPython rescales by DBL_MIN first
+        return 2.2250738585072014e-308 * pyhypot(a / 2.2250738585072014e-308, b / 2.2250738585072014e-308)
+    scale = ldexp(1.0, -max_e)
+    for i in range(2):
+        x = (a if i == 0 else b) * scale
+        z = x * x  # dl_mul: the exact product
+        zz = fma(x, x, -z)
+        y = csum + z  # dl_fast_sum
+        frac2 += (csum - y) + z
+        csum = y
+        frac1 += zz
+    h = sqrt(csum - 1.0 + (frac1 + frac2))
+    z = -h * h
+    zz = fma(-h, h, -z)
+    y = csum + z
+    frac2 += (csum - y) + z
+    csum = y
+    frac1 += zz
+    x = csum - 1.0 + (frac1 + frac2)
+    h += x / (2.0 * h)
+    return h / scale
+
+
+def py_hypot(double a, double b):
+    """pyhypot, for the tests (math.hypot bit for bit)."""
+    return pyhypot(a, b)
+
+
+cdef inline double pymod(double x, double w) noexcept nogil:
+    """Python's float x % w (the result takes w's sign)."""
+    cdef double r = fmod(x, w)
+    if r != 0.0:
+        if (w < 0.0) != (r < 0.0):
+            r += w
+    else:
+        r = copysign(0.0, w)
+    return r
+
+
+cdef inline bint in_cone(double nix, double niy, double turn, double dx, double dy) noexcept nogil:
+    """families._in_cone: strictly inside a convex corner's normal cone."""
+    cdef double rel = pymod(atan2(dy, dx) - atan2(niy, nix), 2 * M_PI)
+    return _ANG_TOL < rel and rel < turn - _ANG_TOL
+
+
+def line_families(const double[:, ::1] ends, const Py_ssize_t[::1] ia, const Py_ssize_t[::1] ib,
+                  double size, double cx, double cy):
+    """The families of candidate pairs of lines (families._line_family, vectorised).
+
+    Parameters
+    ----------
+    ends : (m, 4) each piece's ``x0, y0, x1, y1`` (only the lines' rows are read).
+    ia, ib : (n,) the pairs' lines, finger A's first (``ia != ib``).
+    size : the path's size; cx, cy : the centroid (the representatives' reference).
+
+    Returns
+    -------
+    keep : (k,) the pairs (indices into ``ia``) that carry a family, in order.
+    t : (k, 2, 3) per family and finger: the local parameters at the two ends and of the
+        representative, ``[[ta0, ta1, tar], [tb0, tb1, tbr]]``.
+    pts : (k, 2, 2, 2) the contacts ``[end, finger, xy]`` at the two ends.
+    """
+    cdef Py_ssize_t n = ia.shape[0], q, i, j, c, k, e
+    cdef double ax0, ay0, ax1, ay1, bx0, by0, bx1, by1, h, tx, ty, nax, nay, nbx, nby
+    cdef double xa0, xa1, xb0, xb1, lo, hi, x_rep, ta0, tb0, ta1, tb1, tar, tbr, eps = 1e-12
+    cdef double lim = 1e3 * _POS_TOL * size
+    cdef vector[Py_ssize_t] out_k
+    cdef vector[double] out_t
+    with nogil:
+        for q in range(n):
+            i = ia[q]
+            j = ib[q]
+            ax0 = ends[i, 0]
+            ay0 = ends[i, 1]
+            ax1 = ends[i, 2]
+            ay1 = ends[i, 3]
+            bx0 = ends[j, 0]
+            by0 = ends[j, 1]
+            bx1 = ends[j, 2]
+            by1 = ends[j, 3]
+            h = pyhypot(ax1 - ax0, ay1 - ay0)
+            tx = (ax1 - ax0) / h
+            ty = (ay1 - ay0) / h
+            nax = ty
+            nay = -tx
+            h = pyhypot(bx1 - bx0, by1 - by0)
+            nbx = (by1 - by0) / h
+            nby = -((bx1 - bx0) / h)
+            if nax * nbx + nay * nby > 0 or fabs(nax * nby - nay * nbx) > _ANG_TOL:
+                continue
+            h = (bx0 - ax0) * -nax + (by0 - ay0) * -nay  # b lies behind a's inward side
+            if h <= lim:
+                continue
+            xa0 = ax0 * tx + ay0 * ty
+            xa1 = ax1 * tx + ay1 * ty
+            xb0 = bx1 * tx + by1 * ty
+            xb1 = bx0 * tx + by0 * ty
+            lo = xb0 if xb0 > xa0 else xa0  # Python's max(xa0, xb0) and min(xa1, xb1)
+            hi = xb1 if xb1 < xa1 else xa1
+            if hi - lo <= lim:
+                continue
+            x_rep = cx * tx + cy * ty
+            x_rep = lo if lo > x_rep else x_rep
+            x_rep = hi if hi < x_rep else x_rep
+            ta0 = (lo - xa0) / (xa1 - xa0)
+            tb0 = (xb1 - lo) / (xb1 - xb0)
+            ta1 = (hi - xa0) / (xa1 - xa0)
+            tb1 = (xb1 - hi) / (xb1 - xb0)
+            tar = (x_rep - xa0) / (xa1 - xa0)
+            tbr = (xb1 - x_rep) / (xb1 - xb0)
+            tar = eps if eps > tar else tar
+            tar = 1 - eps if 1 - eps < tar else tar
+            tbr = eps if eps > tbr else tbr
+            tbr = 1 - eps if 1 - eps < tbr else tbr
+            out_k.push_back(q)
+            out_t.push_back(ta0)
+            out_t.push_back(ta1)
+            out_t.push_back(tar)
+            out_t.push_back(tb0)
+            out_t.push_back(tb1)
+            out_t.push_back(tbr)
+    k = out_k.size()
+    keep = np.empty(k, dtype=np.intp)
+    t = np.empty((k, 2, 3), dtype=np.float64)
+    pts = np.empty((k, 2, 2, 2), dtype=np.float64)
+    cdef Py_ssize_t[::1] vk = keep
+    cdef double[:, :, ::1] vt = t
+    cdef double[:, :, :, ::1] vp = pts
+    cdef double s
+    for c in range(k):
+        q = out_k[c]
+        vk[c] = q
+        for e in range(6):
+            vt[c, e // 3, e % 3] = out_t[6 * c + e]
+        # Line.point: start (1 - t) + end t
+        for e in range(2):
+            s = out_t[6 * c + e]
+            i = ia[q]
+            vp[c, e, 0, 0] = ends[i, 0] * (1.0 - s) + ends[i, 2] * s
+            vp[c, e, 0, 1] = ends[i, 1] * (1.0 - s) + ends[i, 3] * s
+            s = out_t[6 * c + 3 + e]
+            j = ib[q]
+            vp[c, e, 1, 0] = ends[j, 0] * (1.0 - s) + ends[j, 2] * s
+            vp[c, e, 1, 1] = ends[j, 1] * (1.0 - s) + ends[j, 3] * s
+    return keep, t, pts
+
+
+def corner_line_points(const double[:, ::1] cpt, const double[:, ::1] cni, const double[::1] turn,
+                       const double[:, ::1] ends, const Py_ssize_t[::1] ck, const Py_ssize_t[::1] pj,
+                       double size):
+    """The double normals of candidate (convex corner, line) pairs: the foot of the corner's
+    perpendicular on the line (families._corner_partners), kept when the chord lies strictly
+    in the cone and is a double normal (the loop of families._type1_of_pairs).
+
+    Parameters
+    ----------
+    cpt, cni, turn : (K, 2), (K, 2), (K,) the corners' points, incoming normals and turns.
+    ends : (m, 4) the pieces' ``x0, y0, x1, y1``; ck, pj : (n,) the pairs' corner and line.
+
+    Returns
+    -------
+    keep : (k,) the pairs (indices into ``ck``) that give a double normal, in order.
+    geo : (k, 7) the line's contact, its normal, the chord direction d and its local t:
+        ``px, py, nx, ny, dx, dy, t``.
+    """
+    cdef Py_ssize_t n = ck.shape[0], q, i, j, c, k, e
+    cdef double px, py, x0, y0, x1, y1, h, nx, ny, f, fx, fy, ddx, ddy, t, tol, vx, vy, ell, dx, dy
+    cdef double lim = 1e3 * _POS_TOL * size
+    cdef vector[Py_ssize_t] out_k
+    cdef vector[double] out_g
+    with nogil:
+        for q in range(n):
+            i = ck[q]
+            j = pj[q]
+            px = cpt[i, 0]
+            py = cpt[i, 1]
+            x0 = ends[j, 0]
+            y0 = ends[j, 1]
+            x1 = ends[j, 2]
+            y1 = ends[j, 3]
+            h = pyhypot(x1 - x0, y1 - y0)
+            nx = (y1 - y0) / h
+            ny = -((x1 - x0) / h)
+            f = (px - x0) * nx + (py - y0) * ny
+            fx = px - f * nx
+            fy = py - f * ny
+            ddx = x1 - x0  # _line_t
+            ddy = y1 - y0
+            t = ((fx - x0) * ddx + (fy - y0) * ddy) / (ddx * ddx + ddy * ddy)
+            tol = _POS_TOL * size / pyhypot(x1 - x0, y1 - y0)
+            if not (-tol <= t and t <= 1 + tol):
+                continue
+            t = dmin(dmax(t, 0.0), 1.0)
+            vx = px - fx
+            vy = py - fy
+            ell = pyhypot(vx, vy)
+            if ell <= 1e3 * (_POS_TOL * size):
+                continue
+            dx = vx / ell  # the chord from the line's finger to the corner
+            dy = vy / ell
+            if not in_cone(cni[i, 0], cni[i, 1], turn[i], dx, dy):
+                continue
+            # _double_normal(foot, n, corner, d): the same chord, unit again
+            if ell <= lim:
+                continue
+            if not (dx * -nx + dy * -ny > 1 - 1e-12 and dx * dx + dy * dy > 1 - 1e-12):
+                continue
+            out_k.push_back(q)
+            out_g.push_back(fx)
+            out_g.push_back(fy)
+            out_g.push_back(nx)
+            out_g.push_back(ny)
+            out_g.push_back(dx)
+            out_g.push_back(dy)
+            out_g.push_back(t)
+    k = out_k.size()
+    keep = np.empty(k, dtype=np.intp)
+    geo = np.empty((k, 7), dtype=np.float64)
+    cdef Py_ssize_t[::1] vk = keep
+    cdef double[:, ::1] vg = geo
+    for c in range(k):
+        vk[c] = out_k[c]
+        for e in range(7):
+            vg[c, e] = out_g[7 * c + e]
+    return keep, geo
+
+
+def corner_pairs(const double[:, ::1] cpt, const double[:, ::1] cni, const double[::1] turn,
+                 const Py_ssize_t[::1] ka, const Py_ssize_t[::1] kb, double size):
+    """Which candidate corner pairs (ka, kb) are double normals: the chord d from a to b lies
+    strictly in b's cone and -d in a's. Returns keep (k,) and d (k, 2)."""
+    cdef Py_ssize_t n = ka.shape[0], q, a, b, c, k
+    cdef double vx, vy, h, dx, dy, tol = _POS_TOL * size
+    cdef vector[Py_ssize_t] out_k
+    cdef vector[double] out_d
+    with nogil:
+        for q in range(n):
+            a = ka[q]
+            b = kb[q]
+            vx = cpt[b, 0] - cpt[a, 0]
+            vy = cpt[b, 1] - cpt[a, 1]
+            h = pyhypot(vx, vy)
+            if h <= tol:
+                continue
+            dx = vx / h
+            dy = vy / h
+            if in_cone(cni[a, 0], cni[a, 1], turn[a], -dx, -dy) and in_cone(cni[b, 0], cni[b, 1], turn[b], dx, dy):
+                out_k.push_back(q)
+                out_d.push_back(dx)
+                out_d.push_back(dy)
+    k = out_k.size()
+    keep = np.empty(k, dtype=np.intp)
+    d = np.empty((k, 2), dtype=np.float64)
+    cdef Py_ssize_t[::1] vk = keep
+    cdef double[:, ::1] vd = d
+    for c in range(k):
+        vk[c] = out_k[c]
+        vd[c, 0] = out_d[2 * c]
+        vd[c, 1] = out_d[2 * c + 1]
+    return keep, d

@@ -330,75 +330,134 @@ def _type1_of_pairs(
     piece pairs ``(i, j)``, ``i <= j``; (corner, piece) pairs, corners as indices into
     ``corners``; corner pairs ``(k, l)``, k < l. Points come in the order of the lists (piece
     pairs, then corner by corner its pieces and the later corners): :func:`_dedupe` keeps the
-    first of two coincident ones."""
+    first of two coincident ones.
+
+    Line pairs, (corner, line) pairs and corner pairs, the bulk on polygons, are solved in the
+    compiled kernels (``_polygon_c.line_families``, ``corner_line_points``, ``corner_pairs``:
+    the closed forms of two antiparallel lines, of :func:`_corner_partners` on a line and of
+    the cone tests below, operation for operation, so the floats are the same); pairs with an
+    arc or a polynomial piece here, in Python."""
+    from graspcore import _polygon_c
+
     segs = path.segments
     m = len(segs)
     size = path.size
     tol = _POS_TOL * size
-    families: list[Family] = []
-    points: list[Type1Point] = []
     centroid = _centroid(path)
+    is_line = np.array([isinstance(s, Line) for s in segs], dtype=bool)
+    ends = np.full((m, 4), np.nan)
+    li = np.flatnonzero(is_line)
+    if li.size:
+        ends[li] = np.array([(*segs[i].p0, *segs[i].p1) for i in li.tolist()])  # type: ignore[union-attr]
+    # the families by their pair's position in `smooth` (a pair of concentric arcs may give two)
+    fam_at: dict[int, list[Family]] = {}
+    # points as (key, point), sorted by key at the end into the order of the loops they came
+    # from: piece pairs, then corner k's pieces (k, 0, pair, root), then its later corners (k, 1, ...)
+    recs: list[tuple[tuple[int, int, int, int], Any]] = []
+    sm = np.array(smooth, dtype=np.intp).reshape(-1, 2)
+    both_lines = is_line[sm[:, 0]] & is_line[sm[:, 1]]
+    q_ll = np.flatnonzero(both_lines & (sm[:, 0] != sm[:, 1]))
+    if q_ll.size:
+        keep, t, pts = _polygon_c.line_families(
+            ends, np.ascontiguousarray(sm[q_ll, 0]), np.ascontiguousarray(sm[q_ll, 1]), size,
+            float(centroid[0]), float(centroid[1]),
+        )  # fmt: skip
+        q = q_ll[keep]
+        ij = sm[q].astype(np.float64)[:, :, None]  # (k, finger, 1)
+        u = (ij + t) / m  # (k, finger, [end 0, end 1, representative])
+        u_ends = np.ascontiguousarray(u[:, :, :2].transpose(0, 2, 1))  # (k, end, finger)
+        u_rep = np.ascontiguousarray(u[:, :, 2])
+        for r, (qq, i, j) in enumerate(zip(q.tolist(), sm[q, 0].tolist(), sm[q, 1].tolist(), strict=True)):
+            fam_at[qq] = [Family(kind="edges", pieces=(i, j), u_ends=u_ends[r], point_ends=pts[r], u_rep=u_rep[r])]
 
-    def add_point(ua: float, ub: float, pa, na, pb, nb, ca: bool, cb: bool, ia: int, ib: int) -> None:
+    def add_point(key, ua: float, ub: float, pa, na, pb, nb, ca: bool, cb: bool, ia: int, ib: int) -> None:  # type: ignore[no-untyped-def]
         if ua > ub:
             ua, ub, pa, na, pb, nb, ca, cb, ia, ib = ub, ua, pb, nb, pa, na, cb, ca, ib, ia
-        points.append(
-            Type1Point(
-                u=np.array([ua, ub]),
-                points=np.array([pa, pb], dtype=np.float64),
-                normals=np.array([na, nb], dtype=np.float64),
-                at_corner=(ca, cb),
-                pieces=(ia, ib),
+        recs.append(
+            (
+                key,
+                Type1Point(
+                    u=np.array([ua, ub]),
+                    points=np.array([pa, pb], dtype=np.float64),
+                    normals=np.array([na, nb], dtype=np.float64),
+                    at_corner=(ca, cb),
+                    pieces=(ia, ib),
+                ),
             )
         )
 
-    # ---- smooth piece pairs (i <= j)
-    for i, j in smooth:
+    # ---- smooth piece pairs (i <= j) with an arc or a polynomial piece
+    for qq in np.flatnonzero(~both_lines).tolist():
+        i, j = int(sm[qq, 0]), int(sm[qq, 1])
         a, b = segs[i], segs[j]
-        if isinstance(a, Line) and isinstance(b, Line):
-            if i == j:
-                continue
-            fam = _line_family(a, b, i, j, m, size, centroid)
-            if fam is not None:
-                families.append(fam)
-        elif isinstance(a, Arc) and isinstance(b, Arc):
+        key = (-1, 0, qq, 0)
+        if isinstance(a, Arc) and isinstance(b, Arc):
             if math.hypot(a.center[0] - b.center[0], a.center[1] - b.center[1]) <= tol:
-                families.extend(_arc_families(a, b, i, j, m, size, centroid))
+                fam_at[qq] = _arc_families(a, b, i, j, m, size, centroid)
             elif i != j:
                 for pa, na, ta, pb, nb, tb in _arc_arc_points(a, b, size):
-                    add_point((i + ta) / m, (j + tb) / m, pa, na, pb, nb, False, False, i, j)
+                    add_point(key, (i + ta) / m, (j + tb) / m, pa, na, pb, nb, False, False, i, j)
         elif isinstance(a, (Line, Arc)) and isinstance(b, (Line, Arc)):
             line, arc = (a, b) if isinstance(a, Line) else (b, a)
             il, ia = (i, j) if isinstance(a, Line) else (j, i)
             for pl, nl, tl, pc, nc, tc in _line_arc_points(line, arc, size):  # type: ignore[arg-type]
-                add_point((il + tl) / m, (ia + tc) / m, pl, nl, pc, nc, False, False, il, ia)
+                add_point(key, (il + tl) / m, (ia + tc) / m, pl, nl, pc, nc, False, False, il, ia)
+    families = [f for qq in sorted(fam_at) for f in fam_at[qq]]
     # ---- corners against smooth pieces and against corners, corner by corner
-    by_corner: dict[int, list[tuple[int, int]]] = {}
-    for k, j in corner_piece:
-        by_corner.setdefault(k, []).append((0, j))
-    for k, l2 in corner_corner:
-        by_corner.setdefault(k, []).append((1, l2))
-    for k in sorted(by_corner):
-        c = corners[k]
-        ic = c.index
-        uc = ic / m
-        for what, j in by_corner[k]:
-            if what == 0:
-                for ps, ns, ts in _corner_partners(c, segs[j], size):
-                    if math.hypot(*(c.point - ps)) <= 1e3 * tol:
-                        continue
-                    d = _unit(c.point - ps)  # chord from the smooth finger to the corner
-                    if _in_cone(c, d) and _double_normal(ps, ns, c.point, d, size):
-                        add_point((j + ts) / m, uc, ps, ns, c.point, d, False, True, j, ic)
+    cpt = np.array([c.point for c in corners], dtype=np.float64).reshape(-1, 2)
+    cni = np.array([c.normal_in for c in corners], dtype=np.float64).reshape(-1, 2)
+    turn = np.array([c.turn for c in corners], dtype=np.float64)
+    cidx = np.array([c.index for c in corners], dtype=np.intp)
+    cp = np.array(corner_piece, dtype=np.intp).reshape(-1, 2)
+    on_line = is_line[cp[:, 1]]
+    q_cl = np.flatnonzero(on_line)
+    arrays: list[tuple[np.ndarray, ...]] = []  # compiled points: keys, u, points, normals, flags, pieces
+    if q_cl.size:
+        keep, geo = _polygon_c.corner_line_points(
+            cpt, cni, turn, ends, np.ascontiguousarray(cp[q_cl, 0]), np.ascontiguousarray(cp[q_cl, 1]), size
+        )
+        q = q_cl[keep]
+        k, j = cp[q, 0], cp[q, 1]
+        ic = cidx[k]
+        keys = np.column_stack([k, np.zeros_like(k), q, np.zeros_like(k)])
+        u = np.column_stack([(j + geo[:, 6]) / m, ic / m])
+        pts = np.stack([geo[:, 0:2], cpt[k]], axis=1)
+        nrm = np.stack([geo[:, 2:4], geo[:, 4:6]], axis=1)
+        flags = np.column_stack([np.zeros(k.size, dtype=bool), np.ones(k.size, dtype=bool)])
+        arrays.append((keys, u, pts, nrm, flags, np.column_stack([j, ic])))
+    for qq in np.flatnonzero(~on_line).tolist():
+        kk, j = int(cp[qq, 0]), int(cp[qq, 1])
+        c = corners[kk]
+        for sub, (ps, ns, ts) in enumerate(_corner_partners(c, segs[j], size)):
+            if math.hypot(*(c.point - ps)) <= 1e3 * tol:
                 continue
-            c2 = corners[j]
-            v = c2.point - c.point
-            if math.hypot(*v) <= tol:
-                continue
-            d = _unit(v)
-            if _in_cone(c, -d) and _in_cone(c2, d):
-                add_point(uc, c2.index / m, c.point, -d, c2.point, d, True, True, ic, c2.index)
-    return families, points
+            d = _unit(c.point - ps)  # chord from the smooth finger to the corner
+            if _in_cone(c, d) and _double_normal(ps, ns, c.point, d, size):
+                add_point((kk, 0, qq, sub), (j + ts) / m, c.index / m, ps, ns, c.point, d, False, True, j, c.index)
+    cc = np.array(corner_corner, dtype=np.intp).reshape(-1, 2)
+    if cc.shape[0]:
+        keep, d = _polygon_c.corner_pairs(
+            cpt, cni, turn, np.ascontiguousarray(cc[:, 0]), np.ascontiguousarray(cc[:, 1]), size
+        )
+        ka, kb = cc[keep, 0], cc[keep, 1]
+        keys = np.column_stack([ka, np.ones_like(ka), keep, np.zeros_like(ka)])
+        u = np.column_stack([cidx[ka] / m, cidx[kb] / m])
+        flags = np.ones((ka.size, 2), dtype=bool)
+        arrays.append((keys, u, np.stack([cpt[ka], cpt[kb]], axis=1), np.stack([-d, d], axis=1), flags,
+                       np.column_stack([cidx[ka], cidx[kb]])))  # fmt: skip
+    for keys, u, pts, nrm, flags, pcs in arrays:
+        swap = u[:, 0] > u[:, 1]  # finger A first (add_point's order)
+        u[swap] = u[swap, ::-1]
+        pts[swap] = pts[swap, ::-1]
+        nrm[swap] = nrm[swap, ::-1]
+        flags[swap] = flags[swap, ::-1]
+        pcs[swap] = pcs[swap, ::-1]
+        rows = zip(map(tuple, keys.tolist()), flags.tolist(), pcs.tolist(), strict=True)
+        for r, (key, fl, pc) in enumerate(rows):
+            p = Type1Point(u=u[r], points=pts[r], normals=nrm[r], at_corner=(fl[0], fl[1]), pieces=(pc[0], pc[1]))
+            recs.append((key, p))
+    recs.sort(key=lambda kr: kr[0])  # stable: a pair's points keep their order
+    return families, [p for _, p in recs]
 
 
 def _on_families(path: Path, families: list[Family], pairs: FloatArray, tol: float) -> NDArray[np.bool_]:
@@ -491,41 +550,6 @@ def _dedupe(points: list[Type1Point], tol: float) -> list[Type1Point]:
         out.append(p)
         buckets.setdefault(math.floor(float(p.points[0, 0]) / h), []).append(p)
     return out
-
-
-def _line_family(a: Line, b: Line, i: int, j: int, m: int, size: float, centroid: FloatArray) -> Family | None:
-    na, nb = _line_normal(a), _line_normal(b)
-    if float(na @ nb) > 0 or abs(_cross(na, nb)) > _ANG_TOL:
-        return None
-    t = _unit(a.end - a.start)  # b runs along -t
-    h = float((b.start - a.start) @ -na)  # b lies behind a's inward side
-    if h <= 1e3 * _POS_TOL * size:
-        return None
-    xa0, xa1 = float(a.start @ t), float(a.end @ t)
-    xb0, xb1 = float(b.end @ t), float(b.start @ t)
-    lo, hi = max(xa0, xb0), min(xa1, xb1)
-    if hi - lo <= 1e3 * _POS_TOL * size:
-        return None
-
-    # the chord of a family is at abscissa x along t: on a at t_a, on b at t_b
-    def ends(x: float) -> tuple[float, float, FloatArray, FloatArray]:
-        ta = (x - xa0) / (xa1 - xa0)
-        tb = (xb1 - x) / (xb1 - xb0)
-        return ta, tb, a.point(ta)[0], b.point(tb)[0]
-
-    ta0, tb0, pa0, pb0 = ends(lo)
-    ta1, tb1, pa1, pb1 = ends(hi)
-    x_rep = min(max(float(centroid @ t), lo), hi)
-    tar, tbr, _, _ = ends(x_rep)
-    eps = 1e-12
-    tar, tbr = min(max(tar, eps), 1 - eps), min(max(tbr, eps), 1 - eps)
-    return Family(
-        kind="edges",
-        pieces=(i, j),
-        u_ends=np.array([[(i + ta0) / m, (j + tb0) / m], [(i + ta1) / m, (j + tb1) / m]]),
-        point_ends=np.array([[pa0, pb0], [pa1, pb1]]),
-        u_rep=np.array([(i + tar) / m, (j + tbr) / m]),
-    )
 
 
 def _arc_families(a: Arc, b: Arc, i: int, j: int, m: int, size: float, centroid: FloatArray) -> list[Family]:
