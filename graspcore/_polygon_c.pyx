@@ -489,3 +489,56 @@ def corner_pairs(const double[:, ::1] cpt, const double[:, ::1] cni, const doubl
         vd[c, 0] = out_d[2 * c]
         vd[c, 1] = out_d[2 * c + 1]
     return keep, d
+
+
+from libc.math cimport floor
+from libcpp.algorithm cimport sort as cpp_sort
+from libcpp.utility cimport pair
+
+
+def dedupe_mask(const double[:, :, ::1] pts, double h):
+    """families._dedupe: which points (n, 2, 2) are kept, in order, each dropped if one kept
+    before it has the same contacts, either order, to ``h`` in every coordinate (max |Δ| <= h).
+
+    Every kept point before ``p`` within ``h`` of it has its first contact's x within ``h`` of
+    one of ``p``'s two x: a binary search in the points sorted by that x finds them (as the
+    buckets of width h did), so the cost is O(n log n) plus the near pairs."""
+    cdef Py_ssize_t n = pts.shape[0], a, lo, hi, mid, r, q, side
+    cdef double x, d0, d1
+    cdef vector[pair[double, Py_ssize_t]] order
+    keep = np.zeros(n, dtype=np.bool_)
+    cdef cnp.npy_bool[::1] kept = keep
+    cdef bint dup
+    with nogil:
+        order.reserve(n)
+        for a in range(n):
+            order.push_back(pair[double, Py_ssize_t](pts[a, 0, 0], a))
+        cpp_sort(order.begin(), order.end())
+        for a in range(n):
+            dup = False
+            for side in range(2):
+                x = pts[a, side, 0]
+                lo = 0  # the first of the sorted points with x0 >= x - h
+                hi = n
+                while lo < hi:
+                    mid = (lo + hi) // 2
+                    if order[mid].first < x - h:
+                        lo = mid + 1
+                    else:
+                        hi = mid
+                r = lo
+                while r < n and order[r].first <= x + h and not dup:
+                    q = order[r].second
+                    r += 1
+                    if not kept[q]:
+                        continue
+                    if (fabs(pts[a, 0, 0] - pts[q, 0, 0]) <= h and fabs(pts[a, 0, 1] - pts[q, 0, 1]) <= h
+                            and fabs(pts[a, 1, 0] - pts[q, 1, 0]) <= h and fabs(pts[a, 1, 1] - pts[q, 1, 1]) <= h):
+                        dup = True
+                    elif (fabs(pts[a, 1, 0] - pts[q, 0, 0]) <= h and fabs(pts[a, 1, 1] - pts[q, 0, 1]) <= h
+                            and fabs(pts[a, 0, 0] - pts[q, 1, 0]) <= h and fabs(pts[a, 0, 1] - pts[q, 1, 1]) <= h):
+                        dup = True
+                if dup:
+                    break
+            kept[a] = not dup
+    return keep

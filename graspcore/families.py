@@ -530,26 +530,15 @@ def _centroid(path: Path) -> FloatArray:
 
 def _dedupe(points: list[Type1Point], tol: float) -> list[Type1Point]:
     """The points in order, each dropped if one already kept has the same contacts (either
-    order) to ``1e3 tol`` in every coordinate; kept points are bucketed by their first
-    contact's x (bucket width ``1e3 tol``), so each is compared with its neighbours only."""
-    out: list[Type1Point] = []
-    h = 1e3 * tol
-    buckets: dict[int, list[Type1Point]] = {}
-    for p in points:
-        near = [
-            q
-            for x in (p.points[0, 0], p.points[1, 0])
-            for b in range(math.floor(x / h) - 1, math.floor(x / h) + 2)
-            for q in buckets.get(b, ())
-        ]
-        if any(
-            float(np.max(np.abs(p.points - q.points))) <= h or float(np.max(np.abs(p.points[::-1] - q.points))) <= h
-            for q in near
-        ):
-            continue
-        out.append(p)
-        buckets.setdefault(math.floor(float(p.points[0, 0]) / h), []).append(p)
-    return out
+    order) to ``1e3 tol`` in every coordinate (compiled: ``_polygon_c.dedupe_mask``, a sort
+    and binary searches on the first contact's x, O(n log n) plus the near pairs)."""
+    from graspcore import _polygon_c
+
+    if not points:
+        return []
+    pts = np.ascontiguousarray(np.array([p.points for p in points], dtype=np.float64).reshape(-1, 2, 2))
+    keep = _polygon_c.dedupe_mask(pts, 1e3 * tol).tolist()
+    return [p for p, k in zip(points, keep, strict=True) if k]
 
 
 def _arc_families(a: Arc, b: Arc, i: int, j: int, m: int, size: float, centroid: FloatArray) -> list[Family]:

@@ -26,7 +26,6 @@ from graspcore.stability import (
     region_area,
     safe_intervals,
     spring_hessians_at,
-    stability_score,
     stability_scores,
 )
 
@@ -264,26 +263,23 @@ def _system_jacobians(contour: Contour, typ: str, u1: FloatArray, u2: FloatArray
     )  # fmt: skip
 
 
-def rank_seeds(seeds: list[Seed]) -> tuple[Seed, ...]:
-    """Most stable first: type 1 by the smaller finger safe range (larger first), then type 2
-    minima by S (smaller first), then saddles and regular points by S."""
-    ordered = sorted(seeds, key=lambda sd: _rank_key(sd.type, sd.kind, sd.grasp, sd.safe_interval))
-    return tuple(_with(sd, rank=i) for i, sd in enumerate(ordered))
-
-
 _KIND_ORDER = {"min": 1, "saddle": 2, "regular": 3}
 
 
-def _rank_key(typ: str, kind: str, grasp: Grasp, interval: FloatArray) -> tuple[int, float]:
-    if typ == "1":
-        return (0, -stability_score(grasp, interval))
-    return (_KIND_ORDER[kind], grasp.friction)
-
-
-def _with(seed: Seed, **changes: object) -> Seed:
-    from dataclasses import replace
-
-    return replace(seed, **changes)  # type: ignore[arg-type]
+def rank_seeds(seeds: list[Seed]) -> tuple[Seed, ...]:
+    """Most stable first: type 1 by the smaller finger safe range (larger first), then type 2
+    minima by S (smaller first), then saddles and regular points by S."""
+    # the keys: type 1 by score (computed at once, row by row: the same floats), then kind and S
+    t1 = [sd.type == "1" for sd in seeds]
+    held = [sd.safe_interval for sd, one in zip(seeds, t1, strict=True) if one]
+    scores = iter(stability_scores(np.array(held, dtype=np.float64).reshape(-1, 2, 2)).tolist())
+    keys = [
+        (0, -next(scores)) if one else (_KIND_ORDER[sd.kind], sd.grasp.friction)
+        for sd, one in zip(seeds, t1, strict=True)
+    ]
+    order = sorted(range(len(seeds)), key=keys.__getitem__)
+    # every field copied but the rank (dataclasses.replace would run __init__: 40 µs a seed)
+    return tuple(frozen_instance(type(seeds[i]), **{**seeds[i].__dict__, "rank": r}) for r, i in enumerate(order))
 
 
 def _make_seeds(
@@ -307,7 +303,7 @@ def _make_seeds(
     is_type1 = np.array(types) == "1"
     if np.any(is_type1):
         intervals[is_type1] = safe_intervals(contour, u1[is_type1], u2[is_type1], mu_static)
-    # the keys of _rank_key, with the scores computed at once
+    # the keys of rank_seeds, with the scores computed at once
     score = stability_scores(intervals).tolist()
     keys = [
         (0, -score[i]) if typ == "1" else (_KIND_ORDER[kinds[i]], grasps[i].friction) for i, typ in enumerate(types)

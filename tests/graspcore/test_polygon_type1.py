@@ -135,3 +135,26 @@ def test_hypot_is_math_hypot() -> None:
                [-2, 0], [3, 4], [1e-300, 1e-300]]  # fmt: skip
     assert all(_polygon_c.py_hypot(x, y) == math.hypot(x, y) for x, y in xy.tolist())
     assert math.isnan(_polygon_c.py_hypot(math.nan, 1.0))
+
+
+def test_dedupe_mask_equals_the_quadratic_greedy() -> None:
+    """Each point dropped iff an earlier kept one matches it to h in every coordinate, in
+    either order: near copies, swapped copies and copies just outside h."""
+    rng = np.random.default_rng(5)
+    base = rng.uniform(0, 1, (300, 2, 2))
+    h = 1e-3
+    noise = rng.uniform(-1.5 * h, 1.5 * h, (300, 2, 2))
+    extra = base[rng.integers(0, 300, 400)] + noise[rng.integers(0, 300, 400)]
+    extra[::3] = extra[::3, ::-1]  # the same grasp with the fingers swapped
+    pts = np.concatenate([base, extra])[rng.permutation(700)]
+    kept = np.zeros((0, 2, 2))
+    want = []
+    for p in pts:
+        near = np.max(np.abs(kept - p), axis=(1, 2)) <= h
+        swapped = np.max(np.abs(kept - p[::-1]), axis=(1, 2)) <= h
+        dup = bool(np.any(near | swapped))
+        want.append(not dup)
+        if not dup:
+            kept = np.concatenate([kept, p[None]])
+    got = _polygon_c.dedupe_mask(np.ascontiguousarray(pts), h)
+    assert got.tolist() == want and 300 < sum(want) < 700
