@@ -145,10 +145,25 @@ def _piece_kinds(tab: FloatArray) -> NDArray[np.int8]:
     return np.where(arc, _ARC, np.where(high, _CURVE, _LINE)).astype(np.int8)
 
 
-def _piece_frames(tab: FloatArray, k: NDArray[np.intp], t: FloatArray) -> tuple[FloatArray, FloatArray]:
+def _piece_frames(
+    tab: FloatArray, k: NDArray[np.intp], t: FloatArray, lines: bool = False
+) -> tuple[FloatArray, FloatArray]:
     """Points and outward unit normals of pieces ``k`` at local ``t`` (n,), one-sided: t = 1 is
-    the end of piece k itself, not the start of the next (at a corner the two differ)."""
+    the end of piece k itself, not the start of the next (at a corner the two differ).
+    ``lines``: every piece k is a line (:func:`_piece_kinds`), read from its two coefficients."""
     terms = (tab.shape[1] - 2) // 2
+    if lines:
+        # Horner's last two steps, the higher coefficients being zero: p = c1 t + c0, d = c1
+        # (+ 0.0: Horner's derivative is 0 + c1, a +0 where c1 is ±0), the same floats
+        p = np.empty((k.size, 2))
+        d = np.empty((k.size, 2))
+        for axis, col in enumerate((1, 1 + terms)):
+            c1 = tab[k, col + 1]
+            p[:, axis] = c1 * t + tab[k, col]
+            d[:, axis] = c1 + 0.0
+        nrm = np.stack([d[:, 1], -d[:, 0]], axis=1)
+        nrm /= np.hypot(nrm[:, 0], nrm[:, 1])[:, None]
+        return p - tab[k, -1, None] * nrm, nrm
     arc = tab[k, 0] == 1.0
     p = np.empty((k.size, 2))
     d = np.empty((k.size, 2))
@@ -187,14 +202,15 @@ def _cross2(a: FloatArray, b: FloatArray) -> FloatArray:
 
 def _margin(
     tab: FloatArray, k: NDArray[np.intp], t: FloatArray, q: FloatArray, n_lo: FloatArray, cone: FloatArray,
-    gamma: float,
+    gamma: float, lines: bool = False,
 ) -> FloatArray:  # fmt: skip
-    """atan μ − max(|α_moving|, α_fixed) for the moving finger on piece k at t (> 0: S < μ).
+    """atan μ − max(|α_moving|, α_fixed) for the moving finger on piece k at t (> 0: S < μ);
+    ``lines``: every piece k is a line (:func:`_piece_frames`).
 
     The moving finger pushes along q − p, so its α is the angle from its normal to p − q; the
     fixed finger's is the angle from −(p − q) to its normal cone [n_lo, n_lo turned by cone]
     (0 inside; a smooth finger has cone = 0)."""
-    p, nm = _piece_frames(tab, k, t)
+    p, nm = _piece_frames(tab, k, t, lines)
     w = p - q
     a_m = np.abs(np.arctan2(_cross2(nm, w), np.einsum("ij,ij->i", nm, w)))
     rel = np.mod(np.arctan2(-w[:, 1], -w[:, 0]) - np.arctan2(n_lo[:, 1], n_lo[:, 0]), 2 * np.pi)
@@ -424,7 +440,8 @@ def _first_crossing(
     span = tb - ta
     entry = np.where(fwd, ta, tb)
     out = np.full(n, np.nan)
-    at_entry = ~first & (_margin(tab, k, entry, q, n_lo, cone, gamma) <= 0)
+    lines = kind == _LINE
+    at_entry = ~first & (_margin(tab, k, entry, q, n_lo, cone, gamma, lines) <= 0)
     out[at_entry] = 0.0
     out_hi = out.copy()
     dirn = np.where(fwd, 1.0, -1.0)
@@ -451,7 +468,7 @@ def _first_crossing(
     kk = cuts.shape[1] - 1
     rep = np.repeat(np.arange(n), kk)
     h = _margin(tab, k[rep], (entry[:, None] + dirn[:, None] * mids).ravel(), q[rep], n_lo[rep], cone[rep],
-                gamma).reshape(n, kk)  # fmt: skip
+                gamma, lines).reshape(n, kk)  # fmt: skip
     bad = real & (h <= 0)
     has = bad.any(axis=1) & ~at_entry
     j = np.argmax(bad, axis=1)
