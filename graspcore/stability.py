@@ -466,9 +466,14 @@ def _first_crossing(
     mids = 0.5 * (cuts[:, :-1] + cuts[:, 1:])
     real = cuts[:, 1:] > cuts[:, :-1]
     kk = cuts.shape[1] - 1
-    rep = np.repeat(np.arange(n), kk)
-    h = _margin(tab, k[rep], (entry[:, None] + dirn[:, None] * mids).ravel(), q[rep], n_lo[rep], cone[rep],
-                gamma, lines).reshape(n, kk)  # fmt: skip
+    # the margin at the middle of each non-empty interval only (most pieces have no root
+    # inside: one interval of the K + 1); row by row, the values are those of all of them
+    flat = np.flatnonzero(real.ravel())
+    rep = flat // kk
+    h = np.full(n * kk, np.nan)  # an empty interval is never the crossing
+    h[flat] = _margin(tab, k[rep], entry[rep] + dirn[rep] * mids.ravel()[flat], q[rep], n_lo[rep], cone[rep],
+                      gamma, lines)  # fmt: skip
+    h = h.reshape(n, kk)
     bad = real & (h <= 0)
     has = bad.any(axis=1) & ~at_entry
     j = np.argmax(bad, axis=1)
