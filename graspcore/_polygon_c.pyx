@@ -542,3 +542,40 @@ def dedupe_mask(const double[:, :, ::1] pts, double h):
                     break
             kept[a] = not dup
     return keep
+
+
+def edges_contain(const double[:, :, :, ::1] ends, const Py_ssize_t[::1] fam, const double[:, :, ::1] pairs,
+                  const Py_ssize_t[::1] pt, double tol):
+    """families.Family.contains of edge families, per candidate (family ``fam[c]``, grasp
+    ``pt[c]``): the grasp's contacts (either order) are a chord of the family to ``tol``.
+
+    ``ends`` : (F, 2, 2, 2) the families' ``point_ends`` [end, finger, xy]; ``pairs`` : (k, 2, 2)
+    the grasps' contacts. Returns (n,) bool."""
+    cdef Py_ssize_t n = fam.shape[0], c, f, g, o
+    cdef double a0x, a0y, abx, aby, px, py, qx, qy, lam, ex, ey
+    out = np.zeros(n, dtype=np.bool_)
+    cdef cnp.npy_bool[::1] res = out
+    with nogil:
+        for c in range(n):
+            f = fam[c]
+            g = pt[c]
+            a0x = ends[f, 0, 0, 0]
+            a0y = ends[f, 0, 0, 1]
+            abx = ends[f, 1, 0, 0] - a0x
+            aby = ends[f, 1, 0, 1] - a0y
+            for o in range(2):
+                px = pairs[g, o, 0]
+                py = pairs[g, o, 1]
+                qx = pairs[g, 1 - o, 0]
+                qy = pairs[g, 1 - o, 1]
+                lam = ((px - a0x) * abx + (py - a0y) * aby) / (abx * abx + aby * aby)
+                if not (-1e-9 <= lam and lam <= 1 + 1e-9):
+                    continue
+                if hypot(a0x + lam * abx - px, a0y + lam * aby - py) > tol:
+                    continue
+                ex = ends[f, 0, 1, 0] + lam * (ends[f, 1, 1, 0] - ends[f, 0, 1, 0])
+                ey = ends[f, 0, 1, 1] + lam * (ends[f, 1, 1, 1] - ends[f, 0, 1, 1])
+                if hypot(ex - qx, ey - qy) <= tol:
+                    res[c] = True
+                    break
+    return out

@@ -468,7 +468,12 @@ def _on_families(path: Path, families: list[Family], pairs: FloatArray, tol: flo
     out = np.zeros(k, dtype=bool)
     if k == 0 or not families:
         return out
+    from graspcore import _polygon_c
+
     boxes = np.array([_family_boxes(path, f) for f in families])  # (F, 2 sides, [x0, y0, x1, y1])
+    is_edge = np.array([f.kind == "edges" for f in families], dtype=bool)
+    ends = np.ascontiguousarray(np.array([f.point_ends for f in families], dtype=np.float64))
+    flat = np.ascontiguousarray(pairs, dtype=np.float64)
     order = np.argsort(pairs[:, 0, 0], kind="stable")
     xs = pairs[order, 0, 0]
     for side in range(2):
@@ -489,7 +494,14 @@ def _on_families(path: Path, families: list[Family], pairs: FloatArray, tol: flo
             & (q[:, 1] >= b[:, 1] - tol)
             & (q[:, 1] <= b[:, 3] + tol)
         )
-        for f, g in zip(fam[inside].tolist(), pt[inside].tolist(), strict=True):
+        fi, gi = fam[inside], pt[inside]
+        # edge families compiled (_polygon_c.edges_contain: Family.contains' arithmetic), arcs here
+        edge = is_edge[fi]
+        if np.any(edge):
+            fe, ge = np.ascontiguousarray(fi[edge]), np.ascontiguousarray(gi[edge])
+            hit = _polygon_c.edges_contain(ends, fe, flat, ge, tol)
+            out[gi[edge][hit]] = True
+        for f, g in zip(fi[~edge].tolist(), gi[~edge].tolist(), strict=True):
             if not out[g]:
                 out[g] = families[f].contains(pairs[g, 0], pairs[g, 1], tol)
     return out

@@ -158,3 +158,26 @@ def test_dedupe_mask_equals_the_quadratic_greedy() -> None:
             kept = np.concatenate([kept, p[None]])
     got = _polygon_c.dedupe_mask(np.ascontiguousarray(pts), h)
     assert got.tolist() == want and 300 < sum(want) < 700
+
+
+def test_edges_contain_equals_family_contains() -> None:
+    """Chords of a regular 12-gon's edge families, moved by up to tol in each coordinate, in either order,
+    against every family: the compiled test and Family.contains agree on each."""
+    from graspcore.families import exact_type1
+
+    path = Path.polygon([[math.cos(2 * math.pi * k / 12), math.sin(2 * math.pi * k / 12)] for k in range(12)])
+    fams, _ = exact_type1(path)
+    assert len(fams) == 6
+    rng = np.random.default_rng(9)
+    tol = 1e-6
+    f_of = rng.integers(0, 6, 600)
+    lam = rng.uniform(-0.02, 1.02, 600)
+    pe = np.array([f.point_ends for f in fams])[f_of]  # (600, end, finger, xy)
+    pairs = (1 - lam)[:, None, None] * pe[:, 0] + lam[:, None, None] * pe[:, 1] + rng.uniform(-tol, tol, (600, 2, 2))
+    pairs[::2] = pairs[::2, ::-1]
+    fam = np.repeat(np.arange(6), 600)
+    pt = np.tile(np.arange(600), 6)
+    ends = np.ascontiguousarray(np.array([f.point_ends for f in fams]))
+    got = _polygon_c.edges_contain(ends, fam, np.ascontiguousarray(pairs), pt, tol)
+    want = [fams[f].contains(pairs[g, 0], pairs[g, 1], tol) for f, g in zip(fam.tolist(), pt.tolist(), strict=True)]
+    assert got.tolist() == want and 50 < sum(want) < 600
