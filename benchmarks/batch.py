@@ -193,6 +193,7 @@ def scale(tmp: str, n: int, grid: int, designs: tuple[Any, ...]) -> None:
         idle = (client.run_on_scheduler(_proc_cpu) - i0) / (time.perf_counter() - ti)
         c0, w0 = _proc_rss(), client.run(_proc_rss)
         s0 = client.run_on_scheduler(_proc_cpu)
+        p0 = time.process_time()
         peak = [c0]
         stop = threading.Event()
 
@@ -201,8 +202,12 @@ def scale(tmp: str, n: int, grid: int, designs: tuple[Any, ...]) -> None:
             while not stop.wait(0.5):
                 peak.append(_proc_rss())
                 k += 1
-                if k % 120 == 0:  # a line a minute, so a run cut short still tells its memory
-                    print(f"  client RSS {peak[-1] / mib:.0f} MiB (max so far {max(peak) / mib:.0f})", flush=True)
+                if k % 120 == 0:  # a line a minute, so a run cut short still tells its memory and load
+                    print(
+                        f"  client RSS {peak[-1] / mib:.0f} MiB (max so far {max(peak) / mib:.0f}), client CPU "
+                        f"{time.process_time() - p0:.0f} s [{_load()}]",
+                        flush=True,
+                    )
 
         th = threading.Thread(target=sample, daemon=True)
         th.start()
@@ -212,12 +217,14 @@ def scale(tmp: str, n: int, grid: int, designs: tuple[Any, ...]) -> None:
         th.join()
         c1, w1 = _proc_rss(), client.run(_proc_rss)
         s1 = client.run_on_scheduler(_proc_cpu)
+        p1 = time.process_time() - p0
         n_tasks = max(1, len(s.tasks))
         write = sum(x.write_seconds for x in s.tasks)
         print(
             f"scale run: {s.n_parts} parts x {s.n_designs} design at grid {grid}: {s.seconds:.0f} s = "
             f"{s.parts_per_second:.1f} parts/s, {n_tasks} tasks of {s.n_parts / n_tasks:.0f}, {s.n_errors} error rows; "
-            f"worker CPU {_cpu_ms(s):.1f} ms/part [{_load()}]",
+            f"worker CPU {_cpu_ms(s):.1f} ms/part, client CPU {p1 / max(1, s.n_parts) * 1e3:.2f} ms/part "
+            f"(the LocalCluster's scheduler included) [{_load()}]",
             flush=True,
         )
         print(
