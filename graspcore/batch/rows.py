@@ -50,7 +50,10 @@ Row = dict[str, Any]
 # C-space where S < μ and the design reaches (None for plates, which reach only the parallel-
 # jaw curve, a set of measure zero); ε, p_hold and ICR (graspcore.quality) are the best
 # reachable grasp's, ``max_reachable_*`` the largest over all reachable seeds, at the design's
-# μ, σ_s and σ_μ.
+# μ, σ_s and σ_μ. With a design's scene (spec.py), a seed counts as reachable only when its
+# fingers are also free of the other objects: ``n_blocked`` counts the seeds the design reaches
+# that the scene blocks, ``best_reachable_blocked_by`` says what blocks the seed that would be
+# best without the scene (null when it is free, or without a scene).
 COLUMNS: tuple[tuple[str, str], ...] = (
     ("part", "string"),
     ("design", "string"),
@@ -85,6 +88,8 @@ COLUMNS: tuple[tuple[str, str], ...] = (
     ("best_reachable_safe_range", "float64"),
     ("best_reachable_stability", "string"),
     ("best_reachable_reason", "string"),
+    ("n_blocked", "int32"),
+    ("best_reachable_blocked_by", "string"),
     ("best_reachable_extent", "string"),
     ("min_mu_to_hold", "float64"),
     ("fc_fraction", "float64"),
@@ -314,7 +319,9 @@ def design_row(
 
     ``analysis`` is :func:`~graspcore.analysis.analyze_fingers` of the part for the design's
     finger (its radius for thin fingers, 0 for plates). The reach is checked on the part itself,
-    at each seed's contacts there (:meth:`~graspcore.analysis.Analysis.on_part`)."""
+    at each seed's contacts there (:meth:`~graspcore.analysis.Analysis.on_part`); with the
+    design's scene, a seed the design reaches must also be free of the other objects
+    (:func:`graspcore.scene.clutter_reach`, the part on the table as the spec places it)."""
     from graspcore.gripper import reachability
 
     contour = analysis.contour
@@ -323,8 +330,19 @@ def design_row(
     type1 = [sd for sd in analysis.seeds if sd.type == "1"]
     # continuous families of type 1 grasps, where the analysis reports them, count as seeds too
     families = getattr(analysis, "families", ()) or ()
-    reach = reachability(part, analysis.on_parts([sd.grasp for sd in minima]), spec.gripper) if minima else []
-    ok = [sd for sd, r in zip(minima, reach, strict=True) if r.reachable]
+    on_part = analysis.on_parts([sd.grasp for sd in minima]) if minima else []
+    reach = reachability(part, on_part, spec.gripper) if minima else []
+    fits = [r.reachable for r in reach]
+    blocked_by: list[str] = [""] * len(minima)  # the scene's reason, per seed the design reaches
+    if spec.scene is not None and any(fits):
+        from graspcore.scene import clutter_reach
+
+        scene, k = spec.scene_with(part)
+        for i, g in enumerate(on_part):
+            if fits[i]:
+                blocked_by[i] = clutter_reach(scene, k, g, spec.gripper).reason
+    ok = [sd for sd, f, b in zip(minima, fits, blocked_by, strict=True) if f and not b]
+    first_fit = next((i for i, f in enumerate(fits) if f), None)
     row.update(
         analysed_on=analysis.analysed_on,
         perimeter=contour.perimeter,
@@ -338,10 +356,18 @@ def design_row(
         fc_fraction_reachable=fc_fraction_reachable(analysis, spec.gripper, spec.mu),
         sigma_s=spec.sigma_s,
         sigma_mu=spec.sigma_mu,
+        n_blocked=sum(1 for b in blocked_by if b) if spec.scene is not None else None,
+        best_reachable_blocked_by=(blocked_by[first_fit] or None) if first_fit is not None else None,
     )
     if not ok:
         # the best seed's reason says what the design lacks
         row["best_reachable_reason"] = reach[0].reason if reach else "no seed grasps"
+        if first_fit is not None:  # the design reaches some: the scene blocks them all
+            n = sum(fits)
+            every = "the one seed grasp" if n == 1 else f"all {n} seed grasps"
+            row["best_reachable_reason"] = (
+                f"the scene blocks {every} the design reaches (the best: {blocked_by[first_fit]})"
+            )
         row["sim_held"] = None  # nothing was simulated: best_reachable_reason says why
         return row
     best = ok[0]

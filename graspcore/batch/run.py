@@ -41,7 +41,8 @@ from graspcore.heal import DEFAULT_HEAL, check_heal_tol
 # Rows' meaning changes with this: a new value redoes every part.
 # 2: thin fingers analysed on the offset, contact columns, families over their extent;
 # 3: ε, p_hold, ICR half-width, the reachable fc fraction, σ_s and σ_μ per design
-SCHEMA_VERSION = 3
+# 4: a design's scene: n_blocked, best_reachable_blocked_by
+SCHEMA_VERSION = 4
 MAX_PARTS_PER_TASK = 25
 TASKS_PER_WORKER = 4
 # tasks in flight per worker: one running, the next ones queued so that no worker waits

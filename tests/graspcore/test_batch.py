@@ -293,6 +293,37 @@ def test_cli_on_an_existing_scheduler(client: Any, tmp_path: Path, capsys: pytes
     assert "cannot connect to the Dask scheduler at tcp://127.0.0.1:1" in capsys.readouterr().err
 
 
+def test_a_design_with_a_scene_on_the_cluster(client: Any, tmp_path: Path) -> None:
+    """A design's scene travels with the task: a mug 2 mm from the face where the narrow
+    design's finger must descend blocks its one grasp, 40 mm away it does not; a rerun of the
+    same designs does nothing, and moving the mug (a new design hash) redoes that design."""
+    from tests.graspcore.test_batch_scene import NARROW, box, mug
+
+    (tmp_path / "box.json").write_text(json.dumps(box(0.04, 0.03)))
+    for name, gap in (("near", 0.002), ("far", 0.040)):
+        doc = {**NARROW, "scene": {"objects": [mug(gap)]}, "pose": [0.55, 0.0, 0.0], "height": 0.02}
+        (tmp_path / f"{name}.json").write_text(json.dumps(doc))
+    designs = (load_spec(tmp_path / "near.json"), load_spec(tmp_path / "far.json"))
+    out = str(tmp_path / "r")
+    s = run_batch([str(tmp_path / "box.json")], designs, out, client=client, grid=64, progress=False, report=False)
+    assert (s.n_rows, s.n_errors) == (2, 0)
+    rows = {r["design"]: r for r in _rows(out)}
+    assert rows["near"]["n_reachable"] == 0 and rows["near"]["n_blocked"] == 1
+    assert rows["near"]["best_reachable_blocked_by"] == "finger 2 would hit the mug on its way down"
+    assert rows["far"]["n_reachable"] == 1 and rows["far"]["n_blocked"] == 0
+    assert rows["far"]["best_reachable_blocked_by"] is None
+    again = run_batch([str(tmp_path / "box.json")], designs, out, client=client, grid=64, progress=False, report=False)
+    assert again.n_skipped == 1 and again.n_rows == 0
+    doc = json.loads((tmp_path / "near.json").read_text())
+    doc["scene"]["objects"][0]["pose"][1] += 0.038  # the mug moves 38 mm further: 40 mm from the face
+    (tmp_path / "near.json").write_text(json.dumps(doc))
+    moved = (load_spec(tmp_path / "near.json"), designs[1])
+    s = run_batch([str(tmp_path / "box.json")], moved, out, client=client, grid=64, progress=False, report=False)
+    assert s.n_rows == 1  # only the moved design's row is redone
+    rows = {r["design"]: r for r in _rows(out)}
+    assert len(_rows(out)) == 2 and rows["near"]["n_reachable"] == 1 and rows["near"]["n_blocked"] == 0
+
+
 def test_design_row_judges_a_family_over_its_extent() -> None:
     """Keyhole against thin 2 mm fingers opening 10-40 mm: the circle family's representative
     (at the junction corner) collides, but its horizontal diameter is reachable, and with a
