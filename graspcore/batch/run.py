@@ -606,6 +606,7 @@ def run_batch(
     settings = Settings(grid=grid, simulate=simulate, heal=check_heal_tol(heal))
     store.check_writable(out)
     store.remove_stale_temps(out)
+    store.finish_merges(out)  # a merge that a killed client left half done
     store.write_designs(out, designs)
     n_parts = sum(1 for _ in iter_parts(parts))  # a counting pass: nothing is kept
     cluster = None

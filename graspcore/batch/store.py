@@ -10,6 +10,16 @@ fragment counts only once the client has renamed it (:func:`commit`). On an obje
 "rename" is a copy of a hidden object, each of which appears whole. The task key is a hash of the task's parts, their
 content, the designs and the settings, so a retried task rewrites the same file with the same
 rows. Everything else in the folder has a ``_`` or ``.`` name, which dataset discovery skips.
+
+**Fragments are merged.** A task file holds a few rows (25 parts × the designs): 10⁵ parts make
+4000 of them. The compaction at the end of a run (:func:`compact`) merges them (and merged files
+left small by earlier runs) into ``part-merged-<uuid>.parquet`` files of up to
+:data:`MERGED_ROWS` rows, streamed batch by batch, without the rows it drops. A merge writes its
+file under a hidden name, records its sources in a journal ``_merging/<name>.json``, renames
+the file, removes the sources and then the journal; a merge cut short is finished by
+:func:`finish_merges` (at the start of a run and of a compaction): with the merged file in
+place its sources still there are removed, without it the journal is. So every row is in
+exactly one visible file except while a merge is removing its sources.
 """
 
 from __future__ import annotations
@@ -83,6 +93,12 @@ def check_writable(out: str) -> None:
 def task_file(out: str, key: str) -> str:
     """The path (on ``out``'s filesystem) of the rows of task ``key``."""
     return f"{fs_of(out)[1]}/part-{key}.parquet"
+
+
+MERGED_PREFIX = "part-merged-"
+# rows per merged file: large enough that 10⁵ parts make a few files, small enough that a
+# reader's row groups and a rewrite stay cheap
+MERGED_ROWS = 50_000
 
 
 def result_files(out: str) -> list[str]:
@@ -294,21 +310,25 @@ COMPACT_BATCH = 4096
 
 
 def compact(out: str, current: Current) -> tuple[int, int]:
-    """Leave exactly one row per (part, design) in ``out``.
+    """Leave exactly one row per (part, design) in ``out``, the task files merged.
 
     ``current`` holds each (part, design) of this run with the version it must have; other
     rows of those pairs (an older content or spec, other settings) are dropped. Pairs not in
-    this run keep their first row (files in sorted order). A file left with no rows is
-    removed, a file that loses some is rewritten atomically, streamed batch by batch through
-    a filter; the others are untouched. Memory: 16 bytes a row of the dataset (its digests)
-    and one record batch, never the rows.
+    this run keep their first row (files in sorted order). The task files (fragments) and the
+    merged files with fewer than half :data:`MERGED_ROWS` rows left are merged, a group of
+    up to :data:`MERGED_ROWS` kept rows into one new ``part-merged-*`` file (see the module
+    docstring); of the other files, one left with no rows is removed, one that loses some is
+    rewritten atomically; the rest are untouched. Everything is streamed batch by batch
+    through a filter. Memory: 16 bytes a row of the dataset (its digests) and a few record
+    batches, never the rows.
 
     Returns
     -------
-    (rows dropped, files changed).
+    (rows dropped, files changed: removed, rewritten or merged into another).
     """
     import numpy as np
 
+    finish_merges(out)
     run_ids, run_rows = _sorted(current.ids), _sorted(current.rows)
     files: list[str] = []
     sizes: list[int] = []
@@ -333,17 +353,118 @@ def compact(out: str, current: Current) -> tuple[int, int]:
     fs, _ = fs_of(out)
     dropped = changed = 0
     bounds = np.concatenate([[0], np.cumsum(sizes)])
+    groups: list[list[tuple[str, Any]]] = [[]]
+    kept_in_group = 0
     for f, lo, hi in zip(files, bounds[:-1], bounds[1:], strict=True):
         mask = keep[lo:hi]
+        n_keep = int(mask.sum())
+        dropped += len(mask) - n_keep
+        if n_keep and (not _merged(f) or n_keep < MERGED_ROWS // 2):
+            if kept_in_group + n_keep > MERGED_ROWS and groups[-1]:
+                groups.append([])
+                kept_in_group = 0
+            groups[-1].append((f, mask))
+            kept_in_group += n_keep
+            continue
         if mask.all():
             continue
-        dropped += int((~mask).sum())
         changed += 1
-        if not mask.any():
+        if not n_keep:
             fs.rm(f)
             continue
         _rewrite(out, f, mask)
+    for group in groups:
+        if not group or (len(group) == 1 and _merged(group[0][0]) and group[0][1].all()):
+            continue  # a merged file alone that loses nothing
+        _merge(out, group)
+        changed += len(group)
     return dropped, changed
+
+
+def _merged(f: str) -> bool:
+    return os.path.basename(f).startswith(MERGED_PREFIX)
+
+
+def _conform(batch: Any) -> Any:
+    """A record batch of a result file in the current :func:`schema`: the columns of a file
+    written under an older schema are taken by name, the ones it lacks are null."""
+    import pyarrow as pa
+
+    sch = schema()
+    if batch.schema.equals(sch):
+        return batch
+    cols = []
+    for fld in sch:
+        i = batch.schema.get_field_index(fld.name)
+        cols.append(batch.column(i).cast(fld.type) if i >= 0 else pa.nulls(batch.num_rows, fld.type))
+    return pa.RecordBatch.from_arrays(cols, schema=sch)
+
+
+def _merge(out: str, group: list[tuple[str, Any]]) -> str:
+    """Merge the files of ``group`` (each with its keep mask) into one new merged file."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    fs, root = fs_of(out)
+    name = f"{MERGED_PREFIX}{uuid.uuid4().hex}.parquet"
+    final = f"{root}/{name}"
+    tmp = f"{root}/.tmp-merge-{os.getpid()}-{uuid.uuid4().hex[:8]}.parquet"
+    journal = f"{root}/_merging/{name}.json"
+    try:
+        with fs.open(tmp, "wb") as dst:
+            writer = pq.ParquetWriter(dst, schema())
+            pending: list[Any] = []
+            n_pending = 0
+            for f, mask in group:
+                with fs.open(f, "rb") as src:
+                    at = 0
+                    for batch in pq.ParquetFile(src).iter_batches(batch_size=COMPACT_BATCH):
+                        kept = batch.filter(pa.array(mask[at : at + batch.num_rows]))
+                        at += batch.num_rows
+                        if kept.num_rows:
+                            pending.append(_conform(kept))
+                            n_pending += kept.num_rows
+                        if n_pending >= COMPACT_BATCH:  # row groups of a few thousand rows, not of 25
+                            writer.write_table(pa.Table.from_batches(pending, schema=schema()))
+                            pending, n_pending = [], 0
+            if pending:
+                writer.write_table(pa.Table.from_batches(pending, schema=schema()))
+            writer.close()
+        fs.makedirs(f"{root}/_merging", exist_ok=True)
+        with fs.open(f"{journal}.tmp", "w", encoding="utf-8") as fh:
+            json.dump({"merged": name, "sources": [os.path.basename(f) for f, _ in group]}, fh)
+        fs.mv(f"{journal}.tmp", journal)
+        fs.mv(tmp, final)
+    finally:
+        if fs.exists(tmp):
+            fs.rm(tmp)
+    _finish(fs, root, journal)
+    return final
+
+
+def _finish(fs: Any, root: str, journal: str) -> None:
+    """Complete the merge of ``journal``: remove its sources if its merged file is in place."""
+    with fs.open(journal, "r", encoding="utf-8") as fh:
+        doc = json.load(fh)
+    if fs.exists(f"{root}/{doc['merged']}"):
+        for src in doc["sources"]:
+            if fs.exists(f"{root}/{src}"):
+                fs.rm(f"{root}/{src}")
+    fs.rm(journal)
+
+
+def finish_merges(out: str) -> int:
+    """Finish the merges that a killed client left half done (see the module docstring);
+    returns how many there were."""
+    fs, root = fs_of(out)
+    journals = [str(p) for p in fs.glob(f"{root}/_merging/*.json")]
+    for j in journals:
+        try:
+            _finish(fs, root, j)
+        except (OSError, ValueError, KeyError):  # a journal cut short: its merge never renamed
+            with contextlib.suppress(OSError):
+                fs.rm(j)
+    return len(journals)
 
 
 def _rewrite(out: str, f: str, mask: Any) -> None:
@@ -361,7 +482,7 @@ def _rewrite(out: str, f: str, mask: Any) -> None:
                 part = batch.filter(pa.array(mask[at : at + batch.num_rows]))
                 at += batch.num_rows
                 if part.num_rows:
-                    writer.write_batch(part)
+                    writer.write_batch(_conform(part))
             writer.close()
         fs.mv(tmp, f)
     finally:

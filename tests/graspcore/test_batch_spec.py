@@ -237,7 +237,7 @@ def test_results_and_report_on_an_fsspec_url() -> None:
     assert done_rows(out) == {("kidney", "t", rows[0]["content_sha256"], d[0].sha256, "s")}
     current = Current()
     current.add("kidney", "t", rows[0]["content_sha256"], d[0].sha256, "s")
-    assert compact(out, current) == (1, 1)
+    assert compact(out, current) == (1, 2)  # the duplicate dropped, the two files merged
     assert read_results(out).to_pylist() == rows and read_designs(out) == {"t": d[0]}
     index = write_report(out, ["t"], "s")
     fs = fsspec.filesystem("memory")
