@@ -345,6 +345,8 @@ def test_workers_write_their_rows_and_the_client_commits_them(
     assert f"{len(picked)} parts x 2 designs: {len(picked)} analysed" in capsys.readouterr().out
     assert _rows(str(results)) == _as(_local_rows(catalogue, designs), picked, names)
     assert not [p for p in os.listdir(results) if p.startswith(".tmp-")]
+    # the compaction merged the workers' fragments into the dataset's merged file
+    assert [p[:12] for p in os.listdir(results) if p.startswith("part-")] == ["part-merged-"]
     opened = [p for ps in cluster["client"].run(_opens, "shared").values() for p in ps]
     assert any(p.startswith(f"{results}/.tmp-") for p in opened)  # the workers wrote the fragments
     assert cli_main(argv) == 0
