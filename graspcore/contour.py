@@ -237,6 +237,13 @@ class Contour:
         return 0 if self.control_points is None else int(self.control_points.shape[0])
 
     @cached_property
+    def memo(self) -> dict[Any, Any]:
+        """Derived objects other modules build once per contour (its disc-finger offsets, for
+        one), kept on the contour so they live and die with it: a module-level weak-keyed cache
+        whose values refer back to their key (an offset names its part) would never let either go."""
+        return {}
+
+    @cached_property
     def pieces(self) -> FloatArray:
         """The piece table every kernel evaluates, (m, W) read-only (:mod:`graspcore.pieces`):
         the given table, or the B-spline's segments converted exactly to POLY rows. With a

@@ -853,9 +853,6 @@ class FingerOffset:
         return k, np.stack([before, after], axis=1) if k.size else np.zeros((0, 2, 2))
 
 
-_OFFSETS: weakref.WeakKeyDictionary[Contour, FingerOffset] = weakref.WeakKeyDictionary()
-
-
 def disc_offset(contour: Contour, rho: float) -> FingerOffset:
     """The ρ-offset of ``contour`` for disc fingers of radius ``rho`` (metres) with its contact
     map (:class:`FingerOffset`); it exists for every valid part (piecewise or B-spline).
@@ -868,7 +865,7 @@ def disc_offset(contour: Contour, rho: float) -> FingerOffset:
     rho = float(rho)
     if not (math.isfinite(rho) and rho > 0):
         raise ContourError(f"the finger radius must be a finite number > 0, got {rho!r}")
-    found = _PART_OFFSETS.get(contour, {}).get(rho)
+    found = contour.memo.get(("disc_offset", rho))
     if found is not None:
         return found
     off = dilate(path_of(contour), rho)
@@ -882,18 +879,17 @@ def disc_offset(contour: Contour, rho: float) -> FingerOffset:
     )
     if result.contour.n_pieces != off.source.size:
         raise ContourError("internal: the offset contour has a different number of pieces than its path")
-    _OFFSETS[result.contour] = result
-    _PART_OFFSETS.setdefault(contour, {})[rho] = result
+    # on the contours themselves (Contour.memo): the part keeps its offsets, the offset its map
+    result.contour.memo["offset_of"] = result
+    contour.memo[("disc_offset", rho)] = result
     return result
 
-
-_PART_OFFSETS: weakref.WeakKeyDictionary[Contour, dict[float, FingerOffset]] = weakref.WeakKeyDictionary()
 
 
 def offset_of(contour: Contour) -> FingerOffset | None:
     """The :class:`FingerOffset` whose ``contour`` is ``contour`` (built by :func:`disc_offset`
     or :func:`finger_offset` and still alive), else None (the contour is a part itself)."""
-    return _OFFSETS.get(contour)
+    return contour.memo.get("offset_of")
 
 
 def finger_offset(contour: Contour, rho: float) -> Contour:
