@@ -25,6 +25,8 @@ cdef int B_ROWS[20][3]
 cdef int P_TRI[15][4]
 cdef double P_SGN[15][4]
 cdef int P_SKIP_FINGERS[15][2]  # the two fingers of a same-side pair of edges, or -1
+cdef double MID_FRAC[5]  # where to cut the bracket: the middle, else beside it
+MID_FRAC[:] = [0.5, 0.375, 0.625, 0.25, 0.75]
 
 
 def perm_sign(seq):
@@ -116,6 +118,23 @@ cdef inline void values_at(double (*coef)[4], double mu, double* out) noexcept n
         out[i] = ((coef[i][3] * mu + coef[i][2]) * mu + coef[i][1]) * mu + coef[i][0]
 
 
+cdef inline bint values_sure(double (*coef)[4], double mu, double* out) noexcept nogil:
+    """The 20 values at μ, and whether every sign is sure: no value within 1e-12 of its
+    terms' size Σ|c_k| μ^k (rounding). At such a μ (a root of some D to rounding) the signs of
+    the computed polynomials need not be the signs of any real grasp: two roots that are one
+    (two wrenches antiparallel at that μ: every det through both vanishes) differ by rounding,
+    and the closure test can read "open" where the grasp is closed."""
+    cdef int i
+    cdef double size
+    cdef bint sure = True
+    for i in range(20):
+        out[i] = ((coef[i][3] * mu + coef[i][2]) * mu + coef[i][1]) * mu + coef[i][0]
+        size = ((fabs(coef[i][3]) * mu + fabs(coef[i][2])) * mu + fabs(coef[i][1])) * mu + fabs(coef[i][0])
+        if size > 0 and fabs(out[i]) <= 1e-12 * size:
+            sure = False
+    return sure
+
+
 cdef inline double poly(double* c, double mu) noexcept nogil:
     return ((c[3] * mu + c[2]) * mu + c[1]) * mu + c[0]
 
@@ -156,7 +175,8 @@ cdef inline int narrow(double (*coef)[4], bint* skip, double theta, double* lo, 
     cdef int i
     if not (lo[0] < theta < hi[0]):
         return -1
-    values_at(coef, tan(theta), smid)
+    if not values_sure(coef, tan(theta), smid):
+        return -1  # on a root: its signs would mislead the bracket
     if closed(smid, skip):
         hi[0] = theta
         for i in range(20):
@@ -330,11 +350,17 @@ cdef double mu_one(double* pt, double* tg, double hint, int* which) noexcept nog
                         which[0] = rootdet[i]
                         return x
                     break
-        mid = 0.5 * (lo + hi)
+        # the midpoint, or beside it if a determinant vanishes there to rounding (the signs at
+        # the bracket's ends must be sure, else a false "open" moves lo above μ*)
+        for k in range(5):
+            mid = lo + MID_FRAC[k] * (hi - lo)
+            if values_sure(coef, tan(mid), smid):
+                break
+        else:
+            mid = 0.5 * (lo + hi)  # a bracket inside rounding of its roots: plain bisection
+            values_at(coef, tan(mid), smid)
         if mid <= lo or mid >= hi:
             break
-        mu = tan(mid)
-        values_at(coef, mu, smid)
         c_mid = closed(smid, skip)
         for i in range(20):
             if c_mid:

@@ -13,7 +13,7 @@ from graspcore import _three_c
 from graspcore.cspace import friction_map
 from graspcore.errors import ContourError
 from graspcore.path import Path
-from graspcore.three import mu_star, mu_star_at, three_map
+from graspcore.three import mu_star, mu_star_at, three_map, thumb_pair_contacts
 from tests.conftest import ellipse_contour
 
 SQRT3 = math.sqrt(3.0)
@@ -248,3 +248,31 @@ def test_thumb_on_a_pair_finger_is_the_two_finger_grasp_of_the_pair() -> None:
     for s2 in (0.3 * L, 0.7 * L):
         mu = mu_star_at(c, [s2 - d / 2], [s2], d)[0]  # the thumb on finger A: a duplicated contact
         assert mu == pytest.approx(grasp_at_s(c, s2 - d / 2, s2 + d / 2).friction, rel=1e-12)
+
+
+def test_one_grasp_mu_star_on_the_wrenches_antiparallel_at_its_bisection_point() -> None:
+    """Regression: on an 80 × 40 mm rectangle the compiled one-grasp μ* (no row neighbour to
+    guess from) bisected θ from [0, π/2], cut at θ = π/4 where the thumb's cone edge points
+    along the 45° line to a pair finger (the two edge wrenches antiparallel, every determinant
+    through both 0 to rounding), read "open" there and gave 1.0 for 0.75 on 3 of the 2304
+    nodes of grid 48 at d = 10 mm. Their rows of grid 48, and random grasps, against the numpy
+    reference; the three against the closed form max(0, |a − b| − d/2)/H."""
+    c = _rectangle(0.08, 0.04)
+    d, n, rows = 0.010, 48, [5, 11, 28]
+    tm = three_map(c, d, n)
+    s1, s2 = (x.ravel() for x in np.meshgrid(tm.s[rows], tm.s, indexing="ij"))
+    rng = np.random.default_rng(11)
+    s1 = np.r_[s1, rng.uniform(0.0, c.perimeter, 150)]
+    s2 = np.r_[s2, rng.uniform(0.0, c.perimeter, 150)]
+    one = mu_star_at(c, s1, s2, d)
+    p, t = thumb_pair_contacts(c, s1, s2, d)
+    ref = np.array([mu_star(p[k], t[k]) for k in range(s1.size)])
+    grid = np.r_[tm.mu_star[rows].ravel(), one[len(rows) * n :]]
+    for got in (one, grid):
+        assert np.array_equal(np.isinf(got), np.isinf(ref)) and np.array_equal(got == 0, ref == 0)
+        fin = np.isfinite(ref)
+        assert np.max(np.abs(got[fin] - ref[fin]) / np.maximum(ref[fin], 1.0)) < 1e-12
+    # the reported grasps: thumb at s = 25 mm (x = 25 mm), pair at s = 140 mm (x = 60 mm), and two
+    # more with the same lever: μ* = (35 − 5) / 40 = 0.75
+    cells = mu_star_at(c, [0.025, 0.055, 0.140], [0.140, 0.180, 0.025], d)
+    assert cells == pytest.approx([0.75, 0.75, 0.75], rel=1e-14)
