@@ -140,10 +140,9 @@ def _refine_curve(
                 a, b = (y, x) if moving == 0 else (x, y)
                 return float(concurrency(contour, np.array([a]), np.array([b]), d)[0])
 
-            lo, hi = fixed - h, fixed + h
-            if fn(lo) * fn(hi) >= 0:
+            y = _root_on_edge(fn, fixed - h, fixed + h, 1e-14 * L)
+            if y is None:
                 return None
-            y = float(brentq(fn, lo, hi, xtol=1e-14 * L))  # type: ignore[arg-type]
             return (y % L, x % L) if moving == 0 else (x % L, y % L)
 
         def objective(x: float) -> float:
@@ -161,6 +160,23 @@ def _refine_curve(
         if pt is not None and -float(res.fun) > best[2]:
             best = (pt[0], pt[1], -float(res.fun))
     return best
+
+
+def _root_on_edge(fn: Any, lo: float, hi: float, xtol: float) -> float | None:
+    """A zero of fn in [lo, hi] by Brent's method, None if none is bracketed. The grid's sign
+    change need not survive recomputing the ends (a node on a vertex takes one side's frame,
+    the neighbour's step from it may take the other): then the edge is sampled for a sign
+    change; one that never changes sign has no zero there (the grid's was the normal's jump)."""
+    if fn(lo) * fn(hi) < 0:
+        return float(brentq(fn, lo, hi, xtol=xtol))  # type: ignore[arg-type]
+    xs = np.linspace(lo, hi, 17)
+    fs = [fn(float(x)) for x in xs]
+    for k in range(16):
+        if fs[k] == 0:
+            return float(xs[k])
+        if fs[k] * fs[k + 1] < 0:
+            return float(brentq(fn, float(xs[k]), float(xs[k + 1]), xtol=xtol))  # type: ignore[arg-type]
+    return float(hi) if fs[16] == 0 else None
 
 
 def _families(contour: Contour, tm: ThreeMap) -> tuple[list[ThreeSeed], np.ndarray]:
@@ -182,16 +198,20 @@ def _families(contour: Contour, tm: ThreeMap) -> tuple[list[ThreeSeed], np.ndarr
         g = np.roll(f, -1, axis=axis)
         cross = (f * g < 0) & (np.abs(f) >= BAND_F) & (np.abs(g) >= BAND_F)
         for i, j in zip(*np.nonzero(cross), strict=True):
-            a0, b0 = (s[i], s[j])
+            a0, b0 = float(s[i]), float(s[j])
             step = L / n
             if axis == 0:
                 fn = lambda x, b0=b0: float(concurrency(contour, np.array([x]), np.array([b0]), d)[0])  # noqa: E731
-                x = float(brentq(fn, a0, a0 + step, xtol=1e-14 * L))  # type: ignore[arg-type]
-                pt = (x % L, float(b0))
+                root = _root_on_edge(fn, a0, a0 + step, 1e-14 * L)
+                if root is None:
+                    continue
+                x, pt = root, (root % L, float(b0))
             else:
                 fn = lambda x, a0=a0: float(concurrency(contour, np.array([a0]), np.array([x]), d)[0])  # noqa: E731
-                x = float(brentq(fn, b0, b0 + step, xtol=1e-14 * L))  # type: ignore[arg-type]
-                pt = (float(a0), x % L)
+                root = _root_on_edge(fn, b0, b0 + step, 1e-14 * L)
+                if root is None:
+                    continue
+                x, pt = root, (float(a0), root % L)
             # a sign change across a corner (the normal jumps) is no zero; nor is one with a
             # negative weight: keep the points in frictionless equilibrium
             if abs(fn(x)) > 1e-9 * max(abs(f[i, j]), abs(g[i, j])):
@@ -216,17 +236,36 @@ def _families(contour: Contour, tm: ThreeMap) -> tuple[list[ThreeSeed], np.ndarr
         a, b = cand[best]
         margin = margins[best]
         kind = "band" if in_band.any() else "curve"
+        if kind == "curve" and margin <= MARGIN_MIN:
+            # μ* = 0 nodes with a finger at rest and no crossing kept: a two-finger antipodal
+            # grasp with the third finger idle (rectangle: the thumb in line with one pair
+            # finger round a corner), no family in frictionless equilibrium. (A band's edge
+            # |a − b| = d/2 is a band: its refinement moves inside.)
+            continue
         if kind == "curve":  # along the curve F = 0 (bands: once merged, below)
             a, b, margin = _refine_curve(contour, (a, b), d, L / n, margin)
+            if _all_parallel(contour, a, b, d):  # the curve ran into a band thinner than a cell
+                kind = "band"
         mu = float(mu_star_at(contour, [a], [b], d)[0])
         seeds.append(ThreeSeed(kind=kind, s=(a, b), mu_star=mu, margin=margin, size=len(cand)))
     out = []
     for sd in _merge_bands(contour, seeds, d):
         if sd.kind == "band":  # the band is open in both directions: refine its most stable point
-            a, b, margin = _refine_band(contour, sd.s, d, L / n)
-            sd = ThreeSeed(kind="band", s=(a, b), mu_star=sd.mu_star, margin=margin, size=sd.size)
+            sd = _refine_band_seed(contour, sd, d, L / n)
         out.append(sd)
     return out, mask
+
+
+def _all_parallel(contour: Contour, s1: float, s2: float, d: float) -> bool:
+    """All three normals parallel (or antiparallel): the grasp lies in a band, not on a curve."""
+    _, t = thumb_pair_contacts(contour, np.array([s1]), np.array([s2]), d)
+    t = t[0]
+    return bool(np.all(np.abs(t[0, 0] * t[1:, 1] - t[0, 1] * t[1:, 0]) < BAND_F))
+
+
+def _refine_band_seed(contour: Contour, sd: ThreeSeed, d: float, h: float) -> ThreeSeed:
+    a, b, margin = _refine_band(contour, sd.s, d, h)
+    return ThreeSeed(kind="band", s=(a, b), mu_star=sd.mu_star, margin=margin, size=sd.size)
 
 
 def _merge_bands(contour: Contour, seeds: list[ThreeSeed], d: float) -> list[ThreeSeed]:
@@ -324,7 +363,11 @@ def _minima(
             margin = equilibrium_margin(contour, a, b, d)
             if margin <= MARGIN_MIN:
                 continue
-            a, b, margin = _refine_curve(contour, (a, b), d, h, margin)
+            if not _all_parallel(contour, a, b, d):
+                a, b, margin = _refine_curve(contour, (a, b), d, h, margin)
+            if _all_parallel(contour, a, b, d):  # no curve: it slid into a band (merged later)
+                seeds.append(ThreeSeed(kind="band", s=(a, b), mu_star=0.0, margin=margin, size=1))
+                continue
             if any(_torus_gap((a, b), sd.s, L) < 4 * h for sd in (*families, *seeds)):
                 continue
             seeds.append(ThreeSeed(kind="curve", s=(a, b), mu_star=0.0, margin=margin, size=1))
@@ -345,7 +388,12 @@ def three_seeds(contour: Contour, spacing: float, n: int = 128, tm: ThreeMap | N
     tm = tm if tm is not None else three_map(contour, d, n)
     families, mask = _families(contour, tm)
     found = _minima(contour, tm, mask, families)
-    families += [sd for sd in found if sd.mu_star == 0]
+    new = [sd for sd in found if sd.mu_star == 0]
+    # a descent that slid into a band joins that band (or, if the grid missed it, is refined)
+    h = tm.perimeter / tm.n
+    fresh = _merge_bands(contour, families + new, d)
+    families = [_refine_band_seed(contour, sd, d, h) if sd.kind == "band" and any(sd is x for x in new) else sd
+                for sd in fresh]  # fmt: skip
     minima = sorted((sd for sd in found if sd.mu_star > 0), key=lambda sd: sd.mu_star)
     return sorted(families, key=lambda sd: -sd.margin) + minima
 

@@ -276,3 +276,21 @@ def test_one_grasp_mu_star_on_the_wrenches_antiparallel_at_its_bisection_point()
     # more with the same lever: μ* = (35 − 5) / 40 = 0.75
     cells = mu_star_at(c, [0.025, 0.055, 0.140], [0.140, 0.180, 0.025], d)
     assert cells == pytest.approx([0.75, 0.75, 0.75], rel=1e-14)
+
+
+@pytest.mark.parametrize(("n", "d"), [(24, 0.02), (36, 0.01), (36, 0.03)])
+def test_rectangle_seeds_no_crash_and_no_corner_curves(n: int, d: float) -> None:
+    """Regression (80 × 40 mm rectangle): a grid sign change of F across a node on a vertex
+    need not survive recomputing the edge's ends (brentq raised "f(a) and f(b) must have
+    different signs" at grids 24, 36, …, 128); and μ* = 0 nodes with a finger at rest (the
+    thumb in line with one pair finger round a corner, a band's edge) came out as "curve"
+    families of share 0. MATH.md: the rectangle's μ* = 0 set is its four bands |a − b| < d/2
+    (bottom/top and the two sides, either way round), each at its centre, shares 1/2, 1/4, 1/4."""
+    from graspcore.three import three_seeds
+
+    c = _rectangle(0.08, 0.04)
+    seeds = three_seeds(c, d, n)
+    zero = [sd for sd in seeds if sd.mu_star == 0]
+    assert [sd.kind for sd in zero] == ["band"] * 4
+    assert all(sd.margin == pytest.approx(0.25, abs=1e-9) for sd in zero)
+    assert all(sd.mu_star > 0 for sd in seeds if sd.kind not in ("band", "curve"))
