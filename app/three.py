@@ -22,7 +22,7 @@ from scipy.optimize import brentq
 from app import render
 from graspcore._types import FloatArray
 from graspcore.contour import Contour
-from graspcore.three import ThreeSeed, mu_star, mu_star_at, thumb_pair_contacts
+from graspcore.three import ThreeSeed, mu_star_at, thumb_pair_contacts
 from graspcore.three.seeds import BAND_F, MARGIN_MIN, MU_CURVE, concurrency, equilibrium_margin
 
 SPACING_MAX_MM = 60.0  # the spacing slider's range (it stops below SPACING_LIMIT L on small parts)
@@ -154,7 +154,7 @@ def three_grasp(contour: Contour, s1: float, s2: float, spacing: float) -> Three
     L = contour.perimeter
     p, t = thumb_pair_contacts(contour, np.array([s1]), np.array([s2]), spacing)
     nu = np.stack([-t[0, :, 1], t[0, :, 0]], axis=1)  # inward normals (MATH.md: ν = (−t_y, t_x))
-    mu = float(mu_star(p[0], t[0]))  # the numpy reference, exact (MATH.md): one grasp, no grid
+    mu = float(mu_star_at(contour, [s1], [s2], spacing)[0])  # compiled, exact (MATH.md): one grasp, no grid
     margin = equilibrium_margin(contour, s1, s2, spacing) if mu == 0.0 and spacing > 0 else float("nan")
     arc = np.mod(np.array([s1, s2 - 0.5 * spacing, s2 + 0.5 * spacing]), L)
     return ThreeGrasp((float(s1) % L, float(s2) % L), float(spacing), p[0], nu, arc, mu, float(margin))

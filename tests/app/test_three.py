@@ -46,7 +46,7 @@ def test_the_map_is_graspcores_mu_star_and_the_rectangles_closed_form() -> None:
     gap = np.abs(a[:, None] - b[None, :])
     band = gap < D / 2 - 1e-12  # the band's edge |a − b| = d/2 (a node here) is μ* = 0 too
     assert band.sum() >= len(a_idx) - 2 and np.all(got[band] == 0.0) and np.all(got[gap > D / 2 + 1e-12] > 0.0)
-    # per node, the per-grasp value of graspcore's numpy reference (the readout's)
+    # per node, the per-grasp compiled value (the readout's; the three corners once gave 1.0)
     rng = np.random.default_rng(28)
     cells = [(5, 28), (11, 36), (28, 5), *(tuple(rng.integers(0, n, 2)) for _ in range(30))]  # corners first
     for i, j in cells:
