@@ -140,9 +140,10 @@ def _refine_curve(
                 a, b = (y, x) if moving == 0 else (x, y)
                 return float(concurrency(contour, np.array([a]), np.array([b]), d)[0])
 
-            y = _root_on_edge(fn, fixed - h, fixed + h, 1e-14 * L)
-            if y is None:
+            lo, hi = fixed - h, fixed + h
+            if fn(lo) * fn(hi) >= 0:
                 return None
+            y = float(brentq(fn, lo, hi, xtol=1e-14 * L))  # type: ignore[arg-type]
             return (y % L, x % L) if moving == 0 else (x % L, y % L)
 
         def objective(x: float) -> float:
