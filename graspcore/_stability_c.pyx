@@ -163,3 +163,140 @@ def march_curves(table_t tab, const cnp.intp_t[::1] k0, dvec_t ta0, dvec_t tb0, 
             hit_k[p] = kk
             hit_t[p] = entry + dirn * tau_hi
     return hit_k_arr, hit_t_arr
+
+
+# ===================================================================== marches on lines
+# The numpy path of stability.safe_offsets on a contour of lines only (a polygon read as
+# drawn), one problem at a time, stopping at its own crossing: the closed-form roots of
+# stability._boundary_roots (_LINE), the margin of stability._margin with lines=True
+# (p = c1 t + c0, d = c1 + 0.0), the same floats. The trigonometry that numpy evaluates per
+# problem or once (the fixed finger's directions, cos/sin of ±γ) is passed in from numpy.
+
+cdef inline double line_margin(table_t tab, Py_ssize_t k, double t, double qx, double qy, double nlo_angle,
+                               double cone, double gamma) noexcept nogil:
+    """stability._margin on the line k at local t (stability._piece_frames with lines=True)."""
+    cdef Py_ssize_t terms = (tab.shape[1] - 2) // 2
+    cdef double c1x = tab[k, 2], c1y = tab[k, 2 + terms]
+    cdef double px = c1x * t + tab[k, 1], py = c1y * t + tab[k, 1 + terms]
+    cdef double dx = c1x + 0.0, dy = c1y + 0.0
+    cdef double h = hypot(dy, -dx)
+    cdef double nx = dy / h, ny = -dx / h
+    cdef double rad = tab[k, tab.shape[1] - 1]
+    cdef double wx = (px - rad * nx) - qx, wy = (py - rad * ny) - qy
+    cdef double a_m = fabs(atan2(nx * wy - ny * wx, nx * wx + ny * wy))
+    cdef double rel = py_mod(atan2(-wy, -wx) - nlo_angle, _TWO_PI)
+    cdef double a_f
+    if rel <= cone:
+        a_f = 0.0
+    else:
+        a_f = nan_min(rel - cone, _TWO_PI - rel)
+    return gamma - nan_max(a_m, a_f)
+
+
+cdef inline double line_root(double ex, double ey, double a0x, double a0y, double a1x, double a1y,
+                             double qx, double qy) noexcept nogil:
+    """(a0 + t a1 − q) × e = 0 in t: −cross(e, a0 − q) / cross(e, a1), NaN where parallel."""
+    cdef double den = ex * a1y - ey * a1x
+    if den == 0:
+        return NAN
+    return -(ex * (a0y - qy) - ey * (a0x - qx)) / den
+
+
+def march_lines(table_t tab, const cnp.intp_t[::1] k0, dvec_t ta0, dvec_t tb0, const cnp.npy_bool[::1] fwd,
+                const cnp.npy_bool[::1] first0, dvec_t sign, dvec_t s0, dvec_t s_knot, double total,
+                const double[:, ::1] q, const double[:, ::1] n_lo, dvec_t cone, const double[:, ::1] fixed_dirs,
+                double cg, double sg, double cmg, double smg, double gamma, Py_ssize_t max_pieces):
+    """The first crossing of S = μ of each march on a contour of lines only.
+
+    ``fixed_dirs`` : (P, 4) per problem the fixed finger's two boundary directions, n_lo turned
+    by −γ and n_hi by +γ (stability._boundary_roots), ``x, y, x, y``; ``cg, sg, cmg, smg`` :
+    cos γ, sin γ, cos(−γ), sin(−γ) as numpy computes them. Returns ``(hit_k, hit_t)`` as
+    :func:`march_curves` (exact: the crossing is a closed-form root or a joint)."""
+    cdef Py_ssize_t n = k0.shape[0]
+    cdef Py_ssize_t m = tab.shape[0]
+    cdef Py_ssize_t terms = (tab.shape[1] - 2) // 2
+    hit_k_arr = np.full(n, -1, dtype=np.intp)
+    hit_t_arr = np.zeros(n)
+    cdef cnp.intp_t[::1] hit_k = hit_k_arr
+    cdef double[::1] hit_t = hit_t_arr
+    cdef Py_ssize_t p, step, kk, j, e, r
+    cdef double ta, tb, span, entry, dirn, s_entry, nlo_angle, qx, qy, cn, tau, h, tv, mid
+    cdef double a0x, a0y, a1x, a1y, nmx, nmy, hh, rad
+    cdef double cuts[6]
+    cdef double roots[4]
+    cdef bint first, found, is_fwd
+    with nogil:
+        for p in range(n):
+            is_fwd = fwd[p]
+            dirn = 1.0 if is_fwd else -1.0
+            qx = q[p, 0]
+            qy = q[p, 1]
+            cn = cone[p]
+            nlo_angle = atan2(n_lo[p, 1], n_lo[p, 0])
+            found = False
+            tau = 0.0
+            kk = k0[p]
+            entry = 0.0
+            for step in range(max_pieces):
+                if step == 0:
+                    ta = ta0[p]
+                    tb = tb0[p]
+                    first = first0[p]
+                else:
+                    kk = (k0[p] + (step if is_fwd else -step)) % m
+                    if kk < 0:
+                        kk += m
+                    ta = 0.0
+                    tb = 1.0
+                    first = False
+                s_entry = s_knot[kk] if is_fwd else s_knot[kk + 1]
+                if not first and py_mod(sign[p] * (s_entry - s0[p]), total) >= 0.5 * total:
+                    break
+                span = tb - ta
+                entry = ta if is_fwd else tb
+                if not first and line_margin(tab, kk, entry, qx, qy, nlo_angle, cn, gamma) <= 0:
+                    tau = 0.0
+                    found = True
+                    break
+                # the four roots: the moving normal turned by ±γ, then the fixed directions
+                a1x = tab[kk, 2]
+                a1y = tab[kk, 2 + terms]
+                hh = hypot(a1y, -a1x)
+                nmx = a1y / hh
+                nmy = -a1x / hh
+                rad = tab[kk, tab.shape[1] - 1]
+                a0x = tab[kk, 1] - rad * nmx
+                a0y = tab[kk, 1 + terms] - rad * nmy
+                roots[0] = line_root(cg * nmx - sg * nmy, sg * nmx + cg * nmy, a0x, a0y, a1x, a1y, qx, qy)
+                roots[1] = line_root(cmg * nmx - smg * nmy, smg * nmx + cmg * nmy, a0x, a0y, a1x, a1y, qx, qy)
+                roots[2] = line_root(fixed_dirs[p, 0], fixed_dirs[p, 1], a0x, a0y, a1x, a1y, qx, qy)
+                roots[3] = line_root(fixed_dirs[p, 2], fixed_dirs[p, 3], a0x, a0y, a1x, a1y, qx, qy)
+                # progress from the entry, outside (0, span) or NaN -> span; sorted (insertion)
+                cuts[0] = 0.0
+                for e in range(4):
+                    tv = dirn * (roots[e] - entry)
+                    if not (tv > 0 and tv < span):
+                        tv = span
+                    r = e + 1
+                    while r > 1 and cuts[r - 1] > tv:
+                        cuts[r] = cuts[r - 1]
+                        r -= 1
+                    cuts[r] = tv
+                cuts[5] = span
+                # the first non-empty interval whose middle has S >= μ starts the crossing
+                for j in range(5):
+                    if not (cuts[j + 1] > cuts[j]):
+                        continue
+                    mid = 0.5 * (cuts[j] + cuts[j + 1])
+                    h = line_margin(tab, kk, entry + dirn * mid, qx, qy, nlo_angle, cn, gamma)
+                    if h <= 0:
+                        tau = cuts[j]
+                        found = True
+                        break
+                if found:
+                    break
+            if not found:
+                continue
+            hit_k[p] = kk
+            hit_t[p] = entry + dirn * tau
+    return hit_k_arr, hit_t_arr

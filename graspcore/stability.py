@@ -334,6 +334,20 @@ def safe_offsets(
             np.ascontiguousarray(cone), gamma, (m // ahead + 3) * ahead,
         )  # fmt: skip
         return _offsets_of_hits(contour, hit_k, hit_t, sign, s0, m, total)
+    if _COMPILED_MARCH and np.all(kinds == _LINE):
+        # lines only (a polygon read as drawn): each march compiled, stopping at its own crossing;
+        # the trigonometry numpy does per problem or once is done here, so the floats agree
+        n_lo = np.asarray(fixed_normal, dtype=np.float64)
+        fixed_dirs = np.concatenate([_rot(n_lo, -gamma), _rot(_rot(n_lo, cone), gamma)], axis=1)
+        hit_k, hit_t = _stability_c.march_lines(
+            tab, np.ascontiguousarray(k, dtype=np.intp), np.ascontiguousarray(ta), np.ascontiguousarray(tb),
+            np.ascontiguousarray(fwd), np.ascontiguousarray(first), np.ascontiguousarray(sign, dtype=np.float64),
+            np.ascontiguousarray(s0), np.ascontiguousarray(s_knot), float(total),
+            np.ascontiguousarray(fixed_point, dtype=np.float64), np.ascontiguousarray(n_lo),
+            np.ascontiguousarray(cone), np.ascontiguousarray(fixed_dirs), float(np.cos(gamma)), float(np.sin(gamma)),
+            float(np.cos(-gamma)), float(np.sin(-gamma)), gamma, (m // ahead + 3) * ahead,
+        )  # fmt: skip
+        return _offsets_of_hits(contour, hit_k, hit_t, sign, s0, m, total)
     hit_k = np.full(n, -1, dtype=np.intp)
     hit_t = np.zeros(n)
     active = np.ones(n, dtype=bool)

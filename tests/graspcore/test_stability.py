@@ -260,3 +260,32 @@ def test_compiled_march_matches_the_numpy_rounds(name: str, monkeypatch: pytest.
         np.testing.assert_allclose(a, b, rtol=0.0, atol=1e-13 * contour.perimeter)
         # marched crossings, not only the start or the cap
         assert np.any((a > 1e-6 * contour.perimeter) & (a < 0.5 * contour.perimeter))
+
+
+def test_compiled_line_march_is_the_numpy_rounds(monkeypatch: pytest.MonkeyPatch) -> None:
+    """On a contour of lines only (a 240-sided star polygon, read as drawn) the compiled march
+    (``_stability_c.march_lines``) returns the numpy rounds' offsets bit for bit: 400 starts
+    (a quarter exactly at a vertex), both directions, fixed fingers with and without a normal
+    cone, three frictions."""
+    from graspcore import stability
+    from graspcore.path import Path
+
+    rng = np.random.default_rng(3)
+    ang = np.linspace(0.0, 2 * np.pi, 240, endpoint=False)
+    r = 1.0 + 0.1 * np.cos(3 * ang + 0.4) + 0.06 * np.cos(5 * ang + 1.1)
+    contour = Path.polygon(0.025 * np.column_stack([r * np.cos(ang), r * np.sin(ang)])).to_contour()
+    m = contour.n_pieces
+    u = rng.random(400)
+    u[:100] = rng.integers(0, m, 100) / m  # at a vertex: the backward march starts on the piece before
+    sign = np.where(rng.random(400) < 0.5, -1.0, 1.0)
+    other = contour.frame(rng.random(400), with_s=False, with_dkappa=False)
+    cone = np.where(rng.random(400) < 0.3, rng.random(400), 0.0)
+    got = {}
+    for compiled in (True, False):
+        monkeypatch.setattr(stability, "_COMPILED_MARCH", compiled)
+        got[compiled] = [
+            stability.safe_offsets(contour, u, sign, other.r, other.n, mu, fixed_cone=cone) for mu in (0.3, 1.0, 3.0)
+        ]
+    for a, b in zip(got[True], got[False], strict=True):
+        np.testing.assert_array_equal(a, b)
+        assert np.any((a > 1e-6 * contour.perimeter) & (a < 0.5 * contour.perimeter))
