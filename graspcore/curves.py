@@ -219,7 +219,7 @@ def _polygon_sets(contour: Contour, n: int) -> CurveSets:
     clipped to the block and outside the diagonal band of the tracer (1.5 cells of the
     tracing grid :func:`run_grid` would build, so the band is the one the tracer had) and
     returned as a 2-point polyline, exact at both ends. The pairs j > i are tested in the
-    compiled kernel (``_polygon_c.polygon_symmetry``; the others are their mirrors): O(k²)
+    compiled kernel (``_polygon_c.polygon_symmetry_points``; the others are their mirrors): O(k²)
     arithmetic at a few ns a pair, output-sensitive memory, and the segments are stored flat
     in one :class:`Polylines` (a gear of 1,600 sides has 1.2 M of them).
     """
@@ -239,20 +239,13 @@ def _polygon_sets(contour: Contour, n: int) -> CurveSets:
     cells = np.maximum(1.0, np.rint(span * (n / L)))
     band = _DIAGONAL_BAND_CELLS * L / float(np.sum(cells + 1.0))
     # the pairs j > i only, compiled: the block (j, i) holds the mirror s1 <-> s2 of the block
-    # (i, j)'s segment (the field is exactly symmetric under the finger swap, d -> -d)
-    gi, _, p, worst = _polygon_c.polygon_symmetry(
+    # (i, j)'s segment (the field is exactly symmetric under the finger swap, d -> -d); each row
+    # chunk of the numpy search this replaced, its segments then their mirrors (the same order
+    # as before), written in place by the kernel
+    pts, worst = _polygon_c.polygon_symmetry_points(
         np.ascontiguousarray(first), np.ascontiguousarray(t), nrm, np.ascontiguousarray(span), edges, L, band,
-        1e-12 * L,
+        1e-12 * L, max(1, 1_000_000 // m),
     )  # fmt: skip
-    # each row chunk of the numpy search this replaced, its segments then their mirrors (the
-    # same order as before)
-    chunk = max(1, 1_000_000 // m)
-    cut = np.searchsorted(gi, np.arange(0, m + chunk, chunk)).tolist()
-    parts: list[FloatArray] = []
-    for c0, c1 in itertools.pairwise(cut):
-        if c1 > c0:
-            parts.extend((p[c0:c1], p[c0:c1, :, ::-1]))
-    pts = np.concatenate(parts).reshape(-1, 2) if parts else np.zeros((0, 2))
     return CurveSets(
         symmetry=Polylines(pts, np.arange(0, pts.shape[0] + 1, 2)),
         anti_symmetry=(),

@@ -268,3 +268,35 @@ def test_polylines_is_a_sequence_of_read_only_views() -> None:
         pl[3]
     with pytest.raises(ValueError, match="offsets"):
         Polylines(pts, np.array([0, 8]))
+
+
+@pytest.mark.parametrize("chunk", [1, 7, 10_000])
+def test_polygon_symmetry_points_is_the_segments_and_their_mirrors(chunk: int) -> None:
+    """``_polygon_c.polygon_symmetry_points`` writes :func:`polygon_symmetry`'s segments in
+    place, each chunk of rows of pairs followed by its mirrors s1 <-> s2: the same floats, the
+    same order, whatever the chunk (a 90-sided star polygon)."""
+    from graspcore import _polygon_c
+    from graspcore import pieces as _pieces
+    from graspcore.curves import _run_edges
+
+    ang = np.linspace(0.0, 2 * np.pi, 90, endpoint=False)
+    r = 1.0 + 0.15 * np.cos(3 * ang) + 0.05 * np.sin(7 * ang)
+    contour = Path.polygon(np.column_stack([r * np.cos(ang), r * np.sin(ang)])).to_contour()
+    tab = np.asarray(contour.pieces)
+    m, L = tab.shape[0], contour.perimeter
+    first, last = _pieces.end_points(tab)
+    edges = _run_edges(contour, np.arange(m))
+    t = last - first
+    t /= np.hypot(t[:, 0], t[:, 1])[:, None]
+    nrm = np.stack([t[:, 1], -t[:, 0]], axis=1)
+    args = (np.ascontiguousarray(first), np.ascontiguousarray(t), nrm, np.diff(edges), edges, L, 0.01 * L, 1e-12 * L)
+    gi, _, p, worst = _polygon_c.polygon_symmetry(*args)
+    parts = []
+    for c0 in range(0, m, chunk):
+        rows = (gi >= c0) & (gi < c0 + chunk)
+        parts.extend((p[rows], p[rows][:, :, ::-1]))
+    want = np.concatenate(parts).reshape(-1, 2)
+    pts, worst2 = _polygon_c.polygon_symmetry_points(*args, chunk)
+    assert p.shape[0] > 500  # many pairs of sides of a star have a segment
+    np.testing.assert_array_equal(pts, want)
+    assert worst2 == worst < 1e-9
