@@ -604,6 +604,28 @@ def edges_contain(const double[:, :, :, ::1] ends, const Py_ssize_t[::1] fam, co
 # not copying), so the k² pairs' output is written once instead of three times; sym_pair writes
 # a segment's ends in place (a pair without one leaves its slot to the next).
 
+cdef void block_mask(Py_ssize_t i, Py_ssize_t m, const double* fx, const double* fy, const double* tx,
+                     const double* ty, const double* nx, const double* ny, const double* sp,
+                     unsigned char* ok) noexcept nogil:
+    """ok[j] for j > i: the first test of sym_pair (the pair's line of symmetric chords meets
+    the block and n1 != n2), the same floats, in a branch-free loop the compiler vectorises;
+    sym_pair runs on the pairs that pass only (on a star polygon 3 % of them)."""
+    cdef Py_ssize_t j
+    cdef double dx, dy, a, b, c0, f10, f01, f11, lo, hi, li = sp[i]
+    for j in range(i + 1, m):
+        dx = nx[j] - nx[i]
+        dy = ny[j] - ny[i]
+        a = tx[i] * dy - ty[i] * dx
+        b = tx[j] * dy - ty[j] * dx
+        c0 = (fx[j] - fx[i]) * dy - (fy[j] - fy[i]) * dx
+        f10 = c0 - a * li
+        f01 = c0 + b * sp[j]
+        f11 = f10 + b * sp[j]
+        lo = dmin(dmin(c0, f10), dmin(f01, f11))
+        hi = dmax(dmax(c0, f10), dmax(f01, f11))
+        ok[j] = (lo <= 0.0) & (hi >= 0.0) & (dx * dx + dy * dy > 1e-18)
+
+
 def polygon_symmetry_points(const double[:, ::1] first, const double[:, ::1] t, const double[:, ::1] nrm,
                             const double[::1] span, const double[::1] edges, double perimeter, double band,
                             double tol, Py_ssize_t chunk):
@@ -613,32 +635,42 @@ def polygon_symmetry_points(const double[:, ::1] first, const double[:, ::1] t, 
     ``(A0, A1), (B0, B1)`` in lexicographic order, then the same segments mirrored,
     ``(A1, A0), (B1, B0)``. Returns ``(points, worst)``: points (4h, 2), each segment its two
     consecutive points; worst as :func:`polygon_symmetry`."""
-    cdef Py_ssize_t m = first.shape[0], i, j, r0, r1, c, size = 0, cap, nseg, most, base
+    cdef Py_ssize_t m = first.shape[0], i, j, r0, r1, c, size = 0, cap, nseg, base
     cdef double worst = 0.0
     if chunk < 1:
         raise ValueError("polygon_symmetry_points: chunk must be at least 1")
+    # the sides' coordinates one array each, for block_mask's vectorised loop
+    cdef const double[::1] sx = np.ascontiguousarray(first[:, 0]), sy = np.ascontiguousarray(first[:, 1])
+    cdef const double[::1] stx = np.ascontiguousarray(t[:, 0]), sty = np.ascontiguousarray(t[:, 1])
+    cdef const double[::1] snx = np.ascontiguousarray(nrm[:, 0]), sny = np.ascontiguousarray(nrm[:, 1])
+    cdef unsigned char[::1] ok = np.zeros(m + 1, dtype=np.uint8)
     cap = 1 << 16
     arr = np.empty(cap, dtype=np.float64)
     cdef double* out = <double*> cnp.PyArray_DATA(arr)
     r0 = 0
     while r0 < m:
         r1 = r0 + chunk if r0 + chunk < m else m
-        # room for every pair of the chunk and its mirror (pages never written cost nothing)
-        most = 0
-        for i in range(r0, r1):
-            most += m - 1 - i
-        if size + 8 * most > cap:
-            while size + 8 * most > cap:
-                cap *= 2
-            arr.resize(cap, refcheck=False)
-            out = <double*> cnp.PyArray_DATA(arr)
         with nogil:
             nseg = 0
             for i in range(r0, r1):
+                block_mask(i, m, &sx[0], &sy[0], &stx[0], &sty[0], &snx[0], &sny[0], &span[0], &ok[0])
                 for j in range(i + 1, m):
+                    if not ok[j]:
+                        continue
+                    if size + 4 * nseg + 4 > cap:  # doubled (resize zero-fills: O(output) in all)
+                        with gil:
+                            cap *= 2
+                            arr.resize(cap, refcheck=False)
+                            out = <double*> cnp.PyArray_DATA(arr)
                     if sym_pair(&first[0, 0], &t[0, 0], &nrm[0, 0], &span[0], &edges[0], perimeter, band, tol,
                                 i, j, &out[size + 4 * nseg], &worst):
                         nseg += 1
+            if size + 8 * nseg > cap:  # room for the mirrors
+                with gil:
+                    while size + 8 * nseg > cap:
+                        cap *= 2
+                    arr.resize(cap, refcheck=False)
+                    out = <double*> cnp.PyArray_DATA(arr)
             base = size
             size += 4 * nseg
             for c in range(nseg):
