@@ -2,7 +2,8 @@
 """Compiled march of the exact safe offsets on a contour of polynomial pieces (Cython).
 
 The same march as :func:`graspcore.stability.safe_offsets` (its numpy path stays the reference
-and serves lines and arcs): piece by piece from the start, 33 samples of the margin per piece,
+and serves arcs and mixed contours; contours of lines only: :func:`march_lines`, at the end):
+piece by piece from the start, 33 samples of the margin per piece,
 the first bad sample's bracket refined by Illinois. One problem at a time, so a march stops at
 its own first crossing instead of evaluating the pieces ahead that numpy's rounds look at; the
 formulas (Horner, the margin's angles) are the numpy path's, operation for operation.

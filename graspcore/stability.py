@@ -132,8 +132,9 @@ _LINE, _ARC, _CURVE = 0, 1, 2
 _AHEAD = 16  # pieces examined per round of the march
 _CURVE_SAMPLES = 33  # per polynomial piece: the bracket of the first crossing, then bisection
 _SHIFTS = np.arange(-2, 3) * 2.0 * np.pi  # arc angles are unwrapped over |Δθ| <= 2π
-# march contours of polynomial pieces only with the compiled kernel (graspcore/_stability_c.pyx,
-# the same march one problem at a time); False: the numpy rounds below (its reference, in tests)
+# march contours of polynomial pieces only, or of lines only, with the compiled kernels
+# (graspcore/_stability_c.pyx, the same march one problem at a time); False: the numpy rounds
+# below (their reference, in tests; they serve arcs and mixed contours)
 _COMPILED_MARCH = True
 
 
