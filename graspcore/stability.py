@@ -132,8 +132,9 @@ _LINE, _ARC, _CURVE = 0, 1, 2
 _AHEAD = 16  # pieces examined per round of the march
 _CURVE_SAMPLES = 33  # per polynomial piece: the bracket of the first crossing, then bisection
 _SHIFTS = np.arange(-2, 3) * 2.0 * np.pi  # arc angles are unwrapped over |Δθ| <= 2π
-# march contours of polynomial pieces only with the compiled kernel (graspcore/_stability_c.pyx,
-# the same march one problem at a time); False: the numpy rounds below (its reference, in tests)
+# march contours of polynomial pieces only, or of lines only, with the compiled kernels
+# (graspcore/_stability_c.pyx, the same march one problem at a time); False: the numpy rounds
+# below (their reference, in tests; they serve arcs and mixed contours)
 _COMPILED_MARCH = True
 
 
@@ -332,6 +333,20 @@ def safe_offsets(
             np.ascontiguousarray(s0), np.ascontiguousarray(s_knot), float(total),
             np.ascontiguousarray(fixed_point, dtype=np.float64), np.ascontiguousarray(fixed_normal, dtype=np.float64),
             np.ascontiguousarray(cone), gamma, (m // ahead + 3) * ahead,
+        )  # fmt: skip
+        return _offsets_of_hits(contour, hit_k, hit_t, sign, s0, m, total)
+    if _COMPILED_MARCH and np.all(kinds == _LINE):
+        # lines only (a polygon read as drawn): each march compiled, stopping at its own crossing;
+        # the trigonometry numpy does per problem or once is done here, so the floats agree
+        n_lo = np.asarray(fixed_normal, dtype=np.float64)
+        fixed_dirs = np.concatenate([_rot(n_lo, -gamma), _rot(_rot(n_lo, cone), gamma)], axis=1)
+        hit_k, hit_t = _stability_c.march_lines(
+            tab, np.ascontiguousarray(k, dtype=np.intp), np.ascontiguousarray(ta), np.ascontiguousarray(tb),
+            np.ascontiguousarray(fwd), np.ascontiguousarray(first), np.ascontiguousarray(sign, dtype=np.float64),
+            np.ascontiguousarray(s0), np.ascontiguousarray(s_knot), float(total),
+            np.ascontiguousarray(fixed_point, dtype=np.float64), np.ascontiguousarray(n_lo),
+            np.ascontiguousarray(cone), np.ascontiguousarray(fixed_dirs), float(np.cos(gamma)), float(np.sin(gamma)),
+            float(np.cos(-gamma)), float(np.sin(-gamma)), gamma, (m // ahead + 3) * ahead,
         )  # fmt: skip
         return _offsets_of_hits(contour, hit_k, hit_t, sign, s0, m, total)
     hit_k = np.full(n, -1, dtype=np.intp)
