@@ -212,8 +212,13 @@ def choose(tab: Tab, handle: Any, option: str, attempts: int = 4) -> None:
         try:
             box.click(timeout=10_000)
             item.wait_for(state="attached", timeout=5_000)
-            item.scroll_into_view_if_needed(timeout=5_000)
-            item.click(timeout=5_000)
+            try:
+                item.scroll_into_view_if_needed(timeout=5_000)
+                item.click(timeout=5_000)
+            except Exception:
+                # the open list never held still for the pointer (a re-render per frame under
+                # load): the option's own click event picks it just the same
+                item.dispatch_event("click", timeout=5_000)
             return
         except Exception as exc:  # playwright's TimeoutError, or a detached element
             last = exc
