@@ -251,8 +251,6 @@ def mjcf(
             f'<joint name="slide{i}" type="slide" axis="{sign} 0 0" damping="{params.finger_damping:.9g}" '
             f'limited="true" range="-0.05 0.05"/>' + "".join(geoms) + "</body>"
         )
-    flags = "" if s.multiccd else ' <flag multiccd="disable"/>'
-    full = _f17(mass.full_inertia())
     carry_joints = carry_servos = ""
     if carry:
         carry_joints = (
@@ -265,21 +263,7 @@ def mjcf(
             f'<position name="carry_y" joint="carry_y" kp="{kp:.9g}" kv="{kv:.9g}"/>'
             f'<position name="carry_yaw" joint="carry_yaw" kp="{CARRY_YAW_KP:.9g}" kv="{CARRY_YAW_KV:.9g}"/>'
         )
-    return f"""<mujoco model="grasp">
-<compiler angle="radian" boundmass="1e-6" boundinertia="1e-12"/>
-<option timestep="{s.timestep:.9g}" cone="{s.cone}" impratio="{s.impratio:.9g}" integrator="{s.integrator}"
-  noslip_iterations="{int(s.noslip)}">{flags}</option>
-<default><geom solref="{_f(s.solref)}" solimp="{_f(s.solimp)}"/></default>
-<asset>{"".join(assets)}</asset>
-<worldbody>
-<geom name="table" type="plane" size="1 1 0.01" contype="2" conaffinity="2" condim="3" priority="2"
-  friction="{params.table_mu:.9g} 0.001 0" rgba="0.84 0.81 0.75 1"/>
-<body name="object" pos="0 0 0">
-<freejoint name="object"/>
-<inertial pos="{_f17(mass.com)}" mass="{mass.mass:.17g}" fullinertia="{full}"/>
-{pieces}
-<geom name="hull" type="mesh" mesh="hull" contype="2" conaffinity="2" condim="3" rgba="0 0 0 0" group="3"/>
-</body>
+    return f"""{_world_head("grasp", params, mass, assets, pieces)}
 <body name="hand" pos="{_f17(hand_pos)}" quat="{_f17(hand_quat)}" gravcomp="1">
 <inertial pos="0 0 0" mass="{params.hand_mass:.9g}" diaginertia="1e-3 1e-3 1e-3"/>
 {carry_joints}<joint name="lift" type="slide" axis="0 0 1"/>
@@ -293,6 +277,29 @@ def mjcf(
 <position name="lift" joint="lift" kp="{params.hand_kp:.9g}" kv="{params.hand_kv:.9g}"/>
 {carry_servos}</actuator>
 </mujoco>"""
+
+
+def _world_head(model: str, params: PhysicsParams, mass: MassProperties, assets: list[str], pieces: str) -> str:
+    """The MJCF shared by every gripper's model: the solver options, the table and the object
+    (its convex ``pieces`` for contacts, its hull mesh for the table, its exact mass properties),
+    up to where the gripper's bodies begin inside ``<worldbody>``."""
+    s = params.settings
+    flags = "" if s.multiccd else ' <flag multiccd="disable"/>'
+    return f"""<mujoco model="{model}">
+<compiler angle="radian" boundmass="1e-6" boundinertia="1e-12"/>
+<option timestep="{s.timestep:.9g}" cone="{s.cone}" impratio="{s.impratio:.9g}" integrator="{s.integrator}"
+  noslip_iterations="{int(s.noslip)}">{flags}</option>
+<default><geom solref="{_f(s.solref)}" solimp="{_f(s.solimp)}"/></default>
+<asset>{"".join(assets)}</asset>
+<worldbody>
+<geom name="table" type="plane" size="1 1 0.01" contype="2" conaffinity="2" condim="3" priority="2"
+  friction="{params.table_mu:.9g} 0.001 0" rgba="0.84 0.81 0.75 1"/>
+<body name="object" pos="0 0 0">
+<freejoint name="object"/>
+<inertial pos="{_f17(mass.com)}" mass="{mass.mass:.17g}" fullinertia="{_f17(mass.full_inertia())}"/>
+{pieces}
+<geom name="hull" type="mesh" mesh="hull" contype="2" conaffinity="2" condim="3" rgba="0 0 0 0" group="3"/>
+</body>"""
 
 
 class GraspModel:

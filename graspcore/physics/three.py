@@ -27,9 +27,8 @@ from graspcore.physics.model import (
     LINE_PAD_HALF_HEIGHT,
     PhysicsParams,
     SimulationError,
-    _f,
-    _f17,
     _prism,
+    _world_head,
     contact_heights,
     contact_torsion,
     mujoco_module,
@@ -163,26 +162,11 @@ def three_mjcf(
         f'<body name="jaw" pos="0 0 0">{inertial(jaw_mass)}<joint name="slide_jaw" type="slide" axis="-1 0 0" {slide}/>'
         f"{pair}</body>"
     )
-    flags = "" if s.multiccd else ' <flag multiccd="disable"/>'
     excludes = "".join(
         f'<exclude body1="{a}" body2="{b}"/>'
         for a, b in (("thumb", "fingerA"), ("thumb", "fingerB"), ("fingerA", "fingerB"), ("hand", "object"))
     )
-    return f"""<mujoco model="thumb_pair">
-<compiler angle="radian" boundmass="1e-6" boundinertia="1e-12"/>
-<option timestep="{s.timestep:.9g}" cone="{s.cone}" impratio="{s.impratio:.9g}" integrator="{s.integrator}"
-  noslip_iterations="{int(s.noslip)}">{flags}</option>
-<default><geom solref="{_f(s.solref)}" solimp="{_f(s.solimp)}"/></default>
-<asset>{"".join(assets)}</asset>
-<worldbody>
-<geom name="table" type="plane" size="1 1 0.01" contype="2" conaffinity="2" condim="3" priority="2"
-  friction="{params.table_mu:.9g} 0.001 0" rgba="0.84 0.81 0.75 1"/>
-<body name="object" pos="0 0 0">
-<freejoint name="object"/>
-<inertial pos="{_f17(mass.com)}" mass="{mass.mass:.17g}" fullinertia="{_f17(mass.full_inertia())}"/>
-{pieces}
-<geom name="hull" type="mesh" mesh="hull" contype="2" conaffinity="2" condim="3" rgba="0 0 0 0" group="3"/>
-</body>
+    return f"""{_world_head("thumb_pair", params, mass, assets, pieces)}
 <body name="hand" pos="0 0 {0.5 * h:.9g}" gravcomp="1">
 <inertial pos="0 0 0" mass="{params.hand_mass:.9g}" diaginertia="1e-3 1e-3 1e-3"/>
 <joint name="lift" type="slide" axis="0 0 1"/>
