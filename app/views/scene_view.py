@@ -642,6 +642,10 @@ class SceneView:
                 self.playing = False
                 self.replay.disabled = False
                 self.arm.handle.visible = True
+        if not stop.is_set() and t.size:
+            # the part stays where the carry left it: the table's pose is the plan's last one
+            x, y, _, th = _bbox_pose(poses[-1], origin)
+            self.arm.set_pose(ObjectPose(x, y, th))
 
     def _status(self, text: str) -> None:
         if self.status.content != text:
