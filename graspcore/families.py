@@ -885,7 +885,6 @@ def disc_offset(contour: Contour, rho: float) -> FingerOffset:
     return result
 
 
-
 def offset_of(contour: Contour) -> FingerOffset | None:
     """The :class:`FingerOffset` whose ``contour`` is ``contour`` (built by :func:`disc_offset`
     or :func:`finger_offset` and still alive), else None (the contour is a part itself)."""
