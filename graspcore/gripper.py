@@ -585,78 +585,118 @@ def best_reachable_member(
     ------
     ValueError : the seed carries no ``u_ends`` or ``samples`` < 2.
     """
+    return best_reachable_members(contour, [seed], gripper, mu, samples, part, on_part, on_parts)[0]
+
+
+def best_reachable_members(
+    contour: Contour, seeds: Sequence[FamilySeed], gripper: GripperModel, mu: float | None = None,
+    samples: int = _MEMBER_SAMPLES, part: Contour | None = None, on_part: Callable[[Grasp], Grasp] | None = None,
+    on_parts: Callable[[list[Grasp]], list[Grasp]] | None = None,
+) -> list[tuple[FamilySeed, FloatArray]]:  # fmt: skip
+    """:func:`best_reachable_member` of each of ``seeds`` (same arguments), identical results;
+    the reach checks of all the families' samples, of each bisection round and of the runs'
+    middles are made in one call each (a part's families share the per-call cost)."""
     from graspcore.families import _as_family_seed
     from graspcore.grasp import evaluate_grasps
     from graspcore.seeds import _make_seeds
     from graspcore.stability import safe_intervals, stability_scores
 
-    ue = np.asarray(seed.u_ends, dtype=np.float64)
-    if ue.shape != (2, 2) or not np.all(np.isfinite(ue)):
-        raise ValueError("best_reachable_member: the family seed has no u_ends (build it with the analysis)")
     if samples < 2:
         raise ValueError(f"best_reachable_member: samples must be >= 2, got {samples}")
-    mu = float(seed.mu_static if mu is None else mu)
     m = contour.n_pieces
-    # each finger stays on its piece; the ends are kept off the joints (one-sided frames)
-    piece = np.minimum(np.floor(0.5 * (ue[0] + ue[1]) * m), m - 1)
-    u_lo, u_hi = (piece + 1e-12) / m, (piece + 1 - 1e-12) / m
+    ues: list[FloatArray] = []
+    bounds: list[tuple[FloatArray, FloatArray]] = []
+    for seed in seeds:
+        ue = np.asarray(seed.u_ends, dtype=np.float64)
+        if ue.shape != (2, 2) or not np.all(np.isfinite(ue)):
+            raise ValueError("best_reachable_member: the family seed has no u_ends (build it with the analysis)")
+        # each finger stays on its piece; the ends are kept off the joints (one-sided frames)
+        piece = np.minimum(np.floor(0.5 * (ue[0] + ue[1]) * m), m - 1)
+        ues.append(ue)
+        bounds.append(((piece + 1e-12) / m, (piece + 1 - 1e-12) / m))
 
-    def members(lam: FloatArray) -> FloatArray:
+    def members(f: int, lam: FloatArray) -> FloatArray:
+        ue = ues[f]
         u = (1.0 - lam)[:, None] * ue[0] + lam[:, None] * ue[1]
-        return np.clip(u, u_lo, u_hi)
+        return np.clip(u, bounds[f][0], bounds[f][1])
 
-    def reach(lam: FloatArray) -> NDArray[np.bool_]:
-        u = members(lam)
+    body = contour if part is None else part
+
+    def reach(asked: list[tuple[int, FloatArray]]) -> list[NDArray[np.bool_]]:
+        """The reach of members ``lam`` of family ``f`` for each (f, lam), in one batch."""
+        sizes = [lam.size for _, lam in asked]
+        if sum(sizes) == 0:
+            return [np.zeros(0, dtype=bool) for _ in asked]
+        u = np.concatenate([members(f, lam) for f, lam in asked])
         grasps = evaluate_grasps(contour, u[:, 0].copy(), u[:, 1].copy())
         if on_parts is not None:
             grasps = on_parts(list(grasps))
         elif on_part is not None:
             grasps = [on_part(g) for g in grasps]
-        body = contour if part is None else part
-        return np.array([r.reachable for r in reachability(body, grasps, gripper)], dtype=bool)
+        ok = np.array([r.reachable for r in reachability(body, grasps, gripper)], dtype=bool)
+        return np.split(ok, np.cumsum(sizes)[:-1])
 
-    ext = np.asarray(seed.extent, dtype=np.float64)
     lam = np.linspace(0.0, 1.0, samples)
-    ok = reach(lam)
-    if not np.any(ok):
-        empty = np.zeros((0, 2, 2))
-        return replace(seed, reachable_extent=empty), empty
-    # each change between neighbouring samples: bisect (a reachable, b not) to the tolerance
-    span = float(np.max(np.abs(ext[1] - ext[0])))
+    oks = reach([(f, lam) for f in range(len(seeds))])
+    out: list[tuple[FamilySeed, FloatArray] | None] = [None] * len(seeds)
+    live = []
     step = 1.0 / (samples - 1)
     tol = _EXTENT_TOL * contour.size
-    iterations = max(1, math.ceil(math.log2(max(span * step / tol, 1.0))))
-    change = np.flatnonzero(ok[1:] != ok[:-1])
-    a = np.where(ok[change], lam[change], lam[change + 1])
-    b = np.where(ok[change], lam[change + 1], lam[change])
-    for _ in range(iterations):
-        mid = 0.5 * (a + b)
-        r = reach(mid)
-        a = np.where(r, mid, a)
-        b = np.where(r, b, mid)
-    starts = [0.0] if ok[0] else []
-    stops = []
-    for c, edge in zip(change, a, strict=True):
-        (stops if ok[c] else starts).append(float(edge))
-    if ok[-1]:
-        stops.append(1.0)
-    runs = np.array(list(zip(starts, stops, strict=True)))
-    reachable = (1.0 - runs)[:, :, None] * ext[0][None, None, :] + runs[:, :, None] * ext[1][None, None, :]
+    rounds: dict[int, int] = {}
+    ab: dict[int, tuple[FloatArray, FloatArray]] = {}
+    changes: dict[int, NDArray[np.intp]] = {}
+    for f, seed in enumerate(seeds):
+        ok = oks[f]
+        if not np.any(ok):
+            empty = np.zeros((0, 2, 2))
+            out[f] = (replace(seed, reachable_extent=empty), empty)
+            continue
+        live.append(f)
+        # each change between neighbouring samples: bisect (a reachable, b not) to the tolerance
+        ext = np.asarray(seed.extent, dtype=np.float64)
+        span = float(np.max(np.abs(ext[1] - ext[0])))
+        rounds[f] = max(1, math.ceil(math.log2(max(span * step / tol, 1.0))))
+        change = np.flatnonzero(ok[1:] != ok[:-1])
+        changes[f] = change
+        ab[f] = (np.where(ok[change], lam[change], lam[change + 1]), np.where(ok[change], lam[change + 1], lam[change]))
+    for it in range(max(rounds.values(), default=0)):
+        going = [f for f in live if it < rounds[f]]
+        mids = [0.5 * (ab[f][0] + ab[f][1]) for f in going]
+        for f, mid, r in zip(going, mids, reach(list(zip(going, mids, strict=True))), strict=True):
+            a, b = ab[f]
+            ab[f] = (np.where(r, mid, a), np.where(r, b, mid))
+    runs_of: dict[int, FloatArray] = {}
+    for f in live:
+        ok, change = oks[f], changes[f]
+        starts = [0.0] if ok[0] else []
+        stops = []
+        for c, edge in zip(change, ab[f][0], strict=True):
+            (stops if ok[c] else starts).append(float(edge))
+        if ok[-1]:
+            stops.append(1.0)
+        runs_of[f] = np.array(list(zip(starts, stops, strict=True)))
     # the best member: the largest safe range among the reachable samples, the runs' ends and
     # their middles; of equal ones (a family's ranges are often equal along it), the one
     # farthest inside its run, which leaves the most room to place the fingers
-    middles = runs.mean(axis=1)
-    middles = middles[reach(middles)]
-    cand = np.unique(np.concatenate([lam[ok], runs.ravel(), middles]))
-    u = members(cand)
-    score = stability_scores(safe_intervals(contour, u[:, 0].copy(), u[:, 1].copy(), mu))
-    run_of = np.clip(np.searchsorted(runs[:, 0], cand, side="right") - 1, 0, len(runs) - 1)
-    room = np.minimum(cand - runs[run_of, 0], runs[run_of, 1] - cand)
-    near_best = np.flatnonzero(score >= float(np.max(score)) - tol)
-    pick = int(near_best[np.argmax(room[near_best])])
-    rep = _make_seeds(contour, [("1", float(u[pick, 0]), float(u[pick, 1]), 0.0)], mu, [False])[0]
-    member = _as_family_seed(rep, ext, seed.family_kind, ue.copy(), reachable)
-    return replace(member, rank=seed.rank, on_hull=member.on_hull or seed.on_hull), reachable
+    middles_of = {f: runs_of[f].mean(axis=1) for f in live}
+    for f, r in zip(live, reach([(f, middles_of[f]) for f in live]), strict=True):
+        middles_of[f] = middles_of[f][r]
+    for f in live:
+        seed, ue, ok, runs = seeds[f], ues[f], oks[f], runs_of[f]
+        mu_f = float(seed.mu_static if mu is None else mu)
+        ext = np.asarray(seed.extent, dtype=np.float64)
+        reachable = (1.0 - runs)[:, :, None] * ext[0][None, None, :] + runs[:, :, None] * ext[1][None, None, :]
+        cand = np.unique(np.concatenate([lam[ok], runs.ravel(), middles_of[f]]))
+        u = members(f, cand)
+        score = stability_scores(safe_intervals(contour, u[:, 0].copy(), u[:, 1].copy(), mu_f))
+        run_of = np.clip(np.searchsorted(runs[:, 0], cand, side="right") - 1, 0, len(runs) - 1)
+        room = np.minimum(cand - runs[run_of, 0], runs[run_of, 1] - cand)
+        near_best = np.flatnonzero(score >= float(np.max(score)) - tol)
+        pick = int(near_best[np.argmax(room[near_best])])
+        rep = _make_seeds(contour, [("1", float(u[pick, 0]), float(u[pick, 1]), 0.0)], mu_f, [False])[0]
+        member = _as_family_seed(rep, ext, seed.family_kind, ue.copy(), reachable)
+        out[f] = (replace(member, rank=seed.rank, on_hull=member.on_hull or seed.on_hull), reachable)
+    return [o for o in out if o is not None]
 
 
 def _contact_failed(fails: list[tuple[str, str]]) -> bool:

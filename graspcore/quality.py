@@ -325,7 +325,8 @@ def p_hold(
     coarse = integrate(cells)
     for level in range(max_level + 1):
         kids = children(cells)
-        fine = integrate(kids).reshape(4, -1).sum(axis=0)
+        each = integrate(kids).reshape(4, -1)
+        fine = each.sum(axis=0)
         done = (np.abs(fine - coarse) <= atol) | (level == max_level)
         total += float(np.sum(fine[done]))
         keep = ~done
@@ -333,7 +334,7 @@ def p_hold(
             break
         sel = np.flatnonzero(keep)
         cells = kids.reshape(4, -1, 4)[:, sel].reshape(-1, 4)
-        coarse = integrate(cells)  # (the children's own estimates, again: a cache is not worth it)
+        coarse = each[:, sel].ravel()  # the kept children's own estimates: integrated just above
     return float(min(max(total, 0.0), 1.0))
 
 

@@ -398,21 +398,23 @@ def design_row(
 
 def _families_over_extent(analysis: Analysis, spec: DesignSpec) -> tuple[Seed, ...]:
     """The analysis' minima with each family judged over its extent
-    (:func:`~graspcore.gripper.best_reachable_member`, the reach checked on the part at the
+    (:func:`~graspcore.gripper.best_reachable_members`, the reach checked on the part at the
     members' contacts): one with a reachable member is represented by its best one; re-ranked."""
     from graspcore.families import FamilySeed
-    from graspcore.gripper import best_reachable_member
+    from graspcore.gripper import best_reachable_members
 
     minima = analysis.minima()
     out = list(minima)
     changed = False
-    for i, sd in enumerate(out):
-        if isinstance(sd, FamilySeed):
-            member, extent = best_reachable_member(
-                analysis.contour, sd, spec.gripper, spec.mu, part=analysis.part, on_parts=analysis.on_parts
-            )
-            if len(extent):
-                out[i], changed = member, True
+    at = [i for i, sd in enumerate(out) if isinstance(sd, FamilySeed)]
+    fams = [sd for sd in out if isinstance(sd, FamilySeed)]
+    # all the part's families at once: one reach call per stage instead of one per family
+    judged = best_reachable_members(
+        analysis.contour, fams, spec.gripper, spec.mu, part=analysis.part, on_parts=analysis.on_parts
+    )
+    for i, (member, extent) in zip(at, judged, strict=True):
+        if len(extent):
+            out[i], changed = member, True
     return rank_seeds(out) if changed else minima
 
 
