@@ -702,25 +702,30 @@ def fit_points(
     # robust per-coordinate noise level from second differences (σ√6 for white noise)
     second = np.roll(pts, 1, axis=0) - 2 * pts + np.roll(pts, -1, axis=0)
     noise = float(1.4826 * np.median(np.abs(second)) / math.sqrt(6.0))
+    resume: tuple[FloatArray, FloatArray] | None = None
     for count in _CANDIDATE_COUNTS:
         if count > max(m // 2, degree + 1):
             break
+        state: list[tuple[FloatArray, FloatArray]] = []
         try:
-            res = _fit_fixed(pts, count, degree, smoothing, size, iterations=2)
+            res = _fit_fixed(pts, count, degree, smoothing, size, iterations=2, state=state)
         except ContourError:
             continue
         if res.max_error <= tol * size:
-            best = res
+            best, resume = res, state[0]
             break
         # at the noise floor more control points only fit the noise: stop after two stalls
         stalled = stalled + 1 if res.rms > 0.9 * last_rms and res.rms < 3.0 * noise else 0
         if stalled >= 2:
             break
         if res.rms < last_rms:
-            best, last_rms = res, res.rms
+            best, last_rms, resume = res, res.rms, state[0]
     if best is None:
         raise ContourError("could not fit a simple closed spline to these points")
-    return _in_input_order(_fit_fixed(pts, best.contour.n_control, degree, smoothing, size), order, clockwise)
+    # the final fit's first three solves are the search's (the same u from the chord
+    # parameters): it continues from the search's last solve instead of repeating them
+    final = _fit_fixed(pts, best.contour.n_control, degree, smoothing, size, resume=resume, resume_at=2)
+    return _in_input_order(final, order, clockwise)
 
 
 def _in_input_order(fit: FitResult, order: NDArray[np.intp], clockwise: bool) -> FitResult:
@@ -779,19 +784,47 @@ def _periodic_second_difference(n: int) -> Any:
     return sparse.csr_matrix((vals, (rows, cols)), shape=(n, n))
 
 
-def _fit_fixed(pts: FloatArray, n: int, k: int, smoothing: float, size: float, iterations: int = 6) -> FitResult:
-    """Least squares with ``n`` control points, alternating with parameter correction."""
+def _fit_fixed(
+    pts: FloatArray,
+    n: int,
+    k: int,
+    smoothing: float,
+    size: float,
+    iterations: int = 6,
+    state: list[tuple[FloatArray, FloatArray]] | None = None,
+    resume: tuple[FloatArray, FloatArray] | None = None,
+    resume_at: int = 0,
+) -> FitResult:
+    """Least squares with ``n`` control points, alternating with parameter correction.
+
+    ``state``: a list that receives (u, control points) of the last solve. ``resume``: such a
+    pair from a run of the same ``pts``, ``n``, ``k`` and ``smoothing`` that ended after its
+    solve number ``resume_at``; the alternation continues from it, with the same result as
+    repeating those solves.
+    """
     from scipy import sparse
     from scipy.sparse import linalg as splinalg
 
     m = pts.shape[0]
-    chord = np.hypot(*(np.roll(pts, -1, axis=0) - pts).T)
-    u = np.concatenate([[0.0], np.cumsum(chord)[:-1]]) / chord.sum()
-    d2 = _periodic_second_difference(n)
+    if resume is None:
+        chord = np.hypot(*(np.roll(pts, -1, axis=0) - pts).T)
+        u = np.concatenate([[0.0], np.cumsum(chord)[:-1]]) / chord.sum()
+        first = 0
+    else:
+        u, first = resume[0], resume_at
     # the normal equations are a periodic band: sparse LU keeps them O(n)
-    regular = smoothing * (m / n) * (d2.T @ d2) + sparse.identity(n) * 1e-14 * (m * (k + 1) / n)
+    regular = sparse.identity(n, format="csc") * 1e-14 * (m * (k + 1) / n)
+    if smoothing != 0:  # (a zero penalty's zeros would be dropped from the sum anyway)
+        d2 = _periodic_second_difference(n)
+        regular = smoothing * (m / n) * (d2.T @ d2) + regular
     ctrl = np.zeros((n, 2))
-    for it in range(iterations + 1):
+    for it in range(first, iterations + 1):
+        if it == first and resume is not None:
+            ctrl = resume[1]  # the resumed run's solve at these u
+            if it == iterations:
+                break
+            u = _project(ctrl, k, pts, u)
+            continue
         cols, w = _basis_rows(u, n, k)
         a_mat = sparse.csr_matrix((w.ravel(), (np.repeat(np.arange(m), k + 1), cols.ravel())), shape=(m, n))
         normal = (a_mat.T @ a_mat + regular).tocsc()
@@ -804,6 +837,8 @@ def _fit_fixed(pts: FloatArray, n: int, k: int, smoothing: float, size: float, i
         if it == iterations:
             break
         u = _project(ctrl, k, pts, u)
+    if state is not None:
+        state.append((u, ctrl))
     contour = Contour.from_control_points(ctrl, k)
     # the contour may have been reversed: project in its own parametrisation
     u_c = -k / n - u if contour.input_was_clockwise else u
