@@ -22,6 +22,7 @@ table are the app's business.
 
 from __future__ import annotations
 
+import itertools
 import math
 import threading
 import weakref
@@ -328,19 +329,15 @@ def body_distance(
     radii = half + reach + body.h_max
     m = body.points.shape[0]
     hits = body.tree.query_ball_point(mid, radii)
-    rows: list[NDArray[np.intp]] = []
-    cols: list[NDArray[np.intp]] = []
-    for i, idx in enumerate(hits):
-        if not idx:
-            continue
-        v = np.asarray(idx, dtype=np.intp)
-        e = np.unique(np.concatenate([v, (v - 1) % m]))  # edges (j, j + 1) touching a near vertex
-        rows.append(np.full(e.size, i, dtype=np.intp))
-        cols.append(e)
-    if not rows:
+    sizes = np.fromiter((len(h) for h in hits), dtype=np.intp, count=k)
+    total = int(sizes.sum())
+    if total == 0:
         return out
-    r = np.concatenate(rows)
-    c = np.concatenate(cols)
+    v = np.fromiter(itertools.chain.from_iterable(hits), dtype=np.intp, count=total)
+    i = np.repeat(np.arange(k, dtype=np.intp), sizes)
+    # the edges (j, j + 1) touching a near vertex, once per query, ordered by query then edge
+    key = np.unique(np.concatenate([i * m + v, i * m + (v - 1) % m]))
+    r, c = key // m, key % m
     q0 = body.points[c]
     q1 = body.points[(c + 1) % m]
     d = segment_segment_distance(pa[r], pb[r], q0, q1)
