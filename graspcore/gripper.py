@@ -590,9 +590,16 @@ def best_reachable_members(
     samples: int = _MEMBER_SAMPLES, part: Contour | None = None, on_part: Callable[[Grasp], Grasp] | None = None,
     on_parts: Callable[[list[Grasp]], list[Grasp]] | None = None,
 ) -> list[tuple[FamilySeed, FloatArray]]:  # fmt: skip
-    """:func:`best_reachable_member` of each of ``seeds`` (same arguments), identical results;
-    the reach checks of all the families' samples, of each bisection round and of the runs'
-    middles are made in one call each (a part's families share the per-call cost)."""
+    """:func:`best_reachable_member` of each of ``seeds`` (same arguments, same arithmetic per
+    family); the reach checks of all the families' samples, of each bisection round and of the
+    runs' middles are made in one :func:`reachability` call each (a part's families share the
+    per-call cost). A grasp's reach does not depend on the grasps checked with it, up to the
+    round-off of :func:`curve_distance`'s Newton steps, which stop together for a call.
+
+    Returns
+    -------
+    One (member, reachable_extent) per seed, in order, as :func:`best_reachable_member`.
+    """
     from graspcore.families import _as_family_seed
     from graspcore.grasp import evaluate_grasps
     from graspcore.seeds import _make_seeds
