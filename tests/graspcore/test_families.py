@@ -230,3 +230,21 @@ def test_best_reachable_member_rejects_a_seed_without_its_ends() -> None:
     contour, fams = _family_seeds_of("slot.dxf")
     with pytest.raises(ValueError, match="u_ends"):
         best_reachable_member(contour, replace(fams[0], u_ends=np.full((2, 2), np.nan)), _thin_2mm_40mm())
+
+
+def test_best_reachable_members_equals_one_family_at_a_time() -> None:
+    """All of a part's families judged in one batch of reach checks give each family's
+    result as judged alone: the notched plate's families (one under the notch, others not)."""
+    from graspcore.gripper import best_reachable_member, best_reachable_members
+
+    contour, fams = _family_seeds_of("notched_plate.dxf")
+    gripper = _thin_2mm_40mm()
+    together = best_reachable_members(contour, fams, gripper)
+    assert len(together) == len(fams) >= 2
+    assert any(len(e) for _, e in together) and any(not len(e) for _, e in together)
+    for sd, (member, extent) in zip(fams, together, strict=True):
+        alone, alone_extent = best_reachable_member(contour, sd, gripper)
+        assert np.array_equal(extent, alone_extent)
+        assert np.array_equal(member.grasp.u, alone.grasp.u)
+        assert np.array_equal(member.safe_range, alone.safe_range)
+    assert best_reachable_members(contour, [], gripper) == []
