@@ -855,15 +855,15 @@ def _project(ctrl: FloatArray, k: int, pts: FloatArray, u: FloatArray) -> FloatA
     c0 = np.einsum("me,jmd->jed", mat, ctrl[idx])
     c1 = _poly_derivative(c0) * n
     c2 = _poly_derivative(c1) * n
+    c012 = np.stack([c0, c1, c2], axis=2)  # (n, k+1, 3, 2): one gather per step
     uu = u.copy()
     for _ in range(8):
         x = np.mod(uu, 1.0) * n
         j = np.minimum(np.floor(x).astype(np.intp), n - 1)
         t = x - j
         tp = t[:, None] ** np.arange(k + 1)[None, :]
-        r = np.einsum("me,med->md", tp, c0[j])
-        r1 = np.einsum("me,med->md", tp, c1[j])
-        r2 = np.einsum("me,med->md", tp, c2[j])
+        rr = np.einsum("me,mefd->mfd", tp, c012[j])
+        r, r1, r2 = rr[:, 0], rr[:, 1], rr[:, 2]
         diff = r - pts
         g = np.einsum("ij,ij->i", diff, r1)
         h = np.einsum("ij,ij->i", r1, r1) + np.einsum("ij,ij->i", diff, r2)
