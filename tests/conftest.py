@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import faulthandler
+import os
 
 import numpy as np
 import pytest
@@ -37,3 +38,50 @@ def pytest_unconfigure(config: pytest.Config) -> None:
     90 minutes after every test had passed (a thread of concurrent.futures blocked in recv).
     Past 120 s, every thread's stack is printed and the run exits with status 1."""
     faulthandler.dump_traceback_later(120, exit=True)
+
+
+# Seconds each browser test file took (set-up and calls) in a CI run; a file not listed counts as
+# _BROWSER_DEFAULT_SECONDS. Only the balance of the shards depends on them.
+_BROWSER_SECONDS = {
+    "test_explorer.py": 315,
+    "test_editing.py": 194,
+    "test_capture.py": 160,
+    "test_label_overlap.py": 136,
+    "test_static.py": 112,
+    "test_layout.py": 61,
+    "test_arm.py": 54,
+    "test_physics.py": 50,
+    "test_tours.py": 39,
+    "test_scene.py": 38,
+    "test_certify.py": 38,
+    "test_polygon.py": 17,
+    "test_exports.py": 16,
+}
+_BROWSER_DEFAULT_SECONDS = 30
+
+
+def browser_shards(files: list[str], n: int) -> dict[str, int]:
+    """Each browser test file's shard (0 .. n-1): longest first, each to the least loaded shard."""
+    load = [0] * n
+    out: dict[str, int] = {}
+    for name in sorted(files, key=lambda f: (-_BROWSER_SECONDS.get(f, _BROWSER_DEFAULT_SECONDS), f)):
+        k = min(range(n), key=lambda j: (load[j], j))
+        out[name] = k
+        load[k] += _BROWSER_SECONDS.get(name, _BROWSER_DEFAULT_SECONDS)
+    return out
+
+
+def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
+    """With GRASP_BROWSER_SHARD=i/n (scripts/test), keep only the browser test files of shard i,
+    so that n processes, each with its own server and Chromium, share the browser tests."""
+    spec = os.environ.get("GRASP_BROWSER_SHARD")
+    if not spec:
+        return
+    i, n = (int(v) for v in spec.split("/"))
+    browser = [item for item in items if item.get_closest_marker("browser")]
+    shard = browser_shards(sorted({item.path.name for item in browser}), n)
+    drop = [item for item in browser if shard[item.path.name] != i]
+    if drop:
+        config.hook.pytest_deselected(items=drop)
+        gone = set(map(id, drop))
+        items[:] = [item for item in items if id(item) not in gone]

@@ -94,17 +94,24 @@ class ThreeView:
         z = Z_SELECTION
         half = float(np.arctan(mu))
         segs, verts = [], []
+        centres = p - inward * FINGER_RADIUS  # the fingers sit outside, touching the contour
+        labs = centres - inward * 0.03
+        texts = list(PAIR_LABELS)
+        if np.hypot(*(labs[2] - labs[1])) < 1.25 * FONT_TICK:
+            # a pair closer than its letters (d → 0): one label for both, between them
+            labs[1] = 0.5 * (labs[1] + labs[2])
+            texts[1], texts[2] = f"{PAIR_LABELS[1]},{PAIR_LABELS[2]}", ""
         for i in range(3):
             rgb = three.THUMB_RGB if i == 0 else three.PAIR_RGB
-            c = p[i] - inward[i] * FINGER_RADIUS  # the finger sits outside, touching the contour
+            c = centres[i]
             self.scene.add_icosphere(
                 f"/grasp/three/finger{i}", FINGER_RADIUS * (1.0 if i == 0 else 0.8), rgb,
                 position=(float(c[0]), float(c[1]), z + 0.01),
             )  # fmt: skip
-            lab = c - inward[i] * 0.03
+            lab = labs[i]
             self.scene.add_label(
                 f"/grasp/three/label{i}",
-                PAIR_LABELS[i],
+                texts[i],
                 position=(float(lab[0]), float(lab[1]), z),
                 anchor="center-center",
                 font_size_mode="scene",
