@@ -96,7 +96,7 @@ class ThreeView:
         segs, verts = [], []
         centres = p - inward * FINGER_RADIUS  # the fingers sit outside, touching the contour
         labs = centres - inward * 0.03
-        texts = list(PAIR_LABELS)
+        texts: list[str] = list(PAIR_LABELS)
         if np.hypot(*(labs[2] - labs[1])) < 1.25 * FONT_TICK:
             # a pair closer than its letters (d → 0): one label for both, between them
             labs[1] = 0.5 * (labs[1] + labs[2])
