@@ -209,13 +209,6 @@ def mjcf(
         placed = (np.array([0.0, 0.0, 0.5 * params.thickness]), np.array([1.0, 0, 0, 0]), np.zeros((2, 3)), 0.5)
     hand_pos, hand_quat, finger_pos, mu = placed
     h = params.thickness
-    assets = [f'<mesh name="piece{k}" vertex="{_prism(p, h)}"/>' for k, p in enumerate(dec.piece_points())]
-    assets.append(f'<mesh name="hull" vertex="{_prism(dec.vertices[list(dec.hull)], h)}"/>')
-    pieces = "\n".join(
-        f'<geom name="piece{k}" type="mesh" mesh="piece{k}" contype="1" conaffinity="1" condim="4" '
-        f'rgba="0.77 0.59 0.38 1" group="1"/>'
-        for k in range(len(dec.pieces))
-    )
     half_len = 0.5 * h + 0.014  # the fingers reach above and below the object (never touch the table)
     heights = contact_heights(params)
     pad = min(LINE_PAD_HALF_HEIGHT, 0.25 * h / max(1, heights.size))
@@ -263,7 +256,7 @@ def mjcf(
             f'<position name="carry_y" joint="carry_y" kp="{kp:.9g}" kv="{kv:.9g}"/>'
             f'<position name="carry_yaw" joint="carry_yaw" kp="{CARRY_YAW_KP:.9g}" kv="{CARRY_YAW_KV:.9g}"/>'
         )
-    return f"""{_world_head("grasp", params, mass, assets, pieces)}
+    return f"""{_world_head("grasp", params, mass, dec)}
 <body name="hand" pos="{_f17(hand_pos)}" quat="{_f17(hand_quat)}" gravcomp="1">
 <inertial pos="0 0 0" mass="{params.hand_mass:.9g}" diaginertia="1e-3 1e-3 1e-3"/>
 {carry_joints}<joint name="lift" type="slide" axis="0 0 1"/>
@@ -279,11 +272,19 @@ def mjcf(
 </mujoco>"""
 
 
-def _world_head(model: str, params: PhysicsParams, mass: MassProperties, assets: list[str], pieces: str) -> str:
+def _world_head(model: str, params: PhysicsParams, mass: MassProperties, dec: Decomposition) -> str:
     """The MJCF shared by every gripper's model: the solver options, the table and the object
-    (its convex ``pieces`` for contacts, its hull mesh for the table, its exact mass properties),
-    up to where the gripper's bodies begin inside ``<worldbody>``."""
+    (the convex pieces of ``dec`` as prisms for contacts, its hull mesh for the table, its exact
+    mass properties), up to where the gripper's bodies begin inside ``<worldbody>``."""
     s = params.settings
+    h = params.thickness
+    assets = [f'<mesh name="piece{k}" vertex="{_prism(p, h)}"/>' for k, p in enumerate(dec.piece_points())]
+    assets.append(f'<mesh name="hull" vertex="{_prism(dec.vertices[list(dec.hull)], h)}"/>')
+    pieces = "\n".join(
+        f'<geom name="piece{k}" type="mesh" mesh="piece{k}" contype="1" conaffinity="1" condim="4" '
+        f'rgba="0.77 0.59 0.38 1" group="1"/>'
+        for k in range(len(dec.pieces))
+    )
     flags = "" if s.multiccd else ' <flag multiccd="disable"/>'
     return f"""<mujoco model="{model}">
 <compiler angle="radian" boundmass="1e-6" boundinertia="1e-12"/>

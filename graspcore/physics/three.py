@@ -27,7 +27,6 @@ from graspcore.physics.model import (
     LINE_PAD_HALF_HEIGHT,
     PhysicsParams,
     SimulationError,
-    _prism,
     _world_head,
     contact_heights,
     contact_torsion,
@@ -114,13 +113,6 @@ def three_mjcf(
     """The MJCF text of the thumb-and-pair model (grasp placeholders; see :class:`ThreeFingerModel`)."""
     s = params.settings
     h = params.thickness
-    assets = [f'<mesh name="piece{k}" vertex="{_prism(p, h)}"/>' for k, p in enumerate(dec.piece_points())]
-    assets.append(f'<mesh name="hull" vertex="{_prism(dec.vertices[list(dec.hull)], h)}"/>')
-    pieces = "\n".join(
-        f'<geom name="piece{k}" type="mesh" mesh="piece{k}" contype="1" conaffinity="1" condim="4" '
-        f'rgba="0.77 0.59 0.38 1" group="1"/>'
-        for k in range(len(dec.pieces))
-    )
     half_len = 0.5 * h + 0.014
     heights = contact_heights(params)
     pad = min(LINE_PAD_HALF_HEIGHT, 0.25 * h / max(1, heights.size))
@@ -166,7 +158,7 @@ def three_mjcf(
         f'<exclude body1="{a}" body2="{b}"/>'
         for a, b in (("thumb", "fingerA"), ("thumb", "fingerB"), ("fingerA", "fingerB"), ("hand", "object"))
     )
-    return f"""{_world_head("thumb_pair", params, mass, assets, pieces)}
+    return f"""{_world_head("thumb_pair", params, mass, dec)}
 <body name="hand" pos="0 0 {0.5 * h:.9g}" gravcomp="1">
 <inertial pos="0 0 0" mass="{params.hand_mass:.9g}" diaginertia="1e-3 1e-3 1e-3"/>
 <joint name="lift" type="slide" axis="0 0 1"/>
