@@ -179,12 +179,20 @@ def shared_tab(browser: Any, server: App) -> Iterator[Tab]:
 
 
 @pytest.fixture(scope="module")
-def tab_pair(browser: Any, server: App) -> Iterator[tuple[Tab, Tab]]:
-    """Two tabs, two sessions."""
-    a = open_tab(browser, server)
+def tab_pair(shared_tab: Tab, browser: Any, server: App) -> Iterator[tuple[Tab, Tab]]:
+    """Two tabs, two sessions: the module's shared tab, back on the start sample as a user would
+    put it (a tab costs Chromium 10-20 s of CPU to open), and a fresh one."""
+    a = shared_tab
+    if a.app.session.name != server.start_sample:
+        choose(a, a.app.panel.sample, server.start_sample)
+        deadline = time.monotonic() + 30
+        while a.app.session.name != server.start_sample and time.monotonic() < deadline:
+            a.page.wait_for_timeout(100)
+        assert a.app.session.name == server.start_sample, "the shared tab did not go back to the start sample"
+    a.idle()
+    a.close_toasts()
     b = open_tab(browser, server)
     yield a, b
-    a.page.close()
     b.page.close()
 
 

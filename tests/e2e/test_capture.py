@@ -4,16 +4,27 @@ runs from clicks on the table and freezes; a video upload is tracked and scrubbe
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import cv2
 import numpy as np
 import pytest
 
-from tests.e2e.conftest import Tab
+from tests.e2e.conftest import Tab, open_tab
 from tests.graspcore.capture_helpers import renderer
 
 pytestmark = pytest.mark.browser
+
+
+@pytest.fixture(scope="module")
+def tab(browser: Any, server: Any) -> Iterator[Tab]:
+    """One tab for the module: each test uploads its own picture (a tab costs Chromium 10-20 s of
+    CPU to open)."""
+    t = open_tab(browser, server)
+    yield t
+    t.page.close()
 
 
 def _upload(tab: Tab, handle: object, path: Path) -> None:
@@ -34,6 +45,12 @@ def _fill_number(tab: Tab, handle: object, value: float) -> None:
     box.press("Enter")
 
 
+def _open_folder(tab: Tab) -> None:
+    """Open the Capture folder unless an earlier test of the module left it open."""
+    if not tab.page.locator(f"[id='{tab.app.capture.panel.scale._impl.uuid}']").is_visible():
+        tab.page.get_by_text("Capture", exact=True).first.click()
+
+
 def _scene_has(tab: Tab, name: str) -> bool:
     return bool(tab.page.evaluate("(n) => window.__viserSceneTree.getState()[n] !== undefined", name))
 
@@ -46,7 +63,7 @@ def test_photo_snake_and_video(tab: Tab, tmp_path: Path) -> None:
     assert ok
     photo.write_bytes(buf.tobytes())
     cap = tab.app.capture
-    tab.page.get_by_text("Capture", exact=True).first.click()  # open the folder
+    _open_folder(tab)
     # 1. a photo without a marker: traced at once, but nothing is analysed until the scale is entered
     before = tab.app.session.name
     _upload(tab, cap.panel.upload_image, photo)
@@ -107,7 +124,7 @@ def test_marker_scale_and_choosing_an_object(tab: Tab, tmp_path: Path) -> None:
 
     path = Path(__file__).resolve().parents[2] / "samples" / "capture" / "two_objects.png"
     cap = tab.app.capture
-    tab.page.get_by_text("Capture", exact=True).first.click()
+    _open_folder(tab)
     _upload(tab, cap.panel.upload_image, path)
     _wait_status(tab, "2 objects in the picture")
     assert cap.wait_idle(30)
@@ -146,7 +163,7 @@ def test_a_photographed_box_becomes_an_editable_polygon(tab: Tab) -> None:
     polygon of 4 vertices (60 x 38 mm) and the analysis reports the box's 2 type 1 families."""
     path = Path(__file__).resolve().parents[2] / "samples" / "capture" / "box.png"
     cap = tab.app.capture
-    tab.page.get_by_text("Capture", exact=True).first.click()
+    _open_folder(tab)
     _upload(tab, cap.panel.upload_image, path)
     _wait_status(tab, "4 lines, fit RMS")
     assert cap.wait_idle(30)

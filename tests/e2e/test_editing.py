@@ -2,14 +2,23 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from typing import Any
 
 import numpy as np
 import pytest
 
-from tests.e2e.conftest import Tab, choose
+from tests.e2e.conftest import Tab, choose, open_tab
 
 pytestmark = pytest.mark.browser
+
+
+@pytest.fixture(scope="module")
+def tab(browser: Any, server: Any) -> Iterator[Tab]:
+    """One tab for the module: each test leaves it in the drag mode, on a valid contour."""
+    t = open_tab(browser, server)
+    yield t
+    t.page.close()
 
 
 def _click_world(tab: Tab, q: np.ndarray) -> None:
@@ -47,6 +56,8 @@ def test_insert_delete_undo_redo(tab: Tab) -> None:
     _wait(tab, lambda: s.contour.n_control == n)
     tab.idle()
     assert tab.app.result is not None and tab.app.result.contour is s.contour
+    choose(tab, tab.app.panel.edit_mode, "Drag points")  # back to the default mode for the next test
+    _wait(tab, lambda: s.edit_mode == "drag")
 
 
 def test_dragging_into_self_intersection_keeps_last_good_contour(tab: Tab) -> None:

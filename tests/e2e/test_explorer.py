@@ -33,30 +33,6 @@ def test_page_connects_and_renders(shared_tab: Tab) -> None:
     assert "distinct force-closure region" in tab.page.content()
 
 
-def test_drag_control_point_changes_heat_map(tab: Tab) -> None:
-    snap = tab.app.session.snapshot()
-    before = heat_image(tab)
-    p_world = snap.frame.to_world(snap.handles[:1])[0]
-    centre = snap.frame.to_world(np.asarray(snap.contour.dense_points).mean(axis=0)[None])[0]
-    out = (p_world - centre) / np.linalg.norm(p_world - centre)
-    x0, y0 = tab.project([*p_world, 0.02])
-    x1, y1 = tab.project([*(p_world + 0.12 * out), 0.02])
-    page = tab.page
-    page.mouse.move(x0, y0)
-    page.mouse.down()
-    page.mouse.move(x1, y1, steps=6)
-    page.wait_for_timeout(300)
-    page.mouse.up()
-    tab.idle()
-    after = tab.app.session.snapshot()
-    assert not np.allclose(after.contour.control_points[0], snap.contour.control_points[0])
-    moved = after.frame.to_world(after.contour.control_points[:1])[0]
-    assert np.linalg.norm(moved - (p_world + 0.12 * out)) < 0.03  # the point followed the pointer
-    assert not np.array_equal(heat_image(tab), before)
-    assert tab.app.result is not None and tab.app.result.contour is after.contour  # curves/seeds match the shape
-    assert tab.app.session.can_undo
-
-
 def test_mu_slider_reshades_without_recomputing(shared_tab: Tab) -> None:
     tab = shared_tab
     res = tab.app.result
@@ -120,7 +96,46 @@ def _upload(tab: Tab, path: Path) -> None:
     tab.page.locator(f"[id='file_upload_{tab.app.panel.upload._impl.uuid}']").set_input_files(str(path))
 
 
-def test_upload_replaces_the_contour(tab: Tab, tmp_path: Path) -> None:
+def test_bad_file_keeps_the_contour_and_notifies(shared_tab: Tab, tmp_path: Path) -> None:
+    tab = shared_tab
+    before = tab.app.session.contour
+    f = tmp_path / "broken.json"
+    f.write_text('{"kind": "bspline", "control_points": [[0, 0], [1')
+    _upload(tab, f)
+    tab.page.locator(".mantine-Notification-root").filter(has_text="Could not import").first.wait_for(timeout=10000)
+    tab.idle()
+    assert tab.app.session.contour is before
+    assert "broken.json" in tab.notifications()
+
+
+def test_drag_control_point_changes_heat_map(shared_tab: Tab) -> None:
+    tab = shared_tab
+    tab.close_toasts()  # a toast over the canvas would take the pointer
+    snap = tab.app.session.snapshot()
+    before = heat_image(tab)
+    p_world = snap.frame.to_world(snap.handles[:1])[0]
+    centre = snap.frame.to_world(np.asarray(snap.contour.dense_points).mean(axis=0)[None])[0]
+    out = (p_world - centre) / np.linalg.norm(p_world - centre)
+    x0, y0 = tab.project([*p_world, 0.02])
+    x1, y1 = tab.project([*(p_world + 0.12 * out), 0.02])
+    page = tab.page
+    page.mouse.move(x0, y0)
+    page.mouse.down()
+    page.mouse.move(x1, y1, steps=6)
+    page.wait_for_timeout(300)
+    page.mouse.up()
+    tab.idle()
+    after = tab.app.session.snapshot()
+    assert not np.allclose(after.contour.control_points[0], snap.contour.control_points[0])
+    moved = after.frame.to_world(after.contour.control_points[:1])[0]
+    assert np.linalg.norm(moved - (p_world + 0.12 * out)) < 0.03  # the point followed the pointer
+    assert not np.array_equal(heat_image(tab), before)
+    assert tab.app.result is not None and tab.app.result.contour is after.contour  # curves/seeds match the shape
+    assert tab.app.session.can_undo
+
+
+def test_upload_replaces_the_contour(shared_tab: Tab, tmp_path: Path) -> None:
+    tab = shared_tab
     a = np.linspace(0, 2 * np.pi, 9, endpoint=False)[:-1]
     pts = np.c_[0.05 * np.cos(a) + 0.01 * np.cos(3 * a), 0.03 * np.sin(a)]
     f = tmp_path / "bean.json"
@@ -137,18 +152,6 @@ def test_upload_replaces_the_contour(tab: Tab, tmp_path: Path) -> None:
     tab.wait_text("bean.json: 8 control points")  # the status line names the import, not the old sample
     box = tab.page.locator(f"[id='{tab.app.panel.sample._impl.uuid}']")
     assert tab.app.panel.sample.value == CUSTOM_SAMPLE and box.input_value() == CUSTOM_SAMPLE
-
-
-def test_bad_file_keeps_the_contour_and_notifies(shared_tab: Tab, tmp_path: Path) -> None:
-    tab = shared_tab
-    before = tab.app.session.contour
-    f = tmp_path / "broken.json"
-    f.write_text('{"kind": "bspline", "control_points": [[0, 0], [1')
-    _upload(tab, f)
-    tab.page.locator(".mantine-Notification-root").filter(has_text="Could not import").first.wait_for(timeout=10000)
-    tab.idle()
-    assert tab.app.session.contour is before
-    assert "broken.json" in tab.notifications()
 
 
 def test_two_tabs_do_not_interfere(tab_pair: tuple[Tab, Tab]) -> None:

@@ -25,9 +25,10 @@ OBJECT = "/arm/object"
 ATTEMPTS = 3  # a click or a typed value can land while the panel re-renders: try again
 
 
-@pytest.fixture
+@pytest.fixture(scope="module")
 def tab(browser: Any, server: Any) -> Iterator[Tab]:
-    """A fresh tab; the first analysis of a loaded machine can take a minute."""
+    """One tab for the module (the lift, then the seed table's check at the μ it left); the first
+    analysis of a loaded machine can take a minute."""
     t = open_tab(browser, server, timeout=150)
     yield t
     t.app.arm.player.pause()

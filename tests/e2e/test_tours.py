@@ -3,15 +3,25 @@ in tests/e2e/test_label_overlap.py)."""
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from typing import Any
 
 import cv2
 import numpy as np
 import pytest
 
-from tests.e2e.conftest import Tab
+from tests.e2e.conftest import Tab, open_tab
 
 pytestmark = pytest.mark.browser
+
+
+@pytest.fixture(scope="module")
+def tab(browser: Any, server: Any) -> Iterator[Tab]:
+    """One tab for the module: the sweep runs on the start sample and stops its play, then the
+    morph loads its own shape."""
+    t = open_tab(browser, server)
+    yield t
+    t.page.close()
 
 
 def settle(tab: Tab) -> None:
@@ -45,6 +55,25 @@ def _open(tab: Tab, folder: Any) -> None:
     tab.page.get_by_text(folder.label, exact=True).first.click()
 
 
+def test_friction_sweep_plot_and_play(tab: Tab) -> None:
+    t = tab.app.teaching
+    _open(tab, t.sweep_folder)
+    tab.click_button(t.sweep_plot)
+    tab.wait_text("Regions are born at", timeout=30)
+    settle(tab)
+    assert t.sweep_result() is not None
+    _same_chart_in_browser(tab, t.sweep_chart)
+    mu_line = t.sweep_chart.chart.values("μ now")
+    assert set(t.sweep_chart.chart.data[0][np.isfinite(mu_line)].tolist()) == {tab.app.session.mu}
+    tab.click_button(t.sweep_play)
+    tab.page.wait_for_timeout(1200)
+    playing_mu = tab.app.session.snapshot().mu
+    tab.click_button(t.sweep_play)  # stop
+    settle(tab)
+    assert 0.0 < playing_mu < 1.0
+    assert not t._playing.is_set()
+
+
 def test_morph_slider_moves_the_shape_and_the_diagram_is_drawn(tab: Tab) -> None:
     t = tab.app.teaching
     _open(tab, t.morph_folder)
@@ -64,22 +93,3 @@ def test_morph_slider_moves_the_shape_and_the_diagram_is_drawn(tab: Tab) -> None
         name, data = t.figure(what)
         img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR)
         assert name.endswith(".png") and img is not None and min(img.shape[:2]) > 400, what
-
-
-def test_friction_sweep_plot_and_play(tab: Tab) -> None:
-    t = tab.app.teaching
-    _open(tab, t.sweep_folder)
-    tab.click_button(t.sweep_plot)
-    tab.wait_text("Regions are born at", timeout=30)
-    settle(tab)
-    assert t.sweep_result() is not None
-    _same_chart_in_browser(tab, t.sweep_chart)
-    mu_line = t.sweep_chart.chart.values("μ now")
-    assert set(t.sweep_chart.chart.data[0][np.isfinite(mu_line)].tolist()) == {tab.app.session.mu}
-    tab.click_button(t.sweep_play)
-    tab.page.wait_for_timeout(1200)
-    playing_mu = tab.app.session.snapshot().mu
-    tab.click_button(t.sweep_play)  # stop
-    settle(tab)
-    assert 0.0 < playing_mu < 1.0
-    assert not t._playing.is_set()
