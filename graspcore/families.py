@@ -870,7 +870,7 @@ def disc_offset(contour: Contour, rho: float) -> FingerOffset:
         return found
     off = dilate(path_of(contour), rho)
     result = FingerOffset(
-        contour=off.path.to_contour().with_contact_radius(off.rho),  # judged at c - ρ n
+        contour=off.path._offset_contour().with_contact_radius(off.rho),  # judged at c - ρ n
         part=contour,
         rho=off.rho,
         source_piece=off.source,

@@ -734,6 +734,25 @@ class Path:
         contour = Contour.from_pieces(self.pieces())
         return replace(contour, input_was_clockwise=self.input_was_clockwise) if self.input_was_clockwise else contour
 
+    def _offset_contour(self) -> Contour:
+        """:meth:`to_contour` of an offset :func:`dilate` built and validated: the table is not
+        checked again (:func:`graspcore.pieces.check_pieces`, whose Gauss-Legendre lengths of
+        every polynomial piece were 28 of a dragged B-spline offset's 235 ms), since
+        :meth:`from_segments` found it finite, closed (its joins made exact), counter-clockwise,
+        of a size in range and free of zero-length pieces; the contour's own checks (distance
+        from the origin, regularity, simplicity on its dense points) still run."""
+        from graspcore.contour import Contour, _check_offset
+
+        if not self._validated or self.input_was_clockwise:
+            return self.to_contour()
+        tab = np.array(self.pieces(), dtype=np.float64)
+        tab.flags.writeable = False
+        contour = Contour(control_points=None, degree=0, piece_table=tab)
+        _check_offset(np.asarray(contour.dense_points), contour.size, "the contour")
+        contour._check_regular()
+        contour._check_simple()
+        return contour
+
     def transformed(self, rotation: float = 0.0, translation: ArrayLike = (0.0, 0.0), scale: float = 1.0) -> Path:
         """``x -> scale R(rotation) x + translation`` (scale > 0)."""
         c, s = math.cos(rotation), math.sin(rotation)
