@@ -31,6 +31,7 @@ extensions = [
     Extension("graspcore._stability_c", ["graspcore/_stability_c.pyx"], **_COMMON),
     Extension("graspcore._three_c", ["graspcore/_three_c.pyx"], **_COMMON),  # three fingers: μ*
     Extension("graspcore._polygon_c", ["graspcore/_polygon_c.pyx"], language="c++", **_COMMON),
+    Extension("graspcore._offset_c", ["graspcore/_offset_c.pyx"], **_COMMON),  # the disc offset's crossings, distances
 ]
 
 setup(ext_modules=cythonize(extensions, compiler_directives={"language_level": "3"}))

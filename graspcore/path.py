@@ -1302,9 +1302,9 @@ def _dilate(path: Path, rho: float, size: float) -> OffsetPath:
     if not pieces:
         raise ContourError("internal: the offset has no pieces")
     mids = np.vstack([p.seg.point(0.5) for p in pieces])
-    dist = _distance_to(path, mids)
     tol = np.array([(_APPROX_TOL if cands[p.cand].approx else _DIST_TOL) * size for p in pieces])
-    kept = [p for p, d, e in zip(pieces, dist, tol, strict=True) if d >= rho - e]
+    near = _nearer_than(path, mids, rho - tol, size)
+    kept = [p for p, n in zip(pieces, near.tolist(), strict=True) if not n]
     loop = _outer_loop(kept, size)
     loop = _merge_runs(loop, cands)
     # start where the candidates start (the corner arc or the offset of segment 0)
@@ -1406,14 +1406,45 @@ def _crossings(segs: Sequence[Segment], size: float) -> list[tuple[int, int, flo
     lo, hi = boxes[:, :2] - pad, boxes[:, 2:] + pad
     overlap = np.all(lo[:, None, :] <= hi[None, :, :], axis=2) & np.all(lo[None, :, :] <= hi[:, None, :], axis=2)
     ii, jj = np.nonzero(np.triu(overlap, 1))
+    # the pairs with a polynomial piece in one compiled pass (_offset_c.curve_crossings, the
+    # arithmetic of _curve_crossings), the closed forms of lines and arcs here
+    curved = np.array([isinstance(s, Bezier) for s in segs], dtype=bool)
+    either = curved[ii] | curved[jj]
+    found: list[tuple[int, int, float, float]] = []
+    for i, j in zip(ii[~either].tolist(), jj[~either].tolist(), strict=True):
+        found += [(i, j, ta, tb) for ta, tb in _pair_crossings(segs[i], segs[j], size)]
+    if either.any():
+        from graspcore import _offset_c
+
+        pairs = np.ascontiguousarray(np.column_stack([ii[either], jj[either]]), dtype=np.intp)
+        k, ta, tb = _offset_c.curve_crossings(_segment_table(segs), pairs, float(size))
+        found += list(zip(pairs[k, 0].tolist(), pairs[k, 1].tolist(), ta.tolist(), tb.tolist(), strict=True))
     out = []
-    for i, j in zip(ii.tolist(), jj.tolist(), strict=True):
-        for ta, tb in _pair_crossings(segs[i], segs[j], size):
-            end_a = ta <= 1e-12 or ta >= 1 - 1e-12
-            end_b = tb <= 1e-12 or tb >= 1 - 1e-12
-            if not (end_a and end_b):
-                out.append((i, j, ta, tb))
+    for i, j, ta, tb in found:
+        end_a = ta <= 1e-12 or ta >= 1 - 1e-12
+        end_b = tb <= 1e-12 or tb >= 1 - 1e-12
+        if not (end_a and end_b):
+            out.append((i, j, ta, tb))
     return out
+
+
+def _segment_table(segs: Sequence[Segment]) -> FloatArray:
+    """The segments as rows (n, 16) for :mod:`graspcore._offset_c`: column 0 the kind (0 line,
+    1 arc, 2 polynomial); a line's x0, y0, x1, y1; an arc's cx, cy, r, θ0, Δθ; a polynomial's
+    number q of power-basis coefficients, then x's in columns 2..7 and y's in 8..13."""
+    tab = np.zeros((len(segs), 16))
+    for k, s in enumerate(segs):
+        if isinstance(s, Line):
+            tab[k, :5] = (0.0, s.p0[0], s.p0[1], s.p1[0], s.p1[1])
+        elif isinstance(s, Arc):
+            tab[k, :6] = (1.0, s.center[0], s.center[1], s.radius, s.theta0, s.dtheta)
+        else:
+            c = s.power
+            q = c.shape[0]
+            tab[k, 0], tab[k, 1] = 2.0, q
+            tab[k, 2 : 2 + q] = c[:, 0]
+            tab[k, 8 : 8 + q] = c[:, 1]
+    return tab
 
 
 def _pair_crossings(a: Segment, b: Segment, size: float) -> list[tuple[float, float]]:
@@ -1586,6 +1617,23 @@ def _evaluator(s: Segment) -> Callable[[float], tuple[float, float, float, float
 
 
 # ----------------------------------------------------------------- distance to the part
+def _nearer_than(path: Path, q: FloatArray, limit: FloatArray, size: float) -> np.ndarray:
+    """Whether each point ``q`` (n, 2) is nearer the path than ``limit`` (n,): the decisions
+    of ``_distance_to(path, q) < limit``, compiled (:func:`graspcore._offset_c.nearer_than`),
+    each point's scan skipping the segments whose bounding box (padded by 1e-9 of the size,
+    far above round-off) is at least its limit away and stopping at the first nearer one."""
+    from graspcore import _offset_c
+
+    segs = path.segments
+    boxes = np.array([_bbox(s) for s in segs])
+    pad = 1e-9 * size
+    boxes[:, :2] -= pad
+    boxes[:, 2:] += pad
+    return _offset_c.nearer_than(
+        _segment_table(segs), boxes, np.ascontiguousarray(q, dtype=np.float64), np.ascontiguousarray(limit)
+    )
+
+
 def _distance_to(path: Path, q: FloatArray) -> FloatArray:
     """Distance (n,) from points ``q`` (n, 2) to the path (exact for lines and arcs; Newton
     from the nearest of 64 samples on polynomial pieces)."""

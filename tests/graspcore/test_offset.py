@@ -298,3 +298,68 @@ def test_a_drag_that_changes_the_size_rebuilds_only_the_moved_spans(monkeypatch:
     monkeypatch.setattr(path_mod, "_BEZIER_OFFSETS", OrderedDict())
     cold = np.array(finger_offset(Contour.from_control_points(cp, part.degree), 0.004).pieces)
     np.testing.assert_array_equal(warm, cold)
+
+
+def _random_segments(rng: np.random.Generator, n: int) -> list[Line | Arc | Bezier]:
+    """Lines, arcs (either sense) and Béziers of degree 2 to 5 in the unit square, some of
+    them sharing ends (the joins the crossing search must not report)."""
+    out: list[Line | Arc | Bezier] = []
+    for k in range(n):
+        kind = k % 3
+        if kind == 0:
+            out.append(Line(tuple(rng.uniform(-1, 1, 2)), tuple(rng.uniform(-1, 1, 2))))  # type: ignore[arg-type]
+        elif kind == 1:
+            sweep = float(rng.uniform(0.2, 3.0)) * (1 if k % 2 else -1)
+            out.append(
+                Arc(tuple(rng.uniform(-0.5, 0.5, 2)), float(rng.uniform(0.2, 1.0)), float(rng.uniform(-3, 3)), sweep)
+            )  # type: ignore[arg-type]
+        else:
+            pts = rng.uniform(-1, 1, (int(rng.integers(3, 7)), 2))
+            if out:
+                pts[0] = out[-1].end  # a shared end
+            out.append(Bezier(tuple((float(x), float(y)) for x, y in pts)))
+    return out
+
+
+def test_compiled_crossings_and_distances_are_the_python_ones() -> None:
+    """graspcore._offset_c against the Python and numpy code it replaced: the crossings of
+    every pair with a polynomial piece are the same floats (path._curve_crossings), and the
+    decisions 'nearer than the limit' those of path._distance_to, on random segments."""
+    from graspcore import _offset_c
+    from graspcore import path as path_mod
+
+    rng = np.random.default_rng(7)
+    segs = _random_segments(rng, 45)
+    tab = path_mod._segment_table(segs)
+    pairs = np.array(
+        [
+            (i, j)
+            for i in range(len(segs))
+            for j in range(i + 1, len(segs))
+            if isinstance(segs[i], Bezier) or isinstance(segs[j], Bezier)
+        ],
+        dtype=np.intp,
+    )
+    k, ta, tb = _offset_c.curve_crossings(tab, pairs, 2.0)
+    got = sorted(zip(k.tolist(), ta.tolist(), tb.tolist(), strict=True))
+    want = sorted(
+        (p, u, v)
+        for p, (i, j) in enumerate(pairs.tolist())
+        for u, v in path_mod._curve_crossings(segs[i], segs[j], 2.0)
+    )
+    assert len(want) > 100 and got == want
+    # distances: a closed path of lines, arcs and Béziers, points near and far
+    part = Path.from_segments(
+        [
+            Line((0.0, 0.0), (1.0, 0.0)),
+            Arc((1.0, 0.5), 0.5, -math.pi / 2, math.pi),
+            Bezier(((1.0, 1.0), (0.7, 1.6), (0.3, 0.4), (0.0, 1.0))),
+            Line((0.0, 1.0), (0.0, 0.0)),
+        ]
+    )
+    q = rng.uniform(-0.5, 2.0, (4000, 2))
+    dist = path_mod._distance_to(part, q)
+    for limit in (np.full(q.shape[0], 0.1), rng.uniform(0.0, 0.6, q.shape[0])):
+        near = path_mod._nearer_than(part, q, limit, part.size)
+        np.testing.assert_array_equal(near, dist < limit)
+        assert 0.1 < near.mean() < 0.9
