@@ -1312,6 +1312,7 @@ def _dilate(path: Path, rho: float, size: float) -> OffsetPath:
     loop = loop[first:] + loop[:first]
     loop = [p for p in loop if p.seg.length > 1e-11 * size]
     segs = [p.seg for p in loop]
+    _prime_beziers(segs)
     try:
         out = Path.from_segments(segs, join_tol=1e-7)
     except ContourError as exc:
@@ -1426,6 +1427,70 @@ def _crossings(segs: Sequence[Segment], size: float) -> list[tuple[int, int, flo
         if not (end_a and end_b):
             out.append((i, j, ta, tb))
     return out
+
+
+def _prime_beziers(segs: Sequence[Segment]) -> None:
+    """Fill the cached properties of the Béziers among ``segs`` that :meth:`Path.from_segments`
+    reads (``power``, ``_dpower``, ``length``, ``_end_tangents``, ``_area_term``), those of one
+    degree in a few array passes instead of a dozen per piece: the same operations in the same
+    order as the properties (the same floats, bit for bit). A piece with a vanishing end
+    derivative is left to :meth:`Bezier.tangent`'s fallback."""
+    from graspcore.pieces import gauss_legendre
+
+    by_degree: dict[int, list[Bezier]] = {}
+    for s in segs:
+        if isinstance(s, Bezier) and "length" not in s.__dict__:
+            by_degree.setdefault(len(s.control), []).append(s)
+    nodes, weights = gauss_legendre(24)
+    sub = 8
+    tq = ((np.arange(sub)[:, None] + 0.5 * (nodes[None, :] + 1.0)) / sub).ravel()
+    for q, group in by_degree.items():
+        n = q - 1
+        p = np.array([b.control for b in group], dtype=np.float64)  # (B, q, 2)
+        power = np.zeros((len(group), q, 2))
+        for k in range(q):
+            acc = np.zeros((len(group), 2))
+            for i in range(k + 1):
+                acc += (-1) ** (k - i) * math.comb(k, i) * p[:, i]
+            power[:, k] = math.comb(n, k) * acc
+        dpower = power[:, 1:] * np.arange(1, q)[None, :, None]
+
+        def horner(c: FloatArray, t: FloatArray) -> FloatArray:  # _horner2 per piece
+            acc = np.empty((c.shape[0], t.size, 2))
+            acc[:] = c[:, -1][:, None, :]
+            for k in range(c.shape[1] - 2, -1, -1):
+                acc = acc * t[None, :, None] + c[:, k][:, None, :]
+            return acc
+
+        d = horner(dpower, tq)
+        speed = np.hypot(d[..., 0], d[..., 1]).reshape(len(group), sub, nodes.size)
+        sums = np.sum(weights * speed, axis=2)  # (B, sub): each the sum of one sub-interval
+        length = np.zeros(len(group))
+        for j in range(sub):
+            length += sums[:, j] * 0.5 / sub
+        ends = horner(dpower, np.array([0.0, 1.0]))  # (B, 2, 2)
+        sp = np.hypot(ends[..., 0], ends[..., 1])
+        scale = np.maximum(np.max(np.abs(p), axis=(1, 2)), 1e-300)
+        regular = np.all(sp > 1e-14 * scale[:, None], axis=1)
+        tan = ends / np.where(sp > 0, sp, 1.0)[..., None]
+        i_ = np.arange(q)[:, None]
+        j_ = np.arange(n)[None, :]
+        w = 1.0 / (i_ + j_ + 1.0)
+        cross = power[:, :, 0][:, :, None] * dpower[:, :, 1][:, None, :] - (
+            power[:, :, 1][:, :, None] * dpower[:, :, 0][:, None, :]
+        )
+        area = 0.5 * np.sum(w[None] * cross, axis=(1, 2))
+        for k, b in enumerate(group):
+            memo = b.__dict__
+            memo["power"] = power[k]
+            memo["_dpower"] = dpower[k]
+            memo["length"] = float(length[k])
+            memo["_area_term"] = float(area[k])
+            if regular[k]:
+                memo["_end_tangents"] = (
+                    (float(tan[k, 0, 0]), float(tan[k, 0, 1])),
+                    (float(tan[k, 1, 0]), float(tan[k, 1, 1])),
+                )
 
 
 def _segment_table(segs: Sequence[Segment]) -> FloatArray:

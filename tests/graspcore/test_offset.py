@@ -363,3 +363,25 @@ def test_compiled_crossings_and_distances_are_the_python_ones() -> None:
         near = path_mod._nearer_than(part, q, limit, part.size)
         np.testing.assert_array_equal(near, dist < limit)
         assert 0.1 < near.mean() < 0.9
+
+
+def test_primed_bezier_properties_are_the_lazy_ones() -> None:
+    """path._prime_beziers fills the properties from_segments reads, a degree at a time, with
+    the floats the properties compute one piece at a time (a degenerate end handle left to
+    the tangent's fallback)."""
+    import copy
+
+    from graspcore import path as path_mod
+
+    rng = np.random.default_rng(3)
+    beziers = [
+        Bezier(tuple((float(x), float(y)) for x, y in rng.normal(size=(int(q), 2)) * 10 ** rng.uniform(-3, 1)))
+        for q in rng.integers(2, 7, 400)
+    ]
+    beziers.append(Bezier(((0.0, 0.0), (0.0, 0.0), (1.0, 1.0), (2.0, 0.0))))
+    lazy = [copy.deepcopy(b) for b in beziers]
+    path_mod._prime_beziers(beziers)
+    assert "_end_tangents" not in beziers[-1].__dict__
+    for primed, ref in zip(beziers, lazy, strict=True):
+        for name in ("power", "_dpower", "length", "_end_tangents", "_area_term"):
+            np.testing.assert_array_equal(np.asarray(getattr(primed, name)), np.asarray(getattr(ref, name)))
