@@ -332,3 +332,27 @@ def nearer_than(const double[:, ::1] segs, const double[:, ::1] boxes, const dou
                     o[i] = True
                     break
     return out
+
+
+# ----------------------------------------------------------------- box pairs
+def overlapping_pairs(const double[:, ::1] lo, const double[:, ::1] hi):
+    """Every pair ``(i, j)``, i < j, of the boxes ``[lo, hi]`` (n, 2 each) that overlap (closed
+    boxes: ``lo_i <= hi_j`` and ``lo_j <= hi_i`` on both axes), as an (p, 2) array sorted by
+    ``i`` then ``j``: a sweep over the boxes in the order of their left edges instead of the
+    n² table of comparisons."""
+    cdef Py_ssize_t n = lo.shape[0], a, b, i, j, p = 0
+    cdef cnp.intp_t[::1] order = np.argsort(np.asarray(lo[:, 0]), kind="stable").astype(np.intp)
+    found = []
+    cdef cnp.intp_t[:, ::1] out
+    for a in range(n):
+        i = order[a]
+        for b in range(a + 1, n):
+            j = order[b]
+            if lo[j, 0] > hi[i, 0]:
+                break  # every later box starts right of box i's right edge
+            if lo[i, 1] <= hi[j, 1] and lo[j, 1] <= hi[i, 1] and lo[i, 0] <= hi[j, 0]:
+                found.append((i, j) if i < j else (j, i))
+    arr = np.array(found, dtype=np.intp).reshape(-1, 2)
+    if arr.shape[0]:
+        arr = arr[np.lexsort((arr[:, 1], arr[:, 0]))]
+    return np.ascontiguousarray(arr)

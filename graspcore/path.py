@@ -1287,6 +1287,7 @@ def dilate(path: Path, rho: float) -> OffsetPath:
 
 
 def _dilate(path: Path, rho: float, size: float) -> OffsetPath:
+    _prime_beziers(path.segments)  # a dragged B-spline's path is new Béziers every time
     cands = _candidates(path, rho, size)
     params: list[list[float]] = [[0.0, 1.0] for _ in cands]
     for i, j, ti, tj in _crossings([c.seg for c in cands], size):
@@ -1369,6 +1370,8 @@ def _candidates(path: Path, rho: float, size: float) -> list[_Candidate]:
 
 
 def _unique_params(ts: list[float]) -> list[float]:
+    if len(ts) == 2:
+        return [0.0, 1.0]  # no crossing: what the sort below makes of [0, 1]
     arr = np.sort(np.clip(np.array(ts), 0.0, 1.0))
     keep = [0.0]
     for t in arr[1:]:
@@ -1402,11 +1405,15 @@ def _bbox(s: Segment) -> FloatArray:
 def _crossings(segs: Sequence[Segment], size: float) -> list[tuple[int, int, float, float]]:
     """Every crossing (i, j, t_i, t_j), i < j, of the segments, at interior parameters of at
     least one of them (shared end points are not crossings)."""
-    boxes = np.array([_bbox(s) for s in segs])
+    from graspcore import _offset_c
+
+    table = _segment_table(segs)
+    boxes = _boxes(segs, table)
     pad = 1e-9 * size
     lo, hi = boxes[:, :2] - pad, boxes[:, 2:] + pad
-    overlap = np.all(lo[:, None, :] <= hi[None, :, :], axis=2) & np.all(lo[None, :, :] <= hi[:, None, :], axis=2)
-    ii, jj = np.nonzero(np.triu(overlap, 1))
+    # the pairs of overlapping boxes by a sweep (those of the n² table, in its order)
+    pairs = _offset_c.overlapping_pairs(np.ascontiguousarray(lo), np.ascontiguousarray(hi))
+    ii, jj = pairs[:, 0], pairs[:, 1]
     # the pairs with a polynomial piece in one compiled pass (_offset_c.curve_crossings, the
     # arithmetic of _curve_crossings), the closed forms of lines and arcs here
     curved = np.array([isinstance(s, Bezier) for s in segs], dtype=bool)
@@ -1415,10 +1422,8 @@ def _crossings(segs: Sequence[Segment], size: float) -> list[tuple[int, int, flo
     for i, j in zip(ii[~either].tolist(), jj[~either].tolist(), strict=True):
         found += [(i, j, ta, tb) for ta, tb in _pair_crossings(segs[i], segs[j], size)]
     if either.any():
-        from graspcore import _offset_c
-
-        pairs = np.ascontiguousarray(np.column_stack([ii[either], jj[either]]), dtype=np.intp)
-        k, ta, tb = _offset_c.curve_crossings(_segment_table(segs), pairs, float(size))
+        pairs = np.ascontiguousarray(pairs[either])
+        k, ta, tb = _offset_c.curve_crossings(table, pairs, float(size))
         found += list(zip(pairs[k, 0].tolist(), pairs[k, 1].tolist(), ta.tolist(), tb.tolist(), strict=True))
     out = []
     for i, j, ta, tb in found:
@@ -1491,6 +1496,19 @@ def _prime_beziers(segs: Sequence[Segment]) -> None:
                     (float(tan[k, 0, 0]), float(tan[k, 0, 1])),
                     (float(tan[k, 1, 0]), float(tan[k, 1, 1])),
                 )
+
+
+def _boxes(segs: Sequence[Segment], table: FloatArray) -> FloatArray:
+    """:func:`_bbox` of every segment (n, 4): lines' and polynomials' from the table's
+    coordinates at once (the min and max of the ends or the control points), arcs' one by one."""
+    out = np.empty((len(segs), 4))
+    kind = table[:, 0]
+    line = kind == 0.0
+    x, y = table[line][:, [1, 3]], table[line][:, [2, 4]]
+    out[line] = np.column_stack([x.min(axis=1), y.min(axis=1), x.max(axis=1), y.max(axis=1)])
+    for k in np.flatnonzero(kind != 0.0).tolist():
+        out[k] = _bbox(segs[k])
+    return out
 
 
 def _segment_table(segs: Sequence[Segment]) -> FloatArray:
@@ -1690,13 +1708,12 @@ def _nearer_than(path: Path, q: FloatArray, limit: FloatArray, size: float) -> n
     from graspcore import _offset_c
 
     segs = path.segments
-    boxes = np.array([_bbox(s) for s in segs])
+    table = _segment_table(segs)
+    boxes = _boxes(segs, table)
     pad = 1e-9 * size
     boxes[:, :2] -= pad
     boxes[:, 2:] += pad
-    return _offset_c.nearer_than(
-        _segment_table(segs), boxes, np.ascontiguousarray(q, dtype=np.float64), np.ascontiguousarray(limit)
-    )
+    return _offset_c.nearer_than(table, boxes, np.ascontiguousarray(q, dtype=np.float64), np.ascontiguousarray(limit))
 
 
 def _distance_to(path: Path, q: FloatArray) -> FloatArray:

@@ -385,3 +385,18 @@ def test_primed_bezier_properties_are_the_lazy_ones() -> None:
     for primed, ref in zip(beziers, lazy, strict=True):
         for name in ("power", "_dpower", "length", "_end_tangents", "_area_term"):
             np.testing.assert_array_equal(np.asarray(getattr(primed, name)), np.asarray(getattr(ref, name)))
+
+
+def test_box_sweep_finds_the_pairs_of_the_full_table() -> None:
+    """_offset_c.overlapping_pairs (the crossing search's sweep) against the n² comparisons."""
+    from graspcore import _offset_c
+
+    rng = np.random.default_rng(5)
+    lo = rng.uniform(0, 1, (300, 2))
+    hi = lo + rng.uniform(0, 0.1, (300, 2))
+    hi[::7] = lo[::7]  # points: boxes of no extent
+    overlap = np.all(lo[:, None, :] <= hi[None, :, :], axis=2) & np.all(lo[None, :, :] <= hi[:, None, :], axis=2)
+    want = np.column_stack(np.nonzero(np.triu(overlap, 1)))
+    got = _offset_c.overlapping_pairs(lo, hi)
+    assert want.shape[0] > 300
+    np.testing.assert_array_equal(got, want)
