@@ -6,7 +6,13 @@
 their size, with :func:`graspcore.families.finger_offset`. Reported: the share offset, every
 refusal with its reason, the largest relative area and perimeter differences against
 shapely's buffer of the part's polygon (its holes filled; the polygonisation's own error is
-about 1e-5), and the median, 95th percentile and largest offset time.
+about 1e-5), and the median, 95th percentile and largest offset time (``--cpu``: CPU time,
+``time.process_time``, robust to other load).
+
+``--drag`` times instead the offset of a drag of each built-in B-spline sample (control point 0
+moved on a small circle, as ``benchmarks.latency``'s pass costs do), with the app's disc radius:
+CPU milliseconds per drag shape, median and largest, each shape offset after the previous one
+(the cache of the unmoved spans' Bézier offsets warm, as in the app).
 """
 
 from __future__ import annotations
@@ -75,7 +81,43 @@ def _parts(count: int, seed: int) -> list[tuple[str, Contour, list[float]]]:
     return out
 
 
-def run(count: int = 60, seed: int = 0, verbose: bool = False) -> dict[str, float]:
+def drag(shapes: int = 12) -> dict[str, float]:
+    """CPU ms per offset of a drag shape of every built-in B-spline sample (see the docstring)."""
+    from app.samples import load_samples
+    from graspcore.gripper import GripperModel
+
+    rho = GripperModel().radius
+    out: dict[str, float] = {}
+    for name, sample in load_samples().items():
+        part = sample.contour
+        if part.is_piecewise:
+            continue
+        base = np.array(part.control_points)
+        centre = base.mean(axis=0)
+        radius = float(np.median(np.hypot(*(np.roll(base, -1, axis=0) - base).T)))
+        ms = []
+        for k in range(shapes + 1):
+            pts = base.copy()
+            ang = 2 * np.pi * k / 40.0
+            pts[0] = base[0] + (base[0] - centre) * 0.05 + radius * np.array([np.cos(ang), np.sin(ang)])
+            try:
+                c = Contour.from_control_points(pts, part.degree)
+            except ContourError:
+                continue  # a drag shape that crosses itself
+            t0 = time.process_time()
+            off = finger_offset(c, rho)
+            if k:  # the first shape warms the caches
+                ms.append((time.process_time() - t0) * 1e3)
+        out[name] = float(np.median(ms))
+        print(
+            f"{name:16s} ρ={rho * 1e3:g} mm pieces={off.n_pieces:4d} offset CPU per drag shape: median "
+            f"{np.median(ms):6.1f} ms, max {max(ms):6.1f} ms ({len(ms)} shapes)"
+        )
+    return out
+
+
+def run(count: int = 60, seed: int = 0, verbose: bool = False, cpu: bool = False) -> dict[str, float]:
+    clock = time.process_time if cpu else time.perf_counter
     parts = _parts(count, seed)
     finger_offset(parts[0][1], parts[0][2][0] * 1.5)  # imports and caches warm, not timed
     times: list[float] = []
@@ -83,13 +125,13 @@ def run(count: int = 60, seed: int = 0, verbose: bool = False) -> dict[str, floa
     rows: list[tuple[float, float, float, str]] = []  # (dA, dL, ms, id)
     for ident, contour, radii in parts:
         for rho in radii:
-            t0 = time.perf_counter()
+            t0 = clock()
             try:
                 off = finger_offset(contour, rho)
             except ContourError as exc:
                 refused.append(f"{ident} ρ={rho:.3g}: {exc}")
                 continue
-            times.append(time.perf_counter() - t0)
+            times.append(clock() - t0)
             area, length = _reference(contour, rho)
             da, dl = abs(off.signed_area - area) / area, abs(off.perimeter - length) / length
             rows.append((da, dl, times[-1] * 1e3, f"{ident} ρ={rho:.3g} ({off.n_pieces} pieces)"))
@@ -108,7 +150,10 @@ def run(count: int = 60, seed: int = 0, verbose: bool = False) -> dict[str, floa
     for da, dl, _t, ident in sorted(rows, key=lambda r: -max(r[0], r[1]))[:3]:
         print(f"  {ident}: dA {da:.1e}, dL {dl:.1e}")
     if ms.size:
-        print(f"time: median {np.median(ms):.1f} ms, p95 {np.percentile(ms, 95):.1f} ms, max {ms.max():.1f} ms")
+        print(
+            f"{'CPU ' if cpu else ''}time: median {np.median(ms):.1f} ms, "
+            f"p95 {np.percentile(ms, 95):.1f} ms, max {ms.max():.1f} ms"
+        )
         for _, _, t, ident in sorted(rows, key=lambda r: -r[2])[:3]:
             print(f"  {ident}: {t:.0f} ms")
     return {
@@ -125,8 +170,14 @@ def main() -> None:
     ap.add_argument("--count", type=int, default=60, help="random outlines (each as SVG and as samples)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--verbose", action="store_true", help="one line per offset")
+    ap.add_argument("--cpu", action="store_true", help="CPU time (time.process_time) instead of wall time")
+    ap.add_argument("--drag", action="store_true", help="the offsets of drags of the built-in B-spline samples")
+    ap.add_argument("--shapes", type=int, default=12, help="drag shapes per sample (with --drag)")
     args = ap.parse_args()
-    run(args.count, args.seed, args.verbose)
+    if args.drag:
+        drag(args.shapes)
+        return
+    run(args.count, args.seed, args.verbose, args.cpu)
 
 
 if __name__ == "__main__":
