@@ -513,6 +513,7 @@ class Path:
                     where=(float(x), float(y)),
                 )
         segs = _close_gaps(segs)
+        _prime_beziers(segs)  # the properties read below, a degree at a time (the same floats)
         area = _signed_area(segs)
         if abs(area) <= 1e-10 * size * size:
             probe = cls(segments=tuple(segs))
@@ -1306,6 +1307,7 @@ def _dilate(path: Path, rho: float, size: float) -> OffsetPath:
     tol = np.array([(_APPROX_TOL if cands[p.cand].approx else _DIST_TOL) * size for p in pieces])
     near = _nearer_than(path, mids, rho - tol, size)
     kept = [p for p, n in zip(pieces, near.tolist(), strict=True) if not n]
+    _prime_beziers([p.seg for p in kept])  # the loop search reads their areas and end tangents
     loop = _outer_loop(kept, size)
     loop = _merge_runs(loop, cands)
     # start where the candidates start (the corner arc or the offset of segment 0)
@@ -1313,7 +1315,6 @@ def _dilate(path: Path, rho: float, size: float) -> OffsetPath:
     loop = loop[first:] + loop[:first]
     loop = [p for p in loop if p.seg.length > 1e-11 * size]
     segs = [p.seg for p in loop]
-    _prime_beziers(segs)
     try:
         out = Path.from_segments(segs, join_tol=1e-7)
     except ContourError as exc:
@@ -1444,7 +1445,7 @@ def _prime_beziers(segs: Sequence[Segment]) -> None:
 
     by_degree: dict[int, list[Bezier]] = {}
     for s in segs:
-        if isinstance(s, Bezier) and "length" not in s.__dict__:
+        if isinstance(s, Bezier) and not ("length" in s.__dict__ and "_end_tangents" in s.__dict__):
             by_degree.setdefault(len(s.control), []).append(s)
     nodes, weights = gauss_legendre(24)
     sub = 8
