@@ -513,6 +513,7 @@ class Path:
                     where=(float(x), float(y)),
                 )
         segs = _close_gaps(segs)
+        _prime_beziers(segs)  # the properties read below, a degree at a time (the same floats)
         area = _signed_area(segs)
         if abs(area) <= 1e-10 * size * size:
             probe = cls(segments=tuple(segs))
@@ -733,6 +734,25 @@ class Path:
 
         contour = Contour.from_pieces(self.pieces())
         return replace(contour, input_was_clockwise=self.input_was_clockwise) if self.input_was_clockwise else contour
+
+    def _offset_contour(self) -> Contour:
+        """:meth:`to_contour` of an offset :func:`dilate` built and validated: the table is not
+        checked again (:func:`graspcore.pieces.check_pieces`, whose Gauss-Legendre lengths of
+        every polynomial piece were 28 of a dragged B-spline offset's 235 ms), since
+        :meth:`from_segments` found it finite, closed (its joins made exact), counter-clockwise,
+        of a size in range and free of zero-length pieces; the contour's own checks (distance
+        from the origin, regularity, simplicity on its dense points) still run."""
+        from graspcore.contour import Contour, _check_offset
+
+        if not self._validated or self.input_was_clockwise:
+            return self.to_contour()
+        tab = np.array(self.pieces(), dtype=np.float64)
+        tab.flags.writeable = False
+        contour = Contour(control_points=None, degree=0, piece_table=tab)
+        _check_offset(np.asarray(contour.dense_points), contour.size, "the contour")
+        contour._check_regular()
+        contour._check_simple()
+        return contour
 
     def transformed(self, rotation: float = 0.0, translation: ArrayLike = (0.0, 0.0), scale: float = 1.0) -> Path:
         """``x -> scale R(rotation) x + translation`` (scale > 0)."""
@@ -1268,6 +1288,7 @@ def dilate(path: Path, rho: float) -> OffsetPath:
 
 
 def _dilate(path: Path, rho: float, size: float) -> OffsetPath:
+    _prime_beziers(path.segments)  # a dragged B-spline's path is new Béziers every time
     cands = _candidates(path, rho, size)
     params: list[list[float]] = [[0.0, 1.0] for _ in cands]
     for i, j, ti, tj in _crossings([c.seg for c in cands], size):
@@ -1283,9 +1304,10 @@ def _dilate(path: Path, rho: float, size: float) -> OffsetPath:
     if not pieces:
         raise ContourError("internal: the offset has no pieces")
     mids = np.vstack([p.seg.point(0.5) for p in pieces])
-    dist = _distance_to(path, mids)
     tol = np.array([(_APPROX_TOL if cands[p.cand].approx else _DIST_TOL) * size for p in pieces])
-    kept = [p for p, d, e in zip(pieces, dist, tol, strict=True) if d >= rho - e]
+    near = _nearer_than(path, mids, rho - tol, size)
+    kept = [p for p, n in zip(pieces, near.tolist(), strict=True) if not n]
+    _prime_beziers([p.seg for p in kept])  # the loop search reads their areas and end tangents
     loop = _outer_loop(kept, size)
     loop = _merge_runs(loop, cands)
     # start where the candidates start (the corner arc or the offset of segment 0)
@@ -1349,6 +1371,8 @@ def _candidates(path: Path, rho: float, size: float) -> list[_Candidate]:
 
 
 def _unique_params(ts: list[float]) -> list[float]:
+    if len(ts) == 2:
+        return [0.0, 1.0]  # no crossing: what the sort below makes of [0, 1]
     arr = np.sort(np.clip(np.array(ts), 0.0, 1.0))
     keep = [0.0]
     for t in arr[1:]:
@@ -1382,19 +1406,129 @@ def _bbox(s: Segment) -> FloatArray:
 def _crossings(segs: Sequence[Segment], size: float) -> list[tuple[int, int, float, float]]:
     """Every crossing (i, j, t_i, t_j), i < j, of the segments, at interior parameters of at
     least one of them (shared end points are not crossings)."""
-    boxes = np.array([_bbox(s) for s in segs])
+    from graspcore import _offset_c
+
+    table = _segment_table(segs)
+    boxes = _boxes(segs, table)
     pad = 1e-9 * size
     lo, hi = boxes[:, :2] - pad, boxes[:, 2:] + pad
-    overlap = np.all(lo[:, None, :] <= hi[None, :, :], axis=2) & np.all(lo[None, :, :] <= hi[:, None, :], axis=2)
-    ii, jj = np.nonzero(np.triu(overlap, 1))
+    # the pairs of overlapping boxes by a sweep (those of the n² table, in its order)
+    pairs = _offset_c.overlapping_pairs(np.ascontiguousarray(lo), np.ascontiguousarray(hi))
+    ii, jj = pairs[:, 0], pairs[:, 1]
+    # the pairs with a polynomial piece in one compiled pass (_offset_c.curve_crossings, the
+    # arithmetic of _curve_crossings), the closed forms of lines and arcs here
+    curved = np.array([isinstance(s, Bezier) for s in segs], dtype=bool)
+    either = curved[ii] | curved[jj]
+    found: list[tuple[int, int, float, float]] = []
+    for i, j in zip(ii[~either].tolist(), jj[~either].tolist(), strict=True):
+        found += [(i, j, ta, tb) for ta, tb in _pair_crossings(segs[i], segs[j], size)]
+    if either.any():
+        pairs = np.ascontiguousarray(pairs[either])
+        k, ta, tb = _offset_c.curve_crossings(table, pairs, float(size))
+        found += list(zip(pairs[k, 0].tolist(), pairs[k, 1].tolist(), ta.tolist(), tb.tolist(), strict=True))
     out = []
-    for i, j in zip(ii.tolist(), jj.tolist(), strict=True):
-        for ta, tb in _pair_crossings(segs[i], segs[j], size):
-            end_a = ta <= 1e-12 or ta >= 1 - 1e-12
-            end_b = tb <= 1e-12 or tb >= 1 - 1e-12
-            if not (end_a and end_b):
-                out.append((i, j, ta, tb))
+    for i, j, ta, tb in found:
+        end_a = ta <= 1e-12 or ta >= 1 - 1e-12
+        end_b = tb <= 1e-12 or tb >= 1 - 1e-12
+        if not (end_a and end_b):
+            out.append((i, j, ta, tb))
     return out
+
+
+def _prime_beziers(segs: Sequence[Segment]) -> None:
+    """Fill the cached properties of the Béziers among ``segs`` that :meth:`Path.from_segments`
+    reads (``power``, ``_dpower``, ``length``, ``_end_tangents``, ``_area_term``), those of one
+    degree in a few array passes instead of a dozen per piece: the same operations in the same
+    order as the properties (the same floats, bit for bit). A piece with a vanishing end
+    derivative is left to :meth:`Bezier.tangent`'s fallback."""
+    from graspcore.pieces import gauss_legendre
+
+    by_degree: dict[int, list[Bezier]] = {}
+    for s in segs:
+        if isinstance(s, Bezier) and not ("length" in s.__dict__ and "_end_tangents" in s.__dict__):
+            by_degree.setdefault(len(s.control), []).append(s)
+    nodes, weights = gauss_legendre(24)
+    sub = 8
+    tq = ((np.arange(sub)[:, None] + 0.5 * (nodes[None, :] + 1.0)) / sub).ravel()
+    for q, group in by_degree.items():
+        n = q - 1
+        p = np.array([b.control for b in group], dtype=np.float64)  # (B, q, 2)
+        power = np.zeros((len(group), q, 2))
+        for k in range(q):
+            acc = np.zeros((len(group), 2))
+            for i in range(k + 1):
+                acc += (-1) ** (k - i) * math.comb(k, i) * p[:, i]
+            power[:, k] = math.comb(n, k) * acc
+        dpower = power[:, 1:] * np.arange(1, q)[None, :, None]
+
+        def horner(c: FloatArray, t: FloatArray) -> FloatArray:  # _horner2 per piece
+            acc = np.empty((c.shape[0], t.size, 2))
+            acc[:] = c[:, -1][:, None, :]
+            for k in range(c.shape[1] - 2, -1, -1):
+                acc = acc * t[None, :, None] + c[:, k][:, None, :]
+            return acc
+
+        d = horner(dpower, tq)
+        speed = np.hypot(d[..., 0], d[..., 1]).reshape(len(group), sub, nodes.size)
+        sums = np.sum(weights * speed, axis=2)  # (B, sub): each the sum of one sub-interval
+        length = np.zeros(len(group))
+        for j in range(sub):
+            length += sums[:, j] * 0.5 / sub
+        ends = horner(dpower, np.array([0.0, 1.0]))  # (B, 2, 2)
+        sp = np.hypot(ends[..., 0], ends[..., 1])
+        scale = np.maximum(np.max(np.abs(p), axis=(1, 2)), 1e-300)
+        regular = np.all(sp > 1e-14 * scale[:, None], axis=1)
+        tan = ends / np.where(sp > 0, sp, 1.0)[..., None]
+        i_ = np.arange(q)[:, None]
+        j_ = np.arange(n)[None, :]
+        w = 1.0 / (i_ + j_ + 1.0)
+        cross = power[:, :, 0][:, :, None] * dpower[:, :, 1][:, None, :] - (
+            power[:, :, 1][:, :, None] * dpower[:, :, 0][:, None, :]
+        )
+        area = 0.5 * np.sum(w[None] * cross, axis=(1, 2))
+        for k, b in enumerate(group):
+            memo = b.__dict__
+            memo["power"] = power[k]
+            memo["_dpower"] = dpower[k]
+            memo["length"] = float(length[k])
+            memo["_area_term"] = float(area[k])
+            if regular[k]:
+                memo["_end_tangents"] = (
+                    (float(tan[k, 0, 0]), float(tan[k, 0, 1])),
+                    (float(tan[k, 1, 0]), float(tan[k, 1, 1])),
+                )
+
+
+def _boxes(segs: Sequence[Segment], table: FloatArray) -> FloatArray:
+    """:func:`_bbox` of every segment (n, 4): lines' and polynomials' from the table's
+    coordinates at once (the min and max of the ends or the control points), arcs' one by one."""
+    out = np.empty((len(segs), 4))
+    kind = table[:, 0]
+    line = kind == 0.0
+    x, y = table[line][:, [1, 3]], table[line][:, [2, 4]]
+    out[line] = np.column_stack([x.min(axis=1), y.min(axis=1), x.max(axis=1), y.max(axis=1)])
+    for k in np.flatnonzero(kind != 0.0).tolist():
+        out[k] = _bbox(segs[k])
+    return out
+
+
+def _segment_table(segs: Sequence[Segment]) -> FloatArray:
+    """The segments as rows (n, 16) for :mod:`graspcore._offset_c`: column 0 the kind (0 line,
+    1 arc, 2 polynomial); a line's x0, y0, x1, y1; an arc's cx, cy, r, θ0, Δθ; a polynomial's
+    number q of power-basis coefficients, then x's in columns 2..7 and y's in 8..13."""
+    tab = np.zeros((len(segs), 16))
+    for k, s in enumerate(segs):
+        if isinstance(s, Line):
+            tab[k, :5] = (0.0, s.p0[0], s.p0[1], s.p1[0], s.p1[1])
+        elif isinstance(s, Arc):
+            tab[k, :6] = (1.0, s.center[0], s.center[1], s.radius, s.theta0, s.dtheta)
+        else:
+            c = s.power
+            q = c.shape[0]
+            tab[k, 0], tab[k, 1] = 2.0, q
+            tab[k, 2 : 2 + q] = c[:, 0]
+            tab[k, 8 : 8 + q] = c[:, 1]
+    return tab
 
 
 def _pair_crossings(a: Segment, b: Segment, size: float) -> list[tuple[float, float]]:
@@ -1567,6 +1701,22 @@ def _evaluator(s: Segment) -> Callable[[float], tuple[float, float, float, float
 
 
 # ----------------------------------------------------------------- distance to the part
+def _nearer_than(path: Path, q: FloatArray, limit: FloatArray, size: float) -> np.ndarray:
+    """Whether each point ``q`` (n, 2) is nearer the path than ``limit`` (n,): the decisions
+    of ``_distance_to(path, q) < limit``, compiled (:func:`graspcore._offset_c.nearer_than`),
+    each point's scan skipping the segments whose bounding box (padded by 1e-9 of the size,
+    far above round-off) is at least its limit away and stopping at the first nearer one."""
+    from graspcore import _offset_c
+
+    segs = path.segments
+    table = _segment_table(segs)
+    boxes = _boxes(segs, table)
+    pad = 1e-9 * size
+    boxes[:, :2] -= pad
+    boxes[:, 2:] += pad
+    return _offset_c.nearer_than(table, boxes, np.ascontiguousarray(q, dtype=np.float64), np.ascontiguousarray(limit))
+
+
 def _distance_to(path: Path, q: FloatArray) -> FloatArray:
     """Distance (n,) from points ``q`` (n, 2) to the path (exact for lines and arcs; Newton
     from the nearest of 64 samples on polynomial pieces)."""
