@@ -30,6 +30,7 @@ from graspcore.contour import Contour
 from graspcore.cspace import _torus_labels
 from graspcore.errors import ContourError
 from graspcore.three.grid import ThreeMap, check_spacing, mu_star_at, three_map, thumb_pair_contacts
+from graspcore.three.polygon import Faces, polygon_faces, polygon_minima
 
 # |F| of a node below this (wrenches of order 1) is a band: all normals parallel.
 BAND_F = 1e-12
@@ -52,6 +53,9 @@ class ThreeSeed:
     margin : the smallest share min λ_i / Σ λ_i of the frictionless equilibrium (families;
         0 for minima).
     size : refined points of the family (1 for minima).
+    extent : a plateau minimum's vertices (s1, s2), sorted: on a polygon, the corners of the
+        connected region where μ* keeps its least value (exact, :mod:`graspcore.three.polygon`);
+        () for a point minimum and for the families.
     """
 
     kind: str
@@ -59,10 +63,11 @@ class ThreeSeed:
     mu_star: float
     margin: float
     size: int
+    extent: tuple[tuple[float, float], ...] = ()
 
     def to_dict(self) -> dict[str, object]:
         return {"kind": self.kind, "s": list(self.s), "mu_star": self.mu_star, "margin": self.margin,
-                "size": self.size}  # fmt: skip
+                "size": self.size, "extent": [list(p) for p in self.extent]}  # fmt: skip
 
 
 def _frames(contour: Contour, s: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -380,6 +385,20 @@ def _minima(
     return seeds
 
 
+def _polygon_seeds(contour: Contour, faces: Faces, d: float) -> list[ThreeSeed]:
+    """The exact minima with μ* > 0 of a polygon (:func:`polygon_minima`) as seeds."""
+    key = ("three.polygon_minima", d)
+    if key not in contour.memo:  # no grid in it: one computation serves every grid size
+        contour.memo[key] = tuple(polygon_minima(contour, faces, d))
+    out = []
+    for m in contour.memo[key]:
+        a, b = m.s
+        kind = "span" if abs(m.mu_star - _span_bound(contour, a, b, d)) <= 1e-9 * m.mu_star else "moment"
+        extent = m.vertices if m.plateau else ()
+        out.append(ThreeSeed(kind=kind, s=(a, b), mu_star=m.mu_star, margin=0.0, size=1, extent=extent))
+    return out
+
+
 def three_seeds(contour: Contour, spacing: float, n: int = 128, tm: ThreeMap | None = None) -> list[ThreeSeed]:
     """The seeds of the μ* map at spacing d: the μ* = 0 families (each by its most stable
     point), then the minima with μ* > 0 by increasing μ*; at d = 0 the two-finger seeds."""
@@ -388,7 +407,10 @@ def three_seeds(contour: Contour, spacing: float, n: int = 128, tm: ThreeMap | N
         return two_finger_seeds(contour, n)
     tm = tm if tm is not None else three_map(contour, d, n)
     families, mask = _families(contour, tm)
-    found = _minima(contour, tm, mask, families)
+    faces = polygon_faces(contour)
+    # a polygon: the minima with μ* > 0 exact, not read off the grid (MATH.md, "Minima on a
+    # polygon"); a smooth outline: grid minima refined by descent
+    found = _minima(contour, tm, mask, families) if faces is None else _polygon_seeds(contour, faces, d)
     new = [sd for sd in found if sd.mu_star == 0]
     # a descent that slid into a band joins that band (or, if the grid missed it, is refined)
     h = tm.perimeter / tm.n

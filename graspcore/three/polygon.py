@@ -1,0 +1,415 @@
+"""Exact minima of μ* > 0 on a polygon (MATH.md, "Three fingers", "Minima on a polygon").
+
+On a contour of straight pieces the torus (s1, s2) splits into *cells*: rectangles between the
+vertices' arc lengths (thumb, axis 0) and between the vertices ± d/2 (pair centre, axis 1), in
+which the thumb and each pair finger stay on one face. There the three normals are fixed and
+each contact point is affine in its arc length, so every triple determinant
+D_abc(μ; s1, s2) = det(w_a, w_b, w_c) is a polynomial of degree ≤ 3 in μ and *affine* in
+(s1, s2) (expand along the torque column: only it depends on the points, each row's torque on
+its own contact). So at a given μ its zero set is a straight line, and μ*, which is one of the
+roots of the D, has straight level lines on each piece where one D sets it. A local minimum of
+μ* on the closed cell is therefore at one of finitely many *candidate* points:
+
+- a corner of the cell;
+- on an edge of the cell, a point where two D vanish at one μ (a kink of μ* along the edge):
+  a root of α_a β_b − α_b β_a, degree ≤ 6, with D = α(μ) + β(μ) t along the edge;
+- inside, a point where three D vanish at one μ (three level lines through one point): a root
+  of the 3 × 3 determinant of their coefficients in (1, s1, s2), degree ≤ 9;
+- a plateau, where μ* is set by a D that does not depend on the positions (its coefficients of
+  s1 and s2 vanish with it: the span bound, two pair fingers on one face with parallel
+  edges): its region is bounded by the other D's lines at that μ, its vertices are again
+  points where two of them (or one and an edge) vanish, which the same enumeration finds
+  (the plateau's D makes every determinant with it vanish there).
+
+μ* is evaluated exactly at every candidate with the cell's frames (the compiled per-grasp μ*);
+a candidate is a minimum where no grasp around it, at 1e-8 L and 1e-6 L in 48 directions (the
+contour's own frames, so across the cell's edges too), has a lower μ*. Minima with equal μ* that
+touch (one point, or a segment inside one cell along which μ* keeps that value) are one
+minimum: a plateau, reported once with its vertices and a representative point inside. Nothing
+here depends on a grid.
+"""
+
+from __future__ import annotations
+
+import itertools
+import math
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from graspcore import _three_c
+from graspcore._types import FloatArray
+from graspcore.contour import Contour
+from graspcore.three.grid import mu_star_at
+
+# relative to the perimeter: radii of the rings of grasps a minimum must not undercut
+RING_RADII = (1e-8, 1e-6)
+RING_DIRECTIONS = 48
+# candidates this close (relative to L) are one point, and their μ* one value to this (at a
+# point where several determinants share a root μ* is computed to ~√ε only)
+SAME_POINT = 1e-7
+SAME_POINT_VALUE = 1e-6
+# the thumb this close (relative to L) to a pair finger: two fingers at one point, no pose
+APART = 1e-6
+# μ* values this close (relative) are equal: one plateau, or one minimum found twice
+SAME_VALUE = 1e-9
+# a ring grasp below the candidate's μ* by more than this (relative) undercuts it
+UNDERCUT = 1e-11
+# μ* below this is the frictionless set (the families of three_seeds), not a minimum
+MU_ZERO = 1e-8
+
+_TRIPLES = tuple(itertools.combinations(range(6), 3))
+_PAIRS = tuple(itertools.combinations(range(20), 2))
+_TRIPLES20 = np.array(tuple(itertools.combinations(range(20), 3)), dtype=np.intp)
+
+
+def _det_table() -> tuple[NDArray[np.intp], NDArray[np.intp], NDArray[np.intp], FloatArray]:
+    """For each of the 20 edge triples and its 8 choices of N or T per row: the (finger,
+    N|T) rows, the power of μ and the sign (edge 2i is N_i + μ T_i, edge 2i + 1 is N_i − μ T_i)."""
+    fingers, kinds, power, sign = [], [], [], []
+    for tri in _TRIPLES:
+        for choice in itertools.product((0, 1), repeat=3):
+            fingers.append([e // 2 for e in tri])
+            kinds.append(list(choice))
+            power.append(sum(choice))
+            sign.append(math.prod(-1.0 if (x and e % 2) else 1.0 for e, x in zip(tri, choice, strict=True)))
+    return (np.array(fingers).reshape(20, 8, 3), np.array(kinds).reshape(20, 8, 3),
+            np.array(power).reshape(20, 8), np.array(sign).reshape(20, 8))  # fmt: skip
+
+
+_FING, _KIND, _POW, _SIGN = _det_table()
+
+
+def _det_coefficients(points: FloatArray, tangents: FloatArray) -> FloatArray:
+    """D_abc(μ) for k grasps: (k, 20, 4), μ^0..μ^3. Points (k, 3, 2) in a fixed frame (the
+    torques are not recentred per grasp, so the coefficients stay affine in the positions)."""
+    t = tangents
+    nu = np.stack([-t[..., 1], t[..., 0]], axis=-1)
+    cross = lambda q, f: q[..., 0] * f[..., 1] - q[..., 1] * f[..., 0]  # noqa: E731
+    base = np.stack([np.concatenate([nu, cross(points, nu)[..., None]], axis=-1),
+                     np.concatenate([t, cross(points, t)[..., None]], axis=-1)], axis=2)  # fmt: skip
+    # base: (k, 3 fingers, 2 N|T, 3); gather (k, 20, 8, 3 rows, 3)
+    rows = base[:, _FING, _KIND]
+    dets = np.linalg.det(rows) * _SIGN
+    out = np.zeros((points.shape[0], 20, 4))
+    for p in range(4):
+        out[:, :, p] = np.where(p == _POW, dets, 0.0).sum(axis=2)
+    return out
+
+
+def _pmul(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Products of polynomials along the last axis (coefficients of μ^0, μ^1, ...)."""
+    out = np.zeros((*np.broadcast_shapes(a.shape[:-1], b.shape[:-1]), a.shape[-1] + b.shape[-1] - 1))
+    for i in range(a.shape[-1]):
+        out[..., i : i + b.shape[-1]] += a[..., i : i + 1] * b
+    return out
+
+
+def _positive_roots(coef: FloatArray) -> tuple[NDArray[np.intp], FloatArray]:
+    """Positive real roots of the polynomials (rows, μ^0 first): (row index, root), each
+    polished by Newton steps. Coefficients below 1e-12 of a row's largest are zeros."""
+    scale = np.abs(coef).max(axis=1)
+    keep = scale > 0
+    c = np.where(np.abs(coef) <= 1e-12 * scale[:, None], 0.0, coef)
+    nz = c != 0
+    deg = np.where(nz.any(axis=1), coef.shape[1] - 1 - np.argmax(nz[:, ::-1], axis=1), 0)
+    rows_out, roots_out = [], []
+    for k in range(1, coef.shape[1]):
+        idx = np.flatnonzero(keep & (deg == k))
+        if idx.size == 0:
+            continue
+        cc = c[idx, : k + 1] / c[idx, k : k + 1]  # monic
+        comp = np.zeros((idx.size, k, k))
+        comp[:, 0, :] = -cc[:, k - 1 :: -1][:, :k]
+        if k > 1:
+            comp[:, np.arange(1, k), np.arange(k - 1)] = 1.0
+        ev = np.linalg.eigvals(comp)
+        real = (np.abs(ev.imag) <= 1e-7 * np.maximum(1.0, np.abs(ev.real))) & (ev.real > 0)
+        r, j = np.nonzero(real)
+        z = ev.real[r, j]
+        poly = cc[r]
+        for _ in range(3):  # Newton on the real axis
+            f = np.zeros_like(z)
+            df = np.zeros_like(z)
+            for m in range(k, -1, -1):
+                df = df * z + f
+                f = f * z + poly[:, m]
+            step = np.where(df != 0, f / np.where(df != 0, df, 1.0), 0.0)
+            step = np.where(np.abs(step) <= 1e-3 * z, step, 0.0)
+            z = z - step
+        rows_out.append(idx[r])
+        roots_out.append(z)
+    if not rows_out:
+        return np.zeros(0, dtype=np.intp), np.zeros(0)
+    return np.concatenate(rows_out), np.concatenate(roots_out)
+
+
+def _peval(coef: FloatArray, mu: FloatArray) -> FloatArray:
+    """Polynomials (..., p) at μ (broadcast over the leading axes)."""
+    out = np.zeros(np.broadcast_shapes(coef.shape[:-1], np.shape(mu)))
+    for m in range(coef.shape[-1] - 1, -1, -1):
+        out = out * mu + coef[..., m]
+    return out
+
+
+# a cell: s1 from, to; s2 from, to; the faces of the thumb, finger A and finger B
+Cell = tuple[float, float, float, float, int, int, int]
+
+
+@dataclass(frozen=True)
+class Faces:
+    """The straight faces of a polygonal contour: face k from arc length ``s[k]`` to
+    ``s[k + 1]`` (mod L), starting at ``start[k]`` with unit tangent ``tangent[k]``."""
+
+    s: FloatArray
+    start: FloatArray
+    tangent: FloatArray
+    perimeter: float
+
+    def locate(self, s: FloatArray) -> NDArray[np.intp]:
+        return np.clip(np.searchsorted(self.s, np.mod(s, self.perimeter), side="right") - 1, 0, self.s.size - 1)
+
+    def frames(self, s: FloatArray, face: NDArray[np.intp]) -> tuple[FloatArray, FloatArray]:
+        """Points and tangents at arc lengths ``s`` taken on the given faces (their lines
+        continued: a cell's frame up to and on its edges)."""
+        ds = s - self.s[face]
+        ds = np.where(ds < -0.5 * self.perimeter, ds + self.perimeter, ds)
+        ds = np.where(ds > 0.5 * self.perimeter, ds - self.perimeter, ds)
+        return self.start[face] + ds[..., None] * self.tangent[face], self.tangent[face]
+
+
+def polygon_faces(contour: Contour) -> Faces | None:
+    """The faces of a contour made only of straight pieces, else None."""
+    from graspcore.curves import _all_lines
+
+    if not (contour.is_piecewise and _all_lines(contour)):
+        return None
+    m = contour.n_pieces
+    u = np.arange(m) / m
+    s = contour.s_of_u(u)
+    pts = contour.point(u)
+    nxt = np.roll(pts, -1, axis=0)
+    t = (nxt - pts) / np.linalg.norm(nxt - pts, axis=1, keepdims=True)
+    return Faces(s=s, start=pts, tangent=t, perimeter=contour.perimeter)
+
+
+@dataclass(frozen=True)
+class PolygonMinimum:
+    """One minimum of μ* > 0: a point or a plateau (vertices its corner points)."""
+
+    s: tuple[float, float]
+    mu_star: float
+    vertices: tuple[tuple[float, float], ...]
+    plateau: bool
+
+
+def _cells(faces: Faces, d: float) -> list[Cell]:
+    """The cells (s1 from, to; s2 from, to; thumb, A, B faces)."""
+    L = faces.perimeter
+    b1 = np.r_[faces.s, L]
+    b2 = np.unique(np.mod(np.r_[faces.s + 0.5 * d, faces.s - 0.5 * d], L))
+    b2 = np.r_[b2, b2[0] + L]
+    out = []
+    for i in range(b1.size - 1):
+        for j in range(b2.size - 1):
+            lo, hi = float(b2[j]), float(b2[j + 1])
+            if hi - lo <= 1e-12 * L:
+                continue
+            mid = 0.5 * (lo + hi)
+            fa, fb = faces.locate(np.array([mid - 0.5 * d, mid + 0.5 * d]))
+            out.append((float(b1[i]), float(b1[i + 1]), lo, hi, i, int(fa), int(fb)))
+    return out
+
+
+def _cell_candidates(faces: Faces, cell: Cell, d: float,
+                     scale: tuple[FloatArray, float]) -> FloatArray:  # fmt: skip
+    """Candidate points (t1, t2) in [0, 1]² of one cell (see the module docstring)."""
+    centre, size = scale
+    corner = np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0]])
+    p, t = _cell_frames(faces, cell, d, corner)
+    coef = _det_coefficients((p - centre) / size, t)  # (3, 20, 4)
+    c = np.stack([coef[0], coef[1] - coef[0], coef[2] - coef[0]], axis=-1)  # (20, 4 powers, 3 basis)
+    pts = [np.array([[0.0, 0.0], [1.0, 0.0], [0.0, 1.0], [1.0, 1.0]])]
+    pa, pb = np.array(_PAIRS).T
+    for axis in (0, 1):  # edges: t_axis fixed at 0 or 1, the other one runs
+        run = 1 - axis
+        for e in (0.0, 1.0):
+            alpha = c[:, :, 0] + e * c[:, :, 1 + axis]
+            beta = c[:, :, 1 + run]
+            poly = _pmul(alpha[pa], beta[pb]) - _pmul(alpha[pb], beta[pa])
+            rows, mu = _positive_roots(poly)
+            if mu.size == 0:
+                continue
+            ba, bb = _peval(beta[pa[rows]], mu), _peval(beta[pb[rows]], mu)
+            use_a = np.abs(ba) >= np.abs(bb)
+            num = np.where(use_a, _peval(alpha[pa[rows]], mu), _peval(alpha[pb[rows]], mu))
+            den = np.where(use_a, ba, bb)
+            ok = np.abs(den) > 1e-12 * (np.abs(num) + 1e-300)
+            tt = -num[ok] / den[ok]
+            tt = tt[(tt >= -1e-9) & (tt <= 1 + 1e-9)]
+            xy = np.empty((tt.size, 2))
+            xy[:, axis] = e
+            xy[:, run] = np.clip(tt, 0.0, 1.0)
+            pts.append(xy)
+    # inside: three level lines through one point
+    tr = _TRIPLES20
+    r0, r1, r2 = c[tr[:, 0]], c[tr[:, 1]], c[tr[:, 2]]  # (1140, 4, 3)
+    m = lambda x, y: _pmul(x, y)  # noqa: E731
+
+    def minor(u: FloatArray, v: FloatArray, i: int, j: int) -> FloatArray:
+        return m(u[:, :, i], v[:, :, j]) - m(u[:, :, j], v[:, :, i])
+
+    det = (m(r0[:, :, 0], minor(r1, r2, 1, 2)) - m(r0[:, :, 1], minor(r1, r2, 0, 2))
+           + m(r0[:, :, 2], minor(r1, r2, 0, 1)))  # fmt: skip
+    rows, mu = _positive_roots(det)
+    if mu.size:
+        vals = _peval(np.moveaxis(c[tr[rows]], 2, 3), mu[:, None, None])  # (k, 3 rows, 3 basis)
+        best = np.zeros((mu.size, 2))
+        bestdet = np.zeros(mu.size)
+        for u, v in ((0, 1), (0, 2), (1, 2)):
+            a = vals[:, [u, v], 1:]
+            dd = a[:, 0, 0] * a[:, 1, 1] - a[:, 0, 1] * a[:, 1, 0]
+            rhs = -vals[:, [u, v], 0]
+            sol = np.stack([rhs[:, 0] * a[:, 1, 1] - rhs[:, 1] * a[:, 0, 1],
+                            a[:, 0, 0] * rhs[:, 1] - a[:, 1, 0] * rhs[:, 0]], axis=1)  # fmt: skip
+            better = np.abs(dd) > np.abs(bestdet)
+            best = np.where(better[:, None], sol / np.where(dd != 0, dd, 1.0)[:, None], best)
+            bestdet = np.where(better, dd, bestdet)
+        norm = np.abs(vals[:, :, 1:]).max(axis=(1, 2)) ** 2
+        ok = (np.abs(bestdet) > 1e-12 * norm) & np.all((best > 1e-9) & (best < 1 - 1e-9), axis=1)
+        pts.append(best[ok])
+    out = np.concatenate(pts)
+    return np.unique(np.round(out, 12), axis=0).astype(np.float64)
+
+
+def _cell_frames(faces: Faces, cell: Cell, d: float,
+                 tt: FloatArray) -> tuple[FloatArray, FloatArray]:  # fmt: skip
+    """(k, 3, 2) points and tangents at cell coordinates tt (k, 2), on the cell's faces."""
+    a0, a1, b0, b1, f0, fa, fb = cell
+    s1 = a0 + tt[:, 0] * (a1 - a0)
+    s2 = b0 + tt[:, 1] * (b1 - b0)
+    s = np.stack([s1, s2 - 0.5 * d, s2 + 0.5 * d], axis=1)
+    face = np.broadcast_to(np.array([f0, fa, fb]), s.shape)
+    return faces.frames(s, face)
+
+
+def polygon_minima(contour: Contour, faces: Faces, d: float) -> list[PolygonMinimum]:
+    """The minima of μ* > 0 of the thumb and pair at spacing ``d`` on a polygon, exact (see
+    the module docstring), by increasing μ*."""
+    from scipy.spatial import cKDTree  # pyright: ignore[reportAttributeAccessIssue]
+
+    L = faces.perimeter
+    scale = (contour.dense_points.mean(axis=0), contour.size)
+    cells = _cells(faces, d)
+    cand_s, cand_v, cand_cell = [], [], []
+    for k, cell in enumerate(cells):
+        tt = _cell_candidates(faces, cell, d, scale)
+        p, t = _cell_frames(faces, cell, d, tt)
+        v = _three_c.mu_triples(np.ascontiguousarray(p), np.ascontiguousarray(t))
+        keep = np.isfinite(v) & (v > MU_ZERO)
+        # the thumb on a pair finger (two fingers at one point) is no gripper pose
+        apart = np.minimum(*(np.linalg.norm(p[:, 0] - p[:, k], axis=1) for k in (1, 2)))
+        keep &= apart > APART * L
+        a0, a1, b0, b1 = cell[:4]
+        cand_s.append(np.c_[a0 + tt[keep, 0] * (a1 - a0), b0 + tt[keep, 1] * (b1 - b0)])
+        cand_v.append(v[keep])
+        cand_cell.append(np.full(int(keep.sum()), k))
+    s = np.concatenate(cand_s)
+    v = np.concatenate(cand_v)
+    which = np.concatenate(cand_cell)
+    if v.size == 0:
+        return []
+    # the ring test: no grasp around the candidate below its μ*
+    ang = np.arange(RING_DIRECTIONS) * (2 * np.pi / RING_DIRECTIONS) + 0.1
+    ring = np.concatenate([r * L * np.c_[np.cos(ang), np.sin(ang)] for r in RING_RADII])
+    pts = (s[:, None, :] + ring[None]).reshape(-1, 2) % L
+    around = mu_star_at(contour, pts[:, 0], pts[:, 1], d).reshape(s.shape[0], -1)
+    # equal values that touch are one set: one point (in two cells), or a segment of one cell
+    # along which μ* keeps the value (a plateau's side or chord)
+    parent = np.arange(v.size)
+
+    def find(x: int) -> int:
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = int(parent[x])
+        return x
+
+    def same(i: int, j: int) -> bool:
+        return abs(v[i] - v[j]) <= SAME_VALUE * max(v[i], v[j])
+
+    tree = cKDTree(s % L, boxsize=L)
+    for i, j in tree.query_pairs(SAME_POINT * L):
+        if abs(v[i] - v[j]) <= SAME_POINT_VALUE * max(v[i], v[j]):
+            parent[find(i)] = find(j)
+    for k in np.unique(which):
+        idx = np.flatnonzero(which == k)
+        idx = idx[np.argsort(v[idx])]
+        start = 0
+        while start < idx.size:
+            stop = start + 1
+            while stop < idx.size and same(idx[start], idx[stop]):
+                stop += 1
+            run = idx[start:stop]
+            for a, b in itertools.combinations(run, 2):
+                if find(a) != find(b) and _flat_between(faces, cells[k], d, s[a], s[b], float(v[a])):
+                    parent[find(a)] = find(b)
+            start = stop
+    groups: dict[int, list[int]] = {}
+    for i in range(v.size):
+        groups.setdefault(find(i), []).append(i)
+    out = []
+    for idx in groups.values():
+        value = float(v[idx].min())
+        if not np.all(around[idx] >= value * (1 - UNDERCUT)):
+            continue  # a terrace, or a slope: somewhere on its rim μ* is lower
+        verts = _distinct([(float(s[i, 0]), float(s[i, 1])) for i in idx], L)
+        plateau = len(verts) > 1
+        rep = _inside(faces, cells, d, s, which, idx, value) if plateau else verts[0]
+        out.append(PolygonMinimum(s=rep, mu_star=value, vertices=tuple(sorted(verts)), plateau=plateau))
+    return sorted(out, key=lambda x: (x.mu_star, x.s))
+
+
+def _distinct(points: list[tuple[float, float]], L: float) -> list[tuple[float, float]]:
+    out: list[tuple[float, float]] = []
+    for p in points:
+        q = (round(p[0] % L, 12) % L, round(p[1] % L, 12) % L)
+        if all(math.hypot(*(((a - b + 0.5 * L) % L) - 0.5 * L for a, b in zip(q, r, strict=True))) > SAME_POINT * L
+               for r in out):  # fmt: skip
+            out.append(q)
+    return out
+
+
+def _cell_mu(faces: Faces, cell: Cell, d: float, s: FloatArray) -> FloatArray:
+    a0, a1, b0, b1 = cell[:4]
+    tt = np.c_[(s[:, 0] - a0) / (a1 - a0), (s[:, 1] - b0) / (b1 - b0)]
+    p, t = _cell_frames(faces, cell, d, tt)
+    return _three_c.mu_triples(np.ascontiguousarray(p), np.ascontiguousarray(t))
+
+
+def _flat_between(faces: Faces, cell: Cell, d: float,
+                  p: FloatArray, q: FloatArray, value: float) -> bool:  # fmt: skip
+    """μ* keeps ``value`` along the segment p–q of one cell (a plateau's side or chord)."""
+    L = faces.perimeter
+    dq = (q - p + 0.5 * L) % L - 0.5 * L
+    f = np.array([0.125, 0.25, 0.375, 0.5, 0.625, 0.75, 0.875])
+    pts = p + f[:, None] * dq
+    a0, b0 = cell[0], cell[2]
+    pts[:, 0] = a0 + (pts[:, 0] - a0) % L if pts[0, 0] < a0 - 1e-12 * L else pts[:, 0]
+    pts[:, 1] = b0 + (pts[:, 1] - b0) % L if pts[0, 1] < b0 - 1e-12 * L else pts[:, 1]
+    mu = _cell_mu(faces, cell, d, pts)
+    return bool(np.all(np.abs(mu - value) <= SAME_VALUE * value))
+
+
+def _inside(faces: Faces, cells: list[Cell], d: float,
+            s: FloatArray, which: NDArray[np.intp], idx: list[int], value: float) -> tuple[float, float]:  # fmt: skip
+    """A point inside a plateau: the centroid of its vertices in the cell that holds most."""
+    L = faces.perimeter
+    cell_ids, counts = np.unique(which[idx], return_counts=True)
+    k = int(cell_ids[np.argmax(counts)])
+    mine = s[[i for i in idx if which[i] == k]]
+    ref = mine[0]
+    c = ref + ((mine - ref + 0.5 * L) % L - 0.5 * L).mean(axis=0)
+    if abs(float(_cell_mu(faces, cells[k], d, c[None])[0]) - value) <= SAME_VALUE * value:
+        return (float(c[0] % L), float(c[1] % L))
+    return (float(ref[0] % L), float(ref[1] % L))
