@@ -413,3 +413,76 @@ def _inside(faces: Faces, cells: list[Cell], d: float,
     if abs(float(_cell_mu(faces, cells[k], d, c[None])[0]) - value) <= SAME_VALUE * value:
         return (float(c[0] % L), float(c[1] % L))
     return (float(ref[0] % L), float(ref[1] % L))
+
+
+@dataclass(frozen=True)
+class PolygonBand:
+    """A band of frictionless equilibrium on a polygon: the thumb on a face, both pair fingers
+    on a face antiparallel to it, the thumb's normal line strictly between theirs."""
+
+    s: tuple[float, float]
+    margin: float
+    vertices: tuple[tuple[float, float], ...]
+
+
+def _clip(poly: list[tuple[float, float]], a: float, b: float, c: float) -> list[tuple[float, float]]:
+    """The part of a convex polygon where a + b s1 + c s2 > 0 (Sutherland–Hodgman, one side)."""
+    out: list[tuple[float, float]] = []
+    for k, p in enumerate(poly):
+        q = poly[(k + 1) % len(poly)]
+        fp, fq = a + b * p[0] + c * p[1], a + b * q[0] + c * q[1]
+        if fp > 0:
+            out.append(p)
+        if (fp > 0) != (fq > 0) and fp != fq:
+            w = fp / (fp - fq)
+            out.append((p[0] + w * (q[0] - p[0]), p[1] + w * (q[1] - p[1])))
+    return out
+
+
+def polygon_bands(faces: Faces, d: float) -> list[PolygonBand]:
+    """The μ* = 0 bands of the thumb and pair at spacing ``d`` > 0 on a polygon, exactly.
+
+    With the thumb on face i and the pair on face j antiparallel to it, all normals are
+    parallel; with u the thumb's foot on face j measured from finger A (u = w(s1) − (s2 − d/2 −
+    s_j), w affine in s1 with slope t_i · t_j = −1), the frictionless equilibrium is the lever
+    λ_A : λ_B = (d − u) : u, λ_0 = λ_A + λ_B, positive iff 0 < u < d. Its shares are 1/2,
+    (d − u)/2d, u/2d: the most stable points have u as near d/2 as the cell allows; the band's
+    representative is the middle of that segment.
+    """
+    L = faces.perimeter
+    m = faces.s.size
+    ends = np.r_[faces.s[1:], L]
+    out = []
+    for i in range(m):
+        for j in range(m):
+            ti, tj = faces.tangent[i], faces.tangent[j]
+            if abs(ti[0] * tj[1] - ti[1] * tj[0]) > 1e-12 or float(ti @ tj) > 0 or i == j:
+                continue
+            b_lo, b_hi = faces.s[j] + 0.5 * d, ends[j] - 0.5 * d
+            if b_hi <= b_lo:
+                continue  # the pair does not fit on the face
+            a_lo, a_hi = float(faces.s[i]), float(ends[i])
+            # u = alpha + beta s1 − s2
+            beta = float(ti @ tj)
+            alpha = float((faces.start[i] - faces.s[i] * ti - faces.start[j]) @ tj) + 0.5 * d + float(faces.s[j])
+            rect = [(a_lo, b_lo), (a_hi, b_lo), (a_hi, b_hi), (a_lo, b_hi)]
+            poly = _clip(_clip(rect, alpha, beta, -1.0), d - alpha, -beta, 1.0)
+            if len(poly) < 3:
+                continue
+            us = [alpha + beta * p[0] - p[1] for p in rect]
+            u_star = min(max(0.5 * d, max(min(us), 0.0)), min(max(us), d))
+            # the segment u = u*: s2 = alpha − u* + beta s1 inside the cell
+            lo, hi = a_lo, a_hi
+            for bound, sign in ((b_lo, 1.0), (b_hi, -1.0)):  # sign (s2 − bound) ≥ 0
+                # (alpha − u* + beta s1 − bound) sign ≥ 0  ⇔  beta sign s1 ≥ −(alpha − u* − bound) sign
+                k, r = beta * sign, -(alpha - u_star - bound) * sign
+                if k > 0:
+                    lo = max(lo, r / k)
+                elif k < 0:
+                    hi = min(hi, r / k)
+            s1 = 0.5 * (lo + hi)
+            s2 = alpha - u_star + beta * s1
+            margin = min(u_star, d - u_star) / (2 * d)
+            verts = tuple(sorted(_distinct([(float(p[0]), float(p[1])) for p in poly], L)))
+            out.append(PolygonBand(s=(float(s1 % L), float(s2 % L)), margin=float(margin), vertices=verts))
+    return out

@@ -30,7 +30,7 @@ from graspcore.contour import Contour
 from graspcore.cspace import _torus_labels
 from graspcore.errors import ContourError
 from graspcore.three.grid import ThreeMap, check_spacing, mu_star_at, three_map, thumb_pair_contacts
-from graspcore.three.polygon import Faces, polygon_faces, polygon_minima
+from graspcore.three.polygon import Faces, polygon_bands, polygon_faces, polygon_minima
 
 # |F| of a node below this (wrenches of order 1) is a band: all normals parallel.
 BAND_F = 1e-12
@@ -53,9 +53,10 @@ class ThreeSeed:
     margin : the smallest share min λ_i / Σ λ_i of the frictionless equilibrium (families;
         0 for minima).
     size : refined points of the family (1 for minima).
-    extent : a plateau minimum's vertices (s1, s2), sorted: on a polygon, the corners of the
-        connected region where μ* keeps its least value (exact, :mod:`graspcore.three.polygon`);
-        () for a point minimum and for the families.
+    extent : on a polygon (exact, :mod:`graspcore.three.polygon`), a plateau minimum's or a
+        band's vertices (s1, s2), sorted: the corners of the connected region where μ* keeps
+        its least value, or of the band; () for a point minimum, for a curve, and on a smooth
+        outline.
     """
 
     kind: str
@@ -77,10 +78,12 @@ def _frames(contour: Contour, s: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 def _normal_wrenches(contour: Contour, r: FloatArray, t: FloatArray) -> FloatArray:
     """(m, 3) (ν, q × ν), q about the contour's centre over its size (one frame for all grasps)."""
-    c = contour.dense_points.mean(axis=0)
-    q = (r - c) / contour.size
-    nu = np.c_[-t[:, 1], t[:, 0]]
-    return np.c_[nu, q[:, 0] * nu[:, 1] - q[:, 1] * nu[:, 0]]
+    key = "three.wrench_frame"
+    if key not in contour.memo:  # called per root-finding step: the centre once per contour
+        contour.memo[key] = (contour.dense_points.mean(axis=0), contour.size)
+    c, size = contour.memo[key]
+    qx, qy = (r[:, 0] - c[0]) / size, (r[:, 1] - c[1]) / size
+    return np.stack([-t[:, 1], t[:, 0], qx * t[:, 0] + qy * t[:, 1]], axis=1)
 
 
 def concurrency(contour: Contour, s1: FloatArray, s2: FloatArray, spacing: float) -> FloatArray:
@@ -185,7 +188,7 @@ def _root_on_edge(fn: Any, lo: float, hi: float, xtol: float) -> float | None:
     return float(hi) if fs[16] == 0 else None
 
 
-def _families(contour: Contour, tm: ThreeMap) -> tuple[list[ThreeSeed], np.ndarray]:
+def _families(contour: Contour, tm: ThreeMap, grid_bands: bool = True) -> tuple[list[ThreeSeed], np.ndarray]:
     n, s, d, L = tm.n, tm.s, tm.spacing, tm.perimeter
     r0, t0 = _frames(contour, s)
     ra, ta = _frames(contour, s - 0.5 * d)
@@ -256,6 +259,8 @@ def _families(contour: Contour, tm: ThreeMap) -> tuple[list[ThreeSeed], np.ndarr
         seeds.append(ThreeSeed(kind=kind, s=(a, b), mu_star=mu, margin=margin, size=len(cand)))
     out = []
     for sd in _merge_bands(contour, seeds, d):
+        if sd.kind == "band" and not grid_bands:
+            continue  # a polygon's bands are exact (polygon_bands)
         if sd.kind == "band":  # the band is open in both directions: refine its most stable point
             sd = _refine_band_seed(contour, sd, d, L / n)
         out.append(sd)
@@ -406,8 +411,12 @@ def three_seeds(contour: Contour, spacing: float, n: int = 128, tm: ThreeMap | N
     if d == 0:
         return two_finger_seeds(contour, n)
     tm = tm if tm is not None else three_map(contour, d, n)
-    families, mask = _families(contour, tm)
     faces = polygon_faces(contour)
+    families, mask = _families(contour, tm, grid_bands=faces is None)
+    if faces is not None:  # a polygon's bands in closed form, whatever their width to the grid
+        for b in polygon_bands(faces, d):
+            mu = float(mu_star_at(contour, [b.s[0]], [b.s[1]], d)[0])
+            families.append(ThreeSeed(kind="band", s=b.s, mu_star=mu, margin=b.margin, size=1, extent=b.vertices))
     # a polygon: the minima with μ* > 0 exact, not read off the grid (MATH.md, "Minima on a
     # polygon"); a smooth outline: grid minima refined by descent
     found = _minima(contour, tm, mask, families) if faces is None else _polygon_seeds(contour, faces, d)

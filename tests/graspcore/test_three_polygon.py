@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 
 from graspcore.path import Path
-from graspcore.three import mu_star_at, three_seeds
+from graspcore.three import mu_star_at, three_seeds, trace_spacing
 from graspcore.three.polygon import polygon_faces, polygon_minima
 
 SQRT3 = math.sqrt(3.0)
@@ -72,3 +72,24 @@ def test_trapezoid_minima_are_local_minima_and_grid_free() -> None:
     a, b = (_minima(three_seeds(c, d, n)) for n in (16, 24))
     assert a == b and len(a) == 4
     assert [x[2] for x in a] == sorted(x[2] for x in a)
+
+
+def test_rectangle_bands_are_exact_and_the_trace_does_not_depend_on_the_grid() -> None:
+    """The four bands |a − b| < d/2 in closed form, even 2.5 mm wide against grid 16's 15 mm
+    cells (the grid found none there): each at its centre, shares 1/2, 1/4, 1/4, its extent
+    the band's corners. The trace from d = 0: the four antipodal face pairs (both ways round)
+    continue as the bands, the four corner diagonals end at 0; the same at grids 16 and 24."""
+    c = _rectangle()
+    seeds = three_seeds(c, 0.005, 16)
+    assert [sd.kind for sd in seeds] == ["band"] * 4
+    centres = {(0.04, 0.16), (0.16, 0.04), (0.1, 0.22), (0.22, 0.1)}
+    assert {tuple(round(x, 12) for x in sd.s) for sd in seeds} == centres
+    assert all(sd.margin == pytest.approx(0.25, abs=1e-12) and sd.mu_star == 0 for sd in seeds)
+    bottom = next(sd for sd in seeds if round(sd.s[0], 12) == 0.04)
+    # thumb on the bottom (s1 = x), pair on the top (s2 = 0.2 − x_pair): |s1 + s2 − 0.2| < d/2
+    assert np.allclose(bottom.extent, [(0.0, 0.1975), (0.005, 0.1975), (0.075, 0.1225), (0.08, 0.1225)], atol=1e-15)
+    traces = [trace_spacing(c, [0.0, 0.005, 0.02], n) for n in (16, 24)]
+    for tr in traces:
+        assert [len(step) for step in tr.seeds] == [8, 4, 4]
+        assert sorted(len(br) for br in tr.branches) == [1, 1, 1, 1, 3, 3, 3, 3]
+    assert traces[0].branches == traces[1].branches
