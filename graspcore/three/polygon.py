@@ -352,7 +352,7 @@ def polygon_minima(contour: Contour, faces: Faces, d: float) -> list[PolygonMini
                 stop += 1
             run = idx[start:stop]
             for a, b in itertools.combinations(run, 2):
-                if find(a) != find(b) and _flat_between(faces, cells[k], d, s[a], s[b], float(v[a])):
+                if find(a) != find(b) and _flat_between(faces, cells[k], d, s[a], s[b], float(v[a]), scale):
                     parent[find(a)] = find(b)
             start = stop
     groups: dict[int, list[int]] = {}
@@ -387,18 +387,32 @@ def _cell_mu(faces: Faces, cell: Cell, d: float, s: FloatArray) -> FloatArray:
     return _three_c.mu_triples(np.ascontiguousarray(p), np.ascontiguousarray(t))
 
 
-def _flat_between(faces: Faces, cell: Cell, d: float,
-                  p: FloatArray, q: FloatArray, value: float) -> bool:  # fmt: skip
-    """μ* keeps ``value`` along the segment p–q of one cell (a plateau's side or chord)."""
+def _flat_between(faces: Faces, cell: Cell, d: float, p: FloatArray, q: FloatArray, value: float,
+                  scale: tuple[FloatArray, float]) -> bool:  # fmt: skip
+    """μ* keeps ``value`` along the segment p–q of one cell (a plateau's side or chord), exactly:
+    each D is affine along it, so its sign pattern at a given μ changes only where some D
+    vanishes; the grasp must close at μ = value (1 + 1e-9) and not at value (1 − 1e-9) between
+    every two consecutive such points."""
+    from graspcore.three.mu import closed_by_signs
+
     L = faces.perimeter
-    dq = (q - p + 0.5 * L) % L - 0.5 * L
-    f = np.array([0.125, 0.25, 0.375, 0.5, 0.625, 0.75, 0.875])
-    pts = p + f[:, None] * dq
-    a0, b0 = cell[0], cell[2]
-    pts[:, 0] = a0 + (pts[:, 0] - a0) % L if pts[0, 0] < a0 - 1e-12 * L else pts[:, 0]
-    pts[:, 1] = b0 + (pts[:, 1] - b0) % L if pts[0, 1] < b0 - 1e-12 * L else pts[:, 1]
-    mu = _cell_mu(faces, cell, d, pts)
-    return bool(np.all(np.abs(mu - value) <= SAME_VALUE * value))
+    a0, a1, b0, b1 = cell[:4]
+    ends = np.array([p, p + (q - p + 0.5 * L) % L - 0.5 * L])
+    ends[:, 0] = a0 + (ends[:, 0] - a0 + 1e-12 * L) % L - 1e-12 * L
+    ends[:, 1] = b0 + (ends[:, 1] - b0 + 1e-12 * L) % L - 1e-12 * L
+    tt = np.c_[(ends[:, 0] - a0) / (a1 - a0), (ends[:, 1] - b0) / (b1 - b0)]
+    pts, tg = _cell_frames(faces, cell, d, tt)
+    coef = _det_coefficients((pts - scale[0]) / scale[1], tg)  # (2 ends, 20, 4)
+    skip = np.zeros(15, dtype=bool)
+    for mu, want in ((value * (1 + 1e-9), True), (value * (1 - 1e-9), False)):
+        dp, dq = _peval(coef[0], np.float64(mu)), _peval(coef[1], np.float64(mu))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            lam = np.where(dp != dq, dp / (dp - dq), -1.0)
+        cuts = np.unique(np.r_[0.0, lam[(lam > 0) & (lam < 1)], 1.0])
+        for m in 0.5 * (cuts[1:] + cuts[:-1]):
+            if closed_by_signs((1 - m) * dp + m * dq, skip) != want:
+                return False
+    return True
 
 
 def _inside(faces: Faces, cells: list[Cell], d: float,

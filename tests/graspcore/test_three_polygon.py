@@ -26,16 +26,25 @@ def _minima(seeds):
 @pytest.mark.parametrize(("d", "grids"), [(0.010, (16, 32, 64)), (0.020, (16, 32))])
 def test_rectangle_minima_do_not_depend_on_the_grid(d: float, grids: tuple[int, ...]) -> None:
     """80 × 40 mm: the grid search gave 5, 14 and 4 minima at grids 16, 32, 64 (d = 10 mm), the
-    μ* = 1 plateaus cut at the vertices. Exactly there are none: every plateau is a terrace
-    (MATH.md), and the μ* = 0 set is the four bands."""
+    μ* = 1 plateaus cut at the vertices. Exactly: the long μ* = 1 plateaus are terraces
+    (MATH.md); the minima are the four small span plateaus μ* = 1 with the thumb between the
+    pair's fingers round a corner, each one seed with its corners; the μ* = 0 set is the four
+    bands."""
     c = _rectangle()
     per = [three_seeds(c, d, n) for n in grids]
+    corners = np.array([0.0, 0.08, 0.12, 0.2])
     for seeds in per:
-        assert _minima(seeds) == []
-        assert [sd.kind for sd in seeds] == ["band"] * 4
+        assert _minima(seeds) == _minima(per[0])
+        assert [sd.kind for sd in seeds] == ["band"] * 4 + ["span"] * 4
+        for sd in seeds[4:]:
+            assert sd.mu_star == pytest.approx(1.0, abs=1e-12) and len(sd.extent) == 5
+            assert mu_star_at(c, [sd.s[0]], [sd.s[1]], d)[0] == pytest.approx(1.0, abs=1e-12)
+            # thumb and pair centre within d of one corner, the thumb between the fingers
+            gap = np.abs((np.array(sd.extent)[:, :, None] - corners + 0.12) % 0.24 - 0.12).min(axis=2)
+            assert gap.max() <= d + 1e-12 and abs(sd.s[0] - sd.s[1]) < d / 2
 
 
-def test_rectangle_plateau_is_a_terrace_by_hand() -> None:
+def test_rectangle_long_plateau_is_a_terrace_by_hand() -> None:
     """Thumb at a = 49.5 mm on the bottom, pair on the right face straddling the thumb's 45°
     mirror point (height 30.5 mm): μ* = 1, the span bound. Slid up until finger B passes the
     corner onto the top face at x_B, the thumb and B alone close as two fingers:
@@ -47,30 +56,40 @@ def test_rectangle_plateau_is_a_terrace_by_hand() -> None:
     assert mu_star_at(c, [0.0495], [s2_past], d)[0] == pytest.approx((0.07999 - 0.0495) / 0.04, rel=1e-9)
 
 
-def test_equilateral_triangle_has_no_minimum_above_zero() -> None:
+def test_equilateral_triangle_minima_are_its_three_corner_plateaus() -> None:
     """The 1/√3 band of MATH.md (thumb on the base, pair on the next side about its mirror
-    point) is a plateau, not a minimum: it runs into lower μ* as the pair crosses the apex."""
+    point) is a terrace: it runs into lower μ* as the pair crosses the apex. The minima are the
+    three span plateaus μ* = 1/√3 with the thumb between the pair's fingers round a vertex
+    (two normals 120° apart on a vertex's sides), one per vertex (s = 0, 1, 2)."""
     c = Path.polygon([[0, 0], [1, 0], [0.5, SQRT3 / 2]]).to_contour()
     d = 0.1
-    assert polygon_minima(c, polygon_faces(c), d) == []  # type: ignore[arg-type]
-    assert mu_star_at(c, [0.5], [1.5], d)[0] == pytest.approx(1 / SQRT3, abs=1e-12)
+    found = polygon_minima(c, polygon_faces(c), d)  # type: ignore[arg-type]
+    assert len(found) == 3 and all(m.plateau for m in found)
+    assert [m.mu_star for m in found] == pytest.approx([1 / SQRT3] * 3, abs=1e-12)
+    vertex = [round(m.s[0]) % 3 for m in found]
+    assert sorted(vertex) == [0, 1, 2]
+    for m, v in zip(found, vertex, strict=True):
+        assert abs((m.s[0] - v + 1.5) % 3 - 1.5) < d and abs(m.s[0] - m.s[1]) < d / 2
 
 
 def test_trapezoid_minima_are_local_minima_and_grid_free() -> None:
-    """A trapezoid has minima with μ* > 0: each one's μ* is not undercut by 3000 random grasps
-    within 1e-3 L of it, and three_seeds reports the same ones at grids 16 and 24."""
+    """A trapezoid has minima with μ* > 0 (at d = 0.04 L: three points with the thumb on a
+    vertex, five plateaus): each one's μ* is not undercut by 3000 random grasps within 1e-3 L
+    of it, and three_seeds reports the same ones at grids 16 and 24."""
     c = Path.polygon([[0, 0], [0.08, 0], [0.06, 0.03], [0.01, 0.04]]).to_contour()
     L, d = c.perimeter, 0.04 * c.perimeter
     found = polygon_minima(c, polygon_faces(c), d)  # type: ignore[arg-type]
-    assert len(found) == 4 and sum(m.plateau for m in found) == 1
+    assert len(found) == 8 and sum(m.plateau for m in found) == 5
     rng = np.random.default_rng(5)
     for m in found:
         x = (np.array(m.s) + rng.uniform(-1e-3, 1e-3, (3000, 2)) * L) % L
         assert mu_star_at(c, x[:, 0], x[:, 1], d).min() >= m.mu_star * (1 - 1e-9)
-    plateau = next(m for m in found if m.plateau)
-    assert mu_star_at(c, [plateau.s[0]], [plateau.s[1]], d)[0] == pytest.approx(plateau.mu_star, rel=1e-12)
+    for m in (m for m in found if m.plateau):  # the value beside the representative (maybe on a vertex line)
+        ang = np.arange(8) * np.pi / 4
+        x = (np.array(m.s) + 1e-10 * L * np.c_[np.cos(ang), np.sin(ang)]) % L
+        assert mu_star_at(c, x[:, 0], x[:, 1], d).min() == pytest.approx(m.mu_star, rel=1e-8)
     a, b = (_minima(three_seeds(c, d, n)) for n in (16, 24))
-    assert a == b and len(a) == 4
+    assert a == b and len(a) == 8
     assert [x[2] for x in a] == sorted(x[2] for x in a)
 
 
@@ -78,9 +97,10 @@ def test_rectangle_bands_are_exact_and_the_trace_does_not_depend_on_the_grid() -
     """The four bands |a − b| < d/2 in closed form, even 2.5 mm wide against grid 16's 15 mm
     cells (the grid found none there): each at its centre, shares 1/2, 1/4, 1/4, its extent
     the band's corners. The trace from d = 0: the four antipodal face pairs (both ways round)
-    continue as the bands, the four corner diagonals end at 0; the same at grids 16 and 24."""
+    continue as the bands, the four corner diagonals end at 0, the four corner plateaus
+    appear with the pair; the same at grids 16 and 24."""
     c = _rectangle()
-    seeds = three_seeds(c, 0.005, 16)
+    seeds = [sd for sd in three_seeds(c, 0.005, 16) if sd.mu_star == 0]
     assert [sd.kind for sd in seeds] == ["band"] * 4
     centres = {(0.04, 0.16), (0.16, 0.04), (0.1, 0.22), (0.22, 0.1)}
     assert {tuple(round(x, 12) for x in sd.s) for sd in seeds} == centres
@@ -90,6 +110,6 @@ def test_rectangle_bands_are_exact_and_the_trace_does_not_depend_on_the_grid() -
     assert np.allclose(bottom.extent, [(0.0, 0.1975), (0.005, 0.1975), (0.075, 0.1225), (0.08, 0.1225)], atol=1e-15)
     traces = [trace_spacing(c, [0.0, 0.005, 0.02], n) for n in (16, 24)]
     for tr in traces:
-        assert [len(step) for step in tr.seeds] == [8, 4, 4]
-        assert sorted(len(br) for br in tr.branches) == [1, 1, 1, 1, 3, 3, 3, 3]
+        assert [len(step) for step in tr.seeds] == [8, 8, 8]
+        assert sorted(len(br) for br in tr.branches) == [1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3]
     assert traces[0].branches == traces[1].branches
