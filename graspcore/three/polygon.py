@@ -145,7 +145,7 @@ def _positive_roots(coef: FloatArray) -> tuple[NDArray[np.intp], FloatArray]:
     return np.concatenate(rows_out), np.concatenate(roots_out)
 
 
-def _peval(coef: FloatArray, mu: FloatArray) -> FloatArray:
+def _peval(coef: FloatArray, mu: FloatArray | float) -> FloatArray:
     """Polynomials (..., p) at μ (broadcast over the leading axes)."""
     out = np.zeros(np.broadcast_shapes(coef.shape[:-1], np.shape(mu)))
     for m in range(coef.shape[-1] - 1, -1, -1):
@@ -405,7 +405,7 @@ def _flat_between(faces: Faces, cell: Cell, d: float, p: FloatArray, q: FloatArr
     coef = _det_coefficients((pts - scale[0]) / scale[1], tg)  # (2 ends, 20, 4)
     skip = np.zeros(15, dtype=bool)
     for mu, want in ((value * (1 + 1e-9), True), (value * (1 - 1e-9), False)):
-        dp, dq = _peval(coef[0], np.float64(mu)), _peval(coef[1], np.float64(mu))
+        dp, dq = _peval(coef[0], mu), _peval(coef[1], mu)
         with np.errstate(divide="ignore", invalid="ignore"):
             lam = np.where(dp != dq, dp / (dp - dq), -1.0)
         cuts = np.unique(np.r_[0.0, lam[(lam > 0) & (lam < 1)], 1.0])
