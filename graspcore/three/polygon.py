@@ -22,11 +22,12 @@ roots of the D, has straight level lines on each piece where one D sets it. A lo
   (the plateau's D makes every determinant with it vanish there).
 
 μ* is evaluated exactly at every candidate with the cell's frames (the compiled per-grasp μ*);
-a candidate is a minimum where no grasp around it, at 1e-8 L and 1e-6 L in 48 directions (the
-contour's own frames, so across the cell's edges too), has a lower μ*. Minima with equal μ* that
-touch (one point, or a segment inside one cell along which μ* keeps that value) are one
-minimum: a plateau, reported once with its vertices and a representative point inside. Nothing
-here depends on a grid.
+candidates with equal μ* that touch (one point, or the ends of a segment inside one cell along
+which μ* keeps that value, tested exactly: each D is affine along it) are one set, a plateau
+(reported once with its vertices and a point inside) or a point; the set is a minimum unless a
+grasp round one of its points, at 1e-8 L and 1e-6 L in 48 directions (the contour's own
+frames, so across the cell's edges too), has a lower μ* (a terrace). Nothing here depends on a
+grid.
 """
 
 from __future__ import annotations
