@@ -303,7 +303,7 @@ def polygon_minima(contour: Contour, faces: Faces, d: float) -> list[PolygonMini
     L = faces.perimeter
     scale = (contour.dense_points.mean(axis=0), contour.size)
     cells = _cells(faces, d)
-    cand_s, cand_v, cand_cell = [], [], []
+    cand_s, cand_v, cand_cell, cand_coef = [], [], [], []
     for k, cell in enumerate(cells):
         tt = _cell_candidates(faces, cell, d, scale)
         p, t = _cell_frames(faces, cell, d, tt)
@@ -316,9 +316,11 @@ def polygon_minima(contour: Contour, faces: Faces, d: float) -> list[PolygonMini
         cand_s.append(np.c_[a0 + tt[keep, 0] * (a1 - a0), b0 + tt[keep, 1] * (b1 - b0)])
         cand_v.append(v[keep])
         cand_cell.append(np.full(int(keep.sum()), k))
+        cand_coef.append(_det_coefficients((p[keep] - scale[0]) / scale[1], t[keep]))
     s = np.concatenate(cand_s)
     v = np.concatenate(cand_v)
     which = np.concatenate(cand_cell)
+    coef = np.concatenate(cand_coef)  # (k, 20, 4): the D at each candidate, with its cell's frames
     if v.size == 0:
         return []
     # the ring test: no grasp around the candidate below its μ*
@@ -353,7 +355,7 @@ def polygon_minima(contour: Contour, faces: Faces, d: float) -> list[PolygonMini
                 stop += 1
             run = idx[start:stop]
             for a, b in itertools.combinations(run, 2):
-                if find(a) != find(b) and _flat_between(faces, cells[k], d, s[a], s[b], float(v[a]), scale):
+                if find(a) != find(b) and _flat_between(coef[a], coef[b], float(v[a])):
                     parent[find(a)] = find(b)
             start = stop
     groups: dict[int, list[int]] = {}
@@ -388,25 +390,16 @@ def _cell_mu(faces: Faces, cell: Cell, d: float, s: FloatArray) -> FloatArray:
     return _three_c.mu_triples(np.ascontiguousarray(p), np.ascontiguousarray(t))
 
 
-def _flat_between(faces: Faces, cell: Cell, d: float, p: FloatArray, q: FloatArray, value: float,
-                  scale: tuple[FloatArray, float]) -> bool:  # fmt: skip
-    """μ* keeps ``value`` along the segment p–q of one cell (a plateau's side or chord), exactly:
-    each D is affine along it, so its sign pattern at a given μ changes only where some D
-    vanishes; the grasp must close at μ = value (1 + 1e-9) and not at value (1 − 1e-9) between
-    every two consecutive such points."""
+def _flat_between(coef_p: FloatArray, coef_q: FloatArray, value: float) -> bool:
+    """μ* keeps ``value`` along the segment between two candidates of one cell (a plateau's side
+    or chord), exactly: each D is affine along it (``coef_p``, ``coef_q``: the (20, 4) D at its
+    ends), so its sign pattern at a given μ changes only where some D vanishes; the grasp must
+    close at μ = value (1 + 1e-9) and not at value (1 − 1e-9) between every two such points."""
     from graspcore.three.mu import closed_by_signs
 
-    L = faces.perimeter
-    a0, a1, b0, b1 = cell[:4]
-    ends = np.array([p, p + (q - p + 0.5 * L) % L - 0.5 * L])
-    ends[:, 0] = a0 + (ends[:, 0] - a0 + 1e-12 * L) % L - 1e-12 * L
-    ends[:, 1] = b0 + (ends[:, 1] - b0 + 1e-12 * L) % L - 1e-12 * L
-    tt = np.c_[(ends[:, 0] - a0) / (a1 - a0), (ends[:, 1] - b0) / (b1 - b0)]
-    pts, tg = _cell_frames(faces, cell, d, tt)
-    coef = _det_coefficients((pts - scale[0]) / scale[1], tg)  # (2 ends, 20, 4)
     skip = np.zeros(15, dtype=bool)
     for mu, want in ((value * (1 + 1e-9), True), (value * (1 - 1e-9), False)):
-        dp, dq = _peval(coef[0], mu), _peval(coef[1], mu)
+        dp, dq = _peval(coef_p, mu), _peval(coef_q, mu)
         with np.errstate(divide="ignore", invalid="ignore"):
             lam = np.where(dp != dq, dp / (dp - dq), -1.0)
         cuts = np.unique(np.r_[0.0, lam[(lam > 0) & (lam < 1)], 1.0])

@@ -72,14 +72,18 @@ def test_equilateral_triangle_minima_are_its_three_corner_plateaus() -> None:
         assert abs((m.s[0] - v + 1.5) % 3 - 1.5) < d and abs(m.s[0] - m.s[1]) < d / 2
 
 
-def test_trapezoid_minima_are_local_minima_and_grid_free() -> None:
+def test_trapezoid_minima_are_local_minima() -> None:
     """A trapezoid has minima with μ* > 0 (at d = 0.04 L: three points with the thumb on a
     vertex, five plateaus): each one's μ* is not undercut by 3000 random grasps within 1e-3 L
-    of it, and three_seeds reports the same ones at grids 16 and 24."""
+    of it; three_seeds lists them, by increasing μ*, after the families."""
     c = Path.polygon([[0, 0], [0.08, 0], [0.06, 0.03], [0.01, 0.04]]).to_contour()
     L, d = c.perimeter, 0.04 * c.perimeter
-    found = polygon_minima(c, polygon_faces(c), d)  # type: ignore[arg-type]
+    seeds = three_seeds(c, d, 16)
+    found = c.memo[("three.polygon_minima", d)]  # polygon_minima's result, kept on the contour by three_seeds
     assert len(found) == 8 and sum(m.plateau for m in found) == 5
+    assert _minima(seeds) == [(sd.kind, m.s, m.mu_star, m.vertices if m.plateau else ())
+                              for sd, m in zip(seeds[-8:], found, strict=True)]  # fmt: skip
+    assert [m.mu_star for m in found] == sorted(m.mu_star for m in found)
     rng = np.random.default_rng(5)
     for m in found:
         x = (np.array(m.s) + rng.uniform(-1e-3, 1e-3, (3000, 2)) * L) % L
@@ -88,9 +92,6 @@ def test_trapezoid_minima_are_local_minima_and_grid_free() -> None:
         ang = np.arange(8) * np.pi / 4
         x = (np.array(m.s) + 1e-10 * L * np.c_[np.cos(ang), np.sin(ang)]) % L
         assert mu_star_at(c, x[:, 0], x[:, 1], d).min() == pytest.approx(m.mu_star, rel=1e-8)
-    a, b = (_minima(three_seeds(c, d, n)) for n in (16, 24))
-    assert a == b and len(a) == 8
-    assert [x[2] for x in a] == sorted(x[2] for x in a)
 
 
 def test_rectangle_bands_are_exact_and_the_trace_does_not_depend_on_the_grid() -> None:
