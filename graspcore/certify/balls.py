@@ -10,9 +10,8 @@ from __future__ import annotations
 
 import math
 from fractions import Fraction
-from functools import lru_cache
 
-from flint import arb, fmpq
+from flint import arb, arb_poly, fmpq
 
 # a 2-D vector of balls
 Vec = tuple[arb, arb]
@@ -73,15 +72,7 @@ class SplineBalls:
                 cx.append(arb(sx))
                 cy.append(arb(sy))
             self.coef.append((cx, cy))
-
-    def _taylor(self, c: list[arb], m: arb) -> list[arb]:
-        """Taylor coefficients ``p^(i)(m) / i!`` of the polynomial ``c`` at ``m``."""
-        a = list(c)
-        k = len(a) - 1
-        for i in range(k):
-            for e in range(k - 1, i - 1, -1):
-                a[e] = a[e] + m * a[e + 1]
-        return a
+        self.polys = [(arb_poly(cx), arb_poly(cy)) for cx, cy in self.coef]
 
     def jets(self, lo: float, hi: float, order: int) -> list[Vec]:
         """Enclosures of r^(o)(g) for g in [lo, hi], o = 0..order, derivatives in g.
@@ -105,52 +96,72 @@ class SplineBalls:
         return [(v[0], v[1]) for v in out]
 
     def _jets_on(self, j: int, ta: float, tb: float, order: int) -> list[list[arb]]:
+        # the span's polynomial composed with mid + d (its Taylor coefficients at mid, in
+        # balls), then each derivative by Horner in the ball d = [ta, tb] - mid (arb_poly: C loops)
         mid = 0.5 * (ta + tb)
         m = arb(mid)
-        d = interval(ta, tb) - m  # a ball about 0 holding t - mid
-        point = ta == tb
-        falling = _falling(self.k)
+        d = interval(ta, tb) - m
+        shift = arb_poly([m, 1])
         res: list[list[arb]] = [[arb(0), arb(0)] for _ in range(order + 1)]
         for c in range(2):
-            tc = self._taylor(self.coef[j][c], m)
-            k = len(tc) - 1
+            p = self.polys[j][c](shift)
             for o in range(order + 1):
-                if point:  # p^(o)(mid) = o! T_o
-                    res[o][c] = tc[o] * falling[o][o] if o <= k else arb(0)
-                    continue
-                # p^(o)(t) = sum_{i >= o} i! / (i - o)! T_i d^(i - o), Horner in d
-                acc = arb(0)
-                for i in range(k, o - 1, -1):
-                    acc = acc * d + tc[i] * falling[o][i]
-                res[o][c] = acc
+                res[o][c] = p(d)
+                p = p.derivative()
         return res
 
 
-@lru_cache(maxsize=16)
-def _falling(k: int) -> list[list[int]]:
-    """``[o][i] = i! / (i - o)!`` for o, i <= k (0 where i < o)."""
-    return [[math.factorial(i) // math.factorial(i - o) if i >= o else 0 for i in range(k + 1)] for o in range(k + 1)]
-
-
 class Dual:
-    """A ball with its two partial derivatives (forward mode in the box's two coordinates)."""
+    """A ball with its two partial derivatives (forward mode in the box's two coordinates); a
+    partial that is identically 0 (a quantity of one finger only, in the other finger's
+    coordinate) is None, so products skip it (a third of the multiplications)."""
 
     __slots__ = ("a", "b", "v")
 
-    def __init__(self, v: arb, a: arb, b: arb) -> None:
+    def __init__(self, v: arb, a: arb | None, b: arb | None) -> None:
         self.v, self.a, self.b = v, a, b
 
     def __add__(self, o: Dual) -> Dual:
-        return Dual(self.v + o.v, self.a + o.a, self.b + o.b)
+        return Dual(self.v + o.v, _add(self.a, o.a), _add(self.b, o.b))
 
     def __sub__(self, o: Dual) -> Dual:
-        return Dual(self.v - o.v, self.a - o.a, self.b - o.b)
+        return Dual(self.v - o.v, _sub(self.a, o.a), _sub(self.b, o.b))
 
     def __neg__(self) -> Dual:
-        return Dual(-self.v, -self.a, -self.b)
+        return Dual(-self.v, None if self.a is None else -self.a, None if self.b is None else -self.b)
 
     def __mul__(self, o: Dual) -> Dual:
-        return Dual(self.v * o.v, self.a * o.v + self.v * o.a, self.b * o.v + self.v * o.b)
+        u, v = self.v, o.v
+        return Dual(u * v, _add_mul(self.a, v, u, o.a), _add_mul(self.b, v, u, o.b))
+
+    def da(self) -> arb:
+        """The first partial as a ball (0 when known to vanish)."""
+        return _ZERO if self.a is None else self.a
+
+    def db(self) -> arb:
+        return _ZERO if self.b is None else self.b
+
+
+_ZERO = arb(0)
+
+
+def _add(x: arb | None, y: arb | None) -> arb | None:
+    if x is None:
+        return y
+    return x if y is None else x + y
+
+
+def _sub(x: arb | None, y: arb | None) -> arb | None:
+    if y is None:
+        return x
+    return -y if x is None else x - y
+
+
+def _add_mul(xa: arb | None, v: arb, u: arb, ya: arb | None) -> arb | None:
+    """xa v + u ya with None for 0 (the product rule's two terms)."""
+    if xa is None:
+        return None if ya is None else u * ya
+    return xa * v if ya is None else xa * v + u * ya
 
 
 DVec = tuple[Dual, Dual]
@@ -159,12 +170,11 @@ DVec = tuple[Dual, Dual]
 def dual_jets(jets: list[Vec], first: bool) -> list[DVec]:
     """r, r', r'', ... of one finger as duals: their derivative in that finger's coordinate is
     the next jet, in the other finger's coordinate 0. ``jets`` holds one order more than used."""
-    z = arb(0)
     out: list[DVec] = []
     for o in range(len(jets) - 1):
         nxt = jets[o + 1]
         if first:
-            out.append((Dual(jets[o][0], nxt[0], z), Dual(jets[o][1], nxt[1], z)))
+            out.append((Dual(jets[o][0], nxt[0], None), Dual(jets[o][1], nxt[1], None)))
         else:
-            out.append((Dual(jets[o][0], z, nxt[0]), Dual(jets[o][1], z, nxt[1])))
+            out.append((Dual(jets[o][0], None, nxt[0]), Dual(jets[o][1], None, nxt[1])))
     return out

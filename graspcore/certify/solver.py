@@ -11,6 +11,7 @@ subdivision limit is unknown, with its reason.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -57,6 +58,7 @@ class Solver:
         self.balls = balls
         self.n = balls.n
         self._jets: dict[tuple[float, float], list[Vec]] = {}
+        self._span2: dict[int, Vec] = {}
 
     def jets(self, lo: float, hi: float) -> list[Vec]:
         key = (lo, hi)
@@ -75,6 +77,8 @@ class Solver:
         out: list[Leaf] = []
         while stack:
             box = stack.pop()
+            if name != "1":
+                box = self._clip_band(box)
             verdict = self._decide(name, box)
             if verdict is None:
                 stack.extend(_bisect(box))
@@ -94,28 +98,25 @@ class Solver:
 
     def _decide(self, name: str, box: Box) -> Leaf | str | None:
         p0, p1, q0, q1 = box
-        j1, j2 = self.jets(p0, p1), self.jets(q0, q1)
+        width = max(p1 - p0, q1 - q0)
         if name == "1":
+            j1, j2 = self.jets(p0, p1), self.jets(q0, q1)
             f1, f2 = system(name, j1, j2)
             if not (f1.contains(0) and f2.contains(0)):
                 return "excluded"
+            if self._diagonal_lemma(name, box):
+                return "excluded"
+            lin = Linear(self, name, box)
+            if lin.excludes():
+                return "excluded"
         else:
-            # cheapest first: the angles give S > 10 and (2s) the symmetry field; the critical
-            # polynomial G, the dearest, only when they leave the box open
-            ang = angles(j1, j2)
-            if _steep_of(ang):
+            if self._in_band(box):
+                return "band"
+            if self._diagonal_lemma(name, box):
                 return "excluded"
-            f1 = ang[0] * ang[3] + ang[1] * ang[2] if name == "2s" else cross(j1[1], j2[1])
-            if not f1.contains(0) or not critical(j1, j2).contains(0):
+            lin = Linear(self, name, box)
+            if lin.excludes_type2():
                 return "excluded"
-        if self._diagonal_lemma(name, box):
-            return "excluded"
-        if name != "1" and self._in_band(box):
-            return "band"
-        width = max(p1 - p0, q1 - q0)
-        lin = Linear(self, name, box)
-        if (name != "1" and lin.steep(self)) or lin.excludes():
-            return "excluded"
         if width <= KRAWCZYK_WIDTH:
             k = lin.krawczyk()
             if k == "none":
@@ -162,7 +163,7 @@ class Solver:
         if name == "1":
             big_w = self.jets(lo, hi)[1]  # r' over the hull
             return not (big_w[0] * j1[1][0] + big_w[1] * j1[1][1]).contains(0)
-        v = self.jets(lo, hi)[2]  # r'' over the hull
+        v = self._hull2(lo, hi)  # r'' over the hull
         dist = arb(max(abs(q1 + shift - p0), abs(p1 - q0 - shift)))
         for jj in (j1, j2):
             d = jj[1]
@@ -172,6 +173,50 @@ class Solver:
             if bool(d[0] * d[0] + d[1] * d[1] - dist * (cr + S_MAX * dt) / 2 > 0):
                 return True
         return False
+
+    def _hull2(self, lo: float, hi: float) -> Vec:
+        """An enclosure of r'' on [lo, hi]: on a spline the union of its whole spans' (cached;
+        the lemma's box changes with every box, a fresh enclosure over up to 8 spans would be
+        the dearest part of most boxes near the diagonal), else the exact range (a piece table's
+        r'' is unbounded across a corner, which only its own jets see)."""
+        if not isinstance(self.balls, SplineBalls):
+            return self.jets(lo, hi)[2]
+        out: Vec | None = None
+        for j in range(math.floor(lo), max(math.ceil(hi), math.floor(lo) + 1)):
+            got = self._span2.get(j % self.n)
+            if got is None:
+                got = self._span2[j % self.n] = self.balls.jets(float(j % self.n), float(j % self.n + 1), 2)[2]
+            out = got if out is None else (out[0].union(got[0]), out[1].union(got[1]))
+        assert out is not None
+        return out
+
+    def _clip_band(self, box: Box) -> Box:
+        """A box (at most TYPE2_BAND wide) across one edge of the type 2 band, shrunk to the
+        bounding box of its part outside the band (the rest is in the band, not examined): on
+        the side q - p + k n >= B that part has p <= q1 + k n - B and q >= p0 - k n + B, on the
+        side q - p + k n <= -B, q <= p1 - k n - B and p >= q0 + k n + B (ends rounded outward).
+        Without this the band's two diagonal edges are chased by a staircase of ever smaller
+        boxes."""
+        p0, p1, q0, q1 = box
+        big = TYPE2_BAND
+        if max(p1 - p0, q1 - q0) > big:
+            return box
+        lo, hi = q0 - p1, q1 - p0  # q - p over the box (to rounding: only chooses the edge)
+        for k in (-1, 0, 1):
+            kn = k * self.n
+            if lo + kn < big < hi + kn:  # across the edge q - p + k n = B
+                np1 = min(p1, _upper(arb(q1) + kn - big))
+                nq0 = max(q0, _lower(arb(p0) - kn + big))
+                if np1 > p0 and nq0 < q1:
+                    return (p0, np1, nq0, q1)
+                return box
+            if lo + kn < -big < hi + kn:  # across q - p + k n = -B
+                nq1 = min(q1, _upper(arb(p1) - kn - big))
+                np0 = max(p0, _lower(arb(q0) + kn + big))
+                if nq1 > q0 and np0 < p1:
+                    return (np0, p1, q0, nq1)
+                return box
+        return box
 
     def _in_band(self, box: Box) -> bool:
         """The box lies within TYPE2_BAND spans of the diagonal (on the torus)."""
@@ -227,12 +272,13 @@ class Linear:
         self.dp, self.dq = self.xp - arb(self.mp), self.xq - arb(self.mq)
         # the components are formed when first asked for (G's duals are the dearest)
         self._comp: list[tuple[arb, arb, arb] | None] = [None, None]
+        self._dual: list[Any] = [None, None]  # the type 2 fields as duals (their values: natural)
         self._ang: tuple[Any, ...] | None = None
         self._mang: tuple[Any, ...] | None = None
         if name == "1":
             d1, d2 = system(name, self.ja, self.jb)
             m1, m2 = system(name, self.ma, self.mb)
-            self._comp = [(m1, d1.a, d1.b), (m2, d2.a, d2.b)]
+            self._comp = [(m1, d1.da(), d1.db()), (m2, d2.da(), d2.db())]
 
     def _angles(self) -> tuple[tuple[Any, ...], tuple[Any, ...]]:
         if self._ang is None or self._mang is None:
@@ -250,7 +296,8 @@ class Linear:
                 d, m = x1 * y2 + y1 * x2, mx1 * my2 + my1 * mx2
             else:
                 d, m = cross(self.ja[1], self.jb[1]), cross(self.ma[1], self.mb[1])
-            got = self._comp[i] = (m, d.a, d.b)
+            self._dual[i] = d
+            got = self._comp[i] = (m, d.da(), d.db())
         return got
 
     @property
@@ -262,6 +309,26 @@ class Linear:
     def fm(self) -> tuple[arb, arb]:
         return (self.comp(0)[0], self.comp(1)[0])
 
+    def excludes_type2(self) -> bool:
+        """Type 2, cheapest first: S > S_MAX by the natural enclosure (the duals' values) of
+        the angles, the first field's natural enclosure, S > S_MAX by the mean-value form, the
+        first field's mean-value form; only then the critical polynomial G (the dearest),
+        natural and mean-value."""
+        xs, _ = self._angles()
+        if _steep_of((xs[0].v, xs[1].v, xs[2].v, xs[3].v)):
+            return True
+        self.comp(0)
+        assert self._dual[0] is not None
+        if not self._dual[0].v.contains(0) or self.steep(None) or self._mean_excludes(0):
+            return True
+        self.comp(1)
+        assert self._dual[1] is not None
+        return not self._dual[1].v.contains(0) or self._mean_excludes(1)
+
+    def _mean_excludes(self, i: int) -> bool:
+        m, a, b = self.comp(i)
+        return not (m + a * self.dp + b * self.dq).contains(0)
+
     def excludes(self) -> bool:
         """0 lies outside the mean-value enclosure of a field."""
         for i in range(2):
@@ -270,7 +337,7 @@ class Linear:
                 return True
         return False
 
-    def steep(self, solver: Solver) -> bool:
+    def steep(self, solver: Solver | None = None) -> bool:
         """S > S_MAX (or a finger pulls) throughout the box, by the mean-value form of
         ±X_i - S_MAX Y_i (tighter than :func:`_steep` on small boxes)."""
         xs, ms = self._angles()
@@ -278,7 +345,7 @@ class Linear:
             x, y, mx, my = xs[i], xs[i + 1], ms[i], ms[i + 1]
             for sg in (1, -1):
                 val = sg * mx - S_MAX * my
-                da, db = sg * x.a - S_MAX * y.a, sg * x.b - S_MAX * y.b
+                da, db = sg * x.da() - S_MAX * y.da(), sg * x.db() - S_MAX * y.db()
                 if bool(val + da * self.dp + db * self.dq > 0):
                     return True
         return False
