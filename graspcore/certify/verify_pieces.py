@@ -14,7 +14,11 @@ c + R e(θ) for arcs), at 128 bits, sharing no code with :mod:`graspcore.certify
 - every box: at most 1e-9 L wide (unique), and it holds the seed it names.
 
 Then it re-covers the type 1 cells by its own branch and prune (:func:`_cover`), except the
-cells of parallel lines or concentric arcs (left to their closed form) and the corner systems.
+corner systems and the cells of parallel lines or concentric arcs: those are decided by a
+function affine in (t1, t2) at the cell's corners (:func:`_family_cell`): no root, or a
+segment of roots through the cell (then a family box must list it), or roots on its edge only
+(a listed box must touch the cell); arcs whose centres differ within the tolerance are left to
+their closed form.
 """
 
 from __future__ import annotations
@@ -297,9 +301,21 @@ def _cover(v: PieceCheck, cert: dict[str, Any], rep: Any) -> None:
                 z = v.zone(i % m, j % m, g1 - i, g2 - j)
                 if z is not None:
                     zones.setdefault((i % m, j % m), []).append(z)
+    anchors = points + [
+        (v.g_of_s(0.5 * (bx["s"][0][0] + bx["s"][0][1])), v.g_of_s(0.5 * (bx["s"][1][0] + bx["s"][1][1])))
+        for bx in cert["boxes"]
+        if bx["system"] == "1" and bx["status"] == "unique" and any(bx.get("corner", [False, False]))
+    ]
     for i in range(m):
         for j in range(m):
-            if (i, j) in fam_cells or (i, j) in skip or _skew_lines(v, i, j) or _family_pair(v, i, j):
+            if (i, j) in fam_cells or (i, j) in skip or _skew_lines(v, i, j):
+                continue
+            if _family_pair(v, i, j):
+                got = _family_cell(v, i, j)
+                if got == "crossed":
+                    rep.fail(f"type 1: cell ({i}, {j}) holds a family of roots and no family box lists it")
+                elif got == "touched" and not any(_on_cell(g, i, j, m) for g in anchors):
+                    rep.fail(f"type 1: cell ({i}, {j}) holds roots on its edge and no listed box is there")
                 continue
             xs = (0.0, CUT, 1.0)
             stack = [(xs[a], xs[a + 1], xs[b], xs[b + 1]) for a in (0, 1) for b in (0, 1)]
@@ -331,6 +347,53 @@ def _family_pair(v: PieceCheck, i: int, j: int) -> bool:
             np.any(rp[3 : 1 + v.nc]) or np.any(rq[3 : 1 + v.nc]) or np.any(rp[3 + v.nc :]) or np.any(rq[3 + v.nc :])
         )
     return False
+
+
+def _family_cell(v: PieceCheck, i: int, j: int) -> str:
+    """Where a cell of parallel lines or concentric arcs holds type 1 roots, from a function
+    that is affine in (t1, t2), so its values at the four corners decide: lines, F1 = w · d1;
+    arcs of one centre (exactly), (θ2 − θ1) / π − k (F = R1 R2 sin(θ2 − θ1) (Δ1, Δ2)).
+    "empty" (one strict sign over the cell), "crossed" (strictly both signs: a segment of
+    roots through the cell), else "touched" (roots at most on the cell's edge, to rounding);
+    "unchecked" for arcs whose centres differ within the concentric tolerance."""
+    rp, rq = v.tab[i], v.tab[j]
+    ts = [(_a(a), _a(b)) for a in (0.0, 1.0) for b in (0.0, 1.0)]
+    if rp[0] == 0:
+        if _one_carrier(v, i, j):
+            return "empty"  # w ∥ d and w ⊥ d: w = 0, the fingers coincide (no grasp)
+        vals = [[v.fields(i, a, j, b)[0] for a, b in ts]]
+    elif rp[1] == rq[1] and rp[2] == rq[2]:
+        xs = [((_a(rq[4]) + b * _a(rq[5])) - (_a(rp[4]) + a * _a(rp[5]))) / arb.pi() for a, b in ts]
+        lo, hi = min(float(x.mid()) for x in xs), max(float(x.mid()) for x in xs)
+        # on one circle θ2 − θ1 = 2kπ puts the fingers on one point: not a grasp
+        step = 2 if rp[3] == rq[3] else 1
+        ks = [k for k in range(math.floor(lo) - 1, math.ceil(hi) + 2) if step == 1 or k % 2]
+        vals = [[x - k for x in xs] for k in ks]
+    else:
+        return "unchecked"
+    state = "empty"
+    for row in vals:
+        pos, neg = any(bool(x > 0) for x in row), any(bool(x < 0) for x in row)
+        if pos and neg:
+            return "crossed"
+        if not (all(bool(x > 0) for x in row) or all(bool(x < 0) for x in row)):
+            state = "touched"
+    return state
+
+
+def _one_carrier(v: PieceCheck, i: int, j: int) -> bool:
+    """Two line pieces on one carrier line, exactly (the table's floats as rationals)."""
+    rp, rq = v.tab[i], v.tab[j]
+    q = [fmpq(*float(x).as_integer_ratio()) for x in (rp[1], rp[1 + v.nc], rp[2], rp[2 + v.nc])]
+    r = [fmpq(*float(x).as_integer_ratio()) for x in (rq[1], rq[1 + v.nc], rq[2], rq[2 + v.nc])]
+    d1, d2, w = (q[2], q[3]), (r[2], r[3]), (r[0] - q[0], r[1] - q[1])
+    return d1[0] * d2[1] - d1[1] * d2[0] == 0 and d1[0] * w[1] - d1[1] * w[0] == 0
+
+
+def _on_cell(g: tuple[float, float], i: int, j: int, m: int, tol: float = 1e-9) -> bool:
+    """The point g (mod m) lies in the closed cell (i, j), within tol."""
+    a, b = (g[0] - i + 0.5 * m) % m - 0.5 * m, (g[1] - j + 0.5 * m) % m - 0.5 * m
+    return -tol <= a <= 1 + tol and -tol <= b <= 1 + tol
 
 
 def _skew_lines(v: PieceCheck, i: int, j: int) -> bool:

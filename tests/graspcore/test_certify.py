@@ -287,10 +287,14 @@ def test_a_bezier_piece_by_branch_and_prune_and_its_corners_by_1d_krawczyk() -> 
     assert rep.ok, rep.problems
 
 
+def fam_of(boxes: list[dict[str, Any]]) -> dict[str, Any]:
+    return next(b for b in boxes if b["status"] == "family")
+
+
 @pytest.mark.parametrize("which", ["rectangle", "hex_nut.dxf"])
 def test_verifier_on_piecewise_certificates(which: str) -> None:
     """The piecewise verifier re-proves every box with its own ball tests, and rejects a
-    moved corner box, a family cut short and a box naming the wrong seed."""
+    moved corner box, a family cut short, a family dropped and a box naming the wrong seed."""
     c = _rectangle() if which == "rectangle" else load_contour(SAMPLES / "cad" / which)
     a = analyze(c)
     data = a.to_dict()
@@ -309,6 +313,11 @@ def test_verifier_on_piecewise_certificates(which: str) -> None:
     e = np.asarray(fam["extent"])
     fam["extent"] = [e[0].tolist(), (0.5 * (e[0] + e[1])).tolist()]
     assert not verify(short).ok
+    # a family box dropped: its cell of parallel lines is decided at its corners, not skipped
+    dropped = copy.deepcopy(data)
+    dropped["certificate"]["boxes"] = [b for b in boxes if b is not fam_of(boxes)]
+    rep = verify(dropped)
+    assert not rep.ok and any("no family box lists it" in p for p in rep.problems)
     wrong = copy.deepcopy(data)
     i = next(k for k, b in enumerate(boxes) if b["seed"] is not None)
     others = [b["seed"] for b in boxes if b["seed"] is not None and b["seed"] != boxes[i]["seed"]]
