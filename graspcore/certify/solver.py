@@ -12,6 +12,7 @@ subdivision limit is unknown, with its reason.
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -112,10 +113,8 @@ class Solver:
         else:
             if self._in_band(box):
                 return "band"
-            if self._diagonal_lemma(name, box):
-                return "excluded"
             lin = Linear(self, name, box)
-            if lin.excludes_type2():
+            if lin.excludes_type2(lambda: self._diagonal_lemma(name, box)):
                 return "excluded"
         if width <= KRAWCZYK_WIDTH:
             k = lin.krawczyk()
@@ -309,17 +308,18 @@ class Linear:
     def fm(self) -> tuple[arb, arb]:
         return (self.comp(0)[0], self.comp(1)[0])
 
-    def excludes_type2(self) -> bool:
-        """Type 2, cheapest first: S > S_MAX by the natural enclosure (the duals' values) of
-        the angles, the first field's natural enclosure, S > S_MAX by the mean-value form, the
-        first field's mean-value form; only then the critical polynomial G (the dearest),
-        natural and mean-value."""
+    def excludes_type2(self, lemma: Callable[[], bool]) -> bool:
+        """Type 2, the tests that exclude most often first (the box is excluded if any holds,
+        so the order changes only the cost): S > S_MAX by the natural enclosure (the duals'
+        values) of the angles, the first field natural and mean-value (these exclude ~70 % of
+        the boxes), the diagonal lemma ``lemma``, S > S_MAX by the mean-value form; only then
+        the critical polynomial G (the dearest), natural and mean-value."""
         xs, _ = self._angles()
         if _steep_of((xs[0].v, xs[1].v, xs[2].v, xs[3].v)):
             return True
         self.comp(0)
         assert self._dual[0] is not None
-        if not self._dual[0].v.contains(0) or self.steep(None) or self._mean_excludes(0):
+        if not self._dual[0].v.contains(0) or self._mean_excludes(0) or lemma() or self.steep(None):
             return True
         self.comp(1)
         assert self._dual[1] is not None
