@@ -505,7 +505,17 @@ class Contour:
         from graspcore._hull import support
 
         e = np.atleast_2d(np.asarray(directions, dtype=np.float64))
-        return support(self._support_table, e)
+        tab = self._support_table
+        if not self.is_piecewise and tab.arc_index.size == 0 and tab.poly_dcoef.shape[1] <= 3:
+            # a B-spline of degree <= 3: the same query compiled in one pass (the same floats)
+            from graspcore import _smooth_c
+
+            e = np.ascontiguousarray(e)
+            return _smooth_c.support_poly(
+                tab.m, tab.vert_p, tab.vert_u, tab.vert_ang, tab.poly_index, tab.poly_coef, tab.poly_dcoef,
+                tab.poly_bins, tab.poly_list, e, np.arctan2(e[:, 1], e[:, 0]),
+            )  # fmt: skip
+        return support(tab, e)
 
     def on_hull(self, u: ArrayLike, rtol: float = 1e-9) -> NDArray[np.bool_]:
         """Whether ``r(u)`` lies on the convex hull (its tangent line supports the curve)."""

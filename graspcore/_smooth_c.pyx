@@ -1,0 +1,194 @@
+# cython: language_level=3, boundscheck=False, wraparound=False, cdivision=True, initializedcheck=False
+"""Compiled fixed-cost stages of the smooth (B-spline) analysis (issue 23): whole stages that
+were hundreds of small numpy calls, in one pass each.
+
+- :func:`support_poly`: the exact support function of a table of POLY pieces of degree ≤ 3
+  (:func:`graspcore._hull.support`'s query, the same candidates and the same arithmetic, so
+  the same floats).
+
+Division and NaN follow IEEE (the build keeps ``-ffp-contract=off`` and no fast-math), as
+numpy's elementwise operations do.
+"""
+
+import numpy as np
+
+from libc.math cimport INFINITY, NAN, copysign, fabs, floor, fmod, sqrt
+
+DEF TWO_PI = 6.283185307179586
+
+
+cdef inline double pymod(double a, double b) noexcept nogil:
+    """numpy's float ``mod`` (Python's sign convention: the result has the sign of b)."""
+    cdef double r = fmod(a, b)
+    if r != 0.0:
+        if (r < 0.0) != (b < 0.0):
+            r += b
+    else:
+        r = copysign(0.0, b)
+    return r
+
+
+cdef inline double clip01(double x) noexcept nogil:
+    return 0.0 if x < 0.0 else (1.0 if x > 1.0 else x)
+
+
+cdef inline void unit_roots2(double c0, double c1, double c2, double* out) noexcept nogil:
+    """``_hull.unit_roots`` of one polynomial c0 + c1 t + c2 t² (q = 2): its real roots in
+    [0, 1] (NaN for missing ones), the closed form then two Newton polishing steps."""
+    cdef double scale = fabs(c0), a2, b, cc, disc, qq, r1, r2, f, df, step, t
+    cdef int deg, k, it
+    cdef bint quad, near
+    if fabs(c1) > scale:
+        scale = fabs(c1)
+    if fabs(c2) > scale:
+        scale = fabs(c2)
+    if fabs(c2) > 1e-14 * scale:
+        deg = 2
+    elif fabs(c1) > 1e-14 * scale:
+        deg = 1
+    else:
+        deg = 0
+    quad = deg == 2
+    a2 = c2 if quad else 0.0
+    b = c1
+    cc = c0
+    disc = b * b - 4.0 * a2 * cc
+    qq = -0.5 * (b + copysign(sqrt(disc if disc > 0.0 else 0.0), b))
+    if quad:
+        r1 = qq / a2
+        r2 = cc / qq
+    else:
+        r1 = -cc / b if deg == 1 else NAN
+        r2 = NAN
+    near = (disc < 0.0) and (-disc <= 1e-12 * (b * b + fabs(4.0 * a2 * cc)))
+    if quad and near:
+        r1 = -b / (2.0 * a2)
+    if quad and disc < 0.0:
+        r2 = NAN
+        if not near:
+            r1 = NAN
+    out[0] = r1
+    out[1] = r2
+    for k in range(2):
+        t = out[k]
+        for it in range(2):
+            f = (c2 * t + c1) * t + c0
+            df = (2.0 * c2) * t + 1.0 * c1
+            step = f / df if fabs(df) > 0.0 else 0.0
+            if fabs(step) < 0.1:
+                t = t - step
+        out[k] = clip01(t) if (t >= -1e-12 and t <= 1.0 + 1e-12) else NAN
+
+
+def support_poly(
+    int m,
+    const double[:, ::1] vert_p,
+    const double[::1] vert_u,
+    const double[::1] vert_ang,
+    const Py_ssize_t[::1] poly_index,
+    const double[:, :, ::1] poly_coef,
+    const double[:, :, ::1] poly_dcoef,
+    const Py_ssize_t[::1] poly_bins,
+    const Py_ssize_t[::1] poly_list,
+    const double[:, ::1] e,
+    const double[::1] phi,
+):
+    """Support ``h(e)``, a maximiser ``u`` and its point of a support table without arcs whose
+    POLY pieces have degree 2 or 3 (``poly_dcoef`` (p, n, 2), n ≤ 3).
+
+    ``phi`` (k,) is ``arctan2(e_y, e_x)`` (from numpy, so that the bins and the hull vertex are
+    the ones :func:`graspcore._hull.support` picks). Returns h (k,), u (k,) in [0, 1) and the
+    points (k, 2).
+    """
+    cdef Py_ssize_t k = e.shape[0], nv = vert_p.shape[0], nb = poly_bins.shape[0] - 1
+    cdef Py_ssize_t nd = poly_dcoef.shape[1], nc = poly_coef.shape[1]
+    cdef Py_ssize_t i, j, lo, hi, mid, c, jj, best, q, pj, r, widx, b
+    cdef int nbins = <int>nb
+    cdef double ex, ey, x, hv, hb, va0, ph, d0, d1, d2, vb, tb, tw = 0.0, bx, by, xr = 0.0, yr = 0.0, top
+    cdef double roots[2]
+    cdef double tt[2]
+    cdef double vals[2]
+    cdef double xs[2]
+    cdef double ys[2]
+    h_a = np.empty(k)
+    u_a = np.empty(k)
+    p_a = np.empty((k, 2))
+    cdef double[::1] h = h_a
+    cdef double[::1] u = u_a
+    cdef double[:, ::1] pts = p_a
+    with nogil:
+        va0 = vert_ang[0]
+        for i in range(k):
+            ex = e[i, 0]
+            ey = e[i, 1]
+            ph = phi[i]
+            # the hull vertex whose normal cone holds e, and its neighbours (ties)
+            x = va0 + pymod(ph - va0, TWO_PI)
+            lo = 0
+            hi = nv
+            while lo < hi:  # searchsorted, side "left"
+                mid = (lo + hi) // 2
+                if vert_ang[mid] < x:
+                    lo = mid + 1
+                else:
+                    hi = mid
+            j = lo % nv
+            best = -1
+            hb = 0.0
+            for c in range(3):
+                jj = (j - 1 + c + nv) % nv
+                hv = ex * vert_p[jj, 0] + ey * vert_p[jj, 1]
+                if best < 0 or hv > hb:
+                    best = jj
+                    hb = hv
+            h[i] = hb
+            u[i] = vert_u[best]
+            pts[i, 0] = vert_p[best, 0]
+            pts[i, 1] = vert_p[best, 1]
+            if nb <= 0:
+                continue
+            # the POLY pieces of e's angular bin: the roots of e·r'(t), the best of each piece,
+            # the last of the equal best over the pieces if it beats the vertex
+            b = <Py_ssize_t>floor(pymod(ph, TWO_PI) * (nbins / TWO_PI)) % nb
+            top = -INFINITY
+            widx = -1
+            for q in range(poly_bins[b], poly_bins[b + 1]):
+                pj = poly_list[q]
+                d0 = ex * poly_dcoef[pj, 0, 0] + ey * poly_dcoef[pj, 0, 1]
+                d1 = ex * poly_dcoef[pj, 1, 0] + ey * poly_dcoef[pj, 1, 1] if nd > 1 else 0.0
+                d2 = ex * poly_dcoef[pj, 2, 0] + ey * poly_dcoef[pj, 2, 1] if nd > 2 else 0.0
+                unit_roots2(d0, d1, d2, roots)
+                for r in range(2):
+                    if roots[r] == roots[r]:
+                        tb = roots[r]
+                        bx = poly_coef[pj, nc - 1, 0]
+                        by = poly_coef[pj, nc - 1, 1]
+                        for c in range(nc - 2, -1, -1):
+                            bx = bx * tb + poly_coef[pj, c, 0]
+                            by = by * tb + poly_coef[pj, c, 1]
+                        vals[r] = ex * bx + ey * by
+                        tt[r] = tb
+                        xs[r] = bx
+                        ys[r] = by
+                    else:
+                        vals[r] = -INFINITY
+                        tt[r] = 0.0
+                vb = vals[0]
+                r = 0
+                if vals[1] > vb:
+                    vb = vals[1]
+                    r = 1
+                if vb >= top:
+                    top = vb
+                    widx = q
+                    tw = tt[r]
+                    xr = xs[r]
+                    yr = ys[r]
+            if widx >= 0 and top > h[i]:
+                h[i] = top
+                u[i] = (poly_index[poly_list[widx]] + tw) / m
+                pts[i, 0] = xr
+                pts[i, 1] = yr
+        for i in range(k):
+            u[i] = pymod(u[i], 1.0)
+    return h_a, u_a, p_a
