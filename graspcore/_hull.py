@@ -14,7 +14,7 @@ from functools import lru_cache
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from graspcore import _kernels_c
+from graspcore import _kernels_c, _smooth_c
 from graspcore._types import FloatArray
 
 
@@ -87,16 +87,10 @@ class SupportTable:
 def _angle_bins(lo: FloatArray, width: FloatArray) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
     """CSR lists of the intervals ``[lo, lo + width]`` (rad, width >= 2π: every bin) meeting
     each of :data:`_BINS` equal angular bins: offsets (_BINS + 1,) and interval indices."""
-    step = _TWO_PI / _BINS
-    slack = 1e-9
-    first = np.floor(np.mod(lo - slack, _TWO_PI) / step).astype(np.intp)
-    count = np.minimum(np.floor((width + 2 * slack) / step).astype(np.intp) + 2, _BINS)
-    owner = np.repeat(np.arange(lo.size), count)
-    offs = np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)
-    b = (np.repeat(first, count) + offs) % _BINS
-    order = np.argsort(b, kind="stable")
-    starts = np.concatenate([[0], np.cumsum(np.bincount(b, minlength=_BINS))]).astype(np.intp)
-    return starts, owner[order].astype(np.intp)
+    # compiled (a counting sort: numpy's stable argsort of the bins, the same lists)
+    return _smooth_c.angle_bins(
+        np.ascontiguousarray(lo, dtype=np.float64), np.ascontiguousarray(width, dtype=np.float64), _BINS, 1e-9
+    )
 
 
 def _hodograph_normal_range(dbern: FloatArray) -> tuple[FloatArray, FloatArray]:
@@ -118,16 +112,9 @@ def _strictly_inside(hull: FloatArray, q: FloatArray, margin: float) -> NDArray[
     the one edge to test (O(k log h), not k × h)."""
     o = hull.mean(axis=0)
     ang = np.arctan2(hull[:, 1] - o[1], hull[:, 0] - o[0])
-    first = int(np.argmin(ang))
-    hull = np.roll(hull, -first, axis=0)
-    ang = np.roll(ang, -first)
-    ang = ang[0] + np.mod(ang - ang[0], 2.0 * np.pi)
-    a = ang[0] + np.mod(np.arctan2(q[:, 1] - o[1], q[:, 0] - o[0]) - ang[0], 2.0 * np.pi)
-    k = np.clip(np.searchsorted(ang, a, side="right") - 1, 0, hull.shape[0] - 1)
-    p0, p1 = hull[k], hull[(k + 1) % hull.shape[0]]
-    edge = p1 - p0
-    cross = edge[:, 0] * (q[:, 1] - p0[:, 1]) - edge[:, 1] * (q[:, 0] - p0[:, 0])
-    return cross > margin * np.hypot(edge[:, 0], edge[:, 1])
+    q_ang = np.arctan2(q[:, 1] - o[1], q[:, 0] - o[0])
+    # the sector search and the edge test compiled, after numpy's angles (the same floats)
+    return _smooth_c.strictly_inside(np.ascontiguousarray(hull), ang, np.ascontiguousarray(q), q_ang, float(margin))
 
 
 @lru_cache(maxsize=8)

@@ -4,7 +4,9 @@ were hundreds of small numpy calls, in one pass each.
 
 - :func:`support_poly`: the exact support function of a table of POLY pieces of degree ≤ 3
   (:func:`graspcore._hull.support`'s query, the same candidates and the same arithmetic, so
-  the same floats).
+  the same floats);
+- :func:`strictly_inside`, :func:`angle_bins`: the two loops of the support table's
+  construction (``_hull.support_table``), after numpy's angles.
 
 Division and NaN follow IEEE (the build keeps ``-ffp-contract=off`` and no fast-math), as
 numpy's elementwise operations do.
@@ -12,7 +14,10 @@ numpy's elementwise operations do.
 
 import numpy as np
 
-from libc.math cimport INFINITY, NAN, copysign, fabs, floor, fmod, sqrt
+cimport numpy as cnp
+from libc.math cimport INFINITY, NAN, copysign, fabs, floor, fmod, hypot, sqrt
+
+cnp.import_array()
 
 DEF TWO_PI = 6.283185307179586
 
@@ -192,3 +197,83 @@ def support_poly(
         for i in range(k):
             u[i] = pymod(u[i], 1.0)
     return h_a, u_a, p_a
+
+
+# ---------------------------------------------------------------------------- support table helpers
+def strictly_inside(const double[:, ::1] hull, const double[::1] ang, const double[:, ::1] q,
+                    const double[::1] q_ang, double margin):
+    """``_hull._strictly_inside`` after its angles: ``ang`` (h,) of the CCW hull's vertices and
+    ``q_ang`` (k,) of the points ``q`` (k, 2), both ``arctan2`` about the same interior point
+    (from numpy). The sector of each point (binary search), then its one edge's test. Returns
+    (k,) bool."""
+    cdef Py_ssize_t h = hull.shape[0], k = q.shape[0], i, first = 0, lo, hi, mid, s, r0, r1
+    cdef double a0, a, ex, ey
+    out_a = np.empty(k, dtype=np.bool_)
+    rel_a = np.empty(h)
+    cdef cnp.npy_bool[::1] out = out_a
+    cdef double[::1] rel = rel_a
+    with nogil:
+        for i in range(1, h):
+            if ang[i] < ang[first]:
+                first = i
+        a0 = ang[first]
+        for i in range(h):  # the angles from the lowest, increasing (the hull is convex)
+            rel[i] = a0 + pymod(ang[(i + first) % h] - a0, TWO_PI)
+        for i in range(k):
+            a = a0 + pymod(q_ang[i] - a0, TWO_PI)
+            lo = 0
+            hi = h
+            while lo < hi:  # searchsorted, side "right"
+                mid = (lo + hi) // 2
+                if rel[mid] <= a:
+                    lo = mid + 1
+                else:
+                    hi = mid
+            s = lo - 1
+            if s < 0:
+                s = 0
+            elif s > h - 1:
+                s = h - 1
+            r0 = (s + first) % h
+            r1 = ((s + 1) % h + first) % h
+            ex = hull[r1, 0] - hull[r0, 0]
+            ey = hull[r1, 1] - hull[r0, 1]
+            out[i] = ex * (q[i, 1] - hull[r0, 1]) - ey * (q[i, 0] - hull[r0, 0]) > margin * hypot(ex, ey)
+    return out_a
+
+
+def angle_bins(const double[::1] lo, const double[::1] width, Py_ssize_t bins, double slack):
+    """``_hull._angle_bins``: CSR lists (offsets (bins + 1,), interval indices) of the
+    intervals ``[lo, lo + width]`` meeting each of ``bins`` equal angular bins, each bin's
+    intervals in increasing order (a counting sort: numpy's stable argsort of the bins)."""
+    cdef Py_ssize_t n = lo.shape[0], i, o, c, b, total = 0
+    cdef double step = TWO_PI / bins
+    first_a = np.empty(n, dtype=np.intp)
+    count_a = np.empty(n, dtype=np.intp)
+    starts_a = np.zeros(bins + 1, dtype=np.intp)
+    cdef Py_ssize_t[::1] first = first_a, count = count_a, starts = starts_a
+    with nogil:
+        for i in range(n):
+            first[i] = <Py_ssize_t>floor(pymod(lo[i] - slack, TWO_PI) / step)
+            c = <Py_ssize_t>floor((width[i] + 2 * slack) / step) + 2
+            count[i] = c if c < bins else bins
+            total += count[i]
+            for o in range(count[i]):
+                b = (first[i] + o) % bins
+                if b < 0:
+                    b += bins
+                starts[b + 1] += 1
+        for b in range(bins):
+            starts[b + 1] += starts[b]
+    owner_a = np.empty(total, dtype=np.intp)
+    fill_a = starts_a[:bins].copy()
+    cdef Py_ssize_t[::1] owner = owner_a, fill = fill_a
+    with nogil:
+        for i in range(n):
+            for o in range(count[i]):
+                b = (first[i] + o) % bins
+                if b < 0:
+                    b += bins
+                owner[fill[b]] = i
+                fill[b] += 1
+    return starts_a, owner_a
