@@ -6,7 +6,9 @@ were hundreds of small numpy calls, in one pass each.
   (:func:`graspcore._hull.support`'s query, the same candidates and the same arithmetic, so
   the same floats);
 - :func:`strictly_inside`, :func:`angle_bins`: the two loops of the support table's
-  construction (``_hull.support_table``), after numpy's angles.
+  construction (``_hull.support_table``), after numpy's angles;
+- :func:`split_intervals`: the bisection of the seed grid's intervals by tangent turn and
+  log-curvature change (``analysis.seed_nodes``), every interval to its leaves in one pass.
 
 Division and NaN follow IEEE (the build keeps ``-ffp-contract=off`` and no fast-math), as
 numpy's elementwise operations do.
@@ -15,7 +17,10 @@ numpy's elementwise operations do.
 import numpy as np
 
 cimport numpy as cnp
-from libc.math cimport INFINITY, NAN, copysign, fabs, floor, fmod, hypot, sqrt
+from libcpp.vector cimport vector
+from libc.math cimport INFINITY, NAN, atan2, copysign, fabs, floor, fmod, hypot, log, sqrt
+
+from graspcore._geometry cimport Frame, Table, frame_at, make_table
 
 cnp.import_array()
 
@@ -277,3 +282,96 @@ def angle_bins(const double[::1] lo, const double[::1] width, Py_ssize_t bins, d
                 owner[fill[b]] = i
                 fill[b] += 1
     return starts_a, owner_a
+
+
+# ---------------------------------------------------------------------------- seed nodes
+cdef inline void tangent_logk(Table tb, double u, double k_ref, double* tx, double* ty, double* lk) noexcept nogil:
+    """Unit tangent and log(|κ| + k_ref) at u (``analysis._tangents_curvature``: u taken mod 1
+    there and again by ``Contour.frame``)."""
+    cdef Frame f = frame_at(tb, pymod(pymod(u, 1.0), 1.0))
+    tx[0] = f.tx
+    ty[0] = f.ty
+    lk[0] = log(fabs(f.kappa) + k_ref)
+
+
+cdef inline double tangent_angle(double ax, double ay, double bx, double by) noexcept nogil:
+    """``analysis._angle``: the unsigned angle between two unit tangents."""
+    return fabs(atan2(ax * by - ay * bx, ax * bx + ay * by))
+
+
+cdef struct Span:
+    double a, b, tax, tay, ka, tbx, tby, kb
+    int level
+
+
+def split_intervals(const double[:, ::1] pieces, const double[::1] pts, double k_ref, double split_turn,
+                    double split_vary, int max_levels):
+    """The leaves of ``analysis.seed_nodes``' bisection, sorted by their left end.
+
+    The intervals ``[pts[i], pts[i + 1]]`` (the last to ``1 + pts[0]``) are halved while the
+    tangent's turn through their midpoint exceeds ``split_turn`` or the change of
+    log(|κ| + k_ref) exceeds ``split_vary`` (and they are longer than 1e-15), at most
+    ``max_levels`` times (an interval still splitting then is dropped, as the level loop
+    did). Depth first, so the leaves come out in order. Returns left (k,), turn (k,),
+    vary (k,).
+    """
+    cdef Table tb = make_table(pieces)
+    cdef Py_ssize_t n = pts.shape[0], i, top
+    cdef double mx, my, km, mid, turn, vary
+    cdef vector[Span] stack
+    cdef vector[double] left, turns, varies
+    cdef Span sp, child
+    t0_a = np.empty((n, 3))
+    cdef double[:, ::1] t0 = t0_a
+    with nogil:
+        for i in range(n):
+            tangent_logk(tb, pts[i], k_ref, &t0[i, 0], &t0[i, 1], &t0[i, 2])
+        for i in range(n - 1, -1, -1):  # a stack: the first interval on top
+            sp.a = pts[i]
+            sp.b = pts[i + 1] if i + 1 < n else 1.0 + pts[0]
+            sp.tax = t0[i, 0]
+            sp.tay = t0[i, 1]
+            sp.ka = t0[i, 2]
+            sp.tbx = t0[(i + 1) % n, 0]
+            sp.tby = t0[(i + 1) % n, 1]
+            sp.kb = t0[(i + 1) % n, 2]
+            sp.level = 0
+            stack.push_back(sp)
+        while stack.size() > 0:
+            sp = stack.back()
+            stack.pop_back()
+            if sp.level >= max_levels:
+                continue
+            mid = 0.5 * (sp.a + sp.b)
+            tangent_logk(tb, mid, k_ref, &mx, &my, &km)
+            turn = tangent_angle(sp.tax, sp.tay, mx, my) + tangent_angle(mx, my, sp.tbx, sp.tby)
+            vary = fabs(km - sp.ka) + fabs(sp.kb - km)
+            if (turn > split_turn or vary > split_vary) and sp.b - sp.a > 1e-15:
+                child = sp  # the right half below the left one, so the left is taken first
+                child.a = mid
+                child.tax = mx
+                child.tay = my
+                child.ka = km
+                child.level = sp.level + 1
+                stack.push_back(child)
+                child = sp
+                child.b = mid
+                child.tbx = mx
+                child.tby = my
+                child.kb = km
+                child.level = sp.level + 1
+                stack.push_back(child)
+            else:
+                left.push_back(sp.a)
+                turns.push_back(turn)
+                varies.push_back(vary)
+    cdef Py_ssize_t k = left.size()
+    l_a = np.empty(k)
+    t_a = np.empty(k)
+    v_a = np.empty(k)
+    cdef double[::1] lv = l_a, tv = t_a, vv = v_a
+    for i in range(k):
+        lv[i] = left[i]
+        tv[i] = turns[i]
+        vv[i] = varies[i]
+    return l_a, t_a, v_a

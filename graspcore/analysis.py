@@ -12,6 +12,7 @@ from typing import TYPE_CHECKING
 
 import numpy as np
 
+from graspcore import _smooth_c
 from graspcore._types import FloatArray
 from graspcore.contour import Contour, refine_nearest
 from graspcore.cspace import CSpaceMap, GridFields, friction_map, grid_fields, grid_fields_at
@@ -112,29 +113,10 @@ def seed_nodes(contour: Contour, n: int | None = None) -> FloatArray:
         return base
     pts = np.unique(np.mod(np.concatenate([base, np.asarray(contour.dense_u), _speed_dip_minima(contour)]), 1.0))
     k_ref = _KAPPA_REF / contour.size
-    t_pts, k_pts = _tangents_curvature(contour, pts, k_ref)
-    # intervals [a, b] with the tangent and log-curvature at both ends (children reuse them)
-    a, b = pts, np.append(pts[1:], 1.0 + pts[0])
-    ta, ka = t_pts, k_pts
-    tb, kb = np.roll(t_pts, -1, axis=0), np.roll(k_pts, -1)
-    done: list[tuple[FloatArray, FloatArray, FloatArray]] = []
-    for _ in range(_MAX_SPLIT_LEVELS):
-        m = 0.5 * (a + b)
-        tm, km = _tangents_curvature(contour, m, k_ref)
-        turn = _angle(ta, tm) + _angle(tm, tb)
-        vary = np.abs(km - ka) + np.abs(kb - km)
-        split = ((turn > _SPLIT * _MAX_TURN) | (vary > _SPLIT * _MAX_LOG_KAPPA)) & (b - a > 1e-15)
-        done.append((a[~split], turn[~split], vary[~split]))
-        if not np.any(split):
-            break
-        a, m, b = a[split], m[split], b[split]
-        ta, tm, tb, ka, km, kb = ta[split], tm[split], tb[split], ka[split], km[split], kb[split]
-        a, b = np.concatenate([a, m]), np.concatenate([m, b])
-        ta, tb = np.concatenate([ta, tm]), np.concatenate([tm, tb])
-        ka, kb = np.concatenate([ka, km]), np.concatenate([km, kb])
-    left, turn, vary = (np.concatenate(x) for x in zip(*done, strict=True))
-    order = np.argsort(left, kind="stable")
-    left, turn, vary = left[order], turn[order], vary[order]
+    # the bisection, every interval to its leaves in one compiled pass (sorted by left end)
+    left, turn, vary = _smooth_c.split_intervals(
+        contour.pieces, np.ascontiguousarray(pts), k_ref, _SPLIT * _MAX_TURN, _SPLIT * _MAX_LOG_KAPPA, _MAX_SPLIT_LEVELS
+    )
     # greedy merge: a uniform node always starts a cell; a fine interval that would take the
     # current cell past either limit starts a new one (only cells over a limit need the walk)
     is_base = np.isin(left, np.mod(base, 1.0))
@@ -161,19 +143,6 @@ def seed_fields(contour: Contour, n: int | None = None) -> GridFields:
     if u.size == (seed_grid_size(contour) if n is None else int(n)):
         return grid_fields(contour, int(u.size))  # the uniform grid, bitwise
     return grid_fields_at(contour, contour.frame(u))
-
-
-def _tangents_curvature(contour: Contour, u: FloatArray, k_ref: float) -> tuple[FloatArray, FloatArray]:
-    """Unit tangents (m, 2) and ``log(|κ| + k_ref)`` (m,) at ``u``."""
-    fr = contour.frame(np.mod(u, 1.0), with_s=False, with_dkappa=False)
-    return fr.t, np.log(np.abs(fr.kappa) + k_ref)
-
-
-def _angle(ta: FloatArray, tb: FloatArray) -> FloatArray:
-    """Unsigned angle between unit tangents, rows of (m, 2), in [0, π]."""
-    cross = ta[:, 0] * tb[:, 1] - ta[:, 1] * tb[:, 0]
-    dot = np.einsum("ij,ij->i", ta, tb)
-    return np.abs(np.arctan2(cross, dot))
 
 
 # per contour: the grid size, the precision check and the nodes all read the dips
