@@ -8,7 +8,8 @@ were hundreds of small numpy calls, in one pass each.
 - :func:`strictly_inside`, :func:`angle_bins`: the two loops of the support table's
   construction (``_hull.support_table``), after numpy's angles;
 - :func:`split_intervals`: the bisection of the seed grid's intervals by tangent turn and
-  log-curvature change (``analysis.seed_nodes``), every interval to its leaves in one pass.
+  log-curvature change (``analysis.seed_nodes``), every interval to its leaves in one pass;
+- :func:`knot_side_starts`: the extra Newton starts across the knots (``seeds._knot_side_starts``).
 
 Division and NaN follow IEEE (the build keeps ``-ffp-contract=off`` and no fast-math), as
 numpy's elementwise operations do.
@@ -18,7 +19,7 @@ import numpy as np
 
 cimport numpy as cnp
 from libcpp.vector cimport vector
-from libc.math cimport INFINITY, NAN, atan2, copysign, fabs, floor, fmod, hypot, log, sqrt
+from libc.math cimport INFINITY, NAN, atan2, copysign, fabs, floor, fmod, hypot, log, rint, sqrt
 
 from graspcore._geometry cimport Frame, Table, frame_at, make_table
 
@@ -375,3 +376,79 @@ def split_intervals(const double[:, ::1] pieces, const double[::1] pts, double k
         tv[i] = turns[i]
         vv[i] = varies[i]
     return l_a, t_a, v_a
+
+
+# ---------------------------------------------------------------------------- knot-side starts
+cdef inline double torus_gap(double a, double b) noexcept nogil:
+    cdef double d = pymod(a - b, 1.0)
+    return d if d < 1.0 - d else 1.0 - d
+
+
+cdef inline bint knot_across(const double[::1] nodes, Py_ssize_t m, double u, double knot_side,
+                             double* twin) noexcept nogil:
+    """Whether the grid cell of u holds a knot j / m strictly inside, and the twin start on
+    the knot's other side, ``knot_side`` from it (``seeds._knot_side_starts.across``)."""
+    cdef Py_ssize_t nn = nodes.shape[0], lo_i = 0, hi_i = nn, mid, cell
+    cdef double uu = pymod(u, 1.0), lo, hi, knot, side
+    while lo_i < hi_i:  # searchsorted, side "right"
+        mid = (lo_i + hi_i) // 2
+        if nodes[mid] <= uu:
+            lo_i = mid + 1
+        else:
+            hi_i = mid
+    cell = lo_i - 1
+    if cell < 0:
+        cell += nn
+    lo = nodes[cell]
+    hi = nodes[cell + 1] if cell + 1 < nn else 1.0 + nodes[0]
+    if uu < lo:  # the last cell wraps past 1
+        uu = uu + 1.0
+    knot = rint(uu * m) / m
+    side = -1.0 if uu >= knot else 1.0
+    twin[0] = pymod(knot + side * knot_side, 1.0)
+    return knot > lo and knot < hi
+
+
+def knot_side_starts(const double[::1] nodes, Py_ssize_t m, const double[::1] u1, const double[::1] u2,
+                     const double[::1] r1, const double[::1] r2, const double[::1] res, double step,
+                     double residual_tol, double knot_side):
+    """``seeds._knot_side_starts`` in one pass: the twins (p1, p2) across the knots in the
+    cells of the starts that escaped (same order: knot in u1, in u2, in both)."""
+    cdef Py_ssize_t k = u1.shape[0], i, c = 0
+    cdef double t1, t2
+    cdef bint a, b
+    flags_a = np.zeros(k, dtype=np.int8)
+    tw_a = np.empty((k, 2))
+    cdef cnp.int8_t[::1] flags = flags_a
+    cdef double[:, ::1] tw = tw_a
+    cdef Py_ssize_t n1 = 0, n2 = 0, nb = 0
+    with nogil:
+        for i in range(k):
+            if not (res[i] >= residual_tol or torus_gap(u1[i], r1[i]) > step or torus_gap(u2[i], r2[i]) > step):
+                continue
+            a = knot_across(nodes, m, u1[i], knot_side, &tw[i, 0])
+            b = knot_across(nodes, m, u2[i], knot_side, &tw[i, 1])
+            flags[i] = (1 if a else 0) | (2 if b else 0)
+            n1 += a
+            n2 += b
+            nb += a and b
+    p1_a = np.empty(n1 + n2 + nb)
+    p2_a = np.empty(n1 + n2 + nb)
+    cdef double[::1] p1 = p1_a, p2 = p2_a
+    with nogil:
+        for i in range(k):
+            if flags[i] & 1:
+                p1[c] = tw[i, 0]
+                p2[c] = u2[i]
+                c += 1
+        for i in range(k):
+            if flags[i] & 2:
+                p1[c] = u1[i]
+                p2[c] = tw[i, 1]
+                c += 1
+        for i in range(k):
+            if flags[i] == 3:
+                p1[c] = tw[i, 0]
+                p2[c] = tw[i, 1]
+                c += 1
+    return p1_a, p2_a

@@ -15,7 +15,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from graspcore import _kernels
+from graspcore import _kernels, _smooth_c
 from graspcore._kernels import FieldId, SystemId
 from graspcore._types import FloatArray
 from graspcore.contour import Contour
@@ -310,7 +310,8 @@ def _make_seeds(
     ]
     order = sorted(range(len(found)), key=keys.__getitem__)
     hessians[~is_type1] = np.nan  # the spring Hessian is reported for type 1 only
-    area = [region_area(g.det_j, mu_static) for g in grasps]
+    # the region area is reported for type 1 only (NaN otherwise, below)
+    area = [region_area(g.det_j, mu_static) if t == "1" else 0.0 for g, t in zip(grasps, types, strict=True)]
     hull = both_on_hull.tolist()
     seeds = []
     for rank, i in enumerate(order):
@@ -418,33 +419,15 @@ def _knot_side_starts(
     converged nearby get none (a twin would only find their root again).
     Returns the twins (p1, p2), shape (k,) each.
     """
-    m = grid.contour.n_pieces
-    nodes = np.asarray(grid.frame.u)
-    ends = np.append(nodes, 1.0 + nodes[0])
 
-    def torus(a: FloatArray, b: FloatArray) -> FloatArray:
-        d = np.mod(a - b, 1.0)
-        return np.minimum(d, 1.0 - d)
+    def c(a: FloatArray) -> FloatArray:
+        return np.ascontiguousarray(a, dtype=np.float64)
 
-    escaped = (res >= RESIDUAL_TOL) | (torus(u1, r1) > step) | (torus(u2, r2) > step)
-    u1, u2 = u1[escaped], u2[escaped]
-
-    def across(u: FloatArray) -> tuple[NDArray[np.bool_], FloatArray]:
-        uu = np.mod(u, 1.0)
-        cell = (np.searchsorted(nodes, uu, side="right") - 1) % nodes.size
-        lo, hi = ends[cell], ends[cell + 1]
-        uu = np.where(uu < lo, uu + 1.0, uu)  # the last cell wraps past 1
-        knot = np.round(uu * m) / m
-        inside = (knot > lo) & (knot < hi)
-        side = np.where(uu >= knot, -1.0, 1.0)  # the other side of the knot
-        return inside, np.mod(knot + side * _KNOT_SIDE, 1.0)
-
-    in1, t1 = across(u1)
-    in2, t2 = across(u2)
-    both = in1 & in2
-    p1 = np.concatenate([t1[in1], u1[in2], t1[both]])
-    p2 = np.concatenate([u2[in1], t2[in2], t2[both]])
-    return p1, p2
+    # compiled in one pass (the same arithmetic as the numpy version it replaced)
+    nodes, m = c(grid.frame.u), grid.contour.n_pieces
+    return _smooth_c.knot_side_starts(
+        nodes, m, c(u1), c(u2), c(r1), c(r2), c(res), float(step), RESIDUAL_TOL, _KNOT_SIDE
+    )
 
 
 def _band_cells(grid: GridFields) -> int:

@@ -9,10 +9,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from graspcore import _smooth_c
+from graspcore import _smooth_c, seeds
 from graspcore import analysis as an
 from graspcore._hull import support
 from graspcore.contour import Contour
+from graspcore.cspace import GridFields
 from graspcore.formats import load_contour
 
 SAMPLES = Path(__file__).resolve().parents[2] / "samples"
@@ -112,3 +113,50 @@ def test_compiled_bisection_is_the_numpy_level_loop(name: str) -> None:
     np.testing.assert_allclose(got[2], want[2], rtol=1e-14, atol=1e-15)
     if name == "tight":
         assert an.seed_nodes(c).size > n  # refined at the bend
+
+
+def _knot_side_reference(grid: GridFields, u1, u2, r1, r2, res, step):  # type: ignore[no-untyped-def]
+    """The numpy ``seeds._knot_side_starts`` before it was compiled."""
+    m = grid.contour.n_pieces
+    nodes = np.asarray(grid.frame.u)
+    ends = np.append(nodes, 1.0 + nodes[0])
+
+    def torus(a, b):  # type: ignore[no-untyped-def]
+        d = np.mod(a - b, 1.0)
+        return np.minimum(d, 1.0 - d)
+
+    escaped = (res >= seeds.RESIDUAL_TOL) | (torus(u1, r1) > step) | (torus(u2, r2) > step)
+    u1, u2 = u1[escaped], u2[escaped]
+
+    def across(u):  # type: ignore[no-untyped-def]
+        uu = np.mod(u, 1.0)
+        cell = (np.searchsorted(nodes, uu, side="right") - 1) % nodes.size
+        lo, hi = ends[cell], ends[cell + 1]
+        uu = np.where(uu < lo, uu + 1.0, uu)
+        knot = np.round(uu * m) / m
+        side = np.where(uu >= knot, -1.0, 1.0)
+        return (knot > lo) & (knot < hi), np.mod(knot + side * seeds._KNOT_SIDE, 1.0)
+
+    in1, t1 = across(u1)
+    in2, t2 = across(u2)
+    both = in1 & in2
+    return np.concatenate([t1[in1], u1[in2], t1[both]]), np.concatenate([u2[in1], t2[in2], t2[both]])
+
+
+@pytest.mark.parametrize("name", ["star", "kidney", "tight"])
+def test_compiled_knot_side_starts_are_the_numpy_ones(name: str) -> None:
+    c = _tight_kidney() if name == "tight" else load_contour(SAMPLES / f"{name}.json")
+    grid = an.seed_fields(c)
+    step = 2.0 / grid.n
+    total = 0
+    for typ, (u1, u2) in seeds._candidates(grid).items():
+        r1, r2, res = seeds._newton_local(grid, typ, u1, u2, step)
+        k = u1.size
+        # the real runs, and the same starts with every run counted as escaped
+        for rr in (res[:k], np.full(k, np.inf)):
+            want = _knot_side_reference(grid, u1, u2, r1[:k], r2[:k], rr, step)
+            got = seeds._knot_side_starts(grid, u1, u2, r1[:k], r2[:k], rr, step)
+            for w, g in zip(want, got, strict=True):
+                np.testing.assert_array_equal(g, w)
+            total += got[0].size
+    assert total > 0
