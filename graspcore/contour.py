@@ -506,7 +506,7 @@ class Contour:
 
         e = np.atleast_2d(np.asarray(directions, dtype=np.float64))
         tab = self._support_table
-        if not self.is_piecewise and tab.arc_index.size == 0 and tab.poly_dcoef.shape[1] <= 3:
+        if self._support_compiled:
             # a B-spline of degree <= 3: the same query compiled in one pass (the same floats)
             from graspcore import _smooth_c
 
@@ -516,6 +516,14 @@ class Contour:
                 tab.poly_bins, tab.poly_list, e, np.arctan2(e[:, 1], e[:, 0]),
             )  # fmt: skip
         return support(tab, e)
+
+    @property
+    def _support_compiled(self) -> bool:
+        """Whether :meth:`support_points` runs compiled (a B-spline of degree <= 3: no arcs)."""
+        if self.is_piecewise:
+            return False
+        tab = self._support_table
+        return bool(tab.arc_index.size == 0 and tab.poly_dcoef.shape[1] <= 3)
 
     def on_hull(self, u: ArrayLike, rtol: float = 1e-9) -> NDArray[np.bool_]:
         """Whether ``r(u)`` lies on the convex hull (its tangent line supports the curve)."""
@@ -529,6 +537,11 @@ class Contour:
         its cone): a corner is on the hull for some normals of its cone and not for others."""
         own = np.einsum("ij,ij->i", normals, points)
         tol = rtol * self.size
+        if self._support_compiled:
+            # the exact support of every normal costs less than the prefilter below (which only
+            # skips points under a lower bound of h: the same answers)
+            h, _ = self.support(normals)
+            return own >= h - tol
         # the sampled hull vertices bound the support from below: a point under that bound is
         # not on the hull and needs no Newton (exact: h(e) >= e . r at any curve point)
         _, _, _, ph = self._hull_normals

@@ -160,3 +160,26 @@ def test_compiled_knot_side_starts_are_the_numpy_ones(name: str) -> None:
                 np.testing.assert_array_equal(g, w)
             total += got[0].size
     assert total > 0
+
+
+def _supports_at_reference(c: Contour, points: np.ndarray, normals: np.ndarray, rtol: float = 1e-9) -> np.ndarray:
+    """``Contour.supports_at`` with the sampled-hull prefilter a B-spline no longer runs."""
+    own = np.einsum("ij,ij->i", normals, points)
+    tol = rtol * c.size
+    _, _, _, ph = c._hull_normals
+    k, k1 = c._bracketing_hull_vertices(normals)
+    lower = np.maximum(np.einsum("ij,ij->i", normals, ph[k]), np.einsum("ij,ij->i", normals, ph[k1]))
+    out = np.zeros(own.shape, dtype=np.bool_)
+    maybe = np.flatnonzero(own >= lower - tol)
+    out[maybe] = own[maybe] >= support(c._support_table, normals[maybe])[0] - tol
+    return out
+
+
+@pytest.mark.parametrize("name", ["ellipse", "star", "kidney", "wedge", "plug"])
+def test_supports_at_without_the_prefilter_gives_the_same_answers(name: str) -> None:
+    c = load_contour(SAMPLES / f"{name}.json")
+    u = np.concatenate([np.asarray(c.dense_u), np.random.default_rng(2).uniform(0.0, 1.0, 2000)])
+    fr = c.frame(u, with_s=False, with_dkappa=False)
+    got = c.supports_at(fr.r, fr.n)
+    np.testing.assert_array_equal(got, _supports_at_reference(c, fr.r, fr.n))
+    assert 0 < np.count_nonzero(got) <= got.size  # on a concave part some points are off the hull
