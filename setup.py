@@ -32,7 +32,7 @@ extensions = [
     Extension("graspcore._three_c", ["graspcore/_three_c.pyx"], **_COMMON),  # three fingers: μ*
     Extension("graspcore._polygon_c", ["graspcore/_polygon_c.pyx"], language="c++", **_COMMON),
     Extension("graspcore._offset_c", ["graspcore/_offset_c.pyx"], **_COMMON),  # the disc offset's crossings, distances
-    Extension("graspcore._smooth_c", ["graspcore/_smooth_c.pyx"], language="c++", **_COMMON),  # smooth analysis' fixed costs
+    Extension("graspcore._smooth_c", ["graspcore/_smooth_c.pyx"], language="c++", **_COMMON),  # smooth fixed costs
 ]
 
 setup(ext_modules=cythonize(extensions, compiler_directives={"language_level": "3"}))
