@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import itertools
 import math
+import threading
 from collections.abc import Callable, Iterator, Sequence
 from dataclasses import dataclass
 from typing import overload
@@ -119,6 +120,81 @@ class Polylines(Sequence[FloatArray]):
         return Polylines, (np.array(self.points), np.array(self.offsets))
 
 
+class LazyPolylines(Sequence[FloatArray]):
+    """A :class:`Polylines` built on first use: ``build(*args) -> (Polylines, worst)``.
+
+    A polygon's symmetry set can hold k² segments (5 M on a 1,600-side gear, 160 MB) and only
+    drawing reads it: the analysis keeps this, and the set is built the first time anything
+    asks for it (its length, a polyline, its points, an iteration), once (a lock keeps two
+    threads from building it twice). Pickles as its recipe (``build`` and ``args``), not as the
+    points. Compares like the :class:`Polylines` it stands for.
+    """
+
+    __slots__ = ("_args", "_build", "_got", "_lock")
+
+    def __init__(self, build: Callable[..., tuple[Polylines, float]], *args: object) -> None:
+        self._build = build
+        self._args = args
+        self._got: tuple[Polylines, float] | None = None
+        self._lock = threading.Lock()
+
+    @property
+    def built(self) -> bool:
+        """Whether the set has been built (nothing asked for it yet if False)."""
+        return self._got is not None
+
+    def _value(self) -> tuple[Polylines, float]:
+        got = self._got
+        if got is None:
+            with self._lock:
+                got = self._got
+                if got is None:
+                    got = self._got = self._build(*self._args)
+        return got
+
+    @property
+    def polylines(self) -> Polylines:
+        """The set itself (built now if it was not)."""
+        return self._value()[0]
+
+    @property
+    def points(self) -> FloatArray:
+        return self.polylines.points
+
+    @property
+    def offsets(self) -> NDArray[np.intp]:
+        return self.polylines.offsets
+
+    @property
+    def max_residual(self) -> float:
+        """The worst |field| at the set's points (built now if it was not)."""
+        return self._value()[1]
+
+    def __len__(self) -> int:
+        return len(self.polylines)
+
+    @overload
+    def __getitem__(self, k: int) -> FloatArray: ...
+    @overload
+    def __getitem__(self, k: slice) -> tuple[FloatArray, ...]: ...
+    def __getitem__(self, k: int | slice) -> FloatArray | tuple[FloatArray, ...]:
+        return self.polylines[k]
+
+    def __iter__(self) -> Iterator[FloatArray]:
+        return iter(self.polylines)
+
+    def __eq__(self, other: object) -> bool:
+        return self.polylines == (other.polylines if isinstance(other, LazyPolylines) else other)
+
+    __hash__ = None  # type: ignore[assignment]
+
+    def __repr__(self) -> str:
+        return f"LazyPolylines({self.polylines!r})" if self.built else "LazyPolylines(not built)"
+
+    def __reduce__(self) -> tuple[Callable[..., LazyPolylines], tuple[object, ...]]:
+        return LazyPolylines, (self._build, *self._args)
+
+
 @dataclass(frozen=True, eq=False)
 class CurveSets:
     """The three curve sets, each a sequence of polyline pieces (a tuple, or one flat
@@ -131,12 +207,16 @@ class CurveSets:
     ``diagonal_band`` (metres of arc length): the critical set is left out where the fingers are
     closer than this along the contour (|s1 - s2| on the torus), where it is not resolved; views
     mark the band.
+
+    A set may be a :class:`LazyPolylines` (a polygon's symmetry set, built when first read):
+    ``traced_residual`` is the worst |field| over the sets built already, :attr:`max_residual`
+    over all of them (it builds the lazy ones).
     """
 
     symmetry: Sequence[FloatArray]
     anti_symmetry: Sequence[FloatArray]
     critical: Sequence[FloatArray]
-    max_residual: float
+    traced_residual: float
     # (name, s1_lo, s1_hi, s2_lo, s2_hi) blocks where a set is not a curve (its field vanishes
     # identically there, graspcore.families.mask_degenerate_curves): drawn as bands
     degenerate: tuple[tuple[str, float, float, float, float], ...] = ()
@@ -144,6 +224,16 @@ class CurveSets:
 
     def by_name(self, name: str) -> Sequence[FloatArray]:
         return getattr(self, name)
+
+    @property
+    def max_residual(self) -> float:
+        """The worst |field| at the points of the three sets (a lazy set is built to answer)."""
+        worst = self.traced_residual
+        for name in ("symmetry", "anti_symmetry", "critical"):
+            polys = self.by_name(name)
+            if isinstance(polys, LazyPolylines):
+                worst = max(worst, polys.max_residual)
+        return worst
 
 
 def curve_sets(grid: GridFields) -> CurveSets:
@@ -189,7 +279,7 @@ def curve_sets(grid: GridFields) -> CurveSets:
         symmetry=pieces["symmetry"],
         anti_symmetry=pieces["anti_symmetry"],
         critical=_outside_band(pieces["critical"], contour.perimeter, band),
-        max_residual=worst,
+        traced_residual=worst,
         degenerate=degenerate_blocks(contour, (starts, pairs)) if pairs else (),
         diagonal_band=band,
     )
@@ -221,8 +311,28 @@ def _polygon_sets(contour: Contour, n: int) -> CurveSets:
     returned as a 2-point polyline, exact at both ends. The pairs j > i are tested in the
     compiled kernel (``_polygon_c.polygon_symmetry_points``; the others are their mirrors): O(k²)
     arithmetic at a few ns a pair, output-sensitive memory, and the segments are stored flat
-    in one :class:`Polylines` (a gear of 1,600 sides has 1.2 M of them).
+    in one :class:`Polylines` (a gear of 1,600 sides has 5 M of them, 160 MB). Nothing in the
+    analysis reads them (the seeds come from the pair conditions, :mod:`graspcore.families`),
+    so the set is a :class:`LazyPolylines`: built by :func:`_polygon_symmetry` the first time a
+    view or an export reads it, the same segments in the same order.
     """
+    from graspcore import pieces as _pieces
+
+    first, last = _pieces.end_points(np.asarray(contour.pieces))
+    return CurveSets(
+        symmetry=LazyPolylines(_polygon_symmetry, contour, int(n)),
+        anti_symmetry=(),
+        critical=(),
+        traced_residual=0.0,  # nothing traced: the symmetry set's own is built with it
+        degenerate=_polygon_blocks(contour, first, last),
+        # critical_band's value, from the sides' lengths (piece_lengths integrates lines too)
+        diagonal_band=CRITICAL_BAND_SPANS * float(np.min(np.hypot(*(last - first).T))),
+    )
+
+
+def _polygon_symmetry(contour: Contour, n: int) -> tuple[Polylines, float]:
+    """The symmetry segments of :func:`_polygon_sets` (for the grid size ``n``, which sets the
+    diagonal band) and the worst |sin(α1 - α2)| at their ends."""
     from graspcore import _polygon_c
     from graspcore import pieces as _pieces
 
@@ -246,15 +356,7 @@ def _polygon_sets(contour: Contour, n: int) -> CurveSets:
         np.ascontiguousarray(first), np.ascontiguousarray(t), nrm, np.ascontiguousarray(span), edges, L, band,
         1e-12 * L, max(1, 1_000_000 // m),
     )  # fmt: skip
-    return CurveSets(
-        symmetry=Polylines(pts, np.arange(0, pts.shape[0] + 1, 2)),
-        anti_symmetry=(),
-        critical=(),
-        max_residual=float(worst),
-        degenerate=_polygon_blocks(contour, first, last),
-        # critical_band's value, from the sides' lengths (piece_lengths integrates lines too)
-        diagonal_band=CRITICAL_BAND_SPANS * float(np.min(np.hypot(*(last - first).T))),
-    )
+    return Polylines(pts, np.arange(0, pts.shape[0] + 1, 2)), float(worst)
 
 
 def _polygon_blocks(

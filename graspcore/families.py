@@ -977,7 +977,7 @@ def mask_degenerate_curves(contour: Contour, curves: CurveSets) -> CurveSets:
         symmetry=out["symmetry"],
         anti_symmetry=out["anti_symmetry"],
         critical=out["critical"],
-        max_residual=curves.max_residual,
+        traced_residual=curves.traced_residual,
         degenerate=blocks,
     )
 

@@ -270,6 +270,31 @@ def test_polylines_is_a_sequence_of_read_only_views() -> None:
         Polylines(pts, np.array([0, 8]))
 
 
+def test_a_polygons_symmetry_set_is_built_only_when_read() -> None:
+    """The analysis of a polygon leaves its symmetry set unbuilt (k² segments only views
+    read); reading it builds the segments :func:`_polygon_symmetry` gives, once, and a pickle
+    carries the recipe, not the points (a 48-edge gear)."""
+    import pickle
+
+    from benchmarks.scaling import gear
+    from graspcore.analysis import analyze
+    from graspcore.curves import LazyPolylines, Polylines, _polygon_symmetry
+
+    c = gear(48)
+    cs = analyze(c, grid=64).curves
+    sym = cs.symmetry
+    assert isinstance(sym, LazyPolylines) and not sym.built
+    assert cs.degenerate and cs.traced_residual == 0.0 and not sym.built  # blocks and band need no segments
+    back = pickle.loads(pickle.dumps(cs))
+    assert not back.symmetry.built
+    want, worst = _polygon_symmetry(c, 64)  # the band of the 64 grid the curves are traced on
+    assert len(sym) == len(want) > 100 and sym.built
+    assert isinstance(sym.polylines, Polylines) and sym.polylines is sym.polylines  # built once
+    assert np.array_equal(sym.points, want.points) and np.array_equal(sym.offsets, want.offsets)
+    assert sym == want and back.symmetry == sym and list(sym)[3].shape == (2, 2)
+    assert cs.max_residual == worst < 1e-12
+
+
 @pytest.mark.parametrize("chunk", [1, 7, 10_000])
 def test_polygon_symmetry_points_is_the_segments_and_their_mirrors(chunk: int) -> None:
     """``_polygon_c.polygon_symmetry_points`` writes :func:`polygon_symmetry`'s segments in
