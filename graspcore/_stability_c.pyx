@@ -12,7 +12,7 @@ formulas (Horner, the margin's angles) are the numpy path's, operation for opera
 import numpy as np
 
 cimport numpy as cnp
-from libc.math cimport atan2, fabs, fmod, hypot, isnan, M_PI, NAN
+from libc.math cimport atan2, cos, fabs, fmod, hypot, isnan, M_PI, NAN, sin, tan
 
 cnp.import_array()
 
@@ -194,6 +194,36 @@ cdef inline double line_margin(table_t tab, Py_ssize_t k, double t, double qx, d
     return gamma - nan_max(a_m, a_f)
 
 
+# A piece on which S < μ certainly holds is walked past without its roots and margins. The
+# margin is γ - max(a_m, a_f): a_m the angle between the moving finger's normal n and the chord
+# w = p - q, a_f the angle of -w to the fixed finger's cone [n_lo, n_lo turned by the cone].
+# Both are below γ - δ (δ = 1e-9 rad, far above the round-off of the products below) where
+# w lies in the cone of half-angle γ - δ round n and -w in the fixed cone widened by γ - δ on
+# either side; both cones are convex (widths below π) and w is linear along a line, so when
+# both ends of the piece pass, every point between does, the margins the exact march would
+# evaluate are all > 0 and it would walk on: the skip changes no decision.
+cdef double _SAFE_DELTA = 1e-9
+
+
+cdef inline bint line_surely_safe(table_t tab, Py_ssize_t k, double t, double qx, double qy, double tan_m,
+                                  double lox, double loy, double hix, double hiy, bint fixed_ok) noexcept nogil:
+    """Whether the margin of line k at local t is certainly > 0 (see above): ``tan_m`` is
+    tan(γ - δ), ``lo``, ``hi`` the widened fixed cone's edges (unit), ``fixed_ok`` False when that
+    cone is too wide to test this way."""
+    cdef Py_ssize_t terms = (tab.shape[1] - 2) // 2
+    cdef double c1x = tab[k, 2], c1y = tab[k, 2 + terms]
+    cdef double px = c1x * t + tab[k, 1], py = c1y * t + tab[k, 1 + terms]
+    cdef double h = hypot(c1y, -c1x)
+    cdef double nx = c1y / h, ny = -c1x / h
+    cdef double rad = tab[k, tab.shape[1] - 1]
+    cdef double wx = (px - rad * nx) - qx, wy = (py - rad * ny) - qy
+    cdef double dot = nx * wx + ny * wy, cr = nx * wy - ny * wx
+    if not (fixed_ok and dot > 0 and cr * cr < tan_m * tan_m * dot * dot):
+        return False
+    # -w strictly inside the widened cone: counter-clockwise of lo, clockwise of hi
+    return lox * (-wy) - loy * (-wx) > 0 and (-wx) * hiy - (-wy) * hix > 0
+
+
 cdef inline double line_root(double ex, double ey, double a0x, double a0y, double a1x, double a1y,
                              double qx, double qy) noexcept nogil:
     """(a0 + t a1 − q) × e = 0 in t: −cross(e, a0 − q) / cross(e, a1), NaN where parallel."""
@@ -223,9 +253,10 @@ def march_lines(table_t tab, const cnp.intp_t[::1] k0, dvec_t ta0, dvec_t tb0, c
     cdef Py_ssize_t p, step, kk, j, e, r
     cdef double ta, tb, span, entry, dirn, s_entry, nlo_angle, qx, qy, cn, tau, h, tv, mid
     cdef double a0x, a0y, a1x, a1y, nmx, nmy, hh, rad
+    cdef double g_m, tan_m, lox, loy, hix, hiy
     cdef double cuts[6]
     cdef double roots[4]
-    cdef bint first, found, is_fwd
+    cdef bint first, found, is_fwd, safe_ok
     with nogil:
         for p in range(n):
             is_fwd = fwd[p]
@@ -234,6 +265,14 @@ def march_lines(table_t tab, const cnp.intp_t[::1] k0, dvec_t ta0, dvec_t tb0, c
             qy = q[p, 1]
             cn = cone[p]
             nlo_angle = atan2(n_lo[p, 1], n_lo[p, 0])
+            # the certain-safety test's constants (line_surely_safe): γ - δ, the widened cone
+            g_m = gamma - _SAFE_DELTA
+            safe_ok = g_m > 0 and cn + 2.0 * g_m < M_PI - 1e-6
+            tan_m = tan(g_m) if safe_ok else 0.0
+            lox = cos(nlo_angle - g_m)
+            loy = sin(nlo_angle - g_m)
+            hix = cos(nlo_angle + cn + g_m)
+            hiy = sin(nlo_angle + cn + g_m)
             found = False
             tau = 0.0
             kk = k0[p]
@@ -255,6 +294,9 @@ def march_lines(table_t tab, const cnp.intp_t[::1] k0, dvec_t ta0, dvec_t tb0, c
                     break
                 span = tb - ta
                 entry = ta if is_fwd else tb
+                if (safe_ok and line_surely_safe(tab, kk, entry, qx, qy, tan_m, lox, loy, hix, hiy, safe_ok)
+                        and line_surely_safe(tab, kk, entry + dirn * span, qx, qy, tan_m, lox, loy, hix, hiy, safe_ok)):
+                    continue  # S < μ on the whole piece: the exact test below would walk on
                 if not first and line_margin(tab, kk, entry, qx, qy, nlo_angle, cn, gamma) <= 0:
                     tau = 0.0
                     found = True

@@ -370,7 +370,11 @@ def _type1_of_pairs(
         u_ends = np.ascontiguousarray(u[:, :, :2].transpose(0, 2, 1))  # (k, end, finger)
         u_rep = np.ascontiguousarray(u[:, :, 2])
         for r, (qq, i, j) in enumerate(zip(q.tolist(), sm[q, 0].tolist(), sm[q, 1].tolist(), strict=True)):
-            fam_at[qq] = [Family(kind="edges", pieces=(i, j), u_ends=u_ends[r], point_ends=pts[r], u_rep=u_rep[r])]
+            fam_at[qq] = [
+                frozen_instance(
+                    Family, kind="edges", pieces=(i, j), u_ends=u_ends[r], point_ends=pts[r], u_rep=u_rep[r]
+                )
+            ]
 
     def add_point(key, ua: float, ub: float, pa, na, pb, nb, ca: bool, cb: bool, ia: int, ib: int) -> None:  # type: ignore[no-untyped-def]
         if ua > ub:
@@ -454,10 +458,16 @@ def _type1_of_pairs(
         nrm[swap] = nrm[swap, ::-1]
         flags[swap] = flags[swap, ::-1]
         pcs[swap] = pcs[swap, ::-1]
-        rows = zip(map(tuple, keys.tolist()), flags.tolist(), pcs.tolist(), strict=True)
-        for r, (key, fl, pc) in enumerate(rows):
-            p = Type1Point(u=u[r], points=pts[r], normals=nrm[r], at_corner=(fl[0], fl[1]), pieces=(pc[0], pc[1]))
-            recs.append((key, p))
+        rows = zip(map(tuple, keys.tolist()), flags.tolist(), pcs.tolist(), list(u), list(pts), list(nrm), strict=True)
+        recs.extend(
+            (
+                key,
+                frozen_instance(
+                    Type1Point, u=ur, points=pr, normals=nr, at_corner=(fl[0], fl[1]), pieces=(pc[0], pc[1])
+                ),
+            )
+            for key, fl, pc, ur, pr, nr in rows
+        )
     recs.sort(key=lambda kr: kr[0])  # stable: a pair's points keep their order
     return families, [p for _, p in recs]
 
@@ -1143,7 +1153,7 @@ def _as_family_seed(
     rep: Seed, extent: FloatArray, kind: str, u_ends: FloatArray, reachable: FloatArray | None
 ) -> FamilySeed:
     """The family seed whose representative is ``rep`` (a type 1 seed of the family)."""
-    fields = {k: getattr(rep, k) for k in Seed.__dataclass_fields__}
+    fields = dict(rep.__dict__)  # every field of a frozen dataclass built by __init__ or frozen_instance
     # along the family P is constant (a zero eigenvalue of its Hessian): the class is that of
     # the other, transverse direction, whose eigenvalue is the trace
     fields["stability"] = "stable" if float(np.trace(rep.spring_hessian)) > 0 else "unstable"
@@ -1173,31 +1183,35 @@ def _point_seeds(contour: Contour, points: list[Type1Point], mu: float) -> list[
     hull_all = contour.supports_at(
         np.concatenate([p.points for p in corner]), np.concatenate([p.normals for p in corner])
     ).reshape(-1, 2)
-    for ci, p in enumerate(corner):
-        u = u_all[ci].copy()
-        s = s_all[ci].copy()
-        d = p.points[1] - p.points[0]
-        ell = float(np.hypot(*d))
-        kappa = np.array([math.inf if c else 0.0 for c in p.at_corner])
-        for k in range(2):
-            if not p.at_corner[k]:
-                kappa[k] = float(k_all[ci, k])
+    # every grasp's arrays as rows of one array each (the values the per-grasp loop made)
+    n = len(corner)
+    pts = np.array([p.points for p in corner], dtype=np.float64).reshape(n, 2, 2)
+    nrm = np.array([p.normals for p in corner], dtype=np.float64).reshape(n, 2, 2)
+    at = np.array([p.at_corner for p in corner], dtype=bool).reshape(n, 2)
+    d = pts[:, 1] - pts[:, 0]
+    ell = np.hypot(d[:, 0], d[:, 1]).tolist()
+    kappa = np.where(at, math.inf, k_all)
+    classes = _corner_classes(d, nrm, at, kappa)
+    hull = (hull_all[:, 0] & hull_all[:, 1]).tolist()
+    alpha = np.zeros((n, 2))
+    nan4 = np.full((n, 3, 2, 2), np.nan)  # jacobian, centres, spring Hessian
+    rows = zip(list(u_all), list(s_all), list(pts), list(nrm), list(kappa), list(alpha), list(nan4), strict=True)
+    for ci, (u, s, pt, nr, kap, al, nans) in enumerate(rows):
         grasp = frozen_instance(
             Grasp,
             u=u,
             s=s,
-            points=p.points.copy(),
-            normals=p.normals.copy(),
-            kappa=kappa,
-            length=ell,
-            alpha=np.zeros(2),
+            points=pt,
+            normals=nr,
+            kappa=kap,
+            length=ell[ci],
+            alpha=al,
             friction=0.0,
             feasible=True,
-            jacobian=np.full((2, 2), np.nan),
+            jacobian=nans[0],
             det_j=math.nan,
-            centres=np.full((2, 2), np.nan),
+            centres=nans[1],
         )
-        on_hull = hull_all[ci]
         out.append(
             frozen_instance(
                 CornerSeed,
@@ -1205,37 +1219,32 @@ def _point_seeds(contour: Contour, points: list[Type1Point], mu: float) -> list[
                 kind="min",
                 grasp=grasp,
                 residual=0.0,
-                stability=_corner_class(p, kappa),
-                on_hull=bool(on_hull[0] and on_hull[1]),
+                stability=classes[ci],
+                on_hull=hull[ci],
                 safe_interval=intervals[ci],
                 mu_static=mu,
                 region_area=math.nan,
                 rank=0,
-                spring_hessian=np.full((2, 2), np.nan),
+                spring_hessian=nans[2],
                 isolated=True,
-                at_corner=p.at_corner,
+                at_corner=corner[ci].at_corner,
             )
         )
     return out
 
 
-def _corner_class(p: Type1Point, kappa: FloatArray) -> str:
-    """Spring P = l²/2: moving a corner finger onto either edge shortens the chord at first
-    order (a kink maximum); a smooth finger's direction is 1 ± κ D·n as in the smooth case."""
-    d = p.points[1] - p.points[0]
-    signs = []
-    for k in range(2):
-        if p.at_corner[k]:
-            signs.append(-1.0)
-        else:
-            dn = float(d @ p.normals[k])
-            h = 1.0 + kappa[k] * dn if k == 0 else 1.0 - kappa[k] * dn
-            signs.append(h)
-    if all(x < 0 for x in signs):
-        return "unstable"
-    if all(x > 0 for x in signs):
-        return "stable"
-    return "conditional"
+def _corner_classes(d: FloatArray, normals: FloatArray, at_corner: NDArray[np.bool_], kappa: FloatArray) -> list[str]:
+    """The class of each corner grasp, from its chord ``d`` (n, 2) from finger A to B, its
+    ``normals`` (n, 2, 2), ``at_corner`` (n, 2) and ``kappa`` (n, 2). Spring P = l²/2: moving
+    a corner finger onto either edge shortens the chord at first order (a kink maximum); a
+    smooth finger's direction is 1 ± κ D·n as in the smooth case. All directions shorten:
+    unstable; all lengthen: stable; else conditional."""
+    dn = d[:, 0, None] * normals[:, :, 0] + d[:, 1, None] * normals[:, :, 1]  # (n, 2)
+    with np.errstate(invalid="ignore"):
+        h = np.stack([1.0 + kappa[:, 0] * dn[:, 0], 1.0 - kappa[:, 1] * dn[:, 1]], axis=1)
+    h = np.where(at_corner, -1.0, h)
+    neg, pos = np.all(h < 0, axis=1).tolist(), np.all(h > 0, axis=1).tolist()
+    return ["unstable" if a else "stable" if b else "conditional" for a, b in zip(neg, pos, strict=True)]
 
 
 def _corner_safe_intervals(contour: Contour, points: list[Type1Point], mu: float) -> FloatArray:
@@ -1250,20 +1259,24 @@ def _corner_safe_intervals(contour: Contour, points: list[Type1Point], mu: float
         return np.zeros((0, 2, 2))
     m = contour.n_pieces
     cones = {c.index: c for c in path_of(contour).corners if c.convex}
-    # one problem per (grasp, moving finger, side)
-    rows = [(g, k, side) for g in range(n) for k in range(2) for side in range(2)]
-    g_idx = np.array([r[0] for r in rows])
-    k_idx = np.array([r[1] for r in rows])
-    sign = np.array([(-1.0, 1.0)[r[2]] for r in rows])
-    start = np.mod(np.array([points[g].u[k] for g, k, _ in rows]), 1.0)
-    fixed = np.array([points[g].points[1 - k] for g, k, _ in rows])
-    fixed_n = np.array([points[g].normals[1 - k] for g, k, _ in rows])
-    cone = np.zeros(len(rows))
-    for i, (g, k, _) in enumerate(rows):
-        if points[g].at_corner[1 - k]:
-            c = cones[round(points[g].u[1 - k] * m) % m]
-            fixed_n[i] = c.normal_in
-            cone[i] = c.turn
+    # one problem per (grasp, moving finger, side), in that order
+    u = np.array([p.u for p in points], dtype=np.float64).reshape(n, 2)
+    pts = np.array([p.points for p in points], dtype=np.float64).reshape(n, 2, 2)
+    nrm = np.array([p.normals for p in points], dtype=np.float64).reshape(n, 2, 2)
+    at = np.array([p.at_corner for p in points], dtype=bool).reshape(n, 2)
+    g_idx = np.repeat(np.arange(n), 4)
+    k_idx = np.tile(np.array([0, 0, 1, 1]), n)
+    sign = np.tile(np.array([-1.0, 1.0, -1.0, 1.0]), n)
+    start = np.mod(u[g_idx, k_idx], 1.0)
+    fixed = pts[g_idx, 1 - k_idx]
+    fixed_n = nrm[g_idx, 1 - k_idx]
+    cone = np.zeros(g_idx.size)
+    on = np.flatnonzero(at[g_idx, 1 - k_idx])
+    if on.size:
+        # the fixed finger's corner: the piece starting there (u m is an integer to round-off)
+        at_piece = np.mod(np.rint(u[g_idx[on], 1 - k_idx[on]] * m).astype(np.intp), m).tolist()
+        fixed_n[on] = np.array([cones[c].normal_in for c in at_piece], dtype=np.float64)
+        cone[on] = [cones[c].turn for c in at_piece]
     reach = safe_offsets(contour, start, sign, fixed, fixed_n, mu, fixed_cone=cone)
     out = np.zeros((n, 2, 2))
     out[g_idx, k_idx, (sign > 0).astype(int)] = sign * reach

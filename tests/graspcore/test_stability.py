@@ -262,11 +262,14 @@ def test_compiled_march_matches_the_numpy_rounds(name: str, monkeypatch: pytest.
         assert np.any((a > 1e-6 * contour.perimeter) & (a < 0.5 * contour.perimeter))
 
 
-def test_compiled_line_march_is_the_numpy_rounds(monkeypatch: pytest.MonkeyPatch) -> None:
-    """On a contour of lines only (a 240-sided star polygon, read as drawn) the compiled march
-    (``_stability_c.march_lines``) returns the numpy rounds' offsets bit for bit: 400 starts
-    (a quarter exactly at a vertex), both directions, fixed fingers with and without a normal
-    cone, three frictions."""
+@pytest.mark.parametrize("shape", ["star", "gear"])
+def test_compiled_line_march_is_the_numpy_rounds(monkeypatch: pytest.MonkeyPatch, shape: str) -> None:
+    """On a contour of lines only (a 240-sided star polygon, and a 240-edge gear whose
+    polygonised tips and roots a march at small μ walks many chords of, most of them skipped
+    as certainly safe) the compiled march (``_stability_c.march_lines``) returns the numpy
+    rounds' offsets bit for bit: 400 starts (a quarter exactly at a vertex), both directions,
+    fixed fingers with and without a normal cone, three frictions (and μ = 0.05 on the gear)."""
+    from benchmarks.scaling import gear
     from graspcore import stability
     from graspcore.path import Path
 
@@ -274,6 +277,8 @@ def test_compiled_line_march_is_the_numpy_rounds(monkeypatch: pytest.MonkeyPatch
     ang = np.linspace(0.0, 2 * np.pi, 240, endpoint=False)
     r = 1.0 + 0.1 * np.cos(3 * ang + 0.4) + 0.06 * np.cos(5 * ang + 1.1)
     contour = Path.polygon(0.025 * np.column_stack([r * np.cos(ang), r * np.sin(ang)])).to_contour()
+    if shape == "gear":
+        contour = gear(240)
     m = contour.n_pieces
     u = rng.random(400)
     u[:100] = rng.integers(0, m, 100) / m  # at a vertex: the backward march starts on the piece before
@@ -284,7 +289,8 @@ def test_compiled_line_march_is_the_numpy_rounds(monkeypatch: pytest.MonkeyPatch
     for compiled in (True, False):
         monkeypatch.setattr(stability, "_COMPILED_MARCH", compiled)
         got[compiled] = [
-            stability.safe_offsets(contour, u, sign, other.r, other.n, mu, fixed_cone=cone) for mu in (0.3, 1.0, 3.0)
+            stability.safe_offsets(contour, u, sign, other.r, other.n, mu, fixed_cone=cone)
+            for mu in ((0.05, 0.3, 1.0, 3.0) if shape == "gear" else (0.3, 1.0, 3.0))
         ]
     for a, b in zip(got[True], got[False], strict=True):
         np.testing.assert_array_equal(a, b)
