@@ -1140,23 +1140,34 @@ def _family_seeds(contour: Contour, families: list[Family], mu: float) -> list[S
         by_u.setdefault((u[0], u[1]), sd)
     want = np.mod(np.array([f.u_rep for f in families], dtype=np.float64), 1.0)
     ends = contour.s_of_u(np.array([f.u_ends for f in families]).ravel()).reshape(-1, 2, 2)
-    out = []
-    for k, (f, u) in enumerate(zip(families, want.tolist(), strict=True)):
+    chosen = []
+    for f, u in zip(families, want.tolist(), strict=True):
         rep = by_u.get((u[0], u[1]))
         if rep is None:  # not bit-identical: the nearest seed in u (never taken so far)
             rep = reps[int(np.argmin(np.max(np.abs(rep_u - np.asarray(f.u_rep)), axis=1)))]
-        out.append(_as_family_seed(rep, ends[k], f.kind, f.u_ends.copy(), None))
-    return out
+        chosen.append(rep)
+    classes = _family_class(np.array([rep.spring_hessian for rep in chosen], dtype=np.float64).reshape(-1, 2, 2))
+    return [
+        _as_family_seed(rep, ends[k], f.kind, f.u_ends.copy(), None, classes[k])
+        for k, (f, rep) in enumerate(zip(families, chosen, strict=True))
+    ]
+
+
+def _family_class(hessians: FloatArray) -> list[str]:
+    """The class of family representatives from their spring Hessians (k, 2, 2): along the
+    family P is constant (a zero eigenvalue), so the class is that of the other, transverse
+    direction, whose eigenvalue is the trace."""
+    return ["stable" if t > 0 else "unstable" for t in (hessians[:, 0, 0] + hessians[:, 1, 1]).tolist()]
 
 
 def _as_family_seed(
-    rep: Seed, extent: FloatArray, kind: str, u_ends: FloatArray, reachable: FloatArray | None
-) -> FamilySeed:
-    """The family seed whose representative is ``rep`` (a type 1 seed of the family)."""
+    rep: Seed, extent: FloatArray, kind: str, u_ends: FloatArray, reachable: FloatArray | None,
+    stability: str | None = None,
+) -> FamilySeed:  # fmt: skip
+    """The family seed whose representative is ``rep`` (a type 1 seed of the family);
+    ``stability`` its class if known (:func:`_family_class`)."""
     fields = dict(rep.__dict__)  # every field of a frozen dataclass built by __init__ or frozen_instance
-    # along the family P is constant (a zero eigenvalue of its Hessian): the class is that of
-    # the other, transverse direction, whose eigenvalue is the trace
-    fields["stability"] = "stable" if float(np.trace(rep.spring_hessian)) > 0 else "unstable"
+    fields["stability"] = _family_class(rep.spring_hessian[None])[0] if stability is None else stability
     return frozen_instance(
         FamilySeed, **fields, extent=extent, family_kind=kind, u_ends=u_ends, reachable_extent=reachable
     )

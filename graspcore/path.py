@@ -668,13 +668,22 @@ class Path:
 
     def polyline(self, per_turn: int = 256) -> FloatArray:
         """Closed polyline (first point not repeated) through every segment start, (k, 2)."""
-        arr = np.vstack([s.sample(per_turn) for s in self.segments])
+        if self._all_lines:  # a line's sample is its start: one array of them (the same floats)
+            arr = np.array([s.p0 for s in self.segments], dtype=np.float64)  # type: ignore[union-attr]
+        else:
+            arr = np.vstack([s.sample(per_turn) for s in self.segments])
         arr.flags.writeable = False
         return arr
 
     @cached_property
+    def _all_lines(self) -> bool:
+        return all(type(s) is Line for s in self.segments)
+
+    @cached_property
     def corners(self) -> tuple[Corner, ...]:
         """The tangent discontinuities, in order (smooth joins are not corners)."""
+        if self._all_lines:
+            return self._polygon_corners()
         out = []
         k = len(self.segments)
         for i in range(k):
@@ -685,6 +694,28 @@ class Path:
             turn = math.atan2(t_in[0] * t_out[1] - t_in[1] * t_out[0], t_in[0] * t_out[0] + t_in[1] * t_out[1])
             if abs(turn) > _SMOOTH_TURN:
                 out.append(Corner(i, seg.start.copy(), turn, _normal(t_in), _normal(t_out)))
+        return tuple(out)
+
+    def _polygon_corners(self) -> tuple[Corner, ...]:
+        """:attr:`corners` of a path of lines: the loop's floats (math.hypot and math.atan2 per
+        side and corner, the tangents' products elementwise), the arrays built at once."""
+        segs = self.segments
+        p0 = np.array([s.p0 for s in segs], dtype=np.float64)  # type: ignore[union-attr]
+        d = np.array([s.p1 for s in segs], dtype=np.float64) - p0  # type: ignore[union-attr]
+        ln = np.array([math.hypot(x, y) for x, y in d.tolist()])
+        t_out = d / ln[:, None]
+        t_in = np.roll(t_out, 1, axis=0)  # the previous side's
+        cross = t_in[:, 0] * t_out[:, 1] - t_in[:, 1] * t_out[:, 0]
+        dot = t_in[:, 0] * t_out[:, 0] + t_in[:, 1] * t_out[:, 1]
+        turn = [math.atan2(c, e) for c, e in zip(cross.tolist(), dot.tolist(), strict=True)]
+        n_in = np.stack([t_in[:, 1], -t_in[:, 0]], axis=1)
+        n_out = np.stack([t_out[:, 1], -t_out[:, 0]], axis=1)
+        out = []
+        for i, (tr, pt, ni, no) in enumerate(zip(turn, list(p0), list(n_in), list(n_out), strict=True)):
+            if abs(tr) > _SMOOTH_TURN:
+                c = object.__new__(Corner)  # a frozen dataclass: its __init__ sets through object.__setattr__
+                c.__dict__.update(index=i, point=pt, turn=tr, normal_in=ni, normal_out=no)
+                out.append(c)
         return tuple(out)
 
     def pieces(self) -> FloatArray:

@@ -54,6 +54,27 @@ def test_collinear_vertex_is_not_a_corner() -> None:
     assert len(p) == 5 and len(p.corners) == 4
 
 
+def test_a_polygons_corners_and_polyline_are_the_general_loops() -> None:
+    """A path of lines builds its corners and polyline from arrays at once: the same corners
+    (index, point, turn, both normals) and points bit for bit as the per-segment loops, on a
+    random 300-gon with collinear vertices (not corners) and on a square."""
+    rng = np.random.default_rng(5)
+    ang = np.sort(rng.uniform(0.0, 2 * np.pi, 300))
+    pts = (1.0 + 0.2 * rng.random(300))[:, None] * np.column_stack([np.cos(ang), np.sin(ang)])
+    pts[10] = 0.5 * (pts[9] + pts[11])  # collinear: a smooth join
+    for path in (Path.polygon(pts), Path.polygon([[0, 0], [1, 0], [1, 1], [0, 1]])):
+        fast = path.corners
+        general = Path(segments=path.segments)
+        general.__dict__["_all_lines"] = False  # the loop for every kind of segment
+        loop = general.corners
+        assert len(fast) == len(loop) > 3 and len(fast) in (4, 299)
+        for a, b in zip(fast, loop, strict=True):
+            assert a.index == b.index and a.turn == b.turn
+            for name in ("point", "normal_in", "normal_out"):
+                assert np.array_equal(getattr(a, name), getattr(b, name)), name
+        assert np.array_equal(path.polyline(), general.polyline())
+
+
 def test_rounded_rectangle_area_and_smooth_joins() -> None:
     r = 0.003
     p = Path.rounded_polygon(RECT, r)
