@@ -2,13 +2,15 @@
 
 from __future__ import annotations
 
+import functools
+import gc
 import math
 import time
 import weakref
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field, replace
 from functools import cached_property
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, ParamSpec, TypeVar
 
 import numpy as np
 
@@ -352,6 +354,31 @@ class Analysis:
         return out
 
 
+_P = ParamSpec("_P")
+_R = TypeVar("_R")
+
+
+def gc_paused(fn: Callable[_P, _R]) -> Callable[_P, _R]:
+    """``fn`` with Python's cyclic garbage collector paused while it runs (restored after, if it
+    was on). An analysis builds tens of thousands of small acyclic objects (seeds, grasps, their
+    arrays: 1,656 seeds on the 1,600-edge gear), and each generation's threshold they cross
+    would otherwise walk every tracked object again: 10-30 % of that analysis' time. The
+    objects are freed by reference counting as before; only cycles wait for the next pass."""
+
+    @functools.wraps(fn)
+    def run(*args: _P.args, **kwargs: _P.kwargs) -> _R:
+        was = gc.isenabled()
+        gc.disable()
+        try:
+            return fn(*args, **kwargs)
+        finally:
+            if was:
+                gc.enable()
+
+    return run
+
+
+@gc_paused
 def analyze(
     contour: Contour, grid: int = DEFAULT_GRID, mu_static: float = MU_STATIC, jaw_samples: int = 180
 ) -> Analysis:

@@ -157,3 +157,31 @@ def test_morph_refuses_mixed_kinds() -> None:
     assert "\n" not in str(info.value)
     other = Path.polygon([[0, 0], [0.07, 0], [0.08, 0.05], [0, 0.04]]).to_contour()
     assert make_blend(rect, other).a is rect
+
+
+def test_analyze_pauses_the_garbage_collector_and_restores_it() -> None:
+    """The collector is off while an analysis runs and back on after it, also after an error;
+    left off if it was off."""
+    import gc
+
+    from graspcore.analysis import gc_paused
+
+    seen = []
+
+    @gc_paused
+    def probe(fail: bool) -> None:
+        seen.append(gc.isenabled())
+        if fail:
+            raise ValueError("boom")
+
+    assert gc.isenabled()
+    probe(False)
+    with pytest.raises(ValueError, match="boom"):
+        probe(True)
+    assert seen == [False, False] and gc.isenabled()
+    gc.disable()
+    try:
+        probe(False)
+        assert not gc.isenabled()
+    finally:
+        gc.enable()
