@@ -5,7 +5,7 @@ scikit-image horse silhouette, 400 × 328 px, at 0.2 mm/px), prints the descript
 the path (lines and arcs) and of the B-spline, the chosen outline's piece count, and times
 ``analyze`` on it against ``benchmarks.baseline.friction_grid`` at 256 (S, α1, α2 by numpy
 broadcasting, what a user would write first), best and median of ``--repeat`` runs each (default 7),
-in one process.
+in one process. ``--cpu`` times in process CPU time instead of wall time (a loaded machine).
 """
 
 from __future__ import annotations
@@ -24,22 +24,27 @@ from graspcore.capture import capture
 
 SAMPLE = Path(__file__).resolve().parents[1] / "samples" / "capture" / "horse.png"
 SCALE = 2e-4  # metres per pixel
+_clock = time.perf_counter  # time.process_time with --cpu
 
 
 def _times(fn: Callable[[], object], repeat: int) -> tuple[float, float]:
-    """Best and median wall time (s) of ``repeat`` calls (the machine may be shared)."""
+    """Best and median time (s, wall or with --cpu CPU) of ``repeat`` calls (the machine may be shared)."""
     ts = []
     for _ in range(repeat):
-        t0 = time.perf_counter()
+        t0 = _clock()
         fn()
-        ts.append(time.perf_counter() - t0)
+        ts.append(_clock() - t0)
     return min(ts), statistics.median(ts)
 
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description="the captured horse: outline choice and analysis time")
     ap.add_argument("--repeat", type=int, default=7)
+    ap.add_argument("--cpu", action="store_true", help="process CPU time, not wall time (a loaded machine)")
     args = ap.parse_args(argv)
+    if args.cpu:
+        global _clock
+        _clock = time.process_time
     image = cv2.imread(str(SAMPLE))
     if image is None:
         raise SystemExit(f"cannot read {SAMPLE}")

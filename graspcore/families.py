@@ -482,9 +482,13 @@ def _on_families(path: Path, families: list[Family], pairs: FloatArray, tol: flo
         return out
     from graspcore import _polygon_c
 
-    boxes = np.array([_family_boxes(path, f) for f in families])  # (F, 2 sides, [x0, y0, x1, y1])
     is_edge = np.array([f.kind == "edges" for f in families], dtype=bool)
     ends = np.ascontiguousarray(np.array([f.point_ends for f in families], dtype=np.float64))
+    # (F, 2 sides, [x0, y0, x1, y1]): an edge family's is its end contacts' box (_family_boxes)
+    lo, hi = np.minimum(ends[:, 0], ends[:, 1]), np.maximum(ends[:, 0], ends[:, 1])  # (F, side, xy)
+    boxes = np.concatenate([lo, hi], axis=2)
+    for f in np.flatnonzero(~is_edge).tolist():
+        boxes[f] = _family_boxes(path, families[f])
     flat = np.ascontiguousarray(pairs, dtype=np.float64)
     order = np.argsort(pairs[:, 0, 0], kind="stable")
     xs = pairs[order, 0, 0]
