@@ -28,7 +28,7 @@ from app.capture import CaptureController
 from app.certification import CertifyLane
 from app.context import AsyncCallback, Callback, ServerContext
 from app.editing import PolygonShape, closes_polygon, polygon_json, polygon_of
-from app.exports import DownloadLane, export_file, safe_stem
+from app.exports import THREE_EXPORTS, DownloadLane, export_file, safe_stem, three_export_file
 from app.follow import FollowerLock
 from app.presenter_key import keys_match
 from app.samples import Sample
@@ -649,6 +649,9 @@ class ClientApp:
             return f"{safe_stem(snap.name)}.json", polygon_json(snap.shape)  # the name export_file gives
         if what in ("json", "svg"):
             return export_file(what, snap.contour, snap.name, self.grid, snap.mu, settings)
+        if snap.gripper == "thumb_pair" and what in THREE_EXPORTS:  # the μ* map's seeds and image, not S
+            d = settings["spacing"] = three.spacing_used(snap.contour, snap.spacing)
+            return three_export_file(what, snap.contour, snap.name, self.grid, snap.mu, d, settings)
         # the analyses are of what the fingers see: the part, or its offset for disc fingers
         settings["finger_radius"] = snap.finger_radius
         name, data = export_file(what, self.analysed(snap), snap.name, self.grid, snap.mu, settings)

@@ -1,5 +1,9 @@
 """Export files: contour JSON/SVG, analysis JSON, seeds CSV and the paper-style C-space PNG; and
 the lane that prepares every download (these and the teaching tools' figures) off the callbacks.
+
+With the thumb-and-pair gripper the analysis exports are of its μ* map instead
+(:func:`three_export_file`): the map's seeds as the table lists them, each grasp as
+``graspcore three --grasp`` gives it, and the μ* map as the PNG.
 """
 
 from __future__ import annotations
@@ -149,6 +153,108 @@ def export_file(
         with CPU_SLOTS:  # queue with the other clients' passes
             return f"{stem}-cspace.png", figures.to_bytes(fig, "png")
     raise ValueError(f"unknown export {what!r}")
+
+
+THREE_EXPORTS = ("analysis", "seeds", "png")  # the exports that differ for the thumb and pair
+
+
+def three_export_file(
+    what: str, contour: Contour, name: str, grid: int, mu: float, spacing: float, settings: dict[str, Any] | None = None
+) -> tuple[str, bytes]:
+    """File name and bytes of a thumb-and-pair analysis export (one of :data:`THREE_EXPORTS`).
+
+    The μ* map is computed on ``grid`` and its seeds on the seed table's grid
+    (``min(compute.THREE_SEED_GRID, grid)``), as the panel shows them; ``spacing`` is the pair
+    spacing d used (:func:`app.three.spacing_used`). The JSON holds the fractions of the grid
+    with μ* < μ, μ* = 0 and no closing μ, the seeds (families most stable first, then minima)
+    each with its grasp as ``graspcore three --grasp`` writes it (thumb first, outward normals,
+    ``"mu_star": null`` where no μ closes), the μ* = 0 curve points and the contour.
+    """
+    from app import three
+    from graspcore.three_cli import grasp_dict as one_grasp
+
+    stem = safe_stem(name) + "-thumb-pair"
+    tm = compute.three_heat(contour, spacing, grid)
+
+    def grasp_dict(s1: float, s2: float) -> dict[str, Any]:
+        return one_grasp(contour, s1, s2, spacing, mu)
+
+    found = compute.three_found(contour, spacing, min(compute.THREE_SEED_GRID, grid))
+    if what == "analysis":
+        m = np.asarray(tm.mu_star)
+        d: dict[str, Any] = {
+            "name": name,
+            "gripper": "thumb_pair",
+            "map": "mu_star: the least friction that closes the grasp (thumb at s1, the pair at s2 -/+ d/2)",
+            "spacing": float(spacing),
+            "perimeter": float(contour.perimeter),
+            "mu": float(mu),
+            "grid": int(tm.n),
+            "closed_fraction": float(np.mean(m < mu)),
+            "zero_fraction": float(np.mean(m == 0.0)),
+            "no_closure_fraction": float(np.mean(np.isinf(m))),
+            "seed_grid": int(found.grid),
+            "seeds": [
+                {"rank": i + 1, "kind": sd.kind, "margin": sd.margin, "size": sd.size, **grasp_dict(*sd.s)}
+                for i, sd in enumerate(found.seeds)
+            ],
+            "seed_error": found.error or None,
+            "zero_curve_points": np.asarray(found.zero).tolist(),
+            "contour": contour.to_dict(),
+        }
+        if settings:
+            d["settings"] = settings
+        text = json.dumps(_finite(d), indent=2, allow_nan=False, default=_json_default)
+        return f"{stem}-analysis.json", (text + "\n").encode()
+    if what == "seeds":
+        return f"{stem}-seeds.csv", three_seeds_csv(contour, found.seeds, spacing).encode()
+    if what == "png":
+        from graspcore import figures
+
+        fig = three.mu_star_figure(contour, tm, found, mu, title=name)
+        with CPU_SLOTS:  # queue with the other clients' passes
+            return f"{stem}-cspace.png", figures.to_bytes(fig, "png")
+    raise ValueError(f"unknown thumb-and-pair export {what!r}")
+
+
+THREE_SEED_COLUMNS = (
+    "rank",
+    "kind",
+    "mu_star",
+    "share",
+    "size",
+    "s1",
+    "s2",
+    "s_a",
+    "s_b",
+    "thumb_x",
+    "thumb_y",
+    "a_x",
+    "a_y",
+    "b_x",
+    "b_y",
+)
+
+
+def three_seeds_csv(contour: Contour, seeds: Iterable[Any], spacing: float) -> str:
+    """The thumb-and-pair seeds as CSV in the table's order: μ* (empty where no μ closes), the
+    equilibrium share of a μ* = 0 family (empty for minima), the arc lengths of the thumb (s1),
+    the pair's centre (s2) and its fingers A = s2 − d/2, B = s2 + d/2, and the three contacts."""
+    from graspcore.three import thumb_pair_contacts
+
+    buf = io.StringIO()
+    w = csv.writer(buf, lineterminator="\n")
+    w.writerow(THREE_SEED_COLUMNS)
+    L = contour.perimeter
+    for i, sd in enumerate(seeds):
+        p, _ = thumb_pair_contacts(contour, np.array([sd.s[0]]), np.array([sd.s[1]]), spacing)
+        family = sd.kind in ("band", "curve")
+        sa, sb = (sd.s[1] - 0.5 * spacing) % L, (sd.s[1] + 0.5 * spacing) % L
+        w.writerow(
+            [i + 1, sd.kind, _num(sd.mu_star), _num(sd.margin) if family else "", sd.size, _num(sd.s[0]),
+             _num(sd.s[1]), _num(sa), _num(sb), *(_num(x) for x in p[0].ravel())]
+        )  # fmt: skip
+    return buf.getvalue()
 
 
 SEED_COLUMNS = (

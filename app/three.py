@@ -15,6 +15,7 @@ import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from functools import lru_cache
+from typing import Any
 
 import numpy as np
 from scipy.optimize import brentq
@@ -254,3 +255,150 @@ def tour_shapes() -> Mapping[str, Contour]:
 def seeds_holding(seeds: Sequence[ThreeSeed], mu: float) -> list[int]:
     """Indices of the seeds in force closure at μ."""
     return [i for i, sd in enumerate(seeds) if sd.mu_star < mu]
+
+
+def mu_star_figure(contour: Contour, tm: Any, found: ThreeFound | None, mu: float, title: str = "") -> Any:
+    """The thumb-and-pair C-space as a paper-style figure (the "C-space PNG" export): μ* in
+    colour on the arctangent scale of the S figures (:data:`graspcore.figures.S_HALF`), grey where
+    no μ closes, μ* < μ tinted white, μ* = 0 nodes and curve points in pink, the seeds marked
+    (pink: μ* = 0 families at their most stable point; white: minima). ``tm`` is the
+    :class:`graspcore.three.ThreeMap`; axis 0 is the thumb's s1, as on the screen."""
+    from matplotlib import colormaps
+    from matplotlib.colors import ListedColormap
+    from matplotlib.figure import Figure
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    from graspcore.figures import S_HALF
+
+    m = np.asarray(tm.mu_star, dtype=np.float64)
+    L = contour.perimeter
+    fig = Figure(figsize=(5.0, 4.2))
+    fig.set_facecolor("white")
+    ax = fig.add_subplot()
+    extent = (0.0, L, 0.0, L)
+    pink = "#{:02x}{:02x}{:02x}".format(*ZERO_RGB)
+    none = ~np.isfinite(m)
+    shown = np.arctan(np.where(none, np.nan, m) / S_HALF) * 2 / np.pi
+    im = ax.imshow(shown.T, origin="lower", extent=extent, cmap=colormaps["viridis"], vmin=0, vmax=1,
+                   interpolation="nearest")  # fmt: skip
+    bar = fig.colorbar(im, cax=ax.inset_axes((1.03, 0.0, 0.04, 1.0)))
+    vals = [0.0, 0.1, 0.25, 0.5, 1.0, 2.0, 5.0]
+    bar.set_ticks([np.arctan(v / S_HALF) * 2 / np.pi for v in vals], labels=[f"{v:g}" for v in vals])
+    bar.set_label("μ* (least friction that closes)")
+    handles: list[Any] = []
+    for mask, colour, label, alpha in (
+        (none, "#3a3a40", "no μ closes it", 1.0),
+        (m < mu, "white", f"force closure at μ = {render.mu_text(mu)} (μ* < μ)", 0.45),
+        (m == 0.0, pink, "μ* = 0: frictionless equilibrium", 1.0),
+    ):
+        if not mask.any():
+            continue
+        ax.imshow(np.where(mask.T, 1.0, np.nan), origin="lower", extent=extent, cmap=ListedColormap([colour]),
+                  alpha=alpha, vmin=0, vmax=1, interpolation="nearest")  # fmt: skip
+        handles.append(Patch(facecolor=colour, edgecolor="#777777", alpha=alpha, label=label))
+    if found is not None and found.zero.size:
+        ax.plot(found.zero[:, 0], found.zero[:, 1], ls="none", marker=".", ms=2.5, color=pink)
+        handles.append(Line2D([], [], ls="none", marker=".", ms=5, color=pink, label="μ* = 0 curves (exact points)"))
+    seeds = () if found is None else found.seeds
+    kinds = ((True, pink, "μ* = 0 family (its most stable point)"), (False, "white", "minimum, μ* > 0"))
+    for fam, face, label in kinds:
+        pts = np.array([sd.s for sd in seeds if (sd.kind in ("band", "curve")) == fam], dtype=np.float64)
+        if pts.size:
+            ax.plot(pts[:, 0], pts[:, 1], ls="none", marker="o", ms=6, mfc=face, mec="black", mew=1.0)
+            handles.append(Line2D([], [], ls="none", marker="o", ms=6, mfc=face, mec="black", label=label))
+    ticks = [k / 4 * L for k in range(5)]
+    names = ["0", "$L/4$", "$L/2$", "$3L/4$", "$L$"]
+    ax.set_xticks(ticks, names)
+    ax.set_yticks(ticks, names)
+    ax.set_xlim(0, L)
+    ax.set_ylim(0, L)
+    ax.set_aspect("equal")
+    ax.set_xlabel(r"$s_1$ (thumb) $\rightarrow$")
+    ax.set_ylabel(r"$s_2$ (pair centre) $\rightarrow$")
+    d = float(tm.spacing)
+    ax.set_title(f"{title}   thumb and pair, d = {d * 1e3:.1f} mm ($L$ = {L * 1e3:.1f} mm)", fontsize=10)
+    ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.32, 1.0), fontsize=8, frameon=False,
+              borderaxespad=0.0)  # fmt: skip
+    return fig
+
+
+# ---------------------------------------------------------------------- the trace against d
+TRACE_STEPS = 9  # spacings traced, from 0 to the spacing slider's top
+TRACE_GRID = 64  # the trace's seed grid (at most the app's; MATH.md: the seed counts are stable from 16 to 64)
+
+
+def trace_spacings(contour: Contour, steps: int = TRACE_STEPS) -> tuple[float, ...]:
+    """The spacings the trace against d visits: ``steps`` evenly from 0 to the slider's top."""
+    top = spacing_max_mm(contour) * 1e-3
+    return tuple(float(x) for x in np.linspace(0.0, top, int(steps)))
+
+
+@dataclass(frozen=True)
+class BranchStory:
+    """What a :class:`graspcore.three.SpacingTrace` tells (numbers for the panel's summary).
+
+    Attributes
+    ----------
+    start, end : (spacing, μ*) of each branch's first and last seed.
+    born, died : branches that start after the first spacing / end before the last.
+    improved, worse : branches present at d = 0 (two-finger seeds) whose μ* at their last
+        spacing is below / above their μ* at d = 0 (by more than 1e-9).
+    """
+
+    start: tuple[tuple[float, float], ...]
+    end: tuple[tuple[float, float], ...]
+    born: tuple[int, ...]
+    died: tuple[int, ...]
+    improved: tuple[int, ...]
+    worse: tuple[int, ...]
+
+
+def branch_story(trace: Any) -> BranchStory:
+    """The births, deaths and changes of μ* along the branches of ``trace`` (a SpacingTrace)."""
+    last = len(trace.spacings) - 1
+    start, end, born, died, improved, worse = [], [], [], [], [], []
+    for b, br in enumerate(trace.branches):
+        (k0, i0), (k1, i1) = br[0], br[-1]
+        m0, m1 = trace.seeds[k0][i0].mu_star, trace.seeds[k1][i1].mu_star
+        start.append((trace.spacings[k0], m0))
+        end.append((trace.spacings[k1], m1))
+        if k0 > 0:
+            born.append(b)
+        if k1 < last:
+            died.append(b)
+        if k0 == 0 and k1 > 0 and trace.spacings[0] == 0.0:
+            if m1 < m0 - 1e-9:
+                improved.append(b)
+            elif m1 > m0 + 1e-9:
+                worse.append(b)
+    return BranchStory(*(tuple(x) for x in (start, end, born, died, improved, worse)))  # type: ignore[arg-type]
+
+
+def trace_lines(trace: Any, grid: int, ms: float) -> list[str]:
+    """The summary above the plot of the trace against d."""
+    st = branch_story(trace)
+    d = trace.spacings
+    fam = [sum(1 for sd in step if sd.kind in ("band", "curve")) for step in trace.seeds]
+    lines = [
+        f"{len(trace.branches)} branches over d = {d[0] * 1e3:.1f} … {d[-1] * 1e3:.1f} mm ({len(d)} spacings, "
+        f"grid {grid}), {ms:.0f} ms",
+        f"- at d = {d[0] * 1e3:.1f} mm: {len(trace.seeds[0])} seeds"
+        + (" (the two-finger seeds, each both ways round)" if d[0] == 0.0 else ""),
+        f"- at d = {d[-1] * 1e3:.1f} mm: {len(trace.seeds[-1])} seeds, {fam[-1]} of them μ* = 0 families",
+        f"- {len(st.born)} branches appear as d grows (new seeds of the pair), {len(st.died)} end",
+    ]
+    if d[0] == 0.0:
+        lines.append(
+            f"- of the two-finger seeds traced on, the pair lowers μ* at {len(st.improved)} and raises it at "
+            f"{len(st.worse)}"
+        )
+    return lines
+
+
+TRACE_KEY = (
+    "_μ\\* of each seed against the pair's spacing d: **pink** μ\\* = 0 families, **orange** span minima, "
+    "**blue** moment minima; at d = 0 the two-finger seeds (type 1 dark grey, 2s magenta, 2a orange); white points: "
+    "a branch appears, black points: it ends, grey: a seed found at one spacing only; the red line is the d shown, "
+    "its points the seeds of the table._"
+)
