@@ -51,7 +51,7 @@ from app.views.panel import (
 )
 from app.views.results_panel import ResultsPanel
 from app.views.surfaces import SurfacesView
-from app.views.three_view import ThreeView, seed_points
+from app.views.three_view import SpacingTracePanel, ThreeView, seed_points
 from app.views.workspace import WorkspaceView
 from app.worker import LatestWorker
 from graspcore._types import FloatArray
@@ -151,6 +151,10 @@ class ClientApp:
         )
         self.worker_analysis = LatestWorker(self._analysis_step, self._on_worker_error, f"analysis-{client.client_id}")
         self.arm = ArmView(self, self.panel.gripper_folder)  # the 3D arm cell
+        spacing_order = getattr(self.panel.spacing, "order", None)  # the thumb and pair's trace against d: below d
+        self.spacing_trace = SpacingTracePanel(
+            self, self.panel.gripper_folder, None if spacing_order is None else float(spacing_order) + 0.5
+        )
         self.capture = CaptureController(self, self.panel.capture_folder)  # photos and video
         status_order = getattr(self.panel.status, "order", None)  # the tours folder goes just below it
         self.teaching = TeachingTools(self, None if status_order is None else float(status_order) + 0.01)
@@ -212,6 +216,7 @@ class ClientApp:
         self.teaching.close()
         self.downloads.close()
         self.certify.close()
+        self.spacing_trace.close()
 
     def wait_idle(self, timeout: float = 20.0) -> bool:
         """Block until both lanes are idle (tests and benchmarks)."""
@@ -1113,6 +1118,7 @@ class ClientApp:
                 self._update_three_table(snap, found)
             else:
                 self._update_seed_table(res, plates, None if coarse else snap.mu)
+            self.spacing_trace.show(snap, found)  # shown in thumb-and-pair mode only
             self.panel.gripper_note.content = (
                 "_Plates: only the anti-symmetry set (bold, long dashes) is reachable; the plot shows S(θ). "
                 "Clicking the heat map snaps to the nearest jaw grasp._"

@@ -1,5 +1,6 @@
-"""The teaching tools' panel plots as viser uPlot charts: the morph's bifurcation diagram and the
-friction sweep (exact region count against μ).
+"""The teaching tools' panel plots as viser uPlot charts: the morph's bifurcation diagram, the
+friction sweep (exact region count against μ) and the thumb-and-pair seeds against the pair's
+spacing d.
 
 uPlot's aligned mode shares one x array between all series and viser sends every series as a
 float64 array, so a series cannot carry uPlot's null gaps. Each curve is therefore a run over
@@ -23,6 +24,7 @@ import viser.uplot as uplot
 from graspcore._types import FloatArray
 from graspcore.morph import MorphResult
 from graspcore.sweep import FrictionSweep
+from graspcore.three import SpacingTrace
 
 TYPE_COLOURS = {"1": "#333333", "2s": "#d63fbf", "2a": "#f08c00"}  # as the exported figures
 MARKER = "#e03030"  # the current λ or μ
@@ -187,6 +189,55 @@ def bifurcation_chart(result: MorphResult, lam: float | None = None) -> Chart:
         if at:
             curves.append(_points([float(lam)] * len(at), at, "seeds at λ", MARKER, size=6.0))
     return chart(curves, (lo, hi), (0.0, top), "S of every seed along the blend λ", "λ")
+
+
+THREE_COLOURS = {"band": "#ff3cc8", "curve": "#ff3cc8", "span": "#f08c00", "moment": "#1f6fd0",
+                 "type1": TYPE_COLOURS["1"], "type2s": TYPE_COLOURS["2s"], "type2a": TYPE_COLOURS["2a"]}  # fmt: skip
+LONE = "#aaaaaa"  # a seed found at one spacing only
+
+
+def spacing_chart(trace: SpacingTrace, d: float | None = None, at: Sequence[float] = ()) -> Chart:
+    """μ* of every branch of a thumb-and-pair trace against the pair's spacing d (mm), coloured
+    by the seed's kind (a branch whose kind changes is split there, as the morph's), the
+    branches that appear (white) and end (black) as points, seeds found at one spacing only as
+    grey points, and the current ``d`` as a red line with ``at`` (the table's μ*) as red points
+    on it. μ* above the plot's top (at most 1.5) is drawn at the top."""
+    ds = np.asarray(trace.spacings, dtype=np.float64) * 1e3
+    last = len(ds) - 1
+    mus = [np.array([trace.seeds[k][i].mu_star for k, i in br], dtype=np.float64) for br in trace.branches]
+    finite = [m[np.isfinite(m)] for m in mus]
+    top = min(1.5, 1.1 * max([0.2, *(float(m.max()) for m in finite if m.size)]))
+    curves: list[Curve] = []
+    born: list[tuple[float, float]] = []
+    died: list[tuple[float, float]] = []
+    lone: list[tuple[float, float]] = []
+    for b, br in enumerate(trace.branches):
+        x = ds[[k for k, _ in br]]
+        y = np.minimum(mus[b], top)
+        kinds = [trace.seeds[k][i].kind for k, i in br]
+        if len(br) == 1:
+            lone.append((float(x[0]), float(y[0])))
+            continue
+        for sl in _runs(x, kinds):
+            k = kinds[sl.start]
+            style = uplot.Series(label=f"{k} ({b + 1})", stroke=THREE_COLOURS.get(k, "#000000"), width=2.0)
+            curves.append(Curve(x[sl], y[sl], style))
+        if br[0][0] > 0:
+            born.append((float(x[0]), float(y[0])))
+        if br[-1][0] < last:
+            died.append((float(x[-1]), float(y[-1])))
+    for pts, label, fill, size in ((born, "appears", "#ffffff", 8.0), (died, "ends", "#000000", 8.0),
+                                   (lone, "at one spacing", LONE, 6.0)):  # fmt: skip
+        if pts:
+            curves.append(_points([p[0] for p in pts], [p[1] for p in pts], label, fill, size))
+    if d is not None and ds.size and ds[0] - 1e-9 <= d * 1e3 <= ds[-1] + 1e-9:
+        curves.append(_vline(float(d) * 1e3, 0.0, top, "d shown"))
+        ys = [min(float(v), top) for v in at if np.isfinite(v)]
+        if ys:
+            curves.append(_points([float(d) * 1e3] * len(ys), ys, "seeds at d", MARKER, size=6.0))
+    lo = float(ds[0]) if ds.size else 0.0
+    hi = float(ds[-1]) if ds.size and ds[-1] > lo else lo + 1.0
+    return chart(curves, (lo, hi), (0.0, top), "μ* of every seed against the pair's spacing", "d (mm)")
 
 
 def sweep_chart(sweep: FrictionSweep, mu: float | None = None) -> Chart:

@@ -1,21 +1,36 @@
 """Scene nodes of the thumb-and-pair gripper: the μ* = 0 curve points and the three-finger
 seeds over the C-space square (under ``/cspace/three``), and the selected grasp's three
 contacts with their friction cones on the table (under ``/grasp/three``). The heat map itself
-is the C-space view's (coloured by :func:`app.three.mu_star_rgb`)."""
+is the C-space view's (coloured by :func:`app.three.mu_star_rgb`). And the panel's trace of the
+seeds against the pair's spacing d (:class:`SpacingTracePanel`, a bifurcation diagram against d
+as the morph's is against λ)."""
 
 from __future__ import annotations
 
+import logging
+import threading
+import time
 from collections.abc import Sequence
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import viser
 
 from app import three
 from app.views import _nodes as nd
+from app.views import plots
 from app.views.layout import FONT_TICK, Z_CURVES, Z_SEEDS, Z_SELECTION, TableFrame, s_to_cspace
+from app.views.plots import PanelPlot
 from app.views.workspace import CONE_LENGTH, FINGER_RADIUS
 from graspcore._types import FloatArray
+from graspcore.contour import Contour
+from graspcore.three import SpacingTrace, trace_spacing
+
+if TYPE_CHECKING:
+    from app.context import ClientContext
+    from app.session import Snapshot
+
+log = logging.getLogger(__name__)
 
 ZERO_POINT = 0.007  # world size of a μ* = 0 curve point (the square is 1 unit wide)
 SEED_POINT = 0.034
@@ -138,3 +153,112 @@ def seed_points(found: three.ThreeFound, perimeter: float) -> FloatArray:
     if not found.seeds:
         return np.zeros((0, 2))
     return s_to_cspace(np.array([sd.s for sd in found.seeds], dtype=np.float64), perimeter)
+
+
+class SpacingTracePanel:
+    """The "Seeds against the spacing d" folder of one tab (thumb and pair only): a button that
+    traces the seeds of the μ* map as d grows (:func:`graspcore.three.trace_spacing` over
+    :func:`app.three.trace_spacings`, on its own thread: several seconds, never in a callback),
+    a summary, and the plot of μ* of every branch against d with the current d and the seed
+    table's μ* marked in red (:func:`app.views.plots.spacing_chart`). The analysis lane calls
+    :meth:`show` with its snapshot and seeds; a trace of another shape is not shown.
+
+    Parameters
+    ----------
+    ctx : the tab's context (session, GUI, grid size, failure reports, the analysis lane).
+    folder : the folder it goes in (the gripper's), after ``order`` (viser's; None: at the end).
+    """
+
+    def __init__(self, ctx: ClientContext, folder: Any, order: float | None = None) -> None:
+        self.ctx = ctx
+        gui = ctx.client.gui
+        with folder:
+            self.folder = gui.add_folder("Seeds against the spacing d", order=order, expand_by_default=True,
+                                         visible=False)  # fmt: skip
+        with self.folder:
+            self.compute = gui.add_button("Trace the seeds as d grows")
+            self.progress = gui.add_progress_bar(100.0, visible=False, animated=True)
+            self.summary = gui.add_markdown(
+                "_The seeds of the μ\\* map traced from d = 0 (the two-finger seeds) to the slider's top._"
+            )
+            self.key = gui.add_markdown(three.TRACE_KEY, visible=False)
+        self.plot = PanelPlot(gui, self.folder, legend=False)
+        self._lock = threading.Lock()
+        self._tracing = False
+        self._closed = False
+        self.trace: tuple[Contour, SpacingTrace, int, float] | None = None  # (contour, trace, grid, ms)
+        self._key: Any = None
+        self.thread: threading.Thread | None = None
+        self.compute.on_click(ctx.guard(self._on_compute))
+
+    def close(self) -> None:
+        self._closed = True
+
+    def _on_compute(self, _: Any) -> None:
+        with self._lock:
+            if self._tracing:
+                return
+            self._tracing = True
+        snap = self.ctx.session.snapshot()
+        grid = min(three.TRACE_GRID, int(self.ctx.grid))
+        ds = three.trace_spacings(snap.contour, three.TRACE_STEPS)
+        self.compute.disabled = True
+        self.progress.visible = True
+        self.summary.content = (
+            f"_Tracing the seeds at {len(ds)} spacings, d = 0 … {ds[-1] * 1e3:.1f} mm, grid {grid} (some seconds)…_"
+        )
+        self.thread = threading.Thread(
+            target=self._run, args=(snap.contour, ds, grid), name=f"three-trace-{self.ctx.client.client_id}",
+            daemon=True,
+        )  # fmt: skip
+        self.thread.start()
+
+    def _run(self, contour: Contour, spacings: Sequence[float], grid: int) -> None:
+        try:
+            t0 = time.perf_counter()
+            tr = trace_spacing(contour, spacings, grid)
+            ms = (time.perf_counter() - t0) * 1e3
+            log.info("thumb-and-pair trace: %d spacings at grid %d, %.0f ms", len(spacings), grid, ms)
+            with self._lock:
+                self.trace = (contour, tr, grid, ms)
+                self._key = None
+        except Exception as exc:
+            self.summary.content = "_The trace failed (see the notice)._"
+            self.ctx.report("trace of the seeds against d", exc)
+        finally:
+            with self._lock:
+                self._tracing = False
+            self.compute.disabled = False
+            self.progress.visible = False
+        if not self._closed:
+            self.ctx.request_analysis()  # the analysis lane draws it, with the table's seeds at d
+
+    def show(self, snap: Snapshot, found: three.ThreeFound | None) -> None:
+        """Show the folder in thumb-and-pair mode and the trace of this shape, with ``snap``'s
+        spacing and ``found``'s μ* (the seed table's) marked."""
+        on = snap.gripper == "thumb_pair"
+        if self.folder.visible != on:
+            self.folder.visible = on
+        with self._lock:
+            got, tracing = self.trace, self._tracing
+        if not on or got is None or tracing:
+            return
+        contour, tr, grid, ms = got
+        if contour is not snap.contour:
+            self._key = "other shape"
+            self.summary.content = "_The shape changed since the trace: trace again._"
+            self.key.visible = False
+            if self.plot.handle is not None:
+                self.plot.handle.visible = False
+            return
+        d = three.spacing_used(contour, snap.spacing)
+        at = () if found is None else tuple(float(sd.mu_star) for sd in found.seeds)
+        key = (id(tr), d, at)
+        if key == self._key:
+            return
+        self._key = key
+        self.summary.content = "  \n".join(three.trace_lines(tr, grid, ms))
+        self.key.visible = True
+        self.plot.show(plots.spacing_chart(tr, d, at))
+        if self.plot.handle is not None and not self.plot.handle.visible:
+            self.plot.handle.visible = True

@@ -5,6 +5,7 @@ the seed rows, the tour's numbers, and a live session switched to it (no browser
 from __future__ import annotations
 
 import colorsys
+import threading
 from collections.abc import Iterator
 from typing import Any
 
@@ -205,3 +206,46 @@ def test_the_panel_switch_shows_mu_star_its_seeds_and_the_three_contacts(capp: A
     assert ca.wait_idle(60.0)
     assert ca.cspace.labels["legend_title"].text == "S" and not ca.three_view._cs.visible
     assert any("type 1" in b.label for b in p.seed_rows) and not p.spacing.visible
+
+
+def test_the_trace_against_d_runs_off_the_callback_and_marks_the_current_d(
+    capp: Any, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import asyncio
+
+    monkeypatch.setattr(three, "TRACE_STEPS", 4)  # d = 0, 20, 40, 60 mm: a quick trace
+    ca = capp
+    p, panel = ca.panel, ca.spacing_trace
+    assert not panel.folder.visible  # two fingers: no trace against d
+    p.gripper.value = "Thumb and pair"
+    asyncio.run(ca._on_gripper(None))
+    p.spacing.value = 20.0
+    asyncio.run(ca._on_spacing(None))
+    assert ca.wait_idle(60.0) and panel.folder.visible and panel.plot.chart is None
+    panel._on_compute(None)  # the button: it only starts the trace's thread
+    assert panel.thread is not None and panel.thread is not threading.current_thread()
+    panel.thread.join(120.0)
+    assert ca.wait_idle(60.0)
+    c = ca.session.contour
+    got = panel.trace
+    assert got is not None and got[0] is c and got[2] == 32  # the app's grid (32) is below TRACE_GRID
+    tr = got[1]
+    assert tr.spacings == three.trace_spacings(c, 4) and len(tr.seeds) == 4
+    assert [sd.kind for sd in tr.seeds[0]] == ["type1"] * 4  # d = 0: the two-finger seeds, both ways round
+    assert all(sd.kind == "curve" for sd in tr.seeds[1]) and len(tr.branches) >= 4
+    ch = panel.plot.chart
+    assert ch is not None and panel.key.visible and "branches over d = 0.0" in panel.summary.content
+    x, line = ch.data[0], ch.values("d shown")
+    assert set(x[np.isfinite(line)]) == {20.0}  # the current d, in mm
+    found = ca.three_found(ca.session.snapshot())
+    at = ch.values("seeds at d")
+    assert found is not None and sorted(at[np.isfinite(at)]) == sorted(sd.mu_star for sd in found.seeds)
+    p.spacing.value = 10.0  # another d: the same trace, the line moves
+    asyncio.run(ca._on_spacing(None))
+    assert ca.wait_idle(60.0)
+    assert panel.plot.chart is not None and set(x := panel.plot.chart.data[0]) >= {10.0}
+    line = panel.plot.chart.values("d shown")
+    assert set(x[np.isfinite(line)]) == {10.0} and panel.trace is got
+    p.gripper.value = "Thin fingers"
+    asyncio.run(ca._on_gripper(None))
+    assert ca.wait_idle(60.0) and not panel.folder.visible

@@ -17,7 +17,8 @@ from app import compute, three
 from app.controller import ClientApp
 from app.exports import three_export_file
 from app.session import Session
-from graspcore.three import three_map, thumb_pair_contacts
+from app.views import plots
+from graspcore.three import SpacingTrace, ThreeSeed, three_map, thumb_pair_contacts
 
 D = 0.01  # the rectangle's pair spacing (MATH.md: bands where |a − b| < d/2)
 
@@ -75,3 +76,52 @@ def test_the_explorer_exports_the_three_finger_map_in_thumb_and_pair_mode() -> N
     assert ClientApp.export(fake, "json")[0] == "rect.json"  # the contour itself: as for two fingers
     session.set_gripper("fingers")
     assert ClientApp.export(fake, "analysis")[0] == "rect-analysis.json"
+
+
+def _trace() -> SpacingTrace:
+    """A hand-made trace at d = 0, 10, 20 mm: a type 2s seed whose μ* the pair lowers (0.4 →
+    0.3 → 0.25, a "moment" minimum from 10 mm on), a type 1 seed that becomes a μ* = 0 curve, a
+    span minimum born at 10 mm that ends there (a seed at one spacing), and one born at 20 mm."""
+
+    def sd(kind: str, mu: float, s: float) -> ThreeSeed:
+        return ThreeSeed(kind=kind, s=(s, s + 0.1), mu_star=mu, margin=0.0, size=1)
+
+    seeds = (
+        (sd("type2s", 0.4, 0.0), sd("type1", 0.0, 0.2)),
+        (sd("moment", 0.3, 0.0), sd("curve", 0.0, 0.2), sd("span", 0.9, 0.1)),
+        (sd("moment", 0.25, 0.0), sd("curve", 0.0, 0.2), sd("span", 2.5, 0.15)),
+    )
+    branches = (((0, 0), (1, 0), (2, 0)), ((0, 1), (1, 1), (2, 1)), ((1, 2),), ((2, 2),))
+    return SpacingTrace(spacings=(0.0, 0.01, 0.02), seeds=seeds, branches=branches)
+
+
+def test_the_trace_against_d_plots_mu_star_of_every_branch_with_d_marked() -> None:
+    tr = _trace()
+    ch = plots.spacing_chart(tr, 0.015, (0.0, 0.27))
+    x = ch.data[0]
+    labels = [s.get("label") for s in ch.series]
+    assert labels[0] == "d (mm)" and ch.scales["x"]["range"] == (0.0, 20.0)
+    top = ch.scales["y"]["range"][1]
+    assert top == 1.5  # 1.1 × the largest μ* (2.5), at most 1.5: larger μ* are drawn at the top
+    # the type 2s branch: 0.4 at d = 0, then a moment minimum; its kind splits it where it changes
+    two, moment = ch.values("type2s (1)"), ch.values("moment (1)")
+    assert two[x == 0.0][0] == 0.4 and np.nanmax(two) == 0.4 and np.isnan(two[x == 20.0]).all()
+    assert moment[x == 10.0][-1] == pytest.approx(0.3) and moment[x == 20.0][0] == pytest.approx(0.25)
+    assert np.all(ch.values("curve (2)")[(x >= 10.0) & (x <= 20.0)] == 0.0)  # the family at μ* = 0
+    assert labels.count("type1 (2)") == 1
+    lone = ch.values("at one spacing")
+    assert sorted(lone[np.isfinite(lone)]) == pytest.approx([0.9, top])  # 2.5 is above the top
+    assert "appears" not in labels and "ends" not in labels  # the born and dead here are the lone ones
+    line = ch.values("d shown")
+    assert set(x[np.isfinite(line)]) == {15.0} and np.nanmin(line) == 0.0 and np.nanmax(line) == top
+    at = ch.values("seeds at d")
+    assert sorted(at[np.isfinite(at)]) == [0.0, 0.27] and np.all(x[np.isfinite(at)] == 15.0)
+    assert "d shown" not in [s.get("label") for s in plots.spacing_chart(tr, 0.03).series]  # past the trace
+    st = three.branch_story(tr)
+    assert st.born == (2, 3) and st.died == (2,) and st.improved == (0,) and st.worse == ()
+    lines = three.trace_lines(tr, 64, 1234.0)
+    assert lines[0] == "4 branches over d = 0.0 … 20.0 mm (3 spacings, grid 64), 1234 ms"
+    assert "2 branches appear as d grows" in lines[3] and "1 end" in lines[3]
+    assert lines[4].endswith("the pair lowers μ* at 1 and raises it at 0")
+    ds = three.trace_spacings(three.rectangle())
+    assert ds[0] == 0.0 and ds[-1] == pytest.approx(0.06) and len(ds) == three.TRACE_STEPS  # the slider's range
