@@ -1136,7 +1136,10 @@ class ClientApp:
                 width=None if jaw is None else jaw.width,
                 squeeze=self._squeeze_of(res.contour, jaw) if plates and jaw is not None else (),
             )
-            self.surfaces.show(res, snap.mu, opts.landscape, opts.torus, opts.curves)
+            tm = compute.three_heat(res.contour, three.spacing_used(res.contour, snap.spacing), grid) if tri else None
+            self.surfaces.show(
+                res, snap.mu, opts.landscape, opts.torus, opts.curves, None if tm is None else (tm, found)
+            )
         t_pub = time.perf_counter()
         self.analysis_log.append((t_snap, t_pub))
         self.pass_log.append(("analysis", grid, coarse, res.ms))  # its own time (a cache hit: when computed)

@@ -41,7 +41,8 @@ NOTE = (
     "s₁, the pair's fingers at s₂ ± d/2); white tint: force closure at this μ (μ\\* < μ); **pink**: μ\\* = 0, "
     "the grasps in frictionless equilibrium (bands where the pair faces a parallel straight face, curves "
     "where its normals meet the thumb's); grey: no μ closes the grasp. The C-space axes have no swap "
-    "symmetry here._"
+    "symmetry here. The 3D landscape and torus (Views) show μ\\* too; the arm cell and its lift still grip with two "
+    "fingers, at s₁ and s₂._"
 )
 RECTANGLE = "rectangle 80 × 40 mm"  # the tour's shape (no sample file: built here)
 

@@ -246,6 +246,12 @@ def test_the_trace_against_d_runs_off_the_callback_and_marks_the_current_d(
     assert panel.plot.chart is not None and set(x := panel.plot.chart.data[0]) >= {10.0}
     line = panel.plot.chart.values("d shown")
     assert set(x[np.isfinite(line)]) == {10.0} and panel.trace is got
+    ca.session.set_options(landscape=True)  # the 3D landscape: of μ*, as the heat map
+    ca.request_analysis()
+    assert ca.wait_idle(60.0)
+    title = next(h for h in ca.surfaces._nodes["landscape"] if h.name == "/landscape/title")
+    assert title.text.startswith("μ* landscape of the thumb and pair, d = 10.0 mm")
+    ca.session.set_options(landscape=False)
     p.gripper.value = "Thin fingers"
     asyncio.run(ca._on_gripper(None))
     assert ca.wait_idle(60.0) and not panel.folder.visible

@@ -13,7 +13,7 @@ import cv2
 import numpy as np
 import pytest
 
-from app import compute, three
+from app import compute, render, three
 from app.controller import ClientApp
 from app.exports import three_export_file
 from app.session import Session
@@ -26,14 +26,14 @@ D = 0.01  # the rectangle's pair spacing (MATH.md: bands where |a − b| < d/2)
 def test_the_analysis_exports_are_of_the_mu_star_map_and_its_seeds() -> None:
     c = three.rectangle()
     mu = 0.15
-    name, data = three_export_file("analysis", c, "box", 32, mu, D, {"gripper": "thumb_pair"})
+    name, data = three_export_file("analysis", c, "box", 16, mu, D, {"gripper": "thumb_pair"})
     doc = json.loads(data)
     assert name == "box-thumb-pair-analysis.json" and doc["gripper"] == "thumb_pair"
-    m = three_map(c, D, 32).mu_star
-    assert doc["spacing"] == D and doc["grid"] == 32 and doc["mu"] == mu
+    m = three_map(c, D, 16).mu_star
+    assert doc["spacing"] == D and doc["grid"] == 16 and doc["mu"] == mu
     assert doc["closed_fraction"] == pytest.approx(np.mean(m < mu), abs=0) and doc["zero_fraction"] > 0
     assert doc["no_closure_fraction"] == pytest.approx(np.mean(np.isinf(m)), abs=0)
-    found = compute.three_found(c, D, 32)  # the seed table's seeds, in its order
+    found = compute.three_found(c, D, 16)  # the seed table's seeds, in its order
     seeds = doc["seeds"]
     assert [s["kind"] for s in seeds] == [sd.kind for sd in found.seeds] and seeds[0]["rank"] == 1
     assert [s["kind"] for s in seeds[:4]] == ["band"] * 4 and all(s["mu_star"] == 0.0 for s in seeds[:4])
@@ -46,14 +46,14 @@ def test_the_analysis_exports_are_of_the_mu_star_map_and_its_seeds() -> None:
     ys = sorted(round(p[1], 12) for p in np.array(seeds[0]["contacts"]))
     assert ys in ([0.0, 0.0, 0.04], [0.0, 0.04, 0.04])
     assert doc["contour"] == c.to_dict() and doc["settings"] == {"gripper": "thumb_pair"}
-    name, data = three_export_file("seeds", c, "box", 32, mu, D)
+    name, data = three_export_file("seeds", c, "box", 16, mu, D)
     rows = list(csv.DictReader(io.StringIO(data.decode())))
     assert name == "box-thumb-pair-seeds.csv" and len(rows) == len(found.seeds)
     for r, sd in zip(rows, found.seeds, strict=True):
         assert r["kind"] == sd.kind and float(r["mu_star"]) == pytest.approx(sd.mu_star, rel=1e-8, abs=1e-12)
         assert float(r["s_b"]) - float(r["s_a"]) == pytest.approx(D, abs=1e-9) or r["s_b"] < r["s_a"]
         assert (r["share"] != "") == (sd.kind in ("band", "curve"))
-    name, data = three_export_file("png", c, "box", 32, mu, D)
+    name, data = three_export_file("png", c, "box", 16, mu, D)
     img = cv2.imdecode(np.frombuffer(data, np.uint8), cv2.IMREAD_COLOR)
     assert name == "box-thumb-pair-cspace.png" and img is not None
     pink = np.all(np.abs(img[:, :, ::-1].astype(int) - three.ZERO_RGB) <= 2, axis=-1)  # μ* = 0 drawn as it is
@@ -65,7 +65,7 @@ def test_the_explorer_exports_the_three_finger_map_in_thumb_and_pair_mode() -> N
     session.set_gripper("thumb_pair")
     session.set_spacing(D)
     fake: Any = SimpleNamespace(
-        session=session, grid=32, arm=SimpleNamespace(gripper=session.gripper_model()),
+        session=session, grid=16, arm=SimpleNamespace(gripper=session.gripper_model()),
         analysed=lambda snap, build=True: snap.contour,
     )  # fmt: skip
     name, data = ClientApp.export(fake, "analysis")
@@ -125,3 +125,43 @@ def test_the_trace_against_d_plots_mu_star_of_every_branch_with_d_marked() -> No
     assert lines[4].endswith("the pair lowers μ* at 1 and raises it at 0")
     ds = three.trace_spacings(three.rectangle())
     assert ds[0] == 0.0 and ds[-1] == pytest.approx(0.06) and len(ds) == three.TRACE_STEPS  # the slider's range
+
+
+def test_the_3d_surfaces_show_mu_star_its_zero_set_and_seeds_in_thumb_and_pair_mode() -> None:
+    import viser
+
+    from app.views.surfaces import LANDSCAPE_HEIGHT, MESH_NODES, SurfacesView, _downsample
+
+    c = three.rectangle()
+    d = 0.03  # bands |a − b| < 15 mm: whole faces of the 32-grid at μ* = 0
+    tm = three_map(c, d, 32)
+    seeds = (ThreeSeed("band", (0.04, 0.16), 0.0, 0.25, 9), ThreeSeed("span", (0.01, 0.1), 0.4, 0.0, 1))
+    found = three.ThreeFound(d, seeds, np.array([[0.05, 0.15], [0.06, 0.14]]), 32)
+    res: Any = SimpleNamespace(contour=c, cspace=SimpleNamespace(friction=np.ones((32, 32))), seeds=(), curves=None)
+    server = viser.ViserServer(host="127.0.0.1", port=0, verbose=False)
+    try:
+        view = SurfacesView(server.scene)
+        view.show(res, 0.3, True, True, True, (tm, found))
+        for which in ("landscape", "torus"):
+            nodes = {h.name: h for h in view._nodes[which]}
+            assert {f"/{which}/{x}" for x in ("band_zero", "zero", "seeds")} <= set(nodes), sorted(nodes)
+            assert "μ* " in nodes[f"/{which}/title"].text and "d = 30.0 mm" in nodes[f"/{which}/title"].text
+            zero = nodes[f"/{which}/band_zero"]
+            assert tuple(zero.color) == three.ZERO_RGB
+            assert np.asarray(zero.faces).shape[0] > 100  # the bands' faces
+            curve = nodes[f"/{which}/zero"]  # the exact μ* = 0 curve points
+            assert len(curve.points) == 2 and np.all(np.asarray(curve.colors) == three.ZERO_RGB)
+            pts = nodes[f"/{which}/seeds"]
+            assert len(pts.points) == 2  # each seed once: no swap symmetry for a thumb and a pair
+            assert [tuple(x) for x in pts.colors] == [three.FAMILY_RGB, three.MINIMUM_RGB]
+            assert not any(name.endswith(("symmetry", "critical")) for name in nodes)  # no two-finger curve sets
+        mesh = next(h for h in view._nodes["landscape"] if h.name == "/landscape/band0")
+        z = np.asarray(mesh.vertices)[:, 2]  # the heights are μ* on the S scale, inf at the top
+        h = render.s_to_unit(_downsample(np.asarray(tm.mu_star), MESH_NODES)).ravel()
+        assert np.allclose(z, LANDSCAPE_HEIGHT * np.where(np.isfinite(h), h, 1.0), atol=1e-6)
+        view.show(res, 0.3, True, True, True)  # two fingers again: S, its title, no μ* = 0 marks
+        names = [h.name for h in view._nodes["landscape"]]
+        assert "/landscape/zero" not in names and "/landscape/band_zero" not in names
+        assert next(h for h in view._nodes["landscape"] if h.name == "/landscape/title").text.startswith("S landscape")
+    finally:
+        server.stop()
