@@ -1136,7 +1136,8 @@ class ClientApp:
                 width=None if jaw is None else jaw.width,
                 squeeze=self._squeeze_of(res.contour, jaw) if plates and jaw is not None else (),
             )
-            tm = compute.three_heat(res.contour, three.spacing_used(res.contour, snap.spacing), grid) if tri else None
+            surf = tri and (opts.landscape or opts.torus)  # the 3D views show μ* too (the heat lane's map, cached)
+            tm = compute.three_heat(res.contour, three.spacing_used(res.contour, snap.spacing), grid) if surf else None
             self.surfaces.show(
                 res, snap.mu, opts.landscape, opts.torus, opts.curves, None if tm is None else (tm, found)
             )
