@@ -28,7 +28,7 @@ from app.capture import CaptureController
 from app.certification import CertifyLane
 from app.context import AsyncCallback, Callback, ServerContext
 from app.editing import PolygonShape, closes_polygon, polygon_json, polygon_of
-from app.exports import DownloadLane, export_file, safe_stem
+from app.exports import THREE_EXPORTS, DownloadLane, export_file, safe_stem, three_export_file
 from app.follow import FollowerLock
 from app.presenter_key import keys_match
 from app.samples import Sample
@@ -51,7 +51,7 @@ from app.views.panel import (
 )
 from app.views.results_panel import ResultsPanel
 from app.views.surfaces import SurfacesView
-from app.views.three_view import ThreeView, seed_points
+from app.views.three_view import SpacingTracePanel, ThreeView, seed_points
 from app.views.workspace import WorkspaceView
 from app.worker import LatestWorker
 from graspcore._types import FloatArray
@@ -151,6 +151,10 @@ class ClientApp:
         )
         self.worker_analysis = LatestWorker(self._analysis_step, self._on_worker_error, f"analysis-{client.client_id}")
         self.arm = ArmView(self, self.panel.gripper_folder)  # the 3D arm cell
+        spacing_order = getattr(self.panel.spacing, "order", None)  # the thumb and pair's trace against d: below d
+        self.spacing_trace = SpacingTracePanel(
+            self, self.panel.gripper_folder, None if spacing_order is None else float(spacing_order) + 0.5
+        )
         self.capture = CaptureController(self, self.panel.capture_folder)  # photos and video
         status_order = getattr(self.panel.status, "order", None)  # the tours folder goes just below it
         self.teaching = TeachingTools(self, None if status_order is None else float(status_order) + 0.01)
@@ -212,6 +216,7 @@ class ClientApp:
         self.teaching.close()
         self.downloads.close()
         self.certify.close()
+        self.spacing_trace.close()
 
     def wait_idle(self, timeout: float = 20.0) -> bool:
         """Block until both lanes are idle (tests and benchmarks)."""
@@ -649,6 +654,9 @@ class ClientApp:
             return f"{safe_stem(snap.name)}.json", polygon_json(snap.shape)  # the name export_file gives
         if what in ("json", "svg"):
             return export_file(what, snap.contour, snap.name, self.grid, snap.mu, settings)
+        if snap.gripper == "thumb_pair" and what in THREE_EXPORTS:  # the μ* map's seeds and image, not S
+            d = settings["spacing"] = three.spacing_used(snap.contour, snap.spacing)
+            return three_export_file(what, snap.contour, snap.name, self.grid, snap.mu, d, settings)
         # the analyses are of what the fingers see: the part, or its offset for disc fingers
         settings["finger_radius"] = snap.finger_radius
         name, data = export_file(what, self.analysed(snap), snap.name, self.grid, snap.mu, settings)
@@ -1110,6 +1118,7 @@ class ClientApp:
                 self._update_three_table(snap, found)
             else:
                 self._update_seed_table(res, plates, None if coarse else snap.mu)
+            self.spacing_trace.show(snap, found)  # shown in thumb-and-pair mode only
             self.panel.gripper_note.content = (
                 "_Plates: only the anti-symmetry set (bold, long dashes) is reachable; the plot shows S(θ). "
                 "Clicking the heat map snaps to the nearest jaw grasp._"
@@ -1127,7 +1136,11 @@ class ClientApp:
                 width=None if jaw is None else jaw.width,
                 squeeze=self._squeeze_of(res.contour, jaw) if plates and jaw is not None else (),
             )
-            self.surfaces.show(res, snap.mu, opts.landscape, opts.torus, opts.curves)
+            surf = tri and (opts.landscape or opts.torus)  # the 3D views show μ* too (the heat lane's map, cached)
+            tm = compute.three_heat(res.contour, three.spacing_used(res.contour, snap.spacing), grid) if surf else None
+            self.surfaces.show(
+                res, snap.mu, opts.landscape, opts.torus, opts.curves, None if tm is None else (tm, found)
+            )
         t_pub = time.perf_counter()
         self.analysis_log.append((t_snap, t_pub))
         self.pass_log.append(("analysis", grid, coarse, res.ms))  # its own time (a cache hit: when computed)
