@@ -513,6 +513,41 @@ def reachability(
     return _reach_many(contour, [_grasp_of(contour, g) for g in grasps], gripper)
 
 
+def reachable_many(contour: Contour, grasps: Sequence[Grasp | Seed], gripper: GripperModel) -> BoolArray:
+    """``[r.reachable for r in reachability(contour, grasps, gripper)]`` as one array (k,),
+    without the reasons: for thin fingers every check runs on arrays over all the grasps at
+    once, and the closing sweep only for the grasps that pass every other check (a grasp
+    that fails one is unreachable whatever its sweep). Each grasp's checks are the same
+    arithmetic as :func:`reachability`'s; plates go through :func:`reachability` itself.
+    """
+    gs = [_grasp_of(contour, g) for g in grasps]
+    if not gs:
+        return np.zeros(0, dtype=bool)
+    if not gripper.thin:
+        return np.array([r.reachable for r in _reach_many(contour, gs, gripper)], dtype=bool)
+    fit = contact_fit(contour, np.concatenate([g.u for g in gs]), gripper)
+    r = np.stack([np.asarray(g.points, dtype=np.float64) for g in gs])  # (k, 2, 2)
+    nrm = np.stack([np.asarray(g.normals, dtype=np.float64) for g in gs])
+    ok = np.array([bool(g.feasible) for g in gs]) & fit.ok[0::2] & fit.ok[1::2]
+    rho = gripper.radius
+    c = r + rho * nrm  # the finger axes, as in placement()
+    dc = c[:, 1] - c[:, 0]
+    clen = np.hypot(dc[:, 0], dc[:, 1])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        e = np.where((clen > 0)[:, None], dc / clen[:, None], dc * np.nan)
+    width = clen - 2.0 * rho
+    ok &= np.all(np.isfinite(e), axis=1) & (width > 0)
+    ok &= ~(width + gripper.clearance > gripper.max_opening * (1.0 + 1e-9)) & ~(width < gripper.min_opening)
+    push0 = -(nrm[:, 0, 0] * e[:, 0] + nrm[:, 0, 1] * e[:, 1])
+    push1 = nrm[:, 1, 0] * e[:, 0] + nrm[:, 1, 1] * e[:, 1]
+    ok &= (push0 > 0) & (push1 > 0)
+    todo = np.flatnonzero(ok)
+    if todo.size:
+        sweep = _sweep_arrays(contour, e[todo], c[todo], r[todo], gripper)
+        ok[todo] = ~np.any(sweep < -touch_tolerance(contour, gripper), axis=1)
+    return ok
+
+
 def _reach_many(contour: Contour, gs: list[Grasp], gripper: GripperModel) -> list[Reach]:
     """All checks for many grasps; the contact fits and the closing sweeps are batched."""
     if not gs:
@@ -592,7 +627,7 @@ def best_reachable_members(
 ) -> list[tuple[FamilySeed, FloatArray]]:  # fmt: skip
     """:func:`best_reachable_member` of each of ``seeds`` (same arguments, same arithmetic per
     family); the reach checks of all the families' samples, of each bisection round and of the
-    runs' middles are made in one :func:`reachability` call each (a part's families share the
+    runs' middles are made in one :func:`reachable_many` call each (a part's families share the
     per-call cost). A grasp's reach does not depend on the grasps checked with it, up to the
     round-off of :func:`curve_distance`'s Newton steps, which stop together for a call.
 
@@ -637,7 +672,7 @@ def best_reachable_members(
             grasps = on_parts(list(grasps))
         elif on_part is not None:
             grasps = [on_part(g) for g in grasps]
-        ok = np.array([r.reachable for r in reachability(body, grasps, gripper)], dtype=bool)
+        ok = reachable_many(body, grasps, gripper)
         return np.split(ok, np.cumsum(sizes)[:-1])
 
     lam = np.linspace(0.0, 1.0, samples)
@@ -806,11 +841,18 @@ def sweep_clearance(contour: Contour, pl: JawPlacement, gripper: GripperModel) -
 
 def sweep_clearances(contour: Contour, pls: Sequence[JawPlacement], gripper: GripperModel) -> FloatArray:
     """:func:`sweep_clearance` for many placements at once, shape (k, 2)."""
-    rho = gripper.radius
-    back = 0.5 * gripper.clearance + rho
     e = np.stack([pl.axis for pl in pls])  # (k, 2)
     c = np.stack([pl.finger_centres for pl in pls])  # (k, 2, 2)
     contacts = np.stack([pl.contacts for pl in pls])
+    return _sweep_arrays(contour, e, c, contacts, gripper)
+
+
+def _sweep_arrays(
+    contour: Contour, e: FloatArray, c: FloatArray, contacts: FloatArray, gripper: GripperModel
+) -> FloatArray:
+    """:func:`sweep_clearances` of jaw axes ``e`` (k, 2), finger axes ``c`` and contacts (k, 2, 2)."""
+    rho = gripper.radius
+    back = 0.5 * gripper.clearance + rho
     n_c = np.stack([-e, e], axis=1)  # outward along the jaw axis for each finger, (k, 2, 2)
     far = c + back * n_c
     # the closing path minus its last bit (where the finger is within touching distance anyway):
@@ -871,15 +913,18 @@ def _thin_codes(
     of thin fingers at r1 (outward normals n1) and r2, broadcast arrays (..., 2)."""
     rho = gripper.radius
     c1, c2 = r1 + rho * n1, r2 + rho * n2
-    D = r2 - r1
-    ell = np.hypot(D[..., 0], D[..., 1])
-    C = c2 - c1
-    clen = np.hypot(C[..., 0], C[..., 1])
+    # per coordinate (x, y): a dot product of two is then x + y, as .sum(-1) adds them, with
+    # no (..., 2) temporaries and no reductions over a length-2 axis (4x faster on a grid)
+    dx, dy = r2[..., 0] - r1[..., 0], r2[..., 1] - r1[..., 1]
+    ell = np.hypot(dx, dy)
+    cx, cy = c2[..., 0] - c1[..., 0], c2[..., 1] - c1[..., 1]
+    clen = np.hypot(cx, cy)
+    n1x, n1y, n2x, n2y = n1[..., 0], n1[..., 1], n2[..., 0], n2[..., 1]
     with np.errstate(divide="ignore", invalid="ignore"):
-        d = D / ell[..., None]
-        e = C / clen[..., None]
-    feasible = (-(n1 * d).sum(-1) > 0) & ((n2 * d).sum(-1) > 0) & (ell > 0)
-    push = (-(n1 * e).sum(-1) > 0) & ((n2 * e).sum(-1) > 0)
+        dx, dy = dx / ell, dy / ell
+        ex, ey = cx / clen, cy / clen
+    feasible = (-(n1x * dx + n1y * dy) > 0) & (n2x * dx + n2y * dy > 0) & (ell > 0)
+    push = (-(n1x * ex + n1y * ey) > 0) & (n2x * ex + n2y * ey > 0)
     width = clen - 2 * rho
     wide = width + gripper.clearance > gripper.max_opening * (1.0 + 1e-9)
     narrow = width < gripper.min_opening
@@ -888,7 +933,7 @@ def _thin_codes(
     for name, bad in (("push", ~push), ("narrow", narrow), ("wide", wide), ("concave", ~contact)):
         code[bad] = CODE_INDEX[name]
     code[~feasible] = CODE_INDEX["infeasible"]
-    return code, width, 0.5 * (c1 + c2), np.arctan2(e[..., 1], e[..., 0])
+    return code, width, 0.5 * (c1 + c2), np.arctan2(ey, ex)
 
 
 def _thin_mask(contour: Contour, gripper: GripperModel, u: FloatArray) -> ReachMask:

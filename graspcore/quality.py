@@ -267,10 +267,31 @@ def p_hold(
     -------
     p_hold in [0, 1].
     """
+    s0 = np.asarray(s, dtype=np.float64).reshape(1, 2)
+    return float(p_hold_many(contour, s0, mu, sigma_s, sigma_mu, atol, max_level)[0])
+
+
+def p_hold_many(
+    contour: Contour,
+    s: ArrayLike,
+    mu: float,
+    sigma_s: float,
+    sigma_mu: float,
+    atol: float = 1e-7,
+    max_level: int = 10,
+) -> FloatArray:
+    """:func:`p_hold` of many grasps (k, 2) at once, shape (k,).
+
+    Every grasp has its own cells and its own adaptive refinement, exactly as :func:`p_hold`
+    alone (each cell's estimate and each split decision depend on that cell only, and each
+    grasp's accepted cells are summed in the same order); S is evaluated on all the grasps'
+    cells of a level in one call, so the per-call cost is shared.
+    """
     from scipy.special import ndtr
 
-    s0 = np.asarray(s, dtype=np.float64).reshape(2)
+    s0 = np.asarray(s, dtype=np.float64).reshape(-1, 2)
     _check_sigmas(contour, mu, sigma_s, sigma_mu)
+    k = s0.shape[0]
 
     def hold(sv: FloatArray) -> FloatArray:
         with np.errstate(invalid="ignore"):
@@ -278,8 +299,10 @@ def p_hold(
                 return (sv < mu).astype(np.float64)
             return np.where(np.isfinite(sv), ndtr((mu - sv) / sigma_mu), 0.0)
 
+    if k == 0:
+        return np.zeros(0)
     if sigma_s == 0:
-        return float(hold(friction_at_s(contour, s0[:1], s0[1:]))[0])
+        return np.asarray(hold(friction_at_s(contour, s0[:, 0], s0[:, 1])), dtype=np.float64)
     per = contour.perimeter
     # beyond half a perimeter the error wraps: one turn with the wrapped normal density
     half = min(_TRUNC * sigma_s, 0.5 * per)
@@ -291,23 +314,28 @@ def p_hold(
         z = (d[..., None] + turns) / sigma_s
         return np.sum(np.exp(-0.5 * z * z), axis=-1) / (sigma_s * math.sqrt(2 * math.pi))
 
-    edges = []
-    for i in range(2):
-        cut = _corner_offsets(contour, float(s0[i]), half)
-        edges.append(np.unique(np.concatenate([[-half], cut, np.linspace(-half, half, 9)[1:-1], [half]])))
-    lo1, lo2 = np.meshgrid(edges[0][:-1], edges[1][:-1], indexing="ij")
-    hi1, hi2 = np.meshgrid(edges[0][1:], edges[1][1:], indexing="ij")
-    cells = np.stack([lo1.ravel(), hi1.ravel(), lo2.ravel(), hi2.ravel()], axis=1)
+    cell_l, owner_l = [], []
+    for g in range(k):
+        edges = []
+        for i in range(2):
+            cut = _corner_offsets(contour, float(s0[g, i]), half)
+            edges.append(np.unique(np.concatenate([[-half], cut, np.linspace(-half, half, 9)[1:-1], [half]])))
+        lo1, lo2 = np.meshgrid(edges[0][:-1], edges[1][:-1], indexing="ij")
+        hi1, hi2 = np.meshgrid(edges[0][1:], edges[1][1:], indexing="ij")
+        cell_l.append(np.stack([lo1.ravel(), hi1.ravel(), lo2.ravel(), hi2.ravel()], axis=1))
+        owner_l.append(np.full(lo1.size, g, dtype=np.intp))
+    cells, owner = np.concatenate(cell_l), np.concatenate(owner_l)
 
-    def integrate(c: FloatArray) -> FloatArray:
-        """6×6 Gauss–Legendre of hold·φφ on each cell (k, 4)."""
+    def integrate(c: FloatArray, who: NDArray[np.intp]) -> FloatArray:
+        """6×6 Gauss–Legendre of hold·φφ on each cell (n, 4) of grasp ``who`` (n,)."""
         m1, h1 = 0.5 * (c[:, 0] + c[:, 1]), 0.5 * (c[:, 1] - c[:, 0])
         m2, h2 = 0.5 * (c[:, 2] + c[:, 3]), 0.5 * (c[:, 3] - c[:, 2])
-        d1 = m1[:, None] + h1[:, None] * _GL_X[None, :]  # (k, 6)
+        d1 = m1[:, None] + h1[:, None] * _GL_X[None, :]  # (n, 6)
         d2 = m2[:, None] + h2[:, None] * _GL_X[None, :]
         w1 = h1[:, None] * _GL_W * pdf(d1)
         w2 = h2[:, None] * _GL_W * pdf(d2)
-        sv = friction_at_s(contour, s0[0] + d1[:, :, None], s0[1] + d2[:, None, :])
+        a, b = s0[who, 0][:, None, None], s0[who, 1][:, None, None]
+        sv = friction_at_s(contour, a + d1[:, :, None], b + d2[:, None, :])
         return np.einsum("ki,kj,kij->k", w1, w2, hold(sv))
 
     def children(c: FloatArray) -> FloatArray:
@@ -321,21 +349,23 @@ def p_hold(
             ]
         )
 
-    total = 0.0
-    coarse = integrate(cells)
+    total = np.zeros(k)
+    coarse = integrate(cells, owner)
     for level in range(max_level + 1):
         kids = children(cells)
-        each = integrate(kids).reshape(4, -1)
+        each = integrate(kids, np.tile(owner, 4)).reshape(4, -1)
         fine = each.sum(axis=0)
         done = (np.abs(fine - coarse) <= atol) | (level == max_level)
-        total += float(np.sum(fine[done]))
+        for g in np.unique(owner[done]):  # each grasp's accepted cells, in its own order
+            total[g] += float(np.sum(fine[done & (owner == g)]))
         keep = ~done
         if not np.any(keep):
             break
         sel = np.flatnonzero(keep)
         cells = kids.reshape(4, -1, 4)[:, sel].reshape(-1, 4)
         coarse = each[:, sel].ravel()  # the kept children's own estimates: integrated just above
-    return float(min(max(total, 0.0), 1.0))
+        owner = np.tile(owner[sel], 4)
+    return np.asarray(np.clip(total, 0.0, 1.0), dtype=np.float64)
 
 
 def _check_sigmas(contour: Contour, mu: float, sigma_s: float, sigma_mu: float) -> None:
@@ -495,6 +525,7 @@ def grasp_quality(
     sigma_mu: float = SIGMA_MU,
     scale: TorqueScale | None = None,
     with_icr: bool = True,
+    hold: float | None = None,
 ) -> GraspQuality:
     """The quality of ``grasp`` (one of ``analysis``' grasps, on its analysed contour) at ``mu``.
 
@@ -502,7 +533,8 @@ def grasp_quality(
     offset's normals are the part's there), ρ about the part's centroid; p_hold and the ICR
     move the disc centres along the offset, where S is the contacts' S. ``scale``: the part's
     torque scale when it is already known (one per part). ``with_icr=False`` skips the ICR
-    half-width (the costliest figure, ~50 ms).
+    half-width (the costliest figure, ~50 ms). ``hold``: the grasp's p_hold when it is
+    already known (:func:`p_hold_many` of many grasps at once).
     """
     part = analysis.part if analysis.part is not None else analysis.contour
     ts = torque_scale(part) if scale is None else scale
@@ -517,7 +549,7 @@ def grasp_quality(
         epsilon_linf=ei,
         torque_scale=ts.rho,
         normals=inward,
-        p_hold=p_hold(analysis.contour, s, mu, sigma_s, sigma_mu),
+        p_hold=p_hold(analysis.contour, s, mu, sigma_s, sigma_mu) if hold is None else float(hold),
         icr_halfwidth=icr_halfwidth(analysis.contour, s, mu) if with_icr else None,
         mu=float(mu),
         sigma_s=float(sigma_s),

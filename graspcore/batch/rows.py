@@ -322,7 +322,7 @@ def design_row(
     at each seed's contacts there (:meth:`~graspcore.analysis.Analysis.on_part`); with the
     design's scene, a seed the design reaches must also be free of the other objects
     (:func:`graspcore.scene.clutter_reach`, the part on the table as the spec places it)."""
-    from graspcore.gripper import reachability
+    from graspcore.gripper import reachability, reachable_many
 
     contour = analysis.contour
     part = contour if analysis.part is None else analysis.part
@@ -331,8 +331,8 @@ def design_row(
     # continuous families of type 1 grasps, where the analysis reports them, count as seeds too
     families = getattr(analysis, "families", ()) or ()
     on_part = analysis.on_parts([sd.grasp for sd in minima]) if minima else []
-    reach = reachability(part, on_part, spec.gripper) if minima else []
-    fits = [r.reachable for r in reach]
+    # the reasons (costly: per grasp in Python) only matter when no seed is reachable
+    fits = [bool(f) for f in reachable_many(part, on_part, spec.gripper)]
     blocked_by: list[str] = [""] * len(minima)  # the scene's reason, per seed the design reaches
     if spec.scene is not None and any(fits):
         from graspcore.scene import clutter_reach
@@ -361,7 +361,8 @@ def design_row(
     )
     if not ok:
         # the best seed's reason says what the design lacks
-        row["best_reachable_reason"] = reach[0].reason if reach else "no seed grasps"
+        reason = reachability(part, on_part, spec.gripper)[0].reason if minima else "no seed grasps"
+        row["best_reachable_reason"] = reason
         if first_fit is not None:  # the design reaches some: the scene blocks them all
             n = sum(fits)
             every = "the one seed grasp" if n == 1 else f"all {n} seed grasps"
@@ -393,12 +394,14 @@ def design_row(
         best_reachable_extent=_extent_json(best),
         min_mu_to_hold=float(min(sd.friction for sd in ok)),
     )
-    from graspcore.quality import grasp_quality, torque_scale
+    from graspcore.quality import grasp_quality, p_hold_many, torque_scale
 
     ts = torque_scale(part)
-    # the ICR half-width (the costliest figure) of the best grasp only
+    # p_hold of every reachable seed in one batch; the ICR half-width (the costliest figure)
+    # of the best grasp only
+    holds = p_hold_many(contour, [sd.grasp.s for sd in ok], spec.mu, spec.sigma_s, spec.sigma_mu)
     qs = [
-        grasp_quality(analysis, sd.grasp, spec.mu, spec.sigma_s, spec.sigma_mu, ts, with_icr=k == 0)
+        grasp_quality(analysis, sd.grasp, spec.mu, spec.sigma_s, spec.sigma_mu, ts, with_icr=k == 0, hold=holds[k])
         for k, sd in enumerate(ok)
     ]
     row.update(

@@ -26,6 +26,7 @@ from graspcore.gripper import (
     plates,
     reach_mask,
     reachability,
+    reachable_many,
     thin,
 )
 
@@ -181,6 +182,24 @@ def test_reach_mask_agrees_with_per_grasp_reachability() -> None:
         checked += 1
     assert checked > 250
     assert np.array_equal(m.code == CODE_INDEX["infeasible"], ~a.cspace.feasible | (m.code == CODE_INDEX["infeasible"]))
+
+
+def test_reachable_many_is_reachability_of_each_grasp() -> None:
+    # the array predicate must give every grasp's verdict of the per-grasp checks, sweep
+    # included, on a part where all the checks fail somewhere (plug: concave bends, collisions)
+    a = analysis(Path(SAMPLES[0]).with_name("plug.json"))
+    c = a.contour
+    n = a.cspace.n
+    rng = np.random.default_rng(11)
+    pairs = rng.integers(0, n, size=(150, 2))
+    grasps = [evaluate_grasp(c, float(a.cspace.u[i]), float(a.cspace.u[j])) for i, j in pairs if i != j]
+    grasps += [sd.grasp for sd in a.seeds]
+    for g in (thin(0.004, max_opening=0.055, stroke=0.02), thin(0.001, max_opening=0.14, stroke=0.065),
+              plates(0.03, max_opening=0.14, stroke=0.065)):  # fmt: skip
+        want = np.array([r.reachable for r in reachability(c, grasps, g)])
+        assert 0 < want.sum() < want.size
+        assert np.array_equal(reachable_many(c, grasps, g), want)
+    assert reachable_many(c, [], g).shape == (0,)
 
 
 def test_plates_mask_is_the_jaw_curve() -> None:

@@ -13,7 +13,7 @@ from scipy.spatial import ConvexHull
 from graspcore.analysis import analyze
 from graspcore.errors import ContourError
 from graspcore.path import Path
-from graspcore.quality import edge_wrenches, epsilon, friction_at_s, icr_halfwidth, p_hold, torque_scale
+from graspcore.quality import edge_wrenches, epsilon, friction_at_s, icr_halfwidth, p_hold, p_hold_many, torque_scale
 from tests.conftest import ellipse_contour, star_contour
 
 A, B = 0.03, 0.01  # rectangle half-width and half-height (m)
@@ -156,6 +156,20 @@ def test_p_hold_against_monte_carlo(which: str, sigma_s: float, sigma_mu: float)
     mc = float(np.mean(held))
     assert abs(got - mc) < 4 * np.sqrt(mc * (1 - mc) / n)
     assert 0.05 < got < 0.999  # a case where the noise matters
+
+
+@pytest.mark.parametrize(("sigma_s", "sigma_mu", "atol"), [(0.002, 0.02, 1e-7), (0.003, 0.0, 1e-5), (0.0, 0.2, 1e-7)])
+def test_p_hold_many_is_p_hold_of_each(sigma_s: float, sigma_mu: float, atol: float) -> None:
+    # each grasp refines its own cells (to different depths): the batch gives each grasp's
+    # value bit for bit
+    c = star_contour(3)
+    a = analyze(c, grid=64, mu_static=0.2)
+    s = np.array([sd.grasp.s for sd in a.seeds[:4]])
+    assert len(s) >= 3
+    many = p_hold_many(c, s, 0.2, sigma_s, sigma_mu, atol=atol)
+    each = [p_hold(c, si, 0.2, sigma_s, sigma_mu, atol=atol) for si in s]
+    assert many.tolist() == each and len(set(each)) > 1
+    assert p_hold_many(c, np.zeros((0, 2)), 0.2, sigma_s, sigma_mu).shape == (0,)
 
 
 def test_robustness_refuses_bad_sigmas() -> None:
