@@ -341,8 +341,14 @@ def test_design_row_of_a_disc_analysis() -> None:
 def test_part_rows_from_bytes_equal_rows_from_the_file(tmp_path: Path) -> None:
     """The bytes a worker receives give the rows the file gives; the path is never opened."""
     d = (spec_from_dict("t", THIN), spec_from_dict("t2", {**THIN, "mu": 0.5}))
-    for name in ("kidney.json", "gear_points.csv"):
-        src = SAMPLES / name
+    # a sampled CSV part whose fit is a B-spline (the spline branch of the point fitting), 160
+    # points: gear_points.csv (4,000 points, 8 s a part) read the same way
+    t = np.linspace(0.0, 2.0 * np.pi, 160, endpoint=False)
+    blob = np.c_[0.03 * np.cos(t) + 0.004 * np.cos(3 * t), 0.02 * np.sin(t)]
+    (tmp_path / "blob.csv").write_text("x,y\n" + "".join(f"{x:.9g},{y:.9g}\n" for x, y in blob))
+    assert parse_part((tmp_path / "blob.csv").read_bytes(), "blob.csv").control_points is not None
+    for src in (SAMPLES / "kidney.json", tmp_path / "blob.csv"):
+        name = src.name
         ref = part_rows(name, str(src), d, "s", 96)
         got = part_rows(name, str(tmp_path / "nowhere" / name), d, "s", 96, data=src.read_bytes())
         for a, b in zip(ref, got, strict=True):
