@@ -10,17 +10,26 @@ shipped ``thin_4mm`` design at grid 256:
    compute) / tasks`` and the round trip of an empty task;
 4. with ``--memory N``: worker RSS over a run of N parts (each task reports its worker's
    RSS), first tenth against last tenth;
-5. with ``--scale N`` (e.g. 100000): N cheap parts (small JSON B-splines, grid ``--scale-grid``,
-   default 16) on a 2-worker LocalCluster: parts/s, the client's RSS at the start, its
-   maximum and at the end, the workers' RSS at the start and the end, the scheduler's CPU
-   time per task, and the report's time and the client's RSS after it (the report scans the
-   dataset's columns). ``--skip cold scaling four`` runs it alone;
+5. with ``--scale N`` (e.g. 100000): the *pipeline* at scale, N cheap parts (small JSON
+   B-splines, grid ``--scale-grid``, default 16) on a 2-worker LocalCluster: parts/s, the
+   client's RSS at the start, its maximum and at the end, the workers' RSS at the start and
+   the end, the scheduler's CPU time per task, and the report's time and the client's RSS
+   after it (the report scans the dataset's columns); a line a minute gives the client's and
+   the workers' RSS so far. ``--skip cold scaling four`` runs it alone. It measures the
+   submission as the cluster drains, the memory, the scheduler and the report, not the
+   analysis, so its parts are cheap *by design*: it runs its own design, :data:`SCALE_DESIGN`,
+   parallel plates that open 10 mm at most, which no part of the catalogue (15–90 mm across)
+   fits. Each row is still a full analysis of the part (seeds, ``fc_fraction``, the reach
+   of every seed, the reason nothing is reachable), but with no reachable seed there are no
+   safe intervals and no ε, p_hold or ICR (85 % of a reachable part's cost at grid 16) and,
+   plates being analysed on the part itself, no disc offset (53 % of ``thin_4mm``'s): about
+   15 ms of worker CPU a part (one process, CPU time) instead of 290 ms for ``thin_4mm``;
 6. with ``--client-side N``: the client's bookkeeping alone over N cheap parts, no cluster
    (parts found, read and hashed, tasks made, each task's rows written as a fragment, the
    compaction, then a rerun that finds everything done): the client's RSS at the start, its
    maximum and at the end of each phase. The workers' analysis is replaced by error rows
    (the keys are what the bookkeeping holds), so it runs in minutes where ``--scale``
-   takes half an hour.
+   takes half an hour or more.
 
 The load average is printed with each figure: the machine may be shared.
 """
@@ -38,10 +47,18 @@ from pathlib import Path
 from typing import Any
 
 from graspcore.batch.run import BatchSummary, run_batch
-from graspcore.batch.spec import load_spec
+from graspcore.batch.spec import DesignSpec, load_spec, spec_from_dict
 from graspcore.batch.synthetic import write_catalogue, write_cheap_catalogue
 
 DESIGN = Path(__file__).resolve().parents[1] / "samples" / "grippers" / "thin_4mm.json"
+# The --scale run's own design (see the docstring, item 5): plates opening 10 mm at most, so no
+# part of the cheap catalogue fits and each row is the analysis without the quality columns.
+SCALE_DESIGN = {"finger": "plates", "mu": 0.3, "max_opening": 0.01, "stroke": 0.004}
+
+
+def scale_design() -> DesignSpec:
+    """:data:`SCALE_DESIGN` as the run's design, named ``plates_10mm_open``."""
+    return spec_from_dict("plates_10mm_open", SCALE_DESIGN, where="benchmarks.batch.SCALE_DESIGN")
 
 
 def _load() -> str:
@@ -175,14 +192,20 @@ def _proc_rss() -> int:
     return int(psutil.Process().memory_info().rss)
 
 
-def scale(tmp: str, n: int, grid: int, designs: tuple[Any, ...]) -> None:
-    """The 10⁵-part run: throughput, client and worker memory, the scheduler's cost per task."""
+def scale(tmp: str, n: int, grid: int) -> None:
+    """The 10⁵-part run: throughput, client and worker memory, the scheduler's cost per task
+    (on :data:`SCALE_DESIGN`, whatever the other runs' design)."""
     import threading
 
+    designs = (scale_design(),)
     folder = os.path.join(tmp, f"scale{n}")
     t = time.perf_counter()
     size = write_cheap_catalogue(folder, n, seed=5)
-    print(f"scale catalogue: {n} parts ({size / n:.0f} B each), written in {time.perf_counter() - t:.0f} s", flush=True)
+    print(
+        f"scale catalogue: {n} parts ({size / n:.0f} B each), written in {time.perf_counter() - t:.0f} s; design "
+        f"{designs[0].name} ({designs[0].gripper.describe()}, mu {designs[0].mu}) [{_load()}]",
+        flush=True,
+    )
     client, cl = _cluster(2)
     try:
         _warm(client, tmp, designs, os.path.join(folder, "0000"))
@@ -196,6 +219,7 @@ def scale(tmp: str, n: int, grid: int, designs: tuple[Any, ...]) -> None:
         p0 = time.process_time()
         peak = [c0]
         stop = threading.Event()
+        t_run = time.perf_counter()
 
         def sample() -> None:
             k = 0
@@ -203,9 +227,15 @@ def scale(tmp: str, n: int, grid: int, designs: tuple[Any, ...]) -> None:
                 peak.append(_proc_rss())
                 k += 1
                 if k % 120 == 0:  # a line a minute, so a run cut short still tells its memory and load
+                    try:  # the workers' RSS and the scheduler's CPU so far (per task: / the tasks done)
+                        w = ", ".join(f"{v / mib:.0f}" for v in client.run(_proc_rss).values())
+                        sc = f"{client.run_on_scheduler(_proc_cpu) - s0:.1f} s"
+                    except Exception as exc:  # a worker restarting: say so, keep sampling
+                        w = sc = f"? ({type(exc).__name__})"
                     print(
-                        f"  client RSS {peak[-1] / mib:.0f} MiB (max so far {max(peak) / mib:.0f}), client CPU "
-                        f"{time.process_time() - p0:.0f} s [{_load()}]",
+                        f"  {time.perf_counter() - t_run:.0f} s: client RSS {peak[-1] / mib:.0f} MiB (max so far "
+                        f"{max(peak) / mib:.0f}), client CPU {time.process_time() - p0:.0f} s; workers' RSS {w} MiB; "
+                        f"scheduler CPU {sc} [{_load()}]",
                         flush=True,
                     )
 
@@ -326,12 +356,13 @@ def main() -> None:
     designs = (load_spec(DESIGN),)
     with tempfile.TemporaryDirectory(prefix="bench-batch-") as tmp:
         cat = os.path.join(tmp, "catalogue")
-        write_catalogue(cat, args.parts, seed=3, formats=("json", "svg"))
         small = os.path.join(tmp, "small")
-        os.makedirs(small)
-        for p in sorted(os.listdir(cat))[: args.scaling_parts]:
-            shutil.copy(os.path.join(cat, p), small)
-        print(f"catalogue: {args.parts} parts (JSON and SVG), design {designs[0].name}, grid 256 [{_load()}]")
+        if {"cold", "scaling", "four"} - set(args.skip):  # the --scale and --client-side runs write their own
+            write_catalogue(cat, args.parts, seed=3, formats=("json", "svg"))
+            os.makedirs(small)
+            for p in sorted(os.listdir(cat))[: args.scaling_parts]:
+                shutil.copy(os.path.join(cat, p), small)
+            print(f"catalogue: {args.parts} parts (JSON and SVG), design {designs[0].name}, grid 256 [{_load()}]")
         if "cold" not in args.skip:
             throughput(tmp, cat, designs, 2)
         if "scaling" not in args.skip:
@@ -341,7 +372,7 @@ def main() -> None:
         if args.memory:
             memory(tmp, args.memory, designs)
         if args.scale:
-            scale(tmp, args.scale, args.scale_grid, designs)
+            scale(tmp, args.scale, args.scale_grid)
         if args.client_side:
             client_side(tmp, args.client_side, designs)
 
