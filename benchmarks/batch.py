@@ -76,11 +76,11 @@ def _cluster(n: int) -> tuple[Any, Any]:
     return Client(cl), cl
 
 
-def _warm(client: Any, tmp: str, designs: tuple[Any, ...], catalogue: str) -> None:
+def _warm(client: Any, tmp: str, designs: tuple[Any, ...], catalogue: str, grid: int = 256) -> None:
     """One small run so every worker has its kernels loaded."""
     parts = sorted(os.listdir(catalogue))[:40]
     run_batch([os.path.join(catalogue, p) for p in parts], designs, os.path.join(tmp, "warm"), client=client,
-              progress=False, report=False)  # fmt: skip
+              grid=grid, progress=False, report=False)  # fmt: skip
     shutil.rmtree(os.path.join(tmp, "warm"))
 
 
@@ -208,7 +208,7 @@ def scale(tmp: str, n: int, grid: int) -> None:
     )
     client, cl = _cluster(2)
     try:
-        _warm(client, tmp, designs, os.path.join(folder, "0000"))
+        _warm(client, tmp, designs, os.path.join(folder, "0000"), grid)
         mib = 2**20
         # the scheduler's own CPU while idle (heartbeats, ...), to take out of its cost per task
         i0, ti = client.run_on_scheduler(_proc_cpu), time.perf_counter()
