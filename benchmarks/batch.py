@@ -186,6 +186,14 @@ def _proc_cpu() -> float:
     return float(t.user + t.system)
 
 
+def _scheduler_state(dask_scheduler: Any) -> str:
+    """What the scheduler holds (run on it): tasks, task groups, and the groups its
+    computations keep (what may grow with a long run while the client's own state stays flat)."""
+    s = dask_scheduler
+    held = sum(len(getattr(c, "groups", ())) for c in getattr(s, "computations", ()))
+    return f"{len(s.tasks)} tasks, {len(s.task_groups)} task groups, {held} groups in its computations"
+
+
 def _proc_rss() -> int:
     import psutil
 
@@ -229,7 +237,8 @@ def scale(tmp: str, n: int, grid: int) -> None:
                 if k % 120 == 0:  # a line a minute, so a run cut short still tells its memory and load
                     try:  # the workers' RSS and the scheduler's CPU so far (per task: / the tasks done)
                         w = ", ".join(f"{v / mib:.0f}" for v in client.run(_proc_rss).values())
-                        sc = f"{client.run_on_scheduler(_proc_cpu) - s0:.1f} s"
+                        held = client.run_on_scheduler(_scheduler_state)
+                        sc = f"{client.run_on_scheduler(_proc_cpu) - s0:.1f} s; it holds {held}"
                     except Exception as exc:  # a worker restarting: say so, keep sampling
                         w = sc = f"? ({type(exc).__name__})"
                     print(
