@@ -21,9 +21,10 @@ shipped ``thin_4mm`` design at grid 256:
    parallel plates that open 10 mm at most, which no part of the catalogue (15–90 mm across)
    fits. Each row is still a full analysis of the part (seeds, ``fc_fraction``, the reach
    of every seed, the reason nothing is reachable), but with no reachable seed there are no
-   safe intervals and no ε, p_hold or ICR (85 % of a reachable part's cost at grid 16) and,
-   plates being analysed on the part itself, no disc offset (53 % of ``thin_4mm``'s): about
-   15 ms of worker CPU a part (one process, CPU time) instead of 290 ms for ``thin_4mm``;
+   safe intervals and no ε, p_hold or ICR (85 % of a part's cost at grid 16 for plates that
+   reach it) and, plates being analysed on the part itself, no disc offset (53 % of
+   ``thin_4mm``'s): about 15 ms of worker CPU a part (one process, CPU time) instead of
+   290 ms for ``thin_4mm``. The minute line also says what the scheduler holds;
 6. with ``--client-side N``: the client's bookkeeping alone over N cheap parts, no cluster
    (parts found, read and hashed, tasks made, each task's rows written as a fragment, the
    compaction, then a rerun that finds everything done): the client's RSS at the start, its
