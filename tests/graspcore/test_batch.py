@@ -31,7 +31,8 @@ from graspcore.grasp import evaluate_grasp
 from graspcore.gripper import reachability
 
 SAMPLES = Path(__file__).resolve().parents[2] / "samples"
-N_GOOD = 48  # thin designs analyse the 4 mm offset (~20x a point analysis on a loaded machine)
+N_GOOD = 24  # thin designs analyse the 4 mm offset (~20x a point analysis); enough tasks that a worker dies mid-run
+N_POINTS = 6  # of which point clouds (CSV, NPY), fitted on reading
 CORRUPT = {
     "empty.json": b"",
     "truncated.json": b'{"kind": "bspline", "control_points": [[0, 0], [0.01, 0',
@@ -64,9 +65,9 @@ def _write_dxf(folder: Path) -> list[str]:
 def catalogue(tmp_path_factory: pytest.TempPathFactory) -> dict[str, Any]:
     folder = tmp_path_factory.mktemp("catalogue")
     # mostly exact B-splines (fast); some point clouds, which are fitted on reading
-    good = write_catalogue(str(folder), N_GOOD - 12, seed=7, formats=("json", "svg"))
+    good = write_catalogue(str(folder), N_GOOD - N_POINTS, seed=7, formats=("json", "svg"))
     rng = np.random.default_rng(8)
-    for i in range(12):
+    for i in range(N_POINTS):
         good.append(write_part(random_contour(rng), str(folder / f"pts{i:02d}"), ("csv", "npy")[i % 2]))
     bad = []
     for name, data in CORRUPT.items():
