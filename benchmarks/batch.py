@@ -38,7 +38,6 @@ The load average is printed with each figure: the machine may be shared.
 from __future__ import annotations
 
 import argparse
-import logging
 import os
 import shutil
 import statistics
@@ -68,13 +67,11 @@ def _load() -> str:
 
 
 def _cluster(n: int) -> tuple[Any, Any]:
-    from distributed import Client, LocalCluster
+    """The embedded cluster ``graspcore batch`` starts (its Dask settings included)."""
+    from graspcore.batch.run import start_client
 
-    cl = LocalCluster(
-        n_workers=n, threads_per_worker=1, processes=True, host="127.0.0.1", dashboard_address="127.0.0.1:0",
-        silence_logs=logging.CRITICAL,
-    )  # fmt: skip
-    return Client(cl), cl
+    client, cl, _ = start_client(None, n)
+    return client, cl
 
 
 def _warm(client: Any, tmp: str, designs: tuple[Any, ...], catalogue: str, grid: int = 256) -> None:

@@ -49,6 +49,11 @@ TASKS_PER_WORKER = 4
 WINDOW_PER_WORKER = 3
 # stop when this many parts in a row failed inside the workers and none has succeeded yet
 FAIL_FAST_PARTS = 20
+# Dask keeps the last N messages of every comm stream for debugging (default 1000). A batch's
+# task messages carry their parts' bytes (up to MAX_PARTS_PER_TASK parts each), so at the
+# default those logs held ~2 part records per part done in a 10⁵-part run and could reach
+# ~1 GB with 40 kB parts; a short log keeps the client's memory at its bookkeeping's.
+DASK_LOG_LENGTH = 20
 
 
 @dataclass(frozen=True)
@@ -478,11 +483,15 @@ def start_client(scheduler: str | None, workers: int | None) -> tuple[Any, Any, 
 
     Returns (client, cluster or None, number of workers).
     """
+    import dask
     from distributed import Client, LocalCluster
 
+    # a comm's message log is sized when it opens: the setting must hold while they connect
+    short_logs = {"distributed.admin.low-level-log-length": DASK_LOG_LENGTH}
     if scheduler:
         try:
-            client = Client(scheduler, timeout="10s")
+            with dask.config.set(short_logs):
+                client = Client(scheduler, timeout="10s")
         except Exception as exc:
             raise ContourError(f"cannot connect to the Dask scheduler at {scheduler}: {one_line(exc)}") from exc
         n = len(client.scheduler_info().get("workers", {}))
@@ -491,16 +500,19 @@ def start_client(scheduler: str | None, workers: int | None) -> tuple[Any, Any, 
             n = max(n, workers)
         return client, None, max(n, 1)
     n = workers or os.cpu_count() or 1
-    cluster = LocalCluster(
-        n_workers=n,
-        threads_per_worker=1,
-        processes=True,
-        host="127.0.0.1",
-        dashboard_address="127.0.0.1:0",  # any free port: the machine may run other clusters
-        # a task's failure is handled (and reported as an error row) here, not logged by workers
-        silence_logs=logging.CRITICAL,
-    )
-    return Client(cluster), cluster, n
+    # our own workers run without Dask's statistical profiler, whose history (1000 cycles) grew
+    # each worker by ~100 MiB over a 10⁵-part run; the workers take the config as they start
+    with dask.config.set({**short_logs, "distributed.worker.profile.enabled": False}):
+        cluster = LocalCluster(
+            n_workers=n,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address="127.0.0.1:0",  # any free port: the machine may run other clusters
+            # a task's failure is handled (and reported as an error row) here, not logged by workers
+            silence_logs=logging.CRITICAL,
+        )
+        return Client(cluster), cluster, n
 
 
 class _Progress:

@@ -355,3 +355,31 @@ def test_design_row_judges_a_family_over_its_extent() -> None:
     lo, hi = np.sort(extent[0, :, 0])
     assert lo < row["best_reachable_s1"] < hi or lo < row["best_reachable_s2"] < hi
     assert row["best_reachable_safe_range"] == pytest.approx(0.01 * 2 * np.arctan(0.05), rel=1e-9)
+
+
+def test_the_embedded_cluster_keeps_short_message_logs_and_no_profiler() -> None:
+    """Dask's comm logs would keep the last 1000 task messages, each with its parts' bytes; the
+    embedded cluster's workers run without the statistical profiler."""
+    import dask
+    import distributed  # noqa: F401  (its defaults enter dask's config on import)
+
+    from graspcore.batch.run import DASK_LOG_LENGTH, start_client
+
+    before = dask.config.get("distributed.admin.low-level-log-length")
+    client, cluster, n = start_client(None, 1)
+    try:
+        assert n == 1
+        assert client.scheduler_comm.recent_message_log.maxlen == DASK_LOG_LENGTH
+        comms = list(cluster.scheduler.stream_comms.values())
+        assert comms and all(c.recent_message_log.maxlen == DASK_LOG_LENGTH for c in comms)
+
+        def worker_side(dask_worker: Any) -> tuple[int, bool]:
+            return dask_worker.batched_stream.recent_message_log.maxlen, dask.config.get(
+                "distributed.worker.profile.enabled"
+            )
+
+        assert list(client.run(worker_side).values()) == [(DASK_LOG_LENGTH, False)]
+    finally:
+        client.close()
+        cluster.close()
+    assert dask.config.get("distributed.admin.low-level-log-length") == before  # the caller's config is back
