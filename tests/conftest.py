@@ -71,16 +71,26 @@ def browser_shards(files: list[str], n: int) -> dict[str, int]:
     return out
 
 
+# The browser test files scripts/test runs in a second process once the non-browser tests are
+# done (GRASP_BROWSER_LATE=1), the rest (=0) beside them: about 4.5 of 14.5 min in a CI run.
+LATE_BROWSER_FILES = frozenset({"test_label_overlap.py", "test_static.py"})
+
+
 def pytest_collection_modifyitems(config: pytest.Config, items: list[pytest.Item]) -> None:
     """With GRASP_BROWSER_SHARD=i/n (scripts/test), keep only the browser test files of shard i,
-    so that n processes, each with its own server and Chromium, share the browser tests."""
-    spec = os.environ.get("GRASP_BROWSER_SHARD")
-    if not spec:
-        return
-    i, n = (int(v) for v in spec.split("/"))
+    so that n processes, each with its own server and Chromium, share the browser tests; with
+    GRASP_BROWSER_LATE=1 only the files of :data:`LATE_BROWSER_FILES`, with 0 all the others."""
     browser = [item for item in items if item.get_closest_marker("browser")]
-    shard = browser_shards(sorted({item.path.name for item in browser}), n)
-    drop = [item for item in browser if shard[item.path.name] != i]
+    late = os.environ.get("GRASP_BROWSER_LATE")
+    spec = os.environ.get("GRASP_BROWSER_SHARD")
+    if late in ("0", "1"):
+        drop = [item for item in browser if (item.path.name in LATE_BROWSER_FILES) != (late == "1")]
+    elif spec:
+        i, n = (int(v) for v in spec.split("/"))
+        shard = browser_shards(sorted({item.path.name for item in browser}), n)
+        drop = [item for item in browser if shard[item.path.name] != i]
+    else:
+        return
     if drop:
         config.hook.pytest_deselected(items=drop)
         gone = set(map(id, drop))
