@@ -270,7 +270,7 @@ def mu_star_figure(contour: Contour, tm: Any, found: ThreeFound | None, mu: floa
     from matplotlib.lines import Line2D
     from matplotlib.patches import Patch
 
-    from graspcore.figures import S_HALF
+    from graspcore.figures import S_HALF, torus_ticks
 
     m = np.asarray(tm.mu_star, dtype=np.float64)
     L = contour.perimeter
@@ -308,15 +308,7 @@ def mu_star_figure(contour: Contour, tm: Any, found: ThreeFound | None, mu: floa
         if pts.size:
             ax.plot(pts[:, 0], pts[:, 1], ls="none", marker="o", ms=6, mfc=face, mec="black", mew=1.0)
             handles.append(Line2D([], [], ls="none", marker="o", ms=6, mfc=face, mec="black", label=label))
-    ticks = [k / 4 * L for k in range(5)]
-    names = ["0", "$L/4$", "$L/2$", "$3L/4$", "$L$"]
-    ax.set_xticks(ticks, names)
-    ax.set_yticks(ticks, names)
-    ax.set_xlim(0, L)
-    ax.set_ylim(0, L)
-    ax.set_aspect("equal")
-    ax.set_xlabel(r"$s_1$ (thumb) $\rightarrow$")
-    ax.set_ylabel(r"$s_2$ (pair centre) $\rightarrow$")
+    torus_ticks(ax, L, ("thumb", "pair centre"))
     d = float(tm.spacing)
     ax.set_title(f"{title}   thumb and pair, d = {d * 1e3:.1f} mm ($L$ = {L * 1e3:.1f} mm)", fontsize=10)
     ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.32, 1.0), fontsize=8, frameon=False,

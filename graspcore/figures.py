@@ -77,7 +77,9 @@ def _figure(
     return fig
 
 
-def _torus_ticks(ax: Any, perimeter: float) -> None:
+def torus_ticks(ax: Any, perimeter: float, fingers: tuple[str, str] = ("finger 1", "finger 2")) -> None:
+    """Axes of a C-space plot: the square [0, L]², ticks at quarters of L, axes named after the
+    ``fingers`` at s1 and s2."""
     ticks = [k / 4 * perimeter for k in range(5)]
     labels = ["0", "$L/4$", "$L/2$", "$3L/4$", "$L$"]
     ax.set_xticks(ticks, labels)
@@ -85,8 +87,8 @@ def _torus_ticks(ax: Any, perimeter: float) -> None:
     ax.set_xlim(0, perimeter)
     ax.set_ylim(0, perimeter)
     ax.set_aspect("equal")
-    ax.set_xlabel(r"$s_1$ (finger 1) $\rightarrow$")
-    ax.set_ylabel(r"$s_2$ (finger 2) $\rightarrow$")
+    ax.set_xlabel(f"$s_1$ ({fingers[0]}) $\\rightarrow$")
+    ax.set_ylabel(f"$s_2$ ({fingers[1]}) $\\rightarrow$")
 
 
 def cspace_figure(
@@ -198,7 +200,7 @@ def cspace_figure(
                 [], [], marker="D", ms=5.5, mfc="white", mec="black", ls="none", label="type 2 saddle (regions join)"
             )
         )
-    _torus_ticks(ax, perimeter)
+    torus_ticks(ax, perimeter)
     ax.set_title(f"{title}   ($L$ = {perimeter * 1e3:.1f} mm)", fontsize=10)
     if colour or curves is not None:  # a long key: beside the square (past the colour bar)
         ax.legend(handles=handles, loc="upper left", bbox_to_anchor=(1.32 if colour else 1.03, 1.0), fontsize=8,
