@@ -102,7 +102,13 @@ class Tab:
         box.press("Enter")
 
     def click_button(self, handle: Any) -> None:
-        self.page.locator(f"[id='{handle._impl.uuid}']").click()
+        btn = self.page.locator(f"[id='{handle._impl.uuid}']")
+        try:
+            btn.click(timeout=10_000)
+        except Exception:
+            # the pointer's scroll-into-view step stalls on a starved renderer (see choose);
+            # the button's own click event is what its handler listens to
+            btn.dispatch_event("click", timeout=10_000)
 
     def close_toasts(self) -> None:
         for btn in self.page.locator(".mantine-Notification-closeButton").all():
@@ -211,14 +217,20 @@ def choose(tab: Tab, handle: Any, option: str, attempts: int = 4) -> None:
 
     Under load the list can fail to open (the click lands while the panel re-renders), open
     before it is laid out, or open below the small viewport; so each attempt waits briefly for
-    the option and, if it does not show, closes the list and opens it again.
+    the option and, if it does not show, closes the list and opens it again. A pointer click
+    first scrolls the box into view, and on a starved renderer that step alone has outlasted
+    10 s four times over (a CI run): then the box's own click event, which opens the list
+    just the same, is dispatched without it.
     """
     box = tab.page.locator(f"[id='{handle._impl.uuid}']")
     item = tab.page.get_by_role("option", name=option, exact=True)
     last: Exception | None = None
-    for _ in range(attempts):
+    for k in range(attempts):
         try:
-            box.click(timeout=10_000)
+            if k % 2 == 0:
+                box.click(timeout=5_000)
+            else:
+                box.dispatch_event("click", timeout=5_000)
             item.wait_for(state="attached", timeout=5_000)
             try:
                 item.scroll_into_view_if_needed(timeout=5_000)
