@@ -122,22 +122,30 @@ def ear_clip(vertices: FloatArray) -> list[tuple[int, int, int]]:
 
     The fallback where shapely has no constrained Delaunay triangulation; each ear taken is the
     one with the largest smallest angle, which keeps slivers away from the boundary vertices.
+    Clipping a vertex changes the score of its two neighbours (their triangles change) and can
+    only free an ear that it blocked (a point inside its triangle): every other score stands, so
+    only those are evaluated again, which gives the same ears as scoring all of them each time.
     """
     idx = list(range(vertices.shape[0]))
     v = vertices
-    tris: list[tuple[int, int, int]] = []
 
     def quality(i: int) -> float:
-        a, b, c = v[idx[i - 1]], v[idx[i]], v[idx[(i + 1) % len(idx)]]
+        ia, ib, ic = idx[i - 1], idx[i], idx[(i + 1) % len(idx)]
+        a, b, c = v[ia], v[ib], v[ic]
         if _cross(a, b, c) <= 0:
             return -1.0
-        tri = np.array([a, b, c])
-        lo, hi = tri.min(axis=0), tri.max(axis=0)
-        for j in idx:
-            p = v[j]
-            if j in (idx[i - 1], idx[i], idx[(i + 1) % len(idx)]) or np.any(p < lo) or np.any(p > hi):
-                continue
-            if _cross(a, b, p) >= 0 and _cross(b, c, p) >= 0 and _cross(c, a, p) >= 0:
+        lo, hi = np.minimum(np.minimum(a, b), c), np.maximum(np.maximum(a, b), c)
+        others = np.asarray(idx)
+        p = v[others]
+        near = np.all((p >= lo) & (p <= hi), axis=1) & (others != ia) & (others != ib) & (others != ic)
+        p = p[near]
+        if p.shape[0]:
+            inside = (
+                ((b[0] - a[0]) * (p[:, 1] - a[1]) - (b[1] - a[1]) * (p[:, 0] - a[0]) >= 0)
+                & ((c[0] - b[0]) * (p[:, 1] - b[1]) - (c[1] - b[1]) * (p[:, 0] - b[0]) >= 0)
+                & ((a[0] - c[0]) * (p[:, 1] - c[1]) - (a[1] - c[1]) * (p[:, 0] - c[0]) >= 0)
+            )
+            if np.any(inside):
                 return -1.0
         sides = [b - a, c - b, a - c]
         angles = []
@@ -146,13 +154,18 @@ def ear_clip(vertices: FloatArray) -> list[tuple[int, int, int]]:
             angles.append(math.atan2(abs(float(e1[0] * e2[1] - e1[1] * e2[0])), float(e1 @ e2)))
         return min(angles)
 
+    tris: list[tuple[int, int, int]] = []
+    scores = [quality(i) for i in range(len(idx))]
     while len(idx) > 3:
-        scores = [quality(i) for i in range(len(idx))]
         best = int(np.argmax(scores))
         if scores[best] < 0:
             raise ValueError("the outline polyline has no ear: it is not a simple polygon")
         tris.append((idx[best - 1], idx[best], idx[(best + 1) % len(idx)]))
         del idx[best]
+        del scores[best]
+        m = len(idx)
+        for i in {(best - 1) % m, best % m} | {i for i, q in enumerate(scores) if q < 0}:
+            scores[i] = quality(i)
     tris.append((idx[0], idx[1], idx[2]))
     return tris
 
