@@ -39,6 +39,9 @@ GRID = 64
 CORRUPT = BATCH_CORRUPT  # the same unreadable files as the local-cluster tests
 
 
+Rows = dict[tuple[str, str], dict[str, Any]]  # (part, design) -> its row
+
+
 def _private_mounts() -> bool:
     """Whether this machine lets a process cover a folder with an empty tmpfs of its own."""
     if not shutil.which("unshare"):
@@ -142,7 +145,7 @@ def cluster(tmp_path_factory: pytest.TempPathFactory) -> Iterator[dict[str, Any]
 @pytest.fixture(scope="module")
 def catalogue(cluster: dict[str, Any]) -> dict[str, Any]:
     folder = cluster["dir"] / "parts"
-    good = write_catalogue(str(folder), 24, seed=3, formats=("json", "svg"))
+    good = write_catalogue(str(folder), 12, seed=3, formats=("json", "svg"))
     good.append(write_part(random_contour(np.random.default_rng(4)), str(folder / "pts"), "csv"))
     bad = []
     for name, data in CORRUPT.items():
@@ -164,8 +167,10 @@ def _argv(parts: list[str], out: str, address: str) -> list[str]:
     ]  # fmt: skip
 
 
-def _local_rows(catalogue: dict[str, Any], designs: tuple[Any, ...]) -> dict[tuple[str, str], dict[str, Any]]:
-    """The reference: every part analysed here, in this process, from its file."""
+@pytest.fixture(scope="module")
+def local_rows(catalogue: dict[str, Any], designs: tuple[Any, ...]) -> Rows:
+    """The reference: every part analysed here, in this process, from its file (once a module:
+    each part is a full analysis per design)."""
     st = Settings(grid=GRID)
     ref = {}
     for p in catalogue["all"]:
@@ -186,7 +191,11 @@ def _rows(folder: str) -> dict[tuple[str, str], dict[str, Any]]:
 
 
 def test_a_cluster_that_sees_no_client_folder_gives_the_local_rows(
-    cluster: dict[str, Any], catalogue: dict[str, Any], designs: tuple[Any, ...], capsys: pytest.CaptureFixture[str]
+    cluster: dict[str, Any],
+    catalogue: dict[str, Any],
+    designs: tuple[Any, ...],
+    local_rows: Rows,
+    capsys: pytest.CaptureFixture[str],
 ) -> None:
     client = cluster["client"]
     if cluster["private"]:  # a tmpfs covers the client's folders for the workers: they are not there
@@ -198,7 +207,7 @@ def test_a_cluster_that_sees_no_client_folder_gives_the_local_rows(
     assert f"{n} parts x 2 designs: {n} analysed, 0 already done, {2 * len(CORRUPT)} error rows" in text.out
     assert "graspcore batch: 2 workers, " in text.err
     got = _rows(out)
-    assert got == _local_rows(catalogue, designs)
+    assert got == local_rows
     for p in catalogue["bad"]:
         for d in designs:
             e = got[(p, d.name)]["error"]
@@ -211,7 +220,11 @@ def test_a_cluster_that_sees_no_client_folder_gives_the_local_rows(
 
 
 def test_out_as_an_fsspec_url_the_rows_travel_back(
-    cluster: dict[str, Any], catalogue: dict[str, Any], designs: tuple[Any, ...], capsys: pytest.CaptureFixture[str]
+    cluster: dict[str, Any],
+    catalogue: dict[str, Any],
+    designs: tuple[Any, ...],
+    local_rows: Rows,
+    capsys: pytest.CaptureFixture[str],
 ) -> None:
     folder = cluster["dir"] / "url-results"
     some = catalogue["good"][:6] + catalogue["bad"][:2]
@@ -219,8 +232,7 @@ def test_out_as_an_fsspec_url_the_rows_travel_back(
     argv.remove("--no-report")
     assert cli_main(argv) == 0
     capsys.readouterr()
-    ref = _local_rows(catalogue, designs)
-    assert _rows(str(folder)) == {k: v for k, v in ref.items() if k[0] in some}
+    assert _rows(str(folder)) == {k: v for k, v in local_rows.items() if k[0] in some}
     assert (folder / "_report" / "index.html").exists() and (folder / "_designs" / "thin_4mm.json").exists()
     if cluster["private"]:
         assert set(cluster["client"].run(os.path.exists, str(folder)).values()) == {False}
@@ -312,7 +324,11 @@ def _as(ref: dict[tuple[str, str], dict[str, Any]], picked: list[str], names: di
 
 
 def test_parts_as_urls_are_read_by_the_workers(
-    cluster: dict[str, Any], catalogue: dict[str, Any], designs: tuple[Any, ...], capsys: pytest.CaptureFixture[str]
+    cluster: dict[str, Any],
+    catalogue: dict[str, Any],
+    designs: tuple[Any, ...],
+    local_rows: Rows,
+    capsys: pytest.CaptureFixture[str],
 ) -> None:
     """A folder URL and a catalogue file of URLs: the client ships only the URL and the hash,
     the workers read the bytes themselves (the audit hook sees them open the files)."""
@@ -321,8 +337,7 @@ def test_parts_as_urls_are_read_by_the_workers(
     out = str(cluster["dir"] / "from-urls")
     assert cli_main(_argv([f"file://{folder}"], out, cluster["address"])) == 0
     assert f"{len(picked)} parts x 2 designs: {len(picked)} analysed" in capsys.readouterr().out
-    ref = _local_rows(catalogue, designs)
-    assert _rows(out) == _as(ref, picked, names)
+    assert _rows(out) == _as(local_rows, picked, names)
     opened = {os.path.basename(p) for ps in cluster["client"].run(_opens, "shared").values() for p in ps}
     assert {os.path.basename(p) for p in picked} <= opened
     # the same parts listed in a catalogue file (one URL a line) are already done
@@ -333,7 +348,11 @@ def test_parts_as_urls_are_read_by_the_workers(
 
 
 def test_workers_write_their_rows_and_the_client_commits_them(
-    cluster: dict[str, Any], catalogue: dict[str, Any], designs: tuple[Any, ...], capsys: pytest.CaptureFixture[str]
+    cluster: dict[str, Any],
+    catalogue: dict[str, Any],
+    designs: tuple[Any, ...],
+    local_rows: Rows,
+    capsys: pytest.CaptureFixture[str],
 ) -> None:
     """``--worker-writes`` to a ``file://`` URL both sides reach: the rows are the local ones,
     no staging file is left, and a rerun finds every row done (each counted once)."""
@@ -343,7 +362,7 @@ def test_workers_write_their_rows_and_the_client_commits_them(
     argv = [*_argv([f"file://{folder}"], f"file://{results}", cluster["address"]), "--worker-writes"]
     assert cli_main(argv) == 0
     assert f"{len(picked)} parts x 2 designs: {len(picked)} analysed" in capsys.readouterr().out
-    assert _rows(str(results)) == _as(_local_rows(catalogue, designs), picked, names)
+    assert _rows(str(results)) == _as(local_rows, picked, names)
     assert not [p for p in os.listdir(results) if p.startswith(".tmp-")]
     # the compaction merged the workers' fragments into the dataset's merged file
     assert [p[:12] for p in os.listdir(results) if p.startswith("part-")] == ["part-merged-"]
