@@ -1,4 +1,6 @@
-"""Exact minima of μ* > 0 on a polygon (MATH.md, "Three fingers", "Minima on a polygon").
+"""Exact minima of μ* > 0, bands and curves of μ* = 0 on a polygon (MATH.md, "Three fingers",
+"Minima on a polygon"); this docstring is on the minima, :func:`polygon_bands` and
+:func:`polygon_curves` on the μ* = 0 set.
 
 On a contour of straight pieces the torus (s1, s2) splits into *cells*: rectangles between the
 vertices' arc lengths (thumb, axis 0) and between the vertices ± d/2 (pair centre, axis 1), in
@@ -494,3 +496,185 @@ def polygon_bands(faces: Faces, d: float) -> list[PolygonBand]:
             verts = tuple(sorted(_distinct([(float(p[0]), float(p[1])) for p in poly], L)))
             out.append(PolygonBand(s=(float(s1 % L), float(s2 % L)), margin=float(margin), vertices=verts))
     return out
+
+
+# a weight of the frictionless equilibrium this small (a share of the total) is a finger at
+# rest: no family of three (seeds.MARGIN_MIN, repeated to keep this module free of seeds)
+CURVE_MARGIN_MIN = 1e-9
+# ends of two segments this close (relative to L) are one point: the curve goes on there
+CURVE_JOIN = 1e-9
+# a segment shorter than this (relative to L) is the zero line touching the cell at a corner
+CURVE_SHORT = 1e-12
+
+
+@dataclass(frozen=True)
+class PolygonCurve:
+    """A curve of frictionless equilibrium (μ* = 0, the three normal lines concurrent) on a
+    polygon: straight segments, one per cell it crosses, chained where they meet.
+
+    Attributes
+    ----------
+    s : (s1, s2) the representative: the middle of its segment with the largest share.
+    margin : the smallest share min λ_i / Σ λ_i there (constant along each segment).
+    vertices : (k + 1, 2) arc lengths (mod L) of its ends and joints, in order along it (a
+        closed curve repeats its first point last); if it branches, its segments' ends, sorted.
+    segments : per segment, its two ends and its share; the first end mod L, the second
+        unwrapped from it (it may lie past L or below 0), so the straight segment between them
+        is the one on the torus.
+    """
+
+    s: tuple[float, float]
+    margin: float
+    vertices: tuple[tuple[float, float], ...]
+    segments: tuple[tuple[tuple[float, float], tuple[float, float], float], ...]
+
+
+def _cell_zero_segment(faces: Faces, cell: Cell, d: float) -> tuple[FloatArray, float] | None:
+    """The segment of one cell where F = det(N_0, N_A, N_B) = 0 with positive weights: its
+    ends (2, 2) in (s1, s2) and its share, or None (see :func:`polygon_curves`)."""
+    a0, a1, b0, b1 = cell[:4]
+    p, t = _cell_frames(faces, cell, d, np.array([[0.5, 0.5]]))
+    p, t = p[0], t[0]
+    nu = np.c_[-t[:, 1], t[:, 0]]
+    cross = lambda u, v: float(u[0] * v[1] - u[1] * v[0])  # noqa: E731
+    # the weights of the force balance Σ λ_i ν_i = 0, fixed in the cell (the normals are)
+    lam = np.array([cross(nu[1], nu[2]), cross(nu[2], nu[0]), cross(nu[0], nu[1])])
+    lam = -lam if lam.sum() < 0 else lam
+    total = float(lam.sum())
+    if total <= 0 or float(lam.min()) <= CURVE_MARGIN_MIN * total:
+        return None  # a finger at rest (two normals parallel), or no positive balance
+    lam = lam / total
+    # F up to a positive factor: the net moment Σ λ_i (p_i − o) × ν_i of the balanced forces
+    # (the same about every o); ∂/∂s_i of (p_i × ν_i) is t_i × ν_i = 1, so with x = s1 − s1c,
+    # y = s2 − s2c from the cell's centre: G = g + λ_0 x + (λ_A + λ_B) y
+    o = p.mean(axis=0)
+    g = float(sum(lam[i] * cross(p[i] - o, nu[i]) for i in range(3)))
+    l0, lp = float(lam[0]), float(lam[1] + lam[2])
+    h1, h2 = 0.5 * (a1 - a0), 0.5 * (b1 - b0)
+    # G = 0: y = −(g + l0 x) / lp, inside |x| ≤ h1, |y| ≤ h2 (l0, lp > 0: y falls as x grows)
+    x_lo, x_hi = (-g - lp * h2) / l0, (-g + lp * h2) / l0  # y = h2 at x_lo, −h2 at x_hi
+    ends = []
+    for x, y_edge in ((x_lo, h2), (x_hi, -h2)):
+        if -h1 <= x <= h1:
+            ends.append((x, y_edge))
+        else:
+            xc = min(max(x, -h1), h1)
+            ends.append((xc, -(g + l0 * xc) / lp))
+    (xa, ya), (xb, yb) = ends
+    if xb - xa <= CURVE_SHORT * faces.perimeter or not (abs(ya) <= h2 and abs(yb) <= h2):
+        return None
+    c1, c2 = 0.5 * (a0 + a1), 0.5 * (b0 + b1)
+    return np.array([[c1 + xa, c2 + ya], [c1 + xb, c2 + yb]]), float(lam.min())
+
+
+def polygon_curves(faces: Faces, d: float) -> list[PolygonCurve]:
+    """The μ* = 0 curves of the thumb and pair at spacing ``d`` > 0 on a polygon, exactly.
+
+    In a cell (fixed faces) the normals are fixed, so the weights of the force balance
+    Σ λ_i ν_i = 0 are (ν_A × ν_B, ν_B × ν_0, ν_0 × ν_A) up to a factor, the same all over the
+    cell; with all three positive, frictionless equilibrium is the moment balance, and the
+    net moment Σ λ_i p_i × ν_i is affine in (s1, s2) with slopes λ_0 and λ_A + λ_B (each
+    contact point moves along its face at unit speed): its zero set is a straight segment of
+    negative slope, clipped to the cell, and the share min λ_i / Σ λ_i is constant along it.
+    Segments whose ends meet (to 1e-9 L: a face continued past a collinear vertex, or the
+    concurrency point on the vertex a finger crosses) are one curve. Nothing depends on a grid.
+    """
+    L = faces.perimeter
+    segs: list[tuple[FloatArray, float]] = []
+    for cell in _cells(faces, d):
+        got = _cell_zero_segment(faces, cell, d)
+        if got is not None:
+            segs.append(got)
+    if not segs:
+        return []
+    ends = np.concatenate([e for e, _ in segs]) % L  # (2k, 2): segment j's ends are 2j, 2j + 1
+    # one node per distinct end (torus distance ≤ CURVE_JOIN L)
+    node = np.full(ends.shape[0], -1)
+    reps: list[FloatArray] = []
+    for k in range(ends.shape[0]):
+        for m, r in enumerate(reps):
+            if np.hypot(*((ends[k] - r + 0.5 * L) % L - 0.5 * L)) <= CURVE_JOIN * L:
+                node[k] = m
+                break
+        else:
+            node[k] = len(reps)
+            reps.append(ends[k])
+    parent = list(range(len(reps)))
+
+    def find(x: int) -> int:
+        while parent[x] != x:
+            parent[x] = parent[parent[x]]
+            x = parent[x]
+        return x
+
+    for j in range(len(segs)):
+        parent[find(int(node[2 * j]))] = find(int(node[2 * j + 1]))
+    groups: dict[int, list[int]] = {}
+    for j in range(len(segs)):
+        groups.setdefault(find(int(node[2 * j])), []).append(j)
+    out = []
+    for members in groups.values():
+        order = _chain(members, node)
+        if order is None:  # a branch (never met on the test shapes): its best segment's middle
+            verts = tuple(sorted(_pt(reps[k]) for k in {int(node[x]) for j in members for x in (2 * j, 2 * j + 1)}))
+            best = max(members, key=lambda j: (segs[j][1], -j))
+            rep = 0.5 * (segs[best][0][0] + segs[best][0][1])
+        else:
+            verts = (_pt(ends[2 * order[0][0] + (0 if order[0][1] else 1)]),)
+            verts += tuple(_pt(ends[2 * j + (1 if fwd else 0)]) for j, fwd in order)
+            rep = _middle_of_best(order, segs)
+        margin = max(segs[j][1] for j in members)
+        pieces = tuple((_pt(ends[2 * j]), _pt(ends[2 * j] + segs[j][0][1] - segs[j][0][0]), segs[j][1])
+                       for j in members)  # fmt: skip
+        out.append(PolygonCurve(s=_pt(rep % L), margin=margin, vertices=verts, segments=pieces))
+    return sorted(out, key=lambda c: (-c.margin, c.s))
+
+
+def _pt(x: FloatArray) -> tuple[float, float]:
+    return (float(x[0]), float(x[1]))
+
+
+def _chain(members: list[int], node: NDArray[np.intp]) -> list[tuple[int, bool]] | None:
+    """The segments of a chain in order along it, from an end if it has one: (segment,
+    forward: from its end 2j to 2j + 1); None if it branches (a node of three segments)."""
+    adj: dict[int, list[int]] = {}
+    for j in members:
+        for x in (2 * j, 2 * j + 1):
+            adj.setdefault(int(node[x]), []).append(j)
+    if any(len(v) > 2 for v in adj.values()):
+        return None
+    at = min((k for k, v in adj.items() if len(v) == 1), default=min(adj))
+    order: list[tuple[int, bool]] = []
+    used: set[int] = set()
+    while True:
+        nxt = [j for j in adj[at] if j not in used]
+        if not nxt:
+            return order
+        j = nxt[0]
+        used.add(j)
+        fwd = int(node[2 * j]) == at
+        order.append((j, fwd))
+        at = int(node[2 * j + 1]) if fwd else int(node[2 * j])
+
+
+def _middle_of_best(order: list[tuple[int, bool]], segs: list[tuple[FloatArray, float]]) -> FloatArray:
+    """The point halfway along the longest run of consecutive segments of the largest share
+    (a curve continued past a collinear vertex keeps its share: its middle, not a piece's)."""
+    top = max(segs[j][1] for j, _ in order)
+    runs: list[list[tuple[int, bool]]] = [[]]
+    for item in order:
+        if segs[item[0]][1] >= top * (1 - 1e-12):
+            runs[-1].append(item)
+        elif runs[-1]:
+            runs.append([])
+    length = lambda run: sum(float(np.hypot(*(segs[j][0][1] - segs[j][0][0]))) for j, _ in run)  # noqa: E731
+    run = max(runs, key=length)
+    half = 0.5 * length(run)
+    for j, fwd in run:
+        a, b = segs[j][0] if fwd else segs[j][0][::-1]
+        piece = float(np.hypot(*(b - a)))
+        if half <= piece:
+            return a + (b - a) * (half / piece)
+        half -= piece
+    a, b = segs[run[-1][0]][0] if run[-1][1] else segs[run[-1][0]][0][::-1]
+    return b

@@ -7,7 +7,9 @@
   outline (Brent's method in the moving finger's s) and grouped into connected families on the
   torus; bands (all normals parallel, F ≡ 0) are the nodes with μ* = 0 there. Each family's
   representative is its most stable point: the largest smallest share min λ_i / Σ λ_i of the
-  equilibrium (farthest from a finger letting go), among its refined points.
+  equilibrium (farthest from a finger letting go), among its refined points. On a polygon the
+  families are exact instead (straight segments per cell and bands in closed form,
+  :mod:`graspcore.three.polygon`), as are its minima: no grid is used there.
 - **Minima** with μ* > 0: grid minima of μ* (not next to a family), refined by Nelder–Mead on
   the exact per-grasp μ*; a plateau of equal values (μ* set by the cones' span, MATH.md) is one
   seed. ``kind`` says which condition sets μ* there: "span" (the force directions only just
@@ -30,7 +32,7 @@ from graspcore.contour import Contour
 from graspcore.cspace import _torus_labels
 from graspcore.errors import ContourError
 from graspcore.three.grid import ThreeMap, check_spacing, mu_star_at, three_map, thumb_pair_contacts
-from graspcore.three.polygon import Faces, polygon_bands, polygon_faces, polygon_minima
+from graspcore.three.polygon import Faces, polygon_bands, polygon_curves, polygon_faces, polygon_minima
 
 # |F| of a node below this (wrenches of order 1) is a band: all normals parallel.
 BAND_F = 1e-12
@@ -52,10 +54,12 @@ class ThreeSeed:
     mu_star : μ* there.
     margin : the smallest share min λ_i / Σ λ_i of the frictionless equilibrium (families;
         0 for minima).
-    size : refined points of the family (1 for minima).
+    size : refined points of the family (1 for minima); on a polygon, a curve's straight
+        segments (1 for a band).
     extent : on a polygon (exact, :mod:`graspcore.three.polygon`), a plateau minimum's or a
         band's vertices (s1, s2), sorted: the corners of the connected region where μ* keeps
-        its least value, or of the band; () for a point minimum, for a curve, and on a smooth
+        its least value, or of the band; a curve's ends and joints, in order along it (mod L;
+        :class:`graspcore.three.polygon.PolygonCurve`); () for a point minimum and on a smooth
         outline.
     """
 
@@ -188,7 +192,7 @@ def _root_on_edge(fn: Any, lo: float, hi: float, xtol: float) -> float | None:
     return float(hi) if fs[16] == 0 else None
 
 
-def _families(contour: Contour, tm: ThreeMap, grid_bands: bool = True) -> tuple[list[ThreeSeed], np.ndarray]:
+def _families(contour: Contour, tm: ThreeMap) -> tuple[list[ThreeSeed], np.ndarray]:
     n, s, d, L = tm.n, tm.s, tm.spacing, tm.perimeter
     r0, t0 = _frames(contour, s)
     ra, ta = _frames(contour, s - 0.5 * d)
@@ -259,8 +263,6 @@ def _families(contour: Contour, tm: ThreeMap, grid_bands: bool = True) -> tuple[
         seeds.append(ThreeSeed(kind=kind, s=(a, b), mu_star=mu, margin=margin, size=len(cand)))
     out = []
     for sd in _merge_bands(contour, seeds, d):
-        if sd.kind == "band" and not grid_bands:
-            continue  # a polygon's bands are exact (polygon_bands)
         if sd.kind == "band":  # the band is open in both directions: refine its most stable point
             sd = _refine_band_seed(contour, sd, d, L / n)
         out.append(sd)
@@ -404,22 +406,39 @@ def _polygon_seeds(contour: Contour, faces: Faces, d: float) -> list[ThreeSeed]:
     return out
 
 
+def _polygon_three_seeds(contour: Contour, faces: Faces, d: float) -> list[ThreeSeed]:
+    """The seeds of a polygon, all exact (:mod:`graspcore.three.polygon`): the μ* = 0 curves
+    (straight segments per cell, chained) and bands in closed form, then the minima with
+    μ* > 0; none depends on a grid."""
+    families = []
+    for c in polygon_curves(faces, d):
+        mu = float(mu_star_at(contour, [c.s[0]], [c.s[1]], d)[0])
+        families.append(ThreeSeed(kind="curve", s=c.s, mu_star=mu, margin=c.margin, size=len(c.segments),
+                                  extent=c.vertices))  # fmt: skip
+    for b in polygon_bands(faces, d):
+        mu = float(mu_star_at(contour, [b.s[0]], [b.s[1]], d)[0])
+        families.append(ThreeSeed(kind="band", s=b.s, mu_star=mu, margin=b.margin, size=1, extent=b.vertices))
+    minima = sorted(_polygon_seeds(contour, faces, d), key=lambda sd: sd.mu_star)
+    return sorted(families, key=lambda sd: -sd.margin) + minima
+
+
 def three_seeds(contour: Contour, spacing: float, n: int = 128, tm: ThreeMap | None = None) -> list[ThreeSeed]:
     """The seeds of the μ* map at spacing d: the μ* = 0 families (each by its most stable
-    point), then the minima with μ* > 0 by increasing μ*; at d = 0 the two-finger seeds."""
+    point), then the minima with μ* > 0 by increasing μ*; at d = 0 the two-finger seeds.
+
+    On a smooth outline they are searched on the ``n × n`` grid (``tm``, its μ* map, if
+    given); on a polygon (every piece straight) they are exact and neither ``n`` nor ``tm``
+    is used (MATH.md, "Minima on a polygon")."""
     d = check_spacing(contour, spacing)
     if d == 0:
         return two_finger_seeds(contour, n)
-    tm = tm if tm is not None else three_map(contour, d, n)
     faces = polygon_faces(contour)
-    families, mask = _families(contour, tm, grid_bands=faces is None)
-    if faces is not None:  # a polygon's bands in closed form, whatever their width to the grid
-        for b in polygon_bands(faces, d):
-            mu = float(mu_star_at(contour, [b.s[0]], [b.s[1]], d)[0])
-            families.append(ThreeSeed(kind="band", s=b.s, mu_star=mu, margin=b.margin, size=1, extent=b.vertices))
-    # a polygon: the minima with μ* > 0 exact, not read off the grid (MATH.md, "Minima on a
-    # polygon"); a smooth outline: grid minima refined by descent
-    found = _minima(contour, tm, mask, families) if faces is None else _polygon_seeds(contour, faces, d)
+    if faces is not None:  # a polygon: every seed exact, no grid (MATH.md, "Minima on a polygon")
+        return _polygon_three_seeds(contour, faces, d)
+    tm = tm if tm is not None else three_map(contour, d, n)
+    families, mask = _families(contour, tm)
+    # a smooth outline: grid minima refined by descent
+    found = _minima(contour, tm, mask, families)
     new = [sd for sd in found if sd.mu_star == 0]
     # a descent that slid into a band joins that band (or, if the grid missed it, is refined)
     h = tm.perimeter / tm.n

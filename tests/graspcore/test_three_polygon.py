@@ -7,10 +7,12 @@ import math
 
 import numpy as np
 import pytest
+from scipy.optimize import brentq
 
 from graspcore.path import Path
 from graspcore.three import mu_star_at, three_seeds, trace_spacing
-from graspcore.three.polygon import polygon_faces, polygon_minima
+from graspcore.three.polygon import polygon_curves, polygon_faces, polygon_minima
+from graspcore.three.seeds import concurrency, equilibrium_margin
 
 SQRT3 = math.sqrt(3.0)
 
@@ -23,18 +25,18 @@ def _minima(seeds):
     return [(sd.kind, sd.s, sd.mu_star, sd.extent) for sd in seeds if sd.mu_star > 0]
 
 
-@pytest.mark.parametrize(("d", "grids"), [(0.010, (16, 32, 64)), (0.020, (16, 32))])
+@pytest.mark.parametrize(("d", "grids"), [(0.010, (16, 32, 64, 128)), (0.020, (16, 32, 64, 128))])
 def test_rectangle_minima_do_not_depend_on_the_grid(d: float, grids: tuple[int, ...]) -> None:
     """80 × 40 mm: the grid search gave 5, 14 and 4 minima at grids 16, 32, 64 (d = 10 mm), the
     μ* = 1 plateaus cut at the vertices. Exactly: the long μ* = 1 plateaus are terraces
     (MATH.md); the minima are the four small span plateaus μ* = 1 with the thumb between the
     pair's fingers round a corner, each one seed with its corners; the μ* = 0 set is the four
-    bands."""
+    bands (no curve: a pair round a corner has a normal parallel to the thumb's)."""
     c = _rectangle()
     per = [three_seeds(c, d, n) for n in grids]
     corners = np.array([0.0, 0.08, 0.12, 0.2])
     for seeds in per:
-        assert _minima(seeds) == _minima(per[0])
+        assert seeds == per[0]
         assert [sd.kind for sd in seeds] == ["band"] * 4 + ["span"] * 4
         for sd in seeds[4:]:
             assert sd.mu_star == pytest.approx(1.0, abs=1e-12) and len(sd.extent) == 5
@@ -114,3 +116,99 @@ def test_rectangle_bands_are_exact_and_the_trace_does_not_depend_on_the_grid() -
         assert [len(step) for step in tr.seeds] == [8, 8, 8]
         assert sorted(len(br) for br in tr.branches) == [1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3]
     assert traces[0].branches == traces[1].branches
+
+
+def _triangle():
+    return Path.polygon([[0, 0], [1, 0], [0.5, SQRT3 / 2]]).to_contour()
+
+
+def _trapezoid():
+    return Path.polygon([[0, 0], [0.08, 0], [0.06, 0.03], [0.01, 0.04]]).to_contour()
+
+
+def test_triangle_curves_in_closed_form() -> None:
+    """Equilateral triangle, d = 0.1 (MATH.md, "Minima on a polygon", curves): thumb on the base
+    at s1, pair centred at 2 + e across the apex; the pair's normal lines meet at x = 1/2 − 2e,
+    so the curve is s1 = 1/2 − 2e for |e| < d/2, from (0.6, 1.95) to (0.4, 2.05), the shares
+    equal (normals 120° apart), its middle the symmetric grasp; the same round each vertex
+    (s + 1, s + 1); the same seeds at every grid."""
+    c, d = _triangle(), 0.1
+    per = [three_seeds(c, d, n) for n in (16, 32, 64, 128)]
+    assert all(seeds == per[0] for seeds in per)
+    curves = [sd for sd in per[0] if sd.kind == "curve"]
+    assert len(curves) == 3 and len(per[0]) == 6
+    for k, sd in enumerate(sorted(curves, key=lambda sd: sd.s[0])):
+        want = np.array([[0.4 + k, 2.05 + k], [0.6 + k, 1.95 + k]]) % 3
+        got = np.array(sorted(sd.extent))
+        assert np.abs((got - want + 1.5) % 3 - 1.5).max() < 1e-14
+        assert sd.s == pytest.approx(((0.5 + k) % 3, (2.0 + k) % 3), abs=1e-14)
+        assert sd.margin == pytest.approx(1 / 3, abs=1e-14) and sd.mu_star == 0 and sd.size == 1
+    # a collinear vertex at the base's middle cuts the curve at s1 = 0.5: two segments, one curve
+    split = Path.polygon([[0, 0], [0.5, 0], [1, 0], [0.5, SQRT3 / 2]]).to_contour()
+    base = polygon_curves(polygon_faces(split), d)[0]  # type: ignore[arg-type]
+    assert len(base.segments) == 2 and base.s == pytest.approx((0.5, 2.0), abs=1e-14)
+    assert np.allclose(base.vertices, [(0.4, 2.05), (0.5, 2.0), (0.6, 1.95)], atol=1e-14)
+
+
+def _scan_curve_points(c, d: float, lines: np.ndarray, m: int) -> np.ndarray:
+    """Points of μ* = 0 curves found independently of graspcore.three.polygon: on the lines of
+    fixed s2 ``lines``, sign changes of F = det(N_0, N_A, N_B) in s1 from the
+    contour's own frames, solved by Brent's method, kept where μ* ≤ 1e-8 with all weights
+    positive (not a jump of the normal at a vertex)."""
+    L = c.perimeter
+    s1 = (np.arange(m) + 0.371) * L / m
+    out = []
+    for s2 in lines:
+        f = concurrency(c, s1, np.full(m, s2), d)
+        g = np.roll(f, -1)
+        for i in np.flatnonzero(f * g < 0):
+
+            def fn(x: float, s2: float = s2) -> float:
+                return float(concurrency(c, np.array([x]), np.array([s2]), d)[0])
+
+            x = float(brentq(fn, s1[i], s1[i] + L / m, xtol=1e-15 * L))  # type: ignore[arg-type]
+            if abs(fn(x)) > 1e-9 * max(abs(f[i]), abs(g[i])):
+                continue
+            if mu_star_at(c, [x % L], [s2], d)[0] <= 1e-8 and equilibrium_margin(c, x % L, s2, d) > 1e-9:
+                out.append((x % L, s2))
+    return np.array(out).reshape(-1, 2)
+
+
+@pytest.mark.parametrize("shape", ["trapezoid", "pentagon"])
+def test_polygon_curves_against_a_dense_scan(shape: str) -> None:
+    """Trapezoid (d = 0.04 L: three curves, four at 0.08 L) and regular pentagon (five): every
+    zero of F in frictionless equilibrium found on lines of fixed s2 lies on an exact
+    segment (to 1e-12 L) and every segment is met; along each segment μ* = 0 with the
+    segment's share, beside it (1e-6 L across) μ* > 0; the seeds are the same at every grid."""
+    if shape == "trapezoid":
+        c, fracs, counts = _trapezoid(), (0.04, 0.08), (3, 4)
+    else:
+        poly = [[np.cos(a), np.sin(a)] for a in np.arange(5) * 2 * np.pi / 5]
+        c, fracs, counts = Path.polygon(poly).to_contour(), (0.08,), (5,)
+    L = c.perimeter
+    for frac, count in zip(fracs, counts, strict=True):
+        d = frac * L
+        curves = polygon_curves(polygon_faces(c), d)  # type: ignore[arg-type]
+        assert len(curves) == count
+        segs = [(np.array(a), np.array(b), m) for cv in curves for a, b, m in cv.segments]
+        # 61 lines offset from the vertices, and one across each segment's middle (some are short)
+        lines = np.r_[(np.arange(61) + 0.5123) * L / 61, [0.5 * (a[1] + b[1]) % L for a, b, _ in segs]]
+        pts = _scan_curve_points(c, d, lines, 601)
+        gap = np.full((len(pts), len(segs)), np.inf)
+        for k, (a, b, margin) in enumerate(segs):
+            q = a + (pts - a + L / 2) % L - L / 2
+            t = np.clip((q - a) @ (b - a) / ((b - a) @ (b - a)), 0.0, 1.0)
+            gap[:, k] = np.linalg.norm(q - a - t[:, None] * (b - a), axis=1)
+            w = np.linspace(0.02, 0.98, 7)[:, None]
+            on = (a * (1 - w) + b * w) % L
+            assert mu_star_at(c, on[:, 0], on[:, 1], d).max() <= 1e-8
+            assert [equilibrium_margin(c, x, y, d) for x, y in on] == pytest.approx([margin] * 7, abs=1e-12)
+            across = np.array([-(b - a)[1], (b - a)[0]]) / np.linalg.norm(b - a) * 1e-6 * L
+            off = (np.r_[on + across, on - across]) % L
+            assert mu_star_at(c, off[:, 0], off[:, 1], d).min() > 0
+        assert gap.min(axis=1).max() < 1e-12 * L and (gap.min(axis=0) < 1e-12 * L).all()
+    if shape == "trapezoid":
+        d = 0.04 * L
+        per = [three_seeds(c, d, n) for n in (16, 32, 64, 128)]
+        assert all(seeds == per[0] for seeds in per)
+        assert [sd.kind for sd in per[0]].count("curve") == 3
