@@ -177,7 +177,7 @@ class SpacingTracePanel:
                                          visible=False)  # fmt: skip
         with self.folder:
             self.compute = gui.add_button("Trace the seeds as d grows")
-            self.progress = gui.add_progress_bar(100.0, visible=False, animated=True)
+            self.progress = gui.add_progress_bar(0.0, visible=False, animated=True)
             self.summary = gui.add_markdown(
                 "_The seeds of the μ\\* map traced from d = 0 (the two-finger seeds) to the slider's top._"
             )
@@ -203,6 +203,7 @@ class SpacingTracePanel:
         grid = min(three.TRACE_GRID, int(self.ctx.grid))
         ds = three.trace_spacings(snap.contour, three.TRACE_STEPS)
         self.compute.disabled = True
+        self.progress.value = 0.0  # the fraction of the spacings done (trace_spacing's progress)
         self.progress.visible = True
         self.summary.content = (
             f"_Tracing the seeds at {len(ds)} spacings, d = 0 … {ds[-1] * 1e3:.1f} mm, grid {grid} (some seconds)…_"
@@ -214,9 +215,12 @@ class SpacingTracePanel:
         self.thread.start()
 
     def _run(self, contour: Contour, spacings: Sequence[float], grid: int) -> None:
+        def progress(done: float) -> None:  # once per spacing: a few updates, no throttle needed
+            self.progress.value = 100.0 * done
+
         try:
             t0 = time.perf_counter()
-            tr = trace_spacing(contour, spacings, grid)
+            tr = trace_spacing(contour, spacings, grid, progress=progress)
             ms = (time.perf_counter() - t0) * 1e3
             log.info("thumb-and-pair trace: %d spacings at grid %d, %.0f ms", len(spacings), grid, ms)
             with self._lock:

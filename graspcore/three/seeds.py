@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -491,14 +491,31 @@ class SpacingTrace:
         }
 
 
-def trace_spacing(contour: Contour, spacings: Sequence[float], n: int = 128) -> SpacingTrace:
-    """Seeds at each spacing, linked into branches (see :class:`SpacingTrace`)."""
+def trace_spacing(
+    contour: Contour, spacings: Sequence[float], n: int = 128, progress: Callable[[float], None] | None = None
+) -> SpacingTrace:
+    """Seeds at each spacing, linked into branches (see :class:`SpacingTrace`).
+
+    Parameters
+    ----------
+    spacings : (k,) increasing spacings d (0 ≤ d < L/2).
+    n : the grid of the seed search on a smooth outline (:func:`three_seeds`).
+    progress : called with the fraction of the spacings done (0 < f ≤ 1, the last call 1.0)
+        after each spacing's seeds, from the calling thread; None: no report.
+    """
     ds = [check_spacing(contour, d) for d in spacings]
     if any(b <= a for a, b in itertools.pairwise(ds)):
         raise ContourError("the spacings must increase")
+    if progress is not None and not callable(progress):
+        raise ContourError("progress must be a function of the fraction done, or None")
     L = contour.perimeter
     link = 3.0 * L / n
-    per = tuple(tuple(three_seeds(contour, d, n)) for d in ds)
+    found: list[tuple[ThreeSeed, ...]] = []
+    for k, d in enumerate(ds):
+        found.append(tuple(three_seeds(contour, d, n)))
+        if progress is not None:
+            progress((k + 1) / len(ds))
+    per = tuple(found)
     open_branches: list[list[tuple[int, int]]] = []
     done: list[tuple[tuple[int, int], ...]] = []
     for k, step in enumerate(per):

@@ -213,9 +213,22 @@ def test_the_trace_against_d_runs_off_the_callback_and_marks_the_current_d(
 ) -> None:
     import asyncio
 
+    from app.views import three_view
+
     monkeypatch.setattr(three, "TRACE_STEPS", 4)  # d = 0, 20, 40, 60 mm: a quick trace
     ca = capp
     p, panel = ca.panel, ca.spacing_trace
+    bar: list[tuple[float, float]] = []  # (fraction reported, the bar's value then)
+    real = three_view.trace_spacing
+
+    def spy(contour: Any, spacings: Any, n: int, progress: Any = None) -> Any:
+        def report(done: float) -> None:
+            progress(done)
+            bar.append((done, panel.progress.value))
+
+        return real(contour, spacings, n, progress=report)
+
+    monkeypatch.setattr(three_view, "trace_spacing", spy)
     assert not panel.folder.visible  # two fingers: no trace against d
     p.gripper.value = "Thumb and pair"
     asyncio.run(ca._on_gripper(None))
@@ -226,6 +239,7 @@ def test_the_trace_against_d_runs_off_the_callback_and_marks_the_current_d(
     assert panel.thread is not None and panel.thread is not threading.current_thread()
     panel.thread.join(120.0)
     assert ca.wait_idle(60.0)
+    assert bar == [(0.25, 25.0), (0.5, 50.0), (0.75, 75.0), (1.0, 100.0)] and not panel.progress.visible
     c = ca.session.contour
     got = panel.trace
     assert got is not None and got[0] is c and got[2] == 32  # the app's grid (32) is below TRACE_GRID

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 from scipy.optimize import brentq
 
+from graspcore.errors import ContourError
 from graspcore.path import Path
 from graspcore.three import mu_star_at, three_seeds, trace_spacing
 from graspcore.three.polygon import polygon_curves, polygon_faces, polygon_minima
@@ -111,7 +112,11 @@ def test_rectangle_bands_are_exact_and_the_trace_does_not_depend_on_the_grid() -
     bottom = next(sd for sd in seeds if round(sd.s[0], 12) == 0.04)
     # thumb on the bottom (s1 = x), pair on the top (s2 = 0.2 − x_pair): |s1 + s2 − 0.2| < d/2
     assert np.allclose(bottom.extent, [(0.0, 0.1975), (0.005, 0.1975), (0.075, 0.1225), (0.08, 0.1225)], atol=1e-15)
-    traces = [trace_spacing(c, [0.0, 0.005, 0.02], n) for n in (16, 24)]
+    done: list[float] = []
+    traces = [trace_spacing(c, [0.0, 0.005, 0.02], 16, progress=done.append), trace_spacing(c, [0.0, 0.005, 0.02], 24)]
+    assert done == [1 / 3, 2 / 3, 1.0]  # the fraction of the spacings done, after each
+    with pytest.raises(ContourError, match="progress"):
+        trace_spacing(c, [0.005], 16, progress=0.5)  # type: ignore[arg-type]
     for tr in traces:
         assert [len(step) for step in tr.seeds] == [8, 8, 8]
         assert sorted(len(br) for br in tr.branches) == [1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3]
