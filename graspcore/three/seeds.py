@@ -20,6 +20,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections import Counter
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -474,21 +475,96 @@ class SpacingTrace:
     spacings : (k,) the spacings, increasing (the first may be 0: the two-finger seeds,
         :func:`two_finger_seeds`).
     seeds : per spacing, its seeds.
-    branches : chains of (step, seed index) linking each seed to the nearest seed of the next
-        spacing within ``link`` (torus distance in (s1, s2)); a branch that ends is a seed that
-        vanished, one that starts a seed that appeared.
+    branches : chains of (step, seed index): each seed linked to the seed of the next spacing
+        nearest its predicted position there, within ``link`` (:func:`link_branches`); a
+        branch that ends is a seed that vanished, one that starts a seed that appeared.
+    link : the tolerance of the links (torus distance in (s1, s2)).
+    ambiguous : the links, by their (step, seed index) at the later spacing, that had a rival
+        within ``link``: another free seed of the same class near the prediction, or another
+        branch's prediction near the seed; () when every link was the only candidate.
     """
 
     spacings: tuple[float, ...]
     seeds: tuple[tuple[ThreeSeed, ...], ...]
     branches: tuple[tuple[tuple[int, int], ...], ...]
+    link: float = 0.0
+    ambiguous: tuple[tuple[int, int], ...] = ()
 
     def to_dict(self) -> dict[str, object]:
         return {
             "spacings": list(self.spacings),
             "seeds": [[sd.to_dict() for sd in step] for step in self.seeds],
             "branches": [[list(x) for x in br] for br in self.branches],
+            "link": self.link,
+            "ambiguous": [list(x) for x in self.ambiguous],
         }
+
+
+def _predicted(per: Sequence[Sequence[ThreeSeed]], spacings: Sequence[float], br: list[tuple[int, int]],
+               d: float, L: float) -> tuple[float, float]:  # fmt: skip
+    """Where the branch's seed should be at spacing d: its last position moved on by the
+    d-derivative of the branch (the secant through its last two seeds, if both are of one kind
+    at d > 0: a two-finger seed at d = 0 is another kind of point), else its last position."""
+    (k1, i1) = br[-1]
+    last = per[k1][i1]
+    if len(br) < 2:
+        return last.s
+    (k0, i0) = br[-2]
+    prev = per[k0][i0]
+    if prev.kind != last.kind or spacings[k0] == 0.0:
+        return last.s
+    rate = (d - spacings[k1]) / (spacings[k1] - spacings[k0])
+    return tuple(  # type: ignore[return-value]
+        float((b + rate * ((b - a + 0.5 * L) % L - 0.5 * L)) % L) for a, b in zip(prev.s, last.s, strict=True)
+    )
+
+
+def link_branches(
+    per: Sequence[Sequence[ThreeSeed]], spacings: Sequence[float], perimeter: float, link: float
+) -> tuple[tuple[tuple[tuple[int, int], ...], ...], tuple[tuple[int, int], ...]]:
+    """Link the seeds of consecutive spacings into branches (see :class:`SpacingTrace`).
+
+    At each spacing every open branch predicts its seed (:func:`_predicted`); the pairs
+    (branch, seed) of one class (μ* = 0 or not) closer than ``link`` are taken by increasing
+    distance, each branch and seed once (so the result does not depend on the seeds' order).
+    Returns the branches, sorted, and the ambiguous links (:class:`SpacingTrace`).
+    """
+    L = float(perimeter)
+    open_branches: list[list[tuple[int, int]]] = [[(0, i)] for i in range(len(per[0]))] if per else []
+    done: list[tuple[tuple[int, int], ...]] = []
+    ambiguous: list[tuple[int, int]] = []
+    for k in range(1, len(per)):
+        step = per[k]
+        pred = [_predicted(per, spacings, br, spacings[k], L) for br in open_branches]
+        pairs = []
+        for b, br in enumerate(open_branches):
+            zero = per[br[-1][0]][br[-1][1]].mu_star == 0
+            for idx, sd in enumerate(step):
+                if (sd.mu_star == 0) == zero:
+                    gap = _torus_gap(sd.s, pred[b], L)
+                    if gap < link:
+                        pairs.append((gap, b, idx))
+        pairs.sort()
+        by_branch: dict[int, int] = {}
+        by_seed: dict[int, int] = {}
+        for _, b, idx in pairs:
+            if b not in by_branch and idx not in by_seed:
+                by_branch[b], by_seed[idx] = idx, b
+        # a rival: the link's branch or seed is in another pair within link too
+        per_branch = Counter(b for _, b, _ in pairs)
+        per_seed = Counter(idx for _, _, idx in pairs)
+        ambiguous += [(k, idx) for b, idx in by_branch.items() if per_branch[b] > 1 or per_seed[idx] > 1]
+        still: list[list[tuple[int, int]]] = []
+        for b, br in enumerate(open_branches):
+            if b in by_branch:
+                br.append((k, by_branch[b]))
+                still.append(br)
+            else:
+                done.append(tuple(br))
+        still += [[(k, idx)] for idx in range(len(step)) if idx not in by_seed]
+        open_branches = still
+    done += [tuple(br) for br in open_branches]
+    return tuple(sorted(done)), tuple(sorted(ambiguous))
 
 
 def trace_spacing(
@@ -499,7 +575,8 @@ def trace_spacing(
     Parameters
     ----------
     spacings : (k,) increasing spacings d (0 ≤ d < L/2).
-    n : the grid of the seed search on a smooth outline (:func:`three_seeds`).
+    n : the grid of the seed search on a smooth outline (:func:`three_seeds`); the links'
+        tolerance is 3 L / n (MATH.md, "Seeds of the map").
     progress : called with the fraction of the spacings done (0 < f ≤ 1, the last call 1.0)
         after each spacing's seeds, from the calling thread; None: no report.
     """
@@ -516,27 +593,5 @@ def trace_spacing(
         if progress is not None:
             progress((k + 1) / len(ds))
     per = tuple(found)
-    open_branches: list[list[tuple[int, int]]] = []
-    done: list[tuple[tuple[int, int], ...]] = []
-    for k, step in enumerate(per):
-        taken: set[int] = set()
-        still: list[list[tuple[int, int]]] = []
-        for br in open_branches:
-            last = per[br[-1][0]][br[-1][1]]
-            best, best_gap = -1, link
-            for idx, sd in enumerate(step):
-                if idx in taken or (sd.mu_star == 0) != (last.mu_star == 0):
-                    continue
-                gap = _torus_gap(sd.s, last.s, L)
-                if gap < best_gap:
-                    best, best_gap = idx, gap
-            if best >= 0:
-                taken.add(best)
-                br.append((k, best))
-                still.append(br)
-            else:
-                done.append(tuple(br))
-        still += [[(k, idx)] for idx in range(len(step)) if idx not in taken]
-        open_branches = still
-    done += [tuple(br) for br in open_branches]
-    return SpacingTrace(spacings=tuple(ds), seeds=per, branches=tuple(sorted(done)))
+    branches, ambiguous = link_branches(per, ds, L, link)
+    return SpacingTrace(spacings=tuple(ds), seeds=per, branches=branches, link=link, ambiguous=ambiguous)

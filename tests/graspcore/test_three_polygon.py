@@ -217,3 +217,33 @@ def test_polygon_curves_against_a_dense_scan(shape: str) -> None:
         per = [three_seeds(c, d, n) for n in (16, 32, 64, 128)]
         assert all(seeds == per[0] for seeds in per)
         assert [sd.kind for sd in per[0]].count("curve") == 3
+
+
+def test_the_trace_links_by_the_branchs_d_derivative() -> None:
+    """link_branches on seeds placed by hand (L = 1, link 0.1): a seed moving at a steady rate
+    in d (0.05 from d = 0.01 to 0.02, then 0.15 to 0.05) is followed past the tolerance by its
+    secant through the last two seeds; a d = 0 seed (two-finger, another kind) gives no rate;
+    the closer of two branches gets a seed they both reach, whatever their order, and a seed
+    with a rival within the tolerance is reported ambiguous."""
+    from graspcore.three import ThreeSeed
+    from graspcore.three.seeds import link_branches
+
+    def sd(x: float, y: float, kind: str = "moment") -> ThreeSeed:
+        return ThreeSeed(kind=kind, s=(x, y), mu_star=0.5, margin=0.0, size=1)
+
+    ds = (0.01, 0.02, 0.05)
+    steady = [[sd(0.30, 0.5)], [sd(0.35, 0.5)], [sd(0.50, 0.5)]]
+    assert link_branches(steady, ds, 1.0, 0.1) == ((((0, 0), (1, 0), (2, 0)),), ())
+    # across the seam s = 1 ≡ 0 the same
+    seam = [[sd(0.90, 0.5)], [sd(0.95, 0.5)], [sd(0.10, 0.5)]]
+    assert link_branches(seam, ds, 1.0, 0.1)[0] == (((0, 0), (1, 0), (2, 0)),)
+    # from d = 0 the first step gives no rate: the seed 0.15 from its last position is too far
+    two = [[sd(0.30, 0.5, "type2s")], [sd(0.35, 0.5)], [sd(0.50, 0.5)]]
+    assert link_branches(two, (0.0, 0.02, 0.05), 1.0, 0.1)[0] == (((0, 0), (1, 0)), ((2, 0),))
+    # two branches reach one seed: the closer takes it (in either order), its link ambiguous
+    for first, second in ((0.30, 0.36), (0.36, 0.30)):
+        per = [[sd(first, 0.5), sd(second, 0.5)], [sd(0.38, 0.5)]]
+        branches, ambiguous = link_branches(per, ds[:2], 1.0, 0.1)
+        near = 1 if second == 0.36 else 0
+        assert ((0, near), (1, 0)) in branches and ((0, 1 - near),) in branches
+        assert ambiguous == ((1, 0),)
