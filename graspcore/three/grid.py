@@ -27,6 +27,13 @@ def check_spacing(contour: Contour, spacing: float) -> float:
     return d
 
 
+def check_grid(n: int) -> int:
+    """The grid's nodes per side as an int, refused unless 4 ≤ n ≤ 4096."""
+    if not 4 <= int(n) <= 4096:
+        raise ContourError("the grid must have between 4 and 4096 nodes per side")
+    return int(n)
+
+
 def thumb_pair_contacts(
     contour: Contour, s1: ArrayLike, s2: ArrayLike, spacing: float
 ) -> tuple[FloatArray, FloatArray]:
@@ -82,8 +89,7 @@ class ThreeMap:
 def three_map(contour: Contour, spacing: float, n: int = 256) -> ThreeMap:
     """The μ* map (compiled, exact per cell; see :class:`ThreeMap`)."""
     d = check_spacing(contour, spacing)
-    if not 4 <= int(n) <= 4096:
-        raise ContourError("the grid must have between 4 and 4096 nodes per side")
+    n = check_grid(n)
     L = contour.perimeter
     s = np.arange(int(n), dtype=np.float64) * np.float64(L / int(n))
     fr = contour.frame(contour.u_of_s(np.concatenate([s, s - 0.5 * d, s + 0.5 * d])), with_s=False, with_dkappa=False)

@@ -32,7 +32,7 @@ from graspcore._types import FloatArray
 from graspcore.contour import Contour
 from graspcore.cspace import _torus_labels
 from graspcore.errors import ContourError
-from graspcore.three.grid import ThreeMap, check_spacing, mu_star_at, three_map, thumb_pair_contacts
+from graspcore.three.grid import ThreeMap, check_grid, check_spacing, mu_star_at, three_map, thumb_pair_contacts
 from graspcore.three.polygon import Faces, polygon_bands, polygon_curves, polygon_faces, polygon_minima
 
 # |F| of a node below this (wrenches of order 1) is a band: all normals parallel.
@@ -431,6 +431,7 @@ def three_seeds(contour: Contour, spacing: float, n: int = 128, tm: ThreeMap | N
     given); on a polygon (every piece straight) they are exact and neither ``n`` nor ``tm``
     is used (MATH.md, "Minima on a polygon")."""
     d = check_spacing(contour, spacing)
+    n = check_grid(n)  # refused on a polygon too, where it is not used
     if d == 0:
         return two_finger_seeds(contour, n)
     faces = polygon_faces(contour)
@@ -581,6 +582,7 @@ def trace_spacing(
         after each spacing's seeds, from the calling thread; None: no report.
     """
     ds = [check_spacing(contour, d) for d in spacings]
+    n = check_grid(n)
     if any(b <= a for a, b in itertools.pairwise(ds)):
         raise ContourError("the spacings must increase")
     if progress is not None and not callable(progress):

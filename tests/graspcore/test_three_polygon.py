@@ -117,6 +117,11 @@ def test_rectangle_bands_are_exact_and_the_trace_does_not_depend_on_the_grid() -
     assert done == [1 / 3, 2 / 3, 1.0]  # the fraction of the spacings done, after each
     with pytest.raises(ContourError, match="progress"):
         trace_spacing(c, [0.005], 16, progress=0.5)  # type: ignore[arg-type]
+    for bad in (0, 3, 5000):  # the grid is refused on a polygon too (not used there but for the links)
+        with pytest.raises(ContourError, match="grid"):
+            trace_spacing(c, [0.005], bad)
+        with pytest.raises(ContourError, match="grid"):
+            three_seeds(c, 0.005, bad)
     for tr in traces:
         assert [len(step) for step in tr.seeds] == [8, 8, 8]
         assert sorted(len(br) for br in tr.branches) == [1, 1, 1, 1, 2, 2, 2, 2, 3, 3, 3, 3]
