@@ -514,7 +514,8 @@ class PolygonCurve:
 
     Attributes
     ----------
-    s : (s1, s2) the representative: the middle of its segment with the largest share.
+    s : (s1, s2) the representative: halfway along its longest run of segments of the largest
+        share (each point of it as stable: the share is constant there).
     margin : the smallest share min λ_i / Σ λ_i there (constant along each segment).
     vertices : (k + 1, 2) arc lengths (mod L) of its ends and joints, in order along it (a
         closed curve repeats its first point last); if it branches, its segments' ends, sorted.
