@@ -7,7 +7,9 @@
   outline (Brent's method in the moving finger's s) and grouped into connected families on the
   torus; bands (all normals parallel, F ≡ 0) are the nodes with μ* = 0 there. Each family's
   representative is its most stable point: the largest smallest share min λ_i / Σ λ_i of the
-  equilibrium (farthest from a finger letting go), among its refined points.
+  equilibrium (farthest from a finger letting go), among its refined points. On a polygon the
+  families are exact instead (straight segments per cell and bands in closed form,
+  :mod:`graspcore.three.polygon`), as are its minima: no grid is used there.
 - **Minima** with μ* > 0: grid minima of μ* (not next to a family), refined by Nelder–Mead on
   the exact per-grasp μ*; a plateau of equal values (μ* set by the cones' span, MATH.md) is one
   seed. ``kind`` says which condition sets μ* there: "span" (the force directions only just
@@ -18,7 +20,8 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Sequence
+from collections import Counter
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
@@ -29,8 +32,8 @@ from graspcore._types import FloatArray
 from graspcore.contour import Contour
 from graspcore.cspace import _torus_labels
 from graspcore.errors import ContourError
-from graspcore.three.grid import ThreeMap, check_spacing, mu_star_at, three_map, thumb_pair_contacts
-from graspcore.three.polygon import Faces, polygon_bands, polygon_faces, polygon_minima
+from graspcore.three.grid import ThreeMap, check_grid, check_spacing, mu_star_at, three_map, thumb_pair_contacts
+from graspcore.three.polygon import Faces, polygon_bands, polygon_curves, polygon_faces, polygon_minima
 
 # |F| of a node below this (wrenches of order 1) is a band: all normals parallel.
 BAND_F = 1e-12
@@ -52,10 +55,12 @@ class ThreeSeed:
     mu_star : μ* there.
     margin : the smallest share min λ_i / Σ λ_i of the frictionless equilibrium (families;
         0 for minima).
-    size : refined points of the family (1 for minima).
+    size : refined points of the family (1 for minima); on a polygon, a curve's straight
+        segments (1 for a band).
     extent : on a polygon (exact, :mod:`graspcore.three.polygon`), a plateau minimum's or a
         band's vertices (s1, s2), sorted: the corners of the connected region where μ* keeps
-        its least value, or of the band; () for a point minimum, for a curve, and on a smooth
+        its least value, or of the band; a curve's ends and joints, in order along it (mod L;
+        :class:`graspcore.three.polygon.PolygonCurve`); () for a point minimum and on a smooth
         outline.
     """
 
@@ -188,7 +193,7 @@ def _root_on_edge(fn: Any, lo: float, hi: float, xtol: float) -> float | None:
     return float(hi) if fs[16] == 0 else None
 
 
-def _families(contour: Contour, tm: ThreeMap, grid_bands: bool = True) -> tuple[list[ThreeSeed], np.ndarray]:
+def _families(contour: Contour, tm: ThreeMap) -> tuple[list[ThreeSeed], np.ndarray]:
     n, s, d, L = tm.n, tm.s, tm.spacing, tm.perimeter
     r0, t0 = _frames(contour, s)
     ra, ta = _frames(contour, s - 0.5 * d)
@@ -259,8 +264,6 @@ def _families(contour: Contour, tm: ThreeMap, grid_bands: bool = True) -> tuple[
         seeds.append(ThreeSeed(kind=kind, s=(a, b), mu_star=mu, margin=margin, size=len(cand)))
     out = []
     for sd in _merge_bands(contour, seeds, d):
-        if sd.kind == "band" and not grid_bands:
-            continue  # a polygon's bands are exact (polygon_bands)
         if sd.kind == "band":  # the band is open in both directions: refine its most stable point
             sd = _refine_band_seed(contour, sd, d, L / n)
         out.append(sd)
@@ -404,22 +407,40 @@ def _polygon_seeds(contour: Contour, faces: Faces, d: float) -> list[ThreeSeed]:
     return out
 
 
+def _polygon_three_seeds(contour: Contour, faces: Faces, d: float) -> list[ThreeSeed]:
+    """The seeds of a polygon, all exact (:mod:`graspcore.three.polygon`): the μ* = 0 curves
+    (straight segments per cell, chained) and bands in closed form, then the minima with
+    μ* > 0; none depends on a grid."""
+    families = []
+    for c in polygon_curves(faces, d):
+        mu = float(mu_star_at(contour, [c.s[0]], [c.s[1]], d)[0])
+        families.append(ThreeSeed(kind="curve", s=c.s, mu_star=mu, margin=c.margin, size=len(c.segments),
+                                  extent=c.vertices))  # fmt: skip
+    for b in polygon_bands(faces, d):
+        mu = float(mu_star_at(contour, [b.s[0]], [b.s[1]], d)[0])
+        families.append(ThreeSeed(kind="band", s=b.s, mu_star=mu, margin=b.margin, size=1, extent=b.vertices))
+    minima = sorted(_polygon_seeds(contour, faces, d), key=lambda sd: sd.mu_star)
+    return sorted(families, key=lambda sd: -sd.margin) + minima
+
+
 def three_seeds(contour: Contour, spacing: float, n: int = 128, tm: ThreeMap | None = None) -> list[ThreeSeed]:
     """The seeds of the μ* map at spacing d: the μ* = 0 families (each by its most stable
-    point), then the minima with μ* > 0 by increasing μ*; at d = 0 the two-finger seeds."""
+    point), then the minima with μ* > 0 by increasing μ*; at d = 0 the two-finger seeds.
+
+    On a smooth outline they are searched on the ``n × n`` grid (``tm``, its μ* map, if
+    given); on a polygon (every piece straight) they are exact and neither ``n`` nor ``tm``
+    is used (MATH.md, "Minima on a polygon")."""
     d = check_spacing(contour, spacing)
+    n = check_grid(n)  # refused on a polygon too, where it is not used
     if d == 0:
         return two_finger_seeds(contour, n)
-    tm = tm if tm is not None else three_map(contour, d, n)
     faces = polygon_faces(contour)
-    families, mask = _families(contour, tm, grid_bands=faces is None)
-    if faces is not None:  # a polygon's bands in closed form, whatever their width to the grid
-        for b in polygon_bands(faces, d):
-            mu = float(mu_star_at(contour, [b.s[0]], [b.s[1]], d)[0])
-            families.append(ThreeSeed(kind="band", s=b.s, mu_star=mu, margin=b.margin, size=1, extent=b.vertices))
-    # a polygon: the minima with μ* > 0 exact, not read off the grid (MATH.md, "Minima on a
-    # polygon"); a smooth outline: grid minima refined by descent
-    found = _minima(contour, tm, mask, families) if faces is None else _polygon_seeds(contour, faces, d)
+    if faces is not None:  # a polygon: every seed exact, no grid (MATH.md, "Minima on a polygon")
+        return _polygon_three_seeds(contour, faces, d)
+    tm = tm if tm is not None else three_map(contour, d, n)
+    families, mask = _families(contour, tm)
+    # a smooth outline: grid minima refined by descent
+    found = _minima(contour, tm, mask, families)
     new = [sd for sd in found if sd.mu_star == 0]
     # a descent that slid into a band joins that band (or, if the grid missed it, is refined)
     h = tm.perimeter / tm.n
@@ -455,52 +476,124 @@ class SpacingTrace:
     spacings : (k,) the spacings, increasing (the first may be 0: the two-finger seeds,
         :func:`two_finger_seeds`).
     seeds : per spacing, its seeds.
-    branches : chains of (step, seed index) linking each seed to the nearest seed of the next
-        spacing within ``link`` (torus distance in (s1, s2)); a branch that ends is a seed that
-        vanished, one that starts a seed that appeared.
+    branches : chains of (step, seed index): each seed linked to the seed of the next spacing
+        nearest its predicted position there, within ``link`` (:func:`link_branches`); a
+        branch that ends is a seed that vanished, one that starts a seed that appeared.
+    link : the tolerance of the links (torus distance in (s1, s2)).
+    ambiguous : the links, by their (step, seed index) at the later spacing, that had a rival
+        within ``link``: another free seed of the same class near the prediction, or another
+        branch's prediction near the seed; () when every link was the only candidate.
     """
 
     spacings: tuple[float, ...]
     seeds: tuple[tuple[ThreeSeed, ...], ...]
     branches: tuple[tuple[tuple[int, int], ...], ...]
+    link: float = 0.0
+    ambiguous: tuple[tuple[int, int], ...] = ()
 
     def to_dict(self) -> dict[str, object]:
         return {
             "spacings": list(self.spacings),
             "seeds": [[sd.to_dict() for sd in step] for step in self.seeds],
             "branches": [[list(x) for x in br] for br in self.branches],
+            "link": self.link,
+            "ambiguous": [list(x) for x in self.ambiguous],
         }
 
 
-def trace_spacing(contour: Contour, spacings: Sequence[float], n: int = 128) -> SpacingTrace:
-    """Seeds at each spacing, linked into branches (see :class:`SpacingTrace`)."""
-    ds = [check_spacing(contour, d) for d in spacings]
-    if any(b <= a for a, b in itertools.pairwise(ds)):
-        raise ContourError("the spacings must increase")
-    L = contour.perimeter
-    link = 3.0 * L / n
-    per = tuple(tuple(three_seeds(contour, d, n)) for d in ds)
-    open_branches: list[list[tuple[int, int]]] = []
+def _predicted(per: Sequence[Sequence[ThreeSeed]], spacings: Sequence[float], br: list[tuple[int, int]],
+               d: float, L: float) -> tuple[float, float]:  # fmt: skip
+    """Where the branch's seed should be at spacing d: its last position moved on by the
+    d-derivative of the branch (the secant through its last two seeds, if both are of one kind
+    at d > 0: a two-finger seed at d = 0 is another kind of point), else its last position."""
+    (k1, i1) = br[-1]
+    last = per[k1][i1]
+    if len(br) < 2:
+        return last.s
+    (k0, i0) = br[-2]
+    prev = per[k0][i0]
+    if prev.kind != last.kind or spacings[k0] == 0.0:
+        return last.s
+    rate = (d - spacings[k1]) / (spacings[k1] - spacings[k0])
+    return tuple(  # type: ignore[return-value]
+        float((b + rate * ((b - a + 0.5 * L) % L - 0.5 * L)) % L) for a, b in zip(prev.s, last.s, strict=True)
+    )
+
+
+def link_branches(
+    per: Sequence[Sequence[ThreeSeed]], spacings: Sequence[float], perimeter: float, link: float
+) -> tuple[tuple[tuple[tuple[int, int], ...], ...], tuple[tuple[int, int], ...]]:
+    """Link the seeds of consecutive spacings into branches (see :class:`SpacingTrace`).
+
+    At each spacing every open branch predicts its seed (:func:`_predicted`); the pairs
+    (branch, seed) of one class (μ* = 0 or not) closer than ``link`` are taken by increasing
+    distance, each branch and seed once (so the result does not depend on the seeds' order).
+    Returns the branches, sorted, and the ambiguous links (:class:`SpacingTrace`).
+    """
+    L = float(perimeter)
+    open_branches: list[list[tuple[int, int]]] = [[(0, i)] for i in range(len(per[0]))] if per else []
     done: list[tuple[tuple[int, int], ...]] = []
-    for k, step in enumerate(per):
-        taken: set[int] = set()
-        still: list[list[tuple[int, int]]] = []
-        for br in open_branches:
-            last = per[br[-1][0]][br[-1][1]]
-            best, best_gap = -1, link
+    ambiguous: list[tuple[int, int]] = []
+    for k in range(1, len(per)):
+        step = per[k]
+        pred = [_predicted(per, spacings, br, spacings[k], L) for br in open_branches]
+        pairs = []
+        for b, br in enumerate(open_branches):
+            zero = per[br[-1][0]][br[-1][1]].mu_star == 0
             for idx, sd in enumerate(step):
-                if idx in taken or (sd.mu_star == 0) != (last.mu_star == 0):
-                    continue
-                gap = _torus_gap(sd.s, last.s, L)
-                if gap < best_gap:
-                    best, best_gap = idx, gap
-            if best >= 0:
-                taken.add(best)
-                br.append((k, best))
+                if (sd.mu_star == 0) == zero:
+                    gap = _torus_gap(sd.s, pred[b], L)
+                    if gap < link:
+                        pairs.append((gap, b, idx))
+        pairs.sort()
+        by_branch: dict[int, int] = {}
+        by_seed: dict[int, int] = {}
+        for _, b, idx in pairs:
+            if b not in by_branch and idx not in by_seed:
+                by_branch[b], by_seed[idx] = idx, b
+        # a rival: the link's branch or seed is in another pair within link too
+        per_branch = Counter(b for _, b, _ in pairs)
+        per_seed = Counter(idx for _, _, idx in pairs)
+        ambiguous += [(k, idx) for b, idx in by_branch.items() if per_branch[b] > 1 or per_seed[idx] > 1]
+        still: list[list[tuple[int, int]]] = []
+        for b, br in enumerate(open_branches):
+            if b in by_branch:
+                br.append((k, by_branch[b]))
                 still.append(br)
             else:
                 done.append(tuple(br))
-        still += [[(k, idx)] for idx in range(len(step)) if idx not in taken]
+        still += [[(k, idx)] for idx in range(len(step)) if idx not in by_seed]
         open_branches = still
     done += [tuple(br) for br in open_branches]
-    return SpacingTrace(spacings=tuple(ds), seeds=per, branches=tuple(sorted(done)))
+    return tuple(sorted(done)), tuple(sorted(ambiguous))
+
+
+def trace_spacing(
+    contour: Contour, spacings: Sequence[float], n: int = 128, progress: Callable[[float], None] | None = None
+) -> SpacingTrace:
+    """Seeds at each spacing, linked into branches (see :class:`SpacingTrace`).
+
+    Parameters
+    ----------
+    spacings : (k,) increasing spacings d (0 ≤ d < L/2).
+    n : the grid of the seed search on a smooth outline (:func:`three_seeds`); the links'
+        tolerance is 3 L / n (MATH.md, "Seeds of the map").
+    progress : called with the fraction of the spacings done (0 < f ≤ 1, the last call 1.0)
+        after each spacing's seeds, from the calling thread; None: no report.
+    """
+    ds = [check_spacing(contour, d) for d in spacings]
+    n = check_grid(n)
+    if any(b <= a for a, b in itertools.pairwise(ds)):
+        raise ContourError("the spacings must increase")
+    if progress is not None and not callable(progress):
+        raise ContourError("progress must be a function of the fraction done, or None")
+    L = contour.perimeter
+    link = 3.0 * L / n
+    found: list[tuple[ThreeSeed, ...]] = []
+    for k, d in enumerate(ds):
+        found.append(tuple(three_seeds(contour, d, n)))
+        if progress is not None:
+            progress((k + 1) / len(ds))
+    per = tuple(found)
+    branches, ambiguous = link_branches(per, ds, L, link)
+    return SpacingTrace(spacings=tuple(ds), seeds=per, branches=branches, link=link, ambiguous=ambiguous)
