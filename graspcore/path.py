@@ -530,6 +530,39 @@ class Path:
         return path
 
     @classmethod
+    def _from_offset(cls, segments: list[Segment], join_tol: float) -> Path:
+        """The path of an offset loop :func:`dilate` built from a validated part: only what
+        the construction cannot guarantee is checked. Its segments are lines, arcs and
+        Béziers of finite coordinates within ρ (at most 100 sizes) of the part, so of a size
+        and distance from the origin in range; the loop search closed them at vertices within
+        1e-8 of the size and kept the loop of largest positive area (counter-clockwise); its
+        pieces cut at every mutual crossing of the candidates cannot cross (the offset's
+        contour checks its dense points again, :meth:`_offset_contour`). Checked: the joins
+        (to ``join_tol``), the zero-length pieces (a segment :meth:`from_segments` would drop
+        is reported as lost) and the cusps (a gap exactly 2ρ wide, which :func:`dilate` meets by
+        growing ρ). The result is :meth:`from_segments`'s, segment for segment."""
+        segs = list(segments)
+        ends = np.array([_start_xy(s) + _end_xy(s) for s in segs], dtype=np.float64)  # (n, 4)
+        size = _extent(ends.reshape(-1, 2))
+        gap = np.hypot(*(ends[:, 2:] - np.roll(ends[:, :2], -1, axis=0)).T)
+        if np.any(gap > join_tol * size):
+            i = int(np.argmax(gap > join_tol * size))
+            x, y = float(ends[i, 2]), float(ends[i, 3])
+            raise ContourError(
+                f"the path is not closed: segment {i} ends at ({x:.6g}, {y:.6g}) but the next starts "
+                f"{float(gap[i]):.3g} m away",
+                where=(x, y),
+            )
+        _prime_beziers(segs)  # the lengths below (those new since the loop search's priming)
+        if any(s.length <= _ZERO_LENGTH * size for s in segs):
+            raise ContourError("internal: an offset segment has zero length")
+        segs = _close_gaps(segs)
+        _prime_beziers(segs)  # the Béziers _close_gaps made
+        path = cls(segments=tuple(segs), _validated=True)
+        path._check_cusps()
+        return path
+
+    @classmethod
     def polygon(cls, vertices: ArrayLike) -> Path:
         """The polygon through ``vertices`` (k >= 3, shape (k, 2)), either orientation.
 
@@ -849,6 +882,26 @@ def _vertices(vertices: ArrayLike) -> FloatArray:
     return v
 
 
+def _start_xy(s: Segment) -> tuple[float, float]:
+    """``s.start`` as a tuple (the same floats, without an array for a line or a Bézier)."""
+    if isinstance(s, Line):
+        return s.p0
+    if isinstance(s, Bezier):
+        return s.control[0]
+    x, y = s.start
+    return (float(x), float(y))
+
+
+def _end_xy(s: Segment) -> tuple[float, float]:
+    """``s.end`` as a tuple (see :func:`_start_xy`)."""
+    if isinstance(s, Line):
+        return s.p1
+    if isinstance(s, Bezier):
+        return s.control[-1]
+    x, y = s.end
+    return (float(x), float(y))
+
+
 def _close_gaps(segs: list[Segment]) -> list[Segment]:
     """Make accepted small gaps exact: a line's end moves onto its neighbour's (lines absorb
     the round-off of arcs and curves written in decimal, e.g. SVG ``A`` commands)."""
@@ -857,9 +910,9 @@ def _close_gaps(segs: list[Segment]) -> list[Segment]:
     for i in range(k):
         j = (i + 1) % k
         a, b = out[i], out[j]
-        end, start = a.end, b.start
-        if np.array_equal(end, start):
+        if _end_xy(a) == _start_xy(b):  # np.array_equal of the ends, without the arrays
             continue
+        end, start = a.end, b.start
         if isinstance(b, Line) and j != i:
             out[j] = Line(_pt(end), b.p1)
         elif isinstance(a, Line):
@@ -1347,7 +1400,7 @@ def _dilate(path: Path, rho: float, size: float) -> OffsetPath:
     loop = [p for p in loop if p.seg.length > 1e-11 * size]
     segs = [p.seg for p in loop]
     try:
-        out = Path.from_segments(segs, join_tol=1e-7)
+        out = Path._from_offset(segs, join_tol=1e-7)
     except ContourError as exc:
         raise ContourError(f"internal: the offset outline with finger radius {rho:.6g} m is not valid ({exc})") from exc
     if len(out.segments) != len(loop) or out.input_was_clockwise:

@@ -400,3 +400,16 @@ def test_box_sweep_finds_the_pairs_of_the_full_table() -> None:
     got = _offset_c.overlapping_pairs(lo, hi)
     assert want.shape[0] > 300
     np.testing.assert_array_equal(got, want)
+
+
+def test_the_offset_loops_path_is_the_validated_one() -> None:
+    """dilate builds its outline with Path._from_offset, which checks only what the loop
+    search cannot guarantee: the same segments as Path.from_segments; a gap or a cusp is refused."""
+    ellipse = path_of(load_contour(CAD.parent / "ellipse.json"))
+    for part, rho in ((_part("notched_plate.dxf"), 4 * MM), (_part("keyhole.dxf"), 2 * MM), (ellipse, 4 * MM)):
+        segs = list(dilate(part, rho).path.segments)
+        assert Path._from_offset(segs, 1e-7).segments == Path.from_segments(segs, join_tol=1e-7).segments
+    with pytest.raises(ContourError, match="not closed"):
+        Path._from_offset([Line((0, 0), (1, 0)), Line((1, 0), (0, 1)), Line((0, 1), (0, 0.1))], 1e-7)
+    with pytest.raises(ContourError, match="cusp"):
+        Path._from_offset([Line((0, 0), (1, 0)), Line((1, 0), (0, 0))], 1e-7)
