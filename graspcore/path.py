@@ -754,7 +754,21 @@ class Path:
 
     def pieces(self) -> FloatArray:
         """The piece table (m, 14) of the module docstring, one row per segment, read-only."""
-        rows = np.vstack([s.piece() for s in self.segments])
+        segs = self.segments
+        rows = np.zeros((len(segs), PIECE_COLUMNS))  # each row s.piece(), a kind at a time
+        lines, arcs, curves = _by_kind(segs)
+        if lines:
+            ends = np.array([(*s.p0, *s.p1) for s in (segs[k] for k in lines)])  # type: ignore[union-attr]
+            rows[lines, 0] = POLY
+            rows[lines, 1], rows[lines, 2] = ends[:, 0], ends[:, 2] - ends[:, 0]
+            rows[lines, 7], rows[lines, 8] = ends[:, 1], ends[:, 3] - ends[:, 1]
+        for k in arcs:
+            rows[k] = segs[k].piece()
+        for q, idx in curves.items():
+            c = np.stack([segs[k].power for k in idx])  # type: ignore[union-attr]
+            rows[idx, 0] = POLY
+            rows[idx, 1 : 1 + q] = c[:, :, 0]
+            rows[idx, 7 : 7 + q] = c[:, :, 1]
         rows.flags.writeable = False
         return rows
 
@@ -1387,7 +1401,7 @@ def _dilate(path: Path, rho: float, size: float) -> OffsetPath:
             pieces.append(_Piece(ci, a, b, seg))
     if not pieces:
         raise ContourError("internal: the offset has no pieces")
-    mids = np.vstack([p.seg.point(0.5) for p in pieces])
+    mids = _midpoints([p.seg for p in pieces])
     tol = np.array([(_APPROX_TOL if cands[p.cand].approx else _DIST_TOL) * size for p in pieces])
     near = _nearer_than(path, mids, rho - tol, size)
     kept = [p for p, n in zip(pieces, near.tolist(), strict=True) if not n]
@@ -1584,15 +1598,20 @@ def _prime_beziers(segs: Sequence[Segment]) -> None:
 
 
 def _boxes(segs: Sequence[Segment], table: FloatArray) -> FloatArray:
-    """:func:`_bbox` of every segment (n, 4): lines' and polynomials' from the table's
-    coordinates at once (the min and max of the ends or the control points), arcs' one by one."""
+    """:func:`_bbox` of every segment (n, 4): lines' from the table's coordinates at once,
+    Béziers' from their control points a degree at a time (the min and max of the ends or the
+    control points), arcs' one by one."""
     out = np.empty((len(segs), 4))
     kind = table[:, 0]
     line = kind == 0.0
     x, y = table[line][:, [1, 3]], table[line][:, [2, 4]]
     out[line] = np.column_stack([x.min(axis=1), y.min(axis=1), x.max(axis=1), y.max(axis=1)])
-    for k in np.flatnonzero(kind != 0.0).tolist():
+    for k in np.flatnonzero(kind == 1.0).tolist():
         out[k] = _bbox(segs[k])
+    _, _, curves = _by_kind(segs)
+    for idx in curves.values():  # a Bézier's box is its control points': one degree at once
+        p = np.array([segs[k].control for k in idx], dtype=np.float64)  # type: ignore[union-attr]
+        out[idx, :2], out[idx, 2:] = p.min(axis=1), p.max(axis=1)
     return out
 
 
@@ -1601,18 +1620,54 @@ def _segment_table(segs: Sequence[Segment]) -> FloatArray:
     1 arc, 2 polynomial); a line's x0, y0, x1, y1; an arc's cx, cy, r, θ0, Δθ; a polynomial's
     number q of power-basis coefficients, then x's in columns 2..7 and y's in 8..13."""
     tab = np.zeros((len(segs), 16))
-    for k, s in enumerate(segs):
-        if isinstance(s, Line):
-            tab[k, :5] = (0.0, s.p0[0], s.p0[1], s.p1[0], s.p1[1])
-        elif isinstance(s, Arc):
-            tab[k, :6] = (1.0, s.center[0], s.center[1], s.radius, s.theta0, s.dtheta)
-        else:
-            c = s.power
-            q = c.shape[0]
-            tab[k, 0], tab[k, 1] = 2.0, q
-            tab[k, 2 : 2 + q] = c[:, 0]
-            tab[k, 8 : 8 + q] = c[:, 1]
+    lines, arcs, curves = _by_kind(segs)
+    if lines:
+        tab[lines, 1:5] = [(*s.p0, *s.p1) for s in (segs[k] for k in lines)]  # type: ignore[union-attr]
+    for k in arcs:
+        a = segs[k]
+        tab[k, :6] = (1.0, a.center[0], a.center[1], a.radius, a.theta0, a.dtheta)  # type: ignore[union-attr]
+    for q, idx in curves.items():  # the power bases of one degree at once (the same floats)
+        c = np.stack([segs[k].power for k in idx])  # type: ignore[union-attr]
+        tab[idx, 0], tab[idx, 1] = 2.0, q
+        tab[idx, 2 : 2 + q] = c[:, :, 0]
+        tab[idx, 8 : 8 + q] = c[:, :, 1]
     return tab
+
+
+def _by_kind(segs: Sequence[Segment]) -> tuple[list[int], list[int], dict[int, list[int]]]:
+    """The indices of the lines, of the arcs and, per number of control points, of the Béziers."""
+    lines: list[int] = []
+    arcs: list[int] = []
+    curves: dict[int, list[int]] = {}
+    for k, s in enumerate(segs):
+        t = type(s)
+        if t is Line:
+            lines.append(k)
+        elif t is Arc:
+            arcs.append(k)
+        else:
+            curves.setdefault(len(s.control), []).append(k)  # type: ignore[union-attr]
+    return lines, arcs, curves
+
+
+def _midpoints(segs: Sequence[Segment]) -> FloatArray:
+    """``s.point(0.5)`` of every segment (n, 2): lines' and Béziers' a kind (and degree) at a
+    time, in the operations of :meth:`Line.point` and :func:`_horner2` (the same floats), arcs
+    one by one."""
+    out = np.empty((len(segs), 2))
+    lines, arcs, curves = _by_kind(segs)
+    if lines:
+        ends = np.array([(*s.p0, *s.p1) for s in (segs[k] for k in lines)])  # type: ignore[union-attr]
+        out[lines] = ends[:, :2] * (1.0 - 0.5) + ends[:, 2:] * 0.5
+    for k in arcs:
+        out[k] = segs[k].point(0.5)[0]
+    for idx in curves.values():
+        c = np.stack([segs[k].power for k in idx])  # type: ignore[union-attr]
+        acc = c[:, -1].copy()
+        for j in range(c.shape[1] - 2, -1, -1):
+            acc = acc * 0.5 + c[:, j]
+        out[idx] = acc
+    return out
 
 
 def _pair_crossings(a: Segment, b: Segment, size: float) -> list[tuple[float, float]]:

@@ -413,3 +413,21 @@ def test_the_offset_loops_path_is_the_validated_one() -> None:
         Path._from_offset([Line((0, 0), (1, 0)), Line((1, 0), (0, 1)), Line((0, 1), (0, 0.1))], 1e-7)
     with pytest.raises(ContourError, match="cusp"):
         Path._from_offset([Line((0, 0), (1, 0)), Line((1, 0), (0, 0))], 1e-7)
+
+
+def test_tables_built_a_kind_at_a_time_are_the_per_segment_ones() -> None:
+    """The segment table, boxes, midpoints and piece rows of mixed segments, a kind (and a
+    degree) at a time: the per-segment values bit for bit."""
+    from graspcore import path as path_mod
+
+    segs = _random_segments(np.random.default_rng(3), 60)
+    table = path_mod._segment_table(segs)
+    for k, s in enumerate(segs):
+        if isinstance(s, Bezier):
+            q = s.power.shape[0]
+            assert table[k, 0] == 2.0 and table[k, 1] == q
+            np.testing.assert_array_equal(table[k, 2 : 2 + q], s.power[:, 0])
+            np.testing.assert_array_equal(table[k, 8 : 8 + q], s.power[:, 1])
+    np.testing.assert_array_equal(path_mod._boxes(segs, table), np.array([path_mod._bbox(s) for s in segs]))
+    np.testing.assert_array_equal(path_mod._midpoints(segs), np.vstack([s.point(0.5) for s in segs]))
+    np.testing.assert_array_equal(Path(segments=tuple(segs)).pieces(), np.vstack([s.piece() for s in segs]))
