@@ -1179,21 +1179,45 @@ def _offset_beziers(segs: Sequence[Bezier], rho: float, size: float) -> list[lis
     """:func:`_offset_bezier` of every segment at once: the subdivision walked level by level,
     each level's uncached nodes of one degree evaluated in one pass of array arithmetic (the
     same operations, in the same order, as :func:`_offset_node`'s, so the same pieces bit for
-    bit); a few array passes per level instead of two per node."""
-    leaves: list[list[tuple[float, Bezier]]] = [[] for _ in segs]
-    frontier = [(k, 0, 0.0, 1.0) for k in range(len(segs))]
+    bit); a few array passes per level instead of two per node.
+
+    Each segment also keeps its leaves per ρ (in its ``__dict__``, beside its cached
+    properties: a drag's unmoved spans come back as the same interned Béziers,
+    :func:`graspcore.families.path_of`) with the interval of thresholds ``1e-7 size`` they
+    hold for: above the largest error of a leaf that met it, below the smallest error of a node
+    that was split. Inside it the walk would end at the same leaves, so it is skipped: one
+    lookup per span instead of one per node."""
+    thr = 1e-7 * size
+    out: list[list[Segment] | None] = [None] * len(segs)
+    for k, s in enumerate(segs):
+        kept = s.__dict__.get("_offset_leaves")
+        got = kept.get(rho) if kept is not None else None
+        if got is not None and got[0] <= thr < got[1]:
+            out[k] = got[2]
+    todo = [k for k, o in enumerate(out) if o is None]
+    leaves: dict[int, list[tuple[float, Bezier]]] = {k: [] for k in todo}
+    lo = dict.fromkeys(todo, -math.inf)  # the largest error of a leaf that met the threshold
+    hi = dict.fromkeys(todo, math.inf)  # the smallest error of a node that was split
+    frontier = [(k, 0, 0.0, 1.0) for k in todo]
     while frontier:
         nodes = _offset_nodes(segs, frontier, rho)
         deeper: list[tuple[int, int, float, float]] = []
         for (k, depth, t0, t1), (cand, err) in zip(frontier, nodes, strict=True):
-            if err <= 1e-7 * size or depth >= 10:
+            if err <= thr or depth >= 10:
                 leaves[k].append((t0, cand))
+                if depth < 10:
+                    lo[k] = max(lo[k], err)
             else:
+                hi[k] = min(hi[k], err)
                 mid = 0.5 * (t0 + t1)
                 deeper += [(k, depth + 1, t0, mid), (k, depth + 1, mid, t1)]
         frontier = deeper
-    # in the order of t: the recursion's (left half first)
-    return [[cand for _, cand in sorted(lv, key=lambda x: x[0])] for lv in leaves]
+    for k in todo:
+        # in the order of t: the recursion's (left half first)
+        got_k: list[Segment] = [cand for _, cand in sorted(leaves[k], key=lambda x: x[0])]
+        out[k] = got_k
+        segs[k].__dict__.setdefault("_offset_leaves", {})[rho] = (lo[k], hi[k], got_k)
+    return out  # type: ignore[return-value]
 
 
 def _offset_nodes(
@@ -1273,7 +1297,12 @@ def _hermite_offsets(power: FloatArray, t0: FloatArray, t1: FloatArray, rho: flo
     diff = _horner_rows(cpow, np.broadcast_to(tt, (ctrl.shape[0], tt.size))) - want
     err = np.max(np.hypot(diff[..., 0], diff[..., 1]), axis=1)
     rows, errs = ctrl.tolist(), err.tolist()
-    return [(Bezier(tuple((float(x), float(y)) for x, y in row)), e) for row, e in zip(rows, errs, strict=True)]
+    out = []
+    for k, (row, e) in enumerate(zip(rows, errs, strict=True)):
+        b = Bezier(tuple((float(x), float(y)) for x, y in row))
+        b.__dict__["power"] = cpow[k]  # Bezier.power's sums, done above for all at once
+        out.append((b, e))
+    return out
 
 
 def _second(s: Bezier, t: FloatArray) -> FloatArray:
@@ -1942,7 +1971,7 @@ def _outer_loop(pieces: list[_Piece], size: float) -> list[_Piece]:
     ways on, the rightmost turn (the boundary of the union, with the region on its left)."""
     if not pieces:
         raise ContourError("internal: no offset piece is at the finger radius from the part")
-    ends = np.vstack([np.vstack([p.seg.start, p.seg.end]) for p in pieces])
+    ends = np.array([_start_xy(p.seg) + _end_xy(p.seg) for p in pieces], dtype=np.float64).reshape(-1, 2)
     from scipy.spatial import KDTree
 
     # vertices: union of the piece ends within the node tolerance

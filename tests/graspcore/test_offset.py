@@ -254,21 +254,29 @@ def test_gap_exactly_two_rho_wide_is_bridged(scale: float) -> None:
     assert off.path.area == pytest.approx(area, rel=1e-9)
 
 
+def _cold_caches(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Empty the Hermite nodes' cache and the interned Béziers (which keep their leaves per ρ,
+    path._offset_beziers): the next offset is built from scratch."""
+    from collections import OrderedDict
+
+    from graspcore import families
+    from graspcore import path as path_mod
+
+    monkeypatch.setattr(path_mod, "_BEZIER_OFFSETS", OrderedDict())
+    monkeypatch.setattr(families, "_BEZIERS", OrderedDict())
+
+
 def test_a_drag_reuses_the_offsets_of_the_unmoved_spans_bit_for_bit(monkeypatch: pytest.MonkeyPatch) -> None:
     """Moving one control point of a B-spline changes four spans: the offset built with the other
     spans' cached Hermite pieces (graspcore.path._BEZIER_OFFSETS) is the one built from scratch,
     bit for bit."""
-    from collections import OrderedDict
-
-    from graspcore import path as path_mod
-
     part = load_contour(CAD.parent / "ellipse.json")
     cp = np.array(part.control_points)
     finger_offset(part, 0.004)  # fills the cache with the unmoved spans' offsets
     cp[5] += [2e-4, -1e-4]
     moved = Contour.from_control_points(cp, part.degree)
     warm = np.array(finger_offset(moved, 0.004).pieces)
-    monkeypatch.setattr(path_mod, "_BEZIER_OFFSETS", OrderedDict())
+    _cold_caches(monkeypatch)
     cold = np.array(finger_offset(Contour.from_control_points(cp, part.degree), 0.004).pieces)
     np.testing.assert_array_equal(warm, cold)
 
@@ -277,12 +285,10 @@ def test_a_drag_that_changes_the_size_rebuilds_only_the_moved_spans(monkeypatch:
     """The subdivision nodes are cached without the size (only the accuracy test reads it): a
     drag outwards, which grows the bounding box, builds the nodes of the four moved spans only,
     and the offset is still the one built from scratch, bit for bit."""
-    from collections import OrderedDict
-
     from graspcore import path as path_mod
     from graspcore.families import path_of
 
-    monkeypatch.setattr(path_mod, "_BEZIER_OFFSETS", OrderedDict())
+    _cold_caches(monkeypatch)
     part = load_contour(CAD.parent / "ellipse.json")
     finger_offset(part, 0.004)
     before = set(path_mod._BEZIER_OFFSETS)
@@ -295,9 +301,44 @@ def test_a_drag_that_changes_the_size_rebuilds_only_the_moved_spans(monkeypatch:
     old = {seg.control for seg in path_of(part).segments}
     changed = {seg.control for seg in path_of(moved).segments} - old
     assert len(changed) == 4 and added == changed  # the nodes of the four moved spans only
-    monkeypatch.setattr(path_mod, "_BEZIER_OFFSETS", OrderedDict())
+    _cold_caches(monkeypatch)
     cold = np.array(finger_offset(Contour.from_control_points(cp, part.degree), 0.004).pieces)
     np.testing.assert_array_equal(warm, cold)
+
+
+def test_a_recorded_drag_offsets_as_from_scratch(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Control point 0 of the ellipse on a circle (benchmarks.offset --drag): every shape's
+    offset, built with the caches its predecessors left (the Hermite nodes, each span's leaves),
+    is the one built from scratch: pieces bit for bit, the same perimeter."""
+    part = load_contour(CAD.parent / "ellipse.json")
+    base = np.array(part.control_points)
+    step = float(np.median(np.hypot(*(np.roll(base, -1, axis=0) - base).T)))
+    shapes = []
+    for k in range(6):
+        pts = base.copy()
+        pts[0] = base[0] * 1.05 + step * np.array([np.cos(k / 3), np.sin(k / 3)])
+        shapes.append(pts)
+    warm = [disc_offset(Contour.from_control_points(p, part.degree), 0.004) for p in shapes]
+    for pts, got in zip(shapes, warm, strict=True):
+        _cold_caches(monkeypatch)
+        cold = disc_offset(Contour.from_control_points(pts, part.degree), 0.004)
+        np.testing.assert_array_equal(np.array(got.contour.pieces), np.array(cold.contour.pieces))
+        assert path_of(got.contour).length == path_of(cold.contour).length
+
+
+def test_a_spans_leaves_are_the_walks_at_every_size() -> None:
+    """The leaves a Bézier keeps per ρ (path._offset_beziers) are reused only for the sizes
+    they hold for: at sizes over five decades, in an order that moves the threshold out of the
+    kept interval and back, the leaves of one object are those of a fresh copy."""
+    from graspcore import path as path_mod
+
+    seg = Bezier(((0.0, 0.0), (0.03, 0.05), (0.06, -0.04), (0.09, 0.01)))
+    for size in (0.1, 0.3, 0.01, 1.0, 0.1, 3.0, 0.03, 0.1, 10.0, 0.1):
+        got = path_mod._offset_beziers([seg], 0.004, size)[0]
+        fresh = path_mod._offset_beziers([Bezier(seg.control)], 0.004, size)[0]
+        assert [s.control for s in got] == [s.control for s in fresh]
+    lo, hi, _ = seg.__dict__["_offset_leaves"][0.004]
+    assert lo <= 1e-8 < hi
 
 
 def _random_segments(rng: np.random.Generator, n: int) -> list[Line | Arc | Bezier]:
