@@ -932,7 +932,16 @@ def _close_gaps(segs: list[Segment]) -> list[Segment]:
         elif isinstance(a, Line):
             out[i] = Line(a.p0, _pt(start))
         elif isinstance(a, Bezier):
-            out[i] = Bezier((*a.control[:-1], _pt(start)))
+            # kept on ``a`` (a pure function of it and the new end): the consecutive Hermite
+            # pieces of an offset meet within round-off, and a drag's unmoved spans come back
+            # with their closed pieces, primed, instead of new Béziers to prime
+            end_to = _pt(start)
+            memo = a.__dict__.get("_closed_to")
+            if memo is not None and memo[0] == end_to:
+                out[i] = memo[1]
+            else:
+                out[i] = Bezier((*a.control[:-1], end_to))
+                a.__dict__["_closed_to"] = (end_to, out[i])
         elif isinstance(b, Bezier):
             out[j] = Bezier((_pt(end), *b.control[1:]))
         elif isinstance(a, Arc):
@@ -1283,7 +1292,11 @@ def _hermite_offsets(power: FloatArray, t0: FloatArray, t1: FloatArray, rho: flo
         kappa = (d[..., 0] * dd[..., 1] - d[..., 1] * dd[..., 0]) / np.where(sp > 0, sp**3, 1.0)
         return p + rho * nrm, d * (1.0 + rho * kappa)[..., None]
 
-    ends, ders = off(np.array([0.0, 1.0]))
+    # the ends and the 15 interior points of the error test in one evaluation (elementwise:
+    # the same floats as two)
+    tt = np.linspace(0.0, 1.0, 17)[1:-1]
+    pts, ders = off(np.concatenate([[0.0, 1.0], tt]))
+    ends, want = pts[:, :2], pts[:, 2:]
     ctrl = np.stack([ends[:, 0], ends[:, 0] + ders[:, 0] / 3.0, ends[:, 1] - ders[:, 1] / 3.0, ends[:, 1]], axis=1)
     # the cubic's power basis as Bezier.power builds it (the same sums in the same order)
     cpow = np.zeros((ctrl.shape[0], 4, 2))
@@ -1292,8 +1305,6 @@ def _hermite_offsets(power: FloatArray, t0: FloatArray, t1: FloatArray, rho: flo
         for i in range(k + 1):
             acc += (-1) ** (k - i) * math.comb(k, i) * ctrl[:, i]
         cpow[:, k] = math.comb(3, k) * acc
-    tt = np.linspace(0.0, 1.0, 17)[1:-1]
-    want, _ = off(tt)
     diff = _horner_rows(cpow, np.broadcast_to(tt, (ctrl.shape[0], tt.size))) - want
     err = np.max(np.hypot(diff[..., 0], diff[..., 1]), axis=1)
     rows, errs = ctrl.tolist(), err.tolist()
@@ -1574,6 +1585,8 @@ def _prime_beziers(segs: Sequence[Segment]) -> None:
     for s in segs:
         if isinstance(s, Bezier) and not ("length" in s.__dict__ and "_end_tangents" in s.__dict__):
             by_degree.setdefault(len(s.control), []).append(s)
+    if not by_degree:
+        return
     nodes, weights = gauss_legendre(24)
     sub = 8
     tq = ((np.arange(sub)[:, None] + 0.5 * (nodes[None, :] + 1.0)) / sub).ravel()
