@@ -356,3 +356,137 @@ def overlapping_pairs(const double[:, ::1] lo, const double[:, ::1] hi):
     if arr.shape[0]:
         arr = arr[np.lexsort((arr[:, 1], arr[:, 0]))]
     return np.ascontiguousarray(arr)
+
+
+# ----------------------------------------------------------------- Hermite offsets
+# path._hermite_offsets in two compiled passes around numpy's sp**3 (numpy's power is its own
+# SIMD routine, whose last bits differ from libm's pow: it stays numpy's). The rest is the same
+# arithmetic, operation for operation: Horner sums (path._horner_rows), np.hypot's hypot, the
+# cubic's power basis as Bezier.power sums it.
+def hermite_frames(const double[:, :, ::1] power, const double[::1] t0, const double[::1] t1,
+                   const double[::1] t):
+    """Points, first and second derivatives of the nodes' spans (k, r, 2) each at the local
+    parameters ``t`` (r,) of the nodes ``[t0, t1]`` (the derivatives in the node's parameter),
+    and the speeds (k, r)."""
+    cdef Py_ssize_t k = power.shape[0], n1 = power.shape[1], r = t.shape[0], i, j, q
+    p_arr = np.empty((k, r, 2))
+    d_arr = np.zeros((k, r, 2))
+    dd_arr = np.zeros((k, r, 2))
+    sp_arr = np.empty((k, r))
+    cdef double[:, :, ::1] p = p_arr
+    cdef double[:, :, ::1] d = d_arr
+    cdef double[:, :, ::1] dd = dd_arr
+    cdef double[:, ::1] sp = sp_arr
+    cdef double w, w2, tt, ax, ay
+    for i in range(k):
+        w = t1[i] - t0[i]
+        w2 = w * w  # numpy's w**2 is its square
+        for j in range(r):
+            tt = t0[i] + w * t[j]
+            ax = power[i, n1 - 1, 0]
+            ay = power[i, n1 - 1, 1]
+            for q in range(n1 - 2, -1, -1):
+                ax = ax * tt + power[i, q, 0]
+                ay = ay * tt + power[i, q, 1]
+            p[i, j, 0] = ax
+            p[i, j, 1] = ay
+            # dpower = power[:, 1:] * (1 .. n1 - 1)
+            ax = power[i, n1 - 1, 0] * <double>(n1 - 1)
+            ay = power[i, n1 - 1, 1] * <double>(n1 - 1)
+            for q in range(n1 - 3, -1, -1):
+                ax = ax * tt + power[i, q + 1, 0] * <double>(q + 1)
+                ay = ay * tt + power[i, q + 1, 1] * <double>(q + 1)
+            d[i, j, 0] = ax * w
+            d[i, j, 1] = ay * w
+            sp[i, j] = hypot(d[i, j, 0], d[i, j, 1])
+            if n1 >= 3:
+                # power[:, 2:] * (e (e - 1)), e = 2 .. n1 - 1
+                ax = power[i, n1 - 1, 0] * <double>((n1 - 1) * (n1 - 2))
+                ay = power[i, n1 - 1, 1] * <double>((n1 - 1) * (n1 - 2))
+                for q in range(n1 - 4, -1, -1):
+                    ax = ax * tt + power[i, q + 2, 0] * <double>((q + 2) * (q + 1))
+                    ay = ay * tt + power[i, q + 2, 1] * <double>((q + 2) * (q + 1))
+                dd[i, j, 0] = ax * w2
+                dd[i, j, 1] = ay * w2
+    return p_arr, d_arr, dd_arr, sp_arr
+
+
+def hermite_pieces(const double[:, :, ::1] p, const double[:, :, ::1] d, const double[:, :, ::1] dd,
+                   const double[:, ::1] sp, const double[:, ::1] sp3, double rho, const double[::1] t):
+    """From :func:`hermite_frames` at ``[0, 1, t...]`` and ``sp3 = where(sp > 0, sp**3, 1)``:
+    the Hermite cubics' control points (k, 4, 2), their power bases (k, 4, 2) and their largest
+    distances (k,) from the offset at the interior parameters ``t`` (r - 2,)."""
+    cdef Py_ssize_t k = p.shape[0], r = p.shape[1], i, j, m, a, j2
+    ctrl_arr = np.empty((k, 4, 2))
+    cpow_arr = np.empty((k, 4, 2))
+    err_arr = np.empty(k)
+    cdef double[:, :, ::1] ctrl = ctrl_arr
+    cdef double[:, :, ::1] cpow = cpow_arr
+    cdef double[::1] err = err_arr
+    cdef double s, tx, ty, kappa, ox, oy, dx, dy, f, acc, best, dist, tt, cx, cy
+    cdef double ex[2]
+    cdef double ey[2]
+    cdef double gx[2]
+    cdef double gy[2]
+    cdef int sign
+    cdef double comb3[4]
+    comb3[0] = 1.0
+    comb3[1] = 3.0
+    comb3[2] = 3.0
+    comb3[3] = 1.0
+    cdef double combk[4][4]
+    combk[0][0] = 1.0
+    combk[1][0] = 1.0
+    combk[1][1] = 1.0
+    combk[2][0] = 1.0
+    combk[2][1] = 2.0
+    combk[2][2] = 1.0
+    combk[3][0] = 1.0
+    combk[3][1] = 3.0
+    combk[3][2] = 3.0
+    combk[3][3] = 1.0
+    for i in range(k):
+        best = -INFINITY
+        for j in range(r):
+            s = sp[i, j] if sp[i, j] > 0 else 1.0
+            tx = d[i, j, 0] / s
+            ty = d[i, j, 1] / s
+            kappa = (d[i, j, 0] * dd[i, j, 1] - d[i, j, 1] * dd[i, j, 0]) / sp3[i, j]
+            ox = p[i, j, 0] + rho * ty  # the normal (ty, -tx)
+            oy = p[i, j, 1] + rho * -tx
+            f = 1.0 + rho * kappa
+            if j < 2:
+                ex[j] = ox
+                ey[j] = oy
+                gx[j] = d[i, j, 0] * f
+                gy[j] = d[i, j, 1] * f
+                if j == 1:
+                    ctrl[i, 0, 0] = ex[0]
+                    ctrl[i, 0, 1] = ey[0]
+                    ctrl[i, 1, 0] = ex[0] + gx[0] / 3.0
+                    ctrl[i, 1, 1] = ey[0] + gy[0] / 3.0
+                    ctrl[i, 2, 0] = ex[1] - gx[1] / 3.0
+                    ctrl[i, 2, 1] = ey[1] - gy[1] / 3.0
+                    ctrl[i, 3, 0] = ex[1]
+                    ctrl[i, 3, 1] = ey[1]
+                    for m in range(4):  # Bezier.power: acc = 0; acc += (-1)^(m-a) C(m, a) P_a
+                        for a in range(2):
+                            acc = 0.0
+                            for j2 in range(m + 1):
+                                sign = 1 if (m - j2) % 2 == 0 else -1
+                                acc += (sign * combk[m][j2]) * ctrl[i, j2, a]
+                            cpow[i, m, a] = comb3[m] * acc
+                continue
+            tt = t[j - 2]
+            cx = cpow[i, 3, 0]
+            cy = cpow[i, 3, 1]
+            for m in range(2, -1, -1):
+                cx = cx * tt + cpow[i, m, 0]
+                cy = cy * tt + cpow[i, m, 1]
+            dist = hypot(cx - ox, cy - oy)
+            if dist != dist or best != best:
+                best = dist if dist != dist else best  # np.max propagates NaN
+            elif dist > best:
+                best = dist
+        err[i] = best
+    return ctrl_arr, cpow_arr, err_arr

@@ -1273,6 +1273,40 @@ def _horner_rows(c: FloatArray, t: FloatArray) -> FloatArray:
 def _hermite_offsets(power: FloatArray, t0: FloatArray, t1: FloatArray, rho: float) -> list[tuple[Bezier, float]]:
     """The Hermite pieces and errors of :func:`_offset_node` for k nodes of one degree:
     power-basis coefficients ``power`` (k, n + 1, 2) and intervals ``[t0, t1]`` (k,)."""
+    ctrl, cpow, err = _hermite_arrays(power, t0, t1, rho)
+    rows, errs = ctrl.tolist(), err.tolist()
+    out = []
+    for k, (row, e) in enumerate(zip(rows, errs, strict=True)):
+        b = Bezier(tuple((float(x), float(y)) for x, y in row))
+        b.__dict__["power"] = cpow[k]  # Bezier.power's sums, done for all at once
+        out.append((b, e))
+    return out
+
+
+_ERROR_TS = np.linspace(0.0, 1.0, 17)[1:-1]  # the 15 interior points of the Hermite error test
+
+
+def _hermite_arrays(
+    power: FloatArray, t0: FloatArray, t1: FloatArray, rho: float
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """:func:`_hermite_arrays_numpy` compiled (:func:`graspcore._offset_c.hermite_frames` and
+    ``hermite_pieces``, the same operations; numpy's own ``sp**3`` between them): the same floats."""
+    from graspcore import _offset_c
+
+    t = np.concatenate([[0.0, 1.0], _ERROR_TS])
+    p, d, dd, sp = _offset_c.hermite_frames(
+        np.ascontiguousarray(power, dtype=np.float64), np.ascontiguousarray(t0), np.ascontiguousarray(t1), t
+    )
+    sp3 = np.where(sp > 0, sp**3, 1.0)
+    return _offset_c.hermite_pieces(p, d, dd, sp, sp3, float(rho), _ERROR_TS)
+
+
+def _hermite_arrays_numpy(
+    power: FloatArray, t0: FloatArray, t1: FloatArray, rho: float
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The Hermite cubics' control points (k, 4, 2), power bases (k, 4, 2) and largest distances
+    (k,) from the offset at 15 interior points, in array passes (the reference of the compiled
+    :func:`_hermite_arrays`; :func:`_offset_node`'s operations)."""
     n1 = power.shape[1]
     dpower = power[:, 1:] * np.arange(1, n1)[None, :, None]
     w = t1 - t0
@@ -1294,7 +1328,7 @@ def _hermite_offsets(power: FloatArray, t0: FloatArray, t1: FloatArray, rho: flo
 
     # the ends and the 15 interior points of the error test in one evaluation (elementwise:
     # the same floats as two)
-    tt = np.linspace(0.0, 1.0, 17)[1:-1]
+    tt = _ERROR_TS
     pts, ders = off(np.concatenate([[0.0, 1.0], tt]))
     ends, want = pts[:, :2], pts[:, 2:]
     ctrl = np.stack([ends[:, 0], ends[:, 0] + ders[:, 0] / 3.0, ends[:, 1] - ders[:, 1] / 3.0, ends[:, 1]], axis=1)
@@ -1307,13 +1341,7 @@ def _hermite_offsets(power: FloatArray, t0: FloatArray, t1: FloatArray, rho: flo
         cpow[:, k] = math.comb(3, k) * acc
     diff = _horner_rows(cpow, np.broadcast_to(tt, (ctrl.shape[0], tt.size))) - want
     err = np.max(np.hypot(diff[..., 0], diff[..., 1]), axis=1)
-    rows, errs = ctrl.tolist(), err.tolist()
-    out = []
-    for k, (row, e) in enumerate(zip(rows, errs, strict=True)):
-        b = Bezier(tuple((float(x), float(y)) for x, y in row))
-        b.__dict__["power"] = cpow[k]  # Bezier.power's sums, done above for all at once
-        out.append((b, e))
-    return out
+    return ctrl, cpow, err
 
 
 def _second(s: Bezier, t: FloatArray) -> FloatArray:

@@ -472,3 +472,23 @@ def test_tables_built_a_kind_at_a_time_are_the_per_segment_ones() -> None:
     np.testing.assert_array_equal(path_mod._boxes(segs, table), np.array([path_mod._bbox(s) for s in segs]))
     np.testing.assert_array_equal(path_mod._midpoints(segs), np.vstack([s.point(0.5) for s in segs]))
     np.testing.assert_array_equal(Path(segments=tuple(segs)).pieces(), np.vstack([s.piece() for s in segs]))
+
+
+def test_compiled_hermite_offsets_are_the_numpy_ones() -> None:
+    """graspcore._offset_c.hermite_frames/hermite_pieces (path._hermite_arrays) against the
+    array passes they replaced: control points, power bases and errors bit for bit, on random
+    nodes of polynomials of degree 1 to 5."""
+    from graspcore import path as path_mod
+
+    rng = np.random.default_rng(5)
+    for deg in range(1, 6):
+        for _ in range(4):
+            k = int(rng.integers(1, 30))
+            power = rng.normal(size=(k, deg + 1, 2)) * rng.uniform(0.01, 1.0)
+            t0 = rng.uniform(0.0, 0.9, k)
+            t1 = t0 + rng.uniform(1e-4, 0.1, k)
+            rho = float(rng.uniform(1e-3, 0.1))
+            got = path_mod._hermite_arrays(power, t0, t1, rho)
+            want = path_mod._hermite_arrays_numpy(power, t0, t1, rho)
+            for a, b in zip(got, want, strict=True):
+                np.testing.assert_array_equal(a, b)
