@@ -705,7 +705,7 @@ class Path:
         if self._all_lines:  # a line's sample is its start: one array of them (the same floats)
             arr = np.array([s.p0 for s in self.segments], dtype=np.float64)  # type: ignore[union-attr]
         else:
-            arr = np.vstack([s.sample(per_turn) for s in self.segments])
+            arr = np.vstack(_samples(self.segments, per_turn))
         arr.flags.writeable = False
         return arr
 
@@ -1718,6 +1718,23 @@ def _by_kind(segs: Sequence[Segment]) -> tuple[list[int], list[int], dict[int, l
         else:
             curves.setdefault(len(s.control), []).append(k)  # type: ignore[union-attr]
     return lines, arcs, curves
+
+
+def _samples(segs: Sequence[Segment], per_turn: int) -> list[FloatArray]:
+    """``s.sample(per_turn)`` of every segment, the Béziers' 32 points a degree at a time
+    (:func:`_horner2`'s operations at ``arange(32) / 32``: the same floats)."""
+    out: list[FloatArray] = [s.sample(per_turn) if type(s) is not Bezier else np.empty(0) for s in segs]
+    _, _, curves = _by_kind(segs)
+    t = (np.arange(32) / 32)[None, :, None]
+    for idx in curves.values():
+        c = np.stack([segs[k].power for k in idx])  # type: ignore[union-attr]
+        acc = np.empty((len(idx), 32, 2))
+        acc[:] = c[:, -1][:, None, :]
+        for j in range(c.shape[1] - 2, -1, -1):
+            acc = acc * t + c[:, j][:, None, :]
+        for i, k in enumerate(idx):
+            out[k] = acc[i]
+    return out
 
 
 def _midpoints(segs: Sequence[Segment]) -> FloatArray:

@@ -457,8 +457,8 @@ def test_the_offset_loops_path_is_the_validated_one() -> None:
 
 
 def test_tables_built_a_kind_at_a_time_are_the_per_segment_ones() -> None:
-    """The segment table, boxes, midpoints and piece rows of mixed segments, a kind (and a
-    degree) at a time: the per-segment values bit for bit."""
+    """The segment table, boxes, midpoints, piece rows and polyline of mixed segments, a kind
+    (and a degree) at a time: the per-segment values bit for bit."""
     from graspcore import path as path_mod
 
     segs = _random_segments(np.random.default_rng(3), 60)
@@ -472,6 +472,7 @@ def test_tables_built_a_kind_at_a_time_are_the_per_segment_ones() -> None:
     np.testing.assert_array_equal(path_mod._boxes(segs, table), np.array([path_mod._bbox(s) for s in segs]))
     np.testing.assert_array_equal(path_mod._midpoints(segs), np.vstack([s.point(0.5) for s in segs]))
     np.testing.assert_array_equal(Path(segments=tuple(segs)).pieces(), np.vstack([s.piece() for s in segs]))
+    np.testing.assert_array_equal(Path(segments=tuple(segs)).polyline(), np.vstack([s.sample(256) for s in segs]))
 
 
 def test_compiled_hermite_offsets_are_the_numpy_ones() -> None:
