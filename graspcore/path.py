@@ -719,15 +719,17 @@ class Path:
         if self._all_lines:
             return self._polygon_corners()
         out = []
-        k = len(self.segments)
-        for i in range(k):
-            prev, seg = self.segments[i - 1], self.segments[i]
-            t_in = _end_tangent(prev, 1.0)
-            t_out = _end_tangent(seg, 0.0)
-            # cross and dot written out: the same IEEE operations as _cross2 and a 2-vector @
-            turn = math.atan2(t_in[0] * t_out[1] - t_in[1] * t_out[0], t_in[0] * t_out[0] + t_in[1] * t_out[1])
+        segs = self.segments
+        t_out = np.array([_end_tangent(s, 0.0) for s in segs], dtype=np.float64)
+        t_in = np.roll(np.array([_end_tangent(s, 1.0) for s in segs], dtype=np.float64), 1, axis=0)  # the previous'
+        # cross and dot written out, elementwise: the same IEEE operations as _cross2 and a 2-vector @
+        cross = t_in[:, 0] * t_out[:, 1] - t_in[:, 1] * t_out[:, 0]
+        dot = t_in[:, 0] * t_out[:, 0] + t_in[:, 1] * t_out[:, 1]
+        for i, (c, e) in enumerate(zip(cross.tolist(), dot.tolist(), strict=True)):
+            turn = math.atan2(c, e)
             if abs(turn) > _SMOOTH_TURN:
-                out.append(Corner(i, seg.start.copy(), turn, _normal(t_in), _normal(t_out)))
+                ti, to = t_in[i].tolist(), t_out[i].tolist()
+                out.append(Corner(i, segs[i].start.copy(), turn, _normal(ti), _normal(to)))
         return tuple(out)
 
     def _polygon_corners(self) -> tuple[Corner, ...]:

@@ -473,6 +473,14 @@ def test_tables_built_a_kind_at_a_time_are_the_per_segment_ones() -> None:
     np.testing.assert_array_equal(path_mod._midpoints(segs), np.vstack([s.point(0.5) for s in segs]))
     np.testing.assert_array_equal(Path(segments=tuple(segs)).pieces(), np.vstack([s.piece() for s in segs]))
     np.testing.assert_array_equal(Path(segments=tuple(segs)).polyline(), np.vstack([s.sample(256) for s in segs]))
+    corners = Path(segments=tuple(segs)).corners  # the tangents' turns, arrays at once
+    for c in corners:
+        t_in, t_out = path_mod._end_tangent(segs[c.index - 1], 1.0), path_mod._end_tangent(segs[c.index], 0.0)
+        turn = math.atan2(t_in[0] * t_out[1] - t_in[1] * t_out[0], t_in[0] * t_out[0] + t_in[1] * t_out[1])
+        assert c.turn == turn
+        np.testing.assert_array_equal(c.normal_in, path_mod._normal(t_in))
+        np.testing.assert_array_equal(c.normal_out, path_mod._normal(t_out))
+    assert len(corners) == 60  # random segments meet at corners only
 
 
 def test_compiled_hermite_offsets_are_the_numpy_ones() -> None:
