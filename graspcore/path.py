@@ -1184,6 +1184,7 @@ _BEZIER_OFFSETS: OrderedDict[tuple[tuple[tuple[float, float], ...], float, int, 
 )
 _BEZIER_OFFSETS_KEPT = 4096
 _BEZIER_OFFSETS_LOCK = threading.Lock()
+_LEAVES_KEPT = 8  # radii whose leaves a Bézier keeps (path._offset_beziers)
 
 
 def _offset_beziers(segs: Sequence[Bezier], rho: float, size: float) -> list[list[Segment]]:
@@ -1227,7 +1228,11 @@ def _offset_beziers(segs: Sequence[Bezier], rho: float, size: float) -> list[lis
         # in the order of t: the recursion's (left half first)
         got_k: list[Segment] = [cand for _, cand in sorted(leaves[k], key=lambda x: x[0])]
         out[k] = got_k
-        segs[k].__dict__.setdefault("_offset_leaves", {})[rho] = (lo[k], hi[k], got_k)
+        with _BEZIER_OFFSETS_LOCK:  # the app's lanes offset on several threads
+            kept = segs[k].__dict__.setdefault("_offset_leaves", {})
+            kept[rho] = (lo[k], hi[k], got_k)
+            while len(kept) > _LEAVES_KEPT:  # a radius slider's sweep: the latest radii only
+                del kept[next(iter(kept))]
     return out  # type: ignore[return-value]
 
 

@@ -339,6 +339,9 @@ def test_a_spans_leaves_are_the_walks_at_every_size() -> None:
         assert [s.control for s in got] == [s.control for s in fresh]
     lo, hi, _ = seg.__dict__["_offset_leaves"][0.004]
     assert lo <= 1e-8 < hi
+    for k in range(20):  # a radius slider's sweep: the latest eight radii are kept
+        path_mod._offset_beziers([seg], 0.001 * (k + 1), 0.1)
+    assert list(seg.__dict__["_offset_leaves"]) == [0.001 * (k + 1) for k in range(12, 20)]
 
 
 def _random_segments(rng: np.random.Generator, n: int) -> list[Line | Arc | Bezier]:
