@@ -918,6 +918,11 @@ def _end_xy(s: Segment) -> tuple[float, float]:
     return (float(x), float(y))
 
 
+def _same_bits(a: tuple[float, float], b: tuple[float, float]) -> bool:
+    """The two points are the same floats, zeros of one sign (``==`` takes -0.0 for 0.0)."""
+    return a == b and all(math.copysign(1.0, x) == math.copysign(1.0, y) for x, y in zip(a, b, strict=True))
+
+
 def _close_gaps(segs: list[Segment]) -> list[Segment]:
     """Make accepted small gaps exact: a line's end moves onto its neighbour's (lines absorb
     the round-off of arcs and curves written in decimal, e.g. SVG ``A`` commands)."""
@@ -939,7 +944,7 @@ def _close_gaps(segs: list[Segment]) -> list[Segment]:
             # with their closed pieces, primed, instead of new Béziers to prime
             end_to = _pt(start)
             memo = a.__dict__.get("_closed_to")
-            if memo is not None and memo[0] == end_to:
+            if memo is not None and _same_bits(memo[0], end_to):
                 out[i] = memo[1]
             else:
                 out[i] = Bezier((*a.control[:-1], end_to))

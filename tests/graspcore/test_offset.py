@@ -504,3 +504,16 @@ def test_compiled_hermite_offsets_are_the_numpy_ones() -> None:
             want = path_mod._hermite_arrays_numpy(power, t0, t1, rho)
             for a, b in zip(got, want, strict=True):
                 np.testing.assert_array_equal(a, b)
+
+
+def test_a_kept_closed_piece_is_reused_only_for_the_same_end() -> None:
+    """path._close_gaps keeps a Bézier's copy ending on its successor's start; it is reused for
+    the same end, bit for bit (a zero of the other sign is another end), and rebuilt otherwise."""
+    from graspcore import path as path_mod
+
+    a = Bezier(((1.0, 0.0), (1.0, 0.5), (0.5, 1.0), (1e-17, 1.0)))
+    b = Bezier(((0.0, 1.0), (0.0, 0.0), (1.0, 0.0)))
+    first = path_mod._close_gaps([a, b])[0]
+    assert path_mod._close_gaps([a, b])[0] is first and first.control[-1] == (0.0, 1.0)
+    other = path_mod._close_gaps([a, Bezier(((-0.0, 1.0), (0.0, 0.0), (1.0, 0.0)))])[0]
+    assert other is not first and math.copysign(1.0, other.control[-1][0]) == -1.0
