@@ -530,6 +530,39 @@ class Path:
         return path
 
     @classmethod
+    def _from_offset(cls, segments: list[Segment], join_tol: float) -> Path:
+        """The path of an offset loop :func:`dilate` built from a validated part: only what
+        the construction cannot guarantee is checked. Its segments are lines, arcs and
+        Béziers of finite coordinates within ρ (at most 100 sizes) of the part, so of a size
+        and distance from the origin in range; the loop search closed them at vertices within
+        1e-8 of the size and kept the loop of largest positive area (counter-clockwise); its
+        pieces cut at every mutual crossing of the candidates cannot cross (the offset's
+        contour checks its dense points again, :meth:`_offset_contour`). Checked: the joins
+        (to ``join_tol``), the zero-length pieces (a segment :meth:`from_segments` would drop
+        is reported as lost) and the cusps (a gap exactly 2ρ wide, which :func:`dilate` meets by
+        growing ρ). The result is :meth:`from_segments`'s, segment for segment."""
+        segs = list(segments)
+        ends = np.array([_start_xy(s) + _end_xy(s) for s in segs], dtype=np.float64)  # (n, 4)
+        size = _extent(ends.reshape(-1, 2))
+        gap = np.hypot(*(ends[:, 2:] - np.roll(ends[:, :2], -1, axis=0)).T)
+        if np.any(gap > join_tol * size):
+            i = int(np.argmax(gap > join_tol * size))
+            x, y = float(ends[i, 2]), float(ends[i, 3])
+            raise ContourError(
+                f"the path is not closed: segment {i} ends at ({x:.6g}, {y:.6g}) but the next starts "
+                f"{float(gap[i]):.3g} m away",
+                where=(x, y),
+            )
+        _prime_beziers(segs)  # the lengths below (those new since the loop search's priming)
+        if any(s.length <= _ZERO_LENGTH * size for s in segs):
+            raise ContourError("internal: an offset segment has zero length")
+        segs = _close_gaps(segs)
+        _prime_beziers(segs)  # the Béziers _close_gaps made
+        path = cls(segments=tuple(segs), _validated=True)
+        path._check_cusps()
+        return path
+
+    @classmethod
     def polygon(cls, vertices: ArrayLike) -> Path:
         """The polygon through ``vertices`` (k >= 3, shape (k, 2)), either orientation.
 
@@ -672,7 +705,7 @@ class Path:
         if self._all_lines:  # a line's sample is its start: one array of them (the same floats)
             arr = np.array([s.p0 for s in self.segments], dtype=np.float64)  # type: ignore[union-attr]
         else:
-            arr = np.vstack([s.sample(per_turn) for s in self.segments])
+            arr = np.vstack(_samples(self.segments, per_turn))
         arr.flags.writeable = False
         return arr
 
@@ -686,15 +719,17 @@ class Path:
         if self._all_lines:
             return self._polygon_corners()
         out = []
-        k = len(self.segments)
-        for i in range(k):
-            prev, seg = self.segments[i - 1], self.segments[i]
-            t_in = _end_tangent(prev, 1.0)
-            t_out = _end_tangent(seg, 0.0)
-            # cross and dot written out: the same IEEE operations as _cross2 and a 2-vector @
-            turn = math.atan2(t_in[0] * t_out[1] - t_in[1] * t_out[0], t_in[0] * t_out[0] + t_in[1] * t_out[1])
+        segs = self.segments
+        t_out = np.array([_end_tangent(s, 0.0) for s in segs], dtype=np.float64)
+        t_in = np.roll(np.array([_end_tangent(s, 1.0) for s in segs], dtype=np.float64), 1, axis=0)  # the previous'
+        # cross and dot written out, elementwise: the same IEEE operations as _cross2 and a 2-vector @
+        cross = t_in[:, 0] * t_out[:, 1] - t_in[:, 1] * t_out[:, 0]
+        dot = t_in[:, 0] * t_out[:, 0] + t_in[:, 1] * t_out[:, 1]
+        for i, (c, e) in enumerate(zip(cross.tolist(), dot.tolist(), strict=True)):
+            turn = math.atan2(c, e)
             if abs(turn) > _SMOOTH_TURN:
-                out.append(Corner(i, seg.start.copy(), turn, _normal(t_in), _normal(t_out)))
+                ti, to = t_in[i].tolist(), t_out[i].tolist()
+                out.append(Corner(i, segs[i].start.copy(), turn, _normal(ti), _normal(to)))
         return tuple(out)
 
     def _polygon_corners(self) -> tuple[Corner, ...]:
@@ -721,7 +756,21 @@ class Path:
 
     def pieces(self) -> FloatArray:
         """The piece table (m, 14) of the module docstring, one row per segment, read-only."""
-        rows = np.vstack([s.piece() for s in self.segments])
+        segs = self.segments
+        rows = np.zeros((len(segs), PIECE_COLUMNS))  # each row s.piece(), a kind at a time
+        lines, arcs, curves = _by_kind(segs)
+        if lines:
+            ends = np.array([(*s.p0, *s.p1) for s in (segs[k] for k in lines)])  # type: ignore[union-attr]
+            rows[lines, 0] = POLY
+            rows[lines, 1], rows[lines, 2] = ends[:, 0], ends[:, 2] - ends[:, 0]
+            rows[lines, 7], rows[lines, 8] = ends[:, 1], ends[:, 3] - ends[:, 1]
+        for k in arcs:
+            rows[k] = segs[k].piece()
+        for q, idx in curves.items():
+            c = np.stack([segs[k].power for k in idx])  # type: ignore[union-attr]
+            rows[idx, 0] = POLY
+            rows[idx, 1 : 1 + q] = c[:, :, 0]
+            rows[idx, 7 : 7 + q] = c[:, :, 1]
         rows.flags.writeable = False
         return rows
 
@@ -849,6 +898,31 @@ def _vertices(vertices: ArrayLike) -> FloatArray:
     return v
 
 
+def _start_xy(s: Segment) -> tuple[float, float]:
+    """``s.start`` as a tuple (the same floats, without an array for a line or a Bézier)."""
+    if isinstance(s, Line):
+        return s.p0
+    if isinstance(s, Bezier):
+        return s.control[0]
+    x, y = s.start
+    return (float(x), float(y))
+
+
+def _end_xy(s: Segment) -> tuple[float, float]:
+    """``s.end`` as a tuple (see :func:`_start_xy`)."""
+    if isinstance(s, Line):
+        return s.p1
+    if isinstance(s, Bezier):
+        return s.control[-1]
+    x, y = s.end
+    return (float(x), float(y))
+
+
+def _same_bits(a: tuple[float, float], b: tuple[float, float]) -> bool:
+    """The two points are the same floats, zeros of one sign (``==`` takes -0.0 for 0.0)."""
+    return a == b and all(math.copysign(1.0, x) == math.copysign(1.0, y) for x, y in zip(a, b, strict=True))
+
+
 def _close_gaps(segs: list[Segment]) -> list[Segment]:
     """Make accepted small gaps exact: a line's end moves onto its neighbour's (lines absorb
     the round-off of arcs and curves written in decimal, e.g. SVG ``A`` commands)."""
@@ -857,15 +931,24 @@ def _close_gaps(segs: list[Segment]) -> list[Segment]:
     for i in range(k):
         j = (i + 1) % k
         a, b = out[i], out[j]
-        end, start = a.end, b.start
-        if np.array_equal(end, start):
+        if _end_xy(a) == _start_xy(b):  # np.array_equal of the ends, without the arrays
             continue
+        end, start = a.end, b.start
         if isinstance(b, Line) and j != i:
             out[j] = Line(_pt(end), b.p1)
         elif isinstance(a, Line):
             out[i] = Line(a.p0, _pt(start))
         elif isinstance(a, Bezier):
-            out[i] = Bezier((*a.control[:-1], _pt(start)))
+            # kept on ``a`` (a pure function of it and the new end): the consecutive Hermite
+            # pieces of an offset meet within round-off, and a drag's unmoved spans come back
+            # with their closed pieces, primed, instead of new Béziers to prime
+            end_to = _pt(start)
+            memo = a.__dict__.get("_closed_to")
+            if memo is not None and _same_bits(memo[0], end_to):
+                out[i] = memo[1]
+            else:
+                out[i] = Bezier((*a.control[:-1], end_to))
+                a.__dict__["_closed_to"] = (end_to, out[i])
         elif isinstance(b, Bezier):
             out[j] = Bezier((_pt(end), *b.control[1:]))
         elif isinstance(a, Arc):
@@ -1106,27 +1189,56 @@ _BEZIER_OFFSETS: OrderedDict[tuple[tuple[tuple[float, float], ...], float, int, 
 )
 _BEZIER_OFFSETS_KEPT = 4096
 _BEZIER_OFFSETS_LOCK = threading.Lock()
+_LEAVES_KEPT = 8  # radii whose leaves a Bézier keeps (path._offset_beziers)
 
 
 def _offset_beziers(segs: Sequence[Bezier], rho: float, size: float) -> list[list[Segment]]:
     """:func:`_offset_bezier` of every segment at once: the subdivision walked level by level,
     each level's uncached nodes of one degree evaluated in one pass of array arithmetic (the
     same operations, in the same order, as :func:`_offset_node`'s, so the same pieces bit for
-    bit); a few array passes per level instead of two per node."""
-    leaves: list[list[tuple[float, Bezier]]] = [[] for _ in segs]
-    frontier = [(k, 0, 0.0, 1.0) for k in range(len(segs))]
+    bit); a few array passes per level instead of two per node.
+
+    Each segment also keeps its leaves per ρ (in its ``__dict__``, beside its cached
+    properties: a drag's unmoved spans come back as the same interned Béziers,
+    :func:`graspcore.families.path_of`) with the interval of thresholds ``1e-7 size`` they
+    hold for: above the largest error of a leaf that met it, below the smallest error of a node
+    that was split. Inside it the walk would end at the same leaves, so it is skipped: one
+    lookup per span instead of one per node."""
+    thr = 1e-7 * size
+    out: list[list[Segment] | None] = [None] * len(segs)
+    for k, s in enumerate(segs):
+        kept = s.__dict__.get("_offset_leaves")
+        got = kept.get(rho) if kept is not None else None
+        if got is not None and got[0] <= thr < got[1]:
+            out[k] = got[2]
+    todo = [k for k, o in enumerate(out) if o is None]
+    leaves: dict[int, list[tuple[float, Bezier]]] = {k: [] for k in todo}
+    lo = dict.fromkeys(todo, -math.inf)  # the largest error of a leaf that met the threshold
+    hi = dict.fromkeys(todo, math.inf)  # the smallest error of a node that was split
+    frontier = [(k, 0, 0.0, 1.0) for k in todo]
     while frontier:
         nodes = _offset_nodes(segs, frontier, rho)
         deeper: list[tuple[int, int, float, float]] = []
         for (k, depth, t0, t1), (cand, err) in zip(frontier, nodes, strict=True):
-            if err <= 1e-7 * size or depth >= 10:
+            if err <= thr or depth >= 10:
                 leaves[k].append((t0, cand))
+                if depth < 10:
+                    lo[k] = max(lo[k], err)
             else:
+                hi[k] = min(hi[k], err)
                 mid = 0.5 * (t0 + t1)
                 deeper += [(k, depth + 1, t0, mid), (k, depth + 1, mid, t1)]
         frontier = deeper
-    # in the order of t: the recursion's (left half first)
-    return [[cand for _, cand in sorted(lv, key=lambda x: x[0])] for lv in leaves]
+    for k in todo:
+        # in the order of t: the recursion's (left half first)
+        got_k: list[Segment] = [cand for _, cand in sorted(leaves[k], key=lambda x: x[0])]
+        out[k] = got_k
+        with _BEZIER_OFFSETS_LOCK:  # the app's lanes offset on several threads
+            kept = segs[k].__dict__.setdefault("_offset_leaves", {})
+            kept[rho] = (lo[k], hi[k], got_k)
+            while len(kept) > _LEAVES_KEPT:  # a radius slider's sweep: the latest radii only
+                del kept[next(iter(kept))]
+    return out  # type: ignore[return-value]
 
 
 def _offset_nodes(
@@ -1173,6 +1285,40 @@ def _horner_rows(c: FloatArray, t: FloatArray) -> FloatArray:
 def _hermite_offsets(power: FloatArray, t0: FloatArray, t1: FloatArray, rho: float) -> list[tuple[Bezier, float]]:
     """The Hermite pieces and errors of :func:`_offset_node` for k nodes of one degree:
     power-basis coefficients ``power`` (k, n + 1, 2) and intervals ``[t0, t1]`` (k,)."""
+    ctrl, cpow, err = _hermite_arrays(power, t0, t1, rho)
+    rows, errs = ctrl.tolist(), err.tolist()
+    out = []
+    for k, (row, e) in enumerate(zip(rows, errs, strict=True)):
+        b = Bezier(tuple((float(x), float(y)) for x, y in row))
+        b.__dict__["power"] = cpow[k]  # Bezier.power's sums, done for all at once
+        out.append((b, e))
+    return out
+
+
+_ERROR_TS = np.linspace(0.0, 1.0, 17)[1:-1]  # the 15 interior points of the Hermite error test
+
+
+def _hermite_arrays(
+    power: FloatArray, t0: FloatArray, t1: FloatArray, rho: float
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """:func:`_hermite_arrays_numpy` compiled (:func:`graspcore._offset_c.hermite_frames` and
+    ``hermite_pieces``, the same operations; numpy's own ``sp**3`` between them): the same floats."""
+    from graspcore import _offset_c
+
+    t = np.concatenate([[0.0, 1.0], _ERROR_TS])
+    p, d, dd, sp = _offset_c.hermite_frames(
+        np.ascontiguousarray(power, dtype=np.float64), np.ascontiguousarray(t0), np.ascontiguousarray(t1), t
+    )
+    sp3 = np.where(sp > 0, sp**3, 1.0)
+    return _offset_c.hermite_pieces(p, d, dd, sp, sp3, float(rho), _ERROR_TS)
+
+
+def _hermite_arrays_numpy(
+    power: FloatArray, t0: FloatArray, t1: FloatArray, rho: float
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """The Hermite cubics' control points (k, 4, 2), power bases (k, 4, 2) and largest distances
+    (k,) from the offset at 15 interior points, in array passes (the reference of the compiled
+    :func:`_hermite_arrays`; :func:`_offset_node`'s operations)."""
     n1 = power.shape[1]
     dpower = power[:, 1:] * np.arange(1, n1)[None, :, None]
     w = t1 - t0
@@ -1192,7 +1338,11 @@ def _hermite_offsets(power: FloatArray, t0: FloatArray, t1: FloatArray, rho: flo
         kappa = (d[..., 0] * dd[..., 1] - d[..., 1] * dd[..., 0]) / np.where(sp > 0, sp**3, 1.0)
         return p + rho * nrm, d * (1.0 + rho * kappa)[..., None]
 
-    ends, ders = off(np.array([0.0, 1.0]))
+    # the ends and the 15 interior points of the error test in one evaluation (elementwise:
+    # the same floats as two)
+    tt = _ERROR_TS
+    pts, ders = off(np.concatenate([[0.0, 1.0], tt]))
+    ends, want = pts[:, :2], pts[:, 2:]
     ctrl = np.stack([ends[:, 0], ends[:, 0] + ders[:, 0] / 3.0, ends[:, 1] - ders[:, 1] / 3.0, ends[:, 1]], axis=1)
     # the cubic's power basis as Bezier.power builds it (the same sums in the same order)
     cpow = np.zeros((ctrl.shape[0], 4, 2))
@@ -1201,12 +1351,9 @@ def _hermite_offsets(power: FloatArray, t0: FloatArray, t1: FloatArray, rho: flo
         for i in range(k + 1):
             acc += (-1) ** (k - i) * math.comb(k, i) * ctrl[:, i]
         cpow[:, k] = math.comb(3, k) * acc
-    tt = np.linspace(0.0, 1.0, 17)[1:-1]
-    want, _ = off(tt)
     diff = _horner_rows(cpow, np.broadcast_to(tt, (ctrl.shape[0], tt.size))) - want
     err = np.max(np.hypot(diff[..., 0], diff[..., 1]), axis=1)
-    rows, errs = ctrl.tolist(), err.tolist()
-    return [(Bezier(tuple((float(x), float(y)) for x, y in row)), e) for row, e in zip(rows, errs, strict=True)]
+    return ctrl, cpow, err
 
 
 def _second(s: Bezier, t: FloatArray) -> FloatArray:
@@ -1334,7 +1481,7 @@ def _dilate(path: Path, rho: float, size: float) -> OffsetPath:
             pieces.append(_Piece(ci, a, b, seg))
     if not pieces:
         raise ContourError("internal: the offset has no pieces")
-    mids = np.vstack([p.seg.point(0.5) for p in pieces])
+    mids = _midpoints([p.seg for p in pieces])
     tol = np.array([(_APPROX_TOL if cands[p.cand].approx else _DIST_TOL) * size for p in pieces])
     near = _nearer_than(path, mids, rho - tol, size)
     kept = [p for p, n in zip(pieces, near.tolist(), strict=True) if not n]
@@ -1347,7 +1494,7 @@ def _dilate(path: Path, rho: float, size: float) -> OffsetPath:
     loop = [p for p in loop if p.seg.length > 1e-11 * size]
     segs = [p.seg for p in loop]
     try:
-        out = Path.from_segments(segs, join_tol=1e-7)
+        out = Path._from_offset(segs, join_tol=1e-7)
     except ContourError as exc:
         raise ContourError(f"internal: the offset outline with finger radius {rho:.6g} m is not valid ({exc})") from exc
     if len(out.segments) != len(loop) or out.input_was_clockwise:
@@ -1478,6 +1625,8 @@ def _prime_beziers(segs: Sequence[Segment]) -> None:
     for s in segs:
         if isinstance(s, Bezier) and not ("length" in s.__dict__ and "_end_tangents" in s.__dict__):
             by_degree.setdefault(len(s.control), []).append(s)
+    if not by_degree:
+        return
     nodes, weights = gauss_legendre(24)
     sub = 8
     tq = ((np.arange(sub)[:, None] + 0.5 * (nodes[None, :] + 1.0)) / sub).ravel()
@@ -1531,15 +1680,20 @@ def _prime_beziers(segs: Sequence[Segment]) -> None:
 
 
 def _boxes(segs: Sequence[Segment], table: FloatArray) -> FloatArray:
-    """:func:`_bbox` of every segment (n, 4): lines' and polynomials' from the table's
-    coordinates at once (the min and max of the ends or the control points), arcs' one by one."""
+    """:func:`_bbox` of every segment (n, 4): lines' from the table's coordinates at once,
+    Béziers' from their control points a degree at a time (the min and max of the ends or the
+    control points), arcs' one by one."""
     out = np.empty((len(segs), 4))
     kind = table[:, 0]
     line = kind == 0.0
     x, y = table[line][:, [1, 3]], table[line][:, [2, 4]]
     out[line] = np.column_stack([x.min(axis=1), y.min(axis=1), x.max(axis=1), y.max(axis=1)])
-    for k in np.flatnonzero(kind != 0.0).tolist():
+    for k in np.flatnonzero(kind == 1.0).tolist():
         out[k] = _bbox(segs[k])
+    _, _, curves = _by_kind(segs)
+    for idx in curves.values():  # a Bézier's box is its control points': one degree at once
+        p = np.array([segs[k].control for k in idx], dtype=np.float64)  # type: ignore[union-attr]
+        out[idx, :2], out[idx, 2:] = p.min(axis=1), p.max(axis=1)
     return out
 
 
@@ -1548,18 +1702,71 @@ def _segment_table(segs: Sequence[Segment]) -> FloatArray:
     1 arc, 2 polynomial); a line's x0, y0, x1, y1; an arc's cx, cy, r, θ0, Δθ; a polynomial's
     number q of power-basis coefficients, then x's in columns 2..7 and y's in 8..13."""
     tab = np.zeros((len(segs), 16))
-    for k, s in enumerate(segs):
-        if isinstance(s, Line):
-            tab[k, :5] = (0.0, s.p0[0], s.p0[1], s.p1[0], s.p1[1])
-        elif isinstance(s, Arc):
-            tab[k, :6] = (1.0, s.center[0], s.center[1], s.radius, s.theta0, s.dtheta)
-        else:
-            c = s.power
-            q = c.shape[0]
-            tab[k, 0], tab[k, 1] = 2.0, q
-            tab[k, 2 : 2 + q] = c[:, 0]
-            tab[k, 8 : 8 + q] = c[:, 1]
+    lines, arcs, curves = _by_kind(segs)
+    if lines:
+        tab[lines, 1:5] = [(*s.p0, *s.p1) for s in (segs[k] for k in lines)]  # type: ignore[union-attr]
+    for k in arcs:
+        a = segs[k]
+        tab[k, :6] = (1.0, a.center[0], a.center[1], a.radius, a.theta0, a.dtheta)  # type: ignore[union-attr]
+    for q, idx in curves.items():  # the power bases of one degree at once (the same floats)
+        c = np.stack([segs[k].power for k in idx])  # type: ignore[union-attr]
+        tab[idx, 0], tab[idx, 1] = 2.0, q
+        tab[idx, 2 : 2 + q] = c[:, :, 0]
+        tab[idx, 8 : 8 + q] = c[:, :, 1]
     return tab
+
+
+def _by_kind(segs: Sequence[Segment]) -> tuple[list[int], list[int], dict[int, list[int]]]:
+    """The indices of the lines, of the arcs and, per number of control points, of the Béziers."""
+    lines: list[int] = []
+    arcs: list[int] = []
+    curves: dict[int, list[int]] = {}
+    for k, s in enumerate(segs):
+        t = type(s)
+        if t is Line:
+            lines.append(k)
+        elif t is Arc:
+            arcs.append(k)
+        else:
+            curves.setdefault(len(s.control), []).append(k)  # type: ignore[union-attr]
+    return lines, arcs, curves
+
+
+def _samples(segs: Sequence[Segment], per_turn: int) -> list[FloatArray]:
+    """``s.sample(per_turn)`` of every segment, the Béziers' 32 points a degree at a time
+    (:func:`_horner2`'s operations at ``arange(32) / 32``: the same floats)."""
+    out: list[FloatArray] = [s.sample(per_turn) if type(s) is not Bezier else np.empty(0) for s in segs]
+    _, _, curves = _by_kind(segs)
+    t = (np.arange(32) / 32)[None, :, None]
+    for idx in curves.values():
+        c = np.stack([segs[k].power for k in idx])  # type: ignore[union-attr]
+        acc = np.empty((len(idx), 32, 2))
+        acc[:] = c[:, -1][:, None, :]
+        for j in range(c.shape[1] - 2, -1, -1):
+            acc = acc * t + c[:, j][:, None, :]
+        for i, k in enumerate(idx):
+            out[k] = acc[i]
+    return out
+
+
+def _midpoints(segs: Sequence[Segment]) -> FloatArray:
+    """``s.point(0.5)`` of every segment (n, 2): lines' and Béziers' a kind (and degree) at a
+    time, in the operations of :meth:`Line.point` and :func:`_horner2` (the same floats), arcs
+    one by one."""
+    out = np.empty((len(segs), 2))
+    lines, arcs, curves = _by_kind(segs)
+    if lines:
+        ends = np.array([(*s.p0, *s.p1) for s in (segs[k] for k in lines)])  # type: ignore[union-attr]
+        out[lines] = ends[:, :2] * (1.0 - 0.5) + ends[:, 2:] * 0.5
+    for k in arcs:
+        out[k] = segs[k].point(0.5)[0]
+    for idx in curves.values():
+        c = np.stack([segs[k].power for k in idx])  # type: ignore[union-attr]
+        acc = c[:, -1].copy()
+        for j in range(c.shape[1] - 2, -1, -1):
+            acc = acc * 0.5 + c[:, j]
+        out[idx] = acc
+    return out
 
 
 def _pair_crossings(a: Segment, b: Segment, size: float) -> list[tuple[float, float]]:
@@ -1834,7 +2041,7 @@ def _outer_loop(pieces: list[_Piece], size: float) -> list[_Piece]:
     ways on, the rightmost turn (the boundary of the union, with the region on its left)."""
     if not pieces:
         raise ContourError("internal: no offset piece is at the finger radius from the part")
-    ends = np.vstack([np.vstack([p.seg.start, p.seg.end]) for p in pieces])
+    ends = np.array([_start_xy(p.seg) + _end_xy(p.seg) for p in pieces], dtype=np.float64).reshape(-1, 2)
     from scipy.spatial import KDTree
 
     # vertices: union of the piece ends within the node tolerance

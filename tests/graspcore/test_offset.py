@@ -254,21 +254,29 @@ def test_gap_exactly_two_rho_wide_is_bridged(scale: float) -> None:
     assert off.path.area == pytest.approx(area, rel=1e-9)
 
 
+def _cold_caches(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Empty the Hermite nodes' cache and the interned Béziers (which keep their leaves per ρ,
+    path._offset_beziers): the next offset is built from scratch."""
+    from collections import OrderedDict
+
+    from graspcore import families
+    from graspcore import path as path_mod
+
+    monkeypatch.setattr(path_mod, "_BEZIER_OFFSETS", OrderedDict())
+    monkeypatch.setattr(families, "_BEZIERS", OrderedDict())
+
+
 def test_a_drag_reuses_the_offsets_of_the_unmoved_spans_bit_for_bit(monkeypatch: pytest.MonkeyPatch) -> None:
     """Moving one control point of a B-spline changes four spans: the offset built with the other
     spans' cached Hermite pieces (graspcore.path._BEZIER_OFFSETS) is the one built from scratch,
     bit for bit."""
-    from collections import OrderedDict
-
-    from graspcore import path as path_mod
-
     part = load_contour(CAD.parent / "ellipse.json")
     cp = np.array(part.control_points)
     finger_offset(part, 0.004)  # fills the cache with the unmoved spans' offsets
     cp[5] += [2e-4, -1e-4]
     moved = Contour.from_control_points(cp, part.degree)
     warm = np.array(finger_offset(moved, 0.004).pieces)
-    monkeypatch.setattr(path_mod, "_BEZIER_OFFSETS", OrderedDict())
+    _cold_caches(monkeypatch)
     cold = np.array(finger_offset(Contour.from_control_points(cp, part.degree), 0.004).pieces)
     np.testing.assert_array_equal(warm, cold)
 
@@ -277,12 +285,10 @@ def test_a_drag_that_changes_the_size_rebuilds_only_the_moved_spans(monkeypatch:
     """The subdivision nodes are cached without the size (only the accuracy test reads it): a
     drag outwards, which grows the bounding box, builds the nodes of the four moved spans only,
     and the offset is still the one built from scratch, bit for bit."""
-    from collections import OrderedDict
-
     from graspcore import path as path_mod
     from graspcore.families import path_of
 
-    monkeypatch.setattr(path_mod, "_BEZIER_OFFSETS", OrderedDict())
+    _cold_caches(monkeypatch)
     part = load_contour(CAD.parent / "ellipse.json")
     finger_offset(part, 0.004)
     before = set(path_mod._BEZIER_OFFSETS)
@@ -295,9 +301,47 @@ def test_a_drag_that_changes_the_size_rebuilds_only_the_moved_spans(monkeypatch:
     old = {seg.control for seg in path_of(part).segments}
     changed = {seg.control for seg in path_of(moved).segments} - old
     assert len(changed) == 4 and added == changed  # the nodes of the four moved spans only
-    monkeypatch.setattr(path_mod, "_BEZIER_OFFSETS", OrderedDict())
+    _cold_caches(monkeypatch)
     cold = np.array(finger_offset(Contour.from_control_points(cp, part.degree), 0.004).pieces)
     np.testing.assert_array_equal(warm, cold)
+
+
+def test_a_recorded_drag_offsets_as_from_scratch(monkeypatch: pytest.MonkeyPatch) -> None:
+    """Control point 0 of the ellipse on a circle (benchmarks.offset --drag): every shape's
+    offset, built with the caches its predecessors left (the Hermite nodes, each span's leaves),
+    is the one built from scratch: pieces bit for bit, the same perimeter."""
+    part = load_contour(CAD.parent / "ellipse.json")
+    base = np.array(part.control_points)
+    step = float(np.median(np.hypot(*(np.roll(base, -1, axis=0) - base).T)))
+    shapes = []
+    for k in range(6):
+        pts = base.copy()
+        pts[0] = base[0] * 1.05 + step * np.array([np.cos(k / 3), np.sin(k / 3)])
+        shapes.append(pts)
+    warm = [disc_offset(Contour.from_control_points(p, part.degree), 0.004) for p in shapes]
+    for pts, got in zip(shapes, warm, strict=True):
+        _cold_caches(monkeypatch)
+        cold = disc_offset(Contour.from_control_points(pts, part.degree), 0.004)
+        np.testing.assert_array_equal(np.array(got.contour.pieces), np.array(cold.contour.pieces))
+        assert path_of(got.contour).length == path_of(cold.contour).length
+
+
+def test_a_spans_leaves_are_the_walks_at_every_size() -> None:
+    """The leaves a Bézier keeps per ρ (path._offset_beziers) are reused only for the sizes
+    they hold for: at sizes over five decades, in an order that moves the threshold out of the
+    kept interval and back, the leaves of one object are those of a fresh copy."""
+    from graspcore import path as path_mod
+
+    seg = Bezier(((0.0, 0.0), (0.03, 0.05), (0.06, -0.04), (0.09, 0.01)))
+    for size in (0.1, 0.3, 0.01, 1.0, 0.1, 3.0, 0.03, 0.1, 10.0, 0.1):
+        got = path_mod._offset_beziers([seg], 0.004, size)[0]
+        fresh = path_mod._offset_beziers([Bezier(seg.control)], 0.004, size)[0]
+        assert [s.control for s in got] == [s.control for s in fresh]
+    lo, hi, _ = seg.__dict__["_offset_leaves"][0.004]
+    assert lo <= 1e-8 < hi
+    for k in range(20):  # a radius slider's sweep: the latest eight radii are kept
+        path_mod._offset_beziers([seg], 0.001 * (k + 1), 0.1)
+    assert list(seg.__dict__["_offset_leaves"]) == [0.001 * (k + 1) for k in range(12, 20)]
 
 
 def _random_segments(rng: np.random.Generator, n: int) -> list[Line | Arc | Bezier]:
@@ -400,3 +444,76 @@ def test_box_sweep_finds_the_pairs_of_the_full_table() -> None:
     got = _offset_c.overlapping_pairs(lo, hi)
     assert want.shape[0] > 300
     np.testing.assert_array_equal(got, want)
+
+
+def test_the_offset_loops_path_is_the_validated_one() -> None:
+    """dilate builds its outline with Path._from_offset, which checks only what the loop
+    search cannot guarantee: the same segments as Path.from_segments; a gap or a cusp is refused."""
+    ellipse = path_of(load_contour(CAD.parent / "ellipse.json"))
+    for part, rho in ((_part("notched_plate.dxf"), 4 * MM), (_part("keyhole.dxf"), 2 * MM), (ellipse, 4 * MM)):
+        segs = list(dilate(part, rho).path.segments)
+        assert Path._from_offset(segs, 1e-7).segments == Path.from_segments(segs, join_tol=1e-7).segments
+    with pytest.raises(ContourError, match="not closed"):
+        Path._from_offset([Line((0, 0), (1, 0)), Line((1, 0), (0, 1)), Line((0, 1), (0, 0.1))], 1e-7)
+    with pytest.raises(ContourError, match="cusp"):
+        Path._from_offset([Line((0, 0), (1, 0)), Line((1, 0), (0, 0))], 1e-7)
+
+
+def test_tables_built_a_kind_at_a_time_are_the_per_segment_ones() -> None:
+    """The segment table, boxes, midpoints, piece rows and polyline of mixed segments, a kind
+    (and a degree) at a time: the per-segment values bit for bit."""
+    from graspcore import path as path_mod
+
+    segs = _random_segments(np.random.default_rng(3), 60)
+    table = path_mod._segment_table(segs)
+    for k, s in enumerate(segs):
+        if isinstance(s, Bezier):
+            q = s.power.shape[0]
+            assert table[k, 0] == 2.0 and table[k, 1] == q
+            np.testing.assert_array_equal(table[k, 2 : 2 + q], s.power[:, 0])
+            np.testing.assert_array_equal(table[k, 8 : 8 + q], s.power[:, 1])
+    np.testing.assert_array_equal(path_mod._boxes(segs, table), np.array([path_mod._bbox(s) for s in segs]))
+    np.testing.assert_array_equal(path_mod._midpoints(segs), np.vstack([s.point(0.5) for s in segs]))
+    np.testing.assert_array_equal(Path(segments=tuple(segs)).pieces(), np.vstack([s.piece() for s in segs]))
+    np.testing.assert_array_equal(Path(segments=tuple(segs)).polyline(), np.vstack([s.sample(256) for s in segs]))
+    corners = Path(segments=tuple(segs)).corners  # the tangents' turns, arrays at once
+    for c in corners:
+        t_in, t_out = path_mod._end_tangent(segs[c.index - 1], 1.0), path_mod._end_tangent(segs[c.index], 0.0)
+        turn = math.atan2(t_in[0] * t_out[1] - t_in[1] * t_out[0], t_in[0] * t_out[0] + t_in[1] * t_out[1])
+        assert c.turn == turn
+        np.testing.assert_array_equal(c.normal_in, path_mod._normal(t_in))
+        np.testing.assert_array_equal(c.normal_out, path_mod._normal(t_out))
+    assert len(corners) == 60  # random segments meet at corners only
+
+
+def test_compiled_hermite_offsets_are_the_numpy_ones() -> None:
+    """graspcore._offset_c.hermite_frames/hermite_pieces (path._hermite_arrays) against the
+    array passes they replaced: control points, power bases and errors bit for bit, on random
+    nodes of polynomials of degree 1 to 5."""
+    from graspcore import path as path_mod
+
+    rng = np.random.default_rng(5)
+    for deg in range(1, 6):
+        for _ in range(4):
+            k = int(rng.integers(1, 30))
+            power = rng.normal(size=(k, deg + 1, 2)) * rng.uniform(0.01, 1.0)
+            t0 = rng.uniform(0.0, 0.9, k)
+            t1 = t0 + rng.uniform(1e-4, 0.1, k)
+            rho = float(rng.uniform(1e-3, 0.1))
+            got = path_mod._hermite_arrays(power, t0, t1, rho)
+            want = path_mod._hermite_arrays_numpy(power, t0, t1, rho)
+            for a, b in zip(got, want, strict=True):
+                np.testing.assert_array_equal(a, b)
+
+
+def test_a_kept_closed_piece_is_reused_only_for_the_same_end() -> None:
+    """path._close_gaps keeps a Bézier's copy ending on its successor's start; it is reused for
+    the same end, bit for bit (a zero of the other sign is another end), and rebuilt otherwise."""
+    from graspcore import path as path_mod
+
+    a = Bezier(((1.0, 0.0), (1.0, 0.5), (0.5, 1.0), (1e-17, 1.0)))
+    b = Bezier(((0.0, 1.0), (0.0, 0.0), (1.0, 0.0)))
+    first = path_mod._close_gaps([a, b])[0]
+    assert path_mod._close_gaps([a, b])[0] is first and first.control[-1] == (0.0, 1.0)
+    other = path_mod._close_gaps([a, Bezier(((-0.0, 1.0), (0.0, 0.0), (1.0, 0.0)))])[0]
+    assert other is not first and math.copysign(1.0, other.control[-1][0]) == -1.0
