@@ -19,6 +19,7 @@ from typing import Any
 from flint import arb
 
 from graspcore.certify.balls import SplineBalls, Vec, dual_jets, interval
+from graspcore.certify.diagonal import DiagonalQuotient
 from graspcore.certify.systems import angles, critical, cross, system
 
 S_MAX = 10.0  # type 2 points are seeds up to S = 10 (MATH.md); the type 2 search covers S <= S_MAX
@@ -60,6 +61,7 @@ class Solver:
         self.n = balls.n
         self._jets: dict[tuple[float, float], list[Vec]] = {}
         self._span2: dict[int, Vec] = {}
+        self.quotient = DiagonalQuotient(balls) if isinstance(balls, SplineBalls) else None
 
     def jets(self, lo: float, hi: float) -> list[Vec]:
         key = (lo, hi)
@@ -113,6 +115,8 @@ class Solver:
         else:
             if self._in_band(box):
                 return "band"
+            if name == "2s" and self.quotient is not None and self.quotient.excludes(box, self.jets):
+                return "excluded"
             lin = Linear(self, name, box)
             if lin.excludes_type2(lambda: self._diagonal_lemma(name, box)):
                 return "excluded"

@@ -294,6 +294,23 @@ class Verifier:
                 m = 0.5 * (q0 + q1)
                 stack += [(p0, p1, q0, m), (p0, p1, m, q1)]
 
+    def _quotient_settles(self, box: tuple[float, float, float, float]) -> bool:
+        """The 2s field has no zero off the diagonal in the box, by the diagonal quotient
+        (MATH.md, "Diagonal quotient (2s)"), with the fingers within 8 spans."""
+        p0, p1, q0, q1 = box
+        n = float(self.n)
+        if p1 - p0 > 4.0:
+            return False
+        for k in (-n, 0.0, n):
+            # the other turn of q, its ends rounded outward
+            s0 = q0 if k == 0.0 else math.nextafter(q0 + k, -math.inf)
+            s1 = q1 if k == 0.0 else math.nextafter(q1 + k, math.inf)
+            if s0 - p1 > 0.0 and s1 - p0 <= 8.0:
+                return _quotient_box(self, p0, p1, s0, s1)
+            if p0 - s1 > 0.0 and p1 - s0 <= 8.0 and s1 - s0 <= 4.0:
+                return _quotient_box(self, s0, s1, p0, p1)  # f1 is symmetric
+        return False
+
     def _settled(self, name: str, box: tuple[float, float, float, float], zones: list[Any], band: float) -> bool:
         p0, p1, q0, q1 = box
         n = float(self.n)
@@ -327,6 +344,8 @@ class Verifier:
                         return True
                 if -band < lo + k * n and hi + k * n < band:
                     return True  # the declared type 2 band: not claimed
+        if name == "2s" and self._quotient_settles(box):
+            return True
         mp, mq = 0.5 * (p0 + p1), 0.5 * (q0 + q1)
         dp = arb(p0).union(arb(p1)) - mp
         dq = arb(q0).union(arb(q1)) - mq
@@ -345,6 +364,56 @@ class Verifier:
                     if bool(sg * xm[i] - S_MAX * xm[i + 1] + da * dp + db * dq > 0):
                         return True
         return False
+
+
+def _quotient_part(v: Verifier, j: int, p0: float, p1: float, q0: float, q1: float) -> bool:
+    """MATH.md's diagonal quotient on p in [p0, p1] (inside span j), q in [q0, q1], q > p:
+    True when 0 lies outside its enclosure of Q = f1 / h⁴."""
+    cv = v.curve
+    r = cv.jets(p0, p1, 2)
+    (ax, ay), (bx, by) = r[1], r[2]
+    if cv.k == 3:
+        third = [cv.taylor(i % v.n, 0.0, 3) for i in range(j, math.ceil(q1))]
+        base = (third[0][0][0], third[0][1][0])
+        means = [[base[0], base[1]] for _ in range(3)]  # C2, C3, C*
+        for i in range(1, len(third)):
+            knot = j + i
+            jx, jy = third[i][0][0] - third[i - 1][0][0], third[i][1][0] - third[i - 1][1][0]
+            # the weight past the knot, 1 - W(y) with W the kernel's distribution, at the
+            # ends of y's range [y(p1, q1), y(p0, q0)] (y falls in p and in q; y <= 1)
+            ys = [(arb(knot) - p1) / (arb(q1) - p1), arb(1) if knot >= q0 else (arb(knot) - p0) / (arb(q0) - p0)]
+            for m, tail in enumerate(
+                (lambda y: (1 - y) ** 2, lambda y: (1 - y) ** 3, lambda y: 1 - 3 * y**2 + 2 * y**3)
+            ):
+                wgt = tail(ys[0]).union(tail(ys[1]))
+                means[m][0] += jx * wgt
+                means[m][1] += jy * wgt
+        (c2x, c2y), (c3x, c3y), (csx, csy) = means
+    else:
+        big = cv.jets(p0, q1, 3)[3]
+        c2x = c3x = csx = big[0]
+        c2y = c3y = csy = big[1]
+    h = arb(q0).union(arb(q1)) - arb(p0).union(arb(p1))
+    if not bool(h > 0):
+        return False
+    aa = ax * ax + ay * ay
+    mx, my = bx / 2 + h * c3x / 6, by / 2 + h * c3y / 6
+    bbx, bby = bx + h * c2x / 2, by + h * c2y / 2
+    b_x_m = h * ((bx * c3y - by * c3x) / 6 - (bx * c2y - by * c2x) / 4) + h * h * (c2x * c3y - c2y * c3x) / 12
+    # h Im(conj(a) conj(B) M^2), complex products written out
+    zr, zi = ax * bbx - ay * bby, -(ax * bby + ay * bbx)
+    wr, wi = mx * mx - my * my, 2 * mx * my
+    im = zr * wi + zi * wr
+    quot = -aa * (ax * csy - ay * csx) / 6 + 2 * (ax * mx + ay * my) * (ax * my - ay * mx) + 2 * aa * b_x_m + h * im
+    return not quot.contains(0)
+
+
+def _quotient_box(v: Verifier, p0: float, p1: float, q0: float, q1: float) -> bool:
+    for j in range(math.floor(p0), max(math.ceil(p1), math.floor(p0) + 1)):
+        lo, hi = max(p0, float(j)), min(p1, float(j + 1))
+        if lo <= hi and not _quotient_part(v, j, lo, hi, q0, q1):
+            return False
+    return True
 
 
 def verify(data: dict[str, Any]) -> Report:
