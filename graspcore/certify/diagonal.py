@@ -13,8 +13,10 @@ where C2, C3 and C* are means of r‴ over [p, q] with the weights 2(1 − y), 3
 span) and jumps by J_κ at each knot κ, so C = c + Σ_κ J_κ φ(y_κ), y_κ = (κ − p) / h, with
 φ2 = (1 − y)², φ3 = (1 − y)³ and φ* = (1 − y)² (1 + 2 y), each falling from 1 to 0 on [0, 1];
 y_κ falls in p and in q, so its range over a box is read at two corners and each φ's at its
-ends. A box is excluded when 0 is outside the ball enclosure of Q: f1 ≠ 0 at every h ≠ 0 in it.
-On splines of degree > 3 the three means lie in the hull of r‴ over [p, q] (used as such).
+ends. Q is enclosed as a polynomial in d = p − m (m the middle of the box's p-range; a and b
+are p's span polynomials, h = (q − m) − d) with ball coefficients (from q and the means),
+by Horner at the ball of d. A box is excluded when 0 is outside that enclosure: f1 ≠ 0 at
+every h ≠ 0 in it. On splines of degree > 3 the three means lie in the hull of r‴ over [p, q] (used as such).
 """
 
 from __future__ import annotations
@@ -22,11 +24,12 @@ from __future__ import annotations
 import math
 from typing import Any
 
-from flint import arb
+from flint import arb, arb_poly
 
-from graspcore.certify.balls import SplineBalls, Vec
+from graspcore.certify.balls import SplineBalls, Vec, interval
 
 H_MAX = 8.0  # spans: the quotient is tried on boxes whose fingers are at most this far apart
+MIN_WIDTH = 2.0**-3  # spans: smaller boxes are left to the other tests (their lines carry roots)
 PARTS_MAX = 4  # a box whose first finger crosses more knots than this is left to bisection
 
 
@@ -57,6 +60,8 @@ class DiagonalQuotient:
         """True when the 2s field f1 has no zero in ``box`` (g coordinates) off the diagonal,
         by 0 ∉ Q; ``jets(lo, hi)`` gives the span jets r, r′, r″, r‴ on [lo, hi]."""
         p0, p1, q0, q1 = box
+        if max(p1 - p0, q1 - q0) < MIN_WIDTH:
+            return False
         n = float(self.n)
         for k in (-1.0, 0.0, 1.0):
             s0, s1 = _shifted(q0, q1, k * n)
@@ -110,7 +115,25 @@ class DiagonalQuotient:
         return (c2x, c2y), (c3x, c3y), (csx, csy)
 
     def _part_excludes(self, j: int, p0: float, p1: float, q0: float, q1: float, jets: Any) -> bool:
-        return not self.enclose(j, p0, p1, q0, q1, jets).contains(0)
+        return not self.enclose_centred(j, p0, p1, q0, q1, jets).contains(0)
+
+    def enclose_centred(self, j: int, p0: float, p1: float, q0: float, q1: float, jets: Any) -> arb:
+        """A ball holding Q over the box, with its dependence on p kept exact: a = r′ and
+        b = r″ are span j's polynomials in d = p − m (m the middle of [p0, p1]) and
+        h = (q − m) − d, so Q is a polynomial in d whose coefficients are balls (from q − m
+        and the means); it is evaluated by Horner at the ball d = [p0, p1] − m."""
+        mid = 0.5 * (p0 + p1)
+        shift = arb_poly([arb(mid) - j, 1])
+        px, py = self.balls.polys[j % self.n]
+        x, y = px(shift), py(shift)
+        a = (x.derivative(), y.derivative())
+        b = (a[0].derivative(), a[1].derivative())
+        c2, c3, cs = self._means(j, p0, p1, q0, q1, jets)
+        h0 = (arb(q0).union(arb(q1))) - arb(mid)
+        h = arb_poly([h0, -1])
+        const = [(arb_poly([v[0]]), arb_poly([v[1]])) for v in (c2, c3, cs)]
+        poly = _quotient(a, b, const[0], const[1], const[2], h, _as_poly)
+        return poly(interval(p0, p1) - arb(mid))
 
     def enclose(self, j: int, p0: float, p1: float, q0: float, q1: float, jets: Any) -> arb:
         """A ball holding Q = f1 / h⁴ for every p in [p0, p1] (inside span j, g) and q in
@@ -141,6 +164,12 @@ def _quotient(a: Any, b: Any, c2: Any, c3: Any, cs: Any, h: Any, dual: Any = Non
 
 
 _ZERO = arb(0)
+
+
+def _as_poly(v: arb, _a: None, _b: None) -> arb_poly:
+    return arb_poly([v])
+
+
 _ONE = arb(1)
 
 

@@ -46,11 +46,12 @@ def test_quotient_encloses_f1_over_h4_on_boxes_across_knots(which: str) -> None:
         p1 = min(j + 1.0, p0 + float(rng.uniform(0.01, 0.4)))
         q0 = p1 + float(rng.uniform(0.5, 4.0))
         q1 = q0 + float(rng.uniform(0.01, 1.5))  # often across one or two knots
-        box = dq.enclose(j, p0, p1, q0, q1, lambda lo, hi: balls.jets(lo, hi, 3))
-        for p in np.linspace(p0, p1, 5):
-            for q in np.linspace(q0, q1, 7):
-                got = _f1_over_h4(balls, float(p), float(q))
-                assert box.contains(arb(got)) or abs(got - float(box.mid())) <= float(box.rad()) + 1e-12 * abs(got)
+        for enclose in (dq.enclose, dq.enclose_centred):
+            box = enclose(j, p0, p1, q0, q1, lambda lo, hi: balls.jets(lo, hi, 3))
+            for p in np.linspace(p0, p1, 5):
+                for q in np.linspace(q0, q1, 7):
+                    got = _f1_over_h4(balls, float(p), float(q))  # the float quotient, to ~1e-12
+                    assert abs(got - float(box.mid())) <= float(box.rad()) + 1e-12 * abs(got)
 
 
 def test_quotient_at_a_point_is_f1_over_h4_and_tends_to_minus_v5_kappa_prime_over_6() -> None:
