@@ -30,6 +30,7 @@ from graspcore.certify.balls import SplineBalls, Vec, interval
 
 H_MAX = 8.0  # spans: the quotient is tried on boxes whose fingers are at most this far apart
 MIN_WIDTH = 2.0**-3  # spans: smaller boxes are left to the other tests (their lines carry roots)
+MAX_WIDTH = 2.0  # spans: larger boxes are bisected first (their enclosures hold 0)
 PARTS_MAX = 4  # a box whose first finger crosses more knots than this is left to bisection
 
 
@@ -60,7 +61,7 @@ class DiagonalQuotient:
         """True when the 2s field f1 has no zero in ``box`` (g coordinates) off the diagonal,
         by 0 ∉ Q; ``jets(lo, hi)`` gives the span jets r, r′, r″, r‴ on [lo, hi]."""
         p0, p1, q0, q1 = box
-        if max(p1 - p0, q1 - q0) < MIN_WIDTH:
+        if not MIN_WIDTH <= max(p1 - p0, q1 - q0) <= MAX_WIDTH:
             return False
         n = float(self.n)
         for k in (-1.0, 0.0, 1.0):
@@ -94,20 +95,18 @@ class DiagonalQuotient:
         ap0, ap1, aq0, aq1 = arb(p0), arb(p1), arb(q0), arb(q1)
         d1, d0 = aq1 - ap1, aq0 - ap0
         for kn in range(j + 1, math.ceil(q1)):
-            kk = arb(kn)
             # y = (κ − p) / (q − p) falls in p and q: its range is [y(p1, q1), y(p0, q0)], y ≤ 1;
-            # u = 1 − y, φ2 = u², φ3 = u³, φ* = u² (3 − 2u), each rising in u on [0, 1]
-            u_hi = 1 - (kk - ap1) / d1
-            if kn >= q0:
-                f2 = u_hi * u_hi
-                f3, fs = (f2 * u_hi).union(_ZERO), (f2 * (3 - 2 * u_hi)).union(_ZERO)
-                f2 = f2.union(_ZERO)
+            # in u = 1 − y = (q − κ) / (q − p): φ2 = u², φ3 = u³, φ* = 3u² − 2u³, each rising on [0, 1]
+            u_hi = (aq1 - kn) / d1
+            s_hi = u_hi * u_hi
+            t_hi = s_hi * u_hi
+            if kn >= q0:  # the knot may lie past q: u down to 0, where each φ is 0
+                f2, f3, fs = s_hi.union(_ZERO), t_hi.union(_ZERO), (3 * s_hi - 2 * t_hi).union(_ZERO)
             else:
-                u_lo = 1 - (kk - ap0) / d0
-                s_hi, s_lo = u_hi * u_hi, u_lo * u_lo
-                f2 = s_hi.union(s_lo)
-                f3 = (s_hi * u_hi).union(s_lo * u_lo)
-                fs = (s_hi * (3 - 2 * u_hi)).union(s_lo * (3 - 2 * u_lo))
+                u_lo = (aq0 - kn) / d0
+                s_lo = u_lo * u_lo
+                t_lo = s_lo * u_lo
+                f2, f3, fs = s_hi.union(s_lo), t_hi.union(t_lo), (3 * s_hi - 2 * t_hi).union(3 * s_lo - 2 * t_lo)
             jx, jy = self.jump[kn % self.n]
             c2x, c2y = c2x + jx * f2, c2y + jy * f2
             c3x, c3y = c3x + jx * f3, c3y + jy * f3

@@ -115,10 +115,12 @@ class Solver:
         else:
             if self._in_band(box):
                 return "band"
-            if name == "2s" and self.quotient is not None and self.quotient.excludes(box, self.jets):
-                return "excluded"
             lin = Linear(self, name, box)
-            if lin.excludes_type2(lambda: self._diagonal_lemma(name, box)):
+            quotient = self.quotient if name == "2s" else None
+            if lin.excludes_type2(
+                lambda: self._diagonal_lemma(name, box),
+                None if quotient is None else (lambda: quotient.excludes(box, self.jets)),
+            ):
                 return "excluded"
         if width <= KRAWCZYK_WIDTH:
             k = lin.krawczyk()
@@ -312,7 +314,7 @@ class Linear:
     def fm(self) -> tuple[arb, arb]:
         return (self.comp(0)[0], self.comp(1)[0])
 
-    def excludes_type2(self, lemma: Callable[[], bool]) -> bool:
+    def excludes_type2(self, lemma: Callable[[], bool], quotient: Callable[[], bool] | None = None) -> bool:
         """Type 2, the tests that exclude most often first (the box is excluded if any holds,
         so the order changes only the cost): S > S_MAX by the natural enclosure (the duals'
         values) of the angles, the first field natural and mean-value (these exclude ~70 % of
@@ -323,7 +325,9 @@ class Linear:
             return True
         self.comp(0)
         assert self._dual[0] is not None
-        if not self._dual[0].v.contains(0) or self._mean_excludes(0) or lemma() or self.steep(None):
+        if not self._dual[0].v.contains(0) or (quotient is not None and quotient()):
+            return True
+        if self._mean_excludes(0) or lemma() or self.steep(None):
             return True
         self.comp(1)
         assert self._dual[1] is not None
