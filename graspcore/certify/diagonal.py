@@ -64,6 +64,13 @@ class DiagonalQuotient:
         if not MIN_WIDTH <= max(p1 - p0, q1 - q0) <= MAX_WIDTH:
             return False
         n = float(self.n)
+        lo, hi = q0 - p1, q1 - p0  # q − p over the box (to rounding: only chooses the turn)
+        if not (
+            (lo > -H_MAX - 1.0 and hi < H_MAX + 1.0)
+            or (lo + n > -H_MAX - 1.0 and hi + n < H_MAX + 1.0)
+            or (lo - n > -H_MAX - 1.0 and hi - n < H_MAX + 1.0)
+        ):
+            return False
         for k in (-1.0, 0.0, 1.0):
             s0, s1 = _shifted(q0, q1, k * n)
             if s0 - p1 > 0.0 and s1 - p0 <= H_MAX:

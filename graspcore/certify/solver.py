@@ -325,9 +325,9 @@ class Linear:
             return True
         self.comp(0)
         assert self._dual[0] is not None
-        if not self._dual[0].v.contains(0) or (quotient is not None and quotient()):
+        if not self._dual[0].v.contains(0) or self._mean_excludes(0) or lemma() or self.steep(None):
             return True
-        if self._mean_excludes(0) or lemma() or self.steep(None):
+        if quotient is not None and quotient():
             return True
         self.comp(1)
         assert self._dual[1] is not None
