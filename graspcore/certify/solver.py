@@ -4,7 +4,8 @@
 A box is a pair of float intervals of g in [g0, g0 + n] (the torus cut at g0, an offset no
 root of a symmetric shape sits on). Each box of each system is, in this order: excluded by
 range (0 outside a ball enclosure of a field), excluded for type 2 because S > S_MAX or the
-grasp is infeasible throughout, excluded by the diagonal lemma, proven to hold exactly one
+grasp is infeasible throughout, excluded by the diagonal lemmas (2s: also the quotient
+f1 / h⁴, :mod:`graspcore.certify.diagonal`), proven to hold exactly one
 root by the Krawczyk test (or none, when K(X) misses X), or bisected; a box still open at the
 subdivision limit is unknown, with its reason.
 """
@@ -318,8 +319,9 @@ class Linear:
         """Type 2, the tests that exclude most often first (the box is excluded if any holds,
         so the order changes only the cost): S > S_MAX by the natural enclosure (the duals'
         values) of the angles, the first field natural and mean-value (these exclude ~70 % of
-        the boxes), the diagonal lemma ``lemma``, S > S_MAX by the mean-value form; only then
-        the critical polynomial G (the dearest), natural and mean-value."""
+        the boxes), the diagonal lemma ``lemma``, S > S_MAX by the mean-value form, the 2s
+        diagonal quotient ``quotient`` (:mod:`graspcore.certify.diagonal`); only then the
+        critical polynomial G (the dearest), natural and mean-value."""
         xs, _ = self._angles()
         if _steep_of((xs[0].v, xs[1].v, xs[2].v, xs[3].v)):
             return True

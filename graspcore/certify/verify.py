@@ -369,6 +369,12 @@ class Verifier:
 def _quotient_part(v: Verifier, j: int, p0: float, p1: float, q0: float, q1: float) -> bool:
     """MATH.md's diagonal quotient on p in [p0, p1] (inside span j), q in [q0, q1], q > p:
     True when 0 lies outside its enclosure of Q = f1 / h⁴."""
+    quot = _quotient_enclosure(v, j, p0, p1, q0, q1)
+    return quot is not None and not quot.contains(0)
+
+
+def _quotient_enclosure(v: Verifier, j: int, p0: float, p1: float, q0: float, q1: float) -> arb | None:
+    """A ball holding Q = f1 / h⁴ over the box (None unless q > p throughout)."""
     cv = v.curve
     r = cv.jets(p0, p1, 2)
     (ax, ay), (bx, by) = r[1], r[2]
@@ -395,7 +401,7 @@ def _quotient_part(v: Verifier, j: int, p0: float, p1: float, q0: float, q1: flo
         c2y = c3y = csy = big[1]
     h = arb(q0).union(arb(q1)) - arb(p0).union(arb(p1))
     if not bool(h > 0):
-        return False
+        return None
     aa = ax * ax + ay * ay
     mx, my = bx / 2 + h * c3x / 6, by / 2 + h * c3y / 6
     bbx, bby = bx + h * c2x / 2, by + h * c2y / 2
@@ -404,8 +410,7 @@ def _quotient_part(v: Verifier, j: int, p0: float, p1: float, q0: float, q1: flo
     zr, zi = ax * bbx - ay * bby, -(ax * bby + ay * bbx)
     wr, wi = mx * mx - my * my, 2 * mx * my
     im = zr * wi + zi * wr
-    quot = -aa * (ax * csy - ay * csx) / 6 + 2 * (ax * mx + ay * my) * (ax * my - ay * mx) + 2 * aa * b_x_m + h * im
-    return not quot.contains(0)
+    return -aa * (ax * csy - ay * csx) / 6 + 2 * (ax * mx + ay * my) * (ax * my - ay * mx) + 2 * aa * b_x_m + h * im
 
 
 def _quotient_box(v: Verifier, p0: float, p1: float, q0: float, q1: float) -> bool:

@@ -14,7 +14,7 @@ from graspcore.analysis import analyze
 from graspcore.certify.balls import SplineBalls
 from graspcore.certify.diagonal import DiagonalQuotient
 from graspcore.certify.systems import system
-from graspcore.certify.verify import Verifier, verify
+from graspcore.certify.verify import Verifier, _quotient_enclosure, verify
 from graspcore.contour import Contour
 from graspcore.formats import load_contour
 
@@ -102,6 +102,10 @@ def test_excluded_between_the_ellipse_vertices_and_not_across_one_solver_and_ver
     ctx.prec = 128  # the verifier's precision
     try:
         assert ver._quotient_settles(between) and not ver._quotient_settles(across)
+        for p, q in ((20.3, 23.5), (5.7, 9.9), (61.2, 66.1)):  # its own Q at points is f1 / h^4
+            got = _quotient_enclosure(ver, int(p), p, p, q, q)
+            assert got is not None
+            assert got.overlaps(system("2s", balls.jets(p, p, 3), balls.jets(q % 64, q % 64, 3))[0] / arb(q - p) ** 4)
         # the fingers exchanged (q behind p) and read on the next turn of the torus
         assert ver._quotient_settles((23.1, 23.9, 20.1, 20.9))
         assert ver._quotient_settles((20.1, 20.9, 23.1 - 64.0, 23.9 - 64.0))
