@@ -31,6 +31,7 @@ from graspcore.certify.balls import SplineBalls, Vec, interval
 H_MAX = 8.0  # spans: the quotient is tried on boxes whose fingers are at most this far apart
 MIN_WIDTH = 2.0**-3  # spans: smaller boxes are left to the other tests (their lines carry roots)
 MAX_WIDTH = 2.0  # spans: larger boxes are bisected first (their enclosures hold 0)
+GIVE_UP = 6  # failures in a cell, with no success there, after which the test is skipped in it
 PARTS_MAX = 4  # a box whose first finger crosses more knots than this is left to bisection
 
 
@@ -49,6 +50,7 @@ class DiagonalQuotient:
         self.balls = balls
         self.n = balls.n
         self.cubic = balls.k == 3
+        self._record: dict[tuple[int, int], list[int]] = {}  # cell -> [held, failed]
         if self.cubic:
             # r‴ on span j: 6 × its cubic power coefficient (g derivatives, t = g − j)
             self.third = [(6 * cx[3], 6 * cy[3]) for cx, cy in balls.coef]
@@ -74,10 +76,24 @@ class DiagonalQuotient:
         for k in (-1.0, 0.0, 1.0):
             s0, s1 = _shifted(q0, q1, k * n)
             if s0 - p1 > 0.0 and s1 - p0 <= H_MAX:
-                return self._excludes(p0, p1, s0, s1, jets)
+                return self._tally(p0, p1, s0, s1, jets)
             if s0 - p1 >= -H_MAX and s1 - p0 < 0.0:  # finger 2 behind: f1 is symmetric, exchange them
-                return self._excludes(s0, s1, p0, p1, jets)
+                return self._tally(s0, s1, p0, p1, jets)
         return False
+
+    def _tally(self, p0: float, p1: float, q0: float, q1: float, jets: Any) -> bool:
+        """The test, skipped (a cost choice only: the box is then left to the other tests) in a
+        cell of (p's span, q − p in whole spans) where it has failed GIVE_UP times and never
+        held (near straight stretches, where κ′ ≈ 0 and Q's enclosure keeps 0)."""
+        key = (math.floor(p0) % self.n, math.floor(q0) - math.floor(p0))
+        got = self._record.get(key)
+        if got is not None and got[0] == 0 and got[1] >= GIVE_UP:
+            return False
+        ok = self._excludes(p0, p1, q0, q1, jets)
+        if got is None:
+            got = self._record[key] = [0, 0]
+        got[0 if ok else 1] += 1
+        return ok
 
     def _excludes(self, p0: float, p1: float, q0: float, q1: float, jets: Any) -> bool:
         j0, j1 = math.floor(p0), max(math.ceil(p1), math.floor(p0) + 1)
