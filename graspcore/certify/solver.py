@@ -4,7 +4,8 @@
 A box is a pair of float intervals of g in [g0, g0 + n] (the torus cut at g0, an offset no
 root of a symmetric shape sits on). Each box of each system is, in this order: excluded by
 range (0 outside a ball enclosure of a field), excluded for type 2 because S > S_MAX or the
-grasp is infeasible throughout, excluded by the diagonal lemma, proven to hold exactly one
+grasp is infeasible throughout, excluded by the diagonal lemmas (2s: also the quotient
+f1 / h⁴, :mod:`graspcore.certify.diagonal`), proven to hold exactly one
 root by the Krawczyk test (or none, when K(X) misses X), or bisected; a box still open at the
 subdivision limit is unknown, with its reason.
 """
@@ -19,6 +20,7 @@ from typing import Any
 from flint import arb
 
 from graspcore.certify.balls import SplineBalls, Vec, dual_jets, interval
+from graspcore.certify.diagonal import DiagonalQuotient
 from graspcore.certify.systems import angles, critical, cross, system
 
 S_MAX = 10.0  # type 2 points are seeds up to S = 10 (MATH.md); the type 2 search covers S <= S_MAX
@@ -60,6 +62,7 @@ class Solver:
         self.n = balls.n
         self._jets: dict[tuple[float, float], list[Vec]] = {}
         self._span2: dict[int, Vec] = {}
+        self.quotient = DiagonalQuotient(balls) if isinstance(balls, SplineBalls) else None
 
     def jets(self, lo: float, hi: float) -> list[Vec]:
         key = (lo, hi)
@@ -114,7 +117,11 @@ class Solver:
             if self._in_band(box):
                 return "band"
             lin = Linear(self, name, box)
-            if lin.excludes_type2(lambda: self._diagonal_lemma(name, box)):
+            quotient = self.quotient if name == "2s" else None
+            if lin.excludes_type2(
+                lambda: self._diagonal_lemma(name, box),
+                None if quotient is None else (lambda: quotient.excludes(box, self.jets)),
+            ):
                 return "excluded"
         if width <= KRAWCZYK_WIDTH:
             k = lin.krawczyk()
@@ -308,18 +315,21 @@ class Linear:
     def fm(self) -> tuple[arb, arb]:
         return (self.comp(0)[0], self.comp(1)[0])
 
-    def excludes_type2(self, lemma: Callable[[], bool]) -> bool:
+    def excludes_type2(self, lemma: Callable[[], bool], quotient: Callable[[], bool] | None = None) -> bool:
         """Type 2, the tests that exclude most often first (the box is excluded if any holds,
         so the order changes only the cost): S > S_MAX by the natural enclosure (the duals'
         values) of the angles, the first field natural and mean-value (these exclude ~70 % of
-        the boxes), the diagonal lemma ``lemma``, S > S_MAX by the mean-value form; only then
-        the critical polynomial G (the dearest), natural and mean-value."""
+        the boxes), the diagonal lemma ``lemma``, S > S_MAX by the mean-value form, the 2s
+        diagonal quotient ``quotient`` (:mod:`graspcore.certify.diagonal`); only then the
+        critical polynomial G (the dearest), natural and mean-value."""
         xs, _ = self._angles()
         if _steep_of((xs[0].v, xs[1].v, xs[2].v, xs[3].v)):
             return True
         self.comp(0)
         assert self._dual[0] is not None
         if not self._dual[0].v.contains(0) or self._mean_excludes(0) or lemma() or self.steep(None):
+            return True
+        if quotient is not None and quotient():
             return True
         self.comp(1)
         assert self._dual[1] is not None
