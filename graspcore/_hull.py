@@ -153,7 +153,16 @@ def support_table(pieces: FloatArray, samples: FloatArray) -> SupportTable:
     tab = np.asarray(pieces, dtype=np.float64)
     m = tab.shape[0]
     start, _ = _pc.end_points(tab)
-    pts = np.vstack([samples, start])
+    nc = _pc.poly_terms(tab)
+    kind = tab[:, _pc.KIND]
+    # a polygon's hull is that of its vertices: its samples (32 an edge, 50,000 on 1,600
+    # edges, most of the table's cost) lie on its edges and can only add round-off
+    straight = (
+        bool(np.all(kind == _pc.PieceKind.POLY))
+        and not np.any(tab[:, 3 : 1 + nc])
+        and not np.any(tab[:, 3 + nc : 1 + 2 * nc])
+    )
+    pts = start if straight else np.vstack([samples, start])
     hull = pts[convex_hull(pts)]
     hx, hy = hull[:, 0], hull[:, 1]  # per column: numpy's axis-0 reductions of (k, 2) are slow
     # a point is pruned only when it is inside by more than the rounding of the test
@@ -170,9 +179,7 @@ def support_table(pieces: FloatArray, samples: FloatArray) -> SupportTable:
     vang = np.arctan2(-edge[:, 0], edge[:, 1])  # outward normal (e_y, -e_x) of a CCW edge
     vang = vang[0] + np.mod(vang - vang[0], _TWO_PI)  # increasing around the hull (convex)
 
-    kind = tab[:, _pc.KIND]
     poly = np.flatnonzero(kind == _pc.PieceKind.POLY)
-    nc = _pc.poly_terms(tab)
     top = max(2, _pc._used_terms(tab))
     n = top - 1  # degree
     coef = np.stack([tab[poly, 1 : 1 + top], tab[poly, 1 + nc : 1 + nc + top]], axis=2)  # (p, n+1, 2)

@@ -126,15 +126,21 @@ def _flush_contacts(
     two contacts whose chord is closest to the plates' normal (S = 0 where the flush edges
     overlap across the chord)."""
     from graspcore.families import path_of
+    from graspcore.path import Line
 
-    verts = np.array([s.start for s in path_of(contour).segments])
+    # a line's start as its stored floats (Line.start builds an array: 1 µs an edge)
+    verts = np.array([s.p0 if type(s) is Line else s.start for s in path_of(contour).segments])
     tol = 1e-12 * contour.size
     perp = np.stack([-e[:, 1], e[:, 0]], axis=1)
-    along = verts @ e.T  # (k, m)
-    across = verts @ perp.T
+    # (k, m) by broadcasting, not a BLAS product (whose threads spin for a product this thin)
+    along = verts[:, 0, None] * e[None, :, 0] + verts[:, 1, None] * e[None, :, 1]
     on1 = along >= h1[None, :] - tol
     on2 = -along >= h2[None, :] - tol
-    for i in np.flatnonzero((on1.sum(axis=0) > 1) | (on2.sum(axis=0) > 1)):
+    flush = np.flatnonzero((on1.sum(axis=0) > 1) | (on2.sum(axis=0) > 1))
+    if flush.size == 0:
+        return
+    across = verts @ perp.T
+    for i in flush:
         # one side may touch no vertex (an arc's point): its exact point alone, added below
         a1, b1 = across[on1[:, i], i].min(initial=np.inf), across[on1[:, i], i].max(initial=-np.inf)
         a2, b2 = across[on2[:, i], i].min(initial=np.inf), across[on2[:, i], i].max(initial=-np.inf)
