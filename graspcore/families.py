@@ -1082,7 +1082,7 @@ def piecewise_seeds(
     diameter, so every such point lies on a continuum of them); anything on a
     family is dropped. On a convex contour every grasp is on the hull. Re-ranked.
     """
-    from graspcore.seeds import rank_seeds
+    from graspcore.seeds import _rank_order
 
     path = path_of(contour)
     m = len(path.segments)
@@ -1108,15 +1108,28 @@ def piecewise_seeds(
     new: list[Seed] = []
     new.extend(_family_seeds(contour, families, mu_static))
     new.extend(_point_seeds(contour, points, mu_static))
-    out = kept + new
-    if is_convex(contour):
-        out = [replace(sd, on_hull=True) for sd in out]
+    convex = is_convex(contour)
+    if convex:
+        kept = [replace(sd, on_hull=True) for sd in kept]
     notes = []
     if families:
         notes.append(
             f"{len(families)} families of type 1 grasps (parallel edges or concentric arcs), each reported once"
         )
-    return rank_seeds(out), tuple(notes)
+    # ranked as rank_seeds does; the new seeds were built here and are seen by no one yet, so
+    # their rank (and hull flag) is set in place, not by a copy of each (the kept ones are copied)
+    out = kept + new
+    ranked: list[Seed] = []
+    for r, i in enumerate(_rank_order(out)):
+        sd = out[i]
+        if i < len(kept):
+            ranked.append(frozen_instance(type(sd), **{**sd.__dict__, "rank": r}))
+        else:
+            sd.__dict__["rank"] = r
+            if convex:
+                sd.__dict__["on_hull"] = True
+            ranked.append(sd)
+    return tuple(ranked), tuple(notes)
 
 
 def _same_circle(a: Segment, b: Segment, tol: float) -> bool:
@@ -1135,26 +1148,18 @@ def _family_seeds(contour: Contour, families: list[Family], mu: float) -> list[S
     from graspcore.seeds import _make_seeds
 
     found = [("1", float(f.u_rep[0]), float(f.u_rep[1]), 0.0) for f in families]
-    reps = _make_seeds(contour, found, mu, [False] * len(found))
-    # _make_seeds orders by rank: match each back to its family by u, through a dict (a seed's
-    # u is its family's u_rep mod 1, bit for bit; the first in rank order wins a tie, as min did)
-    rep_u = np.array([sd.grasp.u for sd in reps])
-    by_u: dict[tuple[float, float], Seed] = {}
-    for sd, u in zip(reps, rep_u.tolist(), strict=True):
-        by_u.setdefault((u[0], u[1]), sd)
-    want = np.mod(np.array([f.u_rep for f in families], dtype=np.float64), 1.0)
     ends = contour.s_of_u(np.array([f.u_ends for f in families]).ravel()).reshape(-1, 2, 2)
-    chosen = []
-    for f, u in zip(families, want.tolist(), strict=True):
-        rep = by_u.get((u[0], u[1]))
-        if rep is None:  # not bit-identical: the nearest seed in u (never taken so far)
-            rep = reps[int(np.argmin(np.max(np.abs(rep_u - np.asarray(f.u_rep)), axis=1)))]
-        chosen.append(rep)
-    classes = _family_class(np.array([rep.spring_hessian for rep in chosen], dtype=np.float64).reshape(-1, 2, 2))
-    return [
-        _as_family_seed(rep, ends[k], f.kind, f.u_ends.copy(), None, classes[k])
-        for k, (f, rep) in enumerate(zip(families, chosen, strict=True))
+    # the representatives built as family seeds at once, in the families' order (each
+    # family's seed is the one at its u_rep; the class and the fields a family adds given)
+    extra: list[dict[str, object]] = [
+        {"extent": ends[k], "family_kind": f.kind, "u_ends": f.u_ends.copy(), "reachable_extent": None}
+        for k, f in enumerate(families)
     ]
+    reps = _make_seeds(contour, found, mu, [False] * len(found), ranked=False, cls=FamilySeed, extra=extra)
+    classes = _family_class(np.array([rep.spring_hessian for rep in reps], dtype=np.float64).reshape(-1, 2, 2))
+    for rep, cl in zip(reps, classes, strict=True):
+        rep.__dict__["stability"] = cl  # built just above, not yet seen by anyone
+    return list(reps)
 
 
 def _family_class(hessians: FloatArray) -> list[str]:

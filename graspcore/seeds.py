@@ -269,6 +269,13 @@ _KIND_ORDER = {"min": 1, "saddle": 2, "regular": 3}
 def rank_seeds(seeds: list[Seed]) -> tuple[Seed, ...]:
     """Most stable first: type 1 by the smaller finger safe range (larger first), then type 2
     minima by S (smaller first), then saddles and regular points by S."""
+    order = _rank_order(seeds)
+    # every field copied but the rank (dataclasses.replace would run __init__: 40 µs a seed)
+    return tuple(frozen_instance(type(seeds[i]), **{**seeds[i].__dict__, "rank": r}) for r, i in enumerate(order))
+
+
+def _rank_order(seeds: list[Seed]) -> list[int]:
+    """The indices of ``seeds`` in :func:`rank_seeds`' order."""
     # the keys: type 1 by score (computed at once, row by row: the same floats), then kind and S
     t1 = [sd.type == "1" for sd in seeds]
     held = [sd.safe_interval for sd, one in zip(seeds, t1, strict=True) if one]
@@ -277,16 +284,24 @@ def rank_seeds(seeds: list[Seed]) -> tuple[Seed, ...]:
         (0, -next(scores)) if one else (_KIND_ORDER[sd.kind], sd.grasp.friction)
         for sd, one in zip(seeds, t1, strict=True)
     ]
-    order = sorted(range(len(seeds)), key=keys.__getitem__)
-    # every field copied but the rank (dataclasses.replace would run __init__: 40 µs a seed)
-    return tuple(frozen_instance(type(seeds[i]), **{**seeds[i].__dict__, "rank": r}) for r, i in enumerate(order))
+    return sorted(range(len(seeds)), key=keys.__getitem__)
 
 
 def _make_seeds(
-    contour: Contour, found: list[tuple[str, float, float, float]], mu_static: float, isolated: list[bool]
+    contour: Contour,
+    found: list[tuple[str, float, float, float]],
+    mu_static: float,
+    isolated: list[bool],
+    ranked: bool = True,
+    cls: type[Seed] | None = None,
+    extra: list[dict[str, object]] | None = None,
 ) -> tuple[Seed, ...]:
     """Seeds from refined roots, batched: grasp, hull test, classification, the type 1 safe
-    intervals, and the rank (each seed is built once, in its final order)."""
+    intervals, and the rank (each seed is built once, in its final order).
+
+    ``ranked=False``: in the order of ``found``, every rank 0 (for a caller that ranks them
+    with others). ``cls``: a subclass of :class:`Seed` to build instead, ``extra[i]`` the
+    fields of seed i it adds or overrides (the caller gives every field the subclass adds)."""
     if not found:
         return ()
     u1 = np.array([f[1] for f in found])
@@ -303,12 +318,15 @@ def _make_seeds(
     is_type1 = np.array(types) == "1"
     if np.any(is_type1):
         intervals[is_type1] = safe_intervals(contour, u1[is_type1], u2[is_type1], mu_static)
-    # the keys of rank_seeds, with the scores computed at once
-    score = stability_scores(intervals).tolist()
-    keys = [
-        (0, -score[i]) if typ == "1" else (_KIND_ORDER[kinds[i]], grasps[i].friction) for i, typ in enumerate(types)
-    ]
-    order = sorted(range(len(found)), key=keys.__getitem__)
+    if ranked:
+        # the keys of rank_seeds, with the scores computed at once
+        score = stability_scores(intervals).tolist()
+        keys = [
+            (0, -score[i]) if typ == "1" else (_KIND_ORDER[kinds[i]], grasps[i].friction) for i, typ in enumerate(types)
+        ]
+        order = sorted(range(len(found)), key=keys.__getitem__)
+    else:
+        order = list(range(len(found)))  # in the order found, every rank 0
     hessians[~is_type1] = np.nan  # the spring Hessian is reported for type 1 only
     # the region area is reported for type 1 only (NaN otherwise, below)
     area = [region_area(g.det_j, mu_static) if t == "1" else 0.0 for g, t in zip(grasps, types, strict=True)]
@@ -317,23 +335,23 @@ def _make_seeds(
     for rank, i in enumerate(order):
         typ, _, _, r = found[i]
         t1 = typ == "1"
-        seeds.append(
-            frozen_instance(
-                Seed,
-                type=typ,
-                kind="min" if t1 else kinds[i],
-                grasp=grasps[i],
-                residual=r,
-                stability=classes[i] if t1 else None,
-                on_hull=hull[i],
-                safe_interval=intervals[i],
-                mu_static=mu_static,
-                region_area=area[i] if t1 else float("nan"),
-                rank=rank,
-                spring_hessian=hessians[i],
-                isolated=isolated[i],
-            )
+        fields: dict[str, object] = dict(
+            type=typ,
+            kind="min" if t1 else kinds[i],
+            grasp=grasps[i],
+            residual=r,
+            stability=classes[i] if t1 else None,
+            on_hull=hull[i],
+            safe_interval=intervals[i],
+            mu_static=mu_static,
+            region_area=area[i] if t1 else float("nan"),
+            rank=rank if ranked else 0,
+            spring_hessian=hessians[i],
+            isolated=isolated[i],
         )
+        if extra is not None:
+            fields.update(extra[i])
+        seeds.append(frozen_instance(Seed if cls is None else cls, **fields))
     return tuple(seeds)
 
 
