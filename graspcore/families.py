@@ -277,13 +277,14 @@ def _type1_elements(path: Path, corners: list[Corner]) -> FloatArray:
     el = np.zeros((m + len(corners), 8))
     el[:, 3] = _NORMAL_PAD
     size = path.size
-    lines = [i for i, s in enumerate(segs) if isinstance(s, Line)]
+    all_lines = path._all_lines
+    lines = list(range(m)) if all_lines else [i for i, s in enumerate(segs) if isinstance(s, Line)]
     if lines:
         ends = np.array([(*segs[i].p0, *segs[i].p1) for i in lines])  # type: ignore[union-attr]
         # the outward normal (t_y, -t_x) of a counter-clockwise path, as an angle
         el[lines, 1] = np.arctan2(-(ends[:, 2] - ends[:, 0]), ends[:, 3] - ends[:, 1])
         el[lines, 4:8] = ends
-    for i, s in enumerate(segs):
+    for i, s in enumerate(() if all_lines else segs):  # a polygon has no arc or Bézier row
         row = el[i]
         if isinstance(s, Arc):
             # the normal at angle θ is radial on a convex arc (dθ > 0), the reverse on a concave one
@@ -369,12 +370,13 @@ def _type1_of_pairs(
         u = (ij + t) / m  # (k, finger, [end 0, end 1, representative])
         u_ends = np.ascontiguousarray(u[:, :, :2].transpose(0, 2, 1))  # (k, end, finger)
         u_rep = np.ascontiguousarray(u[:, :, 2])
-        for r, (qq, i, j) in enumerate(zip(q.tolist(), sm[q, 0].tolist(), sm[q, 1].tolist(), strict=True)):
-            fam_at[qq] = [
-                frozen_instance(
-                    Family, kind="edges", pieces=(i, j), u_ends=u_ends[r], point_ends=pts[r], u_rep=u_rep[r]
-                )
-            ]
+        new = object.__new__
+        for qq, i, j, ue, pe, ur in zip(
+            q.tolist(), sm[q, 0].tolist(), sm[q, 1].tolist(), list(u_ends), list(pts), list(u_rep), strict=True
+        ):
+            fam = new(Family)  # a frozen dataclass filled from a dict literal (every field)
+            fam.__dict__.update({"kind": "edges", "pieces": (i, j), "u_ends": ue, "point_ends": pe, "u_rep": ur})
+            fam_at[qq] = [fam]
 
     def add_point(key, ua: float, ub: float, pa, na, pb, nb, ca: bool, cb: bool, ia: int, ib: int) -> None:  # type: ignore[no-untyped-def]
         if ua > ub:
@@ -451,6 +453,9 @@ def _type1_of_pairs(
         flags = np.ones((ka.size, 2), dtype=bool)
         arrays.append((keys, u, np.stack([cpt[ka], cpt[kb]], axis=1), np.stack([-d, d], axis=1), flags,
                        np.column_stack([cidx[ka], cidx[kb]])))  # fmt: skip
+    found = [p for _, p in recs]
+    key_rows = [np.array([k for k, _ in recs], dtype=np.intp).reshape(-1, 4)]
+    new = object.__new__
     for keys, u, pts, nrm, flags, pcs in arrays:
         swap = u[:, 0] > u[:, 1]  # finger A first (add_point's order)
         u[swap] = u[swap, ::-1]
@@ -458,18 +463,16 @@ def _type1_of_pairs(
         nrm[swap] = nrm[swap, ::-1]
         flags[swap] = flags[swap, ::-1]
         pcs[swap] = pcs[swap, ::-1]
-        rows = zip(map(tuple, keys.tolist()), flags.tolist(), pcs.tolist(), list(u), list(pts), list(nrm), strict=True)
-        recs.extend(
-            (
-                key,
-                frozen_instance(
-                    Type1Point, u=ur, points=pr, normals=nr, at_corner=(fl[0], fl[1]), pieces=(pc[0], pc[1])
-                ),
+        key_rows.append(keys.astype(np.intp))
+        for fl, pc, ur, pr, nr in zip(flags.tolist(), pcs.tolist(), list(u), list(pts), list(nrm), strict=True):
+            pt = new(Type1Point)  # a frozen dataclass filled from a dict literal (every field)
+            pt.__dict__.update(
+                {"u": ur, "points": pr, "normals": nr, "at_corner": (fl[0], fl[1]), "pieces": (pc[0], pc[1])}
             )
-            for key, fl, pc, ur, pr, nr in rows
-        )
-    recs.sort(key=lambda kr: kr[0])  # stable: a pair's points keep their order
-    return families, [p for _, p in recs]
+            found.append(pt)
+    # sorted by key (stable: a pair's points keep their order), as the list of (key, point) was
+    k = np.concatenate(key_rows)
+    return families, [found[i] for i in np.lexsort((k[:, 3], k[:, 2], k[:, 1], k[:, 0])).tolist()]
 
 
 def _on_families(path: Path, families: list[Family], pairs: FloatArray, tol: float) -> NDArray[np.bool_]:
@@ -1192,22 +1195,22 @@ def _point_seeds(contour: Contour, points: list[Type1Point], mu: float) -> list[
     if smooth:
         found = [("1", float(p.u[0]), float(p.u[1]), 0.0) for p in smooth]
         out.extend(_make_seeds(contour, found, mu, [True] * len(found)))
-    intervals = _corner_safe_intervals(contour, corner, mu)
     if not corner:
         return out
-    # the parameters, arc lengths, curvatures and hull flags of all corner grasps at once
-    # (each row is evaluated on its own: the values of one call per grasp)
-    u_all = np.mod(np.array([p.u for p in corner], dtype=np.float64), 1.0)
-    s_all = contour.s_of_u(u_all.ravel()).reshape(-1, 2)
-    k_all = contour.frame(u_all.ravel(), with_s=False, with_dkappa=False).kappa.reshape(-1, 2)
-    hull_all = contour.supports_at(
-        np.concatenate([p.points for p in corner]), np.concatenate([p.normals for p in corner])
-    ).reshape(-1, 2)
     # every grasp's arrays as rows of one array each (the values the per-grasp loop made)
     n = len(corner)
+    u_raw = np.array([p.u for p in corner], dtype=np.float64).reshape(n, 2)
     pts = np.array([p.points for p in corner], dtype=np.float64).reshape(n, 2, 2)
     nrm = np.array([p.normals for p in corner], dtype=np.float64).reshape(n, 2, 2)
-    at = np.array([p.at_corner for p in corner], dtype=bool).reshape(n, 2)
+    at_corner = [p.at_corner for p in corner]
+    at = np.array(at_corner, dtype=bool).reshape(n, 2)
+    intervals = _corner_safe_intervals(contour, corner, mu, (u_raw, pts, nrm, at))
+    # the parameters, arc lengths, curvatures and hull flags of all corner grasps at once
+    # (each row is evaluated on its own: the values of one call per grasp)
+    u_all = np.mod(u_raw, 1.0)
+    s_all = contour.s_of_u(u_all.ravel()).reshape(-1, 2)
+    k_all = contour.frame(u_all.ravel(), with_s=False, with_dkappa=False).kappa.reshape(-1, 2)
+    hull_all = contour.supports_at(pts.reshape(-1, 2), nrm.reshape(-1, 2)).reshape(-1, 2)
     d = pts[:, 1] - pts[:, 0]
     ell = np.hypot(d[:, 0], d[:, 1]).tolist()
     kappa = np.where(at, math.inf, k_all)
@@ -1216,40 +1219,45 @@ def _point_seeds(contour: Contour, points: list[Type1Point], mu: float) -> list[
     alpha = np.zeros((n, 2))
     nan4 = np.full((n, 3, 2, 2), np.nan)  # jacobian, centres, spring Hessian
     rows = zip(list(u_all), list(s_all), list(pts), list(nrm), list(kappa), list(alpha), list(nan4), strict=True)
+    new = object.__new__
     for ci, (u, s, pt, nr, kap, al, nans) in enumerate(rows):
-        grasp = frozen_instance(
-            Grasp,
-            u=u,
-            s=s,
-            points=pt,
-            normals=nr,
-            kappa=kap,
-            length=ell[ci],
-            alpha=al,
-            friction=0.0,
-            feasible=True,
-            jacobian=nans[0],
-            det_j=math.nan,
-            centres=nans[1],
+        # frozen dataclasses filled from dict literals (every field; no keyword packing)
+        grasp = new(Grasp)
+        grasp.__dict__.update(
+            {
+                "u": u,
+                "s": s,
+                "points": pt,
+                "normals": nr,
+                "kappa": kap,
+                "length": ell[ci],
+                "alpha": al,
+                "friction": 0.0,
+                "feasible": True,
+                "jacobian": nans[0],
+                "det_j": math.nan,
+                "centres": nans[1],
+            }
         )
-        out.append(
-            frozen_instance(
-                CornerSeed,
-                type="1",
-                kind="min",
-                grasp=grasp,
-                residual=0.0,
-                stability=classes[ci],
-                on_hull=hull[ci],
-                safe_interval=intervals[ci],
-                mu_static=mu,
-                region_area=math.nan,
-                rank=0,
-                spring_hessian=nans[2],
-                isolated=True,
-                at_corner=corner[ci].at_corner,
-            )
+        sd = new(CornerSeed)
+        sd.__dict__.update(
+            {
+                "type": "1",
+                "kind": "min",
+                "grasp": grasp,
+                "residual": 0.0,
+                "stability": classes[ci],
+                "on_hull": hull[ci],
+                "safe_interval": intervals[ci],
+                "mu_static": mu,
+                "region_area": math.nan,
+                "rank": 0,
+                "spring_hessian": nans[2],
+                "isolated": True,
+                "at_corner": at_corner[ci],
+            }
         )
+        out.append(sd)
     return out
 
 
@@ -1267,23 +1275,32 @@ def _corner_classes(d: FloatArray, normals: FloatArray, at_corner: NDArray[np.bo
     return ["unstable" if a else "stable" if b else "conditional" for a, b in zip(neg, pos, strict=True)]
 
 
-def _corner_safe_intervals(contour: Contour, points: list[Type1Point], mu: float) -> FloatArray:
+def _corner_safe_intervals(
+    contour: Contour,
+    points: list[Type1Point],
+    mu: float,
+    arrays: tuple[FloatArray, FloatArray, FloatArray, NDArray[np.bool_]] | None = None,
+) -> FloatArray:
     """Exact safe intervals (n, 2, 2) of grasps with a corner finger, each finger moved with the
     other fixed: a fixed corner finger keeps α = 0 while the chord stays in its cone (else the
     angle to the cone), a moved finger has the normal of the piece it moves onto. Marched piece
-    by piece to the first crossing of S = μ (:func:`graspcore.stability.safe_offsets`)."""
+    by piece to the first crossing of S = μ (:func:`graspcore.stability.safe_offsets`).
+    ``arrays``: the points' u (n, 2), points and normals (n, 2, 2) and at_corner (n, 2) if
+    the caller has them stacked."""
     from graspcore.stability import safe_offsets
 
     n = len(points)
     if n == 0:
         return np.zeros((0, 2, 2))
     m = contour.n_pieces
-    cones = {c.index: c for c in path_of(contour).corners if c.convex}
     # one problem per (grasp, moving finger, side), in that order
-    u = np.array([p.u for p in points], dtype=np.float64).reshape(n, 2)
-    pts = np.array([p.points for p in points], dtype=np.float64).reshape(n, 2, 2)
-    nrm = np.array([p.normals for p in points], dtype=np.float64).reshape(n, 2, 2)
-    at = np.array([p.at_corner for p in points], dtype=bool).reshape(n, 2)
+    if arrays is None:
+        u = np.array([p.u for p in points], dtype=np.float64).reshape(n, 2)
+        pts = np.array([p.points for p in points], dtype=np.float64).reshape(n, 2, 2)
+        nrm = np.array([p.normals for p in points], dtype=np.float64).reshape(n, 2, 2)
+        at = np.array([p.at_corner for p in points], dtype=bool).reshape(n, 2)
+    else:
+        u, pts, nrm, at = arrays
     g_idx = np.repeat(np.arange(n), 4)
     k_idx = np.tile(np.array([0, 0, 1, 1]), n)
     sign = np.tile(np.array([-1.0, 1.0, -1.0, 1.0]), n)
@@ -1294,9 +1311,16 @@ def _corner_safe_intervals(contour: Contour, points: list[Type1Point], mu: float
     on = np.flatnonzero(at[g_idx, 1 - k_idx])
     if on.size:
         # the fixed finger's corner: the piece starting there (u m is an integer to round-off)
-        at_piece = np.mod(np.rint(u[g_idx[on], 1 - k_idx[on]] * m).astype(np.intp), m).tolist()
-        fixed_n[on] = np.array([cones[c].normal_in for c in at_piece], dtype=np.float64)
-        cone[on] = [cones[c].turn for c in at_piece]
+        at_piece = np.mod(np.rint(u[g_idx[on], 1 - k_idx[on]] * m).astype(np.intp), m)
+        # the convex corners' cones as arrays, looked up by the piece index (the same floats)
+        convex = [c for c in path_of(contour).corners if c.convex]
+        where = np.full(m, -1, dtype=np.intp)
+        where[[c.index for c in convex]] = np.arange(len(convex))
+        row = where[at_piece]
+        if np.any(row < 0):
+            raise KeyError(int(at_piece[int(np.argmax(row < 0))]))  # not a convex corner (as the dict lookup was)
+        fixed_n[on] = np.array([c.normal_in for c in convex], dtype=np.float64).reshape(-1, 2)[row]
+        cone[on] = np.array([c.turn for c in convex], dtype=np.float64)[row]
     reach = safe_offsets(contour, start, sign, fixed, fixed_n, mu, fixed_cone=cone)
     out = np.zeros((n, 2, 2))
     out[g_idx, k_idx, (sign > 0).astype(int)] = sign * reach
