@@ -455,6 +455,11 @@ class Contour:
         step = _DENSE // 8
         u = np.asarray(self.dense_u[::step])
         pts = np.asarray(self.dense_points[::step])
+        if self._straight_edged:
+            # a polygon's hull vertices are among its vertices: those alone (any curve points
+            # give the prefilter's lower bound; 8 samples an edge were 12,700 to sort at 1,600)
+            u = np.arange(self.n_pieces) / self.n_pieces
+            pts, _ = _pieces.end_points(self.pieces)
         verts = convex_hull(pts)  # CCW
         uh, ph = u[verts], pts[verts]
         nrm = self.frame(uh, with_s=False, with_dkappa=False).n
@@ -463,6 +468,15 @@ class Contour:
         uh, ang, ph = np.roll(uh, -first), np.roll(ang, -first), np.roll(ph, -first, axis=0)
         ang = np.maximum.accumulate(np.unwrap(ang))
         return uh, ang, 1.0 / u.size, ph
+
+    @cached_property
+    def _straight_edged(self) -> bool:
+        """Every piece a straight line (a POLY row with no term beyond the linear one)."""
+        tab = np.asarray(self.pieces)
+        nc = _pieces.poly_terms(tab)
+        return bool(np.all(tab[:, _pieces.KIND] == _pieces.PieceKind.POLY)) and not (
+            np.any(tab[:, 3 : 1 + nc]) or np.any(tab[:, 3 + nc : 1 + 2 * nc])
+        )
 
     def _bracketing_hull_vertices(self, e: FloatArray) -> tuple[NDArray[np.intp], NDArray[np.intp]]:
         """For unit directions ``e`` (m, 2): the two sampled hull vertices whose normal angles

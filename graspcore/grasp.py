@@ -264,24 +264,28 @@ class GraspArrays:
             list(self.u), list(self.s), list(self.points), list(self.normals), list(self.kappa), list(self.alpha),
             list(self.jacobian), list(self.centres), strict=True,
         )  # fmt: skip
-        return [
-            frozen_instance(
-                Grasp,
-                u=u,
-                s=s,
-                points=pts,
-                normals=nrm,
-                kappa=kap,
-                length=lengths[i],
-                alpha=alpha,
-                friction=frictions[i],
-                feasible=feas[i],
-                jacobian=jac,
-                det_j=dets[i],
-                centres=ctr,
+        out = []
+        new = object.__new__
+        for i, (u, s, pts, nrm, kap, alpha, jac, ctr) in enumerate(rows):
+            g = new(Grasp)  # frozen_instance from a dict literal: no keyword packing (~1 µs less)
+            g.__dict__.update(
+                {
+                    "u": u,
+                    "s": s,
+                    "points": pts,
+                    "normals": nrm,
+                    "kappa": kap,
+                    "length": lengths[i],
+                    "alpha": alpha,
+                    "friction": frictions[i],
+                    "feasible": feas[i],
+                    "jacobian": jac,
+                    "det_j": dets[i],
+                    "centres": ctr,
+                }
             )
-            for i, (u, s, pts, nrm, kap, alpha, jac, ctr) in enumerate(rows)
-        ]
+            out.append(g)
+        return out
 
 
 def grasp_arrays(contour: Contour, u1: FloatArray, u2: FloatArray) -> GraspArrays:

@@ -351,7 +351,9 @@ def _make_seeds(
         )
         if extra is not None:
             fields.update(extra[i])
-        seeds.append(frozen_instance(Seed if cls is None else cls, **fields))
+        sd = object.__new__(Seed if cls is None else cls)  # frozen_instance without repacking the fields
+        sd.__dict__.update(fields)
+        seeds.append(sd)
     return tuple(seeds)
 
 
