@@ -248,3 +248,47 @@ def test_best_reachable_members_equals_one_family_at_a_time() -> None:
         assert np.array_equal(member.grasp.u, alone.grasp.u)
         assert np.array_equal(member.safe_range, alone.safe_range)
     assert best_reachable_members(contour, [], gripper) == []
+
+
+def _gear_polygon(chords: int = 2, teeth: int = 12) -> Path:
+    """A gear of square teeth, its tip (radius 1) and root (0.75) arcs as ``chords`` chords each, 5 cm."""
+    verts = []
+    pitch = 2 * math.pi / teeth
+    for t in range(teeth):
+        for r, a0 in ((1.0, t * pitch), (0.75, (t + 0.5) * pitch)):
+            ang = a0 + np.linspace(0.0, pitch / 2, chords + 1)
+            verts.extend(r * np.column_stack([np.cos(ang), np.sin(ang)]))
+    return Path.polygon(0.025 * np.array(verts))
+
+
+def test_polygon_seeds_come_ranked_with_exact_hull_flags() -> None:
+    """The polygon path builds each seed once (the family representatives as family seeds, the
+    ranks set in place): the ranks are the positions, rank_seeds keeps the order, each family
+    of exact_type1 is reported once with its extent in arc length, and every hull flag is the
+    support test against all vertices (the flags' prefilter reads the vertices alone)."""
+    from graspcore.analysis import analyze
+    from graspcore.families import CornerSeed
+    from graspcore.seeds import rank_seeds
+
+    path = _gear_polygon()
+    contour = path.to_contour()
+    seeds = analyze(contour, grid=64).seeds
+    assert [sd.rank for sd in seeds] == list(range(len(seeds)))
+    again = rank_seeds(list(seeds))
+    assert all(
+        a.grasp.u.tolist() == b.grasp.u.tolist() and type(a) is type(b) for a, b in zip(again, seeds, strict=True)
+    )
+    fams = [sd for sd in seeds if isinstance(sd, FamilySeed)]
+    assert len(fams) == len(exact_type1(path)[0]) > 0
+    for f in fams:
+        assert f.extent.tolist() == contour.s_of_u(f.u_ends.ravel()).reshape(2, 2).tolist()
+        trace = f.spring_hessian[0, 0] + f.spring_hessian[1, 1]
+        assert f.stability == ("stable" if trace > 0 else "unstable")
+    assert any(isinstance(sd, CornerSeed) for sd in seeds)
+    assert {sd.on_hull for sd in seeds} == {True, False}  # tips' grasps on the hull, roots' not
+    verts = np.array([s.p0 for s in path.segments])  # type: ignore[union-attr]
+    tol = 1e-9 * contour.size
+    for sd in seeds:
+        p, n = sd.grasp.points, sd.grasp.normals
+        support = np.max(n @ verts.T, axis=1)  # the exact support of a polygon: its best vertex
+        assert sd.on_hull == bool(np.all(np.einsum("ij,ij->i", n, p) >= support - tol))
