@@ -256,6 +256,7 @@ def exact_type1(path: Path) -> tuple[list[Family], list[Type1Point]]:
         list(zip(ia[smooth].tolist(), ib[smooth].tolist(), strict=True)),
         list(zip((ib[on_corner][cp] - m).tolist(), ia[on_corner][cp].tolist(), strict=True)),
         list(zip((ia[both] - m).tolist(), (ib[both] - m).tolist(), strict=True)),
+        el[:m],
     )
     tol = 1e3 * _POS_TOL * path.size
     kept = _dedupe(points, _POS_TOL * path.size)
@@ -328,12 +329,14 @@ def _type1_of_pairs(
     smooth: list[tuple[int, int]],
     corner_piece: list[tuple[int, int]],
     corner_corner: list[tuple[int, int]],
+    pieces_el: FloatArray | None = None,
 ) -> tuple[list[Family], list[Type1Point]]:
     """The families and the double normals (before de-duplication) of the given candidates:
     piece pairs ``(i, j)``, ``i <= j``; (corner, piece) pairs, corners as indices into
     ``corners``; corner pairs ``(k, l)``, k < l. Points come in the order of the lists (piece
     pairs, then corner by corner its pieces and the later corners): :func:`_dedupe` keeps the
-    first of two coincident ones.
+    first of two coincident ones. ``pieces_el``: the pieces' rows of :func:`_type1_elements`
+    if known (their lines' ends are read there).
 
     Line pairs, (corner, line) pairs and corner pairs, the bulk on polygons, are solved in the
     compiled kernels (``_polygon_c.line_families``, ``corner_line_points``, ``corner_pairs``:
@@ -347,10 +350,13 @@ def _type1_of_pairs(
     size = path.size
     tol = _POS_TOL * size
     centroid = _centroid(path)
-    is_line = np.array([isinstance(s, Line) for s in segs], dtype=bool)
+    all_lines = path._all_lines
+    is_line = np.ones(m, dtype=bool) if all_lines else np.array([isinstance(s, Line) for s in segs], dtype=bool)
     ends = np.full((m, 4), np.nan)
     li = np.flatnonzero(is_line)
-    if li.size:
+    if li.size and pieces_el is not None:
+        ends[li] = pieces_el[li, 4:8]  # the lines' (p0, p1), as _type1_elements stored them
+    elif li.size:
         ends[li] = np.array([(*segs[i].p0, *segs[i].p1) for i in li.tolist()])  # type: ignore[union-attr]
     # the families by their pair's position in `smooth` (a pair of concentric arcs may give two)
     fam_at: dict[int, list[Family]] = {}
