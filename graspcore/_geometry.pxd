@@ -275,3 +275,17 @@ cdef inline void system_fields(int system, int* fa, int* fb) noexcept nogil:
     else:
         fa[0] = F_ANTI_SYMMETRY
         fb[0] = F_CRITICAL
+
+
+cdef inline Py_ssize_t search_right(const double* a, Py_ssize_t n, double x) noexcept nogil:
+    """``numpy.searchsorted(a[:n], x, side="right")``: the number of entries ``<= x`` of the
+    sorted ``a`` (binary search; a NaN ``x`` gives 0, where numpy sorts NaN last: callers pass
+    numbers). The support table's sectors, the knot-side cells and u(s) all read it."""
+    cdef Py_ssize_t lo = 0, hi = n, mid
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if a[mid] <= x:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo

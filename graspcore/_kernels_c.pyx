@@ -16,7 +16,7 @@ from libcpp.vector cimport vector
 
 from graspcore._geometry cimport (
     Derivs, Frame, Pair, Table, constant_speed, critical, derivs_at, feasible, field, field_of, frame_at,
-    friction, locate, make_table, pair_of, set_contact, speed_at, symmetry, system_fields,
+    friction, locate, make_table, pair_of, search_right, set_contact, speed_at, symmetry, system_fields,
 )
 
 cnp.import_array()
@@ -1129,7 +1129,7 @@ def arc_length(table_t pieces, Py_ssize_t nq, dvec_t cum, dvec_t gl_x, dvec_t gl
 
 def param_of_arc_length(table_t pieces, Py_ssize_t nq, dvec_t cum, dvec_t gl_x, dvec_t gl_w, dvec_t s):
     cdef Table tb = make_table(pieces)
-    cdef Py_ssize_t m = s.shape[0], i, idx, lo, hi, mid, ncum = cum.shape[0]
+    cdef Py_ssize_t m = s.shape[0], i, idx, ncum = cum.shape[0]
     out_a = np.empty(m)
     cdef double[::1] out = out_a
     cdef double top = nextafter(1.0, 0.0), target, span, u, step
@@ -1137,16 +1137,7 @@ def param_of_arc_length(table_t pieces, Py_ssize_t nq, dvec_t cum, dvec_t gl_x, 
     with nogil:
         for i in range(m):
             target = s[i]
-            # searchsorted(cum, target, side="right") - 1
-            lo = 0
-            hi = ncum
-            while lo < hi:
-                mid = (lo + hi) // 2
-                if cum[mid] <= target:
-                    lo = mid + 1
-                else:
-                    hi = mid
-            idx = lo - 1
+            idx = search_right(&cum[0], ncum, target) - 1
             if idx < 0:
                 idx = 0
             if idx > nq - 1:

@@ -21,7 +21,7 @@ cimport numpy as cnp
 from libcpp.vector cimport vector
 from libc.math cimport INFINITY, NAN, atan2, copysign, fabs, floor, fmod, hypot, log, rint, sqrt
 
-from graspcore._geometry cimport Frame, Table, frame_at, make_table
+from graspcore._geometry cimport Frame, Table, frame_at, make_table, search_right
 
 cnp.import_array()
 
@@ -212,7 +212,7 @@ def strictly_inside(const double[:, ::1] hull, const double[::1] ang, const doub
     ``q_ang`` (k,) of the points ``q`` (k, 2), both ``arctan2`` about the same interior point
     (from numpy). The sector of each point (binary search), then its one edge's test. Returns
     (k,) bool."""
-    cdef Py_ssize_t h = hull.shape[0], k = q.shape[0], i, first = 0, lo, hi, mid, s, r0, r1
+    cdef Py_ssize_t h = hull.shape[0], k = q.shape[0], i, first = 0, s, r0, r1
     cdef double a0, a, ex, ey
     out_a = np.empty(k, dtype=np.bool_)
     rel_a = np.empty(h)
@@ -227,15 +227,7 @@ def strictly_inside(const double[:, ::1] hull, const double[::1] ang, const doub
             rel[i] = a0 + pymod(ang[(i + first) % h] - a0, TWO_PI)
         for i in range(k):
             a = a0 + pymod(q_ang[i] - a0, TWO_PI)
-            lo = 0
-            hi = h
-            while lo < hi:  # searchsorted, side "right"
-                mid = (lo + hi) // 2
-                if rel[mid] <= a:
-                    lo = mid + 1
-                else:
-                    hi = mid
-            s = lo - 1
+            s = search_right(&rel[0], h, a) - 1
             if s < 0:
                 s = 0
             elif s > h - 1:
@@ -388,15 +380,9 @@ cdef inline bint knot_across(const double[::1] nodes, Py_ssize_t m, double u, do
                              double* twin) noexcept nogil:
     """Whether the grid cell of u holds a knot j / m strictly inside, and the twin start on
     the knot's other side, ``knot_side`` from it (``seeds._knot_side_starts.across``)."""
-    cdef Py_ssize_t nn = nodes.shape[0], lo_i = 0, hi_i = nn, mid, cell
+    cdef Py_ssize_t nn = nodes.shape[0], cell
     cdef double uu = pymod(u, 1.0), lo, hi, knot, side
-    while lo_i < hi_i:  # searchsorted, side "right"
-        mid = (lo_i + hi_i) // 2
-        if nodes[mid] <= uu:
-            lo_i = mid + 1
-        else:
-            hi_i = mid
-    cell = lo_i - 1
+    cell = search_right(&nodes[0], nn, uu) - 1
     if cell < 0:
         cell += nn
     lo = nodes[cell]
