@@ -14,6 +14,9 @@ then feeds drag or slider input at a fixed rate for N seconds, exactly as the ca
   holds it (the slow lane, analysing in the helper process);
 - ``settle`` (drag): the last input → the worker idle, every view of the full-grid analysis
   (curves, seeds, jaw profile) published;
+- the exact squeeze orientations of the jaw plot (``graspcore.jaws.squeeze_orientations``, run by
+  the app on every analysis pass of a drag with plates): CPU ms on every built-in sample and every
+  CAD sample in ``samples/cad``, against the issue's 20 ms (``--squeeze N`` runs each, 0 skips);
 - the passes' own compute time (the app's ``pass_log``, wall ms): ``heat pass`` (each heat map
   while dragging, at the coarse grid, with the disc fingers' offset when it builds it) during the
   input stream, and ``settled analysis`` (the full-grid analysis once the pointer rests, its
@@ -25,7 +28,7 @@ then feeds drag or slider input at a fixed rate for N seconds, exactly as the ca
 the app's disc fingers on, and ends with a table of both side by side.
 
 Usage: ``python -m benchmarks.latency [--grid 128 256] [--coarse-grid 128] [--seconds 60] [--rate 20]
-[--mode drag slider] [--fingers point disc] [--settles 8] [--burst 1.0]``
+[--mode drag slider] [--fingers point disc] [--settles 8] [--burst 1.0] [--squeeze 5]``
 """
 
 from __future__ import annotations
@@ -366,6 +369,55 @@ def pass_costs(disc: bool, heat_grid: int = 128, settled_grid: int = 256, shapes
     return PassCosts(disc, heat_grid, settled_grid, a[:, 0], a[:, 1], a[:, 2], a[:, 3])
 
 
+SQUEEZE_BUDGET_MS = 20.0  # the issue's: the exact squeeze orientations on every pass of a drag
+
+
+@dataclass
+class SqueezeCost:
+    """CPU milliseconds of :func:`graspcore.jaws.squeeze_orientations` (the jaw plot's exact
+    stable and unstable orientations, computed by the app on every analysis pass of a drag with
+    plates: ``ClientApp._squeeze_of``) on one sample, each run on a fresh copy (cold caches, as
+    after a drag), ``time.process_time``."""
+
+    name: str
+    pieces: int
+    found: int
+    ms: np.ndarray
+
+    def line(self) -> str:
+        return (
+            f"  {self.name:24s} pieces {self.pieces:4d} | orientations {self.found:3d} | CPU median "
+            f"{_q(self.ms, 50):6.2f} ms max {float(np.max(self.ms)):6.2f} ms"
+        )
+
+
+def squeeze_costs(repeats: int = 5) -> list[SqueezeCost]:
+    """:class:`SqueezeCost` of every built-in sample (``samples/*.json``, as the app loads them)
+    and every CAD sample in ``samples/cad`` (read as the app's upload reads a file)."""
+    from dataclasses import replace
+
+    from app.samples import SAMPLES_DIR, load_samples
+    from graspcore.formats import parse_contour_report
+    from graspcore.jaws import squeeze_orientations
+
+    shapes = [(name, smp.contour) for name, smp in load_samples().items()]
+    cad = SAMPLES_DIR / "cad"
+    for path in sorted(cad.iterdir()) if cad.is_dir() else []:
+        if path.suffix.lower() in (".dxf", ".svg", ".csv"):
+            shapes.append((f"cad/{path.name}", parse_contour_report(path.read_bytes(), path.name, exact="auto")[0]))
+    out = []
+    for name, contour in shapes:
+        found = len(squeeze_orientations(replace(contour)))  # warm-up: imports, first-call costs
+        ms = []
+        for _ in range(max(1, repeats)):
+            c = replace(contour)
+            t0 = time.process_time()
+            squeeze_orientations(c)
+            ms.append((time.process_time() - t0) * 1e3)
+        out.append(SqueezeCost(name, contour.n_pieces, found, np.array(ms)))
+    return out
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     p = argparse.ArgumentParser(prog="python -m benchmarks.latency", description=(__doc__ or "").split("\n\n")[0])
     p.add_argument("--grid", type=int, nargs="+", default=[128, 256])
@@ -385,8 +437,19 @@ def main(argv: Sequence[str] | None = None) -> int:
     p.add_argument("--settles", type=int, default=8, help="extra short drags, each released, for the settled analysis")
     p.add_argument("--burst", type=float, default=1.0, help="seconds of input in each of those drags")
     p.add_argument("--shapes", type=int, default=20, help="drag shapes of the CPU pass costs (0: skip them)")
+    p.add_argument("--squeeze", type=int, default=5, help="runs per sample of the squeeze orientations (0: skip)")
     args = p.parse_args(argv)
     fingers = ["disc"] if args.disc_fingers else args.fingers
+    if args.squeeze > 0:
+        costs = squeeze_costs(args.squeeze)
+        worst = max(float(np.max(c.ms)) for c in costs)
+        print(
+            f"exact squeeze orientations (the jaw plot, every pass of a drag with plates), CPU per sample "
+            f"(budget <= {SQUEEZE_BUDGET_MS:g} ms): worst {worst:.2f} ms"
+            + (" (over budget)" if worst > SQUEEZE_BUDGET_MS else "")
+        )
+        for c in costs:
+            print(c.line(), flush=True)
     if args.shapes > 0:
         print("CPU per pass, in this process (budgets: heat pass <= 3 ms at 128, settled <= 15 ms at 256, disc +5 ms)")
         for kind in fingers:
