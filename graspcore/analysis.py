@@ -121,7 +121,10 @@ def seed_nodes(contour: Contour, n: int | None = None) -> FloatArray:
     )
     # greedy merge: a uniform node always starts a cell; a fine interval that would take the
     # current cell past either limit starts a new one (only cells over a limit need the walk)
-    is_base = np.isin(left, np.mod(base, 1.0))
+    # np.isin(left, base mod 1) by binary search in the sorted base (isin sorts both: 10x slower)
+    bs = np.sort(np.mod(base, 1.0))
+    at = np.minimum(np.searchsorted(bs, left), bs.size - 1)
+    is_base = bs[at] == left
     keep = is_base.copy()
     starts = np.flatnonzero(is_base)
     over = (np.add.reduceat(turn, starts) > _MAX_TURN) | (np.add.reduceat(vary, starts) > _MAX_LOG_KAPPA)

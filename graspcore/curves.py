@@ -690,7 +690,8 @@ def _zero_set(
     )
     # a line through a grid node crosses both edges there at the node: one point, not two
     repeat = np.zeros(points.shape[0], dtype=bool)
-    repeat[1:] = np.all(points[1:] == points[:-1], axis=1)
+    # per column: numpy's axis-1 all() of an (m, 2) comparison costs more than the tracing's assembly
+    repeat[1:] = (points[1:, 0] == points[:-1, 0]) & (points[1:, 1] == points[:-1, 1])
     repeat[starts] = False
     if repeat.any():
         before = np.concatenate([[0], np.cumsum(repeat)])
