@@ -9,7 +9,8 @@ were hundreds of small numpy calls, in one pass each.
   construction (``_hull.support_table``), after numpy's angles;
 - :func:`split_intervals`: the bisection of the seed grid's intervals by tangent turn and
   log-curvature change (``analysis.seed_nodes``), every interval to its leaves in one pass;
-- :func:`knot_side_starts`: the extra Newton starts across the knots (``seeds._knot_side_starts``).
+- :func:`knot_side_starts`: the extra Newton starts across the knots (``seeds._knot_side_starts``);
+- :func:`merge_cells`: the greedy merge of those leaves into the seed grid's cells.
 
 Division and NaN follow IEEE (the build keeps ``-ffp-contract=off`` and no fast-math), as
 numpy's elementwise operations do.
@@ -438,3 +439,27 @@ def knot_side_starts(const double[::1] nodes, Py_ssize_t m, const double[::1] u1
                 p2[c] = tw[i, 1]
                 c += 1
     return p1_a, p2_a
+
+
+# ---------------------------------------------------------------------------- seed-grid cells
+def merge_cells(const double[::1] turn, const double[::1] vary, const Py_ssize_t[::1] lo, const Py_ssize_t[::1] hi,
+                double max_turn, double max_vary, cnp.npy_bool[::1] keep):
+    """``analysis.seed_nodes``' greedy merge, in place: in each run ``lo[r] .. hi[r] - 1`` of
+    fine intervals (a uniform cell over a limit), an interval that would take the current cell
+    past either limit (its summed ``turn`` or ``vary``) starts a new one (``keep`` True there);
+    the same sums in the same order as the Python loop it replaced, so the same cells."""
+    cdef Py_ssize_t r, i
+    cdef double acc_turn, acc_vary, t_i, v_i
+    with nogil:
+        for r in range(lo.shape[0]):
+            acc_turn = 0.0
+            acc_vary = 0.0
+            for i in range(lo[r], hi[r]):
+                t_i = turn[i]
+                v_i = vary[i]
+                if i > lo[r] and (acc_turn + t_i > max_turn or acc_vary + v_i > max_vary):
+                    keep[i] = True
+                    acc_turn = 0.0
+                    acc_vary = 0.0
+                acc_turn += t_i
+                acc_vary += v_i

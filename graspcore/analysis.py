@@ -129,15 +129,12 @@ def seed_nodes(contour: Contour, n: int | None = None) -> FloatArray:
     starts = np.flatnonzero(is_base)
     over = (np.add.reduceat(turn, starts) > _MAX_TURN) | (np.add.reduceat(vary, starts) > _MAX_LOG_KAPPA)
     ends = np.append(starts[1:], left.size)
-    for lo, hi in zip(starts[over].tolist(), ends[over].tolist(), strict=True):
-        acc_turn = acc_vary = 0.0
-        for i in range(lo, hi):
-            t_i, v_i = float(turn[i]), float(vary[i])
-            if i > lo and (acc_turn + t_i > _MAX_TURN or acc_vary + v_i > _MAX_LOG_KAPPA):
-                keep[i] = True
-                acc_turn = acc_vary = 0.0
-            acc_turn += t_i
-            acc_vary += v_i
+    # compiled: the per-interval walk was a Python loop over thousands of leaves
+    _smooth_c.merge_cells(
+        np.ascontiguousarray(turn, dtype=np.float64), np.ascontiguousarray(vary, dtype=np.float64),
+        np.ascontiguousarray(starts[over], dtype=np.intp), np.ascontiguousarray(ends[over], dtype=np.intp),
+        _MAX_TURN, _MAX_LOG_KAPPA, keep,
+    )  # fmt: skip
     return left[keep]
 
 

@@ -115,6 +115,37 @@ def test_compiled_bisection_is_the_numpy_level_loop(name: str) -> None:
         assert an.seed_nodes(c).size > n  # refined at the bend
 
 
+def _merge_reference(turn, vary, lo, hi, max_turn, max_vary, keep):  # type: ignore[no-untyped-def]
+    """The Python loop of ``analysis.seed_nodes``' greedy merge before it was compiled."""
+    keep = keep.copy()
+    for a, b in zip(lo.tolist(), hi.tolist(), strict=True):
+        acc_turn = acc_vary = 0.0
+        for i in range(a, b):
+            t_i, v_i = float(turn[i]), float(vary[i])
+            if i > a and (acc_turn + t_i > max_turn or acc_vary + v_i > max_vary):
+                keep[i] = True
+                acc_turn = acc_vary = 0.0
+            acc_turn += t_i
+            acc_vary += v_i
+    return keep
+
+
+def test_compiled_cell_merge_is_the_python_loop() -> None:
+    # random leaves (limits crossed often, ties at the limits) and the tight kidney's own
+    rng = np.random.default_rng(5)
+    turn = rng.choice([0.0, 0.25, 0.5, 1.0 / 0.8, 0.7], 4000) * rng.uniform(0.5, 1.0, 4000) ** rng.integers(0, 2, 4000)
+    vary = rng.uniform(0.0, 0.6, 4000)
+    cut = np.sort(rng.choice(np.arange(1, 4000), 300, replace=False))
+    lo, hi = np.append(0, cut), np.append(cut, 4000)
+    keep = rng.uniform(size=4000) < 0.05
+    got = keep.copy()
+    _smooth_c.merge_cells(turn, vary, lo[::2].copy(), hi[::2].copy(), an._MAX_TURN, an._MAX_LOG_KAPPA, got)
+    want = _merge_reference(turn, vary, lo[::2], hi[::2], an._MAX_TURN, an._MAX_LOG_KAPPA, keep)
+    assert want.sum() > keep.sum() + 100  # the walk did split cells
+    np.testing.assert_array_equal(got, want)
+    assert an.seed_nodes(_tight_kidney()).size > an.seed_grid_size(_tight_kidney())  # and the real bend's cells
+
+
 def _knot_side_reference(grid: GridFields, u1, u2, r1, r2, res, step):  # type: ignore[no-untyped-def]
     """The numpy ``seeds._knot_side_starts`` before it was compiled."""
     m = grid.contour.n_pieces
