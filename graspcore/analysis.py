@@ -165,7 +165,12 @@ def _speed_dip_minima(contour: Contour) -> FloatArray:
 def _find_speed_dips(contour: Contour) -> FloatArray:
     u = np.asarray(contour.dense_u)
     sp = contour.dense_frames[:, 5]
-    dips = np.flatnonzero((sp <= np.roll(sp, 1)) & (sp <= np.roll(sp, -1)) & (sp < 0.5 * np.median(sp)))
+    # local minima of the periodic samples (np.roll's neighbours, by slices: the same tests)
+    low = np.empty(sp.size, dtype=np.bool_)
+    low[1:-1] = (sp[1:-1] <= sp[:-2]) & (sp[1:-1] <= sp[2:])
+    low[0] = (sp[0] <= sp[-1]) & (sp[0] <= sp[1 % sp.size])
+    low[-1] = (sp[-1] <= sp[-2]) & (sp[-1] <= sp[0])
+    dips = np.flatnonzero(low & (sp < 0.5 * np.median(sp)))
     if dips.size == 0:
         return np.zeros(0)
     h = 1.0 / u.size

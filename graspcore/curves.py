@@ -255,6 +255,7 @@ def curve_sets(grid: GridFields) -> CurveSets:
     node_frame = np.stack([fr.r[:, 0], fr.r[:, 1], fr.t[:, 0], fr.t[:, 1], fr.kappa], axis=1)
     pieces: dict[str, tuple[FloatArray, ...]] = {}
     worst = 0.0
+    band = critical_band(contour)
     for name in CURVE_FIELDS:
         hole = None
         if wall is not None and run is not None:
@@ -269,16 +270,24 @@ def curve_sets(grid: GridFields) -> CurveSets:
                 node = flat[:, None] & flat[None, :]
                 corner = node | np.roll(node, -1, axis=0)
                 hole |= corner | np.roll(corner, -1, axis=1)
-        polys, res = _zero_set(grid, name, node_frame, hole)
+        points, first, last, res = _zero_set_runs(grid, name, node_frame, hole)
+        worst = max(worst, res)
+        if name == "critical" and name not in pairs:
+            # the diagonal band straight from the runs (the same pieces as cutting them out,
+            # laying them end to end and cutting again)
+            if first.size:
+                at = np.repeat(first - (np.cumsum(last - first) - (last - first)), last - first)
+                points = points[at + np.arange(at.size)]
+            pieces[name] = _outside_band_runs(points, last - first, contour.perimeter, band)
+            continue
+        polys = tuple(points[a:b] for a, b in zip(first.tolist(), last.tolist(), strict=True))
         if name in pairs:
             polys = _off_blocks(polys, pairs[name], contour, starts)
-        pieces[name] = polys
-        worst = max(worst, res)
-    band = critical_band(contour)
+        pieces[name] = polys if name != "critical" else _outside_band(polys, contour.perimeter, band)
     return CurveSets(
         symmetry=pieces["symmetry"],
         anti_symmetry=pieces["anti_symmetry"],
-        critical=_outside_band(pieces["critical"], contour.perimeter, band),
+        critical=pieces["critical"],
         traced_residual=worst,
         degenerate=degenerate_blocks(contour, (starts, pairs)) if pairs else (),
         diagonal_band=band,
@@ -656,10 +665,20 @@ def _outside_band(pieces: tuple[FloatArray, ...], perimeter: float, band: float)
     if not pieces:
         return ()
     pts = np.concatenate(pieces)
+    lens = np.fromiter((p.shape[0] for p in pieces), dtype=np.intp, count=len(pieces))
+    return _outside_band_runs(pts, lens, perimeter, band)
+
+
+def _outside_band_runs(
+    pts: FloatArray, lens: NDArray[np.intp], perimeter: float, band: float
+) -> tuple[FloatArray, ...]:
+    """:func:`_outside_band` of the pieces laid end to end in ``pts`` (lengths ``lens``, each
+    at least 1), as views of ``pts`` (made read-only)."""
+    if lens.size == 0:
+        return ()
     pts.flags.writeable = False
     d = np.abs(pts[:, 0] - pts[:, 1])
     keep = np.minimum(d, perimeter - d) >= band
-    lens = np.fromiter((p.shape[0] for p in pieces), dtype=np.intp, count=len(pieces))
     new = np.zeros(pts.shape[0] + 1, dtype=bool)
     new[np.cumsum(lens) - lens] = True
     new[-1] = True
@@ -675,6 +694,17 @@ def _outside_band(pieces: tuple[FloatArray, ...], perimeter: float, band: float)
 def _zero_set(
     grid: GridFields, name: str, node_frame: FloatArray, hole: NDArray[np.bool_] | None = None
 ) -> tuple[tuple[FloatArray, ...], float]:
+    """The zero set of curve set ``name``: its polylines (views of one read-only array), and
+    the largest residual of their points."""
+    points, starts, ends, worst = _zero_set_runs(grid, name, node_frame, hole)
+    return tuple(points[a:b] for a, b in zip(starts.tolist(), ends.tolist(), strict=True)), worst
+
+
+def _zero_set_runs(
+    grid: GridFields, name: str, node_frame: FloatArray, hole: NDArray[np.bool_] | None = None
+) -> tuple[FloatArray, NDArray[np.intp], NDArray[np.intp], float]:
+    """:func:`_zero_set` before its polylines are cut out: the points (m, 2), read-only, and
+    each polyline's start and end (exclusive), at least two points each."""
     contour = grid.contour
     fr = grid.frame
     traced = _kernels.zero_set_lines(
@@ -683,7 +713,7 @@ def _zero_set(
         np.ascontiguousarray(fr.u), node_frame, _DIAGONAL_BAND_CELLS, hole,
     )  # fmt: skip
     if traced.u.size == 0:
-        return (), 0.0
+        return np.zeros((0, 2)), np.zeros(0, dtype=np.intp), np.zeros(0, dtype=np.intp), 0.0
     band = _DIAGONAL_BAND_CELLS * contour.perimeter / grid.n
     points, starts, ends, worst = _kernels.assemble_curve(
         traced, np.ascontiguousarray(fr.s), contour.perimeter, band, contour.arc_kernel_args
@@ -699,7 +729,7 @@ def _zero_set(
         ok = ends - starts >= 2
         starts, ends = starts[ok], ends[ok]
     points.flags.writeable = False
-    return tuple(points[a:b] for a, b in zip(starts.tolist(), ends.tolist(), strict=True)), float(worst)
+    return points, starts, ends, float(worst)
 
 
 def zero_set_residual(contour: Contour, name: str, points_s: FloatArray) -> FloatArray:

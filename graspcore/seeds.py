@@ -9,6 +9,7 @@ capped); unordered pairs are reported once, with u1 < u2.
 
 from __future__ import annotations
 
+import weakref
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -452,10 +453,8 @@ def _newton_local(
     bend), grouped by powers of two, and both results returned (the roots are de-duplicated
     later)."""
     out = _newton(grid.contour, typ, u1, u2, max_step=step, iterations=8)
-    s = np.asarray(grid.frame.s)
-    length = np.diff(np.append(s, s[0] + grid.contour.perimeter))
-    short = length < 0.5 * float(np.max(length))
-    if not np.any(short) or u1.size == 0:
+    short = _short_cells(grid)
+    if short is None or u1.size == 0:
         return out
     u_nodes = np.asarray(grid.frame.u)
     width = np.diff(np.append(u_nodes, 1.0 + u_nodes[0]))
@@ -470,6 +469,22 @@ def _newton_local(
         at = np.flatnonzero((local < step) & (group == g))
         parts.append(_newton(grid.contour, typ, u1[at], u2[at], max_step=float(2.0**g), iterations=8))
     return tuple(np.concatenate([p[k] for p in parts]) for k in range(3))  # type: ignore[return-value]
+
+
+# per grid: its short cells (read by every seed system's Newton runs, up to six per analysis)
+_SHORT: weakref.WeakKeyDictionary[GridFields, NDArray[np.bool_] | None] = weakref.WeakKeyDictionary()
+
+
+def _short_cells(grid: GridFields) -> NDArray[np.bool_] | None:
+    """Which cells of ``grid`` are shorter than half its longest (arc length), or None if none is."""
+    if grid in _SHORT:
+        return _SHORT[grid]
+    s = np.asarray(grid.frame.s)
+    length = np.diff(np.append(s, s[0] + grid.contour.perimeter))
+    short = length < 0.5 * float(np.max(length))
+    got = short if np.any(short) else None
+    _SHORT[grid] = got
+    return got
 
 
 def _unique_roots(u1: FloatArray, u2: FloatArray) -> tuple[FloatArray, FloatArray]:
