@@ -286,21 +286,29 @@ def cell_keys(const double[:, ::1] z, const cnp.npy_bool[:, ::1] hole):
     cdef Py_ssize_t n = z.shape[0], i, j, i1, j1, count = 0
     cdef bint has_hole = hole.shape[0] > 0
     keys_a = np.empty((n, n), dtype=np.uint8)
-    cdef cnp.uint8_t[:, ::1] keys = keys_a
-    cdef cnp.uint8_t case
+    above_a = np.empty((n, n), dtype=np.uint8)
+    cdef cnp.uint8_t[:, ::1] keys = keys_a, above = above_a
+    cdef cnp.uint8_t case, k
     cdef bint centre_above
     with nogil:
+        # each node's sign once (z > 0: NaN is not above), then the keys from four of them,
+        # in branch-free rows the compiler vectorizes (the wrapped last column apart)
+        for i in range(n):
+            for j in range(n):
+                above[i, j] = 1 if z[i, j] > 0 else 0
         for i in range(n):
             i1 = i + 1 if i + 1 < n else 0
+            for j in range(n - 1):
+                keys[i, j] = above[i, j] | (above[i, j + 1] << 1) | (above[i1, j + 1] << 2) | (above[i1, j] << 3)
+            j = n - 1
+            keys[i, j] = above[i, j] | (above[i, 0] << 1) | (above[i1, 0] << 2) | (above[i1, j] << 3)
+            if has_hole:
+                for j in range(n):
+                    if hole[i, j]:
+                        keys[i, j] = 0
             for j in range(n):
-                j1 = j + 1 if j + 1 < n else 0
-                if has_hole and hole[i, j]:
-                    keys[i, j] = 0
-                    continue
-                keys[i, j] = ((1 if z[i, j] > 0 else 0) | (2 if z[i, j1] > 0 else 0)
-                              | (4 if z[i1, j1] > 0 else 0) | (8 if z[i1, j] > 0 else 0))
-                if keys[i, j] != 0 and keys[i, j] != 15:
-                    count += 1
+                k = keys[i, j]
+                count += (k != 0) & (k != 15)
     rows_a = np.empty(count, dtype=np.int32)
     cols_a = np.empty(count, dtype=np.int32)
     cdef cnp.int32_t[::1] rows = rows_a, cols = cols_a

@@ -496,3 +496,31 @@ def test_holes_end_lines_as_the_seams_do() -> None:
         for end in (ours[a], ours[b - 1]):
             if ours[a] != ours[b - 1]:  # an open line ends where a side has no open cell
                 assert not all(open_cell(c) for c in cells(end))
+
+
+def test_cell_keys_are_the_marching_squares_cases() -> None:
+    """``cell_keys`` against numpy: every cell's case from its four corners (z > 0, NaN not
+    above), holes 0, the crossed cells in row-major order, saddles split by the cell mean."""
+    from graspcore import _kernels_c
+
+    rng = np.random.default_rng(11)
+    for n, with_hole in ((37, False), (64, True)):
+        z = rng.normal(size=(n, n))
+        z[rng.uniform(size=z.shape) < 0.1] = 0.0  # exact zeros are not above
+        z[3, 4] = np.nan
+        hole = rng.uniform(size=(n, n)) < 0.2 if with_hole else np.zeros((0, 0), dtype=np.bool_)
+        keys, rows, cols = _kernels_c.cell_keys(z, hole)
+        right, down = np.roll(z, -1, axis=1), np.roll(z, -1, axis=0)
+        diag = np.roll(down, -1, axis=1)
+        case = ((z > 0) * 1 | (right > 0) * 2 | (diag > 0) * 4 | (down > 0) * 8).astype(np.uint8)
+        if with_hole:
+            case[hole] = 0
+        crossed = (case != 0) & (case != 15)
+        want_rows, want_cols = np.nonzero(crossed)
+        centre_above = z + right + diag + down > 0  # the kernel's order of the sum
+        saddle = ((case == 5) | (case == 10)) & (centre_above == (case == 5))
+        want = np.where(saddle, case | 16, case)
+        np.testing.assert_array_equal(keys, want)
+        np.testing.assert_array_equal(rows, want_rows.astype(np.int32))
+        np.testing.assert_array_equal(cols, want_cols.astype(np.int32))
+        assert np.any(saddle) and np.any(crossed)
