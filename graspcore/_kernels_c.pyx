@@ -16,7 +16,7 @@ from libcpp.vector cimport vector
 
 from graspcore._geometry cimport (
     Derivs, Frame, Pair, Table, constant_speed, critical, derivs_at, feasible, field, field_of, frame_at,
-    friction, locate, make_table, pair_of, set_contact, speed_at, symmetry, system_fields,
+    friction, locate, make_table, pair_of, search_right, set_contact, speed_at, symmetry, system_fields,
 )
 
 cnp.import_array()
@@ -286,21 +286,29 @@ def cell_keys(const double[:, ::1] z, const cnp.npy_bool[:, ::1] hole):
     cdef Py_ssize_t n = z.shape[0], i, j, i1, j1, count = 0
     cdef bint has_hole = hole.shape[0] > 0
     keys_a = np.empty((n, n), dtype=np.uint8)
-    cdef cnp.uint8_t[:, ::1] keys = keys_a
-    cdef cnp.uint8_t case
+    above_a = np.empty((n, n), dtype=np.uint8)
+    cdef cnp.uint8_t[:, ::1] keys = keys_a, above = above_a
+    cdef cnp.uint8_t case, k
     cdef bint centre_above
     with nogil:
+        # each node's sign once (z > 0: NaN is not above), then the keys from four of them,
+        # in branch-free rows the compiler vectorizes (the wrapped last column apart)
+        for i in range(n):
+            for j in range(n):
+                above[i, j] = 1 if z[i, j] > 0 else 0
         for i in range(n):
             i1 = i + 1 if i + 1 < n else 0
+            for j in range(n - 1):
+                keys[i, j] = above[i, j] | (above[i, j + 1] << 1) | (above[i1, j + 1] << 2) | (above[i1, j] << 3)
+            j = n - 1
+            keys[i, j] = above[i, j] | (above[i, 0] << 1) | (above[i1, 0] << 2) | (above[i1, j] << 3)
+            if has_hole:
+                for j in range(n):
+                    if hole[i, j]:
+                        keys[i, j] = 0
             for j in range(n):
-                j1 = j + 1 if j + 1 < n else 0
-                if has_hole and hole[i, j]:
-                    keys[i, j] = 0
-                    continue
-                keys[i, j] = ((1 if z[i, j] > 0 else 0) | (2 if z[i, j1] > 0 else 0)
-                              | (4 if z[i1, j1] > 0 else 0) | (8 if z[i1, j] > 0 else 0))
-                if keys[i, j] != 0 and keys[i, j] != 15:
-                    count += 1
+                k = keys[i, j]
+                count += (k != 0) & (k != 15)
     rows_a = np.empty(count, dtype=np.int32)
     cols_a = np.empty(count, dtype=np.int32)
     cdef cnp.int32_t[::1] rows = rows_a, cols = cols_a
@@ -1129,7 +1137,7 @@ def arc_length(table_t pieces, Py_ssize_t nq, dvec_t cum, dvec_t gl_x, dvec_t gl
 
 def param_of_arc_length(table_t pieces, Py_ssize_t nq, dvec_t cum, dvec_t gl_x, dvec_t gl_w, dvec_t s):
     cdef Table tb = make_table(pieces)
-    cdef Py_ssize_t m = s.shape[0], i, idx, lo, hi, mid, ncum = cum.shape[0]
+    cdef Py_ssize_t m = s.shape[0], i, idx, ncum = cum.shape[0]
     out_a = np.empty(m)
     cdef double[::1] out = out_a
     cdef double top = nextafter(1.0, 0.0), target, span, u, step
@@ -1137,16 +1145,7 @@ def param_of_arc_length(table_t pieces, Py_ssize_t nq, dvec_t cum, dvec_t gl_x, 
     with nogil:
         for i in range(m):
             target = s[i]
-            # searchsorted(cum, target, side="right") - 1
-            lo = 0
-            hi = ncum
-            while lo < hi:
-                mid = (lo + hi) // 2
-                if cum[mid] <= target:
-                    lo = mid + 1
-                else:
-                    hi = mid
-            idx = lo - 1
+            idx = search_right(&cum[0], ncum, target) - 1
             if idx < 0:
                 idx = 0
             if idx > nq - 1:

@@ -9,7 +9,8 @@ were hundreds of small numpy calls, in one pass each.
   construction (``_hull.support_table``), after numpy's angles;
 - :func:`split_intervals`: the bisection of the seed grid's intervals by tangent turn and
   log-curvature change (``analysis.seed_nodes``), every interval to its leaves in one pass;
-- :func:`knot_side_starts`: the extra Newton starts across the knots (``seeds._knot_side_starts``).
+- :func:`knot_side_starts`: the extra Newton starts across the knots (``seeds._knot_side_starts``);
+- :func:`merge_cells`: the greedy merge of those leaves into the seed grid's cells.
 
 Division and NaN follow IEEE (the build keeps ``-ffp-contract=off`` and no fast-math), as
 numpy's elementwise operations do.
@@ -21,7 +22,7 @@ cimport numpy as cnp
 from libcpp.vector cimport vector
 from libc.math cimport INFINITY, NAN, atan2, copysign, fabs, floor, fmod, hypot, log, rint, sqrt
 
-from graspcore._geometry cimport Frame, Table, frame_at, make_table
+from graspcore._geometry cimport Frame, Table, frame_at, make_table, search_right
 
 cnp.import_array()
 
@@ -212,7 +213,7 @@ def strictly_inside(const double[:, ::1] hull, const double[::1] ang, const doub
     ``q_ang`` (k,) of the points ``q`` (k, 2), both ``arctan2`` about the same interior point
     (from numpy). The sector of each point (binary search), then its one edge's test. Returns
     (k,) bool."""
-    cdef Py_ssize_t h = hull.shape[0], k = q.shape[0], i, first = 0, lo, hi, mid, s, r0, r1
+    cdef Py_ssize_t h = hull.shape[0], k = q.shape[0], i, first = 0, s, r0, r1
     cdef double a0, a, ex, ey
     out_a = np.empty(k, dtype=np.bool_)
     rel_a = np.empty(h)
@@ -227,15 +228,7 @@ def strictly_inside(const double[:, ::1] hull, const double[::1] ang, const doub
             rel[i] = a0 + pymod(ang[(i + first) % h] - a0, TWO_PI)
         for i in range(k):
             a = a0 + pymod(q_ang[i] - a0, TWO_PI)
-            lo = 0
-            hi = h
-            while lo < hi:  # searchsorted, side "right"
-                mid = (lo + hi) // 2
-                if rel[mid] <= a:
-                    lo = mid + 1
-                else:
-                    hi = mid
-            s = lo - 1
+            s = search_right(&rel[0], h, a) - 1
             if s < 0:
                 s = 0
             elif s > h - 1:
@@ -388,15 +381,9 @@ cdef inline bint knot_across(const double[::1] nodes, Py_ssize_t m, double u, do
                              double* twin) noexcept nogil:
     """Whether the grid cell of u holds a knot j / m strictly inside, and the twin start on
     the knot's other side, ``knot_side`` from it (``seeds._knot_side_starts.across``)."""
-    cdef Py_ssize_t nn = nodes.shape[0], lo_i = 0, hi_i = nn, mid, cell
+    cdef Py_ssize_t nn = nodes.shape[0], cell
     cdef double uu = pymod(u, 1.0), lo, hi, knot, side
-    while lo_i < hi_i:  # searchsorted, side "right"
-        mid = (lo_i + hi_i) // 2
-        if nodes[mid] <= uu:
-            lo_i = mid + 1
-        else:
-            hi_i = mid
-    cell = lo_i - 1
+    cell = search_right(&nodes[0], nn, uu) - 1
     if cell < 0:
         cell += nn
     lo = nodes[cell]
@@ -452,3 +439,27 @@ def knot_side_starts(const double[::1] nodes, Py_ssize_t m, const double[::1] u1
                 p2[c] = tw[i, 1]
                 c += 1
     return p1_a, p2_a
+
+
+# ---------------------------------------------------------------------------- seed-grid cells
+def merge_cells(const double[::1] turn, const double[::1] vary, const Py_ssize_t[::1] lo, const Py_ssize_t[::1] hi,
+                double max_turn, double max_vary, cnp.npy_bool[::1] keep):
+    """``analysis.seed_nodes``' greedy merge, in place: in each run ``lo[r] .. hi[r] - 1`` of
+    fine intervals (a uniform cell over a limit), an interval that would take the current cell
+    past either limit (its summed ``turn`` or ``vary``) starts a new one (``keep`` True there);
+    the same sums in the same order as the Python loop it replaced, so the same cells."""
+    cdef Py_ssize_t r, i
+    cdef double acc_turn, acc_vary, t_i, v_i
+    with nogil:
+        for r in range(lo.shape[0]):
+            acc_turn = 0.0
+            acc_vary = 0.0
+            for i in range(lo[r], hi[r]):
+                t_i = turn[i]
+                v_i = vary[i]
+                if i > lo[r] and (acc_turn + t_i > max_turn or acc_vary + v_i > max_vary):
+                    keep[i] = True
+                    acc_turn = 0.0
+                    acc_vary = 0.0
+                acc_turn += t_i
+                acc_vary += v_i

@@ -121,20 +121,20 @@ def seed_nodes(contour: Contour, n: int | None = None) -> FloatArray:
     )
     # greedy merge: a uniform node always starts a cell; a fine interval that would take the
     # current cell past either limit starts a new one (only cells over a limit need the walk)
-    is_base = np.isin(left, np.mod(base, 1.0))
+    # np.isin(left, base mod 1) by binary search in the sorted base (isin sorts both: 10x slower)
+    bs = np.sort(np.mod(base, 1.0))
+    at = np.minimum(np.searchsorted(bs, left), bs.size - 1)
+    is_base = bs[at] == left
     keep = is_base.copy()
     starts = np.flatnonzero(is_base)
     over = (np.add.reduceat(turn, starts) > _MAX_TURN) | (np.add.reduceat(vary, starts) > _MAX_LOG_KAPPA)
     ends = np.append(starts[1:], left.size)
-    for lo, hi in zip(starts[over].tolist(), ends[over].tolist(), strict=True):
-        acc_turn = acc_vary = 0.0
-        for i in range(lo, hi):
-            t_i, v_i = float(turn[i]), float(vary[i])
-            if i > lo and (acc_turn + t_i > _MAX_TURN or acc_vary + v_i > _MAX_LOG_KAPPA):
-                keep[i] = True
-                acc_turn = acc_vary = 0.0
-            acc_turn += t_i
-            acc_vary += v_i
+    # compiled: the per-interval walk was a Python loop over thousands of leaves
+    _smooth_c.merge_cells(
+        np.ascontiguousarray(turn, dtype=np.float64), np.ascontiguousarray(vary, dtype=np.float64),
+        np.ascontiguousarray(starts[over], dtype=np.intp), np.ascontiguousarray(ends[over], dtype=np.intp),
+        _MAX_TURN, _MAX_LOG_KAPPA, keep,
+    )  # fmt: skip
     return left[keep]
 
 
@@ -165,7 +165,12 @@ def _speed_dip_minima(contour: Contour) -> FloatArray:
 def _find_speed_dips(contour: Contour) -> FloatArray:
     u = np.asarray(contour.dense_u)
     sp = contour.dense_frames[:, 5]
-    dips = np.flatnonzero((sp <= np.roll(sp, 1)) & (sp <= np.roll(sp, -1)) & (sp < 0.5 * np.median(sp)))
+    # local minima of the periodic samples (np.roll's neighbours, by slices: the same tests)
+    low = np.empty(sp.size, dtype=np.bool_)
+    low[1:-1] = (sp[1:-1] <= sp[:-2]) & (sp[1:-1] <= sp[2:])
+    low[0] = (sp[0] <= sp[-1]) & (sp[0] <= sp[1 % sp.size])
+    low[-1] = (sp[-1] <= sp[-2]) & (sp[-1] <= sp[0])
+    dips = np.flatnonzero(low & (sp < 0.5 * np.median(sp)))
     if dips.size == 0:
         return np.zeros(0)
     h = 1.0 / u.size
