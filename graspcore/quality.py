@@ -216,6 +216,26 @@ def friction_at_s(contour: Contour, s1: ArrayLike, s2: ArrayLike) -> FloatArray:
     return np.asarray(np.where(np.isnan(s), np.inf, s), dtype=np.float64)  # no S (a degenerate pair): no hold
 
 
+def _friction_outer(contour: Contour, s1: FloatArray, s2: FloatArray) -> FloatArray:
+    """:func:`friction_at_s` of ``s1[g, i]`` against ``s2[g, j]``, shape (k, a, b), the same
+    values bit for bit: u(s) once per placement and the frames once per placement
+    (compiled), not once per pair."""
+    from graspcore import _quality_c
+
+    k = s1.shape[0]
+    u1 = contour.u_of_s(s1.ravel()).reshape(k, -1)
+    u2 = contour.u_of_s(s2.ravel()).reshape(k, -1)
+    return np.asarray(_quality_c.friction_outer(contour.pieces, u1, u2), dtype=np.float64)
+
+
+def _friction_pairs(contour: Contour, s1: FloatArray, s2: FloatArray) -> FloatArray:
+    """:func:`friction_at_s` of the pairs (s1[i], s2[i]) (1-D), bit for bit, S only (compiled)."""
+    from graspcore import _quality_c
+
+    u1, u2 = contour.u_of_s(s1), contour.u_of_s(s2)
+    return np.asarray(_quality_c.friction_pairs(contour.pieces, u1, u2), dtype=np.float64)
+
+
 _GL_N = 6
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(_GL_N)
 _TRUNC = 6.0  # the Gaussian beyond 6σ holds 2e-9 of the mass
@@ -335,7 +355,7 @@ def p_hold_many(
         w1 = h1[:, None] * _GL_W * pdf(d1)
         w2 = h2[:, None] * _GL_W * pdf(d2)
         a, b = s0[who, 0][:, None, None], s0[who, 1][:, None, None]
-        sv = friction_at_s(contour, a + d1[:, :, None], b + d2[:, None, :])
+        sv = _friction_outer(contour, a[:, :, 0] + d1, b[:, :, 0] + d2)  # (n, 6, 6)
         return np.einsum("ki,kj,kij->k", w1, w2, hold(sv))
 
     def children(c: FloatArray) -> FloatArray:
@@ -409,7 +429,7 @@ def _square_max(contour: Contour, s0: FloatArray, h: float) -> float:
 
     def s_pair(fx: FloatArray, rn: FloatArray, fg: NDArray[np.intp]) -> FloatArray:
         moving = s0[1 - fg] + rn
-        return friction_at_s(contour, np.where(fg == 0, fx, moving), np.where(fg == 0, moving, fx))
+        return _friction_pairs(contour, np.where(fg == 0, fx, moving), np.where(fg == 0, moving, fx))
 
     sv = s_pair(fixed, run, finger)
     if not np.all(np.isfinite(sv)):
@@ -428,7 +448,7 @@ def _square_max(contour: Contour, s0: FloatArray, h: float) -> float:
         up = f2 >= f1
         lo, hi = np.where(up, x1, lo), np.where(up, hi, x2)
     g = np.linspace(-h, h, 17)[1:-1]
-    inner = friction_at_s(contour, s0[0] + g[:, None], s0[1] + g[None, :])
+    inner = _friction_outer(contour, (s0[0] + g)[None, :], (s0[1] + g)[None, :])
     return max(best, float(np.max(inner)))
 
 

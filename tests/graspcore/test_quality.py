@@ -296,3 +296,22 @@ def test_vectorised_epsilon_of_pairs_matches_the_exact_one() -> None:
     want = np.array([epsilon(p[i], nrm[i], 0.6, ts.centroid, ts.rho)[0] for i in range(len(u))])
     assert np.count_nonzero(want) > 20
     assert np.allclose(got, want, rtol=1e-10, atol=1e-13)
+
+
+@pytest.mark.parametrize("radius", [0.0, 0.002])
+def test_compiled_friction_is_friction_at_s_bit_for_bit(radius: float) -> None:
+    """p_hold's and the ICR's compiled S (frames once per placement) against friction_at_s:
+    the same doubles, +inf where infeasible, on arcs, lines and a disc-finger contact radius."""
+    from graspcore.quality import _friction_outer, _friction_pairs
+
+    c = Path.rounded_polygon([[0, 0], [0.04, 0], [0.04, 0.02], [0, 0.03]], [0.004, 0.0, 0.006, 0.002]).to_contour()
+    c = c.with_contact_radius(radius)
+    rng = np.random.default_rng(3)
+    L = c.perimeter
+    s1, s2 = rng.uniform(-L, 2 * L, (5, 7)), rng.uniform(0, L, (5, 4))
+    want = friction_at_s(c, s1[:, :, None], s2[:, None, :])
+    got = _friction_outer(c, s1, s2)
+    assert np.isinf(want).any() and np.isfinite(want).any()
+    assert np.array_equal(got, want)
+    a, b = s1.ravel()[:20], s2.ravel()
+    assert np.array_equal(_friction_pairs(c, a, b), friction_at_s(c, a, b))
