@@ -13,6 +13,7 @@ from functools import cached_property
 from typing import TYPE_CHECKING, ParamSpec, TypeVar
 
 import numpy as np
+from numpy.typing import NDArray
 
 from graspcore import _smooth_c
 from graspcore._types import FloatArray
@@ -451,6 +452,30 @@ def analyze_fingers(
     return replace(a, finger_radius=rho, part=part, timings=timings)
 
 
+# candidates per point from the KD-tree; the brute-force argmin is among them unless more than
+# this many samples tie with it to round-off
+_NEAREST_CANDIDATES = 8
+
+
+def _nearest_sample(contour: Contour, dense: FloatArray, p: FloatArray) -> NDArray[np.intp]:
+    """Index (k,) of the dense sample nearest to each point, the brute force's answer
+    (``argmin`` of ``np.hypot`` over every sample, the first of equal ones) found through a
+    KD-tree of the samples (kept in ``contour.memo``): its few nearest candidates are compared
+    by the same ``np.hypot`` and the first of equal ones wins. O(k log n) instead of O(k n)."""
+    if p.shape[0] == 0:
+        return np.zeros(0, dtype=np.intp)
+    k = min(_NEAREST_CANDIDATES, dense.shape[0])
+    tree = contour.memo.get("dense_kdtree")
+    if tree is None:
+        from scipy.spatial import KDTree
+
+        tree = contour.memo["dense_kdtree"] = KDTree(dense)
+    _, cand = tree.query(p, k=k)
+    cand = np.sort(np.asarray(cand, dtype=np.intp).reshape(p.shape[0], k), axis=1)  # equal ones: the first index
+    d = np.hypot(dense[cand, 0] - p[:, None, 0], dense[cand, 1] - p[:, None, 1])
+    return np.asarray(cand[np.arange(p.shape[0]), np.argmin(d, axis=1)], dtype=np.intp)
+
+
 def nearest_u(contour: Contour, points: FloatArray, group: int = 0) -> FloatArray:
     """Parameters (k,) of the points of ``contour`` nearest to ``points`` (k, 2).
 
@@ -462,7 +487,7 @@ def nearest_u(contour: Contour, points: FloatArray, group: int = 0) -> FloatArra
     p = np.atleast_2d(np.asarray(points, dtype=np.float64))
     dense = np.asarray(contour.dense_points)
     du = np.asarray(contour.dense_u)
-    i = np.argmin(np.hypot(dense[None, :, 0] - p[:, None, 0], dense[None, :, 1] - p[:, None, 1]), axis=1)
+    i = _nearest_sample(contour, dense, p)
     u0 = du[i]
     u = refine_nearest(contour, p, u0, 1.0 / du.size, 12, group)
     d_new = np.hypot(*(contour.point(np.mod(u, 1.0)) - p).T)

@@ -298,3 +298,17 @@ def test_on_parts_is_on_part_of_each_grasp_bit_for_bit() -> None:
         for name in ("u", "s", "points", "kappa", "normals", "alpha"):
             assert np.array_equal(getattr(x, name), getattr(y, name)), name
     assert a.on_parts([]) == []
+
+
+def test_nearest_u_kd_tree_start_is_the_brute_force_one() -> None:
+    """nearest_u's start sample (KD-tree candidates compared by np.hypot, the first of equal
+    ones) is the brute-force argmin over all dense samples, ties and far points included."""
+    from graspcore.analysis import _nearest_sample
+
+    c = load_contour(Path(__file__).resolve().parents[2] / "samples" / "star.json")
+    dense = np.asarray(c.dense_points)
+    rng = np.random.default_rng(5)
+    lo, hi = dense.min(axis=0), dense.max(axis=0)
+    p = np.concatenate([rng.uniform(lo - 0.02, hi + 0.02, (300, 2)), dense[::7], 0.5 * (dense[:-1:5] + dense[1::5])])
+    want = np.argmin(np.hypot(dense[None, :, 0] - p[:, None, 0], dense[None, :, 1] - p[:, None, 1]), axis=1)
+    assert np.array_equal(_nearest_sample(c, dense, p), want)
