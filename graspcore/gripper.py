@@ -298,6 +298,20 @@ def segment_segment_distance(p0: FloatArray, p1: FloatArray, q0: FloatArray, q1:
     return np.where(crossing, 0.0, dist)
 
 
+# above this many possible keys, the sort of np.unique; below, a mask over all of them
+_MASK_KEYS = 1 << 25
+
+
+def _sorted_unique(key: NDArray[np.intp], bound: int) -> NDArray[np.intp]:
+    """``np.unique(key)`` of keys in [0, bound): a mask and its nonzero indices (O(bound + k),
+    no sort; 5-10x faster for the body's near edges) unless ``bound`` is large."""
+    if bound > _MASK_KEYS:
+        return np.unique(key)
+    seen = np.zeros(bound, dtype=bool)
+    seen[key] = True
+    return np.flatnonzero(seen)
+
+
 def body_distance(
     contour: Contour, a: ArrayLike, b: ArrayLike | None = None, search: float | None = None
 ) -> FloatArray:
@@ -336,7 +350,7 @@ def body_distance(
     v = np.fromiter(itertools.chain.from_iterable(hits), dtype=np.intp, count=total)
     i = np.repeat(np.arange(k, dtype=np.intp), sizes)
     # the edges (j, j + 1) touching a near vertex, once per query, ordered by query then edge
-    key = np.unique(np.concatenate([i * m + v, i * m + (v - 1) % m]))
+    key = _sorted_unique(np.concatenate([i * m + v, i * m + (v - 1) % m]), k * m)
     r, c = key // m, key % m
     q0 = body.points[c]
     q1 = body.points[(c + 1) % m]
@@ -897,6 +911,23 @@ def thin_pairs_reachable(contour: Contour, gripper: GripperModel, u1: ArrayLike,
     ok = contact_fit(contour, uu, gripper).ok
     i, j = inv[: a.size], inv[a.size :]
     code, _, _, _ = _thin_codes(gripper, fr.r[i], fr.n[i], ok[i], fr.r[j], fr.n[j], ok[j])
+    return code == 0
+
+
+def thin_node_pairs_reachable(
+    contour: Contour, gripper: GripperModel, u: ArrayLike, i: ArrayLike, j: ArrayLike
+) -> BoolArray:
+    """``reach_mask(contour, gripper, grid).reachable[i, j]`` (k,) of a grid whose node
+    parameters are ``u`` (n,), for thin fingers, computed at the asked pairs only: the nodes'
+    frames and contact fits are :func:`reach_mask`'s (the same call on all of ``u``), and the
+    pair checks are elementwise, so the values are the mask's."""
+    if not gripper.thin:
+        raise ContourError("thin_node_pairs_reachable is for thin fingers; plates reach only the parallel-jaw curve")
+    uu = np.asarray(u, dtype=np.float64)
+    a, b = np.asarray(i, dtype=np.intp), np.asarray(j, dtype=np.intp)
+    fr = contour.frame(uu, with_s=False, with_dkappa=False)
+    ok = contact_fit(contour, uu, gripper).ok
+    code, _, _, _ = _thin_codes(gripper, fr.r[a], fr.n[a], ok[a], fr.r[b], fr.n[b], ok[b])
     return code == 0
 
 

@@ -209,7 +209,7 @@ def fc_fraction_reachable(analysis: Analysis, gripper: GripperModel, mu: float) 
     if not gripper.thin:
         return None
     from graspcore.analysis import nearest_u
-    from graspcore.gripper import reach_mask, thin_pairs_reachable
+    from graspcore.gripper import thin_node_pairs_reachable, thin_pairs_reachable
 
     contour = analysis.contour
     part = contour if analysis.part is None else analysis.part
@@ -220,8 +220,12 @@ def fc_fraction_reachable(analysis: Analysis, gripper: GripperModel, mu: float) 
         fr = contour.frame(u, with_s=False, with_dkappa=False)
         return nearest_u(part, fr.r - analysis.finger_radius * fr.n)
 
-    def nodes(u: FloatArray) -> NDArray[np.bool_]:
-        return reach_mask(part, gripper, replace(analysis.cspace, u=on_part(u))).reachable
+    def nodes(u: FloatArray, where: NDArray[np.bool_]) -> NDArray[np.bool_]:
+        # the reach mask of the nodes, evaluated only where S < μ (elsewhere it is not read)
+        out = np.zeros(where.shape, dtype=bool)
+        i, j = np.nonzero(where)
+        out[i, j] = thin_node_pairs_reachable(part, gripper, on_part(u), i, j)
+        return out
 
     def pairs(u1: FloatArray, u2: FloatArray) -> NDArray[np.bool_]:
         uu, inv = np.unique(np.concatenate([u1, u2]), return_inverse=True)
@@ -236,16 +240,19 @@ def _fraction(
     cmap: CSpaceMap,
     mu: float,
     seeds: tuple[Seed, ...],
-    reach: tuple[Callable[[FloatArray], NDArray[np.bool_]], Callable[[FloatArray, FloatArray], NDArray[np.bool_]]]
+    reach: tuple[
+        Callable[[FloatArray, NDArray[np.bool_]], NDArray[np.bool_]],
+        Callable[[FloatArray, FloatArray], NDArray[np.bool_]],
+    ]
     | None,
 ) -> float:
     """The cell rule of :func:`fc_fraction` with "inside" = S < μ and, if given, reached:
-    ``reach`` is (every pair of the node parameters (n,) -> (n, n) bool, the pairs
-    (u1[i], u2[i]) -> (k,) bool)."""
+    ``reach`` is (the node parameters (n,) and the (n, n) pairs asked -> (n, n) bool, true only
+    where asked and reached; the pairs (u1[i], u2[i]) -> (k,) bool)."""
     n = cmap.n
     inside = np.asarray(cmap.friction) < mu
     if reach is not None:
-        inside &= reach[0](np.asarray(cmap.u, dtype=np.float64))
+        inside &= reach[0](np.asarray(cmap.u, dtype=np.float64), inside)
     c = inside.astype(np.int8)
     right = np.roll(c, -1, axis=0)
     corners = c + right + np.roll(c, -1, axis=1) + np.roll(right, -1, axis=1)

@@ -228,3 +228,26 @@ def test_every_sample_seed_gets_a_verdict(path: Path) -> None:
                 assert r.reachable or set(r.codes) <= {"concave", "collision"}, r.reason
             if not g.thin and r.reachable:
                 assert sd.on_hull and sd.type in ("1", "2a")
+
+
+def test_sorted_unique_is_np_unique() -> None:
+    from graspcore.gripper import _sorted_unique
+
+    rng = np.random.default_rng(1)
+    for n, bound in ((1, 3), (50, 40), (4000, 100_000)):
+        key = rng.integers(0, bound, n).astype(np.intp)
+        got = _sorted_unique(key, bound)
+        assert got.dtype == np.intp and np.array_equal(got, np.unique(key))
+
+
+def test_node_pairs_reachable_is_the_thin_mask_at_those_pairs() -> None:
+    from graspcore.gripper import thin_node_pairs_reachable
+
+    c = ellipse()
+    g = thin(0.004, max_opening=0.055, stroke=0.02)
+    m = reach_mask(c, g, 64)
+    u = c.u_of_s(np.arange(64) * (c.perimeter / 64))
+    i, j = np.nonzero(np.random.default_rng(2).random((64, 64)) < 0.3)
+    got = thin_node_pairs_reachable(c, g, u, i, j)
+    assert 0 < got.sum() < got.size
+    assert np.array_equal(got, m.reachable[i, j])
