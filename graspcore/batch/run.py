@@ -501,8 +501,15 @@ def start_client(scheduler: str | None, workers: int | None) -> tuple[Any, Any, 
         return client, None, max(n, 1)
     n = workers or os.cpu_count() or 1
     # our own workers run without Dask's statistical profiler, whose history (1000 cycles) grew
-    # each worker by ~100 MiB over a 10⁵-part run; the workers take the config as they start
-    with dask.config.set({**short_logs, "distributed.worker.profile.enabled": False}):
+    # each worker by ~100 MiB over a 10⁵-part run; the workers take the config as they start.
+    # Nor with Dask's MALLOC_TRIM_THRESHOLD_: setting it turns off glibc's dynamic mmap
+    # threshold, so every numpy temporary above 128 KiB (a 256² grid is 512 KiB) is mapped and
+    # unmapped afresh, page faults included: a task of 20 parts cost 6.8 s of worker CPU
+    # against 4.4 s in a plain process
+    environ = {k: v for k, v in dask.config.get("distributed.nanny.pre-spawn-environ", {}).items()
+               if k != "MALLOC_TRIM_THRESHOLD_"}  # fmt: skip
+    own = {"distributed.worker.profile.enabled": False, "distributed.nanny.pre-spawn-environ": environ}
+    with dask.config.set({**short_logs, **own}):
         cluster = LocalCluster(
             n_workers=n,
             threads_per_worker=1,
