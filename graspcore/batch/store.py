@@ -400,6 +400,22 @@ def _conform(batch: Any) -> Any:
     return pa.RecordBatch.from_arrays(cols, schema=sch)
 
 
+def _kept_batches(fs: Any, f: str, mask: Any) -> Iterator[Any]:
+    """The record batches of result file ``f`` with the rows where ``mask`` (one bool per row
+    of the file, in order), each conformed to :func:`schema`; batches left empty are skipped.
+    Read :data:`COMPACT_BATCH` rows at a time (both the compaction's merge and its rewrite)."""
+    import pyarrow as pa
+    import pyarrow.parquet as pq
+
+    with fs.open(f, "rb") as src:
+        at = 0
+        for batch in pq.ParquetFile(src).iter_batches(batch_size=COMPACT_BATCH):
+            kept = batch.filter(pa.array(mask[at : at + batch.num_rows]))
+            at += batch.num_rows
+            if kept.num_rows:
+                yield _conform(kept)
+
+
 def _merge(out: str, group: list[tuple[str, Any]]) -> str:
     """Merge the files of ``group`` (each with its keep mask) into one new merged file."""
     import pyarrow as pa
@@ -416,17 +432,12 @@ def _merge(out: str, group: list[tuple[str, Any]]) -> str:
             pending: list[Any] = []
             n_pending = 0
             for f, mask in group:
-                with fs.open(f, "rb") as src:
-                    at = 0
-                    for batch in pq.ParquetFile(src).iter_batches(batch_size=COMPACT_BATCH):
-                        kept = batch.filter(pa.array(mask[at : at + batch.num_rows]))
-                        at += batch.num_rows
-                        if kept.num_rows:
-                            pending.append(_conform(kept))
-                            n_pending += kept.num_rows
-                        if n_pending >= COMPACT_BATCH:  # row groups of a few thousand rows, not of 25
-                            writer.write_table(pa.Table.from_batches(pending, schema=schema()))
-                            pending, n_pending = [], 0
+                for kept in _kept_batches(fs, f, mask):
+                    pending.append(kept)
+                    n_pending += kept.num_rows
+                    if n_pending >= COMPACT_BATCH:  # row groups of a few thousand rows, not of 25
+                        writer.write_table(pa.Table.from_batches(pending, schema=schema()))
+                        pending, n_pending = [], 0
             if pending:
                 writer.write_table(pa.Table.from_batches(pending, schema=schema()))
             writer.close()
@@ -469,20 +480,15 @@ def finish_merges(out: str) -> int:
 
 def _rewrite(out: str, f: str, mask: Any) -> None:
     """Rewrite result file ``f`` with the rows where ``mask``, batch by batch, atomically."""
-    import pyarrow as pa
     import pyarrow.parquet as pq
 
     fs, root = fs_of(out)
     tmp = f"{root}/.tmp-compact-{os.getpid()}-{uuid.uuid4().hex[:8]}.parquet"
     try:
-        with fs.open(f, "rb") as src, fs.open(tmp, "wb") as dst:
+        with fs.open(tmp, "wb") as dst:
             writer = pq.ParquetWriter(dst, schema())
-            at = 0
-            for batch in pq.ParquetFile(src).iter_batches(batch_size=COMPACT_BATCH):
-                part = batch.filter(pa.array(mask[at : at + batch.num_rows]))
-                at += batch.num_rows
-                if part.num_rows:
-                    writer.write_batch(_conform(part))
+            for kept in _kept_batches(fs, f, mask):
+                writer.write_batch(kept)
             writer.close()
         fs.mv(tmp, f)
     finally:
