@@ -359,7 +359,8 @@ def test_design_row_judges_a_family_over_its_extent() -> None:
 
 def test_the_embedded_cluster_keeps_short_message_logs_and_no_profiler() -> None:
     """Dask's comm logs would keep the last 1000 task messages, each with its parts' bytes; the
-    embedded cluster's workers run without the statistical profiler."""
+    embedded cluster's workers run without the statistical profiler, and without Dask's
+    MALLOC_TRIM_THRESHOLD_ (glibc's dynamic mmap threshold stays on) but with its BLAS threads."""
     import dask
     import distributed  # noqa: F401  (its defaults enter dask's config on import)
 
@@ -373,12 +374,17 @@ def test_the_embedded_cluster_keeps_short_message_logs_and_no_profiler() -> None
         comms = list(cluster.scheduler.stream_comms.values())
         assert comms and all(c.recent_message_log.maxlen == DASK_LOG_LENGTH for c in comms)
 
-        def worker_side(dask_worker: Any) -> tuple[int, bool]:
-            return dask_worker.batched_stream.recent_message_log.maxlen, dask.config.get(
-                "distributed.worker.profile.enabled"
+        def worker_side(dask_worker: Any) -> tuple[int, bool, str | None, str | None]:
+            import os
+
+            return (
+                dask_worker.batched_stream.recent_message_log.maxlen,
+                dask.config.get("distributed.worker.profile.enabled"),
+                os.environ.get("MALLOC_TRIM_THRESHOLD_"),
+                os.environ.get("OMP_NUM_THREADS"),
             )
 
-        assert list(client.run(worker_side).values()) == [(DASK_LOG_LENGTH, False)]
+        assert list(client.run(worker_side).values()) == [(DASK_LOG_LENGTH, False, None, "1")]
     finally:
         client.close()
         cluster.close()
