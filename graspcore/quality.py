@@ -228,14 +228,6 @@ def _friction_outer(contour: Contour, s1: FloatArray, s2: FloatArray) -> FloatAr
     return np.asarray(_quality_c.friction_outer(contour.pieces, u1, u2), dtype=np.float64)
 
 
-def _friction_pairs(contour: Contour, s1: FloatArray, s2: FloatArray) -> FloatArray:
-    """:func:`friction_at_s` of the pairs (s1[i], s2[i]) (1-D), bit for bit, S only (compiled)."""
-    from graspcore import _quality_c
-
-    u1, u2 = contour.u_of_s(s1), contour.u_of_s(s2)
-    return np.asarray(_quality_c.friction_pairs(contour.pieces, u1, u2), dtype=np.float64)
-
-
 _GL_N = 6
 _GL_X, _GL_W = np.polynomial.legendre.leggauss(_GL_N)
 _TRUNC = 6.0  # the Gaussian beyond 6σ holds 2e-9 of the mass
@@ -427,11 +419,20 @@ def _square_max(contour: Contour, s0: FloatArray, h: float) -> float:
     fixed, run = np.concatenate(fixed_l), np.concatenate(run_l)
     side, finger = np.concatenate(side_l), np.concatenate(finger_l)
 
-    def s_pair(fx: FloatArray, rn: FloatArray, fg: NDArray[np.intp]) -> FloatArray:
-        moving = s0[1 - fg] + rn
-        return _friction_pairs(contour, np.where(fg == 0, fx, moving), np.where(fg == 0, moving, fx))
+    from graspcore import _quality_c
 
-    sv = s_pair(fixed, run, finger)
+    tab = contour.pieces
+
+    def s_pair(u_fx: FloatArray, rn: FloatArray, fg: NDArray[np.intp]) -> FloatArray:
+        # S of the fixed finger at parameter u_fx (its u(s) found once) and the running one at rn
+        u_mv = contour.u_of_s(s0[1 - fg] + rn)
+        first = fg == 0
+        return np.asarray(
+            _quality_c.friction_pairs(tab, np.where(first, u_fx, u_mv), np.where(first, u_mv, u_fx)), dtype=np.float64
+        )
+
+    u_fixed = contour.u_of_s(fixed)
+    sv = s_pair(u_fixed, run, finger)
     if not np.all(np.isfinite(sv)):
         return math.inf
     best = float(np.max(sv))
@@ -439,10 +440,11 @@ def _square_max(contour: Contour, s0: FloatArray, h: float) -> float:
     top = np.concatenate([starts[k] + np.argsort(sv[starts[k] : starts[k + 1]])[-3:] for k in range(4)])
     first, last = starts[side[top]], starts[side[top] + 1] - 1
     lo, hi = run[np.maximum(top - 1, first)], run[np.minimum(top + 1, last)]
-    fx, fg = fixed[top], finger[top]
+    fg = finger[top]
+    ufx2, fg2 = np.concatenate([u_fixed[top], u_fixed[top]]), np.concatenate([fg, fg])
     for _ in range(20):  # brackets 2h/95 wide shrink to 7e-5 of that: S's max to ~1e-10 relative
         x1, x2 = hi - _GOLDEN * (hi - lo), lo + _GOLDEN * (hi - lo)
-        f = s_pair(np.concatenate([fx, fx]), np.concatenate([x1, x2]), np.concatenate([fg, fg]))
+        f = s_pair(ufx2, np.concatenate([x1, x2]), fg2)
         f1, f2 = f[: x1.size], f[x1.size :]
         best = max(best, float(np.max(f)))
         up = f2 >= f1

@@ -302,7 +302,8 @@ def test_vectorised_epsilon_of_pairs_matches_the_exact_one() -> None:
 def test_compiled_friction_is_friction_at_s_bit_for_bit(radius: float) -> None:
     """p_hold's and the ICR's compiled S (frames once per placement) against friction_at_s:
     the same doubles, +inf where infeasible, on arcs, lines and a disc-finger contact radius."""
-    from graspcore.quality import _friction_outer, _friction_pairs
+    from graspcore import _quality_c
+    from graspcore.quality import _friction_outer
 
     c = Path.rounded_polygon([[0, 0], [0.04, 0], [0.04, 0.02], [0, 0.03]], [0.004, 0.0, 0.006, 0.002]).to_contour()
     c = c.with_contact_radius(radius)
@@ -314,4 +315,5 @@ def test_compiled_friction_is_friction_at_s_bit_for_bit(radius: float) -> None:
     assert np.isinf(want).any() and np.isfinite(want).any()
     assert np.array_equal(got, want)
     a, b = s1.ravel()[:20], s2.ravel()
-    assert np.array_equal(_friction_pairs(c, a, b), friction_at_s(c, a, b))
+    pairs = _quality_c.friction_pairs(c.pieces, c.u_of_s(a), c.u_of_s(b))
+    assert np.array_equal(pairs, friction_at_s(c, a, b))
