@@ -483,7 +483,7 @@ def start_client(scheduler: str | None, workers: int | None) -> tuple[Any, Any, 
 
     Returns (client, cluster or None, number of workers).
     """
-    import dask
+    import dask.config
     from distributed import Client, LocalCluster
 
     # a comm's message log is sized when it opens: the setting must hold while they connect
