@@ -20,6 +20,7 @@ to one row per (part, design) and the report is drawn.
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
 import json
 import logging
@@ -477,6 +478,22 @@ def _bokeh_note() -> str:
     return "" if importlib.util.find_spec("bokeh") else " (its plots need bokeh, which is not installed)"
 
 
+@contextlib.contextmanager
+def _unset_env(name: str, dask_env: dict[str, Any]) -> Iterator[None]:
+    """Without ``name`` in this process's environment while workers spawn, if it holds Dask's own
+    value: a Nanny writes its pre-spawn variables into its parent's ``os.environ`` for good, so an
+    earlier cluster of this process would hand it to ours (a value the user chose is kept)."""
+    had = os.environ.get(name)
+    drop = had is not None and name in dask_env and str(dask_env[name]) == had
+    if drop:
+        del os.environ[name]
+    try:
+        yield
+    finally:
+        if drop and had is not None:
+            os.environ[name] = had
+
+
 def start_client(scheduler: str | None, workers: int | None) -> tuple[Any, Any, int]:
     """A Dask client: on ``scheduler`` if given, else on a new loopback LocalCluster with
     ``workers`` single-threaded worker processes (default: one per core).
@@ -506,10 +523,10 @@ def start_client(scheduler: str | None, workers: int | None) -> tuple[Any, Any, 
     # threshold, so every numpy temporary above 128 KiB (a 256² grid is 512 KiB) is mapped and
     # unmapped afresh, page faults included: a task of 20 parts cost 6.8 s of worker CPU
     # against 4.4 s in a plain process
-    environ = {k: v for k, v in dask.config.get("distributed.nanny.pre-spawn-environ", {}).items()
-               if k != "MALLOC_TRIM_THRESHOLD_"}  # fmt: skip
+    dask_env = dict(dask.config.get("distributed.nanny.pre-spawn-environ", {}))
+    environ = {k: v for k, v in dask_env.items() if k != "MALLOC_TRIM_THRESHOLD_"}
     own = {"distributed.worker.profile.enabled": False, "distributed.nanny.pre-spawn-environ": environ}
-    with dask.config.set({**short_logs, **own}):
+    with dask.config.set({**short_logs, **own}), _unset_env("MALLOC_TRIM_THRESHOLD_", dask_env):
         cluster = LocalCluster(
             n_workers=n,
             threads_per_worker=1,

@@ -357,14 +357,19 @@ def test_design_row_judges_a_family_over_its_extent() -> None:
     assert row["best_reachable_safe_range"] == pytest.approx(0.01 * 2 * np.arctan(0.05), rel=1e-9)
 
 
-def test_the_embedded_cluster_keeps_short_message_logs_and_no_profiler() -> None:
+def test_the_embedded_cluster_keeps_short_message_logs_and_no_profiler(monkeypatch: pytest.MonkeyPatch) -> None:
     """Dask's comm logs would keep the last 1000 task messages, each with its parts' bytes; the
     embedded cluster's workers run without the statistical profiler, and without Dask's
-    MALLOC_TRIM_THRESHOLD_ (glibc's dynamic mmap threshold stays on) but with its BLAS threads."""
+    MALLOC_TRIM_THRESHOLD_ (glibc's dynamic mmap threshold stays on) but with its BLAS threads,
+    also after an earlier cluster of this process left that variable in its environment (a
+    Nanny writes its pre-spawn variables into its parent's, as the suite's other clusters do)."""
     import dask
     import distributed  # noqa: F401  (its defaults enter dask's config on import)
 
     from graspcore.batch.run import DASK_LOG_LENGTH, start_client
+
+    dask_trim = str(dask.config.get("distributed.nanny.pre-spawn-environ")["MALLOC_TRIM_THRESHOLD_"])
+    monkeypatch.setenv("MALLOC_TRIM_THRESHOLD_", dask_trim)
 
     before = dask.config.get("distributed.admin.low-level-log-length")
     client, cluster, n = start_client(None, 1)
@@ -389,3 +394,4 @@ def test_the_embedded_cluster_keeps_short_message_logs_and_no_profiler() -> None
         client.close()
         cluster.close()
     assert dask.config.get("distributed.admin.low-level-log-length") == before  # the caller's config is back
+    assert os.environ["MALLOC_TRIM_THRESHOLD_"] == dask_trim  # and its environment
