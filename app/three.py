@@ -24,6 +24,7 @@ from app import render
 from graspcore._types import FloatArray
 from graspcore.contour import Contour
 from graspcore.three import ThreeSeed, mu_star_at, thumb_pair_contacts
+from graspcore.three.polygon import Faces, polygon_curves, polygon_faces
 from graspcore.three.seeds import BAND_F, MARGIN_MIN, MU_CURVE, concurrency, equilibrium_margin
 
 SPACING_MAX_MM = 60.0  # the spacing slider's range (it stops below SPACING_LIMIT L on small parts)
@@ -68,16 +69,23 @@ def mu_star_rgb(mu_star: FloatArray, mu: float) -> render.ImageU8:
 
 
 def zero_curve_points(contour: Contour, spacing: float, n: int) -> FloatArray:
-    """Points (m, 2) of the curves of frictionless equilibrium (s1, s2), exact on the outline:
+    """Points (m, 2) of the curves of frictionless equilibrium (s1, s2), each on a curve, for
+    drawing them; none at d = 0 (F ≡ 0: the pair is one finger).
+
+    On a polygon the curves are known exactly (:func:`graspcore.three.polygon.polygon_curves`:
+    straight segments), and the points are spread along them at most L/n apart. Elsewhere,
     where F = det(N_0, N_A, N_B) changes sign along a grid line of the ``n × n`` grid (not
     across a corner's jump, nor at a band where F ≡ 0), the root is solved by Brent's method in
     the moving finger's s (to 1e-14 L) and kept if μ* there is 0 to rounding (MU_CURVE) with
-    all three weights positive (MATH.md, "Seeds of the map"). As many points as the curves
-    cross grid lines; none at d = 0 (F ≡ 0: the pair is one finger)."""
+    all three weights positive (MATH.md, "Seeds of the map"): as many points as the curves
+    cross grid lines."""
     L = contour.perimeter
     d = float(spacing)
     if d <= 0:
         return np.zeros((0, 2))
+    faces = polygon_faces(contour)
+    if faces is not None:
+        return _polygon_zero_points(faces, d, n)
     s = np.arange(int(n), dtype=np.float64) * (L / int(n))
     a, b = np.meshgrid(s, s, indexing="ij")
     f = concurrency(contour, a.ravel(), b.ravel(), d).reshape(a.shape)
@@ -108,6 +116,20 @@ def zero_curve_points(contour: Contour, spacing: float, n: int) -> FloatArray:
     pts = pts[ok]
     keep = [equilibrium_margin(contour, float(p[0]), float(p[1]), d) > MARGIN_MIN for p in pts]
     return pts[np.array(keep, dtype=bool)] if pts.size else pts
+
+
+def _polygon_zero_points(faces: Faces, d: float, n: int) -> FloatArray:
+    """Points (m, 2) along the exact μ* = 0 segments of a polygon, at most L/n apart, both ends
+    of each segment included, taken mod L."""
+    L = faces.perimeter
+    step = L / max(int(n), 1)
+    pts: list[FloatArray] = []
+    for curve in polygon_curves(faces, d):
+        for p0, p1, _share in curve.segments:
+            a, b = np.asarray(p0, dtype=np.float64), np.asarray(p1, dtype=np.float64)
+            k = max(2, math.ceil(float(np.hypot(*(b - a))) / step) + 1)
+            pts.append(a + np.linspace(0.0, 1.0, k)[:, None] * (b - a))
+    return np.mod(np.concatenate(pts), L) if pts else np.zeros((0, 2))
 
 
 @dataclass(frozen=True)

@@ -88,6 +88,30 @@ def test_the_zero_curves_are_exact_points_of_frictionless_equilibrium() -> None:
     assert three.zero_curve_points(c, 0.0, 32).shape == (0, 2)  # d = 0: F ≡ 0, the pair is one finger
 
 
+def test_the_zero_curves_of_a_polygon_are_drawn_along_its_exact_segments() -> None:
+    """On a polygon the points lie along graspcore's exact μ* = 0 segments (no grid search):
+    F vanishes at each, every segment's ends are among them, and the points are at most L/n apart
+    along each segment; a finer n only adds points on the same segments."""
+    from graspcore.path import Path
+    from graspcore.three.polygon import polygon_curves, polygon_faces
+
+    c = Path.polygon([[0, 0], [1, 0], [0.5, np.sqrt(3) / 2]]).to_contour()  # MATH.md's triangle
+    d, L = 0.1, c.perimeter
+    faces = polygon_faces(c)
+    assert faces is not None
+    segs = [seg for curve in polygon_curves(faces, d) for seg in curve.segments]
+    assert len(segs) == 3
+    ends = np.array([np.asarray(e) % L for p0, p1, _ in segs for e in (p0, p1)])
+    for n in (16, 64):
+        pts = three.zero_curve_points(c, d, n)
+        to_end = np.min(np.hypot(*(pts[:, None, :] - ends[None, :, :]).transpose(2, 0, 1)), axis=1)
+        assert np.sum(to_end < 1e-12) == ends.shape[0]  # every segment's ends, once each
+        inner = pts[to_end > 1e-9]  # at an end a pair finger is on a vertex, where the normal jumps
+        assert inner.shape[0] >= 3 and np.max(np.abs(concurrency(c, inner[:, 0], inner[:, 1], d))) < 1e-12
+        gaps = np.hypot(*np.diff(pts, axis=0).T)
+        assert np.all(gaps[gaps < 0.5 * L] <= L / n + 1e-12)  # within a segment (jumps between them aside)
+
+
 def test_the_readout_gives_mu_star_and_the_three_contacts() -> None:
     c = three.rectangle()
     s = c.s_of_u(np.array(THREE_OFF))
