@@ -2042,20 +2042,15 @@ def _outer_loop(pieces: list[_Piece], size: float) -> list[_Piece]:
     if not pieces:
         raise ContourError("internal: no offset piece is at the finger radius from the part")
     ends = np.array([_start_xy(p.seg) + _end_xy(p.seg) for p in pieces], dtype=np.float64).reshape(-1, 2)
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
     from scipy.spatial import KDTree
 
-    # vertices: union of the piece ends within the node tolerance
-    parent = list(range(len(ends)))
-
-    def find(x: int) -> int:
-        while parent[x] != x:
-            parent[x] = parent[parent[x]]
-            x = parent[x]
-        return x
-
-    for x, y in KDTree(ends).query_pairs(_NODE_TOL * size):
-        parent[find(x)] = find(y)
-    node = [find(x) for x in range(len(ends))]
+    # vertices: the piece ends joined within the node tolerance, one label per connected set
+    near = KDTree(ends).query_pairs(_NODE_TOL * size, output_type="ndarray")
+    m = len(ends)
+    linked = coo_matrix((np.ones(near.shape[0]), (near[:, 0], near[:, 1])), shape=(m, m))
+    node = connected_components(linked, directed=False)[1].tolist()
     start_node = node[0::2]
     end_node = node[1::2]
     outgoing: dict[int, list[int]] = {}

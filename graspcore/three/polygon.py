@@ -600,19 +600,15 @@ def polygon_curves(faces: Faces, d: float) -> list[PolygonCurve]:
         else:
             node[k] = len(reps)
             reps.append(ends[k])
-    parent = list(range(len(reps)))
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
 
-    def find(x: int) -> int:
-        while parent[x] != x:
-            parent[x] = parent[parent[x]]
-            x = parent[x]
-        return x
-
-    for j in range(len(segs)):
-        parent[find(int(node[2 * j]))] = find(int(node[2 * j + 1]))
+    n = len(reps)
+    joined = coo_matrix((np.ones(len(segs)), (node[0::2], node[1::2])), shape=(n, n))
+    label = connected_components(joined, directed=False)[1]
     groups: dict[int, list[int]] = {}
     for j in range(len(segs)):
-        groups.setdefault(find(int(node[2 * j])), []).append(j)
+        groups.setdefault(int(label[node[2 * j]]), []).append(j)
     out = []
     for members in groups.values():
         order = _chain(members, node)
