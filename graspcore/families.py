@@ -39,7 +39,7 @@ from graspcore._types import FloatArray
 from graspcore.contour import Contour
 from graspcore.curves import CurveSets, degenerate_blocks
 from graspcore.errors import ContourError
-from graspcore.grasp import frozen_instance
+from graspcore.grasp import frozen_from, frozen_instance
 from graspcore.path import Arc, Bezier, Corner, Line, Path, Segment, dilate
 from graspcore.seeds import Seed
 
@@ -376,13 +376,12 @@ def _type1_of_pairs(
         u = (ij + t) / m  # (k, finger, [end 0, end 1, representative])
         u_ends = np.ascontiguousarray(u[:, :, :2].transpose(0, 2, 1))  # (k, end, finger)
         u_rep = np.ascontiguousarray(u[:, :, 2])
-        new = object.__new__
         for qq, i, j, ue, pe, ur in zip(
             q.tolist(), sm[q, 0].tolist(), sm[q, 1].tolist(), list(u_ends), list(pts), list(u_rep), strict=True
         ):
-            fam = new(Family)  # a frozen dataclass filled from a dict literal (every field)
-            fam.__dict__.update({"kind": "edges", "pieces": (i, j), "u_ends": ue, "point_ends": pe, "u_rep": ur})
-            fam_at[qq] = [fam]
+            fam_at[qq] = [
+                frozen_from(Family, {"kind": "edges", "pieces": (i, j), "u_ends": ue, "point_ends": pe, "u_rep": ur})
+            ]
 
     def add_point(key, ua: float, ub: float, pa, na, pb, nb, ca: bool, cb: bool, ia: int, ib: int) -> None:  # type: ignore[no-untyped-def]
         if ua > ub:
@@ -461,7 +460,6 @@ def _type1_of_pairs(
                        np.column_stack([cidx[ka], cidx[kb]])))  # fmt: skip
     found = [p for _, p in recs]
     key_rows = [np.array([k for k, _ in recs], dtype=np.intp).reshape(-1, 4)]
-    new = object.__new__
     for keys, u, pts, nrm, flags, pcs in arrays:
         swap = u[:, 0] > u[:, 1]  # finger A first (add_point's order)
         u[swap] = u[swap, ::-1]
@@ -471,11 +469,8 @@ def _type1_of_pairs(
         pcs[swap] = pcs[swap, ::-1]
         key_rows.append(keys.astype(np.intp))
         for fl, pc, ur, pr, nr in zip(flags.tolist(), pcs.tolist(), list(u), list(pts), list(nrm), strict=True):
-            pt = new(Type1Point)  # a frozen dataclass filled from a dict literal (every field)
-            pt.__dict__.update(
-                {"u": ur, "points": pr, "normals": nr, "at_corner": (fl[0], fl[1]), "pieces": (pc[0], pc[1])}
-            )
-            found.append(pt)
+            fields = {"u": ur, "points": pr, "normals": nr, "at_corner": (fl[0], fl[1]), "pieces": (pc[0], pc[1])}
+            found.append(frozen_from(Type1Point, fields))
     # sorted by key (stable: a pair's points keep their order), as the list of (key, point) was
     k = np.concatenate(key_rows)
     return families, [found[i] for i in np.lexsort((k[:, 3], k[:, 2], k[:, 1], k[:, 0])).tolist()]
@@ -1225,11 +1220,9 @@ def _point_seeds(contour: Contour, points: list[Type1Point], mu: float) -> list[
     alpha = np.zeros((n, 2))
     nan4 = np.full((n, 3, 2, 2), np.nan)  # jacobian, centres, spring Hessian
     rows = zip(list(u_all), list(s_all), list(pts), list(nrm), list(kappa), list(alpha), list(nan4), strict=True)
-    new = object.__new__
     for ci, (u, s, pt, nr, kap, al, nans) in enumerate(rows):
-        # frozen dataclasses filled from dict literals (every field; no keyword packing)
-        grasp = new(Grasp)
-        grasp.__dict__.update(
+        grasp = frozen_from(
+            Grasp,
             {
                 "u": u,
                 "s": s,
@@ -1243,10 +1236,10 @@ def _point_seeds(contour: Contour, points: list[Type1Point], mu: float) -> list[
                 "jacobian": nans[0],
                 "det_j": math.nan,
                 "centres": nans[1],
-            }
+            },
         )
-        sd = new(CornerSeed)
-        sd.__dict__.update(
+        sd = frozen_from(
+            CornerSeed,
             {
                 "type": "1",
                 "kind": "min",
@@ -1261,7 +1254,7 @@ def _point_seeds(contour: Contour, points: list[Type1Point], mu: float) -> list[
                 "spring_hessian": nans[2],
                 "isolated": True,
                 "at_corner": at_corner[ci],
-            }
+            },
         )
         out.append(sd)
     return out

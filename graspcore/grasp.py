@@ -27,6 +27,12 @@ def frozen_instance(cls: type[T], **fields: object) -> T:
     ``object.__setattr__``: 1.9 µs for a 12-field :class:`Grasp` against 0.56 µs here, and an
     analysis builds a few hundred result objects. The caller passes all fields (tested).
     """
+    return frozen_from(cls, fields)
+
+
+def frozen_from(cls: type[T], fields: dict[str, object]) -> T:
+    """:func:`frozen_instance` from a dict of every field, for loops over many objects (a dict
+    literal, without packing keyword arguments: ~1 µs less an object)."""
     obj = object.__new__(cls)
     obj.__dict__.update(fields)
     return obj
@@ -265,10 +271,9 @@ class GraspArrays:
             list(self.jacobian), list(self.centres), strict=True,
         )  # fmt: skip
         out = []
-        new = object.__new__
         for i, (u, s, pts, nrm, kap, alpha, jac, ctr) in enumerate(rows):
-            g = new(Grasp)  # frozen_instance from a dict literal: no keyword packing (~1 µs less)
-            g.__dict__.update(
+            g = frozen_from(
+                Grasp,
                 {
                     "u": u,
                     "s": s,
@@ -282,7 +287,7 @@ class GraspArrays:
                     "jacobian": jac,
                     "det_j": dets[i],
                     "centres": ctr,
-                }
+                },
             )
             out.append(g)
         return out

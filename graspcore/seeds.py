@@ -21,7 +21,7 @@ from graspcore._kernels import FieldId, SystemId
 from graspcore._types import FloatArray
 from graspcore.contour import Contour
 from graspcore.cspace import GridFields, GridPairs
-from graspcore.grasp import Grasp, PairFields, fields_at, frozen_instance, grasp_arrays
+from graspcore.grasp import Grasp, PairFields, fields_at, frozen_from, frozen_instance, grasp_arrays
 from graspcore.stability import (
     dynamic_classes,
     region_area,
@@ -352,9 +352,7 @@ def _make_seeds(
         )
         if extra is not None:
             fields.update(extra[i])
-        sd = object.__new__(Seed if cls is None else cls)  # frozen_instance without repacking the fields
-        sd.__dict__.update(fields)
-        seeds.append(sd)
+        seeds.append(frozen_from(Seed if cls is None else cls, fields))
     return tuple(seeds)
 
 
