@@ -103,6 +103,10 @@ class TeachingTools:
         self._closed = False
         self._tour = _TourState()
         self._views_before: ViewOptions | None = None  # the view toggles before the open tour
+        # the tour dropdown's value as _show_tour last set it: a callback of that change (which may
+        # run after a later one, on viser's threads) must not reopen a tour the user has left
+        self._shown_choice = NO_TOUR
+        self._choice_lock = threading.RLock()
         samples = list(ctx.samples)
         tours_order = order
         # ---------------------------------------------------------------- tours
@@ -207,11 +211,11 @@ class TeachingTools:
     # The session holds the tour position (so that a follower tab shows the presenter's step);
     # this tab applies a step (its shape, μ, views) only when its own controls moved the tour.
     def _on_tour_choice(self, _: Any) -> None:
-        tour = tour_by_title(str(self.tour_choice.value))
-        pos = self.ctx.session.tour
-        if (None if tour is None else tour.title) == (None if pos is None else pos[0]):
-            return  # the dropdown showing the session's tour (set by _show_tour)
-        self._open_tour(tour, 0)
+        with self._choice_lock:  # the value and what _show_tour last set, read as one
+            value = str(self.tour_choice.value)
+            if value == self._shown_choice:
+                return  # the dropdown showing the session's tour (set by _show_tour), however late
+        self._open_tour(tour_by_title(value), 0)
 
     def _on_tour_next(self, _: Any) -> None:
         self._move_tour(+1)
@@ -254,8 +258,10 @@ class TeachingTools:
         """The tours folder shows tour position ``pos`` (the session's)."""
         tour = None if pos is None else tour_by_title(pos[0])
         choice = NO_TOUR if tour is None else tour.title
-        if self.tour_choice.value != choice:
-            self.tour_choice.value = choice  # its callback sees the session's tour: nothing more
+        with self._choice_lock:
+            self._shown_choice = choice
+            if self.tour_choice.value != choice:
+                self.tour_choice.value = choice  # its callback sees it is ours: nothing more
         if tour is None or pos is None:
             self.tour_header.content = "_Lessons on the paper's figures: pick one, then **Next**._"
             self.tour_text.content = ""
