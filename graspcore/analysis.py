@@ -353,6 +353,29 @@ def gc_paused(fn: Callable[_P, _R]) -> Callable[_P, _R]:
     return run
 
 
+# glibc's malloc serves a block of at least its mmap threshold (128 KiB at start) by a fresh
+# mapping, and hands the top of its heap back to the kernel once more than twice the threshold
+# is free there; the threshold rises, up to 32 MiB, to the size of the largest mapped block
+# freed. An analysis allocates and frees several MiB of grids (six 512 KiB grids at 256, a
+# finer seed grid's on top), so in a process that has never freed a large block every analysis
+# returned them and the next faulted them in again: ~1,500 minor page faults and 2-3 ms of
+# system time per analysis at 256. Freeing one untouched block of this size (mapped, never
+# written, so no page is faulted) raises the threshold once, as any process that once freed a
+# large array has it: the grids then stay in the heap (up to twice this much free memory kept
+# for reuse). Elsewhere (another allocator, or a fixed MALLOC_MMAP_THRESHOLD_ or
+# MALLOC_TRIM_THRESHOLD_, which turn the rise off) it is a harmless allocation.
+_HEAP_BLOCK = 16 * 2**20
+_heap_raised = False
+
+
+def _raise_heap_threshold() -> None:
+    """Once per process: free one untouched :data:`_HEAP_BLOCK`-byte block (see above)."""
+    global _heap_raised
+    if not _heap_raised:
+        _heap_raised = True
+        np.empty(_HEAP_BLOCK, dtype=np.uint8)  # freed at once: the point is the free
+
+
 @gc_paused
 def analyze(
     contour: Contour, grid: int = DEFAULT_GRID, mu_static: float = MU_STATIC, jaw_samples: int = 180
@@ -368,6 +391,7 @@ def analyze(
     mu_static : friction at which the static safe ranges are measured.
     jaw_samples : jaw angles sampled for the parallel-jaw profile.
     """
+    _raise_heap_threshold()
     timings: dict[str, float] = {}
     t0 = time.perf_counter()
     n_seed = seed_grid_size(contour)
