@@ -87,11 +87,12 @@ def grid_fields(dvec_t rx, dvec_t ry, dvec_t tx, dvec_t ty, dvec_t kap, double r
     fr_a = np.empty((n, n))
     # the five grids the curves and seeds read (and drop after the analysis) in one block: one
     # allocation, not five. glibc gives back the top of its heap once more than twice its mmap
-    # threshold is free there; that threshold only rises to the size of the largest mapped block
-    # freed, so five freed 512 KiB grids (256 x 256) were handed back to the kernel after every
-    # analysis and faulted in afresh by the next (~800 page faults, ~2 ms of a 15 ms analysis).
-    # One 2.5 MiB block raises the threshold past what an analysis frees. S stays apart: the
-    # result keeps it, and a block would keep the other five alive with it.
+    # threshold is free there, and that threshold only rises to the size of the largest mapped
+    # block freed: five freed 512 KiB grids (256 x 256) went back to the kernel after every
+    # analysis and were faulted in afresh by the next (~800 page faults, ~2 ms), where one freed
+    # 2.5 MiB block raises the threshold past them (analyze also raises it once per process:
+    # analysis._raise_heap_threshold). S stays apart: the result keeps it, and a block would
+    # keep the other five alive with it.
     rest = np.empty((5, n, n))
     sym_a, anti_a, crit_a, cb1_a, sb1_a = rest[0], rest[1], rest[2], rest[3], rest[4]
     cdef double[:, ::1] fr = fr_a, sym = sym_a, anti = anti_a, crit = crit_a, cb1 = cb1_a, sb1 = sb1_a
