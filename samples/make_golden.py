@@ -12,6 +12,7 @@ continua (``isolated`` false) are representatives, recorded by count only.
 from __future__ import annotations
 
 import json
+import math
 import sys
 from collections import Counter
 from pathlib import Path
@@ -56,6 +57,38 @@ def catalogue(path: Path) -> dict[str, object]:
     }
 
 
+def _differs(entry: dict, expected: dict) -> str:
+    """Why ``entry`` is not ``expected`` as tests/graspcore/test_golden.py judges it ("" when it
+    is): the counts of isolated points exactly; each expected seed matched by the nearest found
+    seed of its type and kind (mirror images of equal S come in either order), its points within
+    1e-8 of the size, S within 1e-8, det J within 1e-6 (relative or absolute: where it vanishes
+    it is a rounding residue, ~1e-14), its stability and hull flag exactly. Continua are
+    recorded by a representative count, which is not compared."""
+    iso = {k: n for k, n in expected["counts"].items() if k.endswith("/isolated")}
+    if {k: n for k, n in entry["counts"].items() if k.endswith("/isolated")} != iso:
+        return "the counts of isolated points"
+    if len(entry["seeds"]) != len(expected["seeds"]):
+        return "the number of seeds"
+
+    def far(got: dict, exp: dict) -> float:
+        return max(
+            abs(a - b) for p, q in zip(got["points"], exp["points"], strict=True) for a, b in zip(p, q, strict=True)
+        )
+
+    for k, exp in enumerate(expected["seeds"]):
+        same = [g for g in entry["seeds"] if (g["type"], g["kind"]) == (exp["type"], exp["kind"])]
+        if not same:
+            return f"seed {k}: no {exp['type']} {exp['kind']}"
+        got = min(same, key=lambda g: far(g, exp))
+        if far(got, exp) > 1e-8 * expected["size"] or abs(got["S"] - exp["S"]) > 1e-8:
+            return f"seed {k}'s position or S"
+        if not math.isclose(got["det_j"], exp["det_j"], rel_tol=1e-6, abs_tol=1e-6):
+            return f"seed {k}'s det J"
+        if (got["stability"], got["on_hull"]) != (exp["stability"], exp["on_hull"]):
+            return f"seed {k}'s stability or hull flag"
+    return ""
+
+
 def main(argv: list[str]) -> int:
     check = "--check" in argv
     status = 0
@@ -64,8 +97,9 @@ def main(argv: list[str]) -> int:
         out = HERE / "golden" / f"{path.stem}.seeds.json"
         text = json.dumps(entry, indent=1) + "\n"
         if check:
-            if not out.exists() or out.read_text() != text:
-                print(f"{out.name}: differs from the current analysis")
+            why = _differs(entry, json.loads(out.read_text())) if out.exists() else "no such file"
+            if why:
+                print(f"{out.name}: differs from the current analysis ({why})")
                 status = 1
         else:
             out.write_text(text)
