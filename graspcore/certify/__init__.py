@@ -198,6 +198,7 @@ def certify(contour: Contour, seeds: Sequence[object] = (), systems: Sequence[st
         )
     t0 = time.perf_counter()
     solver = Solver(SplineBalls(contour.control_points.tolist(), contour.degree))
+    _mirror_lemma(contour, solver)
     tally = Tally()
     leaves = []
     for name in systems:
@@ -237,6 +238,17 @@ MIRROR_REASON = (
     "on the mirror pairs g1 + g2 = {c:g} (mod n) of the contour's mirror symmetry, where the symmetric "
     "field vanishes identically: det J holds 0 (a root of G along the line, or a near-continuum)"
 )
+
+
+def _mirror_lemma(contour: Contour, solver: object) -> None:
+    """Give the solver the mirror lemma (:mod:`graspcore.certify.mirror`) for the contour's
+    mirror-pair lines, if it has any."""
+    from graspcore.certify.mirror import MirrorLemma
+    from graspcore.certify.symmetry import mirror_lines
+
+    lines = mirror_lines(contour)
+    if lines:
+        solver.mirror = MirrorLemma(solver.balls, lines)  # type: ignore[attr-defined]
 
 
 def _mirror_reasons(contour: Contour, leaves: list[Leaf]) -> list[Leaf]:

@@ -63,6 +63,7 @@ class Solver:
         self._jets: dict[tuple[float, float], list[Vec]] = {}
         self._span2: dict[int, Vec] = {}
         self.quotient = DiagonalQuotient(balls) if isinstance(balls, SplineBalls) else None
+        self.mirror: Any = None  # a MirrorLemma (graspcore.certify.mirror) on mirror-symmetric splines
 
     def jets(self, lo: float, hi: float) -> list[Vec]:
         key = (lo, hi)
@@ -130,6 +131,9 @@ class Solver:
             if isinstance(k, tuple):
                 return Leaf(name, "unique", box, self._narrow(name, k))
             if width <= SINGULAR_WIDTH and k == "singular":
+                got = None if self.mirror is None else self.mirror.decide(name, box)
+                if got is not None:
+                    return None if got == "split" else got
                 return Leaf(name, "unknown", box, box, self._singular_reason(name, box))
         if width <= MIN_WIDTH:
             return Leaf(name, "unknown", box, box, "not resolved at the subdivision limit")

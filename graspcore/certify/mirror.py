@@ -1,0 +1,241 @@
+"""The mirror lemma: a 2s root on a mirror-pair line where the symmetric set branches
+(MATH.md, "Certified seeds", "Mirror lemma (2s)").
+
+On a mirror-pair line L: p + q = C of a mirror-symmetric contour
+(:mod:`graspcore.certify.symmetry`) take τ = (p - q) / 2 along it and ν = (p + q - C) / 2
+across it. The mirror (p, q) -> (C - q, C - p) is (τ, ν) -> (τ, -ν); the symmetric field f1 is
+odd in ν, so f1 = ν F, and F and the critical polynomial G are even. At a root where a second
+branch of the symmetric set crosses L (F = G = 0 on L), J = [[0, ν-part], [G_τ, 0]] is
+singular and no Krawczyk test on (f1, G) isolates it. Read in (τ, μ = ν²) instead, the system
+(F, G) has Jacobian [[F_τ, F_μ], [G_τ, G_μ]], regular there. On a region
+D = T x [-w, w] (τ, ν) inside one cell of spans, symmetric under the mirror, the lemma proves
+exactly one root of (f1, G), on L, when
+
+(a) G_τ ≠ 0 on D (G has at most one zero along L ∩ D);
+(b) F changes sign along L ∩ D (a zero τ0 of F there; on L, G = K F with K continuous, so
+    G(τ0, 0) = 0 too: the angle argument of MATH.md);
+(c) det [[f1_τν, f1_ννν / 6], [G_τ, G_νν / 2]] ≠ 0 on D (these enclose the (τ, μ) Jacobian of
+    (F, G) on T x [0, w²], so (F, G) is one-to-one there: no root off L).
+
+All enclosures are natural ones of truncated Taylor arithmetic (degree 3 in (τ, ν)) on the
+spans' polynomials, so D must not cross a knot (r''' jumps there).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING
+
+from flint import arb
+
+from graspcore.certify.balls import SplineBalls
+from graspcore.certify.systems import system
+
+if TYPE_CHECKING:
+    from graspcore.certify.solver import Leaf
+
+Box = tuple[float, float, float, float]
+DEG = 3  # Taylor degree in (τ, ν): f1_ννν is the highest coefficient read
+NARROW = 1e-13  # spans: the root's line segment is bisected to this width
+GROW = 12  # regions D of half-width 2^k times the box's, k < GROW, are tried about a box
+SPLIT_WIDTH = 2.0**-36  # spans: a box straddling the root's segment is bisected down to this
+_INDEX = [(a, b) for a in range(DEG + 1) for b in range(DEG + 1 - a)]
+
+
+class _Taylor:
+    """A truncated polynomial in (dτ, dν) of total degree <= DEG with ball coefficients:
+    ``c[(a, b)]`` is ∂^(a+b) f / ∂τ^a ∂ν^b / (a! b!)."""
+
+    __slots__ = ("c",)
+
+    def __init__(self, c: dict[tuple[int, int], arb]) -> None:
+        self.c = c
+
+    def __add__(self, o: _Taylor) -> _Taylor:
+        return _Taylor({k: self.c[k] + o.c[k] for k in _INDEX})
+
+    def __sub__(self, o: _Taylor) -> _Taylor:
+        return _Taylor({k: self.c[k] - o.c[k] for k in _INDEX})
+
+    def __neg__(self) -> _Taylor:
+        return _Taylor({k: -v for k, v in self.c.items()})
+
+    def __mul__(self, o: _Taylor) -> _Taylor:
+        out = {k: arb(0) for k in _INDEX}
+        for (a, b), x in self.c.items():
+            for (e, f), y in o.c.items():
+                if a + b + e + f <= DEG:
+                    out[(a + e, b + f)] += x * y
+        return _Taylor(out)
+
+
+def _finger(jets: list[tuple[arb, arb]], along: int) -> list[tuple[_Taylor, _Taylor]]:
+    """r, r', r'' of a finger at g + along dτ + dν as truncated Taylor polynomials, from the
+    jets r .. r^(2 + DEG) (balls at a point or over an interval of g)."""
+    # (along dτ + dν)^k / k!, as coefficient dicts
+    powers = []
+    for k in range(DEG + 1):
+        powers.append({(a, k - a): arb(math.comb(k, a) * along**a) / math.factorial(k) for a in range(k + 1)})
+    out = []
+    for o in range(3):
+        vec = []
+        for comp in range(2):
+            c = {key: arb(0) for key in _INDEX}
+            for k in range(DEG + 1):
+                for key, w in powers[k].items():
+                    c[key] += w * jets[o + k][comp]
+            vec.append(_Taylor(c))
+        out.append((vec[0], vec[1]))
+    return out
+
+
+@dataclass(frozen=True)
+class Proven:
+    """A region D = {|τ - τ_mid| <= half, |ν| <= w} about the line p + q = C (g), proven to
+    hold exactly one root of the 2s system, at (p, C - p) with p in [p_lo, p_hi]."""
+
+    line: float
+    t_lo: float
+    t_hi: float
+    w: float
+    p_lo: float
+    p_hi: float
+
+    def covers(self, box: Box) -> bool:
+        t_lo, t_hi, n_lo, n_hi = _coords(box, self.line)
+        return self.t_lo <= t_lo and t_hi <= self.t_hi and -self.w <= n_lo and n_hi <= self.w
+
+    def square(self) -> Box:
+        """An axis-aligned box about the root inside D (so it too holds only that root): half
+        width h in p and q moves τ and ν by at most h."""
+        c2 = self.line / 2
+        t_root = (self.p_lo - c2, self.p_hi - c2)
+        h = 0.999 * min(self.w, t_root[0] - self.t_lo, self.t_hi - t_root[1])
+        r = self.root_box()
+        return (r[0] - h, r[1] + h, r[2] - h, r[3] + h)
+
+    def root_box(self) -> Box:
+        c = arb(self.line)
+        return (self.p_lo, self.p_hi, _lower(c - self.p_hi), _upper(c - self.p_lo))
+
+
+def _coords(box: Box, line: float) -> tuple[float, float, float, float]:
+    """Outward bounds of τ = (p - q) / 2 and ν = (p + q - C) / 2 over the box."""
+    p0, p1, q0, q1 = box
+    tau = (arb(p0).union(arb(p1)) - arb(q0).union(arb(q1))) / 2
+    nu = (arb(p0).union(arb(p1)) + arb(q0).union(arb(q1)) - line) / 2
+    return _lower(tau), _upper(tau), _lower(nu), _upper(nu)
+
+
+class MirrorLemma:
+    """The mirror lemma for one spline contour with mirror-pair lines g1 + g2 = c (mod n)."""
+
+    def __init__(self, balls: SplineBalls, lines: list[float]) -> None:
+        self.balls, self.n = balls, balls.n
+        self.lines = lines
+        self.proven: list[Proven] = []
+
+    def decide(self, name: str, box: Box) -> str | Leaf | None:
+        """For a 2s box the solver could not decide: "excluded" (it lies in a proven region
+        and misses its root), a unique :class:`Leaf` (it holds the region's root; ``box`` is
+        an axis-aligned square about the root inside the region, ``narrow`` the root's
+        segment), "split" (it straddles the root's segment: bisect it), or None (no region
+        is proven: the box stays unknown)."""
+        if name != "2s":
+            return None
+        width = max(box[1] - box[0], box[3] - box[2])
+        for reg in self.proven:
+            if reg.covers(box):
+                return _against(box, reg, width)
+        for line in self._near_lines(box, width):
+            t_lo, t_hi, n_lo, n_hi = _coords(box, line)
+            w0 = max(-n_lo, n_hi)
+            for k in range(GROW - 1, -1, -1):  # the widest region first: it covers the root's neighbours too
+                h = width * 2.0**k
+                reg = self.prove(line, _lower(arb(t_lo) - h), _upper(arb(t_hi) + h), _upper(arb(w0) + h))
+                if reg is not None:
+                    self.proven.append(reg)
+                    return _against(box, reg, width)
+        return None
+
+    def _near_lines(self, box: Box, width: float) -> list[float]:
+        out = []
+        s_lo, s_hi = box[0] + box[2], box[1] + box[3]
+        reach = 2.0 * width * 2.0**GROW  # p + q moves by 2 ν
+        for c in self.lines:
+            for k in range(-1, 3):
+                line = c + k * self.n
+                if s_lo - reach <= line <= s_hi + reach:
+                    out.append(line)
+        return out
+
+    def prove(self, line: float, t_lo: float, t_hi: float, w: float) -> Proven | None:
+        """The lemma on D = [t_lo, t_hi] x [-w, w] in (τ, ν) about p + q = ``line``."""
+        c2 = arb(line) / 2
+        tau, nu = arb(t_lo).union(arb(t_hi)), arb(-w).union(arb(w))
+        pp, qq = c2 + tau + nu, c2 - tau + nu
+        p_lo, p_hi, q_lo, q_hi = _lower(pp), _upper(pp), _lower(qq), _upper(qq)
+        if math.floor(p_lo) != math.ceil(p_hi) - 1 or math.floor(q_lo) != math.ceil(q_hi) - 1:
+            return None  # D crosses a knot: r''' jumps there
+        f1, g = self._fields(p_lo, p_hi, q_lo, q_hi)
+        g_tau = g.c[(1, 0)]
+        if g_tau.contains(0):  # (a)
+            return None
+        det = f1.c[(1, 1)] * g.c[(0, 2)] - f1.c[(0, 3)] * g_tau
+        if det.contains(0):  # (c)
+            return None
+        # (b): F = f1_ν changes sign between the ends of L ∩ D, p = C/2 + τ
+        a, b = _lower(c2 + t_lo), _upper(c2 + t_hi)
+        sa, sb = self._f_sign(line, a), self._f_sign(line, b)
+        if sa == 0 or sb == 0 or sa == sb:
+            return None
+        while b - a > NARROW:
+            # off-centre cuts: a cut at the root itself leaves the sign undecided
+            for frac in (0.4142, 0.5858, 0.25):
+                m = a + frac * (b - a)
+                sm = self._f_sign(line, m)
+                if sm != 0:
+                    break
+            if sm == 0 or m in (a, b):
+                break
+            a, b = (m, b) if sm == sa else (a, m)
+        return Proven(line, t_lo, t_hi, w, a, b)
+
+    def _fields(self, p_lo: float, p_hi: float, q_lo: float, q_hi: float) -> tuple[_Taylor, _Taylor]:
+        j1 = _finger(self.balls.jets(p_lo, p_hi, 2 + DEG), 1)
+        j2 = _finger(self.balls.jets(q_lo, q_hi, 2 + DEG), -1)
+        return system("2s", j1, j2)
+
+    def _f_sign(self, line: float, p: float) -> int:
+        """The sign of F = ∂f1/∂ν at the line point (p, line - p) (0: not decided)."""
+        q = arb(line) - p
+        f1 = self._fields(p, p, _lower(q), _upper(q))[0].c[(0, 1)]
+        return 1 if f1 > 0 else (-1 if f1 < 0 else 0)
+
+
+def _against(box: Box, reg: Proven, width: float) -> str | Leaf | None:
+    """A box inside the proven region: excluded when it misses the root's segment, unique
+    when it holds it, "split" when it straddles the segment's box (None, unknown, once the
+    box is near the subdivision limit)."""
+    from graspcore.certify.solver import Leaf
+
+    r = reg.root_box()
+    p0, p1, q0, q1 = box
+    if r[1] < p0 or r[0] > p1 or r[3] < q0 or r[2] > q1:
+        return "excluded"
+    if p0 <= r[0] and r[1] <= p1 and q0 <= r[2] and r[3] <= q1:
+        return Leaf("2s", "unique", reg.square(), r)
+    return "split" if width > SPLIT_WIDTH else None
+
+
+def _lower(x: arb) -> float:
+    from graspcore.certify.solver import _lower as lo
+
+    return lo(x)
+
+
+def _upper(x: arb) -> float:
+    from graspcore.certify.solver import _upper as hi
+
+    return hi(x)
