@@ -243,10 +243,9 @@ MIRROR_REASON = (
 def _mirror_lemma(contour: Contour, solver: object) -> None:
     """Give the solver the mirror lemma (:mod:`graspcore.certify.mirror`) for the contour's
     mirror-pair lines, if it has any."""
-    from graspcore.certify.mirror import MirrorLemma
-    from graspcore.certify.symmetry import mirror_lines
+    from graspcore.certify.mirror import MirrorLemma, exact_mirror_lines
 
-    lines = mirror_lines(contour)
+    lines = exact_mirror_lines(contour)
     if lines:
         solver.mirror = MirrorLemma(solver.balls, lines)  # type: ignore[attr-defined]
 

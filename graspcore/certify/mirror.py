@@ -31,6 +31,7 @@ from flint import arb
 
 from graspcore.certify.balls import SplineBalls
 from graspcore.certify.systems import system
+from graspcore.contour import Contour
 
 if TYPE_CHECKING:
     from graspcore.certify.solver import Leaf
@@ -126,6 +127,35 @@ def _coords(box: Box, line: float) -> tuple[float, float, float, float]:
     tau = (arb(p0).union(arb(p1)) - arb(q0).union(arb(q1))) / 2
     nu = (arb(p0).union(arb(p1)) + arb(q0).union(arb(q1)) - line) / 2
     return _lower(tau), _upper(tau), _lower(nu), _upper(nu)
+
+
+def exact_mirror_lines(contour: Contour) -> list[float]:
+    """The lines of :func:`graspcore.certify.symmetry.mirror_lines` whose symmetry is exact:
+    P_{(k - i) mod n} = σ(P_i) in rationals, σ the reflection taking the farthest pair into
+    each other (the lemma needs f1 odd and G even exactly, not to 1e-12)."""
+    from fractions import Fraction
+
+    from graspcore.certify.symmetry import mirror_lines
+
+    if contour.control_points is None:
+        return []
+    pts = [(Fraction(float(x)), Fraction(float(y))) for x, y in contour.control_points]
+    n, out = len(pts), []
+    for c in mirror_lines(contour):
+        k = (round(c) + contour.degree - 1) % n
+        mate = [pts[(k - i) % n] for i in range(n)]
+        far = max(range(n), key=lambda i: abs(pts[i][0] - mate[i][0]) + abs(pts[i][1] - mate[i][1]))
+        d = (pts[far][0] - mate[far][0], pts[far][1] - mate[far][1])
+        mid = ((pts[far][0] + mate[far][0]) / 2, (pts[far][1] + mate[far][1]) / 2)
+        dd = d[0] * d[0] + d[1] * d[1]
+
+        def image(x: tuple[Fraction, Fraction]) -> tuple[Fraction, Fraction]:
+            t = 2 * ((x[0] - mid[0]) * d[0] + (x[1] - mid[1]) * d[1]) / dd  # noqa: B023
+            return (x[0] - t * d[0], x[1] - t * d[1])  # noqa: B023
+
+        if c == round(c) and all(image(pts[i]) == mate[i] for i in range(n)):
+            out.append(c)
+    return out
 
 
 class MirrorLemma:

@@ -236,8 +236,13 @@ class Verifier:
         outer, inner = self.g_box(s, 0.5e-13), self.g_box(s, -0.5e-13)
         ok, cur = self.krawczyk(name, outer)
         if not ok or cur is None:
-            rep.fail(f"{where}: the Krawczyk test does not prove one root in it")
-            return None
+            zone = _mirror_unique(self, outer, inner) if name == "2s" else None
+            if zone is None:
+                rep.fail(f"{where}: the Krawczyk test does not prove one root in it")
+                return None
+            self._check_seed(bx, where, rep)
+            rep.unique_checked += 1
+            return zone
         for _ in range(40):
             if max(cur[1] - cur[0], cur[3] - cur[2]) < 1e-15 * self.n:
                 break
@@ -247,12 +252,7 @@ class Verifier:
             cur = nxt
         if not (inner[0] <= cur[0] and cur[1] <= inner[1] and inner[2] <= cur[2] and cur[3] <= inner[3]):
             rep.fail(f"{where}: its root is not inside the box")
-        seed = bx.get("seed")
-        if seed is not None:
-            if not (0 <= seed < len(self.seeds)) or self.seeds[seed]["type"] != name:
-                rep.fail(f"{where}: seed {seed} is not a type {name} seed")
-            elif not self._holds(s, self.seeds[seed]["s"]):
-                rep.fail(f"{where}: seed {seed} is not in the box")
+        self._check_seed(bx, where, rep)
         rep.unique_checked += 1
         # isolation zone: the largest box about the root that holds only it
         cp, cq = 0.5 * (cur[0] + cur[1]), 0.5 * (cur[2] + cur[3])
@@ -263,6 +263,14 @@ class Verifier:
                 zone = z
                 break
         return zone
+
+    def _check_seed(self, bx: dict[str, Any], where: str, rep: Report) -> None:
+        seed, name, s = bx.get("seed"), bx["system"], bx["s"]
+        if seed is not None:
+            if not (0 <= seed < len(self.seeds)) or self.seeds[seed]["type"] != name:
+                rep.fail(f"{where}: seed {seed} is not a type {name} seed")
+            elif not self._holds(s, self.seeds[seed]["s"]):
+                rep.fail(f"{where}: seed {seed} is not in the box")
 
     def _holds(self, s: list[list[float]], seed_s: list[float]) -> bool:
         big_l = self.big_l
@@ -470,6 +478,146 @@ def verify(data: dict[str, Any]) -> Report:
     finally:
         ctx.prec = old
     return rep
+
+
+# --- the mirror lemma (MATH.md, "Mirror lemma (2s)"), re-proved ----------------------------
+_MONO = [(i, d - i) for d in range(4) for i in range(d + 1)]  # (τ, ν) powers, total degree <= 3
+_PAIRS = [
+    (x, y, _MONO.index((a + c, b + e)))
+    for x, (a, b) in enumerate(_MONO)
+    for y, (c, e) in enumerate(_MONO)
+    if a + b + c + e <= 3
+]
+
+
+class _Poly:
+    """A polynomial in (dτ, dν) cut at total degree 3, coefficients in the order of _MONO."""
+
+    __slots__ = ("k",)
+
+    def __init__(self, k: list[Any]) -> None:
+        self.k = k
+
+    def __add__(self, o: _Poly) -> _Poly:
+        return _Poly([x + y for x, y in zip(self.k, o.k, strict=True)])
+
+    def __sub__(self, o: _Poly) -> _Poly:
+        return _Poly([x - y for x, y in zip(self.k, o.k, strict=True)])
+
+    def __neg__(self) -> _Poly:
+        return _Poly([-x for x in self.k])
+
+    def __mul__(self, o: _Poly) -> _Poly:
+        out = [arb(0)] * len(_MONO)
+        for x, y, z in _PAIRS:
+            out[z] = out[z] + self.k[x] * o.k[y]
+        return _Poly(out)
+
+    def at(self, a: int, b: int) -> arb:
+        return self.k[_MONO.index((a, b))]
+
+
+def _along(v: Verifier, lo: float, hi: float, sign: int) -> list[tuple[_Poly, _Poly]]:
+    """r, r', r'' at g + sign dτ + dν (g in [lo, hi], one span) as cut polynomials."""
+    jet = v.curve.jets(lo, hi, 5)
+    out = []
+    for o in range(3):
+        pair = []
+        for comp in range(2):
+            k = [arb(0)] * len(_MONO)
+            for i, (a, b) in enumerate(_MONO):
+                # the coefficient of dτ^a dν^b in r^(o)(g + e), e = sign dτ + dν: C(a+b, a) sign^a / (a+b)!
+                m = a + b
+                k[i] = jet[o + m][comp] * (math.comb(m, a) * sign**a) / math.factorial(m)
+            pair.append(_Poly(k))
+        out.append((pair[0], pair[1]))
+    return out
+
+
+def _exact_lines(v: Verifier) -> list[int]:
+    """The constants C of the lines g1 + g2 = C (mod n) of the control polygon's exact mirror
+    symmetries P_{(k - i) mod n} = σ(P_i) (C = k - degree + 1), checked in rationals."""
+    from fractions import Fraction
+
+    pts = [(Fraction(x), Fraction(y)) for x, y in v.pts]
+    n, out = v.n, []
+    for k in range(n):
+        far = max(range(n), key=lambda i: abs(pts[i][0] - pts[(k - i) % n][0]) + abs(pts[i][1] - pts[(k - i) % n][1]))
+        a, b = pts[far], pts[(k - far) % n]
+        d = (a[0] - b[0], a[1] - b[1])
+        dd = d[0] * d[0] + d[1] * d[1]
+        if dd == 0:
+            continue
+        mx, my = (a[0] + b[0]) / 2, (a[1] + b[1]) / 2
+        good = True
+        for i in range(n):
+            x, y = pts[i]
+            t = 2 * ((x - mx) * d[0] + (y - my) * d[1]) / dd
+            if (x - t * d[0], y - t * d[1]) != pts[(k - i) % n]:
+                good = False
+                break
+        if good:
+            out.append((k - v.k + 1) % n)
+    return out
+
+
+def _mirror_unique(
+    v: Verifier, outer: tuple[float, float, float, float], inner: tuple[float, float, float, float]
+) -> tuple[float, float, float, float] | None:
+    """The box ``outer`` meets an exact mirror line p + q = C and a region D about it,
+    symmetric under the mirror, satisfies the lemma, whose root lies in ``inner``: then the
+    isolation zone (a square about the root inside D), else None."""
+    lines = getattr(v, "_lines", None)
+    if lines is None:
+        lines = v._lines = _exact_lines(v)  # type: ignore[attr-defined]
+    p0, p1, q0, q1 = outer
+    for c in lines:
+        for turn in range(-1, 3):
+            big_c = float(c + turn * v.n)
+            if not (p0 + q0 <= big_c <= p1 + q1):
+                continue
+            # the line's part inside ``inner``: p in [a, b], q = C - p
+            a = max(inner[0], _up(arb(big_c) - inner[3]))
+            b = min(inner[1], _down(arb(big_c) - inner[2]))
+            if not a < b or _f_sign(v, big_c, a) * _f_sign(v, big_c, b) != -1:
+                continue  # F does not change sign on the line inside the box
+            cp, cq = 0.5 * (p0 + p1), 0.5 * (q0 + q1)
+            for h in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7):
+                zone = (cp - h, cp + h, cq - h, cq + h)
+                holds = all(zone[i] <= outer[i] for i in (0, 2)) and all(zone[i] >= outer[i] for i in (1, 3))
+                if holds and _lemma_holds(v, big_c, zone):
+                    return zone
+    return None
+
+
+def _f_sign(v: Verifier, big_c: float, p: float) -> int:
+    """The sign of F = ∂f1/∂ν at the line point (p, C - p) (0: undecided)."""
+    q = arb(big_c) - p
+    f1 = _fields("2s", _along(v, p, p, 1), _along(v, _down(q), _up(q), -1))[0].at(0, 1)
+    return 1 if f1 > 0 else (-1 if f1 < 0 else 0)
+
+
+def _lemma_holds(v: Verifier, big_c: float, zone: tuple[float, float, float, float]) -> bool:
+    """The lemma's (a) and (c) on D = T x [-w, w], the (τ, ν) rectangle holding ``zone``, and
+    (b) at the ends of L ∩ D; D inside one cell."""
+    p0, p1, q0, q1 = zone
+    xp, xq = arb(p0).union(arb(p1)), arb(q0).union(arb(q1))
+    tau, nu = (xp - xq) / 2, (xp + xq - big_c) / 2
+    w = max(abs(_down(nu)), abs(_up(nu)))
+    t_lo, t_hi = _down(tau), _up(tau)
+    half = arb(big_c) / 2
+    pp = half + arb(t_lo).union(arb(t_hi)) + arb(-w).union(arb(w))
+    qq = half - arb(t_lo).union(arb(t_hi)) + arb(-w).union(arb(w))
+    lo_p, hi_p, lo_q, hi_q = _down(pp), _up(pp), _down(qq), _up(qq)
+    if math.floor(lo_p) + 1 < hi_p or math.floor(lo_q) + 1 < hi_q:
+        return False  # across a knot
+    f1, crit = _fields("2s", _along(v, lo_p, hi_p, 1), _along(v, lo_q, hi_q, -1))
+    if crit.at(1, 0).contains(0):  # (a)
+        return False
+    if (f1.at(1, 1) * crit.at(0, 2) - f1.at(0, 3) * crit.at(1, 0)).contains(0):  # (c)
+        return False
+    ends = _f_sign(v, big_c, _down(half + t_lo)), _f_sign(v, big_c, _up(half + t_hi))
+    return ends[0] * ends[1] == -1  # (b)
 
 
 def _down(x: arb) -> float:

@@ -1,0 +1,132 @@
+"""The mirror lemma (graspcore.certify.mirror; MATH.md, "Mirror lemma (2s)"): 2s roots on a
+mirror-pair line where a second branch of the symmetric set crosses it."""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from graspcore.analysis import Analysis, analyze
+from graspcore.certify import Certificate
+from graspcore.certify.balls import SplineBalls, dual_jets
+from graspcore.certify.mirror import MirrorLemma, exact_mirror_lines
+from graspcore.certify.systems import system
+from graspcore.certify.verify import Verifier, _mirror_unique, verify
+from graspcore.formats import load_contour
+
+SAMPLES = Path(__file__).resolve().parents[2] / "samples"
+ROOT_P = 20.08298702800356  # wedge_perturbed's on-line root (p, 62 - p), by the secant on G along the line
+
+
+@pytest.fixture(scope="module")
+def perturbed() -> tuple[Analysis, Certificate]:
+    a = analyze(load_contour(SAMPLES / "wedge_perturbed.json"))
+    return a, a.certify(("2s",))
+
+
+def _balls() -> SplineBalls:
+    c = load_contour(SAMPLES / "wedge_perturbed.json")
+    return SplineBalls(np.asarray(c.control_points).tolist(), c.degree)
+
+
+def _f_and_g_on_line(balls: SplineBalls, p: float) -> tuple[float, float]:
+    """F = ∂f1/∂ν = ∂f1/∂p + ∂f1/∂q and G at the line point (p, 62 - p)."""
+    f1, g = system("2s", dual_jets(balls.jets(p, p, 3), True), dual_jets(balls.jets(62 - p, 62 - p, 3), False))
+    return float((f1.da() + f1.db()).mid()), float(g.v.mid())
+
+
+def test_exact_mirror_lines_of_the_samples() -> None:
+    assert exact_mirror_lines(load_contour(SAMPLES / "wedge_perturbed.json")) == [0.0]
+    assert exact_mirror_lines(load_contour(SAMPLES / "ellipse.json")) == [0.0, 32.0]
+    assert exact_mirror_lines(load_contour(SAMPLES / "kidney.json")) == []
+
+
+def test_on_the_line_g_is_a_multiple_of_f_through_the_branch_point() -> None:
+    """G = K F along the line (the angle argument): G / F stays ~1.0548e-6 through F's zero,
+    where both vanish, while at the other on-line root (8.528, 53.472) F = 1.59e-8 stays away from 0."""
+    balls = _balls()
+    ratios = [np.divide(*_f_and_g_on_line(balls, ROOT_P + d)[::-1]) for d in (-1e-4, -1e-6, 1e-6, 1e-4)]
+    assert np.allclose(ratios, 1.0548e-6, rtol=2e-3)
+    f, g = _f_and_g_on_line(balls, ROOT_P)
+    assert abs(f) < 1e-20 and abs(g) < 1e-26
+    f, _ = _f_and_g_on_line(balls, 8.52764668480631)
+    assert f == pytest.approx(1.5925e-8, rel=1e-3)
+
+
+def test_the_lemma_isolates_the_branch_point_and_refuses_a_region_across_a_knot() -> None:
+    lemma = MirrorLemma(_balls(), [0.0])
+    tau = ROOT_P - 31.0
+    for h in (1e-3, 1e-5):
+        reg = lemma.prove(62.0, tau - h, tau + h, h)
+        assert reg is not None
+        assert reg.p_lo <= ROOT_P + 1e-13 and reg.p_hi >= ROOT_P - 1e-13 and reg.p_hi - reg.p_lo <= 1e-13
+        r = reg.root_box()
+        assert r[2] <= 62.0 - ROOT_P + 1e-13 and r[3] >= 62.0 - ROOT_P - 1e-13
+        sq = reg.square()  # an axis box about the root inside the region
+        assert sq[0] < r[0] and r[1] < sq[1] and sq[1] - sq[0] == pytest.approx(2 * h, rel=1e-2)
+    # a region off the root along the line: F keeps its sign there
+    assert lemma.prove(62.0, tau + 2e-3, tau + 4e-3, 1e-3) is None
+    # across the knot g = 20 the spans' r''' jumps: not tried
+    assert lemma.prove(62.0, 20.0 - 31.0 - 1e-3, 20.0 - 31.0 + 1e-3, 1e-3) is None
+
+
+def _mirror_boxes(a: Analysis, cert: Certificate) -> list[Any]:
+    seed = next(i for i, sd in enumerate(a.seeds) if sd.type == "2s" and abs(sd.grasp.u[0] * 62 - 20.083) < 1e-3)
+    return [b for b in cert.boxes if b.seed == seed]
+
+
+def test_wedge_perturbed_2s_has_no_unknown_box_and_its_on_line_seed_is_in_a_unique_box(
+    perturbed: tuple[Analysis, Certificate],
+) -> None:
+    a, cert = perturbed
+    assert cert.unknown == 0 and not any(b.status == "unknown" for b in cert.boxes)
+    # 18 unique boxes: 9 roots in both finger orders, three of them on the line by the lemma
+    assert sum(b.status == "unique" for b in cert.boxes) == 18
+    boxes = _mirror_boxes(a, cert)
+    assert len(boxes) == 2 and all(b.status == "unique" for b in boxes)
+    for b in boxes:
+        g = b.g if b.g[0, 0] < 30 else b.g[::-1]
+        assert g[0, 0] <= ROOT_P <= g[0, 1] and g[1, 0] <= 62 - ROOT_P <= g[1, 1]
+    # not complete only because the analysis' seed at (0.750, 61.250) lies in the type 2 band
+    loose = [sd for i, sd in enumerate(a.seeds) if sd.type == "2s" and i not in cert.certified_seeds]
+    assert len(loose) == 1 and not cert.complete
+    g = np.sort(np.asarray(loose[0].grasp.u) * 62)
+    assert abs((g[1] - g[0]) - 62) < 2.0  # within 2 spans of the diagonal across the seam
+
+
+def test_the_verifier_reproves_the_lemma_and_rejects_a_box_moved_along_the_line(
+    perturbed: tuple[Analysis, Certificate],
+) -> None:
+    a, cert = perturbed
+    data = a.to_dict()
+    data["certificate"] = cert.to_dict()
+    old = __import__("flint").ctx.prec
+    __import__("flint").ctx.prec = 128
+    try:
+        ver = Verifier(data)
+        narrow = (ROOT_P - 1e-12, ROOT_P + 1e-12, 62 - ROOT_P - 1e-12, 62 - ROOT_P + 1e-12)
+        zone = _mirror_unique(ver, narrow, narrow)
+        assert zone is not None and zone[0] < ROOT_P < zone[1] and zone[1] - zone[0] == pytest.approx(2e-3)
+        # moved 1e-9 spans along the line: F keeps its sign inside it
+        moved = (narrow[0] + 1e-9, narrow[1] + 1e-9, narrow[2] - 1e-9, narrow[3] - 1e-9)
+        assert _mirror_unique(ver, moved, moved) is None
+    finally:
+        __import__("flint").ctx.prec = old
+    seed = _mirror_boxes(a, cert)[0].seed
+    i = next(k for k, b in enumerate(cert.boxes) if b.seed == seed)
+    tampered = copy.deepcopy(data)
+    s = tampered["certificate"]["boxes"][i]["s"]
+    big_l = a.contour.perimeter
+    s[0] = [x + 3e-8 * big_l for x in s[0]]
+    s[1] = [x - 3e-8 * big_l for x in s[1]]
+    rep = verify(tampered)
+    assert any(p.startswith(f"type 2s box s = {s}") and "Krawczyk" in p for p in rep.problems)
+    # the untampered certificate: every unique box re-proved, the torus covered; what is left
+    # is the width of the boxes stretched to hold the analysis' seeds, ~3.5e-6 spans off the line
+    rep = verify(data)
+    assert rep.unique_checked == 18
+    assert rep.problems and all("wider than 1e-9 of the perimeter" in p for p in rep.problems)
