@@ -240,6 +240,12 @@ MIRROR_REASON = (
 )
 
 
+KNOT_REASON = (
+    "; at the knot point (g1, g2) = ({}, {}), where every region about the root crosses a knot "
+    "(r‴ jumps there) and the mirror lemma, which needs one cell of spans, does not apply"
+)
+
+
 def _mirror_lemma(contour: Contour, solver: object) -> None:
     """Give the solver the mirror lemma (:mod:`graspcore.certify.mirror`) for the contour's
     mirror-pair lines, if it has any."""
@@ -255,7 +261,7 @@ def _mirror_reasons(contour: Contour, leaves: list[Leaf]) -> list[Leaf]:
     (:mod:`graspcore.certify.symmetry`) say so."""
     from dataclasses import replace
 
-    from graspcore.certify.symmetry import meets_line, mirror_lines
+    from graspcore.certify.symmetry import knot_point, meets_line, mirror_lines
 
     if not any(lf.status == "unknown" and lf.system == "2s" for lf in leaves):
         return leaves
@@ -265,7 +271,9 @@ def _mirror_reasons(contour: Contour, leaves: list[Leaf]) -> list[Leaf]:
         if lf.status == "unknown" and lf.system == "2s":
             hit = next((c for c in lines if meets_line(lf.box, c, contour.n_control)), None)
             if hit is not None:
-                lf = replace(lf, reason=MIRROR_REASON.format(c=hit))
+                knot = knot_point(lf.box, hit, contour.n_control)
+                why = MIRROR_REASON.format(c=hit) + ("" if knot is None else KNOT_REASON.format(*knot))
+                lf = replace(lf, reason=why)
         out.append(lf)
     return out
 

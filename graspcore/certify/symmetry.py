@@ -56,3 +56,13 @@ def meets_line(box: tuple[float, float, float, float], c: float, n: int) -> bool
     """The g box [p0, p1] x [q0, q1] meets the line p + q = c (mod n)."""
     lo, hi = box[0] + box[2], box[1] + box[3]
     return any(lo <= c + t * n <= hi for t in range(int(np.floor((lo - c) / n)), int(np.ceil((hi - c) / n)) + 1))
+
+
+def knot_point(box: tuple[float, float, float, float], c: float, n: int) -> tuple[int, int] | None:
+    """A point (j, k) of whole knots on the line p + q = c (mod n) inside the g box, if any."""
+    p0, p1, q0, q1 = box
+    for j in range(int(np.ceil(p0)), int(np.floor(p1)) + 1):
+        for k in range(int(np.ceil(q0)), int(np.floor(q1)) + 1):
+            if (j + k - c) % n == 0:
+                return (j, k)
+    return None

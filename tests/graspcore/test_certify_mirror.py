@@ -130,3 +130,15 @@ def test_the_verifier_reproves_the_lemma_and_rejects_a_box_moved_along_the_line(
     rep = verify(data)
     assert rep.unique_checked == 18
     assert rep.problems and all("wider than 1e-9 of the perimeter" in p for p in rep.problems)
+
+
+def test_an_unknown_box_at_a_knot_point_of_the_line_says_why_the_lemma_does_not_apply() -> None:
+    from graspcore.certify import _mirror_reasons
+    from graspcore.certify.solver import Leaf
+
+    wedge = load_contour(SAMPLES / "wedge.json")
+    at_knot = (2.9999924728537124, 3.0000072548056167, 58.99999080392366, 59.00000558587556)
+    in_span = (20.082932574477248, 20.08318386765962, 41.916814191069655, 41.91706548425203)
+    got = _mirror_reasons(wedge, [Leaf("2s", "unknown", b, b, "singular") for b in (at_knot, in_span)])
+    assert got[0].reason.startswith("on the mirror pairs g1 + g2 = 0") and "(g1, g2) = (3, 59)" in got[0].reason
+    assert got[1].reason.startswith("on the mirror pairs") and "knot point" not in got[1].reason
