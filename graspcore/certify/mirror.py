@@ -18,18 +18,18 @@ exactly one root of (f1, G), on L, when
     (F, G) on T x [0, w²], so (F, G) is one-to-one there: no root off L).
 
 All enclosures are natural ones of truncated Taylor arithmetic (degree 3 in (τ, ν)) on the
-spans' polynomials, so D must not cross a knot (r''' jumps there).
+spans' polynomials, so D must not cross a knot (r‴ jumps there).
 """
 
 from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from flint import arb
 
-from graspcore.certify.balls import SplineBalls
+from graspcore.certify.balls import SplineBalls, dual_jets
 from graspcore.certify.systems import system
 from graspcore.contour import Contour
 
@@ -40,6 +40,8 @@ Box = tuple[float, float, float, float]
 DEG = 3  # Taylor degree in (τ, ν): f1_ννν is the highest coefficient read
 NARROW = 1e-13  # spans: the root's line segment is bisected to this width
 GROW = 12  # regions D of half-width 2^k times the box's, k < GROW, are tried about a box
+LINE_STEPS = 400  # pieces of the 1-D search along the line (regular lemma)
+LINE_WIDTH = 1e-12  # spans: a piece of the line this small still open fails the regular lemma
 SPLIT_WIDTH = 2.0**-36  # spans: a box straddling the root's segment is bisected down to this
 _INDEX = [(a, b) for a in range(DEG + 1) for b in range(DEG + 1 - a)]
 
@@ -100,8 +102,8 @@ class Proven:
     t_lo: float
     t_hi: float
     w: float
-    p_lo: float
-    p_hi: float
+    p_lo: float | None  # None: the region holds no root
+    p_hi: float | None
 
     def covers(self, box: Box) -> bool:
         t_lo, t_hi, n_lo, n_hi = _coords(box, self.line)
@@ -110,6 +112,7 @@ class Proven:
     def square(self) -> Box:
         """An axis-aligned box about the root inside D (so it too holds only that root): half
         width h in p and q moves τ and ν by at most h."""
+        assert self.p_lo is not None and self.p_hi is not None
         c2 = self.line / 2
         t_root = (self.p_lo - c2, self.p_hi - c2)
         h = 0.999 * min(self.w, t_root[0] - self.t_lo, self.t_hi - t_root[1])
@@ -117,6 +120,7 @@ class Proven:
         return (r[0] - h, r[1] + h, r[2] - h, r[3] + h)
 
     def root_box(self) -> Box:
+        assert self.p_lo is not None and self.p_hi is not None
         c = arb(self.line)
         return (self.p_lo, self.p_hi, _lower(c - self.p_hi), _upper(c - self.p_lo))
 
@@ -201,13 +205,18 @@ class MirrorLemma:
         return out
 
     def prove(self, line: float, t_lo: float, t_hi: float, w: float) -> Proven | None:
-        """The lemma on D = [t_lo, t_hi] x [-w, w] in (τ, ν) about p + q = ``line``."""
+        """The lemmas on D = [t_lo, t_hi] x [-w, w] in (τ, ν) about p + q = ``line``: the
+        branch lemma (one root where F = G = 0 on the line), else the regular one (F ≠ 0 on D:
+        the roots in D are G's zeros along the line, none or one)."""
         c2 = arb(line) / 2
         tau, nu = arb(t_lo).union(arb(t_hi)), arb(-w).union(arb(w))
         pp, qq = c2 + tau + nu, c2 - tau + nu
         p_lo, p_hi, q_lo, q_hi = _lower(pp), _upper(pp), _lower(qq), _upper(qq)
+        got = self._regular(line, t_lo, t_hi, w, (p_lo, p_hi, q_lo, q_hi))
+        if got is not None:
+            return got
         if math.floor(p_lo) != math.ceil(p_hi) - 1 or math.floor(q_lo) != math.ceil(q_hi) - 1:
-            return None  # D crosses a knot: r''' jumps there
+            return None  # D crosses a knot: r‴ jumps there
         f1, g = self._fields(p_lo, p_hi, q_lo, q_hi)
         g_tau = g.c[(1, 0)]
         if g_tau.contains(0):  # (a)
@@ -232,6 +241,98 @@ class MirrorLemma:
             a, b = (m, b) if sm == sa else (a, m)
         return Proven(line, t_lo, t_hi, w, a, b)
 
+    def _regular(self, line: float, t_lo: float, t_hi: float, w: float, bound: Box) -> Proven | None:
+        """The regular lemma: 0 ∉ ∂f1/∂ν over D (f1 is C¹, so its enclosure across knots is
+        the hull of the spans'), hence f1 = ν F ≠ 0 off the line and the roots in D are the
+        zeros of G along the line p -> (p, C - p); none, or one (:meth:`_line_zero`)."""
+        d1, _ = self._duals(*bound)
+        if (d1.da() + d1.db()).contains(0):
+            return None
+        c2 = arb(line) / 2
+        got = self._line_zero(line, _lower(c2 + t_lo), _upper(c2 + t_hi))
+        if got is None:
+            return None
+        return Proven(line, t_lo, t_hi, w, *got) if got else Proven(line, t_lo, t_hi, w, None, None)
+
+    def _line_zero(self, line: float, a0: float, b0: float) -> tuple[float, float] | tuple[()] | None:
+        """The zeros of G(p, C - p) on [a0, b0]: () for none, (a, b) for exactly one (in
+        [a, b], at most NARROW wide), None when undecided. G is continuous, and a polynomial
+        between knots; on the line p is a knot exactly when q is (C whole), so the pieces
+        are split at whole p and each is then one cell: a piece is settled when 0 ∉ G on it
+        (its sign) or 0 ∉ dG/dp on it (its direction), else bisected. Adjacent pieces of one
+        direction make a run where G is strictly monotone; a run holds a zero exactly when
+        G has opposite signs at its ends."""
+        cuts = [a0] + [float(k) for k in range(math.floor(a0) + 1, math.ceil(b0))] + [b0]
+        stack = [(cuts[i], cuts[i + 1]) for i in range(len(cuts) - 2, -1, -1)]
+        pieces: list[tuple[float, float, str, int]] = []  # (a, b, "sign" | "dir", ±1)
+        while stack:
+            a, b = stack.pop()
+            if len(pieces) + len(stack) > LINE_STEPS:
+                return None
+            q = arb(line) - arb(a).union(arb(b))
+            _, g = self._duals(a, b, _lower(q), _upper(q))
+            slope = g.da() - g.db()  # dG/dp along the line (q = C - p)
+            if not g.v.contains(0):
+                pieces.append((a, b, "sign", 1 if g.v > 0 else -1))
+            elif not slope.contains(0):
+                pieces.append((a, b, "dir", 1 if slope > 0 else -1))
+            elif b - a <= LINE_WIDTH:
+                return None
+            else:
+                m = 0.5 * (a + b)
+                stack += [(m, b), (a, m)]
+        pieces.sort()
+        runs: list[list[float]] = []  # [a, b, direction]
+        for i, (a, b, kind, sg) in enumerate(pieces):
+            if kind != "dir":
+                continue
+            if runs and runs[-1][1] == a and runs[-1][2] == sg and pieces[i - 1][2] == "dir":
+                runs[-1][1] = b
+            else:
+                runs.append([a, b, sg])
+        zeros = []
+        for a, b, _ in runs:
+            sa, sb = self._end_sign(line, a, pieces), self._end_sign(line, b, pieces)
+            if sa == 0 or sb == 0:
+                return None
+            if sa != sb:
+                zeros.append((a, b, sa))
+        if not zeros:
+            return ()
+        if len(zeros) > 1:
+            return None
+        a, b, sa = zeros[0]
+        while b - a > NARROW:
+            # off-centre cuts: a cut at the root itself (a knot point, say) leaves the sign undecided
+            for frac in (0.4142, 0.5858, 0.25):
+                m = a + frac * (b - a)
+                sm = self._g_sign(line, m)
+                if sm != 0:
+                    break
+            if sm == 0 or m in (a, b):
+                break
+            a, b = (m, b) if sm == sa else (a, m)
+        return (a, b)
+
+    def _end_sign(self, line: float, p: float, pieces: list[tuple[float, float, str, int]]) -> int:
+        """The sign of G at a run's end p: at the point, else that of a piece of known sign
+        that ends there."""
+        s = self._g_sign(line, p)
+        if s == 0:
+            s = next((sg for a, b, kind, sg in pieces if kind == "sign" and p in (a, b)), 0)
+        return s
+
+    def _duals(self, p_lo: float, p_hi: float, q_lo: float, q_hi: float) -> tuple[Any, Any]:
+        j1 = dual_jets(self.balls.jets(p_lo, p_hi, 3), True)
+        j2 = dual_jets(self.balls.jets(q_lo, q_hi, 3), False)
+        return system("2s", j1, j2)
+
+    def _g_sign(self, line: float, p: float) -> int:
+        """The sign of G at the line point (p, line - p) (0: not decided)."""
+        q = arb(line) - p
+        g = system("2s", self.balls.jets(p, p, 2), self.balls.jets(_lower(q), _upper(q), 2))[1]
+        return 1 if g > 0 else (-1 if g < 0 else 0)
+
     def _fields(self, p_lo: float, p_hi: float, q_lo: float, q_hi: float) -> tuple[_Taylor, _Taylor]:
         j1 = _finger(self.balls.jets(p_lo, p_hi, 2 + DEG), 1)
         j2 = _finger(self.balls.jets(q_lo, q_hi, 2 + DEG), -1)
@@ -250,6 +351,8 @@ def _against(box: Box, reg: Proven, width: float) -> str | Leaf | None:
     box is near the subdivision limit)."""
     from graspcore.certify.solver import Leaf
 
+    if reg.p_lo is None:
+        return "excluded"
     r = reg.root_box()
     p0, p1, q0, q1 = box
     if r[1] < p0 or r[0] > p1 or r[3] < q0 or r[2] > q1:
