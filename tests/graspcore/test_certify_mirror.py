@@ -70,8 +70,31 @@ def test_the_lemma_isolates_the_branch_point_and_refuses_a_region_across_a_knot(
         assert sq[0] < r[0] and r[1] < sq[1] and sq[1] - sq[0] == pytest.approx(2 * h, rel=1e-2)
     # a region off the root along the line: F keeps its sign there
     assert lemma.prove(62.0, tau + 2e-3, tau + 4e-3, 1e-3) is None
-    # across the knot g = 20 the spans' r''' jumps: not tried
-    assert lemma.prove(62.0, 20.0 - 31.0 - 1e-3, 20.0 - 31.0 + 1e-3, 1e-3) is None
+    # a region about the branch point across the knot g = 20: r‴ jumps there, the branch
+    # lemma is not tried, and the regular one fails (F holds 0)
+    assert lemma.prove(62.0, tau - 0.1, tau + 0.1, 0.1) is None
+    # about the knot point (20, 42) itself F = 3.9e-8 ≠ 0: the regular lemma, no root there
+    reg = lemma.prove(62.0, 20.0 - 31.0 - 1e-3, 20.0 - 31.0 + 1e-3, 1e-3)
+    assert reg is not None and reg.p_lo is None
+
+
+def test_the_regular_lemma_at_the_wedge_knot_points() -> None:
+    """The wedge's sides are straight (κ = 0) from knots on: on the line G crosses 0 exactly
+    at the knot point (6, 56) (c1 = c2 = 0 there), just past (20, 42), and stays >= 5.9e-24 at
+    (3, 59); F = ∂f1/∂ν ≠ 0 at all three, so the roots near them are G's zeros on the line."""
+    c = load_contour(SAMPLES / "wedge.json")
+    lemma = MirrorLemma(SplineBalls(np.asarray(c.control_points).tolist(), c.degree), [0.0])
+    got = {}
+    for knot in (3.0, 6.0, 20.0):
+        tau = knot - 31.0 + 1.234e-6
+        reg = lemma.prove(62.0, tau - 1e-4, tau + 1e-4, 1e-4)
+        assert reg is not None
+        got[knot] = (reg.p_lo, reg.p_hi)
+    assert got[3.0] == (None, None)
+    lo, hi = got[6.0]
+    assert lo is not None and hi is not None and lo <= 6.0 <= hi and hi - lo <= 2e-13
+    lo, hi = got[20.0]
+    assert lo is not None and hi is not None and hi - lo <= 2e-13 and lo - 20.0 == pytest.approx(1.67e-10, rel=1e-2)
 
 
 def _mirror_boxes(a: Analysis, cert: Certificate) -> list[Any]:
