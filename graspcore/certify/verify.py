@@ -18,6 +18,7 @@ its own fields and forward-mode derivatives, at a higher precision (128 bits). I
 
 from __future__ import annotations
 
+import itertools
 import math
 from dataclasses import dataclass, field
 from typing import Any
@@ -262,6 +263,10 @@ class Verifier:
             if self.krawczyk(name, z)[0]:
                 zone = z
                 break
+        else:
+            # a root on a mirror line, unique by Krawczyk on its own box only: the lemma's zone
+            mirror = _mirror_unique(self, outer, inner) if name == "2s" else None
+            zone = outer if mirror is None else mirror
         return zone
 
     def _check_seed(self, bx: dict[str, Any], where: str, rep: Report) -> None:
@@ -587,7 +592,62 @@ def _mirror_unique(
                 holds = all(zone[i] <= outer[i] for i in (0, 2)) and all(zone[i] >= outer[i] for i in (1, 3))
                 if holds and _lemma_holds(v, big_c, zone):
                     return zone
+        for turn in range(-1, 3):  # the regular lemma: G changes sign on the line inside the box
+            big_c = float(c + turn * v.n)
+            if not (p0 + q0 <= big_c <= p1 + q1):
+                continue
+            a = max(inner[0], _up(arb(big_c) - inner[3]))
+            b = min(inner[1], _down(arb(big_c) - inner[2]))
+            if not a < b or _g_sign(v, big_c, a) * _g_sign(v, big_c, b) != -1:
+                continue
+            cp, cq = 0.5 * (p0 + p1), 0.5 * (q0 + q1)
+            for h in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7):
+                zone = (cp - h, cp + h, cq - h, cq + h)
+                holds = all(zone[i] <= outer[i] for i in (0, 2)) and all(zone[i] >= outer[i] for i in (1, 3))
+                if holds and _regular_holds(v, big_c, zone):
+                    return zone
     return None
+
+
+def _g_sign(v: Verifier, big_c: float, p: float) -> int:
+    """The sign of the critical polynomial at the line point (p, C - p) (0: undecided)."""
+    q = arb(big_c) - p
+    crit = _fields("2s", v.curve.jets(p, p, 2), v.curve.jets(_down(q), _up(q), 2))[1]
+    return 1 if crit > 0 else (-1 if crit < 0 else 0)
+
+
+def _regular_holds(v: Verifier, big_c: float, zone: tuple[float, float, float, float]) -> bool:
+    """MATH.md's regular mirror lemma on the (τ, ν) rectangle D holding ``zone``: 0 ∉ ∂f1/∂ν
+    over D (so f1 ≠ 0 off the line there), and at most one zero of the critical polynomial
+    along the line's part in D: on the pieces between knots (G is continuous; on the line p
+    is a knot exactly when q is) either 0 ∉ G, or its slope has one strict sign, the same on
+    all such pieces, which are adjacent (G strictly monotone on their union)."""
+    p0, p1, q0, q1 = zone
+    xp, xq = arb(p0).union(arb(p1)), arb(q0).union(arb(q1))
+    tau, nu = (xp - xq) / 2, (xp + xq - big_c) / 2
+    w = max(abs(_down(nu)), abs(_up(nu)))
+    half = arb(big_c) / 2
+    tt = arb(_down(tau)).union(arb(_up(tau)))
+    pp, qq = half + tt + arb(-w).union(arb(w)), half - tt + arb(-w).union(arb(w))
+    f1 = _fields("2s", v.jet(_down(pp), _up(pp), True), v.jet(_down(qq), _up(qq), False))[0]
+    if (f1.a + f1.b).contains(0):
+        return False
+    lo, hi = _down(half + tt), _up(half + tt)
+    ends = [lo] + [float(k) for k in range(math.floor(lo) + 1, math.ceil(hi))] + [hi]
+    kinds = []  # per piece: None (no zero: 0 ∉ G), else the slope's sign
+    for a, b in itertools.pairwise(ends):
+        q = arb(big_c) - arb(a).union(arb(b))
+        crit = _fields("2s", v.jet(a, b, True), v.jet(_down(q), _up(q), False))[1]
+        slope = crit.a - crit.b  # along the line, q = C - p
+        if not crit.v.contains(0):
+            kinds.append(None)
+        elif slope.contains(0):
+            return False
+        else:
+            kinds.append(bool(slope > 0))
+    # the pieces that may hold a zero: adjacent, of one slope sign (G strictly monotone there)
+    idx = [i for i, k in enumerate(kinds) if k is not None]
+    return bool(idx) and idx == list(range(idx[0], idx[-1] + 1)) and len({kinds[i] for i in idx}) == 1
 
 
 def _f_sign(v: Verifier, big_c: float, p: float) -> int:
