@@ -165,3 +165,36 @@ def test_an_unknown_box_at_a_knot_point_of_the_line_says_why_the_lemma_does_not_
     got = _mirror_reasons(wedge, [Leaf("2s", "unknown", b, b, "singular") for b in (at_knot, in_span)])
     assert got[0].reason.startswith("on the mirror pairs g1 + g2 = 0") and "(g1, g2) = (3, 59)" in got[0].reason
     assert got[1].reason.startswith("on the mirror pairs") and "knot point" not in got[1].reason
+
+
+def test_the_verifier_reproves_the_regular_lemma_at_the_wedge_knot_point() -> None:
+    """The root on the knot point (6, 56): Krawczyk cannot prove it (the Jacobian jumps
+    there), the verifier's own regular lemma does; a box moved 1e-9 spans along the line is
+    rejected."""
+    a = analyze(load_contour(SAMPLES / "wedge.json"))
+    data = a.to_dict()
+    data["certificate"] = {"boxes": [], "systems": ["2s"]}
+    old = __import__("flint").ctx.prec
+    __import__("flint").ctx.prec = 128
+    try:
+        ver = Verifier(data)
+        box = (6.0 - 5e-14, 6.0 + 5e-14, 56.0 - 5e-14, 56.0 + 5e-14)
+        assert not ver.krawczyk("2s", box)[0]
+        zone = _mirror_unique(ver, box, box)
+        assert zone is not None and zone[0] < 6.0 < zone[1] and zone[1] - zone[0] == pytest.approx(2e-3)
+        moved = (box[0] + 1e-9, box[1] + 1e-9, box[2] - 1e-9, box[3] - 1e-9)
+        assert _mirror_unique(ver, moved, moved) is None
+    finally:
+        __import__("flint").ctx.prec = old
+
+
+def test_wedge_2s_has_no_unknown_box_and_its_knot_root_holds_the_seed_there() -> None:
+    a = analyze(load_contour(SAMPLES / "wedge.json"))
+    cert = a.certify(("2s",))
+    assert cert.unknown == 0 and not any(b.status == "unknown" for b in cert.boxes)
+    at_knot = [b for b in cert.boxes if b.g[0, 0] <= 6.0 <= b.g[0, 1] and b.g[1, 0] <= 56.0 <= b.g[1, 1]]
+    assert len(at_knot) == 1 and at_knot[0].status == "unique"
+    seed = a.seeds[at_knot[0].seed]  # the analysis' seed 4e-7 spans from the knot point
+    assert np.allclose(np.asarray(seed.grasp.u) * 62, [6.0, 56.0], atol=1e-6)
+    # and none at (3, 59): G >= 5.9e-24 along the line there
+    assert not any(b.g[0, 0] <= 3.0 <= b.g[0, 1] and b.g[1, 0] <= 59.0 <= b.g[1, 1] for b in cert.boxes)
