@@ -24,6 +24,7 @@ spans' polynomials, so D must not cross a knot (r‴ jumps there).
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
@@ -229,17 +230,7 @@ class MirrorLemma:
         sa, sb = self._f_sign(line, a), self._f_sign(line, b)
         if sa == 0 or sb == 0 or sa == sb:
             return None
-        while b - a > NARROW:
-            # off-centre cuts: a cut at the root itself leaves the sign undecided
-            for frac in (0.4142, 0.5858, 0.25):
-                m = a + frac * (b - a)
-                sm = self._f_sign(line, m)
-                if sm != 0:
-                    break
-            if sm == 0 or m in (a, b):
-                break
-            a, b = (m, b) if sm == sa else (a, m)
-        return Proven(line, t_lo, t_hi, w, a, b)
+        return Proven(line, t_lo, t_hi, w, *_narrow(lambda p: self._f_sign(line, p), a, b, sa))
 
     def _regular(self, line: float, t_lo: float, t_hi: float, w: float, bound: Box) -> Proven | None:
         """The regular lemma: 0 ∉ ∂f1/∂ν over D (f1 is C¹, so its enclosure across knots is
@@ -302,17 +293,7 @@ class MirrorLemma:
         if len(zeros) > 1:
             return None
         a, b, sa = zeros[0]
-        while b - a > NARROW:
-            # off-centre cuts: a cut at the root itself (a knot point, say) leaves the sign undecided
-            for frac in (0.4142, 0.5858, 0.25):
-                m = a + frac * (b - a)
-                sm = self._g_sign(line, m)
-                if sm != 0:
-                    break
-            if sm == 0 or m in (a, b):
-                break
-            a, b = (m, b) if sm == sa else (a, m)
-        return (a, b)
+        return _narrow(lambda p: self._g_sign(line, p), a, b, sa)
 
     def _end_sign(self, line: float, p: float, pieces: list[tuple[float, float, str, int]]) -> int:
         """The sign of G at a run's end p: at the point, else that of a piece of known sign
@@ -343,6 +324,22 @@ class MirrorLemma:
         q = arb(line) - p
         f1 = self._fields(p, p, _lower(q), _upper(q))[0].c[(0, 1)]
         return 1 if f1 > 0 else (-1 if f1 < 0 else 0)
+
+
+def _narrow(sign: Callable[[float], int], a: float, b: float, sa: int) -> tuple[float, float]:
+    """[a, b] holding the one sign change of a function (``sign`` at a point, 0 undecided;
+    ``sa`` its sign at a), bisected to NARROW spans or until the sign is undecided; the cuts
+    are off-centre, so that one at the root itself (a knot point, say) is tried elsewhere."""
+    while b - a > NARROW:
+        for frac in (0.4142, 0.5858, 0.25):
+            m = a + frac * (b - a)
+            sm = sign(m)
+            if sm != 0:
+                break
+        if sm == 0 or m in (a, b):
+            break
+        a, b = (m, b) if sm == sa else (a, m)
+    return a, b
 
 
 def _against(box: Box, reg: Proven, width: float) -> str | Leaf | None:

@@ -576,36 +576,24 @@ def _mirror_unique(
     if lines is None:
         lines = v._lines = _exact_lines(v)  # type: ignore[attr-defined]
     p0, p1, q0, q1 = outer
-    for c in lines:
-        for turn in range(-1, 3):
-            big_c = float(c + turn * v.n)
-            if not (p0 + q0 <= big_c <= p1 + q1):
-                continue
-            # the line's part inside ``inner``: p in [a, b], q = C - p
-            a = max(inner[0], _up(arb(big_c) - inner[3]))
-            b = min(inner[1], _down(arb(big_c) - inner[2]))
-            if not a < b or _f_sign(v, big_c, a) * _f_sign(v, big_c, b) != -1:
-                continue  # F does not change sign on the line inside the box
-            cp, cq = 0.5 * (p0 + p1), 0.5 * (q0 + q1)
-            for h in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7):
-                zone = (cp - h, cp + h, cq - h, cq + h)
-                holds = all(zone[i] <= outer[i] for i in (0, 2)) and all(zone[i] >= outer[i] for i in (1, 3))
-                if holds and _lemma_holds(v, big_c, zone):
-                    return zone
-        for turn in range(-1, 3):  # the regular lemma: G changes sign on the line inside the box
-            big_c = float(c + turn * v.n)
-            if not (p0 + q0 <= big_c <= p1 + q1):
-                continue
-            a = max(inner[0], _up(arb(big_c) - inner[3]))
-            b = min(inner[1], _down(arb(big_c) - inner[2]))
-            if not a < b or _g_sign(v, big_c, a) * _g_sign(v, big_c, b) != -1:
-                continue
-            cp, cq = 0.5 * (p0 + p1), 0.5 * (q0 + q1)
-            for h in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7):
-                zone = (cp - h, cp + h, cq - h, cq + h)
-                holds = all(zone[i] <= outer[i] for i in (0, 2)) and all(zone[i] >= outer[i] for i in (1, 3))
-                if holds and _regular_holds(v, big_c, zone):
-                    return zone
+    # the branch lemma (F changes sign on the line inside the box), then the regular one (G does)
+    for sign, holds in ((_f_sign, _lemma_holds), (_g_sign, _regular_holds)):
+        for c in lines:
+            for turn in range(-1, 3):
+                big_c = float(c + turn * v.n)
+                if not (p0 + q0 <= big_c <= p1 + q1):
+                    continue
+                # the line's part inside ``inner``: p in [a, b], q = C - p
+                a = max(inner[0], _up(arb(big_c) - inner[3]))
+                b = min(inner[1], _down(arb(big_c) - inner[2]))
+                if not a < b or sign(v, big_c, a) * sign(v, big_c, b) != -1:
+                    continue
+                cp, cq = 0.5 * (p0 + p1), 0.5 * (q0 + q1)
+                for h in (1e-3, 1e-4, 1e-5, 1e-6, 1e-7):
+                    zone = (cp - h, cp + h, cq - h, cq + h)
+                    inside = all(zone[i] <= outer[i] for i in (0, 2)) and all(zone[i] >= outer[i] for i in (1, 3))
+                    if inside and holds(v, big_c, zone):
+                        return zone
     return None
 
 

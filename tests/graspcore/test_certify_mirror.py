@@ -49,7 +49,8 @@ def test_on_the_line_g_is_a_multiple_of_f_through_the_branch_point() -> None:
     """G = K F along the line (the angle argument): G / F stays ~1.0548e-6 through F's zero,
     where both vanish, while at the other on-line root (8.528, 53.472) F = 1.59e-8 stays away from 0."""
     balls = _balls()
-    ratios = [np.divide(*_f_and_g_on_line(balls, ROOT_P + d)[::-1]) for d in (-1e-4, -1e-6, 1e-6, 1e-4)]
+    pairs = [_f_and_g_on_line(balls, ROOT_P + d) for d in (-1e-4, -1e-6, 1e-6, 1e-4)]
+    ratios = [g / f for f, g in pairs]
     assert np.allclose(ratios, 1.0548e-6, rtol=2e-3)
     f, g = _f_and_g_on_line(balls, ROOT_P)
     assert abs(f) < 1e-20 and abs(g) < 1e-26
@@ -62,7 +63,7 @@ def test_the_lemma_isolates_the_branch_point_and_refuses_a_region_across_a_knot(
     tau = ROOT_P - 31.0
     for h in (1e-3, 1e-5):
         reg = lemma.prove(62.0, tau - h, tau + h, h)
-        assert reg is not None
+        assert reg is not None and reg.p_lo is not None and reg.p_hi is not None
         assert reg.p_lo <= ROOT_P + 1e-13 and reg.p_hi >= ROOT_P - 1e-13 and reg.p_hi - reg.p_lo <= 1e-13
         r = reg.root_box()
         assert r[2] <= 62.0 - ROOT_P + 1e-13 and r[3] >= 62.0 - ROOT_P - 1e-13
@@ -141,7 +142,7 @@ def test_the_verifier_reproves_the_lemma_and_rejects_a_box_moved_along_the_line(
         __import__("flint").ctx.prec = old
     seed = _mirror_boxes(a, cert)[0].seed
     i = next(k for k, b in enumerate(cert.boxes) if b.seed == seed)
-    tampered = copy.deepcopy(data)
+    tampered: Any = copy.deepcopy(data)
     s = tampered["certificate"]["boxes"][i]["s"]
     big_l = a.contour.perimeter
     s[0] = [x + 3e-8 * big_l for x in s[0]]
@@ -194,7 +195,9 @@ def test_wedge_2s_has_no_unknown_box_and_its_knot_root_holds_the_seed_there() ->
     assert cert.unknown == 0 and not any(b.status == "unknown" for b in cert.boxes)
     at_knot = [b for b in cert.boxes if b.g[0, 0] <= 6.0 <= b.g[0, 1] and b.g[1, 0] <= 56.0 <= b.g[1, 1]]
     assert len(at_knot) == 1 and at_knot[0].status == "unique"
-    seed = a.seeds[at_knot[0].seed]  # the analysis' seed 4e-7 spans from the knot point
+    index = at_knot[0].seed
+    assert index is not None
+    seed = a.seeds[index]  # the analysis' seed 4e-7 spans from the knot point
     assert np.allclose(np.asarray(seed.grasp.u) * 62, [6.0, 56.0], atol=1e-6)
     # and none at (3, 59): G >= 5.9e-24 along the line there
     assert not any(b.g[0, 0] <= 3.0 <= b.g[0, 1] and b.g[1, 0] <= 59.0 <= b.g[1, 1] for b in cert.boxes)
