@@ -9,7 +9,8 @@ symmetric field is odd under it and vanishes identically on the line (α1 = α2;
 ~1e-24 against ~1e-9 half a span off it on the screwdriver), G is even, so its derivative
 across the line is 0 there. The 2s roots on the line are the zeros of G along it, and J there
 is [[0, ∂f1/∂ν], [∂G/∂τ, 0]] (ν across, τ along): a box where those enclosures hold 0 cannot
-be isolated, and the symmetric set does not cross the line but lies on it.
+be isolated by Krawczyk on (f1, G); :mod:`graspcore.certify.mirror` proves such roots (and
+regions free of roots) by the mirror lemmas instead.
 """
 
 from __future__ import annotations
