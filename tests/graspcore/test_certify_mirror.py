@@ -201,3 +201,24 @@ def test_wedge_2s_has_no_unknown_box_and_its_knot_root_holds_the_seed_there() ->
     assert np.allclose(np.asarray(seed.grasp.u) * 62, [6.0, 56.0], atol=1e-6)
     # and none at (3, 59): G >= 5.9e-24 along the line there
     assert not any(b.g[0, 0] <= 3.0 <= b.g[0, 1] and b.g[1, 0] <= 59.0 <= b.g[1, 1] for b in cert.boxes)
+
+
+def test_the_region_about_the_screwdriver_branch_point_shows_two_seeds_are_no_roots() -> None:
+    """The screwdriver's branch point on g1 + g2 = 48 (the analysis' seed 16) is the one root
+    of the region |τ - τ0| <= 1e-3, |ν| <= 1e-3; the seeds 17 and 18, ν = ∓1.1e-4 off the line
+    inside it, are not roots (f1 and G are small there but proven non-zero)."""
+    c = load_contour(SAMPLES / "screwdriver.json")
+    a = analyze(c)
+    balls = SplineBalls(np.asarray(c.control_points).tolist(), c.degree)
+    g = [np.asarray(a.seeds[i].grasp.u) * 48 for i in (16, 17, 18)]
+    assert all(sd.type == "2s" for sd in (a.seeds[16], a.seeds[17], a.seeds[18]))
+    tau = (g[0][0] - g[0][1]) / 2
+    reg = MirrorLemma(balls, [0.0]).prove(48.0, tau - 1e-3, tau + 1e-3, 1e-3)
+    assert reg is not None and reg.p_lo is not None and reg.p_hi is not None
+    assert reg.p_lo == pytest.approx(22.997183398089, abs=1e-11) and reg.p_hi - reg.p_lo <= 1e-13
+    for p, q in g[1:]:
+        assert abs((p + q - 48) / 2) == pytest.approx(1.1e-4, rel=0.05)
+        assert reg.covers((p, p, q, q))
+        f1, crit = system("2s", balls.jets(p, p, 3), balls.jets(q, q, 3))
+        assert not f1.contains(0) and not crit.contains(0)
+        assert abs(float(f1.mid())) < 1e-21 and abs(float(crit.mid())) < 1e-24
