@@ -198,6 +198,7 @@ def certify(contour: Contour, seeds: Sequence[object] = (), systems: Sequence[st
         )
     t0 = time.perf_counter()
     solver = Solver(SplineBalls(contour.control_points.tolist(), contour.degree))
+    _mirror_lemma(contour, solver)
     tally = Tally()
     leaves = []
     for name in systems:
@@ -239,12 +240,28 @@ MIRROR_REASON = (
 )
 
 
+KNOT_REASON = (
+    "; at the knot point (g1, g2) = ({}, {}), where every region about the root crosses a knot "
+    "(r‴ jumps there) and the mirror lemma, which needs one cell of spans, does not apply"
+)
+
+
+def _mirror_lemma(contour: Contour, solver: object) -> None:
+    """Give the solver the mirror lemma (:mod:`graspcore.certify.mirror`) for the contour's
+    mirror-pair lines, if it has any."""
+    from graspcore.certify.mirror import MirrorLemma, exact_mirror_lines
+
+    lines = exact_mirror_lines(contour)
+    if lines:
+        solver.mirror = MirrorLemma(solver.balls, lines)  # type: ignore[attr-defined]
+
+
 def _mirror_reasons(contour: Contour, leaves: list[Leaf]) -> list[Leaf]:
     """Unknown 2s boxes (hulls of touching leaves) that meet a mirror-pair line
     (:mod:`graspcore.certify.symmetry`) say so."""
     from dataclasses import replace
 
-    from graspcore.certify.symmetry import meets_line, mirror_lines
+    from graspcore.certify.symmetry import knot_point, meets_line, mirror_lines
 
     if not any(lf.status == "unknown" and lf.system == "2s" for lf in leaves):
         return leaves
@@ -254,7 +271,9 @@ def _mirror_reasons(contour: Contour, leaves: list[Leaf]) -> list[Leaf]:
         if lf.status == "unknown" and lf.system == "2s":
             hit = next((c for c in lines if meets_line(lf.box, c, contour.n_control)), None)
             if hit is not None:
-                lf = replace(lf, reason=MIRROR_REASON.format(c=hit))
+                knot = knot_point(lf.box, hit, contour.n_control)
+                why = MIRROR_REASON.format(c=hit) + ("" if knot is None else KNOT_REASON.format(*knot))
+                lf = replace(lf, reason=why)
         out.append(lf)
     return out
 

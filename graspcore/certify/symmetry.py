@@ -9,7 +9,8 @@ symmetric field is odd under it and vanishes identically on the line (α1 = α2;
 ~1e-24 against ~1e-9 half a span off it on the screwdriver), G is even, so its derivative
 across the line is 0 there. The 2s roots on the line are the zeros of G along it, and J there
 is [[0, ∂f1/∂ν], [∂G/∂τ, 0]] (ν across, τ along): a box where those enclosures hold 0 cannot
-be isolated, and the symmetric set does not cross the line but lies on it.
+be isolated by Krawczyk on (f1, G); :mod:`graspcore.certify.mirror` proves such roots (and
+regions free of roots) by the mirror lemmas instead.
 """
 
 from __future__ import annotations
@@ -56,3 +57,13 @@ def meets_line(box: tuple[float, float, float, float], c: float, n: int) -> bool
     """The g box [p0, p1] x [q0, q1] meets the line p + q = c (mod n)."""
     lo, hi = box[0] + box[2], box[1] + box[3]
     return any(lo <= c + t * n <= hi for t in range(int(np.floor((lo - c) / n)), int(np.ceil((hi - c) / n)) + 1))
+
+
+def knot_point(box: tuple[float, float, float, float], c: float, n: int) -> tuple[int, int] | None:
+    """A point (j, k) of whole knots on the line p + q = c (mod n) inside the g box, if any."""
+    p0, p1, q0, q1 = box
+    for j in range(int(np.ceil(p0)), int(np.floor(p1)) + 1):
+        for k in range(int(np.ceil(q0)), int(np.floor(q1)) + 1):
+            if (j + k - c) % n == 0:
+                return (j, k)
+    return None
