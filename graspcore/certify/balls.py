@@ -9,7 +9,9 @@ g (t), so the knots are exact floats and a float box tiles the torus without gap
 from __future__ import annotations
 
 import math
+from collections.abc import Callable, Sequence
 from fractions import Fraction
+from typing import Any
 
 from flint import arb, arb_poly, fmpq
 
@@ -178,3 +180,58 @@ def dual_jets(jets: list[Vec], first: bool) -> list[DVec]:
         else:
             out.append((Dual(jets[o][0], None, nxt[0]), Dual(jets[o][1], None, nxt[1])))
     return out
+
+
+class _Sym:
+    """A scalar of a straight-line program being recorded: each arithmetic operation appends
+    one line ``tN = x op y`` to the tape (see :func:`compile_fields`)."""
+
+    __slots__ = ("name", "tape")
+
+    def __init__(self, tape: list[str], name: str) -> None:
+        self.tape, self.name = tape, name
+
+    def _op(self, line: str) -> _Sym:
+        name = f"t{len(self.tape)}"
+        self.tape.append(f"    {name} = {line}")
+        return _Sym(self.tape, name)
+
+    def __add__(self, o: _Sym) -> _Sym:
+        return self._op(f"{self.name} + {o.name}")
+
+    def __sub__(self, o: _Sym) -> _Sym:
+        return self._op(f"{self.name} - {o.name}")
+
+    def __mul__(self, o: _Sym) -> _Sym:
+        return self._op(f"{self.name} * {o.name}")
+
+    def __neg__(self) -> _Sym:
+        return self._op(f"-{self.name}")
+
+
+def compile_fields(
+    fields: Callable[[Any, Any], Sequence[Any]], duals: bool
+) -> Callable[[list[Vec], list[Vec]], list[Any]]:
+    """``fields(j1, j2)`` as one straight-line Python function of the two fingers' jets.
+
+    ``fields`` is run once on symbols (as duals of :func:`dual_jets` when ``duals``) and its
+    arithmetic recorded in the order it ran, so the compiled function performs the very same
+    arb operations on the same operands (the same balls, bit for bit) without the duals'
+    Python objects, which were most of a box's cost. It takes the jets r, r', r'', r''' of
+    each finger (as :meth:`SplineBalls.jets` with order 3) and returns, per field, its value
+    or (duals) the triple (value, ∂/∂p, ∂/∂q), a partial known to vanish as the ball 0.
+    """
+    tape: list[str] = []
+    ins = [[[_Sym(tape, f"{f}{o}{c}") for c in range(2)] for o in range(4)] for f in "pq"]
+    if duals:
+        got = fields(dual_jets([(v[0], v[1]) for v in ins[0]], True), dual_jets([(v[0], v[1]) for v in ins[1]], False))
+        outs = [(d.v, d.a, d.b) for d in got]
+    else:
+        outs = [(v,) for v in fields(ins[0], ins[1])]
+    names = [", ".join("_ZERO" if s is None else s.name for s in o) for o in outs]
+    head = ["    " + ", ".join(f"({f}{o}0, {f}{o}1)" for o in range(4)) + f" = j{i + 1}" for i, f in enumerate("pq")]
+    ret = ", ".join(f"({n})" if duals else n for n in names)
+    src = "\n".join(["def fields(j1, j2):", *head, *tape, f"    return [{ret}]"])
+    space: dict[str, Any] = {"_ZERO": _ZERO}
+    exec(compile(src, f"<graspcore.certify fields {getattr(fields, '__name__', '')}>", "exec"), space)
+    return space["fields"]

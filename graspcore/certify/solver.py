@@ -19,7 +19,7 @@ from typing import Any
 
 from flint import arb
 
-from graspcore.certify.balls import SplineBalls, Vec, dual_jets, interval
+from graspcore.certify.balls import SplineBalls, Vec, compile_fields, interval
 from graspcore.certify.diagonal import DiagonalQuotient
 from graspcore.certify.systems import angles, critical, cross, system
 
@@ -105,8 +105,8 @@ class Solver:
         width = max(p1 - p0, q1 - q0)
         if name == "1":
             j1, j2 = self.jets(p0, p1), self.jets(q0, q1)
-            f1, f2 = system(name, j1, j2)
-            if not (f1.contains(0) and f2.contains(0)):
+            f1, f2 = _TYPE1[1](j1, j2)
+            if not (f1.contains(_ZERO) and f2.contains(_ZERO)):
                 return "excluded"
             if self._diagonal_lemma(name, box):
                 return "excluded"
@@ -168,7 +168,7 @@ class Solver:
         j1, j2 = self.jets(p0, p1), self.jets(q0, q1)
         if name == "1":
             big_w = self.jets(lo, hi)[1]  # r' over the hull
-            return not (big_w[0] * j1[1][0] + big_w[1] * j1[1][1]).contains(0)
+            return not (big_w[0] * j1[1][0] + big_w[1] * j1[1][1]).contains(_ZERO)
         v = self._hull2(lo, hi)  # r'' over the hull
         dist = arb(max(abs(q1 + shift - p0), abs(p1 - q0 - shift)))
         for jj in (j1, j2):
@@ -261,6 +261,34 @@ def _bisect(box: Box) -> list[Box]:
     return [(p0, p1, q0, m), (p0, p1, m, q1)]
 
 
+Triple = tuple[arb, arb, arb]  # a field's enclosure over a box and its two partials there
+_ZERO = arb(0)
+
+
+def _first_2s(j1: Any, j2: Any) -> tuple[Any, ...]:
+    x1, y1, x2, y2 = angles(j1, j2)
+    return x1, y1, x2, y2, x1 * y2 + y1 * x2
+
+
+def _first_2a(j1: Any, j2: Any) -> tuple[Any, ...]:
+    return (*angles(j1, j2), cross(j1[1], j2[1]))
+
+
+def _type1(j1: Any, j2: Any) -> tuple[Any, ...]:
+    return system("1", j1, j2)
+
+
+def _critical(j1: Any, j2: Any) -> tuple[Any, ...]:
+    return (critical(j1, j2),)
+
+
+# each system's fields compiled to straight-line arb code, (duals over a box, plain at a point):
+# the angles X1, Y1, X2, Y2 with the first field (type 2), G, and type 1's two fields
+_FIRST = {n: (compile_fields(f, True), compile_fields(f, False)) for n, f in (("2s", _first_2s), ("2a", _first_2a))}
+_G = (compile_fields(_critical, True), compile_fields(_critical, False))
+_TYPE1 = (compile_fields(_type1, True), compile_fields(_type1, False))
+
+
 class Linear:
     """The mean-value form of a system on a box: F(m) at the middle m and the enclosure J(X) of
     its Jacobian over the box X (forward-mode duals of the span jets), so that
@@ -270,40 +298,45 @@ class Linear:
     def __init__(self, solver: Solver, name: str, box: Box) -> None:
         p0, p1, q0, q1 = box
         self.box, self.name = box, name
-        self.ja = dual_jets(solver.jets(p0, p1), True)
-        self.jb = dual_jets(solver.jets(q0, q1), False)
+        self.ja, self.jb = solver.jets(p0, p1), solver.jets(q0, q1)
         self.mp, self.mq = 0.5 * (p0 + p1), 0.5 * (q0 + q1)
         self.ma, self.mb = solver.jets(self.mp, self.mp), solver.jets(self.mq, self.mq)
         self.xp, self.xq = interval(p0, p1), interval(q0, q1)
         self.dp, self.dq = self.xp - arb(self.mp), self.xq - arb(self.mq)
         # the components are formed when first asked for (G's duals are the dearest)
         self._comp: list[tuple[arb, arb, arb] | None] = [None, None]
-        self._dual: list[Any] = [None, None]  # the type 2 fields as duals (their values: natural)
-        self._ang: tuple[Any, ...] | None = None
-        self._mang: tuple[Any, ...] | None = None
+        self._nat: list[arb | None] = [None, None]  # the fields' natural enclosures (the duals' values)
+        self._ang: list[Triple] | None = None  # the type 2 angles as (value, ∂/∂p, ∂/∂q)
+        self._mang: list[arb] | None = None
         if name == "1":
-            d1, d2 = system(name, self.ja, self.jb)
-            m1, m2 = system(name, self.ma, self.mb)
-            self._comp = [(m1, d1.da(), d1.db()), (m2, d2.da(), d2.db())]
+            d1, d2 = _TYPE1[0](self.ja, self.jb)
+            m1, m2 = _TYPE1[1](self.ma, self.mb)
+            self._comp = [(m1, d1[1], d1[2]), (m2, d2[1], d2[2])]
+            self._nat = [d1[0], d2[0]]
 
-    def _angles(self) -> tuple[tuple[Any, ...], tuple[Any, ...]]:
+    def _angles(self) -> tuple[list[Triple], list[arb]]:
+        """X1, Y1, X2, Y2 over the box (as triples) and at its middle; the first field with them."""
         if self._ang is None or self._mang is None:
-            self._ang, self._mang = angles(self.ja, self.jb), angles(self.ma, self.mb)
+            dual, plain = _FIRST[self.name]
+            got, mid = dual(self.ja, self.jb), plain(self.ma, self.mb)
+            self._ang, self._mang = got[:4], mid[:4]
+            f1 = got[4]
+            self._nat[0] = f1[0]
+            self._comp[0] = (mid[4], f1[1], f1[2])
         return self._ang, self._mang
 
     def comp(self, i: int) -> tuple[arb, arb, arb]:
         """(F_i(m), ∂F_i/∂p over X, ∂F_i/∂q over X)."""
         got = self._comp[i]
         if got is None:
-            if i == 1:
-                d, m = critical(self.ja, self.jb), critical(self.ma, self.mb)
-            elif self.name == "2s":
-                (x1, y1, x2, y2), (mx1, my1, mx2, my2) = self._angles()
-                d, m = x1 * y2 + y1 * x2, mx1 * my2 + my1 * mx2
+            if i == 0:
+                self._angles()
             else:
-                d, m = cross(self.ja[1], self.jb[1]), cross(self.ma[1], self.mb[1])
-            self._dual[i] = d
-            got = self._comp[i] = (m, d.da(), d.db())
+                d, m = _G[0](self.ja, self.jb)[0], _G[1](self.ma, self.mb)[0]
+                self._nat[1] = d[0]
+                self._comp[1] = (m, d[1], d[2])
+            got = self._comp[i]
+            assert got is not None
         return got
 
     @property
@@ -323,27 +356,25 @@ class Linear:
         diagonal quotient ``quotient`` (:mod:`graspcore.certify.diagonal`); only then the
         critical polynomial G (the dearest), natural and mean-value."""
         xs, _ = self._angles()
-        if _steep_of((xs[0].v, xs[1].v, xs[2].v, xs[3].v)):
+        if _steep_of((xs[0][0], xs[1][0], xs[2][0], xs[3][0])):
             return True
-        self.comp(0)
-        assert self._dual[0] is not None
-        if not self._dual[0].v.contains(0) or self._mean_excludes(0) or lemma() or self.steep(None):
+        nat = self._nat
+        if not nat[0].contains(_ZERO) or self._mean_excludes(0) or lemma() or self.steep(None):  # type: ignore[union-attr]
             return True
         if quotient is not None and quotient():
             return True
         self.comp(1)
-        assert self._dual[1] is not None
-        return not self._dual[1].v.contains(0) or self._mean_excludes(1)
+        return not nat[1].contains(_ZERO) or self._mean_excludes(1)  # type: ignore[union-attr]
 
     def _mean_excludes(self, i: int) -> bool:
         m, a, b = self.comp(i)
-        return not (m + a * self.dp + b * self.dq).contains(0)
+        return not (m + a * self.dp + b * self.dq).contains(_ZERO)
 
     def excludes(self) -> bool:
         """0 lies outside the mean-value enclosure of a field."""
         for i in range(2):
             m, a, b = self.comp(i)
-            if not (m + a * self.dp + b * self.dq).contains(0):
+            if not (m + a * self.dp + b * self.dq).contains(_ZERO):
                 return True
         return False
 
@@ -355,7 +386,7 @@ class Linear:
             x, y, mx, my = xs[i], xs[i + 1], ms[i], ms[i + 1]
             for sg in (1, -1):
                 val = sg * mx - S_MAX * my
-                da, db = sg * x.da() - S_MAX * y.da(), sg * x.db() - S_MAX * y.db()
+                da, db = sg * x[1] - S_MAX * y[1], sg * x[2] - S_MAX * y[2]
                 if bool(val + da * self.dp + db * self.dq > 0):
                     return True
         return False
