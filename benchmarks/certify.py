@@ -49,6 +49,7 @@ def main() -> None:
         + " ".join(f"{'type ' + s + ' s':>10} {'leaves':>7} {'uniq':>5} {'unkn':>5}" for s in systems)
         + f" {'total s':>8} {'ratio':>6} complete"
     )
+    totals = []
     for f in files:
         c = load_contour(f)
         clock_fn = time.process_time if args.cpu else time.perf_counter
@@ -69,11 +70,14 @@ def main() -> None:
             complete &= cert.complete
             uniq = sum(b.status == "unique" for b in cert.boxes)
             cols.append(f"{med:>10.2f} {cert.leaves:>7} {uniq:>5} {cert.unknown:>5}")
+        totals.append(total)
         print(
             f"{f.stem:>16} {c.n_control or c.n_pieces:>4} {t_an:>10.3f} "
             + " ".join(cols)
             + f" {total:>8.2f} {total / t_an:>6.0f} {complete}"
         )
+    if totals:
+        print(f"median total {statistics.median(totals):.2f} s over {len(totals)} contours (target <= 2 s)")
 
 
 if __name__ == "__main__":

@@ -33,6 +33,7 @@ TYPE2_BAND = 2.0  # spans: type 2 is certified outside this band about the diago
 NARROW_WIDTH = 1e-13  # unique boxes are narrowed below this (spans) or until K stops shrinking
 
 Box = tuple[float, float, float, float]  # p_lo, p_hi, q_lo, q_hi (g)
+Side = tuple[list[Vec], float, list[Vec], arb, arb]  # jets, middle m, jets at m, [lo, hi], [lo, hi] - m
 
 
 @dataclass(frozen=True)
@@ -61,6 +62,7 @@ class Solver:
         self.balls = balls
         self.n = balls.n
         self._jets: dict[tuple[float, float], list[Vec]] = {}
+        self._sides: dict[tuple[float, float], Side] = {}
         self._span2: dict[int, Vec] = {}
         self.quotient = DiagonalQuotient(balls) if isinstance(balls, SplineBalls) else None
 
@@ -72,6 +74,20 @@ class Solver:
             if len(self._jets) > 400_000:
                 self._jets.clear()
             self._jets[key] = got
+        return got
+
+    def side(self, lo: float, hi: float) -> Side:
+        """One finger's side of a box, [lo, hi]: its jets, middle m, jets at m, the ball
+        [lo, hi] and [lo, hi] - m (cached: sibling boxes share a side)."""
+        key = (lo, hi)
+        got = self._sides.get(key)
+        if got is None:
+            mid = 0.5 * (lo + hi)
+            x = interval(lo, hi)
+            got = (self.jets(lo, hi), mid, self.jets(mid, mid), x, x - arb(mid))
+            if len(self._sides) > 400_000:
+                self._sides.clear()
+            self._sides[key] = got
         return got
 
     def solve(self, name: str, tally: Tally, start: Box | None = None) -> list[Leaf]:
@@ -249,7 +265,7 @@ def _steep(j1: list[Vec], j2: list[Vec]) -> bool:
 
 def _steep_of(ang: tuple[arb, arb, arb, arb]) -> bool:
     x1, y1, x2, y2 = ang
-    return bool(abs(x1) - S_MAX * y1 > 0) or bool(abs(x2) - S_MAX * y2 > 0)
+    return abs(x1) - S_MAX * y1 > _ZERO or abs(x2) - S_MAX * y2 > _ZERO
 
 
 def _bisect(box: Box) -> list[Box]:
@@ -298,11 +314,8 @@ class Linear:
     def __init__(self, solver: Solver, name: str, box: Box) -> None:
         p0, p1, q0, q1 = box
         self.box, self.name = box, name
-        self.ja, self.jb = solver.jets(p0, p1), solver.jets(q0, q1)
-        self.mp, self.mq = 0.5 * (p0 + p1), 0.5 * (q0 + q1)
-        self.ma, self.mb = solver.jets(self.mp, self.mp), solver.jets(self.mq, self.mq)
-        self.xp, self.xq = interval(p0, p1), interval(q0, q1)
-        self.dp, self.dq = self.xp - arb(self.mp), self.xq - arb(self.mq)
+        self.ja, self.mp, self.ma, self.xp, self.dp = solver.side(p0, p1)
+        self.jb, self.mq, self.mb, self.xq, self.dq = solver.side(q0, q1)
         # the components are formed when first asked for (G's duals are the dearest)
         self._comp: list[tuple[arb, arb, arb] | None] = [None, None]
         self._nat: list[arb | None] = [None, None]  # the fields' natural enclosures (the duals' values)
@@ -384,10 +397,11 @@ class Linear:
         xs, ms = self._angles()
         for i in (0, 2):
             x, y, mx, my = xs[i], xs[i + 1], ms[i], ms[i + 1]
+            sm, sa, sb = S_MAX * my, S_MAX * y[1], S_MAX * y[2]
             for sg in (1, -1):
-                val = sg * mx - S_MAX * my
-                da, db = sg * x[1] - S_MAX * y[1], sg * x[2] - S_MAX * y[2]
-                if bool(val + da * self.dp + db * self.dq > 0):
+                val = sg * mx - sm
+                da, db = sg * x[1] - sa, sg * x[2] - sb
+                if val + da * self.dp + db * self.dq > _ZERO:
                     return True
         return False
 
