@@ -224,7 +224,9 @@ def compile_fields(
     tape: list[str] = []
     ins = [[[_Sym(tape, f"{f}{o}{c}") for c in range(2)] for o in range(4)] for f in "pq"]
     if duals:
-        got = fields(dual_jets([(v[0], v[1]) for v in ins[0]], True), dual_jets([(v[0], v[1]) for v in ins[1]], False))
+        s1: Any = [(v[0], v[1]) for v in ins[0]]  # symbols where dual_jets expects balls
+        s2: Any = [(v[0], v[1]) for v in ins[1]]
+        got = fields(dual_jets(s1, True), dual_jets(s2, False))
         outs = [(d.v, d.a, d.b) for d in got]
     else:
         outs = [(v,) for v in fields(ins[0], ins[1])]
