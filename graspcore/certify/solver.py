@@ -64,6 +64,7 @@ class Solver:
         self._jets: dict[tuple[float, float], list[Vec]] = {}
         self._sides: dict[tuple[float, float], Side] = {}
         self._span2: dict[int, Vec] = {}
+        self._hulls: dict[tuple[int, int], Vec] = {}
         self.quotient = DiagonalQuotient(balls) if isinstance(balls, SplineBalls) else None
 
     def jets(self, lo: float, hi: float) -> list[Vec]:
@@ -203,13 +204,18 @@ class Solver:
         r'' is unbounded across a corner, which only its own jets see)."""
         if not isinstance(self.balls, SplineBalls):
             return self.jets(lo, hi)[2]
-        out: Vec | None = None
-        for j in range(math.floor(lo), max(math.ceil(hi), math.floor(lo) + 1)):
+        first, last = math.floor(lo), max(math.ceil(hi), math.floor(lo) + 1)
+        key = (first, last)  # the unions too are cached: sibling boxes ask for the same spans
+        out: Vec | None = self._hulls.get(key)
+        if out is not None:
+            return out
+        for j in range(first, last):
             got = self._span2.get(j % self.n)
             if got is None:
                 got = self._span2[j % self.n] = self.balls.jets(float(j % self.n), float(j % self.n + 1), 2)[2]
             out = got if out is None else (out[0].union(got[0]), out[1].union(got[1]))
         assert out is not None
+        self._hulls[key] = out
         return out
 
     def _clip_band(self, box: Box) -> Box:
