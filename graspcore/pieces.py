@@ -22,6 +22,8 @@ width. The kernels read the coefficient count from the table's width.
 from __future__ import annotations
 
 import math
+import threading
+from collections import OrderedDict
 from dataclasses import dataclass
 from enum import IntEnum
 from functools import lru_cache
@@ -267,9 +269,108 @@ def gauss_legendre(points: int) -> tuple[FloatArray, FloatArray]:
     return x, w
 
 
+_GL_POINTS, _GL_SUB = 24, 16  # piece_lengths' rule: 24-point Gauss-Legendre on 16 sub-intervals
+
+
+@lru_cache(maxsize=1)
+def _length_nodes() -> FloatArray:
+    """The local parameters (16 x 24,) of :func:`piece_lengths`' quadrature nodes on a piece."""
+    x, _ = gauss_legendre(_GL_POINTS)
+    t = ((np.arange(_GL_SUB)[:, None] + 0.5 * (x[None, :] + 1.0)) / _GL_SUB).ravel()
+    t.flags.writeable = False
+    return t
+
+
 def piece_lengths(pieces: FloatArray) -> FloatArray:
     """Arc length of every piece (m,): exact for ARC and degree-1 POLY rows, 24-point
-    Gauss-Legendre on 16 sub-intervals otherwise (for validation, not for the arc table)."""
+    Gauss-Legendre on 16 sub-intervals otherwise (for validation, not for the arc table).
+
+    The POLY rows' speeds are :func:`evaluate`'s at the nodes, the same floats: the node's
+    global parameter ``u = (i + t) / m`` is located back to ``(j, t')`` as :func:`locate` does
+    (``t'`` is not always ``t`` to the last bit), and the derivative is its Horner scheme run
+    on the piece's own coefficients for all its nodes at once, instead of on one gathered row
+    per node (the gather, 384 rows a piece, was most of the cost). A node that :func:`locate`
+    puts on another piece (none does: the nodes are 1.5e-4 inside each piece) takes the
+    row-per-node evaluation. A read-only table's lengths are kept (:func:`_kept_lengths`): the
+    analysis asks for them three times (validation, the tracing grid, the critical band).
+    """
+    tab = np.asarray(pieces)
+    if not tab.flags.writeable:
+        return _kept_lengths(tab)
+    return _piece_lengths(tab)
+
+
+_KEPT: OrderedDict[bytes, FloatArray] = OrderedDict()
+_KEPT_LOCK = threading.Lock()
+_KEPT_SIZE = 8
+
+
+def _kept_lengths(tab: FloatArray) -> FloatArray:
+    """:func:`_piece_lengths` of a read-only table, kept for the last few tables by content
+    (every column but the last, which the rows do not use and which carries a contour's contact
+    radius: the validated table and the contour's own are two arrays of the same rows)."""
+    key = np.ascontiguousarray(tab[:, :-1]).tobytes() + tab.shape[1].to_bytes(2, "little")
+    with _KEPT_LOCK:
+        hit = _KEPT.get(key)
+        if hit is not None:
+            _KEPT.move_to_end(key)
+            return hit.copy()
+    out = _piece_lengths(tab)
+    out.flags.writeable = False
+    with _KEPT_LOCK:
+        _KEPT[key] = out
+        while len(_KEPT) > _KEPT_SIZE:
+            _KEPT.popitem(last=False)
+    return out.copy()
+
+
+def _piece_lengths(tab: FloatArray) -> FloatArray:
+    """:func:`piece_lengths`, computed."""
+    m = tab.shape[0]
+    out = np.empty(m)
+    nc = poly_terms(tab)
+    arc = tab[:, KIND] == PieceKind.ARC
+    out[arc] = tab[arc, ARC_R] * np.abs(tab[arc, ARC_DTHETA])
+    poly = np.flatnonzero(~arc)
+    if poly.size:
+        _, w = gauss_legendre(_GL_POINTS)
+        sp = _poly_speeds(tab, poly, _length_nodes()).reshape(poly.size, _GL_SUB, _GL_POINTS)
+        out[poly] = np.einsum("psg,g->p", sp, w) * 0.5 / _GL_SUB
+        rows = tab[poly]
+        linear = np.all(rows[:, 3 : 1 + nc] == 0, axis=1) & np.all(rows[:, 3 + nc : 1 + 2 * nc] == 0, axis=1)
+        lin = poly[linear]
+        out[lin] = np.hypot(tab[lin, 2], tab[lin, 2 + nc])
+    return out
+
+
+def _poly_speeds(tab: FloatArray, poly: IntArray, t: FloatArray) -> FloatArray:
+    """``|dr/du| / m`` (P, T) of the POLY rows ``poly`` at local parameters ``t`` (T,): the
+    floats of ``hypot(*evaluate(tab, (poly + t) / m, 1)[1].T) / m``."""
+    m = tab.shape[0]
+    u = (poly[:, None] + t[None, :]) / m
+    j, tl = locate(m, u)
+    if np.any(j != poly[:, None]):  # a node located on another piece: the reference evaluation
+        d = evaluate(tab, u.ravel(), order=1)[1] / m
+        return np.hypot(d[:, 0], d[:, 1]).reshape(u.shape)
+    nc = poly_terms(tab)
+    top = _used_terms(tab)
+    rows = tab[poly]
+    # evaluate's Horner with a derivative accumulator, per coordinate, broadcast over the nodes
+    dxy = []
+    for c0 in (1, 1 + nc):
+        coef = rows[:, c0 : c0 + nc]
+        acc0 = np.repeat(coef[:, top - 1 : top], t.size, axis=1)
+        acc1 = np.zeros(u.shape)
+        for e in range(top - 2, -1, -1):
+            acc1 = acc1 * tl + acc0
+            acc0 = acc0 * tl + coef[:, e : e + 1]
+        dxy.append(acc1 * (1 * float(m) ** 1) / m)
+    return np.hypot(dxy[0], dxy[1])
+
+
+def _piece_lengths_reference(pieces: FloatArray) -> FloatArray:
+    """The row-per-node :func:`piece_lengths` (kept as the reference of the tests)."""
+
     m = pieces.shape[0]
     out = np.empty(m)
     nc = poly_terms(pieces)
@@ -326,6 +427,7 @@ def check_pieces(pieces: ArrayLike) -> FloatArray:
         size = max(size, float(np.max(tab[arc, ARC_R])))
     if not 1e-9 < size < 1e9:
         raise ContourError(f"contour size {size:.3g} m is outside the supported range 1e-9 .. 1e9 m")
+    tab.flags.writeable = False  # read-only from here: its lengths are kept for the contour's analysis
     lengths = piece_lengths(tab)
     if np.any(lengths <= 1e-12 * size):
         bad = int(np.argmax(lengths <= 1e-12 * size))
@@ -337,7 +439,6 @@ def check_pieces(pieces: ArrayLike) -> FloatArray:
             f"pieces {bad} and {(bad + 1) % tab.shape[0]} do not join: a gap of {gap[bad]:.3g} m "
             "(the contour must be closed)"
         )
-    tab.flags.writeable = False
     return tab
 
 
