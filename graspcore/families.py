@@ -296,7 +296,7 @@ def _type1_elements(path: Path, corners: list[Corner]) -> FloatArray:
             row[4], row[5], row[6] = s.center[0], s.center[1], s.radius
         elif isinstance(s, Bezier):
             row[0] = 2
-            row[1], row[2] = _tangent_range(np.asarray(s.control, dtype=np.float64))
+            row[1], row[2] = s.tangent_range  # kept on the Bézier: a drag's unmoved spans are the same objects
             row[1] -= math.pi / 2  # the outward normal is the tangent turned clockwise
     if corners:
         ni = np.array([c.normal_in for c in corners])
@@ -305,22 +305,6 @@ def _type1_elements(path: Path, corners: list[Corner]) -> FloatArray:
         el[m:, 2] = [c.turn for c in corners]
         el[m:, 4:6] = np.array([c.point for c in corners])
     return el
-
-
-def _tangent_range(control: FloatArray) -> tuple[float, float]:
-    """(start, width) of an angle range holding every tangent direction of a Bézier piece: the
-    hodograph's control vectors' span when they lie in an open half-plane (the hodograph is
-    in their convex hull), else the whole circle."""
-    d = np.diff(control, axis=0)
-    d = d[np.any(d != 0, axis=1)]  # every non-zero one, however short: its hull holds r'(t)
-    if d.shape[0] == 0:
-        return 0.0, 2 * math.pi
-    ref = math.atan2(d[0, 1], d[0, 0])
-    rel = np.array([math.remainder(math.atan2(v[1], v[0]) - ref, 2 * math.pi) for v in d])
-    lo, hi = float(np.min(rel)), float(np.max(rel))
-    if hi - lo >= math.pi - 1e-6:
-        return 0.0, 2 * math.pi
-    return ref + lo, hi - lo
 
 
 def _type1_of_pairs(
@@ -1010,52 +994,56 @@ def path_of(contour: Contour) -> Path:
 
 def _path_of(contour: Contour) -> Path:
     tab = np.asarray(contour.pieces)
-    segs: list[Segment] = []
     terms = (tab.shape[1] - 2) // 2
-    # lines (POLY rows of degree <= 1) from the whole table at once: a polygon of 1,600 sides
-    # in 2 ms; the same floats as the row loop (x1 = c0 + c1, the sum of two terms)
-    poly = tab[:, 0] != 1.0
-    higher = np.any(tab[:, 3 : 1 + terms] != 0, axis=1) | np.any(tab[:, 3 + terms : 1 + 2 * terms] != 0, axis=1)
-    line = (poly & ~higher).tolist()
+    # every row's kind and degree from the whole table at once (a polygon of 1,600 sides in
+    # 2 ms); lines get the same floats as a row loop (x1 = c0 + c1, the sum of two terms)
+    arc = tab[:, 0] == 1.0
+    nz = (tab[:, 1 : 1 + terms] != 0) | (tab[:, 1 + terms : 1 + 2 * terms] != 0)  # (m, terms)
+    last = np.where(nz.any(axis=1), terms - 1 - np.argmax(nz[:, ::-1], axis=1), 1)
+    deg = np.maximum(1, last)
+    line = (~arc & (deg == 1)).tolist()
     x0, dx, y0, dy = (tab[:, c].tolist() for c in (1, 2, 1 + terms, 2 + terms))
-    for k, row in enumerate(tab):
-        if line[k]:
+    curved = np.flatnonzero(~arc & (deg > 1))
+    beziers = dict(zip(curved.tolist(), _beziers_of_rows(tab, curved, deg[curved]), strict=True))
+    segs: list[Segment] = []
+    for k, is_line in enumerate(line):
+        if is_line:
             segs.append(Line((x0[k], y0[k]), (x0[k] + dx[k], y0[k] + dy[k])))
-            continue
-        if row[0] == 1.0:
+        elif arc[k]:
+            row = tab[k]
             segs.append(Arc((float(row[1]), float(row[2])), float(row[3]), float(row[4]), float(row[5])))
-            continue
-        coef = np.column_stack([row[1 : 1 + terms], row[1 + terms : 1 + 2 * terms]])
-        nz = np.flatnonzero(np.any(coef != 0, axis=1))
-        deg = max(1, int(nz[-1]) if nz.size else 1)
-        if deg == 1:
-            segs.append(
-                Line((float(coef[0, 0]), float(coef[0, 1])), (float(coef[:2, 0].sum()), float(coef[:2, 1].sum())))
-            )
         else:
-            segs.append(_bezier_of_row(row, coef[: deg + 1]))
+            segs.append(beziers[k])
     return Path(segments=tuple(segs))
 
 
-def _bezier_of_row(row: FloatArray, coef: FloatArray) -> Bezier:
-    """The Bézier of a POLY row with power coefficients ``coef`` (deg + 1, 2), interned by the
-    row's bytes: a drag moves one control point of a B-spline, and the other spans' Béziers come
+def _beziers_of_rows(tab: FloatArray, rows: NDArray[np.intp], degrees: NDArray[np.intp]) -> list[Bezier]:
+    """The Béziers of POLY rows ``rows`` of degrees ``degrees`` (>= 2), interned by the row's
+    bytes: a drag moves one control point of a B-spline, and the other spans' Béziers come
     back as the same objects with their memoised tangents, lengths and offsets (a pure function
-    of the row)."""
+    of the row). One pass under the lock for the rows already known, then the new ones built."""
     from graspcore.path import _power_to_bezier
 
-    key = row.tobytes()
+    terms = (tab.shape[1] - 2) // 2
+    keys = [tab[k].tobytes() for k in rows.tolist()]
     with _BEZIERS_LOCK:
-        got = _BEZIERS.get(key)
-        if got is not None:
-            _BEZIERS.move_to_end(key)
-            return got
-    got = Bezier(tuple((float(p[0]), float(p[1])) for p in _power_to_bezier(coef)))
-    with _BEZIERS_LOCK:
-        _BEZIERS[key] = got
-        while len(_BEZIERS) > _BEZIERS_KEPT:
-            _BEZIERS.popitem(last=False)
-    return got
+        got: list[Bezier | None] = [_BEZIERS.get(key) for key in keys]
+        for key, b in zip(keys, got, strict=True):
+            if b is not None:
+                _BEZIERS.move_to_end(key)
+    for i, (k, d) in enumerate(zip(rows.tolist(), degrees.tolist(), strict=True)):
+        if got[i] is None:
+            row = tab[k]
+            coef = np.column_stack([row[1 : 1 + terms], row[1 + terms : 1 + 2 * terms]])[: d + 1]
+            got[i] = Bezier(tuple((float(p[0]), float(p[1])) for p in _power_to_bezier(coef)))
+    new = [(key, b) for key, b in zip(keys, got, strict=True) if key not in _BEZIERS]
+    if new:
+        with _BEZIERS_LOCK:
+            for key, b in new:
+                _BEZIERS.setdefault(key, b)  # another thread's copy of the same row: either serves
+            while len(_BEZIERS) > _BEZIERS_KEPT:
+                _BEZIERS.popitem(last=False)
+    return [b for b in got if b is not None]
 
 
 _BEZIERS: OrderedDict[bytes, Bezier] = OrderedDict()

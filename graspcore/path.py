@@ -261,6 +261,23 @@ class Bezier:
         w = 1.0 / (i + j + 1.0)
         return 0.5 * float(np.sum(w * (np.outer(c[:, 0], d[:, 1]) - np.outer(c[:, 1], d[:, 0]))))
 
+    @cached_property
+    def tangent_range(self) -> tuple[float, float]:
+        """(start, width) of an angle range (rad) holding every tangent direction of the piece: the
+        hodograph's control vectors' span when they lie in an open half-plane (the hodograph is
+        in their convex hull), else the whole circle ``(0, 2π)``. Kept on the Bézier, which a
+        drag's unmoved spans share (:func:`graspcore.families._bezier_of_row` interns them)."""
+        d = np.diff(np.asarray(self.control, dtype=np.float64), axis=0)
+        d = d[np.any(d != 0, axis=1)]  # every non-zero one, however short: its hull holds r'(t)
+        if d.shape[0] == 0:
+            return 0.0, 2 * math.pi
+        ref = math.atan2(d[0, 1], d[0, 0])
+        rel = np.array([math.remainder(math.atan2(v[1], v[0]) - ref, 2 * math.pi) for v in d])
+        lo, hi = float(np.min(rel)), float(np.max(rel))
+        if hi - lo >= math.pi - 1e-6:
+            return 0.0, 2 * math.pi
+        return ref + lo, hi - lo
+
     def tangent(self, t: ArrayLike) -> FloatArray:
         """Unit tangents; at an end where the derivative vanishes, the first non-zero one."""
         tt = np.atleast_1d(np.asarray(t, dtype=np.float64))

@@ -292,3 +292,29 @@ def test_polygon_seeds_come_ranked_with_exact_hull_flags() -> None:
         p, n = sd.grasp.points, sd.grasp.normals
         support = np.max(n @ verts.T, axis=1)  # the exact support of a polygon: its best vertex
         assert sd.on_hull == bool(np.all(np.einsum("ij,ij->i", n, p) >= support - tol))
+
+
+def test_path_of_rows_and_interned_beziers() -> None:
+    from graspcore import families
+    from graspcore.families import path_of
+    from graspcore.path import Arc, Bezier, Line, _power_to_bezier
+
+    part = Contour.from_control_points(np.c_[0.05 * np.cos(np.arange(12) / 2), 0.03 * np.sin(np.arange(12) / 2)])
+    off = families.finger_offset(part, 0.003)
+    tab = np.asarray(off.pieces)
+    segs = path_of(off).segments
+    assert len(segs) == tab.shape[0]
+    for row, s in zip(tab, segs, strict=True):  # each row's piece, the same floats
+        if row[0] == 1.0:
+            assert isinstance(s, Arc) and (*s.center, s.radius, s.theta0, s.dtheta) == tuple(row[1:6])
+        elif isinstance(s, Line):
+            assert (*s.p0, *s.p1) == (row[1], row[7], row[1] + row[2], row[7] + row[8])
+        else:
+            assert isinstance(s, Bezier)
+            coef = np.c_[row[1:7], row[7:13]][: s.degree + 1]
+            assert not np.any(np.c_[row[1:7], row[7:13]][s.degree + 1 :])
+            np.testing.assert_array_equal(np.array(s.control), _power_to_bezier(coef))
+    # a new contour of the same rows gets the same Bézier objects (a drag's unmoved spans)
+    again = path_of(Contour.from_pieces(off.pieces)).segments
+    curved = [k for k, s in enumerate(segs) if isinstance(s, Bezier)]
+    assert curved and all(again[k] is segs[k] for k in curved)

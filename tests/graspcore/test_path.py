@@ -221,3 +221,16 @@ def test_a_fillet_that_does_not_fit_names_the_input_vertices_from_1(clockwise: b
         v, radii = v[::-1], radii[::-1]
     with pytest.raises(ContourError, match=r"the fillets at vertices (2 and 3|3 and 2) do not fit"):
         Path.rounded_polygon(v, radii)
+
+
+def test_bezier_tangent_range() -> None:
+    # a quarter-circle-like cubic: hodograph vectors at 90°, 135° and 180°
+    a = 0.55
+    q = Bezier(((1.0, 0.0), (1.0, a), (a, 1.0), (0.0, 1.0)))
+    start, width = q.tangent_range
+    assert start == pytest.approx(math.pi / 2, abs=1e-15)
+    assert width == pytest.approx(math.pi / 2, abs=1e-15)
+    assert q.tangent_range is q.tangent_range  # kept on the Bézier
+    # a repeated control point adds no direction; an S whose hodograph spans π or more: the circle
+    assert Bezier(((0.0, 0.0), (0.0, 0.0), (1.0, 0.0))).tangent_range == (0.0, 0.0)
+    assert Bezier(((0.0, 0.0), (1.0, 1.0), (0.0, 1.0), (1.0, 0.0))).tangent_range == (0.0, 2 * math.pi)
