@@ -234,9 +234,18 @@ def region_count(contour: Contour, mu: float) -> int | None:
 
 def _remote_analyze(points: Any, degree: int, grid: int, mu_static: float) -> Any:
     """Runs in the helper process: rebuild the contour (bit-identical) and analyse it; degree 0
-    means ``points`` is the piece table of an exact piecewise contour."""
-    contour = Contour.from_pieces(points) if degree == 0 else Contour.from_control_points(points, degree)
+    means ``points`` is the piece table of an exact piecewise contour (:func:`_rebuilt_pieces`)."""
+    contour = _rebuilt_pieces(points) if degree == 0 else Contour.from_control_points(points, degree)
     return analyze(contour, grid=grid, mu_static=mu_static)
+
+
+def _rebuilt_pieces(table: Any) -> Contour:
+    """The piecewise contour whose :attr:`~graspcore.contour.Contour.pieces` ``table`` is, as
+    :meth:`Contour.from_pieces` would build it, without its checks: the table is a contour's
+    of this app (validated when it was built; counter-clockwise, as every contour's table is),
+    sent here bit for bit. Those checks were 3-4 ms of a dragged offset's settled analysis (the
+    Gauss-Legendre lengths of every polynomial piece, the dense points' simplicity test)."""
+    return Contour(control_points=None, degree=0, piece_table=table)
 
 
 def _warm() -> None:
