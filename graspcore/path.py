@@ -718,7 +718,17 @@ class Path:
         return float(sum(s.length for s in self.segments))
 
     def polyline(self, per_turn: int = 256) -> FloatArray:
-        """Closed polyline (first point not repeated) through every segment start, (k, 2)."""
+        """Closed polyline (first point not repeated) through every segment start, (k, 2),
+        read-only; the default one is kept (:attr:`size`, the simplicity test and the
+        centroid of the pair search each read it)."""
+        if per_turn == 256:
+            kept = self.__dict__.get("_kept_polyline")
+            if kept is None:
+                kept = self.__dict__["_kept_polyline"] = self._polyline(per_turn)
+            return kept
+        return self._polyline(per_turn)
+
+    def _polyline(self, per_turn: int) -> FloatArray:
         if self._all_lines:  # a line's sample is its start: one array of them (the same floats)
             arr = np.array([s.p0 for s in self.segments], dtype=np.float64)  # type: ignore[union-attr]
         else:

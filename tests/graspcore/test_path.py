@@ -234,3 +234,14 @@ def test_bezier_tangent_range() -> None:
     # a repeated control point adds no direction; an S whose hodograph spans π or more: the circle
     assert Bezier(((0.0, 0.0), (0.0, 0.0), (1.0, 0.0))).tangent_range == (0.0, 0.0)
     assert Bezier(((0.0, 0.0), (1.0, 1.0), (0.0, 1.0), (1.0, 0.0))).tangent_range == (0.0, 2 * math.pi)
+
+
+def test_polyline_is_kept_and_the_same() -> None:
+    p = Path.from_segments(
+        [Line((0.0, 0.0), (1.0, 0.0)), Bezier(((1.0, 0.0), (1.5, 0.5), (1.0, 1.0))), Line((1.0, 1.0), (0.0, 0.0))]
+    )
+    first = p.polyline()
+    assert p.polyline() is first and not first.flags.writeable
+    np.testing.assert_array_equal(first, p._polyline(256))
+    assert first.shape == (1 + 32 + 1, 2)  # a line's start, the Bézier's 32 samples, a line's start
+    assert p.polyline(64) is not p.polyline(64)  # other densities are not kept
