@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 import threading
 from collections import OrderedDict
+from collections.abc import Callable
 from dataclasses import dataclass
 from enum import IntEnum
 from functools import lru_cache
@@ -324,8 +325,11 @@ def _kept_lengths(tab: FloatArray) -> FloatArray:
     return out.copy()
 
 
-def _piece_lengths(tab: FloatArray) -> FloatArray:
-    """:func:`piece_lengths`, computed."""
+def _piece_lengths(
+    tab: FloatArray, speeds: Callable[[FloatArray, IntArray, FloatArray], FloatArray] | None = None
+) -> FloatArray:
+    """:func:`piece_lengths`, computed; ``speeds`` the POLY rows' speeds at the nodes
+    (:func:`_poly_speeds` unless given)."""
     m = tab.shape[0]
     out = np.empty(m)
     nc = poly_terms(tab)
@@ -334,7 +338,7 @@ def _piece_lengths(tab: FloatArray) -> FloatArray:
     poly = np.flatnonzero(~arc)
     if poly.size:
         _, w = gauss_legendre(_GL_POINTS)
-        sp = _poly_speeds(tab, poly, _length_nodes()).reshape(poly.size, _GL_SUB, _GL_POINTS)
+        sp = (speeds or _poly_speeds)(tab, poly, _length_nodes()).reshape(poly.size, _GL_SUB, _GL_POINTS)
         out[poly] = np.einsum("psg,g->p", sp, w) * 0.5 / _GL_SUB
         rows = tab[poly]
         linear = np.all(rows[:, 3 : 1 + nc] == 0, axis=1) & np.all(rows[:, 3 + nc : 1 + 2 * nc] == 0, axis=1)
@@ -345,13 +349,12 @@ def _piece_lengths(tab: FloatArray) -> FloatArray:
 
 def _poly_speeds(tab: FloatArray, poly: IntArray, t: FloatArray) -> FloatArray:
     """``|dr/du| / m`` (P, T) of the POLY rows ``poly`` at local parameters ``t`` (T,): the
-    floats of ``hypot(*evaluate(tab, (poly + t) / m, 1)[1].T) / m``."""
+    floats of :func:`_row_speeds`, each piece's Horner scheme run for all its nodes at once."""
     m = tab.shape[0]
     u = (poly[:, None] + t[None, :]) / m
     j, tl = locate(m, u)
     if np.any(j != poly[:, None]):  # a node located on another piece: the reference evaluation
-        d = evaluate(tab, u.ravel(), order=1)[1] / m
-        return np.hypot(d[:, 0], d[:, 1]).reshape(u.shape)
+        return _row_speeds(tab, poly, t)
     nc = poly_terms(tab)
     top = _used_terms(tab)
     rows = tab[poly]
@@ -368,28 +371,18 @@ def _poly_speeds(tab: FloatArray, poly: IntArray, t: FloatArray) -> FloatArray:
     return np.hypot(dxy[0], dxy[1])
 
 
-def _piece_lengths_reference(pieces: FloatArray) -> FloatArray:
-    """The row-per-node :func:`piece_lengths` (kept as the reference of the tests)."""
+def _row_speeds(tab: FloatArray, poly: IntArray, t: FloatArray) -> FloatArray:
+    """:func:`_poly_speeds` by :func:`evaluate`, a gathered row per node (the reference)."""
+    m = tab.shape[0]
+    u = (poly[:, None] + t[None, :]) / m
+    d = evaluate(tab, u.ravel(), order=1)[1] / m
+    return np.hypot(d[:, 0], d[:, 1]).reshape(u.shape)
 
-    m = pieces.shape[0]
-    out = np.empty(m)
-    nc = poly_terms(pieces)
-    arc = pieces[:, KIND] == PieceKind.ARC
-    out[arc] = pieces[arc, ARC_R] * np.abs(pieces[arc, ARC_DTHETA])
-    poly = np.flatnonzero(~arc)
-    if poly.size:
-        x, w = gauss_legendre(24)
-        sub = 16
-        t = ((np.arange(sub)[:, None] + 0.5 * (x[None, :] + 1.0)) / sub).ravel()
-        u = (poly[:, None] + t[None, :]) / m
-        d = evaluate(pieces, u.ravel(), order=1)[1] / m
-        sp = np.hypot(d[:, 0], d[:, 1]).reshape(poly.size, sub, x.size)
-        out[poly] = np.einsum("psg,g->p", sp, w) * 0.5 / sub
-        rows = pieces[poly]
-        linear = np.all(rows[:, 3 : 1 + nc] == 0, axis=1) & np.all(rows[:, 3 + nc : 1 + 2 * nc] == 0, axis=1)
-        lin = poly[linear]
-        out[lin] = np.hypot(pieces[lin, 2], pieces[lin, 2 + nc])
-    return out
+
+def _piece_lengths_reference(pieces: FloatArray) -> FloatArray:
+    """The row-per-node :func:`piece_lengths` (the computation before it was broadcast; the
+    reference of the tests)."""
+    return _piece_lengths(np.asarray(pieces), _row_speeds)
 
 
 # ---------------------------------------------------------------------------- validation
