@@ -1027,23 +1027,26 @@ def _beziers_of_rows(tab: FloatArray, rows: NDArray[np.intp], degrees: NDArray[n
     terms = (tab.shape[1] - 2) // 2
     keys = [tab[k].tobytes() for k in rows.tolist()]
     with _BEZIERS_LOCK:
-        got: list[Bezier | None] = [_BEZIERS.get(key) for key in keys]
-        for key, b in zip(keys, got, strict=True):
+        known = [_BEZIERS.get(key) for key in keys]
+        for key, b in zip(keys, known, strict=True):
             if b is not None:
                 _BEZIERS.move_to_end(key)
-    for i, (k, d) in enumerate(zip(rows.tolist(), degrees.tolist(), strict=True)):
-        if got[i] is None:
+    out: list[Bezier] = []
+    built: list[tuple[bytes, Bezier]] = []
+    for key, b, k, d in zip(keys, known, rows.tolist(), degrees.tolist(), strict=True):
+        if b is None:
             row = tab[k]
             coef = np.column_stack([row[1 : 1 + terms], row[1 + terms : 1 + 2 * terms]])[: d + 1]
-            got[i] = Bezier(tuple((float(p[0]), float(p[1])) for p in _power_to_bezier(coef)))
-    new = [(key, b) for key, b in zip(keys, got, strict=True) if key not in _BEZIERS]
-    if new:
+            b = Bezier(tuple((float(p[0]), float(p[1])) for p in _power_to_bezier(coef)))
+            built.append((key, b))
+        out.append(b)
+    if built:
         with _BEZIERS_LOCK:
-            for key, b in new:
+            for key, b in built:
                 _BEZIERS.setdefault(key, b)  # another thread's copy of the same row: either serves
             while len(_BEZIERS) > _BEZIERS_KEPT:
                 _BEZIERS.popitem(last=False)
-    return [b for b in got if b is not None]
+    return out
 
 
 _BEZIERS: OrderedDict[bytes, Bezier] = OrderedDict()
