@@ -221,3 +221,27 @@ def test_a_fillet_that_does_not_fit_names_the_input_vertices_from_1(clockwise: b
         v, radii = v[::-1], radii[::-1]
     with pytest.raises(ContourError, match=r"the fillets at vertices (2 and 3|3 and 2) do not fit"):
         Path.rounded_polygon(v, radii)
+
+
+def test_bezier_tangent_range() -> None:
+    # a quarter-circle-like cubic: hodograph vectors at 90°, 135° and 180°
+    a = 0.55
+    q = Bezier(((1.0, 0.0), (1.0, a), (a, 1.0), (0.0, 1.0)))
+    start, width = q.tangent_range
+    assert start == pytest.approx(math.pi / 2, abs=1e-15)
+    assert width == pytest.approx(math.pi / 2, abs=1e-15)
+    assert q.tangent_range is q.tangent_range  # kept on the Bézier
+    # a repeated control point adds no direction; an S whose hodograph spans π or more: the circle
+    assert Bezier(((0.0, 0.0), (0.0, 0.0), (1.0, 0.0))).tangent_range == (0.0, 0.0)
+    assert Bezier(((0.0, 0.0), (1.0, 1.0), (0.0, 1.0), (1.0, 0.0))).tangent_range == (0.0, 2 * math.pi)
+
+
+def test_polyline_is_kept_and_the_same() -> None:
+    p = Path.from_segments(
+        [Line((0.0, 0.0), (1.0, 0.0)), Bezier(((1.0, 0.0), (1.5, 0.5), (1.0, 1.0))), Line((1.0, 1.0), (0.0, 0.0))]
+    )
+    first = p.polyline()
+    assert p.polyline() is first and not first.flags.writeable
+    np.testing.assert_array_equal(first, p._polyline(256))
+    assert first.shape == (1 + 32 + 1, 2)  # a line's start, the Bézier's 32 samples, a line's start
+    assert p.polyline(64) is not p.polyline(64)  # other densities are not kept
