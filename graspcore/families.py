@@ -1022,7 +1022,7 @@ def _beziers_of_rows(tab: FloatArray, rows: NDArray[np.intp], degrees: NDArray[n
     bytes: a drag moves one control point of a B-spline, and the other spans' Béziers come
     back as the same objects with their memoised tangents, lengths and offsets (a pure function
     of the row). One pass under the lock for the rows already known, then the new ones built."""
-    from graspcore.path import _power_to_bezier
+    from graspcore.path import _power_to_bezier_points
 
     terms = (tab.shape[1] - 2) // 2
     keys = [tab[k].tobytes() for k in rows.tolist()]
@@ -1037,7 +1037,7 @@ def _beziers_of_rows(tab: FloatArray, rows: NDArray[np.intp], degrees: NDArray[n
         if b is None:
             row = tab[k]
             coef = np.column_stack([row[1 : 1 + terms], row[1 + terms : 1 + 2 * terms]])[: d + 1]
-            b = Bezier(tuple((float(p[0]), float(p[1])) for p in _power_to_bezier(coef)))
+            b = Bezier(tuple(_power_to_bezier_points(coef)))
             built.append((key, b))
         out.append(b)
     if built:

@@ -217,15 +217,20 @@ class Bezier:
     @cached_property
     def power(self) -> FloatArray:
         """Power-basis coefficients, shape (degree + 1, 2): ``r(t) = sum_k power[k] t^k``."""
-        p = np.array(self.control, dtype=np.float64)
-        n = p.shape[0] - 1
-        out = np.zeros((n + 1, 2))
+        # in Python floats, term by term in the order (and with the IEEE operations) of the
+        # former per-row numpy sums: the same bits, without ~30 small-array operations a piece
+        p = self.control
+        n = len(p) - 1
+        rows = []
         for k in range(n + 1):
-            acc = np.zeros(2)
+            ax = ay = 0.0
             for i in range(k + 1):
-                acc += (-1) ** (k - i) * math.comb(k, i) * p[i]
-            out[k] = math.comb(n, k) * acc
-        return out
+                w = float((-1) ** (k - i) * math.comb(k, i))
+                ax += w * p[i][0]
+                ay += w * p[i][1]
+            c = float(math.comb(n, k))
+            rows.append((c * ax, c * ay))
+        return np.array(rows, dtype=np.float64)
 
     @cached_property
     def _dpower(self) -> FloatArray:
@@ -247,8 +252,9 @@ class Bezier:
     @cached_property
     def _end_tangents(self) -> tuple[tuple[float, float], tuple[float, float]]:
         """The unit tangents at t = 0 and t = 1 (:meth:`tangent`'s), for the corner scan."""
-        a, b = self.tangent(0.0)[0], self.tangent(1.0)[0]
-        return (float(a[0]), float(a[1])), (float(b[0]), float(b[1]))
+        # both ends in one call: tangent() is elementwise in t, so these are its single-t values
+        (a0, a1), (b0, b1) = self.tangent(_ENDS).tolist()
+        return (a0, a1), (b0, b1)
 
     @cached_property
     def _area_term(self) -> float:
@@ -1136,12 +1142,23 @@ def bspline_beziers(control: ArrayLike, degree: int, knots: Sequence[float] | No
 # ===================================================================== offset
 def _power_to_bezier(coef: FloatArray) -> FloatArray:
     """Bézier control points (k + 1, 2) of the power-basis coefficients (k + 1, 2)."""
+    return np.array(_power_to_bezier_points(coef), dtype=np.float64)
+
+
+def _power_to_bezier_points(coef: FloatArray) -> list[tuple[float, float]]:
+    """:func:`_power_to_bezier` as a list of (x, y) floats: the sums in Python floats, in the
+    order and with the IEEE operations of the former per-point numpy sums (the same bits)."""
     k = coef.shape[0] - 1
-    bez = np.zeros_like(coef)
+    cs = coef.tolist()
+    out = []
     for i in range(k + 1):
+        bx = by = 0.0
         for j in range(i + 1):
-            bez[i] += math.comb(i, j) / math.comb(k, j) * coef[j]
-    return bez
+            w = math.comb(i, j) / math.comb(k, j)
+            bx += w * cs[j][0]
+            by += w * cs[j][1]
+        out.append((bx, by))
+    return out
 
 
 def _offset_segment(s: Segment, rho: float, size: float) -> list[Segment]:
@@ -1390,6 +1407,9 @@ def _second(s: Bezier, t: FloatArray) -> FloatArray:
     e = np.arange(2, c.shape[0])
     d2 = c[2:] * (e * (e - 1))[:, None]
     return _horner2(d2, t)
+
+
+_ENDS = np.array([0.0, 1.0])  # a piece's two ends, for Bezier._end_tangents
 
 
 def _horner2(c: FloatArray, t: FloatArray) -> FloatArray:
