@@ -753,6 +753,7 @@ class Path:
             return self._polygon_corners()
         out = []
         segs = self.segments
+        _prime_end_tangents(segs)
         t_out = np.array([_end_tangent(s, 0.0) for s in segs], dtype=np.float64)
         t_in = np.roll(np.array([_end_tangent(s, 1.0) for s in segs], dtype=np.float64), 1, axis=0)  # the previous'
         # cross and dot written out, elementwise: the same IEEE operations as _cross2 and a 2-vector @
@@ -1701,11 +1702,7 @@ def _prime_beziers(segs: Sequence[Segment]) -> None:
         length = np.zeros(len(group))
         for j in range(sub):
             length += sums[:, j] * 0.5 / sub
-        ends = horner(dpower, np.array([0.0, 1.0]))  # (B, 2, 2)
-        sp = np.hypot(ends[..., 0], ends[..., 1])
-        scale = np.maximum(np.max(np.abs(p), axis=(1, 2)), 1e-300)
-        regular = np.all(sp > 1e-14 * scale[:, None], axis=1)
-        tan = ends / np.where(sp > 0, sp, 1.0)[..., None]
+        regular, tan = _batch_end_tangents(dpower, p)
         i_ = np.arange(q)[:, None]
         j_ = np.arange(n)[None, :]
         w = 1.0 / (i_ + j_ + 1.0)
@@ -1719,11 +1716,47 @@ def _prime_beziers(segs: Sequence[Segment]) -> None:
             memo["_dpower"] = dpower[k]
             memo["length"] = float(length[k])
             memo["_area_term"] = float(area[k])
-            if regular[k]:
-                memo["_end_tangents"] = (
-                    (float(tan[k, 0, 0]), float(tan[k, 0, 1])),
-                    (float(tan[k, 1, 0]), float(tan[k, 1, 1])),
-                )
+        _keep_end_tangents(group, regular, tan)
+
+
+def _batch_end_tangents(dpower: FloatArray, control: FloatArray) -> tuple[np.ndarray, FloatArray]:
+    """:meth:`Bezier.tangent` at t = 0 and 1 of B pieces of one degree at once, the same
+    operations elementwise (the same floats): ``dpower`` (B, q - 1, 2) the derivatives' power
+    coefficients, ``control`` (B, q, 2) the control points. Returns (B,) bool, the pieces whose
+    end derivatives do not vanish (the others need the method's fallback), and the tangents
+    (B, 2, 2), ``[:, 0]`` at t = 0."""
+    ends = np.empty((dpower.shape[0], 2, 2))  # _horner2 at t = (0, 1), per piece
+    ends[:] = dpower[:, -1][:, None, :]
+    for k in range(dpower.shape[1] - 2, -1, -1):
+        ends = ends * _ENDS[None, :, None] + dpower[:, k][:, None, :]
+    sp = np.hypot(ends[..., 0], ends[..., 1])
+    scale = np.maximum(np.max(np.abs(control), axis=(1, 2)), 1e-300)
+    regular = np.all(sp > 1e-14 * scale[:, None], axis=1)
+    return regular, ends / np.where(sp > 0, sp, 1.0)[..., None]
+
+
+def _keep_end_tangents(group: Sequence[Bezier], regular: np.ndarray, tan: FloatArray) -> None:
+    """Store :func:`_batch_end_tangents`' tangents as the regular pieces' ``_end_tangents``."""
+    for b, ok, t in zip(group, regular.tolist(), tan.tolist(), strict=True):
+        if ok:
+            b.__dict__["_end_tangents"] = (tuple(t[0]), tuple(t[1]))
+
+
+def _prime_end_tangents(segs: Sequence[Segment]) -> None:
+    """Fill ``_end_tangents`` of the Béziers among ``segs`` without it, a degree at a time
+    (:func:`_batch_end_tangents`, the same floats as the property): the corner scan of an
+    offset rebuilt from its table (the analysis process) meets ~60 new Béziers a drag shape."""
+    by_degree: dict[int, list[Bezier]] = {}
+    for s in segs:
+        if type(s) is Bezier and "_end_tangents" not in s.__dict__:
+            by_degree.setdefault(len(s.control), []).append(s)
+    for q, group in by_degree.items():
+        if q < 2:
+            continue
+        power = np.array([b.power for b in group])  # (B, q, 2)
+        dpower = power[:, 1:] * np.arange(1, q)[None, :, None]
+        regular, tan = _batch_end_tangents(dpower, np.array([b.control for b in group], dtype=np.float64))
+        _keep_end_tangents(group, regular, tan)
 
 
 def _boxes(segs: Sequence[Segment], table: FloatArray) -> FloatArray:

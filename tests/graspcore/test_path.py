@@ -245,3 +245,20 @@ def test_polyline_is_kept_and_the_same() -> None:
     np.testing.assert_array_equal(first, p._polyline(256))
     assert first.shape == (1 + 32 + 1, 2)  # a line's start, the Bézier's 32 samples, a line's start
     assert p.polyline(64) is not p.polyline(64)  # other densities are not kept
+
+
+def test_primed_end_tangents_equal_tangent_bit_for_bit() -> None:
+    """The corner scan's batched end tangents are Bezier.tangent's floats; a piece whose end
+    handle vanishes is left to the method's fallback (the next distinct control point)."""
+    from graspcore.path import _prime_end_tangents
+
+    rng = np.random.default_rng(7)
+    pieces = [Bezier(tuple((float(x), float(y)) for x, y in rng.normal(size=(q, 2)))) for q in (3, 4, 4, 6)]
+    degenerate = Bezier(((0.0, 0.0), (0.0, 0.0), (1.0, 2.0), (3.0, 1.0)))
+    _prime_end_tangents([*pieces, degenerate])
+    for b in pieces:
+        kept = b.__dict__["_end_tangents"]
+        want = Bezier(b.control).tangent(np.array([0.0, 1.0]))
+        assert kept == (tuple(want[0].tolist()), tuple(want[1].tolist()))
+    assert "_end_tangents" not in degenerate.__dict__
+    assert degenerate._end_tangents[0] == pytest.approx((1 / math.sqrt(5), 2 / math.sqrt(5)), abs=1e-15)
