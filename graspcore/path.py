@@ -273,13 +273,16 @@ class Bezier:
         hodograph's control vectors' span when they lie in an open half-plane (the hodograph is
         in their convex hull), else the whole circle ``(0, 2π)``. Kept on the Bézier, which a
         drag's unmoved spans share (:func:`graspcore.families._bezier_of_row` interns them)."""
-        d = np.diff(np.asarray(self.control, dtype=np.float64), axis=0)
-        d = d[np.any(d != 0, axis=1)]  # every non-zero one, however short: its hull holds r'(t)
-        if d.shape[0] == 0:
+        # in Python floats (the differences are the IEEE subtractions np.diff made): a drag's
+        # ~60 new pieces a shape each paid a dozen small-array operations for three vectors
+        c = self.control
+        d = [(x1 - x0, y1 - y0) for (x0, y0), (x1, y1) in itertools.pairwise(c)]
+        d = [v for v in d if v[0] != 0 or v[1] != 0]  # every non-zero one, however short: its hull holds r'(t)
+        if not d:
             return 0.0, 2 * math.pi
-        ref = math.atan2(d[0, 1], d[0, 0])
-        rel = np.array([math.remainder(math.atan2(v[1], v[0]) - ref, 2 * math.pi) for v in d])
-        lo, hi = float(np.min(rel)), float(np.max(rel))
+        ref = math.atan2(d[0][1], d[0][0])
+        rel = [math.remainder(math.atan2(v[1], v[0]) - ref, 2 * math.pi) for v in d]
+        lo, hi = min(rel), max(rel)
         if hi - lo >= math.pi - 1e-6:
             return 0.0, 2 * math.pi
         return ref + lo, hi - lo
