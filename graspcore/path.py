@@ -970,7 +970,7 @@ def _close_gaps(segs: list[Segment]) -> list[Segment]:
         a, b = out[i], out[j]
         if _end_xy(a) == _start_xy(b):  # np.array_equal of the ends, without the arrays
             continue
-        end, start = a.end, b.start
+        end, start = _end_xy(a), _start_xy(b)  # tuples of the same floats as a.end, b.start
         if isinstance(b, Line) and j != i:
             out[j] = Line(_pt(end), b.p1)
         elif isinstance(a, Line):
