@@ -33,6 +33,7 @@ extensions = [
     Extension("graspcore._polygon_c", ["graspcore/_polygon_c.pyx"], language="c++", **_COMMON),
     Extension("graspcore._offset_c", ["graspcore/_offset_c.pyx"], **_COMMON),  # the disc offset's crossings, distances
     Extension("graspcore._smooth_c", ["graspcore/_smooth_c.pyx"], language="c++", **_COMMON),  # smooth fixed costs
+    Extension("graspcore._nearest_c", ["graspcore/_nearest_c.pyx"], **_COMMON),  # Newton to the nearest point
     Extension("graspcore._quality_c", ["graspcore/_quality_c.pyx"], language="c++", **_COMMON),  # p_hold, ICR: S
 ]
 

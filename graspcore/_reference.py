@@ -204,3 +204,27 @@ def refine_edge(pieces: FloatArray, fid: FieldId | int, moving_first: bool, fixe
         if hi - lo <= 1e-16:
             break
     return 0.5 * (lo + hi)
+
+
+def refine_nearest(
+    pieces: FloatArray, points: FloatArray, u0: FloatArray, step: float, iterations: int, group: int = 0
+) -> FloatArray:
+    """:func:`graspcore.contour.refine_nearest` as the numpy loop it was (``_nearest_c``'s
+    reference): Newton on |r(u) − p|², every active block of rows stepping together."""
+    u = u0.copy()
+    g_size = group if group > 0 else max(1, u.size)
+    active = np.arange(u.size)  # the rows of the blocks still stepping
+    for _ in range(iterations):
+        ua, pa = u[active], points[active]
+        r, r1, r2 = evaluate(pieces, np.mod(ua, 1.0), order=2)
+        diff = r - pa
+        g = np.einsum("ij,ij->i", diff, r1)
+        hess = np.einsum("ij,ij->i", r1, r1) + np.einsum("ij,ij->i", diff, r2)
+        du = np.where(hess > 0, -g / np.where(hess > 0, hess, 1.0), 0.0)
+        u0a = u0[active]
+        u[active] = np.clip(ua + np.clip(du, -step, step), u0a - 2 * step, u0a + 2 * step)
+        going = np.max(np.abs(du).reshape(-1, g_size), axis=1) >= 1e-15
+        if not going.any():
+            break
+        active = active.reshape(-1, g_size)[going].ravel()
+    return u

@@ -940,24 +940,16 @@ def refine_nearest(
     Returns
     -------
     (k,) the refined parameters (not reduced mod 1).
+
+    Compiled (:mod:`graspcore._nearest_c`), the arithmetic of the numpy loop
+    :func:`graspcore._reference.refine_nearest` bit for bit.
     """
-    u = u0.copy()
-    g_size = group if group > 0 else max(1, u.size)
-    active = np.arange(u.size)  # the rows of the blocks still stepping
-    for _ in range(iterations):
-        ua, pa = u[active], points[active]
-        r, r1, r2 = contour.derivatives(np.mod(ua, 1.0), order=2)
-        diff = r - pa
-        g = np.einsum("ij,ij->i", diff, r1)
-        hess = np.einsum("ij,ij->i", r1, r1) + np.einsum("ij,ij->i", diff, r2)
-        du = np.where(hess > 0, -g / np.where(hess > 0, hess, 1.0), 0.0)
-        u0a = u0[active]
-        u[active] = np.clip(ua + np.clip(du, -step, step), u0a - 2 * step, u0a + 2 * step)
-        going = np.max(np.abs(du).reshape(-1, g_size), axis=1) >= 1e-15
-        if not going.any():
-            break
-        active = active.reshape(-1, g_size)[going].ravel()
-    return u
+    from graspcore import _nearest_c  # compiled: the numpy loop (graspcore._reference) was call overhead
+
+    pts = np.ascontiguousarray(points, dtype=np.float64).reshape(-1, 2)
+    start = np.ascontiguousarray(u0, dtype=np.float64)
+    table = np.ascontiguousarray(contour.pieces, dtype=np.float64)
+    return np.asarray(_nearest_c.refine_nearest(table, pts, start, float(step), int(iterations), int(group)))
 
 
 def as_points(points: ArrayLike) -> FloatArray:
