@@ -419,20 +419,22 @@ def _square_max(contour: Contour, s0: FloatArray, h: float) -> float:
     fixed, run = np.concatenate(fixed_l), np.concatenate(run_l)
     side, finger = np.concatenate(side_l), np.concatenate(finger_l)
 
-    from graspcore import _quality_c
+    from graspcore import _kernels, _quality_c
 
     tab = contour.pieces
+    arc, per = contour.arc_kernel_args, contour.perimeter
 
-    def s_pair(u_fx: FloatArray, rn: FloatArray, fg: NDArray[np.intp]) -> FloatArray:
-        # S of the fixed finger at parameter u_fx (its u(s) found once) and the running one at rn
-        u_mv = contour.u_of_s(s0[1 - fg] + rn)
-        first = fg == 0
+    def s_pair(u_fx: FloatArray, rn: FloatArray, base: FloatArray, first: NDArray[np.bool_]) -> FloatArray:
+        # S of the fixed finger at parameter u_fx (its u(s) found once) and the running one at
+        # base + rn (base = s0 of the running finger, first: finger 1 is the fixed one);
+        # contour.u_of_s's arithmetic without its per-call checks (~20 calls per square)
+        u_mv = _kernels.param_of_arc_length(arc, np.mod(base + rn, per))
         return np.asarray(
             _quality_c.friction_pairs(tab, np.where(first, u_fx, u_mv), np.where(first, u_mv, u_fx)), dtype=np.float64
         )
 
     u_fixed = contour.u_of_s(fixed)
-    sv = s_pair(u_fixed, run, finger)
+    sv = s_pair(u_fixed, run, s0[1 - finger], finger == 0)
     if not np.all(np.isfinite(sv)):
         return math.inf
     best = float(np.max(sv))
@@ -442,9 +444,10 @@ def _square_max(contour: Contour, s0: FloatArray, h: float) -> float:
     lo, hi = run[np.maximum(top - 1, first)], run[np.minimum(top + 1, last)]
     fg = finger[top]
     ufx2, fg2 = np.concatenate([u_fixed[top], u_fixed[top]]), np.concatenate([fg, fg])
+    base2, first2 = s0[1 - fg2], fg2 == 0
     for _ in range(20):  # brackets 2h/95 wide shrink to 7e-5 of that: S's max to ~1e-10 relative
         x1, x2 = hi - _GOLDEN * (hi - lo), lo + _GOLDEN * (hi - lo)
-        f = s_pair(ufx2, np.concatenate([x1, x2]), fg2)
+        f = s_pair(ufx2, np.concatenate([x1, x2]), base2, first2)
         f1, f2 = f[: x1.size], f[x1.size :]
         best = max(best, float(np.max(f)))
         up = f2 >= f1

@@ -99,6 +99,22 @@ def safe_intervals(contour: Contour, u1: FloatArray, u2: FloatArray, mu: float) 
     m = u1.size
     if m == 0:
         return np.zeros((0, 2, 2))
+    key = None
+    if m == 1:
+        # one grasp asked again (a family's chosen member when it was built, then its row in a
+        # batch): the same call, so the same floats; kept on the contour per (u1, u2, μ)
+        key = ("safe_interval", float(u1[0]), float(u2[0]), float(mu))
+        done = contour.memo.get(key)
+        if done is not None:
+            return np.array(done)
+    out = _safe_intervals(contour, u1, u2, mu, m)
+    if key is not None:
+        contour.memo[key] = out.copy()
+    return out
+
+
+def _safe_intervals(contour: Contour, u1: FloatArray, u2: FloatArray, mu: float, m: int) -> FloatArray:
+    """:func:`safe_intervals` of m > 0 grasps, computed."""
     fr = contour.frame(np.concatenate([u1, u2]), with_s=False, with_dkappa=False)
     contact = fr.r - contour.contact_radius * fr.n  # the fixed finger's contact (its centre for R = 0)
     r = np.stack([contact[:m], contact[m:]], axis=1)

@@ -295,3 +295,22 @@ def test_compiled_line_march_is_the_numpy_rounds(monkeypatch: pytest.MonkeyPatch
     for a, b in zip(got[True], got[False], strict=True):
         np.testing.assert_array_equal(a, b)
         assert np.any((a > 1e-6 * contour.perimeter) & (a < 0.5 * contour.perimeter))
+
+
+def test_one_grasp_safe_interval_is_kept_per_contour_and_mu() -> None:
+    """A single grasp's safe interval asked again (a family's member, then its batch row) is
+    the first call's floats, returned as a copy; another μ or another grasp is computed."""
+    from graspcore import stability
+    from graspcore.formats import load_contour
+
+    contour = load_contour(_SAMPLES_DIR / "star.json")
+    u = np.array([sd.grasp.u for sd in find_seeds(grid_fields(contour, 64))])[0]
+    first = stability.safe_intervals(contour, u[:1].copy(), u[1:].copy(), 0.5)
+    fresh = stability._safe_intervals(contour, u[:1].copy(), u[1:].copy(), 0.5, 1)
+    np.testing.assert_array_equal(first, fresh)
+    first[:] = 0.0  # the caller's copy: the kept value is not changed
+    again = stability.safe_intervals(contour, u[:1].copy(), u[1:].copy(), 0.5)
+    np.testing.assert_array_equal(again, fresh)
+    other = stability.safe_intervals(contour, u[:1].copy(), u[1:].copy(), 1.0)
+    np.testing.assert_array_equal(other, stability._safe_intervals(contour, u[:1].copy(), u[1:].copy(), 1.0, 1))
+    assert not np.array_equal(other, fresh, equal_nan=True)
