@@ -12,6 +12,7 @@ is written.
 import numpy as np
 
 cimport numpy as cnp
+from libc.math cimport fmod, isnan
 from libcpp.vector cimport vector
 
 from graspcore._geometry cimport Frame, Table, frame_at, friction, make_table, pair_of
@@ -57,3 +58,65 @@ def friction_pairs(table_t pieces, dvec_t u1, dvec_t u2):
         for i in range(m):
             out[i] = friction(pair_of(frame_at(tb, u1[i]), frame_at(tb, u2[i])))
     return out_a
+
+
+cdef inline double _np_mod(double a, double b) noexcept nogil:
+    """``np.mod(a, b)`` for b > 0 (numpy's divmod: fmod, then the divisor's sign; +0 for a zero)."""
+    cdef double r = fmod(a, b)
+    if r != 0.0:
+        if r < 0.0:
+            r += b
+    else:
+        r = 0.0
+    return r
+
+
+def golden_side_max(table_t pieces, object u_of_s, double per, double best, double golden, int rounds,
+                    const double[::1] lo_in, const double[::1] hi_in, dvec_t u_fixed, dvec_t base,
+                    const unsigned char[::1] first):
+    """The golden-section refinement of ``graspcore.quality._square_max``: ``rounds`` steps on the
+    brackets [lo, hi] (k,) of the running finger's offset, S at (fixed u_fixed, running
+    u(base + x)) with finger 1 the fixed one where ``first``; returns the largest S seen, ``best``
+    included. The numpy loop's arithmetic step for step (its ``max(best, np.max(f))`` skips a
+    round with a NaN), with ``u_of_s`` (``param_of_arc_length`` of the arc table, called on
+    ``np.mod(base + x, per)``) the one Python call per round."""
+    cdef Table tb = make_table(pieces)
+    cdef Py_ssize_t k = lo_in.shape[0], i
+    lo_a = np.array(lo_in, dtype=np.float64)
+    hi_a = np.array(hi_in, dtype=np.float64)
+    x_a = np.empty(2 * k)
+    s_a = np.empty(2 * k)
+    f_a = np.empty(2 * k)
+    cdef double[::1] lo = lo_a, hi = hi_a, x = x_a, s = s_a, f = f_a
+    cdef const double[::1] um
+    cdef double fmx, gap
+    cdef bint nan
+    cdef int it
+    for it in range(rounds):
+        for i in range(k):
+            x[i] = hi[i] - golden * (hi[i] - lo[i])
+            x[k + i] = lo[i] + golden * (hi[i] - lo[i])
+        for i in range(2 * k):
+            s[i] = _np_mod(base[i] + x[i], per)
+        um = u_of_s(s_a)
+        with nogil:
+            for i in range(2 * k):
+                if first[i]:
+                    f[i] = friction(pair_of(frame_at(tb, u_fixed[i]), frame_at(tb, um[i])))
+                else:
+                    f[i] = friction(pair_of(frame_at(tb, um[i]), frame_at(tb, u_fixed[i])))
+            nan = False
+            fmx = f[0]
+            for i in range(2 * k):
+                if isnan(f[i]):
+                    nan = True
+                elif f[i] > fmx:
+                    fmx = f[i]
+            if not nan and fmx > best:
+                best = fmx
+            for i in range(k):
+                if f[k + i] >= f[i]:  # up: the maximum lies in [x1, hi]
+                    lo[i] = x[i]
+                else:
+                    hi[i] = x[k + i]
+    return best

@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -391,6 +392,22 @@ def _check_sigmas(contour: Contour, mu: float, sigma_s: float, sigma_mu: float) 
 
 _SIDE_SAMPLES = 96
 _GOLDEN = 0.5 * (math.sqrt(5.0) - 1.0)
+_GOLDEN_ROUNDS = 20
+_COMPILED_GOLDEN = True  # False: the numpy rounds (_golden_side_max), for the tests
+
+
+def _golden_side_max(s_pair: Callable[[FloatArray], FloatArray], lo: FloatArray, hi: FloatArray, best: float) -> float:
+    """The golden-section rounds of :func:`_square_max` in numpy (the reference of the compiled
+    ``_quality_c.golden_side_max``): ``s_pair(x)`` is S at the running offsets x (2k,), the
+    brackets' two probes x1 then x2; the largest S seen, ``best`` included."""
+    for _ in range(_GOLDEN_ROUNDS):
+        x1, x2 = hi - _GOLDEN * (hi - lo), lo + _GOLDEN * (hi - lo)
+        f = s_pair(np.concatenate([x1, x2]))
+        f1, f2 = f[: x1.size], f[x1.size :]
+        best = max(best, float(np.max(f)))
+        up = f2 >= f1
+        lo, hi = np.where(up, x1, lo), np.where(up, hi, x2)
+    return best
 
 
 def _square_max(contour: Contour, s0: FloatArray, h: float) -> float:
@@ -445,13 +462,21 @@ def _square_max(contour: Contour, s0: FloatArray, h: float) -> float:
     fg = finger[top]
     ufx2, fg2 = np.concatenate([u_fixed[top], u_fixed[top]]), np.concatenate([fg, fg])
     base2, first2 = s0[1 - fg2], fg2 == 0
-    for _ in range(20):  # brackets 2h/95 wide shrink to 7e-5 of that: S's max to ~1e-10 relative
-        x1, x2 = hi - _GOLDEN * (hi - lo), lo + _GOLDEN * (hi - lo)
-        f = s_pair(ufx2, np.concatenate([x1, x2]), base2, first2)
-        f1, f2 = f[: x1.size], f[x1.size :]
-        best = max(best, float(np.max(f)))
-        up = f2 >= f1
-        lo, hi = np.where(up, x1, lo), np.where(up, hi, x2)
+    # 20 golden-section rounds (brackets 2h/95 wide shrink to 7e-5 of that: S's max to ~1e-10
+    # relative), compiled: the loop of _golden_side_max's arithmetic, one u(s) call per round
+    if not _COMPILED_GOLDEN:
+        return _square_rest(contour, s0, h, _golden_side_max(lambda x: s_pair(ufx2, x, base2, first2), lo, hi, best))
+    best = _quality_c.golden_side_max(
+        tab, lambda s: _kernels.param_of_arc_length(arc, s), per, best, _GOLDEN, _GOLDEN_ROUNDS,
+        np.ascontiguousarray(lo, dtype=np.float64), np.ascontiguousarray(hi, dtype=np.float64),
+        np.ascontiguousarray(ufx2, dtype=np.float64), np.ascontiguousarray(base2, dtype=np.float64),
+        np.ascontiguousarray(first2, dtype=np.uint8),
+    )  # fmt: skip
+    return _square_rest(contour, s0, h, best)
+
+
+def _square_rest(contour: Contour, s0: FloatArray, h: float, best: float) -> float:
+    """:func:`_square_max` from the sides' max ``best``: with the interior lattice's."""
     g = np.linspace(-h, h, 17)[1:-1]
     inner = _friction_outer(contour, (s0[0] + g)[None, :], (s0[1] + g)[None, :])
     return max(best, float(np.max(inner)))

@@ -317,3 +317,29 @@ def test_compiled_friction_is_friction_at_s_bit_for_bit(radius: float) -> None:
     a, b = s1.ravel()[:20], s2.ravel()
     pairs = _quality_c.friction_pairs(c.pieces, c.u_of_s(a), c.u_of_s(b))
     assert np.array_equal(pairs, friction_at_s(c, a, b))
+
+
+@pytest.mark.parametrize("shape", ["star", "gear", "gear_offset"])
+def test_compiled_golden_rounds_are_the_numpy_rounds(monkeypatch: pytest.MonkeyPatch, shape: str) -> None:
+    """The ICR square's golden-section rounds compiled (``_quality_c.golden_side_max``) give the
+    numpy rounds' (``quality._golden_side_max``) maxima and half-widths bit for bit: a spline,
+    a gear of lines and arcs, and its 2 mm disc offset, every seed and squares of three sizes."""
+    from graspcore import quality
+    from graspcore.families import finger_offset
+    from graspcore.formats import load_contour
+
+    samples = pathlib.Path(__file__).resolve().parents[2] / "samples"
+    contour = star_contour(3) if shape == "star" else load_contour(samples / "cad" / "gear20.dxf")
+    if shape == "gear_offset":
+        contour = finger_offset(contour, 0.002)
+    a = analyze(contour, grid=128, mu_static=0.5)
+    got: dict[bool, list[float]] = {}
+    for compiled in (True, False):
+        monkeypatch.setattr(quality, "_COMPILED_GOLDEN", compiled)
+        got[compiled] = []
+        for sd in a.seeds[:6]:
+            s = np.asarray(sd.grasp.s, dtype=np.float64)
+            got[compiled].append(icr_halfwidth(contour, s, 0.5))
+            got[compiled] += [quality._square_max(contour, s, f * contour.perimeter) for f in (1e-3, 1e-2, 0.1)]
+    assert got[True] == got[False]
+    assert any(0 < h < 0.25 * contour.perimeter for h in got[True][::4])  # real half-widths among them
