@@ -224,9 +224,17 @@ def _friction_outer(contour: Contour, s1: FloatArray, s2: FloatArray) -> FloatAr
     from graspcore import _quality_c
 
     k = s1.shape[0]
-    u1 = contour.u_of_s(s1.ravel()).reshape(k, -1)
-    u2 = contour.u_of_s(s2.ravel()).reshape(k, -1)
+    u1 = _u_of_s_distinct(contour, s1).reshape(k, -1)
+    u2 = _u_of_s_distinct(contour, s2).reshape(k, -1)
     return np.asarray(_quality_c.friction_outer(contour.pieces, u1, u2), dtype=np.float64)
+
+
+def _u_of_s_distinct(contour: Contour, s: FloatArray) -> FloatArray:
+    """``contour.u_of_s(s.ravel())``, each distinct value solved once: p_hold's cells are a
+    tensor grid, so the cells of a row (and the children of a split) repeat their nodes; u(s)
+    is a Newton solve per value (the values are the same, each solved on its own)."""
+    vals, inv = np.unique(s.ravel(), return_inverse=True)
+    return contour.u_of_s(vals)[inv.ravel()]
 
 
 _GL_N = 6

@@ -343,3 +343,17 @@ def test_compiled_golden_rounds_are_the_numpy_rounds(monkeypatch: pytest.MonkeyP
             got[compiled] += [quality._square_max(contour, s, f * contour.perimeter) for f in (1e-3, 1e-2, 0.1)]
     assert got[True] == got[False]
     assert any(0 < h < 0.25 * contour.perimeter for h in got[True][::4])  # real half-widths among them
+
+
+def test_u_of_s_of_distinct_values_is_u_of_s() -> None:
+    """p_hold's nodes repeat (a tensor grid of cells): solving each distinct arc length once
+    gives contour.u_of_s's parameters bit for bit, in the nodes' shape and order."""
+    from graspcore.quality import _u_of_s_distinct
+
+    c = star_contour(3)
+    rng = np.random.default_rng(2)
+    s = rng.choice(rng.uniform(-c.perimeter, 2 * c.perimeter, 40), size=(25, 6))  # many repeats
+    s[0, 0], s[0, 1] = 0.0, -0.0
+    got = _u_of_s_distinct(c, s)
+    np.testing.assert_array_equal(got, c.u_of_s(s.ravel()))
+    assert got.shape == (150,)
