@@ -451,7 +451,8 @@ def contact_fit(contour: Contour, u: ArrayLike, gripper: GripperModel) -> Contac
     clearance = np.where(np.isfinite(dist), dist - rho, rho)
     concave = fr.kappa <= -1.0 / rho
     collide = (clearance < -tol) | inside_body(contour, centres)
-    codes = tuple("concave" if cv else "collision" if cl else "ok" for cv, cl in zip(concave, collide, strict=True))
+    # per point, vectorised (a Python loop over numpy booleans cost ~0.3 µs a point)
+    codes = tuple(np.where(concave, "concave", np.where(collide, "collision", "ok")).tolist())
     return ContactFit(ok=~concave & ~collide, code=codes, kappa=fr.kappa, clearance=clearance)
 
 
