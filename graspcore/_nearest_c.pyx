@@ -14,23 +14,14 @@ min/max, and the stop rule per block of rows, so the result is the numpy loop's 
 import numpy as np
 
 cimport numpy as cnp
-from libc.math cimport cos, fabs, floor, fmod, isnan, sin
+from libc.math cimport cos, fabs, floor, isnan, sin
+
+from graspcore._geometry cimport np_mod
 
 cnp.import_array()
 
 ctypedef const double[:, ::1] table_t
 ctypedef const double[::1] dvec_t
-
-
-cdef inline double _np_mod1(double a) noexcept nogil:
-    """``np.mod(a, 1.0)`` (numpy's divmod: fmod, then the divisor's sign; +0 for a zero)."""
-    cdef double r = fmod(a, 1.0)
-    if r != 0.0:
-        if r < 0.0:
-            r += 1.0
-    else:
-        r = 0.0
-    return r
 
 
 cdef inline double _np_max(double a, double b) noexcept nogil:
@@ -142,7 +133,7 @@ def refine_nearest(table_t pieces, const double[:, ::1] points, dvec_t u0, doubl
                 big = 0.0
                 stop = False
                 for i in range(b0, b0 + g_size):
-                    _derivs(pieces, nc, top, _np_mod1(u[i]), m, s1, s2, d)
+                    _derivs(pieces, nc, top, np_mod(u[i], 1.0), m, s1, s2, d)
                     dx = d[0] - points[i, 0]
                     dy = d[1] - points[i, 1]
                     g = dx * d[2] + dy * d[3]

@@ -12,10 +12,10 @@ is written.
 import numpy as np
 
 cimport numpy as cnp
-from libc.math cimport fmod, isnan
+from libc.math cimport isnan
 from libcpp.vector cimport vector
 
-from graspcore._geometry cimport Frame, Table, frame_at, friction, make_table, pair_of
+from graspcore._geometry cimport Frame, Table, frame_at, friction, make_table, np_mod, pair_of
 
 cnp.import_array()
 
@@ -60,17 +60,6 @@ def friction_pairs(table_t pieces, dvec_t u1, dvec_t u2):
     return out_a
 
 
-cdef inline double _np_mod(double a, double b) noexcept nogil:
-    """``np.mod(a, b)`` for b > 0 (numpy's divmod: fmod, then the divisor's sign; +0 for a zero)."""
-    cdef double r = fmod(a, b)
-    if r != 0.0:
-        if r < 0.0:
-            r += b
-    else:
-        r = 0.0
-    return r
-
-
 def golden_side_max(table_t pieces, object u_of_s, double per, double best, double golden, int rounds,
                     const double[::1] lo_in, const double[::1] hi_in, dvec_t u_fixed, dvec_t base,
                     const unsigned char[::1] first):
@@ -97,7 +86,7 @@ def golden_side_max(table_t pieces, object u_of_s, double per, double best, doub
             x[i] = hi[i] - golden * (hi[i] - lo[i])
             x[k + i] = lo[i] + golden * (hi[i] - lo[i])
         for i in range(2 * k):
-            s[i] = _np_mod(base[i] + x[i], per)
+            s[i] = np_mod(base[i] + x[i], per)
         um = u_of_s(s_a)
         with nogil:
             for i in range(2 * k):
