@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import itertools
 import math
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
@@ -223,9 +224,17 @@ def _friction_outer(contour: Contour, s1: FloatArray, s2: FloatArray) -> FloatAr
     from graspcore import _quality_c
 
     k = s1.shape[0]
-    u1 = contour.u_of_s(s1.ravel()).reshape(k, -1)
-    u2 = contour.u_of_s(s2.ravel()).reshape(k, -1)
+    u1 = _u_of_s_distinct(contour, s1).reshape(k, -1)
+    u2 = _u_of_s_distinct(contour, s2).reshape(k, -1)
     return np.asarray(_quality_c.friction_outer(contour.pieces, u1, u2), dtype=np.float64)
+
+
+def _u_of_s_distinct(contour: Contour, s: FloatArray) -> FloatArray:
+    """``contour.u_of_s(s.ravel())``, each distinct value solved once: p_hold's cells are a
+    tensor grid, so the cells of a row (and the children of a split) repeat their nodes; u(s)
+    is a Newton solve per value (the values are the same, each solved on its own)."""
+    vals, inv = np.unique(s.ravel(), return_inverse=True)
+    return contour.u_of_s(vals)[inv.ravel()]
 
 
 _GL_N = 6
@@ -391,6 +400,22 @@ def _check_sigmas(contour: Contour, mu: float, sigma_s: float, sigma_mu: float) 
 
 _SIDE_SAMPLES = 96
 _GOLDEN = 0.5 * (math.sqrt(5.0) - 1.0)
+_GOLDEN_ROUNDS = 20
+_COMPILED_GOLDEN = True  # False: the numpy rounds (_golden_side_max), for the tests
+
+
+def _golden_side_max(s_pair: Callable[[FloatArray], FloatArray], lo: FloatArray, hi: FloatArray, best: float) -> float:
+    """The golden-section rounds of :func:`_square_max` in numpy (the reference of the compiled
+    ``_quality_c.golden_side_max``): ``s_pair(x)`` is S at the running offsets x (2k,), the
+    brackets' two probes x1 then x2; the largest S seen, ``best`` included."""
+    for _ in range(_GOLDEN_ROUNDS):
+        x1, x2 = hi - _GOLDEN * (hi - lo), lo + _GOLDEN * (hi - lo)
+        f = s_pair(np.concatenate([x1, x2]))
+        f1, f2 = f[: x1.size], f[x1.size :]
+        best = max(best, float(np.max(f)))
+        up = f2 >= f1
+        lo, hi = np.where(up, x1, lo), np.where(up, hi, x2)
+    return best
 
 
 def _square_max(contour: Contour, s0: FloatArray, h: float) -> float:
@@ -419,20 +444,22 @@ def _square_max(contour: Contour, s0: FloatArray, h: float) -> float:
     fixed, run = np.concatenate(fixed_l), np.concatenate(run_l)
     side, finger = np.concatenate(side_l), np.concatenate(finger_l)
 
-    from graspcore import _quality_c
+    from graspcore import _kernels, _quality_c
 
     tab = contour.pieces
+    arc, per = contour.arc_kernel_args, contour.perimeter
 
-    def s_pair(u_fx: FloatArray, rn: FloatArray, fg: NDArray[np.intp]) -> FloatArray:
-        # S of the fixed finger at parameter u_fx (its u(s) found once) and the running one at rn
-        u_mv = contour.u_of_s(s0[1 - fg] + rn)
-        first = fg == 0
+    def s_pair(u_fx: FloatArray, rn: FloatArray, base: FloatArray, first: NDArray[np.bool_]) -> FloatArray:
+        # S of the fixed finger at parameter u_fx (its u(s) found once) and the running one at
+        # base + rn (base = s0 of the running finger, first: finger 1 is the fixed one);
+        # contour.u_of_s's arithmetic without its per-call checks (~20 calls per square)
+        u_mv = _kernels.param_of_arc_length(arc, np.mod(base + rn, per))
         return np.asarray(
             _quality_c.friction_pairs(tab, np.where(first, u_fx, u_mv), np.where(first, u_mv, u_fx)), dtype=np.float64
         )
 
     u_fixed = contour.u_of_s(fixed)
-    sv = s_pair(u_fixed, run, finger)
+    sv = s_pair(u_fixed, run, s0[1 - finger], finger == 0)
     if not np.all(np.isfinite(sv)):
         return math.inf
     best = float(np.max(sv))
@@ -442,13 +469,22 @@ def _square_max(contour: Contour, s0: FloatArray, h: float) -> float:
     lo, hi = run[np.maximum(top - 1, first)], run[np.minimum(top + 1, last)]
     fg = finger[top]
     ufx2, fg2 = np.concatenate([u_fixed[top], u_fixed[top]]), np.concatenate([fg, fg])
-    for _ in range(20):  # brackets 2h/95 wide shrink to 7e-5 of that: S's max to ~1e-10 relative
-        x1, x2 = hi - _GOLDEN * (hi - lo), lo + _GOLDEN * (hi - lo)
-        f = s_pair(ufx2, np.concatenate([x1, x2]), fg2)
-        f1, f2 = f[: x1.size], f[x1.size :]
-        best = max(best, float(np.max(f)))
-        up = f2 >= f1
-        lo, hi = np.where(up, x1, lo), np.where(up, hi, x2)
+    base2, first2 = s0[1 - fg2], fg2 == 0
+    # 20 golden-section rounds (brackets 2h/95 wide shrink to 7e-5 of that: S's max to ~1e-10
+    # relative), compiled: the loop of _golden_side_max's arithmetic, one u(s) call per round
+    if not _COMPILED_GOLDEN:
+        return _square_rest(contour, s0, h, _golden_side_max(lambda x: s_pair(ufx2, x, base2, first2), lo, hi, best))
+    best = _quality_c.golden_side_max(
+        tab, lambda s: _kernels.param_of_arc_length(arc, s), per, best, _GOLDEN, _GOLDEN_ROUNDS,
+        np.ascontiguousarray(lo, dtype=np.float64), np.ascontiguousarray(hi, dtype=np.float64),
+        np.ascontiguousarray(ufx2, dtype=np.float64), np.ascontiguousarray(base2, dtype=np.float64),
+        np.ascontiguousarray(first2, dtype=np.uint8),
+    )  # fmt: skip
+    return _square_rest(contour, s0, h, best)
+
+
+def _square_rest(contour: Contour, s0: FloatArray, h: float, best: float) -> float:
+    """:func:`_square_max` from the sides' max ``best``: with the interior lattice's."""
     g = np.linspace(-h, h, 17)[1:-1]
     inner = _friction_outer(contour, (s0[0] + g)[None, :], (s0[1] + g)[None, :])
     return max(best, float(np.max(inner)))
