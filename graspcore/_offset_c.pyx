@@ -18,6 +18,8 @@ so the crossings are the same floats and the pieces kept the same.
 import numpy as np
 
 cimport numpy as cnp
+
+from graspcore._geometry cimport np_mod
 from libc.math cimport atan2, cos, fabs, floor, fmod, hypot, sin, INFINITY
 
 cnp.import_array()
@@ -221,17 +223,6 @@ cdef inline double box_distance(const double* box, double x, double y) noexcept 
     return hypot(dx, dy)
 
 
-cdef inline double py_mod(double a, double b) noexcept nogil:
-    """np.mod for b > 0 (the result in [0, b), with numpy's sign fix-up of fmod)."""
-    cdef double r = fmod(a, b)
-    if r != 0:
-        if r < 0:
-            r += b
-    else:
-        r = 0.0
-    return r
-
-
 cdef double segment_distance(const double* s, double x, double y) noexcept nogil:
     """path._distance_to's distance from (x, y) to one segment: exact for lines and arcs, the
     nearest of 65 samples then 12 Newton steps on (r(t) - q) . r'(t) = 0 for polynomials."""
@@ -255,7 +246,7 @@ cdef double segment_distance(const double* s, double x, double y) noexcept nogil
         rr = hypot(wx, wy)
         ang = atan2(wy, wx)
         sgn = 1.0 if s[5] > 0 else (-1.0 if s[5] < 0 else 0.0)
-        rel = py_mod((ang - s[4]) * sgn, TWO_PI)
+        rel = np_mod((ang - s[4]) * sgn, TWO_PI)
         if rel <= fabs(s[5]):
             return fabs(rr - s[3])
         ex = s[1] + s[3] * cos(s[4])

@@ -12,6 +12,8 @@ formulas (Horner, the margin's angles) are the numpy path's, operation for opera
 import numpy as np
 
 cimport numpy as cnp
+
+from graspcore._geometry cimport np_mod
 from libc.math cimport atan2, cos, fabs, fmod, hypot, isnan, M_PI, NAN, sin, tan
 
 cnp.import_array()
@@ -36,17 +38,6 @@ cdef inline double nan_min(double a, double b) noexcept nogil:
     return a if a <= b else b
 
 
-cdef inline double py_mod(double a, double b) noexcept nogil:
-    # np.mod of floats (npy_divmod): the sign of the divisor
-    cdef double r = fmod(a, b)
-    if r != 0.0:
-        if (b < 0) != (r < 0):
-            r += b
-    else:
-        r = 0.0 if b > 0 else -0.0
-    return r
-
-
 cdef inline double margin(table_t tab, Py_ssize_t k, double t, double qx, double qy, double nlo_angle,
                           double cone, double gamma) noexcept nogil:
     """stability._margin on the polynomial piece k at local t."""
@@ -65,7 +56,7 @@ cdef inline double margin(table_t tab, Py_ssize_t k, double t, double qx, double
     cdef double rad = tab[k, tab.shape[1] - 1]
     cdef double wx = (vx - rad * nx) - qx, wy = (vy - rad * ny) - qy
     cdef double a_m = fabs(atan2(nx * wy - ny * wx, nx * wx + ny * wy))
-    cdef double rel = py_mod(atan2(-wy, -wx) - nlo_angle, _TWO_PI)
+    cdef double rel = np_mod(atan2(-wy, -wx) - nlo_angle, _TWO_PI)
     cdef double a_f
     if rel <= cone:
         a_f = 0.0
@@ -118,7 +109,7 @@ def march_curves(table_t tab, const cnp.intp_t[::1] k0, dvec_t ta0, dvec_t tb0, 
                     first = False
                 # half the outline: a piece whose entry is beyond it ends the march there
                 s_entry = s_knot[kk] if is_fwd else s_knot[kk + 1]
-                if not first and py_mod(sign[p] * (s_entry - s0[p]), total) >= 0.5 * total:
+                if not first and np_mod(sign[p] * (s_entry - s0[p]), total) >= 0.5 * total:
                     break
                 span = tb - ta
                 entry = ta if is_fwd else tb
@@ -185,7 +176,7 @@ cdef inline double line_margin(table_t tab, Py_ssize_t k, double t, double qx, d
     cdef double rad = tab[k, tab.shape[1] - 1]
     cdef double wx = (px - rad * nx) - qx, wy = (py - rad * ny) - qy
     cdef double a_m = fabs(atan2(nx * wy - ny * wx, nx * wx + ny * wy))
-    cdef double rel = py_mod(atan2(-wy, -wx) - nlo_angle, _TWO_PI)
+    cdef double rel = np_mod(atan2(-wy, -wx) - nlo_angle, _TWO_PI)
     cdef double a_f
     if rel <= cone:
         a_f = 0.0
@@ -290,7 +281,7 @@ def march_lines(table_t tab, const cnp.intp_t[::1] k0, dvec_t ta0, dvec_t tb0, c
                     tb = 1.0
                     first = False
                 s_entry = s_knot[kk] if is_fwd else s_knot[kk + 1]
-                if not first and py_mod(sign[p] * (s_entry - s0[p]), total) >= 0.5 * total:
+                if not first and np_mod(sign[p] * (s_entry - s0[p]), total) >= 0.5 * total:
                     break
                 span = tb - ta
                 entry = ta if is_fwd else tb
