@@ -33,6 +33,7 @@ extensions = [
     Extension("graspcore._polygon_c", ["graspcore/_polygon_c.pyx"], language="c++", **_COMMON),
     Extension("graspcore._offset_c", ["graspcore/_offset_c.pyx"], **_COMMON),  # the disc offset's crossings, distances
     Extension("graspcore._smooth_c", ["graspcore/_smooth_c.pyx"], language="c++", **_COMMON),  # smooth fixed costs
+    Extension("graspcore._fit_c", ["graspcore/_fit_c.pyx"], **_COMMON),  # B-spline fits of sampled points
     Extension("graspcore._quality_c", ["graspcore/_quality_c.pyx"], language="c++", **_COMMON),  # p_hold, ICR: S
 ]
 

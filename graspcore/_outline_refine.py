@@ -181,6 +181,62 @@ class _Model:
             res[idx] = np.hypot(q[:, 0] - c[0], q[:, 1] - c[1]) - r
         return res
 
+    def batch_residuals(
+        self, groups: list[tuple[np.ndarray, FloatArray]], m: int
+    ) -> Callable[[FloatArray], FloatArray]:
+        """:meth:`residuals` of many parameter vectors at once: a function of ``xs`` (b, p)
+        giving (b, m), row for row the same formulas (a forward-difference Jacobian is then
+        one call, not p)."""
+        n = len(self.segs)
+        pos = {k: i for i, k in enumerate(self.lines)}
+        grp = np.array([self.group_of[k] for k in self.lines], dtype=np.intp)
+        quarter = np.array([self.quarter[k] * math.pi / 2 for k in self.lines])
+        off = np.array([self.offset_index[k] for k in self.lines], dtype=np.intp)
+        l_idx = [groups[k][0] for k in self.lines]
+        l_of = np.concatenate(
+            [np.full(ix.size, i, dtype=np.intp) for i, ix in enumerate(l_idx)] or [np.zeros(0, np.intp)]
+        )
+        l_rows = np.concatenate(l_idx or [np.zeros(0, np.intp)]).astype(np.intp)
+        l_q = np.concatenate([groups[k][1] for k in self.lines] or [np.zeros((0, 2))])
+        arcs = list(self.arc_index)
+        a_prev = np.array([pos[(k - 1) % n] for k in arcs], dtype=np.intp)
+        a_next = np.array([pos[(k + 1) % n] for k in arcs], dtype=np.intp)
+        a_par = np.array([self.arc_index[k] for k in arcs], dtype=np.intp)
+        a_sgn = np.array([1.0 if self.segs[k].dtheta > 0 else -1.0 for k in arcs])  # type: ignore[union-attr]
+        a_anti = np.array([self.antiparallel[k] for k in arcs], dtype=np.bool_)
+        a_idx = [groups[k][0] for k in arcs]
+        a_of = np.concatenate(
+            [np.full(ix.size, i, dtype=np.intp) for i, ix in enumerate(a_idx)] or [np.zeros(0, np.intp)]
+        )
+        a_rows = np.concatenate(a_idx or [np.zeros(0, np.intp)]).astype(np.intp)
+        a_q = np.concatenate([groups[k][1] for k in arcs] or [np.zeros((0, 2))])
+
+        def fun(xs: FloatArray) -> FloatArray:
+            ph = xs[:, grp] + quarter[None]
+            ux, uy = np.cos(ph), np.sin(ph)
+            nux, nuy = -uy, ux
+            d = xs[:, off]
+            res = np.empty((xs.shape[0], m))
+            res[:, l_rows] = l_q[:, 0] * nux[:, l_of] + l_q[:, 1] * nuy[:, l_of] - d[:, l_of]
+            if not arcs:
+                return res
+            nax, nay, da = nux[:, a_prev], nuy[:, a_prev], d[:, a_prev]
+            nbx, nby, db = nux[:, a_next], nuy[:, a_next], d[:, a_next]
+            # antiparallel (a slot's end): radius half the lines' distance, centre along them
+            r_anti = -a_sgn * (da + db) / 2.0
+            with np.errstate(divide="ignore", invalid="ignore"):
+                r = np.where(a_anti, r_anti, xs[:, a_par])
+                ea, eb = da + a_sgn * r, db + a_sgn * r
+                det = nax * nby - nay * nbx
+                cx = np.where(a_anti, nax * ea + ux[:, a_prev] * xs[:, a_par], (ea * nby - eb * nay) / det)
+                cy = np.where(a_anti, nay * ea + uy[:, a_prev] * xs[:, a_par], (nax * eb - nbx * ea) / det)
+            res[:, a_rows] = np.hypot(a_q[:, 0] - cx[:, a_of], a_q[:, 1] - cy[:, a_of]) - r[:, a_of]
+            # carriers that do not meet (as :func:`_meet`): no circle, the whole row fails
+            res[np.any(~a_anti & (np.abs(det) < 1e-12), axis=1)] = 1e3
+            return res
+
+        return fun
+
     def build(self, x: FloatArray) -> list[Segment] | None:
         """The path of parameters ``x``, or None if a piece would reverse or turn inside out."""
         n = len(self.segs)
@@ -229,21 +285,20 @@ class _Model:
 def _levenberg_marquardt(
     fun: Callable[[FloatArray], FloatArray], x0: FloatArray, size: float, n_angles: int, iters: int = 30
 ) -> tuple[FloatArray, float]:
-    """Minimise ``|fun(x)|²`` from ``x0``: Levenberg-Marquardt with a forward-difference
+    """Minimise ``|f(x)|²`` from ``x0``: Levenberg-Marquardt with a forward-difference
     Jacobian (the first ``n_angles`` parameters are radians, the others lengths of the order of
-    ``size``); returns the best point and its cost. A few parameters and a smooth residual: it
-    converges in a handful of steps, without loading scipy.optimize (a second per process)."""
+    ``size``); ``fun`` evaluates f at each row of a (b, p) array (all p perturbed points of the
+    Jacobian in one call). Returns the best point and its cost. A few parameters and a smooth
+    residual: it converges in a handful of steps, without loading scipy.optimize (a second per
+    process)."""
     x = np.array(x0, dtype=np.float64)
-    r = fun(x)
+    r = fun(x[None])[0]
     cost = float(r @ r)
     step = np.concatenate([np.full(n_angles, 1e-7), np.full(x.size - n_angles, 1e-7 * size)])
     lam = 1e-3
     for _ in range(iters):
-        jac = np.empty((r.size, x.size))
-        for j in range(x.size):
-            e = x.copy()
-            e[j] += step[j]
-            jac[:, j] = (fun(e) - r) / step[j]
+        # column j: (f(x + step_j e_j) - f(x)) / step_j, every column from one batch
+        jac = np.ascontiguousarray(((fun(x[None] + np.diag(step)) - r[None]) / step[:, None]).T)
         # einsum, not BLAS: threaded GEMM of a tall thin matrix is slow on a loaded machine
         jtj = np.einsum("ij,ik->jk", jac, jac)
         g = np.einsum("ij,i->j", jac, r)
@@ -255,7 +310,7 @@ def _levenberg_marquardt(
                 lam *= 10.0
                 continue
             xn = x + dx
-            rn = fun(xn)
+            rn = fun(xn[None])[0]
             cn = float(rn @ rn)
             if cn < cost:
                 done = cost - cn <= 1e-10 * cost
@@ -307,7 +362,7 @@ def refine_lines_arcs(path: Path, pts: FloatArray) -> Path | None:
     m = pts.shape[0]
     r0 = model.residuals(model.x0, groups, m)
     cost0 = float(r0 @ r0)
-    x, cost = _levenberg_marquardt(lambda v: model.residuals(v, groups, m), model.x0, path.size, model.n_groups)
+    x, cost = _levenberg_marquardt(model.batch_residuals(groups, m), model.x0, path.size, model.n_groups)
     if not cost < cost0:
         return None
     built = model.build(x)

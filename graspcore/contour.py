@@ -740,7 +740,7 @@ def fit_points(
         if not degree + 1 <= n_control <= m:
             raise ContourError(f"n_control must be between {degree + 1} and the number of points ({m})")
         return _in_input_order(_fit_fixed(pts, int(n_control), degree, smoothing, size), order, clockwise)
-    best: FitResult | None = None
+    best: int | None = None  # the chosen count
     last_rms = math.inf
     stalled = 0
     # robust per-coordinate noise level from second differences (σ√6 for white noise)
@@ -750,25 +750,24 @@ def fit_points(
     for count in _CANDIDATE_COUNTS:
         if count > max(m // 2, degree + 1):
             break
-        state: list[tuple[FloatArray, FloatArray]] = []
         try:
-            res = _fit_fixed(pts, count, degree, smoothing, size, iterations=2, state=state)
+            rms, max_error, state = _fit_candidate(pts, count, degree, smoothing, iterations=2)
         except ContourError:
             continue
-        if res.max_error <= tol * size:
-            best, resume = res, state[0]
+        if max_error <= tol * size:
+            best, resume = count, state
             break
         # at the noise floor more control points only fit the noise: stop after two stalls
-        stalled = stalled + 1 if res.rms > 0.9 * last_rms and res.rms < 3.0 * noise else 0
+        stalled = stalled + 1 if rms > 0.9 * last_rms and rms < 3.0 * noise else 0
         if stalled >= 2:
             break
-        if res.rms < last_rms:
-            best, last_rms, resume = res, res.rms, state[0]
+        if rms < last_rms:
+            best, last_rms, resume = count, rms, state
     if best is None:
         raise ContourError("could not fit a simple closed spline to these points")
     # the final fit's first three solves are the search's (the same u from the chord
     # parameters): it continues from the search's last solve instead of repeating them
-    final = _fit_fixed(pts, best.contour.n_control, degree, smoothing, size, resume=resume, resume_at=2)
+    final = _fit_fixed(pts, best, degree, smoothing, size, resume=resume, resume_at=2)
     return _in_input_order(final, order, clockwise)
 
 
@@ -846,77 +845,126 @@ def _fit_fixed(
     solve number ``resume_at``; the alternation continues from it, with the same result as
     repeating those solves.
     """
-    from scipy import sparse
-    from scipy.sparse import linalg as splinalg
+    from graspcore import _fit_c
+
+    u, ctrl = _alternate(pts, n, k, smoothing, iterations, resume, resume_at)
+    if state is not None:
+        state.append((u, ctrl))
+    contour = Contour.from_control_points(ctrl, k)
+    # the contour may have been reversed: project in its own parametrisation
+    u_c = -k / n - u if contour.input_was_clockwise else u
+    mat = np.ascontiguousarray(_piece_matrix(k))
+    own = np.ascontiguousarray(contour.control_points)
+    u_c = _fit_c.project(own, mat, pts, np.ascontiguousarray(np.mod(u_c, 1.0)))
+    dist = _fit_c.distances(own, mat, pts, u_c)
+    return FitResult(contour=contour, rms=float(np.sqrt(np.mean(dist**2))), max_error=float(dist.max()), u=u_c)
+
+
+def _fit_candidate(
+    pts: FloatArray, n: int, k: int, smoothing: float, iterations: int
+) -> tuple[float, float, tuple[FloatArray, FloatArray]]:
+    """:func:`_fit_fixed` for the search of :func:`fit_points`: the same alternation and the
+    same validity checks (:func:`_check_spline`, raising where the contour would not be
+    built), but no contour: the rms and largest residual and the (u, control points) state."""
+    from graspcore import _fit_c
+
+    u, ctrl = _alternate(pts, n, k, smoothing, iterations, None, 0)
+    _check_spline(ctrl, k)
+    mat = np.ascontiguousarray(_piece_matrix(k))
+    # the closest points do not depend on the curve's orientation: project on ctrl as solved
+    u_c = _fit_c.project(ctrl, mat, pts, u)
+    dist = _fit_c.distances(ctrl, mat, pts, u_c)
+    return float(np.sqrt(np.mean(dist**2))), float(dist.max()), (u, ctrl)
+
+
+def _check_spline(ctrl: FloatArray, k: int) -> None:
+    """Raise ContourError where :meth:`Contour.from_control_points` would refuse ``ctrl``
+    (n, 2): the same tests on the same dense samples (32 per segment, speeds included),
+    computed in one compiled pass instead of through a contour's piece table."""
+    import shapely
+
+    from graspcore import _fit_c
+
+    if not np.all(np.isfinite(ctrl)):
+        raise ContourError("a control point is not a finite number")
+    size = _extent(ctrl)
+    if not 1e-9 < size < 1e9:
+        raise ContourError("contour size outside the supported range")
+    _check_offset(ctrl, size, "the contour")
+    gaps = np.hypot(*(np.roll(ctrl, -1, axis=0) - ctrl).T)
+    if np.any(gaps <= 1e-12 * size):
+        raise ContourError("control points coincide")
+    if abs(_control_polygon_spline_area(ctrl, k)) <= 1e-10 * size * size:
+        raise ContourError("contour encloses no area")
+    # a reversed polygon traces the same curve through the same dense samples: test ctrl as is
+    dense, speed = _fit_c.dense_samples(ctrl, np.ascontiguousarray(_piece_matrix(k)), _DENSE)
+    if speed.min() <= 1e-6 * speed.mean():
+        raise ContourError("contour has a cusp")
+    if not shapely.is_simple(shapely.LinearRing(dense)):
+        raise ContourError("contour crosses itself")
+
+
+def _alternate(
+    pts: FloatArray,
+    n: int,
+    k: int,
+    smoothing: float,
+    iterations: int,
+    resume: tuple[FloatArray, FloatArray] | None,
+    resume_at: int,
+) -> tuple[FloatArray, FloatArray]:
+    """The alternation of :func:`_fit_fixed`: least squares at fixed parameters, then each
+    sample's parameter moved to its closest point; returns (u, control points) of the last
+    solve. The normal equations are a periodic band, solved in O(n k²)
+    (:func:`graspcore._fit_c.lsq_control_points`; scipy's sparse LU where ``n < 2 k + 2``
+    or the banded Cholesky meets a pivot that is not positive)."""
+    from graspcore import _fit_c
 
     m = pts.shape[0]
+    mat = np.ascontiguousarray(_piece_matrix(k))
+    pts = np.ascontiguousarray(pts)
     if resume is None:
         chord = np.hypot(*(np.roll(pts, -1, axis=0) - pts).T)
         u = np.concatenate([[0.0], np.cumsum(chord)[:-1]]) / chord.sum()
         first = 0
     else:
         u, first = resume[0], resume_at
-    # the normal equations are a periodic band: sparse LU keeps them O(n)
-    regular = sparse.identity(n, format="csc") * 1e-14 * (m * (k + 1) / n)
-    if smoothing != 0:  # (a zero penalty's zeros would be dropped from the sum anyway)
-        d2 = _periodic_second_difference(n)
-        regular = smoothing * (m / n) * (d2.T @ d2) + regular
+    ridge = 1e-14 * (m * (k + 1) / n)
     ctrl = np.zeros((n, 2))
     for it in range(first, iterations + 1):
         if it == first and resume is not None:
             ctrl = resume[1]  # the resumed run's solve at these u
             if it == iterations:
                 break
-            u = _project(ctrl, k, pts, u)
+            u = _fit_c.project(ctrl, mat, pts, u)
             continue
-        cols, w = _basis_rows(u, n, k)
-        a_mat = sparse.csr_matrix((w.ravel(), (np.repeat(np.arange(m), k + 1), cols.ravel())), shape=(m, n))
-        normal = (a_mat.T @ a_mat + regular).tocsc()
-        try:
-            ctrl = splinalg.splu(normal).solve(np.asarray(a_mat.T @ pts))
-        except RuntimeError as exc:
-            raise ContourError("the points do not determine a spline with this many control points") from exc
+        solved = _fit_c.lsq_control_points(u, pts, n, mat, ridge, smoothing * (m / n)) if n >= 2 * k + 2 else None
+        ctrl = solved if solved is not None else _sparse_lsq(u, pts, n, k, smoothing, ridge)
         if not np.all(np.isfinite(ctrl)):
             raise ContourError("the points do not determine a spline with this many control points")
         if it == iterations:
             break
-        u = _project(ctrl, k, pts, u)
-    if state is not None:
-        state.append((u, ctrl))
-    contour = Contour.from_control_points(ctrl, k)
-    # the contour may have been reversed: project in its own parametrisation
-    u_c = -k / n - u if contour.input_was_clockwise else u
-    u_c = _project(np.asarray(contour.control_points), k, pts, np.mod(u_c, 1.0))
-    dist = np.hypot(*(contour.point(u_c) - pts).T)
-    return FitResult(contour=contour, rms=float(np.sqrt(np.mean(dist**2))), max_error=float(dist.max()), u=u_c)
+        u = _fit_c.project(ctrl, mat, pts, u)
+    return u, ctrl
 
 
-def _project(ctrl: FloatArray, k: int, pts: FloatArray, u: FloatArray) -> FloatArray:
-    """Newton steps moving each ``u`` to the closest point of the spline to ``pts``."""
-    n = ctrl.shape[0]
-    mat = _piece_matrix(k)
-    idx = (np.arange(n)[:, None] + np.arange(k + 1)[None, :]) % n
-    c0 = np.einsum("me,jmd->jed", mat, ctrl[idx])
-    c1 = _poly_derivative(c0) * n
-    c2 = _poly_derivative(c1) * n
-    c012 = np.stack([c0, c1, c2], axis=2)  # (n, k+1, 3, 2): one gather per step
-    uu = u.copy()
-    for _ in range(8):
-        x = np.mod(uu, 1.0) * n
-        j = np.minimum(np.floor(x).astype(np.intp), n - 1)
-        t = x - j
-        tp = t[:, None] ** np.arange(k + 1)[None, :]
-        rr = np.einsum("me,mefd->mfd", tp, c012[j])
-        r, r1, r2 = rr[:, 0], rr[:, 1], rr[:, 2]
-        diff = r - pts
-        g = np.einsum("ij,ij->i", diff, r1)
-        h = np.einsum("ij,ij->i", r1, r1) + np.einsum("ij,ij->i", diff, r2)
-        step = np.where(h > 0, -g / np.where(h > 0, h, 1.0), 0.0)
-        step = np.clip(step, -0.5 / n, 0.5 / n)
-        uu = uu + step
-        if np.max(np.abs(step)) < 1e-14:
-            break
-    return np.mod(uu, 1.0)
+def _sparse_lsq(u: FloatArray, pts: FloatArray, n: int, k: int, smoothing: float, ridge: float) -> FloatArray:
+    """The normal equations of :func:`_alternate` by scipy's sparse LU (any ``n``)."""
+    from scipy import sparse
+    from scipy.sparse import linalg as splinalg
+
+    m = pts.shape[0]
+    regular = sparse.identity(n, format="csc") * ridge
+    if smoothing != 0:  # (a zero penalty's zeros would be dropped from the sum anyway)
+        d2 = _periodic_second_difference(n)
+        regular = smoothing * (m / n) * (d2.T @ d2) + regular
+    cols, w = _basis_rows(u, n, k)
+    a_mat = sparse.csr_matrix((w.ravel(), (np.repeat(np.arange(m), k + 1), cols.ravel())), shape=(m, n))
+    normal = (a_mat.T @ a_mat + regular).tocsc()
+    try:
+        return splinalg.splu(normal).solve(np.asarray(a_mat.T @ pts))
+    except RuntimeError as exc:
+        raise ContourError("the points do not determine a spline with this many control points") from exc
 
 
 def refine_nearest(

@@ -1,0 +1,328 @@
+# cython: language_level=3, boundscheck=False, wraparound=False, cdivision=True, initializedcheck=False
+"""Compiled loops of the periodic B-spline fit of sampled points (issue 22:
+:func:`graspcore.contour.fit_points`), one pass each where numpy took dozens of calls:
+
+- :func:`lsq_control_points`: the normal equations of the least-squares fit at fixed
+  parameters, assembled as a periodic band (a sample on segment ``j`` couples control points
+  ``j .. j + k`` only) and solved by a banded Cholesky factorisation of the interior block with
+  the last ``k`` unknowns as a border (a Schur complement of size ``k``): O(m k² + n k²);
+- :func:`project`: Newton steps moving each sample's parameter to its closest curve point;
+- :func:`distances`: each sample's distance to the curve at its parameter;
+- :func:`dense_samples`: points and speeds at ``d`` uniform parameters per segment (the
+  validity checks of :meth:`graspcore.contour.Contour.from_control_points`).
+
+Segment ``j`` of a uniform periodic spline of degree ``k`` with control points ``P`` is
+``r(t) = sum_{a, e} M[a, e] t**e P_{j+a}`` for ``t`` in [0, 1) (``M`` of
+:func:`graspcore.pieces._piece_matrix`), at global parameter ``u = (j + t) / n``. Division and
+NaN follow IEEE (no fast-math).
+"""
+
+import numpy as np
+
+cimport numpy as cnp
+from libc.math cimport fabs, floor, fmod, sqrt, copysign
+
+cnp.import_array()
+
+
+cdef inline double pymod(double a, double b) noexcept nogil:
+    """numpy's float ``mod`` (Python's sign convention: the result has the sign of b)."""
+    cdef double r = fmod(a, b)
+    if r != 0.0:
+        if (r < 0.0) != (b < 0.0):
+            r += b
+    else:
+        r = copysign(0.0, b)
+    return r
+
+
+cdef inline Py_ssize_t segment_of(double u, Py_ssize_t n, double* t) noexcept nogil:
+    """Segment index and local parameter of global parameter ``u`` (taken mod 1)."""
+    cdef double x = pymod(u, 1.0) * n
+    cdef double fj = floor(x)
+    cdef Py_ssize_t j = <Py_ssize_t>fj
+    if j > n - 1:
+        j = n - 1
+    t[0] = x - <double>j
+    return j
+
+
+def _coefficients(const double[:, ::1] ctrl, const double[:, ::1] mat):
+    """Power-basis coefficients per segment, (n, k + 1, 2): ``c[j, e] = sum_a M[a, e] P_{j+a}``."""
+    cdef Py_ssize_t n = ctrl.shape[0], k1 = mat.shape[0], j, a, e, q
+    out = np.zeros((n, k1, 2))
+    cdef double[:, :, ::1] c = out
+    for j in range(n):
+        for a in range(k1):
+            q = (j + a) % n
+            for e in range(k1):
+                c[j, e, 0] += mat[a, e] * ctrl[q, 0]
+                c[j, e, 1] += mat[a, e] * ctrl[q, 1]
+    return out
+
+
+cdef int _cholesky_band(double[:, ::1] b, Py_ssize_t p, Py_ssize_t k) noexcept nogil:
+    """In place: the lower banded Cholesky factor of the first ``p`` rows of ``b`` (row ``i``
+    holds ``A[i, i + d]`` in ``b[i, d]``, d = 0..k); on return ``b[i, d]`` is ``L[i + d, i]``.
+    Returns 0, or -1 at a pivot that is not positive."""
+    cdef Py_ssize_t i, d, e, r
+    cdef double piv, s
+    for i in range(p):
+        piv = b[i, 0]
+        if not piv > 0.0:
+            return -1
+        piv = sqrt(piv)
+        b[i, 0] = piv
+        for d in range(1, k + 1):
+            if i + d < p:
+                b[i, d] = b[i, d] / piv
+        # update the trailing rows i + d (d >= 1) with column i
+        for d in range(1, k + 1):
+            r = i + d
+            if r >= p:
+                break
+            s = b[i, d]
+            for e in range(d, k + 1):
+                if i + e >= p:
+                    break
+                b[r, e - d] -= s * b[i, e]
+    return 0
+
+
+cdef void _solve_band(const double[:, ::1] b, Py_ssize_t p, Py_ssize_t k, double[:, ::1] x) noexcept nogil:
+    """In place ``x <- (L Lᵀ)⁻¹ x`` for the factor of :func:`_cholesky_band` (all columns)."""
+    cdef Py_ssize_t i, d, c, nc = x.shape[1]
+    for c in range(nc):
+        for i in range(p):  # L y = x
+            for d in range(1, k + 1):
+                if i - d < 0:
+                    break
+                x[i, c] -= b[i - d, d] * x[i - d, c]
+            x[i, c] = x[i, c] / b[i, 0]
+        for i in range(p - 1, -1, -1):  # Lᵀ z = y
+            for d in range(1, k + 1):
+                if i + d >= p:
+                    break
+                x[i, c] -= b[i, d] * x[i + d, c]
+            x[i, c] = x[i, c] / b[i, 0]
+
+
+def lsq_control_points(
+    const double[::1] u, const double[:, ::1] pts, Py_ssize_t n, const double[:, ::1] mat,
+    double ridge, double smooth
+):
+    """Control points (n, 2) minimising ``sum_i |r(u_i) - p_i|²`` + penalties, or None when the
+    normal matrix is not positive definite in floating point.
+
+    Parameters
+    ----------
+    u : (m,) parameters of the samples (taken mod 1).
+    pts : (m, 2) the samples.
+    n : number of control points, at least ``2 k + 2`` (the band does not wrap onto itself).
+    mat : (k + 1, k + 1) the segment's power-basis matrix.
+    ridge : added to the diagonal (the fit's tiny regulariser).
+    smooth : weight of the periodic second-difference penalty ``|D2 P|²`` (0: none).
+    """
+    cdef Py_ssize_t m = pts.shape[0], k1 = mat.shape[0], k = k1 - 1
+    cdef Py_ssize_t i, j, a, bb, e, q, p = n - k, r, c, c2
+    cdef double t, tp, wa
+    cdef double w[8]
+    if n < 2 * k + 2:
+        raise ValueError("lsq_control_points needs n >= 2 k + 2")
+    band_arr = np.zeros((n, k1))
+    rhs_arr = np.zeros((n, 2))
+    cdef double[:, ::1] band = band_arr
+    cdef double[:, ::1] rhs = rhs_arr
+    with nogil:
+        for i in range(m):
+            j = segment_of(u[i], n, &t)
+            for a in range(k1):
+                wa = 0.0
+                tp = 1.0
+                for e in range(k1):
+                    wa += tp * mat[a, e]
+                    tp *= t
+                w[a] = wa
+            for a in range(k1):
+                q = (j + a) % n
+                rhs[q, 0] += w[a] * pts[i, 0]
+                rhs[q, 1] += w[a] * pts[i, 1]
+                for bb in range(a, k1):
+                    band[q, bb - a] += w[a] * w[bb]
+        for i in range(n):
+            band[i, 0] += ridge
+            if smooth != 0.0:  # (D2ᵀ D2) of a periodic second difference: 6, -4, 1
+                band[i, 0] += 6.0 * smooth
+                band[i, 1] += -4.0 * smooth
+                band[i, 2] += smooth
+    # the border: the last k unknowns; C (p, k) couples them to the interior, D (k, k) alone
+    cmat_arr = np.zeros((p, k + 2))  # k columns of C, then the interior right-hand side
+    dmat_arr = np.zeros((k, k))
+    cdef double[:, ::1] cm = cmat_arr
+    cdef double[:, ::1] dm = dmat_arr
+    cdef double s
+    cdef int ok
+    with nogil:
+        for i in range(n):
+            for e in range(k1):
+                c = (i + e) % n  # entry (i, c) = (c, i)
+                if i >= p and c >= p:
+                    dm[i - p, c - p] = band[i, e]
+                    dm[c - p, i - p] = band[i, e]
+                elif i >= p:
+                    cm[c, i - p] = band[i, e]
+                elif c >= p:
+                    cm[i, c - p] = band[i, e]
+        ok = _cholesky_band(band, p, k)
+    if ok != 0:
+        return None
+    out_arr = np.zeros((n, 2))
+    cdef double[:, ::1] out = out_arr
+    cdef double[:, ::1] sol = np.zeros((p, k + 2))
+    with nogil:
+        for i in range(p):
+            for c in range(k):
+                sol[i, c] = cm[i, c]
+            sol[i, k] = rhs[i, 0]
+            sol[i, k + 1] = rhs[i, 1]
+        _solve_band(band, p, k, sol)
+    # Schur complement S = D - Cᵀ B⁻¹ C and g = f_b - Cᵀ B⁻¹ f_i, solved densely (k <= 7)
+    sm_arr = np.empty((k, k))
+    g_arr = np.empty((k, 2))
+    cdef double[:, ::1] sm = sm_arr
+    cdef double[:, ::1] g = g_arr
+    with nogil:
+        for r in range(k):
+            for c in range(k):
+                s = dm[r, c]
+                for i in range(p):
+                    s -= cm[i, r] * sol[i, c]
+                sm[r, c] = s
+            for c2 in range(2):
+                s = rhs[p + r, c2]
+                for i in range(p):
+                    s -= cm[i, r] * sol[i, k + c2]
+                g[r, c2] = s
+    try:
+        xb = np.linalg.solve(sm_arr, g_arr)
+    except np.linalg.LinAlgError:
+        return None
+    cdef double[:, ::1] xbv = xb
+    with nogil:
+        for i in range(p):
+            for c2 in range(2):
+                s = sol[i, k + c2]
+                for c in range(k):
+                    s -= sol[i, c] * xbv[c, c2]
+                out[i, c2] = s
+        for r in range(k):
+            out[p + r, 0] = xbv[r, 0]
+            out[p + r, 1] = xbv[r, 1]
+    return out_arr
+
+
+def project(const double[:, ::1] ctrl, const double[:, ::1] mat, const double[:, ::1] pts, const double[::1] u):
+    """Newton steps on ``|r(u) - p|²`` per sample (at most 8, each clipped to half a segment,
+    stopping once below 1e-14); returns the parameters reduced mod 1, shape (m,)."""
+    cdef Py_ssize_t n = ctrl.shape[0], k1 = mat.shape[0], m = pts.shape[0], i, j, e, it
+    coef = _coefficients(ctrl, mat)
+    cdef double[:, :, ::1] c = coef
+    out_arr = np.empty(m)
+    cdef double[::1] out = out_arr
+    cdef double uu, t, rx, ry, r1x, r1y, r2x, r2y, tp, tp1, tp2, dx, dy, gr, h, step, lim = 0.5 / n
+    cdef double fn = <double>n
+    with nogil:
+        for i in range(m):
+            uu = u[i]
+            for it in range(8):
+                j = segment_of(uu, n, &t)
+                rx = ry = r1x = r1y = r2x = r2y = 0.0
+                tp = 1.0
+                for e in range(k1):
+                    rx += tp * c[j, e, 0]
+                    ry += tp * c[j, e, 1]
+                    tp *= t
+                tp1 = 1.0
+                for e in range(1, k1):
+                    r1x += e * tp1 * c[j, e, 0]
+                    r1y += e * tp1 * c[j, e, 1]
+                    tp1 *= t
+                tp2 = 1.0
+                for e in range(2, k1):
+                    r2x += e * (e - 1) * tp2 * c[j, e, 0]
+                    r2y += e * (e - 1) * tp2 * c[j, e, 1]
+                    tp2 *= t
+                r1x *= fn
+                r1y *= fn
+                r2x *= fn * fn
+                r2y *= fn * fn
+                dx = rx - pts[i, 0]
+                dy = ry - pts[i, 1]
+                gr = dx * r1x + dy * r1y
+                h = (r1x * r1x + r1y * r1y) + (dx * r2x + dy * r2y)
+                step = -gr / h if h > 0 else 0.0
+                if step > lim:
+                    step = lim
+                elif step < -lim:
+                    step = -lim
+                uu = uu + step
+                if fabs(step) < 1e-14:
+                    break
+            out[i] = pymod(uu, 1.0)
+    return out_arr
+
+
+def distances(const double[:, ::1] ctrl, const double[:, ::1] mat, const double[:, ::1] pts, const double[::1] u):
+    """``|r(u_i) - p_i|`` per sample, shape (m,)."""
+    cdef Py_ssize_t n = ctrl.shape[0], k1 = mat.shape[0], m = pts.shape[0], i, j, e
+    coef = _coefficients(ctrl, mat)
+    cdef double[:, :, ::1] c = coef
+    out_arr = np.empty(m)
+    cdef double[::1] out = out_arr
+    cdef double t, rx, ry, tp
+    with nogil:
+        for i in range(m):
+            j = segment_of(u[i], n, &t)
+            rx = ry = 0.0
+            tp = 1.0
+            for e in range(k1):
+                rx += tp * c[j, e, 0]
+                ry += tp * c[j, e, 1]
+                tp *= t
+            rx -= pts[i, 0]
+            ry -= pts[i, 1]
+            out[i] = sqrt(rx * rx + ry * ry)
+    return out_arr
+
+
+def dense_samples(const double[:, ::1] ctrl, const double[:, ::1] mat, Py_ssize_t d):
+    """Points (n d, 2) and speeds ``|dr/du|`` (n d,) at ``t = i / d``, i = 0..d-1, of every
+    segment (the contour's :attr:`~graspcore.contour.Contour.dense_u` for ``d = 32``)."""
+    cdef Py_ssize_t n = ctrl.shape[0], k1 = mat.shape[0], j, e, i, row
+    coef = _coefficients(ctrl, mat)
+    cdef double[:, :, ::1] c = coef
+    pts_arr = np.empty((n * d, 2))
+    sp_arr = np.empty(n * d)
+    cdef double[:, ::1] p = pts_arr
+    cdef double[::1] sp = sp_arr
+    cdef double t, rx, ry, r1x, r1y, tp, tp1, fn = <double>n
+    with nogil:
+        for j in range(n):
+            for i in range(d):
+                t = <double>i / <double>d
+                rx = ry = r1x = r1y = 0.0
+                tp = 1.0
+                for e in range(k1):
+                    rx += tp * c[j, e, 0]
+                    ry += tp * c[j, e, 1]
+                    tp *= t
+                tp1 = 1.0
+                for e in range(1, k1):
+                    r1x += e * tp1 * c[j, e, 0]
+                    r1y += e * tp1 * c[j, e, 1]
+                    tp1 *= t
+                row = j * d + i
+                p[row, 0] = rx
+                p[row, 1] = ry
+                sp[row] = fn * sqrt(r1x * r1x + r1y * r1y)
+    return pts_arr, sp_arr
