@@ -9,7 +9,10 @@
 - :func:`project`: Newton steps moving each sample's parameter to its closest curve point;
 - :func:`distances`: each sample's distance to the curve at its parameter;
 - :func:`dense_samples`: points and speeds at ``d`` uniform parameters per segment (the
-  validity checks of :meth:`graspcore.contour.Contour.from_control_points`).
+  validity checks of :meth:`graspcore.contour.Contour.from_control_points`);
+- :func:`spline_area`: the exact area enclosed by the spline (``contour._control_polygon_spline_area``);
+- :func:`primitive`: the line or arc of ``outline_fit._primitive`` through a run's ends within
+  a tolerance of every sample (called hundreds of times per outline by the covers and merges).
 
 Segment ``j`` of a uniform periodic spline of degree ``k`` with control points ``P`` is
 ``r(t) = sum_{a, e} M[a, e] t**e P_{j+a}`` for ``t`` in [0, 1) (``M`` of
@@ -20,7 +23,7 @@ NaN follow IEEE (no fast-math).
 import numpy as np
 
 cimport numpy as cnp
-from libc.math cimport fabs, floor, fmod, sqrt, copysign
+from libc.math cimport INFINITY, atan2, copysign, cos, fabs, floor, fmod, hypot, sin, sqrt
 
 cnp.import_array()
 
@@ -326,3 +329,113 @@ def dense_samples(const double[:, ::1] ctrl, const double[:, ::1] mat, Py_ssize_
                 p[row, 1] = ry
                 sp[row] = fn * sqrt(r1x * r1x + r1y * r1y)
     return pts_arr, sp_arr
+
+
+def spline_area(const double[:, ::1] ctrl, const double[:, ::1] mat):
+    """Signed area ``1/2 sum_j int_0^1 r × r' dt`` of the spline, exactly (products of power
+    series integrate term by term)."""
+    cdef Py_ssize_t n = ctrl.shape[0], k1 = mat.shape[0], j, a, b
+    coef = _coefficients(ctrl, mat)
+    cdef double[:, :, ::1] c = coef
+    cdef double total = 0.0, cr
+    with nogil:
+        for j in range(n):
+            for a in range(k1):
+                for b in range(1, k1):  # r' = sum_b b c_b t^(b-1)
+                    cr = c[j, a, 0] * c[j, b, 1] - c[j, a, 1] * c[j, b, 0]
+                    total += cr * b / <double>(a + b)
+    return 0.5 * total
+
+
+def primitive(const double[:, ::1] part, double tol, bint single):
+    """``outline_fit._primitive``: a line or an arc from ``part[0]`` to ``part[-1]`` within
+    ``tol`` of every sample, or none. Returns ``()`` for none, ``(0,)`` for the line,
+    ``(1, cx, cy, r, theta0, sweep)`` for the arc; the same tests in the same order (the
+    total-least-squares line's normal from the closed-form principal axes of the 2 x 2
+    scatter matrix instead of an SVD)."""
+    cdef Py_ssize_t m = part.shape[0], i, s
+    cdef double ax = part[0, 0], ay = part[0, 1], bx = part[m - 1, 0], by = part[m - 1, 1]
+    cdef double abx = bx - ax, aby = by - ay, length = hypot(abx, aby)
+    cdef double nx, ny, dev, mx, my, sxx, sxy, syy, dx, dy, th, vx, vy, midx, midy, half
+    cdef double x, y, w, den, num, h, r, cx, cy, err, th0, th1, sweep, ysum, spacing, far, best, px, py
+    cdef double two_pi = 6.283185307179586
+    if length == 0:
+        return ()
+    nx = -aby / length
+    ny = abx / length
+    dev = 0.0
+    for i in range(m):
+        dev = max(dev, fabs((part[i, 0] - ax) * nx + (part[i, 1] - ay) * ny))
+    if dev <= tol or (single and m <= 2):
+        return (0,)
+    if m < 4:
+        return ()
+    mx = my = 0.0
+    for i in range(m):
+        mx += part[i, 0]
+        my += part[i, 1]
+    mx /= m
+    my /= m
+    sxx = sxy = syy = 0.0
+    for i in range(m):
+        dx = part[i, 0] - mx
+        dy = part[i, 1] - my
+        sxx += dx * dx
+        sxy += dx * dy
+        syy += dy * dy
+    th = 0.5 * atan2(2.0 * sxy, sxx - syy)  # the major axis; its normal is the minor one
+    vx = -sin(th)
+    vy = cos(th)
+    dev = 0.0
+    for i in range(m):
+        dev = max(dev, fabs((part[i, 0] - mx) * vx + (part[i, 1] - my) * vy))
+    if dev <= tol:
+        return (0,)
+    # circles through a and b: centre on the chord's bisector, c = mid + h nrm; least squares in h
+    midx = 0.5 * (ax + bx)
+    midy = 0.5 * (ay + by)
+    half = 0.5 * length
+    den = num = ysum = 0.0
+    for i in range(m):
+        dx = part[i, 0] - midx
+        dy = part[i, 1] - midy
+        x = dx * (abx / length) + dy * (aby / length)
+        y = dx * nx + dy * ny
+        w = 2.0 * y
+        den += w * w
+        num += w * (x * x + y * y - half * half)
+        ysum += y
+    if den == 0:
+        return ()
+    h = num / den
+    r = hypot(half, h)
+    if r > 1e3 * length:
+        return ()
+    cx = midx + h * nx
+    cy = midy + h * ny
+    for i in range(m):
+        err = fabs(hypot(part[i, 0] - cx, part[i, 1] - cy) - r)
+        if err > tol:
+            return ()
+    th0 = atan2(ay - cy, ax - cx)
+    th1 = atan2(by - cy, bx - cx)
+    # a CCW path's convex arc bulges to the right of its chord and runs CCW about its centre
+    sweep = pymod(th1 - th0, two_pi)
+    if not ysum / m < 0:
+        sweep -= two_pi
+    # the arc must pass through the samples: 9 probes along it against the samples
+    spacing = 0.0
+    for i in range(m - 1):
+        spacing = max(spacing, hypot(part[i + 1, 0] - part[i, 0], part[i + 1, 1] - part[i, 1]))
+    far = 0.0
+    for s in range(9):
+        th = th0 + (s / 8.0) * sweep
+        px = cx + r * cos(th)
+        py = cy + r * sin(th)
+        best = INFINITY
+        for i in range(m):
+            best = min(best, hypot(px - part[i, 0], py - part[i, 1]))
+        far = max(far, best)
+    if far > tol + spacing:
+        return ()
+    return (1, cx, cy, r, th0, sweep)

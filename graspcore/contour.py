@@ -894,10 +894,11 @@ def _check_spline(ctrl: FloatArray, k: int) -> None:
     gaps = np.hypot(*(np.roll(ctrl, -1, axis=0) - ctrl).T)
     if np.any(gaps <= 1e-12 * size):
         raise ContourError("control points coincide")
-    if abs(_control_polygon_spline_area(ctrl, k)) <= 1e-10 * size * size:
+    mat = np.ascontiguousarray(_piece_matrix(k))
+    if abs(_fit_c.spline_area(ctrl, mat)) <= 1e-10 * size * size:
         raise ContourError("contour encloses no area")
     # a reversed polygon traces the same curve through the same dense samples: test ctrl as is
-    dense, speed = _fit_c.dense_samples(ctrl, np.ascontiguousarray(_piece_matrix(k)), _DENSE)
+    dense, speed = _fit_c.dense_samples(ctrl, mat, _DENSE)
     if speed.min() <= 1e-6 * speed.mean():
         raise ContourError("contour has a cusp")
     if not shapely.is_simple(shapely.LinearRing(dense)):

@@ -593,7 +593,48 @@ def _pairs(value: object, what: str) -> FloatArray:
 
 
 # --------------------------------------------------------------------- CSV / text
+# a body of rows "x<sep>y" only (no blank lines, comments or other characters) is read in one
+# pass; anything else goes through the line-by-line reader, which says what is wrong where.
+# Over the characters of numbers and separators, Python's float() accepts exactly _NUMBER
+# (no inf, nan or underscores can be spelt with them), so float() is the fields' check too
+_NUMBER_CHARS = "0123456789+-.eE"
+_ONLY_SEPARATORS = str.maketrans(",;\t\r", "    ")
+_DROP_TABLE_CHARS = str.maketrans("", "", _NUMBER_CHARS + ",;\t\r\n ")
+
+
+def _fast_rows(text: str) -> FloatArray | None:
+    """The rows of :func:`_parse_text` when the text is a plain table (an optional first line
+    of non-numbers, then two numbers a line), else None: the same floats (Python's ``float`` of
+    each field) and the same header rule."""
+    body = text
+    first, _, rest = text.partition("\n")
+    head = first.strip()
+    if head and not head[0].isdigit() and head[0] not in "+-.,;":
+        fields = [f for f in _SEPARATORS.split(head) if f]
+        if head.startswith("#") or any(_NUMBER.fullmatch(f) is not None for f in fields):
+            return None
+        body = rest
+    if not body or body.translate(_DROP_TABLE_CHARS):
+        return None
+    lines = body.translate(_ONLY_SEPARATORS).split("\n")
+    if lines[-1] == "":
+        lines.pop()  # the last line's newline
+    if len(lines) > MAX_POINTS:
+        return None
+    rows = [line.split() for line in lines]
+    if any(len(r) != 2 for r in rows):
+        return None
+    try:
+        out = np.array([(float(x), float(y)) for x, y in rows], dtype=np.float64).reshape(-1, 2)
+    except ValueError:
+        return None
+    return out if bool(np.all(np.isfinite(out))) else None
+
+
 def _parse_text(text: str, n_control: int | None, ext: str) -> Contour:
+    fast = _fast_rows(text)
+    if fast is not None:
+        return _fit(fast, n_control, "CSV")
     hint = ""
     if ext in (".json", ".svg", ".npy"):
         hint = f" (the file is named {ext} but its content does not look like {_LABELS[ext[1:]]})"

@@ -694,59 +694,26 @@ def _fillet(a: tuple[FloatArray, FloatArray, float], b: tuple[FloatArray, FloatA
 
 
 def _primitive(part: FloatArray, tol: float, single: bool) -> Segment | None:
-    """A line or an arc from ``part[0]`` to ``part[-1]`` within ``tol`` of every point, or None."""
+    """A line or an arc from ``part[0]`` to ``part[-1]`` within ``tol`` of every point, or None.
+
+    In order: the chord, if every sample is within ``tol`` of it (or ``single`` and only the
+    two ends); the chord too if the samples' total-least-squares line is within ``tol`` (the
+    end samples carry noise: the exact joins put a line's ends on its neighbours); else the
+    circle through both ends whose centre on the chord's bisector fits the samples in least
+    squares (``2 y h = x² + y² - (c/2)²`` in the chord's frame), if within ``tol`` of every
+    sample, not flatter than 1e3 chords in radius, and passing through them (9 probes along
+    it within ``tol`` plus the largest sample gap). Compiled (:func:`graspcore._fit_c.primitive`).
+    """
+    from graspcore import _fit_c
+
+    got = _fit_c.primitive(np.ascontiguousarray(part, dtype=np.float64), float(tol), bool(single))
+    if not got:
+        return None
     a, b = part[0], part[-1]
-    ab = b - a
-    length = math.hypot(*ab)
-    if length == 0:
-        return None
-    nrm = np.array([-ab[1], ab[0]]) / length
-    dev = (part - a) @ nrm
-    if float(np.max(np.abs(dev))) <= tol or (single and part.shape[0] <= 2):
+    if got[0] == 0:
         return Line((float(a[0]), float(a[1])), (float(b[0]), float(b[1])))
-    if part.shape[0] < 4:
-        return None
-    # the end samples carry noise too: a line through the samples' mean (total least squares;
-    # the exact joins put its ends on the neighbours) is a line where the data say so
-    mean = part.mean(axis=0)
-    _, _, vt = np.linalg.svd(part - mean, full_matrices=False)
-    if float(np.max(np.abs((part - mean) @ vt[1]))) <= tol:
-        return Line((float(a[0]), float(a[1])), (float(b[0]), float(b[1])))
-    # circles through a and b: centre on the chord's bisector, c = mid + h nrm; least squares in h
-    mid = 0.5 * (a + b)
-    q = part - mid
-    half = 0.5 * length
-    x = q @ (ab / length)
-    y = q @ nrm
-    # |p - c|² = r² with r² = half² + h²: x² + (y - h)² = half² + h²  =>  2 y h = x² + y² - half²
-    w = 2.0 * y
-    den = float(w @ w)
-    if den == 0:
-        return None
-    h = float(w @ (x * x + y * y - half * half)) / den
-    r = math.hypot(half, h)
-    if r > 1e3 * length:
-        return None
-    centre = mid + h * nrm
-    err = np.abs(np.hypot(*(part - centre).T) - r)
-    if float(np.max(err)) > tol:
-        return None
-    th0 = math.atan2(a[1] - centre[1], a[0] - centre[0])
-    th1 = math.atan2(b[1] - centre[1], b[0] - centre[0])
-    # the sweep's sense: the samples bulge to the side opposite the centre
-    # a CCW path's convex arc bulges to the right of its chord and runs CCW about its centre
-    ccw = float(np.mean(y)) < 0
-    sweep = (th1 - th0) % (2 * math.pi)
-    if not ccw:
-        sweep -= 2 * math.pi
-    # the arc must pass through the samples: check its middle against the run's middle sample
-    arc = Arc((float(centre[0]), float(centre[1])), r, th0, sweep)
-    probe = arc.point(np.linspace(0, 1, 9))
-    far = np.min(np.hypot(*(probe[:, None, :] - part[None]).transpose(2, 0, 1)), axis=1)
-    spacing = float(np.max(np.hypot(*np.diff(part, axis=0).T)))
-    if float(np.max(far)) > tol + spacing:
-        return None
-    return arc
+    _, cx, cy, r, th0, sweep = got
+    return Arc((cx, cy), r, th0, sweep)
 
 
 def _circle_fit(pts: FloatArray) -> tuple[float, float, float, float] | None:
