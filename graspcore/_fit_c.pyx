@@ -41,7 +41,7 @@ cdef inline double pymod(double a, double b) noexcept nogil:
 
 cdef inline Py_ssize_t segment_of(double u, Py_ssize_t n, double* t) noexcept nogil:
     """Segment index and local parameter of global parameter ``u`` (taken mod 1)."""
-    cdef double x = pymod(u, 1.0) * n
+    cdef double x = (u if 0.0 <= u < 1.0 else pymod(u, 1.0)) * n
     cdef double fj = floor(x)
     cdef Py_ssize_t j = <Py_ssize_t>fj
     if j > n - 1:
@@ -194,16 +194,20 @@ def lsq_control_points(
     g_arr = np.empty((k, 2))
     cdef double[:, ::1] sm = sm_arr
     cdef double[:, ::1] g = g_arr
+    cdef Py_ssize_t ii, nb = 2 * k if p > 2 * k else p
     with nogil:
+        # C is zero but in its first and last k rows (the wrap and the band's reach)
         for r in range(k):
             for c in range(k):
                 s = dm[r, c]
-                for i in range(p):
+                for ii in range(nb):
+                    i = ii if (ii < k or nb == p) else p - 2 * k + ii
                     s -= cm[i, r] * sol[i, c]
                 sm[r, c] = s
             for c2 in range(2):
                 s = rhs[p + r, c2]
-                for i in range(p):
+                for ii in range(nb):
+                    i = ii if (ii < k or nb == p) else p - 2 * k + ii
                     s -= cm[i, r] * sol[i, k + c2]
                 g[r, c2] = s
     try:
@@ -224,41 +228,52 @@ def lsq_control_points(
     return out_arr
 
 
+def _derivative_coefficients(double[:, :, ::1] c, Py_ssize_t order, double scale):
+    """Coefficients of the ``order``-th derivative in t, times ``scale``: (n, k + 1 - order, 2)."""
+    cdef Py_ssize_t n = c.shape[0], k1 = c.shape[1], j, e, f
+    cdef double w
+    out = np.zeros((n, max(k1 - order, 1), 2))
+    cdef double[:, :, ::1] d = out
+    for j in range(n):
+        for e in range(k1 - order):
+            w = scale
+            for f in range(order):
+                w *= e + order - f
+            d[j, e, 0] = w * c[j, e + order, 0]
+            d[j, e, 1] = w * c[j, e + order, 1]
+    return out
+
+
+cdef inline void horner(const double[:, :, ::1] c, Py_ssize_t j, Py_ssize_t deg, double t, double* x, double* y) noexcept nogil:
+    cdef double sx = c[j, deg, 0], sy = c[j, deg, 1]
+    cdef Py_ssize_t e
+    for e in range(deg - 1, -1, -1):
+        sx = sx * t + c[j, e, 0]
+        sy = sy * t + c[j, e, 1]
+    x[0] = sx
+    y[0] = sy
+
+
 def project(const double[:, ::1] ctrl, const double[:, ::1] mat, const double[:, ::1] pts, const double[::1] u):
     """Newton steps on ``|r(u) - p|²`` per sample (at most 8, each clipped to half a segment,
     stopping once below 1e-14); returns the parameters reduced mod 1, shape (m,)."""
-    cdef Py_ssize_t n = ctrl.shape[0], k1 = mat.shape[0], m = pts.shape[0], i, j, e, it
+    cdef Py_ssize_t n = ctrl.shape[0], k1 = mat.shape[0], m = pts.shape[0], i, j, it, k = k1 - 1
+    cdef double fn = <double>n
     coef = _coefficients(ctrl, mat)
-    cdef double[:, :, ::1] c = coef
+    cdef double[:, :, ::1] c0 = coef
+    cdef double[:, :, ::1] c1 = _derivative_coefficients(coef, 1, fn)
+    cdef double[:, :, ::1] c2 = _derivative_coefficients(coef, 2, fn * fn)
     out_arr = np.empty(m)
     cdef double[::1] out = out_arr
-    cdef double uu, t, rx, ry, r1x, r1y, r2x, r2y, tp, tp1, tp2, dx, dy, gr, h, step, lim = 0.5 / n
-    cdef double fn = <double>n
+    cdef double uu, t, rx, ry, r1x, r1y, r2x, r2y, dx, dy, gr, h, step, lim = 0.5 / n
     with nogil:
         for i in range(m):
             uu = u[i]
             for it in range(8):
                 j = segment_of(uu, n, &t)
-                rx = ry = r1x = r1y = r2x = r2y = 0.0
-                tp = 1.0
-                for e in range(k1):
-                    rx += tp * c[j, e, 0]
-                    ry += tp * c[j, e, 1]
-                    tp *= t
-                tp1 = 1.0
-                for e in range(1, k1):
-                    r1x += e * tp1 * c[j, e, 0]
-                    r1y += e * tp1 * c[j, e, 1]
-                    tp1 *= t
-                tp2 = 1.0
-                for e in range(2, k1):
-                    r2x += e * (e - 1) * tp2 * c[j, e, 0]
-                    r2y += e * (e - 1) * tp2 * c[j, e, 1]
-                    tp2 *= t
-                r1x *= fn
-                r1y *= fn
-                r2x *= fn * fn
-                r2y *= fn * fn
+                horner(c0, j, k, t, &rx, &ry)
+                horner(c1, j, k - 1, t, &r1x, &r1y)
+                horner(c2, j, k - 2, t, &r2x, &r2y)
                 dx = rx - pts[i, 0]
                 dy = ry - pts[i, 1]
                 gr = dx * r1x + dy * r1y
@@ -439,3 +454,113 @@ def primitive(const double[:, ::1] part, double tol, bint single):
     if far > tol + spacing:
         return ()
     return (1, cx, cy, r, th0, sweep)
+
+
+def control_stats(const double[:, ::1] ctrl):
+    """``(finite, extent, far, gap)`` of a control polygon (n, 2): whether every coordinate is
+    finite, the bounding-box diagonal, the largest absolute coordinate and the shortest edge
+    (the closing one included), as the checks of ``Contour.from_control_points`` use them."""
+    cdef Py_ssize_t n = ctrl.shape[0], i, q
+    cdef double x0 = INFINITY, x1 = -INFINITY, y0 = INFINITY, y1 = -INFINITY, far = 0.0, gap = INFINITY, d, x, y
+    cdef bint finite = True
+    for i in range(n):
+        x = ctrl[i, 0]
+        y = ctrl[i, 1]
+        if not (fabs(x) < INFINITY and fabs(y) < INFINITY):
+            finite = False
+        x0 = min(x0, x)
+        x1 = max(x1, x)
+        y0 = min(y0, y)
+        y1 = max(y1, y)
+        far = max(far, max(fabs(x), fabs(y)))
+        q = i + 1 if i + 1 < n else 0
+        d = hypot(ctrl[q, 0] - x, ctrl[q, 1] - y)
+        gap = min(gap, d)
+    return finite, hypot(x1 - x0, y1 - y0), far, gap
+
+
+def fillet_residuals(
+    const double[:, ::1] xs, const Py_ssize_t[::1] grp, const double[::1] quarter, const Py_ssize_t[::1] off,
+    const Py_ssize_t[::1] l_of, const Py_ssize_t[::1] l_rows, const double[:, ::1] l_q,
+    const Py_ssize_t[::1] a_prev, const Py_ssize_t[::1] a_next, const Py_ssize_t[::1] a_par,
+    const double[::1] a_sgn, const unsigned char[::1] a_anti,
+    const Py_ssize_t[::1] a_of, const Py_ssize_t[::1] a_rows, const double[:, ::1] a_q, Py_ssize_t m
+):
+    """The residuals of ``_outline_refine._Model.batch_residuals`` for each row of ``xs``
+    (b, p): signed distances of the samples to their lines' carriers ``ν(φ_g + quarter) · p = d``
+    and to their fillets' circles (radius and centre from the two neighbouring carriers, or
+    half their distance for antiparallel ones); a row whose carriers of a fillet do not meet
+    (|det| < 1e-12) is 1e3 throughout. The same formulas in the same order (libm cos and sin,
+    as numpy's here)."""
+    cdef Py_ssize_t b = xs.shape[0], nl = grp.shape[0], na = a_prev.shape[0], row, i, l, a, pa, pb
+    out = np.empty((b, m))
+    cdef double[:, ::1] res = out
+    cdef double[:, ::1] nux = np.empty((b, nl))
+    cdef double[:, ::1] nuy = np.empty((b, nl))
+    cdef double[:, ::1] cx = np.empty((b, na))
+    cdef double[:, ::1] cy = np.empty((b, na))
+    cdef double[:, ::1] rr = np.empty((b, na))
+    cdef double ph, ux, uy, da, db, ea, eb, det, r, sg
+    cdef bint broken
+    with nogil:
+        for row in range(b):
+            for l in range(nl):
+                ph = xs[row, grp[l]] + quarter[l]
+                nux[row, l] = -sin(ph)
+                nuy[row, l] = cos(ph)
+            for i in range(l_rows.shape[0]):
+                l = l_of[i]
+                res[row, l_rows[i]] = l_q[i, 0] * nux[row, l] + l_q[i, 1] * nuy[row, l] - xs[row, off[l]]
+            broken = False
+            for a in range(na):
+                pa = a_prev[a]
+                pb = a_next[a]
+                sg = a_sgn[a]
+                da = xs[row, off[pa]]
+                db = xs[row, off[pb]]
+                if a_anti[a]:
+                    r = -sg * (da + db) / 2.0
+                    ea = da + sg * r
+                    # u = (cos, sin) of the previous line: (ν_y, -ν_x)
+                    cx[row, a] = nux[row, pa] * ea + nuy[row, pa] * xs[row, a_par[a]]
+                    cy[row, a] = nuy[row, pa] * ea + (-nux[row, pa]) * xs[row, a_par[a]]
+                else:
+                    r = xs[row, a_par[a]]
+                    ea = da + sg * r
+                    eb = db + sg * r
+                    det = nux[row, pa] * nuy[row, pb] - nuy[row, pa] * nux[row, pb]
+                    if fabs(det) < 1e-12:
+                        broken = True
+                    cx[row, a] = (ea * nuy[row, pb] - eb * nuy[row, pa]) / det
+                    cy[row, a] = (nux[row, pa] * eb - nux[row, pb] * ea) / det
+                rr[row, a] = r
+            for i in range(a_rows.shape[0]):
+                a = a_of[i]
+                res[row, a_rows[i]] = hypot(a_q[i, 0] - cx[row, a], a_q[i, 1] - cy[row, a]) - rr[row, a]
+            if broken:
+                for i in range(m):
+                    res[row, i] = 1e3
+    return out
+
+
+def normal_equations(const double[:, ::1] jac, const double[::1] r):
+    """``(JᵀJ, Jᵀr)`` of a tall Jacobian (m, p) with few nonzeros a row (a sample's residual
+    depends on its piece's parameters only): each row's nonzero columns, then their products."""
+    cdef Py_ssize_t m = jac.shape[0], p = jac.shape[1], i, j, a, b, nz
+    jtj_arr = np.zeros((p, p))
+    g_arr = np.zeros(p)
+    cdef double[:, ::1] jtj = jtj_arr
+    cdef double[::1] g = g_arr
+    cdef Py_ssize_t[::1] cols = np.empty(p, dtype=np.intp)
+    with nogil:
+        for i in range(m):
+            nz = 0
+            for j in range(p):
+                if jac[i, j] != 0.0:
+                    cols[nz] = j
+                    nz += 1
+            for a in range(nz):
+                g[cols[a]] += jac[i, cols[a]] * r[i]
+                for b in range(nz):
+                    jtj[cols[a], cols[b]] += jac[i, cols[a]] * jac[i, cols[b]]
+    return jtj_arr, g_arr

@@ -186,7 +186,9 @@ class _Model:
     ) -> Callable[[FloatArray], FloatArray]:
         """:meth:`residuals` of many parameter vectors at once: a function of ``xs`` (b, p)
         giving (b, m), row for row the same formulas (a forward-difference Jacobian is then
-        one call, not p)."""
+        one call, not p; compiled: :func:`graspcore._fit_c.fillet_residuals`)."""
+        from graspcore import _fit_c
+
         n = len(self.segs)
         pos = {k: i for i, k in enumerate(self.lines)}
         grp = np.array([self.group_of[k] for k in self.lines], dtype=np.intp)
@@ -210,30 +212,11 @@ class _Model:
         )
         a_rows = np.concatenate(a_idx or [np.zeros(0, np.intp)]).astype(np.intp)
         a_q = np.concatenate([groups[k][1] for k in arcs] or [np.zeros((0, 2))])
+        args = (grp, quarter, off, l_of, l_rows, np.ascontiguousarray(l_q, dtype=np.float64), a_prev, a_next, a_par)
+        arc_args = (a_sgn, a_anti.view(np.uint8), a_of, a_rows, np.ascontiguousarray(a_q, dtype=np.float64), m)
 
         def fun(xs: FloatArray) -> FloatArray:
-            ph = xs[:, grp] + quarter[None]
-            ux, uy = np.cos(ph), np.sin(ph)
-            nux, nuy = -uy, ux
-            d = xs[:, off]
-            res = np.empty((xs.shape[0], m))
-            res[:, l_rows] = l_q[:, 0] * nux[:, l_of] + l_q[:, 1] * nuy[:, l_of] - d[:, l_of]
-            if not arcs:
-                return res
-            nax, nay, da = nux[:, a_prev], nuy[:, a_prev], d[:, a_prev]
-            nbx, nby, db = nux[:, a_next], nuy[:, a_next], d[:, a_next]
-            # antiparallel (a slot's end): radius half the lines' distance, centre along them
-            r_anti = -a_sgn * (da + db) / 2.0
-            with np.errstate(divide="ignore", invalid="ignore"):
-                r = np.where(a_anti, r_anti, xs[:, a_par])
-                ea, eb = da + a_sgn * r, db + a_sgn * r
-                det = nax * nby - nay * nbx
-                cx = np.where(a_anti, nax * ea + ux[:, a_prev] * xs[:, a_par], (ea * nby - eb * nay) / det)
-                cy = np.where(a_anti, nay * ea + uy[:, a_prev] * xs[:, a_par], (nax * eb - nbx * ea) / det)
-            res[:, a_rows] = np.hypot(a_q[:, 0] - cx[:, a_of], a_q[:, 1] - cy[:, a_of]) - r[:, a_of]
-            # carriers that do not meet (as :func:`_meet`): no circle, the whole row fails
-            res[np.any(~a_anti & (np.abs(det) < 1e-12), axis=1)] = 1e3
-            return res
+            return _fit_c.fillet_residuals(np.ascontiguousarray(xs, dtype=np.float64), *args, *arc_args)
 
         return fun
 
@@ -291,6 +274,8 @@ def _levenberg_marquardt(
     Jacobian in one call). Returns the best point and its cost. A few parameters and a smooth
     residual: it converges in a handful of steps, without loading scipy.optimize (a second per
     process)."""
+    from graspcore import _fit_c
+
     x = np.array(x0, dtype=np.float64)
     r = fun(x[None])[0]
     cost = float(r @ r)
@@ -299,9 +284,9 @@ def _levenberg_marquardt(
     for _ in range(iters):
         # column j: (f(x + step_j e_j) - f(x)) / step_j, every column from one batch
         jac = np.ascontiguousarray(((fun(x[None] + np.diag(step)) - r[None]) / step[:, None]).T)
-        # einsum, not BLAS: threaded GEMM of a tall thin matrix is slow on a loaded machine
-        jtj = np.einsum("ij,ik->jk", jac, jac)
-        g = np.einsum("ij,i->j", jac, r)
+        # not BLAS (threaded GEMM of a tall thin matrix is slow on a loaded machine): a
+        # sample's row has its piece's few parameters only, their products are all there is
+        jtj, g = _fit_c.normal_equations(jac, r)
         improved = done = False
         while lam < 1e8:
             try:

@@ -707,6 +707,49 @@ def fit_points(
         dimensionless, relative to the data term.
     tol : residual target relative to the outline size (bounding-box diagonal).
     """
+    return _spline_fit(points, n_control, degree, smoothing, tol).result()
+
+
+@dataclass(frozen=True, eq=False)
+class _SplineFit:
+    """:func:`fit_points` before its contour is built: the control points and the residual,
+    for a caller that may not need the contour (the description-length choice of
+    ``formats._fit_sampled`` when the path wins). :meth:`result` builds and validates it.
+
+    ``pts`` are the samples in canonical order (CCW from the lowest-leftmost), ``order`` the
+    input index of each, ``u`` (m,) their parameters after the last solve, ``ctrl`` (n, 2) that
+    solve's control points as solved (either orientation), ``rms`` the samples' distance to
+    that curve at their closest points (either orientation: the same closest points)."""
+
+    pts: FloatArray
+    order: NDArray[np.intp]
+    clockwise: bool
+    degree: int
+    u: FloatArray
+    ctrl: FloatArray
+
+    @property
+    def n_control(self) -> int:
+        """The number of control points."""
+        return int(self.ctrl.shape[0])
+
+    @cached_property
+    def rms(self) -> float:
+        """Root mean square distance of the samples to the solved curve (metres)."""
+        from graspcore import _fit_c
+
+        mat = np.ascontiguousarray(_piece_matrix(self.degree))
+        dist = _fit_c.distances(self.ctrl, mat, self.pts, _fit_c.project(self.ctrl, mat, self.pts, self.u))
+        return float(np.sqrt(np.mean(dist**2)))
+
+    def result(self) -> FitResult:
+        """The fitted contour (ContourError if it is not a valid contour) and its residuals in
+        its own parametrisation, ``u`` per input point."""
+        return _in_input_order(_fit_result(self.pts, self.u, self.ctrl, self.degree), self.order, self.clockwise)
+
+
+def _spline_fit(points: ArrayLike, n_control: int | None, degree: int, smoothing: float, tol: float) -> _SplineFit:
+    """The fit of :func:`fit_points` up to its contour (see :class:`_SplineFit`)."""
     pts = as_points(points)
     if pts.shape[0] >= 2 and np.array_equal(pts[0], pts[-1]):
         pts = pts[:-1]
@@ -735,11 +778,20 @@ def fit_points(
     order = np.arange(m)[::-1] if clockwise else np.arange(m)
     start = int(np.lexsort((pts[order, 1], pts[order, 0]))[0])
     order = np.roll(order, -start)
-    pts = pts[order]
+    pts = np.ascontiguousarray(pts[order])
     if n_control is not None:
         if not degree + 1 <= n_control <= m:
             raise ContourError(f"n_control must be between {degree + 1} and the number of points ({m})")
-        return _in_input_order(_fit_fixed(pts, int(n_control), degree, smoothing, size), order, clockwise)
+        u, ctrl = _alternate(pts, int(n_control), degree, smoothing, 6, None, 0)
+    else:
+        u, ctrl = _search(pts, degree, smoothing, tol, size)
+    return _SplineFit(pts, order, bool(clockwise), degree, u, ctrl)
+
+
+def _search(pts: FloatArray, degree: int, smoothing: float, tol: float, size: float) -> tuple[FloatArray, FloatArray]:
+    """The count search of :func:`fit_points` (samples in canonical order): (u, control
+    points) of the chosen count's final solve."""
+    m = pts.shape[0]
     best: int | None = None  # the chosen count
     last_rms = math.inf
     stalled = 0
@@ -767,8 +819,7 @@ def fit_points(
         raise ContourError("could not fit a simple closed spline to these points")
     # the final fit's first three solves are the search's (the same u from the chord
     # parameters): it continues from the search's last solve instead of repeating them
-    final = _fit_fixed(pts, best, degree, smoothing, size, resume=resume, resume_at=2)
-    return _in_input_order(final, order, clockwise)
+    return _alternate(pts, best, degree, smoothing, 6, resume, 2)
 
 
 def _in_input_order(fit: FitResult, order: NDArray[np.intp], clockwise: bool) -> FitResult:
@@ -827,29 +878,12 @@ def _periodic_second_difference(n: int) -> Any:
     return sparse.csr_matrix((vals, (rows, cols)), shape=(n, n))
 
 
-def _fit_fixed(
-    pts: FloatArray,
-    n: int,
-    k: int,
-    smoothing: float,
-    size: float,
-    iterations: int = 6,
-    state: list[tuple[FloatArray, FloatArray]] | None = None,
-    resume: tuple[FloatArray, FloatArray] | None = None,
-    resume_at: int = 0,
-) -> FitResult:
-    """Least squares with ``n`` control points, alternating with parameter correction.
-
-    ``state``: a list that receives (u, control points) of the last solve. ``resume``: such a
-    pair from a run of the same ``pts``, ``n``, ``k`` and ``smoothing`` that ended after its
-    solve number ``resume_at``; the alternation continues from it, with the same result as
-    repeating those solves.
-    """
+def _fit_result(pts: FloatArray, u: FloatArray, ctrl: FloatArray, k: int) -> FitResult:
+    """The contour of a solve (ContourError if it is not valid) and the samples' residuals:
+    parameters of their closest points in the contour's own parametrisation."""
     from graspcore import _fit_c
 
-    u, ctrl = _alternate(pts, n, k, smoothing, iterations, resume, resume_at)
-    if state is not None:
-        state.append((u, ctrl))
+    n = ctrl.shape[0]
     contour = Contour.from_control_points(ctrl, k)
     # the contour may have been reversed: project in its own parametrisation
     u_c = -k / n - u if contour.input_was_clockwise else u
@@ -863,7 +897,7 @@ def _fit_fixed(
 def _fit_candidate(
     pts: FloatArray, n: int, k: int, smoothing: float, iterations: int
 ) -> tuple[float, float, tuple[FloatArray, FloatArray]]:
-    """:func:`_fit_fixed` for the search of :func:`fit_points`: the same alternation and the
+    """A count of the search of :func:`fit_points`: the same alternation as the final fit and the
     same validity checks (:func:`_check_spline`, raising where the contour would not be
     built), but no contour: the rms and largest residual and the (u, control points) state."""
     from graspcore import _fit_c
@@ -885,14 +919,14 @@ def _check_spline(ctrl: FloatArray, k: int) -> None:
 
     from graspcore import _fit_c
 
-    if not np.all(np.isfinite(ctrl)):
+    finite, size, far, gap = _fit_c.control_stats(ctrl)
+    if not finite:
         raise ContourError("a control point is not a finite number")
-    size = _extent(ctrl)
     if not 1e-9 < size < 1e9:
         raise ContourError("contour size outside the supported range")
-    _check_offset(ctrl, size, "the contour")
-    gaps = np.hypot(*(np.roll(ctrl, -1, axis=0) - ctrl).T)
-    if np.any(gaps <= 1e-12 * size):
+    if far > _MAX_OFFSET_RATIO * size:
+        raise ContourError("the contour lies too far from the origin")
+    if gap <= 1e-12 * size:
         raise ContourError("control points coincide")
     mat = np.ascontiguousarray(_piece_matrix(k))
     if abs(_fit_c.spline_area(ctrl, mat)) <= 1e-10 * size * size:
@@ -914,7 +948,7 @@ def _alternate(
     resume: tuple[FloatArray, FloatArray] | None,
     resume_at: int,
 ) -> tuple[FloatArray, FloatArray]:
-    """The alternation of :func:`_fit_fixed`: least squares at fixed parameters, then each
+    """The alternation of :func:`fit_points`: least squares at fixed parameters, then each
     sample's parameter moved to its closest point; returns (u, control points) of the last
     solve. The normal equations are a periodic band, solved in O(n k²)
     (:func:`graspcore._fit_c.lsq_control_points`; scipy's sparse LU where ``n < 2 k + 2``

@@ -368,18 +368,24 @@ def _fit_sampled(pts: FloatArray) -> Contour:
     needs them) or the one C² B-spline of :func:`fit_points`, whichever describes the samples
     in fewer nats (:func:`graspcore.outline_fit.description_length`: its free parameters and
     its residual together, the residual floored at 1e-7 of the size)."""
+    from graspcore.contour import _spline_fit
     from graspcore.outline_fit import description_length, fit_outline, path_parameters, spline_parameters
 
     fit = fit_outline(pts)
     try:
-        smooth = fit_points(pts)
+        smooth = _spline_fit(pts, None, 3, 0.0, 1e-4)  # fit_points' defaults, its contour unbuilt
     except ContourError:
         return _path_contour(fit.path)
     m = int(pts.shape[0])
     floor = _RESOLUTION * float(np.hypot(*(pts.max(axis=0) - pts.min(axis=0))))
     path_dl = description_length(m, fit.rms, path_parameters(fit.path), floor)
-    spline_dl = description_length(m, smooth.rms, spline_parameters(smooth.contour.n_control), floor)
-    return _path_contour(fit.path) if path_dl <= spline_dl else smooth.contour
+    spline_dl = description_length(m, smooth.rms, spline_parameters(smooth.n_control), floor)
+    if path_dl <= spline_dl:
+        return _path_contour(fit.path)  # the spline's contour is not needed, valid or not
+    try:
+        return smooth.result().contour
+    except ContourError:  # the chosen count's final solve is not a valid contour
+        return _path_contour(fit.path)
 
 
 _EXACT_COUNTS = (8, 16, 32, 64, 128, 256, 512)
