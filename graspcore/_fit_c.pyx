@@ -110,6 +110,42 @@ cdef void _solve_band(const double[:, ::1] b, Py_ssize_t p, Py_ssize_t k, double
             x[i, c] = x[i, c] / b[i, 0]
 
 
+cdef int _gauss_solve(double[:, ::1] a, double[:, ::1] b, Py_ssize_t k) noexcept nogil:
+    """In place ``b <- a⁻¹ b`` for a small dense ``a`` (k, k) and ``b`` (k, 2): Gaussian
+    elimination with partial pivoting; returns -1 at a zero (or NaN) pivot."""
+    cdef Py_ssize_t i, j, r, piv, c
+    cdef double f, tmp
+    for i in range(k):
+        piv = i
+        for r in range(i + 1, k):
+            if fabs(a[r, i]) > fabs(a[piv, i]):
+                piv = r
+        if not fabs(a[piv, i]) > 0.0:
+            return -1
+        if piv != i:
+            for c in range(k):
+                tmp = a[i, c]
+                a[i, c] = a[piv, c]
+                a[piv, c] = tmp
+            for c in range(2):
+                tmp = b[i, c]
+                b[i, c] = b[piv, c]
+                b[piv, c] = tmp
+        for r in range(i + 1, k):
+            f = a[r, i] / a[i, i]
+            for c in range(i, k):
+                a[r, c] -= f * a[i, c]
+            b[r, 0] -= f * b[i, 0]
+            b[r, 1] -= f * b[i, 1]
+    for i in range(k - 1, -1, -1):
+        for c in range(2):
+            tmp = b[i, c]
+            for j in range(i + 1, k):
+                tmp -= a[i, j] * b[j, c]
+            b[i, c] = tmp / a[i, i]
+    return 0
+
+
 def lsq_control_points(
     const double[::1] u, const double[:, ::1] pts, Py_ssize_t n, const double[:, ::1] mat,
     double ridge, double smooth
@@ -210,11 +246,9 @@ def lsq_control_points(
                     i = ii if (ii < k or nb == p) else p - 2 * k + ii
                     s -= cm[i, r] * sol[i, k + c2]
                 g[r, c2] = s
-    try:
-        xb = np.linalg.solve(sm_arr, g_arr)
-    except np.linalg.LinAlgError:
+    if _gauss_solve(sm, g, k) != 0:
         return None
-    cdef double[:, ::1] xbv = xb
+    cdef double[:, ::1] xbv = g
     with nogil:
         for i in range(p):
             for c2 in range(2):
@@ -564,3 +598,55 @@ def normal_equations(const double[:, ::1] jac, const double[::1] r):
                 for b in range(nz):
                     jtj[cols[a], cols[b]] += jac[i, cols[a]] * jac[i, cols[b]]
     return jtj_arr, g_arr
+
+
+def douglas_peucker(const double[:, ::1] sub, double tol):
+    """Douglas-Peucker of the open polyline ``sub`` (k, 2): flags (k,) of the kept points, the
+    ends included (``outline_fit._dp``: a span's farthest point from its chord, the first of
+    equals, is kept while farther than ``tol``; the chord's normal distance, or the distance to
+    its start when the chord has no length)."""
+    cdef Py_ssize_t k = sub.shape[0], i, j, q, top, best
+    keep_arr = np.zeros(k, dtype=np.uint8)
+    cdef unsigned char[::1] keep = keep_arr
+    if k == 0:
+        return keep_arr.astype(np.bool_)
+    keep[0] = 1
+    keep[k - 1] = 1
+    cdef Py_ssize_t[:, ::1] stack = np.empty((k + 1, 2), dtype=np.intp)
+    cdef double ax, ay, abx, aby, length, nx, ny, d, dmax
+    top = 0
+    stack[0, 0] = 0
+    stack[0, 1] = k - 1
+    top = 1
+    with nogil:
+        while top > 0:
+            top -= 1
+            i = stack[top, 0]
+            j = stack[top, 1]
+            if j <= i + 1:
+                continue
+            ax = sub[i, 0]
+            ay = sub[i, 1]
+            abx = sub[j, 0] - ax
+            aby = sub[j, 1] - ay
+            length = hypot(abx, aby)
+            nx = -aby
+            ny = abx
+            dmax = -1.0
+            best = i + 1
+            for q in range(i + 1, j):
+                if length == 0:
+                    d = hypot(sub[q, 0] - ax, sub[q, 1] - ay)
+                else:
+                    d = fabs(((sub[q, 0] - ax) * nx + (sub[q, 1] - ay) * ny) / length)
+                if d > dmax:
+                    dmax = d
+                    best = q
+            if dmax > tol:
+                keep[best] = 1
+                stack[top, 0] = i
+                stack[top, 1] = best
+                stack[top + 1, 0] = best
+                stack[top + 1, 1] = j
+                top += 2
+    return keep_arr.astype(np.bool_)

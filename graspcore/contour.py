@@ -935,7 +935,7 @@ def _check_spline(ctrl: FloatArray, k: int) -> None:
     dense, speed = _fit_c.dense_samples(ctrl, mat, _DENSE)
     if speed.min() <= 1e-6 * speed.mean():
         raise ContourError("contour has a cusp")
-    if not shapely.is_simple(shapely.LinearRing(dense)):
+    if not shapely.is_simple(shapely.linearrings(dense)):
         raise ContourError("contour crosses itself")
 
 

@@ -757,25 +757,12 @@ def _closed_dp(pts: FloatArray, tol: float) -> np.ndarray:
 
 
 def _dp(pts: FloatArray, order: list[int], tol: float) -> list[int]:
-    keep = [False] * len(order)
-    keep[0] = keep[-1] = True
-    stack = [(0, len(order) - 1)]
-    sub = pts[order]
-    while stack:
-        i, j = stack.pop()
-        if j <= i + 1:
-            continue
-        a, b = sub[i], sub[j]
-        ab = b - a
-        length = math.hypot(*ab)
-        seg = sub[i + 1 : j]
-        d = np.hypot(*(seg - a).T) if length == 0 else np.abs((seg - a) @ np.array([-ab[1], ab[0]]) / length)
-        k = int(np.argmax(d))
-        if d[k] > tol:
-            keep[i + 1 + k] = True
-            stack.append((i, i + 1 + k))
-            stack.append((i + 1 + k, j))
-    return [order[i] for i in range(len(order)) if keep[i]]
+    """Douglas-Peucker of the samples ``pts[order]`` (an open run): the kept indices of
+    ``order``, its ends included (compiled: :func:`graspcore._fit_c.douglas_peucker`)."""
+    from graspcore import _fit_c
+
+    keep = _fit_c.douglas_peucker(np.ascontiguousarray(pts[order], dtype=np.float64), float(tol))
+    return [order[i] for i in np.flatnonzero(keep).tolist()]
 
 
 # ===================================================================== Béziers
