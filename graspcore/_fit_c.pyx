@@ -172,9 +172,29 @@ def lsq_control_points(
     rhs_arr = np.zeros((n, 2))
     cdef double[:, ::1] band = band_arr
     cdef double[:, ::1] rhs = rhs_arr
+    # samples in order share segments: each segment's block is summed locally, then added
+    cdef double loc[8][8]
+    cdef double lr[8][2]
+    cdef Py_ssize_t cur = -1
     with nogil:
-        for i in range(m):
-            j = segment_of(u[i], n, &t)
+        for i in range(m + 1):
+            j = segment_of(u[i], n, &t) if i < m else -2
+            if j != cur:
+                if cur >= 0:
+                    for a in range(k1):
+                        q = (cur + a) % n
+                        rhs[q, 0] += lr[a][0]
+                        rhs[q, 1] += lr[a][1]
+                        for bb in range(a, k1):
+                            band[q, bb - a] += loc[a][bb]
+                if i == m:
+                    break
+                cur = j
+                for a in range(k1):
+                    lr[a][0] = 0.0
+                    lr[a][1] = 0.0
+                    for bb in range(k1):
+                        loc[a][bb] = 0.0
             for a in range(k1):
                 wa = 0.0
                 tp = 1.0
@@ -183,11 +203,10 @@ def lsq_control_points(
                     tp *= t
                 w[a] = wa
             for a in range(k1):
-                q = (j + a) % n
-                rhs[q, 0] += w[a] * pts[i, 0]
-                rhs[q, 1] += w[a] * pts[i, 1]
+                lr[a][0] += w[a] * pts[i, 0]
+                lr[a][1] += w[a] * pts[i, 1]
                 for bb in range(a, k1):
-                    band[q, bb - a] += w[a] * w[bb]
+                    loc[a][bb] += w[a] * w[bb]
         for i in range(n):
             band[i, 0] += ridge
             if smooth != 0.0:  # (D2ᵀ D2) of a periodic second difference: 6, -4, 1
@@ -650,3 +669,4 @@ def douglas_peucker(const double[:, ::1] sub, double tol):
                 stack[top + 1, 1] = j
                 top += 2
     return keep_arr.astype(np.bool_)
+
