@@ -181,4 +181,6 @@ def test_unbuilt_spline_fit_is_fit_points() -> None:
     fit = fit_points(pts)
     assert lazy.n_control == fit.contour.n_control
     assert lazy.rms == pytest.approx(fit.rms, rel=1e-12)
-    np.testing.assert_allclose(lazy.result().contour.control_points, fit.contour.control_points, rtol=0, atol=0)
+    np.testing.assert_array_equal(
+        np.asarray(lazy.result().contour.control_points), np.asarray(fit.contour.control_points)
+    )
