@@ -93,21 +93,26 @@ cdef int _cholesky_band(double[:, ::1] b, Py_ssize_t p, Py_ssize_t k) noexcept n
 
 
 cdef void _solve_band(const double[:, ::1] b, Py_ssize_t p, Py_ssize_t k, double[:, ::1] x) noexcept nogil:
-    """In place ``x <- (L Lᵀ)⁻¹ x`` for the factor of :func:`_cholesky_band` (all columns)."""
+    """In place ``x <- (L Lᵀ)⁻¹ x`` for the factor of :func:`_cholesky_band` (all columns at
+    once: the columns' recurrences are independent, so they overlap in the pipeline)."""
     cdef Py_ssize_t i, d, c, nc = x.shape[1]
-    for c in range(nc):
-        for i in range(p):  # L y = x
+    cdef double piv
+    for i in range(p):  # L y = x
+        piv = b[i, 0]
+        for c in range(nc):
             for d in range(1, k + 1):
                 if i - d < 0:
                     break
                 x[i, c] -= b[i - d, d] * x[i - d, c]
-            x[i, c] = x[i, c] / b[i, 0]
-        for i in range(p - 1, -1, -1):  # Lᵀ z = y
+            x[i, c] = x[i, c] / piv
+    for i in range(p - 1, -1, -1):  # Lᵀ z = y
+        piv = b[i, 0]
+        for c in range(nc):
             for d in range(1, k + 1):
                 if i + d >= p:
                     break
                 x[i, c] -= b[i, d] * x[i + d, c]
-            x[i, c] = x[i, c] / b[i, 0]
+            x[i, c] = x[i, c] / piv
 
 
 cdef int _gauss_solve(double[:, ::1] a, double[:, ::1] b, Py_ssize_t k) noexcept nogil:
@@ -175,7 +180,11 @@ def lsq_control_points(
     # samples in order share segments: each segment's block is summed locally, then added
     cdef double loc[8][8]
     cdef double lr[8][2]
+    cdef double mm[8][8]
     cdef Py_ssize_t cur = -1
+    for a in range(k1):
+        for e in range(k1):
+            mm[a][e] = mat[a, e]
     with nogil:
         for i in range(m + 1):
             j = segment_of(u[i], n, &t) if i < m else -2
@@ -199,7 +208,7 @@ def lsq_control_points(
                 wa = 0.0
                 tp = 1.0
                 for e in range(k1):
-                    wa += tp * mat[a, e]
+                    wa += tp * mm[a][e]
                     tp *= t
                 w[a] = wa
             for a in range(k1):
@@ -297,12 +306,13 @@ def _derivative_coefficients(double[:, :, ::1] c, Py_ssize_t order, double scale
     return out
 
 
-cdef inline void horner(const double[:, :, ::1] c, Py_ssize_t j, Py_ssize_t deg, double t, double* x, double* y) noexcept nogil:
-    cdef double sx = c[j, deg, 0], sy = c[j, deg, 1]
+cdef inline void horner(const double* c, Py_ssize_t deg, double t, double* x, double* y) noexcept nogil:
+    """``sum_e c[e] t**e`` of interleaved (x, y) coefficients ``c[2 e], c[2 e + 1]``."""
+    cdef double sx = c[2 * deg], sy = c[2 * deg + 1]
     cdef Py_ssize_t e
     for e in range(deg - 1, -1, -1):
-        sx = sx * t + c[j, e, 0]
-        sy = sy * t + c[j, e, 1]
+        sx = sx * t + c[2 * e]
+        sy = sy * t + c[2 * e + 1]
     x[0] = sx
     y[0] = sy
 
@@ -324,9 +334,9 @@ def project(const double[:, ::1] ctrl, const double[:, ::1] mat, const double[:,
             uu = u[i]
             for it in range(8):
                 j = segment_of(uu, n, &t)
-                horner(c0, j, k, t, &rx, &ry)
-                horner(c1, j, k - 1, t, &r1x, &r1y)
-                horner(c2, j, k - 2, t, &r2x, &r2y)
+                horner(&c0[j, 0, 0], k, t, &rx, &ry)
+                horner(&c1[j, 0, 0], k - 1, t, &r1x, &r1y)
+                horner(&c2[j, 0, 0], k - 2, t, &r2x, &r2y)
                 dx = rx - pts[i, 0]
                 dy = ry - pts[i, 1]
                 gr = dx * r1x + dy * r1y
@@ -670,3 +680,51 @@ def douglas_peucker(const double[:, ::1] sub, double tol):
                 top += 2
     return keep_arr.astype(np.bool_)
 
+
+
+def path_distances(
+    const double[:, ::1] pts, const double[:, ::1] a, const double[:, ::1] ab,
+    const double[:, ::1] centre, const double[::1] radius, const double[::1] th0, const double[::1] sweep,
+    const double[:, ::1] ends
+):
+    """Distance of each sample (m, 2) to the nearest of the chords ``a + t ab`` (t in [0, 1])
+    and the arcs (centre, radius, start angle, signed sweep; ``ends`` their 2 A end points):
+    ``outline_fit._distances``'s formulas (on an arc's angular range ``| |p - c| - r |``, else
+    the nearer end), per sample in one pass."""
+    cdef Py_ssize_t m = pts.shape[0], nl = a.shape[0], na = radius.shape[0], ne = ends.shape[0], i, s
+    out_arr = np.empty(m)
+    cdef double[::1] out = out_arr
+    cdef double px, py, rx, ry, den, t, qx, qy, best, d, frac, sg, two_pi = 6.283185307179586
+    with nogil:
+        for i in range(m):
+            px = pts[i, 0]
+            py = pts[i, 1]
+            best = INFINITY
+            for s in range(nl):
+                den = ab[s, 0] * ab[s, 0] + ab[s, 1] * ab[s, 1]
+                if not den > 0:
+                    den = 1.0
+                rx = px - a[s, 0]
+                ry = py - a[s, 1]
+                t = (rx * ab[s, 0] + ry * ab[s, 1]) / den
+                t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+                qx = rx - t * ab[s, 0]
+                qy = ry - t * ab[s, 1]
+                d = hypot(qx, qy)
+                if d < best:
+                    best = d
+            for s in range(na):
+                rx = px - centre[s, 0]
+                ry = py - centre[s, 1]
+                sg = 1.0 if sweep[s] > 0 else (-1.0 if sweep[s] < 0 else 0.0)
+                frac = pymod((atan2(ry, rx) - th0[s]) * sg, two_pi)
+                if frac <= fabs(sweep[s]):
+                    d = fabs(hypot(rx, ry) - radius[s])
+                    if d < best:
+                        best = d
+            for s in range(ne):
+                d = hypot(px - ends[s, 0], py - ends[s, 1])
+                if d < best:
+                    best = d
+            out[i] = best
+    return out_arr

@@ -799,11 +799,12 @@ def _search(pts: FloatArray, degree: int, smoothing: float, tol: float, size: fl
     second = np.roll(pts, 1, axis=0) - 2 * pts + np.roll(pts, -1, axis=0)
     noise = float(1.4826 * np.median(np.abs(second)) / math.sqrt(6.0))
     resume: tuple[FloatArray, FloatArray] | None = None
+    u0 = _chord_parameters(pts)
     for count in _CANDIDATE_COUNTS:
         if count > max(m // 2, degree + 1):
             break
         try:
-            rms, max_error, state = _fit_candidate(pts, count, degree, smoothing, iterations=2)
+            rms, max_error, state = _fit_candidate(pts, count, degree, smoothing, 2, u0)
         except ContourError:
             continue
         if max_error <= tol * size:
@@ -895,14 +896,15 @@ def _fit_result(pts: FloatArray, u: FloatArray, ctrl: FloatArray, k: int) -> Fit
 
 
 def _fit_candidate(
-    pts: FloatArray, n: int, k: int, smoothing: float, iterations: int
+    pts: FloatArray, n: int, k: int, smoothing: float, iterations: int, u0: FloatArray | None = None
 ) -> tuple[float, float, tuple[FloatArray, FloatArray]]:
     """A count of the search of :func:`fit_points`: the same alternation as the final fit and the
     same validity checks (:func:`_check_spline`, raising where the contour would not be
-    built), but no contour: the rms and largest residual and the (u, control points) state."""
+    built), but no contour: the rms and largest residual and the (u, control points) state.
+    ``u0``: the chord-length parameters of ``pts`` (the same for every count), if known."""
     from graspcore import _fit_c
 
-    u, ctrl = _alternate(pts, n, k, smoothing, iterations, None, 0)
+    u, ctrl = _alternate(pts, n, k, smoothing, iterations, None, 0, u0)
     _check_spline(ctrl, k)
     mat = np.ascontiguousarray(_piece_matrix(k))
     # the closest points do not depend on the curve's orientation: project on ctrl as solved
@@ -947,6 +949,7 @@ def _alternate(
     iterations: int,
     resume: tuple[FloatArray, FloatArray] | None,
     resume_at: int,
+    u0: FloatArray | None = None,
 ) -> tuple[FloatArray, FloatArray]:
     """The alternation of :func:`fit_points`: least squares at fixed parameters, then each
     sample's parameter moved to its closest point; returns (u, control points) of the last
@@ -959,8 +962,7 @@ def _alternate(
     mat = np.ascontiguousarray(_piece_matrix(k))
     pts = np.ascontiguousarray(pts)
     if resume is None:
-        chord = np.hypot(*(np.roll(pts, -1, axis=0) - pts).T)
-        u = np.concatenate([[0.0], np.cumsum(chord)[:-1]]) / chord.sum()
+        u = _chord_parameters(pts) if u0 is None else u0
         first = 0
     else:
         u, first = resume[0], resume_at
@@ -981,6 +983,12 @@ def _alternate(
             break
         u = _fit_c.project(ctrl, mat, pts, u)
     return u, ctrl
+
+
+def _chord_parameters(pts: FloatArray) -> FloatArray:
+    """Chord-length parameters in [0, 1) of the closed polyline ``pts`` (m, 2), the first at 0."""
+    chord = np.hypot(*(np.roll(pts, -1, axis=0) - pts).T)
+    return np.concatenate([[0.0], np.cumsum(chord)[:-1]]) / chord.sum()
 
 
 def _sparse_lsq(u: FloatArray, pts: FloatArray, n: int, k: int, smoothing: float, ridge: float) -> FloatArray:

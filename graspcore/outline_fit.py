@@ -218,7 +218,9 @@ def _report(path: Path, pts: FloatArray, tol: float, clockwise: bool) -> Outline
 
 def _distances(path: Path, pts: FloatArray) -> FloatArray:
     """Distance of each sample to the path: exact to lines and arcs, to a polyline of 64
-    points per Bézier."""
+    points per Bézier (compiled: :func:`graspcore._fit_c.path_distances`)."""
+    from graspcore import _fit_c
+
     a_list: list[FloatArray] = []
     b_list: list[FloatArray] = []
     arcs = [s for s in path.segments if isinstance(s, Arc)]
@@ -232,33 +234,21 @@ def _distances(path: Path, pts: FloatArray) -> FloatArray:
             b_list.append(poly[1:])
     a = np.vstack(a_list) if a_list else np.zeros((0, 2))
     ab = (np.vstack(b_list) if b_list else np.zeros((0, 2))) - a
-    den = np.einsum("ij,ij->i", ab, ab)
-    den = np.where(den > 0, den, 1.0)
     centre = np.array([s.center for s in arcs]).reshape(-1, 2)
     radius = np.array([s.radius for s in arcs])
     th0 = np.array([s.theta0 for s in arcs])
     sweep = np.array([s.dtheta for s in arcs])
     ends = np.concatenate([np.array([s.start for s in arcs]), np.array([s.end for s in arcs])]).reshape(-1, 2)
-    best = np.full(pts.shape[0], np.inf)
-    chunk = max(1, 2_000_000 // max(a.shape[0] + 3 * len(arcs), 1))
-    for k in range(0, pts.shape[0], chunk):
-        p = pts[k : k + chunk]
-        d = np.full(p.shape[0], np.inf)
-        if a.shape[0]:
-            rel = p[:, None, :] - a[None]
-            t = np.clip(np.einsum("ijk,jk->ij", rel, ab) / den[None], 0.0, 1.0)
-            q = rel - t[..., None] * ab[None]
-            d = np.min(np.hypot(q[..., 0], q[..., 1]), axis=1)
-        if arcs:
-            rx, ry = p[:, None, 0] - centre[None, :, 0], p[:, None, 1] - centre[None, :, 1]
-            # on the arc's angular range the distance is | |p - c| - r |, else to its nearer end
-            frac = np.remainder((np.arctan2(ry, rx) - th0[None]) * np.sign(sweep)[None], 2 * math.pi)
-            on = frac <= np.abs(sweep)[None]
-            radial = np.where(on, np.abs(np.hypot(rx, ry) - radius[None]), np.inf)
-            to_ends = np.hypot(p[:, None, 0] - ends[None, :, 0], p[:, None, 1] - ends[None, :, 1])
-            d = np.minimum(d, np.minimum(np.min(radial, axis=1), np.min(to_ends, axis=1)))
-        best[k : k + chunk] = d
-    return best
+    return _fit_c.path_distances(
+        np.ascontiguousarray(pts, dtype=np.float64),
+        np.ascontiguousarray(a, dtype=np.float64),
+        np.ascontiguousarray(ab, dtype=np.float64),
+        np.ascontiguousarray(centre, dtype=np.float64),
+        np.ascontiguousarray(radius, dtype=np.float64),
+        np.ascontiguousarray(th0, dtype=np.float64),
+        np.ascontiguousarray(sweep, dtype=np.float64),
+        np.ascontiguousarray(ends, dtype=np.float64),
+    )
 
 
 # ===================================================================== the fit
