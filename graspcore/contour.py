@@ -937,7 +937,9 @@ def _check_spline(ctrl: FloatArray, k: int) -> None:
     dense, speed = _fit_c.dense_samples(ctrl, mat, _DENSE)
     if speed.min() <= 1e-6 * speed.mean():
         raise ContourError("contour has a cusp")
-    if not shapely.is_simple(shapely.linearrings(dense)):
+    # a closed line string is simple exactly when the ring is (GEOS: no crossing but the
+    # shared end), and shapely builds it six times faster than a LinearRing of 16k points
+    if not shapely.is_simple(shapely.linestrings(np.vstack([dense, dense[:1]]))):
         raise ContourError("contour crosses itself")
 
 

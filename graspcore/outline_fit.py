@@ -186,11 +186,12 @@ def _check_polygon(pts: FloatArray) -> bool:
     if not 1e-9 < size < 1e9:
         raise ContourError(f"the outline's size {size:.3g} m is outside the supported range 1e-9 .. 1e9 m")
     area = 0.5 * float(np.sum(pts[:, 0] * np.roll(pts[:, 1], -1) - np.roll(pts[:, 0], -1) * pts[:, 1]))
-    ring = shapely.LinearRing(pts)
-    spread = np.linalg.svd(pts - pts.mean(axis=0), compute_uv=False)
-    if abs(area) <= 1e-10 * size * size and spread[1] <= 1e-6 * spread[0]:
-        raise ContourError("the outline encloses no area (collinear points)")
-    if not shapely.is_simple(ring):
+    if abs(area) <= 1e-10 * size * size:  # (the spread only decides the message's wording)
+        spread = np.linalg.svd(pts - pts.mean(axis=0), compute_uv=False)
+        if spread[1] <= 1e-6 * spread[0]:
+            raise ContourError("the outline encloses no area (collinear points)")
+    # a closed line string is simple exactly when the ring is, and is built faster
+    if not shapely.is_simple(shapely.linestrings(np.vstack([pts, pts[:1]]))):
         from graspcore.contour import _first_crossing
 
         where = _first_crossing(pts)
