@@ -728,3 +728,39 @@ def path_distances(
                     best = d
             out[i] = best
     return out_arr
+
+
+def nearest_piece(
+    const double[:, ::1] pts, const unsigned char[::1] is_arc, const double[:, ::1] geo
+):
+    """Index of the piece nearest to each sample (``_outline_refine._nearest_piece``: the
+    first of equals; true distances to bounded pieces). Row ``k`` of ``geo`` (K, 9) is a line
+    ``(ax, ay, abx, aby, ...)`` or an arc ``(cx, cy, r, theta0, dtheta, sx, sy, ex, ey)``."""
+    cdef Py_ssize_t m = pts.shape[0], nk = geo.shape[0], i, k
+    out_arr = np.zeros(m, dtype=np.intp)
+    cdef Py_ssize_t[::1] out = out_arr
+    cdef double px, py, best, d, t, den, rx, ry, frac, sg, two_pi = 6.283185307179586
+    with nogil:
+        for i in range(m):
+            px = pts[i, 0]
+            py = pts[i, 1]
+            best = INFINITY
+            for k in range(nk):
+                if not is_arc[k]:
+                    den = geo[k, 2] * geo[k, 2] + geo[k, 3] * geo[k, 3]
+                    t = ((px - geo[k, 0]) * geo[k, 2] + (py - geo[k, 1]) * geo[k, 3]) / den
+                    t = 0.0 if t < 0.0 else (1.0 if t > 1.0 else t)
+                    d = hypot(geo[k, 0] + t * geo[k, 2] - px, geo[k, 1] + t * geo[k, 3] - py)
+                else:
+                    rx = px - geo[k, 0]
+                    ry = py - geo[k, 1]
+                    sg = 1.0 if geo[k, 4] > 0 else (-1.0 if geo[k, 4] < 0 else 0.0)
+                    frac = pymod((atan2(ry, rx) - geo[k, 3]) * sg, two_pi) / fabs(geo[k, 4])
+                    if frac <= 1.0:
+                        d = fabs(hypot(rx, ry) - geo[k, 2])
+                    else:
+                        d = min(hypot(px - geo[k, 5], py - geo[k, 6]), hypot(px - geo[k, 7], py - geo[k, 8]))
+                if d < best:
+                    best = d
+                    out[i] = k
+    return out_arr

@@ -54,27 +54,20 @@ def _angle_between(a: FloatArray, b: FloatArray) -> float:
 
 
 def _nearest_piece(segs: list[Segment], pts: FloatArray) -> np.ndarray:
-    """Index of the segment nearest to each sample (true distances to the bounded pieces)."""
-    best = np.full(pts.shape[0], np.inf)
-    which = np.zeros(pts.shape[0], dtype=np.intp)
+    """Index of the segment nearest to each sample (true distances to the bounded pieces; the
+    first of equals), compiled: :func:`graspcore._fit_c.nearest_piece`."""
+    from graspcore import _fit_c
+
+    geo = np.zeros((len(segs), 9))
+    is_arc = np.zeros(len(segs), dtype=np.uint8)
     for k, s in enumerate(segs):
         if isinstance(s, Line):
-            a, ab = s.start, s.end - s.start
-            t = np.clip((pts - a) @ ab / float(ab @ ab), 0.0, 1.0)
-            d = np.hypot(*(a + t[:, None] * ab - pts).T)
+            geo[k, :4] = (*s.start, *(s.end - s.start))
         else:
             assert isinstance(s, Arc)
-            c = np.asarray(s.center)
-            rel = pts - c
-            ang = np.arctan2(rel[:, 1], rel[:, 0])
-            frac = np.remainder((ang - s.theta0) * np.sign(s.dtheta), 2 * math.pi) / abs(s.dtheta)
-            on = frac <= 1.0
-            d_ends = np.minimum(np.hypot(*(pts - s.start).T), np.hypot(*(pts - s.end).T))
-            d = np.where(on, np.abs(np.hypot(*rel.T) - s.radius), d_ends)
-        closer = d < best
-        best[closer] = d[closer]
-        which[closer] = k
-    return which
+            is_arc[k] = 1
+            geo[k] = (*s.center, s.radius, s.theta0, s.dtheta, *s.start, *s.end)
+    return _fit_c.nearest_piece(np.ascontiguousarray(pts, dtype=np.float64), is_arc, geo)
 
 
 def _meet(na: FloatArray, da: float, nb: FloatArray, db: float) -> FloatArray | None:

@@ -184,3 +184,18 @@ def test_unbuilt_spline_fit_is_fit_points() -> None:
     np.testing.assert_array_equal(
         np.asarray(lazy.result().contour.control_points), np.asarray(fit.contour.control_points)
     )
+
+
+def test_nearest_piece_and_path_distances() -> None:
+    path = Path.rounded_polygon([[0.0, 0.0], [3.0, 0.0], [3.0, 2.0], [0.0, 2.0]], [0.4, 0.0, 0.3, 0.2])
+    segs = list(path.segments)
+    rng = np.random.default_rng(5)
+    pts = rng.uniform(-0.5, 3.5, (400, 2))
+    # the definition: distances to every bounded piece, sampled densely (to within the spacing)
+    dense = [s.point(np.linspace(0.0, 1.0, 20001)) for s in segs]
+    each = np.array([np.min(np.hypot(*(q[None] - pts[:, None]).transpose(2, 0, 1)), axis=1) for q in dense])
+    which = refine._nearest_piece(segs, pts)
+    assert np.all(np.take_along_axis(each, which[None], axis=0)[0] <= each.min(axis=0) + 1e-4)
+    from graspcore.outline_fit import _distances
+
+    np.testing.assert_allclose(_distances(path, pts), each.min(axis=0), rtol=0, atol=1e-4)  # sampling: 1.5e-4 apart
