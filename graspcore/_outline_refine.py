@@ -54,27 +54,20 @@ def _angle_between(a: FloatArray, b: FloatArray) -> float:
 
 
 def _nearest_piece(segs: list[Segment], pts: FloatArray) -> np.ndarray:
-    """Index of the segment nearest to each sample (true distances to the bounded pieces)."""
-    best = np.full(pts.shape[0], np.inf)
-    which = np.zeros(pts.shape[0], dtype=np.intp)
+    """Index of the segment nearest to each sample (true distances to the bounded pieces; the
+    first of equals), compiled: :func:`graspcore._fit_c.nearest_piece`."""
+    from graspcore import _fit_c
+
+    geo = np.zeros((len(segs), 9))
+    is_arc = np.zeros(len(segs), dtype=np.uint8)
     for k, s in enumerate(segs):
         if isinstance(s, Line):
-            a, ab = s.start, s.end - s.start
-            t = np.clip((pts - a) @ ab / float(ab @ ab), 0.0, 1.0)
-            d = np.hypot(*(a + t[:, None] * ab - pts).T)
+            geo[k, :4] = (*s.start, *(s.end - s.start))
         else:
             assert isinstance(s, Arc)
-            c = np.asarray(s.center)
-            rel = pts - c
-            ang = np.arctan2(rel[:, 1], rel[:, 0])
-            frac = np.remainder((ang - s.theta0) * np.sign(s.dtheta), 2 * math.pi) / abs(s.dtheta)
-            on = frac <= 1.0
-            d_ends = np.minimum(np.hypot(*(pts - s.start).T), np.hypot(*(pts - s.end).T))
-            d = np.where(on, np.abs(np.hypot(*rel.T) - s.radius), d_ends)
-        closer = d < best
-        best[closer] = d[closer]
-        which[closer] = k
-    return which
+            is_arc[k] = 1
+            geo[k] = (*s.center, s.radius, s.theta0, s.dtheta, *s.start, *s.end)
+    return _fit_c.nearest_piece(np.ascontiguousarray(pts, dtype=np.float64), is_arc, geo)
 
 
 def _meet(na: FloatArray, da: float, nb: FloatArray, db: float) -> FloatArray | None:
@@ -181,6 +174,45 @@ class _Model:
             res[idx] = np.hypot(q[:, 0] - c[0], q[:, 1] - c[1]) - r
         return res
 
+    def batch_residuals(
+        self, groups: list[tuple[np.ndarray, FloatArray]], m: int
+    ) -> Callable[[FloatArray], FloatArray]:
+        """:meth:`residuals` of many parameter vectors at once: a function of ``xs`` (b, p)
+        giving (b, m), row for row the same formulas (a forward-difference Jacobian is then
+        one call, not p; compiled: :func:`graspcore._fit_c.fillet_residuals`)."""
+        from graspcore import _fit_c
+
+        n = len(self.segs)
+        pos = {k: i for i, k in enumerate(self.lines)}
+        grp = np.array([self.group_of[k] for k in self.lines], dtype=np.intp)
+        quarter = np.array([self.quarter[k] * math.pi / 2 for k in self.lines])
+        off = np.array([self.offset_index[k] for k in self.lines], dtype=np.intp)
+        l_idx = [groups[k][0] for k in self.lines]
+        l_of = np.concatenate(
+            [np.full(ix.size, i, dtype=np.intp) for i, ix in enumerate(l_idx)] or [np.zeros(0, np.intp)]
+        )
+        l_rows = np.concatenate(l_idx or [np.zeros(0, np.intp)]).astype(np.intp)
+        l_q = np.concatenate([groups[k][1] for k in self.lines] or [np.zeros((0, 2))])
+        arcs = list(self.arc_index)
+        a_prev = np.array([pos[(k - 1) % n] for k in arcs], dtype=np.intp)
+        a_next = np.array([pos[(k + 1) % n] for k in arcs], dtype=np.intp)
+        a_par = np.array([self.arc_index[k] for k in arcs], dtype=np.intp)
+        a_sgn = np.array([1.0 if self.segs[k].dtheta > 0 else -1.0 for k in arcs])  # type: ignore[union-attr]
+        a_anti = np.array([self.antiparallel[k] for k in arcs], dtype=np.bool_)
+        a_idx = [groups[k][0] for k in arcs]
+        a_of = np.concatenate(
+            [np.full(ix.size, i, dtype=np.intp) for i, ix in enumerate(a_idx)] or [np.zeros(0, np.intp)]
+        )
+        a_rows = np.concatenate(a_idx or [np.zeros(0, np.intp)]).astype(np.intp)
+        a_q = np.concatenate([groups[k][1] for k in arcs] or [np.zeros((0, 2))])
+        args = (grp, quarter, off, l_of, l_rows, np.ascontiguousarray(l_q, dtype=np.float64), a_prev, a_next, a_par)
+        arc_args = (a_sgn, a_anti.view(np.uint8), a_of, a_rows, np.ascontiguousarray(a_q, dtype=np.float64), m)
+
+        def fun(xs: FloatArray) -> FloatArray:
+            return _fit_c.fillet_residuals(np.ascontiguousarray(xs, dtype=np.float64), *args, *arc_args)
+
+        return fun
+
     def build(self, x: FloatArray) -> list[Segment] | None:
         """The path of parameters ``x``, or None if a piece would reverse or turn inside out."""
         n = len(self.segs)
@@ -229,24 +261,25 @@ class _Model:
 def _levenberg_marquardt(
     fun: Callable[[FloatArray], FloatArray], x0: FloatArray, size: float, n_angles: int, iters: int = 30
 ) -> tuple[FloatArray, float]:
-    """Minimise ``|fun(x)|²`` from ``x0``: Levenberg-Marquardt with a forward-difference
+    """Minimise ``|f(x)|²`` from ``x0``: Levenberg-Marquardt with a forward-difference
     Jacobian (the first ``n_angles`` parameters are radians, the others lengths of the order of
-    ``size``); returns the best point and its cost. A few parameters and a smooth residual: it
-    converges in a handful of steps, without loading scipy.optimize (a second per process)."""
+    ``size``); ``fun`` evaluates f at each row of a (b, p) array (all p perturbed points of the
+    Jacobian in one call). Returns the best point and its cost. A few parameters and a smooth
+    residual: it converges in a handful of steps, without loading scipy.optimize (a second per
+    process)."""
+    from graspcore import _fit_c
+
     x = np.array(x0, dtype=np.float64)
-    r = fun(x)
+    r = fun(x[None])[0]
     cost = float(r @ r)
     step = np.concatenate([np.full(n_angles, 1e-7), np.full(x.size - n_angles, 1e-7 * size)])
     lam = 1e-3
     for _ in range(iters):
-        jac = np.empty((r.size, x.size))
-        for j in range(x.size):
-            e = x.copy()
-            e[j] += step[j]
-            jac[:, j] = (fun(e) - r) / step[j]
-        # einsum, not BLAS: threaded GEMM of a tall thin matrix is slow on a loaded machine
-        jtj = np.einsum("ij,ik->jk", jac, jac)
-        g = np.einsum("ij,i->j", jac, r)
+        # column j: (f(x + step_j e_j) - f(x)) / step_j, every column from one batch
+        jac = np.ascontiguousarray(((fun(x[None] + np.diag(step)) - r[None]) / step[:, None]).T)
+        # not BLAS (threaded GEMM of a tall thin matrix is slow on a loaded machine): a
+        # sample's row has its piece's few parameters only, their products are all there is
+        jtj, g = _fit_c.normal_equations(jac, r)
         improved = done = False
         while lam < 1e8:
             try:
@@ -255,7 +288,7 @@ def _levenberg_marquardt(
                 lam *= 10.0
                 continue
             xn = x + dx
-            rn = fun(xn)
+            rn = fun(xn[None])[0]
             cn = float(rn @ rn)
             if cn < cost:
                 done = cost - cn <= 1e-10 * cost
@@ -307,7 +340,7 @@ def refine_lines_arcs(path: Path, pts: FloatArray) -> Path | None:
     m = pts.shape[0]
     r0 = model.residuals(model.x0, groups, m)
     cost0 = float(r0 @ r0)
-    x, cost = _levenberg_marquardt(lambda v: model.residuals(v, groups, m), model.x0, path.size, model.n_groups)
+    x, cost = _levenberg_marquardt(model.batch_residuals(groups, m), model.x0, path.size, model.n_groups)
     if not cost < cost0:
         return None
     built = model.build(x)

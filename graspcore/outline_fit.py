@@ -186,11 +186,12 @@ def _check_polygon(pts: FloatArray) -> bool:
     if not 1e-9 < size < 1e9:
         raise ContourError(f"the outline's size {size:.3g} m is outside the supported range 1e-9 .. 1e9 m")
     area = 0.5 * float(np.sum(pts[:, 0] * np.roll(pts[:, 1], -1) - np.roll(pts[:, 0], -1) * pts[:, 1]))
-    ring = shapely.LinearRing(pts)
-    spread = np.linalg.svd(pts - pts.mean(axis=0), compute_uv=False)
-    if abs(area) <= 1e-10 * size * size and spread[1] <= 1e-6 * spread[0]:
-        raise ContourError("the outline encloses no area (collinear points)")
-    if not shapely.is_simple(ring):
+    if abs(area) <= 1e-10 * size * size:  # (the spread only decides the message's wording)
+        spread = np.linalg.svd(pts - pts.mean(axis=0), compute_uv=False)
+        if spread[1] <= 1e-6 * spread[0]:
+            raise ContourError("the outline encloses no area (collinear points)")
+    # a closed line string is simple exactly when the ring is, and is built faster
+    if not shapely.is_simple(shapely.linestrings(np.vstack([pts, pts[:1]]))):
         from graspcore.contour import _first_crossing
 
         where = _first_crossing(pts)
@@ -218,7 +219,9 @@ def _report(path: Path, pts: FloatArray, tol: float, clockwise: bool) -> Outline
 
 def _distances(path: Path, pts: FloatArray) -> FloatArray:
     """Distance of each sample to the path: exact to lines and arcs, to a polyline of 64
-    points per Bézier."""
+    points per Bézier (compiled: :func:`graspcore._fit_c.path_distances`)."""
+    from graspcore import _fit_c
+
     a_list: list[FloatArray] = []
     b_list: list[FloatArray] = []
     arcs = [s for s in path.segments if isinstance(s, Arc)]
@@ -232,33 +235,21 @@ def _distances(path: Path, pts: FloatArray) -> FloatArray:
             b_list.append(poly[1:])
     a = np.vstack(a_list) if a_list else np.zeros((0, 2))
     ab = (np.vstack(b_list) if b_list else np.zeros((0, 2))) - a
-    den = np.einsum("ij,ij->i", ab, ab)
-    den = np.where(den > 0, den, 1.0)
     centre = np.array([s.center for s in arcs]).reshape(-1, 2)
     radius = np.array([s.radius for s in arcs])
     th0 = np.array([s.theta0 for s in arcs])
     sweep = np.array([s.dtheta for s in arcs])
     ends = np.concatenate([np.array([s.start for s in arcs]), np.array([s.end for s in arcs])]).reshape(-1, 2)
-    best = np.full(pts.shape[0], np.inf)
-    chunk = max(1, 2_000_000 // max(a.shape[0] + 3 * len(arcs), 1))
-    for k in range(0, pts.shape[0], chunk):
-        p = pts[k : k + chunk]
-        d = np.full(p.shape[0], np.inf)
-        if a.shape[0]:
-            rel = p[:, None, :] - a[None]
-            t = np.clip(np.einsum("ijk,jk->ij", rel, ab) / den[None], 0.0, 1.0)
-            q = rel - t[..., None] * ab[None]
-            d = np.min(np.hypot(q[..., 0], q[..., 1]), axis=1)
-        if arcs:
-            rx, ry = p[:, None, 0] - centre[None, :, 0], p[:, None, 1] - centre[None, :, 1]
-            # on the arc's angular range the distance is | |p - c| - r |, else to its nearer end
-            frac = np.remainder((np.arctan2(ry, rx) - th0[None]) * np.sign(sweep)[None], 2 * math.pi)
-            on = frac <= np.abs(sweep)[None]
-            radial = np.where(on, np.abs(np.hypot(rx, ry) - radius[None]), np.inf)
-            to_ends = np.hypot(p[:, None, 0] - ends[None, :, 0], p[:, None, 1] - ends[None, :, 1])
-            d = np.minimum(d, np.minimum(np.min(radial, axis=1), np.min(to_ends, axis=1)))
-        best[k : k + chunk] = d
-    return best
+    return _fit_c.path_distances(
+        np.ascontiguousarray(pts, dtype=np.float64),
+        np.ascontiguousarray(a, dtype=np.float64),
+        np.ascontiguousarray(ab, dtype=np.float64),
+        np.ascontiguousarray(centre, dtype=np.float64),
+        np.ascontiguousarray(radius, dtype=np.float64),
+        np.ascontiguousarray(th0, dtype=np.float64),
+        np.ascontiguousarray(sweep, dtype=np.float64),
+        np.ascontiguousarray(ends, dtype=np.float64),
+    )
 
 
 # ===================================================================== the fit
@@ -694,59 +685,26 @@ def _fillet(a: tuple[FloatArray, FloatArray, float], b: tuple[FloatArray, FloatA
 
 
 def _primitive(part: FloatArray, tol: float, single: bool) -> Segment | None:
-    """A line or an arc from ``part[0]`` to ``part[-1]`` within ``tol`` of every point, or None."""
+    """A line or an arc from ``part[0]`` to ``part[-1]`` within ``tol`` of every point, or None.
+
+    In order: the chord, if every sample is within ``tol`` of it (or ``single`` and only the
+    two ends); the chord too if the samples' total-least-squares line is within ``tol`` (the
+    end samples carry noise: the exact joins put a line's ends on its neighbours); else the
+    circle through both ends whose centre on the chord's bisector fits the samples in least
+    squares (``2 y h = x² + y² - (c/2)²`` in the chord's frame), if within ``tol`` of every
+    sample, not flatter than 1e3 chords in radius, and passing through them (9 probes along
+    it within ``tol`` plus the largest sample gap). Compiled (:func:`graspcore._fit_c.primitive`).
+    """
+    from graspcore import _fit_c
+
+    got = _fit_c.primitive(np.ascontiguousarray(part, dtype=np.float64), float(tol), bool(single))
+    if not got:
+        return None
     a, b = part[0], part[-1]
-    ab = b - a
-    length = math.hypot(*ab)
-    if length == 0:
-        return None
-    nrm = np.array([-ab[1], ab[0]]) / length
-    dev = (part - a) @ nrm
-    if float(np.max(np.abs(dev))) <= tol or (single and part.shape[0] <= 2):
+    if got[0] == 0:
         return Line((float(a[0]), float(a[1])), (float(b[0]), float(b[1])))
-    if part.shape[0] < 4:
-        return None
-    # the end samples carry noise too: a line through the samples' mean (total least squares;
-    # the exact joins put its ends on the neighbours) is a line where the data say so
-    mean = part.mean(axis=0)
-    _, _, vt = np.linalg.svd(part - mean, full_matrices=False)
-    if float(np.max(np.abs((part - mean) @ vt[1]))) <= tol:
-        return Line((float(a[0]), float(a[1])), (float(b[0]), float(b[1])))
-    # circles through a and b: centre on the chord's bisector, c = mid + h nrm; least squares in h
-    mid = 0.5 * (a + b)
-    q = part - mid
-    half = 0.5 * length
-    x = q @ (ab / length)
-    y = q @ nrm
-    # |p - c|² = r² with r² = half² + h²: x² + (y - h)² = half² + h²  =>  2 y h = x² + y² - half²
-    w = 2.0 * y
-    den = float(w @ w)
-    if den == 0:
-        return None
-    h = float(w @ (x * x + y * y - half * half)) / den
-    r = math.hypot(half, h)
-    if r > 1e3 * length:
-        return None
-    centre = mid + h * nrm
-    err = np.abs(np.hypot(*(part - centre).T) - r)
-    if float(np.max(err)) > tol:
-        return None
-    th0 = math.atan2(a[1] - centre[1], a[0] - centre[0])
-    th1 = math.atan2(b[1] - centre[1], b[0] - centre[0])
-    # the sweep's sense: the samples bulge to the side opposite the centre
-    # a CCW path's convex arc bulges to the right of its chord and runs CCW about its centre
-    ccw = float(np.mean(y)) < 0
-    sweep = (th1 - th0) % (2 * math.pi)
-    if not ccw:
-        sweep -= 2 * math.pi
-    # the arc must pass through the samples: check its middle against the run's middle sample
-    arc = Arc((float(centre[0]), float(centre[1])), r, th0, sweep)
-    probe = arc.point(np.linspace(0, 1, 9))
-    far = np.min(np.hypot(*(probe[:, None, :] - part[None]).transpose(2, 0, 1)), axis=1)
-    spacing = float(np.max(np.hypot(*np.diff(part, axis=0).T)))
-    if float(np.max(far)) > tol + spacing:
-        return None
-    return arc
+    _, cx, cy, r, th0, sweep = got
+    return Arc((cx, cy), r, th0, sweep)
 
 
 def _circle_fit(pts: FloatArray) -> tuple[float, float, float, float] | None:
@@ -790,25 +748,12 @@ def _closed_dp(pts: FloatArray, tol: float) -> np.ndarray:
 
 
 def _dp(pts: FloatArray, order: list[int], tol: float) -> list[int]:
-    keep = [False] * len(order)
-    keep[0] = keep[-1] = True
-    stack = [(0, len(order) - 1)]
-    sub = pts[order]
-    while stack:
-        i, j = stack.pop()
-        if j <= i + 1:
-            continue
-        a, b = sub[i], sub[j]
-        ab = b - a
-        length = math.hypot(*ab)
-        seg = sub[i + 1 : j]
-        d = np.hypot(*(seg - a).T) if length == 0 else np.abs((seg - a) @ np.array([-ab[1], ab[0]]) / length)
-        k = int(np.argmax(d))
-        if d[k] > tol:
-            keep[i + 1 + k] = True
-            stack.append((i, i + 1 + k))
-            stack.append((i + 1 + k, j))
-    return [order[i] for i in range(len(order)) if keep[i]]
+    """Douglas-Peucker of the samples ``pts[order]`` (an open run): the kept indices of
+    ``order``, its ends included (compiled: :func:`graspcore._fit_c.douglas_peucker`)."""
+    from graspcore import _fit_c
+
+    keep = _fit_c.douglas_peucker(np.ascontiguousarray(pts[order], dtype=np.float64), float(tol))
+    return [order[i] for i in np.flatnonzero(keep).tolist()]
 
 
 # ===================================================================== Béziers
