@@ -23,25 +23,16 @@ NaN follow IEEE (no fast-math).
 import numpy as np
 
 cimport numpy as cnp
+
+from graspcore._geometry cimport np_mod
 from libc.math cimport INFINITY, atan2, copysign, cos, fabs, floor, fmod, hypot, sin, sqrt
 
 cnp.import_array()
 
 
-cdef inline double pymod(double a, double b) noexcept nogil:
-    """numpy's float ``mod`` (Python's sign convention: the result has the sign of b)."""
-    cdef double r = fmod(a, b)
-    if r != 0.0:
-        if (r < 0.0) != (b < 0.0):
-            r += b
-    else:
-        r = copysign(0.0, b)
-    return r
-
-
 cdef inline Py_ssize_t segment_of(double u, Py_ssize_t n, double* t) noexcept nogil:
     """Segment index and local parameter of global parameter ``u`` (taken mod 1)."""
-    cdef double x = (u if 0.0 <= u < 1.0 else pymod(u, 1.0)) * n
+    cdef double x = (u if 0.0 <= u < 1.0 else np_mod(u, 1.0)) * n
     cdef double fj = floor(x)
     cdef Py_ssize_t j = <Py_ssize_t>fj
     if j > n - 1:
@@ -349,7 +340,7 @@ def project(const double[:, ::1] ctrl, const double[:, ::1] mat, const double[:,
                 uu = uu + step
                 if fabs(step) < 1e-14:
                     break
-            out[i] = pymod(uu, 1.0)
+            out[i] = np_mod(uu, 1.0)
     return out_arr
 
 
@@ -498,7 +489,7 @@ def primitive(const double[:, ::1] part, double tol, bint single):
     th0 = atan2(ay - cy, ax - cx)
     th1 = atan2(by - cy, bx - cx)
     # a CCW path's convex arc bulges to the right of its chord and runs CCW about its centre
-    sweep = pymod(th1 - th0, two_pi)
+    sweep = np_mod(th1 - th0, two_pi)
     if not ysum / m < 0:
         sweep -= two_pi
     # the arc must pass through the samples: 9 probes along it against the samples
@@ -717,7 +708,7 @@ def path_distances(
                 rx = px - centre[s, 0]
                 ry = py - centre[s, 1]
                 sg = 1.0 if sweep[s] > 0 else (-1.0 if sweep[s] < 0 else 0.0)
-                frac = pymod((atan2(ry, rx) - th0[s]) * sg, two_pi)
+                frac = np_mod((atan2(ry, rx) - th0[s]) * sg, two_pi)
                 if frac <= fabs(sweep[s]):
                     d = fabs(hypot(rx, ry) - radius[s])
                     if d < best:
@@ -755,7 +746,7 @@ def nearest_piece(
                     rx = px - geo[k, 0]
                     ry = py - geo[k, 1]
                     sg = 1.0 if geo[k, 4] > 0 else (-1.0 if geo[k, 4] < 0 else 0.0)
-                    frac = pymod((atan2(ry, rx) - geo[k, 3]) * sg, two_pi) / fabs(geo[k, 4])
+                    frac = np_mod((atan2(ry, rx) - geo[k, 3]) * sg, two_pi) / fabs(geo[k, 4])
                     if frac <= 1.0:
                         d = fabs(hypot(rx, ry) - geo[k, 2])
                     else:

@@ -8,7 +8,7 @@
 Division follows IEEE (inf or nan, never an exception): the modules compile with cdivision.
 """
 
-from libc.math cimport cos, fabs, floor, fmod, sin, sqrt, INFINITY
+from libc.math cimport copysign, cos, fabs, floor, fmod, sin, sqrt, INFINITY
 
 
 cdef struct Table:
@@ -292,12 +292,13 @@ cdef inline Py_ssize_t search_right(const double* a, Py_ssize_t n, double x) noe
 
 
 cdef inline double np_mod(double a, double b) noexcept nogil:
-    """``np.mod(a, b)`` for b > 0: numpy's divmod (fmod, then the divisor's sign; +0 for a zero),
-    so a compiled loop reduces parameters and arc lengths to the floats numpy does."""
+    """``np.mod(a, b)`` of floats: numpy's divmod (fmod, then the divisor's sign; a zero takes
+    the divisor's sign), so a compiled loop reduces parameters, angles and arc lengths to the
+    floats numpy does."""
     cdef double r = fmod(a, b)
     if r != 0.0:
-        if r < 0.0:
+        if (r < 0.0) != (b < 0.0):
             r += b
     else:
-        r = 0.0
+        r = copysign(0.0, b)
     return r

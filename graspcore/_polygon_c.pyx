@@ -10,6 +10,8 @@ are bit for bit the same; the loop over the k² pairs of sides runs without the 
 import numpy as np
 
 cimport numpy as cnp
+
+from graspcore._geometry cimport np_mod
 from libc.math cimport fabs, hypot, isfinite, NAN
 from libcpp.vector cimport vector
 
@@ -273,20 +275,9 @@ def py_hypot(double a, double b):
     return pyhypot(a, b)
 
 
-cdef inline double pymod(double x, double w) noexcept nogil:
-    """Python's float x % w (the result takes w's sign)."""
-    cdef double r = fmod(x, w)
-    if r != 0.0:
-        if (w < 0.0) != (r < 0.0):
-            r += w
-    else:
-        r = copysign(0.0, w)
-    return r
-
-
 cdef inline bint in_cone(double nix, double niy, double turn, double dx, double dy) noexcept nogil:
     """families._in_cone: strictly inside a convex corner's normal cone."""
-    cdef double rel = pymod(atan2(dy, dx) - atan2(niy, nix), 2 * M_PI)
+    cdef double rel = np_mod(atan2(dy, dx) - atan2(niy, nix), 2 * M_PI)
     return _ANG_TOL < rel and rel < turn - _ANG_TOL
 
 

@@ -22,22 +22,11 @@ cimport numpy as cnp
 from libcpp.vector cimport vector
 from libc.math cimport INFINITY, NAN, atan2, copysign, fabs, floor, fmod, hypot, log, rint, sqrt
 
-from graspcore._geometry cimport Frame, Table, frame_at, make_table, search_right
+from graspcore._geometry cimport Frame, Table, frame_at, make_table, search_right, np_mod
 
 cnp.import_array()
 
 DEF TWO_PI = 6.283185307179586
-
-
-cdef inline double pymod(double a, double b) noexcept nogil:
-    """numpy's float ``mod`` (Python's sign convention: the result has the sign of b)."""
-    cdef double r = fmod(a, b)
-    if r != 0.0:
-        if (r < 0.0) != (b < 0.0):
-            r += b
-    else:
-        r = copysign(0.0, b)
-    return r
 
 
 cdef inline double clip01(double x) noexcept nogil:
@@ -135,7 +124,7 @@ def support_poly(
             ey = e[i, 1]
             ph = phi[i]
             # the hull vertex whose normal cone holds e, and its neighbours (ties)
-            x = va0 + pymod(ph - va0, TWO_PI)
+            x = va0 + np_mod(ph - va0, TWO_PI)
             lo = 0
             hi = nv
             while lo < hi:  # searchsorted, side "left"
@@ -161,7 +150,7 @@ def support_poly(
                 continue
             # the POLY pieces of e's angular bin: the roots of e·r'(t), the best of each piece,
             # the last of the equal best over the pieces if it beats the vertex
-            b = <Py_ssize_t>floor(pymod(ph, TWO_PI) * (nbins / TWO_PI)) % nb
+            b = <Py_ssize_t>floor(np_mod(ph, TWO_PI) * (nbins / TWO_PI)) % nb
             top = -INFINITY
             widx = -1
             for q in range(poly_bins[b], poly_bins[b + 1]):
@@ -202,7 +191,7 @@ def support_poly(
                 pts[i, 0] = xr
                 pts[i, 1] = yr
         for i in range(k):
-            u[i] = pymod(u[i], 1.0)
+            u[i] = np_mod(u[i], 1.0)
     return h_a, u_a, p_a
 
 
@@ -225,9 +214,9 @@ def strictly_inside(const double[:, ::1] hull, const double[::1] ang, const doub
                 first = i
         a0 = ang[first]
         for i in range(h):  # the angles from the lowest, increasing (the hull is convex)
-            rel[i] = a0 + pymod(ang[(i + first) % h] - a0, TWO_PI)
+            rel[i] = a0 + np_mod(ang[(i + first) % h] - a0, TWO_PI)
         for i in range(k):
-            a = a0 + pymod(q_ang[i] - a0, TWO_PI)
+            a = a0 + np_mod(q_ang[i] - a0, TWO_PI)
             s = search_right(&rel[0], h, a) - 1
             if s < 0:
                 s = 0
@@ -253,7 +242,7 @@ def angle_bins(const double[::1] lo, const double[::1] width, Py_ssize_t bins, d
     cdef Py_ssize_t[::1] first = first_a, count = count_a, starts = starts_a
     with nogil:
         for i in range(n):
-            first[i] = <Py_ssize_t>floor(pymod(lo[i] - slack, TWO_PI) / step)
+            first[i] = <Py_ssize_t>floor(np_mod(lo[i] - slack, TWO_PI) / step)
             c = <Py_ssize_t>floor((width[i] + 2 * slack) / step) + 2
             count[i] = c if c < bins else bins
             total += count[i]
@@ -282,7 +271,7 @@ def angle_bins(const double[::1] lo, const double[::1] width, Py_ssize_t bins, d
 cdef inline void tangent_logk(Table tb, double u, double k_ref, double* tx, double* ty, double* lk) noexcept nogil:
     """Unit tangent and log(|κ| + k_ref) at u (``analysis._tangents_curvature``: u taken mod 1
     there and again by ``Contour.frame``)."""
-    cdef Frame f = frame_at(tb, pymod(pymod(u, 1.0), 1.0))
+    cdef Frame f = frame_at(tb, np_mod(np_mod(u, 1.0), 1.0))
     tx[0] = f.tx
     ty[0] = f.ty
     lk[0] = log(fabs(f.kappa) + k_ref)
@@ -373,7 +362,7 @@ def split_intervals(const double[:, ::1] pieces, const double[::1] pts, double k
 
 # ---------------------------------------------------------------------------- knot-side starts
 cdef inline double torus_gap(double a, double b) noexcept nogil:
-    cdef double d = pymod(a - b, 1.0)
+    cdef double d = np_mod(a - b, 1.0)
     return d if d < 1.0 - d else 1.0 - d
 
 
@@ -382,7 +371,7 @@ cdef inline bint knot_across(const double[::1] nodes, Py_ssize_t m, double u, do
     """Whether the grid cell of u holds a knot j / m strictly inside, and the twin start on
     the knot's other side, ``knot_side`` from it (``seeds._knot_side_starts.across``)."""
     cdef Py_ssize_t nn = nodes.shape[0], cell
-    cdef double uu = pymod(u, 1.0), lo, hi, knot, side
+    cdef double uu = np_mod(u, 1.0), lo, hi, knot, side
     cell = search_right(&nodes[0], nn, uu) - 1
     if cell < 0:
         cell += nn
@@ -392,7 +381,7 @@ cdef inline bint knot_across(const double[::1] nodes, Py_ssize_t m, double u, do
         uu = uu + 1.0
     knot = rint(uu * m) / m
     side = -1.0 if uu >= knot else 1.0
-    twin[0] = pymod(knot + side * knot_side, 1.0)
+    twin[0] = np_mod(knot + side * knot_side, 1.0)
     return knot > lo and knot < hi
 
 
