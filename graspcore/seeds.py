@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from graspcore import _kernels, _smooth_c
+from graspcore import _kernels, _seed_polish, _smooth_c
 from graspcore._kernels import FieldId, SystemId
 from graspcore._types import FloatArray
 from graspcore.contour import Contour
@@ -223,6 +223,8 @@ def find_seeds_with_notes(
         if exclude is not None:
             ok &= ~exclude(typ, u1, u2)
         lo, hi, r = _dedupe(*_collapse_repeats(u1[ok], u2[ok], res[ok]))
+        if _exactly_mirrored(contour):
+            lo, hi, r = _polish_singular(contour, typ, lo, hi, r)
         roots = [(typ, x, y, z) for x, y, z in zip(lo.tolist(), hi.tolist(), r.tolist(), strict=True)]
         ratio = _isolation(contour, typ, lo, hi)
         if len(roots) > MAX_ROOTS_PER_TYPE:
@@ -231,6 +233,58 @@ def find_seeds_with_notes(
         found.extend(roots)
         isolation.extend(float(q) for q in ratio)
     return _make_seeds(contour, found, mu_static, [q > ISOLATED for q in isolation]), tuple(notes)
+
+
+# roots whose Jacobian has σ_min / σ_max below this are polished (:mod:`graspcore._seed_polish`)
+POLISH_BELOW = 1e-3
+
+
+def _exactly_mirrored(contour: Contour) -> bool:
+    """The contour is a B-spline with an exact mirror symmetry of its control points (in
+    rationals), where the 2s roots on the mirror line are singular by construction."""
+    if contour.is_piecewise:
+        return False
+    memo = contour.memo
+    if "exactly_mirrored" not in memo:
+        from graspcore.certify.mirror import exact_mirror_lines  # flint: only for B-splines
+
+        memo["exactly_mirrored"] = bool(exact_mirror_lines(contour))
+    return bool(memo["exactly_mirrored"])
+
+
+def _polish_singular(
+    contour: Contour, typ: str, lo: FloatArray, hi: FloatArray, res: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Roots at a singular Jacobian moved to the critical point of a field whose gradient
+    vanishes there (a crossing of two branches of its zero set, as on a mirror line), where
+    that point satisfies the system at least as well; then de-duplicated again (two starts
+    that stalled on either side of one such root are one seed). Other roots are untouched."""
+    if lo.size == 0 or lo.size > MAX_ROOTS_PER_TYPE:
+        return lo, hi, res
+    singular = np.flatnonzero(_isolation(contour, typ, lo, hi) < POLISH_BELOW)
+    if singular.size == 0:
+        return lo, hi, res
+    lo, hi, res = lo.copy(), hi.copy(), res.copy()
+    moved = False
+    for i in singular.tolist():
+        best: tuple[float, float, float] | None = None
+        for row in (0, 1):
+            got = _seed_polish.polish(contour, typ, float(lo[i]), float(hi[i]), row)
+            if got is None:
+                continue
+            r = _residuals(contour, typ, np.array([got[0]]), np.array([got[1]]))[0]
+            if r <= res[i] and (best is None or r < best[2]):
+                best = (got[0], got[1], float(r))
+        if best is not None:
+            lo[i], hi[i], res[i] = best
+            moved = True
+    return _dedupe(lo, hi, res) if moved else (lo, hi, res)
+
+
+def _residuals(contour: Contour, typ: str, u1: FloatArray, u2: FloatArray) -> FloatArray:
+    """max |equation| of seed system ``typ`` at (u1, u2) (the fields Newton zeroes), shape (m,)."""
+    f, g = SEED_SYSTEMS[typ](fields_at(contour, u1, u2))
+    return np.maximum(np.abs(f), np.abs(g))
 
 
 def _keep_isolated(

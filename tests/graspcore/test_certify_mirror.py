@@ -149,11 +149,11 @@ def test_the_verifier_reproves_the_lemma_and_rejects_a_box_moved_along_the_line(
     s[1] = [x - 3e-8 * big_l for x in s[1]]
     rep = verify(tampered)
     assert any(p.startswith(f"type 2s box s = {s}") and "Krawczyk" in p for p in rep.problems)
-    # the untampered certificate: every unique box re-proved, the torus covered; what is left
-    # is the width of the boxes stretched to hold the analysis' seeds, ~3.5e-6 spans off the line
+    # the untampered certificate: every unique box re-proved, the torus covered, and every box
+    # narrow (the analysis' seeds at the branch points, polished, sit on their roots)
     rep = verify(data)
     assert rep.unique_checked == 18
-    assert rep.problems and all("wider than 1e-9 of the perimeter" in p for p in rep.problems)
+    assert rep.problems == []
 
 
 def test_an_unknown_box_at_a_knot_point_of_the_line_says_why_the_lemma_does_not_apply() -> None:
@@ -204,21 +204,28 @@ def test_wedge_2s_has_no_unknown_box_and_its_knot_root_holds_the_seed_there() ->
 
 
 def test_the_region_about_the_screwdriver_branch_point_shows_two_seeds_are_no_roots() -> None:
-    """The screwdriver's branch point on g1 + g2 = 48 (the analysis' seed 16) is the one root
-    of the region |τ - τ0| <= 1e-3, |ν| <= 1e-3; the seeds 17 and 18, ν = ∓1.1e-4 off the line
-    inside it, are not roots (f1 and G are small there but proven non-zero)."""
+    """The screwdriver's branch point on g1 + g2 = 48 is the one root of the region
+    |τ - τ0| <= 1e-3, |ν| <= 1e-3. The analysis used to report two more 2s seeds there, ν = ∓1.1e-4
+    off the line, where f1 and G are small but proven non-zero (not roots: Newton stalled at a
+    singular root); polished, they fall on the branch point and are merged: the analysis now
+    reports one seed in the region, on the root to 1e-12 spans."""
     c = load_contour(SAMPLES / "screwdriver.json")
     a = analyze(c)
     balls = SplineBalls(np.asarray(c.control_points).tolist(), c.degree)
-    g = [np.asarray(a.seeds[i].grasp.u) * 48 for i in (16, 17, 18)]
-    assert all(sd.type == "2s" for sd in (a.seeds[16], a.seeds[17], a.seeds[18]))
-    tau = (g[0][0] - g[0][1]) / 2
+    root_p = 22.997183398089
+    tau = (root_p - (48.0 - root_p)) / 2
     reg = MirrorLemma(balls, [0.0]).prove(48.0, tau - 1e-3, tau + 1e-3, 1e-3)
     assert reg is not None and reg.p_lo is not None and reg.p_hi is not None
-    assert reg.p_lo == pytest.approx(22.997183398089, abs=1e-11) and reg.p_hi - reg.p_lo <= 1e-13
-    for p, q in g[1:]:
+    assert reg.p_lo == pytest.approx(root_p, abs=1e-11) and reg.p_hi - reg.p_lo <= 1e-13
+    # the two former seeds (u of the analysis before the polish, times 48)
+    former = [(0.4791057209839566 * 48, 0.5208897460429988 * 48), (0.4791103232745297 * 48, 0.5208943483341079 * 48)]
+    for p, q in former:
         assert abs((p + q - 48) / 2) == pytest.approx(1.1e-4, rel=0.05)
         assert reg.covers((p, p, q, q))
         f1, crit = system("2s", balls.jets(p, p, 3), balls.jets(q, q, 3))
         assert not f1.contains(0) and not crit.contains(0)
         assert abs(float(f1.mid())) < 1e-21 and abs(float(crit.mid())) < 1e-24
+    inside = [sd for sd in a.seeds if sd.type == "2s" and reg.covers(tuple(np.repeat(np.asarray(sd.grasp.u) * 48, 2)))]
+    assert len(inside) == 1
+    p, q = np.asarray(inside[0].grasp.u) * 48
+    assert reg.p_lo - 1e-12 <= p <= reg.p_hi + 1e-12 and abs(p + q - 48.0) <= 1e-12

@@ -1,0 +1,108 @@
+"""Polishing seeds at singular roots, where one combination of the equations has a critical
+point (MATH.md, "Seeds and other extrema of S", "Singular roots").
+
+At a 2s root on the mirror line of a mirror-symmetric contour two branches of the symmetric
+set cross, so the gradient of the symmetric field f1 vanishes there and the 2-D Jacobian is
+singular. Newton on (f1, f2) then converges only linearly (the error halves per step) and its
+residual test stops it early: |f1| falls with the square of the distance, so a point 1e-6 of
+the perimeter off the root already passes it. The remedy used here is generic: with w the
+left singular vector of J for σ_min, the root x* is a critical point of φ = wᵀF (∇φ = wᵀJ = 0
+there when a row of J vanishes, as at a crossing), and a non-degenerate one (two branches
+crossing transversally), so Newton on ∇φ = 0 converges quadratically, and its fixed point
+is fixed by the gradient (known to rounding) rather than by |f1| (known only to its square).
+A polished point is kept only when it satisfies the system at least as well as the start and
+stays within the start's convergence radius; else (a fold, where no row vanishes and ∇φ = 0
+is no root) the start is kept.
+
+The fields are the polynomial forms of :mod:`graspcore.certify.systems` in u, with first
+derivatives by forward-mode duals on the contour's own jets (no difference step); the
+Hessian of φ is a central difference of the exact gradient.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from graspcore._types import FloatArray
+from graspcore.certify.systems import system
+from graspcore.contour import Contour
+
+ITERATIONS = 30
+STEP_TOL = 1e-15  # in u: a step this small ends the polish (a few ulps of u)
+HESS_STEP = 1e-7  # in u: the central difference of the exact gradient
+RADIUS = 1e-4  # in u: a polished point farther than this from its start is not its root
+
+
+class _Dual:
+    """A float with its two partial derivatives, in (u1, u2)."""
+
+    __slots__ = ("a", "b", "v")
+
+    def __init__(self, v: float, a: float, b: float) -> None:
+        self.v, self.a, self.b = v, a, b
+
+    def __add__(self, o: _Dual) -> _Dual:
+        return _Dual(self.v + o.v, self.a + o.a, self.b + o.b)
+
+    def __sub__(self, o: _Dual) -> _Dual:
+        return _Dual(self.v - o.v, self.a - o.a, self.b - o.b)
+
+    def __neg__(self) -> _Dual:
+        return _Dual(-self.v, -self.a, -self.b)
+
+    def __mul__(self, o: _Dual) -> _Dual:
+        return _Dual(self.v * o.v, self.a * o.v + self.v * o.a, self.b * o.v + self.v * o.b)
+
+
+def _jets(contour: Contour, u: float, first: bool) -> list[tuple[Any, Any]]:
+    """r, r', r'' of one finger at ``u`` as duals (derivatives in u, r''' for the last)."""
+    d = contour.derivatives(np.array([u % 1.0]), order=3)
+    out = []
+    for o in range(3):
+        nxt = d[o + 1][0]
+        vec = []
+        for c in range(2):
+            da = float(nxt[c]) if first else 0.0
+            db = 0.0 if first else float(nxt[c])
+            vec.append(_Dual(float(d[o][0][c]), da, db))
+        out.append((vec[0], vec[1]))
+    return out
+
+
+def system_and_jacobian(contour: Contour, typ: str, u1: float, u2: float) -> tuple[FloatArray, FloatArray]:
+    """The polynomial fields F (2,) of seed system ``typ`` at (u1, u2) and their exact
+    Jacobian J (2, 2) in (u1, u2) (rows: fields)."""
+    f = system(typ, _jets(contour, u1, True), _jets(contour, u2, False))
+    return np.array([f[0].v, f[1].v]), np.array([[f[0].a, f[0].b], [f[1].a, f[1].b]])
+
+
+def _gradient(contour: Contour, typ: str, x: FloatArray, row: int) -> FloatArray:
+    return system_and_jacobian(contour, typ, float(x[0]), float(x[1]))[1][row]
+
+
+def polish(contour: Contour, typ: str, u1: float, u2: float, row: int) -> tuple[float, float] | None:
+    """Newton on ∇f_row = 0 from (u1, u2); the point, or None when it did not converge within
+    :data:`RADIUS` of the start."""
+    x0 = np.array([u1, u2], dtype=np.float64)
+    x = x0.copy()
+    for _ in range(ITERATIONS):
+        g = _gradient(contour, typ, x, row)
+        hess = np.empty((2, 2))
+        for k in range(2):
+            e = np.zeros(2)
+            e[k] = HESS_STEP
+            hess[:, k] = (_gradient(contour, typ, x + e, row) - _gradient(contour, typ, x - e, row)) / (2 * HESS_STEP)
+        try:
+            step = np.linalg.solve(0.5 * (hess + hess.T), -g)
+        except np.linalg.LinAlgError:
+            return None
+        if not np.all(np.isfinite(step)):
+            return None
+        x = x + step
+        if np.max(np.abs(x - x0)) > RADIUS:
+            return None
+        if np.max(np.abs(step)) < STEP_TOL:
+            return float(x[0]), float(x[1])
+    return None
