@@ -106,3 +106,82 @@ def polish(contour: Contour, typ: str, u1: float, u2: float, row: int) -> tuple[
         if np.max(np.abs(step)) < STEP_TOL:
             return float(x[0]), float(x[1])
     return None
+
+
+LINE_REACH = 1e-4  # spans: a seed this close to a mirror line is looked for on it
+LINE_BRACKET = 1e-10  # spans: the first half-width searched along the line for a sign change
+LINE_TOL = 1e-14  # spans: the sign change is bisected to this
+
+
+class MirrorLine:
+    """The 2s roots on the exact mirror lines g1 + g2 = c (mod n) of a B-spline, found in 1-D.
+
+    On such a line f1 vanishes identically and the roots of the 2s system are the zeros of the
+    critical polynomial G along it (MATH.md, "Certified seeds", mirror lemmas). G is only C0
+    across the knots and its float value near a root is lost in rounding on the wedge
+    (|G| ~ 1e-29 at 4e-7 spans), so its sign is read in ball arithmetic (python-flint's arb,
+    200 bits) and the sign change nearest to the seed is bisected: a bracket whose ends have
+    proven opposite signs holds a zero, i.e. a root of the 2s system.
+    """
+
+    def __init__(self, contour: Contour, lines: list[float]) -> None:
+        from flint import ctx
+
+        from graspcore.certify.balls import SplineBalls
+
+        assert contour.control_points is not None
+        self.n = contour.n_control
+        self.lines = lines
+        self._ctx = ctx
+        self.balls = SplineBalls(np.asarray(contour.control_points).tolist(), contour.degree)
+
+    def _sign(self, p: float, c: float) -> int:
+        """The sign of G at (p, c - p) (0: the ball holds 0)."""
+        q = c - p
+        _, crit = system("2s", self.balls.jets(p % self.n, p % self.n, 3), self.balls.jets(q % self.n, q % self.n, 3))
+        if crit > 0:
+            return 1
+        return -1 if crit < 0 else 0
+
+    def root_near(self, u1: float, u2: float) -> tuple[float, float] | None:
+        """The zero of G along a mirror line nearest to the seed (u1, u2) (within
+        :data:`LINE_REACH` spans of the line and of the seed), as (u1, u2); None if none."""
+        g1, g2 = u1 * self.n, u2 * self.n
+        for c in self.lines:
+            off = (g1 + g2 - c + 0.5 * self.n) % self.n - 0.5 * self.n
+            if abs(off) > LINE_REACH:
+                continue
+            old = self._ctx.prec
+            self._ctx.prec = 200
+            try:
+                p = self._bisect(g1 - 0.5 * off, c)
+            finally:
+                self._ctx.prec = old
+            if p is None:
+                continue
+            q = c - p
+            q = q + self.n * round((g2 - q) / self.n)  # the seed's own sheet of the torus
+            return p / self.n, q / self.n
+        return None
+
+    def _bisect(self, p0: float, c: float) -> float | None:
+        s0 = self._sign(p0, c)
+        if s0 == 0:
+            return p0
+        h = LINE_BRACKET
+        while h <= LINE_REACH:
+            for side in (1.0, -1.0):
+                s = self._sign(p0 + side * h, c)
+                if s == 0:
+                    return p0 + side * h
+                if s != s0:
+                    a, b = p0, p0 + side * h  # s0 at a, the other sign at b
+                    while abs(b - a) > LINE_TOL:
+                        m = 0.5 * (a + b)
+                        sm = self._sign(m, c)
+                        if sm == 0:
+                            return m
+                        a, b = (m, b) if sm == s0 else (a, m)
+                    return 0.5 * (a + b)
+            h *= 2.0
+        return None

@@ -242,14 +242,21 @@ POLISH_BELOW = 1e-3
 def _exactly_mirrored(contour: Contour) -> bool:
     """The contour is a B-spline with an exact mirror symmetry of its control points (in
     rationals), where the 2s roots on the mirror line are singular by construction."""
+    return _mirror_line(contour) is not None
+
+
+def _mirror_line(contour: Contour) -> _seed_polish.MirrorLine | None:
+    """The 1-D root finder on the contour's exact mirror lines (None: no such line), once per
+    contour."""
     if contour.is_piecewise:
-        return False
+        return None
     memo = contour.memo
-    if "exactly_mirrored" not in memo:
+    if "seed_mirror_line" not in memo:
         from graspcore.certify.mirror import exact_mirror_lines  # flint: only for B-splines
 
-        memo["exactly_mirrored"] = bool(exact_mirror_lines(contour))
-    return bool(memo["exactly_mirrored"])
+        lines = exact_mirror_lines(contour)
+        memo["seed_mirror_line"] = _seed_polish.MirrorLine(contour, lines) if lines else None
+    return memo["seed_mirror_line"]
 
 
 def _polish_singular(
@@ -277,6 +284,18 @@ def _polish_singular(
                 best = (got[0], got[1], float(r))
         if best is not None:
             lo[i], hi[i], res[i] = best
+            moved = True
+        line = _mirror_line(contour) if typ == "2s" else None
+        on_line = None if line is None else line.root_near(float(lo[i]), float(hi[i]))
+        # a zero of G along the line, bracketed by proven signs: a root of the system; the seed
+        # moves there unless it already sits on it (to 1e-12 spans, rounding for the residual)
+        if (
+            line is not None
+            and on_line is not None
+            and max(abs(on_line[0] - lo[i]), abs(on_line[1] - hi[i])) * line.n > 1e-12
+        ):
+            lo[i], hi[i] = on_line
+            res[i] = _residuals(contour, typ, np.array([on_line[0]]), np.array([on_line[1]]))[0]
             moved = True
     return _dedupe(lo, hi, res) if moved else (lo, hi, res)
 

@@ -219,6 +219,14 @@ def certify(contour: Contour, seeds: Sequence[object] = (), systems: Sequence[st
     boxes.sort(key=lambda b: (SYSTEMS.index(b.system), b.status != "unique", b.s[0, 0], b.s[1, 0]))
     unknown = n_unknown
     held = {b.seed for b in boxes if b.seed is not None}
+    if "2s" in systems and solver.mirror is not None:
+        from graspcore.certify.band import band_seed_boxes
+
+        # a 2s seed inside the band on a mirror line: proven by the mirror lemmas
+        for i, g in band_seed_boxes(solver.mirror, seeds, held, n):
+            boxes.append(CertBox("2s", _to_s(contour, g), "unique", i, "", g))
+        boxes.sort(key=lambda b: (SYSTEMS.index(b.system), b.status != "unique", b.s[0, 0], b.s[1, 0]))
+        held = {b.seed for b in boxes if b.seed is not None}
     # a seed outside every unique box (a type 2 point inside the band) leaves the list unproven
     loose = [i for i, sd in enumerate(seeds) if getattr(sd, "type", None) in systems and i not in held]
     return Certificate(
