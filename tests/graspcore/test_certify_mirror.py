@@ -108,18 +108,27 @@ def test_wedge_perturbed_2s_has_no_unknown_box_and_its_on_line_seed_is_in_a_uniq
 ) -> None:
     a, cert = perturbed
     assert cert.unknown == 0 and not any(b.status == "unknown" for b in cert.boxes)
-    # 18 unique boxes: 9 roots in both finger orders, three of them on the line by the lemma
-    assert sum(b.status == "unique" for b in cert.boxes) == 18
+    # 20 unique boxes: 9 roots outside the band in both finger orders, three of them on the line
+    # by the lemma, and the seed at (0.750, 61.250) inside the band, on the line (certify.band)
+    assert sum(b.status == "unique" for b in cert.boxes) == 20
     boxes = _mirror_boxes(a, cert)
     assert len(boxes) == 2 and all(b.status == "unique" for b in boxes)
     for b in boxes:
         g = b.g if b.g[0, 0] < 30 else b.g[::-1]
         assert g[0, 0] <= ROOT_P <= g[0, 1] and g[1, 0] <= 62 - ROOT_P <= g[1, 1]
-    # not complete only because the analysis' seed at (0.750, 61.250) lies in the type 2 band
-    loose = [sd for i, sd in enumerate(a.seeds) if sd.type == "2s" and i not in cert.certified_seeds]
-    assert len(loose) == 1 and not cert.complete
-    g = np.sort(np.asarray(loose[0].grasp.u) * 62)
-    assert abs((g[1] - g[0]) - 62) < 2.0  # within 2 spans of the diagonal across the seam
+        assert float(np.max(b.g[:, 1] - b.g[:, 0])) <= 1e-9
+    # complete: every 2s seed sits in a unique box, the one in the type 2 band too
+    assert cert.complete
+    assert all(i in cert.certified_seeds for i, sd in enumerate(a.seeds) if sd.type == "2s")
+    band = [
+        b
+        for b in cert.boxes
+        if b.seed is not None and abs(((b.g[1, 0] - b.g[0, 0]) + 31.0) % 62.0 - 31.0) < 2.0  # q - p within 2 spans
+    ]
+    assert len(band) == 2 and all(b.status == "unique" for b in band)
+    g = np.sort(np.asarray(a.seeds[band[0].seed].grasp.u) * 62)
+    assert g[0] == pytest.approx(0.75, abs=1e-3) and abs(g[0] + g[1] - 62.0) < 1e-12
+    assert all(float(np.max(b.g[:, 1] - b.g[:, 0])) <= 1e-9 for b in band)
 
 
 def test_the_verifier_reproves_the_lemma_and_rejects_a_box_moved_along_the_line(
@@ -152,8 +161,8 @@ def test_the_verifier_reproves_the_lemma_and_rejects_a_box_moved_along_the_line(
     # the untampered certificate: every unique box re-proved, the torus covered, and every box
     # narrow (the analysis' seeds at the branch points, polished, sit on their roots)
     rep = verify(data)
-    assert rep.unique_checked == 18
-    assert rep.problems == []
+    assert rep.unique_checked == 20  # the band seed's two boxes too
+    assert rep.problems == [] and rep.ok
 
 
 def test_an_unknown_box_at_a_knot_point_of_the_line_says_why_the_lemma_does_not_apply() -> None:
@@ -197,8 +206,9 @@ def test_wedge_2s_has_no_unknown_box_and_its_knot_root_holds_the_seed_there() ->
     assert len(at_knot) == 1 and at_knot[0].status == "unique"
     index = at_knot[0].seed
     assert index is not None
-    seed = a.seeds[index]  # the analysis' seed 4e-7 spans from the knot point
-    assert np.allclose(np.asarray(seed.grasp.u) * 62, [6.0, 56.0], atol=1e-6)
+    seed = a.seeds[index]  # polished onto the knot point (it stalled 4.3e-7 spans from it)
+    assert np.allclose(np.asarray(seed.grasp.u) * 62, [6.0, 56.0], atol=1e-12)
+    assert float(np.max(at_knot[0].g[:, 1] - at_knot[0].g[:, 0])) <= 1e-9
     # and none at (3, 59): G >= 5.9e-24 along the line there
     assert not any(b.g[0, 0] <= 3.0 <= b.g[0, 1] and b.g[1, 0] <= 59.0 <= b.g[1, 1] for b in cert.boxes)
 
