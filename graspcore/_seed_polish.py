@@ -36,11 +36,11 @@ RADIUS = 1e-4  # in u: a polished point farther than this from its start is not 
 
 
 class _Dual:
-    """A float with its two partial derivatives, in (u1, u2)."""
+    """Floats (or arrays) with their two partial derivatives, in (u1, u2)."""
 
     __slots__ = ("a", "b", "v")
 
-    def __init__(self, v: float, a: float, b: float) -> None:
+    def __init__(self, v: Any, a: Any, b: Any) -> None:
         self.v, self.a, self.b = v, a, b
 
     def __add__(self, o: _Dual) -> _Dual:
@@ -56,30 +56,41 @@ class _Dual:
         return _Dual(self.v * o.v, self.a * o.v + self.v * o.a, self.b * o.v + self.v * o.b)
 
 
-def _jets(contour: Contour, u: float, first: bool) -> list[tuple[Any, Any]]:
-    """r, r', r'' of one finger at ``u`` as duals (derivatives in u, r''' for the last)."""
-    d = contour.derivatives(np.array([u % 1.0]), order=3)
+def _jets(contour: Contour, u: FloatArray, first: bool) -> list[tuple[Any, Any]]:
+    """r, r', r'' of one finger at the points ``u`` (m,) as duals of arrays (derivatives in u,
+    from r''')."""
+    d = contour.derivatives(np.mod(u, 1.0), order=3)
+    zero = np.zeros(u.shape)
     out = []
     for o in range(3):
-        nxt = d[o + 1][0]
-        vec = []
-        for c in range(2):
-            da = float(nxt[c]) if first else 0.0
-            db = 0.0 if first else float(nxt[c])
-            vec.append(_Dual(float(d[o][0][c]), da, db))
+        nxt = d[o + 1]
+        vec = [_Dual(d[o][:, c], nxt[:, c] if first else zero, zero if first else nxt[:, c]) for c in range(2)]
         out.append((vec[0], vec[1]))
     return out
+
+
+def _fields(contour: Contour, typ: str, u1: FloatArray, u2: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """F (m, 2) and J (m, 2, 2) at the points (u1, u2), each (m,)."""
+    f = system(typ, _jets(contour, u1, True), _jets(contour, u2, False))
+    values = np.stack([f[0].v, f[1].v], axis=-1)
+    jac = np.stack([np.stack([f[0].a, f[0].b], axis=-1), np.stack([f[1].a, f[1].b], axis=-1)], axis=-2)
+    return values, jac
 
 
 def system_and_jacobian(contour: Contour, typ: str, u1: float, u2: float) -> tuple[FloatArray, FloatArray]:
     """The polynomial fields F (2,) of seed system ``typ`` at (u1, u2) and their exact
     Jacobian J (2, 2) in (u1, u2) (rows: fields)."""
-    f = system(typ, _jets(contour, u1, True), _jets(contour, u2, False))
-    return np.array([f[0].v, f[1].v]), np.array([[f[0].a, f[0].b], [f[1].a, f[1].b]])
+    values, jac = _fields(contour, typ, np.array([u1]), np.array([u2]))
+    return values[0], jac[0]
 
 
-def _gradient(contour: Contour, typ: str, x: FloatArray, row: int) -> FloatArray:
-    return system_and_jacobian(contour, typ, float(x[0]), float(x[1]))[1][row]
+def rows_by_gradient(contour: Contour, typ: str, u1: float, u2: float) -> tuple[int, int]:
+    """The two fields, the one with the smaller gradient first (the one that vanishes)."""
+    _, jac = system_and_jacobian(contour, typ, u1, u2)
+    return (0, 1) if float(np.hypot(*jac[0])) <= float(np.hypot(*jac[1])) else (1, 0)
+
+
+_STENCIL = np.array([[0.0, 0.0], [1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]]) * HESS_STEP
 
 
 def polish(contour: Contour, typ: str, u1: float, u2: float, row: int) -> tuple[float, float] | None:
@@ -88,12 +99,10 @@ def polish(contour: Contour, typ: str, u1: float, u2: float, row: int) -> tuple[
     x0 = np.array([u1, u2], dtype=np.float64)
     x = x0.copy()
     for _ in range(ITERATIONS):
-        g = _gradient(contour, typ, x, row)
-        hess = np.empty((2, 2))
-        for k in range(2):
-            e = np.zeros(2)
-            e[k] = HESS_STEP
-            hess[:, k] = (_gradient(contour, typ, x + e, row) - _gradient(contour, typ, x - e, row)) / (2 * HESS_STEP)
+        pts = x + _STENCIL  # the point and its four neighbours, in one evaluation
+        grads = _fields(contour, typ, pts[:, 0], pts[:, 1])[1][:, row, :]
+        g = grads[0]
+        hess = np.stack([grads[1] - grads[2], grads[3] - grads[4]], axis=1) / (2 * HESS_STEP)
         try:
             step = np.linalg.solve(0.5 * (hess + hess.T), -g)
         except np.linalg.LinAlgError:

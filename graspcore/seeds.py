@@ -223,7 +223,7 @@ def find_seeds_with_notes(
         if exclude is not None:
             ok &= ~exclude(typ, u1, u2)
         lo, hi, r = _dedupe(*_collapse_repeats(u1[ok], u2[ok], res[ok]))
-        if _exactly_mirrored(contour):
+        if not contour.is_piecewise:
             lo, hi, r = _polish_singular(contour, typ, lo, hi, r)
         roots = [(typ, x, y, z) for x, y, z in zip(lo.tolist(), hi.tolist(), r.tolist(), strict=True)]
         ratio = _isolation(contour, typ, lo, hi)
@@ -237,12 +237,6 @@ def find_seeds_with_notes(
 
 # roots whose Jacobian has σ_min / σ_max below this are polished (:mod:`graspcore._seed_polish`)
 POLISH_BELOW = 1e-3
-
-
-def _exactly_mirrored(contour: Contour) -> bool:
-    """The contour is a B-spline with an exact mirror symmetry of its control points (in
-    rationals), where the 2s roots on the mirror line are singular by construction."""
-    return _mirror_line(contour) is not None
 
 
 def _mirror_line(contour: Contour) -> _seed_polish.MirrorLine | None:
@@ -262,26 +256,31 @@ def _mirror_line(contour: Contour) -> _seed_polish.MirrorLine | None:
 def _polish_singular(
     contour: Contour, typ: str, lo: FloatArray, hi: FloatArray, res: FloatArray
 ) -> tuple[FloatArray, FloatArray, FloatArray]:
-    """Roots at a singular Jacobian moved to the critical point of a field whose gradient
-    vanishes there (a crossing of two branches of its zero set, as on a mirror line), where
-    that point satisfies the system at least as well; then de-duplicated again (two starts
-    that stalled on either side of one such root are one seed). Other roots are untouched."""
+    """On a B-spline with an exact mirror symmetry: roots at a singular Jacobian moved to the
+    critical point of a field whose gradient vanishes there (a crossing of two branches of its
+    zero set, as on a mirror line) where that point satisfies the system at least as well, and
+    2s roots near a mirror line onto the sign change of G along it; then de-duplicated again
+    (two starts that stalled on either side of one such root are one seed). Other roots and
+    other contours are untouched."""
     if lo.size == 0 or lo.size > MAX_ROOTS_PER_TYPE:
         return lo, hi, res
     singular = np.flatnonzero(_isolation(contour, typ, lo, hi) < POLISH_BELOW)
-    if singular.size == 0:
+    # only where an exact mirror symmetry makes such roots singular by construction (tested
+    # only once a singular root is there)
+    if singular.size == 0 or _mirror_line(contour) is None:
         return lo, hi, res
     lo, hi, res = lo.copy(), hi.copy(), res.copy()
     moved = False
     for i in singular.tolist():
         best: tuple[float, float, float] | None = None
-        for row in (0, 1):
+        for row in _seed_polish.rows_by_gradient(contour, typ, float(lo[i]), float(hi[i])):
             got = _seed_polish.polish(contour, typ, float(lo[i]), float(hi[i]), row)
             if got is None:
                 continue
             r = _residuals(contour, typ, np.array([got[0]]), np.array([got[1]]))[0]
-            if r <= res[i] and (best is None or r < best[2]):
+            if r <= res[i]:
                 best = (got[0], got[1], float(r))
+                break  # the field whose gradient vanishes is tried first
         if best is not None:
             lo[i], hi[i], res[i] = best
             moved = True
