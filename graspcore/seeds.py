@@ -270,32 +270,28 @@ def _polish_singular(
     if singular.size == 0 or _mirror_line(contour) is None:
         return lo, hi, res
     lo, hi, res = lo.copy(), hi.copy(), res.copy()
+    line = _mirror_line(contour) if typ == "2s" else None
     moved = False
     for i in singular.tolist():
-        best: tuple[float, float, float] | None = None
+        # a 2s root near a mirror line: the zero of G along the line bracketed by proven signs
+        # (a root of the system); the seed moves there unless it already sits on it (to
+        # 1e-12 spans: rounding for the residual)
+        on_line = None if line is None else line.root_near(float(lo[i]), float(hi[i]))
+        if line is not None and on_line is not None:
+            if max(abs(on_line[0] - lo[i]), abs(on_line[1] - hi[i])) * line.n > 1e-12:
+                lo[i], hi[i] = on_line
+                res[i] = _residuals(contour, typ, np.array([on_line[0]]), np.array([on_line[1]]))[0]
+                moved = True
+            continue
         for row in _seed_polish.rows_by_gradient(contour, typ, float(lo[i]), float(hi[i])):
             got = _seed_polish.polish(contour, typ, float(lo[i]), float(hi[i]), row)
             if got is None:
                 continue
             r = _residuals(contour, typ, np.array([got[0]]), np.array([got[1]]))[0]
             if r <= res[i]:
-                best = (got[0], got[1], float(r))
+                lo[i], hi[i], res[i] = got[0], got[1], r
+                moved = True
                 break  # the field whose gradient vanishes is tried first
-        if best is not None:
-            lo[i], hi[i], res[i] = best
-            moved = True
-        line = _mirror_line(contour) if typ == "2s" else None
-        on_line = None if line is None else line.root_near(float(lo[i]), float(hi[i]))
-        # a zero of G along the line, bracketed by proven signs: a root of the system; the seed
-        # moves there unless it already sits on it (to 1e-12 spans, rounding for the residual)
-        if (
-            line is not None
-            and on_line is not None
-            and max(abs(on_line[0] - lo[i]), abs(on_line[1] - hi[i])) * line.n > 1e-12
-        ):
-            lo[i], hi[i] = on_line
-            res[i] = _residuals(contour, typ, np.array([on_line[0]]), np.array([on_line[1]]))[0]
-            moved = True
     return _dedupe(lo, hi, res) if moved else (lo, hi, res)
 
 
