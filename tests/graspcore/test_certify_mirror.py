@@ -126,7 +126,9 @@ def test_wedge_perturbed_2s_has_no_unknown_box_and_its_on_line_seed_is_in_a_uniq
         if b.seed is not None and abs(((b.g[1, 0] - b.g[0, 0]) + 31.0) % 62.0 - 31.0) < 2.0  # q - p within 2 spans
     ]
     assert len(band) == 2 and all(b.status == "unique" for b in band)
-    g = np.sort(np.asarray(a.seeds[band[0].seed].grasp.u) * 62)
+    index = band[0].seed
+    assert index is not None
+    g = np.sort(np.asarray(a.seeds[index].grasp.u) * 62)
     assert g[0] == pytest.approx(0.75, abs=1e-3) and abs(g[0] + g[1] - 62.0) < 1e-12
     assert all(float(np.max(b.g[:, 1] - b.g[:, 0])) <= 1e-9 for b in band)
 
@@ -213,6 +215,10 @@ def test_wedge_2s_has_no_unknown_box_and_its_knot_root_holds_the_seed_there() ->
     assert not any(b.g[0, 0] <= 3.0 <= b.g[0, 1] and b.g[1, 0] <= 59.0 <= b.g[1, 1] for b in cert.boxes)
 
 
+def _point_box(g: np.ndarray) -> tuple[float, float, float, float]:
+    return (float(g[0]), float(g[0]), float(g[1]), float(g[1]))
+
+
 def test_the_region_about_the_screwdriver_branch_point_shows_two_seeds_are_no_roots() -> None:
     """The screwdriver's branch point on g1 + g2 = 48 is the one root of the region
     |τ - τ0| <= 1e-3, |ν| <= 1e-3. The analysis used to report two more 2s seeds there, ν = ∓1.1e-4
@@ -235,7 +241,7 @@ def test_the_region_about_the_screwdriver_branch_point_shows_two_seeds_are_no_ro
         f1, crit = system("2s", balls.jets(p, p, 3), balls.jets(q, q, 3))
         assert not f1.contains(0) and not crit.contains(0)
         assert abs(float(f1.mid())) < 1e-21 and abs(float(crit.mid())) < 1e-24
-    inside = [sd for sd in a.seeds if sd.type == "2s" and reg.covers(tuple(np.repeat(np.asarray(sd.grasp.u) * 48, 2)))]
+    inside = [sd for sd in a.seeds if sd.type == "2s" and reg.covers(_point_box(np.asarray(sd.grasp.u) * 48))]
     assert len(inside) == 1
     p, q = np.asarray(inside[0].grasp.u) * 48
     assert reg.p_lo - 1e-12 <= p <= reg.p_hi + 1e-12 and abs(p + q - 48.0) <= 1e-12
