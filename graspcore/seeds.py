@@ -239,18 +239,22 @@ def find_seeds_with_notes(
 POLISH_BELOW = 1e-3
 
 
+# per contour: the 1-D root finder on its exact mirror lines, or None (kept beside the contour,
+# not in its memo: the arb balls do not pickle, and the app sends contours to a helper process)
+_MIRROR: weakref.WeakKeyDictionary[Contour, _seed_polish.MirrorLine | None] = weakref.WeakKeyDictionary()
+
+
 def _mirror_line(contour: Contour) -> _seed_polish.MirrorLine | None:
     """The 1-D root finder on the contour's exact mirror lines (None: no such line), once per
     contour."""
     if contour.is_piecewise:
         return None
-    memo = contour.memo
-    if "seed_mirror_line" not in memo:
+    if contour not in _MIRROR:
         from graspcore.certify.mirror import exact_mirror_lines  # flint: only for B-splines
 
         lines = exact_mirror_lines(contour)
-        memo["seed_mirror_line"] = _seed_polish.MirrorLine(contour, lines) if lines else None
-    return memo["seed_mirror_line"]
+        _MIRROR[contour] = _seed_polish.MirrorLine(contour, lines) if lines else None
+    return _MIRROR[contour]
 
 
 def _polish_singular(
