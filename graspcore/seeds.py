@@ -16,7 +16,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import NDArray
 
-from graspcore import _kernels, _smooth_c
+from graspcore import _kernels, _seed_polish, _smooth_c
 from graspcore._kernels import FieldId, SystemId
 from graspcore._types import FloatArray
 from graspcore.contour import Contour
@@ -223,6 +223,8 @@ def find_seeds_with_notes(
         if exclude is not None:
             ok &= ~exclude(typ, u1, u2)
         lo, hi, r = _dedupe(*_collapse_repeats(u1[ok], u2[ok], res[ok]))
+        if not contour.is_piecewise:
+            lo, hi, r = _polish_singular(contour, typ, lo, hi, r)
         roots = [(typ, x, y, z) for x, y, z in zip(lo.tolist(), hi.tolist(), r.tolist(), strict=True)]
         ratio = _isolation(contour, typ, lo, hi)
         if len(roots) > MAX_ROOTS_PER_TYPE:
@@ -231,6 +233,76 @@ def find_seeds_with_notes(
         found.extend(roots)
         isolation.extend(float(q) for q in ratio)
     return _make_seeds(contour, found, mu_static, [q > ISOLATED for q in isolation]), tuple(notes)
+
+
+# roots whose Jacobian has σ_min / σ_max below this are polished (:mod:`graspcore._seed_polish`)
+POLISH_BELOW = 1e-3
+
+
+# per contour: the 1-D root finder on its exact mirror lines, or None (kept beside the contour,
+# not in its memo: the arb balls do not pickle, and the app sends contours to a helper process)
+_MIRROR: weakref.WeakKeyDictionary[Contour, _seed_polish.MirrorLine | None] = weakref.WeakKeyDictionary()
+
+
+def _mirror_line(contour: Contour) -> _seed_polish.MirrorLine | None:
+    """The 1-D root finder on the contour's exact mirror lines (None: no such line), once per
+    contour."""
+    if contour.is_piecewise:
+        return None
+    if contour not in _MIRROR:
+        from graspcore.certify.mirror import exact_mirror_lines  # flint: only for B-splines
+
+        lines = exact_mirror_lines(contour)
+        _MIRROR[contour] = _seed_polish.MirrorLine(contour, lines) if lines else None
+    return _MIRROR[contour]
+
+
+def _polish_singular(
+    contour: Contour, typ: str, lo: FloatArray, hi: FloatArray, res: FloatArray
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """On a B-spline with an exact mirror symmetry: roots at a singular Jacobian moved to the
+    critical point of a field whose gradient vanishes there (a crossing of two branches of its
+    zero set, as on a mirror line) where that point satisfies the system at least as well, and
+    2s roots near a mirror line onto the sign change of G along it; then de-duplicated again
+    (two starts that stalled on either side of one such root are one seed). Other roots and
+    other contours are untouched."""
+    if lo.size == 0 or lo.size > MAX_ROOTS_PER_TYPE:
+        return lo, hi, res
+    singular = np.flatnonzero(_isolation(contour, typ, lo, hi) < POLISH_BELOW)
+    # only where an exact mirror symmetry makes such roots singular by construction (tested
+    # only once a singular root is there)
+    if singular.size == 0 or _mirror_line(contour) is None:
+        return lo, hi, res
+    lo, hi, res = lo.copy(), hi.copy(), res.copy()
+    line = _mirror_line(contour) if typ == "2s" else None
+    moved = False
+    for i in singular.tolist():
+        # a 2s root near a mirror line: the zero of G along the line bracketed by proven signs
+        # (a root of the system); the seed moves there unless it already sits on it (to
+        # 1e-12 spans: rounding for the residual)
+        on_line = None if line is None else line.root_near(float(lo[i]), float(hi[i]))
+        if line is not None and on_line is not None:
+            if max(abs(on_line[0] - lo[i]), abs(on_line[1] - hi[i])) * line.n > 1e-12:
+                lo[i], hi[i] = on_line
+                res[i] = _residuals(contour, typ, np.array([on_line[0]]), np.array([on_line[1]]))[0]
+                moved = True
+            continue
+        for row in _seed_polish.rows_by_gradient(contour, typ, float(lo[i]), float(hi[i])):
+            got = _seed_polish.polish(contour, typ, float(lo[i]), float(hi[i]), row)
+            if got is None:
+                continue
+            r = _residuals(contour, typ, np.array([got[0]]), np.array([got[1]]))[0]
+            if r <= res[i]:
+                lo[i], hi[i], res[i] = got[0], got[1], r
+                moved = True
+                break  # the field whose gradient vanishes is tried first
+    return _dedupe(lo, hi, res) if moved else (lo, hi, res)
+
+
+def _residuals(contour: Contour, typ: str, u1: FloatArray, u2: FloatArray) -> FloatArray:
+    """max |equation| of seed system ``typ`` at (u1, u2) (the fields Newton zeroes), shape (m,)."""
+    f, g = SEED_SYSTEMS[typ](fields_at(contour, u1, u2))
+    return np.maximum(np.abs(f), np.abs(g))
 
 
 def _keep_isolated(

@@ -108,18 +108,29 @@ def test_wedge_perturbed_2s_has_no_unknown_box_and_its_on_line_seed_is_in_a_uniq
 ) -> None:
     a, cert = perturbed
     assert cert.unknown == 0 and not any(b.status == "unknown" for b in cert.boxes)
-    # 18 unique boxes: 9 roots in both finger orders, three of them on the line by the lemma
-    assert sum(b.status == "unique" for b in cert.boxes) == 18
+    # 20 unique boxes: 9 roots outside the band in both finger orders, three of them on the line
+    # by the lemma, and the seed at (0.750, 61.250) inside the band, on the line (certify.band)
+    assert sum(b.status == "unique" for b in cert.boxes) == 20
     boxes = _mirror_boxes(a, cert)
     assert len(boxes) == 2 and all(b.status == "unique" for b in boxes)
     for b in boxes:
         g = b.g if b.g[0, 0] < 30 else b.g[::-1]
         assert g[0, 0] <= ROOT_P <= g[0, 1] and g[1, 0] <= 62 - ROOT_P <= g[1, 1]
-    # not complete only because the analysis' seed at (0.750, 61.250) lies in the type 2 band
-    loose = [sd for i, sd in enumerate(a.seeds) if sd.type == "2s" and i not in cert.certified_seeds]
-    assert len(loose) == 1 and not cert.complete
-    g = np.sort(np.asarray(loose[0].grasp.u) * 62)
-    assert abs((g[1] - g[0]) - 62) < 2.0  # within 2 spans of the diagonal across the seam
+        assert float(np.max(b.g[:, 1] - b.g[:, 0])) <= 1e-9
+    # complete: every 2s seed sits in a unique box, the one in the type 2 band too
+    assert cert.complete
+    assert all(i in cert.certified_seeds for i, sd in enumerate(a.seeds) if sd.type == "2s")
+    band = [
+        b
+        for b in cert.boxes
+        if b.seed is not None and abs(((b.g[1, 0] - b.g[0, 0]) + 31.0) % 62.0 - 31.0) < 2.0  # q - p within 2 spans
+    ]
+    assert len(band) == 2 and all(b.status == "unique" for b in band)
+    index = band[0].seed
+    assert index is not None
+    g = np.sort(np.asarray(a.seeds[index].grasp.u) * 62)
+    assert g[0] == pytest.approx(0.75, abs=1e-3) and abs(g[0] + g[1] - 62.0) < 1e-12
+    assert all(float(np.max(b.g[:, 1] - b.g[:, 0])) <= 1e-9 for b in band)
 
 
 def test_the_verifier_reproves_the_lemma_and_rejects_a_box_moved_along_the_line(
@@ -149,11 +160,11 @@ def test_the_verifier_reproves_the_lemma_and_rejects_a_box_moved_along_the_line(
     s[1] = [x - 3e-8 * big_l for x in s[1]]
     rep = verify(tampered)
     assert any(p.startswith(f"type 2s box s = {s}") and "Krawczyk" in p for p in rep.problems)
-    # the untampered certificate: every unique box re-proved, the torus covered; what is left
-    # is the width of the boxes stretched to hold the analysis' seeds, ~3.5e-6 spans off the line
+    # the untampered certificate: every unique box re-proved, the torus covered, and every box
+    # narrow (the analysis' seeds at the branch points, polished, sit on their roots)
     rep = verify(data)
-    assert rep.unique_checked == 18
-    assert rep.problems and all("wider than 1e-9 of the perimeter" in p for p in rep.problems)
+    assert rep.unique_checked == 20  # the band seed's two boxes too
+    assert rep.problems == [] and rep.ok
 
 
 def test_an_unknown_box_at_a_knot_point_of_the_line_says_why_the_lemma_does_not_apply() -> None:
@@ -197,28 +208,40 @@ def test_wedge_2s_has_no_unknown_box_and_its_knot_root_holds_the_seed_there() ->
     assert len(at_knot) == 1 and at_knot[0].status == "unique"
     index = at_knot[0].seed
     assert index is not None
-    seed = a.seeds[index]  # the analysis' seed 4e-7 spans from the knot point
-    assert np.allclose(np.asarray(seed.grasp.u) * 62, [6.0, 56.0], atol=1e-6)
+    seed = a.seeds[index]  # polished onto the knot point (it stalled 4.3e-7 spans from it)
+    assert np.allclose(np.asarray(seed.grasp.u) * 62, [6.0, 56.0], atol=1e-12)
+    assert float(np.max(at_knot[0].g[:, 1] - at_knot[0].g[:, 0])) <= 1e-9
     # and none at (3, 59): G >= 5.9e-24 along the line there
     assert not any(b.g[0, 0] <= 3.0 <= b.g[0, 1] and b.g[1, 0] <= 59.0 <= b.g[1, 1] for b in cert.boxes)
 
 
+def _point_box(g: np.ndarray) -> tuple[float, float, float, float]:
+    return (float(g[0]), float(g[0]), float(g[1]), float(g[1]))
+
+
 def test_the_region_about_the_screwdriver_branch_point_shows_two_seeds_are_no_roots() -> None:
-    """The screwdriver's branch point on g1 + g2 = 48 (the analysis' seed 16) is the one root
-    of the region |τ - τ0| <= 1e-3, |ν| <= 1e-3; the seeds 17 and 18, ν = ∓1.1e-4 off the line
-    inside it, are not roots (f1 and G are small there but proven non-zero)."""
+    """The screwdriver's branch point on g1 + g2 = 48 is the one root of the region
+    |τ - τ0| <= 1e-3, |ν| <= 1e-3. The analysis used to report two more 2s seeds there, ν = ∓1.1e-4
+    off the line, where f1 and G are small but proven non-zero (not roots: Newton stalled at a
+    singular root); polished, they fall on the branch point and are merged: the analysis now
+    reports one seed in the region, on the root to 1e-12 spans."""
     c = load_contour(SAMPLES / "screwdriver.json")
     a = analyze(c)
     balls = SplineBalls(np.asarray(c.control_points).tolist(), c.degree)
-    g = [np.asarray(a.seeds[i].grasp.u) * 48 for i in (16, 17, 18)]
-    assert all(sd.type == "2s" for sd in (a.seeds[16], a.seeds[17], a.seeds[18]))
-    tau = (g[0][0] - g[0][1]) / 2
+    root_p = 22.997183398089
+    tau = (root_p - (48.0 - root_p)) / 2
     reg = MirrorLemma(balls, [0.0]).prove(48.0, tau - 1e-3, tau + 1e-3, 1e-3)
     assert reg is not None and reg.p_lo is not None and reg.p_hi is not None
-    assert reg.p_lo == pytest.approx(22.997183398089, abs=1e-11) and reg.p_hi - reg.p_lo <= 1e-13
-    for p, q in g[1:]:
+    assert reg.p_lo == pytest.approx(root_p, abs=1e-11) and reg.p_hi - reg.p_lo <= 1e-13
+    # the two former seeds (u of the analysis before the polish, times 48)
+    former = [(0.4791057209839566 * 48, 0.5208897460429988 * 48), (0.4791103232745297 * 48, 0.5208943483341079 * 48)]
+    for p, q in former:
         assert abs((p + q - 48) / 2) == pytest.approx(1.1e-4, rel=0.05)
         assert reg.covers((p, p, q, q))
         f1, crit = system("2s", balls.jets(p, p, 3), balls.jets(q, q, 3))
         assert not f1.contains(0) and not crit.contains(0)
         assert abs(float(f1.mid())) < 1e-21 and abs(float(crit.mid())) < 1e-24
+    inside = [sd for sd in a.seeds if sd.type == "2s" and reg.covers(_point_box(np.asarray(sd.grasp.u) * 48))]
+    assert len(inside) == 1
+    p, q = np.asarray(inside[0].grasp.u) * 48
+    assert reg.p_lo - 1e-12 <= p <= reg.p_hi + 1e-12 and abs(p + q - 48.0) <= 1e-12
