@@ -21,8 +21,11 @@ def test_two_type1_seeds_on_the_axes(result) -> None:
     assert len(type1) == 2
     by_class = {sd.stability: sd for sd in type1}
     minor, major = by_class["conditional"], by_class["unstable"]
-    np.testing.assert_allclose(sorted(minor.grasp.u), [0.25, 0.75], atol=1e-9)
-    np.testing.assert_allclose(sorted(major.grasp.u), [0.0, 0.5], atol=1e-9)
+    # on the circle u ∈ [0, 1): the fit's last bits decide whether the end of the major axis
+    # reads 0 or 1 - 1e-16
+    for sd, ends in ((minor, [0.25, 0.75]), (major, [0.0, 0.5])):
+        u = sorted((np.asarray(sd.grasp.u) + 0.125) % 1.0 - 0.125)
+        np.testing.assert_allclose(u, ends, atol=1e-9)
     assert minor.grasp.length == pytest.approx(2 * ELLIPSE_B, rel=1e-6)  # the fit is good to ~1e-7
     assert major.grasp.length == pytest.approx(2 * ELLIPSE_A, rel=1e-6)
     for sd in type1:
