@@ -1220,6 +1220,7 @@ def _offset_node(s: Bezier, rho: float, depth: int, t0: float, t1: float) -> tup
 
     ends, ders = off(np.array([0.0, 1.0]))
     cand = Bezier(tuple(_pt(q) for q in (ends[0], ends[0] + ders[0] / 3.0, ends[1] - ders[1] / 3.0, ends[1])))
+    cand.__dict__["_span"] = (t0, t1)  # the part's parameters it offsets (_exact_offset_points)
     tt = np.linspace(0.0, 1.0, 17)[1:-1]
     want, _ = off(tt)
     got = (cand, float(np.max(np.hypot(*(cand.point(tt) - want).T))))
@@ -1311,6 +1312,7 @@ def _offset_nodes(
         t0 = np.array([nodes[i][2] for i in idx])
         t1 = np.array([nodes[i][3] for i in idx])
         for i, got in zip(idx, _hermite_offsets(power, t0, t1, rho), strict=True):
+            got[0].__dict__["_span"] = (nodes[i][2], nodes[i][3])  # see _exact_offset_points
             out[i] = got
     with _BEZIER_OFFSETS_LOCK:
         for i in missing:
@@ -1535,6 +1537,7 @@ def _dilate(path: Path, rho: float, size: float) -> OffsetPath:
     mids = _midpoints([p.seg for p in pieces])
     tol = np.array([(_APPROX_TOL if cands[p.cand].approx else _DIST_TOL) * size for p in pieces])
     near = _nearer_than(path, mids, rho - tol, size)
+    _recheck_near_misses(path, rho, size, cands, pieces, mids, near)
     kept = [p for p, n in zip(pieces, near.tolist(), strict=True) if not n]
     _prime_beziers([p.seg for p in kept])  # the loop search reads their areas and end tangents
     loop = _outer_loop(kept, size)
@@ -1564,6 +1567,57 @@ def _dilate(path: Path, rho: float, size: float) -> OffsetPath:
         at_corner=np.array([cands[p.cand].corner for p in loop], dtype=bool),
         wedged=wedged,
     )
+
+
+def _recheck_near_misses(
+    path: Path,
+    rho: float,
+    size: float,
+    cands: Sequence[_Candidate],
+    pieces: Sequence[_Piece],
+    mids: FloatArray,
+    near: np.ndarray,
+) -> None:
+    """Decide again, on the exact offset, the Hermite pieces the loose test kept but that are
+    nearer the part than ρ by more than the exact tolerance (``near`` (n,) updated in place).
+
+    A Hermite piece's midpoint is within 1e-7 of the size of the offset, so the test of
+    :func:`_dilate` allows it 3e-7: a piece that far inside the dilation is kept. Where the
+    part's concave bend is just sharper than the disc (κ slightly below -1/ρ) the offset has a
+    swallowtail only ~1e-8 of the size deep; its inner branches pass that test and the loop
+    search, keeping them, leaves the swallowtail in the outline (it crosses itself). So the
+    pieces in that band are judged at the exact offset point ``r(t) + ρ n(t)`` of the part's
+    parameter of their midpoint, to the exact tolerance: a piece on the outline is then at ρ
+    to round-off, one inside the swallowtail is not. Other pieces are not touched, so the
+    outlines without such a near miss are unchanged bit for bit."""
+    approx = np.array([cands[p.cand].approx for p in pieces], dtype=bool)
+    if not approx.any():
+        return
+    idx = np.nonzero(approx & ~near)[0]
+    if idx.size == 0:
+        return
+    strict = _nearer_than(path, mids[idx], np.full(idx.size, rho - _DIST_TOL * size), size)
+    idx = idx[strict]
+    if idx.size == 0:
+        return
+    exact = _exact_offset_points(path, rho, cands, [pieces[i] for i in idx.tolist()])
+    near[idx] = _nearer_than(path, exact, np.full(idx.size, rho - _DIST_TOL * size), size)
+
+
+def _exact_offset_points(path: Path, rho: float, cands: Sequence[_Candidate], pieces: Sequence[_Piece]) -> FloatArray:
+    """The exact offset points ``r(t) + ρ n(t)`` (n, 2) of the pieces' midpoints: a Hermite
+    candidate offsets the part's segment ``source`` on its span ``[t0, t1]`` (its ``_span``)
+    with matched parameters at the ends, so the piece's middle ``u`` maps to
+    ``t0 + (t1 - t0) u``."""
+    out = np.empty((len(pieces), 2))
+    for k, p in enumerate(pieces):
+        c = cands[p.cand]
+        s = path.segments[c.source]
+        t0, t1 = c.seg.__dict__["_span"]
+        t = np.array([t0 + (t1 - t0) * 0.5 * (p.t0 + p.t1)])
+        tan = s.tangent(t)[0]
+        out[k] = s.point(t)[0] + rho * _normal(tan)
+    return out
 
 
 @dataclass(frozen=True)

@@ -517,3 +517,54 @@ def test_a_kept_closed_piece_is_reused_only_for_the_same_end() -> None:
     assert path_mod._close_gaps([a, b])[0] is first and first.control[-1] == (0.0, 1.0)
     other = path_mod._close_gaps([a, Bezier(((-0.0, 1.0), (0.0, 0.0), (1.0, 0.0)))])[0]
     assert other is not first and math.copysign(1.0, other.control[-1][0]) == -1.0
+
+
+def _dragged(name: str, step: float) -> Contour:
+    """``samples/<name>.json`` with control point 0 moved as benchmarks/latency.py's drag moves
+    it: on a circle of one control-polygon edge about a point 5 % out from the centroid, at
+    angle 2π step/40."""
+    part = load_contour(CAD.parent / f"{name}.json")
+    base = np.array(part.control_points)
+    centre = base.mean(axis=0)
+    radius = float(np.median(np.hypot(*(np.roll(base, -1, axis=0) - base).T)))
+    ang = 2 * np.pi * step / 40.0
+    pts = base.copy()
+    pts[0] = base[0] + (base[0] - centre) * 0.05 + radius * np.array([np.cos(ang), np.sin(ang)])
+    return Contour.from_control_points(pts, part.degree)
+
+
+def test_a_swallowtail_shallower_than_the_hermite_tolerance_is_trimmed() -> None:
+    """Issue #22: the ellipse dragged to step 11.74 bends at the moved control point with
+    κ = -253 /m against 1/ρ = 250 /m at ρ = 4 mm; the offset's swallowtail there is ~2e-8 of the
+    size deep, inside the Hermite pieces' 3e-7 test, and was left in (the offset crossed itself).
+    Now: simple, every sampled point at ρ from the part to the Hermite tolerance (1e-7 of the
+    size), and the area of shapely's buffer."""
+    from graspcore.path import _distance_to
+
+    contour = _dragged("ellipse", 11.74)
+    part = path_of(contour)
+    rho = 0.004
+    assert shapely.is_simple(shapely.LinearRing(np.asarray(contour.dense_points)))  # a valid part
+    off = dilate(part, rho)
+    assert off.rho == rho
+    assert shapely.is_simple(shapely.LinearRing(off.path.polyline()))
+    pts = np.vstack([s.point(np.linspace(0.0, 1.0, 65)) for s in off.path.segments])
+    dist = _distance_to(part, pts)
+    assert np.max(np.abs(dist - rho)) <= 1e-7 * part.size
+    assert off.path.area == pytest.approx(_buffer(part, rho).area, rel=1e-6)
+    # the analysis' contour of it (which refused it: "contour crosses itself near (0.0641, 0.00192)")
+    assert disc_offset(contour, rho).contour.n_pieces == len(off.path.segments)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["ellipse", "kidney", "star"])
+def test_the_latency_drag_shapes_offset_at_every_radius(name: str) -> None:
+    """The benchmark's 40 drag shapes of a sample at ρ = 1, 2, 4, 6 mm: none refused, and each
+    offset's area is shapely's buffer's."""
+    for step in range(40):
+        contour = _dragged(name, step)
+        part = path_of(contour)
+        for rho in (1 * MM, 2 * MM, 4 * MM, 6 * MM):
+            disc_offset(contour, rho)  # not refused: its contour is simple
+            area = dilate(part, rho).path.area
+            assert area == pytest.approx(_buffer(part, rho).area, rel=1e-6), (step, rho)
