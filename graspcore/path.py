@@ -1525,6 +1525,8 @@ def _dilate(path: Path, rho: float, size: float) -> OffsetPath:
     for i, j, ti, tj in _crossings([c.seg for c in cands], size):
         params[i].append(ti)
         params[j].append(tj)
+    for i, ti, tj in _self_crossings(cands):
+        params[i] += [ti, tj]
     # split every candidate at its crossings; keep the pieces ρ from the part
     pieces: list[_Piece] = []
     for ci, (c, ts) in enumerate(zip(cands, params, strict=True)):
@@ -1567,6 +1569,36 @@ def _dilate(path: Path, rho: float, size: float) -> OffsetPath:
         at_corner=np.array([cands[p.cand].corner for p in loop], dtype=bool),
         wedged=wedged,
     )
+
+
+def _self_crossings(cands: Sequence[_Candidate]) -> list[tuple[int, float, float]]:
+    """The loops ``(i, s, t)``, ``0 < s < t < 1``, of the Hermite cubics among the candidates
+    (``b(s) = b(t)``): a swallowtail of the offset smaller than one Hermite piece, where the
+    part's curvature dips below -1/ρ inside a span, is such a loop (the crossing search pairs
+    distinct pieces only).
+
+    With ``b(t) = a t³ + b t² + c t + d``, ``(b(s) - b(t)) / (s - t) = a (σ² - π) + b σ + c = 0``
+    for ``σ = s + t`` and ``π = s t``: the cross product with ``a`` gives
+    ``σ = -(a × c) / (a × b)``, the dot product ``π = σ² + (b σ + c)·a / |a|²``; ``s`` and ``t``
+    are the roots of ``x² - σ x + π``. A cubic has at most one loop."""
+    idx = [k for k, c in enumerate(cands) if c.approx and isinstance(c.seg, Bezier) and c.seg.degree == 3]
+    if not idx:
+        return []
+    pw = np.stack([cands[k].seg.power for k in idx])  # (k, 4, 2): d, c, b, a
+    c1, b2, a3 = pw[:, 1], pw[:, 2], pw[:, 3]
+
+    def cross(u: FloatArray, v: FloatArray) -> FloatArray:
+        return u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
+
+    ab, ac, aa = cross(a3, b2), cross(a3, c1), np.einsum("ij,ij->i", a3, a3)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sig = -ac / ab
+        pi = sig * sig + np.einsum("ij,ij->i", b2 * sig[:, None] + c1, a3) / aa
+        disc = sig * sig - 4.0 * pi
+        root = np.sqrt(disc)
+        lo, hi = 0.5 * (sig - root), 0.5 * (sig + root)
+    ok = np.isfinite(lo) & np.isfinite(hi) & (disc > 0) & (lo > 1e-12) & (hi < 1.0 - 1e-12)
+    return [(idx[k], float(lo[k]), float(hi[k])) for k in np.flatnonzero(ok).tolist()]
 
 
 def _recheck_near_misses(

@@ -533,15 +533,18 @@ def _dragged(name: str, step: float) -> Contour:
     return Contour.from_control_points(pts, part.degree)
 
 
-def test_a_swallowtail_shallower_than_the_hermite_tolerance_is_trimmed() -> None:
+@pytest.mark.parametrize("step", [11.74, 4.1])
+def test_a_swallowtail_shallower_than_the_hermite_tolerance_is_trimmed(step: float) -> None:
     """Issue #22: the ellipse dragged to step 11.74 bends at the moved control point with
     κ = -253 /m against 1/ρ = 250 /m at ρ = 4 mm; the offset's swallowtail there is ~2e-8 of the
     size deep, inside the Hermite pieces' 3e-7 test, and was left in (the offset crossed itself).
-    Now: simple, every sampled point at ρ from the part to the Hermite tolerance (1e-7 of the
-    size), and the area of shapely's buffer."""
+    At step 4.1 κ dips below -1/ρ inside one span: the swallowtail is a loop of one Hermite cubic,
+    which the crossing search (of distinct pieces) did not see. Now: simple, every sampled point
+    at ρ from the part to the Hermite tolerance (1e-7 of the size), and the area of shapely's
+    buffer."""
     from graspcore.path import _distance_to
 
-    contour = _dragged("ellipse", 11.74)
+    contour = _dragged("ellipse", step)
     part = path_of(contour)
     rho = 0.004
     assert shapely.is_simple(shapely.LinearRing(np.asarray(contour.dense_points)))  # a valid part
@@ -568,3 +571,18 @@ def test_the_latency_drag_shapes_offset_at_every_radius(name: str) -> None:
             disc_offset(contour, rho)  # not refused: its contour is simple
             area = dilate(part, rho).path.area
             assert area == pytest.approx(_buffer(part, rho).area, rel=1e-6), (step, rho)
+
+
+def test_a_hermite_cubics_own_loop_is_found() -> None:
+    """path._self_crossings: the loop b(s) = b(t) of a looped cubic, none for an S-curve."""
+    from graspcore.path import _Candidate, _self_crossings
+
+    looped = Bezier(((0.0, 0.0), (2.0, 1.0), (-1.0, 1.0), (1.0, 0.0)))
+    s_curve = Bezier(((0.0, 0.0), (1.0, 1.0), (2.0, -1.0), (3.0, 0.0)))
+    got = _self_crossings([_Candidate(s_curve, 0, False, True), _Candidate(looped, 1, False, True)])
+    assert len(got) == 1 and got[0][0] == 1
+    _, s, t = got[0]
+    assert 0.0 < s < t < 1.0
+    a, b = looped.point(np.array([s, t]))
+    assert math.hypot(*(a - b)) <= 1e-14
+    assert _self_crossings([_Candidate(looped, 1, False, False)]) == []  # exact candidates: none
