@@ -2241,6 +2241,12 @@ def _outer_loop(pieces: list[_Piece], size: float) -> list[_Piece]:
                 break
             options = [j for j in outgoing.get(v, []) if not used[j]]
             if not options:
+                # a chain that began on a dangling piece (the inner branch of a swallowtail
+                # smaller than the Hermite tolerance, cut where the branches cross) comes back
+                # to a vertex it passed, not to its start: the loop from there on is closed
+                back = [i for i in range(1, len(chain)) if start_node[chain[i]] == v]
+                if back:
+                    loops.append(chain[back[0] :])
                 break
             if len(options) > 1:
                 t_in = pieces[k].seg.tangent(1.0)[0]

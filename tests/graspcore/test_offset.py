@@ -533,18 +533,20 @@ def _dragged(name: str, step: float) -> Contour:
     return Contour.from_control_points(pts, part.degree)
 
 
-@pytest.mark.parametrize("step", [11.74, 4.1])
-def test_a_swallowtail_shallower_than_the_hermite_tolerance_is_trimmed(step: float) -> None:
+@pytest.mark.parametrize(("name", "step"), [("ellipse", 11.74), ("ellipse", 4.1), ("kidney", 33.3)])
+def test_a_swallowtail_shallower_than_the_hermite_tolerance_is_trimmed(name: str, step: float) -> None:
     """Issue #22: the ellipse dragged to step 11.74 bends at the moved control point with
     κ = -253 /m against 1/ρ = 250 /m at ρ = 4 mm; the offset's swallowtail there is ~2e-8 of the
     size deep, inside the Hermite pieces' 3e-7 test, and was left in (the offset crossed itself).
     At step 4.1 κ dips below -1/ρ inside one span: the swallowtail is a loop of one Hermite cubic,
-    which the crossing search (of distinct pieces) did not see. Now: simple, every sampled point
+    which the crossing search (of distinct pieces) did not see. The kidney at step 33.3 has both,
+    and the loop's piece between the two crossings dangles (the loop search must close the
+    chain that began on it where it comes back). Now: simple, every sampled point
     at ρ from the part to the Hermite tolerance (1e-7 of the size), and the area of shapely's
     buffer."""
     from graspcore.path import _distance_to
 
-    contour = _dragged("ellipse", step)
+    contour = _dragged(name, step)
     part = path_of(contour)
     rho = 0.004
     assert shapely.is_simple(shapely.LinearRing(np.asarray(contour.dense_points)))  # a valid part
