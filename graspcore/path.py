@@ -1581,10 +1581,15 @@ def _self_crossings(cands: Sequence[_Candidate]) -> list[tuple[int, float, float
     for ``σ = s + t`` and ``π = s t``: the cross product with ``a`` gives
     ``σ = -(a × c) / (a × b)``, the dot product ``π = σ² + (b σ + c)·a / |a|²``; ``s`` and ``t``
     are the roots of ``x² - σ x + π``. A cubic has at most one loop."""
-    idx = [k for k, c in enumerate(cands) if c.approx and isinstance(c.seg, Bezier) and c.seg.degree == 3]
+    idx: list[int] = []
+    cubics: list[FloatArray] = []
+    for k, c in enumerate(cands):
+        if c.approx and isinstance(c.seg, Bezier) and c.seg.degree == 3:
+            idx.append(k)
+            cubics.append(c.seg.power)
     if not idx:
         return []
-    pw = np.stack([cands[k].seg.power for k in idx])  # (k, 4, 2): d, c, b, a
+    pw = np.stack(cubics)  # (k, 4, 2): d, c, b, a
     c1, b2, a3 = pw[:, 1], pw[:, 2], pw[:, 3]
 
     def cross(u: FloatArray, v: FloatArray) -> FloatArray:
@@ -1620,12 +1625,14 @@ def _recheck_near_misses(
     search, keeping them, leaves the swallowtail in the outline (it crosses itself). So the
     pieces in that band are judged at the exact offset point ``r(t) + ρ n(t)`` of the part's
     parameter of their midpoint, to the exact tolerance: a piece on the outline is then at ρ
-    to round-off, one inside the swallowtail is not. Other pieces are not touched, so the
+    to round-off, one inside the swallowtail is not. Only pieces cut at a crossing are judged
+    again (the inner branch meets the outline where the outer branches cross; the uncut pieces
+    are most of a drag's, and judging them too was a quarter of its offset's CPU time). Other
+    pieces are not touched, so the
     outlines without such a near miss are unchanged bit for bit."""
-    approx = np.array([cands[p.cand].approx for p in pieces], dtype=bool)
-    if not approx.any():
-        return
-    idx = np.nonzero(approx & ~near)[0]
+    # only pieces cut at a crossing: a swallowtail's inner branch ends where its outer ones cross
+    cut = np.array([cands[p.cand].approx and (p.t0 > 0.0 or p.t1 < 1.0) for p in pieces], dtype=bool)
+    idx = np.nonzero(cut & ~near)[0]
     if idx.size == 0:
         return
     strict = _nearer_than(path, mids[idx], np.full(idx.size, rho - _DIST_TOL * size), size)
