@@ -1220,6 +1220,7 @@ def _offset_node(s: Bezier, rho: float, depth: int, t0: float, t1: float) -> tup
 
     ends, ders = off(np.array([0.0, 1.0]))
     cand = Bezier(tuple(_pt(q) for q in (ends[0], ends[0] + ders[0] / 3.0, ends[1] - ders[1] / 3.0, ends[1])))
+    cand.__dict__["_span"] = (t0, t1)  # the part's parameters it offsets (_exact_offset_points)
     tt = np.linspace(0.0, 1.0, 17)[1:-1]
     want, _ = off(tt)
     got = (cand, float(np.max(np.hypot(*(cand.point(tt) - want).T))))
@@ -1311,6 +1312,7 @@ def _offset_nodes(
         t0 = np.array([nodes[i][2] for i in idx])
         t1 = np.array([nodes[i][3] for i in idx])
         for i, got in zip(idx, _hermite_offsets(power, t0, t1, rho), strict=True):
+            got[0].__dict__["_span"] = (nodes[i][2], nodes[i][3])  # see _exact_offset_points
             out[i] = got
     with _BEZIER_OFFSETS_LOCK:
         for i in missing:
@@ -1523,6 +1525,8 @@ def _dilate(path: Path, rho: float, size: float) -> OffsetPath:
     for i, j, ti, tj in _crossings([c.seg for c in cands], size):
         params[i].append(ti)
         params[j].append(tj)
+    for i, ti, tj in _self_crossings(cands):
+        params[i] += [ti, tj]
     # split every candidate at its crossings; keep the pieces ρ from the part
     pieces: list[_Piece] = []
     for ci, (c, ts) in enumerate(zip(cands, params, strict=True)):
@@ -1535,6 +1539,7 @@ def _dilate(path: Path, rho: float, size: float) -> OffsetPath:
     mids = _midpoints([p.seg for p in pieces])
     tol = np.array([(_APPROX_TOL if cands[p.cand].approx else _DIST_TOL) * size for p in pieces])
     near = _nearer_than(path, mids, rho - tol, size)
+    _recheck_near_misses(path, rho, size, cands, pieces, mids, near)
     kept = [p for p, n in zip(pieces, near.tolist(), strict=True) if not n]
     _prime_beziers([p.seg for p in kept])  # the loop search reads their areas and end tangents
     loop = _outer_loop(kept, size)
@@ -1564,6 +1569,94 @@ def _dilate(path: Path, rho: float, size: float) -> OffsetPath:
         at_corner=np.array([cands[p.cand].corner for p in loop], dtype=bool),
         wedged=wedged,
     )
+
+
+def _self_crossings(cands: Sequence[_Candidate]) -> list[tuple[int, float, float]]:
+    """The loops ``(i, s, t)``, ``0 < s < t < 1``, of the Hermite cubics among the candidates
+    (``b(s) = b(t)``): a swallowtail of the offset smaller than one Hermite piece, where the
+    part's curvature dips below -1/ρ inside a span, is such a loop (the crossing search pairs
+    distinct pieces only).
+
+    With ``b(t) = a t³ + b t² + c t + d``, ``(b(s) - b(t)) / (s - t) = a (σ² - π) + b σ + c = 0``
+    for ``σ = s + t`` and ``π = s t``: the cross product with ``a`` gives
+    ``σ = -(a × c) / (a × b)``, the dot product ``π = σ² + (b σ + c)·a / |a|²``; ``s`` and ``t``
+    are the roots of ``x² - σ x + π``. A cubic has at most one loop."""
+    idx: list[int] = []
+    cubics: list[FloatArray] = []
+    for k, c in enumerate(cands):
+        if c.approx and isinstance(c.seg, Bezier) and c.seg.degree == 3:
+            idx.append(k)
+            cubics.append(c.seg.power)
+    if not idx:
+        return []
+    pw = np.stack(cubics)  # (k, 4, 2): d, c, b, a
+    c1, b2, a3 = pw[:, 1], pw[:, 2], pw[:, 3]
+
+    def cross(u: FloatArray, v: FloatArray) -> FloatArray:
+        return u[:, 0] * v[:, 1] - u[:, 1] * v[:, 0]
+
+    ab, ac, aa = cross(a3, b2), cross(a3, c1), np.einsum("ij,ij->i", a3, a3)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        sig = -ac / ab
+        pi = sig * sig + np.einsum("ij,ij->i", b2 * sig[:, None] + c1, a3) / aa
+        disc = sig * sig - 4.0 * pi
+        root = np.sqrt(disc)
+        lo, hi = 0.5 * (sig - root), 0.5 * (sig + root)
+    ok = np.isfinite(lo) & np.isfinite(hi) & (disc > 0) & (lo > 1e-12) & (hi < 1.0 - 1e-12)
+    return [(idx[k], float(lo[k]), float(hi[k])) for k in np.flatnonzero(ok).tolist()]
+
+
+def _recheck_near_misses(
+    path: Path,
+    rho: float,
+    size: float,
+    cands: Sequence[_Candidate],
+    pieces: Sequence[_Piece],
+    mids: FloatArray,
+    near: np.ndarray,
+) -> None:
+    """Decide again, on the exact offset, the Hermite pieces the loose test kept but that are
+    nearer the part than ρ by more than the exact tolerance (``near`` (n,) updated in place).
+
+    A Hermite piece's midpoint is within 1e-7 of the size of the offset, so the test of
+    :func:`_dilate` allows it 3e-7: a piece that far inside the dilation is kept. Where the
+    part's concave bend is just sharper than the disc (κ slightly below -1/ρ) the offset has a
+    swallowtail only ~1e-8 of the size deep; its inner branches pass that test and the loop
+    search, keeping them, leaves the swallowtail in the outline (it crosses itself). So the
+    pieces in that band are judged at the exact offset point ``r(t) + ρ n(t)`` of the part's
+    parameter of their midpoint, to the exact tolerance: a piece on the outline is then at ρ
+    to round-off, one inside the swallowtail is not. Only pieces cut at a crossing are judged
+    again (the inner branch meets the outline where the outer branches cross; the uncut pieces
+    are most of a drag's, and judging them too was a quarter of its offset's CPU time). Other
+    pieces are not touched, so the
+    outlines without such a near miss are unchanged bit for bit."""
+    # only pieces cut at a crossing: a swallowtail's inner branch ends where its outer ones cross
+    cut = np.array([cands[p.cand].approx and (p.t0 > 0.0 or p.t1 < 1.0) for p in pieces], dtype=bool)
+    idx = np.nonzero(cut & ~near)[0]
+    if idx.size == 0:
+        return
+    strict = _nearer_than(path, mids[idx], np.full(idx.size, rho - _DIST_TOL * size), size)
+    idx = idx[strict]
+    if idx.size == 0:
+        return
+    exact = _exact_offset_points(path, rho, cands, [pieces[i] for i in idx.tolist()])
+    near[idx] = _nearer_than(path, exact, np.full(idx.size, rho - _DIST_TOL * size), size)
+
+
+def _exact_offset_points(path: Path, rho: float, cands: Sequence[_Candidate], pieces: Sequence[_Piece]) -> FloatArray:
+    """The exact offset points ``r(t) + ρ n(t)`` (n, 2) of the pieces' midpoints: a Hermite
+    candidate offsets the part's segment ``source`` on its span ``[t0, t1]`` (its ``_span``)
+    with matched parameters at the ends, so the piece's middle ``u`` maps to
+    ``t0 + (t1 - t0) u``."""
+    out = np.empty((len(pieces), 2))
+    for k, p in enumerate(pieces):
+        c = cands[p.cand]
+        s = path.segments[c.source]
+        t0, t1 = c.seg.__dict__["_span"]
+        t = np.array([t0 + (t1 - t0) * 0.5 * (p.t0 + p.t1)])
+        tan = s.tangent(t)[0]
+        out[k] = s.point(t)[0] + rho * _normal(tan)
+    return out
 
 
 @dataclass(frozen=True)
@@ -2155,6 +2248,12 @@ def _outer_loop(pieces: list[_Piece], size: float) -> list[_Piece]:
                 break
             options = [j for j in outgoing.get(v, []) if not used[j]]
             if not options:
+                # a chain that began on a dangling piece (the inner branch of a swallowtail
+                # smaller than the Hermite tolerance, cut where the branches cross) comes back
+                # to a vertex it passed, not to its start: the loop from there on is closed
+                back = [i for i in range(1, len(chain)) if start_node[chain[i]] == v]
+                if back:
+                    loops.append(chain[back[0] :])
                 break
             if len(options) > 1:
                 t_in = pieces[k].seg.tangent(1.0)[0]
