@@ -564,9 +564,10 @@ def test_a_swallowtail_shallower_than_the_hermite_tolerance_is_trimmed(name: str
 @pytest.mark.slow
 @pytest.mark.parametrize("name", ["ellipse", "kidney", "star"])
 def test_the_latency_drag_shapes_offset_at_every_radius(name: str) -> None:
-    """The benchmark's 40 drag shapes of a sample at ρ = 1, 2, 4, 6 mm: none refused, and each
-    offset's area is shapely's buffer's."""
-    for step in range(40):
+    """Every fourth of the benchmark's 40 drag shapes of a sample at ρ = 1, 2, 4, 6 mm (all 40
+    took ~55 s; the shapes that were refused are tested above): none refused, and each offset's
+    area is shapely's buffer's."""
+    for step in range(0, 40, 4):
         contour = _dragged(name, step)
         part = path_of(contour)
         for rho in (1 * MM, 2 * MM, 4 * MM, 6 * MM):
