@@ -91,13 +91,14 @@ class Certificate:
     ----------
     complete : every leaf of every system was excluded or unique, and every seed of those
         systems sits in a unique box (so the seed list holds every type 1 seed, and every type 2
-        point with S <= 10 outside the type 2 band).
+        point with S <= 10; on piece tables, outside the type 2 band).
     boxes : the unique and unknown leaves.
     leaves, excluded, unknown : leaf counts over all systems (unknown leaves that touch are
         listed as one box, their hull) (``band`` leaves are counted in
         ``leaves`` and ``band``, neither excluded nor unknown).
     band : type 2 leaves inside the band of ``band_spans`` knot spans about the diagonal,
-        where type 2 is not certified (the critical set traces the knots there, MATH.md).
+        where type 2 is not certified (piece tables only; on splines ``band_spans`` is 0 and the
+        band is examined like the rest of the torus, MATH.md "The type 2 band").
     seconds : wall time of the search.
     systems : the systems certified.
     """
@@ -112,6 +113,13 @@ class Certificate:
     seconds: float
     systems: tuple[str, ...]
     families: int = 0
+
+    def _loose_text(self) -> str:
+        """Why a certificate without unknown boxes is not complete: a seed outside every unique
+        box, inside the type 2 band (not examined) or not (a seed off its root)."""
+        if self.band_spans > 0 and self.band:
+            return f"a seed may lie in no unique box (the type 2 band of {self.band_spans:g} spans is not examined)"
+        return "a seed lies in no unique box (a seed off its root, or on a mirror line's unknown stretch)"
 
     @property
     def certified_seeds(self) -> frozenset[int]:
@@ -142,10 +150,10 @@ class Certificate:
             f"certificate ({', '.join(self.systems)}): {self.leaves} leaves, {self.excluded} excluded, "
             f"{n_unique} unique, {fam}{self.unknown} unknown, {self.seconds:.2f} s"
         )
-        if any(s != "1" for s in self.systems):
+        if any(s != "1" for s in self.systems) and self.band_spans > 0:
             head += (
                 f"\ntype 2 is certified outside {self.band_spans:g} knot spans (pieces) of the diagonal "
-                f"({self.band} leaves there are not examined; no seed is reported there)"
+                f"({self.band} leaves there are not examined)"
             )
         if self.complete:
             return (
@@ -153,7 +161,7 @@ class Certificate:
             )
         lines = [head, "the seed list is NOT proven complete: roots may lie in the unknown boxes"]
         if self.unknown == 0:
-            lines[-1] = "the seed list is NOT proven complete: a seed lies in no unique box (in the type 2 band)"
+            lines[-1] = "the seed list is NOT proven complete: " + self._loose_text()
         for b in self.boxes:
             if b.status == "unknown":
                 lines.append(
@@ -185,7 +193,7 @@ def certify(contour: Contour, seeds: Sequence[object] = (), systems: Sequence[st
         For splines of degree below 3, or an unknown system name.
     """
     from graspcore.certify.balls import SplineBalls
-    from graspcore.certify.solver import TYPE2_BAND, Solver, Tally
+    from graspcore.certify.solver import SPLINE_BAND, Solver, Tally
 
     bad = [s for s in systems if s not in SYSTEMS]
     if bad or not systems:
@@ -197,7 +205,7 @@ def certify(contour: Contour, seeds: Sequence[object] = (), systems: Sequence[st
             f"certificates need a B-spline of degree >= 3 (C2: its fields continuous); got {contour.degree}"
         )
     t0 = time.perf_counter()
-    solver = Solver(SplineBalls(contour.control_points.tolist(), contour.degree))
+    solver = Solver(SplineBalls(contour.control_points.tolist(), contour.degree), SPLINE_BAND)
     _mirror_lemma(contour, solver)
     tally = Tally()
     leaves = []
@@ -228,7 +236,7 @@ def certify(contour: Contour, seeds: Sequence[object] = (), systems: Sequence[st
         excluded=tally.excluded,
         unknown=unknown,
         band=tally.band,
-        band_spans=TYPE2_BAND,
+        band_spans=SPLINE_BAND,
         seconds=time.perf_counter() - t0,
         systems=tuple(systems),
     )

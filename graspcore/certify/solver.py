@@ -29,7 +29,8 @@ KRAWCZYK_WIDTH = 0.25  # Krawczyk is tried on boxes at most this wide (spans)
 SINGULAR_WIDTH = 2.0**-17  # a box this small whose det J holds 0 is unknown (a fold, a continuum)
 MIN_WIDTH = 2.0**-40  # the subdivision limit (spans)
 MAX_LEAVES = 200_000
-TYPE2_BAND = 2.0  # spans: type 2 is certified outside this band about the diagonal (MATH.md)
+TYPE2_BAND = 2.0  # spans: on piece tables type 2 is certified outside this band about the diagonal (MATH.md)
+SPLINE_BAND = 0.0  # spans: on splines the band is examined too (MATH.md, "The type 2 band")
 NARROW_WIDTH = 1e-13  # unique boxes are narrowed below this (spans) or until K stops shrinking
 
 Box = tuple[float, float, float, float]  # p_lo, p_hi, q_lo, q_hi (g)
@@ -58,9 +59,10 @@ class Tally:
 class Solver:
     """Branch and prune for one contour (its spans as balls)."""
 
-    def __init__(self, balls: SplineBalls | Any) -> None:
+    def __init__(self, balls: SplineBalls | Any, band: float = TYPE2_BAND) -> None:
         self.balls = balls
         self.n = balls.n
+        self.band = band  # spans about the diagonal left out of type 2 (0: none)
         self._jets: dict[tuple[float, float], list[Vec]] = {}
         self._sides: dict[tuple[float, float], Side] = {}
         self._span2: dict[int, Vec] = {}
@@ -223,15 +225,15 @@ class Solver:
         return out
 
     def _clip_band(self, box: Box) -> Box:
-        """A box (at most TYPE2_BAND wide) across one edge of the type 2 band, shrunk to the
+        """A box (at most ``band`` wide) across one edge of the type 2 band, shrunk to the
         bounding box of its part outside the band (the rest is in the band, not examined): on
         the side q - p + k n >= B that part has p <= q1 + k n - B and q >= p0 - k n + B, on the
         side q - p + k n <= -B, q <= p1 - k n - B and p >= q0 + k n + B (ends rounded outward).
         Without this the band's two diagonal edges are chased by a staircase of ever smaller
         boxes."""
         p0, p1, q0, q1 = box
-        big = TYPE2_BAND
-        if max(p1 - p0, q1 - q0) > big:
+        big = self.band
+        if big <= 0.0 or max(p1 - p0, q1 - q0) > big:
             return box
         lo, hi = q0 - p1, q1 - p0  # q - p over the box (to rounding: only chooses the edge)
         for k in (-1, 0, 1):
@@ -251,10 +253,13 @@ class Solver:
         return box
 
     def _in_band(self, box: Box) -> bool:
-        """The box lies within TYPE2_BAND spans of the diagonal (on the torus)."""
+        """The box lies within ``band`` spans of the diagonal (on the torus); never when 0."""
         p0, p1, q0, q1 = box
+        big = self.band
+        if big <= 0.0:
+            return False
         lo, hi = q0 - p1, q1 - p0  # q - p over the box
-        return any(lo + k * self.n > -TYPE2_BAND and hi + k * self.n < TYPE2_BAND for k in (-1, 0, 1))
+        return any(lo + k * self.n > -big and hi + k * self.n < big for k in (-1, 0, 1))
 
     def _singular_reason(self, name: str, box: Box) -> str:
         p0, p1, q0, q1 = box
