@@ -30,6 +30,8 @@ from graspcore.certify.balls import SplineBalls, Vec, interval
 
 H_MAX = 8.0  # spans: the quotient is tried on boxes whose fingers are at most this far apart
 MIN_WIDTH = 2.0**-3  # spans: smaller boxes are left to the other tests (their lines carry roots)
+BAND = 2.0  # spans: the type 2 band about the diagonal (MATH.md, "The type 2 band")
+BAND_MIN_WIDTH = 2.0**-6  # spans: the least width tried inside the band
 MAX_WIDTH = 2.0  # spans: larger boxes are bisected first (their enclosures hold 0)
 GIVE_UP = 6  # failures in a cell, with no success there, after which the test is skipped in it
 PARTS_MAX = 4  # a box whose first finger crosses more knots than this is left to bisection
@@ -63,10 +65,13 @@ class DiagonalQuotient:
         """True when the 2s field f1 has no zero in ``box`` (g coordinates) off the diagonal,
         by 0 ∉ Q; ``jets(lo, hi)`` gives the span jets r, r′, r″, r‴ on [lo, hi]."""
         p0, p1, q0, q1 = box
-        if not MIN_WIDTH <= max(p1 - p0, q1 - q0) <= MAX_WIDTH:
-            return False
         n = float(self.n)
         lo, hi = q0 - p1, q1 - p0  # q − p over the box (to rounding: only chooses the turn)
+        width = max(p1 - p0, q1 - q0)
+        # within BAND of the diagonal the boxes about the band's roots are smaller (f1 ~ h⁴)
+        least = BAND_MIN_WIDTH if any(-BAND < lo + k * n and hi + k * n < BAND for k in (-1, 0, 1)) else MIN_WIDTH
+        if not least <= width <= MAX_WIDTH:
+            return False
         if not (
             (lo > -H_MAX - 1.0 and hi < H_MAX + 1.0)
             or (lo + n > -H_MAX - 1.0 and hi + n < H_MAX + 1.0)

@@ -108,18 +108,18 @@ def test_wedge_perturbed_2s_has_no_unknown_box_and_its_on_line_seed_is_in_a_uniq
 ) -> None:
     a, cert = perturbed
     assert cert.unknown == 0 and not any(b.status == "unknown" for b in cert.boxes)
-    # 18 unique boxes: 9 roots in both finger orders, three of them on the line by the lemma
-    assert sum(b.status == "unique" for b in cert.boxes) == 18
+    # 20 unique boxes: 10 roots in both finger orders (one in the type 2 band, examined since
+    # issue 27's band work), three of them on the line by the lemma
+    assert sum(b.status == "unique" for b in cert.boxes) == 20
     boxes = _mirror_boxes(a, cert)
     assert len(boxes) == 2 and all(b.status == "unique" for b in boxes)
     for b in boxes:
         g = b.g if b.g[0, 0] < 30 else b.g[::-1]
         assert g[0, 0] <= ROOT_P <= g[0, 1] and g[1, 0] <= 62 - ROOT_P <= g[1, 1]
-    # not complete only because the analysis' seed at (0.750, 61.250) lies in the type 2 band
+    # complete: the analysis' seed at (0.750, 61.250), 1.5 spans from the diagonal across the
+    # seam, sits in its unique box now that the band is examined
     loose = [sd for i, sd in enumerate(a.seeds) if sd.type == "2s" and i not in cert.certified_seeds]
-    assert len(loose) == 1 and not cert.complete
-    g = np.sort(np.asarray(loose[0].grasp.u) * 62)
-    assert abs((g[1] - g[0]) - 62) < 2.0  # within 2 spans of the diagonal across the seam
+    assert not loose and cert.complete
 
 
 def test_the_verifier_reproves_the_lemma_and_rejects_a_box_moved_along_the_line(
@@ -152,7 +152,7 @@ def test_the_verifier_reproves_the_lemma_and_rejects_a_box_moved_along_the_line(
     # the untampered certificate: every unique box re-proved, the torus covered; what is left
     # is the width of the boxes stretched to hold the analysis' seeds, ~3.5e-6 spans off the line
     rep = verify(data)
-    assert rep.unique_checked == 18
+    assert rep.unique_checked == 20
     assert rep.problems and all("wider than 1e-9 of the perimeter" in p for p in rep.problems)
 
 
