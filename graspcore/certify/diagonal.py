@@ -69,7 +69,7 @@ class DiagonalQuotient:
         lo, hi = q0 - p1, q1 - p0  # q − p over the box (to rounding: only chooses the turn)
         width = max(p1 - p0, q1 - q0)
         # within BAND of the diagonal the boxes about the band's roots are smaller (f1 ~ h⁴)
-        least = BAND_MIN_WIDTH if any(-BAND < lo + k * n and hi + k * n < BAND for k in (-1, 0, 1)) else MIN_WIDTH
+        least = BAND_MIN_WIDTH if any(lo + k * n > -BAND and hi + k * n < BAND for k in (-1, 0, 1)) else MIN_WIDTH
         if not least <= width <= MAX_WIDTH:
             return False
         if not (
