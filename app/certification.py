@@ -91,7 +91,7 @@ def status_text(cert: Certificate, wall: float) -> str:
     if cert.complete:
         band = (
             f"; type 2 outside {cert.band_spans:g} knot spans of the diagonal"
-            if any(s != "1" for s in cert.systems)
+            if any(s != "1" for s in cert.systems) and cert.band_spans > 0
             else ""
         )
         return (
