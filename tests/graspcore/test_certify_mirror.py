@@ -108,8 +108,8 @@ def test_wedge_perturbed_2s_has_no_unknown_box_and_its_on_line_seed_is_in_a_uniq
 ) -> None:
     a, cert = perturbed
     assert cert.unknown == 0 and not any(b.status == "unknown" for b in cert.boxes)
-    # 20 unique boxes: 9 roots outside the band in both finger orders, three of them on the line
-    # by the lemma, and the seed at (0.750, 61.250) inside the band, on the line (certify.band)
+    # 20 unique boxes: 10 roots in both finger orders, three of them on the line by the lemma, and
+    # the seed at (0.750, 61.250) in the type 2 band, on the line (examined since issue 27's band work)
     assert sum(b.status == "unique" for b in cert.boxes) == 20
     boxes = _mirror_boxes(a, cert)
     assert len(boxes) == 2 and all(b.status == "unique" for b in boxes)
@@ -139,6 +139,9 @@ def test_the_verifier_reproves_the_lemma_and_rejects_a_box_moved_along_the_line(
     a, cert = perturbed
     data = a.to_dict()
     data["certificate"] = cert.to_dict()
+    # the band's cover is test_certify_band's; here, for time, the verifier leaves the 2 spans
+    # about the diagonal out as it did before the band was examined (a band it accepts)
+    data["certificate"]["band_spans"] = 2.0
     old = __import__("flint").ctx.prec
     __import__("flint").ctx.prec = 128
     try:
