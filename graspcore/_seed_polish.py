@@ -35,45 +35,23 @@ HESS_STEP = 1e-7  # in u: the central difference of the exact gradient
 RADIUS = 1e-4  # in u: a polished point farther than this from its start is not its root
 
 
-class _Dual:
-    """Floats (or arrays) with their two partial derivatives, in (u1, u2)."""
+def _jets(contour: Contour, u: FloatArray, first: bool) -> list[Any]:
+    """r, r', r'' of one finger at the points ``u`` (m,) as duals of arrays, derivatives in u
+    from r''' (:func:`graspcore.certify.balls.dual_jets`: its duals take arrays as well as
+    balls)."""
+    from graspcore.certify.balls import dual_jets  # flint: only once a mirror line is there
 
-    __slots__ = ("a", "b", "v")
-
-    def __init__(self, v: Any, a: Any, b: Any) -> None:
-        self.v, self.a, self.b = v, a, b
-
-    def __add__(self, o: _Dual) -> _Dual:
-        return _Dual(self.v + o.v, self.a + o.a, self.b + o.b)
-
-    def __sub__(self, o: _Dual) -> _Dual:
-        return _Dual(self.v - o.v, self.a - o.a, self.b - o.b)
-
-    def __neg__(self) -> _Dual:
-        return _Dual(-self.v, -self.a, -self.b)
-
-    def __mul__(self, o: _Dual) -> _Dual:
-        return _Dual(self.v * o.v, self.a * o.v + self.v * o.a, self.b * o.v + self.v * o.b)
-
-
-def _jets(contour: Contour, u: FloatArray, first: bool) -> list[tuple[Any, Any]]:
-    """r, r', r'' of one finger at the points ``u`` (m,) as duals of arrays (derivatives in u,
-    from r''')."""
     d = contour.derivatives(np.mod(u, 1.0), order=3)
-    zero = np.zeros(u.shape)
-    out = []
-    for o in range(3):
-        nxt = d[o + 1]
-        vec = [_Dual(d[o][:, c], nxt[:, c] if first else zero, zero if first else nxt[:, c]) for c in range(2)]
-        out.append((vec[0], vec[1]))
-    return out
+    jets: list[Any] = [(d[o][:, 0], d[o][:, 1]) for o in range(4)]  # arrays where balls are typed
+    return dual_jets(jets, first)
 
 
 def _fields(contour: Contour, typ: str, u1: FloatArray, u2: FloatArray) -> tuple[FloatArray, FloatArray]:
     """F (m, 2) and J (m, 2, 2) at the points (u1, u2), each (m,)."""
     f = system(typ, _jets(contour, u1, True), _jets(contour, u2, False))
+    zero = np.zeros(u1.shape)  # a partial known to vanish is None in the duals
     values = np.stack([f[0].v, f[1].v], axis=-1)
-    jac = np.stack([np.stack([f[0].a, f[0].b], axis=-1), np.stack([f[1].a, f[1].b], axis=-1)], axis=-2)
+    jac = np.stack([np.stack([zero if x is None else x for x in (g.a, g.b)], axis=-1) for g in f], axis=-2)
     return values, jac
 
 
